@@ -1,0 +1,58 @@
+cmake_minimum_required(VERSION 3.25)
+project(traction VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Optimal traction control: offline calibration and embedded runtime")
+
+# Data flow of the tree: data/ -> fit/ -> calib/ -> generated/ -> runtime/ -> examples/.
+# runtime/ and generated/ are header-only and need nothing but a C++17 compiler, so a
+# firmware project can add_subdirectory() this tree with TRACTION_RUNTIME_ONLY=ON.
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(is_top_level ${PROJECT_IS_TOP_LEVEL})
+option(TRACTION_RUNTIME_ONLY "Only the header-only runtime and generated parameters (no Ceres/NLopt)" OFF)
+option(TRACTION_BUILD_TESTS "Build the tests" ${is_top_level})
+option(TRACTION_BUILD_BENCHMARKS "Build the Google Benchmark programs" ${is_top_level})
+option(TRACTION_INSTALL "Generate the install and export rules" ${is_top_level})
+
+include(GNUInstallDirs)
+
+add_library(traction_warnings INTERFACE)
+target_compile_options(traction_warnings INTERFACE
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion>)
+
+add_subdirectory(generated)
+add_subdirectory(runtime)
+
+if(NOT TRACTION_RUNTIME_ONLY)
+  add_subdirectory(fit)
+  add_subdirectory(calib)
+  add_subdirectory(cli)
+endif()
+
+add_subdirectory(examples)
+
+if(TRACTION_BUILD_TESTS AND NOT TRACTION_RUNTIME_ONLY)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(TRACTION_BUILD_BENCHMARKS AND NOT TRACTION_RUNTIME_ONLY)
+  add_subdirectory(bench)
+endif()
+
+if(TRACTION_INSTALL)
+  include(CMakePackageConfigHelpers)
+  set(config_dir ${CMAKE_INSTALL_LIBDIR}/cmake/traction)
+  install(EXPORT tractionTargets NAMESPACE traction:: DESTINATION ${config_dir})
+  configure_package_config_file(cmake/tractionConfig.cmake.in
+    ${CMAKE_CURRENT_BINARY_DIR}/tractionConfig.cmake INSTALL_DESTINATION ${config_dir})
+  write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/tractionConfigVersion.cmake
+    COMPATIBILITY SameMinorVersion)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/tractionConfig.cmake
+                ${CMAKE_CURRENT_BINARY_DIR}/tractionConfigVersion.cmake
+          DESTINATION ${config_dir})
+endif()

@@ -1,0 +1,32 @@
+# The calibration pipeline: reference data, the three stages of the paper, the code
+# generator, reports and plots.
+find_package(fmt REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+find_path(FCCP_INCLUDE_DIR libfccp/csv.h REQUIRED)
+
+add_library(traction_calib STATIC
+  src/errors.cc
+  src/atomic_file.cc
+  src/plot.cc
+  src/brixius.cc
+  src/curves_csv.cc
+  src/pipeline.cc
+  src/codegen.cc
+  src/report.cc)
+add_library(traction::calib ALIAS traction_calib)
+set_target_properties(traction_calib PROPERTIES EXPORT_NAME calib)
+target_include_directories(traction_calib PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_include_directories(traction_calib SYSTEM PRIVATE ${FCCP_INCLUDE_DIR})
+# fast-cpp-csv-parser reads on a second thread unless told otherwise; a file of a few
+# thousand lines does not need it.
+target_compile_definitions(traction_calib PRIVATE CSV_IO_NO_THREAD)
+target_link_libraries(traction_calib
+  PUBLIC traction_fit traction_runtime nlohmann_json::nlohmann_json
+  PRIVATE fmt::fmt OpenSSL::Crypto traction_warnings)
+if(TRACTION_INSTALL)
+  install(TARGETS traction_calib EXPORT tractionTargets)
+  install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+endif()

@@ -1,0 +1,45 @@
+#pragma once
+// Figures through gnuplot (Debian package gnuplot-nox). A figure is described as data
+// (series of points, lines, bands) and rendered by writing one self-contained gnuplot
+// script, with the data inlined as datablocks, and running gnuplot on it. The script is
+// kept beside the image (same name, extension .gp) so that a user can restyle a figure
+// without rerunning the tool.
+//
+// Example:
+//   traction::calib::Figure fig{"Fitted curves", "slip s [-]", "kappa' [-]"};
+//   fig.series.push_back({"B_n = 7", xs, ys, traction::calib::Style::kPoints});
+//   traction::calib::render(fig, "plots/fits.png");
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace traction::calib {
+
+enum class Style { kLines, kPoints, kLinesPoints, kImpulses, kBand, kDashed };
+
+struct Series {
+  std::string title;  // legend entry; empty for none
+  std::vector<double> x;
+  std::vector<double> y;  // for kBand: lower edge
+  Style style = Style::kLines;
+  std::vector<double> y_high;  // kBand only: upper edge
+};
+
+struct Figure {
+  std::string title;
+  std::string xlabel;
+  std::string ylabel;
+  std::vector<Series> series;
+  bool legend_outside = false;
+  std::string extra;  // raw gnuplot commands added before the plot (arrows, ranges)
+};
+
+// Renders fig to `out` (.png via pngcairo, .svg via svg). Throws std::runtime_error
+// when gnuplot is missing or fails; the message says how to install it.
+void render(const Figure& fig, const std::filesystem::path& out);
+
+// Several figures stacked in one image (gnuplot multiplot), rows x 1.
+void render_stack(const std::vector<Figure>& figs, const std::filesystem::path& out);
+
+}  // namespace traction::calib

@@ -1,0 +1,17 @@
+#include "traction/calib/errors.hpp"
+
+namespace traction::calib {
+
+namespace {
+std::string format_message(const std::string& file, unsigned line, const std::string& problem) {
+  return line == 0 ? file + ": " + problem : file + ":" + std::to_string(line) + ": " + problem;
+}
+}  // namespace
+
+InputError::InputError(std::string file, unsigned line, const std::string& problem)
+    : std::runtime_error(format_message(file, line, problem)),
+      file_(std::move(file)),
+      line_(line),
+      problem_(problem) {}
+
+}  // namespace traction::calib

@@ -1,0 +1,22 @@
+# Curve fitting: Ceres (Levenberg-Marquardt, covariance), NLopt (global start search),
+# Eigen (least squares). None of them appears in the public headers under include/.
+find_package(Ceres REQUIRED)
+find_package(NLopt REQUIRED)
+find_package(Eigen3 REQUIRED NO_MODULE)
+
+add_library(traction_fit STATIC
+  src/curve_fit.cc
+  src/regression.cc
+  src/maximize.cc)
+add_library(traction::fit ALIAS traction_fit)
+set_target_properties(traction_fit PROPERTIES EXPORT_NAME fit)
+target_include_directories(traction_fit PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(traction_fit
+  PUBLIC traction_runtime
+  PRIVATE Ceres::ceres NLopt::nlopt Eigen3::Eigen traction_warnings)
+if(TRACTION_INSTALL)
+  install(TARGETS traction_fit EXPORT tractionTargets)
+  install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+endif()

@@ -1,0 +1,109 @@
+#pragma once
+// Fitting the two-exponential kappa'-curve (method.md section 4, eqs. 17-20) to points.
+//
+// The problem (18, 19):
+//
+//   minimise_q  sum_j w_j rho( (kappa'_j - kappa'(s_j; q))^2 ),   q = (a0, c0, b0, c1, b1) >= 0
+//
+// with rho the identity (least squares) or a robust loss. It is non-convex, so
+// fit_curve() runs in two stages:
+//
+//   1. a seeded, deterministic global search (NLopt, multi-level single-linkage on a
+//      low-discrepancy sequence, with local bounded polishing) inside a box that is
+//      derived from the data, giving start points;
+//   2. a Levenberg-Marquardt polish (Ceres) with exact analytic derivatives and
+//      q >= 0 as parameter bounds, from the best global point and from the caller's
+//      start point (the previous curve of a family, for continuity), keeping the best.
+//
+// The result is put in a canonical form: the faster exponential first (b0 >= b1), and
+// an exponential that contributes only a constant (b = 0, or c = 0) folded into a0 as
+// (c1, b1) = (0, 0), since kappa' is the same function and the split is not
+// identifiable. Standard errors come from ceres::Covariance, scaled by the residual
+// variance, for the parameters that are not at a bound and only when the Jacobian has
+// full rank in them.
+//
+// Example:
+//   std::vector<double> s = ..., kp = ...;
+//   traction::fit::CurveFitSummary sum = traction::fit::fit_curve(s, kp);
+//   if (!sum.usable()) { std::cerr << sum.full_report(); return; }
+//   double b0 = sum.params.b0;
+
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "traction/runtime/model.hpp"
+
+namespace traction::fit {
+
+using Params = runtime::CurveParams<double>;
+
+// Why the optimisation stopped, after Ceres's TerminationType.
+enum class Termination {
+  kConverged,      // a convergence tolerance was met
+  kNoConvergence,  // iteration limit reached; the parameters may still be usable
+  kFailure,        // the solver failed (numerical problem)
+  kInvalidInput,   // NaN/inf, too few points, mismatched sizes: nothing was fitted
+};
+const char* to_string(Termination t) noexcept;
+
+enum class Loss { kSquared, kHuber, kCauchy };
+
+struct CurveFitOptions {
+  // Start of the Levenberg-Marquardt polish besides the global search, e.g. the fit
+  // of the neighbouring curve in a family (continuity).
+  std::optional<Params> start;
+  bool global_search = true;
+  unsigned seed = 20150101;        // NLopt's random seed: same seed, same result
+  int global_evaluations = 6000;   // budget of the global stage
+  int max_iterations = 500;        // Levenberg-Marquardt iterations per start
+  double function_tolerance = 1e-15;
+  double parameter_tolerance = 1e-12;
+  double gradient_tolerance = 1e-16;
+  Loss loss = Loss::kSquared;
+  double loss_scale = 0.01;        // residual size at which a robust loss bends
+  // Upper bound for the rates b0, b1 in 1/slip. exp(-b s) with b beyond this is a step
+  // at s = 0 and says nothing more about the curve.
+  double max_rate = 200.0;
+};
+
+struct CurveFitSummary {
+  Params params{};                 // canonical: b0 >= b1, an inert term as (0, 0)
+  std::array<bool, 5> at_bound{};  // q_i == 0 after the fit (the bound is active)
+  // Standard error of each parameter; absent at a bound or where not identifiable.
+  std::array<std::optional<double>, 5> std_error{};
+  // Correlation matrix of the parameters that have a standard error (others: 0, with
+  // 1 on the diagonal); valid when covariance_available.
+  std::array<std::array<double, 5>, 5> correlation{};
+  bool covariance_available = false;
+  std::string covariance_message;  // why there is none, when there is none
+
+  Termination termination = Termination::kInvalidInput;
+  std::string message;             // the solver's own words on why it stopped
+  int iterations = 0;              // Levenberg-Marquardt iterations of the kept start
+  int global_evaluations = 0;      // model evaluations spent in the global stage
+  int num_points = 0;
+  double initial_cost = 0.0;       // 1/2 sum of squared residuals at the kept start
+  double final_cost = 0.0;
+  double rmse = 0.0;               // sqrt(sum r^2 / N)
+  double nrmse = 0.0;              // eq. (20): rmse / (max kappa' - min kappa')
+
+  bool usable() const noexcept {
+    return termination == Termination::kConverged || termination == Termination::kNoConvergence;
+  }
+  std::string brief_report() const;  // one line
+  std::string full_report() const;   // parameters with errors, bounds, solver facts
+};
+
+// Fits eq. (17) to (slip[j], kappa_prime[j]), optional weights (empty: all 1).
+// Never throws on bad data: the summary says kInvalidInput and why.
+CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<double>& kappa_prime,
+                          const std::vector<double>& weights = {},
+                          const CurveFitOptions& options = {});
+
+// NRMSE of eq. (20) of q against points; 0 range gives +inf (undefined).
+double curve_nrmse(const Params& q, const std::vector<double>& slip,
+                   const std::vector<double>& kappa_prime);
+
+}  // namespace traction::fit

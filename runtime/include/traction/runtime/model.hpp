@@ -1,0 +1,78 @@
+#pragma once
+// The two-exponential net-traction-ratio curve of Osinenko et al. (2015), eq. (17):
+//
+//   kappa'(s) = a0 - c0 exp(-b0 s) - c1 exp(-b1 s),   q = (a0, c0, b0, c1, b1) >= 0
+//
+// kappa'(s) is the bias-free curve: kappa(s) = kappa'(s) - rho_e (26), so that the
+// curve of a soil passes through kappa(0) = -rho_e. With q >= 0 it is increasing and
+// concave in s. Traction efficiency (27):
+//
+//   eta_t(s) = kappa(s) / (kappa(s) + rho_e + rho_i) * (1 - s)
+//
+// This header is the single definition of the model: the fitting library, the
+// calibration pipeline and the embedded runtime all evaluate the curve through it.
+// It is header-only, noexcept, heap-free and templated on float or double.
+//
+// Example:
+//   traction::runtime::CurveParams<double> q{0.6, 0.55, 9.0, 0.05, 0.8};
+//   double k50 = traction::runtime::kappa_prime(q, 0.5);
+//   double eta = traction::runtime::traction_efficiency(q, 0.15, 0.07, 0.04);
+
+#include <cmath>
+
+namespace traction::runtime {
+
+// Number of curve parameters in q, and their order in every table of the project.
+inline constexpr int kParamCount = 5;
+enum ParamIndex : int { kA0 = 0, kC0 = 1, kB0 = 2, kC1 = 3, kB1 = 4 };
+inline constexpr const char* kParamNames[kParamCount] = {"a0", "c0", "b0", "c1", "b1"};
+
+// q of eq. (17). Plain aggregate so that it can live in ROM and be copied freely.
+template <typename T>
+struct CurveParams {
+  T a0;
+  T c0;
+  T b0;
+  T c1;
+  T b1;
+
+  constexpr T operator[](int i) const noexcept {
+    return i == kA0 ? a0 : i == kC0 ? c0 : i == kB0 ? b0 : i == kC1 ? c1 : b1;
+  }
+  constexpr T& operator[](int i) noexcept {
+    return i == kA0 ? a0 : i == kC0 ? c0 : i == kB0 ? b0 : i == kC1 ? c1 : b1;
+  }
+};
+
+// kappa'(s; q), eq. (17).
+template <typename T>
+inline T kappa_prime(const CurveParams<T>& q, T s) noexcept {
+  using std::exp;
+  return q.a0 - q.c0 * exp(-q.b0 * s) - q.c1 * exp(-q.b1 * s);
+}
+
+// d kappa'/ds: c0 b0 exp(-b0 s) + c1 b1 exp(-b1 s) >= 0 for q >= 0.
+template <typename T>
+inline T kappa_prime_slope(const CurveParams<T>& q, T s) noexcept {
+  using std::exp;
+  return q.c0 * q.b0 * exp(-q.b0 * s) + q.c1 * q.b1 * exp(-q.b1 * s);
+}
+
+// kappa(s; q, rho_e) = kappa'(s; q) - rho_e, eq. (26).
+template <typename T>
+inline T net_traction_ratio(const CurveParams<T>& q, T s, T rho_e) noexcept {
+  return kappa_prime(q, s) - rho_e;
+}
+
+// eta_t(s) = kappa / (kappa + rho_e + rho_i) * (1 - s), eq. (27). The caller keeps
+// kappa + rho_e + rho_i > 0 (the right of s~ in Theorem 1); at or below zero the
+// efficiency is not defined and 0 is returned so that no search is drawn there.
+template <typename T>
+inline T traction_efficiency(const CurveParams<T>& q, T s, T rho_e, T rho_i) noexcept {
+  const T kp = kappa_prime(q, s);
+  const T denom = kp + rho_i;  // = kappa + rho_e + rho_i
+  if (!(denom > T(0))) return T(0);
+  return (kp - rho_e) / denom * (T(1) - s);
+}
+
+}  // namespace traction::runtime
