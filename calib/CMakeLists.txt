@@ -7,6 +7,7 @@ find_path(FCCP_INCLUDE_DIR libfccp/csv.h REQUIRED)
 
 add_library(traction_calib STATIC
   src/errors.cc
+  src/csv_support.cc
   src/atomic_file.cc
   src/plot.cc
   src/brixius.cc
@@ -23,9 +24,11 @@ target_include_directories(traction_calib SYSTEM PRIVATE ${FCCP_INCLUDE_DIR})
 # fast-cpp-csv-parser reads on a second thread unless told otherwise; a file of a few
 # thousand lines does not need it.
 target_compile_definitions(traction_calib PRIVATE CSV_IO_NO_THREAD)
+# csv.h copies file names with strncpy into a buffer it terminates itself.
+target_compile_options(traction_calib PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-stringop-truncation>)
 target_link_libraries(traction_calib
   PUBLIC traction_fit traction_runtime nlohmann_json::nlohmann_json
-  PRIVATE fmt::fmt OpenSSL::Crypto traction_warnings)
+  PRIVATE fmt::fmt OpenSSL::Crypto $<BUILD_INTERFACE:traction_warnings>)
 if(TRACTION_INSTALL)
   install(TARGETS traction_calib EXPORT tractionTargets)
   install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

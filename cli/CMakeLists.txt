@@ -8,7 +8,7 @@ add_executable(calibrate
   cmd_calibrate.cc
   cmd_reference.cc)
 target_link_libraries(calibrate PRIVATE traction::calib traction::runtime CLI11::CLI11 fmt::fmt
-                                        traction_warnings)
+                                        $<BUILD_INTERFACE:traction_warnings>)
 if(TRACTION_INSTALL)
   install(TARGETS calibrate EXPORT tractionTargets)
 endif()

@@ -15,7 +15,7 @@ target_include_directories(traction_fit PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(traction_fit
   PUBLIC traction_runtime
-  PRIVATE Ceres::ceres NLopt::nlopt Eigen3::Eigen traction_warnings)
+  PRIVATE Ceres::ceres NLopt::nlopt Eigen3::Eigen $<BUILD_INTERFACE:traction_warnings>)
 if(TRACTION_INSTALL)
   install(TARGETS traction_fit EXPORT tractionTargets)
   install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -1,5 +1,6 @@
 #include "traction/calib/atomic_file.hpp"
 
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>

@@ -26,9 +26,19 @@ std::string quoted(const std::string& s) {
   return out + "'";
 }
 
+// For the shell command line: POSIX single quotes, with ' written as '\''.
+std::string shell_quoted(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) {
+    if (c == '\'') out += "'\\''";
+    else out += c;
+  }
+  return out + "'";
+}
+
 std::string terminal_for(const std::filesystem::path& out, int rows) {
   const std::string ext = out.extension().string();
-  const int height = 520 * rows + 80;
+  const int height = rows == 1 ? 650 : 380 * rows + 60;
   if (ext == ".svg") return fmt::format("set terminal svg size 1000,{} dynamic noenhanced font 'Sans,12'", height);
   if (ext == ".png") return fmt::format("set terminal pngcairo size 1000,{} noenhanced font 'Sans,11'", height);
   throw std::runtime_error(out.string() + ": plots are written as .png or .svg");
@@ -67,15 +77,15 @@ void append_figure(std::string& gp, const Figure& fig, int& block) {
     }
     gp += "EOD\n";
     plot += any ? ", " : "";
-    plot += fmt::format("$d{} using 1:2{} {} title {}", id, s.style == Style::kBand ? ":3" : "",
-                        style_clause(s.style), s.title.empty() ? "''" : quoted(s.title));
-    if (s.title.empty()) plot += " notitle";
+    plot += fmt::format("$d{} using 1:2{} {}{} {}", id, s.style == Style::kBand ? ":3" : "",
+                        style_clause(s.style), s.color > 0 ? fmt::format(" lc {}", s.color) : "",
+                        s.title.empty() ? "notitle" : "title " + quoted(s.title));
     any = true;
   }
   gp += fig.extra;
   if (!fig.extra.empty() && fig.extra.back() != '\n') gp += "\n";
   gp += any ? plot + "\n" : "set key off\nplot NaN notitle\n";
-  gp += "unset title\nunset label\nunset arrow\n";
+  gp += "unset title\nunset label\nunset arrow\nset autoscale\n";
 }
 
 void run(const std::string& script, const std::filesystem::path& out) {
@@ -85,18 +95,30 @@ void run(const std::string& script, const std::filesystem::path& out) {
   // is renamed on success, so a failed run leaves the previous image in place.
   write_file_atomically(gp_path, "set output " + quoted(out.filename().string()) + "\n" + script);
   const std::string tmp = out.string() + ".tmp";
-  FILE* pipe = ::popen("gnuplot 2>&1", "w");
+  // gnuplot's chatter goes to a log, not to our stdout (which may carry JSON); the log
+  // is shown only when gnuplot fails.
+  const std::string log = out.string() + ".log";
+  const std::string cmd = "gnuplot >" + shell_quoted(log) + " 2>&1";
+  FILE* pipe = ::popen(cmd.c_str(), "w");
   if (pipe == nullptr) throw std::runtime_error("cannot start gnuplot: apt-get install gnuplot-nox");
   const std::string full = "set output " + quoted(tmp) + "\n" + script;
   std::fwrite(full.data(), 1, full.size(), pipe);
   const int status = ::pclose(pipe);
+  std::string messages;
+  if (std::FILE* f = std::fopen(log.c_str(), "r")) {
+    char buf[4096];
+    std::size_t n = 0;
+    while ((n = std::fread(buf, 1, sizeof buf, f)) > 0 && messages.size() < 4000) messages.append(buf, n);
+    std::fclose(f);
+  }
+  std::remove(log.c_str());
   if (status != 0) {
     std::remove(tmp.c_str());
     if (WIFEXITED(status) && WEXITSTATUS(status) == 127) {
       throw std::runtime_error("plots need gnuplot: apt-get install gnuplot-nox (script kept at " +
                                gp_path.string() + ")");
     }
-    throw std::runtime_error("gnuplot failed on " + gp_path.string());
+    throw std::runtime_error("gnuplot failed on " + gp_path.string() + ":\n" + messages);
   }
   std::filesystem::rename(tmp, out);
 }

@@ -12,6 +12,7 @@
 
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace traction::calib {
@@ -24,9 +25,14 @@ struct Series {
   std::vector<double> y;  // for kBand: lower edge
   Style style = Style::kLines;
   std::vector<double> y_high;  // kBand only: upper edge
+  int color = 0;               // gnuplot line type colour 1, 2, ...; 0: next in turn
 };
 
 struct Figure {
+  Figure() = default;
+  Figure(std::string t, std::string x, std::string y)
+      : title(std::move(t)), xlabel(std::move(x)), ylabel(std::move(y)) {}
+
   std::string title;
   std::string xlabel;
   std::string ylabel;

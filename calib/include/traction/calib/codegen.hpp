@@ -1,0 +1,30 @@
+#pragma once
+// The code generator: a calibration becomes generated/traction_params.hpp, the header
+// the embedded runtime compiles in (runtime/include/traction/runtime/generated_calibration.hpp).
+//
+// The output is a pure function of the calibration: no time stamp, no path, numbers
+// printed as the shortest decimal literal that reads back to the same double, so the
+// same input file gives the same bytes on every run. The header records the SHA-256 of
+// the input file, so `sha256sum data/soils.csv` tells which data made it, and a schema
+// version that the runtime checks with a static_assert.
+//
+// Example:
+//   auto result = traction::calib::calibrate(traction::calib::read_curves_csv("data/soils.csv"));
+//   std::string text = traction::calib::generate_header(result);
+
+#include <string>
+
+#include "traction/calib/pipeline.hpp"
+
+namespace traction::calib {
+
+// Must equal traction::runtime::kGeneratedSchemaVersion; a test checks that it does.
+inline constexpr int kHeaderSchemaVersion = 1;
+
+std::string generate_header(const CalibrationResult& result);
+
+// A C++ double literal that reads back exactly to v (shortest round-trip form, always
+// with a '.' or an exponent). Throws std::invalid_argument for NaN or inf.
+std::string cpp_double_literal(double v);
+
+}  // namespace traction::calib

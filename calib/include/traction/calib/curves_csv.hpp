@@ -1,0 +1,51 @@
+#pragma once
+// Reference curves file: the input of `calibrate --curves`.
+//
+//   # comment lines start with '#'; blank lines are skipped
+//   curve,slip,kappa_prime
+//   Bn=7,0,0
+//   Bn=7,0.0102040816326530612,0.0312
+//   ...
+//
+// `curve` labels a curve (rows of a curve may be in any order, and need not be
+// contiguous); `slip` is a fraction in [0, 1] (not percent); `kappa_prime` is the
+// bias-free net traction ratio kappa' = kappa + rho_e (method.md section 4), a ratio
+// in [-1.5, 1.5]. Each curve needs at least kMinPointsPerCurve points at distinct slips.
+//
+// Example:
+//   traction::calib::CurveSet set = traction::calib::read_curves_csv("data/soils.csv");
+//   for (const auto& c : set.curves) std::cout << c.label << ' ' << c.slip.size() << '\n';
+
+#include <string>
+#include <vector>
+
+namespace traction::calib {
+
+inline constexpr int kMinPointsPerCurve = 8;
+inline constexpr int kMinCurves = 3;
+
+struct ReferenceCurve {
+  std::string label;
+  unsigned first_line = 0;      // line of its first row in the file, for messages
+  std::vector<double> slip;     // ascending
+  std::vector<double> kappa_prime;
+};
+
+struct CurveSet {
+  std::string file;             // as given, for messages
+  std::string sha256;           // of the file's bytes, hex
+  std::vector<ReferenceCurve> curves;  // in order of first appearance
+};
+
+// Reads and checks a curves file. Throws InputError (file, line, problem) on a missing
+// file, a wrong header, a bad cell, slip outside [0, 1] (saying when it looks like
+// percent), an unsafe label, repeated slips, too few points or curves.
+CurveSet read_curves_csv(const std::string& path);
+
+// The same on text already in memory; `name` is used in messages.
+CurveSet parse_curves_csv(const std::string& text, const std::string& name);
+
+// SHA-256 of bytes, lower-case hex.
+std::string sha256_hex(const std::string& bytes);
+
+}  // namespace traction::calib

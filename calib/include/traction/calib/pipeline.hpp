@@ -1,0 +1,92 @@
+#pragma once
+// The offline calibration of method.md section 4, the paper's "cheap" algorithm:
+//
+//   stage 1  fit q = (a0, c0, b0, c1, b1) >= 0 to every reference curve (eqs. 18-20),
+//            in order of kappa'(s1), each fit started also from its neighbour's result
+//            so that the parameters move smoothly across the family;
+//   stage 2  regress each parameter on the curve's kappa'(s1) with a quadratic
+//            (Vandermonde least squares, eqs. 21-23);
+//   stage 3  build n curves with kappa'(s1) evenly spaced over the reference range from
+//            the stage-2 quadratics, and regress each parameter on the curve index
+//            k = 1..n (eq. 24). The 3 x 5 coefficients of stage 3 are the 15
+//            subparameters the controller carries.
+//
+// Finally the family q(k), k in [1, n] (continuous), is checked against the conditions
+// of Theorem 1 (q >= 0, the exponential terms not both zero, kappa'(s1) > 0) and
+// against what the run-time look-up needs (kappa'(s; q(k)) increasing in k).
+//
+// Example:
+//   auto set = traction::calib::read_curves_csv("data/soils.csv");
+//   traction::calib::CalibrationResult r = traction::calib::calibrate(set);
+//   r.calibration.params_at(13.0);   // q of the middle curve
+
+#include <array>
+#include <functional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "traction/calib/curves_csv.hpp"
+#include "traction/fit/curve_fit.hpp"
+#include "traction/fit/regression.hpp"
+#include "traction/runtime/family.hpp"
+
+namespace traction::calib {
+
+// A family that cannot be used by the controller, with the reason.
+class CalibrationError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct CalibrationOptions {
+  int n_curves = 25;   // n of stage 3
+  double s1 = 0.5;     // upper slip bound; kappa'50 is kappa'(s1)
+  // Per-curve NRMSE above which a curve is reported as one the model cannot follow.
+  double poor_fit_nrmse = 0.02;
+  fit::CurveFitOptions fit;
+  std::function<void(const std::string&)> progress;  // one line per step; may be empty
+};
+
+struct CurveResult {
+  std::string label;
+  unsigned first_line = 0;
+  fit::CurveFitSummary fit;
+  double kappa50 = 0.0;      // kappa'(s1; q) of the fitted curve
+  double family_index = 0.0; // real k whose stage-3 curve has this kappa'50
+  double family_nrmse = 0.0; // eq. (20) of the family's curve q(family_index) on the points
+  bool poor_fit = false;     // NRMSE above CalibrationOptions::poor_fit_nrmse
+};
+
+// Result of the whole-family check (Theorem 1 and look-up monotonicity).
+struct FamilyCheck {
+  std::array<double, 5> min_param{};  // min over k in [1, n] of each q_i(k)
+  double min_slope_term = 0.0;        // min over k of c0 b0 + c1 b1 (> 0: terms not both zero)
+  double min_kappa50 = 0.0;           // min over k of kappa'(s1; q(k))
+  double min_dkappa_dk = 0.0;         // min of d kappa'/dk over the checked (s, k) grid
+  double monotone_from_slip = 0.0;    // the check of d kappa'/dk starts at this slip
+};
+
+struct CalibrationResult {
+  std::string input_file;
+  std::string input_sha256;
+  std::string input_name;  // file name without directories, as recorded in the header
+  CalibrationOptions options;
+  std::vector<CurveResult> curves;                 // ascending kappa'50
+  std::array<fit::QuadraticFit, 5> stage2{};       // q_i as a quadratic of kappa'50
+  std::vector<double> family_kappa50;              // stage-3 curves, k = 1..n
+  std::vector<fit::Params> family_params;          // their q from the stage-2 quadratics
+  std::array<fit::QuadraticFit, 5> stage3{};       // q_i as a quadratic of k
+  runtime::Calibration<double> calibration{};      // the 15 subparameters, n, s1
+  double kappa50_first = 0.0;                      // kappa'(s1; q(1)) of the final family
+  double kappa50_last = 0.0;                       // kappa'(s1; q(n))
+  FamilyCheck check;
+  std::vector<std::string> warnings;
+};
+
+// Runs the three stages and the checks. Throws InputError (naming the file and line)
+// when a curve cannot be fitted or two curves have the same kappa'50, and
+// CalibrationError when the family breaks Theorem 1 or the look-up's monotonicity.
+CalibrationResult calibrate(const CurveSet& set, const CalibrationOptions& options = {});
+
+}  // namespace traction::calib

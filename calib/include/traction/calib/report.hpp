@@ -1,0 +1,34 @@
+#pragma once
+// What a calibration run tells a person: the JSON report (`--report`), the figures
+// (`--plots`, the paper's Figs. 5 and 6 plus residuals) with their data as CSV, and the
+// short summary printed on stdout.
+//
+// Example:
+//   auto r = traction::calib::calibrate(set);
+//   std::string json = traction::calib::calibration_report(r).dump(2);
+//   traction::calib::write_calibration_plots(r, set, "plots");
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "traction/calib/pipeline.hpp"
+
+namespace traction::calib {
+
+// Keys: input, curves (label, kappa50, params, nrmse, family_index, family_nrmse,
+// std_error, at_bound, fit), stage1_nrmse (the regressions on kappa'50), stage2_nrmse
+// (the regressions on k), each per parameter as a fraction or null when undefined,
+// n_curves, subparameters, kappa50_range, family_check, warnings, published.
+nlohmann::json calibration_report(const CalibrationResult& r);
+
+// Human summary: per-curve fit quality and the regression NRMSE beside the paper's.
+std::string calibration_summary(const CalibrationResult& r);
+
+// fits.png (points, fitted curves, residuals), family.png (the n-curve family over the
+// reference points), parameters.png (each parameter against kappa'50 with its
+// quadratic), and fits.csv / family.csv with the plotted numbers. Creates `dir`.
+void write_calibration_plots(const CalibrationResult& r, const CurveSet& set,
+                             const std::filesystem::path& dir);
+
+}  // namespace traction::calib

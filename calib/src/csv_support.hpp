@@ -1,0 +1,40 @@
+#pragma once
+// Internal: the pieces every CSV reader of calib/ shares. fast-cpp-csv-parser (Debian
+// libfccp-dev) splits lines and columns; cells are read as strings and converted here
+// so that every message has the same form, "FILE:LINE: problem".
+
+// csv.h uses std::numeric_limits without including <limits>.
+#include <limits>
+
+#include <libfccp/csv.h>
+
+#include <string>
+
+#include "traction/calib/errors.hpp"
+
+namespace traction::calib::csv {
+
+// The reader configuration of the project: trimmed cells, RFC-4180 double quotes,
+// '#' comment lines and blank lines skipped.
+template <unsigned Columns>
+using Reader = io::CSVReader<Columns, io::trim_chars<' ', '\t', '\r'>,
+                             io::double_quote_escape<',', '"'>, io::throw_on_overflow,
+                             io::single_and_empty_line_comment<'#'>>;
+
+// Turns a parser error into an InputError for `file`; `line` is the reader's current
+// line (the parser's own line number when it has one wins). `expected_header` is the
+// header as a user should write it, for the message.
+[[noreturn]] void rethrow(const io::error::base& e, const std::string& file, unsigned line,
+                          const std::string& expected_header);
+
+// Parses a whole cell as a finite double. Anything else (empty, trailing text, NaN,
+// inf, out of range) is an InputError naming the column.
+double parse_finite(const std::string& cell, const char* column, const std::string& file,
+                    unsigned line);
+
+// A curve label must be safe to print in generated C++ comments, JSON and plot
+// titles: printable ASCII or UTF-8, no quotes, backslashes, comment delimiters or
+// control characters, at most 64 bytes.
+void check_label(const std::string& label, const std::string& file, unsigned line);
+
+}  // namespace traction::calib::csv

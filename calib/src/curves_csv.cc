@@ -1,0 +1,139 @@
+#include "traction/calib/curves_csv.hpp"
+
+#include <fmt/format.h>
+#include <openssl/evp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <numeric>
+#include <sstream>
+
+#include "csv_support.hpp"
+
+namespace traction::calib {
+
+namespace {
+
+constexpr const char* kHeader = "curve,slip,kappa_prime";
+constexpr double kMaxAbsKappaPrime = 1.5;
+
+struct Row {
+  double slip;
+  double kappa_prime;
+  unsigned line;
+};
+
+void check_row(const Row& r, const std::string& file) {
+  if (r.slip < 0.0 || r.slip > 1.0) {
+    const bool percent = r.slip > 1.0 && r.slip <= 100.0;
+    throw InputError(file, r.line,
+                     fmt::format("slip {} is outside [0, 1]{}", r.slip,
+                                 percent ? ": it looks like percent; give slip as a fraction "
+                                           "(e.g. 15 % as 0.15)"
+                                         : ""));
+  }
+  if (std::fabs(r.kappa_prime) > kMaxAbsKappaPrime) {
+    throw InputError(file, r.line,
+                     fmt::format("kappa_prime {} is not a traction ratio (|kappa'| <= {}){}",
+                                 r.kappa_prime, kMaxAbsKappaPrime,
+                                 std::fabs(r.kappa_prime) <= 150.0 ? "; is it in percent?" : ""));
+  }
+}
+
+}  // namespace
+
+std::string sha256_hex(const std::string& bytes) {
+  unsigned char digest[EVP_MAX_MD_SIZE];
+  unsigned int len = 0;
+  EVP_Digest(bytes.data(), bytes.size(), digest, &len, EVP_sha256(), nullptr);
+  std::string hex;
+  for (unsigned i = 0; i < len; ++i) hex += fmt::format("{:02x}", digest[i]);
+  return hex;
+}
+
+CurveSet read_curves_csv(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, 0, "cannot open the file");
+  std::ostringstream buf;
+  buf << in.rdbuf();
+  return parse_curves_csv(buf.str(), path);
+}
+
+CurveSet parse_curves_csv(const std::string& text, const std::string& name) {
+  CurveSet set;
+  set.file = name;
+  set.sha256 = sha256_hex(text);
+
+  std::map<std::string, std::size_t> index_of;
+  std::vector<std::string> labels;
+  std::vector<std::vector<Row>> rows;
+  {
+    csv::Reader<3> reader(name, text.data(), text.data() + text.size());
+    try {
+      reader.read_header(io::ignore_no_column, "curve", "slip", "kappa_prime");
+    } catch (const io::error::base& e) {
+      csv::rethrow(e, name, reader.get_file_line(), kHeader);
+    }
+    std::string label, slip_cell, kp_cell;
+    while (true) {
+      try {
+        if (!reader.read_row(label, slip_cell, kp_cell)) break;
+      } catch (const io::error::base& e) {
+        csv::rethrow(e, name, reader.get_file_line(), kHeader);
+      }
+      const unsigned line = reader.get_file_line();
+      csv::check_label(label, name, line);
+      Row r{csv::parse_finite(slip_cell, "slip", name, line),
+            csv::parse_finite(kp_cell, "kappa_prime", name, line), line};
+      check_row(r, name);
+      auto [it, inserted] = index_of.emplace(label, labels.size());
+      if (inserted) {
+        labels.push_back(label);
+        rows.emplace_back();
+      }
+      rows[it->second].push_back(r);
+    }
+  }
+
+  if (labels.empty()) throw InputError(name, 0, "no data rows after the header");
+  for (std::size_t c = 0; c < labels.size(); ++c) {
+    auto& rs = rows[c];
+    std::stable_sort(rs.begin(), rs.end(), [](const Row& a, const Row& b) { return a.slip < b.slip; });
+    for (std::size_t j = 1; j < rs.size(); ++j) {
+      if (rs[j].slip == rs[j - 1].slip) {
+        const unsigned first = std::min(rs[j].line, rs[j - 1].line);
+        const unsigned second = std::max(rs[j].line, rs[j - 1].line);
+        throw InputError(name, second,
+                         fmt::format("curve '{}' repeats slip {} (first at line {})", labels[c],
+                                     rs[j].slip, first));
+      }
+    }
+    const unsigned first_line =
+        std::min_element(rs.begin(), rs.end(), [](const Row& a, const Row& b) { return a.line < b.line; })
+            ->line;
+    if (static_cast<int>(rs.size()) < kMinPointsPerCurve) {
+      throw InputError(name, first_line,
+                       fmt::format("curve '{}' has {} points; at least {} are needed to fit its "
+                                   "5 parameters",
+                                   labels[c], rs.size(), kMinPointsPerCurve));
+    }
+    ReferenceCurve curve;
+    curve.label = labels[c];
+    curve.first_line = first_line;
+    for (const Row& r : rs) {
+      curve.slip.push_back(r.slip);
+      curve.kappa_prime.push_back(r.kappa_prime);
+    }
+    set.curves.push_back(std::move(curve));
+  }
+  if (static_cast<int>(set.curves.size()) < kMinCurves) {
+    throw InputError(name, 0,
+                     fmt::format("{} curve(s) found; the quadratic regressions need at least {}",
+                                 set.curves.size(), kMinCurves));
+  }
+  return set;
+}
+
+}  // namespace traction::calib

@@ -1,0 +1,219 @@
+#include "traction/calib/report.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+
+#include "traction/calib/atomic_file.hpp"
+#include "traction/calib/plot.hpp"
+
+namespace traction::calib {
+
+namespace {
+
+constexpr int kP = runtime::kParamCount;
+// method.md section 4: the paper's regression NRMSE, percent, a0 c0 b0 c1 b1.
+constexpr double kPublishedKappa50[kP] = {0.04, 0.12, 0.94, 1.5, 0.07};
+constexpr double kPublishedIndex[kP] = {0.07, 0.15, 1.14, 0.05, 0.18};
+
+nlohmann::json params_json(const fit::Params& q) {
+  nlohmann::json j;
+  for (int i = 0; i < kP; ++i) j[runtime::kParamNames[i]] = q[i];
+  return j;
+}
+
+nlohmann::json nrmse_json(const std::array<fit::QuadraticFit, 5>& fits) {
+  nlohmann::json j;
+  for (int i = 0; i < kP; ++i) {
+    j[runtime::kParamNames[i]] = fits[i].nrmse_defined ? nlohmann::json(fits[i].nrmse) : nlohmann::json();
+  }
+  return j;
+}
+
+std::string pct(const fit::QuadraticFit& f) {
+  return f.nrmse_defined ? fmt::format("{:7.3f}", 100.0 * f.nrmse) : std::string("  undef");
+}
+
+const ReferenceCurve& data_of(const CurveSet& set, const std::string& label) {
+  return *std::find_if(set.curves.begin(), set.curves.end(),
+                       [&](const ReferenceCurve& c) { return c.label == label; });
+}
+
+std::vector<double> grid(double lo, double hi, int n) {
+  std::vector<double> g;
+  for (int i = 0; i < n; ++i) g.push_back(lo + (hi - lo) * i / (n - 1));
+  return g;
+}
+
+}  // namespace
+
+nlohmann::json calibration_report(const CalibrationResult& r) {
+  nlohmann::json j;
+  j["input"] = {{"file", r.input_file}, {"sha256", r.input_sha256}};
+  j["method"] = "paper";
+  j["model"] = "two_exponential";
+  j["s1"] = r.options.s1;
+  nlohmann::json curves = nlohmann::json::array();
+  for (const CurveResult& c : r.curves) {
+    nlohmann::json e;
+    e["label"] = c.label;
+    e["kappa50"] = c.kappa50;
+    e["params"] = params_json(c.fit.params);
+    e["nrmse"] = c.fit.nrmse;
+    e["family_index"] = c.family_index;
+    e["family_nrmse"] = c.family_nrmse;
+    nlohmann::json se, ab;
+    for (int i = 0; i < kP; ++i) {
+      se[runtime::kParamNames[i]] = c.fit.std_error[i] ? nlohmann::json(*c.fit.std_error[i]) : nlohmann::json();
+      ab[runtime::kParamNames[i]] = c.fit.at_bound[i];
+    }
+    e["std_error"] = se;
+    e["at_bound"] = ab;
+    e["poor_fit"] = c.poor_fit;
+    e["fit"] = {{"termination", fit::to_string(c.fit.termination)},
+                {"message", c.fit.message},
+                {"iterations", c.fit.iterations},
+                {"global_evaluations", c.fit.global_evaluations},
+                {"final_cost", c.fit.final_cost},
+                {"covariance", c.fit.covariance_available ? std::string("available") : c.fit.covariance_message}};
+    curves.push_back(e);
+  }
+  j["curves"] = curves;
+  j["stage1_nrmse"] = nrmse_json(r.stage2);
+  j["stage2_nrmse"] = nrmse_json(r.stage3);
+  j["nrmse_notes"] =
+      "stage1_nrmse: regressions of each parameter on kappa'50 (paper eq. 21); stage2_nrmse: on the "
+      "curve index k (eq. 24). null: the parameter is constant over the family (at its bound on "
+      "every curve), so a range-normalised NRMSE is undefined.";
+  j["n_curves"] = r.calibration.n;
+  nlohmann::json sub;
+  for (int i = 0; i < kP; ++i) {
+    sub[runtime::kParamNames[i]] = {r.calibration.sub[i][0], r.calibration.sub[i][1], r.calibration.sub[i][2]};
+  }
+  j["subparameters"] = sub;
+  j["kappa50_range"] = {r.kappa50_first, r.kappa50_last};
+  nlohmann::json fc;
+  for (int i = 0; i < kP; ++i) fc["min_param"][runtime::kParamNames[i]] = r.check.min_param[i];
+  fc["min_exponential_slope_term"] = r.check.min_slope_term;
+  fc["min_kappa50"] = r.check.min_kappa50;
+  fc["min_dkappa_dk"] = r.check.min_dkappa_dk;
+  fc["monotone_from_slip"] = r.check.monotone_from_slip;
+  j["family_check"] = fc;
+  j["warnings"] = r.warnings;
+  nlohmann::json pub;
+  for (int i = 0; i < kP; ++i) {
+    pub["stage1_nrmse"][runtime::kParamNames[i]] = kPublishedKappa50[i] / 100.0;
+    pub["stage2_nrmse"][runtime::kParamNames[i]] = kPublishedIndex[i] / 100.0;
+  }
+  pub["curve_nrmse_below"] = 0.001;
+  pub["source"] = "Osinenko et al. 2015, Soehne (1964) curves; see method.md section 4";
+  j["published"] = pub;
+  return j;
+}
+
+std::string calibration_summary(const CalibrationResult& r) {
+  std::string s;
+  s += fmt::format("input {} (sha256 {})\n", r.input_file, r.input_sha256.substr(0, 16));
+  s += "stage 1: per-curve fits (paper: NRMSE below 0.1 % on its Soehne curves)\n";
+  s += "  curve            kappa'50   NRMSE %   family NRMSE %   a0        c0        b0        c1        b1\n";
+  for (const CurveResult& c : r.curves) {
+    const auto& q = c.fit.params;
+    s += fmt::format("  {:<16} {:8.5f}  {:8.4f}  {:14.4f}   {:8.5f}  {:8.5f}  {:8.4f}  {:8.5f}  {:8.4f}{}\n",
+                     c.label, c.kappa50, 100.0 * c.fit.nrmse, 100.0 * c.family_nrmse, q.a0, q.c0, q.b0,
+                     q.c1, q.b1, c.poor_fit ? "  (poor fit)" : "");
+  }
+  s += "regression NRMSE %         on kappa'50 (paper)     on k (paper)\n";
+  for (int i = 0; i < kP; ++i) {
+    s += fmt::format("  {:<3}                      {} ({:5.2f})       {} ({:5.2f})\n", runtime::kParamNames[i],
+                     pct(r.stage2[i]), kPublishedKappa50[i], pct(r.stage3[i]), kPublishedIndex[i]);
+  }
+  s += fmt::format("family: {} curves, kappa'50 from {:.5f} (k = 1) to {:.5f} (k = {})\n", r.calibration.n,
+                   r.kappa50_first, r.kappa50_last, r.calibration.n);
+  s += fmt::format("Theorem 1 holds on k in [1, {}]; kappa' rises with k for s >= {:.3f} (min d kappa'/dk {:.3g})\n",
+                   r.calibration.n, r.check.monotone_from_slip, r.check.min_dkappa_dk);
+  for (const std::string& w : r.warnings) s += "warning: " + w + "\n";
+  return s;
+}
+
+void write_calibration_plots(const CalibrationResult& r, const CurveSet& set,
+                             const std::filesystem::path& dir) {
+  std::filesystem::create_directories(dir);
+  const double s1 = r.options.s1;
+  const std::vector<double> sg = grid(0.0, s1, 101);
+
+  Figure fits{"Reference curves and their fits", "slip s [-]", "kappa' [-]"};
+  Figure resid{"Residuals of the fits", "slip s [-]", "kappa' data - fit [-]"};
+  fits.legend_outside = resid.legend_outside = true;
+  std::string fits_csv = "curve,slip,kappa_prime,fitted,residual\n";
+  int color = 0;
+  for (const CurveResult& c : r.curves) {
+    const ReferenceCurve& d = data_of(set, c.label);
+    ++color;
+    fits.series.push_back({c.label, d.slip, d.kappa_prime, Style::kPoints, {}, color});
+    std::vector<double> fy, res;
+    for (double s : sg) fy.push_back(runtime::kappa_prime(c.fit.params, s));
+    for (std::size_t j = 0; j < d.slip.size(); ++j) {
+      const double f = runtime::kappa_prime(c.fit.params, d.slip[j]);
+      res.push_back(d.kappa_prime[j] - f);
+      fits_csv += fmt::format("{},{},{},{},{}\n", c.label, d.slip[j], d.kappa_prime[j], f, res.back());
+    }
+    fits.series.push_back({"", sg, fy, Style::kLines, {}, color});
+    resid.series.push_back({c.label, d.slip, res, Style::kLinesPoints, {}, color});
+  }
+  render_stack({fits, resid}, dir / "fits.png");
+  write_file_atomically(dir / "fits.csv", fits_csv);
+
+  Figure fam{fmt::format("Family of {} curves from the 15 subparameters, over the reference points",
+                         r.calibration.n),
+             "slip s [-]", "kappa' [-]"};
+  std::string fam_csv = "k,kappa50";
+  for (int i = 0; i < kP; ++i) fam_csv += std::string(",") + runtime::kParamNames[i];
+  fam_csv += "\n";
+  for (int k = 1; k <= r.calibration.n; ++k) {
+    const fit::Params q = r.calibration.params_at(static_cast<double>(k));
+    std::vector<double> y;
+    for (double s : sg) y.push_back(runtime::kappa_prime(q, s));
+    fam.series.push_back({k == 1 ? "family k = 1..n" : "", sg, y, Style::kLines, {}, 8});
+    fam_csv += fmt::format("{},{}", k, runtime::kappa_prime(q, s1));
+    for (int i = 0; i < kP; ++i) fam_csv += fmt::format(",{}", q[i]);
+    fam_csv += "\n";
+  }
+  color = 0;
+  for (const CurveResult& c : r.curves) {
+    const ReferenceCurve& d = data_of(set, c.label);
+    fam.series.push_back({c.label, d.slip, d.kappa_prime, Style::kPoints, {}, ++color});
+  }
+  fam.legend_outside = true;
+  render(fam, dir / "family.png");
+  write_file_atomically(dir / "family.csv", fam_csv);
+
+  std::vector<Figure> panels;
+  std::vector<double> k50;
+  for (const CurveResult& c : r.curves) k50.push_back(c.kappa50);
+  const std::vector<double> kg = grid(k50.front(), k50.back(), 101);
+  for (int i = 0; i < kP; ++i) {
+    Figure f{fmt::format("{} against kappa'50", runtime::kParamNames[i]), "kappa'(50 %) [-]",
+             runtime::kParamNames[i]};
+    std::vector<double> qi, quad, fam_x, fam_y;
+    for (const CurveResult& c : r.curves) qi.push_back(c.fit.params[i]);
+    for (double x : kg) quad.push_back(r.stage2[i].eval(x));
+    for (int k = 1; k <= r.calibration.n; ++k) {
+      const fit::Params q = r.calibration.params_at(static_cast<double>(k));
+      fam_x.push_back(runtime::kappa_prime(q, s1));
+      fam_y.push_back(q[i]);
+    }
+    f.series.push_back({"fitted curves", k50, qi, Style::kPoints, {}});
+    f.series.push_back({"quadratic in kappa'50", kg, quad, Style::kLines, {}});
+    f.series.push_back({"family q(k), quadratic in k", fam_x, fam_y, Style::kDashed, {}});
+    f.legend_outside = true;
+    // gnuplot cannot scale an axis to a constant; a parameter at its bound on every
+    // curve gets a fixed range instead.
+    if (std::all_of(qi.begin(), qi.end(), [&](double v) { return v == qi.front(); })) {
+      f.extra = fmt::format("set yrange [{}:{}]", qi.front() - 1.0, qi.front() + 1.0);
+    }
+    panels.push_back(f);
+  }
+  render_stack(panels, dir / "parameters.png");
+}
+
+}  // namespace traction::calib
