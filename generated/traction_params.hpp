@@ -26,19 +26,19 @@
 namespace traction::generated {
 
 inline constexpr int kSchemaVersion = 1;
-inline constexpr char kInputSha256[] = "1e73c2defecce213da42b5ec5bd621650efe05e81f4f67527b7cc4366b5d31b2";
+inline constexpr char kInputSha256[] = "359ddf1d6c5a3bedb18ba6dc701e2e0914695185c5701c4eb310e54fd6b49ea9";
 inline constexpr char kModel[] = "two_exponential";
 inline constexpr char kMethod[] = "paper";
 inline constexpr int kCurveCount = 25;
 inline constexpr double kSlipMax = 0.5;
 // kappa'(kSlipMax) of the curves k = 1 and k = kCurveCount: the range of soils covered.
-inline constexpr double kKappa50First = 0.34985358034139485;
-inline constexpr double kKappa50Last = 0.8341102915732005;
+inline constexpr double kKappa50First = 0.3498535803419127;
+inline constexpr double kKappa50Last = 0.834110291538453;
 // The 15 subparameters b_ij, rows a0, c0, b0, c1, b1.
 inline constexpr double kSubparameters[5][3] = {
-    {0.3318551311617835, 0.020538834961244555, 8.670941511173346e-06},  // a0
-    {0.3401764595638622, 0.020373169776206984, 6.316758215608804e-06},  // c0
-    {10.052841306161158, -0.1515730626534973, 0.0025792699469502417},  // b0
+    {0.331855131164588, 0.02053883495932903, 8.670941529520774e-06},  // a0
+    {0.3401764596057019, 0.020373169763542726, 6.31675871941998e-06},  // c0
+    {10.052841305984034, -0.1515730626159577, 0.0025792699456649412},  // b0
     {0.0, 0.0, 0.0},  // c1
     {0.0, 0.0, 0.0},  // b1
 };

@@ -17,7 +17,8 @@ double brixius_net_traction(double bn, double slip) {
 }
 
 double brixius_kappa_prime(double bn, double slip) {
-  return brixius_net_traction(bn, slip) + brixius_rho_e(bn);
+  // NT(s) + 1/B_n with the constants cancelled by hand, so that kappa'(0) is exactly 0.
+  return 0.88 * (1.0 - std::exp(-0.1 * bn)) * (1.0 - std::exp(-7.5 * slip)) - 0.5 * slip / std::sqrt(bn);
 }
 
 double reference_slip(int j, int points, double s1) {

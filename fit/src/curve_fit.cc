@@ -181,6 +181,12 @@ Params canonical(Params q) {
   }
   // A term with b = 0 is the constant c; with c = 0 it is nothing. Either way it is
   // folded into a0 (when that keeps a0 >= 0) and written as (0, 0) in the second slot.
+  // Two terms with the same rate are one term.
+  if (q.b0 > 0.0 && std::fabs(q.b0 - q.b1) <= 1e-12 * q.b0) {
+    q.c0 += q.c1;
+    q.c1 = 0.0;
+    q.b1 = 0.0;
+  }
   auto inert = [](double c, double b) { return c == 0.0 || b == 0.0; };
   if (inert(q.c0, q.b0) && !inert(q.c1, q.b1)) {
     std::swap(q.c0, q.c1);
@@ -228,6 +234,27 @@ void fill_covariance(const Data& d, const CurveFitOptions& o, CurveFitSummary& o
   if (dof <= 0) {
     out.covariance_message = "no degrees of freedom left for the residual variance";
     return;
+  }
+  // Ceres logs an error for a rank-deficient Jacobian; the condition number is checked
+  // here first, with the same threshold, so that an unidentifiable fit is reported
+  // through the summary and not on stderr.
+  {
+    Eigen::MatrixXd J(out.num_points, m);
+    for (int j = 0; j < out.num_points; ++j) {
+      const double sj = d.s[static_cast<std::size_t>(j)];
+      const double sw = std::sqrt(d.weight(static_cast<std::size_t>(j)));
+      const double e0 = std::exp(-p[runtime::kB0] * sj), e1 = std::exp(-p[runtime::kB1] * sj);
+      const double full[kP] = {sw, -sw * e0, sw * p[runtime::kC0] * sj * e0, -sw * e1, sw * p[runtime::kC1] * sj * e1};
+      for (int c = 0; c < m; ++c) J(j, c) = full[free_idx[static_cast<std::size_t>(c)]];
+    }
+    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(J);
+    const auto& sv = svd.singularValues();
+    if (!(sv(m - 1) > 0.0) || (sv(m - 1) / sv(0)) * (sv(m - 1) / sv(0)) < 1e-14) {
+      out.covariance_message =
+          "the Jacobian is rank-deficient in the free parameters: they are not identifiable "
+          "from these points";
+      return;
+    }
   }
   ceres::Covariance::Options co;
   co.algorithm_type = ceres::DENSE_SVD;

@@ -1,0 +1,312 @@
+// The calibration pipeline, the reader's errors and the code generator.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include "traction/calib/brixius.hpp"
+#include "traction/calib/codegen.hpp"
+#include "traction/calib/curves_csv.hpp"
+#include "traction/calib/errors.hpp"
+#include "traction/calib/pipeline.hpp"
+#include "traction/calib/report.hpp"
+#include "traction/runtime/generated_calibration.hpp"
+
+namespace {
+
+using namespace traction::calib;
+using ::testing::HasSubstr;
+
+const std::string kSoils = std::string(TRACTION_SOURCE_DIR) + "/data/soils.csv";
+const std::string kHeader = std::string(TRACTION_SOURCE_DIR) + "/generated/traction_params.hpp";
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// A curves file from kappa'(s) functions, 20 points each over [0, 0.5].
+template <typename F>
+std::string curves_text(const std::vector<std::pair<std::string, F>>& curves) {
+  std::string t = "curve,slip,kappa_prime\n";
+  for (const auto& [label, f] : curves)
+    for (int j = 0; j < 20; ++j) {
+      const double s = 0.5 * j / 19.0;
+      std::ostringstream row;
+      row.precision(17);
+      row << label << ',' << s << ',' << f(s) << '\n';
+      t += row.str();
+    }
+  return t;
+}
+
+TEST(ReferenceData, ShippedFileIsWhatTheToolPrints) {
+  EXPECT_EQ(slurp(kSoils), brixius_reference_csv({7, 10, 15, 20, 30, 45, 80}, 50))
+      << "regenerate with: calibrate reference --bn 7,10,15,20,30,45,80 > data/soils.csv";
+}
+
+TEST(ReferenceData, BrixiusClosedForms) {
+  // kappa'(0) = 0 exactly, NT(0) = -1/B_n, and NT/GT*(1-s) peaks between ~8 and ~16 % slip.
+  for (double bn : {10.0, 80.0}) {
+    EXPECT_DOUBLE_EQ(brixius_kappa_prime(bn, 0.0), 0.0);
+    EXPECT_DOUBLE_EQ(brixius_net_traction(bn, 0.0), -1.0 / bn);
+  }
+  auto best_te_slip = [](double bn) {
+    double best = 0, arg = 0;
+    for (int i = 1; i <= 5000; ++i) {
+      const double s = 0.5 * i / 5000;
+      const double te = brixius_net_traction(bn, s) / brixius_gross_traction(bn, s) * (1 - s);
+      if (te > best) best = te, arg = s;
+    }
+    return arg;
+  };
+  EXPECT_NEAR(best_te_slip(10.0), 0.16, 0.02);
+  EXPECT_NEAR(best_te_slip(80.0), 0.08, 0.02);
+}
+
+TEST(Pipeline, ShippedCurvesGiveTheExpectedFitQualityAndAValidFamily) {
+  const CalibrationResult r = calibrate(read_curves_csv(kSoils));
+  ASSERT_EQ(r.curves.size(), 7u);
+  EXPECT_EQ(r.curves.front().label, "Bn=7");
+  EXPECT_EQ(r.curves.back().label, "Bn=80");
+  EXPECT_NEAR(r.curves.front().fit.nrmse, 0.014, 0.001);
+  EXPECT_NEAR(r.curves.back().fit.nrmse, 0.0014, 0.0002);
+  for (const auto& c : r.curves) {
+    EXPECT_TRUE(c.fit.at_bound[traction::runtime::kB1]) << c.label;
+    EXPECT_LT(c.family_nrmse, 0.02) << c.label;
+  }
+  EXPECT_DOUBLE_EQ(r.curves.front().family_index, 1.0);
+  EXPECT_DOUBLE_EQ(r.curves.back().family_index, 25.0);
+  EXPECT_EQ(r.calibration.n, 25);
+  EXPECT_GT(r.check.min_dkappa_dk, 0.0);
+  // c1, b1 sit at their bound on every curve: NRMSE undefined, coefficients exactly 0.
+  EXPECT_FALSE(r.stage2[traction::runtime::kC1].nrmse_defined);
+  for (int j = 0; j < 3; ++j) EXPECT_EQ(r.calibration.sub[traction::runtime::kC1][j], 0.0);
+}
+
+TEST(Pipeline, StageThreeReproducesStageTwoCurves) {
+  const CalibrationResult r = calibrate(read_curves_csv(kSoils));
+  for (int k = 1; k <= r.calibration.n; ++k) {
+    const auto q = r.calibration.params_at(k);
+    for (int i = 0; i < 5; ++i) EXPECT_NEAR(q[i], r.family_params[k - 1][i], 1e-9 * (1 + std::fabs(q[i])));
+  }
+}
+
+TEST(Pipeline, StageTwoAgreesWithDirectRegressionOfStageOne) {
+  const CalibrationResult r = calibrate(read_curves_csv(kSoils));
+  std::vector<double> x, y;
+  for (const auto& c : r.curves) {
+    x.push_back(c.kappa50);
+    y.push_back(c.fit.params.b0);
+  }
+  // Closed-form least squares of the 7x3 Vandermonde system via normal equations.
+  double S[5] = {}, T[3] = {};
+  for (std::size_t j = 0; j < x.size(); ++j) {
+    double p = 1;
+    for (int m = 0; m < 5; ++m, p *= x[j]) S[m] += p;
+    T[0] += y[j], T[1] += x[j] * y[j], T[2] += x[j] * x[j] * y[j];
+  }
+  const double M[3][3] = {{S[0], S[1], S[2]}, {S[1], S[2], S[3]}, {S[2], S[3], S[4]}};
+  auto det3 = [](const double A[3][3]) {
+    return A[0][0] * (A[1][1] * A[2][2] - A[1][2] * A[2][1]) - A[0][1] * (A[1][0] * A[2][2] - A[1][2] * A[2][0]) +
+           A[0][2] * (A[1][0] * A[2][1] - A[1][1] * A[2][0]);
+  };
+  const double D = det3(M);
+  for (int col = 0; col < 3; ++col) {  // Cramer's rule
+    double Mc[3][3];
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) Mc[a][b] = b == col ? T[a] : M[a][b];
+    EXPECT_NEAR(r.stage2[traction::runtime::kB0].coeffs[col], det3(Mc) / D, 1e-6 * (1 + std::fabs(det3(Mc) / D)));
+  }
+}
+
+TEST(Generator, CommittedHeaderIsUpToDate) {
+  const std::string fresh = generate_header(calibrate(read_curves_csv(kSoils)));
+  EXPECT_TRUE(fresh == slurp(kHeader))
+      << "generated/traction_params.hpp is out of date with data/soils.csv or the generator.\n"
+         "Regenerate it from the source tree with:\n"
+         "  ./build/cli/calibrate --curves data/soils.csv --out generated/traction_params.hpp";
+}
+
+TEST(Generator, CompiledInFamilyIsTheOneThePipelineComputes) {
+  const CalibrationResult r = calibrate(read_curves_csv(kSoils));
+  constexpr auto cal = traction::runtime::generated_calibration<double>();
+  for (int i = 0; i < 5; ++i)
+    for (int j = 0; j < 3; ++j) EXPECT_EQ(cal.sub[i][j], r.calibration.sub[i][j]) << i << j;
+  EXPECT_EQ(cal.n, r.calibration.n);
+  EXPECT_EQ(std::string(traction::generated::kInputSha256), read_curves_csv(kSoils).sha256);
+}
+
+TEST(Generator, DeterministicAndSchemaMatchesRuntime) {
+  const auto set = read_curves_csv(kSoils);
+  EXPECT_EQ(generate_header(calibrate(set)), generate_header(calibrate(set)));
+  EXPECT_EQ(kHeaderSchemaVersion, traction::runtime::kGeneratedSchemaVersion);
+}
+
+TEST(Generator, DoubleLiteralsRoundTripExactly) {
+  std::mt19937_64 rng(11);
+  std::uniform_int_distribution<std::uint64_t> bits;
+  int checked = 0;
+  while (checked < 20000) {
+    const std::uint64_t b = bits(rng);
+    double v;
+    std::memcpy(&v, &b, sizeof v);
+    if (!std::isfinite(v)) continue;
+    const std::string lit = cpp_double_literal(v);
+    EXPECT_NE(lit.find_first_of(".e"), std::string::npos) << lit;
+    EXPECT_EQ(std::strtod(lit.c_str(), nullptr), v) << lit;
+    ++checked;
+  }
+  EXPECT_EQ(cpp_double_literal(0.0), "0.0");
+  EXPECT_EQ(cpp_double_literal(25.0), "25.0");
+  EXPECT_EQ(cpp_double_literal(-0.0), "-0.0");
+  EXPECT_THROW(cpp_double_literal(std::nan("")), std::invalid_argument);
+}
+
+TEST(Report, UndefinedFiguresAreNullNotNaN) {
+  const auto j = calibration_report(calibrate(read_curves_csv(kSoils)));
+  EXPECT_TRUE(j["stage1_nrmse"]["c1"].is_null());
+  EXPECT_TRUE(j["stage1_nrmse"]["a0"].is_number());
+  EXPECT_EQ(j["n_curves"], 25);
+  EXPECT_EQ(j["subparameters"]["b0"].size(), 3u);
+  EXPECT_EQ(j["curves"].size(), 7u);
+  EXPECT_EQ(j.dump().find("NaN"), std::string::npos);
+  EXPECT_EQ(j.dump().find("null,null"), std::string::npos);
+}
+
+TEST(Pipeline, CurveTheModelCannotFollowIsReported) {
+  // Very low mobility numbers: the falling term 0.5 s / sqrt(B_n) dominates.
+  const auto r = calibrate(parse_curves_csv(brixius_reference_csv({4, 5, 6}, 50), "soft.csv"));
+  ASSERT_TRUE(r.curves.front().poor_fit) << r.curves.front().fit.nrmse;
+  EXPECT_THAT(::testing::PrintToString(r.warnings), HasSubstr("Bn=4"));
+}
+
+TEST(Pipeline, CrossingCurvesAreRefusedWithTheReason) {
+  using F = std::function<double(double)>;
+  // "fast" rises early but ends lowest: kappa'(s; q(k)) cannot increase with k at low slip.
+  const auto text = curves_text<F>({{"fast", [](double s) { return 0.5 * (1 - std::exp(-30 * s)); }},
+                                    {"slow", [](double s) { return 0.949 * (1 - std::exp(-2 * s)); }},
+                                    {"mid", [](double s) { return 0.75 * (1 - std::exp(-6 * s)); }}});
+  try {
+    calibrate(parse_curves_csv(text, "crossing.csv"));
+    FAIL() << "a crossing family was accepted";
+  } catch (const CalibrationError& e) {
+    EXPECT_THAT(e.what(), ::testing::AnyOf(HasSubstr("increase with k"), HasSubstr("Theorem 1")));
+  }
+}
+
+TEST(Pipeline, FitThatDoesNotConvergeIsAnErrorNamingTheCurve) {
+  CalibrationOptions o;
+  o.fit.max_iterations = 1;
+  o.fit.global_search = false;
+  try {
+    calibrate(read_curves_csv(kSoils), o);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("did not converge"));
+    EXPECT_THAT(e.what(), HasSubstr("soils.csv:"));
+  }
+}
+
+TEST(Pipeline, SameKappa50IsAnErrorNamingBothCurves) {
+  using F = std::function<double(double)>;
+  auto c = [](double s) { return 0.6 * (1 - std::exp(-8 * s)); };
+  const auto text = curves_text<F>({{"a", c}, {"b", c}, {"z", [](double s) { return 0.8 * (1 - std::exp(-8 * s)); }}});
+  try {
+    calibrate(parse_curves_csv(text, "dup.csv"));
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("same kappa'"));
+    EXPECT_THAT(e.what(), HasSubstr("'a'"));
+    EXPECT_THAT(e.what(), HasSubstr("'b'"));
+  }
+}
+
+// ---- reader errors: file, line and problem ----------------------------------------
+
+struct BadCase {
+  const char* name;
+  std::string text;
+  const char* expected;  // substring of the message, which starts with "bad.csv:LINE: "
+};
+
+class BadCurvesInput : public ::testing::TestWithParam<BadCase> {};
+
+std::string good_rows(const std::string& label, int n, int first = 0) {
+  std::string t;
+  for (int j = first; j < first + n; ++j) t += label + "," + std::to_string(0.05 * j) + "," + std::to_string(0.5 * (1 - std::exp(-0.4 * j))) + "\n";
+  return t;
+}
+
+TEST_P(BadCurvesInput, NamesFileLineAndProblem) {
+  const BadCase& c = GetParam();
+  try {
+    parse_curves_csv(c.text, "bad.csv");
+    FAIL() << "accepted: " << c.name;
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr(c.expected)) << c.name;
+    EXPECT_THAT(e.what(), ::testing::StartsWith("bad.csv:"));
+  }
+}
+
+const std::string kHead = "curve,slip,kappa_prime\n";
+INSTANTIATE_TEST_SUITE_P(
+    Reader, BadCurvesInput,
+    ::testing::Values(
+        BadCase{"empty", "", "bad.csv: the file is empty"},
+        BadCase{"comments only", "# nothing\n", "expected the header row"},
+        BadCase{"no header", "a,0.1,0.2\n" + good_rows("a", 9), "bad.csv:1: header has an unknown column 'a'"},
+        BadCase{"unknown column", "curve,slip,kappa\n", "bad.csv:1: header has an unknown column 'kappa'"},
+        BadCase{"non-numeric", kHead + good_rows("a", 3) + "a,abc,0.1\n", "bad.csv:5: 'abc' in column 'slip' is not a number"},
+        BadCase{"nan", kHead + "a,0.1,nan\n", "bad.csv:2: 'nan' in column 'kappa_prime' is not a finite number"},
+        BadCase{"inf", kHead + "a,inf,0.1\n", "not a finite number"},
+        BadCase{"empty cell", kHead + "a,,0.1\n", "bad.csv:2: empty cell in column 'slip'"},
+        BadCase{"percent slip", kHead + "a,15,0.3\n", "bad.csv:2: slip 15 is outside [0, 1]: it looks like percent"},
+        BadCase{"negative slip", kHead + "a,-0.1,0.3\n", "outside [0, 1]"},
+        BadCase{"kappa percent", kHead + "a,0.1,35\n", "is it in percent?"},
+        BadCase{"too few cells", kHead + "a,0.1\n", "bad.csv:2: too few cells"},
+        BadCase{"too many cells", kHead + "a,0.1,0.2,0.3\n", "bad.csv:2: too many cells"},
+        BadCase{"quote in label", kHead + "\"a\"\"b\",0.1,0.2\n", "quote or backslash"},
+        BadCase{"comment delimiter", kHead + "a*/b,0.1,0.2\n", "comment delimiter"},
+        BadCase{"newline in label", kHead + "\"a\nb\",0.1,0.2\n", "bad.csv:2: a quoted cell is not closed"},
+        BadCase{"backslash", kHead + "a\\b,0.1,0.2\n", "quote or backslash"},
+        BadCase{"empty label", kHead + ",0.1,0.2\n", "empty curve label"},
+        BadCase{"repeated slip", kHead + good_rows("a", 9) + "a,0.1,0.3\n", "bad.csv:11: curve 'a' repeats slip 0.1 (first at line 4)"},
+        BadCase{"too few points", kHead + good_rows("a", 9) + good_rows("b", 9) + good_rows("c", 5), "bad.csv:20: curve 'c' has 5 points"},
+        BadCase{"too few curves", kHead + good_rows("a", 9) + good_rows("b", 9), "bad.csv: 2 curve(s) found"},
+        BadCase{"header only", kHead, "no data rows"}),
+    [](const auto& info) {
+      std::string n = info.param.name;
+      for (char& ch : n) if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+      return n;
+    });
+
+TEST(Reader, MissingFileIsNamed) {
+  try {
+    read_curves_csv("/nonexistent/curves.csv");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("/nonexistent/curves.csv: cannot open"));
+  }
+}
+
+TEST(Reader, CommentsBlankLinesQuotedLabelsAndInterleavedRowsAreAccepted) {
+  std::string t = "# c\n\ncurve,slip,kappa_prime\n\"soil, wet\",0,0\n";
+  t += good_rows("\"soil, wet\"", 8, 1) + good_rows("b", 9) + good_rows("c", 9);
+  t += "# trailing comment\n";
+  const auto set = parse_curves_csv(t, "ok.csv");
+  ASSERT_EQ(set.curves.size(), 3u);
+  EXPECT_EQ(set.curves[0].label, "soil, wet");
+  EXPECT_EQ(set.curves[0].slip.size(), 9u);
+  EXPECT_EQ(set.curves[0].first_line, 4u);
+  EXPECT_EQ(set.sha256.size(), 64u);
+}
+
+}  // namespace
