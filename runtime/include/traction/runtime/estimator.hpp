@@ -60,7 +60,8 @@
 //   traction::runtime::TractionEstimator<float> est(cfg);  // est.configured()
 //   traction::runtime::EstimatorInput<float> in{};  // fill from the sensors, per sample
 //   auto e = est.update(in);
-//   if (e.valid()) use(e.slip, e.kappa, e.rho_e);
+//   // The supervisor (supervisor.hpp) takes the vehicle values and the verdict:
+//   traction::runtime::Measurement<float> m{e.slip, e.kappa, e.rho_e, e.valid()};
 
 #include <cmath>
 
