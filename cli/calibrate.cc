@@ -4,6 +4,8 @@
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
+#include <cstdlib>
+#include <string>
 
 #include "commands.hpp"
 
@@ -31,7 +33,15 @@ int main(int argc, char** argv) {
   reference->add_option("--bn", ref.bn, "mobility numbers, comma separated (e.g. 7,10,15,20,30,45,80)")
       ->delimiter(',')
       ->required()
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Validator(
+          [](std::string& v) {
+            char* end = nullptr;
+            const double x = std::strtod(v.c_str(), &end);
+            return (end != v.c_str() && *end == '\0' && x > 0.0 && x < 1e6)
+                       ? std::string()
+                       : "mobility number " + v + " is not a positive number";
+          },
+          "POSITIVE"));
   reference->add_option("--points", ref.points, "points per curve, evenly spaced over 0..50 % slip")
       ->capture_default_str()
       ->check(CLI::Range(3, 100000));

@@ -40,7 +40,7 @@ void rethrow(const io::error::base& e, const std::string& file, unsigned line,
     throw InputError(file, line, "too many cells: expected the columns '" + expected_header + "'");
   }
   if (dynamic_cast<const io::error::escaped_string_not_closed*>(&e)) {
-    throw InputError(file, line, "a quoted cell is not closed (cells cannot span lines)");
+    throw InputError(file, line, "a quote opens a cell that is not closed on this line (labels cannot hold quotes or line breaks)");
   }
   if (dynamic_cast<const io::error::line_length_limit_exceeded*>(&e)) {
     throw InputError(file, line, "line too long");

@@ -275,7 +275,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"too many cells", kHead + "a,0.1,0.2,0.3\n", "bad.csv:2: too many cells"},
         BadCase{"quote in label", kHead + "\"a\"\"b\",0.1,0.2\n", "quote or backslash"},
         BadCase{"comment delimiter", kHead + "a*/b,0.1,0.2\n", "comment delimiter"},
-        BadCase{"newline in label", kHead + "\"a\nb\",0.1,0.2\n", "bad.csv:2: a quoted cell is not closed"},
+        BadCase{"newline in label", kHead + "\"a\nb\",0.1,0.2\n", "bad.csv:2: a quote opens a cell that is not closed"},
         BadCase{"backslash", kHead + "a\\b,0.1,0.2\n", "quote or backslash"},
         BadCase{"empty label", kHead + ",0.1,0.2\n", "empty curve label"},
         BadCase{"repeated slip", kHead + good_rows("a", 9) + "a,0.1,0.3\n", "bad.csv:11: curve 'a' repeats slip 0.1 (first at line 4)"},

@@ -1,0 +1,60 @@
+# `calibrate --curves` through the real executable: the main job, its determinism, and
+# every kind of bad input (message with file, line and problem; exit 1; the existing
+# header untouched).
+
+set(curves_dir ${CMAKE_CURRENT_SOURCE_DIR}/data/curves)
+set(cli_work ${CMAKE_CURRENT_BINARY_DIR}/cli)
+
+function(cli_case name expect_exit stderr_regex)
+  add_test(NAME cli.${name}
+           COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:calibrate> "-DARGS=${ARGN}"
+                   -DEXPECT_EXIT=${expect_exit} "-DEXPECT_STDERR=${stderr_regex}"
+                   -DWORKDIR=${cli_work}/${name} -P ${CMAKE_CURRENT_SOURCE_DIR}/run_cli_case.cmake)
+  set_tests_properties(cli.${name} PROPERTIES LABELS cli)
+endfunction()
+
+function(bad_curves name regex)
+  cli_case(bad_curves.${name} nonzero "${regex}"
+           --curves ${curves_dir}/${name}.csv --out @OUT@ --report @WORK@/report.json)
+endfunction()
+
+bad_curves(empty "empty.csv: the file is empty")
+bad_curves(no_header "no_header.csv: the file is empty: expected the header row")
+bad_curves(header_missing_row "header_missing_row.csv:1: header has an unknown column 'a'")
+bad_curves(wrong_header "wrong_header.csv:1: header has an unknown column 'kappa'")
+bad_curves(non_numeric "non_numeric.csv:7: '0.3x' in column 'slip' is not a number")
+bad_curves(nan_value "nan_value.csv:7: 'nan' in column 'kappa_prime' is not a finite number")
+bad_curves(inf_value "inf_value.csv:7: 'inf' in column 'slip' is not a finite number")
+bad_curves(percent_slip "percent_slip.csv:3: slip 5 is outside \\[0, 1\\]: it looks like percent")
+bad_curves(kappa_percent "kappa_percent.csv:3: kappa_prime .* is it in percent")
+bad_curves(two_curves "two_curves.csv: 2 curve\\(s\\) found; the quadratic regressions need at least 3")
+bad_curves(too_few_points "too_few_points.csv:22: curve 'c' has 4 points")
+bad_curves(repeated_slip "repeated_slip.csv:12: curve 'a' repeats slip 0.1 \\(first at line 4\\)")
+bad_curves(same_kappa50 "same_kappa50.csv:12: curves 'a' \\(line 2\\) and 'b' \\(line 12\\) have the same kappa'")
+bad_curves(label_quote "label_quote.csv:2: a quote opens a cell that is not closed on this line")
+bad_curves(label_comment "label_comment.csv:2: curve label has a comment delimiter")
+bad_curves(label_newline "label_newline.csv:2: a quote opens a cell that is not closed")
+bad_curves(extra_cell "extra_cell.csv:12: too many cells")
+bad_curves(crossing_family "crossing_family.csv: .*(increase with k|Theorem 1)")
+cli_case(bad_curves.missing_file nonzero "(does not exist|not found|cannot open)"
+         --curves ${curves_dir}/no_such_file.csv --out @OUT@)
+cli_case(bad_out_dir nonzero "no_such_dir/x.hpp: directory .* does not exist"
+         --curves ${PROJECT_SOURCE_DIR}/data/soils.csv --out @WORK@/no_such_dir/x.hpp)
+
+# The main job writes a header identical to the committed one.
+add_test(NAME cli.calibrate_reproduces_committed_header
+         COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:calibrate>
+                 -DSOURCE=${PROJECT_SOURCE_DIR} -DWORKDIR=${cli_work}/reproduce
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/check_reproduce.cmake)
+set_tests_properties(cli.calibrate_reproduces_committed_header PROPERTIES LABELS cli)
+
+# The reference data is what `calibrate reference` prints.
+add_test(NAME cli.reference_reproduces_soils_csv
+         COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:calibrate> -DSOURCE=${PROJECT_SOURCE_DIR}
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/check_reference.cmake)
+cli_case(reference_bad_bn 105 "mobility number -3 is not a positive number" reference --bn 7,-3)
+
+# The generated header compiles on its own, strictly.
+add_test(NAME generated_header_compiles_standalone
+         COMMAND ${CMAKE_CXX_COMPILER} -std=c++17 -Wall -Wextra -Werror -pedantic -fsyntax-only
+                 -x c++ ${PROJECT_SOURCE_DIR}/generated/traction_params.hpp)

@@ -1,0 +1,38 @@
+# Runs one `calibrate` command line and checks what a user would see.
+#   -DEXE=path/to/calibrate -DARGS="a;b;c" (the literal @OUT@ is replaced by an output path)
+#   -DEXPECT_EXIT=0|nonzero -DEXPECT_STDERR=regex -DEXPECT_STDOUT=regex
+#   -DWORKDIR=dir (scratch; emptied first)
+# With EXPECT_EXIT=nonzero the output file exists before the run with sentinel content,
+# and must be byte for byte the same afterwards: a failed run never replaces an output.
+cmake_minimum_required(VERSION 3.25)
+file(REMOVE_RECURSE "${WORKDIR}")
+file(MAKE_DIRECTORY "${WORKDIR}")
+set(out "${WORKDIR}/out.hpp")
+set(sentinel "// existing header: must survive a failed run\n")
+file(WRITE "${out}" "${sentinel}")
+string(REPLACE "@OUT@" "${out}" args "${ARGS}")
+string(REPLACE "@WORK@" "${WORKDIR}" args "${args}")
+execute_process(COMMAND "${EXE}" ${args}
+                RESULT_VARIABLE rc OUTPUT_VARIABLE stdout ERROR_VARIABLE stderr
+                WORKING_DIRECTORY "${WORKDIR}")
+if(EXPECT_EXIT STREQUAL "nonzero")
+  if(rc EQUAL 0)
+    message(FATAL_ERROR "expected a non-zero exit, got 0\nstdout: ${stdout}\nstderr: ${stderr}")
+  endif()
+  file(READ "${out}" after)
+  if(NOT after STREQUAL sentinel)
+    message(FATAL_ERROR "a failed run changed the existing output ${out}")
+  endif()
+  file(GLOB leftovers "${WORKDIR}/.out.hpp.tmp-*" "${WORKDIR}/report.json")
+  if(leftovers)
+    message(FATAL_ERROR "a failed run left files behind: ${leftovers}")
+  endif()
+elseif(NOT rc EQUAL EXPECT_EXIT)
+  message(FATAL_ERROR "expected exit ${EXPECT_EXIT}, got ${rc}\nstdout: ${stdout}\nstderr: ${stderr}")
+endif()
+if(DEFINED EXPECT_STDERR AND NOT stderr MATCHES "${EXPECT_STDERR}")
+  message(FATAL_ERROR "stderr does not match '${EXPECT_STDERR}':\n${stderr}")
+endif()
+if(DEFINED EXPECT_STDOUT AND NOT stdout MATCHES "${EXPECT_STDOUT}")
+  message(FATAL_ERROR "stdout does not match '${EXPECT_STDOUT}':\n${stdout}")
+endif()
