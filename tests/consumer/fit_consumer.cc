@@ -1,0 +1,16 @@
+// Fits a curve through the installed fitting library (Ceres stays inside it).
+#include <traction/fit/curve_fit.hpp>
+
+#include <cmath>
+#include <cstdio>
+
+int main() {
+  std::vector<double> s, y;
+  for (int j = 0; j < 30; ++j) {
+    s.push_back(0.5 * j / 29.0);
+    y.push_back(0.7 * (1.0 - std::exp(-9.0 * s.back())));
+  }
+  const auto sum = traction::fit::fit_curve(s, y);
+  std::printf("%s\n", sum.brief_report().c_str());
+  return sum.usable() && std::fabs(sum.params.b0 - 9.0) < 1e-4 ? 0 : 1;
+}
