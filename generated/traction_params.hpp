@@ -14,9 +14,9 @@
 //   Bn=45            kappa'50 0.816224  NRMSE 0.1922 %
 //   Bn=80            kappa'50 0.833828  NRMSE 0.1393 %
 // Stage 2, NRMSE of the quadratics in kappa'50 / stage 3, in k:
-//   a0  0.0414 % / 0.0000 %
-//   c0  0.0109 % / 0.0000 %
-//   b0  2.8500 % / 0.0000 %
+//   a0  0.0414 % / 1.0143 %
+//   c0  0.0109 % / 1.0085 %
+//   b0  2.8500 % / 2.4322 %
 //   c1  undefined (constant over the family) / undefined (constant over the family)
 //   b1  undefined (constant over the family) / undefined (constant over the family)
 
@@ -32,13 +32,13 @@ inline constexpr char kMethod[] = "paper";
 inline constexpr int kCurveCount = 25;
 inline constexpr double kSlipMax = 0.5;
 // kappa'(kSlipMax) of the curves k = 1 and k = kCurveCount: the range of soils covered.
-inline constexpr double kKappa50First = 0.3498535803419127;
-inline constexpr double kKappa50Last = 0.834110291538453;
+inline constexpr double kKappa50First = 0.3378791915949455;
+inline constexpr double kKappa50Last = 0.837362455850262;
 // The 15 subparameters b_ij, rows a0, c0, b0, c1, b1.
 inline constexpr double kSubparameters[5][3] = {
-    {0.331855131164588, 0.02053883495932903, 8.670941529520774e-06},  // a0
-    {0.3401764596057019, 0.020373169763542726, 6.31675871941998e-06},  // c0
-    {10.052841305984034, -0.1515730626159577, 0.0025792699456649412},  // b0
+    {0.299659090465998, 0.04154099722999721, -0.0007758974737572355},  // a0
+    {0.3084473629676583, 0.041126914792292524, -0.0007692550954522195},  // c0
+    {10.05061605162356, -0.21513169199852838, 0.0052816026629062375},  // b0
     {0.0, 0.0, 0.0},  // c1
     {0.0, 0.0, 0.0},  // b1
 };

@@ -108,11 +108,20 @@ void regress(CalibrationResult& r, const CalibrationOptions& o) {
     for (const CurveResult& c : r.curves) qi.push_back(c.fit.params[i]);
     r.stage2[i] = fit::fit_quadratic(k50, qi);
   }
+  // The n curves are built "between the original ones": reference curve j sits at
+  // k_j = 1 + (n - 1) j / (m - 1), and kappa'50 runs linearly between neighbouring
+  // reference curves (for 7 curves and n = 25: the originals at k = 1, 5, ..., 25 and
+  // three curves in each gap). kappa'50(k) is then piecewise linear, not linear, in k,
+  // which is why the stage-3 quadratics in k are not exact.
   const int n = o.n_curves;
-  const double lo = k50.front(), hi = k50.back();
+  const int m = static_cast<int>(k50.size());
+  auto position = [&](int j) { return 1.0 + (n - 1) * static_cast<double>(j) / (m - 1); };
   std::vector<double> ks;
   for (int k = 1; k <= n; ++k) {
-    const double kk50 = lo + (hi - lo) * (k - 1) / static_cast<double>(n - 1);
+    int j = 0;
+    while (j + 2 < m && position(j + 1) <= k) ++j;
+    const double t = (k - position(j)) / (position(j + 1) - position(j));
+    const double kk50 = k50[static_cast<std::size_t>(j)] + t * (k50[static_cast<std::size_t>(j + 1)] - k50[static_cast<std::size_t>(j)]);
     fit::Params q{};
     for (int i = 0; i < kP; ++i) q[i] = r.stage2[i].eval(kk50);
     r.family_kappa50.push_back(kk50);
@@ -131,9 +140,7 @@ void regress(CalibrationResult& r, const CalibrationOptions& o) {
   r.calibration.s1 = o.s1;
   r.kappa50_first = runtime::kappa_prime(r.calibration.params_at(1.0), o.s1);
   r.kappa50_last = runtime::kappa_prime(r.calibration.params_at(static_cast<double>(n)), o.s1);
-  for (CurveResult& c : r.curves) {
-    c.family_index = 1.0 + (n - 1) * (c.kappa50 - lo) / (hi - lo);
-  }
+  for (int j = 0; j < m; ++j) r.curves[static_cast<std::size_t>(j)].family_index = position(j);
   if (o.progress) {
     o.progress(fmt::format("stage 2 regressions on kappa'50 and stage 3 ({} curves, regressions on k) done", n));
   }

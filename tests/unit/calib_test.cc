@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <array>
 #include <random>
 #include <sstream>
 
@@ -80,7 +81,10 @@ TEST(Pipeline, ShippedCurvesGiveTheExpectedFitQualityAndAValidFamily) {
   EXPECT_NEAR(r.curves.back().fit.nrmse, 0.0014, 0.0002);
   for (const auto& c : r.curves) {
     EXPECT_TRUE(c.fit.at_bound[traction::runtime::kB1]) << c.label;
-    EXPECT_LT(c.family_nrmse, 0.02) << c.label;
+    // The family is three regressions away from the data: worst at the soft end, where
+    // the reference curves crowd least evenly in kappa'50.
+    EXPECT_LT(c.family_nrmse, 0.04) << c.label;
+    EXPECT_GE(c.family_nrmse, c.fit.nrmse * 0.999) << c.label;
   }
   EXPECT_DOUBLE_EQ(r.curves.front().family_index, 1.0);
   EXPECT_DOUBLE_EQ(r.curves.back().family_index, 25.0);
@@ -91,22 +95,9 @@ TEST(Pipeline, ShippedCurvesGiveTheExpectedFitQualityAndAValidFamily) {
   for (int j = 0; j < 3; ++j) EXPECT_EQ(r.calibration.sub[traction::runtime::kC1][j], 0.0);
 }
 
-TEST(Pipeline, StageThreeReproducesStageTwoCurves) {
-  const CalibrationResult r = calibrate(read_curves_csv(kSoils));
-  for (int k = 1; k <= r.calibration.n; ++k) {
-    const auto q = r.calibration.params_at(k);
-    for (int i = 0; i < 5; ++i) EXPECT_NEAR(q[i], r.family_params[k - 1][i], 1e-9 * (1 + std::fabs(q[i])));
-  }
-}
-
-TEST(Pipeline, StageTwoAgreesWithDirectRegressionOfStageOne) {
-  const CalibrationResult r = calibrate(read_curves_csv(kSoils));
-  std::vector<double> x, y;
-  for (const auto& c : r.curves) {
-    x.push_back(c.kappa50);
-    y.push_back(c.fit.params.b0);
-  }
-  // Closed-form least squares of the 7x3 Vandermonde system via normal equations.
+// Closed-form least squares of the Vandermonde system (1, x, x^2) by the normal
+// equations and Cramer's rule: an independent reference for the QR solve.
+std::array<double, 3> cramer_quadratic(const std::vector<double>& x, const std::vector<double>& y) {
   double S[5] = {}, T[3] = {};
   for (std::size_t j = 0; j < x.size(); ++j) {
     double p = 1;
@@ -118,13 +109,42 @@ TEST(Pipeline, StageTwoAgreesWithDirectRegressionOfStageOne) {
     return A[0][0] * (A[1][1] * A[2][2] - A[1][2] * A[2][1]) - A[0][1] * (A[1][0] * A[2][2] - A[1][2] * A[2][0]) +
            A[0][2] * (A[1][0] * A[2][1] - A[1][1] * A[2][0]);
   };
-  const double D = det3(M);
-  for (int col = 0; col < 3; ++col) {  // Cramer's rule
+  std::array<double, 3> out{};
+  for (int col = 0; col < 3; ++col) {
     double Mc[3][3];
     for (int a = 0; a < 3; ++a)
       for (int b = 0; b < 3; ++b) Mc[a][b] = b == col ? T[a] : M[a][b];
-    EXPECT_NEAR(r.stage2[traction::runtime::kB0].coeffs[col], det3(Mc) / D, 1e-6 * (1 + std::fabs(det3(Mc) / D)));
+    out[col] = det3(Mc) / det3(M);
   }
+  return out;
+}
+
+TEST(Pipeline, BothRegressionStagesAgreeWithDirectLeastSquares) {
+  const CalibrationResult r = calibrate(read_curves_csv(kSoils));
+  std::vector<double> k50, ks;
+  for (const auto& c : r.curves) k50.push_back(c.kappa50);
+  for (int k = 1; k <= r.calibration.n; ++k) ks.push_back(k);
+  for (int i : {traction::runtime::kA0, traction::runtime::kC0, traction::runtime::kB0}) {
+    std::vector<double> q1, q2;
+    for (const auto& c : r.curves) q1.push_back(c.fit.params[i]);
+    for (const auto& q : r.family_params) q2.push_back(q[i]);
+    const auto ref2 = cramer_quadratic(k50, q1);
+    const auto ref3 = cramer_quadratic(ks, q2);
+    for (int j = 0; j < 3; ++j) {
+      EXPECT_NEAR(r.stage2[i].coeffs[j], ref2[j], 1e-6 * (1 + std::fabs(ref2[j]))) << i << j;
+      EXPECT_NEAR(r.calibration.sub[i][j], ref3[j], 1e-9 * (1 + std::fabs(ref3[j]))) << i << j;
+    }
+  }
+}
+
+TEST(Pipeline, StageThreeCurvesSitBetweenTheOriginals) {
+  // 7 reference curves, n = 25: the originals at k = 1, 5, ..., 25, three in each gap.
+  const CalibrationResult r = calibrate(read_curves_csv(kSoils));
+  for (std::size_t j = 0; j < r.curves.size(); ++j) {
+    EXPECT_DOUBLE_EQ(r.curves[j].family_index, 1.0 + 4.0 * j);
+    EXPECT_DOUBLE_EQ(r.family_kappa50[4 * j], r.curves[j].kappa50);
+  }
+  for (int k = 1; k < 25; ++k) EXPECT_LT(r.family_kappa50[k - 1], r.family_kappa50[k]);
 }
 
 TEST(Generator, CommittedHeaderIsUpToDate) {

@@ -6,9 +6,11 @@
 //            so that the parameters move smoothly across the family;
 //   stage 2  regress each parameter on the curve's kappa'(s1) with a quadratic
 //            (Vandermonde least squares, eqs. 21-23);
-//   stage 3  build n curves with kappa'(s1) evenly spaced over the reference range from
-//            the stage-2 quadratics, and regress each parameter on the curve index
-//            k = 1..n (eq. 24). The 3 x 5 coefficients of stage 3 are the 15
+//   stage 3  build n curves between the original ones from the stage-2 quadratics (the
+//            m reference curves at k = 1 + (n - 1) j / (m - 1), kappa'(s1) linear in k
+//            between neighbours: 7 curves and n = 25 give the originals at k = 1, 5, ...,
+//            25 and three curves in each gap), and regress each parameter on the curve
+//            index k = 1..n (eq. 24). The 3 x 5 coefficients of stage 3 are the 15
 //            subparameters the controller carries.
 //
 // Finally the family q(k), k in [1, n] (continuous), is checked against the conditions
@@ -53,7 +55,7 @@ struct CurveResult {
   unsigned first_line = 0;
   fit::CurveFitSummary fit;
   double kappa50 = 0.0;      // kappa'(s1; q) of the fitted curve
-  double family_index = 0.0; // real k whose stage-3 curve has this kappa'50
+  double family_index = 0.0; // k at which the curve sits among the n stage-3 curves
   double family_nrmse = 0.0; // eq. (20) of the family's curve q(family_index) on the points
   bool poor_fit = false;     // NRMSE above CalibrationOptions::poor_fit_nrmse
 };
