@@ -12,7 +12,10 @@
 //   constexpr auto cal = traction::runtime::generated_calibration<float>();
 //   traction::runtime::CurveParams<float> q = cal.params_at(12.5f);
 
+#include <type_traits>
+
 #include "traction/runtime/model.hpp"
+#include "traction/runtime/status.hpp"
 
 namespace traction::runtime {
 
@@ -21,6 +24,8 @@ inline constexpr int kSubparamsPerParam = 3;
 
 template <typename T>
 struct Calibration {
+  static_assert(std::is_floating_point_v<T>,
+                "a Calibration holds real subparameters: use Calibration<float> or <double>");
   T sub[kParamCount][kSubparamsPerParam];  // b_ij, row i in ParamIndex order
   int n;                                   // number of curves; k ranges over [1, n]
   T s1;                                    // upper slip bound of the family (0.5)
@@ -43,6 +48,169 @@ struct Calibration {
     out.s1 = static_cast<U>(s1);
     return out;
   }
+};
+
+// ---------------------------------------------------------------------------------
+// Family: a Calibration that has been checked once, plus the constants the look-up
+// derives from it.
+//
+// Why a separate, validated type. The 15 numbers come from ROM, from a tool, or from a
+// test; the look-up's speed and its uniqueness claim rest on properties that cannot be
+// checked cheaply per call, so they are checked once, when the Family is made (at boot
+// on a controller), and every look-up on a rejected family answers
+// Status::kInvalidFamily instead of a number. Family::make checks:
+//
+//   1. every subparameter finite, 2 <= n <= kMaxCurves, 0 < s1 < 1;
+//   2. q(k) >= 0 for all real k in [1, n] (exactly: a quadratic's minimum over an
+//      interval is at an end or at its vertex) -- Theorem 1, condition 1, for every
+//      member, so that each curve is increasing and concave;
+//   3. the family is ordered: f(k, s) = kappa'(s; q(k)) rises strictly with k,
+//      checked as df/dk > 0 on a grid of kMonotoneSlipSamples slips times
+//      kMonotoneIndexSamples points per unit of k, at every grid slip where look-ups
+//      are allowed (spread >= min_spread, below). This is a check, not a proof:
+//      f(k, s) = a0(k) - c0(k) e^(-b0(k) s) - c1(k) e^(-b1(k) s) with quadratic q(k)
+//      is monotone in k for no structural reason -- it holds because the calibration
+//      regresses q on curves that were ordered from bad to good soil -- so it has to be
+//      verified for each family. A family that passes can still fold between grid
+//      points only if df/dk changes sign twice within 1/kMonotoneIndexSamples of k,
+//      which a quadratic-in-k parametrisation of smooth curves does not do.
+//
+// Slip too small to tell the curves apart. All curves start at kappa'(0) ~ 0, so near
+// zero slip every operating point is "on" every curve and an estimation error of
+// epsilon in kappa moves the found index by about epsilon (n - 1) / spread(s), where
+//
+//   spread(s) = f(n, s) - f(1, s)
+//
+// is the width of the family at slip s. The look-up therefore refuses points where
+// spread(s) < min_spread = r * spread(s1), r = min_spread_fraction (default 0.2).
+// With r = 0.2 and a typical spread(s1) ~ 0.5, an error of 0.01 in kappa costs at most
+// 0.01 * 24 / 0.1 = 2.4 of 24 index steps (10 % of the family); at smaller r the
+// found curve would be decided by estimator noise. The test is made on the spread at
+// the given slip itself (two curve evaluations the look-up needs anyway), so it is
+// exact for any family; min_slip() reports where it starts to pass, for documentation
+// and tools.
+//
+// Example (at boot; the Family is small and can live in RAM or be made once and kept):
+//   static const auto family =
+//       traction::runtime::Family<float>::make(traction::runtime::generated_calibration<float>());
+//   if (!family.ok()) fault(traction::runtime::status_name(family.status()));
+//   float k_prime = family.kappa_prime(12.0f, 0.15f);  // curve 12 at 15 % slip
+// ---------------------------------------------------------------------------------
+
+// Bounds that keep every loop of the runtime short: the O(n) scan runs over at most
+// this many curves.
+inline constexpr int kMaxCurves = 256;
+inline constexpr int kMonotoneSlipSamples = 64;
+inline constexpr int kMonotoneIndexSamples = 4;  // per unit of k
+inline constexpr double kDefaultMinSpreadFraction = 0.2;
+
+// f(k, s) and its partial derivative in k, sharing the two exponentials.
+template <typename T>
+struct FamilyValue {
+  T kappa_prime;  // f(k, s) = kappa'(s; q(k))
+  T d_dk;         // df/dk
+};
+
+template <typename T>
+class Family {
+  static_assert(std::is_floating_point_v<T>, "a Family is Family<float> or Family<double>");
+
+ public:
+  static Family make(const Calibration<T>& cal,
+                     T min_spread_fraction = T(kDefaultMinSpreadFraction)) noexcept {
+    Family f;
+    f.cal_ = cal;
+    f.status_ = f.check(min_spread_fraction);
+    if (f.status_ != Status::kOk) {
+      f.min_spread_ = T(0);
+      f.min_slip_ = T(0);
+    }
+    return f;
+  }
+
+  Status status() const noexcept { return status_; }
+  bool ok() const noexcept { return status_ == Status::kOk; }
+  const Calibration<T>& calibration() const noexcept { return cal_; }
+  int size() const noexcept { return cal_.n; }
+  T slip_max() const noexcept { return cal_.s1; }
+  T min_spread() const noexcept { return min_spread_; }
+  T min_slip() const noexcept { return min_slip_; }
+
+  CurveParams<T> params_at(T k) const noexcept { return cal_.params_at(k); }
+  T kappa_prime(T k, T s) const noexcept { return runtime::kappa_prime(cal_.params_at(k), s); }
+  T spread(T s) const noexcept { return kappa_prime(T(cal_.n), s) - kappa_prime(T(1), s); }
+
+  // df/dk = sum_i (d kappa'/d q_i) (d q_i/d k) with d q_i/d k = b_i1 + 2 b_i2 k and
+  // d kappa'/d(a0, c0, b0, c1, b1) = (1, -E0, c0 s E0, -E1, c1 s E1), E_j = exp(-b_j s).
+  FamilyValue<T> value(T k, T s) const noexcept {
+    using std::exp;
+    const CurveParams<T> q = cal_.params_at(k);
+    CurveParams<T> dq{};
+    for (int i = 0; i < kParamCount; ++i) dq[i] = cal_.sub[i][1] + T(2) * cal_.sub[i][2] * k;
+    const T e0 = exp(-q.b0 * s);
+    const T e1 = exp(-q.b1 * s);
+    FamilyValue<T> v{};
+    v.kappa_prime = q.a0 - q.c0 * e0 - q.c1 * e1;
+    v.d_dk = dq.a0 - (dq.c0 - q.c0 * s * dq.b0) * e0 - (dq.c1 - q.c1 * s * dq.b1) * e1;
+    return v;
+  }
+
+ private:
+  Family() noexcept = default;
+
+  // Smallest value of b0 + b1 k + b2 k^2 over [lo, hi].
+  static T quadratic_min(const T (&b)[kSubparamsPerParam], T lo, T hi) noexcept {
+    const auto at = [&b](T k) { return b[0] + (b[1] + b[2] * k) * k; };
+    T m = at(lo) < at(hi) ? at(lo) : at(hi);
+    if (b[2] > T(0)) {
+      const T vertex = -b[1] / (T(2) * b[2]);
+      if (vertex > lo && vertex < hi && at(vertex) < m) m = at(vertex);
+    }
+    return m;
+  }
+
+  Status check(T min_spread_fraction) noexcept {
+    for (int i = 0; i < kParamCount; ++i)
+      for (int j = 0; j < kSubparamsPerParam; ++j)
+        if (!detail::finite(cal_.sub[i][j])) return Status::kNotFinite;
+    if (!detail::finite(cal_.s1) || !detail::finite(min_spread_fraction)) return Status::kNotFinite;
+    if (cal_.n < 2 || cal_.n > kMaxCurves || !(cal_.s1 > T(0) && cal_.s1 < T(1)) ||
+        !(min_spread_fraction > T(0) && min_spread_fraction < T(1)))
+      return Status::kOutOfRange;
+    const T n = T(cal_.n);
+    for (int i = 0; i < kParamCount; ++i)
+      if (quadratic_min(cal_.sub[i], T(1), n) < T(0)) return Status::kNegativeParameter;
+    const T full = spread(cal_.s1);
+    if (!(full > T(0))) return Status::kNotMonotone;
+    min_spread_ = min_spread_fraction * full;
+
+    const int index_samples = (cal_.n - 1) * kMonotoneIndexSamples;
+    for (int i = 1; i <= kMonotoneSlipSamples; ++i) {
+      const T s = cal_.s1 * T(i) / T(kMonotoneSlipSamples);
+      if (spread(s) < min_spread_) continue;
+      for (int j = 0; j <= index_samples; ++j) {
+        const T k = T(1) + (n - T(1)) * T(j) / T(index_samples);
+        if (!(value(k, s).d_dk > T(0))) return Status::kNotMonotone;
+      }
+    }
+
+    // Bisection for spread(s) = min_spread; spread(s1) = full > min_spread.
+    T lo = T(0);
+    T hi = cal_.s1;
+    if (spread(lo) >= min_spread_) hi = lo;
+    for (int it = 0; it < 64 && hi - lo > T(0); ++it) {
+      const T mid = lo + (hi - lo) / T(2);
+      if (mid <= lo || mid >= hi) break;  // no representable point left between them
+      (spread(mid) >= min_spread_ ? hi : lo) = mid;
+    }
+    min_slip_ = hi;
+    return Status::kOk;
+  }
+
+  Calibration<T> cal_{};
+  T min_spread_ = T(0);
+  T min_slip_ = T(0);
+  Status status_ = Status::kInvalidFamily;
 };
 
 }  // namespace traction::runtime

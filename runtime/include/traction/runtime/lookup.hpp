@@ -1,0 +1,184 @@
+#pragma once
+// Curve look-up: which curve of the calibrated family passes through one estimated
+// operating point (method.md section 4, "Run time"; paper Fig. 7).
+//
+// The estimator gives slip s, the net traction ratio kappa (with its bias) and the
+// external rolling resistance rho_e. The family's curves carry no bias, so the point
+// is shifted to kappa' = kappa + rho_e (26) and the look-up solves
+//
+//   f(k, s) = kappa'(s; q(k)) = kappa'       for the real index k in [1, n].
+//
+// Because f rises strictly with k at every slip where look-ups are allowed (checked
+// when the Family is made, see family.hpp), the solution exists exactly when
+// f(1, s) <= kappa' <= f(n, s), and is then unique. Two methods:
+//
+//   LookupMethod::kScan    the paper's reference: walk the n integer curves until two
+//                          neighbours bracket kappa', interpolate the index linearly
+//                          between them. O(n) curve evaluations; the result is exact
+//                          only where f is linear in k between the neighbours, so the
+//                          curve q(k) it returns passes the point only approximately
+//                          (typically to 1e-3 in kappa for a 25-curve family).
+//   LookupMethod::kNewton  the exact method, default: Newton's method on k, bracketed
+//                          by [1, n] and falling back to bisection whenever a Newton
+//                          step would leave the bracket or shrink it too slowly (the
+//                          "rtsafe" safeguard). Converges quadratically, typically in
+//                          3-5 evaluations of f and df/dk (which share two exp calls),
+//                          and stops when a step is below 8 eps n or the residual is
+//                          at the rounding level of f (2 eps (1 + |kappa'|)); at most
+//                          kMaxLookupIterations steps, after which it reports
+//                          Status::kNotConverged rather than a loose index. Its
+//                          bisection steps alone would reach the tolerance in about
+//                          log2(n / (8 eps n)) = 40 steps (double) or 20 (float).
+//
+// Both methods share the checks, in this order, so that they agree on UPD_CON:
+//   family rejected at make()                   -> kInvalidFamily
+//   s, kappa or rho_e NaN or infinite           -> kNotFinite
+//   s outside [0, s1], |kappa| > kMaxAbsKappa,
+//   rho_e outside [0, kMaxRho]                  -> kOutOfRange
+//   spread(s) < min_spread (family.hpp)         -> kSlipTooSmall
+//   kappa' < f(1, s) / kappa' > f(n, s)         -> kBelowFamily / kAboveFamily
+// and only kOk (UPD_CON = 1) comes with an index and parameters; otherwise they are 0.
+//
+// Example:
+//   const auto family = traction::runtime::Family<double>::make(
+//       traction::runtime::generated_calibration<double>());
+//   traction::runtime::LookupResult<double> r =
+//       traction::runtime::lookup_curve(family, {/*slip*/ 0.12, /*kappa*/ 0.30, /*rho_e*/ 0.05});
+//   if (r.upd_con()) use(r.index, r.params);   // else: keep the set-point, see r.status
+
+#include <cstdint>
+#include <limits>
+
+#include "traction/runtime/family.hpp"
+#include "traction/runtime/model.hpp"
+#include "traction/runtime/status.hpp"
+
+namespace traction::runtime {
+
+enum class LookupMethod : std::uint8_t { kNewton, kScan };
+
+// Limits of plausible estimates: a tyre on soil has |kappa| < 1 and a rolling
+// resistance coefficient below 1; anything beyond is a failed estimate, not a soil.
+inline constexpr double kMaxAbsKappa = 1.0;
+inline constexpr double kMaxRho = 1.0;
+inline constexpr int kMaxLookupIterations = 64;
+
+// One estimated operating point, as the estimator produces it.
+template <typename T>
+struct OperatingPoint {
+  T slip;   // s, fraction (0.12 = 12 %)
+  T kappa;  // estimated net traction ratio, with its bias: kappa(0) = -rho_e
+  T rho_e;  // estimated external rolling resistance coefficient
+};
+
+template <typename T>
+struct LookupResult {
+  Status status = Status::kInvalidFamily;
+  T index = T(0);            // k in [1, n]; 0 unless status == kOk
+  CurveParams<T> params{};   // q(k); all 0 unless status == kOk
+  T kappa_prime = T(0);      // the shifted point kappa + rho_e the curve was fitted to
+  int evaluations = 0;       // curve evaluations spent (for benchmarks and tests)
+
+  bool upd_con() const noexcept { return status == Status::kOk; }
+};
+
+namespace detail {
+
+// The index k in [j, j+1] between the first pair of neighbouring integer curves that
+// brackets y (paper Fig. 7). Precondition: f(1, s) = f_first <= y <= f(n, s) = f_last.
+template <typename T>
+T scan_index(const Family<T>& family, T s, T y, T f_first, T f_last, int& evaluations) noexcept {
+  const int n = family.size();
+  T f_prev = f_first;
+  for (int j = 1; j < n; ++j) {
+    const T f_next = j + 1 == n ? f_last : family.kappa_prime(T(j + 1), s);
+    if (j + 1 < n) ++evaluations;
+    if (y <= f_next) {
+      const T width = f_next - f_prev;  // > 0 on a checked family
+      return T(j) + (width > T(0) ? (y - f_prev) / width : T(0));
+    }
+    f_prev = f_next;
+  }
+  return T(n);
+}
+
+// Safeguarded Newton on g(k) = f(k, s) - y over the bracket [1, n], g(1) <= 0 <= g(n).
+template <typename T>
+Status newton_index(const Family<T>& family, T s, T y, T f_first, T f_last, T& k,
+                    int& evaluations) noexcept {
+  using std::fabs;
+  T lo = T(1);
+  T hi = T(family.size());
+  const T eps = std::numeric_limits<T>::epsilon();
+  const T tolerance = T(8) * eps * hi;
+  // f is a sum of terms of order 1, so |g| below a couple of ulps of 1 + |y| is
+  // rounding noise: its sign says nothing, and the bisection safeguard below would
+  // otherwise walk away from a converged k.
+  const T noise = T(2) * eps * (T(1) + fabs(y));
+  k = lo + (hi - lo) * (y - f_first) / (f_last - f_first);  // regula falsi start
+  T last_step = hi - lo;
+  for (int it = 0; it < kMaxLookupIterations; ++it) {
+    const FamilyValue<T> v = family.value(k, s);
+    ++evaluations;
+    const T g = v.kappa_prime - y;
+    if (fabs(g) <= noise) return Status::kOk;
+    (g < T(0) ? lo : hi) = k;
+    T next = k - g / v.d_dk;
+    // Bisect when Newton would leave the bracket, or would not even halve the step
+    // before last: that keeps the worst case at bisection's linear rate.
+    if (!(v.d_dk > T(0)) || !(next > lo && next < hi) || fabs(T(2) * g) > fabs(last_step * v.d_dk)) {
+      next = lo + (hi - lo) / T(2);
+    }
+    last_step = next - k;
+    k = next;
+    if (fabs(last_step) <= tolerance) return Status::kOk;
+  }
+  return Status::kNotConverged;
+}
+
+}  // namespace detail
+
+template <typename T>
+LookupResult<T> lookup_curve(const Family<T>& family, const OperatingPoint<T>& point,
+                             LookupMethod method = LookupMethod::kNewton) noexcept {
+  LookupResult<T> r{};
+  r.status = family.status() == Status::kOk ? Status::kOk : Status::kInvalidFamily;
+  if (r.status != Status::kOk) return r;
+  const T s = point.slip;
+  if (!detail::finite(s) || !detail::finite(point.kappa) || !detail::finite(point.rho_e)) {
+    r.status = Status::kNotFinite;
+    return r;
+  }
+  if (!detail::in_range(s, T(0), family.slip_max()) ||
+      !detail::in_range(point.kappa, T(-kMaxAbsKappa), T(kMaxAbsKappa)) ||
+      !detail::in_range(point.rho_e, T(0), T(kMaxRho))) {
+    r.status = Status::kOutOfRange;
+    return r;
+  }
+  const T y = point.kappa + point.rho_e;
+  const T f_first = family.kappa_prime(T(1), s);
+  const T f_last = family.kappa_prime(T(family.size()), s);
+  r.evaluations = 2;
+  if (f_last - f_first < family.min_spread()) {
+    r.status = Status::kSlipTooSmall;
+  } else if (y < f_first) {
+    r.status = Status::kBelowFamily;
+  } else if (y > f_last) {
+    r.status = Status::kAboveFamily;
+  }
+  if (r.status != Status::kOk) return r;
+
+  T k = T(0);
+  if (method == LookupMethod::kScan) {
+    k = detail::scan_index(family, s, y, f_first, f_last, r.evaluations);
+  } else {
+    r.status = detail::newton_index(family, s, y, f_first, f_last, k, r.evaluations);
+    if (r.status != Status::kOk) return r;
+  }
+  r.index = k;
+  r.params = family.params_at(k);
+  r.kappa_prime = y;
+  return r;
+}
+
+}  // namespace traction::runtime

@@ -1,0 +1,295 @@
+#pragma once
+// The optimal slip set-point for one curve (method.md section 5, eq. 28):
+//
+//   maximise over s in [s0, s1]:  J(s) = sigma kappa(s) + (1 - sigma) eta_t(s),
+//   kappa(s)  = kappa'(s; q) - rho_e                            (26)
+//   eta_t(s)  = kappa(s) / (kappa(s) + rho_e + rho_i) (1 - s)   (27)
+//
+// sigma = 0 asks for the most efficient slip, sigma = 1 for the most pull (which is
+// s1, because kappa increases).
+//
+// Why it is well posed (Theorem 1). If (1) q >= 0, (2) the exponential terms do not
+// both vanish (c0 b0 > 0 or c1 b1 > 0) and (3) kappa(s1) + rho_e + rho_i > 0, then
+// kappa is strictly increasing and strictly concave; right of s~, the zero of
+// D(s) = kappa(s) + rho_e + rho_i = kappa'(s) + rho_i, h = kappa / D = 1 - rho / D is
+// increasing and concave (h'' = rho (kappa'' D - 2 kappa'^2) / D^3 <= 0, rho =
+// rho_e + rho_i >= 0), so eta_t = h (1 - s) has eta_t'' = h'' (1 - s) - 2 h' <= 0 on
+// s < 1, and J, a convex combination of concave functions, is concave with a unique
+// maximiser on (s~, s1]. The three conditions are checked and reported (kNegative-
+// Parameter, kFlatCurve, kNoTraction) instead of returning a number.
+//
+// Lower bound s0 (Remark 2). A fitted curve need not pass exactly through
+// kappa'(0) = 0, so D(0) can be <= 0 and J undefined at small slip. s0 is the first
+// point of the grid 0, ds, 2 ds, ... (ds = slip_step, default 0.5 %) with D(s0) > 0,
+// as in the paper; the grid has at most s1 / ds <= kMaxSlipSteps points.
+//
+// Search. J is concave on [s0, s1], so J' is non-increasing and the maximiser s* is
+//   s0 if J'(s0) <= 0,   s1 if J'(s1) >= 0,   else the root of J' in (s0, s1).
+// Both methods start from this test (so sigma = 1, where J' = kappa' > 0, gives
+// exactly s1) and keep a bracket [lo, hi] inside [s0, s1] that contains s*; they stop
+// when the bracket is at most 2 tolerance wide and return its middle, so that
+//
+//   |setpoint - s*| <= tolerance       (default 1e-6 in double, 1e-3 in float)
+//
+// and the set-point can never leave [s0, s1].
+//   SearchMethod::kNewton         default: Newton's method for the root of
+//                                 F = J' D^2, which has the sign and root of J' but
+//                                 not its 1/D^2 pole just left of s0, with analytic
+//                                 derivatives (the same two exp calls as J); bisection
+//                                 when a step leaves the bracket or stalls. When a step
+//                                 becomes shorter than the tolerance, the next point is
+//                                 placed one tolerance beyond the Newton target, so the
+//                                 bracket closes from both sides instead of creeping up
+//                                 on s* from one. Typically 4-7 evaluations in the
+//                                 search, plus 4 shared (s0, both ends, the result).
+//   SearchMethod::kGoldenSection  the paper's suggestion (Kiefer 1953), for reference:
+//                                 one evaluation of J per step, bracket shrinking by
+//                                 0.618 per step, about 28 steps for 1e-6 on [0, 0.5].
+//                                 It compares J values, which agree to rounding within
+//                                 about sqrt(eps) of s*, so it cannot resolve finer
+//                                 than ~1e-8 (double) or ~3e-4 (float); Newton works on
+//                                 the sign of J' and has no such floor.
+//
+// Example:
+//   traction::runtime::SetpointInput<double> in{r.params, /*rho_e*/ 0.05, /*rho_i*/ 0.04,
+//                                                /*sigma*/ 0.25, family.slip_max()};
+//   traction::runtime::SetpointResult<double> sp = traction::runtime::optimal_setpoint(in);
+//   if (sp.status == traction::runtime::Status::kOk) slip_controller.set(sp.setpoint);
+
+#include <cstdint>
+#include <type_traits>
+
+#include "traction/runtime/lookup.hpp"
+#include "traction/runtime/model.hpp"
+#include "traction/runtime/status.hpp"
+
+namespace traction::runtime {
+
+enum class SearchMethod : std::uint8_t { kNewton, kGoldenSection };
+
+inline constexpr int kMaxSlipSteps = 1024;
+inline constexpr int kMaxSetpointIterations = 64;
+
+// Tolerances on the set-point in slip (fraction). The float default is ten times finer
+// than any slip controller holds a set-point, and coarser than what golden-section can
+// resolve in float; the smallest accepted tolerance keeps the bounded iteration count
+// sufficient: 0.618^64 * 0.5 < 2e-14.
+template <typename T>
+constexpr T default_setpoint_tolerance() noexcept {
+  return sizeof(T) >= sizeof(double) ? T(1e-6) : T(1e-3);
+}
+template <typename T>
+constexpr T min_setpoint_tolerance() noexcept {
+  return sizeof(T) >= sizeof(double) ? T(1e-9) : T(1e-4);
+}
+
+template <typename T>
+struct SetpointOptions {
+  T slip_step = T(0.005);  // Remark 2's ds; at least s1 / kMaxSlipSteps
+  T tolerance = default_setpoint_tolerance<T>();
+  SearchMethod method = SearchMethod::kNewton;
+};
+
+// One problem (28): a curve, the rolling resistances, the strategy and the slip range.
+template <typename T>
+struct SetpointInput {
+  CurveParams<T> params;  // q, e.g. LookupResult::params
+  T rho_e;                // external rolling resistance, in [0, kMaxRho]
+  T rho_i;                // internal (tyre) rolling resistance, in [0, kMaxRho]
+  T sigma;                // strategy in [0, 1]: 0 efficiency ... 1 pull
+  T s1;                   // upper slip bound, in (0, 1); Family::slip_max()
+};
+
+template <typename T>
+struct SetpointResult {
+  Status status = Status::kOutOfRange;
+  T setpoint = T(0);    // optimal slip s*, within tolerance; 0 unless status == kOk
+  T s0 = T(0);          // lower bound of the search (Remark 2)
+  T kappa = T(0);       // kappa(setpoint)
+  T efficiency = T(0);  // eta_t(setpoint)
+  T objective = T(0);   // J(setpoint)
+  int evaluations = 0;  // curve evaluations (two exp calls each)
+};
+
+namespace detail {
+
+// J' has a pole of order 2 where D = kappa' + rho_i reaches 0 (left of s0), which
+// ruins Newton's steps and the first secant near s0. F = J' D^2 has the same sign as
+// J' on [s0, s1] (D > 0 there), hence the same root, and no pole: Newton runs on F.
+template <typename T>
+struct Objective {
+  T value;       // J
+  T slope;       // F = J' D^2
+  T slope_rate;  // F' = J'' D^2 + 2 J' D D'
+  T kappa;
+  T efficiency;
+};
+
+// J, J', J'' at s from kappa' and its first two slip derivatives; requires
+// D = kappa' + rho_i > 0, which holds on [s0, s1].
+template <typename T>
+Objective<T> objective(const SetpointInput<T>& in, T s) noexcept {
+  using std::exp;
+  const CurveParams<T>& q = in.params;
+  const T e0 = q.c0 * exp(-q.b0 * s);
+  const T e1 = q.c1 * exp(-q.b1 * s);
+  const T k0 = q.a0 - e0 - e1;
+  const T k1 = q.b0 * e0 + q.b1 * e1;
+  const T k2 = -(q.b0 * q.b0 * e0 + q.b1 * q.b1 * e1);
+  const T rho = in.rho_e + in.rho_i;
+  const T d = k0 + in.rho_i;
+  const T h = (k0 - in.rho_e) / d;
+  const T h1 = rho * k1 / (d * d);
+  const T h2 = rho * (k2 * d - T(2) * k1 * k1) / (d * d * d);
+  const T w = T(1) - in.sigma;
+  Objective<T> o{};
+  o.kappa = k0 - in.rho_e;
+  o.efficiency = h * (T(1) - s);
+  o.value = in.sigma * o.kappa + w * o.efficiency;
+  const T slope = in.sigma * k1 + w * (h1 * (T(1) - s) - h);
+  const T curve = in.sigma * k2 + w * (h2 * (T(1) - s) - T(2) * h1);
+  o.slope = slope * d * d;
+  o.slope_rate = (curve * d + T(2) * slope * k1) * d;
+  return o;
+}
+
+template <typename T>
+Status check_setpoint_options(const SetpointOptions<T>& opt, T s1) noexcept {
+  if (!finite(opt.slip_step) || !finite(opt.tolerance) || !finite(s1)) return Status::kNotFinite;
+  if (!(s1 > T(0) && s1 < T(1)) || !in_range(opt.slip_step, s1 / T(kMaxSlipSteps), s1) ||
+      !in_range(opt.tolerance, min_setpoint_tolerance<T>(), s1) ||
+      !(opt.method == SearchMethod::kNewton || opt.method == SearchMethod::kGoldenSection))
+    return Status::kOutOfRange;
+  return Status::kOk;
+}
+
+template <typename T>
+Status check_setpoint_input(const SetpointInput<T>& in, const SetpointOptions<T>& opt) noexcept {
+  const CurveParams<T>& q = in.params;
+  const T all[] = {q.a0, q.c0, q.b0, q.c1, q.b1, in.rho_e, in.rho_i, in.sigma};
+  for (T x : all)
+    if (!finite(x)) return Status::kNotFinite;
+  const Status st = check_setpoint_options(opt, in.s1);
+  if (st != Status::kOk) return st;
+  if (!in_range(in.sigma, T(0), T(1)) || !in_range(in.rho_e, T(0), T(kMaxRho)) ||
+      !in_range(in.rho_i, T(0), T(kMaxRho)))
+    return Status::kOutOfRange;
+  if (q.a0 < T(0) || q.c0 < T(0) || q.b0 < T(0) || q.c1 < T(0) || q.b1 < T(0))
+    return Status::kNegativeParameter;
+  if (!(q.c0 * q.b0 > T(0) || q.c1 * q.b1 > T(0))) return Status::kFlatCurve;
+  if (!(kappa_prime(q, in.s1) + in.rho_i > T(0))) return Status::kNoTraction;
+  return Status::kOk;
+}
+
+// Remark 2: first grid slip i * ds with kappa'(s) + rho_i > 0 (s1 if the grid jumps
+// past it; condition 3 guarantees D(s1) > 0).
+template <typename T>
+T lower_bound_s0(const SetpointInput<T>& in, T ds, int& evaluations) noexcept {
+  for (int i = 0; i <= kMaxSlipSteps; ++i) {
+    const T s = T(i) * ds;
+    if (s >= in.s1) break;
+    ++evaluations;
+    if (kappa_prime(in.params, s) + in.rho_i > T(0)) return s;
+  }
+  return in.s1;
+}
+
+template <typename T>
+Status newton_search(const SetpointInput<T>& in, T tol, T& lo, T& hi, T slope_lo, T slope_hi,
+                     int& evaluations) noexcept {
+  using std::fabs;
+  T x = lo + (hi - lo) * slope_lo / (slope_lo - slope_hi);  // secant of J' over [s0, s1]
+  T last_step = hi - lo;
+  for (int it = 0; it < kMaxSetpointIterations; ++it) {
+    const Objective<T> o = objective(in, x);
+    ++evaluations;
+    if (o.slope == T(0)) {
+      lo = hi = x;
+      return Status::kOk;
+    }
+    (o.slope > T(0) ? lo : hi) = x;
+    if (hi - lo <= T(2) * tol) return Status::kOk;
+    T next = x - o.slope / o.slope_rate;
+    if (!(o.slope_rate < T(0)) || !(next > lo && next < hi) ||
+        fabs(T(2) * o.slope) > fabs(last_step * o.slope_rate)) {
+      next = lo + (hi - lo) / T(2);
+    } else if (fabs(next - x) < tol) {
+      next += next > x ? tol : -tol;  // overshoot s* by one tolerance: closes the bracket
+      if (!(next > lo && next < hi)) next = lo + (hi - lo) / T(2);
+    }
+    last_step = next - x;
+    x = next;
+  }
+  return Status::kNotConverged;
+}
+
+template <typename T>
+Status golden_search(const SetpointInput<T>& in, T tol, T& lo, T& hi, int& evaluations) noexcept {
+  const T ratio = T(0.6180339887498948482);  // 1 / golden ratio
+  T x1 = hi - ratio * (hi - lo);
+  T x2 = lo + ratio * (hi - lo);
+  T j1 = objective(in, x1).value;
+  T j2 = objective(in, x2).value;
+  evaluations += 2;
+  for (int it = 0; it < kMaxSetpointIterations; ++it) {
+    if (hi - lo <= T(2) * tol) return Status::kOk;
+    if (j1 < j2) {  // s* is right of x1
+      lo = x1;
+      x1 = x2;
+      j1 = j2;
+      x2 = lo + ratio * (hi - lo);
+      j2 = objective(in, x2).value;
+    } else {
+      hi = x2;
+      x2 = x1;
+      j2 = j1;
+      x1 = hi - ratio * (hi - lo);
+      j1 = objective(in, x1).value;
+    }
+    ++evaluations;
+  }
+  return hi - lo <= T(2) * tol ? Status::kOk : Status::kNotConverged;
+}
+
+}  // namespace detail
+
+template <typename T>
+SetpointResult<T> optimal_setpoint(const SetpointInput<T>& in,
+                                   const SetpointOptions<T>& options = SetpointOptions<T>{}) noexcept {
+  static_assert(std::is_floating_point_v<T>, "optimal_setpoint works in float or double");
+  SetpointResult<T> r{};
+  r.status = detail::check_setpoint_input(in, options);
+  if (r.status != Status::kOk) return r;
+
+  T lo = detail::lower_bound_s0(in, options.slip_step, r.evaluations);
+  T hi = in.s1;
+  r.s0 = lo;
+  if (lo < hi) {
+    const detail::Objective<T> at_lo = detail::objective(in, lo);
+    const detail::Objective<T> at_hi = detail::objective(in, hi);
+    r.evaluations += 2;
+    if (!(at_lo.slope > T(0))) {
+      hi = lo;
+    } else if (!(at_hi.slope < T(0))) {
+      lo = hi;
+    } else if (options.method == SearchMethod::kGoldenSection) {
+      r.status = detail::golden_search(in, options.tolerance, lo, hi, r.evaluations);
+    } else {
+      r.status = detail::newton_search(in, options.tolerance, lo, hi, at_lo.slope, at_hi.slope,
+                                       r.evaluations);
+    }
+  }
+  if (r.status != Status::kOk) {
+    r.s0 = T(0);
+    return r;
+  }
+  r.setpoint = lo == hi ? lo : lo + (hi - lo) / T(2);
+  const detail::Objective<T> at = detail::objective(in, r.setpoint);
+  ++r.evaluations;
+  r.kappa = at.kappa;
+  r.efficiency = at.efficiency;
+  r.objective = at.value;
+  return r;
+}
+
+}  // namespace traction::runtime

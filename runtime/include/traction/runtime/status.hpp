@@ -1,0 +1,97 @@
+#pragma once
+// Why a runtime computation gave no number. Every entry point of the runtime returns
+// one of these next to its result instead of a NaN, an exception or an error code in a
+// global: a controller on a microcontroller must be able to tell "no update" from an
+// update and to log why, without a heap or iostreams.
+//
+// Status::kOk on a curve look-up is the paper's UPD_CON = 1; every other value is
+// UPD_CON = 0 with its reason.
+//
+// Example:
+//   traction::runtime::Status st = result.status;
+//   if (st != traction::runtime::Status::kOk) log(traction::runtime::status_name(st));
+
+#include <cmath>
+#include <cstdint>
+
+// The input checks below rely on NaN and infinity existing. -ffast-math (or
+// -ffinite-math-only) lets the compiler assume they never occur and delete the checks,
+// which would turn a failed sensor into a garbage set-point.
+#if defined(__FINITE_MATH_ONLY__) && __FINITE_MATH_ONLY__
+#error "traction runtime: do not compile with -ffast-math/-ffinite-math-only (input checks need NaN/inf)"
+#endif
+
+namespace traction::runtime {
+
+enum class Status : std::uint8_t {
+  kOk = 0,
+  kNotFinite,          // an input is NaN or infinite
+  kOutOfRange,         // a finite input lies outside its documented range
+  kSlipTooSmall,       // the family's curves are too close together at this slip
+  kBelowFamily,        // the operating point lies below the worst curve (k = 1)
+  kAboveFamily,        // the operating point lies above the best curve (k = n)
+  kInvalidFamily,      // the family was rejected when it was built (see Family::make)
+  kNegativeParameter,  // some q_i < 0: Theorem 1, condition 1 (or the family dips below 0)
+  kFlatCurve,          // both exponential terms vanish: Theorem 1, condition 2
+  kNoTraction,         // kappa(s1) + rho_e + rho_i <= 0: Theorem 1, condition 3
+  kNotMonotone,        // kappa'(s; q(k)) does not rise with k where look-ups are allowed
+  kNotConverged,       // a bounded iteration ran out before its tolerance was met
+  kNoEstimate,         // the estimator flagged its output as not valid
+};
+
+// A stable snake_case identifier, for logs and JSON.
+constexpr const char* status_name(Status s) noexcept {
+  switch (s) {
+    case Status::kOk: return "ok";
+    case Status::kNotFinite: return "not_finite";
+    case Status::kOutOfRange: return "out_of_range";
+    case Status::kSlipTooSmall: return "slip_too_small";
+    case Status::kBelowFamily: return "below_family";
+    case Status::kAboveFamily: return "above_family";
+    case Status::kInvalidFamily: return "invalid_family";
+    case Status::kNegativeParameter: return "negative_parameter";
+    case Status::kFlatCurve: return "flat_curve";
+    case Status::kNoTraction: return "no_traction";
+    case Status::kNotMonotone: return "not_monotone";
+    case Status::kNotConverged: return "not_converged";
+    case Status::kNoEstimate: return "no_estimate";
+  }
+  return "unknown";
+}
+
+// One sentence for a human reading a log or the CLI's output.
+constexpr const char* status_message(Status s) noexcept {
+  switch (s) {
+    case Status::kOk: return "ok";
+    case Status::kNotFinite: return "an input is NaN or infinite";
+    case Status::kOutOfRange: return "an input is outside its valid range";
+    case Status::kSlipTooSmall:
+      return "slip too small: the curves of the family are too close together to tell apart";
+    case Status::kBelowFamily: return "the operating point lies below the worst curve of the family";
+    case Status::kAboveFamily: return "the operating point lies above the best curve of the family";
+    case Status::kInvalidFamily: return "the calibrated family failed its checks";
+    case Status::kNegativeParameter: return "a curve parameter is negative (Theorem 1, condition 1)";
+    case Status::kFlatCurve: return "both exponential terms vanish (Theorem 1, condition 2)";
+    case Status::kNoTraction: return "kappa(s1) + rho_e + rho_i <= 0 (Theorem 1, condition 3)";
+    case Status::kNotMonotone: return "the family's curves do not rise with the index";
+    case Status::kNotConverged: return "the iteration limit was reached before the tolerance";
+    case Status::kNoEstimate: return "the estimator reports no valid estimate";
+  }
+  return "unknown status";
+}
+
+namespace detail {
+// Inputs are checked with these rather than with comparisons alone, because every
+// comparison with NaN is false and would let it through a range test written the
+// other way round.
+template <typename T>
+constexpr bool in_range(T x, T lo, T hi) noexcept {
+  return x >= lo && x <= hi;  // false for NaN
+}
+template <typename T>
+inline bool finite(T x) noexcept {
+  return std::isfinite(x);
+}
+}  // namespace detail
+
+}  // namespace traction::runtime

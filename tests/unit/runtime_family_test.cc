@@ -1,0 +1,133 @@
+// Family::make: the checks a calibration must pass before the runtime uses it.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "runtime_test_families.hpp"
+#include "traction/runtime/family.hpp"
+#include "traction/runtime/generated_calibration.hpp"
+
+namespace traction::runtime {
+namespace {
+
+constexpr double kConventionalSlip = 0.10;
+
+using testing::biased_family;
+using testing::compiled_family;
+using testing::one_exponential_family;
+using testing::two_exponential_family;
+
+TEST(RuntimeFamily, CompiledInFamilyPassesEveryCheck) {
+  const auto d = Family<double>::make(generated_calibration<double>());
+  EXPECT_EQ(d.status(), Status::kOk) << status_message(d.status());
+  const auto f = Family<float>::make(generated_calibration<float>());
+  EXPECT_EQ(f.status(), Status::kOk) << status_message(f.status());
+  EXPECT_EQ(d.size(), traction::generated::kCurveCount);
+  EXPECT_DOUBLE_EQ(d.slip_max(), traction::generated::kSlipMax);
+  EXPECT_GT(d.min_slip(), 0.0);
+  EXPECT_LT(d.min_slip(), kConventionalSlip) << "the look-up must work at the conventional set-point";
+}
+
+TEST(RuntimeFamily, TestFamiliesPass) {
+  for (const auto& cal : {two_exponential_family(), one_exponential_family(), biased_family()}) {
+    const auto fam = Family<double>::make(cal);
+    EXPECT_EQ(fam.status(), Status::kOk) << status_message(fam.status());
+  }
+  EXPECT_GE(testing::random_families(50, 7).size(), 50u);
+}
+
+TEST(RuntimeFamily, DerivativeInIndexMatchesFiniteDifference) {
+  for (const auto& cal : {compiled_family(), two_exponential_family(), biased_family()}) {
+    const auto fam = Family<double>::make(cal);
+    for (double k = 1.0; k <= fam.size(); k += 0.37) {
+      for (double s : {0.01, 0.1, 0.3, 0.5}) {
+        const double h = 1e-6;
+        const double fd = (fam.kappa_prime(k + h, s) - fam.kappa_prime(k - h, s)) / (2 * h);
+        const FamilyValue<double> v = fam.value(k, s);
+        EXPECT_NEAR(v.d_dk, fd, 1e-8) << "k " << k << " s " << s;
+        EXPECT_DOUBLE_EQ(v.kappa_prime, fam.kappa_prime(k, s));
+      }
+    }
+  }
+}
+
+TEST(RuntimeFamily, MinSlipIsWhereTheSpreadReachesItsThreshold) {
+  for (const auto& cal : {compiled_family(), two_exponential_family()}) {
+    const auto fam = Family<double>::make(cal);
+    ASSERT_TRUE(fam.ok());
+    EXPECT_NEAR(fam.min_spread(), kDefaultMinSpreadFraction * fam.spread(fam.slip_max()), 1e-15);
+    EXPECT_GT(fam.min_slip(), 0.0);
+    EXPECT_LT(fam.min_slip(), fam.slip_max());
+    EXPECT_NEAR(fam.spread(fam.min_slip()), fam.min_spread(), 1e-12);
+    // A stricter threshold moves it to higher slip.
+    const auto strict = Family<double>::make(cal, 0.5);
+    EXPECT_GT(strict.min_slip(), fam.min_slip());
+  }
+}
+
+TEST(RuntimeFamily, RejectsNonFiniteAndOutOfRangeCalibrations) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  for (double bad : {nan, inf, -inf}) {
+    auto cal = two_exponential_family();
+    cal.sub[kB0][1] = bad;
+    EXPECT_EQ(Family<double>::make(cal).status(), Status::kNotFinite);
+    cal = two_exponential_family();
+    cal.s1 = bad;
+    EXPECT_EQ(Family<double>::make(cal).status(), Status::kNotFinite);
+    EXPECT_EQ(Family<double>::make(two_exponential_family(), bad).status(), Status::kNotFinite);
+  }
+  for (int n : {-1, 0, 1, kMaxCurves + 1}) {
+    auto cal = two_exponential_family();
+    cal.n = n;
+    EXPECT_EQ(Family<double>::make(cal).status(), Status::kOutOfRange) << n;
+  }
+  for (double s1 : {0.0, -0.1, 1.0, 2.0}) {
+    auto cal = two_exponential_family();
+    cal.s1 = s1;
+    EXPECT_EQ(Family<double>::make(cal).status(), Status::kOutOfRange) << s1;
+  }
+  for (double r : {0.0, 1.0, -0.2}) {
+    EXPECT_EQ(Family<double>::make(two_exponential_family(), r).status(), Status::kOutOfRange);
+  }
+}
+
+TEST(RuntimeFamily, RejectsParametersThatGoNegativeInsideTheRange) {
+  // c1(k) = 0.02 - 0.004 (k - 1) + 0.0002 (k - 1)^2 dips to -0.0 at its vertex k = 11:
+  // both ends are positive, only the exact vertex test catches it.
+  auto cal = two_exponential_family();
+  const double v = 11.0, depth = -1e-4, curvature = 2e-4;
+  cal.sub[kC1][2] = curvature;
+  cal.sub[kC1][1] = -2.0 * curvature * v;
+  cal.sub[kC1][0] = depth + curvature * v * v;
+  ASSERT_GT(cal.params_at(1.0).c1, 0.0);
+  ASSERT_GT(cal.params_at(cal.n).c1, 0.0);
+  EXPECT_EQ(Family<double>::make(cal).status(), Status::kNegativeParameter);
+}
+
+TEST(RuntimeFamily, RejectsFamiliesThatAreNotOrderedByIndex) {
+  // Reversed: the best soil first.
+  const auto reversed = testing::family_through({0.86, 0.76, 11.0, 0.10, 0.5},
+                                                {0.62, 0.54, 8.0, 0.08, 0.6},
+                                                {0.36, 0.30, 6.0, 0.06, 0.8});
+  EXPECT_EQ(Family<double>::make(reversed).status(), Status::kNotMonotone);
+  // Ordered at s1 but folded in the middle: curve 13 is better than curve 25 at 20 %.
+  const auto folded = testing::family_through({0.36, 0.36, 6.0, 0.0, 0.0},
+                                              {0.80, 0.80, 8.0, 0.0, 0.0},
+                                              {0.86, 0.86, 3.0, 0.0, 0.0});
+  EXPECT_EQ(Family<double>::make(folded).status(), Status::kNotMonotone);
+}
+
+TEST(RuntimeFamily, CastKeepsTheFamily) {
+  const auto d = Family<double>::make(two_exponential_family());
+  const auto f = Family<float>::make(two_exponential_family().cast<float>());
+  ASSERT_TRUE(f.ok());
+  EXPECT_NEAR(f.min_slip(), d.min_slip(), 1e-4);
+  for (double k = 1.0; k <= 25.0; k += 2.5)
+    EXPECT_NEAR(f.kappa_prime(static_cast<float>(k), 0.2f), d.kappa_prime(k, 0.2), 1e-6);
+}
+
+}  // namespace
+}  // namespace traction::runtime

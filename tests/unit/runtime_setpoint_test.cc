@@ -1,0 +1,257 @@
+// Optimal set-point: against a dense grid and against NLopt on random curves,
+// strategies and rolling resistances; the special strategies; Theorem 1's conditions;
+// bad inputs.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "runtime_test_families.hpp"
+#include "traction/fit/maximize.hpp"
+#include "traction/runtime/setpoint.hpp"
+
+namespace traction::runtime {
+namespace {
+
+// J(s) written out from model.hpp, independently of setpoint.hpp's derivatives.
+double objective(const SetpointInput<double>& in, double s) {
+  return in.sigma * net_traction_ratio(in.params, s, in.rho_e) +
+         (1.0 - in.sigma) * traction_efficiency(in.params, s, in.rho_e, in.rho_i);
+}
+
+// Random problems: members of the compiled family, of the test families and of random
+// families, with random sigma, rho_e, rho_i. Every fifth has sigma at 0 or 1.
+std::vector<SetpointInput<double>> random_problems(int count, unsigned seed) {
+  std::vector<Family<double>> fams = {Family<double>::make(testing::compiled_family()),
+                                      Family<double>::make(testing::two_exponential_family()),
+                                      Family<double>::make(testing::one_exponential_family()),
+                                      Family<double>::make(testing::biased_family())};
+  for (const auto& c : testing::random_families(30, seed)) fams.push_back(Family<double>::make(c));
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<SetpointInput<double>> out;
+  for (int i = 0; i < count; ++i) {
+    const Family<double>& fam = fams[i % fams.size()];
+    const double k = 1.0 + (fam.size() - 1) * u(rng);
+    const double sigma = i % 5 == 0 ? (i % 10 == 0 ? 0.0 : 1.0) : u(rng);
+    out.push_back({fam.params_at(k), 0.2 * u(rng), 0.1 * u(rng), sigma, fam.slip_max()});
+  }
+  return out;
+}
+
+double grid_argmax(const SetpointInput<double>& in, double lo, double hi, int points) {
+  double best_s = lo, best = -std::numeric_limits<double>::infinity();
+  for (int i = 0; i < points; ++i) {
+    const double s = lo + (hi - lo) * i / (points - 1);
+    const double j = objective(in, s);
+    if (j > best) {
+      best = j;
+      best_s = s;
+    }
+  }
+  return best_s;
+}
+
+TEST(RuntimeSetpoint, MatchesADenseGrid) {
+  const int points = 100000;
+  for (SearchMethod m : {SearchMethod::kNewton, SearchMethod::kGoldenSection}) {
+    SetpointOptions<double> opt;
+    opt.method = m;
+    for (const auto& in : random_problems(1000, 21)) {
+      const SetpointResult<double> r = optimal_setpoint(in, opt);
+      ASSERT_EQ(r.status, Status::kOk) << status_name(r.status);
+      ASSERT_GE(r.setpoint, r.s0);
+      ASSERT_LE(r.setpoint, in.s1);
+      const double h = (in.s1 - r.s0) / (points - 1);
+      const double g = grid_argmax(in, r.s0, in.s1, points);
+      ASSERT_NEAR(r.setpoint, g, opt.tolerance + h) << "sigma " << in.sigma;
+      EXPECT_GE(r.objective, objective(in, g) - 1e-9);
+      if (m == SearchMethod::kGoldenSection) break;  // one pass of the grid is enough for it
+    }
+  }
+}
+
+TEST(RuntimeSetpoint, MatchesNlopt) {
+  for (const auto& in : random_problems(1000, 22)) {
+    const SetpointResult<double> r = optimal_setpoint(in);
+    ASSERT_EQ(r.status, Status::kOk);
+    const auto ref = traction::fit::maximize_bounded([&](double s) { return objective(in, s); },
+                                                     r.s0, in.s1, 1e-10);
+    // NLopt's own error is ~1e-9 in s; its result may be slightly better in J only by
+    // what our tolerance allows, |J''| tol^2 / 2 with |J''| < 50 here.
+    ASSERT_NEAR(r.setpoint, ref.x, 1e-6 + 1e-8) << "sigma " << in.sigma << " s0 " << r.s0;
+    EXPECT_GE(r.objective, ref.value - 50 * 1e-12 / 2);
+  }
+}
+
+TEST(RuntimeSetpoint, GoldenSectionAgreesWithNewton) {
+  SetpointOptions<double> golden;
+  golden.method = SearchMethod::kGoldenSection;
+  long newton_evaluations = 0, golden_evaluations = 0;
+  for (const auto& in : random_problems(3000, 23)) {
+    const auto a = optimal_setpoint(in);
+    const auto b = optimal_setpoint(in, golden);
+    ASSERT_EQ(b.status, Status::kOk);
+    EXPECT_NEAR(a.setpoint, b.setpoint, 2e-6);
+    EXPECT_EQ(a.s0, b.s0);
+    EXPECT_LE(a.evaluations, b.evaluations);
+    newton_evaluations += a.evaluations;
+    golden_evaluations += b.evaluations;
+  }
+  // Both share s0, the end-point test and the final evaluation (4); in the interior
+  // Newton needs a few evaluations where golden-section needs ~28.
+  EXPECT_LT(3 * newton_evaluations, golden_evaluations);
+}
+
+TEST(RuntimeSetpoint, SigmaOneGivesS1AndSigmaZeroTheMostEfficientSlip) {
+  for (auto in : random_problems(500, 24)) {
+    in.sigma = 1.0;
+    const auto pull = optimal_setpoint(in);
+    ASSERT_EQ(pull.status, Status::kOk);
+    EXPECT_EQ(pull.setpoint, in.s1);
+
+    in.sigma = 0.0;
+    const auto eff = optimal_setpoint(in);
+    ASSERT_EQ(eff.status, Status::kOk);
+    const double g = grid_argmax(in, eff.s0, in.s1, 20001);
+    EXPECT_NEAR(eff.setpoint, g, 1e-6 + (in.s1 - eff.s0) / 20000);
+    EXPECT_NEAR(eff.objective, eff.efficiency, 1e-15);
+    EXPECT_GE(eff.efficiency,
+              traction_efficiency(in.params, g, in.rho_e, in.rho_i) - 1e-10);
+    // The efficiency-optimal slip is below the pull-optimal one, and more pull costs
+    // efficiency.
+    EXPECT_LE(eff.setpoint, pull.setpoint);
+    EXPECT_GE(eff.efficiency, pull.efficiency);
+  }
+}
+
+TEST(RuntimeSetpoint, SetpointGrowsWithSigma) {
+  for (const auto& base : random_problems(200, 25)) {
+    double prev = -1.0;
+    for (double sigma = 0.0; sigma <= 1.0; sigma += 0.05) {
+      auto in = base;
+      in.sigma = sigma;
+      const auto r = optimal_setpoint(in);
+      ASSERT_EQ(r.status, Status::kOk);
+      EXPECT_GE(r.setpoint, prev - 2e-6);
+      prev = r.setpoint;
+    }
+  }
+}
+
+TEST(RuntimeSetpoint, RemarkTwoLowerBound) {
+  // kappa'(0) = -0.08: with rho_i = 0.04, D = kappa' + rho_i <= 0 at small slip.
+  const auto fam = Family<double>::make(testing::biased_family());
+  const CurveParams<double> q = fam.params_at(5.0);
+  ASSERT_LT(kappa_prime(q, 0.0) + 0.04, 0.0);
+  SetpointInput<double> in{q, 0.05, 0.04, 0.25, fam.slip_max()};
+  const auto r = optimal_setpoint(in);
+  ASSERT_EQ(r.status, Status::kOk);
+  EXPECT_GT(r.s0, 0.0);
+  EXPECT_NEAR(std::remainder(r.s0, 0.005), 0.0, 1e-12);  // on the 0.5 % grid
+  EXPECT_GT(kappa_prime(q, r.s0) + in.rho_i, 0.0);
+  EXPECT_LE(kappa_prime(q, r.s0 - 0.005) + in.rho_i, 0.0);
+  // A coarser step moves s0 up to the next grid point.
+  SetpointOptions<double> coarse;
+  coarse.slip_step = 0.05;
+  EXPECT_NEAR(optimal_setpoint(in, coarse).s0, 0.05 * std::ceil(r.s0 / 0.05 - 1e-9), 1e-12);
+  // With a plain (unbiased) curve s0 = 0.
+  in.params = Family<double>::make(testing::two_exponential_family()).params_at(5.0);
+  EXPECT_EQ(optimal_setpoint(in).s0, 0.0);
+}
+
+TEST(RuntimeSetpoint, TheoremOneConditionsAreReported) {
+  const CurveParams<double> good{0.6, 0.55, 9.0, 0.05, 0.8};
+  SetpointInput<double> in{good, 0.05, 0.04, 0.25, 0.5};
+  ASSERT_EQ(optimal_setpoint(in).status, Status::kOk);
+  for (int i = 0; i < kParamCount; ++i) {
+    auto bad = in;
+    bad.params[i] = -1e-9;
+    EXPECT_EQ(optimal_setpoint(bad).status, Status::kNegativeParameter) << kParamNames[i];
+  }
+  auto flat = in;
+  flat.params = {0.3, 0.0, 9.0, 0.2, 0.0};  // c0 = 0 and b1 = 0: a constant
+  EXPECT_EQ(optimal_setpoint(flat).status, Status::kFlatCurve);
+  auto one_term = in;
+  one_term.params = {0.6, 0.6, 9.0, 0.0, 0.0};  // a single exponential is fine
+  EXPECT_EQ(optimal_setpoint(one_term).status, Status::kOk);
+  auto no_traction = in;
+  no_traction.params = {0.1, 0.3, 1.0, 0.0, 0.0};  // kappa'(s1) = -0.082 < -rho_i
+  EXPECT_EQ(optimal_setpoint(no_traction).status, Status::kNoTraction);
+}
+
+TEST(RuntimeSetpoint, BadInputsGiveAStatusNeverANumber) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  const SetpointInput<double> good{{0.6, 0.55, 9.0, 0.05, 0.8}, 0.05, 0.04, 0.25, 0.5};
+  const auto expect_no_number = [](const SetpointResult<double>& r, Status want) {
+    EXPECT_EQ(r.status, want);
+    EXPECT_EQ(r.setpoint, 0.0);
+    EXPECT_EQ(r.s0, 0.0);
+  };
+  for (double bad : {nan, inf, -inf}) {
+    for (int i = 0; i < kParamCount; ++i) {
+      auto in = good;
+      in.params[i] = bad;
+      expect_no_number(optimal_setpoint(in), Status::kNotFinite);
+    }
+    for (double SetpointInput<double>::*field :
+         {&SetpointInput<double>::rho_e, &SetpointInput<double>::rho_i,
+          &SetpointInput<double>::sigma, &SetpointInput<double>::s1}) {
+      auto in = good;
+      in.*field = bad;
+      expect_no_number(optimal_setpoint(in), Status::kNotFinite);
+    }
+    SetpointOptions<double> opt;
+    opt.tolerance = bad;
+    expect_no_number(optimal_setpoint(good, opt), Status::kNotFinite);
+    opt = {};
+    opt.slip_step = bad;
+    expect_no_number(optimal_setpoint(good, opt), Status::kNotFinite);
+  }
+  const auto with = [&](auto field, double v) {
+    auto in = good;
+    in.*field = v;
+    return optimal_setpoint(in);
+  };
+  expect_no_number(with(&SetpointInput<double>::sigma, -0.01), Status::kOutOfRange);
+  expect_no_number(with(&SetpointInput<double>::sigma, 1.01), Status::kOutOfRange);
+  expect_no_number(with(&SetpointInput<double>::rho_e, -0.01), Status::kOutOfRange);
+  expect_no_number(with(&SetpointInput<double>::rho_i, 2.0), Status::kOutOfRange);
+  expect_no_number(with(&SetpointInput<double>::s1, 0.0), Status::kOutOfRange);
+  expect_no_number(with(&SetpointInput<double>::s1, 1.0), Status::kOutOfRange);
+  SetpointOptions<double> opt;
+  opt.tolerance = 1e-12;  // below what the bounded iteration guarantees
+  expect_no_number(optimal_setpoint(good, opt), Status::kOutOfRange);
+  opt = {};
+  opt.slip_step = 1e-6;  // more than kMaxSlipSteps grid points
+  expect_no_number(optimal_setpoint(good, opt), Status::kOutOfRange);
+}
+
+TEST(RuntimeSetpoint, FloatAgreesWithDouble) {
+  for (SearchMethod m : {SearchMethod::kNewton, SearchMethod::kGoldenSection}) {
+    SetpointOptions<float> opt;
+    opt.method = m;
+    for (const auto& in : random_problems(2000, 26)) {
+      const auto rd = optimal_setpoint(in);
+      SetpointInput<float> inf{};
+      for (int i = 0; i < kParamCount; ++i) inf.params[i] = static_cast<float>(in.params[i]);
+      inf.rho_e = static_cast<float>(in.rho_e);
+      inf.rho_i = static_cast<float>(in.rho_i);
+      inf.sigma = static_cast<float>(in.sigma);
+      inf.s1 = static_cast<float>(in.s1);
+      const auto rf = optimal_setpoint(inf, opt);
+      ASSERT_EQ(rf.status, Status::kOk) << status_name(rf.status);
+      EXPECT_NEAR(rf.setpoint, rd.setpoint, default_setpoint_tolerance<float>() + 1e-6)
+          << "sigma " << in.sigma;
+      EXPECT_FALSE(std::isnan(rf.setpoint));
+    }
+  }
+}
+
+}  // namespace
+}  // namespace traction::runtime
