@@ -2,6 +2,7 @@
 
 #include <nlopt.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <vector>
@@ -9,15 +10,42 @@
 namespace traction::fit {
 
 namespace {
+// Keeps the best point of every evaluation of both stages, so that the result never
+// depends on which stage happened to end where: the local polish may stop on a worse
+// point than the global pass saw (flat or spiky functions), and a stage that throws
+// (roundoff_limited) still leaves what it found.
+//
+// DIRECT works on the box scaled to [0, 1] and can ask for a bound off by one rounding,
+// so every point is clamped into [lo, hi] before f sees it: the result is always inside.
 struct Objective {
   const std::function<double(double)>* f;
+  double lo;
+  double hi;
   int evaluations = 0;
+  double best_x = 0.0;
+  double best_value = -HUGE_VAL;
 };
 
 double call(unsigned /*n*/, const double* x, double* /*grad*/, void* data) {
   auto* obj = static_cast<Objective*>(data);
   ++obj->evaluations;
-  return (*obj->f)(x[0]);
+  const double at = std::clamp(x[0], obj->lo, obj->hi);
+  const double v = (*obj->f)(at);
+  if (v > obj->best_value) {  // false for NaN: a NaN value is never the maximum
+    obj->best_value = v;
+    obj->best_x = at;
+  }
+  return v;
+}
+
+// Runs one stage; NLopt reports a stage that stopped on rounding by throwing, with x
+// already updated, which is an answer here and not a failure.
+nlopt::result run_stage(nlopt::opt& opt, std::vector<double>& x, double& value) {
+  try {
+    return opt.optimize(x, value);
+  } catch (const nlopt::roundoff_limited&) {
+    return nlopt::ROUNDOFF_LIMITED;
+  }
 }
 
 const char* result_text(nlopt::result r) {
@@ -28,6 +56,7 @@ const char* result_text(nlopt::result r) {
     case nlopt::XTOL_REACHED: return "xtol reached";
     case nlopt::MAXEVAL_REACHED: return "maxeval reached";
     case nlopt::MAXTIME_REACHED: return "maxtime reached";
+    case nlopt::ROUNDOFF_LIMITED: return "roundoff limited";
     default: return "failure";
   }
 }
@@ -38,6 +67,9 @@ ScalarMaximum maximize_bounded(const std::function<double(double)>& f, double lo
   if (!std::isfinite(lo) || !std::isfinite(hi) || lo > hi) {
     throw std::invalid_argument("maximize_bounded: need finite lo <= hi");
   }
+  if (!(x_tolerance > 0.0) || !std::isfinite(x_tolerance)) {
+    throw std::invalid_argument("maximize_bounded: need a finite x_tolerance > 0");
+  }
   ScalarMaximum out;
   if (lo == hi) {
     out.x = lo;
@@ -46,7 +78,8 @@ ScalarMaximum maximize_bounded(const std::function<double(double)>& f, double lo
     out.message = "empty interval";
     return out;
   }
-  Objective obj{&f};
+  Objective obj{&f, lo, hi};
+  obj.best_x = lo;  // the answer if f is NaN everywhere
   std::vector<double> x{0.5 * (lo + hi)};
   double best = 0.0;
 
@@ -56,7 +89,8 @@ ScalarMaximum maximize_bounded(const std::function<double(double)>& f, double lo
   global.set_max_objective(call, &obj);
   global.set_xtol_abs(1e-4 * (hi - lo));
   global.set_maxeval(4000);
-  global.optimize(x, best);
+  run_stage(global, x, best);
+  x[0] = obj.best_x;  // the local stage starts from the best point, inside the bounds
 
   nlopt::opt local(nlopt::LN_COBYLA, 1);
   local.set_lower_bounds(lo);
@@ -66,10 +100,10 @@ ScalarMaximum maximize_bounded(const std::function<double(double)>& f, double lo
   local.set_ftol_abs(0.0);
   local.set_initial_step(1e-3 * (hi - lo));
   local.set_maxeval(20000);
-  const nlopt::result r = local.optimize(x, best);
+  const nlopt::result r = run_stage(local, x, best);
 
-  out.x = x[0];
-  out.value = best;
+  out.x = obj.best_x;
+  out.value = obj.best_value;
   out.evaluations = obj.evaluations;
   out.message = result_text(r);
   return out;

@@ -22,7 +22,9 @@ struct ScalarMaximum {
   std::string message;  // NLopt's result code as text
 };
 
-// Throws std::invalid_argument when lo > hi or either is not finite.
+// Returns the best point of all evaluations (always inside [lo, hi]; NaN values of f
+// are never taken as a maximum). Throws std::invalid_argument when lo > hi, either is
+// not finite, or x_tolerance is not a finite positive number.
 ScalarMaximum maximize_bounded(const std::function<double(double)>& f, double lo, double hi,
                                double x_tolerance);
 
