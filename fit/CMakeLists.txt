@@ -7,7 +7,10 @@ find_package(Eigen3 REQUIRED NO_MODULE)
 add_library(traction_fit STATIC
   src/curve_fit.cc
   src/regression.cc
-  src/maximize.cc)
+  src/family_fit.cc
+  src/maximize.cc
+  src/field_fit.cc
+  src/parameter_covariance.cc)
 add_library(traction::fit ALIAS traction_fit)
 set_target_properties(traction_fit PROPERTIES EXPORT_NAME fit)
 target_include_directories(traction_fit PUBLIC

@@ -1,0 +1,123 @@
+#pragma once
+// Fitting measured traction data: points (s_j, kappa_j) of the biased net traction
+// ratio, from a drawbar test or from a logged field run through the estimator
+// (runtime/estimator.hpp). The model is eq. (26) with the two-exponential curve (17):
+//
+//   kappa(s) = kappa'(s; q) - rho_e,   kappa'(s; q) = a0 - c0 e^{-b0 s} - c1 e^{-b1 s}
+//
+// Identifiability. kappa' is bias-free by definition, kappa'(0) = 0, so a0 = c0 + c1
+// and kappa(0) = -rho_e. Without that constraint only a0 - rho_e enters the model and
+// a0 and rho_e cannot be told apart. Two modes:
+//
+//   kFree:   kappa(s) = c0 (1 - e^{-b0 s}) + c1 (1 - e^{-b1 s}) - rho_e, fitted over
+//            (c0, b0, c1, b1, rho_e) with c, b >= 0 (rho_e is free in sign: a slope or
+//            a soft headland can make it look negative, and a bound would bias it) and
+//            c <= max_amplitude, b <= max_rate against the drift to degenerate terms;
+//            a0 = c0 + c1 is reported with the propagated standard error.
+//   kFamily: kappa(s) = kappa'(s; q(k)) - rho_e inside a calibrated family (family.hpp,
+//            eq. 24), fitted over the real curve index k in [1, n] and rho_e: what the
+//            runtime would believe about this soil. Here kappa'(0; q(k)) is whatever the
+//            family says, and rho_e takes up any offset, as the runtime's look-up does.
+//
+// Minimised: sum_j w_j loss((kappa_j - kappa(s_j))^2), loss the identity or Huber /
+// Cauchy with scale loss_scale. Free mode starts from the library's two-stage fit of
+// eq. (17) (curve_fit.hpp: seeded global search, then Levenberg-Marquardt) on the data
+// or, above kBinThreshold points, on slip-binned means; family mode from a scan of k
+// with rho_e solved in closed form. Both then polish with Levenberg-Marquardt (Ceres,
+// exact derivatives) on all points. Deterministic for a given seed.
+//
+// Uncertainty. The covariance of the fitted parameters comes from ceres::Covariance at
+// the optimum with parameters at a bound held fixed, scaled by the residual variance
+// sum w r^2 / (N - m). It exists only where the Jacobian has full rank in the free
+// parameters (otherwise covariance_message says why). For a robust loss it is the
+// usual approximation at the robustified optimum: robustified Jacobian, and the
+// robustified sum in place of sum w r^2. The band of the fitted curve is the
+// delta method, kappa_std_error(s) = sqrt(g(s)^T C g(s)), g = d kappa(s) / d params.
+//
+// Example:
+//   traction::fit::FieldFitOptions opt;
+//   opt.mode = traction::fit::FieldMode::kFree;
+//   traction::fit::FieldFitSummary fit = traction::fit::fit_field(slip, kappa, {}, opt);
+//   if (!fit.usable()) { std::cerr << fit.full_report(); return; }
+//   double rho_e = fit.rho_e;
+//   double band = 1.96 * fit.kappa_std_error(0.2).value_or(0.0);
+
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "traction/fit/curve_fit.hpp"
+#include "traction/runtime/family.hpp"
+#include "traction/runtime/generated_calibration.hpp"
+
+namespace traction::fit {
+
+enum class FieldMode { kFree, kFamily };
+const char* to_string(FieldMode m) noexcept;
+
+// Free mode fits its start on slip-binned means above this many points.
+inline constexpr int kBinThreshold = 4096;
+inline constexpr int kMinFreePoints = 8;    // 5 parameters and a residual variance
+inline constexpr int kMinFamilyPoints = 3;  // 2 parameters and a residual variance
+
+struct FieldFitOptions {
+  FieldMode mode = FieldMode::kFree;
+  Loss loss = Loss::kSquared;
+  double loss_scale = 0.01;  // residual size at which a robust loss bends
+  unsigned seed = 20150101;  // of the global start search (free mode)
+  int max_iterations = 200;  // Levenberg-Marquardt
+  double max_rate = 200.0;   // upper bound on b0, b1 (free mode)
+  // Upper bound on c0, c1 (free mode). As b -> 0 with c b fixed, c (1 - e^{-b s})
+  // becomes the straight line c b s, which noisy data often prefer; without a bound
+  // c runs off to infinity. A term that reaches it is flagged at_bound.
+  double max_amplitude = 5.0;
+  runtime::Calibration<double> family = runtime::generated_calibration<double>();
+};
+
+struct FieldFitSummary {
+  FieldMode mode = FieldMode::kFree;
+  runtime::Calibration<double> family{};  // family mode: the family fitted in
+
+  // The fitted curve: q (free: a0 = c0 + c1; family: q(k)) and rho_e.
+  Params params{};
+  double rho_e = 0.0;
+  double curve_index = 0.0;  // family mode: k; free mode: 0
+
+  // The fitted parameters, in order: free (c0, b0, c1, b1, rho_e), family (k, rho_e).
+  std::vector<std::string> names;
+  std::vector<double> values;
+  std::vector<bool> at_bound;  // at a bound after the fit (held fixed for the covariance)
+  std::vector<std::optional<double>> std_error;
+  std::vector<std::vector<double>> covariance;   // scaled; rows of fixed parameters 0
+  std::vector<std::vector<double>> correlation;  // 1 on the diagonal
+  bool covariance_available = false;
+  std::string covariance_message;  // why there is none, when there is none
+  // Standard errors of a0..b1 by the delta method (free: a0 = c0 + c1; family: q(k)).
+  std::array<std::optional<double>, 5> params_std_error{};
+
+  Termination termination = Termination::kInvalidInput;
+  std::string message;  // the solver's own words on why it stopped, or the input problem
+  int iterations = 0;
+  int num_points = 0;
+  double initial_cost = 0.0;  // Ceres's cost (1/2 sum of robustified squares)
+  double final_cost = 0.0;
+  double rmse = 0.0;   // sqrt(sum w r^2 / sum w)
+  double nrmse = 0.0;  // eq. (20): rmse / (max kappa - min kappa)
+
+  bool usable() const noexcept {
+    return termination == Termination::kConverged || termination == Termination::kNoConvergence;
+  }
+  double kappa(double s) const noexcept { return runtime::net_traction_ratio(params, s, rho_e); }
+  // Standard error of kappa(s) from the parameter covariance; none without one.
+  std::optional<double> kappa_std_error(double s) const;
+  std::string full_report() const;
+};
+
+// Never throws on bad data: the summary says kInvalidInput and why (sizes, NaN/inf,
+// non-positive weights, too few points for the mode, an invalid family).
+FieldFitSummary fit_field(const std::vector<double>& slip, const std::vector<double>& kappa,
+                          const std::vector<double>& weights = {},
+                          const FieldFitOptions& options = {});
+
+}  // namespace traction::fit

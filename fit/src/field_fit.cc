@@ -1,0 +1,440 @@
+#include "traction/fit/field_fit.hpp"
+
+#include <ceres/ceres.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <memory>
+#include <sstream>
+
+#include "kappa_cost.hpp"
+#include "parameter_covariance.hpp"
+
+namespace traction::fit {
+
+namespace {
+
+using runtime::Calibration;
+
+// Slip bins for the start of a large fit: far more than the curve has features, so
+// that the binned optimum is within a fraction of a standard error of the full one.
+constexpr int kStartBins = 1024;
+
+struct Data {
+  const std::vector<double>& s;
+  const std::vector<double>& y;
+  const std::vector<double>& w;  // empty: all 1
+  double weight(std::size_t j) const { return w.empty() ? 1.0 : w[j]; }
+};
+
+// ---- Family mode cost: kappa(s) = kappa'(s; q(k)) - rho_e ---------------------------
+//
+// The two-exponential residual and its exact derivatives are the library's
+// (KappaResiduals, reference parametrisation with a0 - rho_e in the first slot); the
+// derivative in k follows by the chain rule through q_i(k) = b_i0 + b_i1 k + b_i2 k^2.
+class FamilyResiduals final : public ceres::CostFunction {
+ public:
+  FamilyResiduals(const Calibration<double>& family, const double* slip, const double* y,
+                  const double* weights, std::size_t begin, std::size_t count)
+      : family_(family),
+        inner_(slip, y, weights, begin, count, detail::Parametrisation::kReference),
+        count_(count) {
+    set_num_residuals(static_cast<int>(count));
+    mutable_parameter_block_sizes()->push_back(1);  // k
+    mutable_parameter_block_sizes()->push_back(1);  // rho_e
+  }
+
+  bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
+    const double k = params[0][0], rho_e = params[1][0];
+    const Params q = family_.params_at(k);
+    const double p[5] = {q.a0 - rho_e, q.c0, q.b0, q.c1, q.b1};
+    const double* pp[5] = {&p[0], &p[1], &p[2], &p[3], &p[4]};
+    if (jacobians == nullptr || (jacobians[0] == nullptr && jacobians[1] == nullptr)) {
+      return inner_.Evaluate(pp, residuals, nullptr);
+    }
+    double jq[5][detail::kPointsPerBlock];
+    double* jp[5] = {jq[0], jq[1], jq[2], jq[3], jq[4]};
+    if (!inner_.Evaluate(pp, residuals, jp)) return false;
+    double dq[5];
+    for (int i = 0; i < 5; ++i) dq[i] = family_.sub[i][1] + 2.0 * family_.sub[i][2] * k;
+    for (std::size_t j = 0; j < count_; ++j) {
+      if (jacobians[0]) {
+        double d = 0.0;
+        for (int i = 0; i < 5; ++i) d += jq[i][j] * dq[i];
+        jacobians[0][j] = d;
+      }
+      if (jacobians[1]) jacobians[1][j] = -jq[0][j];
+    }
+    return true;
+  }
+
+ private:
+  Calibration<double> family_;
+  detail::KappaResiduals inner_;
+  std::size_t count_;
+};
+
+// ---- Shared plumbing ----------------------------------------------------------------
+
+ceres::LossFunction* make_loss(const FieldFitOptions& o) {
+  if (o.loss == Loss::kHuber) return new ceres::HuberLoss(o.loss_scale);
+  if (o.loss == Loss::kCauchy) return new ceres::CauchyLoss(o.loss_scale);
+  return nullptr;
+}
+
+// Squared loss: blocks of kPointsPerBlock points, so that 10^6 points make ~16k
+// residual blocks; a robust loss acts on a block's squared norm, hence one point each.
+std::size_t block_size(const FieldFitOptions& o) {
+  return o.loss == Loss::kSquared ? detail::kPointsPerBlock : 1;
+}
+
+// Free mode keeps its parameters as (c0, b0, c1, b1, rho_e); KappaResiduals in the
+// bias-free parametrisation takes (rho_e, c0, b0, c1, b1).
+constexpr int kFreeC0 = 0, kFreeB0 = 1, kFreeC1 = 2, kFreeB1 = 3, kFreeRho = 4;
+
+void add_free_residuals(ceres::Problem& problem, const Data& d, double* v, const FieldFitOptions& o) {
+  const std::size_t n = d.s.size(), block = block_size(o);
+  for (std::size_t begin = 0; begin < n; begin += block) {
+    auto* cost = new detail::KappaResiduals(d.s.data(), d.y.data(), d.w.empty() ? nullptr : d.w.data(),
+                                            begin, std::min(block, n - begin),
+                                            detail::Parametrisation::kBiasFree);
+    problem.AddResidualBlock(cost, make_loss(o), &v[kFreeRho], &v[kFreeC0], &v[kFreeB0], &v[kFreeC1],
+                             &v[kFreeB1]);
+  }
+  for (int i : {kFreeC0, kFreeB0, kFreeC1, kFreeB1}) problem.SetParameterLowerBound(&v[i], 0, 0.0);
+  problem.SetParameterUpperBound(&v[kFreeB0], 0, o.max_rate);
+  problem.SetParameterUpperBound(&v[kFreeB1], 0, o.max_rate);
+  problem.SetParameterUpperBound(&v[kFreeC0], 0, o.max_amplitude);
+  problem.SetParameterUpperBound(&v[kFreeC1], 0, o.max_amplitude);
+}
+
+void add_family_residuals(ceres::Problem& problem, const Data& d, double* v, const FieldFitOptions& o) {
+  const std::size_t n = d.s.size(), block = block_size(o);
+  for (std::size_t begin = 0; begin < n; begin += block) {
+    auto* cost = new FamilyResiduals(o.family, d.s.data(), d.y.data(), d.w.empty() ? nullptr : d.w.data(),
+                                     begin, std::min(block, n - begin));
+    problem.AddResidualBlock(cost, make_loss(o), &v[0], &v[1]);
+  }
+  problem.SetParameterLowerBound(&v[0], 0, 1.0);
+  problem.SetParameterUpperBound(&v[0], 0, static_cast<double>(o.family.n));
+}
+
+ceres::Solver::Summary solve(ceres::Problem& problem, const FieldFitOptions& o) {
+  ceres::Solver::Options so;
+  so.minimizer_type = ceres::TRUST_REGION;
+  so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  // A handful of parameters: the normal equations are tiny, and forming them costs one
+  // pass over the Jacobian, where a dense QR would copy 10^6 x 5 numbers.
+  so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
+  so.max_num_iterations = o.max_iterations;
+  so.function_tolerance = 1e-14;
+  so.parameter_tolerance = 1e-12;
+  so.gradient_tolerance = 1e-15;
+  so.num_threads = 1;  // the result must not depend on the machine
+  so.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  return summary;
+}
+
+Termination from_ceres(ceres::TerminationType t) {
+  switch (t) {
+    case ceres::CONVERGENCE:
+    case ceres::USER_SUCCESS: return Termination::kConverged;
+    case ceres::NO_CONVERGENCE: return Termination::kNoConvergence;
+    default: return Termination::kFailure;
+  }
+}
+
+// Weighted means of the points in kStartBins equal slip bins (empty bins dropped).
+struct Binned {
+  std::vector<double> s, y, w;
+};
+Binned bin_by_slip(const Data& d) {
+  const auto [lo, hi] = std::minmax_element(d.s.begin(), d.s.end());
+  const double width = (*hi - *lo) / kStartBins;
+  std::vector<double> sw(kStartBins, 0.0), sy(kStartBins, 0.0), ww(kStartBins, 0.0);
+  for (std::size_t j = 0; j < d.s.size(); ++j) {
+    const int b = width > 0.0 ? std::min(kStartBins - 1, static_cast<int>((d.s[j] - *lo) / width)) : 0;
+    const double w = d.weight(j);
+    sw[b] += w * d.s[j];
+    sy[b] += w * d.y[j];
+    ww[b] += w;
+  }
+  Binned out;
+  for (int b = 0; b < kStartBins; ++b) {
+    if (ww[b] <= 0.0) continue;
+    out.s.push_back(sw[b] / ww[b]);
+    out.y.push_back(sy[b] / ww[b]);
+    out.w.push_back(ww[b]);
+  }
+  return out;
+}
+
+int distinct_slips(std::vector<double> s) {
+  std::sort(s.begin(), s.end());
+  return static_cast<int>(std::unique(s.begin(), s.end()) - s.begin());
+}
+
+std::string check_input(const Data& d, const FieldFitOptions& o) {
+  if (d.s.size() != d.y.size()) return "slip and kappa have different lengths";
+  if (!d.w.empty() && d.w.size() != d.s.size()) return "weights and points have different lengths";
+  for (std::size_t j = 0; j < d.s.size(); ++j) {
+    if (!std::isfinite(d.s[j]) || !std::isfinite(d.y[j])) return "a point is NaN or infinite";
+    if (!d.w.empty() && !(std::isfinite(d.w[j]) && d.w[j] > 0.0)) return "a weight is not positive and finite";
+  }
+  const bool free = o.mode == FieldMode::kFree;
+  const int need = free ? kMinFreePoints : kMinFamilyPoints;
+  if (static_cast<int>(d.s.size()) < need) {
+    std::ostringstream os;
+    os << d.s.size() << " points; " << to_string(o.mode) << " mode needs at least " << need;
+    return os.str();
+  }
+  // Five parameters need five abscissae; k and rho_e two (at one slip they trade off).
+  const int need_slips = free ? 5 : 2;
+  if (distinct_slips(d.s) < need_slips) {
+    std::ostringstream os;
+    os << "the points lie at fewer than " << need_slips << " distinct slips: " << to_string(o.mode)
+       << " mode cannot identify its parameters";
+    return os.str();
+  }
+  if (!(o.loss_scale > 0.0) || !std::isfinite(o.loss_scale)) return "loss_scale must be positive";
+  if (!(o.max_rate > 0.0) || !(o.max_amplitude > 0.0)) return "max_rate and max_amplitude must be positive";
+  if (!free) {
+    const Calibration<double>& f = o.family;
+    bool finite = std::isfinite(f.s1);
+    for (const auto& row : f.sub)
+      for (double b : row) finite = finite && std::isfinite(b);
+    if (!finite || f.n < 2) return "the family is invalid (non-finite subparameters or fewer than 2 curves)";
+  }
+  return {};
+}
+
+// The two terms of the bias-free curve are interchangeable, and a term with c = 0 or
+// b = 0 is zero: order them fast first and write an inert term as (0, 0).
+void canonical_free(double* v) {
+  for (int i : {kFreeC0, kFreeB0, kFreeC1, kFreeB1})
+    if (v[i] < 1e-12) v[i] = 0.0;
+  for (int t : {kFreeC0, kFreeC1}) {
+    if (v[t] == 0.0 || v[t + 1] == 0.0) v[t] = v[t + 1] = 0.0;
+  }
+  if (v[kFreeB1] > v[kFreeB0]) {  // an inert term has b = 0 and ends up second
+    std::swap(v[kFreeC0], v[kFreeC1]);
+    std::swap(v[kFreeB0], v[kFreeB1]);
+  }
+}
+
+// Start of the free fit: the library's fit of eq. (17) (global search + LM), on the
+// data shifted so that its level a0 - rho_e is positive (the reference fit bounds a0
+// at 0; here the level is kappa(inf), which may be negative), then rho_e = a0 - level.
+void free_start(const Data& d, const FieldFitOptions& o, double* v) {
+  Binned b;
+  const bool bin = static_cast<int>(d.s.size()) > kBinThreshold;
+  if (bin) b = bin_by_slip(d);
+  const std::vector<double>& s = bin ? b.s : d.s;
+  const std::vector<double>& w = bin ? b.w : d.w;
+  std::vector<double> y = bin ? b.y : d.y;
+  const double shift = std::max(0.0, -*std::min_element(y.begin(), y.end())) + 1.0;
+  for (double& yj : y) yj += shift;
+  CurveFitOptions co;
+  co.seed = o.seed;
+  co.loss = o.loss;
+  co.loss_scale = o.loss_scale;
+  co.max_rate = o.max_rate;
+  const CurveFitSummary start = fit_curve(s, y, w, co);
+  const Params q = start.usable() ? start.params : Params{shift, 0.1, 10.0, 0.0, 0.0};
+  v[kFreeC0] = q.c0;
+  v[kFreeB0] = q.b0;
+  v[kFreeC1] = q.c1;
+  v[kFreeB1] = q.b1;
+  v[kFreeRho] = q.c0 + q.c1 - (q.a0 - shift);
+  for (int i : {kFreeC0, kFreeC1}) v[i] = std::min(v[i], o.max_amplitude);
+}
+
+// Start of the family fit: the best of a scan over k, with rho_e in closed form (the
+// weighted mean of kappa'(s; q(k)) - kappa) for the squared loss.
+void family_start(const Data& d, const FieldFitOptions& o, double* v) {
+  Binned b;
+  const bool bin = static_cast<int>(d.s.size()) > kBinThreshold;
+  if (bin) b = bin_by_slip(d);
+  const Data use = bin ? Data{b.s, b.y, b.w} : d;
+  const int steps = 8 * (o.family.n - 1);
+  double best = std::numeric_limits<double>::infinity();
+  for (int i = 0; i <= steps; ++i) {
+    const double k = 1.0 + (o.family.n - 1) * static_cast<double>(i) / steps;
+    const Params q = o.family.params_at(k);
+    double sw = 0.0, swd = 0.0;
+    for (std::size_t j = 0; j < use.s.size(); ++j) {
+      sw += use.weight(j);
+      swd += use.weight(j) * (runtime::kappa_prime(q, use.s[j]) - use.y[j]);
+    }
+    const double rho = swd / sw;
+    double sse = 0.0;
+    for (std::size_t j = 0; j < use.s.size(); ++j) {
+      const double r = use.y[j] - (runtime::kappa_prime(q, use.s[j]) - rho);
+      sse += use.weight(j) * r * r;
+    }
+    if (sse < best) {
+      best = sse;
+      v[0] = k;
+      v[1] = rho;
+    }
+  }
+}
+
+}  // namespace
+
+const char* to_string(FieldMode m) noexcept { return m == FieldMode::kFree ? "free" : "family"; }
+
+FieldFitSummary fit_field(const std::vector<double>& slip, const std::vector<double>& kappa,
+                          const std::vector<double>& weights, const FieldFitOptions& options) {
+  FieldFitSummary out;
+  out.mode = options.mode;
+  out.family = options.family;
+  out.num_points = static_cast<int>(slip.size());
+  const Data d{slip, kappa, weights};
+  if (std::string problem = check_input(d, options); !problem.empty()) {
+    out.termination = Termination::kInvalidInput;
+    out.message = problem;
+    return out;
+  }
+  const bool free = options.mode == FieldMode::kFree;
+  out.names = free ? std::vector<std::string>{"c0", "b0", "c1", "b1", "rho_e"}
+                   : std::vector<std::string>{"k", "rho_e"};
+  const std::size_t m = out.names.size();
+  std::vector<double> v(m, 0.0);
+  if (free) free_start(d, options, v.data());
+  else family_start(d, options, v.data());
+
+  ceres::Solver::Summary summary;
+  {
+    ceres::Problem problem;
+    if (free) add_free_residuals(problem, d, v.data(), options);
+    else add_family_residuals(problem, d, v.data(), options);
+    summary = solve(problem, options);
+  }
+  out.termination = from_ceres(summary.termination_type);
+  out.message = summary.message;
+  out.iterations = static_cast<int>(summary.iterations.size()) - 1;
+  out.initial_cost = summary.initial_cost;
+  out.final_cost = summary.final_cost;
+  if (!std::isfinite(summary.final_cost)) {
+    out.termination = Termination::kFailure;
+    out.message = "the fit ended at a non-finite cost";
+  }
+
+  out.at_bound.assign(m, false);
+  if (free) {
+    canonical_free(v.data());
+    for (int i : {kFreeC0, kFreeB0, kFreeC1, kFreeB1}) out.at_bound[i] = v[i] == 0.0;
+    for (int i : {kFreeB0, kFreeB1}) out.at_bound[i] = out.at_bound[i] || v[i] >= options.max_rate;
+    for (int i : {kFreeC0, kFreeC1}) out.at_bound[i] = out.at_bound[i] || v[i] >= options.max_amplitude;
+    out.params = {v[kFreeC0] + v[kFreeC1], v[kFreeC0], v[kFreeB0], v[kFreeC1], v[kFreeB1]};
+    out.rho_e = v[kFreeRho];
+  } else {
+    out.at_bound[0] = v[0] <= 1.0 || v[0] >= options.family.n;
+    out.curve_index = v[0];
+    out.params = options.family.params_at(v[0]);
+    out.rho_e = v[1];
+  }
+  out.values = v;
+
+  double sse = 0.0, sum_w = 0.0;
+  for (std::size_t j = 0; j < slip.size(); ++j) {
+    const double r = kappa[j] - out.kappa(slip[j]);
+    sse += d.weight(j) * r * r;
+    sum_w += d.weight(j);
+  }
+  out.rmse = std::sqrt(sse / sum_w);
+  const auto [lo, hi] = std::minmax_element(kappa.begin(), kappa.end());
+  out.nrmse = *hi > *lo ? out.rmse / (*hi - *lo) : std::numeric_limits<double>::infinity();
+  if (!out.usable()) return out;
+
+  // Covariance at the canonical optimum, parameters at a bound held fixed.
+  ceres::Problem problem;
+  if (free) add_free_residuals(problem, d, v.data(), options);
+  else add_family_residuals(problem, d, v.data(), options);
+  std::vector<double*> blocks;
+  for (std::size_t i = 0; i < m; ++i) blocks.push_back(&v[i]);
+  const int free_count = static_cast<int>(std::count(out.at_bound.begin(), out.at_bound.end(), false));
+  const int dof = out.num_points - free_count;
+  // 2 x Ceres's cost is sum w r^2 for the squared loss; for a robust loss it is the
+  // robustified sum, consistent with the robustified Jacobian ceres::Covariance uses
+  // (outliers would otherwise inflate every error bar).
+  const double variance = dof > 0 ? 2.0 * out.final_cost / dof : std::numeric_limits<double>::quiet_NaN();
+  detail::ParameterCovariance cov = detail::parameter_covariance(problem, blocks, out.at_bound, variance);
+  out.covariance_available = cov.available;
+  out.covariance_message = cov.message;
+  out.std_error = std::move(cov.std_error);
+  out.covariance = std::move(cov.covariance);
+  out.correlation = std::move(cov.correlation);
+  if (out.covariance_available) {
+    const auto& c = out.covariance;
+    if (free) {
+      out.params_std_error[runtime::kA0] =
+          std::sqrt(std::max(0.0, c[kFreeC0][kFreeC0] + c[kFreeC1][kFreeC1] + 2.0 * c[kFreeC0][kFreeC1]));
+      out.params_std_error[runtime::kC0] = out.std_error[kFreeC0];
+      out.params_std_error[runtime::kB0] = out.std_error[kFreeB0];
+      out.params_std_error[runtime::kC1] = out.std_error[kFreeC1];
+      out.params_std_error[runtime::kB1] = out.std_error[kFreeB1];
+    } else if (out.std_error[0]) {
+      for (int i = 0; i < runtime::kParamCount; ++i) {
+        const double dq = options.family.sub[i][1] + 2.0 * options.family.sub[i][2] * v[0];
+        out.params_std_error[i] = std::fabs(dq) * *out.std_error[0];
+      }
+    }
+  }
+  return out;
+}
+
+std::optional<double> FieldFitSummary::kappa_std_error(double s) const {
+  if (!covariance_available) return std::nullopt;
+  // g = d kappa(s) / d params = -(d residual / d params) of a point with kappa = 0.
+  const double zero = 0.0;
+  const std::size_t m = values.size();
+  std::vector<double> g(m, 0.0);
+  double residual = 0.0;
+  if (mode == FieldMode::kFree) {
+    const detail::KappaResiduals cost(&s, &zero, nullptr, 0, 1, detail::Parametrisation::kBiasFree);
+    const double* p[5] = {&values[kFreeRho], &values[kFreeC0], &values[kFreeB0], &values[kFreeC1],
+                          &values[kFreeB1]};
+    double* jac[5] = {&g[kFreeRho], &g[kFreeC0], &g[kFreeB0], &g[kFreeC1], &g[kFreeB1]};
+    cost.Evaluate(p, &residual, jac);
+  } else {
+    const FamilyResiduals cost(family, &s, &zero, nullptr, 0, 1);
+    const double* p[2] = {&values[0], &values[1]};
+    double* jac[2] = {&g[0], &g[1]};
+    cost.Evaluate(p, &residual, jac);
+  }
+  double var = 0.0;
+  for (std::size_t r = 0; r < m; ++r)
+    for (std::size_t c = 0; c < m; ++c) var += g[r] * covariance[r][c] * g[c];
+  return std::sqrt(std::max(var, 0.0));
+}
+
+std::string FieldFitSummary::full_report() const {
+  std::ostringstream os;
+  os << "Field fit, " << to_string(mode) << " mode (" << num_points << " points)\n";
+  os << "  termination: " << to_string(termination) << " -- " << message << "\n";
+  if (termination == Termination::kInvalidInput) return os.str();
+  os << "  Levenberg-Marquardt iterations: " << iterations << "; cost: initial " << initial_cost
+     << ", final " << final_cost << "\n";
+  os << "  rmse " << rmse << ", nrmse " << nrmse * 100.0 << " %\n";
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    char line[160];
+    if (std_error[i]) {
+      std::snprintf(line, sizeof line, "  %-5s = %-14.8g +- %.3g%s\n", names[i].c_str(), values[i],
+                    *std_error[i], at_bound[i] ? "  (at bound)" : "");
+    } else {
+      std::snprintf(line, sizeof line, "  %-5s = %-14.8g %s\n", names[i].c_str(), values[i],
+                    at_bound[i] ? "(at bound, held fixed)" : "(no standard error)");
+    }
+    os << line;
+  }
+  if (!covariance_available && !covariance_message.empty()) os << "  covariance: " << covariance_message << "\n";
+  return os.str();
+}
+
+}  // namespace traction::fit

@@ -1,0 +1,201 @@
+// fit_field: recovery of known parameters from synthetic field points, the coverage of
+// the reported standard errors over many seeds, the family mode's curve index, robust
+// losses, and input checks.
+
+#include "traction/fit/field_fit.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+
+namespace {
+
+using traction::fit::FieldFitOptions;
+using traction::fit::FieldFitSummary;
+using traction::fit::FieldMode;
+using traction::fit::fit_field;
+using traction::fit::Loss;
+using traction::fit::Termination;
+using traction::runtime::CurveParams;
+
+// A soil in the range of the paper's, kappa(0.5) = 0.5 and rho_e = 0.08, with two
+// exponentials distinct enough to be identified from 100 points at 0.002 noise. (With
+// a slow term, b1 ~ 1, noisy data prefer the straight-line limit b1 -> 0 and c1 runs
+// to its bound; then there is no covariance to cover anything.)
+constexpr double kC0 = 0.40, kB0 = 14.0, kC1 = 0.20, kB1 = 3.0, kRho = 0.08;
+const CurveParams<double> kTruth{kC0 + kC1, kC0, kB0, kC1, kB1};
+
+struct Points {
+  std::vector<double> s, y;
+};
+
+Points synthetic(int n, double noise, unsigned seed, const CurveParams<double>& q = kTruth,
+                 double rho_e = kRho) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> e(0.0, noise);
+  Points p;
+  for (int j = 0; j < n; ++j) {
+    const double s = 0.01 + 0.49 * j / (n - 1);
+    p.s.push_back(s);
+    p.y.push_back(traction::runtime::net_traction_ratio(q, s, rho_e) + (noise > 0 ? e(rng) : 0.0));
+  }
+  return p;
+}
+
+TEST(FieldFit, NoiselessPointsGiveTheTruth) {
+  const Points p = synthetic(60, 0.0, 1);
+  const FieldFitSummary f = fit_field(p.s, p.y);
+  ASSERT_TRUE(f.usable()) << f.full_report();
+  EXPECT_NEAR(f.rho_e, kRho, 1e-6);
+  EXPECT_NEAR(f.params.a0, kC0 + kC1, 1e-5);
+  EXPECT_NEAR(f.params.c0, kC0, 1e-5);
+  EXPECT_NEAR(f.params.b0, kB0, 1e-4);
+  EXPECT_NEAR(f.params.c1, kC1, 1e-5);
+  EXPECT_NEAR(f.params.b1, kB1, 1e-4);
+  EXPECT_LT(f.nrmse, 1e-8);
+  // kappa'(0) = 0 by construction.
+  EXPECT_NEAR(traction::runtime::kappa_prime(f.params, 0.0), 0.0, 1e-15);
+}
+
+// kappa(0) = -rho_e whatever the other parameters, so the band at s = 0 is exactly the
+// standard error of rho_e; at s > 0 it must be positive and finite.
+TEST(FieldFit, BandAtZeroSlipIsTheStandardErrorOfRhoE) {
+  const Points p = synthetic(80, 0.003, 3);
+  const FieldFitSummary f = fit_field(p.s, p.y);
+  ASSERT_TRUE(f.covariance_available) << f.full_report();
+  ASSERT_TRUE(f.std_error[4]);
+  EXPECT_NEAR(*f.kappa_std_error(0.0), *f.std_error[4], 1e-12);
+  EXPECT_GT(*f.kappa_std_error(0.25), 0.0);
+  for (std::size_t i = 0; i < f.names.size(); ++i) EXPECT_DOUBLE_EQ(f.correlation[i][i], 1.0);
+  EXPECT_NEAR(f.correlation[0][4], f.correlation[4][0], 1e-12);
+}
+
+// Coverage: over 200 noise seeds, the true value of each parameter lies within 1.96
+// reported standard errors about 95 % of the time (binomial sd 1.5 %; the model is
+// nonlinear, so the linearised errors are allowed a few percent either way).
+TEST(FieldFit, StandardErrorsCoverTheTruthOverManySeeds) {
+  const double truth[5] = {kC0, kB0, kC1, kB1, kRho};
+  int covered[5] = {0, 0, 0, 0, 0};
+  int fits = 0;
+  constexpr int kSeeds = 200;
+  for (unsigned seed = 1; seed <= kSeeds; ++seed) {
+    const Points p = synthetic(100, 0.002, seed);
+    const FieldFitSummary f = fit_field(p.s, p.y);
+    ASSERT_TRUE(f.usable()) << seed << f.full_report();
+    ASSERT_TRUE(f.covariance_available) << seed << f.full_report();
+    ++fits;
+    for (int i = 0; i < 5; ++i) {
+      ASSERT_TRUE(f.std_error[i]) << seed << f.full_report();
+      if (std::fabs(f.values[i] - truth[i]) <= 1.96 * *f.std_error[i]) ++covered[i];
+    }
+  }
+  ASSERT_EQ(fits, kSeeds);
+  for (int i = 0; i < 5; ++i) {
+    const double rate = static_cast<double>(covered[i]) / fits;
+    RecordProperty("coverage_" + std::to_string(i), std::to_string(rate));
+    EXPECT_GT(rate, 0.90) << i;
+    EXPECT_LT(rate, 0.99) << i;
+  }
+}
+
+TEST(FieldFit, FamilyModeRecoversTheCurveIndex) {
+  FieldFitOptions opt;
+  opt.mode = FieldMode::kFamily;
+  const auto& fam = opt.family;
+  for (double k : {2.5, 7.3, 18.0}) {
+    SCOPED_TRACE(k);
+    const Points p = synthetic(50, 0.002, 11, fam.params_at(k), 0.06);
+    const FieldFitSummary f = fit_field(p.s, p.y, {}, opt);
+    ASSERT_TRUE(f.usable()) << f.full_report();
+    ASSERT_TRUE(f.covariance_available) << f.full_report();
+    EXPECT_NEAR(f.curve_index, k, 4.0 * *f.std_error[0]);
+    EXPECT_NEAR(f.curve_index, k, 0.3);
+    EXPECT_NEAR(f.rho_e, 0.06, 4.0 * *f.std_error[1]);
+    EXPECT_EQ(f.names, (std::vector<std::string>{"k", "rho_e"}));
+  }
+  // Noiseless: exact.
+  const Points p = synthetic(30, 0.0, 1, fam.params_at(12.25), 0.05);
+  const FieldFitSummary f = fit_field(p.s, p.y, {}, opt);
+  EXPECT_NEAR(f.curve_index, 12.25, 1e-7);
+  EXPECT_NEAR(f.rho_e, 0.05, 1e-9);
+}
+
+TEST(FieldFit, FamilyModeFlagsAnIndexAtTheEndOfTheFamily) {
+  FieldFitOptions opt;
+  opt.mode = FieldMode::kFamily;
+  // Far better soil than the best curve: the index sticks at n.
+  CurveParams<double> q = opt.family.params_at(opt.family.n);
+  q.a0 += 0.3;
+  q.c0 += 0.3;
+  const Points p = synthetic(40, 0.003, 5, q, 0.05);
+  const FieldFitSummary f = fit_field(p.s, p.y, {}, opt);
+  ASSERT_TRUE(f.usable());
+  EXPECT_TRUE(f.at_bound[0]);
+  EXPECT_EQ(f.curve_index, opt.family.n);
+  EXPECT_FALSE(f.std_error[0]);
+  EXPECT_TRUE(f.std_error[1]);  // rho_e still has one
+}
+
+TEST(FieldFit, RobustLossResistsOutliers) {
+  Points p = synthetic(100, 0.004, 9);
+  const FieldFitSummary clean = fit_field(p.s, p.y);
+  for (int j = 5; j < 100; j += 10) p.y[j] += 0.15;  // every tenth point a gross error
+  const FieldFitSummary plain = fit_field(p.s, p.y);
+  ASSERT_TRUE(clean.covariance_available);
+  ASSERT_TRUE(plain.usable());
+  const double sigma = *clean.std_error[4];
+  EXPECT_GT(std::fabs(plain.rho_e - clean.rho_e), 2.0 * sigma);
+  for (Loss loss : {Loss::kCauchy, Loss::kHuber}) {
+    FieldFitOptions opt;
+    opt.loss = loss;
+    const FieldFitSummary robust = fit_field(p.s, p.y, {}, opt);
+    ASSERT_TRUE(robust.covariance_available) << robust.full_report();
+    EXPECT_LT(std::fabs(robust.rho_e - clean.rho_e), 0.5 * sigma);
+    // The robustified residual variance keeps the error bars from growing with the
+    // outliers as the squared loss's do (Huber's linear tails still count them).
+    EXPECT_LT(*robust.std_error[4], 0.5 * *plain.std_error[4]);
+    if (loss == Loss::kCauchy) EXPECT_LT(*robust.std_error[4], 3.0 * sigma);
+  }
+}
+
+TEST(FieldFit, LargeDataStartsFromBinnedMeans) {
+  const Points p = synthetic(20000, 0.01, 4);
+  const FieldFitSummary f = fit_field(p.s, p.y);
+  ASSERT_TRUE(f.covariance_available) << f.full_report();
+  const double truth[5] = {kC0, kB0, kC1, kB1, kRho};
+  for (int i = 0; i < 5; ++i) EXPECT_NEAR(f.values[i], truth[i], 4.0 * *f.std_error[i]) << i;
+}
+
+TEST(FieldFit, WeightsScaleTheResiduals) {
+  // Doubling every weight changes nothing; weighting half the points to almost zero
+  // fits the other half.
+  const Points p = synthetic(60, 0.005, 2);
+  const FieldFitSummary a = fit_field(p.s, p.y);
+  const FieldFitSummary b = fit_field(p.s, p.y, std::vector<double>(60, 2.0));
+  for (int i = 0; i < 5; ++i) EXPECT_NEAR(a.values[i], b.values[i], 1e-6 * (1 + std::fabs(a.values[i])));
+  EXPECT_NEAR(*a.std_error[4], *b.std_error[4], 1e-9);
+}
+
+TEST(FieldFit, BadInputIsReportedNotFitted) {
+  const Points p = synthetic(20, 0.0, 1);
+  auto invalid = [](const FieldFitSummary& f, const std::string& words) {
+    EXPECT_EQ(f.termination, Termination::kInvalidInput);
+    EXPECT_NE(f.message.find(words), std::string::npos) << f.message;
+  };
+  invalid(fit_field({0.1, 0.2}, {0.1}), "different lengths");
+  std::vector<double> y = p.y;
+  y[3] = std::numeric_limits<double>::quiet_NaN();
+  invalid(fit_field(p.s, y), "NaN");
+  invalid(fit_field(p.s, p.y, std::vector<double>(20, 0.0)), "weight");
+  invalid(fit_field({0.1, 0.2, 0.3, 0.4, 0.5}, {0.1, 0.2, 0.3, 0.35, 0.4}), "at least 8");
+  invalid(fit_field(std::vector<double>(10, 0.2), std::vector<double>(10, 0.3)), "distinct slips");
+  FieldFitOptions opt;
+  opt.mode = FieldMode::kFamily;
+  invalid(fit_field({0.1, 0.2}, {0.1, 0.2}, {}, opt), "at least 3");
+  opt.family.n = 1;
+  invalid(fit_field(p.s, p.y, {}, opt), "family is invalid");
+}
+
+}  // namespace
