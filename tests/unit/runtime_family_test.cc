@@ -120,6 +120,15 @@ TEST(RuntimeFamily, RejectsFamiliesThatAreNotOrderedByIndex) {
   EXPECT_EQ(Family<double>::make(folded).status(), Status::kNotMonotone);
 }
 
+TEST(RuntimeFamily, DefaultFamilyIsRejectedUntilMade) {
+  constexpr Family<float> unset{};
+  static_assert(unset.status() == Status::kInvalidFamily);
+  Family<double> later;
+  EXPECT_FALSE(later.ok());
+  later = Family<double>::make(two_exponential_family());
+  EXPECT_TRUE(later.ok());
+}
+
 TEST(RuntimeFamily, CastKeepsTheFamily) {
   const auto d = Family<double>::make(two_exponential_family());
   const auto f = Family<float>::make(two_exponential_family().cast<float>());

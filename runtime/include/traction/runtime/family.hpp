@@ -116,6 +116,11 @@ class Family {
   static_assert(std::is_floating_point_v<T>, "a Family is Family<float> or Family<double>");
 
  public:
+  // A rejected family (kInvalidFamily) until assigned from make(). It is constant-
+  // initialised, so a firmware can keep its Family in a global without a static
+  // constructor and fill it in at boot.
+  constexpr Family() noexcept = default;
+
   static Family make(const Calibration<T>& cal,
                      T min_spread_fraction = T(kDefaultMinSpreadFraction)) noexcept {
     Family f;
@@ -128,15 +133,15 @@ class Family {
     return f;
   }
 
-  Status status() const noexcept { return status_; }
-  bool ok() const noexcept { return status_ == Status::kOk; }
-  const Calibration<T>& calibration() const noexcept { return cal_; }
-  int size() const noexcept { return cal_.n; }
-  T slip_max() const noexcept { return cal_.s1; }
-  T min_spread() const noexcept { return min_spread_; }
-  T min_slip() const noexcept { return min_slip_; }
+  constexpr Status status() const noexcept { return status_; }
+  constexpr bool ok() const noexcept { return status_ == Status::kOk; }
+  constexpr const Calibration<T>& calibration() const noexcept { return cal_; }
+  constexpr int size() const noexcept { return cal_.n; }
+  constexpr T slip_max() const noexcept { return cal_.s1; }
+  constexpr T min_spread() const noexcept { return min_spread_; }
+  constexpr T min_slip() const noexcept { return min_slip_; }
 
-  CurveParams<T> params_at(T k) const noexcept { return cal_.params_at(k); }
+  constexpr CurveParams<T> params_at(T k) const noexcept { return cal_.params_at(k); }
   T kappa_prime(T k, T s) const noexcept { return runtime::kappa_prime(cal_.params_at(k), s); }
   T spread(T s) const noexcept { return kappa_prime(T(cal_.n), s) - kappa_prime(T(1), s); }
 
@@ -156,8 +161,6 @@ class Family {
   }
 
  private:
-  Family() noexcept = default;
-
   // Smallest value of b0 + b1 k + b2 k^2 over [lo, hi].
   static T quadratic_min(const T (&b)[kSubparamsPerParam], T lo, T hi) noexcept {
     const auto at = [&b](T k) { return b[0] + (b[1] + b[2] * k) * k; };

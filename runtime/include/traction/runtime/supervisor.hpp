@@ -111,18 +111,21 @@ struct Measurement {
   bool valid;
 };
 
+// Start from supervisor_start(config). The member defaults only make the state
+// constant-initialisable, so that a firmware can keep it in a global without a static
+// constructor; on its own a default state is one whose collection time is already over.
 template <typename T>
 struct SupervisorState {
-  T setpoint;         // what the slip controller holds
-  T timer;            // remaining collection or hold time, s
-  T kappa_at_update;  // kappa estimate at the last successful look-up
-  T rho_e_at_update;  // and the rho_e estimate then
-  T sigma_used;       // strategy and rho_i the set-point was computed with
-  T rho_i_used;
-  T index;            // curve index of the last successful look-up (0: none yet)
-  CurveParams<T> params;
-  Phase phase;
-  bool has_curve;
+  T setpoint = T(kConventionalSetpoint);  // what the slip controller holds
+  T timer = T(0);            // remaining collection or hold time, s
+  T kappa_at_update = T(0);  // kappa estimate at the last successful look-up
+  T rho_e_at_update = T(0);  // and the rho_e estimate then
+  T sigma_used = T(0);       // strategy and rho_i the set-point was computed with
+  T rho_i_used = T(0);
+  T index = T(0);            // curve index of the last successful look-up (0: none yet)
+  CurveParams<T> params{};
+  Phase phase = Phase::kCollecting;
+  bool has_curve = false;
 };
 
 template <typename T>

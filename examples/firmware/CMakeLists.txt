@@ -1,0 +1,8 @@
+# A firmware-style program that uses nothing but runtime/ and the generated header.
+# Natively it is built and run as the CTest test `firmware.native`; for the Cortex-M4
+# build, with its symbol check and size report, see scripts/check-firmware (CTest test
+# `firmware.cortex_m4`).
+add_executable(traction_firmware_example host_main.cc)
+target_link_libraries(traction_firmware_example PRIVATE traction::runtime traction_warnings)
+target_compile_options(traction_firmware_example PRIVATE
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-fno-exceptions -fno-rtti -Werror>)

@@ -1,0 +1,62 @@
+#pragma once
+// A stand-in for the tractor, so that the example runs the same closed loop on a PC
+// and on a bare Cortex-M4: the paper's 40 s simulation study (method.md section 7) with
+// three soils that are members of the compiled-in family (good, middle, bad), a slip
+// controller that follows the set-point with a first-order lag, and an estimator that
+// is ideal once its filters have settled. No I/O, no heap: the result is a struct.
+
+#include "controller.hpp"
+
+namespace firmware {
+
+struct Soil {
+  float start;   // s
+  float index;   // as a fraction of the family: 0 = worst curve, 1 = best
+  float rho_e;
+};
+
+inline constexpr Soil kSoils[3] = {{0.0f, 0.9f, 0.04f}, {16.0f, 0.5f, 0.07f}, {29.0f, 0.1f, 0.09f}};
+inline constexpr float kDuration = 40.0f;            // s
+inline constexpr float kPeriod = 0.01f;              // s, 100 Hz control task
+inline constexpr float kSlipLag = 0.3f;              // s, slip controller time constant
+inline constexpr float kEstimatorSettling = 0.5f;    // s, estimate flagged invalid before
+inline constexpr float kDropoutStart = 20.0f;        // s, a sensor drop-out: the estimate
+inline constexpr float kDropoutEnd = 20.5f;          //    is flagged invalid in between
+
+struct ScenarioResult {
+  rt::Status boot;
+  float final_setpoint[3];  // set-point at the end of each soil
+  float final_index[3];     // curve index the supervisor believes in then
+  int updates;
+  int failed_updates;
+  int rejected_steps;
+};
+
+inline float soil_index(const rt::Family<float>& f, const Soil& s) noexcept {
+  return 1.0f + s.index * static_cast<float>(f.size() - 1);
+}
+
+inline ScenarioResult run_scenario(Controller& c) noexcept {
+  ScenarioResult r{};
+  r.boot = controller_boot(c, 0.25f, 0.04f);
+  float slip = c.state.setpoint;
+  const int steps = static_cast<int>(kDuration / kPeriod + 0.5f);
+  for (int i = 1; i <= steps; ++i) {
+    const float t = static_cast<float>(i) * kPeriod;
+    const int soil = t < kSoils[1].start ? 0 : t < kSoils[2].start ? 1 : 2;
+    const Soil& s = kSoils[soil];
+    const float k = soil_index(c.family, s);
+    const bool valid = t >= kEstimatorSettling && !(t > kDropoutStart && t <= kDropoutEnd);
+    const rt::Measurement<float> m{slip, c.family.kappa_prime(k, slip) - s.rho_e, s.rho_e, valid};
+    const rt::SupervisorOutput<float> out = controller_step(c, kPeriod, m);
+    r.updates += out.event == rt::Event::kUpdated;
+    r.failed_updates += out.event == rt::Event::kUpdateFailed;
+    r.rejected_steps += out.event == rt::Event::kRejected;
+    slip += (out.setpoint - slip) * (kPeriod / kSlipLag);
+    r.final_setpoint[soil] = out.setpoint;
+    r.final_index[soil] = c.state.index;
+  }
+  return r;
+}
+
+}  // namespace firmware

@@ -1,0 +1,29 @@
+// Every runtime entry point instantiated for float and double, compiled by CTest with
+// -fno-exceptions -fno-rtti -Werror and the project's warnings (runtime.compile.*):
+// templates are only checked when instantiated, so including the headers is not enough.
+
+#include <traction/runtime/traction.hpp>
+
+namespace rt = traction::runtime;
+
+#define TRACTION_INSTANTIATE(T)                                                                  \
+  template class rt::Family<T>;                                                                  \
+  template rt::LookupResult<T> rt::lookup_curve<T>(const rt::Family<T>&,                         \
+                                                  const rt::OperatingPoint<T>&,                  \
+                                                  rt::LookupMethod) noexcept;                    \
+  template rt::SetpointResult<T> rt::optimal_setpoint<T>(const rt::SetpointInput<T>&,            \
+                                                         const rt::SetpointOptions<T>&) noexcept; \
+  template rt::Status rt::check_config<T>(const rt::SupervisorConfig<T>&, T) noexcept;           \
+  template rt::SupervisorState<T> rt::supervisor_start<T>(const rt::SupervisorConfig<T>&) noexcept; \
+  template rt::SupervisorOutput<T> rt::supervisor_step<T>(                                       \
+      const rt::Family<T>&, const rt::SupervisorConfig<T>&, rt::SupervisorState<T>&, T,          \
+      const rt::Measurement<T>&) noexcept;
+
+TRACTION_INSTANTIATE(float)
+TRACTION_INSTANTIATE(double)
+
+// Everything a caller needs at boot is usable in constant expressions or noexcept.
+static_assert(noexcept(rt::Family<float>::make(rt::generated_calibration<float>())));
+static_assert(rt::generated_calibration<double>().n == traction::generated::kCurveCount);
+constexpr rt::Family<float> kUnset{};
+static_assert(kUnset.status() == rt::Status::kInvalidFamily);
