@@ -14,7 +14,8 @@ add_library(traction_calib STATIC
   src/curves_csv.cc
   src/pipeline.cc
   src/codegen.cc
-  src/report.cc)
+  src/report.cc
+  src/field_data.cc)
 add_library(traction::calib ALIAS traction_calib)
 set_target_properties(traction_calib PROPERTIES EXPORT_NAME calib)
 target_include_directories(traction_calib PUBLIC

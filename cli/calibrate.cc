@@ -25,6 +25,11 @@ int main(int argc, char** argv) {
   app.add_option("--out", cal.out, "generated header to write (atomically)")->capture_default_str();
   app.add_option("--report", cal.report, "write a JSON report of every fit and regression");
   app.add_option("--plots", cal.plots, "directory for figures (PNG via gnuplot), created if missing");
+  app.add_option("--method", cal.method,
+                 "paper: the paper's three stages; joint: the 15 subparameters fitted directly to "
+                 "all reference points, started from the paper's result")
+      ->check(CLI::IsMember({"paper", "joint"}))
+      ->capture_default_str();
   app.add_flag("-q,--quiet", cal.quiet, "no progress or summary on stdout");
 
   ReferenceArgs ref;
@@ -46,9 +51,103 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(3, 100000));
 
+  // A tuning value must be a finite number in [lo, hi]; CLI::Range alone lets NaN through.
+  const auto finite_in = [](double lo, double hi) {
+    char range[64];
+    std::snprintf(range, sizeof range, "[%g, %g]", lo, hi);
+    return CLI::Validator(
+        [lo, hi, text = std::string(range)](std::string& v) {
+          char* end = nullptr;
+          const double x = std::strtod(v.c_str(), &end);
+          return (end != v.c_str() && *end == '\0' && x >= lo && x <= hi)
+                     ? std::string()
+                     : v + " is not a number in " + text;
+        },
+        std::string("NUMBER in ") + range);
+  };
+
+  SetpointArgs sp;
+  CLI::App* setpoint = app.add_subcommand(
+      "setpoint",
+      "look up the curve of the compiled-in family through one estimated operating point and\n"
+      "print the optimal slip set-point as JSON (upd_con 0 with a status when there is none)");
+  setpoint->add_option("--slip", sp.slip, "estimated slip, fraction (0.12 = 12 %)")->required();
+  setpoint->add_option("--kappa", sp.kappa, "estimated net traction ratio kappa (with its bias)")->required();
+  setpoint->add_option("--rho-e", sp.rho_e, "estimated external rolling resistance rho_e")->required();
+  setpoint->add_option("--rho-i", sp.rho_i, "internal rolling resistance of the tyre rho_i")
+      ->required()
+      ->check(finite_in(0.0, 1.0));
+  setpoint->add_option("--sigma", sp.sigma, "strategy: 0 efficiency ... 1 pull")
+      ->capture_default_str()
+      ->check(finite_in(0.0, 1.0));
+  setpoint->add_option("--lookup", sp.lookup, "newton: exact, on the continuous index; scan: the paper's O(n) scan")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"newton", "scan"}));
+  setpoint->add_option("--search", sp.search, "newton: on J'; golden: golden-section search")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"newton", "golden"}));
+
+  SetpointPlotsArgs spp;
+  CLI::App* setpoint_plots = app.add_subcommand(
+      "setpoint-plots",
+      "draw the set-point against sigma for five soils of the compiled-in family, and a map of\n"
+      "the set-point over (slip, kappa); PNG via gnuplot, with the data as CSV beside it");
+  setpoint_plots->add_option("--out", spp.out, "directory for the figures, created if missing")->required();
+  setpoint_plots->add_option("--rho-e", spp.rho_e, "external rolling resistance of the soils")
+      ->capture_default_str()
+      ->check(finite_in(0.0, 1.0));
+  setpoint_plots->add_option("--rho-i", spp.rho_i, "internal rolling resistance of the tyre")
+      ->capture_default_str()
+      ->check(finite_in(0.0, 1.0));
+  setpoint_plots->add_option("--map-sigma", spp.map_sigma, "strategies of the maps, comma separated")
+      ->delimiter(',')
+      ->capture_default_str()
+      ->check(finite_in(0.0, 1.0));
+
+  FieldArgs field_args;
+  CLI::App* field = app.add_subcommand(
+      "field",
+      "fit measured traction data (points slip,kappa or a sensor log through the estimator):\n"
+      "kappa(s) = kappa'(s; q) - rho_e, standard errors, set-points, plots; see README");
+  field->add_option("--data", field_args.data, "points CSV (slip,kappa[,weight]) or sensor-log CSV (time,...)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  field->add_option("--format", field_args.format, "auto: a 'time' column means a log")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"auto", "points", "log"}));
+  field->add_option("--vehicle", field_args.vehicle, "vehicle JSON (mass, tyres, inertias), needed for a log")
+      ->check(CLI::ExistingFile);
+  field->add_option("--rho-i", field_args.rho_i, "internal rolling resistance for the set-points (and tyres without one)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
+  field->add_option("--mode", field_args.mode, "free: fit q and rho_e; family: fit k and rho_e in the compiled-in family")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"free", "family"}));
+  field->add_option("--loss", field_args.loss, "robust loss")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"none", "huber", "cauchy"}));
+  field->add_option("--loss-scale", field_args.loss_scale, "residual at which a robust loss bends")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  field->add_option("--point-interval", field_args.point_interval, "log: seconds between kept points")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  field->add_option("--seed", field_args.seed, "seed of the global start search")->capture_default_str();
+  field->add_option("--report", field_args.report, "write a JSON report (atomically)");
+  field->add_option("--plots", field_args.plots, "directory for field_fit.png and field_efficiency.png");
+  CLI::Option* append = field->add_option(
+      "--append-to-curves", field_args.append_to_curves,
+      "add the fitted kappa'-curve (50 points over 0..s1) to a curves CSV for `calibrate --curves`");
+  field->add_option("--label", field_args.label, "curve label for --append-to-curves")->needs(append);
+  append->needs(field->get_option("--label"));
+  field->add_flag("-q,--quiet", field_args.quiet, "no summary on stdout");
+
   CLI11_PARSE(app, argc, argv);
 
+  if (*field) return run_field(field_args);
   if (*reference) return run_reference(ref);
+  if (*setpoint) return run_setpoint(sp);
+  if (*setpoint_plots) return run_setpoint_plots(spp);
   if (cal.curves.empty()) {
     std::fputs("calibrate: --curves FILE is required (or a subcommand); see --help\n", stderr);
     return 2;

@@ -14,6 +14,7 @@ struct CalibrateArgs {
   std::string out = "generated/traction_params.hpp";
   std::string report;  // empty: no JSON report
   std::string plots;   // empty: no plots
+  std::string method = "joint";  // paper | joint
   bool quiet = false;
 };
 int run_calibrate(const CalibrateArgs& args);
@@ -24,5 +25,49 @@ struct ReferenceArgs {
   int points = 50;
 };
 int run_reference(const ReferenceArgs& args);
+
+// calibrate setpoint --slip S --kappa K --rho-e RE --rho-i RI [--sigma SIG]
+// The estimates (slip, kappa, rho_e) go to the runtime unchecked: it answers bad ones
+// with a status (exit 0); the tuning (rho_i, sigma) is checked by the parser.
+struct SetpointArgs {
+  double slip = 0.0;
+  double kappa = 0.0;
+  double rho_e = 0.0;
+  double rho_i = 0.0;
+  double sigma = 0.25;
+  std::string lookup = "newton";  // newton | scan
+  std::string search = "newton";  // newton | golden
+};
+int run_setpoint(const SetpointArgs& args);
+
+// calibrate setpoint-plots --out DIR [--rho-e RE] [--rho-i RI] [--map-sigma S1,S2,...]
+struct SetpointPlotsArgs {
+  std::string out;
+  double rho_e = 0.06;
+  double rho_i = 0.04;
+  std::vector<double> map_sigma = {0.25, 0.75};  // one map per strategy
+};
+int run_setpoint_plots(const SetpointPlotsArgs& args);
+
+// calibrate field --data FILE [--vehicle JSON] [--rho-i RI] [--mode free|family]
+//                 [--loss none|huber|cauchy] [--report PATH] [--plots DIR]
+//                 [--append-to-curves FILE --label L]
+struct FieldArgs {
+  std::string data;
+  std::string format = "auto";  // auto | points | log
+  std::string vehicle;          // JSON, for logs
+  double rho_i = 0.04;
+  std::string mode = "free";    // free | family
+  std::string loss = "none";    // none | huber | cauchy
+  double loss_scale = 0.01;
+  double point_interval = 0.1;  // s
+  unsigned seed = 20150101;
+  std::string report;
+  std::string plots;
+  std::string append_to_curves;
+  std::string label;
+  bool quiet = false;
+};
+int run_field(const FieldArgs& args);
 
 }  // namespace traction::cli

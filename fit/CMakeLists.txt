@@ -7,6 +7,7 @@ find_package(Eigen3 REQUIRED NO_MODULE)
 add_library(traction_fit STATIC
   src/curve_fit.cc
   src/regression.cc
+  src/family_fit.cc
   src/maximize.cc
   src/field_fit.cc
   src/parameter_covariance.cc)

@@ -17,6 +17,11 @@ namespace {
 
 constexpr int kP = runtime::kParamCount;
 
+const ReferenceCurve& data_of(const CurveSet& set, const std::string& label) {
+  return *std::find_if(set.curves.begin(), set.curves.end(),
+                       [&](const ReferenceCurve& c) { return c.label == label; });
+}
+
 // kappa' at the largest measured slip: orders the curves before they are fitted.
 double last_value(const ReferenceCurve& c) { return c.kappa_prime.back(); }
 
@@ -138,8 +143,6 @@ void regress(CalibrationResult& r, const CalibrationOptions& o) {
   }
   r.calibration.n = n;
   r.calibration.s1 = o.s1;
-  r.kappa50_first = runtime::kappa_prime(r.calibration.params_at(1.0), o.s1);
-  r.kappa50_last = runtime::kappa_prime(r.calibration.params_at(static_cast<double>(n)), o.s1);
   for (int j = 0; j < m; ++j) r.curves[static_cast<std::size_t>(j)].family_index = position(j);
   if (o.progress) {
     o.progress(fmt::format("stage 2 regressions on kappa'50 and stage 3 ({} curves, regressions on k) done", n));
@@ -209,7 +212,38 @@ void check_family(CalibrationResult& r, const CalibrationOptions& o) {
   }
 }
 
+void fit_jointly(const CurveSet& set, CalibrationResult& r, const CalibrationOptions& o) {
+  // The first and last curve stay at k = 1 and n, so that the index range keeps its
+  // meaning (the softest and the firmest reference soil); the others find their index.
+  std::vector<fit::IndexedCurve> curves;
+  for (std::size_t j = 0; j < r.curves.size(); ++j) {
+    const ReferenceCurve& d = data_of(set, r.curves[j].label);
+    curves.push_back({d.slip, d.kappa_prime, r.curves[j].family_index, j > 0 && j + 1 < r.curves.size()});
+  }
+  r.joint = fit::fit_family(curves, r.paper_calibration);
+  if (r.joint.termination != fit::Termination::kConverged) {
+    throw CalibrationError(fmt::format("the joint fit of the 15 subparameters did not converge ({}: {})",
+                                       fit::to_string(r.joint.termination), r.joint.message));
+  }
+  for (std::size_t j = 1; j < r.joint.index.size(); ++j) {
+    if (!(r.joint.index[j] > r.joint.index[j - 1])) {
+      throw CalibrationError(fmt::format(
+          "the joint fit put curve '{}' at k = {:.3f}, not above '{}' at k = {:.3f}: the family "
+          "would not keep the soils in order; use --method paper",
+          r.curves[j].label, r.joint.index[j], r.curves[j - 1].label, r.joint.index[j - 1]));
+    }
+  }
+  r.calibration = r.joint.calibration;
+  for (std::size_t j = 0; j < r.curves.size(); ++j) r.curves[j].family_index = r.joint.index[j];
+  if (o.progress) {
+    o.progress(fmt::format("joint fit of the 15 subparameters: cost {:.6g} -> {:.6g} in {} iterations",
+                           r.joint.initial_cost, r.joint.final_cost, r.joint.iterations));
+  }
+}
+
 }  // namespace
+
+const char* to_string(Method m) noexcept { return m == Method::kJoint ? "joint" : "paper"; }
 
 CalibrationResult calibrate(const CurveSet& set, const CalibrationOptions& options) {
   if (options.n_curves < 3) throw std::invalid_argument("calibrate: n_curves must be at least 3");
@@ -222,11 +256,14 @@ CalibrationResult calibrate(const CurveSet& set, const CalibrationOptions& optio
   fit_stage1(set, options, r);
   regress(r, options);
   clean_inert_parameters(r);
-  for (std::size_t j = 0; j < r.curves.size(); ++j) {
-    CurveResult& c = r.curves[j];
-    const auto& data = *std::find_if(set.curves.begin(), set.curves.end(),
-                                     [&](const ReferenceCurve& rc) { return rc.label == c.label; });
-    c.family_nrmse = fit::curve_nrmse(r.calibration.params_at(c.family_index), data.slip, data.kappa_prime);
+  r.paper_calibration = r.calibration;
+  if (options.method == Method::kJoint) fit_jointly(set, r, options);
+  const double n = static_cast<double>(r.calibration.n);
+  r.kappa50_first = runtime::kappa_prime(r.calibration.params_at(1.0), options.s1);
+  r.kappa50_last = runtime::kappa_prime(r.calibration.params_at(n), options.s1);
+  for (CurveResult& c : r.curves) {
+    const ReferenceCurve& d = data_of(set, c.label);
+    c.family_nrmse = fit::curve_nrmse(r.calibration.params_at(c.family_index), d.slip, d.kappa_prime);
   }
   check_family(r, options);
   return r;

@@ -50,7 +50,7 @@ std::vector<double> grid(double lo, double hi, int n) {
 nlohmann::json calibration_report(const CalibrationResult& r) {
   nlohmann::json j;
   j["input"] = {{"file", r.input_file}, {"sha256", r.input_sha256}};
-  j["method"] = "paper";
+  j["method"] = to_string(r.options.method);
   j["model"] = "two_exponential";
   j["s1"] = r.options.s1;
   nlohmann::json curves = nlohmann::json::array();
@@ -99,6 +99,13 @@ nlohmann::json calibration_report(const CalibrationResult& r) {
   fc["min_dkappa_dk"] = r.check.min_dkappa_dk;
   fc["monotone_from_slip"] = r.check.monotone_from_slip;
   j["family_check"] = fc;
+  if (r.options.method == Method::kJoint) {
+    j["joint"] = {{"termination", fit::to_string(r.joint.termination)},
+                  {"message", r.joint.message},
+                  {"iterations", r.joint.iterations},
+                  {"initial_cost", r.joint.initial_cost},
+                  {"final_cost", r.joint.final_cost}};
+  }
   j["warnings"] = r.warnings;
   nlohmann::json pub;
   for (int i = 0; i < kP; ++i) {
@@ -127,7 +134,14 @@ std::string calibration_summary(const CalibrationResult& r) {
     s += fmt::format("  {:<3}                      {} ({:5.2f})       {} ({:5.2f})\n", runtime::kParamNames[i],
                      pct(r.stage2[i]), kPublishedKappa50[i], pct(r.stage3[i]), kPublishedIndex[i]);
   }
-  s += fmt::format("family: {} curves, kappa'50 from {:.5f} (k = 1) to {:.5f} (k = {})\n", r.calibration.n,
+  if (r.options.method == Method::kJoint) {
+    s += fmt::format("joint fit of the 15 subparameters (started from the three stages): cost {:.6g} -> {:.6g}, {} iterations\n",
+                     r.joint.initial_cost, r.joint.final_cost, r.joint.iterations);
+    s += "  curve indices:";
+    for (const CurveResult& c : r.curves) s += fmt::format(" {}@{:.3f}", c.label, c.family_index);
+    s += "\n";
+  }
+  s += fmt::format("method {}; family: {} curves, kappa'50 from {:.5f} (k = 1) to {:.5f} (k = {})\n", to_string(r.options.method), r.calibration.n,
                    r.kappa50_first, r.kappa50_last, r.calibration.n);
   s += fmt::format("Theorem 1 holds on k in [1, {}]; kappa' rises with k for s >= {:.3f} (min d kappa'/dk {:.3g})\n",
                    r.calibration.n, r.check.monotone_from_slip, r.check.min_dkappa_dk);

@@ -172,33 +172,40 @@ Polished polish(const Data& d, Params start, const CurveFitOptions& o) {
 // leaves exact zeros, this only catches values that moved by rounding afterwards.
 constexpr double kBoundTolerance = 1e-12;
 
-Params canonical(Params q) {
+// `s_max` and `scale` (the largest slip and the range of the data) decide when a term is
+// negligible: it changes kappa' over the data by less than 1e-9 of the range.
+Params canonical(Params q, double s_max, double scale) {
   for (int i = 0; i < kP; ++i)
     if (q[i] < kBoundTolerance) q[i] = 0.0;
   if (q.b1 > q.b0) {
     std::swap(q.c0, q.c1);
     std::swap(q.b0, q.b1);
   }
-  // A term with b = 0 is the constant c; with c = 0 it is nothing. Either way it is
-  // folded into a0 (when that keeps a0 >= 0) and written as (0, 0) in the second slot.
-  // Two terms with the same rate are one term.
-  if (q.b0 > 0.0 && std::fabs(q.b0 - q.b1) <= 1e-12 * q.b0) {
-    q.c0 += q.c1;
-    q.c1 = 0.0;
-    q.b1 = 0.0;
+  // Two terms with (nearly) the same rate are one term at their weighted mean rate; the
+  // merged curve differs by about c0 c1 / (c0 + c1) (delta_b s)^2 / 2.
+  if (q.c0 > 0.0 && q.c1 > 0.0) {
+    const double db = (q.b0 - q.b1) * s_max;
+    if (q.c0 * q.c1 / (q.c0 + q.c1) * 0.5 * db * db <= 1e-9 * scale) {
+      q.b0 = (q.c0 * q.b0 + q.c1 * q.b1) / (q.c0 + q.c1);
+      q.c0 += q.c1;
+      q.c1 = 0.0;
+      q.b1 = 0.0;
+    }
   }
-  auto inert = [](double c, double b) { return c == 0.0 || b == 0.0; };
+  // A term with b = 0 is the constant c; with c = 0 it is nothing; a negligible one is
+  // a constant to rounding. Each is folded into a0 (when that keeps a0 >= 0) and written
+  // as (0, 0) in the second slot, since the split between a0 and c is not identifiable.
+  auto inert = [&](double c, double b) {
+    return c == 0.0 || b == 0.0 || c * -std::expm1(-b * s_max) <= 1e-9 * scale;
+  };
   if (inert(q.c0, q.b0) && !inert(q.c1, q.b1)) {
     std::swap(q.c0, q.c1);
     std::swap(q.b0, q.b1);
   }
-  if (inert(q.c1, q.b1)) {
-    const double constant = q.b1 == 0.0 ? q.c1 : 0.0;
-    if (q.a0 - constant >= 0.0) {
-      q.a0 -= constant;
-      q.c1 = 0.0;
-      q.b1 = 0.0;
-    }
+  if (inert(q.c1, q.b1) && q.a0 - q.c1 >= 0.0) {
+    q.a0 -= q.c1;
+    q.c1 = 0.0;
+    q.b1 = 0.0;
   }
   return q;
 }
@@ -347,6 +354,9 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
     return out;
   }
   const Data d{slip, kappa_prime, weights};
+  const double s_max = *std::max_element(slip.begin(), slip.end());
+  const auto [y_lo, y_hi] = std::minmax_element(kappa_prime.begin(), kappa_prime.end());
+  const double scale = std::max(*y_hi - *y_lo, std::numeric_limits<double>::min());
 
   std::vector<Params> starts;
   if (options.global_search) {
@@ -362,7 +372,7 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
   double best_sse = 0.0;
   for (const Params& st : starts) {
     Polished p = polish(d, st, options);
-    const double sse = sse_of(d, canonical(p.q));
+    const double sse = sse_of(d, canonical(p.q, s_max, scale));
     // Ties go to the later start (the caller's continuity start): among equally good
     // fits the one closest to the neighbouring curve keeps the family smooth.
     if (!have || sse <= best_sse * (1.0 + 1e-9) + 1e-300) {
@@ -372,7 +382,7 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
     }
   }
 
-  out.params = canonical(best.q);
+  out.params = canonical(best.q, s_max, scale);
   for (int i = 0; i < kP; ++i) out.at_bound[i] = out.params[i] == 0.0;
   out.termination = from_ceres(best.summary.termination_type);
   out.message = best.summary.message;

@@ -33,6 +33,13 @@ std::string slurp(const std::string& path) {
   return s.str();
 }
 
+std::string fmt_row(const std::string& label, double s, double v) {
+  std::ostringstream row;
+  row.precision(17);
+  row << label << ',' << s << ',' << v << '\n';
+  return row.str();
+}
+
 // A curves file from kappa'(s) functions, 20 points each over [0, 0.5].
 template <typename F>
 std::string curves_text(const std::vector<std::pair<std::string, F>>& curves) {
@@ -119,8 +126,14 @@ std::array<double, 3> cramer_quadratic(const std::vector<double>& x, const std::
   return out;
 }
 
+CalibrationOptions paper_method() {
+  CalibrationOptions o;
+  o.method = Method::kPaper;
+  return o;
+}
+
 TEST(Pipeline, BothRegressionStagesAgreeWithDirectLeastSquares) {
-  const CalibrationResult r = calibrate(read_curves_csv(kSoils));
+  const CalibrationResult r = calibrate(read_curves_csv(kSoils), paper_method());
   std::vector<double> k50, ks;
   for (const auto& c : r.curves) k50.push_back(c.kappa50);
   for (int k = 1; k <= r.calibration.n; ++k) ks.push_back(k);
@@ -139,12 +152,78 @@ TEST(Pipeline, BothRegressionStagesAgreeWithDirectLeastSquares) {
 
 TEST(Pipeline, StageThreeCurvesSitBetweenTheOriginals) {
   // 7 reference curves, n = 25: the originals at k = 1, 5, ..., 25, three in each gap.
-  const CalibrationResult r = calibrate(read_curves_csv(kSoils));
+  const CalibrationResult r = calibrate(read_curves_csv(kSoils), paper_method());
   for (std::size_t j = 0; j < r.curves.size(); ++j) {
     EXPECT_DOUBLE_EQ(r.curves[j].family_index, 1.0 + 4.0 * j);
     EXPECT_DOUBLE_EQ(r.family_kappa50[4 * j], r.curves[j].kappa50);
   }
   for (int k = 1; k < 25; ++k) EXPECT_LT(r.family_kappa50[k - 1], r.family_kappa50[k]);
+}
+
+// ---- the joint method -------------------------------------------------------------
+
+// Points of the family B at the given indices, 30 points per curve.
+CurveSet family_points(const traction::runtime::Calibration<double>& B, const std::vector<double>& ks) {
+  std::string t = "curve,slip,kappa_prime\n";
+  for (double k : ks)
+    for (int j = 0; j < 30; ++j) {
+      const double s = 0.5 * j / 29.0;
+      t += fmt_row("k" + std::to_string(static_cast<int>(k)), s, traction::runtime::kappa_prime(B.params_at(k), s));
+    }
+  return parse_curves_csv(t, "family.csv");
+}
+
+TEST(JointMethod, RecoversTheSubparametersOfAFamilyItWasGivenPointsOf) {
+  traction::runtime::Calibration<double> truth{};
+  const double sub[5][3] = {{0.33, 0.021, -1e-4}, {0.34, 0.020, -9e-5}, {10.0, -0.15, 0.0025}, {0, 0, 0}, {0, 0, 0}};
+  for (int i = 0; i < 5; ++i)
+    for (int j = 0; j < 3; ++j) truth.sub[i][j] = sub[i][j];
+  truth.n = 25;
+  truth.s1 = 0.5;
+  const auto r = calibrate(family_points(truth, {1, 5, 9, 13, 17, 21, 25}));
+  ASSERT_EQ(r.options.method, Method::kJoint);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      EXPECT_NEAR(r.calibration.sub[i][j], sub[i][j], 1e-6 * (1 + std::fabs(sub[i][j]))) << i << j;
+  for (std::size_t j = 0; j < r.curves.size(); ++j) EXPECT_NEAR(r.curves[j].family_index, 1.0 + 4.0 * j, 1e-5);
+  for (const auto& c : r.curves) EXPECT_LT(c.family_nrmse, 1e-6) << c.label;
+}
+
+// Shear-displacement (Janosi-Hanamoto) traction curves: kappa'(s) = mu (1 - K/(s L) (1 - e^{-s L/K})),
+// rising and concave like the paper's curves, with K/L and mu from soft to firm soil.
+TEST(JointMethod, CutsTheFamilyErrorOnAShearDisplacementFamily) {
+  std::string t = "curve,slip,kappa_prime\n";
+  const double mu[7] = {0.35, 0.45, 0.55, 0.62, 0.70, 0.78, 0.85};
+  const double kl[7] = {0.10, 0.085, 0.07, 0.06, 0.05, 0.04, 0.03};
+  for (int c = 0; c < 7; ++c)
+    for (int j = 0; j < 50; ++j) {
+      const double s = 0.5 * j / 49.0;
+      const double v = s == 0.0 ? 0.0 : mu[c] * (1.0 - kl[c] / s * (1.0 - std::exp(-s / kl[c])));
+      t += fmt_row("shear" + std::to_string(c), s, v);
+    }
+  const auto set = parse_curves_csv(t, "shear.csv");
+  const auto paper = calibrate(set, paper_method());
+  const auto joint = calibrate(set);
+  double worst_paper = 0, worst_joint = 0, worst_fit = 0;
+  for (std::size_t j = 0; j < joint.curves.size(); ++j) {
+    worst_paper = std::max(worst_paper, paper.curves[j].family_nrmse);
+    worst_joint = std::max(worst_joint, joint.curves[j].family_nrmse);
+    worst_fit = std::max(worst_fit, joint.curves[j].fit.nrmse);
+  }
+  RecordProperty("worst_family_nrmse_paper", std::to_string(worst_paper));
+  RecordProperty("worst_family_nrmse_joint", std::to_string(worst_joint));
+  EXPECT_LT(worst_joint, 0.5 * worst_paper) << "paper " << worst_paper << " joint " << worst_joint;
+  EXPECT_LT(worst_joint, 2.0 * worst_fit + 1e-4);
+}
+
+TEST(JointMethod, BeatsThePaperMethodOnTheShippedCurves) {
+  const auto set = read_curves_csv(kSoils);
+  const auto paper = calibrate(set, paper_method());
+  const auto joint = calibrate(set);
+  for (std::size_t j = 0; j < joint.curves.size(); ++j) {
+    EXPECT_LE(joint.curves[j].family_nrmse, paper.curves[j].family_nrmse * 1.0001) << joint.curves[j].label;
+    EXPECT_LT(joint.curves[j].family_nrmse, joint.curves[j].fit.nrmse * 1.2) << joint.curves[j].label;
+  }
 }
 
 TEST(Generator, CommittedHeaderIsUpToDate) {

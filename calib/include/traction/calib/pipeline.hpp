@@ -30,6 +30,7 @@
 
 #include "traction/calib/curves_csv.hpp"
 #include "traction/fit/curve_fit.hpp"
+#include "traction/fit/family_fit.hpp"
 #include "traction/fit/regression.hpp"
 #include "traction/runtime/family.hpp"
 
@@ -41,7 +42,15 @@ class CalibrationError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// How the 15 subparameters are obtained.
+//  kPaper: the three stages above.
+//  kJoint: the 15 subparameters fitted directly to all reference points, each curve at
+//          its stage-3 index, started from the paper method's result (fit/family_fit.hpp).
+enum class Method { kPaper, kJoint };
+const char* to_string(Method m) noexcept;
+
 struct CalibrationOptions {
+  Method method = Method::kJoint;  // measured better: see README "paper vs joint"
   int n_curves = 25;   // n of stage 3
   double s1 = 0.5;     // upper slip bound; kappa'50 is kappa'(s1)
   // Per-curve NRMSE above which a curve is reported as one the model cannot follow.
@@ -80,6 +89,8 @@ struct CalibrationResult {
   std::vector<fit::Params> family_params;          // their q from the stage-2 quadratics
   std::array<fit::QuadraticFit, 5> stage3{};       // q_i as a quadratic of k
   runtime::Calibration<double> calibration{};      // the 15 subparameters, n, s1
+  runtime::Calibration<double> paper_calibration{};  // the three stages' result (= calibration for kPaper)
+  fit::FamilyFitSummary joint;                     // the direct fit, for kJoint
   double kappa50_first = 0.0;                      // kappa'(s1; q(1)) of the final family
   double kappa50_last = 0.0;                       // kappa'(s1; q(n))
   FamilyCheck check;

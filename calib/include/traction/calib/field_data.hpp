@@ -1,0 +1,110 @@
+#pragma once
+// Field data for `calibrate field`: measured operating points, either given directly or
+// estimated from a logged run of the tractor. All units SI; slip as a fraction.
+//
+// Points file (a drawbar test, or points estimated elsewhere):
+//
+//   # comment lines start with '#'; blank lines are skipped
+//   slip,kappa[,weight]
+//   0.021,0.052
+//   ...
+//
+//   slip    wheel slip, eq. (5), in [-1, 1]; points with slip < 0 (braking) are outside
+//           the traction curve and are skipped with a count; slip > 1 is an error
+//           (percent?).
+//   kappa   biased net traction ratio kappa = mu - rho_e, eq. (4), |kappa| <= 1.5.
+//   weight  optional, > 0: relative inverse variance of the point.
+//   Every cell must be a finite number; anything else is an error with file and line.
+//
+// Sensor log (one row per sample, uniform sampling; a header names the columns, in
+// any order):
+//
+//   time                                   s, strictly increasing
+//   torque_rl, torque_rr, torque_fl, torque_fr   drive torque per wheel, N m
+//   omega_rl, omega_rr, omega_fl, omega_fr       wheel angular speed, rad/s
+//   speed                                  travel velocity (radar/GNSS), m/s
+//   load_fl, load_fr                       measured front wheel loads, N
+//   draft                                  hitch draft force, N (pulling back positive)
+//   optional: draft_vertical (N, downward positive), accel_z (m/s^2), pitch (rad)
+//
+// (rl, rr, fl, fr: rear left, rear right, front left, front right.) The log goes
+// through the streaming estimator (runtime/estimator.hpp) with the sample time taken
+// as the median time step, and every valid estimate is a candidate point (vehicle slip,
+// vehicle kappa). Consecutive estimates are strongly correlated (the 5 Hz low-pass), so
+// one point is kept per point_interval seconds (default 0.1 s = 1 / (2 f_c)); a fit of
+// all of them would claim far too small standard errors.
+//
+// Bad log input. Errors (file, line, problem): a header that misses a required column
+// or has an unknown one, a time stamp that is not a finite number, a time that does not
+// increase (repeated or unsorted rows), a cell that is not a number, fewer than two
+// rows. Skipped with a count in FieldData::skipped: samples whose cell is empty, "nan"
+// or "NA" (a sensor drop-out: the estimator restarts after it), samples the estimator
+// flags (warming up after a start, a gap or a drop-out; standstill; reversing; a zero or
+// negative wheel load; an implausible value), points with negative slip. A time step
+// above 1.5 median steps is a gap: counted, and the estimator restarts.
+//
+// Vehicle file (JSON) for logs:
+//
+//   {
+//     "mass": 6500,                      kg, with ballast
+//     "rear":  {"r0": 0.80, "width": 0.467, "pressure": 1.2, "inertia": 14.0, "rho_i": 0.04},
+//     "front": {"r0": 0.70, "width": 0.40,  "pressure": 1.4, "inertia": 9.0},
+//     "estimator": {"cutoff_hz": 5, "standstill_speed": 0.05, "min_load": 100,
+//                   "settle_time": 0}      optional, the estimator's defaults
+//   }
+//
+//   r0 unloaded radius m, width section width m, pressure inflation bar, inertia J_w of
+//   wheel and drive train kg m^2, rho_i internal rolling resistance (optional: the
+//   command's --rho-i). "gravity" (m/s^2) is optional. Unknown keys are errors.
+//
+// Example:
+//   auto vehicle = traction::calib::read_vehicle_json("tractor.json", 0.04);
+//   traction::calib::FieldData d = traction::calib::read_field_data("run.csv",
+//       traction::calib::FieldFormat::kAuto, &vehicle);
+//   auto fit = traction::fit::fit_field(d.slip, d.kappa, d.weight);
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "traction/runtime/estimator.hpp"
+
+namespace traction::calib {
+
+enum class FieldFormat { kAuto, kPoints, kLog };
+
+struct LogOptions {
+  double point_interval = 0.1;  // s between points kept from a log
+  double gap_factor = 1.5;      // a time step above this many median steps is a gap
+};
+
+struct FieldData {
+  std::string file;
+  std::string format;  // "points" or "log"
+  std::vector<double> slip, kappa;
+  std::vector<double> weight;        // empty: unweighted
+  long rows = 0;                     // data rows read
+  std::map<std::string, long> skipped;  // reason -> rows or samples not used
+  // Logs only.
+  double sample_time = 0.0;  // median time step, s
+  long gaps = 0;
+  double rho_e_mean = 0.0;   // mean of the estimator's rho_e over the kept points
+};
+
+// Reads a points file or (with `vehicle`) a sensor log; kAuto decides by the header
+// (a `time` column means a log). Throws InputError as described above.
+FieldData read_field_data(const std::string& path, FieldFormat format,
+                          const runtime::EstimatorConfig<double>* vehicle = nullptr,
+                          const LogOptions& options = {});
+
+// The estimator configuration of a vehicle file; sample_time is left 0 for the log to
+// set. rho_i of an axle defaults to default_rho_i. Throws InputError.
+runtime::EstimatorConfig<double> read_vehicle_json(const std::string& path, double default_rho_i);
+
+// Adds the curve (label, slip[j], kappa_prime[j]) to a reference-curves file for
+// `calibrate --curves` (header curve,slip,kappa_prime), creating it if missing. The
+// label must be new to the file and safe (see curves_csv.hpp). Written atomically.
+void append_reference_curve(const std::string& path, const std::string& label,
+                            const std::vector<double>& slip, const std::vector<double>& kappa_prime);
+
+}  // namespace traction::calib

@@ -1,0 +1,62 @@
+#pragma once
+// Direct ("joint") calibration of the curve family: the 15 subparameters B fitted to all
+// reference points at once,
+//
+//   minimise_B  sum_j sum_l ( kappa'_jl - kappa'(s_jl; q(k_j; B)) )^2,
+//   q_i(k; B) = B_i0 + B_i1 k + B_i2 k^2,
+//
+// each reference curve j at its own index k_j (fixed, or fitted as well: the curves
+// need not be evenly spaced in index; the ends stay at 1 and n). The paper's three stages each add
+// an error (fit, regression on kappa'50, regression on k); what the controller uses is
+// q(k; B), so this fits that directly. It is non-linear least squares in 15 unknowns
+// with exact derivatives (d kappa'/d B_ij = d kappa'/d q_i * k^j), solved by Ceres's
+// Levenberg-Marquardt from a start family (the paper method's result). Rows that are
+// zero in the start (a parameter at its bound on every curve) stay fixed at zero: the
+// q >= 0 condition over k in [1, n] is not a box on B, so the caller checks it on the
+// result (Theorem 1) and refuses a family that breaks it.
+//
+// Example:
+//   std::vector<traction::fit::IndexedCurve> curves = ...;   // slip, kappa', index
+//   auto sum = traction::fit::fit_family(curves, paper_result.calibration);
+//   if (sum.usable()) use(sum.calibration);
+
+#include <string>
+#include <vector>
+
+#include "traction/fit/curve_fit.hpp"
+#include "traction/runtime/family.hpp"
+
+namespace traction::fit {
+
+struct IndexedCurve {
+  std::vector<double> slip;
+  std::vector<double> kappa_prime;
+  double index = 1.0;       // k_j in [1, n]: the start, or the fixed value
+  bool free_index = false;  // fit k_j too (within [1, n])
+};
+
+struct FamilyFitOptions {
+  int max_iterations = 500;
+  double function_tolerance = 1e-15;
+  double parameter_tolerance = 1e-12;
+  double gradient_tolerance = 1e-16;
+};
+
+struct FamilyFitSummary {
+  runtime::Calibration<double> calibration{};
+  std::vector<double> index;  // k_j at the optimum, one per curve
+  Termination termination = Termination::kInvalidInput;
+  std::string message;
+  int iterations = 0;
+  double initial_cost = 0.0;
+  double final_cost = 0.0;
+  bool usable() const noexcept {
+    return termination == Termination::kConverged || termination == Termination::kNoConvergence;
+  }
+};
+
+FamilyFitSummary fit_family(const std::vector<IndexedCurve>& curves,
+                            const runtime::Calibration<double>& start,
+                            const FamilyFitOptions& options = {});
+
+}  // namespace traction::fit

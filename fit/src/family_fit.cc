@@ -1,0 +1,115 @@
+#include "traction/fit/family_fit.hpp"
+
+#include <ceres/ceres.h>
+
+#include <cmath>
+
+namespace traction::fit {
+
+namespace {
+
+constexpr int kP = runtime::kParamCount;
+constexpr int kS = runtime::kSubparamsPerParam;
+
+// The points of one curve; parameter blocks are the five rows B_i and the curve's index.
+class FamilyResiduals final : public ceres::SizedCostFunction<ceres::DYNAMIC, kS, kS, kS, kS, kS, 1> {
+ public:
+  explicit FamilyResiduals(const IndexedCurve& c) : c_(c) { set_num_residuals(static_cast<int>(c.slip.size())); }
+
+  bool Evaluate(double const* const* B, double* residuals, double** jacobians) const override {
+    const double k = B[kP][0];
+    const double pw[kS] = {1.0, k, k * k};
+    double q[kP];
+    for (int i = 0; i < kP; ++i) q[i] = B[i][0] + B[i][1] * k + B[i][2] * k * k;
+    for (std::size_t l = 0; l < c_.slip.size(); ++l) {
+      const double s = c_.slip[l];
+      const double e0 = std::exp(-q[runtime::kB0] * s), e1 = std::exp(-q[runtime::kB1] * s);
+      residuals[l] = c_.kappa_prime[l] - (q[runtime::kA0] - q[runtime::kC0] * e0 - q[runtime::kC1] * e1);
+      if (jacobians == nullptr) continue;
+      // d residual / d q_i
+      const double dq[kP] = {-1.0, e0, -q[runtime::kC0] * s * e0, e1, -q[runtime::kC1] * s * e1};
+      for (int i = 0; i < kP; ++i) {
+        if (jacobians[i] == nullptr) continue;
+        for (int j = 0; j < kS; ++j) jacobians[i][l * kS + static_cast<std::size_t>(j)] = dq[i] * pw[j];
+      }
+      if (jacobians[kP] != nullptr) {
+        double dk = 0.0;
+        for (int i = 0; i < kP; ++i) dk += dq[i] * (B[i][1] + 2.0 * B[i][2] * k);
+        jacobians[kP][l] = dk;
+      }
+    }
+    return true;
+  }
+
+ private:
+  const IndexedCurve& c_;
+};
+
+}  // namespace
+
+FamilyFitSummary fit_family(const std::vector<IndexedCurve>& curves,
+                            const runtime::Calibration<double>& start, const FamilyFitOptions& o) {
+  FamilyFitSummary out;
+  out.calibration = start;
+  std::size_t points = 0;
+  for (const IndexedCurve& c : curves) {
+    if (c.slip.size() != c.kappa_prime.size() || !std::isfinite(c.index) || c.index < 1.0 ||
+        c.index > start.n) {
+      out.message = "a curve has mismatched points or an index outside [1, n]";
+      return out;
+    }
+    points += c.slip.size();
+  }
+  if (curves.size() < 3 || points <= static_cast<std::size_t>(kP * kS)) {
+    out.message = "too few curves or points for 15 subparameters";
+    return out;
+  }
+  double B[kP][kS];
+  for (int i = 0; i < kP; ++i)
+    for (int j = 0; j < kS; ++j) B[i][j] = start.sub[i][j];
+
+  std::vector<double> index(curves.size());
+  ceres::Problem problem;
+  for (std::size_t j = 0; j < curves.size(); ++j) {
+    index[j] = curves[j].index;
+    problem.AddResidualBlock(new FamilyResiduals(curves[j]), nullptr, B[0], B[1], B[2], B[3], B[4], &index[j]);
+    if (curves[j].free_index) {
+      problem.SetParameterLowerBound(&index[j], 0, 1.0);
+      problem.SetParameterUpperBound(&index[j], 0, static_cast<double>(start.n));
+    } else {
+      problem.SetParameterBlockConstant(&index[j]);
+    }
+  }
+  for (int i = 0; i < kP; ++i) {
+    const bool zero_row = B[i][0] == 0.0 && B[i][1] == 0.0 && B[i][2] == 0.0;
+    if (zero_row) problem.SetParameterBlockConstant(B[i]);
+  }
+  ceres::Solver::Options so;
+  so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.max_num_iterations = o.max_iterations;
+  so.function_tolerance = o.function_tolerance;
+  so.parameter_tolerance = o.parameter_tolerance;
+  so.gradient_tolerance = o.gradient_tolerance;
+  so.num_threads = 1;
+  so.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+
+  for (int i = 0; i < kP; ++i)
+    for (int j = 0; j < kS; ++j) out.calibration.sub[i][j] = B[i][j];
+  out.index = index;
+  switch (summary.termination_type) {
+    case ceres::CONVERGENCE:
+    case ceres::USER_SUCCESS: out.termination = Termination::kConverged; break;
+    case ceres::NO_CONVERGENCE: out.termination = Termination::kNoConvergence; break;
+    default: out.termination = Termination::kFailure; break;
+  }
+  out.message = summary.message;
+  out.iterations = static_cast<int>(summary.iterations.size()) - 1;
+  out.initial_cost = summary.initial_cost;
+  out.final_cost = summary.final_cost;
+  return out;
+}
+
+}  // namespace traction::fit
