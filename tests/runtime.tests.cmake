@@ -66,3 +66,51 @@ endif()
 add_test(NAME firmware.cortex_m4
          COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-firmware ${CMAKE_CURRENT_BINARY_DIR}/firmware-m4)
 set_tests_properties(firmware.cortex_m4 PROPERTIES LABELS firmware SKIP_RETURN_CODE 77)
+
+# `calibrate setpoint` and `calibrate setpoint-plots` through the real executable: an
+# answer (UPD_CON 1 or 0) exits 0; only bad arguments exit non-zero.
+if(TARGET calibrate)
+  function(setpoint_cli_case name expect_exit stdout_regex stderr_regex)
+    add_test(NAME cli.setpoint.${name}
+             COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:calibrate> "-DARGS=${ARGN}"
+                     -DEXPECT_EXIT=${expect_exit} "-DEXPECT_STDOUT=${stdout_regex}"
+                     "-DEXPECT_STDERR=${stderr_regex}"
+                     -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}/cli_setpoint/${name}
+                     -P ${CMAKE_CURRENT_SOURCE_DIR}/run_cli_case.cmake)
+    set_tests_properties(cli.setpoint.${name} PROPERTIES LABELS cli)
+  endfunction()
+  set(point --kappa 0.30 --rho-e 0.05 --rho-i 0.04)
+  setpoint_cli_case(found 0
+    "\"upd_con\": 1,.*\"status\": \"ok\".*\"index\": [0-9.]+,.*\"a0\":.*\"setpoint\": 0\\.[0-9]+,.*\"s0\": 0"
+    "^$" setpoint --slip 0.12 ${point} --sigma 0.25)
+  setpoint_cli_case(paper_methods_agree 0 "\"upd_con\": 1,.*\"method\": \"scan\".*\"method\": \"golden\""
+    "^$" setpoint --slip 0.12 ${point} --lookup scan --search golden)
+  setpoint_cli_case(sigma_one_is_s1 0 "\"setpoint\": 0\\.5," "^$" setpoint --slip 0.12 ${point} --sigma 1)
+  setpoint_cli_case(nan_slip 0 "\"upd_con\": 0,.*\"status\": \"not_finite\".*\"index\": null.*\"setpoint\": null"
+    "^$" setpoint --slip nan ${point})
+  setpoint_cli_case(inf_kappa 0 "\"upd_con\": 0,.*\"status\": \"not_finite\"" "^$"
+    setpoint --slip 0.12 --kappa inf --rho-e 0.05 --rho-i 0.04)
+  setpoint_cli_case(negative_slip 0 "\"upd_con\": 0,.*\"status\": \"out_of_range\"" "^$"
+    setpoint --slip -0.1 ${point})
+  setpoint_cli_case(slip_too_small 0 "\"upd_con\": 0,.*\"status\": \"slip_too_small\"" "^$"
+    setpoint --slip 0.005 ${point})
+  setpoint_cli_case(above_family 0 "\"upd_con\": 0,.*\"status\": \"above_family\"" "^$"
+    setpoint --slip 0.12 --kappa 0.95 --rho-e 0.02 --rho-i 0.04)
+  setpoint_cli_case(bad_sigma nonzero "^$" "--sigma: 1.5 is not a number in \\[0, 1\\]"
+    setpoint --slip 0.12 ${point} --sigma 1.5)
+  setpoint_cli_case(nan_rho_i nonzero "^$" "--rho-i: nan is not a number in \\[0, 1\\]"
+    setpoint --slip 0.12 --kappa 0.3 --rho-e 0.05 --rho-i nan)
+  setpoint_cli_case(missing_slip nonzero "^$" "--slip is required" setpoint ${point})
+  setpoint_cli_case(not_a_number nonzero "^$" "Could not convert: --slip = 0.1x"
+    setpoint --slip 0.1x ${point})
+  setpoint_cli_case(unknown_method nonzero "^$" "--lookup: bisect not in \\{newton,scan\\}"
+    setpoint --slip 0.12 ${point} --lookup bisect)
+
+  setpoint_cli_case(plots 0 "wrote .*setpoint_vs_sigma" "^$" setpoint-plots --out @WORK@/figures)
+  set_tests_properties(cli.setpoint.plots PROPERTIES FIXTURES_SETUP setpoint_plots)
+  set(figures ${CMAKE_CURRENT_BINARY_DIR}/cli_setpoint/plots/figures)
+  add_test(NAME cli.setpoint.plots_written
+           COMMAND ${CMAKE_COMMAND} -E md5sum ${figures}/setpoint_vs_sigma.png ${figures}/setpoint_vs_sigma.csv
+                   ${figures}/setpoint_map.png ${figures}/setpoint_map.csv)
+  set_tests_properties(cli.setpoint.plots_written PROPERTIES LABELS cli FIXTURES_REQUIRED setpoint_plots)
+endif()
