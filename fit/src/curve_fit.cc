@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "kappa_cost.hpp"
+#include "parameter_covariance.hpp"
 
 namespace traction::fit {
 
@@ -226,75 +227,23 @@ void fill_covariance(const Data& d, const CurveFitOptions& o, CurveFitSummary& o
   for (int i = 0; i < kP; ++i) p[i] = out.params[i];
   ceres::Problem problem;
   add_residuals(problem, d, p, o);
-  std::vector<int> free_idx;
+  std::vector<double*> blocks;
+  std::vector<bool> fixed;
+  int free_count = 0;
   for (int i = 0; i < kP; ++i) {
-    if (out.at_bound[i]) problem.SetParameterBlockConstant(&p[i]);
-    else free_idx.push_back(i);
+    blocks.push_back(&p[i]);
+    fixed.push_back(out.at_bound[i]);
+    free_count += out.at_bound[i] ? 0 : 1;
   }
-  for (int i = 0; i < kP; ++i) out.correlation[i][i] = 1.0;
-  const int m = static_cast<int>(free_idx.size());
-  const int dof = out.num_points - m;
-  if (m == 0) {
-    out.covariance_message = "every parameter is at a bound";
-    return;
+  const int dof = out.num_points - free_count;
+  const double variance = dof > 0 ? 2.0 * out.final_cost / dof : std::numeric_limits<double>::quiet_NaN();
+  const detail::ParameterCovariance cov = detail::parameter_covariance(problem, blocks, fixed, variance);
+  out.covariance_available = cov.available;
+  out.covariance_message = cov.message;
+  for (int i = 0; i < kP; ++i) {
+    out.std_error[i] = cov.std_error[static_cast<std::size_t>(i)];
+    for (int k = 0; k < kP; ++k) out.correlation[i][k] = cov.correlation[static_cast<std::size_t>(i)][static_cast<std::size_t>(k)];
   }
-  if (dof <= 0) {
-    out.covariance_message = "no degrees of freedom left for the residual variance";
-    return;
-  }
-  // Ceres logs an error for a rank-deficient Jacobian; the condition number is checked
-  // here first, with the same threshold, so that an unidentifiable fit is reported
-  // through the summary and not on stderr.
-  {
-    Eigen::MatrixXd J(out.num_points, m);
-    for (int j = 0; j < out.num_points; ++j) {
-      const double sj = d.s[static_cast<std::size_t>(j)];
-      const double sw = std::sqrt(d.weight(static_cast<std::size_t>(j)));
-      const double e0 = std::exp(-p[runtime::kB0] * sj), e1 = std::exp(-p[runtime::kB1] * sj);
-      const double full[kP] = {sw, -sw * e0, sw * p[runtime::kC0] * sj * e0, -sw * e1, sw * p[runtime::kC1] * sj * e1};
-      for (int c = 0; c < m; ++c) J(j, c) = full[free_idx[static_cast<std::size_t>(c)]];
-    }
-    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(J);
-    const auto& sv = svd.singularValues();
-    if (!(sv(m - 1) > 0.0) || (sv(m - 1) / sv(0)) * (sv(m - 1) / sv(0)) < 1e-14) {
-      out.covariance_message =
-          "the Jacobian is rank-deficient in the free parameters: they are not identifiable "
-          "from these points";
-      return;
-    }
-  }
-  ceres::Covariance::Options co;
-  co.algorithm_type = ceres::DENSE_SVD;
-  co.num_threads = 1;
-  co.min_reciprocal_condition_number = 1e-14;
-  ceres::Covariance cov(co);
-  std::vector<const double*> blocks;
-  for (int i : free_idx) blocks.push_back(&p[i]);
-  std::vector<std::pair<const double*, const double*>> pairs;
-  for (const double* a : blocks)
-    for (const double* b : blocks) pairs.emplace_back(a, b);
-  if (!cov.Compute(pairs, &problem)) {
-    out.covariance_message =
-        "the Jacobian is rank-deficient in the free parameters: they are not identifiable "
-        "from these points";
-    return;
-  }
-  std::vector<double> c(static_cast<std::size_t>(m * m));
-  cov.GetCovarianceMatrix(blocks, c.data());
-  // Ceres assumes unit-variance residuals; scale by the estimated residual variance.
-  const double sigma2 = 2.0 * out.final_cost / dof;
-  for (int r = 0; r < m; ++r) {
-    const double var = c[static_cast<std::size_t>(r * m + r)] * sigma2;
-    out.std_error[free_idx[r]] = std::sqrt(std::max(var, 0.0));
-  }
-  for (int r = 0; r < m; ++r)
-    for (int k = 0; k < m; ++k) {
-      const double drr = c[static_cast<std::size_t>(r * m + r)];
-      const double dkk = c[static_cast<std::size_t>(k * m + k)];
-      const double rho = drr > 0 && dkk > 0 ? c[static_cast<std::size_t>(r * m + k)] / std::sqrt(drr * dkk) : 0.0;
-      out.correlation[free_idx[r]][free_idx[k]] = r == k ? 1.0 : rho;
-    }
-  out.covariance_available = true;
 }
 
 Termination from_ceres(ceres::TerminationType t) {
