@@ -7,6 +7,7 @@ add_executable(calibrate
   calibrate.cc
   cmd_calibrate.cc
   cmd_reference.cc
+  cmd_field.cc
   cmd_setpoint.cc)
 target_link_libraries(calibrate PRIVATE traction::calib traction::runtime CLI11::CLI11 fmt::fmt
                                         $<BUILD_INTERFACE:traction_warnings>)

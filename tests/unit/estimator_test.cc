@@ -204,8 +204,13 @@ TEST(Estimator, NonFiniteOrImplausibleSignalsRestartTheFilters) {
 TEST(Estimator, LiftedWheelsAndLoadFaultsGiveNoEstimate) {
   EXPECT_EQ(after_one_bad_sample([](auto& in) { in.front_load[1] = 0.0; }).status, kEstimateBadLoad);
   EXPECT_EQ(after_one_bad_sample([](auto& in) { in.front_load[0] = -500.0; }).status, kEstimateBadLoad);
-  // Filtered loads that stay positive do not hide a raw fault; a persistent one
-  // drives the filtered load down as well.
+  // The filters restart after a load fault: their state holds the faulty samples.
+  {
+    const SimVehicle good;
+    TractionEstimator<double> est(good.config(kTs));
+    after_one_bad_sample([](auto& in) { in.front_load[0] = 0.0; }, &est);
+    EXPECT_EQ(est.update(good.input(0.501)).status, kEstimateWarmingUp);
+  }
   SimVehicle sim;
   sim.front_load[0] = 50.0;  // below min_load = 100 N
   EXPECT_EQ(run(sim, 0.5).status, kEstimateBadLoad);

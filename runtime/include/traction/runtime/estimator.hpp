@@ -47,7 +47,8 @@
 //   kEstimateBadLoad       a wheel load (measured, or left to the rear by eq. 10) at
 //                          or below min_load, i.e. a lifted wheel or a load sensor
 //                          fault: mu = F_h / F_z would divide by noise; or a tyre
-//                          crushed beyond the range of eq. (12).
+//                          crushed beyond the range of eq. (12). A measured load that
+//                          low restarts the filters like an invalid signal.
 // Call reset() after a gap in the time stamps: the filters assume a uniform T_s.
 //
 // Everything is header-only, noexcept, heap-free and bounded (fixed channel counts).
@@ -185,6 +186,14 @@ class TractionEstimator {
       out.status = kEstimateInvalidInput;
       return out;
     }
+    // A measured load at or below min_load is a sensor fault or a lifted wheel; either
+    // way the samples do not fit the model, and a filter fed with them would give wrong
+    // loads for a settling time after the fault ends.
+    if (!(in.front_load[0] > config_.min_load) || !(in.front_load[1] > config_.min_load)) {
+      primed_ = false;
+      out.status = kEstimateBadLoad;
+      return out;
+    }
     T x[kChannels];
     pack(in, x);
     T speeds[kRates];
@@ -205,7 +214,7 @@ class TractionEstimator {
       out.status = kEstimateWarmingUp;
       return out;
     }
-    return estimate(in, y, rates);
+    return estimate(y, rates);
   }
 
  private:
@@ -286,7 +295,7 @@ class TractionEstimator {
     for (int i = 0; i < kRates; ++i) speeds[i] = x[kSpeed + i];
   }
 
-  Estimate<T> estimate(const EstimatorInput<T>& raw, const T (&y)[kChannels],
+  Estimate<T> estimate(const T (&y)[kChannels],
                        const T (&rates)[kRates]) const noexcept {
     using std::cos;
     using std::sin;
@@ -297,10 +306,7 @@ class TractionEstimator {
     const RearLoads<T> rear = rear_wheel_loads(LoadBalance<T>{
         c.mass, y[kFrontLoad0], y[kFrontLoad0 + 1], y[kDraftVertical], y[kAccelZ], y[kPitch],
         c.gravity});
-    if (rear.status != LoadStatus::kValid || !(raw.front_load[0] > c.min_load) ||
-        !(raw.front_load[1] > c.min_load)) {
-      status |= kEstimateBadLoad;
-    }
+    if (rear.status != LoadStatus::kValid) status |= kEstimateBadLoad;
     const T load[kWheelCount] = {rear.left, rear.right, y[kFrontLoad0], y[kFrontLoad0 + 1]};
 
     const T v = y[kSpeed];

@@ -1,0 +1,238 @@
+// calibrate field --data FILE: fitting measured traction data (a drawbar test or a
+// logged field run) with the two-exponential curve, the set-points it implies, and
+// optionally adding the fitted curve to a reference-curves file. Everything is computed
+// and checked before the first output is written; each output is written atomically.
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include "commands.hpp"
+#include "traction/calib/atomic_file.hpp"
+#include "traction/calib/errors.hpp"
+#include "traction/calib/field_data.hpp"
+#include "traction/calib/plot.hpp"
+#include "traction/fit/field_fit.hpp"
+#include "traction/runtime/setpoint.hpp"
+
+namespace traction::cli {
+
+namespace {
+
+using nlohmann::json;
+
+constexpr double kSigmas[] = {0.0, 0.25, 0.5, 0.75, 1.0};
+constexpr int kCurvePoints = 50;   // points per curve appended to a curves file
+constexpr int kPlotPoints = 201;   // abscissae of drawn curves
+constexpr std::size_t kMaxPlottedData = 5000;
+constexpr double kBandZ = 1.96;    // 95 % two-sided
+
+struct SetpointRow {
+  double sigma;
+  runtime::SetpointResult<double> result;
+};
+
+std::vector<SetpointRow> setpoints(const fit::FieldFitSummary& f, double rho_i, double s1) {
+  std::vector<SetpointRow> rows;
+  for (double sigma : kSigmas) {
+    rows.push_back({sigma, runtime::optimal_setpoint(
+                               runtime::SetpointInput<double>{f.params, f.rho_e, rho_i, sigma, s1})});
+  }
+  return rows;
+}
+
+json optional_number(const std::optional<double>& v) { return v ? json(*v) : json(nullptr); }
+
+json report(const FieldArgs& a, const calib::FieldData& d, const fit::FieldFitSummary& f,
+            const std::vector<SetpointRow>& sp, double s1) {
+  json r;
+  r["tool"] = "calibrate field";
+  r["data"] = {{"file", d.file}, {"format", d.format}, {"rows", d.rows}, {"weighted", !d.weight.empty()}};
+  if (d.format == "log") {
+    r["data"]["sample_time"] = d.sample_time;
+    r["data"]["gaps"] = d.gaps;
+    r["data"]["point_interval"] = a.point_interval;
+    r["data"]["estimator_rho_e_mean"] = d.rho_e_mean;
+  }
+  r["skipped"] = json::object();
+  for (const auto& [reason, count] : d.skipped) r["skipped"][reason] = count;
+  r["mode"] = fit::to_string(f.mode);
+  r["loss"] = a.loss;
+  r["loss_scale"] = a.loss_scale;
+  r["n_points"] = f.num_points;
+  r["params"] = json::object();
+  r["stderr"] = json::object();
+  for (int i = 0; i < runtime::kParamCount; ++i) {
+    r["params"][runtime::kParamNames[i]] = f.params[i];
+    r["stderr"][runtime::kParamNames[i]] = optional_number(f.params_std_error[i]);
+  }
+  r["rho_e"] = f.rho_e;
+  if (f.mode == fit::FieldMode::kFamily) r["curve_index"] = f.curve_index;
+  r["fitted"] = f.names;
+  r["at_bound"] = json::object();
+  for (std::size_t i = 0; i < f.names.size(); ++i) {
+    r["stderr"][f.names[i]] = optional_number(f.std_error[i]);
+    r["at_bound"][f.names[i]] = static_cast<bool>(f.at_bound[i]);
+  }
+  r["correlation"] = f.covariance_available ? json{{"names", f.names}, {"matrix", f.correlation}} : json(nullptr);
+  if (!f.covariance_available) r["covariance_message"] = f.covariance_message;
+  r["rmse"] = f.rmse;
+  r["nrmse"] = f.nrmse;
+  r["solver"] = {{"termination", fit::to_string(f.termination)},
+                 {"message", f.message},
+                 {"iterations", f.iterations},
+                 {"initial_cost", f.initial_cost},
+                 {"final_cost", f.final_cost}};
+  r["rho_i"] = a.rho_i;
+  r["slip_max"] = s1;
+  r["setpoints"] = json::array();
+  for (const SetpointRow& row : sp) {
+    const bool ok = row.result.status == runtime::Status::kOk;
+    r["setpoints"].push_back({{"sigma", row.sigma},
+                              {"setpoint", ok ? json(row.result.setpoint) : json(nullptr)},
+                              {"kappa", ok ? json(row.result.kappa) : json(nullptr)},
+                              {"eta_t", ok ? json(row.result.efficiency) : json(nullptr)},
+                              {"status", runtime::status_name(row.result.status)}});
+  }
+  return r;
+}
+
+void write_plots(const std::filesystem::path& dir, const calib::FieldData& d, const fit::FieldFitSummary& f,
+                 const std::vector<SetpointRow>& sp, double rho_i, double s1) {
+  std::filesystem::create_directories(dir);
+  const double s_hi = std::max(s1, *std::max_element(d.slip.begin(), d.slip.end()));
+  std::vector<double> xs, fit_y, lo, hi;
+  for (int i = 0; i < kPlotPoints; ++i) {
+    const double s = s_hi * i / (kPlotPoints - 1);
+    const double k = f.kappa(s);
+    const double band = kBandZ * f.kappa_std_error(s).value_or(0.0);
+    xs.push_back(s);
+    fit_y.push_back(k);
+    lo.push_back(k - band);
+    hi.push_back(k + band);
+  }
+  // Large logs: every stride-th point is enough to show the scatter.
+  const std::size_t stride = std::max<std::size_t>(1, d.slip.size() / kMaxPlottedData);
+  std::vector<double> ds, dk, rs;
+  for (std::size_t j = 0; j < d.slip.size(); j += stride) {
+    ds.push_back(d.slip[j]);
+    dk.push_back(d.kappa[j]);
+    rs.push_back(d.kappa[j] - f.kappa(d.slip[j]));
+  }
+  const std::string shown = stride > 1 ? fmt::format(" (every {}th point)", stride) : "";
+
+  calib::Figure data(fmt::format("{} fit of {}{}", fit::to_string(f.mode), d.file, shown), "slip s [-]",
+                     "kappa [-]");
+  data.series.push_back({f.covariance_available ? "95 % band" : "", xs, lo, calib::Style::kBand, hi});
+  data.series.push_back({"data", ds, dk, calib::Style::kPoints, {}});
+  data.series.push_back({fmt::format("kappa(s), rho_e = {:.4f}", f.rho_e), xs, fit_y, calib::Style::kLines, {}});
+  calib::Figure resid("Residuals", "slip s [-]", "kappa - fit [-]");
+  resid.series.push_back({"", {0.0, s_hi}, {0.0, 0.0}, calib::Style::kDashed, {}});
+  resid.series.push_back({fmt::format("rmse {:.3g}", f.rmse), ds, rs, calib::Style::kPoints, {}});
+  calib::render_stack({data, resid}, dir / "field_fit.png");
+
+  calib::Figure eta(fmt::format("Traction efficiency, rho_i = {}", rho_i), "slip s [-]", "eta_t [-]");
+  eta.extra = "set yrange [0:1]";  // eta_t runs to -inf towards s~; the optimum is what matters
+  std::vector<double> es, ev;
+  for (int i = 0; i < kPlotPoints; ++i) {
+    const double s = s1 * i / (kPlotPoints - 1);
+    es.push_back(s);
+    ev.push_back(runtime::traction_efficiency(f.params, s, f.rho_e, rho_i));
+  }
+  eta.series.push_back({"eta_t(s)", es, ev, calib::Style::kLines, {}});
+  for (const SetpointRow& row : sp) {
+    if (row.result.status != runtime::Status::kOk) continue;
+    eta.series.push_back({fmt::format("sigma = {}: s* = {:.1f} %", row.sigma, 100.0 * row.result.setpoint),
+                          {row.result.setpoint},
+                          {row.result.efficiency},
+                          calib::Style::kPoints, {}});
+  }
+  calib::render(eta, dir / "field_efficiency.png");
+}
+
+std::string skipped_text(const calib::FieldData& d) {
+  std::string out;
+  for (const auto& [reason, count] : d.skipped) out += fmt::format("{}{} {}", out.empty() ? "" : ", ", reason, count);
+  return out.empty() ? "none" : out;
+}
+
+}  // namespace
+
+int run_field(const FieldArgs& a) {
+  try {
+    std::optional<runtime::EstimatorConfig<double>> vehicle;
+    if (!a.vehicle.empty()) vehicle = calib::read_vehicle_json(a.vehicle, a.rho_i);
+    const calib::FieldFormat format = a.format == "points" ? calib::FieldFormat::kPoints
+                                      : a.format == "log"  ? calib::FieldFormat::kLog
+                                                           : calib::FieldFormat::kAuto;
+    calib::LogOptions log;
+    log.point_interval = a.point_interval;
+    const calib::FieldData d = calib::read_field_data(a.data, format, vehicle ? &*vehicle : nullptr, log);
+
+    fit::FieldFitOptions opt;
+    opt.mode = a.mode == "family" ? fit::FieldMode::kFamily : fit::FieldMode::kFree;
+    opt.loss = a.loss == "huber" ? fit::Loss::kHuber : a.loss == "cauchy" ? fit::Loss::kCauchy : fit::Loss::kSquared;
+    opt.loss_scale = a.loss_scale;
+    opt.seed = a.seed;
+    const fit::FieldFitSummary f = fit::fit_field(d.slip, d.kappa, d.weight, opt);
+    if (f.termination == fit::Termination::kInvalidInput) {
+      throw calib::InputError(d.file, 0,
+                              fmt::format("{} ({} rows, {} points used; skipped: {})", f.message, d.rows,
+                                          d.slip.size(), skipped_text(d)));
+    }
+    if (!f.usable()) {
+      std::fprintf(stderr, "calibrate field: the fit failed: %s\n", f.message.c_str());
+      return 1;
+    }
+    const double s1 = opt.family.s1;
+    const std::vector<SetpointRow> sp = setpoints(f, a.rho_i, s1);
+
+    if (!a.plots.empty()) write_plots(a.plots, d, f, sp, a.rho_i, s1);
+    if (!a.report.empty()) calib::write_file_atomically(a.report, report(a, d, f, sp, s1).dump(2) + "\n");
+    if (!a.append_to_curves.empty()) {
+      std::vector<double> s, kp;
+      for (int i = 0; i < kCurvePoints; ++i) {
+        s.push_back(s1 * i / (kCurvePoints - 1));
+        kp.push_back(runtime::kappa_prime(f.params, s.back()));
+      }
+      calib::append_reference_curve(a.append_to_curves, a.label, s, kp);
+    }
+
+    if (!a.quiet) {
+      std::printf("calibrate field: %zu points from %s (%s, %ld rows", d.slip.size(), d.file.c_str(),
+                  d.format.c_str(), d.rows);
+      if (d.format == "log") std::printf(" at T_s = %g s, %ld gap(s)", d.sample_time, d.gaps);
+      std::printf("; skipped: %s)\n", skipped_text(d).c_str());
+      std::printf("%s", f.full_report().c_str());
+      std::printf("  kappa'(s) = a0 - c0 exp(-b0 s) - c1 exp(-b1 s):  a0 %.6g, c0 %.6g, b0 %.6g, c1 %.6g, b1 %.6g\n",
+                  f.params.a0, f.params.c0, f.params.b0, f.params.c1, f.params.b1);
+      std::printf("  set-points for rho_e %.4g, rho_i %g, s in [0, %g]:\n", f.rho_e, a.rho_i, s1);
+      for (const SetpointRow& row : sp) {
+        if (row.result.status == runtime::Status::kOk) {
+          std::printf("    sigma %-4g  s* %6.2f %%  kappa %.4f  eta_t %5.1f %%\n", row.sigma,
+                      100.0 * row.result.setpoint, row.result.kappa, 100.0 * row.result.efficiency);
+        } else {
+          std::printf("    sigma %-4g  none: %s\n", row.sigma, runtime::status_message(row.result.status));
+        }
+      }
+      if (!a.plots.empty()) std::printf("  figures in %s/ (field_fit.png, field_efficiency.png)\n", a.plots.c_str());
+      if (!a.report.empty()) std::printf("  report %s\n", a.report.c_str());
+      if (!a.append_to_curves.empty()) {
+        std::printf("  curve '%s' added to %s\n", a.label.c_str(), a.append_to_curves.c_str());
+      }
+    }
+    return 0;
+  } catch (const calib::InputError& e) {
+    std::fprintf(stderr, "calibrate field: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "calibrate field: %s\n", e.what());
+    return 1;
+  }
+}
+
+}  // namespace traction::cli
