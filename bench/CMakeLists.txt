@@ -5,3 +5,9 @@ add_executable(traction_bench ${bench_sources})
 target_link_libraries(traction_bench PRIVATE traction::calib traction::fit traction::runtime
                                              benchmark::benchmark benchmark::benchmark_main)
 target_compile_definitions(traction_bench PRIVATE TRACTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# Not a timing benchmark: set-point accuracy of each calibration method on held-out soils.
+find_package(fmt REQUIRED)
+add_executable(setpoint_accuracy setpoint_accuracy.cc)
+target_link_libraries(setpoint_accuracy PRIVATE traction::calib traction::runtime fmt::fmt)
+target_compile_definitions(setpoint_accuracy PRIVATE TRACTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
