@@ -31,6 +31,7 @@ add_subdirectory(runtime)
 if(NOT TRACTION_RUNTIME_ONLY)
   add_subdirectory(fit)
   add_subdirectory(calib)
+  add_subdirectory(sim)
   add_subdirectory(cli)
 endif()
 

@@ -8,8 +8,9 @@ add_executable(calibrate
   cmd_calibrate.cc
   cmd_reference.cc
   cmd_field.cc
-  cmd_setpoint.cc)
-target_link_libraries(calibrate PRIVATE traction::calib traction::runtime CLI11::CLI11 fmt::fmt
+  cmd_setpoint.cc
+  cmd_simulate.cc)
+target_link_libraries(calibrate PRIVATE traction::calib traction::runtime traction::sim CLI11::CLI11 fmt::fmt
                                         $<BUILD_INTERFACE:traction_warnings>)
 if(TRACTION_INSTALL)
   install(TARGETS calibrate EXPORT tractionTargets)

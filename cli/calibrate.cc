@@ -142,9 +142,22 @@ int main(int argc, char** argv) {
   append->needs(field->get_option("--label"));
   field->add_flag("-q,--quiet", field_args.quiet, "no summary on stdout");
 
+  SimulateArgs sim;
+  CLI::App* simulate = app.add_subcommand(
+      "simulate",
+      "closed-loop simulation of the paper's study (plant, sensors, estimator, supervisor,\n"
+      "slip control, soil changes): trace.csv, summary.json and figures; see README");
+  simulate->add_option("--scenario", sim.scenario, "scenario JSON merged over the built-in one (see --print-scenario)")
+      ->check(CLI::ExistingFile);
+  simulate->add_option("--out", sim.out, "output directory, created if missing")->capture_default_str();
+  simulate->add_flag("--print-scenario", sim.print_scenario, "print the full scenario as JSON and exit");
+  simulate->add_flag("--fit-soils", sim.fit_soils, "print how soils I-III are fitted to the published rows and exit");
+  simulate->add_flag("-q,--quiet", sim.quiet, "no progress or summary on stdout");
+
   CLI11_PARSE(app, argc, argv);
 
   if (*field) return run_field(field_args);
+  if (*simulate) return run_simulate(sim);
   if (*reference) return run_reference(ref);
   if (*setpoint) return run_setpoint(sp);
   if (*setpoint_plots) return run_setpoint_plots(spp);

@@ -70,4 +70,14 @@ struct FieldArgs {
 };
 int run_field(const FieldArgs& args);
 
+// calibrate simulate [--scenario FILE.json] [--out DIR] [--print-scenario] [--fit-soils]
+struct SimulateArgs {
+  std::string scenario;  // empty: the built-in paper scenario
+  std::string out = "sim-out";
+  bool print_scenario = false;  // print the full scenario as JSON and stop
+  bool fit_soils = false;       // print the soil fits from the published rows and stop
+  bool quiet = false;
+};
+int run_simulate(const SimulateArgs& args);
+
 }  // namespace traction::cli

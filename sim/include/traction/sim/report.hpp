@@ -1,0 +1,46 @@
+#pragma once
+// The outputs of `calibrate simulate --out DIR`, all written atomically
+// (calib::write_file_atomically; the figures by calib::render, which renames a finished
+// image over the old one):
+//
+//   trace.csv      one row per trace_interval: time, soil, true and measured speed, wheel
+//                  speeds, true wheel slips, vehicle slip true / estimated, set-point,
+//                  drive torques (per wheel and the rear / front means), true and
+//                  estimated kappa and rho_e, estimate validity, draft, drive and
+//                  traction power, supervisor phase / event / status.
+//   summary.json   setpoint_updates [{t, setpoint, kappa, rho_e, slip, index}],
+//                  failed_updates, soils {"I": {conventional, optimal, full_power,
+//                  published: {the same three}, delta: {simulated - published}, ...}},
+//                  each row {s, kappa, eta_t, p_tr_kw, p_loss_kw, productivity_ha_h};
+//                  per soil also the new set-point's delay, the online NRMSE, the true
+//                  optimum and the family look-up status; the family and the energy
+//                  balance of the run.
+//   traction_curves.png     Fig. 9: kappa(s) and eta_t(s) of the soils, published points
+//   setpoint_vs_sigma.png   Fig. 10: optimal slip against sigma per soil
+//   closed_loop.png         Fig. 11: speed, slips and set-point, drive torques
+//   estimates.png           Fig. 12: estimated against true rho_e and kappa
+//   estimated_curves.png    Fig. 13: believed against true kappa curves at phase ends
+//
+// Example:
+//   traction::sim::Study study = traction::sim::run_study(traction::sim::default_scenario());
+//   std::fputs(traction::sim::summary_table(study).c_str(), stdout);
+//   traction::sim::write_outputs(study, "out/sim");
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "traction/sim/simulation.hpp"
+
+namespace traction::sim {
+
+std::string trace_csv(const RunResult& run);
+nlohmann::json summary_json(const Study& study);
+// The table of the README: per soil and control, simulated beside published, deltas.
+std::string summary_table(const Study& study);
+// Writes every file above into dir (created if missing); returns the paths written.
+std::vector<std::filesystem::path> write_outputs(const Study& study, const std::filesystem::path& dir);
+
+}  // namespace traction::sim

@@ -1,0 +1,137 @@
+#pragma once
+// A scenario: every parameter of one closed-loop run, and the paper's study as the
+// built-in default (method.md section 7).
+//
+// The default is itself a scenario file, sim/data/default_scenario.json, compiled into
+// the library; `calibrate simulate --print-scenario` prints it. A user's scenario file
+// is a JSON object with any subset of the same keys: it is merged over the default key
+// by key, arrays (soil_schedule, family.subparameters) replace the default's whole.
+// Every key is checked:
+//
+//   unknown key                 FILE: unknown key 'vehicle.mas'
+//   wrong type                  FILE: key 'vehicle.mass' must be a number, not a string
+//   out of range                FILE: key 'vehicle.mass' = -3 is out of range: must be > 0
+//   not JSON                    FILE: not valid JSON: <parser's message with line, column>
+//
+// (calib::InputError; the CLI prints it and exits 1 before anything is written). Soil
+// names are the one open set of keys: "soils" may define new soils, which the schedule
+// can then use.
+//
+// Choices of the default, and why (method.md section 7):
+//
+//   mass 6400 kg      P_tr = kappa m g v with productivity = 5 m * v: a least-squares
+//                     fit of m over the published rows gives 6370 kg without the row III
+//                     full power (alone it implies 8.4 t), 6496 kg with it.
+//   draft             ASABE D497 form, F = F_i (A + C S^2) W d (B = 0), A = 97.5, C = 9.57
+//                     N/(m cm) at S km/h, F_i = 1.00, 0.91, 0.86 on soils I, II, III:
+//                     least squares (relative) of kappa m g = F_d(v) over the nine rows,
+//                     rms 5.6 %. A free A + B S + C S^2 with one F_i gives B < 0, a draft
+//                     that falls with speed; B = 0 is the physical reading. The slip sets
+//                     kappa, kappa m g sets the draft, the draft sets the speed.
+//   tyres             r_0 0.8 m, b_t 0.6 m, 1.2 bar, J_w 12 kg m^2, rho_i 0.04.
+//   geometry          wheelbase 2.9 m, equal static axle loads (the RigiTrac's
+//                     symmetric layout), CG 1.0 m, hitch 0.6 m high.
+//   drives            8 kN m per wheel, 80 kW in total, 5 ms torque lag.
+//   soils             fitted from the published rows ("published": "I", soil.hpp).
+//   family            "soils": the supervisor's curve family is calibrated (calib::
+//                     calibrate, the project's offline pipeline) from seven reference
+//                     curves built from the scenario's soils: each soil, the mean curve
+//                     of each pair of neighbours, the worst soil scaled by
+//                     margin_below (0.85) and the best by margin_above (1.15). Like the
+//                     paper, whose soils were among its seven Soehne reference curves.
+//                     "generated" is the compiled-in family (Brixius, kappa'50 0.34 to
+//                     0.84), which soil III lies below (UPD_CON = 0, see the summary);
+//                     "subparameters" takes 15 numbers, n and s1 from the file.
+//   sensors           see sensors.hpp; supervisor as runtime/supervisor.hpp, period 10 ms.
+//
+// Example:
+//   traction::sim::Scenario sc = traction::sim::load_scenario("my_field.json");
+//   sc.duration = 20.0;
+//   std::string text = traction::sim::scenario_json(sc).dump(2);
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "traction/calib/curves_csv.hpp"
+#include "traction/calib/pipeline.hpp"
+#include "traction/runtime/family.hpp"
+#include "traction/runtime/supervisor.hpp"
+#include "traction/sim/plant.hpp"
+#include "traction/sim/sensors.hpp"
+#include "traction/sim/slip_controller.hpp"
+#include "traction/sim/soil.hpp"
+
+namespace traction::sim {
+
+struct SoilChange {
+  double time = 0.0;   // s
+  std::string soil;    // a key of Scenario::soils
+  double ramp = 0.0;   // s; 0: a step
+};
+
+enum class FamilySource { kSoils, kGenerated, kSubparameters };
+
+struct FamilySpec {
+  FamilySource source = FamilySource::kSoils;
+  double margin_below = 0.85;
+  double margin_above = 1.15;
+  int points_per_curve = 50;
+  int n_curves = 25;
+  calib::Method method = calib::Method::kPaper;  // kSoils: the calibration's method
+  runtime::Calibration<double> subparameters{};  // kSubparameters
+};
+
+struct SupervisorSpec {
+  bool enabled = true;   // false: the slip controller holds conventional_setpoint throughout
+  double period = 0.01;  // s, a multiple of the time step
+  runtime::SupervisorConfig<double> config{};
+};
+
+struct EstimatorSpec {
+  double cutoff_hz = 5.0;
+  double mass = 0.0;  // the estimator's vehicle mass, kg; 0: the plant's
+};
+
+// How the summary's rows are measured (simulation.hpp).
+struct ReportSpec {
+  double settle_window = 2.0;       // s averaged at the end of each phase / run
+  double reference_duration = 10.0; // s of the fixed-set-point runs (conventional, full power)
+  double full_power_setpoint = 0.8; // set-point above any slip the 80 kW can hold
+};
+
+struct Scenario {
+  std::string name = "paper";
+  double duration = 40.0;
+  double time_step = 0.001;
+  double trace_interval = 0.01;
+  std::uint64_t seed = 1;
+  PlantParams plant;
+  std::map<std::string, Soil> soils;
+  std::vector<SoilChange> schedule;
+  SensorSpec sensors;
+  SlipControllerConfig slip_controller;
+  EstimatorSpec estimator;
+  SupervisorSpec supervisor;
+  FamilySpec family;
+  ReportSpec report;
+};
+
+// The paper's study (sim/data/default_scenario.json).
+Scenario default_scenario();
+const std::string& default_scenario_text();
+// A scenario file merged over the default. `name` (the file name) is used in messages.
+Scenario parse_scenario(const std::string& json_text, const std::string& name);
+Scenario load_scenario(const std::string& path);
+// The full scenario as JSON (every key), which parse_scenario reads back unchanged.
+nlohmann::json scenario_json(const Scenario& sc);
+
+// The reference curves of FamilySource::kSoils, worst first.
+calib::CurveSet family_reference_curves(const Scenario& sc);
+// The supervisor's family. Throws calib::CalibrationError when it fails its checks.
+runtime::Calibration<double> scenario_calibration(const Scenario& sc);
+
+}  // namespace traction::sim

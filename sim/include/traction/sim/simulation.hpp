@@ -1,0 +1,156 @@
+#pragma once
+// The closed loop of the paper's simulation study (method.md sections 6, 7):
+//
+//   plant --(sensors: noise, delay)--> estimator --> supervisor --> set-point
+//     ^                                   (runtime/)     (runtime/)      |
+//     +---- drive limits <---- slip controller (PI per wheel) <---------+
+//
+// One step of length dt (1 ms by default), in this order: the sensors sample the plant;
+// the estimator (runtime/estimator.hpp) takes the sample; every supervisor period the
+// supervisor (runtime/supervisor.hpp) takes the estimate and returns the set-point; the
+// slip controller turns set-point and measurements into torque commands; the drive
+// limits them; the plant integrates one step. With the supervisor disabled the
+// set-point is its conventional one throughout. The estimator and the supervisor are
+// the runtime's, unchanged, in double precision.
+//
+// The run starts in the closed-form steady state (plant.hpp) of the first soil at the
+// starting set-point, with the controller's integrators at the steady torques and the
+// sensors' delay lines full of that state: no start-up transient, only the estimator's
+// filter warm-up.
+//
+// What it measures. Per soil phase of the schedule: averages over the last
+// settle_window seconds before the phase ends (slip, set-point, kappa, eta_t =
+// P_tr / P_drive, powers, productivity = v W), the time from the phase's start to its
+// first new set-point, and the online curve-estimation error: NRMSE (eq. 20) over 50
+// slips on [0, s1] of the curve the supervisor holds at the end of the phase,
+// kappa'(s; q) - rho_e at its last update, against the soil's true kappa(s), and the same
+// for the bias-free kappa'.
+//
+// run_study() is what `calibrate simulate` does: the scenario's run, and for each soil
+// two runs at a fixed set-point, the conventional one and full_power_setpoint (above
+// what 80 kW can hold, so the drive train runs at full power at the slip it yields):
+// the rows conventional / optimal / full_power of the paper's table.
+//
+// Example:
+//   traction::sim::Scenario sc = traction::sim::default_scenario();
+//   traction::sim::Study study = traction::sim::run_study(sc, [](double t, double end) {
+//     std::printf("%.0f / %.0f s\n", t, end);
+//   });
+//   for (const auto& u : study.run.updates) std::printf("%.3f s: %.4f\n", u.time, u.setpoint);
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "traction/runtime/family.hpp"
+#include "traction/runtime/supervisor.hpp"
+#include "traction/sim/plant.hpp"
+#include "traction/sim/scenario.hpp"
+#include "traction/sim/soil.hpp"
+
+namespace traction::sim {
+
+// Called about every 2 % of simulated time with (t, duration).
+using Progress = std::function<void(double, double)>;
+
+struct TraceRow {
+  double time;
+  int soil;  // index into RunResult::soil_names of the soil ramped to (or on)
+  double speed, speed_measured;
+  WheelArray omega, slip, torque, load;
+  double vehicle_slip;           // true, load-weighted
+  double estimated_slip;
+  double setpoint;
+  double kappa, kappa_estimated;
+  double rho_e, rho_e_estimated;
+  bool estimate_valid;
+  double draft;
+  double p_drive, p_tr;          // W
+  runtime::Phase phase;
+  runtime::Event event;          // the last event since the previous row that was not kNone
+  runtime::Status status;
+};
+
+struct SetpointUpdate {
+  double time;
+  double setpoint;
+  double kappa;    // the estimate it was computed from
+  double rho_e;
+  double slip;
+  double index;    // curve index k in the family
+};
+
+struct FailedUpdate {
+  double time;
+  runtime::Status status;
+};
+
+// Averages of one window of a run.
+struct OperatingPoint {
+  double slip = 0.0;
+  double setpoint = 0.0;
+  double kappa = 0.0;
+  double eta_t = 0.0;
+  double p_tr_kw = 0.0;
+  double p_loss_kw = 0.0;
+  double p_drive_kw = 0.0;
+  double speed = 0.0;
+  double productivity_ha_h = 0.0;
+};
+
+struct PhaseResult {
+  std::string soil;
+  double begin = 0.0, end = 0.0;
+  OperatingPoint settled;
+  std::optional<double> update_delay;  // s from the phase start to its first set-point update
+  bool has_curve = false;              // the supervisor held a curve at the end
+  runtime::CurveParams<double> believed{};
+  double believed_rho_e = 0.0;
+  double believed_index = 0.0;
+  double nrmse_kappa = 0.0;            // eq. (20) of the believed kappa(s) against the truth
+  double nrmse_kappa_prime = 0.0;      // the same for kappa'(s)
+};
+
+struct RunResult {
+  std::vector<std::string> soil_names;
+  std::vector<TraceRow> trace;
+  std::vector<SetpointUpdate> updates;
+  std::vector<FailedUpdate> failures;
+  std::vector<PhaseResult> phases;
+  PowerFlow energy;       // integrals over the run, J
+  long steps = 0;
+};
+
+// Throws std::invalid_argument when the plant cannot start (the tractor cannot pull the
+// implement at the starting slip) or the estimator rejects its configuration.
+RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family,
+                       const Progress& progress = {});
+
+// NRMSE (eq. 20) of a believed curve against a soil, over `points` slips on [0, s1].
+double curve_nrmse(const runtime::CurveParams<double>& q, double rho_e, const Soil& truth, bool bias_free,
+                   double s1 = 0.5, int points = 50);
+
+struct SoilReport {
+  std::string name;
+  OperatingPoint conventional, optimal, full_power;
+  std::optional<PublishedRow> published[3];  // conventional, optimal, full_power
+  double true_optimum = 0.0;                 // argmax J on the soil's true curve
+  double model_full_power_slip = 0.0;        // closed form (plant.hpp)
+  std::optional<double> update_delay;
+  double nrmse_kappa = 0.0, nrmse_kappa_prime = 0.0;
+  bool has_curve = false;
+  runtime::Status scenario_family_lookup = runtime::Status::kOk;   // at the true optimum
+  runtime::Status generated_family_lookup = runtime::Status::kOk;  // the compiled-in family
+};
+
+struct Study {
+  Scenario scenario;
+  runtime::Calibration<double> calibration{};
+  RunResult run;
+  std::vector<SoilReport> soils;  // in order of first appearance in the schedule
+};
+
+Study run_study(const Scenario& sc, const Progress& progress = {});
+
+}  // namespace traction::sim

@@ -1,0 +1,511 @@
+#include "traction/sim/scenario.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "embedded_data.hpp"
+#include "traction/calib/errors.hpp"
+#include "traction/calib/pipeline.hpp"
+#include "traction/runtime/generated_calibration.hpp"
+
+namespace traction::sim {
+
+namespace {
+
+using nlohmann::json;
+
+const char* type_name(const json& j) {
+  if (j.is_number()) return "a number";
+  if (j.is_string()) return "a string";
+  if (j.is_boolean()) return "a boolean";
+  if (j.is_array()) return "an array";
+  if (j.is_object()) return "an object";
+  return "null";
+}
+
+// Reads one JSON object: every read names its key, and finish() rejects the keys that
+// no read asked for.
+class Reader {
+ public:
+  Reader(const json& j, std::string path, const std::string& file) : j_(j), path_(std::move(path)), file_(file) {
+    if (!j_.is_object()) fail(path_.empty() ? "the scenario" : "key '" + path_ + "'", std::string("must be an object, not ") + type_name(j_));
+  }
+
+  bool has(const char* key) const { return j_.contains(key); }
+
+  // Assigns x when the key is present; lo < x (open) or lo <= x, and x <= hi.
+  void number(const char* key, double& x, double lo, double hi, bool open_lo = false) {
+    const json* v = take(key);
+    if (v == nullptr) return;
+    if (!v->is_number()) fail(where(key), std::string("must be a number, not ") + type_name(*v));
+    const double y = v->get<double>();
+    const bool ok = std::isfinite(y) && (open_lo ? y > lo : y >= lo) && y <= hi;
+    if (!ok)
+      fail(where(key), fmt::format("= {} is out of range: must be {} {}{}", y, open_lo ? ">" : ">=", lo,
+                                   std::isfinite(hi) ? fmt::format(" and <= {}", hi) : ""));
+    x = y;
+  }
+  void integer(const char* key, int& x, int lo, int hi) {
+    double y = x;
+    number(key, y, lo, hi);
+    if (y != std::floor(y)) fail(where(key), fmt::format("= {} must be a whole number", y));
+    x = static_cast<int>(y);
+  }
+  void boolean(const char* key, bool& x) {
+    const json* v = take(key);
+    if (v == nullptr) return;
+    if (!v->is_boolean()) fail(where(key), std::string("must be true or false, not ") + type_name(*v));
+    x = v->get<bool>();
+  }
+  void string(const char* key, std::string& x) {
+    const json* v = take(key);
+    if (v == nullptr) return;
+    if (!v->is_string()) fail(where(key), std::string("must be a string, not ") + type_name(*v));
+    x = v->get<std::string>();
+  }
+  template <typename T>
+  void choice(const char* key, T& x, std::initializer_list<std::pair<const char*, T>> options) {
+    std::string s;
+    for (const auto& o : options)
+      if (o.second == x) s = o.first;
+    string(key, s);
+    std::string names;
+    for (const auto& o : options) {
+      if (s == o.first) {
+        x = o.second;
+        return;
+      }
+      names += names.empty() ? std::string("'") + o.first + "'" : std::string(", '") + o.first + "'";
+    }
+    fail(where(key), fmt::format("= '{}' is not one of {}", s, names));
+  }
+  // A nested object, or nullptr when absent.
+  const json* object(const char* key) {
+    const json* v = take(key);
+    if (v != nullptr && !v->is_object()) fail(where(key), std::string("must be an object, not ") + type_name(*v));
+    return v;
+  }
+  const json* array(const char* key) {
+    const json* v = take(key);
+    if (v != nullptr && !v->is_array()) fail(where(key), std::string("must be an array, not ") + type_name(*v));
+    return v;
+  }
+  std::string child(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
+  const std::string& path() const { return path_; }
+  const std::string& file() const { return file_; }
+
+  void finish() const {
+    for (auto it = j_.begin(); it != j_.end(); ++it)
+      if (used_.count(it.key()) == 0) fail("unknown key '" + child(it.key()) + "'", "");
+  }
+  [[noreturn]] void fail(const std::string& what, const std::string& problem) const {
+    throw calib::InputError(file_, 0, problem.empty() ? what : what + " " + problem);
+  }
+  std::string where(const char* key) const { return "key '" + child(key) + "'"; }
+
+ private:
+  const json* take(const char* key) {
+    used_.insert(key);
+    const auto it = j_.find(key);
+    return it == j_.end() ? nullptr : &*it;
+  }
+
+  const json& j_;
+  std::string path_;
+  const std::string& file_;
+  std::set<std::string> used_;
+};
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kCurveBiasTolerance = 1e-9;
+
+void read_channel(Reader& parent, const char* key, ChannelSpec& c) {
+  if (const json* j = parent.object(key)) {
+    Reader r(*j, parent.child(key), parent.file());
+    r.number("noise", c.noise, 0.0, kInf);
+    r.number("delay", c.delay, 0.0, 1.0);
+    r.finish();
+  }
+}
+
+void read_soil(const json& j, const std::string& path, const std::string& file, double rho_i, double s1,
+               double sigma, Soil& soil) {
+  Reader r(j, path, file);
+  std::string published;
+  r.string("published", published);
+  if (!published.empty()) {
+    try {
+      const SoilFit fit = fit_published_soil(published_rows(), published, rho_i, sigma, s1);
+      soil.q = fit.soil.q;
+      soil.rho_e = fit.soil.rho_e;
+    } catch (const std::exception& e) {
+      r.fail(r.where("published"), fmt::format("= '{}': {}", published, e.what()));
+    }
+  }
+  for (int i = 0; i < runtime::kParamCount; ++i) r.number(runtime::kParamNames[i], soil.q[i], 0.0, 1000.0);
+  r.number("rho_e", soil.rho_e, 0.0, runtime::kMaxRho);
+  r.number("draft_factor", soil.draft_factor, 0.0, 10.0, true);
+  r.finish();
+  const double bias = runtime::kappa_prime(soil.q, 0.0);
+  if (!(std::fabs(bias) <= kCurveBiasTolerance))
+    r.fail("soil '" + path + "'", fmt::format("has kappa'(0) = a0 - c0 - c1 = {:.6g}: the curve must be bias-free "
+                                              "(the bias is rho_e)", bias));
+  if (!(soil.q.c0 * soil.q.b0 > 0.0 || soil.q.c1 * soil.q.b1 > 0.0))
+    r.fail("soil '" + path + "'", "has a flat curve: c0 b0 and c1 b1 are both 0");
+}
+
+void read_scenario(const json& root, const std::string& file, Scenario& sc) {
+  Reader r(root, "", file);
+  r.string("name", sc.name);
+  r.number("duration", sc.duration, 0.0, 3600.0, true);
+  r.number("time_step", sc.time_step, 1e-5, 0.01);
+  r.number("trace_interval", sc.trace_interval, 0.0, 10.0, true);
+  double seed = static_cast<double>(sc.seed);
+  r.number("seed", seed, 0.0, 9007199254740992.0);
+  sc.seed = static_cast<std::uint64_t>(seed);
+
+  PlantParams& p = sc.plant;
+  if (const json* j = r.object("vehicle")) {
+    Reader v(*j, "vehicle", file);
+    v.number("mass", p.vehicle.mass, 0.0, 1e5, true);
+    v.number("wheelbase", p.vehicle.wheelbase, 0.0, 20.0, true);
+    v.number("front_share", p.vehicle.front_share, 0.0, 1.0, true);
+    v.number("cg_height", p.vehicle.cg_height, 0.0, 10.0);
+    v.number("hitch_height", p.vehicle.hitch_height, 0.0, 10.0);
+    v.number("hitch_offset", p.vehicle.hitch_offset, 0.0, 20.0);
+    v.number("vertical_draft_ratio", p.vehicle.vertical_draft_ratio, 0.0, 1.0);
+    v.number("gravity", p.vehicle.gravity, 0.0, 100.0, true);
+    v.finish();
+  }
+  if (const json* j = r.object("tyre")) {
+    Reader t(*j, "tyre", file);
+    t.number("r0", p.tyre.tyre.r0, 0.0, 5.0, true);
+    t.number("width", p.tyre.tyre.width, 0.0, 5.0, true);
+    t.number("pressure", p.tyre.tyre.pressure, 0.0, 10.0, true);
+    t.number("inertia", p.tyre.inertia, 0.0, 1e4, true);
+    t.number("rho_i", p.tyre.rho_i, 0.0, runtime::kMaxRho);
+    t.finish();
+  }
+  if (const json* j = r.object("drive")) {
+    Reader d(*j, "drive", file);
+    double kw = p.drive.power_limit / 1e3;
+    d.number("power_limit_kw", kw, 0.0, 1e5, true);
+    p.drive.power_limit = kw * 1e3;
+    d.number("max_torque", p.drive.max_torque, 0.0, 1e6, true);
+    d.number("time_constant", p.drive.time_constant, 0.0, 1.0);
+    d.finish();
+  }
+  if (const json* j = r.object("implement")) {
+    Reader m(*j, "implement", file);
+    m.number("width", p.implement.width, 0.0, 50.0, true);
+    m.number("depth", p.implement.depth, 0.0, 1.0, true);
+    m.number("A", p.implement.a, 0.0, 1e5);
+    m.number("B", p.implement.b, 0.0, 1e5);
+    m.number("C", p.implement.c, 0.0, 1e5);
+    m.finish();
+    if (!(p.implement.b > 0.0 || p.implement.c > 0.0))
+      m.fail("key 'implement'", "needs B > 0 or C > 0: a draft that does not grow with speed leaves the speed undetermined");
+  }
+  r.number("slip_speed_floor", p.slip_speed_floor, 0.0, 1.0, true);
+
+  // The supervisor first: soils fitted from the published rows use its sigma for the
+  // reported optimum, and the tyre's rho_i.
+  SupervisorSpec& sup = sc.supervisor;
+  runtime::SupervisorConfig<double>& cfg = sup.config;
+  if (const json* j = r.object("supervisor")) {
+    Reader s(*j, "supervisor", file);
+    s.boolean("enabled", sup.enabled);
+    s.number("period", sup.period, 0.0, 10.0, true);
+    s.number("sigma", cfg.sigma, 0.0, 1.0);
+    s.number("rho_i", cfg.rho_i, 0.0, runtime::kMaxRho);
+    s.number("conventional_setpoint", cfg.conventional_setpoint, 0.0, 0.95);
+    s.number("collection_time", cfg.collection_time, 0.0, 3600.0);
+    s.number("delta_kappa", cfg.delta_kappa, 0.0, 1.0);
+    s.number("hold_time", cfg.hold_time, 0.0, 3600.0);
+    s.choice("lookup", cfg.lookup, {{"newton", runtime::LookupMethod::kNewton}, {"scan", runtime::LookupMethod::kScan}});
+    s.finish();
+    const double steps = sup.period / sc.time_step;
+    if (std::fabs(steps - std::round(steps)) > 1e-6)
+      s.fail("key 'supervisor.period'", fmt::format("= {} must be a multiple of time_step = {}", sup.period, sc.time_step));
+  }
+
+  FamilySpec& fam = sc.family;
+  if (const json* j = r.object("family")) {
+    Reader f(*j, "family", file);
+    f.choice("source", fam.source, {{"soils", FamilySource::kSoils}, {"generated", FamilySource::kGenerated},
+                                    {"subparameters", FamilySource::kSubparameters}});
+    f.number("margin_below", fam.margin_below, 0.0, 1.0, true);
+    f.number("margin_above", fam.margin_above, 1.0, 3.0);
+    f.integer("points_per_curve", fam.points_per_curve, calib::kMinPointsPerCurve, 10000);
+    f.integer("n_curves", fam.n_curves, 3, runtime::kMaxCurves);
+    f.choice("method", fam.method, {{"paper", calib::Method::kPaper}, {"joint", calib::Method::kJoint}});
+    if (const json* sub = f.object("subparameters")) {
+      Reader s(*sub, "family.subparameters", file);
+      for (int i = 0; i < runtime::kParamCount; ++i) {
+        const char* key = runtime::kParamNames[i];
+        if (const json* row = s.array(key)) {
+          if (row->size() != runtime::kSubparamsPerParam)
+            s.fail(s.where(key), fmt::format("must hold {} numbers, not {}", runtime::kSubparamsPerParam, row->size()));
+          for (int k = 0; k < runtime::kSubparamsPerParam; ++k) {
+            const json& x = (*row)[static_cast<std::size_t>(k)];
+            if (!x.is_number() || !std::isfinite(x.get<double>()))
+              s.fail(fmt::format("key '{}[{}]'", s.child(key), k), "must be a finite number");
+            fam.subparameters.sub[i][k] = x.get<double>();
+          }
+        }
+      }
+      s.integer("n", fam.subparameters.n, 2, runtime::kMaxCurves);
+      s.number("s1", fam.subparameters.s1, 0.0, 0.95, true);
+      s.finish();
+    }
+    f.finish();
+  }
+
+  if (const json* j = r.object("soils")) {
+    if (j->empty()) r.fail("key 'soils'", "must define at least one soil");
+    for (auto it = j->begin(); it != j->end(); ++it) {
+      if (it.key().empty()) r.fail("key 'soils'", "has a soil with an empty name");
+      read_soil(it.value(), "soils." + it.key(), file, p.tyre.rho_i, 0.5, cfg.sigma, sc.soils[it.key()]);
+    }
+  }
+  if (const json* j = r.array("soil_schedule")) {
+    if (j->empty()) r.fail("key 'soil_schedule'", "must have at least one entry");
+    sc.schedule.clear();
+    for (std::size_t i = 0; i < j->size(); ++i) {
+      const std::string path = fmt::format("soil_schedule[{}]", i);
+      Reader e((*j)[i], path, file);
+      SoilChange c;
+      e.number("time", c.time, 0.0, kInf);
+      e.string("soil", c.soil);
+      e.number("ramp", c.ramp, 0.0, kInf);
+      e.finish();
+      sc.schedule.push_back(c);
+    }
+  }
+  if (const json* j = r.object("sensors")) {
+    Reader s(*j, "sensors", file);
+    read_channel(s, "speed", sc.sensors.speed);
+    read_channel(s, "wheel_speed", sc.sensors.wheel_speed);
+    read_channel(s, "torque", sc.sensors.torque);
+    read_channel(s, "load", sc.sensors.load);
+    read_channel(s, "draft", sc.sensors.draft);
+    s.finish();
+  }
+  if (const json* j = r.object("slip_controller")) {
+    Reader s(*j, "slip_controller", file);
+    s.number("kp", sc.slip_controller.kp, 0.0, 1e7);
+    s.number("ki", sc.slip_controller.ki, 0.0, 1e8, true);
+    s.number("tracking_time", sc.slip_controller.tracking_time, 0.0, 100.0);
+    s.finish();
+  }
+  if (const json* j = r.object("estimator")) {
+    Reader s(*j, "estimator", file);
+    s.number("cutoff_hz", sc.estimator.cutoff_hz, 0.0, 0.5 / sc.time_step, true);
+    s.number("mass", sc.estimator.mass, 0.0, 1e5);
+    s.finish();
+  }
+  if (const json* j = r.object("report")) {
+    Reader s(*j, "report", file);
+    s.number("settle_window", sc.report.settle_window, 0.0, 3600.0, true);
+    s.number("reference_duration", sc.report.reference_duration, 0.0, 3600.0, true);
+    s.number("full_power_setpoint", sc.report.full_power_setpoint, 0.0, 0.95, true);
+    s.finish();
+    if (sc.report.settle_window >= sc.report.reference_duration)
+      s.fail("key 'report.settle_window'", "must be shorter than report.reference_duration");
+  }
+  r.finish();
+
+  // Cross-checks, after every key has been read.
+  for (std::size_t i = 0; i < sc.schedule.size(); ++i) {
+    const SoilChange& c = sc.schedule[i];
+    const std::string path = fmt::format("key 'soil_schedule[{}]", i);
+    if (sc.soils.count(c.soil) == 0) r.fail(path + ".soil'", fmt::format("= '{}' is not a soil defined under 'soils'", c.soil));
+    if (i == 0 && c.time != 0.0) r.fail(path + ".time'", "must be 0: the schedule says which soil the run starts on");
+    if (i > 0 && !(c.time >= sc.schedule[i - 1].time + sc.schedule[i - 1].ramp))
+      r.fail(path + ".time'", fmt::format("= {} is before the previous change has ended", c.time));
+    if (i == 0 && c.ramp != 0.0) r.fail(path + ".ramp'", "must be 0 for the starting soil");
+  }
+}
+
+json load_json(const std::string& text, const std::string& name) {
+  try {
+    return json::parse(text);
+  } catch (const json::parse_error& e) {
+    throw calib::InputError(name, 0, std::string("not valid JSON: ") + e.what());
+  }
+}
+
+}  // namespace
+
+const std::string& default_scenario_text() {
+  static const std::string text = detail::kDefaultScenarioJson;
+  return text;
+}
+
+Scenario parse_scenario(const std::string& json_text, const std::string& name) {
+  static const Scenario defaults = [] {
+    Scenario sc;
+    sc.soils.clear();
+    read_scenario(load_json(default_scenario_text(), "default_scenario.json"), "default_scenario.json", sc);
+    return sc;
+  }();
+  Scenario sc = defaults;
+  read_scenario(load_json(json_text, name), name, sc);
+  return sc;
+}
+
+Scenario default_scenario() { return parse_scenario("{}", "default_scenario.json"); }
+
+Scenario load_scenario(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw calib::InputError(path, 0, "cannot open the scenario file");
+  std::ostringstream s;
+  s << in.rdbuf();
+  return parse_scenario(s.str(), path);
+}
+
+json scenario_json(const Scenario& sc) {
+  const PlantParams& p = sc.plant;
+  json j;
+  j["name"] = sc.name;
+  j["duration"] = sc.duration;
+  j["time_step"] = sc.time_step;
+  j["trace_interval"] = sc.trace_interval;
+  j["seed"] = sc.seed;
+  j["vehicle"] = {{"mass", p.vehicle.mass},
+                  {"wheelbase", p.vehicle.wheelbase},
+                  {"front_share", p.vehicle.front_share},
+                  {"cg_height", p.vehicle.cg_height},
+                  {"hitch_height", p.vehicle.hitch_height},
+                  {"hitch_offset", p.vehicle.hitch_offset},
+                  {"vertical_draft_ratio", p.vehicle.vertical_draft_ratio},
+                  {"gravity", p.vehicle.gravity}};
+  j["tyre"] = {{"r0", p.tyre.tyre.r0},         {"width", p.tyre.tyre.width}, {"pressure", p.tyre.tyre.pressure},
+               {"inertia", p.tyre.inertia}, {"rho_i", p.tyre.rho_i}};
+  j["drive"] = {{"power_limit_kw", p.drive.power_limit / 1e3},
+                {"max_torque", p.drive.max_torque},
+                {"time_constant", p.drive.time_constant}};
+  j["implement"] = {{"width", p.implement.width}, {"depth", p.implement.depth}, {"A", p.implement.a},
+                    {"B", p.implement.b},         {"C", p.implement.c}};
+  j["slip_speed_floor"] = p.slip_speed_floor;
+  for (const auto& [name, soil] : sc.soils) {
+    json s;
+    for (int i = 0; i < runtime::kParamCount; ++i) s[runtime::kParamNames[i]] = soil.q[i];
+    s["rho_e"] = soil.rho_e;
+    s["draft_factor"] = soil.draft_factor;
+    j["soils"][name] = s;
+  }
+  j["soil_schedule"] = json::array();
+  for (const SoilChange& c : sc.schedule) j["soil_schedule"].push_back({{"time", c.time}, {"soil", c.soil}, {"ramp", c.ramp}});
+  const auto channel = [](const ChannelSpec& c) { return json{{"noise", c.noise}, {"delay", c.delay}}; };
+  j["sensors"] = {{"speed", channel(sc.sensors.speed)},
+                  {"wheel_speed", channel(sc.sensors.wheel_speed)},
+                  {"torque", channel(sc.sensors.torque)},
+                  {"load", channel(sc.sensors.load)},
+                  {"draft", channel(sc.sensors.draft)}};
+  j["slip_controller"] = {{"kp", sc.slip_controller.kp},
+                          {"ki", sc.slip_controller.ki},
+                          {"tracking_time", sc.slip_controller.tracking_time}};
+  j["estimator"] = {{"cutoff_hz", sc.estimator.cutoff_hz}, {"mass", sc.estimator.mass}};
+  const runtime::SupervisorConfig<double>& cfg = sc.supervisor.config;
+  j["supervisor"] = {{"enabled", sc.supervisor.enabled},
+                     {"period", sc.supervisor.period},
+                     {"sigma", cfg.sigma},
+                     {"rho_i", cfg.rho_i},
+                     {"conventional_setpoint", cfg.conventional_setpoint},
+                     {"collection_time", cfg.collection_time},
+                     {"delta_kappa", cfg.delta_kappa},
+                     {"hold_time", cfg.hold_time},
+                     {"lookup", cfg.lookup == runtime::LookupMethod::kScan ? "scan" : "newton"}};
+  const FamilySpec& f = sc.family;
+  json sub;
+  for (int i = 0; i < runtime::kParamCount; ++i)
+    sub[runtime::kParamNames[i]] = {f.subparameters.sub[i][0], f.subparameters.sub[i][1], f.subparameters.sub[i][2]};
+  sub["n"] = f.subparameters.n;
+  sub["s1"] = f.subparameters.s1;
+  j["family"] = {{"source", f.source == FamilySource::kSoils       ? "soils"
+                            : f.source == FamilySource::kGenerated ? "generated"
+                                                                   : "subparameters"},
+                 {"margin_below", f.margin_below},
+                 {"margin_above", f.margin_above},
+                 {"points_per_curve", f.points_per_curve},
+                 {"n_curves", f.n_curves},
+                 {"method", calib::to_string(f.method)},
+                 {"subparameters", sub}};
+  j["report"] = {{"settle_window", sc.report.settle_window},
+                 {"reference_duration", sc.report.reference_duration},
+                 {"full_power_setpoint", sc.report.full_power_setpoint}};
+  return j;
+}
+
+calib::CurveSet family_reference_curves(const Scenario& sc) {
+  constexpr double kS1 = 0.5;
+  // The schedule's soils, worst first by kappa'(s1).
+  std::vector<std::string> names;
+  for (const SoilChange& c : sc.schedule)
+    if (std::find(names.begin(), names.end(), c.soil) == names.end()) names.push_back(c.soil);
+  std::sort(names.begin(), names.end(), [&](const std::string& a, const std::string& b) {
+    return runtime::kappa_prime(sc.soils.at(a).q, kS1) < runtime::kappa_prime(sc.soils.at(b).q, kS1);
+  });
+  // Reference curves in parameter space: the soils, the mean q of each pair of
+  // neighbours, and the worst and best soils with a0, c0, c1 scaled by the margins. All
+  // stay of the form (17) and bias-free, and single-exponential soils give a
+  // single-exponential family (c1 = b1 = 0, like the compiled-in one); mixing the curves
+  // themselves would put a second exponential into every other curve, which the
+  // quadratic regressions cannot follow (c1(k) turns negative).
+  const auto scaled = [](runtime::CurveParams<double> q, double f) {
+    q.a0 *= f;
+    q.c0 *= f;
+    q.c1 *= f;
+    return q;
+  };
+  const auto mean = [](const runtime::CurveParams<double>& x, const runtime::CurveParams<double>& y) {
+    runtime::CurveParams<double> q{};
+    for (int i = 0; i < runtime::kParamCount; ++i) q[i] = 0.5 * (x[i] + y[i]);
+    return q;
+  };
+  std::vector<std::pair<std::string, runtime::CurveParams<double>>> curves;
+  curves.emplace_back(fmt::format("{}x{}", sc.family.margin_below, names.front()),
+                      scaled(sc.soils.at(names.front()).q, sc.family.margin_below));
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    if (i > 0)
+      curves.emplace_back(fmt::format("mean({},{})", names[i - 1], names[i]),
+                          mean(sc.soils.at(names[i - 1]).q, sc.soils.at(names[i]).q));
+    curves.emplace_back(names[i], sc.soils.at(names[i]).q);
+  }
+  curves.emplace_back(fmt::format("{}x{}", sc.family.margin_above, names.back()),
+                      scaled(sc.soils.at(names.back()).q, sc.family.margin_above));
+
+  calib::CurveSet set;
+  set.file = "scenario '" + sc.name + "' soils";
+  for (const auto& [label, q] : curves) {
+    calib::ReferenceCurve c;
+    c.label = label;
+    for (int k = 0; k < sc.family.points_per_curve; ++k) {
+      const double s = kS1 * k / (sc.family.points_per_curve - 1);
+      c.slip.push_back(s);
+      c.kappa_prime.push_back(runtime::kappa_prime(q, s));
+    }
+    set.curves.push_back(std::move(c));
+  }
+  return set;
+}
+
+runtime::Calibration<double> scenario_calibration(const Scenario& sc) {
+  switch (sc.family.source) {
+    case FamilySource::kGenerated: return runtime::generated_calibration<double>();
+    case FamilySource::kSubparameters: return sc.family.subparameters;
+    case FamilySource::kSoils: break;
+  }
+  calib::CalibrationOptions opt;
+  opt.n_curves = sc.family.n_curves;
+  opt.method = sc.family.method;
+  return calib::calibrate(family_reference_curves(sc), opt).calibration;
+}
+
+}  // namespace traction::sim

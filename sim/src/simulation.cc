@@ -1,0 +1,272 @@
+#include "traction/sim/simulation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "traction/calib/pipeline.hpp"
+#include "traction/runtime/estimator.hpp"
+#include "traction/runtime/generated_calibration.hpp"
+#include "traction/runtime/lookup.hpp"
+#include "traction/runtime/setpoint.hpp"
+#include "traction/sim/sensors.hpp"
+#include "traction/sim/slip_controller.hpp"
+
+namespace traction::sim {
+
+namespace {
+
+constexpr int kProgressCalls = 50;
+
+struct Window {
+  double begin = 0.0, end = 0.0;
+  long samples = 0;
+  double slip = 0.0, setpoint = 0.0, kappa = 0.0, p_tr = 0.0, p_drive = 0.0, speed = 0.0;
+
+  void add(double t, const Plant& plant, double sp) {
+    if (t < begin || t >= end) return;
+    ++samples;
+    slip += plant.vehicle_slip();
+    setpoint += sp;
+    kappa += plant.vehicle_kappa();
+    p_tr += plant.power().traction;
+    p_drive += plant.power().drive;
+    speed += plant.speed();
+  }
+  OperatingPoint result(double width) const {
+    OperatingPoint op;
+    if (samples == 0) return op;
+    const double n = static_cast<double>(samples);
+    op.slip = slip / n;
+    op.setpoint = setpoint / n;
+    op.kappa = kappa / n;
+    op.eta_t = p_tr / p_drive;
+    op.p_tr_kw = p_tr / n / 1e3;
+    op.p_drive_kw = p_drive / n / 1e3;
+    op.p_loss_kw = op.p_drive_kw - op.p_tr_kw;
+    op.speed = speed / n;
+    op.productivity_ha_h = op.speed * width * 3600.0 / 1e4;
+    return op;
+  }
+};
+
+runtime::EstimatorConfig<double> estimator_config(const Scenario& sc) {
+  runtime::EstimatorConfig<double> c;
+  c.sample_time = sc.time_step;
+  c.mass = sc.estimator.mass > 0.0 ? sc.estimator.mass : sc.plant.vehicle.mass;
+  for (auto& w : c.wheel) w = {sc.plant.tyre.tyre, sc.plant.tyre.inertia, sc.plant.tyre.rho_i};
+  c.cutoff_hz = sc.estimator.cutoff_hz;
+  c.gravity = sc.plant.vehicle.gravity;
+  return c;
+}
+
+// The soil at time t: the last schedule entry at or before t, blended with the one
+// before it while its ramp runs.
+SoilBlend soil_at(const Scenario& sc, double t, int& index) {
+  std::size_t i = 0;
+  while (i + 1 < sc.schedule.size() && sc.schedule[i + 1].time <= t) ++i;
+  const SoilChange& c = sc.schedule[i];
+  index = static_cast<int>(i);
+  const Soil& to = sc.soils.at(c.soil);
+  if (i > 0 && c.ramp > 0.0 && t < c.time + c.ramp)
+    return {sc.soils.at(sc.schedule[i - 1].soil), to, (t - c.time) / c.ramp};
+  return {to, to, 0.0};
+}
+
+}  // namespace
+
+double curve_nrmse(const runtime::CurveParams<double>& q, double rho_e, const Soil& truth, bool bias_free,
+                   double s1, int points) {
+  double sse = 0.0, lo = INFINITY, hi = -INFINITY;
+  for (int k = 0; k < points; ++k) {
+    const double s = s1 * k / (points - 1);
+    const double t = bias_free ? runtime::kappa_prime(truth.q, s) : soil_kappa(truth, s);
+    const double b = runtime::kappa_prime(q, s) - (bias_free ? 0.0 : rho_e);
+    sse += (b - t) * (b - t);
+    lo = std::min(lo, t);
+    hi = std::max(hi, t);
+  }
+  return std::sqrt(sse / points) / (hi - lo);
+}
+
+RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family, const Progress& progress) {
+  const double dt = sc.time_step;
+  const long steps = std::lround(sc.duration / dt);
+  const runtime::SupervisorConfig<double>& sup_cfg = sc.supervisor.config;
+  const bool supervised = sc.supervisor.enabled;
+  RunResult out;
+  for (const SoilChange& c : sc.schedule)
+    if (std::find(out.soil_names.begin(), out.soil_names.end(), c.soil) == out.soil_names.end())
+      out.soil_names.push_back(c.soil);
+  const auto soil_index = [&](const std::string& name) {
+    return static_cast<int>(std::find(out.soil_names.begin(), out.soil_names.end(), name) - out.soil_names.begin());
+  };
+
+  // Start where the closed loop would settle: at the set-point, or at the slip where
+  // the drive train's power runs out if that comes first.
+  const Soil& first = sc.soils.at(sc.schedule.front().soil);
+  const double start_slip = std::min(sup_cfg.conventional_setpoint, full_power_slip(sc.plant, first));
+  const SteadyState start = steady_state(sc.plant, first, start_slip);
+  if (!start.valid)
+    throw std::invalid_argument("the tractor cannot pull the implement on soil '" + sc.schedule.front().soil +
+                                "' at the starting slip: kappa m g is below the draft at standstill");
+
+  Plant plant(sc.plant, {first, first, 0.0}, start);
+  Sensors sensors(sc.sensors, dt, sc.seed);
+  runtime::TractionEstimator<double> estimator(estimator_config(sc));
+  if (!estimator.configured()) throw std::invalid_argument("the estimator rejects the scenario's configuration");
+  SlipController tcs(sc.slip_controller, sc.plant, start.torque);
+  runtime::SupervisorState<double> state = runtime::supervisor_start(sup_cfg);
+  const long sup_every = std::max(1L, std::lround(sc.supervisor.period / dt));
+  const long trace_every = std::max(1L, std::lround(sc.trace_interval / dt));
+  const long progress_every = std::max(1L, steps / kProgressCalls);
+
+  std::vector<Window> windows;
+  for (std::size_t i = 0; i < sc.schedule.size(); ++i) {
+    PhaseResult ph;
+    ph.soil = sc.schedule[i].soil;
+    ph.begin = sc.schedule[i].time;
+    ph.end = i + 1 < sc.schedule.size() ? std::min(sc.schedule[i + 1].time, sc.duration) : sc.duration;
+    out.phases.push_back(ph);
+    Window w;
+    w.end = ph.end;
+    w.begin = std::max(ph.begin + sc.schedule[i].ramp, ph.end - sc.report.settle_window);
+    windows.push_back(w);
+  }
+
+  runtime::SupervisorOutput<double> last{state.setpoint, state.phase, runtime::Event::kNone, runtime::Status::kOk};
+  runtime::Event pending = runtime::Event::kNone;
+  runtime::Estimate<double> est{};
+  for (long n = 0; n < steps; ++n) {
+    const double t = static_cast<double>(n) * dt;
+    int phase = 0;
+    plant.set_soil(soil_at(sc, t, phase));
+    const runtime::EstimatorInput<double> y = sensors.sample(plant);
+    est = estimator.update(y);
+    if (supervised && n % sup_every == 0) {
+      const runtime::Measurement<double> m{est.slip, est.kappa, est.rho_e, est.valid()};
+      last = runtime::supervisor_step(family, sup_cfg, state, static_cast<double>(sup_every) * dt, m);
+      if (last.event != runtime::Event::kNone) pending = last.event;
+      if (last.event == runtime::Event::kUpdated)
+        out.updates.push_back({t, last.setpoint, est.kappa, est.rho_e, est.slip, state.index});
+      if (last.event == runtime::Event::kUpdateFailed) out.failures.push_back({t, last.status});
+    }
+    const double setpoint = supervised ? state.setpoint : sup_cfg.conventional_setpoint;
+    const WheelArray command = tcs.command(setpoint, y);
+    const DriveCommand applied = plant.limit_commands(command);
+    tcs.applied(applied.torque, dt);
+
+    if (n % trace_every == 0) {
+      TraceRow r{};
+      r.time = t;
+      r.soil = soil_index(sc.schedule[static_cast<std::size_t>(phase)].soil);
+      r.speed = plant.speed();
+      r.speed_measured = y.speed;
+      r.omega = plant.omega();
+      r.slip = plant.slip();
+      r.torque = plant.torque();
+      r.load = plant.loads().load;
+      r.vehicle_slip = plant.vehicle_slip();
+      r.estimated_slip = est.slip;
+      r.setpoint = setpoint;
+      r.kappa = plant.vehicle_kappa();
+      r.kappa_estimated = est.kappa;
+      r.rho_e = plant.soil().rho_e();
+      r.rho_e_estimated = est.rho_e;
+      r.estimate_valid = est.valid();
+      r.draft = plant.draft();
+      r.p_drive = plant.power().drive;
+      r.p_tr = plant.power().traction;
+      r.phase = supervised ? state.phase : runtime::Phase::kCollecting;
+      r.event = pending;
+      r.status = last.status;
+      out.trace.push_back(r);
+      pending = runtime::Event::kNone;
+    }
+    windows[static_cast<std::size_t>(phase)].add(t, plant, setpoint);
+    PhaseResult& ph = out.phases[static_cast<std::size_t>(phase)];
+    if (t + dt >= ph.end - 0.5 * dt) {  // the phase's last step: what the supervisor believes now
+      ph.has_curve = state.has_curve;
+      ph.believed = state.params;
+      ph.believed_rho_e = state.rho_e_at_update;
+      ph.believed_index = state.index;
+    }
+    plant.step(dt, applied);
+    if (progress && (n + 1) % progress_every == 0) progress(plant.time(), sc.duration);
+  }
+
+  for (std::size_t i = 0; i < out.phases.size(); ++i) {
+    PhaseResult& ph = out.phases[i];
+    ph.settled = windows[i].result(sc.plant.implement.width);
+    const double from = supervised ? std::max(ph.begin, sup_cfg.collection_time) : ph.begin;
+    for (const SetpointUpdate& u : out.updates) {
+      if (u.time >= from && u.time < ph.end) {
+        ph.update_delay = u.time - from;
+        break;
+      }
+    }
+    if (ph.has_curve) {
+      const Soil& truth = sc.soils.at(ph.soil);
+      ph.nrmse_kappa = curve_nrmse(ph.believed, ph.believed_rho_e, truth, false, family.slip_max());
+      ph.nrmse_kappa_prime = curve_nrmse(ph.believed, ph.believed_rho_e, truth, true, family.slip_max());
+    }
+  }
+  out.energy = plant.energy();
+  out.steps = steps;
+  return out;
+}
+
+Study run_study(const Scenario& sc, const Progress& progress) {
+  Study study;
+  study.scenario = sc;
+  study.calibration = scenario_calibration(sc);
+  const runtime::Family<double> family = runtime::Family<double>::make(study.calibration);
+  if (!family.ok())
+    throw calib::CalibrationError(std::string("the scenario's curve family: ") +
+                                  runtime::status_message(family.status()));
+  const runtime::Family<double> generated =
+      runtime::Family<double>::make(runtime::generated_calibration<double>());
+  study.run = run_scenario(sc, family, progress);
+
+  const runtime::SupervisorConfig<double>& cfg = sc.supervisor.config;
+  const auto fixed_run = [&](const std::string& soil, double setpoint) {
+    Scenario ref = sc;
+    ref.schedule = {SoilChange{0.0, soil, 0.0}};
+    ref.duration = sc.report.reference_duration;
+    ref.supervisor.enabled = false;
+    ref.supervisor.config.conventional_setpoint = setpoint;
+    return run_scenario(ref, family).phases.front().settled;
+  };
+  const char* const controls[3] = {"conventional", "optimal", "full_power"};
+  for (const std::string& name : study.run.soil_names) {
+    SoilReport rep;
+    rep.name = name;
+    const Soil& soil = sc.soils.at(name);
+    rep.conventional = fixed_run(name, cfg.conventional_setpoint);
+    rep.full_power = fixed_run(name, sc.report.full_power_setpoint);
+    for (const PhaseResult& ph : study.run.phases) {
+      if (ph.soil != name) continue;
+      rep.optimal = ph.settled;
+      rep.update_delay = ph.update_delay;
+      rep.has_curve = ph.has_curve;
+      rep.nrmse_kappa = ph.nrmse_kappa;
+      rep.nrmse_kappa_prime = ph.nrmse_kappa_prime;
+      break;
+    }
+    for (int c = 0; c < 3; ++c) {
+      for (const PublishedRow& r : published_rows())
+        if (r.soil == name && r.control == controls[c]) rep.published[c] = r;
+    }
+    const runtime::SetpointResult<double> opt = runtime::optimal_setpoint(
+        runtime::SetpointInput<double>{soil.q, soil.rho_e, cfg.rho_i, cfg.sigma, family.slip_max()});
+    rep.true_optimum = opt.setpoint;
+    rep.model_full_power_slip = full_power_slip(sc.plant, soil);
+    const runtime::OperatingPoint<double> point{opt.setpoint, soil_kappa(soil, opt.setpoint), soil.rho_e};
+    rep.scenario_family_lookup = runtime::lookup_curve(family, point).status;
+    rep.generated_family_lookup = runtime::lookup_curve(generated, point).status;
+    study.soils.push_back(rep);
+  }
+  return study;
+}
+
+}  // namespace traction::sim
