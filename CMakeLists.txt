@@ -18,8 +18,16 @@ option(TRACTION_RUNTIME_ONLY "Only the header-only runtime and generated paramet
 option(TRACTION_BUILD_TESTS "Build the tests" ${is_top_level})
 option(TRACTION_BUILD_BENCHMARKS "Build the Google Benchmark programs" ${is_top_level})
 option(TRACTION_INSTALL "Generate the install and export rules" ${is_top_level})
+option(TRACTION_FUZZ "Build the libFuzzer targets in fuzz/ (clang; instruments everything)" OFF)
 
 include(GNUInstallDirs)
+
+if(TRACTION_FUZZ)
+  # Coverage instrumentation and sanitizers for every target, so the fuzzers see into
+  # the libraries; fuzz/ links the libFuzzer driver itself.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 add_library(traction_warnings INTERFACE)
 target_compile_options(traction_warnings INTERFACE
@@ -43,6 +51,9 @@ if(TRACTION_BUILD_TESTS AND NOT TRACTION_RUNTIME_ONLY)
 endif()
 if(TRACTION_BUILD_BENCHMARKS AND NOT TRACTION_RUNTIME_ONLY)
   add_subdirectory(bench)
+endif()
+if(TRACTION_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 
 if(TRACTION_INSTALL)
