@@ -1,0 +1,122 @@
+// The runtime's output invariants under 10^7 random inputs (NaN, +-inf, denormals, huge
+// values, and plausible ones), on the compiled-in family in double and float:
+//   - a look-up either has UPD_CON = 1 with a finite index in [1, n], or a status;
+//   - a set-point with status kOk is finite and in [s0, s1], s0 >= 0;
+//   - every supervisor step gives a finite set-point: a new one in [0, s1] when it
+//     updated, the previous one (with the reason) otherwise.
+// Prints the counts and "N passed, 0 failed"; exits non-zero on the first violation.
+//
+// Run: ./build/tests/runtime_invariants [COUNT]
+
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
+#include <random>
+
+#include "traction/runtime/generated_calibration.hpp"
+#include "traction/runtime/lookup.hpp"
+#include "traction/runtime/setpoint.hpp"
+#include "traction/runtime/supervisor.hpp"
+
+namespace {
+
+namespace rt = traction::runtime;
+
+// Mostly plausible values, often special ones: the runtime must tell them apart.
+template <typename T>
+T draw(std::mt19937_64& rng, T lo, T hi) {
+  const std::uint64_t pick = rng() % 16;
+  switch (pick) {
+    case 0: return std::numeric_limits<T>::quiet_NaN();
+    case 1: return std::numeric_limits<T>::infinity();
+    case 2: return -std::numeric_limits<T>::infinity();
+    case 3: return std::numeric_limits<T>::denorm_min() * static_cast<T>(rng() % 1000);
+    case 4: return static_cast<T>((rng() & 1) ? 1e30 : -1e30);
+    case 5: {  // any bit pattern
+      T v;
+      std::uint64_t b = rng();
+      std::memcpy(&v, &b, sizeof v);
+      return v;
+    }
+    case 6: return T(0);
+    default: return lo + (hi - lo) * static_cast<T>(std::uniform_real_distribution<double>(0, 1)(rng));
+  }
+}
+
+struct Counts {
+  long lookups = 0, upd_con = 0, setpoints = 0, steps = 0, updates = 0;
+};
+
+template <typename T>
+bool run(long count, std::uint64_t seed, Counts& c) {
+  static const auto family = rt::Family<T>::make(rt::generated_calibration<T>());
+  if (!family.ok()) {
+    std::printf("the compiled-in family is rejected: %s\n", rt::status_name(family.status()));
+    return false;
+  }
+  const T s1 = family.slip_max();
+  const T n = static_cast<T>(family.size());
+  std::mt19937_64 rng(seed);
+  rt::SupervisorConfig<T> config;
+  rt::SupervisorState<T> state = rt::supervisor_start(config);
+  for (long i = 0; i < count; ++i) {
+    const rt::OperatingPoint<T> op{draw<T>(rng, T(-0.1), T(0.6)), draw<T>(rng, T(-0.2), T(0.9)),
+                                   draw<T>(rng, T(-0.05), T(0.3))};
+    const auto look = rt::lookup_curve(family, op, (i & 1) ? rt::LookupMethod::kScan : rt::LookupMethod::kNewton);
+    ++c.lookups;
+    if (look.upd_con()) {
+      ++c.upd_con;
+      if (!(std::isfinite(look.index) && look.index >= T(1) && look.index <= n)) {
+        std::printf("look-up %ld: index %g outside [1, %g]\n", i, static_cast<double>(look.index), static_cast<double>(n));
+        return false;
+      }
+      rt::SetpointOptions<T> opt;
+      opt.method = (i & 2) ? rt::SearchMethod::kGoldenSection : rt::SearchMethod::kNewton;
+      const auto r = rt::optimal_setpoint<T>({look.params, op.rho_e, draw<T>(rng, T(0), T(0.1)), draw<T>(rng, T(0), T(1)), s1}, opt);
+      if (r.status == rt::Status::kOk) {
+        ++c.setpoints;
+        if (!(std::isfinite(r.setpoint) && r.s0 >= T(0) && r.setpoint >= r.s0 && r.setpoint <= s1)) {
+          std::printf("set-point %ld: %g not in [%g, %g]\n", i, static_cast<double>(r.setpoint),
+                      static_cast<double>(r.s0), static_cast<double>(s1));
+          return false;
+        }
+      }
+    }
+    if (i % 64 == 0) {  // the operator changes the strategy now and then
+      config.sigma = draw<T>(rng, T(0), T(1));
+      config.rho_i = draw<T>(rng, T(0), T(0.1));
+    }
+    const T previous = state.setpoint;
+    const rt::Measurement<T> m{op.slip, op.kappa, op.rho_e, (rng() % 8) != 0};
+    const auto out = rt::supervisor_step(family, config, state, draw<T>(rng, T(0), T(0.05)), m);
+    ++c.steps;
+    const bool updated = out.event == rt::Event::kUpdated;
+    c.updates += updated;
+    if (!std::isfinite(out.setpoint) || (updated && !(out.setpoint >= T(0) && out.setpoint <= s1)) ||
+        (!updated && out.setpoint != previous)) {
+      std::printf("supervisor step %ld: set-point %g (previous %g, event %s)\n", i,
+                  static_cast<double>(out.setpoint), static_cast<double>(previous), rt::event_name(out.event));
+      return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const long count = argc > 1 ? std::atol(argv[1]) : 10000000L;
+  Counts d, f;
+  const bool ok_d = run<double>(count / 2, 1, d);
+  const bool ok_f = ok_d && run<float>(count - count / 2, 2, f);
+  for (const auto& [name, c] : {std::pair<const char*, Counts&>{"double", d}, {"float", f}}) {
+    std::printf("%-6s: %ld look-ups (%ld with UPD_CON = 1), %ld set-points, %ld supervisor steps (%ld updates)\n",
+                name, c.lookups, c.upd_con, c.setpoints, c.steps, c.updates);
+  }
+  const bool ok = ok_d && ok_f;
+  std::printf("%d passed, %d failed\n", ok ? 1 : 0, ok ? 0 : 1);
+  return ok ? 0 : 1;
+}
