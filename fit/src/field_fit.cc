@@ -173,9 +173,14 @@ Binned bin_by_slip(const Data& d) {
   return out;
 }
 
-int distinct_slips(std::vector<double> s) {
-  std::sort(s.begin(), s.end());
-  return static_cast<int>(std::unique(s.begin(), s.end()) - s.begin());
+// Whether the slips take at least `need` distinct values (one pass, no sort).
+bool has_distinct_slips(const std::vector<double>& s, int need) {
+  std::vector<double> seen;
+  for (double x : s) {
+    if (std::find(seen.begin(), seen.end(), x) == seen.end()) seen.push_back(x);
+    if (static_cast<int>(seen.size()) >= need) return true;
+  }
+  return false;
 }
 
 std::string check_input(const Data& d, const FieldFitOptions& o) {
@@ -194,7 +199,7 @@ std::string check_input(const Data& d, const FieldFitOptions& o) {
   }
   // Five parameters need five abscissae; k and rho_e two (at one slip they trade off).
   const int need_slips = free ? 5 : 2;
-  if (distinct_slips(d.s) < need_slips) {
+  if (!has_distinct_slips(d.s, need_slips)) {
     std::ostringstream os;
     os << "the points lie at fewer than " << need_slips << " distinct slips: " << to_string(o.mode)
        << " mode cannot identify its parameters";
@@ -364,7 +369,8 @@ FieldFitSummary fit_field(const std::vector<double>& slip, const std::vector<dou
   // robustified sum, consistent with the robustified Jacobian ceres::Covariance uses
   // (outliers would otherwise inflate every error bar).
   const double variance = dof > 0 ? 2.0 * out.final_cost / dof : std::numeric_limits<double>::quiet_NaN();
-  detail::ParameterCovariance cov = detail::parameter_covariance(problem, blocks, out.at_bound, variance);
+  detail::ParameterCovariance cov = detail::parameter_covariance(problem, blocks, out.at_bound, variance,
+                                                                  options.max_ceres_covariance_residuals);
   out.covariance_available = cov.available;
   out.covariance_message = cov.message;
   out.std_error = std::move(cov.std_error);

@@ -27,8 +27,9 @@ Eigen::MatrixXd normal_matrix(ceres::Problem& problem, const std::vector<double*
     // Ceres computes no Jacobian for constant blocks (and must not be asked to).
     for (std::size_t b = 0; b < params.size(); ++b)
       jacobians[b] = problem.IsParameterBlockConstant(params[b]) ? nullptr : jac_storage.data() + b * n;
-    // Without the loss: the identifiability of the model, not of its robust weighting.
-    problem.EvaluateResidualBlock(id, /*apply_loss_function=*/false, nullptr, residuals.data(),
+    // With the loss, as ceres::Covariance sees the problem; a robust loss scales rows
+    // but zeroes none, so the rank is the model's.
+    problem.EvaluateResidualBlock(id, /*apply_loss_function=*/true, nullptr, residuals.data(),
                                   jacobians.data());
     // Column of each free parameter in this block's Jacobian (-1: not in the block).
     std::vector<int> col(static_cast<std::size_t>(m), -1);
@@ -54,7 +55,8 @@ Eigen::MatrixXd normal_matrix(ceres::Problem& problem, const std::vector<double*
 }  // namespace
 
 ParameterCovariance parameter_covariance(ceres::Problem& problem, const std::vector<double*>& blocks,
-                                         const std::vector<bool>& fixed, double residual_variance) {
+                                         const std::vector<bool>& fixed, double residual_variance,
+                                         int max_ceres_residuals) {
   const std::size_t nb = blocks.size();
   ParameterCovariance out;
   out.std_error.assign(nb, std::nullopt);
@@ -76,9 +78,8 @@ ParameterCovariance parameter_covariance(ceres::Problem& problem, const std::vec
     out.message = "no degrees of freedom left for the residual variance";
     return out;
   }
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(normal_matrix(problem, blocks, free_idx),
-                                                           Eigen::EigenvaluesOnly);
-  const auto& lambda = eig.eigenvalues();  // ascending
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(normal_matrix(problem, blocks, free_idx));
+  const Eigen::VectorXd& lambda = eig.eigenvalues();  // ascending
   if (eig.info() != Eigen::Success || !(lambda(0) > 0.0) || lambda(0) / lambda(m - 1) < 1e-14) {
     out.message =
         "the Jacobian is rank-deficient in the free parameters: they are not identifiable "
@@ -86,31 +87,36 @@ ParameterCovariance parameter_covariance(ceres::Problem& problem, const std::vec
     return out;
   }
 
-  ceres::Covariance::Options co;
-  // Sparse QR never forms the N x m Jacobian densely; the rank was checked above.
-  co.algorithm_type = ceres::SPARSE_QR;
-  co.num_threads = 1;
-  ceres::Covariance cov(co);
-  std::vector<const double*> free_blocks;
-  for (int i : free_idx) free_blocks.push_back(blocks[static_cast<std::size_t>(i)]);
-  std::vector<std::pair<const double*, const double*>> pairs;
-  for (std::size_t a = 0; a < free_blocks.size(); ++a)
-    for (std::size_t b = a; b < free_blocks.size(); ++b) pairs.emplace_back(free_blocks[a], free_blocks[b]);
-  if (!cov.Compute(pairs, &problem)) {
-    out.message = "ceres::Covariance failed: the free parameters are not identifiable";
-    return out;
+  Eigen::MatrixXd unit(m, m);  // covariance for unit-variance residuals
+  if (problem.NumResiduals() <= max_ceres_residuals) {
+    ceres::Covariance::Options co;
+    co.algorithm_type = ceres::DENSE_SVD;
+    co.num_threads = 1;
+    ceres::Covariance cov(co);
+    std::vector<const double*> free_blocks;
+    for (int i : free_idx) free_blocks.push_back(blocks[static_cast<std::size_t>(i)]);
+    std::vector<std::pair<const double*, const double*>> pairs;
+    for (std::size_t a = 0; a < free_blocks.size(); ++a)
+      for (std::size_t b = a; b < free_blocks.size(); ++b) pairs.emplace_back(free_blocks[a], free_blocks[b]);
+    if (!cov.Compute(pairs, &problem)) {
+      out.message = "ceres::Covariance failed: the free parameters are not identifiable";
+      return out;
+    }
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> c(m, m);
+    cov.GetCovarianceMatrix(free_blocks, c.data());
+    unit = c;
+  } else {
+    unit = eig.eigenvectors() * lambda.cwiseInverse().asDiagonal() * eig.eigenvectors().transpose();
   }
-  std::vector<double> c(static_cast<std::size_t>(m * m));
-  cov.GetCovarianceMatrix(free_blocks, c.data());
-  auto at = [&](int r, int k) { return c[static_cast<std::size_t>(r * m + k)] * residual_variance; };
+  const Eigen::MatrixXd c = unit * residual_variance;
   for (int r = 0; r < m; ++r) {
     const std::size_t ir = static_cast<std::size_t>(free_idx[static_cast<std::size_t>(r)]);
-    out.std_error[ir] = std::sqrt(std::max(at(r, r), 0.0));
+    out.std_error[ir] = std::sqrt(std::max(c(r, r), 0.0));
     for (int k = 0; k < m; ++k) {
       const std::size_t ik = static_cast<std::size_t>(free_idx[static_cast<std::size_t>(k)]);
-      out.covariance[ir][ik] = at(r, k);
-      const double d = at(r, r) * at(k, k);
-      out.correlation[ir][ik] = r == k ? 1.0 : (d > 0.0 ? at(r, k) / std::sqrt(d) : 0.0);
+      out.covariance[ir][ik] = c(r, k);
+      const double d = c(r, r) * c(k, k);
+      out.correlation[ir][ik] = r == k ? 1.0 : (d > 0.0 ? c(r, k) / std::sqrt(d) : 0.0);
     }
   }
   out.available = true;

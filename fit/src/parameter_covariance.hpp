@@ -3,12 +3,19 @@
 // by the residual variance, for any model whose parameters are size-1 blocks. Written
 // for field_fit.cc and meant to be shared: it does not know the model.
 //
-// Parameters at a bound are held constant (their rows and columns are 0). Before
-// ceres::Covariance runs, the normal matrix J^T J of the free parameters is
-// accumulated block by block (no N x m matrix is formed, so 10^6 points cost a few MB)
-// and its eigenvalues checked: lambda_min / lambda_max < 1e-14, i.e. a reciprocal
-// condition number of J below 1e-7, means "not identifiable" and is reported in the
-// message instead of letting Ceres log a rank-deficiency error.
+// Parameters at a bound are held constant (their rows and columns are 0). The normal
+// matrix J^T J of the free parameters is accumulated block by block, with the loss
+// function's correction as Ceres applies it, and its eigenvalues checked first:
+// lambda_min / lambda_max < 1e-14, i.e. a reciprocal condition number of J below 1e-7,
+// means "not identifiable" and is reported in the message instead of letting Ceres log
+// a rank-deficiency error.
+//
+// Up to max_ceres_residuals residuals the covariance is ceres::Covariance's (dense SVD
+// of J). Above, it is (J^T J)^-1 from the eigen-decomposition already made: the same
+// matrix in exact arithmetic, and with m = 5 parameters and lambda_min / lambda_max >=
+// 1e-14 as accurate as the problem allows, while every Ceres algorithm factorises the
+// N x m Jacobian (for 10^6 points: 1.5 s of its 1.8 s fit, against 10 ms). The field
+// fit's tests compare both paths on the same problem.
 
 #include <ceres/ceres.h>
 
@@ -26,10 +33,13 @@ struct ParameterCovariance {
   std::vector<std::vector<double>> correlation;   // 1 on the diagonal
 };
 
+inline constexpr int kMaxCeresCovarianceResiduals = 100000;
+
 // `blocks`: the size-1 parameter blocks of `problem`, at the optimum; `fixed[i]` holds
-// block i constant. `residual_variance` (sum w r^2 / (N - free)) scales Ceres's
+// block i constant. `residual_variance` (sum w r^2 / (N - free)) scales the
 // unit-variance result.
 ParameterCovariance parameter_covariance(ceres::Problem& problem, const std::vector<double*>& blocks,
-                                         const std::vector<bool>& fixed, double residual_variance);
+                                         const std::vector<bool>& fixed, double residual_variance,
+                                         int max_ceres_residuals = kMaxCeresCovarianceResiduals);
 
 }  // namespace traction::fit::detail

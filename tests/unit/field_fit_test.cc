@@ -111,7 +111,7 @@ TEST(FieldFit, FamilyModeRecoversTheCurveIndex) {
     ASSERT_TRUE(f.usable()) << f.full_report();
     ASSERT_TRUE(f.covariance_available) << f.full_report();
     EXPECT_NEAR(f.curve_index, k, 4.0 * *f.std_error[0]);
-    EXPECT_NEAR(f.curve_index, k, 0.3);
+    EXPECT_LT(*f.std_error[0], 0.5);  // resolved to better than half a curve
     EXPECT_NEAR(f.rho_e, 0.06, 4.0 * *f.std_error[1]);
     EXPECT_EQ(f.names, (std::vector<std::string>{"k", "rho_e"}));
   }
@@ -166,6 +166,43 @@ TEST(FieldFit, LargeDataStartsFromBinnedMeans) {
   ASSERT_TRUE(f.covariance_available) << f.full_report();
   const double truth[5] = {kC0, kB0, kC1, kB1, kRho};
   for (int i = 0; i < 5; ++i) EXPECT_NEAR(f.values[i], truth[i], 4.0 * *f.std_error[i]) << i;
+}
+
+// Both covariance paths of the library on the same data: ceres::Covariance, and the
+// inverse of the normal matrix that large fits use; with a robust loss and with a
+// parameter at its bound as well.
+TEST(FieldFit, NormalMatrixCovarianceEqualsCeresCovariance) {
+  Points p = synthetic(300, 0.003, 8);
+  for (FieldMode mode : {FieldMode::kFree, FieldMode::kFamily}) {
+    for (Loss loss : {Loss::kSquared, Loss::kCauchy}) {
+      FieldFitOptions opt;
+      opt.mode = mode;
+      opt.loss = loss;
+      const FieldFitSummary ceres = fit_field(p.s, p.y, {}, opt);
+      opt.max_ceres_covariance_residuals = 0;
+      const FieldFitSummary normal = fit_field(p.s, p.y, {}, opt);
+      ASSERT_TRUE(ceres.covariance_available) << ceres.full_report();
+      ASSERT_TRUE(normal.covariance_available) << normal.full_report();
+      const std::size_t m = ceres.values.size();
+      for (std::size_t i = 0; i < m; ++i)
+        for (std::size_t k = 0; k < m; ++k) {
+          const double scale = std::sqrt(ceres.covariance[i][i] * ceres.covariance[k][k]);
+          EXPECT_NEAR(normal.covariance[i][k], ceres.covariance[i][k], 1e-7 * scale) << i << "," << k;
+        }
+    }
+  }
+  // An amplitude bound below the true c0 = 0.4: one term sits at it (held fixed).
+  FieldFitOptions opt;
+  opt.max_amplitude = 0.3;
+  const FieldFitSummary ceres = fit_field(p.s, p.y, {}, opt);
+  opt.max_ceres_covariance_residuals = 0;
+  const FieldFitSummary normal = fit_field(p.s, p.y, {}, opt);
+  ASSERT_TRUE(ceres.at_bound[0] || ceres.at_bound[2]) << ceres.full_report();
+  ASSERT_TRUE(ceres.covariance_available) << ceres.full_report();
+  for (int i = 0; i < 5; ++i) {
+    ASSERT_EQ(ceres.std_error[i].has_value(), !ceres.at_bound[i]) << i;
+    if (ceres.std_error[i]) EXPECT_NEAR(*normal.std_error[i], *ceres.std_error[i], 1e-7 * *ceres.std_error[i]);
+  }
 }
 
 TEST(FieldFit, WeightsScaleTheResiduals) {

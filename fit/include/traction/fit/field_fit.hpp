@@ -73,6 +73,10 @@ struct FieldFitOptions {
   // c runs off to infinity. A term that reaches it is flagged at_bound.
   double max_amplitude = 5.0;
   runtime::Calibration<double> family = runtime::generated_calibration<double>();
+  // Up to this many residuals the covariance is ceres::Covariance's (dense SVD of the
+  // N x m Jacobian); above, the inverse of the normal matrix J^T J accumulated block by
+  // block: the same matrix in exact arithmetic, for 10^6 points 10 ms instead of 1.5 s.
+  int max_ceres_covariance_residuals = 100000;
 };
 
 struct FieldFitSummary {
