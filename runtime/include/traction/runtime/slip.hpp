@@ -25,6 +25,9 @@
 
 #include <cmath>
 
+// For its guard against -ffast-math, which would delete the NaN checks below.
+#include "traction/runtime/status.hpp"
+
 namespace traction::runtime {
 
 enum class SlipStatus : unsigned char {
