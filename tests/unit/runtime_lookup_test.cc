@@ -52,7 +52,9 @@ TEST(RuntimeLookup, NewtonInvertsTheFamilyTo1e6) {
       EXPECT_LE(r.evaluations, 2 + kMaxLookupIterations);
       const CurveParams<double> q = fam.params_at(c.k);
       for (int i = 0; i < kParamCount; ++i) EXPECT_NEAR(r.params[i], q[i], 1e-5 * (1 + q[i]));
-      EXPECT_NEAR(kappa_prime(r.params, c.s), kappa + c.rho_e, 1e-12);
+      // |dkappa'| <= (df/dk) |dk| <= (df/dk) index_tolerance.
+      EXPECT_NEAR(kappa_prime(r.params, c.s), kappa + c.rho_e,
+                  1.01 * fam.value(c.k, c.s).d_dk * detail::index_tolerance<double>(fam.size()) + 1e-15);
       ++checked;
     }
   }
@@ -129,7 +131,7 @@ TEST(RuntimeLookup, RhoEShiftsThePoint) {
   const double kp = fam.kappa_prime(k, s);
   for (double rho_e : {0.0, 0.03, 0.12}) {
     const auto r = lookup_curve(fam, {s, kp - rho_e, rho_e});
-    EXPECT_NEAR(r.index, k, 1e-9);
+    EXPECT_NEAR(r.index, k, detail::index_tolerance<double>(fam.size()));
     EXPECT_DOUBLE_EQ(r.kappa_prime, kp);
   }
 }

@@ -56,6 +56,23 @@ double grid_argmax(const SetpointInput<double>& in, double lo, double hi, int po
   return best_s;
 }
 
+TEST(RuntimeSetpoint, NewtonsFunctionIsJPrimeTimesDSquared) {
+  // F = J' D^2 and F' as setpoint.hpp writes them, against central differences of J.
+  for (const auto& in : random_problems(300, 20)) {
+    for (double s = 0.05; s <= in.s1 - 0.01; s += 0.05) {
+      const double d = kappa_prime(in.params, s) + in.rho_i;
+      if (d < 0.05) continue;
+      const double h = 1e-5;
+      const double j_prime = (objective(in, s + h) - objective(in, s - h)) / (2 * h);
+      const auto f = detail::slope(in, s);
+      EXPECT_NEAR(f.g, j_prime * d * d, 1e-7 * (1 + std::fabs(f.g)));
+      const auto fp = detail::slope(in, s + h), fm = detail::slope(in, s - h);
+      EXPECT_NEAR(f.slope, (fp.g - fm.g) / (2 * h), 1e-5 * (1 + std::fabs(f.slope)));
+      EXPECT_NEAR(detail::objective(in, s).value, objective(in, s), 1e-15);
+    }
+  }
+}
+
 TEST(RuntimeSetpoint, MatchesADenseGrid) {
   const int points = 100000;
   for (SearchMethod m : {SearchMethod::kNewton, SearchMethod::kGoldenSection}) {

@@ -18,17 +18,16 @@
 //                          only where f is linear in k between the neighbours, so the
 //                          curve q(k) it returns passes the point only approximately
 //                          (typically to 1e-3 in kappa for a 25-curve family).
-//   LookupMethod::kNewton  the exact method, default: Newton's method on k, bracketed
-//                          by [1, n] and falling back to bisection whenever a Newton
-//                          step would leave the bracket or shrink it too slowly (the
-//                          "rtsafe" safeguard). Converges quadratically, typically in
-//                          3-5 evaluations of f and df/dk (which share two exp calls),
-//                          and stops when a step is below 8 eps n or the residual is
-//                          at the rounding level of f (2 eps (1 + |kappa'|)); at most
-//                          kMaxLookupIterations steps, after which it reports
-//                          Status::kNotConverged rather than a loose index. Its
-//                          bisection steps alone would reach the tolerance in about
-//                          log2(n / (8 eps n)) = 40 steps (double) or 20 (float).
+//   LookupMethod::kNewton  the exact method, default: Newton's method on k inside the
+//                          bracket [1, n] (bracketed_newton.hpp), falling back to
+//                          bisection whenever a step would leave the bracket or shrink
+//                          it too slowly. Converges quadratically, typically in 3-4
+//                          evaluations of f and df/dk (which share two exp calls) after
+//                          the two at the ends, to |k - k*| <= index_tolerance(n)
+//                          (2.5e-9 for n = 25 in double, 1.2e-5 in float) or a residual
+//                          at the rounding level of f. Bisection alone would need
+//                          log2(n / tol) ~ 33 steps; after kMaxLookupIterations it
+//                          reports Status::kNotConverged rather than a loose index.
 //
 // Both methods share the checks, in this order, so that they agree on UPD_CON:
 //   family rejected at make()                   -> kInvalidFamily
@@ -49,6 +48,7 @@
 #include <cstdint>
 #include <limits>
 
+#include "traction/runtime/bracketed_newton.hpp"
 #include "traction/runtime/family.hpp"
 #include "traction/runtime/model.hpp"
 #include "traction/runtime/status.hpp"
@@ -85,7 +85,8 @@ struct LookupResult {
 namespace detail {
 
 // The index k in [j, j+1] between the first pair of neighbouring integer curves that
-// brackets y (paper Fig. 7). Precondition: f(1, s) = f_first <= y <= f(n, s) = f_last.
+// brackets y (paper Fig. 7). Precondition: f(1, s) = f_first <= y <= f(n, s) = f_last;
+// the ends are already evaluated, so the scan costs n - 2 more evaluations at most.
 template <typename T>
 T scan_index(const Family<T>& family, T s, T y, T f_first, T f_last, int& evaluations) noexcept {
   const int n = family.size();
@@ -102,38 +103,34 @@ T scan_index(const Family<T>& family, T s, T y, T f_first, T f_last, int& evalua
   return T(n);
 }
 
-// Safeguarded Newton on g(k) = f(k, s) - y over the bracket [1, n], g(1) <= 0 <= g(n).
+// Tolerance on the index: |k - k*| <= n max(4 eps, 1e-10), i.e. 2.5e-9 for 25 curves in
+// double and 1.2e-5 (a few ulps of 25) in float.
 template <typename T>
-Status newton_index(const Family<T>& family, T s, T y, T f_first, T f_last, T& k,
-                    int& evaluations) noexcept {
+constexpr T index_tolerance(int n) noexcept {
+  const T four_eps = T(4) * std::numeric_limits<T>::epsilon();
+  return T(n) * (four_eps > T(1e-10) ? four_eps : T(1e-10));
+}
+
+// The exact index by bracketed Newton on g(k) = f(k, s) - y, g(1) < 0 < g(n).
+template <typename T>
+Status newton_index(const Family<T>& family, T s, T y, const FamilyValue<T>& first,
+                    const FamilyValue<T>& last, T& k, int& evaluations) noexcept {
   using std::fabs;
+  const auto g = [&](T x) noexcept {
+    const FamilyValue<T> v = family.value(x, s);
+    return RootValue<T>{v.kappa_prime - y, v.d_dk};
+  };
   T lo = T(1);
   T hi = T(family.size());
-  const T eps = std::numeric_limits<T>::epsilon();
-  const T tolerance = T(8) * eps * hi;
-  // f is a sum of terms of order 1, so |g| below a couple of ulps of 1 + |y| is
-  // rounding noise: its sign says nothing, and the bisection safeguard below would
-  // otherwise walk away from a converged k.
-  const T noise = T(2) * eps * (T(1) + fabs(y));
-  k = lo + (hi - lo) * (y - f_first) / (f_last - f_first);  // regula falsi start
-  T last_step = hi - lo;
-  for (int it = 0; it < kMaxLookupIterations; ++it) {
-    const FamilyValue<T> v = family.value(k, s);
-    ++evaluations;
-    const T g = v.kappa_prime - y;
-    if (fabs(g) <= noise) return Status::kOk;
-    (g < T(0) ? lo : hi) = k;
-    T next = k - g / v.d_dk;
-    // Bisect when Newton would leave the bracket, or would not even halve the step
-    // before last: that keeps the worst case at bisection's linear rate.
-    if (!(v.d_dk > T(0)) || !(next > lo && next < hi) || fabs(T(2) * g) > fabs(last_step * v.d_dk)) {
-      next = lo + (hi - lo) / T(2);
-    }
-    last_step = next - k;
-    k = next;
-    if (fabs(last_step) <= tolerance) return Status::kOk;
-  }
-  return Status::kNotConverged;
+  // f is a sum of terms of order 1: |g| within a couple of ulps of 1 + |y| is rounding,
+  // its sign meaningless, and the bracket could not shrink further anyway.
+  const T noise = T(2) * std::numeric_limits<T>::epsilon() * (T(1) + fabs(y));
+  const Status st = bracketed_newton(g, lo, hi, RootValue<T>{first.kappa_prime - y, first.d_dk},
+                                     RootValue<T>{last.kappa_prime - y, last.d_dk},
+                                     index_tolerance<T>(family.size()), noise,
+                                     kMaxLookupIterations, evaluations);
+  k = lo + (hi - lo) / T(2);
+  return st;
 }
 
 }  // namespace detail
@@ -156,23 +153,26 @@ LookupResult<T> lookup_curve(const Family<T>& family, const OperatingPoint<T>& p
     return r;
   }
   const T y = point.kappa + point.rho_e;
-  const T f_first = family.kappa_prime(T(1), s);
-  const T f_last = family.kappa_prime(T(family.size()), s);
+  // The ends with their slopes in k: the bracket, and the Newton method's start.
+  const FamilyValue<T> first = family.value(T(1), s);
+  const FamilyValue<T> last = family.value(T(family.size()), s);
   r.evaluations = 2;
-  if (f_last - f_first < family.min_spread()) {
+  if (last.kappa_prime - first.kappa_prime < family.min_spread()) {
     r.status = Status::kSlipTooSmall;
-  } else if (y < f_first) {
+  } else if (y < first.kappa_prime) {
     r.status = Status::kBelowFamily;
-  } else if (y > f_last) {
+  } else if (y > last.kappa_prime) {
     r.status = Status::kAboveFamily;
   }
   if (r.status != Status::kOk) return r;
 
   T k = T(0);
   if (method == LookupMethod::kScan) {
-    k = detail::scan_index(family, s, y, f_first, f_last, r.evaluations);
+    k = detail::scan_index(family, s, y, first.kappa_prime, last.kappa_prime, r.evaluations);
+  } else if (y == first.kappa_prime || y == last.kappa_prime) {
+    k = y == first.kappa_prime ? T(1) : T(family.size());
   } else {
-    r.status = detail::newton_index(family, s, y, f_first, f_last, k, r.evaluations);
+    r.status = detail::newton_index(family, s, y, first, last, k, r.evaluations);
     if (r.status != Status::kOk) return r;
   }
   r.index = k;

@@ -35,13 +35,13 @@
 //   SearchMethod::kNewton         default: Newton's method for the root of
 //                                 F = J' D^2, which has the sign and root of J' but
 //                                 not its 1/D^2 pole just left of s0, with analytic
-//                                 derivatives (the same two exp calls as J); bisection
-//                                 when a step leaves the bracket or stalls. When a step
-//                                 becomes shorter than the tolerance, the next point is
-//                                 placed one tolerance beyond the Newton target, so the
-//                                 bracket closes from both sides instead of creeping up
-//                                 on s* from one. Typically 4-7 evaluations in the
-//                                 search, plus 4 shared (s0, both ends, the result).
+//                                 derivatives (the same two exp calls as J), inside
+//                                 the bracket (bracketed_newton.hpp: bisection when a
+//                                 step leaves it or stalls; the last point placed one
+//                                 tolerance beyond the Newton target so that the
+//                                 bracket closes from both sides). Typically 4-6
+//                                 evaluations in the search, plus 4 shared (s0, both
+//                                 ends, the result).
 //   SearchMethod::kGoldenSection  the paper's suggestion (Kiefer 1953), for reference:
 //                                 one evaluation of J per step, bracket shrinking by
 //                                 0.618 per step, about 28 steps for 1e-6 on [0, 0.5].
@@ -59,6 +59,7 @@
 #include <cstdint>
 #include <type_traits>
 
+#include "traction/runtime/bracketed_newton.hpp"
 #include "traction/runtime/lookup.hpp"
 #include "traction/runtime/model.hpp"
 #include "traction/runtime/status.hpp"
@@ -113,44 +114,56 @@ struct SetpointResult {
 
 namespace detail {
 
-// J' has a pole of order 2 where D = kappa' + rho_i reaches 0 (left of s0), which
-// ruins Newton's steps and the first secant near s0. F = J' D^2 has the same sign as
-// J' on [s0, s1] (D > 0 there), hence the same root, and no pole: Newton runs on F.
+// The curve and its first two slip derivatives at s: two exp calls.
+template <typename T>
+struct CurveAt {
+  T k0;  // kappa'(s)
+  T k1;  // kappa''s slope
+  T k2;  // its curvature (<= 0)
+};
+template <typename T>
+CurveAt<T> curve_at(const CurveParams<T>& q, T s) noexcept {
+  using std::exp;
+  const T e0 = q.c0 * exp(-q.b0 * s);
+  const T e1 = q.c1 * exp(-q.b1 * s);
+  return CurveAt<T>{q.a0 - e0 - e1, q.b0 * e0 + q.b1 * e1, -(q.b0 * q.b0 * e0 + q.b1 * q.b1 * e1)};
+}
+
+// J(s) and what it is made of; requires D = kappa' + rho_i > 0, true on [s0, s1].
 template <typename T>
 struct Objective {
-  T value;       // J
-  T slope;       // F = J' D^2
-  T slope_rate;  // F' = J'' D^2 + 2 J' D D'
+  T value;  // J
   T kappa;
   T efficiency;
 };
-
-// J, J', J'' at s from kappa' and its first two slip derivatives; requires
-// D = kappa' + rho_i > 0, which holds on [s0, s1].
 template <typename T>
 Objective<T> objective(const SetpointInput<T>& in, T s) noexcept {
-  using std::exp;
-  const CurveParams<T>& q = in.params;
-  const T e0 = q.c0 * exp(-q.b0 * s);
-  const T e1 = q.c1 * exp(-q.b1 * s);
-  const T k0 = q.a0 - e0 - e1;
-  const T k1 = q.b0 * e0 + q.b1 * e1;
-  const T k2 = -(q.b0 * q.b0 * e0 + q.b1 * q.b1 * e1);
-  const T rho = in.rho_e + in.rho_i;
-  const T d = k0 + in.rho_i;
-  const T h = (k0 - in.rho_e) / d;
-  const T h1 = rho * k1 / (d * d);
-  const T h2 = rho * (k2 * d - T(2) * k1 * k1) / (d * d * d);
-  const T w = T(1) - in.sigma;
+  const CurveAt<T> c = curve_at(in.params, s);
   Objective<T> o{};
-  o.kappa = k0 - in.rho_e;
-  o.efficiency = h * (T(1) - s);
-  o.value = in.sigma * o.kappa + w * o.efficiency;
-  const T slope = in.sigma * k1 + w * (h1 * (T(1) - s) - h);
-  const T curve = in.sigma * k2 + w * (h2 * (T(1) - s) - T(2) * h1);
-  o.slope = slope * d * d;
-  o.slope_rate = (curve * d + T(2) * slope * k1) * d;
+  o.kappa = c.k0 - in.rho_e;
+  o.efficiency = o.kappa / (c.k0 + in.rho_i) * (T(1) - s);
+  o.value = in.sigma * o.kappa + (T(1) - in.sigma) * o.efficiency;
   return o;
+}
+
+// What Newton's method works on. J' = sigma k1 + (1 - sigma) (h' (1 - s) - h) with
+// h = kappa / D, h' = rho k1 / D^2, rho = rho_e + rho_i, has a pole of order 2 where D
+// reaches 0 just left of s0, which ruins Newton's steps and the first secant near s0.
+// F = J' D^2 has the sign and the root of J' on [s0, s1] (D > 0 there), no pole, and no
+// division, which also keeps the dependency chain of an iteration short:
+//   F  = sigma k1 D^2 + w (rho k1 (1 - s) - kappa D),                    w = 1 - sigma
+//   F' = sigma D (k2 D + 2 k1^2) + w (rho (k2 (1 - s) - k1) - k1 (D + kappa)).
+template <typename T>
+RootValue<T> slope(const SetpointInput<T>& in, T s) noexcept {
+  const CurveAt<T> c = curve_at(in.params, s);
+  const T rho = in.rho_e + in.rho_i;
+  const T d = c.k0 + in.rho_i;
+  const T kappa = c.k0 - in.rho_e;
+  const T w = T(1) - in.sigma;
+  const T f = in.sigma * c.k1 * d * d + w * (rho * c.k1 * (T(1) - s) - kappa * d);
+  const T df = in.sigma * d * (c.k2 * d + T(2) * c.k1 * c.k1) +
+               w * (rho * (c.k2 * (T(1) - s) - c.k1) - c.k1 * (d + kappa));
+  return RootValue<T>{f, df};
 }
 
 template <typename T>
@@ -194,33 +207,14 @@ T lower_bound_s0(const SetpointInput<T>& in, T ds, int& evaluations) noexcept {
   return in.s1;
 }
 
+// Newton on -F (increasing through the root) over [lo, hi] = [s0, s1].
 template <typename T>
-Status newton_search(const SetpointInput<T>& in, T tol, T& lo, T& hi, T slope_lo, T slope_hi,
-                     int& evaluations) noexcept {
-  using std::fabs;
-  T x = lo + (hi - lo) * slope_lo / (slope_lo - slope_hi);  // secant of J' over [s0, s1]
-  T last_step = hi - lo;
-  for (int it = 0; it < kMaxSetpointIterations; ++it) {
-    const Objective<T> o = objective(in, x);
-    ++evaluations;
-    if (o.slope == T(0)) {
-      lo = hi = x;
-      return Status::kOk;
-    }
-    (o.slope > T(0) ? lo : hi) = x;
-    if (hi - lo <= T(2) * tol) return Status::kOk;
-    T next = x - o.slope / o.slope_rate;
-    if (!(o.slope_rate < T(0)) || !(next > lo && next < hi) ||
-        fabs(T(2) * o.slope) > fabs(last_step * o.slope_rate)) {
-      next = lo + (hi - lo) / T(2);
-    } else if (fabs(next - x) < tol) {
-      next += next > x ? tol : -tol;  // overshoot s* by one tolerance: closes the bracket
-      if (!(next > lo && next < hi)) next = lo + (hi - lo) / T(2);
-    }
-    last_step = next - x;
-    x = next;
-  }
-  return Status::kNotConverged;
+Status newton_search(const SetpointInput<T>& in, T tol, T& lo, T& hi, RootValue<T> at_lo,
+                     RootValue<T> at_hi, int& evaluations) noexcept {
+  const auto negate = [](RootValue<T> v) { return RootValue<T>{-v.g, -v.slope}; };
+  const auto g = [&](T s) noexcept { return negate(slope(in, s)); };
+  return bracketed_newton(g, lo, hi, negate(at_lo), negate(at_hi), tol, T(0),
+                          kMaxSetpointIterations, evaluations);
 }
 
 template <typename T>
@@ -265,18 +259,17 @@ SetpointResult<T> optimal_setpoint(const SetpointInput<T>& in,
   T hi = in.s1;
   r.s0 = lo;
   if (lo < hi) {
-    const detail::Objective<T> at_lo = detail::objective(in, lo);
-    const detail::Objective<T> at_hi = detail::objective(in, hi);
+    const detail::RootValue<T> at_lo = detail::slope(in, lo);
+    const detail::RootValue<T> at_hi = detail::slope(in, hi);
     r.evaluations += 2;
-    if (!(at_lo.slope > T(0))) {
+    if (!(at_lo.g > T(0))) {
       hi = lo;
-    } else if (!(at_hi.slope < T(0))) {
+    } else if (!(at_hi.g < T(0))) {
       lo = hi;
     } else if (options.method == SearchMethod::kGoldenSection) {
       r.status = detail::golden_search(in, options.tolerance, lo, hi, r.evaluations);
     } else {
-      r.status = detail::newton_search(in, options.tolerance, lo, hi, at_lo.slope, at_hi.slope,
-                                       r.evaluations);
+      r.status = detail::newton_search(in, options.tolerance, lo, hi, at_lo, at_hi, r.evaluations);
     }
   }
   if (r.status != Status::kOk) {

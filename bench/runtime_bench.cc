@@ -1,0 +1,129 @@
+// The embedded runtime on this machine: time per curve look-up and per set-point, the
+// paper's methods (O(n) scan, golden-section) against the fast ones (Newton on k and on
+// J'), in float and double, and a full supervisor update. Inputs cycle through 1024
+// random operating points on the compiled-in family, so that no result is constant.
+//
+//   ./build/bench/traction_bench --benchmark_filter=Runtime
+
+#include <benchmark/benchmark.h>
+
+#include <random>
+#include <vector>
+
+#include "traction/runtime/traction.hpp"
+
+namespace {
+
+namespace rt = traction::runtime;
+
+constexpr int kPoints = 1024;
+
+template <typename T>
+struct Inputs {
+  rt::Family<T> family = rt::Family<T>::make(rt::generated_calibration<T>());
+  std::vector<rt::OperatingPoint<T>> points;
+  std::vector<rt::SetpointInput<T>> problems;
+
+  Inputs() {
+    std::mt19937 rng(2015);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    const double s_lo = static_cast<double>(family.min_slip()) * 1.01, s_hi = static_cast<double>(family.slip_max());
+    for (int i = 0; i < kPoints; ++i) {
+      const T k = static_cast<T>(1.0 + (family.size() - 1) * u(rng));
+      const T s = static_cast<T>(s_lo + (s_hi - s_lo) * u(rng));
+      const T rho_e = static_cast<T>(0.02 + 0.1 * u(rng));
+      points.push_back({s, family.kappa_prime(k, s) - rho_e, rho_e});
+      problems.push_back({family.params_at(k), rho_e, T(0.04), static_cast<T>(0.1 + 0.6 * u(rng)),
+                          family.slip_max()});
+    }
+  }
+};
+
+template <typename T>
+const Inputs<T>& inputs() {
+  static const Inputs<T> in;
+  return in;
+}
+
+template <typename T, rt::LookupMethod M>
+void BM_RuntimeLookup(benchmark::State& state) {
+  const Inputs<T>& in = inputs<T>();
+  int i = 0, evaluations = 0;
+  for (auto _ : state) {
+    const auto r = rt::lookup_curve(in.family, in.points[i], M);
+    benchmark::DoNotOptimize(r);
+    evaluations += r.evaluations;
+    i = (i + 1) % kPoints;
+  }
+  state.counters["evaluations"] = benchmark::Counter(evaluations, benchmark::Counter::kAvgIterations);
+}
+
+template <typename T, rt::SearchMethod M>
+void BM_RuntimeSetpoint(benchmark::State& state) {
+  const Inputs<T>& in = inputs<T>();
+  rt::SetpointOptions<T> opt;
+  opt.method = M;
+  int i = 0, evaluations = 0;
+  for (auto _ : state) {
+    const auto r = rt::optimal_setpoint(in.problems[i], opt);
+    benchmark::DoNotOptimize(r);
+    evaluations += r.evaluations;
+    i = (i + 1) % kPoints;
+  }
+  state.counters["evaluations"] = benchmark::Counter(evaluations, benchmark::Counter::kAvgIterations);
+}
+
+// What the supervisor does on a soil change: look-up, then set-point (sigma = 0.25).
+template <typename T, rt::LookupMethod L, rt::SearchMethod S>
+void BM_RuntimeLookupAndSetpoint(benchmark::State& state) {
+  const Inputs<T>& in = inputs<T>();
+  rt::SetpointOptions<T> opt;
+  opt.method = S;
+  int i = 0;
+  for (auto _ : state) {
+    const rt::OperatingPoint<T>& p = in.points[i];
+    const auto found = rt::lookup_curve(in.family, p, L);
+    const auto sp = rt::optimal_setpoint(
+        rt::SetpointInput<T>{found.params, p.rho_e, T(0.04), T(0.25), in.family.slip_max()}, opt);
+    benchmark::DoNotOptimize(sp);
+    i = (i + 1) % kPoints;
+  }
+}
+
+// One control period of the supervisor: `update` forces a look-up every period (every
+// point differs from the last by more than delta_kappa = 0); otherwise the usual case,
+// nothing to do.
+template <typename T>
+void BM_RuntimeSupervisorStep(benchmark::State& state) {
+  const Inputs<T>& in = inputs<T>();
+  rt::SupervisorConfig<T> cfg;
+  cfg.collection_time = T(0);
+  cfg.delta_kappa = state.range(0) ? T(0) : T(10);
+  rt::SupervisorState<T> st = rt::supervisor_start(cfg);
+  int i = 0;
+  for (auto _ : state) {
+    const rt::OperatingPoint<T>& p = in.points[i];
+    const auto out = rt::supervisor_step(in.family, cfg, st, T(0.01), {p.slip, p.kappa, p.rho_e, true});
+    benchmark::DoNotOptimize(out);
+    i = (i + 1) % kPoints;
+  }
+}
+
+using rt::LookupMethod;
+using rt::SearchMethod;
+BENCHMARK(BM_RuntimeLookup<double, LookupMethod::kScan>);
+BENCHMARK(BM_RuntimeLookup<double, LookupMethod::kNewton>);
+BENCHMARK(BM_RuntimeLookup<float, LookupMethod::kScan>);
+BENCHMARK(BM_RuntimeLookup<float, LookupMethod::kNewton>);
+BENCHMARK(BM_RuntimeSetpoint<double, SearchMethod::kGoldenSection>);
+BENCHMARK(BM_RuntimeSetpoint<double, SearchMethod::kNewton>);
+BENCHMARK(BM_RuntimeSetpoint<float, SearchMethod::kGoldenSection>);
+BENCHMARK(BM_RuntimeSetpoint<float, SearchMethod::kNewton>);
+BENCHMARK(BM_RuntimeLookupAndSetpoint<double, LookupMethod::kScan, SearchMethod::kGoldenSection>);
+BENCHMARK(BM_RuntimeLookupAndSetpoint<double, LookupMethod::kNewton, SearchMethod::kNewton>);
+BENCHMARK(BM_RuntimeLookupAndSetpoint<float, LookupMethod::kScan, SearchMethod::kGoldenSection>);
+BENCHMARK(BM_RuntimeLookupAndSetpoint<float, LookupMethod::kNewton, SearchMethod::kNewton>);
+BENCHMARK(BM_RuntimeSupervisorStep<double>)->ArgName("update")->Arg(0)->Arg(1);
+BENCHMARK(BM_RuntimeSupervisorStep<float>)->ArgName("update")->Arg(0)->Arg(1);
+
+}  // namespace
