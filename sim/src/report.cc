@@ -151,6 +151,159 @@ std::string summary_table(const Study& study) {
   return s;
 }
 
+namespace {
+
+using calib::Figure;
+using calib::Series;
+using calib::Style;
+
+std::vector<double> slip_grid(double s1, int n = 101) {
+  std::vector<double> s;
+  for (int i = 0; i < n; ++i) s.push_back(s1 * i / (n - 1));
+  return s;
+}
+
+std::string soil_change_arrows(const Scenario& sc) {
+  std::string extra;
+  for (std::size_t i = 1; i < sc.schedule.size(); ++i)
+    extra += fmt::format("set arrow from {0},graph 0 to {0},graph 1 nohead dt 3 lc rgb 'gray40'\n", sc.schedule[i].time);
+  return extra;
+}
+
+void write_plots(const Study& study, const std::filesystem::path& dir, std::vector<std::filesystem::path>& written) {
+  const Scenario& sc = study.scenario;
+  const double rho_i = sc.supervisor.config.rho_i;
+  const double s1 = study.calibration.s1;
+  const std::vector<double> grid = slip_grid(s1);
+
+  // Fig. 9: the soils' curves, and the published rows on them.
+  Figure kappa_fig{"Net traction ratio of the soils (lines) and the published rows (points)", "slip s [-]", "kappa [-]"};
+  Figure eta_fig{"Traction efficiency, eq. (6)", "slip s [-]", "eta_t [-]"};
+  int colour = 1;
+  for (const SoilReport& r : study.soils) {
+    const Soil& soil = sc.soils.at(r.name);
+    Series k{"soil " + r.name, grid, {}, Style::kLines, {}, colour};
+    Series e{"soil " + r.name, grid, {}, Style::kLines, {}, colour};
+    for (double s : grid) {
+      k.y.push_back(soil_kappa(soil, s));
+      e.y.push_back(s > 0.0 ? runtime::traction_efficiency(soil.q, s, soil.rho_e, rho_i) : 0.0);
+    }
+    Series kp{"", {}, {}, Style::kPoints, {}, colour}, ep{"", {}, {}, Style::kPoints, {}, colour};
+    for (const auto& pub : r.published) {
+      if (!pub) continue;
+      kp.x.push_back(pub->slip);
+      kp.y.push_back(pub->kappa);
+      ep.x.push_back(pub->slip);
+      ep.y.push_back(pub->eta_t);
+    }
+    kappa_fig.series.push_back(k);
+    kappa_fig.series.push_back(kp);
+    eta_fig.series.push_back(e);
+    eta_fig.series.push_back(ep);
+    ++colour;
+  }
+  eta_fig.extra = "set yrange [0:1]\n";
+  calib::render_stack({kappa_fig, eta_fig}, dir / "traction_curves.png");
+  written.push_back(dir / "traction_curves.png");
+
+  // Fig. 10: optimal slip against the strategy, on the true curves.
+  Figure sigma_fig{"Optimal slip set-point against sigma (true curves); points: closed loop and paper at sigma = " +
+                       fmt::format("{}", sc.supervisor.config.sigma),
+                   "sigma [-]", "set-point s* [-]"};
+  colour = 1;
+  for (const SoilReport& r : study.soils) {
+    const Soil& soil = sc.soils.at(r.name);
+    Series line{"soil " + r.name, {}, {}, Style::kLines, {}, colour};
+    for (int i = 0; i <= 40; ++i) {
+      const double sigma = i / 40.0;
+      const runtime::SetpointResult<double> sp =
+          runtime::optimal_setpoint(runtime::SetpointInput<double>{soil.q, soil.rho_e, rho_i, sigma, s1});
+      if (sp.status != runtime::Status::kOk) continue;
+      line.x.push_back(sigma);
+      line.y.push_back(sp.setpoint);
+    }
+    sigma_fig.series.push_back(line);
+    sigma_fig.series.push_back({"closed loop " + r.name, {sc.supervisor.config.sigma}, {r.optimal.setpoint},
+                                Style::kPoints, {}, colour});
+    if (r.published[1])
+      sigma_fig.series.push_back({"paper " + r.name, {sc.supervisor.config.sigma}, {r.published[1]->slip},
+                                  Style::kLinesPoints, {}, colour});
+    ++colour;
+  }
+  calib::render(sigma_fig, dir / "setpoint_vs_sigma.png");
+  written.push_back(dir / "setpoint_vs_sigma.png");
+
+  // Figs. 11 and 12: the closed-loop traces.
+  const std::vector<TraceRow>& tr = study.run.trace;
+  const auto column = [&](auto get, bool valid_only = false) {
+    Series s;
+    for (const TraceRow& r : tr) {
+      if (valid_only && !r.estimate_valid) continue;
+      s.x.push_back(r.time);
+      s.y.push_back(get(r));
+    }
+    return s;
+  };
+  const auto named = [](Series s, std::string title, int c, Style st = Style::kLines) {
+    s.title = std::move(title);
+    s.color = c;
+    s.style = st;
+    return s;
+  };
+  const std::string arrows = soil_change_arrows(sc);
+  Figure speed{"Travel speed", "t [s]", "v [m/s]"};
+  speed.series = {named(column([](const TraceRow& r) { return r.speed_measured; }), "measured", 2, Style::kDashed),
+                  named(column([](const TraceRow& r) { return r.speed; }), "true", 1)};
+  Figure slips{"Slip: set-point, vehicle (true, estimated), rear and front wheels", "t [s]", "s [-]"};
+  slips.series = {named(column([](const TraceRow& r) { return r.slip[0]; }), "rear left", 3, Style::kDashed),
+                  named(column([](const TraceRow& r) { return r.slip[2]; }), "front left", 4, Style::kDashed),
+                  named(column([](const TraceRow& r) { return r.estimated_slip; }, true), "estimated", 2),
+                  named(column([](const TraceRow& r) { return r.vehicle_slip; }), "vehicle", 1),
+                  named(column([](const TraceRow& r) { return r.setpoint; }), "set-point", 7)};
+  Figure torque{"Drive torque per wheel (load transfer: rear above front)", "t [s]", "M_d [N m]"};
+  torque.series = {named(column([](const TraceRow& r) { return 0.5 * (r.torque[0] + r.torque[1]); }), "rear", 1),
+                   named(column([](const TraceRow& r) { return 0.5 * (r.torque[2] + r.torque[3]); }), "front", 2)};
+  for (Figure* f : {&speed, &slips, &torque}) f->extra = arrows;
+  calib::render_stack({speed, slips, torque}, dir / "closed_loop.png");
+  written.push_back(dir / "closed_loop.png");
+
+  Figure rho{"External rolling resistance: estimated and true", "t [s]", "rho_e [-]"};
+  rho.series = {named(column([](const TraceRow& r) { return r.rho_e_estimated; }, true), "estimated", 2),
+                named(column([](const TraceRow& r) { return r.rho_e; }), "true", 1)};
+  Figure kap{"Net traction ratio: estimated and true", "t [s]", "kappa [-]"};
+  kap.series = {named(column([](const TraceRow& r) { return r.kappa_estimated; }, true), "estimated", 2),
+                named(column([](const TraceRow& r) { return r.kappa; }), "true", 1)};
+  rho.extra = arrows;
+  kap.extra = arrows;
+  calib::render_stack({rho, kap}, dir / "estimates.png");
+  written.push_back(dir / "estimates.png");
+
+  // Fig. 13: what the supervisor believes at the end of each phase against the truth.
+  Figure curves{"kappa-curves: believed by the supervisor at the end of each phase (dashed) and true", "slip s [-]",
+                "kappa [-]"};
+  colour = 1;
+  for (const PhaseResult& ph : study.run.phases) {
+    const Soil& soil = sc.soils.at(ph.soil);
+    Series truth{"true " + ph.soil, grid, {}, Style::kLines, {}, colour};
+    Series believed{fmt::format("believed {} (NRMSE {:.2f} %)", ph.soil, 100.0 * ph.nrmse_kappa), {}, {},
+                    Style::kDashed, {}, colour};
+    for (double s : grid) {
+      truth.y.push_back(soil_kappa(soil, s));
+      if (ph.has_curve) {
+        believed.x.push_back(s);
+        believed.y.push_back(runtime::kappa_prime(ph.believed, s) - ph.believed_rho_e);
+      }
+    }
+    curves.series.push_back(truth);
+    curves.series.push_back(believed);
+    ++colour;
+  }
+  calib::render(curves, dir / "estimated_curves.png");
+  written.push_back(dir / "estimated_curves.png");
+}
+
+}  // namespace
+
 std::vector<std::filesystem::path> write_outputs(const Study& study, const std::filesystem::path& dir) {
   std::filesystem::create_directories(dir);
   std::vector<std::filesystem::path> written;
@@ -160,6 +313,7 @@ std::vector<std::filesystem::path> write_outputs(const Study& study, const std::
   };
   write("trace.csv", trace_csv(study.run));
   write("summary.json", summary_json(study).dump(2) + "\n");
+  write_plots(study, dir, written);
   return written;
 }
 

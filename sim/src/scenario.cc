@@ -313,7 +313,6 @@ void read_scenario(const json& root, const std::string& file, Scenario& sc) {
     Reader s(*j, "report", file);
     s.number("settle_window", sc.report.settle_window, 0.0, 3600.0, true);
     s.number("reference_duration", sc.report.reference_duration, 0.0, 3600.0, true);
-    s.number("full_power_setpoint", sc.report.full_power_setpoint, 0.0, 0.95, true);
     s.finish();
     if (sc.report.settle_window >= sc.report.reference_duration)
       s.fail("key 'report.settle_window'", "must be shorter than report.reference_duration");
@@ -438,8 +437,7 @@ json scenario_json(const Scenario& sc) {
                  {"method", calib::to_string(f.method)},
                  {"subparameters", sub}};
   j["report"] = {{"settle_window", sc.report.settle_window},
-                 {"reference_duration", sc.report.reference_duration},
-                 {"full_power_setpoint", sc.report.full_power_setpoint}};
+                 {"reference_duration", sc.report.reference_duration}};
   return j;
 }
 

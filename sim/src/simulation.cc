@@ -243,7 +243,8 @@ Study run_study(const Scenario& sc, const Progress& progress) {
     rep.name = name;
     const Soil& soil = sc.soils.at(name);
     rep.conventional = fixed_run(name, cfg.conventional_setpoint);
-    rep.full_power = fixed_run(name, sc.report.full_power_setpoint);
+    rep.model_full_power_slip = full_power_slip(sc.plant, soil);
+    rep.full_power = fixed_run(name, rep.model_full_power_slip);
     for (const PhaseResult& ph : study.run.phases) {
       if (ph.soil != name) continue;
       rep.optimal = ph.settled;
@@ -260,7 +261,6 @@ Study run_study(const Scenario& sc, const Progress& progress) {
     const runtime::SetpointResult<double> opt = runtime::optimal_setpoint(
         runtime::SetpointInput<double>{soil.q, soil.rho_e, cfg.rho_i, cfg.sigma, family.slip_max()});
     rep.true_optimum = opt.setpoint;
-    rep.model_full_power_slip = full_power_slip(sc.plant, soil);
     const runtime::OperatingPoint<double> point{opt.setpoint, soil_kappa(soil, opt.setpoint), soil.rho_e};
     rep.scenario_family_lookup = runtime::lookup_curve(family, point).status;
     rep.generated_family_lookup = runtime::lookup_curve(generated, point).status;

@@ -100,7 +100,6 @@ struct EstimatorSpec {
 struct ReportSpec {
   double settle_window = 2.0;       // s averaged at the end of each phase / run
   double reference_duration = 10.0; // s of the fixed-set-point runs (conventional, full power)
-  double full_power_setpoint = 0.8; // set-point above any slip the 80 kW can hold
 };
 
 struct Scenario {

@@ -27,9 +27,14 @@
 // for the bias-free kappa'.
 //
 // run_study() is what `calibrate simulate` does: the scenario's run, and for each soil
-// two runs at a fixed set-point, the conventional one and full_power_setpoint (above
-// what 80 kW can hold, so the drive train runs at full power at the slip it yields):
-// the rows conventional / optimal / full_power of the paper's table.
+// two runs at a fixed set-point, the conventional one and the common slip at which the
+// drive train draws its full power (closed form, plant.hpp): with the rows of the run's
+// phases, the rows conventional / optimal / full_power of the paper's table. Why the
+// full-power slip is set and not found by asking for more slip than 80 kW can give: the
+// shared power limit scales all four commands alike, so the wheels' slips then differ
+// by the controllers' states, and the "slip it yields" would depend on them; with the
+// set-point at the full-power slip the controller keeps the wheels at one slip, as the
+// table assumes, and the run checks that the drive train draws 80 kW there.
 //
 // Example:
 //   traction::sim::Scenario sc = traction::sim::default_scenario();
@@ -136,7 +141,7 @@ struct SoilReport {
   OperatingPoint conventional, optimal, full_power;
   std::optional<PublishedRow> published[3];  // conventional, optimal, full_power
   double true_optimum = 0.0;                 // argmax J on the soil's true curve
-  double model_full_power_slip = 0.0;        // closed form (plant.hpp)
+  double model_full_power_slip = 0.0;        // closed form (plant.hpp), the full_power set-point
   std::optional<double> update_delay;
   double nrmse_kappa = 0.0, nrmse_kappa_prime = 0.0;
   bool has_curve = false;

@@ -1,0 +1,34 @@
+# `calibrate simulate` through the real executable: a short scenario with every output,
+# the scenario printer, and bad scenario files (message naming file and key, exit 1,
+# the existing outputs untouched).
+
+set(sim_data ${CMAKE_CURRENT_SOURCE_DIR}/data/sim)
+set(sim_work ${CMAKE_CURRENT_BINARY_DIR}/sim)
+
+function(sim_case name expect_exit)
+  cmake_parse_arguments(arg "" "STDERR;STDOUT" "FILES;ARGS" ${ARGN})
+  add_test(NAME sim.${name}
+           COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:calibrate> "-DARGS=${arg_ARGS}"
+                   -DEXPECT_EXIT=${expect_exit} "-DEXPECT_STDERR=${arg_STDERR}" "-DEXPECT_STDOUT=${arg_STDOUT}"
+                   "-DEXPECT_FILES=${arg_FILES}" -DWORKDIR=${sim_work}/${name}
+                   -P ${sim_data}/check_simulate.cmake)
+  set_tests_properties(sim.${name} PROPERTIES LABELS cli)
+endfunction()
+
+sim_case(short_scenario 0
+         ARGS simulate --scenario ${sim_data}/short.json --out @WORK@/out
+         STDOUT "set-point updates: 5\\.0[0-9] s.*soil III"
+         FILES trace.csv summary.json traction_curves.png setpoint_vs_sigma.png closed_loop.png estimates.png
+               estimated_curves.png)
+sim_case(print_scenario 0 ARGS simulate --print-scenario STDOUT "\"soil_schedule\"")
+sim_case(fit_soils 0 ARGS simulate --fit-soils STDOUT "soil II +rho 0\\.127")
+sim_case(unknown_key nonzero ARGS simulate --scenario ${sim_data}/unknown_key.json --out @WORK@/out
+         STDERR "unknown_key\\.json: unknown key 'vehicle\\.mas'")
+sim_case(wrong_type nonzero ARGS simulate --scenario ${sim_data}/wrong_type.json --out @WORK@/out
+         STDERR "wrong_type\\.json: key 'supervisor\\.sigma' must be a number, not a string")
+sim_case(out_of_range nonzero ARGS simulate --scenario ${sim_data}/out_of_range.json --out @WORK@/out
+         STDERR "out_of_range\\.json: key 'supervisor\\.sigma' = 1\\.5 is out of range: must be >= 0 and <= 1")
+sim_case(not_json nonzero ARGS simulate --scenario ${sim_data}/not_json.json --out @WORK@/out
+         STDERR "not_json\\.json: not valid JSON: .*parse error")
+sim_case(missing_scenario nonzero ARGS simulate --scenario ${sim_data}/no_such.json --out @WORK@/out
+         STDERR "no_such\\.json")

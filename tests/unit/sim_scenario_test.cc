@@ -1,0 +1,116 @@
+// Scenario files: the default, the round trip, and one message per kind of bad input
+// naming the file and the key. Also where the default's numbers come from: the soil
+// fits and the mass implied by the published rows.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "traction/calib/errors.hpp"
+#include "traction/sim/scenario.hpp"
+#include "traction/sim/soil.hpp"
+
+namespace {
+
+using traction::sim::parse_scenario;
+
+std::string error_of(const std::string& json) {
+  try {
+    parse_scenario(json, "bad.json");
+  } catch (const traction::calib::InputError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(SimScenario, DefaultIsThePapersStudy) {
+  const traction::sim::Scenario sc = traction::sim::default_scenario();
+  EXPECT_EQ(sc.duration, 40.0);
+  EXPECT_EQ(sc.time_step, 0.001);
+  ASSERT_EQ(sc.schedule.size(), 3u);
+  EXPECT_EQ(sc.schedule[1].time, 16.0);
+  EXPECT_EQ(sc.schedule[1].soil, "II");
+  EXPECT_EQ(sc.schedule[2].time, 29.0);
+  EXPECT_EQ(sc.schedule[2].soil, "III");
+  EXPECT_EQ(sc.supervisor.config.sigma, 0.25);
+  EXPECT_EQ(sc.supervisor.config.delta_kappa, 0.075);
+  EXPECT_EQ(sc.supervisor.config.collection_time, 5.0);
+  EXPECT_EQ(sc.supervisor.config.conventional_setpoint, 0.1);
+  EXPECT_EQ(sc.plant.drive.power_limit, 80e3);
+}
+
+TEST(SimScenario, FullJsonReadsBackUnchanged) {
+  traction::sim::Scenario sc = parse_scenario(R"({"vehicle": {"mass": 6000}, "supervisor": {"lookup": "scan"}})", "x.json");
+  EXPECT_EQ(sc.plant.vehicle.mass, 6000.0);
+  const nlohmann::json j = traction::sim::scenario_json(sc);
+  EXPECT_EQ(traction::sim::scenario_json(parse_scenario(j.dump(), "round.json")), j);
+}
+
+TEST(SimScenario, BadFilesNameTheFileAndTheKey) {
+  EXPECT_EQ(error_of(R"({"vehicle": {"mas": 6000}})"), "bad.json: unknown key 'vehicle.mas'");
+  EXPECT_EQ(error_of(R"({"vehicle": {"mass": "heavy"}})"), "bad.json: key 'vehicle.mass' must be a number, not a string");
+  EXPECT_EQ(error_of(R"({"vehicle": {"mass": -3}})"), "bad.json: key 'vehicle.mass' = -3 is out of range: must be > 0 and <= 100000");
+  EXPECT_EQ(error_of(R"({"supervisor": {"lookup": "fast"}})"),
+            "bad.json: key 'supervisor.lookup' = 'fast' is not one of 'newton', 'scan'");
+  EXPECT_EQ(error_of(R"({"soil_schedule": [{"time": 0, "soil": "IV"}]})"),
+            "bad.json: key 'soil_schedule[0].soil' = 'IV' is not a soil defined under 'soils'");
+  EXPECT_EQ(error_of(R"({"soils": {"I": {"a0": 0.7}}})").rfind("bad.json: soil 'soils.I' has kappa'(0)", 0), 0u);
+  EXPECT_EQ(error_of(R"({"supervisor": {"period": 0.0015}})"),
+            "bad.json: key 'supervisor.period' = 0.0015 must be a multiple of time_step = 0.001");
+  EXPECT_EQ(error_of(R"({"sensors": {"speed": {"delay": true}}})"),
+            "bad.json: key 'sensors.speed.delay' must be a number, not a boolean");
+  EXPECT_EQ(error_of("[1, 2]"), "bad.json: the scenario must be an object, not an array");
+  EXPECT_EQ(error_of("{\"duration\": 40,}").rfind("bad.json: not valid JSON: ", 0), 0u);
+  EXPECT_EQ(error_of(R"({"soil_schedule": [{"time": 0, "soil": "I"}, {"time": 10, "soil": "II", "ramp": 5},
+                                              {"time": 12, "soil": "III"}]})"),
+            "bad.json: key 'soil_schedule[2].time' = 12 is before the previous change has ended");
+}
+
+TEST(SimScenario, ANewSoilCanBeDefinedAndScheduled) {
+  const traction::sim::Scenario sc = parse_scenario(
+      R"({"soils": {"wet": {"a0": 0.3, "c0": 0.3, "b0": 6, "rho_e": 0.1}},
+          "soil_schedule": [{"time": 0, "soil": "I"}, {"time": 10, "soil": "wet", "ramp": 2}]})",
+      "x.json");
+  EXPECT_EQ(sc.soils.at("wet").q.b0, 6.0);
+  EXPECT_EQ(sc.schedule.back().ramp, 2.0);
+}
+
+// The default's soils are the fits of soil.hpp to the published rows: kappa within
+// about 0.01 of every row, and the optimum of soil II above 20 % (see soil.hpp for why
+// no concave curve through its rows has the published 18.6 %).
+TEST(SimScenario, SoilsAreFittedToThePublishedRows) {
+  const auto& rows = traction::sim::published_rows();
+  ASSERT_EQ(rows.size(), 9u);
+  const traction::sim::Scenario sc = traction::sim::default_scenario();
+  for (const char* name : {"I", "II", "III"}) {
+    const traction::sim::SoilFit fit = traction::sim::fit_published_soil(rows, name, 0.04);
+    EXPECT_LT(fit.kappa_rms, 0.01) << name;
+    EXPECT_LT(fit.eta_rms, 0.02) << name;
+    EXPECT_NEAR(sc.soils.at(name).rho_e, fit.soil.rho_e, 1e-12);
+    // rho minimises the eta residuals: the derivative vanishes.
+    const auto sse = [&](double rho) {
+      double s = 0.0;
+      for (const auto& r : rows)
+        if (r.soil == name) s += std::pow(r.kappa * (1 - r.slip) / (r.kappa + rho) - r.eta_t, 2);
+      return s;
+    };
+    EXPECT_NEAR((sse(fit.rho + 1e-5) - sse(fit.rho - 1e-5)) / 2e-5, 0.0, 1e-5) << name;
+  }
+  EXPECT_GT(traction::sim::fit_published_soil(rows, "II", 0.04).optimal_slip, 0.20);
+}
+
+// P_tr = kappa m g v with productivity = W v: the least-squares mass over the rows
+// (without III full power, which alone implies 8.4 t) is the default's 6.4 t to 1 %.
+TEST(SimScenario, MassIsTheOneThePublishedRowsImply) {
+  double num = 0.0, den = 0.0;
+  for (const auto& r : traction::sim::published_rows()) {
+    if (r.soil == "III" && r.control == "full_power") continue;
+    const double x = r.kappa * 9.80665 * r.productivity_ha_h * 1e4 / 3600.0 / 5.0;
+    num += r.p_tr_kw * 1e3 * x;
+    den += x * x;
+  }
+  EXPECT_NEAR(num / den, traction::sim::default_scenario().plant.vehicle.mass, 0.01 * 6400.0);
+}
+
+}  // namespace
