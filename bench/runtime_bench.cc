@@ -109,6 +109,16 @@ void BM_RuntimeSupervisorStep(benchmark::State& state) {
   }
 }
 
+// Family::make at boot: the checks, with the monotonicity grid (64 slips x 4 per index).
+template <typename T>
+void BM_RuntimeFamilyMake(benchmark::State& state) {
+  const rt::Calibration<T> cal = rt::generated_calibration<T>();
+  for (auto _ : state) {
+    const auto f = rt::Family<T>::make(cal);
+    benchmark::DoNotOptimize(f);
+  }
+}
+
 using rt::LookupMethod;
 using rt::SearchMethod;
 BENCHMARK(BM_RuntimeLookup<double, LookupMethod::kScan>);
@@ -125,5 +135,7 @@ BENCHMARK(BM_RuntimeLookupAndSetpoint<float, LookupMethod::kScan, SearchMethod::
 BENCHMARK(BM_RuntimeLookupAndSetpoint<float, LookupMethod::kNewton, SearchMethod::kNewton>);
 BENCHMARK(BM_RuntimeSupervisorStep<double>)->ArgName("update")->Arg(0)->Arg(1);
 BENCHMARK(BM_RuntimeSupervisorStep<float>)->ArgName("update")->Arg(0)->Arg(1);
+BENCHMARK(BM_RuntimeFamilyMake<double>);
+BENCHMARK(BM_RuntimeFamilyMake<float>);
 
 }  // namespace

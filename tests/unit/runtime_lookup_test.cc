@@ -81,7 +81,7 @@ TEST(RuntimeLookup, ScanAgreesWithNewton) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
   for (const auto& cal : all_families()) {
     const auto fam = Family<double>::make(cal);
-    for (int i = 0; i < 300; ++i) {
+    for (int i = 0; i < 1000; ++i) {
       // Points inside, near and outside the family, at any slip, so that the two
       // methods also agree on UPD_CON = 0 and its reason.
       const double s = fam.slip_max() * u(rng);
@@ -95,8 +95,10 @@ TEST(RuntimeLookup, ScanAgreesWithNewton) {
       // Same bracketing pair of integer curves ...
       EXPECT_LE(std::floor(scan.index), fast.index + 1e-9);
       EXPECT_GE(std::floor(scan.index) + 1.0, fast.index - 1e-9);
-      // ... and the linear interpolation between them is close to the exact index.
-      EXPECT_NEAR(scan.index, fast.index, 0.05) << "s " << s;
+      // ... and the curve found by linear interpolation between them passes close to
+      // the point (its index can differ more where the curves bunch together).
+      EXPECT_NEAR(kappa_prime(scan.params, s), kp, 1e-3) << "s " << s;
+      EXPECT_NEAR(scan.index, fast.index, 0.25) << "s " << s;
       EXPECT_LE(scan.evaluations, fam.size());
     }
   }

@@ -71,9 +71,9 @@ struct Calibration {
 //      f(k, s) = a0(k) - c0(k) e^(-b0(k) s) - c1(k) e^(-b1(k) s) with quadratic q(k)
 //      is monotone in k for no structural reason -- it holds because the calibration
 //      regresses q on curves that were ordered from bad to good soil -- so it has to be
-//      verified for each family. A family that passes can still fold between grid
-//      points only if df/dk changes sign twice within 1/kMonotoneIndexSamples of k,
-//      which a quadratic-in-k parametrisation of smooth curves does not do.
+//      verified for each family. A fold narrower than the grid could slip through;
+//      the look-up would then still return a curve through the point (its bracket
+//      always holds a root), only no longer the unique one.
 //
 // Slip too small to tell the curves apart. All curves start at kappa'(0) ~ 0, so near
 // zero slip every operating point is "on" every curve and an estimation error of

@@ -10,22 +10,23 @@
 //
 // Why it is well posed (Theorem 1). If (1) q >= 0, (2) the exponential terms do not
 // both vanish (c0 b0 > 0 or c1 b1 > 0) and (3) kappa(s1) + rho_e + rho_i > 0, then
-// kappa is strictly increasing and strictly concave; right of s~, the zero of
-// D(s) = kappa(s) + rho_e + rho_i = kappa'(s) + rho_i, h = kappa / D = 1 - rho / D is
-// increasing and concave (h'' = rho (kappa'' D - 2 kappa'^2) / D^3 <= 0, rho =
-// rho_e + rho_i >= 0), so eta_t = h (1 - s) has eta_t'' = h'' (1 - s) - 2 h' <= 0 on
-// s < 1, and J, a convex combination of concave functions, is concave with a unique
-// maximiser on (s~, s1]. The three conditions are checked and reported (kNegative-
-// Parameter, kFlatCurve, kNoTraction) instead of returning a number.
+// kappa is strictly increasing and strictly concave in s. Right of s~, the zero of
+// D(s) = kappa(s) + rho_e + rho_i = kappa'(s) + rho_i, with rho = rho_e + rho_i >= 0 and
+// derivatives in s written _s, h = kappa / D = 1 - rho / D is increasing and concave:
+// h_ss = rho (D_ss D - 2 D_s^2) / D^3 <= 0, as D_s = kappa_s > 0 and D_ss = kappa_ss < 0.
+// So eta_t = h (1 - s) has eta_t_ss = h_ss (1 - s) - 2 h_s <= 0 for s < 1, and J, a
+// convex combination of concave functions, is concave with a unique maximiser on
+// (s~, s1]. The three conditions are checked and reported (kNegativeParameter,
+// kFlatCurve, kNoTraction) instead of returning a number.
 //
 // Lower bound s0 (Remark 2). A fitted curve need not pass exactly through
 // kappa'(0) = 0, so D(0) can be <= 0 and J undefined at small slip. s0 is the first
 // point of the grid 0, ds, 2 ds, ... (ds = slip_step, default 0.5 %) with D(s0) > 0,
 // as in the paper; the grid has at most s1 / ds <= kMaxSlipSteps points.
 //
-// Search. J is concave on [s0, s1], so J' is non-increasing and the maximiser s* is
-//   s0 if J'(s0) <= 0,   s1 if J'(s1) >= 0,   else the root of J' in (s0, s1).
-// Both methods start from this test (so sigma = 1, where J' = kappa' > 0, gives
+// Search. J is concave on [s0, s1], so J' = J_s is non-increasing and the maximiser s*
+// is  s0 if J'(s0) <= 0,   s1 if J'(s1) >= 0,   else the root of J' in (s0, s1).
+// Both methods start from this test (so sigma = 1, where J' = kappa_s > 0, gives
 // exactly s1) and keep a bracket [lo, hi] inside [s0, s1] that contains s*; they stop
 // when the bracket is at most 2 tolerance wide and return its middle, so that
 //
@@ -118,8 +119,8 @@ namespace detail {
 template <typename T>
 struct CurveAt {
   T k0;  // kappa'(s)
-  T k1;  // kappa''s slope
-  T k2;  // its curvature (<= 0)
+  T k1;  // kappa'_s, the slope in s (>= 0)
+  T k2;  // kappa'_ss, the curvature (<= 0)
 };
 template <typename T>
 CurveAt<T> curve_at(const CurveParams<T>& q, T s) noexcept {
