@@ -139,7 +139,7 @@ std::string summary_table(const Study& study) {
   }
   s += "(cells: simulated/published, then the difference)\n";
   for (const SoilReport& r : study.soils) {
-    s += fmt::format("soil {:<3}: new set-point {} after the change; online NRMSE kappa {} kappa' {} (paper: "
+    s += fmt::format("soil {:<3}: new set-point {} after the soil change (first soil: after collection); online NRMSE kappa {} kappa' {} (paper: "
                      "below 1.3 %); optimum of the true curve {:.2f} %; look-up at it: scenario family {}, "
                      "compiled-in family {}\n",
                      r.name, r.update_delay ? fmt::format("{:.2f} s", *r.update_delay) : std::string("never"),

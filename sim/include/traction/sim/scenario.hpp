@@ -39,6 +39,8 @@
 //                     of each pair of neighbours, the worst soil scaled by
 //                     margin_below (0.85) and the best by margin_above (1.15). Like the
 //                     paper, whose soils were among its seven Soehne reference curves.
+//                     Calibrated with the paper's three stages ("method": "paper"; "joint",
+//                     the project's direct fit, gives the same set-points to 0.1 point).
 //                     "generated" is the compiled-in family (Brixius, kappa'50 0.34 to
 //                     0.84), which soil III lies below (UPD_CON = 0, see the summary);
 //                     "subparameters" takes 15 numbers, n and s1 from the file.
