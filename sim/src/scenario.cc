@@ -334,7 +334,9 @@ void read_scenario(const json& root, const std::string& file, Scenario& sc) {
 json load_json(const std::string& text, const std::string& name) {
   try {
     return json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
+    // parse_error for bad syntax, out_of_range for a number beyond double (found by
+    // fuzz_scenario): both are a file the tool cannot read.
     throw calib::InputError(name, 0, std::string("not valid JSON: ") + e.what());
   }
 }
