@@ -6,7 +6,9 @@
 // 40 % and sigma = 0, 0.25, 0.5, 0.75, the runtime looks the curve up from the one
 // operating point (s, kappa(s)) and computes its set-point; the true optimum of the true
 // curve comes from a dense grid (10^5 points). Printed: the worst |error| in slip
-// percentage points per soil and sigma, for every calibration method; written
+// percentage points per soil and sigma, for every curve model and calibration method
+// (a joint family that the checks refuse falls back to the paper's and is not listed
+// twice); written
 // (--out DIR, default setpoint_accuracy/): accuracy.csv and accuracy.png.
 //
 // Run: ./build/bench/setpoint_accuracy [--out DIR]
@@ -74,10 +76,17 @@ int main(int argc, char** argv) {
   }
   const calib::CurveSet set = calib::read_curves_csv(std::string(TRACTION_SOURCE_DIR) + "/data/soils.csv");
   std::vector<Method> methods;
-  for (calib::Method m : {calib::Method::kPaper, calib::Method::kJoint}) {
-    calib::CalibrationOptions o;
-    o.method = m;
-    methods.push_back({calib::to_string(m), runtime::Family<double>::make(calib::calibrate(set, o).calibration)});
+  for (runtime::CurveModel model : {runtime::CurveModel::kTwoExponential, runtime::CurveModel::kTwoExponentialLinear}) {
+    for (calib::Method m : {calib::Method::kPaper, calib::Method::kJoint}) {
+      calib::CalibrationOptions o;
+      o.method = m;
+      o.model = model;
+      const calib::CalibrationResult r = calib::calibrate(set, o);
+      if (r.options.method != m) continue;  // the joint family was refused: it is the paper's
+      const bool linear = model == runtime::CurveModel::kTwoExponentialLinear;
+      methods.push_back({std::string(linear ? "linear/" : "two-exp/") + calib::to_string(m),
+                         runtime::Family<double>::make(r.calibration)});
+    }
   }
 
   std::string csv = "method,bn,sigma,operating_slip,upd_con,status,setpoint,true_setpoint,error_pp\n";
@@ -85,7 +94,7 @@ int main(int argc, char** argv) {
   std::printf("worst |set-point error| in slip percentage points over operating slips 5..40 %%\n");
   std::printf("(n/N: look-ups with UPD_CON = 1 of N; '-' where none)\n\n");
   for (const Method& m : methods) {
-    std::printf("method %-6s", m.name.c_str());
+    std::printf("%-14s", m.name.c_str());
     for (double sg : kSigma) std::printf("   sigma=%-4.2f    ", sg);
     std::printf("\n");
     double worst_inside = 0.0;
@@ -121,7 +130,7 @@ int main(int argc, char** argv) {
         if (ok > 0 && bn > 7.0 && bn < 80.0) worst_inside = std::max(worst_inside, worst);
         if (sg == 0.25 && !xs.empty()) {
           series.push_back({fmt::format("{} B_n={}", m.name, bn), xs, errs,
-                            m.name == "joint" ? calib::Style::kLinesPoints : calib::Style::kDashed, {}});
+                            m.name.rfind("linear", 0) == 0 ? calib::Style::kLinesPoints : calib::Style::kDashed, {}});
         }
       }
       std::printf("\n");

@@ -30,6 +30,11 @@ int main(int argc, char** argv) {
                  "all reference points, started from the paper's result")
       ->check(CLI::IsMember({"paper", "joint"}))
       ->capture_default_str();
+  app.add_option("--model", cal.model,
+                 "two_exponential: the paper's kappa'(s) = a0 - c0 e^(-b0 s) - c1 e^(-b1 s); "
+                 "two_exponential_linear: with a falling term - d s, for curves that fall again at high slip")
+      ->check(CLI::IsMember({"two_exponential", "two_exponential_linear"}))
+      ->capture_default_str();
   app.add_flag("-q,--quiet", cal.quiet, "no progress or summary on stdout");
 
   ReferenceArgs ref;

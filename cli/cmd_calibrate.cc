@@ -33,6 +33,8 @@ int run_calibrate(const CalibrateArgs& args) {
     const calib::CurveSet set = calib::read_curves_csv(args.curves);
     calib::CalibrationOptions opts;
     opts.method = args.method == "joint" ? calib::Method::kJoint : calib::Method::kPaper;
+    opts.model = args.model == "two_exponential_linear" ? runtime::CurveModel::kTwoExponentialLinear
+                                                        : runtime::CurveModel::kTwoExponential;
     if (!args.quiet) {
       std::printf("calibrate: %zu curves from %s\n", set.curves.size(), args.curves.c_str());
       opts.progress = [](const std::string& line) {

@@ -15,6 +15,7 @@ struct CalibrateArgs {
   std::string report;  // empty: no JSON report
   std::string plots;   // empty: no plots
   std::string method = "joint";  // paper | joint
+  std::string model = "two_exponential";  // two_exponential | two_exponential_linear
   bool quiet = false;
 };
 int run_calibrate(const CalibrateArgs& args);

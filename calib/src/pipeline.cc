@@ -10,6 +10,8 @@
 #include <optional>
 
 #include "traction/calib/errors.hpp"
+#include "traction/runtime/family.hpp"
+#include "traction/runtime/status.hpp"
 
 namespace traction::calib {
 
@@ -43,7 +45,7 @@ double dkappa_dk(const runtime::Calibration<double>& cal, double s, double k) {
   for (int i = 0; i < kP; ++i) dq[i] = cal.sub[i][1] + 2.0 * cal.sub[i][2] * k;
   const double e0 = std::exp(-q.b0 * s), e1 = std::exp(-q.b1 * s);
   return dq[runtime::kA0] - dq[runtime::kC0] * e0 + q.c0 * s * e0 * dq[runtime::kB0] -
-         dq[runtime::kC1] * e1 + q.c1 * s * e1 * dq[runtime::kB1];
+         dq[runtime::kC1] * e1 + q.c1 * s * e1 * dq[runtime::kB1] - s * dq[runtime::kD];
 }
 
 void fit_stage1(const CurveSet& set, const CalibrationOptions& o, CalibrationResult& r) {
@@ -57,6 +59,7 @@ void fit_stage1(const CurveSet& set, const CalibrationOptions& o, CalibrationRes
   for (std::size_t idx : order) {
     const ReferenceCurve& c = set.curves[idx];
     fit::CurveFitOptions fo = o.fit;
+    fo.model = o.model;
     fo.start = previous;
     CurveResult cr;
     cr.label = c.label;
@@ -72,7 +75,7 @@ void fit_stage1(const CurveSet& set, const CalibrationOptions& o, CalibrationRes
     if (cr.poor_fit) {
       r.warnings.push_back(fmt::format(
           "curve '{}' (line {}): the two-exponential model follows it only to NRMSE {:.2f} % "
-          "(a curve that falls again at high slip cannot be followed with q >= 0)",
+          "(a curve that falls again at high slip needs --model two_exponential_linear)",
           c.label, c.first_line, 100.0 * cr.fit.nrmse));
     }
     if (c.slip.back() < o.s1) {
@@ -181,8 +184,20 @@ void check_family(CalibrationResult& r, const CalibrationOptions& o) {
   ch.min_kappa50 = std::numeric_limits<double>::infinity();
   ch.min_dkappa_dk = std::numeric_limits<double>::infinity();
   // Near s = 0 every curve passes through kappa' ~ 0 and the curves cannot be told
-  // apart; the run-time look-up refuses such slips, so the check starts above them.
-  ch.monotone_from_slip = 0.02 * o.s1 / 0.5;
+  // apart; the run-time look-up refuses slips where the family's spread
+  // kappa'(s; q(n)) - kappa'(s; q(1)) is below kDefaultMinSpreadFraction of its spread
+  // at s1 (runtime/family.hpp), so the check starts where the runtime's look-ups do.
+  auto spread = [&](double s) {
+    return runtime::kappa_prime(cal.params_at(n), s) - runtime::kappa_prime(cal.params_at(1.0), s);
+  };
+  ch.monotone_from_slip = o.s1;
+  for (int b = 0; b <= 1000; ++b) {
+    const double s = o.s1 * b / 1000.0;
+    if (spread(s) >= runtime::kDefaultMinSpreadFraction * spread(o.s1)) {
+      ch.monotone_from_slip = s;
+      break;
+    }
+  }
   for (int a = 0; a < kGridK; ++a) {
     const double k = 1.0 + (n - 1.0) * a / (kGridK - 1);
     const fit::Params q = cal.params_at(k);
@@ -190,7 +205,8 @@ void check_family(CalibrationResult& r, const CalibrationOptions& o) {
     ch.min_slope_term = std::min(ch.min_slope_term, slope);
     if (!(slope > 0.0)) {
       throw CalibrationError(fmt::format(
-          "the family breaks Theorem 1, condition 2: both exponential terms vanish at k = {:.3f}", k));
+          "the family breaks Theorem 1, condition 2: both exponential terms vanish at k = {:.3f} "
+          "(kappa' would not be strictly concave, and the optimum not unique)", k));
     }
     const double k50 = runtime::kappa_prime(q, o.s1);
     ch.min_kappa50 = std::min(ch.min_kappa50, k50);
@@ -209,6 +225,18 @@ void check_family(CalibrationResult& r, const CalibrationOptions& o) {
             s, k, d));
       }
     }
+  }
+  // The runtime checks the family again when it is made, on its own grid and in its
+  // own arithmetic; a header it would refuse is never written.
+  const auto family = runtime::Family<double>::make(cal);
+  if (!family.ok()) {
+    throw CalibrationError(fmt::format("the runtime refuses this family: {} ({})",
+                                       runtime::status_message(family.status()), runtime::status_name(family.status())));
+  }
+  const auto family_f = runtime::Family<float>::make(cal.cast<float>());
+  if (!family_f.ok()) {
+    throw CalibrationError(fmt::format("the runtime refuses this family in float: {} ({})",
+                                       runtime::status_message(family_f.status()), runtime::status_name(family_f.status())));
   }
 }
 
@@ -241,6 +269,17 @@ void fit_jointly(const CurveSet& set, CalibrationResult& r, const CalibrationOpt
   }
 }
 
+// The figures of the final family: its kappa'50 range and each curve's family NRMSE.
+void finish_family(const CurveSet& set, CalibrationResult& r) {
+  const double n = static_cast<double>(r.calibration.n);
+  r.kappa50_first = runtime::kappa_prime(r.calibration.params_at(1.0), r.options.s1);
+  r.kappa50_last = runtime::kappa_prime(r.calibration.params_at(n), r.options.s1);
+  for (CurveResult& c : r.curves) {
+    const ReferenceCurve& d = data_of(set, c.label);
+    c.family_nrmse = fit::curve_nrmse(r.calibration.params_at(c.family_index), d.slip, d.kappa_prime);
+  }
+}
+
 }  // namespace
 
 const char* to_string(Method m) noexcept { return m == Method::kJoint ? "joint" : "paper"; }
@@ -257,14 +296,25 @@ CalibrationResult calibrate(const CurveSet& set, const CalibrationOptions& optio
   regress(r, options);
   clean_inert_parameters(r);
   r.paper_calibration = r.calibration;
-  if (options.method == Method::kJoint) fit_jointly(set, r, options);
-  const double n = static_cast<double>(r.calibration.n);
-  r.kappa50_first = runtime::kappa_prime(r.calibration.params_at(1.0), options.s1);
-  r.kappa50_last = runtime::kappa_prime(r.calibration.params_at(n), options.s1);
-  for (CurveResult& c : r.curves) {
-    const ReferenceCurve& d = data_of(set, c.label);
-    c.family_nrmse = fit::curve_nrmse(r.calibration.params_at(c.family_index), d.slip, d.kappa_prime);
+  const std::vector<CurveResult> paper_curves = r.curves;
+  if (options.method == Method::kJoint) {
+    // The joint fit has no constraint that keeps the family usable; a family it makes
+    // that the checks refuse gives way to the three stages' family, with the reason.
+    try {
+      fit_jointly(set, r, options);
+      finish_family(set, r);
+      check_family(r, options);
+      return r;
+    } catch (const CalibrationError& e) {
+      r.warnings.push_back(std::string("the joint family was refused (") + e.what() +
+                           "); the three stages' family is used instead");
+      r.options.method = Method::kPaper;
+      r.calibration = r.paper_calibration;
+      r.curves = paper_curves;
+      if (options.progress) options.progress("joint family refused; falling back to the three stages' family");
+    }
   }
+  finish_family(set, r);
   check_family(r, options);
   return r;
 }

@@ -13,8 +13,9 @@ namespace {
 
 constexpr int kP = runtime::kParamCount;
 // method.md section 4: the paper's regression NRMSE, percent, a0 c0 b0 c1 b1.
-constexpr double kPublishedKappa50[kP] = {0.04, 0.12, 0.94, 1.5, 0.07};
-constexpr double kPublishedIndex[kP] = {0.07, 0.15, 1.14, 0.05, 0.18};
+// The paper's model has no d, hence no published figure for it.
+constexpr double kPublishedKappa50[5] = {0.04, 0.12, 0.94, 1.5, 0.07};
+constexpr double kPublishedIndex[5] = {0.07, 0.15, 1.14, 0.05, 0.18};
 
 nlohmann::json params_json(const fit::Params& q) {
   nlohmann::json j;
@@ -22,7 +23,7 @@ nlohmann::json params_json(const fit::Params& q) {
   return j;
 }
 
-nlohmann::json nrmse_json(const std::array<fit::QuadraticFit, 5>& fits) {
+nlohmann::json nrmse_json(const std::array<fit::QuadraticFit, runtime::kParamCount>& fits) {
   nlohmann::json j;
   for (int i = 0; i < kP; ++i) {
     j[runtime::kParamNames[i]] = fits[i].nrmse_defined ? nlohmann::json(fits[i].nrmse) : nlohmann::json();
@@ -51,7 +52,7 @@ nlohmann::json calibration_report(const CalibrationResult& r) {
   nlohmann::json j;
   j["input"] = {{"file", r.input_file}, {"sha256", r.input_sha256}};
   j["method"] = to_string(r.options.method);
-  j["model"] = "two_exponential";
+  j["model"] = runtime::model_name(r.options.model);
   j["s1"] = r.options.s1;
   nlohmann::json curves = nlohmann::json::array();
   for (const CurveResult& c : r.curves) {
@@ -108,7 +109,7 @@ nlohmann::json calibration_report(const CalibrationResult& r) {
   }
   j["warnings"] = r.warnings;
   nlohmann::json pub;
-  for (int i = 0; i < kP; ++i) {
+  for (int i = 0; i < 5; ++i) {
     pub["stage1_nrmse"][runtime::kParamNames[i]] = kPublishedKappa50[i] / 100.0;
     pub["stage2_nrmse"][runtime::kParamNames[i]] = kPublishedIndex[i] / 100.0;
   }
@@ -122,26 +123,28 @@ std::string calibration_summary(const CalibrationResult& r) {
   std::string s;
   s += fmt::format("input {} (sha256 {})\n", r.input_file, r.input_sha256.substr(0, 16));
   s += "stage 1: per-curve fits (paper: NRMSE below 0.1 % on its Soehne curves)\n";
-  s += "  curve            kappa'50   NRMSE %   family NRMSE %   a0        c0        b0        c1        b1\n";
+  s += "  curve            kappa'50   NRMSE %   family NRMSE %   a0        c0        b0        c1        b1        d\n";
   for (const CurveResult& c : r.curves) {
     const auto& q = c.fit.params;
-    s += fmt::format("  {:<16} {:8.5f}  {:8.4f}  {:14.4f}   {:8.5f}  {:8.5f}  {:8.4f}  {:8.5f}  {:8.4f}{}\n",
+    s += fmt::format("  {:<16} {:8.5f}  {:8.4f}  {:14.4f}   {:8.5f}  {:8.5f}  {:8.4f}  {:8.5f}  {:8.4f}  {:8.5f}{}\n",
                      c.label, c.kappa50, 100.0 * c.fit.nrmse, 100.0 * c.family_nrmse, q.a0, q.c0, q.b0,
-                     q.c1, q.b1, c.poor_fit ? "  (poor fit)" : "");
+                     q.c1, q.b1, q.d, c.poor_fit ? "  (poor fit)" : "");
   }
   s += "regression NRMSE %         on kappa'50 (paper)     on k (paper)\n";
   for (int i = 0; i < kP; ++i) {
-    s += fmt::format("  {:<3}                      {} ({:5.2f})       {} ({:5.2f})\n", runtime::kParamNames[i],
-                     pct(r.stage2[i]), kPublishedKappa50[i], pct(r.stage3[i]), kPublishedIndex[i]);
+    const bool published = i < 5;
+    s += fmt::format("  {:<3}                      {} ({})       {} ({})\n", runtime::kParamNames[i], pct(r.stage2[i]),
+                     published ? fmt::format("{:5.2f}", kPublishedKappa50[i]) : std::string("    -"),
+                     pct(r.stage3[i]), published ? fmt::format("{:5.2f}", kPublishedIndex[i]) : std::string("    -"));
   }
   if (r.options.method == Method::kJoint) {
-    s += fmt::format("joint fit of the 15 subparameters (started from the three stages): cost {:.6g} -> {:.6g}, {} iterations\n",
+    s += fmt::format("joint fit of the subparameters (started from the three stages): cost {:.6g} -> {:.6g}, {} iterations\n",
                      r.joint.initial_cost, r.joint.final_cost, r.joint.iterations);
     s += "  curve indices:";
     for (const CurveResult& c : r.curves) s += fmt::format(" {}@{:.3f}", c.label, c.family_index);
     s += "\n";
   }
-  s += fmt::format("method {}; family: {} curves, kappa'50 from {:.5f} (k = 1) to {:.5f} (k = {})\n", to_string(r.options.method), r.calibration.n,
+  s += fmt::format("model {}, method {}; family: {} curves, kappa'50 from {:.5f} (k = 1) to {:.5f} (k = {})\n", runtime::model_name(r.options.model), to_string(r.options.method), r.calibration.n,
                    r.kappa50_first, r.kappa50_last, r.calibration.n);
   s += fmt::format("Theorem 1 holds on k in [1, {}]; kappa' rises with k for s >= {:.3f} (min d kappa'/dk {:.3g})\n",
                    r.calibration.n, r.check.monotone_from_slip, r.check.min_dkappa_dk);

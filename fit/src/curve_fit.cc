@@ -34,43 +34,49 @@ struct Data {
   double weight(std::size_t j) const { return w.empty() ? 1.0 : w[j]; }
 };
 
+// The linear part: a0, c0, c1 and (for the linear model) d, the coefficients of the
+// columns 1, -exp(-b0 s), -exp(-b1 s), -s.
+constexpr int kMaxLinear = 4;
+
 struct LinearSolution {
-  double a0 = 0, c0 = 0, c1 = 0;
+  double x[kMaxLinear] = {};  // a0, c0, c1, d
   double sse = std::numeric_limits<double>::infinity();
 };
 
-LinearSolution solve_linear_part(const Data& d, double b0, double b1) {
-  // Columns of the design: 1, -exp(-b0 s), -exp(-b1 s).
-  Eigen::Matrix3d G = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d h = Eigen::Vector3d::Zero();
+LinearSolution solve_linear_part(const Data& d, double b0, double b1, int m) {
+  Eigen::Matrix4d G = Eigen::Matrix4d::Zero();
+  Eigen::Vector4d h = Eigen::Vector4d::Zero();
   double yy = 0.0;
   for (std::size_t j = 0; j < d.s.size(); ++j) {
-    const Eigen::Vector3d a(1.0, -std::exp(-b0 * d.s[j]), -std::exp(-b1 * d.s[j]));
+    const Eigen::Vector4d a(1.0, -std::exp(-b0 * d.s[j]), -std::exp(-b1 * d.s[j]), m > 3 ? -d.s[j] : 0.0);
     const double w = d.weight(j);
     G.noalias() += w * a * a.transpose();
     h.noalias() += w * d.y[j] * a;
     yy += w * d.y[j] * d.y[j];
   }
   LinearSolution best;
-  for (int support = 0; support < 8; ++support) {
-    int idx[3];
-    int m = 0;
-    for (int i = 0; i < 3; ++i)
-      if (support & (1 << i)) idx[m++] = i;
-    Eigen::Vector3d x = Eigen::Vector3d::Zero();
-    if (m > 0) {
-      Eigen::MatrixXd Gs(m, m);
-      Eigen::VectorXd hs(m);
-      for (int r = 0; r < m; ++r) {
+  for (int support = 0; support < (1 << m); ++support) {
+    int idx[kMaxLinear];
+    int k = 0;
+    for (int i = 0; i < m; ++i)
+      if (support & (1 << i)) idx[k++] = i;
+    Eigen::Vector4d x = Eigen::Vector4d::Zero();
+    if (k > 0) {
+      Eigen::MatrixXd Gs(k, k);
+      Eigen::VectorXd hs(k);
+      for (int r = 0; r < k; ++r) {
         hs(r) = h(idx[r]);
-        for (int c = 0; c < m; ++c) Gs(r, c) = G(idx[r], idx[c]);
+        for (int c = 0; c < k; ++c) Gs(r, c) = G(idx[r], idx[c]);
       }
       const Eigen::VectorXd xs = Gs.ldlt().solve(hs);
       if (!xs.allFinite() || (xs.array() < 0.0).any()) continue;
-      for (int r = 0; r < m; ++r) x(idx[r]) = xs(r);
+      for (int r = 0; r < k; ++r) x(idx[r]) = xs(r);
     }
     const double sse = yy - 2.0 * x.dot(h) + x.dot(G * x);
-    if (sse < best.sse) best = {x(0), x(1), x(2), sse};
+    if (sse < best.sse) {
+      for (int i = 0; i < kMaxLinear; ++i) best.x[i] = x(i);
+      best.sse = sse;
+    }
   }
   return best;
 }
@@ -83,6 +89,7 @@ struct GlobalResult {
 
 struct GlobalObjective {
   const Data* d;
+  int linear_unknowns;
   int evaluations = 0;
 };
 
@@ -91,12 +98,13 @@ struct GlobalObjective {
 double global_objective(unsigned /*n*/, const double* x, double* /*grad*/, void* data) {
   auto* obj = static_cast<GlobalObjective*>(data);
   ++obj->evaluations;
-  return solve_linear_part(*obj->d, std::expm1(x[0]), std::expm1(x[1])).sse;
+  return solve_linear_part(*obj->d, std::expm1(x[0]), std::expm1(x[1]), obj->linear_unknowns).sse;
 }
 
 GlobalResult global_search(const Data& d, const CurveFitOptions& o) {
   nlopt::srand(o.seed);
-  GlobalObjective obj{&d};
+  const int m = o.model == runtime::CurveModel::kTwoExponentialLinear ? 4 : 3;
+  GlobalObjective obj{&d, m};
   nlopt::opt opt(nlopt::GN_CRS2_LM, 2);
   const double xmax = std::log1p(o.max_rate);
   opt.set_lower_bounds({0.0, 0.0});
@@ -112,9 +120,9 @@ GlobalResult global_search(const Data& d, const CurveFitOptions& o) {
     // NLopt throws on roundoff-limited stops; x holds the best point found so far.
   }
   const double b0 = std::expm1(x[0]), b1 = std::expm1(x[1]);
-  const LinearSolution lin = solve_linear_part(d, b0, b1);
+  const LinearSolution lin = solve_linear_part(d, b0, b1, m);
   GlobalResult r;
-  r.q = {lin.a0, lin.c0, b0, lin.c1, b1};
+  r.q = {lin.x[0], lin.x[1], b0, lin.x[2], b1, lin.x[3]};
   r.sse = lin.sse;
   r.evaluations = obj.evaluations;
   return r;
@@ -138,16 +146,25 @@ void add_residuals(ceres::Problem& problem, const Data& d, double* p, const Curv
     ceres::LossFunction* loss = nullptr;
     if (o.loss == Loss::kHuber) loss = new ceres::HuberLoss(o.loss_scale);
     if (o.loss == Loss::kCauchy) loss = new ceres::CauchyLoss(o.loss_scale);
-    problem.AddResidualBlock(cost, loss, &p[0], &p[1], &p[2], &p[3], &p[4]);
+    problem.AddResidualBlock(cost, loss, &p[0], &p[1], &p[2], &p[3], &p[4], &p[5]);
   }
   for (int i = 0; i < kP; ++i) problem.SetParameterLowerBound(&p[i], 0, 0.0);
+  if (o.model == runtime::CurveModel::kTwoExponential) problem.SetParameterBlockConstant(&p[runtime::kD]);
   problem.SetParameterUpperBound(&p[runtime::kB0], 0, o.max_rate);
   problem.SetParameterUpperBound(&p[runtime::kB1], 0, o.max_rate);
+  problem.SetParameterUpperBound(&p[runtime::kC0], 0, o.max_amplitude);
+  problem.SetParameterUpperBound(&p[runtime::kC1], 0, o.max_amplitude);
 }
 
 Polished polish(const Data& d, Params start, const CurveFitOptions& o) {
   double p[kP];
-  for (int i = 0; i < kP; ++i) p[i] = std::clamp(start[i], 0.0, i == runtime::kB0 || i == runtime::kB1 ? o.max_rate : std::numeric_limits<double>::max());
+  for (int i = 0; i < kP; ++i) {
+    const bool rate = i == runtime::kB0 || i == runtime::kB1;
+    const bool amplitude = i == runtime::kC0 || i == runtime::kC1;
+    p[i] = std::clamp(start[i], 0.0,
+                      rate ? o.max_rate : amplitude ? o.max_amplitude : std::numeric_limits<double>::max());
+  }
+  if (o.model == runtime::CurveModel::kTwoExponential) p[runtime::kD] = 0.0;
   ceres::Problem problem;
   add_residuals(problem, d, p, o);
   ceres::Solver::Options so;
@@ -314,7 +331,7 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
     starts.push_back(g.q);
   }
   if (options.start) starts.push_back(*options.start);
-  if (starts.empty()) starts.push_back({0.5, 0.5, 10.0, 0.0, 0.0});
+  if (starts.empty()) starts.push_back({0.5, 0.5, 10.0, 0.0, 0.0, 0.0});
 
   bool have = false;
   Polished best;
@@ -343,6 +360,14 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
   if (!std::isfinite(out.final_cost)) {
     out.termination = Termination::kFailure;
     out.message = "the fit ended at a non-finite cost";
+  }
+  // An exact fit leaves Levenberg-Marquardt creeping along directions that no longer
+  // change the curve (relative tolerances mean little at a cost of 1e-17): residuals at
+  // the rounding level of the data are convergence.
+  if (out.termination == Termination::kNoConvergence && out.rmse <= 1e-8 * scale) {
+    out.termination = Termination::kConverged;
+    out.message = "residuals at the rounding level of the data (rmse " + std::to_string(out.rmse) +
+                  ") after the iteration limit: " + out.message;
   }
   if (out.usable()) fill_covariance(d, options, out);
   return out;

@@ -12,7 +12,7 @@ constexpr int kP = runtime::kParamCount;
 constexpr int kS = runtime::kSubparamsPerParam;
 
 // The points of one curve; parameter blocks are the five rows B_i and the curve's index.
-class FamilyResiduals final : public ceres::SizedCostFunction<ceres::DYNAMIC, kS, kS, kS, kS, kS, 1> {
+class FamilyResiduals final : public ceres::SizedCostFunction<ceres::DYNAMIC, kS, kS, kS, kS, kS, kS, 1> {
  public:
   explicit FamilyResiduals(const IndexedCurve& c) : c_(c) { set_num_residuals(static_cast<int>(c.slip.size())); }
 
@@ -24,10 +24,10 @@ class FamilyResiduals final : public ceres::SizedCostFunction<ceres::DYNAMIC, kS
     for (std::size_t l = 0; l < c_.slip.size(); ++l) {
       const double s = c_.slip[l];
       const double e0 = std::exp(-q[runtime::kB0] * s), e1 = std::exp(-q[runtime::kB1] * s);
-      residuals[l] = c_.kappa_prime[l] - (q[runtime::kA0] - q[runtime::kC0] * e0 - q[runtime::kC1] * e1);
+      residuals[l] = c_.kappa_prime[l] - (q[runtime::kA0] - q[runtime::kC0] * e0 - q[runtime::kC1] * e1 - q[runtime::kD] * s);
       if (jacobians == nullptr) continue;
       // d residual / d q_i
-      const double dq[kP] = {-1.0, e0, -q[runtime::kC0] * s * e0, e1, -q[runtime::kC1] * s * e1};
+      const double dq[kP] = {-1.0, e0, -q[runtime::kC0] * s * e0, e1, -q[runtime::kC1] * s * e1, s};
       for (int i = 0; i < kP; ++i) {
         if (jacobians[i] == nullptr) continue;
         for (int j = 0; j < kS; ++j) jacobians[i][l * kS + static_cast<std::size_t>(j)] = dq[i] * pw[j];
@@ -72,7 +72,7 @@ FamilyFitSummary fit_family(const std::vector<IndexedCurve>& curves,
   ceres::Problem problem;
   for (std::size_t j = 0; j < curves.size(); ++j) {
     index[j] = curves[j].index;
-    problem.AddResidualBlock(new FamilyResiduals(curves[j]), nullptr, B[0], B[1], B[2], B[3], B[4], &index[j]);
+    problem.AddResidualBlock(new FamilyResiduals(curves[j]), nullptr, B[0], B[1], B[2], B[3], B[4], B[5], &index[j]);
     if (curves[j].free_index) {
       problem.SetParameterLowerBound(&index[j], 0, 1.0);
       problem.SetParameterUpperBound(&index[j], 0, static_cast<double>(start.n));

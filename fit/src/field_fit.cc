@@ -29,6 +29,8 @@ struct Data {
   double weight(std::size_t j) const { return w.empty() ? 1.0 : w[j]; }
 };
 
+constexpr int kP = runtime::kParamCount;
+
 // ---- Family mode cost: kappa(s) = kappa'(s; q(k)) - rho_e ---------------------------
 //
 // The two-exponential residual and its exact derivatives are the library's
@@ -49,20 +51,20 @@ class FamilyResiduals final : public ceres::CostFunction {
   bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
     const double k = params[0][0], rho_e = params[1][0];
     const Params q = family_.params_at(k);
-    const double p[5] = {q.a0 - rho_e, q.c0, q.b0, q.c1, q.b1};
-    const double* pp[5] = {&p[0], &p[1], &p[2], &p[3], &p[4]};
+    const double p[kP] = {q.a0 - rho_e, q.c0, q.b0, q.c1, q.b1, q.d};
+    const double* pp[kP] = {&p[0], &p[1], &p[2], &p[3], &p[4], &p[5]};
     if (jacobians == nullptr || (jacobians[0] == nullptr && jacobians[1] == nullptr)) {
       return inner_.Evaluate(pp, residuals, nullptr);
     }
-    double jq[5][detail::kPointsPerBlock];
-    double* jp[5] = {jq[0], jq[1], jq[2], jq[3], jq[4]};
+    double jq[kP][detail::kPointsPerBlock];
+    double* jp[kP] = {jq[0], jq[1], jq[2], jq[3], jq[4], jq[5]};
     if (!inner_.Evaluate(pp, residuals, jp)) return false;
-    double dq[5];
-    for (int i = 0; i < 5; ++i) dq[i] = family_.sub[i][1] + 2.0 * family_.sub[i][2] * k;
+    double dq[kP];
+    for (int i = 0; i < kP; ++i) dq[i] = family_.sub[i][1] + 2.0 * family_.sub[i][2] * k;
     for (std::size_t j = 0; j < count_; ++j) {
       if (jacobians[0]) {
         double d = 0.0;
-        for (int i = 0; i < 5; ++i) d += jq[i][j] * dq[i];
+        for (int i = 0; i < kP; ++i) d += jq[i][j] * dq[i];
         jacobians[0][j] = d;
       }
       if (jacobians[1]) jacobians[1][j] = -jq[0][j];
@@ -91,18 +93,22 @@ std::size_t block_size(const FieldFitOptions& o) {
 }
 
 // Free mode keeps its parameters as (c0, b0, c1, b1, rho_e); KappaResiduals in the
-// bias-free parametrisation takes (rho_e, c0, b0, c1, b1).
+// bias-free parametrisation takes (rho_e, c0, b0, c1, b1, d). Free mode fits the
+// paper's model, so d is a block held at 0.
 constexpr int kFreeC0 = 0, kFreeB0 = 1, kFreeC1 = 2, kFreeB1 = 3, kFreeRho = 4;
 
-void add_free_residuals(ceres::Problem& problem, const Data& d, double* v, const FieldFitOptions& o) {
+void add_free_residuals(ceres::Problem& problem, const Data& d, double* v, double* d_zero,
+                        const FieldFitOptions& o) {
   const std::size_t n = d.s.size(), block = block_size(o);
   for (std::size_t begin = 0; begin < n; begin += block) {
     auto* cost = new detail::KappaResiduals(d.s.data(), d.y.data(), d.w.empty() ? nullptr : d.w.data(),
                                             begin, std::min(block, n - begin),
                                             detail::Parametrisation::kBiasFree);
     problem.AddResidualBlock(cost, make_loss(o), &v[kFreeRho], &v[kFreeC0], &v[kFreeB0], &v[kFreeC1],
-                             &v[kFreeB1]);
+                             &v[kFreeB1], d_zero);
   }
+  *d_zero = 0.0;
+  problem.SetParameterBlockConstant(d_zero);
   for (int i : {kFreeC0, kFreeB0, kFreeC1, kFreeB1}) problem.SetParameterLowerBound(&v[i], 0, 0.0);
   problem.SetParameterUpperBound(&v[kFreeB0], 0, o.max_rate);
   problem.SetParameterUpperBound(&v[kFreeB1], 0, o.max_rate);
@@ -249,7 +255,7 @@ void free_start(const Data& d, const FieldFitOptions& o, double* v) {
   co.loss_scale = o.loss_scale;
   co.max_rate = o.max_rate;
   const CurveFitSummary start = fit_curve(s, y, w, co);
-  const Params q = start.usable() ? start.params : Params{shift, 0.1, 10.0, 0.0, 0.0};
+  const Params q = start.usable() ? start.params : Params{shift, 0.1, 10.0, 0.0, 0.0, 0.0};
   v[kFreeC0] = q.c0;
   v[kFreeB0] = q.b0;
   v[kFreeC1] = q.c1;
@@ -314,9 +320,10 @@ FieldFitSummary fit_field(const std::vector<double>& slip, const std::vector<dou
   else family_start(d, options, v.data());
 
   ceres::Solver::Summary summary;
+  double d_zero = 0.0;
   {
     ceres::Problem problem;
-    if (free) add_free_residuals(problem, d, v.data(), options);
+    if (free) add_free_residuals(problem, d, v.data(), &d_zero, options);
     else add_family_residuals(problem, d, v.data(), options);
     summary = solve(problem, options);
   }
@@ -336,7 +343,7 @@ FieldFitSummary fit_field(const std::vector<double>& slip, const std::vector<dou
     for (int i : {kFreeC0, kFreeB0, kFreeC1, kFreeB1}) out.at_bound[i] = v[i] == 0.0;
     for (int i : {kFreeB0, kFreeB1}) out.at_bound[i] = out.at_bound[i] || v[i] >= options.max_rate;
     for (int i : {kFreeC0, kFreeC1}) out.at_bound[i] = out.at_bound[i] || v[i] >= options.max_amplitude;
-    out.params = {v[kFreeC0] + v[kFreeC1], v[kFreeC0], v[kFreeB0], v[kFreeC1], v[kFreeB1]};
+    out.params = {v[kFreeC0] + v[kFreeC1], v[kFreeC0], v[kFreeB0], v[kFreeC1], v[kFreeB1], 0.0};
     out.rho_e = v[kFreeRho];
   } else {
     out.at_bound[0] = v[0] <= 1.0 || v[0] >= options.family.n;
@@ -359,7 +366,7 @@ FieldFitSummary fit_field(const std::vector<double>& slip, const std::vector<dou
 
   // Covariance at the canonical optimum, parameters at a bound held fixed.
   ceres::Problem problem;
-  if (free) add_free_residuals(problem, d, v.data(), options);
+  if (free) add_free_residuals(problem, d, v.data(), &d_zero, options);
   else add_family_residuals(problem, d, v.data(), options);
   std::vector<double*> blocks;
   for (std::size_t i = 0; i < m; ++i) blocks.push_back(&v[i]);
@@ -404,9 +411,10 @@ std::optional<double> FieldFitSummary::kappa_std_error(double s) const {
   double residual = 0.0;
   if (mode == FieldMode::kFree) {
     const detail::KappaResiduals cost(&s, &zero, nullptr, 0, 1, detail::Parametrisation::kBiasFree);
-    const double* p[5] = {&values[kFreeRho], &values[kFreeC0], &values[kFreeB0], &values[kFreeC1],
-                          &values[kFreeB1]};
-    double* jac[5] = {&g[kFreeRho], &g[kFreeC0], &g[kFreeB0], &g[kFreeC1], &g[kFreeB1]};
+    const double d_zero = 0.0;
+    const double* p[kP] = {&values[kFreeRho], &values[kFreeC0], &values[kFreeB0], &values[kFreeC1],
+                           &values[kFreeB1], &d_zero};
+    double* jac[kP] = {&g[kFreeRho], &g[kFreeC0], &g[kFreeB0], &g[kFreeC1], &g[kFreeB1], nullptr};
     cost.Evaluate(p, &residual, jac);
   } else {
     const FamilyResiduals cost(family, &s, &zero, nullptr, 0, 1);

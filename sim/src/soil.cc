@@ -150,7 +150,7 @@ SoilFit fit_published_soil(const std::vector<PublishedRow>& all, const std::stri
   };
   const double b = fit::maximize_bounded([&](double x) { return -kappa_sse(x); }, 0.5, 100.0, 1e-12).x;
   const double c = scale_at(b);
-  fit.soil.q = {c, c, b, 0.0, 0.0};
+  fit.soil.q = {c, c, b, 0.0, 0.0, 0.0};
   fit.soil.rho_e = rho_e;
   fit.kappa_rms = std::sqrt(kappa_sse(b) / n);
   const runtime::SetpointResult<double> opt =

@@ -19,7 +19,8 @@
 namespace traction::calib {
 
 // Must equal traction::runtime::kGeneratedSchemaVersion; a test checks that it does.
-inline constexpr int kHeaderSchemaVersion = 1;
+// 2: six rows (the linear term d) and kModel naming the curve model.
+inline constexpr int kHeaderSchemaVersion = 2;
 
 std::string generate_header(const CalibrationResult& result);
 

@@ -17,6 +17,16 @@
 // of Theorem 1 (q >= 0, the exponential terms not both zero, kappa'(s1) > 0) and
 // against what the run-time look-up needs (kappa'(s; q(k)) increasing in k).
 //
+// With the linear term (CurveModel::kTwoExponentialLinear) a curve may fall after a
+// peak, and Theorem 1's proof (kappa increasing) no longer covers it. The optimum is
+// still unique under the same three conditions plus d >= 0: kappa' stays strictly
+// concave, so on [s0, s_peak] J is strictly concave as in the paper's proof, and past
+// the peak, wherever kappa >= 0, J' = sigma kappa' + (1 - sigma)(h'(1 - s) - h) < 0
+// because kappa' < 0, h' = rho kappa' / (kappa + rho)^2 < 0 and h = kappa/(kappa + rho) >= 0.
+// Where kappa falls below 0 past the peak, at s_e, J(s_e) = 0 and J < 0 beyond (kappa < 0
+// and h < 0 while kappa + rho > 0), so the maximum is in [s0, s_e]. The runtime searches
+// [s0, min(s1, s_e)], on which J is unimodal (runtime/setpoint.hpp).
+//
 // Example:
 //   auto set = traction::calib::read_curves_csv("data/soils.csv");
 //   traction::calib::CalibrationResult r = traction::calib::calibrate(set);
@@ -51,6 +61,8 @@ const char* to_string(Method m) noexcept;
 
 struct CalibrationOptions {
   Method method = Method::kJoint;  // measured better: see README "paper vs joint"
+  // The paper's two exponentials, or with the falling linear term d s (model.hpp).
+  runtime::CurveModel model = runtime::CurveModel::kTwoExponential;
   int n_curves = 25;   // n of stage 3
   double s1 = 0.5;     // upper slip bound; kappa'50 is kappa'(s1)
   // Per-curve NRMSE above which a curve is reported as one the model cannot follow.
@@ -71,7 +83,7 @@ struct CurveResult {
 
 // Result of the whole-family check (Theorem 1 and look-up monotonicity).
 struct FamilyCheck {
-  std::array<double, 5> min_param{};  // min over k in [1, n] of each q_i(k)
+  std::array<double, runtime::kParamCount> min_param{};  // min over k in [1, n] of each q_i(k)
   double min_slope_term = 0.0;        // min over k of c0 b0 + c1 b1 (> 0: terms not both zero)
   double min_kappa50 = 0.0;           // min over k of kappa'(s1; q(k))
   double min_dkappa_dk = 0.0;         // min of d kappa'/dk over the checked (s, k) grid
@@ -84,10 +96,10 @@ struct CalibrationResult {
   std::string input_name;  // file name without directories, as recorded in the header
   CalibrationOptions options;
   std::vector<CurveResult> curves;                 // ascending kappa'50
-  std::array<fit::QuadraticFit, 5> stage2{};       // q_i as a quadratic of kappa'50
+  std::array<fit::QuadraticFit, runtime::kParamCount> stage2{};      // q_i as a quadratic of kappa'50
   std::vector<double> family_kappa50;              // stage-3 curves, k = 1..n
   std::vector<fit::Params> family_params;          // their q from the stage-2 quadratics
-  std::array<fit::QuadraticFit, 5> stage3{};       // q_i as a quadratic of k
+  std::array<fit::QuadraticFit, runtime::kParamCount> stage3{};      // q_i as a quadratic of k
   runtime::Calibration<double> calibration{};      // the 15 subparameters, n, s1
   runtime::Calibration<double> paper_calibration{};  // the three stages' result (= calibration for kPaper)
   fit::FamilyFitSummary joint;                     // the direct fit, for kJoint

@@ -3,14 +3,15 @@
 //
 // The problem (18, 19):
 //
-//   minimise_q  sum_j w_j rho( (kappa'_j - kappa'(s_j; q))^2 ),   q = (a0, c0, b0, c1, b1) >= 0
+//   minimise_q  sum_j w_j rho( (kappa'_j - kappa'(s_j; q))^2 ),   q = (a0, c0, b0, c1, b1, d) >= 0
 //
-// with rho the identity (least squares) or a robust loss. It is non-convex, so
+// with rho the identity (least squares) or a robust loss, and d (the falling linear
+// term, see runtime/model.hpp) held at 0 for the paper's model. It is non-convex, so
 // fit_curve() runs in two stages:
 //
-//   1. a seeded, deterministic global search (NLopt, multi-level single-linkage on a
-//      low-discrepancy sequence, with local bounded polishing) inside a box that is
-//      derived from the data, giving start points;
+//   1. a seeded, deterministic global search (NLopt's controlled random search,
+//      GN_CRS2_LM) over the two rates (b0, b1), with the parameters the model is linear
+//      in (a0, c0, c1 and d) solved exactly as non-negative least squares for each pair;
 //   2. a Levenberg-Marquardt polish (Ceres) with exact analytic derivatives and
 //      q >= 0 as parameter bounds, from the best global point and from the caller's
 //      start point (the previous curve of a family, for continuity), keeping the best.
@@ -61,21 +62,29 @@ struct CurveFitOptions {
   double function_tolerance = 1e-15;
   double parameter_tolerance = 1e-12;
   double gradient_tolerance = 1e-16;
+  runtime::CurveModel model = runtime::CurveModel::kTwoExponential;
   Loss loss = Loss::kSquared;
   double loss_scale = 0.01;        // residual size at which a robust loss bends
   // Upper bound for the rates b0, b1 in 1/slip. exp(-b s) with b beyond this is a step
   // at s = 0 and says nothing more about the curve.
   double max_rate = 200.0;
+  // Upper bound for the amplitudes c0, c1. A slow exponential with a huge amplitude,
+  // c (1 - exp(-b s)) ~ c b s for b -> 0, imitates a straight line and lets the fit run
+  // off along that valley; kappa' is a ratio below 1.5, so amplitudes beyond this say
+  // nothing physical.
+  double max_amplitude = 5.0;
 };
 
 struct CurveFitSummary {
-  Params params{};                 // canonical: b0 >= b1, an inert term as (0, 0)
-  std::array<bool, 5> at_bound{};  // q_i == 0 after the fit (the bound is active)
+  static constexpr int kP = runtime::kParamCount;
+  Params params{};                  // canonical: b0 >= b1, an inert term as (0, 0)
+  std::array<bool, kP> at_bound{};  // q_i == 0 after the fit (the bound is active; d of
+                                    // the paper's model is always 0)
   // Standard error of each parameter; absent at a bound or where not identifiable.
-  std::array<std::optional<double>, 5> std_error{};
+  std::array<std::optional<double>, kP> std_error{};
   // Correlation matrix of the parameters that have a standard error (others: 0, with
   // 1 on the diagonal); valid when covariance_available.
-  std::array<std::array<double, 5>, 5> correlation{};
+  std::array<std::array<double, kP>, kP> correlation{};
   bool covariance_available = false;
   std::string covariance_message;  // why there is none, when there is none
 

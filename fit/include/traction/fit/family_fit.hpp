@@ -1,5 +1,6 @@
 #pragma once
-// Direct ("joint") calibration of the curve family: the 15 subparameters B fitted to all
+// Direct ("joint") calibration of the curve family: the subparameters B (15, or 18 with
+// the linear term's row) fitted to all
 // reference points at once,
 //
 //   minimise_B  sum_j sum_l ( kappa'_jl - kappa'(s_jl; q(k_j; B)) )^2,

@@ -98,7 +98,7 @@ struct FieldFitSummary {
   bool covariance_available = false;
   std::string covariance_message;  // why there is none, when there is none
   // Standard errors of a0..b1 by the delta method (free: a0 = c0 + c1; family: q(k)).
-  std::array<std::optional<double>, 5> params_std_error{};
+  std::array<std::optional<double>, runtime::kParamCount> params_std_error{};
 
   Termination termination = Termination::kInvalidInput;
   std::string message;  // the solver's own words on why it stopped, or the input problem

@@ -155,8 +155,8 @@ class Family {
     const T e0 = exp(-q.b0 * s);
     const T e1 = exp(-q.b1 * s);
     FamilyValue<T> v{};
-    v.kappa_prime = q.a0 - q.c0 * e0 - q.c1 * e1;
-    v.d_dk = dq.a0 - (dq.c0 - q.c0 * s * dq.b0) * e0 - (dq.c1 - q.c1 * s * dq.b1) * e1;
+    v.kappa_prime = q.a0 - q.c0 * e0 - q.c1 * e1 - q.d * s;
+    v.d_dk = dq.a0 - (dq.c0 - q.c0 * s * dq.b0) * e0 - (dq.c1 - q.c1 * s * dq.b1) * e1 - dq.d * s;
     return v;
   }
 

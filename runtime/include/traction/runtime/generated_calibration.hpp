@@ -14,12 +14,30 @@
 namespace traction::runtime {
 
 // The layout of traction_params.hpp this runtime understands.
-inline constexpr int kGeneratedSchemaVersion = 1;
+// Version 2: six rows (a0, c0, b0, c1, b1, d) and kModel.
+inline constexpr int kGeneratedSchemaVersion = 2;
 
 static_assert(traction::generated::kSchemaVersion == kGeneratedSchemaVersion,
               "traction_params.hpp was written for another schema version than this "
               "runtime reads: regenerate it with `calibrate --curves data/soils.csv`");
 static_assert(traction::generated::kCurveCount >= 2, "a family needs at least two curves");
+
+namespace detail {
+constexpr bool same_text(const char* a, const char* b) noexcept {
+  while (*a != '\0' && *a == *b) ++a, ++b;
+  return *a == *b;
+}
+}  // namespace detail
+
+// The curve model the compiled-in family was calibrated with.
+constexpr CurveModel generated_model() noexcept {
+  return detail::same_text(traction::generated::kModel, model_name(CurveModel::kTwoExponentialLinear))
+             ? CurveModel::kTwoExponentialLinear
+             : CurveModel::kTwoExponential;
+}
+static_assert(detail::same_text(traction::generated::kModel, model_name(CurveModel::kTwoExponential)) ||
+                  detail::same_text(traction::generated::kModel, model_name(CurveModel::kTwoExponentialLinear)),
+              "traction_params.hpp names a curve model this runtime does not know");
 
 template <typename T>
 constexpr Calibration<T> generated_calibration() noexcept {

@@ -1,11 +1,19 @@
 #pragma once
-// The two-exponential net-traction-ratio curve of Osinenko et al. (2015), eq. (17):
+// The two-exponential net-traction-ratio curve of Osinenko et al. (2015), eq. (17),
+// with an optional falling linear term:
 //
-//   kappa'(s) = a0 - c0 exp(-b0 s) - c1 exp(-b1 s),   q = (a0, c0, b0, c1, b1) >= 0
+//   kappa'(s) = a0 - c0 exp(-b0 s) - c1 exp(-b1 s) - d s,   q = (a0, c0, b0, c1, b1, d) >= 0
+//
+// d = 0 is the paper's model (CurveModel::kTwoExponential). d > 0
+// (CurveModel::kTwoExponentialLinear, after Schreiber & Kutzbach's a + d s - b exp(-c s)
+// with the sign of the slope free to fall) lets a curve rise and then fall again at
+// high slip, as the Brixius (1987) curves and many measured ones do: their motion
+// resistance grows with slip (0.5 s / sqrt(B_n)), which no sum of rising exponentials
+// can follow.
 //
 // kappa'(s) is the bias-free curve: kappa(s) = kappa'(s) - rho_e (26), so that the
-// curve of a soil passes through kappa(0) = -rho_e. With q >= 0 it is increasing and
-// concave in s. Traction efficiency (27):
+// curve of a soil passes through kappa(0) = -rho_e. With q >= 0 it is concave in s, and
+// increasing when d = 0. Traction efficiency (27):
 //
 //   eta_t(s) = kappa(s) / (kappa(s) + rho_e + rho_i) * (1 - s)
 //
@@ -14,18 +22,26 @@
 // It is header-only, noexcept, heap-free and templated on float or double.
 //
 // Example:
-//   traction::runtime::CurveParams<double> q{0.6, 0.55, 9.0, 0.05, 0.8};
+//   traction::runtime::CurveParams<double> q{0.6, 0.55, 9.0, 0.05, 0.8, 0.0};
 //   double k50 = traction::runtime::kappa_prime(q, 0.5);
 //   double eta = traction::runtime::traction_efficiency(q, 0.15, 0.07, 0.04);
 
 #include <cmath>
+#include <cstdint>
 
 namespace traction::runtime {
 
 // Number of curve parameters in q, and their order in every table of the project.
-inline constexpr int kParamCount = 5;
-enum ParamIndex : int { kA0 = 0, kC0 = 1, kB0 = 2, kC1 = 3, kB1 = 4 };
-inline constexpr const char* kParamNames[kParamCount] = {"a0", "c0", "b0", "c1", "b1"};
+inline constexpr int kParamCount = 6;
+enum ParamIndex : int { kA0 = 0, kC0 = 1, kB0 = 2, kC1 = 3, kB1 = 4, kD = 5 };
+inline constexpr const char* kParamNames[kParamCount] = {"a0", "c0", "b0", "c1", "b1", "d"};
+
+// Which curves a calibration holds: the paper's (d = 0 throughout) or the one with the
+// falling linear term.
+enum class CurveModel : std::uint8_t { kTwoExponential, kTwoExponentialLinear };
+constexpr const char* model_name(CurveModel m) noexcept {
+  return m == CurveModel::kTwoExponential ? "two_exponential" : "two_exponential_linear";
+}
 
 // q of eq. (17). Plain aggregate so that it can live in ROM and be copied freely.
 template <typename T>
@@ -35,27 +51,28 @@ struct CurveParams {
   T b0;
   T c1;
   T b1;
+  T d;  // slope of the falling linear term; 0 in the paper's model
 
   constexpr T operator[](int i) const noexcept {
-    return i == kA0 ? a0 : i == kC0 ? c0 : i == kB0 ? b0 : i == kC1 ? c1 : b1;
+    return i == kA0 ? a0 : i == kC0 ? c0 : i == kB0 ? b0 : i == kC1 ? c1 : i == kB1 ? b1 : d;
   }
   constexpr T& operator[](int i) noexcept {
-    return i == kA0 ? a0 : i == kC0 ? c0 : i == kB0 ? b0 : i == kC1 ? c1 : b1;
+    return i == kA0 ? a0 : i == kC0 ? c0 : i == kB0 ? b0 : i == kC1 ? c1 : i == kB1 ? b1 : d;
   }
 };
 
-// kappa'(s; q), eq. (17).
+// kappa'(s; q), eq. (17) with the linear term.
 template <typename T>
 inline T kappa_prime(const CurveParams<T>& q, T s) noexcept {
   using std::exp;
-  return q.a0 - q.c0 * exp(-q.b0 * s) - q.c1 * exp(-q.b1 * s);
+  return q.a0 - q.c0 * exp(-q.b0 * s) - q.c1 * exp(-q.b1 * s) - q.d * s;
 }
 
-// d kappa'/ds: c0 b0 exp(-b0 s) + c1 b1 exp(-b1 s) >= 0 for q >= 0.
+// d kappa'/ds = c0 b0 exp(-b0 s) + c1 b1 exp(-b1 s) - d, decreasing in s for q >= 0.
 template <typename T>
 inline T kappa_prime_slope(const CurveParams<T>& q, T s) noexcept {
   using std::exp;
-  return q.c0 * q.b0 * exp(-q.b0 * s) + q.c1 * q.b1 * exp(-q.b1 * s);
+  return q.c0 * q.b0 * exp(-q.b0 * s) + q.c1 * q.b1 * exp(-q.b1 * s) - q.d;
 }
 
 // kappa(s; q, rho_e) = kappa'(s; q) - rho_e, eq. (26).

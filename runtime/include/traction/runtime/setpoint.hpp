@@ -6,7 +6,8 @@
 //   eta_t(s)  = kappa(s) / (kappa(s) + rho_e + rho_i) (1 - s)   (27)
 //
 // sigma = 0 asks for the most efficient slip, sigma = 1 for the most pull (which is
-// s1, because kappa increases).
+// s1 when kappa increases, i.e. for the paper's model, and the peak of kappa for a curve
+// with the falling linear term d s).
 //
 // Why it is well posed (Theorem 1). If (1) q >= 0, (2) the exponential terms do not
 // both vanish (c0 b0 > 0 or c1 b1 > 0) and (3) kappa(s1) + rho_e + rho_i > 0, then
@@ -18,6 +19,14 @@
 // convex combination of concave functions, is concave with a unique maximiser on
 // (s~, s1]. The three conditions are checked and reported (kNegativeParameter,
 // kFlatCurve, kNoTraction) instead of returning a number.
+//
+// With the linear term (d > 0, runtime/model.hpp) kappa may peak inside [0, s1] and the
+// argument above holds only up to the peak s_p. Past it kappa_s < 0, so h_s < 0, and
+// wherever kappa >= 0 also h >= 0, hence J_s = sigma kappa_s + (1 - sigma)(h_s (1 - s) - h)
+// < 0: J falls from the peak on. Where kappa drops below 0, at s_e, J(s_e) = 0 and J < 0
+// beyond. So the maximiser is unique and lies in [s0, min(s1, s_e)], where J is
+// unimodal; the search is confined to that interval (search_upper_bound), and the
+// bracketing below, which needs only one sign change of J', is unchanged.
 //
 // Lower bound s0 (Remark 2). A fitted curve need not pass exactly through
 // kappa'(0) = 0, so D(0) can be <= 0 and J undefined at small slip. s0 is the first
@@ -58,6 +67,7 @@
 //   if (sp.status == traction::runtime::Status::kOk) slip_controller.set(sp.setpoint);
 
 #include <cstdint>
+#include <limits>
 #include <type_traits>
 
 #include "traction/runtime/bracketed_newton.hpp"
@@ -119,7 +129,7 @@ namespace detail {
 template <typename T>
 struct CurveAt {
   T k0;  // kappa'(s)
-  T k1;  // kappa'_s, the slope in s (>= 0)
+  T k1;  // kappa'_s, the slope in s (>= 0 unless the linear term makes the curve fall)
   T k2;  // kappa'_ss, the curvature (<= 0)
 };
 template <typename T>
@@ -127,7 +137,7 @@ CurveAt<T> curve_at(const CurveParams<T>& q, T s) noexcept {
   using std::exp;
   const T e0 = q.c0 * exp(-q.b0 * s);
   const T e1 = q.c1 * exp(-q.b1 * s);
-  return CurveAt<T>{q.a0 - e0 - e1, q.b0 * e0 + q.b1 * e1, -(q.b0 * q.b0 * e0 + q.b1 * q.b1 * e1)};
+  return CurveAt<T>{q.a0 - e0 - e1 - q.d * s, q.b0 * e0 + q.b1 * e1 - q.d, -(q.b0 * q.b0 * e0 + q.b1 * q.b1 * e1)};
 }
 
 // J(s) and what it is made of; requires D = kappa' + rho_i > 0, true on [s0, s1].
@@ -180,7 +190,7 @@ Status check_setpoint_options(const SetpointOptions<T>& opt, T s1) noexcept {
 template <typename T>
 Status check_setpoint_input(const SetpointInput<T>& in, const SetpointOptions<T>& opt) noexcept {
   const CurveParams<T>& q = in.params;
-  const T all[] = {q.a0, q.c0, q.b0, q.c1, q.b1, in.rho_e, in.rho_i, in.sigma};
+  const T all[] = {q.a0, q.c0, q.b0, q.c1, q.b1, q.d, in.rho_e, in.rho_i, in.sigma};
   for (T x : all)
     if (!finite(x)) return Status::kNotFinite;
   const Status st = check_setpoint_options(opt, in.s1);
@@ -188,11 +198,44 @@ Status check_setpoint_input(const SetpointInput<T>& in, const SetpointOptions<T>
   if (!in_range(in.sigma, T(0), T(1)) || !in_range(in.rho_e, T(0), T(kMaxRho)) ||
       !in_range(in.rho_i, T(0), T(kMaxRho)))
     return Status::kOutOfRange;
-  if (q.a0 < T(0) || q.c0 < T(0) || q.b0 < T(0) || q.c1 < T(0) || q.b1 < T(0))
+  if (q.a0 < T(0) || q.c0 < T(0) || q.b0 < T(0) || q.c1 < T(0) || q.b1 < T(0) || q.d < T(0))
     return Status::kNegativeParameter;
   if (!(q.c0 * q.b0 > T(0) || q.c1 * q.b1 > T(0))) return Status::kFlatCurve;
   if (!(kappa_prime(q, in.s1) + in.rho_i > T(0))) return Status::kNoTraction;
   return Status::kOk;
+}
+
+// Upper end of the search for a curve that falls again (d > 0): J is unimodal on
+// [s0, hi] with hi = s1 if kappa stays >= 0 past its peak s_p, else the zero s_e of kappa
+// past the peak (J(s_e) = 0 > J beyond it), or s_p itself when kappa never reaches 0
+// (a soil that gives no pull; J is strictly concave up to s_p). For d = 0, kappa'_s > 0
+// and hi = s1 without an evaluation. Bisection, at most kMaxSetpointIterations steps
+// each.
+template <typename T>
+T search_upper_bound(const SetpointInput<T>& in, T lo, int& evaluations) noexcept {
+  if (in.params.d == T(0)) return in.s1;
+  ++evaluations;
+  if (curve_at(in.params, in.s1).k1 >= T(0)) return in.s1;
+  T a = lo, b = in.s1;  // k1(a) > 0 >= k1(b) bracket the peak (k1 decreases in s)
+  ++evaluations;
+  if (curve_at(in.params, a).k1 <= T(0)) return lo;
+  for (int i = 0; i < kMaxSetpointIterations && b - a > std::numeric_limits<T>::epsilon() * in.s1; ++i) {
+    const T m = a + (b - a) / T(2);
+    ++evaluations;
+    (curve_at(in.params, m).k1 > T(0) ? a : b) = m;
+  }
+  const T peak = a;
+  evaluations += 2;
+  if (!(curve_at(in.params, peak).k0 - in.rho_e > T(0))) return peak;
+  if (curve_at(in.params, in.s1).k0 - in.rho_e >= T(0)) return in.s1;
+  a = peak;
+  b = in.s1;  // kappa(a) > 0 > kappa(b)
+  for (int i = 0; i < kMaxSetpointIterations && b - a > std::numeric_limits<T>::epsilon() * in.s1; ++i) {
+    const T m = a + (b - a) / T(2);
+    ++evaluations;
+    (curve_at(in.params, m).k0 - in.rho_e > T(0) ? a : b) = m;
+  }
+  return b;
 }
 
 // Remark 2: first grid slip i * ds with kappa'(s) + rho_i > 0 (s1 if the grid jumps
@@ -257,7 +300,7 @@ SetpointResult<T> optimal_setpoint(const SetpointInput<T>& in,
   if (r.status != Status::kOk) return r;
 
   T lo = detail::lower_bound_s0(in, options.slip_step, r.evaluations);
-  T hi = in.s1;
+  T hi = detail::search_upper_bound(in, lo, r.evaluations);
   r.s0 = lo;
   if (lo < hi) {
     const detail::RootValue<T> at_lo = detail::slope(in, lo);
