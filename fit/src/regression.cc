@@ -52,7 +52,10 @@ QuadraticFit fit_quadratic(const std::vector<double>& x, const std::vector<doubl
   out.rmse = std::sqrt(sse / static_cast<double>(x.size()));
   const auto [ylo, yhi] = std::minmax_element(y.begin(), y.end());
   const double range = *yhi - *ylo;
-  out.nrmse_defined = range > 0.0;
+  // Values equal to rounding (a rate that is the same on every curve, say) have no range
+  // to normalise by: the figure would be rounding noise divided by rounding noise.
+  const double magnitude = std::max(std::fabs(*ylo), std::fabs(*yhi));
+  out.nrmse_defined = range > 1e-9 * magnitude;
   out.nrmse = out.nrmse_defined ? out.rmse / range : 0.0;
   return out;
 }

@@ -68,6 +68,13 @@ TEST(Regression, ConstantValuesHaveUndefinedNrmseNotNaN) {
   for (double c : r.coeffs) EXPECT_FALSE(std::isnan(c));
 }
 
+TEST(Regression, ValuesEqualToRoundingHaveUndefinedNrmse) {
+  // A rate fitted as 7.5 on every curve, to the last few bits.
+  const auto r = fit_quadratic({0.3, 0.5, 0.7, 0.8}, {7.5, 7.5 + 8e-15, 7.5 - 4e-15, 7.5});
+  EXPECT_FALSE(r.nrmse_defined);
+  EXPECT_TRUE(fit_quadratic({0.3, 0.5, 0.7, 0.8}, {7.5, 7.6, 7.55, 7.5}).nrmse_defined);
+}
+
 TEST(Regression, RefusesTooFewDistinctPointsAndNaN) {
   EXPECT_THROW(fit_quadratic({1, 1, 2}, {1, 2, 3}), std::invalid_argument);
   EXPECT_THROW(fit_quadratic({1, 2, 3}, {1, std::nan(""), 3}), std::invalid_argument);

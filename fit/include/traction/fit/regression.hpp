@@ -21,7 +21,7 @@ struct QuadraticFit {
   std::array<double, 3> coeffs{};  // p0, p1, p2
   double rmse = 0.0;
   // eq. (20) on the regressed values: rmse / (max y - min y). Undefined (the values
-  // are all equal, for example a parameter at its bound on every curve) when
+  // are all equal to rounding, for example a parameter at its bound on every curve) when
   // nrmse_defined is false; nrmse is then 0 and rmse says how close the fit is.
   double nrmse = 0.0;
   bool nrmse_defined = true;
