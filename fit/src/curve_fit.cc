@@ -13,6 +13,7 @@
 
 #include "kappa_cost.hpp"
 #include "parameter_covariance.hpp"
+#include "solver.hpp"
 
 namespace traction::fit {
 
@@ -167,17 +168,8 @@ Polished polish(const Data& d, Params start, const CurveFitOptions& o) {
   if (o.model == runtime::CurveModel::kTwoExponential) p[runtime::kD] = 0.0;
   ceres::Problem problem;
   add_residuals(problem, d, p, o);
-  ceres::Solver::Options so;
-  so.minimizer_type = ceres::TRUST_REGION;
-  so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-  so.linear_solver_type = ceres::DENSE_QR;
-  so.max_num_iterations = o.max_iterations;
-  so.function_tolerance = o.function_tolerance;
-  so.parameter_tolerance = o.parameter_tolerance;
-  so.gradient_tolerance = o.gradient_tolerance;
-  so.num_threads = 1;
-  so.logging_type = ceres::SILENT;
-  so.minimizer_progress_to_stdout = false;
+  const ceres::Solver::Options so = detail::levenberg_marquardt(
+      o.max_iterations, o.function_tolerance, o.parameter_tolerance, o.gradient_tolerance);
   Polished out;
   ceres::Solve(so, &problem, &out.summary);
   for (int i = 0; i < kP; ++i) out.q[i] = p[i];
@@ -263,15 +255,6 @@ void fill_covariance(const Data& d, const CurveFitOptions& o, CurveFitSummary& o
   }
 }
 
-Termination from_ceres(ceres::TerminationType t) {
-  switch (t) {
-    case ceres::CONVERGENCE:
-    case ceres::USER_SUCCESS: return Termination::kConverged;
-    case ceres::NO_CONVERGENCE: return Termination::kNoConvergence;
-    default: return Termination::kFailure;
-  }
-}
-
 std::string check_input(const std::vector<double>& s, const std::vector<double>& y,
                         const std::vector<double>& w) {
   if (s.size() != y.size()) return "slip and kappa' have different lengths";
@@ -350,7 +333,7 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
 
   out.params = canonical(best.q, s_max, scale);
   for (int i = 0; i < kP; ++i) out.at_bound[i] = out.params[i] == 0.0;
-  out.termination = from_ceres(best.summary.termination_type);
+  out.termination = detail::termination_of(best.summary.termination_type);
   out.message = best.summary.message;
   out.iterations = static_cast<int>(best.summary.iterations.size()) - 1;
   out.initial_cost = best.summary.initial_cost;

@@ -4,6 +4,8 @@
 
 #include <cmath>
 
+#include "solver.hpp"
+
 namespace traction::fit {
 
 namespace {
@@ -84,27 +86,15 @@ FamilyFitSummary fit_family(const std::vector<IndexedCurve>& curves,
     const bool zero_row = B[i][0] == 0.0 && B[i][1] == 0.0 && B[i][2] == 0.0;
     if (zero_row) problem.SetParameterBlockConstant(B[i]);
   }
-  ceres::Solver::Options so;
-  so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-  so.linear_solver_type = ceres::DENSE_QR;
-  so.max_num_iterations = o.max_iterations;
-  so.function_tolerance = o.function_tolerance;
-  so.parameter_tolerance = o.parameter_tolerance;
-  so.gradient_tolerance = o.gradient_tolerance;
-  so.num_threads = 1;
-  so.logging_type = ceres::SILENT;
+  const ceres::Solver::Options so = detail::levenberg_marquardt(
+      o.max_iterations, o.function_tolerance, o.parameter_tolerance, o.gradient_tolerance);
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
 
   for (int i = 0; i < kP; ++i)
     for (int j = 0; j < kS; ++j) out.calibration.sub[i][j] = B[i][j];
   out.index = index;
-  switch (summary.termination_type) {
-    case ceres::CONVERGENCE:
-    case ceres::USER_SUCCESS: out.termination = Termination::kConverged; break;
-    case ceres::NO_CONVERGENCE: out.termination = Termination::kNoConvergence; break;
-    default: out.termination = Termination::kFailure; break;
-  }
+  out.termination = detail::termination_of(summary.termination_type);
   out.message = summary.message;
   out.iterations = static_cast<int>(summary.iterations.size()) - 1;
   out.initial_cost = summary.initial_cost;

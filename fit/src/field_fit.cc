@@ -11,6 +11,7 @@
 
 #include "kappa_cost.hpp"
 #include "parameter_covariance.hpp"
+#include "solver.hpp"
 
 namespace traction::fit {
 
@@ -128,30 +129,13 @@ void add_family_residuals(ceres::Problem& problem, const Data& d, double* v, con
 }
 
 ceres::Solver::Summary solve(ceres::Problem& problem, const FieldFitOptions& o) {
-  ceres::Solver::Options so;
-  so.minimizer_type = ceres::TRUST_REGION;
-  so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
   // A handful of parameters: the normal equations are tiny, and forming them costs one
   // pass over the Jacobian, where a dense QR would copy 10^6 x 5 numbers.
-  so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
-  so.max_num_iterations = o.max_iterations;
-  so.function_tolerance = 1e-14;
-  so.parameter_tolerance = 1e-12;
-  so.gradient_tolerance = 1e-15;
-  so.num_threads = 1;  // the result must not depend on the machine
-  so.logging_type = ceres::SILENT;
+  const ceres::Solver::Options so =
+      detail::levenberg_marquardt(o.max_iterations, 1e-14, 1e-12, 1e-15, ceres::DENSE_NORMAL_CHOLESKY);
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
   return summary;
-}
-
-Termination from_ceres(ceres::TerminationType t) {
-  switch (t) {
-    case ceres::CONVERGENCE:
-    case ceres::USER_SUCCESS: return Termination::kConverged;
-    case ceres::NO_CONVERGENCE: return Termination::kNoConvergence;
-    default: return Termination::kFailure;
-  }
 }
 
 // Weighted means of the points in kStartBins equal slip bins (empty bins dropped).
@@ -327,7 +311,7 @@ FieldFitSummary fit_field(const std::vector<double>& slip, const std::vector<dou
     else add_family_residuals(problem, d, v.data(), options);
     summary = solve(problem, options);
   }
-  out.termination = from_ceres(summary.termination_type);
+  out.termination = detail::termination_of(summary.termination_type);
   out.message = summary.message;
   out.iterations = static_cast<int>(summary.iterations.size()) - 1;
   out.initial_cost = summary.initial_cost;
