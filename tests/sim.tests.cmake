@@ -7,11 +7,12 @@ set(sim_work ${CMAKE_CURRENT_BINARY_DIR}/sim)
 
 function(sim_case name expect_exit)
   cmake_parse_arguments(arg "" "STDERR;STDOUT" "FILES;ARGS" ${ARGN})
+  list(TRANSFORM arg_FILES PREPEND "out/")
   add_test(NAME sim.${name}
            COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:calibrate> "-DARGS=${arg_ARGS}"
                    -DEXPECT_EXIT=${expect_exit} "-DEXPECT_STDERR=${arg_STDERR}" "-DEXPECT_STDOUT=${arg_STDOUT}"
-                   "-DEXPECT_FILES=${arg_FILES}" -DWORKDIR=${sim_work}/${name}
-                   -P ${sim_data}/check_simulate.cmake)
+                   "-DEXPECT_FILES=${arg_FILES}" "-DSENTINELS=out/trace.csv;out/summary.json"
+                   -DWORKDIR=${sim_work}/${name} -P ${CMAKE_CURRENT_SOURCE_DIR}/run_cli_case.cmake)
   set_tests_properties(sim.${name} PROPERTIES LABELS cli)
 endfunction()
 
