@@ -249,6 +249,50 @@ TEST(Generator, DeterministicAndSchemaMatchesRuntime) {
   EXPECT_EQ(kHeaderSchemaVersion, traction::runtime::kGeneratedSchemaVersion);
 }
 
+// Every line of a header that is not a '//' comment, and whether a comment line ends in
+// a backslash (which would continue it onto the next line).
+std::string code_of(const std::string& header, bool& comment_continues) {
+  std::string code;
+  std::istringstream in(header);
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("//", 0) == 0) comment_continues |= !line.empty() && line.back() == '\\';
+    else code += line + "\n";
+  }
+  return code;
+}
+
+TEST(Generator, HostileLabelsReachOnlyComments) {
+  // Labels the reader accepts (no quotes, backslashes or comment delimiters) but that
+  // look like code; they may only ever appear inside // comments.
+  const std::vector<std::string> hostile = {"x;}#define kSchemaVersion 9", "a{0.0},{1e9}}; int y", "#include <cstdlib>",
+                                            "?" "?/ trigraph", "soil \xe2\x80\xa8 utf8", "*/x", "x/ /y"};
+  auto base = read_curves_csv(kSoils);
+  int generated = 0;
+  for (const std::string& label : hostile) {
+    CurveSet set = base;
+    try {
+      set.curves[2].label = label;
+      set = parse_curves_csv([&] {
+        std::string t = "curve,slip,kappa_prime\n";
+        for (const auto& c : set.curves)
+          for (std::size_t j = 0; j < c.slip.size(); ++j) t += fmt_row("\"" + c.label + "\"", c.slip[j], c.kappa_prime[j]);
+        return t;
+      }(), "hostile.csv");
+    } catch (const InputError&) {
+      continue;  // refused at the door: nothing to generate
+    }
+    CalibrationResult r = calibrate(set);
+    const std::string header = generate_header(r);
+    for (auto& c : r.curves) c.label = "x";
+    r.input_name = "x";
+    bool continues = false;
+    EXPECT_EQ(code_of(header, continues), code_of(generate_header(r), continues)) << label;
+    EXPECT_FALSE(continues) << label;
+    ++generated;
+  }
+  EXPECT_GE(generated, 5);  // most of them pass the reader and reach the generator
+}
+
 TEST(Generator, DoubleLiteralsRoundTripExactly) {
   std::mt19937_64 rng(11);
   std::uniform_int_distribution<std::uint64_t> bits;
