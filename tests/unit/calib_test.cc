@@ -380,6 +380,9 @@ struct BadCase {
   const char* expected;  // substring of the message, which starts with "bad.csv:LINE: "
 };
 
+// Test listings show the case's name, not its bytes.
+void PrintTo(const BadCase& c, std::ostream* os) { *os << c.name; }
+
 class BadCurvesInput : public ::testing::TestWithParam<BadCase> {};
 
 std::string good_rows(const std::string& label, int n, int first = 0) {
