@@ -137,7 +137,6 @@ int main(int argc, char** argv) {
   field->add_option("--point-interval", field_args.point_interval, "log: seconds between kept points")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
-  field->add_option("--seed", field_args.seed, "seed of the global start search")->capture_default_str();
   field->add_option("--report", field_args.report, "write a JSON report (atomically)");
   field->add_option("--plots", field_args.plots, "directory for field_fit.png and field_efficiency.png");
   CLI::Option* append = field->add_option(

@@ -177,7 +177,6 @@ int run_field(const FieldArgs& a) {
     opt.mode = a.mode == "family" ? fit::FieldMode::kFamily : fit::FieldMode::kFree;
     opt.loss = a.loss == "huber" ? fit::Loss::kHuber : a.loss == "cauchy" ? fit::Loss::kCauchy : fit::Loss::kSquared;
     opt.loss_scale = a.loss_scale;
-    opt.seed = a.seed;
     const fit::FieldFitSummary f = fit::fit_field(d.slip, d.kappa, d.weight, opt);
     if (f.termination == fit::Termination::kInvalidInput) {
       throw calib::InputError(d.file, 0,

@@ -62,7 +62,6 @@ struct FieldArgs {
   std::string loss = "none";    // none | huber | cauchy
   double loss_scale = 0.01;
   double point_interval = 0.1;  // s
-  unsigned seed = 20150101;
   std::string report;
   std::string plots;
   std::string append_to_curves;

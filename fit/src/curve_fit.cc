@@ -1,6 +1,7 @@
 #include "traction/fit/curve_fit.hpp"
 
 #include <ceres/ceres.h>
+
 #include <nlopt.hpp>
 
 #include <Eigen/Dense>
@@ -9,6 +10,7 @@
 #include <cstdio>
 #include <limits>
 #include <memory>
+#include <numeric>
 #include <sstream>
 
 #include "kappa_cost.hpp"
@@ -21,12 +23,17 @@ namespace {
 
 constexpr int kP = runtime::kParamCount;
 
-// ---- Stage 1: global search over the two rates -------------------------------------
+// ---- Stage 1: start search over the two rates --------------------------------------
 //
-// For fixed rates (b0, b1) the model is linear in (a0, c0, c1), so the global search
-// runs over the rates alone and solves the linear part exactly: a non-negative least
-// squares problem in three unknowns, whose optimum is the unconstrained solution on
-// the best feasible support among the 2^3 supports (the problem is convex in them).
+// For fixed rates (b0, b1) the model is linear in (a0, c0, c1, d), so the search runs
+// over the rates alone and solves the linear part exactly under its bounds (a0, d >= 0,
+// 0 <= c <= max_amplitude): a convex quadratic programme in at most four unknowns whose
+// optimum is the unconstrained optimum on one face of the box, so every face is tried
+// and the best feasible one kept. The rates run over a fixed grid, dense in log b, that
+// holds the degenerate regimes explicitly: one exponential (b1 = 0: the second term is
+// a constant and drops out), a slow second term (b1 down to kMinGridRate, where
+// c1 e^(-b1 s) acts as a straight line) and two close rates (neighbouring cells). The
+// local minima of the grid start the Levenberg-Marquardt polish.
 
 struct Data {
   const std::vector<double>& s;
@@ -35,104 +42,299 @@ struct Data {
   double weight(std::size_t j) const { return w.empty() ? 1.0 : w[j]; }
 };
 
-// The linear part: a0, c0, c1 and (for the linear model) d, the coefficients of the
-// columns 1, -exp(-b0 s), -exp(-b1 s), -s.
-constexpr int kMaxLinear = 4;
+// Points the search runs on: the data or, above kSearchPoints points, that many bins of
+// equal count in slip order (weighted means). Binning changes the least-squares cost by
+// a constant and by the model's curvature within a bin, which moves the rates by far
+// less than a grid cell; the polish that decides the result runs on all points.
+constexpr std::size_t kSearchPoints = 256;
 
-struct LinearSolution {
-  double x[kMaxLinear] = {};  // a0, c0, c1, d
+// Local minima of the grid that start a polish, and the budget of each refinement.
+constexpr int kMaxGridStarts = 4;
+constexpr int kRefineEvaluations = 400;
+// b1 s_max below this: the second term is a straight line over the data to 1 %.
+constexpr double kStraightLineRate = 0.02;
+
+struct Points {
+  std::vector<double> s, y, w;
+};
+
+Points search_points(const Data& d) {
+  Points p;
+  const std::size_t n = d.s.size();
+  if (n <= kSearchPoints) {
+    p.s = d.s;
+    p.y = d.y;
+    for (std::size_t j = 0; j < n; ++j) p.w.push_back(d.weight(j));
+    return p;
+  }
+  std::vector<std::size_t> order(n);
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return d.s[a] < d.s[b]; });
+  for (std::size_t bin = 0; bin < kSearchPoints; ++bin) {
+    const std::size_t lo = bin * n / kSearchPoints, hi = (bin + 1) * n / kSearchPoints;
+    double sw = 0.0, ss = 0.0, sy = 0.0;
+    for (std::size_t t = lo; t < hi; ++t) {
+      const std::size_t j = order[t];
+      const double w = d.weight(j);
+      sw += w;
+      ss += w * d.s[j];
+      sy += w * d.y[j];
+    }
+    if (!(sw > 0.0)) continue;
+    p.s.push_back(ss / sw);
+    p.y.push_back(sy / sw);
+    p.w.push_back(sw);
+  }
+  return p;
+}
+
+// Rates of the grid: 0 (no second term) and kGridRates values from kMinGridRate to the
+// rate bound, evenly spaced in log b (a factor of about 1.27 between neighbours).
+constexpr int kGridRates = 72;
+constexpr double kMinGridRate = 1e-5;
+
+std::vector<double> grid_rates(double max_rate) {
+  std::vector<double> b{0.0};
+  const double lo = std::log(kMinGridRate), hi = std::log(std::max(max_rate, 2.0 * kMinGridRate));
+  for (int i = 0; i < kGridRates; ++i) b.push_back(std::exp(lo + (hi - lo) * i / (kGridRates - 1)));
+  b.back() = std::max(max_rate, 2.0 * kMinGridRate);
+  return b;
+}
+
+// Unknowns of the linear part, in this order: a0, c0, c1, d (columns 1, -E0, -E1, -s).
+constexpr int kLinear = 4;
+
+struct LinearPart {
+  double x[kLinear] = {};
   double sse = std::numeric_limits<double>::infinity();
 };
 
-LinearSolution solve_linear_part(const Data& d, double b0, double b1, int m) {
-  Eigen::Matrix4d G = Eigen::Matrix4d::Zero();
-  Eigen::Vector4d h = Eigen::Vector4d::Zero();
-  double yy = 0.0;
-  for (std::size_t j = 0; j < d.s.size(); ++j) {
-    const Eigen::Vector4d a(1.0, -std::exp(-b0 * d.s[j]), -std::exp(-b1 * d.s[j]), m > 3 ? -d.s[j] : 0.0);
-    const double w = d.weight(j);
-    G.noalias() += w * a * a.transpose();
-    h.noalias() += w * d.y[j] * a;
-    yy += w * d.y[j] * d.y[j];
-  }
-  LinearSolution best;
-  for (int support = 0; support < (1 << m); ++support) {
-    int idx[kMaxLinear];
-    int k = 0;
-    for (int i = 0; i < m; ++i)
-      if (support & (1 << i)) idx[k++] = i;
+// min ||sqrt(W)(y - A x)||^2 over 0 <= x <= hi, from the normal equations G x = h and
+// yy = y^T W y; `use[i]` false holds x_i at 0. A feasible unconstrained minimiser is the
+// optimum; otherwise every face of the box is tried.
+LinearPart bounded_least_squares(const Eigen::Matrix4d& G, const Eigen::Vector4d& h, double yy,
+                                 const std::array<bool, kLinear>& use, const std::array<double, kLinear>& hi) {
+  LinearPart best;
+  auto try_face = [&](const int (&state)[kLinear]) {  // 0 free, 1 at 0, 2 at hi
     Eigen::Vector4d x = Eigen::Vector4d::Zero();
+    int idx[kLinear];
+    int k = 0;
+    for (int i = 0; i < kLinear; ++i) {
+      if (state[i] == 0) idx[k++] = i;
+      if (state[i] == 2) x(i) = hi[i];
+    }
     if (k > 0) {
+      const Eigen::Vector4d rhs = h - G * x;  // the fixed unknowns moved to the right
       Eigen::MatrixXd Gs(k, k);
       Eigen::VectorXd hs(k);
       for (int r = 0; r < k; ++r) {
-        hs(r) = h(idx[r]);
+        hs(r) = rhs(idx[r]);
         for (int c = 0; c < k; ++c) Gs(r, c) = G(idx[r], idx[c]);
       }
-      const Eigen::VectorXd xs = Gs.ldlt().solve(hs);
-      if (!xs.allFinite() || (xs.array() < 0.0).any()) continue;
+      const Eigen::LDLT<Eigen::MatrixXd> ldlt(Gs);
+      if (ldlt.info() != Eigen::Success) return false;
+      const Eigen::VectorXd xs = ldlt.solve(hs);
+      for (int r = 0; r < k; ++r)
+        if (!std::isfinite(xs(r)) || xs(r) < 0.0 || xs(r) > hi[idx[r]]) return false;
       for (int r = 0; r < k; ++r) x(idx[r]) = xs(r);
     }
-    const double sse = yy - 2.0 * x.dot(h) + x.dot(G * x);
+    const double sse = std::max(0.0, yy - 2.0 * x.dot(h) + x.dot(G * x));
     if (sse < best.sse) {
-      for (int i = 0; i < kMaxLinear; ++i) best.x[i] = x(i);
+      for (int i = 0; i < kLinear; ++i) best.x[i] = x(i);
       best.sse = sse;
     }
+    return true;
+  };
+  int free_state[kLinear];
+  for (int i = 0; i < kLinear; ++i) free_state[i] = use[i] ? 0 : 1;
+  if (try_face(free_state)) return best;
+  int states = 1;
+  for (int i = 0; i < kLinear; ++i) states *= 3;
+  for (int code = 0; code < states; ++code) {
+    int state[kLinear];
+    bool skip = false;
+    for (int i = 0, c = code; i < kLinear; ++i, c /= 3) {
+      state[i] = c % 3;
+      if (!use[i] && state[i] != 1) skip = true;
+      if (state[i] == 2 && !std::isfinite(hi[i])) skip = true;
+    }
+    if (!skip) try_face(state);
   }
   return best;
 }
 
-struct GlobalResult {
-  Params q{};
-  double sse = std::numeric_limits<double>::infinity();
-  int evaluations = 0;
+// Weighted sums that the normal equations of the linear part are made of: over the
+// points, of w, w y, w s, w y^2, w s^2, w s y, and per exponential E = exp(-b s) of
+// w E, w E y, w E s; `ee` is sum w E0 E1 etc. for the pair.
+struct Sums {
+  double w = 0, y = 0, s = 0, yy = 0, ss = 0, sy = 0;
+};
+struct RateSums {
+  double e = 0, ey = 0, es = 0, ee = 0;  // ee: sum w E^2
 };
 
-struct GlobalObjective {
-  const Data* d;
-  int linear_unknowns;
-  int evaluations = 0;
-};
-
-// Rates are searched as x = log(1 + b), which spreads the effort evenly over slow and
-// fast exponentials and still includes b = 0.
-double global_objective(unsigned /*n*/, const double* x, double* /*grad*/, void* data) {
-  auto* obj = static_cast<GlobalObjective*>(data);
-  ++obj->evaluations;
-  return solve_linear_part(*obj->d, std::expm1(x[0]), std::expm1(x[1]), obj->linear_unknowns).sse;
+Sums point_sums(const Points& p) {
+  Sums t;
+  for (std::size_t j = 0; j < p.s.size(); ++j) {
+    t.w += p.w[j];
+    t.y += p.w[j] * p.y[j];
+    t.s += p.w[j] * p.s[j];
+    t.yy += p.w[j] * p.y[j] * p.y[j];
+    t.ss += p.w[j] * p.s[j] * p.s[j];
+    t.sy += p.w[j] * p.s[j] * p.y[j];
+  }
+  return t;
 }
 
-GlobalResult global_search(const Data& d, const CurveFitOptions& o) {
-  nlopt::srand(o.seed);
-  const int m = o.model == runtime::CurveModel::kTwoExponentialLinear ? 4 : 3;
-  GlobalObjective obj{&d, m};
-  nlopt::opt opt(nlopt::GN_CRS2_LM, 2);
-  const double xmax = std::log1p(o.max_rate);
-  opt.set_lower_bounds({0.0, 0.0});
-  opt.set_upper_bounds({xmax, xmax});
-  opt.set_min_objective(global_objective, &obj);
-  opt.set_maxeval(std::max(o.global_evaluations, 50));
-  opt.set_xtol_abs(1e-7);
-  std::vector<double> x{std::log1p(10.0), std::log1p(1.0)};
+// The linear part for rates with sums r0, r1 and cross sum e01 = sum w E0 E1; `single`
+// drops the second term (c1 = 0).
+LinearPart solve_linear_part(const Sums& t, const RateSums& r0, const RateSums& r1, double e01, bool single,
+                             const CurveFitOptions& o) {
+  Eigen::Matrix4d G;
+  G << t.w, -r0.e, -r1.e, -t.s,
+       -r0.e, r0.ee, e01, r0.es,
+       -r1.e, e01, r1.ee, r1.es,
+       -t.s, r0.es, r1.es, t.ss;
+  const Eigen::Vector4d h(t.y, -r0.ey, -r1.ey, -t.sy);
+  const bool linear = o.model == runtime::CurveModel::kTwoExponentialLinear;
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  return bounded_least_squares(G, h, t.yy, {true, true, !single, linear}, {inf, o.max_amplitude, o.max_amplitude, inf});
+}
+
+Params params_of(const LinearPart& lin, double b0, double b1, bool single) {
+  return {lin.x[0], lin.x[1], b0, lin.x[2], single ? 0.0 : b1, lin.x[3]};
+}
+
+struct Candidate {
+  Params q{};
+  bool single = false;  // one exponential: (c1, b1) = (0, 0)
+  double sse = std::numeric_limits<double>::infinity();
+};
+
+struct SearchResult {
+  std::vector<Candidate> starts;  // the grid's best local minima, best first
+  Candidate single;               // the best one-exponential cell
+  int evaluations = 0;            // rate pairs solved
+};
+
+// The grid search. Cell (i, j), i > j, holds b0 = rate[i] > b1 = rate[j]; j = 0 is the
+// one-exponential model.
+SearchResult search_rates(const Points& p, const CurveFitOptions& o, int max_starts) {
+  const std::vector<double> rate = grid_rates(o.max_rate);
+  const int g = static_cast<int>(rate.size());
+  const std::size_t n = p.s.size();
+  const Sums t = point_sums(p);
+  std::vector<std::vector<double>> e(g, std::vector<double>(n));
+  std::vector<RateSums> rs(g);
+  for (int i = 0; i < g; ++i) {
+    for (std::size_t j = 0; j < n; ++j) {
+      const double ej = std::exp(-rate[i] * p.s[j]);
+      e[i][j] = ej;
+      rs[i].e += p.w[j] * ej;
+      rs[i].ey += p.w[j] * ej * p.y[j];
+      rs[i].es += p.w[j] * ej * p.s[j];
+      rs[i].ee += p.w[j] * ej * ej;
+    }
+  }
+  SearchResult out;
+  std::vector<std::vector<Candidate>> cell(g, std::vector<Candidate>(g));
+  for (int i = 1; i < g; ++i) {
+    for (int j = 0; j < i; ++j) {
+      double e01 = 0.0;
+      for (std::size_t l = 0; l < n; ++l) e01 += p.w[l] * e[i][l] * e[j][l];
+      const bool single = j == 0;
+      const LinearPart lin = solve_linear_part(t, rs[i], rs[j], e01, single, o);
+      ++out.evaluations;
+      cell[i][j] = {params_of(lin, rate[i], rate[j], single), single, lin.sse};
+      if (single && lin.sse < out.single.sse) out.single = cell[i][j];
+    }
+  }
+  // Local minima over the triangle (8-neighbourhood), best first.
+  std::vector<Candidate> minima;
+  for (int i = 1; i < g; ++i) {
+    for (int j = 0; j < i; ++j) {
+      const double v = cell[i][j].sse;
+      bool minimum = std::isfinite(v);
+      for (int di = -1; di <= 1 && minimum; ++di)
+        for (int dj = -1; dj <= 1 && minimum; ++dj) {
+          const int a = i + di, b = j + dj;
+          if ((di == 0 && dj == 0) || a < 1 || a >= g || b < 0 || b >= a) continue;
+          minimum = v <= cell[a][b].sse;
+        }
+      if (minimum) minima.push_back(cell[i][j]);
+    }
+  }
+  std::stable_sort(minima.begin(), minima.end(), [](const Candidate& x, const Candidate& y) { return x.sse < y.sse; });
+  if (static_cast<int>(minima.size()) > max_starts) minima.resize(max_starts);
+  out.starts = std::move(minima);
+  return out;
+}
+
+// Refines a candidate over its rates alone (variable projection: the linear part solved
+// exactly under its bounds at every step), in log b with NLopt's BOBYQA. This walks the
+// valleys a vanishing or straight-line second term makes, where Levenberg-Marquardt
+// on all parameters creeps: along c1 b1 = const the cost is nearly flat in the full
+// parameters but a smooth function of b1 alone.
+constexpr double kMinRefinedRate = 1e-7;
+
+// The linear part at rates (b0, b1) from the points themselves.
+LinearPart project(const Points& p, const Sums& t, double b0, double b1, bool single, const CurveFitOptions& o) {
+  RateSums r0, r1;
+  double e01 = 0.0;
+  for (std::size_t j = 0; j < p.s.size(); ++j) {
+    const double w = p.w[j];
+    const double e0 = std::exp(-b0 * p.s[j]), e1 = single ? 1.0 : std::exp(-b1 * p.s[j]);
+    r0.e += w * e0, r0.ey += w * e0 * p.y[j], r0.es += w * e0 * p.s[j], r0.ee += w * e0 * e0;
+    r1.e += w * e1, r1.ey += w * e1 * p.y[j], r1.es += w * e1 * p.s[j], r1.ee += w * e1 * e1;
+    e01 += w * e0 * e1;
+  }
+  return solve_linear_part(t, r0, r1, e01, single, o);
+}
+
+struct Projection {
+  const Points& p;
+  const Sums& t;
+  const CurveFitOptions& o;
+  bool single;
+};
+
+double projected_objective(unsigned n, const double* x, double* /*grad*/, void* data) {
+  const auto* pr = static_cast<const Projection*>(data);
+  return project(pr->p, pr->t, std::exp(x[0]), n > 1 ? std::exp(x[1]) : 0.0, pr->single, pr->o).sse;
+}
+
+Candidate refine_rates(const Points& p, const Candidate& c, const CurveFitOptions& o) {
+  const Sums t = point_sums(p);
+  Projection pr{p, t, o, c.single};
+  const unsigned n = c.single ? 1 : 2;
+  const double lo = std::log(kMinRefinedRate), hi = std::log(o.max_rate);
+  std::vector<double> x{std::clamp(std::log(std::max(c.q.b0, kMinRefinedRate)), lo, hi)};
+  if (!c.single) x.push_back(std::clamp(std::log(std::max(c.q.b1, kMinRefinedRate)), lo, hi));
+  nlopt::opt opt(n > 1 ? nlopt::LN_BOBYQA : nlopt::LN_SBPLX, n);
+  opt.set_lower_bounds(std::vector<double>(n, lo));
+  opt.set_upper_bounds(std::vector<double>(n, hi));
+  opt.set_min_objective(projected_objective, &pr);
+  opt.set_xtol_abs(1e-10);
+  opt.set_ftol_rel(1e-15);
+  opt.set_maxeval(kRefineEvaluations);
+  opt.set_initial_step(0.1);
   double f = 0.0;
   try {
     opt.optimize(x, f);
   } catch (const std::exception&) {
     // NLopt throws on roundoff-limited stops; x holds the best point found so far.
   }
-  const double b0 = std::expm1(x[0]), b1 = std::expm1(x[1]);
-  const LinearSolution lin = solve_linear_part(d, b0, b1, m);
-  GlobalResult r;
-  r.q = {lin.x[0], lin.x[1], b0, lin.x[2], b1, lin.x[3]};
-  r.sse = lin.sse;
-  r.evaluations = obj.evaluations;
-  return r;
+  const double b0 = std::exp(x[0]), b1 = c.single ? 0.0 : std::exp(x[1]);
+  const LinearPart lin = project(p, t, b0, b1, c.single, o);
+  if (!(lin.sse < c.sse)) return c;
+  return {params_of(lin, b0, b1, c.single), c.single, lin.sse};
 }
 
 // ---- Stage 2: Levenberg-Marquardt polish -------------------------------------------
 
 struct Polished {
   Params q{};
+  bool single = false;
   ceres::Solver::Summary summary;
 };
 
@@ -157,7 +359,9 @@ void add_residuals(ceres::Problem& problem, const Data& d, double* p, const Curv
   problem.SetParameterUpperBound(&p[runtime::kC1], 0, o.max_amplitude);
 }
 
-Polished polish(const Data& d, Params start, const CurveFitOptions& o) {
+// `single` holds the second term at (c1, b1) = (0, 0): the one-exponential model, whose
+// polish cannot creep along the flat directions a vanishing second term leaves.
+Polished polish(const Data& d, Params start, bool single, const CurveFitOptions& o) {
   double p[kP];
   for (int i = 0; i < kP; ++i) {
     const bool rate = i == runtime::kB0 || i == runtime::kB1;
@@ -166,14 +370,33 @@ Polished polish(const Data& d, Params start, const CurveFitOptions& o) {
                       rate ? o.max_rate : amplitude ? o.max_amplitude : std::numeric_limits<double>::max());
   }
   if (o.model == runtime::CurveModel::kTwoExponential) p[runtime::kD] = 0.0;
+  if (single) p[runtime::kC1] = p[runtime::kB1] = 0.0;
   ceres::Problem problem;
   add_residuals(problem, d, p, o);
+  if (single) {
+    problem.SetParameterBlockConstant(&p[runtime::kC1]);
+    problem.SetParameterBlockConstant(&p[runtime::kB1]);
+  }
   const ceres::Solver::Options so = detail::levenberg_marquardt(
       o.max_iterations, o.function_tolerance, o.parameter_tolerance, o.gradient_tolerance);
   Polished out;
+  out.single = single;
   ceres::Solve(so, &problem, &out.summary);
   for (int i = 0; i < kP; ++i) out.q[i] = p[i];
   return out;
+}
+
+// Levenberg-Marquardt at its iteration limit while the cost no longer moves: the
+// polish creeps along a valley of a (nearly) flat direction, at a stationary point for
+// every purpose of the fit. True when the cost fell by less than 1e-10 of itself over
+// the last kStationaryWindow iterations.
+constexpr int kStationaryWindow = 10;
+bool stationary(const ceres::Solver::Summary& s) {
+  const auto& it = s.iterations;
+  if (static_cast<int>(it.size()) <= kStationaryWindow) return false;
+  const double last = it.back().cost;
+  const double before = it[it.size() - 1 - kStationaryWindow].cost;
+  return before - last <= 1e-10 * last + std::numeric_limits<double>::min();
 }
 
 // ---- Canonical form ----------------------------------------------------------------
@@ -307,32 +530,65 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
   const auto [y_lo, y_hi] = std::minmax_element(kappa_prime.begin(), kappa_prime.end());
   const double scale = std::max(*y_hi - *y_lo, std::numeric_limits<double>::min());
 
-  std::vector<Params> starts;
+  // Starts: the grid's best local minima, its best one-exponential cell (polished as
+  // one exponential), and the caller's start, in that order: ties go to the later start,
+  // so an equally good simpler fit, and then the continuity start (the neighbouring
+  // curve of a family), win.
+  const Points pts = search_points(d);
+  const bool reduced = pts.s.size() < slip.size();
+  const Data search{pts.s, pts.y, pts.w};
+  std::vector<Candidate> starts;
   if (options.global_search) {
-    const GlobalResult g = global_search(d, options);
+    const SearchResult g = search_rates(pts, options, kMaxGridStarts);
     out.global_evaluations = g.evaluations;
-    starts.push_back(g.q);
+    starts = g.starts;
+    if (std::isfinite(g.single.sse)) starts.push_back(g.single);
+    if (options.start) {
+      const Params& q = *options.start;
+      const bool single = q.c1 == 0.0 || q.b1 == 0.0;
+      starts.push_back({q, single, project(pts, point_sums(pts), q.b0, q.b1, single, options).sse});
+    }
+    for (Candidate& c : starts) c = refine_rates(pts, c, options);
+  } else {
+    starts.push_back({options.start.value_or(Params{0.5, 0.5, 10.0, 0.0, 0.0, 0.0}), false});
   }
-  if (options.start) starts.push_back(*options.start);
-  if (starts.empty()) starts.push_back({0.5, 0.5, 10.0, 0.0, 0.0, 0.0});
 
   bool have = false;
   Polished best;
   double best_sse = 0.0;
-  for (const Params& st : starts) {
-    Polished p = polish(d, st, options);
-    const double sse = sse_of(d, canonical(p.q, s_max, scale));
-    // Ties go to the later start (the caller's continuity start): among equally good
-    // fits the one closest to the neighbouring curve keeps the family smooth.
+  auto consider = [&](Polished p) {
+    const double sse = sse_of(search, canonical(p.q, s_max, scale));
     if (!have || sse <= best_sse * (1.0 + 1e-9) + 1e-300) {
       best = std::move(p);
       best_sse = sse;
       have = true;
     }
+  };
+  for (const Candidate& c : starts) consider(polish(search, c.q, c.single, options));
+  // A slow second term that the polish drives towards a straight line, c1 e^(-b1 s) ~
+  // c1 - c1 b1 s, creeps along c1 b1 = const to the amplitude bound; started there, it
+  // converges in a few steps.
+  if (options.global_search && best.summary.termination_type == ceres::NO_CONVERGENCE && best.q.c1 > 0.0 &&
+      best.q.b1 * s_max < kStraightLineRate) {
+    Params q = best.q;
+    q.b1 = q.c1 * q.b1 / options.max_amplitude;
+    q.a0 += options.max_amplitude - q.c1;  // the same constant a0 - c1
+    q.c1 = options.max_amplitude;
+    consider(polish(search, q, false, options));
+  }
+  if (reduced) {
+    best = polish(d, best.q, best.single, options);
+    best_sse = sse_of(d, canonical(best.q, s_max, scale));
   }
 
   out.params = canonical(best.q, s_max, scale);
-  for (int i = 0; i < kP; ++i) out.at_bound[i] = out.params[i] == 0.0;
+  for (int i = 0; i < kP; ++i) {
+    const bool rate = i == runtime::kB0 || i == runtime::kB1;
+    const bool amplitude = i == runtime::kC0 || i == runtime::kC1;
+    const double upper = rate ? options.max_rate : amplitude ? options.max_amplitude : std::numeric_limits<double>::infinity();
+    out.at_upper_bound[i] = out.params[i] >= upper * (1.0 - kBoundTolerance);
+    out.at_bound[i] = out.params[i] == 0.0 || out.at_upper_bound[i];
+  }
   out.termination = detail::termination_of(best.summary.termination_type);
   out.message = best.summary.message;
   out.iterations = static_cast<int>(best.summary.iterations.size()) - 1;
@@ -351,6 +607,10 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
     out.termination = Termination::kConverged;
     out.message = "residuals at the rounding level of the data (rmse " + std::to_string(out.rmse) +
                   ") after the iteration limit: " + out.message;
+  } else if (out.termination == Termination::kNoConvergence && stationary(best.summary)) {
+    out.termination = Termination::kConverged;
+    out.message = "stationary at the iteration limit (the cost changed by less than 1e-10 of itself "
+                  "over the last " + std::to_string(kStationaryWindow) + " iterations): " + out.message;
   }
   if (out.usable()) fill_covariance(d, options, out);
   return out;
@@ -374,7 +634,8 @@ std::string CurveFitSummary::full_report() const {
   for (int i = 0; i < kP; ++i) {
     char line[160];
     if (at_bound[i]) {
-      std::snprintf(line, sizeof line, "  %-3s = %-14.8g  (at bound 0)\n", runtime::kParamNames[i], params[i]);
+      std::snprintf(line, sizeof line, "  %-3s = %-14.8g  (at its %s bound)\n", runtime::kParamNames[i], params[i],
+                    at_upper_bound[i] ? "upper" : "lower");
     } else if (std_error[i]) {
       std::snprintf(line, sizeof line, "  %-3s = %-14.8g  +- %.3g\n", runtime::kParamNames[i], params[i], *std_error[i]);
     } else {

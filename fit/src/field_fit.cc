@@ -234,7 +234,6 @@ void free_start(const Data& d, const FieldFitOptions& o, double* v) {
   const double shift = std::max(0.0, -*std::min_element(y.begin(), y.end())) + 1.0;
   for (double& yj : y) yj += shift;
   CurveFitOptions co;
-  co.seed = o.seed;
   co.loss = o.loss;
   co.loss_scale = o.loss_scale;
   co.max_rate = o.max_rate;

@@ -6,15 +6,26 @@
 //   minimise_q  sum_j w_j rho( (kappa'_j - kappa'(s_j; q))^2 ),   q = (a0, c0, b0, c1, b1, d) >= 0
 //
 // with rho the identity (least squares) or a robust loss, and d (the falling linear
-// term, see runtime/model.hpp) held at 0 for the paper's model. It is non-convex, so
-// fit_curve() runs in two stages:
+// term, see runtime/model.hpp) held at 0 for the paper's model. The bounds are
 //
-//   1. a seeded, deterministic global search (NLopt's controlled random search,
-//      GN_CRS2_LM) over the two rates (b0, b1), with the parameters the model is linear
-//      in (a0, c0, c1 and d) solved exactly as non-negative least squares for each pair;
-//   2. a Levenberg-Marquardt polish (Ceres) with exact analytic derivatives and
-//      q >= 0 as parameter bounds, from the best global point and from the caller's
-//      start point (the previous curve of a family, for continuity), keeping the best.
+//   a0 >= 0,  d >= 0,  0 <= c0, c1 <= max_amplitude (5),  0 <= b0, b1 <= max_rate (200):
+//
+// q >= 0 is the paper's (Theorem 1, condition 1); the upper bounds keep the fit off two
+// valleys that say nothing about the curve: b beyond 200 per unit slip is a step at
+// s = 0, and c (1 - exp(-b s)) ~ c b s for b -> 0 with c -> infinity imitates a line.
+// It is non-convex, so fit_curve() runs in two stages:
+//
+//   1. a deterministic start search over the two rates (b0, b1) on a grid dense in
+//      log b, with the parameters the model is linear in (a0, c0, c1 and d) solved
+//      exactly under their bounds for each pair. The grid holds the degenerate regimes:
+//      one exponential (b1 = 0), a slow second term acting as a straight line (b1 down
+//      to 1e-5) and two close rates. Above 256 points it runs on 256 slip bins.
+//   2. a Levenberg-Marquardt polish (Ceres) with exact analytic derivatives and the
+//      bounds above, from the grid's best local minima, from its best one-exponential
+//      cell (as one exponential) and from the caller's start point (the previous curve
+//      of a family, for continuity), keeping the best. An iteration limit reached
+//      while the cost no longer moves (a term vanishing along a flat valley) is a
+//      converged fit, with a message that says so.
 //
 // The result is put in a canonical form: the faster exponential first (b0 >= b1), and
 // an exponential that contributes only a constant (b = 0, or c = 0) folded into a0 as
@@ -55,9 +66,7 @@ struct CurveFitOptions {
   // Start of the Levenberg-Marquardt polish besides the global search, e.g. the fit
   // of the neighbouring curve in a family (continuity).
   std::optional<Params> start;
-  bool global_search = true;
-  unsigned seed = 20150101;        // NLopt's random seed: same seed, same result
-  int global_evaluations = 6000;   // budget of the global stage
+  bool global_search = true;       // the start search of stage 1 (off: polish `start` only)
   int max_iterations = 500;        // Levenberg-Marquardt iterations per start
   double function_tolerance = 1e-15;
   double parameter_tolerance = 1e-12;
@@ -78,8 +87,9 @@ struct CurveFitOptions {
 struct CurveFitSummary {
   static constexpr int kP = runtime::kParamCount;
   Params params{};                  // canonical: b0 >= b1, an inert term as (0, 0)
-  std::array<bool, kP> at_bound{};  // q_i == 0 after the fit (the bound is active; d of
-                                    // the paper's model is always 0)
+  std::array<bool, kP> at_bound{};  // q_i at its lower (0) or upper bound after the fit
+                                    // (d of the paper's model is always at 0)
+  std::array<bool, kP> at_upper_bound{};  // c_i at max_amplitude or b_i at max_rate
   // Standard error of each parameter; absent at a bound or where not identifiable.
   std::array<std::optional<double>, kP> std_error{};
   // Correlation matrix of the parameters that have a standard error (others: 0, with
@@ -91,7 +101,7 @@ struct CurveFitSummary {
   Termination termination = Termination::kInvalidInput;
   std::string message;             // the solver's own words on why it stopped
   int iterations = 0;              // Levenberg-Marquardt iterations of the kept start
-  int global_evaluations = 0;      // model evaluations spent in the global stage
+  int global_evaluations = 0;      // rate pairs solved in the start search
   int num_points = 0;
   double initial_cost = 0.0;       // 1/2 sum of squared residuals at the kept start
   double final_cost = 0.0;

@@ -21,10 +21,10 @@
 //
 // Minimised: sum_j w_j loss((kappa_j - kappa(s_j))^2), loss the identity or Huber /
 // Cauchy with scale loss_scale. Free mode starts from the library's two-stage fit of
-// eq. (17) (curve_fit.hpp: seeded global search, then Levenberg-Marquardt) on the data
+// eq. (17) (curve_fit.hpp: grid start search, then Levenberg-Marquardt) on the data
 // or, above kBinThreshold points, on slip-binned means; family mode from a scan of k
 // with rho_e solved in closed form. Both then polish with Levenberg-Marquardt (Ceres,
-// exact derivatives) on all points. Deterministic for a given seed.
+// exact derivatives) on all points. Deterministic: the same data give the same bits.
 //
 // Uncertainty. The covariance of the fitted parameters comes from ceres::Covariance at
 // the optimum with parameters at a bound held fixed, scaled by the residual variance
@@ -65,7 +65,6 @@ struct FieldFitOptions {
   FieldMode mode = FieldMode::kFree;
   Loss loss = Loss::kSquared;
   double loss_scale = 0.01;  // residual size at which a robust loss bends
-  unsigned seed = 20150101;  // of the global start search (free mode)
   int max_iterations = 200;  // Levenberg-Marquardt
   double max_rate = 200.0;   // upper bound on b0, b1 (free mode)
   // Upper bound on c0, c1 (free mode). As b -> 0 with c b fixed, c (1 - e^{-b s})
