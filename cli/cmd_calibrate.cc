@@ -43,16 +43,23 @@ int run_calibrate(const CalibrateArgs& args) {
       };
     }
     const calib::CalibrationResult result = calib::calibrate(set, opts);
-    const std::string header = calib::generate_header(result);
-
+    // A refused run still writes its diagnostics (the report says "ok": false and every
+    // family it tried; the figures show the fits and the best family tried), never
+    // the header.
     if (!args.plots.empty()) {
       calib::write_calibration_plots(result, set, args.plots);
-      if (!args.quiet) std::printf("  figures in %s/ (fits.png, family.png, parameters.png)\n", args.plots.c_str());
+      if (!args.quiet) std::printf("  figures in %s/\n", args.plots.c_str());
     }
     if (!args.report.empty()) {
       calib::write_file_atomically(args.report, calib::calibration_report(result).dump(2) + "\n");
-      if (!args.quiet) std::printf("  report %s\n", args.report.c_str());
+      if (!args.quiet) std::printf("  report %s%s\n", args.report.c_str(), result.ok ? "" : " (diagnostics of a refused run)");
     }
+    if (!result.ok) {
+      std::fprintf(stderr, "calibrate: error: %s\n", result.refusal.c_str());
+      if (args.report.empty()) std::fprintf(stderr, "calibrate: --report PATH writes every method tried and why it was refused\n");
+      return 1;
+    }
+    const std::string header = calib::generate_header(result);
     const bool unchanged = read_existing(args.out) == header;
     calib::write_file_atomically(args.out, header);
     if (!args.quiet) {
@@ -62,9 +69,6 @@ int run_calibrate(const CalibrateArgs& args) {
     return 0;
   } catch (const calib::InputError& e) {
     std::fprintf(stderr, "calibrate: error: %s\n", e.what());
-    return 1;
-  } catch (const calib::CalibrationError& e) {
-    std::fprintf(stderr, "calibrate: error: %s: %s\n", args.curves.c_str(), e.what());
     return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "calibrate: error: %s\n", e.what());

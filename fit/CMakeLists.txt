@@ -3,11 +3,13 @@
 find_package(Ceres REQUIRED)
 find_package(NLopt REQUIRED)
 find_package(Eigen3 REQUIRED NO_MODULE)
+find_package(fmt REQUIRED)
 
 add_library(traction_fit STATIC
   src/curve_fit.cc
   src/regression.cc
   src/family_fit.cc
+  src/constrained_family.cc
   src/maximize.cc
   src/field_fit.cc
   src/parameter_covariance.cc)
@@ -18,7 +20,7 @@ target_include_directories(traction_fit PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(traction_fit
   PUBLIC traction_runtime
-  PRIVATE Ceres::ceres NLopt::nlopt Eigen3::Eigen $<BUILD_INTERFACE:traction_warnings>)
+  PRIVATE Ceres::ceres NLopt::nlopt Eigen3::Eigen fmt::fmt $<BUILD_INTERFACE:traction_warnings>)
 if(TRACTION_INSTALL)
   install(TARGETS traction_fit EXPORT tractionTargets)
   install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -51,15 +51,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   for (const ReferenceCurve& c : set.curves) points += c.slip.size();
   if (points > 120) return 0;
   CalibrationOptions opts;
-  opts.fit.global_evaluations = 200;  // keep executions fast; the bounds are what matter here
-  CalibrationResult result;
-  try {
-    result = calibrate(set, opts);
-  } catch (const InputError&) {
-    return 0;
-  } catch (const CalibrationError&) {
-    return 0;
-  }
+  const CalibrationResult result = calibrate(set, opts);
+  if (!result.ok) return 0;
   const std::string header = generate_header(result);
   CalibrationResult plain = result;
   for (CurveResult& c : plain.curves) c.label = "x";

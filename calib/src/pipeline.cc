@@ -19,6 +19,21 @@ namespace {
 
 constexpr int kP = runtime::kParamCount;
 
+// Curves whose fits differ by at most this fraction of the largest kappa'50 anywhere on
+// [0, s1] are one curve under two labels.
+constexpr double kSameCurveFraction = 1e-3;
+// Neighbouring curves cross when one lies below the other by more than this many times
+// the larger of their fit rmse.
+constexpr double kCrossingResiduals = 3.0;
+// Margins of the conditions as a fraction of their typical size (conditions_for).
+constexpr double kConditionMargin = 0.01;
+
+// Why no valid family can follow the data; calibrate() turns it into the refusal.
+class Refusal : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 const ReferenceCurve& data_of(const CurveSet& set, const std::string& label) {
   return *std::find_if(set.curves.begin(), set.curves.end(),
                        [&](const ReferenceCurve& c) { return c.label == label; });
@@ -36,16 +51,6 @@ double quadratic_min(const std::array<double, 3>& p, double lo, double hi) {
     if (v > lo && v < hi) m = std::min(m, f(v));
   }
   return m;
-}
-
-// d kappa'(s; q(k)) / dk = sum_i (d kappa'/d q_i)(d q_i/dk).
-double dkappa_dk(const runtime::Calibration<double>& cal, double s, double k) {
-  const fit::Params q = cal.params_at(k);
-  double dq[kP];
-  for (int i = 0; i < kP; ++i) dq[i] = cal.sub[i][1] + 2.0 * cal.sub[i][2] * k;
-  const double e0 = std::exp(-q.b0 * s), e1 = std::exp(-q.b1 * s);
-  return dq[runtime::kA0] - dq[runtime::kC0] * e0 + q.c0 * s * e0 * dq[runtime::kB0] -
-         dq[runtime::kC1] * e1 + q.c1 * s * e1 * dq[runtime::kB1] - s * dq[runtime::kD];
 }
 
 void fit_stage1(const CurveSet& set, const CalibrationOptions& o, CalibrationResult& r) {
@@ -66,9 +71,8 @@ void fit_stage1(const CurveSet& set, const CalibrationOptions& o, CalibrationRes
     cr.first_line = c.first_line;
     cr.fit = fit::fit_curve(c.slip, c.kappa_prime, {}, fo);
     if (cr.fit.termination != fit::Termination::kConverged) {
-      throw InputError(set.file, c.first_line,
-                       fmt::format("the fit of curve '{}' did not converge ({}: {})", c.label,
-                                   fit::to_string(cr.fit.termination), cr.fit.message));
+      throw Refusal(fmt::format("{}:{}: the fit of curve '{}' did not converge ({}: {})", set.file, c.first_line,
+                                c.label, fit::to_string(cr.fit.termination), cr.fit.message));
     }
     cr.kappa50 = runtime::kappa_prime(cr.fit.params, o.s1);
     cr.poor_fit = cr.fit.nrmse > o.poor_fit_nrmse;
@@ -94,16 +98,77 @@ void fit_stage1(const CurveSet& set, const CalibrationOptions& o, CalibrationRes
   }
   std::stable_sort(r.curves.begin(), r.curves.end(),
                    [](const CurveResult& a, const CurveResult& b) { return a.kappa50 < b.kappa50; });
+}
+
+// What the data must hold for any valid family to follow it, checked on the fitted
+// curves over a slip grid: distinct curves, kappa'(s1) > 0, and curves that do not
+// cross inside the look-up's slip range (beyond what their fit residuals explain).
+void check_data(const CurveSet& set, const CalibrationOptions& o, const CalibrationResult& r) {
+  constexpr int kGrid = 200;
+  auto at = [&](const CurveResult& c, double s) { return runtime::kappa_prime(c.fit.params, s); };
+  auto where = [&](const CurveResult& c) { return fmt::format("'{}' (line {})", c.label, c.first_line); };
+  for (const CurveResult& c : r.curves) {
+    if (!(c.kappa50 > 0.0)) {
+      throw Refusal(fmt::format("{}: curve {} has kappa'({}) = {:.6g} <= 0: Theorem 1 needs every curve to "
+                                "end above zero; check the sign convention (kappa' = kappa + rho_e) or drop it",
+                                set.file, where(c), o.s1, c.kappa50));
+    }
+  }
+  const double top = r.curves.back().kappa50;
+  for (std::size_t a = 0; a < r.curves.size(); ++a) {
+    for (std::size_t b = a + 1; b < r.curves.size(); ++b) {
+      double gap = 0.0, at_s = 0.0;
+      for (int g = 0; g <= kGrid; ++g) {
+        const double s = o.s1 * g / kGrid;
+        const double d = std::fabs(at(r.curves[a], s) - at(r.curves[b], s));
+        if (d > gap) gap = d, at_s = s;
+      }
+      if (gap <= kSameCurveFraction * top) {
+        throw Refusal(fmt::format("{}: curves {} and {} hold the same curve (their fits differ by at most {:.2g}, at "
+                                  "slip {:.3f}): a family needs distinct soils; remove one of them",
+                                  set.file, where(r.curves[a]), where(r.curves[b]), gap, at_s));
+      }
+    }
+  }
   for (std::size_t j = 1; j < r.curves.size(); ++j) {
     const CurveResult& a = r.curves[j - 1];
     const CurveResult& b = r.curves[j];
     const double scale = std::max(std::fabs(a.kappa50), std::fabs(b.kappa50));
     if (b.kappa50 - a.kappa50 <= 1e-6 * scale) {
-      throw InputError(set.file, std::max(a.first_line, b.first_line),
-                       fmt::format("curves '{}' (line {}) and '{}' (line {}) have the same "
-                                   "kappa'({}) = {:.6f}: the regressions on kappa'50 need distinct "
-                                   "values",
-                                   a.label, a.first_line, b.label, b.first_line, o.s1, a.kappa50));
+      throw Refusal(fmt::format("{}:{}: curves '{}' (line {}) and '{}' (line {}) have the same "
+                                "kappa'({}) = {:.6f}: the regressions on kappa'50 need distinct values",
+                                set.file, std::max(a.first_line, b.first_line), a.label, a.first_line, b.label,
+                                b.first_line, o.s1, a.kappa50));
+    }
+  }
+  // Crossings of neighbours in kappa'50 order, from where the runtime's look-up starts.
+  const CurveResult& lo = r.curves.front();
+  const CurveResult& hi = r.curves.back();
+  const double full = at(hi, o.s1) - at(lo, o.s1);
+  double from = o.s1;
+  for (int g = 0; g <= kGrid; ++g) {
+    const double s = o.s1 * g / kGrid;
+    if (at(hi, s) - at(lo, s) >= runtime::kDefaultMinSpreadFraction * full) {
+      from = s;
+      break;
+    }
+  }
+  for (std::size_t j = 1; j < r.curves.size(); ++j) {
+    const CurveResult& a = r.curves[j - 1];
+    const CurveResult& b = r.curves[j];
+    const double noise = kCrossingResiduals * std::max(a.fit.rmse, b.fit.rmse);
+    double worst = 0.0, worst_s = 0.0;
+    for (int g = 0; g <= kGrid; ++g) {
+      const double s = from + (o.s1 - from) * g / kGrid;
+      const double d = at(b, s) - at(a, s);
+      if (d < worst) worst = d, worst_s = s;
+    }
+    if (worst < -noise) {
+      throw Refusal(fmt::format(
+          "{}: curves {} and {} cross: {} ends higher at slip {} ({:.4f} against {:.4f}) but lies {:.3g} below "
+          "{} at slip {:.3f}, more than their fit residuals explain ({:.2g}); soils of a family are ordered "
+          "(a better soil is above a worse one at every slip): check the labels and the data of these two",
+          set.file, where(a), where(b), b.label, o.s1, b.kappa50, a.kappa50, -worst, a.label, worst_s, noise));
     }
   }
 }
@@ -165,17 +230,23 @@ void clean_inert_parameters(CalibrationResult& r) {
   }
 }
 
-void check_family(CalibrationResult& r, const CalibrationOptions& o) {
-  const auto& cal = r.calibration;
+// The acceptance test of a family, strict (no margins) and independent of how it was
+// made: Theorem 1's conditions over the continuous k in [1, n] (q_i exactly, the others
+// on a 481-point grid), d kappa'/dk > 0 on 481 x 101 points of the look-up's slip range,
+// and the runtime's own Family::make in double and in float. Empty when it passes.
+std::string check_family(const runtime::Calibration<double>& cal, const CalibrationOptions& o, FamilyCheck& ch) {
   const double n = static_cast<double>(cal.n);
-  FamilyCheck& ch = r.check;
+  ch = FamilyCheck{};
+  std::string failure;
+  auto fail = [&](std::string why) {
+    if (failure.empty()) failure = std::move(why);
+  };
   for (int i = 0; i < kP; ++i) {
     const std::array<double, 3> p{cal.sub[i][0], cal.sub[i][1], cal.sub[i][2]};
     ch.min_param[i] = quadratic_min(p, 1.0, n);
-    if (ch.min_param[i] < 0.0) {
-      throw CalibrationError(fmt::format(
-          "the family breaks Theorem 1, condition 1 (q >= 0): {}(k) reaches {:.6g} on k in [1, {}]",
-          runtime::kParamNames[i], ch.min_param[i], cal.n));
+    if (!(ch.min_param[i] >= 0.0)) {
+      fail(fmt::format("the family breaks Theorem 1, condition 1 (q >= 0): {}(k) reaches {:.6g} on k in [1, {}]",
+                       runtime::kParamNames[i], ch.min_param[i], cal.n));
     }
   }
   constexpr int kGridK = 481;
@@ -184,12 +255,11 @@ void check_family(CalibrationResult& r, const CalibrationOptions& o) {
   ch.min_kappa50 = std::numeric_limits<double>::infinity();
   ch.min_dkappa_dk = std::numeric_limits<double>::infinity();
   // Near s = 0 every curve passes through kappa' ~ 0 and the curves cannot be told
-  // apart; the run-time look-up refuses slips where the family's spread
-  // kappa'(s; q(n)) - kappa'(s; q(1)) is below kDefaultMinSpreadFraction of its spread
-  // at s1 (runtime/family.hpp), so the check starts where the runtime's look-ups do.
-  auto spread = [&](double s) {
-    return runtime::kappa_prime(cal.params_at(n), s) - runtime::kappa_prime(cal.params_at(1.0), s);
-  };
+  // apart; the run-time look-up refuses slips where the family's spread is below
+  // kDefaultMinSpreadFraction of its spread at s1 (runtime/family.hpp), so the check
+  // starts where the runtime's look-ups do.
+  const auto family = runtime::Family<double>::make(cal);
+  auto spread = [&](double s) { return family.kappa_prime(n, s) - family.kappa_prime(1.0, s); };
   ch.monotone_from_slip = o.s1;
   for (int b = 0; b <= 1000; ++b) {
     const double s = o.s1 * b / 1000.0;
@@ -204,77 +274,264 @@ void check_family(CalibrationResult& r, const CalibrationOptions& o) {
     const double slope = q.c0 * q.b0 + q.c1 * q.b1;
     ch.min_slope_term = std::min(ch.min_slope_term, slope);
     if (!(slope > 0.0)) {
-      throw CalibrationError(fmt::format(
-          "the family breaks Theorem 1, condition 2: both exponential terms vanish at k = {:.3f} "
-          "(kappa' would not be strictly concave, and the optimum not unique)", k));
+      fail(fmt::format("the family breaks Theorem 1, condition 2: both exponential terms vanish at k = {:.3f} "
+                       "(kappa' would not be strictly concave, and the optimum not unique)", k));
     }
     const double k50 = runtime::kappa_prime(q, o.s1);
     ch.min_kappa50 = std::min(ch.min_kappa50, k50);
-    if (!(k50 > 0.0)) {
-      throw CalibrationError(fmt::format(
-          "the family breaks Theorem 1, condition 3: kappa'(s1) = {:.6g} <= 0 at k = {:.3f}", k50, k));
-    }
+    if (!(k50 > 0.0)) fail(fmt::format("the family breaks Theorem 1, condition 3: kappa'(s1) = {:.6g} <= 0 at k = {:.3f}", k50, k));
     for (int b = 0; b < kGridS; ++b) {
       const double s = ch.monotone_from_slip + (o.s1 - ch.monotone_from_slip) * b / (kGridS - 1);
-      const double d = dkappa_dk(cal, s, k);
+      const double d = family.value(k, s).d_dk;
       ch.min_dkappa_dk = std::min(ch.min_dkappa_dk, d);
       if (!(d > 0.0)) {
-        throw CalibrationError(fmt::format(
-            "kappa'(s; q(k)) does not increase with k at s = {:.4f}, k = {:.3f} (d kappa'/dk = {:.3g}): "
-            "the look-up from one operating point would be ambiguous",
-            s, k, d));
+        fail(fmt::format("kappa'(s; q(k)) does not increase with k at s = {:.4f}, k = {:.3f} (d kappa'/dk = {:.3g}): "
+                         "the look-up from one operating point would be ambiguous", s, k, d));
       }
     }
   }
   // The runtime checks the family again when it is made, on its own grid and in its
   // own arithmetic; a header it would refuse is never written.
-  const auto family = runtime::Family<double>::make(cal);
   if (!family.ok()) {
-    throw CalibrationError(fmt::format("the runtime refuses this family: {} ({})",
-                                       runtime::status_message(family.status()), runtime::status_name(family.status())));
+    fail(fmt::format("the runtime refuses this family: {} ({})", runtime::status_message(family.status()),
+                     runtime::status_name(family.status())));
   }
   const auto family_f = runtime::Family<float>::make(cal.cast<float>());
   if (!family_f.ok()) {
-    throw CalibrationError(fmt::format("the runtime refuses this family in float: {} ({})",
-                                       runtime::status_message(family_f.status()), runtime::status_name(family_f.status())));
+    fail(fmt::format("the runtime refuses this family in float: {} ({})", runtime::status_message(family_f.status()),
+                     runtime::status_name(family_f.status())));
   }
+  return failure;
 }
 
-void fit_jointly(const CurveSet& set, CalibrationResult& r, const CalibrationOptions& o) {
-  // The first and last curve stay at k = 1 and n, so that the index range keeps its
-  // meaning (the softest and the firmest reference soil); the others find their index.
-  std::vector<fit::IndexedCurve> curves;
+// The conditions the estimation imposes, with margins taken from the fitted curves:
+// d kappa'/dk at least 1 % of the mean slope spread(s)/(n - 1) of the fitted curves
+// (floored at 1e-3 of the spread at s1) on [0, s1]; q_i(k) >= 1e-6 of the
+// parameter's scale (so that float rounding keeps q >= 0); c0 b0 + c1 b1 and kappa'(s1)
+// at least 1 % of their smallest value over the curves.
+fit::FamilyConditions conditions_for(const CalibrationResult& r, const CalibrationOptions& o) {
+  fit::FamilyConditions c;
+  c.n = o.n_curves;
+  c.s1 = o.s1;
+  const fit::Params lo = r.curves.front().fit.params, hi = r.curves.back().fit.params;
+  auto spread = [lo, hi](double s) { return runtime::kappa_prime(hi, s) - runtime::kappa_prime(lo, s); };
+  const double full = spread(o.s1);
+  // From s = 0: the acceptance check starts where the family's own spread reaches the
+  // look-up's threshold, which a family can move down to zero slip.
+  c.slip_from = 0.0;
+  const double n = o.n_curves;
+  c.min_dkappa_dk = [spread, full, n](double s) {
+    return kConditionMargin * std::max(spread(s), 1e-3 * full) / (n - 1.0);
+  };
+  c.min_slope_term = std::numeric_limits<double>::infinity();
+  c.min_kappa50 = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < kP; ++i) {
+    double scale = 0.0;
+    bool all_zero = true;
+    for (const CurveResult& cr : r.curves) {
+      scale = std::max(scale, std::fabs(cr.fit.params[i]));
+      all_zero = all_zero && cr.fit.params[i] == 0.0;
+    }
+    c.fixed_zero[i] = all_zero;
+    c.min_param[i] = 1e-6 * scale;
+    const bool rate = i == runtime::kB0 || i == runtime::kB1;
+    const bool amplitude = i == runtime::kC0 || i == runtime::kC1;
+    c.max_param[i] = rate ? o.fit.max_rate : amplitude ? o.fit.max_amplitude : 2.0 * scale + 1.0;
+  }
+  for (const CurveResult& cr : r.curves) {
+    const fit::Params& q = cr.fit.params;
+    c.min_slope_term = std::min(c.min_slope_term, kConditionMargin * (q.c0 * q.b0 + q.c1 * q.b1));
+    c.min_kappa50 = std::min(c.min_kappa50, kConditionMargin * cr.kappa50);
+  }
+  return c;
+}
+
+// 1/2 sum of squared residuals of the family over every reference point, each curve at
+// its index: what the joint method minimises, and how the methods are compared.
+double family_cost(const CurveSet& set, const CalibrationResult& r, const runtime::Calibration<double>& cal,
+                   const std::vector<double>& index) {
+  double cost = 0.0;
   for (std::size_t j = 0; j < r.curves.size(); ++j) {
     const ReferenceCurve& d = data_of(set, r.curves[j].label);
-    curves.push_back({d.slip, d.kappa_prime, r.curves[j].family_index, j > 0 && j + 1 < r.curves.size()});
-  }
-  r.joint = fit::fit_family(curves, r.paper_calibration);
-  if (r.joint.termination != fit::Termination::kConverged) {
-    throw CalibrationError(fmt::format("the joint fit of the 15 subparameters did not converge ({}: {})",
-                                       fit::to_string(r.joint.termination), r.joint.message));
-  }
-  for (std::size_t j = 1; j < r.joint.index.size(); ++j) {
-    if (!(r.joint.index[j] > r.joint.index[j - 1])) {
-      throw CalibrationError(fmt::format(
-          "the joint fit put curve '{}' at k = {:.3f}, not above '{}' at k = {:.3f}: the family "
-          "would not keep the soils in order; use --method paper",
-          r.curves[j].label, r.joint.index[j], r.curves[j - 1].label, r.joint.index[j - 1]));
+    const fit::Params q = cal.params_at(index[j]);
+    for (std::size_t l = 0; l < d.slip.size(); ++l) {
+      const double e = d.kappa_prime[l] - runtime::kappa_prime(q, d.slip[l]);
+      cost += 0.5 * e * e;
     }
   }
-  r.calibration = r.joint.calibration;
-  for (std::size_t j = 0; j < r.curves.size(); ++j) r.curves[j].family_index = r.joint.index[j];
-  if (o.progress) {
-    o.progress(fmt::format("joint fit of the 15 subparameters: cost {:.6g} -> {:.6g} in {} iterations",
-                           r.joint.initial_cost, r.joint.final_cost, r.joint.iterations));
+  return cost;
+}
+
+// The index in [1, n] at which the family's curve is closest to a curve's points: a
+// scan of 8 (n - 1) + 1 indices, the start of the joint fit's indices.
+double closest_index(const runtime::Calibration<double>& cal, const ReferenceCurve& d) {
+  const int steps = 8 * (cal.n - 1);
+  double best = std::numeric_limits<double>::infinity(), at = 1.0;
+  for (int a = 0; a <= steps; ++a) {
+    const double k = 1.0 + (cal.n - 1.0) * a / steps;
+    const fit::Params q = cal.params_at(k);
+    double sse = 0.0;
+    for (std::size_t l = 0; l < d.slip.size(); ++l) {
+      const double e = d.kappa_prime[l] - runtime::kappa_prime(q, d.slip[l]);
+      sse += e * e;
+    }
+    if (sse < best) best = sse, at = k;
   }
+  return at;
+}
+
+struct Family {
+  runtime::Calibration<double> cal{};
+  std::vector<double> index;  // per curve
+  std::string method;
+  bool valid = false;
+  double cost = std::numeric_limits<double>::infinity();
+  FamilyCheck check;
+  fit::FamilyFitSummary joint;  // the Levenberg-Marquardt run, for joint families
+};
+
+// Checks a family, records the attempt and returns whether it is valid.
+bool attempt(const CurveSet& set, CalibrationResult& r, const CalibrationOptions& o, Family& f, std::string detail) {
+  const std::string failure = check_family(f.cal, o, f.check);
+  f.valid = failure.empty();
+  f.cost = family_cost(set, r, f.cal, f.index);
+  r.attempts.push_back({f.method, f.valid, f.cost, f.valid ? detail : (detail.empty() ? failure : detail + "; " + failure)});
+  if (o.progress) {
+    o.progress(fmt::format("{}: {} (cost {:.6g})", f.method, f.valid ? "valid" : "refused: " + failure, f.cost));
+  }
+  return f.valid;
+}
+
+// The paper's family: the unconstrained regressions when they meet every condition,
+// else stage 3 again as constrained least squares.
+Family paper_family(const CurveSet& set, CalibrationResult& r, const CalibrationOptions& o,
+                    const fit::FamilyConditions& conditions) {
+  Family f;
+  f.cal = r.calibration;
+  for (const CurveResult& c : r.curves) f.index.push_back(c.family_index);
+  f.method = "paper, unconstrained regressions";
+  if (attempt(set, r, o, f, "")) return f;
+  std::vector<double> ks;
+  for (int k = 1; k <= o.n_curves; ++k) ks.push_back(k);
+  const fit::ConstrainedFitSummary c = fit::fit_parameters_in_k(ks, r.family_params, conditions, r.calibration);
+  Family g;
+  g.cal = c.calibration;
+  g.index = f.index;
+  g.method = "paper, constrained regressions on k";
+  attempt(set, r, o, g,
+          fmt::format("{} in {} rounds, {} condition points, cost {:.6g} -> {:.6g}", c.message, c.rounds,
+                      c.constraint_points, c.initial_cost, c.final_cost));
+  return g;
+}
+
+// The joint method from several starts, each by Levenberg-Marquardt and, where that
+// breaks a condition, under the conditions; the valid family of least cost.
+Family joint_family(const CurveSet& set, CalibrationResult& r, const CalibrationOptions& o,
+                    const fit::FamilyConditions& conditions, const Family& paper) {
+  // The first and last curve stay at k = 1 and n, so that the index range keeps its
+  // meaning (the softest and the firmest reference soil); the others find their index.
+  const std::size_t m = r.curves.size();
+  auto curves_at = [&](const std::vector<double>& index) {
+    std::vector<fit::IndexedCurve> curves;
+    for (std::size_t j = 0; j < m; ++j) {
+      const ReferenceCurve& d = data_of(set, r.curves[j].label);
+      curves.push_back({d.slip, d.kappa_prime, index[j], j > 0 && j + 1 < m});
+    }
+    return curves;
+  };
+  struct Start {
+    std::string name;
+    runtime::Calibration<double> cal;
+    std::vector<double> index;
+  };
+  std::vector<Start> starts;
+  std::vector<double> paper_index;
+  for (const CurveResult& c : r.curves) paper_index.push_back(c.family_index);
+  starts.push_back({"the paper's unconstrained family", r.paper_calibration, paper_index});
+  if (paper.valid && paper.method != "paper, unconstrained regressions") {
+    std::vector<double> index = paper_index;
+    for (std::size_t j = 1; j + 1 < m; ++j) index[j] = closest_index(paper.cal, data_of(set, r.curves[j].label));
+    starts.push_back({"the constrained paper family", paper.cal, index});
+  }
+  // The per-curve fits spread over k by kappa'50, each parameter a quadratic of k: the
+  // two-exponential fits, and the one-exponential fits, whose three parameters are
+  // identifiable on every curve and so vary smoothly over the soils where the
+  // two-exponential ones can jump between branches.
+  const double k50a = r.curves.front().kappa50, k50b = r.curves.back().kappa50;
+  std::vector<double> spread_index;
+  for (const CurveResult& c : r.curves) spread_index.push_back(1.0 + (o.n_curves - 1.0) * (c.kappa50 - k50a) / (k50b - k50a));
+  auto spread_start = [&](const std::string& name, const std::vector<fit::Params>& fits) {
+    Start s{name, r.paper_calibration, spread_index};
+    for (int i = 0; i < kP; ++i) {
+      std::vector<double> qi;
+      for (const fit::Params& q : fits) qi.push_back(q[i]);
+      const fit::QuadraticFit qf = fit::fit_quadratic(spread_index, qi);
+      for (int j = 0; j < runtime::kSubparamsPerParam; ++j) s.cal.sub[i][j] = qf.coeffs[static_cast<std::size_t>(j)];
+    }
+    starts.push_back(s);
+  };
+  std::vector<fit::Params> two, one;
+  for (const CurveResult& c : r.curves) {
+    two.push_back(c.fit.params);
+    fit::CurveFitOptions fo = o.fit;
+    fo.model = o.model;
+    fo.single_exponential = true;
+    const ReferenceCurve& d = data_of(set, c.label);
+    const fit::CurveFitSummary f = fit::fit_curve(d.slip, d.kappa_prime, {}, fo);
+    one.push_back(f.usable() ? f.params : c.fit.params);
+  }
+  spread_start("the curve fits spread over k by kappa'50", two);
+  spread_start("one-exponential curve fits spread over k by kappa'50", one);
+  Family best;
+  for (const Start& s : starts) {
+    Family f;
+    f.joint = fit::fit_family(curves_at(s.index), s.cal);
+    f.cal = f.joint.calibration;
+    f.index = f.joint.index.empty() ? s.index : f.joint.index;
+    f.method = "joint from " + s.name;
+    bool ordered = true;
+    for (std::size_t j = 1; j < f.index.size(); ++j) ordered = ordered && f.index[j] > f.index[j - 1];
+    const std::string lm = fmt::format("Levenberg-Marquardt: {} ({}), cost {:.6g} -> {:.6g} in {} iterations",
+                                       fit::to_string(f.joint.termination), f.joint.message, f.joint.initial_cost,
+                                       f.joint.final_cost, f.joint.iterations);
+    if (f.joint.usable() && ordered && attempt(set, r, o, f, lm)) {
+      if (f.cost < best.cost) best = f;
+      continue;
+    }
+    if (!f.joint.usable() || !ordered) {
+      r.attempts.push_back({f.method, false, family_cost(set, r, f.cal, f.index),
+                            lm + (ordered ? "" : "; the curve indices left the order of the curves")});
+    }
+    // Under the conditions, from the unconstrained result when it is usable.
+    const bool from_lm = f.joint.usable() && ordered;
+    const fit::ConstrainedFitSummary c =
+        fit::fit_family_constrained(curves_at(from_lm ? f.index : s.index), conditions, from_lm ? f.cal : s.cal);
+    Family g;
+    g.joint = f.joint;
+    g.cal = c.calibration;
+    g.index = c.index;
+    g.method = "joint under the conditions, from " + s.name;
+    if (attempt(set, r, o, g,
+                fmt::format("{} in {} rounds, {} condition points, cost {:.6g} -> {:.6g}", c.message, c.rounds,
+                            c.constraint_points, c.initial_cost, c.final_cost)) &&
+        g.cost < best.cost) {
+      best = g;
+    }
+  }
+  return best;
 }
 
 // The figures of the final family: its kappa'50 range and each curve's family NRMSE.
-void finish_family(const CurveSet& set, CalibrationResult& r) {
+void finish_family(const CurveSet& set, CalibrationResult& r, const Family& f) {
+  r.calibration = f.cal;
+  r.check = f.check;
+  r.has_family = true;
   const double n = static_cast<double>(r.calibration.n);
   r.kappa50_first = runtime::kappa_prime(r.calibration.params_at(1.0), r.options.s1);
   r.kappa50_last = runtime::kappa_prime(r.calibration.params_at(n), r.options.s1);
-  for (CurveResult& c : r.curves) {
+  for (std::size_t j = 0; j < r.curves.size(); ++j) {
+    CurveResult& c = r.curves[j];
+    c.family_index = f.index[j];
     const ReferenceCurve& d = data_of(set, c.label);
     c.family_nrmse = fit::curve_nrmse(r.calibration.params_at(c.family_index), d.slip, d.kappa_prime);
   }
@@ -285,37 +542,47 @@ void finish_family(const CurveSet& set, CalibrationResult& r) {
 const char* to_string(Method m) noexcept { return m == Method::kJoint ? "joint" : "paper"; }
 
 CalibrationResult calibrate(const CurveSet& set, const CalibrationOptions& options) {
-  if (options.n_curves < 3) throw std::invalid_argument("calibrate: n_curves must be at least 3");
-  if (!(options.s1 > 0.0 && options.s1 <= 1.0)) throw std::invalid_argument("calibrate: s1 must be in (0, 1]");
+  if (options.n_curves < 3 || options.n_curves > runtime::kMaxCurves)
+    throw std::invalid_argument("calibrate: n_curves must be in [3, kMaxCurves]");
+  if (!(options.s1 > 0.0 && options.s1 < 1.0)) throw std::invalid_argument("calibrate: s1 must be in (0, 1)");
   CalibrationResult r;
   r.input_file = set.file;
   r.input_sha256 = set.sha256;
   r.input_name = std::filesystem::path(set.file).filename().string();
   r.options = options;
-  fit_stage1(set, options, r);
+  try {
+    fit_stage1(set, options, r);
+    check_data(set, options, r);
+  } catch (const Refusal& e) {
+    r.refusal = e.what();
+    return r;
+  }
   regress(r, options);
   clean_inert_parameters(r);
   r.paper_calibration = r.calibration;
-  const std::vector<CurveResult> paper_curves = r.curves;
+  const fit::FamilyConditions conditions = conditions_for(r, options);
+  const Family paper = paper_family(set, r, options, conditions);
+  Family chosen = paper;
   if (options.method == Method::kJoint) {
-    // The joint fit has no constraint that keeps the family usable; a family it makes
-    // that the checks refuse gives way to the three stages' family, with the reason.
-    try {
-      fit_jointly(set, r, options);
-      finish_family(set, r);
-      check_family(r, options);
-      return r;
-    } catch (const CalibrationError& e) {
-      r.warnings.push_back(std::string("the joint family was refused (") + e.what() +
-                           "); the three stages' family is used instead");
+    Family joint = joint_family(set, r, options, conditions, paper);
+    if (joint.valid) {
+      chosen = joint;
+      r.joint = joint.joint;
+    } else if (paper.valid) {
+      r.warnings.push_back("no joint family met every condition; the three stages' family is used instead "
+                           "(see the report's attempts)");
       r.options.method = Method::kPaper;
-      r.calibration = r.paper_calibration;
-      r.curves = paper_curves;
-      if (options.progress) options.progress("joint family refused; falling back to the three stages' family");
     }
   }
-  finish_family(set, r);
-  check_family(r, options);
+  finish_family(set, r, chosen);
+  r.ok = chosen.valid;
+  if (!r.ok) {
+    r.refusal = fmt::format("{}: no family met every condition; the best one, {}, fails: {}", set.file,
+                            chosen.method, r.attempts.back().detail);
+  }
+  if (options.progress) {
+    options.progress(fmt::format("family: {} ({} attempts)", r.ok ? chosen.method : "none valid", r.attempts.size()));
+  }
   return r;
 }
 

@@ -50,6 +50,12 @@ std::vector<double> grid(double lo, double hi, int n) {
 
 nlohmann::json calibration_report(const CalibrationResult& r) {
   nlohmann::json j;
+  j["ok"] = r.ok;
+  if (!r.ok) j["refusal"] = r.refusal;
+  nlohmann::json attempts = nlohmann::json::array();
+  for (const MethodAttempt& a : r.attempts)
+    attempts.push_back({{"method", a.method}, {"valid", a.valid}, {"cost", a.cost}, {"detail", a.detail}});
+  j["attempts"] = attempts;
   j["input"] = {{"file", r.input_file}, {"sha256", r.input_sha256}};
   j["method"] = to_string(r.options.method);
   j["model"] = runtime::model_name(r.options.model);
@@ -63,13 +69,15 @@ nlohmann::json calibration_report(const CalibrationResult& r) {
     e["nrmse"] = c.fit.nrmse;
     e["family_index"] = c.family_index;
     e["family_nrmse"] = c.family_nrmse;
-    nlohmann::json se, ab;
+    nlohmann::json se, ab, au;
     for (int i = 0; i < kP; ++i) {
       se[runtime::kParamNames[i]] = c.fit.std_error[i] ? nlohmann::json(*c.fit.std_error[i]) : nlohmann::json();
       ab[runtime::kParamNames[i]] = c.fit.at_bound[i];
+      au[runtime::kParamNames[i]] = c.fit.at_upper_bound[i];
     }
     e["std_error"] = se;
     e["at_bound"] = ab;
+    e["at_upper_bound"] = au;
     e["poor_fit"] = c.poor_fit;
     e["fit"] = {{"termination", fit::to_string(c.fit.termination)},
                 {"message", c.fit.message},
@@ -80,6 +88,8 @@ nlohmann::json calibration_report(const CalibrationResult& r) {
     curves.push_back(e);
   }
   j["curves"] = curves;
+  j["warnings"] = r.warnings;
+  if (!r.has_family) return j;
   j["stage1_nrmse"] = nrmse_json(r.stage2);
   j["stage2_nrmse"] = nrmse_json(r.stage3);
   j["nrmse_notes"] =
@@ -107,7 +117,6 @@ nlohmann::json calibration_report(const CalibrationResult& r) {
                   {"initial_cost", r.joint.initial_cost},
                   {"final_cost", r.joint.final_cost}};
   }
-  j["warnings"] = r.warnings;
   nlohmann::json pub;
   for (int i = 0; i < 5; ++i) {
     pub["stage1_nrmse"][runtime::kParamNames[i]] = kPublishedKappa50[i] / 100.0;
@@ -144,6 +153,9 @@ std::string calibration_summary(const CalibrationResult& r) {
     for (const CurveResult& c : r.curves) s += fmt::format(" {}@{:.3f}", c.label, c.family_index);
     s += "\n";
   }
+  s += "families tried (1/2 sum of squared residuals over all points):\n";
+  for (const MethodAttempt& a : r.attempts)
+    s += fmt::format("  {:<8} {:<58} {:.6g}\n", a.valid ? "valid" : "refused", a.method, a.cost);
   s += fmt::format("model {}, method {}; family: {} curves, kappa'50 from {:.5f} (k = 1) to {:.5f} (k = {})\n", runtime::model_name(r.options.model), to_string(r.options.method), r.calibration.n,
                    r.kappa50_first, r.kappa50_last, r.calibration.n);
   s += fmt::format("Theorem 1 holds on k in [1, {}]; kappa' rises with k for s >= {:.3f} (min d kappa'/dk {:.3g})\n",
@@ -179,9 +191,11 @@ void write_calibration_plots(const CalibrationResult& r, const CurveSet& set,
   }
   render_stack({fits, resid}, dir / "fits.png");
   write_file_atomically(dir / "fits.csv", fits_csv);
+  if (!r.has_family) return;
+  const std::string refused = r.ok ? "" : " (REFUSED: breaks a condition)";
 
-  Figure fam{fmt::format("Family of {} curves from the 15 subparameters, over the reference points",
-                         r.calibration.n),
+  Figure fam{fmt::format("Family of {} curves from the subparameters, over the reference points{}",
+                         r.calibration.n, refused),
              "slip s [-]", "kappa' [-]"};
   std::string fam_csv = "k,kappa50";
   for (int i = 0; i < kP; ++i) fam_csv += std::string(",") + runtime::kParamNames[i];

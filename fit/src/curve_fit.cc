@@ -48,6 +48,9 @@ struct Data {
 // less than a grid cell; the polish that decides the result runs on all points.
 constexpr std::size_t kSearchPoints = 256;
 
+// Relative cost within which two fits are equally good (see the starts in fit_curve).
+constexpr double kTieTolerance = 1e-7;
+
 // Local minima of the grid that start a polish, and the budget of each refinement.
 constexpr int kMaxGridStarts = 4;
 constexpr int kRefineEvaluations = 400;
@@ -531,9 +534,10 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
   const double scale = std::max(*y_hi - *y_lo, std::numeric_limits<double>::min());
 
   // Starts: the grid's best local minima, its best one-exponential cell (polished as
-  // one exponential), and the caller's start, in that order: ties go to the later start,
-  // so an equally good simpler fit, and then the continuity start (the neighbouring
-  // curve of a family), win.
+  // one exponential), and the caller's start, in that order: ties (within 1e-7 of the
+  // cost) go to the later start, so an equally good simpler fit, and then the
+  // continuity start (the neighbouring curve of a family), win; that keeps the
+  // parameters of a family's curves on one branch where the data cannot tell.
   const Points pts = search_points(d);
   const bool reduced = pts.s.size() < slip.size();
   const Data search{pts.s, pts.y, pts.w};
@@ -541,16 +545,16 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
   if (options.global_search) {
     const SearchResult g = search_rates(pts, options, kMaxGridStarts);
     out.global_evaluations = g.evaluations;
-    starts = g.starts;
+    if (!options.single_exponential) starts = g.starts;
     if (std::isfinite(g.single.sse)) starts.push_back(g.single);
     if (options.start) {
       const Params& q = *options.start;
-      const bool single = q.c1 == 0.0 || q.b1 == 0.0;
+      const bool single = options.single_exponential || q.c1 == 0.0 || q.b1 == 0.0;
       starts.push_back({q, single, project(pts, point_sums(pts), q.b0, q.b1, single, options).sse});
     }
     for (Candidate& c : starts) c = refine_rates(pts, c, options);
   } else {
-    starts.push_back({options.start.value_or(Params{0.5, 0.5, 10.0, 0.0, 0.0, 0.0}), false});
+    starts.push_back({options.start.value_or(Params{0.5, 0.5, 10.0, 0.0, 0.0, 0.0}), options.single_exponential});
   }
 
   bool have = false;
@@ -558,7 +562,7 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
   double best_sse = 0.0;
   auto consider = [&](Polished p) {
     const double sse = sse_of(search, canonical(p.q, s_max, scale));
-    if (!have || sse <= best_sse * (1.0 + 1e-9) + 1e-300) {
+    if (!have || sse <= best_sse * (1.0 + kTieTolerance) + 1e-300) {
       best = std::move(p);
       best_sse = sse;
       have = true;

@@ -40,6 +40,10 @@ class FamilyResiduals final : public ceres::SizedCostFunction<ceres::DYNAMIC, kS
         jacobians[kP][l] = dk;
       }
     }
+    // A step that sends a rate far below zero overflows exp(-b s); refusing the
+    // evaluation makes Levenberg-Marquardt take a shorter step.
+    for (std::size_t l = 0; l < c_.slip.size(); ++l)
+      if (!std::isfinite(residuals[l])) return false;
     return true;
   }
 

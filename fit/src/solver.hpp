@@ -9,10 +9,14 @@
 namespace traction::fit::detail {
 
 // Single-threaded (the result must not depend on the machine) and silent; tolerances
-// and the linear solver are the caller's.
+// and the linear solver are the caller's. Silent includes glog, through which Ceres
+// warns about every failed residual evaluation (thousands of lines on a bad start):
+// what a solver says reaches the user through its summary, not the terminal.
 inline ceres::Solver::Options levenberg_marquardt(int max_iterations, double function_tolerance,
                                                   double parameter_tolerance, double gradient_tolerance,
                                                   ceres::LinearSolverType linear_solver = ceres::DENSE_QR) {
+  FLAGS_minloglevel = google::GLOG_FATAL;
+  FLAGS_stderrthreshold = google::GLOG_FATAL;
   ceres::Solver::Options so;
   so.minimizer_type = ceres::TRUST_REGION;
   so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;

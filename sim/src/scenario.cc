@@ -505,7 +505,9 @@ runtime::Calibration<double> scenario_calibration(const Scenario& sc) {
   calib::CalibrationOptions opt;
   opt.n_curves = sc.family.n_curves;
   opt.method = sc.family.method;
-  return calib::calibrate(family_reference_curves(sc), opt).calibration;
+  const calib::CalibrationResult r = calib::calibrate(family_reference_curves(sc), opt);
+  if (!r.ok) throw calib::CalibrationError("the scenario's soils give no valid family: " + r.refusal);
+  return r.calibration;
 }
 
 }  // namespace traction::sim

@@ -13,9 +13,23 @@
 //            index k = 1..n (eq. 24). The 3 x 5 coefficients of stage 3 are the 15
 //            subparameters the controller carries.
 //
-// Finally the family q(k), k in [1, n] (continuous), is checked against the conditions
-// of Theorem 1 (q >= 0, the exponential terms not both zero, kappa'(s1) > 0) and
-// against what the run-time look-up needs (kappa'(s; q(k)) increasing in k).
+// The family q(k), k in [1, n] (continuous), must meet the conditions of Theorem 1
+// (q >= 0, the exponential terms not both zero, kappa'(s1) > 0) and what the run-time
+// look-up needs (kappa'(s; q(k)) increasing in k). They are constraints of the
+// estimation, not a check after it (fit/constrained_family.hpp): when the paper's
+// unconstrained regressions already meet them the result is the paper's, bit for bit;
+// otherwise stage 3 is solved again as constrained least squares. The joint method
+// fits the subparameters to all points from several starts (the paper's family, the
+// per-curve fits spread over k by kappa'50, the constrained family), each by
+// Levenberg-Marquardt and, where that breaks a condition, by constrained least squares;
+// the best family that passes every check, the runtime's Family::make in double and
+// float included, is kept, and the paper's family when none does.
+//
+// A run is refused only when no valid family can follow the data, with the reason in
+// the user's terms: a curve that cannot be fitted, two labels holding the same curve,
+// two curves whose data cross each other inside the look-up's slip range, or a curve
+// with kappa'(s1) <= 0. A refused run still returns its per-curve fits and every
+// method it tried, for the report and the figures.
 //
 // With the linear term (CurveModel::kTwoExponentialLinear) a curve may fall after a
 // peak, and Theorem 1's proof (kappa increasing) no longer covers it. The optimum is
@@ -39,6 +53,7 @@
 #include <vector>
 
 #include "traction/calib/curves_csv.hpp"
+#include "traction/fit/constrained_family.hpp"
 #include "traction/fit/curve_fit.hpp"
 #include "traction/fit/family_fit.hpp"
 #include "traction/fit/regression.hpp"
@@ -90,7 +105,19 @@ struct FamilyCheck {
   double monotone_from_slip = 0.0;    // the check of d kappa'/dk starts at this slip
 };
 
+// One family the run tried, and why it was kept or not.
+struct MethodAttempt {
+  std::string method;   // e.g. "paper, unconstrained regressions", "joint from the paper's family"
+  bool valid = false;   // passed every check
+  double cost = 0.0;    // 1/2 sum of squared residuals of the family over all reference points
+  std::string detail;   // the solver's summary, or the condition the family breaks
+};
+
 struct CalibrationResult {
+  bool ok = false;          // a valid family was found (calibration holds it)
+  std::string refusal;      // why not, in the user's terms, when !ok
+  std::vector<MethodAttempt> attempts;
+  bool has_family = false;  // calibration holds a family (refused runs: the best one tried, if any)
   std::string input_file;
   std::string input_sha256;
   std::string input_name;  // file name without directories, as recorded in the header
@@ -109,9 +136,9 @@ struct CalibrationResult {
   std::vector<std::string> warnings;
 };
 
-// Runs the three stages and the checks. Throws InputError (naming the file and line)
-// when a curve cannot be fitted or two curves have the same kappa'50, and
-// CalibrationError when the family breaks Theorem 1 or the look-up's monotonicity.
+// Runs the stages and the checks. A run that cannot give a valid family returns with
+// ok == false and the reason in `refusal` (naming file, line and curves where the data
+// is at fault); std::invalid_argument for options out of range.
 CalibrationResult calibrate(const CurveSet& set, const CalibrationOptions& options = {});
 
 }  // namespace traction::calib

@@ -67,6 +67,7 @@ struct CurveFitOptions {
   // of the neighbouring curve in a family (continuity).
   std::optional<Params> start;
   bool global_search = true;       // the start search of stage 1 (off: polish `start` only)
+  bool single_exponential = false; // hold (c1, b1) at (0, 0): kappa' = a0 - c0 e^(-b0 s) - d s
   int max_iterations = 500;        // Levenberg-Marquardt iterations per start
   double function_tolerance = 1e-15;
   double parameter_tolerance = 1e-12;

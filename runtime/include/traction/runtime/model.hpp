@@ -75,6 +75,39 @@ inline T kappa_prime_slope(const CurveParams<T>& q, T s) noexcept {
   return q.c0 * q.b0 * exp(-q.b0 * s) + q.c1 * q.b1 * exp(-q.b1 * s) - q.d;
 }
 
+// kappa'(s; q) with its first and second derivatives in the parameters q, for the
+// fits and the calibration's conditions (one definition of the model's derivatives):
+//
+//   d kappa'/d(a0, c0, b0, c1, b1, d) = (1, -E0, c0 s E0, -E1, c1 s E1, -s),  E_j = exp(-b_j s),
+//
+// and the Hessian, non-zero only in d2/dc_j db_j = s E_j and d2/db_j^2 = -c_j s^2 E_j.
+template <typename T>
+struct CurveDerivatives {
+  T value;
+  T dq[kParamCount];
+  T d2q[kParamCount][kParamCount];
+};
+
+template <typename T>
+inline CurveDerivatives<T> kappa_prime_derivatives(const CurveParams<T>& q, T s) noexcept {
+  using std::exp;
+  const T e0 = exp(-q.b0 * s);
+  const T e1 = exp(-q.b1 * s);
+  CurveDerivatives<T> r{};
+  r.value = q.a0 - q.c0 * e0 - q.c1 * e1 - q.d * s;
+  r.dq[kA0] = T(1);
+  r.dq[kC0] = -e0;
+  r.dq[kB0] = q.c0 * s * e0;
+  r.dq[kC1] = -e1;
+  r.dq[kB1] = q.c1 * s * e1;
+  r.dq[kD] = -s;
+  r.d2q[kC0][kB0] = r.d2q[kB0][kC0] = s * e0;
+  r.d2q[kB0][kB0] = -q.c0 * s * s * e0;
+  r.d2q[kC1][kB1] = r.d2q[kB1][kC1] = s * e1;
+  r.d2q[kB1][kB1] = -q.c1 * s * s * e1;
+  return r;
+}
+
 // kappa(s; q, rho_e) = kappa'(s; q) - rho_e, eq. (26).
 template <typename T>
 inline T net_traction_ratio(const CurveParams<T>& q, T s, T rho_e) noexcept {

@@ -1,0 +1,502 @@
+#include "traction/fit/constrained_family.hpp"
+
+#include <fmt/format.h>
+#include <nlopt.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace traction::fit {
+
+namespace {
+
+constexpr int kP = runtime::kParamCount;
+constexpr int kS = runtime::kSubparamsPerParam;
+using Grad = std::array<double, kP * kS>;  // d/dB_ir at [i * kS + r]
+using Cal = runtime::Calibration<double>;
+
+// Fine grid of the check, and the coarse grid the exchange starts from.
+constexpr int kCheckIndexPerUnit = 8;
+constexpr int kCheckSlips = 96;
+constexpr int kStartIndices = 13;
+constexpr int kStartSlips = 8;
+constexpr int kMaxRounds = 10;
+constexpr int kMaxEvaluations = 4000;
+// Scaled constraints: a condition's margin is about 1 % of its scale (see the margins
+// the calibration sets), so a violation of a margin is of order 0.01 in SLSQP's units.
+constexpr double kScalePerMargin = 100.0;
+constexpr double kIndexGap = 1e-3;  // joint method: k_j+1 >= k_j + kIndexGap
+
+double slip_at(const FamilyConditions& c, int b, int count) {
+  return c.slip_from + (c.s1 - c.slip_from) * b / (count - 1);
+}
+
+// The value of the condition at p minus margin_scale times its margin, and its
+// gradient in B.
+double condition(const Cal& cal, const FamilyConditions& c, const ConditionPoint& p, double margin_scale,
+                 Grad* g) {
+  const double k = p.k;
+  const double pw[kS] = {1.0, k, k * k};
+  const double dpw[kS] = {0.0, 1.0, 2.0 * k};
+  if (g) g->fill(0.0);
+  const Params q = cal.params_at(k);
+  switch (p.kind) {
+    case ConditionPoint::kParam: {
+      if (g)
+        for (int r = 0; r < kS; ++r) (*g)[p.param * kS + r] = pw[r];
+      return q[p.param] - margin_scale * c.min_param[p.param];
+    }
+    case ConditionPoint::kSlopeTerm: {
+      if (g) {
+        for (int r = 0; r < kS; ++r) {
+          (*g)[runtime::kC0 * kS + r] = q.b0 * pw[r];
+          (*g)[runtime::kB0 * kS + r] = q.c0 * pw[r];
+          (*g)[runtime::kC1 * kS + r] = q.b1 * pw[r];
+          (*g)[runtime::kB1 * kS + r] = q.c1 * pw[r];
+        }
+      }
+      return q.c0 * q.b0 + q.c1 * q.b1 - margin_scale * c.min_slope_term;
+    }
+    case ConditionPoint::kKappa50: {
+      const auto d = runtime::kappa_prime_derivatives(q, c.s1);
+      if (g)
+        for (int i = 0; i < kP; ++i)
+          for (int r = 0; r < kS; ++r) (*g)[i * kS + r] = d.dq[i] * pw[r];
+      return d.value - margin_scale * c.min_kappa50;
+    }
+    case ConditionPoint::kMonotone: {
+      // D = sum_i (d kappa'/d q_i) q_i'(k), q_i'(k) = B_i1 + 2 B_i2 k.
+      const auto d = runtime::kappa_prime_derivatives(q, p.s);
+      double t[kP];
+      double D = 0.0;
+      for (int i = 0; i < kP; ++i) {
+        t[i] = cal.sub[i][1] + 2.0 * cal.sub[i][2] * k;
+        D += d.dq[i] * t[i];
+      }
+      if (g) {
+        for (int i = 0; i < kP; ++i) {
+          double h = 0.0;
+          for (int j = 0; j < kP; ++j) h += d.d2q[i][j] * t[j];
+          for (int r = 0; r < kS; ++r) (*g)[i * kS + r] = pw[r] * h + d.dq[i] * dpw[r];
+        }
+      }
+      return D - margin_scale * c.min_dkappa_dk(p.s);
+    }
+  }
+  return 0.0;
+}
+
+double condition_scale(const FamilyConditions& c, const ConditionPoint& p, const std::array<double, kP>& sigma) {
+  switch (p.kind) {
+    case ConditionPoint::kParam: return sigma[p.param];
+    case ConditionPoint::kSlopeTerm: return kScalePerMargin * c.min_slope_term;
+    case ConditionPoint::kKappa50: return kScalePerMargin * c.min_kappa50;
+    case ConditionPoint::kMonotone: return kScalePerMargin * c.min_dkappa_dk(p.s);
+  }
+  return 1.0;
+}
+
+std::vector<ConditionPoint> start_points(const FamilyConditions& c) {
+  std::vector<ConditionPoint> pts;
+  for (int a = 0; a < kStartIndices; ++a) {
+    const double k = 1.0 + (c.n - 1.0) * a / (kStartIndices - 1);
+    for (int i = 0; i < kP; ++i)
+      if (!c.fixed_zero[i]) pts.push_back({ConditionPoint::kParam, i, k, 0.0, 0.0});
+    pts.push_back({ConditionPoint::kSlopeTerm, 0, k, 0.0, 0.0});
+    pts.push_back({ConditionPoint::kKappa50, 0, k, 0.0, 0.0});
+    for (int b = 0; b < kStartSlips; ++b) pts.push_back({ConditionPoint::kMonotone, 0, k, slip_at(c, b, kStartSlips), 0.0});
+  }
+  return pts;
+}
+
+// x holds, per free row i, q_i at the nodes k = 1, (1 + n)/2, n over sigma_i, then the
+// free curve indices. B_i = sigma_i * M x_i, M the inverse of the nodes' Vandermonde matrix.
+struct Layout {
+  std::vector<int> rows;            // free rows
+  std::array<double, kP> sigma{};   // scale of each parameter
+  double M[kS][kS] = {};            // monomial coefficients from node values
+  Cal base{};                       // fixed rows, n, s1
+  std::vector<int> free_curves;     // joint: curves whose index is a variable
+  std::vector<double> index;        // joint: all curve indices (fixed ones as given)
+
+  int row_vars() const { return static_cast<int>(rows.size()) * kS; }
+  int size() const { return row_vars() + static_cast<int>(free_curves.size()); }
+
+  Layout(const Cal& start, const FamilyConditions& c, const std::array<double, kP>& scale) : base(start) {
+    for (int i = 0; i < kP; ++i) {
+      if (c.fixed_zero[i]) {
+        for (int r = 0; r < kS; ++r) base.sub[i][r] = 0.0;
+      } else {
+        rows.push_back(i);
+      }
+      sigma[i] = scale[i];
+    }
+    const double nodes[kS] = {1.0, 0.5 * (1.0 + c.n), static_cast<double>(c.n)};
+    // Lagrange basis L_r(k) = prod_{m != r} (k - t_m)/(t_r - t_m), in monomials.
+    for (int r = 0; r < kS; ++r) {
+      const double a = nodes[(r + 1) % kS], b = nodes[(r + 2) % kS];
+      const double den = (nodes[r] - a) * (nodes[r] - b);
+      M[0][r] = a * b / den;
+      M[1][r] = -(a + b) / den;
+      M[2][r] = 1.0 / den;
+    }
+  }
+
+  void to_x(const Cal& cal, std::vector<double>& x) const {
+    x.assign(static_cast<std::size_t>(size()), 0.0);
+    const double nodes[kS] = {1.0, 0.5 * (1.0 + base.n), static_cast<double>(base.n)};
+    for (std::size_t a = 0; a < rows.size(); ++a) {
+      const int i = rows[a];
+      for (int r = 0; r < kS; ++r) {
+        const double k = nodes[r];
+        x[a * kS + r] = (cal.sub[i][0] + (cal.sub[i][1] + cal.sub[i][2] * k) * k) / sigma[i];
+      }
+    }
+    for (std::size_t e = 0; e < free_curves.size(); ++e) x[static_cast<std::size_t>(row_vars()) + e] = index[free_curves[e]];
+  }
+
+  Cal calibration(const double* x) const {
+    Cal cal = base;
+    for (std::size_t a = 0; a < rows.size(); ++a) {
+      const int i = rows[a];
+      for (int r = 0; r < kS; ++r) {
+        double v = 0.0;
+        for (int m = 0; m < kS; ++m) v += M[r][m] * x[a * kS + m];
+        cal.sub[i][r] = sigma[i] * v;
+      }
+    }
+    return cal;
+  }
+
+  std::vector<double> indices(const double* x) const {
+    std::vector<double> k = index;
+    for (std::size_t e = 0; e < free_curves.size(); ++e) k[free_curves[e]] = x[static_cast<std::size_t>(row_vars()) + e];
+    return k;
+  }
+
+  // d/dx from d/dB.
+  void chain(const Grad& gb, double* gx) const {
+    for (std::size_t a = 0; a < rows.size(); ++a) {
+      const int i = rows[a];
+      for (int m = 0; m < kS; ++m) {
+        double v = 0.0;
+        for (int r = 0; r < kS; ++r) v += gb[i * kS + r] * M[r][m];
+        gx[a * kS + m] = sigma[i] * v;
+      }
+    }
+  }
+};
+
+// The objective over x: value, and gradient into grad (size x) when grad is not null.
+using Objective = std::function<double(const double* x, double* grad)>;
+
+struct Solve {
+  const Layout* layout;
+  const FamilyConditions* c;
+  const Objective* objective;
+  const std::vector<ConditionPoint>* points;
+  double f_scale = 1.0;
+  int evaluations = 0;
+};
+
+double nlopt_objective(unsigned n, const double* x, double* grad, void* data) {
+  auto* s = static_cast<Solve*>(data);
+  ++s->evaluations;
+  const double f = (*s->objective)(x, grad);
+  if (grad)
+    for (unsigned j = 0; j < n; ++j) grad[j] /= s->f_scale;
+  return std::isfinite(f) ? f / s->f_scale : std::numeric_limits<double>::max();
+}
+
+// Conditions as SLSQP's constraints c(x) <= 0, then the order of the curve indices.
+void nlopt_constraints(unsigned m, double* result, unsigned n, const double* x, double* grad, void* data) {
+  auto* s = static_cast<Solve*>(data);
+  const Layout& L = *s->layout;
+  const Cal cal = L.calibration(x);
+  const auto& pts = *s->points;
+  Grad gb;
+  std::vector<double> gx(n);
+  for (std::size_t a = 0; a < pts.size(); ++a) {
+    const double scale = condition_scale(*s->c, pts[a], L.sigma);
+    const double v = condition(cal, *s->c, pts[a], 1.0, grad ? &gb : nullptr);
+    result[a] = -v / scale;
+    if (grad) {
+      std::fill(gx.begin(), gx.end(), 0.0);
+      L.chain(gb, gx.data());
+      for (unsigned j = 0; j < n; ++j) grad[a * n + j] = -gx[j] / scale;
+    }
+  }
+  // k_j + gap - k_j+1 <= 0 for consecutive curves with a free index among them.
+  std::size_t row = pts.size();
+  const std::vector<double> k = L.indices(x);
+  auto var_of = [&](std::size_t curve) -> int {
+    for (std::size_t e = 0; e < L.free_curves.size(); ++e)
+      if (static_cast<std::size_t>(L.free_curves[e]) == curve) return L.row_vars() + static_cast<int>(e);
+    return -1;
+  };
+  for (std::size_t j = 0; j + 1 < k.size(); ++j) {
+    const int va = var_of(j), vb = var_of(j + 1);
+    if (va < 0 && vb < 0) continue;
+    result[row] = k[j] + kIndexGap - k[j + 1];
+    if (grad) {
+      for (unsigned t = 0; t < n; ++t) grad[row * n + t] = 0.0;
+      if (va >= 0) grad[row * n + static_cast<unsigned>(va)] = 1.0;
+      if (vb >= 0) grad[row * n + static_cast<unsigned>(vb)] = -1.0;
+    }
+    ++row;
+  }
+  (void)m;
+}
+
+std::size_t order_constraints(const Layout& L) {
+  std::size_t count = 0;
+  for (std::size_t j = 0; j + 1 < L.index.size(); ++j) {
+    const bool a = std::find(L.free_curves.begin(), L.free_curves.end(), static_cast<int>(j)) != L.free_curves.end();
+    const bool b = std::find(L.free_curves.begin(), L.free_curves.end(), static_cast<int>(j + 1)) != L.free_curves.end();
+    count += (a || b) ? 1 : 0;
+  }
+  return count;
+}
+
+bool same_point(const ConditionPoint& a, const ConditionPoint& b) {
+  return a.kind == b.kind && a.param == b.param && std::fabs(a.k - b.k) < 1e-9 && std::fabs(a.s - b.s) < 1e-12;
+}
+
+// SLSQP from x under the points' conditions, then the exchange: points that fail on
+// the fine grid are added and the problem solved again from where it stopped.
+ConstrainedFitSummary solve_with_conditions(const Layout& L, const FamilyConditions& c, const Objective& objective,
+                                            const Cal& start) {
+  ConstrainedFitSummary out;
+  std::vector<double> x;
+  L.to_x(start, x);
+  const double f0 = objective(x.data(), nullptr);
+  out.initial_cost = f0;
+  std::vector<ConditionPoint> points = start_points(c);
+  Solve s{&L, &c, &objective, &points, std::isfinite(f0) && f0 > 0.0 ? f0 : 1.0, 0};
+  const unsigned n = static_cast<unsigned>(L.size());
+  std::vector<double> lo(n), hi(n);
+  for (std::size_t a = 0; a < L.rows.size(); ++a) {
+    const int i = L.rows[a];
+    for (int r = 0; r < kS; ++r) {
+      lo[a * kS + r] = c.min_param[i] / L.sigma[i];
+      hi[a * kS + r] = c.max_param[i] / L.sigma[i];
+    }
+  }
+  for (std::size_t e = 0; e < L.free_curves.size(); ++e) {
+    lo[static_cast<std::size_t>(L.row_vars()) + e] = 1.0;
+    hi[static_cast<std::size_t>(L.row_vars()) + e] = static_cast<double>(c.n);
+  }
+  for (unsigned j = 0; j < n; ++j) x[j] = std::clamp(x[j], lo[j], hi[j]);
+  const std::size_t orders = order_constraints(L);
+  std::string solver_message;
+  for (int round = 1; round <= kMaxRounds; ++round) {
+    out.rounds = round;
+    nlopt::opt opt(nlopt::LD_SLSQP, n);
+    opt.set_lower_bounds(lo);
+    opt.set_upper_bounds(hi);
+    opt.set_min_objective(nlopt_objective, &s);
+    opt.add_inequality_mconstraint(nlopt_constraints, &s, std::vector<double>(points.size() + orders, 1e-9));
+    opt.set_ftol_rel(1e-12);
+    opt.set_xtol_rel(1e-10);
+    opt.set_maxeval(kMaxEvaluations);
+    double f = 0.0;
+    try {
+      const nlopt::result r = opt.optimize(x, f);
+      solver_message = fmt::format("SLSQP stopped with NLopt code {} after {} evaluations", static_cast<int>(r),
+                                   opt.get_numevals());
+    } catch (const std::exception& e) {
+      // Roundoff-limited and similar stops leave x at the last iterate.
+      solver_message = fmt::format("SLSQP stopped: {} after {} evaluations", e.what(), opt.get_numevals());
+    }
+    const Cal cal = L.calibration(x.data());
+    std::vector<ConditionPoint> failed = failed_conditions(cal, c, 0.5);
+    out.constraint_points = static_cast<int>(points.size());
+    if (failed.empty()) {
+      out.feasible = true;
+      break;
+    }
+    std::size_t added = 0;
+    for (const ConditionPoint& p : failed) {
+      if (std::none_of(points.begin(), points.end(), [&](const ConditionPoint& q) { return same_point(p, q); })) {
+        points.push_back(p);
+        ++added;
+      }
+    }
+    if (added == 0 || round == kMaxRounds) {
+      const auto worst = std::min_element(failed.begin(), failed.end(),
+                                          [](const ConditionPoint& a, const ConditionPoint& b) { return a.value < b.value; });
+      solver_message += fmt::format("; {} condition point(s) still fail, worst {:.3g} at k = {:.3f}, s = {:.4f}",
+                                    failed.size(), worst->value, worst->k, worst->s);
+      break;
+    }
+  }
+  out.calibration = L.calibration(x.data());
+  out.index = L.indices(x.data());
+  out.final_cost = objective(x.data(), nullptr);
+  out.evaluations = s.evaluations;
+  out.message = solver_message;
+  return out;
+}
+
+std::array<double, kP> scales_of(const Cal& cal, const FamilyConditions& c) {
+  std::array<double, kP> sigma{};
+  for (int i = 0; i < kP; ++i) {
+    double m = 0.0;
+    for (int a = 0; a < kStartIndices; ++a) {
+      const double k = 1.0 + (c.n - 1.0) * a / (kStartIndices - 1);
+      m = std::max(m, std::fabs(cal.params_at(k)[i]));
+    }
+    sigma[i] = std::max(m, 1e-9);
+  }
+  return sigma;
+}
+
+}  // namespace
+
+std::string FamilyConditions::invalid_reason() const {
+  if (n < 2 || n > runtime::kMaxCurves) return "n is outside [2, kMaxCurves]";
+  if (!(s1 > 0.0 && s1 < 1.0)) return "s1 is outside (0, 1)";
+  if (!(slip_from >= 0.0 && slip_from < s1)) return "slip_from is outside [0, s1)";
+  if (!min_dkappa_dk) return "no margin for the monotonicity in k";
+  for (int b = 0; b < kCheckSlips; ++b)
+    if (!(min_dkappa_dk(slip_at(*this, b, kCheckSlips)) > 0.0)) return "the monotonicity margin is not positive";
+  for (int i = 0; i < kP; ++i) {
+    if (!(min_param[i] >= 0.0) || !std::isfinite(min_param[i])) return "a parameter margin is negative or not finite";
+    if (!fixed_zero[i] && !(max_param[i] > min_param[i])) return "a parameter's upper bound is not above its margin";
+  }
+  if (!(min_slope_term > 0.0) || !std::isfinite(min_slope_term)) return "the slope-term margin is not positive";
+  if (!(min_kappa50 > 0.0) || !std::isfinite(min_kappa50)) return "the kappa'(s1) margin is not positive";
+  return {};
+}
+
+std::vector<ConditionPoint> failed_conditions(const Cal& cal, const FamilyConditions& c, double margin_scale) {
+  std::vector<ConditionPoint> failed;
+  const double n = static_cast<double>(c.n);
+  auto test = [&](ConditionPoint p) {
+    p.value = condition(cal, c, p, margin_scale, nullptr);
+    if (!(p.value >= 0.0)) failed.push_back(p);
+  };
+  // (1) exactly: a quadratic's minimum over [1, n] is at an end or at its vertex.
+  for (int i = 0; i < kP; ++i) {
+    if (c.fixed_zero[i]) continue;
+    test({ConditionPoint::kParam, i, 1.0, 0.0, 0.0});
+    test({ConditionPoint::kParam, i, n, 0.0, 0.0});
+    if (cal.sub[i][2] > 0.0) {
+      const double v = -cal.sub[i][1] / (2.0 * cal.sub[i][2]);
+      if (v > 1.0 && v < n) test({ConditionPoint::kParam, i, v, 0.0, 0.0});
+    }
+  }
+  const int indices = kCheckIndexPerUnit * (c.n - 1) + 1;
+  for (int a = 0; a < indices; ++a) {
+    const double k = 1.0 + (n - 1.0) * a / (indices - 1);
+    test({ConditionPoint::kSlopeTerm, 0, k, 0.0, 0.0});
+    test({ConditionPoint::kKappa50, 0, k, 0.0, 0.0});
+    // (4): the worst slip at this index.
+    ConditionPoint worst{ConditionPoint::kMonotone, 0, k, 0.0, std::numeric_limits<double>::infinity()};
+    for (int b = 0; b < kCheckSlips; ++b) {
+      ConditionPoint p{ConditionPoint::kMonotone, 0, k, slip_at(c, b, kCheckSlips), 0.0};
+      p.value = condition(cal, c, p, margin_scale, nullptr);
+      if (!(p.value >= worst.value)) worst = p;
+    }
+    if (!(worst.value >= 0.0)) failed.push_back(worst);
+  }
+  return failed;
+}
+
+ConstrainedFitSummary fit_parameters_in_k(const std::vector<double>& ks, const std::vector<Params>& targets,
+                                          const FamilyConditions& conditions, const Cal& start) {
+  ConstrainedFitSummary out;
+  out.calibration = start;
+  if (const std::string why = conditions.invalid_reason(); !why.empty()) {
+    out.message = "invalid conditions: " + why;
+    return out;
+  }
+  if (ks.size() != targets.size() || ks.size() < 3) {
+    out.message = "need at least three curves, one index per curve";
+    return out;
+  }
+  std::array<double, kP> sigma{};
+  for (int i = 0; i < kP; ++i) {
+    double m = 0.0;
+    for (const Params& q : targets) m = std::max(m, std::fabs(q[i]));
+    sigma[i] = std::max(m, 1e-9);
+  }
+  const Layout L(start, conditions, sigma);
+  // 1/2 sum_i sum_j (q_i(k_j) - t_ij)^2 / sigma_i^2.
+  const Objective objective = [&](const double* x, double* grad) {
+    const Cal cal = L.calibration(x);
+    Grad gb{};
+    double f = 0.0;
+    for (std::size_t j = 0; j < ks.size(); ++j) {
+      const double k = ks[j];
+      const double pw[kS] = {1.0, k, k * k};
+      const Params q = cal.params_at(k);
+      for (int i : L.rows) {
+        const double r = (q[i] - targets[j][i]) / sigma[i];
+        f += 0.5 * r * r;
+        for (int m = 0; m < kS; ++m) gb[i * kS + m] += r / sigma[i] * pw[m];
+      }
+    }
+    if (grad) L.chain(gb, grad);
+    return f;
+  };
+  return solve_with_conditions(L, conditions, objective, start);
+}
+
+ConstrainedFitSummary fit_family_constrained(const std::vector<IndexedCurve>& curves,
+                                             const FamilyConditions& conditions, const Cal& start) {
+  ConstrainedFitSummary out;
+  out.calibration = start;
+  if (const std::string why = conditions.invalid_reason(); !why.empty()) {
+    out.message = "invalid conditions: " + why;
+    return out;
+  }
+  for (const IndexedCurve& c : curves) {
+    if (c.slip.size() != c.kappa_prime.size() || !(c.index >= 1.0 && c.index <= conditions.n)) {
+      out.message = "a curve has mismatched points or an index outside [1, n]";
+      return out;
+    }
+  }
+  Layout L(start, conditions, scales_of(start, conditions));
+  for (std::size_t j = 0; j < curves.size(); ++j) {
+    L.index.push_back(curves[j].index);
+    if (curves[j].free_index) L.free_curves.push_back(static_cast<int>(j));
+  }
+  // 1/2 sum_j sum_l r_jl^2, r = kappa'_jl - kappa'(s_jl; q(k_j)).
+  const Objective objective = [&](const double* x, double* grad) {
+    const Cal cal = L.calibration(x);
+    const std::vector<double> k = L.indices(x);
+    Grad gb{};
+    std::vector<double> gk(curves.size(), 0.0);
+    double f = 0.0;
+    for (std::size_t j = 0; j < curves.size(); ++j) {
+      const double kj = k[j];
+      const double pw[kS] = {1.0, kj, kj * kj};
+      const Params q = cal.params_at(kj);
+      double t[kP];
+      for (int i = 0; i < kP; ++i) t[i] = cal.sub[i][1] + 2.0 * cal.sub[i][2] * kj;
+      const IndexedCurve& c = curves[j];
+      for (std::size_t l = 0; l < c.slip.size(); ++l) {
+        const auto d = runtime::kappa_prime_derivatives(q, c.slip[l]);
+        const double r = c.kappa_prime[l] - d.value;
+        f += 0.5 * r * r;
+        if (!grad) continue;
+        double dk = 0.0;
+        for (int i = 0; i < kP; ++i) {
+          for (int m = 0; m < kS; ++m) gb[i * kS + m] -= r * d.dq[i] * pw[m];
+          dk += d.dq[i] * t[i];
+        }
+        gk[j] -= r * dk;
+      }
+    }
+    if (grad) {
+      L.chain(gb, grad);
+      for (std::size_t e = 0; e < L.free_curves.size(); ++e) grad[static_cast<std::size_t>(L.row_vars()) + e] = gk[L.free_curves[e]];
+    }
+    return f;
+  };
+  return solve_with_conditions(L, conditions, objective, start);
+}
+
+}  // namespace traction::fit
