@@ -45,6 +45,11 @@ endif()
 
 add_subdirectory(examples)
 
+# The realistic-curves corpus and the references tests and benchmarks measure against
+# (tests/corpus/, a static library that is not installed).
+if((TRACTION_BUILD_TESTS OR TRACTION_BUILD_BENCHMARKS) AND NOT TRACTION_RUNTIME_ONLY)
+  add_subdirectory(tests/corpus)
+endif()
 if(TRACTION_BUILD_TESTS AND NOT TRACTION_RUNTIME_ONLY)
   enable_testing()
   add_subdirectory(tests)
