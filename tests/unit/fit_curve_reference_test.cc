@@ -1,0 +1,72 @@
+// Stage 1 on realistic curves (issue 10, "Stage 1 on a randomised corpus"): fit_curve's
+// final cost against the dense multi-start reference of tests/corpus/reference_fit.hpp,
+// which shares no code with fit_curve. 200 single curves from the corpus (all five
+// source models, every degradation), both curve models. Run alone with
+//   ./build/tests/traction_tests --gtest_filter='FitCurveReference.*'
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <string>
+
+#include "curve_corpus.hpp"
+#include "reference_fit.hpp"
+#include "traction/fit/curve_fit.hpp"
+
+namespace {
+
+using namespace traction;
+
+constexpr std::uint64_t kCorpusSeed = 20261216;
+constexpr int kCurves = 200;
+constexpr double kRelative = 1e-6;
+// Exact fits end at a cost set by rounding, not by the optimum: a cost of 1e-12 on 12..40
+// points is an RMS residual below 4e-7, a hundred times below the coarsest degradation
+// (4 decimals: 3e-5 RMS) and below what the reference's pattern search resolves at such a
+// cost. Only there does the floor decide.
+constexpr double kAbsolute = 1e-12;
+
+void compare_with_reference(runtime::CurveModel model) {
+  fit::CurveFitOptions options;
+  options.model = model;
+  const corpus::ReferenceOptions ref_options = corpus::ReferenceOptions::of(options);
+  int worse = 0, beaten = 0;
+  std::string report;
+  for (int i = 0; i < kCurves; ++i) {
+    const corpus::GeneratedCurve c = corpus::generate_curve(kCorpusSeed, i);
+    const fit::CurveFitSummary fit = fit::fit_curve(c.slip, c.kappa_prime, {}, options);
+    const corpus::ReferenceFit ref = corpus::reference_fit(c.slip, c.kappa_prime, ref_options);
+    const double allowed = ref.cost * (1.0 + kRelative) + kAbsolute;
+    const bool too_high = !(fit.final_cost <= allowed);
+    // The other way round: the reference itself is not at the optimum.
+    const bool ref_high = ref.cost > fit.final_cost * (1.0 + kRelative) + kAbsolute;
+    worse += too_high;
+    beaten += ref_high;
+    if (too_high || ref_high) {
+      char line[512];
+      std::snprintf(line, sizeof line, "  %s #%d %-56s fit %.9e (%s, nrmse %.3f%%) ref %.9e (nrmse %.3f%%) rel %+.2e\n",
+                    too_high ? "FIT-WORSE" : "REF-WORSE", i, c.truth.describe().c_str(), fit.final_cost,
+                    fit::to_string(fit.termination), 100 * fit.nrmse, ref.cost, 100 * ref.nrmse,
+                    (fit.final_cost - ref.cost) / ref.cost);
+      report += line;
+      report += "      " + c.describe() + "\n";
+    }
+  }
+  std::printf("%s: fit_curve above the reference on %d of %d curves, reference above fit_curve on %d\n%s",
+              runtime::model_name(model), worse, kCurves, beaten, report.c_str());
+  testing::Test::RecordProperty("fit_worse", worse);
+  testing::Test::RecordProperty("reference_worse", beaten);
+  EXPECT_EQ(worse, 0) << "fit_curve's final cost exceeds the dense multi-start optimum by more than "
+                      << kRelative << " relative (+" << kAbsolute << ") on " << worse << " curves";
+  EXPECT_EQ(beaten, 0) << "the reference is not at the optimum on " << beaten << " curves";
+}
+
+TEST(FitCurveReference, TwoExponentialFinalCostWithinOneMillionthOfDenseMultiStart) {
+  compare_with_reference(runtime::CurveModel::kTwoExponential);
+}
+
+TEST(FitCurveReference, LinearModelFinalCostWithinOneMillionthOfDenseMultiStart) {
+  compare_with_reference(runtime::CurveModel::kTwoExponentialLinear);
+}
+
+}  // namespace
