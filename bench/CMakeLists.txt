@@ -9,5 +9,18 @@ target_compile_definitions(traction_bench PRIVATE TRACTION_SOURCE_DIR="${PROJECT
 # Not a timing benchmark: set-point accuracy of each calibration method on held-out soils.
 find_package(fmt REQUIRED)
 add_executable(setpoint_accuracy setpoint_accuracy.cc)
-target_link_libraries(setpoint_accuracy PRIVATE traction::calib traction::runtime fmt::fmt)
+target_link_libraries(setpoint_accuracy PRIVATE traction::calib traction::runtime traction_test_corpus fmt::fmt)
 target_compile_definitions(setpoint_accuracy PRIVATE TRACTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# Not a timing benchmark: calibration of realistic curve sets (tests/corpus/) against
+# independent references (issue 10). A small fixed sample runs in CTest with --check.
+add_executable(calibration_robustness calibration_robustness.cc)
+target_link_libraries(calibration_robustness PRIVATE traction::calib traction::runtime traction_test_corpus fmt::fmt)
+if(TRACTION_BUILD_TESTS)
+  add_test(NAME bench.calibration_robustness_sample
+           COMMAND calibration_robustness --sets 12 --seed 20261216 --check
+                   --out ${CMAKE_CURRENT_BINARY_DIR}/calibration_robustness_sample)
+  # GLOG_minloglevel: Ceres's per-evaluation warnings would bury the table (issue 10, item 4).
+  set_tests_properties(bench.calibration_robustness_sample PROPERTIES LABELS robustness TIMEOUT 120
+                       ENVIRONMENT GLOG_minloglevel=2)
+endif()

@@ -5,7 +5,7 @@
 // (rho_e = 1/B_n, rho_i = 0.04, method.md section 9), at operating slips from 5 % to
 // 40 % and sigma = 0, 0.25, 0.5, 0.75, the runtime looks the curve up from the one
 // operating point (s, kappa(s)) and computes its set-point; the true optimum of the true
-// curve comes from a dense grid (10^5 points). Printed: the worst |error| in slip
+// curve comes from a dense grid (10^5 points, tests/corpus/true_setpoint.hpp). Printed: the worst |error| in slip
 // percentage points per soil and sigma, for every curve model and calibration method
 // (a joint family that the checks refuse falls back to the paper's and is not listed
 // twice); written
@@ -29,6 +29,7 @@
 #include "traction/calib/plot.hpp"
 #include "traction/runtime/lookup.hpp"
 #include "traction/runtime/setpoint.hpp"
+#include "true_setpoint.hpp"
 
 namespace {
 
@@ -39,23 +40,11 @@ constexpr double kRhoI = calib::kBrixiusRhoI;
 const double kHeldOut[] = {5.0, 8.0, 12.0, 17.0, 25.0, 35.0, 55.0, 70.0, 120.0};
 const double kSigma[] = {0.0, 0.25, 0.5, 0.75};
 
-// J(s) = sigma kappa + (1 - sigma) eta_t of the true Brixius curve.
-double true_objective(double bn, double sigma, double s) {
-  const double kappa = calib::brixius_net_traction(bn, s);
-  const double denom = kappa + 1.0 / bn + kRhoI;
-  const double eta = denom > 0.0 ? kappa / denom * (1.0 - s) : 0.0;
-  return sigma * kappa + (1.0 - sigma) * eta;
-}
-
+// The true optimum of the true Brixius curve: the dense grid shared with
+// bench/calibration_robustness (tests/corpus/true_setpoint.hpp).
 double true_optimum(double bn, double sigma) {
-  constexpr int kGrid = 100000;
-  double best = -1e300, arg = 0.0;
-  for (int i = 0; i <= kGrid; ++i) {
-    const double s = kS1 * i / kGrid;
-    const double j = true_objective(bn, sigma, s);
-    if (j > best) best = j, arg = s;
-  }
-  return arg;
+  return corpus::dense_grid_setpoint([bn](double s) { return calib::brixius_kappa_prime(bn, s); },
+                                     calib::brixius_rho_e(bn), kRhoI, sigma, kS1);
 }
 
 struct Method {
