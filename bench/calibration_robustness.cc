@@ -140,7 +140,9 @@ std::string reason_kind(std::string msg) {
       continue;
     }
     if (in_quote) continue;
-    const bool digit = (ch >= '0' && ch <= '9') || ((ch == '-' || ch == '.' || ch == 'e') && i + 1 < msg.size() && msg[i + 1] >= '0' && msg[i + 1] <= '9');
+    const auto is_digit = [&](std::size_t at) { return at < msg.size() && msg[at] >= '0' && msg[at] <= '9'; };
+    const bool exponent = ch == 'e' && !out.empty() && out.back() == '#' && (is_digit(i + 1) || msg[i + 1] == '-');
+    const bool digit = is_digit(i) || exponent || ((ch == '-' || ch == '.') && is_digit(i + 1));
     if (digit) {
       if (out.empty() || out.back() != '#') out += '#';
       continue;
@@ -359,7 +361,7 @@ int main(int argc, char** argv) {
     }
   std::filesystem::create_directories(args.out);
   calib::write_file_atomically(args.out / "robustness.csv", csv);
-  for (auto& f : figs) f.legend_outside = false;
+  for (auto& f : figs) f.legend_outside = true;
   calib::render_stack(figs, args.out / "robustness.png");
   std::printf("\nwrote %s/robustness.csv and robustness.png\n", args.out.string().c_str());
   if (args.check) {

@@ -391,6 +391,12 @@ GeneratedSet generate_set(std::uint64_t corpus_seed, int index) {
       std::vector<TrueCurve> trial = g.truth;
       trial[j].p = free_draw(g.model, r);
       trial[j].rho_e = rho_e_of(g.model, trial[j].p, r.uniform());
+      if (label_style == 0 && g.model == SourceModel::kJanosiHanamoto) {
+        // Its label names its parameters.
+        trial[j].label = label_of(g.model, trial[j].p, 0, 0);
+        const auto same = [&](const TrueCurve& c) { return &c != &trial[j] && c.label == trial[j].label; };
+        if (std::any_of(trial.begin(), trial.end(), same)) continue;
+      }
       const auto crossings = find_crossings(trial, 0.03, 0.5, 0.02);
       const bool involves_j = std::any_of(crossings.begin(), crossings.end(), [&](const Crossing& c) {
         return c.first == trial[j].label || c.second == trial[j].label;

@@ -179,6 +179,13 @@ struct Start {
 
 }  // namespace
 
+std::string ReferenceOptions::problem() const {
+  if (!(min_rate > 0.0 && min_rate < max_rate)) return "need 0 < min_rate < max_rate";
+  if (!(max_amplitude > 0.0)) return "need max_amplitude > 0";
+  if (grid_per_decade < 1 || refine_starts < 1) return "need grid_per_decade >= 1 and refine_starts >= 1";
+  return {};
+}
+
 ReferenceOptions ReferenceOptions::of(const fit::CurveFitOptions& f) {
   ReferenceOptions o;
   o.model = f.model;
@@ -189,6 +196,7 @@ ReferenceOptions ReferenceOptions::of(const fit::CurveFitOptions& f) {
 
 ReferenceFit reference_fit(const std::vector<double>& slip, const std::vector<double>& y, const ReferenceOptions& o) {
   if (slip.size() != y.size() || slip.size() < 3) throw std::invalid_argument("reference_fit: need >= 3 points of equal count");
+  if (const std::string why = o.problem(); !why.empty()) throw std::invalid_argument("reference_fit: " + why);
   Problem p(slip, y, o);
   const double inf = std::numeric_limits<double>::infinity();
 
