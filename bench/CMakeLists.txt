@@ -20,7 +20,5 @@ if(TRACTION_BUILD_TESTS)
   add_test(NAME bench.calibration_robustness_sample
            COMMAND calibration_robustness --sets 12 --seed 20261216 --check
                    --out ${CMAKE_CURRENT_BINARY_DIR}/calibration_robustness_sample)
-  # GLOG_minloglevel: Ceres's per-evaluation warnings would bury the table (issue 10, item 4).
-  set_tests_properties(bench.calibration_robustness_sample PROPERTIES LABELS robustness TIMEOUT 120
-                       ENVIRONMENT GLOG_minloglevel=2)
+  set_tests_properties(bench.calibration_robustness_sample PROPERTIES LABELS robustness TIMEOUT 120)
 endif()

@@ -72,8 +72,7 @@ struct Attempt {
   double s1 = 0.5;
 };
 
-// The one call of the calibration. calibrate() throws InputError or CalibrationError
-// on a refusal today; when it reports through the result instead, only this changes.
+// The one call of the calibration: a refusal comes back in the result (ok == false).
 Attempt run_calibration(const calib::CurveSet& set, runtime::CurveModel model, calib::Method method) {
   calib::CalibrationOptions o;
   o.model = model;
@@ -81,14 +80,11 @@ Attempt run_calibration(const calib::CurveSet& set, runtime::CurveModel model, c
   Attempt a;
   try {
     const calib::CalibrationResult r = calib::calibrate(set, o);
-    a.ok = true;
+    a.ok = r.ok;
+    a.refusal = r.refusal;
     a.method_used = calib::to_string(r.options.method);
     a.calibration = r.calibration;
     a.s1 = r.options.s1;
-  } catch (const calib::InputError& e) {
-    a.refusal = e.problem();
-  } catch (const calib::CalibrationError& e) {
-    a.refusal = e.what();
   } catch (const std::exception& e) {
     a.refusal = std::string("unexpected exception: ") + e.what();
   }

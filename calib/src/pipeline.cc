@@ -20,11 +20,13 @@ namespace {
 constexpr int kP = runtime::kParamCount;
 
 // Curves whose fits differ by at most this fraction of the largest kappa'50 anywhere on
-// [0, s1] are one curve under two labels.
-constexpr double kSameCurveFraction = 1e-3;
+// the slips both have data at are one curve under two labels.
+constexpr double kSameCurveFraction = 1e-4;
 // Neighbouring curves cross when one lies below the other by more than this many times
-// the larger of their fit rmse.
+// the larger of their fit rmse and of the fitted curves' standard error there.
 constexpr double kCrossingResiduals = 3.0;
+// The joint method under the conditions handles up to this many curves.
+constexpr std::size_t kMaxConstrainedJointCurves = 60;
 // Margins of the conditions as a fraction of their typical size (conditions_for).
 constexpr double kConditionMargin = 0.01;
 
@@ -70,9 +72,17 @@ void fit_stage1(const CurveSet& set, const CalibrationOptions& o, CalibrationRes
     cr.label = c.label;
     cr.first_line = c.first_line;
     cr.fit = fit::fit_curve(c.slip, c.kappa_prime, {}, fo);
-    if (cr.fit.termination != fit::Termination::kConverged) {
-      throw Refusal(fmt::format("{}:{}: the fit of curve '{}' did not converge ({}: {})", set.file, c.first_line,
-                                c.label, fit::to_string(cr.fit.termination), cr.fit.message));
+    if (!cr.fit.usable()) {
+      throw Refusal(fmt::format("{}:{}: the fit of curve '{}' failed ({}: {})", set.file, c.first_line, c.label,
+                                fit::to_string(cr.fit.termination), cr.fit.message));
+    }
+    // Still improving at the iteration limit, after every start of the search: the
+    // parameters creep along a flat valley (a vanishing or straight-line term) where the
+    // curve no longer changes. The fit is kept; the family is fitted to the points.
+    if (cr.fit.termination == fit::Termination::kNoConvergence) {
+      r.warnings.push_back(fmt::format("curve '{}' (line {}): the fit stopped at the iteration limit ({}), "
+                                       "at NRMSE {:.4f} %; its parameters along a flat direction are uncertain",
+                                       c.label, c.first_line, cr.fit.message, 100.0 * cr.fit.nrmse));
     }
     cr.kappa50 = runtime::kappa_prime(cr.fit.params, o.s1);
     cr.poor_fit = cr.fit.nrmse > o.poor_fit_nrmse;
@@ -115,11 +125,19 @@ void check_data(const CurveSet& set, const CalibrationOptions& o, const Calibrat
     }
   }
   const double top = r.curves.back().kappa50;
+  // Two fits that differ by at most kSameCurveFraction * top everywhere have kappa'50
+  // within that of each other: only such neighbours in kappa'50 order are compared.
   for (std::size_t a = 0; a < r.curves.size(); ++a) {
-    for (std::size_t b = a + 1; b < r.curves.size(); ++b) {
+    for (std::size_t b = a + 1; b < r.curves.size() && r.curves[b].kappa50 - r.curves[a].kappa50 <= kSameCurveFraction * top;
+         ++b) {
+      const ReferenceCurve& da = data_of(set, r.curves[a].label);
+      const ReferenceCurve& db = data_of(set, r.curves[b].label);
+      const double s_lo = std::max(da.slip.front(), db.slip.front());
+      const double s_hi = std::min({o.s1, da.slip.back(), db.slip.back()});
+      if (!(s_hi > s_lo)) continue;
       double gap = 0.0, at_s = 0.0;
       for (int g = 0; g <= kGrid; ++g) {
-        const double s = o.s1 * g / kGrid;
+        const double s = s_lo + (s_hi - s_lo) * g / kGrid;
         const double d = std::fabs(at(r.curves[a], s) - at(r.curves[b], s));
         if (d > gap) gap = d, at_s = s;
       }
@@ -156,17 +174,36 @@ void check_data(const CurveSet& set, const CalibrationOptions& o, const Calibrat
   for (std::size_t j = 1; j < r.curves.size(); ++j) {
     const CurveResult& a = r.curves[j - 1];
     const CurveResult& b = r.curves[j];
-    const double noise = kCrossingResiduals * std::max(a.fit.rmse, b.fit.rmse);
-    double worst = 0.0, worst_s = 0.0;
+    // What the two fits cannot tell apart at s: their residual level, and where the
+    // covariance exists, the standard error of each fitted curve (delta method).
+    auto noise_at = [&](double s) {
+      double var = 0.0;
+      for (const CurveResult* c : {&a, &b}) {
+        if (!c->fit.covariance_available) continue;
+        const auto d = runtime::kappa_prime_derivatives(c->fit.params, s);
+        for (int i = 0; i < kP; ++i)
+          for (int k = 0; k < kP; ++k)
+            if (c->fit.std_error[i] && c->fit.std_error[k])
+              var += d.dq[i] * d.dq[k] * c->fit.correlation[i][k] * *c->fit.std_error[i] * *c->fit.std_error[k];
+      }
+      return kCrossingResiduals * std::max(std::max(a.fit.rmse, b.fit.rmse), std::sqrt(std::max(var, 0.0)));
+    };
+    // Only where both curves have data: a fit says nothing about crossings outside it.
+    const ReferenceCurve& da = data_of(set, a.label);
+    const ReferenceCurve& db = data_of(set, b.label);
+    const double s_lo = std::max({from, da.slip.front(), db.slip.front()});
+    const double s_hi = std::min({o.s1, da.slip.back(), db.slip.back()});
+    if (!(s_hi > s_lo)) continue;
+    double worst = 0.0, worst_s = 0.0, noise = 0.0;
     for (int g = 0; g <= kGrid; ++g) {
-      const double s = from + (o.s1 - from) * g / kGrid;
-      const double d = at(b, s) - at(a, s);
-      if (d < worst) worst = d, worst_s = s;
+      const double s = s_lo + (s_hi - s_lo) * g / kGrid;
+      const double d = at(b, s) - at(a, s), n = noise_at(s);
+      if (d + n < worst + noise) worst = d, worst_s = s, noise = n;
     }
     if (worst < -noise) {
       throw Refusal(fmt::format(
           "{}: curves {} and {} cross: {} ends higher at slip {} ({:.4f} against {:.4f}) but lies {:.3g} below "
-          "{} at slip {:.3f}, more than their fit residuals explain ({:.2g}); soils of a family are ordered "
+          "{} at slip {:.3f}, more than their fits' residuals and standard errors explain ({:.2g}); soils of a family are ordered "
           "(a better soil is above a worse one at every slip): check the labels and the data of these two",
           set.file, where(a), where(b), b.label, o.s1, b.kappa50, a.kappa50, -worst, a.label, worst_s, noise));
     }
@@ -392,8 +429,13 @@ struct Family {
 
 // Checks a family, records the attempt and returns whether it is valid.
 bool attempt(const CurveSet& set, CalibrationResult& r, const CalibrationOptions& o, Family& f, std::string detail) {
-  const std::string failure = check_family(f.cal, o, f.check);
+  const std::string failure = f.index.size() == r.curves.size() ? check_family(f.cal, o, f.check)
+                                                                 : std::string("no curve indices (the solver did not start)");
   f.valid = failure.empty();
+  if (!f.valid && f.index.size() != r.curves.size()) {
+    r.attempts.push_back({f.method, false, std::numeric_limits<double>::infinity(), detail + "; " + failure});
+    return false;
+  }
   f.cost = family_cost(set, r, f.cal, f.index);
   r.attempts.push_back({f.method, f.valid, f.cost, f.valid ? detail : (detail.empty() ? failure : detail + "; " + failure)});
   if (o.progress) {
@@ -459,7 +501,9 @@ Family joint_family(const CurveSet& set, CalibrationResult& r, const Calibration
   // two-exponential ones can jump between branches.
   const double k50a = r.curves.front().kappa50, k50b = r.curves.back().kappa50;
   std::vector<double> spread_index;
-  for (const CurveResult& c : r.curves) spread_index.push_back(1.0 + (o.n_curves - 1.0) * (c.kappa50 - k50a) / (k50b - k50a));
+  for (const CurveResult& c : r.curves)
+    spread_index.push_back(std::clamp(1.0 + (o.n_curves - 1.0) * (c.kappa50 - k50a) / (k50b - k50a), 1.0,
+                                      static_cast<double>(o.n_curves)));
   auto spread_start = [&](const std::string& name, const std::vector<fit::Params>& fits) {
     Start s{name, r.paper_calibration, spread_index};
     for (int i = 0; i < kP; ++i) {
@@ -502,7 +546,10 @@ Family joint_family(const CurveSet& set, CalibrationResult& r, const Calibration
       r.attempts.push_back({f.method, false, family_cost(set, r, f.cal, f.index),
                             lm + (ordered ? "" : "; the curve indices left the order of the curves")});
     }
-    // Under the conditions, from the unconstrained result when it is usable.
+    // Under the conditions, from the unconstrained result when it is usable. SLSQP's
+    // dense steps grow with the cube of the variables, one per curve index: above
+    // kMaxConstrainedJointCurves curves the constrained paper family stands in.
+    if (m > kMaxConstrainedJointCurves) continue;
     const bool from_lm = f.joint.usable() && ordered;
     const fit::ConstrainedFitSummary c =
         fit::fit_family_constrained(curves_at(from_lm ? f.index : s.index), conditions, from_lm ? f.cal : s.cal);

@@ -448,6 +448,7 @@ ConstrainedFitSummary fit_family_constrained(const std::vector<IndexedCurve>& cu
                                              const FamilyConditions& conditions, const Cal& start) {
   ConstrainedFitSummary out;
   out.calibration = start;
+  for (const IndexedCurve& c : curves) out.index.push_back(c.index);
   if (const std::string why = conditions.invalid_reason(); !why.empty()) {
     out.message = "invalid conditions: " + why;
     return out;

@@ -52,10 +52,8 @@ constexpr std::size_t kSearchPoints = 256;
 constexpr double kTieTolerance = 1e-7;
 
 // Local minima of the grid that start a polish, and the budget of each refinement.
-constexpr int kMaxGridStarts = 4;
+constexpr int kMaxGridStarts = 6;
 constexpr int kRefineEvaluations = 400;
-// b1 s_max below this: the second term is a straight line over the data to 1 %.
-constexpr double kStraightLineRate = 0.02;
 
 struct Points {
   std::vector<double> s, y, w;
@@ -92,9 +90,9 @@ Points search_points(const Data& d) {
 }
 
 // Rates of the grid: 0 (no second term) and kGridRates values from kMinGridRate to the
-// rate bound, evenly spaced in log b (a factor of about 1.27 between neighbours).
-constexpr int kGridRates = 72;
-constexpr double kMinGridRate = 1e-5;
+// rate bound, evenly spaced in log b (a factor of about 1.26 between neighbours).
+constexpr int kGridRates = 64;
+constexpr double kMinGridRate = 1e-4;
 
 std::vector<double> grid_rates(double max_rate) {
   std::vector<double> b{0.0};
@@ -113,12 +111,14 @@ struct LinearPart {
 };
 
 // min ||sqrt(W)(y - A x)||^2 over 0 <= x <= hi, from the normal equations G x = h and
-// yy = y^T W y; `use[i]` false holds x_i at 0. A feasible unconstrained minimiser is the
-// optimum; otherwise every face of the box is tried.
+// yy = y^T W y; `use[i]` false holds x_i at 0. The problem is convex, so the first face
+// of the box (fewest active bounds first) whose minimiser is feasible and meets the KKT
+// conditions (the gradient G x - h >= 0 at a lower bound, <= 0 at an upper one) is the
+// optimum.
 LinearPart bounded_least_squares(const Eigen::Matrix4d& G, const Eigen::Vector4d& h, double yy,
                                  const std::array<bool, kLinear>& use, const std::array<double, kLinear>& hi) {
   LinearPart best;
-  auto try_face = [&](const int (&state)[kLinear]) {  // 0 free, 1 at 0, 2 at hi
+  auto solve_face = [&](const int (&state)[kLinear]) {  // 0 free, 1 at 0, 2 at hi
     Eigen::Vector4d x = Eigen::Vector4d::Zero();
     int idx[kLinear];
     int k = 0;
@@ -128,15 +128,16 @@ LinearPart bounded_least_squares(const Eigen::Matrix4d& G, const Eigen::Vector4d
     }
     if (k > 0) {
       const Eigen::Vector4d rhs = h - G * x;  // the fixed unknowns moved to the right
-      Eigen::MatrixXd Gs(k, k);
-      Eigen::VectorXd hs(k);
+      // At most 4 x 4: fixed storage, no allocation in the search's inner loop.
+      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kLinear, kLinear> Gs(k, k);
+      Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kLinear, 1> hs(k);
       for (int r = 0; r < k; ++r) {
         hs(r) = rhs(idx[r]);
         for (int c = 0; c < k; ++c) Gs(r, c) = G(idx[r], idx[c]);
       }
-      const Eigen::LDLT<Eigen::MatrixXd> ldlt(Gs);
+      const Eigen::LDLT<decltype(Gs)> ldlt(Gs);
       if (ldlt.info() != Eigen::Success) return false;
-      const Eigen::VectorXd xs = ldlt.solve(hs);
+      const decltype(hs) xs = ldlt.solve(hs);
       for (int r = 0; r < k; ++r)
         if (!std::isfinite(xs(r)) || xs(r) < 0.0 || xs(r) > hi[idx[r]]) return false;
       for (int r = 0; r < k; ++r) x(idx[r]) = xs(r);
@@ -146,22 +147,31 @@ LinearPart bounded_least_squares(const Eigen::Matrix4d& G, const Eigen::Vector4d
       for (int i = 0; i < kLinear; ++i) best.x[i] = x(i);
       best.sse = sse;
     }
+    // KKT: no bound that the cost would rather leave.
+    const Eigen::Vector4d grad = G * x - h;
+    const double tol = 1e-12 * (std::fabs(h.maxCoeff()) + std::fabs(h.minCoeff()) + 1e-300);
+    for (int i = 0; i < kLinear; ++i) {
+      if (state[i] == 1 && use[i] && grad(i) < -tol) return false;
+      if (state[i] == 2 && grad(i) > tol) return false;
+    }
     return true;
   };
-  int free_state[kLinear];
-  for (int i = 0; i < kLinear; ++i) free_state[i] = use[i] ? 0 : 1;
-  if (try_face(free_state)) return best;
   int states = 1;
   for (int i = 0; i < kLinear; ++i) states *= 3;
-  for (int code = 0; code < states; ++code) {
-    int state[kLinear];
-    bool skip = false;
-    for (int i = 0, c = code; i < kLinear; ++i, c /= 3) {
-      state[i] = c % 3;
-      if (!use[i] && state[i] != 1) skip = true;
-      if (state[i] == 2 && !std::isfinite(hi[i])) skip = true;
+  for (int active = 0; active <= kLinear; ++active) {
+    for (int code = 0; code < states; ++code) {
+      int state[kLinear];
+      int count = 0;
+      bool skip = false;
+      for (int i = 0, c = code; i < kLinear; ++i, c /= 3) {
+        state[i] = c % 3;
+        if (!use[i] && state[i] != 1) skip = true;
+        if (state[i] == 2 && !std::isfinite(hi[i])) skip = true;
+        count += (state[i] != 0 && use[i]) ? 1 : 0;
+      }
+      if (skip || count != active) continue;
+      if (solve_face(state)) return best;
     }
-    if (!skip) try_face(state);
   }
   return best;
 }
@@ -215,7 +225,7 @@ struct Candidate {
 };
 
 struct SearchResult {
-  std::vector<Candidate> starts;  // the grid's best local minima, best first
+  std::vector<Candidate> starts;  // the grid's best local minima, best first, then the degenerate regimes' best cells
   Candidate single;               // the best one-exponential cell
   int evaluations = 0;            // rate pairs solved
 };
@@ -252,24 +262,39 @@ SearchResult search_rates(const Points& p, const CurveFitOptions& o, int max_sta
       if (single && lin.sse < out.single.sse) out.single = cell[i][j];
     }
   }
-  // Local minima over the triangle (8-neighbourhood), best first.
+  // Local minima over the triangle (8-neighbourhood), best first, one per value (a flat
+  // valley, such as a vanishing second term, makes many equal cells), and the best cell
+  // of each degenerate regime: the fast rate at its bound (a step at s = 0 that takes up
+  // the first points), two neighbouring rates, and the slow term at its amplitude bound
+  // (c1 e^(-b1 s) as a straight line of slope c1 b1).
   std::vector<Candidate> minima;
+  Candidate at_bound, close_rates, line;
   for (int i = 1; i < g; ++i) {
     for (int j = 0; j < i; ++j) {
-      const double v = cell[i][j].sse;
-      bool minimum = std::isfinite(v);
+      const Candidate& here = cell[i][j];
+      if (i == g - 1 && j > 0 && here.sse < at_bound.sse) at_bound = here;
+      if (j > 0 && here.q.c1 >= o.max_amplitude && here.sse < line.sse) line = here;
+      if (j == i - 1 && j > 0 && here.sse < close_rates.sse) close_rates = here;
+      bool minimum = std::isfinite(here.sse);
       for (int di = -1; di <= 1 && minimum; ++di)
         for (int dj = -1; dj <= 1 && minimum; ++dj) {
           const int a = i + di, b = j + dj;
           if ((di == 0 && dj == 0) || a < 1 || a >= g || b < 0 || b >= a) continue;
-          minimum = v <= cell[a][b].sse;
+          minimum = here.sse <= cell[a][b].sse;
         }
-      if (minimum) minima.push_back(cell[i][j]);
+      if (minimum) minima.push_back(here);
     }
   }
   std::stable_sort(minima.begin(), minima.end(), [](const Candidate& x, const Candidate& y) { return x.sse < y.sse; });
-  if (static_cast<int>(minima.size()) > max_starts) minima.resize(max_starts);
-  out.starts = std::move(minima);
+  for (const Candidate& c : minima) {
+    if (static_cast<int>(out.starts.size()) == max_starts) break;
+    const bool repeat = std::any_of(out.starts.begin(), out.starts.end(), [&](const Candidate& t) {
+      return std::fabs(t.sse - c.sse) <= 1e-12 * std::max(t.sse, c.sse);
+    });
+    if (!repeat) out.starts.push_back(c);
+  }
+  for (const Candidate& c : {at_bound, close_rates, line})
+    if (std::isfinite(c.sse)) out.starts.push_back(c);
   return out;
 }
 
@@ -572,8 +597,7 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
   // A slow second term that the polish drives towards a straight line, c1 e^(-b1 s) ~
   // c1 - c1 b1 s, creeps along c1 b1 = const to the amplitude bound; started there, it
   // converges in a few steps.
-  if (options.global_search && best.summary.termination_type == ceres::NO_CONVERGENCE && best.q.c1 > 0.0 &&
-      best.q.b1 * s_max < kStraightLineRate) {
+  if (options.global_search && best.summary.termination_type == ceres::NO_CONVERGENCE && best.q.c1 > 0.0) {
     Params q = best.q;
     q.b1 = q.c1 * q.b1 / options.max_amplitude;
     q.a0 += options.max_amplitude - q.c1;  // the same constant a0 - c1

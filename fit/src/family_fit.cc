@@ -12,6 +12,7 @@ namespace {
 
 constexpr int kP = runtime::kParamCount;
 constexpr int kS = runtime::kSubparamsPerParam;
+constexpr std::size_t kDenseCurves = 20;
 
 // The points of one curve; parameter blocks are the five rows B_i and the curve's index.
 class FamilyResiduals final : public ceres::SizedCostFunction<ceres::DYNAMIC, kS, kS, kS, kS, kS, kS, 1> {
@@ -90,8 +91,11 @@ FamilyFitSummary fit_family(const std::vector<IndexedCurve>& curves,
     const bool zero_row = B[i][0] == 0.0 && B[i][1] == 0.0 && B[i][2] == 0.0;
     if (zero_row) problem.SetParameterBlockConstant(B[i]);
   }
+  // Each curve's index enters only its own residuals: above a few curves the Schur
+  // complement eliminates them, so the cost stays linear in the number of curves.
   const ceres::Solver::Options so = detail::levenberg_marquardt(
-      o.max_iterations, o.function_tolerance, o.parameter_tolerance, o.gradient_tolerance);
+      o.max_iterations, o.function_tolerance, o.parameter_tolerance, o.gradient_tolerance,
+      curves.size() > kDenseCurves ? ceres::DENSE_SCHUR : ceres::DENSE_QR);
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
 

@@ -337,25 +337,20 @@ TEST(Pipeline, CrossingCurvesAreRefusedWithTheReason) {
   const auto text = curves_text<F>({{"fast", [](double s) { return 0.5 * (1 - std::exp(-30 * s)); }},
                                     {"slow", [](double s) { return 0.949 * (1 - std::exp(-2 * s)); }},
                                     {"mid", [](double s) { return 0.75 * (1 - std::exp(-6 * s)); }}});
-  try {
-    calibrate(parse_curves_csv(text, "crossing.csv"));
-    FAIL() << "a crossing family was accepted";
-  } catch (const CalibrationError& e) {
-    EXPECT_THAT(e.what(), ::testing::AnyOf(HasSubstr("increase with k"), HasSubstr("Theorem 1")));
-  }
+  const CalibrationResult r = calibrate(parse_curves_csv(text, "crossing.csv"));
+  EXPECT_FALSE(r.ok) << "a crossing family was accepted";
+  EXPECT_THAT(r.refusal, HasSubstr("cross"));
+  EXPECT_THAT(r.refusal, HasSubstr("'fast'"));
+  EXPECT_FALSE(r.curves.empty()) << "a refused run keeps its per-curve fits for the report";
 }
 
-TEST(Pipeline, FitThatDoesNotConvergeIsAnErrorNamingTheCurve) {
+TEST(Pipeline, FitStoppedAtTheIterationLimitIsAWarningNamingTheCurve) {
   CalibrationOptions o;
   o.fit.max_iterations = 1;
   o.fit.global_search = false;
-  try {
-    calibrate(read_curves_csv(kSoils), o);
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_THAT(e.what(), HasSubstr("did not converge"));
-    EXPECT_THAT(e.what(), HasSubstr("soils.csv:"));
-  }
+  const CalibrationResult r = calibrate(read_curves_csv(kSoils), o);
+  EXPECT_THAT(::testing::PrintToString(r.warnings), HasSubstr("iteration limit"));
+  EXPECT_THAT(::testing::PrintToString(r.warnings), HasSubstr("'Bn=7' (line "));
 }
 
 TEST(Pipeline, SameKappa50IsAnErrorNamingBothCurves) {

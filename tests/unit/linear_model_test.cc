@@ -128,10 +128,13 @@ TEST(LinearModel, FamilyAccuracyOnTheShippedCurves) {
   calib::CalibrationOptions o;
   o.model = CurveModel::kTwoExponentialLinear;
   const auto r = calib::calibrate(calib::read_curves_csv(kSoils), o);
+  ASSERT_TRUE(r.ok) << r.refusal;
+  // The unconstrained joint fit breaks the look-up's monotonicity here by -1.4e-5; under
+  // the conditions it is valid, and the joint method is kept.
+  EXPECT_EQ(r.options.method, calib::Method::kJoint);
   for (const auto& c : r.curves) {
     EXPECT_LT(c.fit.nrmse, 1e-6) << c.label;   // the model is exact for Brixius curves
-    // The three stages' family (the joint one is refused on these curves, see README).
-    EXPECT_LT(c.family_nrmse, 0.03) << c.label;
+    EXPECT_LT(c.family_nrmse, 0.005) << c.label;
     EXPECT_GT(c.fit.params.d, 0.0) << c.label;
   }
 }
@@ -154,13 +157,12 @@ TEST(LinearModel, UniquenessCheckRefusesAFamilyBuiltToBreakIt) {
   calib::CalibrationOptions o;
   o.model = CurveModel::kTwoExponentialLinear;
   o.method = calib::Method::kPaper;
-  try {
-    calib::calibrate(calib::parse_curves_csv(t, "broken.csv"), o);
-    FAIL() << "a family without curvature was accepted";
-  } catch (const calib::CalibrationError& e) {
-    EXPECT_THAT(e.what(), ::testing::AnyOf(::testing::HasSubstr("condition 2"), ::testing::HasSubstr("increase with k"),
-                                           ::testing::HasSubstr("condition 1")));
-  }
+  const auto r = calib::calibrate(calib::parse_curves_csv(t, "broken.csv"), o);
+  EXPECT_FALSE(r.ok) << "a family without curvature was accepted";
+  // The straight line lies below "low" at small slip and above it at s1: no ordered
+  // family can follow the three, and the refusal names the pair.
+  EXPECT_THAT(r.refusal, ::testing::HasSubstr("cross"));
+  EXPECT_THAT(r.refusal, ::testing::HasSubstr("'line'"));
 }
 
 }  // namespace

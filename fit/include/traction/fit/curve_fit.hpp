@@ -19,10 +19,11 @@
 //      log b, with the parameters the model is linear in (a0, c0, c1 and d) solved
 //      exactly under their bounds for each pair. The grid holds the degenerate regimes:
 //      one exponential (b1 = 0), a slow second term acting as a straight line (b1 down
-//      to 1e-5) and two close rates. Above 256 points it runs on 256 slip bins.
+//      to 1e-4), a fast rate at its bound (a step at s = 0) and two close rates. Above 256 points it runs on 256 slip bins.
 //   2. a Levenberg-Marquardt polish (Ceres) with exact analytic derivatives and the
-//      bounds above, from the grid's best local minima, from its best one-exponential
-//      cell (as one exponential) and from the caller's start point (the previous curve
+//      bounds above, from the grid's best local minima and the best cell of each
+//      degenerate regime, each first refined over the rates alone (variable projection,
+//      BOBYQA), from its best one-exponential cell (as one exponential) and from the caller's start point (the previous curve
 //      of a family, for continuity), keeping the best. An iteration limit reached
 //      while the cost no longer moves (a term vanishing along a flat valley) is a
 //      converged fit, with a message that says so.
