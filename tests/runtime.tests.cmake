@@ -1,7 +1,7 @@
 # The embedded runtime's build rules as tests: each header compiles on its own, every
 # entry point compiles for float and double without exceptions and RTTI under -Werror,
-# misuse fails to compile with the intended message, and the firmware example runs
-# natively and builds for a Cortex-M4F within its size budget.
+# misuse fails to compile with the intended message (the firmware example's tests are in
+# firmware.tests.cmake).
 
 set(runtime_dir ${PROJECT_SOURCE_DIR}/runtime/include/traction/runtime)
 set(runtime_compile_dir ${CMAKE_CURRENT_SOURCE_DIR}/compile)
@@ -58,14 +58,6 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
                        ${generated_include} -ffast-math)
 endif()
 
-if(TARGET traction_firmware_example)
-  add_test(NAME firmware.native COMMAND traction_firmware_example)
-  set_tests_properties(firmware.native PROPERTIES LABELS firmware
-                       PASS_REGULAR_EXPRESSION "PASS" FAIL_REGULAR_EXPRESSION "WRONG|FAIL")
-endif()
-add_test(NAME firmware.cortex_m4
-         COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-firmware ${CMAKE_CURRENT_BINARY_DIR}/firmware-m4)
-set_tests_properties(firmware.cortex_m4 PROPERTIES LABELS firmware SKIP_RETURN_CODE 77)
 
 # `calibrate setpoint` and `calibrate setpoint-plots` through the real executable: an
 # answer (UPD_CON 1 or 0) exits 0; only bad arguments exit non-zero.

@@ -1,17 +1,25 @@
-// The firmware example on a bare Cortex-M4F: vector table, reset handler and main,
-// no C library start-up, no I/O. It runs the same closed-loop scenario as the host
-// build and leaves the result in `g_result` for a debugger. scripts/check-firmware
-// builds it with arm-none-eabi-g++, checks that no heap, exception or software-double
-// routine is linked, and reports code size and static RAM.
+// The firmware example on a bare Cortex-M4F (start-up code in startup.cc): it runs the
+// same closed-loop scenario as the host build and reports the result over semihosting,
+// one line per item, floats as the hex of their bits:
+//   boot STATUS
+//   soil I SETPOINT INDEX                     (I = 0, 1, 2: the end of each soil)
+//   counts UPDATES FAILED REJECTED STEPS
+//   decisions DIGEST                          (FNV-1a of every step's phase, event, status)
+//   record STEP EVENT STATUS SETPOINT INDEX   (every update attempt)
+//   end
+// (statuses and events as their enum values), then exits 0, or 1 if the boot failed.
+// Under qemu (scripts/run-firmware-qemu) the host's traction_firmware_check compares it
+// with the host's float build; scripts/check-firmware checks the image's symbols, size
+// and stack.
 
 #include <cstdint>
 
 #include "scenario.hpp"
+#include "semihosting.hpp"
 
-// All the traction state of the firmware, in static storage. Both are constant-
-// initialised (no static constructors run before main).
+// All the traction state of the firmware, in static storage, constant-initialised (no
+// static constructors run before main).
 firmware::Controller g_controller;
-volatile firmware::ScenarioResult g_result;
 
 static_assert(sizeof(firmware::rt::SupervisorState<float>) <= 256, "supervisor state over budget");
 static_assert(sizeof(firmware::Controller) <= 256, "traction state over budget");
@@ -20,53 +28,26 @@ static_assert(sizeof(firmware::Controller) <= 256, "traction state over budget")
 extern const unsigned char g_sizeof_supervisor_state[sizeof(firmware::rt::SupervisorState<float>)];
 const unsigned char g_sizeof_supervisor_state[sizeof(firmware::rt::SupervisorState<float>)] = {};
 
-// Called by Reset_Handler (C++ forbids calling main itself, and nothing here needs a C
-// runtime's main).
+namespace {
+std::uint32_t u(firmware::rt::Status s) { return static_cast<std::uint32_t>(s); }
+}  // namespace
+
+// Called by Reset_Handler (C++ forbids calling main itself).
 [[noreturn]] void app_main() {
-  const firmware::ScenarioResult r = firmware::run_scenario(g_controller);
-  for (int i = 0; i < 3; ++i) {
-    g_result.final_setpoint[i] = r.final_setpoint[i];
-    g_result.final_index[i] = r.final_index[i];
+  namespace sh = firmware::semihosting;
+  static firmware::ScenarioResult r;  // static: keeps the 400-byte result off the stack
+  r = firmware::run_scenario(g_controller);
+  sh::Line line;
+  line.text("boot").dec(u(r.boot)).send();
+  for (std::uint32_t i = 0; i < 3; ++i)
+    line.text("soil").dec(i).bits(r.final_setpoint[i]).bits(r.final_index[i]).send();
+  line.text("counts").dec(r.updates).dec(r.failed_updates).dec(r.rejected_steps).dec(r.steps).send();
+  line.text("decisions").hex(r.decisions).send();
+  for (int i = 0; i < r.records; ++i) {
+    const firmware::UpdateRecord& x = r.record[i];
+    line.text("record").dec(x.step).dec(static_cast<std::uint32_t>(x.event)).dec(u(x.status))
+        .bits(x.setpoint).bits(x.index).send();
   }
-  g_result.boot = r.boot;
-  g_result.updates = r.updates;
-  for (;;) {
-  }
-}
-
-// ---- start-up: what a vendor's startup file does, reduced to what this needs ----
-[[noreturn]] void app_main();
-
-extern "C" {
-extern std::uint32_t _sidata, _sdata, _edata, _sbss, _ebss, _estack;
-
-[[noreturn]] void Reset_Handler() {
-  // Enable the FPU (CP10, CP11 full access) before any float instruction runs.
-  volatile std::uint32_t& cpacr = *reinterpret_cast<volatile std::uint32_t*>(0xE000ED88u);
-  cpacr = cpacr | (0xFu << 20);
-  for (std::uint32_t *src = &_sidata, *dst = &_sdata; dst < &_edata;) *dst++ = *src++;
-  for (std::uint32_t* dst = &_sbss; dst < &_ebss;) *dst++ = 0;
-  app_main();
-}
-
-[[noreturn]] void Default_Handler() {
-  for (;;) {
-  }
-}
-
-using Handler = void (*)();
-__attribute__((section(".isr_vector"), used)) const Handler g_vectors[16] = {
-    reinterpret_cast<Handler>(&_estack),  // initial stack pointer
-    Reset_Handler,   Default_Handler,  // NMI
-    Default_Handler,                   // HardFault
-    Default_Handler,                   // MemManage
-    Default_Handler,                   // BusFault
-    Default_Handler,                   // UsageFault
-    nullptr, nullptr, nullptr, nullptr,
-    Default_Handler,                   // SVCall
-    Default_Handler,                   // DebugMonitor
-    nullptr,
-    Default_Handler,                   // PendSV
-    Default_Handler,                   // SysTick
-};
+  line.text("end").send();
+  sh::exit(r.boot == firmware::rt::Status::kOk ? 0 : 1);
 }

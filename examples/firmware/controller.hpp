@@ -30,8 +30,10 @@ inline rt::Status controller_boot(Controller& c, float sigma, float rho_i) noexc
   return c.family.status();
 }
 
-// Once per control period, with the estimator's latest output.
-inline rt::SupervisorOutput<float> controller_step(Controller& c, float dt,
+// Once per control period, with the estimator's latest output. Not inlined, so that
+// the control task is one function whose stack and cost scripts/check-firmware and the
+// target cost image can measure.
+[[gnu::noinline]] inline rt::SupervisorOutput<float> controller_step(Controller& c, float dt,
                                                    const rt::Measurement<float>& m) noexcept {
   return rt::supervisor_step(c.family, c.config, c.state, dt, m);
 }

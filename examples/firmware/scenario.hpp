@@ -5,6 +5,9 @@
 // controller that follows the set-point with a first-order lag, and an estimator that
 // is ideal once its filters have settled. No I/O, no heap: the result is a struct.
 
+#include <cstdint>
+#include <initializer_list>
+
 #include "controller.hpp"
 
 namespace firmware {
@@ -23,6 +26,16 @@ inline constexpr float kEstimatorSettling = 0.5f;    // s, estimate flagged inva
 inline constexpr float kDropoutStart = 20.0f;        // s, a sensor drop-out: the estimate
 inline constexpr float kDropoutEnd = 20.5f;          //    is flagged invalid in between
 
+// A step that attempted an update (kUpdated or kUpdateFailed), for comparing runs.
+struct UpdateRecord {
+  int step;
+  rt::Event event;
+  rt::Status status;
+  float setpoint;
+  float index;
+};
+inline constexpr int kMaxRecords = 16;
+
 struct ScenarioResult {
   rt::Status boot;
   float final_setpoint[3];  // set-point at the end of each soil
@@ -30,14 +43,28 @@ struct ScenarioResult {
   int updates;
   int failed_updates;
   int rejected_steps;
+  int steps;
+  // FNV-1a over every step's (phase, event, status): equal digests mean the two runs
+  // went through the same decisions at the same steps.
+  std::uint32_t decisions;
+  int records;  // the first kMaxRecords update attempts
+  UpdateRecord record[kMaxRecords];
 };
+
+inline std::uint32_t fnv1a(std::uint32_t h, std::uint32_t byte) noexcept {
+  return (h ^ byte) * 16777619u;
+}
 
 inline float soil_index(const rt::Family<float>& f, const Soil& s) noexcept {
   return 1.0f + s.index * static_cast<float>(f.size() - 1);
 }
 
-inline ScenarioResult run_scenario(Controller& c) noexcept {
+// `step` is the control task, controller_step by default; the target's cost image
+// passes one that also counts its instructions and stack.
+template <typename Step = decltype(&controller_step)>
+ScenarioResult run_scenario(Controller& c, Step step = &controller_step) noexcept {
   ScenarioResult r{};
+  r.decisions = 2166136261u;
   r.boot = controller_boot(c, 0.25f, 0.04f);
   float slip = c.state.setpoint;
   const int steps = static_cast<int>(kDuration / kPeriod + 0.5f);
@@ -48,10 +75,17 @@ inline ScenarioResult run_scenario(Controller& c) noexcept {
     const float k = soil_index(c.family, s);
     const bool valid = t >= kEstimatorSettling && !(t > kDropoutStart && t <= kDropoutEnd);
     const rt::Measurement<float> m{slip, c.family.kappa_prime(k, slip) - s.rho_e, s.rho_e, valid};
-    const rt::SupervisorOutput<float> out = controller_step(c, kPeriod, m);
+    const rt::SupervisorOutput<float> out = step(c, kPeriod, m);
     r.updates += out.event == rt::Event::kUpdated;
     r.failed_updates += out.event == rt::Event::kUpdateFailed;
     r.rejected_steps += out.event == rt::Event::kRejected;
+    r.steps = i;
+    for (const auto byte : {static_cast<std::uint32_t>(out.phase), static_cast<std::uint32_t>(out.event),
+                            static_cast<std::uint32_t>(out.status)})
+      r.decisions = fnv1a(r.decisions, byte);
+    if ((out.event == rt::Event::kUpdated || out.event == rt::Event::kUpdateFailed) &&
+        r.records < kMaxRecords)
+      r.record[r.records++] = UpdateRecord{i, out.event, out.status, out.setpoint, c.state.index};
     slip += (out.setpoint - slip) * (kPeriod / kSlipLag);
     r.final_setpoint[soil] = out.setpoint;
     r.final_index[soil] = c.state.index;
