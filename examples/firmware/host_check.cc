@@ -397,11 +397,14 @@ int check_tests(const Input& in, long stack_bound) {
 int check_cycles(const Input& out, const Input& regions) {
   Checker c;
   // The measured regions of OUT in order: the overhead pair, spin(100), spin(1000), the
-  // steps, the points; each count in OUT excludes the overhead.
+  // steps, the points; each count in OUT excludes the overhead. Each gets a class.
+  enum Class { kOther, kCollecting, kTracking, kRejected, kReplan, kLookupSetpoint, kClasses };
+  const char* const names[kClasses] = {"", "supervisor_step, collecting", "supervisor_step, tracking, no re-plan",
+                                       "supervisor_step, estimate rejected", "supervisor_step with a re-plan",
+                                       "look-up + set-point (Newton + Newton)"};
   struct Item {
-    char kind;  // 'o' overhead, 'c' spin, 's' step, 'p' point
+    Class cls;
     std::uint32_t count;
-    bool heavy;  // a re-plan step, or a default-method look-up + set-point that succeeded
   };
   std::vector<Item> items;
   std::uint32_t overhead = 0;
@@ -411,51 +414,55 @@ int check_cycles(const Input& out, const Input& regions) {
     if (key == "counter") {
       f.need(4);
       overhead = f.u(1);
-      items.push_back({'o', 0, false});
-      items.push_back({'c', f.u(2), false});
-      items.push_back({'c', f.u(3), false});
+      items.push_back({kOther, 0});
+      items.push_back({kOther, f.u(2)});
+      items.push_back({kOther, f.u(3)});
     } else if (key == "s") {
       f.need(6);
       const auto e = static_cast<rt::Event>(f.u(2));
-      items.push_back({'s', f.u(4), e == rt::Event::kUpdated || e == rt::Event::kUpdateFailed});
+      const bool tracking = f.u(3) == static_cast<std::uint32_t>(rt::Phase::kTracking);
+      const Class cls = e == rt::Event::kUpdated || e == rt::Event::kUpdateFailed ? kReplan
+                        : e == rt::Event::kRejected                                ? kRejected
+                        : tracking                                                 ? kTracking
+                                                                                   : kCollecting;
+      items.push_back({cls, f.u(4)});
     } else if (key == "p") {
       f.need(16);
-      items.push_back({'p', f.u(14), f.u(3) == 0 && f.u(4) == 0 && f.u(12) == 0});
+      const bool default_ok = f.u(3) == 0 && f.u(4) == 0 && f.u(12) == 0;
+      items.push_back({default_ok ? kLookupSetpoint : kOther, f.u(14)});
     }
   }
   if (regions.lines.size() - 1 != items.size())  // REGIONS ends with "end" too
     bad(regions.path, 0, "has " + std::to_string(regions.lines.size() - 1) + " regions, the report " +
                              std::to_string(items.size()));
-  double max_replan = 0, max_point = 0, cpi_sum = 0;
-  long heavy = 0;
-  std::uint32_t max_replan_n = 0, max_point_n = 0;
+  double worst[kClasses] = {}, total_cycles = 0, total_n = 0;
+  std::uint32_t worst_n[kClasses] = {};
+  long count[kClasses] = {};
   for (std::size_t i = 0; i < items.size(); ++i) {
     const Fields f{regions, i};
     f.need(2);
     const std::uint32_t n = f.u(0) - overhead;
     const double cycles = static_cast<double>(f.u(1));
-    if (n != items[i].count)
-      c.fail("region %zu: %u instructions in the trace, %u by the counter", i, n, items[i].count);
-    if (!items[i].heavy) continue;
-    ++heavy;
-    cpi_sum += cycles / f.u(0);
-    if (items[i].kind == 's' && cycles > max_replan) max_replan = cycles, max_replan_n = n;
-    if (items[i].kind == 'p' && cycles > max_point) max_point = cycles, max_point_n = n;
+    if (n != items[i].count) c.fail("region %zu: %u instructions in the trace, %u by the counter", i, n, items[i].count);
+    const Class k = items[i].cls;
+    if (k == kOther) continue;
+    ++count[k];
+    if (k == kReplan || k == kLookupSetpoint) total_cycles += cycles, total_n += f.u(0);
+    if (cycles > worst[k]) worst[k] = cycles, worst_n[k] = n;
   }
-  const double us = max_point / kClockHz * 1e6;
   std::printf("instruction trace: %zu regions, every count equal to the counter's: %s\n", items.size(),
               c.failures == 0 ? "yes" : "NO");
-  std::printf("estimated cycles (Cortex-M4F timings, see scripts/firmware-cost), %ld re-plans and look-ups, mean %.2f cycles per instruction:\n",
-              heavy, heavy > 0 ? cpi_sum / static_cast<double>(heavy) : 0.0);
-  std::printf("  supervisor_step with a re-plan: worst %u instructions, %.0f cycles = %.1f us at 168 MHz\n", max_replan_n,
-              max_replan, max_replan / kClockHz * 1e6);
-  std::printf("  look-up + set-point (Newton + Newton): worst %u instructions, %.0f cycles = %.1f us at 168 MHz\n",
-              max_point_n, max_point, us);
+  std::printf("estimated cycles (Cortex-M4F timings, see scripts/firmware-cost); re-plans and look-ups: %.2f cycles per instruction\n",
+              total_n > 0 ? total_cycles / total_n : 0.0);
+  for (int k = kCollecting; k < kClasses; ++k)
+    std::printf("  %-40s %5ld calls: worst %5u instructions, %6.0f cycles = %5.1f us at 168 MHz\n", names[k], count[k],
+                worst_n[k], worst[k], worst[k] / kClockHz * 1e6);
   // A figure to report against its target, not a pass/fail check (timing is measured,
   // never asserted); the exit status says whether the trace and the counter agreed.
-  std::printf("  target %.0f us: %s; even at 1 cycle per instruction the worst case would take %.1f us\n",
+  const double us = worst[kLookupSetpoint] / kClockHz * 1e6;
+  std::printf("  look-up + set-point target %.0f us: %s; even at 1 cycle per instruction the worst case would take %.1f us\n",
               kLookupSetpointBudgetUs, us <= kLookupSetpointBudgetUs ? "met" : "NOT met",
-              max_point_n / kClockHz * 1e6);
+              worst_n[kLookupSetpoint] / kClockHz * 1e6);
   std::printf("%s\n", c.failures == 0 ? "PASS" : "FAIL");
   return c.failures == 0 ? 0 : 1;
 }
