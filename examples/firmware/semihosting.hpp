@@ -2,8 +2,8 @@
 // ARM semihosting for the firmware images that run under an emulator or a debug probe:
 // text out (SYS_WRITE0) and an exit status (SYS_EXIT_EXTENDED), each a `bkpt 0xAB`
 // trap that the host side (qemu's -semihosting-config enable=on,target=native)
-// services. Without a host attached the trap stops the core, so only the test images
-// and the example use it, never a control task.
+// services. Without a debugger or emulator attached, `bkpt` escalates to a HardFault,
+// so only the test images and the example's report use it, never the control task.
 //
 // Output is line based: a Line collects text and numbers in a fixed buffer (no heap, no
 // printf, whose newlib version alone is several KB) and sends it with its newline.

@@ -182,14 +182,15 @@ void sweep(const rt::Family<float>& family, std::uint32_t count) {
   }
 }
 
-// The semihosting command line (SYS_GET_CMDLINE) holds "quick": fewer points.
+// The semihosting command line (SYS_GET_CMDLINE) is "quick" (qemu's arg=quick; without
+// arg= it is the image's path).
 bool quick() {
-  char buf[32] = {};
+  char buf[256] = {};
   struct {
     char* data;
     std::uint32_t size;
   } block{buf, sizeof buf - 1};
-  return sh::call(0x15, &block) == 0 && std::strstr(buf, "quick") != nullptr;
+  return sh::call(0x15, &block) == 0 && std::strcmp(buf, "quick") == 0;
 }
 
 }  // namespace
