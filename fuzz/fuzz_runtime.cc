@@ -4,7 +4,10 @@
 //   - a look-up with UPD_CON = 1 has a finite index in [1, n];
 //   - a set-point with status kOk is finite and in [s0, s1];
 //   - the supervisor's set-point is always finite: a new one in [0, s1] when it
-//     updated, the previous one otherwise.
+//     updated, the previous one otherwise; with the single-point look-up and with the
+//     window fit (Identification::kWindow);
+//   - a window fit with status kOk has a finite index in [1, n], rho_e in [0, kMaxRho],
+//     at least min_points points used and finite, non-negative errors.
 
 #include <cmath>
 #include <cstdint>
@@ -16,6 +19,7 @@
 #include "traction/runtime/lookup.hpp"
 #include "traction/runtime/setpoint.hpp"
 #include "traction/runtime/supervisor.hpp"
+#include "traction/runtime/window_fit.hpp"
 
 namespace {
 
@@ -57,22 +61,45 @@ void exercise(const rt::Family<T>& family, Reader& in) {
       require(std::isfinite(r.setpoint) && r.setpoint >= r.s0 && r.setpoint <= s1);
     }
   }
+
+  constexpr int kWindow = 8;
+  rt::PointWindow<T, kWindow> window;
+  for (int j = 0; j < kWindow && in.left >= 3 * sizeof(double); ++j)
+    window.push({static_cast<T>(in.next()), static_cast<T>(in.next()), static_cast<T>(in.next())});
+  rt::WindowFitOptions<T> fit_options;
+  fit_options.min_points = rt::kMinWindowPoints;
+  const auto fit = rt::fit_window(family, window, fit_options);
+  if (fit.ok()) {
+    require(std::isfinite(fit.index) && fit.index >= T(1) && fit.index <= T(family.size()));
+    require(fit.rho_e >= T(0) && fit.rho_e <= T(rt::kMaxRho) && fit.used >= fit_options.min_points);
+    require(std::isfinite(fit.rms) && fit.rms >= T(0) && std::isfinite(fit.kappa_error) && fit.kappa_error >= T(0));
+  }
+
   rt::SupervisorConfig<T> config;
   config.sigma = sigma;
   config.rho_i = rho_i;
   rt::SupervisorState<T> state = rt::supervisor_start(config);
-  for (int step = 0; step < 8 && in.left >= 4 * sizeof(double); ++step) {
-    const T dt = static_cast<T>(in.next());
-    const rt::Measurement<T> m{static_cast<T>(in.next()), static_cast<T>(in.next()),
-                               static_cast<T>(in.next()), (step & 1) == 0};
-    const T previous = state.setpoint;
-    const auto out = rt::supervisor_step(family, config, state, dt, m);
+  rt::SupervisorConfig<T> window_config = config;
+  window_config.identification = rt::Identification::kWindow;
+  window_config.fit = fit_options;
+  window_config.collection_time = T(0);
+  rt::SupervisorState<T, kWindow> window_state = rt::supervisor_start<kWindow>(window_config);
+  const auto step_checked = [&](const rt::SupervisorConfig<T>& c, auto& st, T dt, const rt::Measurement<T>& m) {
+    const T previous = st.setpoint;
+    const auto out = rt::supervisor_step(family, c, st, dt, m);
     require(std::isfinite(out.setpoint));
     if (out.event == rt::Event::kUpdated) {
       require(out.status == rt::Status::kOk && out.setpoint >= T(0) && out.setpoint <= s1);
     } else {
       require(out.setpoint == previous);  // nothing valid known: the previous set-point stays
     }
+  };
+  for (int step = 0; step < 16 && in.left >= 4 * sizeof(double); ++step) {
+    const T dt = static_cast<T>(in.next());
+    const rt::Measurement<T> m{static_cast<T>(in.next()), static_cast<T>(in.next()),
+                               static_cast<T>(in.next()), (step & 3) != 3};
+    step_checked(config, state, dt, m);
+    step_checked(window_config, window_state, dt, m);
   }
 }
 

@@ -3,7 +3,11 @@
 //   - a look-up either has UPD_CON = 1 with a finite index in [1, n], or a status;
 //   - a set-point with status kOk is finite and in [s0, s1], s0 >= 0;
 //   - every supervisor step gives a finite set-point: a new one in [0, s1] when it
-//     updated, the previous one (with the reason) otherwise.
+//     updated, the previous one (with the reason) otherwise; for the paper's single-point
+//     supervisor and for one with a 16-point window (Identification::kWindow);
+//   - a window fit with status kOk has a finite index in [1, n], rho_e in [0, kMaxRho],
+//     at least min_points points used and finite, non-negative errors (one fit every
+//     64 inputs, on the 16 most recent random points, or the 16 most recent valid ones).
 // Prints the counts and "N passed, 0 failed"; exits non-zero on the first violation.
 //
 // Run: ./build/tests/runtime_invariants [COUNT]
@@ -20,6 +24,7 @@
 #include "traction/runtime/lookup.hpp"
 #include "traction/runtime/setpoint.hpp"
 #include "traction/runtime/supervisor.hpp"
+#include "traction/runtime/window_fit.hpp"
 
 namespace {
 
@@ -48,7 +53,24 @@ T draw(std::mt19937_64& rng, T lo, T hi) {
 
 struct Counts {
   long lookups = 0, upd_con = 0, setpoints = 0, steps = 0, updates = 0;
+  long fits = 0, fits_ok = 0, window_updates = 0;
 };
+
+constexpr int kWindow = 16;
+
+// A supervisor step's output: finite; a new set-point in [0, s1] when it updated, the
+// previous one otherwise.
+template <typename T>
+bool step_ok(const rt::SupervisorOutput<T>& out, T previous, T s1, long i, const char* which) {
+  const bool updated = out.event == rt::Event::kUpdated;
+  if (!std::isfinite(out.setpoint) || (updated && !(out.setpoint >= T(0) && out.setpoint <= s1)) ||
+      (!updated && out.setpoint != previous)) {
+    std::printf("%s supervisor step %ld: set-point %g (previous %g, event %s)\n", which, i,
+                static_cast<double>(out.setpoint), static_cast<double>(previous), rt::event_name(out.event));
+    return false;
+  }
+  return true;
+}
 
 template <typename T>
 bool run(long count, std::uint64_t seed, Counts& c) {
@@ -62,6 +84,10 @@ bool run(long count, std::uint64_t seed, Counts& c) {
   std::mt19937_64 rng(seed);
   rt::SupervisorConfig<T> config;
   rt::SupervisorState<T> state = rt::supervisor_start(config);
+  rt::SupervisorConfig<T> window_config;
+  window_config.identification = rt::Identification::kWindow;
+  rt::SupervisorState<T, kWindow> window_state = rt::supervisor_start<kWindow>(window_config);
+  rt::PointWindow<T, kWindow> window, raw_window;
   for (long i = 0; i < count; ++i) {
     const rt::OperatingPoint<T> op{draw<T>(rng, T(-0.1), T(0.6)), draw<T>(rng, T(-0.2), T(0.9)),
                                    draw<T>(rng, T(-0.05), T(0.3))};
@@ -86,20 +112,40 @@ bool run(long count, std::uint64_t seed, Counts& c) {
       }
     }
     if (i % 64 == 0) {  // the operator changes the strategy now and then
-      config.sigma = draw<T>(rng, T(0), T(1));
-      config.rho_i = draw<T>(rng, T(0), T(0.1));
+      config.sigma = window_config.sigma = draw<T>(rng, T(0), T(1));
+      config.rho_i = window_config.rho_i = draw<T>(rng, T(0), T(0.1));
     }
-    const T previous = state.setpoint;
     const rt::Measurement<T> m{op.slip, op.kappa, op.rho_e, (rng() % 8) != 0};
-    const auto out = rt::supervisor_step(family, config, state, draw<T>(rng, T(0), T(0.05)), m);
+    const T dt = draw<T>(rng, T(0), T(0.05));
+    const T previous = state.setpoint;
+    const auto out = rt::supervisor_step(family, config, state, dt, m);
     ++c.steps;
-    const bool updated = out.event == rt::Event::kUpdated;
-    c.updates += updated;
-    if (!std::isfinite(out.setpoint) || (updated && !(out.setpoint >= T(0) && out.setpoint <= s1)) ||
-        (!updated && out.setpoint != previous)) {
-      std::printf("supervisor step %ld: set-point %g (previous %g, event %s)\n", i,
-                  static_cast<double>(out.setpoint), static_cast<double>(previous), rt::event_name(out.event));
-      return false;
+    c.updates += out.event == rt::Event::kUpdated;
+    if (!step_ok(out, previous, s1, i, "single-point")) return false;
+    const T window_previous = window_state.setpoint;
+    const auto window_out = rt::supervisor_step(family, window_config, window_state, dt, m);
+    c.window_updates += window_out.event == rt::Event::kUpdated;
+    if (!step_ok(window_out, window_previous, s1, i, "window")) return false;
+
+    // Two windows: every point (fits mostly refuse them), and only those check_point
+    // accepts, as the supervisor keeps them.
+    const rt::WindowPoint<T> p{op.slip, op.kappa + op.rho_e, op.rho_e};
+    raw_window.push(p);
+    if (rt::check_point(p, s1) == rt::Status::kOk) window.push(p);
+    if (i % 64 == 63) {
+      const auto fit = rt::fit_window(family, (i & 64) ? raw_window : window);
+      ++c.fits;
+      if (fit.ok()) {
+        ++c.fits_ok;
+        if (!(std::isfinite(fit.index) && fit.index >= T(1) && fit.index <= n && fit.rho_e >= T(0) &&
+              fit.rho_e <= T(rt::kMaxRho) && fit.used >= rt::WindowFitOptions<T>{}.min_points &&
+              std::isfinite(fit.rms) && fit.rms >= T(0) && std::isfinite(fit.kappa_error) &&
+              fit.kappa_error >= T(0))) {
+          std::printf("window fit %ld: index %g, rho_e %g, used %d, rms %g\n", i, static_cast<double>(fit.index),
+                      static_cast<double>(fit.rho_e), fit.used, static_cast<double>(fit.rms));
+          return false;
+        }
+      }
     }
   }
   return true;
@@ -113,8 +159,9 @@ int main(int argc, char** argv) {
   const bool ok_d = run<double>(count / 2, 1, d);
   const bool ok_f = ok_d && run<float>(count - count / 2, 2, f);
   for (const auto& [name, c] : {std::pair<const char*, Counts&>{"double", d}, {"float", f}}) {
-    std::printf("%-6s: %ld look-ups (%ld with UPD_CON = 1), %ld set-points, %ld supervisor steps (%ld updates)\n",
-                name, c.lookups, c.upd_con, c.setpoints, c.steps, c.updates);
+    std::printf("%-6s: %ld look-ups (%ld with UPD_CON = 1), %ld set-points, %ld supervisor steps (%ld updates; "
+                "window supervisor: %ld updates), %ld window fits (%ld kOk)\n",
+                name, c.lookups, c.upd_con, c.setpoints, c.steps, c.updates, c.window_updates, c.fits, c.fits_ok);
   }
   const bool ok = ok_d && ok_f;
   std::printf("%d passed, %d failed\n", ok ? 1 : 0, ok ? 0 : 1);

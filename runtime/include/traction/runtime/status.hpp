@@ -37,6 +37,7 @@ enum class Status : std::uint8_t {
   kNotMonotone,        // kappa'(s; q(k)) does not rise with k where look-ups are allowed
   kNotConverged,       // a bounded iteration ran out before its tolerance was met
   kNoEstimate,         // the estimator flagged its output as not valid
+  kTooFewPoints,       // a multi-point fit has fewer usable points than it needs
 };
 
 // A stable snake_case identifier, for logs and JSON.
@@ -55,6 +56,7 @@ constexpr const char* status_name(Status s) noexcept {
     case Status::kNotMonotone: return "not_monotone";
     case Status::kNotConverged: return "not_converged";
     case Status::kNoEstimate: return "no_estimate";
+    case Status::kTooFewPoints: return "too_few_points";
   }
   return "unknown";
 }
@@ -76,6 +78,7 @@ constexpr const char* status_message(Status s) noexcept {
     case Status::kNotMonotone: return "the family's curves do not rise with the index";
     case Status::kNotConverged: return "the iteration limit was reached before the tolerance";
     case Status::kNoEstimate: return "the estimator reports no valid estimate";
+    case Status::kTooFewPoints: return "too few usable points in the window for a curve fit";
   }
   return "unknown status";
 }

@@ -35,6 +35,27 @@
 //     to change; this goes beyond the paper, which leaves the set-point until the next
 //     look-up.
 //
+// Multi-point identification (Identification::kWindow, beyond the paper; needs a state
+// with a window, SupervisorState<T, W> with W >= fit.min_points). The supervisor keeps the
+// W most recent window points, each the mean of the valid estimates over one
+// window_interval (default 50 ms: consecutive 10 ms estimates are correlated through
+// the estimator's 5 Hz filters anyway, and the block mean keeps the ring short), in
+// every phase. A curve comes from fit_window() (window_fit.hpp: least squares over all
+// points in k, rho_e in closed form, outliers dropped); the paper's single-point look-up
+// on the current estimate is the fallback when the window gives none. Re-planning:
+//   - soil change: the current estimate leaves the held curve, |kappa - (f(k, s) - rho_e)|
+//     > delta_kappa at its own slip (the paper compares with kappa at the last update,
+//     which also fires when kappa merely moves along the curve after a new set-point).
+//     The window is emptied (its points belong to the old soil) and the curve is fitted
+//     once it holds W points of the new one, W window_interval later;
+//   - fit quality: each time the window has been renewed (W new points), it is fitted
+//     and the set-point re-planned only if the held curve lies further from the window's
+//     curve than replan_threshold and than kReplanSignificance standard errors of the
+//     window's curve (curve_gap, RMS over the window's slips). This follows slow soil
+//     changes (ramps) that never move kappa by delta_kappa at once, and leaves the
+//     set-point alone while the data agree with the held curve. A window that gives no
+//     curve there (e.g. below the family) changes nothing: event kNone with its status.
+//
 // The caller owns everything: a SupervisorConfig (may change between steps), a
 // SupervisorState (small, trivially copyable; no globals, no clock), and a Family.
 // supervisor_step() advances time by the dt it is given, so it runs identically in a
@@ -59,8 +80,25 @@
 #include "traction/runtime/lookup.hpp"
 #include "traction/runtime/setpoint.hpp"
 #include "traction/runtime/status.hpp"
+#include "traction/runtime/window_fit.hpp"
 
 namespace traction::runtime {
+
+// How the supervisor finds the curve.
+enum class Identification : std::uint8_t {
+  kSinglePoint,  // the paper: look-up from the current estimate (lookup.hpp)
+  kWindow,       // least squares over a window of recent estimates (window_fit.hpp)
+};
+
+constexpr const char* identification_name(Identification i) noexcept {
+  return i == Identification::kSinglePoint ? "single_point" : "window";
+}
+
+// Re-plan on fit quality only when the held curve lies this many standard errors of the
+// window's curve away from it (and further than replan_threshold).
+inline constexpr double kReplanSignificance = 3.0;
+// Longest window_interval: an hour; beyond, the window would describe no current soil.
+inline constexpr double kMaxWindowInterval = 3600.0;
 
 enum class Phase : std::uint8_t {
   kCollecting,  // initial data collection: the conventional set-point
@@ -99,6 +137,10 @@ struct SupervisorConfig {
   T hold_time = T(1);                               // STD_T, s
   LookupMethod lookup = LookupMethod::kNewton;
   SetpointOptions<T> search{};
+  Identification identification = Identification::kSinglePoint;
+  T window_interval = T(0.05);   // s averaged into one window point (kWindow)
+  T replan_threshold = T(0.01);  // kappa: fit-quality re-plan when the curves differ more (kWindow)
+  WindowFitOptions<T> fit{};     // outlier rejection and fewest points (kWindow)
 };
 
 // One estimator output. `valid` is the estimator's own verdict (standstill, missing
@@ -111,11 +153,32 @@ struct Measurement {
   bool valid;
 };
 
+namespace detail {
+// The window part of the state: nothing for W = 0 (empty base, no bytes), so a state
+// without a window is as small as the paper's supervisor needs.
+template <typename T, int W>
+struct WindowState {
+  PointWindow<T, W> window{};
+  T block_slip = T(0);  // sums of the current window_interval's valid estimates
+  T block_kappa_prime = T(0);
+  T block_rho_e = T(0);
+  T block_time = T(0);  // s into the current interval
+  std::uint16_t block_count = 0;
+  std::uint8_t fresh = 0;       // points pushed since the last fit or emptying
+  bool change_pending = false;  // soil change seen; fit when the window is full again
+};
+template <typename T>
+struct WindowState<T, 0> {};
+}  // namespace detail
+
 // Start from supervisor_start(config). The member defaults only make the state
 // constant-initialisable, so that a firmware can keep it in a global without a static
 // constructor; on its own a default state is one whose collection time is already over.
-template <typename T>
-struct SupervisorState {
+// W: window points for Identification::kWindow (0: single point only; the state then
+// has the paper's 56 bytes in float). Each point costs 3 T.
+template <typename T, int W = 0>
+struct SupervisorState : detail::WindowState<T, W> {
+  static constexpr int kWindowPoints = W;
   T setpoint = T(kConventionalSetpoint);  // what the slip controller holds
   T timer = T(0);            // remaining collection or hold time, s
   T kappa_at_update = T(0);  // kappa estimate at the last successful look-up
@@ -141,25 +204,29 @@ struct SupervisorOutput {
 template <typename T>
 Status check_config(const SupervisorConfig<T>& c, T s1) noexcept {
   const T all[] = {c.sigma, c.rho_i, c.conventional_setpoint, c.collection_time, c.delta_kappa,
-                   c.hold_time};
+                   c.hold_time, c.window_interval, c.replan_threshold};
   for (T x : all)
     if (!detail::finite(x)) return Status::kNotFinite;
-  const Status st = detail::check_setpoint_options(c.search, s1);
+  Status st = detail::check_setpoint_options(c.search, s1);
+  if (st != Status::kOk) return st;
+  st = check_window_fit_options(c.fit);
   if (st != Status::kOk) return st;
   if (!detail::in_range(c.sigma, T(0), T(1)) || !detail::in_range(c.rho_i, T(0), T(kMaxRho)) ||
       !detail::in_range(c.conventional_setpoint, T(0), s1) || c.collection_time < T(0) ||
       c.delta_kappa < T(0) || c.hold_time < T(0) ||
-      !(c.lookup == LookupMethod::kNewton || c.lookup == LookupMethod::kScan))
+      !(c.lookup == LookupMethod::kNewton || c.lookup == LookupMethod::kScan) ||
+      !(c.identification == Identification::kSinglePoint || c.identification == Identification::kWindow) ||
+      !(c.window_interval > T(0) && c.window_interval <= T(kMaxWindowInterval)) || c.replan_threshold < T(0))
     return Status::kOutOfRange;
   return Status::kOk;
 }
 
 // The state at power-up: collecting, at the conventional set-point (or at the
 // conventional 10 % if the configured one is not a finite slip).
-template <typename T>
-SupervisorState<T> supervisor_start(const SupervisorConfig<T>& c) noexcept {
+template <int W = 0, typename T>
+SupervisorState<T, W> supervisor_start(const SupervisorConfig<T>& c) noexcept {
   static_assert(std::is_floating_point_v<T>, "the supervisor works in float or double");
-  SupervisorState<T> s{};
+  SupervisorState<T, W> s{};
   const bool usable = detail::in_range(c.conventional_setpoint, T(0), T(1));
   s.setpoint = usable ? c.conventional_setpoint : T(kConventionalSetpoint);
   s.timer = detail::in_range(c.collection_time, T(0), std::numeric_limits<T>::max())
@@ -172,23 +239,36 @@ SupervisorState<T> supervisor_start(const SupervisorConfig<T>& c) noexcept {
 
 namespace detail {
 
-template <typename T>
-SupervisorOutput<T> output(const SupervisorState<T>& s, Event e, Status st) noexcept {
+template <typename T, int W>
+SupervisorOutput<T> output(const SupervisorState<T, W>& s, Event e, Status st) noexcept {
   return SupervisorOutput<T>{s.setpoint, s.phase, e, st};
 }
 
-// Re-optimises on the stored curve, or (with a measurement) looks up a new one first.
+// A curve to plan on: from a look-up or a window fit.
 template <typename T>
-SupervisorOutput<T> update(const Family<T>& family, const SupervisorConfig<T>& c,
-                           SupervisorState<T>& s, const Measurement<T>* m) noexcept {
-  LookupResult<T> found{};
-  found.status = Status::kOk;
-  if (m != nullptr) found = lookup_curve(family, OperatingPoint<T>{m->slip, m->kappa, m->rho_e}, c.lookup);
-  const CurveParams<T> q = m != nullptr ? found.params : s.params;
-  const T rho_e = m != nullptr ? m->rho_e : s.rho_e_at_update;
+struct FoundCurve {
+  Status status;
+  T index;
+  CurveParams<T> params;
+  T rho_e;
+};
+
+template <typename T>
+FoundCurve<T> look_up(const Family<T>& family, const SupervisorConfig<T>& c, const Measurement<T>& m) noexcept {
+  const LookupResult<T> r = lookup_curve(family, OperatingPoint<T>{m.slip, m.kappa, m.rho_e}, c.lookup);
+  return FoundCurve<T>{r.status, r.index, r.params, m.rho_e};
+}
+
+// Plans on a found curve (and keeps it, with kappa_ref, the estimate's kappa now), or
+// with found == nullptr re-optimises on the stored curve.
+template <typename T, int W>
+SupervisorOutput<T> update(const Family<T>& family, const SupervisorConfig<T>& c, SupervisorState<T, W>& s,
+                           const FoundCurve<T>* found, T kappa_ref) noexcept {
+  const CurveParams<T> q = found != nullptr ? found->params : s.params;
+  const T rho_e = found != nullptr ? found->rho_e : s.rho_e_at_update;
   SetpointResult<T> sp{};
-  sp.status = found.status;
-  if (found.upd_con()) {
+  sp.status = found != nullptr ? found->status : Status::kOk;
+  if (sp.status == Status::kOk) {
     sp = optimal_setpoint(SetpointInput<T>{q, rho_e, c.rho_i, c.sigma, family.slip_max()}, c.search);
   }
   s.sigma_used = c.sigma;
@@ -198,11 +278,11 @@ SupervisorOutput<T> update(const Family<T>& family, const SupervisorConfig<T>& c
     s.timer = c.hold_time;
     return output(s, Event::kUpdateFailed, sp.status);
   }
-  if (m != nullptr) {
-    s.kappa_at_update = m->kappa;
-    s.rho_e_at_update = m->rho_e;
-    s.index = found.index;
-    s.params = found.params;
+  if (found != nullptr) {
+    s.kappa_at_update = kappa_ref;
+    s.rho_e_at_update = found->rho_e;
+    s.index = found->index;
+    s.params = found->params;
     s.has_curve = true;
   }
   s.setpoint = sp.setpoint;
@@ -210,17 +290,83 @@ SupervisorOutput<T> update(const Family<T>& family, const SupervisorConfig<T>& c
   return output(s, Event::kUpdated, Status::kOk);
 }
 
+// Adds a valid estimate to the current window_interval, and the interval's mean to the
+// window when it is over.
+template <typename T, int W>
+void collect(const Family<T>& family, const SupervisorConfig<T>& c, SupervisorState<T, W>& s, T dt,
+             const Measurement<T>& m) noexcept {
+  const WindowPoint<T> p{m.slip, m.kappa + m.rho_e, m.rho_e};
+  if (m.valid && check_point(p, family.slip_max()) == Status::kOk && s.block_count < 0xFFFF) {
+    s.block_slip += p.slip;
+    s.block_kappa_prime += p.kappa_prime;
+    s.block_rho_e += p.rho_e;
+    ++s.block_count;
+  }
+  s.block_time += dt;
+  // The interval ends on the step nearest to window_interval: the sum of dt's drifts by
+  // rounding (5 x 0.01f < 0.05f), which would otherwise add a step to each interval.
+  if (s.block_time + dt / T(2) < c.window_interval) return;
+  if (s.block_count > 0) {
+    const T n = T(s.block_count);
+    s.window.push(WindowPoint<T>{s.block_slip / n, s.block_kappa_prime / n, s.block_rho_e / n});
+    if (s.fresh < 0xFF) ++s.fresh;
+  }
+  s.block_slip = s.block_kappa_prime = s.block_rho_e = s.block_time = T(0);
+  s.block_count = 0;
+}
+
+// kWindow in the tracking phase, with a valid, finite estimate m.
+template <typename T, int W>
+SupervisorOutput<T> window_step(const Family<T>& family, const SupervisorConfig<T>& c, SupervisorState<T, W>& s,
+                                const Measurement<T>& m) noexcept {
+  using std::fabs;
+  if (s.has_curve && !s.change_pending) {
+    const T predicted = family.kappa_prime(s.index, m.slip) - s.rho_e_at_update;
+    if (fabs(m.kappa - predicted) > c.delta_kappa) {  // the soil changed: the window is the old soil's
+      s.window.clear();
+      s.block_slip = s.block_kappa_prime = s.block_rho_e = s.block_time = T(0);
+      s.block_count = 0;
+      s.fresh = 0;
+      s.change_pending = true;
+      return output(s, Event::kNone, Status::kOk);
+    }
+  }
+  const bool planned = !s.has_curve || s.change_pending;  // a new curve is needed, not a check
+  if (!s.window.full() || !(planned || s.fresh >= W)) return output(s, Event::kNone, Status::kOk);
+  s.fresh = 0;
+  const WindowFit<T> fit = fit_window(family, s.window, c.fit);
+  if (fit.ok()) {
+    if (!planned) {
+      const T gap = curve_gap(family, s.window, s.index, s.rho_e_at_update, fit.index, fit.rho_e);
+      if (!(gap > c.replan_threshold && gap > T(kReplanSignificance) * fit.kappa_error))
+        return output(s, Event::kNone, Status::kOk);
+    }
+    s.change_pending = false;
+    const FoundCurve<T> found{Status::kOk, fit.index, fit.params, fit.rho_e};
+    return update(family, c, s, &found, m.kappa);
+  }
+  if (!planned) return output(s, Event::kNone, fit.status);  // the check found no curve: keep the held one
+  s.change_pending = false;
+  const FoundCurve<T> found = look_up(family, c, m);  // the paper's method as the fallback
+  return update(family, c, s, &found, m.kappa);
+}
+
 }  // namespace detail
 
 // One control period of length dt (s, > 0). Returns the set-point to hold now.
-template <typename T>
+template <typename T, int W>
 SupervisorOutput<T> supervisor_step(const Family<T>& family, const SupervisorConfig<T>& c,
-                                    SupervisorState<T>& s, T dt, const Measurement<T>& m) noexcept {
+                                    SupervisorState<T, W>& s, T dt, const Measurement<T>& m) noexcept {
   if (!family.ok()) return detail::output(s, Event::kRejected, Status::kInvalidFamily);
   const Status config = check_config(c, family.slip_max());
   if (config != Status::kOk) return detail::output(s, Event::kRejected, config);
   if (!detail::finite(dt)) return detail::output(s, Event::kRejected, Status::kNotFinite);
   if (!(dt > T(0))) return detail::output(s, Event::kRejected, Status::kOutOfRange);
+  const bool windowed = c.identification == Identification::kWindow;
+  if (windowed && W < c.fit.min_points) return detail::output(s, Event::kRejected, Status::kOutOfRange);
+  if constexpr (W > 0) {
+    if (windowed) detail::collect(family, c, s, dt, m);
+  }
 
   if (s.phase != Phase::kTracking) {
     if (s.phase == Phase::kCollecting) s.setpoint = c.conventional_setpoint;
@@ -231,15 +377,19 @@ SupervisorOutput<T> supervisor_step(const Family<T>& family, const SupervisorCon
   }
 
   if (s.has_curve && (c.sigma != s.sigma_used || c.rho_i != s.rho_i_used))
-    return detail::update(family, c, s, static_cast<const Measurement<T>*>(nullptr));
+    return detail::update(family, c, s, static_cast<const detail::FoundCurve<T>*>(nullptr), s.kappa_at_update);
 
   if (!m.valid) return detail::output(s, Event::kRejected, Status::kNoEstimate);
   if (!detail::finite(m.slip) || !detail::finite(m.kappa) || !detail::finite(m.rho_e))
     return detail::output(s, Event::kRejected, Status::kNotFinite);
+  if constexpr (W > 0) {
+    if (windowed) return detail::window_step(family, c, s, m);
+  }
   using std::fabs;
   if (s.has_curve && !(fabs(m.kappa - s.kappa_at_update) > c.delta_kappa))
     return detail::output(s, Event::kNone, Status::kOk);
-  return detail::update(family, c, s, &m);
+  const detail::FoundCurve<T> found = detail::look_up(family, c, m);
+  return detail::update(family, c, s, &found, m.kappa);
 }
 
 }  // namespace traction::runtime
