@@ -46,7 +46,8 @@ struct NoisyPlant {
 };
 
 struct SoilRun {
-  std::vector<double> update_times;
+  std::vector<double> update_times;  // updates for a new curve (not refinements)
+  int refinements = 0;
   double error[3];  // |set-point - optimum| shortly before each soil ends
 };
 
@@ -73,7 +74,14 @@ SoilRun paper_sequence(Identification mode, double sigma) {
     const SupervisorOutput<T> out = supervisor_step(fam, cfg, st, dt, plant.measure(slip));
     EXPECT_NE(out.event, Event::kUpdateFailed) << status_name(out.status) << " at " << t;
     EXPECT_NE(out.event, Event::kRejected) << status_name(out.status) << " at " << t;
-    if (out.event == Event::kUpdated) run.update_times.push_back(t);
+    if (out.event == Event::kUpdated) {
+      EXPECT_NE(out.trigger, Trigger::kFitQuality) << "a false re-plan at " << t;
+      if (out.trigger == Trigger::kRefinement) {
+        ++run.refinements;
+      } else {
+        run.update_times.push_back(t);
+      }
+    }
     slip = out.setpoint;
     for (int s = 0; s < 3; ++s)
       if (std::fabs(t - (s == 0 ? 15.9 : s == 1 ? 28.9 : 39.9)) < 0.005)
@@ -88,8 +96,10 @@ void window_against_single_point() {
   const SoilRun win = paper_sequence<T, kW>(Identification::kWindow, sigma);
   const SoilRun one = paper_sequence<T, kW>(Identification::kSinglePoint, sigma);
   // One update per soil: after collection (the window is full by then) and W window
-  // intervals after each change, which the estimate shows at once here.
+  // intervals after each change, which the estimate shows at once here; then one
+  // refinement each at the new set-point.
   ASSERT_EQ(win.update_times.size(), 3u);
+  EXPECT_EQ(win.refinements, 3);
   EXPECT_NEAR(win.update_times[0], 5.0, 0.011);
   EXPECT_NEAR(win.update_times[1], 16.0 + kW * 0.05, 0.06);
   EXPECT_NEAR(win.update_times[2], 29.0 + kW * 0.05, 0.06);
@@ -110,6 +120,7 @@ TEST(RuntimeSupervisorWindow, PaperSequenceWithNoiseFloat) { window_against_sing
 TEST(RuntimeSupervisorWindow, NoiseFreeEndsAtEachOptimum) {
   const SoilRun win = paper_sequence<double, kW>(Identification::kWindow, 0.0);
   ASSERT_EQ(win.update_times.size(), 3u);
+  EXPECT_LE(win.refinements, 3);
   for (int s = 0; s < 3; ++s) EXPECT_LT(win.error[s], 1e-5) << "soil " << s;
 }
 

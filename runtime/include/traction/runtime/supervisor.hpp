@@ -54,7 +54,13 @@
 //     window's curve (curve_gap, RMS over the window's slips). This follows slow soil
 //     changes (ramps) that never move kappa by delta_kappa at once, and leaves the
 //     set-point alone while the data agree with the held curve. A window that gives no
-//     curve there (e.g. below the family) changes nothing: event kNone with its status.
+//     curve there (e.g. below the family) changes nothing: event kNone with its status;
+//   - refinement: a curve is only sure near the slips it was fitted at (the family's
+//     shape is not the soil's). When a new set-point lies more than kRefineSlip from the
+//     window's mean slip (e.g. the first curve, found at the conventional 10 %), the
+//     window is refitted once it holds only points at the new set-point, and planned on.
+// SupervisorOutput::trigger says which of these (or the strategy, or the first curve)
+// caused an update.
 //
 // The caller owns everything: a SupervisorConfig (may change between steps), a
 // SupervisorState (small, trivially copyable; no globals, no clock), and a Family.
@@ -97,6 +103,9 @@ constexpr const char* identification_name(Identification i) noexcept {
 // Re-plan on fit quality only when the held curve lies this many standard errors of the
 // window's curve away from it (and further than replan_threshold).
 inline constexpr double kReplanSignificance = 3.0;
+// kWindow: a curve found from points whose mean slip lies further than this from the
+// set-point planned on it is refitted once at the new set-point (Trigger::kRefinement).
+inline constexpr double kRefineSlip = 0.01;
 // Longest window_interval: an hour; beyond, the window would describe no current soil.
 inline constexpr double kMaxWindowInterval = 3600.0;
 
@@ -113,6 +122,25 @@ enum class Event : std::uint8_t {
   kUpdateFailed,  // a look-up or set-point computation failed (status says why); holding
   kRejected,      // an input of this step was unusable (status says which); nothing changed
 };
+
+// Why an update was made (kUpdated and kUpdateFailed; kNone otherwise).
+enum class Trigger : std::uint8_t {
+  kNone,
+  kFirst,        // no curve yet: after collection, or after failed attempts
+  kSoilChange,   // the estimate moved by more than delta_kappa (from kappa_ref, or off the held curve)
+  kFitQuality,   // kWindow: the window's curve departs from the held one
+  kRefinement,   // kWindow: the planned refit once the window holds only points at the new set-point
+  kStrategy,     // sigma or rho_i changed: re-optimised on the held curve
+};
+
+constexpr const char* trigger_name(Trigger t) noexcept {
+  return t == Trigger::kNone          ? "none"
+         : t == Trigger::kFirst       ? "first"
+         : t == Trigger::kSoilChange  ? "soil_change"
+         : t == Trigger::kFitQuality  ? "fit_quality"
+         : t == Trigger::kRefinement  ? "refinement"
+                                      : "strategy";
+}
 
 constexpr const char* phase_name(Phase p) noexcept {
   return p == Phase::kCollecting ? "collecting" : p == Phase::kTracking ? "tracking" : "holding";
@@ -166,6 +194,7 @@ struct WindowState {
   std::uint16_t block_count = 0;
   std::uint8_t fresh = 0;       // points pushed since the last fit or emptying
   bool change_pending = false;  // soil change seen; fit when the window is full again
+  bool refine_pending = false;  // the set-point moved away from the window's slips; refit once renewed
 };
 template <typename T>
 struct WindowState<T, 0> {};
@@ -197,6 +226,7 @@ struct SupervisorOutput {
   Phase phase;
   Event event;
   Status status;
+  Trigger trigger;
 };
 
 // kOk when every field of the configuration is finite and in range for a family whose
@@ -240,8 +270,8 @@ SupervisorState<T, W> supervisor_start(const SupervisorConfig<T>& c) noexcept {
 namespace detail {
 
 template <typename T, int W>
-SupervisorOutput<T> output(const SupervisorState<T, W>& s, Event e, Status st) noexcept {
-  return SupervisorOutput<T>{s.setpoint, s.phase, e, st};
+SupervisorOutput<T> output(const SupervisorState<T, W>& s, Event e, Status st, Trigger t = Trigger::kNone) noexcept {
+  return SupervisorOutput<T>{s.setpoint, s.phase, e, st, t};
 }
 
 // A curve to plan on: from a look-up or a window fit.
@@ -263,7 +293,7 @@ FoundCurve<T> look_up(const Family<T>& family, const SupervisorConfig<T>& c, con
 // with found == nullptr re-optimises on the stored curve.
 template <typename T, int W>
 SupervisorOutput<T> update(const Family<T>& family, const SupervisorConfig<T>& c, SupervisorState<T, W>& s,
-                           const FoundCurve<T>* found, T kappa_ref) noexcept {
+                           const FoundCurve<T>* found, T kappa_ref, Trigger why) noexcept {
   const CurveParams<T> q = found != nullptr ? found->params : s.params;
   const T rho_e = found != nullptr ? found->rho_e : s.rho_e_at_update;
   SetpointResult<T> sp{};
@@ -276,7 +306,7 @@ SupervisorOutput<T> update(const Family<T>& family, const SupervisorConfig<T>& c
   if (sp.status != Status::kOk) {
     s.phase = Phase::kHolding;
     s.timer = c.hold_time;
-    return output(s, Event::kUpdateFailed, sp.status);
+    return output(s, Event::kUpdateFailed, sp.status, why);
   }
   if (found != nullptr) {
     s.kappa_at_update = kappa_ref;
@@ -287,7 +317,7 @@ SupervisorOutput<T> update(const Family<T>& family, const SupervisorConfig<T>& c
   }
   s.setpoint = sp.setpoint;
   s.phase = Phase::kTracking;
-  return output(s, Event::kUpdated, Status::kOk);
+  return output(s, Event::kUpdated, Status::kOk, why);
 }
 
 // Adds a valid estimate to the current window_interval, and the interval's mean to the
@@ -315,6 +345,14 @@ void collect(const Family<T>& family, const SupervisorConfig<T>& c, SupervisorSt
   s.block_count = 0;
 }
 
+// Mean slip of the window's points (a non-empty window).
+template <typename T, int W>
+T window_slip(const PointWindow<T, W>& w) noexcept {
+  T sum = T(0);
+  for (int j = 0; j < w.size(); ++j) sum += w[j].slip;
+  return sum / T(w.size());
+}
+
 // kWindow in the tracking phase, with a valid, finite estimate m.
 template <typename T, int W>
 SupervisorOutput<T> window_step(const Family<T>& family, const SupervisorConfig<T>& c, SupervisorState<T, W>& s,
@@ -328,13 +366,20 @@ SupervisorOutput<T> window_step(const Family<T>& family, const SupervisorConfig<
       s.block_count = 0;
       s.fresh = 0;
       s.change_pending = true;
+      s.refine_pending = false;
       return output(s, Event::kNone, Status::kOk);
     }
   }
-  const bool planned = !s.has_curve || s.change_pending;  // a new curve is needed, not a check
-  if (!s.window.full() || !(planned || s.fresh >= W)) return output(s, Event::kNone, Status::kOk);
+  const Trigger why = !s.has_curve       ? Trigger::kFirst
+                      : s.change_pending ? Trigger::kSoilChange
+                      : s.refine_pending ? Trigger::kRefinement
+                                         : Trigger::kFitQuality;
+  const bool renewed = s.fresh >= W;
+  const bool due = why == Trigger::kFirst || why == Trigger::kSoilChange || renewed;
+  if (!s.window.full() || !due) return output(s, Event::kNone, Status::kOk);
   s.fresh = 0;
   const WindowFit<T> fit = fit_window(family, s.window, c.fit);
+  const bool planned = why != Trigger::kFitQuality;
   if (fit.ok()) {
     if (!planned) {
       const T gap = curve_gap(family, s.window, s.index, s.rho_e_at_update, fit.index, fit.rho_e);
@@ -342,13 +387,21 @@ SupervisorOutput<T> window_step(const Family<T>& family, const SupervisorConfig<
         return output(s, Event::kNone, Status::kOk);
     }
     s.change_pending = false;
+    s.refine_pending = false;
     const FoundCurve<T> found{Status::kOk, fit.index, fit.params, fit.rho_e};
-    return update(family, c, s, &found, m.kappa);
+    const SupervisorOutput<T> out = update(family, c, s, &found, m.kappa, why);
+    // A curve found at slips far from the new set-point is refitted once the window
+    // holds only points at the set-point, where the curve matters.
+    if (out.event == Event::kUpdated && why != Trigger::kRefinement &&
+        fabs(s.setpoint - window_slip(s.window)) > T(kRefineSlip))
+      s.refine_pending = true;
+    return out;
   }
-  if (!planned) return output(s, Event::kNone, fit.status);  // the check found no curve: keep the held one
+  s.refine_pending = false;
+  if (!planned || why == Trigger::kRefinement) return output(s, Event::kNone, fit.status);  // keep the held curve
   s.change_pending = false;
   const FoundCurve<T> found = look_up(family, c, m);  // the paper's method as the fallback
-  return update(family, c, s, &found, m.kappa);
+  return update(family, c, s, &found, m.kappa, why);
 }
 
 }  // namespace detail
@@ -377,7 +430,8 @@ SupervisorOutput<T> supervisor_step(const Family<T>& family, const SupervisorCon
   }
 
   if (s.has_curve && (c.sigma != s.sigma_used || c.rho_i != s.rho_i_used))
-    return detail::update(family, c, s, static_cast<const detail::FoundCurve<T>*>(nullptr), s.kappa_at_update);
+    return detail::update(family, c, s, static_cast<const detail::FoundCurve<T>*>(nullptr), s.kappa_at_update,
+                          Trigger::kStrategy);
 
   if (!m.valid) return detail::output(s, Event::kRejected, Status::kNoEstimate);
   if (!detail::finite(m.slip) || !detail::finite(m.kappa) || !detail::finite(m.rho_e))
@@ -389,7 +443,7 @@ SupervisorOutput<T> supervisor_step(const Family<T>& family, const SupervisorCon
   if (s.has_curve && !(fabs(m.kappa - s.kappa_at_update) > c.delta_kappa))
     return detail::output(s, Event::kNone, Status::kOk);
   const detail::FoundCurve<T> found = detail::look_up(family, c, m);
-  return detail::update(family, c, s, &found, m.kappa);
+  return detail::update(family, c, s, &found, m.kappa, s.has_curve ? Trigger::kSoilChange : Trigger::kFirst);
 }
 
 }  // namespace traction::runtime
