@@ -68,7 +68,8 @@ json summary_json(const Study& study) {
   j["setpoint_updates"] = json::array();
   for (const SetpointUpdate& u : study.run.updates)
     j["setpoint_updates"].push_back({{"t", u.time}, {"setpoint", u.setpoint}, {"kappa", u.kappa},
-                                     {"rho_e", u.rho_e}, {"slip", u.slip}, {"index", u.index}});
+                                     {"rho_e", u.rho_e}, {"slip", u.slip}, {"index", u.index},
+                                     {"trigger", runtime::trigger_name(u.trigger)}});
   j["failed_updates"] = json::array();
   for (const FailedUpdate& f : study.run.failures)
     j["failed_updates"].push_back({{"t", f.time}, {"status", runtime::status_name(f.status)}});
@@ -84,7 +85,8 @@ json summary_json(const Study& study) {
     e["setpoint_delay_s"] = optional_json(s.update_delay);
     e["online_nrmse"] = {{"kappa", s.has_curve ? json(s.nrmse_kappa) : json()},
                          {"kappa_prime", s.has_curve ? json(s.nrmse_kappa_prime) : json()},
-                         {"paper_bound", 0.013}};
+                         {"paper_bound", 0.013},
+                         {"family_floor", s.nrmse_floor}};
     e["true_optimum"] = s.true_optimum;
     e["model_full_power_slip"] = s.model_full_power_slip;
     e["lookup_at_true_optimum"] = {{"scenario_family", runtime::status_name(s.scenario_family_lookup)},
@@ -103,6 +105,22 @@ json summary_json(const Study& study) {
                  {"n", study.calibration.n},
                  {"s1", study.calibration.s1},
                  {"subparameters", sub}};
+  j["identification_comparison"] = json::array();
+  for (const IdentificationRow& row : study.identification) {
+    const PhaseResult& ph = row.phase;
+    j["identification_comparison"].push_back(
+        {{"identification", runtime::identification_name(row.identification)},
+         {"soil", ph.soil},
+         {"begin", ph.begin},
+         {"online_nrmse_kappa", ph.has_curve ? json(ph.nrmse_kappa) : json()},
+         {"setpoint", ph.settled.setpoint},
+         {"true_optimum", ph.true_optimum},
+         {"setpoint_error", ph.settled.setpoint - ph.true_optimum},
+         {"setpoint_delay_s", optional_json(ph.update_delay)},
+         {"ideal_setpoint", optional_json(ph.ideal_setpoint)},
+         {"ideal_nrmse_kappa", optional_json(ph.ideal_nrmse)},
+         {"replans", ph.replans}});
+  }
   const PowerFlow& e = study.run.energy;
   j["energy_mj"] = {{"drive", e.drive / 1e6},
                     {"traction", e.traction / 1e6},
@@ -148,6 +166,34 @@ std::string summary_table(const Study& study) {
                      100.0 * r.true_optimum, runtime::status_name(r.scenario_family_lookup),
                      runtime::status_name(r.generated_family_lookup));
   }
+  s += identification_table(study);
+  return s;
+}
+
+std::string identification_table(const Study& study) {
+  const auto pct = [](const std::optional<double>& x) {
+    return x ? fmt::format("{:.2f}", 100.0 * *x) : std::string("-");
+  };
+  std::string s = fmt::format("\n{:<4} {:<13} {:>7} {:>7} {:>7} {:>10} {:>7} {:>9} {:>8} {:>8}\n", "soil",
+                              "curve from", "NRMSE%", "ideal", "floor", "set-pt %", "ideal", "optimum", "delay s",
+                              "re-plans");
+  for (const IdentificationRow& row : study.identification) {
+    const PhaseResult& ph = row.phase;
+    double floor = 0.0;
+    for (const SoilReport& r : study.soils)
+      if (r.name == ph.soil) floor = r.nrmse_floor;
+    s += fmt::format("{:<4} {:<13} {:>7} {:>7} {:>7.2f} {:>10.2f} {:>7} {:>9.2f} {:>8} {:>8}\n", ph.soil,
+                     runtime::identification_name(row.identification),
+                     ph.has_curve ? pct(ph.nrmse_kappa) : std::string("-"), pct(ph.ideal_nrmse), 100.0 * floor,
+                     100.0 * ph.settled.setpoint, pct(ph.ideal_setpoint), 100.0 * ph.true_optimum,
+                     ph.update_delay ? fmt::format("{:.2f}", *ph.update_delay) : std::string("never"), ph.replans);
+  }
+  s += "(curve from: single_point = the paper's look-up, window = least squares over the last estimates; NRMSE: "
+       "of the believed kappa curve at the phase's end; ideal: with a perfect estimate at the settled slip, the "
+       "family's curve through the true point, its NRMSE and optimum; floor: the best NRMSE any curve of the "
+       "family reaches, rho_e free; set-pt: settled set-point; optimum: of the true curve; delay: phase start "
+       "(first: end of collection) to the first new set-point; re-plans: later updates for a soil change that "
+       "was not there)\n";
   return s;
 }
 

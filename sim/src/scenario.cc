@@ -228,6 +228,13 @@ void read_scenario(const json& root, const std::string& file, Scenario& sc) {
     s.number("delta_kappa", cfg.delta_kappa, 0.0, 1.0);
     s.number("hold_time", cfg.hold_time, 0.0, 3600.0);
     s.choice("lookup", cfg.lookup, {{"newton", runtime::LookupMethod::kNewton}, {"scan", runtime::LookupMethod::kScan}});
+    s.choice("identification", cfg.identification,
+             {{"single_point", runtime::Identification::kSinglePoint}, {"window", runtime::Identification::kWindow}});
+    s.number("window_interval", cfg.window_interval, 0.0, runtime::kMaxWindowInterval, true);
+    s.number("replan_threshold", cfg.replan_threshold, 0.0, 1.0);
+    s.number("outlier_threshold", cfg.fit.outlier_threshold, 1.0, 100.0);
+    s.number("scale_floor", cfg.fit.scale_floor, 0.0, 1.0, true);
+    s.integer("min_points", cfg.fit.min_points, runtime::kMinWindowPoints, kSimWindowPoints);
     s.finish();
     const double steps = sup.period / sc.time_step;
     if (std::fabs(steps - std::round(steps)) > 1e-6)
@@ -422,7 +429,13 @@ json scenario_json(const Scenario& sc) {
                      {"collection_time", cfg.collection_time},
                      {"delta_kappa", cfg.delta_kappa},
                      {"hold_time", cfg.hold_time},
-                     {"lookup", cfg.lookup == runtime::LookupMethod::kScan ? "scan" : "newton"}};
+                     {"lookup", cfg.lookup == runtime::LookupMethod::kScan ? "scan" : "newton"},
+                     {"identification", runtime::identification_name(cfg.identification)},
+                     {"window_interval", cfg.window_interval},
+                     {"replan_threshold", cfg.replan_threshold},
+                     {"outlier_threshold", cfg.fit.outlier_threshold},
+                     {"scale_floor", cfg.fit.scale_floor},
+                     {"min_points", cfg.fit.min_points}};
   const FamilySpec& f = sc.family;
   json sub;
   for (int i = 0; i < runtime::kParamCount; ++i)

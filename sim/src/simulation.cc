@@ -73,6 +73,12 @@ SoilBlend soil_at(const Scenario& sc, double t, int& index) {
   return {to, to, 0.0};
 }
 
+// argmax J on the soil's true curve for the supervisor's strategy.
+double true_optimum(const Soil& soil, const runtime::SupervisorConfig<double>& cfg, double s1) {
+  return runtime::optimal_setpoint(runtime::SetpointInput<double>{soil.q, soil.rho_e, cfg.rho_i, cfg.sigma, s1})
+      .setpoint;
+}
+
 }  // namespace
 
 double curve_nrmse(const runtime::CurveParams<double>& q, double rho_e, const Soil& truth, bool bias_free,
@@ -87,6 +93,23 @@ double curve_nrmse(const runtime::CurveParams<double>& q, double rho_e, const So
     hi = std::max(hi, t);
   }
   return std::sqrt(sse / points) / (hi - lo);
+}
+
+double family_nrmse_floor(const runtime::Family<double>& family, const Soil& truth, int points) {
+  const double s1 = family.slip_max();
+  const int steps = 100 * (family.size() - 1);
+  double best = INFINITY;
+  for (int i = 0; i <= steps; ++i) {
+    const double k = 1.0 + static_cast<double>(family.size() - 1) * i / steps;
+    const runtime::CurveParams<double> q = family.params_at(k);
+    double offset = 0.0;  // the rho_e that minimises the squared error: the mean difference
+    for (int j = 0; j < points; ++j) {
+      const double s = s1 * j / (points - 1);
+      offset += (runtime::kappa_prime(q, s) - soil_kappa(truth, s)) / points;
+    }
+    best = std::min(best, curve_nrmse(q, offset, truth, false, s1, points));
+  }
+  return best;
 }
 
 RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family, const Progress& progress) {
@@ -116,7 +139,7 @@ RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family
   runtime::TractionEstimator<double> estimator(estimator_config(sc));
   if (!estimator.configured()) throw std::invalid_argument("the estimator rejects the scenario's configuration");
   SlipController tcs(sc.slip_controller, sc.plant, start.torque);
-  runtime::SupervisorState<double> state = runtime::supervisor_start(sup_cfg);
+  runtime::SupervisorState<double, kSimWindowPoints> state = runtime::supervisor_start<kSimWindowPoints>(sup_cfg);
   const long sup_every = std::max(1L, std::lround(sc.supervisor.period / dt));
   const long trace_every = std::max(1L, std::lround(sc.trace_interval / dt));
   const long progress_every = std::max(1L, steps / kProgressCalls);
@@ -134,7 +157,8 @@ RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family
     windows.push_back(w);
   }
 
-  runtime::SupervisorOutput<double> last{state.setpoint, state.phase, runtime::Event::kNone, runtime::Status::kOk};
+  runtime::SupervisorOutput<double> last{state.setpoint, state.phase, runtime::Event::kNone, runtime::Status::kOk,
+                                         runtime::Trigger::kNone};
   runtime::Event pending = runtime::Event::kNone;
   runtime::Estimate<double> est{};
   for (long n = 0; n < steps; ++n) {
@@ -148,7 +172,7 @@ RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family
       last = runtime::supervisor_step(family, sup_cfg, state, static_cast<double>(sup_every) * dt, m);
       if (last.event != runtime::Event::kNone) pending = last.event;
       if (last.event == runtime::Event::kUpdated)
-        out.updates.push_back({t, last.setpoint, est.kappa, est.rho_e, est.slip, state.index});
+        out.updates.push_back({t, last.setpoint, est.kappa, est.rho_e, est.slip, state.index, last.trigger});
       if (last.event == runtime::Event::kUpdateFailed) out.failures.push_back({t, last.status});
     }
     const double setpoint = supervised ? state.setpoint : sup_cfg.conventional_setpoint;
@@ -205,8 +229,25 @@ RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family
         break;
       }
     }
+    bool first = true;
+    for (const SetpointUpdate& u : out.updates) {
+      if (!(u.time >= from && u.time < ph.end)) continue;
+      if (!first && (u.trigger == runtime::Trigger::kSoilChange || u.trigger == runtime::Trigger::kFitQuality))
+        ++ph.replans;
+      first = false;
+    }
+    const Soil& truth = sc.soils.at(ph.soil);
+    ph.true_optimum = true_optimum(truth, sup_cfg, family.slip_max());
+    const double at = ph.settled.slip;
+    const runtime::LookupResult<double> ideal =
+        runtime::lookup_curve(family, runtime::OperatingPoint<double>{at, soil_kappa(truth, at), truth.rho_e});
+    if (ideal.upd_con()) {
+      const runtime::SetpointResult<double> sp = runtime::optimal_setpoint(runtime::SetpointInput<double>{
+          ideal.params, truth.rho_e, sup_cfg.rho_i, sup_cfg.sigma, family.slip_max()});
+      if (sp.status == runtime::Status::kOk) ph.ideal_setpoint = sp.setpoint;
+      ph.ideal_nrmse = curve_nrmse(ideal.params, truth.rho_e, truth, false, family.slip_max());
+    }
     if (ph.has_curve) {
-      const Soil& truth = sc.soils.at(ph.soil);
       ph.nrmse_kappa = curve_nrmse(ph.believed, ph.believed_rho_e, truth, false, family.slip_max());
       ph.nrmse_kappa_prime = curve_nrmse(ph.believed, ph.believed_rho_e, truth, true, family.slip_max());
     }
@@ -258,13 +299,21 @@ Study run_study(const Scenario& sc, const Progress& progress) {
       for (const PublishedRow& r : published_rows())
         if (r.soil == name && r.control == controls[c]) rep.published[c] = r;
     }
-    const runtime::SetpointResult<double> opt = runtime::optimal_setpoint(
-        runtime::SetpointInput<double>{soil.q, soil.rho_e, cfg.rho_i, cfg.sigma, family.slip_max()});
-    rep.true_optimum = opt.setpoint;
-    const runtime::OperatingPoint<double> point{opt.setpoint, soil_kappa(soil, opt.setpoint), soil.rho_e};
+    const double opt = true_optimum(soil, cfg, family.slip_max());
+    rep.true_optimum = opt;
+    rep.nrmse_floor = family_nrmse_floor(family, soil);
+    const runtime::OperatingPoint<double> point{opt, soil_kappa(soil, opt), soil.rho_e};
     rep.scenario_family_lookup = runtime::lookup_curve(family, point).status;
     rep.generated_family_lookup = runtime::lookup_curve(generated, point).status;
     study.soils.push_back(rep);
+  }
+
+  // The same scenario with each identification, for the comparison table.
+  for (const runtime::Identification mode : {runtime::Identification::kSinglePoint, runtime::Identification::kWindow}) {
+    Scenario variant = sc;
+    variant.supervisor.config.identification = mode;
+    const RunResult run = mode == cfg.identification ? study.run : run_scenario(variant, family);
+    for (const PhaseResult& ph : run.phases) study.identification.push_back({mode, ph});
   }
   return study;
 }

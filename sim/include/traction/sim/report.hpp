@@ -8,13 +8,15 @@
 //                  drive torques (per wheel and the rear / front means), true and
 //                  estimated kappa and rho_e, estimate validity, draft, drive and
 //                  traction power, supervisor phase / event / status.
-//   summary.json   setpoint_updates [{t, setpoint, kappa, rho_e, slip, index}],
+//   summary.json   setpoint_updates [{t, setpoint, kappa, rho_e, slip, index, trigger}],
 //                  failed_updates, soils {"I": {conventional, optimal, full_power,
 //                  published: {the same three}, delta: {simulated - published}, ...}},
 //                  each row {s, kappa, eta_t, p_tr_kw, p_loss_kw, productivity_ha_h};
 //                  per soil also the new set-point's delay, the online NRMSE, the true
 //                  optimum and the family look-up status; the family and the energy
-//                  balance of the run.
+//                  balance of the run; identification_comparison [{identification, soil,
+//                  begin, online_nrmse_kappa, setpoint, true_optimum, setpoint_error,
+//                  setpoint_delay_s, replans}] per phase, single point and window.
 //   traction_curves.png     Fig. 9: kappa(s) and eta_t(s) of the soils, published points
 //   setpoint_vs_sigma.png   Fig. 10: optimal slip against sigma per soil
 //   closed_loop.png         Fig. 11: speed, slips and set-point, drive torques
@@ -40,6 +42,9 @@ std::string trace_csv(const RunResult& run);
 nlohmann::json summary_json(const Study& study);
 // The table of the README: per soil and control, simulated beside published, deltas.
 std::string summary_table(const Study& study);
+// Single point against window identification, per phase (Study::identification); the
+// end of summary_table.
+std::string identification_table(const Study& study);
 // Writes every file above into dir (created if missing); returns the paths written.
 std::vector<std::filesystem::path> write_outputs(const Study& study, const std::filesystem::path& dir);
 

@@ -87,6 +87,11 @@ struct FamilySpec {
   runtime::Calibration<double> subparameters{};  // kSubparameters
 };
 
+// Window points of the simulated supervisor's state (SupervisorState<double, W>), used
+// when "identification" is "window": 16 points of window_interval (default 50 ms) each,
+// i.e. the last 0.8 s of estimates.
+inline constexpr int kSimWindowPoints = 16;
+
 struct SupervisorSpec {
   bool enabled = true;   // false: the slip controller holds conventional_setpoint throughout
   double period = 0.01;  // s, a multiple of the time step

@@ -24,7 +24,9 @@
 // first new set-point, and the online curve-estimation error: NRMSE (eq. 20) over 50
 // slips on [0, s1] of the curve the supervisor holds at the end of the phase,
 // kappa'(s; q) - rho_e at its last update, against the soil's true kappa(s), and the same
-// for the bias-free kappa'.
+// for the bias-free kappa'; the true curve's optimum (the set-point error is the settled
+// set-point minus it), what a perfect estimate would give with the family, and the false
+// re-plans (PhaseResult::replans).
 //
 // run_study() is what `calibrate simulate` does: the scenario's run, and for each soil
 // two runs at a fixed set-point, the conventional one and the common slip at which the
@@ -84,6 +86,7 @@ struct SetpointUpdate {
   double rho_e;
   double slip;
   double index;    // curve index k in the family
+  runtime::Trigger trigger;  // why the supervisor updated
 };
 
 struct FailedUpdate {
@@ -115,6 +118,16 @@ struct PhaseResult {
   double believed_index = 0.0;
   double nrmse_kappa = 0.0;            // eq. (20) of the believed kappa(s) against the truth
   double nrmse_kappa_prime = 0.0;      // the same for kappa'(s)
+  double true_optimum = 0.0;           // argmax J on the soil's true curve (sigma, rho_i of the supervisor)
+  // What a perfect estimate gives with this family: the curve through the true operating
+  // point at the settled slip (true rho_e), its optimum and NRMSE; nullopt if no curve
+  // of the family passes there. The rest of the gap to the truth is the family's.
+  std::optional<double> ideal_setpoint, ideal_nrmse;
+  // Updates in the phase after its first one that the supervisor made because it took
+  // the soil to have changed (Trigger kSoilChange / kFitQuality); the soil of a phase
+  // stays put once its ramp is over, so these are false re-plans. Planned refinements
+  // (kRefinement) are not counted.
+  int replans = 0;
 };
 
 struct RunResult {
@@ -136,6 +149,12 @@ RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family
 double curve_nrmse(const runtime::CurveParams<double>& q, double rho_e, const Soil& truth, bool bias_free,
                    double s1 = 0.5, int points = 50);
 
+// The smallest NRMSE of kappa (eq. 20, as curve_nrmse) any member of the family reaches
+// against a soil: min over k on a grid of 100 steps per unit of k, with rho_e free (the
+// offset that minimises the error, in closed form). No identification that picks a
+// curve of this family can do better.
+double family_nrmse_floor(const runtime::Family<double>& family, const Soil& truth, int points = 50);
+
 struct SoilReport {
   std::string name;
   OperatingPoint conventional, optimal, full_power;
@@ -144,9 +163,16 @@ struct SoilReport {
   double model_full_power_slip = 0.0;        // closed form (plant.hpp), the full_power set-point
   std::optional<double> update_delay;
   double nrmse_kappa = 0.0, nrmse_kappa_prime = 0.0;
+  double nrmse_floor = 0.0;  // family_nrmse_floor
   bool has_curve = false;
   runtime::Status scenario_family_lookup = runtime::Status::kOk;   // at the true optimum
   runtime::Status generated_family_lookup = runtime::Status::kOk;  // the compiled-in family
+};
+
+// One phase of the scenario run with a given identification (single point or window).
+struct IdentificationRow {
+  runtime::Identification identification;
+  PhaseResult phase;
 };
 
 struct Study {
@@ -154,6 +180,9 @@ struct Study {
   runtime::Calibration<double> calibration{};
   RunResult run;
   std::vector<SoilReport> soils;  // in order of first appearance in the schedule
+  // The scenario's phases run with the paper's single-point look-up and with the window
+  // fit (runtime/window_fit.hpp), everything else equal: the run above for its own mode.
+  std::vector<IdentificationRow> identification;
 };
 
 Study run_study(const Scenario& sc, const Progress& progress = {});
