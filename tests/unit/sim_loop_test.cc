@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "traction/sim/scenario.hpp"
@@ -91,6 +92,37 @@ TEST(SimLoop, DefaultScenarioGoesThroughThePapersPhases) {
     EXPECT_LT(run.phases[i].nrmse_kappa, 0.05) << i;
   }
   EXPECT_TRUE(run.failures.empty());
+}
+
+// The window identification in the closed loop, with ten times the default sensor
+// noise: at the end of each soil the set-point is within 0.15 points of what a perfect
+// estimate gives with the family (the curve through the true point at the settled slip,
+// computed by the look-up on the true curve), with no false re-plan; the paper's single
+// point, in the same loop, is further off (measured: 2.0 points on soil III).
+TEST(SimLoop, WindowIdentificationReachesThePerfectEstimatesSetpoint) {
+  Scenario sc = traction::sim::default_scenario();
+  for (traction::sim::ChannelSpec* c : {&sc.sensors.speed, &sc.sensors.wheel_speed, &sc.sensors.torque,
+                                        &sc.sensors.load, &sc.sensors.draft})
+    c->noise *= 10.0;
+  double worst[2] = {0.0, 0.0};
+  for (const auto mode : {traction::runtime::Identification::kSinglePoint, traction::runtime::Identification::kWindow}) {
+    const int m = mode == traction::runtime::Identification::kWindow ? 1 : 0;
+    sc.supervisor.config.identification = mode;
+    const traction::sim::RunResult run = traction::sim::run_scenario(sc, family());
+    ASSERT_EQ(run.phases.size(), 3u);
+    for (const traction::sim::PhaseResult& ph : run.phases) {
+      ASSERT_TRUE(ph.ideal_setpoint.has_value()) << ph.soil;
+      worst[m] = std::max(worst[m], std::fabs(ph.settled.setpoint - *ph.ideal_setpoint));
+      if (m == 1) {
+        EXPECT_EQ(ph.replans, 0) << ph.soil;
+        ASSERT_TRUE(ph.update_delay.has_value());
+        EXPECT_LT(*ph.update_delay, 1.5) << ph.soil;
+      }
+    }
+    EXPECT_TRUE(run.failures.empty());
+  }
+  EXPECT_LT(worst[1], 0.0015);
+  EXPECT_GT(worst[0], 3.0 * worst[1]);
 }
 
 }  // namespace
