@@ -11,3 +11,8 @@ find_package(fmt REQUIRED)
 add_executable(setpoint_accuracy setpoint_accuracy.cc)
 target_link_libraries(setpoint_accuracy PRIVATE traction::calib traction::runtime fmt::fmt)
 target_compile_definitions(setpoint_accuracy PRIVATE TRACTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# Not a timing benchmark: the delta-kappa sensitivity study over step, ramp and patchy
+# soil schedules, single point against window identification (sweep.csv, sweep.png).
+add_executable(dkappa_sweep dkappa_sweep.cc)
+target_link_libraries(dkappa_sweep PRIVATE traction::calib traction::sim traction::runtime fmt::fmt)
