@@ -229,12 +229,12 @@ RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family
         break;
       }
     }
-    bool first = true;
+    bool first_update = true;
     for (const SetpointUpdate& u : out.updates) {
       if (!(u.time >= from && u.time < ph.end)) continue;
-      if (!first && (u.trigger == runtime::Trigger::kSoilChange || u.trigger == runtime::Trigger::kFitQuality))
+      if (!first_update && (u.trigger == runtime::Trigger::kSoilChange || u.trigger == runtime::Trigger::kFitQuality))
         ++ph.replans;
-      first = false;
+      first_update = false;
     }
     const Soil& truth = sc.soils.at(ph.soil);
     ph.true_optimum = true_optimum(truth, sup_cfg, family.slip_max());

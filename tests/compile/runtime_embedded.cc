@@ -14,10 +14,17 @@ namespace rt = traction::runtime;
   template rt::SetpointResult<T> rt::optimal_setpoint<T>(const rt::SetpointInput<T>&,            \
                                                          const rt::SetpointOptions<T>&) noexcept; \
   template rt::Status rt::check_config<T>(const rt::SupervisorConfig<T>&, T) noexcept;           \
-  template rt::SupervisorState<T> rt::supervisor_start<T>(const rt::SupervisorConfig<T>&) noexcept; \
-  template rt::SupervisorOutput<T> rt::supervisor_step<T>(                                       \
+  template rt::SupervisorState<T> rt::supervisor_start<0, T>(const rt::SupervisorConfig<T>&) noexcept; \
+  template rt::SupervisorOutput<T> rt::supervisor_step<T, 0>(                                    \
       const rt::Family<T>&, const rt::SupervisorConfig<T>&, rt::SupervisorState<T>&, T,          \
-      const rt::Measurement<T>&) noexcept;
+      const rt::Measurement<T>&) noexcept;                                                       \
+  template rt::SupervisorState<T, 16> rt::supervisor_start<16, T>(const rt::SupervisorConfig<T>&) noexcept; \
+  template rt::SupervisorOutput<T> rt::supervisor_step<T, 16>(                                   \
+      const rt::Family<T>&, const rt::SupervisorConfig<T>&, rt::SupervisorState<T, 16>&, T,      \
+      const rt::Measurement<T>&) noexcept;                                                       \
+  template rt::WindowFit<T> rt::fit_window<T, 16>(const rt::Family<T>&, const rt::PointWindow<T, 16>&, \
+                                                  const rt::WindowFitOptions<T>&) noexcept;      \
+  template T rt::curve_gap<T, 16>(const rt::Family<T>&, const rt::PointWindow<T, 16>&, T, T, T, T) noexcept;
 
 TRACTION_INSTANTIATE(float)
 TRACTION_INSTANTIATE(double)

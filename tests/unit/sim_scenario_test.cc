@@ -67,6 +67,31 @@ TEST(SimScenario, BadFilesNameTheFileAndTheKey) {
             "bad.json: key 'soil_schedule[2].time' = 12 is before the previous change has ended");
 }
 
+TEST(SimScenario, IdentificationIsSelectable) {
+  const traction::sim::Scenario sc = parse_scenario(
+      R"({"supervisor": {"identification": "window", "window_interval": 0.02, "replan_threshold": 0.02,
+                         "outlier_threshold": 2.5, "scale_floor": 0.002, "min_points": 12}})",
+      "w.json");
+  const auto& c = sc.supervisor.config;
+  EXPECT_EQ(c.identification, traction::runtime::Identification::kWindow);
+  EXPECT_EQ(c.window_interval, 0.02);
+  EXPECT_EQ(c.replan_threshold, 0.02);
+  EXPECT_EQ(c.fit.outlier_threshold, 2.5);
+  EXPECT_EQ(c.fit.scale_floor, 0.002);
+  EXPECT_EQ(c.fit.min_points, 12);
+  const nlohmann::json j = traction::sim::scenario_json(sc);
+  EXPECT_EQ(traction::sim::scenario_json(parse_scenario(j.dump(), "round.json")), j);
+  EXPECT_EQ(traction::sim::default_scenario().supervisor.config.identification,
+            traction::runtime::Identification::kSinglePoint);
+  EXPECT_EQ(error_of(R"({"supervisor": {"identification": "many"}})"),
+            "bad.json: key 'supervisor.identification' = 'many' is not one of 'single_point', 'window'");
+  EXPECT_EQ(error_of(R"({"supervisor": {"min_points": 17}})"),
+            "bad.json: key 'supervisor.min_points' = 17 is out of range: must be >= 3 and <= 16");
+  EXPECT_EQ(error_of(R"({"supervisor": {"outlier_threshold": 0.5}})").rfind(
+                "bad.json: key 'supervisor.outlier_threshold' = 0.5 is out of range", 0),
+            0u);
+}
+
 TEST(SimScenario, ANewSoilCanBeDefinedAndScheduled) {
   const traction::sim::Scenario sc = parse_scenario(
       R"({"soils": {"wet": {"a0": 0.3, "c0": 0.3, "b0": 6, "rho_e": 0.1}},

@@ -9,6 +9,7 @@
 //   lookup.hpp                operating point -> curve index k     (Fig. 7)
 //   setpoint.hpp              curve -> optimal slip                 (eq. 28, Theorem 1)
 //   supervisor.hpp            the periodic decision logic           (Fig. 8)
+//   window_fit.hpp            curve and rho_e from many points      (beyond the paper)
 //
 // Example: see supervisor.hpp, and examples/firmware/ for a complete program.
 
@@ -19,3 +20,4 @@
 #include "traction/runtime/setpoint.hpp"
 #include "traction/runtime/status.hpp"
 #include "traction/runtime/supervisor.hpp"
+#include "traction/runtime/window_fit.hpp"

@@ -182,7 +182,7 @@ T median_in_place(T* x, int m) noexcept {
 // Robust scale of residuals r about `center`, floored. n <= N.
 template <int N, typename T>
 T robust_scale(const T* r, const bool* use, int n, T center, T floor) noexcept {
-  T abs_dev[N];
+  T abs_dev[N] = {};
   int m = 0;
   using std::fabs;
   for (int j = 0; j < n; ++j)
@@ -298,8 +298,9 @@ WindowFit<T> fit_window(const Family<T>& family, const PointWindow<T, N>& w,
     out.status = Status::kTooFewPoints;
     return out;
   }
-  bool use[N];
-  FamilyValue<T> at_first[N], at_last[N];
+  // Zeroed: only the first n entries are used, which the compiler cannot see.
+  bool use[N] = {};
+  FamilyValue<T> at_first[N] = {}, at_last[N] = {};
   for (int j = 0; j < n; ++j) {
     at_first[j] = family.value(T(1), w[j].slip);
     at_last[j] = family.value(T(family.size()), w[j].slip);
@@ -313,7 +314,7 @@ WindowFit<T> fit_window(const Family<T>& family, const PointWindow<T, N>& w,
 
   // First fit, one rejection pass, final fit.
   T k = T(0);
-  T r[N];
+  T r[N] = {};
   detail::fit_index(family, w, use, at_first, at_last, k, out.evaluations);  // k clamped if beyond
   detail::index_residuals(family, w, use, k, r, out.evaluations);
   int dropped = detail::reject<N>(r, use, n, T(0), opt.outlier_threshold, opt.scale_floor);
@@ -328,13 +329,13 @@ WindowFit<T> fit_window(const Family<T>& family, const PointWindow<T, N>& w,
   const T sum_fk2 = detail::index_residuals(family, w, use, k, r, out.evaluations);
 
   // rho_e: median, one rejection pass about it, mean of the rest.
-  T rho[N];
-  bool use_rho[N];
+  T rho[N] = {};
+  bool use_rho[N] = {};
   for (int j = 0; j < n; ++j) {
     rho[j] = w[j].rho_e;
     use_rho[j] = true;
   }
-  T sorted[N];
+  T sorted[N] = {};
   for (int j = 0; j < n; ++j) sorted[j] = rho[j];
   const T rho_median = detail::median_in_place(sorted, n);
   dropped = detail::reject<N>(rho, use_rho, n, rho_median, opt.outlier_threshold, opt.scale_floor);

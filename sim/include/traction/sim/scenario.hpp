@@ -44,7 +44,9 @@
 //                     "generated" is the compiled-in family (Brixius, kappa'50 0.34 to
 //                     0.84), which soil III lies below (UPD_CON = 0, see the summary);
 //                     "subparameters" takes 15 numbers, n and s1 from the file.
-//   sensors           see sensors.hpp; supervisor as runtime/supervisor.hpp, period 10 ms.
+//   sensors           see sensors.hpp; supervisor as runtime/supervisor.hpp, period 10 ms,
+//                     "identification": "single_point" (the paper's look-up; "window":
+//                     runtime/window_fit.hpp over kSimWindowPoints points).
 //
 // Example:
 //   traction::sim::Scenario sc = traction::sim::load_scenario("my_field.json");
