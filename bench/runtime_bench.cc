@@ -2,11 +2,13 @@
 // paper's methods (O(n) scan, golden-section) against the fast ones (Newton on k and on
 // J'), in float and double, and a full supervisor update. Inputs cycle through 1024
 // random operating points on the compiled-in family, so that no result is constant.
+// Also the multi-point fit of a 16-point window.
 //
 //   ./build/bench/traction_bench --benchmark_filter=Runtime
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <random>
 #include <vector>
 
@@ -109,6 +111,32 @@ void BM_RuntimeSupervisorStep(benchmark::State& state) {
   }
 }
 
+// fit_window on 16 noisy points around one curve (slips and curves from the inputs),
+// the cost of one multi-point identification (window_fit.hpp).
+template <typename T>
+void BM_RuntimeWindowFit(benchmark::State& state) {
+  const Inputs<T>& in = inputs<T>();
+  constexpr int kWindow = 16;
+  std::vector<rt::PointWindow<T, kWindow>> windows(64);
+  std::mt19937 rng(15);
+  std::normal_distribution<double> noise(0.0, 0.004);
+  for (std::size_t w = 0; w < windows.size(); ++w) {
+    const rt::OperatingPoint<T>& p = in.points[w];
+    const T k = rt::lookup_curve(in.family, p).index;
+    for (int j = 0; j < kWindow; ++j) {
+      const T s = p.slip;
+      const T y = in.family.kappa_prime(k > T(0) ? k : T(10), s) + static_cast<T>(noise(rng));
+      windows[w].push({s, y, std::max(T(0), p.rho_e + static_cast<T>(noise(rng)))});
+    }
+  }
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const auto fit = rt::fit_window(in.family, windows[i]);
+    benchmark::DoNotOptimize(fit);
+    i = (i + 1) % windows.size();
+  }
+}
+
 // Family::make at boot: the checks, with the monotonicity grid (64 slips x 4 per index).
 template <typename T>
 void BM_RuntimeFamilyMake(benchmark::State& state) {
@@ -135,6 +163,8 @@ BENCHMARK(BM_RuntimeLookupAndSetpoint<float, LookupMethod::kScan, SearchMethod::
 BENCHMARK(BM_RuntimeLookupAndSetpoint<float, LookupMethod::kNewton, SearchMethod::kNewton>);
 BENCHMARK(BM_RuntimeSupervisorStep<double>)->ArgName("update")->Arg(0)->Arg(1);
 BENCHMARK(BM_RuntimeSupervisorStep<float>)->ArgName("update")->Arg(0)->Arg(1);
+BENCHMARK(BM_RuntimeWindowFit<double>);
+BENCHMARK(BM_RuntimeWindowFit<float>);
 BENCHMARK(BM_RuntimeFamilyMake<double>);
 BENCHMARK(BM_RuntimeFamilyMake<float>);
 
