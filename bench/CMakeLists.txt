@@ -22,3 +22,8 @@ if(TRACTION_BUILD_TESTS)
                    --out ${CMAKE_CURRENT_BINARY_DIR}/calibration_robustness_sample)
   set_tests_properties(bench.calibration_robustness_sample PROPERTIES LABELS robustness TIMEOUT 120)
 endif()
+
+# Not a timing benchmark: the delta-kappa sensitivity study over step, ramp and patchy
+# soil schedules, single point against window identification (sweep.csv, sweep.png).
+add_executable(dkappa_sweep dkappa_sweep.cc)
+target_link_libraries(dkappa_sweep PRIVATE traction::calib traction::sim traction::runtime fmt::fmt)
