@@ -196,7 +196,8 @@ int run_field(const FieldArgs& a) {
       std::vector<double> s, kp;
       for (int i = 0; i < kCurvePoints; ++i) {
         s.push_back(s1 * i / (kCurvePoints - 1));
-        kp.push_back(runtime::kappa_prime(f.params, s.back()));
+        // Bias-free: kappa'(0) = 0 exactly, not the rounding that a0 = c0 + c1 leaves.
+        kp.push_back(runtime::kappa_prime(f.params, s.back()) - runtime::kappa_prime(f.params, 0.0));
       }
       calib::append_reference_curve(a.append_to_curves, a.label, s, kp);
     }

@@ -18,6 +18,19 @@ function(bad_curves name regex)
            --curves ${curves_dir}/${name}.csv --out @OUT@ --report @WORK@/report.json)
 endfunction()
 
+# Data no valid family can follow: refused with the reason, the header untouched, and
+# the diagnostics written (a report that says "ok": false, and the fit figures).
+function(refused_curves name regex)
+  add_test(NAME cli.refused_curves.${name}
+           COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:calibrate>
+                   "-DARGS=--curves;${curves_dir}/${name}.csv;--out;@OUT@;--report;@WORK@/report.json;--plots;@WORK@/plots"
+                   -DEXPECT_EXIT=nonzero "-DEXPECT_STDERR=${regex}"
+                   "-DEXPECT_FILES=report.json;plots/fits.png;plots/fits.csv"
+                   "-DEXPECT_FILE_REGEX=report.json;\"ok\": false.*\"refusal\""
+                   -DWORKDIR=${cli_work}/refused_${name} -P ${CMAKE_CURRENT_SOURCE_DIR}/run_cli_case.cmake)
+  set_tests_properties(cli.refused_curves.${name} PROPERTIES LABELS cli)
+endfunction()
+
 bad_curves(empty "empty.csv: the file is empty")
 bad_curves(no_header "no_header.csv: the file is empty: expected the header row")
 bad_curves(header_missing_row "header_missing_row.csv:1: header has an unknown column 'a'")
@@ -30,12 +43,12 @@ bad_curves(kappa_percent "kappa_percent.csv:3: kappa_prime .* is it in percent")
 bad_curves(two_curves "two_curves.csv: 2 curve\\(s\\) found; the quadratic regressions need at least 3")
 bad_curves(too_few_points "too_few_points.csv:22: curve 'c' has 4 points")
 bad_curves(repeated_slip "repeated_slip.csv:12: curve 'a' repeats slip 0.1 \\(first at line 4\\)")
-bad_curves(same_kappa50 "same_kappa50.csv:12: curves 'a' \\(line 2\\) and 'b' \\(line 12\\) have the same kappa'")
+refused_curves(same_kappa50 "same_kappa50.csv: curves 'a' \\(line 2\\) and 'b' \\(line 12\\) hold the same curve")
 bad_curves(label_quote "label_quote.csv:2: a quote opens a cell that is not closed on this line")
 bad_curves(label_comment "label_comment.csv:2: curve label has a comment delimiter")
 bad_curves(label_newline "label_newline.csv:2: a quote opens a cell that is not closed")
 bad_curves(extra_cell "extra_cell.csv:12: too many cells")
-bad_curves(crossing_family "crossing_family.csv: .*(increase with k|Theorem 1)")
+refused_curves(crossing_family "crossing_family.csv: curves 'fast' \\(line 2\\) and 'slow' \\(line 22\\) cross")
 cli_case(bad_curves.missing_file nonzero "(does not exist|not found|cannot open)"
          --curves ${curves_dir}/no_such_file.csv --out @OUT@)
 cli_case(bad_out_dir nonzero "no_such_dir/x.hpp: directory .* does not exist"

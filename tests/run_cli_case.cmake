@@ -3,7 +3,9 @@
 #   -DEXPECT_EXIT=0|nonzero|N -DEXPECT_STDERR=regex -DEXPECT_STDOUT=regex
 #   -DWORKDIR=dir (scratch; emptied first)
 #   -DSENTINELS="out.hpp;out/trace.csv" existing outputs, relative to WORKDIR (default out.hpp)
-#   -DEXPECT_FILES="out/trace.csv;..." files that a successful run must have written
+#   -DEXPECT_FILES="out/trace.csv;..." files the run must have written (for a failed run:
+#    its diagnostics, such as a refused calibration's report, the only files it may add)
+#   -DEXPECT_FILE_REGEX="file;regex" a file the run wrote and a regex its content matches
 # The sentinel files exist before the run with known content. With EXPECT_EXIT=nonzero
 # they must be byte for byte the same afterwards and nothing may be added beside them:
 # a failed run never replaces or leaves behind an output.
@@ -44,6 +46,9 @@ if(EXPECT_EXIT STREQUAL "nonzero")
     list(APPEND found ${in_dir})
   endforeach()
   list(REMOVE_ITEM found ${expected})
+  foreach(f IN LISTS EXPECT_FILES)
+    list(REMOVE_ITEM found "${WORKDIR}/${f}")
+  endforeach()
   if(found)
     message(FATAL_ERROR "a failed run left files behind: ${found}")
   endif()
@@ -60,4 +65,12 @@ if(DEFINED EXPECT_STDERR AND NOT stderr MATCHES "${EXPECT_STDERR}")
 endif()
 if(DEFINED EXPECT_STDOUT AND NOT stdout MATCHES "${EXPECT_STDOUT}")
   message(FATAL_ERROR "stdout does not match '${EXPECT_STDOUT}':\n${stdout}")
+endif()
+if(DEFINED EXPECT_FILE_REGEX AND NOT EXPECT_FILE_REGEX STREQUAL "")
+  list(GET EXPECT_FILE_REGEX 0 file_name)
+  list(GET EXPECT_FILE_REGEX 1 file_regex)
+  file(READ "${WORKDIR}/${file_name}" content)
+  if(NOT content MATCHES "${file_regex}")
+    message(FATAL_ERROR "${file_name} does not match '${file_regex}':\n${content}")
+  endif()
 endif()

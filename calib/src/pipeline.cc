@@ -25,6 +25,9 @@ constexpr double kSameCurveFraction = 1e-4;
 // Neighbouring curves cross when one lies below the other by more than this many times
 // the larger of their fit rmse and of the fitted curves' standard error there.
 constexpr double kCrossingResiduals = 3.0;
+// q_i(k) >= this fraction of the parameter's largest value on the curves: far above the
+// float rounding of b_i0 + b_i1 k + b_i2 k^2 (Family<float>::make checks q >= 0 too).
+constexpr double kParamMargin = 1e-4;
 // The joint method under the conditions handles up to this many curves.
 constexpr std::size_t kMaxConstrainedJointCurves = 60;
 // Margins of the conditions as a fraction of their typical size (conditions_for).
@@ -343,8 +346,8 @@ std::string check_family(const runtime::Calibration<double>& cal, const Calibrat
 
 // The conditions the estimation imposes, with margins taken from the fitted curves:
 // d kappa'/dk at least 1 % of the mean slope spread(s)/(n - 1) of the fitted curves
-// (floored at 1e-3 of the spread at s1) on [0, s1]; q_i(k) >= 1e-6 of the
-// parameter's scale (so that float rounding keeps q >= 0); c0 b0 + c1 b1 and kappa'(s1)
+// (floored at 1e-3 of the spread at s1) on [0, s1]; q_i(k) >= kParamMargin of the
+// parameter's scale; c0 b0 + c1 b1 and kappa'(s1)
 // at least 1 % of their smallest value over the curves.
 fit::FamilyConditions conditions_for(const CalibrationResult& r, const CalibrationOptions& o) {
   fit::FamilyConditions c;
@@ -370,7 +373,7 @@ fit::FamilyConditions conditions_for(const CalibrationResult& r, const Calibrati
       all_zero = all_zero && cr.fit.params[i] == 0.0;
     }
     c.fixed_zero[i] = all_zero;
-    c.min_param[i] = 1e-6 * scale;
+    c.min_param[i] = kParamMargin * scale;
     const bool rate = i == runtime::kB0 || i == runtime::kB1;
     const bool amplitude = i == runtime::kC0 || i == runtime::kC1;
     c.max_param[i] = rate ? o.fit.max_rate : amplitude ? o.fit.max_amplitude : 2.0 * scale + 1.0;
@@ -611,13 +614,16 @@ CalibrationResult calibrate(const CurveSet& set, const CalibrationOptions& optio
   const Family paper = paper_family(set, r, options, conditions);
   Family chosen = paper;
   if (options.method == Method::kJoint) {
+    // The valid family of least cost; the paper's when it follows the points better
+    // than every joint one (the joint fits start from it, so that is rare).
     Family joint = joint_family(set, r, options, conditions, paper);
-    if (joint.valid) {
+    if (joint.valid && (!paper.valid || joint.cost <= paper.cost)) {
       chosen = joint;
       r.joint = joint.joint;
     } else if (paper.valid) {
-      r.warnings.push_back("no joint family met every condition; the three stages' family is used instead "
-                           "(see the report's attempts)");
+      r.warnings.push_back(joint.valid ? "the three stages' family follows the points better than every joint family; it is used"
+                                       : "no joint family met every condition; the three stages' family is used instead "
+                                         "(see the report's attempts)");
       r.options.method = Method::kPaper;
     }
   }

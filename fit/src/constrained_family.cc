@@ -188,30 +188,41 @@ struct Layout {
   }
 };
 
-// The objective over x: value, and gradient into grad (size x) when grad is not null.
-using Objective = std::function<double(const double* x, double* grad)>;
+// The objective over x: value, its gradient into grad and the diagonal of its
+// Gauss-Newton matrix J^T J into gn (each of size x) when they are not null.
+using Objective = std::function<double(const double* x, double* grad, double* gn)>;
 
+// SLSQP starts from an identity Hessian, so it runs on y = D x with D_j the square root
+// of the Gauss-Newton diagonal at the start: the objective's curvature is then about 1
+// in every variable, whatever the units and the size of the residuals.
 struct Solve {
   const Layout* layout;
   const FamilyConditions* c;
   const Objective* objective;
   const std::vector<ConditionPoint>* points;
-  double f_scale = 1.0;
+  std::vector<double> D;
+  std::vector<double> x;  // scratch: the x of the y NLopt asks about
   int evaluations = 0;
+
+  const double* x_of(const double* y) {
+    for (std::size_t j = 0; j < D.size(); ++j) x[j] = y[j] / D[j];
+    return x.data();
+  }
 };
 
-double nlopt_objective(unsigned n, const double* x, double* grad, void* data) {
+double nlopt_objective(unsigned n, const double* y, double* grad, void* data) {
   auto* s = static_cast<Solve*>(data);
   ++s->evaluations;
-  const double f = (*s->objective)(x, grad);
+  const double f = (*s->objective)(s->x_of(y), grad, nullptr);
   if (grad)
-    for (unsigned j = 0; j < n; ++j) grad[j] /= s->f_scale;
-  return std::isfinite(f) ? f / s->f_scale : std::numeric_limits<double>::max();
+    for (unsigned j = 0; j < n; ++j) grad[j] /= s->D[j];
+  return std::isfinite(f) ? f : std::numeric_limits<double>::max();
 }
 
 // Conditions as SLSQP's constraints c(x) <= 0, then the order of the curve indices.
-void nlopt_constraints(unsigned m, double* result, unsigned n, const double* x, double* grad, void* data) {
+void nlopt_constraints(unsigned m, double* result, unsigned n, const double* y, double* grad, void* data) {
   auto* s = static_cast<Solve*>(data);
+  const double* x = s->x_of(y);
   const Layout& L = *s->layout;
   const Cal cal = L.calibration(x);
   const auto& pts = *s->points;
@@ -224,7 +235,7 @@ void nlopt_constraints(unsigned m, double* result, unsigned n, const double* x, 
     if (grad) {
       std::fill(gx.begin(), gx.end(), 0.0);
       L.chain(gb, gx.data());
-      for (unsigned j = 0; j < n; ++j) grad[a * n + j] = -gx[j] / scale;
+      for (unsigned j = 0; j < n; ++j) grad[a * n + j] = -gx[j] / scale / s->D[j];
     }
   }
   // k_j + gap - k_j+1 <= 0 for consecutive curves with a free index among them.
@@ -241,8 +252,8 @@ void nlopt_constraints(unsigned m, double* result, unsigned n, const double* x, 
     result[row] = k[j] + kIndexGap - k[j + 1];
     if (grad) {
       for (unsigned t = 0; t < n; ++t) grad[row * n + t] = 0.0;
-      if (va >= 0) grad[row * n + static_cast<unsigned>(va)] = 1.0;
-      if (vb >= 0) grad[row * n + static_cast<unsigned>(vb)] = -1.0;
+      if (va >= 0) grad[row * n + static_cast<unsigned>(va)] = 1.0 / s->D[static_cast<std::size_t>(va)];
+      if (vb >= 0) grad[row * n + static_cast<unsigned>(vb)] = -1.0 / s->D[static_cast<std::size_t>(vb)];
     }
     ++row;
   }
@@ -270,11 +281,16 @@ ConstrainedFitSummary solve_with_conditions(const Layout& L, const FamilyConditi
   ConstrainedFitSummary out;
   std::vector<double> x;
   L.to_x(start, x);
-  const double f0 = objective(x.data(), nullptr);
-  out.initial_cost = f0;
-  std::vector<ConditionPoint> points = start_points(c);
-  Solve s{&L, &c, &objective, &points, std::isfinite(f0) && f0 > 0.0 ? f0 : 1.0, 0};
   const unsigned n = static_cast<unsigned>(L.size());
+  std::vector<double> gn(n, 0.0);
+  out.initial_cost = objective(x.data(), nullptr, gn.data());
+  std::vector<ConditionPoint> points = start_points(c);
+  Solve s{&L, &c, &objective, &points, std::vector<double>(n), std::vector<double>(n), 0};
+  const double gn_max = *std::max_element(gn.begin(), gn.end());
+  for (unsigned j = 0; j < n; ++j) {
+    const double d = std::sqrt(std::max(gn[j], 1e-12 * gn_max));
+    s.D[j] = std::isfinite(d) && d > 0.0 ? d : 1.0;
+  }
   std::vector<double> lo(n), hi(n);
   for (std::size_t a = 0; a < L.rows.size(); ++a) {
     const int i = L.rows[a];
@@ -287,7 +303,11 @@ ConstrainedFitSummary solve_with_conditions(const Layout& L, const FamilyConditi
     lo[static_cast<std::size_t>(L.row_vars()) + e] = 1.0;
     hi[static_cast<std::size_t>(L.row_vars()) + e] = static_cast<double>(c.n);
   }
-  for (unsigned j = 0; j < n; ++j) x[j] = std::clamp(x[j], lo[j], hi[j]);
+  for (unsigned j = 0; j < n; ++j) {
+    x[j] = std::clamp(x[j], lo[j], hi[j]) * s.D[j];  // from here on, x holds y = D x
+    lo[j] *= s.D[j];
+    hi[j] *= s.D[j];
+  }
   const std::size_t orders = order_constraints(L);
   std::string solver_message;
   for (int round = 1; round <= kMaxRounds; ++round) {
@@ -309,7 +329,7 @@ ConstrainedFitSummary solve_with_conditions(const Layout& L, const FamilyConditi
       // Roundoff-limited and similar stops leave x at the last iterate.
       solver_message = fmt::format("SLSQP stopped: {} after {} evaluations", e.what(), opt.get_numevals());
     }
-    const Cal cal = L.calibration(x.data());
+    const Cal cal = L.calibration(s.x_of(x.data()));
     std::vector<ConditionPoint> failed = failed_conditions(cal, c, 0.5);
     out.constraint_points = static_cast<int>(points.size());
     if (failed.empty()) {
@@ -331,9 +351,10 @@ ConstrainedFitSummary solve_with_conditions(const Layout& L, const FamilyConditi
       break;
     }
   }
-  out.calibration = L.calibration(x.data());
-  out.index = L.indices(x.data());
-  out.final_cost = objective(x.data(), nullptr);
+  const double* xs = s.x_of(x.data());
+  out.calibration = L.calibration(xs);
+  out.index = L.indices(xs);
+  out.final_cost = objective(xs, nullptr, nullptr);
   out.evaluations = s.evaluations;
   out.message = solver_message;
   return out;
@@ -424,10 +445,12 @@ ConstrainedFitSummary fit_parameters_in_k(const std::vector<double>& ks, const s
   }
   const Layout L(start, conditions, sigma);
   // 1/2 sum_i sum_j (q_i(k_j) - t_ij)^2 / sigma_i^2.
-  const Objective objective = [&](const double* x, double* grad) {
+  const Objective objective = [&](const double* x, double* grad, double* gn) {
     const Cal cal = L.calibration(x);
     Grad gb{};
     double f = 0.0;
+    if (gn) std::fill(gn, gn + L.size(), 0.0);
+    std::vector<double> gx(static_cast<std::size_t>(L.size()));
     for (std::size_t j = 0; j < ks.size(); ++j) {
       const double k = ks[j];
       const double pw[kS] = {1.0, k, k * k};
@@ -436,6 +459,12 @@ ConstrainedFitSummary fit_parameters_in_k(const std::vector<double>& ks, const s
         const double r = (q[i] - targets[j][i]) / sigma[i];
         f += 0.5 * r * r;
         for (int m = 0; m < kS; ++m) gb[i * kS + m] += r / sigma[i] * pw[m];
+        if (gn) {
+          Grad dr{};
+          for (int m = 0; m < kS; ++m) dr[i * kS + m] = pw[m] / sigma[i];
+          L.chain(dr, gx.data());
+          for (std::size_t t = 0; t < gx.size(); ++t) gn[t] += gx[t] * gx[t];
+        }
       }
     }
     if (grad) L.chain(gb, grad);
@@ -465,12 +494,14 @@ ConstrainedFitSummary fit_family_constrained(const std::vector<IndexedCurve>& cu
     if (curves[j].free_index) L.free_curves.push_back(static_cast<int>(j));
   }
   // 1/2 sum_j sum_l r_jl^2, r = kappa'_jl - kappa'(s_jl; q(k_j)).
-  const Objective objective = [&](const double* x, double* grad) {
+  const Objective objective = [&](const double* x, double* grad, double* gn) {
     const Cal cal = L.calibration(x);
     const std::vector<double> k = L.indices(x);
     Grad gb{};
     std::vector<double> gk(curves.size(), 0.0);
     double f = 0.0;
+    if (gn) std::fill(gn, gn + L.size(), 0.0);
+    std::vector<double> gx(static_cast<std::size_t>(L.size()));
     for (std::size_t j = 0; j < curves.size(); ++j) {
       const double kj = k[j];
       const double pw[kS] = {1.0, kj, kj * kj};
@@ -482,13 +513,22 @@ ConstrainedFitSummary fit_family_constrained(const std::vector<IndexedCurve>& cu
         const auto d = runtime::kappa_prime_derivatives(q, c.slip[l]);
         const double r = c.kappa_prime[l] - d.value;
         f += 0.5 * r * r;
-        if (!grad) continue;
+        if (!grad && !gn) continue;
         double dk = 0.0;
         for (int i = 0; i < kP; ++i) {
           for (int m = 0; m < kS; ++m) gb[i * kS + m] -= r * d.dq[i] * pw[m];
           dk += d.dq[i] * t[i];
         }
         gk[j] -= r * dk;
+        if (gn) {
+          Grad dr{};
+          for (int i = 0; i < kP; ++i)
+            for (int m = 0; m < kS; ++m) dr[i * kS + m] = d.dq[i] * pw[m];
+          L.chain(dr, gx.data());
+          for (int a = 0; a < L.row_vars(); ++a) gn[a] += gx[static_cast<std::size_t>(a)] * gx[static_cast<std::size_t>(a)];
+          for (std::size_t e = 0; e < L.free_curves.size(); ++e)
+            if (static_cast<std::size_t>(L.free_curves[e]) == j) gn[static_cast<std::size_t>(L.row_vars()) + e] += dk * dk;
+        }
       }
     }
     if (grad) {

@@ -585,9 +585,12 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
   bool have = false;
   Polished best;
   double best_sse = 0.0;
+  // Fits whose rms residuals differ by less than 1e-9 of the data's range are equally
+  // exact: the rounding of the data, not the model, sets their cost.
+  const double exact = static_cast<double>(search.s.size()) * (1e-9 * scale) * (1e-9 * scale);
   auto consider = [&](Polished p) {
     const double sse = sse_of(search, canonical(p.q, s_max, scale));
-    if (!have || sse <= best_sse * (1.0 + kTieTolerance) + 1e-300) {
+    if (!have || sse <= best_sse * (1.0 + kTieTolerance) + exact) {
       best = std::move(p);
       best_sse = sse;
       have = true;
@@ -603,6 +606,14 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
     q.a0 += options.max_amplitude - q.c1;  // the same constant a0 - c1
     q.c1 = options.max_amplitude;
     consider(polish(search, q, false, options));
+  }
+  // Once more from the best, over the rates and then all parameters: in the flat
+  // valleys of the linear model (d s against a straight-line term) the polish can stop
+  // short of the optimum its own start search would reach from there.
+  if (options.global_search) {
+    const bool single = best.single || best.q.c1 == 0.0;
+    const Candidate again = refine_rates(pts, {best.q, single, best_sse}, options);
+    if (again.sse < best_sse) consider(polish(search, again.q, again.single, options));
   }
   if (reduced) {
     best = polish(d, best.q, best.single, options);

@@ -353,17 +353,17 @@ TEST(Pipeline, FitStoppedAtTheIterationLimitIsAWarningNamingTheCurve) {
   EXPECT_THAT(::testing::PrintToString(r.warnings), HasSubstr("'Bn=7' (line "));
 }
 
-TEST(Pipeline, SameKappa50IsAnErrorNamingBothCurves) {
+TEST(Pipeline, OneCurveUnderTwoLabelsIsRefusedNamingBoth) {
   using F = std::function<double(double)>;
   auto c = [](double s) { return 0.6 * (1 - std::exp(-8 * s)); };
-  const auto text = curves_text<F>({{"a", c}, {"b", c}, {"z", [](double s) { return 0.8 * (1 - std::exp(-8 * s)); }}});
-  try {
-    calibrate(parse_curves_csv(text, "dup.csv"));
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_THAT(e.what(), HasSubstr("same kappa'"));
-    EXPECT_THAT(e.what(), HasSubstr("'a'"));
-    EXPECT_THAT(e.what(), HasSubstr("'b'"));
+  auto near = [](double s) { return 0.6 * (1 - std::exp(-8 * s)) + 1e-6; };
+  for (const F& copy : {F(c), F(near)}) {
+    const auto text = curves_text<F>({{"a", c}, {"b", copy}, {"z", [](double s) { return 0.8 * (1 - std::exp(-8 * s)); }}});
+    const CalibrationResult r = calibrate(parse_curves_csv(text, "dup.csv"));
+    EXPECT_FALSE(r.ok);
+    EXPECT_THAT(r.refusal, HasSubstr("hold the same curve"));
+    EXPECT_THAT(r.refusal, HasSubstr("'a'"));
+    EXPECT_THAT(r.refusal, HasSubstr("'b'"));
   }
 }
 
