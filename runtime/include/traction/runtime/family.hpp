@@ -22,6 +22,18 @@ namespace traction::runtime {
 // Number of polynomial coefficients per parameter (quadratic in k).
 inline constexpr int kSubparamsPerParam = 3;
 
+namespace detail {
+// b0 + b1 k + b2 k^2 (Horner), and its derivative in k.
+template <typename T>
+constexpr T quadratic(const T (&b)[kSubparamsPerParam], T k) noexcept {
+  return b[0] + (b[1] + b[2] * k) * k;
+}
+template <typename T>
+constexpr T quadratic_slope(const T (&b)[kSubparamsPerParam], T k) noexcept {
+  return b[1] + T(2) * b[2] * k;
+}
+}  // namespace detail
+
 template <typename T>
 struct Calibration {
   static_assert(std::is_floating_point_v<T>,
@@ -30,13 +42,21 @@ struct Calibration {
   int n;                                   // number of curves; k ranges over [1, n]
   T s1;                                    // upper slip bound of the family (0.5)
 
-  // q(k) by eq. (24). k is not clamped: callers pass 1 <= k <= n.
+  // q(k) by eq. (24). k is not clamped: callers pass 1 <= k <= n. Written out field
+  // by field: on the Cortex-M4F at -Os a loop over q[i] costs a call of the conditional
+  // chain CurveParams::operator[] per parameter, a third of a look-up's instructions.
   constexpr CurveParams<T> params_at(T k) const noexcept {
-    CurveParams<T> q{};
-    for (int i = 0; i < kParamCount; ++i) {
-      q[i] = sub[i][0] + (sub[i][1] + sub[i][2] * k) * k;
-    }
-    return q;
+    using detail::quadratic;
+    return CurveParams<T>{quadratic(sub[kA0], k), quadratic(sub[kC0], k), quadratic(sub[kB0], k),
+                          quadratic(sub[kC1], k), quadratic(sub[kB1], k), quadratic(sub[kD], k)};
+  }
+
+  // dq/dk, the derivative of eq. (24), field by field for the same reason.
+  constexpr CurveParams<T> params_slope_at(T k) const noexcept {
+    using detail::quadratic_slope;
+    return CurveParams<T>{quadratic_slope(sub[kA0], k), quadratic_slope(sub[kC0], k),
+                          quadratic_slope(sub[kB0], k), quadratic_slope(sub[kC1], k),
+                          quadratic_slope(sub[kB1], k), quadratic_slope(sub[kD], k)};
   }
 
   template <typename U>
@@ -150,8 +170,7 @@ class Family {
   FamilyValue<T> value(T k, T s) const noexcept {
     using std::exp;
     const CurveParams<T> q = cal_.params_at(k);
-    CurveParams<T> dq{};
-    for (int i = 0; i < kParamCount; ++i) dq[i] = cal_.sub[i][1] + T(2) * cal_.sub[i][2] * k;
+    const CurveParams<T> dq = cal_.params_slope_at(k);
     const T e0 = exp(-q.b0 * s);
     const T e1 = exp(-q.b1 * s);
     FamilyValue<T> v{};
@@ -163,7 +182,7 @@ class Family {
  private:
   // Smallest value of b0 + b1 k + b2 k^2 over [lo, hi].
   static T quadratic_min(const T (&b)[kSubparamsPerParam], T lo, T hi) noexcept {
-    const auto at = [&b](T k) { return b[0] + (b[1] + b[2] * k) * k; };
+    const auto at = [&b](T k) { return detail::quadratic(b, k); };
     T m = at(lo) < at(hi) ? at(lo) : at(hi);
     if (b[2] > T(0)) {
       const T vertex = -b[1] / (T(2) * b[2]);
