@@ -168,11 +168,10 @@ class Family {
   // df/dk = sum_i (d kappa'/d q_i) (d q_i/d k) with d q_i/d k = b_i1 + 2 b_i2 k and
   // d kappa'/d(a0, c0, b0, c1, b1) = (1, -E0, c0 s E0, -E1, c1 s E1), E_j = exp(-b_j s).
   FamilyValue<T> value(T k, T s) const noexcept {
-    using std::exp;
-    const CurveParams<T> q = cal_.params_at(k);
+      const CurveParams<T> q = cal_.params_at(k);
     const CurveParams<T> dq = cal_.params_slope_at(k);
-    const T e0 = exp(-q.b0 * s);
-    const T e1 = exp(-q.b1 * s);
+    const T e0 = detail::exponential(-q.b0 * s);
+    const T e1 = detail::exponential(-q.b1 * s);
     FamilyValue<T> v{};
     v.kappa_prime = q.a0 - q.c0 * e0 - q.c1 * e1 - q.d * s;
     v.d_dk = dq.a0 - (dq.c0 - q.c0 * s * dq.b0) * e0 - (dq.c1 - q.c1 * s * dq.b1) * e1 - dq.d * s;

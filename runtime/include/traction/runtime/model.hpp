@@ -19,7 +19,8 @@
 //
 // This header is the single definition of the model: the fitting library, the
 // calibration pipeline and the embedded runtime all evaluate the curve through it.
-// It is header-only, noexcept, heap-free and templated on float or double.
+// It is header-only, noexcept, heap-free and templated on float or double; exp is
+// detail::exponential (std::exp in double, a cheaper expf in float, exponential.hpp).
 //
 // Example:
 //   traction::runtime::CurveParams<double> q{0.6, 0.55, 9.0, 0.05, 0.8, 0.0};
@@ -28,6 +29,8 @@
 
 #include <cmath>
 #include <cstdint>
+
+#include "traction/runtime/exponential.hpp"
 
 namespace traction::runtime {
 
@@ -64,15 +67,13 @@ struct CurveParams {
 // kappa'(s; q), eq. (17) with the linear term.
 template <typename T>
 inline T kappa_prime(const CurveParams<T>& q, T s) noexcept {
-  using std::exp;
-  return q.a0 - q.c0 * exp(-q.b0 * s) - q.c1 * exp(-q.b1 * s) - q.d * s;
+  return q.a0 - q.c0 * detail::exponential(-q.b0 * s) - q.c1 * detail::exponential(-q.b1 * s) - q.d * s;
 }
 
 // d kappa'/ds = c0 b0 exp(-b0 s) + c1 b1 exp(-b1 s) - d, decreasing in s for q >= 0.
 template <typename T>
 inline T kappa_prime_slope(const CurveParams<T>& q, T s) noexcept {
-  using std::exp;
-  return q.c0 * q.b0 * exp(-q.b0 * s) + q.c1 * q.b1 * exp(-q.b1 * s) - q.d;
+  return q.c0 * q.b0 * detail::exponential(-q.b0 * s) + q.c1 * q.b1 * detail::exponential(-q.b1 * s) - q.d;
 }
 
 // kappa(s; q, rho_e) = kappa'(s; q) - rho_e, eq. (26).

@@ -134,9 +134,8 @@ struct CurveAt {
 };
 template <typename T>
 CurveAt<T> curve_at(const CurveParams<T>& q, T s) noexcept {
-  using std::exp;
-  const T e0 = q.c0 * exp(-q.b0 * s);
-  const T e1 = q.c1 * exp(-q.b1 * s);
+  const T e0 = q.c0 * detail::exponential(-q.b0 * s);
+  const T e1 = q.c1 * detail::exponential(-q.b1 * s);
   return CurveAt<T>{q.a0 - e0 - e1 - q.d * s, q.b0 * e0 + q.b1 * e1 - q.d, -(q.b0 * q.b0 * e0 + q.b1 * q.b1 * e1)};
 }
 
