@@ -23,13 +23,15 @@ namespace traction::runtime {
 inline constexpr int kSubparamsPerParam = 3;
 
 namespace detail {
-// b0 + b1 k + b2 k^2 (Horner), and its derivative in k.
+// b0 + b1 k + b2 k^2 (Horner), and its derivative in k. Always inlined: at -Os gcc
+// calls them, 12 calls per evaluation of f(k, s) and df/dk, which costs more
+// instructions on the M4F than the arithmetic itself.
 template <typename T>
-constexpr T quadratic(const T (&b)[kSubparamsPerParam], T k) noexcept {
+[[gnu::always_inline]] constexpr T quadratic(const T (&b)[kSubparamsPerParam], T k) noexcept {
   return b[0] + (b[1] + b[2] * k) * k;
 }
 template <typename T>
-constexpr T quadratic_slope(const T (&b)[kSubparamsPerParam], T k) noexcept {
+[[gnu::always_inline]] constexpr T quadratic_slope(const T (&b)[kSubparamsPerParam], T k) noexcept {
   return b[1] + T(2) * b[2] * k;
 }
 }  // namespace detail
