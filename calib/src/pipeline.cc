@@ -100,6 +100,10 @@ void fit_stage1(const CurveSet& set, const CalibrationOptions& o, CalibrationRes
                                        "extrapolated by the fitted model",
                                        c.label, c.first_line, c.slip.back(), o.s1));
     }
+    fit::CurveFitOptions one = fo;
+    one.single_exponential = true;
+    one.start.reset();
+    cr.one_exponential = fit::fit_curve(c.slip, c.kappa_prime, {}, one);
     previous = cr.fit.params;
     ++done;
     if (o.progress) {
@@ -203,7 +207,17 @@ void check_data(const CurveSet& set, const CalibrationOptions& o, const Calibrat
       const double d = at(b, s) - at(a, s), n = noise_at(s);
       if (d + n < worst + noise) worst = d, worst_s = s, noise = n;
     }
-    if (worst < -noise) {
+    // The one-exponential fits must see the crossing too: a step or a straight-line
+    // term of a two-exponential fit can bend its end away from the data's trend.
+    bool simple_crosses = !a.one_exponential.usable() || !b.one_exponential.usable();
+    if (!simple_crosses) {
+      for (int g = 0; g <= kGrid && !simple_crosses; ++g) {
+        const double s = s_lo + (s_hi - s_lo) * g / kGrid;
+        simple_crosses = runtime::kappa_prime(b.one_exponential.params, s) -
+                             runtime::kappa_prime(a.one_exponential.params, s) < -noise_at(s);
+      }
+    }
+    if (worst < -noise && simple_crosses) {
       throw Refusal(fmt::format(
           "{}: curves {} and {} cross: {} ends higher at slip {} ({:.4f} against {:.4f}) but lies {:.3g} below "
           "{} at slip {:.3f}, more than their fits' residuals and standard errors explain ({:.2g}); soils of a family are ordered "
@@ -520,12 +534,7 @@ Family joint_family(const CurveSet& set, CalibrationResult& r, const Calibration
   std::vector<fit::Params> two, one;
   for (const CurveResult& c : r.curves) {
     two.push_back(c.fit.params);
-    fit::CurveFitOptions fo = o.fit;
-    fo.model = o.model;
-    fo.single_exponential = true;
-    const ReferenceCurve& d = data_of(set, c.label);
-    const fit::CurveFitSummary f = fit::fit_curve(d.slip, d.kappa_prime, {}, fo);
-    one.push_back(f.usable() ? f.params : c.fit.params);
+    one.push_back(c.one_exponential.usable() ? c.one_exponential.params : c.fit.params);
   }
   spread_start("the curve fits spread over k by kappa'50", two);
   spread_start("one-exponential curve fits spread over k by kappa'50", one);

@@ -90,6 +90,10 @@ struct CurveResult {
   std::string label;
   unsigned first_line = 0;
   fit::CurveFitSummary fit;
+  // The same curve with one exponential (c1 = b1 = 0): three identifiable parameters
+  // that vary smoothly over soils, for the joint fit's start and as a second opinion
+  // on crossings (a two-exponential fit can bend at the ends of the data).
+  fit::CurveFitSummary one_exponential;
   double kappa50 = 0.0;      // kappa'(s1; q) of the fitted curve
   double family_index = 0.0; // k at which the curve sits among the n stage-3 curves
   double family_nrmse = 0.0; // eq. (20) of the family's curve q(family_index) on the points

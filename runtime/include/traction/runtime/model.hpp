@@ -91,9 +91,8 @@ struct CurveDerivatives {
 
 template <typename T>
 inline CurveDerivatives<T> kappa_prime_derivatives(const CurveParams<T>& q, T s) noexcept {
-  using std::exp;
-  const T e0 = exp(-q.b0 * s);
-  const T e1 = exp(-q.b1 * s);
+  const T e0 = detail::exponential(-q.b0 * s);
+  const T e1 = detail::exponential(-q.b1 * s);
   CurveDerivatives<T> r{};
   r.value = q.a0 - q.c0 * e0 - q.c1 * e1 - q.d * s;
   r.dq[kA0] = T(1);
