@@ -1,12 +1,13 @@
 // calibrate --curves FILE: the offline calibration, from reference curves to the
-// generated header. Every output is written only after every check has passed, and
-// atomically, so a failed run leaves the previous header, report and figures intact.
+// generated header. The outputs are one transaction (calib::OutputSet): checked before
+// the calibration runs, staged beside their targets, renamed into place only when every
+// step succeeded, so a failed run leaves the previous header, report and figures intact.
 
 #include <fmt/format.h>
 
 #include <cstdio>
-#include <fstream>
-#include <sstream>
+#include <filesystem>
+#include <string>
 
 #include "commands.hpp"
 #include "traction/calib/atomic_file.hpp"
@@ -19,17 +20,32 @@
 namespace traction::cli {
 
 namespace {
-std::string read_existing(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return {};
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
+
+// The outputs a refused calibration still writes (to their own paths); the header is in
+// no group of its own and is committed only with a result.
+const std::string kDiagnostics = "diagnostics";
+
+// Whether `path` already holds exactly `text` (for "unchanged"); only a regular file of
+// the same size is read, so a device or a huge file is never read.
+bool holds(const std::string& path, const std::string& text) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec) || std::filesystem::file_size(path, ec) != text.size() || ec) {
+    return false;
+  }
+  return calib::read_input_file(path, text.size()) == text;
 }
+
 }  // namespace
 
 int run_calibrate(const CalibrateArgs& args) {
+  calib::OutputSet outputs;
   try {
+    // Every output is checked against the input and the file system before the
+    // calibration runs, and nothing is replaced before commit().
+    outputs.add_input(args.curves);
+    outputs.check(args.out);
+    if (!args.report.empty()) outputs.check(args.report);
+    if (!args.plots.empty()) outputs.make_directory(args.plots);
     const calib::CurveSet set = calib::read_curves_csv(args.curves);
     calib::CalibrationOptions opts;
     opts.method = args.method == "joint" ? calib::Method::kJoint : calib::Method::kPaper;
@@ -46,16 +62,18 @@ int run_calibrate(const CalibrateArgs& args) {
     const std::string header = calib::generate_header(result);
 
     if (!args.plots.empty()) {
+      const calib::OutputSet::Scope plots(outputs, kDiagnostics);
       calib::write_calibration_plots(result, set, args.plots);
-      if (!args.quiet) std::printf("  figures in %s/ (fits.png, family.png, parameters.png)\n", args.plots.c_str());
     }
     if (!args.report.empty()) {
-      calib::write_file_atomically(args.report, calib::calibration_report(result).dump(2) + "\n");
-      if (!args.quiet) std::printf("  report %s\n", args.report.c_str());
+      outputs.stage(args.report, calib::calibration_report(result).dump(2) + "\n", kDiagnostics);
     }
-    const bool unchanged = read_existing(args.out) == header;
-    calib::write_file_atomically(args.out, header);
+    const bool unchanged = holds(args.out, header);
+    outputs.stage(args.out, header);
+    outputs.commit();
     if (!args.quiet) {
+      if (!args.plots.empty()) std::printf("  figures in %s/ (fits.png, family.png, parameters.png)\n", args.plots.c_str());
+      if (!args.report.empty()) std::printf("  report %s\n", args.report.c_str());
       std::printf("%s", calib::calibration_summary(result).c_str());
       std::printf("wrote %s%s\n", args.out.c_str(), unchanged ? " (unchanged)" : "");
     }
@@ -65,6 +83,13 @@ int run_calibrate(const CalibrateArgs& args) {
     return 1;
   } catch (const calib::CalibrationError& e) {
     std::fprintf(stderr, "calibrate: error: %s: %s\n", args.curves.c_str(), e.what());
+    // A refused calibration never touches --out; what diagnostics were staged go to
+    // their own paths. (calib::calibrate throws without a result today, so none are.)
+    try {
+      outputs.commit({kDiagnostics});
+    } catch (const std::exception& w) {
+      std::fprintf(stderr, "calibrate: error: %s\n", w.what());
+    }
     return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "calibrate: error: %s\n", e.what());

@@ -103,7 +103,6 @@ json report(const FieldArgs& a, const calib::FieldData& d, const fit::FieldFitSu
 
 void write_plots(const std::filesystem::path& dir, const calib::FieldData& d, const fit::FieldFitSummary& f,
                  const std::vector<SetpointRow>& sp, double rho_i, double s1) {
-  std::filesystem::create_directories(dir);
   const double s_hi = std::max(s1, *std::max_element(d.slip.begin(), d.slip.end()));
   std::vector<double> xs, fit_y, lo, hi;
   for (int i = 0; i < kPlotPoints; ++i) {
@@ -163,7 +162,16 @@ std::string skipped_text(const calib::FieldData& d) {
 }  // namespace
 
 int run_field(const FieldArgs& a) {
+  // One transaction: every output is checked before the fit and staged; nothing is
+  // replaced unless the whole run succeeded.
+  calib::OutputSet outputs;
+  const calib::OutputSet::Scope staged(outputs);
   try {
+    outputs.add_input(a.data);
+    if (!a.vehicle.empty()) outputs.add_input(a.vehicle);
+    if (!a.report.empty()) outputs.check(a.report);
+    if (!a.append_to_curves.empty()) outputs.check(a.append_to_curves);
+    if (!a.plots.empty()) outputs.make_directory(a.plots);
     std::optional<runtime::EstimatorConfig<double>> vehicle;
     if (!a.vehicle.empty()) vehicle = calib::read_vehicle_json(a.vehicle, a.rho_i);
     const calib::FieldFormat format = a.format == "points" ? calib::FieldFormat::kPoints
@@ -201,6 +209,7 @@ int run_field(const FieldArgs& a) {
       }
       calib::append_reference_curve(a.append_to_curves, a.label, s, kp);
     }
+    outputs.commit();
 
     if (!a.quiet) {
       std::printf("calibrate field: %zu points from %s (%s, %ld rows", d.slip.size(), d.file.c_str(),

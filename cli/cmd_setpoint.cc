@@ -127,7 +127,10 @@ int run_setpoint(const SetpointArgs& args) {
 int run_setpoint_plots(const SetpointPlotsArgs& args) {
   try {
     const std::filesystem::path dir = args.out;
-    std::filesystem::create_directories(dir);
+    // One transaction: the figures and tables are staged and renamed into place together.
+    calib::OutputSet outputs;
+    const calib::OutputSet::Scope staged(outputs);
+    outputs.make_directory(dir);
     const rt::Family<double> family = compiled_family();
     if (!family.ok()) {
       std::fprintf(stderr, "calibrate setpoint-plots: the compiled-in family is rejected: %s\n",
@@ -242,6 +245,7 @@ int run_setpoint_plots(const SetpointPlotsArgs& args) {
     }
     write_csv(dir / "setpoint_map.csv", "sigma,slip,kappa,upd_con,status,index,setpoint", rows);
     calib::render_stack(maps, dir / "setpoint_map.png");
+    outputs.commit();
 
     std::printf("calibrate setpoint-plots: wrote %s/{setpoint_vs_sigma,setpoint_map}.{png,csv,gp}\n",
                 dir.string().c_str());

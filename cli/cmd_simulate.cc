@@ -1,12 +1,13 @@
 // calibrate simulate: the closed-loop simulation of the paper's study (sim/). The
-// scenario is read and checked completely before anything runs, and the outputs are
-// written only after the run succeeded, each atomically.
+// scenario is read and checked completely before anything runs, and the outputs are one
+// transaction (calib::OutputSet), renamed into place only after the run succeeded.
 
 #include <cstdio>
 #include <filesystem>
 #include <stdexcept>
 
 #include "commands.hpp"
+#include "traction/calib/atomic_file.hpp"
 #include "traction/calib/errors.hpp"
 #include "traction/calib/pipeline.hpp"
 #include "traction/sim/report.hpp"
@@ -46,8 +47,13 @@ int run_simulate(const SimulateArgs& args) {
     }
     if (args.fit_soils) return print_soil_fits(sc);
     const std::filesystem::path out(args.out);
-    if (std::filesystem::exists(out) && !std::filesystem::is_directory(out))
-      throw std::runtime_error(args.out + ": exists and is not a directory");
+    // One transaction: the outputs are checked before the run (none may be the
+    // scenario) and renamed into place together after it.
+    calib::OutputSet outputs;
+    const calib::OutputSet::Scope staged(outputs);
+    if (!args.scenario.empty()) outputs.add_input(args.scenario);
+    outputs.make_directory(out);
+    for (const char* name : {"trace.csv", "summary.json"}) outputs.check(out / name);
 
     if (!args.quiet) {
       std::printf("simulate: scenario '%s' (%s), %.1f s at %.0f Hz\n", sc.name.c_str(),
@@ -64,6 +70,7 @@ int run_simulate(const SimulateArgs& args) {
     };
     const sim::Study study = sim::run_study(sc, progress);
     const std::vector<std::filesystem::path> written = sim::write_outputs(study, out);
+    outputs.commit();
     if (!args.quiet) {
       std::printf("set-point updates:");
       for (const sim::SetpointUpdate& u : study.run.updates) std::printf(" %.2f s -> %.2f %%;", u.time, 100.0 * u.setpoint);

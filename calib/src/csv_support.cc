@@ -5,6 +5,10 @@
 #include <cstdlib>
 #include <cstring>
 
+#include <fmt/format.h>
+
+#include "traction/calib/curves_csv.hpp"
+
 namespace traction::calib::csv {
 
 void rethrow(const io::error::base& e, const std::string& file, unsigned line,
@@ -67,19 +71,79 @@ double parse_finite(const std::string& cell, const char* column, const std::stri
   return v;
 }
 
-void check_label(const std::string& label, const std::string& file, unsigned line) {
-  if (label.empty()) throw InputError(file, line, "empty curve label");
-  if (label.size() > 64) throw InputError(file, line, "curve label longer than 64 bytes");
-  for (unsigned char c : label) {
-    if (c < 0x20 || c == 0x7f) throw InputError(file, line, "curve label has a control character");
-    if (c == '"' || c == '\'' || c == '\\') {
-      throw InputError(file, line, "curve label has a quote or backslash: '" + label + "'");
-    }
+}  // namespace traction::calib::csv
+
+namespace traction::calib {
+
+namespace {
+
+// Decodes one UTF-8 sequence at s[i]; returns its length, 0 when it is not valid
+// (overlong, surrogate, above U+10FFFF, truncated).
+std::size_t utf8_sequence(const std::string& s, std::size_t i, char32_t& cp) {
+  const auto b = [&](std::size_t k) { return static_cast<unsigned char>(s[i + k]); };
+  const unsigned char c = b(0);
+  std::size_t n = 0;
+  if (c < 0x80) {
+    cp = c;
+    return 1;
   }
+  if ((c & 0xE0) == 0xC0) n = 2, cp = c & 0x1F;
+  else if ((c & 0xF0) == 0xE0) n = 3, cp = c & 0x0F;
+  else if ((c & 0xF8) == 0xF0) n = 4, cp = c & 0x07;
+  else return 0;
+  if (i + n > s.size()) return 0;
+  for (std::size_t k = 1; k < n; ++k) {
+    if ((b(k) & 0xC0) != 0x80) return 0;
+    cp = (cp << 6) | (b(k) & 0x3F);
+  }
+  static constexpr char32_t kMin[] = {0, 0, 0x80, 0x800, 0x10000};
+  if (cp < kMin[n] || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return 0;
+  return n;
+}
+
+// Code points that change how the text around them is shown or read: C1 controls,
+// bidirectional embeddings, overrides and isolates, zero-width characters, line and
+// paragraph separators, the byte-order mark.
+bool invisible_or_bidi(char32_t cp) {
+  return (cp >= 0x80 && cp <= 0x9F) || cp == 0x061C || (cp >= 0x200B && cp <= 0x200F) ||
+         (cp >= 0x2028 && cp <= 0x202E) || (cp >= 0x2060 && cp <= 0x2069) || cp == 0xFEFF;
+}
+
+}  // namespace
+
+void check_label(const std::string& label, const std::string& file, unsigned line, const char* what) {
+  const std::string w = what;
+  if (label.empty()) throw InputError(file, line, "empty " + w);
+  if (label.size() > 64) throw InputError(file, line, w + " longer than 64 bytes");
+  for (std::size_t i = 0; i < label.size();) {
+    char32_t cp = 0;
+    const std::size_t n = utf8_sequence(label, i, cp);
+    if (n == 0) throw InputError(file, line, w + " is not valid UTF-8");
+    if (cp < 0x20 || cp == 0x7f) throw InputError(file, line, w + " has a control character");
+    if (invisible_or_bidi(cp)) {
+      throw InputError(file, line,
+                       fmt::format("{} has the invisible or bidirectional control character U+{:04X}", w,
+                                   static_cast<unsigned>(cp)));
+    }
+    i += n;
+  }
+  // Printed into C++ comments, JSON, CSV cells and plot titles, read back by the
+  // curves reader (which trims cells and skips '#' lines) and opened by spreadsheets.
+  if (label.find_first_of("\"'\\") != std::string::npos) {
+    throw InputError(file, line, w + " has a quote or backslash: '" + label + "'");
+  }
+  if (label.find(',') != std::string::npos) throw InputError(file, line, w + " has a comma: '" + label + "'");
   if (label.find("*/") != std::string::npos || label.find("/*") != std::string::npos ||
       label.find("//") != std::string::npos) {
-    throw InputError(file, line, "curve label has a comment delimiter: '" + label + "'");
+    throw InputError(file, line, w + " has a comment delimiter: '" + label + "'");
+  }
+  if (label.front() == ' ' || label.back() == ' ') {
+    throw InputError(file, line, w + " starts or ends with a space: '" + label + "'");
+  }
+  if (label.front() == '#') throw InputError(file, line, w + " starts with '#', which marks a comment line");
+  if (std::strchr("=+-@", label.front()) != nullptr) {
+    throw InputError(file, line, w + " starts with '" + label.substr(0, 1) + "', which spreadsheets read as a formula");
   }
 }
 
-}  // namespace traction::calib::csv
+}  // namespace traction::calib

@@ -10,6 +10,7 @@
 
 #include <string>
 
+#include "traction/calib/curves_csv.hpp"
 #include "traction/calib/errors.hpp"
 
 namespace traction::calib::csv {
@@ -32,9 +33,8 @@ using Reader = io::CSVReader<Columns, io::trim_chars<' ', '\t', '\r'>,
 double parse_finite(const std::string& cell, const char* column, const std::string& file,
                     unsigned line);
 
-// A curve label must be safe to print in generated C++ comments, JSON and plot
-// titles: printable ASCII or UTF-8, no quotes, backslashes, comment delimiters or
-// control characters, at most 64 bytes.
-void check_label(const std::string& label, const std::string& file, unsigned line);
+// parse_curves_csv without the check of the number of curves: a curves file being
+// built (field --append-to-curves) may hold fewer than kMinCurves.
+CurveSet parse_curve_rows(const std::string& text, const std::string& name);
 
 }  // namespace traction::calib::csv

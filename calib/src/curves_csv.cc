@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "csv_support.hpp"
+#include "traction/calib/atomic_file.hpp"
 
 namespace traction::calib {
 
@@ -54,14 +55,20 @@ std::string sha256_hex(const std::string& bytes) {
 }
 
 CurveSet read_curves_csv(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, 0, "cannot open the file");
-  std::ostringstream buf;
-  buf << in.rdbuf();
-  return parse_curves_csv(buf.str(), path);
+  return parse_curves_csv(read_input_file(path), path);
 }
 
 CurveSet parse_curves_csv(const std::string& text, const std::string& name) {
+  CurveSet set = csv::parse_curve_rows(text, name);
+  if (static_cast<int>(set.curves.size()) < kMinCurves) {
+    throw InputError(name, 0,
+                     fmt::format("{} curve(s) found; the quadratic regressions need at least {}",
+                                 set.curves.size(), kMinCurves));
+  }
+  return set;
+}
+
+CurveSet csv::parse_curve_rows(const std::string& text, const std::string& name) {
   CurveSet set;
   set.file = name;
   set.sha256 = sha256_hex(text);
@@ -84,7 +91,7 @@ CurveSet parse_curves_csv(const std::string& text, const std::string& name) {
         csv::rethrow(e, name, reader.get_file_line(), kHeader);
       }
       const unsigned line = reader.get_file_line();
-      csv::check_label(label, name, line);
+      check_label(label, name, line);
       Row r{csv::parse_finite(slip_cell, "slip", name, line),
             csv::parse_finite(kp_cell, "kappa_prime", name, line), line};
       check_row(r, name);
@@ -127,11 +134,6 @@ CurveSet parse_curves_csv(const std::string& text, const std::string& name) {
       curve.kappa_prime.push_back(r.kappa_prime);
     }
     set.curves.push_back(std::move(curve));
-  }
-  if (static_cast<int>(set.curves.size()) < kMinCurves) {
-    throw InputError(name, 0,
-                     fmt::format("{} curve(s) found; the quadratic regressions need at least {}",
-                                 set.curves.size(), kMinCurves));
   }
   return set;
 }

@@ -25,14 +25,6 @@ namespace rt = traction::runtime;
 constexpr double kMaxAbsKappa = 1.5;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, 0, "cannot open the file");
-  std::ostringstream buf;
-  buf << in.rdbuf();
-  return buf.str();
-}
-
 // Column names of the first line that is neither blank nor a '#' comment.
 std::vector<std::string> header_names(const std::string& text) {
   std::istringstream in(text);
@@ -300,7 +292,7 @@ double number(const json& obj, const char* key, const std::string& where, const 
 
 FieldData read_field_data(const std::string& path, FieldFormat format,
                           const rt::EstimatorConfig<double>* vehicle, const LogOptions& options) {
-  const std::string text = read_text(path);
+  const std::string text = read_input_file(path);
   if (format == FieldFormat::kAuto) {
     const std::vector<std::string> names = header_names(text);
     if (names.empty()) throw InputError(path, 0, fmt::format("the file is empty: expected a header row ('{}' or a log)", kPointsHeader));
@@ -318,7 +310,7 @@ FieldData read_field_data(const std::string& path, FieldFormat format,
 }
 
 rt::EstimatorConfig<double> read_vehicle_json(const std::string& path, double default_rho_i) {
-  const std::string text = read_text(path);
+  const std::string text = read_input_file(path);
   json doc;
   try {
     doc = json::parse(text);
@@ -367,28 +359,30 @@ rt::EstimatorConfig<double> read_vehicle_json(const std::string& path, double de
 
 void append_reference_curve(const std::string& path, const std::string& label,
                             const std::vector<double>& slip, const std::vector<double>& kappa_prime) {
-  csv::check_label(label, path, 0);
+  check_label(label, path, 0);
   std::string text;
-  if (std::filesystem::exists(path)) {
-    text = read_text(path);
-    csv::Reader<3> reader(path, text.data(), text.data() + text.size());
-    try {
-      reader.read_header(io::ignore_no_column, "curve", "slip", "kappa_prime");
-      std::string l, s, k;
-      while (reader.read_row(l, s, k)) {
-        if (l == label) {
-          throw InputError(path, reader.get_file_line(),
-                           fmt::format("the file already has a curve '{}': choose another --label", label));
-        }
+  std::error_code ec;
+  if (std::filesystem::exists(path, ec)) {
+    text = read_input_file(path);
+    for (const ReferenceCurve& c : csv::parse_curve_rows(text, path).curves) {
+      if (c.label == label) {
+        throw InputError(path, c.first_line,
+                         fmt::format("the file already has a curve '{}': choose another --label", label));
       }
-    } catch (const io::error::base& e) {
-      csv::rethrow(e, path, reader.get_file_line(), "curve,slip,kappa_prime");
     }
     if (!text.empty() && text.back() != '\n') text += '\n';
   } else {
     text = "curve,slip,kappa_prime\n";
   }
   for (std::size_t j = 0; j < slip.size(); ++j) text += fmt::format("{},{},{}\n", label, slip[j], kappa_prime[j]);
+  // Read back before anything is replaced: the new curve must come back as written,
+  // the others as they were.
+  const CurveSet back = csv::parse_curve_rows(text, path);
+  const auto it = std::find_if(back.curves.begin(), back.curves.end(),
+                               [&](const ReferenceCurve& c) { return c.label == label; });
+  if (it == back.curves.end() || it->slip != slip || it->kappa_prime != kappa_prime) {
+    throw InputError(path, 0, "the appended curve '" + label + "' does not read back as written; the file is kept");
+  }
   write_file_atomically(path, text);
 }
 

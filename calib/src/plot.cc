@@ -2,9 +2,14 @@
 
 #include <fmt/format.h>
 
+#include <fcntl.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
+#include <cctype>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <stdexcept>
 #include <string>
 
@@ -14,33 +19,29 @@ namespace traction::calib {
 
 namespace {
 
-// gnuplot single-quoted strings take everything literally except the quote itself,
-// which is doubled; newlines would end the command, so they become spaces.
+// gnuplot double-quoted strings with every byte outside a small safe set written as an
+// octal escape: no label or file name can end the string, start a command substitution
+// (`) or a macro (@), whatever it holds. (gnuplot 5.4 misreads a doubled quote '' next to
+// another one in single-quoted strings, so those are not used.)
 std::string quoted(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) {
-    if (c == '\'') out += "''";
-    else if (c == '\n' || c == '\r') out += ' ';
-    else out += c;
+  std::string out = "\"";
+  for (unsigned char c : s) {
+    if (std::isalnum(c) || (c != 0 && std::strchr(" .,_-:;()[]=+/%*<>!?", c) != nullptr)) {
+      out += static_cast<char>(c);
+    } else if (c < 0x20) {
+      out += ' ';  // a line break or control character in a title
+    } else {
+      out += fmt::format("\\{:03o}", c);
+    }
   }
-  return out + "'";
-}
-
-// For the shell command line: POSIX single quotes, with ' written as '\''.
-std::string shell_quoted(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) {
-    if (c == '\'') out += "'\\''";
-    else out += c;
-  }
-  return out + "'";
+  return out + "\"";
 }
 
 std::string terminal_for(const std::filesystem::path& out, int rows) {
   const std::string ext = out.extension().string();
   const int height = rows == 1 ? 650 : 380 * rows + 60;
-  if (ext == ".svg") return fmt::format("set terminal svg size 1000,{} dynamic noenhanced font 'Sans,12'", height);
-  if (ext == ".png") return fmt::format("set terminal pngcairo size 1000,{} noenhanced font 'Sans,11'", height);
+  if (ext == ".svg") return fmt::format("set terminal svg size 1000,{} dynamic noenhanced font \"Sans,12\"", height);
+  if (ext == ".png") return fmt::format("set terminal pngcairo size 1000,{} noenhanced font \"Sans,11\"", height);
   throw std::runtime_error(out.string() + ": plots are written as .png or .svg");
 }
 
@@ -88,39 +89,64 @@ void append_figure(std::string& gp, const Figure& fig, int& block) {
   gp += "unset title\nunset label\nunset arrow\nset autoscale\n";
 }
 
+// gnuplot runs in a private directory (mkdtemp, mode 0700) on a script with fixed file
+// names, so no user path reaches it; the image and the script are then staged as outputs
+// (write_file_atomically), part of the run's transaction.
 void run(const std::string& script, const std::filesystem::path& out) {
-  std::filesystem::path gp_path = out;
-  gp_path.replace_extension(".gp");
-  // The kept script writes the final name; the run itself writes a temporary name that
-  // is renamed on success, so a failed run leaves the previous image in place.
-  write_file_atomically(gp_path, "set output " + quoted(out.filename().string()) + "\n" + script);
-  const std::string tmp = out.string() + ".tmp";
-  // gnuplot's chatter goes to a log, not to our stdout (which may carry JSON); the log
-  // is shown only when gnuplot fails.
-  const std::string log = out.string() + ".log";
-  const std::string cmd = "gnuplot >" + shell_quoted(log) + " 2>&1";
-  FILE* pipe = ::popen(cmd.c_str(), "w");
-  if (pipe == nullptr) throw std::runtime_error("cannot start gnuplot: apt-get install gnuplot-nox");
-  const std::string full = "set output " + quoted(tmp) + "\n" + script;
-  std::fwrite(full.data(), 1, full.size(), pipe);
-  const int status = ::pclose(pipe);
-  std::string messages;
-  if (std::FILE* f = std::fopen(log.c_str(), "r")) {
-    char buf[4096];
-    std::size_t n = 0;
-    while ((n = std::fread(buf, 1, sizeof buf, f)) > 0 && messages.size() < 4000) messages.append(buf, n);
-    std::fclose(f);
+  namespace fs = std::filesystem;
+  std::string tmpl = (fs::temp_directory_path() / "traction-plot.XXXXXX").string();
+  if (::mkdtemp(tmpl.data()) == nullptr) {
+    throw std::runtime_error(std::string("cannot create a private directory for gnuplot: ") + std::strerror(errno));
   }
-  std::remove(log.c_str());
-  if (status != 0) {
-    std::remove(tmp.c_str());
-    if (WIFEXITED(status) && WEXITSTATUS(status) == 127) {
-      throw std::runtime_error("plots need gnuplot: apt-get install gnuplot-nox (script kept at " +
-                               gp_path.string() + ")");
+  const fs::path dir(tmpl);
+  struct Remover {
+    fs::path dir;
+    ~Remover() {
+      std::error_code ec;
+      fs::remove_all(dir, ec);
     }
-    throw std::runtime_error("gnuplot failed on " + gp_path.string() + ":\n" + messages);
+  } remover{dir};
+  const std::string image = "figure" + out.extension().string();
+  {
+    OutputSet private_script;  // its own transaction, not the run's
+    private_script.stage(dir / "figure.gp", "set output " + quoted(image) + "\n" + script);
+    private_script.commit();
   }
-  std::filesystem::rename(tmp, out);
+  const pid_t pid = ::fork();
+  if (pid < 0) throw std::runtime_error(std::string("cannot start gnuplot: ") + std::strerror(errno));
+  if (pid == 0) {
+    // gnuplot's chatter goes to a log, not to our stdout (which may carry JSON); the log
+    // is shown only when gnuplot fails.
+    const int log = ::open((dir / "gnuplot.log").c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+    const int null = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
+    if (log < 0 || null < 0 || ::chdir(dir.c_str()) != 0 || ::dup2(null, 0) < 0 || ::dup2(log, 1) < 0 ||
+        ::dup2(log, 2) < 0) {
+      ::_exit(126);
+    }
+    ::execlp("gnuplot", "gnuplot", "figure.gp", static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) throw std::runtime_error(std::string("waiting for gnuplot: ") + std::strerror(errno));
+  }
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    if (WIFEXITED(status) && WEXITSTATUS(status) == 127) {
+      throw std::runtime_error("plots need gnuplot: apt-get install gnuplot-nox");
+    }
+    std::string messages;
+    try {
+      messages = read_input_file((dir / "gnuplot.log").string(), std::size_t{1} << 20).substr(0, 4000);
+    } catch (const std::exception&) {
+    }
+    throw std::runtime_error("gnuplot failed on the figure " + out.string() + ":\n" + messages);
+  }
+  const std::string bytes = read_input_file((dir / image).string());
+  fs::path gp_path = out;
+  gp_path.replace_extension(".gp");
+  // The kept script, beside the image, writes the image's own name.
+  write_file_atomically(out, bytes);
+  write_file_atomically(gp_path, "set output " + quoted(out.filename().string()) + "\n" + script);
 }
 
 }  // namespace

@@ -4,11 +4,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <set>
 #include <sstream>
 
 #include "embedded_data.hpp"
+#include "traction/calib/atomic_file.hpp"
+#include "traction/calib/curves_csv.hpp"
 #include "traction/calib/errors.hpp"
 #include "traction/calib/pipeline.hpp"
 #include "traction/runtime/generated_calibration.hpp"
@@ -269,7 +270,7 @@ void read_scenario(const json& root, const std::string& file, Scenario& sc) {
   if (const json* j = r.object("soils")) {
     if (j->empty()) r.fail("key 'soils'", "must define at least one soil");
     for (auto it = j->begin(); it != j->end(); ++it) {
-      if (it.key().empty()) r.fail("key 'soils'", "has a soil with an empty name");
+      calib::check_label(it.key(), file, 0, "soil name");
       read_soil(it.value(), "soils." + it.key(), file, p.tyre.rho_i, 0.5, cfg.sigma, sc.soils[it.key()]);
     }
   }
@@ -363,11 +364,7 @@ Scenario parse_scenario(const std::string& json_text, const std::string& name) {
 Scenario default_scenario() { return parse_scenario("{}", "default_scenario.json"); }
 
 Scenario load_scenario(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw calib::InputError(path, 0, "cannot open the scenario file");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return parse_scenario(s.str(), path);
+  return parse_scenario(calib::read_input_file(path), path);
 }
 
 json scenario_json(const Scenario& sc) {

@@ -22,6 +22,15 @@
 namespace traction::calib {
 
 inline constexpr int kMinPointsPerCurve = 8;
+
+// The rules of every label the tools read or write (curve labels, soil names): at most
+// 64 bytes of valid UTF-8 without control, invisible or bidirectional-control characters
+// (U+202E, ...), quotes, backslashes, commas or comment delimiters, not starting with '#'
+// or a formula character (= + - @) and without surrounding spaces, so that it is one
+// plain cell of a CSV file and safe in C++ comments, JSON and plot titles. Throws
+// InputError(file, line, "<what> ...").
+void check_label(const std::string& label, const std::string& file, unsigned line,
+                 const char* what = "curve label");
 inline constexpr int kMinCurves = 3;
 
 struct ReferenceCurve {

@@ -103,7 +103,8 @@ runtime::EstimatorConfig<double> read_vehicle_json(const std::string& path, doub
 
 // Adds the curve (label, slip[j], kappa_prime[j]) to a reference-curves file for
 // `calibrate --curves` (header curve,slip,kappa_prime), creating it if missing. The
-// label must be new to the file and safe (see curves_csv.hpp). Written atomically.
+// label must be new to the file and obey check_label (curves_csv.hpp); the new text is
+// read back by the curves reader before it replaces the file (write_file_atomically).
 void append_reference_curve(const std::string& path, const std::string& label,
                             const std::vector<double>& slip, const std::vector<double>& kappa_prime);
 

@@ -1,9 +1,11 @@
 #pragma once
 // Figures through gnuplot (Debian package gnuplot-nox). A figure is described as data
 // (series of points, lines, bands) and rendered by writing one self-contained gnuplot
-// script, with the data inlined as datablocks, and running gnuplot on it. The script is
-// kept beside the image (same name, extension .gp) so that a user can restyle a figure
-// without rerunning the tool.
+// script, with the data inlined as datablocks, and running gnuplot on it in a private
+// temporary directory under fixed file names; every title reaches gnuplot as a string
+// with octal escapes, so no label or path can end it. The image and its script (same
+// name, extension .gp, so that a user can restyle a figure without rerunning the tool)
+// are outputs of the run: staged into the current OutputSet (atomic_file.hpp).
 //
 // Example:
 //   traction::calib::Figure fig{"Fitted curves", "slip s [-]", "kappa' [-]"};
@@ -41,8 +43,9 @@ struct Figure {
   std::string extra;  // raw gnuplot commands added before the plot (arrows, ranges)
 };
 
-// Renders fig to `out` (.png via pngcairo, .svg via svg). Throws std::runtime_error
-// when gnuplot is missing or fails; the message says how to install it.
+// Renders fig to `out` (.png via pngcairo, .svg via svg), written as by
+// write_file_atomically. Throws std::runtime_error when gnuplot is missing or fails (the
+// message says how to install it) or when an output check fails.
 void render(const Figure& fig, const std::filesystem::path& out);
 
 // Several figures stacked in one image (gnuplot multiplot), rows x 1.

@@ -1,7 +1,7 @@
 #pragma once
-// The outputs of `calibrate simulate --out DIR`, all written atomically
-// (calib::write_file_atomically; the figures by calib::render, which renames a finished
-// image over the old one):
+// The outputs of `calibrate simulate --out DIR`, written by calib::write_file_atomically
+// and calib::render: staged into the current calib::OutputSet (the command's
+// transaction) when there is one, else each atomically on its own:
 //
 //   trace.csv      one row per trace_interval: time, soil, true and measured speed, wheel
 //                  speeds, true wheel slips, vehicle slip true / estimated, set-point,
