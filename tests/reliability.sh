@@ -1,0 +1,213 @@
+#!/usr/bin/env bash
+# What a hostile or careless user can do to `calibrate`, through the real executable:
+#   tests/reliability.sh CALIBRATE SOURCE_DIR WORKDIR CASE
+# Each case is one CTest (reliability.CASE, tests/reliability.tests.cmake). Every run is
+# under `timeout`, so a hang fails the case instead of the suite.
+set -u
+exe=$1 src=$2 work=$3 case=$4
+soils=$src/data/soils.csv
+field=$src/tests/data/field
+short=$src/tests/data/sim/short.json
+rm -rf "$work" && mkdir -p "$work" && cd "$work" || exit 1
+
+fail() { echo "FAIL ($case): $*" >&2; exit 1; }
+
+# run EXPECT CMD...: runs the tool (at most 30 s); EXPECT is ok or refused. A refused
+# run must exit 1 with a message, never hang, crash or die of a signal.
+run() {
+  local expect=$1
+  shift
+  timeout 30 "$exe" "$@" >out.txt 2>err.txt
+  rc=$?
+  if [[ $expect == ok && $rc -ne 0 ]]; then fail "exit $rc for: $* : $(cat err.txt)"; fi
+  if [[ $expect == refused && $rc -ne 1 ]]; then fail "exit $rc (expected 1) for: $* : $(cat err.txt)"; fi
+  return 0
+}
+stderr_has() { grep -qE -- "$1" err.txt || fail "stderr does not match '$1': $(cat err.txt)"; }
+same() { cmp -s "$1" "$2" || fail "$1 was changed"; }
+absent() { for f in "$@"; do [[ ! -e $f && ! -L $f ]] || fail "$f was written"; done; }
+no_temporaries() {
+  local left
+  left=$(find "${1:-.}" -name '*.traction-tmp.*')
+  [[ -z $left ]] || fail "temporary files left: $left"
+}
+png() { [[ $(head -c 4 "$1" | od -An -c | tr -d ' ') == '211PNG' ]] || fail "$1 is not a PNG"; }
+
+case $case in
+
+planted_links_are_never_followed)
+  # The temporary names of older versions, planted as links to a file the user owns.
+  mkdir plots && echo v1 >v1 && cp v1 v1.orig
+  for n in fits.png.tmp fits.png.log family.png.tmp parameters.png.tmp; do ln -s ../v1 "plots/$n"; done
+  run ok --curves "$soils" --out h.hpp --plots plots --quiet
+  same v1 v1.orig
+  [[ -f plots/fits.png && ! -L plots/fits.png ]] || fail "fits.png is not a regular file"
+  png plots/fits.png
+  no_temporaries
+  ;;
+
+stale_temporaries_of_killed_runs_are_removed)
+  # A run killed with -9 leaves .NAME.traction-tmp.PID.*; the next run removes those of
+  # dead processes and leaves those of live ones (a concurrent run) alone.
+  sh -c 'exit 0' & dead=$!
+  wait $dead
+  mkdir out
+  timeout 30 "$exe" simulate --scenario "$short" --out out --quiet &
+  victim=$!
+  sleep 1.2
+  kill -9 $victim 2>/dev/null
+  wait $victim 2>/dev/null
+  touch "out/.trace.csv.traction-tmp.$dead.AAAAAAAA" "out/.summary.json.traction-tmp.$$.BBBBBBBB"
+  run ok simulate --scenario "$short" --out out --quiet
+  left=$(find out -name '*.traction-tmp.*')
+  [[ $left == "out/.summary.json.traction-tmp.$$.BBBBBBBB" ]] || fail "left after the second run: $left"
+  ;;
+
+output_that_is_an_input_is_refused)
+  cp "$soils" my.csv && cp my.csv orig.csv
+  run refused --curves my.csv --out my.csv
+  stderr_has "my.csv: is also an input"
+  run refused --curves my.csv --out h.hpp --report my.csv
+  ln -s my.csv link.hpp
+  run refused --curves my.csv --out link.hpp
+  ln my.csv hard.hpp
+  run refused --curves my.csv --out hard.hpp
+  mkdir pl && cp my.csv pl/fits.csv
+  run refused --curves pl/fits.csv --out h.hpp --plots pl
+  same pl/fits.csv orig.csv
+  same my.csv orig.csv
+  absent h.hpp pl/fits.png
+  cp "$field/points.csv" d.csv && cp d.csv d.orig
+  run refused field --data d.csv --report d.csv
+  same d.csv d.orig
+  mkdir o && cp "$short" o/summary.json && cp "$short" scenario.orig
+  run refused simulate --scenario o/summary.json --out o
+  same o/summary.json scenario.orig
+  absent o/trace.csv
+  no_temporaries
+  ;;
+
+special_outputs_are_never_replaced)
+  # As root a faulty tool could replace the machine's /dev/null, so root tests on a null
+  # device of its own; anyone else cannot replace /dev/null and tests on it.
+  null=/dev/null
+  if [[ $(id -u) -eq 0 ]] && mknod null c 1 3 2>/dev/null; then null=$PWD/null; fi
+  run ok --curves "$soils" --out "$null" --quiet
+  [[ -c $null ]] || fail "$null is no longer a device"
+  mkfifo fifo
+  run refused --curves "$soils" --out fifo --quiet
+  stderr_has "fifo: is a FIFO"
+  [[ -p fifo ]] || fail "the FIFO was replaced"
+  mkdir dir
+  run refused --curves "$soils" --out dir --quiet
+  stderr_has "dir: is a directory"
+  echo keep >ro.hpp && chmod 444 ro.hpp
+  run refused --curves "$soils" --out ro.hpp --quiet
+  stderr_has "ro.hpp: is read-only"
+  [[ $(cat ro.hpp) == keep && $(stat -c %a ro.hpp) == 444 ]] || fail "the read-only file was replaced"
+  no_temporaries
+  ;;
+
+symlinked_output_is_written_through)
+  mkdir real && echo old >real/h.hpp && chmod 640 real/h.hpp && ln -s real/h.hpp h.hpp
+  run ok --curves "$soils" --out h.hpp --quiet
+  [[ -L h.hpp ]] || fail "the link was replaced"
+  grep -q "kFamily\|traction" real/h.hpp || fail "the link's target was not written"
+  [[ $(stat -c %a real/h.hpp) == 640 ]] || fail "the replaced file lost its permissions"
+  no_temporaries
+  ;;
+
+failed_run_writes_nothing)
+  run refused --curves "$soils" --out missing_dir/h.hpp --report r.json --plots p
+  stderr_has "missing_dir/h.hpp: directory missing_dir does not exist"
+  absent r.json p
+  # field: the curve to append is refused after the fit; the report and figures of the
+  # run are not written either.
+  echo 'curve,slip,kappa_prime' >cur.csv && cp cur.csv cur.orig
+  run refused field --data "$field/points.csv" --report fr.json --plots fp --append-to-curves cur.csv --label 'a,b'
+  stderr_has "has a comma"
+  absent fr.json fp
+  same cur.csv cur.orig
+  no_temporaries
+  ;;
+
+runs_sharing_a_plots_directory_both_succeed)
+  timeout 60 "$exe" --curves "$soils" --out a.hpp --plots shared --quiet 2>a.err & a=$!
+  timeout 60 "$exe" --curves "$soils" --out b.hpp --plots shared --quiet 2>b.err & b=$!
+  wait $a || fail "first run: $(cat a.err)"
+  wait $b || fail "second run: $(cat b.err)"
+  png shared/fits.png
+  no_temporaries
+  ;;
+
+hostile_names_reach_gnuplot_as_plain_strings)
+  # A generated corpus: every character gnuplot or a shell treats specially, alone and
+  # doubled, in the data file's name (a figure title) and in the --plots directory.
+  tokens=("'" "''" "''''" '"`touch pwned`$(touch pwned)' '@x\%s' $'a\nb EOD' $'-x \u00e9\u202e')
+  i=0
+  for t in "${tokens[@]}"; do
+    name="n${i}${t}z"
+    i=$((i + 1))
+    mkdir -p "w/$name"
+    cp "$field/points.csv" "w/$name/$name.csv"
+    run ok field --data "w/$name/$name.csv" --plots "w/$name/p$name" --quiet
+    grep -q PNG err.txt && fail "PNG bytes in the message for $name"
+    got=$(cd "w/$name/p$name" && ls | tr '\n' ' ')
+    [[ $got == "field_efficiency.gp field_efficiency.png field_fit.gp field_fit.png " ]] ||
+      fail "plots of '$name': $got"
+    png "w/$name/p$name/field_fit.png"
+    [[ $(find w -newer "$field/points.csv" -type f -printf x | wc -c) -eq $((5 * i)) ]] || fail "a file outside the plots for '$name'"
+  done
+  absent pwned w/pwned
+  # The kept scripts still render (they name their image without a path).
+  (cd "w/n1''z/pn1''z" && rm field_fit.png && gnuplot field_fit.gp) || fail "the kept script does not run"
+  png "w/n1''z/pn1''z/field_fit.png"
+  no_temporaries
+  ;;
+
+inputs_are_read_with_limits)
+  mkfifo fifo
+  truncate -s 2G sparse.csv
+  for bad in /dev/zero /dev/urandom fifo sparse.csv; do
+    run refused --curves "$bad" --out h.hpp
+    stderr_has "$bad: (is not a regular file|is larger than the input limit)"
+    run refused field --data "$bad"
+    stderr_has "$bad: (is not a regular file|is larger than the input limit)"
+    run refused field --data "$field/log.csv" --vehicle "$bad"
+    stderr_has "$bad: (is not a regular file|is larger than the input limit)"
+    run refused simulate --scenario "$bad" --out o
+    stderr_has "$bad: (is not a regular file|is larger than the input limit)"
+  done
+  absent h.hpp o
+  ;;
+
+labels_are_refused_unless_plain)
+  rows() { grep -v '^#' "$soils" | tail -n +2; }
+  printf 'curve,slip,kappa_prime\n' >bad_utf8.csv
+  rows | sed $'s/^Bn=7,/Bn\xff7,/' >>bad_utf8.csv
+  run refused --curves bad_utf8.csv --out h.hpp
+  stderr_has "bad_utf8.csv:[0-9]+: curve label is not valid UTF-8"
+  printf 'curve,slip,kappa_prime\n' >bidi.csv
+  rows | sed $'s/^Bn=7,/Bn\u202e7,/' >>bidi.csv
+  run refused --curves bidi.csv --out h.hpp
+  stderr_has "bidi.csv:[0-9]+: curve label has the invisible or bidirectional control character U\\+202E"
+  absent h.hpp
+  # Appending to a curves file: each label the reader would misread is refused and the
+  # file is kept; a plain one is appended and reads back.
+  cp "$soils" cur.csv && cp cur.csv cur.orig
+  first=$(rows | head -1 | cut -d, -f1)
+  for label in 'a,b' '#x' " $first" "$first" '=cmd' '+1' '@x' 'a"b' $'a\u202eb' $'a\xffb'; do
+    run refused field --data "$field/points.csv" --append-to-curves cur.csv --label "$label"
+    same cur.csv cur.orig
+  done
+  run ok field --data "$field/points.csv" --append-to-curves cur.csv --label field_1 --quiet
+  [[ $(grep -c '^field_1,' cur.csv) -gt 8 ]] || fail "the curve was not appended"
+  head -c "$(stat -c %s cur.orig)" cur.csv | cmp -s - cur.orig || fail "the curves before it were changed"
+  no_temporaries
+  ;;
+
+*)
+  fail "unknown case"
+  ;;
+esac
+echo "ok: $case"

@@ -1,0 +1,23 @@
+# What a hostile or careless user can do to the files of a run (issue 11), through the
+# real executable: tests/reliability.sh, one CTest per case, named after what it protects.
+
+find_program(TRACTION_BASH bash)
+find_program(TRACTION_GNUPLOT gnuplot)
+if(TRACTION_BASH AND TRACTION_GNUPLOT)
+  foreach(case IN ITEMS
+          planted_links_are_never_followed
+          stale_temporaries_of_killed_runs_are_removed
+          output_that_is_an_input_is_refused
+          special_outputs_are_never_replaced
+          symlinked_output_is_written_through
+          failed_run_writes_nothing
+          runs_sharing_a_plots_directory_both_succeed
+          hostile_names_reach_gnuplot_as_plain_strings
+          inputs_are_read_with_limits
+          labels_are_refused_unless_plain)
+    add_test(NAME reliability.${case}
+             COMMAND ${TRACTION_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/reliability.sh $<TARGET_FILE:calibrate>
+                     ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/reliability/${case} ${case})
+    set_tests_properties(reliability.${case} PROPERTIES LABELS "cli;reliability" TIMEOUT 120)
+  endforeach()
+endif()
