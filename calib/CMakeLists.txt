@@ -8,6 +8,7 @@ find_path(FCCP_INCLUDE_DIR libfccp/csv.h REQUIRED)
 add_library(traction_calib STATIC
   src/errors.cc
   src/csv_support.cc
+  src/number.cc
   src/atomic_file.cc
   src/plot.cc
   src/brixius.cc

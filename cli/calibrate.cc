@@ -5,9 +5,11 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <optional>
 #include <string>
 
 #include "commands.hpp"
+#include "traction/calib/number.hpp"
 
 int main(int argc, char** argv) {
   using namespace traction::cli;
@@ -45,9 +47,8 @@ int main(int argc, char** argv) {
       ->required()
       ->check(CLI::Validator(
           [](std::string& v) {
-            char* end = nullptr;
-            const double x = std::strtod(v.c_str(), &end);
-            return (end != v.c_str() && *end == '\0' && x > 0.0 && x < 1e6)
+            const std::optional<double> x = traction::calib::parse_finite_number(v);
+            return (x && *x > 0.0 && *x < 1e6)
                        ? std::string()
                        : "mobility number " + v + " is not a positive number";
           },
@@ -62,23 +63,31 @@ int main(int argc, char** argv) {
     std::snprintf(range, sizeof range, "[%g, %g]", lo, hi);
     return CLI::Validator(
         [lo, hi, text = std::string(range)](std::string& v) {
-          char* end = nullptr;
-          const double x = std::strtod(v.c_str(), &end);
-          return (end != v.c_str() && *end == '\0' && x >= lo && x <= hi)
+          const std::optional<double> x = traction::calib::parse_finite_number(v);
+          return (x && *x >= lo && *x <= hi)
                      ? std::string()
                      : v + " is not a number in " + text;
         },
         std::string("NUMBER in ") + range);
   };
+  // An estimate may be anything the runtime answers with a status (nan, inf, out of
+  // range), but it must be a number: CLI11 alone reads '' as 0.
+  const CLI::Validator a_number(
+      [](std::string& v) {
+        return traction::calib::parse_number(v) ? std::string() : "'" + v + "' is not a number";
+      },
+      "NUMBER");
 
   SetpointArgs sp;
   CLI::App* setpoint = app.add_subcommand(
       "setpoint",
       "look up the curve of the compiled-in family through one estimated operating point and\n"
       "print the optimal slip set-point as JSON (upd_con 0 with a status when there is none)");
-  setpoint->add_option("--slip", sp.slip, "estimated slip, fraction (0.12 = 12 %)")->required();
-  setpoint->add_option("--kappa", sp.kappa, "estimated net traction ratio kappa (with its bias)")->required();
-  setpoint->add_option("--rho-e", sp.rho_e, "estimated external rolling resistance rho_e")->required();
+  setpoint->add_option("--slip", sp.slip, "estimated slip, fraction (0.12 = 12 %)")->required()->check(a_number);
+  setpoint->add_option("--kappa", sp.kappa, "estimated net traction ratio kappa (with its bias)")
+      ->required()
+      ->check(a_number);
+  setpoint->add_option("--rho-e", sp.rho_e, "estimated external rolling resistance rho_e")->required()->check(a_number);
   setpoint->add_option("--rho-i", sp.rho_i, "internal rolling resistance of the tyre rho_i")
       ->required()
       ->check(finite_in(0.0, 1.0));
@@ -124,7 +133,7 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingFile);
   field->add_option("--rho-i", field_args.rho_i, "internal rolling resistance for the set-points (and tyres without one)")
       ->capture_default_str()
-      ->check(CLI::Range(0.0, 1.0));
+      ->check(finite_in(0.0, 1.0));
   field->add_option("--mode", field_args.mode, "free: fit q and rho_e; family: fit k and rho_e in the compiled-in family")
       ->capture_default_str()
       ->check(CLI::IsMember({"free", "family"}));
@@ -133,10 +142,10 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"none", "huber", "cauchy"}));
   field->add_option("--loss-scale", field_args.loss_scale, "residual at which a robust loss bends")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(finite_in(1e-9, 10.0));
   field->add_option("--point-interval", field_args.point_interval, "log: seconds between kept points")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(finite_in(0.0, 3600.0));
   field->add_option("--seed", field_args.seed, "seed of the global start search")->capture_default_str();
   field->add_option("--report", field_args.report, "write a JSON report (atomically)");
   field->add_option("--plots", field_args.plots, "directory for field_fit.png and field_efficiency.png");

@@ -82,11 +82,18 @@ void write_csv(const std::filesystem::path& path, const std::string& header,
   calib::write_file_atomically(path, text);
 }
 
+// Maps stacked in setpoint_map.png; more would be too small to read.
+constexpr std::size_t kMaxMaps = 8;
+
 std::string cell(double x) { return std::isfinite(x) ? fmt::format("{}", x) : std::string(); }
 
 }  // namespace
 
 int run_setpoint(const SetpointArgs& args) {
+  if (args.slip > 1.0 && args.slip <= 100.0) {
+    std::fprintf(stderr, "calibrate setpoint: note: slip %g is above 1; slip is a fraction (%g %% is %g)\n",
+                 args.slip, args.slip, args.slip / 100.0);
+  }
   const rt::Family<double> family = compiled_family();
   const rt::SetpointOptions<double> so = search_options(args.search);
   const Answer a = answer(family, args.slip, args.kappa, args.rho_e, args.rho_i, args.sigma,
@@ -126,6 +133,10 @@ int run_setpoint(const SetpointArgs& args) {
 
 int run_setpoint_plots(const SetpointPlotsArgs& args) {
   try {
+    if (args.map_sigma.size() > kMaxMaps) {
+      throw std::invalid_argument(fmt::format("--map-sigma: at most {} maps fit in one figure, got {}", kMaxMaps,
+                                              args.map_sigma.size()));
+    }
     const std::filesystem::path dir = args.out;
     // One transaction: the figures and tables are staged and renamed into place together.
     calib::OutputSet outputs;

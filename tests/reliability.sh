@@ -13,14 +13,16 @@ rm -rf "$work" && mkdir -p "$work" && cd "$work" || exit 1
 fail() { echo "FAIL ($case): $*" >&2; exit 1; }
 
 # run EXPECT CMD...: runs the tool (at most 30 s); EXPECT is ok or refused. A refused
-# run must exit 1 with a message, never hang, crash or die of a signal.
+# run must exit with an error (1, or CLI11's 105 for a bad option) and a message, never
+# hang (124), crash or die of a signal.
 run() {
   local expect=$1
   shift
   timeout 30 "$exe" "$@" >out.txt 2>err.txt
   rc=$?
   if [[ $expect == ok && $rc -ne 0 ]]; then fail "exit $rc for: $* : $(cat err.txt)"; fi
-  if [[ $expect == refused && $rc -ne 1 ]]; then fail "exit $rc (expected 1) for: $* : $(cat err.txt)"; fi
+  if [[ $expect == refused && $rc -ne 1 && $rc -ne 105 ]]; then fail "exit $rc (expected 1) for: $* : $(cat err.txt)"; fi
+  if [[ $expect == refused && ! -s err.txt ]]; then fail "no message for: $*"; fi
   return 0
 }
 stderr_has() { grep -qE -- "$1" err.txt || fail "stderr does not match '$1': $(cat err.txt)"; }
@@ -204,6 +206,37 @@ labels_are_refused_unless_plain)
   [[ $(grep -c '^field_1,' cur.csv) -gt 8 ]] || fail "the curve was not appended"
   head -c "$(stat -c %s cur.orig)" cur.csv | cmp -s - cur.orig || fail "the curves before it were changed"
   no_temporaries
+  ;;
+
+numbers_and_options_that_would_mislead_are_refused)
+  run refused field --data "$field/points.csv" --rho-i nan
+  stderr_has "--rho-i: nan is not a number in"
+  run refused field --data "$field/points.csv" --loss-scale nan
+  run refused setpoint --slip '' --kappa 0.3 --rho-e 0.05 --rho-i 0.04
+  stderr_has "--slip: '' is not a number"
+  run ok setpoint --slip 12 --kappa 0.3 --rho-e 0.05 --rho-i 0.04
+  stderr_has "slip 12 is above 1; slip is a fraction \\(12 % is 0.12\\)"
+  timeout 30 "$exe" reference --bn 1e-308 >ref.csv 2>err.txt && fail "reference --bn 1e-308 printed a file"
+  stderr_has "give curves the reader refuses"
+  timeout 30 "$exe" reference --bn 7,7 >ref.csv 2>err.txt && fail "reference --bn 7,7 printed a file"
+  stderr_has "mobility number 7 is given twice"
+  sigmas=$(seq -s, 0.01 0.01 0.9)
+  run refused setpoint-plots --out maps --map-sigma "$sigmas"
+  stderr_has "at most 8 maps fit in one figure, got 90"
+  absent maps
+  ;;
+
+scenario_work_is_bounded)
+  echo '{"duration": 3600, "trace_interval": 1e-9}' >trace.json
+  run refused simulate --scenario trace.json --out o
+  stderr_has "trace.json: key 'trace_interval' = 1e-09 gives 3.6e\\+06 trace rows; at most 4e\\+05"
+  echo '{"duration": 3600, "time_step": 1e-5}' >steps.json
+  run refused simulate --scenario steps.json --out o
+  stderr_has "steps.json: key 'duration'.* steps; at most 4e\\+06"
+  python3 -c 'import json; print(json.dumps({"soil_schedule": [{"time": 0, "soil": "I"}] + [{"time": i * 0.001, "soil": "II"} for i in range(1, 10001)]}))' >schedule.json
+  run refused simulate --scenario schedule.json --out o
+  stderr_has "schedule.json: key 'soil_schedule' has 10001 entries; at most 1000"
+  absent o
   ;;
 
 *)

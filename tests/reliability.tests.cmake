@@ -14,7 +14,9 @@ if(TRACTION_BASH AND TRACTION_GNUPLOT)
           runs_sharing_a_plots_directory_both_succeed
           hostile_names_reach_gnuplot_as_plain_strings
           inputs_are_read_with_limits
-          labels_are_refused_unless_plain)
+          labels_are_refused_unless_plain
+          numbers_and_options_that_would_mislead_are_refused
+          scenario_work_is_bounded)
     add_test(NAME reliability.${case}
              COMMAND ${TRACTION_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/reliability.sh $<TARGET_FILE:calibrate>
                      ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/reliability/${case} ${case})

@@ -101,7 +101,7 @@ if(TARGET calibrate)
   setpoint_cli_case(nan_rho_i nonzero "^$" "--rho-i: nan is not a number in \\[0, 1\\]"
     setpoint --slip 0.12 --kappa 0.3 --rho-e 0.05 --rho-i nan)
   setpoint_cli_case(missing_slip nonzero "^$" "--slip is required" setpoint ${point})
-  setpoint_cli_case(not_a_number nonzero "^$" "Could not convert: --slip = 0.1x"
+  setpoint_cli_case(not_a_number nonzero "^$" "--slip: '0.1x' is not a number"
     setpoint --slip 0.1x ${point})
   setpoint_cli_case(unknown_method nonzero "^$" "--lookup: bisect not in \\{newton,scan\\}"
     setpoint --slip 0.12 ${point} --lookup bisect)

@@ -3,7 +3,10 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <set>
 #include <stdexcept>
+
+#include "csv_support.hpp"
 
 namespace traction::calib {
 
@@ -33,15 +36,26 @@ std::string brixius_reference_csv(const std::vector<double>& bn, int points) {
   for (std::size_t i = 0; i < bn.size(); ++i) out += fmt::format("{}{}", i ? "," : "", bn[i]);
   out += fmt::format(" --points {}\n", points);
   out += "curve,slip,kappa_prime\n";
+  std::set<std::string> labels;
   for (double b : bn) {
     if (!std::isfinite(b) || b <= 0.0) {
       throw std::invalid_argument(fmt::format("mobility number must be positive, got {}", b));
+    }
+    if (!labels.insert(fmt::format("Bn={}", b)).second) {
+      throw std::invalid_argument(fmt::format("mobility number {} is given twice", b));
     }
     for (int j = 0; j < points; ++j) {
       const double s = reference_slip(j, points);
       // {} is fmt's shortest representation that reads back to the same double.
       out += fmt::format("Bn={},{},{}\n", b, s, brixius_kappa_prime(b, s));
     }
+  }
+  // Never print a file the curves reader refuses (e.g. B_n = 1e-308 gives kappa' far
+  // below -1.5): it is read back first.
+  try {
+    csv::parse_curve_rows(out, "the reference curves");
+  } catch (const InputError& e) {
+    throw std::invalid_argument(std::string("these mobility numbers give curves the reader refuses: ") + e.what());
   }
   return out;
 }

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "traction/calib/curves_csv.hpp"
+#include "traction/calib/number.hpp"
 
 namespace traction::calib::csv {
 
@@ -55,20 +56,16 @@ void rethrow(const io::error::base& e, const std::string& file, unsigned line,
 double parse_finite(const std::string& cell, const char* column, const std::string& file,
                     unsigned line) {
   if (cell.empty()) throw InputError(file, line, std::string("empty cell in column '") + column + "'");
-  errno = 0;
-  char* end = nullptr;
-  const double v = std::strtod(cell.c_str(), &end);
-  if (end != cell.c_str() + cell.size()) {
+  if (!parse_number(cell)) {
     throw InputError(file, line,
                      std::string("'") + cell + "' in column '" + column + "' is not a number");
   }
-  if (!std::isfinite(v) || errno == ERANGE) {
-    if (!(errno == ERANGE && std::isfinite(v) && v != 0.0)) {  // subnormal underflow is fine
-      throw InputError(file, line,
-                       std::string("'") + cell + "' in column '" + column + "' is not a finite number");
-    }
+  const std::optional<double> v = parse_finite_number(cell);
+  if (!v) {
+    throw InputError(file, line,
+                     std::string("'") + cell + "' in column '" + column + "' is not a finite number");
   }
-  return v;
+  return *v;
 }
 
 }  // namespace traction::calib::csv

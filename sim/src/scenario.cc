@@ -276,6 +276,8 @@ void read_scenario(const json& root, const std::string& file, Scenario& sc) {
   }
   if (const json* j = r.array("soil_schedule")) {
     if (j->empty()) r.fail("key 'soil_schedule'", "must have at least one entry");
+    if (j->size() > kMaxScheduleEntries)
+      r.fail("key 'soil_schedule'", fmt::format("has {} entries; at most {}", j->size(), kMaxScheduleEntries));
     sc.schedule.clear();
     for (std::size_t i = 0; i < j->size(); ++i) {
       const std::string path = fmt::format("soil_schedule[{}]", i);
@@ -320,7 +322,15 @@ void read_scenario(const json& root, const std::string& file, Scenario& sc) {
   }
   r.finish();
 
-  // Cross-checks, after every key has been read.
+  // Cross-checks, after every key has been read. The work a scenario asks for is
+  // bounded, so that no accepted file takes hours or fills the disk.
+  const double steps = sc.duration / sc.time_step;
+  if (steps > kMaxSteps)
+    r.fail("key 'duration'", fmt::format("/ time_step = {:.4g} steps; at most {:.4g} in one run", steps, kMaxSteps));
+  const double rows = sc.duration / std::max(sc.trace_interval, sc.time_step);
+  if (rows > kMaxTraceRows)
+    r.fail("key 'trace_interval'", fmt::format("= {} gives {:.4g} trace rows; at most {:.4g} (a larger interval)",
+                                               sc.trace_interval, rows, kMaxTraceRows));
   for (std::size_t i = 0; i < sc.schedule.size(); ++i) {
     const SoilChange& c = sc.schedule[i];
     const std::string path = fmt::format("key 'soil_schedule[{}]", i);

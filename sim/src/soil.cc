@@ -3,12 +3,14 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <optional>
 #include <cstdlib>
 #include <sstream>
 #include <stdexcept>
 
 #include "embedded_data.hpp"
 #include "traction/calib/errors.hpp"
+#include "traction/calib/number.hpp"
 #include "traction/fit/maximize.hpp"
 #include "traction/runtime/setpoint.hpp"
 
@@ -45,11 +47,9 @@ std::vector<std::string> split(const std::string& line) {
 
 double number(const std::string& cell, const std::string& column, const std::string& name,
               unsigned line) {
-  char* end = nullptr;
-  const double x = std::strtod(cell.c_str(), &end);
-  if (cell.empty() || end != cell.c_str() + cell.size() || !std::isfinite(x))
-    throw calib::InputError(name, line, fmt::format("'{}' in column '{}' is not a finite number", cell, column));
-  return x;
+  const std::optional<double> x = calib::parse_finite_number(cell);
+  if (!x) throw calib::InputError(name, line, fmt::format("'{}' in column '{}' is not a finite number", cell, column));
+  return *x;
 }
 
 }  // namespace

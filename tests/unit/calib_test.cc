@@ -264,8 +264,9 @@ std::string code_of(const std::string& header, bool& comment_continues) {
 TEST(Generator, HostileLabelsReachOnlyComments) {
   // Labels the reader accepts (no quotes, backslashes or comment delimiters) but that
   // look like code; they may only ever appear inside // comments.
-  const std::vector<std::string> hostile = {"x;}#define kSchemaVersion 9", "a{0.0},{1e9}}; int y", "#include <cstdlib>",
-                                            "?" "?/ trigraph", "soil \xe2\x80\xa8 utf8", "*/x", "x/ /y"};
+  const std::vector<std::string> hostile = {"x;}#define kSchemaVersion 9", "a{0.0};{1e9}}; int y", "x #include <cstdlib>",
+                                            "?" "?/ trigraph", "soil \xe2\x80\xa8 utf8", "*/x", "x/ /y",
+                                            "return 0; } int z", "soil \xc3\xa9 \xe2\x98\x83"};
   auto base = read_curves_csv(kSoils);
   int generated = 0;
   for (const std::string& label : hostile) {
@@ -444,15 +445,47 @@ TEST(Reader, MissingFileIsNamed) {
 }
 
 TEST(Reader, CommentsBlankLinesQuotedLabelsAndInterleavedRowsAreAccepted) {
-  std::string t = "# c\n\ncurve,slip,kappa_prime\n\"soil, wet\",0,0\n";
-  t += good_rows("\"soil, wet\"", 8, 1) + good_rows("b", 9) + good_rows("c", 9);
+  std::string t = "# c\n\ncurve,slip,kappa_prime\n\"soil wet\",0,0\n";
+  t += good_rows("\"soil wet\"", 8, 1) + good_rows("b", 9) + good_rows("c", 9);
   t += "# trailing comment\n";
   const auto set = parse_curves_csv(t, "ok.csv");
   ASSERT_EQ(set.curves.size(), 3u);
-  EXPECT_EQ(set.curves[0].label, "soil, wet");
+  EXPECT_EQ(set.curves[0].label, "soil wet");
   EXPECT_EQ(set.curves[0].slip.size(), 9u);
   EXPECT_EQ(set.curves[0].first_line, 4u);
   EXPECT_EQ(set.sha256.size(), 64u);
+}
+
+TEST(Reader, LabelsThatAnotherReaderWouldMisreadAreRefused) {
+  // Each would be a different cell, a comment line, a formula, another label after
+  // trimming, or text shown in another order than stored.
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"\"soil, wet\"", "has a comma"},
+      {"\"#x\"", "starts with '#'"},
+      {"\" Bn=7\"", "starts or ends with a space"},
+      {"=cmd", "spreadsheets read as a formula"},
+      {"+1", "spreadsheets read as a formula"},
+      {"-x", "spreadsheets read as a formula"},
+      {"@x", "spreadsheets read as a formula"},
+      {"a\xe2\x80\xae" "b", "U+202E"},
+      {"a\xe2\x81\xa6" "b", "U+2066"},
+      {"a\xe2\x80\x8b" "b", "U+200B"},
+      {"a\xc2\x85" "b", "U+0085"},
+      {"a\xff" "b", "not valid UTF-8"},
+      {"a\xc0\xaf" "b", "not valid UTF-8"},      // overlong '/'
+      {"a\xed\xa0\x80" "b", "not valid UTF-8"},  // a surrogate
+      {"a\xe2\x82", "not valid UTF-8"},        // truncated
+  };
+  for (const auto& [label, problem] : cases) {
+    const std::string t = "curve,slip,kappa_prime\n" + good_rows(label, 9) + good_rows("b", 9) + good_rows("c", 9);
+    try {
+      parse_curves_csv(t, "labels.csv");
+      ADD_FAILURE() << label << " was accepted";
+    } catch (const InputError& e) {
+      EXPECT_THAT(e.what(), HasSubstr("labels.csv:2: curve label")) << label;
+      EXPECT_THAT(e.what(), HasSubstr(problem)) << label;
+    }
+  }
 }
 
 }  // namespace

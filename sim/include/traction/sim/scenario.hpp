@@ -51,6 +51,7 @@
 //   sc.duration = 20.0;
 //   std::string text = traction::sim::scenario_json(sc).dump(2);
 
+#include <cstddef>
 #include <cstdint>
 #include <map>
 #include <string>
@@ -68,6 +69,12 @@
 #include "traction/sim/soil.hpp"
 
 namespace traction::sim {
+
+// Bounds on the work one scenario may ask for (README "Reliability"): the default asks
+// for 4e4 steps, 4e3 trace rows and 3 soil changes.
+inline constexpr double kMaxSteps = 4e6;          // duration / time_step
+inline constexpr double kMaxTraceRows = 4e5;      // duration / max(trace_interval, time_step)
+inline constexpr std::size_t kMaxScheduleEntries = 1000;
 
 struct SoilChange {
   double time = 0.0;   // s
