@@ -226,6 +226,27 @@ numbers_and_options_that_would_mislead_are_refused)
   absent maps
   ;;
 
+field_weights_and_sampling_that_would_mislead_are_refused)
+  # Constant tiny weights are the unweighted fit; one huge weight is refused.
+  run ok field --data "$field/points.csv" --report plain.json --quiet
+  awk -F, 'BEGIN{OFS=","} /^#/ {next} !h {print "slip,kappa,weight"; h=1; next} {print $1, $2, "4e-320"}' \
+    "$field/points.csv" >tiny.csv
+  run ok field --data tiny.csv --report tiny.json --quiet
+  rho() { python3 -c 'import json,sys; print(round(json.load(open(sys.argv[1]))["rho_e"], 9))' "$1"; }
+  [[ $(rho tiny.json) == $(rho plain.json) ]] || fail "constant weights changed rho_e: $(rho tiny.json) vs $(rho plain.json)"
+  awk -F, 'BEGIN{OFS=","} /^#/ {next} !h {print "slip,kappa,weight"; h=1; next} {print $1, $2, (NR == 10 ? "1e308" : "1")}' \
+    "$field/points.csv" >huge.csv
+  run refused field --data huge.csv --report huge.json
+  stderr_has "huge.csv: weights range from 1 to 1e\\+308"
+  absent huge.json
+  # A log sampled at 1 ms and 19 ms alternately is not a 19 ms log.
+  awk -F, 'BEGIN{OFS=","} /^#/ {print; next} !h {print; h=1; next} {k++; $1=sprintf("%.4f", int(k/2)*0.02 + (k%2)*0.001); print}' \
+    "$field/log.csv" >uneven.csv
+  run refused field --data uneven.csv --vehicle "$field/vehicle.json" --report uneven.json
+  stderr_has "uneven.csv:[0-9]+: the log is sampled unevenly: [0-9]+ of [0-9]+ intervals differ from the median 0.019 s"
+  absent uneven.json
+  ;;
+
 scenario_work_is_bounded)
   echo '{"duration": 3600, "trace_interval": 1e-9}' >trace.json
   run refused simulate --scenario trace.json --out o

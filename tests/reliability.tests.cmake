@@ -16,6 +16,7 @@ if(TRACTION_BASH AND TRACTION_GNUPLOT)
           inputs_are_read_with_limits
           labels_are_refused_unless_plain
           numbers_and_options_that_would_mislead_are_refused
+          field_weights_and_sampling_that_would_mislead_are_refused
           scenario_work_is_bounded)
     add_test(NAME reliability.${case}
              COMMAND ${TRACTION_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/reliability.sh $<TARGET_FILE:calibrate>

@@ -23,6 +23,9 @@ namespace {
 namespace rt = traction::runtime;
 
 constexpr double kMaxAbsKappa = 1.5;
+constexpr double kMaxWeightRatio = 1e6;   // largest / smallest point weight
+constexpr double kSampleJitter = 0.1;     // relative deviation of an interval from T_s
+constexpr double kMaxUnevenShare = 0.01;  // share of such intervals a log may have
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // Column names of the first line that is neither blank nor a '#' comment.
@@ -115,6 +118,23 @@ FieldData read_points(const std::string& text, const std::string& name) {
     if (weighted) d.weight.push_back(w);
   }
   if (d.rows == 0) throw InputError(name, 0, "no data rows after the header");
+  if (!d.weight.empty()) {
+    // Weights are relative: scaled to mean 1 (a constant 4e-320 is then the unweighted
+    // fit, not a cost below the solver's tolerances), and at most kMaxWeightRatio apart
+    // (else a few points decide the fit alone).
+    const auto [lo, hi] = std::minmax_element(d.weight.begin(), d.weight.end());
+    if (!(*hi / *lo <= kMaxWeightRatio)) {
+      throw InputError(name, 0,
+                       fmt::format("weights range from {} to {}, more than a factor {:g}: a few points would "
+                                   "decide the fit alone",
+                                   *lo, *hi, kMaxWeightRatio));
+    }
+    const double top = *hi;
+    double mean = 0.0;
+    for (double w : d.weight) mean += w / top;
+    mean /= static_cast<double>(d.weight.size());
+    for (double& w : d.weight) w = w / top / mean;
+  }
   return d;
 }
 
@@ -207,8 +227,22 @@ FieldData read_log(const std::string& text, const std::string& name,
 
   std::vector<double> steps;
   for (std::size_t i = 1; i < samples.size(); ++i) steps.push_back(samples[i].t - samples[i - 1].t);
-  std::nth_element(steps.begin(), steps.begin() + steps.size() / 2, steps.end());
-  d.sample_time = steps[steps.size() / 2];
+  std::vector<double> sorted = steps;
+  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+  d.sample_time = sorted[sorted.size() / 2];
+  // The estimator's filters assume one sample time: a log whose intervals (gaps aside)
+  // stray from the median is refused rather than filtered at the wrong rate.
+  std::size_t uneven = 0, first_uneven = 0;
+  for (std::size_t i = 0; i < steps.size(); ++i) {
+    const bool gap = steps[i] > opt.gap_factor * d.sample_time;
+    if (!gap && std::fabs(steps[i] - d.sample_time) > kSampleJitter * d.sample_time && uneven++ == 0) first_uneven = i;
+  }
+  if (static_cast<double>(uneven) > kMaxUnevenShare * static_cast<double>(steps.size())) {
+    throw InputError(name, samples[first_uneven + 1].line,
+                     fmt::format("the log is sampled unevenly: {} of {} intervals differ from the median {:.6g} s "
+                                 "by more than {:g} % (here {:.6g} s); resample it to a fixed rate",
+                                 uneven, steps.size(), d.sample_time, 100.0 * kSampleJitter, steps[first_uneven]));
+  }
 
   rt::EstimatorConfig<double> cfg = vehicle;
   cfg.sample_time = d.sample_time;

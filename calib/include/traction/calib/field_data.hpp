@@ -13,7 +13,8 @@
 //           the traction curve and are skipped with a count; slip > 1 is an error
 //           (percent?).
 //   kappa   biased net traction ratio kappa = mu - rho_e, eq. (4), |kappa| <= 1.5.
-//   weight  optional, > 0: relative inverse variance of the point.
+//   weight  optional, > 0: relative inverse variance of the point; scaled to mean 1, and
+//           the largest at most 1e6 times the smallest (else an error).
 //   Every cell must be a finite number; anything else is an error with file and line.
 //
 // Sensor log (one row per sample, uniform sampling; a header names the columns, in
@@ -37,7 +38,8 @@
 // Bad log input. Errors (file, line, problem): a header that misses a required column
 // or has an unknown one, a time stamp that is not a finite number, a time that does not
 // increase (repeated or unsorted rows), a cell that is not a number, fewer than two
-// rows. Skipped with a count in FieldData::skipped: samples whose cell is empty, "nan"
+// rows, uneven sampling (more than 1 % of the intervals, gaps aside, more than 10 % off
+// the median: resample first). Skipped with a count in FieldData::skipped: samples whose cell is empty, "nan"
 // or "NA" (a sensor drop-out: the estimator restarts after it), samples the estimator
 // flags (warming up after a start, a gap or a drop-out; standstill; reversing; a zero or
 // negative wheel load; an implausible value), points with negative slip. A time step
