@@ -1,0 +1,98 @@
+// calib::OutputSet as a library: the parts a command line cannot show directly (a
+// subset committed, the current set of a Scope, rollback on an exception). The file
+// system cases go through the real executable in tests/reliability.sh.
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+#include "traction/calib/atomic_file.hpp"
+#include "traction/calib/errors.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using traction::calib::OutputSet;
+
+class OutputSetTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("traction-outputset-" + std::to_string(::getpid()) + "-" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  std::string read(const fs::path& p) const {
+    std::ifstream in(p);
+    std::ostringstream s;
+    s << in.rdbuf();
+    return s.str();
+  }
+  int entries() const {
+    int n = 0;
+    for (auto it = fs::directory_iterator(dir_); it != fs::directory_iterator(); ++it) ++n;
+    return n;
+  }
+  fs::path dir_;
+};
+
+TEST_F(OutputSetTest, CommitsOnlyTheChosenGroupsAndDropsTheRest) {
+  {
+    std::ofstream(dir_ / "header.hpp") << "old header";
+    OutputSet out;
+    out.stage(dir_ / "header.hpp", "new header");
+    out.stage(dir_ / "report.json", "{\"ok\": false}", "diagnostics");
+    EXPECT_EQ(entries(), 3);  // the header, two temporary files
+    out.commit({"diagnostics"});
+  }
+  EXPECT_EQ(read(dir_ / "header.hpp"), "old header");
+  EXPECT_EQ(read(dir_ / "report.json"), "{\"ok\": false}");
+  EXPECT_EQ(entries(), 2);
+}
+
+TEST_F(OutputSetTest, AScopeStagesPlainWritesAndAnExceptionRollsThemBack) {
+  try {
+    OutputSet out;
+    const OutputSet::Scope scope(out, "diagnostics");
+    out.make_directory(dir_ / "plots" / "sub");
+    traction::calib::write_file_atomically(dir_ / "plots" / "sub" / "fits.csv", "a,b\n");
+    EXPECT_FALSE(fs::exists(dir_ / "plots" / "sub" / "fits.csv"));  // staged, not written
+    ASSERT_EQ(out.targets().size(), 1u);
+    throw std::runtime_error("a later step fails");
+  } catch (const std::runtime_error&) {
+  }
+  EXPECT_EQ(entries(), 0);  // no file, no temporary, not even the directories made
+  // Without a current set a write is its own transaction.
+  traction::calib::write_file_atomically(dir_ / "alone.txt", "x");
+  EXPECT_EQ(read(dir_ / "alone.txt"), "x");
+}
+
+TEST_F(OutputSetTest, AnOutputIsNeitherAnInputNorGivenTwice) {
+  std::ofstream(dir_ / "in.csv") << "input";
+  fs::create_symlink(dir_ / "in.csv", dir_ / "link.csv");
+  OutputSet out;
+  out.add_input(dir_ / "in.csv");
+  EXPECT_THROW(out.check(dir_ / "link.csv"), std::runtime_error);
+  out.stage(dir_ / "a.txt", "1");
+  EXPECT_THROW(out.stage(dir_ / "." / "a.txt", "2"), std::runtime_error);
+  out.commit();
+  EXPECT_EQ(read(dir_ / "a.txt"), "1");
+  EXPECT_EQ(read(dir_ / "in.csv"), "input");
+}
+
+TEST_F(OutputSetTest, InputsAreReadWithALimit) {
+  std::ofstream(dir_ / "small.txt") << "0123456789";
+  EXPECT_EQ(traction::calib::read_input_file((dir_ / "small.txt").string(), 10), "0123456789");
+  EXPECT_THROW(traction::calib::read_input_file((dir_ / "small.txt").string(), 9), traction::calib::InputError);
+  EXPECT_THROW(traction::calib::read_input_file("/dev/zero"), traction::calib::InputError);
+  EXPECT_THROW(traction::calib::read_input_file(dir_.string()), traction::calib::InputError);
+}
+
+}  // namespace
