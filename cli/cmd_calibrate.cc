@@ -59,8 +59,9 @@ int run_calibrate(const CalibrateArgs& args) {
       };
     }
     const calib::CalibrationResult result = calib::calibrate(set, opts);
-    const std::string header = calib::generate_header(result);
-
+    // A refused run still writes its diagnostics (the report says "ok": false and every
+    // family it tried; the figures show the fits and the best family tried), never
+    // the header: only the diagnostics group is committed.
     if (!args.plots.empty()) {
       const calib::OutputSet::Scope plots(outputs, kDiagnostics);
       calib::write_calibration_plots(result, set, args.plots);
@@ -68,11 +69,22 @@ int run_calibrate(const CalibrateArgs& args) {
     if (!args.report.empty()) {
       outputs.stage(args.report, calib::calibration_report(result).dump(2) + "\n", kDiagnostics);
     }
+    if (!result.ok) {
+      outputs.commit({kDiagnostics});
+      if (!args.quiet && !args.plots.empty()) std::printf("  figures in %s/\n", args.plots.c_str());
+      if (!args.quiet && !args.report.empty()) {
+        std::printf("  report %s (diagnostics of a refused run)\n", args.report.c_str());
+      }
+      std::fprintf(stderr, "calibrate: error: %s\n", result.refusal.c_str());
+      if (args.report.empty()) std::fprintf(stderr, "calibrate: --report PATH writes every method tried and why it was refused\n");
+      return 1;
+    }
+    const std::string header = calib::generate_header(result);
     const bool unchanged = holds(args.out, header);
     outputs.stage(args.out, header);
     outputs.commit();
     if (!args.quiet) {
-      if (!args.plots.empty()) std::printf("  figures in %s/ (fits.png, family.png, parameters.png)\n", args.plots.c_str());
+      if (!args.plots.empty()) std::printf("  figures in %s/\n", args.plots.c_str());
       if (!args.report.empty()) std::printf("  report %s\n", args.report.c_str());
       std::printf("%s", calib::calibration_summary(result).c_str());
       std::printf("wrote %s%s\n", args.out.c_str(), unchanged ? " (unchanged)" : "");
@@ -80,16 +92,6 @@ int run_calibrate(const CalibrateArgs& args) {
     return 0;
   } catch (const calib::InputError& e) {
     std::fprintf(stderr, "calibrate: error: %s\n", e.what());
-    return 1;
-  } catch (const calib::CalibrationError& e) {
-    std::fprintf(stderr, "calibrate: error: %s: %s\n", args.curves.c_str(), e.what());
-    // A refused calibration never touches --out; what diagnostics were staged go to
-    // their own paths. (calib::calibrate throws without a result today, so none are.)
-    try {
-      outputs.commit({kDiagnostics});
-    } catch (const std::exception& w) {
-      std::fprintf(stderr, "calibrate: error: %s\n", w.what());
-    }
     return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "calibrate: error: %s\n", e.what());
