@@ -133,6 +133,18 @@ failed_run_writes_nothing)
   no_temporaries
   ;;
 
+refused_calibration_writes_diagnostics_never_the_header)
+  # Only the diagnostics group of the transaction is committed: the report says why, the
+  # existing header is left as it was.
+  echo keep >h.hpp
+  run refused --curves "$src/tests/data/curves/same_kappa50.csv" --out h.hpp --report r.json --plots p
+  stderr_has "same_kappa50.csv: curves 'a' \\(line 2\\) and 'b' \\(line 12\\)"
+  [[ $(cat h.hpp) == keep ]] || fail "the header was replaced by a refused run"
+  grep -q '"ok": false' r.json || fail "the report of the refused run does not say ok: false"
+  png p/fits.png
+  no_temporaries
+  ;;
+
 runs_sharing_a_plots_directory_both_succeed)
   timeout 60 "$exe" --curves "$soils" --out a.hpp --plots shared --quiet 2>a.err & a=$!
   timeout 60 "$exe" --curves "$soils" --out b.hpp --plots shared --quiet 2>b.err & b=$!

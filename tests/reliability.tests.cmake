@@ -11,6 +11,7 @@ if(TRACTION_BASH AND TRACTION_GNUPLOT)
           special_outputs_are_never_replaced
           symlinked_output_is_written_through
           failed_run_writes_nothing
+          refused_calibration_writes_diagnostics_never_the_header
           runs_sharing_a_plots_directory_both_succeed
           hostile_names_reach_gnuplot_as_plain_strings
           inputs_are_read_with_limits
