@@ -44,7 +44,9 @@
 //                     "generated" is the compiled-in family (Brixius, kappa'50 0.34 to
 //                     0.84), which soil III lies below (UPD_CON = 0, see the summary);
 //                     "subparameters" takes 15 numbers, n and s1 from the file.
-//   sensors           see sensors.hpp; supervisor as runtime/supervisor.hpp, period 10 ms.
+//   sensors           see sensors.hpp; supervisor as runtime/supervisor.hpp, period 10 ms,
+//                     "identification": "single_point" (the paper's look-up; "window":
+//                     runtime/window_fit.hpp over kSimWindowPoints points).
 //
 // Example:
 //   traction::sim::Scenario sc = traction::sim::load_scenario("my_field.json");
@@ -93,6 +95,11 @@ struct FamilySpec {
   calib::Method method = calib::Method::kPaper;  // kSoils: the calibration's method
   runtime::Calibration<double> subparameters{};  // kSubparameters
 };
+
+// Window points of the simulated supervisor's state (SupervisorState<double, W>), used
+// when "identification" is "window": 16 points of window_interval (default 50 ms) each,
+// i.e. the last 0.8 s of estimates.
+inline constexpr int kSimWindowPoints = 16;
 
 struct SupervisorSpec {
   bool enabled = true;   // false: the slip controller holds conventional_setpoint throughout
