@@ -23,15 +23,10 @@ namespace {
 namespace rt = traction::runtime;
 
 constexpr double kMaxAbsKappa = 1.5;
+constexpr double kMaxWeightRatio = 1e6;   // largest / smallest point weight
+constexpr double kSampleJitter = 0.1;     // relative deviation of an interval from T_s
+constexpr double kMaxUnevenShare = 0.01;  // share of such intervals a log may have
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, 0, "cannot open the file");
-  std::ostringstream buf;
-  buf << in.rdbuf();
-  return buf.str();
-}
 
 // Column names of the first line that is neither blank nor a '#' comment.
 std::vector<std::string> header_names(const std::string& text) {
@@ -123,6 +118,23 @@ FieldData read_points(const std::string& text, const std::string& name) {
     if (weighted) d.weight.push_back(w);
   }
   if (d.rows == 0) throw InputError(name, 0, "no data rows after the header");
+  if (!d.weight.empty()) {
+    // Weights are relative: scaled to mean 1 (a constant 4e-320 is then the unweighted
+    // fit, not a cost below the solver's tolerances), and at most kMaxWeightRatio apart
+    // (else a few points decide the fit alone).
+    const auto [lo, hi] = std::minmax_element(d.weight.begin(), d.weight.end());
+    if (!(*hi / *lo <= kMaxWeightRatio)) {
+      throw InputError(name, 0,
+                       fmt::format("weights range from {} to {}, more than a factor {:g}: a few points would "
+                                   "decide the fit alone",
+                                   *lo, *hi, kMaxWeightRatio));
+    }
+    const double top = *hi;
+    double mean = 0.0;
+    for (double w : d.weight) mean += w / top;
+    mean /= static_cast<double>(d.weight.size());
+    for (double& w : d.weight) w = w / top / mean;
+  }
   return d;
 }
 
@@ -215,8 +227,22 @@ FieldData read_log(const std::string& text, const std::string& name,
 
   std::vector<double> steps;
   for (std::size_t i = 1; i < samples.size(); ++i) steps.push_back(samples[i].t - samples[i - 1].t);
-  std::nth_element(steps.begin(), steps.begin() + steps.size() / 2, steps.end());
-  d.sample_time = steps[steps.size() / 2];
+  std::vector<double> sorted = steps;
+  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+  d.sample_time = sorted[sorted.size() / 2];
+  // The estimator's filters assume one sample time: a log whose intervals (gaps aside)
+  // stray from the median is refused rather than filtered at the wrong rate.
+  std::size_t uneven = 0, first_uneven = 0;
+  for (std::size_t i = 0; i < steps.size(); ++i) {
+    const bool gap = steps[i] > opt.gap_factor * d.sample_time;
+    if (!gap && std::fabs(steps[i] - d.sample_time) > kSampleJitter * d.sample_time && uneven++ == 0) first_uneven = i;
+  }
+  if (static_cast<double>(uneven) > kMaxUnevenShare * static_cast<double>(steps.size())) {
+    throw InputError(name, samples[first_uneven + 1].line,
+                     fmt::format("the log is sampled unevenly: {} of {} intervals differ from the median {:.6g} s "
+                                 "by more than {:g} % (here {:.6g} s); resample it to a fixed rate",
+                                 uneven, steps.size(), d.sample_time, 100.0 * kSampleJitter, steps[first_uneven]));
+  }
 
   rt::EstimatorConfig<double> cfg = vehicle;
   cfg.sample_time = d.sample_time;
@@ -300,7 +326,7 @@ double number(const json& obj, const char* key, const std::string& where, const 
 
 FieldData read_field_data(const std::string& path, FieldFormat format,
                           const rt::EstimatorConfig<double>* vehicle, const LogOptions& options) {
-  const std::string text = read_text(path);
+  const std::string text = read_input_file(path);
   if (format == FieldFormat::kAuto) {
     const std::vector<std::string> names = header_names(text);
     if (names.empty()) throw InputError(path, 0, fmt::format("the file is empty: expected a header row ('{}' or a log)", kPointsHeader));
@@ -318,7 +344,7 @@ FieldData read_field_data(const std::string& path, FieldFormat format,
 }
 
 rt::EstimatorConfig<double> read_vehicle_json(const std::string& path, double default_rho_i) {
-  const std::string text = read_text(path);
+  const std::string text = read_input_file(path);
   json doc;
   try {
     doc = json::parse(text);
@@ -367,28 +393,30 @@ rt::EstimatorConfig<double> read_vehicle_json(const std::string& path, double de
 
 void append_reference_curve(const std::string& path, const std::string& label,
                             const std::vector<double>& slip, const std::vector<double>& kappa_prime) {
-  csv::check_label(label, path, 0);
+  check_label(label, path, 0);
   std::string text;
-  if (std::filesystem::exists(path)) {
-    text = read_text(path);
-    csv::Reader<3> reader(path, text.data(), text.data() + text.size());
-    try {
-      reader.read_header(io::ignore_no_column, "curve", "slip", "kappa_prime");
-      std::string l, s, k;
-      while (reader.read_row(l, s, k)) {
-        if (l == label) {
-          throw InputError(path, reader.get_file_line(),
-                           fmt::format("the file already has a curve '{}': choose another --label", label));
-        }
+  std::error_code ec;
+  if (std::filesystem::exists(path, ec)) {
+    text = read_input_file(path);
+    for (const ReferenceCurve& c : csv::parse_curve_rows(text, path).curves) {
+      if (c.label == label) {
+        throw InputError(path, c.first_line,
+                         fmt::format("the file already has a curve '{}': choose another --label", label));
       }
-    } catch (const io::error::base& e) {
-      csv::rethrow(e, path, reader.get_file_line(), "curve,slip,kappa_prime");
     }
     if (!text.empty() && text.back() != '\n') text += '\n';
   } else {
     text = "curve,slip,kappa_prime\n";
   }
   for (std::size_t j = 0; j < slip.size(); ++j) text += fmt::format("{},{},{}\n", label, slip[j], kappa_prime[j]);
+  // Read back before anything is replaced: the new curve must come back as written,
+  // the others as they were.
+  const CurveSet back = csv::parse_curve_rows(text, path);
+  const auto it = std::find_if(back.curves.begin(), back.curves.end(),
+                               [&](const ReferenceCurve& c) { return c.label == label; });
+  if (it == back.curves.end() || it->slip != slip || it->kappa_prime != kappa_prime) {
+    throw InputError(path, 0, "the appended curve '" + label + "' does not read back as written; the file is kept");
+  }
   write_file_atomically(path, text);
 }
 

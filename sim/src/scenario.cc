@@ -4,11 +4,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <set>
 #include <sstream>
 
 #include "embedded_data.hpp"
+#include "traction/calib/atomic_file.hpp"
+#include "traction/calib/curves_csv.hpp"
 #include "traction/calib/errors.hpp"
 #include "traction/calib/pipeline.hpp"
 #include "traction/runtime/generated_calibration.hpp"
@@ -276,12 +277,14 @@ void read_scenario(const json& root, const std::string& file, Scenario& sc) {
   if (const json* j = r.object("soils")) {
     if (j->empty()) r.fail("key 'soils'", "must define at least one soil");
     for (auto it = j->begin(); it != j->end(); ++it) {
-      if (it.key().empty()) r.fail("key 'soils'", "has a soil with an empty name");
+      calib::check_label(it.key(), file, 0, "soil name");
       read_soil(it.value(), "soils." + it.key(), file, p.tyre.rho_i, 0.5, cfg.sigma, sc.soils[it.key()]);
     }
   }
   if (const json* j = r.array("soil_schedule")) {
     if (j->empty()) r.fail("key 'soil_schedule'", "must have at least one entry");
+    if (j->size() > kMaxScheduleEntries)
+      r.fail("key 'soil_schedule'", fmt::format("has {} entries; at most {}", j->size(), kMaxScheduleEntries));
     sc.schedule.clear();
     for (std::size_t i = 0; i < j->size(); ++i) {
       const std::string path = fmt::format("soil_schedule[{}]", i);
@@ -326,7 +329,15 @@ void read_scenario(const json& root, const std::string& file, Scenario& sc) {
   }
   r.finish();
 
-  // Cross-checks, after every key has been read.
+  // Cross-checks, after every key has been read. The work a scenario asks for is
+  // bounded, so that no accepted file takes hours or fills the disk.
+  const double steps = sc.duration / sc.time_step;
+  if (steps > kMaxSteps)
+    r.fail("key 'duration'", fmt::format("/ time_step = {:.4g} steps; at most {:.4g} in one run", steps, kMaxSteps));
+  const double rows = sc.duration / std::max(sc.trace_interval, sc.time_step);
+  if (rows > kMaxTraceRows)
+    r.fail("key 'trace_interval'", fmt::format("= {} gives {:.4g} trace rows; at most {:.4g} (a larger interval)",
+                                               sc.trace_interval, rows, kMaxTraceRows));
   for (std::size_t i = 0; i < sc.schedule.size(); ++i) {
     const SoilChange& c = sc.schedule[i];
     const std::string path = fmt::format("key 'soil_schedule[{}]", i);
@@ -370,11 +381,7 @@ Scenario parse_scenario(const std::string& json_text, const std::string& name) {
 Scenario default_scenario() { return parse_scenario("{}", "default_scenario.json"); }
 
 Scenario load_scenario(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw calib::InputError(path, 0, "cannot open the scenario file");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return parse_scenario(s.str(), path);
+  return parse_scenario(calib::read_input_file(path), path);
 }
 
 json scenario_json(const Scenario& sc) {
