@@ -28,6 +28,8 @@ constexpr double kCrossingResiduals = 3.0;
 // q_i(k) >= this fraction of the parameter's largest value on the curves: far above the
 // float rounding of b_i0 + b_i1 k + b_i2 k^2 (Family<float>::make checks q >= 0 too).
 constexpr double kParamMargin = 1e-4;
+// Points per curve above which the joint fits run on slip bins.
+constexpr std::size_t kJointPoints = 512;
 // The joint method under the conditions handles up to this many curves.
 constexpr std::size_t kMaxConstrainedJointCurves = 60;
 // Margins of the conditions as a fraction of their typical size (conditions_for).
@@ -490,12 +492,24 @@ Family joint_family(const CurveSet& set, CalibrationResult& r, const Calibration
   // The first and last curve stay at k = 1 and n, so that the index range keeps its
   // meaning (the softest and the firmest reference soil); the others find their index.
   const std::size_t m = r.curves.size();
-  auto curves_at = [&](const std::vector<double>& index) {
-    std::vector<fit::IndexedCurve> curves;
-    for (std::size_t j = 0; j < m; ++j) {
-      const ReferenceCurve& d = data_of(set, r.curves[j].label);
-      curves.push_back({d.slip, d.kappa_prime, index[j], j > 0 && j + 1 < m});
+  // Above kJointPoints points a curve enters the joint fits as that many slip bins
+  // (fit::bin_by_slip): the cost stays linear in the points, and the bins' curvature
+  // error is far below the fits' residuals. The family's figures use every point.
+  std::vector<fit::IndexedCurve> data;
+  for (std::size_t j = 0; j < m; ++j) {
+    const ReferenceCurve& d = data_of(set, r.curves[j].label);
+    fit::IndexedCurve c{d.slip, d.kappa_prime, 1.0, j > 0 && j + 1 < m, {}};
+    if (d.slip.size() > kJointPoints) {
+      fit::BinnedPoints b = fit::bin_by_slip(d.slip, d.kappa_prime, {}, static_cast<int>(kJointPoints));
+      c.slip = std::move(b.slip);
+      c.kappa_prime = std::move(b.kappa_prime);
+      c.weight = std::move(b.weight);
     }
+    data.push_back(std::move(c));
+  }
+  auto curves_at = [&](const std::vector<double>& index) {
+    std::vector<fit::IndexedCurve> curves = data;
+    for (std::size_t j = 0; j < m; ++j) curves[j].index = index[j];
     return curves;
   };
   struct Start {

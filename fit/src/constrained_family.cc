@@ -483,7 +483,8 @@ ConstrainedFitSummary fit_family_constrained(const std::vector<IndexedCurve>& cu
     return out;
   }
   for (const IndexedCurve& c : curves) {
-    if (c.slip.size() != c.kappa_prime.size() || !(c.index >= 1.0 && c.index <= conditions.n)) {
+    if (c.slip.size() != c.kappa_prime.size() || (!c.weight.empty() && c.weight.size() != c.slip.size()) ||
+        !(c.index >= 1.0 && c.index <= conditions.n)) {
       out.message = "a curve has mismatched points or an index outside [1, n]";
       return out;
     }
@@ -511,19 +512,22 @@ ConstrainedFitSummary fit_family_constrained(const std::vector<IndexedCurve>& cu
       const IndexedCurve& c = curves[j];
       for (std::size_t l = 0; l < c.slip.size(); ++l) {
         const auto d = runtime::kappa_prime_derivatives(q, c.slip[l]);
+        const double w = c.weight.empty() ? 1.0 : c.weight[l];
         const double r = c.kappa_prime[l] - d.value;
-        f += 0.5 * r * r;
+        f += 0.5 * w * r * r;
         if (!grad && !gn) continue;
         double dk = 0.0;
         for (int i = 0; i < kP; ++i) {
-          for (int m = 0; m < kS; ++m) gb[i * kS + m] -= r * d.dq[i] * pw[m];
+          for (int m = 0; m < kS; ++m) gb[i * kS + m] -= w * r * d.dq[i] * pw[m];
           dk += d.dq[i] * t[i];
         }
-        gk[j] -= r * dk;
+        gk[j] -= w * r * dk;
+        dk *= std::sqrt(w);
         if (gn) {
           Grad dr{};
+          const double sw = std::sqrt(w);
           for (int i = 0; i < kP; ++i)
-            for (int m = 0; m < kS; ++m) dr[i * kS + m] = d.dq[i] * pw[m];
+            for (int m = 0; m < kS; ++m) dr[i * kS + m] = sw * d.dq[i] * pw[m];
           L.chain(dr, gx.data());
           for (int a = 0; a < L.row_vars(); ++a) gn[a] += gx[static_cast<std::size_t>(a)] * gx[static_cast<std::size_t>(a)];
           for (std::size_t e = 0; e < L.free_curves.size(); ++e)

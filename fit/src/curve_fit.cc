@@ -42,8 +42,8 @@ struct Data {
   double weight(std::size_t j) const { return w.empty() ? 1.0 : w[j]; }
 };
 
-// Points the search runs on: the data or, above kSearchPoints points, that many bins of
-// equal count in slip order (weighted means). Binning changes the least-squares cost by
+// Points the search runs on: the data or, above kSearchPoints points, that many equal
+// slip bins (bin_by_slip). Binning changes the least-squares cost by
 // a constant and by the model's curvature within a bin, which moves the rates by far
 // less than a grid cell; the polish that decides the result runs on all points.
 constexpr std::size_t kSearchPoints = 256;
@@ -61,31 +61,16 @@ struct Points {
 
 Points search_points(const Data& d) {
   Points p;
-  const std::size_t n = d.s.size();
-  if (n <= kSearchPoints) {
+  if (d.s.size() <= kSearchPoints) {
     p.s = d.s;
     p.y = d.y;
-    for (std::size_t j = 0; j < n; ++j) p.w.push_back(d.weight(j));
+    for (std::size_t j = 0; j < d.s.size(); ++j) p.w.push_back(d.weight(j));
     return p;
   }
-  std::vector<std::size_t> order(n);
-  std::iota(order.begin(), order.end(), std::size_t{0});
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return d.s[a] < d.s[b]; });
-  for (std::size_t bin = 0; bin < kSearchPoints; ++bin) {
-    const std::size_t lo = bin * n / kSearchPoints, hi = (bin + 1) * n / kSearchPoints;
-    double sw = 0.0, ss = 0.0, sy = 0.0;
-    for (std::size_t t = lo; t < hi; ++t) {
-      const std::size_t j = order[t];
-      const double w = d.weight(j);
-      sw += w;
-      ss += w * d.s[j];
-      sy += w * d.y[j];
-    }
-    if (!(sw > 0.0)) continue;
-    p.s.push_back(ss / sw);
-    p.y.push_back(sy / sw);
-    p.w.push_back(sw);
-  }
+  BinnedPoints b = bin_by_slip(d.s, d.y, d.w, static_cast<int>(kSearchPoints));
+  p.s = std::move(b.slip);
+  p.y = std::move(b.kappa_prime);
+  p.w = std::move(b.weight);
   return p;
 }
 
@@ -528,6 +513,29 @@ const char* to_string(Termination t) noexcept {
     case Termination::kInvalidInput: return "invalid input";
   }
   return "unknown";
+}
+
+BinnedPoints bin_by_slip(const std::vector<double>& slip, const std::vector<double>& kappa_prime,
+                         const std::vector<double>& weights, int bins) {
+  BinnedPoints out;
+  if (slip.empty() || bins < 1) return out;
+  const auto [lo, hi] = std::minmax_element(slip.begin(), slip.end());
+  const double width = (*hi - *lo) / bins;
+  std::vector<double> sw(static_cast<std::size_t>(bins), 0.0), sy(sw), ww(sw);
+  for (std::size_t j = 0; j < slip.size(); ++j) {
+    const int b = width > 0.0 ? std::min(bins - 1, static_cast<int>((slip[j] - *lo) / width)) : 0;
+    const double w = weights.empty() ? 1.0 : weights[j];
+    sw[b] += w * slip[j];
+    sy[b] += w * kappa_prime[j];
+    ww[b] += w;
+  }
+  for (int b = 0; b < bins; ++b) {
+    if (!(ww[b] > 0.0)) continue;
+    out.slip.push_back(sw[b] / ww[b]);
+    out.kappa_prime.push_back(sy[b] / ww[b]);
+    out.weight.push_back(ww[b]);
+  }
+  return out;
 }
 
 double curve_nrmse(const Params& q, const std::vector<double>& slip,

@@ -27,10 +27,11 @@ class FamilyResiduals final : public ceres::SizedCostFunction<ceres::DYNAMIC, kS
     for (std::size_t l = 0; l < c_.slip.size(); ++l) {
       const double s = c_.slip[l];
       const double e0 = std::exp(-q[runtime::kB0] * s), e1 = std::exp(-q[runtime::kB1] * s);
-      residuals[l] = c_.kappa_prime[l] - (q[runtime::kA0] - q[runtime::kC0] * e0 - q[runtime::kC1] * e1 - q[runtime::kD] * s);
+      const double sw = c_.weight.empty() ? 1.0 : std::sqrt(c_.weight[l]);
+      residuals[l] = sw * (c_.kappa_prime[l] - (q[runtime::kA0] - q[runtime::kC0] * e0 - q[runtime::kC1] * e1 - q[runtime::kD] * s));
       if (jacobians == nullptr) continue;
       // d residual / d q_i
-      const double dq[kP] = {-1.0, e0, -q[runtime::kC0] * s * e0, e1, -q[runtime::kC1] * s * e1, s};
+      const double dq[kP] = {-sw, sw * e0, -sw * q[runtime::kC0] * s * e0, sw * e1, -sw * q[runtime::kC1] * s * e1, sw * s};
       for (int i = 0; i < kP; ++i) {
         if (jacobians[i] == nullptr) continue;
         for (int j = 0; j < kS; ++j) jacobians[i][l * kS + static_cast<std::size_t>(j)] = dq[i] * pw[j];
@@ -60,8 +61,8 @@ FamilyFitSummary fit_family(const std::vector<IndexedCurve>& curves,
   out.calibration = start;
   std::size_t points = 0;
   for (const IndexedCurve& c : curves) {
-    if (c.slip.size() != c.kappa_prime.size() || !std::isfinite(c.index) || c.index < 1.0 ||
-        c.index > start.n) {
+    if (c.slip.size() != c.kappa_prime.size() || (!c.weight.empty() && c.weight.size() != c.slip.size()) ||
+        !std::isfinite(c.index) || c.index < 1.0 || c.index > start.n) {
       out.message = "a curve has mismatched points or an index outside [1, n]";
       return out;
     }

@@ -143,24 +143,8 @@ struct Binned {
   std::vector<double> s, y, w;
 };
 Binned bin_by_slip(const Data& d) {
-  const auto [lo, hi] = std::minmax_element(d.s.begin(), d.s.end());
-  const double width = (*hi - *lo) / kStartBins;
-  std::vector<double> sw(kStartBins, 0.0), sy(kStartBins, 0.0), ww(kStartBins, 0.0);
-  for (std::size_t j = 0; j < d.s.size(); ++j) {
-    const int b = width > 0.0 ? std::min(kStartBins - 1, static_cast<int>((d.s[j] - *lo) / width)) : 0;
-    const double w = d.weight(j);
-    sw[b] += w * d.s[j];
-    sy[b] += w * d.y[j];
-    ww[b] += w;
-  }
-  Binned out;
-  for (int b = 0; b < kStartBins; ++b) {
-    if (ww[b] <= 0.0) continue;
-    out.s.push_back(sw[b] / ww[b]);
-    out.y.push_back(sy[b] / ww[b]);
-    out.w.push_back(ww[b]);
-  }
-  return out;
+  BinnedPoints b = fit::bin_by_slip(d.s, d.y, d.w, kStartBins);
+  return {std::move(b.slip), std::move(b.kappa_prime), std::move(b.weight)};
 }
 
 // Whether the slips take at least `need` distinct values (one pass, no sort).

@@ -123,6 +123,17 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
                           const std::vector<double>& weights = {},
                           const CurveFitOptions& options = {});
 
+// Points reduced to at most `bins` equal slip bins: per bin the weighted mean slip and
+// kappa' and the summed weight (empty bins dropped), in one pass. The least-squares cost
+// of a smooth model on the bins differs from that on the points by a constant and by
+// the model's curvature within a bin, which is what lets the start searches and the
+// family fits run on 10^6 points at the cost of a few hundred.
+struct BinnedPoints {
+  std::vector<double> slip, kappa_prime, weight;
+};
+BinnedPoints bin_by_slip(const std::vector<double>& slip, const std::vector<double>& kappa_prime,
+                         const std::vector<double>& weights, int bins);
+
 // NRMSE of eq. (20) of q against points; 0 range gives +inf (undefined).
 double curve_nrmse(const Params& q, const std::vector<double>& slip,
                    const std::vector<double>& kappa_prime);

@@ -34,6 +34,7 @@ struct IndexedCurve {
   std::vector<double> kappa_prime;
   double index = 1.0;       // k_j in [1, n]: the start, or the fixed value
   bool free_index = false;  // fit k_j too (within [1, n])
+  std::vector<double> weight;  // per point (empty: all 1), e.g. the counts of binned points
 };
 
 struct FamilyFitOptions {
