@@ -273,8 +273,8 @@ SearchResult search_rates(const Points& p, const CurveFitOptions& o, int max_sta
   std::stable_sort(minima.begin(), minima.end(), [](const Candidate& x, const Candidate& y) { return x.sse < y.sse; });
   for (const Candidate& c : minima) {
     if (static_cast<int>(out.starts.size()) == max_starts) break;
-    const bool repeat = std::any_of(out.starts.begin(), out.starts.end(), [&](const Candidate& t) {
-      return std::fabs(t.sse - c.sse) <= 1e-12 * std::max(t.sse, c.sse);
+    const bool repeat = std::any_of(out.starts.begin(), out.starts.end(), [&](const Candidate& taken) {
+      return std::fabs(taken.sse - c.sse) <= 1e-12 * std::max(taken.sse, c.sse);
     });
     if (!repeat) out.starts.push_back(c);
   }

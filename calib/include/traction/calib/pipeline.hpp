@@ -61,7 +61,9 @@
 
 namespace traction::calib {
 
-// A family that cannot be used by the controller, with the reason.
+// A family that cannot be used by the controller, with the reason: for callers that need
+// a valid family and have no report to write (the simulation); calibrate() itself
+// reports a refusal in CalibrationResult::refusal.
 class CalibrationError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
