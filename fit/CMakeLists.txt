@@ -12,6 +12,7 @@ add_library(traction_fit STATIC
   src/constrained_family.cc
   src/maximize.cc
   src/field_fit.cc
+  src/normal_equations.cc
   src/parameter_covariance.cc)
 add_library(traction::fit ALIAS traction_fit)
 set_target_properties(traction_fit PROPERTIES EXPORT_NAME fit)

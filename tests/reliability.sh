@@ -185,8 +185,10 @@ inputs_are_read_with_limits)
   for bad in /dev/zero /dev/urandom fifo sparse.csv; do
     run refused --curves "$bad" --out h.hpp
     stderr_has "$bad: (is not a regular file|is larger than the input limit)"
+    # Field data are streamed (no size limit short of 16 GiB): 2 GB of zeros is one
+    # line longer than the parser's 16 MiB, refused at once.
     run refused field --data "$bad"
-    stderr_has "$bad: (is not a regular file|is larger than the input limit)"
+    stderr_has "$bad(:1)?: (is not a regular file|a line is longer than 16 MiB)"
     run refused field --data "$field/log.csv" --vehicle "$bad"
     stderr_has "$bad: (is not a regular file|is larger than the input limit)"
     run refused simulate --scenario "$bad" --out o
@@ -257,6 +259,37 @@ field_weights_and_sampling_that_would_mislead_are_refused)
   run refused field --data uneven.csv --vehicle "$field/vehicle.json" --report uneven.json
   stderr_has "uneven.csv:[0-9]+: the log is sampled unevenly: [0-9]+ of [0-9]+ intervals differ from the median 0.019 s"
   absent uneven.json
+  ;;
+
+field_fits_that_would_mislead_are_refused)
+  # curve(RHO_E, A0_SCALE): noiseless points of a two-exponential soil.
+  curve() {
+    awk -v rho="$1" -v k="$2" 'BEGIN { print "slip,kappa"; for (j = 0; j < 60; ++j) { s = 0.01 + 0.49 * j / 59;
+      printf "%.17g,%.17g\n", s, k * (0.4 * (1 - exp(-14 * s)) + 0.2 * (1 - exp(-3 * s))) - rho } }'
+  }
+  # A robust loss on clean data finds the clean curve (it once reported every
+  # parameter 0 and rho_e = -2.4e7 as converged).
+  curve 0.08 1 >clean.csv
+  for loss in cauchy huber; do
+    run ok field --data clean.csv --loss $loss
+    awk '$1 == "rho_e" { d = $3 - 0.08; if (d < 0) d = -d; ok = d < 1e-6 } END { exit !ok }' out.txt ||
+      fail "--loss $loss on clean data: $(grep rho_e out.txt)"
+  done
+  # An optimum that is no traction curve is refused, and nothing is written.
+  curve 0.8 1 >resistance.csv
+  run refused field --data resistance.csv --report r.json --plots p
+  stderr_has "rho_e = 0\.8[0-9]* is not a rolling resistance ratio"
+  curve 0.35 3 >pull.csv
+  run refused field --data pull.csv --report r.json --plots p
+  stderr_has "is not a traction ratio"
+  absent r.json p
+  # Slips 1e-15 apart are one abscissa: four slips cannot identify five parameters.
+  printf 'slip,kappa\n' >close.csv
+  for s in 0.1 0.2 0.3 0.4; do
+    for e in 0 1e-15 -1e-15; do awk -v s=$s -v e=$e 'BEGIN { printf "%.17g,%.6f\n", s + e, s / 2 }' >>close.csv; done
+  done
+  run refused field --data close.csv
+  stderr_has "fewer than 5 distinct slips"
   ;;
 
 scenario_work_is_bounded)

@@ -18,6 +18,7 @@ if(TRACTION_BASH AND TRACTION_GNUPLOT)
           labels_are_refused_unless_plain
           numbers_and_options_that_would_mislead_are_refused
           field_weights_and_sampling_that_would_mislead_are_refused
+          field_fits_that_would_mislead_are_refused
           scenario_work_is_bounded)
     add_test(NAME reliability.${case}
              COMMAND ${TRACTION_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/reliability.sh $<TARGET_FILE:calibrate>

@@ -88,42 +88,52 @@ void write_all(int fd, std::string_view content, const fs::path& target) {
 
 }  // namespace
 
-std::string read_input_file(const std::string& path, std::size_t limit) {
+InputStream::InputStream(const std::string& path, std::uint64_t limit) : path_(path), limit_(limit) {
   // O_NONBLOCK: opening a FIFO without a writer returns at once instead of waiting.
-  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
-  if (fd < 0) throw InputError(path, 0, "cannot open the file: " + errno_text());
-  struct Closer {
-    int fd;
-    ~Closer() { ::close(fd); }
-  } closer{fd};
+  fd_ = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
+  if (fd_ < 0) throw InputError(path, 0, "cannot open the file: " + errno_text());
   struct stat st{};
-  if (::fstat(fd, &st) != 0) throw InputError(path, 0, "cannot stat the file: " + errno_text());
-  if (S_ISDIR(st.st_mode)) throw InputError(path, 0, "is a directory, not a file");
-  if (!S_ISREG(st.st_mode)) {
-    throw InputError(path, 0, "is not a regular file (a FIFO, device or socket): inputs are read from regular files");
-  }
-  const auto too_large = [&] {
-    return InputError(path, 0,
-                      fmt::format("is larger than the input limit of {} MiB", limit >> 20));
+  const auto refuse = [&](const std::string& problem) {
+    ::close(fd_);
+    throw InputError(path, 0, problem);
   };
-  if (static_cast<unsigned long long>(st.st_size) > limit) throw too_large();
-  std::string text;
-  text.resize(static_cast<std::size_t>(st.st_size) + 1);
-  std::size_t used = 0;
+  if (::fstat(fd_, &st) != 0) refuse("cannot stat the file: " + errno_text());
+  if (S_ISDIR(st.st_mode)) refuse("is a directory, not a file");
+  if (!S_ISREG(st.st_mode)) {
+    refuse("is not a regular file (a FIFO, device or socket): inputs are read from regular files");
+  }
+  size_ = static_cast<std::uint64_t>(st.st_size);
+  if (size_ > limit_) refuse(fmt::format("is larger than the input limit of {} MiB", limit_ >> 20));
+}
+
+InputStream::~InputStream() { ::close(fd_); }
+
+std::size_t InputStream::read(char* buffer, std::size_t size) {
   for (;;) {
-    if (used == text.size()) {
-      if (text.size() > limit) throw too_large();  // the file grew while read
-      text.resize(std::min(limit + 1, 2 * text.size() + 4096));
-    }
-    const ssize_t n = ::read(fd, text.data() + used, text.size() - used);
+    const ssize_t n = ::read(fd_, buffer, size);
     if (n < 0) {
       if (errno == EINTR) continue;
-      throw InputError(path, 0, "read failed: " + errno_text());
+      throw InputError(path_, 0, "read failed: " + errno_text());
     }
-    if (n == 0) break;
-    used += static_cast<std::size_t>(n);
+    used_ += static_cast<std::uint64_t>(n);
+    if (used_ > limit_) {  // the file grew while read
+      throw InputError(path_, 0, fmt::format("is larger than the input limit of {} MiB", limit_ >> 20));
+    }
+    return static_cast<std::size_t>(n);
   }
-  if (used > limit) throw too_large();
+}
+
+std::string read_input_file(const std::string& path, std::size_t limit) {
+  InputStream in(path, limit);
+  std::string text;
+  text.resize(static_cast<std::size_t>(in.size_at_open()) + 1);
+  std::size_t used = 0;
+  for (;;) {
+    if (used == text.size()) text.resize(std::min(limit + 1, 2 * text.size() + 4096));
+    const std::size_t n = in.read(text.data() + used, text.size() - used);
+    if (n == 0) break;
+    used += n;
+  }
   text.resize(used);
   return text;
 }

@@ -7,10 +7,30 @@
 
 #include <fmt/format.h>
 
+#include "traction/calib/atomic_file.hpp"
 #include "traction/calib/curves_csv.hpp"
 #include "traction/calib/number.hpp"
 
 namespace traction::calib::csv {
+
+namespace {
+
+class StreamSource final : public io::ByteSourceBase {
+ public:
+  StreamSource(const std::string& path, std::uint64_t limit) : in_(path, limit) {}
+  int read(char* buffer, int size) override {
+    return static_cast<int>(in_.read(buffer, static_cast<std::size_t>(size)));
+  }
+
+ private:
+  InputStream in_;
+};
+
+}  // namespace
+
+std::unique_ptr<io::ByteSourceBase> stream(const std::string& path, std::uint64_t limit) {
+  return std::make_unique<StreamSource>(path, limit);
+}
 
 void rethrow(const io::error::base& e, const std::string& file, unsigned line,
              const std::string& expected_header) {
@@ -48,7 +68,7 @@ void rethrow(const io::error::base& e, const std::string& file, unsigned line,
     throw InputError(file, line, "a quote opens a cell that is not closed on this line (labels cannot hold quotes or line breaks)");
   }
   if (dynamic_cast<const io::error::line_length_limit_exceeded*>(&e)) {
-    throw InputError(file, line, "line too long");
+    throw InputError(file, line, "a line is longer than 16 MiB: is this a CSV text file?");
   }
   throw InputError(file, line, e.what());
 }

@@ -8,6 +8,8 @@
 
 #include <libfccp/csv.h>
 
+#include <cstdint>
+#include <memory>
 #include <string>
 
 #include "traction/calib/curves_csv.hpp"
@@ -21,6 +23,10 @@ template <unsigned Columns>
 using Reader = io::CSVReader<Columns, io::trim_chars<' ', '\t', '\r'>,
                              io::double_quote_escape<',', '"'>, io::throw_on_overflow,
                              io::single_and_empty_line_comment<'#'>>;
+
+// A byte source for the parser that streams `path` through InputStream (atomic_file.hpp):
+// a regular file only, at most `limit` bytes, never held whole.
+std::unique_ptr<io::ByteSourceBase> stream(const std::string& path, std::uint64_t limit);
 
 // Turns a parser error into an InputError for `file`; `line` is the reader's current
 // line (the parser's own line number when it has one wins). `expected_header` is the

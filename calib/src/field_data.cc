@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -27,12 +28,21 @@ constexpr double kMaxWeightRatio = 1e6;   // largest / smallest point weight
 constexpr double kSampleJitter = 0.1;     // relative deviation of an interval from T_s
 constexpr double kMaxUnevenShare = 0.01;  // share of such intervals a log may have
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr const char* kPointsHeader = "slip,kappa[,weight]";
+
+const char* next_line(io::LineReader& lines, const std::string& path) {
+  try {
+    return lines.next_line();
+  } catch (const io::error::base& e) {
+    csv::rethrow(e, path, lines.get_file_line(), kPointsHeader);
+  }
+}
 
 // Column names of the first line that is neither blank nor a '#' comment.
-std::vector<std::string> header_names(const std::string& text) {
-  std::istringstream in(text);
-  std::string line;
-  while (std::getline(in, line)) {
+std::vector<std::string> header_names(const std::string& path, std::uint64_t limit) {
+  io::LineReader lines(path, csv::stream(path, limit));
+  while (const char* raw = next_line(lines, path)) {
+    const std::string line = raw;
     const auto first = line.find_first_not_of(" \t\r");
     if (first == std::string::npos || line[first] == '#') continue;
     std::vector<std::string> names;
@@ -46,6 +56,15 @@ std::vector<std::string> header_names(const std::string& text) {
     return names;
   }
   return {};
+}
+
+// Lines of the file, an upper bound of its data rows (to reserve the point arrays once
+// rather than hold up to twice their size while they grow).
+std::size_t count_lines(const std::string& path, std::uint64_t limit) {
+  io::LineReader lines(path, csv::stream(path, limit));
+  std::size_t n = 0;
+  while (next_line(lines, path)) ++n;
+  return n;
 }
 
 // A log cell: a finite number, or a sensor drop-out (empty, nan, NA) reported as NaN.
@@ -63,13 +82,14 @@ double log_cell(const std::string& cell, const char* column, const std::string& 
 
 // ---- Points file ----------------------------------------------------------------------
 
-constexpr const char* kPointsHeader = "slip,kappa[,weight]";
-
-FieldData read_points(const std::string& text, const std::string& name) {
+FieldData read_points(const std::string& name, std::uint64_t limit) {
   FieldData d;
   d.file = name;
   d.format = "points";
-  csv::Reader<3> reader(name, text.data(), text.data() + text.size());
+  const std::size_t lines = count_lines(name, limit);
+  d.slip.reserve(lines);
+  d.kappa.reserve(lines);
+  csv::Reader<3> reader(name, csv::stream(name, limit));
   try {
     reader.read_header(io::ignore_missing_column, "slip", "kappa", "weight");
   } catch (const io::error::base& e) {
@@ -115,7 +135,10 @@ FieldData read_points(const std::string& text, const std::string& name) {
     }
     d.slip.push_back(s);
     d.kappa.push_back(k);
-    if (weighted) d.weight.push_back(w);
+    if (weighted) {
+      if (d.weight.empty()) d.weight.reserve(lines);
+      d.weight.push_back(w);
+    }
   }
   if (d.rows == 0) throw InputError(name, 0, "no data rows after the header");
   if (!d.weight.empty()) {
@@ -158,58 +181,61 @@ struct Sample {
   rt::EstimatorInput<double> in;
 };
 
-FieldData read_log(const std::string& text, const std::string& name,
-                   const rt::EstimatorConfig<double>& vehicle, const LogOptions& opt) {
-  FieldData d;
-  d.file = name;
-  d.format = "log";
-  csv::Reader<kLogColumns> reader(name, text.data(), text.data() + text.size());
-  try {
-    reader.read_header(io::ignore_missing_column, kLogNames[0], kLogNames[1], kLogNames[2],
-                       kLogNames[3], kLogNames[4], kLogNames[5], kLogNames[6], kLogNames[7],
-                       kLogNames[8], kLogNames[9], kLogNames[10], kLogNames[11], kLogNames[12],
-                       kLogNames[13], kLogNames[14], kLogNames[15]);
-  } catch (const io::error::base& e) {
-    csv::rethrow(e, name, reader.get_file_line(), kLogHeader);
-  }
-  for (int c = 0; c < kRequiredLogColumns; ++c) {
-    if (!reader.has_column(kLogNames[c])) {
-      throw InputError(name, reader.get_file_line(),
-                       fmt::format("header has no column '{}': expected '{}'", kLogNames[c], kLogHeader));
-    }
-  }
-  bool has_optional[kOptionalLogColumns];
-  for (int c = 0; c < kOptionalLogColumns; ++c) has_optional[c] = reader.has_column(kLogNames[kRequiredLogColumns + c]);
-
-  std::vector<Sample> samples;
-  std::string cell[kLogColumns];
-  while (true) {
+// One pass over a log: the header checked, then one Sample per data row.
+class LogReader {
+ public:
+  LogReader(const std::string& name, std::uint64_t limit) : name_(name), reader_(name, csv::stream(name, limit)) {
     try {
-      if (!reader.read_row(cell[0], cell[1], cell[2], cell[3], cell[4], cell[5], cell[6], cell[7],
-                           cell[8], cell[9], cell[10], cell[11], cell[12], cell[13], cell[14],
-                           cell[15]))
-        break;
+      reader_.read_header(io::ignore_missing_column, kLogNames[0], kLogNames[1], kLogNames[2], kLogNames[3],
+                          kLogNames[4], kLogNames[5], kLogNames[6], kLogNames[7], kLogNames[8], kLogNames[9],
+                          kLogNames[10], kLogNames[11], kLogNames[12], kLogNames[13], kLogNames[14],
+                          kLogNames[15]);
     } catch (const io::error::base& e) {
-      csv::rethrow(e, name, reader.get_file_line(), kLogHeader);
+      csv::rethrow(e, name, reader_.get_file_line(), kLogHeader);
     }
-    Sample s{};
-    s.line = reader.get_file_line();
-    s.t = csv::parse_finite(cell[0], "time", name, s.line);
-    if (!samples.empty() && !(s.t > samples.back().t)) {
-      throw InputError(name, s.line,
+    for (int c = 0; c < kRequiredLogColumns; ++c) {
+      if (!reader_.has_column(kLogNames[c])) {
+        throw InputError(name, reader_.get_file_line(),
+                         fmt::format("header has no column '{}': expected '{}'", kLogNames[c], kLogHeader));
+      }
+    }
+    for (int c = 0; c < kOptionalLogColumns; ++c)
+      has_optional_[c] = reader_.has_column(kLogNames[kRequiredLogColumns + c]);
+  }
+
+  // The next row with only its time parsed (`full` false) or every cell; false at the
+  // end. Rows must have increasing times.
+  bool next(Sample& s, bool full) {
+    try {
+      if (!reader_.read_row(cell_[0], cell_[1], cell_[2], cell_[3], cell_[4], cell_[5], cell_[6], cell_[7],
+                            cell_[8], cell_[9], cell_[10], cell_[11], cell_[12], cell_[13], cell_[14],
+                            cell_[15]))
+        return false;
+    } catch (const io::error::base& e) {
+      csv::rethrow(e, name_, reader_.get_file_line(), kLogHeader);
+    }
+    s = Sample{};
+    s.line = reader_.get_file_line();
+    s.t = csv::parse_finite(cell_[0], "time", name_, s.line);
+    if (rows_ > 0 && !(s.t > last_t_)) {
+      throw InputError(name_, s.line,
                        fmt::format("time {} is not after {} (line {}): the log must be sorted, "
                                    "without repeated time stamps",
-                                   s.t, samples.back().t, samples.back().line));
+                                   s.t, last_t_, last_line_));
     }
+    ++rows_;
+    last_t_ = s.t;
+    last_line_ = s.line;
+    if (!full) return true;
     double v[kLogColumns] = {};
-    for (int c = 1; c < kRequiredLogColumns; ++c) v[c] = log_cell(cell[c], kLogNames[c], name, s.line, s.dropout);
+    for (int c = 1; c < kRequiredLogColumns; ++c) v[c] = log_cell(cell_[c], kLogNames[c], name_, s.line, s.dropout);
     for (int c = 0; c < kOptionalLogColumns; ++c) {
       const int col = kRequiredLogColumns + c;
-      v[col] = has_optional[c] ? log_cell(cell[col], kLogNames[col], name, s.line, s.dropout) : 0.0;
+      v[col] = has_optional_[c] ? log_cell(cell_[col], kLogNames[col], name_, s.line, s.dropout) : 0.0;
     }
-    for (int j = 0; j < rt::kWheelCount; ++j) {
-      s.in.torque[j] = v[1 + j];
-      s.in.omega[j] = v[5 + j];
+    for (int w = 0; w < rt::kWheelCount; ++w) {
+      s.in.torque[w] = v[1 + w];
+      s.in.omega[w] = v[5 + w];
     }
     s.in.speed = v[9];
     s.in.front_load[0] = v[10];
@@ -218,18 +244,43 @@ FieldData read_log(const std::string& text, const std::string& name,
     s.in.draft_vertical = v[13];
     s.in.accel_z = v[14];
     s.in.pitch = v[15];
-    samples.push_back(s);
-  }
-  d.rows = static_cast<long>(samples.size());
-  if (samples.size() < 2) {
-    throw InputError(name, 0, fmt::format("{} data row(s): a log needs at least two samples", samples.size()));
+    return true;
   }
 
+ private:
+  std::string name_;
+  csv::Reader<kLogColumns> reader_;
+  std::string cell_[kLogColumns];
+  bool has_optional_[kOptionalLogColumns] = {};
+  long rows_ = 0;
+  double last_t_ = 0.0;
+  unsigned last_line_ = 0;
+};
+
+// A log is read twice, never held: the first pass takes the time steps (8 bytes a row)
+// for the sample time and the check of even sampling, the second runs the estimator.
+FieldData read_log(const std::string& name, std::uint64_t limit, const rt::EstimatorConfig<double>& vehicle,
+                   const LogOptions& opt) {
+  FieldData d;
+  d.file = name;
+  d.format = "log";
   std::vector<double> steps;
-  for (std::size_t i = 1; i < samples.size(); ++i) steps.push_back(samples[i].t - samples[i - 1].t);
+  {
+    LogReader reader(name, limit);
+    Sample s{}, previous{};
+    for (; reader.next(s, false); ++d.rows) {
+      if (d.rows > 0) steps.push_back(s.t - previous.t);
+      previous = s;
+    }
+  }
+  if (steps.empty()) {
+    throw InputError(name, 0, fmt::format("{} data row(s): a log needs at least two samples", d.rows));
+  }
+
   std::vector<double> sorted = steps;
-  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());
   d.sample_time = sorted[sorted.size() / 2];
+  std::vector<double>().swap(sorted);
   // The estimator's filters assume one sample time: a log whose intervals (gaps aside)
   // stray from the median is refused rather than filtered at the wrong rate.
   std::size_t uneven = 0, first_uneven = 0;
@@ -238,7 +289,11 @@ FieldData read_log(const std::string& text, const std::string& name,
     if (!gap && std::fabs(steps[i] - d.sample_time) > kSampleJitter * d.sample_time && uneven++ == 0) first_uneven = i;
   }
   if (static_cast<double>(uneven) > kMaxUnevenShare * static_cast<double>(steps.size())) {
-    throw InputError(name, samples[first_uneven + 1].line,
+    LogReader reader(name, limit);
+    Sample s{};
+    for (std::size_t row = 0; row <= first_uneven + 1 && reader.next(s, false); ++row) {
+    }
+    throw InputError(name, s.line,
                      fmt::format("the log is sampled unevenly: {} of {} intervals differ from the median {:.6g} s "
                                  "by more than {:g} % (here {:.6g} s); resample it to a fixed rate",
                                  uneven, steps.size(), d.sample_time, 100.0 * kSampleJitter, steps[first_uneven]));
@@ -256,9 +311,15 @@ FieldData read_log(const std::string& text, const std::string& name,
   }
   double last_point = -std::numeric_limits<double>::infinity();
   double rho_sum = 0.0;
-  for (std::size_t i = 0; i < samples.size(); ++i) {
-    const Sample& s = samples[i];
-    if (i > 0 && s.t - samples[i - 1].t > opt.gap_factor * d.sample_time) {
+  LogReader reader(name, limit);
+  Sample s{}, previous{};
+  std::size_t row = 0;
+  for (; reader.next(s, true); previous = s, ++row) {
+    // The second pass must see the rows of the first (a log still being written is not).
+    if (row > steps.size() || (row > 0 && s.t - previous.t != steps[row - 1])) {
+      throw InputError(name, s.line, "the file changed while it was read; read a finished log");
+    }
+    if (row > 0 && s.t - previous.t > opt.gap_factor * d.sample_time) {
       ++d.gaps;
       est.reset();
     }
@@ -284,6 +345,7 @@ FieldData read_log(const std::string& text, const std::string& name,
     d.kappa.push_back(e.kappa);
     rho_sum += e.rho_e;
   }
+  if (row != steps.size() + 1) throw InputError(name, 0, "the file changed while it was read; read a finished log");
   if (!d.slip.empty()) d.rho_e_mean = rho_sum / static_cast<double>(d.slip.size());
   return d;
 }
@@ -326,21 +388,20 @@ double number(const json& obj, const char* key, const std::string& where, const 
 
 FieldData read_field_data(const std::string& path, FieldFormat format,
                           const rt::EstimatorConfig<double>* vehicle, const LogOptions& options) {
-  const std::string text = read_input_file(path);
+  if (!(options.point_interval >= 0.0) || !(options.gap_factor > 1.0) || options.max_bytes == 0) {
+    throw std::invalid_argument("read_field_data: point_interval >= 0, gap_factor > 1 and max_bytes > 0 needed");
+  }
   if (format == FieldFormat::kAuto) {
-    const std::vector<std::string> names = header_names(text);
+    const std::vector<std::string> names = header_names(path, options.max_bytes);
     if (names.empty()) throw InputError(path, 0, fmt::format("the file is empty: expected a header row ('{}' or a log)", kPointsHeader));
     format = std::find(names.begin(), names.end(), "time") != names.end() ? FieldFormat::kLog
                                                                          : FieldFormat::kPoints;
   }
-  if (format == FieldFormat::kPoints) return read_points(text, path);
+  if (format == FieldFormat::kPoints) return read_points(path, options.max_bytes);
   if (vehicle == nullptr) {
     throw InputError(path, 0, "a sensor log needs the vehicle parameters (--vehicle FILE)");
   }
-  if (!(options.point_interval >= 0.0) || !(options.gap_factor > 1.0)) {
-    throw std::invalid_argument("read_field_data: point_interval >= 0 and gap_factor > 1 needed");
-  }
-  return read_log(text, path, *vehicle, options);
+  return read_log(path, options.max_bytes, *vehicle, options);
 }
 
 rt::EstimatorConfig<double> read_vehicle_json(const std::string& path, double default_rho_i) {

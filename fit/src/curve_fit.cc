@@ -511,6 +511,7 @@ const char* to_string(Termination t) noexcept {
     case Termination::kNoConvergence: return "no convergence (iteration limit)";
     case Termination::kFailure: return "solver failure";
     case Termination::kInvalidInput: return "invalid input";
+    case Termination::kImplausible: return "outside physical ranges";
   }
   return "unknown";
 }

@@ -1,6 +1,7 @@
 #include "traction/fit/field_fit.hpp"
 
 #include <ceres/ceres.h>
+#include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
@@ -10,6 +11,7 @@
 #include <sstream>
 
 #include "kappa_cost.hpp"
+#include "normal_equations.hpp"
 #include "parameter_covariance.hpp"
 #include "solver.hpp"
 
@@ -81,16 +83,10 @@ class FamilyResiduals final : public ceres::CostFunction {
 
 // ---- Shared plumbing ----------------------------------------------------------------
 
-ceres::LossFunction* make_loss(const FieldFitOptions& o) {
-  if (o.loss == Loss::kHuber) return new ceres::HuberLoss(o.loss_scale);
-  if (o.loss == Loss::kCauchy) return new ceres::CauchyLoss(o.loss_scale);
+std::unique_ptr<ceres::LossFunction> make_loss(const FieldFitOptions& o) {
+  if (o.loss == Loss::kHuber) return std::make_unique<ceres::HuberLoss>(o.loss_scale);
+  if (o.loss == Loss::kCauchy) return std::make_unique<ceres::CauchyLoss>(o.loss_scale);
   return nullptr;
-}
-
-// Squared loss: blocks of kPointsPerBlock points, so that 10^6 points make ~16k
-// residual blocks; a robust loss acts on a block's squared norm, hence one point each.
-std::size_t block_size(const FieldFitOptions& o) {
-  return o.loss == Loss::kSquared ? detail::kPointsPerBlock : 1;
 }
 
 // Free mode keeps its parameters as (c0, b0, c1, b1, rho_e); KappaResiduals in the
@@ -98,16 +94,26 @@ std::size_t block_size(const FieldFitOptions& o) {
 // paper's model, so d is a block held at 0.
 constexpr int kFreeC0 = 0, kFreeB0 = 1, kFreeC1 = 2, kFreeB1 = 3, kFreeRho = 4;
 
+// All points in one residual block that hands Ceres the normal equations
+// (normal_equations.hpp): memory does not grow with the points beyond the data.
+template <class Make>
+ceres::CostFunction* streamed(const Data& d, const FieldFitOptions& o, Make make_chunk) {
+  std::vector<std::unique_ptr<ceres::CostFunction>> chunks;
+  const std::size_t n = d.s.size(), block = detail::kPointsPerBlock;
+  for (std::size_t begin = 0; begin < n; begin += block) chunks.emplace_back(make_chunk(begin, std::min(block, n - begin)));
+  return new detail::NormalEquationCost(std::move(chunks), make_loss(o));
+}
+
 void add_free_residuals(ceres::Problem& problem, const Data& d, double* v, double* d_zero,
                         const FieldFitOptions& o) {
-  const std::size_t n = d.s.size(), block = block_size(o);
-  for (std::size_t begin = 0; begin < n; begin += block) {
-    auto* cost = new detail::KappaResiduals(d.s.data(), d.y.data(), d.w.empty() ? nullptr : d.w.data(),
-                                            begin, std::min(block, n - begin),
-                                            detail::Parametrisation::kBiasFree);
-    problem.AddResidualBlock(cost, make_loss(o), &v[kFreeRho], &v[kFreeC0], &v[kFreeB0], &v[kFreeC1],
-                             &v[kFreeB1], d_zero);
-  }
+  const double* w = d.w.empty() ? nullptr : d.w.data();
+  problem.AddResidualBlock(streamed(d, o,
+                                    [&](std::size_t begin, std::size_t count) {
+                                      return std::make_unique<detail::KappaResiduals>(
+                                          d.s.data(), d.y.data(), w, begin, count,
+                                          detail::Parametrisation::kBiasFree);
+                                    }),
+                           nullptr, &v[kFreeRho], &v[kFreeC0], &v[kFreeB0], &v[kFreeC1], &v[kFreeB1], d_zero);
   *d_zero = 0.0;
   problem.SetParameterBlockConstant(d_zero);
   for (int i : {kFreeC0, kFreeB0, kFreeC1, kFreeB1}) problem.SetParameterLowerBound(&v[i], 0, 0.0);
@@ -118,21 +124,19 @@ void add_free_residuals(ceres::Problem& problem, const Data& d, double* v, doubl
 }
 
 void add_family_residuals(ceres::Problem& problem, const Data& d, double* v, const FieldFitOptions& o) {
-  const std::size_t n = d.s.size(), block = block_size(o);
-  for (std::size_t begin = 0; begin < n; begin += block) {
-    auto* cost = new FamilyResiduals(o.family, d.s.data(), d.y.data(), d.w.empty() ? nullptr : d.w.data(),
-                                     begin, std::min(block, n - begin));
-    problem.AddResidualBlock(cost, make_loss(o), &v[0], &v[1]);
-  }
+  const double* w = d.w.empty() ? nullptr : d.w.data();
+  problem.AddResidualBlock(streamed(d, o,
+                                    [&](std::size_t begin, std::size_t count) {
+                                      return std::make_unique<FamilyResiduals>(o.family, d.s.data(), d.y.data(),
+                                                                               w, begin, count);
+                                    }),
+                           nullptr, &v[0], &v[1]);
   problem.SetParameterLowerBound(&v[0], 0, 1.0);
   problem.SetParameterUpperBound(&v[0], 0, static_cast<double>(o.family.n));
 }
 
 ceres::Solver::Summary solve(ceres::Problem& problem, const FieldFitOptions& o) {
-  // A handful of parameters: the normal equations are tiny, and forming them costs one
-  // pass over the Jacobian, where a dense QR would copy 10^6 x 5 numbers.
-  const ceres::Solver::Options so =
-      detail::levenberg_marquardt(o.max_iterations, 1e-14, 1e-12, 1e-15, ceres::DENSE_NORMAL_CHOLESKY);
+  const ceres::Solver::Options so = detail::levenberg_marquardt(o.max_iterations, 1e-14, 1e-12, 1e-15);
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
   return summary;
@@ -147,14 +151,41 @@ Binned bin_by_slip(const Data& d) {
   return {std::move(b.slip), std::move(b.kappa_prime), std::move(b.weight)};
 }
 
-// Whether the slips take at least `need` distinct values (one pass, no sort).
+// Whether the slips take at least `need` values more than kSlipResolution apart (one
+// pass, no sort).
 bool has_distinct_slips(const std::vector<double>& s, int need) {
   std::vector<double> seen;
   for (double x : s) {
-    if (std::find(seen.begin(), seen.end(), x) == seen.end()) seen.push_back(x);
+    const bool known = std::any_of(seen.begin(), seen.end(),
+                                   [x](double y) { return std::fabs(x - y) <= kSlipResolution; });
+    if (!known) seen.push_back(x);
     if (static_cast<int>(seen.size()) >= need) return true;
   }
   return false;
+}
+
+// Why the fitted curve is no traction curve (empty: it is one).
+std::string implausibility(const FieldFitSummary& f, const std::vector<double>& slip) {
+  if (!(std::fabs(f.rho_e) <= kMaxAbsRhoE)) {
+    return fmt::format("rho_e = {:.6g} is not a rolling resistance ratio (|rho_e| <= {})", f.rho_e, kMaxAbsRhoE);
+  }
+  const double top = *std::max_element(slip.begin(), slip.end());
+  for (int i = 0; i <= 100; ++i) {
+    const double s = top * i / 100.0;
+    const double kp = runtime::kappa_prime(f.params, s);
+    if (!(kp <= kMaxTractionRatio)) {
+      return fmt::format("kappa'({:.4g}) = {:.6g} is not a traction ratio (<= {})", s, kp, kMaxTractionRatio);
+    }
+  }
+  if (f.mode == FieldMode::kFree && !(f.params.a0 <= kMaxTractionRatio)) {
+    return fmt::format("the curve's limit a0 = {:.6g} is not a traction ratio (<= {})", f.params.a0, kMaxTractionRatio);
+  }
+  for (std::size_t i = 0; i < f.std_error.size(); ++i) {
+    if (f.std_error[i] && !std::isfinite(*f.std_error[i])) {
+      return fmt::format("the standard error of {} is not finite", f.names[i]);
+    }
+  }
+  return {};
 }
 
 std::string check_input(const Data& d, const FieldFitOptions& o) {
@@ -302,6 +333,8 @@ FieldFitSummary fit_field(const std::vector<double>& slip, const std::vector<dou
   if (!std::isfinite(summary.final_cost)) {
     out.termination = Termination::kFailure;
     out.message = "the fit ended at a non-finite cost";
+  } else if (summary.final_cost == 0.0 && out.usable()) {
+    out.message = "the model fits the data exactly";  // Ceres's relative tests divide by 0 here
   }
 
   out.at_bound.assign(m, false);
@@ -343,8 +376,7 @@ FieldFitSummary fit_field(const std::vector<double>& slip, const std::vector<dou
   // robustified sum, consistent with the robustified Jacobian ceres::Covariance uses
   // (outliers would otherwise inflate every error bar).
   const double variance = dof > 0 ? 2.0 * out.final_cost / dof : std::numeric_limits<double>::quiet_NaN();
-  detail::ParameterCovariance cov = detail::parameter_covariance(problem, blocks, out.at_bound, variance,
-                                                                  options.max_ceres_covariance_residuals);
+  detail::ParameterCovariance cov = detail::parameter_covariance(problem, blocks, out.at_bound, variance);
   out.covariance_available = cov.available;
   out.covariance_message = cov.message;
   out.std_error = std::move(cov.std_error);
@@ -365,6 +397,10 @@ FieldFitSummary fit_field(const std::vector<double>& slip, const std::vector<dou
         out.params_std_error[i] = std::fabs(dq) * *out.std_error[0];
       }
     }
+  }
+  if (std::string why = implausibility(out, slip); !why.empty()) {
+    out.termination = Termination::kImplausible;
+    out.message = why;
   }
   return out;
 }

@@ -168,41 +168,104 @@ TEST(FieldFit, LargeDataStartsFromBinnedMeans) {
   for (int i = 0; i < 5; ++i) EXPECT_NEAR(f.values[i], truth[i], 4.0 * *f.std_error[i]) << i;
 }
 
-// Both covariance paths of the library on the same data: ceres::Covariance, and the
-// inverse of the normal matrix that large fits use; with a robust loss and with a
-// parameter at its bound as well.
-TEST(FieldFit, NormalMatrixCovarianceEqualsCeresCovariance) {
-  Points p = synthetic(300, 0.003, 8);
+// The fit hands Ceres the normal equations of the points, not the points: checked here
+// against the definitions, computed directly from the model with central differences.
+// At the optimum the gradient sum rho'(r^2) r dkappa/dx vanishes, and the covariance is
+// var * (sum rho' J^T J)^{-1} over the free parameters, var = sum rho(r^2) / (N - m).
+double cauchy_weight(double r2, double scale) { return 1.0 / (1.0 + r2 / (scale * scale)); }
+double cauchy_rho(double r2, double scale) { return scale * scale * std::log1p(r2 / (scale * scale)); }
+
+TEST(FieldFit, OptimumAndCovarianceMatchTheirDefinitions) {
+  const Points p = synthetic(300, 0.003, 8);
   for (FieldMode mode : {FieldMode::kFree, FieldMode::kFamily}) {
     for (Loss loss : {Loss::kSquared, Loss::kCauchy}) {
       FieldFitOptions opt;
       opt.mode = mode;
       opt.loss = loss;
-      const FieldFitSummary ceres = fit_field(p.s, p.y, {}, opt);
-      opt.max_ceres_covariance_residuals = 0;
-      const FieldFitSummary normal = fit_field(p.s, p.y, {}, opt);
-      ASSERT_TRUE(ceres.covariance_available) << ceres.full_report();
-      ASSERT_TRUE(normal.covariance_available) << normal.full_report();
-      const std::size_t m = ceres.values.size();
-      for (std::size_t i = 0; i < m; ++i)
-        for (std::size_t k = 0; k < m; ++k) {
-          const double scale = std::sqrt(ceres.covariance[i][i] * ceres.covariance[k][k]);
-          EXPECT_NEAR(normal.covariance[i][k], ceres.covariance[i][k], 1e-7 * scale) << i << "," << k;
+      const FieldFitSummary f = fit_field(p.s, p.y, {}, opt);
+      ASSERT_TRUE(f.covariance_available) << f.full_report();
+      const std::size_t m = f.values.size();
+      const auto model = [&](const std::vector<double>& v, double s) {
+        if (mode == FieldMode::kFamily) return traction::runtime::net_traction_ratio(f.family.params_at(v[0]), s, v[1]);
+        const CurveParams<double> q{v[0] + v[2], v[0], v[1], v[2], v[3]};
+        return traction::runtime::net_traction_ratio(q, s, v[4]);
+      };
+      std::vector<std::vector<double>> h(m, std::vector<double>(m, 0.0));
+      std::vector<double> g(m, 0.0);
+      double sum_rho = 0.0;
+      for (std::size_t j = 0; j < p.s.size(); ++j) {
+        const double r = p.y[j] - model(f.values, p.s[j]);
+        const double w = loss == Loss::kSquared ? 1.0 : cauchy_weight(r * r, opt.loss_scale);
+        sum_rho += loss == Loss::kSquared ? r * r : cauchy_rho(r * r, opt.loss_scale);
+        std::vector<double> d(m);
+        for (std::size_t i = 0; i < m; ++i) {
+          const double step = 1e-6 * (1.0 + std::fabs(f.values[i]));
+          std::vector<double> up = f.values, down = f.values;
+          up[i] += step;
+          down[i] -= step;
+          d[i] = (model(up, p.s[j]) - model(down, p.s[j])) / (2.0 * step);
+        }
+        for (std::size_t a = 0; a < m; ++a) {
+          g[a] += w * r * d[a];
+          for (std::size_t b = 0; b < m; ++b) h[a][b] += w * d[a] * d[b];
+        }
+      }
+      for (std::size_t a = 0; a < m; ++a) EXPECT_LT(std::fabs(g[a]), 1e-7 * std::sqrt(h[a][a] * sum_rho)) << a;
+      // C H = var I, checked column by column.
+      const double var = sum_rho / static_cast<double>(p.s.size() - m);
+      for (std::size_t a = 0; a < m; ++a)
+        for (std::size_t b = 0; b < m; ++b) {
+          double ch = 0.0;
+          for (std::size_t k = 0; k < m; ++k) ch += f.covariance[a][k] * h[k][b];
+          EXPECT_NEAR(ch, a == b ? var : 0.0, 1e-4 * var * std::sqrt(h[b][b] * f.covariance[a][a])) << a << "," << b;
         }
     }
   }
-  // An amplitude bound below the true c0 = 0.4: one term sits at it (held fixed).
+}
+
+// A parameter at a bound is held fixed: no standard error for it, the others still.
+TEST(FieldFit, ParameterAtABoundHasNoStandardError) {
+  const Points p = synthetic(300, 0.003, 8);
   FieldFitOptions opt;
-  opt.max_amplitude = 0.3;
-  const FieldFitSummary ceres = fit_field(p.s, p.y, {}, opt);
-  opt.max_ceres_covariance_residuals = 0;
-  const FieldFitSummary normal = fit_field(p.s, p.y, {}, opt);
-  ASSERT_TRUE(ceres.at_bound[0] || ceres.at_bound[2]) << ceres.full_report();
-  ASSERT_TRUE(ceres.covariance_available) << ceres.full_report();
+  opt.max_amplitude = 0.3;  // below the true c0 = 0.4: one term sits at it
+  const FieldFitSummary f = fit_field(p.s, p.y, {}, opt);
+  ASSERT_TRUE(f.at_bound[0] || f.at_bound[2]) << f.full_report();
+  ASSERT_TRUE(f.covariance_available) << f.full_report();
   for (int i = 0; i < 5; ++i) {
-    ASSERT_EQ(ceres.std_error[i].has_value(), !ceres.at_bound[i]) << i;
-    if (ceres.std_error[i]) EXPECT_NEAR(*normal.std_error[i], *ceres.std_error[i], 1e-7 * *ceres.std_error[i]);
+    ASSERT_EQ(f.std_error[i].has_value(), !f.at_bound[i]) << i;
+    if (f.std_error[i]) EXPECT_GT(*f.std_error[i], 0.0) << i;
   }
+}
+
+// A robust loss on clean data must find the clean optimum (it once stopped at its
+// start, with every parameter 0 and rho_e = -2.4e7, and called that converged).
+TEST(FieldFit, RobustLossOnCleanDataGivesTheTruth) {
+  const Points p = synthetic(100, 0.0, 1);
+  for (Loss loss : {Loss::kCauchy, Loss::kHuber}) {
+    FieldFitOptions opt;
+    opt.loss = loss;
+    const FieldFitSummary f = fit_field(p.s, p.y, {}, opt);
+    ASSERT_TRUE(f.usable()) << f.full_report();
+    EXPECT_NEAR(f.rho_e, kRho, 1e-6);
+    EXPECT_NEAR(f.params.c0, kC0, 1e-5);
+    EXPECT_NEAR(f.params.b0, kB0, 1e-4);
+    EXPECT_NEAR(f.params.c1, kC1, 1e-5);
+    EXPECT_NEAR(f.params.b1, kB1, 1e-4);
+  }
+}
+
+// An optimum that is no traction curve is refused, not reported.
+TEST(FieldFit, ImplausibleOptimaAreRefused) {
+  const auto refused = [](const Points& p, const std::string& words) {
+    const FieldFitSummary f = fit_field(p.s, p.y);
+    EXPECT_EQ(f.termination, Termination::kImplausible) << f.full_report();
+    EXPECT_FALSE(f.usable());
+    EXPECT_NE(f.message.find(words), std::string::npos) << f.message;
+  };
+  refused(synthetic(60, 0.0, 1, kTruth, 0.8), "rho_e");
+  refused(synthetic(60, 0.0, 1, CurveParams<double>{1.8, 1.2, 14.0, 0.6, 3.0}, 0.35), "traction ratio");
+  // Just inside the ranges: reported.
+  EXPECT_TRUE(fit_field(synthetic(60, 0.0, 1, kTruth, 0.45).s, synthetic(60, 0.0, 1, kTruth, 0.45).y).usable());
 }
 
 TEST(FieldFit, WeightsScaleTheResiduals) {
@@ -228,6 +291,13 @@ TEST(FieldFit, BadInputIsReportedNotFitted) {
   invalid(fit_field(p.s, p.y, std::vector<double>(20, 0.0)), "weight");
   invalid(fit_field({0.1, 0.2, 0.3, 0.4, 0.5}, {0.1, 0.2, 0.3, 0.35, 0.4}), "at least 8");
   invalid(fit_field(std::vector<double>(10, 0.2), std::vector<double>(10, 0.3)), "distinct slips");
+  // Slips 1e-15 apart are one abscissa: four of them cannot identify five parameters.
+  std::vector<double> s4, y4;
+  for (double s : {0.1, 0.2, 0.3, 0.4, 0.4 + 1e-15, 0.4 - 1e-15, 0.1 + 1e-15, 0.3 - 1e-15}) {
+    s4.push_back(s);
+    y4.push_back(traction::runtime::net_traction_ratio(kTruth, s, kRho));
+  }
+  invalid(fit_field(s4, y4), "distinct slips");
   FieldFitOptions opt;
   opt.mode = FieldMode::kFamily;
   invalid(fit_field({0.1, 0.2}, {0.1, 0.2}, {}, opt), "at least 3");

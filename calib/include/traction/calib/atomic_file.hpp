@@ -28,6 +28,7 @@
 #include <sys/types.h>
 
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <string_view>
@@ -39,6 +40,34 @@ namespace traction::calib {
 // an existing output read for comparison). Larger files and anything that is not a
 // regular file (FIFO, /dev/zero, a directory) are refused before a byte is read.
 inline constexpr std::size_t kMaxInputBytes = std::size_t{256} << 20;
+
+// Field data (points and sensor logs) are streamed, not held: memory grows with the
+// points kept, not with the file, so their limit is far larger.
+inline constexpr std::uint64_t kMaxStreamedInputBytes = std::uint64_t{16} << 30;
+
+// A regular file opened for reading in pieces, with the checks of read_input_file: it
+// must exist and be a regular file (a FIFO is refused without blocking), and reading
+// more than `limit` bytes (a file larger than that, or one that grows while read)
+// throws InputError naming the file.
+class InputStream {
+ public:
+  InputStream(const std::string& path, std::uint64_t limit);
+  InputStream(const InputStream&) = delete;
+  InputStream& operator=(const InputStream&) = delete;
+  ~InputStream();
+
+  // Up to `size` bytes into `buffer`; 0 at the end of the file.
+  std::size_t read(char* buffer, std::size_t size);
+  std::uint64_t size_at_open() const noexcept { return size_; }
+  const std::string& path() const noexcept { return path_; }
+
+ private:
+  std::string path_;
+  std::uint64_t limit_;
+  std::uint64_t size_ = 0;
+  std::uint64_t used_ = 0;
+  int fd_ = -1;
+};
 
 // Reads a whole regular file of at most `limit` bytes. Throws InputError naming the file
 // when it is missing, not a regular file (never blocks on a FIFO) or larger than limit.

@@ -28,9 +28,10 @@
 //   draft                                  hitch draft force, N (pulling back positive)
 //   optional: draft_vertical (N, downward positive), accel_z (m/s^2), pitch (rad)
 //
-// (rl, rr, fl, fr: rear left, rear right, front left, front right.) The log goes
-// through the streaming estimator (runtime/estimator.hpp) with the sample time taken
-// as the median time step, and every valid estimate is a candidate point (vehicle slip,
+// (rl, rr, fl, fr: rear left, rear right, front left, front right.) The log is read
+// twice and never held: a first pass takes the time steps, a second runs the streaming
+// estimator (runtime/estimator.hpp) with the sample time taken as the median time step
+// (a file that changes between the passes is an error), and every valid estimate is a candidate point (vehicle slip,
 // vehicle kappa). Consecutive estimates are strongly correlated (the 5 Hz low-pass), so
 // one point is kept per point_interval seconds (default 0.1 s = 1 / (2 f_c)); a fit of
 // all of them would claim far too small standard errors.
@@ -65,19 +66,25 @@
 //       traction::calib::FieldFormat::kAuto, &vehicle);
 //   auto fit = traction::fit::fit_field(d.slip, d.kappa, d.weight);
 
+#include <cstdint>
 #include <map>
 #include <string>
 #include <vector>
 
+#include "traction/calib/atomic_file.hpp"
 #include "traction/runtime/estimator.hpp"
 
 namespace traction::calib {
 
 enum class FieldFormat { kAuto, kPoints, kLog };
 
+// How field data are read (points files use only max_bytes).
 struct LogOptions {
   double point_interval = 0.1;  // s between points kept from a log
   double gap_factor = 1.5;      // a time step above this many median steps is a gap
+  // Files are streamed: memory is 16 bytes a kept point (24 with weights), plus 8 bytes a
+  // row of a log for its time steps; this bounds only how much is read.
+  std::uint64_t max_bytes = kMaxStreamedInputBytes;
 };
 
 struct FieldData {

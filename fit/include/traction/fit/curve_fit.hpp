@@ -58,6 +58,7 @@ enum class Termination {
   kNoConvergence,  // iteration limit reached; the parameters may still be usable
   kFailure,        // the solver failed (numerical problem)
   kInvalidInput,   // NaN/inf, too few points, mismatched sizes: nothing was fitted
+  kImplausible,    // the optimum is outside physical ranges: not a traction curve
 };
 const char* to_string(Termination t) noexcept;
 

@@ -24,14 +24,17 @@
 // eq. (17) (curve_fit.hpp: grid start search, then Levenberg-Marquardt) on the data
 // or, above kBinThreshold points, on slip-binned means; family mode from a scan of k
 // with rho_e solved in closed form. Both then polish with Levenberg-Marquardt (Ceres,
-// exact derivatives) on all points. Deterministic: the same data give the same bits.
+// exact derivatives) on all points, handed to Ceres as their normal equations: each
+// evaluation is one pass over the points, and no Jacobian is held, so memory is the
+// data's (16 bytes a point) for any N. A robust loss weights each point's Gauss-Newton
+// term by rho'(r^2) (IRLS). Deterministic: the same data give the same bits.
 //
-// Uncertainty. The covariance of the fitted parameters comes from ceres::Covariance at
-// the optimum with parameters at a bound held fixed, scaled by the residual variance
-// sum w r^2 / (N - m). It exists only where the Jacobian has full rank in the free
-// parameters (otherwise covariance_message says why). For a robust loss it is the
-// usual approximation at the robustified optimum: robustified Jacobian, and the
-// robustified sum in place of sum w r^2. The band of the fitted curve is the
+// Uncertainty. The covariance of the fitted parameters is H^{-1} at the optimum, H the
+// Gauss-Newton matrix sum w J^T J of the free parameters (those at a bound held fixed),
+// scaled by the residual variance sum w r^2 / (N - m). It exists only where H has full
+// rank (otherwise covariance_message says why). For a robust loss it is the usual
+// approximation at the robustified optimum: H = sum rho' w J^T J, and the robustified
+// sum in place of sum w r^2. The band of the fitted curve is the
 // delta method, kappa_std_error(s) = sqrt(g(s)^T C g(s)), g = d kappa(s) / d params.
 //
 // Example:
@@ -60,6 +63,16 @@ const char* to_string(FieldMode m) noexcept;
 inline constexpr int kBinThreshold = 4096;
 inline constexpr int kMinFreePoints = 8;    // 5 parameters and a residual variance
 inline constexpr int kMinFamilyPoints = 3;  // 2 parameters and a residual variance
+// Slips closer than this are one abscissa for the identifiability check: no slip is
+// measured finer, and two points 1e-15 apart identify nothing more than one.
+inline constexpr double kSlipResolution = 1e-6;
+// A fit is refused (Termination::kImplausible) rather than reported when its optimum
+// is no traction curve: |rho_e| above kMaxAbsRhoE (rolling resistance is a few
+// percent of the load, tens of percent in deep mud), or kappa'(s) on [0, max slip of the
+// data] or its limit a0 above kMaxTractionRatio (no tyre on soil pulls 1.5 times its
+// load), or a standard error that is not finite.
+inline constexpr double kMaxAbsRhoE = 0.5;
+inline constexpr double kMaxTractionRatio = 1.5;
 
 struct FieldFitOptions {
   FieldMode mode = FieldMode::kFree;
@@ -72,10 +85,6 @@ struct FieldFitOptions {
   // c runs off to infinity. A term that reaches it is flagged at_bound.
   double max_amplitude = 5.0;
   runtime::Calibration<double> family = runtime::generated_calibration<double>();
-  // Up to this many residuals the covariance is ceres::Covariance's (dense SVD of the
-  // N x m Jacobian); above, the inverse of the normal matrix J^T J accumulated block by
-  // block: the same matrix in exact arithmetic, for 10^6 points 10 ms instead of 1.5 s.
-  int max_ceres_covariance_residuals = 100000;
 };
 
 struct FieldFitSummary {
@@ -118,7 +127,8 @@ struct FieldFitSummary {
 };
 
 // Never throws on bad data: the summary says kInvalidInput and why (sizes, NaN/inf,
-// non-positive weights, too few points for the mode, an invalid family).
+// non-positive weights, too few points or distinct slips for the mode, an invalid
+// family), or kImplausible and why for an optimum outside the physical ranges above.
 FieldFitSummary fit_field(const std::vector<double>& slip, const std::vector<double>& kappa,
                           const std::vector<double>& weights = {},
                           const FieldFitOptions& options = {});

@@ -1,0 +1,46 @@
+#pragma once
+// Internal to fit/: a least-squares problem over many points handed to Ceres through its
+// normal equations, so that a fit of 10^7 points holds no Jacobian.
+//
+// Levenberg-Marquardt needs of the problem min C(x) = 1/2 sum_j rho(r_j(x)^2) only the
+// cost C, the gradient g = sum_j rho'_j r_j J_j and the Gauss-Newton matrix
+// H = sum_j rho'_j J_j^T J_j (J_j the row of point j; rho' = 1 for the squared loss, the
+// IRLS weight for a robust loss). One pass over the points accumulates them; Ceres then
+// sees m + 1 residuals
+//
+//   r~ = (Lambda^{-1/2} V^T g, e),   J~ = (Lambda^{1/2} V^T; 0),   H = V Lambda V^T,
+//
+// with J~^T J~ = H, J~^T r~ = g and e^2 = 2 C - |Lambda^{-1/2} V^T g|^2 >= 0 (for a
+// concave rho, rho(s) >= s rho'(s), so the projected part never exceeds 2 C), so that
+// 1/2 |r~|^2 = C. Every step, model decrease and stopping test of the solver is then
+// that of the full problem, and ceres::Covariance of the m + 1 residuals is H^{-1}.
+// Directions with an eigenvalue below kRankTolerance * the largest carry no
+// information: their rows are zero, as the full Jacobian's rank deficiency would be.
+
+#include <ceres/ceres.h>
+
+#include <memory>
+#include <vector>
+
+namespace traction::fit::detail {
+
+class NormalEquationCost final : public ceres::CostFunction {
+ public:
+  // `chunks`: cost functions over consecutive runs of points, all with the same
+  // parameter blocks, each of size 1; `loss` is applied to every point's squared
+  // residual (null: the squared loss).
+  NormalEquationCost(std::vector<std::unique_ptr<ceres::CostFunction>> chunks,
+                     std::unique_ptr<ceres::LossFunction> loss);
+
+  bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override;
+
+  static constexpr double kRankTolerance = 1e-14;
+
+ private:
+  std::vector<std::unique_ptr<ceres::CostFunction>> chunks_;
+  std::unique_ptr<ceres::LossFunction> loss_;
+  int m_;
+  int max_rows_ = 0;
+};
+
+}  // namespace traction::fit::detail
