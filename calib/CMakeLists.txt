@@ -16,15 +16,17 @@ add_library(traction_calib STATIC
   src/pipeline.cc
   src/codegen.cc
   src/report.cc
-  src/field_data.cc)
+  src/field_data.cc
+  src/json_reader.cc
+  src/vehicle.cc)
 add_library(traction::calib ALIAS traction_calib)
 set_target_properties(traction_calib PROPERTIES EXPORT_NAME calib)
 target_include_directories(traction_calib PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_include_directories(traction_calib SYSTEM PRIVATE ${FCCP_INCLUDE_DIR})
-# fast-cpp-csv-parser reads on a second thread unless told otherwise; a file of a few
-# thousand lines does not need it.
+# fast-cpp-csv-parser reads on a second thread unless told otherwise; reading in the
+# calling thread keeps a read error (InputStream's limit) an ordinary exception.
 target_compile_definitions(traction_calib PRIVATE CSV_IO_NO_THREAD)
 # csv.h copies file names with strncpy into a buffer it terminates itself.
 target_compile_options(traction_calib PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-stringop-truncation>)

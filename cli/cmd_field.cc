@@ -13,9 +13,11 @@
 
 #include "commands.hpp"
 #include "traction/calib/atomic_file.hpp"
+#include "traction/calib/curves_csv.hpp"
 #include "traction/calib/errors.hpp"
 #include "traction/calib/field_data.hpp"
 #include "traction/calib/plot.hpp"
+#include "traction/calib/vehicle.hpp"
 #include "traction/fit/field_fit.hpp"
 #include "traction/runtime/setpoint.hpp"
 

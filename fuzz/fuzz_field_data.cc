@@ -13,6 +13,7 @@
 
 #include "traction/calib/errors.hpp"
 #include "traction/calib/field_data.hpp"
+#include "traction/calib/vehicle.hpp"
 
 namespace {
 

@@ -30,8 +30,8 @@ sim_case(wrong_type nonzero ARGS simulate --scenario ${sim_data}/wrong_type.json
 sim_case(out_of_range nonzero ARGS simulate --scenario ${sim_data}/out_of_range.json --out @WORK@/out
          STDERR "out_of_range\\.json: key 'supervisor\\.sigma' = 1\\.5 is out of range: must be >= 0 and <= 1")
 sim_case(not_json nonzero ARGS simulate --scenario ${sim_data}/not_json.json --out @WORK@/out
-         STDERR "not_json\\.json: not valid JSON: .*parse error")
+         STDERR "not_json\\.json:2: not valid JSON: .*parse error")
 sim_case(number_overflow nonzero ARGS simulate --scenario ${sim_data}/number_overflow.json --out @WORK@/out
-         STDERR "number_overflow\\.json: not valid JSON: .*number overflow")
+         STDERR "number_overflow\\.json: not valid JSON \\(a number out of the range of double\\?\\): .*number overflow")
 sim_case(missing_scenario nonzero ARGS simulate --scenario ${sim_data}/no_such.json --out @WORK@/out
          STDERR "no_such\\.json")

@@ -138,4 +138,33 @@ CurveSet csv::parse_curve_rows(const std::string& text, const std::string& name)
   return set;
 }
 
+void append_reference_curve(const std::string& path, const std::string& label,
+                            const std::vector<double>& slip, const std::vector<double>& kappa_prime) {
+  check_label(label, path, 0);
+  std::string text;
+  std::error_code ec;
+  if (std::filesystem::exists(path, ec)) {
+    text = read_input_file(path);
+    for (const ReferenceCurve& c : csv::parse_curve_rows(text, path).curves) {
+      if (c.label == label) {
+        throw InputError(path, c.first_line,
+                         fmt::format("the file already has a curve '{}': choose another --label", label));
+      }
+    }
+    if (!text.empty() && text.back() != '\n') text += '\n';
+  } else {
+    text = "curve,slip,kappa_prime\n";
+  }
+  for (std::size_t j = 0; j < slip.size(); ++j) text += fmt::format("{},{},{}\n", label, slip[j], kappa_prime[j]);
+  // Read back before anything is replaced: the new curve must come back as written,
+  // the others as they were.
+  const CurveSet back = csv::parse_curve_rows(text, path);
+  const auto it = std::find_if(back.curves.begin(), back.curves.end(),
+                               [&](const ReferenceCurve& c) { return c.label == label; });
+  if (it == back.curves.end() || it->slip != slip || it->kappa_prime != kappa_prime) {
+    throw InputError(path, 0, "the appended curve '" + label + "' does not read back as written; the file is kept");
+  }
+  write_file_atomically(path, text);
+}
+
 }  // namespace traction::calib

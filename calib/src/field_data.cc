@@ -1,17 +1,12 @@
 #include "traction/calib/field_data.hpp"
 
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdint>
-#include <filesystem>
-#include <fstream>
 #include <limits>
-#include <optional>
-#include <set>
 #include <sstream>
 
 #include "csv_support.hpp"
@@ -350,40 +345,6 @@ FieldData read_log(const std::string& name, std::uint64_t limit, const rt::Estim
   return d;
 }
 
-// ---- Vehicle file ---------------------------------------------------------------------
-
-using nlohmann::json;
-
-unsigned line_of_byte(const std::string& text, std::size_t byte) {
-  byte = std::min(byte, text.size());
-  return 1u + static_cast<unsigned>(std::count(text.begin(), text.begin() + static_cast<long>(byte), '\n'));
-}
-
-void check_keys(const json& obj, const std::set<std::string>& allowed, const std::string& where,
-                const std::string& path) {
-  if (!obj.is_object()) throw InputError(path, 0, where + " must be a JSON object");
-  for (const auto& item : obj.items()) {
-    if (!allowed.count(item.key())) {
-      std::string list;
-      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-      throw InputError(path, 0, fmt::format("unknown key '{}' in {} (known: {})", item.key(), where, list));
-    }
-  }
-}
-
-double number(const json& obj, const char* key, const std::string& where, const std::string& path,
-              std::optional<double> fallback = std::nullopt) {
-  if (!obj.contains(key)) {
-    if (fallback) return *fallback;
-    throw InputError(path, 0, fmt::format("{} has no '{}'", where, key));
-  }
-  const json& v = obj.at(key);
-  if (!v.is_number() || !std::isfinite(v.get<double>())) {
-    throw InputError(path, 0, fmt::format("'{}' in {} must be a finite number", key, where));
-  }
-  return v.get<double>();
-}
-
 }  // namespace
 
 FieldData read_field_data(const std::string& path, FieldFormat format,
@@ -402,83 +363,6 @@ FieldData read_field_data(const std::string& path, FieldFormat format,
     throw InputError(path, 0, "a sensor log needs the vehicle parameters (--vehicle FILE)");
   }
   return read_log(path, options.max_bytes, *vehicle, options);
-}
-
-rt::EstimatorConfig<double> read_vehicle_json(const std::string& path, double default_rho_i) {
-  const std::string text = read_input_file(path);
-  json doc;
-  try {
-    doc = json::parse(text);
-  } catch (const json::parse_error& e) {
-    throw InputError(path, line_of_byte(text, e.byte), std::string("not valid JSON: ") + e.what());
-  }
-  check_keys(doc, {"mass", "gravity", "rear", "front", "estimator"}, "the vehicle", path);
-  rt::EstimatorConfig<double> c;
-  c.mass = number(doc, "mass", "the vehicle", path);
-  c.gravity = number(doc, "gravity", "the vehicle", path, rt::kStandardGravity<double>);
-  for (const char* axle : {"rear", "front"}) {
-    if (!doc.contains(axle)) throw InputError(path, 0, fmt::format("the vehicle has no '{}' axle", axle));
-    const json& a = doc.at(axle);
-    const std::string where = fmt::format("the {} axle", axle);
-    check_keys(a, {"r0", "width", "pressure", "inertia", "rho_i"}, where, path);
-    rt::WheelParams<double> w;
-    w.tyre = {number(a, "r0", where, path), number(a, "width", where, path),
-              number(a, "pressure", where, path)};
-    w.inertia = number(a, "inertia", where, path);
-    w.rho_i = number(a, "rho_i", where, path, default_rho_i);
-    const bool rear = std::string(axle) == "rear";
-    c.wheel[rear ? rt::kRearLeft : rt::kFrontLeft] = w;
-    c.wheel[rear ? rt::kRearRight : rt::kFrontRight] = w;
-  }
-  if (doc.contains("estimator")) {
-    const json& e = doc.at("estimator");
-    check_keys(e, {"cutoff_hz", "standstill_speed", "min_load", "settle_time"}, "the estimator", path);
-    c.cutoff_hz = number(e, "cutoff_hz", "the estimator", path, c.cutoff_hz);
-    c.standstill_speed = number(e, "standstill_speed", "the estimator", path, c.standstill_speed);
-    c.min_load = number(e, "min_load", "the estimator", path, c.min_load);
-    c.settle_time = number(e, "settle_time", "the estimator", path, c.settle_time);
-  }
-  // The estimator checks the rest (positivity, tyre sanity) once it has a sample time;
-  // the obvious mistakes are named here.
-  if (!(c.mass > 0.0)) throw InputError(path, 0, "'mass' must be positive (kg)");
-  for (const auto& w : c.wheel) {
-    if (!rt::TyreModel<double>::from(w.tyre).valid) {
-      throw InputError(path, 0, "tyre 'r0', 'width' and 'pressure' must be positive (m, m, bar)");
-    }
-    if (!(w.inertia >= 0.0) || !(w.rho_i >= 0.0)) {
-      throw InputError(path, 0, "'inertia' and 'rho_i' must not be negative");
-    }
-  }
-  return c;
-}
-
-void append_reference_curve(const std::string& path, const std::string& label,
-                            const std::vector<double>& slip, const std::vector<double>& kappa_prime) {
-  check_label(label, path, 0);
-  std::string text;
-  std::error_code ec;
-  if (std::filesystem::exists(path, ec)) {
-    text = read_input_file(path);
-    for (const ReferenceCurve& c : csv::parse_curve_rows(text, path).curves) {
-      if (c.label == label) {
-        throw InputError(path, c.first_line,
-                         fmt::format("the file already has a curve '{}': choose another --label", label));
-      }
-    }
-    if (!text.empty() && text.back() != '\n') text += '\n';
-  } else {
-    text = "curve,slip,kappa_prime\n";
-  }
-  for (std::size_t j = 0; j < slip.size(); ++j) text += fmt::format("{},{},{}\n", label, slip[j], kappa_prime[j]);
-  // Read back before anything is replaced: the new curve must come back as written,
-  // the others as they were.
-  const CurveSet back = csv::parse_curve_rows(text, path);
-  const auto it = std::find_if(back.curves.begin(), back.curves.end(),
-                               [&](const ReferenceCurve& c) { return c.label == label; });
-  if (it == back.curves.end() || it->slip != slip || it->kappa_prime != kappa_prime) {
-    throw InputError(path, 0, "the appended curve '" + label + "' does not read back as written; the file is kept");
-  }
-  write_file_atomically(path, text);
 }
 
 }  // namespace traction::calib

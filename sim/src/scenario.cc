@@ -11,6 +11,7 @@
 #include "traction/calib/atomic_file.hpp"
 #include "traction/calib/curves_csv.hpp"
 #include "traction/calib/errors.hpp"
+#include "traction/calib/json_reader.hpp"
 #include "traction/calib/pipeline.hpp"
 #include "traction/runtime/generated_calibration.hpp"
 
@@ -20,107 +21,7 @@ namespace {
 
 using nlohmann::json;
 
-const char* type_name(const json& j) {
-  if (j.is_number()) return "a number";
-  if (j.is_string()) return "a string";
-  if (j.is_boolean()) return "a boolean";
-  if (j.is_array()) return "an array";
-  if (j.is_object()) return "an object";
-  return "null";
-}
-
-// Reads one JSON object: every read names its key, and finish() rejects the keys that
-// no read asked for.
-class Reader {
- public:
-  Reader(const json& j, std::string path, const std::string& file) : j_(j), path_(std::move(path)), file_(file) {
-    if (!j_.is_object()) fail(path_.empty() ? "the scenario" : "key '" + path_ + "'", std::string("must be an object, not ") + type_name(j_));
-  }
-
-  bool has(const char* key) const { return j_.contains(key); }
-
-  // Assigns x when the key is present; lo < x (open) or lo <= x, and x <= hi.
-  void number(const char* key, double& x, double lo, double hi, bool open_lo = false) {
-    const json* v = take(key);
-    if (v == nullptr) return;
-    if (!v->is_number()) fail(where(key), std::string("must be a number, not ") + type_name(*v));
-    const double y = v->get<double>();
-    const bool ok = std::isfinite(y) && (open_lo ? y > lo : y >= lo) && y <= hi;
-    if (!ok)
-      fail(where(key), fmt::format("= {} is out of range: must be {} {}{}", y, open_lo ? ">" : ">=", lo,
-                                   std::isfinite(hi) ? fmt::format(" and <= {}", hi) : ""));
-    x = y;
-  }
-  void integer(const char* key, int& x, int lo, int hi) {
-    double y = x;
-    number(key, y, lo, hi);
-    if (y != std::floor(y)) fail(where(key), fmt::format("= {} must be a whole number", y));
-    x = static_cast<int>(y);
-  }
-  void boolean(const char* key, bool& x) {
-    const json* v = take(key);
-    if (v == nullptr) return;
-    if (!v->is_boolean()) fail(where(key), std::string("must be true or false, not ") + type_name(*v));
-    x = v->get<bool>();
-  }
-  void string(const char* key, std::string& x) {
-    const json* v = take(key);
-    if (v == nullptr) return;
-    if (!v->is_string()) fail(where(key), std::string("must be a string, not ") + type_name(*v));
-    x = v->get<std::string>();
-  }
-  template <typename T>
-  void choice(const char* key, T& x, std::initializer_list<std::pair<const char*, T>> options) {
-    std::string s;
-    for (const auto& o : options)
-      if (o.second == x) s = o.first;
-    string(key, s);
-    std::string names;
-    for (const auto& o : options) {
-      if (s == o.first) {
-        x = o.second;
-        return;
-      }
-      names += names.empty() ? std::string("'") + o.first + "'" : std::string(", '") + o.first + "'";
-    }
-    fail(where(key), fmt::format("= '{}' is not one of {}", s, names));
-  }
-  // A nested object, or nullptr when absent.
-  const json* object(const char* key) {
-    const json* v = take(key);
-    if (v != nullptr && !v->is_object()) fail(where(key), std::string("must be an object, not ") + type_name(*v));
-    return v;
-  }
-  const json* array(const char* key) {
-    const json* v = take(key);
-    if (v != nullptr && !v->is_array()) fail(where(key), std::string("must be an array, not ") + type_name(*v));
-    return v;
-  }
-  std::string child(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
-  const std::string& path() const { return path_; }
-  const std::string& file() const { return file_; }
-
-  void finish() const {
-    for (auto it = j_.begin(); it != j_.end(); ++it)
-      if (used_.count(it.key()) == 0) fail("unknown key '" + child(it.key()) + "'", "");
-  }
-  [[noreturn]] void fail(const std::string& what, const std::string& problem) const {
-    throw calib::InputError(file_, 0, problem.empty() ? what : what + " " + problem);
-  }
-  std::string where(const char* key) const { return "key '" + child(key) + "'"; }
-
- private:
-  const json* take(const char* key) {
-    used_.insert(key);
-    const auto it = j_.find(key);
-    return it == j_.end() ? nullptr : &*it;
-  }
-
-  const json& j_;
-  std::string path_;
-  const std::string& file_;
-  std::set<std::string> used_;
-};
+using Reader = calib::JsonReader;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kCurveBiasTolerance = 1e-9;
@@ -349,16 +250,6 @@ void read_scenario(const json& root, const std::string& file, Scenario& sc) {
   }
 }
 
-json load_json(const std::string& text, const std::string& name) {
-  try {
-    return json::parse(text);
-  } catch (const json::exception& e) {
-    // parse_error for bad syntax, out_of_range for a number beyond double (found by
-    // fuzz_scenario): both are a file the tool cannot read.
-    throw calib::InputError(name, 0, std::string("not valid JSON: ") + e.what());
-  }
-}
-
 }  // namespace
 
 const std::string& default_scenario_text() {
@@ -370,11 +261,11 @@ Scenario parse_scenario(const std::string& json_text, const std::string& name) {
   static const Scenario defaults = [] {
     Scenario sc;
     sc.soils.clear();
-    read_scenario(load_json(default_scenario_text(), "default_scenario.json"), "default_scenario.json", sc);
+    read_scenario(calib::parse_json(default_scenario_text(), "default_scenario.json"), "default_scenario.json", sc);
     return sc;
   }();
   Scenario sc = defaults;
-  read_scenario(load_json(json_text, name), name, sc);
+  read_scenario(calib::parse_json(json_text, name), name, sc);
   return sc;
 }
 

@@ -48,7 +48,7 @@ TEST(SimScenario, FullJsonReadsBackUnchanged) {
 }
 
 TEST(SimScenario, BadFilesNameTheFileAndTheKey) {
-  EXPECT_EQ(error_of(R"({"vehicle": {"mas": 6000}})"), "bad.json: unknown key 'vehicle.mas'");
+  EXPECT_EQ(error_of(R"({"vehicle": {"mas": 6000}})").rfind("bad.json: unknown key 'vehicle.mas' (known: cg_height, ", 0), 0u);
   EXPECT_EQ(error_of(R"({"vehicle": {"mass": "heavy"}})"), "bad.json: key 'vehicle.mass' must be a number, not a string");
   EXPECT_EQ(error_of(R"({"vehicle": {"mass": -3}})"), "bad.json: key 'vehicle.mass' = -3 is out of range: must be > 0 and <= 100000");
   EXPECT_EQ(error_of(R"({"supervisor": {"lookup": "fast"}})"),
@@ -60,8 +60,8 @@ TEST(SimScenario, BadFilesNameTheFileAndTheKey) {
             "bad.json: key 'supervisor.period' = 0.0015 must be a multiple of time_step = 0.001");
   EXPECT_EQ(error_of(R"({"sensors": {"speed": {"delay": true}}})"),
             "bad.json: key 'sensors.speed.delay' must be a number, not a boolean");
-  EXPECT_EQ(error_of("[1, 2]"), "bad.json: the scenario must be an object, not an array");
-  EXPECT_EQ(error_of("{\"duration\": 40,}").rfind("bad.json: not valid JSON: ", 0), 0u);
+  EXPECT_EQ(error_of("[1, 2]"), "bad.json: the document must be an object, not an array");
+  EXPECT_EQ(error_of("{\"duration\": 40,}").rfind("bad.json:1: not valid JSON: ", 0), 0u);
   EXPECT_EQ(error_of(R"({"soil_schedule": [{"time": 0, "soil": "I"}, {"time": 10, "soil": "II", "ramp": 5},
                                               {"time": 12, "soil": "III"}]})"),
             "bad.json: key 'soil_schedule[2].time' = 12 is before the previous change has ended");

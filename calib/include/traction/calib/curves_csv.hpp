@@ -54,6 +54,12 @@ CurveSet read_curves_csv(const std::string& path);
 // The same on text already in memory; `name` is used in messages.
 CurveSet parse_curves_csv(const std::string& text, const std::string& name);
 
+// Adds the curve (label, slip[j], kappa_prime[j]) to a curves file, creating it if
+// missing. The label must be new to the file and obey check_label; the new text is read
+// back by this reader before it replaces the file (write_file_atomically).
+void append_reference_curve(const std::string& path, const std::string& label,
+                            const std::vector<double>& slip, const std::vector<double>& kappa_prime);
+
 // SHA-256 of bytes, lower-case hex.
 std::string sha256_hex(const std::string& bytes);
 

@@ -46,22 +46,10 @@
 // negative wheel load; an implausible value), points with negative slip. A time step
 // above 1.5 median steps is a gap: counted, and the estimator restarts.
 //
-// Vehicle file (JSON) for logs:
-//
-//   {
-//     "mass": 6500,                      kg, with ballast
-//     "rear":  {"r0": 0.80, "width": 0.467, "pressure": 1.2, "inertia": 14.0, "rho_i": 0.04},
-//     "front": {"r0": 0.70, "width": 0.40,  "pressure": 1.4, "inertia": 9.0},
-//     "estimator": {"cutoff_hz": 5, "standstill_speed": 0.05, "min_load": 100,
-//                   "settle_time": 0}      optional, the estimator's defaults
-//   }
-//
-//   r0 unloaded radius m, width section width m, pressure inflation bar, inertia J_w of
-//   wheel and drive train kg m^2, rho_i internal rolling resistance (optional: the
-//   command's --rho-i). "gravity" (m/s^2) is optional. Unknown keys are errors.
+// The vehicle parameters a log needs come from a vehicle file (vehicle.hpp).
 //
 // Example:
-//   auto vehicle = traction::calib::read_vehicle_json("tractor.json", 0.04);
+//   auto vehicle = traction::calib::read_vehicle_json("tractor.json", 0.04);  // vehicle.hpp
 //   traction::calib::FieldData d = traction::calib::read_field_data("run.csv",
 //       traction::calib::FieldFormat::kAuto, &vehicle);
 //   auto fit = traction::fit::fit_field(d.slip, d.kappa, d.weight);
@@ -105,16 +93,5 @@ struct FieldData {
 FieldData read_field_data(const std::string& path, FieldFormat format,
                           const runtime::EstimatorConfig<double>* vehicle = nullptr,
                           const LogOptions& options = {});
-
-// The estimator configuration of a vehicle file; sample_time is left 0 for the log to
-// set. rho_i of an axle defaults to default_rho_i. Throws InputError.
-runtime::EstimatorConfig<double> read_vehicle_json(const std::string& path, double default_rho_i);
-
-// Adds the curve (label, slip[j], kappa_prime[j]) to a reference-curves file for
-// `calibrate --curves` (header curve,slip,kappa_prime), creating it if missing. The
-// label must be new to the file and obey check_label (curves_csv.hpp); the new text is
-// read back by the curves reader before it replaces the file (write_file_atomically).
-void append_reference_curve(const std::string& path, const std::string& label,
-                            const std::vector<double>& slip, const std::vector<double>& kappa_prime);
 
 }  // namespace traction::calib
