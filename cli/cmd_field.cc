@@ -65,17 +65,17 @@ json report(const FieldArgs& a, const calib::FieldData& d, const fit::FieldFitSu
   r["loss_scale"] = a.loss_scale;
   r["n_points"] = f.num_points;
   r["params"] = json::object();
-  r["stderr"] = json::object();
+  r["std_error"] = json::object();
   for (int i = 0; i < runtime::kParamCount; ++i) {
     r["params"][runtime::kParamNames[i]] = f.params[i];
-    r["stderr"][runtime::kParamNames[i]] = optional_number(f.params_std_error[i]);
+    r["std_error"][runtime::kParamNames[i]] = optional_number(f.params_std_error[i]);
   }
   r["rho_e"] = f.rho_e;
   if (f.mode == fit::FieldMode::kFamily) r["curve_index"] = f.curve_index;
   r["fitted"] = f.names;
   r["at_bound"] = json::object();
   for (std::size_t i = 0; i < f.names.size(); ++i) {
-    r["stderr"][f.names[i]] = optional_number(f.std_error[i]);
+    r["std_error"][f.names[i]] = optional_number(f.std_error[i]);
     r["at_bound"][f.names[i]] = static_cast<bool>(f.at_bound[i]);
   }
   r["correlation"] = f.covariance_available ? json{{"names", f.names}, {"matrix", f.correlation}} : json(nullptr);

@@ -15,7 +15,7 @@
 //   Bn=30            kappa'50 0.775518  NRMSE 0.2512 %  family 0.2574 % at k = 23.40448611036534
 //   Bn=45            kappa'50 0.816224  NRMSE 0.1922 %  family 0.1961 % at k = 24.549046623539475
 //   Bn=80            kappa'50 0.833828  NRMSE 0.1393 %  family 0.1541 % at k = 25
-// Stage 2, NRMSE of the quadratics in kappa'50 / stage 3, in k:
+// NRMSE of the regressions on kappa'50 (stage 2) / on k (stage 3):
 //   a0  0.0414 % / 1.0145 %
 //   c0  0.0105 % / 1.0085 %
 //   b0  2.8433 % / 2.4275 %

@@ -50,7 +50,7 @@ constexpr const char kHeaderTemplate[] = R"(// traction_params.hpp: the calibrat
 //
 // Stage 1, per-curve fit NRMSE (eq. 20), and NRMSE of the family's curve at the
 // curve's index against its points:
-{curve_lines}// Stage 2, NRMSE of the quadratics in kappa'50 / stage 3, in k:
+{curve_lines}// NRMSE of the regressions on kappa'50 (stage 2) / on k (stage 3):
 {regression_lines}
 #ifndef TRACTION_GENERATED_TRACTION_PARAMS_HPP
 #define TRACTION_GENERATED_TRACTION_PARAMS_HPP
@@ -74,7 +74,8 @@ inline constexpr double kSubparameters[{rows}][3] = {{
 
 #endif  // TRACTION_GENERATED_TRACTION_PARAMS_HPP
 )";
-constexpr const char kCurveLine[] = "//   {label:<16} kappa'50 {kappa50:.6f}  NRMSE {nrmse:.4f} %  family {family:.4f} % at k = {k}\n";
+constexpr const char kCurveLine[] =
+    "//   {label:<16} kappa'50 {kappa50:.6f}  NRMSE {nrmse:.4f} %  family {family:.4f} % at k = {k}\n";
 constexpr const char kRegressionLine[] = "//   {name:<3} {on_kappa50} / {on_k}\n";
 constexpr const char kSubparameterRow[] = "    {{{b0}, {b1}, {b2}}},  // {name}\n";
 

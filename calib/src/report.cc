@@ -12,7 +12,7 @@ namespace traction::calib {
 namespace {
 
 constexpr int kP = runtime::kParamCount;
-// method.md section 4: the paper's regression NRMSE, percent, a0 c0 b0 c1 b1.
+// docs/method.md section 4: the paper's regression NRMSE, percent, a0 c0 b0 c1 b1.
 // The paper's model has no d, hence no published figure for it.
 constexpr double kPublishedKappa50[5] = {0.04, 0.12, 0.94, 1.5, 0.07};
 constexpr double kPublishedIndex[5] = {0.07, 0.15, 1.14, 0.05, 0.18};
@@ -90,11 +90,11 @@ nlohmann::json calibration_report(const CalibrationResult& r) {
   j["curves"] = curves;
   j["warnings"] = r.warnings;
   if (!r.has_family) return j;
-  j["stage1_nrmse"] = nrmse_json(r.stage2);
-  j["stage2_nrmse"] = nrmse_json(r.stage3);
+  j["regression_on_kappa50_nrmse"] = nrmse_json(r.stage2);
+  j["regression_on_k_nrmse"] = nrmse_json(r.stage3);
   j["nrmse_notes"] =
-      "stage1_nrmse: regressions of each parameter on kappa'50 (paper eq. 21); stage2_nrmse: on the "
-      "curve index k (eq. 24). null: the parameter is constant over the family (at its bound on "
+      "regression_on_kappa50_nrmse: stage 2, each parameter's quadratic in kappa'50 (paper eq. 21); "
+      "regression_on_k_nrmse: stage 3, its quadratic in the curve index k (eq. 24). null: the parameter is constant over the family (at its bound on "
       "every curve), so a range-normalised NRMSE is undefined.";
   j["n_curves"] = r.calibration.n;
   nlohmann::json sub;
@@ -119,11 +119,11 @@ nlohmann::json calibration_report(const CalibrationResult& r) {
   }
   nlohmann::json pub;
   for (int i = 0; i < 5; ++i) {
-    pub["stage1_nrmse"][runtime::kParamNames[i]] = kPublishedKappa50[i] / 100.0;
-    pub["stage2_nrmse"][runtime::kParamNames[i]] = kPublishedIndex[i] / 100.0;
+    pub["regression_on_kappa50_nrmse"][runtime::kParamNames[i]] = kPublishedKappa50[i] / 100.0;
+    pub["regression_on_k_nrmse"][runtime::kParamNames[i]] = kPublishedIndex[i] / 100.0;
   }
   pub["curve_nrmse_below"] = 0.001;
-  pub["source"] = "Osinenko et al. 2015, Soehne (1964) curves; see method.md section 4";
+  pub["source"] = "Osinenko et al. 2015, Soehne (1964) curves; see docs/method.md section 4";
   j["published"] = pub;
   return j;
 }
@@ -139,7 +139,7 @@ std::string calibration_summary(const CalibrationResult& r) {
                      c.label, c.kappa50, 100.0 * c.fit.nrmse, 100.0 * c.family_nrmse, q.a0, q.c0, q.b0,
                      q.c1, q.b1, q.d, c.poor_fit ? "  (poor fit)" : "");
   }
-  s += "regression NRMSE %         on kappa'50 (paper)     on k (paper)\n";
+  s += "regression NRMSE %         on kappa'50 (paper)     on k (paper)   (stages 2 and 3)\n";
   for (int i = 0; i < kP; ++i) {
     const bool published = i < 5;
     s += fmt::format("  {:<3}                      {} ({})       {} ({})\n", runtime::kParamNames[i], pct(r.stage2[i]),

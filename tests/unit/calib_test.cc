@@ -316,8 +316,8 @@ TEST(Generator, DoubleLiteralsRoundTripExactly) {
 
 TEST(Report, UndefinedFiguresAreNullNotNaN) {
   const auto j = calibration_report(calibrate(read_curves_csv(kSoils)));
-  EXPECT_TRUE(j["stage1_nrmse"]["c1"].is_null());
-  EXPECT_TRUE(j["stage1_nrmse"]["a0"].is_number());
+  EXPECT_TRUE(j["regression_on_kappa50_nrmse"]["c1"].is_null());
+  EXPECT_TRUE(j["regression_on_kappa50_nrmse"]["a0"].is_number());
   EXPECT_EQ(j["n_curves"], 25);
   EXPECT_EQ(j["subparameters"]["b0"].size(), 3u);
   EXPECT_EQ(j["curves"].size(), 7u);

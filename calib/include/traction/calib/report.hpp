@@ -17,8 +17,8 @@
 namespace traction::calib {
 
 // Keys: input, curves (label, kappa50, params, nrmse, family_index, family_nrmse,
-// std_error, at_bound, fit), stage1_nrmse (the regressions on kappa'50), stage2_nrmse
-// (the regressions on k), each per parameter as a fraction or null when undefined,
+// std_error, at_bound, fit), regression_on_kappa50_nrmse (stage 2, the regressions on
+// kappa'50), regression_on_k_nrmse (stage 3, the regressions on k), each per parameter as a fraction or null when undefined,
 // n_curves, subparameters, kappa50_range, family_check, warnings, published.
 nlohmann::json calibration_report(const CalibrationResult& r);
 
