@@ -1,4 +1,4 @@
-# Google Benchmark programs. Run: ./build/bench/traction_bench (see README for figures).
+# Google Benchmark programs. Run: ./build/bench/traction_bench (see docs/performance.md for figures).
 find_package(benchmark REQUIRED)
 file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cc)
 add_executable(traction_bench ${bench_sources})

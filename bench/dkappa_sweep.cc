@@ -1,4 +1,4 @@
-// The paper's sensitivity study of the delta-kappa threshold (method.md section 8), with
+// The paper's sensitivity study of the delta-kappa threshold (docs/method.md section 8), with
 // soil changes that are not steps: the closed loop of `calibrate simulate` on three soil
 // schedules, for each threshold and each identification (the paper's single point, the
 // window fit of runtime/window_fit.hpp):

@@ -2,7 +2,7 @@
 // accuracy that matters").
 //
 // For Brixius soils at mobility numbers that are not among the reference curves
-// (rho_e = 1/B_n, rho_i = 0.04, method.md section 9), at operating slips from 5 % to
+// (rho_e = 1/B_n, rho_i = 0.04, docs/method.md section 9), at operating slips from 5 % to
 // 40 % and sigma = 0, 0.25, 0.5, 0.75, the runtime looks the curve up from the one
 // operating point (s, kappa(s)) and computes its set-point; the true optimum of the true
 // curve comes from a dense grid (10^5 points, tests/corpus/true_setpoint.hpp). Printed: the worst |error| in slip

@@ -16,7 +16,7 @@ int main(int argc, char** argv) {
   CLI::App app{
       "Optimal traction control toolchain (Osinenko et al. 2015).\n"
       "Without a subcommand: fit reference kappa'-curves and write the constexpr header\n"
-      "of the 15 subparameters the embedded runtime uses."};
+      "of the 18 subparameters (6 parameters x 3 coefficients) the embedded runtime uses."};
   app.set_version_flag("--version", "calibrate 0.1.0");
   app.require_subcommand(0, 1);
 
@@ -28,8 +28,8 @@ int main(int argc, char** argv) {
   app.add_option("--report", cal.report, "write a JSON report of every fit and regression");
   app.add_option("--plots", cal.plots, "directory for figures (PNG via gnuplot), created if missing");
   app.add_option("--method", cal.method,
-                 "paper: the paper's three stages; joint: the 15 subparameters fitted directly to "
-                 "all reference points, started from the paper's result")
+                 "paper: the paper's three stages; joint: the 18 subparameters fitted directly to "
+                 "all reference points under the method's conditions, from several starts")
       ->check(CLI::IsMember({"paper", "joint"}))
       ->capture_default_str();
   app.add_option("--model", cal.model,
@@ -122,7 +122,7 @@ int main(int argc, char** argv) {
   CLI::App* field = app.add_subcommand(
       "field",
       "fit measured traction data (points slip,kappa or a sensor log through the estimator):\n"
-      "kappa(s) = kappa'(s; q) - rho_e, standard errors, set-points, plots; see README");
+      "kappa(s) = kappa'(s; q) - rho_e, standard errors, set-points, plots; see docs/online.md");
   field->add_option("--data", field_args.data, "points CSV (slip,kappa[,weight]) or sensor-log CSV (time,...)")
       ->required()
       ->check(CLI::ExistingFile);
@@ -159,7 +159,7 @@ int main(int argc, char** argv) {
   CLI::App* simulate = app.add_subcommand(
       "simulate",
       "closed-loop simulation of the paper's study (plant, sensors, estimator, supervisor,\n"
-      "slip control, soil changes): trace.csv, summary.json and figures; see README");
+      "slip control, soil changes): trace.csv, summary.json and figures; see docs/online.md");
   simulate->add_option("--scenario", sim.scenario, "scenario JSON merged over the built-in one (see --print-scenario)")
       ->check(CLI::ExistingFile);
   simulate->add_option("--out", sim.out, "output directory, created if missing")->capture_default_str();

@@ -123,7 +123,7 @@ CurveSet csv::parse_curve_rows(const std::string& text, const std::string& name)
     if (static_cast<int>(rs.size()) < kMinPointsPerCurve) {
       throw InputError(name, first_line,
                        fmt::format("curve '{}' has {} points; at least {} are needed to fit its "
-                                   "5 parameters",
+                                   "parameters",
                                    labels[c], rs.size(), kMinPointsPerCurve));
     }
     ReferenceCurve curve;

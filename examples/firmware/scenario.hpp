@@ -1,6 +1,6 @@
 #pragma once
 // A stand-in for the tractor, so that the example runs the same closed loop on a PC
-// and on a bare Cortex-M4: the paper's 40 s simulation study (method.md section 7) with
+// and on a bare Cortex-M4: the paper's 40 s simulation study (docs/method.md section 7) with
 // three soils that are members of the compiled-in family (good, middle, bad), a slip
 // controller that follows the set-point with a first-order lag, and an estimator that
 // is ideal once its filters have settled. No I/O, no heap: the result is a struct.

@@ -495,7 +495,7 @@ std::string check_input(const std::vector<double>& s, const std::vector<double>&
                         const std::vector<double>& w) {
   if (s.size() != y.size()) return "slip and kappa' have different lengths";
   if (!w.empty() && w.size() != s.size()) return "weights and points have different lengths";
-  if (s.size() < 6) return "at least 6 points are needed to fit 5 parameters";
+  if (s.size() < 6) return "at least 6 points are needed to fit a curve";
   for (std::size_t j = 0; j < s.size(); ++j) {
     if (!std::isfinite(s[j]) || !std::isfinite(y[j])) return "a point is NaN or infinite";
     if (!w.empty() && !(std::isfinite(w[j]) && w[j] > 0.0)) return "a weight is not positive and finite";

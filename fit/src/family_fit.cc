@@ -14,7 +14,7 @@ constexpr int kP = runtime::kParamCount;
 constexpr int kS = runtime::kSubparamsPerParam;
 constexpr std::size_t kDenseCurves = 20;
 
-// The points of one curve; parameter blocks are the five rows B_i and the curve's index.
+// The points of one curve; parameter blocks are the six rows B_i and the curve's index.
 class FamilyResiduals final : public ceres::SizedCostFunction<ceres::DYNAMIC, kS, kS, kS, kS, kS, kS, 1> {
  public:
   explicit FamilyResiduals(const IndexedCurve& c) : c_(c) { set_num_residuals(static_cast<int>(c.slip.size())); }
@@ -69,7 +69,7 @@ FamilyFitSummary fit_family(const std::vector<IndexedCurve>& curves,
     points += c.slip.size();
   }
   if (curves.size() < 3 || points <= static_cast<std::size_t>(kP * kS)) {
-    out.message = "too few curves or points for 15 subparameters";
+    out.message = "too few curves or points for 18 subparameters";
     return out;
   }
   double B[kP][kS];

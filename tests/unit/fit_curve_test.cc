@@ -158,7 +158,7 @@ TEST_P(BrixiusFit, MatchesDenseGridOptimumAndStaysInBounds) {
 INSTANTIATE_TEST_SUITE_P(ReferenceSet, BrixiusFit, ::testing::Values(7.0, 10.0, 15.0, 20.0, 30.0, 45.0, 80.0));
 
 TEST(FitCurve, PublishedOrientationFiguresForTheShippedCurves) {
-  // method.md / issue: an independent bounded fit gives ~1.4 % (B_n = 7) to ~0.14 % (80).
+  // docs/accuracy.md: an independent bounded fit gives ~1.4 % (B_n = 7) to ~0.14 % (80).
   auto nrmse_for = [](double bn) {
     std::vector<double> s, y;
     for (int j = 0; j < 50; ++j) {

@@ -81,7 +81,7 @@ TEST(SimLoop, DefaultScenarioGoesThroughThePapersPhases) {
   EXPECT_LT(run.updates.front().time, 5.5);
   ASSERT_EQ(run.phases.size(), 3u);
   // A new set-point within 1.5 s of each soil change, and slips near the paper's
-  // optima (13.9, 18.6, 20.5 %): within 2.5 points, see the README for the deltas.
+  // optima (13.9, 18.6, 20.5 %): within 2.5 points, see docs/online.md for the deltas.
   const double published[3] = {0.139, 0.186, 0.2053};
   for (int i = 0; i < 3; ++i) {
     ASSERT_TRUE(run.phases[i].update_delay.has_value()) << i;

@@ -60,7 +60,7 @@ TEST(Slip, StandstillDirectionAndBadInputsHaveAStatus) {
 }
 
 TEST(Tyre, DeflectionOfTheWorkedExample) {
-  // method.md: r0 = 0.8 m, b = 0.467 m, p = 1.2 bar, 20 kN: about 61 mm. By hand:
+  // docs/method.md: r0 = 0.8 m, b = 0.467 m, p = 1.2 bar, 20 kN: about 61 mm. By hand:
   // 2 pi 1e5 1.2 = 753982.24; sqrt(0.8 0.467 / 2) = 0.43220366; stiffness 325873.88 N/m.
   const auto tyre = TyreModel<double>::from({0.8, 0.467, 1.2});
   ASSERT_TRUE(tyre.valid);

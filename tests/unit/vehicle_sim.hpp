@@ -1,6 +1,6 @@
 #pragma once
 // A four-wheel tractor with known traction parameters, written forwards from the
-// dynamics (method.md eqs. 1, 7, 8, 10-12) so that the estimator, which inverts them,
+// dynamics (docs/method.md eqs. 1, 7, 8, 10-12) so that the estimator, which inverts them,
 // can be checked against the truth: given mu_j, rho_e, the wheel slips and a constant
 // acceleration, it produces the sensor signals at any time.
 //

@@ -1,6 +1,6 @@
 #pragma once
 // Reference traction curves from the Brixius (1987) bias-ply tyre equations, as carried
-// in ASABE D497 (method.md section 9), indexed by the mobility number B_n:
+// in ASABE D497 (docs/method.md section 9), indexed by the mobility number B_n:
 //
 //   GT(s) = 0.88 (1 - exp(-0.1 B_n)) (1 - exp(-7.5 s)) + 0.04     gross traction ratio
 //   MR(s) = 1/B_n + 0.04 + 0.5 s / sqrt(B_n)                       motion resistance ratio

@@ -9,7 +9,7 @@
 //
 // `curve` labels a curve (rows of a curve may be in any order, and need not be
 // contiguous); `slip` is a fraction in [0, 1] (not percent); `kappa_prime` is the
-// bias-free net traction ratio kappa' = kappa + rho_e (method.md section 4), a ratio
+// bias-free net traction ratio kappa' = kappa + rho_e (docs/method.md section 4), a ratio
 // in [-1.5, 1.5]. Each curve needs at least kMinPointsPerCurve points at distinct slips.
 //
 // Example:

@@ -1,5 +1,5 @@
 #pragma once
-// The offline calibration of method.md section 4, the paper's "cheap" algorithm:
+// The offline calibration of docs/method.md section 4, the paper's "cheap" algorithm:
 //
 //   stage 1  fit q = (a0, c0, b0, c1, b1) >= 0 to every reference curve (eqs. 18-20),
 //            in order of kappa'(s1), each fit started also from its neighbour's result
@@ -69,15 +69,15 @@ class CalibrationError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// How the 15 subparameters are obtained.
+// How the 18 subparameters are obtained.
 //  kPaper: the three stages above.
-//  kJoint: the 15 subparameters fitted directly to all reference points, each curve at
+//  kJoint: the 18 subparameters fitted directly to all reference points, each curve at
 //          its stage-3 index, started from the paper method's result (fit/family_fit.hpp).
 enum class Method { kPaper, kJoint };
 const char* to_string(Method m) noexcept;
 
 struct CalibrationOptions {
-  Method method = Method::kJoint;  // measured better: see README "paper vs joint"
+  Method method = Method::kJoint;  // measured better: see docs/accuracy.md "Paper vs joint"
   // The paper's two exponentials, or with the falling linear term d s (model.hpp).
   runtime::CurveModel model = runtime::CurveModel::kTwoExponential;
   int n_curves = 25;   // n of stage 3
@@ -133,7 +133,7 @@ struct CalibrationResult {
   std::vector<double> family_kappa50;              // stage-3 curves, k = 1..n
   std::vector<fit::Params> family_params;          // their q from the stage-2 quadratics
   std::array<fit::QuadraticFit, runtime::kParamCount> stage3{};      // q_i as a quadratic of k
-  runtime::Calibration<double> calibration{};      // the 15 subparameters, n, s1
+  runtime::Calibration<double> calibration{};      // the 18 subparameters, n, s1
   runtime::Calibration<double> paper_calibration{};  // the three stages' result (= calibration for kPaper)
   fit::FamilyFitSummary joint;                     // the direct fit, for kJoint
   double kappa50_first = 0.0;                      // kappa'(s1; q(1)) of the final family

@@ -1,5 +1,5 @@
 #pragma once
-// Fitting the two-exponential kappa'-curve (method.md section 4, eqs. 17-20) to points.
+// Fitting the two-exponential kappa'-curve (docs/method.md section 4, eqs. 17-20) to points.
 //
 // The problem (18, 19):
 //

@@ -1,5 +1,5 @@
 #pragma once
-// Quadratic least-squares regression by the Vandermonde matrix (method.md eqs. 21-24):
+// Quadratic least-squares regression by the Vandermonde matrix (docs/method.md eqs. 21-24):
 //
 //   y_j ~ p0 + p1 x_j + p2 x_j^2,   V = [1 x_j x_j^2]_j,   p = argmin ||V p - y||_2
 //

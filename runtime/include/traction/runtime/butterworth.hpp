@@ -1,5 +1,5 @@
 #pragma once
-// The signal conditioning of the estimator (method.md section 7): a 4th-order
+// The signal conditioning of the estimator (docs/method.md section 7): a 4th-order
 // Butterworth low-pass, and the discrete derivative W(z) = (z - 1) / (T_s z).
 //
 // Low-pass. The analog prototype with cut-off w_c is a cascade of two sections

@@ -1,5 +1,5 @@
 #pragma once
-// Online estimation of the traction parameters from drive-torque feedback (method.md
+// Online estimation of the traction parameters from drive-torque feedback (docs/method.md
 // section 3, Osinenko et al. 2015, eqs. 7-15), one sample at a time.
 //
 // Wheels j = 0..3 are rear left, rear right, front left, front right (the paper's

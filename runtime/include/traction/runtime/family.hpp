@@ -1,8 +1,9 @@
 #pragma once
-// The calibrated curve family: 15 subparameters b_ij that give every curve parameter
-// as a quadratic of a real curve index k (method.md section 4, step 4, eq. 24):
+// The calibrated curve family: 18 subparameters b_ij (6 rows x 3; the row of d is 0 in
+// the paper's model) that give every curve parameter as a quadratic of a real curve
+// index k (docs/method.md section 4, step 4, eq. 24):
 //
-//   q_i(k) = b_i0 + b_i1 k + b_i2 k^2,   i in {a0, c0, b0, c1, b1},  1 <= k <= n
+//   q_i(k) = b_i0 + b_i1 k + b_i2 k^2,   i in {a0, c0, b0, c1, b1, d},  1 <= k <= n
 //
 // k = 1 is the worst soil of the reference set (lowest kappa'(50 %)) and k = n the
 // best; the calibration checks that kappa'(s; q(k)) rises with k at every slip, which
@@ -76,7 +77,7 @@ struct Calibration {
 // Family: a Calibration that has been checked once, plus the constants the look-up
 // derives from it.
 //
-// Why a separate, validated type. The 15 numbers come from ROM, from a tool, or from a
+// Why a separate, validated type. The 18 numbers come from ROM, from a tool, or from a
 // test; the look-up's speed and its uniqueness claim rest on properties that cannot be
 // checked cheaply per call, so they are checked once, when the Family is made (at boot
 // on a controller), and every look-up on a rejected family answers

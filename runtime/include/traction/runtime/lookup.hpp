@@ -1,6 +1,6 @@
 #pragma once
 // Curve look-up: which curve of the calibrated family passes through one estimated
-// operating point (method.md section 4, "Run time"; paper Fig. 7).
+// operating point (docs/method.md section 4, "Run time"; paper Fig. 7).
 //
 // The estimator gives slip s, the net traction ratio kappa (with its bias) and the
 // external rolling resistance rho_e. The family's curves carry no bias, so the point

@@ -1,5 +1,5 @@
 #pragma once
-// The optimal slip set-point for one curve (method.md section 5, eq. 28):
+// The optimal slip set-point for one curve (docs/method.md section 5, eq. 28):
 //
 //   maximise over s in [s0, s1]:  J(s) = sigma kappa(s) + (1 - sigma) eta_t(s),
 //   kappa(s)  = kappa'(s; q) - rho_e                            (26)

@@ -1,5 +1,5 @@
 #pragma once
-// The supervisor of method.md section 6 (paper Fig. 8): it sits between the estimator
+// The supervisor of docs/method.md section 6 (paper Fig. 8): it sits between the estimator
 // and the slip controller and decides, once per control period, which slip set-point
 // the controller holds.
 //
@@ -152,7 +152,7 @@ constexpr const char* event_name(Event e) noexcept {
                                      : "rejected";
 }
 
-// The 4WD slip set-point of conventional slip control (method.md section 1).
+// The 4WD slip set-point of conventional slip control (docs/method.md section 1).
 inline constexpr double kConventionalSetpoint = 0.10;
 
 template <typename T>

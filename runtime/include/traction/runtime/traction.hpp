@@ -4,7 +4,7 @@
 // set-point and the supervisor. Each header explains its part; in reading order:
 //
 //   model.hpp                 kappa'(s; q), kappa, eta_t           (eqs. 17, 26, 27)
-//   family.hpp                q(k) from 15 subparameters, Family   (eq. 24)
+//   family.hpp                q(k) from 18 subparameters, Family   (eq. 24)
 //   generated_calibration.hpp the family of generated/traction_params.hpp
 //   lookup.hpp                operating point -> curve index k     (Fig. 7)
 //   setpoint.hpp              curve -> optimal slip                 (eq. 28, Theorem 1)

@@ -1,5 +1,5 @@
 #pragma once
-// The auxiliary quantities that make the traction parameters observable (method.md
+// The auxiliary quantities that make the traction parameters observable (docs/method.md
 // section 3): the dynamic rolling radius of each tyre and the normal load of the rear
 // wheels. Osinenko et al. (2015) obtain them outside the estimator:
 //

@@ -1,7 +1,7 @@
 #pragma once
 // Multi-point curve identification: which curve of the family, and which rho_e, explain
 // a window of recent estimates best (beyond the paper, which looks the curve up from one
-// point; method.md section 8, "purely online curve fitting from several points").
+// point; docs/method.md section 8, "purely online curve fitting from several points").
 //
 // Model. Each window point j holds the estimator's slip s_j, its bias-free net traction
 // ratio y_j = kappa_j + rho_e,j and its rho_e,j. By eqs. (13)-(15) y = sum mu F_z / (m g)

@@ -1,6 +1,6 @@
 #pragma once
 // The plant: a four-wheel tractor with electric hub drives pulling a soil-engaged
-// implement, in longitudinal motion (method.md section 3, eq. 7).
+// implement, in longitudinal motion (docs/method.md section 3, eq. 7).
 //
 // Wheels j = 0..3 are rear left, rear right, front left, front right, as in the
 // estimator. State x = (w_0..w_3, v), the drive torques M_j and the distance travelled.

@@ -40,7 +40,7 @@ namespace traction::sim {
 
 std::string trace_csv(const RunResult& run);
 nlohmann::json summary_json(const Study& study);
-// The table of the README: per soil and control, simulated beside published, deltas.
+// The table of docs/online.md: per soil and control, simulated beside published, deltas.
 std::string summary_table(const Study& study);
 // Single point against window identification, per phase (Study::identification); the
 // end of summary_table.

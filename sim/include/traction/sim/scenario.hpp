@@ -1,6 +1,6 @@
 #pragma once
 // A scenario: every parameter of one closed-loop run, and the paper's study as the
-// built-in default (method.md section 7).
+// built-in default (docs/method.md section 7).
 //
 // The default is itself a scenario file, sim/data/default_scenario.json, compiled into
 // the library; `calibrate simulate --print-scenario` prints it. A user's scenario file
@@ -17,7 +17,7 @@
 // names are the one open set of keys: "soils" may define new soils, which the schedule
 // can then use.
 //
-// Choices of the default, and why (method.md section 7):
+// Choices of the default, and why (docs/method.md section 7):
 //
 //   mass 6400 kg      P_tr = kappa m g v with productivity = 5 m * v: a least-squares
 //                     fit of m over the published rows gives 6370 kg without the row III
@@ -43,7 +43,7 @@
 //                     the project's direct fit, gives the same set-points to 0.1 point).
 //                     "generated" is the compiled-in family (Brixius, kappa'50 0.34 to
 //                     0.84), which soil III lies below (UPD_CON = 0, see the summary);
-//                     "subparameters" takes 15 numbers, n and s1 from the file.
+//                     "subparameters" takes 18 numbers (rows a0 ... d), n and s1 from the file.
 //   sensors           see sensors.hpp; supervisor as runtime/supervisor.hpp, period 10 ms,
 //                     "identification": "single_point" (the paper's look-up; "window":
 //                     runtime/window_fit.hpp over kSimWindowPoints points).
@@ -72,7 +72,7 @@
 
 namespace traction::sim {
 
-// Bounds on the work one scenario may ask for (README "Reliability"): the default asks
+// Bounds on the work one scenario may ask for (docs/reliability.md): the default asks
 // for 4e4 steps, 4e3 trace rows and 3 soil changes.
 inline constexpr double kMaxSteps = 4e6;          // duration / time_step
 inline constexpr double kMaxTraceRows = 4e5;      // duration / max(trace_interval, time_step)

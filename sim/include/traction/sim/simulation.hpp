@@ -1,5 +1,5 @@
 #pragma once
-// The closed loop of the paper's simulation study (method.md sections 6, 7):
+// The closed loop of the paper's simulation study (docs/method.md sections 6, 7):
 //
 //   plant --(sensors: noise, delay)--> estimator --> supervisor --> set-point
 //     ^                                   (runtime/)     (runtime/)      |

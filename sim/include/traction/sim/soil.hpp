@@ -1,6 +1,6 @@
 #pragma once
 // Soils of the simulation: the true traction curves the plant runs on, and how soils
-// I, II and III are obtained from the rows the paper publishes (method.md section 7).
+// I, II and III are obtained from the rows the paper publishes (docs/method.md section 7).
 //
 // Model. A soil is a bias-free curve kappa'(s; q) of eq. (17) and an external rolling
 // resistance rho_e. Each wheel on it feels the horizontal force coefficient
@@ -84,7 +84,7 @@ struct SoilBlend {
   double draft_factor() const noexcept { return (1.0 - w) * from.draft_factor + w * to.draft_factor; }
 };
 
-// One row of the paper's table (method.md section 7).
+// One row of the paper's table (docs/method.md section 7).
 struct PublishedRow {
   std::string soil;     // "I", "II", "III"
   std::string control;  // "conventional", "optimal", "full_power"
