@@ -179,8 +179,14 @@ int run_field(const FieldArgs& a) {
     const calib::FieldFormat format = a.format == "points" ? calib::FieldFormat::kPoints
                                       : a.format == "log"  ? calib::FieldFormat::kLog
                                                            : calib::FieldFormat::kAuto;
-    calib::LogOptions log;
+    calib::FieldDataOptions log;
     log.point_interval = a.point_interval;
+    if (!a.quiet) {
+      log.progress = [](const std::string& line) {
+        std::printf("calibrate field: %s\n", line.c_str());
+        std::fflush(stdout);
+      };
+    }
     const calib::FieldData d = calib::read_field_data(a.data, format, vehicle ? &*vehicle : nullptr, log);
 
     fit::FieldFitOptions opt;

@@ -77,7 +77,14 @@ double log_cell(const std::string& cell, const char* column, const std::string& 
 
 // ---- Points file ----------------------------------------------------------------------
 
-FieldData read_points(const std::string& name, std::uint64_t limit) {
+void report(const FieldDataOptions& o, long rows, const char* what) {
+  if (o.progress && rows > 0 && rows % FieldDataOptions::kProgressRows == 0) {
+    o.progress(fmt::format("{}: {} rows", what, rows));
+  }
+}
+
+FieldData read_points(const std::string& name, const FieldDataOptions& opt) {
+  const std::uint64_t limit = opt.max_bytes;
   FieldData d;
   d.file = name;
   d.format = "points";
@@ -105,7 +112,7 @@ FieldData read_points(const std::string& name, std::uint64_t limit) {
       csv::rethrow(e, name, reader.get_file_line(), kPointsHeader);
     }
     const unsigned line = reader.get_file_line();
-    ++d.rows;
+    report(opt, ++d.rows, "reading points");
     const double s = csv::parse_finite(s_cell, "slip", name, line);
     const double k = csv::parse_finite(k_cell, "kappa", name, line);
     if (s < -1.0 || s > 1.0) {
@@ -254,8 +261,9 @@ class LogReader {
 
 // A log is read twice, never held: the first pass takes the time steps (8 bytes a row)
 // for the sample time and the check of even sampling, the second runs the estimator.
-FieldData read_log(const std::string& name, std::uint64_t limit, const rt::EstimatorConfig<double>& vehicle,
-                   const LogOptions& opt) {
+FieldData read_log(const std::string& name, const rt::EstimatorConfig<double>& vehicle,
+                   const FieldDataOptions& opt) {
+  const std::uint64_t limit = opt.max_bytes;
   FieldData d;
   d.file = name;
   d.format = "log";
@@ -263,7 +271,7 @@ FieldData read_log(const std::string& name, std::uint64_t limit, const rt::Estim
   {
     LogReader reader(name, limit);
     Sample s{}, previous{};
-    for (; reader.next(s, false); ++d.rows) {
+    for (; reader.next(s, false); report(opt, ++d.rows, "log, pass 1 of 2 (time steps)")) {
       if (d.rows > 0) steps.push_back(s.t - previous.t);
       previous = s;
     }
@@ -309,7 +317,7 @@ FieldData read_log(const std::string& name, std::uint64_t limit, const rt::Estim
   LogReader reader(name, limit);
   Sample s{}, previous{};
   std::size_t row = 0;
-  for (; reader.next(s, true); previous = s, ++row) {
+  for (; reader.next(s, true); previous = s, report(opt, static_cast<long>(++row), "log, pass 2 of 2 (estimator)")) {
     // The second pass must see the rows of the first (a log still being written is not).
     if (row > steps.size() || (row > 0 && s.t - previous.t != steps[row - 1])) {
       throw InputError(name, s.line, "the file changed while it was read; read a finished log");
@@ -348,7 +356,7 @@ FieldData read_log(const std::string& name, std::uint64_t limit, const rt::Estim
 }  // namespace
 
 FieldData read_field_data(const std::string& path, FieldFormat format,
-                          const rt::EstimatorConfig<double>* vehicle, const LogOptions& options) {
+                          const rt::EstimatorConfig<double>* vehicle, const FieldDataOptions& options) {
   if (!(options.point_interval >= 0.0) || !(options.gap_factor > 1.0) || options.max_bytes == 0) {
     throw std::invalid_argument("read_field_data: point_interval >= 0, gap_factor > 1 and max_bytes > 0 needed");
   }
@@ -358,11 +366,11 @@ FieldData read_field_data(const std::string& path, FieldFormat format,
     format = std::find(names.begin(), names.end(), "time") != names.end() ? FieldFormat::kLog
                                                                          : FieldFormat::kPoints;
   }
-  if (format == FieldFormat::kPoints) return read_points(path, options.max_bytes);
+  if (format == FieldFormat::kPoints) return read_points(path, options);
   if (vehicle == nullptr) {
     throw InputError(path, 0, "a sensor log needs the vehicle parameters (--vehicle FILE)");
   }
-  return read_log(path, options.max_bytes, *vehicle, options);
+  return read_log(path, *vehicle, options);
 }
 
 }  // namespace traction::calib

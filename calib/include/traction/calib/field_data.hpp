@@ -55,6 +55,7 @@
 //   auto fit = traction::fit::fit_field(d.slip, d.kappa, d.weight);
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -66,13 +67,16 @@ namespace traction::calib {
 
 enum class FieldFormat { kAuto, kPoints, kLog };
 
-// How field data are read (points files use only max_bytes).
-struct LogOptions {
-  double point_interval = 0.1;  // s between points kept from a log
-  double gap_factor = 1.5;      // a time step above this many median steps is a gap
+// How field data are read.
+struct FieldDataOptions {
+  double point_interval = 0.1;  // logs: s between points kept
+  double gap_factor = 1.5;      // logs: a time step above this many median steps is a gap
   // Files are streamed: memory is 16 bytes a kept point (24 with weights), plus 8 bytes a
   // row of a log for its time steps; this bounds only how much is read.
   std::uint64_t max_bytes = kMaxStreamedInputBytes;
+  // Called every kProgressRows rows of a pass over the file, with a line to show.
+  std::function<void(const std::string&)> progress;
+  static constexpr long kProgressRows = 1000000;
 };
 
 struct FieldData {
@@ -92,6 +96,6 @@ struct FieldData {
 // (a `time` column means a log). Throws InputError as described above.
 FieldData read_field_data(const std::string& path, FieldFormat format,
                           const runtime::EstimatorConfig<double>* vehicle = nullptr,
-                          const LogOptions& options = {});
+                          const FieldDataOptions& options = {});
 
 }  // namespace traction::calib
