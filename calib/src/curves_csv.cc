@@ -9,6 +9,7 @@
 #include <map>
 #include <numeric>
 #include <sstream>
+#include <stdexcept>
 
 #include "csv_support.hpp"
 #include "traction/calib/atomic_file.hpp"
@@ -136,6 +137,12 @@ CurveSet csv::parse_curve_rows(const std::string& text, const std::string& name)
     set.curves.push_back(std::move(curve));
   }
   return set;
+}
+
+const ReferenceCurve& CurveSet::curve(const std::string& label) const {
+  const auto it = std::find_if(curves.begin(), curves.end(), [&](const ReferenceCurve& c) { return c.label == label; });
+  if (it == curves.end()) throw std::out_of_range("no curve '" + label + "' in " + file);
+  return *it;
 }
 
 void append_reference_curve(const std::string& path, const std::string& label,

@@ -41,11 +41,6 @@ class Refusal : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-const ReferenceCurve& data_of(const CurveSet& set, const std::string& label) {
-  return *std::find_if(set.curves.begin(), set.curves.end(),
-                       [&](const ReferenceCurve& c) { return c.label == label; });
-}
-
 // kappa' at the largest measured slip: orders the curves before they are fitted.
 double last_value(const ReferenceCurve& c) { return c.kappa_prime.back(); }
 
@@ -139,8 +134,8 @@ void check_data(const CurveSet& set, const CalibrationOptions& o, const Calibrat
   for (std::size_t a = 0; a < r.curves.size(); ++a) {
     for (std::size_t b = a + 1; b < r.curves.size() && r.curves[b].kappa50 - r.curves[a].kappa50 <= kSameCurveFraction * top;
          ++b) {
-      const ReferenceCurve& da = data_of(set, r.curves[a].label);
-      const ReferenceCurve& db = data_of(set, r.curves[b].label);
+      const ReferenceCurve& da = set.curve(r.curves[a].label);
+      const ReferenceCurve& db = set.curve(r.curves[b].label);
       const double s_lo = std::max(da.slip.front(), db.slip.front());
       const double s_hi = std::min({o.s1, da.slip.back(), db.slip.back()});
       if (!(s_hi > s_lo)) continue;
@@ -198,8 +193,8 @@ void check_data(const CurveSet& set, const CalibrationOptions& o, const Calibrat
       return kCrossingResiduals * std::max(std::max(a.fit.rmse, b.fit.rmse), std::sqrt(std::max(var, 0.0)));
     };
     // Only where both curves have data: a fit says nothing about crossings outside it.
-    const ReferenceCurve& da = data_of(set, a.label);
-    const ReferenceCurve& db = data_of(set, b.label);
+    const ReferenceCurve& da = set.curve(a.label);
+    const ReferenceCurve& db = set.curve(b.label);
     const double s_lo = std::max({from, da.slip.front(), db.slip.front()});
     const double s_hi = std::min({o.s1, da.slip.back(), db.slip.back()});
     if (!(s_hi > s_lo)) continue;
@@ -408,7 +403,7 @@ double family_cost(const CurveSet& set, const CalibrationResult& r, const runtim
                    const std::vector<double>& index) {
   double cost = 0.0;
   for (std::size_t j = 0; j < r.curves.size(); ++j) {
-    const ReferenceCurve& d = data_of(set, r.curves[j].label);
+    const ReferenceCurve& d = set.curve(r.curves[j].label);
     const fit::Params q = cal.params_at(index[j]);
     for (std::size_t l = 0; l < d.slip.size(); ++l) {
       const double e = d.kappa_prime[l] - runtime::kappa_prime(q, d.slip[l]);
@@ -497,7 +492,7 @@ Family joint_family(const CurveSet& set, CalibrationResult& r, const Calibration
   // error is far below the fits' residuals. The family's figures use every point.
   std::vector<fit::IndexedCurve> data;
   for (std::size_t j = 0; j < m; ++j) {
-    const ReferenceCurve& d = data_of(set, r.curves[j].label);
+    const ReferenceCurve& d = set.curve(r.curves[j].label);
     fit::IndexedCurve c{d.slip, d.kappa_prime, 1.0, j > 0 && j + 1 < m, {}};
     if (d.slip.size() > kJointPoints) {
       fit::BinnedPoints b = fit::bin_by_slip(d.slip, d.kappa_prime, {}, static_cast<int>(kJointPoints));
@@ -523,7 +518,7 @@ Family joint_family(const CurveSet& set, CalibrationResult& r, const Calibration
   starts.push_back({"the paper's unconstrained family", r.paper_calibration, paper_index});
   if (paper.valid && paper.method != "paper, unconstrained regressions") {
     std::vector<double> index = paper_index;
-    for (std::size_t j = 1; j + 1 < m; ++j) index[j] = closest_index(paper.cal, data_of(set, r.curves[j].label));
+    for (std::size_t j = 1; j + 1 < m; ++j) index[j] = closest_index(paper.cal, set.curve(r.curves[j].label));
     starts.push_back({"the constrained paper family", paper.cal, index});
   }
   // The per-curve fits spread over k by kappa'50, each parameter a quadratic of k: the
@@ -605,7 +600,7 @@ void finish_family(const CurveSet& set, CalibrationResult& r, const Family& f) {
   for (std::size_t j = 0; j < r.curves.size(); ++j) {
     CurveResult& c = r.curves[j];
     c.family_index = f.index[j];
-    const ReferenceCurve& d = data_of(set, c.label);
+    const ReferenceCurve& d = set.curve(c.label);
     c.family_nrmse = fit::curve_nrmse(r.calibration.params_at(c.family_index), d.slip, d.kappa_prime);
   }
 }

@@ -50,7 +50,6 @@ std::string style_clause(Style st) {
     case Style::kLines: return "with lines lw 2";
     case Style::kPoints: return "with points pt 7 ps 0.6";
     case Style::kLinesPoints: return "with linespoints lw 1.5 pt 7 ps 0.6";
-    case Style::kImpulses: return "with impulses lw 2";
     case Style::kBand: return "with filledcurves fs transparent solid 0.25 noborder";
     case Style::kDashed: return "with lines lw 1.5 dt 2";
   }

@@ -35,11 +35,6 @@ std::string pct(const fit::QuadraticFit& f) {
   return f.nrmse_defined ? fmt::format("{:7.3f}", 100.0 * f.nrmse) : std::string("  undef");
 }
 
-const ReferenceCurve& data_of(const CurveSet& set, const std::string& label) {
-  return *std::find_if(set.curves.begin(), set.curves.end(),
-                       [&](const ReferenceCurve& c) { return c.label == label; });
-}
-
 std::vector<double> grid(double lo, double hi, int n) {
   std::vector<double> g;
   for (int i = 0; i < n; ++i) g.push_back(lo + (hi - lo) * i / (n - 1));
@@ -176,7 +171,7 @@ void write_calibration_plots(const CalibrationResult& r, const CurveSet& set,
   std::string fits_csv = "curve,slip,kappa_prime,fitted,residual\n";
   int color = 0;
   for (const CurveResult& c : r.curves) {
-    const ReferenceCurve& d = data_of(set, c.label);
+    const ReferenceCurve& d = set.curve(c.label);
     ++color;
     fits.series.push_back({c.label, d.slip, d.kappa_prime, Style::kPoints, {}, color});
     std::vector<double> fy, res;
@@ -211,7 +206,7 @@ void write_calibration_plots(const CalibrationResult& r, const CurveSet& set,
   }
   color = 0;
   for (const CurveResult& c : r.curves) {
-    const ReferenceCurve& d = data_of(set, c.label);
+    const ReferenceCurve& d = set.curve(c.label);
     fam.series.push_back({c.label, d.slip, d.kappa_prime, Style::kPoints, {}, ++color});
   }
   fam.legend_outside = true;

@@ -61,17 +61,8 @@ void read_soil(const json& j, const std::string& path, const std::string& file, 
     r.fail("soil '" + path + "'", "has a flat curve: c0 b0 and c1 b1 are both 0");
 }
 
-void read_scenario(const json& root, const std::string& file, Scenario& sc) {
-  Reader r(root, "", file);
-  r.string("name", sc.name);
-  r.number("duration", sc.duration, 0.0, 3600.0, true);
-  r.number("time_step", sc.time_step, 1e-5, 0.01);
-  r.number("trace_interval", sc.trace_interval, 0.0, 10.0, true);
-  double seed = static_cast<double>(sc.seed);
-  r.number("seed", seed, 0.0, 9007199254740992.0);
-  sc.seed = static_cast<std::uint64_t>(seed);
-
-  PlantParams& p = sc.plant;
+// The plant: vehicle, tyre, drive and implement.
+void read_plant(Reader& r, const std::string& file, PlantParams& p) {
   if (const json* j = r.object("vehicle")) {
     Reader v(*j, "vehicle", file);
     v.number("mass", p.vehicle.mass, 0.0, 1e5, true);
@@ -114,9 +105,9 @@ void read_scenario(const json& root, const std::string& file, Scenario& sc) {
       m.fail("key 'implement'", "needs B > 0 or C > 0: a draft that does not grow with speed leaves the speed undetermined");
   }
   r.number("slip_speed_floor", p.slip_speed_floor, 0.0, 1.0, true);
+}
 
-  // The supervisor first: soils fitted from the published rows use its sigma for the
-  // reported optimum, and the tyre's rho_i.
+void read_supervisor(Reader& r, const std::string& file, Scenario& sc) {
   SupervisorSpec& sup = sc.supervisor;
   runtime::SupervisorConfig<double>& cfg = sup.config;
   if (const json* j = r.object("supervisor")) {
@@ -142,8 +133,9 @@ void read_scenario(const json& root, const std::string& file, Scenario& sc) {
     if (std::fabs(steps - std::round(steps)) > 1e-6)
       s.fail("key 'supervisor.period'", fmt::format("= {} must be a multiple of time_step = {}", sup.period, sc.time_step));
   }
+}
 
-  FamilySpec& fam = sc.family;
+void read_family(Reader& r, const std::string& file, FamilySpec& fam) {
   if (const json* j = r.object("family")) {
     Reader f(*j, "family", file);
     f.choice("source", fam.source, {{"soils", FamilySource::kSoils}, {"generated", FamilySource::kGenerated},
@@ -174,12 +166,15 @@ void read_scenario(const json& root, const std::string& file, Scenario& sc) {
     }
     f.finish();
   }
+}
 
+// The soils and the schedule of soil changes.
+void read_soils(Reader& r, const std::string& file, Scenario& sc) {
   if (const json* j = r.object("soils")) {
     if (j->empty()) r.fail("key 'soils'", "must define at least one soil");
     for (auto it = j->begin(); it != j->end(); ++it) {
       calib::check_label(it.key(), file, 0, "soil name");
-      read_soil(it.value(), "soils." + it.key(), file, p.tyre.rho_i, 0.5, cfg.sigma, sc.soils[it.key()]);
+      read_soil(it.value(), "soils." + it.key(), file, sc.plant.tyre.rho_i, 0.5, sc.supervisor.config.sigma, sc.soils[it.key()]);
     }
   }
   if (const json* j = r.array("soil_schedule")) {
@@ -198,6 +193,10 @@ void read_scenario(const json& root, const std::string& file, Scenario& sc) {
       sc.schedule.push_back(c);
     }
   }
+}
+
+// The loop around the runtime: sensors, slip controller, estimator, and the report.
+void read_loop(Reader& r, const std::string& file, Scenario& sc) {
   if (const json* j = r.object("sensors")) {
     Reader s(*j, "sensors", file);
     read_channel(s, "speed", sc.sensors.speed);
@@ -228,10 +227,11 @@ void read_scenario(const json& root, const std::string& file, Scenario& sc) {
     if (sc.report.settle_window >= sc.report.reference_duration)
       s.fail("key 'report.settle_window'", "must be shorter than report.reference_duration");
   }
-  r.finish();
+}
 
-  // Cross-checks, after every key has been read. The work a scenario asks for is
-  // bounded, so that no accepted file takes hours or fills the disk.
+// Cross-checks, after every key has been read. The work a scenario asks for is bounded,
+// so that no accepted file takes hours or fills the disk.
+void check_scenario(const Reader& r, const Scenario& sc) {
   const double steps = sc.duration / sc.time_step;
   if (steps > kMaxSteps)
     r.fail("key 'duration'", fmt::format("/ time_step = {:.4g} steps; at most {:.4g} in one run", steps, kMaxSteps));
@@ -248,6 +248,26 @@ void read_scenario(const json& root, const std::string& file, Scenario& sc) {
       r.fail(path + ".time'", fmt::format("= {} is before the previous change has ended", c.time));
     if (i == 0 && c.ramp != 0.0) r.fail(path + ".ramp'", "must be 0 for the starting soil");
   }
+}
+
+void read_scenario(const json& root, const std::string& file, Scenario& sc) {
+  Reader r(root, "", file);
+  r.string("name", sc.name);
+  r.number("duration", sc.duration, 0.0, 3600.0, true);
+  r.number("time_step", sc.time_step, 1e-5, 0.01);
+  r.number("trace_interval", sc.trace_interval, 0.0, 10.0, true);
+  double seed = static_cast<double>(sc.seed);
+  r.number("seed", seed, 0.0, 9007199254740992.0);
+  sc.seed = static_cast<std::uint64_t>(seed);
+  read_plant(r, file, sc.plant);
+  // The supervisor before the soils: soils fitted from the published rows use its sigma
+  // for the reported optimum, and the tyre's rho_i.
+  read_supervisor(r, file, sc);
+  read_family(r, file, sc.family);
+  read_soils(r, file, sc);
+  read_loop(r, file, sc);
+  r.finish();
+  check_scenario(r, sc);
 }
 
 }  // namespace

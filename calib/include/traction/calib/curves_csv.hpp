@@ -44,6 +44,9 @@ struct CurveSet {
   std::string file;             // as given, for messages
   std::string sha256;           // of the file's bytes, hex
   std::vector<ReferenceCurve> curves;  // in order of first appearance
+
+  // The curve with this label; std::out_of_range when there is none.
+  const ReferenceCurve& curve(const std::string& label) const;
 };
 
 // Reads and checks a curves file. Throws InputError (file, line, problem) on a missing

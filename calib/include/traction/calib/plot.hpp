@@ -19,7 +19,7 @@
 
 namespace traction::calib {
 
-enum class Style { kLines, kPoints, kLinesPoints, kImpulses, kBand, kDashed };
+enum class Style { kLines, kPoints, kLinesPoints, kBand, kDashed };
 
 struct Series {
   std::string title;  // legend entry; empty for none

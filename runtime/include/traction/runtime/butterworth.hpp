@@ -119,7 +119,6 @@ class LowPassBank {
   explicit LowPassBank(const ButterworthDesign<T>& design) noexcept : design_(design) {}
 
   bool valid() const noexcept { return design_.valid; }
-  const ButterworthDesign<T>& design() const noexcept { return design_; }
 
   // Steady state of the constant input x on every channel: step(x) then returns x.
   void reset(const T (&x)[N]) noexcept {
