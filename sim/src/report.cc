@@ -216,11 +216,31 @@ std::string soil_change_arrows(const Scenario& sc) {
   return extra;
 }
 
-void write_plots(const Study& study, const std::filesystem::path& dir, std::vector<std::filesystem::path>& written) {
+// A column of the trace against time (valid_only: rows with a valid estimate).
+template <class Get>
+Series trace_series(const std::vector<TraceRow>& trace, Get get, bool valid_only) {
+  Series s;
+  for (const TraceRow& r : trace) {
+    if (valid_only && !r.estimate_valid) continue;
+    s.x.push_back(r.time);
+    s.y.push_back(get(r));
+  }
+  return s;
+}
+
+Series named(Series s, std::string title, int c, Style st = Style::kLines) {
+  s.title = std::move(title);
+  s.color = c;
+  s.style = st;
+  return s;
+}
+
+using Written = std::vector<std::filesystem::path>;
+
+void plot_soils(const Study& study, const std::filesystem::path& dir, Written& written) {
   const Scenario& sc = study.scenario;
   const double rho_i = sc.supervisor.config.rho_i;
-  const double s1 = study.calibration.s1;
-  const std::vector<double> grid = slip_grid(s1);
+  const std::vector<double> grid = slip_grid(study.calibration.s1);
 
   // Fig. 9: the soils' curves, and the published rows on them.
   Figure kappa_fig{"Net traction ratio of the soils (lines) and the published rows (points)", "slip s [-]", "kappa [-]"};
@@ -251,12 +271,18 @@ void write_plots(const Study& study, const std::filesystem::path& dir, std::vect
   eta_fig.extra = "set yrange [0:1]\n";
   calib::render_stack({kappa_fig, eta_fig}, dir / "traction_curves.png");
   written.push_back(dir / "traction_curves.png");
+}
+
+void plot_setpoint_vs_sigma(const Study& study, const std::filesystem::path& dir, Written& written) {
+  const Scenario& sc = study.scenario;
+  const double rho_i = sc.supervisor.config.rho_i;
+  const double s1 = study.calibration.s1;
 
   // Fig. 10: optimal slip against the strategy, on the true curves.
   Figure sigma_fig{"Optimal slip set-point against sigma (true curves); points: closed loop and paper at sigma = " +
                        fmt::format("{}", sc.supervisor.config.sigma),
                    "sigma [-]", "set-point s* [-]"};
-  colour = 1;
+  int colour = 1;
   for (const SoilReport& r : study.soils) {
     const Soil& soil = sc.soils.at(r.name);
     Series line{"soil " + r.name, {}, {}, Style::kLines, {}, colour};
@@ -278,24 +304,13 @@ void write_plots(const Study& study, const std::filesystem::path& dir, std::vect
   }
   calib::render(sigma_fig, dir / "setpoint_vs_sigma.png");
   written.push_back(dir / "setpoint_vs_sigma.png");
+}
+
+void plot_traces(const Study& study, const std::filesystem::path& dir, Written& written) {
+  const Scenario& sc = study.scenario;
 
   // Figs. 11 and 12: the closed-loop traces.
-  const std::vector<TraceRow>& tr = study.run.trace;
-  const auto column = [&](auto get, bool valid_only = false) {
-    Series s;
-    for (const TraceRow& r : tr) {
-      if (valid_only && !r.estimate_valid) continue;
-      s.x.push_back(r.time);
-      s.y.push_back(get(r));
-    }
-    return s;
-  };
-  const auto named = [](Series s, std::string title, int c, Style st = Style::kLines) {
-    s.title = std::move(title);
-    s.color = c;
-    s.style = st;
-    return s;
-  };
+  const auto column = [&](auto get, bool valid_only = false) { return trace_series(study.run.trace, get, valid_only); };
   const std::string arrows = soil_change_arrows(sc);
   Figure speed{"Travel speed", "t [s]", "v [m/s]"};
   speed.series = {named(column([](const TraceRow& r) { return r.speed_measured; }), "measured", 2, Style::kDashed),
@@ -323,11 +338,16 @@ void write_plots(const Study& study, const std::filesystem::path& dir, std::vect
   kap.extra = arrows;
   calib::render_stack({rho, kap}, dir / "estimates.png");
   written.push_back(dir / "estimates.png");
+}
+
+void plot_believed_curves(const Study& study, const std::filesystem::path& dir, Written& written) {
+  const Scenario& sc = study.scenario;
+  const std::vector<double> grid = slip_grid(study.calibration.s1);
 
   // Fig. 13: what the supervisor believes at the end of each phase against the truth.
   Figure curves{"kappa-curves: believed by the supervisor at the end of each phase (dashed) and true", "slip s [-]",
                 "kappa [-]"};
-  colour = 1;
+  int colour = 1;
   for (const PhaseResult& ph : study.run.phases) {
     const Soil& soil = sc.soils.at(ph.soil);
     Series truth{"true " + ph.soil, grid, {}, Style::kLines, {}, colour};
@@ -346,6 +366,13 @@ void write_plots(const Study& study, const std::filesystem::path& dir, std::vect
   }
   calib::render(curves, dir / "estimated_curves.png");
   written.push_back(dir / "estimated_curves.png");
+}
+
+void write_plots(const Study& study, const std::filesystem::path& dir, Written& written) {
+  plot_soils(study, dir, written);
+  plot_setpoint_vs_sigma(study, dir, written);
+  plot_traces(study, dir, written);
+  plot_believed_curves(study, dir, written);
 }
 
 }  // namespace
