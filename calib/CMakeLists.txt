@@ -18,8 +18,18 @@ add_library(traction_calib STATIC
   src/report.cc
   src/field_data.cc
   src/json_reader.cc
-  src/vehicle.cc)
+  src/vehicle.cc
+  src/provenance.cc
+  ${CMAKE_CURRENT_BINARY_DIR}/version.cc)
 add_library(traction::calib ALIAS traction_calib)
+# The version and `git describe`, rewritten at every build when they change.
+add_custom_target(traction_version
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DVERSION=${PROJECT_VERSION}
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/version.cc -P ${PROJECT_SOURCE_DIR}/cmake/write_version.cmake
+  BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/version.cc
+  COMMENT "version and git describe"
+  VERBATIM)
+add_dependencies(traction_calib traction_version)
 set_target_properties(traction_calib PROPERTIES EXPORT_NAME calib)
 target_include_directories(traction_calib PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

@@ -9,10 +9,12 @@
 #include <string>
 
 #include "commands.hpp"
+#include "traction/calib/version.hpp"
 #include "traction/calib/number.hpp"
 
 int main(int argc, char** argv) {
   using namespace traction::cli;
+  traction::calib::set_command_line(argc, argv);
   CLI::App app{
       "Optimal traction control toolchain (Osinenko et al. 2015).\n"
       "Without a subcommand: fit reference kappa'-curves and write the constexpr header\n"

@@ -18,6 +18,7 @@
 #include "traction/calib/field_data.hpp"
 #include "traction/calib/plot.hpp"
 #include "traction/calib/vehicle.hpp"
+#include "traction/calib/version.hpp"
 #include "traction/fit/field_fit.hpp"
 #include "traction/runtime/setpoint.hpp"
 
@@ -53,6 +54,9 @@ json report(const FieldArgs& a, const calib::FieldData& d, const fit::FieldFitSu
             const std::vector<SetpointRow>& sp, double s1) {
   json r;
   r["tool"] = "calibrate field";
+  std::vector<std::string> inputs{a.data};
+  if (!a.vehicle.empty()) inputs.push_back(a.vehicle);
+  r["provenance"] = calib::provenance_json(inputs);
   r["data"] = {{"file", d.file}, {"format", d.format}, {"rows", d.rows}, {"weighted", !d.weight.empty()}};
   if (d.format == "log") {
     r["data"]["sample_time"] = d.sample_time;

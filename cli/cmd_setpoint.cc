@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "traction/calib/version.hpp"
 #include "traction/calib/atomic_file.hpp"
 #include "traction/calib/plot.hpp"
 #include "traction/runtime/traction.hpp"
@@ -77,7 +78,7 @@ Answer answer(const rt::Family<double>& family, double slip, double kappa, doubl
 
 void write_csv(const std::filesystem::path& path, const std::string& header,
                const std::vector<std::string>& rows) {
-  std::string text = header + "\n";
+  std::string text = calib::provenance_comment() + header + "\n";
   for (const std::string& r : rows) text += r + "\n";
   calib::write_file_atomically(path, text);
 }

@@ -61,6 +61,13 @@ add_test(NAME cli.calibrate_reproduces_committed_header
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/check_reproduce.cmake)
 set_tests_properties(cli.calibrate_reproduces_committed_header PROPERTIES LABELS cli)
 
+# Every output records what made it.
+add_test(NAME cli.outputs_record_their_provenance
+         COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:calibrate> -DSOURCE=${PROJECT_SOURCE_DIR}
+                 -DVERSION=${PROJECT_VERSION} -DWORKDIR=${cli_work}/provenance
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/check_provenance.cmake)
+set_tests_properties(cli.outputs_record_their_provenance PROPERTIES LABELS cli)
+
 # The reference data is what `calibrate reference` prints.
 add_test(NAME cli.reference_reproduces_soils_csv
          COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:calibrate> -DSOURCE=${PROJECT_SOURCE_DIR}

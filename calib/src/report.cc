@@ -1,5 +1,7 @@
 #include "traction/calib/report.hpp"
 
+#include "traction/calib/version.hpp"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -52,6 +54,7 @@ nlohmann::json calibration_report(const CalibrationResult& r) {
     attempts.push_back({{"method", a.method}, {"valid", a.valid}, {"cost", a.cost}, {"detail", a.detail}});
   j["attempts"] = attempts;
   j["input"] = {{"file", r.input_file}, {"sha256", r.input_sha256}};
+  j["provenance"] = provenance_json({});
   j["method"] = to_string(r.options.method);
   j["model"] = runtime::model_name(r.options.model);
   j["s1"] = r.options.s1;
@@ -168,7 +171,7 @@ void write_calibration_plots(const CalibrationResult& r, const CurveSet& set,
   Figure fits{"Reference curves and their fits", "slip s [-]", "kappa' [-]"};
   Figure resid{"Residuals of the fits", "slip s [-]", "kappa' data - fit [-]"};
   fits.legend_outside = resid.legend_outside = true;
-  std::string fits_csv = "curve,slip,kappa_prime,fitted,residual\n";
+  std::string fits_csv = provenance_comment() + "curve,slip,kappa_prime,fitted,residual\n";
   int color = 0;
   for (const CurveResult& c : r.curves) {
     const ReferenceCurve& d = set.curve(c.label);
@@ -192,7 +195,7 @@ void write_calibration_plots(const CalibrationResult& r, const CurveSet& set,
   Figure fam{fmt::format("Family of {} curves from the subparameters, over the reference points{}",
                          r.calibration.n, refused),
              "slip s [-]", "kappa' [-]"};
-  std::string fam_csv = "k,kappa50";
+  std::string fam_csv = provenance_comment() + "k,kappa50";
   for (int i = 0; i < kP; ++i) fam_csv += std::string(",") + runtime::kParamNames[i];
   fam_csv += "\n";
   for (int k = 1; k <= r.calibration.n; ++k) {

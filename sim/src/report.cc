@@ -6,6 +6,7 @@
 
 #include "traction/calib/atomic_file.hpp"
 #include "traction/calib/plot.hpp"
+#include "traction/calib/version.hpp"
 #include "traction/runtime/setpoint.hpp"
 
 namespace traction::sim {
@@ -40,7 +41,7 @@ json optional_json(const std::optional<double>& x) { return x ? json(*x) : json(
 }  // namespace
 
 std::string trace_csv(const RunResult& run) {
-  std::string s =
+  std::string s = calib::provenance_comment() +
       "t,soil,v,v_measured,omega_rl,omega_rr,omega_fl,omega_fr,slip_rl,slip_rr,slip_fl,slip_fr,"
       "slip,slip_estimated,setpoint,torque_rl,torque_rr,torque_fl,torque_fr,torque_rear,torque_front,"
       "load_rl,load_rr,load_fl,load_fr,kappa,kappa_estimated,rho_e,rho_e_estimated,estimate_valid,"
@@ -65,6 +66,8 @@ json summary_json(const Study& study) {
   const Scenario& sc = study.scenario;
   json j;
   j["scenario"] = sc.name;
+  j["provenance"] = calib::provenance_json(sc.file.empty() ? std::vector<std::string>{} : std::vector<std::string>{sc.file});
+  j["provenance"]["seed"] = sc.seed;
   j["setpoint_updates"] = json::array();
   for (const SetpointUpdate& u : study.run.updates)
     j["setpoint_updates"].push_back({{"t", u.time}, {"setpoint", u.setpoint}, {"kappa", u.kappa},

@@ -292,7 +292,9 @@ Scenario parse_scenario(const std::string& json_text, const std::string& name) {
 Scenario default_scenario() { return parse_scenario("{}", "default_scenario.json"); }
 
 Scenario load_scenario(const std::string& path) {
-  return parse_scenario(calib::read_input_file(path), path);
+  Scenario sc = parse_scenario(calib::read_input_file(path), path);
+  sc.file = path;
+  return sc;
 }
 
 json scenario_json(const Scenario& sc) {

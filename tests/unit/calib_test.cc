@@ -12,6 +12,7 @@
 
 #include "traction/calib/brixius.hpp"
 #include "traction/calib/codegen.hpp"
+#include "traction/calib/version.hpp"
 #include "traction/calib/curves_csv.hpp"
 #include "traction/calib/errors.hpp"
 #include "traction/calib/pipeline.hpp"
@@ -227,11 +228,14 @@ TEST(JointMethod, BeatsThePaperMethodOnTheShippedCurves) {
 }
 
 TEST(Generator, CommittedHeaderIsUpToDate) {
+  // The committed header is the README's main job's.
+  const char* argv[] = {"./build/cli/calibrate", "--curves", "data/soils.csv"};
+  traction::calib::set_command_line(3, argv);
   const std::string fresh = generate_header(calibrate(read_curves_csv(kSoils)));
   EXPECT_TRUE(fresh == slurp(kHeader))
       << "generated/traction_params.hpp is out of date with data/soils.csv or the generator.\n"
          "Regenerate it from the source tree with:\n"
-         "  ./build/cli/calibrate --curves data/soils.csv --out generated/traction_params.hpp";
+         "  ./build/cli/calibrate --curves data/soils.csv";
 }
 
 TEST(Generator, CompiledInFamilyIsTheOneThePipelineComputes) {

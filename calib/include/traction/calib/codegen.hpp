@@ -2,7 +2,8 @@
 // The code generator: a calibration becomes generated/traction_params.hpp, the header
 // the embedded runtime compiles in (runtime/include/traction/runtime/generated_calibration.hpp).
 //
-// The output is a pure function of the calibration: no time stamp, no path, numbers
+// The output is a pure function of the calibration and the command line that asked for
+// it (version.hpp: recorded as "regenerate with"): no time stamp, no commit, numbers
 // printed as the shortest decimal literal that reads back to the same double, so the
 // same input file gives the same bytes on every run. The header records the SHA-256 of
 // the input file, so `sha256sum data/soils.csv` tells which data made it, and a schema

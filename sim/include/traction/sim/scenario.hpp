@@ -120,6 +120,7 @@ struct ReportSpec {
 
 struct Scenario {
   std::string name = "paper";
+  std::string file;  // the scenario file read (load_scenario), empty for the built-in one
   double duration = 40.0;
   double time_step = 0.001;
   double trace_interval = 0.01;
