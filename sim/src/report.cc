@@ -109,7 +109,8 @@ json summary_json(const Study& study) {
   for (const IdentificationRow& row : study.identification) {
     const PhaseResult& ph = row.phase;
     j["identification_comparison"].push_back(
-        {{"identification", runtime::identification_name(row.identification)},
+        {{"estimator", estimator_method_name(row.estimator)},
+         {"identification", runtime::identification_name(row.identification)},
          {"soil", ph.soil},
          {"begin", ph.begin},
          {"online_nrmse_kappa", ph.has_curve ? json(ph.nrmse_kappa) : json()},
@@ -174,21 +175,22 @@ std::string identification_table(const Study& study) {
   const auto pct = [](const std::optional<double>& x) {
     return x ? fmt::format("{:.2f}", 100.0 * *x) : std::string("-");
   };
-  std::string s = fmt::format("\n{:<4} {:<13} {:>7} {:>7} {:>7} {:>10} {:>7} {:>9} {:>8} {:>8}\n", "soil",
-                              "curve from", "NRMSE%", "ideal", "floor", "set-pt %", "ideal", "optimum", "delay s",
-                              "re-plans");
+  std::string s = fmt::format("\n{:<4} {:<11} {:<13} {:>7} {:>7} {:>7} {:>10} {:>7} {:>9} {:>8} {:>8}\n", "soil",
+                              "estimator", "curve from", "NRMSE%", "ideal", "floor", "set-pt %", "ideal", "optimum",
+                              "delay s", "re-plans");
   for (const IdentificationRow& row : study.identification) {
     const PhaseResult& ph = row.phase;
     double floor = 0.0;
     for (const SoilReport& r : study.soils)
       if (r.name == ph.soil) floor = r.nrmse_floor;
-    s += fmt::format("{:<4} {:<13} {:>7} {:>7} {:>7.2f} {:>10.2f} {:>7} {:>9.2f} {:>8} {:>8}\n", ph.soil,
-                     runtime::identification_name(row.identification),
+    s += fmt::format("{:<4} {:<11} {:<13} {:>7} {:>7} {:>7.2f} {:>10.2f} {:>7} {:>9.2f} {:>8} {:>8}\n", ph.soil,
+                     estimator_method_name(row.estimator), runtime::identification_name(row.identification),
                      ph.has_curve ? pct(ph.nrmse_kappa) : std::string("-"), pct(ph.ideal_nrmse), 100.0 * floor,
                      100.0 * ph.settled.setpoint, pct(ph.ideal_setpoint), 100.0 * ph.true_optimum,
                      ph.update_delay ? fmt::format("{:.2f}", *ph.update_delay) : std::string("never"), ph.replans);
   }
-  s += "(curve from: single_point = the paper's look-up, window = least squares over the last estimates; NRMSE: "
+  s += "(estimator: butterworth = the paper's low-pass + W(z) chain, kalman = runtime/kalman.hpp; curve from: "
+       "single_point = the paper's look-up, window = least squares over the last estimates; NRMSE: "
        "of the believed kappa curve at the phase's end; ideal: with a perfect estimate at the settled slip, the "
        "family's curve through the true point, its NRMSE and optimum; floor: the best NRMSE any curve of the "
        "family reaches, rho_e free; set-pt: settled set-point; optimum: of the true curve; delay: phase start "

@@ -317,6 +317,17 @@ void read_scenario(const json& root, const std::string& file, Scenario& sc) {
     Reader s(*j, "estimator", file);
     s.number("cutoff_hz", sc.estimator.cutoff_hz, 0.0, 0.5 / sc.time_step, true);
     s.number("mass", sc.estimator.mass, 0.0, 1e5);
+    s.choice("method", sc.estimator.method,
+             {{"butterworth", EstimatorMethod::kButterworth}, {"kalman", EstimatorMethod::kKalman}});
+    if (const json* k = s.object("kalman")) {
+      Reader t(*k, "estimator.kalman", file);
+      t.number("mu_rate", sc.estimator.kalman.mu_rate, 0.0, 1e3);
+      t.number("rho_e_rate", sc.estimator.kalman.rho_e_rate, 0.0, 1e3);
+      t.number("settle_time", sc.estimator.kalman.settle_time, 0.0, 3600.0, true);
+      t.number("change_threshold", sc.estimator.kalman.change_threshold, 0.0, 1e3);
+      t.number("change_window", sc.estimator.kalman.change_window, 0.0, 3600.0, true);
+      t.finish();
+    }
     s.finish();
   }
   if (const json* j = r.object("report")) {
@@ -360,6 +371,10 @@ json load_json(const std::string& text, const std::string& name) {
 }
 
 }  // namespace
+
+const char* estimator_method_name(EstimatorMethod m) {
+  return m == EstimatorMethod::kKalman ? "kalman" : "butterworth";
+}
 
 const std::string& default_scenario_text() {
   static const std::string text = detail::kDefaultScenarioJson;
@@ -426,7 +441,15 @@ json scenario_json(const Scenario& sc) {
   j["slip_controller"] = {{"kp", sc.slip_controller.kp},
                           {"ki", sc.slip_controller.ki},
                           {"tracking_time", sc.slip_controller.tracking_time}};
-  j["estimator"] = {{"cutoff_hz", sc.estimator.cutoff_hz}, {"mass", sc.estimator.mass}};
+  j["estimator"] = {{"method", estimator_method_name(sc.estimator.method)},
+                    {"cutoff_hz", sc.estimator.cutoff_hz},
+                    {"mass", sc.estimator.mass},
+                    {"kalman",
+                     {{"mu_rate", sc.estimator.kalman.mu_rate},
+                      {"rho_e_rate", sc.estimator.kalman.rho_e_rate},
+                      {"settle_time", sc.estimator.kalman.settle_time},
+                      {"change_threshold", sc.estimator.kalman.change_threshold},
+                      {"change_window", sc.estimator.kalman.change_window}}}};
   const runtime::SupervisorConfig<double>& cfg = sc.supervisor.config;
   j["supervisor"] = {{"enabled", sc.supervisor.enabled},
                      {"period", sc.supervisor.period},

@@ -6,6 +6,7 @@
 
 #include "traction/calib/pipeline.hpp"
 #include "traction/runtime/estimator.hpp"
+#include "traction/runtime/kalman.hpp"
 #include "traction/runtime/generated_calibration.hpp"
 #include "traction/runtime/lookup.hpp"
 #include "traction/runtime/setpoint.hpp"
@@ -50,6 +51,22 @@ struct Window {
   }
 };
 
+// The scenario's estimator, either kind, behind one update().
+class ScenarioEstimator {
+ public:
+  explicit ScenarioEstimator(const Scenario& sc);
+  bool configured() const {
+    return kalman_ ? kalman_->configured() : butterworth_->configured();
+  }
+  runtime::Estimate<double> update(const runtime::EstimatorInput<double>& y) {
+    return kalman_ ? kalman_->update(y) : butterworth_->update(y);
+  }
+
+ private:
+  std::optional<runtime::TractionEstimator<double>> butterworth_;
+  std::optional<runtime::KalmanTractionEstimator<double>> kalman_;
+};
+
 runtime::EstimatorConfig<double> estimator_config(const Scenario& sc) {
   runtime::EstimatorConfig<double> c;
   c.sample_time = sc.time_step;
@@ -58,6 +75,26 @@ runtime::EstimatorConfig<double> estimator_config(const Scenario& sc) {
   c.cutoff_hz = sc.estimator.cutoff_hz;
   c.gravity = sc.plant.vehicle.gravity;
   return c;
+}
+
+// The Kalman filter's noise levels are the sensors' (floored: a noiseless channel would
+// make R singular).
+runtime::KalmanTuning<double> kalman_tuning(const Scenario& sc) {
+  constexpr double kFloor = 1e-6;
+  runtime::KalmanTuning<double> t = sc.estimator.kalman;
+  t.wheel_speed_noise = std::max(kFloor, sc.sensors.wheel_speed.noise);
+  t.speed_noise = std::max(kFloor, sc.sensors.speed.noise);
+  t.torque_noise = sc.sensors.torque.noise;
+  t.load_noise = sc.sensors.load.noise;
+  t.draft_noise = sc.sensors.draft.noise;
+  return t;
+}
+
+ScenarioEstimator::ScenarioEstimator(const Scenario& sc) {
+  if (sc.estimator.method == EstimatorMethod::kKalman)
+    kalman_.emplace(estimator_config(sc), kalman_tuning(sc));
+  else
+    butterworth_.emplace(estimator_config(sc));
 }
 
 // The soil at time t: the last schedule entry at or before t, blended with the one
@@ -136,7 +173,7 @@ RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family
 
   Plant plant(sc.plant, {first, first, 0.0}, start);
   Sensors sensors(sc.sensors, dt, sc.seed);
-  runtime::TractionEstimator<double> estimator(estimator_config(sc));
+  ScenarioEstimator estimator(sc);
   if (!estimator.configured()) throw std::invalid_argument("the estimator rejects the scenario's configuration");
   SlipController tcs(sc.slip_controller, sc.plant, start.torque);
   runtime::SupervisorState<double, kSimWindowPoints> state = runtime::supervisor_start<kSimWindowPoints>(sup_cfg);
@@ -308,12 +345,17 @@ Study run_study(const Scenario& sc, const Progress& progress) {
     study.soils.push_back(rep);
   }
 
-  // The same scenario with each identification, for the comparison table.
-  for (const runtime::Identification mode : {runtime::Identification::kSinglePoint, runtime::Identification::kWindow}) {
-    Scenario variant = sc;
-    variant.supervisor.config.identification = mode;
-    const RunResult run = mode == cfg.identification ? study.run : run_scenario(variant, family);
-    for (const PhaseResult& ph : run.phases) study.identification.push_back({mode, ph});
+  // The same scenario with each estimator and identification, for the comparison table.
+  for (const EstimatorMethod method : {EstimatorMethod::kButterworth, EstimatorMethod::kKalman}) {
+    for (const runtime::Identification mode :
+         {runtime::Identification::kSinglePoint, runtime::Identification::kWindow}) {
+      Scenario variant = sc;
+      variant.estimator.method = method;
+      variant.supervisor.config.identification = mode;
+      const bool same = mode == cfg.identification && method == sc.estimator.method;
+      const RunResult run = same ? study.run : run_scenario(variant, family);
+      for (const PhaseResult& ph : run.phases) study.identification.push_back({method, mode, ph});
+    }
   }
   return study;
 }

@@ -159,6 +159,121 @@ struct Estimate {
   bool valid() const noexcept { return status == 0; }
 };
 
+namespace detail {
+
+// The parts of the estimators (this one and kalman.hpp) that do not depend on how the
+// dynamic terms are obtained: the configuration's checks except the signal path's, the
+// plausibility of the raw signals, the wheel loads and radii, and the slips.
+
+// Everything of the configuration but cutoff_hz (and the sample time, which each
+// signal path checks itself); fills the tyre models.
+template <typename T>
+bool check_vehicle_config(const EstimatorConfig<T>& c, TyreModel<T> (&tyre)[kWheelCount]) noexcept {
+  using std::isfinite;
+  if (!isfinite(c.mass) || !(c.mass > T(0)) || !isfinite(c.gravity) || !(c.gravity > T(0)) ||
+      !isfinite(c.standstill_speed) || !(c.standstill_speed > T(0)) || !isfinite(c.min_load) ||
+      !(c.min_load >= T(0)) || !isfinite(c.settle_time)) {
+    return false;
+  }
+  const SignalLimits<T>& l = c.limits;
+  const T limits[] = {l.speed, l.wheel_speed, l.torque, l.force, l.accel, l.pitch};
+  for (T limit : limits) {
+    if (!isfinite(limit) || !(limit > T(0))) return false;
+  }
+  if (!(l.pitch < T(1.5))) return false;  // cos(theta) must stay well away from 0
+  for (int j = 0; j < kWheelCount; ++j) {
+    tyre[j] = TyreModel<T>::from(c.wheel[j].tyre);
+    if (!tyre[j].valid || !isfinite(c.wheel[j].inertia) || !(c.wheel[j].inertia >= T(0)) ||
+        !isfinite(c.wheel[j].rho_i) || !(c.wheel[j].rho_i >= T(0))) {
+      return false;
+    }
+  }
+  return true;
+}
+
+// Samples without estimates after a (re)start: settle seconds at the sample time;
+// 0 when that is not a sane count.
+template <typename T>
+long settle_samples(T settle, T sample_time) noexcept {
+  const T samples = std::ceil(settle / sample_time);
+  if (!(samples <= T(1e9))) return 0;  // also rejects NaN
+  return samples < T(1) ? 1L : static_cast<long>(samples);
+}
+
+// Every raw signal finite and within its limit; the measured front loads above
+// min_load (else kEstimateBadLoad: a lifted wheel or a load sensor fault).
+template <typename T>
+unsigned check_input(const EstimatorInput<T>& in, const EstimatorConfig<T>& c) noexcept {
+  using std::fabs;
+  const SignalLimits<T>& l = c.limits;
+  // !(|x| <= limit) is also true for NaN.
+  bool ok = fabs(in.speed) <= l.speed && fabs(in.front_load[0]) <= l.force &&
+            fabs(in.front_load[1]) <= l.force && fabs(in.draft) <= l.force &&
+            fabs(in.draft_vertical) <= l.force && fabs(in.accel_z) <= l.accel &&
+            fabs(in.pitch) <= l.pitch;
+  for (int j = 0; j < kWheelCount; ++j) {
+    ok = ok && fabs(in.omega[j]) <= l.wheel_speed && fabs(in.torque[j]) <= l.torque;
+  }
+  if (!ok) return kEstimateInvalidInput;
+  if (!(in.front_load[0] > c.min_load) || !(in.front_load[1] > c.min_load)) return kEstimateBadLoad;
+  return 0;
+}
+
+// Wheel loads (front measured, rear by eq. 10) and dynamic radii (eqs. 11, 12).
+template <typename T>
+struct WheelGeometry {
+  T load[kWheelCount];
+  T radius[kWheelCount];
+  bool usable[kWheelCount];  // load and radius valid
+  unsigned status;           // kEstimateBadLoad or 0
+};
+
+template <typename T>
+WheelGeometry<T> wheel_geometry(const EstimatorConfig<T>& c, const TyreModel<T> (&tyre)[kWheelCount],
+                                T front_left, T front_right, T draft_vertical, T accel_z,
+                                T pitch) noexcept {
+  WheelGeometry<T> g{};
+  const RearLoads<T> rear = rear_wheel_loads(
+      LoadBalance<T>{c.mass, front_left, front_right, draft_vertical, accel_z, pitch, c.gravity});
+  if (rear.status != LoadStatus::kValid) g.status |= kEstimateBadLoad;
+  const T load[kWheelCount] = {rear.left, rear.right, front_left, front_right};
+  for (int j = 0; j < kWheelCount; ++j) {
+    const TyreResult<T> r = tyre[j].dynamic_radius(load[j]);
+    g.load[j] = load[j];
+    g.radius[j] = r.value;
+    g.usable[j] = r.status == TyreStatus::kValid && load[j] > c.min_load;
+    if (!g.usable[j]) g.status |= kEstimateBadLoad;
+  }
+  return g;
+}
+
+// Slips of eq. (5) per wheel and the vehicle's load-weighted slip, into out; returns
+// the flags (standstill, direction). Wheels without a usable load are skipped (their
+// fault is already in the geometry's status).
+template <typename T>
+unsigned vehicle_slip(const EstimatorConfig<T>& c, T v, const T (&omega)[kWheelCount],
+                      const WheelGeometry<T>& g, Estimate<T>& out) noexcept {
+  unsigned status = v < -c.standstill_speed ? unsigned(kEstimateDirection) : 0u;
+  T total_load = T(0);
+  T weighted_slip = T(0);
+  for (int j = 0; j < kWheelCount; ++j) {
+    if (!g.usable[j]) continue;
+    const SlipResult<T> s = wheel_slip(v, omega[j], g.radius[j], c.standstill_speed);
+    if (s.status == SlipStatus::kStandstill) status |= kEstimateStandstill;
+    if (s.status == SlipStatus::kOppositeDirection) status |= kEstimateDirection;
+    if (s.status == SlipStatus::kInvalidInput) status |= kEstimateInvalidInput;
+    out.wheel_slip[j] = s.slip;
+    out.load[j] = g.load[j];
+    out.radius[j] = g.radius[j];
+    total_load += g.load[j];
+    weighted_slip += g.load[j] * s.slip;
+  }
+  out.slip = weighted_slip / total_load;
+  return status;
+}
+
+}  // namespace detail
+
 template <typename T>
 class TractionEstimator {
  public:
@@ -181,17 +296,13 @@ class TractionEstimator {
       out.status = kEstimateBadConfig;
       return out;
     }
-    if (!plausible(in)) {
-      primed_ = false;
-      out.status = kEstimateInvalidInput;
-      return out;
-    }
     // A measured load at or below min_load is a sensor fault or a lifted wheel; either
     // way the samples do not fit the model, and a filter fed with them would give wrong
     // loads for a settling time after the fault ends.
-    if (!(in.front_load[0] > config_.min_load) || !(in.front_load[1] > config_.min_load)) {
+    const unsigned input = detail::check_input(in, config_);
+    if (input != 0) {
       primed_ = false;
-      out.status = kEstimateBadLoad;
+      out.status = input;
       return out;
     }
     T x[kChannels];
@@ -233,48 +344,15 @@ class TractionEstimator {
   static constexpr int kRates = 1 + kWheelCount;  // v and w_j are differentiated
 
   bool configure() noexcept {
-    using std::isfinite;
     const EstimatorConfig<T>& c = config_;
     const ButterworthDesign<T> design = design_butterworth4(c.sample_time, c.cutoff_hz);
-    if (!design.valid || !isfinite(c.mass) || !(c.mass > T(0)) || !isfinite(c.gravity) ||
-        !(c.gravity > T(0)) || !isfinite(c.standstill_speed) || !(c.standstill_speed > T(0)) ||
-        !isfinite(c.min_load) || !(c.min_load >= T(0)) || !isfinite(c.settle_time)) {
-      return false;
-    }
-    const SignalLimits<T>& l = c.limits;
-    const T limits[] = {l.speed, l.wheel_speed, l.torque, l.force, l.accel, l.pitch};
-    for (T limit : limits) {
-      if (!isfinite(limit) || !(limit > T(0))) return false;
-    }
-    if (!(l.pitch < T(1.5))) return false;  // cos(theta) must stay well away from 0
-    for (int j = 0; j < kWheelCount; ++j) {
-      tyre_[j] = TyreModel<T>::from(c.wheel[j].tyre);
-      if (!tyre_[j].valid || !isfinite(c.wheel[j].inertia) || !(c.wheel[j].inertia >= T(0)) ||
-          !isfinite(c.wheel[j].rho_i) || !(c.wheel[j].rho_i >= T(0))) {
-        return false;
-      }
-    }
-    const T settle = c.settle_time > T(0) ? c.settle_time : T(2) / c.cutoff_hz;
-    const T samples = std::ceil(settle / c.sample_time);
-    if (!(samples <= T(1e9))) return false;  // also rejects NaN
-    settle_samples_ = samples < T(1) ? 1L : static_cast<long>(samples);
+    if (!design.valid || !detail::check_vehicle_config(c, tyre_)) return false;
+    settle_samples_ = detail::settle_samples(c.settle_time > T(0) ? c.settle_time : T(2) / c.cutoff_hz,
+                                             c.sample_time);
+    if (settle_samples_ == 0) return false;
     lowpass_ = LowPassBank<T, kChannels>(design);
     derivative_ = BackwardDifference<T, kRates>(c.sample_time);
     return true;
-  }
-
-  bool plausible(const EstimatorInput<T>& in) const noexcept {
-    using std::fabs;
-    const SignalLimits<T>& l = config_.limits;
-    // !(|x| <= limit) is also true for NaN.
-    bool ok = fabs(in.speed) <= l.speed && fabs(in.front_load[0]) <= l.force &&
-              fabs(in.front_load[1]) <= l.force && fabs(in.draft) <= l.force &&
-              fabs(in.draft_vertical) <= l.force && fabs(in.accel_z) <= l.accel &&
-              fabs(in.pitch) <= l.pitch;
-    for (int j = 0; j < kWheelCount; ++j) {
-      ok = ok && fabs(in.omega[j]) <= l.wheel_speed && fabs(in.torque[j]) <= l.torque;
-    }
-    return ok;
   }
 
   static void pack(const EstimatorInput<T>& in, T (&x)[kChannels]) noexcept {
@@ -301,50 +379,23 @@ class TractionEstimator {
     using std::sin;
     const EstimatorConfig<T>& c = config_;
     Estimate<T> out{};
-    unsigned status = 0;
-
-    const RearLoads<T> rear = rear_wheel_loads(LoadBalance<T>{
-        c.mass, y[kFrontLoad0], y[kFrontLoad0 + 1], y[kDraftVertical], y[kAccelZ], y[kPitch],
-        c.gravity});
-    if (rear.status != LoadStatus::kValid) status |= kEstimateBadLoad;
-    const T load[kWheelCount] = {rear.left, rear.right, y[kFrontLoad0], y[kFrontLoad0 + 1]};
-
-    const T v = y[kSpeed];
-    if (v < -c.standstill_speed) status |= kEstimateDirection;
-    T radius[kWheelCount];
-    T slip[kWheelCount];
-    for (int j = 0; j < kWheelCount; ++j) {
-      const TyreResult<T> r = tyre_[j].dynamic_radius(load[j]);
-      radius[j] = r.value;
-      slip[j] = T(0);
-      if (r.status != TyreStatus::kValid || !(load[j] > c.min_load)) {
-        status |= kEstimateBadLoad;
-        continue;
-      }
-      const SlipResult<T> s = wheel_slip(v, y[kOmega0 + j], r.value, c.standstill_speed);
-      slip[j] = s.slip;
-      if (s.status == SlipStatus::kStandstill) status |= kEstimateStandstill;
-      if (s.status == SlipStatus::kOppositeDirection) status |= kEstimateDirection;
-      if (s.status == SlipStatus::kInvalidInput) status |= kEstimateInvalidInput;
-    }
+    const detail::WheelGeometry<T> g = detail::wheel_geometry(
+        c, tyre_, y[kFrontLoad0], y[kFrontLoad0 + 1], y[kDraftVertical], y[kAccelZ], y[kPitch]);
+    T omega[kWheelCount];
+    for (int j = 0; j < kWheelCount; ++j) omega[j] = y[kOmega0 + j];
+    const unsigned status = g.status | detail::vehicle_slip(c, y[kSpeed], omega, g, out);
     if (status != 0) {
+      out = Estimate<T>{};
       out.status = status;
       return out;
     }
 
     T traction = T(0);  // sum_k mu_k F_z,k
-    T total_load = T(0);
-    T weighted_slip = T(0);
     for (int j = 0; j < kWheelCount; ++j) {
       const WheelParams<T>& w = c.wheel[j];
-      const T mu = (y[kTorque0 + j] - w.inertia * rates[1 + j]) / (radius[j] * load[j]) - w.rho_i;
+      const T mu = (y[kTorque0 + j] - w.inertia * rates[1 + j]) / (g.radius[j] * g.load[j]) - w.rho_i;
       out.mu[j] = mu;
-      out.wheel_slip[j] = slip[j];
-      out.load[j] = load[j];
-      out.radius[j] = radius[j];
-      traction += mu * load[j];
-      total_load += load[j];
-      weighted_slip += load[j] * slip[j];
+      traction += mu * g.load[j];
     }
     // theta == 0 exactly is the common case without a pitch sensor; it keeps eqs.
     // (14, 15) bit for bit and skips the trigonometry.
@@ -355,7 +406,6 @@ class TractionEstimator {
     const T accel = rates[0];
     out.rho_e = (traction - y[kDraft] - c.mass * accel - weight * sin_theta) / (weight * cos_theta);
     out.kappa = traction / (weight * cos_theta) - out.rho_e;
-    out.slip = weighted_slip / total_load;
     out.accel = accel;
     out.status = 0;
     return out;

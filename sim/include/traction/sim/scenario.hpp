@@ -44,6 +44,9 @@
 //                     "generated" is the compiled-in family (Brixius, kappa'50 0.34 to
 //                     0.84), which soil III lies below (UPD_CON = 0, see the summary);
 //                     "subparameters" takes 15 numbers, n and s1 from the file.
+//   estimator         "method": "butterworth" (the paper's chain, 5 Hz) or "kalman"
+//                     (runtime/kalman.hpp; "kalman": {"mu_rate", "rho_e_rate",
+//                     "settle_time"}, its noises from "sensors").
 //   sensors           see sensors.hpp; supervisor as runtime/supervisor.hpp, period 10 ms,
 //                     "identification": "single_point" (the paper's look-up; "window":
 //                     runtime/window_fit.hpp over kSimWindowPoints points).
@@ -64,6 +67,7 @@
 #include "traction/calib/curves_csv.hpp"
 #include "traction/calib/pipeline.hpp"
 #include "traction/runtime/family.hpp"
+#include "traction/runtime/kalman.hpp"
 #include "traction/runtime/supervisor.hpp"
 #include "traction/sim/plant.hpp"
 #include "traction/sim/sensors.hpp"
@@ -107,9 +111,18 @@ struct SupervisorSpec {
   runtime::SupervisorConfig<double> config{};
 };
 
+// Which estimator turns the sensors into (slip, kappa, rho_e): the paper's Butterworth
+// + W(z) chain (runtime/estimator.hpp) or the Kalman filter (runtime/kalman.hpp).
+enum class EstimatorMethod { kButterworth, kKalman };
+const char* estimator_method_name(EstimatorMethod m);
+
 struct EstimatorSpec {
+  EstimatorMethod method = EstimatorMethod::kButterworth;
   double cutoff_hz = 5.0;
   double mass = 0.0;  // the estimator's vehicle mass, kg; 0: the plant's
+  // kKalman: the random-walk rates and settle time; the noise levels are the
+  // scenario's sensors' (a user takes them from the sensors' data sheets).
+  runtime::KalmanTuning<double> kalman{};
 };
 
 // How the summary's rows are measured (simulation.hpp).

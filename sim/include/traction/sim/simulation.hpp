@@ -169,8 +169,10 @@ struct SoilReport {
   runtime::Status generated_family_lookup = runtime::Status::kOk;  // the compiled-in family
 };
 
-// One phase of the scenario run with a given identification (single point or window).
+// One phase of the scenario run with a given estimator (Butterworth or Kalman) and
+// identification (single point or window).
 struct IdentificationRow {
+  EstimatorMethod estimator;
   runtime::Identification identification;
   PhaseResult phase;
 };
@@ -181,7 +183,9 @@ struct Study {
   RunResult run;
   std::vector<SoilReport> soils;  // in order of first appearance in the schedule
   // The scenario's phases run with the paper's single-point look-up and with the window
-  // fit (runtime/window_fit.hpp), everything else equal: the run above for its own mode.
+  // fit (runtime/window_fit.hpp), each with the paper's Butterworth + W(z) estimator and
+  // with the Kalman filter (runtime/kalman.hpp), everything else equal: the run above
+  // for its own combination.
   std::vector<IdentificationRow> identification;
 };
 
