@@ -1,4 +1,4 @@
-# The estimator headers (runtime/{slip,tyre,butterworth,estimator}.hpp) under the
+# The estimator headers (runtime/{slip,tyre,butterworth,estimator,kalman}.hpp) under the
 # embedded rules: a host compile without exceptions and RTTI, and, when the ARM
 # toolchain is installed, a Cortex-M4F compile of the float instantiation that must not
 # promote to (software) double.

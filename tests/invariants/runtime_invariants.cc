@@ -7,7 +7,11 @@
 //     supervisor and for one with a 16-point window (Identification::kWindow);
 //   - a window fit with status kOk has a finite index in [1, n], rho_e in [0, kMaxRho],
 //     at least min_points points used and finite, non-negative errors (one fit every
-//     64 inputs, on the 16 most recent random points, or the 16 most recent valid ones).
+//     64 inputs, on the 16 most recent random points, or the 16 most recent valid ones);
+//   - the Kalman estimator (kalman.hpp), fed a random sensor sample every 4 inputs
+//     (each channel within 10 % of a tractor's value, now and then one special value):
+//     either a status with all numbers 0, or finite slip in [-1, 1], kappa, rho_e, mu
+//     and non-negative variances.
 // Prints the counts and "N passed, 0 failed"; exits non-zero on the first violation.
 //
 // Run: ./build/tests/runtime_invariants [COUNT]
@@ -21,6 +25,7 @@
 #include <random>
 
 #include "traction/runtime/generated_calibration.hpp"
+#include "traction/runtime/kalman.hpp"
 #include "traction/runtime/lookup.hpp"
 #include "traction/runtime/setpoint.hpp"
 #include "traction/runtime/supervisor.hpp"
@@ -54,7 +59,61 @@ T draw(std::mt19937_64& rng, T lo, T hi) {
 struct Counts {
   long lookups = 0, upd_con = 0, setpoints = 0, steps = 0, updates = 0;
   long fits = 0, fits_ok = 0, window_updates = 0;
+  long kalman_samples = 0, kalman_valid = 0;
 };
+
+// A random sensor sample: every channel uniform within +-10 % of a tractor's value at
+// 2 m/s (so that runs of valid estimates occur), and one in 64 samples with one channel
+// drawn anywhere, specials included.
+template <typename T>
+rt::EstimatorInput<T> random_sample(std::mt19937_64& rng) {
+  const auto near = [&](T x) {
+    return x * (T(0.9) + T(0.2) * static_cast<T>(std::uniform_real_distribution<double>(0, 1)(rng)));
+  };
+  rt::EstimatorInput<T> in{};
+  for (int j = 0; j < rt::kWheelCount; ++j) {
+    in.torque[j] = near(T(2500));
+    in.omega[j] = near(T(3));
+  }
+  in.speed = near(T(2));
+  in.front_load[0] = near(T(15000));
+  in.front_load[1] = near(T(15000));
+  in.draft = near(T(20000));
+  if (rng() % 64 == 0) {
+    T* channels[] = {&in.torque[0], &in.omega[1], &in.speed, &in.front_load[0], &in.draft, &in.pitch, &in.accel_z};
+    *channels[rng() % 7] = draw<T>(rng, T(-1e4), T(1e5));
+  }
+  return in;
+}
+
+// Noise levels of that spread: the filter must not flag every sample as a change.
+template <typename T>
+rt::KalmanTuning<T> random_sample_tuning() {
+  rt::KalmanTuning<T> t;
+  t.wheel_speed_noise = T(0.2);
+  t.speed_noise = T(0.15);
+  t.torque_noise = T(150);
+  t.load_noise = T(900);
+  t.draft_noise = T(1200);
+  return t;
+}
+
+template <typename T>
+bool kalman_ok(const rt::KalmanTractionEstimator<T>& est, const rt::Estimate<T>& e, long i) {
+  bool ok = true;
+  if (!e.valid()) {
+    ok = e.slip == T(0) && e.kappa == T(0) && e.rho_e == T(0);
+  } else {
+    ok = std::isfinite(e.slip) && e.slip >= T(-1) && e.slip <= T(1) && std::isfinite(e.kappa) &&
+         std::isfinite(e.rho_e) && std::isfinite(e.accel) && std::isfinite(est.kappa_variance()) &&
+         est.kappa_variance() >= T(0) && est.rho_e_variance() >= T(0);
+    for (int j = 0; j < rt::kWheelCount; ++j) ok = ok && std::isfinite(e.mu[j]);
+  }
+  if (!ok)
+    std::printf("kalman sample %ld: status %u, slip %g, kappa %g, rho_e %g\n", i, e.status,
+                static_cast<double>(e.slip), static_cast<double>(e.kappa), static_cast<double>(e.rho_e));
+  return ok;
+}
 
 constexpr int kWindow = 16;
 
@@ -88,7 +147,22 @@ bool run(long count, std::uint64_t seed, Counts& c) {
   window_config.identification = rt::Identification::kWindow;
   rt::SupervisorState<T, kWindow> window_state = rt::supervisor_start<kWindow>(window_config);
   rt::PointWindow<T, kWindow> window, raw_window;
+  rt::EstimatorConfig<T> estimator_config;
+  estimator_config.sample_time = T(0.001);
+  estimator_config.mass = T(6400);
+  for (auto& w : estimator_config.wheel) w = {{T(0.8), T(0.6), T(1.2)}, T(12), T(0.04)};
+  rt::KalmanTractionEstimator<T> kalman(estimator_config, random_sample_tuning<T>());
+  if (!kalman.configured()) {
+    std::printf("the Kalman estimator rejects a valid configuration\n");
+    return false;
+  }
   for (long i = 0; i < count; ++i) {
+    if (i % 4 == 0) {
+      const rt::Estimate<T> e = kalman.update(random_sample<T>(rng));
+      ++c.kalman_samples;
+      c.kalman_valid += e.valid();
+      if (!kalman_ok(kalman, e, i)) return false;
+    }
     const rt::OperatingPoint<T> op{draw<T>(rng, T(-0.1), T(0.6)), draw<T>(rng, T(-0.2), T(0.9)),
                                    draw<T>(rng, T(-0.05), T(0.3))};
     const auto look = rt::lookup_curve(family, op, (i & 1) ? rt::LookupMethod::kScan : rt::LookupMethod::kNewton);
@@ -160,8 +234,9 @@ int main(int argc, char** argv) {
   const bool ok_f = ok_d && run<float>(count - count / 2, 2, f);
   for (const auto& [name, c] : {std::pair<const char*, Counts&>{"double", d}, {"float", f}}) {
     std::printf("%-6s: %ld look-ups (%ld with UPD_CON = 1), %ld set-points, %ld supervisor steps (%ld updates; "
-                "window supervisor: %ld updates), %ld window fits (%ld kOk)\n",
-                name, c.lookups, c.upd_con, c.setpoints, c.steps, c.updates, c.window_updates, c.fits, c.fits_ok);
+                "window supervisor: %ld updates), %ld window fits (%ld kOk), %ld Kalman samples (%ld valid)\n",
+                name, c.lookups, c.upd_con, c.setpoints, c.steps, c.updates, c.window_updates, c.fits, c.fits_ok,
+                c.kalman_samples, c.kalman_valid);
   }
   const bool ok = ok_d && ok_f;
   std::printf("%d passed, %d failed\n", ok ? 1 : 0, ok ? 0 : 1);
