@@ -41,10 +41,13 @@
 //   - Q on the random walks, T_s mu_rate^2 and T_s rho_e_rate^2 (units 1/sqrt(s)): how
 //     fast the filter lets them move. mu_j moves with the operating point (the slip
 //     controller moves the torque, the wheel follows within about a millisecond):
-//     mu_rate = 1 /sqrt(s) lets mu follow a torque change within a few milliseconds
-//     while the wheel-speed noise averages out. rho_e only changes with the soil:
-//     rho_e_rate = 0.02 /sqrt(s) gives a time constant of about 0.3 s, which is what a
-//     soil step may cost, and a stationary rho_e error of about 1e-3.
+//     mu_rate = 0.1 /sqrt(s) gives the mu mode a time constant of about 1.3 ms. rho_e
+//     only changes with the soil: rho_e_rate = 0.002 /sqrt(s) gives about 0.1 s and, in
+//     the simulated closed loop, an rho_e error sd of 3e-4 (docs/online.md);
+//   - adaptation: a new soil is a jump of rho_e, which so slow a random walk would
+//     follow only slowly. The speed innovations then run to one sign: their normalised
+//     exponential mean over change_window beyond change_threshold standard deviations
+//     re-opens rho_e's variance and withholds estimates for settle_time.
 //   Q is diagonal (the input noises are independent per channel); the filter's own
 //   correlations build up through F.
 //
