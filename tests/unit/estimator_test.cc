@@ -30,17 +30,7 @@ Estimate<double> run(const SimVehicle& sim, double duration) {
 }
 
 void expect_truth(const SimVehicle& sim, const Estimate<double>& e, double tol) {
-  ASSERT_TRUE(e.valid()) << e.status;
-  for (int j = 0; j < kWheelCount; ++j) {
-    EXPECT_NEAR(e.mu[j], sim.mu[j], tol) << j;
-    EXPECT_NEAR(e.wheel_slip[j], sim.slip[j], tol) << j;
-    EXPECT_NEAR(e.load[j], sim.load(j), tol * sim.load(j)) << j;
-    EXPECT_NEAR(e.radius[j], sim.radius(j), tol) << j;
-  }
-  EXPECT_NEAR(e.rho_e, sim.rho_e, tol);
-  EXPECT_NEAR(e.kappa, sim.kappa(), tol);
-  EXPECT_NEAR(e.slip, sim.vehicle_slip(), tol);
-  EXPECT_NEAR(e.accel, sim.accel, tol);
+  traction::test::expect_truth(sim, e, tol, tol);
 }
 
 TEST(Estimator, NoiselessSteadyStateReturnsTheTruth) {
@@ -81,32 +71,10 @@ TEST(Estimator, SlopeAndVerticalSignalsEnterTheBalances) {
 TEST(Estimator, FloatMatchesTheTruthToSinglePrecision) {
   SimVehicle sim;
   sim.accel = 0.5;
-  EstimatorConfig<float> cfg;
-  cfg.sample_time = 0.001f;
-  cfg.mass = static_cast<float>(sim.mass);
-  for (int j = 0; j < 4; ++j) {
-    cfg.wheel[j] = {{static_cast<float>(sim.tyre[j].r0), static_cast<float>(sim.tyre[j].width),
-                     static_cast<float>(sim.tyre[j].pressure)},
-                    static_cast<float>(sim.inertia[j]),
-                    static_cast<float>(sim.rho_i[j])};
-  }
-  TractionEstimator<float> est(cfg);
+  TractionEstimator<float> est(sim.float_config(0.001f));
   ASSERT_TRUE(est.configured());
   Estimate<float> e{};
-  for (int i = 0; i <= 3000; ++i) {
-    const EstimatorInput<double> d = sim.input(i * kTs);
-    EstimatorInput<float> in{};
-    for (int j = 0; j < 4; ++j) {
-      in.torque[j] = static_cast<float>(d.torque[j]);
-      in.omega[j] = static_cast<float>(d.omega[j]);
-    }
-    in.speed = static_cast<float>(d.speed);
-    in.front_load[0] = static_cast<float>(d.front_load[0]);
-    in.front_load[1] = static_cast<float>(d.front_load[1]);
-    in.draft = static_cast<float>(d.draft);
-    in.draft_vertical = static_cast<float>(d.draft_vertical);
-    e = est.update(in);
-  }
+  for (int i = 0; i <= 3000; ++i) e = est.update(sim.float_input(i * kTs));
   ASSERT_TRUE(e.valid());
   // dv/dt is the worst-conditioned term: one float ulp of v = 3.5 m/s over T_s is
   // 2.4e-4 m/s^2. Measured on this case: mu 4e-7, rho_e and kappa 4e-6.

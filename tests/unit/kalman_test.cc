@@ -108,16 +108,10 @@ Estimate<double> run_kalman(KalmanTractionEstimator<double>& est, const SimVehic
   return e;
 }
 
+// dv/dt comes from the model with the state's mu and rho_e: their errors times F_z / m
+// and g, about ten times theirs.
 void expect_truth(const SimVehicle& sim, const Estimate<double>& e, double tol) {
-  ASSERT_TRUE(e.valid()) << e.status;
-  for (int j = 0; j < kWheelCount; ++j) {
-    EXPECT_NEAR(e.mu[j], sim.mu[j], tol) << j;
-    EXPECT_NEAR(e.wheel_slip[j], sim.slip[j], tol) << j;
-  }
-  EXPECT_NEAR(e.rho_e, sim.rho_e, tol);
-  EXPECT_NEAR(e.kappa, sim.kappa(), tol);
-  EXPECT_NEAR(e.slip, sim.vehicle_slip(), tol);
-  EXPECT_NEAR(e.accel, sim.accel, 10.0 * tol);
+  traction::test::expect_truth(sim, e, tol, 10.0 * tol);
 }
 
 TEST(KalmanEstimator, NoiselessSignalsConvergeToTheTruth) {
@@ -142,31 +136,10 @@ TEST(KalmanEstimator, NoiselessSignalsConvergeToTheTruth) {
 TEST(KalmanEstimator, FloatConvergesToSinglePrecision) {
   SimVehicle sim;
   sim.accel = 0.5;
-  EstimatorConfig<float> cfg;
-  cfg.sample_time = 0.001f;
-  cfg.mass = static_cast<float>(sim.mass);
-  for (int j = 0; j < 4; ++j)
-    cfg.wheel[j] = {{static_cast<float>(sim.tyre[j].r0), static_cast<float>(sim.tyre[j].width),
-                     static_cast<float>(sim.tyre[j].pressure)},
-                    static_cast<float>(sim.inertia[j]),
-                    static_cast<float>(sim.rho_i[j])};
-  KalmanTractionEstimator<float> est(cfg, KalmanTuning<float>{});
+  KalmanTractionEstimator<float> est(sim.float_config(0.001f), KalmanTuning<float>{});
   ASSERT_TRUE(est.configured());
   Estimate<float> e{};
-  for (int i = 0; i <= 4000; ++i) {
-    const EstimatorInput<double> d = sim.input(i * kTs);
-    EstimatorInput<float> in{};
-    for (int j = 0; j < 4; ++j) {
-      in.torque[j] = static_cast<float>(d.torque[j]);
-      in.omega[j] = static_cast<float>(d.omega[j]);
-    }
-    in.speed = static_cast<float>(d.speed);
-    in.front_load[0] = static_cast<float>(d.front_load[0]);
-    in.front_load[1] = static_cast<float>(d.front_load[1]);
-    in.draft = static_cast<float>(d.draft);
-    in.draft_vertical = static_cast<float>(d.draft_vertical);
-    e = est.update(in);
-  }
+  for (int i = 0; i <= 4000; ++i) e = est.update(sim.float_input(i * kTs));
   ASSERT_TRUE(e.valid()) << e.status;
   // The float model rounds v and w_j at 2e-7 relative every step; rho_e integrates that
   // through the speed's gain g. Measured: mu 2e-5, rho_e and kappa 3e-4.

@@ -8,6 +8,8 @@
 // braking: r w = v (1 + s)), its torque from eq. (1), the draft force from eq. (8),
 // and the loads from eqs. (10-12) with constant body attitude.
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 
 #include "traction/runtime/estimator.hpp"
@@ -90,6 +92,52 @@ struct SimVehicle {
     in.pitch = pitch;
     return in;
   }
+
+  // The same in float, as a controller would configure and feed its estimator.
+  runtime::EstimatorConfig<float> float_config(float sample_time) const {
+    runtime::EstimatorConfig<float> c;
+    c.sample_time = sample_time;
+    c.mass = static_cast<float>(mass);
+    for (int j = 0; j < 4; ++j)
+      c.wheel[j] = {{static_cast<float>(tyre[j].r0), static_cast<float>(tyre[j].width),
+                     static_cast<float>(tyre[j].pressure)},
+                    static_cast<float>(inertia[j]),
+                    static_cast<float>(rho_i[j])};
+    return c;
+  }
+  runtime::EstimatorInput<float> float_input(double t) const {
+    const runtime::EstimatorInput<double> d = input(t);
+    runtime::EstimatorInput<float> in{};
+    for (int j = 0; j < 4; ++j) {
+      in.torque[j] = static_cast<float>(d.torque[j]);
+      in.omega[j] = static_cast<float>(d.omega[j]);
+    }
+    in.speed = static_cast<float>(d.speed);
+    in.front_load[0] = static_cast<float>(d.front_load[0]);
+    in.front_load[1] = static_cast<float>(d.front_load[1]);
+    in.draft = static_cast<float>(d.draft);
+    in.draft_vertical = static_cast<float>(d.draft_vertical);
+    in.accel_z = static_cast<float>(d.accel_z);
+    in.pitch = static_cast<float>(d.pitch);
+    return in;
+  }
 };
+
+// An estimate (of either estimator) against the truth: every number within tol (loads
+// relative), dv/dt within accel_tol.
+template <typename T>
+void expect_truth(const SimVehicle& sim, const runtime::Estimate<T>& e, double tol, double accel_tol) {
+  ASSERT_TRUE(e.valid()) << e.status;
+  for (int j = 0; j < 4; ++j) {
+    EXPECT_NEAR(e.mu[j], sim.mu[j], tol) << j;
+    EXPECT_NEAR(e.wheel_slip[j], sim.slip[j], tol) << j;
+    EXPECT_NEAR(e.load[j], sim.load(j), tol * sim.load(j)) << j;
+    EXPECT_NEAR(e.radius[j], sim.radius(j), tol) << j;
+  }
+  EXPECT_NEAR(e.rho_e, sim.rho_e, tol);
+  EXPECT_NEAR(e.kappa, sim.kappa(), tol);
+  EXPECT_NEAR(e.slip, sim.vehicle_slip(), tol);
+  EXPECT_NEAR(e.accel, sim.accel, accel_tol);
+}
 
 }  // namespace traction::test

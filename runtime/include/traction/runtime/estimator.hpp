@@ -200,11 +200,21 @@ long settle_samples(T settle, T sample_time) noexcept {
   return samples < T(1) ? 1L : static_cast<long>(samples);
 }
 
-// Every raw signal finite and within its limit; the measured front loads above
-// min_load (else kEstimateBadLoad: a lifted wheel or a load sensor fault).
+// An estimate of nothing but its status.
 template <typename T>
-unsigned check_input(const EstimatorInput<T>& in, const EstimatorConfig<T>& c) noexcept {
+Estimate<T> rejected(unsigned status) noexcept {
+  Estimate<T> out{};
+  out.status = status;
+  return out;
+}
+
+// kEstimateBadConfig unless configured; then every raw signal finite and within its
+// limit (else kEstimateInvalidInput); the measured front loads above min_load (else
+// kEstimateBadLoad: a lifted wheel or a load sensor fault).
+template <typename T>
+unsigned check_input(bool configured, const EstimatorInput<T>& in, const EstimatorConfig<T>& c) noexcept {
   using std::fabs;
+  if (!configured) return kEstimateBadConfig;
   const SignalLimits<T>& l = c.limits;
   // !(|x| <= limit) is also true for NaN.
   bool ok = fabs(in.speed) <= l.speed && fabs(in.front_load[0]) <= l.force &&
@@ -291,20 +301,15 @@ class TractionEstimator {
   void reset() noexcept { primed_ = false; }
 
   Estimate<T> update(const EstimatorInput<T>& in) noexcept {
-    Estimate<T> out{};
-    if (!configured_) {
-      out.status = kEstimateBadConfig;
-      return out;
-    }
     // A measured load at or below min_load is a sensor fault or a lifted wheel; either
     // way the samples do not fit the model, and a filter fed with them would give wrong
     // loads for a settling time after the fault ends.
-    const unsigned input = detail::check_input(in, config_);
+    const unsigned input = detail::check_input(configured_, in, config_);
     if (input != 0) {
       primed_ = false;
-      out.status = input;
-      return out;
+      return detail::rejected<T>(input);
     }
+    Estimate<T> out{};
     T x[kChannels];
     pack(in, x);
     T speeds[kRates];

@@ -282,25 +282,15 @@ class KalmanTractionEstimator {
   Estimate<T> update(const EstimatorInput<T>& in) noexcept {
     using std::cos;
     using std::sin;
-    Estimate<T> out{};
-    if (!configured_) {
-      out.status = kEstimateBadConfig;
-      return out;
-    }
-    const unsigned input = detail::check_input(in, config_);
-    if (input != 0) {
-      primed_ = false;
-      out.status = input;
-      return out;
-    }
     const EstimatorConfig<T>& c = config_;
+    const unsigned input = detail::check_input(configured_, in, c);
     const detail::WheelGeometry<T> g =
         detail::wheel_geometry(c, tyre_, in.front_load[0], in.front_load[1], in.draft_vertical, in.accel_z, in.pitch);
-    if (g.status != 0) {  // a load the model cannot use: restart on the next good sample
+    if (input != 0 || g.status != 0) {  // nothing the model can use: restart on the next good sample
       primed_ = false;
-      out.status = g.status;
-      return out;
+      return detail::rejected<T>(input != 0 ? input : g.status);
     }
+    Estimate<T> out{};
     const T cos_theta = in.pitch == T(0) ? T(1) : cos(in.pitch);
     const T sin_theta = in.pitch == T(0) ? T(0) : sin(in.pitch);
     const T weight = c.mass * c.gravity;
