@@ -19,9 +19,11 @@
 //                    of collection on, outside ramps (where the true soil is a blend).
 //
 // Written (--out DIR, default dkappa_sweep/): sweep.csv and sweep.png (three panels
-// against delta-kappa), through gnuplot like every figure of the project.
+// against delta-kappa), through gnuplot like every figure of the project. --estimator
+// kalman runs it with the Kalman filter (runtime/kalman.hpp) instead of the paper's
+// Butterworth + W(z) chain.
 //
-// Run: ./build/bench/dkappa_sweep [--out DIR]
+// Run: ./build/bench/dkappa_sweep [--out DIR] [--estimator butterworth|kalman]
 
 #include <fmt/format.h>
 
@@ -111,15 +113,19 @@ Counts count(const sim::Scenario& sc, const sim::RunResult& run, const std::map<
 
 int main(int argc, char** argv) {
   std::filesystem::path out = "dkappa_sweep";
+  sim::Scenario base = sim::default_scenario();
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--out") == 0 && i + 1 < argc) {
       out = argv[++i];
+    } else if (std::strcmp(argv[i], "--estimator") == 0 && i + 1 < argc &&
+               (std::strcmp(argv[i + 1], "butterworth") == 0 || std::strcmp(argv[i + 1], "kalman") == 0)) {
+      base.estimator.method =
+          std::strcmp(argv[++i], "kalman") == 0 ? sim::EstimatorMethod::kKalman : sim::EstimatorMethod::kButterworth;
     } else {
-      std::fprintf(stderr, "usage: %s [--out DIR]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--out DIR] [--estimator butterworth|kalman]\n", argv[0]);
       return 2;
     }
   }
-  const sim::Scenario base = sim::default_scenario();
   const auto family = runtime::Family<double>::make(sim::scenario_calibration(base));
   if (!family.ok()) {
     std::fprintf(stderr, "the scenario's family is rejected: %s\n", runtime::status_message(family.status()));
@@ -139,12 +145,14 @@ int main(int argc, char** argv) {
   }
   const runtime::Identification modes[] = {runtime::Identification::kSinglePoint, runtime::Identification::kWindow};
 
-  std::string csv = "schedule,identification,delta_kappa,missed_changes,changes,false_replans,mean_setpoint_error\n";
+  const char* estimator = sim::estimator_method_name(base.estimator.method);
+  std::string csv =
+      "estimator,schedule,identification,delta_kappa,missed_changes,changes,false_replans,mean_setpoint_error\n";
   std::vector<calib::Figure> figs(3);
   figs[0] = {"Missed soil changes", "delta kappa [-]", "missed changes"};
   figs[1] = {"False re-plans", "delta kappa [-]", "false re-plans"};
   figs[2] = {"Mean |set-point - true optimum| after collection", "delta kappa [-]", "slip points [%]"};
-  std::printf("%-7s %-13s %s\n", "", "", "delta kappa: missed / false / mean error (points) ...");
+  std::printf("estimator %s\n%-7s %-13s %s\n", estimator, "", "", "delta kappa: missed / false / mean error (points) ...");
   for (const Schedule& sch : schedules()) {
     for (const runtime::Identification mode : modes) {
       sim::Scenario sc = base;
@@ -160,7 +168,8 @@ int main(int argc, char** argv) {
       for (double dk : thresholds) {
         sc.supervisor.config.delta_kappa = dk;
         const Counts c = count(sc, sim::run_scenario(sc, family), optimum);
-        csv += fmt::format("{},{},{},{},{},{},{}\n", sch.name, runtime::identification_name(mode), dk, c.missed,
+        csv += fmt::format("{},{},{},{},{},{},{},{}\n", estimator, sch.name, runtime::identification_name(mode), dk,
+                           c.missed,
                            sc.schedule.size() - 1, c.false_replans, c.error);
         series[0].x.push_back(dk), series[0].y.push_back(c.missed);
         series[1].x.push_back(dk), series[1].y.push_back(c.false_replans);

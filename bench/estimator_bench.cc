@@ -1,5 +1,6 @@
-// Throughput of the streaming estimator: samples per second through update(), in
-// float (the controller's type) and double. Inputs are a precomputed second of a
+// Throughput of the streaming estimators (the Butterworth chain, estimator.hpp, and the
+// Kalman filter, kalman.hpp): samples per second through update(), in float (the
+// controller's type) and double. Inputs are a precomputed second of a
 // 1 kHz drive with noise on every channel, replayed cyclically, so that the figure is
 // the estimator's own cost and not that of making inputs.
 //
@@ -11,6 +12,7 @@
 #include <vector>
 
 #include "traction/runtime/estimator.hpp"
+#include "traction/runtime/kalman.hpp"
 
 namespace {
 
@@ -49,8 +51,27 @@ std::vector<EstimatorInput<T>> bench_inputs() {
 }
 
 template <typename T>
+struct Butterworth : TractionEstimator<T> {
+  Butterworth() : TractionEstimator<T>(bench_config<T>()) {}
+};
+
+// Tuned to the inputs' noise, so that the change detection stays quiet.
+template <typename T>
+struct Kalman : KalmanTractionEstimator<T> {
+  static KalmanTuning<T> tuning() {
+    KalmanTuning<T> t;
+    t.wheel_speed_noise = T(0.02);
+    t.speed_noise = T(0.01);
+    t.torque_noise = T(50);
+    t.draft_noise = T(300);
+    return t;
+  }
+  Kalman() : KalmanTractionEstimator<T>(bench_config<T>(), tuning()) {}
+};
+
+template <typename T, typename E>
 void BM_EstimatorUpdate(benchmark::State& state) {
-  TractionEstimator<T> est(bench_config<T>());
+  E est;
   const std::vector<EstimatorInput<T>> inputs = bench_inputs<T>();
   std::size_t i = 0;
   unsigned valid = 0;
@@ -64,7 +85,9 @@ void BM_EstimatorUpdate(benchmark::State& state) {
   state.counters["valid_fraction"] =
       static_cast<double>(valid) / static_cast<double>(state.iterations());
 }
-BENCHMARK(BM_EstimatorUpdate<float>)->Name("Estimator/update/float");
-BENCHMARK(BM_EstimatorUpdate<double>)->Name("Estimator/update/double");
+BENCHMARK(BM_EstimatorUpdate<float, Butterworth<float>>)->Name("Estimator/update/float");
+BENCHMARK(BM_EstimatorUpdate<double, Butterworth<double>>)->Name("Estimator/update/double");
+BENCHMARK(BM_EstimatorUpdate<float, Kalman<float>>)->Name("Estimator/kalman/float");
+BENCHMARK(BM_EstimatorUpdate<double, Kalman<double>>)->Name("Estimator/kalman/double");
 
 }  // namespace
