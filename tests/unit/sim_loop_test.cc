@@ -125,4 +125,34 @@ TEST(SimLoop, WindowIdentificationReachesThePerfectEstimatesSetpoint) {
   EXPECT_GT(worst[0], 3.0 * worst[1]);
 }
 
+// The Kalman estimator in the paper's loop (default noise): away from the soil changes
+// its rho_e and kappa follow the plant's to within the sensor noise's share (trace rows
+// with a valid estimate, from 1 s after collection and after each change; measured RMS
+// 3.6e-4 for rho_e, 1.1e-3 for kappa), and the window supervisor on it reaches the perfect
+// estimate's set-point without false re-plans.
+TEST(SimLoop, KalmanEstimatorTracksTheTruthAndTheWindowPlansOnIt) {
+  Scenario sc = traction::sim::default_scenario();
+  sc.estimator.method = traction::sim::EstimatorMethod::kKalman;
+  sc.supervisor.config.identification = traction::runtime::Identification::kWindow;
+  const traction::sim::RunResult run = traction::sim::run_scenario(sc, family());
+  double rho_se = 0.0, kappa_se = 0.0;
+  long n = 0;
+  for (const traction::sim::TraceRow& r : run.trace) {
+    const bool settled = (r.time > 6.0 && r.time < 16.0) || (r.time > 17.0 && r.time < 29.0) || r.time > 30.0;
+    if (!settled || !r.estimate_valid) continue;
+    rho_se += (r.rho_e_estimated - r.rho_e) * (r.rho_e_estimated - r.rho_e);
+    kappa_se += (r.kappa_estimated - r.kappa) * (r.kappa_estimated - r.kappa);
+    ++n;
+  }
+  ASSERT_GT(n, 3000);
+  EXPECT_LT(std::sqrt(rho_se / n), 1e-3);
+  EXPECT_LT(std::sqrt(kappa_se / n), 3e-3);
+  ASSERT_EQ(run.phases.size(), 3u);
+  for (const traction::sim::PhaseResult& ph : run.phases) {
+    ASSERT_TRUE(ph.ideal_setpoint.has_value()) << ph.soil;
+    EXPECT_LT(std::fabs(ph.settled.setpoint - *ph.ideal_setpoint), 0.0015) << ph.soil;
+    EXPECT_EQ(ph.replans, 0) << ph.soil;
+  }
+}
+
 }  // namespace

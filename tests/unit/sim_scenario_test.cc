@@ -92,6 +92,28 @@ TEST(SimScenario, IdentificationIsSelectable) {
             0u);
 }
 
+TEST(SimScenario, EstimatorIsSelectable) {
+  const traction::sim::Scenario sc = parse_scenario(
+      R"({"estimator": {"method": "kalman", "kalman": {"mu_rate": 0.2, "rho_e_rate": 0.004, "settle_time": 0.3,
+                                                      "change_threshold": 0, "change_window": 0.05}}})",
+      "k.json");
+  EXPECT_EQ(sc.estimator.method, traction::sim::EstimatorMethod::kKalman);
+  EXPECT_EQ(sc.estimator.kalman.mu_rate, 0.2);
+  EXPECT_EQ(sc.estimator.kalman.rho_e_rate, 0.004);
+  EXPECT_EQ(sc.estimator.kalman.settle_time, 0.3);
+  EXPECT_EQ(sc.estimator.kalman.change_threshold, 0.0);
+  EXPECT_EQ(sc.estimator.kalman.change_window, 0.05);
+  const nlohmann::json j = traction::sim::scenario_json(sc);
+  EXPECT_EQ(traction::sim::scenario_json(parse_scenario(j.dump(), "round.json")), j);
+  EXPECT_EQ(traction::sim::default_scenario().estimator.method, traction::sim::EstimatorMethod::kButterworth);
+  EXPECT_EQ(error_of(R"({"estimator": {"method": "lms"}})"),
+            "bad.json: key 'estimator.method' = 'lms' is not one of 'butterworth', 'kalman'");
+  EXPECT_EQ(error_of(R"({"estimator": {"kalman": {"mu_rat": 1}}})"), "bad.json: unknown key 'estimator.kalman.mu_rat'");
+  EXPECT_EQ(error_of(R"({"estimator": {"kalman": {"settle_time": 0}}})").rfind(
+                "bad.json: key 'estimator.kalman.settle_time' = 0 is out of range", 0),
+            0u);
+}
+
 TEST(SimScenario, ANewSoilCanBeDefinedAndScheduled) {
   const traction::sim::Scenario sc = parse_scenario(
       R"({"soils": {"wet": {"a0": 0.3, "c0": 0.3, "b0": 6, "rho_e": 0.1}},
