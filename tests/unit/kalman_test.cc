@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -141,11 +142,11 @@ TEST(KalmanEstimator, FloatConvergesToSinglePrecision) {
   Estimate<float> e{};
   for (int i = 0; i <= 4000; ++i) e = est.update(sim.float_input(i * kTs));
   ASSERT_TRUE(e.valid()) << e.status;
-  // The float model rounds v and w_j at 2e-7 relative every step; rho_e integrates that
-  // through the speed's gain g. Measured: mu 2e-5, rho_e and kappa 3e-4.
-  for (int j = 0; j < 4; ++j) EXPECT_NEAR(e.mu[j], sim.mu[j], 2e-4) << j;
-  EXPECT_NEAR(e.rho_e, sim.rho_e, 2e-3);
-  EXPECT_NEAR(e.kappa, sim.kappa(), 2e-3);
+  // The float model rounds v and w_j at 6e-8 relative every step; rho_e sees that
+  // through the speed's small gain g. Measured: mu 2.6e-7, rho_e and kappa 5.5e-6.
+  for (int j = 0; j < 4; ++j) EXPECT_NEAR(e.mu[j], sim.mu[j], 3e-6) << j;
+  EXPECT_NEAR(e.rho_e, sim.rho_e, 5e-5);
+  EXPECT_NEAR(e.kappa, sim.kappa(), 5e-5);
   EXPECT_NEAR(e.slip, sim.vehicle_slip(), 1e-4);
   EXPECT_EQ(est.changes(), 0);
 }
@@ -216,6 +217,37 @@ TEST(KalmanEstimator, RhoEVarianceMatchesTheEmpiricalErrorUnderWhiteNoise) {
   EXPECT_GT(kappa_se / kappa_var, 0.1);
   EXPECT_LT(kappa_se / kappa_var, 1.0);
   EXPECT_LT(std::sqrt(var / n), 2e-3);  // and the tuning's rho_e is that precise
+}
+
+// Float over two minutes of noisy samples (120 000 Joseph-form updates of each kind):
+// the covariance stays finite and positive, no estimate is lost after the start, and
+// the error stays at the noise's level (measured: max |rho_e error| 1.6e-3).
+TEST(KalmanEstimator, FloatStaysConsistentOverALongNoisyRun) {
+  SimVehicle sim;
+  KalmanTractionEstimator<float> est(sim.float_config(0.001f), KalmanTuning<float>{});
+  std::mt19937_64 rng(11);
+  std::normal_distribution<float> normal;
+  const KalmanTuning<float>& t = est.tuning();
+  float worst = 0.0f;
+  for (long i = 0; i <= 120000; ++i) {
+    EstimatorInput<float> in = sim.float_input(static_cast<double>(i) * kTs);
+    for (int j = 0; j < 4; ++j) {
+      in.omega[j] += t.wheel_speed_noise * normal(rng);
+      in.torque[j] += t.torque_noise * normal(rng);
+    }
+    in.speed += t.speed_noise * normal(rng);
+    in.draft += t.draft_noise * normal(rng);
+    in.front_load[0] += t.load_noise * normal(rng);
+    in.front_load[1] += t.load_noise * normal(rng);
+    const Estimate<float> e = est.update(in);
+    if (i < 1000) continue;
+    ASSERT_TRUE(e.valid()) << i << " status " << e.status;
+    ASSERT_TRUE(std::isfinite(est.kappa_variance()) && est.kappa_variance() > 0.0f) << i;
+    ASSERT_TRUE(est.rho_e_variance() > 0.0f) << i;
+    worst = std::max(worst, std::fabs(e.rho_e - static_cast<float>(sim.rho_e)));
+  }
+  EXPECT_LT(worst, 3e-3f);
+  EXPECT_EQ(est.changes(), 0);
 }
 
 TEST(KalmanEstimator, BadConfigurationsAndSignalsGiveAStatus) {

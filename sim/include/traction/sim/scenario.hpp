@@ -46,7 +46,8 @@
 //                     "subparameters" takes 15 numbers, n and s1 from the file.
 //   estimator         "method": "butterworth" (the paper's chain, 5 Hz) or "kalman"
 //                     (runtime/kalman.hpp; "kalman": {"mu_rate", "rho_e_rate",
-//                     "settle_time"}, its noises from "sensors").
+//                     "settle_time", "change_threshold", "change_window"}, its noises
+//                     from "sensors"; docs/online.md).
 //   sensors           see sensors.hpp; supervisor as runtime/supervisor.hpp, period 10 ms,
 //                     "identification": "single_point" (the paper's look-up; "window":
 //                     runtime/window_fit.hpp over kSimWindowPoints points).
