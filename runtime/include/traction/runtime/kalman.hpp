@@ -59,7 +59,10 @@
 // the state as it was and reports kNotFinite; the traction estimator then restarts.
 //
 // Everything is header-only, noexcept, heap-free, bounded (fixed sizes) and works in
-// float and double; KalmanFilter<T, N> is the generic part, checked on its own.
+// float and double; KalmanFilter<T, N> is the generic part, checked on its own. Cost
+// (docs/online.md): about 13 times the Butterworth chain per sample, and about 1.7 KB
+// of stack for one float update on a Cortex-M4F at -Os (the 10 x 10 temporaries), more
+// than the firmware example's 1 KB budget, so the example does not use it.
 //
 // Example (1 kHz, float):
 //   traction::runtime::EstimatorConfig<float> cfg = ...;  // as for TractionEstimator
