@@ -179,6 +179,22 @@ TEST(KalmanEstimator, DetectsARhoEJumpAndSettlesOnTheNewValue) {
   EXPECT_GT(std::fabs(e.rho_e - after.rho_e), 1e-2);  // still on its way 50 ms later
 }
 
+// The sample with white noise of the tuning's levels on every channel the filter
+// expects it on.
+template <typename T>
+EstimatorInput<T> with_noise(EstimatorInput<T> in, const KalmanTuning<T>& t, std::mt19937_64& rng) {
+  std::normal_distribution<T> normal;
+  for (int j = 0; j < 4; ++j) {
+    in.omega[j] += t.wheel_speed_noise * normal(rng);
+    in.torque[j] += t.torque_noise * normal(rng);
+  }
+  in.speed += t.speed_noise * normal(rng);
+  in.draft += t.draft_noise * normal(rng);
+  in.front_load[0] += t.load_noise * normal(rng);
+  in.front_load[1] += t.load_noise * normal(rng);
+  return in;
+}
+
 // White noise on exactly the channels the model takes it on (wheel speeds, speed:
 // measurement; torques, draft: inputs). The truth has constant mu_j and rho_e, a
 // random walk with zero increments, so the filter's variance (which allows for the
@@ -192,18 +208,10 @@ TEST(KalmanEstimator, RhoEVarianceMatchesTheEmpiricalErrorUnderWhiteNoise) {
   tuning.change_threshold = 0.0;
   KalmanTractionEstimator<double> est(sim.config(kTs), tuning);
   std::mt19937_64 rng(7);
-  std::normal_distribution<double> normal;
   double se = 0.0, var = 0.0, kappa_se = 0.0, kappa_var = 0.0;
   long n = 0;
   for (long i = 0; i <= 32000; ++i) {
-    EstimatorInput<double> in = sim.input(static_cast<double>(i) * kTs);
-    for (int j = 0; j < 4; ++j) {
-      in.omega[j] += tuning.wheel_speed_noise * normal(rng);
-      in.torque[j] += tuning.torque_noise * normal(rng);
-    }
-    in.speed += tuning.speed_noise * normal(rng);
-    in.draft += tuning.draft_noise * normal(rng);
-    const Estimate<double> e = est.update(in);
+    const Estimate<double> e = est.update(with_noise(sim.input(static_cast<double>(i) * kTs), tuning, rng));
     if (i < 2000) continue;
     ASSERT_TRUE(e.valid()) << i;
     se += (e.rho_e - sim.rho_e) * (e.rho_e - sim.rho_e);
@@ -226,20 +234,10 @@ TEST(KalmanEstimator, FloatStaysConsistentOverALongNoisyRun) {
   SimVehicle sim;
   KalmanTractionEstimator<float> est(sim.float_config(0.001f), KalmanTuning<float>{});
   std::mt19937_64 rng(11);
-  std::normal_distribution<float> normal;
   const KalmanTuning<float>& t = est.tuning();
   float worst = 0.0f;
   for (long i = 0; i <= 120000; ++i) {
-    EstimatorInput<float> in = sim.float_input(static_cast<double>(i) * kTs);
-    for (int j = 0; j < 4; ++j) {
-      in.omega[j] += t.wheel_speed_noise * normal(rng);
-      in.torque[j] += t.torque_noise * normal(rng);
-    }
-    in.speed += t.speed_noise * normal(rng);
-    in.draft += t.draft_noise * normal(rng);
-    in.front_load[0] += t.load_noise * normal(rng);
-    in.front_load[1] += t.load_noise * normal(rng);
-    const Estimate<float> e = est.update(in);
+    const Estimate<float> e = est.update(with_noise(sim.float_input(static_cast<double>(i) * kTs), t, rng));
     if (i < 1000) continue;
     ASSERT_TRUE(e.valid()) << i << " status " << e.status;
     ASSERT_TRUE(std::isfinite(est.kappa_variance()) && est.kappa_variance() > 0.0f) << i;
