@@ -7,7 +7,9 @@
 #include <cmath>
 #include <string>
 
+#include "traction/calib/curves_csv.hpp"
 #include "traction/calib/errors.hpp"
+#include "traction/calib/pipeline.hpp"
 #include "traction/sim/scenario.hpp"
 #include "traction/sim/soil.hpp"
 
@@ -112,6 +114,32 @@ TEST(SimScenario, EstimatorIsSelectable) {
   EXPECT_EQ(error_of(R"({"estimator": {"kalman": {"settle_time": 0}}})").rfind(
                 "bad.json: key 'estimator.kalman.settle_time' = 0 is out of range", 0),
             0u);
+}
+
+// sim/data/three_soils.csv holds the default soils' curves, and the family of
+// sim/data/scenarios/three_soil_family.json is the joint calibration of that file
+// (docs/online.md): neither may go stale when the soils or the calibration change.
+TEST(SimScenario, TheThreeSoilFamilyIsCalibratedFromTheDefaultSoils) {
+  const std::string dir = std::string(TRACTION_SOURCE_DIR) + "/sim/data/";
+  const traction::calib::CurveSet curves = traction::calib::read_curves_csv(dir + "three_soils.csv");
+  const traction::sim::Scenario sc = traction::sim::default_scenario();
+  ASSERT_EQ(curves.curves.size(), sc.soils.size());
+  for (const traction::calib::ReferenceCurve& c : curves.curves) {
+    const traction::sim::Soil& soil = sc.soils.at(c.label);
+    for (std::size_t i = 0; i < c.slip.size(); ++i)
+      EXPECT_NEAR(c.kappa_prime[i], traction::runtime::kappa_prime(soil.q, c.slip[i]), 1e-12) << c.label;
+  }
+  traction::calib::CalibrationOptions opt;
+  opt.method = traction::calib::Method::kJoint;
+  const traction::calib::CalibrationResult r = traction::calib::calibrate(curves, opt);
+  ASSERT_TRUE(r.ok) << r.refusal;
+  const traction::sim::Scenario family = traction::sim::load_scenario(dir + "scenarios/three_soil_family.json");
+  ASSERT_EQ(family.family.source, traction::sim::FamilySource::kSubparameters);
+  for (int i = 0; i < traction::runtime::kParamCount; ++i)
+    for (int k = 0; k < traction::runtime::kSubparamsPerParam; ++k)
+      EXPECT_NEAR(family.family.subparameters.sub[i][k], r.calibration.sub[i][k],
+                  1e-9 * (1.0 + std::fabs(r.calibration.sub[i][k])))
+          << i << "," << k;
 }
 
 TEST(SimScenario, ANewSoilCanBeDefinedAndScheduled) {
