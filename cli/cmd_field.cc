@@ -13,9 +13,11 @@
 
 #include "commands.hpp"
 #include "traction/calib/atomic_file.hpp"
+#include "traction/calib/curves_csv.hpp"
 #include "traction/calib/errors.hpp"
 #include "traction/calib/field_data.hpp"
 #include "traction/calib/plot.hpp"
+#include "traction/calib/vehicle.hpp"
 #include "traction/fit/field_fit.hpp"
 #include "traction/runtime/setpoint.hpp"
 
@@ -65,17 +67,17 @@ json report(const FieldArgs& a, const calib::FieldData& d, const fit::FieldFitSu
   r["loss_scale"] = a.loss_scale;
   r["n_points"] = f.num_points;
   r["params"] = json::object();
-  r["stderr"] = json::object();
+  r["std_error"] = json::object();
   for (int i = 0; i < runtime::kParamCount; ++i) {
     r["params"][runtime::kParamNames[i]] = f.params[i];
-    r["stderr"][runtime::kParamNames[i]] = optional_number(f.params_std_error[i]);
+    r["std_error"][runtime::kParamNames[i]] = optional_number(f.params_std_error[i]);
   }
   r["rho_e"] = f.rho_e;
   if (f.mode == fit::FieldMode::kFamily) r["curve_index"] = f.curve_index;
   r["fitted"] = f.names;
   r["at_bound"] = json::object();
   for (std::size_t i = 0; i < f.names.size(); ++i) {
-    r["stderr"][f.names[i]] = optional_number(f.std_error[i]);
+    r["std_error"][f.names[i]] = optional_number(f.std_error[i]);
     r["at_bound"][f.names[i]] = static_cast<bool>(f.at_bound[i]);
   }
   r["correlation"] = f.covariance_available ? json{{"names", f.names}, {"matrix", f.correlation}} : json(nullptr);
@@ -177,8 +179,14 @@ int run_field(const FieldArgs& a) {
     const calib::FieldFormat format = a.format == "points" ? calib::FieldFormat::kPoints
                                       : a.format == "log"  ? calib::FieldFormat::kLog
                                                            : calib::FieldFormat::kAuto;
-    calib::LogOptions log;
+    calib::FieldDataOptions log;
     log.point_interval = a.point_interval;
+    if (!a.quiet) {
+      log.progress = [](const std::string& line) {
+        std::printf("calibrate field: %s\n", line.c_str());
+        std::fflush(stdout);
+      };
+    }
     const calib::FieldData d = calib::read_field_data(a.data, format, vehicle ? &*vehicle : nullptr, log);
 
     fit::FieldFitOptions opt;

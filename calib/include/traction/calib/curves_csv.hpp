@@ -9,7 +9,7 @@
 //
 // `curve` labels a curve (rows of a curve may be in any order, and need not be
 // contiguous); `slip` is a fraction in [0, 1] (not percent); `kappa_prime` is the
-// bias-free net traction ratio kappa' = kappa + rho_e (method.md section 4), a ratio
+// bias-free net traction ratio kappa' = kappa + rho_e (docs/method.md section 4), a ratio
 // in [-1.5, 1.5]. Each curve needs at least kMinPointsPerCurve points at distinct slips.
 //
 // Example:
@@ -53,6 +53,12 @@ CurveSet read_curves_csv(const std::string& path);
 
 // The same on text already in memory; `name` is used in messages.
 CurveSet parse_curves_csv(const std::string& text, const std::string& name);
+
+// Adds the curve (label, slip[j], kappa_prime[j]) to a curves file, creating it if
+// missing. The label must be new to the file and obey check_label; the new text is read
+// back by this reader before it replaces the file (write_file_atomically).
+void append_reference_curve(const std::string& path, const std::string& label,
+                            const std::vector<double>& slip, const std::vector<double>& kappa_prime);
 
 // SHA-256 of bytes, lower-case hex.
 std::string sha256_hex(const std::string& bytes);
