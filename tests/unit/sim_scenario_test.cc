@@ -110,7 +110,9 @@ TEST(SimScenario, EstimatorIsSelectable) {
   EXPECT_EQ(traction::sim::default_scenario().estimator.method, traction::sim::EstimatorMethod::kButterworth);
   EXPECT_EQ(error_of(R"({"estimator": {"method": "lms"}})"),
             "bad.json: key 'estimator.method' = 'lms' is not one of 'butterworth', 'kalman'");
-  EXPECT_EQ(error_of(R"({"estimator": {"kalman": {"mu_rat": 1}}})"), "bad.json: unknown key 'estimator.kalman.mu_rat'");
+  EXPECT_EQ(error_of(R"({"estimator": {"kalman": {"mu_rat": 1}}})"),
+            "bad.json: unknown key 'estimator.kalman.mu_rat' (known: change_threshold, change_window, mu_rate, "
+            "rho_e_rate, settle_time)");
   EXPECT_EQ(error_of(R"({"estimator": {"kalman": {"settle_time": 0}}})").rfind(
                 "bad.json: key 'estimator.kalman.settle_time' = 0 is out of range", 0),
             0u);
