@@ -7,7 +7,9 @@
 #include <cmath>
 #include <string>
 
+#include "traction/calib/curves_csv.hpp"
 #include "traction/calib/errors.hpp"
+#include "traction/calib/pipeline.hpp"
 #include "traction/sim/scenario.hpp"
 #include "traction/sim/soil.hpp"
 
@@ -90,6 +92,56 @@ TEST(SimScenario, IdentificationIsSelectable) {
   EXPECT_EQ(error_of(R"({"supervisor": {"outlier_threshold": 0.5}})").rfind(
                 "bad.json: key 'supervisor.outlier_threshold' = 0.5 is out of range", 0),
             0u);
+}
+
+TEST(SimScenario, EstimatorIsSelectable) {
+  const traction::sim::Scenario sc = parse_scenario(
+      R"({"estimator": {"method": "kalman", "kalman": {"mu_rate": 0.2, "rho_e_rate": 0.004, "settle_time": 0.3,
+                                                      "change_threshold": 0, "change_window": 0.05}}})",
+      "k.json");
+  EXPECT_EQ(sc.estimator.method, traction::sim::EstimatorMethod::kKalman);
+  EXPECT_EQ(sc.estimator.kalman.mu_rate, 0.2);
+  EXPECT_EQ(sc.estimator.kalman.rho_e_rate, 0.004);
+  EXPECT_EQ(sc.estimator.kalman.settle_time, 0.3);
+  EXPECT_EQ(sc.estimator.kalman.change_threshold, 0.0);
+  EXPECT_EQ(sc.estimator.kalman.change_window, 0.05);
+  const nlohmann::json j = traction::sim::scenario_json(sc);
+  EXPECT_EQ(traction::sim::scenario_json(parse_scenario(j.dump(), "round.json")), j);
+  EXPECT_EQ(traction::sim::default_scenario().estimator.method, traction::sim::EstimatorMethod::kButterworth);
+  EXPECT_EQ(error_of(R"({"estimator": {"method": "lms"}})"),
+            "bad.json: key 'estimator.method' = 'lms' is not one of 'butterworth', 'kalman'");
+  EXPECT_EQ(error_of(R"({"estimator": {"kalman": {"mu_rat": 1}}})"),
+            "bad.json: unknown key 'estimator.kalman.mu_rat' (known: change_threshold, change_window, mu_rate, "
+            "rho_e_rate, settle_time)");
+  EXPECT_EQ(error_of(R"({"estimator": {"kalman": {"settle_time": 0}}})").rfind(
+                "bad.json: key 'estimator.kalman.settle_time' = 0 is out of range", 0),
+            0u);
+}
+
+// sim/data/three_soils.csv holds the default soils' curves, and the family of
+// sim/data/scenarios/three_soil_family.json is the joint calibration of that file
+// (docs/online.md): neither may go stale when the soils or the calibration change.
+TEST(SimScenario, TheThreeSoilFamilyIsCalibratedFromTheDefaultSoils) {
+  const std::string dir = std::string(TRACTION_SOURCE_DIR) + "/sim/data/";
+  const traction::calib::CurveSet curves = traction::calib::read_curves_csv(dir + "three_soils.csv");
+  const traction::sim::Scenario sc = traction::sim::default_scenario();
+  ASSERT_EQ(curves.curves.size(), sc.soils.size());
+  for (const traction::calib::ReferenceCurve& c : curves.curves) {
+    const traction::sim::Soil& soil = sc.soils.at(c.label);
+    for (std::size_t i = 0; i < c.slip.size(); ++i)
+      EXPECT_NEAR(c.kappa_prime[i], traction::runtime::kappa_prime(soil.q, c.slip[i]), 1e-12) << c.label;
+  }
+  traction::calib::CalibrationOptions opt;
+  opt.method = traction::calib::Method::kJoint;
+  const traction::calib::CalibrationResult r = traction::calib::calibrate(curves, opt);
+  ASSERT_TRUE(r.ok) << r.refusal;
+  const traction::sim::Scenario family = traction::sim::load_scenario(dir + "scenarios/three_soil_family.json");
+  ASSERT_EQ(family.family.source, traction::sim::FamilySource::kSubparameters);
+  for (int i = 0; i < traction::runtime::kParamCount; ++i)
+    for (int k = 0; k < traction::runtime::kSubparamsPerParam; ++k)
+      EXPECT_NEAR(family.family.subparameters.sub[i][k], r.calibration.sub[i][k],
+                  1e-9 * (1.0 + std::fabs(r.calibration.sub[i][k])))
+          << i << "," << k;
 }
 
 TEST(SimScenario, ANewSoilCanBeDefinedAndScheduled) {
