@@ -49,16 +49,6 @@ const ReferenceCurve& data_of(const CurveSet& set, const std::string& label) {
 // kappa' at the largest measured slip: orders the curves before they are fitted.
 double last_value(const ReferenceCurve& c) { return c.kappa_prime.back(); }
 
-// Minimum of p0 + p1 k + p2 k^2 over [lo, hi]: at an end or at the vertex.
-double quadratic_min(const std::array<double, 3>& p, double lo, double hi) {
-  auto f = [&](double k) { return p[0] + (p[1] + p[2] * k) * k; };
-  double m = std::min(f(lo), f(hi));
-  if (p[2] > 0.0) {
-    const double v = -p[1] / (2.0 * p[2]);
-    if (v > lo && v < hi) m = std::min(m, f(v));
-  }
-  return m;
-}
 
 void fit_stage1(const CurveSet& set, const CalibrationOptions& o, CalibrationResult& r) {
   std::vector<std::size_t> order(set.curves.size());
@@ -189,7 +179,7 @@ void check_data(const CurveSet& set, const CalibrationOptions& o, const Calibrat
       double var = 0.0;
       for (const CurveResult* c : {&a, &b}) {
         if (!c->fit.covariance_available) continue;
-        const auto d = runtime::kappa_prime_derivatives(c->fit.params, s);
+        const auto d = runtime::curve_jet<runtime::kJetGradient>(c->fit.params, s);
         for (int i = 0; i < kP; ++i)
           for (int k = 0; k < kP; ++k)
             if (c->fit.std_error[i] && c->fit.std_error[k])
@@ -298,8 +288,7 @@ std::string check_family(const runtime::Calibration<double>& cal, const Calibrat
     if (failure.empty()) failure = std::move(why);
   };
   for (int i = 0; i < kP; ++i) {
-    const std::array<double, 3> p{cal.sub[i][0], cal.sub[i][1], cal.sub[i][2]};
-    ch.min_param[i] = quadratic_min(p, 1.0, n);
+    ch.min_param[i] = runtime::quadratic_min(cal.sub[i], 1.0, n);
     if (!(ch.min_param[i] >= 0.0)) {
       fail(fmt::format("the family breaks Theorem 1, condition 1 (q >= 0): {}(k) reaches {:.6g} on k in [1, {}]",
                        runtime::kParamNames[i], ch.min_param[i], cal.n));
@@ -327,7 +316,7 @@ std::string check_family(const runtime::Calibration<double>& cal, const Calibrat
   for (int a = 0; a < kGridK; ++a) {
     const double k = 1.0 + (n - 1.0) * a / (kGridK - 1);
     const fit::Params q = cal.params_at(k);
-    const double slope = q.c0 * q.b0 + q.c1 * q.b1;
+    const double slope = runtime::slope_term(q);
     ch.min_slope_term = std::min(ch.min_slope_term, slope);
     if (!(slope > 0.0)) {
       fail(fmt::format("the family breaks Theorem 1, condition 2: both exponential terms vanish at k = {:.3f} "
@@ -396,7 +385,7 @@ fit::FamilyConditions conditions_for(const CalibrationResult& r, const Calibrati
   }
   for (const CurveResult& cr : r.curves) {
     const fit::Params& q = cr.fit.params;
-    c.min_slope_term = std::min(c.min_slope_term, kConditionMargin * (q.c0 * q.b0 + q.c1 * q.b1));
+    c.min_slope_term = std::min(c.min_slope_term, kConditionMargin * runtime::slope_term(q));
     c.min_kappa50 = std::min(c.min_kappa50, kConditionMargin * cr.kappa50);
   }
   return c;

@@ -48,18 +48,15 @@ double condition(const Cal& cal, const FamilyConditions& c, const ConditionPoint
       return q[p.param] - margin_scale * c.min_param[p.param];
     }
     case ConditionPoint::kSlopeTerm: {
-      if (g) {
-        for (int r = 0; r < kS; ++r) {
-          (*g)[runtime::kC0 * kS + r] = q.b0 * pw[r];
-          (*g)[runtime::kB0 * kS + r] = q.c0 * pw[r];
-          (*g)[runtime::kC1 * kS + r] = q.b1 * pw[r];
-          (*g)[runtime::kB1 * kS + r] = q.c1 * pw[r];
-        }
-      }
-      return q.c0 * q.b0 + q.c1 * q.b1 - margin_scale * c.min_slope_term;
+      double dq[kP];
+      const double v = runtime::slope_term(q, &dq);
+      if (g)
+        for (int i = 0; i < kP; ++i)
+          for (int r = 0; r < kS; ++r) (*g)[i * kS + r] = dq[i] * pw[r];
+      return v - margin_scale * c.min_slope_term;
     }
     case ConditionPoint::kKappa50: {
-      const auto d = runtime::kappa_prime_derivatives(q, c.s1);
+      const auto d = runtime::curve_jet<runtime::kJetGradient>(q, c.s1);
       if (g)
         for (int i = 0; i < kP; ++i)
           for (int r = 0; r < kS; ++r) (*g)[i * kS + r] = d.dq[i] * pw[r];
@@ -67,13 +64,10 @@ double condition(const Cal& cal, const FamilyConditions& c, const ConditionPoint
     }
     case ConditionPoint::kMonotone: {
       // D = sum_i (d kappa'/d q_i) q_i'(k), q_i'(k) = B_i1 + 2 B_i2 k.
-      const auto d = runtime::kappa_prime_derivatives(q, p.s);
-      double t[kP];
+      const auto d = runtime::curve_jet<runtime::kJetGradient | runtime::kJetHessian>(q, p.s);
+      const Params t = cal.params_slope_at(k);
       double D = 0.0;
-      for (int i = 0; i < kP; ++i) {
-        t[i] = cal.sub[i][1] + 2.0 * cal.sub[i][2] * k;
-        D += d.dq[i] * t[i];
-      }
+      for (int i = 0; i < kP; ++i) D += d.dq[i] * t[i];
       if (g) {
         for (int i = 0; i < kP; ++i) {
           double h = 0.0;
@@ -507,11 +501,10 @@ ConstrainedFitSummary fit_family_constrained(const std::vector<IndexedCurve>& cu
       const double kj = k[j];
       const double pw[kS] = {1.0, kj, kj * kj};
       const Params q = cal.params_at(kj);
-      double t[kP];
-      for (int i = 0; i < kP; ++i) t[i] = cal.sub[i][1] + 2.0 * cal.sub[i][2] * kj;
+      const Params t = cal.params_slope_at(kj);
       const IndexedCurve& c = curves[j];
       for (std::size_t l = 0; l < c.slip.size(); ++l) {
-        const auto d = runtime::kappa_prime_derivatives(q, c.slip[l]);
+        const auto d = runtime::curve_jet<runtime::kJetGradient>(q, c.slip[l]);
         const double w = c.weight.empty() ? 1.0 : c.weight[l];
         const double r = c.kappa_prime[l] - d.value;
         f += 0.5 * w * r * r;

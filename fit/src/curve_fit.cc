@@ -194,7 +194,7 @@ LinearPart solve_linear_part(const Sums& t, const RateSums& r0, const RateSums& 
        -r1.e, e01, r1.ee, r1.es,
        -t.s, r0.es, r1.es, t.ss;
   const Eigen::Vector4d h(t.y, -r0.ey, -r1.ey, -t.sy);
-  const bool linear = o.model == runtime::CurveModel::kTwoExponentialLinear;
+  const bool linear = runtime::model_fits(o.model, runtime::kD);
   constexpr double inf = std::numeric_limits<double>::infinity();
   return bounded_least_squares(G, h, t.yy, {true, true, !single, linear}, {inf, o.max_amplitude, o.max_amplitude, inf});
 }
@@ -365,7 +365,8 @@ void add_residuals(ceres::Problem& problem, const Data& d, double* p, const Curv
     problem.AddResidualBlock(cost, loss, &p[0], &p[1], &p[2], &p[3], &p[4], &p[5]);
   }
   for (int i = 0; i < kP; ++i) problem.SetParameterLowerBound(&p[i], 0, 0.0);
-  if (o.model == runtime::CurveModel::kTwoExponential) problem.SetParameterBlockConstant(&p[runtime::kD]);
+  for (int i = 0; i < kP; ++i)
+    if (!runtime::model_fits(o.model, i)) problem.SetParameterBlockConstant(&p[i]);
   problem.SetParameterUpperBound(&p[runtime::kB0], 0, o.max_rate);
   problem.SetParameterUpperBound(&p[runtime::kB1], 0, o.max_rate);
   problem.SetParameterUpperBound(&p[runtime::kC0], 0, o.max_amplitude);
@@ -382,7 +383,8 @@ Polished polish(const Data& d, Params start, bool single, const CurveFitOptions&
     p[i] = std::clamp(start[i], 0.0,
                       rate ? o.max_rate : amplitude ? o.max_amplitude : std::numeric_limits<double>::max());
   }
-  if (o.model == runtime::CurveModel::kTwoExponential) p[runtime::kD] = 0.0;
+  for (int i = 0; i < kP; ++i)
+    if (!runtime::model_fits(o.model, i)) p[i] = 0.0;
   if (single) p[runtime::kC1] = p[runtime::kB1] = 0.0;
   ceres::Problem problem;
   add_residuals(problem, d, p, o);

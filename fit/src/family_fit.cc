@@ -22,23 +22,29 @@ class FamilyResiduals final : public ceres::SizedCostFunction<ceres::DYNAMIC, kS
   bool Evaluate(double const* const* B, double* residuals, double** jacobians) const override {
     const double k = B[kP][0];
     const double pw[kS] = {1.0, k, k * k};
-    double q[kP];
-    for (int i = 0; i < kP; ++i) q[i] = B[i][0] + B[i][1] * k + B[i][2] * k * k;
+    // q(k) and dq/dk of eq. (24). q is summed in the power basis pw of the Jacobian
+    // (d q_i / d B_ij = pw_j) rather than by Horner's rule as in Calibration::params_at:
+    // the paper's family, and from it the shipped joint header, depend on this rounding.
+    runtime::CurveParams<double> q{}, dq_dk{};
+    for (int i = 0; i < kP; ++i) {
+      q[i] = B[i][0] + B[i][1] * k + B[i][2] * k * k;
+      dq_dk[i] = B[i][1] + 2.0 * B[i][2] * k;
+    }
     for (std::size_t l = 0; l < c_.slip.size(); ++l) {
-      const double s = c_.slip[l];
-      const double e0 = std::exp(-q[runtime::kB0] * s), e1 = std::exp(-q[runtime::kB1] * s);
+      const auto m = runtime::curve_jet<runtime::kJetGradient>(q, c_.slip[l]);
       const double sw = c_.weight.empty() ? 1.0 : std::sqrt(c_.weight[l]);
-      residuals[l] = sw * (c_.kappa_prime[l] - (q[runtime::kA0] - q[runtime::kC0] * e0 - q[runtime::kC1] * e1 - q[runtime::kD] * s));
+      residuals[l] = sw * (c_.kappa_prime[l] - m.value);
       if (jacobians == nullptr) continue;
       // d residual / d q_i
-      const double dq[kP] = {-sw, sw * e0, -sw * q[runtime::kC0] * s * e0, sw * e1, -sw * q[runtime::kC1] * s * e1, sw * s};
+      double dq[kP];
+      for (int i = 0; i < kP; ++i) dq[i] = -sw * m.dq[i];
       for (int i = 0; i < kP; ++i) {
         if (jacobians[i] == nullptr) continue;
         for (int j = 0; j < kS; ++j) jacobians[i][l * kS + static_cast<std::size_t>(j)] = dq[i] * pw[j];
       }
       if (jacobians[kP] != nullptr) {
         double dk = 0.0;
-        for (int i = 0; i < kP; ++i) dk += dq[i] * (B[i][1] + 2.0 * B[i][2] * k);
+        for (int i = 0; i < kP; ++i) dk += dq[i] * dq_dk[i];
         jacobians[kP][l] = dk;
       }
     }

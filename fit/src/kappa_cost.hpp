@@ -11,11 +11,13 @@
 #include <cmath>
 #include <cstddef>
 
+#include "traction/runtime/model.hpp"
+
 namespace traction::fit::detail {
 
 // Parametrisations of the six parameter blocks (each of size 1):
-//  kReference: (a0, c0, b0, c1, b1, d), model y = a0 - c0 e^{-b0 s} - c1 e^{-b1 s} - d s
-//              (eq. 17 with the linear term; the paper's model holds d at 0)
+//  kReference: (a0, c0, b0, c1, b1, d), model y = kappa'(s; q) (runtime::curve_jet,
+//              eq. 17 with the linear term; the paper's model holds d at 0)
 //  kBiasFree:  (rho_e, c0, b0, c1, b1, d), a0 = c0 + c1 so that kappa'(0) = 0, and the
 //              model is the biased curve y = kappa(s) = kappa'(s) - rho_e (eq. 26)
 enum class Parametrisation { kReference, kBiasFree };
@@ -32,26 +34,28 @@ class KappaResiduals final : public ceres::CostFunction {
   }
 
   bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
-    const double first = params[0][0];
-    const double c0 = params[1][0], b0 = params[2][0], c1 = params[3][0], b1 = params[4][0];
-    const double d = params[5][0];
     const bool bias_free = p_ == Parametrisation::kBiasFree;
+    const double c0 = params[1][0], c1 = params[3][0];
+    // kBiasFree: q = (c0 + c1, c0, b0, c1, b1, d) and y = kappa'(s; q) - rho_e, so that
+    // d y/d rho_e = -1 and d y/d c_j = d kappa'/d a0 + d kappa'/d c_j = 1 - E_j.
+    const runtime::CurveParams<double> q{bias_free ? c0 + c1 : params[0][0], c0, params[2][0], c1, params[4][0],
+                                         params[5][0]};
+    const double shift = bias_free ? params[0][0] : 0.0;
     for (std::size_t j = 0; j < count_; ++j) {
-      const double s = slip_[j];
-      const double e0 = std::exp(-b0 * s);
-      const double e1 = std::exp(-b1 * s);
+      const auto m = runtime::curve_jet<runtime::kJetGradient>(q, slip_[j]);
       const double sw = w_ ? std::sqrt(w_[j]) : 1.0;
-      const double model = bias_free ? c0 * (1.0 - e0) + c1 * (1.0 - e1) - d * s - first
-                                     : first - c0 * e0 - c1 * e1 - d * s;
-      residuals[j] = sw * (y_[j] - model);
+      residuals[j] = sw * (y_[j] - (m.value - shift));
       if (jacobians == nullptr) continue;
       // d residual / d parameter = -sw * d model / d parameter
-      if (jacobians[0]) jacobians[0][j] = bias_free ? sw : -sw;
-      if (jacobians[1]) jacobians[1][j] = bias_free ? -sw * (1.0 - e0) : sw * e0;
-      if (jacobians[2]) jacobians[2][j] = -sw * c0 * s * e0;
-      if (jacobians[3]) jacobians[3][j] = bias_free ? -sw * (1.0 - e1) : sw * e1;
-      if (jacobians[4]) jacobians[4][j] = -sw * c1 * s * e1;
-      if (jacobians[5]) jacobians[5][j] = sw * s;
+      double dm[runtime::kParamCount];
+      for (int i = 0; i < runtime::kParamCount; ++i) dm[i] = m.dq[i];
+      if (bias_free) {
+        dm[runtime::kA0] = -1.0;
+        dm[runtime::kC0] += m.dq[runtime::kA0];
+        dm[runtime::kC1] += m.dq[runtime::kA0];
+      }
+      for (int i = 0; i < runtime::kParamCount; ++i)
+        if (jacobians[i]) jacobians[i][j] = -sw * dm[i];
     }
     return true;
   }

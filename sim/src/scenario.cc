@@ -156,7 +156,7 @@ void read_soil(const json& j, const std::string& path, const std::string& file, 
   if (!(std::fabs(bias) <= kCurveBiasTolerance))
     r.fail("soil '" + path + "'", fmt::format("has kappa'(0) = a0 - c0 - c1 = {:.6g}: the curve must be bias-free "
                                               "(the bias is rho_e)", bias));
-  if (!(soil.q.c0 * soil.q.b0 > 0.0 || soil.q.c1 * soil.q.b1 > 0.0))
+  if (!(runtime::slope_term(soil.q) > 0.0))
     r.fail("soil '" + path + "'", "has a flat curve: c0 b0 and c1 b1 are both 0");
 }
 

@@ -21,7 +21,7 @@ double soil_mu(const Soil& soil, double s) noexcept {
 }
 
 double soil_mu_slope(const Soil& soil, double s) noexcept {
-  return runtime::kappa_prime_slope(soil.q, std::fabs(s));
+  return runtime::curve_jet<runtime::kJetSlip>(soil.q, std::fabs(s)).ds;
 }
 
 double soil_kappa(const Soil& soil, double s) noexcept { return soil_mu(soil, s) - soil.rho_e; }

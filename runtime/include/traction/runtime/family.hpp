@@ -36,6 +36,21 @@ template <typename T>
 }
 }  // namespace detail
 
+// Smallest value of b0 + b1 k + b2 k^2 over [lo, hi]: at an end or, when the parabola
+// opens upwards, at its vertex. Exact, so condition 1 (q(k) >= 0) is checked for every
+// real k, not on a grid.
+template <typename T>
+constexpr T quadratic_min(const T (&b)[kSubparamsPerParam], T lo, T hi) noexcept {
+  const T at_lo = detail::quadratic(b, lo);
+  const T at_hi = detail::quadratic(b, hi);
+  T m = at_lo < at_hi ? at_lo : at_hi;
+  if (b[2] > T(0)) {
+    const T vertex = -b[1] / (T(2) * b[2]);
+    if (vertex > lo && vertex < hi && detail::quadratic(b, vertex) < m) m = detail::quadratic(b, vertex);
+  }
+  return m;
+}
+
 template <typename T>
 struct Calibration {
   static_assert(std::is_floating_point_v<T>,
@@ -167,31 +182,14 @@ class Family {
   T kappa_prime(T k, T s) const noexcept { return runtime::kappa_prime(cal_.params_at(k), s); }
   T spread(T s) const noexcept { return kappa_prime(T(cal_.n), s) - kappa_prime(T(1), s); }
 
-  // df/dk = sum_i (d kappa'/d q_i) (d q_i/d k) with d q_i/d k = b_i1 + 2 b_i2 k and
-  // d kappa'/d(a0, c0, b0, c1, b1) = (1, -E0, c0 s E0, -E1, c1 s E1), E_j = exp(-b_j s).
+  // df/dk = sum_i (d kappa'/d q_i) (d q_i/d k) with d q_i/d k = b_i1 + 2 b_i2 k
+  // (curve_jet's part in k, model.hpp).
   FamilyValue<T> value(T k, T s) const noexcept {
-      const CurveParams<T> q = cal_.params_at(k);
-    const CurveParams<T> dq = cal_.params_slope_at(k);
-    const T e0 = detail::exponential(-q.b0 * s);
-    const T e1 = detail::exponential(-q.b1 * s);
-    FamilyValue<T> v{};
-    v.kappa_prime = q.a0 - q.c0 * e0 - q.c1 * e1 - q.d * s;
-    v.d_dk = dq.a0 - (dq.c0 - q.c0 * s * dq.b0) * e0 - (dq.c1 - q.c1 * s * dq.b1) * e1 - dq.d * s;
-    return v;
+    const CurveJet<T> j = curve_jet<kJetIndex>(cal_.params_at(k), s, cal_.params_slope_at(k));
+    return FamilyValue<T>{j.value, j.dk};
   }
 
  private:
-  // Smallest value of b0 + b1 k + b2 k^2 over [lo, hi].
-  static T quadratic_min(const T (&b)[kSubparamsPerParam], T lo, T hi) noexcept {
-    const auto at = [&b](T k) { return detail::quadratic(b, k); };
-    T m = at(lo) < at(hi) ? at(lo) : at(hi);
-    if (b[2] > T(0)) {
-      const T vertex = -b[1] / (T(2) * b[2]);
-      if (vertex > lo && vertex < hi && at(vertex) < m) m = at(vertex);
-    }
-    return m;
-  }
-
   Status check(T min_spread_fraction) noexcept {
     for (int i = 0; i < kParamCount; ++i)
       for (int j = 0; j < kSubparamsPerParam; ++j)

@@ -64,48 +64,105 @@ struct CurveParams {
   }
 };
 
-// kappa'(s; q), eq. (17) with the linear term.
-template <typename T>
-inline T kappa_prime(const CurveParams<T>& q, T s) noexcept {
-  return q.a0 - q.c0 * detail::exponential(-q.b0 * s) - q.c1 * detail::exponential(-q.b1 * s) - q.d * s;
+// Whether a model fits parameter i; the others are held at 0 (d in the paper's model).
+// The fits ask this instead of comparing models, so that a new model is added here.
+constexpr bool model_fits(CurveModel m, int i) noexcept {
+  return i != kD || m == CurveModel::kTwoExponentialLinear;
 }
 
-// d kappa'/ds = c0 b0 exp(-b0 s) + c1 b1 exp(-b1 s) - d, decreasing in s for q >= 0.
-template <typename T>
-inline T kappa_prime_slope(const CurveParams<T>& q, T s) noexcept {
-  return q.c0 * q.b0 * detail::exponential(-q.b0 * s) + q.c1 * q.b1 * detail::exponential(-q.b1 * s) - q.d;
-}
-
-// kappa'(s; q) with its first and second derivatives in the parameters q, for the
-// fits and the calibration's conditions (one definition of the model's derivatives):
+// ---------------------------------------------------------------------------------
+// The one evaluation of the model: kappa'(s; q) and whichever derivatives a caller
+// asks for, all from the two exponentials E_j = exp(-b_j s). Every part of the project
+// that needs the curve or a derivative of it (the Ceres residuals, the calibration's
+// conditions, the look-up in k, the set-point search in s) calls curve_jet; a new model
+// changes this function and model_fits, nothing else.
 //
-//   d kappa'/d(a0, c0, b0, c1, b1, d) = (1, -E0, c0 s E0, -E1, c1 s E1, -s),  E_j = exp(-b_j s),
+//   value  kappa'   = a0 - c0 E0 - c1 E1 - d s
+//   in s   kappa'_s  = b0 c0 E0 + b1 c1 E1 - d,  kappa'_ss = -(b0^2 c0 E0 + b1^2 c1 E1)
+//   in q   d kappa'/d(a0, c0, b0, c1, b1, d) = (1, -E0, c0 s E0, -E1, c1 s E1, -s);
+//          the Hessian is non-zero only in d2/dc_j db_j = s E_j, d2/db_j^2 = -c_j s^2 E_j
+//   in k   for a family q(k) with dq/dk = v (family.hpp):
+//          d kappa'/dk = sum_i (d kappa'/d q_i) v_i
+//                      = v_a0 - (v_c0 - c0 s v_b0) E0 - (v_c1 - c1 s v_b1) E1 - v_d s
 //
-// and the Hessian, non-zero only in d2/dc_j db_j = s E_j and d2/db_j^2 = -c_j s^2 E_j.
-template <typename T>
-struct CurveDerivatives {
-  T value;
-  T dq[kParamCount];
-  T d2q[kParamCount][kParamCount];
+// The parts are chosen at compile time (a bit set of CurveJetPart), so that the
+// embedded callers pay only for what they use; members of parts not asked for are
+// left unset and must not be read. Always inlined: the struct then never exists in
+// memory on the controller.
+// ---------------------------------------------------------------------------------
+enum CurveJetPart : unsigned {
+  kJetValue = 0u,     // kappa' alone
+  kJetSlip = 1u,      // ds, dss
+  kJetIndex = 2u,     // dk (pass dq/dk)
+  kJetGradient = 4u,  // dq
+  kJetHessian = 8u,   // d2q (the whole matrix, zeros included)
 };
 
 template <typename T>
-inline CurveDerivatives<T> kappa_prime_derivatives(const CurveParams<T>& q, T s) noexcept {
+struct CurveJet {
+  T value;                          // kappa'(s; q)
+  T ds;                             // d kappa'/ds
+  T dss;                            // d2 kappa'/ds2
+  T dk;                             // d kappa'/dk along dq/dk
+  T dq[kParamCount];                // d kappa'/dq_i
+  T d2q[kParamCount][kParamCount];  // d2 kappa'/dq_i dq_j
+};
+
+template <unsigned Parts, typename T>
+[[gnu::always_inline]] inline CurveJet<T> curve_jet(const CurveParams<T>& q, T s,
+                                                    const CurveParams<T>& dq_dk = CurveParams<T>{}) noexcept {
   const T e0 = detail::exponential(-q.b0 * s);
   const T e1 = detail::exponential(-q.b1 * s);
-  CurveDerivatives<T> r{};
+  CurveJet<T> r;
   r.value = q.a0 - q.c0 * e0 - q.c1 * e1 - q.d * s;
-  r.dq[kA0] = T(1);
-  r.dq[kC0] = -e0;
-  r.dq[kB0] = q.c0 * s * e0;
-  r.dq[kC1] = -e1;
-  r.dq[kB1] = q.c1 * s * e1;
-  r.dq[kD] = -s;
-  r.d2q[kC0][kB0] = r.d2q[kB0][kC0] = s * e0;
-  r.d2q[kB0][kB0] = -q.c0 * s * s * e0;
-  r.d2q[kC1][kB1] = r.d2q[kB1][kC1] = s * e1;
-  r.d2q[kB1][kB1] = -q.c1 * s * s * e1;
+  if constexpr ((Parts & kJetSlip) != 0u) {
+    const T t0 = q.c0 * e0;
+    const T t1 = q.c1 * e1;
+    r.ds = q.b0 * t0 + q.b1 * t1 - q.d;
+    r.dss = -(q.b0 * q.b0 * t0 + q.b1 * q.b1 * t1);
+  }
+  if constexpr ((Parts & kJetIndex) != 0u) {
+    const CurveParams<T>& v = dq_dk;
+    r.dk = v.a0 - (v.c0 - q.c0 * s * v.b0) * e0 - (v.c1 - q.c1 * s * v.b1) * e1 - v.d * s;
+  }
+  if constexpr ((Parts & kJetGradient) != 0u) {
+    r.dq[kA0] = T(1);
+    r.dq[kC0] = -e0;
+    r.dq[kB0] = q.c0 * s * e0;
+    r.dq[kC1] = -e1;
+    r.dq[kB1] = q.c1 * s * e1;
+    r.dq[kD] = -s;
+  }
+  if constexpr ((Parts & kJetHessian) != 0u) {
+    for (int i = 0; i < kParamCount; ++i)
+      for (int j = 0; j < kParamCount; ++j) r.d2q[i][j] = T(0);
+    r.d2q[kC0][kB0] = r.d2q[kB0][kC0] = s * e0;
+    r.d2q[kB0][kB0] = -q.c0 * s * s * e0;
+    r.d2q[kC1][kB1] = r.d2q[kB1][kC1] = s * e1;
+    r.d2q[kB1][kB1] = -q.c1 * s * s * e1;
+  }
   return r;
+}
+
+// kappa'(s; q), eq. (17) with the linear term.
+template <typename T>
+inline T kappa_prime(const CurveParams<T>& q, T s) noexcept {
+  return curve_jet<kJetValue>(q, s).value;
+}
+
+// c0 b0 + c1 b1, the exponential terms' share of kappa'_s(0): Theorem 1, condition 2
+// asks it to be > 0 (the terms do not both vanish, so the curve is strictly concave).
+// Its gradient in q, when dq is given: (0, b0, c0, b1, c1, 0).
+template <typename T>
+constexpr T slope_term(const CurveParams<T>& q, T (*dq)[kParamCount] = nullptr) noexcept {
+  if (dq != nullptr) {
+    for (int i = 0; i < kParamCount; ++i) (*dq)[i] = T(0);
+    (*dq)[kC0] = q.b0;
+    (*dq)[kB0] = q.c0;
+    (*dq)[kC1] = q.b1;
+    (*dq)[kB1] = q.c1;
+  }
+  return q.c0 * q.b0 + q.c1 * q.b1;
 }
 
 // kappa(s; q, rho_e) = kappa'(s; q) - rho_e, eq. (26).

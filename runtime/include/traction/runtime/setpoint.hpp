@@ -125,20 +125,6 @@ struct SetpointResult {
 
 namespace detail {
 
-// The curve and its first two slip derivatives at s: two exp calls.
-template <typename T>
-struct CurveAt {
-  T k0;  // kappa'(s)
-  T k1;  // kappa'_s, the slope in s (>= 0 unless the linear term makes the curve fall)
-  T k2;  // kappa'_ss, the curvature (<= 0)
-};
-template <typename T>
-CurveAt<T> curve_at(const CurveParams<T>& q, T s) noexcept {
-  const T e0 = q.c0 * detail::exponential(-q.b0 * s);
-  const T e1 = q.c1 * detail::exponential(-q.b1 * s);
-  return CurveAt<T>{q.a0 - e0 - e1 - q.d * s, q.b0 * e0 + q.b1 * e1 - q.d, -(q.b0 * q.b0 * e0 + q.b1 * q.b1 * e1)};
-}
-
 // J(s) and what it is made of; requires D = kappa' + rho_i > 0, true on [s0, s1].
 template <typename T>
 struct Objective {
@@ -148,10 +134,10 @@ struct Objective {
 };
 template <typename T>
 Objective<T> objective(const SetpointInput<T>& in, T s) noexcept {
-  const CurveAt<T> c = curve_at(in.params, s);
+  const T kp = kappa_prime(in.params, s);
   Objective<T> o{};
-  o.kappa = c.k0 - in.rho_e;
-  o.efficiency = o.kappa / (c.k0 + in.rho_i) * (T(1) - s);
+  o.kappa = kp - in.rho_e;
+  o.efficiency = o.kappa / (kp + in.rho_i) * (T(1) - s);
   o.value = in.sigma * o.kappa + (T(1) - in.sigma) * o.efficiency;
   return o;
 }
@@ -165,14 +151,15 @@ Objective<T> objective(const SetpointInput<T>& in, T s) noexcept {
 //   F' = sigma D (k2 D + 2 k1^2) + w (rho (k2 (1 - s) - k1) - k1 (D + kappa)).
 template <typename T>
 RootValue<T> slope(const SetpointInput<T>& in, T s) noexcept {
-  const CurveAt<T> c = curve_at(in.params, s);
+  // The curve and its first two slip derivatives at s: two exp calls.
+  const CurveJet<T> c = curve_jet<kJetSlip>(in.params, s);
   const T rho = in.rho_e + in.rho_i;
-  const T d = c.k0 + in.rho_i;
-  const T kappa = c.k0 - in.rho_e;
+  const T d = c.value + in.rho_i;
+  const T kappa = c.value - in.rho_e;
   const T w = T(1) - in.sigma;
-  const T f = in.sigma * c.k1 * d * d + w * (rho * c.k1 * (T(1) - s) - kappa * d);
-  const T df = in.sigma * d * (c.k2 * d + T(2) * c.k1 * c.k1) +
-               w * (rho * (c.k2 * (T(1) - s) - c.k1) - c.k1 * (d + kappa));
+  const T f = in.sigma * c.ds * d * d + w * (rho * c.ds * (T(1) - s) - kappa * d);
+  const T df = in.sigma * d * (c.dss * d + T(2) * c.ds * c.ds) +
+               w * (rho * (c.dss * (T(1) - s) - c.ds) - c.ds * (d + kappa));
   return RootValue<T>{f, df};
 }
 
@@ -199,7 +186,7 @@ Status check_setpoint_input(const SetpointInput<T>& in, const SetpointOptions<T>
     return Status::kOutOfRange;
   if (q.a0 < T(0) || q.c0 < T(0) || q.b0 < T(0) || q.c1 < T(0) || q.b1 < T(0) || q.d < T(0))
     return Status::kNegativeParameter;
-  if (!(q.c0 * q.b0 > T(0) || q.c1 * q.b1 > T(0))) return Status::kFlatCurve;
+  if (!(slope_term(q) > T(0))) return Status::kFlatCurve;
   if (!(kappa_prime(q, in.s1) + in.rho_i > T(0))) return Status::kNoTraction;
   return Status::kOk;
 }
@@ -214,25 +201,25 @@ template <typename T>
 T search_upper_bound(const SetpointInput<T>& in, T lo, int& evaluations) noexcept {
   if (in.params.d == T(0)) return in.s1;
   ++evaluations;
-  if (curve_at(in.params, in.s1).k1 >= T(0)) return in.s1;
+  if (curve_jet<kJetSlip>(in.params, in.s1).ds >= T(0)) return in.s1;
   T a = lo, b = in.s1;  // k1(a) > 0 >= k1(b) bracket the peak (k1 decreases in s)
   ++evaluations;
-  if (curve_at(in.params, a).k1 <= T(0)) return lo;
+  if (curve_jet<kJetSlip>(in.params, a).ds <= T(0)) return lo;
   for (int i = 0; i < kMaxSetpointIterations && b - a > std::numeric_limits<T>::epsilon() * in.s1; ++i) {
     const T m = a + (b - a) / T(2);
     ++evaluations;
-    (curve_at(in.params, m).k1 > T(0) ? a : b) = m;
+    (curve_jet<kJetSlip>(in.params, m).ds > T(0) ? a : b) = m;
   }
   const T peak = a;
   evaluations += 2;
-  if (!(curve_at(in.params, peak).k0 - in.rho_e > T(0))) return peak;
-  if (curve_at(in.params, in.s1).k0 - in.rho_e >= T(0)) return in.s1;
+  if (!(kappa_prime(in.params, peak) - in.rho_e > T(0))) return peak;
+  if (kappa_prime(in.params, in.s1) - in.rho_e >= T(0)) return in.s1;
   a = peak;
   b = in.s1;  // kappa(a) > 0 > kappa(b)
   for (int i = 0; i < kMaxSetpointIterations && b - a > std::numeric_limits<T>::epsilon() * in.s1; ++i) {
     const T m = a + (b - a) / T(2);
     ++evaluations;
-    (curve_at(in.params, m).k0 - in.rho_e > T(0) ? a : b) = m;
+    (kappa_prime(in.params, m) - in.rho_e > T(0) ? a : b) = m;
   }
   return b;
 }
