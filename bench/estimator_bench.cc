@@ -56,7 +56,7 @@ void BM_EstimatorUpdate(benchmark::State& state) {
   unsigned valid = 0;
   for (auto _ : state) {
     const Estimate<T> e = est.update(inputs[i]);
-    valid += e.valid() ? 1u : 0u;
+    valid += e.ok() ? 1u : 0u;
     benchmark::DoNotOptimize(e.kappa);
     if (++i == inputs.size()) i = 0;
   }

@@ -105,7 +105,7 @@ void BM_RuntimeSupervisorStep(benchmark::State& state) {
   int i = 0;
   for (auto _ : state) {
     const rt::OperatingPoint<T>& p = in.points[i];
-    const auto out = rt::supervisor_step(in.family, cfg, st, T(0.01), {p.slip, p.kappa, p.rho_e, true});
+    const auto out = rt::supervisor_step(in.family, cfg, st, T(0.01), {p.slip, p.kappa, p.rho_e, rt::Status::kOk});
     benchmark::DoNotOptimize(out);
     i = (i + 1) % kPoints;
   }

@@ -97,7 +97,8 @@ void exercise(const rt::Family<T>& family, Reader& in) {
   for (int step = 0; step < 16 && in.left >= 4 * sizeof(double); ++step) {
     const T dt = static_cast<T>(in.next());
     const rt::Measurement<T> m{static_cast<T>(in.next()), static_cast<T>(in.next()),
-                               static_cast<T>(in.next()), (step & 3) != 3};
+                               static_cast<T>(in.next()),
+                               (step & 3) != 3 ? rt::Status::kOk : rt::Status::kNoEstimate};
     step_checked(config, state, dt, m);
     step_checked(window_config, window_state, dt, m);
   }

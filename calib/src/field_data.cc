@@ -267,9 +267,8 @@ FieldData read_log(const std::string& text, const std::string& name,
       ++d.skipped["dropout"];
       continue;
     }
-    if (!e.valid()) {
-      const unsigned lowest = e.status & (~e.status + 1u);
-      ++d.skipped[rt::estimate_flag_name(lowest)];
+    if (!e.ok()) {
+      ++d.skipped[rt::status_name(e.status.first())];
       continue;
     }
     // Points closer than point_interval carry no new information (tolerance: a
@@ -381,7 +380,7 @@ rt::EstimatorConfig<double> read_vehicle_json(const std::string& path, double de
   // the obvious mistakes are named here.
   if (!(c.mass > 0.0)) throw InputError(path, 0, "'mass' must be positive (kg)");
   for (const auto& w : c.wheel) {
-    if (!rt::TyreModel<double>::from(w.tyre).valid) {
+    if (!rt::TyreModel<double>::from(w.tyre).ok()) {
       throw InputError(path, 0, "tyre 'r0', 'width' and 'pressure' must be positive (m, m, bar)");
     }
     if (!(w.inertia >= 0.0) || !(w.rho_i >= 0.0)) {

@@ -131,7 +131,7 @@ struct Fields {
   }
   rt::Status status(std::size_t k) const {
     const std::uint32_t v = u(k);
-    if (v > static_cast<std::uint32_t>(rt::Status::kNoEstimate)) bad(in.path, in.numbers[i], "no such status");
+    if (v >= static_cast<std::uint32_t>(rt::kStatusCount)) bad(in.path, in.numbers[i], "no such status");
     return static_cast<rt::Status>(v);
   }
 };
@@ -334,7 +334,7 @@ int check_tests(const Input& in, long stack_bound) {
       rt::SetpointOptions<double> od;
       od.method = sm;
       const auto sd = rt::optimal_setpoint<double>({ld.params, rho_e, rho_i, sigma, fam_d.slip_max()}, od);
-      if (sst_raw > static_cast<std::uint32_t>(rt::Status::kNoEstimate)) bad(in.path, in.numbers[i], "no such status");
+      if (sst_raw >= static_cast<std::uint32_t>(rt::kStatusCount)) bad(in.path, in.numbers[i], "no such status");
       const auto sst = static_cast<rt::Status>(sst_raw);
       if (sst != sd.status) {
         c.fail("point %ld: set-point %s on the target, %s in double", points - 1, rt::status_name(sst),

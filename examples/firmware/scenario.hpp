@@ -74,7 +74,8 @@ ScenarioResult run_scenario(Controller& c, Step step = &controller_step) noexcep
     const Soil& s = kSoils[soil];
     const float k = soil_index(c.family, s);
     const bool valid = t >= kEstimatorSettling && !(t > kDropoutStart && t <= kDropoutEnd);
-    const rt::Measurement<float> m{slip, c.family.kappa_prime(k, slip) - s.rho_e, s.rho_e, valid};
+    const rt::Measurement<float> m{slip, c.family.kappa_prime(k, slip) - s.rho_e, s.rho_e,
+                                   valid ? rt::Status::kOk : rt::Status::kNoEstimate};
     const rt::SupervisorOutput<float> out = step(c, kPeriod, m);
     r.updates += out.event == rt::Event::kUpdated;
     r.failed_updates += out.event == rt::Event::kUpdateFailed;

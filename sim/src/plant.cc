@@ -64,7 +64,7 @@ AxleLoads wheel_loads(const PlantParams& p, double draft, double accel) {
   for (int j = 0; j < kWheels; ++j) {
     const runtime::TyreResult<double> r = tyre.dynamic_radius(out.load[j]);
     out.radius[j] = r.value;
-    out.valid = out.valid && r.status == runtime::TyreStatus::kValid;
+    out.valid = out.valid && r.status == runtime::Status::kOk;
   }
   return out;
 }

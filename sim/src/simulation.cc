@@ -168,7 +168,7 @@ RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family
     const runtime::EstimatorInput<double> y = sensors.sample(plant);
     est = estimator.update(y);
     if (supervised && n % sup_every == 0) {
-      const runtime::Measurement<double> m{est.slip, est.kappa, est.rho_e, est.valid()};
+      const runtime::Measurement<double> m{est.slip, est.kappa, est.rho_e, est.status.first()};
       last = runtime::supervisor_step(family, sup_cfg, state, static_cast<double>(sup_every) * dt, m);
       if (last.event != runtime::Event::kNone) pending = last.event;
       if (last.event == runtime::Event::kUpdated)
@@ -197,7 +197,7 @@ RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family
       r.kappa_estimated = est.kappa;
       r.rho_e = plant.soil().rho_e();
       r.rho_e_estimated = est.rho_e;
-      r.estimate_valid = est.valid();
+      r.estimate_valid = est.ok();
       r.draft = plant.draft();
       r.p_drive = plant.power().drive;
       r.p_tr = plant.power().traction;

@@ -18,7 +18,7 @@ WheelArray SlipController::command(double setpoint, const runtime::EstimatorInpu
     // A failed load measurement falls back to the static share of the weight, so that
     // the loop keeps a sensible reference instead of a zero radius.
     runtime::TyreResult<double> r = tyre_.dynamic_radius(load[j]);
-    if (r.status != runtime::TyreStatus::kValid) {
+    if (r.status != runtime::Status::kOk) {
       const double share = j < 2 ? 1.0 - plant_.vehicle.front_share : plant_.vehicle.front_share;
       r = tyre_.dynamic_radius(0.5 * share * plant_.vehicle.mass * plant_.vehicle.gravity);
     }

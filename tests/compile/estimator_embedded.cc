@@ -14,7 +14,7 @@ T probe(const rt::EstimatorConfig<T>& config, const rt::EstimatorInput<T>& in) {
   const rt::SlipResult<T> s = rt::wheel_slip(in.speed, in.omega[0], T(0.7));
   const rt::TyreResult<T> r = rt::TyreModel<T>::from({T(0.8), T(0.467), T(1.2)}).dynamic_radius(T(2e4));
   const rt::RearLoads<T> l = rt::rear_wheel_loads(rt::LoadBalance<T>{T(6500), T(1e4), T(1e4)});
-  return e.valid() ? e.kappa + s.slip + r.value + l.left : T(0);
+  return e.ok() ? e.kappa + s.slip + r.value + l.left : T(0);
 }
 
 template float probe<float>(const rt::EstimatorConfig<float>&, const rt::EstimatorInput<float>&);

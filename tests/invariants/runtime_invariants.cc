@@ -115,7 +115,7 @@ bool run(long count, std::uint64_t seed, Counts& c) {
       config.sigma = window_config.sigma = draw<T>(rng, T(0), T(1));
       config.rho_i = window_config.rho_i = draw<T>(rng, T(0), T(0.1));
     }
-    const rt::Measurement<T> m{op.slip, op.kappa, op.rho_e, (rng() % 8) != 0};
+    const rt::Measurement<T> m{op.slip, op.kappa, op.rho_e, (rng() % 8) != 0 ? rt::Status::kOk : rt::Status::kNoEstimate};
     const T dt = draw<T>(rng, T(0), T(0.05));
     const T previous = state.setpoint;
     const auto out = rt::supervisor_step(family, config, state, dt, m);

@@ -16,6 +16,7 @@ namespace {
 using traction::runtime::BackwardDifference;
 using traction::runtime::design_butterworth4;
 using traction::runtime::LowPassBank;
+using traction::runtime::Status;
 
 constexpr double kPi = 3.14159265358979323846;
 // 1 / Q_k of the 4th-order Butterworth polynomial, from its pole angles.
@@ -24,17 +25,17 @@ const double kInvQ[2] = {2.0 * std::sin(kPi / 8.0), 2.0 * std::sin(3.0 * kPi / 8
 TEST(Butterworth, RejectsUnusableDesigns) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double inf = std::numeric_limits<double>::infinity();
-  EXPECT_TRUE(design_butterworth4(0.001, 5.0).valid);
-  EXPECT_FALSE(design_butterworth4(0.0, 5.0).valid);
-  EXPECT_FALSE(design_butterworth4(-0.001, 5.0).valid);
-  EXPECT_FALSE(design_butterworth4(0.001, 0.0).valid);
-  EXPECT_FALSE(design_butterworth4(0.001, -5.0).valid);
-  EXPECT_FALSE(design_butterworth4(nan, 5.0).valid);
-  EXPECT_FALSE(design_butterworth4(0.001, inf).valid);
-  EXPECT_FALSE(design_butterworth4(0.001, 500.0).valid);  // at Nyquist
-  EXPECT_FALSE(design_butterworth4(0.001, 700.0).valid);
-  EXPECT_TRUE(design_butterworth4(0.001, 499.0).valid);
-  EXPECT_FALSE((LowPassBank<double, 1>().valid()));
+  EXPECT_EQ(design_butterworth4(0.001, 5.0).status, Status::kOk);
+  EXPECT_EQ(design_butterworth4(0.0, 5.0).status, Status::kOutOfRange);
+  EXPECT_EQ(design_butterworth4(-0.001, 5.0).status, Status::kOutOfRange);
+  EXPECT_EQ(design_butterworth4(0.001, 0.0).status, Status::kOutOfRange);
+  EXPECT_EQ(design_butterworth4(0.001, -5.0).status, Status::kOutOfRange);
+  EXPECT_EQ(design_butterworth4(nan, 5.0).status, Status::kNotFinite);
+  EXPECT_EQ(design_butterworth4(0.001, inf).status, Status::kNotFinite);
+  EXPECT_EQ(design_butterworth4(0.001, 500.0).status, Status::kOutOfRange);  // at Nyquist
+  EXPECT_EQ(design_butterworth4(0.001, 700.0).status, Status::kOutOfRange);
+  EXPECT_EQ(design_butterworth4(0.001, 499.0).status, Status::kOk);
+  EXPECT_FALSE((LowPassBank<double, 1>().ok()));
 }
 
 // Amplitude and phase of the steady-state response to sin(w t), measured by least

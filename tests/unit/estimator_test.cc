@@ -30,7 +30,7 @@ Estimate<double> run(const SimVehicle& sim, double duration) {
 }
 
 void expect_truth(const SimVehicle& sim, const Estimate<double>& e, double tol) {
-  ASSERT_TRUE(e.valid()) << e.status;
+  ASSERT_TRUE(e.ok()) << status_name(e.status.first());
   for (int j = 0; j < kWheelCount; ++j) {
     EXPECT_NEAR(e.mu[j], sim.mu[j], tol) << j;
     EXPECT_NEAR(e.wheel_slip[j], sim.slip[j], tol) << j;
@@ -107,7 +107,7 @@ TEST(Estimator, FloatMatchesTheTruthToSinglePrecision) {
     in.draft_vertical = static_cast<float>(d.draft_vertical);
     e = est.update(in);
   }
-  ASSERT_TRUE(e.valid());
+  ASSERT_TRUE(e.ok());
   // dv/dt is the worst-conditioned term: one float ulp of v = 3.5 m/s over T_s is
   // 2.4e-4 m/s^2. Measured on this case: mu 4e-7, rho_e and kappa 4e-6.
   for (int j = 0; j < 4; ++j) EXPECT_NEAR(e.mu[j], sim.mu[j], 5e-6) << j;
@@ -120,10 +120,10 @@ TEST(Estimator, WarmsUpForTwoCutoffPeriodsAfterEachRestart) {
   const SimVehicle sim;
   TractionEstimator<double> est(sim.config(kTs));
   ASSERT_EQ(est.settle_samples(), 400);  // 2 / 5 Hz at 1 kHz
-  for (int i = 0; i < 400; ++i) ASSERT_EQ(est.update(sim.input(0.0)).status, kEstimateWarmingUp) << i;
-  EXPECT_TRUE(est.update(sim.input(0.0)).valid());
+  for (int i = 0; i < 400; ++i) ASSERT_EQ(est.update(sim.input(0.0)).status, StatusSet(Status::kWarmingUp)) << i;
+  EXPECT_TRUE(est.update(sim.input(0.0)).ok());
   est.reset();  // e.g. a gap in the time stamps
-  EXPECT_EQ(est.update(sim.input(0.0)).status, kEstimateWarmingUp);
+  EXPECT_EQ(est.update(sim.input(0.0)).status, StatusSet(Status::kWarmingUp));
 }
 
 TEST(Estimator, BadConfigurationsAreRejected) {
@@ -131,7 +131,7 @@ TEST(Estimator, BadConfigurationsAreRejected) {
   auto expect_bad = [](const EstimatorConfig<double>& c) {
     TractionEstimator<double> est(c);
     EXPECT_FALSE(est.configured());
-    EXPECT_EQ(est.update(SimVehicle().input(0.0)).status, kEstimateBadConfig);
+    EXPECT_EQ(est.update(SimVehicle().input(0.0)).status, StatusSet(Status::kInvalidConfig));
   };
   EstimatorConfig<double> c = sim.config(kTs);
   expect_bad(EstimatorConfig<double>{});
@@ -178,7 +178,7 @@ Estimate<double> after_one_bad_sample(Spoil spoil, TractionEstimator<double>* es
 TEST(Estimator, NonFiniteOrImplausibleSignalsRestartTheFilters) {
   const double inf = std::numeric_limits<double>::infinity();
   const auto invalid = [](const Estimate<double>& e) {
-    return e.status == kEstimateInvalidInput && e.kappa == 0.0 && e.mu[0] == 0.0;
+    return e.status == StatusSet(Status::kBadSignal) && e.kappa == 0.0 && e.mu[0] == 0.0;
   };
   EXPECT_TRUE(invalid(after_one_bad_sample([](auto& in) { in.speed = kNaN; })));
   EXPECT_TRUE(invalid(after_one_bad_sample([](auto& in) { in.omega[3] = kNaN; })));
@@ -198,39 +198,39 @@ TEST(Estimator, NonFiniteOrImplausibleSignalsRestartTheFilters) {
   const SimVehicle sim;
   TractionEstimator<double> est(sim.config(kTs));
   after_one_bad_sample([](auto& in) { in.speed = kNaN; }, &est);
-  EXPECT_EQ(est.update(sim.input(0.501)).status, kEstimateWarmingUp);
+  EXPECT_EQ(est.update(sim.input(0.501)).status, StatusSet(Status::kWarmingUp));
 }
 
 TEST(Estimator, LiftedWheelsAndLoadFaultsGiveNoEstimate) {
-  EXPECT_EQ(after_one_bad_sample([](auto& in) { in.front_load[1] = 0.0; }).status, kEstimateBadLoad);
-  EXPECT_EQ(after_one_bad_sample([](auto& in) { in.front_load[0] = -500.0; }).status, kEstimateBadLoad);
+  EXPECT_EQ(after_one_bad_sample([](auto& in) { in.front_load[1] = 0.0; }).status, StatusSet(Status::kBadLoad));
+  EXPECT_EQ(after_one_bad_sample([](auto& in) { in.front_load[0] = -500.0; }).status, StatusSet(Status::kBadLoad));
   // The filters restart after a load fault: their state holds the faulty samples.
   {
     const SimVehicle good;
     TractionEstimator<double> est(good.config(kTs));
     after_one_bad_sample([](auto& in) { in.front_load[0] = 0.0; }, &est);
-    EXPECT_EQ(est.update(good.input(0.501)).status, kEstimateWarmingUp);
+    EXPECT_EQ(est.update(good.input(0.501)).status, StatusSet(Status::kWarmingUp));
   }
   SimVehicle sim;
   sim.front_load[0] = 50.0;  // below min_load = 100 N
-  EXPECT_EQ(run(sim, 0.5).status, kEstimateBadLoad);
+  EXPECT_EQ(run(sim, 0.5).status, StatusSet(Status::kBadLoad));
   sim.front_load[0] = sim.front_load[1] = 40000.0;  // front heavier than the tractor
-  EXPECT_EQ(run(sim, 0.5).status, kEstimateBadLoad);
+  EXPECT_EQ(run(sim, 0.5).status, StatusSet(Status::kBadLoad));
 }
 
 TEST(Estimator, StandstillAndReversingGiveNoEstimate) {
   SimVehicle sim;
   sim.v0 = 0.0;
   Estimate<double> e = run(sim, 0.5);
-  EXPECT_EQ(e.status, kEstimateStandstill);
+  EXPECT_EQ(e.status, StatusSet(Status::kStandstill));
   EXPECT_EQ(e.kappa, 0.0);
   sim.v0 = -2.0;  // reversing: both speeds negative
-  EXPECT_EQ(run(sim, 0.5).status, kEstimateDirection);
+  EXPECT_EQ(run(sim, 0.5).status, StatusSet(Status::kOppositeDirection));
   sim.v0 = 2.0;
   const Estimate<double> against = after_one_bad_sample([](auto& in) {
     in.omega[2] = -in.omega[2];  // one sample does not flip the filtered wheel speed
   });
-  EXPECT_TRUE(against.valid());
+  EXPECT_TRUE(against.ok());
   {
     TractionEstimator<double> est(sim.config(kTs));
     for (int i = 0; i < 500; ++i) {
@@ -238,7 +238,7 @@ TEST(Estimator, StandstillAndReversingGiveNoEstimate) {
       in.omega[2] = -in.omega[2];
       e = est.update(in);
     }
-    EXPECT_EQ(e.status, kEstimateDirection);
+    EXPECT_EQ(e.status, StatusSet(Status::kOppositeDirection));
   }
   // A wheel spinning while the tractor stands is slip 1, a valid operating point.
   sim.v0 = 0.0;
@@ -246,23 +246,40 @@ TEST(Estimator, StandstillAndReversingGiveNoEstimate) {
   EstimatorInput<double> in = sim.input(0.0);
   in.omega[0] = 3.0;
   for (int i = 0; i < 500; ++i) e = est.update(in);
-  EXPECT_EQ(e.status, kEstimateStandstill);  // the other wheels stand still
+  EXPECT_EQ(e.status, StatusSet(Status::kStandstill));  // the other wheels stand still
   for (double& w : in.omega) w = 3.0;
   for (int i = 0; i < 500; ++i) e = est.update(in);
-  ASSERT_TRUE(e.valid());
+  ASSERT_TRUE(e.ok());
   EXPECT_EQ(e.slip, 1.0);
 }
 
-TEST(Estimator, FlagNamesAreStable) {
-  EXPECT_STREQ(estimate_flag_name(kEstimateStandstill), "standstill");
-  EXPECT_STREQ(estimate_flag_name(kEstimateBadLoad), "bad_load");
-  EXPECT_STREQ(estimate_flag_name(0), "");
-  unsigned all = 0;
-  for (int i = 0; i < kEstimateFlagCount; ++i) {
-    EXPECT_STRNE(estimate_flag_name(1u << i), "") << i;
-    all |= 1u << i;
+TEST(Estimator, StatusSetHoldsEveryReason) {
+  StatusSet set;
+  EXPECT_TRUE(set.ok());
+  EXPECT_TRUE(set.has(Status::kOk));
+  EXPECT_EQ(set.first(), Status::kOk);
+  set.add(Status::kBadLoad);
+  set.add(Status::kStandstill);
+  set.add(Status::kOk);  // adds nothing
+  EXPECT_FALSE(set.ok());
+  EXPECT_FALSE(set.has(Status::kOk));
+  EXPECT_TRUE(set.has(Status::kBadLoad));
+  EXPECT_TRUE(set.has(Status::kStandstill));
+  EXPECT_FALSE(set.has(Status::kWarmingUp));
+  EXPECT_EQ(set.first(), Status::kStandstill);  // the smaller value
+  EXPECT_NE(set, StatusSet(Status::kBadLoad));
+}
+
+TEST(Estimator, StatusNamesAreStableAndDistinct) {
+  EXPECT_STREQ(status_name(Status::kStandstill), "standstill");
+  EXPECT_STREQ(status_name(Status::kBadLoad), "bad_load");
+  for (int i = 0; i < kStatusCount; ++i) {
+    const Status si = static_cast<Status>(i);
+    EXPECT_STRNE(status_name(si), "unknown") << i;
+    EXPECT_STRNE(status_message(si), "unknown status") << i;
+    for (int j = 0; j < i; ++j) EXPECT_STRNE(status_name(si), status_name(static_cast<Status>(j))) << i << " " << j;
   }
-  EXPECT_EQ(all, 0x3Fu);
+  EXPECT_STREQ(status_name(static_cast<Status>(kStatusCount)), "unknown");
 }
 
 }  // namespace

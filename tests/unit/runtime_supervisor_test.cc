@@ -36,7 +36,7 @@ struct Plant {
   T k;
   T rho_e;
   Measurement<T> measure(T slip) const {
-    return {slip, fam->kappa_prime(k, slip) - rho_e, rho_e, true};
+    return {slip, fam->kappa_prime(k, slip) - rho_e, rho_e, Status::kOk};
   }
 };
 
@@ -113,11 +113,11 @@ TEST(RuntimeSupervisor, ThresholdDecidesWhetherToLookUp) {
   // Changes up to delta_kappa leave everything as it is, even if they would give
   // another curve.
   for (double d : {0.02, -0.05, 0.0749, -0.0749}) {
-    const auto out = supervisor_step(fam, cfg, st, 0.01, {0.12, kappa_ref + d, 0.05, true});
+    const auto out = supervisor_step(fam, cfg, st, 0.01, {0.12, kappa_ref + d, 0.05, Status::kOk});
     EXPECT_EQ(out.event, Event::kNone) << d;
     EXPECT_EQ(out.setpoint, first.setpoint);
   }
-  const auto out = supervisor_step(fam, cfg, st, 0.01, {0.12, kappa_ref - 0.0751, 0.05, true});
+  const auto out = supervisor_step(fam, cfg, st, 0.01, {0.12, kappa_ref - 0.0751, 0.05, Status::kOk});
   EXPECT_EQ(out.event, Event::kUpdated);
   EXPECT_LT(st.index, 15.0);
   EXPECT_EQ(st.kappa_at_update, kappa_ref - 0.0751);
@@ -130,7 +130,7 @@ TEST(RuntimeSupervisor, HoldsForStdTAfterAFailedLookUpAndKeepsTheSetpoint) {
   cfg.hold_time = 0.3;
   SupervisorState<double> st = supervisor_start(cfg);
   const double dt = 0.01;
-  const Measurement<double> above{0.12, 0.95, 0.02, true};  // above the best curve
+  const Measurement<double> above{0.12, 0.95, 0.02, Status::kOk};  // above the best curve
   int steps = 0;
   SupervisorOutput<double> out{};
   do {
@@ -158,13 +158,13 @@ TEST(RuntimeSupervisor, HoldsForStdTAfterAFailedLookUpAndKeepsTheSetpoint) {
   EXPECT_NEAR(good, expected_setpoint(fam, cfg, 10.0, 0.04), 1e-5);
 
   // A soil change to a point outside the family: the previous set-point is kept.
-  out = supervisor_step(fam, cfg, st, dt, {0.12, -0.5, 0.04, true});
+  out = supervisor_step(fam, cfg, st, dt, {0.12, -0.5, 0.04, Status::kOk});
   EXPECT_EQ(out.event, Event::kUpdateFailed);
   EXPECT_EQ(out.status, Status::kBelowFamily);
   EXPECT_EQ(out.setpoint, good);
   // A slip too small to tell curves apart fails the same way.
   st.phase = Phase::kTracking;
-  out = supervisor_step(fam, cfg, st, dt, {0.0, -0.5, 0.04, true});
+  out = supervisor_step(fam, cfg, st, dt, {0.0, -0.5, 0.04, Status::kOk});
   EXPECT_EQ(out.status, Status::kSlipTooSmall);
   EXPECT_EQ(out.setpoint, good);
 }
@@ -175,7 +175,7 @@ TEST(RuntimeSupervisor, InvalidEstimatesAreRejectedOnlyWhenTheyWouldBeUsed) {
   cfg.collection_time = 0.05;
   SupervisorState<double> st = supervisor_start(cfg);
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  const Measurement<double> invalid{0.1, 0.3, 0.05, false};
+  const Measurement<double> invalid{0.1, 0.3, 0.05, Status::kNoEstimate};
   // During collection the estimate is not used.
   auto out = supervisor_step(fam, cfg, st, 0.01, invalid);
   EXPECT_EQ(out.event, Event::kNone);
@@ -185,9 +185,9 @@ TEST(RuntimeSupervisor, InvalidEstimatesAreRejectedOnlyWhenTheyWouldBeUsed) {
   EXPECT_EQ(out.phase, Phase::kTracking);
   EXPECT_EQ(out.setpoint, 0.10);
   // Flagged valid but not finite.
-  for (const Measurement<double>& m : {Measurement<double>{nan, 0.3, 0.05, true},
-                                       Measurement<double>{0.1, nan, 0.05, true},
-                                       Measurement<double>{0.1, 0.3, -std::numeric_limits<double>::infinity(), true}}) {
+  for (const Measurement<double>& m : {Measurement<double>{nan, 0.3, 0.05, Status::kOk},
+                                       Measurement<double>{0.1, nan, 0.05, Status::kOk},
+                                       Measurement<double>{0.1, 0.3, -std::numeric_limits<double>::infinity(), Status::kOk}}) {
     out = supervisor_step(fam, cfg, st, 0.01, m);
     EXPECT_EQ(out.event, Event::kRejected);
     EXPECT_EQ(out.status, Status::kNotFinite);
@@ -203,7 +203,7 @@ TEST(RuntimeSupervisor, BadStepInputsChangeNothing) {
   SupervisorConfig<double> cfg;
   SupervisorState<double> st = supervisor_start(cfg);
   const auto before = st;
-  const Measurement<double> m{0.1, 0.3, 0.05, true};
+  const Measurement<double> m{0.1, 0.3, 0.05, Status::kOk};
   const auto same = [&](const SupervisorOutput<double>& out, Status want) {
     EXPECT_EQ(out.event, Event::kRejected);
     EXPECT_EQ(out.status, want);
@@ -253,12 +253,12 @@ TEST(RuntimeSupervisor, StrategyChangeReoptimisesOnTheKnownCurve) {
   const double k = st.index;
   cfg.sigma = 0.75;
   // Even without a valid estimate the set-point follows the operator's strategy.
-  auto out = supervisor_step(fam, cfg, st, 0.01, {0.0, 0.0, 0.0, false});
+  auto out = supervisor_step(fam, cfg, st, 0.01, {0.0, 0.0, 0.0, Status::kNoEstimate});
   EXPECT_EQ(out.event, Event::kUpdated);
   EXPECT_NEAR(out.setpoint, expected_setpoint(fam, cfg, k, 0.06), 1e-12);
   EXPECT_EQ(st.index, k);
   cfg.sigma = 1.0;
-  out = supervisor_step(fam, cfg, st, 0.01, {0.0, 0.0, 0.0, false});
+  out = supervisor_step(fam, cfg, st, 0.01, {0.0, 0.0, 0.0, Status::kNoEstimate});
   EXPECT_EQ(out.setpoint, fam.slip_max());
   // No change: nothing to do.
   out = supervisor_step(fam, cfg, st, 0.01, soil.measure(out.setpoint));
@@ -275,7 +275,7 @@ TEST(RuntimeSupervisor, StateIsAPlainValue) {
   // A copy continues exactly like the original: there is nothing hidden.
   SupervisorState<double> b = a;
   for (int i = 0; i < 50; ++i) {
-    const auto m = Measurement<double>{0.1 + 0.003 * i, 0.2 + 0.01 * i, 0.05, i % 7 != 0};
+    const auto m = Measurement<double>{0.1 + 0.003 * i, 0.2 + 0.01 * i, 0.05, i % 7 != 0 ? Status::kOk : Status::kNoEstimate};
     const auto oa = supervisor_step(fam, cfg, a, 0.01, m);
     const auto ob = supervisor_step(fam, cfg, b, 0.01, m);
     EXPECT_EQ(oa.setpoint, ob.setpoint);

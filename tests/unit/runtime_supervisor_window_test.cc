@@ -41,7 +41,7 @@ struct NoisyPlant {
   Measurement<T> measure(T slip) {
     const T y = fam->kappa_prime(k, slip) + T(sigma * noise(rng));
     const T rho = rho_e + T(sigma * noise(rng));
-    return {slip, y - rho, rho, true};
+    return {slip, y - rho, rho, Status::kOk};
   }
 };
 
@@ -180,7 +180,7 @@ TEST(RuntimeSupervisorWindow, FallsBackToTheSinglePointLookUp) {
       const double k = i >= 50 ? 12.0 : 9.0;  // the estimate at the end of collection is another curve
       double y = fam.kappa_prime(k, s);
       if (outlier && i == 12) y += 0.5;
-      out = supervisor_step(fam, cfg, st, 0.01, {s, y - 0.05, 0.05, true});
+      out = supervisor_step(fam, cfg, st, 0.01, {s, y - 0.05, 0.05, Status::kOk});
     } while (out.phase == Phase::kCollecting && i < 200);
     ASSERT_EQ(out.event, Event::kUpdated) << status_name(out.status);
     if (outlier) {
@@ -202,8 +202,8 @@ TEST(RuntimeSupervisorWindow, InvalidEstimatesDoNotFillTheWindow) {
   double first_update = -1.0;
   for (int i = 1; i <= 400 && first_update < 0; ++i) {
     const double t = i * 0.01;
-    const bool valid = t > 2.0;
-    const auto out = supervisor_step(fam, cfg, st, 0.01, {0.15, fam.kappa_prime(7.0, 0.15) - 0.05, 0.05, valid});
+    const Status estimate = t > 2.0 ? Status::kOk : Status::kWarmingUp;
+    const auto out = supervisor_step(fam, cfg, st, 0.01, {0.15, fam.kappa_prime(7.0, 0.15) - 0.05, 0.05, estimate});
     if (out.event == Event::kUpdated) first_update = t;
   }
   EXPECT_NEAR(first_update, 2.0 + kW * 0.05, 0.06);
@@ -214,7 +214,7 @@ TEST(RuntimeSupervisorWindow, ConfigurationChecks) {
   const auto fam = Family<double>::make(testing::two_exponential_family());
   SupervisorConfig<double> cfg;
   cfg.identification = Identification::kWindow;
-  const Measurement<double> m{0.15, 0.3, 0.05, true};
+  const Measurement<double> m{0.15, 0.3, 0.05, Status::kOk};
   // A state without a window, or with fewer points than a fit needs.
   SupervisorState<double> none = supervisor_start(cfg);
   auto out = supervisor_step(fam, cfg, none, 0.01, m);

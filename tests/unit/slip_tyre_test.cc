@@ -19,11 +19,11 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 TEST(Slip, DrivingAndBrakingBranchesOfEq5) {
   // Driving: rim 0.75 * 3 = 2.25 m/s > v = 2: s = 1 - 2 / 2.25 = 1/9.
   SlipResult<double> r = wheel_slip(2.0, 3.0, 0.75);
-  ASSERT_EQ(r.status, SlipStatus::kValid);
+  ASSERT_EQ(r.status, Status::kOk);
   EXPECT_NEAR(r.slip, 1.0 / 9.0, 1e-15);
   // Braking: rim 2 m/s < v = 2.25: s = -1 + 2 / 2.25 = -1/9.
   r = wheel_slip(2.25, 2.0 / 0.75, 0.75);
-  ASSERT_EQ(r.status, SlipStatus::kValid);
+  ASSERT_EQ(r.status, Status::kOk);
   EXPECT_NEAR(r.slip, -1.0 / 9.0, 1e-15);
   EXPECT_EQ(wheel_slip(2.0, 2.0 / 0.8, 0.8).slip, 0.0);  // pure rolling
   EXPECT_EQ(wheel_slip(3.0, 0.0, 0.8).slip, -1.0);       // locked wheel
@@ -43,29 +43,29 @@ TEST(Slip, IsContinuousThroughPureRolling) {
 }
 
 TEST(Slip, StandstillDirectionAndBadInputsHaveAStatus) {
-  EXPECT_EQ(wheel_slip(0.0, 0.0, 0.8).status, SlipStatus::kStandstill);
-  EXPECT_EQ(wheel_slip(0.01, 0.02, 0.8).status, SlipStatus::kStandstill);  // below 5 cm/s
-  EXPECT_EQ(wheel_slip(0.0, 0.0, 0.8, 0.0).status, SlipStatus::kStandstill);
-  EXPECT_EQ(wheel_slip(0.01, 0.02, 0.8, 0.001).status, SlipStatus::kValid);
-  EXPECT_EQ(wheel_slip(2.0, -3.0, 0.8).status, SlipStatus::kOppositeDirection);
-  EXPECT_EQ(wheel_slip(-2.0, 3.0, 0.8).status, SlipStatus::kOppositeDirection);
-  EXPECT_EQ(wheel_slip(kNaN, 3.0, 0.8).status, SlipStatus::kInvalidInput);
-  EXPECT_EQ(wheel_slip(2.0, kInf, 0.8).status, SlipStatus::kInvalidInput);
-  EXPECT_EQ(wheel_slip(2.0, 3.0, 0.0).status, SlipStatus::kInvalidInput);
-  EXPECT_EQ(wheel_slip(2.0, 3.0, -0.8).status, SlipStatus::kInvalidInput);
-  EXPECT_EQ(wheel_slip(2.0, 3.0, 0.8, kNaN).status, SlipStatus::kInvalidInput);
-  EXPECT_EQ(wheel_slip(2.0, 3.0, 0.8, -1.0).status, SlipStatus::kInvalidInput);
+  EXPECT_EQ(wheel_slip(0.0, 0.0, 0.8).status, Status::kStandstill);
+  EXPECT_EQ(wheel_slip(0.01, 0.02, 0.8).status, Status::kStandstill);  // below 5 cm/s
+  EXPECT_EQ(wheel_slip(0.0, 0.0, 0.8, 0.0).status, Status::kStandstill);
+  EXPECT_EQ(wheel_slip(0.01, 0.02, 0.8, 0.001).status, Status::kOk);
+  EXPECT_EQ(wheel_slip(2.0, -3.0, 0.8).status, Status::kOppositeDirection);
+  EXPECT_EQ(wheel_slip(-2.0, 3.0, 0.8).status, Status::kOppositeDirection);
+  EXPECT_EQ(wheel_slip(kNaN, 3.0, 0.8).status, Status::kNotFinite);
+  EXPECT_EQ(wheel_slip(2.0, kInf, 0.8).status, Status::kNotFinite);
+  EXPECT_EQ(wheel_slip(2.0, 3.0, 0.0).status, Status::kOutOfRange);
+  EXPECT_EQ(wheel_slip(2.0, 3.0, -0.8).status, Status::kOutOfRange);
+  EXPECT_EQ(wheel_slip(2.0, 3.0, 0.8, kNaN).status, Status::kNotFinite);
+  EXPECT_EQ(wheel_slip(2.0, 3.0, 0.8, -1.0).status, Status::kOutOfRange);
   EXPECT_EQ(wheel_slip(kNaN, 3.0, 0.8).slip, 0.0);
-  EXPECT_EQ(wheel_slip(2.0f, 3.0f, 0.8f).status, SlipStatus::kValid);
+  EXPECT_EQ(wheel_slip(2.0f, 3.0f, 0.8f).status, Status::kOk);
 }
 
 TEST(Tyre, DeflectionOfTheWorkedExample) {
   // method.md: r0 = 0.8 m, b = 0.467 m, p = 1.2 bar, 20 kN: about 61 mm. By hand:
   // 2 pi 1e5 1.2 = 753982.24; sqrt(0.8 0.467 / 2) = 0.43220366; stiffness 325873.88 N/m.
   const auto tyre = TyreModel<double>::from({0.8, 0.467, 1.2});
-  ASSERT_TRUE(tyre.valid);
+  ASSERT_TRUE(tyre.ok());
   const TyreResult<double> df = tyre.deflection(20000.0);
-  ASSERT_EQ(df.status, TyreStatus::kValid);
+  ASSERT_EQ(df.status, Status::kOk);
   EXPECT_NEAR(df.value, 20000.0 / 325873.88, 1e-7);
   EXPECT_NEAR(df.value, 0.061, 0.001);
   EXPECT_NEAR(tyre.dynamic_radius(20000.0).value, 0.8 - 20000.0 / 325873.88, 1e-7);
@@ -76,50 +76,50 @@ TEST(Tyre, DeflectionOfTheWorkedExample) {
 }
 
 TEST(Tyre, BadParametersAndLoadsHaveAStatus) {
-  EXPECT_FALSE(TyreModel<double>::from({0.0, 0.467, 1.2}).valid);
-  EXPECT_FALSE(TyreModel<double>::from({0.8, -0.4, 1.2}).valid);
-  EXPECT_FALSE(TyreModel<double>::from({0.8, 0.467, 0.0}).valid);
-  EXPECT_FALSE(TyreModel<double>::from({kNaN, 0.467, 1.2}).valid);
-  EXPECT_FALSE(TyreModel<double>::from({0.8, 0.467, kInf}).valid);
-  EXPECT_EQ(TyreModel<double>().dynamic_radius(1000.0).status, TyreStatus::kBadParams);
+  EXPECT_EQ(TyreModel<double>::from({0.0, 0.467, 1.2}).status, Status::kInvalidConfig);
+  EXPECT_EQ(TyreModel<double>::from({0.8, -0.4, 1.2}).status, Status::kInvalidConfig);
+  EXPECT_EQ(TyreModel<double>::from({0.8, 0.467, 0.0}).status, Status::kInvalidConfig);
+  EXPECT_EQ(TyreModel<double>::from({kNaN, 0.467, 1.2}).status, Status::kInvalidConfig);
+  EXPECT_EQ(TyreModel<double>::from({0.8, 0.467, kInf}).status, Status::kInvalidConfig);
+  EXPECT_EQ(TyreModel<double>().dynamic_radius(1000.0).status, Status::kInvalidConfig);
   const auto tyre = TyreModel<double>::from({0.8, 0.467, 1.2});
-  EXPECT_EQ(tyre.dynamic_radius(0.0).status, TyreStatus::kBadLoad);
-  EXPECT_EQ(tyre.dynamic_radius(-100.0).status, TyreStatus::kBadLoad);
-  EXPECT_EQ(tyre.dynamic_radius(kNaN).status, TyreStatus::kBadLoad);
+  EXPECT_EQ(tyre.dynamic_radius(0.0).status, Status::kBadLoad);
+  EXPECT_EQ(tyre.dynamic_radius(-100.0).status, Status::kBadLoad);
+  EXPECT_EQ(tyre.dynamic_radius(kNaN).status, Status::kNotFinite);
   // Half the radius: 0.4 m * 325873.88 N/m = 130 kN.
-  EXPECT_EQ(tyre.dynamic_radius(120000.0).status, TyreStatus::kValid);
-  EXPECT_EQ(tyre.dynamic_radius(140000.0).status, TyreStatus::kCrushed);
+  EXPECT_EQ(tyre.dynamic_radius(120000.0).status, Status::kOk);
+  EXPECT_EQ(tyre.dynamic_radius(140000.0).status, Status::kTyreOverload);
   EXPECT_EQ(tyre.dynamic_radius(140000.0).value, 0.0);
 }
 
 TEST(RearLoads, NormalForceBalance) {
   const double m = 6500.0, g = 9.80665;
   RearLoads<double> r = rear_wheel_loads(LoadBalance<double>{m, 15000.0, 14000.0});
-  ASSERT_EQ(r.status, LoadStatus::kValid);
+  ASSERT_EQ(r.status, Status::kOk);
   EXPECT_NEAR(r.left, (m * g - 29000.0) / 2, 1e-9);
   EXPECT_EQ(r.left, r.right);
   // Hitch pulled down by 4 kN, body accelerating upwards at 0.5 m/s^2, 0.1 rad slope.
   r = rear_wheel_loads(LoadBalance<double>{m, 15000.0, 14000.0, 4000.0, 0.5, 0.1});
-  ASSERT_EQ(r.status, LoadStatus::kValid);
+  ASSERT_EQ(r.status, Status::kOk);
   EXPECT_NEAR(r.left + r.right, m * (g * std::cos(0.1) + 0.5) + 4000.0 - 29000.0, 1e-9);
 }
 
 TEST(RearLoads, BadInputsHaveAStatus) {
   const double m = 6500.0;
-  EXPECT_EQ(rear_wheel_loads(LoadBalance<double>{m, 0.0, 14000.0}).status, LoadStatus::kFrontLoad);
-  EXPECT_EQ(rear_wheel_loads(LoadBalance<double>{m, 15000.0, -1.0}).status, LoadStatus::kFrontLoad);
+  EXPECT_EQ(rear_wheel_loads(LoadBalance<double>{m, 0.0, 14000.0}).status, Status::kBadLoad);
+  EXPECT_EQ(rear_wheel_loads(LoadBalance<double>{m, 15000.0, -1.0}).status, Status::kBadLoad);
   // Front axle carrying the whole tractor: nothing left for the rear.
-  EXPECT_EQ(rear_wheel_loads(LoadBalance<double>{m, 32000.0, 32000.0}).status, LoadStatus::kRearLoad);
+  EXPECT_EQ(rear_wheel_loads(LoadBalance<double>{m, 32000.0, 32000.0}).status, Status::kNoRearLoad);
   EXPECT_EQ(rear_wheel_loads(LoadBalance<double>{0.0, 15000.0, 14000.0}).status,
-            LoadStatus::kInvalidInput);
-  EXPECT_EQ(rear_wheel_loads(LoadBalance<double>{m, kNaN, 14000.0}).status, LoadStatus::kInvalidInput);
+            Status::kOutOfRange);
+  EXPECT_EQ(rear_wheel_loads(LoadBalance<double>{m, kNaN, 14000.0}).status, Status::kNotFinite);
   EXPECT_EQ(rear_wheel_loads(LoadBalance<double>{m, 15000.0, 14000.0, kInf}).status,
-            LoadStatus::kInvalidInput);
+            Status::kNotFinite);
   EXPECT_EQ(rear_wheel_loads(LoadBalance<double>{m, 15000.0, 14000.0, 0.0, 0.0, 1.6}).status,
-            LoadStatus::kInvalidInput);
+            Status::kOutOfRange);
   LoadBalance<double> no_gravity{m, 15000.0, 14000.0};
   no_gravity.gravity = 0.0;
-  EXPECT_EQ(rear_wheel_loads(no_gravity).status, LoadStatus::kInvalidInput);
+  EXPECT_EQ(rear_wheel_loads(no_gravity).status, Status::kOutOfRange);
 }
 
 }  // namespace

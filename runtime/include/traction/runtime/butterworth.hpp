@@ -57,12 +57,14 @@
 //
 // Example (five channels at 1 kHz, 5 Hz cut-off):
 //   auto design = traction::runtime::design_butterworth4(0.001f, 5.0f);
-//   traction::runtime::LowPassBank<float, 5> bank(design);  // bank.valid()
+//   traction::runtime::LowPassBank<float, 5> bank(design);  // bank.ok()
 //   float x[5] = {...}, y[5];
 //   bank.reset(x);
 //   bank.step(x, y);
 
 #include <cmath>
+
+#include "traction/runtime/status.hpp"
 
 namespace traction::runtime {
 
@@ -82,7 +84,11 @@ template <typename T>
 struct ButterworthDesign {
   BiquadCoefficients<T> section[kButterworthSections];
   T prewarped;  // K = tan(pi f_c T_s)
-  bool valid;   // false: T_s or f_c not finite and positive, or f_c T_s >= 1/2 (Nyquist)
+  // kOk; kNotFinite for a NaN/inf T_s or f_c; kOutOfRange unless both are positive
+  // and f_c T_s < 1/2 (Nyquist).
+  Status status = Status::kOutOfRange;
+
+  constexpr bool ok() const noexcept { return status == Status::kOk; }
 };
 
 template <typename T>
@@ -94,10 +100,11 @@ inline ButterworthDesign<T> design_butterworth4(T sample_time, T cutoff_hz) noex
   constexpr T kInvQ[kButterworthSections] = {T(0.76536686473017954346), T(1.84775906502257351225)};
   ButterworthDesign<T> d{};
   const T normalised = cutoff_hz * sample_time;  // f_c / f_s
-  if (!isfinite(sample_time) || !isfinite(cutoff_hz) || !(sample_time > T(0)) ||
-      !(cutoff_hz > T(0)) || !(normalised < T(0.5))) {
+  if (!isfinite(sample_time) || !isfinite(cutoff_hz)) {
+    d.status = Status::kNotFinite;
     return d;
   }
+  if (!(sample_time > T(0)) || !(cutoff_hz > T(0)) || !(normalised < T(0.5))) return d;
   const T k = tan(kPi * normalised);
   if (!isfinite(k) || !(k > T(0))) return d;
   for (int i = 0; i < kButterworthSections; ++i) {
@@ -106,7 +113,7 @@ inline ButterworthDesign<T> design_butterworth4(T sample_time, T cutoff_hz) noex
     d.section[i].damping = T(2) * k * kInvQ[i] * inv_d;
   }
   d.prewarped = k;
-  d.valid = true;
+  d.status = Status::kOk;
   return d;
 }
 
@@ -118,7 +125,7 @@ class LowPassBank {
   LowPassBank() noexcept = default;
   explicit LowPassBank(const ButterworthDesign<T>& design) noexcept : design_(design) {}
 
-  bool valid() const noexcept { return design_.valid; }
+  bool ok() const noexcept { return design_.ok(); }
   const ButterworthDesign<T>& design() const noexcept { return design_; }
 
   // Steady state of the constant input x on every channel: step(x) then returns x.

@@ -33,22 +33,23 @@
 // (13) does not combine a current torque with a delayed acceleration. The estimate
 // therefore describes the vehicle one group delay ago.
 //
-// Validity. update() returns a status of flags; the numbers are 0 unless it is valid:
-//   kEstimateBadConfig     the configuration failed its checks (nothing will be valid);
-//   kEstimateInvalidInput  a signal NaN/inf or beyond SignalLimits. The sample is not
-//                          fed to the filters, and the next good sample restarts them
-//                          (a drop-out can end anywhere; an old filter state would
-//                          produce a step);
-//   kEstimateWarmingUp     within settle_time after a (re)start: filters not settled;
-//   kEstimateStandstill    a wheel whose rim and the vehicle both move slower than
-//                          standstill_speed: slip 0/0;
-//   kEstimateDirection     travelling backwards, or a wheel turning against the travel:
-//                          eqs. (5, 13-15) are written for forward traction;
-//   kEstimateBadLoad       a wheel load (measured, or left to the rear by eq. 10) at
-//                          or below min_load, i.e. a lifted wheel or a load sensor
-//                          fault: mu = F_h / F_z would divide by noise; or a tyre
-//                          crushed beyond the range of eq. (12). A measured load that
-//                          low restarts the filters like an invalid signal.
+// Validity. update() returns a StatusSet (status.hpp) of every reason that holds; the
+// numbers are 0 unless it is empty (ok()):
+//   kInvalidConfig      the configuration failed its checks (nothing will be valid);
+//   kBadSignal          a signal NaN/inf or beyond SignalLimits. The sample is not
+//                       fed to the filters, and the next good sample restarts them
+//                       (a drop-out can end anywhere; an old filter state would
+//                       produce a step);
+//   kWarmingUp          within settle_time after a (re)start: filters not settled;
+//   kStandstill         a wheel whose rim and the vehicle both move slower than
+//                       standstill_speed: slip 0/0;
+//   kOppositeDirection  travelling backwards, or a wheel turning against the travel:
+//                       eqs. (5, 13-15) are written for forward traction;
+//   kBadLoad            a wheel load (measured, or left to the rear by eq. 10) at
+//                       or below min_load, i.e. a lifted wheel or a load sensor
+//                       fault: mu = F_h / F_z would divide by noise; or a tyre
+//                       crushed beyond the range of eq. (12). A measured load that
+//                       low restarts the filters like an invalid signal.
 // Call reset() after a gap in the time stamps: the filters assume a uniform T_s.
 //
 // Everything is header-only, noexcept, heap-free and bounded (fixed channel counts).
@@ -62,7 +63,7 @@
 //   traction::runtime::EstimatorInput<float> in{};  // fill from the sensors, per sample
 //   auto e = est.update(in);
 //   // The supervisor (supervisor.hpp) takes the vehicle values and the verdict:
-//   traction::runtime::Measurement<float> m{e.slip, e.kappa, e.rho_e, e.valid()};
+//   traction::runtime::Measurement<float> m{e.slip, e.kappa, e.rho_e, e.status.first()};
 
 #include <cmath>
 
@@ -75,28 +76,6 @@ namespace traction::runtime {
 inline constexpr int kWheelCount = 4;
 enum WheelIndex : int { kRearLeft = 0, kRearRight = 1, kFrontLeft = 2, kFrontRight = 3 };
 
-enum EstimateFlag : unsigned {
-  kEstimateBadConfig = 1u << 0,
-  kEstimateInvalidInput = 1u << 1,
-  kEstimateWarmingUp = 1u << 2,
-  kEstimateStandstill = 1u << 3,
-  kEstimateDirection = 1u << 4,
-  kEstimateBadLoad = 1u << 5,
-};
-inline constexpr int kEstimateFlagCount = 6;
-
-// Short name of one flag, for logs and reports ("" for anything else).
-inline const char* estimate_flag_name(unsigned flag) noexcept {
-  switch (flag) {
-    case kEstimateBadConfig: return "bad_config";
-    case kEstimateInvalidInput: return "invalid_input";
-    case kEstimateWarmingUp: return "warming_up";
-    case kEstimateStandstill: return "standstill";
-    case kEstimateDirection: return "direction";
-    case kEstimateBadLoad: return "bad_load";
-    default: return "";
-  }
-}
 
 template <typename T>
 struct WheelParams {
@@ -154,9 +133,9 @@ struct Estimate {
   T load[kWheelCount];    // F_z,j used, N
   T radius[kWheelCount];  // r_d,j used, m
   T accel;                // dv/dt, m/s^2
-  unsigned status;        // EstimateFlag bits; 0 = valid
+  StatusSet status;       // every reason the estimate is not valid; empty = valid
 
-  bool valid() const noexcept { return status == 0; }
+  constexpr bool ok() const noexcept { return status.ok(); }
 };
 
 template <typename T>
@@ -178,12 +157,12 @@ class TractionEstimator {
   Estimate<T> update(const EstimatorInput<T>& in) noexcept {
     Estimate<T> out{};
     if (!configured_) {
-      out.status = kEstimateBadConfig;
+      out.status = StatusSet(Status::kInvalidConfig);
       return out;
     }
     if (!plausible(in)) {
       primed_ = false;
-      out.status = kEstimateInvalidInput;
+      out.status = StatusSet(Status::kBadSignal);
       return out;
     }
     // A measured load at or below min_load is a sensor fault or a lifted wheel; either
@@ -191,7 +170,7 @@ class TractionEstimator {
     // loads for a settling time after the fault ends.
     if (!(in.front_load[0] > config_.min_load) || !(in.front_load[1] > config_.min_load)) {
       primed_ = false;
-      out.status = kEstimateBadLoad;
+      out.status = StatusSet(Status::kBadLoad);
       return out;
     }
     T x[kChannels];
@@ -211,7 +190,7 @@ class TractionEstimator {
     derivative_.step(speeds, rates);
     if (warmup_left_ > 0) {
       --warmup_left_;
-      out.status = kEstimateWarmingUp;
+      out.status = StatusSet(Status::kWarmingUp);
       return out;
     }
     return estimate(y, rates);
@@ -236,7 +215,7 @@ class TractionEstimator {
     using std::isfinite;
     const EstimatorConfig<T>& c = config_;
     const ButterworthDesign<T> design = design_butterworth4(c.sample_time, c.cutoff_hz);
-    if (!design.valid || !isfinite(c.mass) || !(c.mass > T(0)) || !isfinite(c.gravity) ||
+    if (!design.ok() || !isfinite(c.mass) || !(c.mass > T(0)) || !isfinite(c.gravity) ||
         !(c.gravity > T(0)) || !isfinite(c.standstill_speed) || !(c.standstill_speed > T(0)) ||
         !isfinite(c.min_load) || !(c.min_load >= T(0)) || !isfinite(c.settle_time)) {
       return false;
@@ -249,7 +228,7 @@ class TractionEstimator {
     if (!(l.pitch < T(1.5))) return false;  // cos(theta) must stay well away from 0
     for (int j = 0; j < kWheelCount; ++j) {
       tyre_[j] = TyreModel<T>::from(c.wheel[j].tyre);
-      if (!tyre_[j].valid || !isfinite(c.wheel[j].inertia) || !(c.wheel[j].inertia >= T(0)) ||
+      if (!tyre_[j].ok() || !isfinite(c.wheel[j].inertia) || !(c.wheel[j].inertia >= T(0)) ||
           !isfinite(c.wheel[j].rho_i) || !(c.wheel[j].rho_i >= T(0))) {
         return false;
       }
@@ -301,33 +280,31 @@ class TractionEstimator {
     using std::sin;
     const EstimatorConfig<T>& c = config_;
     Estimate<T> out{};
-    unsigned status = 0;
+    StatusSet status;
 
     const RearLoads<T> rear = rear_wheel_loads(LoadBalance<T>{
         c.mass, y[kFrontLoad0], y[kFrontLoad0 + 1], y[kDraftVertical], y[kAccelZ], y[kPitch],
         c.gravity});
-    if (rear.status != LoadStatus::kValid) status |= kEstimateBadLoad;
+    if (rear.status != Status::kOk) status.add(Status::kBadLoad);
     const T load[kWheelCount] = {rear.left, rear.right, y[kFrontLoad0], y[kFrontLoad0 + 1]};
 
     const T v = y[kSpeed];
-    if (v < -c.standstill_speed) status |= kEstimateDirection;
+    if (v < -c.standstill_speed) status.add(Status::kOppositeDirection);
     T radius[kWheelCount];
     T slip[kWheelCount];
     for (int j = 0; j < kWheelCount; ++j) {
       const TyreResult<T> r = tyre_[j].dynamic_radius(load[j]);
       radius[j] = r.value;
       slip[j] = T(0);
-      if (r.status != TyreStatus::kValid || !(load[j] > c.min_load)) {
-        status |= kEstimateBadLoad;
+      if (r.status != Status::kOk || !(load[j] > c.min_load)) {
+        status.add(Status::kBadLoad);
         continue;
       }
       const SlipResult<T> s = wheel_slip(v, y[kOmega0 + j], r.value, c.standstill_speed);
       slip[j] = s.slip;
-      if (s.status == SlipStatus::kStandstill) status |= kEstimateStandstill;
-      if (s.status == SlipStatus::kOppositeDirection) status |= kEstimateDirection;
-      if (s.status == SlipStatus::kInvalidInput) status |= kEstimateInvalidInput;
+      status.add(s.status);
     }
-    if (status != 0) {
+    if (!status.ok()) {
       out.status = status;
       return out;
     }
@@ -357,7 +334,7 @@ class TractionEstimator {
     out.kappa = traction / (weight * cos_theta) - out.rho_e;
     out.slip = weighted_slip / total_load;
     out.accel = accel;
-    out.status = 0;
+    out.status = StatusSet();
     return out;
   }
 

@@ -21,26 +21,21 @@
 //
 // Example:
 //   auto r = traction::runtime::wheel_slip(2.0f, 3.0f, 0.75f);  // v, w, r_d
-//   if (r.status == traction::runtime::SlipStatus::kValid) use(r.slip);  // 0.111...
+//   if (r.status == traction::runtime::Status::kOk) use(r.slip);  // 0.111...
 
 #include <cmath>
 
-// For its guard against -ffast-math, which would delete the NaN checks below.
 #include "traction/runtime/status.hpp"
 
 namespace traction::runtime {
 
-enum class SlipStatus : unsigned char {
-  kValid,
-  kStandstill,         // max(|v|, r_d |w|) < v_min: slip is 0/0
-  kOppositeDirection,  // wheel rim and vehicle move in opposite directions
-  kInvalidInput,       // NaN/inf, r_d <= 0 or v_min < 0
-};
-
+// status: kOk; kStandstill when max(|v|, r_d |w|) < v_min (slip is 0/0);
+// kOppositeDirection when wheel rim and vehicle move in opposite directions;
+// kNotFinite for a NaN/inf input; kOutOfRange for r_d <= 0 or v_min < 0.
 template <typename T>
 struct SlipResult {
-  T slip;  // in [-1, 1]; 0 unless status is kValid
-  SlipStatus status;
+  T slip;  // in [-1, 1]; 0 unless status is kOk
+  Status status;
 };
 
 // Default speed floor for the standstill test, m/s.
@@ -51,20 +46,18 @@ template <typename T>
 inline SlipResult<T> wheel_slip(T v, T omega, T r_d, T v_min = kDefaultStandstillSpeed<T>) noexcept {
   using std::fabs;
   using std::isfinite;
-  if (!isfinite(v) || !isfinite(omega) || !isfinite(r_d) || !isfinite(v_min) || !(r_d > T(0)) ||
-      !(v_min >= T(0))) {
-    return {T(0), SlipStatus::kInvalidInput};
-  }
+  if (!isfinite(v) || !isfinite(omega) || !isfinite(r_d) || !isfinite(v_min)) return {T(0), Status::kNotFinite};
+  if (!(r_d > T(0)) || !(v_min >= T(0))) return {T(0), Status::kOutOfRange};
   const T rim = r_d * omega;  // circumferential speed of the tyre
   const T abs_v = fabs(v);
   const T abs_rim = fabs(rim);
   const T larger = abs_v > abs_rim ? abs_v : abs_rim;
   // Also catches v_min == 0 with both speeds exactly 0.
-  if (!(larger >= v_min) || !(larger > T(0))) return {T(0), SlipStatus::kStandstill};
+  if (!(larger >= v_min) || !(larger > T(0))) return {T(0), Status::kStandstill};
   if ((v > v_min && rim < -v_min) || (v < -v_min && rim > v_min)) {
-    return {T(0), SlipStatus::kOppositeDirection};
+    return {T(0), Status::kOppositeDirection};
   }
-  return {(abs_rim - abs_v) / larger, SlipStatus::kValid};
+  return {(abs_rim - abs_v) / larger, Status::kOk};
 }
 
 }  // namespace traction::runtime

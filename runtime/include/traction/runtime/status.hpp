@@ -1,8 +1,12 @@
 #pragma once
-// Why a runtime computation gave no number. Every entry point of the runtime returns
-// one of these next to its result instead of a NaN, an exception or an error code in a
-// global: a controller on a microcontroller must be able to tell "no update" from an
-// update and to log why, without a heap or iostreams.
+// Why a runtime computation gave no number: the one status family of the runtime. Every
+// entry point (look-up, set-point, supervisor, estimator, slip, tyre and load models,
+// filter design) returns a Status -- or, where several reasons can hold at once (an
+// estimate), a StatusSet of them -- next to its result instead of a NaN, an exception or
+// an error code in a global: a controller on a microcontroller must be able to tell "no
+// update" from an update and to log why, without a heap or iostreams.
+//
+// Values are only ever appended: logs and the firmware's traces store them as numbers.
 //
 // Status::kOk on a curve look-up is the paper's UPD_CON = 1; every other value is
 // UPD_CON = 0 with its reason.
@@ -38,7 +42,18 @@ enum class Status : std::uint8_t {
   kNotConverged,       // a bounded iteration ran out before its tolerance was met
   kNoEstimate,         // the estimator flagged its output as not valid
   kTooFewPoints,       // a multi-point fit has fewer usable points than it needs
+  kInvalidConfig,      // a configuration (estimator, tyre, filter) failed its checks when made
+  kBadSignal,          // a sensor signal is NaN, infinite or beyond its SignalLimits
+  kWarmingUp,          // the filters have not settled since the last (re)start
+  kStandstill,         // wheel rim and vehicle both slower than the standstill speed: slip 0/0
+  kOppositeDirection,  // travelling backwards, or a wheel turning against the travel
+  kBadLoad,            // a wheel load at or below its minimum (lifted wheel, sensor fault)
+  kNoRearLoad,         // the load balance (eq. 10) leaves no load on the rear axle
+  kTyreOverload,       // the tyre's deflection reaches half its radius (beyond eq. 12)
 };
+
+// One past the largest Status value, for range checks of stored statuses.
+inline constexpr int kStatusCount = static_cast<int>(Status::kTyreOverload) + 1;
 
 // A stable snake_case identifier, for logs and JSON.
 constexpr const char* status_name(Status s) noexcept {
@@ -57,6 +72,14 @@ constexpr const char* status_name(Status s) noexcept {
     case Status::kNotConverged: return "not_converged";
     case Status::kNoEstimate: return "no_estimate";
     case Status::kTooFewPoints: return "too_few_points";
+    case Status::kInvalidConfig: return "invalid_config";
+    case Status::kBadSignal: return "bad_signal";
+    case Status::kWarmingUp: return "warming_up";
+    case Status::kStandstill: return "standstill";
+    case Status::kOppositeDirection: return "opposite_direction";
+    case Status::kBadLoad: return "bad_load";
+    case Status::kNoRearLoad: return "no_rear_load";
+    case Status::kTyreOverload: return "tyre_overload";
   }
   return "unknown";
 }
@@ -79,9 +102,47 @@ constexpr const char* status_message(Status s) noexcept {
     case Status::kNotConverged: return "the iteration limit was reached before the tolerance";
     case Status::kNoEstimate: return "the estimator reports no valid estimate";
     case Status::kTooFewPoints: return "too few usable points in the window for a curve fit";
+    case Status::kInvalidConfig: return "the configuration failed its checks";
+    case Status::kBadSignal: return "a sensor signal is NaN, infinite or beyond its limits";
+    case Status::kWarmingUp: return "the filters have not settled yet";
+    case Status::kStandstill: return "standstill: slip is not defined";
+    case Status::kOppositeDirection: return "travelling backwards or a wheel turning against the travel";
+    case Status::kBadLoad: return "a wheel load is at or below its minimum (lifted wheel or sensor fault)";
+    case Status::kNoRearLoad: return "the load balance leaves no load on the rear axle";
+    case Status::kTyreOverload: return "the tyre deflects by half its radius or more";
   }
   return "unknown status";
 }
+
+// Several reasons at once, one bit per Status (kOk is the empty set): an estimate can
+// fail on one wheel for standstill and on another for its load, and a log wants both.
+class StatusSet {
+ public:
+  constexpr StatusSet() noexcept = default;
+  constexpr explicit StatusSet(Status s) noexcept : bits_(bit(s)) {}
+
+  constexpr void add(Status s) noexcept { bits_ |= bit(s); }
+  constexpr bool has(Status s) const noexcept { return s == Status::kOk ? bits_ == 0u : (bits_ & bit(s)) != 0u; }
+  constexpr bool ok() const noexcept { return bits_ == 0u; }
+  constexpr std::uint32_t bits() const noexcept { return bits_; }
+
+  // The reason with the smallest value, kOk for the empty set.
+  constexpr Status first() const noexcept {
+    for (int i = 1; i < kStatusCount; ++i)
+      if ((bits_ >> i) & 1u) return static_cast<Status>(i);
+    return Status::kOk;
+  }
+
+  friend constexpr bool operator==(StatusSet a, StatusSet b) noexcept { return a.bits_ == b.bits_; }
+  friend constexpr bool operator!=(StatusSet a, StatusSet b) noexcept { return a.bits_ != b.bits_; }
+
+ private:
+  static_assert(kStatusCount <= 32, "a StatusSet holds one bit per Status in 32 bits");
+  static constexpr std::uint32_t bit(Status s) noexcept {
+    return s == Status::kOk ? 0u : std::uint32_t{1} << static_cast<unsigned>(s);
+  }
+  std::uint32_t bits_ = 0;
+};
 
 namespace detail {
 // Inputs are checked with these rather than with comparisons alone, because every

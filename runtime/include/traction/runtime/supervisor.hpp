@@ -73,7 +73,7 @@
 //   static rt::SupervisorConfig<float> config;       // sigma 0.25, rho_i 0.04, ...
 //   static rt::SupervisorState<float> state = rt::supervisor_start(config);
 //   void control_task() {
-//     rt::Measurement<float> m{est.slip, est.kappa, est.rho_e, est.valid};
+//     rt::Measurement<float> m{est.slip, est.kappa, est.rho_e, est.status.first()};
 //     rt::SupervisorOutput<float> out = rt::supervisor_step(family, config, state, 0.01f, m);
 //     slip_controller_set(out.setpoint);
 //   }
@@ -171,14 +171,15 @@ struct SupervisorConfig {
   WindowFitOptions<T> fit{};     // outlier rejection and fewest points (kWindow)
 };
 
-// One estimator output. `valid` is the estimator's own verdict (standstill, missing
-// signal, filters not settled); the supervisor also checks the numbers.
+// One estimator output. `status` is the estimator's own verdict (kOk, or why not:
+// standstill, missing signal, filters not settled; Estimate::status.first()); the
+// supervisor also checks the numbers.
 template <typename T>
 struct Measurement {
   T slip;
   T kappa;  // vehicle net traction ratio, with its bias
   T rho_e;
-  bool valid;
+  Status status;
 };
 
 namespace detail {
@@ -326,7 +327,7 @@ template <typename T, int W>
 void collect(const Family<T>& family, const SupervisorConfig<T>& c, SupervisorState<T, W>& s, T dt,
              const Measurement<T>& m) noexcept {
   const WindowPoint<T> p{m.slip, m.kappa + m.rho_e, m.rho_e};
-  if (m.valid && check_point(p, family.slip_max()) == Status::kOk && s.block_count < 0xFFFF) {
+  if (m.status == Status::kOk && check_point(p, family.slip_max()) == Status::kOk && s.block_count < 0xFFFF) {
     s.block_slip += p.slip;
     s.block_kappa_prime += p.kappa_prime;
     s.block_rho_e += p.rho_e;
@@ -433,7 +434,7 @@ SupervisorOutput<T> supervisor_step(const Family<T>& family, const SupervisorCon
     return detail::update(family, c, s, static_cast<const detail::FoundCurve<T>*>(nullptr), s.kappa_at_update,
                           Trigger::kStrategy);
 
-  if (!m.valid) return detail::output(s, Event::kRejected, Status::kNoEstimate);
+  if (m.status != Status::kOk) return detail::output(s, Event::kRejected, Status::kNoEstimate);
   if (!detail::finite(m.slip) || !detail::finite(m.kappa) || !detail::finite(m.rho_e))
     return detail::output(s, Event::kRejected, Status::kNotFinite);
   if constexpr (W > 0) {

@@ -29,16 +29,15 @@
 // loads, which this project does not do. Without roll information the rear total is
 // split equally between left and right.
 //
-// Every function checks its inputs and returns a status next to the value; the value
-// is 0 when the status is not kValid.
+// Every function checks its inputs and returns a Status (status.hpp) next to the value;
+// the value is 0 when the status is not kOk.
 //
 // Example:
 //   auto tyre = traction::runtime::TyreModel<float>::from({0.8f, 0.467f, 1.2f});
-//   auto r = tyre.dynamic_radius(20000.0f);  // r.status == kValid, r.value == 0.7386f
+//   auto r = tyre.dynamic_radius(20000.0f);  // r.status == Status::kOk, r.value == 0.7386f
 
 #include <cmath>
 
-// For its guard against -ffast-math, which would delete the NaN checks below.
 #include "traction/runtime/status.hpp"
 
 namespace traction::runtime {
@@ -54,17 +53,13 @@ struct TyreParams {
   T pressure;  // inflation pressure p_t, bar (gauge, as in eq. 12)
 };
 
-enum class TyreStatus : unsigned char {
-  kValid,
-  kBadParams,  // r0, width or pressure not finite and positive
-  kBadLoad,    // load not finite or <= 0
-  kCrushed,    // deflection >= r0 / 2: outside any sensible use of eq. (12)
-};
-
+// status: kOk; kInvalidConfig when r0, width or pressure were not finite and positive;
+// kNotFinite / kBadLoad for a load that is NaN or infinite / <= 0; kTyreOverload when
+// the deflection reaches r0 / 2, outside any sensible use of eq. (12).
 template <typename T>
 struct TyreResult {
   T value;
-  TyreStatus status;
+  Status status;
 };
 
 // eq. (12) and (11) for one tyre, with the square root of eq. (12) taken once: the
@@ -73,7 +68,9 @@ template <typename T>
 struct TyreModel {
   T r0 = T(0);
   T compliance = T(0);  // df / F_z, m/N: the inverse of the tyre's vertical stiffness
-  bool valid = false;   // false: r0, width or pressure not finite and positive
+  Status status = Status::kInvalidConfig;  // kOk once r0, width and pressure passed
+
+  constexpr bool ok() const noexcept { return status == Status::kOk; }
 
   static TyreModel from(const TyreParams<T>& tyre) noexcept {
     using std::isfinite;
@@ -86,27 +83,28 @@ struct TyreModel {
     }
     m.r0 = tyre.r0;
     m.compliance = T(1) / (kTwoPiPascalPerBar * tyre.pressure * sqrt(tyre.r0 * tyre.width / T(2)));
-    m.valid = isfinite(m.compliance);
+    m.status = isfinite(m.compliance) ? Status::kOk : Status::kInvalidConfig;
     return m;
   }
 
   // df of eq. (12), m.
   TyreResult<T> deflection(T load) const noexcept {
     using std::isfinite;
-    if (!valid) return {T(0), TyreStatus::kBadParams};
-    if (!isfinite(load) || !(load > T(0))) return {T(0), TyreStatus::kBadLoad};
+    if (!ok()) return {T(0), Status::kInvalidConfig};
+    if (!isfinite(load)) return {T(0), Status::kNotFinite};
+    if (!(load > T(0))) return {T(0), Status::kBadLoad};
     const T df = load * compliance;
     // The formula is empirical for moderate deflections; half the radius is far past
     // it (and keeps r_d >= r0 / 2 > 0 below).
-    if (!(df < r0 / T(2))) return {T(0), TyreStatus::kCrushed};
-    return {df, TyreStatus::kValid};
+    if (!(df < r0 / T(2))) return {T(0), Status::kTyreOverload};
+    return {df, Status::kOk};
   }
 
   // r_d = r0 - df, eq. (11), m.
   TyreResult<T> dynamic_radius(T load) const noexcept {
     const TyreResult<T> df = deflection(load);
-    if (df.status != TyreStatus::kValid) return df;
-    return {r0 - df.value, TyreStatus::kValid};
+    if (df.status != Status::kOk) return df;
+    return {r0 - df.value, Status::kOk};
   }
 };
 
@@ -123,18 +121,14 @@ struct LoadBalance {
   T gravity = kStandardGravity<T>;
 };
 
-enum class LoadStatus : unsigned char {
-  kValid,
-  kInvalidInput,  // a non-finite input, mass <= 0, gravity <= 0 or |pitch| >= pi/2
-  kFrontLoad,     // a measured front load <= 0 (sensor fault or a lifted wheel)
-  kRearLoad,      // the balance leaves <= 0 for the rear axle
-};
-
+// status: kOk; kNotFinite for a non-finite input; kOutOfRange for mass <= 0,
+// gravity <= 0 or |pitch| >= pi/2; kBadLoad for a measured front load <= 0 (sensor
+// fault or a lifted wheel); kNoRearLoad when the balance leaves <= 0 for the rear axle.
 template <typename T>
 struct RearLoads {
   T left;
   T right;
-  LoadStatus status;
+  Status status;
 };
 
 // Rear wheel loads from eq. (10) as read above.
@@ -146,15 +140,15 @@ inline RearLoads<T> rear_wheel_loads(const LoadBalance<T>& in) noexcept {
   constexpr T kHalfPi = T(1.57079632679489661923);
   if (!isfinite(in.mass) || !isfinite(in.front_left) || !isfinite(in.front_right) ||
       !isfinite(in.draft_vertical) || !isfinite(in.accel_z) || !isfinite(in.pitch) ||
-      !isfinite(in.gravity) || !(in.mass > T(0)) || !(in.gravity > T(0)) ||
-      !(fabs(in.pitch) < kHalfPi)) {
-    return {T(0), T(0), LoadStatus::kInvalidInput};
+      !isfinite(in.gravity)) {
+    return {T(0), T(0), Status::kNotFinite};
   }
-  if (!(in.front_left > T(0)) || !(in.front_right > T(0))) return {T(0), T(0), LoadStatus::kFrontLoad};
+  if (!(in.mass > T(0)) || !(in.gravity > T(0)) || !(fabs(in.pitch) < kHalfPi)) return {T(0), T(0), Status::kOutOfRange};
+  if (!(in.front_left > T(0)) || !(in.front_right > T(0))) return {T(0), T(0), Status::kBadLoad};
   const T total = in.mass * (in.gravity * cos(in.pitch) + in.accel_z) + in.draft_vertical;
   const T rear = total - in.front_left - in.front_right;
-  if (!(rear > T(0))) return {T(0), T(0), LoadStatus::kRearLoad};
-  return {rear / T(2), rear / T(2), LoadStatus::kValid};
+  if (!(rear > T(0))) return {T(0), T(0), Status::kNoRearLoad};
+  return {rear / T(2), rear / T(2), Status::kOk};
 }
 
 }  // namespace traction::runtime
