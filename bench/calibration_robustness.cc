@@ -72,7 +72,7 @@ struct Attempt {
   std::string refusal;            // why not, in calibrate()'s words
   std::string method_used;        // the method of the calibration returned
   runtime::Calibration<double> calibration{};
-  double s1 = 0.5;
+  double s1 = runtime::kSlipMax;
 };
 
 // The one call of the calibration: a refusal comes back in the result (ok == false).

@@ -35,7 +35,7 @@ namespace {
 
 using namespace traction;
 
-constexpr double kS1 = 0.5;
+constexpr double kS1 = runtime::kSlipMax;
 constexpr double kRhoI = calib::kBrixiusRhoI;
 const double kHeldOut[] = {5.0, 8.0, 12.0, 17.0, 25.0, 35.0, 55.0, 70.0, 120.0};
 const double kSigma[] = {0.0, 0.25, 0.5, 0.75};

@@ -12,13 +12,14 @@
 
 #include "csv_support.hpp"
 #include "traction/calib/atomic_file.hpp"
+#include "traction/runtime/constants.hpp"
 
 namespace traction::calib {
 
 namespace {
 
 constexpr const char* kHeader = "curve,slip,kappa_prime";
-constexpr double kMaxAbsKappaPrime = 1.5;
+constexpr double kMaxAbsKappaPrime = runtime::kMaxAbsKappaInput;
 
 struct Row {
   double slip;

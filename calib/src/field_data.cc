@@ -15,6 +15,7 @@
 
 #include "csv_support.hpp"
 #include "traction/calib/atomic_file.hpp"
+#include "traction/runtime/constants.hpp"
 
 namespace traction::calib {
 
@@ -22,7 +23,7 @@ namespace {
 
 namespace rt = traction::runtime;
 
-constexpr double kMaxAbsKappa = 1.5;
+constexpr double kMaxAbsKappa = rt::kMaxAbsKappaInput;  // a reader's limit: constants.hpp
 constexpr double kMaxWeightRatio = 1e6;   // largest / smallest point weight
 constexpr double kSampleJitter = 0.1;     // relative deviation of an interval from T_s
 constexpr double kMaxUnevenShare = 0.01;  // share of such intervals a log may have

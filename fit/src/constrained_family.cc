@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 namespace traction::fit {
 
@@ -319,8 +320,10 @@ ConstrainedFitSummary solve_with_conditions(const Layout& L, const FamilyConditi
       const nlopt::result r = opt.optimize(x, f);
       solver_message = fmt::format("SLSQP stopped with NLopt code {} after {} evaluations", static_cast<int>(r),
                                    opt.get_numevals());
-    } catch (const std::exception& e) {
-      // Roundoff-limited and similar stops leave x at the last iterate.
+    } catch (const std::runtime_error& e) {
+      // NLopt's run-time stops (roundoff-limited, generic SLSQP failure) leave x at the
+      // last iterate, which the conditions below judge; a bad argument or a failed
+      // allocation is a fault and propagates.
       solver_message = fmt::format("SLSQP stopped: {} after {} evaluations", e.what(), opt.get_numevals());
     }
     const Cal cal = L.calibration(s.x_of(x.data()));
@@ -369,20 +372,24 @@ std::array<double, kP> scales_of(const Cal& cal, const FamilyConditions& c) {
 
 }  // namespace
 
-std::string FamilyConditions::invalid_reason() const {
-  if (n < 2 || n > runtime::kMaxCurves) return "n is outside [2, kMaxCurves]";
-  if (!(s1 > 0.0 && s1 < 1.0)) return "s1 is outside (0, 1)";
-  if (!(slip_from >= 0.0 && slip_from < s1)) return "slip_from is outside [0, s1)";
-  if (!min_dkappa_dk) return "no margin for the monotonicity in k";
+bool FamilyConditions::IsValid(std::string* error) const {
+  const auto refuse = [error](const char* why) {
+    if (error) *error = why;
+    return false;
+  };
+  if (n < 2 || n > runtime::kMaxCurves) return refuse("n is outside [2, kMaxCurves]");
+  if (!(s1 > 0.0 && s1 < 1.0)) return refuse("s1 is outside (0, 1)");
+  if (!(slip_from >= 0.0 && slip_from < s1)) return refuse("slip_from is outside [0, s1)");
+  if (!min_dkappa_dk) return refuse("no margin for the monotonicity in k");
   for (int b = 0; b < kCheckSlips; ++b)
-    if (!(min_dkappa_dk(slip_at(*this, b, kCheckSlips)) > 0.0)) return "the monotonicity margin is not positive";
+    if (!(min_dkappa_dk(slip_at(*this, b, kCheckSlips)) > 0.0)) return refuse("the monotonicity margin is not positive");
   for (int i = 0; i < kP; ++i) {
-    if (!(min_param[i] >= 0.0) || !std::isfinite(min_param[i])) return "a parameter margin is negative or not finite";
-    if (!fixed_zero[i] && !(max_param[i] > min_param[i])) return "a parameter's upper bound is not above its margin";
+    if (!(min_param[i] >= 0.0) || !std::isfinite(min_param[i])) return refuse("a parameter margin is negative or not finite");
+    if (!fixed_zero[i] && !(max_param[i] > min_param[i])) return refuse("a parameter's upper bound is not above its margin");
   }
-  if (!(min_slope_term > 0.0) || !std::isfinite(min_slope_term)) return "the slope-term margin is not positive";
-  if (!(min_kappa50 > 0.0) || !std::isfinite(min_kappa50)) return "the kappa'(s1) margin is not positive";
-  return {};
+  if (!(min_slope_term > 0.0) || !std::isfinite(min_slope_term)) return refuse("the slope-term margin is not positive");
+  if (!(min_kappa50 > 0.0) || !std::isfinite(min_kappa50)) return refuse("the kappa'(s1) margin is not positive");
+  return true;
 }
 
 std::vector<ConditionPoint> failed_conditions(const Cal& cal, const FamilyConditions& c, double margin_scale) {
@@ -423,7 +430,7 @@ ConstrainedFitSummary fit_parameters_in_k(const std::vector<double>& ks, const s
                                           const FamilyConditions& conditions, const Cal& start) {
   ConstrainedFitSummary out;
   out.calibration = start;
-  if (const std::string why = conditions.invalid_reason(); !why.empty()) {
+  if (std::string why; !conditions.IsValid(&why)) {
     out.message = "invalid conditions: " + why;
     return out;
   }
@@ -472,7 +479,7 @@ ConstrainedFitSummary fit_family_constrained(const std::vector<IndexedCurve>& cu
   ConstrainedFitSummary out;
   out.calibration = start;
   for (const IndexedCurve& c : curves) out.index.push_back(c.index);
-  if (const std::string why = conditions.invalid_reason(); !why.empty()) {
+  if (std::string why; !conditions.IsValid(&why)) {
     out.message = "invalid conditions: " + why;
     return out;
   }

@@ -12,6 +12,7 @@
 #include <memory>
 #include <numeric>
 #include <sstream>
+#include <stdexcept>
 
 #include "kappa_cost.hpp"
 #include "parameter_covariance.hpp"
@@ -50,6 +51,10 @@ constexpr std::size_t kSearchPoints = 256;
 
 // Relative cost within which two fits are equally good (see the starts in fit_curve).
 constexpr double kTieTolerance = 1e-7;
+
+// Start of the polish without a global search or a caller's start: one exponential
+// through kappa'(0) = 0 that saturates at 0.5 by s ~ 0.3, the middle of the shipped soils.
+constexpr Params kPolishOnlyStart{0.5, 0.5, 10.0, 0.0, 0.0, 0.0};
 
 // Local minima of the grid that start a polish, and the budget of each refinement.
 constexpr int kMaxGridStarts = 6;
@@ -334,8 +339,10 @@ Candidate refine_rates(const Points& p, const Candidate& c, const CurveFitOption
   double f = 0.0;
   try {
     opt.optimize(x, f);
-  } catch (const std::exception&) {
-    // NLopt throws on roundoff-limited stops; x holds the best point found so far.
+  } catch (const std::runtime_error&) {
+    // NLopt's run-time stops (roundoff-limited, generic failure) leave x at the best
+    // point found so far, which is all a refinement needs; a bad argument or a failed
+    // allocation (std::invalid_argument, std::bad_alloc) is a fault and propagates.
   }
   const double b0 = std::exp(x[0]), b1 = c.single ? 0.0 : std::exp(x[1]);
   const LinearPart lin = project(p, t, b0, b1, c.single, o);
@@ -392,8 +399,7 @@ Polished polish(const Data& d, Params start, bool single, const CurveFitOptions&
     problem.SetParameterBlockConstant(&p[runtime::kC1]);
     problem.SetParameterBlockConstant(&p[runtime::kB1]);
   }
-  const ceres::Solver::Options so = detail::levenberg_marquardt(
-      o.max_iterations, o.function_tolerance, o.parameter_tolerance, o.gradient_tolerance);
+  const ceres::Solver::Options so = detail::levenberg_marquardt(o.solver);
   Polished out;
   out.single = single;
   ceres::Solve(so, &problem, &out.summary);
@@ -507,6 +513,34 @@ std::string check_input(const std::vector<double>& s, const std::vector<double>&
 
 }  // namespace
 
+namespace {
+bool refuse(std::string* error, const char* why) {
+  if (error) *error = why;
+  return false;
+}
+bool positive(double x) { return std::isfinite(x) && x > 0.0; }
+}  // namespace
+
+bool LeastSquaresOptions::IsValid(std::string* error) const {
+  if (max_iterations < 1) return refuse(error, "max_iterations must be at least 1");
+  for (double t : {function_tolerance, parameter_tolerance, gradient_tolerance})
+    if (!(positive(t) && t < 1.0)) return refuse(error, "a solver tolerance is outside (0, 1)");
+  return true;
+}
+
+bool CurveFitOptions::IsValid(std::string* error) const {
+  if (!solver.IsValid(error)) return false;
+  if (!positive(loss_scale)) return refuse(error, "loss_scale must be finite and positive");
+  if (!positive(max_rate) || !positive(max_amplitude))
+    return refuse(error, "max_rate and max_amplitude must be finite and positive");
+  if (start) {
+    for (int i = 0; i < kP; ++i)
+      if (!(std::isfinite((*start)[i]) && (*start)[i] >= 0.0))
+        return refuse(error, "the start parameters must be finite and >= 0");
+  }
+  return true;
+}
+
 const char* to_string(Termination t) noexcept {
   switch (t) {
     case Termination::kConverged: return "converged";
@@ -558,7 +592,9 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
                           const std::vector<double>& weights, const CurveFitOptions& options) {
   CurveFitSummary out;
   out.num_points = static_cast<int>(slip.size());
-  if (std::string problem = check_input(slip, kappa_prime, weights); !problem.empty()) {
+  std::string problem = check_input(slip, kappa_prime, weights);
+  if (problem.empty() && !options.IsValid(&problem)) problem = "invalid options: " + problem;
+  if (!problem.empty()) {
     out.termination = Termination::kInvalidInput;
     out.message = problem;
     return out;
@@ -589,7 +625,7 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
     }
     for (Candidate& c : starts) c = refine_rates(pts, c, options);
   } else {
-    starts.push_back({options.start.value_or(Params{0.5, 0.5, 10.0, 0.0, 0.0, 0.0}), options.single_exponential});
+    starts.push_back({options.start.value_or(kPolishOnlyStart), options.single_exponential});
   }
 
   bool have = false;

@@ -74,6 +74,10 @@ FamilyFitSummary fit_family(const std::vector<IndexedCurve>& curves,
     }
     points += c.slip.size();
   }
+  if (std::string why; !o.IsValid(&why)) {
+    out.message = "invalid options: " + why;
+    return out;
+  }
   if (curves.size() < 3 || points <= static_cast<std::size_t>(kP * kS)) {
     out.message = "too few curves or points for 15 subparameters";
     return out;
@@ -100,9 +104,8 @@ FamilyFitSummary fit_family(const std::vector<IndexedCurve>& curves,
   }
   // Each curve's index enters only its own residuals: above a few curves the Schur
   // complement eliminates them, so the cost stays linear in the number of curves.
-  const ceres::Solver::Options so = detail::levenberg_marquardt(
-      o.max_iterations, o.function_tolerance, o.parameter_tolerance, o.gradient_tolerance,
-      curves.size() > kDenseCurves ? ceres::DENSE_SCHUR : ceres::DENSE_QR);
+  const ceres::Solver::Options so =
+      detail::levenberg_marquardt(o.solver, curves.size() > kDenseCurves ? ceres::DENSE_SCHUR : ceres::DENSE_QR);
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
 

@@ -132,7 +132,7 @@ ceres::Solver::Summary solve(ceres::Problem& problem, const FieldFitOptions& o) 
   // A handful of parameters: the normal equations are tiny, and forming them costs one
   // pass over the Jacobian, where a dense QR would copy 10^6 x 5 numbers.
   const ceres::Solver::Options so =
-      detail::levenberg_marquardt(o.max_iterations, 1e-14, 1e-12, 1e-15, ceres::DENSE_NORMAL_CHOLESKY);
+      detail::levenberg_marquardt(o.solver, ceres::DENSE_NORMAL_CHOLESKY);
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
   return summary;
@@ -179,15 +179,7 @@ std::string check_input(const Data& d, const FieldFitOptions& o) {
        << " mode cannot identify its parameters";
     return os.str();
   }
-  if (!(o.loss_scale > 0.0) || !std::isfinite(o.loss_scale)) return "loss_scale must be positive";
-  if (!(o.max_rate > 0.0) || !(o.max_amplitude > 0.0)) return "max_rate and max_amplitude must be positive";
-  if (!free) {
-    const Calibration<double>& f = o.family;
-    bool finite = std::isfinite(f.s1);
-    for (const auto& row : f.sub)
-      for (double b : row) finite = finite && std::isfinite(b);
-    if (!finite || f.n < 2) return "the family is invalid (non-finite subparameters or fewer than 2 curves)";
-  }
+  if (std::string why; !o.IsValid(&why)) return why;
   return {};
 }
 
@@ -265,6 +257,24 @@ void family_start(const Data& d, const FieldFitOptions& o, double* v) {
 }  // namespace
 
 const char* to_string(FieldMode m) noexcept { return m == FieldMode::kFree ? "free" : "family"; }
+
+bool FieldFitOptions::IsValid(std::string* error) const {
+  const auto refuse = [error](const char* why) {
+    if (error) *error = why;
+    return false;
+  };
+  if (!solver.IsValid(error)) return false;
+  if (!(loss_scale > 0.0) || !std::isfinite(loss_scale)) return refuse("loss_scale must be positive");
+  if (!(max_rate > 0.0) || !(max_amplitude > 0.0)) return refuse("max_rate and max_amplitude must be positive");
+  if (max_ceres_covariance_residuals < 0) return refuse("max_ceres_covariance_residuals must not be negative");
+  if (mode == FieldMode::kFamily) {
+    bool finite = std::isfinite(family.s1);
+    for (const auto& row : family.sub)
+      for (double b : row) finite = finite && std::isfinite(b);
+    if (!finite || family.n < 2) return refuse("the family is invalid (non-finite subparameters or fewer than 2 curves)");
+  }
+  return true;
+}
 
 FieldFitSummary fit_field(const std::vector<double>& slip, const std::vector<double>& kappa,
                           const std::vector<double>& weights, const FieldFitOptions& options) {

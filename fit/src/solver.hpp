@@ -8,12 +8,11 @@
 
 namespace traction::fit::detail {
 
-// Single-threaded (the result must not depend on the machine) and silent; tolerances
-// and the linear solver are the caller's. Silent includes glog, through which Ceres
+// Single-threaded (the result must not depend on the machine) and silent; the stopping
+// rules (solver_options.hpp) and the linear solver are the caller's. Silent includes glog, through which Ceres
 // warns about every failed residual evaluation (thousands of lines on a bad start):
 // what a solver says reaches the user through its summary, not the terminal.
-inline ceres::Solver::Options levenberg_marquardt(int max_iterations, double function_tolerance,
-                                                  double parameter_tolerance, double gradient_tolerance,
+inline ceres::Solver::Options levenberg_marquardt(const LeastSquaresOptions& rules,
                                                   ceres::LinearSolverType linear_solver = ceres::DENSE_QR) {
   FLAGS_minloglevel = google::GLOG_FATAL;
   FLAGS_stderrthreshold = google::GLOG_FATAL;
@@ -21,10 +20,10 @@ inline ceres::Solver::Options levenberg_marquardt(int max_iterations, double fun
   so.minimizer_type = ceres::TRUST_REGION;
   so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
   so.linear_solver_type = linear_solver;
-  so.max_num_iterations = max_iterations;
-  so.function_tolerance = function_tolerance;
-  so.parameter_tolerance = parameter_tolerance;
-  so.gradient_tolerance = gradient_tolerance;
+  so.max_num_iterations = rules.max_iterations;
+  so.function_tolerance = rules.function_tolerance;
+  so.parameter_tolerance = rules.parameter_tolerance;
+  so.gradient_tolerance = rules.gradient_tolerance;
   so.num_threads = 1;
   so.logging_type = ceres::SILENT;
   so.minimizer_progress_to_stdout = false;

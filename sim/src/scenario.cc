@@ -464,13 +464,12 @@ json scenario_json(const Scenario& sc) {
 }
 
 calib::CurveSet family_reference_curves(const Scenario& sc) {
-  constexpr double kS1 = 0.5;
   // The schedule's soils, worst first by kappa'(s1).
   std::vector<std::string> names;
   for (const SoilChange& c : sc.schedule)
     if (std::find(names.begin(), names.end(), c.soil) == names.end()) names.push_back(c.soil);
   std::sort(names.begin(), names.end(), [&](const std::string& a, const std::string& b) {
-    return runtime::kappa_prime(sc.soils.at(a).q, kS1) < runtime::kappa_prime(sc.soils.at(b).q, kS1);
+    return runtime::kappa_prime(sc.soils.at(a).q, runtime::kSlipMax) < runtime::kappa_prime(sc.soils.at(b).q, runtime::kSlipMax);
   });
   // Reference curves in parameter space: the soils, the mean q of each pair of
   // neighbours, and the worst and best soils with a0, c0, c1 scaled by the margins. All
@@ -507,7 +506,7 @@ calib::CurveSet family_reference_curves(const Scenario& sc) {
     calib::ReferenceCurve c;
     c.label = label;
     for (int k = 0; k < sc.family.points_per_curve; ++k) {
-      const double s = kS1 * k / (sc.family.points_per_curve - 1);
+      const double s = runtime::kSlipMax * k / (sc.family.points_per_curve - 1);
       c.slip.push_back(s);
       c.kappa_prime.push_back(runtime::kappa_prime(q, s));
     }

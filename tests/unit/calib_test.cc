@@ -347,7 +347,7 @@ TEST(Pipeline, CrossingCurvesAreRefusedWithTheReason) {
 
 TEST(Pipeline, FitStoppedAtTheIterationLimitIsAWarningNamingTheCurve) {
   CalibrationOptions o;
-  o.fit.max_iterations = 1;
+  o.fit.solver.max_iterations = 1;
   o.fit.global_search = false;
   const CalibrationResult r = calibrate(read_curves_csv(kSoils), o);
   EXPECT_THAT(::testing::PrintToString(r.warnings), HasSubstr("iteration limit"));

@@ -10,6 +10,8 @@
 
 #include "traction/calib/brixius.hpp"
 #include "traction/fit/curve_fit.hpp"
+#include "traction/fit/family_fit.hpp"
+#include "traction/fit/field_fit.hpp"
 
 namespace {
 
@@ -19,7 +21,7 @@ using traction::fit::Params;
 using traction::fit::Termination;
 using traction::runtime::kappa_prime;
 
-std::vector<double> slips(int n, double s1 = 0.5) {
+std::vector<double> slips(int n, double s1 = traction::runtime::kSlipMax) {
   std::vector<double> s;
   for (int j = 0; j < n; ++j) s.push_back(s1 * j / (n - 1));
   return s;
@@ -195,7 +197,7 @@ TEST(FitCurve, IterationLimitIsReportedAsNoConvergence) {
   const auto s = slips(50);
   CurveFitOptions o;
   o.global_search = false;
-  o.max_iterations = 1;
+  o.solver.max_iterations = 1;
   o.start = Params{0.1, 0.1, 1.0, 0.1, 0.5};
   const auto sum = fit_curve(s, sample(Params{0.8, 0.5, 14.0, 0.3, 2.0}, s, 0.0, 1), {}, o);
   EXPECT_EQ(sum.termination, Termination::kNoConvergence) << sum.full_report();
@@ -203,3 +205,43 @@ TEST(FitCurve, IterationLimitIsReportedAsNoConvergence) {
 }
 
 }  // namespace
+
+// Options with an owner: every solver refuses options it cannot use, naming why.
+TEST(FitOptions, InvalidOptionsAreRefusedWithTheirReason) {
+  std::string why;
+  EXPECT_TRUE(traction::fit::LeastSquaresOptions{}.IsValid(&why)) << why;
+  EXPECT_TRUE(traction::fit::kFieldFitRules.IsValid(&why)) << why;
+  traction::fit::LeastSquaresOptions rules;
+  rules.max_iterations = 0;
+  EXPECT_FALSE(rules.IsValid(&why));
+  EXPECT_NE(why.find("max_iterations"), std::string::npos) << why;
+  rules = {};
+  rules.gradient_tolerance = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(rules.IsValid(nullptr));
+
+  const auto s = slips(20);
+  std::vector<double> y;
+  for (double x : s) y.push_back(0.6 * (1 - std::exp(-9.0 * x)));
+  CurveFitOptions o;
+  o.max_amplitude = -1.0;
+  EXPECT_FALSE(o.IsValid(&why));
+  auto sum = fit_curve(s, y, {}, o);
+  EXPECT_EQ(sum.termination, Termination::kInvalidInput);
+  EXPECT_NE(sum.message.find("max_rate and max_amplitude"), std::string::npos) << sum.message;
+  o = {};
+  o.start = traction::fit::Params{0.5, -0.1, 9.0, 0.0, 0.0, 0.0};
+  EXPECT_EQ(fit_curve(s, y, {}, o).termination, Termination::kInvalidInput);
+  o = {};
+  o.solver.parameter_tolerance = 0.0;
+  EXPECT_EQ(fit_curve(s, y, {}, o).termination, Termination::kInvalidInput);
+  EXPECT_TRUE(CurveFitOptions{}.IsValid(nullptr));
+
+  traction::fit::FieldFitOptions f;
+  EXPECT_TRUE(f.IsValid(&why)) << why;
+  f.solver.max_iterations = -3;
+  EXPECT_FALSE(f.IsValid(&why));
+  traction::fit::FamilyFitOptions fam;
+  EXPECT_TRUE(fam.IsValid(&why)) << why;
+  fam.solver.function_tolerance = 2.0;
+  EXPECT_FALSE(fam.IsValid(&why));
+}

@@ -28,7 +28,7 @@ inline void quadratic_through(double first, double mid, double last, int n, doub
 inline Calibration<double> family_through(const CurveParams<double>& worst,
                                           const CurveParams<double>& mid,
                                           const CurveParams<double>& best, int n = 25,
-                                          double s1 = 0.5) {
+                                          double s1 = kSlipMax) {
   Calibration<double> cal{};
   for (int i = 0; i < kParamCount; ++i) quadratic_through(worst[i], mid[i], best[i], n, cal.sub[i]);
   cal.n = n;

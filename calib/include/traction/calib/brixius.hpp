@@ -17,6 +17,8 @@
 #include <string>
 #include <vector>
 
+#include "traction/runtime/constants.hpp"
+
 namespace traction::calib {
 
 double brixius_net_traction(double bn, double slip);
@@ -26,7 +28,7 @@ inline double brixius_rho_e(double bn) { return 1.0 / bn; }
 inline constexpr double kBrixiusRhoI = 0.04;
 
 // Slip of point j of `points` evenly spaced over [0, s1]: s_j = s1 * j / (points - 1).
-double reference_slip(int j, int points, double s1 = 0.5);
+double reference_slip(int j, int points, double s1 = runtime::kSlipMax);
 
 // The curves CSV (header curve,slip,kappa_prime) for the given mobility numbers, one
 // curve per B_n labelled "Bn=<value>", numbers written so that they read back exactly.

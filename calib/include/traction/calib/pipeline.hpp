@@ -81,7 +81,7 @@ struct CalibrationOptions {
   // The paper's two exponentials, or with the falling linear term d s (model.hpp).
   runtime::CurveModel model = runtime::CurveModel::kTwoExponential;
   int n_curves = 25;   // n of stage 3
-  double s1 = 0.5;     // upper slip bound; kappa'50 is kappa'(s1)
+  double s1 = runtime::kSlipMax;  // upper slip bound; kappa'50 is kappa'(s1)
   // Per-curve NRMSE above which a curve is reported as one the model cannot follow.
   double poor_fit_nrmse = 0.02;
   fit::CurveFitOptions fit;

@@ -45,7 +45,7 @@ namespace traction::fit {
 
 struct FamilyConditions {
   int n = 25;
-  double s1 = 0.5;
+  double s1 = runtime::kSlipMax;
   double slip_from = 0.0;  // (4) is required on [slip_from, s1]
   // Required d kappa'/dk at slip s: the margin of condition (4), > 0.
   std::function<double(double)> min_dkappa_dk;
@@ -58,8 +58,9 @@ struct FamilyConditions {
   std::array<bool, runtime::kParamCount> fixed_zero{};   // rows held at 0
   double min_slope_term = 0.0;                           // margin of (2), > 0
   double min_kappa50 = 0.0;                              // margin of (3), > 0
-  // Empty when the conditions are usable, else why not.
-  std::string invalid_reason() const;
+  // True when the conditions are usable; else false with the reason in *error (when
+  // error is not null). The constrained fits answer an invalid set with that reason.
+  bool IsValid(std::string* error) const;
 };
 
 // One point where a condition is required or failed.

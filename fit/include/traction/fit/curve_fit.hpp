@@ -47,6 +47,7 @@
 #include <vector>
 
 #include "traction/runtime/model.hpp"
+#include "traction/fit/solver_options.hpp"
 
 namespace traction::fit {
 
@@ -63,16 +64,15 @@ const char* to_string(Termination t) noexcept;
 
 enum class Loss { kSquared, kHuber, kCauchy };
 
+// Options of fit_curve. IsValid() says whether they can be used; fit_curve answers
+// Termination::kInvalidInput with the reason when they cannot.
 struct CurveFitOptions {
   // Start of the Levenberg-Marquardt polish besides the global search, e.g. the fit
   // of the neighbouring curve in a family (continuity).
   std::optional<Params> start;
   bool global_search = true;       // the start search of stage 1 (off: polish `start` only)
   bool single_exponential = false; // hold (c1, b1) at (0, 0): kappa' = a0 - c0 e^(-b0 s) - d s
-  int max_iterations = 500;        // Levenberg-Marquardt iterations per start
-  double function_tolerance = 1e-15;
-  double parameter_tolerance = 1e-12;
-  double gradient_tolerance = 1e-16;
+  LeastSquaresOptions solver;      // the Levenberg-Marquardt polish, per start
   runtime::CurveModel model = runtime::CurveModel::kTwoExponential;
   Loss loss = Loss::kSquared;
   double loss_scale = 0.01;        // residual size at which a robust loss bends
@@ -84,6 +84,11 @@ struct CurveFitOptions {
   // off along that valley; kappa' is a ratio below 1.5, so amplitudes beyond this say
   // nothing physical.
   double max_amplitude = 5.0;
+
+  // True when the solver's rules are valid, loss_scale, max_rate and max_amplitude are
+  // finite and positive, and a start, if given, is finite and >= 0; else false with the
+  // reason in *error (when error is not null).
+  bool IsValid(std::string* error) const;
 };
 
 struct CurveFitSummary {

@@ -37,11 +37,12 @@ struct IndexedCurve {
   std::vector<double> weight;  // per point (empty: all 1), e.g. the counts of binned points
 };
 
+// Options of fit_family: the Levenberg-Marquardt stopping rules (solver_options.hpp).
+// fit_family answers Termination::kInvalidInput when they are not valid.
 struct FamilyFitOptions {
-  int max_iterations = 500;
-  double function_tolerance = 1e-15;
-  double parameter_tolerance = 1e-12;
-  double gradient_tolerance = 1e-16;
+  LeastSquaresOptions solver;
+
+  bool IsValid(std::string* error) const { return solver.IsValid(error); }
 };
 
 struct FamilyFitSummary {

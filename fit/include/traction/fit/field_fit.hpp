@@ -65,7 +65,7 @@ struct FieldFitOptions {
   FieldMode mode = FieldMode::kFree;
   Loss loss = Loss::kSquared;
   double loss_scale = 0.01;  // residual size at which a robust loss bends
-  int max_iterations = 200;  // Levenberg-Marquardt
+  LeastSquaresOptions solver = kFieldFitRules;  // Levenberg-Marquardt (solver_options.hpp)
   double max_rate = 200.0;   // upper bound on b0, b1 (free mode)
   // Upper bound on c0, c1 (free mode). As b -> 0 with c b fixed, c (1 - e^{-b s})
   // becomes the straight line c b s, which noisy data often prefer; without a bound
@@ -76,6 +76,11 @@ struct FieldFitOptions {
   // N x m Jacobian); above, the inverse of the normal matrix J^T J accumulated block by
   // block: the same matrix in exact arithmetic, for 10^6 points 10 ms instead of 1.5 s.
   int max_ceres_covariance_residuals = 100000;
+
+  // True when the solver's rules are valid, loss_scale, max_rate and max_amplitude are
+  // finite and positive, max_ceres_covariance_residuals >= 0 and, in family mode, the
+  // family is finite with at least 2 curves; else false with the reason in *error.
+  bool IsValid(std::string* error) const;
 };
 
 struct FieldFitSummary {

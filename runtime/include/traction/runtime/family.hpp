@@ -14,6 +14,7 @@
 
 #include <type_traits>
 
+#include "traction/runtime/constants.hpp"
 #include "traction/runtime/model.hpp"
 #include "traction/runtime/status.hpp"
 
@@ -57,7 +58,7 @@ struct Calibration {
                 "a Calibration holds real subparameters: use Calibration<float> or <double>");
   T sub[kParamCount][kSubparamsPerParam];  // b_ij, row i in ParamIndex order
   int n;                                   // number of curves; k ranges over [1, n]
-  T s1;                                    // upper slip bound of the family (0.5)
+  T s1;                                    // upper slip bound of the family (kSlipMax)
 
   // q(k) by eq. (24). k is not clamped: callers pass 1 <= k <= n. Written out field
   // by field: on the Cortex-M4F at -Os a loop over q[i] costs a call of the conditional
@@ -139,7 +140,6 @@ struct Calibration {
 inline constexpr int kMaxCurves = 256;
 inline constexpr int kMonotoneSlipSamples = 64;
 inline constexpr int kMonotoneIndexSamples = 4;  // per unit of k
-inline constexpr double kDefaultMinSpreadFraction = 0.2;
 
 // f(k, s) and its partial derivative in k, sharing the two exponentials.
 template <typename T>

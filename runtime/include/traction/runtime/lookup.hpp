@@ -52,6 +52,7 @@
 
 #include "traction/runtime/bracketed_newton.hpp"
 #include "traction/runtime/family.hpp"
+#include "traction/runtime/constants.hpp"
 #include "traction/runtime/model.hpp"
 #include "traction/runtime/status.hpp"
 
@@ -59,10 +60,7 @@ namespace traction::runtime {
 
 enum class LookupMethod : std::uint8_t { kNewton, kScan };
 
-// Limits of plausible estimates: a tyre on soil has |kappa| < 1 and a rolling
-// resistance coefficient below 1; anything beyond is a failed estimate, not a soil.
-inline constexpr double kMaxAbsKappa = 1.0;
-inline constexpr double kMaxRho = 1.0;
+// kMaxAbsKappa and kMaxRho, the limits of plausible estimates, are in constants.hpp.
 inline constexpr int kMaxLookupIterations = 64;
 
 // One estimated operating point, as the estimator produces it.

@@ -3,6 +3,7 @@
 // the calibrated family compiled into this build, the curve look-up, the optimal
 // set-point and the supervisor. Each header explains its part; in reading order:
 //
+//   constants.hpp             s1, plausibility limits               (one definition each)
 //   model.hpp                 kappa'(s; q), kappa, eta_t           (eqs. 17, 26, 27)
 //   family.hpp                q(k) from 15 subparameters, Family   (eq. 24)
 //   generated_calibration.hpp the family of generated/traction_params.hpp
@@ -13,6 +14,7 @@
 //
 // Example: see supervisor.hpp, and examples/firmware/ for a complete program.
 
+#include "traction/runtime/constants.hpp"
 #include "traction/runtime/family.hpp"
 #include "traction/runtime/generated_calibration.hpp"
 #include "traction/runtime/lookup.hpp"

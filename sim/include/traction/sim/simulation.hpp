@@ -147,7 +147,7 @@ RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family
 
 // NRMSE (eq. 20) of a believed curve against a soil, over `points` slips on [0, s1].
 double curve_nrmse(const runtime::CurveParams<double>& q, double rho_e, const Soil& truth, bool bias_free,
-                   double s1 = 0.5, int points = 50);
+                   double s1 = runtime::kSlipMax, int points = 50);
 
 // The smallest NRMSE of kappa (eq. 20, as curve_nrmse) any member of the family reaches
 // against a soil: min over k on a grid of 100 steps per unit of k, with rho_e free (the

@@ -52,6 +52,7 @@
 #include <string>
 #include <vector>
 
+#include "traction/runtime/constants.hpp"
 #include "traction/runtime/model.hpp"
 
 namespace traction::sim {
@@ -117,7 +118,7 @@ struct SoilFit {
 // Fits one soil from its rows (all rows whose `soil` is `name`; at least 3). Throws
 // std::invalid_argument when there are too few rows or rho comes out below rho_i.
 SoilFit fit_published_soil(const std::vector<PublishedRow>& rows, const std::string& name,
-                           double rho_i, double sigma = 0.25, double s1 = 0.5);
+                           double rho_i, double sigma = 0.25, double s1 = runtime::kSlipMax);
 
 // One line per soil: rho, residuals and the optimum beside the published one.
 std::string soil_fit_report(const std::vector<SoilFit>& fits, const std::vector<PublishedRow>& rows);
