@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <functional>
 #include <array>
 #include <random>
 #include <sstream>
@@ -237,8 +238,10 @@ TEST(Generator, CommittedHeaderIsUpToDate) {
 TEST(Generator, CompiledInFamilyIsTheOneThePipelineComputes) {
   const CalibrationResult r = calibrate(read_curves_csv(kSoils));
   constexpr auto cal = traction::runtime::generated_calibration<double>();
-  for (int i = 0; i < 5; ++i)
-    for (int j = 0; j < 3; ++j) EXPECT_EQ(cal.sub[i][j], r.calibration.sub[i][j]) << i << j;
+  for (int i = 0; i < traction::runtime::kParamCount; ++i)
+    for (int j = 0; j < traction::runtime::kSubparamsPerParam; ++j)
+      EXPECT_EQ(cal.sub[i][j], r.calibration.sub[i][j]) << traction::runtime::kParamNames[i] << j;
+  EXPECT_EQ(cal.s1, r.calibration.s1);
   EXPECT_EQ(cal.n, r.calibration.n);
   EXPECT_EQ(std::string(traction::generated::kInputSha256), read_curves_csv(kSoils).sha256);
 }
@@ -321,8 +324,32 @@ TEST(Report, UndefinedFiguresAreNullNotNaN) {
   EXPECT_EQ(j["n_curves"], 25);
   EXPECT_EQ(j["subparameters"]["b0"].size(), 3u);
   EXPECT_EQ(j["curves"].size(), 7u);
-  EXPECT_EQ(j.dump().find("NaN"), std::string::npos);
-  EXPECT_EQ(j.dump().find("null,null"), std::string::npos);
+  // nlohmann writes a NaN or an infinity as null, so the dump cannot show one: walk the
+  // document itself. Every number is finite, and a null stands only where the report
+  // says a figure is undefined: a regression of a parameter constant over the family,
+  // or the standard error of a parameter at its bound.
+  std::vector<std::string> nulls;
+  std::function<void(const nlohmann::json&, const std::string&)> walk = [&](const nlohmann::json& v,
+                                                                            const std::string& path) {
+    if (v.is_number_float()) EXPECT_TRUE(std::isfinite(v.get<double>())) << path;
+    if (v.is_null()) nulls.push_back(path);
+    if (v.is_object())
+      for (const auto& [key, child] : v.items()) walk(child, path + "/" + key);
+    if (v.is_array())
+      for (std::size_t i = 0; i < v.size(); ++i) walk(v[i], path + "/" + std::to_string(i));
+  };
+  walk(j, "");
+  for (const std::string& path : nulls) {
+    const bool constant_row = path.find("_nrmse/c1") != std::string::npos ||
+                              path.find("_nrmse/b1") != std::string::npos ||
+                              path.find("_nrmse/d") != std::string::npos;
+    bool at_bound = false;
+    for (std::size_t c = 0; c < j["curves"].size(); ++c)
+      for (const char* p : traction::runtime::kParamNames)
+        if (path == "/curves/" + std::to_string(c) + "/std_error/" + p) at_bound = j["curves"][c]["at_bound"][p].get<bool>();
+    EXPECT_TRUE(constant_row || at_bound) << "unexpected null at " << path;
+  }
+  EXPECT_FALSE(nulls.empty());
 }
 
 TEST(Pipeline, CurveTheModelCannotFollowIsReported) {

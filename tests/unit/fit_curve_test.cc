@@ -92,20 +92,39 @@ TEST(FitCurve, CurveFallingAtHighSlipPutsSecondRateAtBoundWithoutStandardError) 
 }
 
 TEST(FitCurve, UnidentifiableParametersGetNoStandardError) {
-  // Two points per distinct slip at only three slips: five parameters cannot be told
-  // apart from three distinct abscissae.
-  std::vector<double> s, y;
-  for (double x : {0.1, 0.2, 0.4})
-    for (int r = 0; r < 3; ++r) {
-      s.push_back(x);
-      y.push_back(0.8 - 0.5 * std::exp(-14 * x) - 0.3 * std::exp(-2 * x) + 1e-4 * r);
+  // Three points at each of two slips: the fit takes its one-exponential canonical form
+  // (c1 = b1 = d = 0), and a0, c0, b0 cannot be told apart from two abscissae.
+  auto points = [](std::initializer_list<double> slips_at) {
+    std::pair<std::vector<double>, std::vector<double>> p;
+    for (double x : slips_at)
+      for (int r = 0; r < 3; ++r) {
+        p.first.push_back(x);
+        p.second.push_back(0.8 - 0.5 * std::exp(-14 * x) - 0.3 * std::exp(-2 * x) + 1e-4 * r);
+      }
+    return p;
+  };
+  const auto [s2, y2] = points({0.1, 0.4});
+  const auto two = fit_curve(s2, y2);
+  ASSERT_TRUE(two.usable()) << two.full_report();
+  EXPECT_FALSE(two.covariance_available) << two.full_report();
+  EXPECT_FALSE(two.covariance_message.empty());
+  for (int i = 0; i < traction::runtime::kParamCount; ++i) EXPECT_FALSE(two.std_error[i].has_value()) << i;
+
+  // At three slips the same three parameters are identified: each free one has a
+  // finite, positive standard error and each one at a bound none.
+  const auto [s3, y3] = points({0.1, 0.2, 0.4});
+  const auto three = fit_curve(s3, y3);
+  ASSERT_TRUE(three.usable()) << three.full_report();
+  EXPECT_TRUE(three.covariance_available) << three.covariance_message;
+  int free_count = 0;
+  for (int i = 0; i < traction::runtime::kParamCount; ++i) {
+    EXPECT_EQ(three.std_error[i].has_value(), !three.at_bound[i]) << i;
+    if (three.std_error[i]) {
+      EXPECT_TRUE(std::isfinite(*three.std_error[i]) && *three.std_error[i] > 0.0) << i;
+      ++free_count;
     }
-  const auto sum = fit_curve(s, y);
-  ASSERT_TRUE(sum.usable()) << sum.full_report();
-  if (!sum.covariance_available) {
-    EXPECT_FALSE(sum.covariance_message.empty());
-    for (int i = 0; i < 5; ++i) EXPECT_FALSE(sum.std_error[i].has_value());
   }
+  EXPECT_EQ(free_count, 3) << three.full_report();
 }
 
 // Independent reference for the Brixius curves: their best bounded fit has b1 at its
