@@ -102,7 +102,6 @@ if(TARGET calibrate)
   set_tests_properties(cli.setpoint.plots PROPERTIES FIXTURES_SETUP setpoint_plots)
   set(figures ${CMAKE_CURRENT_BINARY_DIR}/cli_setpoint/plots/figures)
   add_test(NAME cli.setpoint.plots_written
-           COMMAND ${CMAKE_COMMAND} -E md5sum ${figures}/setpoint_vs_sigma.png ${figures}/setpoint_vs_sigma.csv
-                   ${figures}/setpoint_map.png ${figures}/setpoint_map.csv)
+           COMMAND ${CMAKE_COMMAND} -DFIGURES=${figures} -P ${CMAKE_CURRENT_SOURCE_DIR}/check_figures.cmake)
   set_tests_properties(cli.setpoint.plots_written PROPERTIES LABELS cli FIXTURES_REQUIRED setpoint_plots)
 endif()

@@ -1,0 +1,66 @@
+# What `calibrate setpoint-plots` wrote, checked for content rather than existence:
+# each PNG starts with the PNG signature and is larger than an empty plot, each CSV has
+# its header and the rows the command computes (5 soils x 101 sigmas; the map's 2
+# strategies x 32361 grid points), and each gnuplot file holds its inline data blocks
+# with the rows of its curves (10 curves of 101 sigmas).
+# Usage: cmake -DFIGURES=dir -P check_figures.cmake
+function(fail what)
+  message(FATAL_ERROR "${what}")
+endfunction()
+
+function(check_png name)
+  set(f ${FIGURES}/${name})
+  if(NOT EXISTS ${f})
+    fail("${f}: missing")
+  endif()
+  file(READ ${f} head LIMIT 8 HEX)
+  if(NOT head STREQUAL "89504e470d0a1a0a")
+    fail("${f}: not a PNG (starts with ${head})")
+  endif()
+  file(SIZE ${f} size)
+  if(size LESS 20000)  # these figures are 100-140 kB; an empty frame is a few kB
+    fail("${f}: only ${size} bytes: no curves drawn")
+  endif()
+endfunction()
+
+function(check_csv name header rows)
+  set(f ${FIGURES}/${name})
+  file(STRINGS ${f} lines)
+  list(LENGTH lines n)
+  list(GET lines 0 first)
+  if(NOT first STREQUAL header)
+    fail("${f}: header '${first}', expected '${header}'")
+  endif()
+  math(EXPR data "${n} - 1")
+  if(NOT data EQUAL rows)
+    fail("${f}: ${data} data rows, expected ${rows}")
+  endif()
+endfunction()
+
+# Rows of each inline data block ($dN << EOD ... EOD) of a gnuplot file, as a list.
+function(gp_block_rows name out)
+  file(STRINGS ${FIGURES}/${name} lines)
+  set(counts)
+  set(inside FALSE)
+  foreach(line IN LISTS lines)
+    if(line MATCHES "<< EOD$")
+      set(inside TRUE)
+      set(n 0)
+    elseif(inside AND line STREQUAL "EOD")
+      list(APPEND counts ${n})
+      set(inside FALSE)
+    elseif(inside)
+      math(EXPR n "${n} + 1")
+    endif()
+  endforeach()
+  set(${out} "${counts}" PARENT_SCOPE)
+endfunction()
+
+check_png(setpoint_vs_sigma.png)
+check_png(setpoint_map.png)
+check_csv(setpoint_vs_sigma.csv "k,rho_e,rho_i,sigma,status,setpoint,s0,kappa,eta_t" 505)
+check_csv(setpoint_map.csv "sigma,slip,kappa,upd_con,status,index,setpoint" 64722)
+gp_block_rows(setpoint_vs_sigma.gp blocks)
+if(NOT blocks STREQUAL "101;101;101;101;101;101;101;101;101;101")
+  fail("setpoint_vs_sigma.gp: data blocks of ${blocks} rows, expected 10 of 101")
+endif()
