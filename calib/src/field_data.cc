@@ -11,6 +11,7 @@
 
 #include "csv_support.hpp"
 #include "traction/calib/atomic_file.hpp"
+#include "traction/runtime/constants.hpp"
 
 namespace traction::calib {
 
@@ -18,7 +19,7 @@ namespace {
 
 namespace rt = traction::runtime;
 
-constexpr double kMaxAbsKappa = 1.5;
+constexpr double kMaxAbsKappa = rt::kMaxAbsKappaInput;  // a reader's limit: constants.hpp
 constexpr double kMaxWeightRatio = 1e6;   // largest / smallest point weight
 constexpr double kSampleJitter = 0.1;     // relative deviation of an interval from T_s
 constexpr double kMaxUnevenShare = 0.01;  // share of such intervals a log may have
@@ -331,9 +332,8 @@ FieldData read_log(const std::string& name, const rt::EstimatorConfig<double>& v
       ++d.skipped["dropout"];
       continue;
     }
-    if (!e.valid()) {
-      const unsigned lowest = e.status & (~e.status + 1u);
-      ++d.skipped[rt::estimate_flag_name(lowest)];
+    if (!e.ok()) {
+      ++d.skipped[rt::status_name(e.status.first())];
       continue;
     }
     // Points closer than point_interval carry no new information (tolerance: a

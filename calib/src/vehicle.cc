@@ -25,7 +25,7 @@ rt::EstimatorConfig<double> read_vehicle_json(const std::string& path, double de
     a.number("rho_i", w.rho_i, 0.0, kInf);
     a.finish();
     // The estimator checks the rest once it has a sample time; the tyre is named here.
-    if (!rt::TyreModel<double>::from(w.tyre).valid) {
+    if (!rt::TyreModel<double>::from(w.tyre).ok()) {
       a.fail(a.where("r0"), "with 'width' and 'pressure' is not a tyre the model knows (m, m, bar)");
     }
     const bool rear = std::string(axle) == "rear";

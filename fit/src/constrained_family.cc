@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 namespace traction::fit {
 
@@ -48,18 +49,15 @@ double condition(const Cal& cal, const FamilyConditions& c, const ConditionPoint
       return q[p.param] - margin_scale * c.min_param[p.param];
     }
     case ConditionPoint::kSlopeTerm: {
-      if (g) {
-        for (int r = 0; r < kS; ++r) {
-          (*g)[runtime::kC0 * kS + r] = q.b0 * pw[r];
-          (*g)[runtime::kB0 * kS + r] = q.c0 * pw[r];
-          (*g)[runtime::kC1 * kS + r] = q.b1 * pw[r];
-          (*g)[runtime::kB1 * kS + r] = q.c1 * pw[r];
-        }
-      }
-      return q.c0 * q.b0 + q.c1 * q.b1 - margin_scale * c.min_slope_term;
+      double dq[kP];
+      const double v = runtime::slope_term(q, &dq);
+      if (g)
+        for (int i = 0; i < kP; ++i)
+          for (int r = 0; r < kS; ++r) (*g)[i * kS + r] = dq[i] * pw[r];
+      return v - margin_scale * c.min_slope_term;
     }
     case ConditionPoint::kKappa50: {
-      const auto d = runtime::kappa_prime_derivatives(q, c.s1);
+      const auto d = runtime::curve_jet<runtime::kJetGradient>(q, c.s1);
       if (g)
         for (int i = 0; i < kP; ++i)
           for (int r = 0; r < kS; ++r) (*g)[i * kS + r] = d.dq[i] * pw[r];
@@ -67,13 +65,10 @@ double condition(const Cal& cal, const FamilyConditions& c, const ConditionPoint
     }
     case ConditionPoint::kMonotone: {
       // D = sum_i (d kappa'/d q_i) q_i'(k), q_i'(k) = B_i1 + 2 B_i2 k.
-      const auto d = runtime::kappa_prime_derivatives(q, p.s);
-      double t[kP];
+      const auto d = runtime::curve_jet<runtime::kJetGradient | runtime::kJetHessian>(q, p.s);
+      const Params t = cal.params_slope_at(k);
       double D = 0.0;
-      for (int i = 0; i < kP; ++i) {
-        t[i] = cal.sub[i][1] + 2.0 * cal.sub[i][2] * k;
-        D += d.dq[i] * t[i];
-      }
+      for (int i = 0; i < kP; ++i) D += d.dq[i] * t[i];
       if (g) {
         for (int i = 0; i < kP; ++i) {
           double h = 0.0;
@@ -325,8 +320,10 @@ ConstrainedFitSummary solve_with_conditions(const Layout& L, const FamilyConditi
       const nlopt::result r = opt.optimize(x, f);
       solver_message = fmt::format("SLSQP stopped with NLopt code {} after {} evaluations", static_cast<int>(r),
                                    opt.get_numevals());
-    } catch (const std::exception& e) {
-      // Roundoff-limited and similar stops leave x at the last iterate.
+    } catch (const std::runtime_error& e) {
+      // NLopt's run-time stops (roundoff-limited, generic SLSQP failure) leave x at the
+      // last iterate, which the conditions below judge; a bad argument or a failed
+      // allocation is a fault and propagates.
       solver_message = fmt::format("SLSQP stopped: {} after {} evaluations", e.what(), opt.get_numevals());
     }
     const Cal cal = L.calibration(s.x_of(x.data()));
@@ -375,20 +372,24 @@ std::array<double, kP> scales_of(const Cal& cal, const FamilyConditions& c) {
 
 }  // namespace
 
-std::string FamilyConditions::invalid_reason() const {
-  if (n < 2 || n > runtime::kMaxCurves) return "n is outside [2, kMaxCurves]";
-  if (!(s1 > 0.0 && s1 < 1.0)) return "s1 is outside (0, 1)";
-  if (!(slip_from >= 0.0 && slip_from < s1)) return "slip_from is outside [0, s1)";
-  if (!min_dkappa_dk) return "no margin for the monotonicity in k";
+bool FamilyConditions::IsValid(std::string* error) const {
+  const auto refuse = [error](const char* why) {
+    if (error) *error = why;
+    return false;
+  };
+  if (n < 2 || n > runtime::kMaxCurves) return refuse("n is outside [2, kMaxCurves]");
+  if (!(s1 > 0.0 && s1 < 1.0)) return refuse("s1 is outside (0, 1)");
+  if (!(slip_from >= 0.0 && slip_from < s1)) return refuse("slip_from is outside [0, s1)");
+  if (!min_dkappa_dk) return refuse("no margin for the monotonicity in k");
   for (int b = 0; b < kCheckSlips; ++b)
-    if (!(min_dkappa_dk(slip_at(*this, b, kCheckSlips)) > 0.0)) return "the monotonicity margin is not positive";
+    if (!(min_dkappa_dk(slip_at(*this, b, kCheckSlips)) > 0.0)) return refuse("the monotonicity margin is not positive");
   for (int i = 0; i < kP; ++i) {
-    if (!(min_param[i] >= 0.0) || !std::isfinite(min_param[i])) return "a parameter margin is negative or not finite";
-    if (!fixed_zero[i] && !(max_param[i] > min_param[i])) return "a parameter's upper bound is not above its margin";
+    if (!(min_param[i] >= 0.0) || !std::isfinite(min_param[i])) return refuse("a parameter margin is negative or not finite");
+    if (!fixed_zero[i] && !(max_param[i] > min_param[i])) return refuse("a parameter's upper bound is not above its margin");
   }
-  if (!(min_slope_term > 0.0) || !std::isfinite(min_slope_term)) return "the slope-term margin is not positive";
-  if (!(min_kappa50 > 0.0) || !std::isfinite(min_kappa50)) return "the kappa'(s1) margin is not positive";
-  return {};
+  if (!(min_slope_term > 0.0) || !std::isfinite(min_slope_term)) return refuse("the slope-term margin is not positive");
+  if (!(min_kappa50 > 0.0) || !std::isfinite(min_kappa50)) return refuse("the kappa'(s1) margin is not positive");
+  return true;
 }
 
 std::vector<ConditionPoint> failed_conditions(const Cal& cal, const FamilyConditions& c, double margin_scale) {
@@ -429,7 +430,7 @@ ConstrainedFitSummary fit_parameters_in_k(const std::vector<double>& ks, const s
                                           const FamilyConditions& conditions, const Cal& start) {
   ConstrainedFitSummary out;
   out.calibration = start;
-  if (const std::string why = conditions.invalid_reason(); !why.empty()) {
+  if (std::string why; !conditions.IsValid(&why)) {
     out.message = "invalid conditions: " + why;
     return out;
   }
@@ -478,7 +479,7 @@ ConstrainedFitSummary fit_family_constrained(const std::vector<IndexedCurve>& cu
   ConstrainedFitSummary out;
   out.calibration = start;
   for (const IndexedCurve& c : curves) out.index.push_back(c.index);
-  if (const std::string why = conditions.invalid_reason(); !why.empty()) {
+  if (std::string why; !conditions.IsValid(&why)) {
     out.message = "invalid conditions: " + why;
     return out;
   }
@@ -507,11 +508,10 @@ ConstrainedFitSummary fit_family_constrained(const std::vector<IndexedCurve>& cu
       const double kj = k[j];
       const double pw[kS] = {1.0, kj, kj * kj};
       const Params q = cal.params_at(kj);
-      double t[kP];
-      for (int i = 0; i < kP; ++i) t[i] = cal.sub[i][1] + 2.0 * cal.sub[i][2] * kj;
+      const Params t = cal.params_slope_at(kj);
       const IndexedCurve& c = curves[j];
       for (std::size_t l = 0; l < c.slip.size(); ++l) {
-        const auto d = runtime::kappa_prime_derivatives(q, c.slip[l]);
+        const auto d = runtime::curve_jet<runtime::kJetGradient>(q, c.slip[l]);
         const double w = c.weight.empty() ? 1.0 : c.weight[l];
         const double r = c.kappa_prime[l] - d.value;
         f += 0.5 * w * r * r;

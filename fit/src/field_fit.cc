@@ -136,7 +136,7 @@ void add_family_residuals(ceres::Problem& problem, const Data& d, double* v, con
 }
 
 ceres::Solver::Summary solve(ceres::Problem& problem, const FieldFitOptions& o) {
-  const ceres::Solver::Options so = detail::levenberg_marquardt(o.max_iterations, 1e-14, 1e-12, 1e-15);
+  const ceres::Solver::Options so = detail::levenberg_marquardt(o.solver);
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
   return summary;
@@ -210,15 +210,7 @@ std::string check_input(const Data& d, const FieldFitOptions& o) {
        << " mode cannot identify its parameters";
     return os.str();
   }
-  if (!(o.loss_scale > 0.0) || !std::isfinite(o.loss_scale)) return "loss_scale must be positive";
-  if (!(o.max_rate > 0.0) || !(o.max_amplitude > 0.0)) return "max_rate and max_amplitude must be positive";
-  if (!free) {
-    const Calibration<double>& f = o.family;
-    bool finite = std::isfinite(f.s1);
-    for (const auto& row : f.sub)
-      for (double b : row) finite = finite && std::isfinite(b);
-    if (!finite || f.n < 2) return "the family is invalid (non-finite subparameters or fewer than 2 curves)";
-  }
+  if (std::string why; !o.IsValid(&why)) return why;
   return {};
 }
 
@@ -296,6 +288,23 @@ void family_start(const Data& d, const FieldFitOptions& o, double* v) {
 }  // namespace
 
 const char* to_string(FieldMode m) noexcept { return m == FieldMode::kFree ? "free" : "family"; }
+
+bool FieldFitOptions::IsValid(std::string* error) const {
+  const auto refuse = [error](const char* why) {
+    if (error) *error = why;
+    return false;
+  };
+  if (!solver.IsValid(error)) return false;
+  if (!(loss_scale > 0.0) || !std::isfinite(loss_scale)) return refuse("loss_scale must be positive");
+  if (!(max_rate > 0.0) || !(max_amplitude > 0.0)) return refuse("max_rate and max_amplitude must be positive");
+  if (mode == FieldMode::kFamily) {
+    bool finite = std::isfinite(family.s1);
+    for (const auto& row : family.sub)
+      for (double b : row) finite = finite && std::isfinite(b);
+    if (!finite || family.n < 2) return refuse("the family is invalid (non-finite subparameters or fewer than 2 curves)");
+  }
+  return true;
+}
 
 FieldFitSummary fit_field(const std::vector<double>& slip, const std::vector<double>& kappa,
                           const std::vector<double>& weights, const FieldFitOptions& options) {

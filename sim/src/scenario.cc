@@ -57,7 +57,7 @@ void read_soil(const json& j, const std::string& path, const std::string& file, 
   if (!(std::fabs(bias) <= kCurveBiasTolerance))
     r.fail("soil '" + path + "'", fmt::format("has kappa'(0) = a0 - c0 - c1 = {:.6g}: the curve must be bias-free "
                                               "(the bias is rho_e)", bias));
-  if (!(soil.q.c0 * soil.q.b0 > 0.0 || soil.q.c1 * soil.q.b1 > 0.0))
+  if (!(runtime::slope_term(soil.q) > 0.0))
     r.fail("soil '" + path + "'", "has a flat curve: c0 b0 and c1 b1 are both 0");
 }
 
@@ -400,13 +400,12 @@ json scenario_json(const Scenario& sc) {
 }
 
 calib::CurveSet family_reference_curves(const Scenario& sc) {
-  constexpr double kS1 = 0.5;
   // The schedule's soils, worst first by kappa'(s1).
   std::vector<std::string> names;
   for (const SoilChange& c : sc.schedule)
     if (std::find(names.begin(), names.end(), c.soil) == names.end()) names.push_back(c.soil);
   std::sort(names.begin(), names.end(), [&](const std::string& a, const std::string& b) {
-    return runtime::kappa_prime(sc.soils.at(a).q, kS1) < runtime::kappa_prime(sc.soils.at(b).q, kS1);
+    return runtime::kappa_prime(sc.soils.at(a).q, runtime::kSlipMax) < runtime::kappa_prime(sc.soils.at(b).q, runtime::kSlipMax);
   });
   // Reference curves in parameter space: the soils, the mean q of each pair of
   // neighbours, and the worst and best soils with a0, c0, c1 scaled by the margins. All
@@ -443,7 +442,7 @@ calib::CurveSet family_reference_curves(const Scenario& sc) {
     calib::ReferenceCurve c;
     c.label = label;
     for (int k = 0; k < sc.family.points_per_curve; ++k) {
-      const double s = kS1 * k / (sc.family.points_per_curve - 1);
+      const double s = runtime::kSlipMax * k / (sc.family.points_per_curve - 1);
       c.slip.push_back(s);
       c.kappa_prime.push_back(runtime::kappa_prime(q, s));
     }

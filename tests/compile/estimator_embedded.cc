@@ -20,7 +20,7 @@ T probe(const rt::EstimatorConfig<T>& config, const rt::EstimatorInput<T>& in) {
   const rt::Estimate<T> k = kalman.update(in);
   kalman.reset();
   const T variance = kalman.kappa_variance() + kalman.rho_e_variance();
-  return e.valid() && k.valid() ? e.kappa + k.kappa + variance + s.slip + r.value + l.left : T(0);
+  return e.ok() && k.ok() ? e.kappa + k.kappa + variance + s.slip + r.value + l.left : T(0);
 }
 
 template float probe<float>(const rt::EstimatorConfig<float>&, const rt::EstimatorInput<float>&);

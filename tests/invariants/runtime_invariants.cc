@@ -101,7 +101,7 @@ rt::KalmanTuning<T> random_sample_tuning() {
 template <typename T>
 bool kalman_ok(const rt::KalmanTractionEstimator<T>& est, const rt::Estimate<T>& e, long i) {
   bool ok = true;
-  if (!e.valid()) {
+  if (!e.ok()) {
     ok = e.slip == T(0) && e.kappa == T(0) && e.rho_e == T(0);
   } else {
     ok = std::isfinite(e.slip) && e.slip >= T(-1) && e.slip <= T(1) && std::isfinite(e.kappa) &&
@@ -160,7 +160,7 @@ bool run(long count, std::uint64_t seed, Counts& c) {
     if (i % 4 == 0) {
       const rt::Estimate<T> e = kalman.update(random_sample<T>(rng));
       ++c.kalman_samples;
-      c.kalman_valid += e.valid();
+      c.kalman_valid += e.ok();
       if (!kalman_ok(kalman, e, i)) return false;
     }
     const rt::OperatingPoint<T> op{draw<T>(rng, T(-0.1), T(0.6)), draw<T>(rng, T(-0.2), T(0.9)),
@@ -189,7 +189,7 @@ bool run(long count, std::uint64_t seed, Counts& c) {
       config.sigma = window_config.sigma = draw<T>(rng, T(0), T(1));
       config.rho_i = window_config.rho_i = draw<T>(rng, T(0), T(0.1));
     }
-    const rt::Measurement<T> m{op.slip, op.kappa, op.rho_e, (rng() % 8) != 0};
+    const rt::Measurement<T> m{op.slip, op.kappa, op.rho_e, (rng() % 8) != 0 ? rt::Status::kOk : rt::Status::kNoEstimate};
     const T dt = draw<T>(rng, T(0), T(0.05));
     const T previous = state.setpoint;
     const auto out = rt::supervisor_step(family, config, state, dt, m);

@@ -10,6 +10,8 @@
 
 #include "traction/calib/brixius.hpp"
 #include "traction/fit/curve_fit.hpp"
+#include "traction/fit/family_fit.hpp"
+#include "traction/fit/field_fit.hpp"
 
 namespace {
 
@@ -19,7 +21,7 @@ using traction::fit::Params;
 using traction::fit::Termination;
 using traction::runtime::kappa_prime;
 
-std::vector<double> slips(int n, double s1 = 0.5) {
+std::vector<double> slips(int n, double s1 = traction::runtime::kSlipMax) {
   std::vector<double> s;
   for (int j = 0; j < n; ++j) s.push_back(s1 * j / (n - 1));
   return s;
@@ -90,20 +92,39 @@ TEST(FitCurve, CurveFallingAtHighSlipPutsSecondRateAtBoundWithoutStandardError) 
 }
 
 TEST(FitCurve, UnidentifiableParametersGetNoStandardError) {
-  // Two points per distinct slip at only three slips: five parameters cannot be told
-  // apart from three distinct abscissae.
-  std::vector<double> s, y;
-  for (double x : {0.1, 0.2, 0.4})
-    for (int r = 0; r < 3; ++r) {
-      s.push_back(x);
-      y.push_back(0.8 - 0.5 * std::exp(-14 * x) - 0.3 * std::exp(-2 * x) + 1e-4 * r);
+  // Three points at each of two slips: the fit takes its one-exponential canonical form
+  // (c1 = b1 = d = 0), and a0, c0, b0 cannot be told apart from two abscissae.
+  auto points = [](std::initializer_list<double> slips_at) {
+    std::pair<std::vector<double>, std::vector<double>> p;
+    for (double x : slips_at)
+      for (int r = 0; r < 3; ++r) {
+        p.first.push_back(x);
+        p.second.push_back(0.8 - 0.5 * std::exp(-14 * x) - 0.3 * std::exp(-2 * x) + 1e-4 * r);
+      }
+    return p;
+  };
+  const auto [s2, y2] = points({0.1, 0.4});
+  const auto two = fit_curve(s2, y2);
+  ASSERT_TRUE(two.usable()) << two.full_report();
+  EXPECT_FALSE(two.covariance_available) << two.full_report();
+  EXPECT_FALSE(two.covariance_message.empty());
+  for (int i = 0; i < traction::runtime::kParamCount; ++i) EXPECT_FALSE(two.std_error[i].has_value()) << i;
+
+  // At three slips the same three parameters are identified: each free one has a
+  // finite, positive standard error and each one at a bound none.
+  const auto [s3, y3] = points({0.1, 0.2, 0.4});
+  const auto three = fit_curve(s3, y3);
+  ASSERT_TRUE(three.usable()) << three.full_report();
+  EXPECT_TRUE(three.covariance_available) << three.covariance_message;
+  int free_count = 0;
+  for (int i = 0; i < traction::runtime::kParamCount; ++i) {
+    EXPECT_EQ(three.std_error[i].has_value(), !three.at_bound[i]) << i;
+    if (three.std_error[i]) {
+      EXPECT_TRUE(std::isfinite(*three.std_error[i]) && *three.std_error[i] > 0.0) << i;
+      ++free_count;
     }
-  const auto sum = fit_curve(s, y);
-  ASSERT_TRUE(sum.usable()) << sum.full_report();
-  if (!sum.covariance_available) {
-    EXPECT_FALSE(sum.covariance_message.empty());
-    for (int i = 0; i < 5; ++i) EXPECT_FALSE(sum.std_error[i].has_value());
   }
+  EXPECT_EQ(free_count, 3) << three.full_report();
 }
 
 // Independent reference for the Brixius curves: their best bounded fit has b1 at its
@@ -195,7 +216,7 @@ TEST(FitCurve, IterationLimitIsReportedAsNoConvergence) {
   const auto s = slips(50);
   CurveFitOptions o;
   o.global_search = false;
-  o.max_iterations = 1;
+  o.solver.max_iterations = 1;
   o.start = Params{0.1, 0.1, 1.0, 0.1, 0.5};
   const auto sum = fit_curve(s, sample(Params{0.8, 0.5, 14.0, 0.3, 2.0}, s, 0.0, 1), {}, o);
   EXPECT_EQ(sum.termination, Termination::kNoConvergence) << sum.full_report();
@@ -203,3 +224,43 @@ TEST(FitCurve, IterationLimitIsReportedAsNoConvergence) {
 }
 
 }  // namespace
+
+// Options with an owner: every solver refuses options it cannot use, naming why.
+TEST(FitOptions, InvalidOptionsAreRefusedWithTheirReason) {
+  std::string why;
+  EXPECT_TRUE(traction::fit::LeastSquaresOptions{}.IsValid(&why)) << why;
+  EXPECT_TRUE(traction::fit::kFieldFitRules.IsValid(&why)) << why;
+  traction::fit::LeastSquaresOptions rules;
+  rules.max_iterations = 0;
+  EXPECT_FALSE(rules.IsValid(&why));
+  EXPECT_NE(why.find("max_iterations"), std::string::npos) << why;
+  rules = {};
+  rules.gradient_tolerance = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(rules.IsValid(nullptr));
+
+  const auto s = slips(20);
+  std::vector<double> y;
+  for (double x : s) y.push_back(0.6 * (1 - std::exp(-9.0 * x)));
+  CurveFitOptions o;
+  o.max_amplitude = -1.0;
+  EXPECT_FALSE(o.IsValid(&why));
+  auto sum = fit_curve(s, y, {}, o);
+  EXPECT_EQ(sum.termination, Termination::kInvalidInput);
+  EXPECT_NE(sum.message.find("max_rate and max_amplitude"), std::string::npos) << sum.message;
+  o = {};
+  o.start = traction::fit::Params{0.5, -0.1, 9.0, 0.0, 0.0, 0.0};
+  EXPECT_EQ(fit_curve(s, y, {}, o).termination, Termination::kInvalidInput);
+  o = {};
+  o.solver.parameter_tolerance = 0.0;
+  EXPECT_EQ(fit_curve(s, y, {}, o).termination, Termination::kInvalidInput);
+  EXPECT_TRUE(CurveFitOptions{}.IsValid(nullptr));
+
+  traction::fit::FieldFitOptions f;
+  EXPECT_TRUE(f.IsValid(&why)) << why;
+  f.solver.max_iterations = -3;
+  EXPECT_FALSE(f.IsValid(&why));
+  traction::fit::FamilyFitOptions fam;
+  EXPECT_TRUE(fam.IsValid(&why)) << why;
+  fam.solver.function_tolerance = 2.0;
+  EXPECT_FALSE(fam.IsValid(&why));
+}

@@ -141,7 +141,7 @@ TEST(KalmanEstimator, FloatConvergesToSinglePrecision) {
   ASSERT_TRUE(est.configured());
   Estimate<float> e{};
   for (int i = 0; i <= 4000; ++i) e = est.update(sim.float_input(i * kTs));
-  ASSERT_TRUE(e.valid()) << e.status;
+  ASSERT_TRUE(e.ok()) << e.status.bits();
   // The float model rounds v and w_j at 6e-8 relative every step; rho_e sees that
   // through the speed's small gain g. Measured: mu 2.6e-7, rho_e and kappa 5.5e-6.
   for (int j = 0; j < 4; ++j) EXPECT_NEAR(e.mu[j], sim.mu[j], 3e-6) << j;
@@ -164,7 +164,7 @@ TEST(KalmanEstimator, DetectsARhoEJumpAndSettlesOnTheNewValue) {
   Estimate<double> e{};
   for (long i = 2001; i <= 2600; ++i) {
     e = est.update(after.input(static_cast<double>(i) * kTs));
-    withheld += e.status == kEstimateWarmingUp;
+    withheld += e.status == StatusSet(Status::kWarmingUp);
   }
   EXPECT_EQ(est.changes(), 1);
   EXPECT_EQ(withheld, est.settle_samples());
@@ -213,7 +213,7 @@ TEST(KalmanEstimator, RhoEVarianceMatchesTheEmpiricalErrorUnderWhiteNoise) {
   for (long i = 0; i <= 32000; ++i) {
     const Estimate<double> e = est.update(with_noise(sim.input(static_cast<double>(i) * kTs), tuning, rng));
     if (i < 2000) continue;
-    ASSERT_TRUE(e.valid()) << i;
+    ASSERT_TRUE(e.ok()) << i;
     se += (e.rho_e - sim.rho_e) * (e.rho_e - sim.rho_e);
     var += est.rho_e_variance();
     kappa_se += (e.kappa - sim.kappa()) * (e.kappa - sim.kappa());
@@ -239,7 +239,7 @@ TEST(KalmanEstimator, FloatStaysConsistentOverALongNoisyRun) {
   for (long i = 0; i <= 120000; ++i) {
     const Estimate<float> e = est.update(with_noise(sim.float_input(static_cast<double>(i) * kTs), t, rng));
     if (i < 1000) continue;
-    ASSERT_TRUE(e.valid()) << i << " status " << e.status;
+    ASSERT_TRUE(e.ok()) << i << " status " << e.status.bits();
     ASSERT_TRUE(std::isfinite(est.kappa_variance()) && est.kappa_variance() > 0.0f) << i;
     ASSERT_TRUE(est.rho_e_variance() > 0.0f) << i;
     worst = std::max(worst, std::fabs(e.rho_e - static_cast<float>(sim.rho_e)));
@@ -264,23 +264,23 @@ TEST(KalmanEstimator, BadConfigurationsAndSignalsGiveAStatus) {
     EXPECT_NE(check_kalman_tuning(t), Status::kOk) << field;
     KalmanTractionEstimator<double> est(sim.config(kTs), t);
     EXPECT_FALSE(est.configured()) << field;
-    EXPECT_EQ(est.update(sim.input(0.0)).status, kEstimateBadConfig) << field;
+    EXPECT_EQ(est.update(sim.input(0.0)).status, StatusSet(Status::kInvalidConfig)) << field;
   }
   KalmanTractionEstimator<double> est(sim.config(kTs), KalmanTuning<double>{});
   run_kalman(est, sim, 0.0, 1.0);
   EstimatorInput<double> in = sim.input(1.001);
   in.omega[1] = kNaN;
-  EXPECT_EQ(est.update(in).status, kEstimateInvalidInput);
+  EXPECT_EQ(est.update(in).status, StatusSet(Status::kBadSignal));
   in = sim.input(1.002);
   in.front_load[0] = 10.0;  // a lifted wheel
-  EXPECT_EQ(est.update(in).status, kEstimateBadLoad);
+  EXPECT_EQ(est.update(in).status, StatusSet(Status::kBadLoad));
   // Both restart the filter: the next good sample warms up again.
-  EXPECT_EQ(est.update(sim.input(1.003)).status, kEstimateWarmingUp);
+  EXPECT_EQ(est.update(sim.input(1.003)).status, StatusSet(Status::kWarmingUp));
   SimVehicle still = sim;
   still.v0 = 0.0;
   for (double& s : still.slip) s = 0.0;
   KalmanTractionEstimator<double> standing(still.config(kTs), KalmanTuning<double>{});
-  EXPECT_EQ(run_kalman(standing, still, 0.0, 0.5).status, kEstimateStandstill);
+  EXPECT_EQ(run_kalman(standing, still, 0.0, 0.5).status, StatusSet(Status::kStandstill));
 }
 
 }  // namespace

@@ -127,7 +127,7 @@ struct SimVehicle {
 // relative), dv/dt within accel_tol.
 template <typename T>
 void expect_truth(const SimVehicle& sim, const runtime::Estimate<T>& e, double tol, double accel_tol) {
-  ASSERT_TRUE(e.valid()) << e.status;
+  ASSERT_TRUE(e.ok()) << e.status.bits();
   for (int j = 0; j < 4; ++j) {
     EXPECT_NEAR(e.mu[j], sim.mu[j], tol) << j;
     EXPECT_NEAR(e.wheel_slip[j], sim.slip[j], tol) << j;

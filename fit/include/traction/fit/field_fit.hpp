@@ -78,13 +78,18 @@ struct FieldFitOptions {
   FieldMode mode = FieldMode::kFree;
   Loss loss = Loss::kSquared;
   double loss_scale = 0.01;  // residual size at which a robust loss bends
-  int max_iterations = 200;  // Levenberg-Marquardt
+  LeastSquaresOptions solver = kFieldFitRules;  // Levenberg-Marquardt (solver_options.hpp)
   double max_rate = 200.0;   // upper bound on b0, b1 (free mode)
   // Upper bound on c0, c1 (free mode). As b -> 0 with c b fixed, c (1 - e^{-b s})
   // becomes the straight line c b s, which noisy data often prefer; without a bound
   // c runs off to infinity. A term that reaches it is flagged at_bound.
   double max_amplitude = 5.0;
   runtime::Calibration<double> family = runtime::generated_calibration<double>();
+
+  // True when the solver's rules are valid, loss_scale, max_rate and max_amplitude are
+  // finite and positive and, in family mode, the family is finite with at least 2
+  // curves; else false with the reason in *error.
+  bool IsValid(std::string* error) const;
 };
 
 struct FieldFitSummary {

@@ -33,22 +33,23 @@
 // (13) does not combine a current torque with a delayed acceleration. The estimate
 // therefore describes the vehicle one group delay ago.
 //
-// Validity. update() returns a status of flags; the numbers are 0 unless it is valid:
-//   kEstimateBadConfig     the configuration failed its checks (nothing will be valid);
-//   kEstimateInvalidInput  a signal NaN/inf or beyond SignalLimits. The sample is not
-//                          fed to the filters, and the next good sample restarts them
-//                          (a drop-out can end anywhere; an old filter state would
-//                          produce a step);
-//   kEstimateWarmingUp     within settle_time after a (re)start: filters not settled;
-//   kEstimateStandstill    a wheel whose rim and the vehicle both move slower than
-//                          standstill_speed: slip 0/0;
-//   kEstimateDirection     travelling backwards, or a wheel turning against the travel:
-//                          eqs. (5, 13-15) are written for forward traction;
-//   kEstimateBadLoad       a wheel load (measured, or left to the rear by eq. 10) at
-//                          or below min_load, i.e. a lifted wheel or a load sensor
-//                          fault: mu = F_h / F_z would divide by noise; or a tyre
-//                          crushed beyond the range of eq. (12). A measured load that
-//                          low restarts the filters like an invalid signal.
+// Validity. update() returns a StatusSet (status.hpp) of every reason that holds; the
+// numbers are 0 unless it is empty (ok()):
+//   kInvalidConfig      the configuration failed its checks (nothing will be valid);
+//   kBadSignal          a signal NaN/inf or beyond SignalLimits. The sample is not
+//                       fed to the filters, and the next good sample restarts them
+//                       (a drop-out can end anywhere; an old filter state would
+//                       produce a step);
+//   kWarmingUp          within settle_time after a (re)start: filters not settled;
+//   kStandstill         a wheel whose rim and the vehicle both move slower than
+//                       standstill_speed: slip 0/0;
+//   kOppositeDirection  travelling backwards, or a wheel turning against the travel:
+//                       eqs. (5, 13-15) are written for forward traction;
+//   kBadLoad            a wheel load (measured, or left to the rear by eq. 10) at
+//                       or below min_load, i.e. a lifted wheel or a load sensor
+//                       fault: mu = F_h / F_z would divide by noise; or a tyre
+//                       crushed beyond the range of eq. (12). A measured load that
+//                       low restarts the filters like an invalid signal.
 // Call reset() after a gap in the time stamps: the filters assume a uniform T_s.
 //
 // Everything is header-only, noexcept, heap-free and bounded (fixed channel counts).
@@ -62,7 +63,7 @@
 //   traction::runtime::EstimatorInput<float> in{};  // fill from the sensors, per sample
 //   auto e = est.update(in);
 //   // The supervisor (supervisor.hpp) takes the vehicle values and the verdict:
-//   traction::runtime::Measurement<float> m{e.slip, e.kappa, e.rho_e, e.valid()};
+//   traction::runtime::Measurement<float> m{e.slip, e.kappa, e.rho_e, e.status.first()};
 
 #include <cmath>
 
@@ -75,28 +76,6 @@ namespace traction::runtime {
 inline constexpr int kWheelCount = 4;
 enum WheelIndex : int { kRearLeft = 0, kRearRight = 1, kFrontLeft = 2, kFrontRight = 3 };
 
-enum EstimateFlag : unsigned {
-  kEstimateBadConfig = 1u << 0,
-  kEstimateInvalidInput = 1u << 1,
-  kEstimateWarmingUp = 1u << 2,
-  kEstimateStandstill = 1u << 3,
-  kEstimateDirection = 1u << 4,
-  kEstimateBadLoad = 1u << 5,
-};
-inline constexpr int kEstimateFlagCount = 6;
-
-// Short name of one flag, for logs and reports ("" for anything else).
-inline const char* estimate_flag_name(unsigned flag) noexcept {
-  switch (flag) {
-    case kEstimateBadConfig: return "bad_config";
-    case kEstimateInvalidInput: return "invalid_input";
-    case kEstimateWarmingUp: return "warming_up";
-    case kEstimateStandstill: return "standstill";
-    case kEstimateDirection: return "direction";
-    case kEstimateBadLoad: return "bad_load";
-    default: return "";
-  }
-}
 
 template <typename T>
 struct WheelParams {
@@ -154,9 +133,9 @@ struct Estimate {
   T load[kWheelCount];    // F_z,j used, N
   T radius[kWheelCount];  // r_d,j used, m
   T accel;                // dv/dt, m/s^2
-  unsigned status;        // EstimateFlag bits; 0 = valid
+  StatusSet status;       // every reason the estimate is not valid; empty = valid
 
-  bool valid() const noexcept { return status == 0; }
+  constexpr bool ok() const noexcept { return status.ok(); }
 };
 
 namespace detail {
@@ -183,7 +162,7 @@ bool check_vehicle_config(const EstimatorConfig<T>& c, TyreModel<T> (&tyre)[kWhe
   if (!(l.pitch < T(1.5))) return false;  // cos(theta) must stay well away from 0
   for (int j = 0; j < kWheelCount; ++j) {
     tyre[j] = TyreModel<T>::from(c.wheel[j].tyre);
-    if (!tyre[j].valid || !isfinite(c.wheel[j].inertia) || !(c.wheel[j].inertia >= T(0)) ||
+    if (!tyre[j].ok() || !isfinite(c.wheel[j].inertia) || !(c.wheel[j].inertia >= T(0)) ||
         !isfinite(c.wheel[j].rho_i) || !(c.wheel[j].rho_i >= T(0))) {
       return false;
     }
@@ -202,19 +181,19 @@ long settle_samples(T settle, T sample_time) noexcept {
 
 // An estimate of nothing but its status.
 template <typename T>
-Estimate<T> rejected(unsigned status) noexcept {
+Estimate<T> rejected(StatusSet status) noexcept {
   Estimate<T> out{};
   out.status = status;
   return out;
 }
 
 // kEstimateBadConfig unless configured; then every raw signal finite and within its
-// limit (else kEstimateInvalidInput); the measured front loads above min_load (else
-// kEstimateBadLoad: a lifted wheel or a load sensor fault).
+// limit (else kBadSignal); the measured front loads above min_load (else kBadLoad: a
+// lifted wheel or a load sensor fault).
 template <typename T>
-unsigned check_input(bool configured, const EstimatorInput<T>& in, const EstimatorConfig<T>& c) noexcept {
+StatusSet check_input(bool configured, const EstimatorInput<T>& in, const EstimatorConfig<T>& c) noexcept {
   using std::fabs;
-  if (!configured) return kEstimateBadConfig;
+  if (!configured) return StatusSet(Status::kInvalidConfig);
   const SignalLimits<T>& l = c.limits;
   // !(|x| <= limit) is also true for NaN.
   bool ok = fabs(in.speed) <= l.speed && fabs(in.front_load[0]) <= l.force &&
@@ -224,9 +203,9 @@ unsigned check_input(bool configured, const EstimatorInput<T>& in, const Estimat
   for (int j = 0; j < kWheelCount; ++j) {
     ok = ok && fabs(in.omega[j]) <= l.wheel_speed && fabs(in.torque[j]) <= l.torque;
   }
-  if (!ok) return kEstimateInvalidInput;
-  if (!(in.front_load[0] > c.min_load) || !(in.front_load[1] > c.min_load)) return kEstimateBadLoad;
-  return 0;
+  if (!ok) return StatusSet(Status::kBadSignal);
+  if (!(in.front_load[0] > c.min_load) || !(in.front_load[1] > c.min_load)) return StatusSet(Status::kBadLoad);
+  return StatusSet();
 }
 
 // Wheel loads (front measured, rear by eq. 10) and dynamic radii (eqs. 11, 12).
@@ -235,7 +214,7 @@ struct WheelGeometry {
   T load[kWheelCount];
   T radius[kWheelCount];
   bool usable[kWheelCount];  // load and radius valid
-  unsigned status;           // kEstimateBadLoad or 0
+  StatusSet status;          // kBadLoad or empty
 };
 
 template <typename T>
@@ -245,14 +224,14 @@ WheelGeometry<T> wheel_geometry(const EstimatorConfig<T>& c, const TyreModel<T> 
   WheelGeometry<T> g{};
   const RearLoads<T> rear = rear_wheel_loads(
       LoadBalance<T>{c.mass, front_left, front_right, draft_vertical, accel_z, pitch, c.gravity});
-  if (rear.status != LoadStatus::kValid) g.status |= kEstimateBadLoad;
+  if (rear.status != Status::kOk) g.status.add(Status::kBadLoad);
   const T load[kWheelCount] = {rear.left, rear.right, front_left, front_right};
   for (int j = 0; j < kWheelCount; ++j) {
     const TyreResult<T> r = tyre[j].dynamic_radius(load[j]);
     g.load[j] = load[j];
     g.radius[j] = r.value;
-    g.usable[j] = r.status == TyreStatus::kValid && load[j] > c.min_load;
-    if (!g.usable[j]) g.status |= kEstimateBadLoad;
+    g.usable[j] = r.status == Status::kOk && load[j] > c.min_load;
+    if (!g.usable[j]) g.status.add(Status::kBadLoad);
   }
   return g;
 }
@@ -261,17 +240,16 @@ WheelGeometry<T> wheel_geometry(const EstimatorConfig<T>& c, const TyreModel<T> 
 // the flags (standstill, direction). Wheels without a usable load are skipped (their
 // fault is already in the geometry's status).
 template <typename T>
-unsigned vehicle_slip(const EstimatorConfig<T>& c, T v, const T (&omega)[kWheelCount],
-                      const WheelGeometry<T>& g, Estimate<T>& out) noexcept {
-  unsigned status = v < -c.standstill_speed ? unsigned(kEstimateDirection) : 0u;
+StatusSet vehicle_slip(const EstimatorConfig<T>& c, T v, const T (&omega)[kWheelCount],
+                       const WheelGeometry<T>& g, Estimate<T>& out) noexcept {
+  StatusSet status;
+  if (v < -c.standstill_speed) status.add(Status::kOppositeDirection);
   T total_load = T(0);
   T weighted_slip = T(0);
   for (int j = 0; j < kWheelCount; ++j) {
     if (!g.usable[j]) continue;
     const SlipResult<T> s = wheel_slip(v, omega[j], g.radius[j], c.standstill_speed);
-    if (s.status == SlipStatus::kStandstill) status |= kEstimateStandstill;
-    if (s.status == SlipStatus::kOppositeDirection) status |= kEstimateDirection;
-    if (s.status == SlipStatus::kInvalidInput) status |= kEstimateInvalidInput;
+    status.add(s.status);
     out.wheel_slip[j] = s.slip;
     out.load[j] = g.load[j];
     out.radius[j] = g.radius[j];
@@ -304,8 +282,8 @@ class TractionEstimator {
     // A measured load at or below min_load is a sensor fault or a lifted wheel; either
     // way the samples do not fit the model, and a filter fed with them would give wrong
     // loads for a settling time after the fault ends.
-    const unsigned input = detail::check_input(configured_, in, config_);
-    if (input != 0) {
+    const StatusSet input = detail::check_input(configured_, in, config_);
+    if (!input.ok()) {
       primed_ = false;
       return detail::rejected<T>(input);
     }
@@ -327,7 +305,7 @@ class TractionEstimator {
     derivative_.step(speeds, rates);
     if (warmup_left_ > 0) {
       --warmup_left_;
-      out.status = kEstimateWarmingUp;
+      out.status = StatusSet(Status::kWarmingUp);
       return out;
     }
     return estimate(y, rates);
@@ -351,7 +329,7 @@ class TractionEstimator {
   bool configure() noexcept {
     const EstimatorConfig<T>& c = config_;
     const ButterworthDesign<T> design = design_butterworth4(c.sample_time, c.cutoff_hz);
-    if (!design.valid || !detail::check_vehicle_config(c, tyre_)) return false;
+    if (!design.ok() || !detail::check_vehicle_config(c, tyre_)) return false;
     settle_samples_ = detail::settle_samples(c.settle_time > T(0) ? c.settle_time : T(2) / c.cutoff_hz,
                                              c.sample_time);
     if (settle_samples_ == 0) return false;
@@ -388,8 +366,9 @@ class TractionEstimator {
         c, tyre_, y[kFrontLoad0], y[kFrontLoad0 + 1], y[kDraftVertical], y[kAccelZ], y[kPitch]);
     T omega[kWheelCount];
     for (int j = 0; j < kWheelCount; ++j) omega[j] = y[kOmega0 + j];
-    const unsigned status = g.status | detail::vehicle_slip(c, y[kSpeed], omega, g, out);
-    if (status != 0) {
+    StatusSet status = g.status;
+    status.add(detail::vehicle_slip(c, y[kSpeed], omega, g, out));
+    if (!status.ok()) {
       out = Estimate<T>{};
       out.status = status;
       return out;
@@ -412,7 +391,7 @@ class TractionEstimator {
     out.rho_e = (traction - y[kDraft] - c.mass * accel - weight * sin_theta) / (weight * cos_theta);
     out.kappa = traction / (weight * cos_theta) - out.rho_e;
     out.accel = accel;
-    out.status = 0;
+    out.status = StatusSet();
     return out;
   }
 

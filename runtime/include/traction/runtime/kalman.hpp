@@ -286,12 +286,12 @@ class KalmanTractionEstimator {
     using std::cos;
     using std::sin;
     const EstimatorConfig<T>& c = config_;
-    const unsigned input = detail::check_input(configured_, in, c);
+    const StatusSet input = detail::check_input(configured_, in, c);
     const detail::WheelGeometry<T> g =
         detail::wheel_geometry(c, tyre_, in.front_load[0], in.front_load[1], in.draft_vertical, in.accel_z, in.pitch);
-    if (input != 0 || g.status != 0) {  // nothing the model can use: restart on the next good sample
+    if (!input.ok() || !g.status.ok()) {  // nothing the model can use: restart on the next good sample
       primed_ = false;
-      return detail::rejected<T>(input != 0 ? input : g.status);
+      return detail::rejected<T>(!input.ok() ? input : g.status);
     }
     Estimate<T> out{};
     const T cos_theta = in.pitch == T(0) ? T(1) : cos(in.pitch);
@@ -299,12 +299,12 @@ class KalmanTractionEstimator {
     const T weight = c.mass * c.gravity;
     if (!primed_) {
       if (start(in, g, cos_theta, sin_theta) != Status::kOk) {
-        out.status = kEstimateInvalidInput;
+        out.status = StatusSet(Status::kBadSignal);
         return out;
       }
     } else if (step(in, g, cos_theta, sin_theta) != Status::kOk) {
       primed_ = false;
-      out.status = kEstimateInvalidInput;
+      out.status = StatusSet(Status::kBadSignal);
       return out;
     } else if (change_detected() && filter_.add_variance(kRhoE, tuning_.initial_rho_e_sd * tuning_.initial_rho_e_sd) ==
                                         Status::kOk) {
@@ -313,13 +313,13 @@ class KalmanTractionEstimator {
     }
     if (warmup_left_ > 0) {
       --warmup_left_;
-      out.status = kEstimateWarmingUp;
+      out.status = StatusSet(Status::kWarmingUp);
       return out;
     }
     T omega[kWheelCount];
     for (int j = 0; j < kWheelCount; ++j) omega[j] = filter_.state(kOmega0 + j);
-    const unsigned status = detail::vehicle_slip(c, filter_.state(kSpeed), omega, g, out);
-    if (status != 0) {
+    const StatusSet status = detail::vehicle_slip(c, filter_.state(kSpeed), omega, g, out);
+    if (!status.ok()) {
       out = Estimate<T>{};
       out.status = status;
       return out;
@@ -340,7 +340,7 @@ class KalmanTractionEstimator {
     for (int i = 0; i < kStates; ++i)
       for (int k = 0; k < kStates; ++k) var += grad[i] * filter_.covariance(i, k) * grad[k];
     kappa_variance_ = var;
-    out.status = 0;
+    out.status = StatusSet();
     return out;
   }
 
