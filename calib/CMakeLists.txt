@@ -16,7 +16,8 @@ add_library(traction_calib STATIC
   src/pipeline.cc
   src/codegen.cc
   src/report.cc
-  src/field_data.cc)
+  src/field_data.cc
+  src/calibration_file.cc)
 add_library(traction::calib ALIAS traction_calib)
 set_target_properties(traction_calib PROPERTIES EXPORT_NAME calib)
 target_include_directories(traction_calib PUBLIC

@@ -1,0 +1,258 @@
+#include "traction/calib/calibration_file.hpp"
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <map>
+#include <optional>
+#include <regex>
+
+#include "traction/calib/atomic_file.hpp"
+#include "traction/calib/codegen.hpp"
+#include "traction/calib/errors.hpp"
+#include "traction/calib/number.hpp"
+#include "traction/runtime/status.hpp"
+
+namespace traction::calib {
+
+namespace {
+
+namespace rt = traction::runtime;
+constexpr int kP = rt::kParamCount;
+constexpr int kS = rt::kSubparamsPerParam;
+
+std::optional<rt::CurveModel> model_of(const std::string& name) {
+  for (const rt::CurveModel m : {rt::CurveModel::kTwoExponential, rt::CurveModel::kTwoExponentialLinear})
+    if (name == rt::model_name(m)) return m;
+  return std::nullopt;
+}
+
+// The checks both forms share: a known model, the paper's model without d, and a family
+// the runtime accepts.
+void check(CalibrationFile& f, const std::string& model, unsigned model_line) {
+  const std::optional<rt::CurveModel> m = model_of(model);
+  if (!m) {
+    throw InputError(f.file, model_line,
+                     fmt::format("unknown curve model '{}' (two_exponential or two_exponential_linear)", model));
+  }
+  f.model = *m;
+  const rt::Calibration<double>& c = f.calibration;
+  if (f.model == rt::CurveModel::kTwoExponential && (c.sub[rt::kD][0] != 0.0 || c.sub[rt::kD][1] != 0.0 || c.sub[rt::kD][2] != 0.0)) {
+    throw InputError(f.file, 0, "the model two_exponential has no linear term, but the row d is not zero");
+  }
+  const rt::Family<double> family = rt::Family<double>::make(c);
+  if (!family.ok()) {
+    throw InputError(f.file, 0, fmt::format("the runtime rejects this family: {}", rt::status_message(family.status())));
+  }
+}
+
+// ---- the JSON report of `calibrate --report` ----
+
+const nlohmann::json& member(const nlohmann::json& obj, const char* key, const std::string& file) {
+  if (!obj.is_object() || !obj.contains(key)) throw InputError(file, 0, fmt::format("the report has no '{}'", key));
+  return obj.at(key);
+}
+
+double finite_member(const nlohmann::json& v, const std::string& what, const std::string& file) {
+  if (!v.is_number() || !std::isfinite(v.get<double>()))
+    throw InputError(file, 0, fmt::format("{} is not a finite number", what));
+  return v.get<double>();
+}
+
+CalibrationFile parse_report(const std::string& text, const std::string& name) {
+  nlohmann::json doc;
+  try {
+    doc = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    const auto end = text.begin() + static_cast<long>(std::min(e.byte, text.size()));
+    throw InputError(name, 1u + static_cast<unsigned>(std::count(text.begin(), end, '\n')),
+                     std::string("not valid JSON: ") + e.what());
+  }
+  CalibrationFile f;
+  f.file = name;
+  f.format = "report";
+  const nlohmann::json& ok = member(doc, "ok", name);
+  if (!ok.is_boolean()) throw InputError(name, 0, "'ok' is not true or false");
+  if (!ok.get<bool>()) {
+    const std::string why = doc.contains("refusal") && doc["refusal"].is_string() ? doc["refusal"].get<std::string>() : "";
+    throw InputError(name, 0, "the report is of a calibration that was refused, it holds no family: " + why);
+  }
+  const nlohmann::json& model = member(doc, "model", name);
+  const nlohmann::json& method = member(doc, "method", name);
+  if (!model.is_string() || !method.is_string()) throw InputError(name, 0, "'model' and 'method' must be strings");
+  f.method = method.get<std::string>();
+  const nlohmann::json& input = member(doc, "input", name);
+  const nlohmann::json& sha = member(input, "sha256", name);
+  if (!sha.is_string()) throw InputError(name, 0, "'input.sha256' is not a string");
+  f.input_sha256 = sha.get<std::string>();
+  f.calibration.s1 = finite_member(member(doc, "s1", name), "'s1'", name);
+  const nlohmann::json& n = member(doc, "n_curves", name);
+  if (!n.is_number_integer()) throw InputError(name, 0, "'n_curves' is not an integer");
+  f.calibration.n = n.get<int>();
+  const nlohmann::json& sub = member(doc, "subparameters", name);
+  if (!sub.is_object() || sub.size() != static_cast<std::size_t>(kP))
+    throw InputError(name, 0, fmt::format("'subparameters' must hold the {} rows a0, c0, b0, c1, b1, d", kP));
+  for (int i = 0; i < kP; ++i) {
+    const nlohmann::json& row = member(sub, rt::kParamNames[i], name);
+    if (!row.is_array() || row.size() != static_cast<std::size_t>(kS))
+      throw InputError(name, 0, fmt::format("subparameters.{} must be {} numbers", rt::kParamNames[i], kS));
+    for (int j = 0; j < kS; ++j)
+      f.calibration.sub[i][j] =
+          finite_member(row[static_cast<std::size_t>(j)], fmt::format("subparameters.{}[{}]", rt::kParamNames[i], j), name);
+  }
+  check(f, model.get<std::string>(), 0);
+  return f;
+}
+
+// ---- the generated header ----
+
+// Declarations the header of schema kHeaderSchemaVersion holds, each exactly once.
+enum class Kind { kInt, kText, kDouble, kTable };
+const std::map<std::string, Kind>& declarations() {
+  static const std::map<std::string, Kind> d = {
+      {"kSchemaVersion", Kind::kInt},    {"kInputSha256", Kind::kText},    {"kModel", Kind::kText},
+      {"kMethod", Kind::kText},          {"kCurveCount", Kind::kInt},      {"kSlipMax", Kind::kDouble},
+      {"kKappa50First", Kind::kDouble},  {"kKappa50Last", Kind::kDouble},  {"kSubparameters", Kind::kTable}};
+  return d;
+}
+
+std::string trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\r");
+  if (b == std::string::npos) return {};
+  return s.substr(b, s.find_last_not_of(" \t\r") - b + 1);
+}
+
+// The line without a trailing `// comment` (no declaration holds "//" in a value).
+std::string code_of(const std::string& line) {
+  const auto c = line.find("//");
+  return trim(c == std::string::npos ? line : line.substr(0, c));
+}
+
+struct HeaderReader {
+  std::string file;
+  unsigned line = 0;
+  CalibrationFile out;
+  std::map<std::string, unsigned> seen;  // name -> line
+  std::string model;
+  unsigned model_line = 0;
+  int table_row = -1;  // inside kSubparameters: the next row; -1 outside
+
+  [[noreturn]] void fail(const std::string& problem) const { throw InputError(file, line, problem); }
+
+  double number(const std::string& text) const {
+    const std::optional<double> x = parse_finite_number(trim(text));
+    if (!x) fail(fmt::format("'{}' is not a finite number", trim(text)));
+    return *x;
+  }
+
+  int integer(const std::string& text) const {
+    int v = 0;
+    const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+    if (ec != std::errc() || end != text.data() + text.size()) fail(fmt::format("'{}' is not an integer", text));
+    return v;
+  }
+
+  void declare(const std::string& name, Kind kind) {
+    const auto d = declarations().find(name);
+    if (d == declarations().end()) {
+      fail(fmt::format("unknown declaration '{}': not a header of schema version {}", name, kHeaderSchemaVersion));
+    }
+    if (d->second != kind) fail(fmt::format("'{}' is declared with the wrong type", name));
+    if (seen.empty() && name != "kSchemaVersion") fail("the first declaration must be kSchemaVersion");
+    if (!seen.emplace(name, line).second) fail(fmt::format("'{}' is declared twice (first on line {})", name, seen[name]));
+  }
+
+  void table_row_line(const std::string& code) {
+    static const std::regex row(R"(\{([^,{}]+),([^,{}]+),([^,{}]+)\},?)");
+    std::smatch m;
+    if (code == "};") {
+      if (table_row != kP) fail(fmt::format("kSubparameters has {} rows, expected {}", table_row, kP));
+      table_row = -1;
+      return;
+    }
+    if (table_row >= kP) fail(fmt::format("kSubparameters has more than {} rows", kP));
+    if (!std::regex_match(code, m, row)) fail("expected a row '{b_i0, b_i1, b_i2},' of kSubparameters");
+    for (int j = 0; j < kS; ++j) out.calibration.sub[table_row][j] = number(m[j + 1].str());
+    ++table_row;
+  }
+
+  void statement(const std::string& code) {
+    static const std::regex int_decl(R"(inline constexpr int (\w+) = (-?\d+);)");
+    static const std::regex text_decl(R"re(inline constexpr char (\w+)\[\] = "([^"\\]*)";)re");
+    static const std::regex double_decl(R"(inline constexpr double (\w+) = ([^;\s]+);)");
+    static const std::regex table_decl(R"(inline constexpr double (\w+)\[(\d+)\]\[(\d+)\] = \{)");
+    static const std::regex guard(R"(#(ifndef|define|endif)\b.*)");
+    std::smatch m;
+    if (std::regex_match(code, m, guard) || code == "namespace traction::generated {" || code == "}") return;
+    if (std::regex_match(code, m, int_decl)) {
+      declare(m[1], Kind::kInt);
+      const int v = integer(m[2]);
+      if (m[1] == "kSchemaVersion" && v != kHeaderSchemaVersion) {
+        fail(fmt::format("the header is of schema version {}; this tool reads version {}: regenerate it with "
+                         "`calibrate --curves CURVES.csv --out FILE`",
+                         v, kHeaderSchemaVersion));
+      }
+      if (m[1] == "kCurveCount") out.calibration.n = v;
+    } else if (std::regex_match(code, m, text_decl)) {
+      declare(m[1], Kind::kText);
+      if (m[1] == "kModel") model = m[2], model_line = line;
+      if (m[1] == "kMethod") out.method = m[2];
+      if (m[1] == "kInputSha256") out.input_sha256 = m[2];
+    } else if (std::regex_match(code, m, table_decl)) {
+      declare(m[1], Kind::kTable);
+      if (m[2] != std::to_string(kP) || m[3] != std::to_string(kS))
+        fail(fmt::format("kSubparameters must be [{}][{}]", kP, kS));
+      table_row = 0;
+    } else if (std::regex_match(code, m, double_decl)) {
+      declare(m[1], Kind::kDouble);
+      const double v = number(m[2]);
+      if (m[1] == "kSlipMax") out.calibration.s1 = v;
+    } else {
+      fail(fmt::format("not a line of a generated traction_params.hpp: '{}'", code));
+    }
+  }
+
+  CalibrationFile read(const std::string& text) {
+    out.file = file;
+    out.format = "header";
+    std::size_t pos = 0;
+    while (pos < text.size()) {
+      const std::size_t nl = text.find('\n', pos);
+      const std::string raw = text.substr(pos, nl == std::string::npos ? std::string::npos : nl - pos);
+      pos = nl == std::string::npos ? text.size() : nl + 1;
+      ++line;
+      const std::string code = code_of(raw);
+      if (code.empty()) continue;
+      if (table_row >= 0) table_row_line(code);
+      else statement(code);
+    }
+    if (table_row >= 0) fail("the file ends inside kSubparameters");
+    line = 0;
+    for (const auto& [name, kind] : declarations())
+      if (!seen.count(name)) fail(fmt::format("no declaration of {}: not a generated traction_params.hpp", name));
+    check(out, model, model_line);
+    return out;
+  }
+};
+
+}  // namespace
+
+CalibrationFile parse_calibration(const std::string& text, const std::string& name) {
+  const auto first = text.find_first_not_of(" \t\r\n");
+  if (first == std::string::npos) throw InputError(name, 0, "the file is empty: expected a report or a header");
+  if (text[first] == '{') return parse_report(text, name);
+  HeaderReader reader;
+  reader.file = name;
+  return reader.read(text);
+}
+
+CalibrationFile read_calibration_file(const std::string& path) {
+  // A report of a few hundred curves is well under a megabyte; a header far less.
+  return parse_calibration(read_input_file(path, std::size_t{16} << 20), path);
+}
+
+}  // namespace traction::calib

@@ -1,0 +1,128 @@
+// calib::parse_calibration: the tools' reader of a report or a generated header. The
+// reference is what the compiler makes of the same text (generated_calibration, the
+// committed header's literals compiled in) and the calibration the pipeline produced.
+#include "traction/calib/calibration_file.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <string>
+
+#include "traction/calib/atomic_file.hpp"
+#include "traction/calib/codegen.hpp"
+#include "traction/calib/curves_csv.hpp"
+#include "traction/calib/errors.hpp"
+#include "traction/calib/pipeline.hpp"
+#include "traction/calib/report.hpp"
+#include "traction/runtime/generated_calibration.hpp"
+
+namespace {
+
+using traction::calib::CalibrationFile;
+using traction::calib::InputError;
+using traction::calib::parse_calibration;
+namespace rt = traction::runtime;
+
+const std::string kSource = TRACTION_SOURCE_DIR;
+
+void expect_same_bits(const rt::Calibration<double>& a, const rt::Calibration<double>& b) {
+  EXPECT_EQ(a.n, b.n);
+  EXPECT_EQ(a.s1, b.s1);
+  for (int i = 0; i < rt::kParamCount; ++i)
+    for (int j = 0; j < rt::kSubparamsPerParam; ++j) EXPECT_EQ(a.sub[i][j], b.sub[i][j]) << i << "," << j;
+}
+
+TEST(CalibrationFile, CommittedHeaderReadsAsTheCompilerReadsIt) {
+  const CalibrationFile f = traction::calib::read_calibration_file(kSource + "/generated/traction_params.hpp");
+  EXPECT_EQ(f.format, "header");
+  EXPECT_EQ(f.model, rt::generated_model());
+  EXPECT_EQ(f.input_sha256, traction::generated::kInputSha256);
+  EXPECT_EQ(f.method, traction::generated::kMethod);
+  expect_same_bits(f.calibration, rt::generated_calibration<double>());
+}
+
+TEST(CalibrationFile, CommittedReportHoldsTheCompiledInFamily) {
+  const CalibrationFile f = traction::calib::read_calibration_file(kSource + "/generated/traction_params.report.json");
+  EXPECT_EQ(f.format, "report");
+  EXPECT_EQ(f.input_sha256, traction::generated::kInputSha256);
+  expect_same_bits(f.calibration, rt::generated_calibration<double>());
+}
+
+// What the generator writes and the pipeline's report, for both models, read back to
+// the calibration they were made from, bit for bit.
+TEST(CalibrationFile, GeneratedHeaderAndReportRoundTripBothModels) {
+  for (const rt::CurveModel model : {rt::CurveModel::kTwoExponential, rt::CurveModel::kTwoExponentialLinear}) {
+    traction::calib::CalibrationOptions opt;
+    opt.model = model;
+    const auto r = traction::calib::calibrate(traction::calib::read_curves_csv(kSource + "/data/soils.csv"), opt);
+    ASSERT_TRUE(r.ok) << r.refusal;
+    const CalibrationFile h = parse_calibration(traction::calib::generate_header(r), "h.hpp");
+    const CalibrationFile j = parse_calibration(traction::calib::calibration_report(r).dump(2), "r.json");
+    for (const CalibrationFile* f : {&h, &j}) {
+      EXPECT_EQ(f->model, model);
+      expect_same_bits(f->calibration, r.calibration);
+    }
+    if (model == rt::CurveModel::kTwoExponentialLinear) {
+      EXPECT_NE(h.calibration.sub[rt::kD][0], 0.0);  // the linear term is there
+    }
+  }
+}
+
+std::string committed_header() {
+  return traction::calib::read_input_file(kSource + "/generated/traction_params.hpp");
+}
+
+std::string replaced(std::string text, const std::string& from, const std::string& to) {
+  const auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  if (at != std::string::npos) text.replace(at, from.size(), to);
+  return text;
+}
+
+// The message names file and line and the problem.
+void expect_error(const std::string& text, unsigned line, const std::string& problem) {
+  try {
+    parse_calibration(text, "t.hpp");
+    ADD_FAILURE() << "accepted: " << problem;
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), "t.hpp");
+    EXPECT_EQ(e.line(), line) << e.what();
+    EXPECT_THAT(e.problem(), testing::HasSubstr(problem));
+  }
+}
+
+unsigned line_of(const std::string& text, const std::string& what) {
+  const auto at = text.find(what);
+  return 1u + static_cast<unsigned>(std::count(text.begin(), text.begin() + static_cast<long>(at), '\n'));
+}
+
+TEST(CalibrationFile, HeaderOfAnotherShapeIsRefusedWithFileAndLine) {
+  const std::string h = committed_header();
+  const unsigned schema = line_of(h, "inline constexpr int kSchemaVersion");
+  expect_error(replaced(h, "kSchemaVersion = 2;", "kSchemaVersion = 3;"), schema,
+               "schema version 3; this tool reads version 2");
+  expect_error(replaced(h, "inline constexpr int kCurveCount", "inline constexpr int kNew = 1;\ninline constexpr int kCurveCount"),
+               line_of(h, "inline constexpr int kCurveCount"), "unknown declaration 'kNew'");
+  expect_error(replaced(h, "inline constexpr double kSlipMax = 0.5;", "inline constexpr double kSlipMax = 0.5;\ninline constexpr double kSlipMax = 0.5;"),
+               line_of(h, "inline constexpr double kSlipMax") + 1, "declared twice");
+  expect_error(replaced(h, "inline constexpr double kSlipMax = 0.5;\n", ""), 0, "no declaration of kSlipMax");
+  expect_error(replaced(h, "inline constexpr double kSlipMax = 0.5;", "inline constexpr double kSlipMax = 1e999;"),
+               line_of(h, "inline constexpr double kSlipMax"), "not a finite number");
+  expect_error(replaced(h, "{0.0, 0.0, 0.0},  // d\n", ""), line_of(h, "{0.0, 0.0, 0.0},  // d") , "has 5 rows");
+  expect_error(replaced(h, "{0.0, 0.0, 0.0},  // d", "{0.0, 0.0, 0.01},  // d"), 0, "row d is not zero");
+  expect_error(replaced(h, "namespace traction::generated {", "namespace other {"), line_of(h, "namespace traction"),
+               "not a line of a generated traction_params.hpp");
+  expect_error(replaced(h, "kCurveCount = 25;", "kCurveCount = 1;"), 0, "the runtime rejects this family");
+  expect_error(replaced(h, "\"two_exponential\"", "\"three_exponential\""), line_of(h, "inline constexpr char kModel"), "unknown curve model");
+}
+
+TEST(CalibrationFile, ReportOfAnotherShapeIsRefused) {
+  const std::string r = traction::calib::read_input_file(kSource + "/generated/traction_params.report.json");
+  expect_error(replaced(r, "\"ok\": true", "\"ok\": false"), 0, "was refused");
+  expect_error(replaced(r, "\"n_curves\"", "\"n_curve\""), 0, "no 'n_curves'");
+  expect_error(replaced(r, "{\n  \"attempts\"", "{\n  ,\"attempts\""), 2, "not valid JSON");
+  expect_error("", 0, "the file is empty");
+}
+
+}  // namespace
