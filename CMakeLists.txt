@@ -18,6 +18,7 @@ option(TRACTION_RUNTIME_ONLY "Only the header-only runtime and generated paramet
 option(TRACTION_BUILD_TESTS "Build the tests" ${is_top_level})
 option(TRACTION_BUILD_BENCHMARKS "Build the Google Benchmark programs" ${is_top_level})
 option(TRACTION_INSTALL "Generate the install and export rules" ${is_top_level})
+option(TRACTION_BUILD_EXAMPLES "Build the firmware example (examples/)" ${is_top_level})
 option(TRACTION_FUZZ "Build the libFuzzer targets in fuzz/ (clang; instruments everything)" OFF)
 
 include(GNUInstallDirs)
@@ -43,7 +44,12 @@ if(NOT TRACTION_RUNTIME_ONLY)
   add_subdirectory(cli)
 endif()
 
-add_subdirectory(examples)
+if(TRACTION_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+
+# traction_generate_params(): a project that adds this tree builds its own table.
+include(cmake/tractionGenerateParams.cmake)
 
 # The realistic-curves corpus and the references tests and benchmarks measure against
 # (tests/corpus/, a static library that is not installed).
@@ -64,12 +70,19 @@ endif()
 if(TRACTION_INSTALL)
   include(CMakePackageConfigHelpers)
   set(config_dir ${CMAKE_INSTALL_LIBDIR}/cmake/traction)
-  install(EXPORT tractionTargets NAMESPACE traction:: DESTINATION ${config_dir})
+  # One export set per component (cmake/tractionConfig.cmake.in): a runtime-only consumer
+  # loads no file that names Ceres or NLopt.
+  install(EXPORT tractionRuntimeTargets NAMESPACE traction:: DESTINATION ${config_dir})
+  if(NOT TRACTION_RUNTIME_ONLY)
+    install(EXPORT tractionFitTargets NAMESPACE traction:: DESTINATION ${config_dir})
+    install(EXPORT tractionCalibrateTargets NAMESPACE traction:: DESTINATION ${config_dir})
+  endif()
   configure_package_config_file(cmake/tractionConfig.cmake.in
     ${CMAKE_CURRENT_BINARY_DIR}/tractionConfig.cmake INSTALL_DESTINATION ${config_dir})
   write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/tractionConfigVersion.cmake
     COMPATIBILITY SameMinorVersion)
   install(FILES ${CMAKE_CURRENT_BINARY_DIR}/tractionConfig.cmake
                 ${CMAKE_CURRENT_BINARY_DIR}/tractionConfigVersion.cmake
+                cmake/tractionGenerateParams.cmake
           DESTINATION ${config_dir})
 endif()

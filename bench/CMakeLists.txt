@@ -2,7 +2,7 @@
 find_package(benchmark REQUIRED)
 file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cc)
 add_executable(traction_bench ${bench_sources})
-target_link_libraries(traction_bench PRIVATE traction::calib traction::fit traction::runtime traction::sim
+target_link_libraries(traction_bench PRIVATE traction::calib traction::fit traction::params traction::sim
                                              benchmark::benchmark benchmark::benchmark_main)
 target_compile_definitions(traction_bench PRIVATE TRACTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

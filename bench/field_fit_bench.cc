@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "traction/fit/field_fit.hpp"
+#include "traction/runtime/generated_calibration.hpp"
 
 namespace {
 
@@ -36,6 +37,7 @@ Points make_points(std::size_t n, const runtime::CurveParams<double>& q, double 
 
 void run(benchmark::State& state, fit::FieldMode mode) {
   fit::FieldFitOptions opt;
+  opt.family = runtime::generated_calibration<double>();
   opt.mode = mode;
   const runtime::CurveParams<double> q = mode == fit::FieldMode::kFree
                                              ? runtime::CurveParams<double>{0.6, 0.4, 14.0, 0.2, 3.0}

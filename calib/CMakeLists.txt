@@ -33,6 +33,6 @@ target_link_libraries(traction_calib
   PUBLIC traction_fit traction_runtime nlohmann_json::nlohmann_json
   PRIVATE fmt::fmt OpenSSL::Crypto $<BUILD_INTERFACE:traction_warnings>)
 if(TRACTION_INSTALL)
-  install(TARGETS traction_calib EXPORT tractionTargets)
+  install(TARGETS traction_calib EXPORT tractionFitTargets)
   install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 endif()

@@ -78,10 +78,18 @@ int main(int argc, char** argv) {
       },
       "NUMBER");
 
+  // --calibration FILE on every subcommand that uses a family (calibration_source.hpp).
+  const auto add_calibration = [](CLI::App* sub, std::string& path) {
+    sub->add_option("--calibration", path,
+                    "family to use: a report of `calibrate --report` (JSON) or a generated header; "
+                    "default: the built-in table, the header this build compiled in")
+        ->check(CLI::ExistingFile);
+  };
+
   SetpointArgs sp;
   CLI::App* setpoint = app.add_subcommand(
       "setpoint",
-      "look up the curve of the compiled-in family through one estimated operating point and\n"
+      "look up the curve of a family (--calibration, or the built-in table) through one estimated operating point and\n"
       "print the optimal slip set-point as JSON (upd_con 0 with a status when there is none)");
   setpoint->add_option("--slip", sp.slip, "estimated slip, fraction (0.12 = 12 %)")->required()->check(a_number);
   setpoint->add_option("--kappa", sp.kappa, "estimated net traction ratio kappa (with its bias)")
@@ -100,11 +108,12 @@ int main(int argc, char** argv) {
   setpoint->add_option("--search", sp.search, "newton: on J'; golden: golden-section search")
       ->capture_default_str()
       ->check(CLI::IsMember({"newton", "golden"}));
+  add_calibration(setpoint, sp.calibration);
 
   SetpointPlotsArgs spp;
   CLI::App* setpoint_plots = app.add_subcommand(
       "setpoint-plots",
-      "draw the set-point against sigma for five soils of the compiled-in family, and a map of\n"
+      "draw the set-point against sigma for five soils of a family (--calibration, or the built-in table), and a map of\n"
       "the set-point over (slip, kappa); PNG via gnuplot, with the data as CSV beside it");
   setpoint_plots->add_option("--out", spp.out, "directory for the figures, created if missing")->required();
   setpoint_plots->add_option("--rho-e", spp.rho_e, "external rolling resistance of the soils")
@@ -117,6 +126,7 @@ int main(int argc, char** argv) {
       ->delimiter(',')
       ->capture_default_str()
       ->check(finite_in(0.0, 1.0));
+  add_calibration(setpoint_plots, spp.calibration);
 
   FieldArgs field_args;
   CLI::App* field = app.add_subcommand(
@@ -134,9 +144,14 @@ int main(int argc, char** argv) {
   field->add_option("--rho-i", field_args.rho_i, "internal rolling resistance for the set-points (and tyres without one)")
       ->capture_default_str()
       ->check(finite_in(0.0, 1.0));
-  field->add_option("--mode", field_args.mode, "free: fit q and rho_e; family: fit k and rho_e in the compiled-in family")
+  field->add_option("--mode", field_args.mode, "free: fit q and rho_e; family: fit k and rho_e in the family of --calibration")
       ->capture_default_str()
       ->check(CLI::IsMember({"free", "family"}));
+  add_calibration(field, field_args.calibration);
+  field->add_option("--sigma", field_args.sigma, "strategies of the set-point table, comma separated (0 efficiency ... 1 pull)")
+      ->delimiter(',')
+      ->capture_default_str()
+      ->check(finite_in(0.0, 1.0));
   field->add_option("--loss", field_args.loss, "robust loss")
       ->capture_default_str()
       ->check(CLI::IsMember({"none", "huber", "cauchy"}));
@@ -166,6 +181,11 @@ int main(int argc, char** argv) {
   simulate->add_flag("--print-scenario", sim.print_scenario, "print the full scenario as JSON and exit");
   simulate->add_flag("--fit-soils", sim.fit_soils, "print how soils I-III are fitted to the published rows and exit");
   simulate->add_flag("-q,--quiet", sim.quiet, "no progress or summary on stdout");
+  simulate->add_option("--calibration", sim.calibration,
+                       "run the supervisor with this table (a report or a generated header; the scenario's "
+                       "family source becomes \"generated\"); default: the scenario's family, and the built-in "
+                       "table for \"generated\"")
+      ->check(CLI::ExistingFile);
 
   CLI11_PARSE(app, argc, argv);
 

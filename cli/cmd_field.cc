@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "calibration_source.hpp"
 #include "commands.hpp"
 #include "traction/calib/atomic_file.hpp"
 #include "traction/calib/errors.hpp"
@@ -25,7 +26,6 @@ namespace {
 
 using nlohmann::json;
 
-constexpr double kSigmas[] = {0.0, 0.25, 0.5, 0.75, 1.0};
 constexpr int kCurvePoints = 50;   // points per curve appended to a curves file
 constexpr int kPlotPoints = 201;   // abscissae of drawn curves
 constexpr std::size_t kMaxPlottedData = 5000;
@@ -36,9 +36,10 @@ struct SetpointRow {
   runtime::SetpointResult<double> result;
 };
 
-std::vector<SetpointRow> setpoints(const fit::FieldFitSummary& f, double rho_i, double s1) {
+std::vector<SetpointRow> setpoints(const fit::FieldFitSummary& f, const std::vector<double>& sigmas, double rho_i,
+                                   double s1) {
   std::vector<SetpointRow> rows;
-  for (double sigma : kSigmas) {
+  for (double sigma : sigmas) {
     rows.push_back({sigma, runtime::optimal_setpoint(
                                runtime::SetpointInput<double>{f.params, f.rho_e, rho_i, sigma, s1})});
   }
@@ -61,6 +62,7 @@ json report(const FieldArgs& a, const calib::FieldData& d, const fit::FieldFitSu
   r["skipped"] = json::object();
   for (const auto& [reason, count] : d.skipped) r["skipped"][reason] = count;
   r["mode"] = fit::to_string(f.mode);
+  r["calibration"] = a.calibration.empty() ? kBuiltinTableName : a.calibration;  // family and s1
   r["loss"] = a.loss;
   r["loss_scale"] = a.loss_scale;
   r["n_points"] = f.num_points;
@@ -185,6 +187,8 @@ int run_field(const FieldArgs& a) {
     opt.mode = a.mode == "family" ? fit::FieldMode::kFamily : fit::FieldMode::kFree;
     opt.loss = a.loss == "huber" ? fit::Loss::kHuber : a.loss == "cauchy" ? fit::Loss::kCauchy : fit::Loss::kSquared;
     opt.loss_scale = a.loss_scale;
+    const calib::CalibrationFile table = load_calibration(a.calibration);
+    opt.family = table.calibration;
     const fit::FieldFitSummary f = fit::fit_field(d.slip, d.kappa, d.weight, opt);
     if (f.termination == fit::Termination::kInvalidInput) {
       throw calib::InputError(d.file, 0,
@@ -196,7 +200,7 @@ int run_field(const FieldArgs& a) {
       return 1;
     }
     const double s1 = opt.family.s1;
-    const std::vector<SetpointRow> sp = setpoints(f, a.rho_i, s1);
+    const std::vector<SetpointRow> sp = setpoints(f, a.sigma, a.rho_i, s1);
 
     if (!a.plots.empty()) write_plots(a.plots, d, f, sp, a.rho_i, s1);
     if (!a.report.empty()) calib::write_file_atomically(a.report, report(a, d, f, sp, s1).dump(2) + "\n");
@@ -216,9 +220,14 @@ int run_field(const FieldArgs& a) {
                   d.format.c_str(), d.rows);
       if (d.format == "log") std::printf(" at T_s = %g s, %ld gap(s)", d.sample_time, d.gaps);
       std::printf("; skipped: %s)\n", skipped_text(d).c_str());
+      if (opt.mode == fit::FieldMode::kFamily) {
+        std::printf("in the family of %s (%s, %d curves)\n", table.file.c_str(), runtime::model_name(table.model),
+                    table.calibration.n);
+      }
       std::printf("%s", f.full_report().c_str());
-      std::printf("  kappa'(s) = a0 - c0 exp(-b0 s) - c1 exp(-b1 s):  a0 %.6g, c0 %.6g, b0 %.6g, c1 %.6g, b1 %.6g\n",
-                  f.params.a0, f.params.c0, f.params.b0, f.params.c1, f.params.b1);
+      std::printf("  kappa'(s) = a0 - c0 exp(-b0 s) - c1 exp(-b1 s) - d s:  a0 %.6g, c0 %.6g, b0 %.6g, c1 %.6g, "
+                  "b1 %.6g, d %.6g\n",
+                  f.params.a0, f.params.c0, f.params.b0, f.params.c1, f.params.b1, f.params.d);
       std::printf("  set-points for rho_e %.4g, rho_i %g, s in [0, %g]:\n", f.rho_e, a.rho_i, s1);
       for (const SetpointRow& row : sp) {
         if (row.result.status == runtime::Status::kOk) {

@@ -16,10 +16,14 @@
 #include <string>
 #include <vector>
 
+#include "calibration_source.hpp"
 #include "commands.hpp"
 #include "traction/calib/atomic_file.hpp"
 #include "traction/calib/plot.hpp"
-#include "traction/runtime/traction.hpp"
+#include "traction/runtime/family.hpp"
+#include "traction/runtime/lookup.hpp"
+#include "traction/runtime/setpoint.hpp"
+#include "traction/runtime/status.hpp"
 
 namespace traction::cli {
 
@@ -27,10 +31,6 @@ namespace {
 
 namespace rt = traction::runtime;
 using json = nlohmann::ordered_json;  // keys in the order written: upd_con first
-
-rt::Family<double> compiled_family() {
-  return rt::Family<double>::make(rt::generated_calibration<double>());
-}
 
 rt::LookupMethod lookup_method(const std::string& name) {
   return name == "scan" ? rt::LookupMethod::kScan : rt::LookupMethod::kNewton;
@@ -94,7 +94,14 @@ int run_setpoint(const SetpointArgs& args) {
     std::fprintf(stderr, "calibrate setpoint: note: slip %g is above 1; slip is a fraction (%g %% is %g)\n",
                  args.slip, args.slip, args.slip / 100.0);
   }
-  const rt::Family<double> family = compiled_family();
+  calib::CalibrationFile table;
+  try {
+    table = load_calibration(args.calibration);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "calibrate setpoint: error: %s\n", e.what());
+    return 1;
+  }
+  const rt::Family<double> family = rt::Family<double>::make(table.calibration);
   const rt::SetpointOptions<double> so = search_options(args.search);
   const Answer a = answer(family, args.slip, args.kappa, args.rho_e, args.rho_i, args.sigma,
                           lookup_method(args.lookup), so);
@@ -126,7 +133,10 @@ int run_setpoint(const SetpointArgs& args) {
                    {"s1", family.slip_max()},
                    {"min_slip", family.min_slip()},
                    {"min_spread", family.min_spread()},
-                   {"input_sha256", traction::generated::kInputSha256}};
+                   {"model", rt::model_name(table.model)},
+                   {"method", table.method},
+                   {"input_sha256", table.input_sha256},
+                   {"source", table.file}};
   std::printf("%s\n", out.dump(2).c_str());
   return 0;
 }
@@ -142,12 +152,8 @@ int run_setpoint_plots(const SetpointPlotsArgs& args) {
     calib::OutputSet outputs;
     const calib::OutputSet::Scope staged(outputs);
     outputs.make_directory(dir);
-    const rt::Family<double> family = compiled_family();
-    if (!family.ok()) {
-      std::fprintf(stderr, "calibrate setpoint-plots: the compiled-in family is rejected: %s\n",
-                   rt::status_message(family.status()));
-      return 1;
-    }
+    // load_calibration refuses a family the runtime rejects.
+    const rt::Family<double> family = rt::Family<double>::make(load_calibration(args.calibration).calibration);
     const double n = family.size(), s1 = family.slip_max();
     const rt::SetpointOptions<double> so;
 

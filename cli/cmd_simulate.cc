@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "calibration_source.hpp"
 #include "commands.hpp"
 #include "traction/calib/atomic_file.hpp"
 #include "traction/calib/errors.hpp"
@@ -40,7 +41,8 @@ int print_soil_fits(const sim::Scenario& sc) {
 
 int run_simulate(const SimulateArgs& args) {
   try {
-    const sim::Scenario sc = args.scenario.empty() ? sim::default_scenario() : sim::load_scenario(args.scenario);
+    sim::Scenario sc = args.scenario.empty() ? sim::default_scenario() : sim::load_scenario(args.scenario);
+    if (!args.calibration.empty()) sc.family.source = sim::FamilySource::kGenerated;
     if (args.print_scenario) {
       std::printf("%s\n", sim::scenario_json(sc).dump(2).c_str());
       return 0;
@@ -52,12 +54,15 @@ int run_simulate(const SimulateArgs& args) {
     calib::OutputSet outputs;
     const calib::OutputSet::Scope staged(outputs);
     if (!args.scenario.empty()) outputs.add_input(args.scenario);
+    if (!args.calibration.empty()) outputs.add_input(args.calibration);
+    const calib::CalibrationFile table = load_calibration(args.calibration);
     outputs.make_directory(out);
     for (const char* name : {"trace.csv", "summary.json"}) outputs.check(out / name);
 
     if (!args.quiet) {
       std::printf("simulate: scenario '%s' (%s), %.1f s at %.0f Hz\n", sc.name.c_str(),
                   args.scenario.empty() ? "built-in" : args.scenario.c_str(), sc.duration, 1.0 / sc.time_step);
+      if (!args.calibration.empty()) std::printf("simulate: the supervisor's family is %s\n", table.file.c_str());
       std::fflush(stdout);
     }
     int reported = -1;
@@ -68,7 +73,7 @@ int run_simulate(const SimulateArgs& args) {
       std::printf("  t = %5.1f / %.1f s\n", t, end);
       std::fflush(stdout);
     };
-    const sim::Study study = sim::run_study(sc, progress);
+    const sim::Study study = sim::run_study(sc, table.calibration, progress);
     const std::vector<std::filesystem::path> written = sim::write_outputs(study, out);
     outputs.commit();
     if (!args.quiet) {

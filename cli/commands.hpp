@@ -27,7 +27,11 @@ struct ReferenceArgs {
 };
 int run_reference(const ReferenceArgs& args);
 
-// calibrate setpoint --slip S --kappa K --rho-e RE --rho-i RI [--sigma SIG]
+// --calibration FILE (setpoint, setpoint-plots, field --mode family, simulate): the
+// family to use, a report of `calibrate --report` or a generated header; empty: the
+// built-in table (calibration_source.hpp).
+
+// calibrate setpoint --slip S --kappa K --rho-e RE --rho-i RI [--sigma SIG] [--calibration FILE]
 // The estimates (slip, kappa, rho_e) go to the runtime unchecked: it answers bad ones
 // with a status (exit 0); the tuning (rho_i, sigma) is checked by the parser.
 struct SetpointArgs {
@@ -38,6 +42,7 @@ struct SetpointArgs {
   double sigma = 0.25;
   std::string lookup = "newton";  // newton | scan
   std::string search = "newton";  // newton | golden
+  std::string calibration;
 };
 int run_setpoint(const SetpointArgs& args);
 
@@ -47,6 +52,7 @@ struct SetpointPlotsArgs {
   double rho_e = 0.06;
   double rho_i = 0.04;
   std::vector<double> map_sigma = {0.25, 0.75};  // one map per strategy
+  std::string calibration;
 };
 int run_setpoint_plots(const SetpointPlotsArgs& args);
 
@@ -59,6 +65,8 @@ struct FieldArgs {
   std::string vehicle;          // JSON, for logs
   double rho_i = 0.04;
   std::string mode = "free";    // free | family
+  std::string calibration;      // family mode's family; its s1 bounds the set-points
+  std::vector<double> sigma = {0.0, 0.25, 0.5, 0.75, 1.0};  // strategies of the set-point table
   std::string loss = "none";    // none | huber | cauchy
   double loss_scale = 0.01;
   double point_interval = 0.1;  // s
@@ -76,6 +84,7 @@ struct SimulateArgs {
   std::string out = "sim-out";
   bool print_scenario = false;  // print the full scenario as JSON and stop
   bool fit_soils = false;       // print the soil fits from the published rows and stop
+  std::string calibration;      // set: the supervisor runs with this table (family source "generated")
   bool quiet = false;
 };
 int run_simulate(const SimulateArgs& args);

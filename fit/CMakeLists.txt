@@ -22,6 +22,6 @@ target_link_libraries(traction_fit
   PUBLIC traction_runtime
   PRIVATE Ceres::ceres NLopt::nlopt Eigen3::Eigen fmt::fmt $<BUILD_INTERFACE:traction_warnings>)
 if(TRACTION_INSTALL)
-  install(TARGETS traction_fit EXPORT tractionTargets)
+  install(TARGETS traction_fit EXPORT tractionFitTargets)
   install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 endif()

@@ -12,7 +12,7 @@ function(traction_fuzzer name)
 endfunction()
 
 traction_fuzzer(fuzz_curves_csv traction::calib)
-traction_fuzzer(fuzz_runtime traction::runtime)
+traction_fuzzer(fuzz_runtime traction::params)
 traction_fuzzer(fuzz_field_data traction::calib)
 target_compile_definitions(fuzz_field_data PRIVATE TRACTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 traction_fuzzer(fuzz_scenario traction::sim)

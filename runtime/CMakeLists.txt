@@ -6,8 +6,7 @@ target_compile_features(traction_runtime INTERFACE cxx_std_17)
 target_include_directories(traction_runtime INTERFACE
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(traction_runtime INTERFACE traction_params)
 if(TRACTION_INSTALL)
-  install(TARGETS traction_runtime EXPORT tractionTargets)
+  install(TARGETS traction_runtime EXPORT tractionRuntimeTargets)
   install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 endif()

@@ -31,6 +31,6 @@ target_link_libraries(traction_sim
   PUBLIC traction_calib traction_fit traction_runtime nlohmann_json::nlohmann_json
   PRIVATE fmt::fmt $<BUILD_INTERFACE:traction_warnings>)
 if(TRACTION_INSTALL)
-  install(TARGETS traction_sim EXPORT tractionTargets)
+  install(TARGETS traction_sim EXPORT tractionFitTargets)
   install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 endif()

@@ -71,3 +71,23 @@ cli_case(reference_bad_bn 105 "mobility number -3 is not a positive number" refe
 add_test(NAME generated_header_compiles_standalone
          COMMAND ${CMAKE_CXX_COMPILER} -std=c++17 -Wall -Wextra -Werror -pedantic -fsyntax-only
                  -x c++ ${PROJECT_SOURCE_DIR}/generated/traction_params.hpp)
+
+# calibrate builds, and regenerates, whatever schema the header has (check_schema_change.cmake).
+# A build tree of its own without tests and benchmarks; it uses this build's compiler
+# launcher (ccache), if any.
+add_test(NAME calib.schema_change_rebuild
+         COMMAND ${CMAKE_COMMAND} -DSOURCE=${PROJECT_SOURCE_DIR} -DBINARY=${CMAKE_CURRENT_BINARY_DIR}/schema_change
+                 -DGENERATOR=${CMAKE_GENERATOR} -DLAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER}
+                 -DBUILD_TYPE=${CMAKE_BUILD_TYPE} -P ${CMAKE_CURRENT_SOURCE_DIR}/check_schema_change.cmake)
+set_tests_properties(calib.schema_change_rebuild PROPERTIES LABELS calib TIMEOUT 1200)
+
+# --calibration against the compiled-in answer (check_calibration_file.cmake): the
+# firmware-like program of the consumer tests, built here with the committed header.
+add_executable(compiled_setpoint ${CMAKE_CURRENT_SOURCE_DIR}/consumer/firmware_consumer.cc)
+target_link_libraries(compiled_setpoint PRIVATE traction::params)
+add_test(NAME cli.calibration_file_matches_compiled_in
+         COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:calibrate> -DCOMPILED=$<TARGET_FILE:compiled_setpoint>
+                 -DPROGRAM=${CMAKE_CURRENT_SOURCE_DIR}/consumer/firmware_consumer.cc -DCXX=${CMAKE_CXX_COMPILER}
+                 -DSOURCE=${PROJECT_SOURCE_DIR} -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}/calibration_file
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/check_calibration_file.cmake)
+set_tests_properties(cli.calibration_file_matches_compiled_in PROPERTIES LABELS cli)

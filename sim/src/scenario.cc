@@ -12,7 +12,6 @@
 #include "traction/calib/curves_csv.hpp"
 #include "traction/calib/errors.hpp"
 #include "traction/calib/pipeline.hpp"
-#include "traction/runtime/generated_calibration.hpp"
 
 namespace traction::sim {
 
@@ -516,9 +515,13 @@ calib::CurveSet family_reference_curves(const Scenario& sc) {
   return set;
 }
 
-runtime::Calibration<double> scenario_calibration(const Scenario& sc) {
+runtime::Calibration<double> scenario_calibration(const Scenario& sc,
+                                                  const runtime::Calibration<double>* firmware) {
   switch (sc.family.source) {
-    case FamilySource::kGenerated: return runtime::generated_calibration<double>();
+    case FamilySource::kGenerated:
+      if (firmware == nullptr)
+        throw calib::CalibrationError("the scenario's family source 'generated' needs the firmware's table");
+      return *firmware;
     case FamilySource::kSubparameters: return sc.family.subparameters;
     case FamilySource::kSoils: break;
   }

@@ -6,7 +6,6 @@
 
 #include "traction/calib/pipeline.hpp"
 #include "traction/runtime/estimator.hpp"
-#include "traction/runtime/generated_calibration.hpp"
 #include "traction/runtime/lookup.hpp"
 #include "traction/runtime/setpoint.hpp"
 #include "traction/sim/sensors.hpp"
@@ -257,16 +256,15 @@ RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family
   return out;
 }
 
-Study run_study(const Scenario& sc, const Progress& progress) {
+Study run_study(const Scenario& sc, const runtime::Calibration<double>& firmware, const Progress& progress) {
   Study study;
   study.scenario = sc;
-  study.calibration = scenario_calibration(sc);
+  study.calibration = scenario_calibration(sc, &firmware);
   const runtime::Family<double> family = runtime::Family<double>::make(study.calibration);
   if (!family.ok())
     throw calib::CalibrationError(std::string("the scenario's curve family: ") +
                                   runtime::status_message(family.status()));
-  const runtime::Family<double> generated =
-      runtime::Family<double>::make(runtime::generated_calibration<double>());
+  const runtime::Family<double> generated = runtime::Family<double>::make(firmware);
   study.run = run_scenario(sc, family, progress);
 
   const runtime::SupervisorConfig<double>& cfg = sc.supervisor.config;

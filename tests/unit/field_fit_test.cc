@@ -3,6 +3,7 @@
 // losses, and input checks.
 
 #include "traction/fit/field_fit.hpp"
+#include "traction/runtime/generated_calibration.hpp"
 
 #include <gtest/gtest.h>
 
@@ -102,6 +103,7 @@ TEST(FieldFit, StandardErrorsCoverTheTruthOverManySeeds) {
 
 TEST(FieldFit, FamilyModeRecoversTheCurveIndex) {
   FieldFitOptions opt;
+  opt.family = traction::runtime::generated_calibration<double>();  // the compiled-in family
   opt.mode = FieldMode::kFamily;
   const auto& fam = opt.family;
   for (double k : {2.5, 7.3, 18.0}) {
@@ -124,6 +126,7 @@ TEST(FieldFit, FamilyModeRecoversTheCurveIndex) {
 
 TEST(FieldFit, FamilyModeFlagsAnIndexAtTheEndOfTheFamily) {
   FieldFitOptions opt;
+  opt.family = traction::runtime::generated_calibration<double>();  // the compiled-in family
   opt.mode = FieldMode::kFamily;
   // Far better soil than the best curve: the index sticks at n.
   CurveParams<double> q = opt.family.params_at(opt.family.n);
@@ -149,6 +152,7 @@ TEST(FieldFit, RobustLossResistsOutliers) {
   EXPECT_GT(std::fabs(plain.rho_e - clean.rho_e), 2.0 * sigma);
   for (Loss loss : {Loss::kCauchy, Loss::kHuber}) {
     FieldFitOptions opt;
+    opt.family = traction::runtime::generated_calibration<double>();  // the compiled-in family
     opt.loss = loss;
     const FieldFitSummary robust = fit_field(p.s, p.y, {}, opt);
     ASSERT_TRUE(robust.covariance_available) << robust.full_report();
@@ -176,6 +180,7 @@ TEST(FieldFit, NormalMatrixCovarianceEqualsCeresCovariance) {
   for (FieldMode mode : {FieldMode::kFree, FieldMode::kFamily}) {
     for (Loss loss : {Loss::kSquared, Loss::kCauchy}) {
       FieldFitOptions opt;
+      opt.family = traction::runtime::generated_calibration<double>();  // the compiled-in family
       opt.mode = mode;
       opt.loss = loss;
       const FieldFitSummary ceres = fit_field(p.s, p.y, {}, opt);
@@ -193,6 +198,7 @@ TEST(FieldFit, NormalMatrixCovarianceEqualsCeresCovariance) {
   }
   // An amplitude bound below the true c0 = 0.4: one term sits at it (held fixed).
   FieldFitOptions opt;
+  opt.family = traction::runtime::generated_calibration<double>();  // the compiled-in family
   opt.max_amplitude = 0.3;
   const FieldFitSummary ceres = fit_field(p.s, p.y, {}, opt);
   opt.max_ceres_covariance_residuals = 0;
@@ -229,6 +235,7 @@ TEST(FieldFit, BadInputIsReportedNotFitted) {
   invalid(fit_field({0.1, 0.2, 0.3, 0.4, 0.5}, {0.1, 0.2, 0.3, 0.35, 0.4}), "at least 8");
   invalid(fit_field(std::vector<double>(10, 0.2), std::vector<double>(10, 0.3)), "distinct slips");
   FieldFitOptions opt;
+  opt.family = traction::runtime::generated_calibration<double>();  // the compiled-in family
   opt.mode = FieldMode::kFamily;
   invalid(fit_field({0.1, 0.2}, {0.1, 0.2}, {}, opt), "at least 3");
   opt.family.n = 1;

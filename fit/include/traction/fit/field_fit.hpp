@@ -49,7 +49,6 @@
 
 #include "traction/fit/curve_fit.hpp"
 #include "traction/runtime/family.hpp"
-#include "traction/runtime/generated_calibration.hpp"
 
 namespace traction::fit {
 
@@ -71,7 +70,10 @@ struct FieldFitOptions {
   // becomes the straight line c b s, which noisy data often prefer; without a bound
   // c runs off to infinity. A term that reaches it is flagged at_bound.
   double max_amplitude = 5.0;
-  runtime::Calibration<double> family = runtime::generated_calibration<double>();
+  // Family mode: the family to fit in (a calibration read with calib::read_calibration_file,
+  // or runtime::generated_calibration for the compiled-in one). None by default: the fit
+  // library does not depend on the table the tools generate.
+  runtime::Calibration<double> family{};
   // Up to this many residuals the covariance is ceres::Covariance's (dense SVD of the
   // N x m Jacobian); above, the inverse of the normal matrix J^T J accumulated block by
   // block: the same matrix in exact arithmetic, for 10^6 points 10 ms instead of 1.5 s.

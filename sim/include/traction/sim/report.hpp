@@ -24,7 +24,7 @@
 //   estimated_curves.png    Fig. 13: believed against true kappa curves at phase ends
 //
 // Example:
-//   traction::sim::Study study = traction::sim::run_study(traction::sim::default_scenario());
+//   traction::sim::Study study = traction::sim::run_study(traction::sim::default_scenario(), table);
 //   std::fputs(traction::sim::summary_table(study).c_str(), stdout);
 //   traction::sim::write_outputs(study, "out/sim");
 

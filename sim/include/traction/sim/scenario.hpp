@@ -41,8 +41,9 @@
 //                     paper, whose soils were among its seven Soehne reference curves.
 //                     Calibrated with the paper's three stages ("method": "paper"; "joint",
 //                     the project's direct fit, gives the same set-points to 0.1 point).
-//                     "generated" is the compiled-in family (Brixius, kappa'50 0.34 to
-//                     0.84), which soil III lies below (UPD_CON = 0, see the summary);
+//                     "generated" is the firmware's table (calibrate simulate: --calibration,
+//                     else the built-in one: Brixius, kappa'50 0.34 to 0.84), which soil III
+//                     lies below (UPD_CON = 0, see the summary);
 //                     "subparameters" takes 15 numbers, n and s1 from the file.
 //   sensors           see sensors.hpp; supervisor as runtime/supervisor.hpp, period 10 ms,
 //                     "identification": "single_point" (the paper's look-up; "window":
@@ -146,7 +147,10 @@ nlohmann::json scenario_json(const Scenario& sc);
 
 // The reference curves of FamilySource::kSoils, worst first.
 calib::CurveSet family_reference_curves(const Scenario& sc);
-// The supervisor's family. Throws calib::CalibrationError when it fails its checks.
-runtime::Calibration<double> scenario_calibration(const Scenario& sc);
+// The supervisor's family: for FamilySource::kGenerated the firmware's table (`calibrate
+// simulate` passes its --calibration or built-in table), which sim/ never compiles in.
+// Throws calib::CalibrationError when it fails its checks or kGenerated has no table.
+runtime::Calibration<double> scenario_calibration(const Scenario& sc,
+                                                  const runtime::Calibration<double>* firmware = nullptr);
 
 }  // namespace traction::sim

@@ -40,7 +40,8 @@
 //
 // Example:
 //   traction::sim::Scenario sc = traction::sim::default_scenario();
-//   traction::sim::Study study = traction::sim::run_study(sc, [](double t, double end) {
+//   traction::calib::CalibrationFile table = traction::calib::read_calibration_file("report.json");
+//   traction::sim::Study study = traction::sim::run_study(sc, table.calibration, [](double t, double end) {
 //     std::printf("%.0f / %.0f s\n", t, end);
 //   });
 //   for (const auto& u : study.run.updates) std::printf("%.3f s: %.4f\n", u.time, u.setpoint);
@@ -185,6 +186,8 @@ struct Study {
   std::vector<IdentificationRow> identification;
 };
 
-Study run_study(const Scenario& sc, const Progress& progress = {});
+// `firmware` is the table the firmware would compile in: the family of FamilySource::kGenerated
+// and of SoilReport::generated_family_lookup.
+Study run_study(const Scenario& sc, const runtime::Calibration<double>& firmware, const Progress& progress = {});
 
 }  // namespace traction::sim

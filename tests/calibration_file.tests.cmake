@@ -1,0 +1,51 @@
+# --calibration FILE through the real executable: a report or a generated header as the
+# family of setpoint, setpoint-plots, field --mode family and simulate; bad files named
+# with file, line and problem (exit 1, nothing written). The comparison with the
+# compiled-in answer is cli.calibration_file_matches_compiled_in (calib.tests.cmake).
+set(calibration_data ${CMAKE_CURRENT_SOURCE_DIR}/data/calibration)
+set(calibration_work ${CMAKE_CURRENT_BINARY_DIR}/cli_calibration)
+set(committed_report ${PROJECT_SOURCE_DIR}/generated/traction_params.report.json)
+set(setpoint_point --slip 0.12 --kappa 0.45 --rho-e 0.05 --rho-i 0.04)
+
+function(bad_calibration name regex)
+  cli_case(calibration.bad.${name} nonzero "${regex}"
+           setpoint ${setpoint_point} --calibration ${calibration_data}/${name})
+endfunction()
+bad_calibration(schema3.hpp "schema3\\.hpp:31: the header is of schema version 3; this tool reads version 2")
+bad_calibration(unknown_declaration.hpp "unknown_declaration\\.hpp:37: unknown declaration 'kSlipMin'")
+bad_calibration(model_mismatch.hpp "model_mismatch\\.hpp: the model two_exponential has no linear term")
+bad_calibration(refused.json "refused\\.json: the report is of a calibration that was refused")
+bad_calibration(not_json.json "not_json\\.json:4: not valid JSON")
+cli_case(calibration.bad.curves_file nonzero "soils\\.csv:1: not a line of a generated traction_params\\.hpp"
+         setpoint ${setpoint_point} --calibration ${PROJECT_SOURCE_DIR}/data/soils.csv)
+cli_case(calibration.bad.missing nonzero "no_such\\.json"
+         setpoint ${setpoint_point} --calibration ${calibration_data}/no_such.json)
+
+# A linear-model report and header of data/soils.csv, for the subcommands below.
+set(linear ${calibration_work}/linear)
+file(MAKE_DIRECTORY ${calibration_work})
+add_test(NAME cli.calibration.linear_family
+         COMMAND ${CMAKE_COMMAND} -E chdir ${PROJECT_SOURCE_DIR} $<TARGET_FILE:calibrate> --curves data/soils.csv
+                 --model two_exponential_linear -q --out ${linear}.hpp --report ${linear}.json)
+set_tests_properties(cli.calibration.linear_family PROPERTIES LABELS cli FIXTURES_SETUP linear_family)
+
+function(linear_case name stdout_regex)
+  add_test(NAME cli.calibration.${name}
+           COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:calibrate> "-DARGS=${ARGN}" -DEXPECT_EXIT=0
+                   "-DEXPECT_STDOUT=${stdout_regex}" -DWORKDIR=${calibration_work}/${name}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/run_cli_case.cmake)
+  set_tests_properties(cli.calibration.${name} PROPERTIES LABELS cli FIXTURES_REQUIRED linear_family)
+endfunction()
+linear_case(setpoint_linear_header "\"d\": 0\\.07.*\"setpoint\": 0\\.1722.*\"model\": \"two_exponential_linear\""
+            setpoint ${setpoint_point} --calibration ${linear}.hpp)
+# field: the family of --calibration, and the set-point table's strategies of --sigma.
+linear_case(field_family_linear "in the family.*sigma 0\\.1 .*sigma 0\\.6 "
+            field --data ${CMAKE_CURRENT_SOURCE_DIR}/data/field/points.csv --mode family --calibration ${linear}.json --sigma 0.1,0.6
+            --report @WORK@/field.json)
+linear_case(simulate_linear "the supervisor's family is .*linear\\.json.*set-point updates"
+            simulate --scenario ${CMAKE_CURRENT_SOURCE_DIR}/data/sim/short.json --calibration ${linear}.json --out @WORK@/out)
+find_program(TRACTION_GNUPLOT gnuplot)
+if(TRACTION_GNUPLOT)
+  linear_case(setpoint_plots_linear "wrote"
+              setpoint-plots --calibration ${linear}.json --map-sigma 0.5 --out @WORK@/plots)
+endif()
