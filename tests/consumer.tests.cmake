@@ -1,6 +1,9 @@
 # Consumer builds: the exported package (install + find_package) and add_subdirectory.
 set(consumer_src ${CMAKE_CURRENT_SOURCE_DIR}/consumer)
 set(consumer_bin ${CMAKE_CURRENT_BINARY_DIR}/consumer)
+# What a machine without the fitting libraries lacks: the runtime and the table's
+# regeneration must build without them.
+set(consumer_no_fit_packages Ceres NLopt fmt OpenSSL nlohmann_json Eigen3 CLI11)
 
 add_test(NAME consumer.install
          COMMAND ${CMAKE_COMMAND} --install ${PROJECT_BINARY_DIR} --prefix ${consumer_bin}/prefix)
@@ -15,10 +18,31 @@ add_test(NAME consumer.find_package
                                 sh -c "./consumer_fit && ./consumer_runtime")
 set_tests_properties(consumer.find_package PROPERTIES FIXTURES_REQUIRED traction_installed LABELS consumer)
 
-add_test(NAME consumer.add_subdirectory
-         COMMAND ${CMAKE_CTEST_COMMAND} --build-and-test ${consumer_src} ${consumer_bin}/add_subdirectory
+list(JOIN consumer_no_fit_packages "," no_fit_list)  # add_test would split a ';' list
+list(TRANSFORM consumer_no_fit_packages PREPEND -DCMAKE_DISABLE_FIND_PACKAGE_ OUTPUT_VARIABLE no_fit_options)
+list(TRANSFORM no_fit_options APPEND =ON)
+add_test(NAME consumer.runtime_only
+         COMMAND ${CMAKE_CTEST_COMMAND} --build-and-test ${consumer_src} ${consumer_bin}/runtime_only
                  --build-generator ${CMAKE_GENERATOR}
-                 --build-options -DTRACTION_CONSUMER_MODE=add_subdirectory
-                                 -DTRACTION_SOURCE_DIR=${PROJECT_SOURCE_DIR}
-                 --test-command ${consumer_bin}/add_subdirectory/consumer_runtime)
-set_tests_properties(consumer.add_subdirectory PROPERTIES LABELS consumer)
+                 --build-options -DTRACTION_CONSUMER_MODE=runtime_only ${no_fit_options}
+                                 -DCMAKE_PREFIX_PATH=${consumer_bin}/prefix -DCMAKE_BUILD_TYPE=Release
+                 --test-command ${consumer_bin}/runtime_only/consumer_runtime)
+set_tests_properties(consumer.runtime_only PROPERTIES FIXTURES_REQUIRED traction_installed LABELS consumer)
+
+# A firmware project with its own curves (not data/soils.csv: Brixius curves of other
+# mobility numbers, tests/consumer/my_soils.csv), its table made by its own build.
+add_test(NAME consumer.firmware_find_package
+         COMMAND ${CMAKE_COMMAND} -DMODE=firmware -DSOURCE=${consumer_src} -DBINARY=${consumer_bin}/firmware
+                 -DCURVES=${consumer_src}/my_soils.csv -DCALIBRATE=$<TARGET_FILE:calibrate>
+                 -DGENERATOR=${CMAKE_GENERATOR} -DPREFIX=${consumer_bin}/prefix
+                 -DDISABLE=${no_fit_list}
+                 -P ${consumer_src}/run_firmware_consumer.cmake)
+set_tests_properties(consumer.firmware_find_package PROPERTIES FIXTURES_REQUIRED traction_installed LABELS consumer)
+
+add_test(NAME consumer.firmware_add_subdirectory
+         COMMAND ${CMAKE_COMMAND} -DMODE=add_subdirectory -DSOURCE=${consumer_src}
+                 -DBINARY=${consumer_bin}/add_subdirectory -DCURVES=${consumer_src}/my_soils.csv
+                 -DCALIBRATE=$<TARGET_FILE:calibrate> -DGENERATOR=${CMAKE_GENERATOR}
+                 -DTRACTION_SOURCE_DIR=${PROJECT_SOURCE_DIR} -DDISABLE=${no_fit_list}
+                 -P ${consumer_src}/run_firmware_consumer.cmake)
+set_tests_properties(consumer.firmware_add_subdirectory PROPERTIES LABELS consumer)
