@@ -26,6 +26,7 @@ add_executable(calibrate
   cmd_simulate.cc
   ${CMAKE_CURRENT_BINARY_DIR}/builtin_table.cc)
 add_executable(traction::calibrate ALIAS calibrate)
+target_compile_definitions(calibrate PRIVATE TRACTION_VERSION="${PROJECT_VERSION}")
 target_link_libraries(calibrate PRIVATE traction::calib traction::runtime traction::sim CLI11::CLI11 fmt::fmt
                                         $<BUILD_INTERFACE:traction_warnings>)
 if(TRACTION_INSTALL)

@@ -1,23 +1,87 @@
 // `calibrate`: the command-line front end. This is the only translation unit that
 // includes CLI11; the work of each subcommand is in cmd_*.cc.
+//
+// Exit codes: 0 success (and --help, --version); 1 bad input or a failed fit (the
+// subcommands); 2 usage: an unknown, missing or invalid option, reported here as
+// "calibrate: error: ..." with a suggestion for a mistyped name (CLI11's own codes,
+// 105 to 109, never reach the shell).
 
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "commands.hpp"
 #include "traction/calib/number.hpp"
+
+namespace {
+
+constexpr int kUsageError = 2;
+
+// Levenshtein distance: the number of single-character edits from a to b.
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t above = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = above;
+    }
+  }
+  return row[b.size()];
+}
+
+// "; did you mean --curves for --curve?" when an argument the command did not take (in
+// CLI11's message, or left over when it stopped at an earlier problem such as a missing
+// required option) is at most two edits from a name it knows: an option of the
+// subcommand given (or of the root), or a subcommand.
+std::string suggestion(const CLI::App& app, const std::string& message) {
+  const auto chosen = app.get_subcommands();
+  const CLI::App& scope = chosen.empty() ? app : *chosen.front();
+  std::vector<std::string> words = scope.remaining();
+  const std::string marker = "not expected: ";
+  if (const auto at = message.find(marker); at != std::string::npos) {
+    std::string list = message.substr(at + marker.size());
+    for (std::size_t end; !list.empty(); list = end == std::string::npos ? "" : list.substr(end + 1)) {
+      end = list.find(' ');
+      words.push_back(list.substr(0, end));
+    }
+  }
+  std::vector<std::string> names;
+  for (const CLI::Option* o : scope.get_options())
+    for (const std::string& n : o->get_lnames()) names.push_back("--" + n);
+  if (chosen.empty())
+    for (const CLI::App* s : app.get_subcommands([](const CLI::App*) { return true; })) names.push_back(s->get_name());
+  std::string best, typed;
+  std::size_t best_distance = 3;  // at most two edits away
+  for (const std::string& w : words) {
+    if (w.rfind('-', 0) != 0 && !chosen.empty()) continue;  // a value, not a name
+    for (const std::string& n : names) {
+      const std::size_t d = edit_distance(w, n);
+      if (d < best_distance) best_distance = d, best = n, typed = w;
+    }
+  }
+  return best.empty() ? std::string() : "; did you mean " + best + " for " + typed + "?";
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   using namespace traction::cli;
   CLI::App app{
       "Optimal traction control toolchain (Osinenko et al. 2015).\n"
       "Without a subcommand: fit reference kappa'-curves and write the constexpr header\n"
-      "of the 15 subparameters the embedded runtime uses."};
-  app.set_version_flag("--version", "calibrate 0.1.0");
+      "of the 15 subparameters the embedded runtime uses.\n"
+      "Exit codes: 0 success, 1 bad input or a failed fit, 2 usage."};
+  const std::string version = "calibrate " TRACTION_VERSION;
+  app.set_version_flag("--version", version);
   app.require_subcommand(0, 1);
 
   CalibrateArgs cal;
@@ -109,6 +173,7 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::IsMember({"newton", "golden"}));
   add_calibration(setpoint, sp.calibration);
+  setpoint->add_flag("-q,--quiet", sp.quiet, "no notes on stderr (such as a slip that looks like percent)");
 
   SetpointPlotsArgs spp;
   CLI::App* setpoint_plots = app.add_subcommand(
@@ -127,6 +192,7 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(finite_in(0.0, 1.0));
   add_calibration(setpoint_plots, spp.calibration);
+  setpoint_plots->add_flag("-q,--quiet", spp.quiet, "no summary on stdout");
 
   FieldArgs field_args;
   CLI::App* field = app.add_subcommand(
@@ -177,7 +243,7 @@ int main(int argc, char** argv) {
       "slip control, soil changes): trace.csv, summary.json and figures; see README");
   simulate->add_option("--scenario", sim.scenario, "scenario JSON merged over the built-in one (see --print-scenario)")
       ->check(CLI::ExistingFile);
-  simulate->add_option("--out", sim.out, "output directory, created if missing")->capture_default_str();
+  simulate->add_option("--out", sim.out, "output directory, created if missing (needed for a run)");
   simulate->add_flag("--print-scenario", sim.print_scenario, "print the full scenario as JSON and exit");
   simulate->add_flag("--fit-soils", sim.fit_soils, "print how soils I-III are fitted to the published rows and exit");
   simulate->add_flag("-q,--quiet", sim.quiet, "no progress or summary on stdout");
@@ -187,7 +253,18 @@ int main(int argc, char** argv) {
                        "table for \"generated\"")
       ->check(CLI::ExistingFile);
 
-  CLI11_PARSE(app, argc, argv);
+  // --version on every subcommand too.
+  for (CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) sub->set_version_flag("--version", version);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::Success& e) {  // --help, --version
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "calibrate: error: %s%s\nRun with --help for more information.\n", e.what(),
+                 suggestion(app, e.what()).c_str());
+    return kUsageError;
+  }
 
   if (*field) return run_field(field_args);
   if (*simulate) return run_simulate(sim);
@@ -195,8 +272,9 @@ int main(int argc, char** argv) {
   if (*setpoint) return run_setpoint(sp);
   if (*setpoint_plots) return run_setpoint_plots(spp);
   if (cal.curves.empty()) {
-    std::fputs("calibrate: --curves FILE is required (or a subcommand); see --help\n", stderr);
-    return 2;
+    std::fputs("calibrate: error: --curves FILE is required (or a subcommand)\nRun with --help for more information.\n",
+               stderr);
+    return kUsageError;
   }
   return run_calibrate(cal);
 }

@@ -196,7 +196,7 @@ int run_field(const FieldArgs& a) {
                                           d.slip.size(), skipped_text(d)));
     }
     if (!f.usable()) {
-      std::fprintf(stderr, "calibrate field: the fit failed: %s\n", f.message.c_str());
+      std::fprintf(stderr, "calibrate: error: the fit failed: %s\n", f.message.c_str());
       return 1;
     }
     const double s1 = opt.family.s1;
@@ -245,10 +245,10 @@ int run_field(const FieldArgs& a) {
     }
     return 0;
   } catch (const calib::InputError& e) {
-    std::fprintf(stderr, "calibrate field: %s\n", e.what());
+    std::fprintf(stderr, "calibrate: error: %s\n", e.what());
     return 1;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "calibrate field: %s\n", e.what());
+    std::fprintf(stderr, "calibrate: error: %s\n", e.what());
     return 1;
   }
 }

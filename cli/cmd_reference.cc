@@ -14,8 +14,8 @@ int run_reference(const ReferenceArgs& args) {
     std::fwrite(csv.data(), 1, csv.size(), stdout);
     return 0;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "calibrate reference: error: %s\n", e.what());
-    return 2;
+    std::fprintf(stderr, "calibrate: error: %s\n", e.what());
+    return 1;
   }
 }
 

@@ -90,7 +90,7 @@ std::string cell(double x) { return std::isfinite(x) ? fmt::format("{}", x) : st
 }  // namespace
 
 int run_setpoint(const SetpointArgs& args) {
-  if (args.slip > 1.0 && args.slip <= 100.0) {
+  if (!args.quiet && args.slip > 1.0 && args.slip <= 100.0) {
     std::fprintf(stderr, "calibrate setpoint: note: slip %g is above 1; slip is a fraction (%g %% is %g)\n",
                  args.slip, args.slip, args.slip / 100.0);
   }
@@ -98,7 +98,7 @@ int run_setpoint(const SetpointArgs& args) {
   try {
     table = load_calibration(args.calibration);
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "calibrate setpoint: error: %s\n", e.what());
+    std::fprintf(stderr, "calibrate: error: %s\n", e.what());
     return 1;
   }
   const rt::Family<double> family = rt::Family<double>::make(table.calibration);
@@ -264,11 +264,11 @@ int run_setpoint_plots(const SetpointPlotsArgs& args) {
     calib::render_stack(maps, dir / "setpoint_map.png");
     outputs.commit();
 
-    std::printf("calibrate setpoint-plots: wrote %s/{setpoint_vs_sigma,setpoint_map}.{png,csv,gp}\n",
+    if (!args.quiet) std::printf("calibrate setpoint-plots: wrote %s/{setpoint_vs_sigma,setpoint_map}.{png,csv,gp}\n",
                 dir.string().c_str());
     return 0;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "calibrate setpoint-plots: error: %s\n", e.what());
+    std::fprintf(stderr, "calibrate: error: %s\n", e.what());
     return 1;
   }
 }

@@ -48,6 +48,12 @@ int run_simulate(const SimulateArgs& args) {
       return 0;
     }
     if (args.fit_soils) return print_soil_fits(sc);
+    if (args.out.empty()) {
+      std::fputs("calibrate: error: simulate needs --out DIR, the directory for trace.csv, summary.json and the "
+                 "figures\nRun with --help for more information.\n",
+                 stderr);
+      return 2;  // usage, as the parser's errors
+    }
     const std::filesystem::path out(args.out);
     // One transaction: the outputs are checked before the run (none may be the
     // scenario) and renamed into place together after it.
@@ -84,10 +90,10 @@ int run_simulate(const SimulateArgs& args) {
     }
     return 0;
   } catch (const calib::InputError& e) {
-    std::fprintf(stderr, "calibrate simulate: error: %s\n", e.what());
+    std::fprintf(stderr, "calibrate: error: %s\n", e.what());
     return 1;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "calibrate simulate: error: %s\n", e.what());
+    std::fprintf(stderr, "calibrate: error: %s\n", e.what());
     return 1;
   }
 }

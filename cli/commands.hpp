@@ -43,6 +43,7 @@ struct SetpointArgs {
   std::string lookup = "newton";  // newton | scan
   std::string search = "newton";  // newton | golden
   std::string calibration;
+  bool quiet = false;  // no note on stderr (the JSON answer is the output)
 };
 int run_setpoint(const SetpointArgs& args);
 
@@ -53,6 +54,7 @@ struct SetpointPlotsArgs {
   double rho_i = 0.04;
   std::vector<double> map_sigma = {0.25, 0.75};  // one map per strategy
   std::string calibration;
+  bool quiet = false;
 };
 int run_setpoint_plots(const SetpointPlotsArgs& args);
 
@@ -78,10 +80,10 @@ struct FieldArgs {
 };
 int run_field(const FieldArgs& args);
 
-// calibrate simulate [--scenario FILE.json] [--out DIR] [--print-scenario] [--fit-soils]
+// calibrate simulate --out DIR [--scenario FILE.json] [--calibration FILE] | --print-scenario | --fit-soils
 struct SimulateArgs {
   std::string scenario;  // empty: the built-in paper scenario
-  std::string out = "sim-out";
+  std::string out;  // no default: a run writes only where it is told (never into the current tree unasked)
   bool print_scenario = false;  // print the full scenario as JSON and stop
   bool fit_soils = false;       // print the soil fits from the published rows and stop
   std::string calibration;      // set: the supervisor runs with this table (family source "generated")

@@ -65,7 +65,7 @@ set_tests_properties(cli.calibrate_reproduces_committed_header PROPERTIES LABELS
 add_test(NAME cli.reference_reproduces_soils_csv
          COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:calibrate> -DSOURCE=${PROJECT_SOURCE_DIR}
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/check_reference.cmake)
-cli_case(reference_bad_bn 105 "mobility number -3 is not a positive number" reference --bn 7,-3)
+cli_case(reference_bad_bn 2 "mobility number -3 is not a positive number" reference --bn 7,-3)
 
 # The generated header compiles on its own, strictly.
 add_test(NAME generated_header_compiles_standalone

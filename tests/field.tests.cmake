@@ -49,5 +49,5 @@ foreach(vehicle syntax unknown_key no_mass)
   cli_case(field.bad.vehicle_${vehicle} nonzero "${regex_${vehicle}}" field --data ${field_dir}/log.csv
            --vehicle ${field_dir}/vehicle_${vehicle}.json --report @WORK@/report.json)
 endforeach()
-cli_case(field.bad.label_without_append 107 "--label requires --append-to-curves"
+cli_case(field.bad.label_without_append 2 "--label requires --append-to-curves"
          field --data ${field_dir}/points.csv --label x)

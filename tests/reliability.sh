@@ -13,7 +13,7 @@ rm -rf "$work" && mkdir -p "$work" && cd "$work" || exit 1
 fail() { echo "FAIL ($case): $*" >&2; exit 1; }
 
 # run EXPECT CMD...: runs the tool (at most 30 s); EXPECT is ok or refused. A refused
-# run must exit with an error (1, or CLI11's 105 for a bad option) and a message, never
+# run must exit with an error (1 bad input, 2 a bad option) and a message, never
 # hang (124), crash or die of a signal.
 run() {
   local expect=$1
@@ -21,7 +21,7 @@ run() {
   timeout 30 "$exe" "$@" >out.txt 2>err.txt
   rc=$?
   if [[ $expect == ok && $rc -ne 0 ]]; then fail "exit $rc for: $* : $(cat err.txt)"; fi
-  if [[ $expect == refused && $rc -ne 1 && $rc -ne 105 ]]; then fail "exit $rc (expected 1) for: $* : $(cat err.txt)"; fi
+  if [[ $expect == refused && $rc -ne 1 && $rc -ne 2 ]]; then fail "exit $rc (expected 1 or 2) for: $* : $(cat err.txt)"; fi
   if [[ $expect == refused && ! -s err.txt ]]; then fail "no message for: $*"; fi
   return 0
 }

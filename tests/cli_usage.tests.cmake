@@ -1,0 +1,30 @@
+# One command line (issue 13 item 6): exit codes 0 success, 1 bad input or a failed fit,
+# 2 usage; one error prefix "calibrate: error:"; a suggestion for a mistyped name;
+# --version on every subcommand; -q where a subcommand prints more than its output;
+# simulate writes only where --out says.
+set(usage_point --slip 0.12 --kappa 0.45 --rho-e 0.05 --rho-i 0.04)
+cli_case(usage.mistyped_option 2 "^calibrate: error: .*--curve; did you mean --curves for --curve\\?"
+         --curve ${PROJECT_SOURCE_DIR}/data/soils.csv)
+cli_case(usage.mistyped_subcommand 2 "^calibrate: error: .*setpont; did you mean setpoint for setpont\\?" setpont)
+cli_case(usage.mistyped_subcommand_option 2 "^calibrate: error: --slip is required; did you mean --slip for --slipp\\?"
+         setpoint --slipp 0.12 --kappa 0.45 --rho-e 0.05 --rho-i 0.04)
+cli_case(usage.invalid_value 2 "^calibrate: error: --sigma: 2 is not a number in \\[0, 1\\]" setpoint ${usage_point} --sigma 2)
+cli_case(usage.no_curves 2 "^calibrate: error: --curves FILE is required")
+cli_case(usage.simulate_without_out 2 "^calibrate: error: simulate needs --out DIR" simulate)
+foreach(sub setpoint setpoint-plots field simulate reference)
+  add_test(NAME cli.usage.version_${sub} COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:calibrate>
+           "-DARGS=${sub};--version" -DEXPECT_EXIT=0 "-DEXPECT_STDOUT=^calibrate ${PROJECT_VERSION}\n$"
+           -DWORKDIR=${cli_work}/version_${sub} -P ${CMAKE_CURRENT_SOURCE_DIR}/run_cli_case.cmake)
+  set_tests_properties(cli.usage.version_${sub} PROPERTIES LABELS cli)
+endforeach()
+# Bad input is exit 1 with the same prefix, in every subcommand.
+cli_case(usage.bad_input_main 1 "^calibrate: error: .*empty\\.csv: the file is empty"
+         --curves ${CMAKE_CURRENT_SOURCE_DIR}/data/curves/empty.csv --out @OUT@)
+cli_case(usage.bad_input_setpoint 1 "^calibrate: error: .*schema3\\.hpp:31"
+         setpoint ${usage_point} --calibration ${CMAKE_CURRENT_SOURCE_DIR}/data/calibration/schema3.hpp)
+cli_case(usage.bad_input_field 1 "^calibrate: error: .*empty\\.csv" field --data ${CMAKE_CURRENT_SOURCE_DIR}/data/field/empty.csv)
+cli_case(usage.bad_input_simulate 1 "^calibrate: error: .*not_json\\.json"
+         simulate --scenario ${CMAKE_CURRENT_SOURCE_DIR}/data/sim/not_json.json --out @WORK@/out)
+# -q: setpoint keeps its note on a percent-looking slip to itself; stderr stays empty.
+cli_case(usage.quiet_setpoint 0 "^$" setpoint -q --slip 12 --kappa 0.45 --rho-e 0.05 --rho-i 0.04)
+cli_case(usage.note_without_quiet 0 "slip 12 is above 1" setpoint --slip 12 --kappa 0.45 --rho-e 0.05 --rho-i 0.04)
