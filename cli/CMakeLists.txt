@@ -3,32 +3,41 @@
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 
-# The built-in table (the family a subcommand uses without --calibration) is the text of
-# the header the firmware compiles in, carried as data and read at run time by the
-# strict header reader (calib/calibration_file.hpp): calibrate never compiles that
-# header, so it builds, and regenerates it, whatever schema the header has.
-set(builtin_header ${TRACTION_PARAMS_DIR}/traction_params.hpp)
-add_custom_command(
-  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/builtin_table.cc
-  COMMAND ${CMAKE_COMMAND} -DINPUT=${builtin_header} -DOUTPUT=${CMAKE_CURRENT_BINARY_DIR}/builtin_table.cc
-          -DNAME=builtin_table_text -P ${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake
-  DEPENDS ${builtin_header} ${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake
-  COMMENT "Embedding ${builtin_header} as calibrate's built-in table"
-  VERBATIM)
-
-add_executable(calibrate
+# Everything of calibrate but its built-in table, compiled once.
+add_library(calibrate_cli OBJECT
   calibrate.cc
   calibration_source.cc
   cmd_calibrate.cc
   cmd_reference.cc
   cmd_field.cc
   cmd_setpoint.cc
-  cmd_simulate.cc
-  ${CMAKE_CURRENT_BINARY_DIR}/builtin_table.cc)
+  cmd_simulate.cc)
+target_compile_definitions(calibrate_cli PRIVATE TRACTION_VERSION="${PROJECT_VERSION}")
+target_link_libraries(calibrate_cli
+  PUBLIC traction::calib traction::runtime traction::sim CLI11::CLI11 fmt::fmt
+  PRIVATE $<BUILD_INTERFACE:traction_warnings>)
+
+# traction_calibrate_executable(NAME HEADER): calibrate with HEADER as its built-in table
+# (the family a subcommand uses without --calibration). The table is the text of the
+# header, carried as data (cmake/embed_text.cmake) and read at run time by the strict
+# header reader (calib/calibration_file.hpp): calibrate never compiles the header, so it
+# builds, and regenerates it, whatever schema the header has (calib.schema_change_rebuild
+# builds one with a header of another schema).
+function(traction_calibrate_executable name header)
+  set(table ${CMAKE_CURRENT_BINARY_DIR}/${name}_builtin_table.cc)
+  add_custom_command(
+    OUTPUT ${table}
+    COMMAND ${CMAKE_COMMAND} -DINPUT=${header} -DOUTPUT=${table} -DNAME=builtin_table_text
+            -P ${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake
+    DEPENDS ${header} ${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake
+    COMMENT "Embedding ${header} as the built-in table of ${name}"
+    VERBATIM)
+  add_executable(${name} ${table})
+  target_link_libraries(${name} PRIVATE calibrate_cli)
+endfunction()
+
+traction_calibrate_executable(calibrate ${TRACTION_PARAMS_DIR}/traction_params.hpp)
 add_executable(traction::calibrate ALIAS calibrate)
-target_compile_definitions(calibrate PRIVATE TRACTION_VERSION="${PROJECT_VERSION}")
-target_link_libraries(calibrate PRIVATE traction::calib traction::runtime traction::sim CLI11::CLI11 fmt::fmt
-                                        $<BUILD_INTERFACE:traction_warnings>)
 if(TRACTION_INSTALL)
   install(TARGETS calibrate EXPORT tractionCalibrateTargets)
 endif()

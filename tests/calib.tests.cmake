@@ -72,14 +72,28 @@ add_test(NAME generated_header_compiles_standalone
          COMMAND ${CMAKE_CXX_COMPILER} -std=c++17 -Wall -Wextra -Werror -pedantic -fsyntax-only
                  -x c++ ${PROJECT_SOURCE_DIR}/generated/traction_params.hpp)
 
-# calibrate builds, and regenerates, whatever schema the header has (check_schema_change.cmake).
-# A build tree of its own without tests and benchmarks; it uses this build's compiler
-# launcher (ccache), if any.
+# calibrate with a built-in table of another schema version (check_schema_change.cmake):
+# calibrate_schema99 is calibrate's objects with the committed header, its schema version
+# changed to 99 and a declaration added, as the built-in table.
+set(schema_dir ${CMAKE_CURRENT_BINARY_DIR}/schema_change)
+file(READ ${PROJECT_SOURCE_DIR}/generated/traction_params.hpp committed_header)
+string(REGEX REPLACE "kSchemaVersion = [0-9]+;" "kSchemaVersion = 99;" other_header "${committed_header}")
+string(REPLACE "inline constexpr int kCurveCount" "inline constexpr int kFutureField = 1;\ninline constexpr int kCurveCount"
+               other_header "${other_header}")
+if(NOT other_header MATCHES "kSchemaVersion = 99;" OR NOT other_header MATCHES "kFutureField")
+  message(FATAL_ERROR "could not make a header of another schema from generated/traction_params.hpp")
+endif()
+file(MAKE_DIRECTORY ${schema_dir}/schema99)
+file(WRITE ${schema_dir}/new_header.tmp "${other_header}")
+file(COPY_FILE ${schema_dir}/new_header.tmp ${schema_dir}/schema99/traction_params.hpp ONLY_IF_DIFFERENT)
+traction_calibrate_executable(calibrate_schema99 ${schema_dir}/schema99/traction_params.hpp)
 add_test(NAME calib.schema_change_rebuild
-         COMMAND ${CMAKE_COMMAND} -DSOURCE=${PROJECT_SOURCE_DIR} -DBINARY=${CMAKE_CURRENT_BINARY_DIR}/schema_change
-                 -DGENERATOR=${CMAKE_GENERATOR} -DLAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER}
-                 -DBUILD_TYPE=${CMAKE_BUILD_TYPE} -P ${CMAKE_CURRENT_SOURCE_DIR}/check_schema_change.cmake)
-set_tests_properties(calib.schema_change_rebuild PROPERTIES LABELS calib TIMEOUT 1200)
+         COMMAND ${CMAKE_COMMAND} -DCALIBRATE=$<TARGET_FILE:calibrate_schema99> -DOTHER=${schema_dir}/schema99
+                 -DCXX=${CMAKE_CXX_COMPILER} -DSOURCE=${PROJECT_SOURCE_DIR} -DWORKDIR=${schema_dir}/run
+                 -DPARAMS_DIR=${TRACTION_PARAMS_DIR}
+                 "-DINCLUDES=$<JOIN:$<TARGET_PROPERTY:calibrate_cli,INCLUDE_DIRECTORIES>,|>|$<JOIN:$<TARGET_PROPERTY:traction_fit,INCLUDE_DIRECTORIES>,|>|$<JOIN:$<TARGET_PROPERTY:traction_calib,INCLUDE_DIRECTORIES>,|>|$<JOIN:$<TARGET_PROPERTY:traction_sim,INCLUDE_DIRECTORIES>,|>"
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/check_schema_change.cmake)
+set_tests_properties(calib.schema_change_rebuild PROPERTIES LABELS calib)
 
 # --calibration against the compiled-in answer (check_calibration_file.cmake): the
 # firmware-like program of the consumer tests, built here with the committed header.

@@ -7,15 +7,34 @@ set(calibration_work ${CMAKE_CURRENT_BINARY_DIR}/cli_calibration)
 set(committed_report ${PROJECT_SOURCE_DIR}/generated/traction_params.report.json)
 set(setpoint_point --slip 0.12 --kappa 0.45 --rho-e 0.05 --rho-i 0.04)
 
-function(bad_calibration name regex)
-  cli_case(calibration.bad.${name} nonzero "${regex}"
-           setpoint ${setpoint_point} --calibration ${calibration_data}/${name})
+# Headers of another shape: the committed header with one change each.
+file(READ ${PROJECT_SOURCE_DIR}/generated/traction_params.hpp committed_header)
+set(bad_headers ${calibration_work}/bad)
+function(bad_header name from to)
+  string(REPLACE "${from}" "${to}" text "${committed_header}")
+  if(text STREQUAL committed_header)
+    message(FATAL_ERROR "bad_header(${name}): '${from}' is not in generated/traction_params.hpp")
+  endif()
+  file(WRITE ${bad_headers}/${name} "${text}")
 endfunction()
-bad_calibration(schema3.hpp "schema3\\.hpp:31: the header is of schema version 3; this tool reads version 2")
-bad_calibration(unknown_declaration.hpp "unknown_declaration\\.hpp:37: unknown declaration 'kSlipMin'")
-bad_calibration(model_mismatch.hpp "model_mismatch\\.hpp: the model two_exponential has no linear term")
-bad_calibration(refused.json "refused\\.json: the report is of a calibration that was refused")
-bad_calibration(not_json.json "not_json\\.json:4: not valid JSON")
+bad_header(schema3.hpp "kSchemaVersion = 2;" "kSchemaVersion = 3;")
+bad_header(unknown_declaration.hpp "inline constexpr double kSlipMax = 0.5;"
+           "inline constexpr double kSlipMax = 0.5;\ninline constexpr double kSlipMin = 0.0;")
+bad_header(model_mismatch.hpp "{0.0, 0.0, 0.0},  // d" "{0.0, 0.0, 0.001},  // d")
+
+function(bad_calibration name regex)
+  cli_case(calibration.bad.${name} 1 "^calibrate: error: ${regex}"
+           setpoint ${setpoint_point} --calibration ${ARGN})
+endfunction()
+bad_calibration(schema3.hpp "[^\n]*schema3\\.hpp:[0-9]+: the header is of schema version 3; this tool reads version 2"
+                ${bad_headers}/schema3.hpp)
+bad_calibration(unknown_declaration.hpp "[^\n]*unknown_declaration\\.hpp:[0-9]+: unknown declaration 'kSlipMin'"
+                ${bad_headers}/unknown_declaration.hpp)
+bad_calibration(model_mismatch.hpp "[^\n]*model_mismatch\\.hpp: the model two_exponential has no linear term"
+                ${bad_headers}/model_mismatch.hpp)
+bad_calibration(refused.json "[^\n]*refused\\.json: the report is of a calibration that was refused"
+                ${calibration_data}/refused.json)
+bad_calibration(not_json.json "[^\n]*not_json\\.json:4: not valid JSON" ${calibration_data}/not_json.json)
 cli_case(calibration.bad.curves_file nonzero "soils\\.csv:1: not a line of a generated traction_params\\.hpp"
          setpoint ${setpoint_point} --calibration ${PROJECT_SOURCE_DIR}/data/soils.csv)
 cli_case(calibration.bad.missing nonzero "no_such\\.json"

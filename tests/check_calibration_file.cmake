@@ -13,23 +13,16 @@ file(MAKE_DIRECTORY "${WORKDIR}")
 # The operating point firmware_consumer.cc looks up.
 set(point --slip 0.12 --kappa 0.45 --rho-e 0.05 --rho-i 0.04 --sigma 0.25)
 
-function(run)
-  execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-  if(NOT rc EQUAL 0)
-    list(JOIN ARGN " " cmd)
-    message(FATAL_ERROR "failed (${rc}): ${cmd}\n${out}\n${err}")
-  endif()
-  set(out "${out}" PARENT_SCOPE)
-endfunction()
+include(${CMAKE_CURRENT_LIST_DIR}/run_step.cmake)
 
 function(setpoint result)  # setpoint(var [--calibration FILE]) -> the JSON answer
-  run(${EXE} setpoint ${point} ${ARGN})
+  run_step(ok ${EXE} setpoint ${point} ${ARGN})
   set(${result} "${out}" PARENT_SCOPE)
 endfunction()
 
 setpoint(builtin)
 string(JSON expected GET "${builtin}" setpoint)
-run(${COMPILED} ${expected})
+run_step(ok ${COMPILED} ${expected})
 message(STATUS "built-in table: set-point ${expected}, the compiled-in answer")
 foreach(file generated/traction_params.report.json generated/traction_params.hpp)
   setpoint(answer --calibration ${SOURCE}/${file})
@@ -37,11 +30,11 @@ foreach(file generated/traction_params.report.json generated/traction_params.hpp
   if(NOT sp STREQUAL expected)
     message(FATAL_ERROR "--calibration ${file}: set-point ${sp}, the compiled-in one is ${expected}")
   endif()
-  run(${COMPILED} ${sp})
+  run_step(ok ${COMPILED} ${sp})
   message(STATUS "--calibration ${file}: ${sp}")
 endforeach()
 
-run(${EXE} --curves ${SOURCE}/data/soils.csv --model two_exponential_linear -q
+run_step(ok ${EXE} --curves ${SOURCE}/data/soils.csv --model two_exponential_linear -q
     --out ${WORKDIR}/traction_params.hpp --report ${WORKDIR}/linear.json)
 setpoint(linear --calibration ${WORKDIR}/linear.json)
 string(JSON model GET "${linear}" family model)
@@ -51,6 +44,6 @@ if(NOT model STREQUAL "two_exponential_linear" OR d STREQUAL "0.0" OR sp_linear 
   message(FATAL_ERROR "the linear report did not answer for its model (model ${model}, d ${d}, "
                       "set-point ${sp_linear}):\n${linear}")
 endif()
-run(${CXX} -std=c++17 -O2 -I${SOURCE}/runtime/include -I${WORKDIR} ${PROGRAM} -o ${WORKDIR}/linear_setpoint)
-run(${WORKDIR}/linear_setpoint ${sp_linear})
+run_step(ok ${CXX} -std=c++17 -O2 -I${SOURCE}/runtime/include -I${WORKDIR} ${PROGRAM} -o ${WORKDIR}/linear_setpoint)
+run_step(ok ${WORKDIR}/linear_setpoint ${sp_linear})
 message(STATUS "linear report: d = ${d}, set-point ${sp_linear}, the answer of the runtime compiled with its header")

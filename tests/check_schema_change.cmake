@@ -1,69 +1,55 @@
-# The tool never depends on the table it generates (issue 12, item 3). A build tree whose
-# traction_params.hpp is of another schema version (a copy of the committed header with
-# the version changed and a declaration this runtime does not know):
-#   1. builds calibrate;
-#   2. cannot build the firmware example (the runtime's static_assert): the header really
-#      is unreadable to the code that embeds it;
-#   3. calibrate refuses its built-in table (that header) for setpoint, naming the schema;
-#   4. calibrate regenerates the header from data/soils.csv, byte for byte the committed one;
-#   5. then the rest builds, the firmware example runs, setpoint answers.
-#   cmake -DSOURCE=tree -DBINARY=dir -DGENERATOR=... [-DLAUNCHER=ccache] [-DBUILD_TYPE=Release]
-#         -P check_schema_change.cmake
+# The tool never depends on the table it generates (issue 12, item 3). CALIBRATE is
+# calibrate built (calib.tests.cmake) with a built-in table of another schema version:
+# the committed header with kSchemaVersion 99 and a declaration this runtime does not
+# know, in OTHER. Its objects and libraries are the ones `calibrate` links. Checked:
+#   0. none of them has PARAMS_DIR (where traction_params.hpp is) on its include path
+#      (INCLUDES: their include directories, usage requirements included, '|'-separated),
+#      so none can compile the header, whatever its schema;
+#   1. the firmware example does not compile with OTHER's header (the runtime's
+#      static_assert): the header really is unreadable to code that embeds it;
+#   2. CALIBRATE refuses its built-in table for setpoint, naming schema version 99;
+#   3. CALIBRATE regenerates the header from data/soils.csv: the committed one, byte for byte;
+#   4. the firmware example compiles with the regenerated header and runs.
+#   cmake -DCALIBRATE=exe -DOTHER=dir -DCXX=c++ -DSOURCE=tree -DWORKDIR=dir -DPARAMS_DIR=dir
+#         -DINCLUDES=a|b|... -P check_schema_change.cmake
 cmake_minimum_required(VERSION 3.25)
-file(REMOVE_RECURSE "${BINARY}")
-set(params "${BINARY}/params")
-set(build "${BINARY}/build")
-file(READ "${SOURCE}/generated/traction_params.hpp" committed)
-string(REGEX REPLACE "kSchemaVersion = [0-9]+;" "kSchemaVersion = 99;" other "${committed}")
-string(REPLACE "inline constexpr int kCurveCount" "inline constexpr int kFutureField = 1;\ninline constexpr int kCurveCount"
-               other "${other}")
-if(other STREQUAL committed OR NOT other MATCHES "kSchemaVersion = 99;")
-  message(FATAL_ERROR "could not make a header of another schema from the committed one")
-endif()
-file(WRITE "${params}/traction_params.hpp" "${other}")
+include(${CMAKE_CURRENT_LIST_DIR}/run_step.cmake)
+file(REMOVE_RECURSE "${WORKDIR}")
+file(MAKE_DIRECTORY "${WORKDIR}")
+set(firmware ${SOURCE}/examples/firmware/host_main.cc)
+set(strict -std=c++17 -O2 -fno-exceptions -fno-rtti -I${SOURCE}/runtime/include)
 
-function(run expect)
-  execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-  list(JOIN ARGN " " cmd)
-  if(expect STREQUAL "ok" AND NOT rc EQUAL 0)
-    message(FATAL_ERROR "failed (${rc}): ${cmd}\n${out}\n${err}")
-  elseif(expect STREQUAL "fail" AND rc EQUAL 0)
-    message(FATAL_ERROR "should have failed: ${cmd}\n${out}")
+string(REPLACE "|" ";" includes "${INCLUDES}")
+if(NOT "${SOURCE}/runtime/include" IN_LIST includes)
+  message(FATAL_ERROR "INCLUDES does not list the runtime's include directory: ${INCLUDES}")
+endif()
+foreach(dir IN LISTS includes)
+  if(dir STREQUAL PARAMS_DIR OR dir STREQUAL OTHER)
+    message(FATAL_ERROR "calibrate's code has the generated header's directory ${dir} on its include path")
   endif()
-  set(out "${out}${err}" PARENT_SCOPE)
-endfunction()
+endforeach()
+message(STATUS "0. calibrate's code has no generated header on its include path")
 
-set(options -DTRACTION_PARAMS_DIR=${params} -DTRACTION_BUILD_TESTS=OFF -DTRACTION_BUILD_BENCHMARKS=OFF
-            -DTRACTION_INSTALL=OFF -DCMAKE_BUILD_TYPE=${BUILD_TYPE})
-if(LAUNCHER)
-  list(APPEND options -DCMAKE_CXX_COMPILER_LAUNCHER=${LAUNCHER})
+run_step(fail ${CXX} ${strict} -I${OTHER} -fsyntax-only ${firmware})
+if(NOT log MATCHES "another schema version")
+  message(FATAL_ERROR "the firmware example failed, but not on the schema check:\n${log}")
 endif()
-run(ok ${CMAKE_COMMAND} -S ${SOURCE} -B ${build} -G ${GENERATOR} ${options})
-run(ok ${CMAKE_COMMAND} --build ${build} --parallel 2 --target calibrate)
-message(STATUS "1. calibrate built against a header of schema 99")
+message(STATUS "1. the firmware example does not compile with the header of schema 99")
 
-run(fail ${CMAKE_COMMAND} --build ${build} --target traction_firmware_example)
-if(NOT out MATCHES "another schema version")
-  message(FATAL_ERROR "the firmware example failed, but not on the schema check:\n${out}")
+run_step(fail ${CALIBRATE} setpoint --slip 0.12 --kappa 0.45 --rho-e 0.05 --rho-i 0.04)
+if(NOT log MATCHES "schema version 99")
+  message(FATAL_ERROR "setpoint on a built-in table of schema 99 did not say so:\n${log}")
 endif()
-message(STATUS "2. the firmware example does not build with it (static_assert on the schema)")
+message(STATUS "2. calibrate (built with it) refuses it for setpoint: ${log}")
 
-set(calibrate "${build}/cli/calibrate")
-set(point --slip 0.12 --kappa 0.45 --rho-e 0.05 --rho-i 0.04)
-run(fail ${calibrate} setpoint ${point})
-if(NOT out MATCHES "schema version 99")
-  message(FATAL_ERROR "setpoint on a built-in table of schema 99 did not say so:\n${out}")
-endif()
-message(STATUS "3. calibrate setpoint refuses the built-in table: ${out}")
-
-run(ok ${calibrate} --curves ${SOURCE}/data/soils.csv --out ${params}/traction_params.hpp -q)
-file(READ "${params}/traction_params.hpp" regenerated)
+run_step(ok ${CALIBRATE} --curves ${SOURCE}/data/soils.csv --out ${WORKDIR}/traction_params.hpp -q)
+file(READ "${WORKDIR}/traction_params.hpp" regenerated)
+file(READ "${SOURCE}/generated/traction_params.hpp" committed)
 if(NOT regenerated STREQUAL committed)
   message(FATAL_ERROR "the regenerated header differs from generated/traction_params.hpp")
 endif()
-message(STATUS "4. regenerated: the committed header, byte for byte")
+message(STATUS "3. it regenerates the header: the committed one, byte for byte")
 
-run(ok ${CMAKE_COMMAND} --build ${build} --parallel 2)
-run(ok ${build}/examples/firmware/traction_firmware_example)
-run(ok ${calibrate} setpoint ${point})
-message(STATUS "5. the rest built; the firmware example runs; setpoint answers")
+run_step(ok ${CXX} ${strict} -I${WORKDIR} ${firmware} -o ${WORKDIR}/firmware)
+run_step(ok ${WORKDIR}/firmware)
+message(STATUS "4. the firmware example compiles with it and runs")

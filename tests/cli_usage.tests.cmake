@@ -20,8 +20,8 @@ endforeach()
 # Bad input is exit 1 with the same prefix, in every subcommand.
 cli_case(usage.bad_input_main 1 "^calibrate: error: .*empty\\.csv: the file is empty"
          --curves ${CMAKE_CURRENT_SOURCE_DIR}/data/curves/empty.csv --out @OUT@)
-cli_case(usage.bad_input_setpoint 1 "^calibrate: error: .*schema3\\.hpp:31"
-         setpoint ${usage_point} --calibration ${CMAKE_CURRENT_SOURCE_DIR}/data/calibration/schema3.hpp)
+cli_case(usage.bad_input_setpoint 1 "^calibrate: error: .*refused\\.json"
+         setpoint ${usage_point} --calibration ${CMAKE_CURRENT_SOURCE_DIR}/data/calibration/refused.json)
 cli_case(usage.bad_input_field 1 "^calibrate: error: .*empty\\.csv" field --data ${CMAKE_CURRENT_SOURCE_DIR}/data/field/empty.csv)
 cli_case(usage.bad_input_simulate 1 "^calibrate: error: .*not_json\\.json"
          simulate --scenario ${CMAKE_CURRENT_SOURCE_DIR}/data/sim/not_json.json --out @WORK@/out)
