@@ -2,7 +2,7 @@
 # own CSV, builds, and runs; then edits the CSV and builds again, which must calibrate
 # again. Checked each time: the program's table is the one made from this CSV (its input
 # hash), and its set-point is the double `calibrate setpoint --calibration` gives on the
-# same header.
+# same header. In firmware mode a touched calibrate must make the table again as well.
 #   cmake -DMODE=firmware|add_subdirectory -DSOURCE=tests/consumer -DBINARY=dir
 #         -DCURVES=file.csv -DCALIBRATE=path/to/calibrate -DGENERATOR=... [-DPREFIX=install]
 #         [-DTRACTION_SOURCE_DIR=tree] [-DDISABLE=Ceres,NLopt,...] -P run_firmware_consumer.cmake
@@ -43,6 +43,20 @@ run_step(ok ${CMAKE_COMMAND} -S ${SOURCE} -B ${build} -G ${GENERATOR} ${options}
 check_table()
 file(APPEND "${curves}" "# edited: the next build must calibrate again\n")
 check_table()
+
+if(MODE STREQUAL "firmware")
+  # A new calibrate (here: the installed one touched) makes the table again, too.
+  set(header "${build}/traction_params/consumer_fw/traction_params.hpp")
+  file(TIMESTAMP "${header}" before "%s")
+  run_step(ok ${CMAKE_COMMAND} -E sleep 1.1)
+  file(TOUCH "${PREFIX}/bin/calibrate")
+  run_step(ok ${CMAKE_COMMAND} --build ${build})
+  file(TIMESTAMP "${header}" after "%s")
+  if(after STREQUAL before)
+    message(FATAL_ERROR "a new calibrate did not make the table again")
+  endif()
+  message(STATUS "a new calibrate made the table again")
+endif()
 
 if(MODE STREQUAL "add_subdirectory")
   # TRACTION_RUNTIME_ONLY adds nothing to the consumer's `all`: no example, no tool.
