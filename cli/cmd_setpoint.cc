@@ -1,5 +1,6 @@
-// calibrate setpoint: what the embedded runtime, with the compiled-in family, would do
-// with one estimated operating point (look-up, then the optimal set-point), as JSON.
+// calibrate setpoint: what the embedded runtime, with a family (--calibration or the
+// built-in table), would do with one estimated operating point (look-up, then the
+// optimal set-point), as JSON.
 // calibrate setpoint-plots: the set-point against the strategy sigma for a few soils of
 // the family (the paper's Fig. 10) and a map of the set-point over (slip, kappa).
 //

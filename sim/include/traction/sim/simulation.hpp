@@ -167,7 +167,7 @@ struct SoilReport {
   double nrmse_floor = 0.0;  // family_nrmse_floor
   bool has_curve = false;
   runtime::Status scenario_family_lookup = runtime::Status::kOk;   // at the true optimum
-  runtime::Status generated_family_lookup = runtime::Status::kOk;  // the compiled-in family
+  runtime::Status generated_family_lookup = runtime::Status::kOk;  // the firmware's table (run_study)
 };
 
 // One phase of the scenario run with a given identification (single point or window).
