@@ -24,6 +24,9 @@ namespace {
 namespace rt = traction::runtime;
 constexpr int kP = rt::kParamCount;
 constexpr int kS = rt::kSubparamsPerParam;
+// Longer than any line the generator writes (about 100 characters); also keeps the
+// regular expressions, which recurse per character, off megabyte-long lines.
+constexpr std::size_t kMaxHeaderLine = 1000;
 
 std::optional<rt::CurveModel> model_of(const std::string& name) {
   for (const rt::CurveModel m : {rt::CurveModel::kTwoExponential, rt::CurveModel::kTwoExponentialLinear})
@@ -225,6 +228,7 @@ struct HeaderReader {
       const std::string raw = text.substr(pos, nl == std::string::npos ? std::string::npos : nl - pos);
       pos = nl == std::string::npos ? text.size() : nl + 1;
       ++line;
+      if (raw.size() > kMaxHeaderLine) fail(fmt::format("line longer than {} characters", kMaxHeaderLine));
       const std::string code = code_of(raw);
       if (code.empty()) continue;
       if (table_row >= 0) table_row_line(code);

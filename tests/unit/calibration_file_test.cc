@@ -115,6 +115,7 @@ TEST(CalibrationFile, HeaderOfAnotherShapeIsRefusedWithFileAndLine) {
                "not a line of a generated traction_params.hpp");
   expect_error(replaced(h, "kCurveCount = 25;", "kCurveCount = 1;"), 0, "the runtime rejects this family");
   expect_error(replaced(h, "\"two_exponential\"", "\"three_exponential\""), line_of(h, "inline constexpr char kModel"), "unknown curve model");
+  expect_error("// " + std::string(5000, 'x') + "\n" + h, 1, "line longer than 1000 characters");
 }
 
 TEST(CalibrationFile, ReportOfAnotherShapeIsRefused) {
