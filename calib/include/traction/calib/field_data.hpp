@@ -28,9 +28,10 @@
 //   draft                                  hitch draft force, N (pulling back positive)
 //   optional: draft_vertical (N, downward positive), accel_z (m/s^2), pitch (rad)
 //
-// (rl, rr, fl, fr: rear left, rear right, front left, front right.) The log goes
-// through the streaming estimator (runtime/estimator.hpp) with the sample time taken
-// as the median time step, and every valid estimate is a candidate point (vehicle slip,
+// (rl, rr, fl, fr: rear left, rear right, front left, front right.) The log is read
+// twice and never held: a first pass takes the time steps, a second runs the streaming
+// estimator (runtime/estimator.hpp) with the sample time taken as the median time step
+// (a file that changes between the passes is an error), and every valid estimate is a candidate point (vehicle slip,
 // vehicle kappa). Consecutive estimates are strongly correlated (the 5 Hz low-pass), so
 // one point is kept per point_interval seconds (default 0.1 s = 1 / (2 f_c)); a fit of
 // all of them would claim far too small standard errors.
@@ -45,39 +46,33 @@
 // negative wheel load; an implausible value), points with negative slip. A time step
 // above 1.5 median steps is a gap: counted, and the estimator restarts.
 //
-// Vehicle file (JSON) for logs:
-//
-//   {
-//     "mass": 6500,                      kg, with ballast
-//     "rear":  {"r0": 0.80, "width": 0.467, "pressure": 1.2, "inertia": 14.0, "rho_i": 0.04},
-//     "front": {"r0": 0.70, "width": 0.40,  "pressure": 1.4, "inertia": 9.0},
-//     "estimator": {"cutoff_hz": 5, "standstill_speed": 0.05, "min_load": 100,
-//                   "settle_time": 0}      optional, the estimator's defaults
-//   }
-//
-//   r0 unloaded radius m, width section width m, pressure inflation bar, inertia J_w of
-//   wheel and drive train kg m^2, rho_i internal rolling resistance (optional: the
-//   command's --rho-i). "gravity" (m/s^2) is optional. Unknown keys are errors.
+// The vehicle parameters a log needs come from a vehicle file (vehicle.hpp).
 //
 // Example:
-//   auto vehicle = traction::calib::read_vehicle_json("tractor.json", 0.04);
+//   auto vehicle = traction::calib::read_vehicle_json("tractor.json", 0.04);  // vehicle.hpp
 //   traction::calib::FieldData d = traction::calib::read_field_data("run.csv",
 //       traction::calib::FieldFormat::kAuto, &vehicle);
 //   auto fit = traction::fit::fit_field(d.slip, d.kappa, d.weight);
 
+#include <cstdint>
 #include <map>
 #include <string>
 #include <vector>
 
+#include "traction/calib/atomic_file.hpp"
 #include "traction/runtime/estimator.hpp"
 
 namespace traction::calib {
 
 enum class FieldFormat { kAuto, kPoints, kLog };
 
+// How field data are read (points files use only max_bytes).
 struct LogOptions {
   double point_interval = 0.1;  // s between points kept from a log
   double gap_factor = 1.5;      // a time step above this many median steps is a gap
+  // Files are streamed: memory is 16 bytes a kept point (24 with weights), plus 8 bytes a
+  // row of a log for its time steps; this bounds only how much is read.
+  std::uint64_t max_bytes = kMaxStreamedInputBytes;
 };
 
 struct FieldData {
@@ -98,16 +93,5 @@ struct FieldData {
 FieldData read_field_data(const std::string& path, FieldFormat format,
                           const runtime::EstimatorConfig<double>* vehicle = nullptr,
                           const LogOptions& options = {});
-
-// The estimator configuration of a vehicle file; sample_time is left 0 for the log to
-// set. rho_i of an axle defaults to default_rho_i. Throws InputError.
-runtime::EstimatorConfig<double> read_vehicle_json(const std::string& path, double default_rho_i);
-
-// Adds the curve (label, slip[j], kappa_prime[j]) to a reference-curves file for
-// `calibrate --curves` (header curve,slip,kappa_prime), creating it if missing. The
-// label must be new to the file and obey check_label (curves_csv.hpp); the new text is
-// read back by the curves reader before it replaces the file (write_file_atomically).
-void append_reference_curve(const std::string& path, const std::string& label,
-                            const std::vector<double>& slip, const std::vector<double>& kappa_prime);
 
 }  // namespace traction::calib
