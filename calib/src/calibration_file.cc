@@ -14,6 +14,7 @@
 #include "traction/calib/atomic_file.hpp"
 #include "traction/calib/codegen.hpp"
 #include "traction/calib/errors.hpp"
+#include "traction/calib/json_reader.hpp"
 #include "traction/calib/number.hpp"
 #include "traction/runtime/status.hpp"
 
@@ -54,60 +55,48 @@ void check(CalibrationFile& f, const std::string& model, unsigned model_line) {
 }
 
 // ---- the JSON report of `calibrate --report` ----
-
-const nlohmann::json& member(const nlohmann::json& obj, const char* key, const std::string& file) {
-  if (!obj.is_object() || !obj.contains(key)) throw InputError(file, 0, fmt::format("the report has no '{}'", key));
-  return obj.at(key);
-}
-
-double finite_member(const nlohmann::json& v, const std::string& what, const std::string& file) {
-  if (!v.is_number() || !std::isfinite(v.get<double>()))
-    throw InputError(file, 0, fmt::format("{} is not a finite number", what));
-  return v.get<double>();
-}
+// Only the keys that make the family are read; a report holds many more.
 
 CalibrationFile parse_report(const std::string& text, const std::string& name) {
-  nlohmann::json doc;
-  try {
-    doc = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    const auto end = text.begin() + static_cast<long>(std::min(e.byte, text.size()));
-    throw InputError(name, 1u + static_cast<unsigned>(std::count(text.begin(), end, '\n')),
-                     std::string("not valid JSON: ") + e.what());
-  }
+  const nlohmann::json doc = parse_json(text, name);
+  JsonReader r(doc, "", name);
   CalibrationFile f;
   f.file = name;
   f.format = "report";
-  const nlohmann::json& ok = member(doc, "ok", name);
-  if (!ok.is_boolean()) throw InputError(name, 0, "'ok' is not true or false");
-  if (!ok.get<bool>()) {
-    const std::string why = doc.contains("refusal") && doc["refusal"].is_string() ? doc["refusal"].get<std::string>() : "";
+  bool ok = false;
+  if (!r.has("ok")) r.fail(r.where("ok"), "is missing: not a report of `calibrate --report`");
+  r.boolean("ok", ok);
+  if (!ok) {
+    std::string why;
+    r.string("refusal", why);
     throw InputError(name, 0, "the report is of a calibration that was refused, it holds no family: " + why);
   }
-  const nlohmann::json& model = member(doc, "model", name);
-  const nlohmann::json& method = member(doc, "method", name);
-  if (!model.is_string() || !method.is_string()) throw InputError(name, 0, "'model' and 'method' must be strings");
-  f.method = method.get<std::string>();
-  const nlohmann::json& input = member(doc, "input", name);
-  const nlohmann::json& sha = member(input, "sha256", name);
-  if (!sha.is_string()) throw InputError(name, 0, "'input.sha256' is not a string");
-  f.input_sha256 = sha.get<std::string>();
-  f.calibration.s1 = finite_member(member(doc, "s1", name), "'s1'", name);
-  const nlohmann::json& n = member(doc, "n_curves", name);
-  if (!n.is_number_integer()) throw InputError(name, 0, "'n_curves' is not an integer");
-  f.calibration.n = n.get<int>();
-  const nlohmann::json& sub = member(doc, "subparameters", name);
-  if (!sub.is_object() || sub.size() != static_cast<std::size_t>(kP))
-    throw InputError(name, 0, fmt::format("'subparameters' must hold the {} rows a0, c0, b0, c1, b1, d", kP));
+  std::string model;
+  for (const char* key : {"model", "method"})
+    if (!r.has(key)) r.fail(r.where(key), "is missing");
+  r.string("model", model);
+  r.string("method", f.method);
+  JsonReader input(r.required_object("input"), "input", name);
+  if (!input.has("sha256")) input.fail(input.where("sha256"), "is missing");
+  input.string("sha256", f.input_sha256);
+  f.calibration.s1 = r.required_number("s1", 0.0, 1.0, /*open_lo=*/true);
+  if (!r.has("n_curves")) r.fail(r.where("n_curves"), "is missing");
+  r.integer("n_curves", f.calibration.n, 2, 1000000);
+  JsonReader sub(r.required_object("subparameters"), "subparameters", name);
   for (int i = 0; i < kP; ++i) {
-    const nlohmann::json& row = member(sub, rt::kParamNames[i], name);
-    if (!row.is_array() || row.size() != static_cast<std::size_t>(kS))
-      throw InputError(name, 0, fmt::format("subparameters.{} must be {} numbers", rt::kParamNames[i], kS));
-    for (int j = 0; j < kS; ++j)
-      f.calibration.sub[i][j] =
-          finite_member(row[static_cast<std::size_t>(j)], fmt::format("subparameters.{}[{}]", rt::kParamNames[i], j), name);
+    const nlohmann::json* row = sub.array(rt::kParamNames[i]);
+    if (row == nullptr) sub.fail(sub.where(rt::kParamNames[i]), "is missing");
+    if (row->size() != static_cast<std::size_t>(kS))
+      sub.fail(sub.where(rt::kParamNames[i]), fmt::format("must hold {} numbers (b_i0, b_i1, b_i2)", kS));
+    for (int j = 0; j < kS; ++j) {
+      const nlohmann::json& b = (*row)[static_cast<std::size_t>(j)];
+      if (!b.is_number() || !std::isfinite(b.get<double>()))
+        sub.fail(sub.where(rt::kParamNames[i]), fmt::format("[{}] is not a finite number", j));
+      f.calibration.sub[i][j] = b.get<double>();
+    }
   }
-  check(f, model.get<std::string>(), 0);
+  sub.finish();  // no row the model does not have
+  check(f, model, 0);
   return f;
 }
 

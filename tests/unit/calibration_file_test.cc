@@ -121,7 +121,8 @@ TEST(CalibrationFile, HeaderOfAnotherShapeIsRefusedWithFileAndLine) {
 TEST(CalibrationFile, ReportOfAnotherShapeIsRefused) {
   const std::string r = traction::calib::read_input_file(kSource + "/generated/traction_params.report.json");
   expect_error(replaced(r, "\"ok\": true", "\"ok\": false"), 0, "was refused");
-  expect_error(replaced(r, "\"n_curves\"", "\"n_curve\""), 0, "no 'n_curves'");
+  expect_error(replaced(r, "\"n_curves\"", "\"n_curve\""), 0, "key 'n_curves' is missing");
+  expect_error(replaced(r, "\"s1\": 0.5", "\"s1\": 1e400"), 0, "a number out of the range of double");
   expect_error(replaced(r, "{\n  \"attempts\"", "{\n  ,\"attempts\""), 2, "not valid JSON");
   expect_error("", 0, "the file is empty");
 }
