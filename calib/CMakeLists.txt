@@ -20,6 +20,7 @@ add_library(traction_calib STATIC
   src/json_reader.cc
   src/vehicle.cc
   src/provenance.cc
+  src/calibration_file.cc
   ${CMAKE_CURRENT_BINARY_DIR}/version.cc)
 add_library(traction::calib ALIAS traction_calib)
 # The version and `git describe`, rewritten at every build when they change.
@@ -44,6 +45,6 @@ target_link_libraries(traction_calib
   PUBLIC traction_fit traction_runtime nlohmann_json::nlohmann_json
   PRIVATE fmt::fmt OpenSSL::Crypto $<BUILD_INTERFACE:traction_warnings>)
 if(TRACTION_INSTALL)
-  install(TARGETS traction_calib EXPORT tractionTargets)
+  install(TARGETS traction_calib EXPORT tractionFitTargets)
   install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 endif()

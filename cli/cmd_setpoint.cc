@@ -1,5 +1,6 @@
-// calibrate setpoint: what the embedded runtime, with the compiled-in family, would do
-// with one estimated operating point (look-up, then the optimal set-point), as JSON.
+// calibrate setpoint: what the embedded runtime, with a family (--calibration or the
+// built-in table), would do with one estimated operating point (look-up, then the
+// optimal set-point), as JSON.
 // calibrate setpoint-plots: the set-point against the strategy sigma for a few soils of
 // the family (the paper's Fig. 10) and a map of the set-point over (slip, kappa).
 //
@@ -16,11 +17,15 @@
 #include <string>
 #include <vector>
 
+#include "calibration_source.hpp"
 #include "commands.hpp"
 #include "traction/calib/version.hpp"
 #include "traction/calib/atomic_file.hpp"
 #include "traction/calib/plot.hpp"
-#include "traction/runtime/traction.hpp"
+#include "traction/runtime/family.hpp"
+#include "traction/runtime/lookup.hpp"
+#include "traction/runtime/setpoint.hpp"
+#include "traction/runtime/status.hpp"
 
 namespace traction::cli {
 
@@ -28,10 +33,6 @@ namespace {
 
 namespace rt = traction::runtime;
 using json = nlohmann::ordered_json;  // keys in the order written: upd_con first
-
-rt::Family<double> compiled_family() {
-  return rt::Family<double>::make(rt::generated_calibration<double>());
-}
 
 rt::LookupMethod lookup_method(const std::string& name) {
   return name == "scan" ? rt::LookupMethod::kScan : rt::LookupMethod::kNewton;
@@ -91,11 +92,18 @@ std::string cell(double x) { return std::isfinite(x) ? fmt::format("{}", x) : st
 }  // namespace
 
 int run_setpoint(const SetpointArgs& args) {
-  if (args.slip > 1.0 && args.slip <= 100.0) {
+  if (!args.quiet && args.slip > 1.0 && args.slip <= 100.0) {
     std::fprintf(stderr, "calibrate setpoint: note: slip %g is above 1; slip is a fraction (%g %% is %g)\n",
                  args.slip, args.slip, args.slip / 100.0);
   }
-  const rt::Family<double> family = compiled_family();
+  calib::CalibrationFile table;
+  try {
+    table = load_calibration(args.calibration);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "calibrate: error: %s\n", e.what());
+    return 1;
+  }
+  const rt::Family<double> family = rt::Family<double>::make(table.calibration);
   const rt::SetpointOptions<double> so = search_options(args.search);
   const Answer a = answer(family, args.slip, args.kappa, args.rho_e, args.rho_i, args.sigma,
                           lookup_method(args.lookup), so);
@@ -127,7 +135,10 @@ int run_setpoint(const SetpointArgs& args) {
                    {"s1", family.slip_max()},
                    {"min_slip", family.min_slip()},
                    {"min_spread", family.min_spread()},
-                   {"input_sha256", traction::generated::kInputSha256}};
+                   {"model", rt::model_name(table.model)},
+                   {"method", table.method},
+                   {"input_sha256", table.input_sha256},
+                   {"source", table.file}};
   std::printf("%s\n", out.dump(2).c_str());
   return 0;
 }
@@ -143,12 +154,8 @@ int run_setpoint_plots(const SetpointPlotsArgs& args) {
     calib::OutputSet outputs;
     const calib::OutputSet::Scope staged(outputs);
     outputs.make_directory(dir);
-    const rt::Family<double> family = compiled_family();
-    if (!family.ok()) {
-      std::fprintf(stderr, "calibrate setpoint-plots: the compiled-in family is rejected: %s\n",
-                   rt::status_message(family.status()));
-      return 1;
-    }
+    // load_calibration refuses a family the runtime rejects.
+    const rt::Family<double> family = rt::Family<double>::make(load_calibration(args.calibration).calibration);
     const double n = family.size(), s1 = family.slip_max();
     const rt::SetpointOptions<double> so;
 
@@ -259,11 +266,11 @@ int run_setpoint_plots(const SetpointPlotsArgs& args) {
     calib::render_stack(maps, dir / "setpoint_map.png");
     outputs.commit();
 
-    std::printf("calibrate setpoint-plots: wrote %s/{setpoint_vs_sigma,setpoint_map}.{png,csv,gp}\n",
+    if (!args.quiet) std::printf("calibrate setpoint-plots: wrote %s/{setpoint_vs_sigma,setpoint_map}.{png,csv,gp}\n",
                 dir.string().c_str());
     return 0;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "calibrate setpoint-plots: error: %s\n", e.what());
+    std::fprintf(stderr, "calibrate: error: %s\n", e.what());
     return 1;
   }
 }

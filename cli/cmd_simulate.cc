@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "calibration_source.hpp"
 #include "commands.hpp"
 #include "traction/calib/atomic_file.hpp"
 #include "traction/calib/errors.hpp"
@@ -40,24 +41,34 @@ int print_soil_fits(const sim::Scenario& sc) {
 
 int run_simulate(const SimulateArgs& args) {
   try {
-    const sim::Scenario sc = args.scenario.empty() ? sim::default_scenario() : sim::load_scenario(args.scenario);
+    sim::Scenario sc = args.scenario.empty() ? sim::default_scenario() : sim::load_scenario(args.scenario);
+    if (!args.calibration.empty()) sc.family.source = sim::FamilySource::kGenerated;
     if (args.print_scenario) {
       std::printf("%s\n", sim::scenario_json(sc).dump(2).c_str());
       return 0;
     }
     if (args.fit_soils) return print_soil_fits(sc);
+    if (args.out.empty()) {
+      std::fputs("calibrate: error: simulate needs --out DIR, the directory for trace.csv, summary.json and the "
+                 "figures\nRun with --help for more information.\n",
+                 stderr);
+      return 2;  // usage, as the parser's errors
+    }
     const std::filesystem::path out(args.out);
     // One transaction: the outputs are checked before the run (none may be the
     // scenario) and renamed into place together after it.
     calib::OutputSet outputs;
     const calib::OutputSet::Scope staged(outputs);
     if (!args.scenario.empty()) outputs.add_input(args.scenario);
+    if (!args.calibration.empty()) outputs.add_input(args.calibration);
+    const calib::CalibrationFile table = load_calibration(args.calibration);
     outputs.make_directory(out);
     for (const char* name : {"trace.csv", "summary.json"}) outputs.check(out / name);
 
     if (!args.quiet) {
       std::printf("simulate: scenario '%s' (%s), %.1f s at %.0f Hz\n", sc.name.c_str(),
                   args.scenario.empty() ? "built-in" : args.scenario.c_str(), sc.duration, 1.0 / sc.time_step);
+      if (!args.calibration.empty()) std::printf("simulate: the supervisor's family is %s\n", table.file.c_str());
       std::fflush(stdout);
     }
     int reported = -1;
@@ -68,7 +79,7 @@ int run_simulate(const SimulateArgs& args) {
       std::printf("  t = %5.1f / %.1f s\n", t, end);
       std::fflush(stdout);
     };
-    const sim::Study study = sim::run_study(sc, progress);
+    const sim::Study study = sim::run_study(sc, table.calibration, progress);
     const std::vector<std::filesystem::path> written = sim::write_outputs(study, out);
     outputs.commit();
     if (!args.quiet) {
@@ -79,10 +90,10 @@ int run_simulate(const SimulateArgs& args) {
     }
     return 0;
   } catch (const calib::InputError& e) {
-    std::fprintf(stderr, "calibrate simulate: error: %s\n", e.what());
+    std::fprintf(stderr, "calibrate: error: %s\n", e.what());
     return 1;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "calibrate simulate: error: %s\n", e.what());
+    std::fprintf(stderr, "calibrate: error: %s\n", e.what());
     return 1;
   }
 }

@@ -27,7 +27,11 @@ struct ReferenceArgs {
 };
 int run_reference(const ReferenceArgs& args);
 
-// calibrate setpoint --slip S --kappa K --rho-e RE --rho-i RI [--sigma SIG]
+// --calibration FILE (setpoint, setpoint-plots, field --mode family, simulate): the
+// family to use, a report of `calibrate --report` or a generated header; empty: the
+// built-in table (calibration_source.hpp).
+
+// calibrate setpoint --slip S --kappa K --rho-e RE --rho-i RI [--sigma SIG] [--calibration FILE]
 // The estimates (slip, kappa, rho_e) go to the runtime unchecked: it answers bad ones
 // with a status (exit 0); the tuning (rho_i, sigma) is checked by the parser.
 struct SetpointArgs {
@@ -38,6 +42,8 @@ struct SetpointArgs {
   double sigma = 0.25;
   std::string lookup = "newton";  // newton | scan
   std::string search = "newton";  // newton | golden
+  std::string calibration;
+  bool quiet = false;  // no note on stderr (the JSON answer is the output)
 };
 int run_setpoint(const SetpointArgs& args);
 
@@ -47,6 +53,8 @@ struct SetpointPlotsArgs {
   double rho_e = 0.06;
   double rho_i = 0.04;
   std::vector<double> map_sigma = {0.25, 0.75};  // one map per strategy
+  std::string calibration;
+  bool quiet = false;
 };
 int run_setpoint_plots(const SetpointPlotsArgs& args);
 
@@ -59,6 +67,8 @@ struct FieldArgs {
   std::string vehicle;          // JSON, for logs
   double rho_i = 0.04;
   std::string mode = "free";    // free | family
+  std::string calibration;      // family mode's family; its s1 bounds the set-points
+  std::vector<double> sigma = {0.0, 0.25, 0.5, 0.75, 1.0};  // strategies of the set-point table
   std::string loss = "none";    // none | huber | cauchy
   double loss_scale = 0.01;
   double point_interval = 0.1;  // s
@@ -70,12 +80,13 @@ struct FieldArgs {
 };
 int run_field(const FieldArgs& args);
 
-// calibrate simulate [--scenario FILE.json] [--out DIR] [--print-scenario] [--fit-soils]
+// calibrate simulate --out DIR [--scenario FILE.json] [--calibration FILE] | --print-scenario | --fit-soils
 struct SimulateArgs {
   std::string scenario;  // empty: the built-in paper scenario
-  std::string out = "sim-out";
+  std::string out;  // no default: a run writes only where it is told (never into the current tree unasked)
   bool print_scenario = false;  // print the full scenario as JSON and stop
   bool fit_soils = false;       // print the soil fits from the published rows and stop
+  std::string calibration;      // set: the supervisor runs with this table (family source "generated")
   bool quiet = false;
 };
 int run_simulate(const SimulateArgs& args);

@@ -99,7 +99,7 @@ std::string generate_header(const CalibrationResult& r) {
                                      fmt::arg("name", runtime::kParamNames[i]));
   }
   // The command is printable ASCII only: a path may hold any byte, a comment must not.
-  std::string command = comment_safe(command_line());
+  std::string command = comment_safe(regeneration_command());
   for (char& c : command)
     if (static_cast<unsigned char>(c) >= 0x80) c = '?';
   return fmt::format(kHeaderTemplate, fmt::arg("version", version()), fmt::arg("command", command),

@@ -1,4 +1,5 @@
 #include <filesystem>
+#include <vector>
 
 #include "traction/calib/curves_csv.hpp"
 #include "traction/calib/version.hpp"
@@ -7,9 +8,9 @@ namespace traction::calib {
 
 namespace {
 
-std::string& stored_command() {
-  static std::string command = "calibrate";
-  return command;
+std::vector<std::string>& stored_args() {
+  static std::vector<std::string> args{"calibrate"};
+  return args;
 }
 
 std::string shell_quoted(const std::string& arg) {
@@ -24,12 +25,32 @@ std::string shell_quoted(const std::string& arg) {
 }  // namespace
 
 void set_command_line(int argc, const char* const* argv) {
-  std::string line = argc > 0 ? std::filesystem::path(argv[0]).filename().string() : "calibrate";
-  for (int i = 1; i < argc; ++i) line += " " + shell_quoted(argv[i]);
-  stored_command() = line;
+  std::vector<std::string> args{argc > 0 ? std::filesystem::path(argv[0]).filename().string() : "calibrate"};
+  for (int i = 1; i < argc; ++i) args.emplace_back(argv[i]);
+  stored_args() = args;
 }
 
-const std::string& command_line() { return stored_command(); }
+std::string command_line() {
+  std::string line;
+  for (const std::string& a : stored_args()) line += (line.empty() ? "" : " ") + shell_quoted(a);
+  return line;
+}
+
+std::string regeneration_command() {
+  std::string line;
+  const std::vector<std::string>& args = stored_args();
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (a == "-q" || a == "--quiet") continue;
+    if (a == "--report" || a == "--plots") {
+      ++i;  // and its value
+      continue;
+    }
+    if (a.rfind("--report=", 0) == 0 || a.rfind("--plots=", 0) == 0) continue;
+    line += (line.empty() ? "" : " ") + shell_quoted(a);
+  }
+  return line;
+}
 
 std::string provenance_comment() {
   std::string line = std::string("# made by traction ") + version() + " (" + git_describe() + ") with: " + command_line();

@@ -3,6 +3,7 @@
 // losses, and input checks.
 
 #include "traction/fit/field_fit.hpp"
+#include "traction/runtime/generated_calibration.hpp"
 
 #include <gtest/gtest.h>
 
@@ -102,6 +103,7 @@ TEST(FieldFit, StandardErrorsCoverTheTruthOverManySeeds) {
 
 TEST(FieldFit, FamilyModeRecoversTheCurveIndex) {
   FieldFitOptions opt;
+  opt.family = traction::runtime::generated_calibration<double>();  // the compiled-in family
   opt.mode = FieldMode::kFamily;
   const auto& fam = opt.family;
   for (double k : {2.5, 7.3, 18.0}) {
@@ -124,6 +126,7 @@ TEST(FieldFit, FamilyModeRecoversTheCurveIndex) {
 
 TEST(FieldFit, FamilyModeFlagsAnIndexAtTheEndOfTheFamily) {
   FieldFitOptions opt;
+  opt.family = traction::runtime::generated_calibration<double>();  // the compiled-in family
   opt.mode = FieldMode::kFamily;
   // Far better soil than the best curve: the index sticks at n.
   CurveParams<double> q = opt.family.params_at(opt.family.n);
@@ -149,6 +152,7 @@ TEST(FieldFit, RobustLossResistsOutliers) {
   EXPECT_GT(std::fabs(plain.rho_e - clean.rho_e), 2.0 * sigma);
   for (Loss loss : {Loss::kCauchy, Loss::kHuber}) {
     FieldFitOptions opt;
+    opt.family = traction::runtime::generated_calibration<double>();  // the compiled-in family
     opt.loss = loss;
     const FieldFitSummary robust = fit_field(p.s, p.y, {}, opt);
     ASSERT_TRUE(robust.covariance_available) << robust.full_report();
@@ -180,6 +184,7 @@ TEST(FieldFit, OptimumAndCovarianceMatchTheirDefinitions) {
   for (FieldMode mode : {FieldMode::kFree, FieldMode::kFamily}) {
     for (Loss loss : {Loss::kSquared, Loss::kCauchy}) {
       FieldFitOptions opt;
+      opt.family = traction::runtime::generated_calibration<double>();  // the compiled-in family
       opt.mode = mode;
       opt.loss = loss;
       const FieldFitSummary f = fit_field(p.s, p.y, {}, opt);
@@ -227,6 +232,7 @@ TEST(FieldFit, OptimumAndCovarianceMatchTheirDefinitions) {
 TEST(FieldFit, ParameterAtABoundHasNoStandardError) {
   const Points p = synthetic(300, 0.003, 8);
   FieldFitOptions opt;
+  opt.family = traction::runtime::generated_calibration<double>();  // the compiled-in family
   opt.max_amplitude = 0.3;  // below the true c0 = 0.4: one term sits at it
   const FieldFitSummary f = fit_field(p.s, p.y, {}, opt);
   ASSERT_TRUE(f.at_bound[0] || f.at_bound[2]) << f.full_report();
@@ -299,6 +305,7 @@ TEST(FieldFit, BadInputIsReportedNotFitted) {
   }
   invalid(fit_field(s4, y4), "distinct slips");
   FieldFitOptions opt;
+  opt.family = traction::runtime::generated_calibration<double>();  // the compiled-in family
   opt.mode = FieldMode::kFamily;
   invalid(fit_field({0.1, 0.2}, {0.1, 0.2}, {}, opt), "at least 3");
   opt.family.n = 1;

@@ -21,7 +21,11 @@ const char* git_describe() noexcept;  // e.g. "v0.1.0-12-gabc1234-dirty", or "un
 // as its file name only ("calibrate"), so that the line reads the same from any
 // directory. Each argument that a POSIX shell would split or expand is single-quoted.
 void set_command_line(int argc, const char* const* argv);
-const std::string& command_line();
+std::string command_line();
+// The command line without the options that do not change a generated header (--report,
+// --plots, -q): the header's "regenerate with" line, so that a run that also writes a
+// report makes the same header as the main job.
+std::string regeneration_command();
 
 // "# made by traction VERSION (GIT_DESCRIBE) with: COMMAND\n": the first line of every
 // CSV the tools write (their readers, and pandas with comment='#', skip it).

@@ -52,7 +52,6 @@
 
 #include "traction/fit/curve_fit.hpp"
 #include "traction/runtime/family.hpp"
-#include "traction/runtime/generated_calibration.hpp"
 
 namespace traction::fit {
 
@@ -84,7 +83,10 @@ struct FieldFitOptions {
   // becomes the straight line c b s, which noisy data often prefer; without a bound
   // c runs off to infinity. A term that reaches it is flagged at_bound.
   double max_amplitude = 5.0;
-  runtime::Calibration<double> family = runtime::generated_calibration<double>();
+  // Family mode: the family to fit in (a calibration read with calib::read_calibration_file,
+  // or runtime::generated_calibration for the compiled-in one). None by default: the fit
+  // library does not depend on the table the tools generate.
+  runtime::Calibration<double> family{};
 
   // True when the solver's rules are valid, loss_scale, max_rate and max_amplitude are
   // finite and positive and, in family mode, the family is finite with at least 2
