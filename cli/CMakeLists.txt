@@ -11,8 +11,8 @@ add_library(calibrate_cli OBJECT
   cmd_reference.cc
   cmd_field.cc
   cmd_setpoint.cc
+  cmd_setpoint_plots.cc
   cmd_simulate.cc)
-target_compile_definitions(calibrate_cli PRIVATE TRACTION_VERSION="${PROJECT_VERSION}")
 target_link_libraries(calibrate_cli
   PUBLIC traction::calib traction::runtime traction::sim CLI11::CLI11 fmt::fmt
   PRIVATE $<BUILD_INTERFACE:traction_warnings>)

@@ -72,21 +72,36 @@ std::string suggestion(const CLI::App& app, const std::string& message) {
   return best.empty() ? std::string() : "; did you mean " + best + " for " + typed + "?";
 }
 
-}  // namespace
+// A tuning value must be a finite number in [lo, hi]; CLI::Range alone lets NaN through.
+CLI::Validator finite_in(double lo, double hi) {
+  char range[64];
+  std::snprintf(range, sizeof range, "[%g, %g]", lo, hi);
+  return CLI::Validator(
+      [lo, hi, text = std::string(range)](std::string& v) {
+        const std::optional<double> x = traction::calib::parse_finite_number(v);
+        return (x && *x >= lo && *x <= hi) ? std::string() : v + " is not a number in " + text;
+      },
+      std::string("NUMBER in ") + range);
+}
 
-int main(int argc, char** argv) {
-  using namespace traction::cli;
-  traction::calib::set_command_line(argc, argv);
-  CLI::App app{
-      "Optimal traction control toolchain (Osinenko et al. 2015).\n"
-      "Without a subcommand: fit reference kappa'-curves and write the constexpr header\n"
-      "of the 18 subparameters (6 parameters x 3 coefficients) the embedded runtime uses.\n"
-      "Exit codes: 0 success, 1 bad input or a failed fit, 2 usage."};
-  const std::string version = "calibrate " TRACTION_VERSION;
-  app.set_version_flag("--version", version);
-  app.require_subcommand(0, 1);
+// An estimate may be anything the runtime answers with a status (nan, inf, out of
+// range), but it must be a number: CLI11 alone reads '' as 0.
+CLI::Validator a_number() {
+  return CLI::Validator(
+      [](std::string& v) { return traction::calib::parse_number(v) ? std::string() : "'" + v + "' is not a number"; },
+      "NUMBER");
+}
 
-  CalibrateArgs cal;
+// --calibration FILE on every subcommand that uses a family (calibration_source.hpp).
+void add_calibration(CLI::App* sub, std::string& path) {
+  sub->add_option("--calibration", path,
+                  "family to use: a report of `calibrate --report` (JSON) or a generated header; "
+                  "default: the built-in table, the header this build compiled in")
+      ->check(CLI::ExistingFile);
+}
+
+// The main job's options, on the root command (no subcommand).
+void add_calibrate(CLI::App& app, traction::cli::CalibrateArgs& cal) {
   app.add_option("--curves", cal.curves,
                  "reference curves CSV: header curve,slip,kappa_prime; slip a fraction in [0, 1]")
       ->check(CLI::ExistingFile);
@@ -104,8 +119,9 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"two_exponential", "two_exponential_linear"}))
       ->capture_default_str();
   app.add_flag("-q,--quiet", cal.quiet, "no progress or summary on stdout");
+}
 
-  ReferenceArgs ref;
+CLI::App* add_reference(CLI::App& app, traction::cli::ReferenceArgs& ref) {
   CLI::App* reference = app.add_subcommand(
       "reference", "print reference curves from the Brixius (1987) equations as a curves CSV");
   reference->add_option("--bn", ref.bn, "mobility numbers, comma separated (e.g. 7,10,15,20,30,45,80)")
@@ -122,46 +138,19 @@ int main(int argc, char** argv) {
   reference->add_option("--points", ref.points, "points per curve, evenly spaced over 0..50 % slip")
       ->capture_default_str()
       ->check(CLI::Range(3, 100000));
+  return reference;
+}
 
-  // A tuning value must be a finite number in [lo, hi]; CLI::Range alone lets NaN through.
-  const auto finite_in = [](double lo, double hi) {
-    char range[64];
-    std::snprintf(range, sizeof range, "[%g, %g]", lo, hi);
-    return CLI::Validator(
-        [lo, hi, text = std::string(range)](std::string& v) {
-          const std::optional<double> x = traction::calib::parse_finite_number(v);
-          return (x && *x >= lo && *x <= hi)
-                     ? std::string()
-                     : v + " is not a number in " + text;
-        },
-        std::string("NUMBER in ") + range);
-  };
-  // An estimate may be anything the runtime answers with a status (nan, inf, out of
-  // range), but it must be a number: CLI11 alone reads '' as 0.
-  const CLI::Validator a_number(
-      [](std::string& v) {
-        return traction::calib::parse_number(v) ? std::string() : "'" + v + "' is not a number";
-      },
-      "NUMBER");
-
-  // --calibration FILE on every subcommand that uses a family (calibration_source.hpp).
-  const auto add_calibration = [](CLI::App* sub, std::string& path) {
-    sub->add_option("--calibration", path,
-                    "family to use: a report of `calibrate --report` (JSON) or a generated header; "
-                    "default: the built-in table, the header this build compiled in")
-        ->check(CLI::ExistingFile);
-  };
-
-  SetpointArgs sp;
+CLI::App* add_setpoint(CLI::App& app, traction::cli::SetpointArgs& sp) {
   CLI::App* setpoint = app.add_subcommand(
       "setpoint",
       "look up the curve of a family (--calibration, or the built-in table) through one estimated operating point and\n"
       "print the optimal slip set-point as JSON (upd_con 0 with a status when there is none)");
-  setpoint->add_option("--slip", sp.slip, "estimated slip, fraction (0.12 = 12 %)")->required()->check(a_number);
+  setpoint->add_option("--slip", sp.slip, "estimated slip, fraction (0.12 = 12 %)")->required()->check(a_number());
   setpoint->add_option("--kappa", sp.kappa, "estimated net traction ratio kappa (with its bias)")
       ->required()
-      ->check(a_number);
-  setpoint->add_option("--rho-e", sp.rho_e, "estimated external rolling resistance rho_e")->required()->check(a_number);
+      ->check(a_number());
+  setpoint->add_option("--rho-e", sp.rho_e, "estimated external rolling resistance rho_e")->required()->check(a_number());
   setpoint->add_option("--rho-i", sp.rho_i, "internal rolling resistance of the tyre rho_i")
       ->required()
       ->check(finite_in(0.0, 1.0));
@@ -176,8 +165,10 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"newton", "golden"}));
   add_calibration(setpoint, sp.calibration);
   setpoint->add_flag("-q,--quiet", sp.quiet, "no notes on stderr (such as a slip that looks like percent)");
+  return setpoint;
+}
 
-  SetpointPlotsArgs spp;
+CLI::App* add_setpoint_plots(CLI::App& app, traction::cli::SetpointPlotsArgs& spp) {
   CLI::App* setpoint_plots = app.add_subcommand(
       "setpoint-plots",
       "draw the set-point against sigma for five soils of a family (--calibration, or the built-in table), and a map of\n"
@@ -195,8 +186,10 @@ int main(int argc, char** argv) {
       ->check(finite_in(0.0, 1.0));
   add_calibration(setpoint_plots, spp.calibration);
   setpoint_plots->add_flag("-q,--quiet", spp.quiet, "no summary on stdout");
+  return setpoint_plots;
+}
 
-  FieldArgs field_args;
+CLI::App* add_field(CLI::App& app, traction::cli::FieldArgs& field_args) {
   CLI::App* field = app.add_subcommand(
       "field",
       "fit measured traction data (points slip,kappa or a sensor log through the estimator):\n"
@@ -237,8 +230,10 @@ int main(int argc, char** argv) {
   field->add_option("--label", field_args.label, "curve label for --append-to-curves")->needs(append);
   append->needs(field->get_option("--label"));
   field->add_flag("-q,--quiet", field_args.quiet, "no summary on stdout");
+  return field;
+}
 
-  SimulateArgs sim;
+CLI::App* add_simulate(CLI::App& app, traction::cli::SimulateArgs& sim) {
   CLI::App* simulate = app.add_subcommand(
       "simulate",
       "closed-loop simulation of the paper's study (plant, sensors, estimator, supervisor,\n"
@@ -254,6 +249,36 @@ int main(int argc, char** argv) {
                        "family source becomes \"generated\"); default: the scenario's family, and the built-in "
                        "table for \"generated\"")
       ->check(CLI::ExistingFile);
+  return simulate;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace traction::cli;
+  traction::calib::set_command_line(argc, argv);
+  CLI::App app{
+      "Optimal traction control toolchain (Osinenko et al. 2015).\n"
+      "Without a subcommand: fit reference kappa'-curves and write the constexpr header\n"
+      "of the 18 subparameters (6 parameters x 3 coefficients) the embedded runtime uses.\n"
+      "Exit codes: 0 success, 1 bad input or a failed fit, 2 usage."};
+  const std::string version =
+      std::string("calibrate ") + traction::calib::version() + " (" + traction::calib::git_describe() + ")";
+  app.set_version_flag("--version", version);
+  app.require_subcommand(0, 1);
+
+  CalibrateArgs cal;
+  ReferenceArgs ref;
+  SetpointArgs sp;
+  SetpointPlotsArgs spp;
+  FieldArgs field_args;
+  SimulateArgs sim;
+  add_calibrate(app, cal);
+  CLI::App* reference = add_reference(app, ref);
+  CLI::App* setpoint = add_setpoint(app, sp);
+  CLI::App* setpoint_plots = add_setpoint_plots(app, spp);
+  CLI::App* field = add_field(app, field_args);
+  CLI::App* simulate = add_simulate(app, sim);
 
   // --version on every subcommand too.
   for (CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) sub->set_version_flag("--version", version);

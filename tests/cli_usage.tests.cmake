@@ -13,7 +13,7 @@ cli_case(usage.no_curves 2 "^calibrate: error: --curves FILE is required")
 cli_case(usage.simulate_without_out 2 "^calibrate: error: simulate needs --out DIR" simulate)
 foreach(sub setpoint setpoint-plots field simulate reference)
   add_test(NAME cli.usage.version_${sub} COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:calibrate>
-           "-DARGS=${sub};--version" -DEXPECT_EXIT=0 "-DEXPECT_STDOUT=^calibrate ${PROJECT_VERSION}\n$"
+           "-DARGS=${sub};--version" -DEXPECT_EXIT=0 "-DEXPECT_STDOUT=^calibrate ${PROJECT_VERSION} \\([^ ]+\\)\n$"
            -DWORKDIR=${cli_work}/version_${sub} -P ${CMAKE_CURRENT_SOURCE_DIR}/run_cli_case.cmake)
   set_tests_properties(cli.usage.version_${sub} PROPERTIES LABELS cli)
 endforeach()

@@ -1,0 +1,184 @@
+// calibrate setpoint-plots: the set-point against the strategy sigma for a few soils of
+// a family (the paper's Fig. 10) and a map of the set-point over (slip, kappa), as PNG
+// (gnuplot) with the data as CSV beside them. It runs exactly the runtime's code in
+// double (setpoint_answer.hpp); nothing here re-implements it.
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "calibration_source.hpp"
+#include "commands.hpp"
+#include "setpoint_answer.hpp"
+#include "traction/calib/atomic_file.hpp"
+#include "traction/calib/plot.hpp"
+#include "traction/calib/version.hpp"
+
+namespace traction::cli {
+
+namespace {
+
+namespace rt = traction::runtime;
+
+void write_csv(const std::filesystem::path& path, const std::string& header,
+               const std::vector<std::string>& rows) {
+  std::string text = calib::provenance_comment() + header + "\n";
+  for (const std::string& r : rows) text += r + "\n";
+  calib::write_file_atomically(path, text);
+}
+
+// Maps stacked in setpoint_map.png; more would be too small to read.
+constexpr std::size_t kMaxMaps = 8;
+
+std::string cell(double x) { return std::isfinite(x) ? fmt::format("{}", x) : std::string(); }
+
+// 1. Set-point and efficiency against sigma for five soils of the family.
+void sigma_figure(const rt::Family<double>& family, const SetpointPlotsArgs& args, const std::filesystem::path& dir) {
+  const double n = family.size(), s1 = family.slip_max();
+  const rt::SetpointOptions<double> so;
+  calib::Figure sp{fmt::format("Optimal set-point against sigma (rho_e = {}, rho_i = {})",
+                               args.rho_e, args.rho_i),
+                   "sigma (0: efficiency ... 1: pull)", "set-point slip [%]"};
+  calib::Figure eff{"Traction efficiency at the set-point", "sigma", "eta_t [%]"};
+  sp.legend_outside = eff.legend_outside = true;
+  std::vector<std::string> rows;
+  for (double frac : {0.0, 0.25, 0.5, 0.75, 1.0}) {
+    const double k = 1.0 + frac * (n - 1.0);
+    const rt::CurveParams<double> q = family.params_at(k);
+    calib::Series line;
+    line.title = fmt::format("k = {:g} (kappa'(s1) = {:.3f})", k, rt::kappa_prime(q, s1));
+    calib::Series line_eff;
+    line_eff.title = line.title;
+    for (int i = 0; i <= 100; ++i) {
+      const double sigma = i / 100.0;
+      const auto r = rt::optimal_setpoint(
+          rt::SetpointInput<double>{q, args.rho_e, args.rho_i, sigma, s1}, so);
+      rows.push_back(fmt::format("{},{},{},{},{},{},{},{},{}", k, args.rho_e, args.rho_i, sigma,
+                                 rt::status_name(r.status), cell(r.setpoint), cell(r.s0),
+                                 cell(r.kappa), cell(r.efficiency)));
+      if (r.status != rt::Status::kOk) continue;
+      line.x.push_back(sigma);
+      line.y.push_back(100.0 * r.setpoint);
+      line_eff.x.push_back(sigma);
+      line_eff.y.push_back(100.0 * r.efficiency);
+    }
+    sp.series.push_back(line);
+    eff.series.push_back(line_eff);
+  }
+  sp.extra = fmt::format("set yrange [0:{}]", 100.0 * s1 * 1.05);
+  write_csv(dir / "setpoint_vs_sigma.csv", "k,rho_e,rho_i,sigma,status,setpoint,s0,kappa,eta_t", rows);
+  calib::render_stack({sp, eff}, dir / "setpoint_vs_sigma.png");
+}
+
+// 2. The set-point over estimated operating points (slip, kappa) for one rho_e and each
+//    sigma, coloured in bands; blank where the runtime answers UPD_CON = 0.
+void map_figure(const rt::Family<double>& family, const SetpointPlotsArgs& args, const std::filesystem::path& dir) {
+  const double n = family.size(), s1 = family.slip_max();
+  const rt::SetpointOptions<double> so;
+  const int ns = 201, nk = 161;
+  const double kappa_lo = rt::kappa_prime(family.params_at(1.0), 0.0) - args.rho_e - 0.05;
+  const double kappa_hi = rt::kappa_prime(family.params_at(n), s1) - args.rho_e + 0.05;
+  struct Cell {
+    double slip, kappa, setpoint;
+  };
+  std::vector<calib::Figure> maps;
+  std::vector<std::string> rows;
+  for (double sigma : args.map_sigma) {
+    std::vector<Cell> cells;
+    for (int i = 0; i < ns; ++i) {
+      for (int j = 0; j < nk; ++j) {
+        const double s = s1 * i / (ns - 1);
+        const double kappa = kappa_lo + (kappa_hi - kappa_lo) * j / (nk - 1);
+        const Answer a = answer(family, s, kappa, args.rho_e, args.rho_i, sigma,
+                                rt::LookupMethod::kNewton, so);
+        const bool ok = a.status == rt::Status::kOk;
+        rows.push_back(fmt::format("{},{},{},{},{},{},{}", sigma, s, kappa, ok ? 1 : 0,
+                                   rt::status_name(a.status),
+                                   a.lookup.upd_con() ? cell(a.lookup.index) : "",
+                                   ok ? cell(a.setpoint.setpoint) : ""));
+        if (ok) cells.push_back({s, kappa, a.setpoint.setpoint});
+      }
+    }
+    calib::Figure map{fmt::format("Set-point over (slip, kappa), sigma = {}; blank: UPD_CON = 0", sigma),
+                      "estimated slip [%]", "estimated kappa [-]"};
+    map.legend_outside = true;
+    if (!cells.empty()) {
+      const auto [lo_it, hi_it] = std::minmax_element(
+          cells.begin(), cells.end(), [](const Cell& a, const Cell& b) { return a.setpoint < b.setpoint; });
+      const double lo = lo_it->setpoint, hi = hi_it->setpoint;
+      const int bands = hi - lo > 1e-6 ? 8 : 1;
+      const double width = (hi - lo) / bands;
+      // Enough decimals that neighbouring band edges differ in the legend.
+      const int decimals = width > 0 ? std::max(1, static_cast<int>(std::ceil(-std::log10(100 * width))) + 1) : 1;
+      std::vector<calib::Series> band(bands);
+      for (int b = 0; b < bands; ++b) {
+        band[b].title = fmt::format("{:.{}f}-{:.{}f} %", 100 * (lo + b * width), decimals,
+                                    100 * (lo + (b + 1) * width), decimals);
+        band[b].style = calib::Style::kPoints;
+      }
+      for (const Cell& c : cells) {
+        const int b = width > 0 ? std::min(bands - 1, static_cast<int>((c.setpoint - lo) / width)) : 0;
+        band[b].x.push_back(100.0 * c.slip);
+        band[b].y.push_back(c.kappa);
+      }
+      map.series = band;
+    }
+    for (double k : {1.0, n}) {
+      calib::Series edge;
+      edge.title = fmt::format("curve k = {:g}", k);
+      for (int i = 0; i <= 100; ++i) {
+        const double s = s1 * i / 100;
+        edge.x.push_back(100.0 * s);
+        edge.y.push_back(family.kappa_prime(k, s) - args.rho_e);
+      }
+      map.series.push_back(edge);
+    }
+    calib::Series threshold;
+    threshold.title = fmt::format("min. slip {:.2f} %", 100 * family.min_slip());
+    threshold.x = {100 * family.min_slip(), 100 * family.min_slip()};
+    threshold.y = {kappa_lo, kappa_hi};
+    threshold.style = calib::Style::kDashed;
+    map.series.push_back(threshold);
+    map.extra = fmt::format("set xrange [0:{}]\nset yrange [{}:{}]", 100 * s1, kappa_lo, kappa_hi);
+    maps.push_back(map);
+  }
+  write_csv(dir / "setpoint_map.csv", "sigma,slip,kappa,upd_con,status,index,setpoint", rows);
+  calib::render_stack(maps, dir / "setpoint_map.png");
+}
+
+}  // namespace
+
+int run_setpoint_plots(const SetpointPlotsArgs& args) {
+  try {
+    if (args.map_sigma.size() > kMaxMaps) {
+      throw std::invalid_argument(fmt::format("--map-sigma: at most {} maps fit in one figure, got {}", kMaxMaps,
+                                              args.map_sigma.size()));
+    }
+    const std::filesystem::path dir = args.out;
+    // One transaction: the figures and tables are staged and renamed into place together.
+    calib::OutputSet outputs;
+    const calib::OutputSet::Scope staged(outputs);
+    outputs.make_directory(dir);
+    // load_calibration refuses a family the runtime rejects.
+    const rt::Family<double> family = rt::Family<double>::make(load_calibration(args.calibration).calibration);
+    sigma_figure(family, args, dir);
+    map_figure(family, args, dir);
+    outputs.commit();
+
+    if (!args.quiet) std::printf("calibrate setpoint-plots: wrote %s/{setpoint_vs_sigma,setpoint_map}.{png,csv,gp}\n",
+                dir.string().c_str());
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "calibrate: error: %s\n", e.what());
+    return 1;
+  }
+}
+
+}  // namespace traction::cli
