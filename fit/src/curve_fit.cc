@@ -16,6 +16,7 @@
 
 #include "kappa_cost.hpp"
 #include "parameter_covariance.hpp"
+#include "points.hpp"
 #include "solver.hpp"
 
 namespace traction::fit {
@@ -36,12 +37,7 @@ constexpr int kP = runtime::kParamCount;
 // c1 e^(-b1 s) acts as a straight line) and two close rates (neighbouring cells). The
 // local minima of the grid start the Levenberg-Marquardt polish.
 
-struct Data {
-  const std::vector<double>& s;
-  const std::vector<double>& y;
-  const std::vector<double>& w;  // empty: all 1
-  double weight(std::size_t j) const { return w.empty() ? 1.0 : w[j]; }
-};
+using detail::Data;
 
 // Points the search runs on: the data or, above kSearchPoints points, that many equal
 // slip bins (bin_by_slip). Binning changes the least-squares cost by
@@ -501,13 +497,8 @@ void fill_covariance(const Data& d, const CurveFitOptions& o, CurveFitSummary& o
 
 std::string check_input(const std::vector<double>& s, const std::vector<double>& y,
                         const std::vector<double>& w) {
-  if (s.size() != y.size()) return "slip and kappa' have different lengths";
-  if (!w.empty() && w.size() != s.size()) return "weights and points have different lengths";
+  if (std::string problem = detail::check_points(Data{s, y, w}, "kappa'"); !problem.empty()) return problem;
   if (s.size() < 6) return "at least 6 points are needed to fit a curve";
-  for (std::size_t j = 0; j < s.size(); ++j) {
-    if (!std::isfinite(s[j]) || !std::isfinite(y[j])) return "a point is NaN or infinite";
-    if (!w.empty() && !(std::isfinite(w[j]) && w[j] > 0.0)) return "a weight is not positive and finite";
-  }
   return {};
 }
 

@@ -13,6 +13,7 @@
 #include "kappa_cost.hpp"
 #include "normal_equations.hpp"
 #include "parameter_covariance.hpp"
+#include "points.hpp"
 #include "solver.hpp"
 
 namespace traction::fit {
@@ -25,12 +26,7 @@ using runtime::Calibration;
 // that the binned optimum is within a fraction of a standard error of the full one.
 constexpr int kStartBins = 1024;
 
-struct Data {
-  const std::vector<double>& s;
-  const std::vector<double>& y;
-  const std::vector<double>& w;  // empty: all 1
-  double weight(std::size_t j) const { return w.empty() ? 1.0 : w[j]; }
-};
+using detail::Data;
 
 constexpr int kP = runtime::kParamCount;
 
@@ -189,12 +185,7 @@ std::string implausibility(const FieldFitSummary& f, const std::vector<double>& 
 }
 
 std::string check_input(const Data& d, const FieldFitOptions& o) {
-  if (d.s.size() != d.y.size()) return "slip and kappa have different lengths";
-  if (!d.w.empty() && d.w.size() != d.s.size()) return "weights and points have different lengths";
-  for (std::size_t j = 0; j < d.s.size(); ++j) {
-    if (!std::isfinite(d.s[j]) || !std::isfinite(d.y[j])) return "a point is NaN or infinite";
-    if (!d.w.empty() && !(std::isfinite(d.w[j]) && d.w[j] > 0.0)) return "a weight is not positive and finite";
-  }
+  if (std::string problem = detail::check_points(d, "kappa"); !problem.empty()) return problem;
   const bool free = o.mode == FieldMode::kFree;
   const int need = free ? kMinFreePoints : kMinFamilyPoints;
   if (static_cast<int>(d.s.size()) < need) {
