@@ -276,6 +276,81 @@ void family_start(const Data& d, const FieldFitOptions& o, double* v) {
   }
 }
 
+// The fitted parameters in canonical form, which of them sit at a bound, and the curve.
+void set_parameters(std::vector<double>& v, const FieldFitOptions& options, FieldFitSummary& out) {
+  const std::size_t m = v.size();
+  out.at_bound.assign(m, false);
+  if (options.mode == FieldMode::kFree) {
+    canonical_free(v.data());
+    for (int i : {kFreeC0, kFreeB0, kFreeC1, kFreeB1}) out.at_bound[i] = v[i] == 0.0;
+    for (int i : {kFreeB0, kFreeB1}) out.at_bound[i] = out.at_bound[i] || v[i] >= options.max_rate;
+    for (int i : {kFreeC0, kFreeC1}) out.at_bound[i] = out.at_bound[i] || v[i] >= options.max_amplitude;
+    out.params = {v[kFreeC0] + v[kFreeC1], v[kFreeC0], v[kFreeB0], v[kFreeC1], v[kFreeB1], 0.0};
+    out.rho_e = v[kFreeRho];
+  } else {
+    out.at_bound[0] = v[0] <= 1.0 || v[0] >= options.family.n;
+    out.curve_index = v[0];
+    out.params = options.family.params_at(v[0]);
+    out.rho_e = v[1];
+  }
+  out.values = v;
+}
+
+// rmse and nrmse of the fitted curve over the points.
+void set_residuals(const Data& d, FieldFitSummary& out) {
+  const std::vector<double>& slip = d.s;
+  const std::vector<double>& kappa = d.y;
+  double sse = 0.0, sum_w = 0.0;
+  for (std::size_t j = 0; j < slip.size(); ++j) {
+    const double r = kappa[j] - out.kappa(slip[j]);
+    sse += d.weight(j) * r * r;
+    sum_w += d.weight(j);
+  }
+  out.rmse = std::sqrt(sse / sum_w);
+  const auto [lo, hi] = std::minmax_element(kappa.begin(), kappa.end());
+  out.nrmse = *hi > *lo ? out.rmse / (*hi - *lo) : std::numeric_limits<double>::infinity();
+}
+
+// The covariance at the canonical optimum (parameters at a bound held fixed) and the
+// standard errors of q it implies.
+void set_covariance(const Data& d, std::vector<double> v, const FieldFitOptions& options, FieldFitSummary& out) {
+  ceres::Problem problem;
+  const bool free = options.mode == FieldMode::kFree;
+  double d_zero = 0.0;
+  if (free) add_free_residuals(problem, d, v.data(), &d_zero, options);
+  else add_family_residuals(problem, d, v.data(), options);
+  std::vector<double*> blocks;
+  for (double& x : v) blocks.push_back(&x);
+  const int free_count = static_cast<int>(std::count(out.at_bound.begin(), out.at_bound.end(), false));
+  const int dof = out.num_points - free_count;
+  // 2 x Ceres's cost is sum w r^2 for the squared loss; for a robust loss it is the
+  // robustified sum, consistent with the robustified Jacobian ceres::Covariance uses
+  // (outliers would otherwise inflate every error bar).
+  const double variance = dof > 0 ? 2.0 * out.final_cost / dof : std::numeric_limits<double>::quiet_NaN();
+  detail::ParameterCovariance cov = detail::parameter_covariance(problem, blocks, out.at_bound, variance);
+  out.covariance_available = cov.available;
+  out.covariance_message = cov.message;
+  out.std_error = std::move(cov.std_error);
+  out.covariance = std::move(cov.covariance);
+  out.correlation = std::move(cov.correlation);
+  if (out.covariance_available) {
+    const auto& c = out.covariance;
+    if (free) {
+      out.params_std_error[runtime::kA0] =
+          std::sqrt(std::max(0.0, c[kFreeC0][kFreeC0] + c[kFreeC1][kFreeC1] + 2.0 * c[kFreeC0][kFreeC1]));
+      out.params_std_error[runtime::kC0] = out.std_error[kFreeC0];
+      out.params_std_error[runtime::kB0] = out.std_error[kFreeB0];
+      out.params_std_error[runtime::kC1] = out.std_error[kFreeC1];
+      out.params_std_error[runtime::kB1] = out.std_error[kFreeB1];
+    } else if (out.std_error[0]) {
+      for (int i = 0; i < runtime::kParamCount; ++i) {
+        const double dq = options.family.sub[i][1] + 2.0 * options.family.sub[i][2] * v[0];
+        out.params_std_error[i] = std::fabs(dq) * *out.std_error[0];
+      }
+    }
+  }
+}
+
 }  // namespace
 
 const char* to_string(FieldMode m) noexcept { return m == FieldMode::kFree ? "free" : "family"; }
@@ -318,8 +393,8 @@ FieldFitSummary fit_field(const std::vector<double>& slip, const std::vector<dou
   else family_start(d, options, v.data());
 
   ceres::Solver::Summary summary;
-  double d_zero = 0.0;
   {
+    double d_zero = 0.0;
     ceres::Problem problem;
     if (free) add_free_residuals(problem, d, v.data(), &d_zero, options);
     else add_family_residuals(problem, d, v.data(), options);
@@ -337,67 +412,10 @@ FieldFitSummary fit_field(const std::vector<double>& slip, const std::vector<dou
     out.message = "the model fits the data exactly";  // Ceres's relative tests divide by 0 here
   }
 
-  out.at_bound.assign(m, false);
-  if (free) {
-    canonical_free(v.data());
-    for (int i : {kFreeC0, kFreeB0, kFreeC1, kFreeB1}) out.at_bound[i] = v[i] == 0.0;
-    for (int i : {kFreeB0, kFreeB1}) out.at_bound[i] = out.at_bound[i] || v[i] >= options.max_rate;
-    for (int i : {kFreeC0, kFreeC1}) out.at_bound[i] = out.at_bound[i] || v[i] >= options.max_amplitude;
-    out.params = {v[kFreeC0] + v[kFreeC1], v[kFreeC0], v[kFreeB0], v[kFreeC1], v[kFreeB1], 0.0};
-    out.rho_e = v[kFreeRho];
-  } else {
-    out.at_bound[0] = v[0] <= 1.0 || v[0] >= options.family.n;
-    out.curve_index = v[0];
-    out.params = options.family.params_at(v[0]);
-    out.rho_e = v[1];
-  }
-  out.values = v;
-
-  double sse = 0.0, sum_w = 0.0;
-  for (std::size_t j = 0; j < slip.size(); ++j) {
-    const double r = kappa[j] - out.kappa(slip[j]);
-    sse += d.weight(j) * r * r;
-    sum_w += d.weight(j);
-  }
-  out.rmse = std::sqrt(sse / sum_w);
-  const auto [lo, hi] = std::minmax_element(kappa.begin(), kappa.end());
-  out.nrmse = *hi > *lo ? out.rmse / (*hi - *lo) : std::numeric_limits<double>::infinity();
+  set_parameters(v, options, out);
+  set_residuals(d, out);
   if (!out.usable()) return out;
-
-  // Covariance at the canonical optimum, parameters at a bound held fixed.
-  ceres::Problem problem;
-  if (free) add_free_residuals(problem, d, v.data(), &d_zero, options);
-  else add_family_residuals(problem, d, v.data(), options);
-  std::vector<double*> blocks;
-  for (std::size_t i = 0; i < m; ++i) blocks.push_back(&v[i]);
-  const int free_count = static_cast<int>(std::count(out.at_bound.begin(), out.at_bound.end(), false));
-  const int dof = out.num_points - free_count;
-  // 2 x Ceres's cost is sum w r^2 for the squared loss; for a robust loss it is the
-  // robustified sum, consistent with the robustified Jacobian ceres::Covariance uses
-  // (outliers would otherwise inflate every error bar).
-  const double variance = dof > 0 ? 2.0 * out.final_cost / dof : std::numeric_limits<double>::quiet_NaN();
-  detail::ParameterCovariance cov = detail::parameter_covariance(problem, blocks, out.at_bound, variance);
-  out.covariance_available = cov.available;
-  out.covariance_message = cov.message;
-  out.std_error = std::move(cov.std_error);
-  out.covariance = std::move(cov.covariance);
-  out.correlation = std::move(cov.correlation);
-  if (out.covariance_available) {
-    const auto& c = out.covariance;
-    if (free) {
-      out.params_std_error[runtime::kA0] =
-          std::sqrt(std::max(0.0, c[kFreeC0][kFreeC0] + c[kFreeC1][kFreeC1] + 2.0 * c[kFreeC0][kFreeC1]));
-      out.params_std_error[runtime::kC0] = out.std_error[kFreeC0];
-      out.params_std_error[runtime::kB0] = out.std_error[kFreeB0];
-      out.params_std_error[runtime::kC1] = out.std_error[kFreeC1];
-      out.params_std_error[runtime::kB1] = out.std_error[kFreeB1];
-    } else if (out.std_error[0]) {
-      for (int i = 0; i < runtime::kParamCount; ++i) {
-        const double dq = options.family.sub[i][1] + 2.0 * options.family.sub[i][2] * v[0];
-        out.params_std_error[i] = std::fabs(dq) * *out.std_error[0];
-      }
-    }
-  }
+  set_covariance(d, v, options, out);
   if (std::string why = implausibility(out, slip); !why.empty()) {
     out.termination = Termination::kImplausible;
     out.message = why;

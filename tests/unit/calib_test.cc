@@ -11,6 +11,7 @@
 #include <random>
 #include <sstream>
 
+#include "traction/calib/atomic_file.hpp"
 #include "traction/calib/brixius.hpp"
 #include "traction/calib/codegen.hpp"
 #include "traction/calib/version.hpp"
@@ -27,13 +28,6 @@ using ::testing::HasSubstr;
 
 const std::string kSoils = std::string(TRACTION_SOURCE_DIR) + "/data/soils.csv";
 const std::string kHeader = std::string(TRACTION_SOURCE_DIR) + "/generated/traction_params.hpp";
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 std::string fmt_row(const std::string& label, double s, double v) {
   std::ostringstream row;
@@ -58,7 +52,7 @@ std::string curves_text(const std::vector<std::pair<std::string, F>>& curves) {
 }
 
 TEST(ReferenceData, ShippedFileIsWhatTheToolPrints) {
-  EXPECT_EQ(slurp(kSoils), brixius_reference_csv({7, 10, 15, 20, 30, 45, 80}, 50))
+  EXPECT_EQ(traction::calib::read_input_file(kSoils), brixius_reference_csv({7, 10, 15, 20, 30, 45, 80}, 50))
       << "regenerate with: calibrate reference --bn 7,10,15,20,30,45,80 > data/soils.csv";
 }
 
@@ -233,7 +227,7 @@ TEST(Generator, CommittedHeaderIsUpToDate) {
   const char* argv[] = {"./build/cli/calibrate", "--curves", "data/soils.csv"};
   traction::calib::set_command_line(3, argv);
   const std::string fresh = generate_header(calibrate(read_curves_csv(kSoils)));
-  EXPECT_TRUE(fresh == slurp(kHeader))
+  EXPECT_TRUE(fresh == traction::calib::read_input_file(kHeader))
       << "generated/traction_params.hpp is out of date with data/soils.csv or the generator.\n"
          "Regenerate it from the source tree with:\n"
          "  ./build/cli/calibrate --curves data/soils.csv";
