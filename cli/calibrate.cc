@@ -152,7 +152,7 @@ CLI::App* add_setpoint(CLI::App& app, traction::cli::SetpointArgs& sp) {
       ->check(a_number());
   setpoint->add_option("--rho-e", sp.rho_e, "estimated external rolling resistance rho_e")->required()->check(a_number());
   setpoint->add_option("--rho-i", sp.rho_i, "internal rolling resistance of the tyre rho_i")
-      ->required()
+      ->capture_default_str()
       ->check(finite_in(0.0, 1.0));
   setpoint->add_option("--sigma", sp.sigma, "strategy: 0 efficiency ... 1 pull")
       ->capture_default_str()
@@ -274,6 +274,10 @@ int main(int argc, char** argv) {
   FieldArgs field_args;
   SimulateArgs sim;
   add_calibrate(app, cal);
+  // The main job as a subcommand too, with the same options: `calibrate fit --curves F`.
+  CLI::App* fit = app.add_subcommand("fit", "the main job (the same as without a subcommand): fit reference "
+                                            "kappa'-curves and write the constexpr header");
+  add_calibrate(*fit, cal);
   CLI::App* reference = add_reference(app, ref);
   CLI::App* setpoint = add_setpoint(app, sp);
   CLI::App* setpoint_plots = add_setpoint_plots(app, spp);

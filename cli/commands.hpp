@@ -31,14 +31,18 @@ int run_reference(const ReferenceArgs& args);
 // family to use, a report of `calibrate --report` or a generated header; empty: the
 // built-in table (calibration_source.hpp).
 
-// calibrate setpoint --slip S --kappa K --rho-e RE --rho-i RI [--sigma SIG] [--calibration FILE]
+// The internal rolling resistance of the tyre where a command is not told (--rho-i):
+// a radial tractor tyre on soil.
+inline constexpr double kDefaultRhoI = 0.04;
+
+// calibrate setpoint --slip S --kappa K --rho-e RE [--rho-i RI] [--sigma SIG] [--calibration FILE]
 // The estimates (slip, kappa, rho_e) go to the runtime unchecked: it answers bad ones
 // with a status (exit 0); the tuning (rho_i, sigma) is checked by the parser.
 struct SetpointArgs {
   double slip = 0.0;
   double kappa = 0.0;
   double rho_e = 0.0;
-  double rho_i = 0.0;
+  double rho_i = kDefaultRhoI;
   double sigma = 0.25;
   std::string lookup = "newton";  // newton | scan
   std::string search = "newton";  // newton | golden
@@ -51,7 +55,7 @@ int run_setpoint(const SetpointArgs& args);
 struct SetpointPlotsArgs {
   std::string out;
   double rho_e = 0.06;
-  double rho_i = 0.04;
+  double rho_i = kDefaultRhoI;
   std::vector<double> map_sigma = {0.25, 0.75};  // one map per strategy
   std::string calibration;
   bool quiet = false;
@@ -65,7 +69,7 @@ struct FieldArgs {
   std::string data;
   std::string format = "auto";  // auto | points | log
   std::string vehicle;          // JSON, for logs
-  double rho_i = 0.04;
+  double rho_i = kDefaultRhoI;
   std::string mode = "free";    // free | family
   std::string calibration;      // family mode's family; its s1 bounds the set-points
   std::vector<double> sigma = {0.0, 0.25, 0.5, 0.75, 1.0};  // strategies of the set-point table

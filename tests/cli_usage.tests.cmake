@@ -28,3 +28,18 @@ cli_case(usage.bad_input_simulate 1 "^calibrate: error: .*not_json\\.json"
 # -q: setpoint keeps its note on a percent-looking slip to itself; stderr stays empty.
 cli_case(usage.quiet_setpoint 0 "^$" setpoint -q --slip 12 --kappa 0.45 --rho-e 0.05 --rho-i 0.04)
 cli_case(usage.note_without_quiet 0 "slip 12 is above 1" setpoint --slip 12 --kappa 0.45 --rho-e 0.05 --rho-i 0.04)
+# The main job as a subcommand: `calibrate fit` writes the committed header.
+add_test(NAME cli.usage.fit_subcommand_is_the_main_job
+         COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:calibrate>
+                 "-DARGS=fit;--curves;${PROJECT_SOURCE_DIR}/data/soils.csv;--out;@WORK@/fit.hpp;-q" -DEXPECT_EXIT=0
+                 "-DEXPECT_FILE_REGEX=fit.hpp;regenerate with: calibrate fit --curves [^\n]*soils.csv --out [^\n]*fit.hpp\n.*kInputSha256\\[\\] = \"359ddf1d6c5a3bed"
+                 -DWORKDIR=${cli_work}/fit_subcommand -P ${CMAKE_CURRENT_SOURCE_DIR}/run_cli_case.cmake)
+set_tests_properties(cli.usage.fit_subcommand_is_the_main_job PROPERTIES LABELS cli)
+cli_case(usage.fit_without_curves 2 "^calibrate: error: --curves FILE is required" fit)
+# --rho-i means the same everywhere: optional, 0.04 unless given.
+add_test(NAME cli.usage.setpoint_rho_i_defaults_as_elsewhere
+         COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:calibrate>
+                 "-DARGS=setpoint;--slip;0.12;--kappa;0.45;--rho-e;0.05" -DEXPECT_EXIT=0
+                 "-DEXPECT_STDOUT=\"rho_i\": 0.04[,\n]"
+                 -DWORKDIR=${cli_work}/setpoint_rho_i -P ${CMAKE_CURRENT_SOURCE_DIR}/run_cli_case.cmake)
+set_tests_properties(cli.usage.setpoint_rho_i_defaults_as_elsewhere PROPERTIES LABELS cli)
