@@ -60,9 +60,10 @@
 //
 // Everything is header-only, noexcept, heap-free, bounded (fixed sizes) and works in
 // float and double; KalmanFilter<T, N> is the generic part, checked on its own. Cost
-// (docs/online.md): about 13 times the Butterworth chain per sample, and about 1.7 KB
-// of stack for one float update on a Cortex-M4F at -Os (the 10 x 10 temporaries), more
-// than the firmware example's 1 KB budget, so the example does not use it.
+// (docs/online.md): about 13 times the Butterworth chain per sample, and 1808 B of stack
+// for one float update on a Cortex-M4F at -Os (the 10 x 10 temporaries), more than the
+// control task's 1 KB: it runs as an estimator task of its own, checked by
+// scripts/check-firmware (examples/firmware/estimator_task.cc, within 2 KB of stack).
 //
 // Example (1 kHz, float):
 //   traction::runtime::EstimatorConfig<float> cfg = ...;  // as for TractionEstimator
