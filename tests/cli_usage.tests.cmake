@@ -11,11 +11,15 @@ cli_case(usage.mistyped_subcommand_option 2 "^calibrate: error: --slip is requir
 cli_case(usage.invalid_value 2 "^calibrate: error: --sigma: 2 is not a number in \\[0, 1\\]" setpoint ${usage_point} --sigma 2)
 cli_case(usage.no_curves 2 "^calibrate: error: --curves FILE is required")
 cli_case(usage.simulate_without_out 2 "^calibrate: error: simulate needs --out DIR" simulate)
-foreach(sub setpoint setpoint-plots field simulate reference)
-  add_test(NAME cli.usage.version_${sub} COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:calibrate>
-           "-DARGS=${sub};--version" -DEXPECT_EXIT=0 "-DEXPECT_STDOUT=^calibrate ${PROJECT_VERSION} \\([^ ]+\\)\n$"
-           -DWORKDIR=${cli_work}/version_${sub} -P ${CMAKE_CURRENT_SOURCE_DIR}/run_cli_case.cmake)
-  set_tests_properties(cli.usage.version_${sub} PROPERTIES LABELS cli)
+# usage_ok(NAME ARGS CHECK): a run of ARGS (a list) that exits 0 and passes CHECK, a
+# -DEXPECT_STDOUT=... or -DEXPECT_FILE_REGEX=... of run_cli_case.cmake.
+function(usage_ok name args check)
+  add_test(NAME cli.usage.${name} COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:calibrate> "-DARGS=${args}"
+           -DEXPECT_EXIT=0 "${check}" -DWORKDIR=${cli_work}/${name} -P ${CMAKE_CURRENT_SOURCE_DIR}/run_cli_case.cmake)
+  set_tests_properties(cli.usage.${name} PROPERTIES LABELS cli)
+endfunction()
+foreach(sub setpoint setpoint-plots field simulate reference fit)
+  usage_ok(version_${sub} "${sub};--version" "-DEXPECT_STDOUT=^calibrate ${PROJECT_VERSION} \\([^ ]+\\)\n$")
 endforeach()
 # Bad input is exit 1 with the same prefix, in every subcommand.
 cli_case(usage.bad_input_main 1 "^calibrate: error: .*empty\\.csv: the file is empty"
@@ -29,17 +33,9 @@ cli_case(usage.bad_input_simulate 1 "^calibrate: error: .*not_json\\.json"
 cli_case(usage.quiet_setpoint 0 "^$" setpoint -q --slip 12 --kappa 0.45 --rho-e 0.05 --rho-i 0.04)
 cli_case(usage.note_without_quiet 0 "slip 12 is above 1" setpoint --slip 12 --kappa 0.45 --rho-e 0.05 --rho-i 0.04)
 # The main job as a subcommand: `calibrate fit` writes the committed header.
-add_test(NAME cli.usage.fit_subcommand_is_the_main_job
-         COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:calibrate>
-                 "-DARGS=fit;--curves;${PROJECT_SOURCE_DIR}/data/soils.csv;--out;@WORK@/fit.hpp;-q" -DEXPECT_EXIT=0
-                 "-DEXPECT_FILE_REGEX=fit.hpp;regenerate with: calibrate fit --curves [^\n]*soils.csv --out [^\n]*fit.hpp\n.*kInputSha256\\[\\] = \"359ddf1d6c5a3bed"
-                 -DWORKDIR=${cli_work}/fit_subcommand -P ${CMAKE_CURRENT_SOURCE_DIR}/run_cli_case.cmake)
-set_tests_properties(cli.usage.fit_subcommand_is_the_main_job PROPERTIES LABELS cli)
+usage_ok(fit_subcommand_is_the_main_job "fit;--curves;${PROJECT_SOURCE_DIR}/data/soils.csv;--out;@WORK@/fit.hpp;-q"
+         "-DEXPECT_FILE_REGEX=fit.hpp;regenerate with: calibrate fit --curves [^\n]*soils.csv --out [^\n]*fit.hpp\n.*kInputSha256\\[\\] = \"359ddf1d6c5a3bed")
 cli_case(usage.fit_without_curves 2 "^calibrate: error: --curves FILE is required" fit)
 # --rho-i means the same everywhere: optional, 0.04 unless given.
-add_test(NAME cli.usage.setpoint_rho_i_defaults_as_elsewhere
-         COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:calibrate>
-                 "-DARGS=setpoint;--slip;0.12;--kappa;0.45;--rho-e;0.05" -DEXPECT_EXIT=0
-                 "-DEXPECT_STDOUT=\"rho_i\": 0.04[,\n]"
-                 -DWORKDIR=${cli_work}/setpoint_rho_i -P ${CMAKE_CURRENT_SOURCE_DIR}/run_cli_case.cmake)
-set_tests_properties(cli.usage.setpoint_rho_i_defaults_as_elsewhere PROPERTIES LABELS cli)
+usage_ok(setpoint_rho_i_defaults_as_elsewhere "setpoint;--slip;0.12;--kappa;0.45;--rho-e;0.05"
+         "-DEXPECT_STDOUT=\"rho_i\": 0.04[,\n]")
