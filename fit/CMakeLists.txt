@@ -4,6 +4,8 @@ find_package(Ceres REQUIRED)
 find_package(NLopt REQUIRED)
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(fmt REQUIRED)
+# Boost.Math (header-only): Student's t quantiles of the confidence intervals.
+find_package(Boost REQUIRED)
 
 add_library(traction_fit STATIC
   src/curve_fit.cc
@@ -21,7 +23,8 @@ target_include_directories(traction_fit PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(traction_fit
   PUBLIC traction_runtime
-  PRIVATE Ceres::ceres NLopt::nlopt Eigen3::Eigen fmt::fmt $<BUILD_INTERFACE:traction_warnings>)
+  PRIVATE Ceres::ceres NLopt::nlopt Eigen3::Eigen fmt::fmt $<BUILD_INTERFACE:Boost::headers>
+          $<BUILD_INTERFACE:traction_warnings>)
 if(TRACTION_INSTALL)
   install(TARGETS traction_fit EXPORT tractionFitTargets)
   install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

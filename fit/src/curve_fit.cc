@@ -481,17 +481,23 @@ void fill_covariance(const Data& d, const CurveFitOptions& o, CurveFitSummary& o
   int free_count = 0;
   for (int i = 0; i < kP; ++i) {
     blocks.push_back(&p[i]);
-    fixed.push_back(out.at_bound[i]);
-    free_count += out.at_bound[i] ? 0 : 1;
+    fixed.push_back(!out.is_free(i));
+    free_count += out.is_free(i) ? 1 : 0;
   }
-  const int dof = out.num_points - free_count;
-  const double variance = dof > 0 ? 2.0 * out.final_cost / dof : std::numeric_limits<double>::quiet_NaN();
+  out.dof = out.num_points - free_count;
+  const double variance = out.dof > 0 ? 2.0 * out.final_cost / out.dof : std::numeric_limits<double>::quiet_NaN();
   const detail::ParameterCovariance cov = detail::parameter_covariance(problem, blocks, fixed, variance);
   out.covariance_available = cov.available;
   out.covariance_message = cov.message;
+  const double t = out.dof > 0 ? student_t_quantile(0.975, out.dof) : 0.0;
   for (int i = 0; i < kP; ++i) {
-    out.std_error[i] = cov.std_error[static_cast<std::size_t>(i)];
-    for (int k = 0; k < kP; ++k) out.correlation[i][k] = cov.correlation[static_cast<std::size_t>(i)][static_cast<std::size_t>(k)];
+    const auto ii = static_cast<std::size_t>(i);
+    out.std_error[i] = cov.std_error[ii];
+    for (int k = 0; k < kP; ++k) {
+      out.correlation[i][k] = cov.correlation[ii][static_cast<std::size_t>(k)];
+      out.covariance[i][k] = cov.covariance[ii][static_cast<std::size_t>(k)];
+    }
+    if (out.std_error[i]) out.ci95[i] = std::array<double, 2>{out.params[i] - t * *out.std_error[i], out.params[i] + t * *out.std_error[i]};
   }
 }
 
@@ -700,6 +706,22 @@ std::string CurveFitSummary::brief_report() const {
   return os.str();
 }
 
+std::string CurveFitSummary::parameter_report(int i) const {
+  char line[160];
+  if (at_bound[i]) {
+    std::snprintf(line, sizeof line, "%s = %.6g (at %s bound)", runtime::kParamNames[i], params[i],
+                  at_upper_bound[i] ? "upper" : "lower");
+  } else if (std_error[i] && params[i] != 0.0) {
+    std::snprintf(line, sizeof line, "%s = %.6g +/- %.2g (%.2f %%)", runtime::kParamNames[i], params[i], *std_error[i],
+                  100.0 * *std_error[i] / std::fabs(params[i]));
+  } else if (std_error[i]) {
+    std::snprintf(line, sizeof line, "%s = %.6g +/- %.2g", runtime::kParamNames[i], params[i], *std_error[i]);
+  } else {
+    std::snprintf(line, sizeof line, "%s = %.6g (no standard error)", runtime::kParamNames[i], params[i]);
+  }
+  return line;
+}
+
 std::string CurveFitSummary::full_report() const {
   std::ostringstream os;
   os << "Two-exponential kappa'-curve fit (" << num_points << " points)\n";
@@ -709,16 +731,9 @@ std::string CurveFitSummary::full_report() const {
   os << "  cost: initial " << initial_cost << ", final " << final_cost << "\n";
   os << "  rmse " << rmse << ", nrmse " << nrmse * 100.0 << " %\n";
   for (int i = 0; i < kP; ++i) {
-    char line[160];
-    if (at_bound[i]) {
-      std::snprintf(line, sizeof line, "  %-3s = %-14.8g  (at its %s bound)\n", runtime::kParamNames[i], params[i],
-                    at_upper_bound[i] ? "upper" : "lower");
-    } else if (std_error[i]) {
-      std::snprintf(line, sizeof line, "  %-3s = %-14.8g  +- %.3g\n", runtime::kParamNames[i], params[i], *std_error[i]);
-    } else {
-      std::snprintf(line, sizeof line, "  %-3s = %-14.8g  (no standard error)\n", runtime::kParamNames[i], params[i]);
-    }
-    os << line;
+    os << "  " << parameter_report(i);
+    if (ci95[i]) os << "  95 % CI [" << (*ci95[i])[0] << ", " << (*ci95[i])[1] << "]";
+    os << "\n";
   }
   if (!covariance_available && !covariance_message.empty()) os << "  covariance: " << covariance_message << "\n";
   return os.str();

@@ -2,8 +2,11 @@
 
 #include <ceres/ceres.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
+#include "parameter_covariance.hpp"
 #include "solver.hpp"
 
 namespace traction::fit {
@@ -59,7 +62,111 @@ class FamilyResiduals final : public ceres::SizedCostFunction<ceres::DYNAMIC, kS
   const IndexedCurve& c_;
 };
 
+// FamilyResiduals with every subparameter and the index a block of size 1, the form
+// parameter_covariance reads: blocks B_ir at i * kS + r, then k.
+class ScalarFamilyResiduals final : public ceres::CostFunction {
+ public:
+  explicit ScalarFamilyResiduals(const IndexedCurve& c) : inner_(c) {
+    set_num_residuals(static_cast<int>(c.slip.size()));
+    mutable_parameter_block_sizes()->assign(kP * kS + 1, 1);
+  }
+
+  bool Evaluate(double const* const* x, double* residuals, double** jacobians) const override {
+    double B[kP][kS];
+    for (int i = 0; i < kP; ++i)
+      for (int r = 0; r < kS; ++r) B[i][r] = x[i * kS + r][0];
+    const double k = x[kP * kS][0];
+    const double* rows[kP + 1] = {B[0], B[1], B[2], B[3], B[4], B[5], &k};
+    const std::size_t n = c_size();
+    std::vector<double> jac_rows(jacobians ? n * kS * kP : 0), jac_k(jacobians ? n : 0);
+    double* jac[kP + 1] = {};
+    if (jacobians) {
+      for (int i = 0; i < kP; ++i) jac[i] = jac_rows.data() + static_cast<std::size_t>(i) * n * kS;
+      jac[kP] = jac_k.data();
+    }
+    if (!inner_.Evaluate(rows, residuals, jacobians ? jac : nullptr)) return false;
+    if (jacobians == nullptr) return true;
+    for (int i = 0; i < kP; ++i)
+      for (int r = 0; r < kS; ++r)
+        if (double* out = jacobians[i * kS + r])
+          for (std::size_t l = 0; l < n; ++l) out[l] = jac[i][l * kS + static_cast<std::size_t>(r)];
+    if (double* out = jacobians[kP * kS])
+      for (std::size_t l = 0; l < n; ++l) out[l] = jac_k[l];
+    return true;
+  }
+
+ private:
+  std::size_t c_size() const { return static_cast<std::size_t>(num_residuals()); }
+  FamilyResiduals inner_;
+};
+
 }  // namespace
+
+SubparameterCovariance family_covariance(const std::vector<IndexedCurve>& curves,
+                                         const runtime::Calibration<double>& cal,
+                                         const std::array<bool, kP>& held_rows) {
+  constexpr int kB = SubparameterCovariance::kB;
+  SubparameterCovariance out;
+  std::vector<double> x(kB);
+  for (int i = 0; i < kP; ++i)
+    for (int r = 0; r < kS; ++r) x[static_cast<std::size_t>(i * kS + r)] = cal.sub[i][r];
+  std::vector<double> index(curves.size());
+  ceres::Problem::Options po;
+  po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+  ceres::Problem problem(po);
+  std::vector<double*> blocks;
+  std::vector<bool> fixed;
+  for (int i = 0; i < kP; ++i) {
+    const bool zero_row = cal.sub[i][0] == 0.0 && cal.sub[i][1] == 0.0 && cal.sub[i][2] == 0.0;
+    for (int r = 0; r < kS; ++r) {
+      out.held[static_cast<std::size_t>(i * kS + r)] = zero_row || held_rows[static_cast<std::size_t>(i)];
+      blocks.push_back(&x[static_cast<std::size_t>(i * kS + r)]);
+      fixed.push_back(out.held[static_cast<std::size_t>(i * kS + r)]);
+    }
+  }
+  double sse = 0.0;
+  std::size_t points = 0;
+  std::vector<double*> args(blocks);
+  args.push_back(nullptr);
+  for (std::size_t j = 0; j < curves.size(); ++j) {
+    const IndexedCurve& c = curves[j];
+    if (c.slip.size() != c.kappa_prime.size() || (!c.weight.empty() && c.weight.size() != c.slip.size()) ||
+        !(c.index >= 1.0 && c.index <= cal.n)) {
+      out.message = "a curve has mismatched points or an index outside [1, n]";
+      return out;
+    }
+    index[j] = c.index;
+    args.back() = &index[j];
+    problem.AddResidualBlock(new ScalarFamilyResiduals(c), nullptr, args);
+    const runtime::CurveParams<double> q = cal.params_at(c.index);
+    for (std::size_t l = 0; l < c.slip.size(); ++l) {
+      const double e = c.kappa_prime[l] - runtime::kappa_prime(q, c.slip[l]);
+      sse += (c.weight.empty() ? 1.0 : c.weight[l]) * e * e;
+      points += 1;
+    }
+    // An index at an end of [1, n] is at a bound; a fixed one is no variable.
+    if (c.free_index && c.index > 1.0 && c.index < cal.n) out.free_curves.push_back(static_cast<int>(j));
+  }
+  for (std::size_t j = 0; j < curves.size(); ++j) {
+    blocks.push_back(&index[j]);
+    fixed.push_back(std::find(out.free_curves.begin(), out.free_curves.end(), static_cast<int>(j)) == out.free_curves.end());
+  }
+  const int p = static_cast<int>(std::count(fixed.begin(), fixed.end(), false));
+  out.dof = static_cast<int>(points) - p;
+  out.residual_variance = out.dof > 0 ? sse / out.dof : std::numeric_limits<double>::quiet_NaN();
+  const detail::ParameterCovariance cov = detail::parameter_covariance(problem, blocks, fixed, out.residual_variance);
+  out.available = cov.available;
+  out.message = cov.message;
+  if (!out.available) return out;
+  // The matrix over B and the free indices only (the fixed indices are no variables).
+  std::vector<std::size_t> keep;
+  for (std::size_t b = 0; b < static_cast<std::size_t>(kB); ++b) keep.push_back(b);
+  for (int j : out.free_curves) keep.push_back(static_cast<std::size_t>(kB + j));
+  out.matrix.assign(keep.size(), std::vector<double>(keep.size(), 0.0));
+  for (std::size_t a = 0; a < keep.size(); ++a)
+    for (std::size_t b = 0; b < keep.size(); ++b) out.matrix[a][b] = cov.covariance[keep[a]][keep[b]];
+  return out;
+}
 
 FamilyFitSummary fit_family(const std::vector<IndexedCurve>& curves,
                             const runtime::Calibration<double>& start, const FamilyFitOptions& o) {

@@ -1,8 +1,12 @@
 #include "parameter_covariance.hpp"
 
+#include "traction/fit/curve_fit.hpp"
+
 #include <Eigen/Dense>
+#include <boost/math/distributions/students_t.hpp>
 
 #include <cmath>
+#include <limits>
 #include <utility>
 
 namespace traction::fit::detail {
@@ -124,3 +128,12 @@ ParameterCovariance parameter_covariance(ceres::Problem& problem, const std::vec
 }
 
 }  // namespace traction::fit::detail
+
+namespace traction::fit {
+
+double student_t_quantile(double p, int dof) {
+  if (!(p > 0.0 && p < 1.0) || dof < 1) return std::numeric_limits<double>::quiet_NaN();
+  return boost::math::quantile(boost::math::students_t_distribution<double>(dof), p);
+}
+
+}  // namespace traction::fit

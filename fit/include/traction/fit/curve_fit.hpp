@@ -31,9 +31,11 @@
 // The result is put in a canonical form: the faster exponential first (b0 >= b1), and
 // an exponential that contributes only a constant (b = 0, or c = 0) folded into a0 as
 // (c1, b1) = (0, 0), since kappa' is the same function and the split is not
-// identifiable. Standard errors come from ceres::Covariance, scaled by the residual
-// variance, for the parameters that are not at a bound and only when the Jacobian has
-// full rank in them.
+// identifiable. The covariance C = s^2 (J^T J)^-1 (ceres::Covariance, s^2 = sum w r^2 /
+// (N - p) the residual variance, p the free parameters) is of the free parameters only:
+// those not at a bound (CurveFitSummary::is_free), and only when the Jacobian has full
+// rank in them. Standard errors are sqrt(C_ii), 95 % confidence intervals
+// q_i +- t_{0.975, N-p} SE_i (the linearised model's, as lmfit and scipy report them).
 //
 // Example:
 //   std::vector<double> s = ..., kp = ...;
@@ -103,6 +105,13 @@ struct CurveFitSummary {
   // Correlation matrix of the parameters that have a standard error (others: 0, with
   // 1 on the diagonal); valid when covariance_available.
   std::array<std::array<double, kP>, kP> correlation{};
+  // Covariance s^2 (J^T J)^-1 of the free parameters (rows and columns of the others 0);
+  // valid when covariance_available.
+  std::array<std::array<double, kP>, kP> covariance{};
+  int dof = 0;  // N - p, p the free parameters: the residual variance's degrees of freedom
+  // 95 % confidence interval {lo, hi} = q_i -+ t_{0.975, dof} SE_i of each parameter with
+  // a standard error (a linearised interval: it may reach past a bound).
+  std::array<std::optional<std::array<double, 2>>, kP> ci95{};
   bool covariance_available = false;
   std::string covariance_message;  // why there is none, when there is none
 
@@ -119,7 +128,13 @@ struct CurveFitSummary {
   bool usable() const noexcept {
     return termination == Termination::kConverged || termination == Termination::kNoConvergence;
   }
+  // Whether q_i was estimated freely: not at a bound (nor held by the caller). Only free
+  // parameters count in p and have a standard error; the one predicate the covariance uses.
+  bool is_free(int i) const noexcept { return !at_bound[static_cast<std::size_t>(i)]; }
   std::string brief_report() const;  // one line
+  // q_i as lmfit's fit_report shows it: "b0 = 12.3 +/- 0.45 (3.66 %)", or with
+  // "(at lower bound)" / "(at upper bound)" / "(no standard error)" instead.
+  std::string parameter_report(int i) const;
   std::string full_report() const;   // parameters with errors, bounds, solver facts
 };
 
@@ -139,6 +154,10 @@ struct BinnedPoints {
 };
 BinnedPoints bin_by_slip(const std::vector<double>& slip, const std::vector<double>& kappa_prime,
                          const std::vector<double>& weights, int bins);
+
+// The quantile t_{p, dof} of Student's t distribution (Boost.Math), e.g. p = 0.975 for
+// a two-sided 95 % interval; NaN for p outside (0, 1) or dof < 1.
+double student_t_quantile(double p, int dof);
 
 // NRMSE of eq. (20) of q against points; 0 range gives +inf (undefined).
 double curve_nrmse(const Params& q, const std::vector<double>& slip,

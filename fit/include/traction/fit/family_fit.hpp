@@ -21,6 +21,7 @@
 //   auto sum = traction::fit::fit_family(curves, paper_result.calibration);
 //   if (sum.usable()) use(sum.calibration);
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -61,5 +62,33 @@ struct FamilyFitSummary {
 FamilyFitSummary fit_family(const std::vector<IndexedCurve>& curves,
                             const runtime::Calibration<double>& start,
                             const FamilyFitOptions& options = {});
+
+// Covariance of a joint fit's estimate at its optimum (the linearised least-squares one):
+//
+//   C = s^2 (J^T J)^-1,   s^2 = sum_jl w_jl r_jl^2 / (N - p),
+//
+// J the Jacobian of the residuals of fit_family's cost in the free variables: the
+// subparameters B_ir that are not held, and the indices k_j of the curves with
+// free_index that are not at 1 or n; p their number, N the points. A held subparameter
+// (a row that is zero, or one the caller holds because a condition of the family is
+// active on it) has none: its row and column are 0.
+struct SubparameterCovariance {
+  static constexpr int kB = runtime::kParamCount * runtime::kSubparamsPerParam;
+  bool available = false;
+  std::string message;  // why there is none, when there is none
+  // Variables in this order: B_ir at i * kSubparamsPerParam + r, then the k_j of
+  // `free_curves`. Rows and columns of held ones are 0.
+  std::vector<std::vector<double>> matrix;
+  std::array<bool, kB> held{};   // B_ir without a covariance
+  std::vector<int> free_curves;  // j of each fitted index, in the order of the matrix
+  double residual_variance = 0.0;
+  int dof = 0;  // N - p
+};
+
+// `curves` at the optimum (index = k_j), `cal` the fitted family, `held_rows[i]`: row i
+// held (in addition to the rows that are zero).
+SubparameterCovariance family_covariance(const std::vector<IndexedCurve>& curves,
+                                         const runtime::Calibration<double>& cal,
+                                         const std::array<bool, runtime::kParamCount>& held_rows = {});
 
 }  // namespace traction::fit
