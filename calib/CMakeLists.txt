@@ -3,6 +3,7 @@
 find_package(fmt REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+find_package(Eigen3 REQUIRED NO_MODULE)  # the principal axes of the delta method
 find_path(FCCP_INCLUDE_DIR libfccp/csv.h REQUIRED)
 
 add_library(traction_calib STATIC
@@ -21,6 +22,7 @@ add_library(traction_calib STATIC
   src/vehicle.cc
   src/provenance.cc
   src/calibration_file.cc
+  src/delta_method.cc
   ${CMAKE_CURRENT_BINARY_DIR}/version.cc)
 add_library(traction::calib ALIAS traction_calib)
 # The version and `git describe`, rewritten at every build when they change.
@@ -43,7 +45,7 @@ target_compile_definitions(traction_calib PRIVATE CSV_IO_NO_THREAD)
 target_compile_options(traction_calib PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-stringop-truncation>)
 target_link_libraries(traction_calib
   PUBLIC traction_fit traction_runtime nlohmann_json::nlohmann_json
-  PRIVATE fmt::fmt OpenSSL::Crypto $<BUILD_INTERFACE:traction_warnings>)
+  PRIVATE fmt::fmt OpenSSL::Crypto $<BUILD_INTERFACE:Eigen3::Eigen> $<BUILD_INTERFACE:traction_warnings>)
 if(TRACTION_INSTALL)
   install(TARGETS traction_calib EXPORT tractionFitTargets)
   install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -1,5 +1,6 @@
 #include "traction/calib/calibration_file.hpp"
 
+#include <Eigen/Dense>
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
@@ -7,6 +8,8 @@
 #include <array>
 #include <charconv>
 #include <cmath>
+#include <limits>
+#include <vector>
 #include <map>
 #include <optional>
 #include <regex>
@@ -54,6 +57,93 @@ void check(CalibrationFile& f, const std::string& model, unsigned model_line) {
   }
 }
 
+// The report's subparameter_covariance (report.cc writes it): the B part of the
+// matrix; the curve indices' rows ("k:<label>") are not needed to use the family.
+void parse_covariance(JsonReader& r, CalibrationFile& f) {
+  if (!r.has("subparameter_covariance")) {
+    f.covariance_message = "the report holds no subparameter_covariance (written by an older calibrate)";
+    return;
+  }
+  JsonReader c(r.required_object("subparameter_covariance"), "subparameter_covariance", f.file);
+  bool available = false;
+  if (!c.has("available")) c.fail(c.where("available"), "is missing");
+  c.boolean("available", available);
+  c.string("message", f.covariance_message);
+  if (!available) {
+    c.finish();
+    if (f.covariance_message.empty()) f.covariance_message = "the report says there is none";
+    return;
+  }
+  double variance = 0.0;
+  int dof = 0;
+  c.number("residual_variance", variance, 0.0, JsonReader::kInf);
+  c.integer("dof", dof, 1, std::numeric_limits<int>::max());
+  const nlohmann::json* names = c.array("variables");
+  const nlohmann::json* held = c.array("held");
+  const nlohmann::json* matrix = c.array("matrix");
+  if (names == nullptr || held == nullptr || matrix == nullptr)
+    c.fail(c.where(names == nullptr ? "variables" : held == nullptr ? "held" : "matrix"), "is missing");
+  c.finish();
+  if (matrix->size() != names->size()) c.fail(c.where("matrix"), "must have one row per variable");
+  std::vector<int> slot;  // B index of each variable, -1 for a curve index
+  for (std::size_t a = 0; a < names->size(); ++a) {
+    const nlohmann::json& v = (*names)[a];
+    if (!v.is_string()) c.fail(c.where("variables"), fmt::format("[{}] is not a name", a));
+    int at = -1;
+    for (int b = 0; b < kSubparameterCount; ++b)
+      if (v.get<std::string>() == subparameter_name(b / kS, b % kS)) at = b;
+    if (at < 0 && v.get<std::string>().rfind("k:", 0) != 0)
+      c.fail(c.where("variables"), fmt::format("[{}] = '{}' is neither a subparameter nor a curve index 'k:LABEL'", a,
+                                               v.get<std::string>()));
+    slot.push_back(at);
+  }
+  SubparameterCovarianceMatrix m;
+  // The whole matrix over the defined variables, B first, for the conditioning below.
+  std::vector<std::size_t> bvars, kvars;
+  Eigen::MatrixXd full = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(slot.size()), static_cast<Eigen::Index>(slot.size()));
+  for (std::size_t a = 0; a < slot.size(); ++a) {
+    const nlohmann::json& row = (*matrix)[a];
+    if (!row.is_array() || row.size() != slot.size()) c.fail(c.where("matrix"), fmt::format("row {} must hold {} entries", a, slot.size()));
+    const bool defined = !row[a].is_null();
+    if (slot[a] >= 0) m.defined[static_cast<std::size_t>(slot[a])] = defined;
+    for (std::size_t b = 0; b < slot.size(); ++b) {
+      const nlohmann::json& x = row[b];
+      if (x.is_null()) continue;
+      if (!x.is_number() || !std::isfinite(x.get<double>()) || (*matrix)[b][b].is_null() || !defined)
+        c.fail(c.where("matrix"), fmt::format("[{}][{}] must be a finite number where both variables are defined, null where not", a, b));
+      if (a == b && x.get<double>() < 0.0) c.fail(c.where("matrix"), fmt::format("[{}][{}] is a negative variance", a, b));
+      full(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)) = x.get<double>();
+    }
+    if (defined) (slot[a] >= 0 ? bvars : kvars).push_back(a);
+  }
+  // Conditional on the reference curves' indices, C_BB - C_Bk C_kk^-1 C_kB: the look-up
+  // places the operating point on the family itself, so what matters is the family with
+  // its reference curves where the fit put them; the marginal C_BB is dominated by the
+  // trade between an index and B (relabelling the curves along k) and leaves the
+  // families the runtime accepts (docs/calibration.md, "Uncertainty").
+  auto sub = [&](const std::vector<std::size_t>& r, const std::vector<std::size_t>& c) {
+    Eigen::MatrixXd out(static_cast<Eigen::Index>(r.size()), static_cast<Eigen::Index>(c.size()));
+    for (std::size_t i = 0; i < r.size(); ++i)
+      for (std::size_t j = 0; j < c.size(); ++j)
+        out(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) =
+            full(static_cast<Eigen::Index>(r[i]), static_cast<Eigen::Index>(c[j]));
+    return out;
+  };
+  Eigen::MatrixXd cbb = sub(bvars, bvars);
+  if (!kvars.empty()) {
+    const Eigen::LDLT<Eigen::MatrixXd> kk(sub(kvars, kvars));
+    if (kk.info() != Eigen::Success || !kk.isPositive())
+      c.fail(c.where("matrix"), "the block of the curve indices is not positive definite");
+    const Eigen::MatrixXd cbk = sub(bvars, kvars);
+    cbb -= cbk * kk.solve(cbk.transpose());
+  }
+  for (std::size_t i = 0; i < bvars.size(); ++i)
+    for (std::size_t j = 0; j < bvars.size(); ++j)
+      m.matrix[static_cast<std::size_t>(slot[bvars[i]])][static_cast<std::size_t>(slot[bvars[j]])] =
+          cbb(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j));
+  f.covariance = m;
+}
+
 // ---- the JSON report of `calibrate --report` ----
 // Only the keys that make the family are read; a report holds many more.
 
@@ -96,6 +186,7 @@ CalibrationFile parse_report(const std::string& text, const std::string& name) {
     }
   }
   sub.finish();  // no row the model does not have
+  parse_covariance(r, f);
   check(f, model, 0);
   return f;
 }
@@ -234,13 +325,19 @@ struct HeaderReader {
 
 }  // namespace
 
+std::string subparameter_name(int param, int power) {
+  return fmt::format("{}_{}", rt::kParamNames[param], power);
+}
+
 CalibrationFile parse_calibration(const std::string& text, const std::string& name) {
   const auto first = text.find_first_not_of(" \t\r\n");
   if (first == std::string::npos) throw InputError(name, 0, "the file is empty: expected a report or a header");
   if (text[first] == '{') return parse_report(text, name);
   HeaderReader reader;
   reader.file = name;
-  return reader.read(text);
+  CalibrationFile f = reader.read(text);
+  f.covariance_message = "a generated header holds no covariance of its subparameters (use a report of calibrate --report)";
+  return f;
 }
 
 CalibrationFile read_calibration_file(const std::string& path) {

@@ -428,6 +428,7 @@ struct Family {
   double cost = std::numeric_limits<double>::infinity();
   FamilyCheck check;
   fit::FamilyFitSummary joint;  // the Levenberg-Marquardt run, for joint families
+  bool constrained = false;     // solved under the conditions (SLSQP)
 };
 
 // Checks a family, records the attempt and returns whether it is valid.
@@ -568,6 +569,7 @@ Family joint_family(const CurveSet& set, CalibrationResult& r, const Calibration
     g.cal = c.calibration;
     g.index = c.index;
     g.method = "joint under the conditions, from " + s.name;
+    g.constrained = true;
     if (attempt(set, r, o, g,
                 fmt::format("{} in {} rounds, {} condition points, cost {:.6g} -> {:.6g}", c.message, c.rounds,
                             c.constraint_points, c.initial_cost, c.final_cost)) &&
@@ -592,6 +594,50 @@ void finish_family(const CurveSet& set, CalibrationResult& r, const Family& f) {
     const ReferenceCurve& d = set.curve(c.label);
     c.family_nrmse = fit::curve_nrmse(r.calibration.params_at(c.family_index), d.slip, d.kappa_prime);
   }
+}
+
+// A condition of the family within this many margins of its bound counts as active
+// (the exchange loop accepts half a margin between its points).
+constexpr double kActiveMargins = 2.0;
+
+// The covariance of the chosen family's subparameters: the joint fit's at its optimum,
+// over every point (not the bins: the residual variance is that of the data). A family
+// solved under the conditions is a least-squares optimum only in the directions no
+// active condition binds: a row whose q_i >= margin is active is held, and a condition
+// on several rows at once (the exponential terms, kappa'50, d kappa'/dk) leaves none.
+fit::SubparameterCovariance subparameter_covariance(const CurveSet& set, const CalibrationResult& r,
+                                                    const fit::FamilyConditions& conditions, const Family& f) {
+  fit::SubparameterCovariance none;
+  if (r.options.method != Method::kJoint) {
+    none.message = "the paper's three stages have none: their subparameters are a regression on the stage-2 "
+                   "regressions' values, not an estimate from the points with a residual variance of their own "
+                   "(use --method joint)";
+    return none;
+  }
+  std::array<bool, kP> held{};
+  if (f.constrained) {
+    for (const fit::ConditionPoint& c : fit::failed_conditions(f.cal, conditions, kActiveMargins)) {
+      if (c.kind == fit::ConditionPoint::kParam) {
+        held[static_cast<std::size_t>(c.param)] = true;
+        continue;
+      }
+      static const char* const kNames[] = {"q >= 0", "c0 b0 + c1 b1 > 0", "kappa'(s1) > 0", "d kappa'/dk > 0"};
+      none.message = fmt::format("the family is at an active condition ({} at k = {:.3f}, s = {:.3f}) that binds "
+                                 "every row of subparameters: the least-squares covariance does not apply",
+                                 kNames[c.kind], c.k, c.s);
+      return none;
+    }
+  }
+  std::vector<fit::IndexedCurve> curves;
+  for (std::size_t j = 0; j < r.curves.size(); ++j) {
+    const ReferenceCurve& d = set.curve(r.curves[j].label);
+    curves.push_back({d.slip, d.kappa_prime, f.index[j], j > 0 && j + 1 < r.curves.size(), {}});
+  }
+  fit::SubparameterCovariance c = fit::family_covariance(curves, f.cal, held);
+  if (c.available && std::find(held.begin(), held.end(), true) != held.end()) {
+    c.message = "rows held at an active condition q_i >= margin have none";
+  }
+  return c;
 }
 
 }  // namespace
@@ -635,6 +681,7 @@ CalibrationResult calibrate(const CurveSet& set, const CalibrationOptions& optio
     }
   }
   finish_family(set, r, chosen);
+  r.subparameter_covariance = subparameter_covariance(set, r, conditions, chosen);
   r.ok = chosen.valid;
   if (!r.ok) {
     r.refusal = fmt::format("{}: no family met every condition; the best one, {}, fails: {}", set.file,

@@ -7,6 +7,7 @@
 #include <algorithm>
 
 #include "traction/calib/atomic_file.hpp"
+#include "traction/calib/calibration_file.hpp"
 #include "traction/calib/plot.hpp"
 
 namespace traction::calib {
@@ -30,6 +31,59 @@ nlohmann::json nrmse_json(const std::array<fit::QuadraticFit, runtime::kParamCou
   for (int i = 0; i < kP; ++i) {
     j[runtime::kParamNames[i]] = fits[i].nrmse_defined ? nlohmann::json(fits[i].nrmse) : nlohmann::json();
   }
+  return j;
+}
+
+// {name: {name: C_ik}} over the free parameters (null for the others).
+nlohmann::json covariance_json(const fit::CurveFitSummary& f) {
+  nlohmann::json j;
+  for (int i = 0; i < kP; ++i)
+    for (int k = 0; k < kP; ++k)
+      j[runtime::kParamNames[i]][runtime::kParamNames[k]] =
+          f.std_error[i] && f.std_error[k] ? nlohmann::json(f.covariance[i][k]) : nlohmann::json();
+  return j;
+}
+
+nlohmann::json ci95_json(const fit::CurveFitSummary& f) {
+  nlohmann::json j;
+  for (int i = 0; i < kP; ++i)
+    j[runtime::kParamNames[i]] = f.ci95[i] ? nlohmann::json({(*f.ci95[i])[0], (*f.ci95[i])[1]}) : nlohmann::json();
+  return j;
+}
+
+// The family's subparameter covariance: variables B_ir named "<q_i>_<r>", then the
+// fitted curve indices "k:<label>"; entries of held variables null.
+nlohmann::json subparameter_covariance_json(const CalibrationResult& r) {
+  const fit::SubparameterCovariance& c = r.subparameter_covariance;
+  nlohmann::json j;
+  j["available"] = c.available;
+  j["message"] = c.message;
+  if (!c.available) return j;
+  nlohmann::json names = nlohmann::json::array(), held = nlohmann::json::array();
+  std::vector<bool> defined;
+  for (int i = 0; i < kP; ++i)
+    for (int q = 0; q < runtime::kSubparamsPerParam; ++q) {
+      const std::string name = subparameter_name(i, q);
+      names.push_back(name);
+      defined.push_back(!c.held[static_cast<std::size_t>(i * runtime::kSubparamsPerParam + q)]);
+      if (!defined.back()) held.push_back(name);
+    }
+  for (int jc : c.free_curves) {
+    names.push_back("k:" + r.curves[static_cast<std::size_t>(jc)].label);
+    defined.push_back(true);
+  }
+  nlohmann::json m = nlohmann::json::array();
+  for (std::size_t a = 0; a < defined.size(); ++a) {
+    nlohmann::json row = nlohmann::json::array();
+    for (std::size_t b = 0; b < defined.size(); ++b)
+      row.push_back(defined[a] && defined[b] ? nlohmann::json(c.matrix[a][b]) : nlohmann::json());
+    m.push_back(row);
+  }
+  j["variables"] = names;
+  j["held"] = held;
+  j["matrix"] = m;
+  j["residual_variance"] = c.residual_variance;
+  j["dof"] = c.dof;
   return j;
 }
 
@@ -74,6 +128,9 @@ nlohmann::json calibration_report(const CalibrationResult& r) {
       au[runtime::kParamNames[i]] = c.fit.at_upper_bound[i];
     }
     e["std_error"] = se;
+    e["covariance"] = c.fit.covariance_available ? covariance_json(c.fit) : nlohmann::json();
+    e["ci95"] = ci95_json(c.fit);
+    e["dof"] = c.fit.dof;
     e["at_bound"] = ab;
     e["at_upper_bound"] = au;
     e["poor_fit"] = c.poor_fit;
@@ -100,6 +157,7 @@ nlohmann::json calibration_report(const CalibrationResult& r) {
     sub[runtime::kParamNames[i]] = {r.calibration.sub[i][0], r.calibration.sub[i][1], r.calibration.sub[i][2]};
   }
   j["subparameters"] = sub;
+  j["subparameter_covariance"] = subparameter_covariance_json(r);
   j["kappa50_range"] = {r.kappa50_first, r.kappa50_last};
   nlohmann::json fc;
   for (int i = 0; i < kP; ++i) fc["min_param"][runtime::kParamNames[i]] = r.check.min_param[i];
@@ -137,6 +195,16 @@ std::string calibration_summary(const CalibrationResult& r) {
                      c.label, c.kappa50, 100.0 * c.fit.nrmse, 100.0 * c.family_nrmse, q.a0, q.c0, q.b0,
                      q.c1, q.b1, q.d, c.poor_fit ? "  (poor fit)" : "");
   }
+  // lmfit's fit_report in brief: value +/- standard error (relative), bounds marked.
+  // The paper's model has no d (always 0), so it is left out there.
+  const int shown = r.options.model == runtime::CurveModel::kTwoExponential ? runtime::kD : kP;
+  s += "stage 1 parameters: value +/- standard error (relative); 95 % intervals and covariances in --report\n";
+  for (const CurveResult& c : r.curves) {
+    s += fmt::format("  {:<16}", c.label);
+    for (int i = 0; i < shown; ++i) s += (i ? ", " : " ") + c.fit.parameter_report(i);
+    if (!c.fit.covariance_available && !c.fit.covariance_message.empty()) s += "; covariance: " + c.fit.covariance_message;
+    s += "\n";
+  }
   s += "regression NRMSE %         on kappa'50 (paper)     on k (paper)   (stages 2 and 3)\n";
   for (int i = 0; i < kP; ++i) {
     const bool published = i < 5;
@@ -150,6 +218,13 @@ std::string calibration_summary(const CalibrationResult& r) {
     s += "  curve indices:";
     for (const CurveResult& c : r.curves) s += fmt::format(" {}@{:.3f}", c.label, c.family_index);
     s += "\n";
+  }
+  if (r.subparameter_covariance.available) {
+    s += fmt::format("subparameter covariance: from the joint fit's Jacobian, residual variance {:.3g} on {} degrees of freedom{}\n",
+                     r.subparameter_covariance.residual_variance, r.subparameter_covariance.dof,
+                     r.subparameter_covariance.message.empty() ? "" : " (" + r.subparameter_covariance.message + ")");
+  } else {
+    s += "subparameter covariance: none: " + r.subparameter_covariance.message + "\n";
   }
   s += "families tried (1/2 sum of squared residuals over all points):\n";
   for (const MethodAttempt& a : r.attempts)

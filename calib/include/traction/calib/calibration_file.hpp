@@ -15,6 +15,8 @@
 //   traction::calib::CalibrationFile f = traction::calib::read_calibration_file("report.json");
 //   auto family = traction::runtime::Family<double>::make(f.calibration);
 
+#include <array>
+#include <optional>
 #include <string>
 
 #include "traction/runtime/family.hpp"
@@ -22,8 +24,27 @@
 
 namespace traction::calib {
 
+// The name of subparameter B_ir in a report, "<q_i>_<r>" (e.g. "b0_2"): the one the
+// report writes and this reader reads.
+std::string subparameter_name(int param, int power);
+
+inline constexpr int kSubparameterCount = runtime::kParamCount * runtime::kSubparamsPerParam;
+
+// Covariance of the subparameters B_ir, at i * kSubparamsPerParam + r; `defined` false
+// for a held one (its row and column are 0).
+struct SubparameterCovarianceMatrix {
+  std::array<std::array<double, kSubparameterCount>, kSubparameterCount> matrix{};
+  std::array<bool, kSubparameterCount> defined{};
+};
+
 struct CalibrationFile {
   runtime::Calibration<double> calibration{};
+  // From a report's subparameter_covariance when it holds one (the joint method's),
+  // conditional on the reference curves' fitted indices (C_BB - C_Bk C_kk^-1 C_kB); a
+  // header, a paper-method report or an older report has none: `covariance_message`
+  // says why.
+  std::optional<SubparameterCovarianceMatrix> covariance;
+  std::string covariance_message;
   runtime::CurveModel model = runtime::CurveModel::kTwoExponential;
   std::string method;        // paper | joint, as the file says
   std::string input_sha256;  // of the curves file the calibration was made from
