@@ -9,12 +9,14 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "calibration_source.hpp"
 #include "commands.hpp"
 #include "setpoint_answer.hpp"
+#include "traction/calib/delta_method.hpp"
 #include "traction/runtime/family.hpp"
 #include "traction/runtime/lookup.hpp"
 #include "traction/runtime/setpoint.hpp"
@@ -37,6 +39,40 @@ json params_json(const rt::CurveParams<double>& q) {
 json number_or_text(double x) {
   if (std::isfinite(x)) return x;
   return std::isnan(x) ? "nan" : (x > 0 ? "inf" : "-inf");
+}
+
+// The standard errors of the set-point and of the looked-up index from the table's
+// subparameter covariance (calib/delta_method.hpp), with the search at its finest
+// tolerance so that the differences are the family's, not the search's.
+json uncertainty_json(const calib::CalibrationFile& table, const SetpointArgs& args, const Answer& a) {
+  json u;
+  u["method"] = "delta method: sqrt(g^T C g), g by central differences of the look-up and set-point search in the "
+                "subparameters";
+  auto unavailable = [&](const std::string& why) {
+    u["setpoint_std_error"] = nullptr;
+    u["index_std_error"] = nullptr;
+    u["message"] = why;
+    return u;
+  };
+  if (a.status != rt::Status::kOk) return unavailable("no set-point");
+  if (!table.covariance) return unavailable(table.covariance_message);
+  rt::SetpointOptions<double> fine = search_options(args.search);
+  fine.tolerance = rt::min_setpoint_tolerance<double>();
+  const calib::DeltaMethodResult d =
+      calib::delta_method(table.calibration, *table.covariance, [&](const rt::Calibration<double>& cal) {
+        const rt::Family<double> f = rt::Family<double>::make(cal);
+        std::optional<std::vector<double>> y;
+        if (!f.ok()) return y;
+        const Answer b = answer(f, args.slip, args.kappa, args.rho_e, args.rho_i, args.sigma,
+                                lookup_method(args.lookup), fine);
+        if (b.status == rt::Status::kOk) y = std::vector<double>{b.setpoint.setpoint, b.lookup.index};
+        return y;
+      });
+  if (!d.available) return unavailable(d.message);
+  u["setpoint_std_error"] = d.std_error[0];
+  u["index_std_error"] = d.std_error[1];
+  u["evaluations"] = d.evaluations;
+  return u;
 }
 
 }  // namespace
@@ -94,6 +130,7 @@ int run_setpoint(const SetpointArgs& args) {
   out["s0"] = ok ? json(a.setpoint.s0) : json(nullptr);
   out["kappa_at_setpoint"] = ok ? json(a.setpoint.kappa) : json(nullptr);
   out["eta_t_at_setpoint"] = ok ? json(a.setpoint.efficiency) : json(nullptr);
+  out["uncertainty"] = uncertainty_json(table, args, a);
   out["input"] = {{"slip", number_or_text(args.slip)},   {"kappa", number_or_text(args.kappa)},
                   {"rho_e", number_or_text(args.rho_e)}, {"rho_i", args.rho_i},
                   {"sigma", args.sigma}};

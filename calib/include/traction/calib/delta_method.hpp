@@ -1,0 +1,54 @@
+#pragma once
+// Standard errors of quantities computed from a family, propagated from the covariance
+// C of its subparameters B by the delta method (first-order error propagation):
+//
+//   y = f(B),   Var y ~ g^T C g = sum_e lambda_e (g . v_e)^2,
+//   g . v_e ~ (f(B + h_e v_e) - f(B - h_e v_e)) / (2 h_e),   h_e = kDeltaStep sqrt(lambda_e),
+//
+// with (lambda_e, v_e) the eigen-pairs of C over the subparameters that have a
+// covariance. f is the whole computation (for the set-point: the runtime's look-up of
+// the soil's curve index from the operating point, then its maximisation of J),
+// differenced as a black box: implicit differentiation would restate the runtime's two
+// solvers here, and its code stays the one definition. The differences run along the
+// principal axes of C, not along each B_ir: the subparameters are strongly correlated
+// (a0_0 and a0_1 trade against each other), and a step in one alone leaves the families
+// the data allows, where the runtime may refuse the family. Central differences are
+// exact for quadratics; a step of a tenth of a standard deviation keeps their O(h^2)
+// error below 1 % for any f smooth on that scale, and far above the solvers' tolerances
+// (the caller runs them at their finest). The Monte-Carlo comparison is in
+// tests/unit/delta_method_test.cc and docs/accuracy.md.
+//
+// Example:
+//   auto se = traction::calib::delta_method(file.calibration, *file.covariance, [&](const auto& cal) {
+//     return std::optional<std::vector<double>>{{setpoint_of(cal)}};
+//   });
+//   if (se.available) print(se.std_error[0]);
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "traction/calib/calibration_file.hpp"
+#include "traction/runtime/family.hpp"
+
+namespace traction::calib {
+
+inline constexpr double kDeltaStep = 0.1;  // h_e in standard deviations along axis e
+
+struct DeltaMethodResult {
+  bool available = false;
+  std::string message;             // why not, when not
+  std::vector<double> std_error;   // one per output of f
+  int evaluations = 0;             // calls of f
+};
+
+// f answers the outputs at a family, or nothing where it cannot (a perturbed family the
+// runtime refuses, a look-up that fails); then the result is not available, with the
+// axis and the step in the message.
+using FamilyFunction = std::function<std::optional<std::vector<double>>(const runtime::Calibration<double>&)>;
+
+DeltaMethodResult delta_method(const runtime::Calibration<double>& cal, const SubparameterCovarianceMatrix& cov,
+                               const FamilyFunction& f);
+
+}  // namespace traction::calib
