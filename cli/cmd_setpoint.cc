@@ -46,8 +46,8 @@ json number_or_text(double x) {
 // tolerance so that the differences are the family's, not the search's.
 json uncertainty_json(const calib::CalibrationFile& table, const SetpointArgs& args, const Answer& a) {
   json u;
-  u["method"] = "delta method: sqrt(g^T C g), g by central differences of the look-up and set-point search in the "
-                "subparameters";
+  u["method"] = "delta method: sqrt(g^T C g), C the subparameters' covariance given the reference curves' indices, "
+                "g by central differences of the look-up and set-point search along its principal axes";
   auto unavailable = [&](const std::string& why) {
     u["setpoint_std_error"] = nullptr;
     u["index_std_error"] = nullptr;

@@ -68,3 +68,19 @@ if(TRACTION_GNUPLOT)
   linear_case(setpoint_plots_linear "wrote"
               setpoint-plots --calibration ${linear}.json --map-sigma 0.5 --out @WORK@/plots)
 endif()
+
+# The set-point's standard error (delta method) from a report's covariance; a header has
+# none and says why.
+function(uncertainty_case name stdout_regex)
+  add_test(NAME cli.calibration.${name}
+           COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:calibrate> "-DARGS=${ARGN}" -DEXPECT_EXIT=0
+                   "-DEXPECT_STDOUT=${stdout_regex}" -DWORKDIR=${calibration_work}/${name}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/run_cli_case.cmake)
+  set_tests_properties(cli.calibration.${name} PROPERTIES LABELS cli)
+endfunction()
+uncertainty_case(setpoint_std_error_from_report
+                 "\"uncertainty\": {[^}]*\"setpoint_std_error\": 0\\.000[1-9][0-9]*[^}]*\"index_std_error\": 0\\.0[0-9]+"
+                 setpoint ${setpoint_point} --calibration ${committed_report})
+uncertainty_case(setpoint_std_error_none_for_header
+                 "\"setpoint_std_error\": null[^}]*header holds no covariance"
+                 setpoint ${setpoint_point} --calibration ${PROJECT_SOURCE_DIR}/generated/traction_params.hpp)

@@ -136,6 +136,7 @@ void parse_covariance(JsonReader& r, CalibrationFile& f) {
       c.fail(c.where("matrix"), "the block of the curve indices is not positive definite");
     const Eigen::MatrixXd cbk = sub(bvars, kvars);
     cbb -= cbk * kk.solve(cbk.transpose());
+    cbb = (0.5 * (cbb + cbb.transpose())).eval();  // symmetric to the last bit, as a covariance is
   }
   for (std::size_t i = 0; i < bvars.size(); ++i)
     for (std::size_t j = 0; j < bvars.size(); ++j)

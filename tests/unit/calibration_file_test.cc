@@ -17,6 +17,8 @@
 #include "traction/calib/report.hpp"
 #include "traction/runtime/generated_calibration.hpp"
 
+#include <nlohmann/json.hpp>
+
 namespace {
 
 using traction::calib::CalibrationFile;
@@ -125,6 +127,53 @@ TEST(CalibrationFile, ReportOfAnotherShapeIsRefused) {
   expect_error(replaced(r, "\"s1\": 0.5", "\"s1\": 1e400"), 0, "a number out of the range of double");
   expect_error(replaced(r, "{\n  \"attempts\"", "{\n  ,\"attempts\""), 2, "not valid JSON");
   expect_error("", 0, "the file is empty");
+}
+
+TEST(CalibrationFile, JointReportCarriesTheSubparameterCovarianceConditionedOnTheIndices) {
+  const std::string text = traction::calib::read_input_file(kSource + "/generated/traction_params.report.json");
+  const CalibrationFile f = parse_calibration(text, "report.json");
+  ASSERT_TRUE(f.covariance.has_value()) << f.covariance_message;
+  const nlohmann::json report = nlohmann::json::parse(text);
+  const nlohmann::json& c = report["subparameter_covariance"];
+  const auto& names = c["variables"];
+  for (int b = 0; b < traction::calib::kSubparameterCount; ++b) {
+    const std::string name = traction::calib::subparameter_name(b / 3, b % 3);
+    const auto at = static_cast<std::size_t>(std::find(names.begin(), names.end(), name) - names.begin());
+    ASSERT_LT(at, names.size()) << name;
+    const nlohmann::json& marginal = c["matrix"][at][at];
+    // The rows that are zero (c1, b1, d of the shipped one-exponential family) have none.
+    EXPECT_EQ(f.covariance->defined[static_cast<std::size_t>(b)], !marginal.is_null()) << name;
+    if (marginal.is_null()) continue;
+    const double v = f.covariance->matrix[static_cast<std::size_t>(b)][static_cast<std::size_t>(b)];
+    // Conditioning on the indices can only remove variance.
+    EXPECT_GT(v, 0.0) << name;
+    EXPECT_LE(v, marginal.get<double>() * (1.0 + 1e-12)) << name;
+    for (int k = 0; k < traction::calib::kSubparameterCount; ++k)
+      EXPECT_DOUBLE_EQ(f.covariance->matrix[static_cast<std::size_t>(b)][static_cast<std::size_t>(k)],
+                       f.covariance->matrix[static_cast<std::size_t>(k)][static_cast<std::size_t>(b)]);
+  }
+  // A header has none, and says so.
+  const CalibrationFile h =
+      parse_calibration(traction::calib::read_input_file(kSource + "/generated/traction_params.hpp"), "p.hpp");
+  EXPECT_FALSE(h.covariance.has_value());
+  EXPECT_THAT(h.covariance_message, ::testing::HasSubstr("header holds no covariance"));
+  // A matrix of the wrong shape or with a number where a variable is held is refused.
+  nlohmann::json bad = report;
+  bad["subparameter_covariance"]["matrix"].erase(0);
+  expect_error(bad.dump(1), 0, "one row per variable");
+  bad = report;
+  bad["subparameter_covariance"]["matrix"][0][12] = 1.0;  // b1_0 is held
+  expect_error(bad.dump(1), 0, "null where not");
+}
+
+TEST(CalibrationFile, PaperMethodReportHasNoSubparameterCovarianceAndSaysWhy) {
+  traction::calib::CalibrationOptions opt;
+  opt.method = traction::calib::Method::kPaper;
+  const auto r = traction::calib::calibrate(traction::calib::read_curves_csv(kSource + "/data/soils.csv"), opt);
+  ASSERT_TRUE(r.ok) << r.refusal;
+  const CalibrationFile f = parse_calibration(traction::calib::calibration_report(r).dump(2), "paper.json");
+  EXPECT_FALSE(f.covariance.has_value());
+  EXPECT_THAT(f.covariance_message, ::testing::HasSubstr("three stages have none"));
 }
 
 }  // namespace

@@ -7,11 +7,14 @@
 
 #include <Eigen/Dense>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
 #include "curve_corpus.hpp"
 #include "traction/calib/curves_csv.hpp"
+#include "traction/calib/pipeline.hpp"
+#include "traction/fit/family_fit.hpp"
 #include "traction/fit/curve_fit.hpp"
 
 namespace {
@@ -133,6 +136,62 @@ TEST(CurveFitCovariance, NinetyFivePercentIntervalsCoverAWismerLuthCurve) {
     std::printf("coverage of %s: %.3f over %d replicates\n", rt::kParamNames[i], coverage, counted[i]);
     EXPECT_NEAR(coverage, 0.95, 3.0 * std::sqrt(0.95 * 0.05 / counted[i])) << rt::kParamNames[i];
   }
+}
+
+TEST(FamilyCovariance, EqualsCentralDifferenceJacobianOfTheJointFitOnTheShippedCurves) {
+  const auto set = traction::calib::read_curves_csv(std::string(TRACTION_SOURCE_DIR) + "/data/soils.csv");
+  const traction::calib::CalibrationResult r = traction::calib::calibrate(set);
+  const fit::SubparameterCovariance& c = r.subparameter_covariance;
+  ASSERT_TRUE(c.available) << c.message;
+  // Variables: the B_ir not held, then the free indices; residuals over every point.
+  std::vector<int> b_free;
+  for (int b = 0; b < fit::SubparameterCovariance::kB; ++b)
+    if (!c.held[static_cast<std::size_t>(b)]) b_free.push_back(b);
+  const int p = static_cast<int>(b_free.size() + c.free_curves.size());
+  auto residuals = [&](const rt::Calibration<double>& cal, const std::vector<double>& index) {
+    std::vector<double> out;
+    for (std::size_t j = 0; j < r.curves.size(); ++j) {
+      const auto& d = set.curve(r.curves[j].label);
+      const fit::Params q = cal.params_at(index[j]);
+      for (std::size_t l = 0; l < d.slip.size(); ++l) out.push_back(d.kappa_prime[l] - rt::kappa_prime(q, d.slip[l]));
+    }
+    return out;
+  };
+  std::vector<double> index;
+  for (const auto& cr : r.curves) index.push_back(cr.family_index);
+  const std::vector<double> r0 = residuals(r.calibration, index);
+  Eigen::MatrixXd J(static_cast<Eigen::Index>(r0.size()), p);
+  for (int v = 0; v < p; ++v) {
+    rt::Calibration<double> up = r.calibration, down = r.calibration;
+    std::vector<double> iu = index, id = index;
+    double h = 0.0;
+    if (v < static_cast<int>(b_free.size())) {
+      const int b = b_free[static_cast<std::size_t>(v)];
+      h = 1e-6 * std::max(1.0, std::fabs(up.sub[b / 3][b % 3]));
+      up.sub[b / 3][b % 3] += h;
+      down.sub[b / 3][b % 3] -= h;
+    } else {
+      const auto j = static_cast<std::size_t>(c.free_curves[static_cast<std::size_t>(v) - b_free.size()]);
+      h = 1e-6 * index[j];
+      iu[j] += h;
+      id[j] -= h;
+    }
+    const auto ru = residuals(up, iu), rd = residuals(down, id);
+    for (std::size_t l = 0; l < r0.size(); ++l) J(static_cast<Eigen::Index>(l), v) = (ru[l] - rd[l]) / (2.0 * h);
+  }
+  double sse = 0.0;
+  for (double e : r0) sse += e * e;
+  EXPECT_EQ(c.dof, static_cast<int>(r0.size()) - p);
+  const Eigen::MatrixXd ref = (J.transpose() * J).inverse() * (sse / (static_cast<double>(r0.size()) - p));
+  // Row of variable v in c.matrix: B_ir at its own place, the indices after the 18.
+  auto row = [&](int v) {
+    return v < static_cast<int>(b_free.size()) ? static_cast<std::size_t>(b_free[static_cast<std::size_t>(v)])
+                                               : static_cast<std::size_t>(fit::SubparameterCovariance::kB) +
+                                                     (static_cast<std::size_t>(v) - b_free.size());
+  };
+  for (int a = 0; a < p; ++a)
+    for (int b = 0; b < p; ++b)
+      EXPECT_NEAR(c.matrix[row(a)][row(b)], ref(a, b), 1e-4 * std::sqrt(ref(a, a) * ref(b, b))) << a << "," << b;
 }
 
 }  // namespace
