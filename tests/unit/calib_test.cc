@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -344,7 +345,24 @@ TEST(Report, UndefinedFiguresAreNullNotNaN) {
     bool at_bound = false;
     for (std::size_t c = 0; c < j["curves"].size(); ++c)
       for (const char* p : traction::runtime::kParamNames)
-        if (path == "/curves/" + std::to_string(c) + "/std_error/" + p) at_bound = j["curves"][c]["at_bound"][p].get<bool>();
+        for (const char* q : traction::runtime::kParamNames) {
+          const std::string curve = "/curves/" + std::to_string(c);
+          const bool bound = j["curves"][c]["at_bound"][p].get<bool>();
+          if (path == curve + "/std_error/" + p || path == curve + "/ci95/" + p) at_bound = bound;
+          // covariance/p/q is undefined when either parameter is at its bound
+          if (path == curve + "/covariance/" + p + "/" + q)
+            at_bound = bound || j["curves"][c]["at_bound"][q].get<bool>();
+        }
+    // The subparameter covariance of a held subparameter (a row zero on every curve).
+    const nlohmann::json& sc = j["subparameter_covariance"];
+    for (std::size_t a = 0; a < sc["variables"].size(); ++a)
+      for (std::size_t b = 0; b < sc["variables"].size(); ++b) {
+        auto held = [&](std::size_t v) {
+          return std::find(sc["held"].begin(), sc["held"].end(), sc["variables"][v]) != sc["held"].end();
+        };
+        if (path == "/subparameter_covariance/matrix/" + std::to_string(a) + "/" + std::to_string(b))
+          at_bound = held(a) || held(b);
+      }
     EXPECT_TRUE(constant_row || at_bound) << "unexpected null at " << path;
   }
   EXPECT_FALSE(nulls.empty());
