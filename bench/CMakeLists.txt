@@ -19,7 +19,7 @@ target_link_libraries(calibration_robustness PRIVATE traction::calib traction::r
 if(TRACTION_BUILD_TESTS)
   add_test(NAME bench.calibration_robustness_sample
            COMMAND calibration_robustness --sets 12 --seed 20261216 --check
-                   --out ${CMAKE_CURRENT_BINARY_DIR}/calibration_robustness_sample)
+                   --out-dir ${CMAKE_CURRENT_BINARY_DIR}/calibration_robustness_sample)
   set_tests_properties(bench.calibration_robustness_sample PROPERTIES LABELS robustness TIMEOUT 120)
 endif()
 

@@ -24,7 +24,7 @@
 //                  percentage points over the look-ups that succeed.
 //
 // Output: a table per curve model, method and source model on stdout, the refusal and
-// failure reasons, progress on stderr; in --out DIR (default calibration_robustness/)
+// failure reasons, progress on stderr; in --out-dir DIR (default calibration_robustness/)
 // robustness.csv (one row per set, model and method) and robustness.png.
 // --check exits 1 unless, for each model with the joint method (the default), every set
 // that should calibrate does, every set that must be refused is, and >= 95 % of sets
@@ -32,7 +32,7 @@
 // parameters on kappa'50 and on k add their own error by design, and its constrained
 // stage 3 does not always find a valid family from parameters that jump between curves.
 //
-// Run: ./build/bench/calibration_robustness [--sets N] [--seed S] [--out DIR] [--check]
+// Run: ./build/bench/calibration_robustness [--sets N] [--seed S] [--out-dir DIR] [--check]
 
 #include <fmt/format.h>
 
@@ -189,7 +189,7 @@ bool parse_args(int argc, char** argv, Args& a) {
     const bool has_value = i + 1 < argc;
     if (std::strcmp(argv[i], "--sets") == 0 && has_value) a.sets = std::atoi(argv[++i]);
     else if (std::strcmp(argv[i], "--seed") == 0 && has_value) a.seed = std::strtoull(argv[++i], nullptr, 0);
-    else if (std::strcmp(argv[i], "--out") == 0 && has_value) a.out = argv[++i];
+    else if (std::strcmp(argv[i], "--out-dir") == 0 && has_value) a.out = argv[++i];
     else if (std::strcmp(argv[i], "--check") == 0) a.check = true;
     else return false;
   }
@@ -201,7 +201,7 @@ bool parse_args(int argc, char** argv, Args& a) {
 int main(int argc, char** argv) {
   Args args;
   if (!parse_args(argc, argv, args)) {
-    std::fprintf(stderr, "usage: %s [--sets N > 0] [--seed S] [--out DIR] [--check]\n", argv[0]);
+    std::fprintf(stderr, "usage: %s [--sets N > 0] [--seed S] [--out-dir DIR] [--check]\n", argv[0]);
     return 2;
   }
   // outcomes[model][method]

@@ -18,12 +18,12 @@
 //   set-point error  time average of |set-point - optimum of the true soil| from the end
 //                    of collection on, outside ramps (where the true soil is a blend).
 //
-// Written (--out DIR, default dkappa_sweep/): sweep.csv and sweep.png (three panels
+// Written (--out-dir DIR, default dkappa_sweep/): sweep.csv and sweep.png (three panels
 // against delta-kappa), through gnuplot like every figure of the project. --estimator
 // kalman runs it with the Kalman filter (runtime/kalman.hpp) instead of the paper's
 // Butterworth + W(z) chain.
 //
-// Run: ./build/bench/dkappa_sweep [--out DIR] [--estimator butterworth|kalman]
+// Run: ./build/bench/dkappa_sweep [--out-dir DIR] [--estimator butterworth|kalman]
 
 #include <fmt/format.h>
 
@@ -115,14 +115,14 @@ int main(int argc, char** argv) {
   std::filesystem::path out = "dkappa_sweep";
   sim::Scenario base = sim::default_scenario();
   for (int i = 1; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--out") == 0 && i + 1 < argc) {
+    if (std::strcmp(argv[i], "--out-dir") == 0 && i + 1 < argc) {
       out = argv[++i];
     } else if (std::strcmp(argv[i], "--estimator") == 0 && i + 1 < argc &&
                (std::strcmp(argv[i + 1], "butterworth") == 0 || std::strcmp(argv[i + 1], "kalman") == 0)) {
       base.estimator.method =
           std::strcmp(argv[++i], "kalman") == 0 ? sim::EstimatorMethod::kKalman : sim::EstimatorMethod::kButterworth;
     } else {
-      std::fprintf(stderr, "usage: %s [--out DIR] [--estimator butterworth|kalman]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--out-dir DIR] [--estimator butterworth|kalman]\n", argv[0]);
       return 2;
     }
   }

@@ -9,9 +9,9 @@
 // percentage points per soil and sigma, for every curve model and calibration method
 // (a joint family that the checks refuse falls back to the paper's and is not listed
 // twice); written
-// (--out DIR, default setpoint_accuracy/): accuracy.csv and accuracy.png.
+// (--out-dir DIR, default setpoint_accuracy/): accuracy.csv and accuracy.png.
 //
-// Run: ./build/bench/setpoint_accuracy [--out DIR]
+// Run: ./build/bench/setpoint_accuracy [--out-dir DIR]
 
 #include <fmt/format.h>
 
@@ -57,9 +57,9 @@ struct Method {
 int main(int argc, char** argv) {
   std::filesystem::path out = "setpoint_accuracy";
   for (int i = 1; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--out") == 0 && i + 1 < argc) out = argv[++i];
+    if (std::strcmp(argv[i], "--out-dir") == 0 && i + 1 < argc) out = argv[++i];
     else {
-      std::fprintf(stderr, "usage: %s [--out DIR]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--out-dir DIR]\n", argv[0]);
       return 2;
     }
   }

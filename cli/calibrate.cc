@@ -57,7 +57,8 @@ std::string suggestion(const CLI::App& app, const std::string& message) {
   }
   std::vector<std::string> names;
   for (const CLI::Option* o : scope.get_options())
-    for (const std::string& n : o->get_lnames()) names.push_back("--" + n);
+    if (!o->get_group().empty())  // not a hidden old spelling (renamed)
+      for (const std::string& n : o->get_lnames()) names.push_back("--" + n);
   if (chosen.empty())
     for (const CLI::App* s : app.get_subcommands([](const CLI::App*) { return true; })) names.push_back(s->get_name());
   std::string best, typed;
@@ -90,6 +91,17 @@ CLI::Validator a_number() {
   return CLI::Validator(
       [](std::string& v) { return traction::calib::parse_number(v) ? std::string() : "'" + v + "' is not a number"; },
       "NUMBER");
+}
+
+// An option name that now means something else in this subcommand: given, it is a usage
+// error naming the new spelling (checked while parsing, before the required options, so
+// the message is the first thing the user sees), never a silent write elsewhere. Hidden
+// from --help and from the suggestions.
+void renamed(CLI::App* sub, const std::string& old_name, const std::string& message) {
+  sub->add_option_function<std::string>(old_name, [message](const std::string&) { throw CLI::ValidationError(message); })
+      ->expected(0, 1)
+      ->trigger_on_parse()
+      ->group("");
 }
 
 // --calibration FILE on every subcommand that uses a family (calibration_source.hpp).
@@ -173,7 +185,10 @@ CLI::App* add_setpoint_plots(CLI::App& app, traction::cli::SetpointPlotsArgs& sp
       "setpoint-plots",
       "draw the set-point against sigma for five soils of a family (--calibration, or the built-in table), and a map of\n"
       "the set-point over (slip, kappa); PNG via gnuplot, with the data as CSV beside it");
-  setpoint_plots->add_option("--out", spp.out, "directory for the figures, created if missing")->required();
+  setpoint_plots->add_option("--plots", spp.plots, "directory for the figures and their CSV data, created if missing")
+      ->required();
+  renamed(setpoint_plots, "--out",
+          "setpoint-plots writes its figures with --plots DIR (--out names one file, the header of `calibrate fit`)");
   setpoint_plots->add_option("--rho-e", spp.rho_e, "external rolling resistance of the soils")
       ->capture_default_str()
       ->check(finite_in(0.0, 1.0));
@@ -240,7 +255,10 @@ CLI::App* add_simulate(CLI::App& app, traction::cli::SimulateArgs& sim) {
       "slip control, soil changes): trace.csv, summary.json and figures; see docs/online.md");
   simulate->add_option("--scenario", sim.scenario, "scenario JSON merged over the built-in one (see --print-scenario)")
       ->check(CLI::ExistingFile);
-  simulate->add_option("--out", sim.out, "output directory, created if missing (needed for a run)");
+  simulate->add_option("--out-dir", sim.out_dir,
+                       "directory for trace.csv, summary.json and the figures, created if missing (needed for a run)");
+  renamed(simulate, "--out",
+          "simulate writes its results with --out-dir DIR (--out names one file, the header of `calibrate fit`)");
   simulate->add_flag("--print-scenario", sim.print_scenario, "print the full scenario as JSON and exit");
   simulate->add_flag("--fit-soils", sim.fit_soils, "print how soils I-III are fitted to the published rows and exit");
   simulate->add_flag("-q,--quiet", sim.quiet, "no progress or summary on stdout");

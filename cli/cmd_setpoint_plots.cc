@@ -161,7 +161,7 @@ int run_setpoint_plots(const SetpointPlotsArgs& args) {
       throw std::invalid_argument(fmt::format("--map-sigma: at most {} maps fit in one figure, got {}", kMaxMaps,
                                               args.map_sigma.size()));
     }
-    const std::filesystem::path dir = args.out;
+    const std::filesystem::path dir = args.plots;
     // One transaction: the figures and tables are staged and renamed into place together.
     calib::OutputSet outputs;
     const calib::OutputSet::Scope staged(outputs);

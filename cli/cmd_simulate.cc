@@ -48,13 +48,13 @@ int run_simulate(const SimulateArgs& args) {
       return 0;
     }
     if (args.fit_soils) return print_soil_fits(sc);
-    if (args.out.empty()) {
-      std::fputs("calibrate: error: simulate needs --out DIR, the directory for trace.csv, summary.json and the "
+    if (args.out_dir.empty()) {
+      std::fputs("calibrate: error: simulate needs --out-dir DIR, the directory for trace.csv, summary.json and the "
                  "figures\nRun with --help for more information.\n",
                  stderr);
       return 2;  // usage, as the parser's errors
     }
-    const std::filesystem::path out(args.out);
+    const std::filesystem::path out(args.out_dir);
     // One transaction: the outputs are checked before the run (none may be the
     // scenario) and renamed into place together after it.
     calib::OutputSet outputs;

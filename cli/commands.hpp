@@ -51,9 +51,12 @@ struct SetpointArgs {
 };
 int run_setpoint(const SetpointArgs& args);
 
-// calibrate setpoint-plots --out DIR [--rho-e RE] [--rho-i RI] [--map-sigma S1,S2,...]
+// calibrate setpoint-plots --plots DIR [--rho-e RE] [--rho-i RI] [--map-sigma S1,S2,...]
+// Option names mean one kind of thing across the CLI: --out FILE the one file a command
+// writes (the header), --report FILE a JSON report, --plots DIR figures with their CSV
+// data, --out-dir DIR a directory of results (simulate).
 struct SetpointPlotsArgs {
-  std::string out;
+  std::string plots;
   double rho_e = 0.06;
   double rho_i = kDefaultRhoI;
   std::vector<double> map_sigma = {0.25, 0.75};  // one map per strategy
@@ -84,10 +87,10 @@ struct FieldArgs {
 };
 int run_field(const FieldArgs& args);
 
-// calibrate simulate --out DIR [--scenario FILE.json] [--calibration FILE] | --print-scenario | --fit-soils
+// calibrate simulate --out-dir DIR [--scenario FILE.json] [--calibration FILE] | --print-scenario | --fit-soils
 struct SimulateArgs {
   std::string scenario;  // empty: the built-in paper scenario
-  std::string out;  // no default: a run writes only where it is told (never into the current tree unasked)
+  std::string out_dir;  // no default: a run writes only where it is told (never into the current tree unasked)
   bool print_scenario = false;  // print the full scenario as JSON and stop
   bool fit_soils = false;       // print the soil fits from the published rows and stop
   std::string calibration;      // set: the supervisor runs with this table (family source "generated")

@@ -62,9 +62,9 @@ linear_case(field_family_linear "in the family.*sigma 0\\.1 .*sigma 0\\.6 "
             field --data ${CMAKE_CURRENT_SOURCE_DIR}/data/field/points.csv --mode family --calibration ${linear}.json --sigma 0.1,0.6
             --report @WORK@/field.json)
 linear_case(simulate_linear "the supervisor's family is .*linear\\.json.*set-point updates"
-            simulate --scenario ${CMAKE_CURRENT_SOURCE_DIR}/data/sim/short.json --calibration ${linear}.json --out @WORK@/out)
+            simulate --scenario ${CMAKE_CURRENT_SOURCE_DIR}/data/sim/short.json --calibration ${linear}.json --out-dir @WORK@/out)
 find_program(TRACTION_GNUPLOT gnuplot)
 if(TRACTION_GNUPLOT)
   linear_case(setpoint_plots_linear "wrote"
-              setpoint-plots --calibration ${linear}.json --map-sigma 0.5 --out @WORK@/plots)
+              setpoint-plots --calibration ${linear}.json --map-sigma 0.5 --plots @WORK@/plots)
 endif()

@@ -43,7 +43,7 @@ foreach(csv fits.csv family.csv)
 endforeach()
 
 set(scenario "${SOURCE}/tests/data/sim/short.json")
-execute_process(COMMAND "${EXE}" simulate --scenario "${scenario}" --out "${WORKDIR}/sim" -q
+execute_process(COMMAND "${EXE}" simulate --scenario "${scenario}" --out-dir "${WORKDIR}/sim" -q
                 RESULT_VARIABLE rc ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "simulate failed (${rc}): ${err}")

@@ -1,7 +1,8 @@
 # One command line (issue 13 item 6): exit codes 0 success, 1 bad input or a failed fit,
 # 2 usage; one error prefix "calibrate: error:"; a suggestion for a mistyped name;
 # --version on every subcommand; -q where a subcommand prints more than its output;
-# simulate writes only where --out says.
+# simulate writes only where --out-dir says; an option name means one kind of thing
+# everywhere (--out FILE, --report FILE, --plots DIR, --out-dir DIR).
 set(usage_point --slip 0.12 --kappa 0.45 --rho-e 0.05 --rho-i 0.04)
 cli_case(usage.mistyped_option 2 "^calibrate: error: .*--curve; did you mean --curves for --curve\\?"
          --curve ${PROJECT_SOURCE_DIR}/data/soils.csv)
@@ -10,7 +11,14 @@ cli_case(usage.mistyped_subcommand_option 2 "^calibrate: error: --slip is requir
          setpoint --slipp 0.12 --kappa 0.45 --rho-e 0.05 --rho-i 0.04)
 cli_case(usage.invalid_value 2 "^calibrate: error: --sigma: 2 is not a number in \\[0, 1\\]" setpoint ${usage_point} --sigma 2)
 cli_case(usage.no_curves 2 "^calibrate: error: --curves FILE is required")
-cli_case(usage.simulate_without_out 2 "^calibrate: error: simulate needs --out DIR" simulate)
+cli_case(usage.simulate_without_out 2 "^calibrate: error: simulate needs --out-dir DIR" simulate)
+# The old spellings of a directory, --out DIR, name the new one (exit 2) and write nothing.
+cli_case(usage.simulate_old_out 2 "^calibrate: error: simulate writes its results with --out-dir DIR"
+         simulate --scenario ${CMAKE_CURRENT_SOURCE_DIR}/data/sim/short.json --out @WORK@/o)
+cli_case(usage.setpoint_plots_old_out 2 "^calibrate: error: setpoint-plots writes its figures with --plots DIR"
+         setpoint-plots --out @WORK@/o)
+cli_case(usage.old_out_without_value 2 "^calibrate: error: simulate writes its results with --out-dir DIR"
+         simulate --out)
 # usage_ok(NAME ARGS CHECK): a run of ARGS (a list) that exits 0 and passes CHECK, a
 # -DEXPECT_STDOUT=... or -DEXPECT_FILE_REGEX=... of run_cli_case.cmake.
 function(usage_ok name args check)
@@ -28,7 +36,7 @@ cli_case(usage.bad_input_setpoint 1 "^calibrate: error: .*refused\\.json"
          setpoint ${usage_point} --calibration ${CMAKE_CURRENT_SOURCE_DIR}/data/calibration/refused.json)
 cli_case(usage.bad_input_field 1 "^calibrate: error: .*empty\\.csv" field --data ${CMAKE_CURRENT_SOURCE_DIR}/data/field/empty.csv)
 cli_case(usage.bad_input_simulate 1 "^calibrate: error: .*not_json\\.json"
-         simulate --scenario ${CMAKE_CURRENT_SOURCE_DIR}/data/sim/not_json.json --out @WORK@/out)
+         simulate --scenario ${CMAKE_CURRENT_SOURCE_DIR}/data/sim/not_json.json --out-dir @WORK@/out)
 # -q: setpoint keeps its note on a percent-looking slip to itself; stderr stays empty.
 cli_case(usage.quiet_setpoint 0 "^$" setpoint -q --slip 12 --kappa 0.45 --rho-e 0.05 --rho-i 0.04)
 cli_case(usage.note_without_quiet 0 "slip 12 is above 1" setpoint --slip 12 --kappa 0.45 --rho-e 0.05 --rho-i 0.04)

@@ -54,13 +54,13 @@ stale_temporaries_of_killed_runs_are_removed)
   sh -c 'exit 0' & dead=$!
   wait $dead
   mkdir out
-  timeout 30 "$exe" simulate --scenario "$short" --out out --quiet &
+  timeout 30 "$exe" simulate --scenario "$short" --out-dir out --quiet &
   victim=$!
   sleep 1.2
   kill -9 $victim 2>/dev/null
   wait $victim 2>/dev/null
   touch "out/.trace.csv.traction-tmp.$dead.AAAAAAAA" "out/.summary.json.traction-tmp.$$.BBBBBBBB"
-  run ok simulate --scenario "$short" --out out --quiet
+  run ok simulate --scenario "$short" --out-dir out --quiet
   left=$(find out -name '*.traction-tmp.*')
   [[ $left == "out/.summary.json.traction-tmp.$$.BBBBBBBB" ]] || fail "left after the second run: $left"
   ;;
@@ -83,7 +83,7 @@ output_that_is_an_input_is_refused)
   run refused field --data d.csv --report d.csv
   same d.csv d.orig
   mkdir o && cp "$short" o/summary.json && cp "$short" scenario.orig
-  run refused simulate --scenario o/summary.json --out o
+  run refused simulate --scenario o/summary.json --out-dir o
   same o/summary.json scenario.orig
   absent o/trace.csv
   no_temporaries
@@ -191,7 +191,7 @@ inputs_are_read_with_limits)
     stderr_has "$bad(:1)?: (is not a regular file|a line is longer than 16 MiB)"
     run refused field --data "$field/log.csv" --vehicle "$bad"
     stderr_has "$bad: (is not a regular file|is larger than the input limit)"
-    run refused simulate --scenario "$bad" --out o
+    run refused simulate --scenario "$bad" --out-dir o
     stderr_has "$bad: (is not a regular file|is larger than the input limit)"
   done
   absent h.hpp o
@@ -235,7 +235,7 @@ numbers_and_options_that_would_mislead_are_refused)
   timeout 30 "$exe" reference --bn 7,7 >ref.csv 2>err.txt && fail "reference --bn 7,7 printed a file"
   stderr_has "mobility number 7 is given twice"
   sigmas=$(seq -s, 0.01 0.01 0.9)
-  run refused setpoint-plots --out maps --map-sigma "$sigmas"
+  run refused setpoint-plots --plots maps --map-sigma "$sigmas"
   stderr_has "at most 8 maps fit in one figure, got 90"
   absent maps
   ;;
@@ -294,13 +294,13 @@ field_fits_that_would_mislead_are_refused)
 
 scenario_work_is_bounded)
   echo '{"duration": 3600, "trace_interval": 1e-9}' >trace.json
-  run refused simulate --scenario trace.json --out o
+  run refused simulate --scenario trace.json --out-dir o
   stderr_has "trace.json: key 'trace_interval' = 1e-09 gives 3.6e\\+06 trace rows; at most 4e\\+05"
   echo '{"duration": 3600, "time_step": 1e-5}' >steps.json
-  run refused simulate --scenario steps.json --out o
+  run refused simulate --scenario steps.json --out-dir o
   stderr_has "steps.json: key 'duration'.* steps; at most 4e\\+06"
   python3 -c 'import json; print(json.dumps({"soil_schedule": [{"time": 0, "soil": "I"}] + [{"time": i * 0.001, "soil": "II"} for i in range(1, 10001)]}))' >schedule.json
-  run refused simulate --scenario schedule.json --out o
+  run refused simulate --scenario schedule.json --out-dir o
   stderr_has "schedule.json: key 'soil_schedule' has 10001 entries; at most 1000"
   absent o
   ;;

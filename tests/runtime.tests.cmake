@@ -98,7 +98,7 @@ if(TARGET calibrate)
   setpoint_cli_case(unknown_method nonzero "^$" "--lookup: bisect not in \\{newton,scan\\}"
     setpoint --slip 0.12 ${point} --lookup bisect)
 
-  setpoint_cli_case(plots 0 "wrote .*setpoint_vs_sigma" "^$" setpoint-plots --out @WORK@/figures)
+  setpoint_cli_case(plots 0 "wrote .*setpoint_vs_sigma" "^$" setpoint-plots --plots @WORK@/figures)
   set_tests_properties(cli.setpoint.plots PROPERTIES FIXTURES_SETUP setpoint_plots)
   set(figures ${CMAKE_CURRENT_BINARY_DIR}/cli_setpoint/plots/figures)
   add_test(NAME cli.setpoint.plots_written

@@ -150,6 +150,13 @@ void run(const std::string& script, const std::filesystem::path& out) {
 
 }  // namespace
 
+std::vector<double> percent(const std::vector<double>& fractions) {
+  std::vector<double> out;
+  out.reserve(fractions.size());
+  for (double f : fractions) out.push_back(100.0 * f);
+  return out;
+}
+
 void render(const Figure& fig, const std::filesystem::path& out) { render_stack({fig}, out); }
 
 void render_stack(const std::vector<Figure>& figs, const std::filesystem::path& out) {

@@ -147,6 +147,7 @@ DriveCommand Plant::limit_commands(const WheelArray& command) const noexcept {
     for (int j = 0; j < kWheels; ++j)
       if (out.torque[j] * omega_[j] > 0.0) out.torque[j] *= scale;
     out.limited = true;
+    out.power_limited = true;
   }
   return out;
 }

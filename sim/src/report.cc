@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "traction/calib/atomic_file.hpp"
@@ -38,6 +39,14 @@ const OperatingPoint& row_of(const SoilReport& s, int c) {
 }
 json optional_json(const std::optional<double>& x) { return x ? json(*x) : json(); }
 
+// The set-point of the scenario run is beyond what the engine gives on this soil: the
+// settled window spent most of its time at the power limit, the set-point above the
+// soil's full-power slip (plant.hpp), so the slip stays below it by the engine's limit,
+// not by a control error.
+bool setpoint_beyond_power(const SoilReport& r) {
+  return r.optimal.power_limited_share > 0.5 && r.optimal.setpoint > r.model_full_power_slip;
+}
+
 }  // namespace
 
 std::string trace_csv(const RunResult& run) {
@@ -45,7 +54,7 @@ std::string trace_csv(const RunResult& run) {
       "t,soil,v,v_measured,omega_rl,omega_rr,omega_fl,omega_fr,slip_rl,slip_rr,slip_fl,slip_fr,"
       "slip,slip_estimated,setpoint,torque_rl,torque_rr,torque_fl,torque_fr,torque_rear,torque_front,"
       "load_rl,load_rr,load_fl,load_fr,kappa,kappa_estimated,rho_e,rho_e_estimated,estimate_valid,"
-      "draft,p_drive_kw,p_tr_kw,supervisor_phase,supervisor_event,supervisor_status\n";
+      "draft,p_drive_kw,p_tr_kw,supervisor_phase,supervisor_event,supervisor_status,power_limited\n";
   for (const TraceRow& r : run.trace) {
     s += fmt::format("{:.4f},{},{:.6f},{:.6f}", r.time, run.soil_names[static_cast<std::size_t>(r.soil)], r.speed,
                      r.speed_measured);
@@ -55,9 +64,10 @@ std::string trace_csv(const RunResult& run) {
     for (double m : r.torque) s += fmt::format(",{:.2f}", m);
     s += fmt::format(",{:.2f},{:.2f}", 0.5 * (r.torque[0] + r.torque[1]), 0.5 * (r.torque[2] + r.torque[3]));
     for (double f : r.load) s += fmt::format(",{:.1f}", f);
-    s += fmt::format(",{:.6f},{:.6f},{:.6f},{:.6f},{},{:.1f},{:.4f},{:.4f},{},{},{}\n", r.kappa, r.kappa_estimated,
+    s += fmt::format(",{:.6f},{:.6f},{:.6f},{:.6f},{},{:.1f},{:.4f},{:.4f},{},{},{},{}\n", r.kappa, r.kappa_estimated,
                      r.rho_e, r.rho_e_estimated, r.estimate_valid ? 1 : 0, r.draft, r.p_drive / 1e3, r.p_tr / 1e3,
-                     runtime::phase_name(r.phase), runtime::event_name(r.event), runtime::status_name(r.status));
+                     runtime::phase_name(r.phase), runtime::event_name(r.event), runtime::status_name(r.status),
+                     r.power_limited ? 1 : 0);
   }
   return s;
 }
@@ -85,6 +95,12 @@ json summary_json(const Study& study) {
         e["delta"][kControls[c]] = delta_json(row_of(s, c), *s.published[c]);
       }
     }
+    e["published_reference"] = s.no_reference.empty() ? json("Osinenko et al. 2015 (sim/data/published_soils.csv)")
+                                                      : json("none: " + s.no_reference);
+    e["power_limit"] = {{"limited_s", s.power_limited_s},
+                        {"settled_share", s.optimal.power_limited_share},
+                        {"full_power_slip", s.model_full_power_slip},
+                        {"setpoint_beyond_power", setpoint_beyond_power(s)}};
     e["setpoint_delay_s"] = optional_json(s.update_delay);
     e["online_nrmse"] = {{"kappa", s.has_curve ? json(s.nrmse_kappa) : json()},
                          {"kappa_prime", s.has_curve ? json(s.nrmse_kappa_prime) : json()},
@@ -159,7 +175,25 @@ std::string summary_table(const Study& study) {
                        cell(op.productivity_ha_h, pub, &PublishedRow::productivity_ha_h, 1.0, 2));
     }
   }
-  s += "(cells: simulated/published, then the difference)\n";
+  for (const SoilReport& r : study.soils) {
+    if (r.no_reference.empty())
+      s += fmt::format("soil {:<3}: cells simulated/published (the paper's rows), then the difference\n", r.name);
+    else
+      s += fmt::format("soil {:<3}: no published reference ({}); the cells are the simulation's alone\n", r.name,
+                       r.no_reference);
+  }
+  const double kw = study.scenario.plant.drive.power_limit / 1e3;
+  for (const SoilReport& r : study.soils) {
+    if (r.power_limited_s <= 0.0) continue;
+    s += fmt::format("soil {:<3}: the drive train was at its {:g} kW power limit for {:.2f} s", r.name, kw,
+                     r.power_limited_s);
+    s += setpoint_beyond_power(r)
+             ? fmt::format("; the set-point {:.2f} % is beyond what the engine gives on this soil (full-power slip "
+                           "{:.2f} %): the slip settled at {:.2f} %, held there by the power limit, not by a control "
+                           "error\n",
+                           100.0 * r.optimal.setpoint, 100.0 * r.model_full_power_slip, 100.0 * r.optimal.slip)
+             : fmt::format(" (transient: {:.0f} % of the settled window)\n", 100.0 * r.optimal.power_limited_share);
+  }
   for (const SoilReport& r : study.soils) {
     s += fmt::format("soil {:<3}: new set-point {} after the soil change (first soil: after collection); online NRMSE kappa {} kappa' {} (paper: "
                      "below 1.3 %); optimum of the true curve {:.2f} %; look-up at it: scenario family {}, "
@@ -242,19 +276,27 @@ Series named(Series s, std::string title, int c, Style st = Style::kLines) {
 
 using Written = std::vector<std::filesystem::path>;
 
+// Whether any soil has the paper's rows as its reference (paper_reference_mismatch).
+bool any_published(const Study& study) {
+  return std::any_of(study.soils.begin(), study.soils.end(),
+                     [](const SoilReport& r) { return r.no_reference.empty(); });
+}
+
 void plot_soils(const Study& study, const std::filesystem::path& dir, Written& written) {
   const Scenario& sc = study.scenario;
   const double rho_i = sc.supervisor.config.rho_i;
   const std::vector<double> grid = slip_grid(study.calibration.s1);
 
   // Fig. 9: the soils' curves, and the published rows on them.
-  Figure kappa_fig{"Net traction ratio of the soils (lines) and the published rows (points)", "slip s [-]", "kappa [-]"};
-  Figure eta_fig{"Traction efficiency, eq. (6)", "slip s [-]", "eta_t [-]"};
+  Figure kappa_fig{any_published(study) ? "Net traction ratio of the soils (lines) and the published rows (points)"
+                                        : "Net traction ratio of the soils (no published reference for this scenario)",
+                   "slip (%)", "kappa [-]"};
+  Figure eta_fig{"Traction efficiency, eq. (6)", "slip (%)", "eta_t [-]"};
   int colour = 1;
   for (const SoilReport& r : study.soils) {
     const Soil& soil = sc.soils.at(r.name);
-    Series k{"soil " + r.name, grid, {}, Style::kLines, {}, colour};
-    Series e{"soil " + r.name, grid, {}, Style::kLines, {}, colour};
+    Series k{"soil " + r.name, calib::percent(grid), {}, Style::kLines, {}, colour};
+    Series e{"soil " + r.name, calib::percent(grid), {}, Style::kLines, {}, colour};
     for (double s : grid) {
       k.y.push_back(soil_kappa(soil, s));
       e.y.push_back(s > 0.0 ? runtime::traction_efficiency(soil.q, s, soil.rho_e, rho_i) : 0.0);
@@ -262,9 +304,9 @@ void plot_soils(const Study& study, const std::filesystem::path& dir, Written& w
     Series kp{"", {}, {}, Style::kPoints, {}, colour}, ep{"", {}, {}, Style::kPoints, {}, colour};
     for (const auto& pub : r.published) {
       if (!pub) continue;
-      kp.x.push_back(pub->slip);
+      kp.x.push_back(100.0 * pub->slip);
       kp.y.push_back(pub->kappa);
-      ep.x.push_back(pub->slip);
+      ep.x.push_back(100.0 * pub->slip);
       ep.y.push_back(pub->eta_t);
     }
     kappa_fig.series.push_back(k);
@@ -284,9 +326,9 @@ void plot_setpoint_vs_sigma(const Study& study, const std::filesystem::path& dir
   const double s1 = study.calibration.s1;
 
   // Fig. 10: optimal slip against the strategy, on the true curves.
-  Figure sigma_fig{"Optimal slip set-point against sigma (true curves); points: closed loop and paper at sigma = " +
-                       fmt::format("{}", sc.supervisor.config.sigma),
-                   "sigma [-]", "set-point s* [-]"};
+  Figure sigma_fig{fmt::format("Optimal slip set-point against sigma (true curves); points: closed loop{} at sigma = {}",
+                               any_published(study) ? " and paper" : "", sc.supervisor.config.sigma),
+                   "sigma [-]", "set-point s* (% slip)"};
   int colour = 1;
   for (const SoilReport& r : study.soils) {
     const Soil& soil = sc.soils.at(r.name);
@@ -297,13 +339,13 @@ void plot_setpoint_vs_sigma(const Study& study, const std::filesystem::path& dir
           runtime::optimal_setpoint(runtime::SetpointInput<double>{soil.q, soil.rho_e, rho_i, sigma, s1});
       if (sp.status != runtime::Status::kOk) continue;
       line.x.push_back(sigma);
-      line.y.push_back(sp.setpoint);
+      line.y.push_back(100.0 * sp.setpoint);
     }
     sigma_fig.series.push_back(line);
-    sigma_fig.series.push_back({"closed loop " + r.name, {sc.supervisor.config.sigma}, {r.optimal.setpoint},
+    sigma_fig.series.push_back({"closed loop " + r.name, {sc.supervisor.config.sigma}, {100.0 * r.optimal.setpoint},
                                 Style::kPoints, {}, colour});
     if (r.published[1])
-      sigma_fig.series.push_back({"paper " + r.name, {sc.supervisor.config.sigma}, {r.published[1]->slip},
+      sigma_fig.series.push_back({"paper " + r.name, {sc.supervisor.config.sigma}, {100.0 * r.published[1]->slip},
                                   Style::kLinesPoints, {}, colour});
     ++colour;
   }
@@ -320,12 +362,12 @@ void plot_traces(const Study& study, const std::filesystem::path& dir, Written& 
   Figure speed{"Travel speed", "t [s]", "v [m/s]"};
   speed.series = {named(column([](const TraceRow& r) { return r.speed_measured; }), "measured", 2, Style::kDashed),
                   named(column([](const TraceRow& r) { return r.speed; }), "true", 1)};
-  Figure slips{"Slip: set-point, vehicle (true, estimated), rear and front wheels", "t [s]", "s [-]"};
-  slips.series = {named(column([](const TraceRow& r) { return r.slip[0]; }), "rear left", 3, Style::kDashed),
-                  named(column([](const TraceRow& r) { return r.slip[2]; }), "front left", 4, Style::kDashed),
-                  named(column([](const TraceRow& r) { return r.estimated_slip; }, true), "estimated", 2),
-                  named(column([](const TraceRow& r) { return r.vehicle_slip; }), "vehicle", 1),
-                  named(column([](const TraceRow& r) { return r.setpoint; }), "set-point", 7)};
+  Figure slips{"Slip: set-point, vehicle (true, estimated), rear and front wheels", "t [s]", "slip (%)"};
+  slips.series = {named(column([](const TraceRow& r) { return 100.0 * r.slip[0]; }), "rear left", 3, Style::kDashed),
+                  named(column([](const TraceRow& r) { return 100.0 * r.slip[2]; }), "front left", 4, Style::kDashed),
+                  named(column([](const TraceRow& r) { return 100.0 * r.estimated_slip; }, true), "estimated", 2),
+                  named(column([](const TraceRow& r) { return 100.0 * r.vehicle_slip; }), "vehicle", 1),
+                  named(column([](const TraceRow& r) { return 100.0 * r.setpoint; }), "set-point", 7)};
   Figure torque{"Drive torque per wheel (load transfer: rear above front)", "t [s]", "M_d [N m]"};
   torque.series = {named(column([](const TraceRow& r) { return 0.5 * (r.torque[0] + r.torque[1]); }), "rear", 1),
                    named(column([](const TraceRow& r) { return 0.5 * (r.torque[2] + r.torque[3]); }), "front", 2)};
@@ -350,18 +392,18 @@ void plot_believed_curves(const Study& study, const std::filesystem::path& dir, 
   const std::vector<double> grid = slip_grid(study.calibration.s1);
 
   // Fig. 13: what the supervisor believes at the end of each phase against the truth.
-  Figure curves{"kappa-curves: believed by the supervisor at the end of each phase (dashed) and true", "slip s [-]",
+  Figure curves{"kappa-curves: believed by the supervisor at the end of each phase (dashed) and true", "slip (%)",
                 "kappa [-]"};
   int colour = 1;
   for (const PhaseResult& ph : study.run.phases) {
     const Soil& soil = sc.soils.at(ph.soil);
-    Series truth{"true " + ph.soil, grid, {}, Style::kLines, {}, colour};
+    Series truth{"true " + ph.soil, calib::percent(grid), {}, Style::kLines, {}, colour};
     Series believed{fmt::format("believed {} (NRMSE {:.2f} %)", ph.soil, 100.0 * ph.nrmse_kappa), {}, {},
                     Style::kDashed, {}, colour};
     for (double s : grid) {
       truth.y.push_back(soil_kappa(soil, s));
       if (ph.has_curve) {
-        believed.x.push_back(s);
+        believed.x.push_back(100.0 * s);
         believed.y.push_back(runtime::kappa_prime(ph.believed, s) - ph.believed_rho_e);
       }
     }

@@ -305,6 +305,19 @@ Scenario parse_scenario(const std::string& json_text, const std::string& name) {
 
 Scenario default_scenario() { return parse_scenario("{}", "default_scenario.json"); }
 
+std::string paper_reference_mismatch(const Scenario& sc, const std::string& soil) {
+  const json mine = scenario_json(sc);
+  const json paper = scenario_json(default_scenario());
+  for (const char* key : {"vehicle", "tyre", "drive", "implement", "slip_speed_floor"})
+    if (mine[key] != paper[key]) return fmt::format("the scenario's '{}' is not the paper's", key);
+  for (const char* key : {"enabled", "sigma", "rho_i", "conventional_setpoint"})
+    if (mine["supervisor"][key] != paper["supervisor"][key])
+      return fmt::format("the scenario's 'supervisor.{}' is not the paper's", key);
+  if (!paper["soils"].contains(soil)) return fmt::format("soil '{}' is not one of the paper's soils I, II, III", soil);
+  if (mine["soils"][soil] != paper["soils"][soil]) return fmt::format("soil '{}' is not the paper's soil {}", soil, soil);
+  return {};
+}
+
 Scenario load_scenario(const std::string& path) {
   Scenario sc = parse_scenario(calib::read_input_file(path), path);
   sc.file = path;

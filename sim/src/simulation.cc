@@ -21,11 +21,13 @@ constexpr int kProgressCalls = 50;
 struct Window {
   double begin = 0.0, end = 0.0;
   long samples = 0;
+  long power_limited = 0;  // samples at the drive train's power limit
   double slip = 0.0, setpoint = 0.0, kappa = 0.0, p_tr = 0.0, p_drive = 0.0, speed = 0.0;
 
-  void add(double t, const Plant& plant, double sp) {
+  void add(double t, const Plant& plant, double sp, bool at_power_limit) {
     if (t < begin || t >= end) return;
     ++samples;
+    power_limited += at_power_limit ? 1 : 0;
     slip += plant.vehicle_slip();
     setpoint += sp;
     kappa += plant.vehicle_kappa();
@@ -46,6 +48,7 @@ struct Window {
     op.p_loss_kw = op.p_drive_kw - op.p_tr_kw;
     op.speed = speed / n;
     op.productivity_ha_h = op.speed * width * 3600.0 / 1e4;
+    op.power_limited_share = static_cast<double>(power_limited) / n;
     return op;
   }
 };
@@ -240,11 +243,13 @@ RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family
       r.phase = supervised ? state.phase : runtime::Phase::kCollecting;
       r.event = pending;
       r.status = last.status;
+      r.power_limited = applied.power_limited;
       out.trace.push_back(r);
       pending = runtime::Event::kNone;
     }
-    windows[static_cast<std::size_t>(phase)].add(t, plant, setpoint);
+    windows[static_cast<std::size_t>(phase)].add(t, plant, setpoint, applied.power_limited);
     PhaseResult& ph = out.phases[static_cast<std::size_t>(phase)];
+    if (applied.power_limited) ph.power_limited_s += dt;
     if (t + dt >= ph.end - 0.5 * dt) {  // the phase's last step: what the supervisor believes now
       ph.has_curve = state.has_curve;
       ph.believed = state.params;
@@ -328,9 +333,11 @@ Study run_study(const Scenario& sc, const runtime::Calibration<double>& firmware
       rep.has_curve = ph.has_curve;
       rep.nrmse_kappa = ph.nrmse_kappa;
       rep.nrmse_kappa_prime = ph.nrmse_kappa_prime;
+      rep.power_limited_s = ph.power_limited_s;
       break;
     }
-    for (int c = 0; c < 3; ++c) {
+    rep.no_reference = paper_reference_mismatch(sc, name);
+    for (int c = 0; c < 3 && rep.no_reference.empty(); ++c) {
       for (const PublishedRow& r : published_rows())
         if (r.soil == name && r.control == controls[c]) rep.published[c] = r;
     }

@@ -43,6 +43,10 @@ struct Figure {
   std::string extra;  // raw gnuplot commands added before the plot (arrows, ranges)
 };
 
+// Slip is shown in percent in every figure (axis "slip (%)") while files of data keep
+// fractions: 100 x each value.
+std::vector<double> percent(const std::vector<double>& fractions);
+
 // Renders fig to `out` (.png via pngcairo, .svg via svg), written as by
 // write_file_atomically. Throws std::runtime_error when gnuplot is missing or fails (the
 // message says how to install it) or when an output check fails.

@@ -168,6 +168,7 @@ double full_power_slip(const PlantParams& p, const Soil& soil, double s_lo = 0.0
 struct DriveCommand {
   WheelArray torque{};  // after the torque and power limits
   bool limited = false; // a limit was active
+  bool power_limited = false;  // the drive train's power limit scaled the commands down
 };
 
 // Powers at one instant, W, and their integrals over a run, J.

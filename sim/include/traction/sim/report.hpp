@@ -1,5 +1,5 @@
 #pragma once
-// The outputs of `calibrate simulate --out DIR`, written by calib::write_file_atomically
+// The outputs of `calibrate simulate --out-dir DIR`, written by calib::write_file_atomically
 // and calib::render: staged into the current calib::OutputSet (the command's
 // transaction) when there is one, else each atomically on its own:
 //

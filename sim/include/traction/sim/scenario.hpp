@@ -160,6 +160,16 @@ Scenario load_scenario(const std::string& path);
 // The full scenario as JSON (every key), which parse_scenario reads back unchanged.
 nlohmann::json scenario_json(const Scenario& sc);
 
+// Why the paper's published rows (sim/data/published_soils.csv) are no reference for a
+// soil of this scenario, or "" when they are: they are the paper's results for its
+// tractor, tyres, drives and implement, its soils I-III and its strategy, so the
+// scenario's vehicle, tyre, drive, implement and slip_speed_floor, the supervisor's
+// enabled, sigma, rho_i and conventional_setpoint, and the soil itself must equal the
+// built-in scenario's. What the paper's rows do not depend on physically may differ
+// (the sensors, the estimator, the identification, the family, the schedule, the
+// seed): those are the variants the comparison is for (sim/data/scenarios/).
+std::string paper_reference_mismatch(const Scenario& sc, const std::string& soil);
+
 // The reference curves of FamilySource::kSoils, worst first.
 calib::CurveSet family_reference_curves(const Scenario& sc);
 // The supervisor's family: for FamilySource::kGenerated the firmware's table (`calibrate

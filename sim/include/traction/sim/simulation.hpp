@@ -75,6 +75,7 @@ struct TraceRow {
   bool estimate_valid;
   double draft;
   double p_drive, p_tr;          // W
+  bool power_limited;            // the drive train's power limit held the torques below the controller's
   runtime::Phase phase;
   runtime::Event event;          // the last event since the previous row that was not kNone
   runtime::Status status;
@@ -106,6 +107,10 @@ struct OperatingPoint {
   double p_drive_kw = 0.0;
   double speed = 0.0;
   double productivity_ha_h = 0.0;
+  // Share of the window with the drive train at its power limit (DriveCommand::
+  // power_limited). Near 1 with the slip below the set-point: the set-point is beyond
+  // what the engine can give on this soil (the full-power slip), not a control error.
+  double power_limited_share = 0.0;
 };
 
 struct PhaseResult {
@@ -129,6 +134,7 @@ struct PhaseResult {
   // stays put once its ramp is over, so these are false re-plans. Planned refinements
   // (kRefinement) are not counted.
   int replans = 0;
+  double power_limited_s = 0.0;  // s of the phase with the drive train at its power limit
 };
 
 struct RunResult {
@@ -159,9 +165,11 @@ double family_nrmse_floor(const runtime::Family<double>& family, const Soil& tru
 struct SoilReport {
   std::string name;
   OperatingPoint conventional, optimal, full_power;
-  std::optional<PublishedRow> published[3];  // conventional, optimal, full_power
+  std::optional<PublishedRow> published[3];  // conventional, optimal, full_power; only for the paper's set-up
+  std::string no_reference;                  // why there are none (paper_reference_mismatch), "" if there are
   double true_optimum = 0.0;                 // argmax J on the soil's true curve
   double model_full_power_slip = 0.0;        // closed form (plant.hpp), the full_power set-point
+  double power_limited_s = 0.0;              // of the scenario run's first phase on this soil
   std::optional<double> update_delay;
   double nrmse_kappa = 0.0, nrmse_kappa_prime = 0.0;
   double nrmse_floor = 0.0;  // family_nrmse_floor
