@@ -6,7 +6,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -37,11 +39,14 @@ std::string quoted(const std::string& s) {
   return out + "\"";
 }
 
-std::string terminal_for(const std::filesystem::path& out, int rows) {
+int image_height(int rows) { return rows == 1 ? 650 : 380 * rows + 60; }
+
+std::string terminal_for(const std::filesystem::path& out, int rows, int cols) {
   const std::string ext = out.extension().string();
-  const int height = rows == 1 ? 650 : 380 * rows + 60;
-  if (ext == ".svg") return fmt::format("set terminal svg size 1000,{} dynamic noenhanced font \"Sans,12\"", height);
-  if (ext == ".png") return fmt::format("set terminal pngcairo size 1000,{} noenhanced font \"Sans,11\"", height);
+  const int height = image_height(rows);
+  const int width = cols > 1 ? 1400 : 1000;
+  if (ext == ".svg") return fmt::format("set terminal svg size {},{} dynamic noenhanced font \"Sans,12\"", width, height);
+  if (ext == ".png") return fmt::format("set terminal pngcairo size {},{} noenhanced font \"Sans,11\"", width, height);
   throw std::runtime_error(out.string() + ": plots are written as .png or .svg");
 }
 
@@ -52,12 +57,22 @@ std::string style_clause(Style st) {
     case Style::kLinesPoints: return "with linespoints lw 1.5 pt 7 ps 0.6";
     case Style::kBand: return "with filledcurves fs transparent solid 0.25 noborder";
     case Style::kDashed: return "with lines lw 1.5 dt 2";
+    case Style::kErrorBars: return "with yerrorbars pt 7 ps 0.7 lw 1.5";
+    case Style::kImage: return "with image";
   }
   return "with lines";
 }
 
+// viridis (perceptually uniform, readable in grey), its last stop darkened so that the
+// highest value still shows as a line on white.
+constexpr const char* kPalette =
+    "set palette defined (0 '#440154', 1 '#414487', 2 '#2a788e', 3 '#22a884', 4 '#7ad151', 5 '#d9ca19')\n";
+
 void append_figure(std::string& gp, const Figure& fig, int& block) {
   gp += "set title " + quoted(fig.title) + "\n";
+  gp += fmt::format("set cbrange [{}:{}]\n", fig.cb_lo, fig.cb_hi);
+  gp += fig.cb_label.empty() ? "unset colorbox\n" : "set colorbox\nset cblabel " + quoted(fig.cb_label) + "\n";
+  for (const std::string& note : fig.notes) gp += "set label " + quoted(note) + " at graph 0.5,0.5 center front\n";
   gp += "set xlabel " + quoted(fig.xlabel) + "\n";
   gp += "set ylabel " + quoted(fig.ylabel) + "\n";
   gp += "set grid\n";
@@ -71,21 +86,26 @@ void append_figure(std::string& gp, const Figure& fig, int& block) {
     for (std::size_t i = 0; i < s.x.size(); ++i) {
       if (s.style == Style::kBand) {
         gp += fmt::format("{} {} {}\n", s.x[i], s.y[i], s.y_high[i]);
+      } else if (s.style == Style::kErrorBars || s.style == Style::kImage) {
+        gp += fmt::format("{} {} {}\n", s.x[i], s.y[i], s.z[i]);
       } else {
         gp += fmt::format("{} {}\n", s.x[i], s.y[i]);
       }
     }
     gp += "EOD\n";
     plot += any ? ", " : "";
-    plot += fmt::format("$d{} using 1:2{} {}{} {}", id, s.style == Style::kBand ? ":3" : "",
-                        style_clause(s.style), s.color > 0 ? fmt::format(" lc {}", s.color) : "",
+    const bool three = s.style == Style::kBand || s.style == Style::kErrorBars || s.style == Style::kImage;
+    const std::string colour = !std::isnan(s.palette) ? fmt::format(" lc palette cb {}", s.palette)
+                               : s.color > 0      ? fmt::format(" lc {}", s.color)
+                                                  : std::string();
+    plot += fmt::format("$d{} using 1:2{} {}{} {}", id, three ? ":3" : "", style_clause(s.style), colour,
                         s.title.empty() ? "notitle" : "title " + quoted(s.title));
     any = true;
   }
   gp += fig.extra;
   if (!fig.extra.empty() && fig.extra.back() != '\n') gp += "\n";
   gp += any ? plot + "\n" : "set key off\nplot NaN notitle\n";
-  gp += "unset title\nunset label\nunset arrow\nset autoscale\n";
+  gp += "unset title\nunset label\nunset arrow\nunset object\nunset cblabel\nset format y '% h'\nset autoscale\n";
 }
 
 // gnuplot runs in a private directory (mkdtemp, mode 0700) on a script with fixed file
@@ -160,12 +180,26 @@ std::vector<double> percent(const std::vector<double>& fractions) {
 void render(const Figure& fig, const std::filesystem::path& out) { render_stack({fig}, out); }
 
 void render_stack(const std::vector<Figure>& figs, const std::filesystem::path& out) {
-  const int rows = static_cast<int>(figs.size());
-  std::string gp = terminal_for(out, rows) + "\n";
-  if (rows > 1) gp += fmt::format("set multiplot layout {},1\n", rows);
+  render_grid(figs, static_cast<int>(figs.size()), 1, out);
+}
+
+void render_grid(const std::vector<Figure>& figs, int rows, int cols, const std::filesystem::path& out) {
+  std::string gp = terminal_for(out, rows, cols) + "\n" + kPalette;
+  if (rows * cols > 1) {
+    // Fixed margins (fractions of the image) make every panel's plot area the same, so
+    // the x axes of a stack line up; room at the right for legends or a colour bar,
+    // between rows for a title and an x label (about 80 pixels).
+    const bool right = std::any_of(figs.begin(), figs.end(),
+                                   [](const Figure& f) { return f.legend_outside || !f.cb_label.empty(); });
+    const double h = image_height(rows);
+    // A grid keeps room at the top for one legend shared by its panels.
+    gp += fmt::format("set multiplot layout {},{} margins {},{},{},{} spacing {},{}\n", rows, cols,
+                      cols > 1 ? 0.06 : 0.09, right ? (cols > 1 ? 0.97 : 0.74) : 0.96, 55.0 / h,
+                      1.0 - (cols > 1 ? 110.0 : 40.0) / h, cols > 1 ? 0.06 : 0.0, 85.0 / h);
+  }
   int block = 0;
   for (const Figure& f : figs) append_figure(gp, f, block);
-  if (rows > 1) gp += "unset multiplot\n";
+  if (rows * cols > 1) gp += "unset multiplot\n";
   run(gp, out);
 }
 

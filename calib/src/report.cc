@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include "traction/calib/atomic_file.hpp"
 #include "traction/calib/plot.hpp"
@@ -167,16 +168,33 @@ void write_calibration_plots(const CalibrationResult& r, const CurveSet& set,
   std::filesystem::create_directories(dir);
   const double s1 = r.options.s1;
   const std::vector<double> sg = grid(0.0, s1, 101);
-
-  Figure fits{"Reference curves and their fits", "slip s [-]", "kappa' [-]"};
-  Figure resid{"Residuals of the fits", "slip s [-]", "kappa' data - fit [-]"};
-  fits.legend_outside = resid.legend_outside = true;
-  std::string fits_csv = provenance_comment() + "curve,slip,kappa_prime,fitted,residual\n";
-  int color = 0;
+  const std::vector<double> sg_pct = percent(sg);
+  // The same slip axis on every panel: the fits' grid and the data, in percent.
+  double slip_hi = s1;
   for (const CurveResult& c : r.curves) {
     const ReferenceCurve& d = set.curve(c.label);
-    ++color;
-    fits.series.push_back({c.label, d.slip, d.kappa_prime, Style::kPoints, {}, color});
+    slip_hi = std::max(slip_hi, *std::max_element(d.slip.begin(), d.slip.end()));
+  }
+  const std::string slip_axis = fmt::format("set xrange [0:{}]\n", 100.0 * slip_hi);
+  const std::string made_by = fmt::format("model {}, method {}", runtime::model_name(r.options.model),
+                                          to_string(r.options.method));
+  const int n_curves = static_cast<int>(r.curves.size());
+
+  // fits.png: each curve's own fit (stage 1); one palette colour per curve, none repeated.
+  Figure fits{"Reference curves (points) and their fits (lines), " + made_by, "slip (%)", "kappa' [-]"};
+  Figure resid{"Residuals of the fits", "slip (%)", "kappa' data - fit [-]"};
+  fits.legend_outside = true;
+  for (Figure* f : {&fits, &resid}) {
+    f->cb_lo = 1.0;
+    f->cb_hi = std::max(2, n_curves);
+    f->extra = slip_axis;
+  }
+  resid.extra += "set key off\nset arrow from graph 0,first 0 to graph 1,first 0 nohead lc rgb 'gray40'\n";
+  std::string fits_csv = provenance_comment() + "# slip and kappa' as fractions\ncurve,slip,kappa_prime,fitted,residual\n";
+  int index = 0;
+  for (const CurveResult& c : r.curves) {
+    const ReferenceCurve& d = set.curve(c.label);
+    const double colour = ++index;
     std::vector<double> fy, res;
     for (double s : sg) fy.push_back(runtime::kappa_prime(c.fit.params, s));
     for (std::size_t j = 0; j < d.slip.size(); ++j) {
@@ -184,65 +202,95 @@ void write_calibration_plots(const CalibrationResult& r, const CurveSet& set,
       res.push_back(d.kappa_prime[j] - f);
       fits_csv += fmt::format("{},{},{},{},{}\n", c.label, d.slip[j], d.kappa_prime[j], f, res.back());
     }
-    fits.series.push_back({"", sg, fy, Style::kLines, {}, color});
-    resid.series.push_back({c.label, d.slip, res, Style::kLinesPoints, {}, color});
+    Series points{"", percent(d.slip), d.kappa_prime, Style::kPoints};
+    Series line{fmt::format("{} (NRMSE {:.2f} %)", c.label, 100.0 * c.fit.nrmse), sg_pct, fy, Style::kLines};
+    Series residuals{"", percent(d.slip), res, Style::kLinesPoints};
+    points.palette = line.palette = residuals.palette = colour;
+    fits.series.push_back(points);
+    fits.series.push_back(line);
+    resid.series.push_back(residuals);
   }
   render_stack({fits, resid}, dir / "fits.png");
   write_file_atomically(dir / "fits.csv", fits_csv);
   if (!r.has_family) return;
   const std::string refused = r.ok ? "" : " (REFUSED: breaks a condition)";
 
-  Figure fam{fmt::format("Family of {} curves from the subparameters, over the reference points{}",
-                         r.calibration.n, refused),
-             "slip s [-]", "kappa' [-]"};
-  std::string fam_csv = provenance_comment() + "k,kappa50";
+  // family.png: the n curves coloured by k (colour bar), the reference points on the
+  // same scale at the index k each curve sits at.
+  const int n = r.calibration.n;
+  Figure fam{fmt::format("Family of {} curves q(k) over the reference points, {}{}", n, made_by, refused),
+             "slip (%)", "kappa' [-]"};
+  fam.cb_lo = 1.0;
+  fam.cb_hi = n;
+  fam.cb_label = "curve index k";
+  fam.legend_outside = true;
+  fam.extra = slip_axis;
+  std::string fam_csv = provenance_comment() + "# kappa50 = kappa'(s1), a fraction\nk,kappa50";
   for (int i = 0; i < kP; ++i) fam_csv += std::string(",") + runtime::kParamNames[i];
   fam_csv += "\n";
-  for (int k = 1; k <= r.calibration.n; ++k) {
+  for (int k = 1; k <= n; ++k) {
     const fit::Params q = r.calibration.params_at(static_cast<double>(k));
-    std::vector<double> y;
-    for (double s : sg) y.push_back(runtime::kappa_prime(q, s));
-    fam.series.push_back({k == 1 ? "family k = 1..n" : "", sg, y, Style::kLines, {}, 8});
+    Series line{k == 1 ? "family, k = 1 ... n" : "", sg_pct, {}, Style::kLines};
+    for (double s : sg) line.y.push_back(runtime::kappa_prime(q, s));
+    line.palette = k;
+    fam.series.push_back(line);
     fam_csv += fmt::format("{},{}", k, runtime::kappa_prime(q, s1));
     for (int i = 0; i < kP; ++i) fam_csv += fmt::format(",{}", q[i]);
     fam_csv += "\n";
   }
-  color = 0;
   for (const CurveResult& c : r.curves) {
     const ReferenceCurve& d = set.curve(c.label);
-    fam.series.push_back({c.label, d.slip, d.kappa_prime, Style::kPoints, {}, ++color});
+    Series points{fmt::format("{} (at k = {:.1f})", c.label, c.family_index), percent(d.slip), d.kappa_prime,
+                  Style::kPoints};
+    points.palette = std::clamp(c.family_index, 1.0, static_cast<double>(n));
+    fam.series.push_back(points);
   }
-  fam.legend_outside = true;
   render(fam, dir / "family.png");
   write_file_atomically(dir / "family.csv", fam_csv);
 
+  // parameters.png: a 2 x 3 grid, one panel per parameter; the legend once, above.
   std::vector<Figure> panels;
   std::vector<double> k50;
   for (const CurveResult& c : r.curves) k50.push_back(c.kappa50);
   const std::vector<double> kg = grid(k50.front(), k50.back(), 101);
   for (int i = 0; i < kP; ++i) {
-    Figure f{fmt::format("{} against kappa'50", runtime::kParamNames[i]), "kappa'(50 %) [-]",
-             runtime::kParamNames[i]};
-    std::vector<double> qi, quad, fam_x, fam_y;
+    const char* name = runtime::kParamNames[i];
+    Figure f{fmt::format("{} against kappa'(50 %)", name), "kappa'(50 %) [-]", name};
+    std::vector<double> qi;
     for (const CurveResult& c : r.curves) qi.push_back(c.fit.params[i]);
-    for (double x : kg) quad.push_back(r.stage2[i].eval(x));
-    for (int k = 1; k <= r.calibration.n; ++k) {
-      const fit::Params q = r.calibration.params_at(static_cast<double>(k));
-      fam_x.push_back(runtime::kappa_prime(q, s1));
-      fam_y.push_back(q[i]);
-    }
-    f.series.push_back({"fitted curves", k50, qi, Style::kPoints, {}});
-    f.series.push_back({"quadratic in kappa'50", kg, quad, Style::kLines, {}});
-    f.series.push_back({"family q(k), quadratic in k", fam_x, fam_y, Style::kDashed, {}});
-    f.legend_outside = true;
-    // gnuplot cannot scale an axis to a constant; a parameter at its bound on every
-    // curve gets a fixed range instead.
+    f.extra = i == 0 ? "set key at screen 0.5,0.995 center top\n" : "set key off\n";
     if (std::all_of(qi.begin(), qi.end(), [&](double v) { return v == qi.front(); })) {
-      f.extra = fmt::format("set yrange [{}:{}]", qi.front() - 1.0, qi.front() + 1.0);
+      // A flat line says less than words; gnuplot cannot scale an axis to a constant.
+      f.notes.push_back(fmt::format("{} = {:g} on every curve{}", name, qi.front(),
+                                    i == runtime::kParamCount - 1 && r.options.model == runtime::CurveModel::kTwoExponential
+                                        ? " (not in this model)"
+                                        : ""));
+      f.extra += "set yrange [-1:1]\nset format y ''\n";
+      f.series.push_back({"", {k50.front(), k50.back()}, {NAN, NAN}, Style::kPoints});
+      panels.push_back(f);
+      continue;
     }
+    Series with_se{"fits, +- 1 standard error", {}, {}, Style::kErrorBars, {}, 1};
+    Series without_se{"fits without a standard error (at a bound)", {}, {}, Style::kPoints, {}, 4};
+    for (std::size_t j = 0; j < r.curves.size(); ++j) {
+      const std::optional<double>& se = r.curves[j].fit.std_error[i];
+      Series& to = se ? with_se : without_se;
+      to.x.push_back(k50[j]);
+      to.y.push_back(qi[j]);
+      if (se) to.z.push_back(*se);
+    }
+    Series quad{"stage 2: quadratic in kappa'(50 %)", kg, {}, Style::kLines, {}, 2};
+    for (double x : kg) quad.y.push_back(r.stage2[i].eval(x));
+    Series fam_q{"family q(k)", {}, {}, Style::kDashed, {}, 3};
+    for (int k = 1; k <= n; ++k) {
+      const fit::Params q = r.calibration.params_at(static_cast<double>(k));
+      fam_q.x.push_back(runtime::kappa_prime(q, s1));
+      fam_q.y.push_back(q[i]);
+    }
+    f.series = {with_se, without_se, quad, fam_q};
     panels.push_back(f);
   }
-  render_stack(panels, dir / "parameters.png");
+  render_grid(panels, 2, 3, dir / "parameters.png");
 }
 
 }  // namespace traction::calib
