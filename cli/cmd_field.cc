@@ -132,31 +132,54 @@ void write_plots(const std::filesystem::path& dir, const calib::FieldData& d, co
   }
   const std::string shown = stride > 1 ? fmt::format(" (every {}th point)", stride) : "";
 
-  calib::Figure data(fmt::format("{} fit of {}{}", fit::to_string(f.mode), d.file, shown), "slip s [-]",
+  calib::Figure data(fmt::format("{} fit of {}{}", fit::to_string(f.mode), d.file, shown), "slip (%)",
                      "kappa [-]");
-  data.series.push_back({f.covariance_available ? "95 % band" : "", xs, lo, calib::Style::kBand, hi});
-  data.series.push_back({"data", ds, dk, calib::Style::kPoints, {}});
-  data.series.push_back({fmt::format("kappa(s), rho_e = {:.4f}", f.rho_e), xs, fit_y, calib::Style::kLines, {}});
-  calib::Figure resid("Residuals", "slip s [-]", "kappa - fit [-]");
-  resid.series.push_back({"", {0.0, s_hi}, {0.0, 0.0}, calib::Style::kDashed, {}});
-  resid.series.push_back({fmt::format("rmse {:.3g}", f.rmse), ds, rs, calib::Style::kPoints, {}});
+  const std::vector<double> xs_pct = calib::percent(xs);
+  if (f.covariance_available)
+    data.series.push_back({"95 % band of the fitted curve (about it: below)", xs_pct, lo, calib::Style::kBand, hi, 3});
+  data.series.push_back({"data", calib::percent(ds), dk, calib::Style::kPoints, {}, 1});
+  data.series.push_back({fmt::format("kappa(s), rho_e = {:.4f}", f.rho_e), xs_pct, fit_y, calib::Style::kLines, {}, 2});
+  calib::Figure resid("Residuals, and the 95 % band about the fitted curve", "slip (%)", "kappa - fit [-]");
+  // The band is usually far narrower than kappa's range: on the residuals' scale it shows.
+  if (f.covariance_available) {
+    std::vector<double> lo_rel, hi_rel;
+    for (std::size_t i = 0; i < xs.size(); ++i) {
+      lo_rel.push_back(lo[i] - fit_y[i]);
+      hi_rel.push_back(hi[i] - fit_y[i]);
+    }
+    resid.series.push_back({"95 % band", xs_pct, lo_rel, calib::Style::kBand, hi_rel, 3});
+  }
+  resid.series.push_back({"", {0.0, 100.0 * s_hi}, {0.0, 0.0}, calib::Style::kDashed, {}, 8});
+  resid.series.push_back({fmt::format("rmse {:.3g}", f.rmse), calib::percent(ds), rs, calib::Style::kPoints, {}, 1});
+  // Where the data are (the curve beyond them is extrapolated), on both panels.
+  const auto [data_lo, data_hi] = std::minmax_element(d.slip.begin(), d.slip.end());
+  const std::string range = fmt::format(
+      "set xrange [0:{2}]\n"
+      "set object rect from {0},graph 0 to {1},graph 1 behind fc rgb '#f0f0f0' fs solid noborder\n"
+      "set label 'data from {0:.1f} to {1:.1f} % slip (grey)' at {0},graph 0.96 offset 0.5,0 front\n",
+      100.0 * *data_lo, 100.0 * *data_hi, 100.0 * s_hi);
+  data.extra = range;
+  resid.extra = range;
+  data.legend_outside = resid.legend_outside = true;
   calib::render_stack({data, resid}, dir / "field_fit.png");
 
-  calib::Figure eta(fmt::format("Traction efficiency, rho_i = {}", rho_i), "slip s [-]", "eta_t [-]");
+  calib::Figure eta(fmt::format("Traction efficiency, rho_i = {}", rho_i), "slip (%)", "eta_t [-]");
   eta.extra = "set yrange [0:1]";  // eta_t runs to -inf towards s~; the optimum is what matters
   std::vector<double> es, ev;
   for (int i = 0; i < kPlotPoints; ++i) {
     const double s = s1 * i / (kPlotPoints - 1);
-    es.push_back(s);
+    es.push_back(100.0 * s);
     ev.push_back(runtime::traction_efficiency(f.params, s, f.rho_e, rho_i));
   }
-  eta.series.push_back({"eta_t(s)", es, ev, calib::Style::kLines, {}});
+  eta.series.push_back({"eta_t(s)", es, ev, calib::Style::kLines, {}, 8});
+  eta.cb_lo = 0.0;
+  eta.cb_hi = 1.0;
   for (const SetpointRow& row : sp) {
     if (row.result.status != runtime::Status::kOk) continue;
-    eta.series.push_back({fmt::format("sigma = {}: s* = {:.1f} %", row.sigma, 100.0 * row.result.setpoint),
-                          {row.result.setpoint},
-                          {row.result.efficiency},
-                          calib::Style::kPoints, {}});
+    calib::Series marker{fmt::format("sigma = {}: s* = {:.1f} %", row.sigma, 100.0 * row.result.setpoint),
+                         {100.0 * row.result.setpoint}, {row.result.efficiency}, calib::Style::kMarkers};
+    marker.palette = row.sigma;  // viridis from efficiency (0) to pull (1)
+    eta.series.push_back(marker);
   }
   calib::render(eta, dir / "field_efficiency.png");
 }

@@ -29,7 +29,8 @@ namespace rt = traction::runtime;
 
 void write_csv(const std::filesystem::path& path, const std::string& header,
                const std::vector<std::string>& rows) {
-  std::string text = calib::provenance_comment() + header + "\n";
+  std::string text = calib::provenance_comment() + "# slips, set-points, s0 and eta_t as fractions (0.12 = 12 %)\n" +
+                     header + "\n";
   for (const std::string& r : rows) text += r + "\n";
   calib::write_file_atomically(path, text);
 }
@@ -45,17 +46,22 @@ void sigma_figure(const rt::Family<double>& family, const SetpointPlotsArgs& arg
   const rt::SetpointOptions<double> so;
   calib::Figure sp{fmt::format("Optimal set-point against sigma (rho_e = {}, rho_i = {})",
                                args.rho_e, args.rho_i),
-                   "sigma (0: efficiency ... 1: pull)", "set-point slip [%]"};
-  calib::Figure eff{"Traction efficiency at the set-point", "sigma", "eta_t [%]"};
+                   "sigma (0: efficiency ... 1: pull)", "set-point slip (%)"};
+  calib::Figure eff{"Traction efficiency at the set-point", "sigma", "eta_t (%)"};
   sp.legend_outside = eff.legend_outside = true;
+  // Soils coloured by k on the palette of family.png.
+  sp.cb_lo = eff.cb_lo = 1.0;
+  sp.cb_hi = eff.cb_hi = n;
   std::vector<std::string> rows;
   for (double frac : {0.0, 0.25, 0.5, 0.75, 1.0}) {
     const double k = 1.0 + frac * (n - 1.0);
     const rt::CurveParams<double> q = family.params_at(k);
     calib::Series line;
-    line.title = fmt::format("k = {:g} (kappa'(s1) = {:.3f})", k, rt::kappa_prime(q, s1));
+    line.title = fmt::format("k = {:g}, kappa'(s1) {:.3f}", k, rt::kappa_prime(q, s1));
+    line.palette = k;
     calib::Series line_eff;
     line_eff.title = line.title;
+    line_eff.palette = k;
     for (int i = 0; i <= 100; ++i) {
       const double sigma = i / 100.0;
       const auto r = rt::optimal_setpoint(
@@ -78,20 +84,19 @@ void sigma_figure(const rt::Family<double>& family, const SetpointPlotsArgs& arg
 }
 
 // 2. The set-point over estimated operating points (slip, kappa) for one rho_e and each
-//    sigma, coloured in bands; blank where the runtime answers UPD_CON = 0.
+//    sigma, on a continuous colour scale with a colour bar; blank where the runtime
+//    answers UPD_CON = 0.
 void map_figure(const rt::Family<double>& family, const SetpointPlotsArgs& args, const std::filesystem::path& dir) {
   const double n = family.size(), s1 = family.slip_max();
   const rt::SetpointOptions<double> so;
   const int ns = 201, nk = 161;
   const double kappa_lo = rt::kappa_prime(family.params_at(1.0), 0.0) - args.rho_e - 0.05;
   const double kappa_hi = rt::kappa_prime(family.params_at(n), s1) - args.rho_e + 0.05;
-  struct Cell {
-    double slip, kappa, setpoint;
-  };
   std::vector<calib::Figure> maps;
   std::vector<std::string> rows;
   for (double sigma : args.map_sigma) {
-    std::vector<Cell> cells;
+    calib::Series image{"", {}, {}, calib::Style::kImage};
+    double lo = INFINITY, hi = -INFINITY;
     for (int i = 0; i < ns; ++i) {
       for (int j = 0; j < nk; ++j) {
         const double s = s1 * i / (ns - 1);
@@ -103,32 +108,20 @@ void map_figure(const rt::Family<double>& family, const SetpointPlotsArgs& args,
                                    rt::status_name(a.status),
                                    a.lookup.upd_con() ? cell(a.lookup.index) : "",
                                    ok ? cell(a.setpoint.setpoint) : ""));
-        if (ok) cells.push_back({s, kappa, a.setpoint.setpoint});
+        image.x.push_back(100.0 * s);
+        image.y.push_back(kappa);
+        image.z.push_back(ok ? 100.0 * a.setpoint.setpoint : NAN);  // NaN: a blank cell
+        if (ok) lo = std::min(lo, 100.0 * a.setpoint.setpoint), hi = std::max(hi, 100.0 * a.setpoint.setpoint);
       }
     }
     calib::Figure map{fmt::format("Set-point over (slip, kappa), sigma = {}; blank: UPD_CON = 0", sigma),
-                      "estimated slip [%]", "estimated kappa [-]"};
+                      "estimated slip (%)", "estimated kappa [-]"};
     map.legend_outside = true;
-    if (!cells.empty()) {
-      const auto [lo_it, hi_it] = std::minmax_element(
-          cells.begin(), cells.end(), [](const Cell& a, const Cell& b) { return a.setpoint < b.setpoint; });
-      const double lo = lo_it->setpoint, hi = hi_it->setpoint;
-      const int bands = hi - lo > 1e-6 ? 8 : 1;
-      const double width = (hi - lo) / bands;
-      // Enough decimals that neighbouring band edges differ in the legend.
-      const int decimals = width > 0 ? std::max(1, static_cast<int>(std::ceil(-std::log10(100 * width))) + 1) : 1;
-      std::vector<calib::Series> band(bands);
-      for (int b = 0; b < bands; ++b) {
-        band[b].title = fmt::format("{:.{}f}-{:.{}f} %", 100 * (lo + b * width), decimals,
-                                    100 * (lo + (b + 1) * width), decimals);
-        band[b].style = calib::Style::kPoints;
-      }
-      for (const Cell& c : cells) {
-        const int b = width > 0 ? std::min(bands - 1, static_cast<int>((c.setpoint - lo) / width)) : 0;
-        band[b].x.push_back(100.0 * c.slip);
-        band[b].y.push_back(c.kappa);
-      }
-      map.series = band;
+    map.cb_label = "set-point (% slip)";
+    if (lo <= hi) {
+      map.cb_lo = lo;
+      map.cb_hi = hi > lo ? hi : lo + 1e-3;  // a colour bar needs a range
+      map.series.push_back(image);
     }
     for (double k : {1.0, n}) {
       calib::Series edge;

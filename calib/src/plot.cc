@@ -57,6 +57,7 @@ std::string style_clause(Style st) {
     case Style::kLinesPoints: return "with linespoints lw 1.5 pt 7 ps 0.6";
     case Style::kBand: return "with filledcurves fs transparent solid 0.25 noborder";
     case Style::kDashed: return "with lines lw 1.5 dt 2";
+    case Style::kMarkers: return "with points pt 7 ps 1.6";
     case Style::kErrorBars: return "with yerrorbars pt 7 ps 0.7 lw 1.5";
     case Style::kImage: return "with image";
   }
@@ -87,7 +88,9 @@ void append_figure(std::string& gp, const Figure& fig, int& block) {
       if (s.style == Style::kBand) {
         gp += fmt::format("{} {} {}\n", s.x[i], s.y[i], s.y_high[i]);
       } else if (s.style == Style::kErrorBars || s.style == Style::kImage) {
-        gp += fmt::format("{} {} {}\n", s.x[i], s.y[i], s.z[i]);
+        // gnuplot reads "NaN" (not fmt's "nan") as a value to leave blank.
+        gp += std::isnan(s.z[i]) ? fmt::format("{} {} NaN\n", s.x[i], s.y[i])
+                                 : fmt::format("{} {} {}\n", s.x[i], s.y[i], s.z[i]);
       } else {
         gp += fmt::format("{} {}\n", s.x[i], s.y[i]);
       }
@@ -194,7 +197,7 @@ void render_grid(const std::vector<Figure>& figs, int rows, int cols, const std:
     const double h = image_height(rows);
     // A grid keeps room at the top for one legend shared by its panels.
     gp += fmt::format("set multiplot layout {},{} margins {},{},{},{} spacing {},{}\n", rows, cols,
-                      cols > 1 ? 0.06 : 0.09, right ? (cols > 1 ? 0.97 : 0.74) : 0.96, 55.0 / h,
+                      cols > 1 ? 0.06 : 0.09, right ? (cols > 1 ? 0.97 : 0.70) : 0.96, 55.0 / h,
                       1.0 - (cols > 1 ? 110.0 : 40.0) / h, cols > 1 ? 0.06 : 0.0, 85.0 / h);
   }
   int block = 0;

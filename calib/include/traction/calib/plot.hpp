@@ -20,9 +20,10 @@
 
 namespace traction::calib {
 
-// kErrorBars: points with vertical bars of half-width z; kImage: a regular grid of
-// (x, y) cells coloured by z on the figure's palette, NaN cells left blank.
-enum class Style { kLines, kPoints, kLinesPoints, kBand, kDashed, kErrorBars, kImage };
+// kMarkers: large points for a few marked values; kErrorBars: points with vertical bars
+// of half-width z; kImage: a regular grid of (x, y) cells coloured by z on the figure's
+// palette, NaN cells left blank.
+enum class Style { kLines, kPoints, kLinesPoints, kBand, kDashed, kMarkers, kErrorBars, kImage };
 
 struct Series {
   Series() = default;
