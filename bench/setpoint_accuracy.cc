@@ -129,7 +129,7 @@ int main(int argc, char** argv) {
   std::filesystem::create_directories(out);
   calib::write_file_atomically(out / "accuracy.csv", csv);
   calib::Figure fig{"Set-point error against the true optimum, sigma = 0.25 (held-out Brixius soils)",
-                    "operating slip at the look-up [%]", "set-point - true optimum [slip pp]"};
+                    "operating slip at the look-up (%)", "set-point - true optimum [slip pp]"};
   fig.series = series;
   fig.legend_outside = true;
   calib::render(fig, out / "accuracy.png");

@@ -255,6 +255,22 @@ std::string soil_change_arrows(const Scenario& sc) {
   return extra;
 }
 
+// The spans of the trace with the drive train at its power limit, shaded; "" if none.
+// Gaps under 0.1 s (sensor noise dithering about the limit) are closed.
+std::string power_limited_spans(const std::vector<TraceRow>& trace) {
+  constexpr double kGap = 0.1;  // s
+  std::string extra;
+  for (std::size_t i = 0; i < trace.size(); ++i) {
+    if (!trace[i].power_limited) continue;
+    const std::size_t begin = i;
+    for (std::size_t j = i + 1; j < trace.size() && trace[j].time - trace[i].time <= kGap; ++j)
+      if (trace[j].power_limited) i = j;
+    extra += fmt::format("set object rect from {},graph 0 to {},graph 1 behind fc rgb '#f4c7c3' fs solid noborder\n",
+                         trace[begin].time, trace[i].time);
+  }
+  return extra;
+}
+
 // A column of the trace against time (valid_only: rows with a valid estimate).
 template <class Get>
 Series trace_series(const std::vector<TraceRow>& trace, Get get, bool valid_only) {
@@ -372,6 +388,10 @@ void plot_traces(const Study& study, const std::filesystem::path& dir, Written& 
   torque.series = {named(column([](const TraceRow& r) { return 0.5 * (r.torque[0] + r.torque[1]); }), "rear", 1),
                    named(column([](const TraceRow& r) { return 0.5 * (r.torque[2] + r.torque[3]); }), "front", 2)};
   for (Figure* f : {&speed, &slips, &torque}) f->extra = arrows;
+  if (const std::string spans = power_limited_spans(study.run.trace); !spans.empty()) {
+    slips.title += "; shaded: at the drive train's power limit";
+    slips.extra += spans;
+  }
   calib::render_stack({speed, slips, torque}, dir / "closed_loop.png");
   written.push_back(dir / "closed_loop.png");
 

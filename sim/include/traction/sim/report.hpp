@@ -7,10 +7,14 @@
 //                  speeds, true wheel slips, vehicle slip true / estimated, set-point,
 //                  drive torques (per wheel and the rear / front means), true and
 //                  estimated kappa and rho_e, estimate validity, draft, drive and
-//                  traction power, supervisor phase / event / status.
+//                  traction power, supervisor phase / event / status, power_limited
+//                  (1: the drive train's power limit held the torques down).
 //   summary.json   setpoint_updates [{t, setpoint, kappa, rho_e, slip, index, trigger}],
 //                  failed_updates, soils {"I": {conventional, optimal, full_power,
-//                  published: {the same three}, delta: {simulated - published}, ...}},
+//                  published: {the same three}, delta: {simulated - published}
+//                  (both only where published_reference is not "none: why"),
+//                  power_limit {limited_s, settled_share, full_power_slip,
+//                  setpoint_beyond_power}, ...}},
 //                  each row {s, kappa, eta_t, p_tr_kw, p_loss_kw, productivity_ha_h};
 //                  per soil also the new set-point's delay, the online NRMSE, the true
 //                  optimum and the family look-up status; the family and the energy
