@@ -58,6 +58,7 @@ std::string style_clause(Style st) {
     case Style::kBand: return "with filledcurves fs transparent solid 0.25 noborder";
     case Style::kDashed: return "with lines lw 1.5 dt 2";
     case Style::kMarkers: return "with points pt 7 ps 1.6";
+    case Style::kOpenMarkers: return "with points pt 6 ps 2.4 lw 2";
     case Style::kErrorBars: return "with yerrorbars pt 7 ps 0.7 lw 1.5";
     case Style::kImage: return "with image";
   }

@@ -342,8 +342,8 @@ void plot_setpoint_vs_sigma(const Study& study, const std::filesystem::path& dir
   const double s1 = study.calibration.s1;
 
   // Fig. 10: optimal slip against the strategy, on the true curves.
-  Figure sigma_fig{fmt::format("Optimal slip set-point against sigma (true curves); points: closed loop{} at sigma = {}",
-                               any_published(study) ? " and paper" : "", sc.supervisor.config.sigma),
+  Figure sigma_fig{fmt::format("Optimal slip set-point against sigma (true curves); dots: closed loop{} at sigma = {}",
+                               any_published(study) ? ", circles: paper" : "", sc.supervisor.config.sigma),
                    "sigma [-]", "set-point s* (% slip)"};
   int colour = 1;
   for (const SoilReport& r : study.soils) {
@@ -359,10 +359,10 @@ void plot_setpoint_vs_sigma(const Study& study, const std::filesystem::path& dir
     }
     sigma_fig.series.push_back(line);
     sigma_fig.series.push_back({"closed loop " + r.name, {sc.supervisor.config.sigma}, {100.0 * r.optimal.setpoint},
-                                Style::kPoints, {}, colour});
+                                Style::kMarkers, {}, colour});
     if (r.published[1])
       sigma_fig.series.push_back({"paper " + r.name, {sc.supervisor.config.sigma}, {100.0 * r.published[1]->slip},
-                                  Style::kLinesPoints, {}, colour});
+                                  Style::kOpenMarkers, {}, colour});
     ++colour;
   }
   calib::render(sigma_fig, dir / "setpoint_vs_sigma.png");

@@ -20,10 +20,11 @@
 
 namespace traction::calib {
 
-// kMarkers: large points for a few marked values; kErrorBars: points with vertical bars
+// kMarkers / kOpenMarkers: large filled / open circles for a few marked values (e.g.
+// simulated beside published); kErrorBars: points with vertical bars
 // of half-width z; kImage: a regular grid of (x, y) cells coloured by z on the figure's
 // palette, NaN cells left blank.
-enum class Style { kLines, kPoints, kLinesPoints, kBand, kDashed, kMarkers, kErrorBars, kImage };
+enum class Style { kLines, kPoints, kLinesPoints, kBand, kDashed, kMarkers, kOpenMarkers, kErrorBars, kImage };
 
 struct Series {
   Series() = default;
