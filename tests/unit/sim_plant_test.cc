@@ -72,6 +72,7 @@ TEST(SimPlant, SteadyStateIsAnEquilibriumWithDrivePowerEqualToTractionPlusLosses
   EXPECT_NEAR(now.drive, now.traction + now.losses(), 1e-9 * now.drive);
   const traction::sim::DriveCommand hold = plant.limit_commands(ss.torque);
   ASSERT_FALSE(hold.limited);
+  ASSERT_FALSE(hold.power_limited);
   for (int n = 0; n < 2000; ++n) plant.step(0.001, hold);
   EXPECT_NEAR(plant.speed(), ss.v, 1e-7);
   for (int j = 0; j < 4; ++j) EXPECT_NEAR(plant.omega()[j], ss.omega[j], 1e-7);
@@ -88,10 +89,26 @@ TEST(SimPlant, PowerLimitScalesAllDrivesAlike) {
   for (int j = 0; j < 4; ++j) big[j] = 3.0 * ss.torque[j];
   const traction::sim::DriveCommand cmd = plant.limit_commands(big);
   EXPECT_TRUE(cmd.limited);
+  EXPECT_TRUE(cmd.power_limited);
   double power = 0.0;
   for (int j = 0; j < 4; ++j) power += cmd.torque[j] * plant.omega()[j];
   EXPECT_NEAR(power, p.drive.power_limit, 1e-6);
   EXPECT_NEAR(cmd.torque[0] / cmd.torque[2], ss.torque[0] / ss.torque[2], 1e-12);
+}
+
+// The torque limit alone is not the power limit: a command above max_torque on one wheel
+// with the total power below the limit is limited, but not power-limited.
+TEST(SimPlant, TorqueLimitIsNotThePowerLimit) {
+  const PlantParams p = default_scenario().plant;
+  const Soil soil = soil_of("III");
+  const traction::sim::SteadyState ss = traction::sim::steady_state(p, soil, 0.1);
+  const traction::sim::Plant plant(p, {soil, soil, 0.0}, ss);
+  traction::sim::WheelArray cmd = ss.torque;
+  cmd[0] = -2.0 * p.drive.max_torque;  // braking: no drive power
+  const traction::sim::DriveCommand out = plant.limit_commands(cmd);
+  EXPECT_TRUE(out.limited);
+  EXPECT_FALSE(out.power_limited);
+  EXPECT_EQ(out.torque[0], -p.drive.max_torque);
 }
 
 TEST(SimPlant, FullPowerSlipDeliversThePowerLimit) {

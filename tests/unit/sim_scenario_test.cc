@@ -144,6 +144,32 @@ TEST(SimScenario, TheThreeSoilFamilyIsCalibratedFromTheDefaultSoils) {
           << i << "," << k;
 }
 
+// The paper's rows are a reference for the paper's set-up only: the shipped variants
+// (another estimator, noise, identification or family) keep it; another vehicle,
+// strategy or soil does not, and says which key differs.
+TEST(SimScenario, PublishedRowsAreAReferenceOnlyForThePapersSetUp) {
+  using traction::sim::paper_reference_mismatch;
+  const std::string dir = std::string(TRACTION_SOURCE_DIR) + "/sim/data/scenarios/";
+  for (const char* file : {"kalman.json", "noise_x10.json", "window.json", "three_soil_family.json"}) {
+    const traction::sim::Scenario sc = traction::sim::load_scenario(dir + file);
+    for (const char* soil : {"I", "II", "III"}) EXPECT_EQ(paper_reference_mismatch(sc, soil), "") << file << " " << soil;
+  }
+  const traction::sim::Scenario short_run = parse_scenario(R"({"duration": 8, "seed": 7})", "x.json");
+  EXPECT_EQ(paper_reference_mismatch(short_run, "I"), "");
+  EXPECT_EQ(paper_reference_mismatch(parse_scenario(R"({"vehicle": {"mass": 7000}})", "x.json"), "II"),
+            "the scenario's 'vehicle' is not the paper's");
+  EXPECT_EQ(paper_reference_mismatch(parse_scenario(R"({"supervisor": {"sigma": 0.5}})", "x.json"), "I"),
+            "the scenario's 'supervisor.sigma' is not the paper's");
+  EXPECT_EQ(paper_reference_mismatch(parse_scenario(R"({"supervisor": {"enabled": false}})", "x.json"), "I"),
+            "the scenario's 'supervisor.enabled' is not the paper's");
+  const traction::sim::Scenario soils = parse_scenario(
+      R"({"soils": {"I": {"published": "I", "draft_factor": 1.1}, "wet": {"a0": 0.3, "c0": 0.3, "b0": 6, "rho_e": 0.1}}})",
+      "x.json");
+  EXPECT_EQ(paper_reference_mismatch(soils, "I"), "soil 'I' is not the paper's soil I");
+  EXPECT_EQ(paper_reference_mismatch(soils, "II"), "");
+  EXPECT_EQ(paper_reference_mismatch(soils, "wet"), "soil 'wet' is not one of the paper's soils I, II, III");
+}
+
 TEST(SimScenario, ANewSoilCanBeDefinedAndScheduled) {
   const traction::sim::Scenario sc = parse_scenario(
       R"({"soils": {"wet": {"a0": 0.3, "c0": 0.3, "b0": 6, "rho_e": 0.1}},
