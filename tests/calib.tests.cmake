@@ -112,3 +112,16 @@ add_test(NAME cli.calibration_file_matches_compiled_in
                  -DSOURCE=${PROJECT_SOURCE_DIR} -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}/calibration_file
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/check_calibration_file.cmake)
 set_tests_properties(cli.calibration_file_matches_compiled_in PROPERTIES LABELS cli)
+
+# The calibration's figures (issue 13 item 7), written from the shipped curves and then
+# checked for what each must show (check_figures.cmake).
+add_test(NAME cli.calibration_plots
+         COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:calibrate>
+                 "-DARGS=--curves;${PROJECT_SOURCE_DIR}/data/soils.csv;--out;@OUT@;--plots;@WORK@/plots;-q"
+                 -DEXPECT_EXIT=0 "-DEXPECT_FILES=plots/fits.png;plots/family.png;plots/parameters.png"
+                 -DWORKDIR=${cli_work}/calibration_plots -P ${CMAKE_CURRENT_SOURCE_DIR}/run_cli_case.cmake)
+set_tests_properties(cli.calibration_plots PROPERTIES LABELS cli FIXTURES_SETUP calibration_plots)
+add_test(NAME cli.calibration_plots_written
+         COMMAND ${CMAKE_COMMAND} -DFIGURES=${cli_work}/calibration_plots/plots
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/check_figures.cmake)
+set_tests_properties(cli.calibration_plots_written PROPERTIES LABELS cli FIXTURES_REQUIRED calibration_plots)

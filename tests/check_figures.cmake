@@ -1,8 +1,10 @@
-# What `calibrate setpoint-plots` wrote, checked for content rather than existence:
-# each PNG starts with the PNG signature and is larger than an empty plot, each CSV has
-# its header and the rows the command computes (5 soils x 101 sigmas; the map's 2
-# strategies x 32361 grid points), and each gnuplot file holds its inline data blocks
-# with the rows of its curves (10 curves of 101 sigmas).
+# The figures a command wrote, checked for content rather than existence: each PNG
+# starts with the PNG signature and is larger than an empty plot, each CSV has its
+# header and the rows the command computes, and each gnuplot file holds its inline data
+# blocks and the elements the figure must show. FIGURES is the directory of either
+# `calibrate setpoint-plots` (5 soils x 101 sigmas; the maps' 2 strategies x 32361 grid
+# points; 10 curves of 101 sigmas) or `calibrate --curves data/soils.csv --plots`
+# (7 curves of 50 points, 25 family curves).
 # Usage: cmake -DFIGURES=dir -P check_figures.cmake
 function(fail what)
   message(FATAL_ERROR "${what}")
@@ -66,6 +68,49 @@ function(gp_block_rows name out)
   set(${out} "${counts}" PARENT_SCOPE)
 endfunction()
 
+# How often a regex occurs in a gnuplot file.
+function(gp_count name regex out)
+  file(READ ${FIGURES}/${name} text)
+  string(REGEX MATCHALL "${regex}" found "${text}")
+  list(LENGTH found n)
+  set(${out} ${n} PARENT_SCOPE)
+endfunction()
+
+function(expect_count name regex expected what)
+  gp_count(${name} "${regex}" n)
+  if(NOT n EQUAL expected)
+    fail("${name}: ${n} ${what}, expected ${expected}")
+  endif()
+endfunction()
+
+if(EXISTS ${FIGURES}/fits.png)
+  foreach(png fits.png family.png parameters.png)
+    check_png(${png})
+  endforeach()
+  check_csv(fits.csv "curve,slip,kappa_prime,fitted,residual" 350)
+  check_csv(family.csv "k,kappa50,a0,c0,b0,c1,b1,d" 25)
+  # fits: each fit in the legend with its NRMSE, one palette colour per curve (points,
+  # line, residuals), model and method in the title, slip in percent.
+  expect_count(fits.gp "\\(NRMSE [0-9.]+ %\\)" 7 "fits with their NRMSE in the legend")
+  expect_count(fits.gp "lc palette cb [1-7] " 21 "series coloured by the curve's palette colour")
+  expect_count(fits.gp "model two_exponential, method joint" 1 "titles naming model and method")
+  expect_count(fits.gp "set xlabel \"slip \\(%\\)\"" 2 "slip axes in percent")
+  # family: 25 curves coloured by k with a colour bar over [1, 25], the 7 reference curves
+  # marked at their k.
+  expect_count(family.gp "with lines lw 2 lc palette cb" 25 "family curves coloured by k")
+  expect_count(family.gp "set cbrange \\[1:25\\]" 1 "colour ranges [1, n]")
+  expect_count(family.gp "set cblabel \"" 1 "colour bars")
+  expect_count(family.gp "\\(at k = [0-9.]+\\)" 7 "reference curves marked at their k")
+  # parameters: six panels in a 2 x 3 grid, standard-error bars on the varying ones,
+  # the constant ones (c1, b1, d of the paper's model on these curves) said in words.
+  expect_count(parameters.gp "set multiplot layout 2,3" 1 "2 x 3 grids")
+  expect_count(parameters.gp "with yerrorbars" 3 "panels with standard-error bars")
+  expect_count(parameters.gp "on every curve" 3 "constant parameters said in words")
+endif()
+
+if(NOT EXISTS ${FIGURES}/setpoint_vs_sigma.png)
+  return()
+endif()
 check_png(setpoint_vs_sigma.png)
 check_png(setpoint_map.png)
 check_csv(setpoint_vs_sigma.csv "k,rho_e,rho_i,sigma,status,setpoint,s0,kappa,eta_t" 505)

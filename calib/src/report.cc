@@ -225,7 +225,7 @@ void write_calibration_plots(const CalibrationResult& r, const CurveSet& set,
   fam.cb_label = "curve index k";
   fam.legend_outside = true;
   fam.extra = slip_axis;
-  std::string fam_csv = provenance_comment() + "# kappa50 = kappa'(s1), a fraction\nk,kappa50";
+  std::string fam_csv = provenance_comment() + "# kappa50 = kappa'(s1); slips and kappa' as fractions\nk,kappa50";
   for (int i = 0; i < kP; ++i) fam_csv += std::string(",") + runtime::kParamNames[i];
   fam_csv += "\n";
   for (int k = 1; k <= n; ++k) {
