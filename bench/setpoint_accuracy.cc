@@ -9,9 +9,9 @@
 // percentage points per soil and sigma, for every curve model and calibration method
 // (a joint family that the checks refuse falls back to the paper's and is not listed
 // twice); written
-// (--out DIR, default setpoint_accuracy/): accuracy.csv and accuracy.png.
+// (--out-dir DIR, default setpoint_accuracy/): accuracy.csv and accuracy.png.
 //
-// Run: ./build/bench/setpoint_accuracy [--out DIR]
+// Run: ./build/bench/setpoint_accuracy [--out-dir DIR]
 
 #include <fmt/format.h>
 
@@ -57,9 +57,9 @@ struct Method {
 int main(int argc, char** argv) {
   std::filesystem::path out = "setpoint_accuracy";
   for (int i = 1; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--out") == 0 && i + 1 < argc) out = argv[++i];
+    if (std::strcmp(argv[i], "--out-dir") == 0 && i + 1 < argc) out = argv[++i];
     else {
-      std::fprintf(stderr, "usage: %s [--out DIR]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--out-dir DIR]\n", argv[0]);
       return 2;
     }
   }
@@ -129,7 +129,7 @@ int main(int argc, char** argv) {
   std::filesystem::create_directories(out);
   calib::write_file_atomically(out / "accuracy.csv", csv);
   calib::Figure fig{"Set-point error against the true optimum, sigma = 0.25 (held-out Brixius soils)",
-                    "operating slip at the look-up [%]", "set-point - true optimum [slip pp]"};
+                    "operating slip at the look-up (%)", "set-point - true optimum [slip pp]"};
   fig.series = series;
   fig.legend_outside = true;
   calib::render(fig, out / "accuracy.png");
