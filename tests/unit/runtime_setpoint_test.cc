@@ -56,18 +56,22 @@ double grid_argmax(const SetpointInput<double>& in, double lo, double hi, int po
   return best_s;
 }
 
-TEST(RuntimeSetpoint, NewtonsFunctionIsJPrimeTimesDSquared) {
-  // F = J' D^2 and F' as setpoint.hpp writes them, against central differences of J.
+TEST(RuntimeSetpoint, HalleysFunctionIsJPrimeTimesDSquared) {
+  // F = J' D^2, F' and F'' as setpoint.hpp writes them, against central differences of J
+  // and of F, F'; kappa' alongside against model.hpp.
   for (const auto& in : random_problems(300, 20)) {
     for (double s = 0.05; s <= in.s1 - 0.01; s += 0.05) {
       const double d = kappa_prime(in.params, s) + in.rho_i;
       if (d < 0.05) continue;
       const double h = 1e-5;
       const double j_prime = (objective(in, s + h) - objective(in, s - h)) / (2 * h);
-      const auto f = detail::slope(in, s);
+      const auto v = detail::slope(in, s);
+      const auto& f = v.f;
       EXPECT_NEAR(f.g, j_prime * d * d, 1e-7 * (1 + std::fabs(f.g)));
-      const auto fp = detail::slope(in, s + h), fm = detail::slope(in, s - h);
+      const auto fp = detail::slope(in, s + h).f, fm = detail::slope(in, s - h).f;
       EXPECT_NEAR(f.slope, (fp.g - fm.g) / (2 * h), 1e-5 * (1 + std::fabs(f.slope)));
+      EXPECT_NEAR(f.curvature, (fp.slope - fm.slope) / (2 * h), 1e-5 * (1 + std::fabs(f.curvature)));
+      EXPECT_DOUBLE_EQ(v.kappa_prime, kappa_prime(in.params, s));
       EXPECT_NEAR(detail::objective(in, s).value, objective(in, s), 1e-15);
     }
   }

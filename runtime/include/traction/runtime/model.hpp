@@ -78,7 +78,8 @@ constexpr bool model_fits(CurveModel m, int i) noexcept {
 // changes this function and model_fits, nothing else.
 //
 //   value  kappa'   = a0 - c0 E0 - c1 E1 - d s
-//   in s   kappa'_s  = b0 c0 E0 + b1 c1 E1 - d,  kappa'_ss = -(b0^2 c0 E0 + b1^2 c1 E1)
+//   in s   kappa'_s  = b0 c0 E0 + b1 c1 E1 - d,  kappa'_ss = -(b0^2 c0 E0 + b1^2 c1 E1),
+//          kappa'_sss = b0^3 c0 E0 + b1^3 c1 E1
 //   in q   d kappa'/d(a0, c0, b0, c1, b1, d) = (1, -E0, c0 s E0, -E1, c1 s E1, -s);
 //          the Hessian is non-zero only in d2/dc_j db_j = s E_j, d2/db_j^2 = -c_j s^2 E_j
 //   in k   for a family q(k) with dq/dk = v (family.hpp):
@@ -92,7 +93,7 @@ constexpr bool model_fits(CurveModel m, int i) noexcept {
 // ---------------------------------------------------------------------------------
 enum CurveJetPart : unsigned {
   kJetValue = 0u,     // kappa' alone
-  kJetSlip = 1u,      // ds, dss
+  kJetSlip = 1u,      // ds, dss, dsss
   kJetIndex = 2u,     // dk (pass dq/dk)
   kJetGradient = 4u,  // dq
   kJetHessian = 8u,   // d2q (the whole matrix, zeros included)
@@ -103,6 +104,7 @@ struct CurveJet {
   T value;                          // kappa'(s; q)
   T ds;                             // d kappa'/ds
   T dss;                            // d2 kappa'/ds2
+  T dsss;                           // d3 kappa'/ds3
   T dk;                             // d kappa'/dk along dq/dk
   T dq[kParamCount];                // d kappa'/dq_i
   T d2q[kParamCount][kParamCount];  // d2 kappa'/dq_i dq_j
@@ -120,6 +122,7 @@ template <unsigned Parts, typename T>
     const T t1 = q.c1 * e1;
     r.ds = q.b0 * t0 + q.b1 * t1 - q.d;
     r.dss = -(q.b0 * q.b0 * t0 + q.b1 * q.b1 * t1);
+    r.dsss = q.b0 * q.b0 * q.b0 * t0 + q.b1 * q.b1 * q.b1 * t1;
   }
   if constexpr ((Parts & kJetIndex) != 0u) {
     const CurveParams<T>& v = dq_dk;

@@ -132,35 +132,49 @@ struct Objective {
   T kappa;
   T efficiency;
 };
+// From kappa'(s) when it is known already (kp), else from an evaluation of the curve.
 template <typename T>
-Objective<T> objective(const SetpointInput<T>& in, T s) noexcept {
-  const T kp = kappa_prime(in.params, s);
+Objective<T> objective_at(const SetpointInput<T>& in, T s, T kp) noexcept {
   Objective<T> o{};
   o.kappa = kp - in.rho_e;
   o.efficiency = o.kappa / (kp + in.rho_i) * (T(1) - s);
   o.value = in.sigma * o.kappa + (T(1) - in.sigma) * o.efficiency;
   return o;
 }
-
-// What Newton's method works on. J' = sigma k1 + (1 - sigma) (h' (1 - s) - h) with
-// h = kappa / D, h' = rho k1 / D^2, rho = rho_e + rho_i, has a pole of order 2 where D
-// reaches 0 just left of s0, which ruins Newton's steps and the first secant near s0.
-// F = J' D^2 has the sign and the root of J' on [s0, s1] (D > 0 there), no pole, and no
-// division, which also keeps the dependency chain of an iteration short:
-//   F  = sigma k1 D^2 + w (rho k1 (1 - s) - kappa D),                    w = 1 - sigma
-//   F' = sigma D (k2 D + 2 k1^2) + w (rho (k2 (1 - s) - k1) - k1 (D + kappa)).
 template <typename T>
-RootValue<T> slope(const SetpointInput<T>& in, T s) noexcept {
-  // The curve and its first two slip derivatives at s: two exp calls.
+Objective<T> objective(const SetpointInput<T>& in, T s) noexcept {
+  return objective_at(in, s, kappa_prime(in.params, s));
+}
+
+// What Halley's method works on. J' = sigma k1 + (1 - sigma) (h' (1 - s) - h) with
+// h = kappa / D, h' = rho k1 / D^2, rho = rho_e + rho_i, has a pole of order 2 where D
+// reaches 0 just left of s0, which ruins the steps and the first secant near s0.
+// F = J' D^2 has the sign and the root of J' on [s0, s1] (D > 0 there), no pole, and no
+// division, which also keeps the dependency chain of an iteration short. With the
+// curve's slip derivatives k1, k2, k3 (D' = kappa' = k1):
+//   F   = sigma k1 D^2 + w (rho k1 (1 - s) - kappa D),                    w = 1 - sigma
+//   F'  = sigma D (k2 D + 2 k1^2) + w (rho (k2 (1 - s) - k1) - k1 (D + kappa))
+//   F'' = sigma (k3 D^2 + 6 k1 k2 D + 2 k1^3) + w (rho (k3 (1 - s) - 2 k2) - k2 (D + kappa) - 2 k1^2).
+// kappa' (c.value) comes along, for the objective at the end.
+template <typename T>
+struct SlopeValue {
+  RootValue<T> f;  // F, F', F''
+  T kappa_prime;   // kappa'(s)
+};
+template <typename T>
+SlopeValue<T> slope(const SetpointInput<T>& in, T s) noexcept {
+  // The curve and its first three slip derivatives at s: two exp calls.
   const CurveJet<T> c = curve_jet<kJetSlip>(in.params, s);
   const T rho = in.rho_e + in.rho_i;
   const T d = c.value + in.rho_i;
   const T kappa = c.value - in.rho_e;
   const T w = T(1) - in.sigma;
-  const T f = in.sigma * c.ds * d * d + w * (rho * c.ds * (T(1) - s) - kappa * d);
-  const T df = in.sigma * d * (c.dss * d + T(2) * c.ds * c.ds) +
-               w * (rho * (c.dss * (T(1) - s) - c.ds) - c.ds * (d + kappa));
-  return RootValue<T>{f, df};
+  const T k1 = c.ds, k2 = c.dss, k3 = c.dsss;
+  const T f = in.sigma * k1 * d * d + w * (rho * k1 * (T(1) - s) - kappa * d);
+  const T df = in.sigma * d * (k2 * d + T(2) * k1 * k1) + w * (rho * (k2 * (T(1) - s) - k1) - k1 * (d + kappa));
+  const T ddf = in.sigma * (k3 * d * d + T(6) * k1 * k2 * d + T(2) * k1 * k1 * k1) +
+                w * (rho * (k3 * (T(1) - s) - T(2) * k2) - k2 * (d + kappa) - T(2) * k1 * k1);
+  return SlopeValue<T>{RootValue<T>{f, df, ddf}, c.value};
 }
 
 template <typename T>
@@ -187,7 +201,8 @@ Status check_setpoint_input(const SetpointInput<T>& in, const SetpointOptions<T>
   if (q.a0 < T(0) || q.c0 < T(0) || q.b0 < T(0) || q.c1 < T(0) || q.b1 < T(0) || q.d < T(0))
     return Status::kNegativeParameter;
   if (!(slope_term(q) > T(0))) return Status::kFlatCurve;
-  if (!(kappa_prime(q, in.s1) + in.rho_i > T(0))) return Status::kNoTraction;
+  // Condition 3, kappa'(s1) + rho_i > 0 (kNoTraction), is tested by optimal_setpoint on
+  // the evaluation at s1 that the search needs anyway.
   return Status::kOk;
 }
 
@@ -205,21 +220,21 @@ T search_upper_bound(const SetpointInput<T>& in, T lo, int& evaluations) noexcep
   T a = lo, b = in.s1;  // k1(a) > 0 >= k1(b) bracket the peak (k1 decreases in s)
   ++evaluations;
   if (curve_jet<kJetSlip>(in.params, a).ds <= T(0)) return lo;
-  for (int i = 0; i < kMaxSetpointIterations && b - a > std::numeric_limits<T>::epsilon() * in.s1; ++i) {
-    const T m = a + (b - a) / T(2);
-    ++evaluations;
-    (curve_jet<kJetSlip>(in.params, m).ds > T(0) ? a : b) = m;
-  }
-  const T peak = a;
-  evaluations += 2;
-  if (!(kappa_prime(in.params, peak) - in.rho_e > T(0))) return peak;
-  if (kappa_prime(in.params, in.s1) - in.rho_e >= T(0)) return in.s1;
-  a = peak;
-  b = in.s1;  // kappa(a) > 0 > kappa(b)
-  for (int i = 0; i < kMaxSetpointIterations && b - a > std::numeric_limits<T>::epsilon() * in.s1; ++i) {
-    const T m = a + (b - a) / T(2);
-    ++evaluations;
-    (kappa_prime(in.params, m) - in.rho_e > T(0) ? a : b) = m;
+  // Pass 0 bisects for the peak (the sign change of k1), pass 1 for the zero of kappa
+  // past it; one loop for both keeps the firmware's code small.
+  for (int pass = 0; pass < 2; ++pass) {
+    for (int i = 0; i < kMaxSetpointIterations && b - a > std::numeric_limits<T>::epsilon() * in.s1; ++i) {
+      const T m = a + (b - a) / T(2);
+      ++evaluations;
+      const CurveJet<T> c = curve_jet<kJetSlip>(in.params, m);
+      ((pass == 0 ? c.ds : c.value - in.rho_e) > T(0) ? a : b) = m;
+    }
+    if (pass == 1) break;
+    const T peak = a;
+    evaluations += 2;
+    if (!(kappa_prime(in.params, peak) - in.rho_e > T(0))) return peak;
+    if (kappa_prime(in.params, in.s1) - in.rho_e >= T(0)) return in.s1;
+    b = in.s1;  // kappa(a) > 0 > kappa(b)
   }
   return b;
 }
@@ -237,14 +252,22 @@ T lower_bound_s0(const SetpointInput<T>& in, T ds, int& evaluations) noexcept {
   return in.s1;
 }
 
-// Newton on -F (increasing through the root) over [lo, hi] = [s0, s1].
+// Halley's method on -F (increasing through the root) over [lo, hi] = [s0, s1]. The
+// point it evaluated last is an end of the final bracket; it is returned in `at` with
+// kappa' there, so that the objective needs no further evaluation: bracketed_newton
+// closes the bracket to 2 (tol / 2) = tol, so that point is within tol of s*.
 template <typename T>
-Status newton_search(const SetpointInput<T>& in, T tol, T& lo, T& hi, RootValue<T> at_lo,
-                     RootValue<T> at_hi, int& evaluations) noexcept {
-  const auto negate = [](RootValue<T> v) { return RootValue<T>{-v.g, -v.slope}; };
-  const auto g = [&](T s) noexcept { return negate(slope(in, s)); };
-  return bracketed_newton(g, lo, hi, negate(at_lo), negate(at_hi), tol, T(0),
-                          kMaxSetpointIterations, evaluations);
+Status halley_search(const SetpointInput<T>& in, T tol, T& lo, T& hi, RootValue<T> at_lo,
+                     RootValue<T> at_hi, T& at, T& kappa_prime_at, int& evaluations) noexcept {
+  const auto negate = [](RootValue<T> v) { return RootValue<T>{-v.g, -v.slope, -v.curvature}; };
+  const auto g = [&](T s) noexcept {
+    const SlopeValue<T> v = slope(in, s);
+    at = s;
+    kappa_prime_at = v.kappa_prime;
+    return negate(v.f);
+  };
+  return bracketed_newton(g, lo, hi, secant_tangent_start(lo, hi, negate(at_lo), negate(at_hi)), tol / T(2),
+                          T(0), kMaxSetpointIterations, evaluations);
 }
 
 template <typename T>
@@ -285,30 +308,45 @@ SetpointResult<T> optimal_setpoint(const SetpointInput<T>& in,
   r.status = detail::check_setpoint_input(in, options);
   if (r.status != Status::kOk) return r;
 
+  // The slope at s1 also answers condition 3 (kNoTraction): one evaluation for both.
+  const detail::SlopeValue<T> at_s1 = detail::slope(in, in.s1);
+  ++r.evaluations;
+  if (!(at_s1.kappa_prime + in.rho_i > T(0))) {
+    r.status = Status::kNoTraction;
+    return r;
+  }
   T lo = detail::lower_bound_s0(in, options.slip_step, r.evaluations);
   T hi = detail::search_upper_bound(in, lo, r.evaluations);
   r.s0 = lo;
+  // The set-point and kappa' there (NaN: not evaluated yet).
+  T s = lo;
+  T kp = std::numeric_limits<T>::quiet_NaN();
   if (lo < hi) {
-    const detail::RootValue<T> at_lo = detail::slope(in, lo);
-    const detail::RootValue<T> at_hi = detail::slope(in, hi);
-    r.evaluations += 2;
-    if (!(at_lo.g > T(0))) {
-      hi = lo;
-    } else if (!(at_hi.g < T(0))) {
-      lo = hi;
+    const detail::SlopeValue<T> at_lo = detail::slope(in, lo);
+    const detail::SlopeValue<T> at_hi = hi == in.s1 ? at_s1 : detail::slope(in, hi);
+    r.evaluations += hi == in.s1 ? 1 : 2;
+    if (!(at_lo.f.g > T(0))) {
+      kp = at_lo.kappa_prime;
+    } else if (!(at_hi.f.g < T(0))) {
+      s = hi;
+      kp = at_hi.kappa_prime;
     } else if (options.method == SearchMethod::kGoldenSection) {
       r.status = detail::golden_search(in, options.tolerance, lo, hi, r.evaluations);
+      s = lo + (hi - lo) / T(2);
     } else {
-      r.status = detail::newton_search(in, options.tolerance, lo, hi, at_lo, at_hi, r.evaluations);
+      r.status = detail::halley_search(in, options.tolerance, lo, hi, at_lo.f, at_hi.f, s, kp, r.evaluations);
     }
   }
   if (r.status != Status::kOk) {
     r.s0 = T(0);
     return r;
   }
-  r.setpoint = lo == hi ? lo : lo + (hi - lo) / T(2);
-  const detail::Objective<T> at = detail::objective(in, r.setpoint);
-  ++r.evaluations;
+  if (!(kp == kp)) {  // golden section's middle, or s0 = s1
+    kp = kappa_prime(in.params, s);
+    ++r.evaluations;
+  }
+  r.setpoint = s;
+  const detail::Objective<T> at = detail::objective_at(in, s, kp);
   r.kappa = at.kappa;
   r.efficiency = at.efficiency;
   r.objective = at.value;

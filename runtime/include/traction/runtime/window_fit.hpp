@@ -235,8 +235,8 @@ Status fit_index(const Family<T>& family, const PointWindow<T, N>& w, const bool
   T lo = T(1);
   T hi = n;
   const T noise = T(4) * std::numeric_limits<T>::epsilon() * scale;
-  const Status st = bracketed_newton(g, lo, hi, lo_v, hi_v, index_tolerance<T>(family.size()), noise,
-                                     kMaxLookupIterations, calls);
+  const Status st = bracketed_newton(g, lo, hi, secant_tangent_start(lo, hi, lo_v, hi_v),
+                                     index_tolerance<T>(family.size()), noise, kMaxLookupIterations, calls);
   evaluations += calls * count_used(use, w.size());
   k = lo + (hi - lo) / T(2);
   return st;
