@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include "runtime_test_families.hpp"
 #include "traction/runtime/family.hpp"
@@ -48,6 +49,24 @@ TEST(RuntimeFamily, DerivativeInIndexMatchesFiniteDifference) {
         const FamilyValue<double> v = fam.value(k, s);
         EXPECT_NEAR(v.d_dk, fd, 1e-8) << "k " << k << " s " << s;
         EXPECT_DOUBLE_EQ(v.kappa_prime, fam.kappa_prime(k, s));
+      }
+    }
+  }
+}
+
+TEST(RuntimeFamily, SecondDerivativeInIndexMatchesFiniteDifference) {
+  // d2f/dk2 (the look-up's Halley steps) against the second difference of f itself.
+  std::vector<Calibration<double>> cals = {compiled_family(), two_exponential_family(), biased_family()};
+  for (const auto& c : testing::random_families(10, 3)) cals.push_back(c);
+  for (const auto& cal : cals) {
+    const auto fam = Family<double>::make(cal);
+    ASSERT_TRUE(fam.ok());
+    for (double k = 1.5; k <= fam.size() - 0.5; k += 0.37) {
+      for (double s : {0.01, 0.1, 0.3, 0.5}) {
+        const double h = 1e-3;
+        const double fd2 =
+            (fam.kappa_prime(k + h, s) - 2 * fam.kappa_prime(k, s) + fam.kappa_prime(k - h, s)) / (h * h);
+        EXPECT_NEAR(fam.value(k, s).d2_dk2, fd2, 1e-6 * (1 + std::fabs(fd2))) << "k " << k << " s " << s;
       }
     }
   }

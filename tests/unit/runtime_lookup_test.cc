@@ -72,8 +72,11 @@ TEST(RuntimeLookup, NewtonNeedsFewEvaluations) {
     worst = std::max(worst, r.evaluations);
     ++count;
   }
-  EXPECT_LT(static_cast<double>(total) / count, 8.0);
-  EXPECT_LE(worst, 20);
+  // The two ends, the start from their cubic Hermite model and Halley steps: measured
+  // 4.96 on average and 5 at worst (the secant/tangent start with Newton steps needed
+  // 6.8 and 8).
+  EXPECT_LT(static_cast<double>(total) / count, 5.5);
+  EXPECT_LE(worst, 6);
 }
 
 TEST(RuntimeLookup, ScanAgreesWithNewton) {

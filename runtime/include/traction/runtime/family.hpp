@@ -147,6 +147,7 @@ template <typename T>
 struct FamilyValue {
   T kappa_prime;  // f(k, s) = kappa'(s; q(k))
   T d_dk;         // df/dk
+  T d2_dk2;       // d2f/dk2
 };
 
 template <typename T>
@@ -183,11 +184,14 @@ class Family {
   T kappa_prime(T k, T s) const noexcept { return runtime::kappa_prime(cal_.params_at(k), s); }
   T spread(T s) const noexcept { return kappa_prime(T(cal_.n), s) - kappa_prime(T(1), s); }
 
-  // df/dk = sum_i (d kappa'/d q_i) (d q_i/d k) with d q_i/d k = b_i1 + 2 b_i2 k
-  // (curve_jet's part in k, model.hpp).
+  // df/dk = sum_i (d kappa'/d q_i) (d q_i/d k) with d q_i/d k = b_i1 + 2 b_i2 k, and
+  // d2f/dk2 with d2 q_i/dk2 = 2 b_i2 (curve_jet's parts in k, model.hpp).
   FamilyValue<T> value(T k, T s) const noexcept {
-    const CurveJet<T> j = curve_jet<kJetIndex>(cal_.params_at(k), s, cal_.params_slope_at(k));
-    return FamilyValue<T>{j.value, j.dk};
+    const auto& b = cal_.sub;
+    const CurveParams<T> half_curvature{b[kA0][2], b[kC0][2], b[kB0][2], b[kC1][2], b[kB1][2], b[kD][2]};
+    const CurveJet<T> j =
+        curve_jet<kJetIndex | kJetIndex2>(cal_.params_at(k), s, cal_.params_slope_at(k), half_curvature);
+    return FamilyValue<T>{j.value, j.dk, j.dkk};
   }
 
  private:

@@ -143,7 +143,7 @@ template <typename T>
   using std::fabs;
   const auto g = [&](T x) noexcept {
     const FamilyValue<T> v = family.value(x, s);
-    return RootValue<T>{v.kappa_prime - y, v.d_dk};
+    return RootValue<T>{v.kappa_prime - y, v.d_dk, v.d2_dk2};
   };
   T lo = T(1);
   T hi = T(family.size());

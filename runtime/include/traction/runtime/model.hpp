@@ -82,9 +82,11 @@ constexpr bool model_fits(CurveModel m, int i) noexcept {
 //          kappa'_sss = b0^3 c0 E0 + b1^3 c1 E1
 //   in q   d kappa'/d(a0, c0, b0, c1, b1, d) = (1, -E0, c0 s E0, -E1, c1 s E1, -s);
 //          the Hessian is non-zero only in d2/dc_j db_j = s E_j, d2/db_j^2 = -c_j s^2 E_j
-//   in k   for a family q(k) with dq/dk = v (family.hpp):
+//   in k   for a family q(k) with dq/dk = v and d2q/dk2 = 2 w (family.hpp):
 //          d kappa'/dk = sum_i (d kappa'/d q_i) v_i
 //                      = v_a0 - (v_c0 - c0 s v_b0) E0 - (v_c1 - c1 s v_b1) E1 - v_d s
+//          d2 kappa'/dk2 = 2 (w_a0 - (w_c0 - c0 s w_b0) E0 - (w_c1 - c1 s w_b1) E1 - w_d s)
+//                          + sum_j (2 v_cj - cj u_j) u_j E_j,   u_j = s v_bj
 //
 // The parts are chosen at compile time (a bit set of CurveJetPart), so that the
 // embedded callers pay only for what they use; members of parts not asked for are
@@ -97,6 +99,7 @@ enum CurveJetPart : unsigned {
   kJetIndex = 2u,     // dk (pass dq/dk)
   kJetGradient = 4u,  // dq
   kJetHessian = 8u,   // d2q (the whole matrix, zeros included)
+  kJetIndex2 = 16u,   // dkk (pass dq/dk and half d2q/dk2)
 };
 
 template <typename T>
@@ -106,13 +109,15 @@ struct CurveJet {
   T dss;                            // d2 kappa'/ds2
   T dsss;                           // d3 kappa'/ds3
   T dk;                             // d kappa'/dk along dq/dk
+  T dkk;                            // d2 kappa'/dk2 along q(k)
   T dq[kParamCount];                // d kappa'/dq_i
   T d2q[kParamCount][kParamCount];  // d2 kappa'/dq_i dq_j
 };
 
 template <unsigned Parts, typename T>
 [[gnu::always_inline]] inline CurveJet<T> curve_jet(const CurveParams<T>& q, T s,
-                                                    const CurveParams<T>& dq_dk = CurveParams<T>{}) noexcept {
+                                                    const CurveParams<T>& dq_dk = CurveParams<T>{},
+                                                    const CurveParams<T>& half_d2q_dk2 = CurveParams<T>{}) noexcept {
   const T e0 = detail::exponential(-q.b0 * s);
   const T e1 = detail::exponential(-q.b1 * s);
   CurveJet<T> r;
@@ -127,6 +132,14 @@ template <unsigned Parts, typename T>
   if constexpr ((Parts & kJetIndex) != 0u) {
     const CurveParams<T>& v = dq_dk;
     r.dk = v.a0 - (v.c0 - q.c0 * s * v.b0) * e0 - (v.c1 - q.c1 * s * v.b1) * e1 - v.d * s;
+  }
+  if constexpr ((Parts & kJetIndex2) != 0u) {
+    const CurveParams<T>& v = dq_dk;
+    const CurveParams<T>& w = half_d2q_dk2;
+    const T u0 = s * v.b0;
+    const T u1 = s * v.b1;
+    r.dkk = T(2) * (w.a0 - (w.c0 - q.c0 * s * w.b0) * e0 - (w.c1 - q.c1 * s * w.b1) * e1 - w.d * s) +
+            (T(2) * v.c0 - q.c0 * u0) * u0 * e0 + (T(2) * v.c1 - q.c1 * u1) * u1 * e1;
   }
   if constexpr ((Parts & kJetGradient) != 0u) {
     r.dq[kA0] = T(1);

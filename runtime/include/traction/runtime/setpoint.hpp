@@ -155,11 +155,13 @@ Objective<T> objective(const SetpointInput<T>& in, T s) noexcept {
 //   F   = sigma k1 D^2 + w (rho k1 (1 - s) - kappa D),                    w = 1 - sigma
 //   F'  = sigma D (k2 D + 2 k1^2) + w (rho (k2 (1 - s) - k1) - k1 (D + kappa))
 //   F'' = sigma (k3 D^2 + 6 k1 k2 D + 2 k1^3) + w (rho (k3 (1 - s) - 2 k2) - k2 (D + kappa) - 2 k1^2).
-// kappa' (c.value) comes along, for the objective at the end.
+// kappa' and its slope come along, for the objective at the end and the search's
+// upper bound.
 template <typename T>
 struct SlopeValue {
   RootValue<T> f;  // F, F', F''
   T kappa_prime;   // kappa'(s)
+  T k1;            // kappa'_s(s)
 };
 template <typename T>
 SlopeValue<T> slope(const SetpointInput<T>& in, T s) noexcept {
@@ -174,7 +176,7 @@ SlopeValue<T> slope(const SetpointInput<T>& in, T s) noexcept {
   const T df = in.sigma * d * (k2 * d + T(2) * k1 * k1) + w * (rho * (k2 * (T(1) - s) - k1) - k1 * (d + kappa));
   const T ddf = in.sigma * (k3 * d * d + T(6) * k1 * k2 * d + T(2) * k1 * k1 * k1) +
                 w * (rho * (k3 * (T(1) - s) - T(2) * k2) - k2 * (d + kappa) - T(2) * k1 * k1);
-  return SlopeValue<T>{RootValue<T>{f, df, ddf}, c.value};
+  return SlopeValue<T>{RootValue<T>{f, df, ddf}, c.value, k1};
 }
 
 template <typename T>
@@ -210,13 +212,11 @@ Status check_setpoint_input(const SetpointInput<T>& in, const SetpointOptions<T>
 // [s0, hi] with hi = s1 if kappa stays >= 0 past its peak s_p, else the zero s_e of kappa
 // past the peak (J(s_e) = 0 > J beyond it), or s_p itself when kappa never reaches 0
 // (a soil that gives no pull; J is strictly concave up to s_p). For d = 0, kappa'_s > 0
-// and hi = s1 without an evaluation. Bisection, at most kMaxSetpointIterations steps
-// each.
+// and hi = s1 without an evaluation. k1_at_s1: kappa'_s(s1). Bisection, at most
+// kMaxSetpointIterations steps each.
 template <typename T>
-T search_upper_bound(const SetpointInput<T>& in, T lo, int& evaluations) noexcept {
-  if (in.params.d == T(0)) return in.s1;
-  ++evaluations;
-  if (curve_jet<kJetSlip>(in.params, in.s1).ds >= T(0)) return in.s1;
+T search_upper_bound(const SetpointInput<T>& in, T lo, T k1_at_s1, int& evaluations) noexcept {
+  if (in.params.d == T(0) || k1_at_s1 >= T(0)) return in.s1;
   T a = lo, b = in.s1;  // k1(a) > 0 >= k1(b) bracket the peak (k1 decreases in s)
   ++evaluations;
   if (curve_jet<kJetSlip>(in.params, a).ds <= T(0)) return lo;
@@ -316,7 +316,7 @@ SetpointResult<T> optimal_setpoint(const SetpointInput<T>& in,
     return r;
   }
   T lo = detail::lower_bound_s0(in, options.slip_step, r.evaluations);
-  T hi = detail::search_upper_bound(in, lo, r.evaluations);
+  T hi = detail::search_upper_bound(in, lo, at_s1.k1, r.evaluations);
   r.s0 = lo;
   // The set-point and kappa' there (NaN: not evaluated yet).
   T s = lo;
