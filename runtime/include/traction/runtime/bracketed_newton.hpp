@@ -20,7 +20,6 @@
 // strictly inside the bracket, so it can never return a value outside [lo, hi].
 
 #include <cmath>
-#include <limits>
 
 #include "traction/runtime/status.hpp"
 

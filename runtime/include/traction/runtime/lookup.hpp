@@ -20,14 +20,17 @@
 //                          to 2e-4 in kappa' at worst for the shipped 25-curve family
 //                          (20 000 random points), while k itself can be off by up to
 //                          0.13 near min_slip, where the curves bunch together.
-//   LookupMethod::kNewton  the exact method, default: Newton's method on k inside the
-//                          bracket [1, n] (bracketed_newton.hpp), falling back to
-//                          bisection whenever a step would leave the bracket or shrink
-//                          it too slowly. Converges quadratically, typically in 3-4
-//                          evaluations of f and df/dk (which share two exp calls) after
-//                          the two at the ends, to |k - k*| <= index_tolerance(n)
-//                          (2.5e-9 for n = 25 in double, 1.2e-5 in float) or a residual
-//                          at the rounding level of f. Bisection alone would need
+//   LookupMethod::kNewton  the exact method, default: Halley's method on k inside the
+//                          bracket [1, n] (bracketed_newton.hpp; f, df/dk and d2f/dk2
+//                          share two exp calls), started from the root of the cubic
+//                          Hermite model of f through the two end evaluations
+//                          (hermite_start), falling back to bisection whenever a step
+//                          would leave the bracket or shrink it too slowly. It stops at
+//                          |k - k*| <= index_tolerance(n) (2.5e-9 for n = 25 in double,
+//                          1.2e-5 in float) or a residual at the rounding level of f:
+//                          for the shipped family after 2 evaluations past the ends in
+//                          float (3 in double; the secant/tangent start with Newton
+//                          steps needed up to 5 and 6). Bisection alone would need
 //                          log2(n / tol) ~ 33 steps; after kMaxLookupIterations it
 //                          reports Status::kNotConverged rather than a loose index.
 //
@@ -111,8 +114,9 @@ constexpr T index_tolerance(int n) noexcept {
   return T(n) * (four_eps > T(1e-10) ? four_eps : T(1e-10));
 }
 
-// Newton steps on the look-up's cubic model below, from the secant/tangent start: the
-// model is a polynomial, so a step costs a few multiplications, not a curve evaluation.
+// Newton steps on the look-up's cubic model below, from the secant root: the model is a
+// polynomial, so a step costs a few multiplications, not a curve evaluation (for the
+// shipped family three are as good as ten, two cost 0.1 evaluations more on average).
 inline constexpr int kModelSteps = 3;
 
 // Where to start Newton's method on g(k) = f(k, s) - y: the root of the cubic Hermite
@@ -121,8 +125,9 @@ inline constexpr int kModelSteps = 3;
 // k = lo + t (hi - lo), m = (hi - lo) g'. The two end evaluations are made anyway (the
 // bracket and the statuses need them), and f's dependence on k is smooth (q(k) is
 // quadratic), so this root is close: within 0.044 of the index for the shipped family
-// (100 000 random points) where the secant/tangent start is up to 2.8 away. The result
-// is only a start: if it is NaN or outside (lo, hi), bracketed_newton takes its own.
+// (100 000 random points) where the secant/tangent start is up to 2.8 away. Its
+// Newton steps start from the secant root. The result is only a start: if it is NaN
+// or outside (lo, hi), bracketed_newton starts in the middle.
 template <typename T>
 T hermite_start(T lo, T hi, RootValue<T> a, RootValue<T> b) noexcept {
   const T h = hi - lo;

@@ -36,29 +36,33 @@
 // Search. J is concave on [s0, s1], so J' = J_s is non-increasing and the maximiser s*
 // is  s0 if J'(s0) <= 0,   s1 if J'(s1) >= 0,   else the root of J' in (s0, s1).
 // Both methods start from this test (so sigma = 1, where J' = kappa_s > 0, gives
-// exactly s1) and keep a bracket [lo, hi] inside [s0, s1] that contains s*; they stop
-// when the bracket is at most 2 tolerance wide and return its middle, so that
+// exactly s1) and keep a bracket [lo, hi] inside [s0, s1] that contains s*, so that
 //
 //   |setpoint - s*| <= tolerance       (default 1e-6 in double, 1e-3 in float)
 //
 // and the set-point can never leave [s0, s1].
-//   SearchMethod::kNewton         default: Newton's method for the root of
-//                                 F = J' D^2, which has the sign and root of J' but
-//                                 not its 1/D^2 pole just left of s0, with analytic
-//                                 derivatives (the same two exp calls as J), inside
-//                                 the bracket (bracketed_newton.hpp: bisection when a
-//                                 step leaves it or stalls; the last point placed one
-//                                 tolerance beyond the Newton target so that the
-//                                 bracket closes from both sides). Typically 4-6
-//                                 evaluations in the search, plus 4 shared (s0, both
-//                                 ends, the result).
+//   SearchMethod::kNewton         default: Halley's method (Newton's with the second
+//                                 derivative; the enumerator keeps its name) for the
+//                                 root of F = J' D^2, which has the sign and root of J'
+//                                 but not its 1/D^2 pole just left of s0, with analytic
+//                                 derivatives (the same two exp calls as J), inside the
+//                                 bracket (bracketed_newton.hpp: bisection when a step
+//                                 leaves it or stalls; the last point placed a
+//                                 quarter tolerance beyond the target so that the
+//                                 bracket closes from both sides). It stops when the bracket is
+//                                 at most one tolerance wide and returns the point it
+//                                 evaluated last, an end of that bracket, whose kappa'
+//                                 it has: no evaluation for the result. Typically 3-4
+//                                 evaluations in the search, plus 2-3 shared (s1, which
+//                                 also decides kNoTraction, s0 and its slope).
 //   SearchMethod::kGoldenSection  the paper's suggestion (Kiefer 1953), for reference:
 //                                 one evaluation of J per step, bracket shrinking by
-//                                 0.618 per step, about 28 steps for 1e-6 on [0, 0.5].
-//                                 It compares J values, which agree to rounding within
-//                                 about sqrt(eps) of s*, so it cannot resolve finer
-//                                 than ~1e-8 (double) or ~3e-4 (float); Newton works on
-//                                 the sign of J' and has no such floor.
+//                                 0.618 per step, about 28 steps for 1e-6 on [0, 0.5];
+//                                 it stops at a bracket of two tolerances and returns
+//                                 its middle. It compares J values, which agree to
+//                                 rounding within about sqrt(eps) of s*, so it cannot
+//                                 resolve finer than ~1e-8 (double) or ~3e-4 (float);
+//                                 Halley works on the sign of J' and has no such floor.
 //
 // Example:
 //   traction::runtime::SetpointInput<double> in{r.params, /*rho_e*/ 0.05, /*rho_i*/ 0.04,
