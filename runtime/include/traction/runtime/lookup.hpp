@@ -20,14 +20,17 @@
 //                          to 2e-4 in kappa' at worst for the shipped 25-curve family
 //                          (20 000 random points), while k itself can be off by up to
 //                          0.13 near min_slip, where the curves bunch together.
-//   LookupMethod::kNewton  the exact method, default: Newton's method on k inside the
-//                          bracket [1, n] (bracketed_newton.hpp), falling back to
-//                          bisection whenever a step would leave the bracket or shrink
-//                          it too slowly. Converges quadratically, typically in 3-4
-//                          evaluations of f and df/dk (which share two exp calls) after
-//                          the two at the ends, to |k - k*| <= index_tolerance(n)
-//                          (2.5e-9 for n = 25 in double, 1.2e-5 in float) or a residual
-//                          at the rounding level of f. Bisection alone would need
+//   LookupMethod::kNewton  the exact method, default: Halley's method on k inside the
+//                          bracket [1, n] (bracketed_newton.hpp; f, df/dk and d2f/dk2
+//                          share two exp calls), started from the root of the cubic
+//                          Hermite model of f through the two end evaluations
+//                          (hermite_start), falling back to bisection whenever a step
+//                          would leave the bracket or shrink it too slowly. It stops at
+//                          |k - k*| <= index_tolerance(n) (2.5e-9 for n = 25 in double,
+//                          1.2e-5 in float) or a residual at the rounding level of f:
+//                          for the shipped family after 2 evaluations past the ends in
+//                          float (3 in double; the secant/tangent start with Newton
+//                          steps needed up to 5 and 6). Bisection alone would need
 //                          log2(n / tol) ~ 33 steps; after kMaxLookupIterations it
 //                          reports Status::kNotConverged rather than a loose index.
 //
@@ -111,24 +114,51 @@ constexpr T index_tolerance(int n) noexcept {
   return T(n) * (four_eps > T(1e-10) ? four_eps : T(1e-10));
 }
 
+// Newton steps on the look-up's cubic model below, from the secant root: the model is a
+// polynomial, so a step costs a few multiplications, not a curve evaluation (for the
+// shipped family three are as good as ten, two cost 0.1 evaluations more on average).
+inline constexpr int kModelSteps = 3;
+
+// Where to start Newton's method on g(k) = f(k, s) - y: the root of the cubic Hermite
+// interpolant of g through its values and slopes at the bracket's ends,
+//   P(t) = g_lo + m_lo t + (3 (g_hi - g_lo) - 2 m_lo - m_hi) t^2 + (2 (g_lo - g_hi) + m_lo + m_hi) t^3,
+// k = lo + t (hi - lo), m = (hi - lo) g'. The two end evaluations are made anyway (the
+// bracket and the statuses need them), and f's dependence on k is smooth (q(k) is
+// quadratic), so this root is close: within 0.044 of the index for the shipped family
+// (100 000 random points) where the secant/tangent start is up to 2.8 away. Its
+// Newton steps start from the secant root. The result is only a start: if it is NaN
+// or outside (lo, hi), bracketed_newton starts in the middle.
+template <typename T>
+T hermite_start(T lo, T hi, RootValue<T> a, RootValue<T> b) noexcept {
+  const T h = hi - lo;
+  const T m0 = h * a.slope;
+  const T m1 = h * b.slope;
+  const T c2 = T(3) * (b.g - a.g) - T(2) * m0 - m1;
+  const T c3 = T(2) * (a.g - b.g) + m0 + m1;
+  T t = a.g / (a.g - b.g);  // the secant root
+  for (int i = 0; i < kModelSteps; ++i)
+    t -= (a.g + t * (m0 + t * (c2 + t * c3))) / (m0 + t * (T(2) * c2 + T(3) * c3 * t));
+  return lo + h * t;
+}
+
 // The exact index by bracketed Newton on g(k) = f(k, s) - y, g(1) < 0 < g(n).
 template <typename T>
-Status newton_index(const Family<T>& family, T s, T y, const FamilyValue<T>& first,
+[[gnu::always_inline]] inline Status newton_index(const Family<T>& family, T s, T y, const FamilyValue<T>& first,
                     const FamilyValue<T>& last, T& k, int& evaluations) noexcept {
   using std::fabs;
   const auto g = [&](T x) noexcept {
     const FamilyValue<T> v = family.value(x, s);
-    return RootValue<T>{v.kappa_prime - y, v.d_dk};
+    return RootValue<T>{v.kappa_prime - y, v.d_dk, v.d2_dk2};
   };
   T lo = T(1);
   T hi = T(family.size());
   // f is a sum of terms of order 1: |g| within a couple of ulps of 1 + |y| is rounding,
   // its sign meaningless, and the bracket could not shrink further anyway.
   const T noise = T(2) * std::numeric_limits<T>::epsilon() * (T(1) + fabs(y));
-  const Status st = bracketed_newton(g, lo, hi, RootValue<T>{first.kappa_prime - y, first.d_dk},
-                                     RootValue<T>{last.kappa_prime - y, last.d_dk},
-                                     index_tolerance<T>(family.size()), noise,
-                                     kMaxLookupIterations, evaluations);
+  const RootValue<T> at_lo{first.kappa_prime - y, first.d_dk};
+  const RootValue<T> at_hi{last.kappa_prime - y, last.d_dk};
+  const Status st = bracketed_newton(g, lo, hi, hermite_start(lo, hi, at_lo, at_hi),
+                                     index_tolerance<T>(family.size()), noise, kMaxLookupIterations, evaluations);
   k = lo + (hi - lo) / T(2);
   return st;
 }
