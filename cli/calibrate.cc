@@ -115,9 +115,16 @@ void add_calibrate(CLI::App& app, traction::cli::CalibrateArgs& cal) {
       ->capture_default_str();
   app.add_option("--model", cal.model,
                  "two_exponential: the paper's kappa'(s) = a0 - c0 e^(-b0 s) - c1 e^(-b1 s); "
-                 "two_exponential_linear: with a falling term - d s, for curves that fall again at high slip")
-      ->check(CLI::IsMember({"two_exponential", "two_exponential_linear"}))
+                 "two_exponential_linear: with a falling term - d s, for curves that fall again at high slip; "
+                 "auto: both through the whole method, the one of least AICc on all points kept (a difference "
+                 "below 2 goes to two_exponential), each model's AICc, BIC and residual statistics printed")
+      ->check(CLI::IsMember({"two_exponential", "two_exponential_linear", "auto"}))
       ->capture_default_str();
+  app.add_option("--max-iterations", cal.max_iterations,
+                 "iteration limit of every Levenberg-Marquardt solve: each start of each curve fit and each "
+                 "joint fit (a fit that reaches it is reported as such)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000000));
   app.add_flag("-q,--quiet", cal.quiet, "no progress or summary on stdout");
 }
 

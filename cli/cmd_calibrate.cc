@@ -51,6 +51,7 @@ int run_calibrate(const CalibrateArgs& args) {
     opts.method = args.method == "joint" ? calib::Method::kJoint : calib::Method::kPaper;
     opts.model = args.model == "two_exponential_linear" ? runtime::CurveModel::kTwoExponentialLinear
                                                         : runtime::CurveModel::kTwoExponential;
+    opts.fit.solver.max_iterations = args.max_iterations;
     if (!args.quiet) {
       std::printf("calibrate: %zu curves from %s\n", set.curves.size(), args.curves.c_str());
       opts.progress = [](const std::string& line) {
@@ -58,7 +59,8 @@ int run_calibrate(const CalibrateArgs& args) {
         std::fflush(stdout);
       };
     }
-    const calib::CalibrationResult result = calib::calibrate(set, opts);
+    const calib::CalibrationResult result =
+        args.model == "auto" ? calib::calibrate_auto_model(set, opts) : calib::calibrate(set, opts);
     // A refused run still writes its diagnostics (the report says "ok": false and every
     // family it tried; the figures show the fits and the best family tried), never
     // the header: only the diagnostics group is committed.

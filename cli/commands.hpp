@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "traction/fit/solver_options.hpp"
+
 namespace traction::cli {
 
 // calibrate --curves FILE [--out PATH] [--report PATH] [--plots DIR]
@@ -15,7 +17,8 @@ struct CalibrateArgs {
   std::string report;  // empty: no JSON report
   std::string plots;   // empty: no plots
   std::string method = "joint";  // paper | joint
-  std::string model = "two_exponential";  // two_exponential | two_exponential_linear
+  std::string model = "two_exponential";  // two_exponential | two_exponential_linear | auto
+  int max_iterations = fit::LeastSquaresOptions{}.max_iterations;  // per Levenberg-Marquardt solve
   bool quiet = false;
 };
 int run_calibrate(const CalibrateArgs& args);

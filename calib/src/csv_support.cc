@@ -1,5 +1,6 @@
 #include "csv_support.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -86,6 +87,30 @@ double parse_finite(const std::string& cell, const char* column, const std::stri
                      std::string("'") + cell + "' in column '" + column + "' is not a finite number");
   }
   return *v;
+}
+
+double parse_weight(const std::string& cell, const std::string& file, unsigned line) {
+  const double w = parse_finite(cell, "weight", file, line);
+  if (!(w > 0.0)) throw InputError(file, line, fmt::format("weight {} is not positive", w));
+  return w;
+}
+
+void normalise_weights(std::vector<double>& weights, const std::string& file) {
+  if (weights.empty()) return;
+  const auto [lo, hi] = std::minmax_element(weights.begin(), weights.end());
+  if (!(*hi / *lo <= kMaxWeightRatio)) {
+    throw InputError(file, 0,
+                     fmt::format("weights range from {} to {}, more than a factor {:g}: a few points would "
+                                 "decide the fit alone",
+                                 *lo, *hi, kMaxWeightRatio));
+  }
+  // Divided by the largest first: a constant 4e-320 then becomes 1, not a cost below
+  // the solver's tolerances.
+  const double top = *hi;
+  double mean = 0.0;
+  for (double w : weights) mean += w / top;
+  mean /= static_cast<double>(weights.size());
+  for (double& w : weights) w = w / top / mean;
 }
 
 }  // namespace traction::calib::csv

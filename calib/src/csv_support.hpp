@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "traction/calib/curves_csv.hpp"
 #include "traction/calib/errors.hpp"
@@ -38,6 +39,17 @@ std::unique_ptr<io::ByteSourceBase> stream(const std::string& path, std::uint64_
 // inf, out of range) is an InputError naming the column.
 double parse_finite(const std::string& cell, const char* column, const std::string& file,
                     unsigned line);
+
+// Parses a point weight: a finite number > 0, else an InputError naming the line.
+double parse_weight(const std::string& cell, const std::string& file, unsigned line);
+
+// The weights of a file's points are relative inverse variances (1 / sigma_j^2 up to one
+// common factor): scaled in place to mean 1, so that a constant weight is the unweighted
+// fit and the costs stay at the size the solvers' tolerances are made for. The largest
+// may be at most kMaxWeightRatio times the smallest, else a few points would decide the
+// fit alone (InputError for the file, line 0).
+inline constexpr double kMaxWeightRatio = 1e6;
+void normalise_weights(std::vector<double>& weights, const std::string& file);
 
 // parse_curves_csv without the check of the number of curves: a curves file being
 // built (field --append-to-curves) may hold fewer than kMinCurves.

@@ -21,13 +21,14 @@ namespace traction::calib {
 
 namespace {
 
-constexpr const char* kHeader = "curve,slip,kappa_prime";
+constexpr const char* kHeader = "curve,slip,kappa_prime[,weight]";
 constexpr double kMaxAbsKappaPrime = runtime::kMaxAbsKappaInput;
 
 struct Row {
   double slip;
   double kappa_prime;
   unsigned line;
+  double weight;  // 1 without a weight column
 };
 
 void check_row(const Row& r, const std::string& file) {
@@ -105,24 +106,33 @@ CurveSet csv::parse_curve_rows(const std::string& text, const std::string& name)
   std::map<std::string, std::size_t> index_of;
   std::vector<std::string> labels;
   std::vector<std::vector<Row>> rows;
+  bool weighted = false;
   {
-    csv::Reader<3> reader(name, text.data(), text.data() + text.size());
+    csv::Reader<4> reader(name, text.data(), text.data() + text.size());
     try {
-      reader.read_header(io::ignore_no_column, "curve", "slip", "kappa_prime");
+      reader.read_header(io::ignore_missing_column, "curve", "slip", "kappa_prime", "weight");
     } catch (const io::error::base& e) {
       csv::rethrow(e, name, reader.get_file_line(), kHeader);
     }
-    std::string label, slip_cell, kp_cell;
+    for (const char* required : {"curve", "slip", "kappa_prime"}) {
+      if (!reader.has_column(required)) {
+        throw InputError(name, reader.get_file_line(),
+                         fmt::format("header has no column '{}': expected '{}'", required, kHeader));
+      }
+    }
+    weighted = reader.has_column("weight");
+    std::string label, slip_cell, kp_cell, w_cell;
     while (true) {
       try {
-        if (!reader.read_row(label, slip_cell, kp_cell)) break;
+        if (!reader.read_row(label, slip_cell, kp_cell, w_cell)) break;
       } catch (const io::error::base& e) {
         csv::rethrow(e, name, reader.get_file_line(), kHeader);
       }
       const unsigned line = reader.get_file_line();
       check_label(label, name, line);
       Row r{csv::parse_finite(slip_cell, "slip", name, line),
-            csv::parse_finite(kp_cell, "kappa_prime", name, line), line};
+            csv::parse_finite(kp_cell, "kappa_prime", name, line), line,
+            weighted ? csv::parse_weight(w_cell, name, line) : 1.0};
       check_row(r, name);
       auto [it, inserted] = index_of.emplace(label, labels.size());
       if (inserted) {
@@ -161,8 +171,19 @@ CurveSet csv::parse_curve_rows(const std::string& text, const std::string& name)
     for (const Row& r : rs) {
       curve.slip.push_back(r.slip);
       curve.kappa_prime.push_back(r.kappa_prime);
+      if (weighted) curve.weight.push_back(r.weight);
     }
     set.curves.push_back(std::move(curve));
+  }
+  if (weighted) {
+    // Scaled over the whole file, so that the curves keep their weights relative to
+    // each other (the joint fit weighs them against each other).
+    std::vector<double> all;
+    for (const ReferenceCurve& c : set.curves) all.insert(all.end(), c.weight.begin(), c.weight.end());
+    csv::normalise_weights(all, name);
+    std::size_t at = 0;
+    for (ReferenceCurve& c : set.curves)
+      for (double& w : c.weight) w = all[at++];
   }
   return set;
 }
@@ -180,7 +201,13 @@ void append_reference_curve(const std::string& path, const std::string& label,
   std::error_code ec;
   if (std::filesystem::exists(path, ec)) {
     text = read_input_file(path);
-    for (const ReferenceCurve& c : csv::parse_curve_rows(text, path).curves) {
+    const CurveSet existing = csv::parse_curve_rows(text, path);
+    if (!existing.curves.empty() && !existing.curves.front().weight.empty()) {
+      throw InputError(path, 1,
+                       "the file has a weight column and the fitted curve has no weights of its own: append to a "
+                       "file without weights, or add the curve with weights by hand");
+    }
+    for (const ReferenceCurve& c : existing.curves) {
       if (c.label == label) {
         throw InputError(path, c.first_line,
                          fmt::format("the file already has a curve '{}': choose another --label", label));

@@ -20,7 +20,6 @@ namespace {
 namespace rt = traction::runtime;
 
 constexpr double kMaxAbsKappa = rt::kMaxAbsKappaInput;  // a reader's limit: constants.hpp
-constexpr double kMaxWeightRatio = 1e6;   // largest / smallest point weight
 constexpr double kSampleJitter = 0.1;     // relative deviation of an interval from T_s
 constexpr double kMaxUnevenShare = 0.01;  // share of such intervals a log may have
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -129,8 +128,7 @@ FieldData read_points(const std::string& name, const FieldDataOptions& opt) {
     }
     double w = 1.0;
     if (weighted) {
-      w = csv::parse_finite(w_cell, "weight", name, line);
-      if (!(w > 0.0)) throw InputError(name, line, fmt::format("weight {} is not positive", w));
+      w = csv::parse_weight(w_cell, name, line);
     }
     if (s < 0.0) {
       ++d.skipped["negative_slip"];
@@ -144,23 +142,7 @@ FieldData read_points(const std::string& name, const FieldDataOptions& opt) {
     }
   }
   if (d.rows == 0) throw InputError(name, 0, "no data rows after the header");
-  if (!d.weight.empty()) {
-    // Weights are relative: scaled to mean 1 (a constant 4e-320 is then the unweighted
-    // fit, not a cost below the solver's tolerances), and at most kMaxWeightRatio apart
-    // (else a few points decide the fit alone).
-    const auto [lo, hi] = std::minmax_element(d.weight.begin(), d.weight.end());
-    if (!(*hi / *lo <= kMaxWeightRatio)) {
-      throw InputError(name, 0,
-                       fmt::format("weights range from {} to {}, more than a factor {:g}: a few points would "
-                                   "decide the fit alone",
-                                   *lo, *hi, kMaxWeightRatio));
-    }
-    const double top = *hi;
-    double mean = 0.0;
-    for (double w : d.weight) mean += w / top;
-    mean /= static_cast<double>(d.weight.size());
-    for (double& w : d.weight) w = w / top / mean;
-  }
+  csv::normalise_weights(d.weight, name);
   return d;
 }
 

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <iterator>
 #include <limits>
 #include <numeric>
 #include <optional>
@@ -61,7 +62,7 @@ void fit_stage1(const CurveSet& set, const CalibrationOptions& o, CalibrationRes
     CurveResult cr;
     cr.label = c.label;
     cr.first_line = c.first_line;
-    cr.fit = fit::fit_curve(c.slip, c.kappa_prime, {}, fo);
+    cr.fit = fit::fit_curve(c.slip, c.kappa_prime, c.weight, fo);
     if (!cr.fit.usable()) {
       throw Refusal(fmt::format("{}:{}: the fit of curve '{}' failed ({}: {})", set.file, c.first_line, c.label,
                                 fit::to_string(cr.fit.termination), cr.fit.message));
@@ -90,7 +91,7 @@ void fit_stage1(const CurveSet& set, const CalibrationOptions& o, CalibrationRes
     fit::CurveFitOptions one = fo;
     one.single_exponential = true;
     one.start.reset();
-    cr.one_exponential = fit::fit_curve(c.slip, c.kappa_prime, {}, one);
+    cr.one_exponential = fit::fit_curve(c.slip, c.kappa_prime, c.weight, one);
     previous = cr.fit.params;
     ++done;
     if (o.progress) {
@@ -386,8 +387,11 @@ fit::FamilyConditions conditions_for(const CalibrationResult& r, const Calibrati
   return c;
 }
 
-// 1/2 sum of squared residuals of the family over every reference point, each curve at
-// its index: what the joint method minimises, and how the methods are compared.
+// The weight of point l of a curve (curves_csv.hpp): 1 without a weight column.
+double point_weight(const ReferenceCurve& d, std::size_t l) { return d.weight.empty() ? 1.0 : d.weight[l]; }
+
+// 1/2 sum of weighted squared residuals of the family over every reference point, each
+// curve at its index: what the joint method minimises, and how the methods are compared.
 double family_cost(const CurveSet& set, const CalibrationResult& r, const runtime::Calibration<double>& cal,
                    const std::vector<double>& index) {
   double cost = 0.0;
@@ -396,7 +400,7 @@ double family_cost(const CurveSet& set, const CalibrationResult& r, const runtim
     const fit::Params q = cal.params_at(index[j]);
     for (std::size_t l = 0; l < d.slip.size(); ++l) {
       const double e = d.kappa_prime[l] - runtime::kappa_prime(q, d.slip[l]);
-      cost += 0.5 * e * e;
+      cost += 0.5 * point_weight(d, l) * e * e;
     }
   }
   return cost;
@@ -413,7 +417,7 @@ double closest_index(const runtime::Calibration<double>& cal, const ReferenceCur
     double sse = 0.0;
     for (std::size_t l = 0; l < d.slip.size(); ++l) {
       const double e = d.kappa_prime[l] - runtime::kappa_prime(q, d.slip[l]);
-      sse += e * e;
+      sse += point_weight(d, l) * e * e;
     }
     if (sse < best) best = sse, at = k;
   }
@@ -482,9 +486,9 @@ Family joint_family(const CurveSet& set, CalibrationResult& r, const Calibration
   std::vector<fit::IndexedCurve> data;
   for (std::size_t j = 0; j < m; ++j) {
     const ReferenceCurve& d = set.curve(r.curves[j].label);
-    fit::IndexedCurve c{d.slip, d.kappa_prime, 1.0, j > 0 && j + 1 < m, {}};
+    fit::IndexedCurve c{d.slip, d.kappa_prime, 1.0, j > 0 && j + 1 < m, d.weight};
     if (d.slip.size() > kJointPoints) {
-      fit::BinnedPoints b = fit::bin_by_slip(d.slip, d.kappa_prime, {}, static_cast<int>(kJointPoints));
+      fit::BinnedPoints b = fit::bin_by_slip(d.slip, d.kappa_prime, d.weight, static_cast<int>(kJointPoints));
       c.slip = std::move(b.slip);
       c.kappa_prime = std::move(b.kappa_prime);
       c.weight = std::move(b.weight);
@@ -539,7 +543,7 @@ Family joint_family(const CurveSet& set, CalibrationResult& r, const Calibration
   Family best;
   for (const Start& s : starts) {
     Family f;
-    f.joint = fit::fit_family(curves_at(s.index), s.cal);
+    f.joint = fit::fit_family(curves_at(s.index), s.cal, {o.fit.solver});
     f.cal = f.joint.calibration;
     f.index = f.joint.index.empty() ? s.index : f.joint.index;
     f.method = "joint from " + s.name;
@@ -590,7 +594,7 @@ void finish_family(const CurveSet& set, CalibrationResult& r, const Family& f) {
     CurveResult& c = r.curves[j];
     c.family_index = f.index[j];
     const ReferenceCurve& d = set.curve(c.label);
-    c.family_nrmse = fit::curve_nrmse(r.calibration.params_at(c.family_index), d.slip, d.kappa_prime);
+    c.family_nrmse = fit::curve_nrmse(r.calibration.params_at(c.family_index), d.slip, d.kappa_prime, d.weight);
   }
 }
 
@@ -644,6 +648,119 @@ CalibrationResult calibrate(const CurveSet& set, const CalibrationOptions& optio
     options.progress(fmt::format("family: {} ({} attempts)", r.ok ? chosen.method : "none valid", r.attempts.size()));
   }
   return r;
+}
+
+namespace {
+
+// Residuals this far below the range of the data are its rounding (the same level at
+// which fit_curve calls two fits equally exact).
+constexpr double kRoundingFraction = 1e-9;
+
+}  // namespace
+
+ModelScore score_model(const CurveSet& set, const CalibrationResult& r) {
+  ModelScore m;
+  m.model = r.options.model;
+  m.ok = r.ok;
+  m.refusal = r.refusal;
+  if (!r.has_family) return m;
+  double rss = 0.0, sum_w = 0.0, sum_wr = 0.0, dw_num = 0.0;
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (const CurveResult& c : r.curves) {
+    const ReferenceCurve& d = set.curve(c.label);
+    const fit::Params q = r.calibration.params_at(c.family_index);
+    int plus = 0, minus = 0, runs = 0, last_sign = 0;
+    double previous = 0.0;
+    for (std::size_t l = 0; l < d.slip.size(); ++l) {
+      const double w = point_weight(d, l);
+      const double e = d.kappa_prime[l] - runtime::kappa_prime(q, d.slip[l]);
+      const double we = std::sqrt(w) * e;
+      rss += w * e * e;
+      sum_w += w;
+      sum_wr += w * e;
+      if (l > 0) dw_num += (we - previous) * (we - previous);
+      previous = we;
+      m.max_abs_residual = std::max(m.max_abs_residual, std::fabs(e));
+      lo = std::min(lo, d.kappa_prime[l]), hi = std::max(hi, d.kappa_prime[l]);
+      const int sign = e > 0.0 ? 1 : e < 0.0 ? -1 : 0;
+      if (sign == 0) continue;  // an exact point belongs to no run
+      (sign > 0 ? plus : minus) += 1;
+      if (sign != last_sign) ++runs;
+      last_sign = sign;
+    }
+    m.runs += runs;
+    if (plus + minus > 0) m.expected_runs += 1.0 + 2.0 * plus * minus / static_cast<double>(plus + minus);
+    m.points += static_cast<int>(d.slip.size());
+  }
+  const double range = hi - lo;
+  m.nrmse = range > 0.0 ? std::sqrt(rss / sum_w) / range : std::numeric_limits<double>::infinity();
+  m.durbin_watson = rss > 0.0 ? dw_num / rss : 0.0;
+  m.mean_residual = sum_wr / sum_w;
+  m.rss = std::max(rss, sum_w * (kRoundingFraction * range) * (kRoundingFraction * range));
+  for (int i = 0; i < kP; ++i) {
+    const bool held = std::all_of(std::begin(r.calibration.sub[i]), std::end(r.calibration.sub[i]),
+                                  [](double b) { return b == 0.0; });
+    m.parameters += held ? 0 : runtime::kSubparamsPerParam;
+  }
+  if (r.options.method == Method::kJoint) m.parameters += static_cast<int>(r.curves.size()) - 2;
+  const double n = m.points, k = m.parameters;
+  m.aic = n * std::log(m.rss / n) + 2.0 * k;
+  m.aicc = n - k - 1.0 > 0.0 ? m.aic + 2.0 * k * (k + 1.0) / (n - k - 1.0) : std::numeric_limits<double>::infinity();
+  m.bic = n * std::log(m.rss / n) + k * std::log(n);
+  return m;
+}
+
+CalibrationResult calibrate_auto_model(const CurveSet& set, const CalibrationOptions& options) {
+  std::vector<CalibrationResult> results;
+  ModelSelection sel;
+  // Simpler first: the paper's model has fewer parameters.
+  for (runtime::CurveModel model : {runtime::CurveModel::kTwoExponential, runtime::CurveModel::kTwoExponentialLinear}) {
+    CalibrationOptions o = options;
+    o.model = model;
+    if (options.progress) {
+      const std::string name = runtime::model_name(model);
+      o.progress = [name, &options](const std::string& line) { options.progress(name + ": " + line); };
+    }
+    results.push_back(calibrate(set, o));
+    sel.candidates.push_back(score_model(set, results.back()));
+  }
+  const ModelScore& simple = sel.candidates[0];
+  const ModelScore& rich = sel.candidates[1];
+  std::size_t pick = 0;
+  if (simple.ok && rich.ok) {
+    const double delta = simple.aicc - rich.aicc;  // > 0: the richer model is better
+    const double size = std::fabs(delta);
+    const char* strength = size > kDecisiveAicc ? "decisive (> 10)" : size < kNoPreferenceAicc ? "no preference (< 2)"
+                                                                                               : "substantial (2 to 10)";
+    if (delta >= kNoPreferenceAicc) {
+      pick = 1;
+      sel.reason = fmt::format("AICc {:.2f} against {:.2f}: {} is lower by {:.2f}, {} evidence for it", rich.aicc,
+                               simple.aicc, runtime::model_name(rich.model), delta, strength);
+    } else {
+      sel.reason = delta > 0.0
+                       ? fmt::format("AICc {:.2f} against {:.2f}: {} is lower by only {:.2f}, {}, so the simpler model",
+                                     rich.aicc, simple.aicc, runtime::model_name(rich.model), delta, strength)
+                       : fmt::format("AICc {:.2f} against {:.2f}: {} is lower by {:.2f}, {} evidence for it",
+                                     simple.aicc, rich.aicc, runtime::model_name(simple.model), -delta, strength);
+    }
+    sel.delta_aicc = pick == 0 ? rich.aicc - simple.aicc : delta;
+  } else if (rich.ok) {
+    pick = 1;
+    sel.reason = fmt::format("only {} gives a valid family ({}: {})", runtime::model_name(rich.model),
+                             runtime::model_name(simple.model), simple.refusal);
+  } else {
+    sel.reason = simple.ok ? fmt::format("only {} gives a valid family ({}: {})", runtime::model_name(simple.model),
+                                         runtime::model_name(rich.model), rich.refusal)
+                           : std::string("neither model gives a valid family");
+  }
+  CalibrationResult chosen = std::move(results[pick]);
+  sel.chosen = chosen.options.model;
+  if (options.progress) {
+    options.progress(fmt::format("model: {} ({})", runtime::model_name(sel.chosen), sel.reason));
+  }
+  chosen.has_model_selection = true;
+  chosen.model_selection = std::move(sel);
+  return chosen;
 }
 
 }  // namespace traction::calib

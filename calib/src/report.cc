@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include "traction/calib/atomic_file.hpp"
 #include "traction/calib/plot.hpp"
@@ -41,6 +42,55 @@ std::vector<double> grid(double lo, double hi, int n) {
   std::vector<double> g;
   for (int i = 0; i < n; ++i) g.push_back(lo + (hi - lo) * i / (n - 1));
   return g;
+}
+
+nlohmann::json finite_or_null(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); }
+
+nlohmann::json model_selection_json(const ModelSelection& sel) {
+  nlohmann::json c = nlohmann::json::array();
+  for (const ModelScore& m : sel.candidates) {
+    nlohmann::json e{{"model", runtime::model_name(m.model)}, {"valid", m.ok}};
+    if (!m.ok) e["refusal"] = m.refusal;
+    if (m.points > 0) {
+      e.update({{"points", m.points},
+                {"parameters", m.parameters},
+                {"rss", m.rss},
+                {"nrmse", finite_or_null(m.nrmse)},
+                {"aic", m.aic},
+                {"aicc", finite_or_null(m.aicc)},
+                {"bic", m.bic},
+                {"max_abs_residual", m.max_abs_residual},
+                {"mean_residual", m.mean_residual},
+                {"durbin_watson", m.durbin_watson},
+                {"runs", m.runs},
+                {"expected_runs", m.expected_runs}});
+    }
+    c.push_back(e);
+  }
+  return {{"candidates", c},
+          {"chosen", runtime::model_name(sel.chosen)},
+          {"delta_aicc", sel.delta_aicc},
+          {"reason", sel.reason},
+          {"rule", "least AICc of the final family on all reference points; a difference below 2 goes to the "
+                   "simpler model (no preference), above 10 is decisive; parameters: 3 per row of q(k) not held "
+                   "at 0, plus the joint method's fitted curve indices"}};
+}
+
+std::string model_selection_text(const ModelSelection& sel) {
+  std::string s = "model selection (--model auto; the final family on all reference points):\n";
+  s += "  model                    k      RSS         NRMSE %   AICc        BIC         max|r|    mean r      DW     runs (expected)\n";
+  for (const ModelScore& m : sel.candidates) {
+    if (m.points == 0) {
+      s += fmt::format("  {:<22} no family: {}\n", runtime::model_name(m.model), m.refusal);
+      continue;
+    }
+    s += fmt::format("  {:<22} {:3d}  {:10.4g}  {:9.4f}  {:10.2f}  {:10.2f}  {:8.5f}  {:10.3g}  {:5.2f}  {} ({:.1f}){}\n",
+                     runtime::model_name(m.model), m.parameters, m.rss, 100.0 * m.nrmse, m.aicc, m.bic,
+                     m.max_abs_residual, m.mean_residual, m.durbin_watson, m.runs, m.expected_runs,
+                     m.ok ? "" : "  (refused)");
+  }
+  s += fmt::format("  chosen: {}: {}\n", runtime::model_name(sel.chosen), sel.reason);
+  return s;
 }
 
 }  // namespace
@@ -87,6 +137,7 @@ nlohmann::json calibration_report(const CalibrationResult& r) {
   }
   j["curves"] = curves;
   j["warnings"] = r.warnings;
+  if (r.has_model_selection) j["model_selection"] = model_selection_json(r.model_selection);
   if (!r.has_family) return j;
   j["regression_on_kappa50_nrmse"] = nrmse_json(r.stage2);
   j["regression_on_k_nrmse"] = nrmse_json(r.stage3);
@@ -128,6 +179,7 @@ nlohmann::json calibration_report(const CalibrationResult& r) {
 
 std::string calibration_summary(const CalibrationResult& r) {
   std::string s;
+  if (r.has_model_selection) s += model_selection_text(r.model_selection);
   s += fmt::format("input {} (sha256 {})\n", r.input_file, r.input_sha256.substr(0, 16));
   s += "stage 1: per-curve fits (paper: NRMSE below 0.1 % on its Soehne curves)\n";
   s += "  curve            kappa'50   NRMSE %   family NRMSE %   a0        c0        b0        c1        b1        d\n";

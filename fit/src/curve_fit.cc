@@ -567,16 +567,14 @@ BinnedPoints bin_by_slip(const std::vector<double>& slip, const std::vector<doub
 }
 
 double curve_nrmse(const Params& q, const std::vector<double>& slip,
-                   const std::vector<double>& kappa_prime) {
+                   const std::vector<double>& kappa_prime, const std::vector<double>& weights) {
   if (slip.empty()) return std::numeric_limits<double>::infinity();
-  double sse = 0.0;
-  for (std::size_t j = 0; j < slip.size(); ++j) {
-    const double r = kappa_prime[j] - runtime::kappa_prime(q, slip[j]);
-    sse += r * r;
-  }
+  const Data d{slip, kappa_prime, weights};
+  double total = 0.0;
+  for (std::size_t j = 0; j < slip.size(); ++j) total += d.weight(j);
   const auto [lo, hi] = std::minmax_element(kappa_prime.begin(), kappa_prime.end());
   const double range = *hi - *lo;
-  const double rmse = std::sqrt(sse / static_cast<double>(slip.size()));
+  const double rmse = std::sqrt(sse_of(d, q) / total);
   return range > 0.0 ? rmse / range : std::numeric_limits<double>::infinity();
 }
 
@@ -671,8 +669,10 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
   out.iterations = static_cast<int>(best.summary.iterations.size()) - 1;
   out.initial_cost = best.summary.initial_cost;
   out.final_cost = 0.5 * best_sse;
-  out.rmse = std::sqrt(best_sse / static_cast<double>(slip.size()));
-  out.nrmse = curve_nrmse(out.params, slip, kappa_prime);
+  double total_weight = 0.0;
+  for (std::size_t j = 0; j < slip.size(); ++j) total_weight += d.weight(j);
+  out.rmse = std::sqrt(best_sse / total_weight);
+  out.nrmse = curve_nrmse(out.params, slip, kappa_prime, weights);
   if (!std::isfinite(out.final_cost)) {
     out.termination = Termination::kFailure;
     out.message = "the fit ended at a non-finite cost";

@@ -12,6 +12,18 @@
 // bias-free net traction ratio kappa' = kappa + rho_e (docs/method.md section 4), a ratio
 // in [-1.5, 1.5]. Each curve needs at least kMinPointsPerCurve points at distinct slips.
 //
+// An optional fourth column `weight` (header curve,slip,kappa_prime,weight; every row then
+// has one) gives each point's weight w_j > 0, the inverse variance of its kappa' up to one
+// common factor: w_j = 1 / sigma_j^2 as scipy's curve_fit takes sigma (w = sigma^-2) and
+// lmfit's `weights` squared (w = weights^2). Every fit of the calibration then minimises
+// sum_j w_j r_j^2 (the per-curve fits, the paper method's closest-index scan and the
+// joint fit; the stage-2/3 regressions are on parameters, not points), and NRMSE is
+// sqrt(sum w_j r_j^2 / sum w_j) / (max kappa' - min kappa'). The weights are relative:
+// scaled to mean 1 over the file (a constant weight is the unweighted fit; the
+// residual variance, and so the standard errors, come from the residuals as with
+// curve_fit's absolute_sigma=False), and the largest may be at most 1e6 times the
+// smallest.
+//
 // Example:
 //   traction::calib::CurveSet set = traction::calib::read_curves_csv("data/soils.csv");
 //   for (const auto& c : set.curves) std::cout << c.label << ' ' << c.slip.size() << '\n';
@@ -38,6 +50,7 @@ struct ReferenceCurve {
   unsigned first_line = 0;      // line of its first row in the file, for messages
   std::vector<double> slip;     // ascending
   std::vector<double> kappa_prime;
+  std::vector<double> weight;   // per point, mean 1 over the file; empty: all 1 (no column)
 };
 
 struct CurveSet {
@@ -50,7 +63,8 @@ struct CurveSet {
 };
 
 // Reads and checks a curves file. Throws InputError (file, line, problem) on a missing
-// file, a wrong header, a bad cell, slip outside [0, 1] (saying when it looks like
+// file, a wrong header, a bad cell, a weight that is not a finite number > 0 (or weights
+// more than 1e6 apart), slip outside [0, 1] (saying when it looks like
 // percent), an unsafe label, repeated slips, too few points or curves.
 CurveSet read_curves_csv(const std::string& path);
 
@@ -58,7 +72,8 @@ CurveSet read_curves_csv(const std::string& path);
 CurveSet parse_curves_csv(const std::string& text, const std::string& name);
 
 // Adds the curve (label, slip[j], kappa_prime[j]) to a curves file, creating it if
-// missing. The label must be new to the file and obey check_label; the new text is read
+// missing. The label must be new to the file and obey check_label, and the file must
+// have no weight column (the fitted curve's points have no weight of their own); the new text is read
 // back by this reader before it replaces the file (write_file_atomically).
 void append_reference_curve(const std::string& path, const std::string& label,
                             const std::vector<double>& slip, const std::vector<double>& kappa_prime);

@@ -84,6 +84,8 @@ struct CalibrationOptions {
   double s1 = runtime::kSlipMax;  // upper slip bound; kappa'50 is kappa'(s1)
   // Per-curve NRMSE above which a curve is reported as one the model cannot follow.
   double poor_fit_nrmse = 0.02;
+  // The per-curve fits' options; fit.solver (the stopping rules, max_iterations) also
+  // rules each Levenberg-Marquardt run of the joint method.
   fit::CurveFitOptions fit;
   std::function<void(const std::string&)> progress;  // one line per step; may be empty
 };
@@ -119,6 +121,50 @@ struct MethodAttempt {
   std::string detail;   // the solver's summary, or the condition the family breaks
 };
 
+// How well a final family follows every reference point (each curve at its index), as
+// the information criteria read it; residuals r_j = kappa'_j - kappa'(s_j; q(k_curve)),
+// weighted by the points' weights w_j (curves_csv.hpp; 1 without a weight column):
+//
+//   RSS  = sum w_j r_j^2 (floored at sum w_j (1e-9 range)^2: residuals below the
+//          rounding of the data are no evidence for either model)
+//   AIC  = n ln(RSS/n) + 2k,   AICc = AIC + 2k(k+1)/(n-k-1),   BIC = n ln(RSS/n) + k ln n
+//
+// with n the points and k the free subparameters: 3 per row of q(k) that is not held
+// at 0 (the paper's d row, an all-zero parameter), plus the m - 2 fitted curve indices
+// of the joint method. The Gaussian likelihood's constant is left out; it is the same
+// for every model of one data set.
+struct ModelScore {
+  runtime::CurveModel model = runtime::CurveModel::kTwoExponential;
+  bool ok = false;            // the model's calibration gave a valid family
+  std::string refusal;        // why not, when !ok
+  int points = 0;             // n
+  int parameters = 0;         // k
+  double rss = 0.0;
+  double nrmse = 0.0;         // sqrt(RSS / sum w) / (max kappa' - min kappa' over all points)
+  double aic = 0.0, aicc = 0.0, bic = 0.0;
+  double max_abs_residual = 0.0;
+  double mean_residual = 0.0;  // weighted mean: a model that misses the level has it far from 0
+  // Durbin-Watson statistic of the weighted residuals sqrt(w) r in slip order within
+  // each curve: sum (e_l - e_(l-1))^2 / sum e^2; about 2 for independent residuals, well
+  // below 2 when the model misses a shape (neighbouring residuals share a sign).
+  double durbin_watson = 0.0;
+  int runs = 0;               // runs of one sign of r along each curve, summed
+  double expected_runs = 0.0; // their expectation for independent signs, 1 + 2 n+ n- / n per curve
+};
+
+// The choice of --model auto: every model through the whole method, the one of least
+// AICc kept, except that a difference below kNoPreferenceAicc goes to the simpler
+// model (fewer parameters), the usual reading (Burnham and Anderson): below 2 no
+// preference, above 10 decisive.
+inline constexpr double kNoPreferenceAicc = 2.0;
+inline constexpr double kDecisiveAicc = 10.0;
+struct ModelSelection {
+  std::vector<ModelScore> candidates;  // in the order tried: simpler first
+  runtime::CurveModel chosen = runtime::CurveModel::kTwoExponential;
+  double delta_aicc = 0.0;             // AICc of the other valid model minus the chosen one's
+  std::string reason;                  // in words
+};
+
 struct CalibrationResult {
   bool ok = false;          // a valid family was found (calibration holds it)
   std::string refusal;      // why not, in the user's terms, when !ok
@@ -140,11 +186,22 @@ struct CalibrationResult {
   double kappa50_last = 0.0;                       // kappa'(s1; q(n))
   FamilyCheck check;
   std::vector<std::string> warnings;
+  bool has_model_selection = false;  // made by calibrate_auto_model
+  ModelSelection model_selection;
 };
 
 // Runs the stages and the checks. A run that cannot give a valid family returns with
 // ok == false and the reason in `refusal` (naming file, line and curves where the data
 // is at fault); std::invalid_argument for options out of range.
 CalibrationResult calibrate(const CurveSet& set, const CalibrationOptions& options = {});
+
+// The scores of ModelScore for a result that has a family (r.has_family).
+ModelScore score_model(const CurveSet& set, const CalibrationResult& r);
+
+// --model auto: calibrate() with each curve model (options.model is ignored), scored by
+// score_model, and the result of the chosen one with has_model_selection set; progress
+// lines are prefixed with the model's name. When neither model gives a valid family the
+// simpler model's (refused) result is returned.
+CalibrationResult calibrate_auto_model(const CurveSet& set, const CalibrationOptions& options = {});
 
 }  // namespace traction::calib

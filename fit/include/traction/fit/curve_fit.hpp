@@ -113,7 +113,7 @@ struct CurveFitSummary {
   int num_points = 0;
   double initial_cost = 0.0;       // 1/2 sum of squared residuals at the kept start
   double final_cost = 0.0;
-  double rmse = 0.0;               // sqrt(sum r^2 / N)
+  double rmse = 0.0;               // sqrt(sum w r^2 / sum w), sqrt(sum r^2 / N) unweighted
   double nrmse = 0.0;              // eq. (20): rmse / (max kappa' - min kappa')
 
   bool usable() const noexcept {
@@ -123,7 +123,9 @@ struct CurveFitSummary {
   std::string full_report() const;   // parameters with errors, bounds, solver facts
 };
 
-// Fits eq. (17) to (slip[j], kappa_prime[j]), optional weights (empty: all 1).
+// Fits eq. (17) to (slip[j], kappa_prime[j]), optional weights w_j > 0 (empty: all 1),
+// the inverse variances of the points up to a common factor: a point of weight 2 is
+// the same fit as the point given twice.
 // Never throws on bad data: the summary says kInvalidInput and why.
 CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<double>& kappa_prime,
                           const std::vector<double>& weights = {},
@@ -140,8 +142,10 @@ struct BinnedPoints {
 BinnedPoints bin_by_slip(const std::vector<double>& slip, const std::vector<double>& kappa_prime,
                          const std::vector<double>& weights, int bins);
 
-// NRMSE of eq. (20) of q against points; 0 range gives +inf (undefined).
+// NRMSE of eq. (20) of q against points, with weights w_j (empty: all 1) the weighted
+// rms residual over the range: sqrt(sum w_j r_j^2 / sum w_j) / (max kappa' - min kappa'),
+// so that a point of weight 2 counts as the point twice; 0 range gives +inf (undefined).
 double curve_nrmse(const Params& q, const std::vector<double>& slip,
-                   const std::vector<double>& kappa_prime);
+                   const std::vector<double>& kappa_prime, const std::vector<double>& weights = {});
 
 }  // namespace traction::fit

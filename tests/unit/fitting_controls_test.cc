@@ -1,0 +1,260 @@
+// The fitting controls of the main job (issue 13 item 3): point weights and the
+// iteration limit, each checked against an independent reference (the point given
+// twice, the solver's own iteration count) and so that the test fails when the control
+// is ignored.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <functional>
+#include <random>
+#include <sstream>
+
+#include "traction/calib/brixius.hpp"
+#include "traction/calib/curves_csv.hpp"
+#include "traction/calib/errors.hpp"
+#include "traction/calib/pipeline.hpp"
+#include "traction/fit/curve_fit.hpp"
+
+namespace {
+
+using namespace traction;
+using ::testing::HasSubstr;
+
+// Brixius curve bn with noise of this sd, n points over [0, 0.5].
+void noisy_brixius(double bn, int n, unsigned seed, std::vector<double>& s, std::vector<double>& y,
+                   double sd = 0.004) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> noise(0.0, sd);
+  s.clear();
+  y.clear();
+  for (int j = 0; j < n; ++j) {
+    s.push_back(calib::reference_slip(j, n));
+    y.push_back(calib::brixius_kappa_prime(bn, s.back()) + (sd > 0.0 ? noise(rng) : 0.0));
+  }
+}
+
+TEST(Weights, PointOfWeightTwoIsThePointTwice) {
+  std::vector<double> s, y;
+  noisy_brixius(15.0, 30, 7, s, y);
+  y[3] += 0.03;  // a point that pulls: its weight must show
+  std::vector<double> w(s.size(), 1.0);
+  w[3] = 2.0;
+  std::vector<double> s2 = s, y2 = y;
+  s2.insert(s2.begin() + 3, s[3]);
+  y2.insert(y2.begin() + 3, y[3]);
+  const fit::CurveFitSummary weighted = fit::fit_curve(s, y, w);
+  const fit::CurveFitSummary twice = fit::fit_curve(s2, y2);
+  const fit::CurveFitSummary plain = fit::fit_curve(s, y);
+  ASSERT_TRUE(weighted.usable() && twice.usable() && plain.usable());
+  for (int i = 0; i < runtime::kParamCount; ++i)
+    EXPECT_NEAR(weighted.params[i], twice.params[i], 1e-7 * (1.0 + std::fabs(twice.params[i])))
+        << runtime::kParamNames[i];
+  EXPECT_NEAR(weighted.nrmse, twice.nrmse, 1e-9);
+  EXPECT_NEAR(weighted.final_cost, twice.final_cost, 1e-9 * twice.final_cost);
+  // The weight moved the fit: a test that the weight reached it.
+  const double at3 = runtime::kappa_prime(weighted.params, s[3]) - runtime::kappa_prime(plain.params, s[3]);
+  EXPECT_GT(at3, 1e-4);
+}
+
+std::string weighted_text(const std::vector<std::string>& labels, const std::vector<double>& bn, int n,
+                          const std::function<double(std::size_t, int)>& weight) {
+  std::ostringstream t;
+  t.precision(17);
+  t << "curve,slip,kappa_prime,weight\n";
+  for (std::size_t c = 0; c < bn.size(); ++c)
+    for (int j = 0; j < n; ++j) {
+      const double s = calib::reference_slip(j, n);
+      t << labels[c] << ',' << s << ',' << calib::brixius_kappa_prime(bn[c], s) << ',' << weight(c, j) << '\n';
+    }
+  return t.str();
+}
+
+TEST(Weights, ReaderScalesThemToMeanOneOverTheFile) {
+  const std::string t =
+      weighted_text({"a", "b", "c"}, {10, 20, 40}, 10, [](std::size_t c, int) { return c == 0 ? 30.0 : 15.0; });
+  const calib::CurveSet set = calib::parse_curves_csv(t, "w.csv");
+  double sum = 0.0;
+  std::size_t count = 0;
+  for (const calib::ReferenceCurve& c : set.curves) {
+    ASSERT_EQ(c.weight.size(), c.slip.size());
+    for (double w : c.weight) sum += w, ++count;
+  }
+  EXPECT_NEAR(sum / static_cast<double>(count), 1.0, 1e-15);
+  // Relative weights between curves are kept: the joint fit weighs the curves.
+  EXPECT_NEAR(set.curve("a").weight[0] / set.curve("b").weight[0], 2.0, 1e-15);
+  // Without the column, no weights.
+  EXPECT_TRUE(calib::parse_curves_csv(calib::brixius_reference_csv({10, 20, 40}, 10), "u.csv").curves[0].weight.empty());
+}
+
+TEST(Weights, BadWeightsNameFileLineAndProblem) {
+  auto refused = [](const std::string& text) {
+    try {
+      calib::parse_curves_csv(text, "w.csv");
+    } catch (const calib::InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  auto with = [](std::size_t bad_c, int bad_j, const std::string& cell) {
+    std::string t = weighted_text({"a", "b", "c"}, {10, 20, 40}, 10, [](std::size_t, int) { return 1.0; });
+    // Row (bad_c, bad_j) is line 2 + 10 bad_c + bad_j; its weight is the last cell.
+    std::istringstream in(t);
+    std::string line, out;
+    for (int l = 1; std::getline(in, line); ++l) {
+      if (l == 2 + 10 * static_cast<int>(bad_c) + bad_j) line = line.substr(0, line.rfind(',') + 1) + cell;
+      out += line + '\n';
+    }
+    return out;
+  };
+  EXPECT_THAT(refused(with(1, 2, "0")), HasSubstr("w.csv:14: weight 0 is not positive"));
+  EXPECT_THAT(refused(with(0, 0, "-1")), HasSubstr("w.csv:2: weight -1 is not positive"));
+  EXPECT_THAT(refused(with(2, 9, "nan")), HasSubstr("w.csv:31: 'nan' in column 'weight' is not a finite number"));
+  EXPECT_THAT(refused(with(0, 4, "")), HasSubstr("w.csv:6: empty cell in column 'weight'"));
+  EXPECT_THAT(refused(with(0, 1, "1e7")), HasSubstr("w.csv: weights range from 1 to 10000000"));
+  EXPECT_THAT(refused("curve,slip,weight\na,0,1\n"), HasSubstr("w.csv:1: header has no column 'kappa_prime'"));
+}
+
+TEST(Weights, AppendingAFittedCurveToAWeightedFileIsRefused) {
+  const std::string path = ::testing::TempDir() + "/weighted_append.csv";
+  std::remove(path.c_str());
+  {
+    std::ofstream f(path);
+    f << weighted_text({"a", "b", "c"}, {10, 20, 40}, 10, [](std::size_t, int) { return 1.0; });
+  }
+  const std::vector<double> s{0.0, 0.1, 0.2}, y{0.0, 0.2, 0.3};
+  try {
+    calib::append_reference_curve(path, "d", s, y);
+    FAIL() << "appended";
+  } catch (const calib::InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("has a weight column"));
+  }
+  std::remove(path.c_str());
+}
+
+// The whole method: a weight of 2 on one point of one curve is the same family as the
+// point given twice, in the paper method and the joint method.
+TEST(Weights, WholeCalibrationSeesAPointOfWeightTwoAsThePointTwice) {
+  const std::vector<double> bn{8, 14, 25, 45, 80};
+  calib::CurveSet weighted, twice;
+  weighted.file = twice.file = "w.csv";
+  for (std::size_t c = 0; c < bn.size(); ++c) {
+    calib::ReferenceCurve r;
+    r.label = "Bn=" + std::to_string(static_cast<int>(bn[c]));
+    noisy_brixius(bn[c], 25, 0, r.slip, r.kappa_prime, 0.0);
+    calib::ReferenceCurve d = r;
+    r.weight.assign(r.slip.size(), 1.0);
+    if (c == 2) {
+      r.kappa_prime[6] += 0.02;
+      d.kappa_prime[6] += 0.02;
+      r.weight[6] = 2.0;
+      d.slip.insert(d.slip.begin() + 6, d.slip[6]);
+      d.kappa_prime.insert(d.kappa_prime.begin() + 6, d.kappa_prime[6]);
+    }
+    weighted.curves.push_back(r);
+    twice.curves.push_back(d);
+  }
+  for (calib::Method m : {calib::Method::kPaper, calib::Method::kJoint}) {
+    calib::CalibrationOptions o;
+    o.method = m;
+    const calib::CalibrationResult a = calib::calibrate(weighted, o);
+    const calib::CalibrationResult b = calib::calibrate(twice, o);
+    ASSERT_TRUE(a.ok && b.ok) << a.refusal << b.refusal;
+    EXPECT_EQ(a.options.method, b.options.method);
+    for (int i = 0; i < runtime::kParamCount; ++i)
+      for (int j = 0; j < runtime::kSubparamsPerParam; ++j)
+        EXPECT_NEAR(a.calibration.sub[i][j], b.calibration.sub[i][j], 1e-6 * (1.0 + std::fabs(b.calibration.sub[i][j])))
+            << calib::to_string(m) << " " << runtime::kParamNames[i] << j;
+    for (std::size_t c = 0; c < a.curves.size(); ++c)
+      EXPECT_NEAR(a.curves[c].family_nrmse, b.curves[c].family_nrmse, 1e-7) << a.curves[c].label;
+  }
+}
+
+// --max-iterations reaches every Levenberg-Marquardt solve: the polish alone (no start
+// search) from the default start needs more than 2 steps, and stops at 2 when told.
+TEST(IterationLimit, ReachesTheCurveFits) {
+  std::vector<double> s, y;
+  noisy_brixius(20.0, 40, 3, s, y);
+  fit::CurveFitOptions o;
+  o.global_search = false;
+  const fit::CurveFitSummary free = fit::fit_curve(s, y, {}, o);
+  o.solver.max_iterations = 2;
+  const fit::CurveFitSummary limited = fit::fit_curve(s, y, {}, o);
+  EXPECT_GT(free.iterations, 2);
+  EXPECT_EQ(limited.iterations, 2);
+  EXPECT_EQ(limited.termination, fit::Termination::kNoConvergence) << limited.message;
+}
+
+TEST(IterationLimit, ReachesTheJointFit) {
+  const calib::CurveSet set = calib::parse_curves_csv(calib::brixius_reference_csv({8, 15, 30, 60}, 20), "b.csv");
+  calib::CalibrationOptions o;
+  o.fit.solver.max_iterations = 1;
+  const calib::CalibrationResult r = calib::calibrate(set, o);
+  ASSERT_FALSE(r.attempts.empty());
+  bool saw_joint = false;
+  for (const calib::MethodAttempt& a : r.attempts) {
+    if (a.method.rfind("joint from", 0) != 0) continue;
+    saw_joint = true;
+    EXPECT_THAT(a.detail, HasSubstr("in 1 iterations")) << a.method;
+  }
+  EXPECT_TRUE(saw_joint);
+}
+
+}  // namespace
+
+namespace {
+
+// --model auto against what made the data. Brixius's curves (data/soils.csv) are one
+// exponential minus a straight line, kappa' = 0.88 (1 - e^(-0.1 B_n))(1 - e^(-7.5 s))
+// - 0.5 s / sqrt(B_n): the linear model is the truth there and must win decisively.
+TEST(ModelAuto, PicksTheLinearModelOnBrixiusCurves) {
+  const calib::CurveSet set = calib::read_curves_csv(std::string(TRACTION_SOURCE_DIR) + "/data/soils.csv");
+  calib::CalibrationOptions o;
+  o.method = calib::Method::kPaper;
+  const calib::CalibrationResult r = calib::calibrate_auto_model(set, o);
+  ASSERT_TRUE(r.ok) << r.refusal;
+  ASSERT_TRUE(r.has_model_selection);
+  EXPECT_EQ(r.model_selection.chosen, runtime::CurveModel::kTwoExponentialLinear) << r.model_selection.reason;
+  EXPECT_EQ(r.options.model, runtime::CurveModel::kTwoExponentialLinear);
+  EXPECT_GT(r.model_selection.delta_aicc, calib::kDecisiveAicc) << r.model_selection.reason;
+  EXPECT_THAT(r.model_selection.reason, HasSubstr("decisive"));
+  const calib::ModelScore& paper = r.model_selection.candidates[0];
+  const calib::ModelScore& linear = r.model_selection.candidates[1];
+  // k: the paper's model holds d at 0 (one row fewer), 3 per row, no fitted indices.
+  EXPECT_EQ(linear.parameters - paper.parameters, runtime::kSubparamsPerParam);
+  EXPECT_EQ(paper.points, 7 * 50);
+  // The criteria recomputed from their definitions.
+  const double n = paper.points, k = paper.parameters;
+  EXPECT_NEAR(paper.aicc, n * std::log(paper.rss / n) + 2 * k + 2 * k * (k + 1) / (n - k - 1), 1e-9);
+  EXPECT_NEAR(paper.bic, n * std::log(paper.rss / n) + k * std::log(n), 1e-9);
+  // The missed shape shows in the residuals: far fewer runs of one sign than chance.
+  EXPECT_LT(paper.runs, 0.5 * paper.expected_runs);
+  EXPECT_LT(linear.rss, paper.rss);
+}
+
+// Wismer-Luth curves, kappa' = 0.75 (1 - e^(-0.3 C_n s)), with measurement noise: one
+// exponential, which the paper's model holds; the linear term only fits the noise.
+TEST(ModelAuto, PicksThePapersModelOnWismerLuthCurves) {
+  std::mt19937_64 rng(20261216);
+  std::normal_distribution<double> noise(0.0, 0.003);
+  std::ostringstream t;
+  t.precision(17);
+  t << "curve,slip,kappa_prime\n";
+  for (double cn : {6.0, 10.0, 16.0, 25.0, 40.0, 60.0})
+    for (int j = 0; j < 30; ++j) {
+      const double s = calib::reference_slip(j, 30);
+      t << "Cn=" << cn << ',' << s << ',' << 0.75 * (1.0 - std::exp(-0.3 * cn * s)) + (j ? noise(rng) : 0.0) << '\n';
+    }
+  const calib::CurveSet set = calib::parse_curves_csv(t.str(), "wismer_luth.csv");
+  calib::CalibrationOptions o;
+  o.method = calib::Method::kPaper;
+  const calib::CalibrationResult r = calib::calibrate_auto_model(set, o);
+  ASSERT_TRUE(r.ok) << r.refusal;
+  EXPECT_EQ(r.model_selection.chosen, runtime::CurveModel::kTwoExponential) << r.model_selection.reason;
+  EXPECT_EQ(r.options.model, runtime::CurveModel::kTwoExponential);
+}
+
+}  // namespace
