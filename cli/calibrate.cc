@@ -125,6 +125,13 @@ void add_calibrate(CLI::App& app, traction::cli::CalibrateArgs& cal) {
                  "joint fit (a fit that reaches it is reported as such)")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000000));
+  app.add_option("--fix", cal.fix,
+                 "parameters held at a value in every curve fit and as a constant row (v, 0, 0) of the family, "
+                 "e.g. c1=0,b1=0 for one exponential; names a0, c0, b0, c1, b1, d (d: the linear model only)");
+  app.add_option("--bounds", cal.bounds,
+                 "bounds LOWER:UPPER of parameters, e.g. b0=0:100,c0=0:3; LOWER >= 0 (the paper's q >= 0), UPPER "
+                 "finite for c0, b0, c1, b1 and possibly inf for a0, d; defaults: c0, c1 in [0, 5], b0, b1 in "
+                 "[0, 200], a0, d in [0, inf]; b0 is the faster term (b1 <= b0)");
   app.add_flag("-q,--quiet", cal.quiet, "no progress or summary on stdout");
 }
 
@@ -309,9 +316,15 @@ int main(int argc, char** argv) {
   if (*reference) return run_reference(ref);
   if (*setpoint) return run_setpoint(sp);
   if (*setpoint_plots) return run_setpoint_plots(spp);
+  std::string why;
   if (cal.curves.empty()) {
     std::fputs("calibrate: error: --curves FILE is required (or a subcommand)\nRun with --help for more information.\n",
                stderr);
+    return kUsageError;
+  }
+  // --fix and --bounds together, before anything is read: a bad one is a usage error.
+  if (traction::fit::CurveFitOptions check; !traction::cli::apply_fit_controls(cal, check, why)) {
+    std::fprintf(stderr, "calibrate: error: %s\nRun with --help for more information.\n", why.c_str());
     return kUsageError;
   }
   return run_calibrate(cal);

@@ -5,7 +5,10 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <limits>
+#include <optional>
 #include <filesystem>
 #include <string>
 
@@ -14,6 +17,7 @@
 #include "traction/calib/codegen.hpp"
 #include "traction/calib/curves_csv.hpp"
 #include "traction/calib/errors.hpp"
+#include "traction/calib/number.hpp"
 #include "traction/calib/pipeline.hpp"
 #include "traction/calib/report.hpp"
 
@@ -35,7 +39,83 @@ bool holds(const std::string& path, const std::string& text) {
   return calib::read_input_file(path, text.size()) == text;
 }
 
+// The index of a parameter name (a0, c0, b0, c1, b1, d), or -1.
+int param_index(const std::string& name) {
+  for (int i = 0; i < runtime::kParamCount; ++i)
+    if (name == runtime::kParamNames[i]) return i;
+  return -1;
+}
+
+std::optional<double> number(const std::string& text, bool allow_inf) {
+  if (allow_inf && text == "inf") return std::numeric_limits<double>::infinity();
+  return calib::parse_finite_number(text);
+}
+
+// Splits "NAME=VALUE,NAME=VALUE" and calls take(option, index, value) for each item;
+// the reason in `error` when an item has no '=' or an unknown name.
+template <class Take>
+bool for_each_item(const std::string& list, const char* option, std::string& error, Take take) {
+  std::size_t at = 0;
+  while (at <= list.size()) {
+    const std::size_t end = std::min(list.find(',', at), list.size());
+    const std::string item = list.substr(at, end - at);
+    const std::size_t eq = item.find('=');
+    const int i = eq == std::string::npos ? -1 : param_index(item.substr(0, eq));
+    if (i < 0) {
+      error = fmt::format("{} '{}': expected NAME=... with NAME one of a0, c0, b0, c1, b1, d", option, item);
+      return false;
+    }
+    if (!take(i, item.substr(eq + 1), item)) return false;
+    at = end + 1;
+  }
+  return true;
+}
+
 }  // namespace
+
+bool apply_fit_controls(const CalibrateArgs& args, fit::CurveFitOptions& o, std::string& error) {
+  const bool paper_model = args.model == "two_exponential";
+  auto in_model = [&](int i, const char* option) {
+    if (i == runtime::kD && paper_model) {
+      error = fmt::format("{}: d is not a parameter of the model two_exponential (use --model "
+                          "two_exponential_linear or auto)", option);
+      return false;
+    }
+    return true;
+  };
+  if (!args.fix.empty() && !for_each_item(args.fix, "--fix", error, [&](int i, const std::string& v, const std::string& item) {
+        const std::optional<double> x = number(v, false);
+        if (!x) {
+          error = fmt::format("--fix '{}': '{}' is not a finite number", item, v);
+          return false;
+        }
+        o.fixed[i] = *x;
+        return in_model(i, "--fix");
+      })) {
+    return false;
+  }
+  if (!args.bounds.empty() &&
+      !for_each_item(args.bounds, "--bounds", error, [&](int i, const std::string& v, const std::string& item) {
+        const std::size_t colon = v.find(':');
+        const std::optional<double> lo = colon == std::string::npos ? std::nullopt : number(v.substr(0, colon), false);
+        const std::optional<double> hi = colon == std::string::npos ? std::nullopt : number(v.substr(colon + 1), true);
+        if (!lo || !hi) {
+          error = fmt::format("--bounds '{}': expected NAME=LOWER:UPPER, numbers (UPPER may be inf)", item);
+          return false;
+        }
+        o.lower[i] = *lo;
+        o.upper[i] = *hi;
+        return in_model(i, "--bounds");
+      })) {
+    return false;
+  }
+  std::string why;
+  if (!o.IsValid(&why)) {
+    error = "--fix/--bounds: " + why;
+    return false;
+  }
+  return true;
+}
 
 int run_calibrate(const CalibrateArgs& args) {
   calib::OutputSet outputs;
@@ -52,6 +132,7 @@ int run_calibrate(const CalibrateArgs& args) {
     opts.model = args.model == "two_exponential_linear" ? runtime::CurveModel::kTwoExponentialLinear
                                                         : runtime::CurveModel::kTwoExponential;
     opts.fit.solver.max_iterations = args.max_iterations;
+    if (std::string why; !apply_fit_controls(args, opts.fit, why)) throw std::invalid_argument(why);
     if (!args.quiet) {
       std::printf("calibrate: %zu curves from %s\n", set.curves.size(), args.curves.c_str());
       opts.progress = [](const std::string& line) {

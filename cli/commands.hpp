@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "traction/fit/solver_options.hpp"
+#include "traction/fit/curve_fit.hpp"
 
 namespace traction::cli {
 
@@ -19,9 +19,17 @@ struct CalibrateArgs {
   std::string method = "joint";  // paper | joint
   std::string model = "two_exponential";  // two_exponential | two_exponential_linear | auto
   int max_iterations = fit::LeastSquaresOptions{}.max_iterations;  // per Levenberg-Marquardt solve
+  std::string fix;     // --fix c1=0,b1=0
+  std::string bounds;  // --bounds b0=0:100,c0=0:3
   bool quiet = false;
 };
 int run_calibrate(const CalibrateArgs& args);
+
+// Applies --fix (NAME=VALUE,...) and --bounds (NAME=LO:HI,..., HI may be inf) to the
+// curve fits' options; false with the reason, naming the option, on an unknown name, a
+// value that is not a number, a parameter the model does not have (d with
+// two_exponential), or options that CurveFitOptions::IsValid refuses.
+bool apply_fit_controls(const CalibrateArgs& args, fit::CurveFitOptions& options, std::string& error);
 
 // calibrate reference --bn 7,10,... [--points 50]
 struct ReferenceArgs {

@@ -89,7 +89,8 @@ void fit_stage1(const CurveSet& set, const CalibrationOptions& o, CalibrationRes
                                        c.label, c.first_line, c.slip.back(), o.s1));
     }
     fit::CurveFitOptions one = fo;
-    one.single_exponential = true;
+    one.fixed[runtime::kC1] = 0.0;
+    one.fixed[runtime::kB1] = 0.0;
     one.start.reset();
     cr.one_exponential = fit::fit_curve(c.slip, c.kappa_prime, c.weight, one);
     previous = cr.fit.params;
@@ -259,16 +260,27 @@ void regress(CalibrationResult& r, const CalibrationOptions& o) {
   }
 }
 
-// A parameter that is zero on every curve gives coefficients of the order of rounding;
-// they are made exactly zero so that the family keeps the parameter at its bound.
-void clean_inert_parameters(CalibrationResult& r) {
+// Whether parameter i is one constant row (v, 0, 0) of every family: fixed by the
+// options (v its value), or zero on every curve (v = 0, the parameter at its bound).
+bool constant_row(const CalibrationResult& r, int i, double& v) {
+  if (r.options.fit.fixed[i] && runtime::model_fits(r.options.model, i)) {
+    v = *r.options.fit.fixed[i];
+    return true;
+  }
+  v = 0.0;
+  return std::all_of(r.curves.begin(), r.curves.end(), [&](const CurveResult& c) { return c.fit.params[i] == 0.0; });
+}
+
+// Such a parameter gives regression coefficients of (v, 0, 0) plus rounding; they are
+// made exact so that every family keeps the parameter at its value.
+void clean_constant_parameters(CalibrationResult& r) {
   for (int i = 0; i < kP; ++i) {
-    const bool all_zero = std::all_of(r.curves.begin(), r.curves.end(),
-                                      [&](const CurveResult& c) { return c.fit.params[i] == 0.0; });
-    if (!all_zero) continue;
-    for (int j = 0; j < runtime::kSubparamsPerParam; ++j) r.calibration.sub[i][j] = 0.0;
-    r.stage3[i].coeffs = {0.0, 0.0, 0.0};
-    r.stage2[i].coeffs = {0.0, 0.0, 0.0};
+    double v = 0.0;
+    if (!constant_row(r, i, v)) continue;
+    r.calibration.sub[i][0] = v;
+    for (int j = 1; j < runtime::kSubparamsPerParam; ++j) r.calibration.sub[i][j] = 0.0;
+    r.stage3[i].coeffs = {v, 0.0, 0.0};
+    r.stage2[i].coeffs = {v, 0.0, 0.0};
   }
 }
 
@@ -288,6 +300,14 @@ std::string check_family(const runtime::Calibration<double>& cal, const Calibrat
     if (!(ch.min_param[i] >= 0.0)) {
       fail(fmt::format("the family breaks Theorem 1, condition 1 (q >= 0): {}(k) reaches {:.6g} on k in [1, {}]",
                        runtime::kParamNames[i], ch.min_param[i], cal.n));
+    }
+    // The fits' bounds (--bounds) hold for the family's parameters too.
+    if (!runtime::model_fits(o.model, i)) continue;
+    const double negated[runtime::kSubparamsPerParam] = {-cal.sub[i][0], -cal.sub[i][1], -cal.sub[i][2]};
+    const double max_param = -runtime::quadratic_min(negated, 1.0, n);
+    if (ch.min_param[i] < o.fit.lower[i] || max_param > o.fit.upper[i]) {
+      fail(fmt::format("{}(k) runs over [{:.6g}, {:.6g}] on k in [1, {}], beyond its bounds [{:.6g}, {:.6g}]",
+                       runtime::kParamNames[i], ch.min_param[i], max_param, cal.n, o.fit.lower[i], o.fit.upper[i]));
     }
   }
   constexpr int kGridK = 481;
@@ -367,17 +387,11 @@ fit::FamilyConditions conditions_for(const CalibrationResult& r, const Calibrati
   c.min_slope_term = std::numeric_limits<double>::infinity();
   c.min_kappa50 = std::numeric_limits<double>::infinity();
   for (int i = 0; i < kP; ++i) {
-    double scale = 0.0;
-    bool all_zero = true;
-    for (const CurveResult& cr : r.curves) {
-      scale = std::max(scale, std::fabs(cr.fit.params[i]));
-      all_zero = all_zero && cr.fit.params[i] == 0.0;
-    }
-    c.fixed_zero[i] = all_zero;
-    c.min_param[i] = kParamMargin * scale;
-    const bool rate = i == runtime::kB0 || i == runtime::kB1;
-    const bool amplitude = i == runtime::kC0 || i == runtime::kC1;
-    c.max_param[i] = rate ? o.fit.max_rate : amplitude ? o.fit.max_amplitude : 2.0 * scale + 1.0;
+    double scale = 0.0, v = 0.0;
+    for (const CurveResult& cr : r.curves) scale = std::max(scale, std::fabs(cr.fit.params[i]));
+    c.fixed_row[i] = constant_row(r, i, v);
+    c.min_param[i] = o.fit.lower[i] + kParamMargin * scale;
+    c.max_param[i] = std::isfinite(o.fit.upper[i]) ? o.fit.upper[i] : 2.0 * scale + 1.0;
   }
   for (const CurveResult& cr : r.curves) {
     const fit::Params& q = cr.fit.params;
@@ -526,6 +540,7 @@ Family joint_family(const CurveSet& set, CalibrationResult& r, const Calibration
   auto spread_start = [&](const std::string& name, const std::vector<fit::Params>& fits) {
     Start s{name, r.paper_calibration, spread_index};
     for (int i = 0; i < kP; ++i) {
+      if (conditions.fixed_row[i]) continue;  // (v, 0, 0) as in the paper's family
       std::vector<double> qi;
       for (const fit::Params& q : fits) qi.push_back(q[i]);
       const fit::QuadraticFit qf = fit::fit_quadratic(spread_index, qi);
@@ -543,7 +558,7 @@ Family joint_family(const CurveSet& set, CalibrationResult& r, const Calibration
   Family best;
   for (const Start& s : starts) {
     Family f;
-    f.joint = fit::fit_family(curves_at(s.index), s.cal, {o.fit.solver});
+    f.joint = fit::fit_family(curves_at(s.index), s.cal, {o.fit.solver, conditions.fixed_row});
     f.cal = f.joint.calibration;
     f.index = f.joint.index.empty() ? s.index : f.joint.index;
     f.method = "joint from " + s.name;
@@ -619,7 +634,7 @@ CalibrationResult calibrate(const CurveSet& set, const CalibrationOptions& optio
     return r;
   }
   regress(r, options);
-  clean_inert_parameters(r);
+  clean_constant_parameters(r);
   r.paper_calibration = r.calibration;
   const fit::FamilyConditions conditions = conditions_for(r, options);
   const Family paper = paper_family(set, r, options, conditions);

@@ -97,7 +97,7 @@ std::vector<ConditionPoint> start_points(const FamilyConditions& c) {
   for (int a = 0; a < kStartIndices; ++a) {
     const double k = 1.0 + (c.n - 1.0) * a / (kStartIndices - 1);
     for (int i = 0; i < kP; ++i)
-      if (!c.fixed_zero[i]) pts.push_back({ConditionPoint::kParam, i, k, 0.0, 0.0});
+      if (!c.fixed_row[i]) pts.push_back({ConditionPoint::kParam, i, k, 0.0, 0.0});
     pts.push_back({ConditionPoint::kSlopeTerm, 0, k, 0.0, 0.0});
     pts.push_back({ConditionPoint::kKappa50, 0, k, 0.0, 0.0});
     for (int b = 0; b < kStartSlips; ++b) pts.push_back({ConditionPoint::kMonotone, 0, k, slip_at(c, b, kStartSlips), 0.0});
@@ -120,11 +120,7 @@ struct Layout {
 
   Layout(const Cal& start, const FamilyConditions& c, const std::array<double, kP>& scale) : base(start) {
     for (int i = 0; i < kP; ++i) {
-      if (c.fixed_zero[i]) {
-        for (int r = 0; r < kS; ++r) base.sub[i][r] = 0.0;
-      } else {
-        rows.push_back(i);
-      }
+      if (!c.fixed_row[i]) rows.push_back(i);  // a fixed row stays as in the start (base)
       sigma[i] = scale[i];
     }
     const double nodes[kS] = {1.0, 0.5 * (1.0 + c.n), static_cast<double>(c.n)};
@@ -385,7 +381,7 @@ bool FamilyConditions::IsValid(std::string* error) const {
     if (!(min_dkappa_dk(slip_at(*this, b, kCheckSlips)) > 0.0)) return refuse("the monotonicity margin is not positive");
   for (int i = 0; i < kP; ++i) {
     if (!(min_param[i] >= 0.0) || !std::isfinite(min_param[i])) return refuse("a parameter margin is negative or not finite");
-    if (!fixed_zero[i] && !(max_param[i] > min_param[i])) return refuse("a parameter's upper bound is not above its margin");
+    if (!fixed_row[i] && !(max_param[i] > min_param[i])) return refuse("a parameter's upper bound is not above its margin");
   }
   if (!(min_slope_term > 0.0) || !std::isfinite(min_slope_term)) return refuse("the slope-term margin is not positive");
   if (!(min_kappa50 > 0.0) || !std::isfinite(min_kappa50)) return refuse("the kappa'(s1) margin is not positive");
@@ -401,7 +397,7 @@ std::vector<ConditionPoint> failed_conditions(const Cal& cal, const FamilyCondit
   };
   // (1) exactly: a quadratic's minimum over [1, n] is at an end or at its vertex.
   for (int i = 0; i < kP; ++i) {
-    if (c.fixed_zero[i]) continue;
+    if (c.fixed_row[i]) continue;
     test({ConditionPoint::kParam, i, 1.0, 0.0, 0.0});
     test({ConditionPoint::kParam, i, n, 0.0, 0.0});
     if (cal.sub[i][2] > 0.0) {

@@ -28,8 +28,8 @@ constexpr int kP = runtime::kParamCount;
 // ---- Stage 1: start search over the two rates --------------------------------------
 //
 // For fixed rates (b0, b1) the model is linear in (a0, c0, c1, d), so the search runs
-// over the rates alone and solves the linear part exactly under its bounds (a0, d >= 0,
-// 0 <= c <= max_amplitude): a convex quadratic programme in at most four unknowns whose
+// over the rates alone and solves the linear part exactly under its bounds (a fixed
+// one held at its value): a convex quadratic programme in at most four unknowns whose
 // optimum is the unconstrained optimum on one face of the box, so every face is tried
 // and the best feasible one kept. The rates run over a fixed grid, dense in log b, that
 // holds the degenerate regimes explicitly: one exponential (b1 = 0: the second term is
@@ -38,6 +38,34 @@ constexpr int kP = runtime::kParamCount;
 // local minima of the grid start the Levenberg-Marquardt polish.
 
 using detail::Data;
+
+// The bounds a fit works in: the options' bounds with fixed parameters (and d outside
+// the model) as lower == upper, and the order of the terms (b1 <= b0) applied to the
+// rates' bounds. A parameter with lower == upper is held.
+struct Box {
+  std::array<double, kP> lo{}, hi{};
+  bool held(int i) const { return lo[i] == hi[i]; }
+  bool contains(const Params& q) const {
+    for (int i = 0; i < kP; ++i)
+      if (!(q[i] >= lo[i] && q[i] <= hi[i])) return false;
+    return true;
+  }
+  Params clamp(Params q) const {
+    for (int i = 0; i < kP; ++i) q[i] = std::clamp(q[i], lo[i], hi[i]);
+    return q;
+  }
+};
+
+Box box_of(const CurveFitOptions& o) {
+  Box b{o.lower, o.upper};
+  for (int i = 0; i < kP; ++i) {
+    if (o.fixed[i]) b.lo[i] = b.hi[i] = *o.fixed[i];
+    if (!runtime::model_fits(o.model, i)) b.lo[i] = b.hi[i] = 0.0;
+  }
+  b.hi[runtime::kB1] = std::min(b.hi[runtime::kB1], b.hi[runtime::kB0]);
+  b.lo[runtime::kB0] = std::max(b.lo[runtime::kB0], b.lo[runtime::kB1]);
+  return b;
+}
 
 // Points the search runs on: the data or, above kSearchPoints points, that many equal
 // slip bins (bin_by_slip). Binning changes the least-squares cost by
@@ -76,15 +104,20 @@ Points search_points(const Data& d) {
 }
 
 // Rates of the grid: 0 (no second term) and kGridRates values from kMinGridRate to the
-// rate bound, evenly spaced in log b (a factor of about 1.26 between neighbours).
+// largest rate bound, evenly spaced in log b (a factor of about 1.26 between neighbours
+// for the default bound), and the rates' bounds themselves (a fixed rate is its bound).
 constexpr int kGridRates = 64;
 constexpr double kMinGridRate = 1e-4;
 
-std::vector<double> grid_rates(double max_rate) {
+std::vector<double> grid_rates(const Box& box) {
+  const double top = std::max(box.hi[runtime::kB0], 2.0 * kMinGridRate);
   std::vector<double> b{0.0};
-  const double lo = std::log(kMinGridRate), hi = std::log(std::max(max_rate, 2.0 * kMinGridRate));
+  const double lo = std::log(kMinGridRate), hi = std::log(top);
   for (int i = 0; i < kGridRates; ++i) b.push_back(std::exp(lo + (hi - lo) * i / (kGridRates - 1)));
-  b.back() = std::max(max_rate, 2.0 * kMinGridRate);
+  b.back() = top;
+  for (int i : {runtime::kB0, runtime::kB1}) b.insert(b.end(), {box.lo[i], box.hi[i]});
+  std::sort(b.begin(), b.end());
+  b.erase(std::unique(b.begin(), b.end()), b.end());
   return b;
 }
 
@@ -96,20 +129,21 @@ struct LinearPart {
   double sse = std::numeric_limits<double>::infinity();
 };
 
-// min ||sqrt(W)(y - A x)||^2 over 0 <= x <= hi, from the normal equations G x = h and
-// yy = y^T W y; `use[i]` false holds x_i at 0. The problem is convex, so the first face
+// min ||sqrt(W)(y - A x)||^2 over lo <= x <= hi, from the normal equations G x = h and
+// yy = y^T W y; lo_i == hi_i holds x_i there. The problem is convex, so the first face
 // of the box (fewest active bounds first) whose minimiser is feasible and meets the KKT
 // conditions (the gradient G x - h >= 0 at a lower bound, <= 0 at an upper one) is the
 // optimum.
 LinearPart bounded_least_squares(const Eigen::Matrix4d& G, const Eigen::Vector4d& h, double yy,
-                                 const std::array<bool, kLinear>& use, const std::array<double, kLinear>& hi) {
+                                 const std::array<double, kLinear>& lo, const std::array<double, kLinear>& hi) {
   LinearPart best;
-  auto solve_face = [&](const int (&state)[kLinear]) {  // 0 free, 1 at 0, 2 at hi
+  auto solve_face = [&](const int (&state)[kLinear]) {  // 0 free, 1 at lo, 2 at hi
     Eigen::Vector4d x = Eigen::Vector4d::Zero();
     int idx[kLinear];
     int k = 0;
     for (int i = 0; i < kLinear; ++i) {
       if (state[i] == 0) idx[k++] = i;
+      if (state[i] == 1) x(i) = lo[i];
       if (state[i] == 2) x(i) = hi[i];
     }
     if (k > 0) {
@@ -125,7 +159,7 @@ LinearPart bounded_least_squares(const Eigen::Matrix4d& G, const Eigen::Vector4d
       if (ldlt.info() != Eigen::Success) return false;
       const decltype(hs) xs = ldlt.solve(hs);
       for (int r = 0; r < k; ++r)
-        if (!std::isfinite(xs(r)) || xs(r) < 0.0 || xs(r) > hi[idx[r]]) return false;
+        if (!std::isfinite(xs(r)) || xs(r) < lo[idx[r]] || xs(r) > hi[idx[r]]) return false;
       for (int r = 0; r < k; ++r) x(idx[r]) = xs(r);
     }
     const double sse = std::max(0.0, yy - 2.0 * x.dot(h) + x.dot(G * x));
@@ -137,7 +171,8 @@ LinearPart bounded_least_squares(const Eigen::Matrix4d& G, const Eigen::Vector4d
     const Eigen::Vector4d grad = G * x - h;
     const double tol = 1e-12 * (std::fabs(h.maxCoeff()) + std::fabs(h.minCoeff()) + 1e-300);
     for (int i = 0; i < kLinear; ++i) {
-      if (state[i] == 1 && use[i] && grad(i) < -tol) return false;
+      if (lo[i] == hi[i]) continue;  // held: no condition
+      if (state[i] == 1 && grad(i) < -tol) return false;
       if (state[i] == 2 && grad(i) > tol) return false;
     }
     return true;
@@ -151,9 +186,10 @@ LinearPart bounded_least_squares(const Eigen::Matrix4d& G, const Eigen::Vector4d
       bool skip = false;
       for (int i = 0, c = code; i < kLinear; ++i, c /= 3) {
         state[i] = c % 3;
-        if (!use[i] && state[i] != 1) skip = true;
+        const bool held = lo[i] == hi[i];
+        if (held && state[i] != 1) skip = true;
         if (state[i] == 2 && !std::isfinite(hi[i])) skip = true;
-        count += (state[i] != 0 && use[i]) ? 1 : 0;
+        count += (state[i] != 0 && !held) ? 1 : 0;
       }
       if (skip || count != active) continue;
       if (solve_face(state)) return best;
@@ -186,23 +222,26 @@ Sums point_sums(const Points& p) {
 }
 
 // The linear part for rates with sums r0, r1 and cross sum e01 = sum w E0 E1; `single`
-// drops the second term (c1 = 0).
+// (b1 = 0: the second term a constant, not identifiable beside a0) holds c1 at its
+// lower bound.
 LinearPart solve_linear_part(const Sums& t, const RateSums& r0, const RateSums& r1, double e01, bool single,
-                             const CurveFitOptions& o) {
+                             const Box& box) {
   Eigen::Matrix4d G;
   G << t.w, -r0.e, -r1.e, -t.s,
        -r0.e, r0.ee, e01, r0.es,
        -r1.e, e01, r1.ee, r1.es,
        -t.s, r0.es, r1.es, t.ss;
   const Eigen::Vector4d h(t.y, -r0.ey, -r1.ey, -t.sy);
-  const bool linear = runtime::model_fits(o.model, runtime::kD);
-  constexpr double inf = std::numeric_limits<double>::infinity();
-  return bounded_least_squares(G, h, t.yy, {true, true, !single, linear}, {inf, o.max_amplitude, o.max_amplitude, inf});
+  using runtime::kA0, runtime::kC0, runtime::kC1, runtime::kD;
+  return bounded_least_squares(G, h, t.yy, {box.lo[kA0], box.lo[kC0], box.lo[kC1], box.lo[kD]},
+                               {box.hi[kA0], box.hi[kC0], single ? box.lo[kC1] : box.hi[kC1], box.hi[kD]});
 }
 
 Params params_of(const LinearPart& lin, double b0, double b1, bool single) {
   return {lin.x[0], lin.x[1], b0, lin.x[2], single ? 0.0 : b1, lin.x[3]};
 }
+
+bool in_range(const Box& box, int i, double v) { return v >= box.lo[i] && v <= box.hi[i]; }
 
 struct Candidate {
   Params q{};
@@ -218,8 +257,8 @@ struct SearchResult {
 
 // The grid search. Cell (i, j), i > j, holds b0 = rate[i] > b1 = rate[j]; j = 0 is the
 // one-exponential model.
-SearchResult search_rates(const Points& p, const CurveFitOptions& o, int max_starts) {
-  const std::vector<double> rate = grid_rates(o.max_rate);
+SearchResult search_rates(const Points& p, const Box& box, int max_starts) {
+  const std::vector<double> rate = grid_rates(box);
   const int g = static_cast<int>(rate.size());
   const std::size_t n = p.s.size();
   const Sums t = point_sums(p);
@@ -239,10 +278,11 @@ SearchResult search_rates(const Points& p, const CurveFitOptions& o, int max_sta
   std::vector<std::vector<Candidate>> cell(g, std::vector<Candidate>(g));
   for (int i = 1; i < g; ++i) {
     for (int j = 0; j < i; ++j) {
+      if (!in_range(box, runtime::kB0, rate[i]) || !in_range(box, runtime::kB1, rate[j])) continue;
       double e01 = 0.0;
       for (std::size_t l = 0; l < n; ++l) e01 += p.w[l] * e[i][l] * e[j][l];
       const bool single = j == 0;
-      const LinearPart lin = solve_linear_part(t, rs[i], rs[j], e01, single, o);
+      const LinearPart lin = solve_linear_part(t, rs[i], rs[j], e01, single, box);
       ++out.evaluations;
       cell[i][j] = {params_of(lin, rate[i], rate[j], single), single, lin.sse};
       if (single && lin.sse < out.single.sse) out.single = cell[i][j];
@@ -258,8 +298,8 @@ SearchResult search_rates(const Points& p, const CurveFitOptions& o, int max_sta
   for (int i = 1; i < g; ++i) {
     for (int j = 0; j < i; ++j) {
       const Candidate& here = cell[i][j];
-      if (i == g - 1 && j > 0 && here.sse < at_bound.sse) at_bound = here;
-      if (j > 0 && here.q.c1 >= o.max_amplitude && here.sse < line.sse) line = here;
+      if (rate[i] == box.hi[runtime::kB0] && j > 0 && here.sse < at_bound.sse) at_bound = here;
+      if (j > 0 && here.q.c1 >= box.hi[runtime::kC1] && here.sse < line.sse) line = here;
       if (j == i - 1 && j > 0 && here.sse < close_rates.sse) close_rates = here;
       bool minimum = std::isfinite(here.sse);
       for (int di = -1; di <= 1 && minimum; ++di)
@@ -292,7 +332,7 @@ SearchResult search_rates(const Points& p, const CurveFitOptions& o, int max_sta
 constexpr double kMinRefinedRate = 1e-7;
 
 // The linear part at rates (b0, b1) from the points themselves.
-LinearPart project(const Points& p, const Sums& t, double b0, double b1, bool single, const CurveFitOptions& o) {
+LinearPart project(const Points& p, const Sums& t, double b0, double b1, bool single, const Box& box) {
   RateSums r0, r1;
   double e01 = 0.0;
   for (std::size_t j = 0; j < p.s.size(); ++j) {
@@ -302,31 +342,46 @@ LinearPart project(const Points& p, const Sums& t, double b0, double b1, bool si
     r1.e += w * e1, r1.ey += w * e1 * p.y[j], r1.es += w * e1 * p.s[j], r1.ee += w * e1 * e1;
     e01 += w * e0 * e1;
   }
-  return solve_linear_part(t, r0, r1, e01, single, o);
+  return solve_linear_part(t, r0, r1, e01, single, box);
 }
 
+// The rates a refinement varies (in log b): those not held, b1 only with a second term.
 struct Projection {
   const Points& p;
   const Sums& t;
-  const CurveFitOptions& o;
+  const Box& box;
   bool single;
+  std::vector<int> free;  // runtime::kB0 and/or runtime::kB1
+  double rate[2];         // b0, b1 at the start; the free ones replaced by x
+  double rates(const double* x, int which) const {
+    for (std::size_t f = 0; f < free.size(); ++f)
+      if (free[f] == which) return std::exp(x[f]);
+    return rate[which == runtime::kB0 ? 0 : 1];
+  }
 };
 
-double projected_objective(unsigned n, const double* x, double* /*grad*/, void* data) {
+double projected_objective(unsigned /*n*/, const double* x, double* /*grad*/, void* data) {
   const auto* pr = static_cast<const Projection*>(data);
-  return project(pr->p, pr->t, std::exp(x[0]), n > 1 ? std::exp(x[1]) : 0.0, pr->single, pr->o).sse;
+  return project(pr->p, pr->t, pr->rates(x, runtime::kB0), pr->rates(x, runtime::kB1), pr->single, pr->box).sse;
 }
 
-Candidate refine_rates(const Points& p, const Candidate& c, const CurveFitOptions& o) {
+Candidate refine_rates(const Points& p, const Candidate& c, const Box& box) {
   const Sums t = point_sums(p);
-  Projection pr{p, t, o, c.single};
-  const unsigned n = c.single ? 1 : 2;
-  const double lo = std::log(kMinRefinedRate), hi = std::log(o.max_rate);
-  std::vector<double> x{std::clamp(std::log(std::max(c.q.b0, kMinRefinedRate)), lo, hi)};
-  if (!c.single) x.push_back(std::clamp(std::log(std::max(c.q.b1, kMinRefinedRate)), lo, hi));
+  Projection pr{p, t, box, c.single, {}, {c.q.b0, c.single ? 0.0 : c.q.b1}};
+  std::vector<double> x, lower, upper;
+  for (int i : {runtime::kB0, runtime::kB1}) {
+    if (box.held(i) || (i == runtime::kB1 && c.single)) continue;
+    const double lo = std::log(std::max(box.lo[i], kMinRefinedRate)), hi = std::max(std::log(box.hi[i]), lo);
+    pr.free.push_back(i);
+    x.push_back(std::clamp(std::log(std::max(c.q[i], kMinRefinedRate)), lo, hi));
+    lower.push_back(lo);
+    upper.push_back(hi);
+  }
+  if (x.empty()) return c;
+  const auto n = static_cast<unsigned>(x.size());
   nlopt::opt opt(n > 1 ? nlopt::LN_BOBYQA : nlopt::LN_SBPLX, n);
-  opt.set_lower_bounds(std::vector<double>(n, lo));
-  opt.set_upper_bounds(std::vector<double>(n, hi));
+  opt.set_lower_bounds(lower);
+  opt.set_upper_bounds(upper);
   opt.set_min_objective(projected_objective, &pr);
   opt.set_xtol_abs(1e-10);
   opt.set_ftol_rel(1e-15);
@@ -340,8 +395,8 @@ Candidate refine_rates(const Points& p, const Candidate& c, const CurveFitOption
     // point found so far, which is all a refinement needs; a bad argument or a failed
     // allocation (std::invalid_argument, std::bad_alloc) is a fault and propagates.
   }
-  const double b0 = std::exp(x[0]), b1 = c.single ? 0.0 : std::exp(x[1]);
-  const LinearPart lin = project(p, t, b0, b1, c.single, o);
+  const double b0 = pr.rates(x.data(), runtime::kB0), b1 = pr.rates(x.data(), runtime::kB1);
+  const LinearPart lin = project(p, t, b0, b1, c.single, box);
   if (!(lin.sse < c.sse)) return c;
   return {params_of(lin, b0, b1, c.single), c.single, lin.sse};
 }
@@ -367,28 +422,26 @@ void add_residuals(ceres::Problem& problem, const Data& d, double* p, const Curv
     if (o.loss == Loss::kCauchy) loss = new ceres::CauchyLoss(o.loss_scale);
     problem.AddResidualBlock(cost, loss, &p[0], &p[1], &p[2], &p[3], &p[4], &p[5]);
   }
-  for (int i = 0; i < kP; ++i) problem.SetParameterLowerBound(&p[i], 0, 0.0);
-  for (int i = 0; i < kP; ++i)
-    if (!runtime::model_fits(o.model, i)) problem.SetParameterBlockConstant(&p[i]);
-  problem.SetParameterUpperBound(&p[runtime::kB0], 0, o.max_rate);
-  problem.SetParameterUpperBound(&p[runtime::kB1], 0, o.max_rate);
-  problem.SetParameterUpperBound(&p[runtime::kC0], 0, o.max_amplitude);
-  problem.SetParameterUpperBound(&p[runtime::kC1], 0, o.max_amplitude);
+  const Box box = box_of(o);
+  for (int i = 0; i < kP; ++i) {
+    if (box.held(i)) {
+      problem.SetParameterBlockConstant(&p[i]);
+      continue;
+    }
+    problem.SetParameterLowerBound(&p[i], 0, box.lo[i]);
+    if (std::isfinite(box.hi[i])) problem.SetParameterUpperBound(&p[i], 0, box.hi[i]);
+  }
 }
 
-// `single` holds the second term at (c1, b1) = (0, 0): the one-exponential model, whose
-// polish cannot creep along the flat directions a vanishing second term leaves.
+// `single` holds the second term at b1 = 0 (c1 at its lower bound): the one-exponential
+// model, whose polish cannot creep along the flat directions a vanishing second term
+// leaves.
 Polished polish(const Data& d, Params start, bool single, const CurveFitOptions& o) {
+  const Box box = box_of(o);
+  start = box.clamp(start);
+  if (single) start.c1 = box.lo[runtime::kC1], start.b1 = 0.0;
   double p[kP];
-  for (int i = 0; i < kP; ++i) {
-    const bool rate = i == runtime::kB0 || i == runtime::kB1;
-    const bool amplitude = i == runtime::kC0 || i == runtime::kC1;
-    p[i] = std::clamp(start[i], 0.0,
-                      rate ? o.max_rate : amplitude ? o.max_amplitude : std::numeric_limits<double>::max());
-  }
-  for (int i = 0; i < kP; ++i)
-    if (!runtime::model_fits(o.model, i)) p[i] = 0.0;
-  if (single) p[runtime::kC1] = p[runtime::kB1] = 0.0;
+  for (int i = 0; i < kP; ++i) p[i] = start[i];
   ceres::Problem problem;
   add_residuals(problem, d, p, o);
   if (single) {
@@ -423,23 +476,34 @@ bool stationary(const ceres::Solver::Summary& s) {
 constexpr double kBoundTolerance = 1e-12;
 
 // `s_max` and `scale` (the largest slip and the range of the data) decide when a term is
-// negligible: it changes kappa' over the data by less than 1e-9 of the range.
-Params canonical(Params q, double s_max, double scale) {
+// negligible: it changes kappa' over the data by less than 1e-9 of the range. Each step
+// is taken only when its result stays within the fit's bounds (a fixed parameter, or
+// terms whose bounds differ, keep their slots).
+Params canonical(Params q, double s_max, double scale, const Box& box) {
+  auto within = [&](const Params& next) {
+    if (!box.contains(next)) return false;
+    q = next;
+    return true;
+  };
   for (int i = 0; i < kP; ++i)
-    if (q[i] < kBoundTolerance) q[i] = 0.0;
-  if (q.b1 > q.b0) {
-    std::swap(q.c0, q.c1);
-    std::swap(q.b0, q.b1);
-  }
+    if (q[i] < kBoundTolerance && box.lo[i] == 0.0) q[i] = 0.0;
+  auto swapped = [](Params x) {
+    std::swap(x.c0, x.c1);
+    std::swap(x.b0, x.b1);
+    return x;
+  };
+  if (q.b1 > q.b0) within(swapped(q));
   // Two terms with (nearly) the same rate are one term at their weighted mean rate; the
   // merged curve differs by about c0 c1 / (c0 + c1) (delta_b s)^2 / 2.
   if (q.c0 > 0.0 && q.c1 > 0.0) {
     const double db = (q.b0 - q.b1) * s_max;
     if (q.c0 * q.c1 / (q.c0 + q.c1) * 0.5 * db * db <= 1e-9 * scale) {
-      q.b0 = (q.c0 * q.b0 + q.c1 * q.b1) / (q.c0 + q.c1);
-      q.c0 += q.c1;
-      q.c1 = 0.0;
-      q.b1 = 0.0;
+      Params m = q;
+      m.b0 = (q.c0 * q.b0 + q.c1 * q.b1) / (q.c0 + q.c1);
+      m.c0 += q.c1;
+      m.c1 = 0.0;
+      m.b1 = 0.0;
+      within(m);
     }
   }
   // A term with b = 0 is the constant c; with c = 0 it is nothing; a negligible one is
@@ -448,14 +512,13 @@ Params canonical(Params q, double s_max, double scale) {
   auto inert = [&](double c, double b) {
     return c == 0.0 || b == 0.0 || c * -std::expm1(-b * s_max) <= 1e-9 * scale;
   };
-  if (inert(q.c0, q.b0) && !inert(q.c1, q.b1)) {
-    std::swap(q.c0, q.c1);
-    std::swap(q.b0, q.b1);
-  }
+  if (inert(q.c0, q.b0) && !inert(q.c1, q.b1)) within(swapped(q));
   if (inert(q.c1, q.b1) && q.a0 - q.c1 >= 0.0) {
-    q.a0 -= q.c1;
-    q.c1 = 0.0;
-    q.b1 = 0.0;
+    Params f = q;
+    f.a0 -= q.c1;
+    f.c1 = 0.0;
+    f.b1 = 0.0;
+    within(f);
   }
   return q;
 }
@@ -481,8 +544,8 @@ void fill_covariance(const Data& d, const CurveFitOptions& o, CurveFitSummary& o
   int free_count = 0;
   for (int i = 0; i < kP; ++i) {
     blocks.push_back(&p[i]);
-    fixed.push_back(out.at_bound[i]);
-    free_count += out.at_bound[i] ? 0 : 1;
+    fixed.push_back(out.at_bound[i] || out.fixed[i]);
+    free_count += fixed.back() ? 0 : 1;
   }
   const int dof = out.num_points - free_count;
   const double variance = dof > 0 ? 2.0 * out.final_cost / dof : std::numeric_limits<double>::quiet_NaN();
@@ -522,8 +585,23 @@ bool LeastSquaresOptions::IsValid(std::string* error) const {
 bool CurveFitOptions::IsValid(std::string* error) const {
   if (!solver.IsValid(error)) return false;
   if (!positive(loss_scale)) return refuse(error, "loss_scale must be finite and positive");
-  if (!positive(max_rate) || !positive(max_amplitude))
-    return refuse(error, "max_rate and max_amplitude must be finite and positive");
+  for (int i = 0; i < kP; ++i) {
+    const char* name = runtime::kParamNames[i];
+    const bool must_be_finite = i == runtime::kC0 || i == runtime::kB0 || i == runtime::kC1 || i == runtime::kB1;
+    if (!(std::isfinite(lower[i]) && lower[i] >= 0.0))
+      return refuse(error, (std::string("the lower bound of ") + name + " must be finite and >= 0").c_str());
+    if (std::isnan(upper[i]) || upper[i] < lower[i] || (must_be_finite && !std::isfinite(upper[i])))
+      return refuse(error, (std::string("the upper bound of ") + name + " must be " +
+                            (must_be_finite ? "finite and " : "") + "at least its lower bound").c_str());
+    if (fixed[i]) {
+      if (!(std::isfinite(*fixed[i]) && *fixed[i] >= lower[i] && *fixed[i] <= upper[i]))
+        return refuse(error, (std::string("the fixed value of ") + name + " must be finite and within its bounds").c_str());
+    }
+  }
+  const Box box = box_of(*this);
+  for (int i : {runtime::kB0, runtime::kB1})
+    if (!(box.lo[i] <= box.hi[i]))
+      return refuse(error, "the bounds of b0 and b1 leave no rates with b1 <= b0 (b0 is the faster term)");
   if (start) {
     for (int i = 0; i < kP; ++i)
       if (!(std::isfinite((*start)[i]) && (*start)[i] >= 0.0))
@@ -590,6 +668,7 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
     return out;
   }
   const Data d{slip, kappa_prime, weights};
+  const Box box = box_of(options);
   const double s_max = *std::max_element(slip.begin(), slip.end());
   const auto [y_lo, y_hi] = std::minmax_element(kappa_prime.begin(), kappa_prime.end());
   const double scale = std::max(*y_hi - *y_lo, std::numeric_limits<double>::min());
@@ -604,18 +683,19 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
   const Data search{pts.s, pts.y, pts.w};
   std::vector<Candidate> starts;
   if (options.global_search) {
-    const SearchResult g = search_rates(pts, options, kMaxGridStarts);
+    const SearchResult g = search_rates(pts, box, kMaxGridStarts);
     out.global_evaluations = g.evaluations;
-    if (!options.single_exponential) starts = g.starts;
+    starts = g.starts;
     if (std::isfinite(g.single.sse)) starts.push_back(g.single);
     if (options.start) {
-      const Params& q = *options.start;
-      const bool single = options.single_exponential || q.c1 == 0.0 || q.b1 == 0.0;
-      starts.push_back({q, single, project(pts, point_sums(pts), q.b0, q.b1, single, options).sse});
+      const Params q = box.clamp(*options.start);
+      const bool single = q.b1 == 0.0 || (q.c1 == 0.0 && box.lo[runtime::kB1] == 0.0);
+      starts.push_back({q, single, project(pts, point_sums(pts), q.b0, q.b1, single, box).sse});
     }
-    for (Candidate& c : starts) c = refine_rates(pts, c, options);
+    for (Candidate& c : starts) c = refine_rates(pts, c, box);
   } else {
-    starts.push_back({options.start.value_or(kPolishOnlyStart), options.single_exponential});
+    const Params q = box.clamp(options.start.value_or(kPolishOnlyStart));
+    starts.push_back({q, q.b1 == 0.0});
   }
 
   bool have = false;
@@ -625,7 +705,7 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
   // exact: the rounding of the data, not the model, sets their cost.
   const double exact = static_cast<double>(search.s.size()) * (1e-9 * scale) * (1e-9 * scale);
   auto consider = [&](Polished p) {
-    const double sse = sse_of(search, canonical(p.q, s_max, scale));
+    const double sse = sse_of(search, canonical(p.q, s_max, scale, box));
     if (!have || sse <= best_sse * (1.0 + kTieTolerance) + exact) {
       best = std::move(p);
       best_sse = sse;
@@ -636,33 +716,36 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
   // A slow second term that the polish drives towards a straight line, c1 e^(-b1 s) ~
   // c1 - c1 b1 s, creeps along c1 b1 = const to the amplitude bound; started there, it
   // converges in a few steps.
-  if (options.global_search && best.summary.termination_type == ceres::NO_CONVERGENCE && best.q.c1 > 0.0) {
+  if (options.global_search && best.summary.termination_type == ceres::NO_CONVERGENCE && best.q.c1 > 0.0 &&
+      !box.held(runtime::kC1) && !box.held(runtime::kB1)) {
     Params q = best.q;
-    q.b1 = q.c1 * q.b1 / options.max_amplitude;
-    q.a0 += options.max_amplitude - q.c1;  // the same constant a0 - c1
-    q.c1 = options.max_amplitude;
+    const double top = box.hi[runtime::kC1];
+    q.b1 = q.c1 * q.b1 / top;
+    q.a0 += top - q.c1;  // the same constant a0 - c1
+    q.c1 = top;
     consider(polish(search, q, false, options));
   }
   // Once more from the best, over the rates and then all parameters: in the flat
   // valleys of the linear model (d s against a straight-line term) the polish can stop
   // short of the optimum its own start search would reach from there.
   if (options.global_search) {
-    const bool single = best.single || best.q.c1 == 0.0;
-    const Candidate again = refine_rates(pts, {best.q, single, best_sse}, options);
+    const bool single = best.single || best.q.b1 == 0.0 || (best.q.c1 == 0.0 && box.lo[runtime::kB1] == 0.0);
+    const Candidate again = refine_rates(pts, {best.q, single, best_sse}, box);
     if (again.sse < best_sse) consider(polish(search, again.q, again.single, options));
   }
   if (reduced) {
     best = polish(d, best.q, best.single, options);
-    best_sse = sse_of(d, canonical(best.q, s_max, scale));
+    best_sse = sse_of(d, canonical(best.q, s_max, scale, box));
   }
 
-  out.params = canonical(best.q, s_max, scale);
+  out.params = canonical(best.q, s_max, scale, box);
   for (int i = 0; i < kP; ++i) {
-    const bool rate = i == runtime::kB0 || i == runtime::kB1;
-    const bool amplitude = i == runtime::kC0 || i == runtime::kC1;
-    const double upper = rate ? options.max_rate : amplitude ? options.max_amplitude : std::numeric_limits<double>::infinity();
-    out.at_upper_bound[i] = out.params[i] >= upper * (1.0 - kBoundTolerance);
-    out.at_bound[i] = out.params[i] == 0.0 || out.at_upper_bound[i];
+    // Fixed by the caller: neither free nor at a bound. d outside the model is at 0.
+    out.fixed[i] = options.fixed[i].has_value() && runtime::model_fits(options.model, i);
+    if (out.fixed[i]) continue;
+    const double lo = box.lo[i], hi = box.hi[i];
+    out.at_upper_bound[i] = std::isfinite(hi) && out.params[i] >= hi - kBoundTolerance * std::max(1.0, hi);
+    out.at_bound[i] = out.params[i] <= lo + kBoundTolerance * std::max(1.0, lo) || out.at_upper_bound[i];
   }
   out.termination = detail::termination_of(best.summary.termination_type);
   out.message = best.summary.message;
@@ -710,7 +793,9 @@ std::string CurveFitSummary::full_report() const {
   os << "  rmse " << rmse << ", nrmse " << nrmse * 100.0 << " %\n";
   for (int i = 0; i < kP; ++i) {
     char line[160];
-    if (at_bound[i]) {
+    if (fixed[i]) {
+      std::snprintf(line, sizeof line, "  %-3s = %-14.8g  (fixed)\n", runtime::kParamNames[i], params[i]);
+    } else if (at_bound[i]) {
       std::snprintf(line, sizeof line, "  %-3s = %-14.8g  (at its %s bound)\n", runtime::kParamNames[i], params[i],
                     at_upper_bound[i] ? "upper" : "lower");
     } else if (std_error[i]) {

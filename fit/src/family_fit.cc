@@ -100,7 +100,7 @@ FamilyFitSummary fit_family(const std::vector<IndexedCurve>& curves,
   }
   for (int i = 0; i < kP; ++i) {
     const bool zero_row = B[i][0] == 0.0 && B[i][1] == 0.0 && B[i][2] == 0.0;
-    if (zero_row) problem.SetParameterBlockConstant(B[i]);
+    if (zero_row || o.fixed_rows[i]) problem.SetParameterBlockConstant(B[i]);
   }
   // Each curve's index enters only its own residuals: above a few curves the Schur
   // complement eliminates them, so the cost stays linear in the number of curves.

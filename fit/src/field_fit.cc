@@ -234,7 +234,7 @@ void free_start(const Data& d, const FieldFitOptions& o, double* v) {
   CurveFitOptions co;
   co.loss = o.loss;
   co.loss_scale = o.loss_scale;
-  co.max_rate = o.max_rate;
+  co.upper[runtime::kB0] = co.upper[runtime::kB1] = o.max_rate;
   const CurveFitSummary start = fit_curve(s, y, w, co);
   const Params q = start.usable() ? start.params : Params{shift, 0.1, 10.0, 0.0, 0.0, 0.0};
   v[kFreeC0] = q.c0;

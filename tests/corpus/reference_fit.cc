@@ -189,8 +189,10 @@ std::string ReferenceOptions::problem() const {
 ReferenceOptions ReferenceOptions::of(const fit::CurveFitOptions& f) {
   ReferenceOptions o;
   o.model = f.model;
-  o.max_rate = f.max_rate;
-  o.max_amplitude = f.max_amplitude;
+  // The reference holds one bound for both rates and one for both amplitudes: b0's
+  // and c0's (the defaults give both terms the same).
+  o.max_rate = f.upper[runtime::kB0];
+  o.max_amplitude = f.upper[runtime::kC0];
   return o;
 }
 

@@ -37,8 +37,8 @@ namespace traction::corpus {
 
 struct ReferenceOptions {
   runtime::CurveModel model = runtime::CurveModel::kTwoExponential;  // d = 0 or d >= 0 free
-  double max_rate = fit::CurveFitOptions{}.max_rate;            // upper bound of b0, b1
-  double max_amplitude = fit::CurveFitOptions{}.max_amplitude;  // upper bound of c0, c1
+  double max_rate = fit::kDefaultMaxRate;            // upper bound of b0, b1
+  double max_amplitude = fit::kDefaultMaxAmplitude;  // upper bound of c0, c1
   double min_rate = 1e-3;   // smallest non-zero rate of the grid (b = 0 is always in it)
   int grid_per_decade = 16; // rates per decade of the grid
   int refine_starts = 4;    // grid minima refined, besides the degenerate regimes

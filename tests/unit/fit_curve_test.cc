@@ -242,11 +242,11 @@ TEST(FitOptions, InvalidOptionsAreRefusedWithTheirReason) {
   std::vector<double> y;
   for (double x : s) y.push_back(0.6 * (1 - std::exp(-9.0 * x)));
   CurveFitOptions o;
-  o.max_amplitude = -1.0;
+  o.upper[traction::runtime::kC0] = -1.0;
   EXPECT_FALSE(o.IsValid(&why));
   auto sum = fit_curve(s, y, {}, o);
   EXPECT_EQ(sum.termination, Termination::kInvalidInput);
-  EXPECT_NE(sum.message.find("max_rate and max_amplitude"), std::string::npos) << sum.message;
+  EXPECT_NE(sum.message.find("the upper bound of c0"), std::string::npos) << sum.message;
   o = {};
   o.start = traction::fit::Params{0.5, -0.1, 9.0, 0.0, 0.0, 0.0};
   EXPECT_EQ(fit_curve(s, y, {}, o).termination, Termination::kInvalidInput);

@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <fstream>
 #include <functional>
 #include <random>
@@ -255,6 +256,162 @@ TEST(ModelAuto, PicksThePapersModelOnWismerLuthCurves) {
   ASSERT_TRUE(r.ok) << r.refusal;
   EXPECT_EQ(r.model_selection.chosen, runtime::CurveModel::kTwoExponential) << r.model_selection.reason;
   EXPECT_EQ(r.options.model, runtime::CurveModel::kTwoExponential);
+}
+
+}  // namespace
+
+namespace {
+
+// Two exponentials with noise: a one-exponential fit is a compromise with an interior
+// optimum, the case an independent reference can check.
+void two_exponential_points(std::vector<double>& s, std::vector<double>& y) {
+  const fit::Params truth{0.85, 0.55, 18.0, 0.3, 2.5, 0.0};
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> noise(0.0, 0.002);
+  s.clear();
+  y.clear();
+  for (int j = 0; j < 40; ++j) {
+    s.push_back(calib::reference_slip(j, 40));
+    y.push_back(runtime::kappa_prime(truth, s.back()) + noise(rng));
+  }
+}
+
+// The one-exponential fit (c1 = b1 = 0 fixed) against a dense grid over b0 with a0, c0
+// solved by linear least squares at each b0 (2x2 normal equations): the reference
+// shares nothing with fit_curve but the model.
+TEST(FixedParameters, OneExponentialFitMatchesADenseGridOverTheRate) {
+  std::vector<double> s, y;
+  two_exponential_points(s, y);
+  double best = std::numeric_limits<double>::infinity(), best_b = 0.0, best_a = 0.0, best_c = 0.0;
+  for (int g = 0; g <= 40000; ++g) {
+    const double b = std::exp(std::log(0.5) + (std::log(200.0) - std::log(0.5)) * g / 40000.0);
+    // kappa' = a0 - c0 e^(-b s): columns 1 and -e.
+    double n = 0, se = 0, see = 0, sy = 0, sey = 0;
+    for (std::size_t j = 0; j < s.size(); ++j) {
+      const double e = std::exp(-b * s[j]);
+      n += 1, se += e, see += e * e, sy += y[j], sey += e * y[j];
+    }
+    const double det = n * see - se * se;
+    const double a0 = (see * sy - se * sey) / det, c0 = (se * sy - n * sey) / det;
+    double sse = 0.0;
+    for (std::size_t j = 0; j < s.size(); ++j) {
+      const double r = y[j] - (a0 - c0 * std::exp(-b * s[j]));
+      sse += r * r;
+    }
+    if (sse < best) best = sse, best_b = b, best_a = a0, best_c = c0;
+  }
+  fit::CurveFitOptions o;
+  o.fixed[runtime::kC1] = 0.0;
+  o.fixed[runtime::kB1] = 0.0;
+  const fit::CurveFitSummary f = fit::fit_curve(s, y, {}, o);
+  ASSERT_TRUE(f.usable()) << f.message;
+  EXPECT_EQ(f.params.c1, 0.0);
+  EXPECT_EQ(f.params.b1, 0.0);
+  EXPECT_NEAR(f.params.b0, best_b, 2e-4 * best_b);  // the grid's step is 1.5e-4 relative
+  EXPECT_NEAR(f.params.a0, best_a, 1e-4);
+  EXPECT_NEAR(f.params.c0, best_c, 1e-4);
+  EXPECT_LE(2.0 * f.final_cost, best * (1.0 + 1e-9));
+  // Fixed: marked, not at a bound, no standard error; the free ones have one.
+  EXPECT_TRUE(f.fixed[runtime::kC1] && f.fixed[runtime::kB1]);
+  EXPECT_FALSE(f.at_bound[runtime::kC1] || f.at_bound[runtime::kB1]);
+  EXPECT_FALSE(f.std_error[runtime::kC1] || f.std_error[runtime::kB1]);
+  EXPECT_TRUE(f.std_error[runtime::kB0].has_value());
+  // Without the fix the fit is a better two-exponential one: the fix did something.
+  EXPECT_LT(fit::fit_curve(s, y).final_cost, 0.5 * f.final_cost);
+}
+
+TEST(FixedParameters, ANonZeroValueIsHeldThroughSearchAndPolish) {
+  std::vector<double> s, y;
+  two_exponential_points(s, y);
+  fit::CurveFitOptions o;
+  o.fixed[runtime::kB0] = 12.0;
+  const fit::CurveFitSummary f = fit::fit_curve(s, y, {}, o);
+  ASSERT_TRUE(f.usable()) << f.message;
+  EXPECT_EQ(f.params.b0, 12.0);
+  EXPECT_TRUE(f.fixed[runtime::kB0]);
+  EXPECT_LE(f.params.b1, 12.0);  // b0 is the faster term
+  fit::CurveFitOptions bad;
+  bad.fixed[runtime::kC0] = 6.0;  // above its upper bound 5
+  std::string why;
+  EXPECT_FALSE(bad.IsValid(&why));
+  EXPECT_THAT(why, HasSubstr("fixed value of c0"));
+}
+
+// A user bound below the free optimum: the fit ends at it and says so.
+TEST(Bounds, AnUpperBoundBelowTheFreeOptimumIsReachedAndMarked) {
+  std::vector<double> s, y;
+  std::mt19937_64 rng(9);
+  std::normal_distribution<double> noise(0.0, 0.002);
+  for (int j = 0; j < 40; ++j) {
+    s.push_back(calib::reference_slip(j, 40));
+    y.push_back(0.7 * (1.0 - std::exp(-30.0 * s.back())) + noise(rng));
+  }
+  // One exponential, so that noise at the first points is not taken up by a step.
+  fit::CurveFitOptions o;
+  o.fixed[runtime::kC1] = 0.0;
+  o.fixed[runtime::kB1] = 0.0;
+  const fit::CurveFitSummary free = fit::fit_curve(s, y, {}, o);
+  ASSERT_TRUE(free.usable());
+  EXPECT_NEAR(free.params.b0, 30.0, 3.0);
+  EXPECT_FALSE(free.at_bound[runtime::kB0]);
+  o.upper[runtime::kB0] = 10.0;
+  const fit::CurveFitSummary f = fit::fit_curve(s, y, {}, o);
+  ASSERT_TRUE(f.usable()) << f.message;
+  EXPECT_EQ(f.params.b0, 10.0);
+  EXPECT_TRUE(f.at_bound[runtime::kB0] && f.at_upper_bound[runtime::kB0]);
+  EXPECT_LE(f.params.b1, 10.0);
+  EXPECT_FALSE(f.std_error[runtime::kB0]);
+  // A lower bound above the free optimum of a0 (0.7): at its lower bound, not upper.
+  fit::CurveFitOptions lo = o;
+  lo.upper[runtime::kB0] = fit::kDefaultMaxRate;
+  lo.lower[runtime::kA0] = 0.75;
+  const fit::CurveFitSummary g = fit::fit_curve(s, y, {}, lo);
+  ASSERT_TRUE(g.usable()) << g.message;
+  EXPECT_NEAR(g.params.a0, 0.75, 1e-12);
+  EXPECT_TRUE(g.at_bound[runtime::kA0]);
+  EXPECT_FALSE(g.at_upper_bound[runtime::kA0]);
+}
+
+TEST(Bounds, InvalidBoundsAreRefusedWithTheReason) {
+  std::string why;
+  fit::CurveFitOptions o;
+  o.lower[runtime::kB0] = -1.0;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_THAT(why, HasSubstr("lower bound of b0"));
+  o = {};
+  o.upper[runtime::kC1] = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_THAT(why, HasSubstr("upper bound of c1 must be finite"));
+  o = {};
+  o.upper[runtime::kA0] = std::numeric_limits<double>::infinity();  // allowed
+  EXPECT_TRUE(o.IsValid(&why)) << why;
+  o.lower[runtime::kB1] = 50.0;
+  o.upper[runtime::kB0] = 20.0;  // b1 >= 50 > b0's bound: no ordered pair
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_THAT(why, HasSubstr("b1 <= b0"));
+}
+
+// The family stages: a fixed parameter is the constant row (v, 0, 0) of the family in
+// the paper and the joint method. Brixius's curves have b0 = 7.5 on every soil: fixed
+// at 7, the row must be exactly (7, 0, 0) (ignored, the fits would give 7.5).
+TEST(FixedParameters, AreConstantRowsOfTheFamily) {
+  const calib::CurveSet set = calib::read_curves_csv(std::string(TRACTION_SOURCE_DIR) + "/data/soils.csv");
+  for (calib::Method m : {calib::Method::kPaper, calib::Method::kJoint}) {
+    calib::CalibrationOptions o;
+    o.method = m;
+    o.model = runtime::CurveModel::kTwoExponentialLinear;
+    o.fit.fixed[runtime::kB0] = 7.0;
+    o.fit.fixed[runtime::kC1] = 0.0;
+    o.fit.fixed[runtime::kB1] = 0.0;
+    const calib::CalibrationResult r = calib::calibrate(set, o);
+    ASSERT_TRUE(r.ok) << r.refusal;
+    EXPECT_EQ(r.calibration.sub[runtime::kB0][0], 7.0) << calib::to_string(m);
+    EXPECT_EQ(r.calibration.sub[runtime::kB0][1], 0.0);
+    EXPECT_EQ(r.calibration.sub[runtime::kB0][2], 0.0);
+    for (int i : {runtime::kC1, runtime::kB1})
+      for (int j = 0; j < runtime::kSubparamsPerParam; ++j) EXPECT_EQ(r.calibration.sub[i][j], 0.0);
+    for (const calib::CurveResult& c : r.curves) EXPECT_EQ(c.fit.params.b0, 7.0) << c.label;
+  }
 }
 
 }  // namespace

@@ -55,7 +55,9 @@ struct FamilyConditions {
   // iterate's quadratic stays within a quarter of that range of it, so no exponential
   // overflows during the solve.
   std::array<double, runtime::kParamCount> max_param{};
-  std::array<bool, runtime::kParamCount> fixed_zero{};   // rows held at 0
+  // Rows held at the start's values: a fixed parameter (v, 0, 0), or one that is 0 on
+  // every curve.
+  std::array<bool, runtime::kParamCount> fixed_row{};
   double min_slope_term = 0.0;                           // margin of (2), > 0
   double min_kappa50 = 0.0;                              // margin of (3), > 0
   // True when the conditions are usable; else false with the reason in *error (when

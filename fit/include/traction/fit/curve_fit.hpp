@@ -8,7 +8,7 @@
 // with rho the identity (least squares) or a robust loss, and d (the falling linear
 // term, see runtime/model.hpp) held at 0 for the paper's model. The bounds are
 //
-//   a0 >= 0,  d >= 0,  0 <= c0, c1 <= max_amplitude (5),  0 <= b0, b1 <= max_rate (200):
+//   a0 >= 0,  d >= 0,  0 <= c0, c1 <= 5,  0 <= b0, b1 <= 200   (the defaults; settable):
 //
 // q >= 0 is the paper's (Theorem 1, condition 1); the upper bounds keep the fit off two
 // valleys that say nothing about the curve: b beyond 200 per unit slip is a step at
@@ -42,6 +42,7 @@
 //   double b0 = sum.params.b0;
 
 #include <array>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -65,30 +66,45 @@ const char* to_string(Termination t) noexcept;
 
 enum class Loss { kSquared, kHuber, kCauchy };
 
+// The default bounds of fit_curve. b beyond kDefaultMaxRate per unit slip is a step at
+// s = 0 and says nothing more about the curve. A slow exponential with a huge amplitude,
+// c (1 - exp(-b s)) ~ c b s for b -> 0, imitates a straight line and lets the fit run
+// off along that valley; kappa' is a ratio below 1.5, so amplitudes beyond
+// kDefaultMaxAmplitude say nothing physical.
+inline constexpr double kDefaultMaxRate = 200.0;
+inline constexpr double kDefaultMaxAmplitude = 5.0;
+
 // Options of fit_curve. IsValid() says whether they can be used; fit_curve answers
 // Termination::kInvalidInput with the reason when they cannot.
 struct CurveFitOptions {
+  static constexpr int kP = runtime::kParamCount;
   // Start of the Levenberg-Marquardt polish besides the global search, e.g. the fit
   // of the neighbouring curve in a family (continuity).
   std::optional<Params> start;
   bool global_search = true;       // the start search of stage 1 (off: polish `start` only)
-  bool single_exponential = false; // hold (c1, b1) at (0, 0): kappa' = a0 - c0 e^(-b0 s) - d s
   LeastSquaresOptions solver;      // the Levenberg-Marquardt polish, per start
   runtime::CurveModel model = runtime::CurveModel::kTwoExponential;
   Loss loss = Loss::kSquared;
   double loss_scale = 0.01;        // residual size at which a robust loss bends
-  // Upper bound for the rates b0, b1 in 1/slip. exp(-b s) with b beyond this is a step
-  // at s = 0 and says nothing more about the curve.
-  double max_rate = 200.0;
-  // Upper bound for the amplitudes c0, c1. A slow exponential with a huge amplitude,
-  // c (1 - exp(-b s)) ~ c b s for b -> 0, imitates a straight line and lets the fit run
-  // off along that valley; kappa' is a ratio below 1.5, so amplitudes beyond this say
-  // nothing physical.
-  double max_amplitude = 5.0;
+  // Bounds lower_i <= q_i <= upper_i of (a0, c0, b0, c1, b1, d), in the order of
+  // runtime::kParamNames. lower >= 0 is the paper's q >= 0; the rates' and amplitudes'
+  // upper bounds must be finite (the valleys above), a0's and d's may be +inf. The
+  // exponential terms are ordered, b0 the faster (b0 >= b1), so the bounds act in that
+  // order: b1 never exceeds b0's upper bound and b0 never falls below b1's lower one.
+  std::array<double, kP> lower{};
+  std::array<double, kP> upper{std::numeric_limits<double>::infinity(), kDefaultMaxAmplitude, kDefaultMaxRate,
+                               kDefaultMaxAmplitude, kDefaultMaxRate, std::numeric_limits<double>::infinity()};
+  // Parameters held at a value (within their bounds) in the start search, the polish
+  // and the covariance (they get no standard error): c1 = b1 = 0 is the one-exponential
+  // model kappa' = a0 - c0 e^(-b0 s) - d s. d is only in the linear model: the paper's
+  // holds it at 0 whatever its bounds and fixed value say.
+  std::array<std::optional<double>, kP> fixed{};
 
-  // True when the solver's rules are valid, loss_scale, max_rate and max_amplitude are
-  // finite and positive, and a start, if given, is finite and >= 0; else false with the
-  // reason in *error (when error is not null).
+  // True when the solver's rules are valid, loss_scale is finite and positive, every
+  // bound is >= 0 and not NaN, lower <= upper (also in the order b1 <= b0), the upper
+  // bounds of c0, b0, c1, b1 are finite, a fixed value is finite and within its bounds
+  // and a start, if given, is finite and >= 0; else
+  // false with the reason in *error (when error is not null).
   bool IsValid(std::string* error) const;
 };
 
@@ -97,7 +113,8 @@ struct CurveFitSummary {
   Params params{};                  // canonical: b0 >= b1, an inert term as (0, 0)
   std::array<bool, kP> at_bound{};  // q_i at its lower (0) or upper bound after the fit
                                     // (d of the paper's model is always at 0)
-  std::array<bool, kP> at_upper_bound{};  // c_i at max_amplitude or b_i at max_rate
+  std::array<bool, kP> at_upper_bound{};  // q_i at its upper bound
+  std::array<bool, kP> fixed{};           // held at CurveFitOptions::fixed (not at_bound)
   // Standard error of each parameter; absent at a bound or where not identifiable.
   std::array<std::optional<double>, kP> std_error{};
   // Correlation matrix of the parameters that have a standard error (others: 0, with

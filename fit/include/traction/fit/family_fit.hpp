@@ -21,6 +21,7 @@
 //   auto sum = traction::fit::fit_family(curves, paper_result.calibration);
 //   if (sum.usable()) use(sum.calibration);
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -37,10 +38,13 @@ struct IndexedCurve {
   std::vector<double> weight;  // per point (empty: all 1), e.g. the counts of binned points
 };
 
-// Options of fit_family: the Levenberg-Marquardt stopping rules (solver_options.hpp).
-// fit_family answers Termination::kInvalidInput when they are not valid.
+// Options of fit_family: the Levenberg-Marquardt stopping rules (solver_options.hpp)
+// and the rows held at the start's values (a fixed parameter, B_i = (v, 0, 0)), besides
+// the rows that are zero in the start. fit_family answers Termination::kInvalidInput
+// when they are not valid.
 struct FamilyFitOptions {
   LeastSquaresOptions solver;
+  std::array<bool, runtime::kParamCount> fixed_rows{};
 
   bool IsValid(std::string* error) const { return solver.IsValid(error); }
 };
