@@ -132,6 +132,14 @@ void add_calibrate(CLI::App& app, traction::cli::CalibrateArgs& cal) {
                  "bounds LOWER:UPPER of parameters, e.g. b0=0:100,c0=0:3; LOWER >= 0 (the paper's q >= 0), UPPER "
                  "finite for c0, b0, c1, b1 and possibly inf for a0, d; defaults: c0, c1 in [0, 5], b0, b1 in "
                  "[0, 200], a0, d in [0, inf]; b0 is the faster term (b1 <= b0)");
+  app.add_option("--starts", cal.starts,
+                 "extra Levenberg-Marquardt starts per curve fit besides the deterministic start search: rate "
+                 "pairs drawn log-uniform within the bounds, seeded by --seed")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 10000));
+  app.add_option("--seed", cal.seed, "seed of the --starts draws (curve j of the fit order uses seed + j); the same "
+                                     "seed gives the same output")
+      ->capture_default_str();
   app.add_flag("-q,--quiet", cal.quiet, "no progress or summary on stdout");
 }
 

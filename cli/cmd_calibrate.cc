@@ -132,6 +132,8 @@ int run_calibrate(const CalibrateArgs& args) {
     opts.model = args.model == "two_exponential_linear" ? runtime::CurveModel::kTwoExponentialLinear
                                                         : runtime::CurveModel::kTwoExponential;
     opts.fit.solver.max_iterations = args.max_iterations;
+    opts.fit.random_starts = args.starts;
+    opts.fit.seed = args.seed;
     if (std::string why; !apply_fit_controls(args, opts.fit, why)) throw std::invalid_argument(why);
     if (!args.quiet) {
       std::printf("calibrate: %zu curves from %s\n", set.curves.size(), args.curves.c_str());

@@ -3,6 +3,7 @@
 // translation unit that sees CLI11) and calls one of these; each returns the process
 // exit code and reports problems on stderr.
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,8 @@ struct CalibrateArgs {
   int max_iterations = fit::LeastSquaresOptions{}.max_iterations;  // per Levenberg-Marquardt solve
   std::string fix;     // --fix c1=0,b1=0
   std::string bounds;  // --bounds b0=0:100,c0=0:3
+  int starts = 0;      // --starts: random Levenberg-Marquardt starts per curve fit
+  std::uint64_t seed = fit::kDefaultSeed;
   bool quiet = false;
 };
 int run_calibrate(const CalibrateArgs& args);

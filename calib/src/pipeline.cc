@@ -59,6 +59,7 @@ void fit_stage1(const CurveSet& set, const CalibrationOptions& o, CalibrationRes
     fit::CurveFitOptions fo = o.fit;
     fo.model = o.model;
     fo.start = previous;
+    fo.seed = o.fit.seed + static_cast<std::uint64_t>(done);  // its own draws per curve, in fit order
     CurveResult cr;
     cr.label = c.label;
     cr.first_line = c.first_line;

@@ -108,6 +108,22 @@ nlohmann::json calibration_report(const CalibrationResult& r) {
   j["method"] = to_string(r.options.method);
   j["model"] = runtime::model_name(r.options.model);
   j["s1"] = r.options.s1;
+  {
+    // The fitting controls of the run (--fix, --bounds, --max-iterations, --starts,
+    // --seed), defaults included, so that a report says how its fits were made.
+    const fit::CurveFitOptions& f = r.options.fit;
+    nlohmann::json fixed = nlohmann::json::object(), bounds = nlohmann::json::object();
+    for (int i = 0; i < kP; ++i) {
+      if (f.fixed[i]) fixed[runtime::kParamNames[i]] = *f.fixed[i];
+      bounds[runtime::kParamNames[i]] = {f.lower[i], finite_or_null(f.upper[i])};
+    }
+    j["fit_controls"] = {{"fixed", fixed},
+                         {"bounds", bounds},
+                         {"bounds_note", "[lower, upper]; null: no upper bound"},
+                         {"max_iterations", f.solver.max_iterations},
+                         {"random_starts", f.random_starts},
+                         {"seed", f.seed}};
+  }
   nlohmann::json curves = nlohmann::json::array();
   for (const CurveResult& c : r.curves) {
     nlohmann::json e;

@@ -11,6 +11,7 @@
 #include <limits>
 #include <memory>
 #include <numeric>
+#include <random>
 #include <sstream>
 #include <stdexcept>
 
@@ -401,6 +402,29 @@ Candidate refine_rates(const Points& p, const Candidate& c, const Box& box) {
   return {params_of(lin, b0, b1, c.single), c.single, lin.sse};
 }
 
+// Starts drawn log-uniform in the rates' boxes (CurveFitOptions::random_starts), each
+// with its linear part solved exactly. The uniform transform is written here (53 bits of
+// the generator's output), so the draws are the same with every standard library.
+std::vector<Candidate> random_candidates(const Points& p, const Box& box, int count, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  auto uniform = [&rng] { return static_cast<double>(rng() >> 11) * 0x1.0p-53; };
+  auto draw = [&](int i) {
+    if (box.held(i)) return box.lo[i];
+    const double lo = std::log(std::max(box.lo[i], kMinGridRate)), hi = std::log(std::max(box.hi[i], kMinGridRate));
+    return std::exp(lo + (hi - lo) * uniform());
+  };
+  const Sums t = point_sums(p);
+  std::vector<Candidate> out;
+  for (int c = 0; c < count; ++c) {
+    double b0 = draw(runtime::kB0), b1 = draw(runtime::kB1);
+    if (b1 > b0 && in_range(box, runtime::kB0, b1) && in_range(box, runtime::kB1, b0)) std::swap(b0, b1);
+    b1 = std::min(b1, b0);
+    const LinearPart lin = project(p, t, b0, b1, false, box);
+    out.push_back({params_of(lin, b0, b1, false), false, lin.sse});
+  }
+  return out;
+}
+
 // ---- Stage 2: Levenberg-Marquardt polish -------------------------------------------
 
 struct Polished {
@@ -598,6 +622,7 @@ bool CurveFitOptions::IsValid(std::string* error) const {
         return refuse(error, (std::string("the fixed value of ") + name + " must be finite and within its bounds").c_str());
     }
   }
+  if (random_starts < 0 || random_starts > 10000) return refuse(error, "random_starts must be in [0, 10000]");
   const Box box = box_of(*this);
   for (int i : {runtime::kB0, runtime::kB1})
     if (!(box.lo[i] <= box.hi[i]))
@@ -673,7 +698,7 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
   const auto [y_lo, y_hi] = std::minmax_element(kappa_prime.begin(), kappa_prime.end());
   const double scale = std::max(*y_hi - *y_lo, std::numeric_limits<double>::min());
 
-  // Starts: the grid's best local minima, its best one-exponential cell (polished as
+  // Starts: the grid's best local minima, the random starts, its best one-exponential cell (polished as
   // one exponential), and the caller's start, in that order: ties (within 1e-7 of the
   // cost) go to the later start, so an equally good simpler fit, and then the
   // continuity start (the neighbouring curve of a family), win; that keeps the
@@ -686,6 +711,8 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
     const SearchResult g = search_rates(pts, box, kMaxGridStarts);
     out.global_evaluations = g.evaluations;
     starts = g.starts;
+    // Random starts before the simpler and the continuity start, which win ties.
+    for (const Candidate& c : random_candidates(pts, box, options.random_starts, options.seed)) starts.push_back(c);
     if (std::isfinite(g.single.sse)) starts.push_back(g.single);
     if (options.start) {
       const Params q = box.clamp(*options.start);
@@ -705,6 +732,7 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
   // exact: the rounding of the data, not the model, sets their cost.
   const double exact = static_cast<double>(search.s.size()) * (1e-9 * scale) * (1e-9 * scale);
   auto consider = [&](Polished p) {
+    ++out.starts;
     const double sse = sse_of(search, canonical(p.q, s_max, scale, box));
     if (!have || sse <= best_sse * (1.0 + kTieTolerance) + exact) {
       best = std::move(p);

@@ -415,3 +415,27 @@ TEST(FixedParameters, AreConstantRowsOfTheFamily) {
 }
 
 }  // namespace
+
+namespace {
+
+// --starts N --seed S: N more polishes from seeded draws; the same seed gives the same
+// fit bit for bit, and the extra starts never make the fit worse.
+TEST(RandomStarts, AreSeededExtraPolishesThatNeverMakeTheFitWorse) {
+  std::vector<double> s, y;
+  two_exponential_points(s, y);
+  const fit::CurveFitSummary plain = fit::fit_curve(s, y);
+  fit::CurveFitOptions o;
+  o.random_starts = 8;
+  o.seed = 42;
+  const fit::CurveFitSummary a = fit::fit_curve(s, y, {}, o);
+  const fit::CurveFitSummary b = fit::fit_curve(s, y, {}, o);
+  ASSERT_TRUE(plain.usable() && a.usable());
+  EXPECT_GE(a.starts, plain.starts + 8);
+  for (int i = 0; i < runtime::kParamCount; ++i) EXPECT_EQ(a.params[i], b.params[i]);
+  EXPECT_LE(a.final_cost, plain.final_cost * (1.0 + 1e-7));
+  o.random_starts = 10001;
+  std::string why;
+  EXPECT_FALSE(o.IsValid(&why));
+}
+
+}  // namespace

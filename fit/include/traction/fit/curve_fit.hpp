@@ -42,6 +42,7 @@
 //   double b0 = sum.params.b0;
 
 #include <array>
+#include <cstdint>
 #include <limits>
 #include <optional>
 #include <string>
@@ -73,6 +74,8 @@ enum class Loss { kSquared, kHuber, kCauchy };
 // kDefaultMaxAmplitude say nothing physical.
 inline constexpr double kDefaultMaxRate = 200.0;
 inline constexpr double kDefaultMaxAmplitude = 5.0;
+// The seed of CurveFitOptions::random_starts unless one is given.
+inline constexpr std::uint64_t kDefaultSeed = 20261216;
 
 // Options of fit_curve. IsValid() says whether they can be used; fit_curve answers
 // Termination::kInvalidInput with the reason when they cannot.
@@ -99,10 +102,18 @@ struct CurveFitOptions {
   // model kappa' = a0 - c0 e^(-b0 s) - d s. d is only in the linear model: the paper's
   // holds it at 0 whatever its bounds and fixed value say.
   std::array<std::optional<double>, kP> fixed{};
+  // Extra starts of the polish besides the deterministic search: rate pairs drawn
+  // log-uniform within the rates' bounds (from 1e-4, b1 <= b0) by std::mt19937_64
+  // seeded with `seed` (the same seed, the same starts on every standard library), the
+  // linear part solved exactly for each; like every start, refined over the rates and
+  // polished, the best kept. 0: the search alone (deterministic without a seed).
+  int random_starts = 0;
+  std::uint64_t seed = kDefaultSeed;
 
   // True when the solver's rules are valid, loss_scale is finite and positive, every
   // bound is >= 0 and not NaN, lower <= upper (also in the order b1 <= b0), the upper
-  // bounds of c0, b0, c1, b1 are finite, a fixed value is finite and within its bounds
+  // bounds of c0, b0, c1, b1 are finite, a fixed value is finite and within its bounds,
+// random_starts is in [0, 10000]
   // and a start, if given, is finite and >= 0; else
   // false with the reason in *error (when error is not null).
   bool IsValid(std::string* error) const;
@@ -127,6 +138,7 @@ struct CurveFitSummary {
   std::string message;             // the solver's own words on why it stopped
   int iterations = 0;              // Levenberg-Marquardt iterations of the kept start
   int global_evaluations = 0;      // rate pairs solved in the start search
+  int starts = 0;                  // Levenberg-Marquardt polishes run (the random starts included)
   int num_points = 0;
   double initial_cost = 0.0;       // 1/2 sum of squared residuals at the kept start
   double final_cost = 0.0;

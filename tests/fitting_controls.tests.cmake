@@ -1,0 +1,37 @@
+# The fitting controls of the main job (issue 13 item 3) through the real executable:
+# --model auto on Brixius and Wismer-Luth curves, the weight column's errors, and the
+# usage errors of --fix, --bounds, --starts.
+set(fc_soils ${PROJECT_SOURCE_DIR}/data/soils.csv)
+# Brixius's curves are one exponential minus a straight line: the linear model, and why.
+usage_ok(model_auto_picks_linear_on_brixius "fit;--curves;${fc_soils};--model;auto;--out;@WORK@/auto.hpp;--report;@WORK@/auto.json"
+         "-DEXPECT_STDOUT=chosen: two_exponential_linear: AICc [-0-9.]+ against [-0-9.]+: two_exponential_linear is lower by [0-9.]+, decisive")
+# The header records the chosen model, and its "regenerate with" line is the auto command.
+usage_ok(model_auto_header_records_the_choice "fit;--curves;${fc_soils};--model;auto;--out;@WORK@/auto.hpp;-q"
+         "-DEXPECT_FILE_REGEX=auto.hpp;regenerate with: calibrate fit --curves [^\n]*soils.csv --model auto --out [^\n]*auto.hpp\n.*kModel\\[\\] = \"two_exponential_linear\"")
+usage_ok(model_auto_report_section "fit;--curves;${fc_soils};--model;auto;--out;@WORK@/auto.hpp;--report;@WORK@/auto.json;-q"
+         "-DEXPECT_FILE_REGEX=auto.json;\"model_selection\": {.*\"aicc\".*\"bic\".*\"durbin_watson\".*\"chosen\": \"two_exponential_linear\"")
+# Wismer-Luth curves are one exponential: the paper's model.
+usage_ok(model_auto_keeps_the_papers_model_on_wismer_luth
+         "fit;--curves;${CMAKE_CURRENT_SOURCE_DIR}/data/curves/wismer_luth.csv;--model;auto;--out;@WORK@/wl.hpp"
+         "-DEXPECT_STDOUT=chosen: two_exponential: AICc")
+# The report records the controls, the default seed included.
+usage_ok(fit_controls_in_the_report "fit;--curves;${fc_soils};--fix;c1=0,b1=0;--bounds;b0=0:100;--starts;2;--seed;7;--out;@WORK@/f.hpp;--report;@WORK@/f.json;-q"
+         "-DEXPECT_FILE_REGEX=f.json;\"fit_controls\": {.*\"b0\": \\[[^]]*100[^]]*\\].*\"fixed\": {[^}]*\"b1\": 0.0,[^}]*\"c1\": 0.0.*\"random_starts\": 2,[^}]*\"seed\": 7")
+cli_case(fit_controls.bad_weight 1 "^calibrate: error: .*bad_weight\\.csv:5: weight 0 is not positive"
+         --curves ${CMAKE_CURRENT_SOURCE_DIR}/data/curves/bad_weight.csv --out @OUT@)
+cli_case(fit_controls.fix_unknown_name 2 "^calibrate: error: --fix 'e1=0': expected NAME=\\.\\.\\. with NAME one of a0, c0, b0, c1, b1, d"
+         --curves ${fc_soils} --fix e1=0 --out @OUT@)
+cli_case(fit_controls.fix_not_a_number 2 "^calibrate: error: --fix 'c1=zero': 'zero' is not a finite number"
+         --curves ${fc_soils} --fix c1=zero --out @OUT@)
+cli_case(fit_controls.fix_beyond_bound 2 "^calibrate: error: --fix/--bounds: the fixed value of c0 must be finite and within its bounds"
+         --curves ${fc_soils} --fix c0=6 --out @OUT@)
+cli_case(fit_controls.fix_d_in_the_papers_model 2 "^calibrate: error: --fix: d is not a parameter of the model two_exponential"
+         --curves ${fc_soils} --fix d=0 --out @OUT@)
+cli_case(fit_controls.bounds_bad_form 2 "^calibrate: error: --bounds 'b0=100': expected NAME=LOWER:UPPER"
+         --curves ${fc_soils} --bounds b0=100 --out @OUT@)
+cli_case(fit_controls.bounds_negative 2 "^calibrate: error: --fix/--bounds: the lower bound of c0 must be finite and >= 0"
+         --curves ${fc_soils} --bounds c0=-1:3 --out @OUT@)
+cli_case(fit_controls.bounds_infinite_rate 2 "^calibrate: error: --fix/--bounds: the upper bound of b0 must be finite"
+         --curves ${fc_soils} --bounds b0=0:inf --out @OUT@)
+cli_case(fit_controls.max_iterations_zero 2 "^calibrate: error: --max-iterations: Value 0 not in range"
+         --curves ${fc_soils} --max-iterations 0 --out @OUT@)
