@@ -16,7 +16,7 @@ usage_ok(model_auto_keeps_the_papers_model_on_wismer_luth
          "-DEXPECT_STDOUT=chosen: two_exponential: AICc")
 # The report records the controls, the default seed included.
 usage_ok(fit_controls_in_the_report "fit;--curves;${fc_soils};--fix;c1=0,b1=0;--bounds;b0=0:100;--starts;2;--seed;7;--out;@WORK@/f.hpp;--report;@WORK@/f.json;-q"
-         "-DEXPECT_FILE_REGEX=f.json;\"fit_controls\": {.*\"b0\": \\[[^]]*100[^]]*\\].*\"fixed\": {[^}]*\"b1\": 0.0,[^}]*\"c1\": 0.0.*\"random_starts\": 2,[^}]*\"seed\": 7")
+         "-DEXPECT_FILE_REGEX=f.json;\"fit_controls\": {.*\"b0\": {[^}]*\"upper\": 100.0[^}]*}.*\"fixed\": {[^}]*\"b1\": 0.0,[^}]*\"c1\": 0.0.*\"random_starts\": 2,[^}]*\"seed\": 7")
 cli_case(fit_controls.bad_weight 1 "^calibrate: error: .*bad_weight\\.csv:5: weight 0 is not positive"
          --curves ${CMAKE_CURRENT_SOURCE_DIR}/data/curves/bad_weight.csv --out @OUT@)
 cli_case(fit_controls.fix_unknown_name 2 "^calibrate: error: --fix 'e1=0': expected NAME=\\.\\.\\. with NAME one of a0, c0, b0, c1, b1, d"

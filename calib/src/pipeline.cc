@@ -302,8 +302,13 @@ std::string check_family(const runtime::Calibration<double>& cal, const Calibrat
       fail(fmt::format("the family breaks Theorem 1, condition 1 (q >= 0): {}(k) reaches {:.6g} on k in [1, {}]",
                        runtime::kParamNames[i], ch.min_param[i], cal.n));
     }
-    // The fits' bounds (--bounds) hold for the family's parameters too.
-    if (!runtime::model_fits(o.model, i)) continue;
+    // Bounds a user set (--bounds) hold for the family's parameters too. The default
+    // upper bounds only keep the curve fits off their valleys (curve_fit.hpp); the
+    // constrained fits keep the family's nodes within them, and a quadratic may pass
+    // beyond between nodes without harm, so they are no condition of the family.
+    const fit::CurveFitOptions defaults;
+    const bool set_by_user = o.fit.lower[i] != defaults.lower[i] || o.fit.upper[i] != defaults.upper[i];
+    if (!set_by_user || !runtime::model_fits(o.model, i)) continue;
     const double negated[runtime::kSubparamsPerParam] = {-cal.sub[i][0], -cal.sub[i][1], -cal.sub[i][2]};
     const double max_param = -runtime::quadratic_min(negated, 1.0, n);
     if (ch.min_param[i] < o.fit.lower[i] || max_param > o.fit.upper[i]) {

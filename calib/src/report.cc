@@ -115,11 +115,12 @@ nlohmann::json calibration_report(const CalibrationResult& r) {
     nlohmann::json fixed = nlohmann::json::object(), bounds = nlohmann::json::object();
     for (int i = 0; i < kP; ++i) {
       if (f.fixed[i]) fixed[runtime::kParamNames[i]] = *f.fixed[i];
-      bounds[runtime::kParamNames[i]] = {f.lower[i], finite_or_null(f.upper[i])};
+      bounds[runtime::kParamNames[i]] = {
+          {"lower", f.lower[i]},
+          {"upper", std::isfinite(f.upper[i]) ? nlohmann::json(f.upper[i]) : nlohmann::json("inf")}};
     }
     j["fit_controls"] = {{"fixed", fixed},
                          {"bounds", bounds},
-                         {"bounds_note", "[lower, upper]; null: no upper bound"},
                          {"max_iterations", f.solver.max_iterations},
                          {"random_starts", f.random_starts},
                          {"seed", f.seed}};

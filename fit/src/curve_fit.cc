@@ -772,7 +772,8 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
     out.fixed[i] = options.fixed[i].has_value() && runtime::model_fits(options.model, i);
     if (out.fixed[i]) continue;
     const double lo = box.lo[i], hi = box.hi[i];
-    out.at_upper_bound[i] = std::isfinite(hi) && out.params[i] >= hi - kBoundTolerance * std::max(1.0, hi);
+    // d outside the model is held at 0, its lower bound (hi == lo): not at an upper one.
+    out.at_upper_bound[i] = hi > lo && std::isfinite(hi) && out.params[i] >= hi - kBoundTolerance * std::max(1.0, hi);
     out.at_bound[i] = out.params[i] <= lo + kBoundTolerance * std::max(1.0, lo) || out.at_upper_bound[i];
   }
   out.termination = detail::termination_of(best.summary.termination_type);

@@ -330,6 +330,9 @@ TEST(FixedParameters, ANonZeroValueIsHeldThroughSearchAndPolish) {
   EXPECT_EQ(f.params.b0, 12.0);
   EXPECT_TRUE(f.fixed[runtime::kB0]);
   EXPECT_LE(f.params.b1, 12.0);  // b0 is the faster term
+  // d outside the paper's model: at its lower bound 0, not at an upper one, not fixed.
+  EXPECT_TRUE(f.at_bound[runtime::kD]);
+  EXPECT_FALSE(f.at_upper_bound[runtime::kD] || f.fixed[runtime::kD]);
   fit::CurveFitOptions bad;
   bad.fixed[runtime::kC0] = 6.0;  // above its upper bound 5
   std::string why;
