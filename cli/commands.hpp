@@ -3,8 +3,11 @@
 // translation unit that sees CLI11) and calls one of these; each returns the process
 // exit code and reports problems on stderr.
 
+#include <cstdint>
 #include <string>
 #include <vector>
+
+#include "traction/fit/curve_fit.hpp"
 
 namespace traction::cli {
 
@@ -15,10 +18,21 @@ struct CalibrateArgs {
   std::string report;  // empty: no JSON report
   std::string plots;   // empty: no plots
   std::string method = "joint";  // paper | joint
-  std::string model = "two_exponential";  // two_exponential | two_exponential_linear
+  std::string model = "two_exponential";  // two_exponential | two_exponential_linear | auto
+  int max_iterations = fit::LeastSquaresOptions{}.max_iterations;  // per Levenberg-Marquardt solve
+  std::string fix;     // --fix c1=0,b1=0
+  std::string bounds;  // --bounds b0=0:100,c0=0:3
+  int starts = 0;      // --starts: random Levenberg-Marquardt starts per curve fit
+  std::uint64_t seed = fit::kDefaultSeed;
   bool quiet = false;
 };
 int run_calibrate(const CalibrateArgs& args);
+
+// Applies --fix (NAME=VALUE,...) and --bounds (NAME=LO:HI,..., HI may be inf) to the
+// curve fits' options; false with the reason, naming the option, on an unknown name, a
+// value that is not a number, a parameter the model does not have (d with
+// two_exponential), or options that CurveFitOptions::IsValid refuses.
+bool apply_fit_controls(const CalibrateArgs& args, fit::CurveFitOptions& options, std::string& error);
 
 // calibrate reference --bn 7,10,... [--points 50]
 struct ReferenceArgs {

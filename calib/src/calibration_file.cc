@@ -121,12 +121,12 @@ void parse_covariance(JsonReader& r, CalibrationFile& f) {
   // its reference curves where the fit put them; the marginal C_BB is dominated by the
   // trade between an index and B (relabelling the curves along k) and leaves the
   // families the runtime accepts (docs/calibration.md, "Uncertainty").
-  auto sub = [&](const std::vector<std::size_t>& r, const std::vector<std::size_t>& c) {
-    Eigen::MatrixXd out(static_cast<Eigen::Index>(r.size()), static_cast<Eigen::Index>(c.size()));
-    for (std::size_t i = 0; i < r.size(); ++i)
-      for (std::size_t j = 0; j < c.size(); ++j)
+  auto sub = [&](const std::vector<std::size_t>& rows, const std::vector<std::size_t>& cols) {
+    Eigen::MatrixXd out(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(cols.size()));
+    for (std::size_t i = 0; i < rows.size(); ++i)
+      for (std::size_t j = 0; j < cols.size(); ++j)
         out(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) =
-            full(static_cast<Eigen::Index>(r[i]), static_cast<Eigen::Index>(c[j]));
+            full(static_cast<Eigen::Index>(rows[i]), static_cast<Eigen::Index>(cols[j]));
     return out;
   };
   Eigen::MatrixXd cbb = sub(bvars, bvars);

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <iterator>
 #include <limits>
 #include <numeric>
 #include <optional>
@@ -58,10 +59,11 @@ void fit_stage1(const CurveSet& set, const CalibrationOptions& o, CalibrationRes
     fit::CurveFitOptions fo = o.fit;
     fo.model = o.model;
     fo.start = previous;
+    fo.seed = o.fit.seed + static_cast<std::uint64_t>(done);  // its own draws per curve, in fit order
     CurveResult cr;
     cr.label = c.label;
     cr.first_line = c.first_line;
-    cr.fit = fit::fit_curve(c.slip, c.kappa_prime, {}, fo);
+    cr.fit = fit::fit_curve(c.slip, c.kappa_prime, c.weight, fo);
     if (!cr.fit.usable()) {
       throw Refusal(fmt::format("{}:{}: the fit of curve '{}' failed ({}: {})", set.file, c.first_line, c.label,
                                 fit::to_string(cr.fit.termination), cr.fit.message));
@@ -88,9 +90,10 @@ void fit_stage1(const CurveSet& set, const CalibrationOptions& o, CalibrationRes
                                        c.label, c.first_line, c.slip.back(), o.s1));
     }
     fit::CurveFitOptions one = fo;
-    one.single_exponential = true;
+    one.fixed[runtime::kC1] = 0.0;
+    one.fixed[runtime::kB1] = 0.0;
     one.start.reset();
-    cr.one_exponential = fit::fit_curve(c.slip, c.kappa_prime, {}, one);
+    cr.one_exponential = fit::fit_curve(c.slip, c.kappa_prime, c.weight, one);
     previous = cr.fit.params;
     ++done;
     if (o.progress) {
@@ -258,16 +261,32 @@ void regress(CalibrationResult& r, const CalibrationOptions& o) {
   }
 }
 
-// A parameter that is zero on every curve gives coefficients of the order of rounding;
-// they are made exactly zero so that the family keeps the parameter at its bound.
-void clean_inert_parameters(CalibrationResult& r) {
+// Whether the user fixed parameter i (--fix): its row is (v, 0, 0), not estimated.
+bool fixed_by_user(const CalibrationResult& r, int i) {
+  return r.options.fit.fixed[i] && runtime::model_fits(r.options.model, i);
+}
+
+// Whether parameter i is one constant row (v, 0, 0) of every family: fixed by the
+// options (v its value), or zero on every curve (v = 0, the parameter at its bound).
+bool constant_row(const CalibrationResult& r, int i, double& v) {
+  if (fixed_by_user(r, i)) {
+    v = *r.options.fit.fixed[i];
+    return true;
+  }
+  v = 0.0;
+  return std::all_of(r.curves.begin(), r.curves.end(), [&](const CurveResult& c) { return c.fit.params[i] == 0.0; });
+}
+
+// Such a parameter gives regression coefficients of (v, 0, 0) plus rounding; they are
+// made exact so that every family keeps the parameter at its value.
+void clean_constant_parameters(CalibrationResult& r) {
   for (int i = 0; i < kP; ++i) {
-    const bool all_zero = std::all_of(r.curves.begin(), r.curves.end(),
-                                      [&](const CurveResult& c) { return c.fit.params[i] == 0.0; });
-    if (!all_zero) continue;
-    for (int j = 0; j < runtime::kSubparamsPerParam; ++j) r.calibration.sub[i][j] = 0.0;
-    r.stage3[i].coeffs = {0.0, 0.0, 0.0};
-    r.stage2[i].coeffs = {0.0, 0.0, 0.0};
+    double v = 0.0;
+    if (!constant_row(r, i, v)) continue;
+    r.calibration.sub[i][0] = v;
+    for (int j = 1; j < runtime::kSubparamsPerParam; ++j) r.calibration.sub[i][j] = 0.0;
+    r.stage3[i].coeffs = {v, 0.0, 0.0};
+    r.stage2[i].coeffs = {v, 0.0, 0.0};
   }
 }
 
@@ -287,6 +306,19 @@ std::string check_family(const runtime::Calibration<double>& cal, const Calibrat
     if (!(ch.min_param[i] >= 0.0)) {
       fail(fmt::format("the family breaks Theorem 1, condition 1 (q >= 0): {}(k) reaches {:.6g} on k in [1, {}]",
                        runtime::kParamNames[i], ch.min_param[i], cal.n));
+    }
+    // Bounds a user set (--bounds) hold for the family's parameters too. The default
+    // upper bounds only keep the curve fits off their valleys (curve_fit.hpp); the
+    // constrained fits keep the family's nodes within them, and a quadratic may pass
+    // beyond between nodes without harm, so they are no condition of the family.
+    const fit::CurveFitOptions defaults;
+    const bool set_by_user = o.fit.lower[i] != defaults.lower[i] || o.fit.upper[i] != defaults.upper[i];
+    if (!set_by_user || !runtime::model_fits(o.model, i)) continue;
+    const double negated[runtime::kSubparamsPerParam] = {-cal.sub[i][0], -cal.sub[i][1], -cal.sub[i][2]};
+    const double max_param = -runtime::quadratic_min(negated, 1.0, n);
+    if (ch.min_param[i] < o.fit.lower[i] || max_param > o.fit.upper[i]) {
+      fail(fmt::format("{}(k) runs over [{:.6g}, {:.6g}] on k in [1, {}], beyond its bounds [{:.6g}, {:.6g}]",
+                       runtime::kParamNames[i], ch.min_param[i], max_param, cal.n, o.fit.lower[i], o.fit.upper[i]));
     }
   }
   constexpr int kGridK = 481;
@@ -366,17 +398,11 @@ fit::FamilyConditions conditions_for(const CalibrationResult& r, const Calibrati
   c.min_slope_term = std::numeric_limits<double>::infinity();
   c.min_kappa50 = std::numeric_limits<double>::infinity();
   for (int i = 0; i < kP; ++i) {
-    double scale = 0.0;
-    bool all_zero = true;
-    for (const CurveResult& cr : r.curves) {
-      scale = std::max(scale, std::fabs(cr.fit.params[i]));
-      all_zero = all_zero && cr.fit.params[i] == 0.0;
-    }
-    c.fixed_zero[i] = all_zero;
-    c.min_param[i] = kParamMargin * scale;
-    const bool rate = i == runtime::kB0 || i == runtime::kB1;
-    const bool amplitude = i == runtime::kC0 || i == runtime::kC1;
-    c.max_param[i] = rate ? o.fit.max_rate : amplitude ? o.fit.max_amplitude : 2.0 * scale + 1.0;
+    double scale = 0.0, v = 0.0;
+    for (const CurveResult& cr : r.curves) scale = std::max(scale, std::fabs(cr.fit.params[i]));
+    c.fixed_row[i] = constant_row(r, i, v);
+    c.min_param[i] = o.fit.lower[i] + kParamMargin * scale;
+    c.max_param[i] = std::isfinite(o.fit.upper[i]) ? o.fit.upper[i] : 2.0 * scale + 1.0;
   }
   for (const CurveResult& cr : r.curves) {
     const fit::Params& q = cr.fit.params;
@@ -386,8 +412,11 @@ fit::FamilyConditions conditions_for(const CalibrationResult& r, const Calibrati
   return c;
 }
 
-// 1/2 sum of squared residuals of the family over every reference point, each curve at
-// its index: what the joint method minimises, and how the methods are compared.
+// The weight of point l of a curve (curves_csv.hpp): 1 without a weight column.
+double point_weight(const ReferenceCurve& d, std::size_t l) { return d.weight.empty() ? 1.0 : d.weight[l]; }
+
+// 1/2 sum of weighted squared residuals of the family over every reference point, each
+// curve at its index: what the joint method minimises, and how the methods are compared.
 double family_cost(const CurveSet& set, const CalibrationResult& r, const runtime::Calibration<double>& cal,
                    const std::vector<double>& index) {
   double cost = 0.0;
@@ -396,7 +425,7 @@ double family_cost(const CurveSet& set, const CalibrationResult& r, const runtim
     const fit::Params q = cal.params_at(index[j]);
     for (std::size_t l = 0; l < d.slip.size(); ++l) {
       const double e = d.kappa_prime[l] - runtime::kappa_prime(q, d.slip[l]);
-      cost += 0.5 * e * e;
+      cost += 0.5 * point_weight(d, l) * e * e;
     }
   }
   return cost;
@@ -413,7 +442,7 @@ double closest_index(const runtime::Calibration<double>& cal, const ReferenceCur
     double sse = 0.0;
     for (std::size_t l = 0; l < d.slip.size(); ++l) {
       const double e = d.kappa_prime[l] - runtime::kappa_prime(q, d.slip[l]);
-      sse += e * e;
+      sse += point_weight(d, l) * e * e;
     }
     if (sse < best) best = sse, at = k;
   }
@@ -483,9 +512,9 @@ Family joint_family(const CurveSet& set, CalibrationResult& r, const Calibration
   std::vector<fit::IndexedCurve> data;
   for (std::size_t j = 0; j < m; ++j) {
     const ReferenceCurve& d = set.curve(r.curves[j].label);
-    fit::IndexedCurve c{d.slip, d.kappa_prime, 1.0, j > 0 && j + 1 < m, {}};
+    fit::IndexedCurve c{d.slip, d.kappa_prime, 1.0, j > 0 && j + 1 < m, d.weight};
     if (d.slip.size() > kJointPoints) {
-      fit::BinnedPoints b = fit::bin_by_slip(d.slip, d.kappa_prime, {}, static_cast<int>(kJointPoints));
+      fit::BinnedPoints b = fit::bin_by_slip(d.slip, d.kappa_prime, d.weight, static_cast<int>(kJointPoints));
       c.slip = std::move(b.slip);
       c.kappa_prime = std::move(b.kappa_prime);
       c.weight = std::move(b.weight);
@@ -523,6 +552,7 @@ Family joint_family(const CurveSet& set, CalibrationResult& r, const Calibration
   auto spread_start = [&](const std::string& name, const std::vector<fit::Params>& fits) {
     Start s{name, r.paper_calibration, spread_index};
     for (int i = 0; i < kP; ++i) {
+      if (conditions.fixed_row[i]) continue;  // (v, 0, 0) as in the paper's family
       std::vector<double> qi;
       for (const fit::Params& q : fits) qi.push_back(q[i]);
       const fit::QuadraticFit qf = fit::fit_quadratic(spread_index, qi);
@@ -540,7 +570,7 @@ Family joint_family(const CurveSet& set, CalibrationResult& r, const Calibration
   Family best;
   for (const Start& s : starts) {
     Family f;
-    f.joint = fit::fit_family(curves_at(s.index), s.cal);
+    f.joint = fit::fit_family(curves_at(s.index), s.cal, {o.fit.solver, conditions.fixed_row});
     f.cal = f.joint.calibration;
     f.index = f.joint.index.empty() ? s.index : f.joint.index;
     f.method = "joint from " + s.name;
@@ -592,7 +622,7 @@ void finish_family(const CurveSet& set, CalibrationResult& r, const Family& f) {
     CurveResult& c = r.curves[j];
     c.family_index = f.index[j];
     const ReferenceCurve& d = set.curve(c.label);
-    c.family_nrmse = fit::curve_nrmse(r.calibration.params_at(c.family_index), d.slip, d.kappa_prime);
+    c.family_nrmse = fit::curve_nrmse(r.calibration.params_at(c.family_index), d.slip, d.kappa_prime, d.weight);
   }
 }
 
@@ -615,6 +645,7 @@ fit::SubparameterCovariance subparameter_covariance(const CurveSet& set, const C
     return none;
   }
   std::array<bool, kP> held{};
+  for (int i = 0; i < kP; ++i) held[static_cast<std::size_t>(i)] = fixed_by_user(r, i);
   if (f.constrained) {
     for (const fit::ConditionPoint& c : fit::failed_conditions(f.cal, conditions, kActiveMargins)) {
       if (c.kind == fit::ConditionPoint::kParam) {
@@ -631,11 +662,11 @@ fit::SubparameterCovariance subparameter_covariance(const CurveSet& set, const C
   std::vector<fit::IndexedCurve> curves;
   for (std::size_t j = 0; j < r.curves.size(); ++j) {
     const ReferenceCurve& d = set.curve(r.curves[j].label);
-    curves.push_back({d.slip, d.kappa_prime, f.index[j], j > 0 && j + 1 < r.curves.size(), {}});
+    curves.push_back({d.slip, d.kappa_prime, f.index[j], j > 0 && j + 1 < r.curves.size(), d.weight});
   }
   fit::SubparameterCovariance c = fit::family_covariance(curves, f.cal, held);
   if (c.available && std::find(held.begin(), held.end(), true) != held.end()) {
-    c.message = "rows held at an active condition q_i >= margin have none";
+    c.message = "rows fixed by --fix or held at an active condition q_i >= margin have none";
   }
   return c;
 }
@@ -661,7 +692,7 @@ CalibrationResult calibrate(const CurveSet& set, const CalibrationOptions& optio
     return r;
   }
   regress(r, options);
-  clean_inert_parameters(r);
+  clean_constant_parameters(r);
   r.paper_calibration = r.calibration;
   const fit::FamilyConditions conditions = conditions_for(r, options);
   const Family paper = paper_family(set, r, options, conditions);
@@ -691,6 +722,120 @@ CalibrationResult calibrate(const CurveSet& set, const CalibrationOptions& optio
     options.progress(fmt::format("family: {} ({} attempts)", r.ok ? chosen.method : "none valid", r.attempts.size()));
   }
   return r;
+}
+
+namespace {
+
+// Residuals this far below the range of the data are its rounding (the same level at
+// which fit_curve calls two fits equally exact).
+constexpr double kRoundingFraction = 1e-9;
+
+}  // namespace
+
+ModelScore score_model(const CurveSet& set, const CalibrationResult& r) {
+  ModelScore m;
+  m.model = r.options.model;
+  m.ok = r.ok;
+  m.refusal = r.refusal;
+  if (!r.has_family) return m;
+  double rss = 0.0, sum_w = 0.0, sum_wr = 0.0, dw_num = 0.0;
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (const CurveResult& c : r.curves) {
+    const ReferenceCurve& d = set.curve(c.label);
+    const fit::Params q = r.calibration.params_at(c.family_index);
+    int plus = 0, minus = 0, runs = 0, last_sign = 0;
+    double previous = 0.0;
+    for (std::size_t l = 0; l < d.slip.size(); ++l) {
+      const double w = point_weight(d, l);
+      const double e = d.kappa_prime[l] - runtime::kappa_prime(q, d.slip[l]);
+      const double we = std::sqrt(w) * e;
+      rss += w * e * e;
+      sum_w += w;
+      sum_wr += w * e;
+      if (l > 0) dw_num += (we - previous) * (we - previous);
+      previous = we;
+      m.max_abs_residual = std::max(m.max_abs_residual, std::fabs(e));
+      lo = std::min(lo, d.kappa_prime[l]), hi = std::max(hi, d.kappa_prime[l]);
+      const int sign = e > 0.0 ? 1 : e < 0.0 ? -1 : 0;
+      if (sign == 0) continue;  // an exact point belongs to no run
+      (sign > 0 ? plus : minus) += 1;
+      if (sign != last_sign) ++runs;
+      last_sign = sign;
+    }
+    m.runs += runs;
+    if (plus + minus > 0) m.expected_runs += 1.0 + 2.0 * plus * minus / static_cast<double>(plus + minus);
+    m.points += static_cast<int>(d.slip.size());
+  }
+  const double range = hi - lo;
+  m.nrmse = range > 0.0 ? std::sqrt(rss / sum_w) / range : std::numeric_limits<double>::infinity();
+  m.durbin_watson = rss > 0.0 ? dw_num / rss : 0.0;
+  m.mean_residual = sum_wr / sum_w;
+  m.rss = std::max(rss, sum_w * (kRoundingFraction * range) * (kRoundingFraction * range));
+  for (int i = 0; i < kP; ++i) {
+    const bool held = fixed_by_user(r, i) || std::all_of(std::begin(r.calibration.sub[i]),
+                                                         std::end(r.calibration.sub[i]),
+                                                         [](double b) { return b == 0.0; });
+    m.parameters += held ? 0 : runtime::kSubparamsPerParam;
+  }
+  if (r.options.method == Method::kJoint) m.parameters += static_cast<int>(r.curves.size()) - 2;
+  const double n = m.points, k = m.parameters;
+  m.aic = n * std::log(m.rss / n) + 2.0 * k;
+  m.aicc = n - k - 1.0 > 0.0 ? m.aic + 2.0 * k * (k + 1.0) / (n - k - 1.0) : std::numeric_limits<double>::infinity();
+  m.bic = n * std::log(m.rss / n) + k * std::log(n);
+  return m;
+}
+
+CalibrationResult calibrate_auto_model(const CurveSet& set, const CalibrationOptions& options) {
+  std::vector<CalibrationResult> results;
+  ModelSelection sel;
+  // Simpler first: the paper's model has fewer parameters.
+  for (runtime::CurveModel model : {runtime::CurveModel::kTwoExponential, runtime::CurveModel::kTwoExponentialLinear}) {
+    CalibrationOptions o = options;
+    o.model = model;
+    if (options.progress) {
+      const std::string name = runtime::model_name(model);
+      o.progress = [name, &options](const std::string& line) { options.progress(name + ": " + line); };
+    }
+    results.push_back(calibrate(set, o));
+    sel.candidates.push_back(score_model(set, results.back()));
+  }
+  const ModelScore& simple = sel.candidates[0];
+  const ModelScore& rich = sel.candidates[1];
+  std::size_t pick = 0;
+  if (simple.ok && rich.ok) {
+    const double delta = simple.aicc - rich.aicc;  // > 0: the richer model is better
+    const double size = std::fabs(delta);
+    const char* strength = size > kDecisiveAicc ? "decisive (> 10)" : size < kNoPreferenceAicc ? "no preference (< 2)"
+                                                                                               : "substantial (2 to 10)";
+    if (delta >= kNoPreferenceAicc) {
+      pick = 1;
+      sel.reason = fmt::format("AICc {:.2f} against {:.2f}: {} is lower by {:.2f}, {} evidence for it", rich.aicc,
+                               simple.aicc, runtime::model_name(rich.model), delta, strength);
+    } else {
+      sel.reason = delta > 0.0
+                       ? fmt::format("AICc {:.2f} against {:.2f}: {} is lower by only {:.2f}, {}, so the simpler model",
+                                     rich.aicc, simple.aicc, runtime::model_name(rich.model), delta, strength)
+                       : fmt::format("AICc {:.2f} against {:.2f}: {} is lower by {:.2f}, {} evidence for it",
+                                     simple.aicc, rich.aicc, runtime::model_name(simple.model), -delta, strength);
+    }
+    sel.delta_aicc = pick == 0 ? rich.aicc - simple.aicc : delta;
+  } else if (rich.ok) {
+    pick = 1;
+    sel.reason = fmt::format("only {} gives a valid family ({}: {})", runtime::model_name(rich.model),
+                             runtime::model_name(simple.model), simple.refusal);
+  } else {
+    sel.reason = simple.ok ? fmt::format("only {} gives a valid family ({}: {})", runtime::model_name(simple.model),
+                                         runtime::model_name(rich.model), rich.refusal)
+                           : std::string("neither model gives a valid family");
+  }
+  CalibrationResult chosen = std::move(results[pick]);
+  sel.chosen = chosen.options.model;
+  if (options.progress) {
+    options.progress(fmt::format("model: {} ({})", runtime::model_name(sel.chosen), sel.reason));
+  }
+  chosen.has_model_selection = true;
+  chosen.model_selection = std::move(sel);
+  return chosen;
 }
 
 }  // namespace traction::calib
