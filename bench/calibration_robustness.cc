@@ -73,6 +73,10 @@ struct Attempt {
   std::string method_used;        // the method of the calibration returned
   runtime::Calibration<double> calibration{};
   double s1 = runtime::kSlipMax;
+  // The joint fit's subparameter covariance: there is one, and it is restricted by
+  // binding conditions (the set-point's standard error needs one).
+  bool covariance = false;
+  bool constrained_covariance = false;
 };
 
 // The one call of the calibration: a refusal comes back in the result (ok == false).
@@ -88,6 +92,8 @@ Attempt run_calibration(const calib::CurveSet& set, runtime::CurveModel model, c
     a.method_used = calib::to_string(r.options.method);
     a.calibration = r.calibration;
     a.s1 = r.options.s1;
+    a.covariance = r.subparameter_covariance.available;
+    a.constrained_covariance = a.covariance && r.subparameter_covariance.constrained;
   } catch (const std::exception& e) {
     a.refusal = std::string("unexpected exception: ") + e.what();
   }
@@ -273,7 +279,7 @@ int main(int argc, char** argv) {
   bool check_ok = true;
   std::string csv =
       "set,source_model,expect,model,method,ok,method_used,family_status,worst_family_nrmse,worst_optimum_nrmse,"
-      "gap_pp,setpoint_worst_pp,lookups_ok,lookups,refusal\n";
+      "gap_pp,setpoint_worst_pp,lookups_ok,lookups,covariance,constrained_covariance,refusal\n";
   std::vector<calib::Figure> figs(2);
   figs[0] = {"Worst family NRMSE minus worst per-curve optimum, sets that should calibrate",
              "share of sets (sorted)", "gap [pp] (failed sets at 10)"};
@@ -285,15 +291,17 @@ int main(int argc, char** argv) {
   std::printf("(calibrate: sets that should calibrate, ok = calibrated and both Family::make accept it;\n"
               " refuse: sets that must be refused; gap = worst family NRMSE - worst per-curve optimum, pp;\n"
               " within = share of sets that should calibrate with gap <= %.1f pp; set-point: worst |error| per set, pp,\n"
-              " median / max over the calibrated sets, and the share of look-ups with UPD_CON)\n\n", kWithinPp);
-  std::printf("%-24s %-6s %-19s %9s %10s %8s %14s %7s %17s %7s\n", "model", "method", "source", "calibrate", "refuse",
-              "fallback", "gap med/p95", "within", "set-point med/max", "lookups");
+              " median / max over the calibrated sets, and the share of look-ups with UPD_CON;\n"
+              " covariance: calibrated sets with a subparameter covariance (joint method), of them constrained)\n\n",
+              kWithinPp);
+  std::printf("%-24s %-6s %-19s %9s %10s %8s %14s %7s %17s %7s %11s\n", "model", "method", "source", "calibrate", "refuse",
+              "fallback", "gap med/p95", "within", "set-point med/max", "lookups", "covariance");
   for (int m = 0; m < 2; ++m)
     for (int k = 0; k < 2; ++k) {
       const std::vector<Outcome>& all = outcomes[m][k];
       std::map<std::string, int> fail_reasons, refuse_reasons;
       for (int src = -1; src < corpus::kSourceModelCount; ++src) {
-        int should = 0, success = 0, must = 0, refused = 0, fallback = 0, within = 0;
+        int should = 0, success = 0, must = 0, refused = 0, fallback = 0, within = 0, covariance = 0, constrained = 0;
         long look_ok = 0, look = 0;
         std::vector<double> gaps, sps;
         for (const Outcome& o : all) {
@@ -309,6 +317,8 @@ int main(int argc, char** argv) {
               look += o.lookups;
             }
             fallback += o.attempt.ok && o.attempt.method_used != calib::to_string(kMethods[k]);
+            covariance += o.success() && o.attempt.covariance;
+            constrained += o.success() && o.attempt.constrained_covariance;
           } else {
             ++must;
             refused += !o.attempt.ok;
@@ -320,12 +330,14 @@ int main(int argc, char** argv) {
           return std::isnan(v) ? std::string("-") : fmt::format("{:.2f}{}", v, unit);
         };
         const double sp_max = sps.empty() ? NAN : *std::max_element(sps.begin(), sps.end());
-        std::printf("%-24s %-6s %-19s %4d/%-4d %5d/%-4d %8d %14s %7s %17s %7s\n", runtime::model_name(kModels[m]),
+        std::printf("%-24s %-6s %-19s %4d/%-4d %5d/%-4d %8d %14s %7s %17s %7s %11s\n", runtime::model_name(kModels[m]),
                     calib::to_string(kMethods[k]), src_name.c_str(), success, should, refused, must, fallback,
                     (num(quantile(gaps, 0.5)) + "/" + num(quantile(gaps, 0.95))).c_str(),
                     num(should ? 100.0 * within / should : NAN, "%").c_str(),
                     (num(quantile(sps, 0.5)) + "/" + num(sp_max)).c_str(),
-                    num(look ? 100.0 * look_ok / look : NAN, "%").c_str());
+                    num(look ? 100.0 * look_ok / look : NAN, "%").c_str(),
+                    kMethods[k] == calib::Method::kJoint ? fmt::format("{}/{} ({})", covariance, success, constrained).c_str()
+                                                         : "-");
         if (src < 0) {
           const bool pass = kMethods[k] != calib::Method::kJoint ||
                             (success == should && refused == must && within >= kRequiredShare * should);
@@ -351,10 +363,11 @@ int main(int argc, char** argv) {
           ++fail_reasons[o.attempt.ok ? "family refused by Family::make: " + o.family_status : reason_kind(o.attempt.refusal)];
         if (o.expect != corpus::Expect::kCalibrate)
           ++refuse_reasons[std::string(corpus::to_string(o.expect)) + " -> " + (o.attempt.ok ? "ACCEPTED" : reason_kind(o.attempt.refusal))];
-        csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", o.set, corpus::to_string(o.source),
+        csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", o.set, corpus::to_string(o.source),
                            corpus::to_string(o.expect), runtime::model_name(kModels[m]), calib::to_string(kMethods[k]),
                            o.success() ? 1 : 0, o.attempt.method_used, o.family_status, o.worst_family, o.worst_optimum,
-                           o.gap_pp, o.setpoint_pp, o.lookups_ok, o.lookups, csv_text(o.attempt.refusal));
+                           o.gap_pp, o.setpoint_pp, o.lookups_ok, o.lookups, o.attempt.covariance ? 1 : 0,
+                           o.attempt.constrained_covariance ? 1 : 0, csv_text(o.attempt.refusal));
       }
       for (const auto& [why, n] : fail_reasons) std::printf("    not calibrated (%d): %s\n", n, why.c_str());
       for (const auto& [why, n] : refuse_reasons) std::printf("    must refuse (%d): %s\n", n, why.c_str());

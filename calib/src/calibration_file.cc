@@ -78,6 +78,13 @@ void parse_covariance(JsonReader& r, CalibrationFile& f) {
   int dof = 0;
   c.number("residual_variance", variance, 0.0, JsonReader::kInf);
   c.integer("dof", dof, 1, std::numeric_limits<int>::max());
+  // Which conditions restrict it (report.cc): read so that a report is checked whole; the
+  // matrix is the one to use either way.
+  bool constrained = false;
+  c.boolean("constrained", constrained);
+  const nlohmann::json* binding = c.array("binding_conditions");
+  if (constrained && (binding == nullptr || binding->empty()))
+    c.fail(c.where("binding_conditions"), "must name the conditions a constrained covariance is restricted by");
   const nlohmann::json* names = c.array("variables");
   const nlohmann::json* held = c.array("held");
   const nlohmann::json* matrix = c.array("matrix");

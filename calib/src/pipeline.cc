@@ -596,15 +596,10 @@ void finish_family(const CurveSet& set, CalibrationResult& r, const Family& f) {
   }
 }
 
-// A condition of the family within this many margins of its bound counts as active
-// (the exchange loop accepts half a margin between its points).
-constexpr double kActiveMargins = 2.0;
-
 // The covariance of the chosen family's subparameters: the joint fit's at its optimum,
 // over every point (not the bins: the residual variance is that of the data). A family
-// solved under the conditions is a least-squares optimum only in the directions no
-// active condition binds: a row whose q_i >= margin is active is held, and a condition
-// on several rows at once (the exponential terms, kappa'50, d kappa'/dk) leaves none.
+// solved under the conditions has it on the tangent space of the conditions that bind
+// there (fit::family_covariance says which do).
 fit::SubparameterCovariance subparameter_covariance(const CurveSet& set, const CalibrationResult& r,
                                                     const fit::FamilyConditions& conditions, const Family& f) {
   fit::SubparameterCovariance none;
@@ -614,30 +609,14 @@ fit::SubparameterCovariance subparameter_covariance(const CurveSet& set, const C
                    "(use --method joint)";
     return none;
   }
-  std::array<bool, kP> held{};
-  if (f.constrained) {
-    for (const fit::ConditionPoint& c : fit::failed_conditions(f.cal, conditions, kActiveMargins)) {
-      if (c.kind == fit::ConditionPoint::kParam) {
-        held[static_cast<std::size_t>(c.param)] = true;
-        continue;
-      }
-      static const char* const kNames[] = {"q >= 0", "c0 b0 + c1 b1 > 0", "kappa'(s1) > 0", "d kappa'/dk > 0"};
-      none.message = fmt::format("the family is at an active condition ({} at k = {:.3f}, s = {:.3f}) that binds "
-                                 "every row of subparameters: the least-squares covariance does not apply",
-                                 kNames[c.kind], c.k, c.s);
-      return none;
-    }
-  }
   std::vector<fit::IndexedCurve> curves;
   for (std::size_t j = 0; j < r.curves.size(); ++j) {
     const ReferenceCurve& d = set.curve(r.curves[j].label);
     curves.push_back({d.slip, d.kappa_prime, f.index[j], j > 0 && j + 1 < r.curves.size(), {}});
   }
-  fit::SubparameterCovariance c = fit::family_covariance(curves, f.cal, held);
-  if (c.available && std::find(held.begin(), held.end(), true) != held.end()) {
-    c.message = "rows held at an active condition q_i >= margin have none";
-  }
-  return c;
+  return fit::family_covariance(curves, f.cal,
+                                f.constrained ? fit::conditions_near_margin(f.cal, conditions)
+                                              : std::vector<fit::LinearCondition>{});
 }
 
 }  // namespace

@@ -84,6 +84,15 @@ nlohmann::json subparameter_covariance_json(const CalibrationResult& r) {
   j["matrix"] = m;
   j["residual_variance"] = c.residual_variance;
   j["dof"] = c.dof;
+  // The conditions the covariance is restricted by (fit::family_covariance), each with
+  // where it binds and its Lagrange multiplier.
+  j["constrained"] = c.constrained;
+  nlohmann::json binding = nlohmann::json::array();
+  for (const fit::BindingCondition& b : c.binding) {
+    const fit::LinearCondition& l = b.condition;
+    binding.push_back({{"condition", l.name}, {"k", l.k}, {"s", l.s}, {"slack", l.slack}, {"multiplier", b.multiplier}});
+  }
+  j["binding_conditions"] = binding;
   return j;
 }
 
@@ -223,6 +232,10 @@ std::string calibration_summary(const CalibrationResult& r) {
     s += fmt::format("subparameter covariance: from the joint fit's Jacobian, residual variance {:.3g} on {} degrees of freedom{}\n",
                      r.subparameter_covariance.residual_variance, r.subparameter_covariance.dof,
                      r.subparameter_covariance.message.empty() ? "" : " (" + r.subparameter_covariance.message + ")");
+    for (const fit::BindingCondition& b : r.subparameter_covariance.binding)
+      s += fmt::format("  restricted to the condition {} binding at k = {:.3f}{} (multiplier {:.3g})\n", b.condition.name,
+                       b.condition.k, b.condition.s > 0.0 ? fmt::format(", s = {:.4f}", b.condition.s) : std::string(),
+                       b.multiplier);
   } else {
     s += "subparameter covariance: none: " + r.subparameter_covariance.message + "\n";
   }

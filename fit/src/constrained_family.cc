@@ -426,6 +426,92 @@ std::vector<ConditionPoint> failed_conditions(const Cal& cal, const FamilyCondit
   return failed;
 }
 
+std::vector<LinearCondition> conditions_near_margin(const Cal& cal, const FamilyConditions& c) {
+  std::vector<LinearCondition> out;
+  if (std::string why; !c.IsValid(&why)) return out;
+  const std::array<double, kP> sigma = scales_of(cal, c);
+  const double n = static_cast<double>(c.n);
+  auto add = [&](const ConditionPoint& p, double value, const Grad& g, const std::string& name) {
+    LinearCondition l;
+    std::copy(g.begin(), g.end(), l.d_sub.begin());
+    l.slack = value;
+    l.name = name;
+    l.k = p.k;
+    l.s = p.s;
+    out.push_back(std::move(l));
+  };
+  // Near: within one tolerance of the margin, the tolerance being the margin itself for
+  // (2)-(4) and 1 % of the parameter's scale for (1) (condition_scale / kScalePerMargin).
+  auto near = [&](const ConditionPoint& p, double value) {
+    return value <= condition_scale(c, p, sigma) / kScalePerMargin;
+  };
+  Grad g;
+  for (int i = 0; i < kP; ++i) {
+    if (c.fixed_zero[i]) continue;
+    // (1) at the ends and the vertex, where a quadratic has its minimum over [1, n], and
+    // SLSQP's upper bounds of the node values.
+    std::vector<double> at = {1.0, n};
+    if (cal.sub[i][2] > 0.0) {
+      const double v = -cal.sub[i][1] / (2.0 * cal.sub[i][2]);
+      if (v > 1.0 && v < n) at.push_back(v);
+    }
+    for (double k : at) {
+      const ConditionPoint p{ConditionPoint::kParam, i, k, 0.0, 0.0};
+      const double v = condition(cal, c, p, 1.0, &g);
+      if (near(p, v)) add(p, v, g, fmt::format("{} >= margin", runtime::kParamNames[i]));
+    }
+    for (double k : {1.0, 0.5 * (1.0 + n), n}) {
+      const ConditionPoint p{ConditionPoint::kParam, i, k, 0.0, 0.0};
+      const double v = c.max_param[i] - cal.params_at(k)[i];
+      if (near(p, v)) {
+        g.fill(0.0);
+        const double pw[kS] = {1.0, k, k * k};
+        for (int r = 0; r < kS; ++r) g[i * kS + r] = -pw[r];
+        add(p, v, g, fmt::format("{} <= upper bound", runtime::kParamNames[i]));
+      }
+    }
+  }
+  // (2)-(4) at the local minima of each over the fine grid of failed_conditions: where a
+  // condition over a continuum of points touches its margin.
+  const int indices = kCheckIndexPerUnit * (c.n - 1) + 1;
+  auto k_at = [&](int a) { return 1.0 + (n - 1.0) * a / (indices - 1); };
+  // A grid point is a local minimum when no neighbour is lower (ties go to the first).
+  auto minimum = [](const std::vector<double>& v, int cols, int a, int b) {
+    const int rows = static_cast<int>(v.size()) / cols;
+    for (int da = -1; da <= 1; ++da)
+      for (int db = -1; db <= 1; ++db) {
+        const int x = a + da, y = b + db;
+        if ((da == 0 && db == 0) || x < 0 || x >= rows || y < 0 || y >= cols) continue;
+        const double w = v[static_cast<std::size_t>(x * cols + y)], u = v[static_cast<std::size_t>(a * cols + b)];
+        if (w < u || (w == u && (da < 0 || (da == 0 && db < 0)))) return false;
+      }
+    return true;
+  };
+  const struct {
+    ConditionPoint::Kind kind;
+    int slips;
+    const char* name;
+  } grids[] = {{ConditionPoint::kSlopeTerm, 1, "c0 b0 + c1 b1 >= margin"},
+               {ConditionPoint::kKappa50, 1, "kappa'(s1) >= margin"},
+               {ConditionPoint::kMonotone, kCheckSlips, "d kappa'/dk >= margin"}};
+  for (const auto& grid : grids) {
+    auto point = [&](int a, int b) {
+      return ConditionPoint{grid.kind, 0, k_at(a), grid.slips > 1 ? slip_at(c, b, grid.slips) : 0.0, 0.0};
+    };
+    std::vector<double> v;
+    for (int a = 0; a < indices; ++a)
+      for (int b = 0; b < grid.slips; ++b) v.push_back(condition(cal, c, point(a, b), 1.0, nullptr));
+    for (int a = 0; a < indices; ++a)
+      for (int b = 0; b < grid.slips; ++b) {
+        const ConditionPoint p = point(a, b);
+        const double value = v[static_cast<std::size_t>(a * grid.slips + b)];
+        if (!near(p, value) || !minimum(v, grid.slips, a, b)) continue;
+        add(p, condition(cal, c, p, 1.0, &g), g, grid.name);
+      }
+  }
+  return out;
+}
+
 ConstrainedFitSummary fit_parameters_in_k(const std::vector<double>& ks, const std::vector<Params>& targets,
                                           const FamilyConditions& conditions, const Cal& start) {
   ConstrainedFitSummary out;

@@ -104,7 +104,7 @@ class ScalarFamilyResiduals final : public ceres::CostFunction {
 
 SubparameterCovariance family_covariance(const std::vector<IndexedCurve>& curves,
                                          const runtime::Calibration<double>& cal,
-                                         const std::array<bool, kP>& held_rows) {
+                                         const std::vector<LinearCondition>& conditions) {
   constexpr int kB = SubparameterCovariance::kB;
   SubparameterCovariance out;
   std::vector<double> x(kB);
@@ -119,7 +119,7 @@ SubparameterCovariance family_covariance(const std::vector<IndexedCurve>& curves
   for (int i = 0; i < kP; ++i) {
     const bool zero_row = cal.sub[i][0] == 0.0 && cal.sub[i][1] == 0.0 && cal.sub[i][2] == 0.0;
     for (int r = 0; r < kS; ++r) {
-      out.held[static_cast<std::size_t>(i * kS + r)] = zero_row || held_rows[static_cast<std::size_t>(i)];
+      out.held[static_cast<std::size_t>(i * kS + r)] = zero_row;
       blocks.push_back(&x[static_cast<std::size_t>(i * kS + r)]);
       fixed.push_back(out.held[static_cast<std::size_t>(i * kS + r)]);
     }
@@ -151,10 +151,24 @@ SubparameterCovariance family_covariance(const std::vector<IndexedCurve>& curves
     blocks.push_back(&index[j]);
     fixed.push_back(std::find(out.free_curves.begin(), out.free_curves.end(), static_cast<int>(j)) == out.free_curves.end());
   }
-  const int p = static_cast<int>(std::count(fixed.begin(), fixed.end(), false));
-  out.dof = static_cast<int>(points) - p;
-  out.residual_variance = out.dof > 0 ? sse / out.dof : std::numeric_limits<double>::quiet_NaN();
-  const detail::ParameterCovariance cov = detail::parameter_covariance(problem, blocks, fixed, out.residual_variance);
+  std::vector<detail::LinearInequality> linear;
+  for (const LinearCondition& c : conditions) {
+    detail::LinearInequality l;
+    l.gradient.assign(c.d_sub.begin(), c.d_sub.end());
+    l.gradient.resize(blocks.size(), 0.0);  // the family's conditions do not involve the curve indices
+    l.slack = c.slack;
+    linear.push_back(std::move(l));
+  }
+  const detail::ConstrainedCovariance cc = detail::constrained_parameter_covariance(
+      problem, blocks, fixed, linear, sse, static_cast<int>(points), SubparameterCovariance::kBindingDisplacement);
+  const detail::ParameterCovariance& cov = cc.covariance;
+  out.dof = cc.dof;
+  out.residual_variance = cc.residual_variance;
+  out.constrained = !cc.binding.empty();
+  out.held_se = cc.held;
+  out.binding_rank = cc.rank;
+  for (std::size_t a = 0; a < cc.binding.size(); ++a)
+    out.binding.push_back({conditions[static_cast<std::size_t>(cc.binding[a])], cc.multiplier[a]});
   out.available = cov.available;
   out.message = cov.message;
   if (!out.available) return out;

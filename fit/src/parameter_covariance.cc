@@ -5,6 +5,7 @@
 #include <Eigen/Dense>
 #include <boost/math/distributions/students_t.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <utility>
@@ -56,17 +57,59 @@ Eigen::MatrixXd normal_matrix(ceres::Problem& problem, const std::vector<double*
   return jtj.selfadjointView<Eigen::Upper>();
 }
 
+// `out` sized for every block, fixed ones without a covariance; c over the free ones.
+ParameterCovariance empty_covariance(std::size_t nb) {
+  ParameterCovariance out;
+  out.std_error.assign(nb, std::nullopt);
+  out.covariance.assign(nb, std::vector<double>(nb, 0.0));
+  out.correlation.assign(nb, std::vector<double>(nb, 0.0));
+  for (std::size_t i = 0; i < nb; ++i) out.correlation[i][i] = 1.0;
+  return out;
+}
+
+void fill(const Eigen::MatrixXd& c, const std::vector<int>& free_idx, ParameterCovariance& out) {
+  const int m = static_cast<int>(free_idx.size());
+  for (int r = 0; r < m; ++r) {
+    const std::size_t ir = static_cast<std::size_t>(free_idx[static_cast<std::size_t>(r)]);
+    out.std_error[ir] = std::sqrt(std::max(c(r, r), 0.0));
+    for (int k = 0; k < m; ++k) {
+      const std::size_t ik = static_cast<std::size_t>(free_idx[static_cast<std::size_t>(k)]);
+      out.covariance[ir][ik] = c(r, k);
+      const double d = c(r, r) * c(k, k);
+      out.correlation[ir][ik] = r == k ? 1.0 : (d > 0.0 ? c(r, k) / std::sqrt(d) : 0.0);
+    }
+  }
+  out.available = true;
+}
+
+// lambda >= 0 minimising 1/2 lambda^T Q lambda + b^T lambda (Q positive semi-definite):
+// the dual of the Gauss-Newton model's step under the linearised conditions. Projected
+// Gauss-Seidel, which converges for such Q; the conditions near their margin are few.
+Eigen::VectorXd nonnegative_qp(const Eigen::MatrixXd& Q, const Eigen::VectorXd& b) {
+  constexpr int kMaxSweeps = 20000;
+  const Eigen::Index n = b.size();
+  Eigen::VectorXd lambda = Eigen::VectorXd::Zero(n);
+  for (int sweep = 0; sweep < kMaxSweeps; ++sweep) {
+    double change = 0.0, size = 0.0;
+    for (Eigen::Index c = 0; c < n; ++c) {
+      if (!(Q(c, c) > 0.0)) continue;
+      const double next = std::max(0.0, lambda(c) - (Q.row(c).dot(lambda) + b(c)) / Q(c, c));
+      change = std::max(change, std::fabs(next - lambda(c)) * std::sqrt(Q(c, c)));
+      size = std::max(size, next * std::sqrt(Q(c, c)));
+      lambda(c) = next;
+    }
+    if (change <= 1e-13 * size || size == 0.0) break;
+  }
+  return lambda;
+}
+
 }  // namespace
 
 ParameterCovariance parameter_covariance(ceres::Problem& problem, const std::vector<double*>& blocks,
                                          const std::vector<bool>& fixed, double residual_variance,
                                          int max_ceres_residuals) {
   const std::size_t nb = blocks.size();
-  ParameterCovariance out;
-  out.std_error.assign(nb, std::nullopt);
-  out.covariance.assign(nb, std::vector<double>(nb, 0.0));
-  out.correlation.assign(nb, std::vector<double>(nb, 0.0));
-  for (std::size_t i = 0; i < nb; ++i) out.correlation[i][i] = 1.0;
+  ParameterCovariance out = empty_covariance(nb);
 
   std::vector<int> free_idx;
   for (std::size_t i = 0; i < nb; ++i) {
@@ -84,7 +127,7 @@ ParameterCovariance parameter_covariance(ceres::Problem& problem, const std::vec
   }
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(normal_matrix(problem, blocks, free_idx));
   const Eigen::VectorXd& lambda = eig.eigenvalues();  // ascending
-  if (eig.info() != Eigen::Success || !(lambda(0) > 0.0) || lambda(0) / lambda(m - 1) < 1e-14) {
+  if (eig.info() != Eigen::Success || !(lambda(0) > 0.0) || lambda(0) / lambda(m - 1) < kMinEigenRatio) {
     out.message =
         "the Jacobian is rank-deficient in the free parameters: they are not identifiable "
         "from these points";
@@ -112,18 +155,113 @@ ParameterCovariance parameter_covariance(ceres::Problem& problem, const std::vec
   } else {
     unit = eig.eigenvectors() * lambda.cwiseInverse().asDiagonal() * eig.eigenvectors().transpose();
   }
-  const Eigen::MatrixXd c = unit * residual_variance;
-  for (int r = 0; r < m; ++r) {
-    const std::size_t ir = static_cast<std::size_t>(free_idx[static_cast<std::size_t>(r)]);
-    out.std_error[ir] = std::sqrt(std::max(c(r, r), 0.0));
-    for (int k = 0; k < m; ++k) {
-      const std::size_t ik = static_cast<std::size_t>(free_idx[static_cast<std::size_t>(k)]);
-      out.covariance[ir][ik] = c(r, k);
-      const double d = c(r, r) * c(k, k);
-      out.correlation[ir][ik] = r == k ? 1.0 : (d > 0.0 ? c(r, k) / std::sqrt(d) : 0.0);
-    }
+  fill(unit * residual_variance, free_idx, out);
+  return out;
+}
+
+ConstrainedCovariance constrained_parameter_covariance(ceres::Problem& problem, const std::vector<double*>& blocks,
+                                                       const std::vector<bool>& fixed,
+                                                       const std::vector<LinearInequality>& conditions, double sse,
+                                                       int points, double binding_displacement) {
+  ConstrainedCovariance out;
+  out.covariance = empty_covariance(blocks.size());
+  std::vector<int> free_idx;
+  for (std::size_t i = 0; i < blocks.size(); ++i) {
+    if (fixed[i]) problem.SetParameterBlockConstant(blocks[i]);
+    else free_idx.push_back(static_cast<int>(i));
   }
-  out.available = true;
+  const int m = static_cast<int>(free_idx.size());
+  if (m == 0) {
+    out.covariance.message = "every parameter is at a bound";
+    return out;
+  }
+  // J and g = J^T r over the free blocks, as Ceres evaluates them.
+  ceres::Problem::EvaluateOptions eo;
+  for (int i : free_idx) eo.parameter_blocks.push_back(blocks[static_cast<std::size_t>(i)]);
+  std::vector<double> gradient;
+  ceres::CRSMatrix crs;
+  if (!problem.Evaluate(eo, nullptr, nullptr, &gradient, &crs)) {
+    out.covariance.message = "the residuals cannot be evaluated at the optimum";
+    return out;
+  }
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
+  for (int r = 0; r < crs.num_rows; ++r)
+    for (int e = crs.rows[static_cast<std::size_t>(r)]; e < crs.rows[static_cast<std::size_t>(r) + 1]; ++e)
+      J(r, crs.cols[static_cast<std::size_t>(e)]) = crs.values[static_cast<std::size_t>(e)];
+  // In the variables y = D^-1 x, D = diag(J^T J)^-1/2, so that the rank tests below judge
+  // the problem and not the units of the parameters (B_i2 multiplies k^2).
+  Eigen::VectorXd d = J.colwise().squaredNorm().transpose();
+  if (!(d.minCoeff() > 0.0)) {
+    out.covariance.message = "a free parameter does not enter the residuals: it is not identifiable from these points";
+    return out;
+  }
+  d = d.cwiseSqrt().cwiseInverse();
+  J = J * d.asDiagonal();
+  const Eigen::MatrixXd H = J.transpose() * J;
+  const Eigen::VectorXd g = d.cwiseProduct(Eigen::Map<const Eigen::VectorXd>(gradient.data(), m));
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(H);
+  if (eig.info() != Eigen::Success || !(eig.eigenvalues()(0) > 0.0) ||
+      eig.eigenvalues()(0) / eig.eigenvalues()(m - 1) < kMinEigenRatio) {
+    out.covariance.message =
+        "the Jacobian is rank-deficient in the free parameters: they are not identifiable from these points";
+    return out;
+  }
+  const Eigen::LDLT<Eigen::MatrixXd> Hf(H);
+  // The conditions' gradients in the free variables, and the dual of the model's step.
+  const auto nc = static_cast<Eigen::Index>(conditions.size());
+  Eigen::MatrixXd A(nc, m);
+  Eigen::VectorXd slack(nc);
+  for (Eigen::Index c = 0; c < nc; ++c) {
+    const LinearInequality& l = conditions[static_cast<std::size_t>(c)];
+    for (int f = 0; f < m; ++f) A(c, f) = l.gradient[static_cast<std::size_t>(free_idx[static_cast<std::size_t>(f)])] * d(f);
+    slack(c) = l.slack;
+  }
+  const Eigen::MatrixXd HiAt = Hf.solve(A.transpose());
+  const Eigen::MatrixXd Q = A * HiAt;
+  const Eigen::VectorXd lambda = nonnegative_qp(Q, slack - HiAt.transpose() * g);
+  // The conditions with a multiplier bind if together they hold the estimate at least
+  // binding_displacement standard errors from the model's unconstrained step,
+  // |A^T lambda|_{H^-1} / s: at a free optimum g is 0 up to the solver's tolerance, and
+  // the grid points of a condition that binds along a curve of (k, s) share the force.
+  const double s_free = std::sqrt(sse / std::max(points - m, 1));
+  out.held = std::sqrt(std::max(lambda.dot(Q * lambda), 0.0)) / s_free;
+  if (out.held > binding_displacement)
+    for (Eigen::Index c = 0; c < nc; ++c)
+      if (lambda(c) * std::sqrt(std::max(Q(c, c), 0.0)) > 1e-9 * out.held * s_free) out.binding.push_back(static_cast<int>(c));
+  std::sort(out.binding.begin(), out.binding.end(), [&](int x, int y) { return lambda(x) > lambda(y); });
+  for (int c : out.binding) out.multiplier.push_back(lambda(c));
+  // Z: the null space of the binding gradients, from the SVD of their (unit) rows.
+  Eigen::MatrixXd Z = Eigen::MatrixXd::Identity(m, m);
+  int rank = 0;
+  if (!out.binding.empty()) {
+    Eigen::MatrixXd Ab(static_cast<Eigen::Index>(out.binding.size()), m);
+    for (std::size_t a = 0; a < out.binding.size(); ++a)
+      Ab.row(static_cast<Eigen::Index>(a)) = A.row(out.binding[a]).normalized();
+    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(Ab, Eigen::ComputeFullV);
+    const Eigen::VectorXd& sv = svd.singularValues();
+    for (Eigen::Index i = 0; i < sv.size(); ++i) rank += sv(i) > kConstraintRankTolerance * sv(0) ? 1 : 0;
+    Z = svd.matrixV().rightCols(m - rank);
+  }
+  out.rank = rank;
+  out.dof = points - m + rank;
+  out.residual_variance = out.dof > 0 ? sse / out.dof : std::numeric_limits<double>::quiet_NaN();
+  if (!(out.residual_variance >= 0.0) || !std::isfinite(out.residual_variance)) {
+    out.covariance.message = "no degrees of freedom left for the residual variance";
+    return out;
+  }
+  if (Z.cols() == 0) {
+    out.covariance.message = "the binding conditions fix every free parameter";
+    return out;
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> reduced(Z.transpose() * H * Z);
+  const Eigen::VectorXd& rl = reduced.eigenvalues();
+  if (reduced.info() != Eigen::Success || !(rl(0) > 0.0) || rl(0) / rl(rl.size() - 1) < kMinEigenRatio) {
+    out.covariance.message = "the Jacobian is rank-deficient on the binding conditions' tangent space";
+    return out;
+  }
+  const Eigen::MatrixXd W = Z * reduced.eigenvectors();
+  const Eigen::MatrixXd unit = d.asDiagonal() * (W * rl.cwiseInverse().asDiagonal() * W.transpose()) * d.asDiagonal();
+  fill(unit * out.residual_variance, free_idx, out.covariance);
   return out;
 }
 

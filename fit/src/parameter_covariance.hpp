@@ -42,4 +42,39 @@ ParameterCovariance parameter_covariance(ceres::Problem& problem, const std::vec
                                          const std::vector<bool>& fixed, double residual_variance,
                                          int max_ceres_residuals = kMaxCeresCovarianceResiduals);
 
+// A condition g(x) >= 0 linearised at the optimum x*: g(x) ~ slack + gradient . (x - x*),
+// `gradient` over `blocks` (the entries of fixed blocks are not read).
+struct LinearInequality {
+  std::vector<double> gradient;
+  double slack = 0.0;
+};
+
+// lambda_min / lambda_max of J^T J below this: not identifiable (a reciprocal condition
+// number of J below 1e-7).
+inline constexpr double kMinEigenRatio = 1e-14;
+// Singular values of the binding conditions' unit gradients below this times the
+// largest: those conditions are one (e.g. the grid points of one that binds along a
+// curve of (k, s), whose gradients span only a few directions).
+inline constexpr double kConstraintRankTolerance = 1e-8;
+
+struct ConstrainedCovariance {
+  ParameterCovariance covariance;
+  std::vector<int> binding;         // the conditions that bind, largest multiplier first
+  std::vector<double> multiplier;   // theirs, in the same order
+  double held = 0.0;                // |A^T lambda|_{H^-1} / s: how far they hold the estimate, in SE
+  int rank = 0;                     // of the binding gradients
+  int dof = 0;                      // points - free + rank
+  double residual_variance = 0.0;   // sse / dof
+};
+
+// The covariance of an estimate at an optimum under the conditions, on the tangent space
+// of those that bind (family_fit.hpp states the formulas and the binding rule, with
+// binding_displacement its kBindingDisplacement), from the Jacobian of the residuals
+// in the free blocks scaled to unit columns. No condition binds: s^2 (J^T J)^-1.
+// `sse` = sum w r^2 over the `points` residuals.
+ConstrainedCovariance constrained_parameter_covariance(ceres::Problem& problem, const std::vector<double*>& blocks,
+                                                       const std::vector<bool>& fixed,
+                                                       const std::vector<LinearInequality>& conditions, double sse,
+                                                       int points, double binding_displacement);
+
 }  // namespace traction::fit::detail

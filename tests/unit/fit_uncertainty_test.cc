@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <string>
 
 #include "curve_corpus.hpp"
@@ -138,60 +139,193 @@ TEST(CurveFitCovariance, NinetyFivePercentIntervalsCoverAWismerLuthCurve) {
   }
 }
 
-TEST(FamilyCovariance, EqualsCentralDifferenceJacobianOfTheJointFitOnTheShippedCurves) {
-  const auto set = traction::calib::read_curves_csv(std::string(TRACTION_SOURCE_DIR) + "/data/soils.csv");
-  const traction::calib::CalibrationResult r = traction::calib::calibrate(set);
-  const fit::SubparameterCovariance& c = r.subparameter_covariance;
-  ASSERT_TRUE(c.available) << c.message;
-  // Variables: the B_ir not held, then the free indices; residuals over every point.
-  std::vector<int> b_free;
-  for (int b = 0; b < fit::SubparameterCovariance::kB; ++b)
-    if (!c.held[static_cast<std::size_t>(b)]) b_free.push_back(b);
-  const int p = static_cast<int>(b_free.size() + c.free_curves.size());
-  auto residuals = [&](const rt::Calibration<double>& cal, const std::vector<double>& index) {
+// The joint fit's residuals over every point of the calibrated curves, as functions of
+// variables u that `place` maps to a family and the curves' indices; J by central
+// differences in u.
+struct JointResiduals {
+  const traction::calib::CurveSet& set;
+  const traction::calib::CalibrationResult& r;
+  std::function<void(const Eigen::VectorXd& u, rt::Calibration<double>& cal, std::vector<double>& index)> place;
+
+  Eigen::VectorXd at(const Eigen::VectorXd& u) const {
+    rt::Calibration<double> cal = r.calibration;
+    std::vector<double> index;
+    for (const auto& cr : r.curves) index.push_back(cr.family_index);
+    place(u, cal, index);
     std::vector<double> out;
     for (std::size_t j = 0; j < r.curves.size(); ++j) {
       const auto& d = set.curve(r.curves[j].label);
       const fit::Params q = cal.params_at(index[j]);
       for (std::size_t l = 0; l < d.slip.size(); ++l) out.push_back(d.kappa_prime[l] - rt::kappa_prime(q, d.slip[l]));
     }
-    return out;
-  };
-  std::vector<double> index;
-  for (const auto& cr : r.curves) index.push_back(cr.family_index);
-  const std::vector<double> r0 = residuals(r.calibration, index);
-  Eigen::MatrixXd J(static_cast<Eigen::Index>(r0.size()), p);
-  for (int v = 0; v < p; ++v) {
-    rt::Calibration<double> up = r.calibration, down = r.calibration;
-    std::vector<double> iu = index, id = index;
-    double h = 0.0;
-    if (v < static_cast<int>(b_free.size())) {
-      const int b = b_free[static_cast<std::size_t>(v)];
-      h = 1e-6 * std::max(1.0, std::fabs(up.sub[b / 3][b % 3]));
-      up.sub[b / 3][b % 3] += h;
-      down.sub[b / 3][b % 3] -= h;
-    } else {
-      const auto j = static_cast<std::size_t>(c.free_curves[static_cast<std::size_t>(v) - b_free.size()]);
-      h = 1e-6 * index[j];
-      iu[j] += h;
-      id[j] -= h;
-    }
-    const auto ru = residuals(up, iu), rd = residuals(down, id);
-    for (std::size_t l = 0; l < r0.size(); ++l) J(static_cast<Eigen::Index>(l), v) = (ru[l] - rd[l]) / (2.0 * h);
+    return Eigen::Map<Eigen::VectorXd>(out.data(), static_cast<Eigen::Index>(out.size()));
   }
-  double sse = 0.0;
-  for (double e : r0) sse += e * e;
-  EXPECT_EQ(c.dof, static_cast<int>(r0.size()) - p);
-  const Eigen::MatrixXd ref = (J.transpose() * J).inverse() * (sse / (static_cast<double>(r0.size()) - p));
-  // Row of variable v in c.matrix: B_ir at its own place, the indices after the 18.
-  auto row = [&](int v) {
+  Eigen::MatrixXd jacobian(const Eigen::VectorXd& u) const {
+    const Eigen::Index n = at(u).size();
+    Eigen::MatrixXd J(n, u.size());
+    for (Eigen::Index v = 0; v < u.size(); ++v) {
+      const double h = 1e-6 * std::max(1.0, std::fabs(u(v)));
+      Eigen::VectorXd up = u, down = u;
+      up(v) += h;
+      down(v) -= h;
+      J.col(v) = (at(up) - at(down)) / (2.0 * h);
+    }
+    return J;
+  }
+};
+
+// The variables of a joint fit's covariance: the B_ir not held, then the free indices.
+struct JointVariables {
+  std::vector<int> b_free;
+  std::vector<int> curves;
+  explicit JointVariables(const fit::SubparameterCovariance& c) : curves(c.free_curves) {
+    for (int b = 0; b < fit::SubparameterCovariance::kB; ++b)
+      if (!c.held[static_cast<std::size_t>(b)]) b_free.push_back(b);
+  }
+  int size() const { return static_cast<int>(b_free.size() + curves.size()); }
+  // Row of variable v in SubparameterCovariance::matrix: B_ir at its own place, the
+  // indices after the 18.
+  std::size_t row(int v) const {
     return v < static_cast<int>(b_free.size()) ? static_cast<std::size_t>(b_free[static_cast<std::size_t>(v)])
                                                : static_cast<std::size_t>(fit::SubparameterCovariance::kB) +
                                                      (static_cast<std::size_t>(v) - b_free.size());
-  };
+  }
+  Eigen::VectorXd of(const rt::Calibration<double>& cal, const std::vector<double>& index) const {
+    Eigen::VectorXd u(size());
+    for (std::size_t v = 0; v < b_free.size(); ++v) u(static_cast<Eigen::Index>(v)) = cal.sub[b_free[v] / 3][b_free[v] % 3];
+    for (std::size_t e = 0; e < curves.size(); ++e)
+      u(static_cast<Eigen::Index>(b_free.size() + e)) = index[static_cast<std::size_t>(curves[e])];
+    return u;
+  }
+  void place(const Eigen::VectorXd& u, rt::Calibration<double>& cal, std::vector<double>& index) const {
+    for (std::size_t v = 0; v < b_free.size(); ++v) cal.sub[b_free[v] / 3][b_free[v] % 3] = u(static_cast<Eigen::Index>(v));
+    for (std::size_t e = 0; e < curves.size(); ++e)
+      index[static_cast<std::size_t>(curves[e])] = u(static_cast<Eigen::Index>(b_free.size() + e));
+  }
+};
+
+std::vector<double> family_indices(const traction::calib::CalibrationResult& r) {
+  std::vector<double> index;
+  for (const auto& cr : r.curves) index.push_back(cr.family_index);
+  return index;
+}
+
+TEST(FamilyCovariance, EqualsCentralDifferenceJacobianOfTheJointFitOnTheShippedCurves) {
+  const auto set = traction::calib::read_curves_csv(std::string(TRACTION_SOURCE_DIR) + "/data/soils.csv");
+  const traction::calib::CalibrationResult r = traction::calib::calibrate(set);
+  const fit::SubparameterCovariance& c = r.subparameter_covariance;
+  ASSERT_TRUE(c.available) << c.message;
+  EXPECT_FALSE(c.constrained);
+  const JointVariables vars(c);
+  const JointResiduals res{set, r, [&](const Eigen::VectorXd& u, rt::Calibration<double>& cal, std::vector<double>& k) {
+                             vars.place(u, cal, k);
+                           }};
+  const Eigen::VectorXd u0 = vars.of(r.calibration, family_indices(r));
+  const Eigen::VectorXd r0 = res.at(u0);
+  const Eigen::MatrixXd J = res.jacobian(u0);
+  const int p = vars.size();
+  EXPECT_EQ(c.dof, static_cast<int>(r0.size()) - p);
+  const Eigen::MatrixXd ref = (J.transpose() * J).inverse() * (r0.squaredNorm() / (static_cast<double>(r0.size()) - p));
   for (int a = 0; a < p; ++a)
     for (int b = 0; b < p; ++b)
-      EXPECT_NEAR(c.matrix[row(a)][row(b)], ref(a, b), 1e-4 * std::sqrt(ref(a, a) * ref(b, b))) << a << "," << b;
+      EXPECT_NEAR(c.matrix[vars.row(a)][vars.row(b)], ref(a, b), 1e-4 * std::sqrt(ref(a, a) * ref(b, b))) << a << "," << b;
+}
+
+// A known linear condition on the shipped curves' joint fit, b0(k = 10) >= the
+// unconstrained estimate + 3 SE, which must bind: the estimate under it is that of the
+// problem with B_b0,0 = target - 10 B_b0,1 - 100 B_b0,2 eliminated, solved here by
+// Gauss-Newton with a central-difference Jacobian, and its covariance T C_u T^T (T the
+// map from the remaining variables u to all of them, C_u = s^2 (J_u^T J_u)^-1 on
+// N - p + 1 degrees of freedom) is what family_covariance must give.
+TEST(FamilyCovariance, UnderABindingLinearConditionEqualsTheEliminatedProblemsCovariance) {
+  const auto set = traction::calib::read_curves_csv(std::string(TRACTION_SOURCE_DIR) + "/data/soils.csv");
+  const traction::calib::CalibrationResult r = traction::calib::calibrate(set);
+  const fit::SubparameterCovariance& c = r.subparameter_covariance;
+  ASSERT_TRUE(c.available) << c.message;
+  const JointVariables vars(c);
+  constexpr double kAt = 10.0;
+  const int b00 = rt::kB0 * 3;
+  ASSERT_FALSE(c.held[b00]);
+  const double pw[3] = {1.0, kAt, kAt * kAt};
+  double var = 0.0;
+  for (int x = 0; x < 3; ++x)
+    for (int y = 0; y < 3; ++y) var += pw[x] * pw[y] * c.matrix[static_cast<std::size_t>(b00 + x)][static_cast<std::size_t>(b00 + y)];
+  const double target = r.calibration.params_at(kAt)[rt::kB0] + 3.0 * std::sqrt(var);
+  // u: every variable of vars but the first (B_b0,0, eliminated); vars' order puts it
+  // first among the b0 row, so u's v-th is vars' v-th for v < position, v+1 after.
+  const int position = static_cast<int>(std::find(vars.b_free.begin(), vars.b_free.end(), b00) - vars.b_free.begin());
+  const int p = vars.size();
+  auto full = [&](const Eigen::VectorXd& u) {
+    Eigen::VectorXd x(p);
+    for (int v = 0, w = 0; v < p; ++v)
+      if (v != position) x(v) = u(w++);
+    x(position) = target - kAt * x(position + 1) - kAt * kAt * x(position + 2);
+    return x;
+  };
+  const JointResiduals res{set, r, [&](const Eigen::VectorXd& u, rt::Calibration<double>& cal, std::vector<double>& k) {
+                             vars.place(full(u), cal, k);
+                           }};
+  const Eigen::VectorXd x0 = vars.of(r.calibration, family_indices(r));
+  Eigen::VectorXd u(p - 1);
+  for (int v = 0, w = 0; v < p; ++v)
+    if (v != position) u(w++) = x0(v);
+  for (int iteration = 0; iteration < 6; ++iteration) {
+    const Eigen::MatrixXd J = res.jacobian(u);
+    u -= (J.transpose() * J).ldlt().solve(J.transpose() * res.at(u));
+  }
+  const Eigen::VectorXd r0 = res.at(u);
+  const Eigen::MatrixXd Ju = res.jacobian(u);
+  const int dof = static_cast<int>(r0.size()) - (p - 1);
+  const Eigen::MatrixXd Cu = (Ju.transpose() * Ju).inverse() * (r0.squaredNorm() / dof);
+  Eigen::MatrixXd T = Eigen::MatrixXd::Zero(p, p - 1);  // dx/du
+  for (int v = 0, w = 0; v < p; ++v)
+    if (v != position) T(v, w++) = 1.0;
+  T.row(position) = -kAt * T.row(position + 1) - kAt * kAt * T.row(position + 2);
+  const Eigen::MatrixXd ref = T * Cu * T.transpose();
+
+  // The family and indices at the constrained estimate, and the condition at it.
+  rt::Calibration<double> cal = r.calibration;
+  std::vector<double> index = family_indices(r);
+  vars.place(full(u), cal, index);
+  std::vector<fit::IndexedCurve> curves;
+  for (std::size_t j = 0; j < r.curves.size(); ++j) {
+    const auto& d = set.curve(r.curves[j].label);
+    curves.push_back({d.slip, d.kappa_prime, index[j], j > 0 && j + 1 < r.curves.size(), {}});
+  }
+  fit::LinearCondition condition;
+  for (int x = 0; x < 3; ++x) condition.d_sub[static_cast<std::size_t>(b00 + x)] = pw[x];
+  condition.slack = cal.params_at(kAt)[rt::kB0] - target;
+  condition.name = "b0(10) >= target";
+  EXPECT_NEAR(condition.slack, 0.0, 1e-9 * target);
+  const fit::SubparameterCovariance cc = fit::family_covariance(curves, cal, {condition});
+  ASSERT_TRUE(cc.available) << cc.message;
+  ASSERT_TRUE(cc.constrained);
+  ASSERT_EQ(cc.binding.size(), 1u);
+  EXPECT_GT(cc.binding[0].multiplier, 0.0);
+  EXPECT_EQ(cc.dof, dof);
+  for (int a = 0; a < p; ++a)
+    for (int b = 0; b < p; ++b)
+      EXPECT_NEAR(cc.matrix[vars.row(a)][vars.row(b)], ref(a, b), 1e-4 * std::sqrt(c.matrix[vars.row(a)][vars.row(a)] * c.matrix[vars.row(b)][vars.row(b)]))
+          << a << "," << b;
+  // Along the condition's gradient the estimate cannot move: a^T C_c a = 0.
+  double along = 0.0;
+  for (int x = 0; x < 3; ++x)
+    for (int y = 0; y < 3; ++y) along += pw[x] * pw[y] * cc.matrix[static_cast<std::size_t>(b00 + x)][static_cast<std::size_t>(b00 + y)];
+  EXPECT_LT(along, 1e-12 * var);
+
+  // The same condition at the unconstrained estimate (slack 0, but the estimate is a
+  // free optimum: the gradient is 0) does not bind, and one pointing the other way at the
+  // constrained estimate (b0(10) <= target: the fit pulls b0 down, away from it) does not.
+  fit::LinearCondition loose = condition;
+  loose.slack = 0.0;
+  std::vector<fit::IndexedCurve> at_free = curves;
+  for (std::size_t j = 0; j < at_free.size(); ++j) at_free[j].index = r.curves[j].family_index;
+  EXPECT_FALSE(fit::family_covariance(at_free, r.calibration, {loose}).constrained);
+  fit::LinearCondition reverse = condition;
+  for (double& d : reverse.d_sub) d = -d;
+  const fit::SubparameterCovariance rc = fit::family_covariance(curves, cal, {reverse});
+  EXPECT_FALSE(rc.constrained);
+  EXPECT_EQ(rc.dof, dof - 1);
 }
 
 }  // namespace

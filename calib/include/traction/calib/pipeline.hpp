@@ -138,8 +138,8 @@ struct CalibrationResult {
   fit::FamilyFitSummary joint;                     // the direct fit, for kJoint
   // Covariance of the final family's subparameters (and fitted curve indices, in the
   // order of `curves`), for kJoint: from the Jacobian at the optimum over every point,
-  // rows held where a condition of the family is active (within twice its margin), none
-  // at all when an active condition binds every row. For kPaper none, with the reason.
+  // on the tangent space of the family's conditions that bind there (constrained, and
+  // which in binding). For kPaper none, with the reason.
   fit::SubparameterCovariance subparameter_covariance;
   double kappa50_first = 0.0;                      // kappa'(s1; q(1)) of the final family
   double kappa50_last = 0.0;                       // kappa'(s1; q(n))

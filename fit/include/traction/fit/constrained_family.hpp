@@ -78,6 +78,15 @@ struct ConditionPoint {
 std::vector<ConditionPoint> failed_conditions(const runtime::Calibration<double>& cal, const FamilyConditions& c,
                                               double margin_scale = 1.0);
 
+// The conditions of `c` at `cal` within one tolerance of their margin (the margin itself
+// for (2)-(4), 1 % of the parameter's scale for (1)), linearised for family_covariance:
+// (1) at k = 1, n and the vertex of each quadratic, the upper bounds of the node values,
+// and (2)-(4) at each local minimum over the fine grid of failed_conditions, which is
+// where a condition over a continuum of points (k, s) touches its margin. Each with its
+// value minus its margin (the slack) and its gradient in B.
+std::vector<LinearCondition> conditions_near_margin(const runtime::Calibration<double>& cal,
+                                                    const FamilyConditions& c);
+
 struct ConstrainedFitSummary {
   runtime::Calibration<double> calibration{};
   std::vector<double> index;     // joint method: k_j at the optimum

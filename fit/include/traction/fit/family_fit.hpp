@@ -68,12 +68,46 @@ FamilyFitSummary fit_family(const std::vector<IndexedCurve>& curves,
 //   C = s^2 (J^T J)^-1,   s^2 = sum_jl w_jl r_jl^2 / (N - p),
 //
 // J the Jacobian of the residuals of fit_family's cost in the free variables: the
-// subparameters B_ir that are not held, and the indices k_j of the curves with
-// free_index that are not at 1 or n; p their number, N the points. A held subparameter
-// (a row that is zero, or one the caller holds because a condition of the family is
-// active on it) has none: its row and column are 0.
+// subparameters B_ir of the rows that are not zero, and the indices k_j of the curves
+// with free_index that are not at 1 or n; p their number, N the points. A zero row is
+// held: its rows and columns are 0.
+//
+// At an optimum under conditions g_c(x) >= 0 (fit_family_constrained), some of which
+// bind, the estimate moves only in the tangent space of the binding ones: with A their
+// gradients in the free variables, Z a basis of the null space of A (Eigen's SVD),
+//
+//   C_c = s^2 Z (Z^T J^T J Z)^-1 Z^T,   s^2 = sum w r^2 / (N - p + rank A),
+//
+// which equals C - C A^T (A C A^T)^+ A C when J^T J is regular. Which bind is decided
+// in the Gauss-Newton model of the cost at the optimum (H = J^T J, g = J^T r its
+// gradient): the multipliers lambda >= 0 of the model's step under the conditions,
+//   min_d 1/2 d^T H d + g^T d   s.t.   a_c^T d + slack_c >= 0   (solved in its dual),
+// are positive for the conditions that stop the step the unconstrained model would take
+// from the optimum. They bind when together they hold the estimate at least
+// kBindingDisplacement standard errors from that step, |A^T lambda|_{H^-1} / s >= 0.01
+// (at a free optimum g is 0 up to the solver's tolerance). A condition at its margin with
+// a zero multiplier touches the estimate without holding it and leaves C as it is.
+// J is scaled to unit columns for the rank tests (lambda_min / lambda_max of J^T J
+// >= 1e-14), so that they judge the problem and not the units of B.
+struct LinearCondition {
+  static constexpr int kB = runtime::kParamCount * runtime::kSubparamsPerParam;
+  std::array<double, kB> d_sub{};  // d g / d B_ir at i * kSubparamsPerParam + r
+  double slack = 0.0;              // g at the optimum (>= 0 when the condition holds)
+  // What and where, for the report: e.g. "d kappa'/dk > 0" at (k, s).
+  std::string name;
+  double k = 0.0;
+  double s = 0.0;
+};
+
+// A condition that binds, and its Lagrange multiplier.
+struct BindingCondition {
+  LinearCondition condition;
+  double multiplier = 0.0;
+};
+
 struct SubparameterCovariance {
   static constexpr int kB = runtime::kParamCount * runtime::kSubparamsPerParam;
+  static constexpr double kBindingDisplacement = 0.01;
   bool available = false;
   std::string message;  // why there is none, when there is none
   // Variables in this order: B_ir at i * kSubparamsPerParam + r, then the k_j of
@@ -82,13 +116,19 @@ struct SubparameterCovariance {
   std::array<bool, kB> held{};   // B_ir without a covariance
   std::vector<int> free_curves;  // j of each fitted index, in the order of the matrix
   double residual_variance = 0.0;
-  int dof = 0;  // N - p
+  int dof = 0;  // N - p + rank A
+  // C_c on the binding conditions' tangent space (singular along their gradients) when
+  // any binds; those of the conditions passed that bind, largest multiplier first.
+  bool constrained = false;
+  std::vector<BindingCondition> binding;
+  double held_se = 0.0;  // |A^T lambda|_{H^-1} / s of the conditions passed
+  int binding_rank = 0;  // rank A
 };
 
-// `curves` at the optimum (index = k_j), `cal` the fitted family, `held_rows[i]`: row i
-// held (in addition to the rows that are zero).
+// `curves` at the optimum (index = k_j), `cal` the fitted family, `conditions` the
+// conditions of the fit near their margin at `cal` (empty: an unconstrained fit).
 SubparameterCovariance family_covariance(const std::vector<IndexedCurve>& curves,
                                          const runtime::Calibration<double>& cal,
-                                         const std::array<bool, runtime::kParamCount>& held_rows = {});
+                                         const std::vector<LinearCondition>& conditions = {});
 
 }  // namespace traction::fit
