@@ -82,6 +82,10 @@ void parse_covariance(JsonReader& r, CalibrationFile& f) {
   // matrix is the one to use either way.
   bool constrained = false;
   c.boolean("constrained", constrained);
+  double held_se = 0.0;
+  int rank = 0;
+  c.number("binding_held_se", held_se, 0.0, JsonReader::kInf);
+  c.integer("binding_rank", rank, 0, kSubparameterCount);
   const nlohmann::json* binding = c.array("binding_conditions");
   if (constrained && (binding == nullptr || binding->empty()))
     c.fail(c.where("binding_conditions"), "must name the conditions a constrained covariance is restricted by");

@@ -642,7 +642,8 @@ CalibrationResult calibrate(const CurveSet& set, const CalibrationOptions& optio
   regress(r, options);
   clean_inert_parameters(r);
   r.paper_calibration = r.calibration;
-  const fit::FamilyConditions conditions = conditions_for(r, options);
+  r.conditions = conditions_for(r, options);
+  const fit::FamilyConditions& conditions = r.conditions;
   const Family paper = paper_family(set, r, options, conditions);
   Family chosen = paper;
   if (options.method == Method::kJoint) {

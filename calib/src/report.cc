@@ -87,6 +87,8 @@ nlohmann::json subparameter_covariance_json(const CalibrationResult& r) {
   // The conditions the covariance is restricted by (fit::family_covariance), each with
   // where it binds and its Lagrange multiplier.
   j["constrained"] = c.constrained;
+  j["binding_held_se"] = c.held_se;
+  j["binding_rank"] = c.binding_rank;
   nlohmann::json binding = nlohmann::json::array();
   for (const fit::BindingCondition& b : c.binding) {
     const fit::LinearCondition& l = b.condition;

@@ -19,6 +19,7 @@
 #include "traction/calib/delta_method.hpp"
 #include "traction/calib/pipeline.hpp"
 #include "traction/calib/report.hpp"
+#include "traction/fit/constrained_family.hpp"
 #include "traction/runtime/lookup.hpp"
 #include "traction/runtime/setpoint.hpp"
 
@@ -30,6 +31,11 @@ namespace rt = traction::runtime;
 struct Point {
   double k, slip, rho_e, rho_i, sigma;
 };
+
+// The corpus set of the refit test (a joint family with a binding condition) and the
+// number of refits.
+constexpr int kBindingSet = 8;
+constexpr int kRefits = 40;
 
 // The set-point and looked-up index of the operating point that lies on the family's
 // curve k at `slip`, as the runtime computes them (nothing when it cannot).
@@ -135,14 +141,106 @@ TEST(DeltaMethod, SetpointStandardErrorMatchesMonteCarloOnTheCommittedReport) {
 TEST(DeltaMethod, SetpointStandardErrorMatchesMonteCarloOnAGeneratedCalibration) {
   // A noisy Brixius set of the curve corpus (set 5: 8 curves, 2 decimals, noise sd
   // 0.0043), calibrated by the joint method and read back through its report, as
-  // `setpoint --calibration` reads it. (Most corpus sets end at an active condition of
-  // the family and have no covariance: docs/calibration.md, "Uncertainty".)
+  // `setpoint --calibration` reads it. (It ends at no binding condition; the next test
+  // takes one that does.)
   const traction::corpus::GeneratedSet g = traction::corpus::generate_set(20261216, 5);
   ASSERT_EQ(g.expect, traction::corpus::Expect::kCalibrate) << g.describe();
   const calib::CalibrationResult r = calib::calibrate(g.set);
   ASSERT_TRUE(r.ok) << r.refusal;
   const calib::CalibrationFile file = calib::parse_calibration(calib::calibration_report(r).dump(), g.name());
   expect_delta_matches_monte_carlo(file, g.describe());
+}
+
+// At a binding condition the covariance is the constrained one (fit/family_fit.hpp), and
+// draws from it would only repeat its own assumption; here the estimator itself is run
+// again. Replicates of a corpus set whose joint family ends with a condition binding:
+// the family's own curve values at the curves' slips and fitted indices plus Gaussian
+// noise of the fit's residual sd, each refitted by the joint method under the same
+// conditions from the family, and the sample sd of the set-point the runtime computes
+// from each refitted family against the delta method's SE from the covariance the report
+// carries (as `setpoint --calibration` reads it).
+TEST(DeltaMethod, ConstrainedSetpointStandardErrorMatchesRefitsAtABindingCondition) {
+  const traction::corpus::GeneratedSet g = traction::corpus::generate_set(20261216, kBindingSet);
+  ASSERT_EQ(g.expect, traction::corpus::Expect::kCalibrate) << g.describe();
+  const calib::CalibrationResult r = calib::calibrate(g.set);
+  ASSERT_TRUE(r.ok) << r.refusal;
+  const traction::fit::SubparameterCovariance& c = r.subparameter_covariance;
+  ASSERT_TRUE(c.available && c.constrained) << g.describe() << ": " << c.message;
+  std::printf("%zu grid points of conditions binding, the first %s at k = %.3f, s = %.4f (multiplier %.3g)\n",
+              c.binding.size(), c.binding[0].condition.name.c_str(), c.binding[0].condition.k, c.binding[0].condition.s,
+              c.binding[0].multiplier);
+  std::printf("held %.2f SE from the unconstrained step, rank %d, residual sd %.4g on %d dof\n", c.held_se,
+              c.binding_rank, std::sqrt(c.residual_variance), c.dof);
+  const calib::CalibrationFile file = calib::parse_calibration(calib::calibration_report(r).dump(), g.name());
+  ASSERT_TRUE(file.covariance.has_value()) << file.covariance_message;
+  const rt::Family<double> family = rt::Family<double>::make(file.calibration);
+  ASSERT_TRUE(family.ok());
+  calib::SubparameterCovarianceMatrix marginal;
+  for (std::size_t a = 0; a < static_cast<std::size_t>(calib::kSubparameterCount); ++a) {
+    marginal.defined[a] = !c.held[a];
+    for (std::size_t b = 0; b < static_cast<std::size_t>(calib::kSubparameterCount); ++b) marginal.matrix[a][b] = c.matrix[a][b];
+  }
+  const Point points[] = {{5.0, 0.12, 0.08, 0.04, 0.25}, {13.0, 0.15, 0.06, 0.04, 0.25}};
+  std::vector<rt::OperatingPoint<double>> ops;
+  std::vector<double> delta, conditioned;
+  for (const Point& p : points) {
+    const double k = 1.0 + (file.calibration.n - 1.0) * (p.k - 1.0) / 24.0;
+    ops.push_back({p.slip, family.kappa_prime(k, p.slip) - p.rho_e, p.rho_e});
+    // The refits move the curve indices too: the B block of the joint covariance itself
+    // (marginal over the indices) is the one to compare with; the reader's, conditioned
+    // on the indices, is printed beside it.
+    const auto of = [&](const rt::Calibration<double>& cal) { return setpoint_of(cal, p, ops.back()); };
+    const calib::DeltaMethodResult d = calib::delta_method(file.calibration, marginal, of);
+    const calib::DeltaMethodResult dc = calib::delta_method(file.calibration, *file.covariance, of);
+    ASSERT_TRUE(d.available && dc.available) << d.message << dc.message;
+    conditioned.push_back(dc.std_error[0]);
+    delta.push_back(d.std_error[0]);
+  }
+  std::vector<traction::fit::IndexedCurve> curves;
+  for (std::size_t j = 0; j < r.curves.size(); ++j) {
+    const auto& d = g.set.curve(r.curves[j].label);
+    curves.push_back({d.slip, d.kappa_prime, r.curves[j].family_index, j > 0 && j + 1 < r.curves.size(), {}});
+  }
+  traction::corpus::Random rng(20261217);
+  const double sd = std::sqrt(c.residual_variance);
+  double sum[2] = {}, sum2[2] = {};
+  int ok = 0, still_binding = 0;
+  for (int rep = 0; rep < kRefits; ++rep) {
+    std::vector<traction::fit::IndexedCurve> noisy = curves;
+    for (traction::fit::IndexedCurve& nc : noisy) {
+      const auto q = r.calibration.params_at(nc.index);
+      for (std::size_t l = 0; l < nc.slip.size(); ++l) nc.kappa_prime[l] = rt::kappa_prime(q, nc.slip[l]) + sd * rng.normal();
+    }
+    const traction::fit::ConstrainedFitSummary f =
+        traction::fit::fit_family_constrained(noisy, r.conditions, r.calibration);
+    if (!f.feasible) continue;
+    std::vector<traction::fit::IndexedCurve> at = noisy;
+    for (std::size_t j = 0; j < at.size(); ++j) at[j].index = f.index[j];
+    still_binding += traction::fit::family_covariance(at, f.calibration,
+                                                      traction::fit::conditions_near_margin(f.calibration, r.conditions))
+                         .constrained;
+    std::optional<std::vector<double>> y[2];
+    for (int o = 0; o < 2; ++o) y[o] = setpoint_of(f.calibration, points[o], ops[static_cast<std::size_t>(o)]);
+    if (!y[0] || !y[1]) continue;
+    for (int o = 0; o < 2; ++o) sum[o] += (*y[o])[0], sum2[o] += (*y[o])[0] * (*y[o])[0];
+    ++ok;
+  }
+  std::printf("%d of %d refits feasible with both set-points, %d with a condition binding\n", ok, kRefits, still_binding);
+  EXPECT_GE(still_binding, kRefits / 2);
+  ASSERT_GE(ok, kRefits * 9 / 10);
+  for (int o = 0; o < 2; ++o) {
+    const double mc = std::sqrt((sum2[o] - sum[o] * sum[o] / ok) / (ok - 1));
+    std::printf("%s: k %.0f: set-point SE delta %.4g (conditioned on the indices %.4g), refits %.4g (ratio %.3f, "
+                "conditioned %.3f)\n",
+                g.describe().c_str(), points[o].k, delta[static_cast<std::size_t>(o)],
+                conditioned[static_cast<std::size_t>(o)], mc, delta[static_cast<std::size_t>(o)] / mc,
+                conditioned[static_cast<std::size_t>(o)] / mc);
+    // kRefits estimate an sd to 1 / sqrt(2 (N - 1)) (11 % at 40), and the linearised
+    // covariance assumes the binding conditions bind in every refit, which they do only
+    // where they hold the estimate many SE from the unconstrained step (1.4 SE here, and
+    // 3 of 40 refits end with none binding): 20 %.
+    EXPECT_NEAR(delta[static_cast<std::size_t>(o)] / mc, 1.0, 0.20) << points[o].k;
+  }
 }
 
 }  // namespace

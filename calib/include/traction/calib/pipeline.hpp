@@ -141,6 +141,9 @@ struct CalibrationResult {
   // on the tangent space of the family's conditions that bind there (constrained, and
   // which in binding). For kPaper none, with the reason.
   fit::SubparameterCovariance subparameter_covariance;
+  // The conditions the family was required to meet, with the margins set from the
+  // curves (a refit under the same conditions, e.g. on replicates, uses them).
+  fit::FamilyConditions conditions;
   double kappa50_first = 0.0;                      // kappa'(s1; q(1)) of the final family
   double kappa50_last = 0.0;                       // kappa'(s1; q(n))
   FamilyCheck check;
