@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 
 #include "parameter_covariance.hpp"
 #include "solver.hpp"

@@ -164,6 +164,11 @@ TEST(CalibrationFile, JointReportCarriesTheSubparameterCovarianceConditionedOnTh
   bad = report;
   bad["subparameter_covariance"]["matrix"][0][12] = 1.0;  // b1_0 is held
   expect_error(bad.dump(1), 0, "null where not");
+  // A constrained covariance must say which conditions restrict it.
+  bad = report;
+  bad["subparameter_covariance"]["constrained"] = true;
+  bad["subparameter_covariance"]["binding_conditions"] = nlohmann::json::array();
+  expect_error(bad.dump(1), 0, "must name the conditions");
 }
 
 TEST(CalibrationFile, PaperMethodReportHasNoSubparameterCovarianceAndSaysWhy) {
