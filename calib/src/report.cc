@@ -234,10 +234,13 @@ std::string calibration_summary(const CalibrationResult& r) {
     s += fmt::format("subparameter covariance: from the joint fit's Jacobian, residual variance {:.3g} on {} degrees of freedom{}\n",
                      r.subparameter_covariance.residual_variance, r.subparameter_covariance.dof,
                      r.subparameter_covariance.message.empty() ? "" : " (" + r.subparameter_covariance.message + ")");
-    for (const fit::BindingCondition& b : r.subparameter_covariance.binding)
-      s += fmt::format("  restricted to the condition {} binding at k = {:.3f}{} (multiplier {:.3g})\n", b.condition.name,
-                       b.condition.k, b.condition.s > 0.0 ? fmt::format(", s = {:.4f}", b.condition.s) : std::string(),
-                       b.multiplier);
+    // The binding points, largest multiplier first; the report lists them all.
+    const auto& binding = r.subparameter_covariance.binding;
+    if (!binding.empty())
+      s += fmt::format("  restricted to {} binding condition point(s) (rank {}, holding the estimate {:.2g} SE from the "
+                       "unconstrained step), e.g. {} at k = {:.3f}, s = {:.4f}\n",
+                       binding.size(), r.subparameter_covariance.binding_rank, r.subparameter_covariance.held_se,
+                       binding[0].condition.name, binding[0].condition.k, binding[0].condition.s);
   } else {
     s += "subparameter covariance: none: " + r.subparameter_covariance.message + "\n";
   }
