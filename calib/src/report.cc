@@ -85,6 +85,17 @@ nlohmann::json subparameter_covariance_json(const CalibrationResult& r) {
   j["matrix"] = m;
   j["residual_variance"] = c.residual_variance;
   j["dof"] = c.dof;
+  // The conditions the covariance is restricted by (fit::family_covariance), each with
+  // where it binds and its Lagrange multiplier.
+  j["constrained"] = c.constrained;
+  j["binding_held_se"] = c.held_se;
+  j["binding_rank"] = c.binding_rank;
+  nlohmann::json binding = nlohmann::json::array();
+  for (const fit::BindingCondition& b : c.binding) {
+    const fit::LinearCondition& l = b.condition;
+    binding.push_back({{"condition", l.name}, {"k", l.k}, {"s", l.s}, {"slack", l.slack}, {"multiplier", b.multiplier}});
+  }
+  j["binding_conditions"] = binding;
   return j;
 }
 
@@ -292,6 +303,13 @@ std::string calibration_summary(const CalibrationResult& r) {
     s += fmt::format("subparameter covariance: from the joint fit's Jacobian, residual variance {:.3g} on {} degrees of freedom{}\n",
                      r.subparameter_covariance.residual_variance, r.subparameter_covariance.dof,
                      r.subparameter_covariance.message.empty() ? "" : " (" + r.subparameter_covariance.message + ")");
+    // The binding points, largest multiplier first; the report lists them all.
+    const auto& binding = r.subparameter_covariance.binding;
+    if (!binding.empty())
+      s += fmt::format("  restricted to {} binding condition point(s) (rank {}, holding the estimate {:.2g} SE from the "
+                       "unconstrained step), e.g. {} at k = {:.3f}, s = {:.4f}\n",
+                       binding.size(), r.subparameter_covariance.binding_rank, r.subparameter_covariance.held_se,
+                       binding[0].condition.name, binding[0].condition.k, binding[0].condition.s);
   } else {
     s += "subparameter covariance: none: " + r.subparameter_covariance.message + "\n";
   }
