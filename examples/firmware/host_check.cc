@@ -17,14 +17,17 @@
 //       the control task; the stack measured on the target must not exceed it, nor
 //       kStackBudget.
 //   traction_firmware_check cycles OUT REGIONS
-//       REGIONS from scripts/firmware-cost (one "instructions cycles" line per measured
-//       region of an instruction trace of the same image run with "quick"): pairs them
-//       with OUT's counts, which must be equal, and prints the cycle estimate and how it
-//       compares with the 20 us target (reported, not asserted).
+//       REGIONS from scripts/firmware-cost (per measured region of an instruction trace
+//       of the same image run with "trace": an "r INSTRUCTIONS CYCLES" line, then one
+//       "f CYCLES CALLS FUNCTION" line per function it ran in): pairs them with OUT's
+//       counts, which must be equal, and prints the cycle estimate, how it compares with
+//       the 20 us target (reported, not asserted), and where the cycles of the worst
+//       look-up + set-point go.
 //
 // Exit 0 when every check passed, 1 otherwise, 2 for unusable input (named with file
 // and line).
 
+#include <algorithm>
 #include <cmath>
 #include <cstdarg>
 #include <cstdint>
@@ -432,24 +435,43 @@ int check_cycles(const Input& out, const Input& regions) {
       items.push_back({default_ok ? kLookupSetpoint : kOther, f.u(14)});
     }
   }
-  if (regions.lines.size() - 1 != items.size())  // REGIONS ends with "end" too
-    bad(regions.path, 0, "has " + std::to_string(regions.lines.size() - 1) + " regions, the report " +
-                             std::to_string(items.size()));
   double worst[kClasses] = {}, total_cycles = 0, total_n = 0;
   std::uint32_t worst_n[kClasses] = {};
   long count[kClasses] = {};
-  for (std::size_t i = 0; i < items.size(); ++i) {
+  // The worst look-up + set-point's functions: (cycles, calls, name), and the region's
+  // first "f" line while it is read.
+  struct Share {
+    std::uint32_t cycles, calls;
+    std::string name;
+  };
+  std::vector<Share> worst_shares;
+  std::size_t region = 0;
+  for (std::size_t i = 0; i < regions.lines.size(); ++i) {
     const Fields f{regions, i};
-    f.need(2);
-    const std::uint32_t n = f.u(0) - overhead;
-    const double cycles = static_cast<double>(f.u(1));
-    if (n != items[i].count) c.fail("region %zu: %u instructions in the trace, %u by the counter", i, n, items[i].count);
-    const Class k = items[i].cls;
+    if (f.f()[0] != "r") continue;
+    f.need(3);
+    if (region >= items.size()) bad(regions.path, regions.numbers[i], "more regions than the report has");
+    const std::uint32_t n = f.u(1) - overhead;
+    const double cycles = static_cast<double>(f.u(2));
+    const Item& item = items[region++];
+    if (n != item.count) c.fail("region %zu: %u instructions in the trace, %u by the counter", region - 1, n, item.count);
+    const Class k = item.cls;
     if (k == kOther) continue;
     ++count[k];
-    if (k == kReplan || k == kLookupSetpoint) total_cycles += cycles, total_n += f.u(0);
-    if (cycles > worst[k]) worst[k] = cycles, worst_n[k] = n;
+    if (k == kReplan || k == kLookupSetpoint) total_cycles += cycles, total_n += f.u(1);
+    if (cycles > worst[k]) {
+      worst[k] = cycles, worst_n[k] = n;
+      if (k != kLookupSetpoint) continue;
+      worst_shares.clear();
+      for (std::size_t j = i + 1; j < regions.lines.size() && regions.lines[j][0] == "f"; ++j) {
+        const Fields g{regions, j};
+        g.need(4);
+        worst_shares.push_back({g.u(1), g.u(2), g.f()[3]});
+      }
+    }
   }
+  if (region != items.size())
+    bad(regions.path, 0, "has " + std::to_string(region) + " regions, the report " + std::to_string(items.size()));
   std::printf("instruction trace: %zu regions, every count equal to the counter's: %s\n", items.size(),
               c.failures == 0 ? "yes" : "NO");
   std::printf("estimated cycles (Cortex-M4F timings, see scripts/firmware-cost); re-plans and look-ups: %.2f cycles per instruction\n",
@@ -463,6 +485,9 @@ int check_cycles(const Input& out, const Input& regions) {
   std::printf("  look-up + set-point target %.0f us: %s; even at 1 cycle per instruction the worst case would take %.1f us\n",
               kLookupSetpointBudgetUs, us <= kLookupSetpointBudgetUs ? "met" : "NOT met",
               worst_n[kLookupSetpoint] / kClockHz * 1e6);
+  std::sort(worst_shares.begin(), worst_shares.end(), [](const Share& a, const Share& b) { return a.cycles > b.cycles; });
+  std::printf("  where the worst look-up + set-point's cycles go (function: cycles, calls entered):\n");
+  for (const Share& sh : worst_shares) std::printf("    %6u %3u  %s\n", sh.cycles, sh.calls, sh.name.c_str());
   std::printf("%s\n", c.failures == 0 ? "PASS" : "FAIL");
   return c.failures == 0 ? 0 : 1;
 }

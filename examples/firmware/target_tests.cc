@@ -23,8 +23,10 @@
 // 0 there). The stack reached is found by painting the stack below the caller and
 // looking for the deepest word overwritten.
 //
-// With the semihosting argument "quick" only 256 points run and the stack is not
-// painted (STACK 0): for the instruction trace of scripts/firmware-cost.
+// With the semihosting argument "trace" the stack is not painted (STACK 0) and of the
+// sweep only the Newton + Newton points are run and reported (the others are drawn, so
+// that the points are the same, but skipped): for the instruction trace of
+// scripts/firmware-cost, which thus covers every default-method point of the sweep.
 
 #include <cstdint>
 #include <cstring>
@@ -86,7 +88,7 @@ inline std::uint32_t stack_pointer() {
 }
 
 std::uint32_t g_overhead = 0;
-bool g_quick = false;  // the semihosting argument "quick": no stack painting, 256 points
+bool g_trace = false;  // the semihosting argument "trace": no stack painting, Newton + Newton points only
 
 std::uint32_t u(rt::Status s) { return static_cast<std::uint32_t>(s); }
 
@@ -167,13 +169,14 @@ void sweep(const rt::Family<float>& family, std::uint32_t count) {
     }
     p.lookup = (i & 2u) ? rt::LookupMethod::kScan : rt::LookupMethod::kNewton;
     p.search = (i & 4u) ? rt::SearchMethod::kGoldenSection : rt::SearchMethod::kNewton;
+    if (g_trace && (i & 6u) != 0) continue;
 
     const std::uint32_t sp = stack_pointer();
-    if (!g_quick) paint(sp);
+    if (!g_trace) paint(sp);
     const std::uint32_t c0 = firmware_counter();
     const PointResult r = lookup_and_setpoint(family, p);
     const std::uint32_t c1 = firmware_counter();
-    const std::uint32_t depth = g_quick ? 0 : deepest(sp);
+    const std::uint32_t depth = g_trace ? 0 : deepest(sp);
 
     line.text("p").dec(i).dec(kind).dec(static_cast<std::uint32_t>(p.lookup)).dec(static_cast<std::uint32_t>(p.search));
     line.bits(p.op.slip).bits(p.op.kappa).bits(p.op.rho_e).bits(p.rho_i).bits(p.sigma);
@@ -182,21 +185,21 @@ void sweep(const rt::Family<float>& family, std::uint32_t count) {
   }
 }
 
-// The semihosting command line (SYS_GET_CMDLINE) is "quick" (qemu's arg=quick; without
+// The semihosting command line (SYS_GET_CMDLINE) is "trace" (qemu's arg=trace; without
 // arg= it is the image's path).
-bool quick() {
+bool trace() {
   char buf[256] = {};
   struct {
     char* data;
     std::uint32_t size;
   } block{buf, sizeof buf - 1};
-  return sh::call(0x15, &block) == 0 && std::strcmp(buf, "quick") == 0;
+  return sh::call(0x15, &block) == 0 && std::strcmp(buf, "trace") == 0;
 }
 
 }  // namespace
 
 [[noreturn]] void app_main() {
-  g_quick = quick();
+  g_trace = trace();
   counter_start();
   sh::Line line;
   {
@@ -217,11 +220,11 @@ bool quick() {
   const auto measured_step = [&line](firmware::Controller& c, float dt, const rt::Measurement<float>& m) {
     static std::uint32_t step = 0;
     const std::uint32_t sp = stack_pointer();
-    if (!g_quick) paint(sp);
+    if (!g_trace) paint(sp);
     const std::uint32_t c0 = firmware_counter();
     const rt::SupervisorOutput<float> out = firmware::controller_step(c, dt, m);
     const std::uint32_t c1 = firmware_counter();
-    const std::uint32_t depth = g_quick ? 0 : deepest(sp);
+    const std::uint32_t depth = g_trace ? 0 : deepest(sp);
     line.text("s").dec(++step).dec(static_cast<std::uint32_t>(out.event)).dec(static_cast<std::uint32_t>(out.phase))
         .dec(c1 - c0 - g_overhead).dec(depth).send();
     return out;
@@ -229,7 +232,7 @@ bool quick() {
   const firmware::ScenarioResult r = firmware::run_scenario(controller, measured_step);
   if (r.boot != rt::Status::kOk) sh::exit(1);
 
-  sweep(controller.family, g_quick ? 256u : 4000u);
+  sweep(controller.family, 4000u);
   line.text("end").send();
   sh::exit(0);
 }
