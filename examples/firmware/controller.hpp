@@ -15,7 +15,7 @@ namespace firmware {
 namespace rt = traction::runtime;
 
 struct Controller {
-  rt::Family<float> family;          // the compiled-in calibration, checked at boot
+  rt::GeneratedFamily<float> family;  // the compiled-in calibration, checked at boot (its held terms dropped)
   rt::SupervisorConfig<float> config;
   rt::SupervisorState<float> state;
 };
@@ -23,7 +23,7 @@ struct Controller {
 // At boot: check the ROM calibration once and start collecting. A rejected family is a
 // build or flash fault; the supervisor then keeps the conventional set-point.
 inline rt::Status controller_boot(Controller& c, float sigma, float rho_i) noexcept {
-  c.family = rt::Family<float>::make(rt::generated_calibration<float>());
+  c.family = rt::GeneratedFamily<float>::make(rt::generated_calibration<float>());
   c.config.sigma = sigma;
   c.config.rho_i = rho_i;
   c.state = rt::supervisor_start(c.config);

@@ -268,7 +268,7 @@ int check_tests(const Input& in, long stack_bound) {
     });
   }
   const auto fam_d = rt::Family<double>::make(rt::generated_calibration<double>());
-  const auto fam_f = rt::Family<float>::make(rt::generated_calibration<float>());
+  const auto fam_f = rt::GeneratedFamily<float>::make(rt::generated_calibration<float>());
 
   Stats collecting, tracking, replan, rejected, ls_default, ls_all;
   std::uint32_t stack_steps = 0, stack_points = 0;
@@ -357,7 +357,7 @@ int check_tests(const Input& in, long stack_bound) {
       const auto lf = rt::lookup_curve(fam_f, rt::OperatingPoint<float>{slip, kappa, rho_e}, lm);
       rt::SetpointOptions<float> of;
       of.method = sm;
-      const auto sf = rt::optimal_setpoint<float>({lf.params, rho_e, rho_i, sigma, fam_f.slip_max()}, of);
+      const auto sf = rt::optimal_setpoint<float, rt::generated_terms()>({lf.params, rho_e, rho_i, sigma, fam_f.slip_max()}, of);
       if (sf.status == rt::Status::kOk) {
         const double dh = std::fabs(static_cast<double>(sp) - static_cast<double>(sf.setpoint));
         worst_host_float = dh > worst_host_float ? dh : worst_host_float;

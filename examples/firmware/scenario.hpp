@@ -55,7 +55,7 @@ inline std::uint32_t fnv1a(std::uint32_t h, std::uint32_t byte) noexcept {
   return (h ^ byte) * 16777619u;
 }
 
-inline float soil_index(const rt::Family<float>& f, const Soil& s) noexcept {
+inline float soil_index(const rt::GeneratedFamily<float>& f, const Soil& s) noexcept {
   return 1.0f + s.index * static_cast<float>(f.size() - 1);
 }
 

@@ -136,19 +136,19 @@ struct PointResult {
 };
 
 // The measured unit: one look-up and, on UPD_CON = 1, its set-point.
-[[gnu::noinline]] PointResult lookup_and_setpoint(const rt::Family<float>& family, const Point& p) {
+[[gnu::noinline]] PointResult lookup_and_setpoint(const rt::GeneratedFamily<float>& family, const Point& p) {
   PointResult r{};
   r.look = rt::lookup_curve(family, p.op, p.lookup);
   r.attempted = r.look.upd_con();
   if (r.attempted) {
     rt::SetpointOptions<float> opt;
     opt.method = p.search;
-    r.sp = rt::optimal_setpoint<float>({r.look.params, p.op.rho_e, p.rho_i, p.sigma, family.slip_max()}, opt);
+    r.sp = rt::optimal_setpoint<float, rt::generated_terms()>({r.look.params, p.op.rho_e, p.rho_i, p.sigma, family.slip_max()}, opt);
   }
   return r;
 }
 
-void sweep(const rt::Family<float>& family, std::uint32_t count) {
+void sweep(const rt::GeneratedFamily<float>& family, std::uint32_t count) {
   Rng rng{0x9E3779B9u};
   sh::Line line;
   const float n = static_cast<float>(family.size());

@@ -64,18 +64,37 @@ struct Calibration {
   // q(k) by eq. (24). k is not clamped: callers pass 1 <= k <= n. Written out field
   // by field: on the Cortex-M4F at -Os a loop over q[i] costs a call of the conditional
   // chain CurveParams::operator[] per parameter, a third of a look-up's instructions.
+  // The parameters of terms that Terms holds (model.hpp) are 0 without arithmetic: for
+  // a family whose rows are 0 there (Family::make checks it), the same q.
+  template <unsigned Terms = kAllTerms>
   constexpr CurveParams<T> params_at(T k) const noexcept {
-    using detail::quadratic;
-    return CurveParams<T>{quadratic(sub[kA0], k), quadratic(sub[kC0], k), quadratic(sub[kB0], k),
-                          quadratic(sub[kC1], k), quadratic(sub[kB1], k), quadratic(sub[kD], k)};
+    return rows_at<Terms>(k, [](const T(&b)[kSubparamsPerParam], T x) { return detail::quadratic(b, x); });
   }
 
   // dq/dk, the derivative of eq. (24), field by field for the same reason.
+  template <unsigned Terms = kAllTerms>
   constexpr CurveParams<T> params_slope_at(T k) const noexcept {
-    using detail::quadratic_slope;
-    return CurveParams<T>{quadratic_slope(sub[kA0], k), quadratic_slope(sub[kC0], k),
-                          quadratic_slope(sub[kB0], k), quadratic_slope(sub[kC1], k),
-                          quadratic_slope(sub[kB1], k), quadratic_slope(sub[kD], k)};
+    return rows_at<Terms>(k, [](const T(&b)[kSubparamsPerParam], T x) { return detail::quadratic_slope(b, x); });
+  }
+
+  // Whether the rows of the terms Terms holds are 0 (c1 and b1; d).
+  template <unsigned Terms>
+  constexpr bool fits_terms() const noexcept {
+    const auto zero = [](const T(&b)[kSubparamsPerParam]) { return b[0] == T(0) && b[1] == T(0) && b[2] == T(0); };
+    return ((Terms & kTermSecondExp) != 0u || (zero(sub[kC1]) && zero(sub[kB1]))) &&
+           ((Terms & kTermLinear) != 0u || zero(sub[kD]));
+  }
+
+  // Each row through `row` (quadratic or its slope), the held terms' left at 0.
+  template <unsigned Terms, typename Row>
+  [[gnu::always_inline]] constexpr CurveParams<T> rows_at(T k, Row row) const noexcept {
+    CurveParams<T> q{row(sub[kA0], k), row(sub[kC0], k), row(sub[kB0], k), T(0), T(0), T(0)};
+    if constexpr ((Terms & kTermSecondExp) != 0u) {
+      q.c1 = row(sub[kC1], k);
+      q.b1 = row(sub[kB1], k);
+    }
+    if constexpr ((Terms & kTermLinear) != 0u) q.d = row(sub[kD], k);
+    return q;
   }
 
   template <typename U>
@@ -99,7 +118,8 @@ struct Calibration {
 // on a controller), and every look-up on a rejected family answers
 // Status::kInvalidFamily instead of a number. Family::make checks:
 //
-//   1. every subparameter finite, 2 <= n <= kMaxCurves, 0 < s1 < 1;
+//   1. every subparameter finite, 2 <= n <= kMaxCurves, 0 < s1 < 1, and the rows of
+//      the terms the Family's Terms hold all 0 (kOutOfRange);
 //   2. q(k) >= 0 for all real k in [1, n] (exactly: a quadratic's minimum over an
 //      interval is at an end or at its vertex) -- Theorem 1, condition 1, for every
 //      member, so that each curve is increasing and concave;
@@ -150,9 +170,14 @@ struct FamilyValue {
   T d2_dk2;       // d2f/dk2
 };
 
-template <typename T>
+// Terms (model.hpp): the curve terms the family's evaluations keep. kAllTerms, the
+// default, takes any calibration; a family made for fewer (the generated one, whose
+// rows of held terms are 0: generated_terms()) evaluates without them, and make()
+// rejects a calibration that has them (kOutOfRange).
+template <typename T, unsigned Terms = kAllTerms>
 class Family {
   static_assert(std::is_floating_point_v<T>, "a Family is Family<float> or Family<double>");
+  static_assert((Terms & ~kAllTerms) == 0u, "Terms is a set of CurveTerm");
 
  public:
   // A rejected family (kInvalidFamily) until assigned from make(). It is constant-
@@ -180,8 +205,10 @@ class Family {
   constexpr T min_spread() const noexcept { return min_spread_; }
   constexpr T min_slip() const noexcept { return min_slip_; }
 
-  constexpr CurveParams<T> params_at(T k) const noexcept { return cal_.params_at(k); }
-  T kappa_prime(T k, T s) const noexcept { return runtime::kappa_prime(cal_.params_at(k), s); }
+  static constexpr unsigned terms() noexcept { return Terms; }
+
+  constexpr CurveParams<T> params_at(T k) const noexcept { return cal_.template params_at<Terms>(k); }
+  T kappa_prime(T k, T s) const noexcept { return runtime::kappa_prime<Terms>(params_at(k), s); }
   T spread(T s) const noexcept { return kappa_prime(T(cal_.n), s) - kappa_prime(T(1), s); }
 
   // df/dk = sum_i (d kappa'/d q_i) (d q_i/d k) with d q_i/d k = b_i1 + 2 b_i2 k, and
@@ -189,8 +216,8 @@ class Family {
   FamilyValue<T> value(T k, T s) const noexcept {
     const auto& b = cal_.sub;
     const CurveParams<T> half_curvature{b[kA0][2], b[kC0][2], b[kB0][2], b[kC1][2], b[kB1][2], b[kD][2]};
-    const CurveJet<T> j =
-        curve_jet<kJetIndex | kJetIndex2>(cal_.params_at(k), s, cal_.params_slope_at(k), half_curvature);
+    const CurveJet<T> j = curve_jet<kJetIndex | kJetIndex2, Terms>(params_at(k), s,
+                                                                   cal_.template params_slope_at<Terms>(k), half_curvature);
     return FamilyValue<T>{j.value, j.dk, j.dkk};
   }
 
@@ -201,7 +228,7 @@ class Family {
         if (!detail::finite(cal_.sub[i][j])) return Status::kNotFinite;
     if (!detail::finite(cal_.s1) || !detail::finite(min_spread_fraction)) return Status::kNotFinite;
     if (cal_.n < 2 || cal_.n > kMaxCurves || !(cal_.s1 > T(0) && cal_.s1 < T(1)) ||
-        !(min_spread_fraction > T(0) && min_spread_fraction < T(1)))
+        !(min_spread_fraction > T(0) && min_spread_fraction < T(1)) || !cal_.template fits_terms<Terms>())
       return Status::kOutOfRange;
     const T n = T(cal_.n);
     for (int i = 0; i < kParamCount; ++i)

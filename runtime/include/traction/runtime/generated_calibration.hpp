@@ -50,4 +50,19 @@ constexpr Calibration<T> generated_calibration() noexcept {
   return cal;
 }
 
+// The curve terms the compiled-in family has (model.hpp): a term whose rows are all 0 in
+// the header is held, so that Family<T, generated_terms()> evaluates without it, at
+// compile time (the shipped family: c1 = b1 = d = 0, one exponential).
+constexpr unsigned generated_terms() noexcept {
+  const auto row_zero = [](int i) {
+    const auto& b = traction::generated::kSubparameters[i];
+    return b[0] == 0.0 && b[1] == 0.0 && b[2] == 0.0;
+  };
+  return (row_zero(kC1) && row_zero(kB1) ? 0u : unsigned{kTermSecondExp}) | (row_zero(kD) ? 0u : unsigned{kTermLinear});
+}
+
+// The Family type for the compiled-in calibration.
+template <typename T>
+using GeneratedFamily = Family<T, generated_terms()>;
+
 }  // namespace traction::runtime

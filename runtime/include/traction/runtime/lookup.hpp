@@ -90,8 +90,8 @@ namespace detail {
 // The index k in [j, j+1] between the first pair of neighbouring integer curves that
 // brackets y (paper Fig. 7). Precondition: f(1, s) = f_first <= y <= f(n, s) = f_last;
 // the ends are already evaluated, so the scan costs n - 2 more evaluations at most.
-template <typename T>
-T scan_index(const Family<T>& family, T s, T y, T f_first, T f_last, int& evaluations) noexcept {
+template <typename T, unsigned Terms>
+T scan_index(const Family<T, Terms>& family, T s, T y, T f_first, T f_last, int& evaluations) noexcept {
   const int n = family.size();
   T f_prev = f_first;
   for (int j = 1; j < n; ++j) {
@@ -142,8 +142,8 @@ T hermite_start(T lo, T hi, RootValue<T> a, RootValue<T> b) noexcept {
 }
 
 // The exact index by bracketed Newton on g(k) = f(k, s) - y, g(1) < 0 < g(n).
-template <typename T>
-[[gnu::always_inline]] inline Status newton_index(const Family<T>& family, T s, T y, const FamilyValue<T>& first,
+template <typename T, unsigned Terms>
+[[gnu::always_inline]] inline Status newton_index(const Family<T, Terms>& family, T s, T y, const FamilyValue<T>& first,
                     const FamilyValue<T>& last, T& k, int& evaluations) noexcept {
   using std::fabs;
   const auto g = [&](T x) noexcept {
@@ -165,8 +165,8 @@ template <typename T>
 
 }  // namespace detail
 
-template <typename T>
-LookupResult<T> lookup_curve(const Family<T>& family, const OperatingPoint<T>& point,
+template <typename T, unsigned Terms>
+LookupResult<T> lookup_curve(const Family<T, Terms>& family, const OperatingPoint<T>& point,
                              LookupMethod method = LookupMethod::kNewton) noexcept {
   LookupResult<T> r{};
   r.status = family.status() == Status::kOk ? Status::kOk : Status::kInvalidFamily;

@@ -92,6 +92,14 @@ constexpr bool model_fits(CurveModel m, int i) noexcept {
 // embedded callers pay only for what they use; members of parts not asked for are
 // left unset and must not be read. Always inlined: the struct then never exists in
 // memory on the controller.
+//
+// The terms too (a bit set of CurveTerm, all by default): a family whose second
+// exponential or linear term is held at 0 in every row (the shipped one: c1 = b1 = d = 0,
+// known when its header is compiled, generated_calibration.hpp) drops the term's exp
+// call and arithmetic at compile time. The reduced form is this same function with the
+// held term's parameters taken as 0 (they must be: callers check it once, Family::make
+// and the set-point's input check), and it adds the remaining terms in the same order,
+// so for such q it gives the full form's values to rounding (tested on random k, s).
 // ---------------------------------------------------------------------------------
 enum CurveJetPart : unsigned {
   kJetValue = 0u,     // kappa' alone
@@ -101,6 +109,20 @@ enum CurveJetPart : unsigned {
   kJetHessian = 8u,   // d2q (the whole matrix, zeros included)
   kJetIndex2 = 16u,   // dkk (pass dq/dk and half d2q/dk2)
 };
+
+enum CurveTerm : unsigned {
+  kTermSecondExp = 1u,  // c1 exp(-b1 s): c1 and b1 free
+  kTermLinear = 2u,     // d s: d free
+  kAllTerms = 3u,
+};
+
+// Whether q has nothing in the terms Terms holds (c1 = b1 = 0 without kTermSecondExp,
+// d = 0 without kTermLinear), so that the reduced evaluation is q's curve.
+template <unsigned Terms, typename T>
+constexpr bool fits_terms(const CurveParams<T>& q) noexcept {
+  return ((Terms & kTermSecondExp) != 0u || (q.c1 == T(0) && q.b1 == T(0))) &&
+         ((Terms & kTermLinear) != 0u || q.d == T(0));
+}
 
 template <typename T>
 struct CurveJet {
@@ -114,32 +136,51 @@ struct CurveJet {
   T d2q[kParamCount][kParamCount];  // d2 kappa'/dq_i dq_j
 };
 
-template <unsigned Parts, typename T>
+template <unsigned Parts, unsigned Terms = kAllTerms, typename T>
 [[gnu::always_inline]] inline CurveJet<T> curve_jet(const CurveParams<T>& q, T s,
                                                     const CurveParams<T>& dq_dk = CurveParams<T>{},
                                                     const CurveParams<T>& half_d2q_dk2 = CurveParams<T>{}) noexcept {
+  constexpr bool second = (Terms & kTermSecondExp) != 0u;
+  constexpr bool linear = (Terms & kTermLinear) != 0u;
+  static_assert(Terms == kAllTerms || (Parts & (kJetGradient | kJetHessian)) == 0u,
+                "the derivatives in q include the held parameters' (d/dc1 = -exp(-b1 s) at c1 = 0): all terms");
   const T e0 = detail::exponential(-q.b0 * s);
-  const T e1 = detail::exponential(-q.b1 * s);
+  const T e1 = second ? detail::exponential(-q.b1 * s) : T(0);
   CurveJet<T> r;
-  r.value = q.a0 - q.c0 * e0 - q.c1 * e1 - q.d * s;
+  r.value = q.a0 - q.c0 * e0;
+  if constexpr (second) r.value -= q.c1 * e1;
+  if constexpr (linear) r.value -= q.d * s;
   if constexpr ((Parts & kJetSlip) != 0u) {
     const T t0 = q.c0 * e0;
-    const T t1 = q.c1 * e1;
-    r.ds = q.b0 * t0 + q.b1 * t1 - q.d;
-    r.dss = -(q.b0 * q.b0 * t0 + q.b1 * q.b1 * t1);
-    r.dsss = q.b0 * q.b0 * q.b0 * t0 + q.b1 * q.b1 * q.b1 * t1;
+    r.ds = q.b0 * t0;
+    r.dss = -(q.b0 * q.b0 * t0);
+    r.dsss = q.b0 * q.b0 * q.b0 * t0;
+    if constexpr (second) {
+      const T t1 = q.c1 * e1;
+      r.ds += q.b1 * t1;
+      r.dss -= q.b1 * q.b1 * t1;
+      r.dsss += q.b1 * q.b1 * q.b1 * t1;
+    }
+    if constexpr (linear) r.ds -= q.d;
   }
   if constexpr ((Parts & kJetIndex) != 0u) {
     const CurveParams<T>& v = dq_dk;
-    r.dk = v.a0 - (v.c0 - q.c0 * s * v.b0) * e0 - (v.c1 - q.c1 * s * v.b1) * e1 - v.d * s;
+    r.dk = v.a0 - (v.c0 - q.c0 * s * v.b0) * e0;
+    if constexpr (second) r.dk -= (v.c1 - q.c1 * s * v.b1) * e1;
+    if constexpr (linear) r.dk -= v.d * s;
   }
   if constexpr ((Parts & kJetIndex2) != 0u) {
     const CurveParams<T>& v = dq_dk;
     const CurveParams<T>& w = half_d2q_dk2;
     const T u0 = s * v.b0;
-    const T u1 = s * v.b1;
-    r.dkk = T(2) * (w.a0 - (w.c0 - q.c0 * s * w.b0) * e0 - (w.c1 - q.c1 * s * w.b1) * e1 - w.d * s) +
-            (T(2) * v.c0 - q.c0 * u0) * u0 * e0 + (T(2) * v.c1 - q.c1 * u1) * u1 * e1;
+    T inner = w.a0 - (w.c0 - q.c0 * s * w.b0) * e0;
+    if constexpr (second) inner -= (w.c1 - q.c1 * s * w.b1) * e1;
+    if constexpr (linear) inner -= w.d * s;
+    r.dkk = T(2) * inner + (T(2) * v.c0 - q.c0 * u0) * u0 * e0;
+    if constexpr (second) {
+      const T u1 = s * v.b1;
+      r.dkk += (T(2) * v.c1 - q.c1 * u1) * u1 * e1;
+    }
   }
   if constexpr ((Parts & kJetGradient) != 0u) {
     r.dq[kA0] = T(1);
@@ -160,10 +201,10 @@ template <unsigned Parts, typename T>
   return r;
 }
 
-// kappa'(s; q), eq. (17) with the linear term.
-template <typename T>
+// kappa'(s; q), eq. (17) with the linear term; Terms as for curve_jet.
+template <unsigned Terms = kAllTerms, typename T>
 inline T kappa_prime(const CurveParams<T>& q, T s) noexcept {
-  return curve_jet<kJetValue>(q, s).value;
+  return curve_jet<kJetValue, Terms>(q, s).value;
 }
 
 // c0 b0 + c1 b1, the exponential terms' share of kappa'_s(0): Theorem 1, condition 2

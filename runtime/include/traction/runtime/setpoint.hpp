@@ -64,6 +64,11 @@
 //                                 resolve finer than ~1e-8 (double) or ~3e-4 (float);
 //                                 Halley works on the sign of J' and has no such floor.
 //
+// Terms (model.hpp CurveTerm, all by default): optimal_setpoint<T, Terms> evaluates the
+// curve without the terms Terms holds (compile-time; the supervisor passes its Family's),
+// and answers kOutOfRange for a q that has them (c1 or b1 != 0 without the second
+// exponential, d != 0 without the linear term), checked with the other ranges.
+//
 // Example:
 //   traction::runtime::SetpointInput<double> in{r.params, /*rho_e*/ 0.05, /*rho_i*/ 0.04,
 //                                                /*sigma*/ 0.25, family.slip_max()};
@@ -145,9 +150,9 @@ Objective<T> objective_at(const SetpointInput<T>& in, T s, T kp) noexcept {
   o.value = in.sigma * o.kappa + (T(1) - in.sigma) * o.efficiency;
   return o;
 }
-template <typename T>
+template <unsigned Terms = kAllTerms, typename T>
 Objective<T> objective(const SetpointInput<T>& in, T s) noexcept {
-  return objective_at(in, s, kappa_prime(in.params, s));
+  return objective_at(in, s, kappa_prime<Terms>(in.params, s));
 }
 
 // What Halley's method works on. J' = sigma k1 + (1 - sigma) (h' (1 - s) - h) with
@@ -167,10 +172,11 @@ struct SlopeValue {
   T kappa_prime;   // kappa'(s)
   T k1;            // kappa'_s(s)
 };
-template <typename T>
+template <unsigned Terms = kAllTerms, typename T>
 SlopeValue<T> slope(const SetpointInput<T>& in, T s) noexcept {
-  // The curve and its first three slip derivatives at s: two exp calls.
-  const CurveJet<T> c = curve_jet<kJetSlip>(in.params, s);
+  // The curve and its first three slip derivatives at s: two exp calls (one when the
+  // second exponential is held).
+  const CurveJet<T> c = curve_jet<kJetSlip, Terms>(in.params, s);
   const T rho = in.rho_e + in.rho_i;
   const T d = c.value + in.rho_i;
   const T kappa = c.value - in.rho_e;
@@ -193,7 +199,7 @@ Status check_setpoint_options(const SetpointOptions<T>& opt, T s1) noexcept {
   return Status::kOk;
 }
 
-template <typename T>
+template <unsigned Terms = kAllTerms, typename T>
 Status check_setpoint_input(const SetpointInput<T>& in, const SetpointOptions<T>& opt) noexcept {
   const CurveParams<T>& q = in.params;
   const T all[] = {q.a0, q.c0, q.b0, q.c1, q.b1, q.d, in.rho_e, in.rho_i, in.sigma};
@@ -202,7 +208,7 @@ Status check_setpoint_input(const SetpointInput<T>& in, const SetpointOptions<T>
   const Status st = check_setpoint_options(opt, in.s1);
   if (st != Status::kOk) return st;
   if (!in_range(in.sigma, T(0), T(1)) || !in_range(in.rho_e, T(0), T(kMaxRho)) ||
-      !in_range(in.rho_i, T(0), T(kMaxRho)))
+      !in_range(in.rho_i, T(0), T(kMaxRho)) || !fits_terms<Terms>(q))
     return Status::kOutOfRange;
   if (q.a0 < T(0) || q.c0 < T(0) || q.b0 < T(0) || q.c1 < T(0) || q.b1 < T(0) || q.d < T(0))
     return Status::kNegativeParameter;
@@ -218,26 +224,27 @@ Status check_setpoint_input(const SetpointInput<T>& in, const SetpointOptions<T>
 // (a soil that gives no pull; J is strictly concave up to s_p). For d = 0, kappa'_s > 0
 // and hi = s1 without an evaluation. k1_at_s1: kappa'_s(s1). Bisection, at most
 // kMaxSetpointIterations steps each.
-template <typename T>
+template <unsigned Terms = kAllTerms, typename T>
 T search_upper_bound(const SetpointInput<T>& in, T lo, T k1_at_s1, int& evaluations) noexcept {
+  if constexpr ((Terms & kTermLinear) == 0u) return in.s1;  // d = 0 (checked): kappa rises
   if (in.params.d == T(0) || k1_at_s1 >= T(0)) return in.s1;
   T a = lo, b = in.s1;  // k1(a) > 0 >= k1(b) bracket the peak (k1 decreases in s)
   ++evaluations;
-  if (curve_jet<kJetSlip>(in.params, a).ds <= T(0)) return lo;
+  if (curve_jet<kJetSlip, Terms>(in.params, a).ds <= T(0)) return lo;
   // Pass 0 bisects for the peak (the sign change of k1), pass 1 for the zero of kappa
   // past it; one loop for both keeps the firmware's code small.
   for (int pass = 0; pass < 2; ++pass) {
     for (int i = 0; i < kMaxSetpointIterations && b - a > std::numeric_limits<T>::epsilon() * in.s1; ++i) {
       const T m = a + (b - a) / T(2);
       ++evaluations;
-      const CurveJet<T> c = curve_jet<kJetSlip>(in.params, m);
+      const CurveJet<T> c = curve_jet<kJetSlip, Terms>(in.params, m);
       ((pass == 0 ? c.ds : c.value - in.rho_e) > T(0) ? a : b) = m;
     }
     if (pass == 1) break;
     const T peak = a;
     evaluations += 2;
-    if (!(kappa_prime(in.params, peak) - in.rho_e > T(0))) return peak;
-    if (kappa_prime(in.params, in.s1) - in.rho_e >= T(0)) return in.s1;
+    if (!(kappa_prime<Terms>(in.params, peak) - in.rho_e > T(0))) return peak;
+    if (kappa_prime<Terms>(in.params, in.s1) - in.rho_e >= T(0)) return in.s1;
     b = in.s1;  // kappa(a) > 0 > kappa(b)
   }
   return b;
@@ -245,13 +252,13 @@ T search_upper_bound(const SetpointInput<T>& in, T lo, T k1_at_s1, int& evaluati
 
 // Remark 2: first grid slip i * ds with kappa'(s) + rho_i > 0 (s1 if the grid jumps
 // past it; condition 3 guarantees D(s1) > 0).
-template <typename T>
+template <unsigned Terms = kAllTerms, typename T>
 T lower_bound_s0(const SetpointInput<T>& in, T ds, int& evaluations) noexcept {
   for (int i = 0; i <= kMaxSlipSteps; ++i) {
     const T s = T(i) * ds;
     if (s >= in.s1) break;
     ++evaluations;
-    if (kappa_prime(in.params, s) + in.rho_i > T(0)) return s;
+    if (kappa_prime<Terms>(in.params, s) + in.rho_i > T(0)) return s;
   }
   return in.s1;
 }
@@ -260,12 +267,12 @@ T lower_bound_s0(const SetpointInput<T>& in, T ds, int& evaluations) noexcept {
 // point it evaluated last is an end of the final bracket; it is returned in `at` with
 // kappa' there, so that the objective needs no further evaluation: bracketed_newton
 // closes the bracket to 2 (tol / 2) = tol, so that point is within tol of s*.
-template <typename T>
+template <unsigned Terms = kAllTerms, typename T>
 Status halley_search(const SetpointInput<T>& in, T tol, T& lo, T& hi, RootValue<T> at_lo,
                      RootValue<T> at_hi, T& at, T& kappa_prime_at, int& evaluations) noexcept {
   const auto negate = [](RootValue<T> v) { return RootValue<T>{-v.g, -v.slope, -v.curvature}; };
   const auto g = [&](T s) noexcept {
-    const SlopeValue<T> v = slope(in, s);
+    const SlopeValue<T> v = slope<Terms>(in, s);
     at = s;
     kappa_prime_at = v.kappa_prime;
     return negate(v.f);
@@ -274,13 +281,13 @@ Status halley_search(const SetpointInput<T>& in, T tol, T& lo, T& hi, RootValue<
                           T(0), kMaxSetpointIterations, evaluations);
 }
 
-template <typename T>
+template <unsigned Terms = kAllTerms, typename T>
 Status golden_search(const SetpointInput<T>& in, T tol, T& lo, T& hi, int& evaluations) noexcept {
   const T ratio = T(0.6180339887498948482);  // 1 / golden ratio
   T x1 = hi - ratio * (hi - lo);
   T x2 = lo + ratio * (hi - lo);
-  T j1 = objective(in, x1).value;
-  T j2 = objective(in, x2).value;
+  T j1 = objective<Terms>(in, x1).value;
+  T j2 = objective<Terms>(in, x2).value;
   evaluations += 2;
   for (int it = 0; it < kMaxSetpointIterations; ++it) {
     if (hi - lo <= T(2) * tol) return Status::kOk;
@@ -289,13 +296,13 @@ Status golden_search(const SetpointInput<T>& in, T tol, T& lo, T& hi, int& evalu
       x1 = x2;
       j1 = j2;
       x2 = lo + ratio * (hi - lo);
-      j2 = objective(in, x2).value;
+      j2 = objective<Terms>(in, x2).value;
     } else {
       hi = x2;
       x2 = x1;
       j2 = j1;
       x1 = hi - ratio * (hi - lo);
-      j1 = objective(in, x1).value;
+      j1 = objective<Terms>(in, x1).value;
     }
     ++evaluations;
   }
@@ -304,30 +311,30 @@ Status golden_search(const SetpointInput<T>& in, T tol, T& lo, T& hi, int& evalu
 
 }  // namespace detail
 
-template <typename T>
+template <typename T, unsigned Terms = kAllTerms>
 SetpointResult<T> optimal_setpoint(const SetpointInput<T>& in,
                                    const SetpointOptions<T>& options = SetpointOptions<T>{}) noexcept {
   static_assert(std::is_floating_point_v<T>, "optimal_setpoint works in float or double");
   SetpointResult<T> r{};
-  r.status = detail::check_setpoint_input(in, options);
+  r.status = detail::check_setpoint_input<Terms>(in, options);
   if (r.status != Status::kOk) return r;
 
   // The slope at s1 also answers condition 3 (kNoTraction): one evaluation for both.
-  const detail::SlopeValue<T> at_s1 = detail::slope(in, in.s1);
+  const detail::SlopeValue<T> at_s1 = detail::slope<Terms>(in, in.s1);
   ++r.evaluations;
   if (!(at_s1.kappa_prime + in.rho_i > T(0))) {
     r.status = Status::kNoTraction;
     return r;
   }
-  T lo = detail::lower_bound_s0(in, options.slip_step, r.evaluations);
-  T hi = detail::search_upper_bound(in, lo, at_s1.k1, r.evaluations);
+  T lo = detail::lower_bound_s0<Terms>(in, options.slip_step, r.evaluations);
+  T hi = detail::search_upper_bound<Terms>(in, lo, at_s1.k1, r.evaluations);
   r.s0 = lo;
   // The set-point and kappa' there (NaN: not evaluated yet).
   T s = lo;
   T kp = std::numeric_limits<T>::quiet_NaN();
   if (lo < hi) {
-    const detail::SlopeValue<T> at_lo = detail::slope(in, lo);
-    const detail::SlopeValue<T> at_hi = hi == in.s1 ? at_s1 : detail::slope(in, hi);
+    const detail::SlopeValue<T> at_lo = detail::slope<Terms>(in, lo);
+    const detail::SlopeValue<T> at_hi = hi == in.s1 ? at_s1 : detail::slope<Terms>(in, hi);
     r.evaluations += hi == in.s1 ? 1 : 2;
     if (!(at_lo.f.g > T(0))) {
       kp = at_lo.kappa_prime;
@@ -335,10 +342,10 @@ SetpointResult<T> optimal_setpoint(const SetpointInput<T>& in,
       s = hi;
       kp = at_hi.kappa_prime;
     } else if (options.method == SearchMethod::kGoldenSection) {
-      r.status = detail::golden_search(in, options.tolerance, lo, hi, r.evaluations);
+      r.status = detail::golden_search<Terms>(in, options.tolerance, lo, hi, r.evaluations);
       s = lo + (hi - lo) / T(2);
     } else {
-      r.status = detail::halley_search(in, options.tolerance, lo, hi, at_lo.f, at_hi.f, s, kp, r.evaluations);
+      r.status = detail::halley_search<Terms>(in, options.tolerance, lo, hi, at_lo.f, at_hi.f, s, kp, r.evaluations);
     }
   }
   if (r.status != Status::kOk) {
@@ -346,7 +353,7 @@ SetpointResult<T> optimal_setpoint(const SetpointInput<T>& in,
     return r;
   }
   if (!(kp == kp)) {  // golden section's middle, or s0 = s1
-    kp = kappa_prime(in.params, s);
+    kp = kappa_prime<Terms>(in.params, s);
     ++r.evaluations;
   }
   r.setpoint = s;

@@ -284,23 +284,23 @@ struct FoundCurve {
   T rho_e;
 };
 
-template <typename T>
-FoundCurve<T> look_up(const Family<T>& family, const SupervisorConfig<T>& c, const Measurement<T>& m) noexcept {
+template <typename T, unsigned Terms>
+FoundCurve<T> look_up(const Family<T, Terms>& family, const SupervisorConfig<T>& c, const Measurement<T>& m) noexcept {
   const LookupResult<T> r = lookup_curve(family, OperatingPoint<T>{m.slip, m.kappa, m.rho_e}, c.lookup);
   return FoundCurve<T>{r.status, r.index, r.params, m.rho_e};
 }
 
 // Plans on a found curve (and keeps it, with kappa_ref, the estimate's kappa now), or
 // with found == nullptr re-optimises on the stored curve.
-template <typename T, int W>
-SupervisorOutput<T> update(const Family<T>& family, const SupervisorConfig<T>& c, SupervisorState<T, W>& s,
+template <typename T, int W, unsigned Terms>
+SupervisorOutput<T> update(const Family<T, Terms>& family, const SupervisorConfig<T>& c, SupervisorState<T, W>& s,
                            const FoundCurve<T>* found, T kappa_ref, Trigger why) noexcept {
   const CurveParams<T> q = found != nullptr ? found->params : s.params;
   const T rho_e = found != nullptr ? found->rho_e : s.rho_e_at_update;
   SetpointResult<T> sp{};
   sp.status = found != nullptr ? found->status : Status::kOk;
   if (sp.status == Status::kOk) {
-    sp = optimal_setpoint(SetpointInput<T>{q, rho_e, c.rho_i, c.sigma, family.slip_max()}, c.search);
+    sp = optimal_setpoint<T, Terms>(SetpointInput<T>{q, rho_e, c.rho_i, c.sigma, family.slip_max()}, c.search);
   }
   s.sigma_used = c.sigma;
   s.rho_i_used = c.rho_i;
@@ -323,8 +323,8 @@ SupervisorOutput<T> update(const Family<T>& family, const SupervisorConfig<T>& c
 
 // Adds a valid estimate to the current window_interval, and the interval's mean to the
 // window when it is over.
-template <typename T, int W>
-void collect(const Family<T>& family, const SupervisorConfig<T>& c, SupervisorState<T, W>& s, T dt,
+template <typename T, int W, unsigned Terms>
+void collect(const Family<T, Terms>& family, const SupervisorConfig<T>& c, SupervisorState<T, W>& s, T dt,
              const Measurement<T>& m) noexcept {
   const WindowPoint<T> p{m.slip, m.kappa + m.rho_e, m.rho_e};
   if (m.status == Status::kOk && check_point(p, family.slip_max()) == Status::kOk && s.block_count < 0xFFFF) {
@@ -355,8 +355,8 @@ T window_slip(const PointWindow<T, W>& w) noexcept {
 }
 
 // kWindow in the tracking phase, with a valid, finite estimate m.
-template <typename T, int W>
-SupervisorOutput<T> window_step(const Family<T>& family, const SupervisorConfig<T>& c, SupervisorState<T, W>& s,
+template <typename T, int W, unsigned Terms>
+SupervisorOutput<T> window_step(const Family<T, Terms>& family, const SupervisorConfig<T>& c, SupervisorState<T, W>& s,
                                 const Measurement<T>& m) noexcept {
   using std::fabs;
   if (s.has_curve && !s.change_pending) {
@@ -408,8 +408,8 @@ SupervisorOutput<T> window_step(const Family<T>& family, const SupervisorConfig<
 }  // namespace detail
 
 // One control period of length dt (s, > 0). Returns the set-point to hold now.
-template <typename T, int W>
-SupervisorOutput<T> supervisor_step(const Family<T>& family, const SupervisorConfig<T>& c,
+template <typename T, int W, unsigned Terms>
+SupervisorOutput<T> supervisor_step(const Family<T, Terms>& family, const SupervisorConfig<T>& c,
                                     SupervisorState<T, W>& s, T dt, const Measurement<T>& m) noexcept {
   if (!family.ok()) return detail::output(s, Event::kRejected, Status::kInvalidFamily);
   const Status config = check_config(c, family.slip_max());

@@ -193,8 +193,8 @@ T robust_scale(const T* r, const bool* use, int n, T center, T floor) noexcept {
 
 // The LS index over the points marked in `use`, given f and f_k at both ends per point.
 // kOk with k inside, or kBelowFamily / kAboveFamily with k at the end it is clamped to.
-template <typename T, int N>
-Status fit_index(const Family<T>& family, const PointWindow<T, N>& w, const bool* use,
+template <typename T, int N, unsigned Terms>
+Status fit_index(const Family<T, Terms>& family, const PointWindow<T, N>& w, const bool* use,
                  const FamilyValue<T>* at_first, const FamilyValue<T>* at_last, T& k,
                  int& evaluations) noexcept {
   using std::fabs;
@@ -243,8 +243,8 @@ Status fit_index(const Family<T>& family, const PointWindow<T, N>& w, const bool
 }
 
 // Residuals y_j - f(k, s_j) of the points marked in `use` (others: 0), and sum f_k^2.
-template <typename T, int N>
-T index_residuals(const Family<T>& family, const PointWindow<T, N>& w, const bool* use, T k, T* r,
+template <typename T, int N, unsigned Terms>
+T index_residuals(const Family<T, Terms>& family, const PointWindow<T, N>& w, const bool* use, T k, T* r,
                   int& evaluations) noexcept {
   T sum_fk2 = T(0);
   for (int j = 0; j < w.size(); ++j) {
@@ -280,8 +280,8 @@ int reject(const T* r, bool* use, int n, T center, T c, T floor) noexcept {
 // every point (kNotFinite / kOutOfRange), fewer than min_points points (kTooFewPoints),
 // fewer than min_points at slips the family resolves (kSlipTooSmall), the fit (kBelowFamily / kAboveFamily / kNotConverged),
 // fewer than min_points left after rejection (kTooFewPoints).
-template <typename T, int N>
-WindowFit<T> fit_window(const Family<T>& family, const PointWindow<T, N>& w,
+template <typename T, int N, unsigned Terms>
+WindowFit<T> fit_window(const Family<T, Terms>& family, const PointWindow<T, N>& w,
                         const WindowFitOptions<T>& opt = {}) noexcept {
   using std::sqrt;
   WindowFit<T> out{};
@@ -366,8 +366,8 @@ WindowFit<T> fit_window(const Family<T>& family, const PointWindow<T, N>& w,
 // RMS over the window's points of the difference between two curves of the family,
 // kappa_a(s) = f(k_a, s) - rho_a and kappa_b(s) = f(k_b, s) - rho_b: how far apart they lie
 // where the data are. The caller passes indices in [1, n] and a non-empty window.
-template <typename T, int N>
-T curve_gap(const Family<T>& family, const PointWindow<T, N>& w, T k_a, T rho_a, T k_b, T rho_b) noexcept {
+template <typename T, int N, unsigned Terms>
+T curve_gap(const Family<T, Terms>& family, const PointWindow<T, N>& w, T k_a, T rho_a, T k_b, T rho_b) noexcept {
   using std::sqrt;
   T ss = T(0);
   for (int j = 0; j < w.size(); ++j) {
