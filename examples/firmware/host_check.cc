@@ -36,6 +36,7 @@
 #include <cstring>
 #include <limits>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include <traction/runtime/traction.hpp>
@@ -267,15 +268,37 @@ int check_tests(const Input& in, long stack_bound) {
       return out;
     });
   }
+  // The double references: the full form (every term), whatever the target's family holds.
   const auto fam_d = rt::Family<double>::make(rt::generated_calibration<double>());
+  const auto fam_d2 = rt::Family<double>::make(firmware::with_second_exponential(rt::generated_calibration<double>()));
+  // The same float code as the target's, on the host.
   const auto fam_f = rt::GeneratedFamily<float>::make(rt::generated_calibration<float>());
+  const auto fam_f2 = rt::Family<float>::make(firmware::with_second_exponential(rt::generated_calibration<float>()));
+  // The float set-point of the host's build of a family, or NaN without one.
+  const auto host_float = [](const auto& fam, rt::LookupMethod lm, rt::SearchMethod sm, float slip, float kappa,
+                             float rho_e, float rho_i, float sigma) {
+    const auto lf = rt::lookup_curve(fam, rt::OperatingPoint<float>{slip, kappa, rho_e}, lm);
+    rt::SetpointOptions<float> of;
+    of.method = sm;
+    const auto sf = rt::optimal_setpoint<float, std::decay_t<decltype(fam)>::terms()>(
+        {lf.params, rho_e, rho_i, sigma, fam.slip_max()}, of);
+    return sf.status == rt::Status::kOk ? sf.setpoint : std::numeric_limits<float>::quiet_NaN();
+  };
 
-  Stats collecting, tracking, replan, rejected, ls_default, ls_all;
+  Stats collecting, tracking, replan, rejected;
+  // Per sweep: "p" on the compiled-in family, "q" on the one with both exponentials.
+  struct Sweep {
+    const char* name;
+    Stats ls_default, ls_all;
+    long points = 0, upd_con = 0, setpoints = 0, status_boundary = 0, host_float_identical = 0;
+    double worst = 0, worst_default = 0, worst_host_float = 0;
+  };
+  Sweep sweeps[2] = {{"compiled-in family (held terms dropped)", {}, {}},
+                     {"family with both exponentials (every term)", {}, {}}};
   std::uint32_t stack_steps = 0, stack_points = 0;
   std::size_t steps = 0;
-  long points = 0, upd_con = 0, setpoints = 0, status_boundary = 0, host_float_identical = 0;
-  double worst = 0, worst_default = 0, worst_host_float = 0;
   bool counter_ok = false;
+  if (!fam_d2.ok() || !fam_f2.ok()) c.fail("the family with both exponentials is rejected");
   for (std::size_t i = 0; i < in.lines.size(); ++i) {
     const Fields f{in, i};
     const std::string& key = f.f()[0];
@@ -301,9 +324,11 @@ int check_tests(const Input& in, long stack_bound) {
       else if (e == rt::Event::kRejected) rejected.add(n);
       else if (phase == static_cast<std::uint32_t>(rt::Phase::kTracking)) tracking.add(n);
       else collecting.add(n);
-    } else if (key == "p") {
+    } else if (key == "p" || key == "q") {
       f.need(16);
-      ++points;
+      Sweep& w = sweeps[key == "q" ? 1 : 0];
+      const rt::Family<double>& fd = key == "q" ? fam_d2 : fam_d;
+      const long points = ++w.points;
       const std::uint32_t lookup = f.u(3), search = f.u(4);
       if (lookup > 1 || search > 1) bad(in.path, in.numbers[i], "no such method");
       const auto lm = static_cast<rt::LookupMethod>(lookup);
@@ -318,11 +343,11 @@ int check_tests(const Input& in, long stack_bound) {
       if (!finite_f(index) || !finite_f(sp)) c.fail("point %ld: NaN or infinity in the target's result", points - 1);
 
       // The double path from the same inputs, with the same methods.
-      const auto ld = rt::lookup_curve(fam_d, rt::OperatingPoint<double>{slip, kappa, rho_e}, lm);
+      const auto ld = rt::lookup_curve(fd, rt::OperatingPoint<double>{slip, kappa, rho_e}, lm);
       if (ld.status != lst) {
-        const double margin = boundary_distance(fam_d, slip, static_cast<double>(kappa) + static_cast<double>(rho_e));
+        const double margin = boundary_distance(fd, slip, static_cast<double>(kappa) + static_cast<double>(rho_e));
         if (margin <= kBoundaryMargin) {
-          ++status_boundary;
+          ++w.status_boundary;
         } else {
           c.fail("point %ld: look-up %s on the target, %s in double (%.3g from a threshold)", points - 1,
                  rt::status_name(lst), rt::status_name(ld.status), margin);
@@ -333,10 +358,10 @@ int check_tests(const Input& in, long stack_bound) {
         if (sst_raw != 255) c.fail("point %ld: a set-point after a failed look-up", points - 1);
         continue;
       }
-      ++upd_con;
+      ++w.upd_con;
       rt::SetpointOptions<double> od;
       od.method = sm;
-      const auto sd = rt::optimal_setpoint<double>({ld.params, rho_e, rho_i, sigma, fam_d.slip_max()}, od);
+      const auto sd = rt::optimal_setpoint<double>({ld.params, rho_e, rho_i, sigma, fd.slip_max()}, od);
       if (sst_raw >= static_cast<std::uint32_t>(rt::kStatusCount)) bad(in.path, in.numbers[i], "no such status");
       const auto sst = static_cast<rt::Status>(sst_raw);
       if (sst != sd.status) {
@@ -345,23 +370,21 @@ int check_tests(const Input& in, long stack_bound) {
         continue;
       }
       if (sst != rt::Status::kOk) continue;
-      ++setpoints;
-      ls_all.add(n);
-      if (lm == rt::LookupMethod::kNewton && sm == rt::SearchMethod::kNewton) ls_default.add(n);
+      ++w.setpoints;
+      w.ls_all.add(n);
+      if (lm == rt::LookupMethod::kNewton && sm == rt::SearchMethod::kNewton) w.ls_default.add(n);
       const double d = std::fabs(static_cast<double>(sp) - sd.setpoint);
-      worst = d > worst ? d : worst;
-      if (lm == rt::LookupMethod::kNewton && sm == rt::SearchMethod::kNewton) worst_default = d > worst_default ? d : worst_default;
+      w.worst = d > w.worst ? d : w.worst;
+      if (lm == rt::LookupMethod::kNewton && sm == rt::SearchMethod::kNewton) w.worst_default = d > w.worst_default ? d : w.worst_default;
       if (!(d <= kFloatVsDouble))
         c.fail("point %ld: set-point %.7g on the target, %.9g in double", points - 1, static_cast<double>(sp), sd.setpoint);
       // For information: the same float code on the host.
-      const auto lf = rt::lookup_curve(fam_f, rt::OperatingPoint<float>{slip, kappa, rho_e}, lm);
-      rt::SetpointOptions<float> of;
-      of.method = sm;
-      const auto sf = rt::optimal_setpoint<float, rt::generated_terms()>({lf.params, rho_e, rho_i, sigma, fam_f.slip_max()}, of);
-      if (sf.status == rt::Status::kOk) {
-        const double dh = std::fabs(static_cast<double>(sp) - static_cast<double>(sf.setpoint));
-        worst_host_float = dh > worst_host_float ? dh : worst_host_float;
-        host_float_identical += sf.setpoint == sp;
+      const float hf = key == "q" ? host_float(fam_f2, lm, sm, slip, kappa, rho_e, rho_i, sigma)
+                                  : host_float(fam_f, lm, sm, slip, kappa, rho_e, rho_i, sigma);
+      if (hf == hf) {
+        const double dh = std::fabs(static_cast<double>(sp) - static_cast<double>(hf));
+        w.worst_host_float = dh > w.worst_host_float ? dh : w.worst_host_float;
+        w.host_float_identical += hf == sp;
       }
     } else if (key != "end") {
       bad(in.path, in.numbers[i], "unknown line \"" + key + "\"");
@@ -369,15 +392,18 @@ int check_tests(const Input& in, long stack_bound) {
   }
   if (steps != host_steps.size()) c.fail("the target ran %zu steps, the host %zu", steps, host_steps.size());
   if (!counter_ok) c.fail("no counter check in the report");
-  if (points == 0) c.fail("no sweep points in the report");
+  for (const Sweep& w : sweeps)
+    if (w.points == 0) c.fail("no sweep points of the %s in the report", w.name);
 
   std::printf("instructions executed on the target (qemu -icount shift=0; not cycles):\n");
   collecting.print("supervisor_step, collecting");
   tracking.print("supervisor_step, tracking, no re-plan");
   rejected.print("supervisor_step, estimate rejected");
   replan.print("supervisor_step with a re-plan");
-  ls_default.print("look-up + set-point (Newton + Newton)");
-  ls_all.print("look-up + set-point (all methods)");
+  sweeps[0].ls_default.print("look-up + set-point (Newton + Newton)");
+  sweeps[0].ls_all.print("look-up + set-point (all methods)");
+  sweeps[1].ls_default.print("both exponentials: (Newton + Newton)");
+  sweeps[1].ls_all.print("both exponentials: (all methods)");
   std::printf("stack reached on the target: control task %u B, look-up + set-point %u B", stack_steps, stack_points);
   if (stack_bound >= 0) std::printf("; static worst case %ld B", stack_bound);
   std::printf("; budget %u B\n", kStackBudget);
@@ -386,12 +412,16 @@ int check_tests(const Input& in, long stack_bound) {
     c.fail("the measured stack %u B exceeds the static worst case %ld B: the analysis missed a path", stack_steps,
            stack_bound);
   if (stack_bound > static_cast<long>(kStackBudget)) c.fail("static worst-case stack %ld B over budget", stack_bound);
-  std::printf("float on the target against double on the host: %ld points, %ld with UPD_CON = 1, %ld set-points; "
-              "largest difference %.3g (Newton + Newton: %.3g; allowed %.3g); %ld statuses differ within %.0e of a threshold; no NaN: %s\n",
-              points, upd_con, setpoints, worst, worst_default, kFloatVsDouble, status_boundary, kBoundaryMargin,
-              c.failures == 0 ? "yes" : "see above");
-  std::printf("float on the target against float on the host: %ld of %ld set-points bit-identical, largest difference %.3g\n",
-              host_float_identical, setpoints, worst_host_float);
+  for (const Sweep& w : sweeps) {
+    std::printf("%s: float on the target against double on the host: %ld points, %ld with UPD_CON = 1, %ld set-points; "
+                "largest difference %.3g (Newton + Newton: %.3g; allowed %.3g); %ld statuses differ within %.0e of a "
+                "threshold; no NaN: %s\n",
+                w.name, w.points, w.upd_con, w.setpoints, w.worst, w.worst_default, kFloatVsDouble, w.status_boundary,
+                kBoundaryMargin, c.failures == 0 ? "yes" : "see above");
+    std::printf("%s: float on the target against float on the host: %ld of %ld set-points bit-identical, largest "
+                "difference %.3g\n",
+                w.name, w.host_float_identical, w.setpoints, w.worst_host_float);
+  }
   std::printf("%s\n", c.failures == 0 ? "PASS" : "FAIL");
   return c.failures == 0 ? 0 : 1;
 }
@@ -401,10 +431,10 @@ int check_cycles(const Input& out, const Input& regions) {
   Checker c;
   // The measured regions of OUT in order: the overhead pair, spin(100), spin(1000), the
   // steps, the points; each count in OUT excludes the overhead. Each gets a class.
-  enum Class { kOther, kCollecting, kTracking, kRejected, kReplan, kLookupSetpoint, kClasses };
+  enum Class { kOther, kCollecting, kTracking, kRejected, kReplan, kLookupSetpoint, kBothLookupSetpoint, kClasses };
   const char* const names[kClasses] = {"", "supervisor_step, collecting", "supervisor_step, tracking, no re-plan",
                                        "supervisor_step, estimate rejected", "supervisor_step with a re-plan",
-                                       "look-up + set-point (Newton + Newton)"};
+                                       "look-up + set-point (Newton + Newton)", "the same, both exponentials"};
   struct Item {
     Class cls;
     std::uint32_t count;
@@ -429,10 +459,10 @@ int check_cycles(const Input& out, const Input& regions) {
                         : tracking                                                 ? kTracking
                                                                                    : kCollecting;
       items.push_back({cls, f.u(4)});
-    } else if (key == "p") {
+    } else if (key == "p" || key == "q") {
       f.need(16);
       const bool default_ok = f.u(3) == 0 && f.u(4) == 0 && f.u(12) == 0;
-      items.push_back({default_ok ? kLookupSetpoint : kOther, f.u(14)});
+      items.push_back({!default_ok ? kOther : key == "p" ? kLookupSetpoint : kBothLookupSetpoint, f.u(14)});
     }
   }
   double worst[kClasses] = {}, total_cycles = 0, total_n = 0;

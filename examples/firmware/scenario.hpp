@@ -55,6 +55,18 @@ inline std::uint32_t fnv1a(std::uint32_t h, std::uint32_t byte) noexcept {
   return (h ^ byte) * 16777619u;
 }
 
+// A family with both exponentials, for the cost and accuracy of the generic path (a
+// calibration whose second exponential is active: Family<T> with every term): the
+// compiled-in one with c1 exp(-b1 s), c1 = 0.03, b1 = 1.2 added to every curve. It
+// leaves df/dk as it is (the row of c1 is constant), so the family stays ordered, and
+// lowers kappa'(0) by 0.03, so that Remark 2's s0 > 0 when rho_i < 0.03 + a0 - c0.
+template <typename T>
+constexpr rt::Calibration<T> with_second_exponential(rt::Calibration<T> cal) noexcept {
+  cal.sub[rt::kC1][0] = T(0.03);
+  cal.sub[rt::kB1][0] = T(1.2);
+  return cal;
+}
+
 inline float soil_index(const rt::GeneratedFamily<float>& f, const Soil& s) noexcept {
   return 1.0f + s.index * static_cast<float>(f.size() - 1);
 }

@@ -15,6 +15,10 @@
 //       huge values, any bit pattern, plausible values; KIND 1: a point on a random
 //       curve of the family at a random allowed slip), the methods, the inputs, the
 //       statuses and results (SSTATUS 255: not attempted, the look-up failed).
+//   q ...  (the fields of p)
+//       the same for 1000 points on a family with both exponentials
+//       (firmware::with_second_exponential, Family<float> with every term): the cost and
+//       the float-vs-double agreement of the generic path.
 //   end
 //
 // The instruction counter is TIM2 of the emulated STM32F405: qemu clocks it at 1 GHz of
@@ -135,20 +139,24 @@ struct PointResult {
   bool attempted;
 };
 
-// The measured unit: one look-up and, on UPD_CON = 1, its set-point.
-[[gnu::noinline]] PointResult lookup_and_setpoint(const rt::GeneratedFamily<float>& family, const Point& p) {
+// The measured unit: one look-up and, on UPD_CON = 1, its set-point, on the family's terms.
+template <typename Family>
+[[gnu::noinline]] PointResult lookup_and_setpoint(const Family& family, const Point& p) {
   PointResult r{};
   r.look = rt::lookup_curve(family, p.op, p.lookup);
   r.attempted = r.look.upd_con();
   if (r.attempted) {
     rt::SetpointOptions<float> opt;
     opt.method = p.search;
-    r.sp = rt::optimal_setpoint<float, rt::generated_terms()>({r.look.params, p.op.rho_e, p.rho_i, p.sigma, family.slip_max()}, opt);
+    r.sp = rt::optimal_setpoint<float, Family::terms()>({r.look.params, p.op.rho_e, p.rho_i, p.sigma, family.slip_max()},
+                                                        opt);
   }
   return r;
 }
 
-void sweep(const rt::GeneratedFamily<float>& family, std::uint32_t count) {
+// KEY "p" for the compiled-in family, "q" for with_second_exponential's.
+template <typename Family>
+void sweep(const Family& family, std::uint32_t count, const char* key) {
   Rng rng{0x9E3779B9u};
   sh::Line line;
   const float n = static_cast<float>(family.size());
@@ -178,7 +186,7 @@ void sweep(const rt::GeneratedFamily<float>& family, std::uint32_t count) {
     const std::uint32_t c1 = firmware_counter();
     const std::uint32_t depth = g_trace ? 0 : deepest(sp);
 
-    line.text("p").dec(i).dec(kind).dec(static_cast<std::uint32_t>(p.lookup)).dec(static_cast<std::uint32_t>(p.search));
+    line.text(key).dec(i).dec(kind).dec(static_cast<std::uint32_t>(p.lookup)).dec(static_cast<std::uint32_t>(p.search));
     line.bits(p.op.slip).bits(p.op.kappa).bits(p.op.rho_e).bits(p.rho_i).bits(p.sigma);
     line.dec(u(r.look.status)).bits(r.look.index).dec(r.attempted ? u(r.sp.status) : 255u).bits(r.sp.setpoint);
     line.dec(c1 - c0 - g_overhead).dec(depth).send();
@@ -232,7 +240,13 @@ bool trace() {
   const firmware::ScenarioResult r = firmware::run_scenario(controller, measured_step);
   if (r.boot != rt::Status::kOk) sh::exit(1);
 
-  sweep(controller.family, 4000u);
+  sweep(controller.family, 4000u, "p");
+  {
+    static rt::Family<float> both;  // static: a Family is not small for the stack
+    both = rt::Family<float>::make(firmware::with_second_exponential(rt::generated_calibration<float>()));
+    if (!both.ok()) sh::exit(1);
+    sweep(both, 1000u, "q");
+  }
   line.text("end").send();
   sh::exit(0);
 }
