@@ -202,9 +202,11 @@ Status check_setpoint_options(const SetpointOptions<T>& opt, T s1) noexcept {
 template <unsigned Terms = kAllTerms, typename T>
 Status check_setpoint_input(const SetpointInput<T>& in, const SetpointOptions<T>& opt) noexcept {
   const CurveParams<T>& q = in.params;
-  const T all[] = {q.a0, q.c0, q.b0, q.c1, q.b1, q.d, in.rho_e, in.rho_i, in.sigma};
-  for (T x : all)
-    if (!finite(x)) return Status::kNotFinite;
+  // One expression, not a loop over a copy of them: at -Os on the M4F gcc copied the
+  // nine values to the stack and branched back per value, 3 times the compares' cycles.
+  if (!(finite(q.a0) && finite(q.c0) && finite(q.b0) && finite(q.c1) && finite(q.b1) && finite(q.d) &&
+        finite(in.rho_e) && finite(in.rho_i) && finite(in.sigma)))
+    return Status::kNotFinite;
   const Status st = check_setpoint_options(opt, in.s1);
   if (st != Status::kOk) return st;
   if (!in_range(in.sigma, T(0), T(1)) || !in_range(in.rho_e, T(0), T(kMaxRho)) ||
