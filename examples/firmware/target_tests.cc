@@ -15,6 +15,10 @@
 //       huge values, any bit pattern, plausible values; KIND 1: a point on a random
 //       curve of the family at a random allowed slip), the methods, the inputs, the
 //       statuses and results (SSTATUS 255: not attempted, the look-up failed).
+//   q ...  (the fields of p)
+//       the same for 1000 points on a family with both exponentials
+//       (firmware::with_second_exponential, Family<float> with every term): the cost and
+//       the float-vs-double agreement of the generic path.
 //   end
 //
 // The instruction counter is TIM2 of the emulated STM32F405: qemu clocks it at 1 GHz of
@@ -23,8 +27,10 @@
 // 0 there). The stack reached is found by painting the stack below the caller and
 // looking for the deepest word overwritten.
 //
-// With the semihosting argument "quick" only 256 points run and the stack is not
-// painted (STACK 0): for the instruction trace of scripts/firmware-cost.
+// With the semihosting argument "trace" the stack is not painted (STACK 0) and of the
+// sweep only the Newton + Newton points are run and reported (the others are drawn, so
+// that the points are the same, but skipped): for the instruction trace of
+// scripts/firmware-cost, which thus covers every default-method point of the sweep.
 
 #include <cstdint>
 #include <cstring>
@@ -86,7 +92,7 @@ inline std::uint32_t stack_pointer() {
 }
 
 std::uint32_t g_overhead = 0;
-bool g_quick = false;  // the semihosting argument "quick": no stack painting, 256 points
+bool g_trace = false;  // the semihosting argument "trace": no stack painting, Newton + Newton points only
 
 std::uint32_t u(rt::Status s) { return static_cast<std::uint32_t>(s); }
 
@@ -133,20 +139,24 @@ struct PointResult {
   bool attempted;
 };
 
-// The measured unit: one look-up and, on UPD_CON = 1, its set-point.
-[[gnu::noinline]] PointResult lookup_and_setpoint(const rt::Family<float>& family, const Point& p) {
+// The measured unit: one look-up and, on UPD_CON = 1, its set-point, on the family's terms.
+template <typename Family>
+[[gnu::noinline]] PointResult lookup_and_setpoint(const Family& family, const Point& p) {
   PointResult r{};
   r.look = rt::lookup_curve(family, p.op, p.lookup);
   r.attempted = r.look.upd_con();
   if (r.attempted) {
     rt::SetpointOptions<float> opt;
     opt.method = p.search;
-    r.sp = rt::optimal_setpoint<float>({r.look.params, p.op.rho_e, p.rho_i, p.sigma, family.slip_max()}, opt);
+    r.sp = rt::optimal_setpoint<float, Family::terms()>({r.look.params, p.op.rho_e, p.rho_i, p.sigma, family.slip_max()},
+                                                        opt);
   }
   return r;
 }
 
-void sweep(const rt::Family<float>& family, std::uint32_t count) {
+// KEY "p" for the compiled-in family, "q" for with_second_exponential's.
+template <typename Family>
+void sweep(const Family& family, std::uint32_t count, const char* key) {
   Rng rng{0x9E3779B9u};
   sh::Line line;
   const float n = static_cast<float>(family.size());
@@ -167,36 +177,37 @@ void sweep(const rt::Family<float>& family, std::uint32_t count) {
     }
     p.lookup = (i & 2u) ? rt::LookupMethod::kScan : rt::LookupMethod::kNewton;
     p.search = (i & 4u) ? rt::SearchMethod::kGoldenSection : rt::SearchMethod::kNewton;
+    if (g_trace && (i & 6u) != 0) continue;
 
     const std::uint32_t sp = stack_pointer();
-    if (!g_quick) paint(sp);
+    if (!g_trace) paint(sp);
     const std::uint32_t c0 = firmware_counter();
     const PointResult r = lookup_and_setpoint(family, p);
     const std::uint32_t c1 = firmware_counter();
-    const std::uint32_t depth = g_quick ? 0 : deepest(sp);
+    const std::uint32_t depth = g_trace ? 0 : deepest(sp);
 
-    line.text("p").dec(i).dec(kind).dec(static_cast<std::uint32_t>(p.lookup)).dec(static_cast<std::uint32_t>(p.search));
+    line.text(key).dec(i).dec(kind).dec(static_cast<std::uint32_t>(p.lookup)).dec(static_cast<std::uint32_t>(p.search));
     line.bits(p.op.slip).bits(p.op.kappa).bits(p.op.rho_e).bits(p.rho_i).bits(p.sigma);
     line.dec(u(r.look.status)).bits(r.look.index).dec(r.attempted ? u(r.sp.status) : 255u).bits(r.sp.setpoint);
     line.dec(c1 - c0 - g_overhead).dec(depth).send();
   }
 }
 
-// The semihosting command line (SYS_GET_CMDLINE) is "quick" (qemu's arg=quick; without
+// The semihosting command line (SYS_GET_CMDLINE) is "trace" (qemu's arg=trace; without
 // arg= it is the image's path).
-bool quick() {
+bool trace() {
   char buf[256] = {};
   struct {
     char* data;
     std::uint32_t size;
   } block{buf, sizeof buf - 1};
-  return sh::call(0x15, &block) == 0 && std::strcmp(buf, "quick") == 0;
+  return sh::call(0x15, &block) == 0 && std::strcmp(buf, "trace") == 0;
 }
 
 }  // namespace
 
 [[noreturn]] void app_main() {
-  g_quick = quick();
+  g_trace = trace();
   counter_start();
   sh::Line line;
   {
@@ -217,11 +228,11 @@ bool quick() {
   const auto measured_step = [&line](firmware::Controller& c, float dt, const rt::Measurement<float>& m) {
     static std::uint32_t step = 0;
     const std::uint32_t sp = stack_pointer();
-    if (!g_quick) paint(sp);
+    if (!g_trace) paint(sp);
     const std::uint32_t c0 = firmware_counter();
     const rt::SupervisorOutput<float> out = firmware::controller_step(c, dt, m);
     const std::uint32_t c1 = firmware_counter();
-    const std::uint32_t depth = g_quick ? 0 : deepest(sp);
+    const std::uint32_t depth = g_trace ? 0 : deepest(sp);
     line.text("s").dec(++step).dec(static_cast<std::uint32_t>(out.event)).dec(static_cast<std::uint32_t>(out.phase))
         .dec(c1 - c0 - g_overhead).dec(depth).send();
     return out;
@@ -229,7 +240,13 @@ bool quick() {
   const firmware::ScenarioResult r = firmware::run_scenario(controller, measured_step);
   if (r.boot != rt::Status::kOk) sh::exit(1);
 
-  sweep(controller.family, g_quick ? 256u : 4000u);
+  sweep(controller.family, 4000u, "p");
+  {
+    static rt::Family<float> both;  // static: a Family is not small for the stack
+    both = rt::Family<float>::make(firmware::with_second_exponential(rt::generated_calibration<float>()));
+    if (!both.ok()) sh::exit(1);
+    sweep(both, 1000u, "q");
+  }
   line.text("end").send();
   sh::exit(0);
 }
