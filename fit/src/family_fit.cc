@@ -176,9 +176,13 @@ SubparameterCovariance family_covariance(const std::vector<IndexedCurve>& curves
   std::vector<std::size_t> keep;
   for (std::size_t b = 0; b < static_cast<std::size_t>(kB); ++b) keep.push_back(b);
   for (int j : out.free_curves) keep.push_back(static_cast<std::size_t>(kB + j));
-  out.matrix.assign(keep.size(), std::vector<double>(keep.size(), 0.0));
-  for (std::size_t a = 0; a < keep.size(); ++a)
-    for (std::size_t b = 0; b < keep.size(); ++b) out.matrix[a][b] = cov.covariance[keep[a]][keep[b]];
+  out.matrix.clear();
+  for (std::size_t a : keep) {
+    std::vector<double> row;
+    row.reserve(keep.size());
+    for (std::size_t b : keep) row.push_back(cov.covariance[a][b]);
+    out.matrix.push_back(std::move(row));
+  }
   return out;
 }
 
