@@ -191,10 +191,10 @@ CLI::App* add_setpoint(CLI::App& app, traction::cli::SetpointArgs& sp) {
   setpoint->add_option("--sigma", sp.sigma, "strategy: 0 efficiency ... 1 pull")
       ->capture_default_str()
       ->check(finite_in(0.0, 1.0));
-  setpoint->add_option("--lookup", sp.lookup, "newton: exact, on the continuous index; scan: the paper's O(n) scan")
+  setpoint->add_option("--lookup", sp.lookup, "newton: exact, safeguarded Newton/Halley steps on the continuous index; scan: the paper's O(n) scan")
       ->capture_default_str()
       ->check(CLI::IsMember({"newton", "scan"}));
-  setpoint->add_option("--search", sp.search, "newton: on J'; golden: golden-section search")
+  setpoint->add_option("--search", sp.search, "newton: safeguarded Newton/Halley steps on J'; golden: golden-section search")
       ->capture_default_str()
       ->check(CLI::IsMember({"newton", "golden"}));
   add_calibration(setpoint, sp.calibration);
