@@ -206,7 +206,6 @@ ConstrainedCovariance constrained_parameter_covariance(ceres::Problem& problem, 
         "the Jacobian is rank-deficient in the free parameters: they are not identifiable from these points";
     return out;
   }
-  const Eigen::LDLT<Eigen::MatrixXd> Hf(H);
   // The conditions' gradients in the free variables, and the dual of the model's step.
   const auto nc = static_cast<Eigen::Index>(conditions.size());
   Eigen::MatrixXd A(nc, m);
@@ -216,20 +215,26 @@ ConstrainedCovariance constrained_parameter_covariance(ceres::Problem& problem, 
     for (int f = 0; f < m; ++f) A(c, f) = l.gradient[static_cast<std::size_t>(free_idx[static_cast<std::size_t>(f)])] * d(f);
     slack(c) = l.slack;
   }
-  const Eigen::MatrixXd HiAt = Hf.solve(A.transpose());
-  const Eigen::MatrixXd Q = A * HiAt;
-  const Eigen::VectorXd lambda = nonnegative_qp(Q, slack - HiAt.transpose() * g);
-  // The conditions with a multiplier bind if together they hold the estimate at least
-  // binding_displacement standard errors from the model's unconstrained step,
-  // |A^T lambda|_{H^-1} / s: at a free optimum g is 0 up to the solver's tolerance, and
-  // the grid points of a condition that binds along a curve of (k, s) share the force.
-  const double s_free = std::sqrt(sse / std::max(points - m, 1));
-  out.held = std::sqrt(std::max(lambda.dot(Q * lambda), 0.0)) / s_free;
-  if (out.held > binding_displacement)
-    for (Eigen::Index c = 0; c < nc; ++c)
-      if (lambda(c) * std::sqrt(std::max(Q(c, c), 0.0)) > 1e-9 * out.held * s_free) out.binding.push_back(static_cast<int>(c));
-  std::sort(out.binding.begin(), out.binding.end(), [&](int x, int y) { return lambda(x) > lambda(y); });
-  for (int c : out.binding) out.multiplier.push_back(lambda(c));
+  // (Without conditions there is nothing to solve for: Eigen's triangular solve would
+  // touch the first coefficient of an empty right-hand side.)
+  if (nc > 0) {
+    const Eigen::LDLT<Eigen::MatrixXd> Hf(H);
+    const Eigen::MatrixXd HiAt = Hf.solve(A.transpose());
+    const Eigen::MatrixXd Q = A * HiAt;
+    const Eigen::VectorXd lambda = nonnegative_qp(Q, slack - HiAt.transpose() * g);
+    // The conditions with a multiplier bind if together they hold the estimate at least
+    // binding_displacement standard errors from the model's unconstrained step,
+    // |A^T lambda|_{H^-1} / s: at a free optimum g is 0 up to the solver's tolerance, and
+    // the grid points of a condition that binds along a curve of (k, s) share the force.
+    const double s_free = std::sqrt(sse / std::max(points - m, 1));
+    out.held = std::sqrt(std::max(lambda.dot(Q * lambda), 0.0)) / s_free;
+    if (out.held > binding_displacement)
+      for (Eigen::Index c = 0; c < nc; ++c)
+        if (lambda(c) * std::sqrt(std::max(Q(c, c), 0.0)) > 1e-9 * out.held * s_free)
+          out.binding.push_back(static_cast<int>(c));
+    std::sort(out.binding.begin(), out.binding.end(), [&](int x, int y) { return lambda(x) > lambda(y); });
+    for (int c : out.binding) out.multiplier.push_back(lambda(c));
+  }
   // Z: the null space of the binding gradients, from the SVD of their (unit) rows.
   Eigen::MatrixXd Z = Eigen::MatrixXd::Identity(m, m);
   int rank = 0;
