@@ -140,18 +140,17 @@ struct PointResult {
 };
 
 // The measured unit: one look-up and, on UPD_CON = 1, its set-point, on the family's terms.
+// The results are built in place (no zeroed copy first), as a control task would.
 template <typename Family>
 [[gnu::noinline]] PointResult lookup_and_setpoint(const Family& family, const Point& p) {
-  PointResult r{};
-  r.look = rt::lookup_curve(family, p.op, p.lookup);
-  r.attempted = r.look.upd_con();
-  if (r.attempted) {
-    rt::SetpointOptions<float> opt;
-    opt.method = p.search;
-    r.sp = rt::optimal_setpoint<float, Family::terms()>({r.look.params, p.op.rho_e, p.rho_i, p.sigma, family.slip_max()},
-                                                        opt);
-  }
-  return r;
+  const rt::LookupResult<float> look = rt::lookup_curve(family, p.op, p.lookup);
+  if (!look.upd_con()) return PointResult{look, {}, false};
+  rt::SetpointOptions<float> opt;
+  opt.method = p.search;
+  return PointResult{look,
+                     rt::optimal_setpoint<float, Family::terms()>(
+                         {look.params, p.op.rho_e, p.rho_i, p.sigma, family.slip_max()}, opt),
+                     true};
 }
 
 // KEY "p" for the compiled-in family, "q" for with_second_exponential's.

@@ -1,6 +1,8 @@
-// detail::exponential_float (the float path's exp) against double std::exp, the
-// independent reference: every 997th float of [-104, 89] (2.2 million points), the
-// bounds stated in exponential.hpp, and the special values.
+// detail::exponential_float and detail::logarithm_float (the float path's exp and ln)
+// against double std::exp and std::log, the independent references: every 997th float
+// of [-104, 89] (2.2 million points) for exp; every float of [0.5, 2) and every 97th
+// positive normal float for ln; the bounds stated in exponential.hpp, and the special
+// values.
 
 #include <gtest/gtest.h>
 
@@ -60,6 +62,37 @@ TEST(RuntimeExponential, EdgesAndSpecialValues) {
   EXPECT_NEAR(static_cast<double>(exponential_float(-100.0f)), std::exp(-100.0), std::ldexp(1.0, -149));
   // The double path is std::exp itself.
   EXPECT_EQ(exponential(-1.25), std::exp(-1.25));
+}
+
+TEST(RuntimeLogarithm, WithinItsStatedBoundsOfDoubleLog) {
+  // Absolute error where ln(x) is near 0 (every float of [0.5, 2)), relative elsewhere.
+  double worst_abs = 0.0, worst_rel = 0.0;
+  for (std::uint32_t b = 0x3f000000u; b < 0x40000000u; ++b) {
+    const float x = from_bits(b);
+    worst_abs = std::fmax(worst_abs, std::fabs(static_cast<double>(logarithm_float(x)) - std::log(static_cast<double>(x))));
+  }
+  long checked = 0;
+  for (std::uint32_t b = 0x00800000u; b < 0x7f800000u; b += 97) {
+    const float x = from_bits(b);
+    if (x >= 0.5f && x < 2.0f) continue;
+    const double ref = std::log(static_cast<double>(x));
+    worst_rel = std::fmax(worst_rel, std::fabs(static_cast<double>(logarithm_float(x)) - ref) / std::fabs(ref));
+    ++checked;
+  }
+  EXPECT_GT(checked, 20000000);
+  EXPECT_LE(worst_abs, 9.6e-8);
+  EXPECT_LE(worst_rel, 1.4e-7);
+}
+
+TEST(RuntimeLogarithm, OutsideThePositiveNormalFloatsIsNaN) {
+  EXPECT_EQ(logarithm_float(1.0f), 0.0f);
+  for (const float x : {0.0f, -0.0f, -1.0f, std::numeric_limits<float>::denorm_min(), std::numeric_limits<float>::infinity(),
+                        -std::numeric_limits<float>::infinity(), std::numeric_limits<float>::quiet_NaN()})
+    EXPECT_TRUE(std::isnan(logarithm_float(x))) << x;
+  EXPECT_NEAR(logarithm_float(FLT_MIN), std::log(static_cast<double>(FLT_MIN)), 1e-5);
+  EXPECT_NEAR(logarithm_float(FLT_MAX), std::log(static_cast<double>(FLT_MAX)), 1e-5);
+  // The double path is std::log itself.
+  EXPECT_EQ(logarithm(0.3), std::log(0.3));
 }
 
 }  // namespace

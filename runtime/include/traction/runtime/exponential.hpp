@@ -1,5 +1,5 @@
 #pragma once
-// exp(x) for the curve model: std::exp in double, and in float a branch-light version
+// exp(x) for the curve model (and ln(x) for the set-point's start): std::exp in double, and in float a branch-light version
 // for the Cortex-M4F, whose newlib expf (fdlibm's, behind an errno wrapper) costs about
 // 57 instructions a call; a look-up + set-point needs about 25 of them.
 //
@@ -21,6 +21,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 #include <type_traits>
 
 namespace traction::runtime::detail {
@@ -51,6 +52,31 @@ inline float exponential_float(float x) noexcept {
   return out * (shift > 0 ? 5.42101086e-20f : 1.84467441e19f);  // 2^-64, 2^64
 }
 
+// ln(x) in float, for the set-point search's start (setpoint.hpp: one call a search);
+// newlib's logf would link its errno wrapper and 1 KB of code. For the positive normal
+// floats, which is what that start passes; NaN for anything else (0, denormals,
+// negatives, inf, NaN), which makes the search start elsewhere.
+// Method: x = 2^e m with m in [sqrt(1/2), sqrt(2)), t = (m - 1) / (m + 1) in
+// [-0.172, 0.172], ln(m) = 2 atanh(t) = 2 (t + t^3/3 + t^5/5 + t^7/7) + O(t^9),
+// ln(x) = e ln2 + ln(m). Error, measured against double log (every float in [0.5, 2),
+// a strided sample of the rest; tests/unit/runtime_exponential_test.cc): absolute
+// at most 9.6e-8 on [0.5, 2), relative at most 1.4e-7 elsewhere.
+inline float logarithm_float(float x) noexcept {
+  std::int32_t bits = 0;
+  std::memcpy(&bits, &x, sizeof bits);
+  if (!(bits >= 0x00800000 && bits < 0x7f800000)) return std::numeric_limits<float>::quiet_NaN();
+  // The exponent of x sqrt(2), and x's mantissa bits rescaled into [sqrt(1/2), sqrt(2)).
+  const std::int32_t shifted = bits + (0x3f800000 - 0x3f3504f3);
+  const float e = static_cast<float>((shifted >> 23) - 127);
+  bits = (shifted & 0x007fffff) + 0x3f3504f3;
+  float m = 0.0f;
+  std::memcpy(&m, &bits, sizeof m);
+  const float t = (m - 1.0f) / (m + 1.0f);
+  const float t2 = t * t;
+  const float ln_m = t * (2.0f + t2 * (0.666666667f + t2 * (0.4f + t2 * 0.285714286f)));
+  return (ln_m + e * -2.12194440e-4f) + e * 0.693359375f;  // ln2 split as for exp
+}
+
 // exp(x): exponential_float in float, std::exp otherwise.
 template <typename T>
 inline T exponential(T x) noexcept {
@@ -59,6 +85,17 @@ inline T exponential(T x) noexcept {
   } else {
     using std::exp;
     return exp(x);
+  }
+}
+
+// ln(x): logarithm_float in float, std::log otherwise.
+template <typename T>
+inline T logarithm(T x) noexcept {
+  if constexpr (std::is_same_v<T, float>) {
+    return logarithm_float(x);
+  } else {
+    using std::log;
+    return log(x);
   }
 }
 

@@ -171,6 +171,7 @@ struct SlopeValue {
   RootValue<T> f;  // F, F', F''
   T kappa_prime;   // kappa'(s)
   T k1;            // kappa'_s(s)
+  T k2;            // kappa'_ss(s)
 };
 template <unsigned Terms = kAllTerms, typename T>
 SlopeValue<T> slope(const SetpointInput<T>& in, T s) noexcept {
@@ -186,7 +187,7 @@ SlopeValue<T> slope(const SetpointInput<T>& in, T s) noexcept {
   const T df = in.sigma * d * (k2 * d + T(2) * k1 * k1) + w * (rho * (k2 * (T(1) - s) - k1) - k1 * (d + kappa));
   const T ddf = in.sigma * (k3 * d * d + T(6) * k1 * k2 * d + T(2) * k1 * k1 * k1) +
                 w * (rho * (k3 * (T(1) - s) - T(2) * k2) - k2 * (d + kappa) - T(2) * k1 * k1);
-  return SlopeValue<T>{RootValue<T>{f, df, ddf}, c.value, k1};
+  return SlopeValue<T>{RootValue<T>{f, df, ddf}, c.value, k1, k2};
 }
 
 template <typename T>
@@ -265,22 +266,49 @@ T lower_bound_s0(const SetpointInput<T>& in, T ds, int& evaluations) noexcept {
   return in.s1;
 }
 
-// Halley's method on -F (increasing through the root) over [lo, hi] = [s0, s1]. The
-// point it evaluated last is an end of the final bracket; it is returned in `at` with
-// kappa' there, so that the objective needs no further evaluation: bracketed_newton
-// closes the bracket to 2 (tol / 2) = tol, so that point is within tol of s*.
+// Where Halley's search starts: one Newton step from the upper end hi (evaluated anyway)
+// on H = ln(k1 A / (w kappa D)), A = sigma D^2 + w rho (1 - s). Where kappa > 0, H has
+// the sign of F = k1 A - w kappa D, and the root lies there (where kappa <= 0, J' > 0).
+// Unlike F, which is small near s0 (D^2 is) and rises before it falls, H is close to
+// linear in s: ln k1 is linear for one exponential, and the rest tends to the constant
+// ln(sigma / w) as D grows. Its slope, over the common denominator k1 kappa D A:
+//   H' = k2 / k1 + A' / A - k1 / kappa - k1 / D,   A' = 2 sigma D k1 - w rho.
+// NaN (kappa = 0 at a falling curve's end) makes the caller start from s0's side.
+template <typename T>
+T log_newton_start(const SetpointInput<T>& in, T s, const SlopeValue<T>& v) noexcept {
+  const T w = T(1) - in.sigma;
+  const T rho = in.rho_e + in.rho_i;
+  const T d = v.kappa_prime + in.rho_i;
+  const T kappa = v.kappa_prime - in.rho_e;
+  const T a = in.sigma * d * d + w * rho * (T(1) - s);
+  const T da = T(2) * in.sigma * d * v.k1 - w * rho;
+  const T kd = kappa * d;
+  const T den = v.k1 * kd * a;
+  const T num = (v.k2 * a + da * v.k1) * kd - v.k1 * v.k1 * (d + kappa) * a;
+  return s - logarithm(v.k1 * a / (w * kd)) * den / num;
+}
+
+template <typename T>
+[[gnu::always_inline]] inline RootValue<T> negated(const RootValue<T>& v) noexcept {
+  return RootValue<T>{-v.g, -v.slope, -v.curvature};
+}
+
+// Halley's method on -F (increasing through the root) over [lo, hi], F(lo) > 0 > F(hi),
+// from `start`. F(lo) need not have been evaluated: J' is non-increasing, so any point
+// with F > 0 shows F(s0) > 0. The point it evaluated last is an end of the final
+// bracket; it is returned in `at` with kappa' there, so that the objective needs no
+// further evaluation: bracketed_newton closes the bracket to 2 (tol / 2) = tol, so that
+// point is within tol of s*.
 template <unsigned Terms = kAllTerms, typename T>
-Status halley_search(const SetpointInput<T>& in, T tol, T& lo, T& hi, RootValue<T> at_lo,
-                     RootValue<T> at_hi, T& at, T& kappa_prime_at, int& evaluations) noexcept {
-  const auto negate = [](RootValue<T> v) { return RootValue<T>{-v.g, -v.slope, -v.curvature}; };
+[[gnu::always_inline]] inline Status halley_search(const SetpointInput<T>& in, T tol, T& lo, T& hi, T start, T& at, T& kappa_prime_at,
+                     int& evaluations) noexcept {
   const auto g = [&](T s) noexcept {
     const SlopeValue<T> v = slope<Terms>(in, s);
     at = s;
     kappa_prime_at = v.kappa_prime;
-    return negate(v.f);
+    return negated(v.f);
   };
-  return bracketed_newton(g, lo, hi, secant_tangent_start(lo, hi, negate(at_lo), negate(at_hi)), tol / T(2),
-                          T(0), kMaxSetpointIterations, evaluations);
+  return bracketed_newton(g, lo, hi, start, tol / T(2), T(0), kMaxSetpointIterations, evaluations);
 }
 
 template <unsigned Terms = kAllTerms, typename T>
@@ -335,19 +363,39 @@ SetpointResult<T> optimal_setpoint(const SetpointInput<T>& in,
   T s = lo;
   T kp = std::numeric_limits<T>::quiet_NaN();
   if (lo < hi) {
-    const detail::SlopeValue<T> at_lo = detail::slope<Terms>(in, lo);
     const detail::SlopeValue<T> at_hi = hi == in.s1 ? at_s1 : detail::slope<Terms>(in, hi);
-    r.evaluations += hi == in.s1 ? 1 : 2;
-    if (!(at_lo.f.g > T(0))) {
-      kp = at_lo.kappa_prime;
-    } else if (!(at_hi.f.g < T(0))) {
+    if (hi != in.s1) ++r.evaluations;
+    if (!(at_hi.f.g < T(0))) {
       s = hi;
       kp = at_hi.kappa_prime;
-    } else if (options.method == SearchMethod::kGoldenSection) {
-      r.status = detail::golden_search<Terms>(in, options.tolerance, lo, hi, r.evaluations);
-      s = lo + (hi - lo) / T(2);
     } else {
-      r.status = detail::halley_search<Terms>(in, options.tolerance, lo, hi, at_lo.f, at_hi.f, s, kp, r.evaluations);
+      const bool golden = options.method == SearchMethod::kGoldenSection;
+      T start = golden ? lo : detail::log_newton_start(in, hi, at_hi);
+      // F(s0) > 0 is golden section's bracket. Halley's search needs F(s0) only where its
+      // start is no guide (at or left of s0, or NaN: the root is at or near s0, as for
+      // sigma = rho = 0; then it starts from s0's secant and tangent), or where it found
+      // no point with F > 0 (its bracket closed on s0). F(s0) <= 0 makes s0 the optimum.
+      bool s0_tested = false;
+      for (int pass = 0; pass < 2 && r.status == Status::kOk; ++pass) {
+        if (pass == 0 ? !(start > lo) : !s0_tested && lo == r.s0) {
+          const detail::SlopeValue<T> at_lo = detail::slope<Terms>(in, r.s0);
+          ++r.evaluations;
+          s0_tested = true;
+          if (!(at_lo.f.g > T(0))) {
+            s = r.s0;
+            kp = at_lo.kappa_prime;
+            break;
+          }
+          if (golden) {
+            r.status = detail::golden_search<Terms>(in, options.tolerance, lo, hi, r.evaluations);
+            s = lo + (hi - lo) / T(2);
+            break;
+          }
+          start = detail::secant_tangent_start(lo, hi, detail::negated(at_lo.f), detail::negated(at_hi.f));
+        }
+        if (pass == 0)
+          r.status = detail::halley_search<Terms>(in, options.tolerance, lo, hi, start, s, kp, r.evaluations);
+      }
     }
   }
   if (r.status != Status::kOk) {
