@@ -133,24 +133,27 @@ struct Point {
   rt::LookupMethod lookup;
   rt::SearchMethod search;
 };
+// What the sweep reports of a point (the look-up's status and index, the set-point's
+// status and value); the rest of the results stays in the measured function's frame,
+// as it would in a control task's state.
 struct PointResult {
-  rt::LookupResult<float> look;
-  rt::SetpointResult<float> sp;
+  rt::Status look_status;
+  float index;
   bool attempted;
+  rt::Status status;
+  float setpoint;
 };
 
 // The measured unit: one look-up and, on UPD_CON = 1, its set-point, on the family's terms.
-// The results are built in place (no zeroed copy first), as a control task would.
 template <typename Family>
 [[gnu::noinline]] PointResult lookup_and_setpoint(const Family& family, const Point& p) {
   const rt::LookupResult<float> look = rt::lookup_curve(family, p.op, p.lookup);
-  if (!look.upd_con()) return PointResult{look, {}, false};
+  if (!look.upd_con()) return PointResult{look.status, look.index, false, rt::Status::kOk, 0.0f};
   rt::SetpointOptions<float> opt;
   opt.method = p.search;
-  return PointResult{look,
-                     rt::optimal_setpoint<float, Family::terms()>(
-                         {look.params, p.op.rho_e, p.rho_i, p.sigma, family.slip_max()}, opt),
-                     true};
+  const rt::SetpointResult<float> sp = rt::optimal_setpoint<float, Family::terms()>(
+      {look.params, p.op.rho_e, p.rho_i, p.sigma, family.slip_max()}, opt);
+  return PointResult{look.status, look.index, true, sp.status, sp.setpoint};
 }
 
 // KEY "p" for the compiled-in family, "q" for with_second_exponential's.
@@ -187,7 +190,7 @@ void sweep(const Family& family, std::uint32_t count, const char* key) {
 
     line.text(key).dec(i).dec(kind).dec(static_cast<std::uint32_t>(p.lookup)).dec(static_cast<std::uint32_t>(p.search));
     line.bits(p.op.slip).bits(p.op.kappa).bits(p.op.rho_e).bits(p.rho_i).bits(p.sigma);
-    line.dec(u(r.look.status)).bits(r.look.index).dec(r.attempted ? u(r.sp.status) : 255u).bits(r.sp.setpoint);
+    line.dec(u(r.look_status)).bits(r.index).dec(r.attempted ? u(r.status) : 255u).bits(r.setpoint);
     line.dec(c1 - c0 - g_overhead).dec(depth).send();
   }
 }

@@ -1,6 +1,7 @@
 // Optimal set-point: against a dense grid and against NLopt on random curves,
 // strategies and rolling resistances; the special strategies; Theorem 1's conditions;
-// bad inputs.
+// bad inputs; the one-exponential search (no second exponential, no linear term) against
+// the dense grid, and its check against a wrong root.
 
 #include <gtest/gtest.h>
 
@@ -272,6 +273,103 @@ TEST(RuntimeSetpoint, FloatAgreesWithDouble) {
       EXPECT_FALSE(std::isnan(rf.setpoint));
     }
   }
+}
+
+
+// One-exponential problems (c1 = b1 = d = 0): members of the compiled family, of the
+// one-exponential test family and of random families with their second exponential
+// and linear term dropped; rolling resistances as random_problems' and, for every
+// third, 20 times smaller (the small-rho cases where F bends most); every fourth has
+// sigma in {0, 0.5} and rho_e or rho_i at 0.
+std::vector<SetpointInput<double>> one_exponential_problems(int count, unsigned seed) {
+  std::vector<Family<double>> fams = {Family<double>::make(testing::compiled_family()),
+                                      Family<double>::make(testing::one_exponential_family())};
+  for (auto c : testing::random_families(30, seed)) {
+    for (int j = 0; j < kSubparamsPerParam; ++j) c.sub[kC1][j] = c.sub[kB1][j] = c.sub[kD][j] = 0.0;
+    fams.push_back(Family<double>::make(c));
+  }
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<SetpointInput<double>> out;
+  for (int i = 0; static_cast<int>(out.size()) < count; ++i) {
+    const Family<double>& fam = fams[i % fams.size()];
+    if (!fam.ok()) continue;
+    const double k = 1.0 + (fam.size() - 1) * u(rng);
+    const double scale = i % 3 == 0 ? 0.05 : 1.0;
+    SetpointInput<double> in{fam.params_at(k), 0.3 * scale * u(rng), 0.1 * scale * u(rng), u(rng), fam.slip_max()};
+    if (i % 4 == 0) {
+      in.sigma = 0.5 * static_cast<double>(i % 8 == 0);
+      (i % 16 == 0 ? in.rho_e : in.rho_i) = 0.0;
+    }
+    out.push_back(in);
+  }
+  return out;
+}
+
+template <typename T, typename U>
+SetpointInput<T> cast_input(const SetpointInput<U>& in) {
+  SetpointInput<T> out{};
+  for (int i = 0; i < kParamCount; ++i) out.params[i] = static_cast<T>(in.params[i]);
+  out.rho_e = static_cast<T>(in.rho_e);
+  out.rho_i = static_cast<T>(in.rho_i);
+  out.sigma = static_cast<T>(in.sigma);
+  out.s1 = static_cast<T>(in.s1);
+  return out;
+}
+
+TEST(RuntimeSetpoint, OneExponentialSearchMatchesADenseGridAndItsCheckHolds) {
+  // The reference is the grid's argmax of J in double on the problem as the type sees
+  // it; the search in T for Terms = 0 (what GeneratedFamily passes). Two or three
+  // evaluations of F's sign after s1's and s0's: the root's check passed; golden
+  // section, its fallback, would take about 28 more.
+  const int points = 100000;
+  const auto check = [&](auto zero, double tol) {
+    using T = decltype(zero);
+    int interior = 0;
+    for (const auto& in64 : one_exponential_problems(600, 27)) {
+      const SetpointInput<T> in = cast_input<T>(in64);
+      const SetpointResult<T> r = optimal_setpoint<T, 0u>(in);
+      ASSERT_EQ(r.status, Status::kOk) << status_name(r.status);
+      const SetpointInput<double> seen = cast_input<double>(in);
+      const double s0 = static_cast<double>(r.s0);
+      const double h = (seen.s1 - s0) / (points - 1);
+      const double g = grid_argmax(seen, s0, seen.s1, points);
+      ASSERT_NEAR(static_cast<double>(r.setpoint), g, tol + h) << "sigma " << in64.sigma << " rho_e " << in64.rho_e;
+      const int walk = static_cast<int>(std::lround(s0 / 0.005)) + 1;  // Remark 2's grid up to s0
+      ASSERT_LE(r.evaluations, 1 + walk + 2) << "the check failed: golden section ran";
+      if (g > s0 + 2 * h && g < seen.s1 - 2 * h) ++interior;
+    }
+    EXPECT_GT(interior, 400);
+  };
+  check(0.0, 1e-6);
+  check(0.0f, 1e-3);
+}
+
+TEST(RuntimeSetpoint, OneExponentialCheckRefusesAWrongRoot) {
+  // one_exponential_search's root starts from u(s1) = c0 exp(-b0 s1): from it the check
+  // passes (two evaluations); from NaN the root fails, the check refuses it, and golden
+  // section still finds the optimum.
+  int refused = 0;
+  for (const auto& in : one_exponential_problems(300, 28)) {
+    const auto good = optimal_setpoint<double, 0u>(in);
+    ASSERT_EQ(good.status, Status::kOk);
+    if (!(good.setpoint > good.s0 + 0.01 && good.setpoint < in.s1 - 0.01)) continue;
+    const double u_s1 = in.params.c0 * std::exp(-in.params.b0 * in.s1);
+    const auto search = [&](double start, int& evaluations) {
+      double s = 0, kp = 0;
+      evaluations = 0;
+      EXPECT_EQ(detail::one_exponential_search<0u>(in, SetpointOptions<double>{}, good.s0, start, s, kp, evaluations),
+                Status::kOk);
+      return s;
+    };
+    int evaluations = 0;
+    EXPECT_NEAR(search(u_s1, evaluations), good.setpoint, 1e-6);
+    EXPECT_LE(evaluations, 2);
+    EXPECT_NEAR(search(std::numeric_limits<double>::quiet_NaN(), evaluations), good.setpoint, 2e-6);
+    EXPECT_GT(evaluations, 20);  // golden section ran
+    ++refused;
+  }
+  EXPECT_GT(refused, 100);
 }
 
 }  // namespace

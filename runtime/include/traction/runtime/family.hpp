@@ -216,8 +216,11 @@ class Family {
   FamilyValue<T> value(T k, T s) const noexcept {
     const auto& b = cal_.sub;
     const CurveParams<T> half_curvature{b[kA0][2], b[kC0][2], b[kB0][2], b[kC1][2], b[kB1][2], b[kD][2]};
-    const CurveJet<T> j = curve_jet<kJetIndex | kJetIndex2, Terms>(params_at(k), s,
-                                                                   cal_.template params_slope_at<Terms>(k), half_curvature);
+    // q(k) through rows_at, which is inlined, not params_at: the look-up's hot loop saves
+    // a call per evaluation.
+    const CurveJet<T> j = curve_jet<kJetIndex | kJetIndex2, Terms>(
+        cal_.template rows_at<Terms>(k, [](const T(&row)[kSubparamsPerParam], T x) { return detail::quadratic(row, x); }),
+        s, cal_.template params_slope_at<Terms>(k), half_curvature);
     return FamilyValue<T>{j.value, j.dk, j.dkk};
   }
 

@@ -168,47 +168,40 @@ template <typename T, unsigned Terms>
 template <typename T, unsigned Terms>
 LookupResult<T> lookup_curve(const Family<T, Terms>& family, const OperatingPoint<T>& point,
                              LookupMethod method = LookupMethod::kNewton) noexcept {
-  LookupResult<T> r{};
-  r.status = family.status() == Status::kOk ? Status::kOk : Status::kInvalidFamily;
-  if (r.status != Status::kOk) return r;
-  const T s = point.slip;
-  if (!detail::finite(s) || !detail::finite(point.kappa) || !detail::finite(point.rho_e)) {
-    r.status = Status::kNotFinite;
+  // A refusal is a zeroed result with its status (and the evaluations spent); the
+  // accepted one is built once at the end (a zeroed result first costs a memset call).
+  const auto refused = [](Status st, int evaluations) noexcept {
+    LookupResult<T> r{};
+    r.status = st;
+    r.evaluations = evaluations;
     return r;
-  }
+  };
+  if (family.status() != Status::kOk) return refused(Status::kInvalidFamily, 0);
+  const T s = point.slip;
+  if (!detail::all_finite(s, point.kappa, point.rho_e)) return refused(Status::kNotFinite, 0);
   if (!detail::in_range(s, T(0), family.slip_max()) ||
       !detail::in_range(point.kappa, T(-kMaxAbsKappa), T(kMaxAbsKappa)) ||
-      !detail::in_range(point.rho_e, T(0), T(kMaxRho))) {
-    r.status = Status::kOutOfRange;
-    return r;
-  }
+      !detail::in_range(point.rho_e, T(0), T(kMaxRho)))
+    return refused(Status::kOutOfRange, 0);
   const T y = point.kappa + point.rho_e;
   // The ends with their slopes in k: the bracket, and the Newton method's start.
   const FamilyValue<T> first = family.value(T(1), s);
   const FamilyValue<T> last = family.value(T(family.size()), s);
-  r.evaluations = 2;
-  if (last.kappa_prime - first.kappa_prime < family.min_spread()) {
-    r.status = Status::kSlipTooSmall;
-  } else if (y < first.kappa_prime) {
-    r.status = Status::kBelowFamily;
-  } else if (y > last.kappa_prime) {
-    r.status = Status::kAboveFamily;
-  }
-  if (r.status != Status::kOk) return r;
+  int evaluations = 2;
+  if (last.kappa_prime - first.kappa_prime < family.min_spread()) return refused(Status::kSlipTooSmall, evaluations);
+  if (y < first.kappa_prime) return refused(Status::kBelowFamily, evaluations);
+  if (y > last.kappa_prime) return refused(Status::kAboveFamily, evaluations);
 
   T k = T(0);
   if (method == LookupMethod::kScan) {
-    k = detail::scan_index(family, s, y, first.kappa_prime, last.kappa_prime, r.evaluations);
+    k = detail::scan_index(family, s, y, first.kappa_prime, last.kappa_prime, evaluations);
   } else if (y == first.kappa_prime || y == last.kappa_prime) {
     k = y == first.kappa_prime ? T(1) : T(family.size());
   } else {
-    r.status = detail::newton_index(family, s, y, first, last, k, r.evaluations);
-    if (r.status != Status::kOk) return r;
+    const Status st = detail::newton_index(family, s, y, first, last, k, evaluations);
+    if (st != Status::kOk) return refused(st, evaluations);
   }
-  r.index = k;
-  r.params = family.params_at(k);
-  r.kappa_prime = y;
-  return r;
+  return LookupResult<T>{Status::kOk, k, family.params_at(k), y, evaluations};
 }
 
 }  // namespace traction::runtime

@@ -35,26 +35,35 @@
 //
 // Search. J is concave on [s0, s1], so J' = J_s is non-increasing and the maximiser s*
 // is  s0 if J'(s0) <= 0,   s1 if J'(s1) >= 0,   else the root of J' in (s0, s1).
-// Both methods start from this test (so sigma = 1, where J' = kappa_s > 0, gives
-// exactly s1) and keep a bracket [lo, hi] inside [s0, s1] that contains s*, so that
+// Both methods start from the test at s1 (so sigma = 1, where J' = kappa_s > 0, gives
+// exactly s1), test s0 where they need to (s0 exactly when J'(s0) <= 0), and return a
+// point that a sign change of J' shows to be within tolerance of s*:
 //
 //   |setpoint - s*| <= tolerance       (default 1e-6 in double, 1e-3 in float)
 //
 // and the set-point can never leave [s0, s1].
-//   SearchMethod::kNewton         default: Halley's method (Newton's with the second
-//                                 derivative; the enumerator keeps its name) for the
-//                                 root of F = J' D^2, which has the sign and root of J'
-//                                 but not its 1/D^2 pole just left of s0, with analytic
-//                                 derivatives (the same two exp calls as J), inside the
-//                                 bracket (bracketed_newton.hpp: bisection when a step
-//                                 leaves it or stalls; the last point placed a
-//                                 quarter tolerance beyond the target so that the
-//                                 bracket closes from both sides). It stops when the bracket is
-//                                 at most one tolerance wide and returns the point it
-//                                 evaluated last, an end of that bracket, whose kappa'
-//                                 it has: no evaluation for the result. Typically 3-4
-//                                 evaluations in the search, plus 2-3 shared (s1, which
-//                                 also decides kNoTraction, s0 and its slope).
+//   SearchMethod::kNewton         default. For a curve with either held term present
+//                                 (the generic path): Halley's method (Newton's with
+//                                 the second derivative; the enumerator keeps its name)
+//                                 for the root of F = J' D^2, which has the sign and
+//                                 root of J' but not its 1/D^2 pole just left of s0,
+//                                 with analytic derivatives (the same exp calls as J),
+//                                 from one Newton step of ln F's form at s1
+//                                 (log_newton_start), inside the bracket
+//                                 (bracketed_newton.hpp: bisection when a step leaves it
+//                                 or stalls; the last point placed a quarter tolerance
+//                                 beyond the target so that the bracket closes from both
+//                                 sides). It stops when the bracket is at most one
+//                                 tolerance wide and returns the point it evaluated
+//                                 last, whose kappa' it has. Typically 3 evaluations in
+//                                 the search, plus s1's and s0's.
+//                                 For the one-exponential curve (Terms without the
+//                                 second exponential and the linear term, as the
+//                                 compiled-in family): the root of F from a cubic in
+//                                 u = c0 exp(-b0 s) (one_exponential_root: no exp, two
+//                                 logs in float), accepted when F changes sign within
+//                                 tol / 8 of it (two evaluations of F alone); golden
+//                                 section if it does not (never, on the corpus).
 //   SearchMethod::kGoldenSection  the paper's suggestion (Kiefer 1953), for reference:
 //                                 one evaluation of J per step, bracket shrinking by
 //                                 0.618 per step, about 28 steps for 1e-6 on [0, 0.5];
@@ -62,7 +71,8 @@
 //                                 its middle. It compares J values, which agree to
 //                                 rounding within about sqrt(eps) of s*, so it cannot
 //                                 resolve finer than ~1e-8 (double) or ~3e-4 (float);
-//                                 Halley works on the sign of J' and has no such floor.
+//                                 the other methods work on the sign of J' and have no
+//                                 such floor.
 //
 // Terms (model.hpp CurveTerm, all by default): optimal_setpoint<T, Terms> evaluates the
 // curve without the terms Terms holds (compile-time; the supervisor passes its Family's),
@@ -165,7 +175,7 @@ Objective<T> objective(const SetpointInput<T>& in, T s) noexcept {
 //   F'  = sigma D (k2 D + 2 k1^2) + w (rho (k2 (1 - s) - k1) - k1 (D + kappa))
 //   F'' = sigma (k3 D^2 + 6 k1 k2 D + 2 k1^3) + w (rho (k3 (1 - s) - 2 k2) - k2 (D + kappa) - 2 k1^2).
 // kappa' and its slope come along, for the objective at the end and the search's
-// upper bound.
+// upper bound. Derivatives = false: F alone (F' = F'' = 0), where only its sign is asked.
 template <typename T>
 struct SlopeValue {
   RootValue<T> f;  // F, F', F''
@@ -173,7 +183,7 @@ struct SlopeValue {
   T k1;            // kappa'_s(s)
   T k2;            // kappa'_ss(s)
 };
-template <unsigned Terms = kAllTerms, typename T>
+template <unsigned Terms = kAllTerms, bool Derivatives = true, typename T>
 SlopeValue<T> slope(const SetpointInput<T>& in, T s) noexcept {
   // The curve and its first three slip derivatives at s: two exp calls (one when the
   // second exponential is held).
@@ -184,6 +194,7 @@ SlopeValue<T> slope(const SetpointInput<T>& in, T s) noexcept {
   const T w = T(1) - in.sigma;
   const T k1 = c.ds, k2 = c.dss, k3 = c.dsss;
   const T f = in.sigma * k1 * d * d + w * (rho * k1 * (T(1) - s) - kappa * d);
+  if constexpr (!Derivatives) return SlopeValue<T>{RootValue<T>{f, T(0), T(0)}, c.value, k1, T(0)};
   const T df = in.sigma * d * (k2 * d + T(2) * k1 * k1) + w * (rho * (k2 * (T(1) - s) - k1) - k1 * (d + kappa));
   const T ddf = in.sigma * (k3 * d * d + T(6) * k1 * k2 * d + T(2) * k1 * k1 * k1) +
                 w * (rho * (k3 * (T(1) - s) - T(2) * k2) - k2 * (d + kappa) - T(2) * k1 * k1);
@@ -205,9 +216,7 @@ Status check_setpoint_input(const SetpointInput<T>& in, const SetpointOptions<T>
   const CurveParams<T>& q = in.params;
   // One expression, not a loop over a copy of them: at -Os on the M4F gcc copied the
   // nine values to the stack and branched back per value, 3 times the compares' cycles.
-  if (!(finite(q.a0) && finite(q.c0) && finite(q.b0) && finite(q.c1) && finite(q.b1) && finite(q.d) &&
-        finite(in.rho_e) && finite(in.rho_i) && finite(in.sigma)))
-    return Status::kNotFinite;
+  if (!all_finite(q.a0, q.c0, q.b0, q.c1, q.b1, q.d, in.rho_e, in.rho_i, in.sigma)) return Status::kNotFinite;
   const Status st = check_setpoint_options(opt, in.s1);
   if (st != Status::kOk) return st;
   if (!in_range(in.sigma, T(0), T(1)) || !in_range(in.rho_e, T(0), T(kMaxRho)) ||
@@ -339,6 +348,95 @@ Status golden_search(const SetpointInput<T>& in, T tol, T& lo, T& hi, int& evalu
   return hi - lo <= T(2) * tol ? Status::kOk : Status::kNotConverged;
 }
 
+// Whether Terms leaves the one-exponential curve kappa' = a0 - c0 exp(-b0 s) (no second
+// exponential, no linear term), the compiled-in family's, for which the search below
+// needs no curve evaluation to find the root.
+template <unsigned Terms>
+constexpr bool one_exponential() noexcept {
+  return (Terms & (kTermSecondExp | kTermLinear)) == 0u;
+}
+
+// The root of F for the one-exponential curve, without exp. In u = c0 exp(-b0 s), which
+// falls from u(s0) to u(s1), k1 = b0 u, D = A - u and kappa = K - u (A = a0 + rho_i,
+// K = a0 - rho_e), so F is a cubic in u but for its (1 - s) factor, s = ln(c0 / u) / b0:
+//   F = sigma b0 u (A - u)^2 + w rho b0 u (1 - s) - w (K - u)(A - u).
+// With (1 - s) held at a guess t, F is the cubic
+//   P(u; t) = sigma b0 u^3 - (2 sigma b0 A + w) u^2 + (sigma b0 A^2 + w (K + A) + w rho b0 (1 - t)) u - w K A,
+// whose root u(t) near the last one (Halley's method, from u(s1): a few multiplications)
+// gives phi(t) = ln(c0 / u(t)) / b0, one log. s* is the fixed point of phi, and
+// phi'(t) = -w rho / P'(u(t)) (implicit differentiation) is at hand, so each step is
+// Newton's on phi(t) - t:  t <- t + (phi(t) - t) / (1 - phi'(t)).  Measured on 100 000
+// interior optima of the corpus: within 1.3e-6 in float after two steps from t = s1
+// (0.006 after one), so that the set-point's check (one_exponential_search) passes
+// everywhere. A failed step gives NaN or a poor value, which the caller's check refuses.
+// u_s1 = c0 exp(-b0 s1) = a0 - kappa'(s1).
+template <typename T>
+T one_exponential_root(const SetpointInput<T>& in, T u_s1) noexcept {
+  const CurveParams<T>& q = in.params;
+  const T w = T(1) - in.sigma;
+  const T a = q.a0 + in.rho_i;
+  const T k = q.a0 - in.rho_e;
+  const T p3 = in.sigma * q.b0;
+  const T p2 = -(T(2) * p3 * a + w);
+  const T p0 = -w * k * a;
+  const T p1_held = p3 * a * a + w * (k + a);
+  const T w_rho = w * (in.rho_e + in.rho_i);
+  const T inv_b = T(1) / q.b0;
+  const T inv_c = T(1) / q.c0;
+  constexpr int kSteps = sizeof(T) >= sizeof(double) ? 3 : 2;  // double: to its 1e-6 tolerance
+  T u = u_s1;
+  T t = in.s1;
+  for (int j = 0; j < kSteps; ++j) {
+    const T p1 = p1_held + w_rho * q.b0 * (T(1) - t);
+    T dp = T(0);
+    for (int i = 0; i < (j == 0 ? 3 : 2); ++i) {
+      const T p = ((p3 * u + p2) * u + p1) * u + p0;
+      dp = (T(3) * p3 * u + T(2) * p2) * u + p1;
+      u -= T(2) * p * dp / (T(2) * dp * dp - p * (T(6) * p3 * u + T(2) * p2));
+    }
+    dp = (T(3) * p3 * u + T(2) * p2) * u + p1;
+    const T phi = -logarithm(u * inv_c) * inv_b;
+    t += (phi - t) * dp / (dp + w_rho);
+  }
+  return t;
+}
+
+// The search for the one-exponential curve, F(s1) < 0 known. kNewton: x, the root above,
+// is checked: F(x - delta) > 0 > F(x + delta), delta = tol / 8 (two evaluations of F's
+// sign; F(s1) < 0 stands in past s1), puts s* in (x - delta, x + delta), so x - delta,
+// whose kappa' the check has, is within 2 delta = tol / 4 of it. At x - delta <= s0 the
+// check is at s0, and F(s0) <= 0 makes s0 the optimum, as in Halley's search. When the
+// check fails (on none of the corpus' points: the root is within 1.3e-6, delta 1.25e-4
+// in float), and for kGoldenSection, golden section on [s0, s1], kappa' left to the caller
+// (NaN).
+template <unsigned Terms, typename T>
+Status one_exponential_search(const SetpointInput<T>& in, const SetpointOptions<T>& opt, T s0, T u_s1, T& s, T& kp,
+                              int& evaluations) noexcept {
+  const bool newton = opt.method == SearchMethod::kNewton;
+  const T delta = opt.tolerance / T(8);
+  T x = s0;
+  if (newton) {
+    x = one_exponential_root(in, u_s1);
+    if (!(x > s0)) x = s0;  // NaN too
+    if (!(x < in.s1)) x = in.s1;
+  }
+  s = x - delta > s0 ? x - delta : s0;
+  const SlopeValue<T> at_left = slope<Terms, false>(in, s);
+  ++evaluations;
+  kp = at_left.kappa_prime;
+  if (s == s0 && !(at_left.f.g > T(0))) return Status::kOk;
+  if (newton && at_left.f.g > T(0)) {
+    if (!(x + delta < in.s1)) return Status::kOk;
+    ++evaluations;
+    if (slope<Terms, false>(in, x + delta).f.g < T(0)) return Status::kOk;
+  }
+  T lo = s0, hi = in.s1;
+  const Status st = golden_search<Terms>(in, opt.tolerance, lo, hi, evaluations);
+  s = lo + (hi - lo) / T(2);
+  kp = std::numeric_limits<T>::quiet_NaN();
+  return st;
+}
+
 }  // namespace detail
 
 template <typename T, unsigned Terms = kAllTerms>
@@ -350,7 +448,9 @@ SetpointResult<T> optimal_setpoint(const SetpointInput<T>& in,
   if (r.status != Status::kOk) return r;
 
   // The slope at s1 also answers condition 3 (kNoTraction): one evaluation for both.
-  const detail::SlopeValue<T> at_s1 = detail::slope<Terms>(in, in.s1);
+  // The one-exponential search asks only F's sign there.
+  constexpr bool one_exp = detail::one_exponential<Terms>();
+  const detail::SlopeValue<T> at_s1 = detail::slope<Terms, !one_exp>(in, in.s1);
   ++r.evaluations;
   if (!(at_s1.kappa_prime + in.rho_i > T(0))) {
     r.status = Status::kNoTraction;
@@ -362,7 +462,15 @@ SetpointResult<T> optimal_setpoint(const SetpointInput<T>& in,
   // The set-point and kappa' there (NaN: not evaluated yet).
   T s = lo;
   T kp = std::numeric_limits<T>::quiet_NaN();
-  if (lo < hi) {
+  if constexpr (one_exp) {
+    if (lo < hi && !(at_s1.f.g < T(0))) {
+      s = hi;
+      kp = at_s1.kappa_prime;
+    } else if (lo < hi) {
+      r.status = detail::one_exponential_search<Terms>(in, options, lo, in.params.a0 - at_s1.kappa_prime, s, kp,
+                                                       r.evaluations);
+    }
+  } else if (lo < hi) {
     const detail::SlopeValue<T> at_hi = hi == in.s1 ? at_s1 : detail::slope<Terms>(in, hi);
     if (hi != in.s1) ++r.evaluations;
     if (!(at_hi.f.g < T(0))) {

@@ -157,6 +157,13 @@ template <typename T>
 inline bool finite(T x) noexcept {
   return std::isfinite(x);
 }
+// Whether all are finite, in one comparison: 0 x is +-0 for a finite x and NaN for an
+// infinite or NaN one, and a sum of them is 0 only if every term is (on the M4F a
+// multiply-add each, where finite() costs an abs, a compare and a branch each).
+template <typename T, typename... More>
+inline bool all_finite(T x, More... more) noexcept {
+  return ((T(0) * x) + ... + (T(0) * more)) == T(0);
+}
 }  // namespace detail
 
 }  // namespace traction::runtime
