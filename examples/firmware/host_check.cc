@@ -18,7 +18,8 @@
 //       kStackBudget.
 //   traction_firmware_check cycles OUT REGIONS
 //       REGIONS from scripts/firmware-cost (per measured region of an instruction trace
-//       of the same image run with "trace": an "r INSTRUCTIONS CYCLES" line, then one
+//       of the same image run with "trace": an "r INSTRUCTIONS CYCLES FAVOURABLE" line
+//       (the estimate, and the TRM's favourable case beside it), then one
 //       "f CYCLES CALLS FUNCTION" line per function it ran in): pairs them with OUT's
 //       counts, which must be equal, and prints the cycle estimate, how it compares with
 //       the 20 us target (reported, not asserted), and where the cycles of the worst
@@ -465,7 +466,7 @@ int check_cycles(const Input& out, const Input& regions) {
       items.push_back({!default_ok ? kOther : key == "p" ? kLookupSetpoint : kBothLookupSetpoint, f.u(14)});
     }
   }
-  double worst[kClasses] = {}, total_cycles = 0, total_n = 0;
+  double worst[kClasses] = {}, worst_fast[kClasses] = {}, total_cycles = 0, total_n = 0;
   std::uint32_t worst_n[kClasses] = {};
   long count[kClasses] = {};
   // The worst look-up + set-point's functions: (cycles, calls, name), and the region's
@@ -479,15 +480,17 @@ int check_cycles(const Input& out, const Input& regions) {
   for (std::size_t i = 0; i < regions.lines.size(); ++i) {
     const Fields f{regions, i};
     if (f.f()[0] != "r") continue;
-    f.need(3);
+    f.need(4);
     if (region >= items.size()) bad(regions.path, regions.numbers[i], "more regions than the report has");
     const std::uint32_t n = f.u(1) - overhead;
     const double cycles = static_cast<double>(f.u(2));
+    const double fast = static_cast<double>(f.u(3));  // the favourable case
     const Item& item = items[region++];
     if (n != item.count) c.fail("region %zu: %u instructions in the trace, %u by the counter", region - 1, n, item.count);
     const Class k = item.cls;
     if (k == kOther) continue;
     ++count[k];
+    worst_fast[k] = std::max(worst_fast[k], fast);
     if (k == kReplan || k == kLookupSetpoint) total_cycles += cycles, total_n += f.u(1);
     if (cycles > worst[k]) {
       worst[k] = cycles, worst_n[k] = n;
@@ -507,8 +510,8 @@ int check_cycles(const Input& out, const Input& regions) {
   std::printf("estimated cycles (Cortex-M4F timings, see scripts/firmware-cost); re-plans and look-ups: %.2f cycles per instruction\n",
               total_n > 0 ? total_cycles / total_n : 0.0);
   for (int k = kCollecting; k < kClasses; ++k)
-    std::printf("  %-40s %5ld calls: worst %5u instructions, %6.0f cycles = %5.1f us at 168 MHz\n", names[k], count[k],
-                worst_n[k], worst[k], worst[k] / kClockHz * 1e6);
+    std::printf("  %-40s %5ld calls: worst %5u instructions, %6.0f cycles = %5.1f us at 168 MHz (favourable case %4.1f us)\n",
+                names[k], count[k], worst_n[k], worst[k], worst[k] / kClockHz * 1e6, worst_fast[k] / kClockHz * 1e6);
   // A figure to report against its target, not a pass/fail check (timing is measured,
   // never asserted); the exit status says whether the trace and the counter agreed.
   const double us = worst[kLookupSetpoint] / kClockHz * 1e6;
