@@ -92,6 +92,25 @@ void BM_RuntimeLookupAndSetpoint(benchmark::State& state) {
   }
 }
 
+// The same as the firmware runs it: the compiled-in family with its held terms compiled
+// out (GeneratedFamily; for the shipped table the one-exponential search), Newton + Newton.
+template <typename T>
+void BM_RuntimeCompiledLookupAndSetpoint(benchmark::State& state) {
+  const Inputs<T>& in = inputs<T>();
+  static const auto family = rt::GeneratedFamily<T>::make(rt::generated_calibration<T>());
+  int i = 0, evaluations = 0;
+  for (auto _ : state) {
+    const rt::OperatingPoint<T>& p = in.points[i];
+    const auto found = rt::lookup_curve(family, p);
+    const auto sp = rt::optimal_setpoint<T, rt::generated_terms()>(
+        rt::SetpointInput<T>{found.params, p.rho_e, T(0.04), T(0.25), family.slip_max()});
+    benchmark::DoNotOptimize(sp);
+    evaluations += found.evaluations + sp.evaluations;
+    i = (i + 1) % kPoints;
+  }
+  state.counters["evaluations"] = benchmark::Counter(evaluations, benchmark::Counter::kAvgIterations);
+}
+
 // One control period of the supervisor: `update` forces a look-up every period (every
 // point differs from the last by more than delta_kappa = 0); otherwise the usual case,
 // nothing to do.
@@ -161,6 +180,8 @@ BENCHMARK(BM_RuntimeLookupAndSetpoint<double, LookupMethod::kScan, SearchMethod:
 BENCHMARK(BM_RuntimeLookupAndSetpoint<double, LookupMethod::kNewton, SearchMethod::kNewton>);
 BENCHMARK(BM_RuntimeLookupAndSetpoint<float, LookupMethod::kScan, SearchMethod::kGoldenSection>);
 BENCHMARK(BM_RuntimeLookupAndSetpoint<float, LookupMethod::kNewton, SearchMethod::kNewton>);
+BENCHMARK(BM_RuntimeCompiledLookupAndSetpoint<double>);
+BENCHMARK(BM_RuntimeCompiledLookupAndSetpoint<float>);
 BENCHMARK(BM_RuntimeSupervisorStep<double>)->ArgName("update")->Arg(0)->Arg(1);
 BENCHMARK(BM_RuntimeSupervisorStep<float>)->ArgName("update")->Arg(0)->Arg(1);
 BENCHMARK(BM_RuntimeWindowFit<double>);
