@@ -56,7 +56,15 @@ void exercise(const rt::Family<T>& family, Reader& in) {
     for (rt::SearchMethod sm : {rt::SearchMethod::kNewton, rt::SearchMethod::kGoldenSection}) {
       rt::SetpointOptions<T> opt;
       opt.method = sm;
-      const auto r = rt::optimal_setpoint<T>({look.params, op.rho_e, rho_i, sigma, s1}, opt);
+      const rt::SetpointInput<T> sp_in{look.params, op.rho_e, rho_i, sigma, s1};
+      const auto r = rt::optimal_setpoint<T>(sp_in, opt);
+      // A one-exponential curve also through the search GeneratedFamily uses: the same
+      // status, and a set-point in range.
+      if (rt::fits_terms<0u>(look.params)) {
+        const auto r0 = rt::optimal_setpoint<T, 0u>(sp_in, opt);
+        require(r0.status == r.status);
+        require(r0.status != rt::Status::kOk || (std::isfinite(r0.setpoint) && r0.setpoint >= r0.s0 && r0.setpoint <= s1));
+      }
       if (r.status != rt::Status::kOk) continue;
       require(std::isfinite(r.setpoint) && r.setpoint >= r.s0 && r.setpoint <= s1);
     }

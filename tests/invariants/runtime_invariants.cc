@@ -57,7 +57,7 @@ T draw(std::mt19937_64& rng, T lo, T hi) {
 }
 
 struct Counts {
-  long lookups = 0, upd_con = 0, setpoints = 0, steps = 0, updates = 0;
+  long lookups = 0, upd_con = 0, setpoints = 0, one_exponential = 0, steps = 0, updates = 0;
   long fits = 0, fits_ok = 0, window_updates = 0;
   long kalman_samples = 0, kalman_valid = 0;
 };
@@ -175,7 +175,20 @@ bool run(long count, std::uint64_t seed, Counts& c) {
       }
       rt::SetpointOptions<T> opt;
       opt.method = (i & 2) ? rt::SearchMethod::kGoldenSection : rt::SearchMethod::kNewton;
-      const auto r = rt::optimal_setpoint<T>({look.params, op.rho_e, draw<T>(rng, T(0), T(0.1)), draw<T>(rng, T(0), T(1)), s1}, opt);
+      const rt::SetpointInput<T> sp_in{look.params, op.rho_e, draw<T>(rng, T(0), T(0.1)), draw<T>(rng, T(0), T(1)), s1};
+      const auto r = rt::optimal_setpoint<T>(sp_in, opt);
+      // The compiled-in family's one-exponential search on the same problem: the same
+      // status, a set-point in range.
+      if (rt::fits_terms<0u>(look.params)) {
+        const auto r0 = rt::optimal_setpoint<T, 0u>(sp_in, opt);
+        ++c.one_exponential;
+        if (r0.status != r.status || (r0.status == rt::Status::kOk && !(std::isfinite(r0.setpoint) && r0.setpoint >= r0.s0 &&
+                                                                          r0.setpoint <= s1))) {
+          std::printf("set-point %ld: one-exponential search %s, %g; Halley's %s\n", i, rt::status_name(r0.status),
+                      static_cast<double>(r0.setpoint), rt::status_name(r.status));
+          return false;
+        }
+      }
       if (r.status == rt::Status::kOk) {
         ++c.setpoints;
         if (!(std::isfinite(r.setpoint) && r.s0 >= T(0) && r.setpoint >= r.s0 && r.setpoint <= s1)) {
@@ -233,10 +246,11 @@ int main(int argc, char** argv) {
   const bool ok_d = run<double>(count / 2, 1, d);
   const bool ok_f = ok_d && run<float>(count - count / 2, 2, f);
   for (const auto& [name, c] : {std::pair<const char*, Counts&>{"double", d}, {"float", f}}) {
-    std::printf("%-6s: %ld look-ups (%ld with UPD_CON = 1), %ld set-points, %ld supervisor steps (%ld updates; "
-                "window supervisor: %ld updates), %ld window fits (%ld kOk), %ld Kalman samples (%ld valid)\n",
-                name, c.lookups, c.upd_con, c.setpoints, c.steps, c.updates, c.window_updates, c.fits, c.fits_ok,
-                c.kalman_samples, c.kalman_valid);
+    std::printf("%-6s: %ld look-ups (%ld with UPD_CON = 1), %ld set-points (%ld also by the one-exponential search), "
+                "%ld supervisor steps (%ld updates; window supervisor: %ld updates), %ld window fits (%ld kOk), %ld Kalman "
+                "samples (%ld valid)\n",
+                name, c.lookups, c.upd_con, c.setpoints, c.one_exponential, c.steps, c.updates, c.window_updates, c.fits,
+                c.fits_ok, c.kalman_samples, c.kalman_valid);
   }
   const bool ok = ok_d && ok_f;
   std::printf("%d passed, %d failed\n", ok ? 1 : 0, ok ? 0 : 1);
