@@ -254,19 +254,24 @@ TEST(RuntimeSetpoint, BadInputsGiveAStatusNeverANumber) {
   expect_no_number(optimal_setpoint(good, opt), Status::kOutOfRange);
 }
 
+template <typename T, typename U>
+SetpointInput<T> cast_input(const SetpointInput<U>& in) {
+  SetpointInput<T> out{};
+  for (int i = 0; i < kParamCount; ++i) out.params[i] = static_cast<T>(in.params[i]);
+  out.rho_e = static_cast<T>(in.rho_e);
+  out.rho_i = static_cast<T>(in.rho_i);
+  out.sigma = static_cast<T>(in.sigma);
+  out.s1 = static_cast<T>(in.s1);
+  return out;
+}
+
 TEST(RuntimeSetpoint, FloatAgreesWithDouble) {
   for (SearchMethod m : {SearchMethod::kNewton, SearchMethod::kGoldenSection}) {
     SetpointOptions<float> opt;
     opt.method = m;
     for (const auto& in : random_problems(2000, 26)) {
       const auto rd = optimal_setpoint(in);
-      SetpointInput<float> inf{};
-      for (int i = 0; i < kParamCount; ++i) inf.params[i] = static_cast<float>(in.params[i]);
-      inf.rho_e = static_cast<float>(in.rho_e);
-      inf.rho_i = static_cast<float>(in.rho_i);
-      inf.sigma = static_cast<float>(in.sigma);
-      inf.s1 = static_cast<float>(in.s1);
-      const auto rf = optimal_setpoint(inf, opt);
+      const auto rf = optimal_setpoint(cast_input<float>(in), opt);
       ASSERT_EQ(rf.status, Status::kOk) << status_name(rf.status);
       EXPECT_NEAR(rf.setpoint, rd.setpoint, default_setpoint_tolerance<float>() + 1e-6)
           << "sigma " << in.sigma;
@@ -306,16 +311,6 @@ std::vector<SetpointInput<double>> one_exponential_problems(int count, unsigned 
   return out;
 }
 
-template <typename T, typename U>
-SetpointInput<T> cast_input(const SetpointInput<U>& in) {
-  SetpointInput<T> out{};
-  for (int i = 0; i < kParamCount; ++i) out.params[i] = static_cast<T>(in.params[i]);
-  out.rho_e = static_cast<T>(in.rho_e);
-  out.rho_i = static_cast<T>(in.rho_i);
-  out.sigma = static_cast<T>(in.sigma);
-  out.s1 = static_cast<T>(in.s1);
-  return out;
-}
 
 TEST(RuntimeSetpoint, OneExponentialSearchMatchesADenseGridAndItsCheckHolds) {
   // The reference is the grid's argmax of J in double on the problem as the type sees

@@ -77,26 +77,16 @@ inline float logarithm_float(float x) noexcept {
   return (ln_m + e * -2.12194440e-4f) + e * 0.693359375f;  // ln2 split as for exp
 }
 
-// exp(x): exponential_float in float, std::exp otherwise.
+// exp(x) and ln(x): the float versions above in float, the standard library's otherwise.
 template <typename T>
 inline T exponential(T x) noexcept {
-  if constexpr (std::is_same_v<T, float>) {
-    return exponential_float(x);
-  } else {
-    using std::exp;
-    return exp(x);
-  }
+  using std::exp;
+  if constexpr (std::is_same_v<T, float>) return exponential_float(x); else return exp(x);
 }
-
-// ln(x): logarithm_float in float, std::log otherwise.
 template <typename T>
 inline T logarithm(T x) noexcept {
-  if constexpr (std::is_same_v<T, float>) {
-    return logarithm_float(x);
-  } else {
-    using std::log;
-    return log(x);
-  }
+  using std::log;
+  if constexpr (std::is_same_v<T, float>) return logarithm_float(x); else return log(x);
 }
 
 }  // namespace traction::runtime::detail
