@@ -246,10 +246,10 @@ int main(int argc, char** argv) {
   const bool ok_d = run<double>(count / 2, 1, d);
   const bool ok_f = ok_d && run<float>(count - count / 2, 2, f);
   for (const auto& [name, c] : {std::pair<const char*, Counts&>{"double", d}, {"float", f}}) {
-    std::printf("%-6s: %ld look-ups (%ld with UPD_CON = 1), %ld set-points (%ld also by the one-exponential search), "
+    std::printf("%-6s: %ld look-ups (%ld with UPD_CON = 1, %ld of them searched both ways: the same status), %ld set-points, "
                 "%ld supervisor steps (%ld updates; window supervisor: %ld updates), %ld window fits (%ld kOk), %ld Kalman "
                 "samples (%ld valid)\n",
-                name, c.lookups, c.upd_con, c.setpoints, c.one_exponential, c.steps, c.updates, c.window_updates, c.fits,
+                name, c.lookups, c.upd_con, c.one_exponential, c.setpoints, c.steps, c.updates, c.window_updates, c.fits,
                 c.fits_ok, c.kalman_samples, c.kalman_valid);
   }
   const bool ok = ok_d && ok_f;
