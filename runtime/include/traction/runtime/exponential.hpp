@@ -1,6 +1,6 @@
 #pragma once
-// exp(x) for the curve model (and ln(x) for the set-point's start): std::exp in double, and in float a branch-light version
-// for the Cortex-M4F, whose newlib expf (fdlibm's, behind an errno wrapper) costs about
+// exp(x) for the curve model, and ln(x) for the set-point search: std::exp and std::log
+// in double, and in float a branch-light exp for the Cortex-M4F, whose newlib expf (fdlibm's, behind an errno wrapper) costs about
 // 57 instructions a call; a look-up + set-point needs about 25 of them.
 //
 // Float method (Cody & Waite reduction, Cephes' expf polynomial, S. Moshier):

@@ -365,10 +365,12 @@ constexpr bool one_exponential() noexcept {
 // whose root u(t) near the last one (Halley's method, from u(s1): a few multiplications)
 // gives phi(t) = ln(c0 / u(t)) / b0, one log. s* is the fixed point of phi, and
 // phi'(t) = -w rho / P'(u(t)) (implicit differentiation) is at hand, so each step is
-// Newton's on phi(t) - t:  t <- t + (phi(t) - t) / (1 - phi'(t)).  Measured on 100 000
-// interior optima of the corpus: within 1.3e-6 in float after two steps from t = s1
-// (0.006 after one), so that the set-point's check (one_exponential_search) passes
-// everywhere. A failed step gives NaN or a poor value, which the caller's check refuses.
+// Newton's on phi(t) - t:  t <- t + (phi(t) - t) / (1 - phi'(t)).  Measured (host, about
+// 100 000 interior optima of the sweep's kinds, against golden section at 1e-9): within
+// 1.3e-6 in float after two steps from t = s1 (0.006 after one), far inside the check of
+// one_exponential_search (RuntimeSetpoint.OneExponentialSearchMatchesADenseGridAndItsCheckHolds
+// asserts the check never fails there). A failed step gives NaN or a poor value, which the
+// caller's check refuses.
 // u_s1 = c0 exp(-b0 s1) = a0 - kappa'(s1).
 template <typename T>
 T one_exponential_root(const SetpointInput<T>& in, T u_s1) noexcept {
@@ -388,6 +390,7 @@ T one_exponential_root(const SetpointInput<T>& in, T u_s1) noexcept {
   T t = in.s1;
   for (int j = 0; j < kSteps; ++j) {
     const T p1 = p1_held + w_rho * q.b0 * (T(1) - t);
+    // P'(u) written out twice: as a lambda gcc at -Os called it, 200 cycles more.
     T dp = T(0);
     for (int i = 0; i < (j == 0 ? 3 : 2); ++i) {
       const T p = ((p3 * u + p2) * u + p1) * u + p0;
