@@ -1,7 +1,8 @@
 // Optimal set-point: against a dense grid and against NLopt on random curves,
 // strategies and rolling resistances; the special strategies; Theorem 1's conditions;
 // bad inputs; the one-exponential search (no second exponential, no linear term) against
-// the dense grid, and its check against a wrong root.
+// the dense grid, and its check against a wrong root; steep and outsized curves, where
+// the searches must still converge.
 
 #include <gtest/gtest.h>
 
@@ -19,9 +20,10 @@ namespace traction::runtime {
 namespace {
 
 // J(s) written out from model.hpp, independently of setpoint.hpp's derivatives.
-double objective(const SetpointInput<double>& in, double s) {
+template <typename T>
+T objective(const SetpointInput<T>& in, T s) {
   return in.sigma * net_traction_ratio(in.params, s, in.rho_e) +
-         (1.0 - in.sigma) * traction_efficiency(in.params, s, in.rho_e, in.rho_i);
+         (T(1) - in.sigma) * traction_efficiency(in.params, s, in.rho_e, in.rho_i);
 }
 
 // Random problems: members of the compiled family, of the test families and of random
@@ -44,11 +46,12 @@ std::vector<SetpointInput<double>> random_problems(int count, unsigned seed) {
   return out;
 }
 
-double grid_argmax(const SetpointInput<double>& in, double lo, double hi, int points) {
-  double best_s = lo, best = -std::numeric_limits<double>::infinity();
+template <typename T>
+T grid_argmax(const SetpointInput<T>& in, T lo, T hi, int points) {
+  T best_s = lo, best = -std::numeric_limits<T>::infinity();
   for (int i = 0; i < points; ++i) {
-    const double s = lo + (hi - lo) * i / (points - 1);
-    const double j = objective(in, s);
+    const T s = lo + (hi - lo) * i / (points - 1);
+    const T j = objective(in, s);
     if (j > best) {
       best = j;
       best_s = s;
@@ -365,6 +368,66 @@ TEST(RuntimeSetpoint, OneExponentialCheckRefusesAWrongRoot) {
     ++refused;
   }
   EXPECT_GT(refused, 100);
+}
+
+TEST(RuntimeSetpoint, SteepAndOutsizedCurvesConvergeInBothSearches) {
+  // Curves far outside the calibrated ones (b0 up to 1e8, a0 and c0 up to 1e6): F falls
+  // by hundreds of orders of magnitude within [s0, s1] and its slope underflows to 0 far
+  // from the root. Halley's search must still converge (fuzz_runtime found it running
+  // out of iterations half a tolerance at a time), agree with the one-exponential search
+  // on the status, and in double find the optimum of a two-level dense grid of J in long
+  // double (in double, J's rounding at a0 = 1e6 moves a grid's argmax past tol).
+  std::mt19937 rng(29);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const auto log_uniform = [&](double lo, double hi) { return lo * std::pow(hi / lo, u(rng)); };
+  const int points = 4001;
+  const auto check = [&](auto zero, double tol) {
+    using T = decltype(zero);
+    constexpr bool kAccurate = sizeof(T) >= sizeof(double);
+    int ok = 0;
+    for (int i = 0; i < 400; ++i) {
+      const SetpointInput<double> in64{{log_uniform(1e-3, 1e6), log_uniform(1e-3, 1e6), log_uniform(10.0, 1e8), 0, 0, 0},
+                                       i % 4 == 0 ? 0.0 : u(rng), i % 3 == 0 ? 0.0 : 0.5 * u(rng),
+                                       i % 5 == 0 ? 0.0 : u(rng), 0.1 + 0.8 * u(rng)};
+      const SetpointInput<T> in = cast_input<T>(in64);
+      const SetpointInput<long double> seen = cast_input<long double>(in);
+      long double fine = 0, slack = 0;  // the grid's optimum and its resolution plus tol
+      for (SearchMethod method : {SearchMethod::kNewton, SearchMethod::kGoldenSection}) {
+        SetpointOptions<T> opt;
+        opt.method = method;
+        const SetpointResult<T> generic = optimal_setpoint<T>(in, opt);
+        const SetpointResult<T> one = optimal_setpoint<T, 0u>(in, opt);
+        ASSERT_EQ(generic.status, one.status) << "a0 " << in64.params.a0 << " b0 " << in64.params.b0;
+        if (generic.status == Status::kNoTraction) break;
+        ASSERT_EQ(generic.status, Status::kOk) << status_name(generic.status) << " b0 " << in64.params.b0;
+        ++ok;
+        if (!kAccurate) continue;
+        if (method == SearchMethod::kNewton) {  // J is unimodal: the optimum is within h of the coarse one
+          const long double s0 = generic.s0, h = (seen.s1 - s0) / (points - 1);
+          const long double coarse = grid_argmax(seen, s0, seen.s1, points);
+          const long double lo = std::max(s0, coarse - 2 * h), hi = std::min(seen.s1, coarse + 2 * h);
+          fine = grid_argmax(seen, lo, hi, points);
+          slack = tol + (hi - lo) / (points - 1);
+        }
+        for (const SetpointResult<T>& r : {generic, one}) {
+          const bool within = std::fabs(r.setpoint - fine) <= slack;
+          // Golden section compares J in double: at a0 = 1e4 its rounding hides a flat
+          // maximum's position, so there its resolution is a few ulps of J, not tol.
+          const long double j_fine = objective(seen, fine);
+          const bool as_good = method == SearchMethod::kGoldenSection &&
+                               objective(seen, static_cast<long double>(r.setpoint)) >=
+                                   j_fine - 8 * std::numeric_limits<double>::epsilon() * std::fabs(j_fine);
+          ASSERT_TRUE(within || as_good) << "a0 " << in64.params.a0 << " b0 " << in64.params.b0 << " method "
+                                         << static_cast<int>(method) << " set-point " << r.setpoint << " grid " << fine;
+        }
+      }
+    }
+    EXPECT_GT(ok, 600);
+  };
+  check(0.0, 1e-6);
+  // Float: statuses and convergence only; at a0 = 1e6 F's terms cancel below float's
+  // resolution, so its root is not the grid's.
+  check(0.0f, 1e-3);
 }
 
 }  // namespace

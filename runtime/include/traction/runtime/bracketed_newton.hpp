@@ -14,7 +14,8 @@
 //     they stay inside the bracket and at most halve the step before last, and bisects
 //     otherwise, so the worst case is bisection's log2((hi - lo) / tol) steps;
 //   - when a step gets shorter than the tolerance, evaluates half a tolerance beyond the
-//     step's target instead, so that the bracket closes from both sides;
+//     step's target instead, so that the bracket closes from both sides, and bisects next
+//     if that probe did not cross the root;
 // and stops when the bracket is at most 2 tol wide (the root is then within tol of
 // its middle) or |g| <= noise (the sign of g is rounding). Every point it evaluates is
 // strictly inside the bracket, so it can never return a value outside [lo, hi].
@@ -57,6 +58,9 @@ template <typename T, typename G>
   const auto inside = [&](T x) { return x > lo && x < hi; };
   T x = inside(start) ? start : lo + (hi - lo) / T(2);
   T last_step = hi - lo;
+  // After a step to half a tolerance beyond the target: the sign of g where it was taken
+  // (+1 or -1); 0 otherwise.
+  int probe = 0;
   for (int it = 0; it < max_iterations; ++it) {
     const RootValue<T> v = g(x);
     ++evaluations;
@@ -71,12 +75,18 @@ template <typename T, typename G>
     if (!(den >= newton / T(2))) den = newton;  // Halley's correction at most doubles the step
     const T step = -T(2) * v.g * v.slope / den;
     T next = x + step;
-    if (!(v.slope > T(0)) || !(T(2) * fabs(step) <= fabs(last_step))) {
+    // A probe that did not cross the root shows the model's step is not to be trusted:
+    // where g's slope underflows (an exponential far from its root) the step stays below
+    // the tolerance and would crawl half a tolerance at a time, out of iterations.
+    const bool probe_failed = probe != 0 && (v.g > T(0)) == (probe > 0);
+    probe = 0;
+    if (!(v.slope > T(0)) || !(T(2) * fabs(step) <= fabs(last_step)) || probe_failed) {
       next = lo + (hi - lo) / T(2);  // no usable step (NaN, wrong slope) or too slow: bisect
     } else if (fabs(step) < tol) {
       // Half a tolerance beyond the target, on the root's side (g rises through it): the
       // target itself may round to x when the step is below x's resolution.
       next += v.g > T(0) ? -tol / T(2) : tol / T(2);
+      probe = v.g > T(0) ? 1 : -1;
     }
     if (!inside(next)) next = lo + (hi - lo) / T(2);
     last_step = next - x;
