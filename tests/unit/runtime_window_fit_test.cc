@@ -1,7 +1,7 @@
 // Multi-point curve identification (runtime/window_fit.hpp) against independent
 // references: the curve and rho_e the points were made from, the arg-min of S(k) on a
 // dense grid over k, means computed here, Monte Carlo spreads; float and double; bad
-// input of every kind.
+// input of every kind, and figures that would overflow.
 
 #include <gtest/gtest.h>
 
@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "runtime_test_families.hpp"
+#include "traction/runtime/generated_calibration.hpp"
 #include "traction/runtime/window_fit.hpp"
 
 namespace traction::runtime {
@@ -293,6 +294,42 @@ TYPED_TEST(WindowFitTest, RejectsBadInput) {
   EXPECT_EQ(with([](auto& o) { o.scale_floor = T(0); }), Status::kOutOfRange);
   EXPECT_EQ(with([](auto& o) { o.min_points = 2; }), Status::kOutOfRange);
   EXPECT_EQ(with([](auto& o) { o.min_points = kMaxWindowPoints + 1; }), Status::kOutOfRange);
+}
+
+TEST(WindowFit, FiguresThatOverflowAreAStatusNotInfinity) {
+  // A family that Family::make accepts (finite, non-negative, rising in k) but whose
+  // values reach 1e285 at small slips: the residuals' squares overflow. fuzz_runtime
+  // found fit_window returning kOk with rms = inf here.
+  Calibration<double> cal = generated_calibration<double>();
+  const double sub[kParamCount][kSubparamsPerParam] = {{2.9754716248723409e-131, -5404319552844608, 8.798873954025086e+151},
+                                                       {4.6097524162811608e+285, 1.7566958106256954e-307, 0},
+                                                       {10.000000000114142, 28.800006044839563, 0.0025000000000000001},
+                                                       {0, 1.7292297604443629e-322, 0},
+                                                       {0, 0, 0},
+                                                       {0, 3.5052305278637283e-33, -1.0296821931820596e-86}};
+  for (int i = 0; i < kParamCount; ++i)
+    for (int j = 0; j < kSubparamsPerParam; ++j) cal.sub[i][j] = sub[i][j];
+  cal.n = 234;
+  cal.s1 = 0.50000000000640277;
+  const auto fam = Family<double>::make(cal);
+  ASSERT_TRUE(fam.ok()) << status_name(fam.status());
+  PointWindow<double, 8> w;
+  for (const WindowPoint<double>& p : std::vector<WindowPoint<double>>{{0.15, 0.45, 0.07},
+                                                                       {0.04, 0.25, 0.001},
+                                                                       {0.12, 0.3, 1e-42},
+                                                                       {1.0410273767909543e-42, 1e-42, 1e-42},
+                                                                       {1e-42, -1.9e-106, 1e-160},
+                                                                       {3.0538029968738555e-05, 0.3, 0.07},
+                                                                       {0.001, 0.12, 0.3},
+                                                                       {0.000426025390625, 0.001, 2.6e-320}})
+    w.push(p);
+  WindowFitOptions<double> opt;
+  opt.min_points = kMinWindowPoints;
+  const WindowFit<double> fit = fit_window(fam, w, opt);
+  EXPECT_EQ(fit.status, Status::kNotFinite);
+  EXPECT_EQ(fit.index, 0.0);
+  EXPECT_EQ(fit.rms, 0.0);
+  EXPECT_GT(fit.evaluations, 0);
 }
 
 TEST(PointWindow, RingKeepsTheNewestPoints) {

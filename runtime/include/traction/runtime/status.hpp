@@ -29,7 +29,7 @@ namespace traction::runtime {
 
 enum class Status : std::uint8_t {
   kOk = 0,
-  kNotFinite,          // an input is NaN or infinite
+  kNotFinite,          // an input is NaN or infinite (or a figure computed from it overflows)
   kOutOfRange,         // a finite input lies outside its documented range
   kSlipTooSmall,       // the family's curves are too close together at this slip
   kBelowFamily,        // the operating point lies below the worst curve (k = 1)

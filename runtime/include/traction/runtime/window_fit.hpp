@@ -49,6 +49,8 @@
 // channel's sample standard deviation / sqrt(m)), and kappa_error, the standard error of
 // the fitted kappa(s) averaged over the window's slips (delta method, the two channels
 // independent). curve_gap() measures how far another curve lies from the window's.
+// Figures that overflow (a family or points so outsized that the squares leave the
+// type's range) give kNotFinite rather than an infinite figure.
 // (Consecutive estimates are correlated through the estimator's filters, so these
 // errors are optimistic by about sqrt(correlation length / point spacing).)
 //
@@ -360,6 +362,12 @@ WindowFit<T> fit_window(const Family<T, Terms>& family, const PointWindow<T, N>&
   out.rho_e_error = m_rho > 1 ? sqrt(rho_ss / T(m_rho - 1) / T(m_rho)) : T(0);
   // mean f_k^2 over the used points times var(k), plus var(rho_e).
   out.kappa_error = sqrt(out.index_error * out.index_error * sum_fk2 / m + out.rho_e_error * out.rho_e_error);
+  if (!detail::all_finite(out.rms, out.index_error, out.rho_e_error, out.kappa_error)) {
+    WindowFit<T> refused{};
+    refused.status = Status::kNotFinite;
+    refused.evaluations = out.evaluations;
+    return refused;
+  }
   return out;
 }
 
