@@ -152,6 +152,11 @@ void add_calibrate(CLI::App& app, traction::cli::CalibrateArgs& cal) {
   app.add_option("--seed", cal.seed, "seed of the --starts draws (curve j of the fit order uses seed + j); the same "
                                      "seed gives the same output")
       ->capture_default_str();
+  app.add_option("--language", cal.language,
+                 "language of the header --out writes: cpp, traction_params.hpp for the C++ runtime; c, the same "
+                 "table as plain C data (float) for <traction/c/traction.h>")
+      ->check(CLI::IsMember({"cpp", "c"}))
+      ->capture_default_str();
   app.add_flag("-q,--quiet", cal.quiet, "no progress or summary on stdout");
 }
 

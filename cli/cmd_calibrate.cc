@@ -164,7 +164,8 @@ int run_calibrate(const CalibrateArgs& args) {
       if (args.report.empty()) std::fprintf(stderr, "calibrate: --report PATH writes every method tried and why it was refused\n");
       return 1;
     }
-    const std::string header = calib::generate_header(result);
+    const std::string header = calib::generate_header(
+        result, args.language == "c" ? calib::HeaderFormat::kC : calib::HeaderFormat::kCpp);
     const bool unchanged = holds(args.out, header);
     outputs.stage(args.out, header);
     outputs.commit();

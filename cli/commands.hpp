@@ -24,6 +24,7 @@ struct CalibrateArgs {
   std::string bounds;  // --bounds b0=0:100,c0=0:3
   int starts = 0;      // --starts: random Levenberg-Marquardt starts per curve fit
   std::uint64_t seed = fit::kDefaultSeed;
+  std::string language = "cpp";  // cpp | c: the header's language
   bool quiet = false;
 };
 int run_calibrate(const CalibrateArgs& args);

@@ -44,10 +44,6 @@ message(STATUS "2. calibrate (built with it) refuses it for setpoint: ${log}")
 
 run_step(ok ${CALIBRATE} --curves ${SOURCE}/data/soils.csv --out ${WORKDIR}/traction_params.hpp -q)
 file(READ "${WORKDIR}/traction_params.hpp" regenerated)
-# The header records the command that made it; the committed one is the README's main job.
-# (this executable is named calibrate_schema99).
-string(REPLACE "// regenerate with: calibrate_schema99 --curves ${SOURCE}/data/soils.csv --out ${WORKDIR}/traction_params.hpp\n"
-               "// regenerate with: calibrate --curves data/soils.csv\n" regenerated "${regenerated}")
 file(READ "${SOURCE}/generated/traction_params.hpp" committed)
 if(NOT regenerated STREQUAL committed)
   message(FATAL_ERROR "the regenerated header differs from generated/traction_params.hpp")

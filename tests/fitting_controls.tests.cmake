@@ -7,7 +7,7 @@ usage_ok(model_auto_picks_linear_on_brixius "fit;--curves;${fc_soils};--model;au
          "-DEXPECT_STDOUT=chosen: two_exponential_linear: AICc [-0-9.]+ against [-0-9.]+: two_exponential_linear is lower by [0-9.]+, decisive")
 # The header records the chosen model, and its "regenerate with" line is the auto command.
 usage_ok(model_auto_header_records_the_choice "fit;--curves;${fc_soils};--model;auto;--out;@WORK@/auto.hpp;-q"
-         "-DEXPECT_FILE_REGEX=auto.hpp;regenerate with: calibrate fit --curves [^\n]*soils.csv --model auto --out [^\n]*auto.hpp\n.*kModel\\[\\] = \"two_exponential_linear\"")
+         "-DEXPECT_FILE_REGEX=auto.hpp;regenerate with: calibrate --curves soils.csv --method joint --model auto\n.*kModel\\[\\] = \"two_exponential_linear\"")
 usage_ok(model_auto_report_section "fit;--curves;${fc_soils};--model;auto;--out;@WORK@/auto.hpp;--report;@WORK@/auto.json;-q"
          "-DEXPECT_FILE_REGEX=auto.json;\"model_selection\": {.*\"aicc\".*\"bic\".*\"durbin_watson\".*\"chosen\": \"two_exponential_linear\"")
 # Wismer-Luth curves are one exponential: the paper's model.

@@ -13,6 +13,8 @@ std::vector<std::string>& stored_args() {
   return args;
 }
 
+}  // namespace
+
 std::string shell_quoted(const std::string& arg) {
   const bool plain = !arg.empty() && arg.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
                                                            "0123456789_-+=./:,@%") == std::string::npos;
@@ -21,8 +23,6 @@ std::string shell_quoted(const std::string& arg) {
   for (char c : arg) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
   return q + "'";
 }
-
-}  // namespace
 
 void set_command_line(int argc, const char* const* argv) {
   std::vector<std::string> args{argc > 0 ? std::filesystem::path(argv[0]).filename().string() : "calibrate"};
@@ -33,22 +33,6 @@ void set_command_line(int argc, const char* const* argv) {
 std::string command_line() {
   std::string line;
   for (const std::string& a : stored_args()) line += (line.empty() ? "" : " ") + shell_quoted(a);
-  return line;
-}
-
-std::string regeneration_command() {
-  std::string line;
-  const std::vector<std::string>& args = stored_args();
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (a == "-q" || a == "--quiet") continue;
-    if (a == "--report" || a == "--plots") {
-      ++i;  // and its value
-      continue;
-    }
-    if (a.rfind("--report=", 0) == 0 || a.rfind("--plots=", 0) == 0) continue;
-    line += (line.empty() ? "" : " ") + shell_quoted(a);
-  }
   return line;
 }
 

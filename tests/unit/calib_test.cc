@@ -225,8 +225,6 @@ TEST(JointMethod, BeatsThePaperMethodOnTheShippedCurves) {
 
 TEST(Generator, CommittedHeaderIsUpToDate) {
   // The committed header is the README's main job's.
-  const char* argv[] = {"./build/cli/calibrate", "--curves", "data/soils.csv"};
-  traction::calib::set_command_line(3, argv);
   const std::string fresh = generate_header(calibrate(read_curves_csv(kSoils)));
   EXPECT_TRUE(fresh == traction::calib::read_input_file(kHeader))
       << "generated/traction_params.hpp is out of date with data/soils.csv or the generator.\n"

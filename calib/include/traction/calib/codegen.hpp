@@ -2,11 +2,11 @@
 // The code generator: a calibration becomes generated/traction_params.hpp, the header
 // the embedded runtime compiles in (runtime/include/traction/runtime/generated_calibration.hpp).
 //
-// The output is a pure function of the calibration and the command line that asked for
-// it (version.hpp: recorded as "regenerate with", without --report and --plots): no
-// time stamp, no commit, numbers
-// printed as the shortest decimal literal that reads back to the same double, so the
-// same input file gives the same bytes on every run. The header records the SHA-256 of
+// The output is a pure function of the input file's bytes, its file name and the
+// calibration's options: no time stamp, no commit, no path, no command line of the run
+// (its "regenerate with" line is made from the options), numbers printed as the
+// shortest decimal literal that reads back to the same double, so the same input file
+// gives the same bytes from any directory and for any --out. The header records the SHA-256 of
 // the input file, so `sha256sum data/soils.csv` tells which data made it, and a schema
 // version that the runtime checks with a static_assert.
 //
@@ -24,7 +24,18 @@ namespace traction::calib {
 // 2: six rows (the linear term d) and kModel naming the curve model.
 inline constexpr int kHeaderSchemaVersion = 2;
 
-std::string generate_header(const CalibrationResult& result);
+// kCpp: traction_params.hpp for the C++ runtime; kC: traction_params.h, the same
+// table as plain C data for the C interface (runtime/include/traction/c/traction.h),
+// its numbers rounded to float as the C++ runtime's float family rounds them.
+enum class HeaderFormat { kCpp, kC };
+
+std::string generate_header(const CalibrationResult& result, HeaderFormat format = HeaderFormat::kCpp);
+
+// The header's "regenerate with" line: `calibrate --curves NAME --method M --model M`
+// and every fitting control that differs from its default (--fix, --bounds,
+// --max-iterations, --starts with --seed), NAME the input's file name when it obeys the
+// label rules (check_label), else CURVES.csv; `--language c` for kC.
+std::string regeneration_command(const CalibrationResult& result, HeaderFormat format = HeaderFormat::kCpp);
 
 // A C++ double literal that reads back exactly to v (shortest round-trip form, always
 // with a '.' or an exponent). Throws std::invalid_argument for NaN or inf.

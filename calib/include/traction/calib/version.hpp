@@ -1,11 +1,10 @@
 #pragma once
 // What made an output: the tool's version and the source's `git describe`, compiled in
-// (cmake/write_version.cmake), and the command line of this run, so that every report,
-// summary and generated header can say how to make it again.
+// (cmake/write_version.cmake), and the command line of this run, so that every report
+// and summary can say how to make it again.
 //
-// The generated header records the version and the command but not the commit: the
-// committed table must regenerate byte for byte from any commit of one release.
-// Reports and summaries record the commit as well.
+// The generated header records neither the commit nor this command line (it names no
+// path): codegen.hpp writes its "regenerate with" line from the calibration's options.
 
 #include <string>
 #include <vector>
@@ -22,10 +21,9 @@ const char* git_describe() noexcept;  // e.g. "v0.1.0-12-gabc1234-dirty", or "un
 // directory. Each argument that a POSIX shell would split or expand is single-quoted.
 void set_command_line(int argc, const char* const* argv);
 std::string command_line();
-// The command line without the options that do not change a generated header (--report,
-// --plots, -q): the header's "regenerate with" line, so that a run that also writes a
-// report makes the same header as the main job.
-std::string regeneration_command();
+// `arg` as one word of a POSIX shell: as it is when it holds only characters no shell
+// splits or expands, else single-quoted.
+std::string shell_quoted(const std::string& arg);
 
 // "# made by traction VERSION (GIT_DESCRIBE) with: COMMAND\n": the first line of every
 // CSV the tools write (their readers, and pandas with comment='#', skip it).
