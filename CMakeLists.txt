@@ -9,7 +9,9 @@ project(traction VERSION 0.1.0 LANGUAGES CXX
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
-if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+# Release unless told otherwise, only when this tree is the project: added to another
+# project, its build type is that project's to choose.
+if(PROJECT_IS_TOP_LEVEL AND NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
@@ -44,12 +46,13 @@ if(NOT TRACTION_RUNTIME_ONLY)
   add_subdirectory(cli)
 endif()
 
+# traction_generate_params(): a project that adds this tree builds its own table (and
+# so do the examples).
+include(cmake/tractionGenerateParams.cmake)
+
 if(TRACTION_BUILD_EXAMPLES)
   add_subdirectory(examples)
 endif()
-
-# traction_generate_params(): a project that adds this tree builds its own table.
-include(cmake/tractionGenerateParams.cmake)
 
 # The realistic-curves corpus and the references tests and benchmarks measure against
 # (tests/corpus/, a static library that is not installed).

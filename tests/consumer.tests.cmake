@@ -46,3 +46,12 @@ add_test(NAME consumer.firmware_add_subdirectory
                  -DTRACTION_SOURCE_DIR=${PROJECT_SOURCE_DIR} -DDISABLE=${no_fit_list}
                  -P ${consumer_src}/run_firmware_consumer.cmake)
 set_tests_properties(consumer.firmware_add_subdirectory PROPERTIES LABELS consumer)
+
+# traction_generate_params: every argument checked at configure time, and the same
+# header from two build trees (and from calibrate by hand).
+add_test(NAME consumer.generate_params
+         COMMAND ${CMAKE_COMMAND} -DCALIBRATE=$<TARGET_FILE:calibrate> -DCMAKE_DIR=${PROJECT_SOURCE_DIR}/cmake
+                 -DSOURCE=${consumer_src}/generate_params -DBINARY=${consumer_bin}/generate_params
+                 -DCURVES=${consumer_src}/my_soils.csv -DGENERATOR=${CMAKE_GENERATOR}
+                 -P ${consumer_src}/generate_params/run.cmake)
+set_tests_properties(consumer.generate_params PROPERTIES LABELS consumer)
