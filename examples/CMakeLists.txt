@@ -1,3 +1,6 @@
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/firmware/CMakeLists.txt)
   add_subdirectory(firmware)
 endif()
+if(TARGET traction::calibrate AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/c/CMakeLists.txt)
+  add_subdirectory(c)
+endif()

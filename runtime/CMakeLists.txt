@@ -10,3 +10,6 @@ if(TRACTION_INSTALL)
   install(TARGETS traction_runtime EXPORT tractionRuntimeTargets)
   install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 endif()
+
+# The C interface (traction::c).
+add_subdirectory(c)

@@ -8,7 +8,7 @@ include(GoogleTest)
 
 file(GLOB unit_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*_test.cc)
 add_executable(traction_tests ${unit_sources})
-target_link_libraries(traction_tests PRIVATE traction::calib traction::fit traction::params traction::sim traction_test_corpus
+target_link_libraries(traction_tests PRIVATE traction::calib traction::fit traction::params traction::sim traction::c traction_test_corpus
                                              GTest::gtest GTest::gmock GTest::gtest_main Eigen3::Eigen)
 target_compile_definitions(traction_tests PRIVATE
   TRACTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

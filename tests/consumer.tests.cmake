@@ -55,3 +55,18 @@ add_test(NAME consumer.generate_params
                  -DCURVES=${consumer_src}/my_soils.csv -DGENERATOR=${CMAKE_GENERATOR}
                  -P ${consumer_src}/generate_params/run.cmake)
 set_tests_properties(consumer.generate_params PROPERTIES LABELS consumer)
+
+# A C-only firmware project (project(fw C)) on the C interface with its own C table:
+# through the source tree (whose build type it must not get) and the installed package.
+add_test(NAME consumer.c_add_subdirectory
+         COMMAND ${CMAKE_COMMAND} -DMODE=add_subdirectory -DSOURCE=${consumer_src}/c -DBINARY=${consumer_bin}/c_add_subdirectory
+                 -DCURVES=${consumer_src}/my_soils.csv -DCALIBRATE=$<TARGET_FILE:calibrate>
+                 -DGENERATOR=${CMAKE_GENERATOR} -DTRACTION_SOURCE_DIR=${PROJECT_SOURCE_DIR} -DDISABLE=${no_fit_list}
+                 -P ${consumer_src}/c/run.cmake)
+set_tests_properties(consumer.c_add_subdirectory PROPERTIES LABELS consumer)
+add_test(NAME consumer.c_find_package
+         COMMAND ${CMAKE_COMMAND} -DMODE=find_package -DSOURCE=${consumer_src}/c -DBINARY=${consumer_bin}/c_find_package
+                 -DCURVES=${consumer_src}/my_soils.csv -DCALIBRATE=$<TARGET_FILE:calibrate>
+                 -DGENERATOR=${CMAKE_GENERATOR} -DPREFIX=${consumer_bin}/prefix -DDISABLE=${no_fit_list}
+                 -P ${consumer_src}/c/run.cmake)
+set_tests_properties(consumer.c_find_package PROPERTIES FIXTURES_REQUIRED traction_installed LABELS consumer)
