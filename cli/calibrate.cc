@@ -8,8 +8,12 @@
 
 #include <CLI/CLI.hpp>
 
+#include <signal.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <cstdlib>
 #include <optional>
 #include <string>
@@ -292,9 +296,29 @@ CLI::App* add_simulate(CLI::App& app, traction::cli::SimulateArgs& sim) {
   return simulate;
 }
 
+// What was printed must have reached stdout whole: a short write (a full disk, a closed
+// pipe or descriptor) is exit 1 with the reason, never exit 0 with part of the output.
+int with_stdout_checked(int code) {
+  const bool ok = std::fflush(stdout) == 0 && !std::ferror(stdout);
+  const int error = errno;
+  if (std::fclose(stdout) == 0 && ok) return code;
+  std::fprintf(stderr, "calibrate: error: cannot write to stdout: %s\n", std::strerror(ok ? errno : error));
+  return 1;
+}
+
+int dispatch(int argc, char** argv);
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  // A closed pipe is a write error (EPIPE) reported with the others, not a silent death.
+  ::signal(SIGPIPE, SIG_IGN);
+  return with_stdout_checked(dispatch(argc, argv));
+}
+
+namespace {
+
+int dispatch(int argc, char** argv) {
   using namespace traction::cli;
   traction::calib::set_command_line(argc, argv);
   CLI::App app{
@@ -355,3 +379,5 @@ int main(int argc, char** argv) {
   }
   return run_calibrate(cal);
 }
+
+}  // namespace

@@ -29,16 +29,6 @@ namespace {
 // no group of its own and is committed only with a result.
 const std::string kDiagnostics = "diagnostics";
 
-// Whether `path` already holds exactly `text` (for "unchanged"); only a regular file of
-// the same size is read, so a device or a huge file is never read.
-bool holds(const std::string& path, const std::string& text) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec) || std::filesystem::file_size(path, ec) != text.size() || ec) {
-    return false;
-  }
-  return calib::read_input_file(path, text.size()) == text;
-}
-
 // The index of a parameter name (a0, c0, b0, c1, b1, d), or -1.
 int param_index(const std::string& name) {
   for (int i = 0; i < runtime::kParamCount; ++i)
@@ -119,6 +109,7 @@ bool apply_fit_controls(const CalibrateArgs& args, fit::CurveFitOptions& o, std:
 
 int run_calibrate(const CalibrateArgs& args) {
   calib::OutputSet outputs;
+  const calib::OutputSet::Scope staged(outputs);  // every file read is an input
   try {
     // Every output is checked against the input and the file system before the
     // calibration runs, and nothing is replaced before commit().
@@ -165,7 +156,7 @@ int run_calibrate(const CalibrateArgs& args) {
       return 1;
     }
     const std::string header = calib::generate_header(result);
-    const bool unchanged = holds(args.out, header);
+    const bool unchanged = calib::file_holds(args.out, header);
     outputs.stage(args.out, header);
     outputs.commit();
     if (!args.quiet) {

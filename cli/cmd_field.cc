@@ -198,13 +198,15 @@ int run_field(const FieldArgs& a) {
   calib::OutputSet outputs;
   const calib::OutputSet::Scope staged(outputs);
   try {
+    // The inputs are registered when read; the small ones are read first, so that an
+    // output that is one of them is refused before the work.
     outputs.add_input(a.data);
-    if (!a.vehicle.empty()) outputs.add_input(a.vehicle);
+    std::optional<runtime::EstimatorConfig<double>> vehicle;
+    if (!a.vehicle.empty()) vehicle = calib::read_vehicle_json(a.vehicle, a.rho_i);
+    const calib::CalibrationFile table = load_calibration(a.calibration);
     if (!a.report.empty()) outputs.check(a.report);
     if (!a.append_to_curves.empty()) outputs.check(a.append_to_curves);
     if (!a.plots.empty()) outputs.make_directory(a.plots);
-    std::optional<runtime::EstimatorConfig<double>> vehicle;
-    if (!a.vehicle.empty()) vehicle = calib::read_vehicle_json(a.vehicle, a.rho_i);
     const calib::FieldFormat format = a.format == "points" ? calib::FieldFormat::kPoints
                                       : a.format == "log"  ? calib::FieldFormat::kLog
                                                            : calib::FieldFormat::kAuto;
@@ -222,7 +224,6 @@ int run_field(const FieldArgs& a) {
     opt.mode = a.mode == "family" ? fit::FieldMode::kFamily : fit::FieldMode::kFree;
     opt.loss = a.loss == "huber" ? fit::Loss::kHuber : a.loss == "cauchy" ? fit::Loss::kCauchy : fit::Loss::kSquared;
     opt.loss_scale = a.loss_scale;
-    const calib::CalibrationFile table = load_calibration(a.calibration);
     opt.family = table.calibration;
     const fit::FieldFitSummary f = fit::fit_field(d.slip, d.kappa, d.weight, opt);
     if (f.termination == fit::Termination::kInvalidInput) {
@@ -246,6 +247,9 @@ int run_field(const FieldArgs& a) {
         // Bias-free: kappa'(0) = 0 exactly, not the rounding that a0 = c0 + c1 leaves.
         kp.push_back(runtime::kappa_prime(f.params, s.back()) - runtime::kappa_prime(f.params, 0.0));
       }
+      // Read, extended and renamed back under a lock: a concurrent run appending to the
+      // same file waits and then reads this one's result.
+      outputs.update(a.append_to_curves);
       calib::append_reference_curve(a.append_to_curves, a.label, s, kp);
     }
     outputs.commit();

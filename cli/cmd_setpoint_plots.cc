@@ -35,6 +35,10 @@ void write_csv(const std::filesystem::path& path, const std::string& header,
   calib::write_file_atomically(path, text);
 }
 
+// The two figures; each is written as NAME.csv, NAME.png and NAME.gp, checked before the work.
+constexpr const char kSigmaFigure[] = "setpoint_vs_sigma";
+constexpr const char kMapFigure[] = "setpoint_map";
+
 // Maps stacked in setpoint_map.png; more would be too small to read.
 constexpr std::size_t kMaxMaps = 8;
 
@@ -79,8 +83,8 @@ void sigma_figure(const rt::Family<double>& family, const SetpointPlotsArgs& arg
     eff.series.push_back(line_eff);
   }
   sp.extra = fmt::format("set yrange [0:{}]", 100.0 * s1 * 1.05);
-  write_csv(dir / "setpoint_vs_sigma.csv", "k,rho_e,rho_i,sigma,status,setpoint,s0,kappa,eta_t", rows);
-  calib::render_stack({sp, eff}, dir / "setpoint_vs_sigma.png");
+  write_csv(dir / (std::string(kSigmaFigure) + ".csv"), "k,rho_e,rho_i,sigma,status,setpoint,s0,kappa,eta_t", rows);
+  calib::render_stack({sp, eff}, dir / (std::string(kSigmaFigure) + ".png"));
 }
 
 // 2. The set-point over estimated operating points (slip, kappa) for one rho_e and each
@@ -142,8 +146,8 @@ void map_figure(const rt::Family<double>& family, const SetpointPlotsArgs& args,
     map.extra = fmt::format("set xrange [0:{}]\nset yrange [{}:{}]", 100 * s1, kappa_lo, kappa_hi);
     maps.push_back(map);
   }
-  write_csv(dir / "setpoint_map.csv", "sigma,slip,kappa,upd_con,status,index,setpoint", rows);
-  calib::render_stack(maps, dir / "setpoint_map.png");
+  write_csv(dir / (std::string(kMapFigure) + ".csv"), "sigma,slip,kappa,upd_con,status,index,setpoint", rows);
+  calib::render_stack(maps, dir / (std::string(kMapFigure) + ".png"));
 }
 
 }  // namespace
@@ -158,15 +162,18 @@ int run_setpoint_plots(const SetpointPlotsArgs& args) {
     // One transaction: the figures and tables are staged and renamed into place together.
     calib::OutputSet outputs;
     const calib::OutputSet::Scope staged(outputs);
-    outputs.make_directory(dir);
-    // load_calibration refuses a family the runtime rejects.
+    // load_calibration refuses a family the runtime rejects; read first, it is an input
+    // that no figure may replace.
     const rt::Family<double> family = rt::Family<double>::make(load_calibration(args.calibration).calibration);
+    outputs.make_directory(dir);
+    for (const char* name : {kSigmaFigure, kMapFigure})
+      for (const char* ext : {".csv", ".png", ".gp"}) outputs.check(dir / (std::string(name) + ext));
     sigma_figure(family, args, dir);
     map_figure(family, args, dir);
     outputs.commit();
 
-    if (!args.quiet) std::printf("calibrate setpoint-plots: wrote %s/{setpoint_vs_sigma,setpoint_map}.{png,csv,gp}\n",
-                dir.string().c_str());
+    if (!args.quiet) std::printf("calibrate setpoint-plots: wrote %s/{%s,%s}.{png,csv,gp}\n", dir.string().c_str(),
+                                 kSigmaFigure, kMapFigure);
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "calibrate: error: %s\n", e.what());

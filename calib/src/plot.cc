@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <fcntl.h>
+#include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -112,63 +113,79 @@ void append_figure(std::string& gp, const Figure& fig, int& block) {
   gp += "unset title\nunset label\nunset arrow\nunset object\nunset cblabel\nset format y '% h'\nset autoscale\n";
 }
 
-// gnuplot runs in a private directory (mkdtemp, mode 0700) on a script with fixed file
-// names, so no user path reaches it; the image and the script are then staged as outputs
-// (write_file_atomically), part of the run's transaction.
+// Whether `path` holds a whole image: a PNG ends with its IEND chunk, an SVG with
+// </svg>. gnuplot exits 0 when its output is cut short (a full disk), so this decides.
+bool complete_image(const std::filesystem::path& path) {
+  std::string bytes;
+  try {
+    bytes = read_input_file(path.string(), kMaxInputBytes, Read::kNotAnInput);
+  } catch (const std::exception&) {
+    return false;
+  }
+  if (path.extension() == ".png") {
+    static const char kSignature[] = "\x89PNG\r\n\x1a\n";
+    static const char kIend[] = "\0\0\0\0IEND\xae\x42\x60\x82";
+    return bytes.size() >= 8 + 12 && bytes.compare(0, 8, kSignature, 8) == 0 &&
+           bytes.compare(bytes.size() - 12, 12, kIend, 12) == 0;
+  }
+  const auto end = bytes.find_last_not_of(" \t\r\n");
+  return end != std::string::npos && end >= 5 && bytes.compare(end - 5, 6, "</svg>") == 0;
+}
+
+// gnuplot runs in a private directory that the run's transaction makes beside the image
+// (OutputSet::stage_produced, mode 0700), on a script with fixed file names, so no user
+// path reaches it, its files are on the image's own file system and a killed run's
+// directory is removed by the next run; the image it wrote is committed only when it is
+// complete, and the script is kept beside it.
 void run(const std::string& script, const std::filesystem::path& out) {
   namespace fs = std::filesystem;
-  std::string tmpl = (fs::temp_directory_path() / "traction-plot.XXXXXX").string();
-  if (::mkdtemp(tmpl.data()) == nullptr) {
-    throw std::runtime_error(std::string("cannot create a private directory for gnuplot: ") + std::strerror(errno));
-  }
-  const fs::path dir(tmpl);
-  struct Remover {
-    fs::path dir;
-    ~Remover() {
-      std::error_code ec;
-      fs::remove_all(dir, ec);
-    }
-  } remover{dir};
   const std::string image = "figure" + out.extension().string();
-  {
-    OutputSet private_script;  // its own transaction, not the run's
-    private_script.stage(dir / "figure.gp", "set output " + quoted(image) + "\n" + script);
-    private_script.commit();
-  }
-  const pid_t pid = ::fork();
-  if (pid < 0) throw std::runtime_error(std::string("cannot start gnuplot: ") + std::strerror(errno));
-  if (pid == 0) {
-    // gnuplot's chatter goes to a log, not to our stdout (which may carry JSON); the log
-    // is shown only when gnuplot fails.
-    const int log = ::open((dir / "gnuplot.log").c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
-    const int null = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
-    if (log < 0 || null < 0 || ::chdir(dir.c_str()) != 0 || ::dup2(null, 0) < 0 || ::dup2(log, 1) < 0 ||
-        ::dup2(log, 2) < 0) {
-      ::_exit(126);
+  write_produced_file(out, [&](const fs::path& dir) {
+    {
+      OutputSet private_script;  // its own transaction, not the run's
+      private_script.stage(dir / "figure.gp", "set output " + quoted(image) + "\n" + script);
+      private_script.commit();
     }
-    ::execlp("gnuplot", "gnuplot", "figure.gp", static_cast<char*>(nullptr));
-    ::_exit(127);
-  }
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) throw std::runtime_error(std::string("waiting for gnuplot: ") + std::strerror(errno));
-  }
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-    if (WIFEXITED(status) && WEXITSTATUS(status) == 127) {
-      throw std::runtime_error("plots need gnuplot: apt-get install gnuplot-nox");
+    const pid_t pid = ::fork();
+    if (pid < 0) throw std::runtime_error(std::string("cannot start gnuplot: ") + std::strerror(errno));
+    if (pid == 0) {
+      // gnuplot's chatter goes to a log, not to our stdout (which may carry JSON); the
+      // log is shown only when gnuplot fails.
+      ::signal(SIGPIPE, SIG_DFL);
+      const int log = ::open((dir / "gnuplot.log").c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+      const int null = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
+      if (log < 0 || null < 0 || ::chdir(dir.c_str()) != 0 || ::dup2(null, 0) < 0 || ::dup2(log, 1) < 0 ||
+          ::dup2(log, 2) < 0) {
+        ::_exit(126);
+      }
+      ::execlp("gnuplot", "gnuplot", "figure.gp", static_cast<char*>(nullptr));
+      ::_exit(127);
     }
-    std::string messages;
-    try {
-      messages = read_input_file((dir / "gnuplot.log").string(), std::size_t{1} << 20).substr(0, 4000);
-    } catch (const std::exception&) {
+    int status = 0;
+    while (::waitpid(pid, &status, 0) < 0) {
+      if (errno != EINTR) throw std::runtime_error(std::string("waiting for gnuplot: ") + std::strerror(errno));
     }
-    throw std::runtime_error("gnuplot failed on the figure " + out.string() + ":\n" + messages);
-  }
-  const std::string bytes = read_input_file((dir / image).string());
+    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+      if (WIFEXITED(status) && WEXITSTATUS(status) == 127) {
+        throw std::runtime_error("plots need gnuplot: apt-get install gnuplot-nox");
+      }
+      std::string messages;
+      try {
+        messages = read_input_file((dir / "gnuplot.log").string(), std::size_t{1} << 20, Read::kNotAnInput)
+                       .substr(0, 4000);
+      } catch (const std::exception&) {
+      }
+      throw std::runtime_error("gnuplot failed on the figure " + out.string() + ":\n" + messages);
+    }
+    if (!complete_image(dir / image)) {
+      throw std::runtime_error(out.string() + ": gnuplot exited 0 but wrote an incomplete image (is the disk of " +
+                               dir.parent_path().string() + " full?); nothing was replaced");
+    }
+    return dir / image;
+  });
   fs::path gp_path = out;
   gp_path.replace_extension(".gp");
   // The kept script, beside the image, writes the image's own name.
-  write_file_atomically(out, bytes);
   write_file_atomically(gp_path, "set output " + quoted(out.filename().string()) + "\n" + script);
 }
 

@@ -3,16 +3,25 @@
 // transaction.
 //
 // A run stages each output in a temporary file created exclusively (O_CREAT | O_EXCL |
-// O_NOFOLLOW) beside its target, named ".NAME.traction-tmp.PID.XXXXXX", and renames the
+// O_NOFOLLOW) beside its target, named ".NAME.traction-tmp.PID.XXXXXXXX", and renames the
 // staged files into place only at commit(), after every check of the run has passed.
 // Nothing a user owns is touched before that: a run that fails (or throws) removes its
 // temporary files and the directories it created. Before an output is staged it is
 // checked: not one of the run's inputs (same device and inode, through links), not
-// given twice, not a directory, FIFO or socket, not read-only, its directory exists.
-// A device (/dev/null, a terminal) is written to at commit, never replaced. A symlinked
-// target is written through: the file the link points to is replaced and the link stays,
-// as editors do. Temporary files left by a killed run (kill -9) carry the dead process's
-// id and are removed by the next run that writes the same target.
+// given twice (also not as two hard links of one file), not a directory, FIFO or socket,
+// not read-only, not a file with other hard links, not on /proc or /sys, its directory
+// exists. Every file a reader of calib/ opens while an OutputSet is current (Scope) is
+// an input of that set, so no command has to remember to register one.
+// A device (/dev/null) or a descriptor (/dev/stdout, /dev/stderr, /dev/fd/N,
+// /proc/self/fd/N) is written to at commit, before any file is renamed, never replaced.
+// A symlinked target is written through (the file the link points to is replaced and
+// the link stays, as editors do), but only where the kernel's fs.protected_symlinks
+// would follow it: a link in a sticky world-writable directory (/tmp) is followed only
+// when it belongs to the user running the tool or to the directory's owner; the same
+// holds for every link on the way to an output directory. A replaced file keeps its
+// permission bits, never set-user-ID or set-group-ID. Temporary files and private
+// directories left by a killed run (kill -9) carry the dead process's id and are
+// removed by the next run that writes the same target.
 //
 // Example:
 //   traction::calib::OutputSet out;
@@ -30,6 +39,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -49,9 +59,12 @@ inline constexpr std::uint64_t kMaxStreamedInputBytes = std::uint64_t{16} << 30;
 // must exist and be a regular file (a FIFO is refused without blocking), and reading
 // more than `limit` bytes (a file larger than that, or one that grows while read)
 // throws InputError naming the file.
+// Whether a file read is an input of the current OutputSet (see OutputSet::Scope).
+enum class Read { kInput, kNotAnInput };
+
 class InputStream {
  public:
-  InputStream(const std::string& path, std::uint64_t limit);
+  InputStream(const std::string& path, std::uint64_t limit, Read kind = Read::kInput);
   InputStream(const InputStream&) = delete;
   InputStream& operator=(const InputStream&) = delete;
   ~InputStream();
@@ -71,19 +84,32 @@ class InputStream {
 
 // Reads a whole regular file of at most `limit` bytes. Throws InputError naming the file
 // when it is missing, not a regular file (never blocks on a FIFO) or larger than limit.
-std::string read_input_file(const std::string& path, std::size_t limit = kMaxInputBytes);
+std::string read_input_file(const std::string& path, std::size_t limit = kMaxInputBytes, Read kind = Read::kInput);
+
+// Whether `path` is a regular file that holds exactly `text` (for "unchanged"); reads it
+// only when the size matches, and not as an input.
+bool file_holds(const std::filesystem::path& path, std::string_view text);
 
 class OutputSet {
  public:
   OutputSet() = default;
   OutputSet(const OutputSet&) = delete;
   OutputSet& operator=(const OutputSet&) = delete;
-  // Removes every temporary file not committed and the directories created (if empty).
+  // Removes every temporary file not committed and the directories created (if empty),
+  // and releases the locks of update().
   ~OutputSet();
 
   // Records an input of the run by identity; no output may then be the same file.
   // A missing input is ignored here (its reader reports it).
   void add_input(const std::filesystem::path& input);
+  void add_input(dev_t dev, ino_t ino);
+
+  // Takes an exclusive advisory lock (flock) on the directory of `target`, held until
+  // the set is destroyed (after commit), for an output made from its own previous
+  // content (read, modified, renamed back): a concurrent run that updates the same
+  // file waits, then reads the result of this one. The target, read after this call,
+  // is not an input of the set.
+  void update(const std::filesystem::path& target);
 
   // Checks that `target` could be an output (see the header comment) without staging
   // it, so that a run refuses a bad output before it computes anything. Throws
@@ -98,7 +124,16 @@ class OutputSet {
   // keeps it for commit). `group` names a subset for commit(groups).
   void stage(const std::filesystem::path& target, std::string_view content, const std::string& group = "");
 
-  // Renames every staged output into place (writes devices), in staging order.
+  // Stages `target` from a file that `produce(dir)` writes into `dir` and returns: a
+  // private directory (mode 0700) beside the target, under the target's temporary
+  // name, so the file is on the target's file system, part of the transaction and
+  // removed with the leftovers of a killed run.
+  void stage_produced(const std::filesystem::path& target,
+                      const std::function<std::filesystem::path(const std::filesystem::path& dir)>& produce,
+                      const std::string& group = "");
+
+  // Writes devices and descriptors, then renames every staged file into place, in
+  // staging order; a failed write to a device leaves every file as it was.
   void commit();
   // Commits only the outputs of the named groups; the others are discarded.
   void commit(const std::vector<std::string>& groups);
@@ -125,22 +160,38 @@ class OutputSet {
     dev_t dev;
     ino_t ino;
   };
+  // Where an output goes: a path after following links, or a descriptor.
+  struct Resolved {
+    std::filesystem::path effective;
+    int descriptor = -1;
+    bool device = false;  // a character or block device at `effective`
+    bool exists = false;
+    Identity id{};        // when it exists
+  };
   struct Staged {
-    std::filesystem::path target;     // as given
-    std::filesystem::path effective;  // after following symlinks: what is replaced
-    std::filesystem::path temp;       // empty for a device
-    std::string device_content;       // devices only
+    std::filesystem::path target;       // as given
+    Resolved where;
+    std::filesystem::path temp;         // empty for a device or descriptor
+    std::filesystem::path private_dir;  // stage_produced only
+    std::string direct_content;         // devices and descriptors only
     std::string group;
     bool done = false;
   };
-  // The checks of check(); returns the effective path (links followed).
-  std::filesystem::path checked(const std::filesystem::path& target) const;
+  // The checks of check().
+  Resolved checked(const std::filesystem::path& target) const;
+  bool is_input(const Identity& id) const;
   void rollback() noexcept;
 
   std::vector<Identity> inputs_;
+  std::vector<Identity> updated_;
+  std::vector<int> locks_;
   std::vector<Staged> staged_;
   std::vector<std::filesystem::path> created_dirs_;
 };
+
+// stage_produced into the current OutputSet, or as a transaction of its own.
+void write_produced_file(const std::filesystem::path& target,
+                         const std::function<std::filesystem::path(const std::filesystem::path& dir)>& produce);
 
 // Writes one output: staged into the current OutputSet (see Scope) when there is one,
 // else as a transaction of its own, committed at once. Throws std::runtime_error naming
