@@ -28,7 +28,7 @@ function(bad_calibration name regex)
 endfunction()
 bad_calibration(schema3.hpp "[^\n]*schema3\\.hpp:[0-9]+: the header is of schema version 3; this tool reads version 2"
                 ${bad_headers}/schema3.hpp)
-bad_calibration(unknown_declaration.hpp "[^\n]*unknown_declaration\\.hpp:[0-9]+: unknown declaration 'kSlipMin'"
+bad_calibration(unknown_declaration.hpp "[^\n]*unknown_declaration\\.hpp:[0-9]+: not a line of a generated traction_params\\.hpp \\(schema 2\\): expected '// kappa'"
                 ${bad_headers}/unknown_declaration.hpp)
 bad_calibration(model_mismatch.hpp "[^\n]*model_mismatch\\.hpp: the model two_exponential has no linear term"
                 ${bad_headers}/model_mismatch.hpp)

@@ -204,132 +204,249 @@ CalibrationFile parse_report(const std::string& text, const std::string& name) {
 }
 
 // ---- the generated header ----
+// Read against the generator's own templates (codegen.hpp, header_template()): every
+// line must be the line the generator writes there, byte for byte outside its fields,
+// and each field of the code is one token of a fixed form (a decimal integer, a
+// decimal double literal, a name, a hash), so the reader reads the table the compiler
+// compiles and refuses anything else (preprocessor lines of its own, octal numbers, a
+// comment continued by a backslash).
 
-// Declarations the header of schema kHeaderSchemaVersion holds, each exactly once.
-enum class Kind { kInt, kText, kDouble, kTable };
-const std::map<std::string, Kind>& declarations() {
-  static const std::map<std::string, Kind> d = {
-      {"kSchemaVersion", Kind::kInt},    {"kInputSha256", Kind::kText},    {"kModel", Kind::kText},
-      {"kMethod", Kind::kText},          {"kCurveCount", Kind::kInt},      {"kSlipMax", Kind::kDouble},
-      {"kKappa50First", Kind::kDouble},  {"kKappa50Last", Kind::kDouble},  {"kSubparameters", Kind::kTable}};
-  return d;
+// One piece of a template line: literal text, or a field {name} / {name:spec}.
+struct Piece {
+  bool field;
+  std::string text;  // the literal, or the field's name
+};
+// A template line, or a run of lines of a line template ({curve_lines} and the like).
+struct TemplateLine {
+  std::vector<Piece> pieces;
+  std::string repeated;  // the field's name for a run of lines; empty for one line
+};
+
+// Splits fmt syntax into lines of pieces ({{ and }} are literal braces).
+std::vector<TemplateLine> template_lines(const std::string& fmt_text) {
+  std::vector<TemplateLine> lines(1);
+  auto literal = [&](char c) {
+    if (c == '\n') {
+      lines.emplace_back();
+      return;
+    }
+    auto& pieces = lines.back().pieces;
+    if (pieces.empty() || pieces.back().field) pieces.push_back({false, ""});
+    pieces.back().text += c;
+  };
+  for (std::size_t i = 0; i < fmt_text.size(); ++i) {
+    const char c = fmt_text[i];
+    if ((c == '{' || c == '}') && i + 1 < fmt_text.size() && fmt_text[i + 1] == c) {
+      literal(c);
+      ++i;
+    } else if (c == '{') {
+      const std::size_t close = fmt_text.find('}', i);
+      std::string name = fmt_text.substr(i + 1, close - i - 1);
+      name = name.substr(0, name.find(':'));
+      if (name == "curve_lines" || name == "regression_lines" || name == "subparameter_rows") {
+        // A run of whole lines, each ending in '\n': what follows starts a new line.
+        lines.back().repeated = name;
+        lines.emplace_back();
+      } else {
+        lines.back().pieces.push_back({true, name});
+      }
+      i = close;
+    } else {
+      literal(c);
+    }
+  }
+  if (lines.back().pieces.empty() && lines.back().repeated.empty()) lines.pop_back();  // after the last '\n'
+  return lines;
 }
 
-std::string trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\r");
-  if (b == std::string::npos) return {};
-  return s.substr(b, s.find_last_not_of(" \t\r") - b + 1);
+std::string shown(const TemplateLine& t) {
+  std::string out;
+  for (const Piece& p : t.pieces) out += p.field ? "{" + p.text + "}" : p.text;
+  return out;
 }
 
-// The line without a trailing `// comment` (no declaration holds "//" in a value).
-std::string code_of(const std::string& line) {
-  const auto c = line.find("//");
-  return trim(c == std::string::npos ? line : line.substr(0, c));
+bool all_of_chars(const std::string& s, const char* set) {
+  return !s.empty() && s.find_first_not_of(set) == std::string::npos;
+}
+
+// A decimal integer as the generator writes it: no sign, no leading zero (031 is octal
+// to a compiler).
+bool decimal_integer(const std::string& s) {
+  return all_of_chars(s, "0123456789") && s.size() <= 9 && (s == "0" || s[0] != '0');
+}
+
+// A double literal as cpp_double_literal writes it: -?(0|[1-9][0-9]*)(.[0-9]+)?(e[-+][0-9]+)?
+// with a '.' or an exponent.
+bool decimal_double(const std::string& s) {
+  static const std::regex literal(R"(-?(0|[1-9][0-9]*)(\.[0-9]+)?(e[-+][0-9]+)?)");
+  return s.size() <= 40 && std::regex_match(s, literal) && s.find_first_of(".e") != std::string::npos;
 }
 
 struct HeaderReader {
   std::string file;
   unsigned line = 0;
   CalibrationFile out;
-  std::map<std::string, unsigned> seen;  // name -> line
   std::string model;
   unsigned model_line = 0;
-  int table_row = -1;  // inside kSubparameters: the next row; -1 outside
 
   [[noreturn]] void fail(const std::string& problem) const { throw InputError(file, line, problem); }
 
+  // The values of the fields of `t` in `text`, or nullopt when the literal text differs.
+  // A field ends where the next literal first occurs (no field of the generator's holds
+  // the literal after it: labels have no quotes, numbers no spaces).
+  std::optional<std::vector<std::string>> match(const TemplateLine& t, const std::string& text) const {
+    std::vector<std::string> values;
+    std::size_t at = 0;
+    for (std::size_t k = 0; k < t.pieces.size(); ++k) {
+      const Piece& p = t.pieces[k];
+      if (!p.field) {
+        if (text.compare(at, p.text.size(), p.text) != 0) return std::nullopt;
+        at += p.text.size();
+        continue;
+      }
+      std::size_t end = text.size();
+      if (k + 1 < t.pieces.size()) {
+        end = text.find(t.pieces[k + 1].text, at);
+        if (end == std::string::npos) return std::nullopt;
+      }
+      values.push_back(text.substr(at, end - at));
+      at = end;
+    }
+    if (at != text.size()) return std::nullopt;
+    return values;
+  }
+
   double number(const std::string& text) const {
-    const std::optional<double> x = parse_finite_number(trim(text));
-    if (!x) fail(fmt::format("'{}' is not a finite number", trim(text)));
+    const std::optional<double> x = parse_finite_number(text);
+    if (!decimal_double(text) || !x) fail(fmt::format("'{}' is not a finite number as the generator writes it", text));
     return *x;
   }
 
   int integer(const std::string& text) const {
-    int v = 0;
-    const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
-    if (ec != std::errc() || end != text.data() + text.size()) fail(fmt::format("'{}' is not an integer", text));
-    return v;
+    if (!decimal_integer(text)) fail(fmt::format("'{}' is not a decimal integer as the generator writes it", text));
+    return std::stoi(text);
   }
 
-  void declare(const std::string& name, Kind kind) {
-    const auto d = declarations().find(name);
-    if (d == declarations().end()) {
-      fail(fmt::format("unknown declaration '{}': not a header of schema version {}", name, kHeaderSchemaVersion));
-    }
-    if (d->second != kind) fail(fmt::format("'{}' is declared with the wrong type", name));
-    if (seen.empty() && name != "kSchemaVersion") fail("the first declaration must be kSchemaVersion");
-    if (!seen.emplace(name, line).second) fail(fmt::format("'{}' is declared twice (first on line {})", name, seen[name]));
-  }
-
-  void table_row_line(const std::string& code) {
-    static const std::regex row(R"(\{([^,{}]+),([^,{}]+),([^,{}]+)\},?)");
-    std::smatch m;
-    if (code == "};") {
-      if (table_row != kP) fail(fmt::format("kSubparameters has {} rows, expected {}", table_row, kP));
-      table_row = -1;
-      return;
-    }
-    if (table_row >= kP) fail(fmt::format("kSubparameters has more than {} rows", kP));
-    if (!std::regex_match(code, m, row)) fail("expected a row '{b_i0, b_i1, b_i2},' of kSubparameters");
-    for (int j = 0; j < kS; ++j) out.calibration.sub[table_row][j] = number(m[j + 1].str());
-    ++table_row;
-  }
-
-  void statement(const std::string& code) {
-    static const std::regex int_decl(R"(inline constexpr int (\w+) = (-?\d+);)");
-    static const std::regex text_decl(R"re(inline constexpr char (\w+)\[\] = "([^"\\]*)";)re");
-    static const std::regex double_decl(R"(inline constexpr double (\w+) = ([^;\s]+);)");
-    static const std::regex table_decl(R"(inline constexpr double (\w+)\[(\d+)\]\[(\d+)\] = \{)");
-    static const std::regex guard(R"(#(ifndef|define|endif)\b.*)");
-    std::smatch m;
-    if (std::regex_match(code, m, guard) || code == "namespace traction::generated {" || code == "}") return;
-    if (std::regex_match(code, m, int_decl)) {
-      declare(m[1], Kind::kInt);
-      const int v = integer(m[2]);
-      if (m[1] == "kSchemaVersion" && v != kHeaderSchemaVersion) {
+  // Takes the value of one field of the code; `row` is the subparameter row, or -1.
+  void take(const std::string& name, const std::string& v, int row) {
+    if (name == "schema_version") {
+      const int version = integer(v);
+      if (version != kHeaderSchemaVersion) {
         fail(fmt::format("the header is of schema version {}; this tool reads version {}: regenerate it with "
                          "`calibrate --curves CURVES.csv --out FILE`",
-                         v, kHeaderSchemaVersion));
+                         version, kHeaderSchemaVersion));
       }
-      if (m[1] == "kCurveCount") out.calibration.n = v;
-    } else if (std::regex_match(code, m, text_decl)) {
-      declare(m[1], Kind::kText);
-      if (m[1] == "kModel") model = m[2], model_line = line;
-      if (m[1] == "kMethod") out.method = m[2];
-      if (m[1] == "kInputSha256") out.input_sha256 = m[2];
-    } else if (std::regex_match(code, m, table_decl)) {
-      declare(m[1], Kind::kTable);
-      if (m[2] != std::to_string(kP) || m[3] != std::to_string(kS))
-        fail(fmt::format("kSubparameters must be [{}][{}]", kP, kS));
-      table_row = 0;
-    } else if (std::regex_match(code, m, double_decl)) {
-      declare(m[1], Kind::kDouble);
-      const double v = number(m[2]);
-      if (m[1] == "kSlipMax") out.calibration.s1 = v;
+    } else if (name == "n") {
+      out.calibration.n = integer(v);
+    } else if (name == "rows") {
+      if (integer(v) != kP) fail(fmt::format("kSubparameters must have {} rows", kP));
+    } else if (name == "s1") {
+      out.calibration.s1 = number(v);
+    } else if (name == "kappa50_first" || name == "kappa50_last") {
+      (void)number(v);
+    } else if (name == "sha256") {
+      if (v.size() != 64 || !all_of_chars(v, "0123456789abcdef")) fail("kInputSha256 is not a SHA-256 in hex");
+      out.input_sha256 = v;
+    } else if (name == "model" || name == "method") {
+      if (v.size() > 64 || !all_of_chars(v, "abcdefghijklmnopqrstuvwxyz_")) fail(fmt::format("'{}' is not a name", v));
+      if (name == "model") model = v, model_line = line;
+      else out.method = v;
+    } else if ((name == "b0" || name == "b1" || name == "b2") && row >= 0) {
+      out.calibration.sub[row][name[1] - '0'] = number(v);
+    } else if (name == "name" && row >= 0) {
+      if (v != rt::kParamNames[row]) fail(fmt::format("row {} of kSubparameters must be that of {}", row + 1, rt::kParamNames[row]));
     } else {
-      fail(fmt::format("not a line of a generated traction_params.hpp: '{}'", code));
+      fail(fmt::format("the field {{{}}} of the generator's template is unknown to this reader", name));
+    }
+  }
+
+  // The fields of a line: those after "//" are comment text (the compiler ignores them,
+  // the file-wide checks keep them from reaching the code), the others are read.
+  void take_line(const TemplateLine& t, const std::vector<std::string>& values, int row, bool read_comment_fields) {
+    bool comment = false;
+    std::size_t v = 0;
+    for (const Piece& p : t.pieces) {
+      if (!p.field) {
+        comment = comment || p.text.find("//") != std::string::npos;
+        continue;
+      }
+      const std::string& value = values[v++];
+      if (!comment || read_comment_fields) take(p.text, value, row);
     }
   }
 
   CalibrationFile read(const std::string& text) {
     out.file = file;
     out.format = "header";
-    std::size_t pos = 0;
-    while (pos < text.size()) {
-      const std::size_t nl = text.find('\n', pos);
-      const std::string raw = text.substr(pos, nl == std::string::npos ? std::string::npos : nl - pos);
-      pos = nl == std::string::npos ? text.size() : nl + 1;
-      ++line;
-      if (raw.size() > kMaxHeaderLine) fail(fmt::format("line longer than {} characters", kMaxHeaderLine));
-      const std::string code = code_of(raw);
-      if (code.empty()) continue;
-      if (table_row >= 0) table_row_line(code);
-      else statement(code);
+    // File-wide: what would make the compiler read a different text than the lines
+    // below (a backslash continuing a comment, a trigraph for one, a CR, NUL or other
+    // control byte, a bidirectional override).
+    {
+      unsigned l = 1;
+      for (std::size_t i = 0; i < text.size(); ++i) {
+        const unsigned char c = static_cast<unsigned char>(text[i]);
+        line = l;
+        if (c == '\n') ++l;
+        else if (c < 0x20 || c == 0x7f) fail(fmt::format("control character 0x{:02X}: not a line of a generated traction_params.hpp", c));
+        else if (c == '\\') fail("a backslash: not a line of a generated traction_params.hpp");
+        else if (c == 0xE2 && i + 2 < text.size()) {
+          const unsigned char b1 = static_cast<unsigned char>(text[i + 1]), b2 = static_cast<unsigned char>(text[i + 2]);
+          if ((b1 == 0x80 && b2 >= 0xAA && b2 <= 0xAE) || (b1 == 0x81 && b2 >= 0xA6 && b2 <= 0xA9))
+            fail("a bidirectional control character: not a line of a generated traction_params.hpp");
+        }
+      }
+      line = 0;
+      if (!text.empty() && text.back() != '\n') {
+        line = l;
+        fail("the last line has no line break: the file is cut short");
+      }
     }
-    if (table_row >= 0) fail("the file ends inside kSubparameters");
+    std::vector<std::string> lines;
+    for (std::size_t pos = 0; pos < text.size();) {
+      const std::size_t nl = text.find('\n', pos);
+      lines.push_back(text.substr(pos, nl - pos));
+      pos = nl + 1;
+      line = static_cast<unsigned>(lines.size());
+      if (lines.back().size() > kMaxHeaderLine) fail(fmt::format("line longer than {} characters", kMaxHeaderLine));
+      if (lines.back().size() >= 3 && lines.back().compare(lines.back().size() - 3, 3, "?\?/") == 0)
+        fail("a line ends in the trigraph ?\?/ (a backslash to some compilers)");
+    }
+    const HeaderTemplate tmpl = header_template();
+    const std::vector<TemplateLine> shape = template_lines(tmpl.header);
+    const std::map<std::string, TemplateLine> repeated = {
+        {"curve_lines", template_lines(tmpl.curve_line).front()},
+        {"regression_lines", template_lines(tmpl.regression_line).front()},
+        {"subparameter_rows", template_lines(tmpl.subparameter_row).front()}};
+    std::size_t at = 0;
+    const auto expect = [&](const TemplateLine& t) {
+      line = static_cast<unsigned>(at + 1);
+      if (at >= lines.size()) fail(fmt::format("the file ends early: expected '{}'", shown(t)));
+      const std::optional<std::vector<std::string>> values = match(t, lines[at]);
+      if (!values) {
+        fail(fmt::format("not a line of a generated traction_params.hpp (schema {}): expected '{}'",
+                         kHeaderSchemaVersion, shown(t)));
+      }
+      ++at;
+      return *values;
+    };
+    for (const TemplateLine& t : shape) {
+      if (t.repeated.empty()) {
+        take_line(t, expect(t), -1, false);
+        continue;
+      }
+      const TemplateLine& each = repeated.at(t.repeated);
+      if (t.repeated == "curve_lines") {
+        // One line per reference curve: as many as match.
+        std::size_t count = 0;
+        while (at < lines.size() && match(each, lines[at])) ++at, ++count;
+        if (count == 0) expect(each);
+      } else {
+        for (int row = 0; row < kP; ++row) take_line(each, expect(each), row, t.repeated == "subparameter_rows");
+      }
+    }
+    line = static_cast<unsigned>(at + 1);
+    if (at != lines.size()) fail("text after the end of a generated traction_params.hpp");
     line = 0;
-    for (const auto& [name, kind] : declarations())
-      if (!seen.count(name)) fail(fmt::format("no declaration of {}: not a generated traction_params.hpp", name));
     check(out, model, model_line);
     return out;
   }

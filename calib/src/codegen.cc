@@ -81,6 +81,8 @@ constexpr const char kCurveLine[] =
 constexpr const char kRegressionLine[] = "//   {name:<3} {on_kappa50} / {on_k}\n";
 constexpr const char kSubparameterRow[] = "    {{{b0}, {b1}, {b2}}},  // {name}\n";
 
+HeaderTemplate header_template() { return {kHeaderTemplate, kCurveLine, kRegressionLine, kSubparameterRow}; }
+
 std::string generate_header(const CalibrationResult& r) {
   const auto& cal = r.calibration;
   std::string curve_lines, regression_lines, subparameter_rows;

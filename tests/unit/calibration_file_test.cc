@@ -101,23 +101,56 @@ unsigned line_of(const std::string& text, const std::string& what) {
 
 TEST(CalibrationFile, HeaderOfAnotherShapeIsRefusedWithFileAndLine) {
   const std::string h = committed_header();
+  const std::string not_a_line = "not a line of a generated traction_params.hpp";
   const unsigned schema = line_of(h, "inline constexpr int kSchemaVersion");
   expect_error(replaced(h, "kSchemaVersion = 2;", "kSchemaVersion = 3;"), schema,
                "schema version 3; this tool reads version 2");
   expect_error(replaced(h, "inline constexpr int kCurveCount", "inline constexpr int kNew = 1;\ninline constexpr int kCurveCount"),
-               line_of(h, "inline constexpr int kCurveCount"), "unknown declaration 'kNew'");
+               line_of(h, "inline constexpr int kCurveCount"), not_a_line);
   expect_error(replaced(h, "inline constexpr double kSlipMax = 0.5;", "inline constexpr double kSlipMax = 0.5;\ninline constexpr double kSlipMax = 0.5;"),
-               line_of(h, "inline constexpr double kSlipMax") + 1, "declared twice");
-  expect_error(replaced(h, "inline constexpr double kSlipMax = 0.5;\n", ""), 0, "no declaration of kSlipMax");
+               line_of(h, "inline constexpr double kSlipMax") + 1, not_a_line);
+  expect_error(replaced(h, "inline constexpr double kSlipMax = 0.5;\n", ""), line_of(h, "inline constexpr double kSlipMax"),
+               "expected 'inline constexpr double kSlipMax = {s1};'");
   expect_error(replaced(h, "inline constexpr double kSlipMax = 0.5;", "inline constexpr double kSlipMax = 1e999;"),
                line_of(h, "inline constexpr double kSlipMax"), "not a finite number");
-  expect_error(replaced(h, "{0.0, 0.0, 0.0},  // d\n", ""), line_of(h, "{0.0, 0.0, 0.0},  // d") , "has 5 rows");
+  expect_error(replaced(h, "{0.0, 0.0, 0.0},  // d\n", ""), line_of(h, "{0.0, 0.0, 0.0},  // d"), not_a_line);
   expect_error(replaced(h, "{0.0, 0.0, 0.0},  // d", "{0.0, 0.0, 0.01},  // d"), 0, "row d is not zero");
   expect_error(replaced(h, "namespace traction::generated {", "namespace other {"), line_of(h, "namespace traction"),
-               "not a line of a generated traction_params.hpp");
+               not_a_line);
   expect_error(replaced(h, "kCurveCount = 25;", "kCurveCount = 1;"), 0, "the runtime rejects this family");
   expect_error(replaced(h, "\"two_exponential\"", "\"three_exponential\""), line_of(h, "inline constexpr char kModel"), "unknown curve model");
   expect_error("// " + std::string(5000, 'x') + "\n" + h, 1, "line longer than 1000 characters");
+}
+
+// Texts on which a compiler and a looser reader would read different tables: each is
+// refused at the line where it leaves the generator's grammar.
+TEST(CalibrationFile, HeaderThatACompilerReadsOtherwiseIsRefused) {
+  const std::string h = committed_header();
+  const unsigned guard = line_of(h, "#ifndef TRACTION_GENERATED");
+  const unsigned count = line_of(h, "inline constexpr int kCurveCount");
+  // The shipped table where the preprocessor skips it, another one after a #define.
+  const std::string table_start = "inline constexpr int kSchemaVersion";
+  const std::string code = h.substr(h.find(table_start), h.find("}  // namespace traction::generated") - h.find(table_start));
+  expect_error(replaced(h, "#ifndef TRACTION_GENERATED_TRACTION_PARAMS_HPP\n",
+                        "#ifndef __cplusplus\n" + code + "#endif\n#ifndef TRACTION_GENERATED_TRACTION_PARAMS_HPP\n"),
+               guard, "expected '#ifndef TRACTION_GENERATED_TRACTION_PARAMS_HPP'");
+  expect_error(replaced(h, "#define TRACTION_GENERATED_TRACTION_PARAMS_HPP\n",
+                        "#define TRACTION_GENERATED_TRACTION_PARAMS_HPP\n#define kCurveCount kOther\n"),
+               guard + 2, "not a line of a generated traction_params.hpp");
+  // Octal to a compiler (25), 31 to a reader that only checks digits.
+  expect_error(replaced(h, "kCurveCount = 25;", "kCurveCount = 031;"), count, "'031' is not a decimal integer");
+  expect_error(replaced(h, "kSlipMax = 0.5;", "kSlipMax = 0x1p-1;"), count + 1, "'0x1p-1' is not a finite number");
+  // A comment continued onto the d row for the compiler only.
+  const unsigned c1 = line_of(h, "// c1");
+  expect_error(replaced(h, "},  // c1\n", "},  // c1 \\\n"), c1, "a backslash");
+  expect_error(replaced(h, "},  // c1\n", "},  // c1 ?\?/\n"), c1, "trigraph");
+  // Line breaks and bytes the reader and a compiler may split differently.
+  expect_error(replaced(h, "},  // c1\n", "},  // c1\r{9.0, 0.0, 0.0},\n"), c1, "control character 0x0D");
+  expect_error(replaced(h, "},  // c1\n", std::string("},  // c1") + '\0' + "\n"), c1, "control character 0x00");
+  expect_error(replaced(h, "soils.csv", "soils\u202e.csv"), 2, "bidirectional control character");
+  // Cut short, or text after the end.
+  expect_error(h.substr(0, h.size() - 1), line_of(h, "#endif"), "no line break");
+  expect_error(h + "inline constexpr int kCurveCount2 = 3;\n", line_of(h, "#endif") + 1, "text after the end");
 }
 
 TEST(CalibrationFile, ReportOfAnotherShapeIsRefused) {

@@ -26,6 +26,18 @@ inline constexpr int kHeaderSchemaVersion = 2;
 
 std::string generate_header(const CalibrationResult& result);
 
+// The generator's own text, in fmt syntax, for the reader of headers
+// (calibration_file.cc), which accepts exactly what these templates write: the header,
+// whose {curve_lines}, {regression_lines} and {subparameter_rows} are lines of the
+// three line templates.
+struct HeaderTemplate {
+  const char* header;
+  const char* curve_line;
+  const char* regression_line;
+  const char* subparameter_row;
+};
+HeaderTemplate header_template();
+
 // A C++ double literal that reads back exactly to v (shortest round-trip form, always
 // with a '.' or an exponent). Throws std::invalid_argument for NaN or inf.
 std::string cpp_double_literal(double v);
