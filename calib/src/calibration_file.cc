@@ -471,7 +471,7 @@ CalibrationFile parse_calibration(const std::string& text, const std::string& na
 
 CalibrationFile read_calibration_file(const std::string& path) {
   // A report of a few hundred curves is well under a megabyte; a header far less.
-  return parse_calibration(read_input_file(path, std::size_t{16} << 20), path);
+  return parse_calibration(read_input_file(path, kMaxJsonBytes), path);
 }
 
 }  // namespace traction::calib

@@ -18,16 +18,55 @@ namespace {
 
 class StreamSource final : public io::ByteSourceBase {
  public:
-  StreamSource(const std::string& path, std::uint64_t limit) : in_(path, limit) {}
+  StreamSource(const std::string& path, std::uint64_t limit) : in_(path, limit), check_(path) {}
   int read(char* buffer, int size) override {
-    return static_cast<int>(in_.read(buffer, static_cast<std::size_t>(size)));
+    const std::size_t n = in_.read(buffer, static_cast<std::size_t>(size));
+    check_.scan(buffer, n);
+    if (n == 0) check_.finish();
+    return static_cast<int>(n);
   }
 
  private:
   InputStream in_;
+  ByteCheck check_;
 };
 
+[[noreturn]] void cr_only(const std::string& file) {
+  throw InputError(file, 1, "lines end in a lone CR (old Mac line breaks): save the file with LF or CRLF line breaks");
+}
+
 }  // namespace
+
+void ByteCheck::scan(const char* data, std::size_t size) {
+  for (std::size_t i = 0; i < size; ++i) {
+    const char c = data[i];
+    if (pending_cr_) {
+      if (c != '\n') cr_only(file_);
+      pending_cr_ = false;
+    }
+    ++column_;
+    if (c == '\0') {
+      throw InputError(file_, line_,
+                       fmt::format("a NUL byte at column {}: not a text file, or a cell cut short", column_));
+    }
+    if (c == '\r' && !seen_break_) pending_cr_ = true;
+    if (c == '\n') {
+      seen_break_ = true;
+      ++line_;
+      column_ = 0;
+    }
+  }
+}
+
+void ByteCheck::finish() {
+  if (pending_cr_) cr_only(file_);
+}
+
+void check_bytes(const std::string& text, const std::string& file) {
+  ByteCheck check(file);
+  check.scan(text.data(), text.size());
+  check.finish();
+}
 
 std::unique_ptr<io::ByteSourceBase> stream(const std::string& path, std::uint64_t limit) {
   return std::make_unique<StreamSource>(path, limit);
@@ -143,12 +182,19 @@ std::size_t utf8_sequence(const std::string& s, std::size_t i, char32_t& cp) {
   return n;
 }
 
-// Code points that change how the text around them is shown or read: C1 controls,
-// bidirectional embeddings, overrides and isolates, zero-width characters, line and
-// paragraph separators, the byte-order mark.
+// Code points that change how the text around them is shown or read, or show as
+// nothing, so that two labels look identical: C1 controls, bidirectional embeddings,
+// overrides and isolates, line and paragraph separators, the byte-order mark, and
+// Unicode's default-ignorable code points (soft hyphen, combining grapheme joiner,
+// Hangul fillers, Mongolian and other variation selectors, invisible operators,
+// interlinear annotations, tags).
 bool invisible_or_bidi(char32_t cp) {
-  return (cp >= 0x80 && cp <= 0x9F) || cp == 0x061C || (cp >= 0x200B && cp <= 0x200F) ||
-         (cp >= 0x2028 && cp <= 0x202E) || (cp >= 0x2060 && cp <= 0x2069) || cp == 0xFEFF;
+  return (cp >= 0x80 && cp <= 0x9F) || cp == 0x00AD || cp == 0x034F || cp == 0x061C || cp == 0x115F ||
+         cp == 0x1160 || cp == 0x17B4 || cp == 0x17B5 || (cp >= 0x180B && cp <= 0x180F) ||
+         (cp >= 0x200B && cp <= 0x200F) || (cp >= 0x2028 && cp <= 0x202E) || (cp >= 0x2060 && cp <= 0x206F) ||
+         cp == 0x3164 || (cp >= 0xFE00 && cp <= 0xFE0F) || cp == 0xFEFF || cp == 0xFFA0 ||
+         (cp >= 0xFFF0 && cp <= 0xFFFB) || (cp >= 0x1BCA0 && cp <= 0x1BCA3) || (cp >= 0x1D173 && cp <= 0x1D17A) ||
+         (cp >= 0xE0000 && cp <= 0xE0FFF);
 }
 
 }  // namespace

@@ -29,6 +29,28 @@ using Reader = io::CSVReader<Columns, io::trim_chars<' ', '\t', '\r'>,
 // a regular file only, at most `limit` bytes, never held whole.
 std::unique_ptr<io::ByteSourceBase> stream(const std::string& path, std::uint64_t limit);
 
+// Checks the bytes of a CSV text as they are read, before the parser sees them: a NUL
+// (which the parser takes for the end of a line, silently cutting a cell or dropping a
+// row) is an InputError naming line and column; so is a file whose first line break is
+// a lone CR (old Mac line ends: the parser would see one line).
+class ByteCheck {
+ public:
+  explicit ByteCheck(std::string file) : file_(std::move(file)) {}
+  void scan(const char* data, std::size_t size);
+  // At the end of the text: a CR-only file whose last byte is its only CR.
+  void finish();
+
+ private:
+  std::string file_;
+  unsigned line_ = 1;
+  std::size_t column_ = 0;
+  bool seen_break_ = false;  // a line break decided (LF or CRLF)
+  bool pending_cr_ = false;  // a CR before any LF, its next byte not yet seen
+};
+
+// ByteCheck over a whole text.
+void check_bytes(const std::string& text, const std::string& file);
+
 // Turns a parser error into an InputError for `file`; `line` is the reader's current
 // line (the parser's own line number when it has one wins). `expected_header` is the
 // header as a user should write it, for the message.

@@ -108,6 +108,7 @@ CurveSet csv::parse_curve_rows(const std::string& text, const std::string& name)
   std::vector<std::vector<Row>> rows;
   bool weighted = false;
   {
+    csv::check_bytes(text, name);
     csv::Reader<4> reader(name, text.data(), text.data() + text.size());
     try {
       reader.read_header(io::ignore_missing_column, "curve", "slip", "kappa_prime", "weight");

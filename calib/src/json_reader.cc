@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "traction/calib/atomic_file.hpp"
+
 namespace traction::calib {
 
 namespace {
@@ -25,9 +27,46 @@ unsigned line_of_byte(const std::string& text, std::size_t byte) {
   return 1u + static_cast<unsigned>(std::count(text.begin(), text.begin() + static_cast<long>(byte), '\n'));
 }
 
+// A first pass over the text that only counts the nesting: the document is built only
+// when it is shallow enough.
+class DepthCheck final : public nlohmann::json_sax<json> {
+ public:
+  bool null() override { return true; }
+  bool boolean(bool) override { return true; }
+  bool number_integer(number_integer_t) override { return true; }
+  bool number_unsigned(number_unsigned_t) override { return true; }
+  bool number_float(number_float_t, const string_t&) override { return true; }
+  bool string(string_t&) override { return true; }
+  bool binary(binary_t&) override { return true; }
+  bool start_object(std::size_t) override { return deeper(); }
+  bool key(string_t&) override { return true; }
+  bool end_object() override { return --depth_, true; }
+  bool start_array(std::size_t) override { return deeper(); }
+  bool end_array() override { return --depth_, true; }
+  bool parse_error(std::size_t, const std::string&, const nlohmann::detail::exception&) override { return false; }
+  bool too_deep() const { return too_deep_; }
+
+ private:
+  bool deeper() {
+    too_deep_ = ++depth_ > kMaxJsonDepth;
+    return !too_deep_;
+  }
+  int depth_ = 0;
+  bool too_deep_ = false;
+};
+
 }  // namespace
 
+json read_json_file(const std::string& path) { return parse_json(read_input_file(path, kMaxJsonBytes), path); }
+
 json parse_json(const std::string& text, const std::string& file) {
+  if (text.size() > kMaxJsonBytes) {
+    throw InputError(file, 0, fmt::format("is larger than the JSON input limit of {} MiB", kMaxJsonBytes >> 20));
+  }
+  DepthCheck depth;
+  if (!json::sax_parse(text, &depth) && depth.too_deep()) {
+    throw InputError(file, 0, fmt::format("nests arrays and objects deeper than {} levels", kMaxJsonDepth));
+  }
   try {
     return json::parse(text);
   } catch (const json::parse_error& e) {

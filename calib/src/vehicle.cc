@@ -9,7 +9,7 @@ namespace rt = traction::runtime;
 
 rt::EstimatorConfig<double> read_vehicle_json(const std::string& path, double default_rho_i) {
   constexpr double kInf = JsonReader::kInf;
-  const nlohmann::json doc = parse_json(read_input_file(path), path);
+  const nlohmann::json doc = read_json_file(path);
   JsonReader r(doc, "", path);
   rt::EstimatorConfig<double> c;
   c.mass = r.required_number("mass", 0.0, kInf, /*open_lo=*/true);

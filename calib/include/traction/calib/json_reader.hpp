@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cstddef>
 #include <initializer_list>
 #include <limits>
 #include <set>
@@ -21,9 +22,20 @@
 
 namespace traction::calib {
 
-// Parses a JSON text; bad syntax or a number out of the range of double is an
-// InputError naming `file` and the line.
+// A parsed JSON document takes up to about 20 bytes of memory per byte of text (an
+// array of 0s; a deep nesting of [ took 74 before it was limited), so JSON inputs have
+// limits of their own: at most kMaxJsonBytes of text and kMaxJsonDepth levels of
+// arrays and objects (the project's files use five).
+inline constexpr std::size_t kMaxJsonBytes = std::size_t{16} << 20;
+inline constexpr int kMaxJsonDepth = 64;
+
+// Parses a JSON text; bad syntax, a number out of the range of double, a text over
+// kMaxJsonBytes or nested deeper than kMaxJsonDepth is an InputError naming `file` (and
+// the line where there is one).
 nlohmann::json parse_json(const std::string& text, const std::string& file);
+
+// parse_json of a file read with the limits of read_input_file and kMaxJsonBytes.
+nlohmann::json read_json_file(const std::string& path);
 
 // Reads the keys of one JSON object: every read names its key; finish() rejects the keys
 // that no read asked for. `path` is the object's key path ("" for the document).
