@@ -25,6 +25,15 @@ std::string comment_safe(const std::string& s) {
   return out;
 }
 
+// A file name in a comment: printable ASCII only (a name may hold any byte, among them
+// bidirectional controls that -Werror=bidi-chars refuses), the rest shown as '?'.
+std::string ascii_comment_safe(const std::string& s) {
+  std::string out = comment_safe(s);
+  for (char& c : out)
+    if (static_cast<unsigned char>(c) >= 0x80) c = '?';
+  return out;
+}
+
 std::string percent(const fit::QuadraticFit& f) {
   return f.nrmse_defined ? fmt::format("{:.4f} %", 100.0 * f.nrmse)
                          : std::string("undefined (constant over the family)");
@@ -105,7 +114,7 @@ std::string generate_header(const CalibrationResult& r) {
   for (char& c : command)
     if (static_cast<unsigned char>(c) >= 0x80) c = '?';
   return fmt::format(kHeaderTemplate, fmt::arg("version", version()), fmt::arg("command", command),
-                     fmt::arg("input", comment_safe(r.input_name)),
+                     fmt::arg("input", ascii_comment_safe(r.input_name)),
                      fmt::arg("method", to_string(r.options.method)),
                      fmt::arg("model", runtime::model_name(r.options.model)),
                      fmt::arg("curve_lines", curve_lines), fmt::arg("regression_lines", regression_lines),
