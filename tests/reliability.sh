@@ -188,7 +188,7 @@ inputs_are_read_with_limits)
     # Field data are streamed (no size limit short of 16 GiB): 2 GB of zeros is one
     # line longer than the parser's 16 MiB, refused at once.
     run refused field --data "$bad"
-    stderr_has "$bad(:1)?: (is not a regular file|a line is longer than 16 MiB)"
+    stderr_has "$bad(:1)?: (is not a regular file|a line is longer than 16 MiB|a NUL byte at column 1)"
     run refused field --data "$field/log.csv" --vehicle "$bad"
     stderr_has "$bad: (is not a regular file|is larger than the input limit)"
     run refused simulate --scenario "$bad" --out-dir o
@@ -303,6 +303,232 @@ scenario_work_is_bounded)
   run refused simulate --scenario schedule.json --out-dir o
   stderr_has "schedule.json: key 'soil_schedule' has 10001 entries; at most 1000"
   absent o
+  ;;
+
+links_of_other_users_are_not_followed)
+  # As fs.protected_symlinks: in a sticky world-writable directory a link is followed
+  # only when it is the runner's or the directory owner's.
+  [[ $(id -u) -eq 0 ]] || { echo "skipped: needs root (to act as root and as nobody)"; echo "ok: $case"; exit 0; }
+  mkdir -p secret shared && chmod 700 secret && chmod 1777 shared && echo important >secret/important.conf
+  cp secret/important.conf important.orig
+  as_nobody() { setpriv --reuid=nobody --regid=nogroup --clear-groups -- "$@"; }
+  as_nobody ln -s "$PWD/secret/important.conf" shared/h.hpp || fail "nobody cannot make a link"
+  run refused --curves "$soils" --out shared/h.hpp --quiet
+  stderr_has "is a symbolic link of another user \\(uid [0-9]+\\) in the sticky world-writable directory"
+  same secret/important.conf important.orig
+  as_nobody ln -s "$PWD/secret" shared/sim
+  run refused simulate --scenario "$short" --out-dir shared/sim --quiet
+  stderr_has "shared/sim: is a symbolic link of another user"
+  [[ $(ls secret) == important.conf ]] || fail "simulate wrote into the linked directory: $(ls secret)"
+  run refused --curves "$soils" --out shared/sim/h.hpp --quiet
+  absent secret/h.hpp
+  # The runner's own link in the same directory is followed, as is anyone's link in a
+  # directory that is not sticky and world-writable.
+  ln -s "$PWD/secret/mine.hpp" shared/mine.hpp
+  run ok --curves "$soils" --out shared/mine.hpp --quiet
+  [[ -L shared/mine.hpp && -s secret/mine.hpp ]] || fail "the runner's own link was not written through"
+  mkdir plain && chown nobody plain && as_nobody ln -s "$PWD/secret/plain.hpp" plain/h.hpp
+  run ok --curves "$soils" --out plain/h.hpp --quiet
+  [[ -s secret/plain.hpp ]] || fail "a link outside a sticky directory was not followed"
+  no_temporaries
+  ;;
+
+descriptors_are_written_not_replaced)
+  # /dev/stdout names whatever stdout is: the descriptor is written, the file behind it
+  # is never replaced.
+  echo "earlier line" >build.log
+  timeout 30 "$exe" --curves "$soils" --out /dev/stdout --quiet >>build.log 2>err.txt || fail "to >>build.log: $(cat err.txt)"
+  [[ $(head -1 build.log) == "earlier line" ]] || fail "the earlier lines of build.log are gone"
+  grep -q "kSubparameters" build.log || fail "the header was not appended to build.log"
+  timeout 30 "$exe" --curves "$soils" --out /proc/self/fd/1 --quiet 2>err.txt | cat >piped.hpp
+  [[ ${PIPESTATUS[0]} -eq 0 ]] && grep -q kSubparameters piped.hpp || fail "to a pipe: $(cat err.txt)"
+  timeout 30 "$exe" --curves "$soils" --out /dev/stderr --quiet 2>>stderr.log || fail "to /dev/stderr"
+  grep -q kSubparameters stderr.log || fail "/dev/stderr was not written"
+  # A descriptor that is not open, or open only for reading, is refused before the work.
+  run refused --curves "$soils" --out /dev/fd/9 --quiet
+  stderr_has "/dev/fd/9: descriptor 9 is not open"
+  run refused --curves "$soils" --out /dev/stdin --quiet </dev/null
+  stderr_has "descriptor 0 is not open for writing"
+  [[ ! -s out.txt ]] || fail "the refused run printed: $(cat out.txt)"
+  no_temporaries
+  ;;
+
+every_input_is_registered)
+  # Inputs are registered when a reader opens them, so no command can forget one.
+  timeout 60 "$exe" --curves "$soils" --out h.hpp --report cal.json --quiet || fail "making a report"
+  cp cal.json cal.orig
+  run refused field --data "$field/points.csv" --mode family --calibration cal.json --report cal.json
+  stderr_has "cal.json: is also an input of this run"
+  same cal.json cal.orig
+  mkdir sp && cp cal.json sp/setpoint_map.csv
+  run refused setpoint-plots --plots sp --calibration sp/setpoint_map.csv
+  stderr_has "sp/setpoint_map.csv: is also an input of this run"
+  same sp/setpoint_map.csv cal.orig
+  absent sp/setpoint_vs_sigma.csv sp/setpoint_vs_sigma.png
+  mkdir o && cp cal.json o/summary.json
+  run refused simulate --scenario "$short" --calibration o/summary.json --out-dir o
+  same o/summary.json cal.orig
+  no_temporaries
+  ;;
+
+concurrent_appends_keep_every_curve)
+  # Read, extend and rename under a lock: parallel appends to one curves file each add
+  # their curve.
+  cp "$soils" cur.csv
+  before=$(grep -v '^#' cur.csv | cut -d, -f1 | sort -u | grep -vc curve)
+  for pair in 1 2 3 4 5 6; do
+    timeout 60 "$exe" field --data "$field/points.csv" --append-to-curves cur.csv --label "a$pair" --quiet 2>a.err & a=$!
+    timeout 60 "$exe" field --data "$field/points.csv" --append-to-curves cur.csv --label "b$pair" --quiet 2>b.err & b=$!
+    wait $a || fail "pair $pair, a: $(cat a.err)"
+    wait $b || fail "pair $pair, b: $(cat b.err)"
+  done
+  got=$(grep -v '^#' cur.csv | cut -d, -f1 | sort -u | grep -vc curve)
+  [[ $got -eq $((before + 12)) ]] || fail "12 curves appended to $before in 6 parallel pairs, $got in the file"
+  no_temporaries
+  ;;
+
+failed_device_write_replaces_nothing)
+  # Devices are written before any file is renamed: a full disk leaves every file as it was.
+  echo old >old.json && cp old.json old.orig
+  mkdir oldplots && echo old >oldplots/fits.png && cp oldplots/fits.png fits.orig
+  run refused --curves "$soils" --out /dev/full --report old.json --plots oldplots --quiet
+  stderr_has "/dev/full: write failed: No space left on device; no file was replaced"
+  same old.json old.orig
+  same oldplots/fits.png fits.orig
+  [[ $(ls oldplots) == fits.png ]] || fail "files added to oldplots: $(ls oldplots)"
+  no_temporaries
+  ;;
+
+nul_bytes_and_lone_crs_are_refused)
+  python3 - "$soils" "$field/points.csv" <<'PY'
+import sys
+curves, points = (open(p).read().split('\n') for p in sys.argv[1:3])
+def data_rows(lines): return [k for k, l in enumerate(lines) if l[:1].isalnum() and ',' in l][1:]
+c = list(curves); k = data_rows(c)[3]; c[k] = c[k].replace(',0.', ',0.1\0 0', 1)
+open('cell.csv', 'w').write('\n'.join(c))
+c = list(curves); k = data_rows(c)[3]; c[k] = '\0' + c[k]
+open('start.csv', 'w').write('\n'.join(c))
+p = list(points); k = data_rows(p)[5]; p[k] = p[k].replace(',', ',\0', 1)
+open('points.csv', 'w').write('\n'.join(p))
+open('cr.csv', 'w').write('\r'.join(curves))
+PY
+  run refused --curves cell.csv --out h.hpp
+  stderr_has "cell.csv:[0-9]+: a NUL byte at column [0-9]+"
+  run refused --curves start.csv --out h.hpp
+  stderr_has "start.csv:[0-9]+: a NUL byte at column 1"
+  run refused field --data points.csv
+  stderr_has "points.csv:[0-9]+: a NUL byte at column [0-9]+"
+  run refused --curves cr.csv --out h.hpp
+  stderr_has "cr.csv:1: lines end in a lone CR"
+  absent h.hpp
+  ;;
+
+failed_writes_to_stdout_fail)
+  for args in "reference --bn 7,10" "setpoint --slip 0.12 --kappa 0.45 --rho-e 0.05" "simulate --print-scenario"; do
+    # shellcheck disable=SC2086
+    timeout 30 "$exe" $args >/dev/full 2>err.txt
+    rc=$?
+    [[ $rc -eq 1 ]] || fail "exit $rc for $args >/dev/full"
+    stderr_has "cannot write to stdout: No space left on device"
+    # shellcheck disable=SC2086
+    timeout 30 "$exe" $args >&- 2>err.txt
+    rc=$?
+    [[ $rc -eq 1 ]] || fail "exit $rc for $args with stdout closed"
+    stderr_has "cannot write to stdout: Bad file descriptor"
+  done
+  ;;
+
+figures_are_complete_or_not_written)
+  # gnuplot renders in the staging area beside the figure (TMPDIR plays no part), and an
+  # image is committed only when it is complete.
+  mkdir ro_tmp && chmod 500 ro_tmp
+  TMPDIR=$PWD/ro_tmp run ok --curves "$soils" --out h.hpp --plots p --quiet
+  for f in p/*.png; do
+    tail -c 8 "$f" | od -An -tx1 | tr -d ' \n' | grep -q '^49454e44ae426082$' || fail "$f has no IEND chunk"
+  done
+  # A private directory of a killed run (dead pid) is removed by the next run.
+  sh -c 'exit 0' & dead=$!
+  wait $dead
+  mkdir "p/.fits.png.traction-tmp.$dead.AAAAAAAA" && echo x >"p/.fits.png.traction-tmp.$dead.AAAAAAAA/figure.png"
+  run ok --curves "$soils" --out h.hpp --plots p --quiet
+  no_temporaries
+  if [[ $(id -u) -eq 0 ]] && mkdir small && mount -t tmpfs -o size=80k tmpfs small 2>/dev/null; then
+    echo old >small/fits.png && cp small/fits.png fits.orig
+    timeout 60 "$exe" --curves "$soils" --out h2.hpp --plots small --quiet 2>err.txt
+    rc=$?
+    left=$(find small -name '*.traction-tmp.*')
+    umount_and=$(same small/fits.png fits.orig 2>&1)
+    umount small
+    [[ $rc -eq 1 ]] || fail "exit $rc on a full file system"
+    stderr_has "(incomplete image|No space left on device)"
+    [[ -z $umount_and ]] || fail "fits.png was replaced on a full file system"
+    [[ -z $left ]] || fail "left on the full file system: $left"
+    absent h2.hpp
+  else
+    echo "the full file system part is skipped: needs root to mount a tmpfs"
+  fi
+  ;;
+
+bidi_file_names_do_not_reach_the_header)
+  name=$'rtl\u202ex.csv'
+  cp "$soils" "$name"
+  run ok --curves "$name" --out h.hpp --quiet
+  if command -v g++ >/dev/null; then
+    g++ -std=c++17 -fsyntax-only -Werror=bidi-chars -x c++ h.hpp 2>err.txt || fail "the header fails -Werror=bidi-chars: $(cat err.txt)"
+  fi
+  LC_ALL=C grep -q $'\u202e' h.hpp && fail "U+202E is in the header"
+  run ok setpoint --slip 0.12 --kappa 0.45 --rho-e 0.05 --calibration h.hpp
+  ;;
+
+json_inputs_are_bounded)
+  head -c 1000000 /dev/zero | tr '\0' '[' >deep.json
+  run refused simulate --scenario deep.json --out-dir o
+  stderr_has "deep.json: nests arrays and objects deeper than 64 levels"
+  truncate -s 17M big.json
+  run refused simulate --scenario big.json --out-dir o
+  stderr_has "big.json: is larger than the JSON input limit of 16 MiB"
+  run refused field --data "$field/log.csv" --vehicle deep.json
+  stderr_has "deep.json: nests arrays and objects deeper than 64 levels"
+  absent o
+  ;;
+
+smaller_promises_hold)
+  # A replaced file keeps its permissions but never set-user-ID.
+  echo old >suid.hpp && chmod 4755 suid.hpp
+  [[ $(id -u) -eq 0 ]] && chown nobody suid.hpp
+  run ok --curves "$soils" --out suid.hpp --quiet
+  [[ $(stat -c %a suid.hpp) == 755 ]] || fail "replaced setuid file has mode $(stat -c %a suid.hpp)"
+  # A file with other hard links is not split; two outputs that are one file are refused.
+  echo old >a.hpp && ln a.hpp b.hpp
+  run refused --curves "$soils" --out a.hpp --quiet
+  stderr_has "a.hpp: has 2 hard links"
+  [[ $(cat b.hpp) == old ]] || fail "b.hpp changed"
+  rm b.hpp
+  run refused --curves "$soils" --out a.hpp --report a.hpp --quiet
+  stderr_has "given twice"
+  # Labels that look identical to another are refused.
+  cp "$soils" cur.csv && cp cur.csv cur.orig
+  for label in $'a\u00adb' $'a\U000e0041b' $'a\u180eb' $'a\ufff9b' $'a\u034fb' $'a\u3164b'; do
+    run refused field --data "$field/points.csv" --append-to-curves cur.csv --label "$label"
+    stderr_has "invisible or bidirectional control character U\\+"
+    same cur.csv cur.orig
+  done
+  # 1e-400 is a number (0 to double), not "not finite".
+  awk -F, 'BEGIN{OFS=","} /^#/ {next} !h {print; h=1; next} NR == 4 {$2 = "1e-400"} {print}' "$field/points.csv" >tiny.csv
+  awk -F, 'BEGIN{OFS=","} /^#/ {next} !h {print; h=1; next} NR == 4 {$2 = "0"} {print}' "$field/points.csv" >zero.csv
+  run ok field --data tiny.csv --quiet --report tiny.json
+  run ok field --data zero.csv --quiet --report zero.json
+  rho() { python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["rho_e"])' "$1"; }
+  [[ $(rho tiny.json) == $(rho zero.json) ]] || fail "1e-400 and 0 give different fits"
+  # Outputs in /sys and figure names are checked before the work.
+  start=$SECONDS
+  run refused --curves "$soils" --out /sys/kernel/h.hpp --quiet
+  stderr_has "(a kernel interface|is not writable|does not exist)"
+  mkdir sp && mkdir sp/setpoint_map.png
+  run refused setpoint-plots --plots sp
+  stderr_has "sp/setpoint_map.png: is a directory"
+  absent sp/setpoint_vs_sigma.csv sp/setpoint_vs_sigma.png
+  no_temporaries
   ;;
 
 *)

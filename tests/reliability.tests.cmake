@@ -19,7 +19,18 @@ if(TRACTION_BASH AND TRACTION_GNUPLOT)
           numbers_and_options_that_would_mislead_are_refused
           field_weights_and_sampling_that_would_mislead_are_refused
           field_fits_that_would_mislead_are_refused
-          scenario_work_is_bounded)
+          scenario_work_is_bounded
+          links_of_other_users_are_not_followed
+          descriptors_are_written_not_replaced
+          every_input_is_registered
+          concurrent_appends_keep_every_curve
+          failed_device_write_replaces_nothing
+          nul_bytes_and_lone_crs_are_refused
+          failed_writes_to_stdout_fail
+          figures_are_complete_or_not_written
+          bidi_file_names_do_not_reach_the_header
+          json_inputs_are_bounded
+          smaller_promises_hold)
     add_test(NAME reliability.${case}
              COMMAND ${TRACTION_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/reliability.sh $<TARGET_FILE:calibrate>
                      ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/reliability/${case} ${case})
