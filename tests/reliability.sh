@@ -446,6 +446,12 @@ figures_are_complete_or_not_written)
   for f in p/*.png; do
     tail -c 8 "$f" | od -An -tx1 | tr -d ' \n' | grep -q '^49454e44ae426082$' || fail "$f has no IEND chunk"
   done
+  # gnuplot exits 0 with its image cut short (as on a full disk): nothing is written.
+  mkdir bin && cp p/fits.png real.png
+  printf '#!/bin/sh\nhead -c 3000 %s/real.png >figure.png\n' "$PWD" >bin/gnuplot && chmod +x bin/gnuplot
+  PATH=$PWD/bin:$PATH run refused --curves "$soils" --out cut.hpp --plots cut --quiet
+  stderr_has "gnuplot exited 0 but wrote an incomplete image"
+  absent cut.hpp cut
   # A private directory of a killed run (dead pid) is removed by the next run.
   sh -c 'exit 0' & dead=$!
   wait $dead
@@ -494,8 +500,9 @@ json_inputs_are_bounded)
 
 smaller_promises_hold)
   # A replaced file keeps its permissions but never set-user-ID.
-  echo old >suid.hpp && chmod 4755 suid.hpp
+  echo old >suid.hpp
   [[ $(id -u) -eq 0 ]] && chown nobody suid.hpp
+  chmod 4755 suid.hpp  # after chown, which clears the bit
   run ok --curves "$soils" --out suid.hpp --quiet
   [[ $(stat -c %a suid.hpp) == 755 ]] || fail "replaced setuid file has mode $(stat -c %a suid.hpp)"
   # A file with other hard links is not split; two outputs that are one file are refused.
