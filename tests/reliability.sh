@@ -410,7 +410,7 @@ c = list(curves); k = data_rows(c)[3]; c[k] = '\0' + c[k]
 open('start.csv', 'w').write('\n'.join(c))
 p = list(points); k = data_rows(p)[5]; p[k] = p[k].replace(',', ',\0', 1)
 open('points.csv', 'w').write('\n'.join(p))
-open('cr.csv', 'w').write('\r'.join(curves))
+open('cr.csv', 'w').write('\r'.join(curves).rstrip('\r'))
 PY
   run refused --curves cell.csv --out h.hpp
   stderr_has "cell.csv:[0-9]+: a NUL byte at column [0-9]+"

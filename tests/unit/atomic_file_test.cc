@@ -3,6 +3,7 @@
 // system cases go through the real executable in tests/reliability.sh.
 
 #include <gtest/gtest.h>
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -93,6 +94,70 @@ TEST_F(OutputSetTest, InputsAreReadWithALimit) {
   EXPECT_THROW(traction::calib::read_input_file((dir_ / "small.txt").string(), 9), traction::calib::InputError);
   EXPECT_THROW(traction::calib::read_input_file("/dev/zero"), traction::calib::InputError);
   EXPECT_THROW(traction::calib::read_input_file(dir_.string()), traction::calib::InputError);
+}
+
+TEST_F(OutputSetTest, AFileReadWhileAScopeIsCurrentIsAnInput) {
+  std::ofstream(dir_ / "cal.json") << "{}";
+  OutputSet out;
+  const OutputSet::Scope scope(out);
+  (void)traction::calib::read_input_file((dir_ / "cal.json").string());  // no add_input
+  EXPECT_THROW(out.check(dir_ / "cal.json"), std::runtime_error);
+  EXPECT_THROW(traction::calib::write_file_atomically(dir_ / "cal.json", "replaced"), std::runtime_error);
+  // A read that is not an input (an output compared with its new content) is not one.
+  std::ofstream(dir_ / "h.hpp") << "old";
+  EXPECT_TRUE(traction::calib::file_holds(dir_ / "h.hpp", "old"));
+  out.stage(dir_ / "h.hpp", "new");
+  out.commit();
+  EXPECT_EQ(read(dir_ / "cal.json"), "{}");
+  EXPECT_EQ(read(dir_ / "h.hpp"), "new");
+}
+
+TEST_F(OutputSetTest, AProducedFileIsStagedFromAPrivateDirectoryBesideItsTarget) {
+  fs::path seen;
+  {
+    OutputSet out;
+    out.stage_produced(dir_ / "figure.png", [&](const fs::path& dir) {
+      seen = dir;
+      std::ofstream(dir / "log") << "chatter";
+      std::ofstream(dir / "made.png") << "image";
+      return dir / "made.png";
+    });
+    EXPECT_EQ(seen.parent_path(), dir_);
+    EXPECT_EQ(fs::status(seen).permissions() & fs::perms::all, fs::perms::owner_all);
+    EXPECT_FALSE(fs::exists(dir_ / "figure.png"));
+    out.commit();
+  }
+  EXPECT_EQ(read(dir_ / "figure.png"), "image");
+  EXPECT_FALSE(fs::exists(seen));
+  EXPECT_EQ(entries(), 1);
+  {
+    OutputSet out;  // rolled back: the private directory goes, the old figure stays
+    out.stage_produced(dir_ / "figure.png", [&](const fs::path& dir) {
+      std::ofstream(dir / "made.png") << "other";
+      return dir / "made.png";
+    });
+  }
+  EXPECT_EQ(read(dir_ / "figure.png"), "image");
+  EXPECT_EQ(entries(), 1);
+}
+
+TEST_F(OutputSetTest, ADescriptorIsWrittenAndAFailedDeviceWriteReplacesNoFile) {
+  std::ofstream(dir_ / "log.txt") << "earlier\n";
+  const int fd = ::open((dir_ / "log.txt").c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
+  ASSERT_GE(fd, 0);
+  {
+    OutputSet out;
+    out.stage("/proc/self/fd/" + std::to_string(fd), "appended\n");
+    out.commit();
+  }
+  ::close(fd);
+  EXPECT_EQ(read(dir_ / "log.txt"), "earlier\nappended\n");
+  std::ofstream(dir_ / "report.json") << "old";
+  OutputSet out;
+  out.stage(dir_ / "report.json", "new");
+  out.stage("/dev/full", "header");
+  EXPECT_THROW(out.commit(), std::runtime_error);
+  EXPECT_EQ(read(dir_ / "report.json"), "old");
 }
 
 }  // namespace
