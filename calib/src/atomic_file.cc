@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <random>
 #include <stdexcept>
@@ -464,6 +465,9 @@ void OutputSet::commit(const std::vector<std::string>& groups) {
   };
   // Devices and descriptors first: they may fail (a full disk, a closed pipe), and a
   // rename cannot be taken back.
+  // What the run printed before comes first on a shared stdout or stderr.
+  std::fflush(stdout);
+  std::fflush(stderr);
   for (Staged& s : staged_) {
     if (!chosen(s) || !s.temp.empty()) continue;
     int fd = s.where.descriptor;
