@@ -436,6 +436,16 @@ failed_writes_to_stdout_fail)
     [[ $rc -eq 1 ]] || fail "exit $rc for $args with stdout closed"
     stderr_has "cannot write to stdout: Bad file descriptor"
   done
+  # A full disk behind stdout: the file is cut short, and the run says so.
+  if [[ $(id -u) -eq 0 ]] && mkdir small && mount -t tmpfs -o size=12k tmpfs small 2>/dev/null; then
+    timeout 30 "$exe" reference --bn 7,10,15,20,30,45,80 >small/ref.csv 2>err.txt
+    rc=$?
+    umount small
+    [[ $rc -eq 1 ]] || fail "exit $rc for reference into a full 12 KB tmpfs"
+    stderr_has "cannot write to stdout: No space left on device"
+  else
+    echo "the full file system part is skipped: needs root to mount a tmpfs"
+  fi
   ;;
 
 figures_are_complete_or_not_written)
