@@ -31,7 +31,7 @@ std::string generate_header(const CalibrationResult& result);
 // whose {curve_lines}, {regression_lines} and {subparameter_rows} are lines of the
 // three line templates.
 struct HeaderTemplate {
-  const char* header;
+  std::string header;
   const char* curve_line;
   const char* regression_line;
   const char* subparameter_row;
