@@ -41,6 +41,10 @@ int print_soil_fits(const sim::Scenario& sc) {
 
 int run_simulate(const SimulateArgs& args) {
   try {
+    // One transaction; every file read from here on is one of its inputs (the scenario,
+    // the calibration), so no output may replace it.
+    calib::OutputSet outputs;
+    const calib::OutputSet::Scope staged(outputs);
     sim::Scenario sc = args.scenario.empty() ? sim::default_scenario() : sim::load_scenario(args.scenario);
     if (!args.calibration.empty()) sc.family.source = sim::FamilySource::kGenerated;
     if (args.print_scenario) {
@@ -55,12 +59,7 @@ int run_simulate(const SimulateArgs& args) {
       return 2;  // usage, as the parser's errors
     }
     const std::filesystem::path out(args.out_dir);
-    // One transaction: the outputs are checked before the run (none may be the
-    // scenario) and renamed into place together after it.
-    calib::OutputSet outputs;
-    const calib::OutputSet::Scope staged(outputs);
-    if (!args.scenario.empty()) outputs.add_input(args.scenario);
-    if (!args.calibration.empty()) outputs.add_input(args.calibration);
+    // The outputs are checked before the run and renamed into place together after it.
     const calib::CalibrationFile table = load_calibration(args.calibration);
     outputs.make_directory(out);
     for (const char* name : {"trace.csv", "summary.json"}) outputs.check(out / name);
