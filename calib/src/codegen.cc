@@ -153,6 +153,10 @@ constexpr const char kRegressionLine[] = "//   {name:<3} {on_kappa50} / {on_k}\n
 constexpr const char kCppSubparameterRow[] = "    {{{b0}, {b1}, {b2}}},  // {name}\n";
 constexpr const char kCSubparameterRow[] = "          {{(float){b0}, (float){b1}, (float){b2}}},  // {name}\n";
 
+HeaderTemplate header_template() {
+  return {std::string(kCommentTemplate) + kCppBodyTemplate, kCurveLine, kRegressionLine, kCppSubparameterRow};
+}
+
 std::string generate_header(const CalibrationResult& r, HeaderFormat format) {
   const bool c = format == HeaderFormat::kC;
   const auto& cal = r.calibration;

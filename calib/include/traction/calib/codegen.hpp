@@ -37,6 +37,18 @@ std::string generate_header(const CalibrationResult& result, HeaderFormat format
 // label rules (check_label), else CURVES.csv; `--language c` for kC.
 std::string regeneration_command(const CalibrationResult& result, HeaderFormat format = HeaderFormat::kCpp);
 
+// The generator's own text, in fmt syntax, for the reader of headers
+// (calibration_file.cc), which accepts exactly what these templates write: the header,
+// whose {curve_lines}, {regression_lines} and {subparameter_rows} are lines of the
+// three line templates.
+struct HeaderTemplate {
+  std::string header;
+  const char* curve_line;
+  const char* regression_line;
+  const char* subparameter_row;
+};
+HeaderTemplate header_template();
+
 // A C++ double literal that reads back exactly to v (shortest round-trip form, always
 // with a '.' or an exponent). Throws std::invalid_argument for NaN or inf.
 std::string cpp_double_literal(double v);
