@@ -88,6 +88,9 @@ json report(const FieldArgs& a, const calib::FieldData& d, const fit::FieldFitSu
   }
   r["correlation"] = f.covariance_available ? json{{"names", f.names}, {"matrix", f.correlation}} : json(nullptr);
   if (!f.covariance_available) r["covariance_message"] = f.covariance_message;
+  r["limited"] = f.limited;
+  r["a0_at_limit"] = f.a0_at_limit;
+  r["warnings"] = f.warnings;
   r["rmse"] = f.rmse;
   r["nrmse"] = f.nrmse;
   r["solver"] = {{"termination", fit::to_string(f.termination)},
@@ -231,9 +234,12 @@ int run_field(const FieldArgs& a) {
                                           d.slip.size(), skipped_text(d)));
     }
     if (!f.usable()) {
-      std::fprintf(stderr, "calibrate: error: the fit failed: %s\n", f.message.c_str());
+      std::fprintf(stderr, "calibrate: error: %s: %s\n",
+                   f.termination == fit::Termination::kImplausible ? "the fit is no traction curve" : "the fit failed",
+                   f.message.c_str());
       return 1;
     }
+    for (const std::string& w : f.warnings) std::fprintf(stderr, "calibrate field: warning: %s\n", w.c_str());
     const double s1 = opt.family.s1;
     const std::vector<SetpointRow> sp = setpoints(f, a.sigma, a.rho_i, s1);
 

@@ -77,6 +77,47 @@ class FamilyResiduals final : public ceres::CostFunction {
   std::size_t count_;
 };
 
+// ---- Free mode within the limits: (a0, f, b0, b1, rho_e) ------------------------------
+//
+// The bias-free curve with c0 = f a0 and c1 = (1 - f) a0, so that a0 <= kMaxTractionRatio
+// and |rho_e| <= kMaxAbsRhoE are bounds of single parameters, which Ceres enforces; the
+// residual and its derivatives are KappaResiduals' by the chain rule.
+constexpr int kLimA0 = 0, kLimF = 1, kLimB0 = 2, kLimB1 = 3, kLimRho = 4;
+
+class LimitedResiduals final : public ceres::CostFunction {
+ public:
+  LimitedResiduals(const double* slip, const double* y, const double* weights, std::size_t begin, std::size_t count)
+      : inner_(slip, y, weights, begin, count, detail::Parametrisation::kBiasFree), count_(count) {
+    set_num_residuals(static_cast<int>(count));
+    for (int i = 0; i < 5; ++i) mutable_parameter_block_sizes()->push_back(1);
+  }
+
+  bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
+    const double a0 = params[kLimA0][0], f = params[kLimF][0];
+    const double c0 = f * a0, c1 = (1.0 - f) * a0, d = 0.0;
+    const double* pp[kP] = {params[kLimRho], &c0, params[kLimB0], &c1, params[kLimB1], &d};
+    bool any = false;
+    for (int i = 0; jacobians != nullptr && i < 5; ++i) any = any || jacobians[i] != nullptr;
+    if (!any) return inner_.Evaluate(pp, residuals, nullptr);
+    double jq[kP][detail::kPointsPerBlock];
+    double* jp[kP] = {jq[0], jq[1], jq[2], jq[3], jq[4], nullptr};
+    if (!inner_.Evaluate(pp, residuals, jp)) return false;
+    for (std::size_t j = 0; j < count_; ++j) {
+      const double jc0 = jq[1][j], jc1 = jq[3][j];
+      if (jacobians[kLimA0]) jacobians[kLimA0][j] = f * jc0 + (1.0 - f) * jc1;
+      if (jacobians[kLimF]) jacobians[kLimF][j] = a0 * (jc0 - jc1);
+      if (jacobians[kLimB0]) jacobians[kLimB0][j] = jq[2][j];
+      if (jacobians[kLimB1]) jacobians[kLimB1][j] = jq[4][j];
+      if (jacobians[kLimRho]) jacobians[kLimRho][j] = jq[0][j];
+    }
+    return true;
+  }
+
+ private:
+  detail::KappaResiduals inner_;
+  std::size_t count_;
+};
+
 // ---- Shared plumbing ----------------------------------------------------------------
 
 std::unique_ptr<ceres::LossFunction> make_loss(const FieldFitOptions& o) {
@@ -129,6 +170,23 @@ void add_family_residuals(ceres::Problem& problem, const Data& d, double* v, con
                            nullptr, &v[0], &v[1]);
   problem.SetParameterLowerBound(&v[0], 0, 1.0);
   problem.SetParameterUpperBound(&v[0], 0, static_cast<double>(o.family.n));
+}
+
+void add_limited_residuals(ceres::Problem& problem, const Data& d, double* u, const FieldFitOptions& o) {
+  const double* w = d.w.empty() ? nullptr : d.w.data();
+  problem.AddResidualBlock(streamed(d, o,
+                                    [&](std::size_t begin, std::size_t count) {
+                                      return std::make_unique<LimitedResiduals>(d.s.data(), d.y.data(), w, begin,
+                                                                                count);
+                                    }),
+                           nullptr, &u[kLimA0], &u[kLimF], &u[kLimB0], &u[kLimB1], &u[kLimRho]);
+  const double upper[5] = {std::min(kMaxTractionRatio, 2.0 * o.max_amplitude), 1.0, o.max_rate, o.max_rate,
+                           kMaxAbsRhoE};
+  const double lower[5] = {0.0, 0.0, 0.0, 0.0, -kMaxAbsRhoE};
+  for (int i = 0; i < 5; ++i) {
+    problem.SetParameterLowerBound(&u[i], 0, lower[i]);
+    problem.SetParameterUpperBound(&u[i], 0, upper[i]);
+  }
 }
 
 ceres::Solver::Summary solve(ceres::Problem& problem, const FieldFitOptions& o) {
@@ -351,6 +409,113 @@ void set_covariance(const Data& d, std::vector<double> v, const FieldFitOptions&
   }
 }
 
+// The best free-mode curve within the limits (add_limited_residuals), from the
+// unconstrained optimum v projected onto them and from its fast term alone; u in
+// canonical order (fast term first). Returns the best start's summary.
+ceres::Solver::Summary fit_within_limits(const Data& d, const FieldFitOptions& o, const std::vector<double>& v,
+                                         std::vector<double>& u) {
+  const double a0 = v[kFreeC0] + v[kFreeC1];
+  const double rho = std::clamp(v[kFreeRho], -kMaxAbsRhoE, kMaxAbsRhoE);
+  const double b1 = v[kFreeB1] > 0.0 ? v[kFreeB1] : 1.0;
+  const std::vector<std::vector<double>> starts{
+      {std::min(a0, kMaxTractionRatio), a0 > 0.0 ? v[kFreeC0] / a0 : 1.0, v[kFreeB0], b1, rho},
+      {std::min(v[kFreeC0], kMaxTractionRatio), 1.0, v[kFreeB0], b1, rho}};
+  ceres::Solver::Summary best;
+  best.final_cost = std::numeric_limits<double>::infinity();
+  for (std::vector<double> x : starts) {
+    ceres::Problem problem;
+    add_limited_residuals(problem, d, x.data(), o);
+    const ceres::Solver::Summary s = solve(problem, o);
+    if (std::isfinite(s.final_cost) && s.final_cost < best.final_cost) {
+      best = s;
+      u = x;
+    }
+  }
+  if (!u.empty() && u[kLimB1] > u[kLimB0]) {
+    std::swap(u[kLimB0], u[kLimB1]);
+    u[kLimF] = 1.0 - u[kLimF];
+  }
+  return best;
+}
+
+// Which of u = (a0, f, b0, b1, rho_e) are at a bound (held fixed for the covariance);
+// a term with no amplitude takes its rate with it.
+std::vector<bool> limited_at_bound(const std::vector<double>& u, const FieldFitOptions& o) {
+  std::vector<bool> at(5, false);
+  at[kLimA0] = u[kLimA0] <= 0.0 || u[kLimA0] >= kMaxTractionRatio;
+  at[kLimF] = u[kLimF] <= 0.0 || u[kLimF] >= 1.0;
+  at[kLimB0] = u[kLimB0] <= 0.0 || u[kLimB0] >= o.max_rate || u[kLimF] <= 0.0;
+  at[kLimB1] = u[kLimB1] <= 0.0 || u[kLimB1] >= o.max_rate || u[kLimF] >= 1.0;
+  at[kLimRho] = std::fabs(u[kLimRho]) >= kMaxAbsRhoE;
+  return at;
+}
+
+// The limited fit in the free mode's parameters (c0, b0, c1, b1, rho_e).
+void set_limited_parameters(const std::vector<double>& u, const FieldFitOptions& o, FieldFitSummary& out) {
+  std::vector<double> v(5);
+  v[kFreeC0] = u[kLimF] * u[kLimA0];
+  v[kFreeB0] = u[kLimB0];
+  v[kFreeC1] = (1.0 - u[kLimF]) * u[kLimA0];
+  v[kFreeB1] = u[kLimB1];
+  v[kFreeRho] = u[kLimRho];
+  const std::vector<bool> at = limited_at_bound(u, o);
+  out.a0_at_limit = at[kLimA0];
+  out.params = {v[kFreeC0] + v[kFreeC1], v[kFreeC0], v[kFreeB0], v[kFreeC1], v[kFreeB1], 0.0};
+  out.rho_e = v[kFreeRho];
+  out.at_bound = {v[kFreeC0] == 0.0 || at[kLimB0], at[kLimB0], v[kFreeC1] == 0.0 || at[kLimB1], at[kLimB1],
+                  at[kLimRho]};
+  out.values = v;
+}
+
+// The covariance of the limited fit over u (parameters at a bound held fixed), carried
+// to (c0, b0, c1, b1, rho_e) by the Jacobian of that map.
+void set_limited_covariance(const Data& d, std::vector<double> u, const FieldFitOptions& o, FieldFitSummary& out) {
+  ceres::Problem problem;
+  add_limited_residuals(problem, d, u.data(), o);
+  std::vector<double*> blocks;
+  for (double& x : u) blocks.push_back(&x);
+  const std::vector<bool> at = limited_at_bound(u, o);
+  const int dof = out.num_points - static_cast<int>(std::count(at.begin(), at.end(), false));
+  const double variance = dof > 0 ? 2.0 * out.final_cost / dof : std::numeric_limits<double>::quiet_NaN();
+  const detail::ParameterCovariance cu = detail::parameter_covariance(problem, blocks, at, variance);
+  out.covariance_available = cu.available;
+  out.covariance_message = cu.message;
+  out.std_error.assign(5, std::nullopt);
+  out.covariance.assign(5, std::vector<double>(5, 0.0));
+  out.correlation.assign(5, std::vector<double>(5, 0.0));
+  for (int i = 0; i < 5; ++i) out.correlation[i][i] = 1.0;
+  if (!cu.available) return;
+  // G = d(c0, b0, c1, b1, rho_e) / d(a0, f, b0, b1, rho_e)
+  double g[5][5] = {};
+  g[kFreeC0][kLimA0] = u[kLimF];
+  g[kFreeC0][kLimF] = u[kLimA0];
+  g[kFreeC1][kLimA0] = 1.0 - u[kLimF];
+  g[kFreeC1][kLimF] = -u[kLimA0];
+  g[kFreeB0][kLimB0] = g[kFreeB1][kLimB1] = g[kFreeRho][kLimRho] = 1.0;
+  for (int r = 0; r < 5; ++r)
+    for (int c = 0; c < 5; ++c) {
+      double sum = 0.0;
+      for (int a = 0; a < 5; ++a)
+        for (int b = 0; b < 5; ++b) sum += g[r][a] * cu.covariance[a][b] * g[c][b];
+      out.covariance[r][c] = sum;
+    }
+  for (int i = 0; i < 5; ++i)
+    if (!out.at_bound[i]) out.std_error[i] = std::sqrt(std::max(out.covariance[i][i], 0.0));
+  for (int r = 0; r < 5; ++r)
+    for (int c = 0; c < 5; ++c) {
+      const double den = out.covariance[r][r] * out.covariance[c][c];
+      if (r != c) out.correlation[r][c] = den > 0.0 ? out.covariance[r][c] / std::sqrt(den) : 0.0;
+    }
+  const auto& c = out.covariance;
+  if (!out.a0_at_limit)
+    out.params_std_error[runtime::kA0] =
+        std::sqrt(std::max(0.0, c[kFreeC0][kFreeC0] + c[kFreeC1][kFreeC1] + 2.0 * c[kFreeC0][kFreeC1]));
+  out.params_std_error[runtime::kC0] = out.std_error[kFreeC0];
+  out.params_std_error[runtime::kB0] = out.std_error[kFreeB0];
+  out.params_std_error[runtime::kC1] = out.std_error[kFreeC1];
+  out.params_std_error[runtime::kB1] = out.std_error[kFreeB1];
+}
+
 }  // namespace
 
 const char* to_string(FieldMode m) noexcept { return m == FieldMode::kFree ? "free" : "family"; }
@@ -415,7 +580,37 @@ FieldFitSummary fit_field(const std::vector<double>& slip, const std::vector<dou
   set_parameters(v, options, out);
   set_residuals(d, out);
   if (!out.usable()) return out;
-  set_covariance(d, v, options, out);
+  if (std::string why = implausibility(out, slip); free && !why.empty()) {
+    // The limits bound the fit: the best curve within them, refused only if the data
+    // clearly ask for the implausible one.
+    std::vector<double> u;
+    const ceres::Solver::Summary limited = fit_within_limits(d, options, v, u);
+    const int dof = out.num_points - static_cast<int>(std::count(out.at_bound.begin(), out.at_bound.end(), false));
+    const double excess = (limited.final_cost - out.final_cost) / (out.final_cost / std::max(dof, 1));
+    if (!std::isfinite(limited.final_cost) || !(excess <= kLimitEvidence)) {
+      out.termination = Termination::kImplausible;
+      out.message = std::isfinite(limited.final_cost)
+                        ? fmt::format("{}; the best curve within the limits fits clearly worse (its cost is {:.3g} "
+                                      "residual variances above, refused above {})",
+                                      why, excess, kLimitEvidence)
+                        : why;
+      return out;
+    }
+    out.limited = true;
+    out.warnings.push_back(fmt::format(
+        "the unconstrained optimum is no traction curve ({}), but fits no better than the best curve within the "
+        "limits ({:.3g} residual variances, {:.2g} % of the cost): the fit is bounded by the limits",
+        why, std::max(excess, 0.0), 100.0 * std::max(limited.final_cost / out.final_cost - 1.0, 0.0)));
+    out.termination = detail::termination_of(limited.termination_type);
+    out.message = limited.message;
+    out.iterations += static_cast<int>(limited.iterations.size()) - 1;
+    out.final_cost = limited.final_cost;
+    set_limited_parameters(u, options, out);
+    set_residuals(d, out);
+    set_limited_covariance(d, u, options, out);
+  } else {
+    set_covariance(d, v, options, out);
+  }
   if (std::string why = implausibility(out, slip); !why.empty()) {
     out.termination = Termination::kImplausible;
     out.message = why;
@@ -469,6 +664,7 @@ std::string FieldFitSummary::full_report() const {
     os << line;
   }
   if (!covariance_available && !covariance_message.empty()) os << "  covariance: " << covariance_message << "\n";
+  for (const std::string& w : warnings) os << "  warning: " << w << "\n";
   return os.str();
 }
 

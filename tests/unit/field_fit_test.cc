@@ -260,6 +260,40 @@ TEST(FieldFit, RobustLossOnCleanDataGivesTheTruth) {
   }
 }
 
+// The limits bound the fit. A one-exponential soil, 2000 points at noise sd 0.01 over
+// slips 0.005..0.5: the unconstrained optimum of about one replicate in five takes a
+// slow second term as a straight line with a0 ~ 5.6, at the cost of a curve within the
+// limits. Every replicate must fit, the limited ones with a warning and a0 on its limit,
+// and rho_e (true 0.07) within 4 standard errors.
+TEST(FieldFit, LimitsBoundTheFitInsteadOfRefusingIt) {
+  const CurveParams<double> one{0.62, 0.62, 9.0, 0.0, 0.0};
+  int limited = 0;
+  for (unsigned seed = 1; seed <= 36; ++seed) {
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> e(0.0, 0.01);
+    Points p;
+    for (int j = 0; j < 2000; ++j) {
+      p.s.push_back(0.005 + 0.495 * j / 1999.0);
+      p.y.push_back(traction::runtime::net_traction_ratio(one, p.s.back(), 0.07) + e(rng));
+    }
+    const FieldFitSummary f = fit_field(p.s, p.y);
+    ASSERT_TRUE(f.usable()) << "seed " << seed << "\n" << f.full_report();
+    // 0.00134: rho_e's standard error with one exponential; a fast term at its rate bound
+    // (a step before the first slip) trades off with rho_e and widens it.
+    EXPECT_NEAR(f.rho_e, 0.07, 4.0 * std::max(0.00134, f.std_error[4].value_or(0.0))) << f.full_report();
+    EXPECT_LE(f.params.a0, traction::fit::kMaxTractionRatio);
+    if (f.limited) {
+      ++limited;
+      EXPECT_EQ(f.warnings.size(), 1u);
+      EXPECT_NE(f.full_report().find("bounded by the limits"), std::string::npos) << f.full_report();
+      EXPECT_FALSE(f.params_std_error[0].has_value()) << "a0 on its limit has no standard error";
+      ASSERT_TRUE(f.kappa_std_error(0.2).has_value());
+      EXPECT_GT(*f.kappa_std_error(0.2), 0.0);
+    }
+  }
+  EXPECT_GE(limited, 3) << "the seeds no longer reach the limit: the test tests nothing";
+}
+
 // An optimum that is no traction curve is refused, not reported.
 TEST(FieldFit, ImplausibleOptimaAreRefused) {
   const auto refused = [](const Points& p, const std::string& words) {
@@ -270,6 +304,9 @@ TEST(FieldFit, ImplausibleOptimaAreRefused) {
   };
   refused(synthetic(60, 0.0, 1, kTruth, 0.8), "rho_e");
   refused(synthetic(60, 0.0, 1, CurveParams<double>{1.8, 1.2, 14.0, 0.6, 3.0}, 0.35), "traction ratio");
+  // Refused because the best curve within the limits is clearly worse, and said so.
+  refused(synthetic(60, 0.002, 1, CurveParams<double>{1.8, 1.2, 14.0, 0.6, 3.0}, 0.35), "fits clearly worse");
+  refused(synthetic(60, 0.002, 1, kTruth, 0.8), "fits clearly worse");
   // Just inside the ranges: reported.
   EXPECT_TRUE(fit_field(synthetic(60, 0.0, 1, kTruth, 0.45).s, synthetic(60, 0.0, 1, kTruth, 0.45).y).usable());
 }

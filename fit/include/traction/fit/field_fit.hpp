@@ -72,6 +72,13 @@ inline constexpr double kSlipResolution = 1e-6;
 // load), or a standard error that is not finite.
 inline constexpr double kMaxAbsRhoE = 0.5;
 inline constexpr double kMaxTractionRatio = 1.5;
+// In free mode these limits bound the fit rather than judge it: when the unconstrained
+// optimum breaks one, the best curve with a0 <= kMaxTractionRatio and |rho_e| <=
+// kMaxAbsRhoE is fitted (c0 = f a0, c1 = (1 - f) a0), and reported with a warning unless
+// its cost exceeds the unconstrained one by more than kLimitEvidence residual variances
+// (the chi-square(1) quantile at p = 0.001): then the data ask for an implausible curve,
+// and the fit is refused with both figures.
+inline constexpr double kLimitEvidence = 10.83;
 
 struct FieldFitOptions {
   FieldMode mode = FieldMode::kFree;
@@ -114,6 +121,14 @@ struct FieldFitSummary {
   std::string covariance_message;  // why there is none, when there is none
   // Standard errors of a0..b1 by the delta method (free: a0 = c0 + c1; family: q(k)).
   std::array<std::optional<double>, runtime::kParamCount> params_std_error{};
+
+  // Free mode: the fit is bounded by the plausibility limits (kLimitEvidence); then
+  // a0_at_limit says whether a0 sits on kMaxTractionRatio (held fixed, no standard error).
+  bool limited = false;
+  bool a0_at_limit = false;
+  // What the user must know about a usable fit: limits that bind, a soil outside the
+  // family, the iteration limit.
+  std::vector<std::string> warnings;
 
   Termination termination = Termination::kInvalidInput;
   std::string message;  // the solver's own words on why it stopped, or the input problem
