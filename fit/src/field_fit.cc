@@ -516,6 +516,48 @@ void set_limited_covariance(const Data& d, std::vector<double> u, const FieldFit
   out.params_std_error[runtime::kB1] = out.std_error[kFreeB1];
 }
 
+// Family mode: whether the soil lies outside the family, from the residuals in slip
+// order. The noise level is the model-free one of successive differences of the
+// residuals (a smooth misfit cancels in them): sigma^2 = sum (r_{j+1} - r_j)^2 / (2 (N - 1)).
+// Outside: rmse above the noise level by more than kOutsideZ of its sampling spread
+// (sd of log(rmse / noise) ~ sqrt(1.25 / N) for noise: 1/(2N) from the rmse, 3/(4N)
+// from the differences) and by at least kOutsideNoiseRatio, or too few runs of residual
+// signs (Wald-Wolfowitz, z below -kOutsideZ).
+std::string outside_family(const Data& d, const FieldFitSummary& f) {
+  const std::size_t n = d.s.size();
+  std::vector<std::size_t> order(n);
+  for (std::size_t j = 0; j < n; ++j) order[j] = j;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return d.s[a] < d.s[b]; });
+  std::vector<double> r(n);
+  for (std::size_t j = 0; j < n; ++j) r[j] = std::sqrt(d.weight(order[j])) * (d.y[order[j]] - f.kappa(d.s[order[j]]));
+  double diff = 0.0, sse = 0.0;
+  for (std::size_t j = 0; j < n; ++j) {
+    sse += r[j] * r[j];
+    if (j > 0) diff += (r[j] - r[j - 1]) * (r[j] - r[j - 1]);
+  }
+  const double noise = std::sqrt(diff / (2.0 * static_cast<double>(n - 1)));
+  const double ratio = noise > 0.0 ? std::sqrt(sse / static_cast<double>(n)) / noise : 0.0;
+  double pos = 0.0, neg = 0.0, runs = 0.0;
+  for (std::size_t j = 0; j < n; ++j) {
+    (r[j] > 0.0 ? pos : neg) += 1.0;
+    if (j == 0 || (r[j] > 0.0) != (r[j - 1] > 0.0)) runs += 1.0;
+  }
+  const double total = pos + neg, mean = 2.0 * pos * neg / total + 1.0;
+  const double var = (mean - 1.0) * (mean - 2.0) / (total - 1.0);
+  const double z = var > 0.0 ? (runs - mean) / std::sqrt(var) : 0.0;
+  const double limit = std::max(kOutsideNoiseRatio, std::exp(kOutsideZ * std::sqrt(1.25 / static_cast<double>(n))));
+  if (!(ratio > limit) && !(z < -kOutsideZ)) return {};
+  const double k = f.curve_index;
+  const int below = std::clamp(static_cast<int>(std::floor(k)), 1, f.family.n);
+  return fmt::format(
+      "the soil lies outside the family: the nearest member, k = {:.3f} (between its curves {} and {}) with rho_e = "
+      "{:.4g}, leaves an rmse of {:.3g}, {:.2f} times the noise level {:.3g} of the data (warned above {:.3g}), and the "
+      "residuals change sign {:.0f} times in slip order where {:.0f} +- {:.0f} are expected for noise (z = {:.1f}, "
+      "warned below -{}); fit it with --mode free",
+      k, below, std::min(below + 1, f.family.n), f.rho_e, f.rmse, ratio, noise, limit, runs - 1.0,
+      mean - 1.0, std::sqrt(std::max(var, 0.0)), z, kOutsideZ);
+}
+
 }  // namespace
 
 const char* to_string(FieldMode m) noexcept { return m == FieldMode::kFree ? "free" : "family"; }
@@ -610,6 +652,13 @@ FieldFitSummary fit_field(const std::vector<double>& slip, const std::vector<dou
     set_limited_covariance(d, u, options, out);
   } else {
     set_covariance(d, v, options, out);
+  }
+  if (out.termination == Termination::kNoConvergence) {
+    out.warnings.push_back(fmt::format("the fit stopped at the iteration limit ({} iterations) before converging: {}",
+                                       out.iterations, out.message));
+  }
+  if (!free) {
+    if (std::string why = outside_family(d, out); !why.empty()) out.warnings.push_back(why);
   }
   if (std::string why = implausibility(out, slip); !why.empty()) {
     out.termination = Termination::kImplausible;

@@ -124,6 +124,38 @@ TEST(FieldFit, FamilyModeRecoversTheCurveIndex) {
   EXPECT_NEAR(f.rho_e, 0.05, 1e-9);
 }
 
+// A soil outside the family is fitted (its nearest member) with a warning that says so;
+// soils inside it at the same noise get none.
+TEST(FieldFit, FamilyModeWarnsWhenTheSoilIsOutsideTheFamily) {
+  FieldFitOptions opt;
+  opt.family = traction::runtime::generated_calibration<double>();
+  opt.mode = FieldMode::kFamily;
+  int warned_inside = 0;
+  for (unsigned seed = 1; seed <= 20; ++seed) {
+    for (int n : {30, 400}) {
+      const Points p = synthetic(n, 0.01, seed, opt.family.params_at(2.0 + 0.8 * seed), 0.07);
+      const FieldFitSummary f = fit_field(p.s, p.y, {}, opt);
+      ASSERT_TRUE(f.usable()) << f.full_report();
+      warned_inside += f.warnings.empty() ? 0 : 1;
+    }
+  }
+  EXPECT_EQ(warned_inside, 0);
+  // Soils no member follows (one slow, one fast exponential, and a soft soil): the
+  // nearest member leaves residuals of about 5 noise levels in runs (z ~ -18).
+  const CurveParams<double> outside[] = {
+      {0.75, 0.75, 3.0, 0.0, 0.0}, {0.5, 0.5, 40.0, 0.0, 0.0}, {0.9, 0.9, 1.5, 0.0, 0.0}};
+  for (const CurveParams<double>& q : outside) {
+    for (unsigned seed = 1; seed <= 5; ++seed) {
+      const Points p = synthetic(400, 0.01, seed, q, 0.07);
+      const FieldFitSummary f = fit_field(p.s, p.y, {}, opt);
+      ASSERT_TRUE(f.usable()) << f.full_report();
+      ASSERT_EQ(f.warnings.size(), 1u) << f.full_report();
+      EXPECT_NE(f.warnings[0].find("outside the family: the nearest member, k = "), std::string::npos)
+          << f.warnings[0];
+    }
+  }
+}
+
 TEST(FieldFit, FamilyModeFlagsAnIndexAtTheEndOfTheFamily) {
   FieldFitOptions opt;
   opt.family = traction::runtime::generated_calibration<double>();  // the compiled-in family

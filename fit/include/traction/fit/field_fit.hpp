@@ -79,6 +79,14 @@ inline constexpr double kMaxTractionRatio = 1.5;
 // (the chi-square(1) quantile at p = 0.001): then the data ask for an implausible curve,
 // and the fit is refused with both figures.
 inline constexpr double kLimitEvidence = 10.83;
+// Family mode warns that the soil lies outside the family when the fit's rmse exceeds
+// the noise level of the data (from successive differences of the residuals in slip
+// order, which a smooth misfit does not enter) by more than kOutsideZ sampling sds of
+// the ratio and at least kOutsideNoiseRatio times, or when the residuals' signs form too
+// few runs in slip order (Wald-Wolfowitz z below -kOutsideZ, p ~ 0.001): systematic
+// residuals. The warning names the nearest member (the fitted k).
+inline constexpr double kOutsideNoiseRatio = 1.1;
+inline constexpr double kOutsideZ = 3.0;
 
 struct FieldFitOptions {
   FieldMode mode = FieldMode::kFree;
