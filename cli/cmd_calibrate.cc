@@ -144,6 +144,7 @@ int run_calibrate(const CalibrateArgs& args) {
     }
     const calib::CalibrationResult result =
         args.model == "auto" ? calib::calibrate_auto_model(set, opts) : calib::calibrate(set, opts);
+    for (const std::string& w : result.warnings) std::fprintf(stderr, "calibrate: warning: %s\n", w.c_str());
     // A refused run still writes its diagnostics (the report says "ok": false and every
     // family it tried; the figures show the fits and the best family tried), never
     // the header: only the diagnostics group is committed.

@@ -1,4 +1,5 @@
 #include "traction/calib/pipeline.hpp"
+#include "fit_warnings.hpp"
 
 #include <fmt/format.h>
 
@@ -692,6 +693,7 @@ CalibrationResult calibrate(const CurveSet& set, const CalibrationOptions& optio
     }
   }
   finish_family(set, r, chosen);
+  detail::add_fit_warnings(r);
   r.subparameter_covariance = subparameter_covariance(set, r, conditions, chosen);
   r.ok = chosen.valid;
   if (!r.ok) {

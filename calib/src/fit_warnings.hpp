@@ -1,0 +1,19 @@
+#pragma once
+// Internal to calib/: the warnings a calibration owes its user about fits it keeps,
+// added to CalibrationResult::warnings (pipeline.cc calls it once the family is chosen).
+//
+// Per curve (stage 1): a free parameter whose standard error exceeds
+// kDegenerateRelativeError times its value (the fit does not determine it); a term the
+// data do not support (an exponential's amplitude c0 or c1, or d of the linear model,
+// whose 95 % interval contains 0); a0 above fit::kMaxTractionRatio (no traction ratio); no
+// standard errors at all, with the reason. The joint fit: stopped at the iteration limit.
+
+#include "traction/calib/pipeline.hpp"
+
+namespace traction::calib::detail {
+
+inline constexpr double kDegenerateRelativeError = 1.0;  // SE above 100 % of the value
+
+void add_fit_warnings(CalibrationResult& r);
+
+}  // namespace traction::calib::detail
