@@ -197,6 +197,15 @@ CLI::App* add_setpoint(CLI::App& app, traction::cli::SetpointArgs& sp) {
   setpoint->add_option("--search", sp.search, "newton: safeguarded Newton/Halley steps on J'; golden: golden-section search")
       ->capture_default_str()
       ->check(CLI::IsMember({"newton", "golden"}));
+  setpoint->add_option("--slip-sd", sp.slip_sd, "standard error of the estimated slip, propagated into the set-point's")
+      ->capture_default_str()
+      ->check(finite_in(0.0, 1.0));
+  setpoint->add_option("--kappa-sd", sp.kappa_sd, "standard error of the estimated kappa, propagated likewise")
+      ->capture_default_str()
+      ->check(finite_in(0.0, 1.0));
+  setpoint->add_option("--rho-e-sd", sp.rho_e_sd, "standard error of the estimated rho_e, propagated likewise")
+      ->capture_default_str()
+      ->check(finite_in(0.0, 1.0));
   add_calibration(setpoint, sp.calibration);
   setpoint->add_flag("-q,--quiet", sp.quiet, "no notes on stderr (such as a slip that looks like percent)");
   return setpoint;

@@ -41,37 +41,93 @@ json number_or_text(double x) {
   return std::isnan(x) ? "nan" : (x > 0 ? "inf" : "-inf");
 }
 
-// The standard errors of the set-point and of the looked-up index from the table's
-// subparameter covariance (calib/delta_method.hpp), with the search at its finest
-// tolerance so that the differences are the family's, not the search's.
+// The standard errors of the set-point and of the looked-up index: the calibration's
+// part from the table's subparameter covariance (calib/delta_method.hpp), and the part
+// of each operating-point estimate given a standard error, by central differences of
+// the same look-up and search (step kDeltaStep standard errors); the parts are
+// independent, so their variances add. The search runs at its finest tolerance so that
+// the differences are the inputs', not the search's. `parts` says which it holds.
 json uncertainty_json(const calib::CalibrationFile& table, const SetpointArgs& args, const Answer& a) {
   json u;
   u["method"] = "delta method: sqrt(g^T C g), C the subparameters' covariance given the reference curves' indices, "
-                "g by central differences of the look-up and set-point search along its principal axes";
-  auto unavailable = [&](const std::string& why) {
+                "g by central differences of the look-up and set-point search along its principal axes; plus "
+                "(d setpoint / d x)^2 sd_x^2 for each input x given --slip-sd, --kappa-sd or --rho-e-sd";
+  const auto none = [&](const std::string& why) {
     u["setpoint_std_error"] = nullptr;
     u["index_std_error"] = nullptr;
     u["message"] = why;
     return u;
   };
-  if (a.status != rt::Status::kOk) return unavailable("no set-point");
-  if (!table.covariance) return unavailable(table.covariance_message);
+  if (a.status != rt::Status::kOk) return none("no set-point");
   rt::SetpointOptions<double> fine = search_options(args.search);
   fine.tolerance = rt::min_setpoint_tolerance<double>();
-  const calib::DeltaMethodResult d =
-      calib::delta_method(table.calibration, *table.covariance, [&](const rt::Calibration<double>& cal) {
-        const rt::Family<double> f = rt::Family<double>::make(cal);
-        std::optional<std::vector<double>> y;
-        if (!f.ok()) return y;
-        const Answer b = answer(f, args.slip, args.kappa, args.rho_e, args.rho_i, args.sigma,
-                                lookup_method(args.lookup), fine);
-        if (b.status == rt::Status::kOk) y = std::vector<double>{b.setpoint.setpoint, b.lookup.index};
-        return y;
-      });
-  if (!d.available) return unavailable(d.message);
-  u["setpoint_std_error"] = d.std_error[0];
-  u["index_std_error"] = d.std_error[1];
-  u["evaluations"] = d.evaluations;
+  const auto at = [&](const rt::Calibration<double>& cal, double slip, double kappa, double rho_e) {
+    const rt::Family<double> f = rt::Family<double>::make(cal);
+    std::optional<std::vector<double>> y;
+    if (!f.ok()) return y;
+    const Answer b = answer(f, slip, kappa, rho_e, args.rho_i, args.sigma, lookup_method(args.lookup), fine);
+    if (b.status == rt::Status::kOk) y = std::vector<double>{b.setpoint.setpoint, b.lookup.index};
+    return y;
+  };
+  double var_sp = 0.0, var_index = 0.0;
+  json parts = json::object();
+  std::vector<std::string> missing;
+  if (!table.covariance) {
+    parts["calibration"] = nullptr;
+    missing.push_back("the calibration's: " + table.covariance_message);
+  } else {
+    const calib::DeltaMethodResult d = calib::delta_method(
+        table.calibration, *table.covariance,
+        [&](const rt::Calibration<double>& cal) { return at(cal, args.slip, args.kappa, args.rho_e); });
+    u["evaluations"] = d.evaluations;
+    if (d.available) {
+      parts["calibration"] = {{"setpoint", d.std_error[0]}, {"index", d.std_error[1]}};
+      var_sp += d.std_error[0] * d.std_error[0];
+      var_index += d.std_error[1] * d.std_error[1];
+    } else {
+      parts["calibration"] = nullptr;
+      missing.push_back("the calibration's: " + d.message);
+    }
+  }
+  const struct {
+    const char* name;
+    double sd;
+    int which;
+  } inputs[] = {{"slip", args.slip_sd, 0}, {"kappa", args.kappa_sd, 1}, {"rho_e", args.rho_e_sd, 2}};
+  for (const auto& in : inputs) {
+    if (!(in.sd > 0.0)) continue;
+    const double h = calib::kDeltaStep * in.sd;
+    std::optional<std::vector<double>> side[2];
+    for (int sgn = 0; sgn < 2; ++sgn) {
+      double x[3] = {args.slip, args.kappa, args.rho_e};
+      x[in.which] += sgn == 0 ? h : -h;
+      side[sgn] = at(table.calibration, x[0], x[1], x[2]);
+    }
+    if (!side[0] || !side[1]) {
+      parts[in.name] = nullptr;
+      missing.push_back(fmt::format("{}'s: the set-point fails when {} moves by {} of its standard error", in.name,
+                                    in.name, calib::kDeltaStep));
+      continue;
+    }
+    const double g_sp = ((*side[0])[0] - (*side[1])[0]) / (2.0 * h);
+    const double g_index = ((*side[0])[1] - (*side[1])[1]) / (2.0 * h);
+    parts[in.name] = {{"setpoint", std::fabs(g_sp) * in.sd}, {"index", std::fabs(g_index) * in.sd}};
+    var_sp += g_sp * g_sp * in.sd * in.sd;
+    var_index += g_index * g_index * in.sd * in.sd;
+  }
+  u["parts"] = parts;
+  std::vector<std::string> holds;
+  for (const auto& [name, part] : parts.items())
+    if (!part.is_null()) holds.push_back(name);
+  u["holds"] = holds;
+  if (holds.empty()) return none(missing.empty() ? "no part" : missing.front());
+  u["setpoint_std_error"] = std::sqrt(var_sp);
+  u["index_std_error"] = std::sqrt(var_index);
+  if (!missing.empty()) {
+    std::string m = "without ";
+    for (std::size_t i = 0; i < missing.size(); ++i) m += (i ? "; " : "") + missing[i];
+    u["message"] = m;
+  }
   return u;
 }
 
@@ -133,7 +189,10 @@ int run_setpoint(const SetpointArgs& args) {
   out["uncertainty"] = uncertainty_json(table, args, a);
   out["input"] = {{"slip", number_or_text(args.slip)},   {"kappa", number_or_text(args.kappa)},
                   {"rho_e", number_or_text(args.rho_e)}, {"rho_i", args.rho_i},
-                  {"sigma", args.sigma}};
+                  {"sigma", args.sigma},
+                  {"slip_sd", args.slip_sd},
+                  {"kappa_sd", args.kappa_sd},
+                  {"rho_e_sd", args.rho_e_sd}};
   out["lookup"] = {{"method", args.lookup},
                    {"status", rt::status_name(a.lookup.status)},
                    {"evaluations", a.lookup.evaluations}};

@@ -58,6 +58,11 @@ struct SetpointArgs {
   double rho_e = 0.0;
   double rho_i = kDefaultRhoI;
   double sigma = 0.25;
+  // Standard errors of the operating point's estimates (0: exact), independent of each
+  // other and of the calibration; the answer's uncertainty holds those given.
+  double slip_sd = 0.0;
+  double kappa_sd = 0.0;
+  double rho_e_sd = 0.0;
   std::string lookup = "newton";  // newton | scan
   std::string search = "newton";  // newton | golden
   std::string calibration;
