@@ -70,6 +70,7 @@ json uncertainty_json(const calib::CalibrationFile& table, const SetpointArgs& a
     return y;
   };
   double var_sp = 0.0, var_index = 0.0;
+  int evaluations = 0;
   json parts = json::object();
   std::vector<std::string> missing;
   if (!table.covariance) {
@@ -79,7 +80,7 @@ json uncertainty_json(const calib::CalibrationFile& table, const SetpointArgs& a
     const calib::DeltaMethodResult d = calib::delta_method(
         table.calibration, *table.covariance,
         [&](const rt::Calibration<double>& cal) { return at(cal, args.slip, args.kappa, args.rho_e); });
-    u["evaluations"] = d.evaluations;
+    evaluations = d.evaluations;
     if (d.available) {
       parts["calibration"] = {{"setpoint", d.std_error[0]}, {"index", d.std_error[1]}};
       var_sp += d.std_error[0] * d.std_error[0];
@@ -115,19 +116,21 @@ json uncertainty_json(const calib::CalibrationFile& table, const SetpointArgs& a
     var_sp += g_sp * g_sp * in.sd * in.sd;
     var_index += g_index * g_index * in.sd * in.sd;
   }
-  u["parts"] = parts;
   std::vector<std::string> holds;
   for (const auto& [name, part] : parts.items())
     if (!part.is_null()) holds.push_back(name);
-  u["holds"] = holds;
-  if (holds.empty()) return none(missing.empty() ? "no part" : missing.front());
-  u["setpoint_std_error"] = std::sqrt(var_sp);
-  u["index_std_error"] = std::sqrt(var_index);
-  if (!missing.empty()) {
-    std::string m = "without ";
-    for (std::size_t i = 0; i < missing.size(); ++i) m += (i ? "; " : "") + missing[i];
-    u["message"] = m;
+  std::string message;
+  for (std::size_t i = 0; i < missing.size(); ++i) message += (i ? "; " : "without ") + missing[i];
+  if (holds.empty()) {
+    none(message);
+  } else {
+    u["setpoint_std_error"] = std::sqrt(var_sp);
+    u["index_std_error"] = std::sqrt(var_index);
+    if (!message.empty()) u["message"] = message;
   }
+  u["holds"] = holds;
+  u["parts"] = parts;
+  if (evaluations > 0) u["evaluations"] = evaluations;
   return u;
 }
 
