@@ -1,5 +1,6 @@
 #include "traction/fit/field_fit.hpp"
 
+#include <Eigen/Dense>
 #include <ceres/ceres.h>
 #include <fmt/format.h>
 
@@ -369,6 +370,82 @@ void set_residuals(const Data& d, FieldFitSummary& out) {
   out.nrmse = *hi > *lo ? out.rmse / (*hi - *lo) : std::numeric_limits<double>::infinity();
 }
 
+// For a robust loss, the sandwich covariance of the M-estimate (Huber 1981) replaces
+// the squared loss's s^2 H^-1: C = N / (N - m) A^-1 B A^-1 over the free parameters, A =
+// sum psi'(r) J J^T, B = sum psi(r)^2 J J^T, psi(r) = rho'(r^2) r the derivative of the
+// point's cost 1/2 rho(r^2), psi' = rho' + 2 r^2 rho'', times Huber's K^2 below. `make` builds the residuals of
+// points [begin, begin + count) over `params`; block b is parameter to_v[b] (-1: held at
+// 0 by the model, not a parameter). Where A is not positive definite (Cauchy's psi' < 0
+// on many far points) there is none, and the message says so.
+template <class Make>
+void robust_sandwich(const Data& d, const FieldFitOptions& o, Make make, const std::vector<const double*>& params,
+                     const std::vector<int>& to_v, const std::vector<bool>& fixed, detail::ParameterCovariance& cov) {
+  const std::unique_ptr<ceres::LossFunction> loss = make_loss(o);
+  if (!loss || !cov.available) return;
+  std::vector<int> free_v;
+  for (std::size_t i = 0; i < fixed.size(); ++i)
+    if (!fixed[i]) free_v.push_back(static_cast<int>(i));
+  const int m = static_cast<int>(free_v.size());
+  std::vector<int> col(to_v.size(), -1);  // column in the free parameters of each block
+  for (std::size_t b = 0; b < to_v.size(); ++b)
+    for (int f = 0; f < m; ++f)
+      if (to_v[b] == free_v[static_cast<std::size_t>(f)]) col[b] = f;
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(m, m), B = Eigen::MatrixXd::Zero(m, m);
+  const std::size_t n = d.s.size(), block = detail::kPointsPerBlock;
+  std::vector<double> res(block), jac(block * to_v.size());
+  std::vector<double*> jp(to_v.size());
+  Eigen::VectorXd g(m);
+  double sum_dpsi = 0.0, sum_dpsi2 = 0.0;
+  for (std::size_t begin = 0; begin < n; begin += block) {
+    const std::size_t count = std::min(block, n - begin);
+    const std::unique_ptr<ceres::CostFunction> cost = make(begin, count);
+    for (std::size_t b = 0; b < to_v.size(); ++b) jp[b] = col[b] >= 0 ? jac.data() + b * block : nullptr;
+    if (!cost->Evaluate(params.data(), res.data(), jp.data())) {
+      cov = detail::ParameterCovariance{};
+      cov.message = "the residuals cannot be evaluated at the optimum";
+      return;
+    }
+    for (std::size_t j = 0; j < count; ++j) {
+      double rho[3];
+      const double r = res[j];
+      loss->Evaluate(r * r, rho);
+      const double psi = rho[1] * r, dpsi = rho[1] + 2.0 * r * r * rho[2];
+      g.setZero();
+      for (std::size_t b = 0; b < to_v.size(); ++b)
+        if (col[b] >= 0) g(col[b]) = jp[b][j];
+      A.noalias() += dpsi * g * g.transpose();
+      sum_dpsi += dpsi;
+      sum_dpsi2 += dpsi * dpsi;
+      B.noalias() += psi * psi * g * g.transpose();
+    }
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(A);
+  if (eig.info() != Eigen::Success || !(eig.eigenvalues()(0) > detail::kMinEigenRatio * eig.eigenvalues()(m - 1))) {
+    const std::size_t nb = fixed.size();
+    cov.available = false;
+    cov.message = "the robust loss's curvature sum psi'(r) J J^T is not positive definite at the optimum (too many "
+                  "points beyond its scale): no sandwich covariance";
+    cov.std_error.assign(nb, std::nullopt);
+    return;
+  }
+  const Eigen::MatrixXd Ai = eig.eigenvectors() * eig.eigenvalues().cwiseInverse().asDiagonal() *
+                             eig.eigenvectors().transpose();
+  // Huber's small-sample factor K = 1 + (m / N) var(psi') / mean(psi')^2 (Huber 1981, sec. 7.6).
+  const double nn = static_cast<double>(n), mean_dpsi = sum_dpsi / nn;
+  const double K = 1.0 + m / nn * std::max(0.0, sum_dpsi2 / nn - mean_dpsi * mean_dpsi) / (mean_dpsi * mean_dpsi);
+  const Eigen::MatrixXd C = K * K * nn / std::max(nn - m, 1.0) * Ai * B * Ai;
+  for (int r = 0; r < m; ++r) {
+    const std::size_t ir = static_cast<std::size_t>(free_v[static_cast<std::size_t>(r)]);
+    cov.std_error[ir] = std::sqrt(std::max(C(r, r), 0.0));
+    for (int c = 0; c < m; ++c) {
+      const std::size_t ic = static_cast<std::size_t>(free_v[static_cast<std::size_t>(c)]);
+      cov.covariance[ir][ic] = C(r, c);
+      const double den = C(r, r) * C(c, c);
+      cov.correlation[ir][ic] = r == c ? 1.0 : (den > 0.0 ? C(r, c) / std::sqrt(den) : 0.0);
+    }
+  }
+}
+
 // The covariance at the canonical optimum (parameters at a bound held fixed) and the
 // standard errors of q it implies.
 void set_covariance(const Data& d, std::vector<double> v, const FieldFitOptions& options, FieldFitSummary& out) {
@@ -381,11 +458,28 @@ void set_covariance(const Data& d, std::vector<double> v, const FieldFitOptions&
   for (double& x : v) blocks.push_back(&x);
   const int free_count = static_cast<int>(std::count(out.at_bound.begin(), out.at_bound.end(), false));
   const int dof = out.num_points - free_count;
-  // 2 x Ceres's cost is sum w r^2 for the squared loss; for a robust loss it is the
-  // robustified sum, consistent with the robustified Jacobian ceres::Covariance uses
-  // (outliers would otherwise inflate every error bar).
+  // 2 x Ceres's cost is sum w r^2 for the squared loss; a robust loss replaces this
+  // covariance by the sandwich (robust_sandwich), which needs only its rank check.
   const double variance = dof > 0 ? 2.0 * out.final_cost / dof : std::numeric_limits<double>::quiet_NaN();
   detail::ParameterCovariance cov = detail::parameter_covariance(problem, blocks, out.at_bound, variance);
+  const double* w = d.w.empty() ? nullptr : d.w.data();
+  if (free) {
+    const std::vector<const double*> p{&v[kFreeRho], &v[kFreeC0], &v[kFreeB0], &v[kFreeC1], &v[kFreeB1], &d_zero};
+    robust_sandwich(
+        d, options,
+        [&](std::size_t begin, std::size_t count) {
+          return std::make_unique<detail::KappaResiduals>(d.s.data(), d.y.data(), w, begin, count,
+                                                          detail::Parametrisation::kBiasFree);
+        },
+        p, {kFreeRho, kFreeC0, kFreeB0, kFreeC1, kFreeB1, -1}, out.at_bound, cov);
+  } else {
+    robust_sandwich(
+        d, options,
+        [&](std::size_t begin, std::size_t count) {
+          return std::make_unique<FamilyResiduals>(options.family, d.s.data(), d.y.data(), w, begin, count);
+        },
+        std::vector<const double*>{&v[0], &v[1]}, {0, 1}, out.at_bound, cov);
+  }
   out.covariance_available = cov.available;
   out.covariance_message = cov.message;
   out.std_error = std::move(cov.std_error);
@@ -460,7 +554,8 @@ void set_limited_parameters(const std::vector<double>& u, const FieldFitOptions&
   v[kFreeRho] = u[kLimRho];
   const std::vector<bool> at = limited_at_bound(u, o);
   out.a0_at_limit = at[kLimA0];
-  out.params = {v[kFreeC0] + v[kFreeC1], v[kFreeC0], v[kFreeB0], v[kFreeC1], v[kFreeB1], 0.0};
+  // a0 itself, not c0 + c1, which may round past the limit it sits on.
+  out.params = {u[kLimA0], v[kFreeC0], v[kFreeB0], v[kFreeC1], v[kFreeB1], 0.0};
   out.rho_e = v[kFreeRho];
   out.at_bound = {v[kFreeC0] == 0.0 || at[kLimB0], at[kLimB0], v[kFreeC1] == 0.0 || at[kLimB1], at[kLimB1],
                   at[kLimRho]};
@@ -477,7 +572,14 @@ void set_limited_covariance(const Data& d, std::vector<double> u, const FieldFit
   const std::vector<bool> at = limited_at_bound(u, o);
   const int dof = out.num_points - static_cast<int>(std::count(at.begin(), at.end(), false));
   const double variance = dof > 0 ? 2.0 * out.final_cost / dof : std::numeric_limits<double>::quiet_NaN();
-  const detail::ParameterCovariance cu = detail::parameter_covariance(problem, blocks, at, variance);
+  detail::ParameterCovariance cu = detail::parameter_covariance(problem, blocks, at, variance);
+  const double* w = d.w.empty() ? nullptr : d.w.data();
+  robust_sandwich(
+      d, o,
+      [&](std::size_t begin, std::size_t count) {
+        return std::make_unique<LimitedResiduals>(d.s.data(), d.y.data(), w, begin, count);
+      },
+      std::vector<const double*>{&u[0], &u[1], &u[2], &u[3], &u[4]}, {0, 1, 2, 3, 4}, at, cu);
   out.covariance_available = cu.available;
   out.covariance_message = cu.message;
   out.std_error.assign(5, std::nullopt);

@@ -326,6 +326,86 @@ TEST(FieldFit, LimitsBoundTheFitInsteadOfRefusingIt) {
   EXPECT_GE(limited, 3) << "the seeds no longer reach the limit: the test tests nothing";
 }
 
+// Standard errors against the spread of refits on fresh noise (not draws from the
+// covariance): for each loss and mode, the mean reported SE of rho_e, of kappa(0.25) and
+// (family mode) of k over the replicates, divided by the sample sd of the estimates,
+// within +-15 %. The robust losses on contaminated noise (a tenth of the points with 10x
+// the sd), where the robustified cost in place of sum r^2 put the Gauss-Newton covariance
+// at 1.5x the spread.
+TEST(FieldFit, StandardErrorsMatchTheSpreadOfRefits) {
+  constexpr int kReplicates = 200;
+  FieldFitOptions family;
+  family.family = traction::runtime::generated_calibration<double>();
+  family.mode = FieldMode::kFamily;
+  struct Case {
+    const char* name;
+    Loss loss;
+    bool contaminated;
+    FieldMode mode;
+  };
+  const Case cases[] = {{"squared, free", Loss::kSquared, false, FieldMode::kFree},
+                        {"huber, free", Loss::kHuber, true, FieldMode::kFree},
+                        {"cauchy, free", Loss::kCauchy, true, FieldMode::kFree},
+                        {"huber, family", Loss::kHuber, true, FieldMode::kFamily}};
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    FieldFitOptions opt = c.mode == FieldMode::kFamily ? family : FieldFitOptions{};
+    opt.loss = c.loss;
+    opt.loss_scale = 0.004;
+    const CurveParams<double> q = c.mode == FieldMode::kFamily ? family.family.params_at(9.3) : kTruth;
+    std::vector<std::vector<double>> est(3), se(3);
+    std::mt19937 rng(20261216);
+    std::normal_distribution<double> e(0.0, 0.003);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    for (int rep = 0; rep < kReplicates; ++rep) {
+      Points p = synthetic(100, 0.0, 1, q, kRho);
+      for (double& y : p.y) y += (c.contaminated && u(rng) < 0.1 ? 10.0 : 1.0) * e(rng);
+      const FieldFitSummary f = fit_field(p.s, p.y, {}, opt);
+      ASSERT_TRUE(f.usable()) << f.full_report();
+      // A fit with a parameter on a bound (a fast term at the rate limit trading with
+      // rho_e before the first slip) is another optimum; its SEs are local to it.
+      if (!f.covariance_available || std::count(f.at_bound.begin(), f.at_bound.end(), true) > 0) continue;
+      const std::size_t rho = f.names.size() - 1;
+      est[0].push_back(f.rho_e);
+      se[0].push_back(*f.std_error[rho]);
+      est[1].push_back(f.kappa(0.25));
+      se[1].push_back(*f.kappa_std_error(0.25));
+      if (c.mode == FieldMode::kFamily && f.std_error[0]) {
+        est[2].push_back(f.curve_index);
+        se[2].push_back(*f.std_error[0]);
+      }
+    }
+    const char* what[3] = {"rho_e", "kappa(0.25)", "k"};
+    for (int i = 0; i < 3; ++i) {
+      if (est[i].empty()) continue;
+      ASSERT_GE(est[i].size(), 0.9 * kReplicates) << what[i];
+      // The sd of the refits within 6 robust sds (1.4826 x the median absolute
+      // deviation) of their median: a rare refit lands on another optimum (a fast term
+      // standing in for rho_e before the first slip, 1 or 2 in 200 with a robust loss),
+      // where its SEs are local to that optimum.
+      std::vector<double> dev(est[i]);
+      std::nth_element(dev.begin(), dev.begin() + dev.size() / 2, dev.end());
+      const double median = dev[dev.size() / 2];
+      for (double& x : dev) x = std::fabs(x - median);
+      std::nth_element(dev.begin(), dev.begin() + dev.size() / 2, dev.end());
+      const double robust_sd = 1.4826 * dev[dev.size() / 2];
+      double kept = 0.0, sum = 0.0, sum_se = 0.0, sum2 = 0.0;
+      for (std::size_t r = 0; r < est[i].size(); ++r) {
+        if (std::fabs(est[i][r] - median) > 6.0 * robust_sd) continue;
+        kept += 1.0;
+        sum += est[i][r];
+        sum2 += est[i][r] * est[i][r];
+        sum_se += se[i][r];
+      }
+      const double spread = std::sqrt((sum2 - sum * sum / kept) / (kept - 1.0));
+      const double ratio = sum_se / kept / spread;
+      std::printf("%-14s %-12s mean SE / sd of refits %.3f (%.0f of %zu refits)\n", c.name, what[i], ratio, kept,
+                  est[i].size());
+      EXPECT_NEAR(ratio, 1.0, 0.15) << what[i];
+    }
+  }
+}
+
 // An optimum that is no traction curve is refused, not reported.
 TEST(FieldFit, ImplausibleOptimaAreRefused) {
   const auto refused = [](const Points& p, const std::string& words) {

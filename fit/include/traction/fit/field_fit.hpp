@@ -32,9 +32,11 @@
 // Uncertainty. The covariance of the fitted parameters is H^{-1} at the optimum, H the
 // Gauss-Newton matrix sum w J^T J of the free parameters (those at a bound held fixed),
 // scaled by the residual variance sum w r^2 / (N - m). It exists only where H has full
-// rank (otherwise covariance_message says why). For a robust loss it is the usual
-// approximation at the robustified optimum: H = sum rho' w J^T J, and the robustified
-// sum in place of sum w r^2. The band of the fitted curve is the
+// rank (otherwise covariance_message says why). For a robust loss it is the sandwich
+// covariance of the M-estimate, K^2 N / (N - m) A^-1 B A^-1 with A = sum psi'(r) J J^T,
+// B = sum psi(r)^2 J J^T and Huber's small-sample factor K (the robustified cost in
+// place of sum r^2 put the error bars at 1.3-1.5x the spread of refits; test
+// FieldFit.StandardErrorsMatchTheSpreadOfRefits, docs/accuracy.md). The band of the fitted curve is the
 // delta method, kappa_std_error(s) = sqrt(g(s)^T C g(s)), g = d kappa(s) / d params.
 //
 // Example:
