@@ -5,6 +5,7 @@
 #include "traction/fit/field_fit.hpp"
 #include "traction/runtime/generated_calibration.hpp"
 
+#include <Eigen/Dense>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -206,10 +207,16 @@ TEST(FieldFit, LargeDataStartsFromBinnedMeans) {
 
 // The fit hands Ceres the normal equations of the points, not the points: checked here
 // against the definitions, computed directly from the model with central differences.
-// At the optimum the gradient sum rho'(r^2) r dkappa/dx vanishes, and the covariance is
-// var * (sum rho' J^T J)^{-1} over the free parameters, var = sum rho(r^2) / (N - m).
+// At the optimum the gradient sum rho'(r^2) r dkappa/dx vanishes. The covariance is
+// var * (J^T J)^{-1} over the free parameters, var = sum r^2 / (N - m), for the squared
+// loss; for Cauchy's the sandwich K^2 N / (N - m) A^-1 B A^-1, A = sum psi' d d^T,
+// B = sum psi^2 d d^T, psi = rho'(r^2) r, psi' = rho' + 2 r^2 rho'', K = 1 + m/N var(psi') / mean(psi')^2.
 double cauchy_weight(double r2, double scale) { return 1.0 / (1.0 + r2 / (scale * scale)); }
 double cauchy_rho(double r2, double scale) { return scale * scale * std::log1p(r2 / (scale * scale)); }
+double cauchy_rho2(double r2, double scale) {
+  const double t = 1.0 + r2 / (scale * scale);
+  return -1.0 / (scale * scale * t * t);
+}
 
 TEST(FieldFit, OptimumAndCovarianceMatchTheirDefinitions) {
   const Points p = synthetic(300, 0.003, 8);
@@ -228,8 +235,9 @@ TEST(FieldFit, OptimumAndCovarianceMatchTheirDefinitions) {
         return traction::runtime::net_traction_ratio(q, s, v[4]);
       };
       std::vector<std::vector<double>> h(m, std::vector<double>(m, 0.0));
+      Eigen::MatrixXd A = Eigen::MatrixXd::Zero(m, m), B = Eigen::MatrixXd::Zero(m, m);
       std::vector<double> g(m, 0.0);
-      double sum_rho = 0.0;
+      double sum_rho = 0.0, sum_dpsi = 0.0, sum_dpsi2 = 0.0;
       for (std::size_t j = 0; j < p.s.size(); ++j) {
         const double r = p.y[j] - model(f.values, p.s[j]);
         const double w = loss == Loss::kSquared ? 1.0 : cauchy_weight(r * r, opt.loss_scale);
@@ -242,20 +250,36 @@ TEST(FieldFit, OptimumAndCovarianceMatchTheirDefinitions) {
           down[i] -= step;
           d[i] = (model(up, p.s[j]) - model(down, p.s[j])) / (2.0 * step);
         }
+        const double psi = w * r;
+        const double dpsi = loss == Loss::kSquared ? 1.0 : w + 2.0 * r * r * cauchy_rho2(r * r, opt.loss_scale);
+        sum_dpsi += dpsi;
+        sum_dpsi2 += dpsi * dpsi;
         for (std::size_t a = 0; a < m; ++a) {
           g[a] += w * r * d[a];
-          for (std::size_t b = 0; b < m; ++b) h[a][b] += w * d[a] * d[b];
+          for (std::size_t b = 0; b < m; ++b) {
+            h[a][b] += d[a] * d[b];
+            A(a, b) += dpsi * d[a] * d[b];
+            B(a, b) += psi * psi * d[a] * d[b];
+          }
         }
       }
       for (std::size_t a = 0; a < m; ++a) EXPECT_LT(std::fabs(g[a]), 1e-7 * std::sqrt(h[a][a] * sum_rho)) << a;
-      // C H = var I, checked column by column.
-      const double var = sum_rho / static_cast<double>(p.s.size() - m);
+      const double n = static_cast<double>(p.s.size());
+      Eigen::MatrixXd expected;
+      if (loss == Loss::kSquared) {
+        Eigen::MatrixXd H(m, m);
+        for (std::size_t a = 0; a < m; ++a)
+          for (std::size_t b = 0; b < m; ++b) H(a, b) = h[a][b];
+        expected = sum_rho / (n - m) * H.inverse();
+      } else {
+        const double mean = sum_dpsi / n, K = 1.0 + m / n * (sum_dpsi2 / n - mean * mean) / (mean * mean);
+        const Eigen::MatrixXd Ai = A.inverse();
+        expected = K * K * n / (n - m) * Ai * B * Ai;
+      }
       for (std::size_t a = 0; a < m; ++a)
-        for (std::size_t b = 0; b < m; ++b) {
-          double ch = 0.0;
-          for (std::size_t k = 0; k < m; ++k) ch += f.covariance[a][k] * h[k][b];
-          EXPECT_NEAR(ch, a == b ? var : 0.0, 1e-4 * var * std::sqrt(h[b][b] * f.covariance[a][a])) << a << "," << b;
-        }
+        for (std::size_t b = 0; b < m; ++b)
+          EXPECT_NEAR(f.covariance[a][b], expected(a, b), 1e-4 * std::sqrt(expected(a, a) * expected(b, b)))
+              << a << "," << b;
     }
   }
 }
