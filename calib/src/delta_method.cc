@@ -34,30 +34,49 @@ DeltaMethodResult delta_method(const runtime::Calibration<double>& cal, const Su
   }
   const std::size_t ny = y0->size();
   std::vector<double> var(ny, 0.0);
+  const auto moved_by = [&](Eigen::Index e, double h) {
+    runtime::Calibration<double> moved = cal;
+    for (Eigen::Index a = 0; a < m; ++a) {
+      const int b = vars[static_cast<std::size_t>(a)];
+      moved.sub[b / kS][b % kS] += h * eig.eigenvectors()(a, e);
+    }
+    std::optional<std::vector<double>> y = f(moved);
+    ++out.evaluations;
+    if (y && y->size() != ny) y.reset();
+    return y;
+  };
   for (Eigen::Index e = 0; e < m; ++e) {
     const double lambda = eig.eigenvalues()(e);
     if (!(lambda > 0.0)) continue;  // a direction without variance adds none
+    // Central differences; where a side leaves the families the runtime accepts (a
+    // family fitted at a condition's margin, such as d kappa'/dk >= margin), a step a
+    // kDeltaShrink-th as long; then the one-sided difference from the side that is
+    // accepted, the derivative of f along the axis from within the accepted families.
     const double h = kDeltaStep * std::sqrt(lambda);
-    std::optional<std::vector<double>> side[2];
-    for (int sgn = 0; sgn < 2; ++sgn) {
-      runtime::Calibration<double> moved = cal;
-      for (Eigen::Index a = 0; a < m; ++a) {
-        const int b = vars[static_cast<std::size_t>(a)];
-        moved.sub[b / kS][b % kS] += (sgn == 0 ? h : -h) * eig.eigenvectors()(a, e);
-      }
-      side[sgn] = f(moved);
-      ++out.evaluations;
-      if (!side[sgn] || side[sgn]->size() != ny) {
-        out.message = fmt::format("the computation fails when the subparameters move by {} {} of a standard error "
-                                  "along principal axis {} of their covariance",
-                                  sgn == 0 ? "+" : "-", kDeltaStep, e);
-        return out;
+    std::optional<std::vector<double>> up = moved_by(e, h), down = moved_by(e, -h);
+    double step = h;
+    if (!up || !down) {
+      std::optional<std::vector<double>> up2 = moved_by(e, h / kDeltaShrink), down2 = moved_by(e, -h / kDeltaShrink);
+      if (up2 && down2) {
+        up = up2;
+        down = down2;
+        step = h / kDeltaShrink;
       }
     }
-    for (std::size_t o = 0; o < ny; ++o) {
-      const double slope = ((*side[0])[o] - (*side[1])[o]) / (2.0 * h);  // g . v_e
-      var[o] += lambda * slope * slope;
+    std::vector<double> slope(ny);
+    if (up && down) {
+      for (std::size_t o = 0; o < ny; ++o) slope[o] = ((*up)[o] - (*down)[o]) / (2.0 * step);  // g . v_e
+    } else if (up || down) {
+      const std::vector<double>& side = up ? *up : *down;
+      for (std::size_t o = 0; o < ny; ++o) slope[o] = (up ? 1.0 : -1.0) * (side[o] - (*y0)[o]) / step;
+      ++out.one_sided;
+    } else {
+      out.message = fmt::format("the computation fails when the subparameters move by +- {} and +- {} of a standard "
+                                "error along principal axis {} of their covariance",
+                                kDeltaStep, kDeltaStep / kDeltaShrink, e);
+      return out;
     }
+    for (std::size_t o = 0; o < ny; ++o) var[o] += lambda * slope[o] * slope[o];
   }
   for (double v : var) out.std_error.push_back(std::sqrt(v));
   out.available = true;

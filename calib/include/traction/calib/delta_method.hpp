@@ -35,17 +35,24 @@
 namespace traction::calib {
 
 inline constexpr double kDeltaStep = 0.1;  // h_e in standard deviations along axis e
+// Where f fails on a side of an axis (the step leaves the families the runtime accepts:
+// a family fitted at a condition's margin), the central difference is tried with a step
+// kDeltaShrink times shorter, and then the one-sided difference from the side where f
+// answers (counted in one_sided). Only an axis where f fails on both sides leaves the
+// result unavailable.
+inline constexpr double kDeltaShrink = 8.0;
 
 struct DeltaMethodResult {
   bool available = false;
   std::string message;             // why not, when not
   std::vector<double> std_error;   // one per output of f
   int evaluations = 0;             // calls of f
+  int one_sided = 0;               // principal axes differenced from one side only
 };
 
 // f answers the outputs at a family, or nothing where it cannot (a perturbed family the
-// runtime refuses, a look-up that fails); then the result is not available, with the
-// axis and the step in the message.
+// runtime refuses, a look-up that fails); where it cannot on both sides of an axis, the
+// result is not available, with the axis and the steps in the message.
 using FamilyFunction = std::function<std::optional<std::vector<double>>(const runtime::Calibration<double>&)>;
 
 DeltaMethodResult delta_method(const runtime::Calibration<double>& cal, const SubparameterCovarianceMatrix& cov,
