@@ -53,7 +53,7 @@ TEST(SetpointRefits, DeltaMethodStandardErrorMatchesTheSpreadOfRefits) {
   const Point points[] = {{0.12, 0.30, 0.05, 0.25}, {0.15, 0.45, 0.06, 0.25}};
   std::mt19937_64 rng(20261222);
   std::normal_distribution<double> e(0.0, kNoise);
-  std::vector<double> sp[2], se[2];
+  std::vector<double> sp[2], se[2], sub[kSubparameterCount], sub_se[kSubparameterCount], cond_se[kSubparameterCount];
   int refused = 0, no_se[2] = {0, 0};
   std::string why;
   for (int rep = 0; rep < kReplicates; ++rep) {
@@ -72,7 +72,19 @@ TEST(SetpointRefits, DeltaMethodStandardErrorMatchesTheSpreadOfRefits) {
       ++refused;
       continue;
     }
+    if (r.subparameter_covariance.available) {
+      for (int b = 0; b < kSubparameterCount; ++b) {
+        const double v = r.subparameter_covariance.matrix[static_cast<std::size_t>(b)][static_cast<std::size_t>(b)];
+        if (r.subparameter_covariance.held[static_cast<std::size_t>(b)] || !(v > 0.0)) continue;
+        sub[b].push_back(r.calibration.sub[b / 3][b % 3]);
+        sub_se[b].push_back(std::sqrt(v));
+      }
+    }
     const CalibrationFile file = parse_calibration(calibration_report(r).dump(), "replicate.json");
+    if (file.covariance)
+      for (int b = 0; b < kSubparameterCount; ++b)
+        if (file.covariance->defined[static_cast<std::size_t>(b)] && file.covariance->matrix[b][b] > 0.0)
+          cond_se[b].push_back(std::sqrt(file.covariance->matrix[b][b]));
     for (int i = 0; i < 2; ++i) {
       const auto y = setpoint_at(file.calibration, points[i]);
       if (!y) continue;
@@ -89,6 +101,22 @@ TEST(SetpointRefits, DeltaMethodStandardErrorMatchesTheSpreadOfRefits) {
       if (s) se[i].push_back(*s);
       else ++no_se[i];
     }
+  }
+  // The subparameters' standard errors (the joint fit's marginal covariance, and the
+  // block conditioned on the indices that the reader keeps) against their refits: a
+  // measurement for docs/accuracy.md, not a bound, since they are 1-30x the spread.
+  for (int b = 0; b < kSubparameterCount; ++b) {
+    if (sub[b].size() < 20) continue;
+    double mean = 0.0, ss = 0.0, rms_se = 0.0;
+    for (double x : sub[b]) mean += x / sub[b].size();
+    for (double x : sub[b]) ss += (x - mean) * (x - mean);
+    for (double x : sub_se[b]) rms_se += x * x / sub_se[b].size();
+    const double ratio = std::sqrt(rms_se) / std::sqrt(ss / (sub[b].size() - 1));
+    double rms_cond = 0.0;
+    for (double x : cond_se[b]) rms_cond += x * x / std::max<std::size_t>(cond_se[b].size(), 1);
+    std::printf("%s: %zu replicates, SE / sd of refits %.3f, conditioned on the indices %.3f\n",
+                subparameter_name(b / 3, b % 3).c_str(), sub[b].size(), ratio,
+                std::sqrt(rms_cond) / std::sqrt(ss / (sub[b].size() - 1)));
   }
   for (int i = 0; i < 2; ++i) {
     double mean = 0.0, ss = 0.0, rms_se = 0.0;
