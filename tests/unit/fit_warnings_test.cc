@@ -82,4 +82,29 @@ TEST(FitWarnings, DegenerateCurveFitsAreNamed) {
   EXPECT_GE(degenerate, 1) << "no curve is degenerate: the test tests nothing";
 }
 
+// A curve with a straight-line part: its two-exponential fit takes the line as a slow
+// term whose amplitude runs to its bound, so that a0 is no traction ratio.
+TEST(FitWarnings, ACurveLimitThatIsNoTractionRatioIsNamed) {
+  std::string t = "curve,slip,kappa_prime\n";
+  const auto add = [&](const std::string& label, double c, double b, double slope) {
+    for (int j = 0; j < 26; ++j) {
+      const double s = 0.5 * j / 25.0;
+      char row[96];
+      std::snprintf(row, sizeof row, "%s,%.4f,%.6f\n", label.c_str(), s, c * (1.0 - std::exp(-b * s)) + slope * s);
+      t += row;
+    }
+  };
+  add("soft", 0.45, 8.0, 0.0);
+  add("mid", 0.6, 12.0, 0.0);
+  add("firm", 0.7, 30.0, 0.4);
+  const CalibrationResult r = calibrate(parse_curves_csv(t, "line.csv"));
+  const CurveResult* firm = nullptr;
+  for (const CurveResult& c : r.curves)
+    if (c.label == "firm") firm = &c;
+  ASSERT_NE(firm, nullptr) << r.refusal;
+  ASSERT_GT(firm->fit.params.a0, 1.5) << firm->fit.full_report();
+  EXPECT_THAT(all(r), HasSubstr("curve 'firm' (line 54): the fit is degenerate"));
+  EXPECT_THAT(all(r), HasSubstr("is no traction ratio (above 1.5)"));
+}
+
 }  // namespace
