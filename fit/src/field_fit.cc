@@ -1,5 +1,6 @@
 #include "traction/fit/field_fit.hpp"
 
+#include <Eigen/Dense>
 #include <ceres/ceres.h>
 #include <fmt/format.h>
 
@@ -77,6 +78,47 @@ class FamilyResiduals final : public ceres::CostFunction {
   std::size_t count_;
 };
 
+// ---- Free mode within the limits: (a0, f, b0, b1, rho_e) ------------------------------
+//
+// The bias-free curve with c0 = f a0 and c1 = (1 - f) a0, so that a0 <= kMaxTractionRatio
+// and |rho_e| <= kMaxAbsRhoE are bounds of single parameters, which Ceres enforces; the
+// residual and its derivatives are KappaResiduals' by the chain rule.
+constexpr int kLimA0 = 0, kLimF = 1, kLimB0 = 2, kLimB1 = 3, kLimRho = 4;
+
+class LimitedResiduals final : public ceres::CostFunction {
+ public:
+  LimitedResiduals(const double* slip, const double* y, const double* weights, std::size_t begin, std::size_t count)
+      : inner_(slip, y, weights, begin, count, detail::Parametrisation::kBiasFree), count_(count) {
+    set_num_residuals(static_cast<int>(count));
+    for (int i = 0; i < 5; ++i) mutable_parameter_block_sizes()->push_back(1);
+  }
+
+  bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
+    const double a0 = params[kLimA0][0], f = params[kLimF][0];
+    const double c0 = f * a0, c1 = (1.0 - f) * a0, d = 0.0;
+    const double* pp[kP] = {params[kLimRho], &c0, params[kLimB0], &c1, params[kLimB1], &d};
+    bool any = false;
+    for (int i = 0; jacobians != nullptr && i < 5; ++i) any = any || jacobians[i] != nullptr;
+    if (!any) return inner_.Evaluate(pp, residuals, nullptr);
+    double jq[kP][detail::kPointsPerBlock];
+    double* jp[kP] = {jq[0], jq[1], jq[2], jq[3], jq[4], nullptr};
+    if (!inner_.Evaluate(pp, residuals, jp)) return false;
+    for (std::size_t j = 0; j < count_; ++j) {
+      const double jc0 = jq[1][j], jc1 = jq[3][j];
+      if (jacobians[kLimA0]) jacobians[kLimA0][j] = f * jc0 + (1.0 - f) * jc1;
+      if (jacobians[kLimF]) jacobians[kLimF][j] = a0 * (jc0 - jc1);
+      if (jacobians[kLimB0]) jacobians[kLimB0][j] = jq[2][j];
+      if (jacobians[kLimB1]) jacobians[kLimB1][j] = jq[4][j];
+      if (jacobians[kLimRho]) jacobians[kLimRho][j] = jq[0][j];
+    }
+    return true;
+  }
+
+ private:
+  detail::KappaResiduals inner_;
+  std::size_t count_;
+};
+
 // ---- Shared plumbing ----------------------------------------------------------------
 
 std::unique_ptr<ceres::LossFunction> make_loss(const FieldFitOptions& o) {
@@ -129,6 +171,23 @@ void add_family_residuals(ceres::Problem& problem, const Data& d, double* v, con
                            nullptr, &v[0], &v[1]);
   problem.SetParameterLowerBound(&v[0], 0, 1.0);
   problem.SetParameterUpperBound(&v[0], 0, static_cast<double>(o.family.n));
+}
+
+void add_limited_residuals(ceres::Problem& problem, const Data& d, double* u, const FieldFitOptions& o) {
+  const double* w = d.w.empty() ? nullptr : d.w.data();
+  problem.AddResidualBlock(streamed(d, o,
+                                    [&](std::size_t begin, std::size_t count) {
+                                      return std::make_unique<LimitedResiduals>(d.s.data(), d.y.data(), w, begin,
+                                                                                count);
+                                    }),
+                           nullptr, &u[kLimA0], &u[kLimF], &u[kLimB0], &u[kLimB1], &u[kLimRho]);
+  const double upper[5] = {std::min(kMaxTractionRatio, 2.0 * o.max_amplitude), 1.0, o.max_rate, o.max_rate,
+                           kMaxAbsRhoE};
+  const double lower[5] = {0.0, 0.0, 0.0, 0.0, -kMaxAbsRhoE};
+  for (int i = 0; i < 5; ++i) {
+    problem.SetParameterLowerBound(&u[i], 0, lower[i]);
+    problem.SetParameterUpperBound(&u[i], 0, upper[i]);
+  }
 }
 
 ceres::Solver::Summary solve(ceres::Problem& problem, const FieldFitOptions& o) {
@@ -311,6 +370,82 @@ void set_residuals(const Data& d, FieldFitSummary& out) {
   out.nrmse = *hi > *lo ? out.rmse / (*hi - *lo) : std::numeric_limits<double>::infinity();
 }
 
+// For a robust loss, the sandwich covariance of the M-estimate (Huber 1981) replaces
+// the squared loss's s^2 H^-1: C = N / (N - m) A^-1 B A^-1 over the free parameters, A =
+// sum psi'(r) J J^T, B = sum psi(r)^2 J J^T, psi(r) = rho'(r^2) r the derivative of the
+// point's cost 1/2 rho(r^2), psi' = rho' + 2 r^2 rho'', times Huber's K^2 below. `make` builds the residuals of
+// points [begin, begin + count) over `params`; block b is parameter to_v[b] (-1: held at
+// 0 by the model, not a parameter). Where A is not positive definite (Cauchy's psi' < 0
+// on many far points) there is none, and the message says so.
+template <class Make>
+void robust_sandwich(const Data& d, const FieldFitOptions& o, Make make, const std::vector<const double*>& params,
+                     const std::vector<int>& to_v, const std::vector<bool>& fixed, detail::ParameterCovariance& cov) {
+  const std::unique_ptr<ceres::LossFunction> loss = make_loss(o);
+  if (!loss || !cov.available) return;
+  std::vector<int> free_v;
+  for (std::size_t i = 0; i < fixed.size(); ++i)
+    if (!fixed[i]) free_v.push_back(static_cast<int>(i));
+  const int m = static_cast<int>(free_v.size());
+  std::vector<int> col(to_v.size(), -1);  // column in the free parameters of each block
+  for (std::size_t b = 0; b < to_v.size(); ++b)
+    for (int f = 0; f < m; ++f)
+      if (to_v[b] == free_v[static_cast<std::size_t>(f)]) col[b] = f;
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(m, m), B = Eigen::MatrixXd::Zero(m, m);
+  const std::size_t n = d.s.size(), block = detail::kPointsPerBlock;
+  std::vector<double> res(block), jac(block * to_v.size());
+  std::vector<double*> jp(to_v.size());
+  Eigen::VectorXd g(m);
+  double sum_dpsi = 0.0, sum_dpsi2 = 0.0;
+  for (std::size_t begin = 0; begin < n; begin += block) {
+    const std::size_t count = std::min(block, n - begin);
+    const std::unique_ptr<ceres::CostFunction> cost = make(begin, count);
+    for (std::size_t b = 0; b < to_v.size(); ++b) jp[b] = col[b] >= 0 ? jac.data() + b * block : nullptr;
+    if (!cost->Evaluate(params.data(), res.data(), jp.data())) {
+      cov = detail::ParameterCovariance{};
+      cov.message = "the residuals cannot be evaluated at the optimum";
+      return;
+    }
+    for (std::size_t j = 0; j < count; ++j) {
+      double rho[3];
+      const double r = res[j];
+      loss->Evaluate(r * r, rho);
+      const double psi = rho[1] * r, dpsi = rho[1] + 2.0 * r * r * rho[2];
+      g.setZero();
+      for (std::size_t b = 0; b < to_v.size(); ++b)
+        if (col[b] >= 0) g(col[b]) = jp[b][j];
+      A.noalias() += dpsi * g * g.transpose();
+      sum_dpsi += dpsi;
+      sum_dpsi2 += dpsi * dpsi;
+      B.noalias() += psi * psi * g * g.transpose();
+    }
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(A);
+  if (eig.info() != Eigen::Success || !(eig.eigenvalues()(0) > detail::kMinEigenRatio * eig.eigenvalues()(m - 1))) {
+    const std::size_t nb = fixed.size();
+    cov.available = false;
+    cov.message = "the robust loss's curvature sum psi'(r) J J^T is not positive definite at the optimum (too many "
+                  "points beyond its scale): no sandwich covariance";
+    cov.std_error.assign(nb, std::nullopt);
+    return;
+  }
+  const Eigen::MatrixXd Ai = eig.eigenvectors() * eig.eigenvalues().cwiseInverse().asDiagonal() *
+                             eig.eigenvectors().transpose();
+  // Huber's small-sample factor K = 1 + (m / N) var(psi') / mean(psi')^2 (Huber 1981, sec. 7.6).
+  const double nn = static_cast<double>(n), mean_dpsi = sum_dpsi / nn;
+  const double K = 1.0 + m / nn * std::max(0.0, sum_dpsi2 / nn - mean_dpsi * mean_dpsi) / (mean_dpsi * mean_dpsi);
+  const Eigen::MatrixXd C = K * K * nn / std::max(nn - m, 1.0) * Ai * B * Ai;
+  for (int r = 0; r < m; ++r) {
+    const std::size_t ir = static_cast<std::size_t>(free_v[static_cast<std::size_t>(r)]);
+    cov.std_error[ir] = std::sqrt(std::max(C(r, r), 0.0));
+    for (int c = 0; c < m; ++c) {
+      const std::size_t ic = static_cast<std::size_t>(free_v[static_cast<std::size_t>(c)]);
+      cov.covariance[ir][ic] = C(r, c);
+      const double den = C(r, r) * C(c, c);
+      cov.correlation[ir][ic] = r == c ? 1.0 : (den > 0.0 ? C(r, c) / std::sqrt(den) : 0.0);
+    }
+  }
+}
+
 // The covariance at the canonical optimum (parameters at a bound held fixed) and the
 // standard errors of q it implies.
 void set_covariance(const Data& d, std::vector<double> v, const FieldFitOptions& options, FieldFitSummary& out) {
@@ -323,11 +458,28 @@ void set_covariance(const Data& d, std::vector<double> v, const FieldFitOptions&
   for (double& x : v) blocks.push_back(&x);
   const int free_count = static_cast<int>(std::count(out.at_bound.begin(), out.at_bound.end(), false));
   const int dof = out.num_points - free_count;
-  // 2 x Ceres's cost is sum w r^2 for the squared loss; for a robust loss it is the
-  // robustified sum, consistent with the robustified Jacobian ceres::Covariance uses
-  // (outliers would otherwise inflate every error bar).
+  // 2 x Ceres's cost is sum w r^2 for the squared loss; a robust loss replaces this
+  // covariance by the sandwich (robust_sandwich), which needs only its rank check.
   const double variance = dof > 0 ? 2.0 * out.final_cost / dof : std::numeric_limits<double>::quiet_NaN();
   detail::ParameterCovariance cov = detail::parameter_covariance(problem, blocks, out.at_bound, variance);
+  const double* w = d.w.empty() ? nullptr : d.w.data();
+  if (free) {
+    const std::vector<const double*> p{&v[kFreeRho], &v[kFreeC0], &v[kFreeB0], &v[kFreeC1], &v[kFreeB1], &d_zero};
+    robust_sandwich(
+        d, options,
+        [&](std::size_t begin, std::size_t count) {
+          return std::make_unique<detail::KappaResiduals>(d.s.data(), d.y.data(), w, begin, count,
+                                                          detail::Parametrisation::kBiasFree);
+        },
+        p, {kFreeRho, kFreeC0, kFreeB0, kFreeC1, kFreeB1, -1}, out.at_bound, cov);
+  } else {
+    robust_sandwich(
+        d, options,
+        [&](std::size_t begin, std::size_t count) {
+          return std::make_unique<FamilyResiduals>(options.family, d.s.data(), d.y.data(), w, begin, count);
+        },
+        std::vector<const double*>{&v[0], &v[1]}, {0, 1}, out.at_bound, cov);
+  }
   out.covariance_available = cov.available;
   out.covariance_message = cov.message;
   out.std_error = std::move(cov.std_error);
@@ -349,6 +501,163 @@ void set_covariance(const Data& d, std::vector<double> v, const FieldFitOptions&
       }
     }
   }
+}
+
+// The best free-mode curve within the limits (add_limited_residuals), from the
+// unconstrained optimum v projected onto them and from its fast term alone; u in
+// canonical order (fast term first). Returns the best start's summary.
+ceres::Solver::Summary fit_within_limits(const Data& d, const FieldFitOptions& o, const std::vector<double>& v,
+                                         std::vector<double>& u) {
+  const double a0 = v[kFreeC0] + v[kFreeC1];
+  const double rho = std::clamp(v[kFreeRho], -kMaxAbsRhoE, kMaxAbsRhoE);
+  const double b1 = v[kFreeB1] > 0.0 ? v[kFreeB1] : 1.0;
+  const std::vector<std::vector<double>> starts{
+      {std::min(a0, kMaxTractionRatio), a0 > 0.0 ? v[kFreeC0] / a0 : 1.0, v[kFreeB0], b1, rho},
+      {std::min(v[kFreeC0], kMaxTractionRatio), 1.0, v[kFreeB0], b1, rho}};
+  ceres::Solver::Summary best;
+  best.final_cost = std::numeric_limits<double>::infinity();
+  for (std::vector<double> x : starts) {
+    ceres::Problem problem;
+    add_limited_residuals(problem, d, x.data(), o);
+    const ceres::Solver::Summary s = solve(problem, o);
+    if (std::isfinite(s.final_cost) && s.final_cost < best.final_cost) {
+      best = s;
+      u = x;
+    }
+  }
+  if (!u.empty() && u[kLimB1] > u[kLimB0]) {
+    std::swap(u[kLimB0], u[kLimB1]);
+    u[kLimF] = 1.0 - u[kLimF];
+  }
+  return best;
+}
+
+// Which of u = (a0, f, b0, b1, rho_e) are at a bound (held fixed for the covariance);
+// a term with no amplitude takes its rate with it.
+std::vector<bool> limited_at_bound(const std::vector<double>& u, const FieldFitOptions& o) {
+  std::vector<bool> at(5, false);
+  at[kLimA0] = u[kLimA0] <= 0.0 || u[kLimA0] >= kMaxTractionRatio;
+  at[kLimF] = u[kLimF] <= 0.0 || u[kLimF] >= 1.0;
+  at[kLimB0] = u[kLimB0] <= 0.0 || u[kLimB0] >= o.max_rate || u[kLimF] <= 0.0;
+  at[kLimB1] = u[kLimB1] <= 0.0 || u[kLimB1] >= o.max_rate || u[kLimF] >= 1.0;
+  at[kLimRho] = std::fabs(u[kLimRho]) >= kMaxAbsRhoE;
+  return at;
+}
+
+// The limited fit in the free mode's parameters (c0, b0, c1, b1, rho_e).
+void set_limited_parameters(const std::vector<double>& u, const FieldFitOptions& o, FieldFitSummary& out) {
+  std::vector<double> v(5);
+  v[kFreeC0] = u[kLimF] * u[kLimA0];
+  v[kFreeB0] = u[kLimB0];
+  v[kFreeC1] = (1.0 - u[kLimF]) * u[kLimA0];
+  v[kFreeB1] = u[kLimB1];
+  v[kFreeRho] = u[kLimRho];
+  const std::vector<bool> at = limited_at_bound(u, o);
+  out.a0_at_limit = at[kLimA0];
+  // a0 itself, not c0 + c1, which may round past the limit it sits on.
+  out.params = {u[kLimA0], v[kFreeC0], v[kFreeB0], v[kFreeC1], v[kFreeB1], 0.0};
+  out.rho_e = v[kFreeRho];
+  out.at_bound = {v[kFreeC0] == 0.0 || at[kLimB0], at[kLimB0], v[kFreeC1] == 0.0 || at[kLimB1], at[kLimB1],
+                  at[kLimRho]};
+  out.values = v;
+}
+
+// The covariance of the limited fit over u (parameters at a bound held fixed), carried
+// to (c0, b0, c1, b1, rho_e) by the Jacobian of that map.
+void set_limited_covariance(const Data& d, std::vector<double> u, const FieldFitOptions& o, FieldFitSummary& out) {
+  ceres::Problem problem;
+  add_limited_residuals(problem, d, u.data(), o);
+  std::vector<double*> blocks;
+  for (double& x : u) blocks.push_back(&x);
+  const std::vector<bool> at = limited_at_bound(u, o);
+  const int dof = out.num_points - static_cast<int>(std::count(at.begin(), at.end(), false));
+  const double variance = dof > 0 ? 2.0 * out.final_cost / dof : std::numeric_limits<double>::quiet_NaN();
+  detail::ParameterCovariance cu = detail::parameter_covariance(problem, blocks, at, variance);
+  const double* w = d.w.empty() ? nullptr : d.w.data();
+  robust_sandwich(
+      d, o,
+      [&](std::size_t begin, std::size_t count) {
+        return std::make_unique<LimitedResiduals>(d.s.data(), d.y.data(), w, begin, count);
+      },
+      std::vector<const double*>{&u[0], &u[1], &u[2], &u[3], &u[4]}, {0, 1, 2, 3, 4}, at, cu);
+  out.covariance_available = cu.available;
+  out.covariance_message = cu.message;
+  out.std_error.assign(5, std::nullopt);
+  out.covariance.assign(5, std::vector<double>(5, 0.0));
+  out.correlation.assign(5, std::vector<double>(5, 0.0));
+  for (int i = 0; i < 5; ++i) out.correlation[i][i] = 1.0;
+  if (!cu.available) return;
+  // G = d(c0, b0, c1, b1, rho_e) / d(a0, f, b0, b1, rho_e)
+  double g[5][5] = {};
+  g[kFreeC0][kLimA0] = u[kLimF];
+  g[kFreeC0][kLimF] = u[kLimA0];
+  g[kFreeC1][kLimA0] = 1.0 - u[kLimF];
+  g[kFreeC1][kLimF] = -u[kLimA0];
+  g[kFreeB0][kLimB0] = g[kFreeB1][kLimB1] = g[kFreeRho][kLimRho] = 1.0;
+  for (int r = 0; r < 5; ++r)
+    for (int c = 0; c < 5; ++c) {
+      double sum = 0.0;
+      for (int a = 0; a < 5; ++a)
+        for (int b = 0; b < 5; ++b) sum += g[r][a] * cu.covariance[a][b] * g[c][b];
+      out.covariance[r][c] = sum;
+    }
+  for (int i = 0; i < 5; ++i)
+    if (!out.at_bound[i]) out.std_error[i] = std::sqrt(std::max(out.covariance[i][i], 0.0));
+  for (int r = 0; r < 5; ++r)
+    for (int c = 0; c < 5; ++c) {
+      const double den = out.covariance[r][r] * out.covariance[c][c];
+      if (r != c) out.correlation[r][c] = den > 0.0 ? out.covariance[r][c] / std::sqrt(den) : 0.0;
+    }
+  const auto& c = out.covariance;
+  if (!out.a0_at_limit)
+    out.params_std_error[runtime::kA0] =
+        std::sqrt(std::max(0.0, c[kFreeC0][kFreeC0] + c[kFreeC1][kFreeC1] + 2.0 * c[kFreeC0][kFreeC1]));
+  out.params_std_error[runtime::kC0] = out.std_error[kFreeC0];
+  out.params_std_error[runtime::kB0] = out.std_error[kFreeB0];
+  out.params_std_error[runtime::kC1] = out.std_error[kFreeC1];
+  out.params_std_error[runtime::kB1] = out.std_error[kFreeB1];
+}
+
+// Family mode: whether the soil lies outside the family, from the residuals in slip
+// order. The noise level is the model-free one of successive differences of the
+// residuals (a smooth misfit cancels in them): sigma^2 = sum (r_{j+1} - r_j)^2 / (2 (N - 1)).
+// Outside: rmse above the noise level by more than kOutsideZ of its sampling spread
+// (sd of log(rmse / noise) ~ sqrt(1.25 / N) for noise: 1/(2N) from the rmse, 3/(4N)
+// from the differences) and by at least kOutsideNoiseRatio, or too few runs of residual
+// signs (Wald-Wolfowitz, z below -kOutsideZ).
+std::string outside_family(const Data& d, const FieldFitSummary& f) {
+  const std::size_t n = d.s.size();
+  std::vector<std::size_t> order(n);
+  for (std::size_t j = 0; j < n; ++j) order[j] = j;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return d.s[a] < d.s[b]; });
+  std::vector<double> r(n);
+  for (std::size_t j = 0; j < n; ++j) r[j] = std::sqrt(d.weight(order[j])) * (d.y[order[j]] - f.kappa(d.s[order[j]]));
+  double diff = 0.0, sse = 0.0;
+  for (std::size_t j = 0; j < n; ++j) {
+    sse += r[j] * r[j];
+    if (j > 0) diff += (r[j] - r[j - 1]) * (r[j] - r[j - 1]);
+  }
+  const double noise = std::sqrt(diff / (2.0 * static_cast<double>(n - 1)));
+  const double ratio = noise > 0.0 ? std::sqrt(sse / static_cast<double>(n)) / noise : 0.0;
+  double pos = 0.0, neg = 0.0, runs = 0.0;
+  for (std::size_t j = 0; j < n; ++j) {
+    (r[j] > 0.0 ? pos : neg) += 1.0;
+    if (j == 0 || (r[j] > 0.0) != (r[j - 1] > 0.0)) runs += 1.0;
+  }
+  const double total = pos + neg, mean = 2.0 * pos * neg / total + 1.0;
+  const double var = (mean - 1.0) * (mean - 2.0) / (total - 1.0);
+  const double z = var > 0.0 ? (runs - mean) / std::sqrt(var) : 0.0;
+  const double limit = std::max(kOutsideNoiseRatio, std::exp(kOutsideZ * std::sqrt(1.25 / static_cast<double>(n))));
+  if (!(ratio > limit) && !(z < -kOutsideZ)) return {};
+  const double k = f.curve_index;
+  const int below = std::clamp(static_cast<int>(std::floor(k)), 1, f.family.n);
+  return fmt::format(
+      "the soil lies outside the family: the nearest member, k = {:.3f} (between its curves {} and {}) with rho_e = "
+      "{:.4g}, leaves an rmse of {:.3g}, {:.2f} times the noise level {:.3g} of the data (warned above {:.3g}), and the "
+      "residuals change sign {:.0f} times in slip order where {:.0f} +- {:.0f} are expected for noise (z = {:.1f}, "
+      "warned below -{}); fit it with --mode free",
+      k, below, std::min(below + 1, f.family.n), f.rho_e, f.rmse, ratio, noise, limit, runs - 1.0,
+      mean - 1.0, std::sqrt(std::max(var, 0.0)), z, kOutsideZ);
 }
 
 }  // namespace
@@ -415,7 +724,44 @@ FieldFitSummary fit_field(const std::vector<double>& slip, const std::vector<dou
   set_parameters(v, options, out);
   set_residuals(d, out);
   if (!out.usable()) return out;
-  set_covariance(d, v, options, out);
+  if (std::string why = implausibility(out, slip); free && !why.empty()) {
+    // The limits bound the fit: the best curve within them, refused only if the data
+    // clearly ask for the implausible one.
+    std::vector<double> u;
+    const ceres::Solver::Summary limited = fit_within_limits(d, options, v, u);
+    const int dof = out.num_points - static_cast<int>(std::count(out.at_bound.begin(), out.at_bound.end(), false));
+    const double excess = (limited.final_cost - out.final_cost) / (out.final_cost / std::max(dof, 1));
+    if (!std::isfinite(limited.final_cost) || !(excess <= kLimitEvidence)) {
+      out.termination = Termination::kImplausible;
+      out.message = std::isfinite(limited.final_cost)
+                        ? fmt::format("{}; the best curve within the limits fits clearly worse (its cost is {:.3g} "
+                                      "residual variances above, refused above {})",
+                                      why, excess, kLimitEvidence)
+                        : why;
+      return out;
+    }
+    out.limited = true;
+    out.warnings.push_back(fmt::format(
+        "the unconstrained optimum is no traction curve ({}), but fits no better than the best curve within the "
+        "limits ({:.3g} residual variances, {:.2g} % of the cost): the fit is bounded by the limits",
+        why, std::max(excess, 0.0), 100.0 * std::max(limited.final_cost / out.final_cost - 1.0, 0.0)));
+    out.termination = detail::termination_of(limited.termination_type);
+    out.message = limited.message;
+    out.iterations += static_cast<int>(limited.iterations.size()) - 1;
+    out.final_cost = limited.final_cost;
+    set_limited_parameters(u, options, out);
+    set_residuals(d, out);
+    set_limited_covariance(d, u, options, out);
+  } else {
+    set_covariance(d, v, options, out);
+  }
+  if (out.termination == Termination::kNoConvergence) {
+    out.warnings.push_back(fmt::format("the fit stopped at the iteration limit ({} iterations) before converging: {}",
+                                       out.iterations, out.message));
+  }
+  if (!free) {
+    if (std::string why = outside_family(d, out); !why.empty()) out.warnings.push_back(why);
+  }
   if (std::string why = implausibility(out, slip); !why.empty()) {
     out.termination = Termination::kImplausible;
     out.message = why;
@@ -469,6 +815,7 @@ std::string FieldFitSummary::full_report() const {
     os << line;
   }
   if (!covariance_available && !covariance_message.empty()) os << "  covariance: " << covariance_message << "\n";
+  for (const std::string& w : warnings) os << "  warning: " << w << "\n";
   return os.str();
 }
 

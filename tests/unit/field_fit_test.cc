@@ -5,6 +5,7 @@
 #include "traction/fit/field_fit.hpp"
 #include "traction/runtime/generated_calibration.hpp"
 
+#include <Eigen/Dense>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -124,6 +125,38 @@ TEST(FieldFit, FamilyModeRecoversTheCurveIndex) {
   EXPECT_NEAR(f.rho_e, 0.05, 1e-9);
 }
 
+// A soil outside the family is fitted (its nearest member) with a warning that says so;
+// soils inside it at the same noise get none.
+TEST(FieldFit, FamilyModeWarnsWhenTheSoilIsOutsideTheFamily) {
+  FieldFitOptions opt;
+  opt.family = traction::runtime::generated_calibration<double>();
+  opt.mode = FieldMode::kFamily;
+  int warned_inside = 0;
+  for (unsigned seed = 1; seed <= 20; ++seed) {
+    for (int n : {30, 400}) {
+      const Points p = synthetic(n, 0.01, seed, opt.family.params_at(2.0 + 0.8 * seed), 0.07);
+      const FieldFitSummary f = fit_field(p.s, p.y, {}, opt);
+      ASSERT_TRUE(f.usable()) << f.full_report();
+      warned_inside += f.warnings.empty() ? 0 : 1;
+    }
+  }
+  EXPECT_EQ(warned_inside, 0);
+  // Soils no member follows (one slow, one fast exponential, and a soft soil): the
+  // nearest member leaves residuals of about 5 noise levels in runs (z ~ -18).
+  const CurveParams<double> outside[] = {
+      {0.75, 0.75, 3.0, 0.0, 0.0}, {0.5, 0.5, 40.0, 0.0, 0.0}, {0.9, 0.9, 1.5, 0.0, 0.0}};
+  for (const CurveParams<double>& q : outside) {
+    for (unsigned seed = 1; seed <= 5; ++seed) {
+      const Points p = synthetic(400, 0.01, seed, q, 0.07);
+      const FieldFitSummary f = fit_field(p.s, p.y, {}, opt);
+      ASSERT_TRUE(f.usable()) << f.full_report();
+      ASSERT_EQ(f.warnings.size(), 1u) << f.full_report();
+      EXPECT_NE(f.warnings[0].find("outside the family: the nearest member, k = "), std::string::npos)
+          << f.warnings[0];
+    }
+  }
+}
+
 TEST(FieldFit, FamilyModeFlagsAnIndexAtTheEndOfTheFamily) {
   FieldFitOptions opt;
   opt.family = traction::runtime::generated_calibration<double>();  // the compiled-in family
@@ -174,10 +207,16 @@ TEST(FieldFit, LargeDataStartsFromBinnedMeans) {
 
 // The fit hands Ceres the normal equations of the points, not the points: checked here
 // against the definitions, computed directly from the model with central differences.
-// At the optimum the gradient sum rho'(r^2) r dkappa/dx vanishes, and the covariance is
-// var * (sum rho' J^T J)^{-1} over the free parameters, var = sum rho(r^2) / (N - m).
+// At the optimum the gradient sum rho'(r^2) r dkappa/dx vanishes. The covariance is
+// var * (J^T J)^{-1} over the free parameters, var = sum r^2 / (N - m), for the squared
+// loss; for Cauchy's the sandwich K^2 N / (N - m) A^-1 B A^-1, A = sum psi' d d^T,
+// B = sum psi^2 d d^T, psi = rho'(r^2) r, psi' = rho' + 2 r^2 rho'', K = 1 + m/N var(psi') / mean(psi')^2.
 double cauchy_weight(double r2, double scale) { return 1.0 / (1.0 + r2 / (scale * scale)); }
 double cauchy_rho(double r2, double scale) { return scale * scale * std::log1p(r2 / (scale * scale)); }
+double cauchy_rho2(double r2, double scale) {
+  const double t = 1.0 + r2 / (scale * scale);
+  return -1.0 / (scale * scale * t * t);
+}
 
 TEST(FieldFit, OptimumAndCovarianceMatchTheirDefinitions) {
   const Points p = synthetic(300, 0.003, 8);
@@ -196,8 +235,9 @@ TEST(FieldFit, OptimumAndCovarianceMatchTheirDefinitions) {
         return traction::runtime::net_traction_ratio(q, s, v[4]);
       };
       std::vector<std::vector<double>> h(m, std::vector<double>(m, 0.0));
+      Eigen::MatrixXd A = Eigen::MatrixXd::Zero(m, m), B = Eigen::MatrixXd::Zero(m, m);
       std::vector<double> g(m, 0.0);
-      double sum_rho = 0.0;
+      double sum_rho = 0.0, sum_dpsi = 0.0, sum_dpsi2 = 0.0;
       for (std::size_t j = 0; j < p.s.size(); ++j) {
         const double r = p.y[j] - model(f.values, p.s[j]);
         const double w = loss == Loss::kSquared ? 1.0 : cauchy_weight(r * r, opt.loss_scale);
@@ -210,20 +250,36 @@ TEST(FieldFit, OptimumAndCovarianceMatchTheirDefinitions) {
           down[i] -= step;
           d[i] = (model(up, p.s[j]) - model(down, p.s[j])) / (2.0 * step);
         }
+        const double psi = w * r;
+        const double dpsi = loss == Loss::kSquared ? 1.0 : w + 2.0 * r * r * cauchy_rho2(r * r, opt.loss_scale);
+        sum_dpsi += dpsi;
+        sum_dpsi2 += dpsi * dpsi;
         for (std::size_t a = 0; a < m; ++a) {
           g[a] += w * r * d[a];
-          for (std::size_t b = 0; b < m; ++b) h[a][b] += w * d[a] * d[b];
+          for (std::size_t b = 0; b < m; ++b) {
+            h[a][b] += d[a] * d[b];
+            A(a, b) += dpsi * d[a] * d[b];
+            B(a, b) += psi * psi * d[a] * d[b];
+          }
         }
       }
       for (std::size_t a = 0; a < m; ++a) EXPECT_LT(std::fabs(g[a]), 1e-7 * std::sqrt(h[a][a] * sum_rho)) << a;
-      // C H = var I, checked column by column.
-      const double var = sum_rho / static_cast<double>(p.s.size() - m);
+      const double n = static_cast<double>(p.s.size());
+      Eigen::MatrixXd expected;
+      if (loss == Loss::kSquared) {
+        Eigen::MatrixXd H(m, m);
+        for (std::size_t a = 0; a < m; ++a)
+          for (std::size_t b = 0; b < m; ++b) H(a, b) = h[a][b];
+        expected = sum_rho / (n - m) * H.inverse();
+      } else {
+        const double mean = sum_dpsi / n, K = 1.0 + m / n * (sum_dpsi2 / n - mean * mean) / (mean * mean);
+        const Eigen::MatrixXd Ai = A.inverse();
+        expected = K * K * n / (n - m) * Ai * B * Ai;
+      }
       for (std::size_t a = 0; a < m; ++a)
-        for (std::size_t b = 0; b < m; ++b) {
-          double ch = 0.0;
-          for (std::size_t k = 0; k < m; ++k) ch += f.covariance[a][k] * h[k][b];
-          EXPECT_NEAR(ch, a == b ? var : 0.0, 1e-4 * var * std::sqrt(h[b][b] * f.covariance[a][a])) << a << "," << b;
-        }
+        for (std::size_t b = 0; b < m; ++b)
+          EXPECT_NEAR(f.covariance[a][b], expected(a, b), 1e-4 * std::sqrt(expected(a, a) * expected(b, b)))
+              << a << "," << b;
     }
   }
 }
@@ -260,6 +316,120 @@ TEST(FieldFit, RobustLossOnCleanDataGivesTheTruth) {
   }
 }
 
+// The limits bound the fit. A one-exponential soil, 2000 points at noise sd 0.01 over
+// slips 0.005..0.5: the unconstrained optimum of about one replicate in five takes a
+// slow second term as a straight line with a0 ~ 5.6, at the cost of a curve within the
+// limits. Every replicate must fit, the limited ones with a warning and a0 on its limit,
+// and rho_e (true 0.07) within 4 standard errors.
+TEST(FieldFit, LimitsBoundTheFitInsteadOfRefusingIt) {
+  const CurveParams<double> one{0.62, 0.62, 9.0, 0.0, 0.0};
+  int limited = 0;
+  for (unsigned seed = 1; seed <= 36; ++seed) {
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> e(0.0, 0.01);
+    Points p;
+    for (int j = 0; j < 2000; ++j) {
+      p.s.push_back(0.005 + 0.495 * j / 1999.0);
+      p.y.push_back(traction::runtime::net_traction_ratio(one, p.s.back(), 0.07) + e(rng));
+    }
+    const FieldFitSummary f = fit_field(p.s, p.y);
+    ASSERT_TRUE(f.usable()) << "seed " << seed << "\n" << f.full_report();
+    // 0.00134: rho_e's standard error with one exponential; a fast term at its rate bound
+    // (a step before the first slip) trades off with rho_e and widens it.
+    EXPECT_NEAR(f.rho_e, 0.07, 4.0 * std::max(0.00134, f.std_error[4].value_or(0.0))) << f.full_report();
+    EXPECT_LE(f.params.a0, traction::fit::kMaxTractionRatio);
+    if (f.limited) {
+      ++limited;
+      EXPECT_EQ(f.warnings.size(), 1u);
+      EXPECT_NE(f.full_report().find("bounded by the limits"), std::string::npos) << f.full_report();
+      EXPECT_FALSE(f.params_std_error[0].has_value()) << "a0 on its limit has no standard error";
+      ASSERT_TRUE(f.kappa_std_error(0.2).has_value());
+      EXPECT_GT(*f.kappa_std_error(0.2), 0.0);
+    }
+  }
+  EXPECT_GE(limited, 3) << "the seeds no longer reach the limit: the test tests nothing";
+}
+
+// Standard errors against the spread of refits on fresh noise (not draws from the
+// covariance): for each loss and mode, the mean reported SE of rho_e, of kappa(0.25) and
+// (family mode) of k over the replicates, divided by the sample sd of the estimates,
+// within +-15 %. The robust losses on contaminated noise (a tenth of the points with 10x
+// the sd), where the robustified cost in place of sum r^2 put the Gauss-Newton covariance
+// at 1.5x the spread.
+TEST(FieldFit, StandardErrorsMatchTheSpreadOfRefits) {
+  constexpr int kReplicates = 200;
+  FieldFitOptions family;
+  family.family = traction::runtime::generated_calibration<double>();
+  family.mode = FieldMode::kFamily;
+  struct Case {
+    const char* name;
+    Loss loss;
+    bool contaminated;
+    FieldMode mode;
+  };
+  const Case cases[] = {{"squared, free", Loss::kSquared, false, FieldMode::kFree},
+                        {"huber, free", Loss::kHuber, true, FieldMode::kFree},
+                        {"cauchy, free", Loss::kCauchy, true, FieldMode::kFree},
+                        {"huber, family", Loss::kHuber, true, FieldMode::kFamily}};
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    FieldFitOptions opt = c.mode == FieldMode::kFamily ? family : FieldFitOptions{};
+    opt.loss = c.loss;
+    opt.loss_scale = 0.004;
+    const CurveParams<double> q = c.mode == FieldMode::kFamily ? family.family.params_at(9.3) : kTruth;
+    std::vector<std::vector<double>> est(3), se(3);
+    std::mt19937 rng(20261216);
+    std::normal_distribution<double> e(0.0, 0.003);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    for (int rep = 0; rep < kReplicates; ++rep) {
+      Points p = synthetic(100, 0.0, 1, q, kRho);
+      for (double& y : p.y) y += (c.contaminated && u(rng) < 0.1 ? 10.0 : 1.0) * e(rng);
+      const FieldFitSummary f = fit_field(p.s, p.y, {}, opt);
+      ASSERT_TRUE(f.usable()) << f.full_report();
+      // A fit with a parameter on a bound (a fast term at the rate limit trading with
+      // rho_e before the first slip) is another optimum; its SEs are local to it.
+      if (!f.covariance_available || std::count(f.at_bound.begin(), f.at_bound.end(), true) > 0) continue;
+      const std::size_t rho = f.names.size() - 1;
+      est[0].push_back(f.rho_e);
+      se[0].push_back(*f.std_error[rho]);
+      est[1].push_back(f.kappa(0.25));
+      se[1].push_back(*f.kappa_std_error(0.25));
+      if (c.mode == FieldMode::kFamily && f.std_error[0]) {
+        est[2].push_back(f.curve_index);
+        se[2].push_back(*f.std_error[0]);
+      }
+    }
+    const char* what[3] = {"rho_e", "kappa(0.25)", "k"};
+    for (int i = 0; i < 3; ++i) {
+      if (est[i].empty()) continue;
+      ASSERT_GE(est[i].size(), 0.9 * kReplicates) << what[i];
+      // The sd of the refits within 6 robust sds (1.4826 x the median absolute
+      // deviation) of their median: a rare refit lands on another optimum (a fast term
+      // standing in for rho_e before the first slip, 1 or 2 in 200 with a robust loss),
+      // where its SEs are local to that optimum.
+      std::vector<double> dev(est[i]);
+      std::nth_element(dev.begin(), dev.begin() + dev.size() / 2, dev.end());
+      const double median = dev[dev.size() / 2];
+      for (double& x : dev) x = std::fabs(x - median);
+      std::nth_element(dev.begin(), dev.begin() + dev.size() / 2, dev.end());
+      const double robust_sd = 1.4826 * dev[dev.size() / 2];
+      double kept = 0.0, sum = 0.0, sum_se = 0.0, sum2 = 0.0;
+      for (std::size_t r = 0; r < est[i].size(); ++r) {
+        if (std::fabs(est[i][r] - median) > 6.0 * robust_sd) continue;
+        kept += 1.0;
+        sum += est[i][r];
+        sum2 += est[i][r] * est[i][r];
+        sum_se += se[i][r];
+      }
+      const double spread = std::sqrt((sum2 - sum * sum / kept) / (kept - 1.0));
+      const double ratio = sum_se / kept / spread;
+      std::printf("%-14s %-12s mean SE / sd of refits %.3f (%.0f of %zu refits)\n", c.name, what[i], ratio, kept,
+                  est[i].size());
+      EXPECT_NEAR(ratio, 1.0, 0.15) << what[i];
+    }
+  }
+}
+
 // An optimum that is no traction curve is refused, not reported.
 TEST(FieldFit, ImplausibleOptimaAreRefused) {
   const auto refused = [](const Points& p, const std::string& words) {
@@ -270,6 +440,9 @@ TEST(FieldFit, ImplausibleOptimaAreRefused) {
   };
   refused(synthetic(60, 0.0, 1, kTruth, 0.8), "rho_e");
   refused(synthetic(60, 0.0, 1, CurveParams<double>{1.8, 1.2, 14.0, 0.6, 3.0}, 0.35), "traction ratio");
+  // Refused because the best curve within the limits is clearly worse, and said so.
+  refused(synthetic(60, 0.002, 1, CurveParams<double>{1.8, 1.2, 14.0, 0.6, 3.0}, 0.35), "fits clearly worse");
+  refused(synthetic(60, 0.002, 1, kTruth, 0.8), "fits clearly worse");
   // Just inside the ranges: reported.
   EXPECT_TRUE(fit_field(synthetic(60, 0.0, 1, kTruth, 0.45).s, synthetic(60, 0.0, 1, kTruth, 0.45).y).usable());
 }

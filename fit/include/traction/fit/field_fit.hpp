@@ -32,9 +32,11 @@
 // Uncertainty. The covariance of the fitted parameters is H^{-1} at the optimum, H the
 // Gauss-Newton matrix sum w J^T J of the free parameters (those at a bound held fixed),
 // scaled by the residual variance sum w r^2 / (N - m). It exists only where H has full
-// rank (otherwise covariance_message says why). For a robust loss it is the usual
-// approximation at the robustified optimum: H = sum rho' w J^T J, and the robustified
-// sum in place of sum w r^2. The band of the fitted curve is the
+// rank (otherwise covariance_message says why). For a robust loss it is the sandwich
+// covariance of the M-estimate, K^2 N / (N - m) A^-1 B A^-1 with A = sum psi'(r) J J^T,
+// B = sum psi(r)^2 J J^T and Huber's small-sample factor K (the robustified cost in
+// place of sum r^2 put the error bars at 1.3-1.5x the spread of refits; test
+// FieldFit.StandardErrorsMatchTheSpreadOfRefits, docs/accuracy.md). The band of the fitted curve is the
 // delta method, kappa_std_error(s) = sqrt(g(s)^T C g(s)), g = d kappa(s) / d params.
 //
 // Example:
@@ -72,6 +74,21 @@ inline constexpr double kSlipResolution = 1e-6;
 // load), or a standard error that is not finite.
 inline constexpr double kMaxAbsRhoE = 0.5;
 inline constexpr double kMaxTractionRatio = 1.5;
+// In free mode these limits bound the fit rather than judge it: when the unconstrained
+// optimum breaks one, the best curve with a0 <= kMaxTractionRatio and |rho_e| <=
+// kMaxAbsRhoE is fitted (c0 = f a0, c1 = (1 - f) a0), and reported with a warning unless
+// its cost exceeds the unconstrained one by more than kLimitEvidence residual variances
+// (the chi-square(1) quantile at p = 0.001): then the data ask for an implausible curve,
+// and the fit is refused with both figures.
+inline constexpr double kLimitEvidence = 10.83;
+// Family mode warns that the soil lies outside the family when the fit's rmse exceeds
+// the noise level of the data (from successive differences of the residuals in slip
+// order, which a smooth misfit does not enter) by more than kOutsideZ sampling sds of
+// the ratio and at least kOutsideNoiseRatio times, or when the residuals' signs form too
+// few runs in slip order (Wald-Wolfowitz z below -kOutsideZ, p ~ 0.001): systematic
+// residuals. The warning names the nearest member (the fitted k).
+inline constexpr double kOutsideNoiseRatio = 1.1;
+inline constexpr double kOutsideZ = 3.0;
 
 struct FieldFitOptions {
   FieldMode mode = FieldMode::kFree;
@@ -114,6 +131,14 @@ struct FieldFitSummary {
   std::string covariance_message;  // why there is none, when there is none
   // Standard errors of a0..b1 by the delta method (free: a0 = c0 + c1; family: q(k)).
   std::array<std::optional<double>, runtime::kParamCount> params_std_error{};
+
+  // Free mode: the fit is bounded by the plausibility limits (kLimitEvidence); then
+  // a0_at_limit says whether a0 sits on kMaxTractionRatio (held fixed, no standard error).
+  bool limited = false;
+  bool a0_at_limit = false;
+  // What the user must know about a usable fit: limits that bind, a soil outside the
+  // family, the iteration limit.
+  std::vector<std::string> warnings;
 
   Termination termination = Termination::kInvalidInput;
   std::string message;  // the solver's own words on why it stopped, or the input problem
