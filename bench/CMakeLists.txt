@@ -27,3 +27,8 @@ endif()
 # soil schedules, single point against window identification (sweep.csv, sweep.png).
 add_executable(dkappa_sweep dkappa_sweep.cc)
 target_link_libraries(dkappa_sweep PRIVATE traction::calib traction::sim traction::runtime fmt::fmt)
+
+# Not a timing benchmark: the closed loop on tyre-soil plants (ASABE D497, Wismer-Luth)
+# against each plant's own optimum (docs/online.md; study.csv, study.png).
+add_executable(closed_loop_study closed_loop_study.cc)
+target_link_libraries(closed_loop_study PRIVATE traction::calib traction::sim traction::params traction::runtime fmt::fmt)

@@ -15,10 +15,12 @@ configure_file(src/embedded_data.cc.in ${CMAKE_CURRENT_BINARY_DIR}/embedded_data
 add_library(traction_sim STATIC
   src/soil.cc
   src/plant.cc
+  src/traction_model.cc
   src/sensors.cc
   src/slip_controller.cc
   src/scenario.cc
   src/simulation.cc
+  src/closed_loop_study.cc
   src/report.cc
   ${CMAKE_CURRENT_BINARY_DIR}/embedded_data.cc)
 add_library(traction::sim ALIAS traction_sim)

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "traction/fit/maximize.hpp"
+
 namespace traction::sim {
 
 namespace {
@@ -69,16 +71,87 @@ AxleLoads wheel_loads(const PlantParams& p, double draft, double accel) {
   return out;
 }
 
+WheelTraction wheel_traction(const PlantParams& p, const SoilBlend& soil, double s, double load,
+                             double radius) noexcept {
+  if (p.traction == TractionModel::kFamily)
+    return {soil.mu(s), soil.mu_slope(s), soil.rho_e(), 0.0, p.tyre.rho_i};
+  const runtime::TyreParams<double>& t = p.tyre.tyre;
+  const auto on = [&](const Soil& x) {
+    if (p.traction == TractionModel::kWismerLuth) return wismer_luth_wheel(x.cone_index, t.width, 2.0 * t.r0, load, s);
+    return brixius_wheel(x.cone_index, t.width, 2.0 * t.r0, p.tyre.section_height, t.r0 - radius, load, s);
+  };
+  const WheelTraction a = on(soil.from);
+  if (soil.w == 0.0) return a;
+  // A ramp mixes the two soils' forces, as SoilBlend does for curves.
+  const WheelTraction b = on(soil.to);
+  const double w = soil.w;
+  return {(1.0 - w) * a.mu + w * b.mu, (1.0 - w) * a.mu_slope + w * b.mu_slope, (1.0 - w) * a.rho_e + w * b.rho_e,
+          (1.0 - w) * a.rho_e_slope + w * b.rho_e_slope, (1.0 - w) * a.rho_i + w * b.rho_i};
+}
+
+namespace {
+
+// The pull of the tyre-soil models at a common slip: the draft at the fixed point of
+// draft = sum_j NT_j(s, F_z,j(draft)) F_z,j(draft), and the load-weighted rho_e there as
+// an estimator configured with the tyre's rho_i sees it (MR - tyre.rho_i).
+struct Pull {
+  double draft = NAN;
+  double rho_e = NAN;
+};
+
+Pull tyre_soil_pull(const PlantParams& p, const Soil& soil, double slip) {
+  constexpr int kLoadIterations = 100;
+  const double weight = p.vehicle.mass * p.vehicle.gravity;
+  const SoilBlend on{soil, soil, 0.0};
+  Pull out;
+  double draft = 0.0;
+  for (int it = 0; it < kLoadIterations; ++it) {
+    const AxleLoads l = wheel_loads(p, draft, 0.0);
+    if (!l.valid) return {};
+    double net = 0.0, rho_e = 0.0, total = 0.0;
+    for (int j = 0; j < kWheels; ++j) {
+      const WheelTraction w = wheel_traction(p, on, slip, l.load[j], l.radius[j]);
+      net += w.net() * l.load[j];
+      rho_e += (w.rho_e + w.rho_i - p.tyre.rho_i) * l.load[j];
+      total += l.load[j];
+    }
+    const bool converged = std::fabs(net - draft) <= 1e-12 * weight;
+    draft = net;
+    out = {draft, rho_e / total};
+    if (converged) break;
+  }
+  return out;
+}
+
+}  // namespace
+
+double plant_kappa(const PlantParams& p, const Soil& soil, double slip) {
+  if (p.traction == TractionModel::kFamily) return soil_kappa(soil, slip);
+  return tyre_soil_pull(p, soil, slip).draft / (p.vehicle.mass * p.vehicle.gravity);
+}
+
+double plant_rho_e(const PlantParams& p, const Soil& soil, double slip) {
+  if (p.traction == TractionModel::kFamily) return soil.rho_e;
+  return tyre_soil_pull(p, soil, slip).rho_e;
+}
+
 SteadyState steady_state(const PlantParams& p, const Soil& soil, double slip) {
   SteadyState ss;
   ss.slip = slip;
   const VehicleParams& veh = p.vehicle;
   const double weight = veh.mass * veh.gravity;
-  const double kappa = soil_kappa(soil, slip);
-  // Net traction kappa (m g + F_d,z) balances the draft, F_d,z = ratio F_d.
-  const double denom = 1.0 - kappa * veh.vertical_draft_ratio;
-  if (!(kappa > 0.0) || !(denom > 0.0)) return ss;
-  const double draft = kappa * weight / denom;
+  const SoilBlend on{soil, soil, 0.0};
+  double draft = 0.0;
+  if (p.traction == TractionModel::kFamily) {
+    const double kappa = soil_kappa(soil, slip);
+    // Net traction kappa (m g + F_d,z) balances the draft, F_d,z = ratio F_d.
+    const double denom = 1.0 - kappa * veh.vertical_draft_ratio;
+    if (!(kappa > 0.0) || !(denom > 0.0)) return ss;
+    draft = kappa * weight / denom;
+  } else {
+    draft = tyre_soil_pull(p, soil, slip).draft;
+    if (!(draft > 0.0)) return ss;
+  }
   // F_i W d (A + B S + C S^2) = draft, for the speed S >= 0 in km/h.
   const ImplementParams& imp = p.implement;
   const double scale = soil.draft_factor * imp.width * imp.depth * kCmPerM;
@@ -99,10 +172,10 @@ SteadyState steady_state(const PlantParams& p, const Soil& soil, double slip) {
   ss.kappa = draft / weight;
   ss.loads = wheel_loads(p, draft, 0.0);
   if (!ss.loads.valid) return ss;
-  const double mu = soil_mu(soil, slip);
   for (int j = 0; j < kWheels; ++j) {
+    const WheelTraction w = wheel_traction(p, on, slip, ss.loads.load[j], ss.loads.radius[j]);
     ss.omega[j] = ss.v / (ss.loads.radius[j] * (1.0 - slip));
-    ss.torque[j] = ss.loads.radius[j] * ss.loads.load[j] * (mu + p.tyre.rho_i);
+    ss.torque[j] = ss.loads.radius[j] * ss.loads.load[j] * (w.mu + w.rho_i);
     ss.p_drive += ss.torque[j] * ss.omega[j];
   }
   ss.p_tr = draft * ss.v;
@@ -123,6 +196,40 @@ double full_power_slip(const PlantParams& p, const Soil& soil, double s_lo, doub
     (excess(mid) > 0.0 ? s_hi : s_lo) = mid;
   }
   return 0.5 * (s_lo + s_hi);
+}
+
+double plant_objective(const SteadyState& ss, double sigma) noexcept {
+  return sigma * ss.kappa + (1.0 - sigma) * ss.eta_t;
+}
+
+PlantOptimum plant_optimum(const PlantParams& p, const Soil& soil, double sigma, double s1) {
+  PlantOptimum out;
+  const double s_hi = std::min(s1, full_power_slip(p, soil));
+  const auto objective = [&](double s) {
+    const SteadyState ss = steady_state(p, soil, s);
+    return ss.valid ? plant_objective(ss, sigma) : -INFINITY;
+  };
+  const int points = static_cast<int>(std::floor(s_hi / kOptimumStep));
+  double best_s = 0.0, best = -INFINITY;
+  for (int i = 1; i <= points; ++i) {
+    const double s = kOptimumStep * i;
+    const double j = objective(s);
+    if (j > best) {
+      best = j;
+      best_s = s;
+    }
+  }
+  if (objective(s_hi) > best) best_s = s_hi;
+  if (!(best > -INFINITY)) return out;
+  const double lo = std::max(kOptimumStep, best_s - kOptimumStep);
+  const double hi = std::min(s_hi, best_s + kOptimumStep);
+  const fit::ScalarMaximum m = fit::maximize_bounded(objective, lo, hi, 1e-9);
+  out.slip = m.value >= objective(best_s) ? m.x : best_s;
+  out.state = steady_state(p, soil, out.slip);
+  out.objective = plant_objective(out.state, sigma);
+  out.at_power_limit = s_hi < s1 && out.slip >= s_hi - 1e-6;
+  out.valid = out.state.valid;
+  return out;
 }
 
 Plant::Plant(const PlantParams& params, const SoilBlend& soil, const SteadyState& start)
@@ -159,7 +266,6 @@ void Plant::step(double dt, const DriveCommand& command) noexcept {
   const double m = p_.vehicle.mass;
   const double inertia = p_.tyre.inertia;
   const double floor = p_.slip_speed_floor;
-  const double rho_e = soil_.rho_e();
   const double fi = soil_.draft_factor();
   // Linearly implicit Euler: rows j (1 - dt a_j) dw_j - dt b_j dv = dt f_j, row v
   // -dt sum_j c_j dw_j + (1 - dt d) dv = dt f_v; eliminate dw_j, solve for dv.
@@ -169,16 +275,17 @@ void Plant::step(double dt, const DriveCommand& command) noexcept {
     const double r = loads_.radius[j];
     const double fz = loads_.load[j];
     const Slip s = regularised_slip(r * omega_[j], v_, floor);
-    const double mu = soil_.mu(s.s);
-    const double slope = soil_.mu_slope(s.s);
-    const double rr_i = p_.tyre.rho_i * sat(r * omega_[j] / floor);
-    f[j] = (torque_[j] - r * fz * (mu + rr_i)) / inertia;
+    const WheelTraction w = wheel_traction(p_, soil_, s.s, fz, r);
+    const double slope = w.mu_slope;
+    const double net_slope = slope - w.rho_e_slope * sat(v_ / floor);
+    const double rr_i = w.rho_i * sat(r * omega_[j] / floor);
+    f[j] = (torque_[j] - r * fz * (w.mu + rr_i)) / inertia;
     a[j] = -r * fz * slope * s.d_rim * r / inertia;
     b[j] = -r * fz * slope * s.d_v / inertia;
-    c[j] = fz * slope * s.d_rim * r / m;
-    d += fz * slope * s.d_v / m;
-    traction += mu * fz;
-    soil_rr += rho_e * fz * sat(v_ / floor);
+    c[j] = fz * net_slope * s.d_rim * r / m;
+    d += fz * net_slope * s.d_v / m;
+    traction += w.mu * fz;
+    soil_rr += w.rho_e * fz * sat(v_ / floor);
   }
   const double fv = (traction - soil_rr - draft_force(p_.implement, fi, v_)) / m;
   d -= draft_slope(p_.implement, fi, v_) / m;
@@ -206,11 +313,11 @@ void Plant::step(double dt, const DriveCommand& command) noexcept {
     const double r = loads_.radius[j];
     const double fz = loads_.load[j];
     const double w_mid = 0.5 * (omega_old[j] + omega_[j]);
-    const double mu = soil_.mu(regularised_slip(r * omega_[j], v_, floor).s);
+    const WheelTraction w = wheel_traction(p_, soil_, regularised_slip(r * omega_[j], v_, floor).s, fz, r);
     energy_.drive += dt * torque_[j] * w_mid;
-    energy_.slip_loss += dt * mu * fz * (r * w_mid - v_mid);
-    energy_.tyre_rolling_loss += dt * p_.tyre.rho_i * sat(r * omega_[j] / floor) * fz * r * w_mid;
-    energy_.soil_rolling_loss += dt * rho_e * sat(v_ / floor) * fz * v_mid;
+    energy_.slip_loss += dt * w.mu * fz * (r * w_mid - v_mid);
+    energy_.tyre_rolling_loss += dt * w.rho_i * sat(r * omega_[j] / floor) * fz * r * w_mid;
+    energy_.soil_rolling_loss += dt * w.rho_e * sat(v_ / floor) * fz * v_mid;
     ke_change += 0.5 * inertia * (omega_[j] * omega_[j] - omega_old[j] * omega_old[j]);
   }
   energy_.traction += dt * draft_force(p_.implement, fi, v_) * v_mid;
@@ -231,11 +338,14 @@ void Plant::update_outputs() noexcept {
     const double r = loads_.radius[j];
     const double fz = loads_.load[j];
     slip_[j] = regularised_slip(r * omega_[j], v_, floor).s;
-    mu_[j] = soil_.mu(slip_[j]);
+    const WheelTraction w = wheel_traction(p_, soil_, slip_[j], fz, r);
+    mu_[j] = w.mu;
+    rho_e_[j] = w.rho_e;
+    rho_i_[j] = w.rho_i;
     power_.drive += torque_[j] * omega_[j];
     power_.slip_loss += mu_[j] * fz * (r * omega_[j] - v_);
-    power_.tyre_rolling_loss += p_.tyre.rho_i * sat(r * omega_[j] / floor) * fz * r * omega_[j];
-    power_.soil_rolling_loss += soil_.rho_e() * sat(v_ / floor) * fz * v_;
+    power_.tyre_rolling_loss += w.rho_i * sat(r * omega_[j] / floor) * fz * r * omega_[j];
+    power_.soil_rolling_loss += rho_e_[j] * sat(v_ / floor) * fz * v_;
   }
 }
 
@@ -250,8 +360,17 @@ double Plant::vehicle_slip() const noexcept {
 
 double Plant::vehicle_kappa() const noexcept {
   double traction = 0.0;
-  for (int j = 0; j < kWheels; ++j) traction += (mu_[j] - soil_.rho_e()) * loads_.load[j];
+  for (int j = 0; j < kWheels; ++j) traction += (mu_[j] - rho_e_[j]) * loads_.load[j];
   return traction / (p_.vehicle.mass * p_.vehicle.gravity);
+}
+
+double Plant::rho_e() const noexcept {
+  double num = 0.0, den = 0.0;
+  for (int j = 0; j < kWheels; ++j) {
+    num += (rho_e_[j] + rho_i_[j] - p_.tyre.rho_i) * loads_.load[j];
+    den += loads_.load[j];
+  }
+  return num / den;
 }
 
 }  // namespace traction::sim

@@ -314,8 +314,13 @@ void plot_soils(const Study& study, const std::filesystem::path& dir, Written& w
     Series k{"soil " + r.name, calib::percent(grid), {}, Style::kLines, {}, colour};
     Series e{"soil " + r.name, calib::percent(grid), {}, Style::kLines, {}, colour};
     for (double s : grid) {
-      k.y.push_back(soil_kappa(soil, s));
-      e.y.push_back(s > 0.0 ? runtime::traction_efficiency(soil.q, s, soil.rho_e, rho_i) : 0.0);
+      k.y.push_back(plant_kappa(sc.plant, soil, s));
+      if (sc.plant.traction != TractionModel::kFamily) {
+        const SteadyState ss = steady_state(sc.plant, soil, s);  // the tyre-soil plant's own eta_t
+        e.y.push_back(ss.valid ? ss.eta_t : 0.0);
+      } else {
+        e.y.push_back(s > 0.0 ? runtime::traction_efficiency(soil.q, s, soil.rho_e, rho_i) : 0.0);
+      }
     }
     Series kp{"", {}, {}, Style::kPoints, {}, colour}, ep{"", {}, {}, Style::kPoints, {}, colour};
     for (const auto& pub : r.published) {
@@ -421,7 +426,7 @@ void plot_believed_curves(const Study& study, const std::filesystem::path& dir, 
     Series believed{fmt::format("believed {} (NRMSE {:.2f} %)", ph.soil, 100.0 * ph.nrmse_kappa), {}, {},
                     Style::kDashed, {}, colour};
     for (double s : grid) {
-      truth.y.push_back(soil_kappa(soil, s));
+      truth.y.push_back(plant_kappa(sc.plant, soil, s));
       if (ph.has_curve) {
         believed.x.push_back(100.0 * s);
         believed.y.push_back(runtime::kappa_prime(ph.believed, s) - ph.believed_rho_e);

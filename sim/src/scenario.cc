@@ -51,17 +51,24 @@ void read_soil(const json& j, const std::string& path, const std::string& file, 
   for (int i = 0; i < runtime::kParamCount; ++i) r.number(runtime::kParamNames[i], soil.q[i], 0.0, 1000.0);
   r.number("rho_e", soil.rho_e, 0.0, runtime::kMaxRho);
   r.number("draft_factor", soil.draft_factor, 0.0, 10.0, true);
+  double ci_kpa = soil.cone_index / 1e3;
+  r.number("cone_index_kpa", ci_kpa, 0.0, 1e5);
+  soil.cone_index = ci_kpa * 1e3;
   r.finish();
   const double bias = runtime::kappa_prime(soil.q, 0.0);
   if (!(std::fabs(bias) <= kCurveBiasTolerance))
     r.fail("soil '" + path + "'", fmt::format("has kappa'(0) = a0 - c0 - c1 = {:.6g}: the curve must be bias-free "
                                               "(the bias is rho_e)", bias));
-  if (!(runtime::slope_term(soil.q) > 0.0))
-    r.fail("soil '" + path + "'", "has a flat curve: c0 b0 and c1 b1 are both 0");
 }
 
 // The plant: vehicle, tyre, drive and implement.
 void read_plant(Reader& r, const std::string& file, PlantParams& p) {
+  if (const json* j = r.object("plant")) {
+    Reader m(*j, "plant", file);
+    m.choice("traction", p.traction, {{"family", TractionModel::kFamily}, {"asabe_d497", TractionModel::kAsabeD497},
+                                      {"wismer_luth", TractionModel::kWismerLuth}});
+    m.finish();
+  }
   if (const json* j = r.object("vehicle")) {
     Reader v(*j, "vehicle", file);
     v.number("mass", p.vehicle.mass, 0.0, 1e5, true);
@@ -81,6 +88,7 @@ void read_plant(Reader& r, const std::string& file, PlantParams& p) {
     t.number("pressure", p.tyre.tyre.pressure, 0.0, 10.0, true);
     t.number("inertia", p.tyre.inertia, 0.0, 1e4, true);
     t.number("rho_i", p.tyre.rho_i, 0.0, runtime::kMaxRho);
+    t.number("section_height", p.tyre.section_height, 0.0, 5.0, true);
     t.finish();
   }
   if (const json* j = r.object("drive")) {
@@ -253,6 +261,15 @@ void check_scenario(const Reader& r, const Scenario& sc) {
     const SoilChange& c = sc.schedule[i];
     const std::string path = fmt::format("key 'soil_schedule[{}]", i);
     if (sc.soils.count(c.soil) == 0) r.fail(path + ".soil'", fmt::format("= '{}' is not a soil defined under 'soils'", c.soil));
+    // What each soil must give: a curve where the plant or the family is made of curves,
+    // a cone index where the plant is a tyre-soil model.
+    const Soil& soil = sc.soils.at(c.soil);
+    const bool needs_curve = sc.plant.traction == TractionModel::kFamily || sc.family.source == FamilySource::kSoils;
+    if (needs_curve && !(runtime::slope_term(soil.q) > 0.0))
+      r.fail("soil 'soils." + c.soil + "'", "has a flat curve: c0 b0 and c1 b1 are both 0");
+    if (sc.plant.traction != TractionModel::kFamily && !(soil.cone_index > 0.0))
+      r.fail("soil 'soils." + c.soil + "'", fmt::format("needs cone_index_kpa > 0 for the plant's traction '{}'",
+                                                      traction_model_name(sc.plant.traction)));
     if (i == 0 && c.time != 0.0) r.fail(path + ".time'", "must be 0: the schedule says which soil the run starts on");
     if (i > 0 && !(c.time >= sc.schedule[i - 1].time + sc.schedule[i - 1].ramp))
       r.fail(path + ".time'", fmt::format("= {} is before the previous change has ended", c.time));
@@ -308,7 +325,7 @@ Scenario default_scenario() { return parse_scenario("{}", "default_scenario.json
 std::string paper_reference_mismatch(const Scenario& sc, const std::string& soil) {
   const json mine = scenario_json(sc);
   const json paper = scenario_json(default_scenario());
-  for (const char* key : {"vehicle", "tyre", "drive", "implement", "slip_speed_floor"})
+  for (const char* key : {"plant", "vehicle", "tyre", "drive", "implement", "slip_speed_floor"})
     if (mine[key] != paper[key]) return fmt::format("the scenario's '{}' is not the paper's", key);
   for (const char* key : {"enabled", "sigma", "rho_i", "conventional_setpoint"})
     if (mine["supervisor"][key] != paper["supervisor"][key])
@@ -332,6 +349,7 @@ json scenario_json(const Scenario& sc) {
   j["time_step"] = sc.time_step;
   j["trace_interval"] = sc.trace_interval;
   j["seed"] = sc.seed;
+  j["plant"] = {{"traction", traction_model_name(p.traction)}};
   j["vehicle"] = {{"mass", p.vehicle.mass},
                   {"wheelbase", p.vehicle.wheelbase},
                   {"front_share", p.vehicle.front_share},
@@ -341,7 +359,7 @@ json scenario_json(const Scenario& sc) {
                   {"vertical_draft_ratio", p.vehicle.vertical_draft_ratio},
                   {"gravity", p.vehicle.gravity}};
   j["tyre"] = {{"r0", p.tyre.tyre.r0},         {"width", p.tyre.tyre.width}, {"pressure", p.tyre.tyre.pressure},
-               {"inertia", p.tyre.inertia}, {"rho_i", p.tyre.rho_i}};
+               {"inertia", p.tyre.inertia}, {"rho_i", p.tyre.rho_i}, {"section_height", p.tyre.section_height}};
   j["drive"] = {{"power_limit_kw", p.drive.power_limit / 1e3},
                 {"max_torque", p.drive.max_torque},
                 {"time_constant", p.drive.time_constant}};
@@ -353,6 +371,7 @@ json scenario_json(const Scenario& sc) {
     for (int i = 0; i < runtime::kParamCount; ++i) s[runtime::kParamNames[i]] = soil.q[i];
     s["rho_e"] = soil.rho_e;
     s["draft_factor"] = soil.draft_factor;
+    s["cone_index_kpa"] = soil.cone_index / 1e3;
     j["soils"][name] = s;
   }
   j["soil_schedule"] = json::array();

@@ -112,20 +112,33 @@ SoilBlend soil_at(const Scenario& sc, double t, int& index) {
   return {to, to, 0.0};
 }
 
-// argmax J on the soil's true curve for the supervisor's strategy.
-double true_optimum(const Soil& soil, const runtime::SupervisorConfig<double>& cfg, double s1) {
-  return runtime::optimal_setpoint(runtime::SetpointInput<double>{soil.q, soil.rho_e, cfg.rho_i, cfg.sigma, s1})
+// The true curve of a soil under the scenario's plant: the soil's own curve for kFamily,
+// the tyre-soil model's steady-state kappa(s) and load-weighted rho_e(s) otherwise.
+struct Truth {
+  const PlantParams& plant;
+  const Soil& soil;
+  bool family() const { return plant.traction == TractionModel::kFamily; }
+  double kappa(double s) const { return plant_kappa(plant, soil, s); }
+  double rho_e(double s) const { return plant_rho_e(plant, soil, s); }
+  double kappa_prime(double s) const { return family() ? runtime::kappa_prime(soil.q, s) : kappa(s) + rho_e(s); }
+};
+
+// argmax J on the true curve for the supervisor's strategy: for kFamily the runtime's
+// optimal_setpoint on the soil's curve (the paper's reading), else the plant's own
+// optimum over its steady states (plant.hpp).
+double true_optimum(const Truth& truth, const runtime::SupervisorConfig<double>& cfg, double s1) {
+  if (!truth.family()) return plant_optimum(truth.plant, truth.soil, cfg.sigma, s1).slip;
+  return runtime::optimal_setpoint(
+             runtime::SetpointInput<double>{truth.soil.q, truth.soil.rho_e, cfg.rho_i, cfg.sigma, s1})
       .setpoint;
 }
 
-}  // namespace
-
-double curve_nrmse(const runtime::CurveParams<double>& q, double rho_e, const Soil& truth, bool bias_free,
-                   double s1, int points) {
+double nrmse_against(const runtime::CurveParams<double>& q, double rho_e, const Truth& truth, bool bias_free,
+                     double s1, int points) {
   double sse = 0.0, lo = INFINITY, hi = -INFINITY;
   for (int k = 0; k < points; ++k) {
     const double s = s1 * k / (points - 1);
-    const double t = bias_free ? runtime::kappa_prime(truth.q, s) : soil_kappa(truth, s);
+    const double t = bias_free ? truth.kappa_prime(s) : truth.kappa(s);
     const double b = runtime::kappa_prime(q, s) - (bias_free ? 0.0 : rho_e);
     sse += (b - t) * (b - t);
     lo = std::min(lo, t);
@@ -134,7 +147,7 @@ double curve_nrmse(const runtime::CurveParams<double>& q, double rho_e, const So
   return std::sqrt(sse / points) / (hi - lo);
 }
 
-double family_nrmse_floor(const runtime::Family<double>& family, const Soil& truth, int points) {
+double nrmse_floor_against(const runtime::Family<double>& family, const Truth& truth, int points) {
   const double s1 = family.slip_max();
   const int steps = 100 * (family.size() - 1);
   double best = INFINITY;
@@ -144,11 +157,24 @@ double family_nrmse_floor(const runtime::Family<double>& family, const Soil& tru
     double offset = 0.0;  // the rho_e that minimises the squared error: the mean difference
     for (int j = 0; j < points; ++j) {
       const double s = s1 * j / (points - 1);
-      offset += (runtime::kappa_prime(q, s) - soil_kappa(truth, s)) / points;
+      offset += (runtime::kappa_prime(q, s) - truth.kappa(s)) / points;
     }
-    best = std::min(best, curve_nrmse(q, offset, truth, false, s1, points));
+    best = std::min(best, nrmse_against(q, offset, truth, false, s1, points));
   }
   return best;
+}
+
+const PlantParams kFamilyPlant{};
+
+}  // namespace
+
+double curve_nrmse(const runtime::CurveParams<double>& q, double rho_e, const Soil& truth, bool bias_free,
+                   double s1, int points) {
+  return nrmse_against(q, rho_e, Truth{kFamilyPlant, truth}, bias_free, s1, points);
+}
+
+double family_nrmse_floor(const runtime::Family<double>& family, const Soil& truth, int points) {
+  return nrmse_floor_against(family, Truth{kFamilyPlant, truth}, points);
 }
 
 RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family, const Progress& progress) {
@@ -234,7 +260,7 @@ RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family
       r.setpoint = setpoint;
       r.kappa = plant.vehicle_kappa();
       r.kappa_estimated = est.kappa;
-      r.rho_e = plant.soil().rho_e();
+      r.rho_e = plant.rho_e();
       r.rho_e_estimated = est.rho_e;
       r.estimate_valid = est.ok();
       r.draft = plant.draft();
@@ -277,20 +303,21 @@ RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family
         ++ph.replans;
       first_update = false;
     }
-    const Soil& truth = sc.soils.at(ph.soil);
+    const Truth truth{sc.plant, sc.soils.at(ph.soil)};
     ph.true_optimum = true_optimum(truth, sup_cfg, family.slip_max());
     const double at = ph.settled.slip;
+    const double rho_e_at = truth.rho_e(at);
     const runtime::LookupResult<double> ideal =
-        runtime::lookup_curve(family, runtime::OperatingPoint<double>{at, soil_kappa(truth, at), truth.rho_e});
+        runtime::lookup_curve(family, runtime::OperatingPoint<double>{at, truth.kappa(at), rho_e_at});
     if (ideal.upd_con()) {
       const runtime::SetpointResult<double> sp = runtime::optimal_setpoint(runtime::SetpointInput<double>{
-          ideal.params, truth.rho_e, sup_cfg.rho_i, sup_cfg.sigma, family.slip_max()});
+          ideal.params, rho_e_at, sup_cfg.rho_i, sup_cfg.sigma, family.slip_max()});
       if (sp.status == runtime::Status::kOk) ph.ideal_setpoint = sp.setpoint;
-      ph.ideal_nrmse = curve_nrmse(ideal.params, truth.rho_e, truth, false, family.slip_max());
+      ph.ideal_nrmse = nrmse_against(ideal.params, rho_e_at, truth, false, family.slip_max(), 50);
     }
     if (ph.has_curve) {
-      ph.nrmse_kappa = curve_nrmse(ph.believed, ph.believed_rho_e, truth, false, family.slip_max());
-      ph.nrmse_kappa_prime = curve_nrmse(ph.believed, ph.believed_rho_e, truth, true, family.slip_max());
+      ph.nrmse_kappa = nrmse_against(ph.believed, ph.believed_rho_e, truth, false, family.slip_max(), 50);
+      ph.nrmse_kappa_prime = nrmse_against(ph.believed, ph.believed_rho_e, truth, true, family.slip_max(), 50);
     }
   }
   out.energy = plant.energy();
@@ -341,10 +368,11 @@ Study run_study(const Scenario& sc, const runtime::Calibration<double>& firmware
       for (const PublishedRow& r : published_rows())
         if (r.soil == name && r.control == controls[c]) rep.published[c] = r;
     }
-    const double opt = true_optimum(soil, cfg, family.slip_max());
+    const Truth truth{sc.plant, soil};
+    const double opt = true_optimum(truth, cfg, family.slip_max());
     rep.true_optimum = opt;
-    rep.nrmse_floor = family_nrmse_floor(family, soil);
-    const runtime::OperatingPoint<double> point{opt, soil_kappa(soil, opt), soil.rho_e};
+    rep.nrmse_floor = nrmse_floor_against(family, truth, 50);
+    const runtime::OperatingPoint<double> point{opt, truth.kappa(opt), truth.rho_e(opt)};
     rep.scenario_family_lookup = runtime::lookup_curve(family, point).status;
     rep.generated_family_lookup = runtime::lookup_curve(generated, point).status;
     study.soils.push_back(rep);

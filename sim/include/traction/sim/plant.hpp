@@ -6,11 +6,14 @@
 // estimator. State x = (w_0..w_3, v), the drive torques M_j and the distance travelled.
 //
 //   J_w dw_j/dt = M_j - r_d,j F_z,j (mu_j(s_j) + rho_i sat(r_d,j w_j / v_eps))
-//   m dv/dt     = sum_j F_z,j (mu_j(s_j) - rho_e sat(v / v_eps)) - F_d(v)
+//   m dv/dt     = sum_j F_z,j (mu_j(s_j) - rho_e,j(s_j) sat(v / v_eps)) - F_d(v)
 //
-// mu_j and rho_e come from the soil (soil.hpp), r_d,j = r_0 - df(F_z,j) from Guskov's
-// deflection (eqs. 11, 12; runtime/tyre.hpp, the same model the estimator uses) and
-// sat(x) = max(-1, min(1, x)) only matters at standstill.
+// mu_j, rho_e,j and rho_i come from the plant's traction model (traction_model.hpp): the
+// soil's own curve (kFamily: mu_j = kappa'(s_j; q), rho_e and rho_i constants), or a
+// published tyre-soil model in which every wheel's forces depend on its slip, its load
+// and the soil's cone index, so that rho_e,j is per wheel and changes with slip.
+// r_d,j = r_0 - df(F_z,j) from Guskov's deflection (eqs. 11, 12; runtime/tyre.hpp, the
+// same model the estimator uses) and sat(x) = max(-1, min(1, x)) only matters at standstill.
 //
 // Regularised slip. Eq. (5) is 0/0 at standstill, and its sensitivity to w grows like
 // 1/v. The plant uses
@@ -88,6 +91,7 @@
 #include "traction/runtime/estimator.hpp"
 #include "traction/runtime/tyre.hpp"
 #include "traction/sim/soil.hpp"
+#include "traction/sim/traction_model.hpp"
 
 namespace traction::sim {
 
@@ -108,7 +112,8 @@ struct VehicleParams {
 struct TyreSpec {
   runtime::TyreParams<double> tyre{0.8, 0.6, 1.2};  // r_0 m, b_t m, p_t bar
   double inertia = 12.0;  // J_w, kg m^2: wheel, hub and motor rotor reduced to the wheel
-  double rho_i = 0.04;    // internal rolling resistance
+  double rho_i = 0.04;    // internal rolling resistance (kFamily; the other models carry their own)
+  double section_height = 0.45;  // h, m: ASABE D497's B_n (a 600 mm section at aspect ratio 0.75)
 };
 
 struct DriveParams {
@@ -126,12 +131,18 @@ struct ImplementParams {
 };
 
 struct PlantParams {
+  TractionModel traction = TractionModel::kFamily;
   VehicleParams vehicle;
   TyreSpec tyre;  // all four wheels
   DriveParams drive;
   ImplementParams implement;
   double slip_speed_floor = 0.1;  // v_eps, m/s
 };
+
+// One wheel's forces on a soil (blend) at slip s under load F_z with rolling radius r_d,
+// by the plant's traction model; the deflection is r_0 - r_d.
+WheelTraction wheel_traction(const PlantParams& p, const SoilBlend& soil, double s, double load,
+                             double radius) noexcept;
 
 // F_d(v) and dF_d/dv of the implement on a soil with factor F_i.
 double draft_force(const ImplementParams& imp, double draft_factor, double v) noexcept;
@@ -144,7 +155,10 @@ struct AxleLoads {
 };
 AxleLoads wheel_loads(const PlantParams& p, double draft, double accel);
 
-// Closed-form operating point at a common slip s on a soil (level ground, v' = 0).
+// Closed-form operating point at a common slip s on a soil (level ground, v' = 0). With a
+// load-dependent traction model the draft is the fixed point of draft = sum_j NT_j(s,
+// F_z,j(draft)) F_z,j(draft) (load transfer is a small correction, so it converges in a
+// few iterations).
 struct SteadyState {
   double slip = 0.0;
   double v = 0.0;
@@ -160,10 +174,37 @@ struct SteadyState {
   bool valid = false;  // false: kappa(s) m g is below the draft at standstill, or lifted wheels
 };
 SteadyState steady_state(const PlantParams& p, const Soil& soil, double slip);
+// The plant's true kappa(s) at a common slip (draft / (m g) at the loads of that pull, also
+// where the tractor could not move the implement) and its load-weighted rho_e(s) as an
+// estimator configured with the tyre's rho_i sees it (MR - tyre.rho_i, what eq. 14
+// measures): the soil's kappa and rho_e for kFamily. NaN when a wheel lifts.
+double plant_kappa(const PlantParams& p, const Soil& soil, double slip);
+double plant_rho_e(const PlantParams& p, const Soil& soil, double slip);
 
 // The common slip at which the drive train delivers its full power in steady state
 // (bisection on the increasing P_drive(s) over [s_lo, s_hi]); s_hi if it is never reached.
 double full_power_slip(const PlantParams& p, const Soil& soil, double s_lo = 0.02, double s_hi = 0.9);
+
+// The controller's objective J = sigma kappa + (1 - sigma) eta_t (eq. 28) of a steady state,
+// with the plant's true kappa = F_d / (m g) and eta_t = P_tr / P_drive.
+double plant_objective(const SteadyState& ss, double sigma) noexcept;
+
+// The plant's own optimum: the common slip that maximises plant_objective over the plant's
+// steady states (both axles, each on its own load and curve), by a dense search over
+// [kOptimumStep, s_hi] in steps of kOptimumStep refined by golden section around the best
+// grid point; s_hi = min(s1, full_power_slip) since no slip beyond that is a steady state
+// the drive train can hold. No assumption on the shape of J: for kFamily it reproduces the
+// runtime's optimal_setpoint, for the other models it is the reference the controller's
+// set-point is judged against.
+inline constexpr double kOptimumStep = 0.0005;
+struct PlantOptimum {
+  double slip = 0.0;
+  double objective = 0.0;
+  SteadyState state;
+  bool at_power_limit = false;  // the optimum is the full-power slip (J still rising there)
+  bool valid = false;           // false: no valid steady state on the interval
+};
+PlantOptimum plant_optimum(const PlantParams& p, const Soil& soil, double sigma, double s1 = runtime::kSlipMax);
 
 struct DriveCommand {
   WheelArray torque{};  // after the torque and power limits
@@ -206,6 +247,9 @@ class Plant {
   // true values), the quantities the estimator estimates.
   double vehicle_slip() const noexcept;
   double vehicle_kappa() const noexcept;
+  // Load-weighted external rolling resistance as an estimator configured with the tyre's
+  // rho_i sees it, sum_j (MR_j - tyre.rho_i) F_z,j / sum_j F_z,j (the soil's rho_e for kFamily).
+  double rho_e() const noexcept;
   const PowerFlow& power() const noexcept { return power_; }
   const PowerFlow& energy() const noexcept { return energy_; }
   const PlantParams& params() const noexcept { return p_; }
@@ -224,6 +268,8 @@ class Plant {
   AxleLoads loads_;
   WheelArray slip_{};
   WheelArray mu_{};
+  WheelArray rho_e_{};
+  WheelArray rho_i_{};
   double draft_ = 0.0;
   PowerFlow power_;
   PowerFlow energy_;

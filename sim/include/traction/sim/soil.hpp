@@ -61,6 +61,7 @@ struct Soil {
   runtime::CurveParams<double> q{};  // bias-free curve, kappa'(0) = a0 - c0 - c1 = 0
   double rho_e = 0.0;                // external rolling resistance coefficient
   double draft_factor = 1.0;         // ASABE D497 soil factor F_i of the draft
+  double cone_index = 0.0;           // CI, Pa: the soil strength of the tyre-soil plant models
 };
 
 // mu(s) of one wheel: kappa'(s) for s >= 0, -kappa'(-s) for braking.

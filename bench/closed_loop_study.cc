@@ -1,0 +1,98 @@
+// The closed loop against tyre-soil plants it does not share (docs/online.md, "The
+// closed loop on an honest plant"): plant models (ASABE D497 / Brixius, Wismer-Luth) x
+// cone index from soft to firm x sigma in {0, 0.25, 0.5} x two calibrations (the built-in
+// table, from Brixius curves; one calibrated here from Wismer-Luth curves), with the
+// scenario's sensor noise. Each run is sim::run_study_case (closed_loop_study.hpp).
+//
+// Written (--out-dir DIR, default closed_loop_study/): study.csv and study.png (set-point
+// error, loss in J and gain in P_tr over 10 % slip against cone index, sigma = 0.25),
+// through gnuplot like every figure of the project.
+//
+// Run: ./build/bench/closed_loop_study [--out-dir DIR]
+
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "traction/calib/atomic_file.hpp"
+#include "traction/calib/plot.hpp"
+#include "traction/runtime/generated_calibration.hpp"
+#include "traction/sim/closed_loop_study.hpp"
+#include "traction/sim/scenario.hpp"
+#include "traction/sim/traction_model.hpp"
+
+namespace {
+
+using namespace traction;
+
+const double kConeIndexKpa[] = {200, 300, 450, 700, 1000, 1500, 2500};
+const double kSigma[] = {0.0, 0.25, 0.5};
+const sim::TractionModel kPlants[] = {sim::TractionModel::kAsabeD497, sim::TractionModel::kWismerLuth};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::filesystem::path out = "closed_loop_study";
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--out-dir") == 0 && i + 1 < argc) {
+      out = argv[++i];
+    } else {
+      std::fprintf(stderr, "usage: closed_loop_study [--out-dir DIR]\n");
+      return 2;
+    }
+  }
+  const sim::Scenario base = sim::default_scenario();
+  struct Cal {
+    const char* name;
+    runtime::Family<double> family;
+  };
+  const runtime::Calibration<double> wl = sim::wismer_luth_calibration();
+  const std::vector<Cal> cals = {{"default", runtime::Family<double>::make(runtime::generated_calibration<double>())},
+                                 {"wismer_luth", runtime::Family<double>::make(wl)}};
+  std::vector<sim::StudyRow> rows;
+  for (const Cal& cal : cals)
+    for (const sim::TractionModel plant : kPlants)
+      for (const double sigma : kSigma)
+        for (const double ci : kConeIndexKpa) {
+          rows.push_back(sim::run_study_case(base, cal.family, {plant, ci * 1e3, sigma, cal.name}));
+          std::fprintf(stderr, ".");
+        }
+  std::fprintf(stderr, "\n");
+  const std::string table = sim::study_table(rows);
+  std::fputs(table.c_str(), stdout);
+
+  std::vector<calib::Figure> figs(3);
+  figs[0] = {"Set-point - plant's optimum (sigma = 0.25)", "cone index [kPa]", "slip points [%]"};
+  figs[1] = {"Loss in J against the plant's optimum (sigma = 0.25)", "cone index [kPa]", "J loss [%]"};
+  figs[2] = {"Gain in traction power over 10 % slip (sigma = 0.25)", "cone index [kPa]", "P_tr gain [%]"};
+  for (const Cal& cal : cals)
+    for (const sim::TractionModel plant : kPlants) {
+      calib::Series series[3];
+      for (auto& s : series) {
+        s.title = fmt::format("{}, {} calibration", sim::traction_model_name(plant), cal.name);
+        s.style = calib::Style::kLinesPoints;
+      }
+      for (const sim::StudyRow& r : rows) {
+        if (r.c.plant != plant || r.c.calibration != cal.name || r.c.sigma != 0.25) continue;
+        const double x = r.c.cone_index / 1e3;
+        series[0].x.push_back(x), series[0].y.push_back(100.0 * r.setpoint_error());
+        series[1].x.push_back(x), series[1].y.push_back(100.0 * r.objective_loss());
+        series[2].x.push_back(x), series[2].y.push_back(100.0 * r.p_tr_gain());
+      }
+      for (int f = 0; f < 3; ++f) figs[static_cast<std::size_t>(f)].series.push_back(series[f]);
+    }
+  for (auto& f : figs) {
+    f.legend_outside = true;
+    f.extra = "set logscale x\n";
+  }
+  std::filesystem::create_directories(out);
+  calib::write_file_atomically(out / "study.csv", sim::study_csv(rows));
+  calib::write_file_atomically(out / "study.txt", table);
+  calib::render_stack(figs, out / "study.png");
+  std::printf("wrote %s/study.csv, study.txt and study.png\n", out.string().c_str());
+  return 0;
+}

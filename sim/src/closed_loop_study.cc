@@ -1,0 +1,134 @@
+#include "traction/sim/closed_loop_study.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "traction/calib/brixius.hpp"
+#include "traction/calib/errors.hpp"
+#include "traction/calib/pipeline.hpp"
+#include "traction/runtime/lookup.hpp"
+#include "traction/sim/simulation.hpp"
+#include "traction/sim/traction_model.hpp"
+
+namespace traction::sim {
+
+namespace {
+
+constexpr double kTraceInterval = 1.0;  // s: the study reads no trace
+constexpr double kBoundTolerance = 1e-3;
+
+StudyPoint point_at(const PlantParams& p, const Soil& soil, double slip, double sigma) {
+  const SteadyState ss = steady_state(p, soil, slip);
+  StudyPoint out;
+  out.slip = slip;
+  if (!ss.valid) return out;
+  out.objective = plant_objective(ss, sigma);
+  out.p_tr_kw = ss.p_tr / 1e3;
+  out.productivity_ha_h = ss.productivity_ha_h;
+  out.valid = true;
+  return out;
+}
+
+Soil soil_of(double cone_index) {
+  Soil s;
+  s.cone_index = cone_index;
+  return s;
+}
+
+}  // namespace
+
+runtime::Calibration<double> wismer_luth_calibration() {
+  constexpr int kPoints = 50;
+  calib::CurveSet set;
+  set.file = "Wismer-Luth curves";
+  for (const double cn : kWismerLuthNumerics) {
+    calib::ReferenceCurve c;
+    c.label = fmt::format("Cn={}", cn);
+    for (int j = 0; j < kPoints; ++j) {
+      const double s = calib::reference_slip(j, kPoints);
+      c.slip.push_back(s);
+      c.kappa_prime.push_back(wismer_luth_gross_traction(cn, s));
+    }
+    set.curves.push_back(std::move(c));
+  }
+  const calib::CalibrationResult r = calib::calibrate(set);
+  if (!r.ok) throw calib::CalibrationError("the Wismer-Luth curves give no valid family: " + r.refusal);
+  return r.calibration;
+}
+
+StudyRow run_study_case(const Scenario& base, const runtime::Family<double>& family, const StudyCase& c) {
+  StudyRow row;
+  row.c = c;
+  Scenario sc = base;
+  sc.name = fmt::format("study {} CI {:.0f} kPa sigma {} {}", traction_model_name(c.plant), c.cone_index / 1e3,
+                        c.sigma, c.calibration);
+  sc.plant.traction = c.plant;
+  sc.supervisor.enabled = true;
+  sc.supervisor.config.sigma = c.sigma;
+  sc.supervisor.config.conventional_setpoint = kConventionalSlip;
+  sc.family.source = FamilySource::kSubparameters;
+  sc.soils = {{"start", soil_of(c.cone_index < kSoftFirmSplit ? kStartFirm : kStartSoft)},
+              {"case", soil_of(c.cone_index)}};
+  sc.schedule = {SoilChange{0.0, "start", 0.0}, SoilChange{kChangeTime, "case", 0.0}};
+  sc.duration = kChangeTime + kSettleTime;
+  sc.trace_interval = kTraceInterval;
+
+  const Soil& soil = sc.soils.at("case");
+  const double s1 = family.slip_max();
+  const PlantOptimum opt = plant_optimum(sc.plant, soil, c.sigma, s1);
+  row.optimum = point_at(sc.plant, soil, opt.slip, c.sigma);
+  row.optimum_at_power_limit = opt.at_power_limit;
+  row.conventional = point_at(sc.plant, soil, kConventionalSlip, c.sigma);
+  const runtime::OperatingPoint<double> seen{opt.slip, plant_kappa(sc.plant, soil, opt.slip),
+                                             plant_rho_e(sc.plant, soil, opt.slip)};
+  row.inside = runtime::lookup_curve(family, seen).upd_con();
+
+  const RunResult run = run_scenario(sc, family);
+  const PhaseResult& ph = run.phases.back();
+  row.setpoint = ph.settled.setpoint;
+  row.slip = ph.settled.slip;
+  row.replan_s = ph.update_delay;
+  for (const FailedUpdate& f : run.failures)
+    if (f.time >= ph.begin) ++row.failed_updates;
+  row.setpoint_at_bound = row.setpoint >= s1 - kBoundTolerance;
+  row.reached = point_at(sc.plant, soil, row.slip, c.sigma);
+  return row;
+}
+
+std::string study_table(const std::vector<StudyRow>& rows) {
+  std::string s = fmt::format("{:<12} {:>6} {:>5} {:<12} {:>6} {:>7} {:>7} {:>7} {:>7} {:>7} {:>8} {:>8} {:>6}  {}\n",
+                              "plant", "CI kPa", "sigma", "calibration", "family", "opt %", "set-pt", "error",
+                              "J loss", "replan", "P_tr +%", "prod +%", "fails", "note");
+  for (const StudyRow& r : rows) {
+    std::string note;
+    if (r.optimum_at_power_limit) note += "optimum at the full-power slip; ";
+    if (r.setpoint_at_bound) note += "SET-POINT AT s1; ";
+    if (!r.inside) note += r.failed_updates > 0 ? "outside the family: UPD_CON = 0, set-point kept; "
+                                                : "outside the family; ";
+    if (!r.conventional.valid) note += "no steady state at 10 % slip; ";
+    s += fmt::format("{:<12} {:>6.0f} {:>5.2f} {:<12} {:>6} {:>7.2f} {:>7.2f} {:>+7.2f} {:>6.2f}% {:>7} {:>+8.1f} {:>+8.1f} {:>6}  {}\n",
+                     traction_model_name(r.c.plant), r.c.cone_index / 1e3, r.c.sigma, r.c.calibration,
+                     r.inside ? "inside" : "outside", 100.0 * r.optimum.slip, 100.0 * r.setpoint,
+                     100.0 * r.setpoint_error(), 100.0 * r.objective_loss(),
+                     r.replan_s ? fmt::format("{:.2f} s", *r.replan_s) : std::string("-"),
+                     100.0 * r.p_tr_gain(), 100.0 * r.productivity_gain(), r.failed_updates, note);
+  }
+  return s;
+}
+
+std::string study_csv(const std::vector<StudyRow>& rows) {
+  std::string s =
+      "plant,cone_index_kpa,sigma,calibration,inside,optimum_slip,setpoint,slip,setpoint_error,objective_loss,"
+      "replan_s,p_tr_gain,productivity_gain,failed_updates,setpoint_at_bound,optimum_at_power_limit\n";
+  for (const StudyRow& r : rows)
+    s += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", traction_model_name(r.c.plant),
+                     r.c.cone_index / 1e3, r.c.sigma, r.c.calibration, r.inside ? 1 : 0, r.optimum.slip, r.setpoint,
+                     r.slip, r.setpoint_error(), r.objective_loss(), r.replan_s ? fmt::format("{}", *r.replan_s) : "",
+                     r.p_tr_gain(), r.productivity_gain(), r.failed_updates, r.setpoint_at_bound ? 1 : 0,
+                     r.optimum_at_power_limit ? 1 : 0);
+  return s;
+}
+
+}  // namespace traction::sim

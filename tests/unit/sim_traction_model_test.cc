@@ -1,0 +1,194 @@
+// The plant's tyre-soil traction models against their published equations at
+// hand-computed points (the figures below are the equations evaluated by hand, not by
+// the code under test), the steady state and dynamics of a plant on them (load transfer
+// puts front and rear axles on different curves), and the plant's own optimum against
+// independent searches.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+
+#include "traction/calib/brixius.hpp"
+#include "traction/runtime/setpoint.hpp"
+#include "traction/sim/plant.hpp"
+#include "traction/sim/scenario.hpp"
+#include "traction/sim/traction_model.hpp"
+
+namespace {
+
+using traction::sim::PlantParams;
+using traction::sim::Soil;
+using traction::sim::TractionModel;
+using traction::sim::WheelTraction;
+
+constexpr double kWidth = 0.6, kDiameter = 1.6, kSection = 0.45;
+
+struct Point {
+  double cone_index, load, deflection, slip;
+  double mobility, gt, mr, nt;  // by hand from the equations
+};
+
+// B_n = (CI b d / W)(1 + 5 delta / h) / (1 + 3 b / d); GT = 0.88 (1 - e^(-0.1 B_n))
+// (1 - e^(-7.5 s)) + 0.04; MR = 1 / B_n + 0.04 + 0.5 s / sqrt(B_n); NT = GT - MR.
+// First point: B_n = (1e6 0.6 1.6 / 16e3)(1 + 5 0.06 / 0.45) / (1 + 3 0.6 / 1.6)
+// = 60 x 1.66667 / 2.125 = 47.0588.
+const Point kBrixius[] = {
+    {1.0e6, 16e3, 0.06, 0.15, 47.05882352941176, 0.628932155524291, 0.07218303480283493, 0.5567491207214561},
+    {300e3, 18e3, 0.07, 0.08, 13.385620915032678, 0.3329314484181608, 0.12564006605283495, 0.20729138236532585},
+    {2.0e6, 12e3, 0.04, 0.30, 108.75816993464052, 0.8272337954730514, 0.06357807031224538, 0.763655725160806},
+};
+
+// C_n = CI b d / W; GT = 0.75 (1 - e^(-0.3 C_n s)); MR = 1.2 / C_n + 0.04.
+const Point kWismerLuth[] = {
+    {1.0e6, 16e3, 0.0, 0.15, 60.0, 0.6995958654451877, 0.06, 0.6395958654451877},
+    {300e3, 18e3, 0.0, 0.08, 16.0, 0.23915142961533967, 0.115, 0.12415142961533968},
+    {150e3, 20e3, 0.0, 0.30, 7.2, 0.3576818151731244, 0.20666666666666667, 0.15101514850645775},
+};
+
+void expect_ratios(const WheelTraction& w, const Point& p) {
+  EXPECT_NEAR(w.mu + w.rho_i, p.gt, 1e-12);     // torque / (r W)
+  EXPECT_NEAR(w.net(), p.nt, 1e-12);            // pull / W
+  EXPECT_NEAR(w.rho_e + w.rho_i, p.mr, 1e-12);  // motion resistance
+}
+
+TEST(SimTractionModel, BrixiusWheelIsTheAsabeD497Equations) {
+  for (const Point& p : kBrixius) {
+    EXPECT_NEAR(traction::sim::brixius_mobility(p.cone_index, kWidth, kDiameter, kSection, p.deflection, p.load),
+                p.mobility, 1e-10);
+    expect_ratios(traction::sim::brixius_wheel(p.cone_index, kWidth, kDiameter, kSection, p.deflection, p.load, p.slip),
+                  p);
+  }
+}
+
+TEST(SimTractionModel, WismerLuthWheelIsThe1973Equations) {
+  for (const Point& p : kWismerLuth) {
+    EXPECT_NEAR(traction::sim::wismer_luth_numeric(p.cone_index, kWidth, kDiameter, p.load), p.mobility, 1e-10);
+    expect_ratios(traction::sim::wismer_luth_wheel(p.cone_index, kWidth, kDiameter, p.load, p.slip), p);
+  }
+}
+
+TEST(SimTractionModel, SlopesAreTheDerivativesAndBrakingMirrorsDriving) {
+  const auto brixius = [](double s) { return traction::sim::brixius_wheel(600e3, kWidth, kDiameter, kSection, 0.05, 15e3, s); };
+  const auto wl = [](double s) { return traction::sim::wismer_luth_wheel(600e3, kWidth, kDiameter, 15e3, s); };
+  const double h = 1e-6;
+  for (double s : {-0.2, 0.03, 0.2, 0.45}) {
+    for (const auto& f : {std::function<WheelTraction(double)>(brixius), std::function<WheelTraction(double)>(wl)}) {
+      EXPECT_NEAR(f(s).mu_slope, (f(s + h).mu - f(s - h).mu) / (2 * h), 1e-6) << s;
+      EXPECT_NEAR(f(s).rho_e_slope, (f(s + h).rho_e - f(s - h).rho_e) / (2 * h), 1e-6) << s;
+      EXPECT_EQ(f(-s).mu, -f(s).mu);
+      EXPECT_EQ(f(-s).rho_e, f(s).rho_e);
+    }
+  }
+  // A wheel with no load or no soil strength gives no force, not a division by zero.
+  EXPECT_EQ(traction::sim::brixius_wheel(600e3, kWidth, kDiameter, kSection, 0.05, 0.0, 0.1).mu, 0.0);
+  EXPECT_EQ(traction::sim::wismer_luth_wheel(0.0, kWidth, kDiameter, 15e3, 0.1).mu, 0.0);
+}
+
+PlantParams asabe_plant() {
+  PlantParams p = traction::sim::default_scenario().plant;
+  p.traction = TractionModel::kAsabeD497;
+  return p;
+}
+
+Soil soil_with(double cone_index) {
+  Soil s;
+  s.cone_index = cone_index;
+  return s;
+}
+
+// Each wheel's force from its own load and deflection: the rear wheels, loaded by the
+// draft's moment, have a smaller B_n and pull a smaller share of their load.
+TEST(SimTractionModel, SteadyStateOnAsabePlantPutsTheAxlesOnDifferentCurves) {
+  const PlantParams p = asabe_plant();
+  const Soil soil = soil_with(700e3);
+  const double s = 0.12;
+  const traction::sim::SteadyState ss = traction::sim::steady_state(p, soil, s);
+  ASSERT_TRUE(ss.valid);
+  const double r0 = p.tyre.tyre.r0;
+  double pull = 0.0, bn[4], nt[4];
+  for (int j = 0; j < 4; ++j) {
+    const double fz = ss.loads.load[j], r = ss.loads.radius[j];
+    bn[j] = 700e3 * kWidth * 2 * r0 / fz * (1 + 5 * (r0 - r) / kSection) / (1 + 3 * kWidth / (2 * r0));
+    nt[j] = traction::calib::brixius_net_traction(bn[j], s);
+    pull += nt[j] * fz;
+    const double gt = traction::calib::brixius_gross_traction(bn[j], s);
+    EXPECT_NEAR(ss.torque[j], r * fz * gt, 1e-9 * ss.torque[j]);
+  }
+  EXPECT_NEAR(ss.draft, pull, 1e-6 * pull);  // the load fixed point
+  EXPECT_NEAR(ss.draft, traction::sim::draft_force(p.implement, soil.draft_factor, ss.v), 1e-6 * ss.draft);
+  EXPECT_GT(ss.loads.load[0], ss.loads.load[2] + 1e3);
+  EXPECT_LT(bn[0], bn[2] - 1.0);
+  EXPECT_LT(nt[0], nt[2] - 0.005);
+  EXPECT_NEAR(ss.eta_t, ss.p_tr / ss.p_drive, 1e-15);
+}
+
+TEST(SimTractionModel, TyreSoilSteadyStateIsAnEquilibriumWithItsPowerBalance) {
+  for (const TractionModel m : {TractionModel::kAsabeD497, TractionModel::kWismerLuth}) {
+    PlantParams p = asabe_plant();
+    p.traction = m;
+    p.drive.power_limit = 1e6;  // the equilibrium, not the drive train's limit
+    const Soil soil = soil_with(500e3);
+    const traction::sim::SteadyState ss = traction::sim::steady_state(p, soil, 0.15);
+    ASSERT_TRUE(ss.valid);
+    traction::sim::Plant plant(p, {soil, soil, 0.0}, ss);
+    const traction::sim::PowerFlow& now = plant.power();
+    EXPECT_NEAR(now.drive, ss.p_drive, 1e-9 * ss.p_drive);
+    EXPECT_NEAR(now.drive, now.traction + now.losses(), 1e-9 * now.drive);
+    EXPECT_NEAR(plant.vehicle_kappa(), ss.kappa, 1e-9);
+    const traction::sim::DriveCommand hold = plant.limit_commands(ss.torque);
+    ASSERT_FALSE(hold.limited);
+    for (int n = 0; n < 2000; ++n) plant.step(0.001, hold);
+    EXPECT_NEAR(plant.speed(), ss.v, 1e-6);
+    for (int j = 0; j < 4; ++j) EXPECT_NEAR(plant.omega()[j], ss.omega[j], 1e-6);
+    EXPECT_NEAR(plant.vehicle_slip(), 0.15, 1e-7);
+  }
+}
+
+// For the controller's own model the plant's optimum is the runtime's set-point (Theorem
+// 1's golden section on the closed form) although found by a dense search.
+TEST(SimTractionModel, PlantOptimumOnTheFamilyPlantIsTheRuntimeSetpoint) {
+  const traction::sim::Scenario sc = traction::sim::default_scenario();
+  for (const char* name : {"I", "II", "III"}) {
+    const Soil& soil = sc.soils.at(name);
+    for (double sigma : {0.0, 0.25, 0.5}) {
+      const traction::sim::PlantOptimum opt = traction::sim::plant_optimum(sc.plant, soil, sigma);
+      ASSERT_TRUE(opt.valid);
+      const double runtime_sp = traction::runtime::optimal_setpoint(traction::runtime::SetpointInput<double>{
+                                                                        soil.q, soil.rho_e, sc.plant.tyre.rho_i, sigma, 0.5})
+                                    .setpoint;
+      if (opt.at_power_limit) {
+        EXPECT_LT(opt.slip, runtime_sp) << name << " " << sigma;  // capped by the drive train
+      } else {
+        EXPECT_NEAR(opt.slip, runtime_sp, 2e-4) << name << " " << sigma;
+      }
+    }
+  }
+}
+
+// On a tyre-soil plant: no slip on a fine independent grid beats the optimum found.
+TEST(SimTractionModel, PlantOptimumOnTyreSoilPlantsBeatsAFineGrid) {
+  for (const TractionModel m : {TractionModel::kAsabeD497, TractionModel::kWismerLuth}) {
+    PlantParams p = asabe_plant();
+    p.traction = m;
+    for (double ci : {250e3, 700e3, 1500e3}) {
+      const Soil soil = soil_with(ci);
+      const traction::sim::PlantOptimum opt = traction::sim::plant_optimum(p, soil, 0.25);
+      ASSERT_TRUE(opt.valid);
+      const double s_hi = std::min(0.5, traction::sim::full_power_slip(p, soil));
+      double best = -1.0, best_s = 0.0;
+      for (int i = 1; i <= 20000; ++i) {
+        const double s = s_hi * i / 20000.0;
+        const traction::sim::SteadyState ss = traction::sim::steady_state(p, soil, s);
+        if (!ss.valid) continue;
+        const double j = 0.25 * ss.kappa + 0.75 * ss.eta_t;
+        if (j > best) best = j, best_s = s;
+      }
+      EXPECT_GE(opt.objective, best - 1e-9) << ci;
+      EXPECT_NEAR(opt.slip, best_s, 1e-4) << ci;
+    }
+  }
+}
+
+}  // namespace
