@@ -50,9 +50,10 @@ int main(int argc, char** argv) {
     const char* name;
     runtime::Family<double> family;
   };
-  const runtime::Calibration<double> wl = sim::wismer_luth_calibration();
-  const std::vector<Cal> cals = {{"default", runtime::Family<double>::make(runtime::generated_calibration<double>())},
-                                 {"wismer_luth", runtime::Family<double>::make(wl)}};
+  const std::vector<Cal> cals = {
+      {"default", runtime::Family<double>::make(runtime::generated_calibration<double>())},
+      {"brixius_gt", runtime::Family<double>::make(sim::model_calibration(sim::TractionModel::kAsabeD497))},
+      {"wismer_luth", runtime::Family<double>::make(sim::model_calibration(sim::TractionModel::kWismerLuth))}};
   std::vector<sim::StudyRow> rows;
   for (const Cal& cal : cals)
     for (const sim::TractionModel plant : kPlants)

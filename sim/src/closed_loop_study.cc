@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "traction/calib/brixius.hpp"
 #include "traction/calib/errors.hpp"
@@ -39,22 +40,33 @@ Soil soil_of(double cone_index) {
 
 }  // namespace
 
-runtime::Calibration<double> wismer_luth_calibration() {
+runtime::Calibration<double> model_calibration(TractionModel m) {
   constexpr int kPoints = 50;
+  if (m == TractionModel::kFamily) throw std::invalid_argument("the family plant has no curves of its own");
+  const bool wl = m == TractionModel::kWismerLuth;
   calib::CurveSet set;
-  set.file = "Wismer-Luth curves";
-  for (const double cn : kWismerLuthNumerics) {
+  set.file = wl ? "Wismer-Luth curves" : "Brixius curves as measured";
+  const auto add = [&](const std::string& label, const auto& kappa_prime) {
     calib::ReferenceCurve c;
-    c.label = fmt::format("Cn={}", cn);
+    c.label = label;
     for (int j = 0; j < kPoints; ++j) {
       const double s = calib::reference_slip(j, kPoints);
       c.slip.push_back(s);
-      c.kappa_prime.push_back(wismer_luth_gross_traction(cn, s));
+      c.kappa_prime.push_back(kappa_prime(s));
     }
     set.curves.push_back(std::move(c));
+  };
+  if (wl) {
+    for (const double cn : kWismerLuthNumerics)
+      add(fmt::format("Cn={}", cn), [&](double s) { return wismer_luth_gross_traction(cn, s); });
+  } else {
+    for (const double bn : kBrixiusMobilities)
+      add(fmt::format("Bn={}", bn), [&](double s) {
+        return calib::brixius_gross_traction(bn, s) - calib::brixius_gross_traction(bn, 0.0);
+      });
   }
   const calib::CalibrationResult r = calib::calibrate(set);
-  if (!r.ok) throw calib::CalibrationError("the Wismer-Luth curves give no valid family: " + r.refusal);
+  if (!r.ok) throw calib::CalibrationError(set.file + " give no valid family: " + r.refusal);
   return r.calibration;
 }
 
@@ -79,11 +91,17 @@ StudyRow run_study_case(const Scenario& base, const runtime::Family<double>& fam
   const double s1 = family.slip_max();
   const PlantOptimum opt = plant_optimum(sc.plant, soil, c.sigma, s1);
   row.optimum = point_at(sc.plant, soil, opt.slip, c.sigma);
-  row.optimum_at_power_limit = opt.at_power_limit;
+  row.optimum_beyond_power_limit = opt.beyond_power_limit;
   row.conventional = point_at(sc.plant, soil, kConventionalSlip, c.sigma);
   const runtime::OperatingPoint<double> seen{opt.slip, plant_kappa(sc.plant, soil, opt.slip),
                                              plant_rho_e(sc.plant, soil, opt.slip)};
-  row.inside = runtime::lookup_curve(family, seen).upd_con();
+  const runtime::LookupResult<double> ideal = runtime::lookup_curve(family, seen);
+  row.inside = ideal.upd_con();
+  if (row.inside) {
+    const runtime::SetpointResult<double> sp = runtime::optimal_setpoint(runtime::SetpointInput<double>{
+        ideal.params, seen.rho_e, sc.supervisor.config.rho_i, c.sigma, s1});
+    if (sp.status == runtime::Status::kOk) row.ideal_setpoint = sp.setpoint;
+  }
 
   const RunResult run = run_scenario(sc, family);
   const PhaseResult& ph = run.phases.back();
@@ -94,23 +112,27 @@ StudyRow run_study_case(const Scenario& base, const runtime::Family<double>& fam
     if (f.time >= ph.begin) ++row.failed_updates;
   row.setpoint_at_bound = row.setpoint >= s1 - kBoundTolerance;
   row.reached = point_at(sc.plant, soil, row.slip, c.sigma);
+  row.at_setpoint = point_at(sc.plant, soil, row.setpoint, c.sigma);
   return row;
 }
 
 std::string study_table(const std::vector<StudyRow>& rows) {
-  std::string s = fmt::format("{:<12} {:>6} {:>5} {:<12} {:>6} {:>7} {:>7} {:>7} {:>7} {:>7} {:>8} {:>8} {:>6}  {}\n",
-                              "plant", "CI kPa", "sigma", "calibration", "family", "opt %", "set-pt", "error",
+  std::string s = fmt::format("{:<12} {:>6} {:>5} {:<12} {:>7} {:>6} {:>6} {:>6} {:>6} {:>7} {:>7} {:>8} {:>8} {:>5}  {}\n",
+                              "plant", "CI kPa", "sigma", "calibration", "family", "opt %", "ideal", "set-pt", "error",
                               "J loss", "replan", "P_tr +%", "prod +%", "fails", "note");
   for (const StudyRow& r : rows) {
     std::string note;
-    if (r.optimum_at_power_limit) note += "optimum at the full-power slip; ";
+    if (r.optimum_beyond_power_limit) note += "optimum beyond the full-power slip; ";
     if (r.setpoint_at_bound) note += "SET-POINT AT s1; ";
-    if (!r.inside) note += r.failed_updates > 0 ? "outside the family: UPD_CON = 0, set-point kept; "
-                                                : "outside the family; ";
+    if (!r.inside) note += "optimum outside the family; ";
+    if (r.failed_updates > 0 && !r.replan_s) note += "UPD_CON = 0 throughout, set-point kept; ";
+    if (r.failed_updates == 0 && !r.replan_s) note += "change not detected, set-point kept; ";
     if (!r.conventional.valid) note += "no steady state at 10 % slip; ";
-    s += fmt::format("{:<12} {:>6.0f} {:>5.2f} {:<12} {:>6} {:>7.2f} {:>7.2f} {:>+7.2f} {:>6.2f}% {:>7} {:>+8.1f} {:>+8.1f} {:>6}  {}\n",
+    s += fmt::format("{:<12} {:>6.0f} {:>5.2f} {:<12} {:>7} {:>6.2f} {:>6} {:>6.2f} {:>+6.2f} {:>6.2f}% {:>7} {:>+8.1f} {:>+8.1f} {:>5}  {}\n",
                      traction_model_name(r.c.plant), r.c.cone_index / 1e3, r.c.sigma, r.c.calibration,
-                     r.inside ? "inside" : "outside", 100.0 * r.optimum.slip, 100.0 * r.setpoint,
+                     r.inside ? "inside" : "outside", 100.0 * r.optimum.slip,
+                     r.ideal_setpoint ? fmt::format("{:.2f}", 100.0 * *r.ideal_setpoint) : std::string("-"),
+                     100.0 * r.setpoint,
                      100.0 * r.setpoint_error(), 100.0 * r.objective_loss(),
                      r.replan_s ? fmt::format("{:.2f} s", *r.replan_s) : std::string("-"),
                      100.0 * r.p_tr_gain(), 100.0 * r.productivity_gain(), r.failed_updates, note);
@@ -121,13 +143,14 @@ std::string study_table(const std::vector<StudyRow>& rows) {
 std::string study_csv(const std::vector<StudyRow>& rows) {
   std::string s =
       "plant,cone_index_kpa,sigma,calibration,inside,optimum_slip,setpoint,slip,setpoint_error,objective_loss,"
-      "replan_s,p_tr_gain,productivity_gain,failed_updates,setpoint_at_bound,optimum_at_power_limit\n";
+      "replan_s,p_tr_gain,productivity_gain,failed_updates,setpoint_at_bound,optimum_beyond_power_limit,ideal_setpoint\n";
   for (const StudyRow& r : rows)
-    s += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", traction_model_name(r.c.plant),
+    s += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", traction_model_name(r.c.plant),
                      r.c.cone_index / 1e3, r.c.sigma, r.c.calibration, r.inside ? 1 : 0, r.optimum.slip, r.setpoint,
                      r.slip, r.setpoint_error(), r.objective_loss(), r.replan_s ? fmt::format("{}", *r.replan_s) : "",
                      r.p_tr_gain(), r.productivity_gain(), r.failed_updates, r.setpoint_at_bound ? 1 : 0,
-                     r.optimum_at_power_limit ? 1 : 0);
+                     r.optimum_beyond_power_limit ? 1 : 0,
+                     r.ideal_setpoint ? fmt::format("{}", *r.ideal_setpoint) : "");
   return s;
 }
 

@@ -204,12 +204,11 @@ double plant_objective(const SteadyState& ss, double sigma) noexcept {
 
 PlantOptimum plant_optimum(const PlantParams& p, const Soil& soil, double sigma, double s1) {
   PlantOptimum out;
-  const double s_hi = std::min(s1, full_power_slip(p, soil));
   const auto objective = [&](double s) {
     const SteadyState ss = steady_state(p, soil, s);
     return ss.valid ? plant_objective(ss, sigma) : -INFINITY;
   };
-  const int points = static_cast<int>(std::floor(s_hi / kOptimumStep));
+  const int points = static_cast<int>(std::floor(s1 / kOptimumStep + 1e-9));
   double best_s = 0.0, best = -INFINITY;
   for (int i = 1; i <= points; ++i) {
     const double s = kOptimumStep * i;
@@ -219,15 +218,14 @@ PlantOptimum plant_optimum(const PlantParams& p, const Soil& soil, double sigma,
       best_s = s;
     }
   }
-  if (objective(s_hi) > best) best_s = s_hi;
   if (!(best > -INFINITY)) return out;
   const double lo = std::max(kOptimumStep, best_s - kOptimumStep);
-  const double hi = std::min(s_hi, best_s + kOptimumStep);
+  const double hi = std::min(s1, best_s + kOptimumStep);
   const fit::ScalarMaximum m = fit::maximize_bounded(objective, lo, hi, 1e-9);
-  out.slip = m.value >= objective(best_s) ? m.x : best_s;
+  out.slip = m.value >= best ? m.x : best_s;
   out.state = steady_state(p, soil, out.slip);
   out.objective = plant_objective(out.state, sigma);
-  out.at_power_limit = s_hi < s1 && out.slip >= s_hi - 1e-6;
+  out.beyond_power_limit = out.state.p_drive > p.drive.power_limit;
   out.valid = out.state.valid;
   return out;
 }

@@ -158,11 +158,7 @@ TEST(SimTractionModel, PlantOptimumOnTheFamilyPlantIsTheRuntimeSetpoint) {
       const double runtime_sp = traction::runtime::optimal_setpoint(traction::runtime::SetpointInput<double>{
                                                                         soil.q, soil.rho_e, sc.plant.tyre.rho_i, sigma, 0.5})
                                     .setpoint;
-      if (opt.at_power_limit) {
-        EXPECT_LT(opt.slip, runtime_sp) << name << " " << sigma;  // capped by the drive train
-      } else {
-        EXPECT_NEAR(opt.slip, runtime_sp, 2e-4) << name << " " << sigma;
-      }
+      EXPECT_NEAR(opt.slip, runtime_sp, 2e-4) << name << " " << sigma;
     }
   }
 }
@@ -176,10 +172,9 @@ TEST(SimTractionModel, PlantOptimumOnTyreSoilPlantsBeatsAFineGrid) {
       const Soil soil = soil_with(ci);
       const traction::sim::PlantOptimum opt = traction::sim::plant_optimum(p, soil, 0.25);
       ASSERT_TRUE(opt.valid);
-      const double s_hi = std::min(0.5, traction::sim::full_power_slip(p, soil));
       double best = -1.0, best_s = 0.0;
       for (int i = 1; i <= 20000; ++i) {
-        const double s = s_hi * i / 20000.0;
+        const double s = 0.5 * i / 20000.0;
         const traction::sim::SteadyState ss = traction::sim::steady_state(p, soil, s);
         if (!ss.valid) continue;
         const double j = 0.25 * ss.kappa + 0.75 * ss.eta_t;

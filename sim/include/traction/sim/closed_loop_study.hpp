@@ -15,7 +15,8 @@
 // slip settled (the scenario's settle_window at the end), the time from the change to the
 // first new set-point (the re-plan time), the updates that failed (UPD_CON = 0), and, in
 // closed form on the plant (steady_state at a common slip), J, P_tr and productivity at
-// the plant's optimum, at the slip reached, and at the conventional 10 % slip.
+// the plant's optimum, at the set-point, at the slip reached (below the set-point when the
+// drive train is at its power limit) and at the conventional 10 % slip.
 //
 // Which soils the family covers: a case is "inside" when the family's look-up brackets
 // the plant's operating point at its optimum as the estimator would see it (true kappa,
@@ -68,23 +69,36 @@ struct StudyRow {
   std::optional<double> replan_s;  // change to the first new set-point
   int failed_updates = 0;          // UPD_CON = 0 on the case's soil
   bool setpoint_at_bound = false;  // the set-point is s1 or the supervisor's lower limit
-  bool optimum_at_power_limit = false;
-  StudyPoint optimum, reached, conventional;
+  bool optimum_beyond_power_limit = false;
+  // The set-point the method gives with a perfect estimate at the plant's optimum (true
+  // kappa and rho_e there, the family's look-up and optimal set-point); nullopt when the
+  // family has no curve through that point. setpoint - ideal is the estimation's share
+  // of the error, ideal - optimum the family's and the model's.
+  std::optional<double> ideal_setpoint;
+  StudyPoint optimum, at_setpoint, reached, conventional;
   double setpoint_error() const noexcept { return setpoint - optimum.slip; }
-  // 1 - J(reached) / J(optimum), and the gains of the slip reached over 10 % slip.
-  double objective_loss() const noexcept { return 1.0 - reached.objective / optimum.objective; }
+  // 1 - J(set-point) / J(optimum), and the gains of the slip reached over 10 % slip.
+  double objective_loss() const noexcept { return 1.0 - at_setpoint.objective / optimum.objective; }
   double p_tr_gain() const noexcept { return reached.p_tr_kw / conventional.p_tr_kw - 1.0; }
   double productivity_gain() const noexcept {
     return reached.productivity_ha_h / conventional.productivity_ha_h - 1.0;
   }
 };
 
-// A family from curves of another model than the built-in table's Brixius ones: the
-// project's calibration (calib::calibrate, default options) of the Wismer-Luth curves
-// kappa'(s) = NT(s) - NT(0) = 0.75 (1 - exp(-0.3 C_n s)) for kWismerLuthNumerics, 50
-// points each on [0, s1]. Throws calib::CalibrationError if the calibration fails.
+// Families from curves other than the built-in table's (Brixius NT(s) + 1/B_n, data/
+// soils.csv), each the project's calibration (calib::calibrate, default options) of seven
+// curves of 50 points on [0, s1], and the curves as an estimator measures kappa' on the
+// plant of that model (kappa' = mu = GT - rho_i with rho_i = 0.04 configured):
+//   kWismerLuth  kappa'(s) = 0.75 (1 - exp(-0.3 C_n s)) - GT(0) for kWismerLuthNumerics,
+//                i.e. NT(s) - NT(0), bias-free;
+//   kAsabeD497   kappa'(s) = GT(s) - GT(0) = 0.88 (1 - exp(-0.1 B_n)) (1 - exp(-7.5 s)) for
+//                the built-in table's B_n (kBrixiusMobilities): Brixius's curves with the
+//                slip-dependent motion resistance 0.5 s / sqrt(B_n) left out of kappa',
+//                where eq. (14) puts it (into rho_e).
+// Throws calib::CalibrationError if the calibration fails, std::invalid_argument for kFamily.
 inline constexpr double kWismerLuthNumerics[] = {4, 6, 8, 11, 15, 20, 30};
-runtime::Calibration<double> wismer_luth_calibration();
+inline constexpr double kBrixiusMobilities[] = {7, 10, 15, 20, 30, 45, 80};
+runtime::Calibration<double> model_calibration(TractionModel m);
 
 StudyRow run_study_case(const Scenario& base, const runtime::Family<double>& family, const StudyCase& c);
 

@@ -191,18 +191,19 @@ double plant_objective(const SteadyState& ss, double sigma) noexcept;
 
 // The plant's own optimum: the common slip that maximises plant_objective over the plant's
 // steady states (both axles, each on its own load and curve), by a dense search over
-// [kOptimumStep, s_hi] in steps of kOptimumStep refined by golden section around the best
-// grid point; s_hi = min(s1, full_power_slip) since no slip beyond that is a steady state
-// the drive train can hold. No assumption on the shape of J: for kFamily it reproduces the
-// runtime's optimal_setpoint, for the other models it is the reference the controller's
-// set-point is judged against.
+// [kOptimumStep, s1] in steps of kOptimumStep refined by golden section around the best
+// grid point. No assumption on the shape of J: for kFamily it reproduces the runtime's
+// optimal_setpoint, for the other models it is the reference the controller's set-point is
+// judged against. J does not depend on the drive train, so neither does the optimum; when
+// it lies beyond the full-power slip the drive train cannot hold it (beyond_power_limit)
+// and the slip reached is the full-power one.
 inline constexpr double kOptimumStep = 0.0005;
 struct PlantOptimum {
   double slip = 0.0;
   double objective = 0.0;
   SteadyState state;
-  bool at_power_limit = false;  // the optimum is the full-power slip (J still rising there)
-  bool valid = false;           // false: no valid steady state on the interval
+  bool beyond_power_limit = false;  // the optimum needs more than the drive train's power
+  bool valid = false;               // false: no valid steady state on the interval
 };
 PlantOptimum plant_optimum(const PlantParams& p, const Soil& soil, double sigma, double s1 = runtime::kSlipMax);
 

@@ -1,0 +1,60 @@
+// The reduced study matrix (the full one: ./build/bench/closed_loop_study, docs/online.md):
+// the ASABE D497 plant with the built-in table at sigma = 0.25, on two soils inside the
+// family's range and one firmer than its firmest curve, judged against the plant's own
+// optimum (an independent dense search, plant.hpp). The bounds are the measured figures
+// with a small margin: the set-point error is the method's on a plant whose motion
+// resistance grows with slip (docs/online.md explains it), not the estimator's.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "traction/runtime/generated_calibration.hpp"
+#include "traction/sim/closed_loop_study.hpp"
+#include "traction/sim/scenario.hpp"
+
+namespace {
+
+using traction::sim::StudyRow;
+using traction::sim::TractionModel;
+
+StudyRow run(double cone_index) {
+  static const auto family =
+      traction::runtime::Family<double>::make(traction::runtime::generated_calibration<double>());
+  return traction::sim::run_study_case(traction::sim::default_scenario(), family,
+                                       {TractionModel::kAsabeD497, cone_index, 0.25, "default"});
+}
+
+TEST(SimStudy, AsabePlantInsideTheFamilyComesWithinTwoPointsAndAQuarterPercentOfJ) {
+  struct Case {
+    double cone_index, error_lo, error_hi, loss_max;
+  };
+  // Measured: +1.84 points, J -0.22 % (300 kPa); +1.09 points, J -0.06 % (700 kPa).
+  for (const Case c : {Case{300e3, 0.015, 0.022, 0.003}, Case{700e3, 0.008, 0.014, 0.001}}) {
+    const StudyRow r = run(c.cone_index);
+    ASSERT_TRUE(r.inside) << c.cone_index;
+    ASSERT_TRUE(r.ideal_setpoint.has_value());
+    EXPECT_GE(r.setpoint_error(), c.error_lo) << c.cone_index;
+    EXPECT_LE(r.setpoint_error(), c.error_hi) << c.cone_index;
+    EXPECT_LE(r.objective_loss(), c.loss_max) << c.cone_index;
+    EXPECT_GE(r.objective_loss(), 0.0);  // nothing beats the plant's optimum
+    // The estimate is good: the set-point is within half a point of what a perfect
+    // estimate gives with this family; the rest is the family's and the model's.
+    EXPECT_NEAR(r.setpoint, *r.ideal_setpoint, 0.005) << c.cone_index;
+    ASSERT_TRUE(r.replan_s.has_value());
+    EXPECT_LT(*r.replan_s, 1.5);
+    EXPECT_FALSE(r.setpoint_at_bound);
+    EXPECT_GT(r.p_tr_gain(), 0.05);  // more traction power than at 10 % slip
+    EXPECT_GT(r.productivity_gain(), 0.02);
+  }
+}
+
+TEST(SimStudy, FirmerThanTheFamilyIsSaidAndNeverASetpointAtTheBound) {
+  const StudyRow r = run(2500e3);
+  EXPECT_FALSE(r.inside);
+  EXPECT_FALSE(r.setpoint_at_bound);
+  EXPECT_LT(r.setpoint, 0.2);
+  EXPECT_NE(traction::sim::study_table({r}).find("optimum outside the family"), std::string::npos);
+}
+
+}  // namespace
