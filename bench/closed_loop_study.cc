@@ -8,7 +8,11 @@
 // error, loss in J and gain in P_tr over 10 % slip against cone index, sigma = 0.25),
 // through gnuplot like every figure of the project.
 //
-// Run: ./build/bench/closed_loop_study [--out-dir DIR]
+// --scenario FILE takes the vehicle, tyres, drives, implement, sensors, estimator and
+// supervisor from a scenario file (default: the built-in paper scenario); the draft's soil
+// factor from its first soil.
+//
+// Run: ./build/bench/closed_loop_study [--scenario FILE.json] [--out-dir DIR]
 
 #include <fmt/format.h>
 
@@ -37,15 +41,18 @@ const sim::TractionModel kPlants[] = {sim::TractionModel::kAsabeD497, sim::Tract
 
 int main(int argc, char** argv) {
   std::filesystem::path out = "closed_loop_study";
+  std::string scenario;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--out-dir") == 0 && i + 1 < argc) {
       out = argv[++i];
+    } else if (std::strcmp(argv[i], "--scenario") == 0 && i + 1 < argc) {
+      scenario = argv[++i];
     } else {
-      std::fprintf(stderr, "usage: closed_loop_study [--out-dir DIR]\n");
+      std::fprintf(stderr, "usage: closed_loop_study [--scenario FILE.json] [--out-dir DIR]\n");
       return 2;
     }
   }
-  const sim::Scenario base = sim::default_scenario();
+  const sim::Scenario base = scenario.empty() ? sim::default_scenario() : sim::load_scenario(scenario);
   struct Cal {
     const char* name;
     runtime::Family<double> family;

@@ -32,9 +32,10 @@ StudyPoint point_at(const PlantParams& p, const Soil& soil, double slip, double 
   return out;
 }
 
-Soil soil_of(double cone_index) {
+Soil soil_of(double cone_index, double draft_factor) {
   Soil s;
   s.cone_index = cone_index;
+  s.draft_factor = draft_factor;
   return s;
 }
 
@@ -81,8 +82,11 @@ StudyRow run_study_case(const Scenario& base, const runtime::Family<double>& fam
   sc.supervisor.config.sigma = c.sigma;
   sc.supervisor.config.conventional_setpoint = kConventionalSlip;
   sc.family.source = FamilySource::kSubparameters;
-  sc.soils = {{"start", soil_of(c.cone_index < kSoftFirmSplit ? kStartFirm : kStartSoft)},
-              {"case", soil_of(c.cone_index)}};
+  // The draft's soil factor F_i is the texture's (the base scenario's first soil), the
+  // cone index the case's.
+  const double texture = base.soils.at(base.schedule.front().soil).draft_factor;
+  sc.soils = {{"start", soil_of(c.cone_index < kSoftFirmSplit ? kStartFirm : kStartSoft, texture)},
+              {"case", soil_of(c.cone_index, texture)}};
   sc.schedule = {SoilChange{0.0, "start", 0.0}, SoilChange{kChangeTime, "case", 0.0}};
   sc.duration = kChangeTime + kSettleTime;
   sc.trace_interval = kTraceInterval;
@@ -92,6 +96,7 @@ StudyRow run_study_case(const Scenario& base, const runtime::Family<double>& fam
   const PlantOptimum opt = plant_optimum(sc.plant, soil, c.sigma, s1);
   row.optimum = point_at(sc.plant, soil, opt.slip, c.sigma);
   row.optimum_beyond_power_limit = opt.beyond_power_limit;
+  row.optimum_at_stall_limit = opt.at_stall_limit;
   row.conventional = point_at(sc.plant, soil, kConventionalSlip, c.sigma);
   const runtime::OperatingPoint<double> seen{opt.slip, plant_kappa(sc.plant, soil, opt.slip),
                                              plant_rho_e(sc.plant, soil, opt.slip)};
@@ -121,36 +126,47 @@ std::string study_table(const std::vector<StudyRow>& rows) {
                               "plant", "CI kPa", "sigma", "calibration", "family", "opt %", "ideal", "set-pt", "error",
                               "J loss", "replan", "P_tr +%", "prod +%", "fails", "note");
   for (const StudyRow& r : rows) {
+    const bool gains = r.conventional.valid && r.reached.valid;
+    const auto gain = [&](double g) { return gains ? fmt::format("{:+.1f}", 100.0 * g) : std::string("-"); };
     std::string note;
     if (r.optimum_beyond_power_limit) note += "optimum beyond the full-power slip; ";
+    if (r.optimum_at_stall_limit) note += "optimum at the least slip that moves the implement; ";
+    if (!r.at_setpoint.valid) note += "no steady state at the set-point (the tractor stalls); ";
     if (r.setpoint_at_bound) note += "SET-POINT AT s1; ";
     if (!r.inside) note += "optimum outside the family; ";
     if (r.failed_updates > 0 && !r.replan_s) note += "UPD_CON = 0 throughout, set-point kept; ";
     if (r.failed_updates == 0 && !r.replan_s) note += "change not detected, set-point kept; ";
     if (!r.conventional.valid) note += "no steady state at 10 % slip; ";
-    s += fmt::format("{:<12} {:>6.0f} {:>5.2f} {:<12} {:>7} {:>6.2f} {:>6} {:>6.2f} {:>+6.2f} {:>6.2f}% {:>7} {:>+8.1f} {:>+8.1f} {:>5}  {}\n",
+    s += fmt::format("{:<12} {:>6.0f} {:>5.2f} {:<12} {:>7} {:>6.2f} {:>6} {:>6.2f} {:>+6.2f} {:>7} {:>7} {:>8} {:>8} {:>5}  {}\n",
                      traction_model_name(r.c.plant), r.c.cone_index / 1e3, r.c.sigma, r.c.calibration,
                      r.inside ? "inside" : "outside", 100.0 * r.optimum.slip,
                      r.ideal_setpoint ? fmt::format("{:.2f}", 100.0 * *r.ideal_setpoint) : std::string("-"),
                      100.0 * r.setpoint,
-                     100.0 * r.setpoint_error(), 100.0 * r.objective_loss(),
-                     r.replan_s ? fmt::format("{:.2f} s", *r.replan_s) : std::string("-"),
-                     100.0 * r.p_tr_gain(), 100.0 * r.productivity_gain(), r.failed_updates, note);
+                     100.0 * r.setpoint_error(),
+                     r.at_setpoint.valid ? fmt::format("{:.2f}%", 100.0 * r.objective_loss()) : std::string("-"),
+                     r.replan_s ? fmt::format("{:.2f} s", *r.replan_s) : std::string("-"), gain(r.p_tr_gain()),
+                     gain(r.productivity_gain()), r.failed_updates, note);
   }
   return s;
 }
 
 std::string study_csv(const std::vector<StudyRow>& rows) {
+  // Empty cells where a figure has no steady state to stand on.
+  const auto cell = [](bool ok, double x) { return ok ? fmt::format("{}", x) : std::string(); };
   std::string s =
-      "plant,cone_index_kpa,sigma,calibration,inside,optimum_slip,setpoint,slip,setpoint_error,objective_loss,"
-      "replan_s,p_tr_gain,productivity_gain,failed_updates,setpoint_at_bound,optimum_beyond_power_limit,ideal_setpoint\n";
-  for (const StudyRow& r : rows)
-    s += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", traction_model_name(r.c.plant),
-                     r.c.cone_index / 1e3, r.c.sigma, r.c.calibration, r.inside ? 1 : 0, r.optimum.slip, r.setpoint,
-                     r.slip, r.setpoint_error(), r.objective_loss(), r.replan_s ? fmt::format("{}", *r.replan_s) : "",
-                     r.p_tr_gain(), r.productivity_gain(), r.failed_updates, r.setpoint_at_bound ? 1 : 0,
-                     r.optimum_beyond_power_limit ? 1 : 0,
-                     r.ideal_setpoint ? fmt::format("{}", *r.ideal_setpoint) : "");
+      "plant,cone_index_kpa,sigma,calibration,inside,optimum_slip,ideal_setpoint,setpoint,slip,setpoint_error,"
+      "objective_loss,replan_s,p_tr_gain,productivity_gain,failed_updates,setpoint_at_bound,"
+      "optimum_beyond_power_limit,optimum_at_stall_limit\n";
+  for (const StudyRow& r : rows) {
+    const bool gains = r.conventional.valid && r.reached.valid;
+    s += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", traction_model_name(r.c.plant),
+                     r.c.cone_index / 1e3, r.c.sigma, r.c.calibration, r.inside ? 1 : 0, r.optimum.slip,
+                     r.ideal_setpoint ? fmt::format("{}", *r.ideal_setpoint) : "", r.setpoint, r.slip,
+                     r.setpoint_error(), cell(r.at_setpoint.valid, r.objective_loss()),
+                     r.replan_s ? fmt::format("{}", *r.replan_s) : "", cell(gains, r.p_tr_gain()),
+                     cell(gains, r.productivity_gain()), r.failed_updates, r.setpoint_at_bound ? 1 : 0,
+                     r.optimum_beyond_power_limit ? 1 : 0, r.optimum_at_stall_limit ? 1 : 0);
+  }
   return s;
 }
 

@@ -226,6 +226,7 @@ PlantOptimum plant_optimum(const PlantParams& p, const Soil& soil, double sigma,
   out.state = steady_state(p, soil, out.slip);
   out.objective = plant_objective(out.state, sigma);
   out.beyond_power_limit = out.state.p_drive > p.drive.power_limit;
+  out.at_stall_limit = !steady_state(p, soil, out.slip - kOptimumStep).valid;
   out.valid = out.state.valid;
   return out;
 }

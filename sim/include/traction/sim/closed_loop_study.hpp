@@ -70,6 +70,7 @@ struct StudyRow {
   int failed_updates = 0;          // UPD_CON = 0 on the case's soil
   bool setpoint_at_bound = false;  // the set-point is s1 or the supervisor's lower limit
   bool optimum_beyond_power_limit = false;
+  bool optimum_at_stall_limit = false;
   // The set-point the method gives with a perfect estimate at the plant's optimum (true
   // kappa and rho_e there, the family's look-up and optimal set-point); nullopt when the
   // family has no curve through that point. setpoint - ideal is the estimation's share

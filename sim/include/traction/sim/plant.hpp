@@ -203,6 +203,7 @@ struct PlantOptimum {
   double objective = 0.0;
   SteadyState state;
   bool beyond_power_limit = false;  // the optimum needs more than the drive train's power
+  bool at_stall_limit = false;      // J falls with slip down to the least slip that moves the implement
   bool valid = false;               // false: no valid steady state on the interval
 };
 PlantOptimum plant_optimum(const PlantParams& p, const Soil& soil, double sigma, double s1 = runtime::kSlipMax);
