@@ -16,6 +16,7 @@ add_library(traction_sim STATIC
   src/soil.cc
   src/plant.cc
   src/traction_model.cc
+  src/field.cc
   src/sensors.cc
   src/slip_controller.cc
   src/scenario.cc

@@ -121,6 +121,49 @@ StudyRow run_study_case(const Scenario& base, const runtime::Family<double>& fam
   return row;
 }
 
+std::vector<StretchResult> field_stretches(const Scenario& sc, const RunResult& run) {
+  std::vector<StretchResult> out;
+  const auto& pts = sc.field.profile;
+  if (pts.empty()) return out;
+  const auto add = [&](double begin, double end, double ci) {
+    StretchResult st;
+    st.begin = begin;
+    st.end = end;
+    st.cone_index = ci;
+    out.push_back(st);
+  };
+  if (pts.front().first > 0.0) add(0.0, pts.front().first, pts.front().second);
+  for (std::size_t i = 0; i + 1 < pts.size(); ++i)
+    if (pts[i + 1].second == pts[i].second && pts[i + 1].first > pts[i].first)
+      add(pts[i].first, pts[i + 1].first, pts[i].second);
+  add(pts.back().first, INFINITY, pts.back().second);
+
+  Soil soil = sc.soils.at(sc.schedule.front().soil);
+  for (StretchResult& st : out) {
+    bool seen = false;
+    for (const TraceRow& r : run.trace) {
+      if (r.distance < st.begin || r.distance >= st.end) continue;
+      if (!seen) st.enter = r.time;
+      st.leave = r.time;
+      seen = true;
+    }
+    if (!seen) continue;
+    long n = 0;
+    for (const TraceRow& r : run.trace) {
+      if (r.distance < st.begin || r.distance >= st.end || r.time < st.leave - sc.report.settle_window) continue;
+      st.setpoint += r.setpoint;
+      st.slip += r.vehicle_slip;
+      ++n;
+    }
+    st.setpoint /= static_cast<double>(n);
+    st.slip /= static_cast<double>(n);
+    st.settled = st.leave - st.enter >= kStretchSettle;
+    soil.cone_index = st.cone_index;
+    st.optimum = plant_optimum(sc.plant, soil, sc.supervisor.config.sigma);
+  }
+  return out;
+}
+
 std::string study_table(const std::vector<StudyRow>& rows) {
   std::string s = fmt::format("{:<12} {:>6} {:>5} {:<12} {:>7} {:>6} {:>6} {:>6} {:>6} {:>7} {:>7} {:>8} {:>8} {:>5}  {}\n",
                               "plant", "CI kPa", "sigma", "calibration", "family", "opt %", "ideal", "set-pt", "error",

@@ -202,6 +202,46 @@ void read_soils(Reader& r, const std::string& file, Scenario& sc) {
   }
 }
 
+// "field": {"cone_index": [[distance m, kPa], ...], "sd_kpa", "correlation_length", "seed"}.
+void read_field(Reader& r, const std::string& file, Scenario& sc) {
+  const json* j = r.object("field");
+  if (!j) return;
+  Reader f(*j, "field", file);
+  std::vector<std::pair<double, double>> profile;
+  for (const auto& [d, ci] : sc.field.profile) profile.emplace_back(d, ci / 1e3);
+  if (const json* a = f.array("cone_index")) {
+    if (a->size() > kMaxScheduleEntries)
+      f.fail("key 'field.cone_index'", fmt::format("has {} points; at most {}", a->size(), kMaxScheduleEntries));
+    profile.clear();
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      const json& pt = (*a)[i];
+      if (!pt.is_array() || pt.size() != 2 || !pt[0].is_number() || !pt[1].is_number())
+        f.fail(fmt::format("key 'field.cone_index[{}]'", i), "must be [distance m, cone index kPa]");
+      profile.emplace_back(pt[0].get<double>(), pt[1].get<double>());
+    }
+  }
+  double sd_kpa = sc.field.sd / 1e3, length = sc.field.correlation_length;
+  double seed = static_cast<double>(sc.field.seed);
+  f.number("sd_kpa", sd_kpa, 0.0, 1e5);
+  f.number("correlation_length", length, 0.0, 1e5);
+  f.number("seed", seed, 0.0, 9007199254740992.0);
+  f.finish();
+  if (profile.empty()) {
+    sc.field = ConeIndexField{};
+    sc.field.seed = static_cast<std::uint64_t>(seed);
+    sc.field.sd = sd_kpa * 1e3;
+    sc.field.correlation_length = length;
+    return;
+  }
+  for (auto& pt : profile) pt.second *= 1e3;
+  try {
+    sc.field = make_field(profile, sd_kpa * 1e3, length, static_cast<std::uint64_t>(seed),
+                          sc.duration * kMaxFieldSpeed);
+  } catch (const std::invalid_argument& e) {
+    f.fail("key 'field'", e.what());
+  }
+}
+
 // The loop around the runtime: sensors, slip controller, estimator, and the report.
 void read_loop(Reader& r, const std::string& file, Scenario& sc) {
   if (const json* j = r.object("sensors")) {
@@ -250,6 +290,8 @@ void read_loop(Reader& r, const std::string& file, Scenario& sc) {
 // Cross-checks, after every key has been read. The work a scenario asks for is bounded,
 // so that no accepted file takes hours or fills the disk.
 void check_scenario(const Reader& r, const Scenario& sc) {
+  if (sc.field.enabled() && sc.plant.traction == TractionModel::kFamily)
+    r.fail("key 'field'", "needs a tyre-soil plant (plant.traction asabe_d497 or wismer_luth): the family plant has no cone index");
   const double steps = sc.duration / sc.time_step;
   if (steps > kMaxSteps)
     r.fail("key 'duration'", fmt::format("/ time_step = {:.4g} steps; at most {:.4g} in one run", steps, kMaxSteps));
@@ -267,7 +309,7 @@ void check_scenario(const Reader& r, const Scenario& sc) {
     const bool needs_curve = sc.plant.traction == TractionModel::kFamily || sc.family.source == FamilySource::kSoils;
     if (needs_curve && !(runtime::slope_term(soil.q) > 0.0))
       r.fail("soil 'soils." + c.soil + "'", "has a flat curve: c0 b0 and c1 b1 are both 0");
-    if (sc.plant.traction != TractionModel::kFamily && !(soil.cone_index > 0.0))
+    if (sc.plant.traction != TractionModel::kFamily && !sc.field.enabled() && !(soil.cone_index > 0.0))
       r.fail("soil 'soils." + c.soil + "'", fmt::format("needs cone_index_kpa > 0 for the plant's traction '{}'",
                                                       traction_model_name(sc.plant.traction)));
     if (i == 0 && c.time != 0.0) r.fail(path + ".time'", "must be 0: the schedule says which soil the run starts on");
@@ -292,6 +334,7 @@ void read_scenario(const json& root, const std::string& file, Scenario& sc) {
   read_supervisor(r, file, sc);
   read_family(r, file, sc.family);
   read_soils(r, file, sc);
+  read_field(r, file, sc);
   read_loop(r, file, sc);
   r.finish();
   check_scenario(r, sc);
@@ -325,7 +368,7 @@ Scenario default_scenario() { return parse_scenario("{}", "default_scenario.json
 std::string paper_reference_mismatch(const Scenario& sc, const std::string& soil) {
   const json mine = scenario_json(sc);
   const json paper = scenario_json(default_scenario());
-  for (const char* key : {"plant", "vehicle", "tyre", "drive", "implement", "slip_speed_floor"})
+  for (const char* key : {"plant", "field", "vehicle", "tyre", "drive", "implement", "slip_speed_floor"})
     if (mine[key] != paper[key]) return fmt::format("the scenario's '{}' is not the paper's", key);
   for (const char* key : {"enabled", "sigma", "rho_i", "conventional_setpoint"})
     if (mine["supervisor"][key] != paper["supervisor"][key])
@@ -376,6 +419,12 @@ json scenario_json(const Scenario& sc) {
   }
   j["soil_schedule"] = json::array();
   for (const SoilChange& c : sc.schedule) j["soil_schedule"].push_back({{"time", c.time}, {"soil", c.soil}, {"ramp", c.ramp}});
+  json profile = json::array();
+  for (const auto& [d, ci] : sc.field.profile) profile.push_back({d, ci / 1e3});
+  j["field"] = {{"cone_index", profile},
+                {"sd_kpa", sc.field.sd / 1e3},
+                {"correlation_length", sc.field.correlation_length},
+                {"seed", sc.field.seed}};
   const auto channel = [](const ChannelSpec& c) { return json{{"noise", c.noise}, {"delay", c.delay}}; };
   j["sensors"] = {{"speed", channel(sc.sensors.speed)},
                   {"wheel_speed", channel(sc.sensors.wheel_speed)},

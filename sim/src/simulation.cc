@@ -192,7 +192,8 @@ RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family
 
   // Start where the closed loop would settle: at the set-point, or at the slip where
   // the drive train's power runs out if that comes first.
-  const Soil& first = sc.soils.at(sc.schedule.front().soil);
+  Soil first = sc.soils.at(sc.schedule.front().soil);
+  if (sc.field.enabled()) first.cone_index = sc.field.at(0.0);
   const double start_slip = std::min(sup_cfg.conventional_setpoint, full_power_slip(sc.plant, first));
   const SteadyState start = steady_state(sc.plant, first, start_slip);
   if (!start.valid)
@@ -229,7 +230,9 @@ RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family
   for (long n = 0; n < steps; ++n) {
     const double t = static_cast<double>(n) * dt;
     int phase = 0;
-    plant.set_soil(soil_at(sc, t, phase));
+    SoilBlend here = soil_at(sc, t, phase);
+    if (sc.field.enabled()) here.from.cone_index = here.to.cone_index = sc.field.at(plant.distance());
+    plant.set_soil(here);
     const runtime::EstimatorInput<double> y = sensors.sample(plant);
     est = estimator.update(y);
     if (supervised && n % sup_every == 0) {
@@ -249,6 +252,8 @@ RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family
       TraceRow r{};
       r.time = t;
       r.soil = soil_index(sc.schedule[static_cast<std::size_t>(phase)].soil);
+      r.distance = plant.distance();
+      r.cone_index = plant.soil().to.cone_index;
       r.speed = plant.speed();
       r.speed_measured = y.speed;
       r.omega = plant.omega();

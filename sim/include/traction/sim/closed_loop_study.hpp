@@ -36,6 +36,7 @@
 #include "traction/runtime/family.hpp"
 #include "traction/sim/plant.hpp"
 #include "traction/sim/scenario.hpp"
+#include "traction/sim/simulation.hpp"
 
 namespace traction::sim {
 
@@ -102,6 +103,24 @@ inline constexpr double kBrixiusMobilities[] = {7, 10, 15, 20, 30, 45, 80};
 runtime::Calibration<double> model_calibration(TractionModel m);
 
 StudyRow run_study_case(const Scenario& base, const runtime::Family<double>& family, const StudyCase& c);
+
+// A run over a field whose cone index changes with distance (Scenario::field): per
+// stretch of constant profile (between two points of equal cone index, before the first
+// point and after the last) the set-point and the true slip averaged over the last
+// settle_window seconds on it (from the run's trace, which must be on), beside the
+// plant's own optimum for the profile's cone index (the random part, if any, left out:
+// the optimum of the stretch's mean soil). Stretches the tractor stayed on for less than
+// kStretchSettle are listed with settled = false.
+inline constexpr double kStretchSettle = 6.0;  // s
+struct StretchResult {
+  double begin = 0.0, end = 0.0;  // m
+  double cone_index = 0.0;        // Pa
+  double enter = 0.0, leave = 0.0;  // s
+  double setpoint = 0.0, slip = 0.0;
+  PlantOptimum optimum;
+  bool settled = false;
+};
+std::vector<StretchResult> field_stretches(const Scenario& sc, const RunResult& run);
 
 // The table of a study, one line per row (docs/online.md shows it).
 std::string study_table(const std::vector<StudyRow>& rows);

@@ -71,6 +71,7 @@
 #include "traction/runtime/family.hpp"
 #include "traction/runtime/kalman.hpp"
 #include "traction/runtime/supervisor.hpp"
+#include "traction/sim/field.hpp"
 #include "traction/sim/plant.hpp"
 #include "traction/sim/sensors.hpp"
 #include "traction/sim/slip_controller.hpp"
@@ -83,6 +84,7 @@ namespace traction::sim {
 inline constexpr double kMaxSteps = 4e6;          // duration / time_step
 inline constexpr double kMaxTraceRows = 4e5;      // duration / max(trace_interval, time_step)
 inline constexpr std::size_t kMaxScheduleEntries = 1000;
+inline constexpr double kMaxFieldSpeed = 20.0;  // m/s: the random field is drawn over duration x this
 
 struct SoilChange {
   double time = 0.0;   // s
@@ -143,6 +145,9 @@ struct Scenario {
   PlantParams plant;
   std::map<std::string, Soil> soils;
   std::vector<SoilChange> schedule;
+  // Cone index along the distance travelled (field.hpp), replacing the schedule's soils'
+  // cone indices when enabled; only with a tyre-soil plant.
+  ConeIndexField field;
   SensorSpec sensors;
   SlipControllerConfig slip_controller;
   EstimatorSpec estimator;
