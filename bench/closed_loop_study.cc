@@ -87,15 +87,17 @@ int main(int argc, char** argv) {
       for (const sim::StudyRow& r : rows) {
         if (r.c.plant != plant || r.c.calibration != cal.name || r.c.sigma != 0.25) continue;
         const double x = r.c.cone_index / 1e3;
+        // Only figures that stand on a steady state (the table says why others are missing).
         series[0].x.push_back(x), series[0].y.push_back(100.0 * r.setpoint_error());
-        series[1].x.push_back(x), series[1].y.push_back(100.0 * r.objective_loss());
-        series[2].x.push_back(x), series[2].y.push_back(100.0 * r.p_tr_gain());
+        if (r.at_setpoint.valid) series[1].x.push_back(x), series[1].y.push_back(100.0 * r.objective_loss());
+        if (r.conventional.valid && r.reached.valid)
+          series[2].x.push_back(x), series[2].y.push_back(100.0 * r.p_tr_gain());
       }
       for (int f = 0; f < 3; ++f) figs[static_cast<std::size_t>(f)].series.push_back(series[f]);
     }
   for (auto& f : figs) {
     f.legend_outside = true;
-    f.extra = "set logscale x\n";
+    f.extra = "set logscale x\nset xrange [150:3000]\n";
   }
   std::filesystem::create_directories(out);
   calib::write_file_atomically(out / "study.csv", sim::study_csv(rows));
