@@ -11,6 +11,7 @@
 #include <functional>
 
 #include "traction/calib/brixius.hpp"
+#include "traction/calib/errors.hpp"
 #include "traction/runtime/setpoint.hpp"
 #include "traction/sim/plant.hpp"
 #include "traction/sim/scenario.hpp"
@@ -184,6 +185,34 @@ TEST(SimTractionModel, PlantOptimumOnTyreSoilPlantsBeatsAFineGrid) {
       EXPECT_NEAR(opt.slip, best_s, 1e-4) << ci;
     }
   }
+}
+
+std::string parse_error(const char* json) {
+  try {
+    traction::sim::parse_scenario(json, "plant.json");
+  } catch (const traction::calib::InputError& e) {
+    return e.what();
+  }
+  return "accepted";
+}
+
+TEST(SimTractionModel, ScenarioChoosesThePlantAndItsSoilsNeedConeIndices) {
+  const traction::sim::Scenario sc = traction::sim::parse_scenario(
+      R"({"plant": {"traction": "wismer_luth"}, "soils": {"soft": {"cone_index_kpa": 400}},
+          "soil_schedule": [{"time": 0, "soil": "soft"}], "family": {"source": "generated"}})",
+      "plant.json");
+  EXPECT_EQ(sc.plant.traction, TractionModel::kWismerLuth);
+  EXPECT_EQ(sc.soils.at("soft").cone_index, 400e3);
+  EXPECT_NE(traction::sim::paper_reference_mismatch(sc, "I").find("'plant'"), std::string::npos);
+  EXPECT_NE(parse_error(R"({"plant": {"traction": "asabe_d497"}})")
+                .find("plant.json: soil 'soils.I' needs cone_index_kpa > 0 for the plant's traction 'asabe_d497'"),
+            std::string::npos);
+  EXPECT_NE(parse_error(R"({"plant": {"traction": "brixius"}})").find("plant.json: key 'plant.traction'"),
+            std::string::npos);
+  // A soil given only by its cone index has no curve for the family plant.
+  EXPECT_NE(parse_error(R"({"soils": {"soft": {"cone_index_kpa": 400}}, "soil_schedule": [{"time": 0, "soil": "soft"}]})")
+                .find("has a flat curve"),
+            std::string::npos);
 }
 
 }  // namespace
