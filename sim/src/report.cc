@@ -316,8 +316,10 @@ void plot_soils(const Study& study, const std::filesystem::path& dir, Written& w
     for (double s : grid) {
       k.y.push_back(plant_kappa(sc.plant, soil, s));
       if (sc.plant.traction != TractionModel::kFamily) {
-        const SteadyState ss = steady_state(sc.plant, soil, s);  // the tyre-soil plant's own eta_t
-        e.y.push_back(ss.valid ? ss.eta_t : 0.0);
+        // The tyre-soil plant's own eta_t, only where the tractor moves the implement.
+        if (s == grid.front()) e.x.clear();
+        const SteadyState ss = steady_state(sc.plant, soil, s);
+        if (ss.valid) e.x.push_back(100.0 * s), e.y.push_back(ss.eta_t);
       } else {
         e.y.push_back(s > 0.0 ? runtime::traction_efficiency(soil.q, s, soil.rho_e, rho_i) : 0.0);
       }
@@ -356,6 +358,13 @@ void plot_setpoint_vs_sigma(const Study& study, const std::filesystem::path& dir
     Series line{"soil " + r.name, {}, {}, Style::kLines, {}, colour};
     for (int i = 0; i <= 40; ++i) {
       const double sigma = i / 40.0;
+      if (sc.plant.traction != TractionModel::kFamily) {  // the tyre-soil plant's own optimum
+        const PlantOptimum opt = plant_optimum(sc.plant, soil, sigma, s1);
+        if (!opt.valid) continue;
+        line.x.push_back(sigma);
+        line.y.push_back(100.0 * opt.slip);
+        continue;
+      }
       const runtime::SetpointResult<double> sp =
           runtime::optimal_setpoint(runtime::SetpointInput<double>{soil.q, soil.rho_e, rho_i, sigma, s1});
       if (sp.status != runtime::Status::kOk) continue;

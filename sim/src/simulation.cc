@@ -253,7 +253,6 @@ RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family
       r.time = t;
       r.soil = soil_index(sc.schedule[static_cast<std::size_t>(phase)].soil);
       r.distance = plant.distance();
-      r.cone_index = plant.soil().to.cone_index;
       r.speed = plant.speed();
       r.speed_measured = y.speed;
       r.omega = plant.omega();

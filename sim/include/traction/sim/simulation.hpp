@@ -66,8 +66,7 @@ struct TraceRow {
   double time;
   int soil;  // index into RunResult::soil_names of the soil ramped to (or on)
   double speed, speed_measured;
-  double distance;    // m travelled
-  double cone_index;  // Pa, of the soil ramped to (the field's where one is given)
+  double distance;  // m travelled
   WheelArray omega, slip, torque, load;
   double vehicle_slip;           // true, load-weighted
   double estimated_slip;
