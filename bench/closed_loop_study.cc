@@ -85,7 +85,7 @@ int main(int argc, char** argv) {
         s.style = calib::Style::kLinesPoints;
       }
       for (const sim::StudyRow& r : rows) {
-        if (r.c.plant != plant || r.c.calibration != cal.name || r.c.sigma != 0.25) continue;
+        if (r.c.plant != plant || r.c.calibration != cal.name || r.c.sigma != 0.25 || !r.ran) continue;
         const double x = r.c.cone_index / 1e3;
         // Only figures that stand on a steady state (the table says why others are missing).
         series[0].x.push_back(x), series[0].y.push_back(100.0 * r.setpoint_error());

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 
 #include "traction/calib/brixius.hpp"
@@ -108,13 +109,30 @@ StudyRow run_study_case(const Scenario& base, const runtime::Family<double>& fam
     if (sp.status == runtime::Status::kOk) row.ideal_setpoint = sp.setpoint;
   }
 
-  const RunResult run = run_scenario(sc, family);
-  const PhaseResult& ph = run.phases.back();
+  // A run that cannot start (the tractor cannot pull the implement at 10 % slip) is absent.
+  const auto attempt = [&](const Scenario& x) -> std::optional<RunResult> {
+    try {
+      return run_scenario(x, family);
+    } catch (const std::invalid_argument&) {
+      return std::nullopt;
+    }
+  };
+  Scenario on_soil = sc;
+  on_soil.soils = {{"case", soil}};
+  on_soil.schedule = {SoilChange{0.0, "case", 0.0}};
+  on_soil.duration = kSettleTime;
+  const std::optional<RunResult> still = attempt(on_soil);
+  const std::optional<RunResult> change = attempt(sc);
+  if (change) row.replan_s = change->phases.back().update_delay;
+  const std::optional<RunResult>& used = still ? still : change;
+  if (!used) return row;
+  row.ran = true;
+  row.from_change_run = !still;
+  const PhaseResult& ph = used->phases.back();
   row.setpoint = ph.settled.setpoint;
   row.slip = ph.settled.slip;
-  row.replan_s = ph.update_delay;
-  for (const FailedUpdate& f : run.failures)
-    if (f.time >= ph.begin) ++row.failed_updates;
+  for (const FailedUpdate& f : used->failures)
+    if (f.time > ph.begin || (still && f.time >= ph.begin)) ++row.failed_updates;
   row.setpoint_at_bound = row.setpoint >= s1 - kBoundTolerance;
   row.reached = point_at(sc.plant, soil, row.slip, c.sigma);
   row.at_setpoint = point_at(sc.plant, soil, row.setpoint, c.sigma);
@@ -169,6 +187,11 @@ std::string study_table(const std::vector<StudyRow>& rows) {
                               "plant", "CI kPa", "sigma", "calibration", "family", "opt %", "ideal", "set-pt", "error",
                               "J loss", "replan", "P_tr +%", "prod +%", "fails", "note");
   for (const StudyRow& r : rows) {
+    if (!r.ran) {
+      s += fmt::format("{:<12} {:>6.0f} {:>5.2f} {:<12}  not run: the tractor cannot pull the implement at 10 % slip\n",
+                       traction_model_name(r.c.plant), r.c.cone_index / 1e3, r.c.sigma, r.c.calibration);
+      continue;
+    }
     const bool gains = r.conventional.valid && r.reached.valid;
     const auto gain = [&](double g) { return gains ? fmt::format("{:+.1f}", 100.0 * g) : std::string("-"); };
     std::string note;
@@ -177,9 +200,10 @@ std::string study_table(const std::vector<StudyRow>& rows) {
     if (!r.at_setpoint.valid) note += "no steady state at the set-point (the tractor stalls); ";
     if (r.setpoint_at_bound) note += "SET-POINT AT s1; ";
     if (!r.inside) note += "optimum outside the family; ";
-    if (r.failed_updates > 0 && !r.replan_s) note += "UPD_CON = 0 throughout, set-point kept; ";
-    if (r.failed_updates == 0 && !r.replan_s) note += "change not detected, set-point kept; ";
+    if (r.failed_updates > 0) note += fmt::format("UPD_CON = 0 ({} look-ups), set-point kept; ", r.failed_updates);
+    if (!r.replan_s) note += "no re-plan after the change; ";
     if (!r.conventional.valid) note += "no steady state at 10 % slip; ";
+    if (r.from_change_run) note += "set-point from the change run; ";
     s += fmt::format("{:<12} {:>6.0f} {:>5.2f} {:<12} {:>7} {:>6.2f} {:>6} {:>6.2f} {:>+6.2f} {:>7} {:>7} {:>8} {:>8} {:>5}  {}\n",
                      traction_model_name(r.c.plant), r.c.cone_index / 1e3, r.c.sigma, r.c.calibration,
                      r.inside ? "inside" : "outside", 100.0 * r.optimum.slip,
@@ -197,18 +221,19 @@ std::string study_csv(const std::vector<StudyRow>& rows) {
   // Empty cells where a figure has no steady state to stand on.
   const auto cell = [](bool ok, double x) { return ok ? fmt::format("{}", x) : std::string(); };
   std::string s =
-      "plant,cone_index_kpa,sigma,calibration,inside,optimum_slip,ideal_setpoint,setpoint,slip,setpoint_error,"
+      "plant,cone_index_kpa,sigma,calibration,ran,inside,optimum_slip,ideal_setpoint,setpoint,slip,setpoint_error,"
       "objective_loss,replan_s,p_tr_gain,productivity_gain,failed_updates,setpoint_at_bound,"
-      "optimum_beyond_power_limit,optimum_at_stall_limit\n";
+      "optimum_beyond_power_limit,optimum_at_stall_limit,from_change_run\n";
   for (const StudyRow& r : rows) {
     const bool gains = r.conventional.valid && r.reached.valid;
-    s += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", traction_model_name(r.c.plant),
-                     r.c.cone_index / 1e3, r.c.sigma, r.c.calibration, r.inside ? 1 : 0, r.optimum.slip,
+    s += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", traction_model_name(r.c.plant),
+                     r.c.cone_index / 1e3, r.c.sigma, r.c.calibration, r.ran ? 1 : 0, r.inside ? 1 : 0, r.optimum.slip,
                      r.ideal_setpoint ? fmt::format("{}", *r.ideal_setpoint) : "", r.setpoint, r.slip,
                      r.setpoint_error(), cell(r.at_setpoint.valid, r.objective_loss()),
                      r.replan_s ? fmt::format("{}", *r.replan_s) : "", cell(gains, r.p_tr_gain()),
                      cell(gains, r.productivity_gain()), r.failed_updates, r.setpoint_at_bound ? 1 : 0,
-                     r.optimum_beyond_power_limit ? 1 : 0, r.optimum_at_stall_limit ? 1 : 0);
+                     r.optimum_beyond_power_limit ? 1 : 0, r.optimum_at_stall_limit ? 1 : 0,
+                     r.from_change_run ? 1 : 0);
   }
   return s;
 }

@@ -29,10 +29,12 @@ TEST(SimStudy, AsabePlantInsideTheFamilyComesWithinTwoPointsAndAQuarterPercentOf
   struct Case {
     double cone_index, error_lo, error_hi, loss_max;
   };
-  // Measured: +1.84 points, J -0.22 % (300 kPa); +1.09 points, J -0.06 % (700 kPa).
-  for (const Case c : {Case{300e3, 0.015, 0.022, 0.003}, Case{700e3, 0.008, 0.014, 0.001}}) {
+  // Measured: +1.89 points, J -0.23 % (300 kPa); +1.13 points, J -0.07 % (700 kPa).
+  for (const Case c : {Case{300e3, 0.016, 0.022, 0.003}, Case{700e3, 0.008, 0.014, 0.001}}) {
     const StudyRow r = run(c.cone_index);
-    ASSERT_TRUE(r.inside) << c.cone_index;
+    ASSERT_TRUE(r.ran) << c.cone_index;
+    ASSERT_FALSE(r.from_change_run);
+    ASSERT_TRUE(r.inside);
     ASSERT_TRUE(r.ideal_setpoint.has_value());
     EXPECT_GE(r.setpoint_error(), c.error_lo) << c.cone_index;
     EXPECT_LE(r.setpoint_error(), c.error_hi) << c.cone_index;
@@ -41,20 +43,28 @@ TEST(SimStudy, AsabePlantInsideTheFamilyComesWithinTwoPointsAndAQuarterPercentOf
     // The estimate is good: the set-point is within half a point of what a perfect
     // estimate gives with this family; the rest is the family's and the model's.
     EXPECT_NEAR(r.setpoint, *r.ideal_setpoint, 0.005) << c.cone_index;
-    ASSERT_TRUE(r.replan_s.has_value());
-    EXPECT_LT(*r.replan_s, 1.5);
+    EXPECT_EQ(r.failed_updates, 0);
     EXPECT_FALSE(r.setpoint_at_bound);
     EXPECT_GT(r.p_tr_gain(), 0.05);  // more traction power than at 10 % slip
     EXPECT_GT(r.productivity_gain(), 0.02);
   }
+  // From 1000 kPa onto 300 kPa the supervisor re-plans within the measured 0.14 s.
+  const StudyRow soft = run(300e3);
+  ASSERT_TRUE(soft.replan_s.has_value());
+  EXPECT_LT(*soft.replan_s, 0.3);
 }
 
-TEST(SimStudy, FirmerThanTheFamilyIsSaidAndNeverASetpointAtTheBound) {
+// Firmer than the family's firmest curve: every look-up says UPD_CON = 0 and the
+// conventional set-point is kept (runtime/lookup.hpp), and the table says so.
+TEST(SimStudy, FirmerThanTheFamilyKeepsTheConventionalSetpointAndSaysSo) {
   const StudyRow r = run(2500e3);
   EXPECT_FALSE(r.inside);
+  EXPECT_GT(r.failed_updates, 5);
+  EXPECT_NEAR(r.setpoint, traction::sim::kConventionalSlip, 1e-12);
   EXPECT_FALSE(r.setpoint_at_bound);
-  EXPECT_LT(r.setpoint, 0.2);
-  EXPECT_NE(traction::sim::study_table({r}).find("optimum outside the family"), std::string::npos);
+  const std::string table = traction::sim::study_table({r});
+  EXPECT_NE(table.find("optimum outside the family"), std::string::npos);
+  EXPECT_NE(table.find("UPD_CON = 0"), std::string::npos);
 }
 
 }  // namespace

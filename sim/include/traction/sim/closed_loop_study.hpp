@@ -3,20 +3,21 @@
 // closed loop on an honest plant"): one run per case of plant model x cone index x
 // sigma x calibration, each judged against the plant's own optimum (plant.hpp).
 //
-// One run. The scenario's vehicle, sensors (noise on), estimator and supervisor; the
-// plant's traction model set to the case's, the supervisor's sigma to the case's, and
-// the soil schedule
+// Two runs per case, with the scenario's vehicle, sensors (noise on), estimator and
+// supervisor, the plant's traction model and the supervisor's sigma set to the case's:
 //
-//   0 s            a soil of cone index kStartConeIndex (firm if the case is soft, and
-//                  the other way round), so that the case's soil is a change,
-//   kChangeTime    the case's soil (a step), until kChangeTime + kSettleTime,
+//   on the soil   the case's soil from 0 s for kSettleTime: the set-point and the true
+//                 vehicle slip settled (the scenario's settle_window at the end) and the
+//                 failed look-ups (UPD_CON = 0). Where the tractor cannot pull the
+//                 implement at the starting 10 % slip this run is impossible, and the
+//                 figures come from the change run's last phase (from_change_run);
+//   the change    kStartFirm (for cases below kSoftFirmSplit) or kStartSoft up to
+//                 kChangeTime, then the case's soil for kSettleTime: the time from the
+//                 change to the first new set-point (the re-plan time).
 //
-// with the given family. Measured on the case's soil: the set-point and the true vehicle
-// slip settled (the scenario's settle_window at the end), the time from the change to the
-// first new set-point (the re-plan time), the updates that failed (UPD_CON = 0), and, in
-// closed form on the plant (steady_state at a common slip), J, P_tr and productivity at
-// the plant's optimum, at the set-point, at the slip reached (below the set-point when the
-// drive train is at its power limit) and at the conventional 10 % slip.
+// In closed form on the plant (steady_state at a common slip): J, P_tr and productivity
+// at the plant's optimum, at the set-point, at the slip reached (below the set-point when
+// the drive train is at its power limit) and at the conventional 10 % slip.
 //
 // Which soils the family covers: a case is "inside" when the family's look-up brackets
 // the plant's operating point at its optimum as the estimator would see it (true kappa,
@@ -42,8 +43,11 @@ namespace traction::sim {
 
 inline constexpr double kChangeTime = 12.0;  // s
 inline constexpr double kSettleTime = 18.0;  // s on the case's soil
-inline constexpr double kSoftFirmSplit = 800e3;  // Pa: cases below start on firm soil, others on soft
-inline constexpr double kStartSoft = 400e3, kStartFirm = 1600e3;  // Pa
+// The soil before the change: both inside the built-in table's range on the ASABE plant
+// (so that the supervisor is not in its hold cycle of failed look-ups when the change
+// comes) and both pulled at 10 % slip by the 6.5 t tractor with its plough.
+inline constexpr double kSoftFirmSplit = 700e3;  // Pa
+inline constexpr double kStartSoft = 450e3, kStartFirm = 1000e3;  // Pa
 inline constexpr double kConventionalSlip = 0.10;
 
 struct StudyCase {
@@ -65,6 +69,8 @@ struct StudyPoint {
 struct StudyRow {
   StudyCase c;
   bool inside = false;             // the family brackets the plant's optimum (see above)
+  bool ran = false;                // false: neither run could start (no steady state at 10 % slip)
+  bool from_change_run = false;    // the run on the soil could not start (see above)
   double setpoint = 0.0;           // settled, on the case's soil
   double slip = 0.0;               // settled true vehicle slip
   std::optional<double> replan_s;  // change to the first new set-point
