@@ -90,7 +90,7 @@ int main(int argc, char** argv) {
         // Only figures that stand on a steady state (the table says why others are missing).
         series[0].x.push_back(x), series[0].y.push_back(100.0 * r.setpoint_error());
         if (r.at_setpoint.valid) series[1].x.push_back(x), series[1].y.push_back(100.0 * r.objective_loss());
-        if (r.conventional.valid && r.reached.valid)
+        if (r.has_gains())
           series[2].x.push_back(x), series[2].y.push_back(100.0 * r.p_tr_gain());
       }
       for (int f = 0; f < 3; ++f) figs[static_cast<std::size_t>(f)].series.push_back(series[f]);

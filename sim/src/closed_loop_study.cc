@@ -98,7 +98,8 @@ StudyRow run_study_case(const Scenario& base, const runtime::Family<double>& fam
   row.optimum = point_at(sc.plant, soil, opt.slip, c.sigma);
   row.optimum_beyond_power_limit = opt.beyond_power_limit;
   row.optimum_at_stall_limit = opt.at_stall_limit;
-  row.conventional = point_at(sc.plant, soil, kConventionalSlip, c.sigma);
+  // What 10 % slip control reaches: 10 %, or the full-power slip where that is lower.
+  row.conventional = point_at(sc.plant, soil, std::min(kConventionalSlip, full_power_slip(sc.plant, soil)), c.sigma);
   const runtime::OperatingPoint<double> seen{opt.slip, plant_kappa(sc.plant, soil, opt.slip),
                                              plant_rho_e(sc.plant, soil, opt.slip)};
   const runtime::LookupResult<double> ideal = runtime::lookup_curve(family, seen);
@@ -123,6 +124,12 @@ StudyRow run_study_case(const Scenario& base, const runtime::Family<double>& fam
   on_soil.duration = kSettleTime;
   const std::optional<RunResult> still = attempt(on_soil);
   const std::optional<RunResult> change = attempt(sc);
+  Scenario fixed = on_soil;
+  fixed.supervisor.enabled = false;
+  if (const std::optional<RunResult> ten = attempt(fixed)) {
+    row.conventional_run = ten->phases.back().settled;
+    row.has_conventional_run = true;
+  }
   if (change) row.replan_s = change->phases.back().update_delay;
   const std::optional<RunResult>& used = still ? still : change;
   if (!used) return row;
@@ -131,6 +138,7 @@ StudyRow run_study_case(const Scenario& base, const runtime::Family<double>& fam
   const PhaseResult& ph = used->phases.back();
   row.setpoint = ph.settled.setpoint;
   row.slip = ph.settled.slip;
+  row.reached_run = ph.settled;
   for (const FailedUpdate& f : used->failures)
     if (f.time > ph.begin || (still && f.time >= ph.begin)) ++row.failed_updates;
   row.setpoint_at_bound = row.setpoint >= s1 - kBoundTolerance;
@@ -192,7 +200,7 @@ std::string study_table(const std::vector<StudyRow>& rows) {
                        traction_model_name(r.c.plant), r.c.cone_index / 1e3, r.c.sigma, r.c.calibration);
       continue;
     }
-    const bool gains = r.conventional.valid && r.reached.valid;
+    const bool gains = r.has_gains();
     const auto gain = [&](double g) { return gains ? fmt::format("{:+.1f}", 100.0 * g) : std::string("-"); };
     std::string note;
     if (r.optimum_beyond_power_limit) note += "optimum beyond the full-power slip; ";
@@ -225,7 +233,7 @@ std::string study_csv(const std::vector<StudyRow>& rows) {
       "objective_loss,replan_s,p_tr_gain,productivity_gain,failed_updates,setpoint_at_bound,"
       "optimum_beyond_power_limit,optimum_at_stall_limit,from_change_run\n";
   for (const StudyRow& r : rows) {
-    const bool gains = r.conventional.valid && r.reached.valid;
+    const bool gains = r.has_gains();
     s += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", traction_model_name(r.c.plant),
                      r.c.cone_index / 1e3, r.c.sigma, r.c.calibration, r.ran ? 1 : 0, r.inside ? 1 : 0, r.optimum.slip,
                      r.ideal_setpoint ? fmt::format("{}", *r.ideal_setpoint) : "", r.setpoint, r.slip,

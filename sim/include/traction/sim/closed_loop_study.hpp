@@ -17,7 +17,10 @@
 //
 // In closed form on the plant (steady_state at a common slip): J, P_tr and productivity
 // at the plant's optimum, at the set-point, at the slip reached (below the set-point when
-// the drive train is at its power limit) and at the conventional 10 % slip.
+// the drive train is at its power limit) and at what 10 % slip control reaches (10 %, or
+// the full-power slip where that is lower). The gains over 10 % slip control are measured:
+// the supervised run's settled traction power and productivity against those of a third
+// run, on the case's soil with the supervisor off (10 % throughout).
 //
 // Which soils the family covers: a case is "inside" when the family's look-up brackets
 // the plant's operating point at its optimum as the estimator would see it (true kappa,
@@ -84,12 +87,18 @@ struct StudyRow {
   // of the error, ideal - optimum the family's and the model's.
   std::optional<double> ideal_setpoint;
   StudyPoint optimum, at_setpoint, reached, conventional;
+  // Measured P_tr and productivity (settled windows): the supervised run, and a run on the
+  // case's soil with the supervisor off at 10 % slip; has_conventional_run false where
+  // that run cannot start.
+  OperatingPoint reached_run, conventional_run;
+  bool has_conventional_run = false;
+  bool has_gains() const noexcept { return has_conventional_run && ran && conventional_run.p_tr_kw > 0.0; }
   double setpoint_error() const noexcept { return setpoint - optimum.slip; }
   // 1 - J(set-point) / J(optimum), and the gains of the slip reached over 10 % slip.
   double objective_loss() const noexcept { return 1.0 - at_setpoint.objective / optimum.objective; }
-  double p_tr_gain() const noexcept { return reached.p_tr_kw / conventional.p_tr_kw - 1.0; }
+  double p_tr_gain() const noexcept { return reached_run.p_tr_kw / conventional_run.p_tr_kw - 1.0; }
   double productivity_gain() const noexcept {
-    return reached.productivity_ha_h / conventional.productivity_ha_h - 1.0;
+    return reached_run.productivity_ha_h / conventional_run.productivity_ha_h - 1.0;
   }
 };
 
