@@ -1,9 +1,9 @@
 #pragma once
 // The closed loop against tyre-soil plants it does not share (docs/online.md, "The
-// closed loop on an honest plant"): one run per case of plant model x cone index x
-// sigma x calibration, each judged against the plant's own optimum (plant.hpp).
+// closed loop on an honest plant"): cases of plant model x cone index x sigma x
+// calibration, each judged against the plant's own optimum (plant.hpp).
 //
-// Two runs per case, with the scenario's vehicle, sensors (noise on), estimator and
+// Three runs per case, with the scenario's vehicle, sensors (noise on), estimator and
 // supervisor, the plant's traction model and the supervisor's sigma set to the case's:
 //
 //   on the soil   the case's soil from 0 s for kSettleTime: the set-point and the true
@@ -13,14 +13,14 @@
 //                 figures come from the change run's last phase (from_change_run);
 //   the change    kStartFirm (for cases below kSoftFirmSplit) or kStartSoft up to
 //                 kChangeTime, then the case's soil for kSettleTime: the time from the
-//                 change to the first new set-point (the re-plan time).
+//                 change to the first new set-point (the re-plan time);
+//   10 % slip     the case's soil with the supervisor off.
 //
 // In closed form on the plant (steady_state at a common slip): J, P_tr and productivity
 // at the plant's optimum, at the set-point, at the slip reached (below the set-point when
 // the drive train is at its power limit) and at what 10 % slip control reaches (10 %, or
 // the full-power slip where that is lower). The gains over 10 % slip control are measured:
-// the supervised run's settled traction power and productivity against those of a third
-// run, on the case's soil with the supervisor off (10 % throughout).
+// the settled traction power and productivity of the supervised run against the 10 % run's.
 //
 // Which soils the family covers: a case is "inside" when the family's look-up brackets
 // the plant's operating point at its optimum as the estimator would see it (true kappa,
