@@ -142,7 +142,6 @@ StudyRow run_study_case(const Scenario& base, const runtime::Family<double>& fam
   for (const FailedUpdate& f : used->failures)
     if (f.time > ph.begin || (still && f.time >= ph.begin)) ++row.failed_updates;
   row.setpoint_at_bound = row.setpoint >= s1 - kBoundTolerance;
-  row.reached = point_at(sc.plant, soil, row.slip, c.sigma);
   row.at_setpoint = point_at(sc.plant, soil, row.setpoint, c.sigma);
   return row;
 }

@@ -17,8 +17,7 @@
 //   10 % slip     the case's soil with the supervisor off.
 //
 // In closed form on the plant (steady_state at a common slip): J, P_tr and productivity
-// at the plant's optimum, at the set-point, at the slip reached (below the set-point when
-// the drive train is at its power limit) and at what 10 % slip control reaches (10 %, or
+// at the plant's optimum, at the set-point and at what 10 % slip control reaches (10 %, or
 // the full-power slip where that is lower). The gains over 10 % slip control are measured:
 // the settled traction power and productivity of the supervised run against the 10 % run's.
 //
@@ -86,7 +85,7 @@ struct StudyRow {
   // family has no curve through that point. setpoint - ideal is the estimation's share
   // of the error, ideal - optimum the family's and the model's.
   std::optional<double> ideal_setpoint;
-  StudyPoint optimum, at_setpoint, reached, conventional;
+  StudyPoint optimum, at_setpoint, conventional;
   // Measured P_tr and productivity (settled windows): the supervised run, and a run on the
   // case's soil with the supervisor off at 10 % slip; has_conventional_run false where
   // that run cannot start.
