@@ -227,6 +227,7 @@ void read_field(Reader& r, const std::string& file, Scenario& sc) {
   f.number("seed", seed, 0.0, 9007199254740992.0);
   f.finish();
   if (profile.empty()) {
+    if (sd_kpa > 0.0) f.fail("key 'field.sd_kpa'", "needs the profile 'field.cone_index' it varies around");
     sc.field = ConeIndexField{};
     sc.field.seed = static_cast<std::uint64_t>(seed);
     sc.field.sd = sd_kpa * 1e3;

@@ -94,6 +94,17 @@ TEST(SimField, AStepInConeIndexAlongTheFieldIsFollowedStretchByStretch) {
   EXPECT_NEAR(st[1].enter, 14.8, 1.0);
 }
 
+TEST(SimField, ARandomPartNeedsAProfile) {
+  try {
+    traction::sim::parse_scenario(R"({"plant": {"traction": "asabe_d497"}, "field": {"sd_kpa": 80, "correlation_length": 5}})",
+                                  "no_profile.json");
+    FAIL() << "accepted a random field without a profile";
+  } catch (const traction::calib::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("no_profile.json: key 'field.sd_kpa' needs the profile"), std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(SimField, NeedsATyreSoilPlant) {
   try {
     traction::sim::parse_scenario(R"({"field": {"cone_index": [[0, 800]]}})", "family_field.json");
