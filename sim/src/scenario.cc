@@ -51,17 +51,24 @@ void read_soil(const json& j, const std::string& path, const std::string& file, 
   for (int i = 0; i < runtime::kParamCount; ++i) r.number(runtime::kParamNames[i], soil.q[i], 0.0, 1000.0);
   r.number("rho_e", soil.rho_e, 0.0, runtime::kMaxRho);
   r.number("draft_factor", soil.draft_factor, 0.0, 10.0, true);
+  double ci_kpa = soil.cone_index / 1e3;
+  r.number("cone_index_kpa", ci_kpa, 0.0, 1e5);
+  soil.cone_index = ci_kpa * 1e3;
   r.finish();
   const double bias = runtime::kappa_prime(soil.q, 0.0);
   if (!(std::fabs(bias) <= kCurveBiasTolerance))
     r.fail("soil '" + path + "'", fmt::format("has kappa'(0) = a0 - c0 - c1 = {:.6g}: the curve must be bias-free "
                                               "(the bias is rho_e)", bias));
-  if (!(runtime::slope_term(soil.q) > 0.0))
-    r.fail("soil '" + path + "'", "has a flat curve: c0 b0 and c1 b1 are both 0");
 }
 
 // The plant: vehicle, tyre, drive and implement.
 void read_plant(Reader& r, const std::string& file, PlantParams& p) {
+  if (const json* j = r.object("plant")) {
+    Reader m(*j, "plant", file);
+    m.choice("traction", p.traction, {{"family", TractionModel::kFamily}, {"asabe_d497", TractionModel::kAsabeD497},
+                                      {"wismer_luth", TractionModel::kWismerLuth}});
+    m.finish();
+  }
   if (const json* j = r.object("vehicle")) {
     Reader v(*j, "vehicle", file);
     v.number("mass", p.vehicle.mass, 0.0, 1e5, true);
@@ -81,6 +88,7 @@ void read_plant(Reader& r, const std::string& file, PlantParams& p) {
     t.number("pressure", p.tyre.tyre.pressure, 0.0, 10.0, true);
     t.number("inertia", p.tyre.inertia, 0.0, 1e4, true);
     t.number("rho_i", p.tyre.rho_i, 0.0, runtime::kMaxRho);
+    t.number("section_height", p.tyre.section_height, 0.0, 5.0, true);
     t.finish();
   }
   if (const json* j = r.object("drive")) {
@@ -194,6 +202,47 @@ void read_soils(Reader& r, const std::string& file, Scenario& sc) {
   }
 }
 
+// "field": {"cone_index": [[distance m, kPa], ...], "sd_kpa", "correlation_length", "seed"}.
+void read_field(Reader& r, const std::string& file, Scenario& sc) {
+  const json* j = r.object("field");
+  if (!j) return;
+  Reader f(*j, "field", file);
+  std::vector<std::pair<double, double>> profile;
+  for (const auto& [d, ci] : sc.field.profile) profile.emplace_back(d, ci / 1e3);
+  if (const json* a = f.array("cone_index")) {
+    if (a->size() > kMaxScheduleEntries)
+      f.fail("key 'field.cone_index'", fmt::format("has {} points; at most {}", a->size(), kMaxScheduleEntries));
+    profile.clear();
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      const json& pt = (*a)[i];
+      if (!pt.is_array() || pt.size() != 2 || !pt[0].is_number() || !pt[1].is_number())
+        f.fail(fmt::format("key 'field.cone_index[{}]'", i), "must be [distance m, cone index kPa]");
+      profile.emplace_back(pt[0].get<double>(), pt[1].get<double>());
+    }
+  }
+  double sd_kpa = sc.field.sd / 1e3, length = sc.field.correlation_length;
+  double seed = static_cast<double>(sc.field.seed);
+  f.number("sd_kpa", sd_kpa, 0.0, 1e5);
+  f.number("correlation_length", length, 0.0, 1e5);
+  f.number("seed", seed, 0.0, 9007199254740992.0);
+  f.finish();
+  if (profile.empty()) {
+    if (sd_kpa > 0.0) f.fail("key 'field.sd_kpa'", "needs the profile 'field.cone_index' it varies around");
+    sc.field = ConeIndexField{};
+    sc.field.seed = static_cast<std::uint64_t>(seed);
+    sc.field.sd = sd_kpa * 1e3;
+    sc.field.correlation_length = length;
+    return;
+  }
+  for (auto& pt : profile) pt.second *= 1e3;
+  try {
+    sc.field = make_field(profile, sd_kpa * 1e3, length, static_cast<std::uint64_t>(seed),
+                          sc.duration * kMaxFieldSpeed);
+  } catch (const std::invalid_argument& e) {
+    f.fail("key 'field'", e.what());
+  }
+}
+
 // The loop around the runtime: sensors, slip controller, estimator, and the report.
 void read_loop(Reader& r, const std::string& file, Scenario& sc) {
   if (const json* j = r.object("sensors")) {
@@ -242,6 +291,8 @@ void read_loop(Reader& r, const std::string& file, Scenario& sc) {
 // Cross-checks, after every key has been read. The work a scenario asks for is bounded,
 // so that no accepted file takes hours or fills the disk.
 void check_scenario(const Reader& r, const Scenario& sc) {
+  if (sc.field.enabled() && sc.plant.traction == TractionModel::kFamily)
+    r.fail("key 'field'", "needs a tyre-soil plant (plant.traction asabe_d497 or wismer_luth): the family plant has no cone index");
   const double steps = sc.duration / sc.time_step;
   if (steps > kMaxSteps)
     r.fail("key 'duration'", fmt::format("/ time_step = {:.4g} steps; at most {:.4g} in one run", steps, kMaxSteps));
@@ -253,6 +304,15 @@ void check_scenario(const Reader& r, const Scenario& sc) {
     const SoilChange& c = sc.schedule[i];
     const std::string path = fmt::format("key 'soil_schedule[{}]", i);
     if (sc.soils.count(c.soil) == 0) r.fail(path + ".soil'", fmt::format("= '{}' is not a soil defined under 'soils'", c.soil));
+    // What each soil must give: a curve where the plant or the family is made of curves,
+    // a cone index where the plant is a tyre-soil model.
+    const Soil& soil = sc.soils.at(c.soil);
+    const bool needs_curve = sc.plant.traction == TractionModel::kFamily || sc.family.source == FamilySource::kSoils;
+    if (needs_curve && !(runtime::slope_term(soil.q) > 0.0))
+      r.fail("soil 'soils." + c.soil + "'", "has a flat curve: c0 b0 and c1 b1 are both 0");
+    if (sc.plant.traction != TractionModel::kFamily && !sc.field.enabled() && !(soil.cone_index > 0.0))
+      r.fail("soil 'soils." + c.soil + "'", fmt::format("needs cone_index_kpa > 0 for the plant's traction '{}'",
+                                                      traction_model_name(sc.plant.traction)));
     if (i == 0 && c.time != 0.0) r.fail(path + ".time'", "must be 0: the schedule says which soil the run starts on");
     if (i > 0 && !(c.time >= sc.schedule[i - 1].time + sc.schedule[i - 1].ramp))
       r.fail(path + ".time'", fmt::format("= {} is before the previous change has ended", c.time));
@@ -275,6 +335,7 @@ void read_scenario(const json& root, const std::string& file, Scenario& sc) {
   read_supervisor(r, file, sc);
   read_family(r, file, sc.family);
   read_soils(r, file, sc);
+  read_field(r, file, sc);
   read_loop(r, file, sc);
   r.finish();
   check_scenario(r, sc);
@@ -308,7 +369,7 @@ Scenario default_scenario() { return parse_scenario("{}", "default_scenario.json
 std::string paper_reference_mismatch(const Scenario& sc, const std::string& soil) {
   const json mine = scenario_json(sc);
   const json paper = scenario_json(default_scenario());
-  for (const char* key : {"vehicle", "tyre", "drive", "implement", "slip_speed_floor"})
+  for (const char* key : {"plant", "field", "vehicle", "tyre", "drive", "implement", "slip_speed_floor"})
     if (mine[key] != paper[key]) return fmt::format("the scenario's '{}' is not the paper's", key);
   for (const char* key : {"enabled", "sigma", "rho_i", "conventional_setpoint"})
     if (mine["supervisor"][key] != paper["supervisor"][key])
@@ -332,6 +393,7 @@ json scenario_json(const Scenario& sc) {
   j["time_step"] = sc.time_step;
   j["trace_interval"] = sc.trace_interval;
   j["seed"] = sc.seed;
+  j["plant"] = {{"traction", traction_model_name(p.traction)}};
   j["vehicle"] = {{"mass", p.vehicle.mass},
                   {"wheelbase", p.vehicle.wheelbase},
                   {"front_share", p.vehicle.front_share},
@@ -341,7 +403,7 @@ json scenario_json(const Scenario& sc) {
                   {"vertical_draft_ratio", p.vehicle.vertical_draft_ratio},
                   {"gravity", p.vehicle.gravity}};
   j["tyre"] = {{"r0", p.tyre.tyre.r0},         {"width", p.tyre.tyre.width}, {"pressure", p.tyre.tyre.pressure},
-               {"inertia", p.tyre.inertia}, {"rho_i", p.tyre.rho_i}};
+               {"inertia", p.tyre.inertia}, {"rho_i", p.tyre.rho_i}, {"section_height", p.tyre.section_height}};
   j["drive"] = {{"power_limit_kw", p.drive.power_limit / 1e3},
                 {"max_torque", p.drive.max_torque},
                 {"time_constant", p.drive.time_constant}};
@@ -353,10 +415,17 @@ json scenario_json(const Scenario& sc) {
     for (int i = 0; i < runtime::kParamCount; ++i) s[runtime::kParamNames[i]] = soil.q[i];
     s["rho_e"] = soil.rho_e;
     s["draft_factor"] = soil.draft_factor;
+    s["cone_index_kpa"] = soil.cone_index / 1e3;
     j["soils"][name] = s;
   }
   j["soil_schedule"] = json::array();
   for (const SoilChange& c : sc.schedule) j["soil_schedule"].push_back({{"time", c.time}, {"soil", c.soil}, {"ramp", c.ramp}});
+  json profile = json::array();
+  for (const auto& [d, ci] : sc.field.profile) profile.push_back({d, ci / 1e3});
+  j["field"] = {{"cone_index", profile},
+                {"sd_kpa", sc.field.sd / 1e3},
+                {"correlation_length", sc.field.correlation_length},
+                {"seed", sc.field.seed}};
   const auto channel = [](const ChannelSpec& c) { return json{{"noise", c.noise}, {"delay", c.delay}}; };
   j["sensors"] = {{"speed", channel(sc.sensors.speed)},
                   {"wheel_speed", channel(sc.sensors.wheel_speed)},
