@@ -9,6 +9,7 @@ find_path(FCCP_INCLUDE_DIR libfccp/csv.h REQUIRED)
 add_library(traction_calib STATIC
   src/errors.cc
   src/csv_support.cc
+  src/csv_dialect.cc
   src/number.cc
   src/atomic_file.cc
   src/plot.cc

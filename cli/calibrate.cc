@@ -112,6 +112,18 @@ void add_calibration(CLI::App* sub, std::string& path) {
       ->check(CLI::ExistingFile);
 }
 
+// --slip-unit and --columns of a command that reads a table (table_format.hpp); checked
+// by table_options before anything is read.
+void add_table_options(CLI::App* sub, std::string& slip_unit, std::string& columns, const std::string& names) {
+  sub->add_option("--slip-unit", slip_unit,
+                  "unit of the slip column: percent or fraction; default: as the header says ('slip [%]' is "
+                  "percent), else a fraction")
+      ->check(CLI::IsMember({"percent", "fraction"}));
+  sub->add_option("--columns", columns,
+                  "names of the file's columns where they are not the documented ones (" + names +
+                      "), e.g. curve=Soil,slip=Slip; compared in any case, without the unit");
+}
+
 // The main job's options, on the root command (no subcommand).
 void add_calibrate(CLI::App& app, traction::cli::CalibrateArgs& cal) {
   app.add_option("--curves", cal.curves,
@@ -152,6 +164,7 @@ void add_calibrate(CLI::App& app, traction::cli::CalibrateArgs& cal) {
   app.add_option("--seed", cal.seed, "seed of the --starts draws (curve j of the fit order uses seed + j); the same "
                                      "seed gives the same output")
       ->capture_default_str();
+  add_table_options(&app, cal.slip_unit, cal.columns, "curve, slip, kappa_prime, weight");
   app.add_flag("-q,--quiet", cal.quiet, "no progress or summary on stdout");
 }
 
@@ -266,6 +279,8 @@ CLI::App* add_field(CLI::App& app, traction::cli::FieldArgs& field_args) {
       "add the fitted kappa'-curve (50 points over 0..s1) to a curves CSV for `calibrate --curves`");
   field->add_option("--label", field_args.label, "curve label for --append-to-curves")->needs(append);
   append->needs(field->get_option("--label"));
+  add_table_options(field, field_args.slip_unit, field_args.columns,
+                    "points: slip, kappa, weight; logs: time, torque_rl, ..., speed, ...");
   field->add_flag("-q,--quiet", field_args.quiet, "no summary on stdout");
   return field;
 }
@@ -337,18 +352,28 @@ int main(int argc, char** argv) {
     return kUsageError;
   }
 
-  if (*field) return run_field(field_args);
+  std::string why;
+  if (*field) {
+    if (traction::calib::TableOptions check; !traction::cli::table_options(field_args.slip_unit, field_args.columns, check, why)) {
+      std::fprintf(stderr, "calibrate: error: %s\nRun with --help for more information.\n", why.c_str());
+      return kUsageError;
+    }
+    return run_field(field_args);
+  }
   if (*simulate) return run_simulate(sim);
   if (*reference) return run_reference(ref);
   if (*setpoint) return run_setpoint(sp);
   if (*setpoint_plots) return run_setpoint_plots(spp);
-  std::string why;
   if (cal.curves.empty()) {
     std::fputs("calibrate: error: --curves FILE is required (or a subcommand)\nRun with --help for more information.\n",
                stderr);
     return kUsageError;
   }
   // --fix and --bounds together, before anything is read: a bad one is a usage error.
+  if (traction::calib::TableOptions check; !traction::cli::table_options(cal.slip_unit, cal.columns, check, why)) {
+    std::fprintf(stderr, "calibrate: error: %s\nRun with --help for more information.\n", why.c_str());
+    return kUsageError;
+  }
   if (traction::fit::CurveFitOptions check; !traction::cli::apply_fit_controls(cal, check, why)) {
     std::fprintf(stderr, "calibrate: error: %s\nRun with --help for more information.\n", why.c_str());
     return kUsageError;

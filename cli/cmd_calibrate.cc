@@ -117,6 +117,15 @@ bool apply_fit_controls(const CalibrateArgs& args, fit::CurveFitOptions& o, std:
   return true;
 }
 
+bool table_options(const std::string& slip_unit, const std::string& columns, calib::TableOptions& options,
+                   std::string& error) {
+  if (!slip_unit.empty() && !calib::parse_slip_unit(slip_unit, options.slip_unit)) {
+    error = "--slip-unit: '" + slip_unit + "' is not percent or fraction";
+    return false;
+  }
+  return columns.empty() || calib::parse_column_names(columns, options.columns, error);
+}
+
 int run_calibrate(const CalibrateArgs& args) {
   calib::OutputSet outputs;
   try {
@@ -126,7 +135,9 @@ int run_calibrate(const CalibrateArgs& args) {
     outputs.check(args.out);
     if (!args.report.empty()) outputs.check(args.report);
     if (!args.plots.empty()) outputs.make_directory(args.plots);
-    const calib::CurveSet set = calib::read_curves_csv(args.curves);
+    calib::TableOptions table;
+    if (std::string why; !table_options(args.slip_unit, args.columns, table, why)) throw std::invalid_argument(why);
+    const calib::CurveSet set = calib::read_curves_csv(args.curves, table);
     calib::CalibrationOptions opts;
     opts.method = args.method == "joint" ? calib::Method::kJoint : calib::Method::kPaper;
     opts.model = args.model == "two_exponential_linear" ? runtime::CurveModel::kTwoExponentialLinear

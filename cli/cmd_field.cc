@@ -210,6 +210,7 @@ int run_field(const FieldArgs& a) {
                                                            : calib::FieldFormat::kAuto;
     calib::FieldDataOptions log;
     log.point_interval = a.point_interval;
+    if (std::string why; !table_options(a.slip_unit, a.columns, log.table, why)) throw std::invalid_argument(why);
     if (!a.quiet) {
       log.progress = [](const std::string& line) {
         std::printf("calibrate field: %s\n", line.c_str());
@@ -217,6 +218,11 @@ int run_field(const FieldArgs& a) {
       };
     }
     const calib::FieldData d = calib::read_field_data(a.data, format, vehicle ? &*vehicle : nullptr, log);
+    if (!d.ignored_columns.empty()) {
+      std::string names;
+      for (const std::string& n : d.ignored_columns) names += (names.empty() ? "" : ", ") + n;
+      std::fprintf(stderr, "calibrate field: note: %s: columns not used: %s\n", d.file.c_str(), names.c_str());
+    }
 
     fit::FieldFitOptions opt;
     opt.mode = a.mode == "family" ? fit::FieldMode::kFamily : fit::FieldMode::kFree;

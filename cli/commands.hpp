@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "traction/calib/table_format.hpp"
 #include "traction/fit/curve_fit.hpp"
 
 namespace traction::cli {
@@ -24,9 +25,16 @@ struct CalibrateArgs {
   std::string bounds;  // --bounds b0=0:100,c0=0:3
   int starts = 0;      // --starts: random Levenberg-Marquardt starts per curve fit
   std::uint64_t seed = fit::kDefaultSeed;
+  std::string slip_unit;  // --slip-unit percent|fraction; empty: as the header says
+  std::string columns;    // --columns curve=Soil,slip=Slip
   bool quiet = false;
 };
 int run_calibrate(const CalibrateArgs& args);
+
+// --slip-unit and --columns of a command that reads a table (calibrate, field); false
+// with the reason, naming the option.
+bool table_options(const std::string& slip_unit, const std::string& columns, calib::TableOptions& options,
+                   std::string& error);
 
 // Applies --fix (NAME=VALUE,...) and --bounds (NAME=LO:HI,..., HI may be inf) to the
 // curve fits' options; false with the reason, naming the option, on an unknown name, a
@@ -97,6 +105,8 @@ struct FieldArgs {
   std::string plots;
   std::string append_to_curves;
   std::string label;
+  std::string slip_unit;  // points files: --slip-unit percent|fraction
+  std::string columns;    // --columns slip=Schlupf,... or time=t,speed=v_gnss,...
   bool quiet = false;
 };
 int run_field(const FieldArgs& args);

@@ -39,7 +39,7 @@ bad_curves(non_numeric "non_numeric.csv:7: '0.3x' in column 'slip' is not a numb
 bad_curves(nan_value "nan_value.csv:7: 'nan' in column 'kappa_prime' is not a finite number")
 bad_curves(inf_value "inf_value.csv:7: 'inf' in column 'slip' is not a finite number")
 bad_curves(percent_slip "percent_slip.csv:3: slip 5 is outside \\[0, 1\\]: it looks like percent")
-bad_curves(kappa_percent "kappa_percent.csv:3: kappa_prime .* is it in percent")
+bad_curves(kappa_percent "kappa_percent.csv:3: kappa_prime .* it looks like percent; write the header .kappa_prime \\[%\\]")
 bad_curves(two_curves "two_curves.csv: 2 curve\\(s\\) found; the quadratic regressions need at least 3")
 bad_curves(too_few_points "too_few_points.csv:22: curve 'c' has 4 points")
 bad_curves(repeated_slip "repeated_slip.csv:12: curve 'a' repeats slip 0.1 \\(first at line 4\\)")

@@ -30,7 +30,6 @@ bad_field(unsorted_time "unsorted_time.csv:5: time 0.02 is not after 0.03 \\(lin
 bad_field(repeated_time "repeated_time.csv:4: time 0.01 is not after 0.01 \\(line 3\\)")
 bad_field(non_numeric "non_numeric.csv:3: '2.0x' in column 'speed' is not a number")
 bad_field(missing_column "missing_column.csv:1: header has no column 'draft'")
-bad_field(unknown_column "unknown_column.csv:1: header has an unknown column 'temperature'")
 bad_field(one_row "one_row.csv: 1 data row\\(s\\): a log needs at least two samples")
 bad_field(nan_time "nan_time.csv:2: 'nan' in column 'time' is not a finite number")
 bad_field(standstill "standstill.csv: 0 points; free mode needs at least 8 .*skipped: standstill 260")

@@ -15,14 +15,15 @@
 
 #include "traction/calib/curves_csv.hpp"
 #include "traction/calib/errors.hpp"
+#include "traction/calib/table_format.hpp"
 
 namespace traction::calib::csv {
 
 // The reader configuration of the project: trimmed cells, RFC-4180 double quotes,
-// '#' comment lines and blank lines skipped.
-template <unsigned Columns>
+// '#' comment lines and blank lines skipped; the separator as csv_dialect.hpp finds it.
+template <unsigned Columns, char Separator = ','>
 using Reader = io::CSVReader<Columns, io::trim_chars<' ', '\t', '\r'>,
-                             io::double_quote_escape<',', '"'>, io::throw_on_overflow,
+                             io::double_quote_escape<Separator, '"'>, io::throw_on_overflow,
                              io::single_and_empty_line_comment<'#'>>;
 
 // A byte source for the parser that streams `path` through InputStream (atomic_file.hpp):
@@ -53,6 +54,6 @@ void normalise_weights(std::vector<double>& weights, const std::string& file);
 
 // parse_curves_csv without the check of the number of curves: a curves file being
 // built (field --append-to-curves) may hold fewer than kMinCurves.
-CurveSet parse_curve_rows(const std::string& text, const std::string& name);
+CurveSet parse_curve_rows(const std::string& text, const std::string& name, const TableOptions& options = {});
 
 }  // namespace traction::calib::csv

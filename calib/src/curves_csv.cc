@@ -13,6 +13,7 @@
 #include <vector>
 #include <stdexcept>
 
+#include "csv_dialect.hpp"
 #include "csv_support.hpp"
 #include "traction/calib/atomic_file.hpp"
 #include "traction/runtime/constants.hpp"
@@ -31,20 +32,72 @@ struct Row {
   double weight;  // 1 without a weight column
 };
 
-void check_row(const Row& r, const std::string& file) {
+void check_row(const Row& r, const std::string& file, bool percent_unit) {
+  const char* read_as = percent_unit ? " (read from percent)" : "";
   if (r.slip < 0.0 || r.slip > 1.0) {
-    const bool percent = r.slip > 1.0 && r.slip <= 100.0;
     throw InputError(file, r.line,
-                     fmt::format("slip {} is outside [0, 1]{}", r.slip,
-                                 percent ? ": it looks like percent; give slip as a fraction "
-                                           "(e.g. 15 % as 0.15)"
-                                         : ""));
+                     fmt::format("slip {} is outside [0, 1]{}{}", r.slip, read_as,
+                                 csv::looks_like_percent(r.slip, 1.0) ? csv::percent_fix("slip") : ""));
   }
   if (std::fabs(r.kappa_prime) > kMaxAbsKappaPrime) {
     throw InputError(file, r.line,
-                     fmt::format("kappa_prime {} is not a traction ratio (|kappa'| <= {}){}",
-                                 r.kappa_prime, kMaxAbsKappaPrime,
-                                 std::fabs(r.kappa_prime) <= 150.0 ? "; is it in percent?" : ""));
+                     fmt::format("kappa_prime {} is not a traction ratio (|kappa'| <= {}){}", r.kappa_prime,
+                                 kMaxAbsKappaPrime,
+                                 csv::looks_like_percent(r.kappa_prime, kMaxAbsKappaPrime)
+                                     ? csv::percent_fix("kappa_prime")
+                                     : ""));
+  }
+}
+
+const std::vector<csv::ColumnSpec>& curve_columns() {
+  static const std::vector<csv::ColumnSpec> specs = {
+      {"curve", true, {}},
+      {"slip", true, {{"-", 1.0}, {"1", 1.0}, {"fraction", 1.0}, {"%", 1.0, 100.0}, {"percent", 1.0, 100.0}}},
+      {"kappa_prime", true, {{"-", 1.0}, {"1", 1.0}, {"%", 1.0, 100.0}, {"percent", 1.0, 100.0}}},
+      {"weight", false, {}},
+  };
+  return specs;
+}
+
+// The rows of a curves file with the dialect's separator, in file order.
+template <char Sep>
+void read_rows(const std::string& text, const std::string& name, const csv::Dialect& dialect,
+               const csv::Columns& columns, std::vector<std::string>& labels,
+               std::vector<std::vector<Row>>& rows, double& max_written_slip) {
+  std::map<std::string, std::size_t> index_of;
+  const bool weighted = columns.has(3);
+  csv::Reader<4, Sep> reader(name, text.data(), text.data() + text.size());
+  const auto& n = columns.parser_names;
+  try {
+    reader.read_header(io::ignore_extra_column | io::ignore_missing_column, n[0], n[1], n[2], n[3]);
+  } catch (const io::error::base& e) {
+    csv::rethrow(e, name, reader.get_file_line(), kHeader);
+  }
+  std::string cell[4];
+  while (true) {
+    for (std::string& c : cell) c.clear();
+    try {
+      if (!reader.read_row(cell[0], cell[1], cell[2], cell[3])) break;
+    } catch (const io::error::base& e) {
+      csv::rethrow(e, name, reader.get_file_line(), kHeader);
+    }
+    if (csv::all_empty(cell, 4)) continue;
+    const unsigned line = reader.get_file_line();
+    const std::string& label = cell[0];
+    check_label(label, name, line);
+    const double written = csv::parse_finite(csv::number_text(cell[1], dialect), "slip", name, line);
+    max_written_slip = std::max(max_written_slip, written);
+    Row r{columns.to_documented(1, written),
+          columns.to_documented(2, csv::parse_finite(csv::number_text(cell[2], dialect), "kappa_prime", name, line)),
+          line,
+          weighted ? csv::parse_weight(csv::number_text(cell[3], dialect), name, line) : 1.0};
+    check_row(r, name, !columns.documented(1));
+    auto [it, inserted] = index_of.emplace(label, labels.size());
+    if (inserted) {
+      labels.push_back(label);
+      rows.emplace_back();
+    }
+    rows[it->second].push_back(r);
   }
 }
 
@@ -84,12 +137,12 @@ std::string sha256_of_file(const std::string& path) {
   return sha256_of([&](char* buffer, std::size_t size) { return in.read(buffer, size); });
 }
 
-CurveSet read_curves_csv(const std::string& path) {
-  return parse_curves_csv(read_input_file(path), path);
+CurveSet read_curves_csv(const std::string& path, const TableOptions& options) {
+  return parse_curves_csv(read_input_file(path), path, options);
 }
 
-CurveSet parse_curves_csv(const std::string& text, const std::string& name) {
-  CurveSet set = csv::parse_curve_rows(text, name);
+CurveSet parse_curves_csv(const std::string& text, const std::string& name, const TableOptions& options) {
+  CurveSet set = csv::parse_curve_rows(text, name, options);
   if (static_cast<int>(set.curves.size()) < kMinCurves) {
     throw InputError(name, 0,
                      fmt::format("{} curve(s) found; the quadratic regressions need at least {}",
@@ -98,51 +151,34 @@ CurveSet parse_curves_csv(const std::string& text, const std::string& name) {
   return set;
 }
 
-CurveSet csv::parse_curve_rows(const std::string& text, const std::string& name) {
+CurveSet csv::parse_curve_rows(const std::string& text, const std::string& name, const TableOptions& options) {
   CurveSet set;
   set.file = name;
   set.sha256 = sha256_hex(text);
 
-  std::map<std::string, std::size_t> index_of;
   std::vector<std::string> labels;
   std::vector<std::vector<Row>> rows;
-  bool weighted = false;
+  csv::Dialect dialect;
   {
-    csv::Reader<4> reader(name, text.data(), text.data() + text.size());
-    try {
-      reader.read_header(io::ignore_missing_column, "curve", "slip", "kappa_prime", "weight");
-    } catch (const io::error::base& e) {
-      csv::rethrow(e, name, reader.get_file_line(), kHeader);
-    }
-    for (const char* required : {"curve", "slip", "kappa_prime"}) {
-      if (!reader.has_column(required)) {
-        throw InputError(name, reader.get_file_line(),
-                         fmt::format("header has no column '{}': expected '{}'", required, kHeader));
-      }
-    }
-    weighted = reader.has_column("weight");
-    std::string label, slip_cell, kp_cell, w_cell;
-    while (true) {
-      try {
-        if (!reader.read_row(label, slip_cell, kp_cell, w_cell)) break;
-      } catch (const io::error::base& e) {
-        csv::rethrow(e, name, reader.get_file_line(), kHeader);
-      }
-      const unsigned line = reader.get_file_line();
-      check_label(label, name, line);
-      Row r{csv::parse_finite(slip_cell, "slip", name, line),
-            csv::parse_finite(kp_cell, "kappa_prime", name, line), line,
-            weighted ? csv::parse_weight(w_cell, name, line) : 1.0};
-      check_row(r, name);
-      auto [it, inserted] = index_of.emplace(label, labels.size());
-      if (inserted) {
-        labels.push_back(label);
-        rows.emplace_back();
-      }
-      rows[it->second].push_back(r);
-    }
+    io::LineReader lines(name, text.data(), text.data() + text.size());
+    dialect = csv::read_dialect(lines, name);
   }
-
+  if (dialect.header_line == 0) {
+    throw InputError(name, 0, fmt::format("the file is empty: expected the header row '{}'", kHeader));
+  }
+  const csv::Columns columns = csv::resolve_columns(dialect, curve_columns(), options, name, kHeader, false);
+  const bool weighted = columns.has(3);
+  double max_written_slip = 0.0;
+  csv::with_separator(dialect.separator, [&](auto sep) {
+    read_rows<decltype(sep)::value>(text, name, dialect, columns, labels, rows, max_written_slip);
+  });
+  if (!columns.documented(1) && !labels.empty() && max_written_slip <= 1.0) {
+    throw InputError(name, dialect.header_line,
+                     fmt::format("slip is read as percent, but no slip is above 1 %: the slips look like "
+                                 "fractions; {}",
+                                 options.slip_unit == SlipUnit::kPercent ? "drop --slip-unit percent"
+                                                                         : "write the header 'slip' or 'slip [-]'"));
+  }
   if (labels.empty()) throw InputError(name, 0, "no data rows after the header");
   for (std::size_t c = 0; c < labels.size(); ++c) {
     auto& rs = rows[c];
@@ -202,6 +238,20 @@ void append_reference_curve(const std::string& path, const std::string& label,
   if (std::filesystem::exists(path, ec)) {
     text = read_input_file(path);
     const CurveSet existing = csv::parse_curve_rows(text, path);
+    {
+      // Rows are appended in the documented dialect: the file must be in it too.
+      io::LineReader lines(path, text.data(), text.data() + text.size());
+      const csv::Dialect dialect = csv::read_dialect(lines, path);
+      const bool plain = dialect.separator == ',' &&
+                         std::all_of(dialect.cells.begin(), dialect.cells.end(), [](const csv::HeaderCell& h) {
+                           return h.raw == "curve" || h.raw == "slip" || h.raw == "kappa_prime" || h.raw == "weight";
+                         });
+      if (!plain) {
+        throw InputError(path, dialect.header_line,
+                         "the file is not in the documented form (header curve,slip,kappa_prime, ',' between "
+                         "cells, slip a fraction): append to such a file, or add the curve by hand");
+      }
+    }
     if (!existing.curves.empty() && !existing.curves.front().weight.empty()) {
       throw InputError(path, 1,
                        "the file has a weight column and the fitted curve has no weights of its own: append to a "

@@ -455,7 +455,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"empty cell", kHead + "a,,0.1\n", "bad.csv:2: empty cell in column 'slip'"},
         BadCase{"percent slip", kHead + "a,15,0.3\n", "bad.csv:2: slip 15 is outside [0, 1]: it looks like percent"},
         BadCase{"negative slip", kHead + "a,-0.1,0.3\n", "outside [0, 1]"},
-        BadCase{"kappa percent", kHead + "a,0.1,35\n", "is it in percent?"},
+        BadCase{"kappa percent", kHead + "a,0.1,35\n", "it looks like percent; write the header 'kappa_prime [%]'"},
         BadCase{"too few cells", kHead + "a,0.1\n", "bad.csv:2: too few cells"},
         BadCase{"too many cells", kHead + "a,0.1,0.2,0.3\n", "bad.csv:2: too many cells"},
         BadCase{"quote in label", kHead + "\"a\"\"b\",0.1,0.2\n", "quote or backslash"},

@@ -24,12 +24,20 @@
 // curve_fit's absolute_sigma=False), and the largest may be at most 1e6 times the
 // smallest.
 //
+// A spreadsheet's export reads as it is (table_format.hpp): ',', ';' or tab separators,
+// a decimal comma in ';' and tab files, names in any case with a unit in brackets, other
+// names through TableOptions::columns. Units: slip [-] (or [1], [fraction]) or [%]
+// (or [percent], or SlipUnit::kPercent without a unit); kappa_prime [-] or [%]; the
+// curve and weight columns take any unit text.
+//
 // Example:
 //   traction::calib::CurveSet set = traction::calib::read_curves_csv("data/soils.csv");
 //   for (const auto& c : set.curves) std::cout << c.label << ' ' << c.slip.size() << '\n';
 
 #include <string>
 #include <vector>
+
+#include "traction/calib/table_format.hpp"
 
 namespace traction::calib {
 
@@ -65,11 +73,13 @@ struct CurveSet {
 // Reads and checks a curves file. Throws InputError (file, line, problem) on a missing
 // file, a wrong header, a bad cell, a weight that is not a finite number > 0 (or weights
 // more than 1e6 apart), slip outside [0, 1] (saying when it looks like
-// percent), an unsafe label, repeated slips, too few points or curves.
-CurveSet read_curves_csv(const std::string& path);
+// percent), an unsafe label, repeated slips, too few points or curves, and a header
+// whose columns or units are not known (saying which name or unit, and the fix).
+CurveSet read_curves_csv(const std::string& path, const TableOptions& options = {});
 
 // The same on text already in memory; `name` is used in messages.
-CurveSet parse_curves_csv(const std::string& text, const std::string& name);
+CurveSet parse_curves_csv(const std::string& text, const std::string& name,
+                          const TableOptions& options = {});
 
 // Adds the curve (label, slip[j], kappa_prime[j]) to a curves file, creating it if
 // missing. The label must be new to the file and obey check_label, and the file must

@@ -16,6 +16,8 @@
 //   weight  optional, > 0: relative inverse variance of the point; scaled to mean 1, and
 //           the largest at most 1e6 times the smallest (else an error).
 //   Every cell must be a finite number; anything else is an error with file and line.
+//   The header may give slip and kappa in [%] (table_format.hpp); other columns are
+//   an error.
 //
 // Sensor log (one row per sample, uniform sampling; a header names the columns, in
 // any order):
@@ -36,8 +38,16 @@
 // one point is kept per point_interval seconds (default 0.1 s = 1 / (2 f_c)); a fit of
 // all of them would claim far too small standard errors.
 //
-// Bad log input. Errors (file, line, problem): a header that misses a required column
-// or has an unknown one, a time stamp that is not a finite number, a time that does not
+// Header cells may carry units (table_format.hpp), converted to SI: time [s] or [ms];
+// torques [N m] or [kN m]; omega [rad/s], [rpm], [1/min] or [deg/s]; speed [m/s] or
+// [km/h]; loads and draft [N] or [kN]; accel_z [m/s^2] or [g]; pitch [rad] or [deg].
+// Columns that are none of these (an engine_rpm) are ignored and listed in
+// FieldData::ignored_columns. Units that are probably wrong are named from the data: a
+// time step of 0.5 s or more that would be a valid one in ms; wheel speeds and travel
+// speed whose ratio v / (omega r0) is, in most moving samples, 2 pi / 60 (rpm) or 3.6
+// (km/h) times the 0.5 to 1 of a pulling tractor (or just outside 0.4 to 1.15).
+//
+// Bad log input. Errors (file, line, problem): a header that misses a required column, a time stamp that is not a finite number, a time that does not
 // increase (repeated or unsorted rows), a cell that is not a number, fewer than two
 // rows, uneven sampling (more than 1 % of the intervals, gaps aside, more than 10 % off
 // the median: resample first). Skipped with a count in FieldData::skipped: samples whose cell is empty, "nan"
@@ -61,6 +71,7 @@
 #include <vector>
 
 #include "traction/calib/atomic_file.hpp"
+#include "traction/calib/table_format.hpp"
 #include "traction/runtime/estimator.hpp"
 
 namespace traction::calib {
@@ -77,6 +88,8 @@ struct FieldDataOptions {
   // Called every kProgressRows rows of a pass over the file, with a line to show.
   std::function<void(const std::string&)> progress;
   static constexpr long kProgressRows = 1000000;
+  // Spreadsheet dialect, column names and slip unit (table_format.hpp).
+  TableOptions table;
 };
 
 struct FieldData {
@@ -90,6 +103,7 @@ struct FieldData {
   double sample_time = 0.0;  // median time step, s
   long gaps = 0;
   double rho_e_mean = 0.0;   // mean of the estimator's rho_e over the kept points
+  std::vector<std::string> ignored_columns;  // header cells that are no log column
 };
 
 // Reads a points file or (with `vehicle`) a sensor log; kAuto decides by the header
