@@ -18,6 +18,7 @@
 #include "commands.hpp"
 #include "traction/calib/version.hpp"
 #include "traction/calib/number.hpp"
+#include "traction/calib/pipeline.hpp"
 
 namespace {
 
@@ -164,6 +165,9 @@ void add_calibrate(CLI::App& app, traction::cli::CalibrateArgs& cal) {
   app.add_option("--seed", cal.seed, "seed of the --starts draws (curve j of the fit order uses seed + j); the same "
                                      "seed gives the same output")
       ->capture_default_str();
+  app.add_option("--start", cal.start,
+                 "start values of the curve fits (scipy's p0), e.g. b0=8,c0=0.6 for every curve or 'Bn=7:b0=8' for "
+                 "one; one more start of the polish besides the start search, the best fit kept; repeatable");
   add_table_options(&app, cal.slip_unit, cal.columns, "curve, slip, kappa_prime, weight");
   app.add_flag("-q,--quiet", cal.quiet, "no progress or summary on stdout");
 }
@@ -374,7 +378,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "calibrate: error: %s\nRun with --help for more information.\n", why.c_str());
     return kUsageError;
   }
-  if (traction::fit::CurveFitOptions check; !traction::cli::apply_fit_controls(cal, check, why)) {
+  if (traction::calib::CalibrationOptions check;
+      !traction::cli::apply_fit_controls(cal, check.fit, why) || !traction::cli::apply_starts(cal, check.fit, check.curve_start, why)) {
     std::fprintf(stderr, "calibrate: error: %s\nRun with --help for more information.\n", why.c_str());
     return kUsageError;
   }

@@ -117,6 +117,37 @@ bool apply_fit_controls(const CalibrateArgs& args, fit::CurveFitOptions& o, std:
   return true;
 }
 
+bool apply_starts(const CalibrateArgs& args, fit::CurveFitOptions& o,
+                  std::map<std::string, std::array<std::optional<double>, runtime::kParamCount>>& per_curve,
+                  std::string& error) {
+  for (const std::string& value : args.start) {
+    const std::size_t colon = value.rfind(':');
+    const std::string label = colon == std::string::npos ? "" : value.substr(0, colon);
+    if (colon != std::string::npos && label.empty()) {
+      error = fmt::format("--start '{}': expected LABEL:NAME=VALUE,... or NAME=VALUE,...", value);
+      return false;
+    }
+    auto& target = label.empty() ? o.user_start : per_curve[label];
+    if (!for_each_item(value.substr(colon == std::string::npos ? 0 : colon + 1), "--start", error,
+                       [&](int i, const std::string& v, const std::string& item) {
+                         const std::optional<double> x = number(v, false);
+                         if (!x || *x < 0.0) {
+                           error = fmt::format("--start '{}': '{}' is not a finite number >= 0", item, v);
+                           return false;
+                         }
+                         if (i == runtime::kD && args.model == "two_exponential") {
+                           error = "--start: d is not a parameter of the model two_exponential";
+                           return false;
+                         }
+                         target[i] = *x;
+                         return true;
+                       })) {
+      return false;
+    }
+  }
+  return true;
+}
+
 bool table_options(const std::string& slip_unit, const std::string& columns, calib::TableOptions& options,
                    std::string& error) {
   if (!slip_unit.empty() && !calib::parse_slip_unit(slip_unit, options.slip_unit)) {
@@ -145,7 +176,12 @@ int run_calibrate(const CalibrateArgs& args) {
     opts.fit.solver.max_iterations = args.max_iterations;
     opts.fit.random_starts = args.starts;
     opts.fit.seed = args.seed;
-    if (std::string why; !apply_fit_controls(args, opts.fit, why)) throw std::invalid_argument(why);
+    if (std::string why; !apply_fit_controls(args, opts.fit, why) || !apply_starts(args, opts.fit, opts.curve_start, why))
+      throw std::invalid_argument(why);
+    for (const auto& [label, values] : opts.curve_start) {
+      if (std::none_of(set.curves.begin(), set.curves.end(), [&](const calib::ReferenceCurve& c) { return c.label == label; }))
+        throw calib::InputError(args.curves, 0, fmt::format("--start names the curve '{}', which the file does not have", label));
+    }
     if (!args.quiet) {
       std::printf("calibrate: %zu curves from %s\n", set.curves.size(), args.curves.c_str());
       opts.progress = [](const std::string& line) {
@@ -162,8 +198,16 @@ int run_calibrate(const CalibrateArgs& args) {
       const calib::OutputSet::Scope plots(outputs, kDiagnostics);
       calib::write_calibration_plots(result, set, args.plots);
     }
+    // The family's fit to every point, beside the per-curve fits'.
+    const calib::ModelScore family = result.has_family ? calib::score_model(set, result) : calib::ModelScore{};
     if (!args.report.empty()) {
-      outputs.stage(args.report, calib::calibration_report(result).dump(2) + "\n", kDiagnostics);
+      nlohmann::json report = calib::calibration_report(result);
+      if (result.has_family) {
+        report["family_goodness"] = calib::goodness_json(family.goodness);
+        report["family_goodness"]["points"] = family.points;
+        report["family_goodness"]["parameters"] = family.parameters;
+      }
+      outputs.stage(args.report, report.dump(2) + "\n", kDiagnostics);
     }
     if (!result.ok) {
       outputs.commit({kDiagnostics});
@@ -183,6 +227,8 @@ int run_calibrate(const CalibrateArgs& args) {
       if (!args.plots.empty()) std::printf("  figures in %s/\n", args.plots.c_str());
       if (!args.report.empty()) std::printf("  report %s\n", args.report.c_str());
       std::printf("%s", calib::calibration_summary(result).c_str());
+      std::printf("family on all %d points (%d parameters): %s\n", family.points, family.parameters,
+                  calib::goodness_text(family.goodness).c_str());
       std::printf("wrote %s%s\n", args.out.c_str(), unchanged ? " (unchanged)" : "");
     }
     return 0;

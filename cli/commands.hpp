@@ -3,7 +3,10 @@
 // translation unit that sees CLI11) and calls one of these; each returns the process
 // exit code and reports problems on stderr.
 
+#include <array>
 #include <cstdint>
+#include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -27,9 +30,16 @@ struct CalibrateArgs {
   std::uint64_t seed = fit::kDefaultSeed;
   std::string slip_unit;  // --slip-unit percent|fraction; empty: as the header says
   std::string columns;    // --columns curve=Soil,slip=Slip
+  std::vector<std::string> start;  // --start b0=8,c0=0.6 (every curve) or 'LABEL:b0=8' (one)
   bool quiet = false;
 };
 int run_calibrate(const CalibrateArgs& args);
+
+// Applies --start: values for every curve to fit.user_start, those of one curve
+// ('LABEL:NAME=VALUE,...') to `per_curve`; false with the reason on a bad item.
+bool apply_starts(const CalibrateArgs& args, fit::CurveFitOptions& options,
+                  std::map<std::string, std::array<std::optional<double>, runtime::kParamCount>>& per_curve,
+                  std::string& error);
 
 // --slip-unit and --columns of a command that reads a table (calibrate, field); false
 // with the reason, naming the option.

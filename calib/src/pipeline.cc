@@ -60,6 +60,8 @@ void fit_stage1(const CurveSet& set, const CalibrationOptions& o, CalibrationRes
     fo.model = o.model;
     fo.start = previous;
     fo.seed = o.fit.seed + static_cast<std::uint64_t>(done);  // its own draws per curve, in fit order
+    if (const auto own = o.curve_start.find(c.label); own != o.curve_start.end())
+      for (int i = 0; i < fit::CurveFitOptions::kP; ++i) fo.user_start[i] = own->second[i] ? own->second[i] : fo.user_start[i];
     CurveResult cr;
     cr.label = c.label;
     cr.first_line = c.first_line;
@@ -762,6 +764,11 @@ ModelScore score_model(const CurveSet& set, const CalibrationResult& r) {
   m.aic = n * std::log(m.rss / n) + 2.0 * k;
   m.aicc = n - k - 1.0 > 0.0 ? m.aic + 2.0 * k * (k + 1.0) / (n - k - 1.0) : std::numeric_limits<double>::infinity();
   m.bic = n * std::log(m.rss / n) + k * std::log(n);
+  std::vector<double> y, w;
+  for (const CurveResult& c : r.curves)
+    for (std::size_t l = 0; l < set.curve(c.label).slip.size(); ++l)
+      y.push_back(set.curve(c.label).kappa_prime[l]), w.push_back(point_weight(set.curve(c.label), l));
+  m.goodness = fit::goodness_of_fit(rss, y, w, m.parameters);
   return m;
 }
 

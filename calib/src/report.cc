@@ -160,6 +160,16 @@ std::string model_selection_text(const ModelSelection& sel) {
 
 }  // namespace
 
+nlohmann::json goodness_json(const fit::GoodnessOfFit& g) {
+  return {{"r2", finite_or_null(g.r2)},
+          {"adjusted_r2", finite_or_null(g.adjusted_r2)},
+          {"reduced_chi2", finite_or_null(g.reduced_chi2)}};
+}
+
+std::string goodness_text(const fit::GoodnessOfFit& g) {
+  return fmt::format("R^2 {:.6f}, adjusted R^2 {:.6f}, reduced chi^2 {:.3g}", g.r2, g.adjusted_r2, g.reduced_chi2);
+}
+
 nlohmann::json calibration_report(const CalibrationResult& r) {
   nlohmann::json j;
   j["ok"] = r.ok;
@@ -209,6 +219,7 @@ nlohmann::json calibration_report(const CalibrationResult& r) {
     e["covariance"] = c.fit.covariance_available ? covariance_json(c.fit) : nlohmann::json();
     e["ci95"] = ci95_json(c.fit);
     e["dof"] = c.fit.dof;
+    e["goodness"] = goodness_json(c.fit.goodness);
     e["at_bound"] = ab;
     e["at_upper_bound"] = au;
     e["poor_fit"] = c.poor_fit;
@@ -221,7 +232,9 @@ nlohmann::json calibration_report(const CalibrationResult& r) {
     curves.push_back(e);
   }
   j["curves"] = curves;
-  j["warnings"] = r.warnings;
+  std::vector<std::string> warnings = r.warnings;
+  for (std::string& w : correlation_warnings(r)) warnings.push_back(std::move(w));
+  j["warnings"] = warnings;
   if (r.has_model_selection) j["model_selection"] = model_selection_json(r.model_selection);
   if (!r.has_family) return j;
   j["regression_on_kappa50_nrmse"] = nrmse_json(r.stage2);
@@ -285,6 +298,8 @@ std::string calibration_summary(const CalibrationResult& r) {
     if (!c.fit.covariance_available && !c.fit.covariance_message.empty()) s += "; covariance: " + c.fit.covariance_message;
     s += "\n";
   }
+  s += "stage 1 goodness of fit (weighted; reduced chi^2 is the residual variance, the weights being relative)\n";
+  for (const CurveResult& c : r.curves) s += fmt::format("  {:<16} {}\n", c.label, goodness_text(c.fit.goodness));
   s += "regression NRMSE %         on kappa'50 (paper)     on k (paper)   (stages 2 and 3)\n";
   for (int i = 0; i < kP; ++i) {
     const bool published = i < 5;
@@ -321,7 +336,29 @@ std::string calibration_summary(const CalibrationResult& r) {
   s += fmt::format("Theorem 1 holds on k in [1, {}]; kappa' rises with k for s >= {:.3f} (min d kappa'/dk {:.3g})\n",
                    r.calibration.n, r.check.monotone_from_slip, r.check.min_dkappa_dk);
   for (const std::string& w : r.warnings) s += "warning: " + w + "\n";
+  for (const std::string& w : correlation_warnings(r)) s += "warning: " + w + "\n";
   return s;
+}
+
+std::vector<std::string> correlation_warnings(const CalibrationResult& r) {
+  std::vector<std::string> out;
+  for (const CurveResult& c : r.curves) {
+    if (!c.fit.covariance_available) continue;
+    std::string pairs;
+    for (int i = 0; i < kP; ++i)
+      for (int j = i + 1; j < kP; ++j) {
+        const double rho = c.fit.correlation[i][j];
+        if (!c.fit.std_error[i] || !c.fit.std_error[j] || !(std::fabs(rho) > kHighCorrelation)) continue;
+        pairs += fmt::format("{}{}-{} {:.4f}", pairs.empty() ? "" : ", ", runtime::kParamNames[i],
+                             runtime::kParamNames[j], rho);
+      }
+    if (pairs.empty()) continue;
+    out.push_back(fmt::format("curve '{}': parameters correlated beyond |r| = {} ({}): the points hardly tell them "
+                              "apart, so their standard errors are large and each may move far with little change "
+                              "of the curve; fix one (--fix) or add points where they differ",
+                              c.label, kHighCorrelation, pairs));
+  }
+  return out;
 }
 
 void write_calibration_plots(const CalibrationResult& r, const CurveSet& set,

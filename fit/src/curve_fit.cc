@@ -638,6 +638,10 @@ bool CurveFitOptions::IsValid(std::string* error) const {
       if (!(std::isfinite((*start)[i]) && (*start)[i] >= 0.0))
         return refuse(error, "the start parameters must be finite and >= 0");
   }
+  for (int i = 0; i < kP; ++i) {
+    if (user_start[i] && !(std::isfinite(*user_start[i]) && *user_start[i] >= 0.0))
+      return refuse(error, (std::string("the start value of ") + runtime::kParamNames[i] + " must be finite and >= 0").c_str());
+  }
   return true;
 }
 
@@ -687,6 +691,18 @@ double curve_nrmse(const Params& q, const std::vector<double>& slip,
   return range > 0.0 ? rmse / range : std::numeric_limits<double>::infinity();
 }
 
+namespace {
+
+// The user's start values over `base` (the others), within the bounds; none without any.
+std::optional<Params> user_start(const CurveFitOptions& o, Params base, const Box& box) {
+  if (std::none_of(o.user_start.begin(), o.user_start.end(), [](const auto& v) { return v.has_value(); })) return {};
+  for (int i = 0; i < kP; ++i)
+    if (o.user_start[i]) base[i] = *o.user_start[i];
+  return box.clamp(base);
+}
+
+}  // namespace
+
 CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<double>& kappa_prime,
                           const std::vector<double>& weights, const CurveFitOptions& options) {
   CurveFitSummary out;
@@ -720,6 +736,10 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
     // Random starts before the simpler and the continuity start, which win ties.
     for (const Candidate& c : random_candidates(pts, box, options.random_starts, options.seed)) starts.push_back(c);
     if (std::isfinite(g.single.sse)) starts.push_back(g.single);
+    if (const auto q = user_start(options, g.starts.empty() ? kPolishOnlyStart : g.starts.front().q, box)) {
+      const bool single = q->b1 == 0.0 || (q->c1 == 0.0 && box.lo[runtime::kB1] == 0.0);
+      starts.push_back({*q, single, project(pts, point_sums(pts), q->b0, q->b1, single, box).sse});
+    }
     if (options.start) {
       const Params q = box.clamp(*options.start);
       const bool single = q.b1 == 0.0 || (q.c1 == 0.0 && box.lo[runtime::kB1] == 0.0);
@@ -729,6 +749,7 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
   } else {
     const Params q = box.clamp(options.start.value_or(kPolishOnlyStart));
     starts.push_back({q, q.b1 == 0.0});
+    if (const auto u = user_start(options, q, box)) starts.push_back({*u, u->b1 == 0.0});
   }
 
   bool have = false;
@@ -807,8 +828,25 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
     out.message = "stationary at the iteration limit (the cost changed by less than 1e-10 of itself "
                   "over the last " + std::to_string(kStationaryWindow) + " iterations): " + out.message;
   }
-  if (out.usable()) fill_covariance(d, options, out);
+  if (out.usable()) {
+    fill_covariance(d, options, out);
+    out.goodness = goodness_of_fit(best_sse, kappa_prime, weights, out.num_points - out.dof);
+  }
   return out;
+}
+
+GoodnessOfFit goodness_of_fit(double rss, const std::vector<double>& y, const std::vector<double>& w, int parameters) {
+  GoodnessOfFit g;
+  const Data d{y, y, w};
+  double sum_w = 0.0, sum_wy = 0.0;
+  for (std::size_t j = 0; j < y.size(); ++j) sum_w += d.weight(j), sum_wy += d.weight(j) * y[j];
+  double tss = 0.0;
+  for (std::size_t j = 0; j < y.size(); ++j) tss += d.weight(j) * (y[j] - sum_wy / sum_w) * (y[j] - sum_wy / sum_w);
+  const double n = static_cast<double>(y.size()), dof = n - parameters;
+  if (tss > 0.0) g.r2 = 1.0 - rss / tss;
+  if (tss > 0.0 && dof > 0.0) g.adjusted_r2 = 1.0 - (1.0 - g.r2) * (n - 1.0) / dof;
+  if (dof > 0.0) g.reduced_chi2 = rss / dof;
+  return g;
 }
 
 std::string CurveFitSummary::brief_report() const {

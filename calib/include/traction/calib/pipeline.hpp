@@ -49,6 +49,7 @@
 #include <array>
 #include <functional>
 #include <stdexcept>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -87,6 +88,8 @@ struct CalibrationOptions {
   // The per-curve fits' options; fit.solver (the stopping rules, max_iterations) also
   // rules each Levenberg-Marquardt run of the joint method.
   fit::CurveFitOptions fit;
+  // Start values of single curves by label, over fit.user_start (calibrate --start 'L:b0=8').
+  std::map<std::string, std::array<std::optional<double>, runtime::kParamCount>> curve_start;
   std::function<void(const std::string&)> progress;  // one line per step; may be empty
 };
 
@@ -142,6 +145,7 @@ struct ModelScore {
   double rss = 0.0;
   double nrmse = 0.0;         // sqrt(RSS / sum w) / (max kappa' - min kappa' over all points)
   double aic = 0.0, aicc = 0.0, bic = 0.0;
+  fit::GoodnessOfFit goodness;  // of the family on all points, with p = parameters
   double max_abs_residual = 0.0;
   double mean_residual = 0.0;  // weighted mean: a model that misses the level has it far from 0
   // Durbin-Watson statistic of the weighted residuals sqrt(w) r in slip order within

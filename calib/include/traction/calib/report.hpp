@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "traction/calib/pipeline.hpp"
 
@@ -22,8 +23,21 @@ namespace traction::calib {
 // n_curves, subparameters, kappa50_range, family_check, warnings, published.
 nlohmann::json calibration_report(const CalibrationResult& r);
 
-// Human summary: per-curve fit quality and the regression NRMSE beside the paper's.
+// Human summary: per-curve fit quality (NRMSE, R^2, adjusted R^2, reduced chi^2) and
+// the regression NRMSE beside the paper's, ending with the warnings (those of the run
+// and correlation_warnings).
 std::string calibration_summary(const CalibrationResult& r);
+
+// R^2, adjusted R^2 and reduced chi^2 as report keys {r2, adjusted_r2, reduced_chi2}
+// (null where undefined) and as one line of text.
+nlohmann::json goodness_json(const fit::GoodnessOfFit& g);
+std::string goodness_text(const fit::GoodnessOfFit& g);
+
+// |r| above which two parameters of a curve fit are reported as correlated.
+inline constexpr double kHighCorrelation = 0.99;
+// One warning per pair of a curve's parameters with a standard error whose correlation
+// exceeds kHighCorrelation in magnitude: the data hardly identify them separately.
+std::vector<std::string> correlation_warnings(const CalibrationResult& r);
 
 // fits.png (points, fitted curves, residuals), family.png (the n-curve family over the
 // reference points), parameters.png (each parameter against kappa'50 with its

@@ -111,15 +111,36 @@ struct CurveFitOptions {
   // polished, the best kept. 0: the search alone (deterministic without a seed).
   int random_starts = 0;
   std::uint64_t seed = kDefaultSeed;
+  // The user's start values (scipy's p0, lmfit's initial values), any subset: one more
+  // start of the polish, at these values and, for the others, at the start search's best
+  // cell (without the search: at the polish-only start); refined and polished like every
+  // start, and the best fit kept, so a start can only lower the cost. Finite and >= 0.
+  std::array<std::optional<double>, kP> user_start{};
 
   // True when the solver's rules are valid, loss_scale is finite and positive, every
   // bound is >= 0 and not NaN, lower <= upper (also in the order b1 <= b0), the upper
   // bounds of c0, b0, c1, b1 are finite, a fixed value is finite and within its bounds,
 // random_starts is in [0, 10000]
-  // and a start, if given, is finite and >= 0; else
+  // and a start and the user's start values, if given, are finite and >= 0; else
   // false with the reason in *error (when error is not null).
   bool IsValid(std::string* error) const;
 };
+
+// The fit statistics users of curve_fit, lmfit and MATLAB's Curve Fitting Toolbox read,
+// with weights w_j (relative, mean 1) and p free parameters over N points:
+//   R^2 = 1 - sum w r^2 / sum w (y - ybar_w)^2           (ybar_w the weighted mean)
+//   adjusted R^2 = 1 - (1 - R^2) (N - 1) / (N - p)
+//   reduced chi^2 = sum w r^2 / (N - p)   (the residual variance: the weights are relative,
+//                                          so it is not compared with 1 as with absolute sigma)
+// NaN where undefined (N <= p, or y constant).
+struct GoodnessOfFit {
+  double r2 = std::numeric_limits<double>::quiet_NaN();
+  double adjusted_r2 = std::numeric_limits<double>::quiet_NaN();
+  double reduced_chi2 = std::numeric_limits<double>::quiet_NaN();
+};
+// From the weighted residual sum of squares `rss` of a fit with `parameters` free
+// parameters to y (weights w, empty: all 1).
+GoodnessOfFit goodness_of_fit(double rss, const std::vector<double>& y, const std::vector<double>& w, int parameters);
 
 struct CurveFitSummary {
   static constexpr int kP = runtime::kParamCount;
@@ -153,6 +174,7 @@ struct CurveFitSummary {
   double final_cost = 0.0;
   double rmse = 0.0;               // sqrt(sum w r^2 / sum w), sqrt(sum r^2 / N) unweighted
   double nrmse = 0.0;              // eq. (20): rmse / (max kappa' - min kappa')
+  GoodnessOfFit goodness;          // R^2, adjusted R^2, reduced chi^2 with p = N - dof (usable fits)
 
   bool usable() const noexcept {
     return termination == Termination::kConverged || termination == Termination::kNoConvergence;
