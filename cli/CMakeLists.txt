@@ -9,6 +9,7 @@ add_library(calibrate_cli OBJECT
   calibration_source.cc
   cmd_calibrate.cc
   cmd_reference.cc
+  cmd_eval.cc
   cmd_field.cc
   cmd_setpoint.cc
   cmd_setpoint_plots.cc

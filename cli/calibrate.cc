@@ -289,6 +289,24 @@ CLI::App* add_field(CLI::App& app, traction::cli::FieldArgs& field_args) {
   return field;
 }
 
+CLI::App* add_eval(CLI::App& app, traction::cli::EvalArgs& ev) {
+  CLI::App* eval = app.add_subcommand(
+      "eval", "print kappa'(s) of a family member (--k) or of a report's stored reference curve (--curve) as CSV");
+  add_calibration(eval, ev.calibration);
+  CLI::Option* k = eval->add_option("--k", ev.k, "curve index of the family member, in [1, n]")->check(finite_in(-1e9, 1e9));
+  CLI::Option* curve = eval->add_option("--curve", ev.curve, "label of a stored curve (--calibration REPORT.json)");
+  k->excludes(curve);
+  eval->add_option("--slip", ev.slip, "slips to evaluate at, comma separated fractions (0,0.01,0.02)")
+      ->required()
+      ->delimiter(',')
+      ->check(finite_in(0.0, 1.0));
+  eval->add_flag("-q,--quiet", ev.quiet, "no notes on stderr");
+  eval->callback([eval] {
+    if (eval->count("--k") + eval->count("--curve") == 0) throw CLI::ValidationError("eval needs --k K or --curve LABEL");
+  });
+  return eval;
+}
+
 CLI::App* add_simulate(CLI::App& app, traction::cli::SimulateArgs& sim) {
   CLI::App* simulate = app.add_subcommand(
       "simulate",
@@ -342,6 +360,8 @@ int main(int argc, char** argv) {
   CLI::App* setpoint_plots = add_setpoint_plots(app, spp);
   CLI::App* field = add_field(app, field_args);
   CLI::App* simulate = add_simulate(app, sim);
+  EvalArgs ev;
+  CLI::App* eval = add_eval(app, ev);
 
   // --version on every subcommand too.
   for (CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) sub->set_version_flag("--version", version);
@@ -366,6 +386,7 @@ int main(int argc, char** argv) {
   }
   if (*simulate) return run_simulate(sim);
   if (*reference) return run_reference(ref);
+  if (*eval) return run_eval(ev);
   if (*setpoint) return run_setpoint(sp);
   if (*setpoint_plots) return run_setpoint_plots(spp);
   if (cal.curves.empty()) {

@@ -121,6 +121,18 @@ struct FieldArgs {
 };
 int run_field(const FieldArgs& args);
 
+// calibrate eval [--calibration FILE] (--k K | --curve LABEL) --slip 0,0.01,...: CSV
+// slip,kappa_prime of a family member (with std_error when the table has a covariance)
+// or of a report's stored curve.
+struct EvalArgs {
+  std::string calibration;
+  double k = 0.0;
+  std::string curve;
+  std::vector<double> slip;
+  bool quiet = false;
+};
+int run_eval(const EvalArgs& args);
+
 // calibrate simulate --out-dir DIR [--scenario FILE.json] [--calibration FILE] | --print-scenario | --fit-soils
 struct SimulateArgs {
   std::string scenario;  // empty: the built-in paper scenario

@@ -198,6 +198,19 @@ CalibrationFile parse_report(const std::string& text, const std::string& name) {
     }
   }
   sub.finish();  // no row the model does not have
+  if (const nlohmann::json* curves = r.array("curves")) {
+    for (std::size_t c = 0; c < curves->size(); ++c) {
+      const std::string path = fmt::format("curves[{}]", c);
+      if (!(*curves)[c].is_object()) r.fail(path, "is not an object");
+      JsonReader e((*curves)[c], path, name);
+      StoredCurve sc;
+      if (!e.has("label")) e.fail(e.where("label"), "is missing");
+      e.string("label", sc.label);
+      JsonReader q(e.required_object("params"), e.child("params"), name);
+      for (int i = 0; i < kP; ++i) sc.params[i] = q.required_number(rt::kParamNames[i], 0.0, JsonReader::kInf);
+      f.curves.push_back(sc);
+    }
+  }
   parse_covariance(r, f);
   check(f, model, 0);
   return f;

@@ -18,6 +18,7 @@
 #include <array>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "traction/runtime/family.hpp"
 #include "traction/runtime/model.hpp"
@@ -37,8 +38,15 @@ struct SubparameterCovarianceMatrix {
   std::array<bool, kSubparameterCount> defined{};
 };
 
+// A reference curve's own fit as a report stores it (curves[].label, params).
+struct StoredCurve {
+  std::string label;
+  runtime::CurveParams<double> params{};
+};
+
 struct CalibrationFile {
   runtime::Calibration<double> calibration{};
+  std::vector<StoredCurve> curves;  // a report's per-curve fits; none in a header
   // From a report's subparameter_covariance when it holds one (the joint method's),
   // conditional on the reference curves' fitted indices (C_BB - C_Bk C_kk^-1 C_kB); a
   // header, a paper-method report or an older report has none: `covariance_message`

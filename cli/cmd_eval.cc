@@ -1,0 +1,78 @@
+// calibrate eval: kappa'(s) of a stored reference curve (by label, from a report) or of
+// a family member (by its index k), as CSV on stdout, for a spreadsheet or a plot. It
+// evaluates runtime::kappa_prime, the firmware's own model function.
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <exception>
+#include <string>
+
+#include "calibration_source.hpp"
+#include "commands.hpp"
+#include "traction/calib/delta_method.hpp"
+#include "traction/calib/errors.hpp"
+#include "traction/runtime/model.hpp"
+
+namespace traction::cli {
+
+namespace rt = traction::runtime;
+
+int run_eval(const EvalArgs& a) {
+  try {
+    const calib::CalibrationFile table = load_calibration(a.calibration);
+    std::string out;
+    if (!a.curve.empty()) {
+      const auto it = std::find_if(table.curves.begin(), table.curves.end(),
+                                   [&](const calib::StoredCurve& c) { return c.label == a.curve; });
+      if (it == table.curves.end()) {
+        std::string labels;
+        for (const calib::StoredCurve& c : table.curves) labels += (labels.empty() ? "" : ", ") + c.label;
+        throw calib::InputError(table.file, 0,
+                                table.curves.empty()
+                                    ? fmt::format("holds no stored curves (a {}): give --k for a family member, or "
+                                                  "--calibration REPORT.json of `calibrate --report`",
+                                                  table.format)
+                                    : fmt::format("holds no curve '{}'; its curves: {}", a.curve, labels));
+      }
+      out = "slip,kappa_prime\n";
+      for (double s : a.slip) out += fmt::format("{},{}\n", s, rt::kappa_prime(it->params, s));
+    } else {
+      const double n = table.calibration.n;
+      if (!(a.k >= 1.0 && a.k <= n)) {
+        throw calib::InputError(table.file, 0, fmt::format("--k {} is outside the family's curve indices [1, {}]", a.k, n));
+      }
+      const rt::CurveParams<double> q = table.calibration.params_at(a.k);
+      // The member's standard error from the subparameters' covariance (delta method),
+      // where the table has one.
+      calib::DeltaMethodResult se;
+      if (table.covariance) {
+        se = calib::delta_method(table.calibration, *table.covariance, [&](const rt::Calibration<double>& cal) {
+          std::vector<double> v;
+          for (double s : a.slip) v.push_back(rt::kappa_prime(cal.params_at(a.k), s));
+          return std::optional<std::vector<double>>(v);
+        });
+      }
+      out = se.available ? "slip,kappa_prime,std_error\n" : "slip,kappa_prime\n";
+      for (std::size_t j = 0; j < a.slip.size(); ++j) {
+        out += fmt::format("{},{}", a.slip[j], rt::kappa_prime(q, a.slip[j]));
+        out += se.available ? fmt::format(",{}\n", se.std_error[j]) : "\n";
+      }
+      if (!se.available && !a.quiet) {
+        std::fprintf(stderr, "calibrate eval: note: no standard error: %s\n",
+                     table.covariance ? se.message.c_str() : table.covariance_message.c_str());
+      }
+    }
+    std::fwrite(out.data(), 1, out.size(), stdout);
+    return 0;
+  } catch (const calib::InputError& e) {
+    std::fprintf(stderr, "calibrate: error: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "calibrate: error: %s\n", e.what());
+    return 1;
+  }
+}
+
+}  // namespace traction::cli
