@@ -1,0 +1,73 @@
+# Runs every fenced block of README.md and docs/*.md marked runnable, so that a doc
+# example cannot rot:
+#   ```sh runnable    run by bash -e in a scratch directory holding copies of data/ and
+#                     generated/, with `calibrate` (this build's) first on PATH;
+#   ```cpp runnable   a whole program: compiled with -std=c++17 -fno-exceptions -fno-rtti
+#                     -Wall -Wextra -Werror against the runtime and the committed table,
+#                     then run; it must exit 0.
+# -DSOURCE=source tree -DCALIBRATE=calibrate -DCXX=compiler -DWORKDIR=scratch
+# -DMIN_BLOCKS=n: fewer runnable blocks than that is a failure (a marker lost in an edit).
+cmake_minimum_required(VERSION 3.25)
+file(REMOVE_RECURSE "${WORKDIR}")
+file(MAKE_DIRECTORY "${WORKDIR}")
+file(GLOB docs "${SOURCE}/docs/*.md")
+list(PREPEND docs "${SOURCE}/README.md")
+get_filename_component(calibrate_dir "${CALIBRATE}" DIRECTORY)
+set(count 0)
+set(failures "")
+foreach(doc IN LISTS docs)
+  file(STRINGS "${doc}" lines ENCODING UTF-8)
+  file(RELATIVE_PATH where "${SOURCE}" "${doc}")
+  set(kind "")
+  set(line_no 0)
+  foreach(line IN LISTS lines)
+    math(EXPR line_no "${line_no} + 1")
+    if(kind STREQUAL "")
+      if(line MATCHES "^[ ]*```(sh|cpp) runnable[ ]*$")
+        set(kind "${CMAKE_MATCH_1}")
+        set(start ${line_no})
+        set(body "")
+      endif()
+      continue()
+    endif()
+    if(line MATCHES "^[ ]*```[ ]*$")
+      math(EXPR count "${count} + 1")
+      string(MAKE_C_IDENTIFIER "${where}_${start}" id)
+      set(dir "${WORKDIR}/${id}")
+      file(MAKE_DIRECTORY "${dir}")
+      if(kind STREQUAL "sh")
+        file(COPY "${SOURCE}/data" "${SOURCE}/generated" DESTINATION "${dir}")
+        file(WRITE "${dir}/block.sh" "set -e\n${body}")
+        execute_process(COMMAND ${CMAKE_COMMAND} -E env "PATH=${calibrate_dir}:$ENV{PATH}" bash "${dir}/block.sh"
+                        WORKING_DIRECTORY "${dir}" RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+      else()
+        file(WRITE "${dir}/block.cc" "${body}")
+        execute_process(COMMAND "${CXX}" -std=c++17 -fno-exceptions -fno-rtti -Wall -Wextra -Werror
+                                "-I${SOURCE}/runtime/include" "-I${SOURCE}/generated" block.cc -o block
+                        WORKING_DIRECTORY "${dir}" RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+        if(rc EQUAL 0)
+          execute_process(COMMAND "${dir}/block" WORKING_DIRECTORY "${dir}" RESULT_VARIABLE rc OUTPUT_VARIABLE out
+                          ERROR_VARIABLE err)
+        endif()
+      endif()
+      if(NOT rc EQUAL 0)
+        string(APPEND failures "${where}:${start}: the ${kind} block failed (${rc}):\n${body}\n--- output\n${out}${err}\n")
+      else()
+        message(STATUS "${where}:${start}: ${kind} block ok")
+      endif()
+      set(kind "")
+      continue()
+    endif()
+    string(APPEND body "${line}\n")
+  endforeach()
+  if(NOT kind STREQUAL "")
+    string(APPEND failures "${where}:${start}: a runnable block is not closed\n")
+  endif()
+endforeach()
+if(count LESS MIN_BLOCKS)
+  string(APPEND failures "only ${count} runnable block(s) found, expected at least ${MIN_BLOCKS}\n")
+endif()
+if(NOT failures STREQUAL "")
+  message(FATAL_ERROR "${failures}")
+endif()
+message(STATUS "${count} runnable doc blocks ran")
