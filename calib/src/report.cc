@@ -166,6 +166,20 @@ nlohmann::json goodness_json(const fit::GoodnessOfFit& g) {
           {"reduced_chi2", finite_or_null(g.reduced_chi2)}};
 }
 
+nlohmann::json band_json(const fit::CurveFitSummary& f, double s1) {
+  nlohmann::json slip = nlohmann::json::array(), fit = nlohmann::json::array(), se = nlohmann::json::array(),
+                 ci = nlohmann::json::array(), pi = nlohmann::json::array();
+  for (int j = 0; j <= kBandPoints; ++j) {
+    const double s = s1 * j / kBandPoints;
+    const std::optional<fit::CurveBand> b = fit::curve_band(f, s);
+    if (!b) return nullptr;
+    slip.push_back(s), fit.push_back(b->fit), se.push_back(b->std_error);
+    ci.push_back({b->confidence[0], b->confidence[1]});
+    pi.push_back({b->prediction[0], b->prediction[1]});
+  }
+  return {{"slip", slip}, {"fit", fit}, {"std_error", se}, {"confidence", ci}, {"prediction", pi}};
+}
+
 std::string goodness_text(const fit::GoodnessOfFit& g) {
   return fmt::format("R^2 {:.6f}, adjusted R^2 {:.6f}, reduced chi^2 {:.3g}", g.r2, g.adjusted_r2, g.reduced_chi2);
 }
@@ -220,6 +234,7 @@ nlohmann::json calibration_report(const CalibrationResult& r) {
     e["ci95"] = ci95_json(c.fit);
     e["dof"] = c.fit.dof;
     e["goodness"] = goodness_json(c.fit.goodness);
+    e["band95"] = band_json(c.fit, r.options.s1);
     e["at_bound"] = ab;
     e["at_upper_bound"] = au;
     e["poor_fit"] = c.poor_fit;
@@ -388,7 +403,8 @@ void write_calibration_plots(const CalibrationResult& r, const CurveSet& set,
     f->extra = slip_axis;
   }
   resid.extra += "set key off\nset arrow from graph 0,first 0 to graph 1,first 0 nohead lc rgb 'gray40'\n";
-  std::string fits_csv = provenance_comment() + "# slip and kappa' as fractions\ncurve,slip,kappa_prime,fitted,residual\n";
+  std::string fits_csv = provenance_comment() + "# slip and kappa' as fractions\ncurve,slip,kappa_prime,fitted,residual,"
+                         "ci95_lo,ci95_hi,pi95_lo,pi95_hi\n";
   int index = 0;
   for (const CurveResult& c : r.curves) {
     const ReferenceCurve& d = set.curve(c.label);
@@ -398,7 +414,11 @@ void write_calibration_plots(const CalibrationResult& r, const CurveSet& set,
     for (std::size_t j = 0; j < d.slip.size(); ++j) {
       const double f = runtime::kappa_prime(c.fit.params, d.slip[j]);
       res.push_back(d.kappa_prime[j] - f);
-      fits_csv += fmt::format("{},{},{},{},{}\n", c.label, d.slip[j], d.kappa_prime[j], f, res.back());
+      fits_csv += fmt::format("{},{},{},{},{}", c.label, d.slip[j], d.kappa_prime[j], f, res.back());
+      // The bands at the point (its own weight for the prediction); empty without a covariance.
+      const std::optional<fit::CurveBand> b = fit::curve_band(c.fit, d.slip[j], d.weight.empty() ? 1.0 : d.weight[j]);
+      fits_csv += b ? fmt::format(",{},{},{},{}\n", b->confidence[0], b->confidence[1], b->prediction[0], b->prediction[1])
+                    : std::string(",,,,\n");
     }
     Series points{"", percent(d.slip), d.kappa_prime, Style::kPoints};
     Series line{fmt::format("{} (NRMSE {:.2f} %)", c.label, 100.0 * c.fit.nrmse), sg_pct, fy, Style::kLines};

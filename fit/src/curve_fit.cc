@@ -835,6 +835,29 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
   return out;
 }
 
+std::optional<CurveBand> curve_band(const CurveFitSummary& f, double s, double weight) {
+  if (!f.covariance_available || f.dof < 1 || !(weight > 0.0) || !std::isfinite(f.goodness.reduced_chi2)) return {};
+  double g[kP] = {};
+  for (int i = 0; i < kP; ++i) {
+    if (!f.is_free(i)) continue;
+    const double h = 1e-6 * std::max(1.0, std::fabs(f.params[i]));
+    Params up = f.params, down = f.params;
+    up[i] += h, down[i] -= h;
+    g[i] = (runtime::kappa_prime(up, s) - runtime::kappa_prime(down, s)) / (2.0 * h);
+  }
+  double var = 0.0;
+  for (int i = 0; i < kP; ++i)
+    for (int j = 0; j < kP; ++j) var += g[i] * f.covariance[i][j] * g[j];
+  CurveBand b;
+  b.fit = runtime::kappa_prime(f.params, s);
+  b.std_error = std::sqrt(std::max(var, 0.0));
+  const double t = student_t_quantile(0.975, f.dof);
+  const double pred = std::sqrt(b.std_error * b.std_error + f.goodness.reduced_chi2 / weight);
+  b.confidence = {b.fit - t * b.std_error, b.fit + t * b.std_error};
+  b.prediction = {b.fit - t * pred, b.fit + t * pred};
+  return b;
+}
+
 GoodnessOfFit goodness_of_fit(double rss, const std::vector<double>& y, const std::vector<double>& w, int parameters) {
   GoodnessOfFit g;
   const Data d{y, y, w};

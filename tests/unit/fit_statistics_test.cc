@@ -201,4 +201,47 @@ TEST(FitStatistics, UserStartValuesStartAPolish) {
   EXPECT_NE(why.find("start value of b0"), std::string::npos) << why;
 }
 
+TEST(FitStatistics, BandsEqualTheClosedFormOfTheLinearModel) {
+  // With both rates held, kappa' = a0 - c0 e^(-b0 s) - c1 e^(-b1 s) is linear in
+  // (a0, c0, c1): ordinary least squares gives the bands in closed form,
+  //   SE(s) = sqrt(x^T s^2 (X^T X)^-1 x),  x = (1, -e^(-b0 s), -e^(-b1 s)).
+  const double b0 = 12.0, b1 = 2.0;
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> noise(0.0, 0.004);
+  std::vector<double> s, y;
+  for (int j = 0; j < 30; ++j) {
+    s.push_back(0.02 + 0.5 * j / 29.0);
+    y.push_back(0.7 - 0.45 * std::exp(-b0 * s.back()) - 0.2 * std::exp(-b1 * s.back()) + noise(rng));
+  }
+  fit::CurveFitOptions o;
+  o.fixed[rt::kB0] = b0;
+  o.fixed[rt::kB1] = b1;
+  const fit::CurveFitSummary f = fit::fit_curve(s, y, {}, o);
+  ASSERT_TRUE(f.usable() && f.covariance_available) << f.full_report();
+  const auto row = [&](double x) { return Eigen::Vector3d(1.0, -std::exp(-b0 * x), -std::exp(-b1 * x)); };
+  Eigen::MatrixXd X(static_cast<Eigen::Index>(s.size()), 3);
+  Eigen::VectorXd Y(static_cast<Eigen::Index>(s.size()));
+  for (std::size_t j = 0; j < s.size(); ++j) X.row(static_cast<Eigen::Index>(j)) = row(s[j]), Y(static_cast<Eigen::Index>(j)) = y[j];
+  const Eigen::Vector3d beta = (X.transpose() * X).ldlt().solve(X.transpose() * Y);
+  const double s2 = (Y - X * beta).squaredNorm() / (static_cast<double>(s.size()) - 3.0);
+  const Eigen::Matrix3d C = s2 * (X.transpose() * X).inverse();
+  const double t = fit::student_t_quantile(0.975, static_cast<int>(s.size()) - 3);
+  EXPECT_NEAR(t, 2.052, 1e-3);  // t_{0.975, 27}, printed tables
+  for (double x : {0.0, 0.05, 0.2, 0.5, 0.6}) {
+    const auto b = fit::curve_band(f, x);
+    ASSERT_TRUE(b.has_value());
+    const double fit_x = row(x).dot(beta), se = std::sqrt(row(x).dot(C * row(x))), pred = std::sqrt(se * se + s2);
+    EXPECT_NEAR(b->fit, fit_x, 1e-9) << x;
+    EXPECT_NEAR(b->std_error, se, 1e-6 * se) << x;
+    EXPECT_NEAR(b->confidence[0], fit_x - t * se, 1e-6 * se) << x;
+    EXPECT_NEAR(b->confidence[1], fit_x + t * se, 1e-6 * se) << x;
+    EXPECT_NEAR(b->prediction[0], fit_x - t * pred, 1e-6 * pred) << x;
+    EXPECT_NEAR(b->prediction[1], fit_x + t * pred, 1e-6 * pred) << x;
+  }
+  // A point of weight 4 has a quarter of the residual variance.
+  const auto heavy = fit::curve_band(f, 0.2, 4.0);
+  const double se = std::sqrt(row(0.2).dot(C * row(0.2)));
+  EXPECT_NEAR(heavy->prediction[1] - heavy->fit, t * std::sqrt(se * se + s2 / 4.0), 1e-6 * se);
+}
+
 }  // namespace

@@ -33,6 +33,12 @@ std::string calibration_summary(const CalibrationResult& r);
 nlohmann::json goodness_json(const fit::GoodnessOfFit& g);
 std::string goodness_text(const fit::GoodnessOfFit& g);
 
+// A curve fit's 95 % confidence and prediction bands (fit::curve_band) at kBandPoints + 1
+// slips over [0, s1], as the report's key band95 {slip, fit, std_error, confidence,
+// prediction} (pairs [lo, hi]); null without a covariance.
+inline constexpr int kBandPoints = 50;
+nlohmann::json band_json(const fit::CurveFitSummary& f, double s1);
+
 // |r| above which two parameters of a curve fit are reported as correlated.
 inline constexpr double kHighCorrelation = 0.99;
 // One warning per pair of a curve's parameters with a standard error whose correlation

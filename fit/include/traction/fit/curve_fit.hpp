@@ -191,6 +191,19 @@ struct CurveFitSummary {
   std::string full_report() const;   // parameters with errors, bounds, solver facts
 };
 
+// 95 % bands of a fitted curve at slip s, by the delta method on the covariance C of
+// the free parameters (scipy/lmfit's linearised bands): with g = d kappa'(s; q)/dq by
+// central differences of runtime::kappa_prime (the one model function),
+//   confidence  kappa'(s) -+ t SE,                 SE = sqrt(g^T C g)  (where the curve is)
+//   prediction  kappa'(s) -+ t sqrt(SE^2 + s^2/w)  (where a new point of weight w falls;
+//                                                   s^2 = reduced chi^2, the residual variance)
+// t = t_{0.975, dof}. None without a covariance.
+struct CurveBand {
+  double fit = 0.0, std_error = 0.0;
+  std::array<double, 2> confidence{}, prediction{};
+};
+std::optional<CurveBand> curve_band(const CurveFitSummary& f, double s, double weight = 1.0);
+
 // Fits eq. (17) to (slip[j], kappa_prime[j]), optional weights w_j > 0 (empty: all 1),
 // the inverse variances of the points up to a common factor: a point of weight 2 is
 // the same fit as the point given twice.
