@@ -1,5 +1,6 @@
-// calibrate eval: kappa'(s) of a stored reference curve (by label, from a report) or of
-// a family member (by its index k), as CSV on stdout, for a spreadsheet or a plot. It
+// calibrate eval: kappa'(s) of a stored reference curve (by label, from a report; with
+// its 95 % confidence and prediction bands) or of a family member (by its index k; with
+// its delta-method standard error), as CSV on stdout, for a spreadsheet or a plot. It
 // evaluates runtime::kappa_prime, the firmware's own model function.
 
 #include <fmt/format.h>
@@ -13,6 +14,7 @@
 #include "commands.hpp"
 #include "traction/calib/delta_method.hpp"
 #include "traction/calib/errors.hpp"
+#include "traction/fit/curve_fit.hpp"
 #include "traction/runtime/model.hpp"
 
 namespace traction::cli {
@@ -36,8 +38,22 @@ int run_eval(const EvalArgs& a) {
                                                   table.format)
                                     : fmt::format("holds no curve '{}'; its curves: {}", a.curve, labels));
       }
-      out = "slip,kappa_prime\n";
-      for (double s : a.slip) out += fmt::format("{},{}\n", s, rt::kappa_prime(it->params, s));
+      // Its 95 % bands from the fit's covariance as the report keeps it (fit::curve_band).
+      fit::CurveFitSummary f;
+      f.params = it->params;
+      f.covariance_available = it->has_covariance;
+      f.covariance = it->covariance;
+      f.dof = it->dof;
+      f.goodness.reduced_chi2 = it->reduced_chi2;
+      for (int i = 0; i < rt::kParamCount; ++i) f.at_bound[i] = !it->free[i];
+      out = it->has_covariance ? "slip,kappa_prime,std_error,ci95_lo,ci95_hi,pi95_lo,pi95_hi\n" : "slip,kappa_prime\n";
+      for (double s : a.slip) {
+        const std::optional<fit::CurveBand> b = fit::curve_band(f, s);
+        out += b ? fmt::format("{},{},{},{},{},{},{}\n", s, b->fit, b->std_error, b->confidence[0], b->confidence[1],
+                               b->prediction[0], b->prediction[1])
+                 : fmt::format("{},{}\n", s, rt::kappa_prime(it->params, s));
+      }
+      if (!it->has_covariance && !a.quiet) std::fprintf(stderr, "calibrate eval: note: the report has no covariance of this curve: no bands\n");
     } else {
       const double n = table.calibration.n;
       if (!(a.k >= 1.0 && a.k <= n)) {

@@ -156,6 +156,33 @@ void parse_covariance(JsonReader& r, CalibrationFile& f) {
   f.covariance = m;
 }
 
+// A stored curve's covariance {"b0": {"c0": ...}} (null off the free parameters), dof and
+// goodness.reduced_chi2, for its bands; a curve without them keeps has_covariance false.
+void read_stored_covariance(const nlohmann::json& curve, const JsonReader& e, StoredCurve& sc) {
+  const auto cov = curve.find("covariance");
+  const auto dof = curve.find("dof");
+  const auto goodness = curve.find("goodness");
+  if (cov == curve.end() || !cov->is_object() || dof == curve.end() || !dof->is_number_integer() ||
+      goodness == curve.end() || !goodness->is_object() || !goodness->contains("reduced_chi2") ||
+      !(*goodness)["reduced_chi2"].is_number())
+    return;
+  for (int i = 0; i < kP; ++i) {
+    const auto row = cov->find(rt::kParamNames[i]);
+    if (row == cov->end() || !row->is_object()) e.fail(e.where("covariance"), fmt::format("has no row {}", rt::kParamNames[i]));
+    for (int k = 0; k < kP; ++k) {
+      const auto x = row->find(rt::kParamNames[k]);
+      if (x == row->end() || x->is_null()) continue;
+      if (!x->is_number() || !std::isfinite(x->get<double>()))
+        e.fail(e.where("covariance"), fmt::format("[{}][{}] is not a finite number", rt::kParamNames[i], rt::kParamNames[k]));
+      sc.covariance[i][k] = x->get<double>();
+      if (i == k) sc.free[i] = true;
+    }
+  }
+  sc.dof = dof->get<int>();
+  sc.reduced_chi2 = (*goodness)["reduced_chi2"].get<double>();
+  sc.has_covariance = sc.dof > 0 && std::isfinite(sc.reduced_chi2) && sc.reduced_chi2 >= 0.0;
+}
+
 // ---- the JSON report of `calibrate --report` ----
 // Only the keys that make the family are read; a report holds many more.
 
@@ -208,6 +235,7 @@ CalibrationFile parse_report(const std::string& text, const std::string& name) {
       e.string("label", sc.label);
       JsonReader q(e.required_object("params"), e.child("params"), name);
       for (int i = 0; i < kP; ++i) sc.params[i] = q.required_number(rt::kParamNames[i], 0.0, JsonReader::kInf);
+      read_stored_covariance((*curves)[c], e, sc);
       f.curves.push_back(sc);
     }
   }

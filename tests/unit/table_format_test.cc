@@ -224,6 +224,25 @@ TEST(TableFormat, LogUnitsInTheHeaderAreConvertedToSi) {
   }
 }
 
+TEST(TableFormat, LogColumnsRenamedByOptions) {
+  const SimVehicle sim;
+  const calib::FieldData ref = read(write_log(sim, kSiHeader, ',', si, "si"), sim);
+  std::string header = kSiHeader;
+  header.replace(header.find("speed"), 5, "v_radar");
+  header.replace(0, 4, "t");
+  const std::string path = write_log(sim, header, ',', si, "renamed");
+  const auto cfg = sim.config(0.0);
+  calib::FieldDataOptions o;
+  EXPECT_THROW(calib::read_field_data(path, calib::FieldFormat::kLog, &cfg, o), calib::InputError);
+  std::string why;
+  ASSERT_TRUE(calib::parse_column_names("time=T,speed=V_Radar", o.table.columns, why)) << why;
+  const calib::FieldData d = calib::read_field_data(path, calib::FieldFormat::kAuto, &cfg, o);  // t is the time: a log
+  std::filesystem::remove(path);
+  EXPECT_EQ(d.format, "log");
+  EXPECT_EQ(d.slip, ref.slip);
+  EXPECT_EQ(d.kappa, ref.kappa);
+}
+
 TEST(TableFormat, LogErrorsNameTheUnitThatIsProbablyWrong) {
   SimVehicle sim;
   for (double& s : sim.slip) s = 0.35;  // a hard pull: v / (omega r0) near its lower end

@@ -38,10 +38,16 @@ struct SubparameterCovarianceMatrix {
   std::array<bool, kSubparameterCount> defined{};
 };
 
-// A reference curve's own fit as a report stores it (curves[].label, params).
+// A reference curve's own fit as a report stores it: curves[].label, params, and where
+// the fit had one its covariance (over the free parameters), dof and reduced chi^2.
 struct StoredCurve {
   std::string label;
   runtime::CurveParams<double> params{};
+  bool has_covariance = false;
+  std::array<std::array<double, runtime::kParamCount>, runtime::kParamCount> covariance{};
+  std::array<bool, runtime::kParamCount> free{};  // has a row in the covariance
+  int dof = 0;
+  double reduced_chi2 = 0.0;
 };
 
 struct CalibrationFile {
