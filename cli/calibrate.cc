@@ -22,6 +22,7 @@
 #include "commands.hpp"
 #include "traction/calib/version.hpp"
 #include "traction/calib/number.hpp"
+#include "traction/calib/pipeline.hpp"
 
 namespace {
 
@@ -116,6 +117,18 @@ void add_calibration(CLI::App* sub, std::string& path) {
       ->check(CLI::ExistingFile);
 }
 
+// --slip-unit and --columns of a command that reads a table (table_format.hpp); checked
+// by table_options before anything is read.
+void add_table_options(CLI::App* sub, std::string& slip_unit, std::string& columns, const std::string& names) {
+  sub->add_option("--slip-unit", slip_unit,
+                  "unit of the slip column: percent or fraction; default: as the header says ('slip [%]' is "
+                  "percent), else a fraction")
+      ->check(CLI::IsMember({"percent", "fraction"}));
+  sub->add_option("--columns", columns,
+                  "names of the file's columns where they are not the documented ones (" + names +
+                      "), e.g. curve=Soil,slip=Slip; compared in any case, without the unit");
+}
+
 // The main job's options, on the root command (no subcommand).
 void add_calibrate(CLI::App& app, traction::cli::CalibrateArgs& cal) {
   app.add_option("--curves", cal.curves,
@@ -161,6 +174,10 @@ void add_calibrate(CLI::App& app, traction::cli::CalibrateArgs& cal) {
                  "table as plain C data (float) for <traction/c/traction.h>")
       ->check(CLI::IsMember({"cpp", "c"}))
       ->capture_default_str();
+  app.add_option("--start", cal.start,
+                 "start values of the curve fits (scipy's p0), e.g. b0=8,c0=0.6 for every curve or 'Bn=7:b0=8' for "
+                 "one; one more start of the polish besides the start search, the best fit kept; repeatable");
+  add_table_options(&app, cal.slip_unit, cal.columns, "curve, slip, kappa_prime, weight");
   app.add_flag("-q,--quiet", cal.quiet, "no progress or summary on stdout");
 }
 
@@ -284,8 +301,28 @@ CLI::App* add_field(CLI::App& app, traction::cli::FieldArgs& field_args) {
       "add the fitted kappa'-curve (50 points over 0..s1) to a curves CSV for `calibrate --curves`");
   field->add_option("--label", field_args.label, "curve label for --append-to-curves")->needs(append);
   append->needs(field->get_option("--label"));
+  add_table_options(field, field_args.slip_unit, field_args.columns,
+                    "points: slip, kappa, weight; logs: time, torque_rl, ..., speed, ...");
   field->add_flag("-q,--quiet", field_args.quiet, "no summary on stdout");
   return field;
+}
+
+CLI::App* add_eval(CLI::App& app, traction::cli::EvalArgs& ev) {
+  CLI::App* eval = app.add_subcommand(
+      "eval", "print kappa'(s) of a family member (--k) or of a report's stored reference curve (--curve) as CSV");
+  add_calibration(eval, ev.calibration);
+  CLI::Option* k = eval->add_option("--k", ev.k, "curve index of the family member, in [1, n]")->check(finite_in(-1e9, 1e9));
+  CLI::Option* curve = eval->add_option("--curve", ev.curve, "label of a stored curve (--calibration REPORT.json)");
+  k->excludes(curve);
+  eval->add_option("--slip", ev.slip, "slips to evaluate at, comma separated fractions (0,0.01,0.02)")
+      ->required()
+      ->delimiter(',')
+      ->check(finite_in(0.0, 1.0));
+  eval->add_flag("-q,--quiet", ev.quiet, "no notes on stderr");
+  eval->callback([eval] {
+    if (eval->count("--k") + eval->count("--curve") == 0) throw CLI::ValidationError("eval needs --k K or --curve LABEL");
+  });
+  return eval;
 }
 
 CLI::App* add_simulate(CLI::App& app, traction::cli::SimulateArgs& sim) {
@@ -361,6 +398,8 @@ int dispatch(int argc, char** argv) {
   CLI::App* setpoint_plots = add_setpoint_plots(app, spp);
   CLI::App* field = add_field(app, field_args);
   CLI::App* simulate = add_simulate(app, sim);
+  EvalArgs ev;
+  CLI::App* eval = add_eval(app, ev);
 
   // --version on every subcommand too.
   for (CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) sub->set_version_flag("--version", version);
@@ -375,19 +414,31 @@ int dispatch(int argc, char** argv) {
     return kUsageError;
   }
 
-  if (*field) return run_field(field_args);
+  std::string why;
+  if (*field) {
+    if (traction::calib::TableOptions check; !traction::cli::table_options(field_args.slip_unit, field_args.columns, check, why)) {
+      std::fprintf(stderr, "calibrate: error: %s\nRun with --help for more information.\n", why.c_str());
+      return kUsageError;
+    }
+    return run_field(field_args);
+  }
   if (*simulate) return run_simulate(sim);
   if (*reference) return run_reference(ref);
+  if (*eval) return run_eval(ev);
   if (*setpoint) return run_setpoint(sp);
   if (*setpoint_plots) return run_setpoint_plots(spp);
-  std::string why;
   if (cal.curves.empty()) {
     std::fputs("calibrate: error: --curves FILE is required (or a subcommand)\nRun with --help for more information.\n",
                stderr);
     return kUsageError;
   }
   // --fix and --bounds together, before anything is read: a bad one is a usage error.
-  if (traction::fit::CurveFitOptions check; !traction::cli::apply_fit_controls(cal, check, why)) {
+  if (traction::calib::TableOptions check; !traction::cli::table_options(cal.slip_unit, cal.columns, check, why)) {
+    std::fprintf(stderr, "calibrate: error: %s\nRun with --help for more information.\n", why.c_str());
+    return kUsageError;
+  }
+  if (traction::calib::CalibrationOptions check;
+      !traction::cli::apply_fit_controls(cal, check.fit, why) || !traction::cli::apply_starts(cal, check.fit, check.curve_start, why)) {
     std::fprintf(stderr, "calibrate: error: %s\nRun with --help for more information.\n", why.c_str());
     return kUsageError;
   }

@@ -3,10 +3,14 @@
 // translation unit that sees CLI11) and calls one of these; each returns the process
 // exit code and reports problems on stderr.
 
+#include <array>
 #include <cstdint>
+#include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "traction/calib/table_format.hpp"
 #include "traction/fit/curve_fit.hpp"
 
 namespace traction::cli {
@@ -25,9 +29,23 @@ struct CalibrateArgs {
   int starts = 0;      // --starts: random Levenberg-Marquardt starts per curve fit
   std::uint64_t seed = fit::kDefaultSeed;
   std::string language = "cpp";  // cpp | c: the header's language
+  std::string slip_unit;  // --slip-unit percent|fraction; empty: as the header says
+  std::string columns;    // --columns curve=Soil,slip=Slip
+  std::vector<std::string> start;  // --start b0=8,c0=0.6 (every curve) or 'LABEL:b0=8' (one)
   bool quiet = false;
 };
 int run_calibrate(const CalibrateArgs& args);
+
+// Applies --start: values for every curve to fit.user_start, those of one curve
+// ('LABEL:NAME=VALUE,...') to `per_curve`; false with the reason on a bad item.
+bool apply_starts(const CalibrateArgs& args, fit::CurveFitOptions& options,
+                  std::map<std::string, std::array<std::optional<double>, runtime::kParamCount>>& per_curve,
+                  std::string& error);
+
+// --slip-unit and --columns of a command that reads a table (calibrate, field); false
+// with the reason, naming the option.
+bool table_options(const std::string& slip_unit, const std::string& columns, calib::TableOptions& options,
+                   std::string& error);
 
 // Applies --fix (NAME=VALUE,...) and --bounds (NAME=LO:HI,..., HI may be inf) to the
 // curve fits' options; false with the reason, naming the option, on an unknown name, a
@@ -103,9 +121,23 @@ struct FieldArgs {
   std::string plots;
   std::string append_to_curves;
   std::string label;
+  std::string slip_unit;  // points files: --slip-unit percent|fraction
+  std::string columns;    // --columns slip=Schlupf,... or time=t,speed=v_gnss,...
   bool quiet = false;
 };
 int run_field(const FieldArgs& args);
+
+// calibrate eval [--calibration FILE] (--k K | --curve LABEL) --slip 0,0.01,...: CSV
+// slip,kappa_prime of a family member (with std_error when the table has a covariance)
+// or of a report's stored curve.
+struct EvalArgs {
+  std::string calibration;
+  double k = 0.0;
+  std::string curve;
+  std::vector<double> slip;
+  bool quiet = false;
+};
+int run_eval(const EvalArgs& args);
 
 // calibrate simulate --out-dir DIR [--scenario FILE.json] [--calibration FILE] | --print-scenario | --fit-soils
 struct SimulateArgs {

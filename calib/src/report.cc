@@ -160,6 +160,30 @@ std::string model_selection_text(const ModelSelection& sel) {
 
 }  // namespace
 
+nlohmann::json goodness_json(const fit::GoodnessOfFit& g) {
+  return {{"r2", finite_or_null(g.r2)},
+          {"adjusted_r2", finite_or_null(g.adjusted_r2)},
+          {"reduced_chi2", finite_or_null(g.reduced_chi2)}};
+}
+
+nlohmann::json band_json(const fit::CurveFitSummary& f, double s1) {
+  nlohmann::json slip = nlohmann::json::array(), fit = nlohmann::json::array(), se = nlohmann::json::array(),
+                 ci = nlohmann::json::array(), pi = nlohmann::json::array();
+  for (int j = 0; j <= kBandPoints; ++j) {
+    const double s = s1 * j / kBandPoints;
+    const std::optional<fit::CurveBand> b = fit::curve_band(f, s);
+    if (!b) return nullptr;
+    slip.push_back(s), fit.push_back(b->fit), se.push_back(b->std_error);
+    ci.push_back({b->confidence[0], b->confidence[1]});
+    pi.push_back({b->prediction[0], b->prediction[1]});
+  }
+  return {{"slip", slip}, {"fit", fit}, {"std_error", se}, {"confidence", ci}, {"prediction", pi}};
+}
+
+std::string goodness_text(const fit::GoodnessOfFit& g) {
+  return fmt::format("R^2 {:.6f}, adjusted R^2 {:.6f}, reduced chi^2 {:.3g}", g.r2, g.adjusted_r2, g.reduced_chi2);
+}
+
 nlohmann::json calibration_report(const CalibrationResult& r) {
   nlohmann::json j;
   j["ok"] = r.ok;
@@ -209,6 +233,8 @@ nlohmann::json calibration_report(const CalibrationResult& r) {
     e["covariance"] = c.fit.covariance_available ? covariance_json(c.fit) : nlohmann::json();
     e["ci95"] = ci95_json(c.fit);
     e["dof"] = c.fit.dof;
+    e["goodness"] = goodness_json(c.fit.goodness);
+    e["band95"] = band_json(c.fit, r.options.s1);
     e["at_bound"] = ab;
     e["at_upper_bound"] = au;
     e["poor_fit"] = c.poor_fit;
@@ -221,7 +247,9 @@ nlohmann::json calibration_report(const CalibrationResult& r) {
     curves.push_back(e);
   }
   j["curves"] = curves;
-  j["warnings"] = r.warnings;
+  std::vector<std::string> warnings = r.warnings;
+  for (std::string& w : correlation_warnings(r)) warnings.push_back(std::move(w));
+  j["warnings"] = warnings;
   if (r.has_model_selection) j["model_selection"] = model_selection_json(r.model_selection);
   if (!r.has_family) return j;
   j["regression_on_kappa50_nrmse"] = nrmse_json(r.stage2);
@@ -285,6 +313,8 @@ std::string calibration_summary(const CalibrationResult& r) {
     if (!c.fit.covariance_available && !c.fit.covariance_message.empty()) s += "; covariance: " + c.fit.covariance_message;
     s += "\n";
   }
+  s += "stage 1 goodness of fit (weighted; reduced chi^2 is the residual variance, the weights being relative)\n";
+  for (const CurveResult& c : r.curves) s += fmt::format("  {:<16} {}\n", c.label, goodness_text(c.fit.goodness));
   s += "regression NRMSE %         on kappa'50 (paper)     on k (paper)   (stages 2 and 3)\n";
   for (int i = 0; i < kP; ++i) {
     const bool published = i < 5;
@@ -321,7 +351,29 @@ std::string calibration_summary(const CalibrationResult& r) {
   s += fmt::format("Theorem 1 holds on k in [1, {}]; kappa' rises with k for s >= {:.3f} (min d kappa'/dk {:.3g})\n",
                    r.calibration.n, r.check.monotone_from_slip, r.check.min_dkappa_dk);
   for (const std::string& w : r.warnings) s += "warning: " + w + "\n";
+  for (const std::string& w : correlation_warnings(r)) s += "warning: " + w + "\n";
   return s;
+}
+
+std::vector<std::string> correlation_warnings(const CalibrationResult& r) {
+  std::vector<std::string> out;
+  for (const CurveResult& c : r.curves) {
+    if (!c.fit.covariance_available) continue;
+    std::string pairs;
+    for (int i = 0; i < kP; ++i)
+      for (int j = i + 1; j < kP; ++j) {
+        const double rho = c.fit.correlation[i][j];
+        if (!c.fit.std_error[i] || !c.fit.std_error[j] || !(std::fabs(rho) > kHighCorrelation)) continue;
+        pairs += fmt::format("{}{}-{} {:.4f}", pairs.empty() ? "" : ", ", runtime::kParamNames[i],
+                             runtime::kParamNames[j], rho);
+      }
+    if (pairs.empty()) continue;
+    out.push_back(fmt::format("curve '{}': parameters correlated beyond |r| = {} ({}): the points hardly tell them "
+                              "apart, so their standard errors are large and each may move far with little change "
+                              "of the curve; fix one (--fix) or add points where they differ",
+                              c.label, kHighCorrelation, pairs));
+  }
+  return out;
 }
 
 void write_calibration_plots(const CalibrationResult& r, const CurveSet& set,
@@ -351,7 +403,8 @@ void write_calibration_plots(const CalibrationResult& r, const CurveSet& set,
     f->extra = slip_axis;
   }
   resid.extra += "set key off\nset arrow from graph 0,first 0 to graph 1,first 0 nohead lc rgb 'gray40'\n";
-  std::string fits_csv = provenance_comment() + "# slip and kappa' as fractions\ncurve,slip,kappa_prime,fitted,residual\n";
+  std::string fits_csv = provenance_comment() + "# slip and kappa' as fractions\ncurve,slip,kappa_prime,fitted,residual,"
+                         "ci95_lo,ci95_hi,pi95_lo,pi95_hi\n";
   int index = 0;
   for (const CurveResult& c : r.curves) {
     const ReferenceCurve& d = set.curve(c.label);
@@ -361,7 +414,11 @@ void write_calibration_plots(const CalibrationResult& r, const CurveSet& set,
     for (std::size_t j = 0; j < d.slip.size(); ++j) {
       const double f = runtime::kappa_prime(c.fit.params, d.slip[j]);
       res.push_back(d.kappa_prime[j] - f);
-      fits_csv += fmt::format("{},{},{},{},{}\n", c.label, d.slip[j], d.kappa_prime[j], f, res.back());
+      fits_csv += fmt::format("{},{},{},{},{}", c.label, d.slip[j], d.kappa_prime[j], f, res.back());
+      // The bands at the point (its own weight for the prediction); empty without a covariance.
+      const std::optional<fit::CurveBand> b = fit::curve_band(c.fit, d.slip[j], d.weight.empty() ? 1.0 : d.weight[j]);
+      fits_csv += b ? fmt::format(",{},{},{},{}\n", b->confidence[0], b->confidence[1], b->prediction[0], b->prediction[1])
+                    : std::string(",,,,\n");
     }
     Series points{"", percent(d.slip), d.kappa_prime, Style::kPoints};
     Series line{fmt::format("{} (NRMSE {:.2f} %)", c.label, 100.0 * c.fit.nrmse), sg_pct, fy, Style::kLines};
