@@ -48,7 +48,7 @@ bad_curves(label_quote "label_quote.csv:2: a quote opens a cell that is not clos
 bad_curves(label_comment "label_comment.csv:2: curve label has a comment delimiter")
 bad_curves(label_newline "label_newline.csv:2: a quote opens a cell that is not closed")
 bad_curves(extra_cell "extra_cell.csv:12: too many cells")
-refused_curves(crossing_family "crossing_family.csv: curves 'fast' \\(line 2\\) and 'slow' \\(line 22\\) cross")
+refused_curves(crossing_family "crossing_family.csv: curves 'fast' \\(line 2\\) and 'mid' \\(line 42\\) cross: .* 2 pairs cross .*; removing 'fast' leaves none")
 cli_case(bad_curves.missing_file nonzero "(does not exist|not found|cannot open)"
          --curves ${curves_dir}/no_such_file.csv --out @OUT@)
 cli_case(bad_out_dir nonzero "no_such_dir/x.hpp: directory .* does not exist"

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <iterator>
+#include <map>
 #include <limits>
 #include <numeric>
 #include <optional>
@@ -23,12 +24,25 @@ constexpr int kP = runtime::kParamCount;
 // Curves whose fits differ by at most this fraction of the largest kappa'50 anywhere on
 // the slips both have data at are one curve under two labels.
 constexpr double kSameCurveFraction = 1e-4;
-// Neighbouring curves cross when one lies below the other by more than this many times
-// the larger of their fit rmse and of the fitted curves' standard error there.
+// kappa'50 values closer than this fraction of their size are one value to the
+// regressions on kappa'50.
+constexpr double kSameKappa50Fraction = 1e-6;
+// Two curves cross when each lies above the other by more than this many times the
+// larger of their fit rmse and of the standard error of their difference (noise_between).
 constexpr double kCrossingResiduals = 3.0;
 // q_i(k) >= this fraction of the parameter's largest value on the curves: far above the
 // float rounding of b_i0 + b_i1 k + b_i2 k^2 (Family<float>::make checks q >= 0 too).
 constexpr double kParamMargin = 1e-4;
+// The acceptance rule of every family: at each reference curve's index its NRMSE on the
+// curve's points is at most kFollowFactor times the curve's own fit's plus kFollowMargin
+// (docs/calibration.md, "Acceptance"): loose enough for the paper's regressions on the
+// curves the paper's method was made for (the simulation's soils: 8 % on the softest),
+// far below the hundreds of percent of regressions across parameters that jump between
+// curves; between kFollowWarnMargin and kFollowMargin the family is kept with a warning.
+constexpr double kFollowFactor = 3.0;
+constexpr double kFollowMargin = 0.10;
+// Above kFollowFactor times the curve's fit plus this, an accepted family is flagged.
+constexpr double kFollowWarnMargin = 0.01;
 // Points per curve above which the joint fits run on slip bins.
 constexpr std::size_t kJointPoints = 512;
 // The joint method under the conditions handles up to this many curves.
@@ -45,6 +59,39 @@ class Refusal : public std::runtime_error {
 // kappa' at the largest measured slip: orders the curves before they are fitted.
 double last_value(const ReferenceCurve& c) { return c.kappa_prime.back(); }
 
+// Slip grid points on which the fitted curves are compared.
+constexpr int kGrid = 200;
+
+// The weight of point l of a curve (curves_csv.hpp): 1 without a weight column.
+double point_weight(const ReferenceCurve& d, std::size_t l) { return d.weight.empty() ? 1.0 : d.weight[l]; }
+
+// Residuals this far below the range of the data are its rounding (the same level at
+// which fit_curve calls two fits equally exact).
+constexpr double kRoundingFraction = 1e-9;
+
+// AICc of one curve's fit with k free parameters (the sum of squares floored at the
+// data's rounding, as in score_model); infinite when the points cannot pay for k.
+double curve_aicc(const ReferenceCurve& d, const fit::Params& q, int k) {
+  double rss = 0.0, sum_w = 0.0;
+  const auto [lo, hi] = std::minmax_element(d.kappa_prime.begin(), d.kappa_prime.end());
+  for (std::size_t l = 0; l < d.slip.size(); ++l) {
+    const double w = point_weight(d, l), e = d.kappa_prime[l] - runtime::kappa_prime(q, d.slip[l]);
+    rss += w * e * e;
+    sum_w += w;
+  }
+  const double floor = kRoundingFraction * (*hi - *lo);
+  rss = std::max(rss, sum_w * floor * floor);
+  const double n = static_cast<double>(d.slip.size());
+  if (!(rss > 0.0) || n - k - 1.0 <= 0.0) return std::numeric_limits<double>::infinity();
+  return n * std::log(rss / n) + 2.0 * k + 2.0 * k * (k + 1.0) / (n - k - 1.0);
+}
+
+// The parameters a fit estimates: those of the model the user did not fix.
+int free_parameters(const CalibrationOptions& o) {
+  int k = 0;
+  for (int i = 0; i < kP; ++i) k += runtime::model_fits(o.model, i) && !o.fit.fixed[i];
+  return k;
+}
 
 void fit_stage1(const CurveSet& set, const CalibrationOptions& o, CalibrationResult& r) {
   std::vector<std::size_t> order(set.curves.size());
@@ -94,24 +141,91 @@ void fit_stage1(const CurveSet& set, const CalibrationOptions& o, CalibrationRes
     one.fixed[runtime::kB1] = 0.0;
     one.start.reset();
     cr.one_exponential = fit::fit_curve(c.slip, c.kappa_prime, c.weight, one);
+    // The second exponential only where the data support it; otherwise its split from
+    // the first is arbitrary and jumps from curve to curve.
+    cr.stage1 = cr.fit.params;
+    const bool user_fixed_second = o.fit.fixed[runtime::kC1] || o.fit.fixed[runtime::kB1];
+    if (!user_fixed_second && cr.one_exponential.usable() && cr.fit.params.c1 > 0.0 && cr.fit.params.b1 > 0.0) {
+      const int k = free_parameters(o);
+      if (curve_aicc(c, cr.one_exponential.params, k - 2) <= curve_aicc(c, cr.fit.params, k) + kNoPreferenceAicc) {
+        cr.stage1 = cr.one_exponential.params;
+        cr.second_term_dropped = true;
+      }
+    }
     previous = cr.fit.params;
     ++done;
     if (o.progress) {
-      o.progress(fmt::format("stage 1 [{}/{}] {:<12} NRMSE {:.3f} %  kappa'50 {:.4f}  ({} LM iterations)",
+      o.progress(fmt::format("stage 1 [{}/{}] {:<12} NRMSE {:.3f} %  kappa'50 {:.4f}  ({} LM iterations{})",
                              done, set.curves.size(), c.label, 100.0 * cr.fit.nrmse, cr.kappa50,
-                             cr.fit.iterations));
+                             cr.fit.iterations, cr.second_term_dropped ? "; one exponential for stage 2" : ""));
     }
     r.curves.push_back(std::move(cr));
   }
+  // The level of each curve: its fit's mean over the slips where every curve has data
+  // (the whole [0, s1] when they share none).
+  double s_lo = 0.0, s_hi = o.s1;
+  for (const ReferenceCurve& c : set.curves) s_lo = std::max(s_lo, c.slip.front()), s_hi = std::min(s_hi, c.slip.back());
+  if (!(s_hi > s_lo)) s_lo = 0.0, s_hi = o.s1;
+  for (CurveResult& c : r.curves) {
+    double sum = 0.0;
+    for (int g = 0; g <= kGrid; ++g) sum += runtime::kappa_prime(c.fit.params, s_lo + (s_hi - s_lo) * g / kGrid);
+    c.level = sum / (kGrid + 1);
+  }
   std::stable_sort(r.curves.begin(), r.curves.end(),
-                   [](const CurveResult& a, const CurveResult& b) { return a.kappa50 < b.kappa50; });
+                   [](const CurveResult& a, const CurveResult& b) { return a.level < b.level; });
 }
+
+// What two fitted curves cannot tell apart at slip s: kCrossingResiduals times the
+// larger of their fit rmse and of the standard error of their difference (delta method,
+// where the covariances exist).
+double noise_between(const CurveResult& a, const CurveResult& b, double s) {
+  double var = 0.0;
+  for (const CurveResult* c : {&a, &b}) {
+    if (!c->fit.covariance_available) continue;
+    const auto d = runtime::curve_jet<runtime::kJetGradient>(c->fit.params, s);
+    for (int i = 0; i < kP; ++i)
+      for (int k = 0; k < kP; ++k)
+        if (c->fit.std_error[i] && c->fit.std_error[k])
+          var += d.dq[i] * d.dq[k] * c->fit.correlation[i][k] * *c->fit.std_error[i] * *c->fit.std_error[k];
+  }
+  return kCrossingResiduals * std::max(std::max(a.fit.rmse, b.fit.rmse), std::sqrt(std::max(var, 0.0)));
+}
+
+// kappa'50 is the paper's index wherever it orders the curves (in level order); where
+// two of them tie or are reversed, stage 2 regresses on the levels, and the result says
+// why. (An order inside the noise still orders: the family's kappa'(s1) then rises with k
+// as the paper builds it.)
+void choose_stage2_x(const CalibrationOptions& o, CalibrationResult& r) {
+  r.stage2_on_level = false;
+  r.stage2_reason.clear();
+  for (std::size_t j = 1; j < r.curves.size() && !r.stage2_on_level; ++j) {
+    const CurveResult& a = r.curves[j - 1];
+    const CurveResult& b = r.curves[j];
+    if (b.kappa50 - a.kappa50 <= kSameKappa50Fraction * std::max(std::fabs(a.kappa50), std::fabs(b.kappa50))) {
+      r.stage2_on_level = true;
+      r.stage2_reason = fmt::format(
+          "kappa'({}) does not order curves '{}' and '{}' ({:.6f} and {:.6f}; their noise there is {:.2g}), which "
+          "their levels do (mean kappa' {:.4f} and {:.4f}): stage 2 regresses on the levels instead of kappa'50",
+          o.s1, a.label, b.label, a.kappa50, b.kappa50, noise_between(a, b, o.s1), a.level, b.level);
+    }
+  }
+  for (CurveResult& c : r.curves) c.stage2_x = r.stage2_on_level ? c.level : c.kappa50;
+  if (r.stage2_on_level) r.warnings.push_back(r.stage2_reason);
+}
+
+// A pair of curves that cross: each lies above the other somewhere by more than their
+// noise explains.
+struct CrossingPair {
+  const CurveResult* a = nullptr;  // lower level
+  const CurveResult* b = nullptr;
+  double below = 0.0, below_s = 0.0, below_noise = 0.0;  // b below a by this much, at this slip
+  double above = 0.0, above_s = 0.0, above_noise = 0.0;  // b above a
+};
 
 // What the data must hold for any valid family to follow it, checked on the fitted
 // curves over a slip grid: distinct curves, kappa'(s1) > 0, and curves that do not
 // cross inside the look-up's slip range (beyond what their fit residuals explain).
-void check_data(const CurveSet& set, const CalibrationOptions& o, const CalibrationResult& r) {
-  constexpr int kGrid = 200;
+void check_data(const CurveSet& set, const CalibrationOptions& o, CalibrationResult& r) {
   auto at = [&](const CurveResult& c, double s) { return runtime::kappa_prime(c.fit.params, s); };
   auto where = [&](const CurveResult& c) { return fmt::format("'{}' (line {})", c.label, c.first_line); };
   for (const CurveResult& c : r.curves) {
@@ -121,12 +235,13 @@ void check_data(const CurveSet& set, const CalibrationOptions& o, const Calibrat
                                 set.file, where(c), o.s1, c.kappa50));
     }
   }
-  const double top = r.curves.back().kappa50;
+  double top = 0.0;
+  for (const CurveResult& c : r.curves) top = std::max(top, c.kappa50);
   // Two fits that differ by at most kSameCurveFraction * top everywhere have kappa'50
-  // within that of each other: only such neighbours in kappa'50 order are compared.
+  // within that of each other: only such pairs are compared.
   for (std::size_t a = 0; a < r.curves.size(); ++a) {
-    for (std::size_t b = a + 1; b < r.curves.size() && r.curves[b].kappa50 - r.curves[a].kappa50 <= kSameCurveFraction * top;
-         ++b) {
+    for (std::size_t b = a + 1; b < r.curves.size(); ++b) {
+      if (std::fabs(r.curves[b].kappa50 - r.curves[a].kappa50) > kSameCurveFraction * top) continue;
       const ReferenceCurve& da = set.curve(r.curves[a].label);
       const ReferenceCurve& db = set.curve(r.curves[b].label);
       const double s_lo = std::max(da.slip.front(), db.slip.front());
@@ -139,24 +254,15 @@ void check_data(const CurveSet& set, const CalibrationOptions& o, const Calibrat
         if (d > gap) gap = d, at_s = s;
       }
       if (gap <= kSameCurveFraction * top) {
+        const CurveResult& first = r.curves[a].first_line < r.curves[b].first_line ? r.curves[a] : r.curves[b];
+        const CurveResult& second = &first == &r.curves[a] ? r.curves[b] : r.curves[a];
         throw Refusal(fmt::format("{}: curves {} and {} hold the same curve (their fits differ by at most {:.2g}, at "
                                   "slip {:.3f}): a family needs distinct soils; remove one of them",
-                                  set.file, where(r.curves[a]), where(r.curves[b]), gap, at_s));
+                                  set.file, where(first), where(second), gap, at_s));
       }
     }
   }
-  for (std::size_t j = 1; j < r.curves.size(); ++j) {
-    const CurveResult& a = r.curves[j - 1];
-    const CurveResult& b = r.curves[j];
-    const double scale = std::max(std::fabs(a.kappa50), std::fabs(b.kappa50));
-    if (b.kappa50 - a.kappa50 <= 1e-6 * scale) {
-      throw Refusal(fmt::format("{}:{}: curves '{}' (line {}) and '{}' (line {}) have the same "
-                                "kappa'({}) = {:.6f}: the regressions on kappa'50 need distinct values",
-                                set.file, std::max(a.first_line, b.first_line), a.label, a.first_line, b.label,
-                                b.first_line, o.s1, a.kappa50));
-    }
-  }
-  // Crossings of neighbours in kappa'50 order, from where the runtime's look-up starts.
+  // Crossings, from where the runtime's look-up starts.
   const CurveResult& lo = r.curves.front();
   const CurveResult& hi = r.curves.back();
   const double full = at(hi, o.s1) - at(lo, o.s1);
@@ -168,61 +274,85 @@ void check_data(const CurveSet& set, const CalibrationOptions& o, const Calibrat
       break;
     }
   }
-  for (std::size_t j = 1; j < r.curves.size(); ++j) {
-    const CurveResult& a = r.curves[j - 1];
-    const CurveResult& b = r.curves[j];
-    // What the two fits cannot tell apart at s: their residual level, and where the
-    // covariance exists, the standard error of each fitted curve (delta method).
-    auto noise_at = [&](double s) {
-      double var = 0.0;
-      for (const CurveResult* c : {&a, &b}) {
-        if (!c->fit.covariance_available) continue;
-        const auto d = runtime::curve_jet<runtime::kJetGradient>(c->fit.params, s);
-        for (int i = 0; i < kP; ++i)
-          for (int k = 0; k < kP; ++k)
-            if (c->fit.std_error[i] && c->fit.std_error[k])
-              var += d.dq[i] * d.dq[k] * c->fit.correlation[i][k] * *c->fit.std_error[i] * *c->fit.std_error[k];
-      }
-      return kCrossingResiduals * std::max(std::max(a.fit.rmse, b.fit.rmse), std::sqrt(std::max(var, 0.0)));
-    };
-    // Only where both curves have data: a fit says nothing about crossings outside it.
-    const ReferenceCurve& da = set.curve(a.label);
-    const ReferenceCurve& db = set.curve(b.label);
-    const double s_lo = std::max({from, da.slip.front(), db.slip.front()});
-    const double s_hi = std::min({o.s1, da.slip.back(), db.slip.back()});
-    if (!(s_hi > s_lo)) continue;
-    double worst = 0.0, worst_s = 0.0, noise = 0.0;
-    for (int g = 0; g <= kGrid; ++g) {
-      const double s = s_lo + (s_hi - s_lo) * g / kGrid;
-      const double d = at(b, s) - at(a, s), n = noise_at(s);
-      if (d + n < worst + noise) worst = d, worst_s = s, noise = n;
-    }
-    // The one-exponential fits must see the crossing too: a step or a straight-line
-    // term of a two-exponential fit can bend its end away from the data's trend.
-    bool simple_crosses = !a.one_exponential.usable() || !b.one_exponential.usable();
-    if (!simple_crosses) {
-      for (int g = 0; g <= kGrid && !simple_crosses; ++g) {
+  std::vector<CrossingPair> crossings;
+  for (std::size_t i = 0; i < r.curves.size(); ++i)
+    for (std::size_t j = i + 1; j < r.curves.size(); ++j) {
+      const CurveResult& a = r.curves[i];
+      const CurveResult& b = r.curves[j];
+      // Only where both curves have data: a fit says nothing about crossings outside it.
+      const ReferenceCurve& da = set.curve(a.label);
+      const ReferenceCurve& db = set.curve(b.label);
+      const double s_lo = std::max({from, da.slip.front(), db.slip.front()});
+      const double s_hi = std::min({o.s1, da.slip.back(), db.slip.back()});
+      if (!(s_hi > s_lo)) continue;
+      // The excess of b - a over the noise on each side; the one-exponential fits must
+      // see both sides too (a step or a straight-line term of a two-exponential fit can
+      // bend its end away from the data's trend).
+      CrossingPair p{&a, &b};
+      double simple_below = 0.0, simple_above = 0.0;
+      const bool simple = a.one_exponential.usable() && b.one_exponential.usable();
+      for (int g = 0; g <= kGrid; ++g) {
         const double s = s_lo + (s_hi - s_lo) * g / kGrid;
-        simple_crosses = runtime::kappa_prime(b.one_exponential.params, s) -
-                             runtime::kappa_prime(a.one_exponential.params, s) < -noise_at(s);
+        const double d = at(b, s) - at(a, s), n = noise_between(a, b, s);
+        if (-d - n > p.below - p.below_noise) p.below = -d, p.below_s = s, p.below_noise = n;
+        if (d - n > p.above - p.above_noise) p.above = d, p.above_s = s, p.above_noise = n;
+        if (simple) {
+          const double e = runtime::kappa_prime(b.one_exponential.params, s) -
+                           runtime::kappa_prime(a.one_exponential.params, s);
+          simple_below = std::max(simple_below, -e - n);
+          simple_above = std::max(simple_above, e - n);
+        }
       }
+      const bool two_sided = p.below > p.below_noise && p.above > p.above_noise;
+      if (two_sided && (!simple || (simple_below > 0.0 && simple_above > 0.0))) crossings.push_back(p);
     }
-    if (worst < -noise && simple_crosses) {
-      throw Refusal(fmt::format(
-          "{}: curves {} and {} cross: {} ends higher at slip {} ({:.4f} against {:.4f}) but lies {:.3g} below "
-          "{} at slip {:.3f}, more than their fits' residuals and standard errors explain ({:.2g}); soils of a family are ordered "
-          "(a better soil is above a worse one at every slip): check the labels and the data of these two",
-          set.file, where(a), where(b), b.label, o.s1, b.kappa50, a.kappa50, -worst, a.label, worst_s, noise));
-    }
+  if (crossings.empty()) return;
+  // The clearest crossing is named; the remedy is the fewest curves whose removal
+  // leaves no crossing pair (greedy: the curve in most pairs first).
+  const auto clear = [](const CrossingPair& p) {
+    return std::min(p.below - p.below_noise, p.above - p.above_noise);
+  };
+  const CrossingPair& c = *std::max_element(crossings.begin(), crossings.end(),
+                                            [&](const auto& x, const auto& y) { return clear(x) < clear(y); });
+  std::vector<const CurveResult*> removed;
+  std::vector<CrossingPair> left = crossings;
+  while (!left.empty()) {
+    std::map<const CurveResult*, int> count;
+    for (const CrossingPair& p : left) ++count[p.a], ++count[p.b];
+    const CurveResult* most = std::max_element(count.begin(), count.end(), [](const auto& x, const auto& y) {
+                                 return x.second < y.second || (x.second == y.second && x.first->first_line > y.first->first_line);
+                               })->first;
+    removed.push_back(most);
+    left.erase(std::remove_if(left.begin(), left.end(), [&](const CrossingPair& p) { return p.a == most || p.b == most; }),
+               left.end());
   }
+  std::string remedy;
+  if (crossings.size() == 1) {
+    remedy = fmt::format("remove '{}' or '{}', or check their labels and data", c.a->label, c.b->label);
+  } else {
+    std::string names, pairs;
+    for (const CurveResult* x : removed) names += (names.empty() ? "'" : ", '") + x->label + "'";
+    for (const CrossingPair& p : crossings) pairs += fmt::format("{}'{}' and '{}'", pairs.empty() ? "" : ", ", p.a->label, p.b->label);
+    remedy = fmt::format("{} pairs cross ({}); removing {} leaves none; or check the labels and data of these curves",
+                         crossings.size(), pairs, names);
+  }
+  const CurveResult& first = c.a->first_line < c.b->first_line ? *c.a : *c.b;
+  const CurveResult& second = &first == c.a ? *c.b : *c.a;
+  throw Refusal(fmt::format(
+      "{}: curves {} and {} cross: '{}' lies {:.3g} above '{}' at slip {:.3f} and {:.3g} below it at slip {:.3f}, "
+      "each more than their fits' residuals and standard errors explain ({:.2g} and {:.2g}); soils of a family are "
+      "ordered (a better soil is above a worse one at every slip): {}",
+      set.file, where(first), where(second), c.b->label, c.above, c.a->label, c.above_s, c.below, c.below_s,
+      c.above_noise, c.below_noise, remedy));
 }
 
 void regress(CalibrationResult& r, const CalibrationOptions& o) {
+  // k50: kappa'50, or the levels where kappa'50 does not order the curves.
   std::vector<double> k50;
-  for (const CurveResult& c : r.curves) k50.push_back(c.kappa50);
+  for (const CurveResult& c : r.curves) k50.push_back(c.stage2_x);
   for (int i = 0; i < kP; ++i) {
     std::vector<double> qi;
-    for (const CurveResult& c : r.curves) qi.push_back(c.fit.params[i]);
+    for (const CurveResult& c : r.curves) qi.push_back(c.stage1[i]);
     r.stage2[i] = fit::fit_quadratic(k50, qi);
   }
   // The n curves are built "between the original ones": reference curve j sits at
@@ -387,7 +517,11 @@ fit::FamilyConditions conditions_for(const CalibrationResult& r, const Calibrati
   c.s1 = o.s1;
   const fit::Params lo = r.curves.front().fit.params, hi = r.curves.back().fit.params;
   auto spread = [lo, hi](double s) { return runtime::kappa_prime(hi, s) - runtime::kappa_prime(lo, s); };
-  const double full = spread(o.s1);
+  // Curves that share a plateau have (almost) no spread at s1: the floor of the margin
+  // is then taken from the spread where they are apart.
+  double peak = 0.0;
+  for (int g = 0; g <= kGrid; ++g) peak = std::max(peak, spread(o.s1 * g / kGrid));
+  const double full = std::max(spread(o.s1), 1e-3 * peak);
   // From s = 0: the acceptance check starts where the family's own spread reaches the
   // look-up's threshold, which a family can move down to zero slip.
   c.slip_from = 0.0;
@@ -411,9 +545,6 @@ fit::FamilyConditions conditions_for(const CalibrationResult& r, const Calibrati
   }
   return c;
 }
-
-// The weight of point l of a curve (curves_csv.hpp): 1 without a weight column.
-double point_weight(const ReferenceCurve& d, std::size_t l) { return d.weight.empty() ? 1.0 : d.weight[l]; }
 
 // 1/2 sum of weighted squared residuals of the family over every reference point, each
 // curve at its index: what the joint method minimises, and how the methods are compared.
@@ -460,10 +591,43 @@ struct Family {
   bool constrained = false;     // solved under the conditions (SLSQP)
 };
 
+// The reference curve the family follows worst beyond kFollowFactor times the curve's
+// own fit plus `margin` (NRMSE, eq. 20, each curve at its index): its figures and what
+// to try instead; empty when every curve is within.
+std::string worst_followed(const CurveSet& set, const CalibrationResult& r, const CalibrationOptions& o,
+                           const Family& f, double margin) {
+  double worst_excess = 0.0;
+  std::string out;
+  for (std::size_t j = 0; j < r.curves.size(); ++j) {
+    const CurveResult& c = r.curves[j];
+    const ReferenceCurve& d = set.curve(c.label);
+    const double family = fit::curve_nrmse(f.cal.params_at(f.index[j]), d.slip, d.kappa_prime, d.weight);
+    const double allowed = kFollowFactor * c.fit.nrmse + margin;
+    const double excess = std::isfinite(family) ? family - allowed : std::numeric_limits<double>::infinity();
+    if (!(excess > worst_excess)) continue;
+    worst_excess = excess;
+    const bool paper = f.method.rfind("paper", 0) == 0;
+    const std::string remedy =
+        paper ? "the paper's regressions do not follow these curves; --method joint fits the family to the points"
+        : o.model == runtime::CurveModel::kTwoExponential
+            ? "try --model two_exponential_linear (or --model auto), or check this curve against its neighbours"
+            : "check this curve against its neighbours, or calibrate the soils it does not fit separately";
+    out = fmt::format("curve '{}' (line {}): the family's curve at k = {:.3f} has NRMSE {:.2f} % on its points "
+                      "against {:.2f} % of the curve's own fit ({} x that + {} pp = {:.2f} %); {}",
+                      c.label, c.first_line, f.index[j], 100.0 * family, 100.0 * c.fit.nrmse, kFollowFactor,
+                      100.0 * margin, 100.0 * allowed, remedy);
+  }
+  return out;
+}
+
 // Checks a family, records the attempt and returns whether it is valid.
 bool attempt(const CurveSet& set, CalibrationResult& r, const CalibrationOptions& o, Family& f, std::string detail) {
-  const std::string failure = f.index.size() == r.curves.size() ? check_family(f.cal, o, f.check)
-                                                                 : std::string("no curve indices (the solver did not start)");
+  std::string failure = f.index.size() == r.curves.size() ? check_family(f.cal, o, f.check)
+                                                           : std::string("no curve indices (the solver did not start)");
+  if (failure.empty()) {
+    const std::string far = worst_followed(set, r, o, f, kFollowMargin);
+    if (!far.empty()) failure = "the family does not follow " + far;
+  }
   f.valid = failure.empty();
   if (!f.valid && f.index.size() != r.curves.size()) {
     r.attempts.push_back({f.method, false, std::numeric_limits<double>::infinity(), detail + "; " + failure});
@@ -544,10 +708,10 @@ Family joint_family(const CurveSet& set, CalibrationResult& r, const Calibration
   // two-exponential fits, and the one-exponential fits, whose three parameters are
   // identifiable on every curve and so vary smoothly over the soils where the
   // two-exponential ones can jump between branches.
-  const double k50a = r.curves.front().kappa50, k50b = r.curves.back().kappa50;
+  const double k50a = r.curves.front().stage2_x, k50b = r.curves.back().stage2_x;
   std::vector<double> spread_index;
   for (const CurveResult& c : r.curves)
-    spread_index.push_back(std::clamp(1.0 + (o.n_curves - 1.0) * (c.kappa50 - k50a) / (k50b - k50a), 1.0,
+    spread_index.push_back(std::clamp(1.0 + (o.n_curves - 1.0) * (c.stage2_x - k50a) / (k50b - k50a), 1.0,
                                       static_cast<double>(o.n_curves)));
   auto spread_start = [&](const std::string& name, const std::vector<fit::Params>& fits) {
     Start s{name, r.paper_calibration, spread_index};
@@ -666,6 +830,7 @@ CalibrationResult calibrate(const CurveSet& set, const CalibrationOptions& optio
   try {
     fit_stage1(set, options, r);
     check_data(set, options, r);
+    choose_stage2_x(options, r);
   } catch (const Refusal& e) {
     r.refusal = e.what();
     return r;
@@ -692,25 +857,24 @@ CalibrationResult calibrate(const CurveSet& set, const CalibrationOptions& optio
     }
   }
   finish_family(set, r, chosen);
+  if (chosen.valid) {
+    const std::string poor = worst_followed(set, r, options, chosen, kFollowWarnMargin);
+    if (!poor.empty()) r.warnings.push_back("the family follows " + poor);
+  }
   r.subparameter_covariance = subparameter_covariance(set, r, conditions, chosen);
   r.ok = chosen.valid;
   if (!r.ok) {
-    r.refusal = fmt::format("{}: no family met every condition; the best one, {}, fails: {}", set.file,
-                            chosen.method, r.attempts.back().detail);
+    r.refusal = fmt::format("{}: no family met every condition; the best one, {}, fails: {}{}", set.file,
+                            chosen.method, r.attempts.back().detail,
+                            options.method == Method::kPaper && r.attempts.back().detail.find("--method joint") == std::string::npos
+                                ? " (--method joint fits the family to the points under the same conditions)"
+                                : "");
   }
   if (options.progress) {
     options.progress(fmt::format("family: {} ({} attempts)", r.ok ? chosen.method : "none valid", r.attempts.size()));
   }
   return r;
 }
-
-namespace {
-
-// Residuals this far below the range of the data are its rounding (the same level at
-// which fit_curve calls two fits equally exact).
-constexpr double kRoundingFraction = 1e-9;
-
-}  // namespace
 
 ModelScore score_model(const CurveSet& set, const CalibrationResult& r) {
   ModelScore m;

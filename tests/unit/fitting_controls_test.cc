@@ -250,9 +250,7 @@ TEST(ModelAuto, PicksThePapersModelOnWismerLuthCurves) {
       t << "Cn=" << cn << ',' << s << ',' << 0.75 * (1.0 - std::exp(-0.3 * cn * s)) + (j ? noise(rng) : 0.0) << '\n';
     }
   const calib::CurveSet set = calib::parse_curves_csv(t.str(), "wismer_luth.csv");
-  calib::CalibrationOptions o;
-  o.method = calib::Method::kPaper;
-  const calib::CalibrationResult r = calib::calibrate_auto_model(set, o);
+  const calib::CalibrationResult r = calib::calibrate_auto_model(set, {});
   ASSERT_TRUE(r.ok) << r.refusal;
   EXPECT_EQ(r.model_selection.chosen, runtime::CurveModel::kTwoExponential) << r.model_selection.reason;
   EXPECT_EQ(r.options.model, runtime::CurveModel::kTwoExponential);

@@ -99,6 +99,17 @@ struct CurveResult {
   // on crossings (a two-exponential fit can bend at the ends of the data).
   fit::CurveFitSummary one_exponential;
   double kappa50 = 0.0;      // kappa'(s1; q) of the fitted curve
+  // The mean of the fitted curve over the slips every curve has data at (up to s1): the
+  // order of the curves, which it gives where their kappa'50 tie (a common plateau).
+  double level = 0.0;
+  // What stage 2 regresses on: kappa50 where it orders the curves by more than their
+  // noise, else level (CalibrationResult::stage2_on_level).
+  double stage2_x = 0.0;
+  // The parameters stage 2 regresses: the fit, or the one-exponential fit where the
+  // second exponential does not lower AICc by kNoPreferenceAicc (the data do not
+  // support it), so that c0, b0 is the main term on every curve.
+  fit::Params stage1{};
+  bool second_term_dropped = false;
   double family_index = 0.0; // k at which the curve sits among the n stage-3 curves
   double family_nrmse = 0.0; // eq. (20) of the family's curve q(family_index) on the points
   bool poor_fit = false;     // NRMSE above CalibrationOptions::poor_fit_nrmse
@@ -174,7 +185,11 @@ struct CalibrationResult {
   std::string input_sha256;
   std::string input_name;  // file name without directories, as recorded in the header
   CalibrationOptions options;
-  std::vector<CurveResult> curves;                 // ascending kappa'50
+  std::vector<CurveResult> curves;                 // ascending level (= ascending kappa'50 where that orders them)
+  // kappa'50 does not order the curves by more than their noise: stage 2 regresses on
+  // each curve's level instead (stage2_reason says which neighbours tie).
+  bool stage2_on_level = false;
+  std::string stage2_reason;
   std::array<fit::QuadraticFit, runtime::kParamCount> stage2{};      // q_i as a quadratic of kappa'50
   std::vector<double> family_kappa50;              // stage-3 curves, k = 1..n
   std::vector<fit::Params> family_params;          // their q from the stage-2 quadratics
