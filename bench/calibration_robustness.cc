@@ -2,13 +2,16 @@
 //
 // For N sets of the realistic-curves corpus (tests/corpus/curve_corpus.hpp: Brixius,
 // Wismer-Luth, Janosi-Hanamoto, two-exponential and Schreiber-Kutzbach soils, rounded,
-// noisy, irregular, digitised, shuffled; every fourth set one that must be refused:
-// crossing curves, an exact copy, a near copy) and for each curve model and method,
+// noisy, irregular, digitised, shuffled, every eighth with neighbours closer than the
+// noise at s = 0.5; every fourth set one that must be refused: crossing curves, an
+// exact copy, a near copy) and for each curve model and method,
 // calib::calibrate() is run and judged against references that share no code with it:
 //
 //   success        a set that should calibrate gives a calibration that
 //                  runtime::Family<double>::make and Family<float>::make accept;
-//   refusal        a set that must be refused is refused (the reason is printed);
+//   refusal        a set that must be refused is refused naming the culprits: a pair
+//                  of curves whose true functions cross, or the copy and its original
+//                  (the reason is printed);
 //   family NRMSE   per curve, the best eq. (20) NRMSE of any family member q(k),
 //                  k in [1, n] (a scan of k plus a golden-section polish, on the
 //                  curve's own points), worst over the set, minus the worst per-curve
@@ -131,8 +134,15 @@ double best_family_nrmse(const runtime::Calibration<double>& cal, const calib::R
   return std::min(best, at(0.5 * (lo + hi)));
 }
 
-// The message with numbers and quoted labels blanked, so that reasons can be counted.
+// The message with numbers and quoted labels blanked, so that reasons can be counted;
+// of "no family met every condition", the condition the best family breaks.
 std::string reason_kind(std::string msg) {
+  if (msg.find("no family met every condition") != std::string::npos) {
+    const std::size_t joint_hint = msg.rfind(" (--method joint");
+    if (joint_hint != std::string::npos) msg.erase(joint_hint);
+    const std::size_t last = msg.rfind("; ");
+    if (last != std::string::npos) msg = "no valid family: " + msg.substr(last + 2);
+  }
   // kappa' is a name, not a quote.
   for (std::size_t at = msg.find("kappa'"); at != std::string::npos; at = msg.find("kappa'", at)) msg[at + 5] = '`';
   std::string out;
@@ -161,6 +171,8 @@ struct Outcome {
   int set = 0;
   corpus::SourceModel source{};
   corpus::Expect expect{};
+  bool close = false;        // close neighbours at s = 0.5
+  bool named = false;        // a refusal names the culprits
   Attempt attempt;
   bool family_ok = false;    // double and float
   std::string family_status;
@@ -235,7 +247,16 @@ int main(int argc, char** argv) {
         o.set = i;
         o.source = g.model;
         o.expect = g.expect;
+        o.close = g.close_neighbours;
         o.attempt = run_calibration(g.set, kModels[m], kMethods[k]);
+        const auto names = [&](const std::string& a, const std::string& b) {
+          const std::string& why = o.attempt.refusal;
+          return why.find("'" + a + "'") != std::string::npos && why.find("'" + b + "'") != std::string::npos;
+        };
+        if (g.expect == corpus::Expect::kCrossing)
+          for (const corpus::Crossing& c : g.crossings) o.named = o.named || names(c.first, c.second);
+        if (g.expect == corpus::Expect::kCopy || g.expect == corpus::Expect::kNearCopy)
+          o.named = names(g.copy_of, g.copy_label);
         if (o.attempt.ok) {
           const auto fd = runtime::Family<double>::make(o.attempt.calibration);
           const auto ff = runtime::Family<float>::make(o.attempt.calibration.cast<float>());
@@ -289,7 +310,7 @@ int main(int argc, char** argv) {
   figs[1].extra = "set logscale y\nset yrange [0.001:10]\n";
   std::printf("Calibration robustness: %d corpus sets, seed %llu\n", args.sets, static_cast<unsigned long long>(args.seed));
   std::printf("(calibrate: sets that should calibrate, ok = calibrated and both Family::make accept it;\n"
-              " refuse: sets that must be refused; gap = worst family NRMSE - worst per-curve optimum, pp;\n"
+              " refuse: sets that must be refused, refused naming the culprits; gap = worst family NRMSE - worst per-curve optimum, pp;\n"
               " within = share of sets that should calibrate with gap <= %.1f pp; set-point: worst |error| per set, pp,\n"
               " median / max over the calibrated sets, and the share of look-ups with UPD_CON;\n"
               " covariance: calibrated sets with a subparameter covariance (joint method), of them constrained)\n\n",
@@ -300,12 +321,14 @@ int main(int argc, char** argv) {
     for (int k = 0; k < 2; ++k) {
       const std::vector<Outcome>& all = outcomes[m][k];
       std::map<std::string, int> fail_reasons, refuse_reasons;
-      for (int src = -1; src < corpus::kSourceModelCount; ++src) {
+      // src: -1 all, 0..4 a source model, 5 the sets with close neighbours.
+      for (int src = -1; src <= corpus::kSourceModelCount; ++src) {
         int should = 0, success = 0, must = 0, refused = 0, fallback = 0, within = 0, covariance = 0, constrained = 0;
         long look_ok = 0, look = 0;
         std::vector<double> gaps, sps;
         for (const Outcome& o : all) {
-          if (src >= 0 && static_cast<int>(o.source) != src) continue;
+          if (src >= 0 && src < corpus::kSourceModelCount && static_cast<int>(o.source) != src) continue;
+          if (src == corpus::kSourceModelCount && !o.close) continue;
           if (o.expect == corpus::Expect::kCalibrate) {
             ++should;
             success += o.success();
@@ -321,11 +344,13 @@ int main(int argc, char** argv) {
             constrained += o.success() && o.attempt.constrained_covariance;
           } else {
             ++must;
-            refused += !o.attempt.ok;
+            refused += !o.attempt.ok && o.named;
           }
         }
         if (should + must == 0) continue;
-        const std::string src_name = src < 0 ? "all" : corpus::to_string(static_cast<corpus::SourceModel>(src));
+        const std::string src_name = src < 0                            ? "all"
+                                     : src == corpus::kSourceModelCount ? "close neighbours"
+                                                                        : corpus::to_string(static_cast<corpus::SourceModel>(src));
         const auto num = [](double v, const char* unit = "") {
           return std::isnan(v) ? std::string("-") : fmt::format("{:.2f}{}", v, unit);
         };
@@ -362,7 +387,8 @@ int main(int argc, char** argv) {
         if (o.expect == corpus::Expect::kCalibrate && !o.success())
           ++fail_reasons[o.attempt.ok ? "family refused by Family::make: " + o.family_status : reason_kind(o.attempt.refusal)];
         if (o.expect != corpus::Expect::kCalibrate)
-          ++refuse_reasons[std::string(corpus::to_string(o.expect)) + " -> " + (o.attempt.ok ? "ACCEPTED" : reason_kind(o.attempt.refusal))];
+          ++refuse_reasons[std::string(corpus::to_string(o.expect)) + " -> " +
+                           (o.attempt.ok ? "ACCEPTED" : (o.named ? "" : "CULPRITS NOT NAMED: ") + reason_kind(o.attempt.refusal))];
         csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", o.set, corpus::to_string(o.source),
                            corpus::to_string(o.expect), runtime::model_name(kModels[m]), calib::to_string(kMethods[k]),
                            o.success() ? 1 : 0, o.attempt.method_used, o.family_status, o.worst_family, o.worst_optimum,

@@ -83,6 +83,25 @@ Ladder draw_ladder(SourceModel m, Random& r) {
   return l;
 }
 
+// End points of a set whose curves crowd at s = 0.5 (GeneratedSet::close_neighbours):
+// Wismer-Luth with large C_n, or one exponential with a plateau common to the set.
+Ladder draw_close_ladder(SourceModel m, Random& r) {
+  Ladder l{m};
+  if (m == SourceModel::kWismerLuth) {
+    l.count = 1;
+    l.weak = {r.uniform(15.0, 30.0)};
+    l.strong = {r.uniform(45.0, 90.0)};
+    l.geometric = {true};
+  } else {
+    l.count = 4;
+    const double plateau = r.uniform(0.55, 0.8);
+    l.weak = {plateau, r.uniform(4.0, 8.0), 0.0, 0.0};
+    l.strong = {plateau, r.uniform(25.0, 45.0), 0.0, 0.0};
+    l.geometric = {false, true, false, false};
+  }
+  return l;
+}
+
 std::array<double, 4> free_draw(SourceModel m, Random& r) {
   switch (m) {
     case SourceModel::kJanosiHanamoto: return {r.uniform(0.35, 0.9), r.uniform(0.01, 0.05)};
@@ -309,7 +328,8 @@ std::string Degradation::describe() const {
 std::string GeneratedSet::name() const { return fmt::format("set{:03d}-{}.csv", index, model_key(model)); }
 
 std::string GeneratedSet::describe() const {
-  std::string out = fmt::format("{} ({} curves, {}; {})", name(), set.curves.size(), degradation.describe(), to_string(expect));
+  std::string out = fmt::format("{} ({} curves{}, {}; {})", name(), set.curves.size(),
+                                close_neighbours ? ", close neighbours" : "", degradation.describe(), to_string(expect));
   if (!why.empty()) out += ": " + why;
   return out;
 }
@@ -350,11 +370,14 @@ GeneratedSet generate_set(std::uint64_t corpus_seed, int index) {
     static constexpr SourceModel kCanCross[] = {SourceModel::kJanosiHanamoto, SourceModel::kTwoExponential,
                                                 SourceModel::kSchreiberKutzbach};
     g.model = kCanCross[r.integer(0, 2)];
+  } else if (g.expect == Expect::kCalibrate && index % 8 == 6) {
+    g.close_neighbours = true;
+    g.model = (index / 8) % 2 == 0 ? SourceModel::kWismerLuth : SourceModel::kTwoExponential;
   } else {
     g.model = static_cast<SourceModel>(index % kSourceModelCount);
   }
   g.degradation = draw_degradation(r);
-  const double sep = std::max(0.02, 6.0 * g.degradation.noise_sd);
+  const double sep = g.close_neighbours ? 0.0 : std::max(0.02, 6.0 * g.degradation.noise_sd);
   const bool fixed_rho_i = g.model == SourceModel::kBrixius || g.model == SourceModel::kWismerLuth;
   g.rho_i = fixed_rho_i ? calib::kBrixiusRhoI : r.uniform(0.02, 0.05);
   const int label_style = r.integer(0, 2);
@@ -364,7 +387,7 @@ GeneratedSet generate_set(std::uint64_t corpus_seed, int index) {
   std::vector<double> strengths;
   for (int attempt = 0;; ++attempt) {
     if (attempt == 200) throw std::runtime_error("corpus: no ordered set found for " + g.name());
-    const Ladder ladder = draw_ladder(g.model, r);
+    const Ladder ladder = g.close_neighbours ? draw_close_ladder(g.model, r) : draw_ladder(g.model, r);
     params = ordered_params(ladder, r.integer(3, 12), sep, r, strengths);
     if (params.empty()) continue;
     g.truth.clear();

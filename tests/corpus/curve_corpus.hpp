@@ -21,10 +21,15 @@
 // Ordered sets. The curves of a set come from one model with parameters that are
 // each monotone in a soil strength t in [0, 1] between two per-set end points; every
 // parameter raises kappa'(s) for s > 0, so a stronger soil lies above a weaker one at
-// every slip. The strengths are chosen so that neighbouring true curves differ at
-// s = 0.5 by at least max(0.02, 6 noise sd). Both are checked on the true functions
-// (order at 600 slips in (0, 0.6]) when a set is made; a set that fails is drawn again.
-// Near s = 0 all curves meet at 0, so noisy data of neighbours do overlap there.
+// every slip (checked on the true functions at 600 slips in (0, 0.6] when a set is
+// made; a set that fails is drawn again). Near s = 0 all curves meet at 0, so noisy
+// data of neighbours do overlap there. Sets with close neighbours (index % 8 == 6,
+// close_neighbours): curves that crowd at s = 0.5, closer than the noise and the
+// rounding there, as firm soils do: Wismer-Luth with C_n from 15..30 to 45..90, or
+// one exponential c0 (1 - e^(-b0 s)) with c0 in 0.55..0.8 common to the set and b0
+// from 4..8 to 25..45; only their order at every slip is required. In the other
+// ordered sets neighbouring true curves differ at s = 0.5 by at least
+// max(0.02, 6 noise sd).
 //
 // Degradations, one draw per set (a set comes from one source): values rounded to 2,
 // 3 or 4 decimals or written in full; Gaussian noise of sd 0.002..0.005 or none;
@@ -124,6 +129,7 @@ struct GeneratedSet {
   int index = 0;
   SourceModel model = SourceModel::kBrixius;
   Expect expect = Expect::kCalibrate;
+  bool close_neighbours = false;   // curves that crowd at s = 0.5 (see the header comment)
   std::string why;                 // for sets to refuse: what is wrong, in words
   std::vector<Crossing> crossings; // kCrossing: every crossing pair of true curves
   std::string copy_of, copy_label; // kCopy / kNearCopy: original and copy labels

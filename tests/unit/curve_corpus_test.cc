@@ -40,10 +40,32 @@ TEST(CurveCorpus, OrderedSetsAreOrderedAtEverySlipAndSeparatedAtHalfSlip) {
         const double s = 0.6 * k / 300;
         ASSERT_GT(sorted[j](s), sorted[j - 1](s)) << g.describe() << " at s = " << s;
       }
-      EXPECT_GE(sorted[j](0.5) - sorted[j - 1](0.5), std::max(0.02, 6 * g.degradation.noise_sd) - 1e-9) << g.describe();
+      if (!g.close_neighbours)
+        EXPECT_GE(sorted[j](0.5) - sorted[j - 1](0.5), std::max(0.02, 6 * g.degradation.noise_sd) - 1e-9) << g.describe();
     }
     EXPECT_TRUE(corpus::find_crossings(g.truth, 0.0, 0.6, 0.0).empty()) << g.describe();
   }
+}
+
+// The sets with close neighbours hold what the spacing of the others hides: true
+// neighbours closer at s = 0.5 than the noise sd or half the last written decimal.
+TEST(CurveCorpus, CloseNeighbourSetsHaveNeighboursCloserThanTheNoiseAtHalfSlip) {
+  int close = 0, within_noise = 0;
+  for (int i = 0; i < 160; ++i) {
+    const corpus::GeneratedSet g = corpus::generate_set(kSeed, i);
+    EXPECT_EQ(g.close_neighbours, i % 8 == 6) << g.describe();
+    if (!g.close_neighbours) continue;
+    ++close;
+    std::vector<double> at_half;
+    for (const corpus::TrueCurve& c : g.truth) at_half.push_back(c(0.5));
+    std::sort(at_half.begin(), at_half.end());
+    double gap = 1.0;
+    for (std::size_t j = 1; j < at_half.size(); ++j) gap = std::min(gap, at_half[j] - at_half[j - 1]);
+    const double resolution = g.degradation.decimals > 0 ? 0.5 * std::pow(10.0, -g.degradation.decimals) : 0.0;
+    within_noise += gap < std::max(g.degradation.noise_sd, resolution);
+  }
+  EXPECT_EQ(close, 20);
+  EXPECT_GE(within_noise, 15) << within_noise << " of " << close;
 }
 
 TEST(CurveCorpus, RefusedSetsCarryWhatIsWrongWithThem) {
