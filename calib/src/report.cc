@@ -195,6 +195,7 @@ nlohmann::json calibration_report(const CalibrationResult& r) {
     nlohmann::json e;
     e["label"] = c.label;
     e["kappa50"] = c.kappa50;
+    e["level"] = c.level;
     e["params"] = params_json(c.fit.params);
     e["nrmse"] = c.fit.nrmse;
     e["family_index"] = c.family_index;
@@ -225,6 +226,7 @@ nlohmann::json calibration_report(const CalibrationResult& r) {
   if (r.has_model_selection) j["model_selection"] = model_selection_json(r.model_selection);
   if (!r.has_family) return j;
   j["regression_on_kappa50_nrmse"] = nrmse_json(r.stage2);
+  j["stage2_abscissa"] = r.stage2_on_level ? "level" : "kappa50";
   j["regression_on_k_nrmse"] = nrmse_json(r.stage3);
   j["nrmse_notes"] =
       "regression_on_kappa50_nrmse: stage 2, each parameter's quadratic in kappa'50 (paper eq. 21); "
