@@ -152,6 +152,14 @@ void fit_stage1(const CurveSet& set, const CalibrationOptions& o, CalibrationRes
         cr.second_term_dropped = true;
       }
     }
+    cr.shape = cr.fit;
+    if (cr.poor_fit && o.model == runtime::CurveModel::kTwoExponential) {
+      fit::CurveFitOptions linear = fo;
+      linear.model = runtime::CurveModel::kTwoExponentialLinear;
+      linear.start.reset();
+      fit::CurveFitSummary l = fit::fit_curve(c.slip, c.kappa_prime, c.weight, linear);
+      if (l.usable() && l.rmse < cr.fit.rmse) cr.shape = std::move(l);
+    }
     previous = cr.fit.params;
     ++done;
     if (o.progress) {
@@ -178,17 +186,17 @@ void fit_stage1(const CurveSet& set, const CalibrationOptions& o, CalibrationRes
 // What two fitted curves cannot tell apart at slip s: kCrossingResiduals times the
 // larger of their fit rmse and of the standard error of their difference (delta method,
 // where the covariances exist).
-double noise_between(const CurveResult& a, const CurveResult& b, double s) {
+double noise_between(const fit::CurveFitSummary& a, const fit::CurveFitSummary& b, double s) {
   double var = 0.0;
-  for (const CurveResult* c : {&a, &b}) {
-    if (!c->fit.covariance_available) continue;
-    const auto d = runtime::curve_jet<runtime::kJetGradient>(c->fit.params, s);
+  for (const fit::CurveFitSummary* c : {&a, &b}) {
+    if (!c->covariance_available) continue;
+    const auto d = runtime::curve_jet<runtime::kJetGradient>(c->params, s);
     for (int i = 0; i < kP; ++i)
       for (int k = 0; k < kP; ++k)
-        if (c->fit.std_error[i] && c->fit.std_error[k])
-          var += d.dq[i] * d.dq[k] * c->fit.correlation[i][k] * *c->fit.std_error[i] * *c->fit.std_error[k];
+        if (c->std_error[i] && c->std_error[k])
+          var += d.dq[i] * d.dq[k] * c->correlation[i][k] * *c->std_error[i] * *c->std_error[k];
   }
-  return kCrossingResiduals * std::max(std::max(a.fit.rmse, b.fit.rmse), std::sqrt(std::max(var, 0.0)));
+  return kCrossingResiduals * std::max(std::max(a.rmse, b.rmse), std::sqrt(std::max(var, 0.0)));
 }
 
 // kappa'50 is the paper's index wherever it orders the curves (in level order); where
@@ -206,7 +214,7 @@ void choose_stage2_x(const CalibrationOptions& o, CalibrationResult& r) {
       r.stage2_reason = fmt::format(
           "kappa'({}) does not order curves '{}' and '{}' ({:.6f} and {:.6f}; their noise there is {:.2g}), which "
           "their levels do (mean kappa' {:.4f} and {:.4f}): stage 2 regresses on the levels instead of kappa'50",
-          o.s1, a.label, b.label, a.kappa50, b.kappa50, noise_between(a, b, o.s1), a.level, b.level);
+          o.s1, a.label, b.label, a.kappa50, b.kappa50, noise_between(a.fit, b.fit, o.s1), a.level, b.level);
     }
   }
   for (CurveResult& c : r.curves) c.stage2_x = r.stage2_on_level ? c.level : c.kappa50;
@@ -288,12 +296,18 @@ void check_data(const CurveSet& set, const CalibrationOptions& o, CalibrationRes
       // The excess of b - a over the noise on each side; the one-exponential fits must
       // see both sides too (a step or a straight-line term of a two-exponential fit can
       // bend its end away from the data's trend).
+      // (A curve that needs the linear term is no one-exponential curve: no second opinion.)
       CrossingPair p{&a, &b};
       double simple_below = 0.0, simple_above = 0.0;
-      const bool simple = a.one_exponential.usable() && b.one_exponential.usable();
+      const auto needs_line = [&](const CurveResult& c) {
+        return o.model == runtime::CurveModel::kTwoExponential && c.shape.params.d != 0.0;
+      };
+      const bool simple =
+          a.one_exponential.usable() && b.one_exponential.usable() && !needs_line(a) && !needs_line(b);
       for (int g = 0; g <= kGrid; ++g) {
         const double s = s_lo + (s_hi - s_lo) * g / kGrid;
-        const double d = at(b, s) - at(a, s), n = noise_between(a, b, s);
+        const double d = runtime::kappa_prime(b.shape.params, s) - runtime::kappa_prime(a.shape.params, s);
+        const double n = noise_between(a.shape, b.shape, s);
         if (-d - n > p.below - p.below_noise) p.below = -d, p.below_s = s, p.below_noise = n;
         if (d - n > p.above - p.above_noise) p.above = d, p.above_s = s, p.above_noise = n;
         if (simple) {
