@@ -16,7 +16,6 @@
 #include <vector>
 
 #include "curve_corpus.hpp"
-#include "traction/calib/brixius.hpp"
 #include "traction/calib/curves_csv.hpp"
 #include "traction/calib/pipeline.hpp"
 #include "traction/runtime/model.hpp"
@@ -124,30 +123,28 @@ TEST(OrderByEvidence, APaperFamilyThatDoesNotFollowItsCurvesIsRefused) {
   for (const calib::CurveResult& c : joint.curves) EXPECT_LT(family_nrmse(joint, set, c), c.fit.nrmse + 0.002) << c.label;
 }
 
-// Brixius sets with noise, as users bring them, through the paper's method: each is
-// refused with the reason or written with every curve within the acceptance rule
-// (docs/calibration.md), its family NRMSE computed here from the points.
-TEST(OrderByEvidence, PaperFamiliesOfNoisyBrixiusSetsFollowTheirCurvesOrAreRefused) {
-  int refused = 0;
-  for (int seed = 1; seed <= 10; ++seed) {
-    corpus::Random rng(corpus::splitmix64(1000 + seed));
-    Curves truth;
-    double bn = rng.uniform(6.0, 12.0);
-    for (int j = 0; j < 7; ++j, bn *= rng.uniform(1.25, 1.6))
-      truth.push_back({fmt::format("b{}", j), [bn](double s) { return calib::brixius_kappa_prime(bn, s); }});
-    const calib::CurveSet set = curve_set(truth, 0.004, 3, 2000 + static_cast<std::uint64_t>(seed));
-    calib::CalibrationOptions o;
-    o.method = calib::Method::kPaper;
-    const calib::CalibrationResult r = calib::calibrate(set, o);
-    if (!r.ok) {
-      ++refused;
-      EXPECT_THAT(r.refusal, HasSubstr("--method joint")) << "seed " << seed;
-      continue;
+// Brixius sets of the corpus through the paper's method (the issue's "curve 'b0' of a
+// Brixius set: family 395.7 %"): with the linear model, sets 140, 145, 290 and 325 give
+// regressions that miss a curve by 24-133 % NRMSE. Each is refused with the remedy or
+// written with every curve within the acceptance rule (docs/calibration.md), its family
+// NRMSE computed here from the points.
+TEST(OrderByEvidence, PaperFamiliesOfBrixiusSetsFollowTheirCurvesOrAreRefused) {
+  for (int index : {140, 145, 290, 325}) {
+    const corpus::GeneratedSet g = corpus::generate_set(20261216, index);
+    ASSERT_EQ(g.model, corpus::SourceModel::kBrixius) << g.describe();
+    for (runtime::CurveModel model : {runtime::CurveModel::kTwoExponential, runtime::CurveModel::kTwoExponentialLinear}) {
+      calib::CalibrationOptions o;
+      o.method = calib::Method::kPaper;
+      o.model = model;
+      const calib::CalibrationResult r = calib::calibrate(g.set, o);
+      if (!r.ok) {
+        EXPECT_THAT(r.refusal, HasSubstr("--method joint")) << g.describe();
+        continue;
+      }
+      for (const calib::CurveResult& c : r.curves)
+        EXPECT_LE(family_nrmse(r, g.set, c), 3 * c.fit.nrmse + 0.10) << g.describe() << " " << c.label;
     }
-    for (const calib::CurveResult& c : r.curves)
-      EXPECT_LE(family_nrmse(r, set, c), 3 * c.fit.nrmse + 0.10) << "seed " << seed << " " << c.label;
   }
-  RecordProperty("refused", refused);
 }
 
 }  // namespace
