@@ -36,7 +36,7 @@ constexpr double kParamMargin = 1e-4;
 // The acceptance rule of every family: at each reference curve's index its NRMSE on the
 // curve's points is at most kFollowFactor times the curve's own fit's plus kFollowMargin
 // (docs/calibration.md, "Acceptance"): loose enough for the paper's regressions on the
-// curves the paper's method was made for (the simulation's soils: 8 % on the softest),
+// kind of curves the paper used (the shipped Brixius curves, the simulation's soils),
 // far below the hundreds of percent of regressions across parameters that jump between
 // curves; between kFollowWarnMargin and kFollowMargin the family is kept with a warning.
 constexpr double kFollowFactor = 3.0;

@@ -70,7 +70,7 @@ double family_nrmse(const calib::CalibrationResult& r, const calib::CurveSet& se
 }
 
 // Every seed calibrates, in the true order, and the family follows each curve nearly as
-// well as the curve's own fit (measured: at most 0.07 pp worse on these sets).
+// well as the curve's own fit (within 0.2 pp of its NRMSE).
 void expect_calibrates(const Curves& truth, double sd, int decimals) {
   for (int seed = 1; seed <= kSeeds; ++seed) {
     const calib::CurveSet set = curve_set(truth, sd, decimals, static_cast<std::uint64_t>(seed));
