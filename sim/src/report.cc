@@ -17,7 +17,13 @@ namespace {
 using nlohmann::json;
 const char* const kControls[3] = {"conventional", "optimal", "full_power"};
 
+// A window without steps (OperatingPoint::missing) has no figures: null, with the reason.
 json row_json(const OperatingPoint& op) {
+  if (!op.missing.empty())
+    return {{"s", nullptr},          {"kappa", nullptr},       {"eta_t", nullptr},
+            {"p_tr_kw", nullptr},    {"p_loss_kw", nullptr},   {"productivity_ha_h", nullptr},
+            {"setpoint", nullptr},   {"p_drive_kw", nullptr},  {"speed", nullptr},
+            {"missing", op.missing}};
   return {{"s", op.slip},           {"kappa", op.kappa},         {"eta_t", op.eta_t},
           {"p_tr_kw", op.p_tr_kw},  {"p_loss_kw", op.p_loss_kw}, {"productivity_ha_h", op.productivity_ha_h},
           {"setpoint", op.setpoint}, {"p_drive_kw", op.p_drive_kw}, {"speed", op.speed}};
@@ -27,6 +33,7 @@ json row_json(const PublishedRow& r) {
           {"p_tr_kw", r.p_tr_kw}, {"p_loss_kw", r.p_loss_kw}, {"productivity_ha_h", r.productivity_ha_h}};
 }
 json delta_json(const OperatingPoint& op, const PublishedRow& r) {
+  if (!op.missing.empty()) return nullptr;
   return {{"s", op.slip - r.slip},
           {"kappa", op.kappa - r.kappa},
           {"eta_t", op.eta_t - r.eta_t},
@@ -127,19 +134,21 @@ json summary_json(const Study& study) {
   j["identification_comparison"] = json::array();
   for (const IdentificationRow& row : study.identification) {
     const PhaseResult& ph = row.phase;
+    const bool settled = ph.settled.missing.empty();
     j["identification_comparison"].push_back(
         {{"estimator", estimator_method_name(row.estimator)},
          {"identification", runtime::identification_name(row.identification)},
          {"soil", ph.soil},
          {"begin", ph.begin},
          {"online_nrmse_kappa", ph.has_curve ? json(ph.nrmse_kappa) : json()},
-         {"setpoint", ph.settled.setpoint},
+         {"setpoint", settled ? json(ph.settled.setpoint) : json()},
          {"true_optimum", ph.true_optimum},
-         {"setpoint_error", ph.settled.setpoint - ph.true_optimum},
+         {"setpoint_error", settled ? json(ph.settled.setpoint - ph.true_optimum) : json()},
          {"setpoint_delay_s", optional_json(ph.update_delay)},
          {"ideal_setpoint", optional_json(ph.ideal_setpoint)},
          {"ideal_nrmse_kappa", optional_json(ph.ideal_nrmse)},
          {"replans", ph.replans}});
+    if (!settled) j["identification_comparison"].back()["missing"] = ph.settled.missing;
   }
   const PowerFlow& e = study.run.energy;
   j["energy_mj"] = {{"drive", e.drive / 1e6},
@@ -167,6 +176,10 @@ std::string summary_table(const Study& study) {
     for (int c = 0; c < 3; ++c) {
       const OperatingPoint& op = row_of(r, c);
       const std::optional<PublishedRow>& pub = r.published[c];
+      if (!op.missing.empty()) {
+        s += fmt::format("{:<4} {:<13} no figures: {}\n", r.name, kControls[c], op.missing);
+        continue;
+      }
       s += fmt::format("{:<4} {:<13} {} {} {} {} {} {}\n", r.name, kControls[c],
                        cell(op.slip, pub, &PublishedRow::slip, 100.0, 1), cell(op.kappa, pub, &PublishedRow::kappa, 1.0, 3),
                        cell(op.eta_t, pub, &PublishedRow::eta_t, 100.0, 1),
@@ -220,10 +233,12 @@ std::string identification_table(const Study& study) {
     double floor = 0.0;
     for (const SoilReport& r : study.soils)
       if (r.name == ph.soil) floor = r.nrmse_floor;
-    s += fmt::format("{:<4} {:<11} {:<13} {:>7} {:>7} {:>7.2f} {:>10.2f} {:>7} {:>9.2f} {:>8} {:>8}\n", ph.soil,
+    const std::optional<double> setpoint =
+        ph.settled.missing.empty() ? std::optional<double>(ph.settled.setpoint) : std::nullopt;
+    s += fmt::format("{:<4} {:<11} {:<13} {:>7} {:>7} {:>7.2f} {:>10} {:>7} {:>9.2f} {:>8} {:>8}\n", ph.soil,
                      estimator_method_name(row.estimator), runtime::identification_name(row.identification),
                      ph.has_curve ? pct(ph.nrmse_kappa) : std::string("-"), pct(ph.ideal_nrmse), 100.0 * floor,
-                     100.0 * ph.settled.setpoint, pct(ph.ideal_setpoint), 100.0 * ph.true_optimum,
+                     pct(setpoint), pct(ph.ideal_setpoint), 100.0 * ph.true_optimum,
                      ph.update_delay ? fmt::format("{:.2f}", *ph.update_delay) : std::string("never"), ph.replans);
   }
   s += "(estimator: butterworth = the paper's low-pass + W(z) chain, kalman = runtime/kalman.hpp; curve from: "

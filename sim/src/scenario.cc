@@ -257,6 +257,15 @@ void check_scenario(const Reader& r, const Scenario& sc) {
     if (i > 0 && !(c.time >= sc.schedule[i - 1].time + sc.schedule[i - 1].ramp))
       r.fail(path + ".time'", fmt::format("= {} is before the previous change has ended", c.time));
     if (i == 0 && c.ramp != 0.0) r.fail(path + ".ramp'", "must be 0 for the starting soil");
+    // A phase the run never reaches, or whose ramp outlasts the run, has no figures.
+    if (i > 0 && !(c.time < sc.duration))
+      r.fail(path + ".time'", fmt::format("= {} is not before the end of the run (duration = {} s): soil '{}' would never "
+                                          "be reached",
+                                          c.time, sc.duration, c.soil));
+    if (i > 0 && !(c.time + c.ramp < sc.duration))
+      r.fail(path + ".ramp'", fmt::format("= {}: the change to soil '{}' ends at {} s, not before the end of the run "
+                                          "(duration = {} s), so the soil never settles",
+                                          c.ramp, c.soil, c.time + c.ramp, sc.duration));
   }
 }
 

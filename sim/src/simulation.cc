@@ -1,5 +1,7 @@
 #include "traction/sim/simulation.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -37,7 +39,12 @@ struct Window {
   }
   OperatingPoint result(double width) const {
     OperatingPoint op;
-    if (samples == 0) return op;
+    if (samples == 0) {
+      op.missing = fmt::format("no step of the run lies in the settled window [{:g}, {:g}) s: the soil does not settle "
+                               "before the phase ends",
+                               begin, end);
+      return op;
+    }
     const double n = static_cast<double>(samples);
     op.slip = slip / n;
     op.setpoint = setpoint / n;
@@ -282,7 +289,7 @@ RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family
     const double at = ph.settled.slip;
     const runtime::LookupResult<double> ideal =
         runtime::lookup_curve(family, runtime::OperatingPoint<double>{at, soil_kappa(truth, at), truth.rho_e});
-    if (ideal.upd_con()) {
+    if (ph.settled.missing.empty() && ideal.upd_con()) {  // at the settled slip: none without one
       const runtime::SetpointResult<double> sp = runtime::optimal_setpoint(runtime::SetpointInput<double>{
           ideal.params, truth.rho_e, sup_cfg.rho_i, sup_cfg.sigma, family.slip_max()});
       if (sp.status == runtime::Status::kOk) ph.ideal_setpoint = sp.setpoint;

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "traction/sim/report.hpp"
 #include "traction/sim/scenario.hpp"
 #include "traction/sim/simulation.hpp"
 
@@ -49,6 +50,40 @@ TEST(SimLoop, SteadyStateSlipEqualsTheSetpoint) {
     EXPECT_NEAR(op.speed, ss.v, 2e-3 * ss.v) << soil;
     EXPECT_NEAR(op.eta_t, ss.eta_t, 2e-3) << soil;
   }
+}
+
+// A phase whose ramp lasts until the next change has no settled window: its figures are
+// missing with the reason, and the summary writes null, never 0.
+TEST(SimLoop, APhaseThatNeverSettlesHasNoFiguresNotZeros) {
+  Scenario sc = fixed(0.12, "I", false);
+  sc.duration = 3.0;
+  sc.schedule = {{0.0, "I", 0.0}, {1.0, "II", 1.0}, {2.0, "III", 0.0}};
+  traction::sim::Study study;
+  study.scenario = sc;
+  study.run = traction::sim::run_scenario(sc, family());
+  ASSERT_EQ(study.run.phases.size(), 3u);
+  EXPECT_EQ(study.run.phases[0].settled.missing, "");
+  EXPECT_EQ(study.run.phases[1].settled.missing,
+            "no step of the run lies in the settled window [2, 2) s: the soil does not settle before the phase ends");
+  EXPECT_EQ(study.run.phases[2].settled.missing, "");
+  EXPECT_FALSE(study.run.phases[1].ideal_setpoint.has_value());
+  traction::sim::SoilReport rep;
+  rep.name = "II";
+  rep.optimal = study.run.phases[1].settled;
+  study.soils.push_back(rep);
+  for (const traction::sim::PhaseResult& ph : study.run.phases)
+    study.identification.push_back({traction::sim::EstimatorMethod::kButterworth,
+                                    traction::runtime::Identification::kSinglePoint, ph});
+  const nlohmann::json j = traction::sim::summary_json(study);
+  const nlohmann::json& optimal = j["soils"]["II"]["optimal"];
+  EXPECT_TRUE(optimal["s"].is_null());
+  EXPECT_TRUE(optimal["eta_t"].is_null());
+  EXPECT_EQ(optimal["missing"], study.run.phases[1].settled.missing);
+  EXPECT_TRUE(j["identification_comparison"][1]["setpoint"].is_null());
+  EXPECT_TRUE(j["identification_comparison"][1]["setpoint_error"].is_null());
+  EXPECT_FALSE(j["identification_comparison"][0]["setpoint"].is_null());
+  EXPECT_NE(traction::sim::summary_table(study).find("II   optimal       no figures: no step of the run"),
+            std::string::npos);
 }
 
 TEST(SimLoop, SetpointHeldThroughSensorNoiseAndDelay) {

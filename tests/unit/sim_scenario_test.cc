@@ -69,6 +69,22 @@ TEST(SimScenario, BadFilesNameTheFileAndTheKey) {
             "bad.json: key 'soil_schedule[2].time' = 12 is before the previous change has ended");
 }
 
+// A phase the run never reaches, or whose ramp outlasts the run, would have no figures:
+// refused when the file is read, naming the key.
+TEST(SimScenario, SoilChangesAfterTheEndAreRefused) {
+  EXPECT_EQ(error_of(R"({"duration": 10})"),
+            "bad.json: key 'soil_schedule[1].time' = 16 is not before the end of the run (duration = 10 s): soil 'II' "
+            "would never be reached");
+  EXPECT_EQ(error_of(R"({"duration": 16})"),
+            "bad.json: key 'soil_schedule[1].time' = 16 is not before the end of the run (duration = 16 s): soil 'II' "
+            "would never be reached");
+  EXPECT_EQ(error_of(R"({"duration": 20, "soil_schedule": [{"time": 0, "soil": "I"}, {"time": 15, "soil": "II",
+                                                             "ramp": 5}]})"),
+            "bad.json: key 'soil_schedule[1].ramp' = 5: the change to soil 'II' ends at 20 s, not before the end of "
+            "the run (duration = 20 s), so the soil never settles");
+  EXPECT_NO_THROW(parse_scenario(R"({"duration": 29.5})", "ok.json"));
+}
+
 TEST(SimScenario, IdentificationIsSelectable) {
   const traction::sim::Scenario sc = parse_scenario(
       R"({"supervisor": {"identification": "window", "window_interval": 0.02, "replan_threshold": 0.02,
@@ -154,7 +170,7 @@ TEST(SimScenario, PublishedRowsAreAReferenceOnlyForThePapersSetUp) {
     const traction::sim::Scenario sc = traction::sim::load_scenario(dir + file);
     for (const char* soil : {"I", "II", "III"}) EXPECT_EQ(paper_reference_mismatch(sc, soil), "") << file << " " << soil;
   }
-  const traction::sim::Scenario short_run = parse_scenario(R"({"duration": 8, "seed": 7})", "x.json");
+  const traction::sim::Scenario short_run = parse_scenario(R"({"duration": 30, "seed": 7})", "x.json");
   EXPECT_EQ(paper_reference_mismatch(short_run, "I"), "");
   EXPECT_EQ(paper_reference_mismatch(parse_scenario(R"({"vehicle": {"mass": 7000}})", "x.json"), "II"),
             "the scenario's 'vehicle' is not the paper's");

@@ -111,6 +111,10 @@ struct OperatingPoint {
   // power_limited). Near 1 with the slip below the set-point: the set-point is beyond
   // what the engine can give on this soil (the full-power slip), not a control error.
   double power_limited_share = 0.0;
+  // Why the window holds no step (its soil's ramp lasts until the phase ends, or the
+  // phase is shorter than one step), "" when it does: the figures above are then
+  // undefined, not 0, and the summary writes null with this reason.
+  std::string missing;
 };
 
 struct PhaseResult {
