@@ -109,16 +109,31 @@ TEST(RuntimeSupervisor, ThresholdDecidesWhetherToLookUp) {
   const Plant<double> soil{&fam, 15.0, 0.05};
   const auto first = supervisor_step(fam, cfg, st, 0.01, soil.measure(0.12));
   ASSERT_EQ(first.event, Event::kUpdated);
+  EXPECT_EQ(first.trigger, Trigger::kFirst);
+  // Found at 12 %, far from its set-point: looked up once more hold_time later (at the
+  // set-point the loop has reached by then), and not before.
+  const double at = first.setpoint;
+  ASSERT_GT(std::fabs(at - 0.12), kRefineSlip);
+  EXPECT_EQ(supervisor_step(fam, cfg, st, 0.5 * cfg.hold_time, soil.measure(at)).event, Event::kNone);
+  const auto refined = supervisor_step(fam, cfg, st, 0.5 * cfg.hold_time, soil.measure(at));
+  ASSERT_EQ(refined.event, Event::kUpdated);
+  EXPECT_EQ(refined.trigger, Trigger::kRefinement);
+  EXPECT_NEAR(refined.setpoint, at, 1e-6);
   const double kappa_ref = st.kappa_at_update;
-  // Changes up to delta_kappa leave everything as it is, even if they would give
-  // another curve.
+  // Changes up to delta_kappa off the held curve leave everything as it is, even if they
+  // would give another curve.
   for (double d : {0.02, -0.05, 0.0749, -0.0749}) {
-    const auto out = supervisor_step(fam, cfg, st, 0.01, {0.12, kappa_ref + d, 0.05, Status::kOk});
+    const auto out = supervisor_step(fam, cfg, st, 0.01, {at, kappa_ref + d, 0.05, Status::kOk});
     EXPECT_EQ(out.event, Event::kNone) << d;
-    EXPECT_EQ(out.setpoint, first.setpoint);
+    EXPECT_EQ(out.setpoint, refined.setpoint);
   }
-  const auto out = supervisor_step(fam, cfg, st, 0.01, {0.12, kappa_ref - 0.0751, 0.05, Status::kOk});
+  // Along the held curve, far from the last update's kappa: no change either.
+  const Measurement<double> along = soil.measure(0.3);
+  ASSERT_GT(std::fabs(along.kappa - kappa_ref), 0.075);
+  EXPECT_EQ(supervisor_step(fam, cfg, st, 0.01, along).event, Event::kNone);
+  const auto out = supervisor_step(fam, cfg, st, 0.01, {at, kappa_ref - 0.0751, 0.05, Status::kOk});
   EXPECT_EQ(out.event, Event::kUpdated);
+  EXPECT_EQ(out.trigger, Trigger::kSoilChange);
   EXPECT_LT(st.index, 15.0);
   EXPECT_EQ(st.kappa_at_update, kappa_ref - 0.0751);
 }
@@ -156,6 +171,10 @@ TEST(RuntimeSupervisor, HoldsForStdTAfterAFailedLookUpAndKeepsTheSetpoint) {
   EXPECT_EQ(out.event, Event::kUpdated);
   const double good = out.setpoint;
   EXPECT_NEAR(good, expected_setpoint(fam, cfg, 10.0, 0.04), 1e-5);
+  // Its look-up at the set-point, hold_time later.
+  out = supervisor_step(fam, cfg, st, cfg.hold_time, soil.measure(good));
+  EXPECT_EQ(out.trigger, Trigger::kRefinement);
+  EXPECT_NEAR(out.setpoint, good, 1e-5);
 
   // A soil change to a point outside the family: the previous set-point is kept.
   out = supervisor_step(fam, cfg, st, dt, {0.12, -0.5, 0.04, Status::kOk});

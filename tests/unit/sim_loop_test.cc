@@ -160,6 +160,36 @@ TEST(SimLoop, WindowIdentificationReachesThePerfectEstimatesSetpoint) {
   EXPECT_GT(worst[0], 3.0 * worst[1]);
 }
 
+// The change detection does not depend on the estimator: in the default scenario every
+// estimator x identification re-plans after each soil change (within 0.1 s with the
+// single point, 1.01 s with the window), without false re-plans, and ends each soil near
+// what a perfect estimate gives with the family. Measured: set-point at most 0.20 points
+// from the perfect estimate's (Butterworth, single point, soil III), curve NRMSE at most
+// 0.94 points above its NRMSE (Kalman, single point, soil II).
+TEST(SimLoop, EveryEstimatorAndIdentificationReplansAfterEverySoilChange) {
+  for (const auto method : {traction::sim::EstimatorMethod::kButterworth, traction::sim::EstimatorMethod::kKalman}) {
+    for (const auto mode :
+         {traction::runtime::Identification::kSinglePoint, traction::runtime::Identification::kWindow}) {
+      Scenario sc = traction::sim::default_scenario();
+      sc.estimator.method = method;
+      sc.supervisor.config.identification = mode;
+      const traction::sim::RunResult run = traction::sim::run_scenario(sc, family());
+      ASSERT_EQ(run.phases.size(), 3u);
+      for (const traction::sim::PhaseResult& ph : run.phases) {
+        const std::string which = std::string(traction::sim::estimator_method_name(method)) + " " +
+                                  traction::runtime::identification_name(mode) + " soil " + ph.soil;
+        ASSERT_TRUE(ph.update_delay.has_value()) << which;
+        EXPECT_LT(*ph.update_delay, 1.2) << which;
+        EXPECT_EQ(ph.replans, 0) << which;
+        ASSERT_TRUE(ph.ideal_setpoint.has_value() && ph.ideal_nrmse.has_value() && ph.has_curve) << which;
+        EXPECT_LT(std::fabs(ph.settled.setpoint - *ph.ideal_setpoint), 0.003) << which;
+        EXPECT_LT(ph.nrmse_kappa, *ph.ideal_nrmse + 0.0125) << which;
+      }
+      EXPECT_TRUE(run.failures.empty());
+    }
+  }
+}
+
 // The Kalman estimator in the paper's loop (default noise): away from the soil changes
 // its rho_e and kappa follow the plant's to within the sensor noise's share (trace rows
 // with a valid estimate, from 1 s after collection and after each change; measured RMS

@@ -21,9 +21,10 @@
 //     scenario): the estimator's filters need time to settle before their output is
 //     worth a look-up.
 //   - The dkappa threshold (default 0.075, the paper's): a look-up is triggered only
-//     when the estimated kappa has moved by more than dkappa from its value at the last
-//     update, i.e. when the soil has noticeably changed. Lower values react to smaller
-//     soil changes and to more noise.
+//     when the estimated kappa lies more than dkappa off the held curve at the
+//     estimate's slip, i.e. when the soil has noticeably changed (left_held_curve; the
+//     paper compares with kappa at the last update, see there why not). Lower values
+//     react to smaller soil changes and to more noise.
 //   - The hold (STD_T, default 1 s; the paper gives no value): after a failed look-up
 //     (UPD_CON = 0) or set-point computation, nothing is retried for hold_time, so that
 //     a point outside the family does not cost a look-up every period.
@@ -43,10 +44,8 @@
 // every phase. A curve comes from fit_window() (window_fit.hpp: least squares over all
 // points in k, rho_e in closed form, outliers dropped); the paper's single-point look-up
 // on the current estimate is the fallback when the window gives none. Re-planning:
-//   - soil change: the current estimate leaves the held curve, |kappa - (f(k, s) - rho_e)|
-//     > delta_kappa at its own slip (the paper compares with kappa at the last update,
-//     which also fires when kappa merely moves along the curve after a new set-point).
-//     The window is emptied (its points belong to the old soil) and the curve is fitted
+//   - soil change: the current estimate leaves the held curve (left_held_curve, the
+//     single point's test too). The window is emptied (its points belong to the old soil) and the curve is fitted
 //     once it holds W points of the new one, W window_interval later;
 //   - fit quality: each time the window has been renewed (W new points), it is fitted
 //     and the set-point re-planned only if the held curve lies further from the window's
@@ -103,15 +102,16 @@ constexpr const char* identification_name(Identification i) noexcept {
 // Re-plan on fit quality only when the held curve lies this many standard errors of the
 // window's curve away from it (and further than replan_threshold).
 inline constexpr double kReplanSignificance = 3.0;
-// kWindow: a curve found from points whose mean slip lies further than this from the
-// set-point planned on it is refitted once at the new set-point (Trigger::kRefinement).
+// A curve found at slips further than this from the set-point planned on it is found
+// again at the new set-point (Trigger::kRefinement): kWindow refits the window once it
+// holds only points there; kSinglePoint looks up again hold_time later.
 inline constexpr double kRefineSlip = 0.01;
 // Longest window_interval: an hour; beyond, the window would describe no current soil.
 inline constexpr double kMaxWindowInterval = 3600.0;
 
 enum class Phase : std::uint8_t {
   kCollecting,  // initial data collection: the conventional set-point
-  kTracking,    // watching kappa; updates when it moves by more than delta_kappa
+  kTracking,    // watching kappa; updates when it leaves the held curve by more than delta_kappa
   kHolding,     // after a failed update: no new attempt for hold_time
 };
 
@@ -127,7 +127,7 @@ enum class Event : std::uint8_t {
 enum class Trigger : std::uint8_t {
   kNone,
   kFirst,        // no curve yet: after collection, or after failed attempts
-  kSoilChange,   // the estimate moved by more than delta_kappa (from kappa_ref, or off the held curve)
+  kSoilChange,   // the estimate lies more than delta_kappa off the held curve
   kFitQuality,   // kWindow: the window's curve departs from the held one
   kRefinement,   // kWindow: the planned refit once the window holds only points at the new set-point
   kStrategy,     // sigma or rho_i changed: re-optimised on the held curve
@@ -161,7 +161,7 @@ struct SupervisorConfig {
   T rho_i = T(0.04);                                // internal rolling resistance of the tyres
   T conventional_setpoint = T(kConventionalSetpoint);  // slip during collection, in [0, s1]
   T collection_time = T(5);                         // s
-  T delta_kappa = T(0.075);                         // look-up trigger on |kappa - kappa_ref|
+  T delta_kappa = T(0.075);                         // look-up trigger: kappa this far off the held curve
   T hold_time = T(1);                               // STD_T, s
   LookupMethod lookup = LookupMethod::kNewton;
   SetpointOptions<T> search{};
@@ -210,7 +210,7 @@ template <typename T, int W = 0>
 struct SupervisorState : detail::WindowState<T, W> {
   static constexpr int kWindowPoints = W;
   T setpoint = T(kConventionalSetpoint);  // what the slip controller holds
-  T timer = T(0);            // remaining collection or hold time, s
+  T timer = T(0);            // remaining collection or hold time, or wait for the pending look-up, s
   T kappa_at_update = T(0);  // kappa estimate at the last successful look-up
   T rho_e_at_update = T(0);  // and the rho_e estimate then
   T sigma_used = T(0);       // strategy and rho_i the set-point was computed with
@@ -219,6 +219,7 @@ struct SupervisorState : detail::WindowState<T, W> {
   CurveParams<T> params{};
   Phase phase = Phase::kCollecting;
   bool has_curve = false;
+  bool lookup_pending = false;  // kSinglePoint: curve found far from the set-point; look up again there
 };
 
 template <typename T>
@@ -346,6 +347,20 @@ void collect(const Family<T, Terms>& family, const SupervisorConfig<T>& c, Super
   s.block_count = 0;
 }
 
+// The soil-change test of both identifications: the estimate lies more than delta_kappa
+// off the held curve at its own slip, |kappa - (f(k, s) - rho_e)| > delta_kappa, with k
+// and rho_e of the last update. The paper compares kappa with its value at the last
+// update instead, which depends on when the estimator delivered that value: taken while
+// the slip still settled on the new set-point (a lagging or withheld estimate), kappa
+// moves along the curve afterwards, and that test fires without a soil change or misses
+// a real one by the amount it moved.
+template <typename T, int W, unsigned Terms>
+bool left_held_curve(const Family<T, Terms>& family, const SupervisorConfig<T>& c, const SupervisorState<T, W>& s,
+                     const Measurement<T>& m) noexcept {
+  using std::fabs;
+  return fabs(m.kappa - (family.kappa_prime(s.index, m.slip) - s.rho_e_at_update)) > c.delta_kappa;
+}
+
 // Mean slip of the window's points (a non-empty window).
 template <typename T, int W>
 T window_slip(const PointWindow<T, W>& w) noexcept {
@@ -360,8 +375,7 @@ SupervisorOutput<T> window_step(const Family<T, Terms>& family, const Supervisor
                                 const Measurement<T>& m) noexcept {
   using std::fabs;
   if (s.has_curve && !s.change_pending) {
-    const T predicted = family.kappa_prime(s.index, m.slip) - s.rho_e_at_update;
-    if (fabs(m.kappa - predicted) > c.delta_kappa) {  // the soil changed: the window is the old soil's
+    if (left_held_curve(family, c, s, m)) {  // the soil changed: the window is the old soil's
       s.window.clear();
       s.block_slip = s.block_kappa_prime = s.block_rho_e = s.block_time = T(0);
       s.block_count = 0;
@@ -428,6 +442,8 @@ SupervisorOutput<T> supervisor_step(const Family<T, Terms>& family, const Superv
     if (s.timer > T(0)) return detail::output(s, Event::kNone, Status::kOk);
     s.timer = T(0);
     s.phase = Phase::kTracking;
+  } else if (s.lookup_pending) {
+    s.timer -= dt;  // the wait for the single point's look-up at the new set-point
   }
 
   if (s.has_curve && (c.sigma != s.sigma_used || c.rho_i != s.rho_i_used))
@@ -440,11 +456,25 @@ SupervisorOutput<T> supervisor_step(const Family<T, Terms>& family, const Superv
   if constexpr (W > 0) {
     if (windowed) return detail::window_step(family, c, s, m);
   }
+  // The single point. A curve found at a slip far from the set-point planned on it (the
+  // first, at the conventional set-point; one found while the loop still settles after a
+  // soil change, from an estimate taken in the transient) is looked up once more
+  // hold_time later, when the loop and the estimator have settled at the new set-point,
+  // where the curve matters; the change test waits for that look-up.
   using std::fabs;
-  if (s.has_curve && !(fabs(m.kappa - s.kappa_at_update) > c.delta_kappa))
-    return detail::output(s, Event::kNone, Status::kOk);
+  const bool refine = s.lookup_pending && !(s.timer > T(0));
+  const bool changed = s.has_curve && !s.lookup_pending && detail::left_held_curve(family, c, s, m);
+  if (s.has_curve && !changed && !refine) return detail::output(s, Event::kNone, Status::kOk);
   const detail::FoundCurve<T> found = detail::look_up(family, c, m);
-  return detail::update(family, c, s, &found, m.kappa, s.has_curve ? Trigger::kSoilChange : Trigger::kFirst);
+  const Trigger why = !s.has_curve ? Trigger::kFirst : changed ? Trigger::kSoilChange : Trigger::kRefinement;
+  s.lookup_pending = false;
+  s.timer = T(0);
+  const SupervisorOutput<T> out = detail::update(family, c, s, &found, m.kappa, why);
+  if (out.event == Event::kUpdated && why != Trigger::kRefinement && fabs(s.setpoint - m.slip) > T(kRefineSlip)) {
+    s.lookup_pending = true;
+    s.timer = c.hold_time;
+  }
+  return out;
 }
 
 }  // namespace traction::runtime
