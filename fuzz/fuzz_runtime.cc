@@ -2,7 +2,10 @@
 // and a run of supervisor steps, on the compiled-in family and on a family whose
 // subparameters come from the input. Invariants beyond the sanitizers:
 //   - a look-up with UPD_CON = 1 has a finite index in [1, n];
-//   - a set-point with status kOk is finite and in [s0, s1];
+//   - a set-point with status kOk has every figure finite and the set-point in [s0, s1],
+//     on look-ups and on curves taken from the input directly (denormal a0 or rho_i
+//     among them), and maximises J against a grid (tests/invariants/setpoint_checks.hpp);
+//   - a look-up with UPD_CON = 1 has finite q and kappa';
 //   - the supervisor's set-point is always finite: a new one in [0, s1] when it
 //     updated, the previous one otherwise; with the single-point look-up and with the
 //     window fit (Identification::kWindow);
@@ -20,6 +23,7 @@
 #include "traction/runtime/setpoint.hpp"
 #include "traction/runtime/supervisor.hpp"
 #include "traction/runtime/window_fit.hpp"
+#include "../tests/invariants/setpoint_checks.hpp"
 
 namespace {
 
@@ -53,6 +57,9 @@ void exercise(const rt::Family<T>& family, Reader& in) {
     const auto look = rt::lookup_curve(family, op, m);
     if (!look.upd_con()) continue;
     require(std::isfinite(look.index) && look.index >= T(1) && look.index <= T(family.size()));
+    const rt::CurveParams<T>& q = look.params;
+    require(std::isfinite(look.kappa_prime) && std::isfinite(q.a0) && std::isfinite(q.c0) && std::isfinite(q.b0) &&
+            std::isfinite(q.c1) && std::isfinite(q.b1) && std::isfinite(q.d));
     for (rt::SearchMethod sm : {rt::SearchMethod::kNewton, rt::SearchMethod::kGoldenSection}) {
       rt::SetpointOptions<T> opt;
       opt.method = sm;
@@ -63,11 +70,21 @@ void exercise(const rt::Family<T>& family, Reader& in) {
       if (rt::fits_terms<0u>(look.params)) {
         const auto r0 = rt::optimal_setpoint<T, 0u>(sp_in, opt);
         require(r0.status == r.status);
-        require(r0.status != rt::Status::kOk || (std::isfinite(r0.setpoint) && r0.setpoint >= r0.s0 && r0.setpoint <= s1));
+        require(traction::checks::setpoint_ok(r0, s1, 0, "one-exponential"));
       }
-      if (r.status != rt::Status::kOk) continue;
-      require(std::isfinite(r.setpoint) && r.setpoint >= r.s0 && r.setpoint <= s1);
+      require(traction::checks::setpoint_ok(r, s1, 0, "look-up's"));
+      if (r.status == rt::Status::kOk) require(traction::checks::maximises(sp_in, r, opt.tolerance, 0, "look-up's"));
     }
+  }
+  // A curve from the input as it is: any q, rho_e, rho_i.
+  {
+    const rt::CurveParams<T> q{static_cast<T>(in.next()), static_cast<T>(in.next()), static_cast<T>(in.next()),
+                               static_cast<T>(in.next()), static_cast<T>(in.next()), static_cast<T>(in.next())};
+    const rt::SetpointInput<T> sp_in{q, op.rho_e, rho_i, sigma, s1};
+    const rt::SetpointOptions<T> opt;
+    const auto r = rt::optimal_setpoint<T>(sp_in, opt);
+    require(traction::checks::setpoint_ok(r, s1, 0, "drawn"));
+    if (r.status == rt::Status::kOk) require(traction::checks::maximises(sp_in, r, opt.tolerance, 0, "drawn"));
   }
 
   constexpr int kWindow = 8;

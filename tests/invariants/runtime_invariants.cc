@@ -1,7 +1,16 @@
 // The runtime's output invariants under 10^7 random inputs (NaN, +-inf, denormals, huge
-// values, and plausible ones), on the compiled-in family in double and float:
-//   - a look-up either has UPD_CON = 1 with a finite index in [1, n], or a status;
-//   - a set-point with status kOk is finite and in [s0, s1], s0 >= 0;
+// values, and plausible ones), on the compiled-in family in double and float, and on a
+// family of the linear model (runtime_test_families.hpp linear_family):
+//   - a look-up either has UPD_CON = 1 with a finite index in [1, n] and finite q and
+//     kappa', or a status;
+//   - a set-point with status kOk has every figure finite (set-point, s0, kappa, eta_t,
+//     J) and the set-point in [s0, s1], s0 >= 0; on look-ups of either family and on
+//     curves drawn directly (a0, rho_i and the rest special now and then: a denormal
+//     a0 or rho_i must not give kOk with eta_t = -inf);
+//   - that set-point maximises J: J there is at least the largest J on a grid of 65
+//     slips over [s0, s1] (less a rounding allowance), for every set-point of the
+//     linear family (whose soils include some with kappa < 0 at every slip, where J is
+//     not unimodal) and every 16th of the others;
 //   - every supervisor step gives a finite set-point: a new one in [0, s1] when it
 //     updated, the previous one (with the reason) otherwise; for the paper's single-point
 //     supervisor and for one with a 16-point window (Identification::kWindow);
@@ -16,6 +25,7 @@
 //
 // Run: ./build/tests/runtime_invariants [COUNT]
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -30,10 +40,13 @@
 #include "traction/runtime/setpoint.hpp"
 #include "traction/runtime/supervisor.hpp"
 #include "traction/runtime/window_fit.hpp"
+#include "../unit/runtime_test_families.hpp"
+#include "setpoint_checks.hpp"
 
 namespace {
 
 namespace rt = traction::runtime;
+namespace chk = traction::checks;
 
 // Mostly plausible values, often special ones: the runtime must tell them apart.
 template <typename T>
@@ -58,6 +71,7 @@ T draw(std::mt19937_64& rng, T lo, T hi) {
 
 struct Counts {
   long lookups = 0, upd_con = 0, setpoints = 0, one_exponential = 0, steps = 0, updates = 0;
+  long linear_setpoints = 0, no_pull = 0, direct_setpoints = 0, maximiser_checks = 0;
   long fits = 0, fits_ok = 0, window_updates = 0;
   long kalman_samples = 0, kalman_valid = 0;
 };
@@ -117,6 +131,20 @@ bool kalman_ok(const rt::KalmanTractionEstimator<T>& est, const rt::Estimate<T>&
 
 constexpr int kWindow = 16;
 
+// A look-up: UPD_CON = 1 with a finite index in [1, n], finite q and kappa'.
+template <typename T>
+bool lookup_ok(const rt::LookupResult<T>& look, T n, long i) {
+  if (!look.upd_con()) return true;
+  const rt::CurveParams<T>& q = look.params;
+  if (std::isfinite(look.index) && look.index >= T(1) && look.index <= n && std::isfinite(look.kappa_prime) &&
+      std::isfinite(q.a0) && std::isfinite(q.c0) && std::isfinite(q.b0) && std::isfinite(q.c1) &&
+      std::isfinite(q.b1) && std::isfinite(q.d))
+    return true;
+  std::printf("look-up %ld: index %g outside [1, %g] or a figure not finite\n", i, static_cast<double>(look.index),
+              static_cast<double>(n));
+  return false;
+}
+
 // A supervisor step's output: finite; a new set-point in [0, s1] when it updated, the
 // previous one otherwise.
 template <typename T>
@@ -134,8 +162,10 @@ bool step_ok(const rt::SupervisorOutput<T>& out, T previous, T s1, long i, const
 template <typename T>
 bool run(long count, std::uint64_t seed, Counts& c) {
   static const auto family = rt::Family<T>::make(rt::generated_calibration<T>());
-  if (!family.ok()) {
-    std::printf("the compiled-in family is rejected: %s\n", rt::status_name(family.status()));
+  static const auto linear = rt::Family<T>::make(rt::testing::linear_family().cast<T>());
+  if (!family.ok() || !linear.ok()) {
+    std::printf("a family is rejected: compiled-in %s, linear %s\n", rt::status_name(family.status()),
+                rt::status_name(linear.status()));
     return false;
   }
   const T s1 = family.slip_max();
@@ -167,12 +197,43 @@ bool run(long count, std::uint64_t seed, Counts& c) {
                                    draw<T>(rng, T(-0.05), T(0.3))};
     const auto look = rt::lookup_curve(family, op, (i & 1) ? rt::LookupMethod::kScan : rt::LookupMethod::kNewton);
     ++c.lookups;
+    if (!lookup_ok(look, n, i)) return false;
+    // The linear model's family (every 4th input), at points of every soil (kappa down to
+    // -0.6 at rho_e up to 1: soils with no pull at any slip among them).
+    if (i % 4 == 1) {
+      const rt::OperatingPoint<T> lp{draw<T>(rng, T(0), T(0.5)), draw<T>(rng, T(-0.6), T(0.6)),
+                                     draw<T>(rng, T(0), T(1))};
+      const auto ll = rt::lookup_curve(linear, lp);
+      if (!lookup_ok(ll, T(linear.size()), i)) return false;
+      if (ll.upd_con()) {
+        rt::SetpointOptions<T> opt;
+        opt.method = (i & 2) ? rt::SearchMethod::kGoldenSection : rt::SearchMethod::kNewton;
+        const rt::SetpointInput<T> in{ll.params, lp.rho_e, draw<T>(rng, T(0), T(0.1)), draw<T>(rng, T(0), T(1)), s1};
+        const auto r = rt::optimal_setpoint<T>(in, opt);
+        if (!chk::setpoint_ok(r, s1, i, "linear")) return false;
+        if (r.status == rt::Status::kOk) {
+          ++c.linear_setpoints;
+          ++c.maximiser_checks;
+          T most = -std::numeric_limits<T>::infinity();  // the largest kappa on a grid
+          for (int k = 0; k <= 64; ++k) most = std::max(most, rt::kappa_prime(ll.params, s1 * T(k) / T(64)) - lp.rho_e);
+          c.no_pull += most < T(0);
+          if (!chk::maximises(in, r, opt.tolerance, i, "linear")) return false;
+        }
+      }
+    }
+    // A curve drawn directly (every 4th input): any q, rho_e, rho_i (denormal ones among them).
+    if (i % 4 == 3) {
+      const rt::SetpointInput<T> in{
+          rt::CurveParams<T>{draw<T>(rng, T(0), T(1)), draw<T>(rng, T(0), T(1)), draw<T>(rng, T(0), T(60)),
+                             (i & 4) ? draw<T>(rng, T(0), T(0.2)) : T(0), (i & 4) ? draw<T>(rng, T(0), T(10)) : T(0),
+                             (i & 8) ? draw<T>(rng, T(0), T(0.4)) : T(0)},
+          draw<T>(rng, T(0), T(0.5)), draw<T>(rng, T(0), T(0.1)), draw<T>(rng, T(0), T(1)), s1};
+      const auto r = rt::optimal_setpoint<T>(in);
+      ++c.direct_setpoints;
+      if (!chk::setpoint_ok(r, s1, i, "direct")) return false;
+    }
     if (look.upd_con()) {
       ++c.upd_con;
-      if (!(std::isfinite(look.index) && look.index >= T(1) && look.index <= n)) {
-        std::printf("look-up %ld: index %g outside [1, %g]\n", i, static_cast<double>(look.index), static_cast<double>(n));
-        return false;
-      }
       rt::SetpointOptions<T> opt;
       opt.method = (i & 2) ? rt::SearchMethod::kGoldenSection : rt::SearchMethod::kNewton;
       const rt::SetpointInput<T> sp_in{look.params, op.rho_e, draw<T>(rng, T(0), T(0.1)), draw<T>(rng, T(0), T(1)), s1};
@@ -182,19 +243,21 @@ bool run(long count, std::uint64_t seed, Counts& c) {
       if (rt::fits_terms<0u>(look.params)) {
         const auto r0 = rt::optimal_setpoint<T, 0u>(sp_in, opt);
         ++c.one_exponential;
-        if (r0.status != r.status || (r0.status == rt::Status::kOk && !(std::isfinite(r0.setpoint) && r0.setpoint >= r0.s0 &&
-                                                                          r0.setpoint <= s1))) {
+        if (r0.status != r.status) {
           std::printf("set-point %ld: one-exponential search %s, %g; Halley's %s\n", i, rt::status_name(r0.status),
                       static_cast<double>(r0.setpoint), rt::status_name(r.status));
           return false;
         }
+        if (!chk::setpoint_ok(r0, s1, i, "one-exponential")) return false;
+        if (r0.status == rt::Status::kOk && i % 16 == 0 && !chk::maximises(sp_in, r0, opt.tolerance, i, "one-exponential"))
+          return false;
       }
+      if (!chk::setpoint_ok(r, s1, i, "compiled-in")) return false;
       if (r.status == rt::Status::kOk) {
         ++c.setpoints;
-        if (!(std::isfinite(r.setpoint) && r.s0 >= T(0) && r.setpoint >= r.s0 && r.setpoint <= s1)) {
-          std::printf("set-point %ld: %g not in [%g, %g]\n", i, static_cast<double>(r.setpoint),
-                      static_cast<double>(r.s0), static_cast<double>(s1));
-          return false;
+        if (i % 16 == 0) {
+          ++c.maximiser_checks;
+          if (!chk::maximises(sp_in, r, opt.tolerance, i, "compiled-in")) return false;
         }
       }
     }
@@ -247,10 +310,12 @@ int main(int argc, char** argv) {
   const bool ok_f = ok_d && run<float>(count - count / 2, 2, f);
   for (const auto& [name, c] : {std::pair<const char*, Counts&>{"double", d}, {"float", f}}) {
     std::printf("%-6s: %ld look-ups (%ld with UPD_CON = 1, %ld of them searched both ways: the same status), %ld set-points, "
-                "%ld supervisor steps (%ld updates; window supervisor: %ld updates), %ld window fits (%ld kOk), %ld Kalman "
-                "samples (%ld valid)\n",
-                name, c.lookups, c.upd_con, c.one_exponential, c.setpoints, c.steps, c.updates, c.window_updates, c.fits,
-                c.fits_ok, c.kalman_samples, c.kalman_valid);
+                "%ld on the linear family (%ld with no pull at any slip), %ld on drawn curves, %ld checked against a grid "
+                "of J, %ld supervisor steps (%ld updates; window supervisor: %ld updates), %ld window fits (%ld kOk), "
+                "%ld Kalman samples (%ld valid)\n",
+                name, c.lookups, c.upd_con, c.one_exponential, c.setpoints, c.linear_setpoints, c.no_pull,
+                c.direct_setpoints, c.maximiser_checks, c.steps, c.updates, c.window_updates, c.fits, c.fits_ok,
+                c.kalman_samples, c.kalman_valid);
   }
   const bool ok = ok_d && ok_f;
   std::printf("%d passed, %d failed\n", ok ? 1 : 0, ok ? 0 : 1);

@@ -14,6 +14,7 @@
 
 #include "runtime_test_families.hpp"
 #include "traction/fit/maximize.hpp"
+#include "traction/runtime/lookup.hpp"
 #include "traction/runtime/setpoint.hpp"
 
 namespace traction::runtime {
@@ -428,6 +429,79 @@ TEST(RuntimeSetpoint, SteepAndOutsizedCurvesConvergeInBothSearches) {
   // Float: statuses and convergence only; at a0 = 1e6 F's terms cancel below float's
   // resolution, so its root is not the grid's.
   check(0.0f, 1e-3);
+}
+
+// Soils with no pull at any slip under the linear model (kappa' below rho_e everywhere:
+// a look-up on the linear family of data/soils.csv at kappa < 0). Past kappa's peak J
+// rises, falls and rises again, so the search there is the grid's: the set-point must be
+// the maximiser of a dense grid of J over [s0, s1] all the same, in both searches. The
+// reproduction: (0.3, -0.45, rho_e 0.9) gave 0.4331 with J = -0.4608 against
+// J(0.5) = -0.4354. Measured: J within 8.3e-7 of the grid's best over 4000 soils.
+TEST(RuntimeSetpoint, NoPullSoilUnderTheLinearModelKeepsTheMaximiser) {
+  const auto fam = Family<double>::make(testing::linear_family());
+  ASSERT_TRUE(fam.ok());
+  const LookupResult<double> look = lookup_curve(fam, OperatingPoint<double>{0.3, -0.45, 0.9});
+  ASSERT_TRUE(look.upd_con());
+  const SetpointResult<double> repro = optimal_setpoint(SetpointInput<double>{look.params, 0.9, 0.04, 0.5, 0.5});
+  ASSERT_EQ(repro.status, Status::kOk);
+  EXPECT_NEAR(repro.setpoint, 0.5, 2e-6);
+  EXPECT_NEAR(repro.objective, -0.4354, 5e-5);
+
+  std::mt19937 rng(41);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  int no_pull = 0, rising_again = 0;
+  double worst = 0.0;
+  for (int i = 0; i < 4000; ++i) {
+    const CurveParams<double> q = fam.params_at(1.0 + 24.0 * u(rng));
+    const SetpointInput<double> in{q, 0.2 + 0.8 * u(rng), 0.1 * u(rng), u(rng), 0.5};
+    double peak = -1.0;
+    for (int j = 0; j <= 1000; ++j) peak = std::max(peak, kappa_prime(q, 0.5 * j / 1000) - in.rho_e);
+    if (!(peak < 0.0)) continue;
+    ++no_pull;
+    for (SearchMethod method : {SearchMethod::kNewton, SearchMethod::kGoldenSection}) {
+      SetpointOptions<double> opt;
+      opt.method = method;
+      const SetpointResult<double> r = optimal_setpoint(in, opt);
+      if (r.status == Status::kNoTraction) break;
+      ASSERT_EQ(r.status, Status::kOk);
+      const double best = grid_argmax(in, r.s0, in.s1, 20001);
+      worst = std::max(worst, objective(in, best) - r.objective);
+      ASSERT_LE(objective(in, best) - r.objective, 1e-6) << "set-point " << r.setpoint << ", grid " << best;
+      EXPECT_NEAR(r.objective, objective(in, r.setpoint), 1e-12);
+      rising_again += method == SearchMethod::kNewton && r.setpoint > 0.49;
+    }
+  }
+  EXPECT_GT(no_pull, 1000);
+  EXPECT_GT(rising_again, 100);  // the case the old bound (kappa's peak) got wrong
+  EXPECT_GT(worst, 0.0);
+}
+
+// A curve of (nearly) no traction: D = kappa' + rho_i positive but denormal made
+// eta_t = kappa / D overflow, and the search answered kOk with eta_t = -inf, J = -inf.
+// Now such inputs give a status, and every kOk has finite figures; a curve too small to
+// rise measurably (c0 b0 below kMinCurveSlope) is flat.
+TEST(RuntimeSetpoint, DenormalCurvesGiveAStatusNotInfiniteFigures) {
+  const double tiny = std::numeric_limits<double>::denorm_min();
+  const SetpointInput<double> denormal{{9.43665e-322, 1.04248e-321, 94.2052, 0, 0, 0}, 0.145019, 1.92686e-321,
+                                       0.558374, 0.5};
+  EXPECT_EQ(optimal_setpoint(denormal).status, Status::kFlatCurve);
+  EXPECT_EQ((optimal_setpoint<double, 0u>(denormal).status), Status::kFlatCurve);
+  const SetpointInput<double> underflows{{2.5865632706146919e-231, 2.5865632706146919e-231, 0.039, 0, 0, 0},
+                                         2.5e-315, 2.2e-299, 2.6e-231, 0.5};
+  EXPECT_EQ(optimal_setpoint(underflows).status, Status::kFlatCurve);
+  // A real curve with denormal rolling resistances is fine.
+  const SetpointInput<double> real{{0.6, 0.55, 9.0, 0.05, 0.8}, tiny, tiny, 0.25, 0.5};
+  const SetpointResult<double> r = optimal_setpoint(real);
+  ASSERT_EQ(r.status, Status::kOk);
+  EXPECT_TRUE(std::isfinite(r.efficiency) && std::isfinite(r.objective) && std::isfinite(r.kappa));
+  // D(s1) barely positive with kappa < 0: eta_t at s1 overflows unless refused.
+  const SetpointInput<double> barely{{1e-3, 1e-3, 2.0, 0, 0, 0}, 0.5, 1e-310, 0.5, 0.5};
+  const SetpointResult<double> b = optimal_setpoint(barely);
+  EXPECT_TRUE(b.status != Status::kOk || (std::isfinite(b.efficiency) && std::isfinite(b.objective)))
+      << status_name(b.status) << " " << b.efficiency;
+  // Outsized curves beyond the limits are refused, not searched with overflowing F.
+  const SetpointInput<double> huge{{1e155, 1e155, 9.0, 0, 0, 0}, 0.25, 0.5, 0.5, 0.5};
+  EXPECT_EQ(optimal_setpoint(huge).status, Status::kOutOfRange);
 }
 
 }  // namespace

@@ -57,6 +57,20 @@ inline Calibration<double> biased_family() {
 
 inline Calibration<double> compiled_family() { return generated_calibration<double>(); }
 
+// The family `calibrate --curves data/soils.csv --model two_exponential_linear` writes:
+// one exponential and the falling linear term d s (rows a0, c0, b0, c1, b1, d).
+inline Calibration<double> linear_family() {
+  Calibration<double> cal{{{0.40912890318493733, 0.037121084326592446, -0.0007277386549282335},
+                           {0.4090958498625493, 0.037120959444108696, -0.0007277789157556142},
+                           {7.423920399841257, 0.012389650426812858, -0.00040224842865312755},
+                           {0.0, 0.0, 0.0},
+                           {0.0, 0.0, 0.0},
+                           {0.2022153476662319, -0.009281701008401444, 0.00014624894690203267}},
+                          25,
+                          0.5};
+  return cal;
+}
+
 // Random families through three random, ordered curves; only those Family::make
 // accepts (most do) are returned.
 inline std::vector<Calibration<double>> random_families(int count, unsigned seed) {

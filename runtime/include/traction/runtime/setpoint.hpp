@@ -26,7 +26,13 @@
 // < 0: J falls from the peak on. Where kappa drops below 0, at s_e, J(s_e) = 0 and J < 0
 // beyond. So the maximiser is unique and lies in [s0, min(s1, s_e)], where J is
 // unimodal; the search is confined to that interval (search_upper_bound), and the
-// bracketing below, which needs only one sign change of J', is unchanged.
+// bracketing below, which needs only one sign change of J', is unchanged. That needs
+// kappa(s_p) > 0: a soil with no pull at any slip has h < 0, J can rise again past the
+// peak (measured on random curves of that kind: rise, fall, rise towards s1), and the
+// maximiser over [s_p, s1] is found on a grid and refined (no_pull_search).
+//
+// Every figure of a kOk result is finite: a positive but tiny D (a denormal a0 or
+// rho_i) that would overflow eta_t gives kNotFinite.
 //
 // Lower bound s0 (Remark 2). A fitted curve need not pass exactly through
 // kappa'(0) = 0, so D(0) can be <= 0 and J undefined at small slip. s0 is the first
@@ -100,6 +106,18 @@ enum class SearchMethod : std::uint8_t { kNewton, kGoldenSection };
 
 inline constexpr int kMaxSlipSteps = 1024;
 inline constexpr int kMaxSetpointIterations = 64;
+
+// Magnitudes of q far beyond any traction curve, refused (kOutOfRange): a0, c0, c1 and d
+// above kMaxCurveLevel (kappa' is a ratio below 1.5), b0 and b1 above kMaxCurveRate per
+// unit slip (the fit's default bound is 200). The search is shown to converge up to them
+// (RuntimeSetpoint.SteepAndOutsizedCurvesConvergeInBothSearches); beyond, D^2 in
+// F = J' D^2 overflows (a0 = 1e155 in double) and the search would read the sign of inf - inf.
+inline constexpr double kMaxCurveLevel = 1e6;
+inline constexpr double kMaxCurveRate = 1e8;
+// Theorem 1's condition 2 with a margin (kFlatCurve below it): the curve's slope at zero
+// slip, c0 b0 + c1 b1, at least this (real soils: 3 to 40). A curve of 1e-231 passes
+// "> 0" but squares to 0 in F, whose sign the search reads.
+inline constexpr double kMinCurveSlope = 1e-3;
 
 // Tolerances on the set-point in slip (fraction). The float default is ten times finer
 // than any slip controller holds a set-point, and coarser than what golden-section can
@@ -220,29 +238,40 @@ Status check_setpoint_input(const SetpointInput<T>& in, const SetpointOptions<T>
   const Status st = check_setpoint_options(opt, in.s1);
   if (st != Status::kOk) return st;
   if (!in_range(in.sigma, T(0), T(1)) || !in_range(in.rho_e, T(0), T(kMaxRho)) ||
-      !in_range(in.rho_i, T(0), T(kMaxRho)) || !fits_terms<Terms>(q))
+      !in_range(in.rho_i, T(0), T(kMaxRho)) || !fits_terms<Terms>(q) || q.a0 > T(kMaxCurveLevel) ||
+      q.c0 > T(kMaxCurveLevel) || q.c1 > T(kMaxCurveLevel) || q.d > T(kMaxCurveLevel) || q.b0 > T(kMaxCurveRate) ||
+      q.b1 > T(kMaxCurveRate))
     return Status::kOutOfRange;
   if (q.a0 < T(0) || q.c0 < T(0) || q.b0 < T(0) || q.c1 < T(0) || q.b1 < T(0) || q.d < T(0))
     return Status::kNegativeParameter;
-  if (!(slope_term(q) > T(0))) return Status::kFlatCurve;
+  if (!(slope_term(q) >= T(kMinCurveSlope))) return Status::kFlatCurve;
   // Condition 3, kappa'(s1) + rho_i > 0 (kNoTraction), is tested by optimal_setpoint on
   // the evaluation at s1 that the search needs anyway.
   return Status::kOk;
 }
 
-// Upper end of the search for a curve that falls again (d > 0): J is unimodal on
-// [s0, hi] with hi = s1 if kappa stays >= 0 past its peak s_p, else the zero s_e of kappa
-// past the peak (J(s_e) = 0 > J beyond it), or s_p itself when kappa never reaches 0
-// (a soil that gives no pull; J is strictly concave up to s_p). For d = 0, kappa'_s > 0
-// and hi = s1 without an evaluation. k1_at_s1: kappa'_s(s1). Bisection, at most
-// kMaxSetpointIterations steps each.
+// Where the search runs, for a curve that falls again (d > 0). With pull at the peak s_p
+// of kappa (kappa(s_p) > 0), J is unimodal on [s0, hi] with hi = s1 if kappa stays >= 0
+// past s_p, else the zero s_e of kappa past it (J(s_e) = 0 > J beyond it). Without
+// (no_pull: kappa <= 0 at every slip, a soil that gives no pull), J rises up to s_p (it is
+// concave there, and J'(s_p) = -w kappa / D >= 0 as kappa'_s(s_p) = 0), but past s_p the
+// argument of the header fails: with kappa < 0 the factor (1 - s) raises eta_t, and J can
+// rise, fall and rise again towards s1; hi is then s_p, where no_pull_search starts. For
+// d = 0, kappa'_s > 0 and hi = s1 without an evaluation. k1_at_s1: kappa'_s(s1).
+// Bisection, at most kMaxSetpointIterations steps each.
+template <typename T>
+struct SearchBound {
+  T hi;
+  bool no_pull;
+};
 template <unsigned Terms = kAllTerms, typename T>
-T search_upper_bound(const SetpointInput<T>& in, T lo, T k1_at_s1, int& evaluations) noexcept {
-  if constexpr ((Terms & kTermLinear) == 0u) return in.s1;  // d = 0 (checked): kappa rises
-  if (in.params.d == T(0) || k1_at_s1 >= T(0)) return in.s1;
+SearchBound<T> search_upper_bound(const SetpointInput<T>& in, T lo, T k1_at_s1, int& evaluations) noexcept {
+  if constexpr ((Terms & kTermLinear) == 0u) return {in.s1, false};  // d = 0 (checked): kappa rises
+  if (in.params.d == T(0) || k1_at_s1 >= T(0)) return {in.s1, false};
   T a = lo, b = in.s1;  // k1(a) > 0 >= k1(b) bracket the peak (k1 decreases in s)
   ++evaluations;
-  if (curve_jet<kJetSlip, Terms>(in.params, a).ds <= T(0)) return lo;
+  const CurveJet<T> at_lo = curve_jet<kJetSlip, Terms>(in.params, a);
+  if (at_lo.ds <= T(0)) return {lo, !(at_lo.value - in.rho_e > T(0))};  // the peak is at or left of s0
   // Pass 0 bisects for the peak (the sign change of k1), pass 1 for the zero of kappa
   // past it; one loop for both keeps the firmware's code small.
   for (int pass = 0; pass < 2; ++pass) {
@@ -255,11 +284,11 @@ T search_upper_bound(const SetpointInput<T>& in, T lo, T k1_at_s1, int& evaluati
     if (pass == 1) break;
     const T peak = a;
     evaluations += 2;
-    if (!(kappa_prime<Terms>(in.params, peak) - in.rho_e > T(0))) return peak;
-    if (kappa_prime<Terms>(in.params, in.s1) - in.rho_e >= T(0)) return in.s1;
+    if (!(kappa_prime<Terms>(in.params, peak) - in.rho_e > T(0))) return {peak, true};
+    if (kappa_prime<Terms>(in.params, in.s1) - in.rho_e >= T(0)) return {in.s1, false};
     b = in.s1;  // kappa(a) > 0 > kappa(b)
   }
-  return b;
+  return {b, false};
 }
 
 // Remark 2: first grid slip i * ds with kappa'(s) + rho_i > 0 (s1 if the grid jumps
@@ -346,6 +375,36 @@ Status golden_search(const SetpointInput<T>& in, T tol, T& lo, T& hi, int& evalu
     ++evaluations;
   }
   return hi - lo <= T(2) * tol ? Status::kOk : Status::kNotConverged;
+}
+
+// A soil with no pull (SearchBound::no_pull): the maximiser of J over [peak, s1], where J
+// need not be unimodal. The best of the grid peak + i ds (ds = slip_step) and s1, then
+// golden section on the grid cells either side of it; within tolerance of the maximiser
+// when J's extrema past the peak are more than one ds apart (the grid cannot tell closer
+// ones apart). D > 0 on [peak, s1]: kappa' falls there and D(s1) > 0 (condition 3).
+// The set-point is returned in `s`; kappa' there is left to the caller.
+template <unsigned Terms, typename T>
+Status no_pull_search(const SetpointInput<T>& in, const SetpointOptions<T>& opt, T peak, T& s,
+                      int& evaluations) noexcept {
+  const T ds = opt.slip_step;
+  T best = in.s1;
+  T best_j = objective<Terms>(in, in.s1).value;
+  ++evaluations;
+  for (int i = 0; i < kMaxSlipSteps; ++i) {
+    const T x = peak + T(i) * ds;
+    if (!(x < in.s1)) break;
+    const T j = objective<Terms>(in, x).value;
+    ++evaluations;
+    if (j > best_j) {
+      best_j = j;
+      best = x;
+    }
+  }
+  T lo = best - ds > peak ? best - ds : peak;
+  T hi = best + ds < in.s1 ? best + ds : in.s1;
+  const Status st = golden_search<Terms>(in, opt.tolerance, lo, hi, evaluations);
+  s = lo + (hi - lo) / T(2);
+  return st;
 }
 
 // Whether Terms leaves the one-exponential curve kappa' = a0 - c0 exp(-b0 s) (no second
@@ -460,7 +519,8 @@ SetpointResult<T> optimal_setpoint(const SetpointInput<T>& in,
     return r;
   }
   T lo = detail::lower_bound_s0<Terms>(in, options.slip_step, r.evaluations);
-  T hi = detail::search_upper_bound<Terms>(in, lo, at_s1.k1, r.evaluations);
+  const detail::SearchBound<T> bound = detail::search_upper_bound<Terms>(in, lo, at_s1.k1, r.evaluations);
+  T hi = bound.hi;
   r.s0 = lo;
   // The set-point and kappa' there (NaN: not evaluated yet).
   T s = lo;
@@ -473,6 +533,8 @@ SetpointResult<T> optimal_setpoint(const SetpointInput<T>& in,
       r.status = detail::one_exponential_search<Terms>(in, options, lo, in.params.a0 - at_s1.kappa_prime, s, kp,
                                                        r.evaluations);
     }
+  } else if (bound.no_pull) {
+    r.status = detail::no_pull_search<Terms>(in, options, hi, s, r.evaluations);
   } else if (lo < hi) {
     const detail::SlopeValue<T> at_hi = hi == in.s1 ? at_s1 : detail::slope<Terms>(in, hi);
     if (hi != in.s1) ++r.evaluations;
@@ -513,12 +575,20 @@ SetpointResult<T> optimal_setpoint(const SetpointInput<T>& in,
     r.s0 = T(0);
     return r;
   }
-  if (!(kp == kp)) {  // golden section's middle, or s0 = s1
+  if (!(kp == kp)) {  // golden section's middle, the no-pull search's, or s0 = s1
     kp = kappa_prime<Terms>(in.params, s);
     ++r.evaluations;
   }
-  r.setpoint = s;
   const detail::Objective<T> at = detail::objective_at(in, s, kp);
+  // A D = kappa' + rho_i that is positive but tiny (a denormal a0 or rho_i) overflows
+  // eta_t = kappa / D (1 - s). J is finite exactly when kappa and eta_t are (w eta_t and
+  // sigma kappa are NaN for an infinite factor even where the weight is 0).
+  if (!detail::finite(at.value)) {
+    r.status = Status::kNotFinite;
+    r.s0 = T(0);
+    return r;
+  }
+  r.setpoint = s;
   r.kappa = at.kappa;
   r.efficiency = at.efficiency;
   r.objective = at.value;
