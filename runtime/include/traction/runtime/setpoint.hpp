@@ -237,10 +237,12 @@ Status check_setpoint_input(const SetpointInput<T>& in, const SetpointOptions<T>
   if (!all_finite(q.a0, q.c0, q.b0, q.c1, q.b1, q.d, in.rho_e, in.rho_i, in.sigma)) return Status::kNotFinite;
   const Status st = check_setpoint_options(opt, in.s1);
   if (st != Status::kOk) return st;
+  // The held terms' parameters are 0 (fits_terms): their limits cost the firmware nothing.
+  bool outsized = q.a0 > T(kMaxCurveLevel) || q.c0 > T(kMaxCurveLevel) || q.b0 > T(kMaxCurveRate);
+  if constexpr ((Terms & kTermSecondExp) != 0u) outsized = outsized || q.c1 > T(kMaxCurveLevel) || q.b1 > T(kMaxCurveRate);
+  if constexpr ((Terms & kTermLinear) != 0u) outsized = outsized || q.d > T(kMaxCurveLevel);
   if (!in_range(in.sigma, T(0), T(1)) || !in_range(in.rho_e, T(0), T(kMaxRho)) ||
-      !in_range(in.rho_i, T(0), T(kMaxRho)) || !fits_terms<Terms>(q) || q.a0 > T(kMaxCurveLevel) ||
-      q.c0 > T(kMaxCurveLevel) || q.c1 > T(kMaxCurveLevel) || q.d > T(kMaxCurveLevel) || q.b0 > T(kMaxCurveRate) ||
-      q.b1 > T(kMaxCurveRate))
+      !in_range(in.rho_i, T(0), T(kMaxRho)) || !fits_terms<Terms>(q) || outsized)
     return Status::kOutOfRange;
   if (q.a0 < T(0) || q.c0 < T(0) || q.b0 < T(0) || q.c1 < T(0) || q.b1 < T(0) || q.d < T(0))
     return Status::kNegativeParameter;
