@@ -43,5 +43,7 @@ sim_case(not_json nonzero ARGS simulate --scenario ${sim_data}/not_json.json --o
          STDERR "not_json\\.json:2: not valid JSON: .*parse error")
 sim_case(number_overflow nonzero ARGS simulate --scenario ${sim_data}/number_overflow.json --out-dir @WORK@/out
          STDERR "number_overflow\\.json: not valid JSON \\(a number out of the range of double\\?\\): .*number overflow")
+sim_case(change_after_end nonzero ARGS simulate --scenario ${sim_data}/change_after_end.json --out-dir @WORK@/out
+         STDERR "change_after_end\\.json: key 'soil_schedule\\[1\\]\\.time' = 16 is not before the end of the run \\(duration = 10 s\\): soil 'II' would never be reached")
 sim_case(missing_scenario nonzero ARGS simulate --scenario ${sim_data}/no_such.json --out-dir @WORK@/out
          STDERR "no_such\\.json")
