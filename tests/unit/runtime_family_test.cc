@@ -113,6 +113,24 @@ TEST(RuntimeFamily, RejectsNonFiniteAndOutOfRangeCalibrations) {
   }
 }
 
+// Finite subparameters whose q(k) overflows inside [1, n] (fuzz_runtime: a look-up then
+// answered UPD_CON = 1 with q = inf): at an end (b2 k^2) or only at a concave vertex.
+TEST(RuntimeFamily, RejectsSubparametersWhoseCurveParameterOverflows) {
+  auto cal = two_exponential_family();
+  cal.sub[kA0][2] = 1e306;  // q(25) = 6e308
+  EXPECT_EQ(Family<double>::make(cal).status(), Status::kNotFinite);
+  cal = two_exponential_family();
+  const double c = 2e306;  // q(k) = c (26 k - k^2): 5e307 at k = 1 and 25, 3.4e308 at k = 13
+  cal.sub[kC0][0] = 0.0;
+  cal.sub[kC0][1] = 26.0 * c;
+  cal.sub[kC0][2] = -c;
+  ASSERT_TRUE(std::isfinite(cal.params_at(1.0).c0) && std::isfinite(cal.params_at(25.0).c0));
+  ASSERT_FALSE(std::isfinite(cal.params_at(13.0).c0));
+  EXPECT_EQ(Family<double>::make(cal).status(), Status::kNotFinite);
+  auto f = Family<float>::make(two_exponential_family().cast<float>());
+  EXPECT_TRUE(f.ok());
+}
+
 TEST(RuntimeFamily, RejectsParametersThatGoNegativeInsideTheRange) {
   // c1(k) = 0.02 - 0.004 (k - 1) + 0.0002 (k - 1)^2 dips to -0.0 at its vertex k = 11:
   // both ends are positive, only the exact vertex test catches it.

@@ -122,7 +122,8 @@ struct Calibration {
 //      the terms the Family's Terms hold all 0 (kOutOfRange);
 //   2. q(k) >= 0 for all real k in [1, n] (exactly: a quadratic's minimum over an
 //      interval is at an end or at its vertex) -- Theorem 1, condition 1, for every
-//      member, so that each curve is increasing and concave;
+//      member, so that each curve is increasing and concave -- and q(k) finite there
+//      (kNotFinite);
 //   3. the family is ordered: f(k, s) = kappa'(s; q(k)) rises strictly with k,
 //      checked as df/dk > 0 on a grid of kMonotoneSlipSamples slips times
 //      kMonotoneIndexSamples points per unit of k, at every grid slip where look-ups
@@ -234,8 +235,13 @@ class Family {
         !(min_spread_fraction > T(0) && min_spread_fraction < T(1)) || !cal_.template fits_terms<Terms>())
       return Status::kOutOfRange;
     const T n = T(cal_.n);
-    for (int i = 0; i < kParamCount; ++i)
+    for (int i = 0; i < kParamCount; ++i) {
       if (quadratic_min(cal_.sub[i], T(1), n) < T(0)) return Status::kNegativeParameter;
+      // Finite subparameters can still give an infinite q(k) (1e308 k^2): its largest
+      // value over [1, n], the smallest of the negated quadratic's, must be finite.
+      const T negated[kSubparamsPerParam] = {-cal_.sub[i][0], -cal_.sub[i][1], -cal_.sub[i][2]};
+      if (!detail::finite(quadratic_min(negated, T(1), n))) return Status::kNotFinite;
+    }
     const T full = spread(cal_.s1);
     if (!(full > T(0))) return Status::kNotMonotone;
     min_spread_ = min_spread_fraction * full;

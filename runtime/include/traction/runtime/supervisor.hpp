@@ -468,7 +468,6 @@ SupervisorOutput<T> supervisor_step(const Family<T, Terms>& family, const Superv
   const detail::FoundCurve<T> found = detail::look_up(family, c, m);
   const Trigger why = !s.has_curve ? Trigger::kFirst : changed ? Trigger::kSoilChange : Trigger::kRefinement;
   s.lookup_pending = false;
-  s.timer = T(0);
   const SupervisorOutput<T> out = detail::update(family, c, s, &found, m.kappa, why);
   if (out.event == Event::kUpdated && why != Trigger::kRefinement && fabs(s.setpoint - m.slip) > T(kRefineSlip)) {
     s.lookup_pending = true;
