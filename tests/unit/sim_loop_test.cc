@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "traction/sim/report.hpp"
 #include "traction/sim/scenario.hpp"
 #include "traction/sim/simulation.hpp"
 
@@ -49,6 +50,40 @@ TEST(SimLoop, SteadyStateSlipEqualsTheSetpoint) {
     EXPECT_NEAR(op.speed, ss.v, 2e-3 * ss.v) << soil;
     EXPECT_NEAR(op.eta_t, ss.eta_t, 2e-3) << soil;
   }
+}
+
+// A phase whose ramp lasts until the next change has no settled window: its figures are
+// missing with the reason, and the summary writes null, never 0.
+TEST(SimLoop, APhaseThatNeverSettlesHasNoFiguresNotZeros) {
+  Scenario sc = fixed(0.12, "I", false);
+  sc.duration = 3.0;
+  sc.schedule = {{0.0, "I", 0.0}, {1.0, "II", 1.0}, {2.0, "III", 0.0}};
+  traction::sim::Study study;
+  study.scenario = sc;
+  study.run = traction::sim::run_scenario(sc, family());
+  ASSERT_EQ(study.run.phases.size(), 3u);
+  EXPECT_EQ(study.run.phases[0].settled.missing, "");
+  EXPECT_EQ(study.run.phases[1].settled.missing,
+            "no step of the run lies in the settled window [2, 2) s: the soil does not settle before the phase ends");
+  EXPECT_EQ(study.run.phases[2].settled.missing, "");
+  EXPECT_FALSE(study.run.phases[1].ideal_setpoint.has_value());
+  traction::sim::SoilReport rep;
+  rep.name = "II";
+  rep.optimal = study.run.phases[1].settled;
+  study.soils.push_back(rep);
+  for (const traction::sim::PhaseResult& ph : study.run.phases)
+    study.identification.push_back({traction::sim::EstimatorMethod::kButterworth,
+                                    traction::runtime::Identification::kSinglePoint, ph});
+  const nlohmann::json j = traction::sim::summary_json(study);
+  const nlohmann::json& optimal = j["soils"]["II"]["optimal"];
+  EXPECT_TRUE(optimal["s"].is_null());
+  EXPECT_TRUE(optimal["eta_t"].is_null());
+  EXPECT_EQ(optimal["missing"], study.run.phases[1].settled.missing);
+  EXPECT_TRUE(j["identification_comparison"][1]["setpoint"].is_null());
+  EXPECT_TRUE(j["identification_comparison"][1]["setpoint_error"].is_null());
+  EXPECT_FALSE(j["identification_comparison"][0]["setpoint"].is_null());
+  EXPECT_NE(traction::sim::summary_table(study).find("II   optimal       no figures: no step of the run"),
+            std::string::npos);
 }
 
 TEST(SimLoop, SetpointHeldThroughSensorNoiseAndDelay) {
@@ -123,6 +158,36 @@ TEST(SimLoop, WindowIdentificationReachesThePerfectEstimatesSetpoint) {
   }
   EXPECT_LT(worst[1], 0.0015);
   EXPECT_GT(worst[0], 3.0 * worst[1]);
+}
+
+// The change detection does not depend on the estimator: in the default scenario every
+// estimator x identification re-plans after each soil change (within 0.1 s with the
+// single point, 1.01 s with the window), without false re-plans, and ends each soil near
+// what a perfect estimate gives with the family. Measured: set-point at most 0.20 points
+// from the perfect estimate's (Butterworth, single point, soil III), curve NRMSE at most
+// 0.94 points above its NRMSE (Kalman, single point, soil II).
+TEST(SimLoop, EveryEstimatorAndIdentificationReplansAfterEverySoilChange) {
+  for (const auto method : {traction::sim::EstimatorMethod::kButterworth, traction::sim::EstimatorMethod::kKalman}) {
+    for (const auto mode :
+         {traction::runtime::Identification::kSinglePoint, traction::runtime::Identification::kWindow}) {
+      Scenario sc = traction::sim::default_scenario();
+      sc.estimator.method = method;
+      sc.supervisor.config.identification = mode;
+      const traction::sim::RunResult run = traction::sim::run_scenario(sc, family());
+      ASSERT_EQ(run.phases.size(), 3u);
+      for (const traction::sim::PhaseResult& ph : run.phases) {
+        const std::string which = std::string(traction::sim::estimator_method_name(method)) + " " +
+                                  traction::runtime::identification_name(mode) + " soil " + ph.soil;
+        ASSERT_TRUE(ph.update_delay.has_value()) << which;
+        EXPECT_LT(*ph.update_delay, 1.2) << which;
+        EXPECT_EQ(ph.replans, 0) << which;
+        ASSERT_TRUE(ph.ideal_setpoint.has_value() && ph.ideal_nrmse.has_value() && ph.has_curve) << which;
+        EXPECT_LT(std::fabs(ph.settled.setpoint - *ph.ideal_setpoint), 0.003) << which;
+        EXPECT_LT(ph.nrmse_kappa, *ph.ideal_nrmse + 0.0125) << which;
+      }
+      EXPECT_TRUE(run.failures.empty());
+    }
+  }
 }
 
 // The Kalman estimator in the paper's loop (default noise): away from the soil changes
