@@ -156,7 +156,10 @@ int run_calibrate(const CalibrateArgs& args) {
     outputs.add_input(args.curves);
     outputs.check(args.out);
     if (!args.report.empty()) outputs.check(args.report);
-    if (!args.plots.empty()) outputs.make_directory(args.plots);
+    if (!args.plots.empty()) {
+      outputs.make_directory(args.plots);
+      for (const std::string& name : calib::calibration_plot_files()) outputs.check(std::filesystem::path(args.plots) / name);
+    }
     calib::TableOptions table;
     if (std::string why; !table_options(args.slip_unit, args.columns, table, why)) throw std::invalid_argument(why);
     const calib::CurveSet set = calib::read_curves_csv(args.curves, table);

@@ -62,7 +62,7 @@ int run_simulate(const SimulateArgs& args) {
     // The outputs are checked before the run and renamed into place together after it.
     const calib::CalibrationFile table = load_calibration(args.calibration);
     outputs.make_directory(out);
-    for (const char* name : {"trace.csv", "summary.json"}) outputs.check(out / name);
+    for (const std::string& name : sim::output_files()) outputs.check(out / name);
 
     if (!args.quiet) {
       std::printf("simulate: scenario '%s' (%s), %.1f s at %.0f Hz\n", sc.name.c_str(),

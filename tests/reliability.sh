@@ -548,6 +548,28 @@ smaller_promises_hold)
   no_temporaries
   ;;
 
+every_figure_is_checked_before_the_work)
+  # Each file a run writes, taken by a directory of that name, refuses the next run
+  # before its work: no stage-1 line, no simulated time on stdout.
+  run ok --curves "$soils" --out h.hpp --plots p --quiet
+  run ok simulate --scenario "$short" --out-dir o --quiet
+  [[ $(ls p | wc -l) -ge 8 && $(ls o | wc -l) -ge 12 ]] || fail "fewer files than expected: $(ls p o)"
+  for f in $(ls p); do
+    rm -rf q && mkdir -p "q/$f"
+    run refused --curves "$soils" --out h2.hpp --plots q
+    stderr_has "q/$f: is a directory"
+    ! grep -q "stage 1" out.txt || fail "calibrate ran its stages before refusing q/$f"
+  done
+  for f in $(ls o); do
+    rm -rf r && mkdir -p "r/$f"
+    run refused simulate --scenario "$short" --out-dir r
+    stderr_has "r/$f: is a directory"
+    ! grep -q "t = " out.txt || fail "simulate ran before refusing r/$f"
+  done
+  absent h2.hpp
+  no_temporaries
+  ;;
+
 *)
   fail "unknown case"
   ;;

@@ -30,7 +30,8 @@ if(TRACTION_BASH AND TRACTION_GNUPLOT)
           figures_are_complete_or_not_written
           bidi_file_names_do_not_reach_the_header
           json_inputs_are_bounded
-          smaller_promises_hold)
+          smaller_promises_hold
+          every_figure_is_checked_before_the_work)
     add_test(NAME reliability.${case}
              COMMAND ${TRACTION_BASH} ${CMAKE_CURRENT_SOURCE_DIR}/reliability.sh $<TARGET_FILE:calibrate>
                      ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/reliability/${case} ${case})

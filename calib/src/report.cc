@@ -378,6 +378,12 @@ std::vector<std::string> correlation_warnings(const CalibrationResult& r) {
   return out;
 }
 
+const std::vector<std::string>& calibration_plot_files() {
+  static const std::vector<std::string> files = {"fits.png",   "fits.gp",    "fits.csv",       "family.png",
+                                                 "family.gp",  "family.csv", "parameters.png", "parameters.gp"};
+  return files;
+}
+
 void write_calibration_plots(const CalibrationResult& r, const CurveSet& set,
                              const std::filesystem::path& dir) {
   std::filesystem::create_directories(dir);

@@ -473,6 +473,14 @@ void write_plots(const Study& study, const std::filesystem::path& dir, Written& 
 
 }  // namespace
 
+const std::vector<std::string>& output_files() {
+  static const std::vector<std::string> files = {
+      "trace.csv",         "summary.json",     "traction_curves.png", "traction_curves.gp",
+      "setpoint_vs_sigma.png", "setpoint_vs_sigma.gp", "closed_loop.png",     "closed_loop.gp",
+      "estimates.png",     "estimates.gp",     "estimated_curves.png", "estimated_curves.gp"};
+  return files;
+}
+
 std::vector<std::filesystem::path> write_outputs(const Study& study, const std::filesystem::path& dir) {
   std::filesystem::create_directories(dir);
   std::vector<std::filesystem::path> written;

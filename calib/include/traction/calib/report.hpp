@@ -51,4 +51,8 @@ std::vector<std::string> correlation_warnings(const CalibrationResult& r);
 void write_calibration_plots(const CalibrationResult& r, const CurveSet& set,
                              const std::filesystem::path& dir);
 
+// The names of every file write_calibration_plots may write in its folder, so that a
+// command checks them all before the work.
+const std::vector<std::string>& calibration_plot_files();
+
 }  // namespace traction::calib

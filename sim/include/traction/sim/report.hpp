@@ -52,4 +52,8 @@ std::string identification_table(const Study& study);
 // Writes every file above into dir (created if missing); returns the paths written.
 std::vector<std::filesystem::path> write_outputs(const Study& study, const std::filesystem::path& dir);
 
+// The names of every file write_outputs may write in its folder, so that a command
+// checks them all before the run.
+const std::vector<std::string>& output_files();
+
 }  // namespace traction::sim
