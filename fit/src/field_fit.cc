@@ -448,6 +448,20 @@ void robust_sandwich(const Data& d, const FieldFitOptions& o, Make make, const s
 
 // The covariance at the canonical optimum (parameters at a bound held fixed) and the
 // standard errors of q it implies.
+// The curve parameters' standard errors of a free-mode fit from its covariance over
+// (c0, b0, c1, b1, rho_e): a0 = c0 + c1 by the delta method (none when a0 sits on its
+// limit), the others their own.
+void set_free_params_std_error(FieldFitSummary& out, bool a0_free) {
+  const auto& c = out.covariance;
+  if (a0_free)
+    out.params_std_error[runtime::kA0] =
+        std::sqrt(std::max(0.0, c[kFreeC0][kFreeC0] + c[kFreeC1][kFreeC1] + 2.0 * c[kFreeC0][kFreeC1]));
+  out.params_std_error[runtime::kC0] = out.std_error[kFreeC0];
+  out.params_std_error[runtime::kB0] = out.std_error[kFreeB0];
+  out.params_std_error[runtime::kC1] = out.std_error[kFreeC1];
+  out.params_std_error[runtime::kB1] = out.std_error[kFreeB1];
+}
+
 void set_covariance(const Data& d, std::vector<double> v, const FieldFitOptions& options, FieldFitSummary& out) {
   ceres::Problem problem;
   const bool free = options.mode == FieldMode::kFree;
@@ -486,14 +500,8 @@ void set_covariance(const Data& d, std::vector<double> v, const FieldFitOptions&
   out.covariance = std::move(cov.covariance);
   out.correlation = std::move(cov.correlation);
   if (out.covariance_available) {
-    const auto& c = out.covariance;
     if (free) {
-      out.params_std_error[runtime::kA0] =
-          std::sqrt(std::max(0.0, c[kFreeC0][kFreeC0] + c[kFreeC1][kFreeC1] + 2.0 * c[kFreeC0][kFreeC1]));
-      out.params_std_error[runtime::kC0] = out.std_error[kFreeC0];
-      out.params_std_error[runtime::kB0] = out.std_error[kFreeB0];
-      out.params_std_error[runtime::kC1] = out.std_error[kFreeC1];
-      out.params_std_error[runtime::kB1] = out.std_error[kFreeB1];
+      set_free_params_std_error(out, true);
     } else if (out.std_error[0]) {
       for (int i = 0; i < runtime::kParamCount; ++i) {
         const double dq = options.family.sub[i][1] + 2.0 * options.family.sub[i][2] * v[0];
@@ -608,14 +616,7 @@ void set_limited_covariance(const Data& d, std::vector<double> u, const FieldFit
       const double den = out.covariance[r][r] * out.covariance[c][c];
       if (r != c) out.correlation[r][c] = den > 0.0 ? out.covariance[r][c] / std::sqrt(den) : 0.0;
     }
-  const auto& c = out.covariance;
-  if (!out.a0_at_limit)
-    out.params_std_error[runtime::kA0] =
-        std::sqrt(std::max(0.0, c[kFreeC0][kFreeC0] + c[kFreeC1][kFreeC1] + 2.0 * c[kFreeC0][kFreeC1]));
-  out.params_std_error[runtime::kC0] = out.std_error[kFreeC0];
-  out.params_std_error[runtime::kB0] = out.std_error[kFreeB0];
-  out.params_std_error[runtime::kC1] = out.std_error[kFreeC1];
-  out.params_std_error[runtime::kB1] = out.std_error[kFreeB1];
+  set_free_params_std_error(out, !out.a0_at_limit);
 }
 
 // Family mode: whether the soil lies outside the family, from the residuals in slip
