@@ -13,7 +13,7 @@ target_link_libraries(setpoint_accuracy PRIVATE traction::calib traction::runtim
 target_compile_definitions(setpoint_accuracy PRIVATE TRACTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # Not a timing benchmark: calibration of realistic curve sets (tests/corpus/) against
-# independent references (issue 10). A small fixed sample runs in CTest with --check.
+# independent references. A small fixed sample runs in CTest with --check.
 add_executable(calibration_robustness calibration_robustness.cc)
 target_link_libraries(calibration_robustness PRIVATE traction::calib traction::runtime traction_test_corpus fmt::fmt)
 if(TRACTION_BUILD_TESTS)

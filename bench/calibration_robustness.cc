@@ -1,4 +1,4 @@
-// Robustness of the calibration on curve sets like those users bring (issue 10, item 6).
+// Robustness of the calibration on curve sets like those users bring.
 //
 // For N sets of the realistic-curves corpus (tests/corpus/curve_corpus.hpp: Brixius,
 // Wismer-Luth, Janosi-Hanamoto, two-exponential and Schreiber-Kutzbach soils, rounded,

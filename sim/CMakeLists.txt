@@ -1,4 +1,4 @@
-# Closed-loop simulation of the paper's study (issue 5): plant, sensors, slip controller,
+# Closed-loop simulation of the paper's study: plant, sensors, slip controller,
 # and the runtime's estimator and supervisor, with the reports and figures of
 # `calibrate simulate`.
 find_package(fmt REQUIRED)

@@ -113,7 +113,7 @@ add_test(NAME cli.calibration_file_matches_compiled_in
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/check_calibration_file.cmake)
 set_tests_properties(cli.calibration_file_matches_compiled_in PROPERTIES LABELS cli)
 
-# The calibration's figures (issue 13 item 7), written from the shipped curves and then
+# The calibration's figures, written from the shipped curves and then
 # checked for what each must show (check_figures.cmake).
 add_test(NAME cli.calibration_plots
          COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:calibrate>

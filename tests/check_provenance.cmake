@@ -1,4 +1,4 @@
-# Every output says what made it (issue 13 item 5): the generated header, the report and
+# Every output says what made it: the generated header, the report and
 # the CSVs of `calibrate`, and the summary and trace of `calibrate simulate`, record the
 # version, `git describe`, the command line and the inputs' SHA-256 (the header: the
 # version, the options and the input's file name and SHA-256, no path).

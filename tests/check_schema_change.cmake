@@ -1,4 +1,4 @@
-# The tool never depends on the table it generates (issue 12, item 3). CALIBRATE is
+# The tool never depends on the table it generates. CALIBRATE is
 # calibrate built (calib.tests.cmake) with a built-in table of another schema version:
 # the committed header with kSchemaVersion 99 and a declaration this runtime does not
 # know, in OTHER. Its objects and libraries are the ones `calibrate` links. Checked:

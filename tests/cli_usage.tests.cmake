@@ -1,4 +1,4 @@
-# One command line (issue 13 item 6): exit codes 0 success, 1 bad input or a failed fit,
+# One command line: exit codes 0 success, 1 bad input or a failed fit,
 # 2 usage; one error prefix "calibrate: error:"; a suggestion for a mistyped name;
 # --version on every subcommand; -q where a subcommand prints more than its output;
 # simulate writes only where --out-dir says; an option name means one kind of thing

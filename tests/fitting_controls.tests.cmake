@@ -1,4 +1,4 @@
-# The fitting controls of the main job (issue 13 item 3) through the real executable:
+# The fitting controls of the main job through the real executable:
 # --model auto on Brixius and Wismer-Luth curves, the weight column's errors, and the
 # usage errors of --fix, --bounds, --starts.
 set(fc_soils ${PROJECT_SOURCE_DIR}/data/soils.csv)

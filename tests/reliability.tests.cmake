@@ -1,4 +1,4 @@
-# What a hostile or careless user can do to the files of a run (issue 11), through the
+# What a hostile or careless user can do to the files of a run, through the
 # real executable: tests/reliability.sh, one CTest per case, named after what it protects.
 
 find_program(TRACTION_BASH bash)

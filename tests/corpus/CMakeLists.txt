@@ -1,4 +1,4 @@
-# Test and benchmark support, not installed: the realistic-curves corpus (issue 10),
+# Test and benchmark support, not installed: the realistic-curves corpus,
 # the dense multi-start reference for per-curve fits and the dense-grid true set-point.
 # Eigen for the small least-squares solves of the reference.
 find_package(Eigen3 REQUIRED NO_MODULE)

@@ -1,6 +1,6 @@
 #pragma once
-// A corpus of realistic reference-curve sets, the kind users bring to `calibrate`
-// (issue 10, item 6), each with its ground truth. Test and benchmark code only: the
+// A corpus of realistic reference-curve sets, the kind users bring to `calibrate`,
+// each with its ground truth. Test and benchmark code only: the
 // library is not installed.
 //
 // Source models (kappa' = bias-free net traction ratio, s = slip):

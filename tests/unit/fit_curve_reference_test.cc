@@ -1,4 +1,4 @@
-// Stage 1 on realistic curves (issue 10, "Stage 1 on a randomised corpus"): fit_curve's
+// Stage 1 on realistic curves: fit_curve's
 // final cost against the dense multi-start reference of tests/corpus/reference_fit.hpp,
 // which shares no code with fit_curve. 200 single curves from the corpus (all five
 // source models, every degradation), both curve models. Run alone with

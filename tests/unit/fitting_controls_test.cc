@@ -1,4 +1,4 @@
-// The fitting controls of the main job (issue 13 item 3): point weights and the
+// The fitting controls of the main job: point weights and the
 // iteration limit, each checked against an independent reference (the point given
 // twice, the solver's own iteration count) and so that the test fails when the control
 // is ignored.
