@@ -228,9 +228,6 @@ int run_calibrate(const CalibrateArgs& args) {
       std::printf("wrote %s%s\n", args.out.c_str(), unchanged ? " (unchanged)" : "");
     }
     return 0;
-  } catch (const calib::InputError& e) {
-    std::fprintf(stderr, "calibrate: error: %s\n", e.what());
-    return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "calibrate: error: %s\n", e.what());
     return 1;

@@ -82,9 +82,6 @@ int run_eval(const EvalArgs& a) {
     }
     std::fwrite(out.data(), 1, out.size(), stdout);
     return 0;
-  } catch (const calib::InputError& e) {
-    std::fprintf(stderr, "calibrate: error: %s\n", e.what());
-    return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "calibrate: error: %s\n", e.what());
     return 1;

@@ -295,9 +295,6 @@ int run_field(const FieldArgs& a) {
       }
     }
     return 0;
-  } catch (const calib::InputError& e) {
-    std::fprintf(stderr, "calibrate: error: %s\n", e.what());
-    return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "calibrate: error: %s\n", e.what());
     return 1;

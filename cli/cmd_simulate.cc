@@ -88,9 +88,6 @@ int run_simulate(const SimulateArgs& args) {
       for (const auto& p : written) std::printf("wrote %s\n", p.string().c_str());
     }
     return 0;
-  } catch (const calib::InputError& e) {
-    std::fprintf(stderr, "calibrate: error: %s\n", e.what());
-    return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "calibrate: error: %s\n", e.what());
     return 1;
