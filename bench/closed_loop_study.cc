@@ -12,7 +12,11 @@
 // supervisor from a scenario file (default: the built-in paper scenario); the draft's soil
 // factor from its first soil.
 //
-// Run: ./build/bench/closed_loop_study [--scenario FILE.json] [--out-dir DIR]
+// --rho-e-slope plans with rho_e(s) identified from the operating points
+// (supervisor.rho_e_slope, runtime/setpoint_slope.hpp); --quick runs only the ASABE plant
+// at sigma = 0.25.
+//
+// Run: ./build/bench/closed_loop_study [--scenario FILE.json] [--out-dir DIR] [--rho-e-slope] [--quick]
 
 #include <fmt/format.h>
 
@@ -42,17 +46,23 @@ const sim::TractionModel kPlants[] = {sim::TractionModel::kAsabeD497, sim::Tract
 int main(int argc, char** argv) {
   std::filesystem::path out = "closed_loop_study";
   std::string scenario;
+  bool sloped = false, quick = false;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--out-dir") == 0 && i + 1 < argc) {
       out = argv[++i];
     } else if (std::strcmp(argv[i], "--scenario") == 0 && i + 1 < argc) {
       scenario = argv[++i];
+    } else if (std::strcmp(argv[i], "--rho-e-slope") == 0) {
+      sloped = true;
+    } else if (std::strcmp(argv[i], "--quick") == 0) {
+      quick = true;
     } else {
-      std::fprintf(stderr, "usage: closed_loop_study [--scenario FILE.json] [--out-dir DIR]\n");
+      std::fprintf(stderr, "usage: closed_loop_study [--scenario FILE.json] [--out-dir DIR] [--rho-e-slope] [--quick]\n");
       return 2;
     }
   }
-  const sim::Scenario base = scenario.empty() ? sim::default_scenario() : sim::load_scenario(scenario);
+  sim::Scenario base = scenario.empty() ? sim::default_scenario() : sim::load_scenario(scenario);
+  if (sloped) base.supervisor.rho_e_slope = true;
   struct Cal {
     const char* name;
     runtime::Family<double> family;
@@ -66,6 +76,7 @@ int main(int argc, char** argv) {
     for (const sim::TractionModel plant : kPlants)
       for (const double sigma : kSigma)
         for (const double ci : kConeIndexKpa) {
+          if (quick && (plant != sim::TractionModel::kAsabeD497 || sigma != 0.25)) continue;
           rows.push_back(sim::run_study_case(base, cal.family, {plant, ci * 1e3, sigma, cal.name}));
           std::fprintf(stderr, ".");
         }

@@ -11,6 +11,7 @@
 #include "traction/calib/errors.hpp"
 #include "traction/calib/pipeline.hpp"
 #include "traction/runtime/lookup.hpp"
+#include "traction/runtime/setpoint_slope.hpp"
 #include "traction/sim/simulation.hpp"
 #include "traction/sim/traction_model.hpp"
 
@@ -105,8 +106,15 @@ StudyRow run_study_case(const Scenario& base, const runtime::Family<double>& fam
   const runtime::LookupResult<double> ideal = runtime::lookup_curve(family, seen);
   row.inside = ideal.upd_con();
   if (row.inside) {
-    const runtime::SetpointResult<double> sp = runtime::optimal_setpoint(runtime::SetpointInput<double>{
-        ideal.params, seen.rho_e, sc.supervisor.config.rho_i, c.sigma, s1});
+    const runtime::SetpointInput<double> in{ideal.params, seen.rho_e, sc.supervisor.config.rho_i, c.sigma, s1};
+    // With supervisor.rho_e_slope the true local slope of rho_e (central difference).
+    constexpr double kH = 1e-4;
+    const runtime::RhoESlope<double> line{
+        opt.slip, seen.rho_e,
+        (plant_rho_e(sc.plant, soil, opt.slip + kH) - plant_rho_e(sc.plant, soil, opt.slip - kH)) / (2.0 * kH), true};
+    const runtime::SetpointResult<double> sp = sc.supervisor.rho_e_slope
+                                                   ? runtime::optimal_setpoint_sloped(in, line)
+                                                   : runtime::optimal_setpoint(in);
     if (sp.status == runtime::Status::kOk) row.ideal_setpoint = sp.setpoint;
   }
 

@@ -121,6 +121,8 @@ void read_supervisor(Reader& r, const std::string& file, Scenario& sc) {
     Reader s(*j, "supervisor", file);
     s.boolean("enabled", sup.enabled);
     s.number("period", sup.period, 0.0, 10.0, true);
+    s.boolean("rho_e_slope", sup.rho_e_slope);
+    s.number("rho_e_slope_min_sd", sup.rho_e_slope_min_sd, 0.0, 1.0, true);
     s.number("sigma", cfg.sigma, 0.0, 1.0);
     s.number("rho_i", cfg.rho_i, 0.0, runtime::kMaxRho);
     s.number("conventional_setpoint", cfg.conventional_setpoint, 0.0, 0.95);
@@ -380,7 +382,7 @@ std::string paper_reference_mismatch(const Scenario& sc, const std::string& soil
   const json paper = scenario_json(default_scenario());
   for (const char* key : {"plant", "field", "vehicle", "tyre", "drive", "implement", "slip_speed_floor"})
     if (mine[key] != paper[key]) return fmt::format("the scenario's '{}' is not the paper's", key);
-  for (const char* key : {"enabled", "sigma", "rho_i", "conventional_setpoint"})
+  for (const char* key : {"enabled", "sigma", "rho_i", "conventional_setpoint", "rho_e_slope"})
     if (mine["supervisor"][key] != paper["supervisor"][key])
       return fmt::format("the scenario's 'supervisor.{}' is not the paper's", key);
   if (!paper["soils"].contains(soil)) return fmt::format("soil '{}' is not one of the paper's soils I, II, III", soil);
@@ -456,6 +458,8 @@ json scenario_json(const Scenario& sc) {
   const runtime::SupervisorConfig<double>& cfg = sc.supervisor.config;
   j["supervisor"] = {{"enabled", sc.supervisor.enabled},
                      {"period", sc.supervisor.period},
+                     {"rho_e_slope", sc.supervisor.rho_e_slope},
+                     {"rho_e_slope_min_sd", sc.supervisor.rho_e_slope_min_sd},
                      {"sigma", cfg.sigma},
                      {"rho_i", cfg.rho_i},
                      {"conventional_setpoint", cfg.conventional_setpoint},

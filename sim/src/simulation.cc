@@ -11,6 +11,7 @@
 #include "traction/runtime/kalman.hpp"
 #include "traction/runtime/lookup.hpp"
 #include "traction/runtime/setpoint.hpp"
+#include "traction/runtime/setpoint_slope.hpp"
 #include "traction/sim/sensors.hpp"
 #include "traction/sim/slip_controller.hpp"
 
@@ -105,6 +106,54 @@ ScenarioEstimator::ScenarioEstimator(const Scenario& sc) {
   else
     butterworth_.emplace(estimator_config(sc));
 }
+
+// supervisor.rho_e_slope: the set-point planned on the supervisor's held curve with the
+// line rho_e(s) fitted to the estimates since the last soil change (or the first curve),
+// once their slips spread enough; until then the last soil's slope through the new soil's
+// mean operating point, and before any slope the supervisor's own set-point.
+class SlopedSetpoint {
+ public:
+  explicit SlopedSetpoint(const Scenario& sc) : enabled_(sc.supervisor.rho_e_slope), fit_(sc.supervisor.rho_e_slope_min_sd) {}
+  template <typename State>
+  void step(const runtime::Family<double>& family, const runtime::SupervisorConfig<double>& cfg, const State& state,
+            const runtime::SupervisorOutput<double>& out, const runtime::Estimate<double>& est) {
+    if (!enabled_) return;
+    if (out.event == runtime::Event::kUpdated &&
+        (out.trigger == runtime::Trigger::kSoilChange || out.trigger == runtime::Trigger::kFitQuality))
+      fit_.reset();
+    if (est.ok()) fit_.add(est.slip, est.rho_e);
+    if (!state.has_curve || state.phase != runtime::Phase::kTracking) {
+      planned_ = false;
+      return;
+    }
+    runtime::RhoESlope<double> line = fit_.line();
+    if (line.valid) {
+      last_slope_ = line.slope;
+      has_slope_ = true;
+    } else if (has_slope_ && fit_.points() > 0) {
+      line.slope = last_slope_;
+      line.valid = true;
+    } else {
+      return;
+    }
+    const runtime::SetpointResult<double> sp = runtime::optimal_setpoint_sloped(
+        runtime::SetpointInput<double>{state.params, line.at, cfg.rho_i, cfg.sigma, family.slip_max()}, line,
+        cfg.search);
+    if (sp.status == runtime::Status::kOk) {
+      setpoint_ = sp.setpoint;
+      planned_ = true;
+    }
+  }
+  double setpoint(double supervisor_setpoint) const { return planned_ ? setpoint_ : supervisor_setpoint; }
+
+ private:
+  bool enabled_;
+  runtime::RhoESlopeFit<double> fit_;
+  double last_slope_ = 0.0;
+  bool has_slope_ = false;
+  double setpoint_ = 0.0;
+  bool planned_ = false;
+};
 
 // The soil at time t: the last schedule entry at or before t, blended with the one
 // before it while its ramp runs.
@@ -213,6 +262,7 @@ RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family
   if (!estimator.configured()) throw std::invalid_argument("the estimator rejects the scenario's configuration");
   SlipController tcs(sc.slip_controller, sc.plant, start.torque);
   runtime::SupervisorState<double, kSimWindowPoints> state = runtime::supervisor_start<kSimWindowPoints>(sup_cfg);
+  SlopedSetpoint sloped(sc);
   const long sup_every = std::max(1L, std::lround(sc.supervisor.period / dt));
   const long trace_every = std::max(1L, std::lround(sc.trace_interval / dt));
   const long progress_every = std::max(1L, steps / kProgressCalls);
@@ -245,12 +295,13 @@ RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family
     if (supervised && n % sup_every == 0) {
       const runtime::Measurement<double> m{est.slip, est.kappa, est.rho_e, est.status.first()};
       last = runtime::supervisor_step(family, sup_cfg, state, static_cast<double>(sup_every) * dt, m);
+      sloped.step(family, sup_cfg, state, last, est);
       if (last.event != runtime::Event::kNone) pending = last.event;
       if (last.event == runtime::Event::kUpdated)
         out.updates.push_back({t, last.setpoint, est.kappa, est.rho_e, est.slip, state.index, last.trigger});
       if (last.event == runtime::Event::kUpdateFailed) out.failures.push_back({t, last.status});
     }
-    const double setpoint = supervised ? state.setpoint : sup_cfg.conventional_setpoint;
+    const double setpoint = supervised ? sloped.setpoint(state.setpoint) : sup_cfg.conventional_setpoint;
     const WheelArray command = tcs.command(setpoint, y);
     const DriveCommand applied = plant.limit_commands(command);
     tcs.applied(applied.torque, dt);

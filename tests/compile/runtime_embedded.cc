@@ -2,6 +2,7 @@
 // -fno-exceptions -fno-rtti -Werror and the project's warnings (runtime.compile.*):
 // templates are only checked when instantiated, so including the headers is not enough.
 
+#include <traction/runtime/setpoint_slope.hpp>
 #include <traction/runtime/traction.hpp>
 
 namespace rt = traction::runtime;
@@ -24,7 +25,10 @@ namespace rt = traction::runtime;
       const rt::Measurement<T>&) noexcept;                                                       \
   template rt::WindowFit<T> rt::fit_window<T, 16>(const rt::Family<T>&, const rt::PointWindow<T, 16>&, \
                                                   const rt::WindowFitOptions<T>&) noexcept;      \
-  template T rt::curve_gap<T, 16>(const rt::Family<T>&, const rt::PointWindow<T, 16>&, T, T, T, T) noexcept;
+  template T rt::curve_gap<T, 16>(const rt::Family<T>&, const rt::PointWindow<T, 16>&, T, T, T, T) noexcept; \
+  template class rt::RhoESlopeFit<T>;                                                            \
+  template rt::SetpointResult<T> rt::optimal_setpoint_sloped<T>(                                 \
+      const rt::SetpointInput<T>&, const rt::RhoESlope<T>&, const rt::SetpointOptions<T>&) noexcept;
 
 TRACTION_INSTANTIATE(float)
 TRACTION_INSTANTIATE(double)

@@ -112,6 +112,11 @@ inline constexpr int kSimWindowPoints = 16;
 struct SupervisorSpec {
   bool enabled = true;   // false: the slip controller holds conventional_setpoint throughout
   double period = 0.01;  // s, a multiple of the time step
+  // true: the set-point is planned on the held curve with rho_e(s) = a line fitted to the
+  // estimates (slip, rho_e) since the last soil change (runtime/setpoint_slope.hpp), once
+  // their slips spread by rho_e_slope_min_sd; until then the supervisor's own.
+  bool rho_e_slope = false;
+  double rho_e_slope_min_sd = 0.004;
   runtime::SupervisorConfig<double> config{};
 };
 
