@@ -54,6 +54,33 @@ TEST(SimStudy, AsabePlantInsideTheFamilyComesWithinTwoPointsAndAQuarterPercentOf
   EXPECT_LT(*soft.replan_s, 0.3);
 }
 
+// The 6.5 t tractor on the ASABE plant with the family of the curves as the estimator
+// measures them (kappa' = GT - GT(0), sim::model_calibration) and rho_e(s) identified from
+// the operating points (supervisor.rho_e_slope): within a quarter point of the plant's
+// optimum where the constant rho_e puts it 1.8-3.3 points high. Measured: +0.10 / +0.19
+// points with the slope, +3.28 / +1.77 without (300 / 700 kPa).
+TEST(SimStudy, IdentifiedRhoESlopeBringsTheSetpointWithinAQuarterPoint) {
+  static const auto family =
+      traction::runtime::Family<double>::make(traction::sim::model_calibration(TractionModel::kAsabeD497));
+  traction::sim::Scenario sc = traction::sim::load_scenario(TRACTION_SOURCE_DIR "/sim/data/scenarios/tractor_6t5.json");
+  struct Case {
+    double cone_index, sloped_lo, sloped_hi, constant_lo;
+  };
+  for (const Case c : {Case{300e3, 0.0, 0.003, 0.030}, Case{700e3, 0.0, 0.0035, 0.015}}) {
+    sc.supervisor.rho_e_slope = true;
+    const StudyRow with = traction::sim::run_study_case(sc, family, {TractionModel::kAsabeD497, c.cone_index, 0.25, "gt"});
+    sc.supervisor.rho_e_slope = false;
+    const StudyRow without = traction::sim::run_study_case(sc, family, {TractionModel::kAsabeD497, c.cone_index, 0.25, "gt"});
+    ASSERT_TRUE(with.ran && with.inside && !with.from_change_run) << c.cone_index;
+    EXPECT_GE(with.setpoint_error(), c.sloped_lo) << c.cone_index;
+    EXPECT_LE(with.setpoint_error(), c.sloped_hi) << c.cone_index;
+    EXPECT_LE(with.objective_loss(), 1e-4) << c.cone_index;
+    ASSERT_TRUE(with.ideal_setpoint.has_value());
+    EXPECT_NEAR(with.setpoint, *with.ideal_setpoint, 0.001) << c.cone_index;  // the slope is well identified
+    EXPECT_GE(without.setpoint_error(), c.constant_lo) << c.cone_index;
+  }
+}
+
 // Firmer than the family's firmest curve: every look-up says UPD_CON = 0 and the
 // conventional set-point is kept (runtime/lookup.hpp), and the table says so.
 TEST(SimStudy, FirmerThanTheFamilyKeepsTheConventionalSetpointAndSaysSo) {
