@@ -78,6 +78,8 @@ WheelTraction wheel_traction(const PlantParams& p, const SoilBlend& soil, double
   const runtime::TyreParams<double>& t = p.tyre.tyre;
   const auto on = [&](const Soil& x) {
     if (p.traction == TractionModel::kWismerLuth) return wismer_luth_wheel(x.cone_index, t.width, 2.0 * t.r0, load, s);
+    if (p.traction == TractionModel::kJanosiHanamoto)
+      return janosi_hanamoto_track(x.track, p.track.width, p.track.length, load, p.tyre.rho_i, s);
     return brixius_wheel(x.cone_index, t.width, 2.0 * t.r0, p.tyre.section_height, t.r0 - radius, load, s);
   };
   const WheelTraction a = on(soil.from);

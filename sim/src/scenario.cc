@@ -24,6 +24,7 @@ using Reader = calib::JsonReader;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kCurveBiasTolerance = 1e-9;
+constexpr double kDegPerRad = 57.29577951308232;
 
 void read_channel(Reader& parent, const char* key, ChannelSpec& c) {
   if (const json* j = parent.object(key)) {
@@ -54,6 +55,23 @@ void read_soil(const json& j, const std::string& path, const std::string& file, 
   double ci_kpa = soil.cone_index / 1e3;
   r.number("cone_index_kpa", ci_kpa, 0.0, 1e5);
   soil.cone_index = ci_kpa * 1e3;
+  if (const json* t = r.object("track")) {
+    Reader k(*t, r.child("track"), file);
+    TrackSoil& ts = soil.track;
+    double c_kpa = ts.cohesion / 1e3, phi_deg = ts.friction_angle * kDegPerRad, k_c = ts.k_c / 1e3, k_phi = ts.k_phi / 1e3;
+    k.number("cohesion_kpa", c_kpa, 0.0, 1e4);
+    k.number("friction_angle_deg", phi_deg, 0.0, 60.0);
+    k.number("shear_modulus_m", ts.shear_modulus, 0.0, 1.0, true);
+    k.number("k_c", k_c, 0.0, 1e6);
+    k.number("k_phi", k_phi, 0.0, 1e7);
+    k.number("n", ts.n, 0.0, 3.0, true);
+    k.finish();
+    ts.cohesion = c_kpa * 1e3;
+    ts.friction_angle = phi_deg / kDegPerRad;
+    ts.k_c = k_c * 1e3;
+    ts.k_phi = k_phi * 1e3;
+    if (!(ts.k_c > 0.0 || ts.k_phi > 0.0)) k.fail("key '" + r.child("track") + "'", "needs k_c > 0 or k_phi > 0");
+  }
   r.finish();
   const double bias = runtime::kappa_prime(soil.q, 0.0);
   if (!(std::fabs(bias) <= kCurveBiasTolerance))
@@ -66,7 +84,14 @@ void read_plant(Reader& r, const std::string& file, PlantParams& p) {
   if (const json* j = r.object("plant")) {
     Reader m(*j, "plant", file);
     m.choice("traction", p.traction, {{"family", TractionModel::kFamily}, {"asabe_d497", TractionModel::kAsabeD497},
-                                      {"wismer_luth", TractionModel::kWismerLuth}});
+                                      {"wismer_luth", TractionModel::kWismerLuth},
+                                      {"janosi_hanamoto", TractionModel::kJanosiHanamoto}});
+    if (const json* t = m.object("track")) {
+      Reader k(*t, "plant.track", file);
+      k.number("length", p.track.length, 0.0, 20.0, true);
+      k.number("width", p.track.width, 0.0, 5.0, true);
+      k.finish();
+    }
     m.finish();
   }
   if (const json* j = r.object("vehicle")) {
@@ -293,8 +318,9 @@ void read_loop(Reader& r, const std::string& file, Scenario& sc) {
 // Cross-checks, after every key has been read. The work a scenario asks for is bounded,
 // so that no accepted file takes hours or fills the disk.
 void check_scenario(const Reader& r, const Scenario& sc) {
-  if (sc.field.enabled() && sc.plant.traction == TractionModel::kFamily)
-    r.fail("key 'field'", "needs a tyre-soil plant (plant.traction asabe_d497 or wismer_luth): the family plant has no cone index");
+  if (sc.field.enabled() && (sc.plant.traction == TractionModel::kFamily || sc.plant.traction == TractionModel::kJanosiHanamoto))
+    r.fail("key 'field'", fmt::format("needs a plant on the cone index (plant.traction asabe_d497 or wismer_luth): '{}' "
+                                      "has none", traction_model_name(sc.plant.traction)));
   const double steps = sc.duration / sc.time_step;
   if (steps > kMaxSteps)
     r.fail("key 'duration'", fmt::format("/ time_step = {:.4g} steps; at most {:.4g} in one run", steps, kMaxSteps));
@@ -312,7 +338,8 @@ void check_scenario(const Reader& r, const Scenario& sc) {
     const bool needs_curve = sc.plant.traction == TractionModel::kFamily || sc.family.source == FamilySource::kSoils;
     if (needs_curve && !(runtime::slope_term(soil.q) > 0.0))
       r.fail("soil 'soils." + c.soil + "'", "has a flat curve: c0 b0 and c1 b1 are both 0");
-    if (sc.plant.traction != TractionModel::kFamily && !sc.field.enabled() && !(soil.cone_index > 0.0))
+    const bool on_cone_index = sc.plant.traction == TractionModel::kAsabeD497 || sc.plant.traction == TractionModel::kWismerLuth;
+    if (on_cone_index && !sc.field.enabled() && !(soil.cone_index > 0.0))
       r.fail("soil 'soils." + c.soil + "'", fmt::format("needs cone_index_kpa > 0 for the plant's traction '{}'",
                                                       traction_model_name(sc.plant.traction)));
     if (i == 0 && c.time != 0.0) r.fail(path + ".time'", "must be 0: the schedule says which soil the run starts on");
@@ -404,7 +431,8 @@ json scenario_json(const Scenario& sc) {
   j["time_step"] = sc.time_step;
   j["trace_interval"] = sc.trace_interval;
   j["seed"] = sc.seed;
-  j["plant"] = {{"traction", traction_model_name(p.traction)}};
+  j["plant"] = {{"traction", traction_model_name(p.traction)},
+                {"track", {{"length", p.track.length}, {"width", p.track.width}}}};
   j["vehicle"] = {{"mass", p.vehicle.mass},
                   {"wheelbase", p.vehicle.wheelbase},
                   {"front_share", p.vehicle.front_share},
@@ -427,6 +455,12 @@ json scenario_json(const Scenario& sc) {
     s["rho_e"] = soil.rho_e;
     s["draft_factor"] = soil.draft_factor;
     s["cone_index_kpa"] = soil.cone_index / 1e3;
+    s["track"] = {{"cohesion_kpa", soil.track.cohesion / 1e3},
+                  {"friction_angle_deg", soil.track.friction_angle * kDegPerRad},
+                  {"shear_modulus_m", soil.track.shear_modulus},
+                  {"k_c", soil.track.k_c / 1e3},
+                  {"k_phi", soil.track.k_phi / 1e3},
+                  {"n", soil.track.n}};
     j["soils"][name] = s;
   }
   j["soil_schedule"] = json::array();

@@ -112,7 +112,7 @@ TEST(SimField, NeedsATyreSoilPlant) {
     traction::sim::parse_scenario(R"({"field": {"cone_index": [[0, 800]]}})", "family_field.json");
     FAIL() << "accepted a field on the family plant";
   } catch (const traction::calib::InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("family_field.json: key 'field' needs a tyre-soil plant"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("family_field.json: key 'field' needs a plant on the cone index"), std::string::npos)
         << e.what();
   }
 }

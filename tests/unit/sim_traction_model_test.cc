@@ -87,6 +87,71 @@ TEST(SimTractionModel, SlopesAreTheDerivativesAndBrakingMirrorsDriving) {
   EXPECT_EQ(traction::sim::wismer_luth_wheel(0.0, kWidth, kDiameter, 15e3, 0.1).mu, 0.0);
 }
 
+// Janosi-Hanamoto thrust F = (b l c + W tan phi)(1 - K / (s l)(1 - e^(-s l / K))) and Bekker's
+// compaction resistance R_c = b k z0^(n+1) / (n + 1), k = k_c / b + k_phi, z0 = (W / (b l) / k)^(1/n),
+// for the default TrackSoil (c 4.8 kPa, phi 20 deg, K 2.5 cm, k_c 52.5 kN/m^1.9, k_phi 1128 kN/m^2.9,
+// n 0.9) on a 1.9 m x 0.6 m track. First point by hand: b l c + W tan phi = 5472 + 5823.5
+// = 11295.5 N; s l / K = 7.6; 1 - (1 - e^-7.6) / 7.6 = 0.86849; F = 9810.0 N. k = 1215.5 kN/m^2.9,
+// p = 14.035 kPa, z0 = (14.035 / 1215.5)^(1/0.9) = 7.034 mm, R_c = 31.17 N.
+struct TrackPoint {
+  double load, slip, thrust, resistance;
+};
+const TrackPoint kJanosiHanamoto[] = {
+    {16e3, 0.10, 9810.014420995032, 31.173871819926205},
+    {16e3, 0.02, 5489.564251440877, 31.173871819926205},
+    {25e3, 0.30, 13932.165687583623, 79.97722953934569},
+};
+
+TEST(SimTractionModel, JanosiHanamotoTrackIsTheShearAndSinkageEquations) {
+  const traction::sim::TrackSoil soil;
+  for (const TrackPoint& p : kJanosiHanamoto) {
+    EXPECT_NEAR(traction::sim::janosi_hanamoto_thrust(soil, 0.6, 1.9, p.load, p.slip), p.thrust, 1e-8) << p.slip;
+    EXPECT_NEAR(traction::sim::bekker_compaction_resistance(soil, 0.6, 1.9, p.load), p.resistance, 1e-9);
+    const WheelTraction w = traction::sim::janosi_hanamoto_track(soil, 0.6, 1.9, p.load, 0.04, p.slip);
+    EXPECT_NEAR(w.mu, p.thrust / p.load, 1e-12);
+    EXPECT_NEAR(w.rho_e, p.resistance / p.load, 1e-12);
+    EXPECT_EQ(w.rho_i, 0.04);
+  }
+  // The thrust's slope against finite differences, down to s = 0 (the series branch), and
+  // braking mirrors driving.
+  const double h = 1e-7;
+  for (double s : {1e-6, 2e-5, 0.01, 0.1, 0.4}) {
+    const auto mu = [&](double x) { return traction::sim::janosi_hanamoto_track(soil, 0.6, 1.9, 16e3, 0.0, x).mu; };
+    const WheelTraction w = traction::sim::janosi_hanamoto_track(soil, 0.6, 1.9, 16e3, 0.0, s);
+    const double fd = s > h ? (mu(s + h) - mu(s - h)) / (2 * h) : (mu(s + h) - mu(s)) / h;
+    EXPECT_NEAR(w.mu_slope, fd, 1e-4 * std::max(1.0, std::fabs(fd))) << s;
+    EXPECT_EQ(traction::sim::janosi_hanamoto_track(soil, 0.6, 1.9, 16e3, 0.0, -s).mu, -w.mu);
+  }
+  // The limit at zero slip: F / W -> (b l c / W + tan phi) s l / (2 K).
+  EXPECT_NEAR(traction::sim::janosi_hanamoto_thrust(soil, 0.6, 1.9, 16e3, 1e-6), 11295.52 * 1e-6 * 1.9 / 0.05, 1e-3);
+  EXPECT_EQ(traction::sim::janosi_hanamoto_track(soil, 0.6, 1.9, 0.0, 0.04, 0.1).mu, 0.0);
+}
+
+// The track plant in a scenario: read, written back, and its steady state pulls with the
+// load-independent cohesion share (more pull per unit load on the lighter front tracks).
+TEST(SimTractionModel, JanosiHanamotoPlantFromAScenario) {
+  const traction::sim::Scenario sc = traction::sim::parse_scenario(
+      R"({"plant": {"traction": "janosi_hanamoto", "track": {"length": 2.0, "width": 0.7}},
+          "soils": {"loam": {"cone_index_kpa": 0, "track": {"cohesion_kpa": 5, "friction_angle_deg": 25,
+                    "shear_modulus_m": 0.02, "k_c": 50, "k_phi": 1000, "n": 0.8}}},
+          "soil_schedule": [{"time": 0, "soil": "loam", "ramp": 0}], "family": {"source": "generated"}})",
+      "track.json");
+  EXPECT_EQ(sc.plant.traction, TractionModel::kJanosiHanamoto);
+  EXPECT_EQ(sc.plant.track.length, 2.0);
+  const traction::sim::TrackSoil& ts = sc.soils.at("loam").track;
+  EXPECT_NEAR(ts.friction_angle, 25.0 * M_PI / 180.0, 1e-15);
+  EXPECT_EQ(ts.k_phi, 1000e3);
+  const traction::sim::Scenario back =
+      traction::sim::parse_scenario(traction::sim::scenario_json(sc).dump(), "back.json");
+  EXPECT_EQ(traction::sim::scenario_json(back), traction::sim::scenario_json(sc));
+  const traction::sim::SteadyState ss = traction::sim::steady_state(sc.plant, sc.soils.at("loam"), 0.1);
+  ASSERT_TRUE(ss.valid);
+  const traction::sim::WheelTraction rear = traction::sim::janosi_hanamoto_track(ts, 0.7, 2.0, ss.loads.load[0], 0.04, 0.1);
+  const traction::sim::WheelTraction front = traction::sim::janosi_hanamoto_track(ts, 0.7, 2.0, ss.loads.load[2], 0.04, 0.1);
+  EXPECT_GT(ss.loads.load[0], ss.loads.load[2]);
+  EXPECT_GT(front.mu, rear.mu);
+}
+
 PlantParams asabe_plant() {
   PlantParams p = traction::sim::default_scenario().plant;
   p.traction = TractionModel::kAsabeD497;

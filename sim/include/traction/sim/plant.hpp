@@ -116,6 +116,13 @@ struct TyreSpec {
   double section_height = 0.45;  // h, m: ASABE D497's B_n (a 600 mm section at aspect ratio 0.75)
 };
 
+// The track model's contact of each of the four drives (kJanosiHanamoto): illustrative
+// values of a four-track tractor's track.
+struct TrackSpec {
+  double length = 1.9;  // l, m
+  double width = 0.6;   // b, m
+};
+
 struct DriveParams {
   double power_limit = 80e3;    // W, the whole drive train
   double max_torque = 8000.0;   // N m per wheel
@@ -134,6 +141,7 @@ struct PlantParams {
   TractionModel traction = TractionModel::kFamily;
   VehicleParams vehicle;
   TyreSpec tyre;  // all four wheels
+  TrackSpec track;
   DriveParams drive;
   ImplementParams implement;
   double slip_speed_floor = 0.1;  // v_eps, m/s

@@ -54,6 +54,7 @@
 
 #include "traction/runtime/constants.hpp"
 #include "traction/runtime/model.hpp"
+#include "traction/sim/traction_model.hpp"
 
 namespace traction::sim {
 
@@ -62,6 +63,7 @@ struct Soil {
   double rho_e = 0.0;                // external rolling resistance coefficient
   double draft_factor = 1.0;         // ASABE D497 soil factor F_i of the draft
   double cone_index = 0.0;           // CI, Pa: the soil strength of the tyre-soil plant models
+  TrackSoil track{};                 // Bekker's parameters: the soil of the track model
 };
 
 // mu(s) of one wheel: kappa'(s) for s >= 0, -kappa'(-s) for braking.

@@ -25,6 +25,19 @@
 //              read as rho_i = 0 (the torque ratio has no constant), mu = GT,
 //              rho_e = MR.
 //
+// kJanosiHanamoto  a track (one per drive; plant.hpp TrackSpec): the shear stress of
+//              Janosi and Hanamoto (1961), tau(j) = (c + p tan phi)(1 - exp(-j / K)) at shear
+//              displacement j = s x, x from the front of a contact of length l and width b
+//              under uniform pressure p = W / (b l), integrated over the contact (Wong 2001,
+//              Theory of Ground Vehicles, ch. 2):
+//                F = (b l c + W tan phi) (1 - K / (s l) (1 - exp(-s l / K))),
+//              and Bekker's compaction resistance under that pressure, with sinkage
+//              z0 = (p / (k_c / b + k_phi))^(1/n):
+//                R_c = b (k_c / b + k_phi) z0^(n+1) / (n + 1),
+//              read as mu = F / W, rho_e = R_c / W, rho_i the configured tyre.rho_i (the
+//              track's internal resistance). The soil's parameters are Bekker's (TrackSoil),
+//              not the cone index.
+//
 // Units: CI in Pa, b (section width), d (overall diameter 2 r_0), h (section height),
 // delta in m, W in N. Braking (s < 0) mirrors driving: mu odd, rho_e even in s.
 //
@@ -34,7 +47,7 @@
 
 namespace traction::sim {
 
-enum class TractionModel { kFamily, kAsabeD497, kWismerLuth };
+enum class TractionModel { kFamily, kAsabeD497, kWismerLuth, kJanosiHanamoto };
 const char* traction_model_name(TractionModel m);
 
 struct WheelTraction {
@@ -45,6 +58,25 @@ struct WheelTraction {
   double rho_i = 0.0;
   double net() const noexcept { return mu - rho_e; }
 };
+
+// Bekker's and Janosi-Hanamoto's soil parameters, SI: c Pa, phi rad, K m, k_c N/m^(n+1),
+// k_phi N/m^(n+2). The defaults are illustrative values of a firm sandy loam, of the order
+// Wong (2001, Table 2.3) lists; measure them (bevameter, shear ring) for a real field.
+struct TrackSoil {
+  double cohesion = 4.8e3;
+  double friction_angle = 0.3490658503988659;  // 20 degrees
+  double shear_modulus = 0.025;   // K
+  double k_c = 52.5e3;
+  double k_phi = 1128e3;
+  double n = 0.9;
+};
+
+// Thrust F (N) and compaction resistance R_c (N) of a track of contact length l and width b
+// under load W (the equations above); 0 when an input is not positive.
+double janosi_hanamoto_thrust(const TrackSoil& soil, double width, double length, double load, double s) noexcept;
+double bekker_compaction_resistance(const TrackSoil& soil, double width, double length, double load) noexcept;
+WheelTraction janosi_hanamoto_track(const TrackSoil& soil, double width, double length, double load, double rho_i,
+                                    double s) noexcept;
 
 // B_n of ASABE D497 and C_n of Wismer-Luth; 0 when an input is not positive.
 double brixius_mobility(double cone_index, double width, double diameter, double section_height,
