@@ -233,15 +233,117 @@ double family_nrmse_floor(const runtime::Family<double>& family, const Soil& tru
   return nrmse_floor_against(family, Truth{kFamilyPlant, truth}, points);
 }
 
+namespace {
+
+// The phases of the schedule and their settled windows (the last settle_window seconds,
+// after the ramp), and the schedule's soil names in order of appearance.
+std::vector<Window> start_phases(const Scenario& sc, RunResult& out) {
+  for (const SoilChange& c : sc.schedule)
+    if (std::find(out.soil_names.begin(), out.soil_names.end(), c.soil) == out.soil_names.end())
+      out.soil_names.push_back(c.soil);
+  std::vector<Window> windows;
+  for (std::size_t i = 0; i < sc.schedule.size(); ++i) {
+    PhaseResult ph;
+    ph.soil = sc.schedule[i].soil;
+    ph.begin = sc.schedule[i].time;
+    ph.end = i + 1 < sc.schedule.size() ? std::min(sc.schedule[i + 1].time, sc.duration) : sc.duration;
+    out.phases.push_back(ph);
+    Window w;
+    w.end = ph.end;
+    w.begin = std::max(ph.begin + sc.schedule[i].ramp, ph.end - sc.report.settle_window);
+    windows.push_back(w);
+  }
+  return windows;
+}
+
+// What one step of the loop has, for its trace row.
+struct StepState {
+  double time;
+  int soil;
+  double setpoint;
+  const runtime::EstimatorInput<double>& measured;
+  const runtime::Estimate<double>& estimate;
+  runtime::Phase phase;
+  runtime::Event event;
+  runtime::Status status;
+  bool power_limited;
+};
+
+TraceRow trace_row(const Plant& plant, const StepState& st) {
+  TraceRow r{};
+  r.time = st.time;
+  r.soil = st.soil;
+  r.distance = plant.distance();
+  r.speed = plant.speed();
+  r.speed_measured = st.measured.speed;
+  r.omega = plant.omega();
+  r.slip = plant.slip();
+  r.torque = plant.torque();
+  r.load = plant.loads().load;
+  r.vehicle_slip = plant.vehicle_slip();
+  r.estimated_slip = st.estimate.slip;
+  r.setpoint = st.setpoint;
+  r.kappa = plant.vehicle_kappa();
+  r.kappa_estimated = st.estimate.kappa;
+  r.rho_e = plant.rho_e();
+  r.rho_e_estimated = st.estimate.rho_e;
+  r.estimate_valid = st.estimate.ok();
+  r.draft = plant.draft();
+  r.p_drive = plant.power().drive;
+  r.p_tr = plant.power().traction;
+  r.phase = st.phase;
+  r.event = st.event;
+  r.status = st.status;
+  r.power_limited = st.power_limited;
+  return r;
+}
+
+// Per phase, after the run: the settled figures, the delay to its first set-point, the
+// re-plans, the true optimum, the ideal look-up at the settled slip and the NRMSE of the
+// curve believed at its end.
+void analyse_phases(const Scenario& sc, const runtime::Family<double>& family, const std::vector<Window>& windows,
+                    RunResult& out) {
+  const runtime::SupervisorConfig<double>& sup_cfg = sc.supervisor.config;
+  for (std::size_t i = 0; i < out.phases.size(); ++i) {
+    PhaseResult& ph = out.phases[i];
+    ph.settled = windows[i].result(sc.plant.implement.width);
+    const double from = sc.supervisor.enabled ? std::max(ph.begin, sup_cfg.collection_time) : ph.begin;
+    bool first_update = true;
+    for (const SetpointUpdate& u : out.updates) {
+      if (!(u.time >= from && u.time < ph.end)) continue;
+      if (first_update) ph.update_delay = u.time - from;
+      if (!first_update && (u.trigger == runtime::Trigger::kSoilChange || u.trigger == runtime::Trigger::kFitQuality))
+        ++ph.replans;
+      first_update = false;
+    }
+    const Truth truth{sc.plant, sc.soils.at(ph.soil)};
+    ph.true_optimum = true_optimum(truth, sup_cfg, family.slip_max());
+    const double at = ph.settled.slip;
+    const double rho_e_at = truth.rho_e(at);
+    const runtime::LookupResult<double> ideal =
+        runtime::lookup_curve(family, runtime::OperatingPoint<double>{at, truth.kappa(at), rho_e_at});
+    if (ph.settled.missing.empty() && ideal.upd_con()) {  // at the settled slip: none without one
+      const runtime::SetpointResult<double> sp = runtime::optimal_setpoint(runtime::SetpointInput<double>{
+          ideal.params, rho_e_at, sup_cfg.rho_i, sup_cfg.sigma, family.slip_max()});
+      if (sp.status == runtime::Status::kOk) ph.ideal_setpoint = sp.setpoint;
+      ph.ideal_nrmse = nrmse_against(ideal.params, rho_e_at, truth, false, family.slip_max(), 50);
+    }
+    if (ph.has_curve) {
+      ph.nrmse_kappa = nrmse_against(ph.believed, ph.believed_rho_e, truth, false, family.slip_max(), 50);
+      ph.nrmse_kappa_prime = nrmse_against(ph.believed, ph.believed_rho_e, truth, true, family.slip_max(), 50);
+    }
+  }
+}
+
+}  // namespace
+
 RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family, const Progress& progress) {
   const double dt = sc.time_step;
   const long steps = std::lround(sc.duration / dt);
   const runtime::SupervisorConfig<double>& sup_cfg = sc.supervisor.config;
   const bool supervised = sc.supervisor.enabled;
   RunResult out;
-  for (const SoilChange& c : sc.schedule)
-    if (std::find(out.soil_names.begin(), out.soil_names.end(), c.soil) == out.soil_names.end())
-      out.soil_names.push_back(c.soil);
+  std::vector<Window> windows = start_phases(sc, out);
   const auto soil_index = [&](const std::string& name) {
     return static_cast<int>(std::find(out.soil_names.begin(), out.soil_names.end(), name) - out.soil_names.begin());
   };
@@ -267,23 +369,9 @@ RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family
   const long trace_every = std::max(1L, std::lround(sc.trace_interval / dt));
   const long progress_every = std::max(1L, steps / kProgressCalls);
 
-  std::vector<Window> windows;
-  for (std::size_t i = 0; i < sc.schedule.size(); ++i) {
-    PhaseResult ph;
-    ph.soil = sc.schedule[i].soil;
-    ph.begin = sc.schedule[i].time;
-    ph.end = i + 1 < sc.schedule.size() ? std::min(sc.schedule[i + 1].time, sc.duration) : sc.duration;
-    out.phases.push_back(ph);
-    Window w;
-    w.end = ph.end;
-    w.begin = std::max(ph.begin + sc.schedule[i].ramp, ph.end - sc.report.settle_window);
-    windows.push_back(w);
-  }
-
   runtime::SupervisorOutput<double> last{state.setpoint, state.phase, runtime::Event::kNone, runtime::Status::kOk,
                                          runtime::Trigger::kNone};
   runtime::Event pending = runtime::Event::kNone;
-  runtime::Estimate<double> est{};
   for (long n = 0; n < steps; ++n) {
     const double t = static_cast<double>(n) * dt;
     int phase = 0;
@@ -291,7 +379,7 @@ RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family
     if (sc.field.enabled()) here.from.cone_index = here.to.cone_index = sc.field.at(plant.distance());
     plant.set_soil(here);
     const runtime::EstimatorInput<double> y = sensors.sample(plant);
-    est = estimator.update(y);
+    const runtime::Estimate<double> est = estimator.update(y);
     if (supervised && n % sup_every == 0) {
       const runtime::Measurement<double> m{est.slip, est.kappa, est.rho_e, est.status.first()};
       last = runtime::supervisor_step(family, sup_cfg, state, static_cast<double>(sup_every) * dt, m);
@@ -302,37 +390,12 @@ RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family
       if (last.event == runtime::Event::kUpdateFailed) out.failures.push_back({t, last.status});
     }
     const double setpoint = supervised ? sloped.setpoint(state.setpoint) : sup_cfg.conventional_setpoint;
-    const WheelArray command = tcs.command(setpoint, y);
-    const DriveCommand applied = plant.limit_commands(command);
+    const DriveCommand applied = plant.limit_commands(tcs.command(setpoint, y));
     tcs.applied(applied.torque, dt);
-
     if (n % trace_every == 0) {
-      TraceRow r{};
-      r.time = t;
-      r.soil = soil_index(sc.schedule[static_cast<std::size_t>(phase)].soil);
-      r.distance = plant.distance();
-      r.speed = plant.speed();
-      r.speed_measured = y.speed;
-      r.omega = plant.omega();
-      r.slip = plant.slip();
-      r.torque = plant.torque();
-      r.load = plant.loads().load;
-      r.vehicle_slip = plant.vehicle_slip();
-      r.estimated_slip = est.slip;
-      r.setpoint = setpoint;
-      r.kappa = plant.vehicle_kappa();
-      r.kappa_estimated = est.kappa;
-      r.rho_e = plant.rho_e();
-      r.rho_e_estimated = est.rho_e;
-      r.estimate_valid = est.ok();
-      r.draft = plant.draft();
-      r.p_drive = plant.power().drive;
-      r.p_tr = plant.power().traction;
-      r.phase = supervised ? state.phase : runtime::Phase::kCollecting;
-      r.event = pending;
-      r.status = last.status;
-      r.power_limited = applied.power_limited;
-      out.trace.push_back(r);
+      const int soil = soil_index(sc.schedule[static_cast<std::size_t>(phase)].soil);
+      const runtime::Phase shown = supervised ? state.phase : runtime::Phase::kCollecting;
+      out.trace.push_back(trace_row(plant, {t, soil, setpoint, y, est, shown, pending, last.status, applied.power_limited}));
       pending = runtime::Event::kNone;
     }
     windows[static_cast<std::size_t>(phase)].add(t, plant, setpoint, applied.power_limited);
@@ -347,41 +410,7 @@ RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family
     plant.step(dt, applied);
     if (progress && (n + 1) % progress_every == 0) progress(plant.time(), sc.duration);
   }
-
-  for (std::size_t i = 0; i < out.phases.size(); ++i) {
-    PhaseResult& ph = out.phases[i];
-    ph.settled = windows[i].result(sc.plant.implement.width);
-    const double from = supervised ? std::max(ph.begin, sup_cfg.collection_time) : ph.begin;
-    for (const SetpointUpdate& u : out.updates) {
-      if (u.time >= from && u.time < ph.end) {
-        ph.update_delay = u.time - from;
-        break;
-      }
-    }
-    bool first_update = true;
-    for (const SetpointUpdate& u : out.updates) {
-      if (!(u.time >= from && u.time < ph.end)) continue;
-      if (!first_update && (u.trigger == runtime::Trigger::kSoilChange || u.trigger == runtime::Trigger::kFitQuality))
-        ++ph.replans;
-      first_update = false;
-    }
-    const Truth truth{sc.plant, sc.soils.at(ph.soil)};
-    ph.true_optimum = true_optimum(truth, sup_cfg, family.slip_max());
-    const double at = ph.settled.slip;
-    const double rho_e_at = truth.rho_e(at);
-    const runtime::LookupResult<double> ideal =
-        runtime::lookup_curve(family, runtime::OperatingPoint<double>{at, truth.kappa(at), rho_e_at});
-    if (ph.settled.missing.empty() && ideal.upd_con()) {  // at the settled slip: none without one
-      const runtime::SetpointResult<double> sp = runtime::optimal_setpoint(runtime::SetpointInput<double>{
-          ideal.params, rho_e_at, sup_cfg.rho_i, sup_cfg.sigma, family.slip_max()});
-      if (sp.status == runtime::Status::kOk) ph.ideal_setpoint = sp.setpoint;
-      ph.ideal_nrmse = nrmse_against(ideal.params, rho_e_at, truth, false, family.slip_max(), 50);
-    }
-    if (ph.has_curve) {
-      ph.nrmse_kappa = nrmse_against(ph.believed, ph.believed_rho_e, truth, false, family.slip_max(), 50);
-      ph.nrmse_kappa_prime = nrmse_against(ph.believed, ph.believed_rho_e, truth, true, family.slip_max(), 50);
-    }
-  }
+  analyse_phases(sc, family, windows, out);
   out.energy = plant.energy();
   out.steps = steps;
   return out;
