@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <set>
 #include <sstream>
 
@@ -26,13 +27,186 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kCurveBiasTolerance = 1e-9;
 constexpr double kDegPerRad = 57.29577951308232;
 
-void read_channel(Reader& parent, const char* key, ChannelSpec& c) {
-  if (const json* j = parent.object(key)) {
-    Reader r(*j, parent.child(key), parent.file());
-    r.number("noise", c.noise, 0.0, kInf);
-    r.number("delay", c.delay, 0.0, 1.0);
-    r.finish();
+// The scenario's scalar keys, one entry each, read and written from this one table: the
+// object it sits in (a dotted path, "" for the top level), its name, where it lives, its
+// range (open_lo: the lower bound excluded) and the file's unit over the struct's (kW:
+// 1e3). Keys of other kinds (choices, strings, soils, schedule, field, subparameters) are
+// read and written beside it.
+struct NumberKey {
+  const char* object;
+  const char* name;
+  double& (*at)(Scenario&);
+  double lo, hi;
+  bool open_lo;
+  double unit;
+};
+struct IntegerKey {
+  const char* object;
+  const char* name;
+  int& (*at)(Scenario&);
+  int lo, hi;
+};
+struct BooleanKey {
+  const char* object;
+  const char* name;
+  bool& (*at)(Scenario&);
+};
+
+#define TRACTION_AT(type, member) [](Scenario& x) -> type& { return x.member; }
+#define TRACTION_CHANNEL(ch)                                                                  \
+  NumberKey{"sensors." #ch, "noise", TRACTION_AT(double, sensors.ch.noise), 0.0, kInf, false, 1.0}, \
+      NumberKey{"sensors." #ch, "delay", TRACTION_AT(double, sensors.ch.delay), 0.0, 1.0, false, 1.0}
+const NumberKey kNumberKeys[] = {
+    {"", "duration", TRACTION_AT(double, duration), 0.0, 3600.0, true, 1.0},
+    {"", "time_step", TRACTION_AT(double, time_step), 1e-5, 0.01, false, 1.0},
+    {"", "trace_interval", TRACTION_AT(double, trace_interval), 0.0, 10.0, true, 1.0},
+    {"", "slip_speed_floor", TRACTION_AT(double, plant.slip_speed_floor), 0.0, 1.0, true, 1.0},
+    {"plant.track", "length", TRACTION_AT(double, plant.track.length), 0.0, 20.0, true, 1.0},
+    {"plant.track", "width", TRACTION_AT(double, plant.track.width), 0.0, 5.0, true, 1.0},
+    {"vehicle", "mass", TRACTION_AT(double, plant.vehicle.mass), 0.0, 1e5, true, 1.0},
+    {"vehicle", "wheelbase", TRACTION_AT(double, plant.vehicle.wheelbase), 0.0, 20.0, true, 1.0},
+    {"vehicle", "front_share", TRACTION_AT(double, plant.vehicle.front_share), 0.0, 1.0, true, 1.0},
+    {"vehicle", "cg_height", TRACTION_AT(double, plant.vehicle.cg_height), 0.0, 10.0, false, 1.0},
+    {"vehicle", "hitch_height", TRACTION_AT(double, plant.vehicle.hitch_height), 0.0, 10.0, false, 1.0},
+    {"vehicle", "hitch_offset", TRACTION_AT(double, plant.vehicle.hitch_offset), 0.0, 20.0, false, 1.0},
+    {"vehicle", "vertical_draft_ratio", TRACTION_AT(double, plant.vehicle.vertical_draft_ratio), 0.0, 1.0, false, 1.0},
+    {"vehicle", "gravity", TRACTION_AT(double, plant.vehicle.gravity), 0.0, 100.0, true, 1.0},
+    {"tyre", "r0", TRACTION_AT(double, plant.tyre.tyre.r0), 0.0, 5.0, true, 1.0},
+    {"tyre", "width", TRACTION_AT(double, plant.tyre.tyre.width), 0.0, 5.0, true, 1.0},
+    {"tyre", "pressure", TRACTION_AT(double, plant.tyre.tyre.pressure), 0.0, 10.0, true, 1.0},
+    {"tyre", "inertia", TRACTION_AT(double, plant.tyre.inertia), 0.0, 1e4, true, 1.0},
+    {"tyre", "rho_i", TRACTION_AT(double, plant.tyre.rho_i), 0.0, runtime::kMaxRho, false, 1.0},
+    {"tyre", "section_height", TRACTION_AT(double, plant.tyre.section_height), 0.0, 5.0, true, 1.0},
+    {"drive", "power_limit_kw", TRACTION_AT(double, plant.drive.power_limit), 0.0, 1e5, true, 1e3},
+    {"drive", "max_torque", TRACTION_AT(double, plant.drive.max_torque), 0.0, 1e6, true, 1.0},
+    {"drive", "time_constant", TRACTION_AT(double, plant.drive.time_constant), 0.0, 1.0, false, 1.0},
+    {"implement", "width", TRACTION_AT(double, plant.implement.width), 0.0, 50.0, true, 1.0},
+    {"implement", "depth", TRACTION_AT(double, plant.implement.depth), 0.0, 1.0, true, 1.0},
+    {"implement", "A", TRACTION_AT(double, plant.implement.a), 0.0, 1e5, false, 1.0},
+    {"implement", "B", TRACTION_AT(double, plant.implement.b), 0.0, 1e5, false, 1.0},
+    {"implement", "C", TRACTION_AT(double, plant.implement.c), 0.0, 1e5, false, 1.0},
+    TRACTION_CHANNEL(speed),
+    TRACTION_CHANNEL(wheel_speed),
+    TRACTION_CHANNEL(torque),
+    TRACTION_CHANNEL(load),
+    TRACTION_CHANNEL(draft),
+    {"slip_controller", "kp", TRACTION_AT(double, slip_controller.kp), 0.0, 1e7, false, 1.0},
+    {"slip_controller", "ki", TRACTION_AT(double, slip_controller.ki), 0.0, 1e8, true, 1.0},
+    {"slip_controller", "tracking_time", TRACTION_AT(double, slip_controller.tracking_time), 0.0, 100.0, false, 1.0},
+    // cutoff_hz's upper bound, the Nyquist frequency, is checked with the time step.
+    {"estimator", "cutoff_hz", TRACTION_AT(double, estimator.cutoff_hz), 0.0, kInf, true, 1.0},
+    {"estimator", "mass", TRACTION_AT(double, estimator.mass), 0.0, 1e5, false, 1.0},
+    {"estimator.kalman", "mu_rate", TRACTION_AT(double, estimator.kalman.mu_rate), 0.0, 1e3, false, 1.0},
+    {"estimator.kalman", "rho_e_rate", TRACTION_AT(double, estimator.kalman.rho_e_rate), 0.0, 1e3, false, 1.0},
+    {"estimator.kalman", "settle_time", TRACTION_AT(double, estimator.kalman.settle_time), 0.0, 3600.0, true, 1.0},
+    {"estimator.kalman", "change_threshold", TRACTION_AT(double, estimator.kalman.change_threshold), 0.0, 1e3, false, 1.0},
+    {"estimator.kalman", "change_window", TRACTION_AT(double, estimator.kalman.change_window), 0.0, 3600.0, true, 1.0},
+    {"supervisor", "period", TRACTION_AT(double, supervisor.period), 0.0, 10.0, true, 1.0},
+    {"supervisor", "rho_e_slope_min_sd", TRACTION_AT(double, supervisor.rho_e_slope_min_sd), 0.0, 1.0, true, 1.0},
+    {"supervisor", "sigma", TRACTION_AT(double, supervisor.config.sigma), 0.0, 1.0, false, 1.0},
+    {"supervisor", "rho_i", TRACTION_AT(double, supervisor.config.rho_i), 0.0, runtime::kMaxRho, false, 1.0},
+    {"supervisor", "conventional_setpoint", TRACTION_AT(double, supervisor.config.conventional_setpoint), 0.0, 0.95, false, 1.0},
+    {"supervisor", "collection_time", TRACTION_AT(double, supervisor.config.collection_time), 0.0, 3600.0, false, 1.0},
+    {"supervisor", "delta_kappa", TRACTION_AT(double, supervisor.config.delta_kappa), 0.0, 1.0, false, 1.0},
+    {"supervisor", "hold_time", TRACTION_AT(double, supervisor.config.hold_time), 0.0, 3600.0, false, 1.0},
+    {"supervisor", "window_interval", TRACTION_AT(double, supervisor.config.window_interval), 0.0, runtime::kMaxWindowInterval, true, 1.0},
+    {"supervisor", "replan_threshold", TRACTION_AT(double, supervisor.config.replan_threshold), 0.0, 1.0, false, 1.0},
+    {"supervisor", "outlier_threshold", TRACTION_AT(double, supervisor.config.fit.outlier_threshold), 1.0, 100.0, false, 1.0},
+    {"supervisor", "scale_floor", TRACTION_AT(double, supervisor.config.fit.scale_floor), 0.0, 1.0, true, 1.0},
+    {"family", "margin_below", TRACTION_AT(double, family.margin_below), 0.0, 1.0, true, 1.0},
+    {"family", "margin_above", TRACTION_AT(double, family.margin_above), 1.0, 3.0, false, 1.0},
+    {"report", "settle_window", TRACTION_AT(double, report.settle_window), 0.0, 3600.0, true, 1.0},
+    {"report", "reference_duration", TRACTION_AT(double, report.reference_duration), 0.0, 3600.0, true, 1.0},
+};
+const IntegerKey kIntegerKeys[] = {
+    {"supervisor", "min_points", TRACTION_AT(int, supervisor.config.fit.min_points), runtime::kMinWindowPoints, kSimWindowPoints},
+    {"family", "points_per_curve", TRACTION_AT(int, family.points_per_curve), calib::kMinPointsPerCurve, 10000},
+    {"family", "n_curves", TRACTION_AT(int, family.n_curves), 3, runtime::kMaxCurves},
+};
+const BooleanKey kBooleanKeys[] = {
+    {"supervisor", "enabled", TRACTION_AT(bool, supervisor.enabled)},
+    {"supervisor", "rho_e_slope", TRACTION_AT(bool, supervisor.rho_e_slope)},
+};
+#undef TRACTION_CHANNEL
+#undef TRACTION_AT
+
+// The table's keys of one object, read by its reader.
+void read_keys(Reader& r, const char* object, Scenario& sc) {
+  for (const NumberKey& k : kNumberKeys) {
+    if (std::strcmp(k.object, object) != 0) continue;
+    double x = k.at(sc) / k.unit;
+    r.number(k.name, x, k.lo, k.hi, k.open_lo);
+    k.at(sc) = x * k.unit;
   }
+  for (const IntegerKey& k : kIntegerKeys)
+    if (std::strcmp(k.object, object) == 0) r.integer(k.name, k.at(sc), k.lo, k.hi);
+  for (const BooleanKey& k : kBooleanKeys)
+    if (std::strcmp(k.object, object) == 0) r.boolean(k.name, k.at(sc));
+}
+
+// The object at a dotted path of j, made where it is missing.
+json& object_at(json& j, const char* path) {
+  json* at = &j;
+  std::string rest = path;
+  while (!rest.empty()) {
+    const std::size_t dot = rest.find('.');
+    at = &(*at)[rest.substr(0, dot)];
+    rest = dot == std::string::npos ? std::string() : rest.substr(dot + 1);
+  }
+  return *at;
+}
+
+// Every key of the table, written into j. The accessors only read here.
+void write_keys(json& j, const Scenario& sc) {
+  Scenario& x = const_cast<Scenario&>(sc);
+  for (const NumberKey& k : kNumberKeys) object_at(j, k.object)[k.name] = k.at(x) / k.unit;
+  for (const IntegerKey& k : kIntegerKeys) object_at(j, k.object)[k.name] = k.at(x);
+  for (const BooleanKey& k : kBooleanKeys) object_at(j, k.object)[k.name] = k.at(x);
+}
+
+// The keys of one soil, read and written from this table as the scenario's are.
+struct SoilKey {
+  const char* object;  // "" or "track"
+  const char* name;
+  double& (*at)(Soil&);
+  double lo, hi;
+  bool open_lo;
+  double unit;
+};
+#define TRACTION_AT(member) [](Soil& x) -> double& { return x.member; }
+const SoilKey kSoilKeys[] = {
+    {"", "a0", TRACTION_AT(q.a0), 0.0, 1000.0, false, 1.0},
+    {"", "c0", TRACTION_AT(q.c0), 0.0, 1000.0, false, 1.0},
+    {"", "b0", TRACTION_AT(q.b0), 0.0, 1000.0, false, 1.0},
+    {"", "c1", TRACTION_AT(q.c1), 0.0, 1000.0, false, 1.0},
+    {"", "b1", TRACTION_AT(q.b1), 0.0, 1000.0, false, 1.0},
+    {"", "d", TRACTION_AT(q.d), 0.0, 1000.0, false, 1.0},
+    {"", "rho_e", TRACTION_AT(rho_e), 0.0, runtime::kMaxRho, false, 1.0},
+    {"", "draft_factor", TRACTION_AT(draft_factor), 0.0, 10.0, true, 1.0},
+    {"", "cone_index_kpa", TRACTION_AT(cone_index), 0.0, 1e5, false, 1e3},
+    {"track", "cohesion_kpa", TRACTION_AT(track.cohesion), 0.0, 1e4, false, 1e3},
+    {"track", "friction_angle_deg", TRACTION_AT(track.friction_angle), 0.0, 60.0, false, 1.0 / kDegPerRad},
+    {"track", "shear_modulus_m", TRACTION_AT(track.shear_modulus), 0.0, 1.0, true, 1.0},
+    {"track", "k_c", TRACTION_AT(track.k_c), 0.0, 1e6, false, 1e3},
+    {"track", "k_phi", TRACTION_AT(track.k_phi), 0.0, 1e7, false, 1e3},
+    {"track", "n", TRACTION_AT(track.n), 0.0, 3.0, true, 1.0},
+};
+#undef TRACTION_AT
+
+void read_soil_keys(Reader& r, const char* object, Soil& soil) {
+  for (const SoilKey& k : kSoilKeys) {
+    if (std::strcmp(k.object, object) != 0) continue;
+    double x = k.at(soil) / k.unit;
+    r.number(k.name, x, k.lo, k.hi, k.open_lo);
+    k.at(soil) = x * k.unit;
+  }
+}
+
+json soil_json(const Soil& soil) {
+  Soil& x = const_cast<Soil&>(soil);  // the accessors only read here
+  json j;
+  for (const SoilKey& k : kSoilKeys) (k.object[0] == '\0' ? j : j[k.object])[k.name] = k.at(x) / k.unit;
+  return j;
 }
 
 void read_soil(const json& j, const std::string& path, const std::string& file, double rho_i, double s1,
@@ -49,28 +223,12 @@ void read_soil(const json& j, const std::string& path, const std::string& file, 
       r.fail(r.where("published"), fmt::format("= '{}': {}", published, e.what()));
     }
   }
-  for (int i = 0; i < runtime::kParamCount; ++i) r.number(runtime::kParamNames[i], soil.q[i], 0.0, 1000.0);
-  r.number("rho_e", soil.rho_e, 0.0, runtime::kMaxRho);
-  r.number("draft_factor", soil.draft_factor, 0.0, 10.0, true);
-  double ci_kpa = soil.cone_index / 1e3;
-  r.number("cone_index_kpa", ci_kpa, 0.0, 1e5);
-  soil.cone_index = ci_kpa * 1e3;
+  read_soil_keys(r, "", soil);
   if (const json* t = r.object("track")) {
     Reader k(*t, r.child("track"), file);
-    TrackSoil& ts = soil.track;
-    double c_kpa = ts.cohesion / 1e3, phi_deg = ts.friction_angle * kDegPerRad, k_c = ts.k_c / 1e3, k_phi = ts.k_phi / 1e3;
-    k.number("cohesion_kpa", c_kpa, 0.0, 1e4);
-    k.number("friction_angle_deg", phi_deg, 0.0, 60.0);
-    k.number("shear_modulus_m", ts.shear_modulus, 0.0, 1.0, true);
-    k.number("k_c", k_c, 0.0, 1e6);
-    k.number("k_phi", k_phi, 0.0, 1e7);
-    k.number("n", ts.n, 0.0, 3.0, true);
+    read_soil_keys(k, "track", soil);
     k.finish();
-    ts.cohesion = c_kpa * 1e3;
-    ts.friction_angle = phi_deg / kDegPerRad;
-    ts.k_c = k_c * 1e3;
-    ts.k_phi = k_phi * 1e3;
-    if (!(ts.k_c > 0.0 || ts.k_phi > 0.0)) k.fail("key '" + r.child("track") + "'", "needs k_c > 0 or k_phi > 0");
+    if (!(soil.track.k_c > 0.0 || soil.track.k_phi > 0.0)) k.fail("key '" + r.child("track") + "'", "needs k_c > 0 or k_phi > 0");
   }
   r.finish();
   const double bias = runtime::kappa_prime(soil.q, 0.0);
@@ -80,7 +238,8 @@ void read_soil(const json& j, const std::string& path, const std::string& file, 
 }
 
 // The plant: vehicle, tyre, drive and implement.
-void read_plant(Reader& r, const std::string& file, PlantParams& p) {
+void read_plant(Reader& r, const std::string& file, Scenario& sc) {
+  PlantParams& p = sc.plant;
   if (const json* j = r.object("plant")) {
     Reader m(*j, "plant", file);
     m.choice("traction", p.traction, {{"family", TractionModel::kFamily}, {"asabe_d497", TractionModel::kAsabeD497},
@@ -88,55 +247,33 @@ void read_plant(Reader& r, const std::string& file, PlantParams& p) {
                                       {"janosi_hanamoto", TractionModel::kJanosiHanamoto}});
     if (const json* t = m.object("track")) {
       Reader k(*t, "plant.track", file);
-      k.number("length", p.track.length, 0.0, 20.0, true);
-      k.number("width", p.track.width, 0.0, 5.0, true);
+      read_keys(k, "plant.track", sc);
       k.finish();
     }
     m.finish();
   }
   if (const json* j = r.object("vehicle")) {
     Reader v(*j, "vehicle", file);
-    v.number("mass", p.vehicle.mass, 0.0, 1e5, true);
-    v.number("wheelbase", p.vehicle.wheelbase, 0.0, 20.0, true);
-    v.number("front_share", p.vehicle.front_share, 0.0, 1.0, true);
-    v.number("cg_height", p.vehicle.cg_height, 0.0, 10.0);
-    v.number("hitch_height", p.vehicle.hitch_height, 0.0, 10.0);
-    v.number("hitch_offset", p.vehicle.hitch_offset, 0.0, 20.0);
-    v.number("vertical_draft_ratio", p.vehicle.vertical_draft_ratio, 0.0, 1.0);
-    v.number("gravity", p.vehicle.gravity, 0.0, 100.0, true);
+    read_keys(v, "vehicle", sc);
     v.finish();
   }
   if (const json* j = r.object("tyre")) {
     Reader t(*j, "tyre", file);
-    t.number("r0", p.tyre.tyre.r0, 0.0, 5.0, true);
-    t.number("width", p.tyre.tyre.width, 0.0, 5.0, true);
-    t.number("pressure", p.tyre.tyre.pressure, 0.0, 10.0, true);
-    t.number("inertia", p.tyre.inertia, 0.0, 1e4, true);
-    t.number("rho_i", p.tyre.rho_i, 0.0, runtime::kMaxRho);
-    t.number("section_height", p.tyre.section_height, 0.0, 5.0, true);
+    read_keys(t, "tyre", sc);
     t.finish();
   }
   if (const json* j = r.object("drive")) {
     Reader d(*j, "drive", file);
-    double kw = p.drive.power_limit / 1e3;
-    d.number("power_limit_kw", kw, 0.0, 1e5, true);
-    p.drive.power_limit = kw * 1e3;
-    d.number("max_torque", p.drive.max_torque, 0.0, 1e6, true);
-    d.number("time_constant", p.drive.time_constant, 0.0, 1.0);
+    read_keys(d, "drive", sc);
     d.finish();
   }
   if (const json* j = r.object("implement")) {
     Reader m(*j, "implement", file);
-    m.number("width", p.implement.width, 0.0, 50.0, true);
-    m.number("depth", p.implement.depth, 0.0, 1.0, true);
-    m.number("A", p.implement.a, 0.0, 1e5);
-    m.number("B", p.implement.b, 0.0, 1e5);
-    m.number("C", p.implement.c, 0.0, 1e5);
+    read_keys(m, "implement", sc);
     m.finish();
     if (!(p.implement.b > 0.0 || p.implement.c > 0.0))
       m.fail("key 'implement'", "needs B > 0 or C > 0: a draft that does not grow with speed leaves the speed undetermined");
   }
-  r.number("slip_speed_floor", p.slip_speed_floor, 0.0, 1.0, true);
 }
 
 void read_supervisor(Reader& r, const std::string& file, Scenario& sc) {
@@ -144,24 +281,10 @@ void read_supervisor(Reader& r, const std::string& file, Scenario& sc) {
   runtime::SupervisorConfig<double>& cfg = sup.config;
   if (const json* j = r.object("supervisor")) {
     Reader s(*j, "supervisor", file);
-    s.boolean("enabled", sup.enabled);
-    s.number("period", sup.period, 0.0, 10.0, true);
-    s.boolean("rho_e_slope", sup.rho_e_slope);
-    s.number("rho_e_slope_min_sd", sup.rho_e_slope_min_sd, 0.0, 1.0, true);
-    s.number("sigma", cfg.sigma, 0.0, 1.0);
-    s.number("rho_i", cfg.rho_i, 0.0, runtime::kMaxRho);
-    s.number("conventional_setpoint", cfg.conventional_setpoint, 0.0, 0.95);
-    s.number("collection_time", cfg.collection_time, 0.0, 3600.0);
-    s.number("delta_kappa", cfg.delta_kappa, 0.0, 1.0);
-    s.number("hold_time", cfg.hold_time, 0.0, 3600.0);
+    read_keys(s, "supervisor", sc);
     s.choice("lookup", cfg.lookup, {{"newton", runtime::LookupMethod::kNewton}, {"scan", runtime::LookupMethod::kScan}});
     s.choice("identification", cfg.identification,
              {{"single_point", runtime::Identification::kSinglePoint}, {"window", runtime::Identification::kWindow}});
-    s.number("window_interval", cfg.window_interval, 0.0, runtime::kMaxWindowInterval, true);
-    s.number("replan_threshold", cfg.replan_threshold, 0.0, 1.0);
-    s.number("outlier_threshold", cfg.fit.outlier_threshold, 1.0, 100.0);
-    s.number("scale_floor", cfg.fit.scale_floor, 0.0, 1.0, true);
-    s.integer("min_points", cfg.fit.min_points, runtime::kMinWindowPoints, kSimWindowPoints);
     s.finish();
     const double steps = sup.period / sc.time_step;
     if (std::fabs(steps - std::round(steps)) > 1e-6)
@@ -169,15 +292,13 @@ void read_supervisor(Reader& r, const std::string& file, Scenario& sc) {
   }
 }
 
-void read_family(Reader& r, const std::string& file, FamilySpec& fam) {
+void read_family(Reader& r, const std::string& file, Scenario& sc) {
+  FamilySpec& fam = sc.family;
   if (const json* j = r.object("family")) {
     Reader f(*j, "family", file);
     f.choice("source", fam.source, {{"soils", FamilySource::kSoils}, {"generated", FamilySource::kGenerated},
                                     {"subparameters", FamilySource::kSubparameters}});
-    f.number("margin_below", fam.margin_below, 0.0, 1.0, true);
-    f.number("margin_above", fam.margin_above, 1.0, 3.0);
-    f.integer("points_per_curve", fam.points_per_curve, calib::kMinPointsPerCurve, 10000);
-    f.integer("n_curves", fam.n_curves, 3, runtime::kMaxCurves);
+    read_keys(f, "family", sc);
     f.choice("method", fam.method, {{"paper", calib::Method::kPaper}, {"joint", calib::Method::kJoint}});
     if (const json* sub = f.object("subparameters")) {
       Reader s(*sub, "family.subparameters", file);
@@ -274,41 +395,38 @@ void read_field(Reader& r, const std::string& file, Scenario& sc) {
 void read_loop(Reader& r, const std::string& file, Scenario& sc) {
   if (const json* j = r.object("sensors")) {
     Reader s(*j, "sensors", file);
-    read_channel(s, "speed", sc.sensors.speed);
-    read_channel(s, "wheel_speed", sc.sensors.wheel_speed);
-    read_channel(s, "torque", sc.sensors.torque);
-    read_channel(s, "load", sc.sensors.load);
-    read_channel(s, "draft", sc.sensors.draft);
+    for (const char* ch : {"speed", "wheel_speed", "torque", "load", "draft"}) {
+      if (const json* c = s.object(ch)) {
+        Reader t(*c, s.child(ch), file);
+        read_keys(t, ("sensors." + std::string(ch)).c_str(), sc);
+        t.finish();
+      }
+    }
     s.finish();
   }
   if (const json* j = r.object("slip_controller")) {
     Reader s(*j, "slip_controller", file);
-    s.number("kp", sc.slip_controller.kp, 0.0, 1e7);
-    s.number("ki", sc.slip_controller.ki, 0.0, 1e8, true);
-    s.number("tracking_time", sc.slip_controller.tracking_time, 0.0, 100.0);
+    read_keys(s, "slip_controller", sc);
     s.finish();
   }
   if (const json* j = r.object("estimator")) {
     Reader s(*j, "estimator", file);
-    s.number("cutoff_hz", sc.estimator.cutoff_hz, 0.0, 0.5 / sc.time_step, true);
-    s.number("mass", sc.estimator.mass, 0.0, 1e5);
+    read_keys(s, "estimator", sc);
+    if (!(sc.estimator.cutoff_hz <= 0.5 / sc.time_step))
+      s.fail(s.where("cutoff_hz"), fmt::format("= {} must be at most the Nyquist frequency 0.5 / time_step = {}",
+                                               sc.estimator.cutoff_hz, 0.5 / sc.time_step));
     s.choice("method", sc.estimator.method,
              {{"butterworth", EstimatorMethod::kButterworth}, {"kalman", EstimatorMethod::kKalman}});
     if (const json* k = s.object("kalman")) {
       Reader t(*k, "estimator.kalman", file);
-      t.number("mu_rate", sc.estimator.kalman.mu_rate, 0.0, 1e3);
-      t.number("rho_e_rate", sc.estimator.kalman.rho_e_rate, 0.0, 1e3);
-      t.number("settle_time", sc.estimator.kalman.settle_time, 0.0, 3600.0, true);
-      t.number("change_threshold", sc.estimator.kalman.change_threshold, 0.0, 1e3);
-      t.number("change_window", sc.estimator.kalman.change_window, 0.0, 3600.0, true);
+      read_keys(t, "estimator.kalman", sc);
       t.finish();
     }
     s.finish();
   }
   if (const json* j = r.object("report")) {
     Reader s(*j, "report", file);
-    s.number("settle_window", sc.report.settle_window, 0.0, 3600.0, true);
-    s.number("reference_duration", sc.report.reference_duration, 0.0, 3600.0, true);
+    read_keys(s, "report", sc);
     s.finish();
     if (sc.report.settle_window >= sc.report.reference_duration)
       s.fail("key 'report.settle_window'", "must be shorter than report.reference_duration");
@@ -361,17 +479,15 @@ void check_scenario(const Reader& r, const Scenario& sc) {
 void read_scenario(const json& root, const std::string& file, Scenario& sc) {
   Reader r(root, "", file);
   r.string("name", sc.name);
-  r.number("duration", sc.duration, 0.0, 3600.0, true);
-  r.number("time_step", sc.time_step, 1e-5, 0.01);
-  r.number("trace_interval", sc.trace_interval, 0.0, 10.0, true);
+  read_keys(r, "", sc);
   double seed = static_cast<double>(sc.seed);
   r.number("seed", seed, 0.0, 9007199254740992.0);
   sc.seed = static_cast<std::uint64_t>(seed);
-  read_plant(r, file, sc.plant);
+  read_plant(r, file, sc);
   // The supervisor before the soils: soils fitted from the published rows use its sigma
   // for the reported optimum, and the tyre's rho_i.
   read_supervisor(r, file, sc);
-  read_family(r, file, sc.family);
+  read_family(r, file, sc);
   read_soils(r, file, sc);
   read_field(r, file, sc);
   read_loop(r, file, sc);
@@ -424,45 +540,12 @@ Scenario load_scenario(const std::string& path) {
 }
 
 json scenario_json(const Scenario& sc) {
-  const PlantParams& p = sc.plant;
   json j;
+  write_keys(j, sc);
   j["name"] = sc.name;
-  j["duration"] = sc.duration;
-  j["time_step"] = sc.time_step;
-  j["trace_interval"] = sc.trace_interval;
   j["seed"] = sc.seed;
-  j["plant"] = {{"traction", traction_model_name(p.traction)},
-                {"track", {{"length", p.track.length}, {"width", p.track.width}}}};
-  j["vehicle"] = {{"mass", p.vehicle.mass},
-                  {"wheelbase", p.vehicle.wheelbase},
-                  {"front_share", p.vehicle.front_share},
-                  {"cg_height", p.vehicle.cg_height},
-                  {"hitch_height", p.vehicle.hitch_height},
-                  {"hitch_offset", p.vehicle.hitch_offset},
-                  {"vertical_draft_ratio", p.vehicle.vertical_draft_ratio},
-                  {"gravity", p.vehicle.gravity}};
-  j["tyre"] = {{"r0", p.tyre.tyre.r0},         {"width", p.tyre.tyre.width}, {"pressure", p.tyre.tyre.pressure},
-               {"inertia", p.tyre.inertia}, {"rho_i", p.tyre.rho_i}, {"section_height", p.tyre.section_height}};
-  j["drive"] = {{"power_limit_kw", p.drive.power_limit / 1e3},
-                {"max_torque", p.drive.max_torque},
-                {"time_constant", p.drive.time_constant}};
-  j["implement"] = {{"width", p.implement.width}, {"depth", p.implement.depth}, {"A", p.implement.a},
-                    {"B", p.implement.b},         {"C", p.implement.c}};
-  j["slip_speed_floor"] = p.slip_speed_floor;
-  for (const auto& [name, soil] : sc.soils) {
-    json s;
-    for (int i = 0; i < runtime::kParamCount; ++i) s[runtime::kParamNames[i]] = soil.q[i];
-    s["rho_e"] = soil.rho_e;
-    s["draft_factor"] = soil.draft_factor;
-    s["cone_index_kpa"] = soil.cone_index / 1e3;
-    s["track"] = {{"cohesion_kpa", soil.track.cohesion / 1e3},
-                  {"friction_angle_deg", soil.track.friction_angle * kDegPerRad},
-                  {"shear_modulus_m", soil.track.shear_modulus},
-                  {"k_c", soil.track.k_c / 1e3},
-                  {"k_phi", soil.track.k_phi / 1e3},
-                  {"n", soil.track.n}};
-    j["soils"][name] = s;
-  }
+  j["plant"]["traction"] = traction_model_name(sc.plant.traction);
+  for (const auto& [name, soil] : sc.soils) j["soils"][name] = soil_json(soil);
   j["soil_schedule"] = json::array();
   for (const SoilChange& c : sc.schedule) j["soil_schedule"].push_back({{"time", c.time}, {"soil", c.soil}, {"ramp", c.ramp}});
   json profile = json::array();
@@ -471,59 +554,21 @@ json scenario_json(const Scenario& sc) {
                 {"sd_kpa", sc.field.sd / 1e3},
                 {"correlation_length", sc.field.correlation_length},
                 {"seed", sc.field.seed}};
-  const auto channel = [](const ChannelSpec& c) { return json{{"noise", c.noise}, {"delay", c.delay}}; };
-  j["sensors"] = {{"speed", channel(sc.sensors.speed)},
-                  {"wheel_speed", channel(sc.sensors.wheel_speed)},
-                  {"torque", channel(sc.sensors.torque)},
-                  {"load", channel(sc.sensors.load)},
-                  {"draft", channel(sc.sensors.draft)}};
-  j["slip_controller"] = {{"kp", sc.slip_controller.kp},
-                          {"ki", sc.slip_controller.ki},
-                          {"tracking_time", sc.slip_controller.tracking_time}};
-  j["estimator"] = {{"method", estimator_method_name(sc.estimator.method)},
-                    {"cutoff_hz", sc.estimator.cutoff_hz},
-                    {"mass", sc.estimator.mass},
-                    {"kalman",
-                     {{"mu_rate", sc.estimator.kalman.mu_rate},
-                      {"rho_e_rate", sc.estimator.kalman.rho_e_rate},
-                      {"settle_time", sc.estimator.kalman.settle_time},
-                      {"change_threshold", sc.estimator.kalman.change_threshold},
-                      {"change_window", sc.estimator.kalman.change_window}}}};
+  j["estimator"]["method"] = estimator_method_name(sc.estimator.method);
   const runtime::SupervisorConfig<double>& cfg = sc.supervisor.config;
-  j["supervisor"] = {{"enabled", sc.supervisor.enabled},
-                     {"period", sc.supervisor.period},
-                     {"rho_e_slope", sc.supervisor.rho_e_slope},
-                     {"rho_e_slope_min_sd", sc.supervisor.rho_e_slope_min_sd},
-                     {"sigma", cfg.sigma},
-                     {"rho_i", cfg.rho_i},
-                     {"conventional_setpoint", cfg.conventional_setpoint},
-                     {"collection_time", cfg.collection_time},
-                     {"delta_kappa", cfg.delta_kappa},
-                     {"hold_time", cfg.hold_time},
-                     {"lookup", cfg.lookup == runtime::LookupMethod::kScan ? "scan" : "newton"},
-                     {"identification", runtime::identification_name(cfg.identification)},
-                     {"window_interval", cfg.window_interval},
-                     {"replan_threshold", cfg.replan_threshold},
-                     {"outlier_threshold", cfg.fit.outlier_threshold},
-                     {"scale_floor", cfg.fit.scale_floor},
-                     {"min_points", cfg.fit.min_points}};
+  j["supervisor"]["lookup"] = cfg.lookup == runtime::LookupMethod::kScan ? "scan" : "newton";
+  j["supervisor"]["identification"] = runtime::identification_name(cfg.identification);
   const FamilySpec& f = sc.family;
   json sub;
   for (int i = 0; i < runtime::kParamCount; ++i)
     sub[runtime::kParamNames[i]] = {f.subparameters.sub[i][0], f.subparameters.sub[i][1], f.subparameters.sub[i][2]};
   sub["n"] = f.subparameters.n;
   sub["s1"] = f.subparameters.s1;
-  j["family"] = {{"source", f.source == FamilySource::kSoils       ? "soils"
-                            : f.source == FamilySource::kGenerated ? "generated"
-                                                                   : "subparameters"},
-                 {"margin_below", f.margin_below},
-                 {"margin_above", f.margin_above},
-                 {"points_per_curve", f.points_per_curve},
-                 {"n_curves", f.n_curves},
-                 {"method", calib::to_string(f.method)},
-                 {"subparameters", sub}};
-  j["report"] = {{"settle_window", sc.report.settle_window},
-                 {"reference_duration", sc.report.reference_duration}};
+  j["family"]["source"] = f.source == FamilySource::kSoils       ? "soils"
+                          : f.source == FamilySource::kGenerated ? "generated"
+                                                                 : "subparameters";
+  j["family"]["method"] = calib::to_string(f.method);
+  j["family"]["subparameters"] = sub;
   return j;
 }
 
