@@ -79,6 +79,43 @@ std::string trace_csv(const RunResult& run) {
   return s;
 }
 
+namespace {
+
+// One soil's entry of summary.json: the three controls beside the published rows, the
+// power limit, the set-point delay, the online NRMSE and the soil's curve.
+json soil_summary_json(const Scenario& sc, const SoilReport& s) {
+  json e;
+  for (int c = 0; c < 3; ++c) {
+    e[kControls[c]] = row_json(row_of(s, c));
+    if (s.published[c]) {
+      e["published"][kControls[c]] = row_json(*s.published[c]);
+      e["delta"][kControls[c]] = delta_json(row_of(s, c), *s.published[c]);
+    }
+  }
+  e["published_reference"] = s.no_reference.empty() ? json("Osinenko et al. 2015 (sim/data/published_soils.csv)")
+                                                    : json("none: " + s.no_reference);
+  e["power_limit"] = {{"limited_s", s.power_limited_s},
+                      {"settled_share", s.optimal.power_limited_share},
+                      {"full_power_slip", s.model_full_power_slip},
+                      {"setpoint_beyond_power", setpoint_beyond_power(s)}};
+  e["setpoint_delay_s"] = optional_json(s.update_delay);
+  e["online_nrmse"] = {{"kappa", s.has_curve ? json(s.nrmse_kappa) : json()},
+                       {"kappa_prime", s.has_curve ? json(s.nrmse_kappa_prime) : json()},
+                       {"paper_bound", 0.013},
+                       {"family_floor", s.nrmse_floor}};
+  e["true_optimum"] = s.true_optimum;
+  e["model_full_power_slip"] = s.model_full_power_slip;
+  e["lookup_at_true_optimum"] = {{"scenario_family", runtime::status_name(s.scenario_family_lookup)},
+                                 {"generated_family", runtime::status_name(s.generated_family_lookup)}};
+  const Soil& soil = sc.soils.at(s.name);
+  json q;
+  for (int i = 0; i < runtime::kParamCount; ++i) q[runtime::kParamNames[i]] = soil.q[i];
+  e["curve"] = {{"params", q}, {"rho_e", soil.rho_e}, {"draft_factor", soil.draft_factor}};
+  return e;
+}
+
+}  // namespace
+
 json summary_json(const Study& study) {
   const Scenario& sc = study.scenario;
   json j;
@@ -93,36 +130,7 @@ json summary_json(const Study& study) {
   j["failed_updates"] = json::array();
   for (const FailedUpdate& f : study.run.failures)
     j["failed_updates"].push_back({{"t", f.time}, {"status", runtime::status_name(f.status)}});
-  for (const SoilReport& s : study.soils) {
-    json e;
-    for (int c = 0; c < 3; ++c) {
-      e[kControls[c]] = row_json(row_of(s, c));
-      if (s.published[c]) {
-        e["published"][kControls[c]] = row_json(*s.published[c]);
-        e["delta"][kControls[c]] = delta_json(row_of(s, c), *s.published[c]);
-      }
-    }
-    e["published_reference"] = s.no_reference.empty() ? json("Osinenko et al. 2015 (sim/data/published_soils.csv)")
-                                                      : json("none: " + s.no_reference);
-    e["power_limit"] = {{"limited_s", s.power_limited_s},
-                        {"settled_share", s.optimal.power_limited_share},
-                        {"full_power_slip", s.model_full_power_slip},
-                        {"setpoint_beyond_power", setpoint_beyond_power(s)}};
-    e["setpoint_delay_s"] = optional_json(s.update_delay);
-    e["online_nrmse"] = {{"kappa", s.has_curve ? json(s.nrmse_kappa) : json()},
-                         {"kappa_prime", s.has_curve ? json(s.nrmse_kappa_prime) : json()},
-                         {"paper_bound", 0.013},
-                         {"family_floor", s.nrmse_floor}};
-    e["true_optimum"] = s.true_optimum;
-    e["model_full_power_slip"] = s.model_full_power_slip;
-    e["lookup_at_true_optimum"] = {{"scenario_family", runtime::status_name(s.scenario_family_lookup)},
-                                   {"generated_family", runtime::status_name(s.generated_family_lookup)}};
-    const Soil& soil = sc.soils.at(s.name);
-    json q;
-    for (int i = 0; i < runtime::kParamCount; ++i) q[runtime::kParamNames[i]] = soil.q[i];
-    e["curve"] = {{"params", q}, {"rho_e", soil.rho_e}, {"draft_factor", soil.draft_factor}};
-    j["soils"][s.name] = e;
-  }
+  for (const SoilReport& s : study.soils) j["soils"][s.name] = soil_summary_json(sc, s);
   json sub;
   for (int i = 0; i < runtime::kParamCount; ++i)
     sub[runtime::kParamNames[i]] = {study.calibration.sub[i][0], study.calibration.sub[i][1],
