@@ -152,6 +152,28 @@ TEST(SimTractionModel, JanosiHanamotoPlantFromAScenario) {
   EXPECT_GT(front.mu, rear.mu);
 }
 
+// The track plant's bad inputs name the key: a soil with neither sinkage modulus, and a
+// cone-index field, which the track model does not read.
+TEST(SimTractionModel, JanosiHanamotoScenarioRefusesWhatItCannotUse) {
+  const auto error = [](const std::string& text) {
+    try {
+      traction::sim::parse_scenario(text, "t.json");
+    } catch (const std::exception& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(error(R"({"plant": {"traction": "janosi_hanamoto"}, "soils": {"I": {"track": {"k_c": 0, "k_phi": 0}}}})")
+                .find("t.json: key 'soils.I.track' needs k_c > 0 or k_phi > 0"),
+            std::string::npos);
+  EXPECT_NE(error(R"({"plant": {"traction": "janosi_hanamoto"}, "field": {"cone_index": [[0, 800]]}})")
+                .find("key 'field' needs a plant on the cone index"),
+            std::string::npos);
+  EXPECT_NE(error(R"({"plant": {"track": {"length": 0}}})").find("plant.track.length"), std::string::npos);
+  EXPECT_NE(error(R"({"soils": {"I": {"track": {"friction_angle_deg": 75}}}})").find("soils.I.track.friction_angle_deg"),
+            std::string::npos);
+}
+
 PlantParams asabe_plant() {
   PlantParams p = traction::sim::default_scenario().plant;
   p.traction = TractionModel::kAsabeD497;
