@@ -11,6 +11,7 @@
 #include "traction/runtime/kalman.hpp"
 #include "traction/runtime/lookup.hpp"
 #include "traction/runtime/setpoint.hpp"
+#include "traction/runtime/setpoint_slope.hpp"
 #include "traction/sim/sensors.hpp"
 #include "traction/sim/slip_controller.hpp"
 
@@ -106,6 +107,54 @@ ScenarioEstimator::ScenarioEstimator(const Scenario& sc) {
     butterworth_.emplace(estimator_config(sc));
 }
 
+// supervisor.rho_e_slope: the set-point planned on the supervisor's held curve with the
+// line rho_e(s) fitted to the estimates since the last soil change (or the first curve),
+// once their slips spread enough; until then the last soil's slope through the new soil's
+// mean operating point, and before any slope the supervisor's own set-point.
+class SlopedSetpoint {
+ public:
+  explicit SlopedSetpoint(const Scenario& sc) : enabled_(sc.supervisor.rho_e_slope), fit_(sc.supervisor.rho_e_slope_min_sd) {}
+  template <typename State>
+  void step(const runtime::Family<double>& family, const runtime::SupervisorConfig<double>& cfg, const State& state,
+            const runtime::SupervisorOutput<double>& out, const runtime::Estimate<double>& est) {
+    if (!enabled_) return;
+    if (out.event == runtime::Event::kUpdated &&
+        (out.trigger == runtime::Trigger::kSoilChange || out.trigger == runtime::Trigger::kFitQuality))
+      fit_.reset();
+    if (est.ok()) fit_.add(est.slip, est.rho_e);
+    if (!state.has_curve || state.phase != runtime::Phase::kTracking) {
+      planned_ = false;
+      return;
+    }
+    runtime::RhoESlope<double> line = fit_.line();
+    if (line.valid) {
+      last_slope_ = line.slope;
+      has_slope_ = true;
+    } else if (has_slope_ && fit_.points() > 0) {
+      line.slope = last_slope_;
+      line.valid = true;
+    } else {
+      return;
+    }
+    const runtime::SetpointResult<double> sp = runtime::optimal_setpoint_sloped(
+        runtime::SetpointInput<double>{state.params, line.at, cfg.rho_i, cfg.sigma, family.slip_max()}, line,
+        cfg.search);
+    if (sp.status == runtime::Status::kOk) {
+      setpoint_ = sp.setpoint;
+      planned_ = true;
+    }
+  }
+  double setpoint(double supervisor_setpoint) const { return planned_ ? setpoint_ : supervisor_setpoint; }
+
+ private:
+  bool enabled_;
+  runtime::RhoESlopeFit<double> fit_;
+  double last_slope_ = 0.0;
+  bool has_slope_ = false;
+  double setpoint_ = 0.0;
+  bool planned_ = false;
+};
+
 // The soil at time t: the last schedule entry at or before t, blended with the one
 // before it while its ramp runs.
 SoilBlend soil_at(const Scenario& sc, double t, int& index) {
@@ -184,39 +233,14 @@ double family_nrmse_floor(const runtime::Family<double>& family, const Soil& tru
   return nrmse_floor_against(family, Truth{kFamilyPlant, truth}, points);
 }
 
-RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family, const Progress& progress) {
-  const double dt = sc.time_step;
-  const long steps = std::lround(sc.duration / dt);
-  const runtime::SupervisorConfig<double>& sup_cfg = sc.supervisor.config;
-  const bool supervised = sc.supervisor.enabled;
-  RunResult out;
+namespace {
+
+// The phases of the schedule and their settled windows (the last settle_window seconds,
+// after the ramp), and the schedule's soil names in order of appearance.
+std::vector<Window> start_phases(const Scenario& sc, RunResult& out) {
   for (const SoilChange& c : sc.schedule)
     if (std::find(out.soil_names.begin(), out.soil_names.end(), c.soil) == out.soil_names.end())
       out.soil_names.push_back(c.soil);
-  const auto soil_index = [&](const std::string& name) {
-    return static_cast<int>(std::find(out.soil_names.begin(), out.soil_names.end(), name) - out.soil_names.begin());
-  };
-
-  // Start where the closed loop would settle: at the set-point, or at the slip where
-  // the drive train's power runs out if that comes first.
-  Soil first = sc.soils.at(sc.schedule.front().soil);
-  if (sc.field.enabled()) first.cone_index = sc.field.at(0.0);
-  const double start_slip = std::min(sup_cfg.conventional_setpoint, full_power_slip(sc.plant, first));
-  const SteadyState start = steady_state(sc.plant, first, start_slip);
-  if (!start.valid)
-    throw std::invalid_argument("the tractor cannot pull the implement on soil '" + sc.schedule.front().soil +
-                                "' at the starting slip: kappa m g is below the draft at standstill");
-
-  Plant plant(sc.plant, {first, first, 0.0}, start);
-  Sensors sensors(sc.sensors, dt, sc.seed);
-  ScenarioEstimator estimator(sc);
-  if (!estimator.configured()) throw std::invalid_argument("the estimator rejects the scenario's configuration");
-  SlipController tcs(sc.slip_controller, sc.plant, start.torque);
-  runtime::SupervisorState<double, kSimWindowPoints> state = runtime::supervisor_start<kSimWindowPoints>(sup_cfg);
-  const long sup_every = std::max(1L, std::lround(sc.supervisor.period / dt));
-  const long trace_every = std::max(1L, std::lround(sc.trace_interval / dt));
-  const long progress_every = std::max(1L, steps / kProgressCalls);
-
   std::vector<Window> windows;
   for (std::size_t i = 0; i < sc.schedule.size(); ++i) {
     PhaseResult ph;
@@ -229,87 +253,65 @@ RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family
     w.begin = std::max(ph.begin + sc.schedule[i].ramp, ph.end - sc.report.settle_window);
     windows.push_back(w);
   }
+  return windows;
+}
 
-  runtime::SupervisorOutput<double> last{state.setpoint, state.phase, runtime::Event::kNone, runtime::Status::kOk,
-                                         runtime::Trigger::kNone};
-  runtime::Event pending = runtime::Event::kNone;
-  runtime::Estimate<double> est{};
-  for (long n = 0; n < steps; ++n) {
-    const double t = static_cast<double>(n) * dt;
-    int phase = 0;
-    SoilBlend here = soil_at(sc, t, phase);
-    if (sc.field.enabled()) here.from.cone_index = here.to.cone_index = sc.field.at(plant.distance());
-    plant.set_soil(here);
-    const runtime::EstimatorInput<double> y = sensors.sample(plant);
-    est = estimator.update(y);
-    if (supervised && n % sup_every == 0) {
-      const runtime::Measurement<double> m{est.slip, est.kappa, est.rho_e, est.status.first()};
-      last = runtime::supervisor_step(family, sup_cfg, state, static_cast<double>(sup_every) * dt, m);
-      if (last.event != runtime::Event::kNone) pending = last.event;
-      if (last.event == runtime::Event::kUpdated)
-        out.updates.push_back({t, last.setpoint, est.kappa, est.rho_e, est.slip, state.index, last.trigger});
-      if (last.event == runtime::Event::kUpdateFailed) out.failures.push_back({t, last.status});
-    }
-    const double setpoint = supervised ? state.setpoint : sup_cfg.conventional_setpoint;
-    const WheelArray command = tcs.command(setpoint, y);
-    const DriveCommand applied = plant.limit_commands(command);
-    tcs.applied(applied.torque, dt);
+// What one step of the loop has, for its trace row.
+struct StepState {
+  double time;
+  int soil;
+  double setpoint;
+  const runtime::EstimatorInput<double>& measured;
+  const runtime::Estimate<double>& estimate;
+  runtime::Phase phase;
+  runtime::Event event;
+  runtime::Status status;
+  bool power_limited;
+};
 
-    if (n % trace_every == 0) {
-      TraceRow r{};
-      r.time = t;
-      r.soil = soil_index(sc.schedule[static_cast<std::size_t>(phase)].soil);
-      r.distance = plant.distance();
-      r.speed = plant.speed();
-      r.speed_measured = y.speed;
-      r.omega = plant.omega();
-      r.slip = plant.slip();
-      r.torque = plant.torque();
-      r.load = plant.loads().load;
-      r.vehicle_slip = plant.vehicle_slip();
-      r.estimated_slip = est.slip;
-      r.setpoint = setpoint;
-      r.kappa = plant.vehicle_kappa();
-      r.kappa_estimated = est.kappa;
-      r.rho_e = plant.rho_e();
-      r.rho_e_estimated = est.rho_e;
-      r.estimate_valid = est.ok();
-      r.draft = plant.draft();
-      r.p_drive = plant.power().drive;
-      r.p_tr = plant.power().traction;
-      r.phase = supervised ? state.phase : runtime::Phase::kCollecting;
-      r.event = pending;
-      r.status = last.status;
-      r.power_limited = applied.power_limited;
-      out.trace.push_back(r);
-      pending = runtime::Event::kNone;
-    }
-    windows[static_cast<std::size_t>(phase)].add(t, plant, setpoint, applied.power_limited);
-    PhaseResult& ph = out.phases[static_cast<std::size_t>(phase)];
-    if (applied.power_limited) ph.power_limited_s += dt;
-    if (t + dt >= ph.end - 0.5 * dt) {  // the phase's last step: what the supervisor believes now
-      ph.has_curve = state.has_curve;
-      ph.believed = state.params;
-      ph.believed_rho_e = state.rho_e_at_update;
-      ph.believed_index = state.index;
-    }
-    plant.step(dt, applied);
-    if (progress && (n + 1) % progress_every == 0) progress(plant.time(), sc.duration);
-  }
+TraceRow trace_row(const Plant& plant, const StepState& st) {
+  TraceRow r{};
+  r.time = st.time;
+  r.soil = st.soil;
+  r.distance = plant.distance();
+  r.speed = plant.speed();
+  r.speed_measured = st.measured.speed;
+  r.omega = plant.omega();
+  r.slip = plant.slip();
+  r.torque = plant.torque();
+  r.load = plant.loads().load;
+  r.vehicle_slip = plant.vehicle_slip();
+  r.estimated_slip = st.estimate.slip;
+  r.setpoint = st.setpoint;
+  r.kappa = plant.vehicle_kappa();
+  r.kappa_estimated = st.estimate.kappa;
+  r.rho_e = plant.rho_e();
+  r.rho_e_estimated = st.estimate.rho_e;
+  r.estimate_valid = st.estimate.ok();
+  r.draft = plant.draft();
+  r.p_drive = plant.power().drive;
+  r.p_tr = plant.power().traction;
+  r.phase = st.phase;
+  r.event = st.event;
+  r.status = st.status;
+  r.power_limited = st.power_limited;
+  return r;
+}
 
+// Per phase, after the run: the settled figures, the delay to its first set-point, the
+// re-plans, the true optimum, the ideal look-up at the settled slip and the NRMSE of the
+// curve believed at its end.
+void analyse_phases(const Scenario& sc, const runtime::Family<double>& family, const std::vector<Window>& windows,
+                    RunResult& out) {
+  const runtime::SupervisorConfig<double>& sup_cfg = sc.supervisor.config;
   for (std::size_t i = 0; i < out.phases.size(); ++i) {
     PhaseResult& ph = out.phases[i];
     ph.settled = windows[i].result(sc.plant.implement.width);
-    const double from = supervised ? std::max(ph.begin, sup_cfg.collection_time) : ph.begin;
-    for (const SetpointUpdate& u : out.updates) {
-      if (u.time >= from && u.time < ph.end) {
-        ph.update_delay = u.time - from;
-        break;
-      }
-    }
+    const double from = sc.supervisor.enabled ? std::max(ph.begin, sup_cfg.collection_time) : ph.begin;
     bool first_update = true;
     for (const SetpointUpdate& u : out.updates) {
       if (!(u.time >= from && u.time < ph.end)) continue;
+      if (first_update) ph.update_delay = u.time - from;
       if (!first_update && (u.trigger == runtime::Trigger::kSoilChange || u.trigger == runtime::Trigger::kFitQuality))
         ++ph.replans;
       first_update = false;
@@ -331,6 +333,84 @@ RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family
       ph.nrmse_kappa_prime = nrmse_against(ph.believed, ph.believed_rho_e, truth, true, family.slip_max(), 50);
     }
   }
+}
+
+}  // namespace
+
+RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family, const Progress& progress) {
+  const double dt = sc.time_step;
+  const long steps = std::lround(sc.duration / dt);
+  const runtime::SupervisorConfig<double>& sup_cfg = sc.supervisor.config;
+  const bool supervised = sc.supervisor.enabled;
+  RunResult out;
+  std::vector<Window> windows = start_phases(sc, out);
+  const auto soil_index = [&](const std::string& name) {
+    return static_cast<int>(std::find(out.soil_names.begin(), out.soil_names.end(), name) - out.soil_names.begin());
+  };
+
+  // Start where the closed loop would settle: at the set-point, or at the slip where
+  // the drive train's power runs out if that comes first.
+  Soil first = sc.soils.at(sc.schedule.front().soil);
+  if (sc.field.enabled()) first.cone_index = sc.field.at(0.0);
+  const double start_slip = std::min(sup_cfg.conventional_setpoint, full_power_slip(sc.plant, first));
+  const SteadyState start = steady_state(sc.plant, first, start_slip);
+  if (!start.valid)
+    throw std::invalid_argument("the tractor cannot pull the implement on soil '" + sc.schedule.front().soil +
+                                "' at the starting slip: kappa m g is below the draft at standstill");
+
+  Plant plant(sc.plant, {first, first, 0.0}, start);
+  Sensors sensors(sc.sensors, dt, sc.seed);
+  ScenarioEstimator estimator(sc);
+  if (!estimator.configured()) throw std::invalid_argument("the estimator rejects the scenario's configuration");
+  SlipController tcs(sc.slip_controller, sc.plant, start.torque);
+  runtime::SupervisorState<double, kSimWindowPoints> state = runtime::supervisor_start<kSimWindowPoints>(sup_cfg);
+  SlopedSetpoint sloped(sc);
+  const long sup_every = std::max(1L, std::lround(sc.supervisor.period / dt));
+  const long trace_every = std::max(1L, std::lround(sc.trace_interval / dt));
+  const long progress_every = std::max(1L, steps / kProgressCalls);
+
+  runtime::SupervisorOutput<double> last{state.setpoint, state.phase, runtime::Event::kNone, runtime::Status::kOk,
+                                         runtime::Trigger::kNone};
+  runtime::Event pending = runtime::Event::kNone;
+  for (long n = 0; n < steps; ++n) {
+    const double t = static_cast<double>(n) * dt;
+    int phase = 0;
+    SoilBlend here = soil_at(sc, t, phase);
+    if (sc.field.enabled()) here.from.cone_index = here.to.cone_index = sc.field.at(plant.distance());
+    plant.set_soil(here);
+    const runtime::EstimatorInput<double> y = sensors.sample(plant);
+    const runtime::Estimate<double> est = estimator.update(y);
+    if (supervised && n % sup_every == 0) {
+      const runtime::Measurement<double> m{est.slip, est.kappa, est.rho_e, est.status.first()};
+      last = runtime::supervisor_step(family, sup_cfg, state, static_cast<double>(sup_every) * dt, m);
+      sloped.step(family, sup_cfg, state, last, est);
+      if (last.event != runtime::Event::kNone) pending = last.event;
+      if (last.event == runtime::Event::kUpdated)
+        out.updates.push_back({t, last.setpoint, est.kappa, est.rho_e, est.slip, state.index, last.trigger});
+      if (last.event == runtime::Event::kUpdateFailed) out.failures.push_back({t, last.status});
+    }
+    const double setpoint = supervised ? sloped.setpoint(state.setpoint) : sup_cfg.conventional_setpoint;
+    const DriveCommand applied = plant.limit_commands(tcs.command(setpoint, y));
+    tcs.applied(applied.torque, dt);
+    if (n % trace_every == 0) {
+      const int soil = soil_index(sc.schedule[static_cast<std::size_t>(phase)].soil);
+      const runtime::Phase shown = supervised ? state.phase : runtime::Phase::kCollecting;
+      out.trace.push_back(trace_row(plant, {t, soil, setpoint, y, est, shown, pending, last.status, applied.power_limited}));
+      pending = runtime::Event::kNone;
+    }
+    windows[static_cast<std::size_t>(phase)].add(t, plant, setpoint, applied.power_limited);
+    PhaseResult& ph = out.phases[static_cast<std::size_t>(phase)];
+    if (applied.power_limited) ph.power_limited_s += dt;
+    if (t + dt >= ph.end - 0.5 * dt) {  // the phase's last step: what the supervisor believes now
+      ph.has_curve = state.has_curve;
+      ph.believed = state.params;
+      ph.believed_rho_e = state.rho_e_at_update;
+      ph.believed_index = state.index;
+    }
+    plant.step(dt, applied);
+    if (progress && (n + 1) % progress_every == 0) progress(plant.time(), sc.duration);
+  }
+  analyse_phases(sc, family, windows, out);
   out.energy = plant.energy();
   out.steps = steps;
   return out;
