@@ -23,10 +23,25 @@
 #include "traction/calib/version.hpp"
 #include "traction/calib/number.hpp"
 #include "traction/calib/pipeline.hpp"
+#include "traction/calib/plot.hpp"
 
 namespace {
 
 constexpr int kUsageError = 2;
+
+// --plot-format png,svg,pdf on a command that writes figures.
+void add_plot_format(CLI::App* app, std::string& formats) {
+  app->add_option("--plot-format", formats, "image formats of the figures, comma separated: png, svg, pdf")
+      ->capture_default_str()
+      ->check([](const std::string& value) {
+        try {
+          traction::calib::parse_image_formats(value);
+        } catch (const std::invalid_argument& e) {
+          return std::string(e.what());
+        }
+        return std::string();
+      });
+}
 
 // Levenshtein distance: the number of single-character edits from a to b.
 std::size_t edit_distance(const std::string& a, const std::string& b) {
@@ -136,7 +151,8 @@ void add_calibrate(CLI::App& app, traction::cli::CalibrateArgs& cal) {
       ->check(CLI::ExistingFile);
   app.add_option("--out", cal.out, "generated header to write (atomically)")->capture_default_str();
   app.add_option("--report", cal.report, "write a JSON report of every fit and regression");
-  app.add_option("--plots", cal.plots, "directory for figures (PNG via gnuplot), created if missing");
+  app.add_option("--plots", cal.plots, "directory for figures (via gnuplot, --plot-format), created if missing");
+  add_plot_format(&app, cal.plot_format);
   app.add_option("--method", cal.method,
                  "paper: the paper's three stages; joint: the 18 subparameters fitted directly to "
                  "all reference points under the method's conditions, from several starts")
@@ -241,9 +257,10 @@ CLI::App* add_setpoint_plots(CLI::App& app, traction::cli::SetpointPlotsArgs& sp
   CLI::App* setpoint_plots = app.add_subcommand(
       "setpoint-plots",
       "draw the set-point against sigma for five soils of a family (--calibration, or the built-in table), and a map of\n"
-      "the set-point over (slip, kappa); PNG via gnuplot, with the data as CSV beside it");
+      "the set-point over (slip, kappa); images via gnuplot (--plot-format), with the data as CSV beside it");
   setpoint_plots->add_option("--plots", spp.plots, "directory for the figures and their CSV data, created if missing")
       ->required();
+  add_plot_format(setpoint_plots, spp.plot_format);
   renamed(setpoint_plots, "--out",
           "setpoint-plots writes its figures with --plots DIR (--out names one file, the header of `calibrate fit`)");
   setpoint_plots->add_option("--rho-e", spp.rho_e, "external rolling resistance of the soils")
@@ -295,7 +312,8 @@ CLI::App* add_field(CLI::App& app, traction::cli::FieldArgs& field_args) {
       ->capture_default_str()
       ->check(finite_in(0.0, 3600.0));
   field->add_option("--report", field_args.report, "write a JSON report (atomically)");
-  field->add_option("--plots", field_args.plots, "directory for field_fit.png and field_efficiency.png");
+  field->add_option("--plots", field_args.plots, "directory for the field_fit and field_efficiency figures");
+  add_plot_format(field, field_args.plot_format);
   CLI::Option* append = field->add_option(
       "--append-to-curves", field_args.append_to_curves,
       "add the fitted kappa'-curve (50 points over 0..s1) to a curves CSV for `calibrate --curves`");
@@ -334,6 +352,7 @@ CLI::App* add_simulate(CLI::App& app, traction::cli::SimulateArgs& sim) {
       ->check(CLI::ExistingFile);
   simulate->add_option("--out-dir", sim.out_dir,
                        "directory for trace.csv, summary.json and the figures, created if missing (needed for a run)");
+  add_plot_format(simulate, sim.plot_format);
   renamed(simulate, "--out",
           "simulate writes its results with --out-dir DIR (--out names one file, the header of `calibrate fit`)");
   simulate->add_flag("--print-scenario", sim.print_scenario, "print the full scenario as JSON and exit");

@@ -158,7 +158,8 @@ int run_calibrate(const CalibrateArgs& args) {
     if (!args.report.empty()) outputs.check(args.report);
     if (!args.plots.empty()) {
       outputs.make_directory(args.plots);
-      for (const std::string& name : calib::calibration_plot_files()) outputs.check(std::filesystem::path(args.plots) / name);
+      for (const std::string& name : calib::calibration_plot_files(calib::parse_image_formats(args.plot_format)))
+        outputs.check(std::filesystem::path(args.plots) / name);
     }
     calib::TableOptions table;
     if (std::string why; !table_options(args.slip_unit, args.columns, table, why)) throw std::invalid_argument(why);
@@ -191,7 +192,7 @@ int run_calibrate(const CalibrateArgs& args) {
     // the header: only the diagnostics group is committed.
     if (!args.plots.empty()) {
       const calib::OutputSet::Scope plots(outputs, kDiagnostics);
-      calib::write_calibration_plots(result, set, args.plots);
+      calib::write_calibration_plots(result, set, args.plots, calib::parse_image_formats(args.plot_format));
     }
     // The family's fit to every point, beside the per-curve fits'.
     const calib::ModelScore family = result.has_family ? calib::score_model(set, result) : calib::ModelScore{};

@@ -113,7 +113,7 @@ json report(const FieldArgs& a, const calib::FieldData& d, const fit::FieldFitSu
 }
 
 void write_plots(const std::filesystem::path& dir, const calib::FieldData& d, const fit::FieldFitSummary& f,
-                 const std::vector<SetpointRow>& sp, double rho_i, double s1) {
+                 const std::vector<SetpointRow>& sp, double rho_i, double s1, const calib::ImageFormats& formats) {
   const double s_hi = std::max(s1, *std::max_element(d.slip.begin(), d.slip.end()));
   std::vector<double> xs, fit_y, lo, hi;
   for (int i = 0; i < kPlotPoints; ++i) {
@@ -135,14 +135,16 @@ void write_plots(const std::filesystem::path& dir, const calib::FieldData& d, co
   }
   const std::string shown = stride > 1 ? fmt::format(" (every {}th point)", stride) : "";
 
-  calib::Figure data(fmt::format("{} fit of {}{}", fit::to_string(f.mode), d.file, shown), "slip (%)",
-                     "kappa [-]");
+  // The file's name, not its path: a figure for a paper shows no build machine's folders.
+  calib::Figure data(calib::plain(fmt::format("{} fit of {}{}", fit::to_string(f.mode),
+                                              std::filesystem::path(d.file).filename().string(), shown)),
+                     calib::axis::kSlip, calib::axis::kKappa);
   const std::vector<double> xs_pct = calib::percent(xs);
   if (f.covariance_available)
-    data.series.push_back({"95 % band of the fitted curve (about it: below)", xs_pct, lo, calib::Style::kBand, hi, 3});
+    data.series.push_back({"95 % confidence band", xs_pct, lo, calib::Style::kBand, hi, 3});
   data.series.push_back({"data", calib::percent(ds), dk, calib::Style::kPoints, {}, 1});
-  data.series.push_back({fmt::format("kappa(s), rho_e = {:.4f}", f.rho_e), xs_pct, fit_y, calib::Style::kLines, {}, 2});
-  calib::Figure resid("Residuals, and the 95 % band about the fitted curve", "slip (%)", "kappa - fit [-]");
+  data.series.push_back({fmt::format("fit, ρ_e = {:.4f}", f.rho_e), xs_pct, fit_y, calib::Style::kLines, {}, 2});
+  calib::Figure resid("Residuals, and the 95 % confidence band about the fit", calib::axis::kSlip, "κ data − fit [-]");
   // The band is usually far narrower than kappa's range: on the residuals' scale it shows.
   if (f.covariance_available) {
     std::vector<double> lo_rel, hi_rel;
@@ -164,27 +166,28 @@ void write_plots(const std::filesystem::path& dir, const calib::FieldData& d, co
   data.extra = range;
   resid.extra = range;
   data.legend_outside = resid.legend_outside = true;
-  calib::render_stack({data, resid}, dir / "field_fit.png");
+  calib::render_stack({data, resid}, dir / "field_fit", formats);
 
-  calib::Figure eta(fmt::format("Traction efficiency, rho_i = {}", rho_i), "slip (%)", "eta_t [-]");
-  eta.extra = "set yrange [0:1]";  // eta_t runs to -inf towards s~; the optimum is what matters
+  calib::Figure eta(fmt::format("Traction efficiency, ρ_i = {}", rho_i), calib::axis::kSlip, calib::axis::kEtaT);
+  eta.extra = "set yrange [0:100]";  // eta_t runs to -inf towards s~; the optimum is what matters
+  eta.legend_outside = true;
   std::vector<double> es, ev;
   for (int i = 0; i < kPlotPoints; ++i) {
     const double s = s1 * i / (kPlotPoints - 1);
     es.push_back(100.0 * s);
-    ev.push_back(runtime::traction_efficiency(f.params, s, f.rho_e, rho_i));
+    ev.push_back(100.0 * runtime::traction_efficiency(f.params, s, f.rho_e, rho_i));
   }
-  eta.series.push_back({"eta_t(s)", es, ev, calib::Style::kLines, {}, 8});
+  eta.series.push_back({"η_t(s)", es, ev, calib::Style::kLines, {}, 8});
   eta.cb_lo = 0.0;
   eta.cb_hi = 1.0;
   for (const SetpointRow& row : sp) {
     if (row.result.status != runtime::Status::kOk) continue;
-    calib::Series marker{fmt::format("sigma = {}: s* = {:.1f} %", row.sigma, 100.0 * row.result.setpoint),
-                         {100.0 * row.result.setpoint}, {row.result.efficiency}, calib::Style::kMarkers};
+    calib::Series marker{fmt::format("σ = {}: s* = {:.1f} %", row.sigma, 100.0 * row.result.setpoint),
+                         {100.0 * row.result.setpoint}, {100.0 * row.result.efficiency}, calib::Style::kMarkers};
     marker.palette = row.sigma;  // viridis from efficiency (0) to pull (1)
     eta.series.push_back(marker);
   }
-  calib::render(eta, dir / "field_efficiency.png");
+  calib::render(eta, dir / "field_efficiency", formats);
 }
 
 std::string skipped_text(const calib::FieldData& d) {
@@ -209,7 +212,12 @@ int run_field(const FieldArgs& a) {
     const calib::CalibrationFile table = load_calibration(a.calibration);
     if (!a.report.empty()) outputs.check(a.report);
     if (!a.append_to_curves.empty()) outputs.check(a.append_to_curves);
-    if (!a.plots.empty()) outputs.make_directory(a.plots);
+    if (!a.plots.empty()) {
+      outputs.make_directory(a.plots);
+      for (const char* stem : {"field_fit", "field_efficiency"})
+        for (const std::string& name : calib::figure_files(stem, calib::parse_image_formats(a.plot_format)))
+          outputs.check(std::filesystem::path(a.plots) / name);
+    }
     const calib::FieldFormat format = a.format == "points" ? calib::FieldFormat::kPoints
                                       : a.format == "log"  ? calib::FieldFormat::kLog
                                                            : calib::FieldFormat::kAuto;
@@ -250,7 +258,7 @@ int run_field(const FieldArgs& a) {
     const double s1 = opt.family.s1;
     const std::vector<SetpointRow> sp = setpoints(f, a.sigma, a.rho_i, s1);
 
-    if (!a.plots.empty()) write_plots(a.plots, d, f, sp, a.rho_i, s1);
+    if (!a.plots.empty()) write_plots(a.plots, d, f, sp, a.rho_i, s1, calib::parse_image_formats(a.plot_format));
     if (!a.report.empty()) calib::write_file_atomically(a.report, report(a, d, f, sp, s1).dump(2) + "\n");
     if (!a.append_to_curves.empty()) {
       std::vector<double> s, kp;
@@ -288,7 +296,8 @@ int run_field(const FieldArgs& a) {
           std::printf("    sigma %-4g  none: %s\n", row.sigma, runtime::status_message(row.result.status));
         }
       }
-      if (!a.plots.empty()) std::printf("  figures in %s/ (field_fit.png, field_efficiency.png)\n", a.plots.c_str());
+      if (!a.plots.empty())
+        std::printf("  figures in %s/ (field_fit, field_efficiency as %s)\n", a.plots.c_str(), a.plot_format.c_str());
       if (!a.report.empty()) std::printf("  report %s\n", a.report.c_str());
       if (!a.append_to_curves.empty()) {
         std::printf("  curve '%s' added to %s\n", a.label.c_str(), a.append_to_curves.c_str());

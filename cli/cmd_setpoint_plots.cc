@@ -35,23 +35,25 @@ void write_csv(const std::filesystem::path& path, const std::string& header,
   calib::write_file_atomically(path, text);
 }
 
-// The two figures; each is written as NAME.csv, NAME.png and NAME.gp, checked before the work.
+// The two figures; each is written as NAME.csv, its images (--plot-format) and NAME.gp,
+// checked before the work.
 constexpr const char kSigmaFigure[] = "setpoint_vs_sigma";
 constexpr const char kMapFigure[] = "setpoint_map";
 
-// Maps stacked in setpoint_map.png; more would be too small to read.
+// Maps stacked in one setpoint_map image; more would be too small to read.
 constexpr std::size_t kMaxMaps = 8;
 
 std::string cell(double x) { return std::isfinite(x) ? fmt::format("{}", x) : std::string(); }
 
 // 1. Set-point and efficiency against sigma for five soils of the family.
-void sigma_figure(const rt::Family<double>& family, const SetpointPlotsArgs& args, const std::filesystem::path& dir) {
+void sigma_figure(const rt::Family<double>& family, const SetpointPlotsArgs& args, const std::filesystem::path& dir,
+                  const calib::ImageFormats& formats) {
   const double n = family.size(), s1 = family.slip_max();
   const rt::SetpointOptions<double> so;
-  calib::Figure sp{fmt::format("Optimal set-point against sigma (rho_e = {}, rho_i = {})",
+  calib::Figure sp{fmt::format("Optimal set-point against σ (ρ_e = {}, ρ_i = {}; σ = 0: efficiency … 1: pull)",
                                args.rho_e, args.rho_i),
-                   "sigma (0: efficiency ... 1: pull)", "set-point slip (%)"};
-  calib::Figure eff{"Traction efficiency at the set-point", "sigma", "eta_t (%)"};
+                   calib::axis::kSigma, calib::axis::kSetpoint};
+  calib::Figure eff{"Traction efficiency at the set-point", calib::axis::kSigma, calib::axis::kEtaT};
   sp.legend_outside = eff.legend_outside = true;
   // Soils coloured by k on the palette of family.png.
   sp.cb_lo = eff.cb_lo = 1.0;
@@ -61,7 +63,7 @@ void sigma_figure(const rt::Family<double>& family, const SetpointPlotsArgs& arg
     const double k = 1.0 + frac * (n - 1.0);
     const rt::CurveParams<double> q = family.params_at(k);
     calib::Series line;
-    line.title = fmt::format("k = {:g}, kappa'(s1) {:.3f}", k, rt::kappa_prime(q, s1));
+    line.title = fmt::format("k = {:g}, κ′(s_1) = {:.3f}", k, rt::kappa_prime(q, s1));
     line.palette = k;
     calib::Series line_eff;
     line_eff.title = line.title;
@@ -84,13 +86,14 @@ void sigma_figure(const rt::Family<double>& family, const SetpointPlotsArgs& arg
   }
   sp.extra = fmt::format("set yrange [0:{}]", 100.0 * s1 * 1.05);
   write_csv(dir / (std::string(kSigmaFigure) + ".csv"), "k,rho_e,rho_i,sigma,status,setpoint,s0,kappa,eta_t", rows);
-  calib::render_stack({sp, eff}, dir / (std::string(kSigmaFigure) + ".png"));
+  calib::render_stack({sp, eff}, dir / kSigmaFigure, formats);
 }
 
 // 2. The set-point over estimated operating points (slip, kappa) for one rho_e and each
 //    sigma, on a continuous colour scale with a colour bar; blank where the runtime
 //    answers UPD_CON = 0.
-void map_figure(const rt::Family<double>& family, const SetpointPlotsArgs& args, const std::filesystem::path& dir) {
+void map_figure(const rt::Family<double>& family, const SetpointPlotsArgs& args, const std::filesystem::path& dir,
+                const calib::ImageFormats& formats) {
   const double n = family.size(), s1 = family.slip_max();
   const rt::SetpointOptions<double> so;
   const int ns = 201, nk = 161;
@@ -100,6 +103,10 @@ void map_figure(const rt::Family<double>& family, const SetpointPlotsArgs& args,
   std::vector<std::string> rows;
   for (double sigma : args.map_sigma) {
     calib::Series image{"", {}, {}, calib::Style::kImage};
+    // Cells whose set-point is the search's upper end s1 (within kClipped): the optimum
+    // lies at or beyond s1 and the runtime answers s1. Marked on every 8th cell each way.
+    calib::Series clipped{fmt::format("set-point clipped at s_1 = {:g} %", 100.0 * s1), {}, {}, calib::Style::kPoints, {}, 7};
+    constexpr double kClipped = 1e-4;
     double lo = INFINITY, hi = -INFINITY;
     for (int i = 0; i < ns; ++i) {
       for (int j = 0; j < nk; ++j) {
@@ -116,12 +123,16 @@ void map_figure(const rt::Family<double>& family, const SetpointPlotsArgs& args,
         image.y.push_back(kappa);
         image.z.push_back(ok ? 100.0 * a.setpoint.setpoint : NAN);  // NaN: a blank cell
         if (ok) lo = std::min(lo, 100.0 * a.setpoint.setpoint), hi = std::max(hi, 100.0 * a.setpoint.setpoint);
+        if (ok && a.setpoint.setpoint >= s1 - kClipped && i % 8 == 0 && j % 8 == 0) {
+          clipped.x.push_back(100.0 * s);
+          clipped.y.push_back(kappa);
+        }
       }
     }
-    calib::Figure map{fmt::format("Set-point over (slip, kappa), sigma = {}; blank: UPD_CON = 0", sigma),
-                      "estimated slip (%)", "estimated kappa [-]"};
+    calib::Figure map{fmt::format("Set-point over the estimated (s, κ), σ = {}; blank: {} = 0", sigma, calib::plain("UPD_CON")),
+                      calib::axis::kSlip, calib::axis::kKappa};
     map.legend_outside = true;
-    map.cb_label = "set-point (% slip)";
+    map.cb_label = calib::axis::kSetpoint;
     if (lo <= hi) {
       map.cb_lo = lo;
       map.cb_hi = hi > lo ? hi : lo + 1e-3;  // a colour bar needs a range
@@ -139,15 +150,21 @@ void map_figure(const rt::Family<double>& family, const SetpointPlotsArgs& args,
     }
     calib::Series threshold;
     threshold.title = fmt::format("min. slip {:.2f} %", 100 * family.min_slip());
+    threshold.color = 8;
     threshold.x = {100 * family.min_slip(), 100 * family.min_slip()};
     threshold.y = {kappa_lo, kappa_hi};
     threshold.style = calib::Style::kDashed;
     map.series.push_back(threshold);
-    map.extra = fmt::format("set xrange [0:{}]\nset yrange [{}:{}]", 100 * s1, kappa_lo, kappa_hi);
+    map.extra = fmt::format("set xrange [0:{}]\nset yrange [{}:{}]\n", 100 * s1, kappa_lo, kappa_hi);
+    if (clipped.x.empty()) {
+      map.extra += fmt::format("set label 'no set-point clipped at s_1 = {:g} %' at graph 0.98,0.04 right front\n", 100.0 * s1);
+    } else {
+      map.series.push_back(clipped);
+    }
     maps.push_back(map);
   }
   write_csv(dir / (std::string(kMapFigure) + ".csv"), "sigma,slip,kappa,upd_con,status,index,setpoint", rows);
-  calib::render_stack(maps, dir / (std::string(kMapFigure) + ".png"));
+  calib::render_stack(maps, dir / kMapFigure, formats);
 }
 
 }  // namespace
@@ -166,14 +183,17 @@ int run_setpoint_plots(const SetpointPlotsArgs& args) {
     // that no figure may replace.
     const rt::Family<double> family = rt::Family<double>::make(load_calibration(args.calibration).calibration);
     outputs.make_directory(dir);
-    for (const char* name : {kSigmaFigure, kMapFigure})
-      for (const char* ext : {".csv", ".png", ".gp"}) outputs.check(dir / (std::string(name) + ext));
-    sigma_figure(family, args, dir);
-    map_figure(family, args, dir);
+    const calib::ImageFormats formats = calib::parse_image_formats(args.plot_format);
+    for (const char* name : {kSigmaFigure, kMapFigure}) {
+      outputs.check(dir / (std::string(name) + ".csv"));
+      for (const std::string& file : calib::figure_files(name, formats)) outputs.check(dir / file);
+    }
+    sigma_figure(family, args, dir, formats);
+    map_figure(family, args, dir, formats);
     outputs.commit();
 
-    if (!args.quiet) std::printf("calibrate setpoint-plots: wrote %s/{%s,%s}.{png,csv,gp}\n", dir.string().c_str(),
-                                 kSigmaFigure, kMapFigure);
+    if (!args.quiet) std::printf("calibrate setpoint-plots: wrote %s/{%s,%s}.{%s,csv,gp}\n", dir.string().c_str(),
+                                 kSigmaFigure, kMapFigure, args.plot_format.c_str());
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "calibrate: error: %s\n", e.what());

@@ -62,7 +62,8 @@ int run_simulate(const SimulateArgs& args) {
     // The outputs are checked before the run and renamed into place together after it.
     const calib::CalibrationFile table = load_calibration(args.calibration);
     outputs.make_directory(out);
-    for (const std::string& name : sim::output_files()) outputs.check(out / name);
+    const calib::ImageFormats formats = calib::parse_image_formats(args.plot_format);
+    for (const std::string& name : sim::output_files(formats)) outputs.check(out / name);
 
     if (!args.quiet) {
       std::printf("simulate: scenario '%s' (%s), %.1f s at %.0f Hz\n", sc.name.c_str(),
@@ -79,7 +80,7 @@ int run_simulate(const SimulateArgs& args) {
       std::fflush(stdout);
     };
     const sim::Study study = sim::run_study(sc, table.calibration, progress);
-    const std::vector<std::filesystem::path> written = sim::write_outputs(study, out);
+    const std::vector<std::filesystem::path> written = sim::write_outputs(study, out, formats);
     outputs.commit();
     if (!args.quiet) {
       std::printf("set-point updates:");

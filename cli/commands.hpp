@@ -21,6 +21,7 @@ struct CalibrateArgs {
   std::string out = "generated/traction_params.hpp";
   std::string report;  // empty: no JSON report
   std::string plots;   // empty: no plots
+  std::string plot_format = "png";  // --plot-format png,svg,pdf: the figures' image formats
   std::string method = "joint";  // paper | joint
   std::string model = "two_exponential";  // two_exponential | two_exponential_linear | auto
   int max_iterations = fit::LeastSquaresOptions{}.max_iterations;  // per Levenberg-Marquardt solve
@@ -95,6 +96,7 @@ int run_setpoint(const SetpointArgs& args);
 // data, --out-dir DIR a directory of results (simulate).
 struct SetpointPlotsArgs {
   std::string plots;
+  std::string plot_format = "png";
   double rho_e = 0.06;
   double rho_i = kDefaultRhoI;
   std::vector<double> map_sigma = {0.25, 0.75};  // one map per strategy
@@ -119,6 +121,7 @@ struct FieldArgs {
   double point_interval = 0.1;  // s
   std::string report;
   std::string plots;
+  std::string plot_format = "png";
   std::string append_to_curves;
   std::string label;
   std::string slip_unit;  // points files: --slip-unit percent|fraction
@@ -143,6 +146,7 @@ int run_eval(const EvalArgs& args);
 struct SimulateArgs {
   std::string scenario;  // empty: the built-in paper scenario
   std::string out_dir;  // no default: a run writes only where it is told (never into the current tree unasked)
+  std::string plot_format = "png";
   bool print_scenario = false;  // print the full scenario as JSON and stop
   bool fit_soils = false;       // print the soil fits from the published rows and stop
   std::string calibration;      // set: the supervisor runs with this table (family source "generated")

@@ -90,11 +90,14 @@ if(EXISTS ${FIGURES}/fits.png)
   check_csv(fits.csv "curve,slip,kappa_prime,fitted,residual,ci95_lo,ci95_hi,pi95_lo,pi95_hi" 350)
   check_csv(family.csv "k,kappa50,a0,c0,b0,c1,b1,d" 25)
   # fits: each fit in the legend with its NRMSE, one palette colour per curve (points,
-  # line, residuals), model and method in the title, slip in percent.
+  # line, residuals, confidence and prediction bands), model and method in the title,
+  # slip in percent, residuals as points.
   expect_count(fits.gp "\\(NRMSE [0-9.]+ %\\)" 7 "fits with their NRMSE in the legend")
-  expect_count(fits.gp "lc palette cb [1-7] " 21 "series coloured by the curve's palette colour")
-  expect_count(fits.gp "model two_exponential, method joint" 1 "titles naming model and method")
-  expect_count(fits.gp "set xlabel \"slip \\(%\\)\"" 2 "slip axes in percent")
+  expect_count(fits.gp "lc palette cb [1-7] " 35 "series coloured by the curve's palette colour")
+  expect_count(fits.gp "with filledcurves" 14 "confidence and prediction bands")
+  expect_count(fits.gp "with linespoints" 0 "residuals joined by lines")
+  expect_count(fits.gp "model two\\\\134_exponential, method joint" 1 "titles naming model and method")
+  expect_count(fits.gp "set xlabel \"slip s \\[%\\]\"" 2 "slip axes in percent")
   # family: 25 curves coloured by k with a colour bar over [1, 25], the 7 reference curves
   # marked at their k.
   expect_count(family.gp "with lines lw 2 lc palette cb" 25 "family curves coloured by k")

@@ -54,7 +54,10 @@ constexpr double kConditionMargin = 0.01;
 // Why no valid family can follow the data; calibrate() turns it into the refusal.
 class Refusal : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  Refusal(const std::string& what, std::vector<std::string> named = {}, std::vector<double> at = {})
+      : std::runtime_error(what), curves(std::move(named)), slips(std::move(at)) {}
+  std::vector<std::string> curves;  // CalibrationResult::refused_curves
+  std::vector<double> slips;        // CalibrationResult::refused_at_slips
 };
 
 // kappa' at the largest measured slip: orders the curves before they are fitted.
@@ -243,7 +246,8 @@ void check_data(const CurveSet& set, const CalibrationOptions& o, CalibrationRes
     if (!(c.kappa50 > 0.0)) {
       throw Refusal(fmt::format("{}: curve {} has kappa'({}) = {:.6g} <= 0: Theorem 1 needs every curve to "
                                 "end above zero; check the sign convention (kappa' = kappa + rho_e) or drop it",
-                                set.file, where(c), o.s1, c.kappa50));
+                                set.file, where(c), o.s1, c.kappa50),
+                    {c.label}, {o.s1});
     }
   }
   double top = 0.0;
@@ -269,7 +273,8 @@ void check_data(const CurveSet& set, const CalibrationOptions& o, CalibrationRes
         const CurveResult& second = &first == &r.curves[a] ? r.curves[b] : r.curves[a];
         throw Refusal(fmt::format("{}: curves {} and {} hold the same curve (their fits differ by at most {:.2g}, at "
                                   "slip {:.3f}): a family needs distinct soils; remove one of them",
-                                  set.file, where(first), where(second), gap, at_s));
+                                  set.file, where(first), where(second), gap, at_s),
+                      {first.label, second.label}, {at_s});
       }
     }
   }
@@ -360,7 +365,8 @@ void check_data(const CurveSet& set, const CalibrationOptions& o, CalibrationRes
       "each more than their fits' residuals and standard errors explain ({:.2g} and {:.2g}); soils of a family are "
       "ordered (a better soil is above a worse one at every slip): {}",
       set.file, where(first), where(second), c.b->label, c.above, c.a->label, c.above_s, c.below, c.below_s,
-      c.above_noise, c.below_noise, remedy));
+      c.above_noise, c.below_noise, remedy),
+      {c.a->label, c.b->label}, {c.above_s, c.below_s});
 }
 
 void regress(CalibrationResult& r, const CalibrationOptions& o) {
@@ -850,6 +856,8 @@ CalibrationResult calibrate(const CurveSet& set, const CalibrationOptions& optio
     choose_stage2_x(options, r);
   } catch (const Refusal& e) {
     r.refusal = e.what();
+    r.refused_curves = e.curves;
+    r.refused_at_slips = e.slips;
     return r;
   }
   regress(r, options);

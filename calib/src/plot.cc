@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <cstring>
 #include <stdexcept>
+#include <string_view>
 #include <string>
 
 #include "traction/calib/atomic_file.hpp"
@@ -42,13 +43,20 @@ std::string quoted(const std::string& s) {
 
 int image_height(int rows) { return rows == 1 ? 650 : 380 * rows + 60; }
 
-std::string terminal_for(const std::filesystem::path& out, int rows, int cols) {
-  const std::string ext = out.extension().string();
+// The same layout in every format: a PDF point is a PNG pixel, so fonts, line widths and
+// margins keep their proportions.
+std::string terminal_for(ImageFormat format, int rows, int cols) {
   const int height = image_height(rows);
   const int width = cols > 1 ? 1400 : 1000;
-  if (ext == ".svg") return fmt::format("set terminal svg size {},{} dynamic noenhanced font \"Sans,12\"", width, height);
-  if (ext == ".png") return fmt::format("set terminal pngcairo size {},{} noenhanced font \"Sans,11\"", width, height);
-  throw std::runtime_error(out.string() + ": plots are written as .png or .svg");
+  switch (format) {
+    case ImageFormat::kSvg:
+      return fmt::format("set terminal svg size {},{} dynamic enhanced font \"Sans,12\"", width, height);
+    case ImageFormat::kPdf:
+      return fmt::format("set terminal pdfcairo size {}in,{}in enhanced font \"Sans,11\"", width / 72.0, height / 72.0);
+    case ImageFormat::kPng:
+      break;
+  }
+  return fmt::format("set terminal pngcairo size {},{} enhanced font \"Sans,11\"", width, height);
 }
 
 std::string style_clause(Style st) {
@@ -57,6 +65,7 @@ std::string style_clause(Style st) {
     case Style::kPoints: return "with points pt 7 ps 0.6";
     case Style::kLinesPoints: return "with linespoints lw 1.5 pt 7 ps 0.6";
     case Style::kBand: return "with filledcurves fs transparent solid 0.25 noborder";
+    case Style::kLightBand: return "with filledcurves fs transparent solid 0.12 noborder";
     case Style::kDashed: return "with lines lw 1.5 dt 2";
     case Style::kMarkers: return "with points pt 7 ps 1.6";
     case Style::kOpenMarkers: return "with points pt 6 ps 2.4 lw 2";
@@ -87,7 +96,7 @@ void append_figure(std::string& gp, const Figure& fig, int& block) {
     const int id = block++;
     gp += fmt::format("$d{} << EOD\n", id);
     for (std::size_t i = 0; i < s.x.size(); ++i) {
-      if (s.style == Style::kBand) {
+      if (s.style == Style::kBand || s.style == Style::kLightBand) {
         gp += fmt::format("{} {} {}\n", s.x[i], s.y[i], s.y_high[i]);
       } else if (s.style == Style::kErrorBars || s.style == Style::kImage) {
         // gnuplot reads "NaN" (not fmt's "nan") as a value to leave blank.
@@ -99,7 +108,8 @@ void append_figure(std::string& gp, const Figure& fig, int& block) {
     }
     gp += "EOD\n";
     plot += any ? ", " : "";
-    const bool three = s.style == Style::kBand || s.style == Style::kErrorBars || s.style == Style::kImage;
+    const bool three = s.style == Style::kBand || s.style == Style::kLightBand || s.style == Style::kErrorBars ||
+                       s.style == Style::kImage;
     const std::string colour = !std::isnan(s.palette) ? fmt::format(" lc palette cb {}", s.palette)
                                : s.color > 0      ? fmt::format(" lc {}", s.color)
                                                   : std::string();
@@ -110,25 +120,31 @@ void append_figure(std::string& gp, const Figure& fig, int& block) {
   gp += fig.extra;
   if (!fig.extra.empty() && fig.extra.back() != '\n') gp += "\n";
   gp += any ? plot + "\n" : "set key off\nplot NaN notitle\n";
-  gp += "unset title\nunset label\nunset arrow\nunset object\nunset cblabel\nset format y '% h'\nset autoscale\n";
+  gp += "unset title\nunset label\nunset arrow\nunset object\nunset cblabel\nset format x '% h'\nset format y '% h'\n"
+        "set xtics autofreq\nset ytics autofreq\nset autoscale\n";
 }
 
 // Whether `path` holds a whole image: a PNG ends with its IEND chunk, an SVG with
-// </svg>. gnuplot exits 0 when its output is cut short (a full disk), so this decides.
-bool complete_image(const std::filesystem::path& path) {
+// </svg>, a PDF with %%EOF. gnuplot exits 0 when its output is cut short (a full disk),
+// so this decides.
+bool complete_image(const std::filesystem::path& path, ImageFormat format) {
   std::string bytes;
   try {
     bytes = read_input_file(path.string(), kMaxInputBytes, Read::kNotAnInput);
   } catch (const std::exception&) {
     return false;
   }
-  if (path.extension() == ".png") {
+  if (format == ImageFormat::kPng) {
     static const char kSignature[] = "\x89PNG\r\n\x1a\n";
     static const char kIend[] = "\0\0\0\0IEND\xae\x42\x60\x82";
     return bytes.size() >= 8 + 12 && bytes.compare(0, 8, kSignature, 8) == 0 &&
            bytes.compare(bytes.size() - 12, 12, kIend, 12) == 0;
   }
   const auto end = bytes.find_last_not_of(" \t\r\n");
+  if (format == ImageFormat::kPdf) {
+    return bytes.compare(0, 5, "%PDF-") == 0 && end != std::string::npos && end >= 4 &&
+           bytes.compare(end - 4, 5, "%%EOF") == 0;
+  }
   return end != std::string::npos && end >= 5 && bytes.compare(end - 5, 6, "</svg>") == 0;
 }
 
@@ -137,9 +153,9 @@ bool complete_image(const std::filesystem::path& path) {
 // path reaches it, its files are on the image's own file system and a killed run's
 // directory is removed by the next run; the image it wrote is committed only when it is
 // complete, and the script is kept beside it.
-void run(const std::string& script, const std::filesystem::path& out) {
+void run(const std::string& script, const std::filesystem::path& out, ImageFormat format) {
   namespace fs = std::filesystem;
-  const std::string image = "figure" + out.extension().string();
+  const std::string image = std::string("figure") + extension(format);
   write_produced_file(out, [&](const fs::path& dir) {
     {
       OutputSet private_script;  // its own transaction, not the run's
@@ -177,19 +193,87 @@ void run(const std::string& script, const std::filesystem::path& out) {
       }
       throw std::runtime_error("gnuplot failed on the figure " + out.string() + ":\n" + messages);
     }
-    if (!complete_image(dir / image)) {
+    if (!complete_image(dir / image, format)) {
       throw std::runtime_error(out.string() + ": gnuplot exited 0 but wrote an incomplete image (is the disk of " +
                                dir.parent_path().string() + " full?); nothing was replaced");
     }
     return dir / image;
   });
-  fs::path gp_path = out;
+}
+
+std::vector<std::filesystem::path> render_script(const std::string& body, int rows, int cols,
+                                                 const std::filesystem::path& out, const ImageFormats& formats) {
+  if (formats.empty()) throw std::invalid_argument("render: no image format");
+  std::vector<std::filesystem::path> written;
+  std::string first_script;
+  for (ImageFormat f : formats) {
+    const std::string script = "set encoding utf8\n" + terminal_for(f, rows, cols) + "\n" + body;
+    std::filesystem::path image = out;
+    image.replace_extension(extension(f));
+    run(script, image, f);
+    written.push_back(image);
+    if (first_script.empty()) first_script = "set output " + quoted(image.filename().string()) + "\n" + script;
+  }
+  std::filesystem::path gp_path = out;
   gp_path.replace_extension(".gp");
-  // The kept script, beside the image, writes the image's own name.
-  write_file_atomically(gp_path, "set output " + quoted(out.filename().string()) + "\n" + script);
+  // The kept script, beside the images, writes the first format's image under its own name.
+  write_file_atomically(gp_path, first_script);
+  written.push_back(gp_path);
+  return written;
 }
 
 }  // namespace
+
+std::string plain(std::string_view text) {
+  std::string out;
+  out.reserve(text.size());
+  for (char c : text) {
+    if (std::strchr("_^{}@&~\\", c) != nullptr && c != 0) out += '\\';
+    out += c;
+  }
+  return out;
+}
+
+const char* extension(ImageFormat f) noexcept {
+  switch (f) {
+    case ImageFormat::kSvg: return ".svg";
+    case ImageFormat::kPdf: return ".pdf";
+    case ImageFormat::kPng: break;
+  }
+  return ".png";
+}
+
+ImageFormats parse_image_formats(std::string_view list) {
+  ImageFormats out;
+  std::size_t from = 0;
+  while (from <= list.size()) {
+    const std::size_t comma = std::min(list.find(',', from), list.size());
+    std::string name(list.substr(from, comma - from));
+    for (char& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    ImageFormat f;
+    if (name == "png") {
+      f = ImageFormat::kPng;
+    } else if (name == "svg") {
+      f = ImageFormat::kSvg;
+    } else if (name == "pdf") {
+      f = ImageFormat::kPdf;
+    } else {
+      throw std::invalid_argument("--plot-format: '" + name + "' is not an image format; choose from png, svg, pdf (comma separated)");
+    }
+    if (std::find(out.begin(), out.end(), f) != out.end())
+      throw std::invalid_argument("--plot-format: '" + name + "' is given twice");
+    out.push_back(f);
+    from = comma + 1;
+  }
+  return out;
+}
+
+std::vector<std::string> figure_files(const std::string& stem, const ImageFormats& formats) {
+  std::vector<std::string> out;
+  for (ImageFormat f : formats) out.push_back(std::filesystem::path(stem).replace_extension(extension(f)).string());
+  out.push_back(std::filesystem::path(stem).replace_extension(".gp").string());
+  return out;
+}
 
 std::vector<double> percent(const std::vector<double>& fractions) {
   std::vector<double> out;
@@ -198,14 +282,35 @@ std::vector<double> percent(const std::vector<double>& fractions) {
   return out;
 }
 
-void render(const Figure& fig, const std::filesystem::path& out) { render_stack({fig}, out); }
-
-void render_stack(const std::vector<Figure>& figs, const std::filesystem::path& out) {
-  render_grid(figs, static_cast<int>(figs.size()), 1, out);
+std::string ticks(const char* axis, double lo, double hi, int max_ticks) {
+  if (!(hi > lo) || !std::isfinite(lo) || !std::isfinite(hi) || max_ticks < 2) return "";
+  // The smallest step of 1, 2 or 5 times a power of ten that gives at most max_ticks marks.
+  const double raw = (hi - lo) / (max_ticks - 1);
+  double step = std::pow(10.0, std::floor(std::log10(raw)));
+  for (double m : {1.0, 2.0, 5.0, 10.0}) {
+    if (m * step >= raw) {
+      step *= m;
+      break;
+    }
+  }
+  const int decimals = std::max(0, -static_cast<int>(std::floor(std::log10(step) + 1e-9)));
+  return fmt::format("set {0}tics {1:.{3}f},{2:.{3}f}\nset format {0} '%.{3}f'\n", axis, std::ceil(lo / step) * step,
+                     step, decimals);
 }
 
-void render_grid(const std::vector<Figure>& figs, int rows, int cols, const std::filesystem::path& out) {
-  std::string gp = terminal_for(out, rows, cols) + "\n" + kPalette;
+std::vector<std::filesystem::path> render(const Figure& fig, const std::filesystem::path& out,
+                                          const ImageFormats& formats) {
+  return render_stack({fig}, out, formats);
+}
+
+std::vector<std::filesystem::path> render_stack(const std::vector<Figure>& figs, const std::filesystem::path& out,
+                                                const ImageFormats& formats) {
+  return render_grid(figs, static_cast<int>(figs.size()), 1, out, formats);
+}
+
+std::vector<std::filesystem::path> render_grid(const std::vector<Figure>& figs, int rows, int cols,
+                                               const std::filesystem::path& out, const ImageFormats& formats) {
+  std::string gp = kPalette;
   if (rows * cols > 1) {
     // Fixed margins (fractions of the image) make every panel's plot area the same, so
     // the x axes of a stack line up; room at the right for legends or a colour bar,
@@ -216,12 +321,12 @@ void render_grid(const std::vector<Figure>& figs, int rows, int cols, const std:
     // A grid keeps room at the top for one legend shared by its panels.
     gp += fmt::format("set multiplot layout {},{} margins {},{},{},{} spacing {},{}\n", rows, cols,
                       cols > 1 ? 0.06 : 0.09, right ? (cols > 1 ? 0.97 : 0.70) : 0.96, 55.0 / h,
-                      1.0 - (cols > 1 ? 110.0 : 40.0) / h, cols > 1 ? 0.06 : 0.0, 85.0 / h);
+                      1.0 - (cols > 1 ? 110.0 : 40.0) / h, cols > 1 ? 0.06 : 0.0, 100.0 / h);
   }
   int block = 0;
   for (const Figure& f : figs) append_figure(gp, f, block);
   if (rows * cols > 1) gp += "unset multiplot\n";
-  run(gp, out);
+  return render_script(gp, rows, cols, out, formats);
 }
 
 }  // namespace traction::calib

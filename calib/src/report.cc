@@ -378,32 +378,70 @@ std::vector<std::string> correlation_warnings(const CalibrationResult& r) {
   return out;
 }
 
-const std::vector<std::string>& calibration_plot_files() {
-  static const std::vector<std::string> files = {"fits.png",   "fits.gp",    "fits.csv",       "family.png",
-                                                 "family.gp",  "family.csv", "parameters.png", "parameters.gp"};
+std::vector<std::string> calibration_plot_files(const ImageFormats& formats) {
+  std::vector<std::string> files = {"fits.csv", "family.csv"};
+  for (const char* stem : {"fits", "family", "parameters"})
+    for (std::string& f : figure_files(stem, formats)) files.push_back(std::move(f));
   return files;
 }
 
-void write_calibration_plots(const CalibrationResult& r, const CurveSet& set,
-                             const std::filesystem::path& dir) {
+namespace {
+
+// A parameter's name as a symbol: a0 -> a_0.
+std::string symbol(const char* name) { return name[1] ? fmt::format("{}_{}", name[0], name + 1) : name; }
+
+// The refused curves' points circled and the slips of the fault marked, on a figure
+// whose slip axis is in percent.
+void mark_refusal(const CalibrationResult& r, const CurveSet& set, Figure& fig) {
+  if (r.refused_curves.empty()) return;
+  Series marked{"", {}, {}, Style::kOpenMarkers, {}, 7};
+  std::string names;
+  for (const std::string& label : r.refused_curves) {
+    const ReferenceCurve& d = set.curve(label);
+    for (std::size_t j = 0; j < d.slip.size(); ++j) {
+      marked.x.push_back(100.0 * d.slip[j]);
+      marked.y.push_back(d.kappa_prime[j]);
+    }
+    names += (names.empty() ? "'" : " and '") + label + "'";
+  }
+  marked.title = plain("refusal names " + names);
+  fig.series.push_back(marked);
+  for (double s : r.refused_at_slips)
+    fig.extra += fmt::format("set arrow from {0},graph 0 to {0},graph 1 nohead dt 2 lw 2 lc rgb 'red'\n"
+                             "set label 'fault at s = {1:.1f} %' at {0},graph 0.04 left offset 0.5,0 front tc rgb 'red'\n",
+                             100.0 * s, 100.0 * s);
+}
+
+}  // namespace
+
+void write_calibration_plots(const CalibrationResult& r, const CurveSet& set, const std::filesystem::path& dir,
+                             const ImageFormats& formats) {
   std::filesystem::create_directories(dir);
   const double s1 = r.options.s1;
-  const std::vector<double> sg = grid(0.0, s1, 101);
-  const std::vector<double> sg_pct = percent(sg);
-  // The same slip axis on every panel: the fits' grid and the data, in percent.
+  // The same slip axis on every panel, over s1 and every point; the fits drawn over it.
   double slip_hi = s1;
   for (const CurveResult& c : r.curves) {
     const ReferenceCurve& d = set.curve(c.label);
     slip_hi = std::max(slip_hi, *std::max_element(d.slip.begin(), d.slip.end()));
   }
+  const std::vector<double> sg = grid(0.0, slip_hi, 101);
+  const std::vector<double> sg_pct = percent(sg);
   const std::string slip_axis = fmt::format("set xrange [0:{}]\n", 100.0 * slip_hi);
-  const std::string made_by = fmt::format("model {}, method {}", runtime::model_name(r.options.model),
-                                          to_string(r.options.method));
+  const std::string made_by = plain(fmt::format("model {}, method {}", runtime::model_name(r.options.model),
+                                                to_string(r.options.method)));
   const int n_curves = static_cast<int>(r.curves.size());
+  const std::string refused = r.ok ? "" : " (REFUSED)";
+  // Legends in the user's order (the file's), colours by the curves' level.
+  std::vector<std::pair<const CurveResult*, int>> in_file_order;
+  for (const ReferenceCurve& d : set.curves)
+    for (std::size_t i = 0; i < r.curves.size(); ++i)
+      if (r.curves[i].label == d.label) in_file_order.emplace_back(&r.curves[i], static_cast<int>(i) + 1);
 
-  // fits.png: each curve's own fit (stage 1); one palette colour per curve, none repeated.
-  Figure fits{"Reference curves (points) and their fits (lines), " + made_by, "slip (%)", "kappa' [-]"};
-  Figure resid{"Residuals of the fits", "slip (%)", "kappa' data - fit [-]"};
+  // fits: each curve's own fit (stage 1) with its 95 % confidence band (shaded) and
+  // prediction band (dashed); residuals below as points. One palette colour per curve.
+  Figure fits{"Reference curves (points), their fits (lines) and 95 % bands, " + made_by + refused, axis::kSlip,
+              axis::kKappaPrime};
+  Figure resid{"Residuals of the fits", axis::kSlip, "κ′ data − fit [-]"};
   fits.legend_outside = true;
   for (Figure* f : {&fits, &resid}) {
     f->cb_lo = 1.0;
@@ -413,39 +451,62 @@ void write_calibration_plots(const CalibrationResult& r, const CurveSet& set,
   resid.extra += "set key off\nset arrow from graph 0,first 0 to graph 1,first 0 nohead lc rgb 'gray40'\n";
   std::string fits_csv = provenance_comment() + "# slip and kappa' as fractions\ncurve,slip,kappa_prime,fitted,residual,"
                          "ci95_lo,ci95_hi,pi95_lo,pi95_hi\n";
-  int index = 0;
   for (const CurveResult& c : r.curves) {
     const ReferenceCurve& d = set.curve(c.label);
-    const double colour = ++index;
-    std::vector<double> fy, res;
-    for (double s : sg) fy.push_back(runtime::kappa_prime(c.fit.params, s));
     for (std::size_t j = 0; j < d.slip.size(); ++j) {
       const double f = runtime::kappa_prime(c.fit.params, d.slip[j]);
-      res.push_back(d.kappa_prime[j] - f);
-      fits_csv += fmt::format("{},{},{},{},{}", c.label, d.slip[j], d.kappa_prime[j], f, res.back());
+      fits_csv += fmt::format("{},{},{},{},{}", c.label, d.slip[j], d.kappa_prime[j], f, d.kappa_prime[j] - f);
       // The bands at the point (its own weight for the prediction); empty without a covariance.
       const std::optional<fit::CurveBand> b = fit::curve_band(c.fit, d.slip[j], d.weight.empty() ? 1.0 : d.weight[j]);
       fits_csv += b ? fmt::format(",{},{},{},{}\n", b->confidence[0], b->confidence[1], b->prediction[0], b->prediction[1])
                     : std::string(",,,,\n");
     }
+  }
+  bool any_band = false;
+  for (const auto& [cp, colour] : in_file_order) {
+    const CurveResult& c = *cp;
+    const ReferenceCurve& d = set.curve(c.label);
+    std::vector<double> fy, res;
+    for (double s : sg) fy.push_back(runtime::kappa_prime(c.fit.params, s));
+    for (std::size_t j = 0; j < d.slip.size(); ++j) res.push_back(d.kappa_prime[j] - runtime::kappa_prime(c.fit.params, d.slip[j]));
     Series points{"", percent(d.slip), d.kappa_prime, Style::kPoints};
-    Series line{fmt::format("{} (NRMSE {:.2f} %)", c.label, 100.0 * c.fit.nrmse), sg_pct, fy, Style::kLines};
-    Series residuals{"", percent(d.slip), res, Style::kLinesPoints};
-    points.palette = line.palette = residuals.palette = colour;
+    Series line{plain(fmt::format("{} (NRMSE {:.2f} %)", c.label, 100.0 * c.fit.nrmse)), sg_pct, fy, Style::kLines};
+    Series residuals{"", percent(d.slip), res, Style::kPoints};
+    Series confidence{"", {}, {}, Style::kBand}, prediction{"", {}, {}, Style::kLightBand};
+    for (std::size_t g = 0; g < sg.size(); ++g) {
+      const std::optional<fit::CurveBand> b = fit::curve_band(c.fit, sg[g]);
+      if (!b) break;
+      for (Series* x : {&confidence, &prediction}) x->x.push_back(sg_pct[g]);
+      confidence.y.push_back(b->confidence[0]);
+      confidence.y_high.push_back(b->confidence[1]);
+      prediction.y.push_back(b->prediction[0]);
+      prediction.y_high.push_back(b->prediction[1]);
+    }
+    for (Series* x : {&points, &line, &residuals, &confidence, &prediction}) x->palette = colour;
+    if (!confidence.x.empty()) {
+      if (!any_band) {
+        prediction.title = "95 % prediction band (light)";
+        confidence.title = "95 % confidence band (dark)";
+      }
+      any_band = true;
+      fits.series.push_back(prediction);
+      fits.series.push_back(confidence);
+    }
     fits.series.push_back(points);
     fits.series.push_back(line);
     resid.series.push_back(residuals);
   }
-  render_stack({fits, resid}, dir / "fits.png");
+  mark_refusal(r, set, fits);
+  render_stack({fits, resid}, dir / "fits", formats);
   write_file_atomically(dir / "fits.csv", fits_csv);
   if (!r.has_family) return;
-  const std::string refused = r.ok ? "" : " (REFUSED: breaks a condition)";
 
-  // family.png: the n curves coloured by k (colour bar), the reference points on the
+  // family: the n curves coloured by k (colour bar), the reference points on the
   // same scale at the index k each curve sits at.
   const int n = r.calibration.n;
-  Figure fam{fmt::format("Family of {} curves q(k) over the reference points, {}{}", n, made_by, refused),
-             "slip (%)", "kappa' [-]"};
+  Figure fam{fmt::format("Family of {} curves q(k) over the reference points, {}{}", n, made_by,
+                         r.ok ? "" : " (REFUSED: breaks a condition)"),
+             axis::kSlip, axis::kKappaPrime};
   fam.cb_lo = 1.0;
   fam.cb_hi = n;
   fam.cb_label = "curve index k";
@@ -456,7 +517,7 @@ void write_calibration_plots(const CalibrationResult& r, const CurveSet& set,
   fam_csv += "\n";
   for (int k = 1; k <= n; ++k) {
     const fit::Params q = r.calibration.params_at(static_cast<double>(k));
-    Series line{k == 1 ? "family, k = 1 ... n" : "", sg_pct, {}, Style::kLines};
+    Series line{k == 1 ? "family, k = 1 … n" : "", sg_pct, {}, Style::kLines};
     for (double s : sg) line.y.push_back(runtime::kappa_prime(q, s));
     line.palette = k;
     fam.series.push_back(line);
@@ -464,27 +525,34 @@ void write_calibration_plots(const CalibrationResult& r, const CurveSet& set,
     for (int i = 0; i < kP; ++i) fam_csv += fmt::format(",{}", q[i]);
     fam_csv += "\n";
   }
-  for (const CurveResult& c : r.curves) {
+  for (const auto& [cp, colour] : in_file_order) {
+    const CurveResult& c = *cp;
     const ReferenceCurve& d = set.curve(c.label);
-    Series points{fmt::format("{} (at k = {:.1f})", c.label, c.family_index), percent(d.slip), d.kappa_prime,
+    Series points{plain(fmt::format("{} (at k = {:.1f})", c.label, c.family_index)), percent(d.slip), d.kappa_prime,
                   Style::kPoints};
     points.palette = std::clamp(c.family_index, 1.0, static_cast<double>(n));
     fam.series.push_back(points);
   }
-  render(fam, dir / "family.png");
+  render(fam, dir / "family", formats);
   write_file_atomically(dir / "family.csv", fam_csv);
 
-  // parameters.png: a 2 x 3 grid, one panel per parameter; the legend once, above.
+  // parameters: a 2 x 3 grid, one panel per parameter; the legend once, above.
   std::vector<Figure> panels;
   std::vector<double> k50;
   for (const CurveResult& c : r.curves) k50.push_back(c.kappa50);
   const std::vector<double> kg = grid(k50.front(), k50.back(), 101);
+  // Round ticks, at most 5 on a panel a third of the image wide: readable however
+  // narrow the range of kappa'(50 %) is.
+  const double k50_lo = std::min(k50.front(), r.kappa50_first), k50_hi = std::max(k50.back(), r.kappa50_last);
+  const double pad = 0.04 * std::max(k50_hi - k50_lo, 1e-6);
+  const std::string k50_axis =
+      fmt::format("set xrange [{}:{}]\n", k50_lo - pad, k50_hi + pad) + ticks("x", k50_lo - pad, k50_hi + pad, 5);
   for (int i = 0; i < kP; ++i) {
-    const char* name = runtime::kParamNames[i];
-    Figure f{fmt::format("{} against kappa'(50 %)", name), "kappa'(50 %) [-]", name};
+    const std::string name = symbol(runtime::kParamNames[i]);
+    Figure f{fmt::format("{} against κ′(50 %)", name), axis::kKappa50, name};
     std::vector<double> qi;
     for (const CurveResult& c : r.curves) qi.push_back(c.fit.params[i]);
-    f.extra = i == 0 ? "set key at screen 0.5,0.995 center top\n" : "set key off\n";
+    f.extra = (i == 0 ? "set key at screen 0.5,0.995 center top\n" : "set key off\n") + k50_axis;
     if (std::all_of(qi.begin(), qi.end(), [&](double v) { return v == qi.front(); })) {
       // A flat line says less than words; gnuplot cannot scale an axis to a constant.
       f.notes.push_back(fmt::format("{} = {:g} on every curve{}", name, qi.front(),
@@ -496,7 +564,7 @@ void write_calibration_plots(const CalibrationResult& r, const CurveSet& set,
       panels.push_back(f);
       continue;
     }
-    Series with_se{"fits, +- 1 standard error", {}, {}, Style::kErrorBars, {}, 1};
+    Series with_se{"fits, ± 1 standard error", {}, {}, Style::kErrorBars, {}, 1};
     Series without_se{"fits without a standard error (at a bound)", {}, {}, Style::kPoints, {}, 4};
     for (std::size_t j = 0; j < r.curves.size(); ++j) {
       const std::optional<double>& se = r.curves[j].fit.std_error[i];
@@ -505,7 +573,7 @@ void write_calibration_plots(const CalibrationResult& r, const CurveSet& set,
       to.y.push_back(qi[j]);
       if (se) to.z.push_back(*se);
     }
-    Series quad{"stage 2: quadratic in kappa'(50 %)", kg, {}, Style::kLines, {}, 2};
+    Series quad{"stage 2: quadratic in κ′(50 %)", kg, {}, Style::kLines, {}, 2};
     for (double x : kg) quad.y.push_back(r.stage2[i].eval(x));
     Series fam_q{"family q(k)", {}, {}, Style::kDashed, {}, 3};
     for (int k = 1; k <= n; ++k) {
@@ -516,7 +584,7 @@ void write_calibration_plots(const CalibrationResult& r, const CurveSet& set,
     f.series = {with_se, without_se, quad, fam_q};
     panels.push_back(f);
   }
-  render_grid(panels, 2, 3, dir / "parameters.png");
+  render_grid(panels, 2, 3, dir / "parameters", formats);
 }
 
 }  // namespace traction::calib

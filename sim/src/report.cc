@@ -263,10 +263,16 @@ std::vector<double> slip_grid(double s1, int n = 101) {
   return s;
 }
 
-std::string soil_change_arrows(const Scenario& sc) {
+// The soil changes as dotted lines; with `labelled`, each soil's name at the top of its span.
+std::string soil_change_arrows(const Scenario& sc, bool labelled = false) {
   std::string extra;
   for (std::size_t i = 1; i < sc.schedule.size(); ++i)
     extra += fmt::format("set arrow from {0},graph 0 to {0},graph 1 nohead dt 3 lc rgb 'gray40'\n", sc.schedule[i].time);
+  if (labelled) {
+    for (const SoilChange& change : sc.schedule)
+      extra += fmt::format("set label \"soil {}\" at {},graph 0.92 left offset 0.5,0 front tc rgb 'gray30'\n",
+                           calib::plain(change.soil), change.time);
+  }
   return extra;
 }
 
@@ -307,13 +313,16 @@ Series named(Series s, std::string title, int c, Style st = Style::kLines) {
 
 using Written = std::vector<std::filesystem::path>;
 
+void add(Written& written, const Written& more) { written.insert(written.end(), more.begin(), more.end()); }
+
 // Whether any soil has the paper's rows as its reference (paper_reference_mismatch).
 bool any_published(const Study& study) {
   return std::any_of(study.soils.begin(), study.soils.end(),
                      [](const SoilReport& r) { return r.no_reference.empty(); });
 }
 
-void plot_soils(const Study& study, const std::filesystem::path& dir, Written& written) {
+void plot_soils(const Study& study, const std::filesystem::path& dir, const calib::ImageFormats& formats,
+                Written& written) {
   const Scenario& sc = study.scenario;
   const double rho_i = sc.supervisor.config.rho_i;
   const std::vector<double> grid = slip_grid(study.calibration.s1);
@@ -321,22 +330,22 @@ void plot_soils(const Study& study, const std::filesystem::path& dir, Written& w
   // Fig. 9: the soils' curves, and the published rows on them.
   Figure kappa_fig{any_published(study) ? "Net traction ratio of the soils (lines) and the published rows (points)"
                                         : "Net traction ratio of the soils (no published reference for this scenario)",
-                   "slip (%)", "kappa [-]"};
-  Figure eta_fig{"Traction efficiency, eq. (6)", "slip (%)", "eta_t [-]"};
+                   calib::axis::kSlip, calib::axis::kKappa};
+  Figure eta_fig{"Traction efficiency, eq. (6)", calib::axis::kSlip, calib::axis::kEtaT};
   int colour = 1;
   for (const SoilReport& r : study.soils) {
     const Soil& soil = sc.soils.at(r.name);
-    Series k{"soil " + r.name, calib::percent(grid), {}, Style::kLines, {}, colour};
-    Series e{"soil " + r.name, calib::percent(grid), {}, Style::kLines, {}, colour};
+    Series k{"soil " + calib::plain(r.name), calib::percent(grid), {}, Style::kLines, {}, colour};
+    Series e{"soil " + calib::plain(r.name), calib::percent(grid), {}, Style::kLines, {}, colour};
     for (double s : grid) {
       k.y.push_back(plant_kappa(sc.plant, soil, s));
       if (sc.plant.traction != TractionModel::kFamily) {
         // The tyre-soil plant's own eta_t, only where the tractor moves the implement.
         if (s == grid.front()) e.x.clear();
         const SteadyState ss = steady_state(sc.plant, soil, s);
-        if (ss.valid) e.x.push_back(100.0 * s), e.y.push_back(ss.eta_t);
+        if (ss.valid) e.x.push_back(100.0 * s), e.y.push_back(100.0 * ss.eta_t);
       } else {
-        e.y.push_back(s > 0.0 ? runtime::traction_efficiency(soil.q, s, soil.rho_e, rho_i) : 0.0);
+        e.y.push_back(s > 0.0 ? 100.0 * runtime::traction_efficiency(soil.q, s, soil.rho_e, rho_i) : 0.0);
       }
     }
     Series kp{"", {}, {}, Style::kPoints, {}, colour}, ep{"", {}, {}, Style::kPoints, {}, colour};
@@ -345,7 +354,7 @@ void plot_soils(const Study& study, const std::filesystem::path& dir, Written& w
       kp.x.push_back(100.0 * pub->slip);
       kp.y.push_back(pub->kappa);
       ep.x.push_back(100.0 * pub->slip);
-      ep.y.push_back(pub->eta_t);
+      ep.y.push_back(100.0 * pub->eta_t);
     }
     kappa_fig.series.push_back(k);
     kappa_fig.series.push_back(kp);
@@ -353,24 +362,25 @@ void plot_soils(const Study& study, const std::filesystem::path& dir, Written& w
     eta_fig.series.push_back(ep);
     ++colour;
   }
-  eta_fig.extra = "set yrange [0:1]\n";
-  calib::render_stack({kappa_fig, eta_fig}, dir / "traction_curves.png");
-  written.push_back(dir / "traction_curves.png");
+  eta_fig.extra = "set yrange [0:100]\n";
+  add(written, calib::render_stack({kappa_fig, eta_fig}, dir / "traction_curves", formats));
 }
 
-void plot_setpoint_vs_sigma(const Study& study, const std::filesystem::path& dir, Written& written) {
+void plot_setpoint_vs_sigma(const Study& study, const std::filesystem::path& dir, const calib::ImageFormats& formats,
+                            Written& written) {
   const Scenario& sc = study.scenario;
   const double rho_i = sc.supervisor.config.rho_i;
   const double s1 = study.calibration.s1;
 
   // Fig. 10: optimal slip against the strategy, on the true curves.
-  Figure sigma_fig{fmt::format("Optimal slip set-point against sigma (true curves); dots: closed loop{} at sigma = {}",
+  Figure sigma_fig{fmt::format("Optimal slip set-point against σ (true curves); dots: closed loop{} at σ = {}",
                                any_published(study) ? ", circles: paper" : "", sc.supervisor.config.sigma),
-                   "sigma [-]", "set-point s* (% slip)"};
+                   calib::axis::kSigma, calib::axis::kSetpoint};
+  sigma_fig.legend_outside = true;
   int colour = 1;
   for (const SoilReport& r : study.soils) {
     const Soil& soil = sc.soils.at(r.name);
-    Series line{"soil " + r.name, {}, {}, Style::kLines, {}, colour};
+    Series line{"soil " + calib::plain(r.name), {}, {}, Style::kLines, {}, colour};
     for (int i = 0; i <= 40; ++i) {
       const double sigma = i / 40.0;
       if (sc.plant.traction != TractionModel::kFamily) {  // the tyre-soil plant's own optimum
@@ -387,67 +397,70 @@ void plot_setpoint_vs_sigma(const Study& study, const std::filesystem::path& dir
       line.y.push_back(100.0 * sp.setpoint);
     }
     sigma_fig.series.push_back(line);
-    sigma_fig.series.push_back({"closed loop " + r.name, {sc.supervisor.config.sigma}, {100.0 * r.optimal.setpoint},
+    sigma_fig.series.push_back({"closed loop " + calib::plain(r.name), {sc.supervisor.config.sigma}, {100.0 * r.optimal.setpoint},
                                 Style::kMarkers, {}, colour});
     if (r.published[1])
-      sigma_fig.series.push_back({"paper " + r.name, {sc.supervisor.config.sigma}, {100.0 * r.published[1]->slip},
+      sigma_fig.series.push_back({"paper " + calib::plain(r.name), {sc.supervisor.config.sigma}, {100.0 * r.published[1]->slip},
                                   Style::kOpenMarkers, {}, colour});
     ++colour;
   }
-  calib::render(sigma_fig, dir / "setpoint_vs_sigma.png");
-  written.push_back(dir / "setpoint_vs_sigma.png");
+  add(written, calib::render(sigma_fig, dir / "setpoint_vs_sigma", formats));
 }
 
-void plot_traces(const Study& study, const std::filesystem::path& dir, Written& written) {
+void plot_traces(const Study& study, const std::filesystem::path& dir, const calib::ImageFormats& formats,
+                 Written& written) {
   const Scenario& sc = study.scenario;
 
   // Figs. 11 and 12: the closed-loop traces.
   const auto column = [&](auto get, bool valid_only = false) { return trace_series(study.run.trace, get, valid_only); };
   const std::string arrows = soil_change_arrows(sc);
-  Figure speed{"Travel speed", "t [s]", "v [m/s]"};
+  Figure speed{"Travel speed (dotted: soil changes)", calib::axis::kTime, calib::axis::kSpeed};
   speed.series = {named(column([](const TraceRow& r) { return r.speed_measured; }), "measured", 2, Style::kDashed),
                   named(column([](const TraceRow& r) { return r.speed; }), "true", 1)};
-  Figure slips{"Slip: set-point, vehicle (true, estimated), rear and front wheels", "t [s]", "slip (%)"};
+  Figure slips{"Slip: set-point, vehicle (true, estimated), rear and front wheels", calib::axis::kTime, calib::axis::kSlip};
   slips.series = {named(column([](const TraceRow& r) { return 100.0 * r.slip[0]; }), "rear left", 3, Style::kDashed),
                   named(column([](const TraceRow& r) { return 100.0 * r.slip[2]; }), "front left", 4, Style::kDashed),
                   named(column([](const TraceRow& r) { return 100.0 * r.estimated_slip; }, true), "estimated", 2),
                   named(column([](const TraceRow& r) { return 100.0 * r.vehicle_slip; }), "vehicle", 1),
                   named(column([](const TraceRow& r) { return 100.0 * r.setpoint; }), "set-point", 7)};
-  Figure torque{"Drive torque per wheel (load transfer: rear above front)", "t [s]", "M_d [N m]"};
+  Figure torque{"Drive torque per wheel (load transfer: rear above front)", calib::axis::kTime, calib::axis::kTorque};
   torque.series = {named(column([](const TraceRow& r) { return 0.5 * (r.torque[0] + r.torque[1]); }), "rear", 1),
                    named(column([](const TraceRow& r) { return 0.5 * (r.torque[2] + r.torque[3]); }), "front", 2)};
   for (Figure* f : {&speed, &slips, &torque}) f->extra = arrows;
+  speed.extra = soil_change_arrows(sc, true);
+  for (Figure* f : {&speed, &slips, &torque}) f->legend_outside = true;
   if (const std::string spans = power_limited_spans(study.run.trace); !spans.empty()) {
     slips.title += "; shaded: at the drive train's power limit";
     slips.extra += spans;
   }
-  calib::render_stack({speed, slips, torque}, dir / "closed_loop.png");
-  written.push_back(dir / "closed_loop.png");
+  add(written, calib::render_stack({speed, slips, torque}, dir / "closed_loop", formats));
 
-  Figure rho{"External rolling resistance: estimated and true", "t [s]", "rho_e [-]"};
+  Figure rho{"External rolling resistance: estimated and true (dotted: soil changes)", calib::axis::kTime,
+             calib::axis::kRhoE};
   rho.series = {named(column([](const TraceRow& r) { return r.rho_e_estimated; }, true), "estimated", 2),
                 named(column([](const TraceRow& r) { return r.rho_e; }), "true", 1)};
-  Figure kap{"Net traction ratio: estimated and true", "t [s]", "kappa [-]"};
+  Figure kap{"Net traction ratio: estimated and true", calib::axis::kTime, calib::axis::kKappa};
   kap.series = {named(column([](const TraceRow& r) { return r.kappa_estimated; }, true), "estimated", 2),
                 named(column([](const TraceRow& r) { return r.kappa; }), "true", 1)};
-  rho.extra = arrows;
+  rho.extra = soil_change_arrows(sc, true);
   kap.extra = arrows;
-  calib::render_stack({rho, kap}, dir / "estimates.png");
-  written.push_back(dir / "estimates.png");
+  rho.legend_outside = kap.legend_outside = true;
+  add(written, calib::render_stack({rho, kap}, dir / "estimates", formats));
 }
 
-void plot_believed_curves(const Study& study, const std::filesystem::path& dir, Written& written) {
+void plot_believed_curves(const Study& study, const std::filesystem::path& dir, const calib::ImageFormats& formats,
+                          Written& written) {
   const Scenario& sc = study.scenario;
   const std::vector<double> grid = slip_grid(study.calibration.s1);
 
   // Fig. 13: what the supervisor believes at the end of each phase against the truth.
-  Figure curves{"kappa-curves: believed by the supervisor at the end of each phase (dashed) and true", "slip (%)",
-                "kappa [-]"};
+  Figure curves{"κ-curves: believed by the supervisor at the end of each phase (dashed) and true", calib::axis::kSlip,
+                calib::axis::kKappa};
   int colour = 1;
   for (const PhaseResult& ph : study.run.phases) {
     const Soil& soil = sc.soils.at(ph.soil);
-    Series truth{"true " + ph.soil, calib::percent(grid), {}, Style::kLines, {}, colour};
-    Series believed{fmt::format("believed {} (NRMSE {:.2f} %)", ph.soil, 100.0 * ph.nrmse_kappa), {}, {},
+    Series truth{"true " + calib::plain(ph.soil), calib::percent(grid), {}, Style::kLines, {}, colour};
+    Series believed{fmt::format("believed {} (NRMSE {:.2f} %)", calib::plain(ph.soil), 100.0 * ph.nrmse_kappa), {}, {},
                     Style::kDashed, {}, colour};
     for (double s : grid) {
       truth.y.push_back(plant_kappa(sc.plant, soil, s));
@@ -460,28 +473,28 @@ void plot_believed_curves(const Study& study, const std::filesystem::path& dir, 
     curves.series.push_back(believed);
     ++colour;
   }
-  calib::render(curves, dir / "estimated_curves.png");
-  written.push_back(dir / "estimated_curves.png");
+  add(written, calib::render(curves, dir / "estimated_curves", formats));
 }
 
-void write_plots(const Study& study, const std::filesystem::path& dir, Written& written) {
-  plot_soils(study, dir, written);
-  plot_setpoint_vs_sigma(study, dir, written);
-  plot_traces(study, dir, written);
-  plot_believed_curves(study, dir, written);
+void write_plots(const Study& study, const std::filesystem::path& dir, const calib::ImageFormats& formats,
+                 Written& written) {
+  plot_soils(study, dir, formats, written);
+  plot_setpoint_vs_sigma(study, dir, formats, written);
+  plot_traces(study, dir, formats, written);
+  plot_believed_curves(study, dir, formats, written);
 }
 
 }  // namespace
 
-const std::vector<std::string>& output_files() {
-  static const std::vector<std::string> files = {
-      "trace.csv",         "summary.json",     "traction_curves.png", "traction_curves.gp",
-      "setpoint_vs_sigma.png", "setpoint_vs_sigma.gp", "closed_loop.png",     "closed_loop.gp",
-      "estimates.png",     "estimates.gp",     "estimated_curves.png", "estimated_curves.gp"};
+std::vector<std::string> output_files(const calib::ImageFormats& formats) {
+  std::vector<std::string> files = {"trace.csv", "summary.json"};
+  for (const char* stem : {"traction_curves", "setpoint_vs_sigma", "closed_loop", "estimates", "estimated_curves"})
+    for (std::string& f : calib::figure_files(stem, formats)) files.push_back(std::move(f));
   return files;
 }
 
-std::vector<std::filesystem::path> write_outputs(const Study& study, const std::filesystem::path& dir) {
+std::vector<std::filesystem::path> write_outputs(const Study& study, const std::filesystem::path& dir,
+                                                 const calib::ImageFormats& formats) {
   std::filesystem::create_directories(dir);
   std::vector<std::filesystem::path> written;
   const auto write = [&](const char* name, const std::string& text) {
@@ -490,7 +503,7 @@ std::vector<std::filesystem::path> write_outputs(const Study& study, const std::
   };
   write("trace.csv", trace_csv(study.run));
   write("summary.json", summary_json(study).dump(2) + "\n");
-  write_plots(study, dir, written);
+  write_plots(study, dir, formats, written);
   return written;
 }
 

@@ -187,6 +187,10 @@ struct ModelSelection {
 struct CalibrationResult {
   bool ok = false;          // a valid family was found (calibration holds it)
   std::string refusal;      // why not, in the user's terms, when !ok
+  // The curves a refusal of the data names (a failed fit, a copy, a crossing pair) and
+  // the slips where it found the fault, so that the figures mark them.
+  std::vector<std::string> refused_curves;
+  std::vector<double> refused_at_slips;
   std::vector<MethodAttempt> attempts;
   bool has_family = false;  // calibration holds a family (refused runs: the best one tried, if any)
   std::string input_file;

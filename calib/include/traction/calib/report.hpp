@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "traction/calib/pipeline.hpp"
+#include "traction/calib/plot.hpp"
 
 namespace traction::calib {
 
@@ -45,14 +46,17 @@ inline constexpr double kHighCorrelation = 0.99;
 // exceeds kHighCorrelation in magnitude: the data hardly identify them separately.
 std::vector<std::string> correlation_warnings(const CalibrationResult& r);
 
-// fits.png (points, fitted curves, residuals), family.png (the n-curve family over the
-// reference points), parameters.png (each parameter against kappa'50 with its
-// quadratic), and fits.csv / family.csv with the plotted numbers. Creates `dir`.
-void write_calibration_plots(const CalibrationResult& r, const CurveSet& set,
-                             const std::filesystem::path& dir);
+// fits (points, fitted curves with their 95 % confidence and prediction bands,
+// residuals; a refused run's named curves circled and the slips of the fault marked),
+// family (the n-curve family over the reference points), parameters (each parameter
+// against kappa'50 with its quadratic), one image per format, and fits.csv /
+// family.csv with the plotted numbers. Legends list the curves in the file's order.
+// Creates `dir`.
+void write_calibration_plots(const CalibrationResult& r, const CurveSet& set, const std::filesystem::path& dir,
+                             const ImageFormats& formats = {ImageFormat::kPng});
 
-// The names of every file write_calibration_plots may write in its folder, so that a
-// command checks them all before the work.
-const std::vector<std::string>& calibration_plot_files();
+// The names of every file write_calibration_plots may write in its folder for these
+// formats, so that a command checks them all before the work.
+std::vector<std::string> calibration_plot_files(const ImageFormats& formats = {ImageFormat::kPng});
 
 }  // namespace traction::calib

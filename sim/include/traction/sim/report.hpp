@@ -21,11 +21,12 @@
 //                  balance of the run; identification_comparison [{identification, soil,
 //                  begin, online_nrmse_kappa, setpoint, true_optimum, setpoint_error,
 //                  setpoint_delay_s, replans}] per phase, single point and window.
-//   traction_curves.png     Fig. 9: kappa(s) and eta_t(s) of the soils, published points
-//   setpoint_vs_sigma.png   Fig. 10: optimal slip against sigma per soil
-//   closed_loop.png         Fig. 11: speed, slips and set-point, drive torques
-//   estimates.png           Fig. 12: estimated against true rho_e and kappa
-//   estimated_curves.png    Fig. 13: believed against true kappa curves at phase ends
+//   figures, each as .gp and one image per format (png, svg, pdf):
+//   traction_curves         Fig. 9: kappa(s) and eta_t(s) of the soils, published points
+//   setpoint_vs_sigma       Fig. 10: optimal slip against sigma per soil
+//   closed_loop             Fig. 11: speed, slips and set-point, drive torques; soil changes
+//   estimates               Fig. 12: estimated against true rho_e and kappa
+//   estimated_curves        Fig. 13: believed against true kappa curves at phase ends
 //
 // Example:
 //   traction::sim::Study study = traction::sim::run_study(traction::sim::default_scenario(), table);
@@ -38,6 +39,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "traction/calib/plot.hpp"
 #include "traction/sim/simulation.hpp"
 
 namespace traction::sim {
@@ -49,11 +51,13 @@ std::string summary_table(const Study& study);
 // Single point against window identification, per phase (Study::identification); the
 // end of summary_table.
 std::string identification_table(const Study& study);
-// Writes every file above into dir (created if missing); returns the paths written.
-std::vector<std::filesystem::path> write_outputs(const Study& study, const std::filesystem::path& dir);
+// Writes every file above into dir (created if missing), each figure in every format;
+// returns the paths written.
+std::vector<std::filesystem::path> write_outputs(const Study& study, const std::filesystem::path& dir,
+                                                 const calib::ImageFormats& formats = {calib::ImageFormat::kPng});
 
 // The names of every file write_outputs may write in its folder, so that a command
 // checks them all before the run.
-const std::vector<std::string>& output_files();
+std::vector<std::string> output_files(const calib::ImageFormats& formats = {calib::ImageFormat::kPng});
 
 }  // namespace traction::sim
