@@ -131,11 +131,14 @@ void map_figure(const rt::Family<double>& family, const SetpointPlotsArgs& args,
     }
     calib::Figure map{fmt::format("Set-point over the estimated (s, κ), σ = {}; blank: {} = 0", sigma, calib::plain("UPD_CON")),
                       calib::axis::kSlip, calib::axis::kKappa};
-    map.legend_outside = true;
+    // The legend in the blank corner below curve k = 1 (no answer there), the colour bar
+    // at the right.
+    map.extra = "set key right bottom opaque box samplen 2 spacing 0.9\n";
     map.cb_label = calib::axis::kSetpoint;
     if (lo <= hi) {
-      map.cb_lo = lo;
-      map.cb_hi = hi > lo ? hi : lo + 1e-3;  // a colour bar needs a range
+      // A colour bar needs a range; a constant set-point (all clipped) gets one point.
+      map.cb_lo = hi - lo > 0.01 ? lo : lo - 0.5;
+      map.cb_hi = hi - lo > 0.01 ? hi : hi + 0.5;
       map.series.push_back(image);
     }
     for (double k : {1.0, n}) {
@@ -155,9 +158,9 @@ void map_figure(const rt::Family<double>& family, const SetpointPlotsArgs& args,
     threshold.y = {kappa_lo, kappa_hi};
     threshold.style = calib::Style::kDashed;
     map.series.push_back(threshold);
-    map.extra = fmt::format("set xrange [0:{}]\nset yrange [{}:{}]\n", 100 * s1, kappa_lo, kappa_hi);
+    map.extra += fmt::format("set xrange [0:{}]\nset yrange [{}:{}]\n", 100 * s1, kappa_lo, kappa_hi);
     if (clipped.x.empty()) {
-      map.extra += fmt::format("set label 'no set-point clipped at s_1 = {:g} %' at graph 0.98,0.04 right front\n", 100.0 * s1);
+      map.title += fmt::format("; none clipped at s_1 = {:g} %", 100.0 * s1);
     } else {
       map.series.push_back(clipped);
     }

@@ -392,7 +392,7 @@ std::string symbol(const char* name) { return name[1] ? fmt::format("{}_{}", nam
 
 // The refused curves' points circled and the slips of the fault marked, on a figure
 // whose slip axis is in percent.
-void mark_refusal(const CalibrationResult& r, const CurveSet& set, Figure& fig) {
+void mark_refusal(const CalibrationResult& r, const CurveSet& set, double slip_hi, Figure& fig) {
   if (r.refused_curves.empty()) return;
   Series marked{"", {}, {}, Style::kOpenMarkers, {}, 7};
   std::string names;
@@ -406,10 +406,11 @@ void mark_refusal(const CalibrationResult& r, const CurveSet& set, Figure& fig) 
   }
   marked.title = plain("refusal names " + names);
   fig.series.push_back(marked);
+  // Each label on the side of its line with more room, so that it stays in the plot.
   for (double s : r.refused_at_slips)
     fig.extra += fmt::format("set arrow from {0},graph 0 to {0},graph 1 nohead dt 2 lw 2 lc rgb 'red'\n"
-                             "set label 'fault at s = {1:.1f} %' at {0},graph 0.04 left offset 0.5,0 front tc rgb 'red'\n",
-                             100.0 * s, 100.0 * s);
+                             "set label 'fault at s = {0:.1f} %' at {0},graph 0.04 {1} front tc rgb 'red'\n",
+                             100.0 * s, s < 0.5 * slip_hi ? "left offset 0.5,0" : "right offset -0.5,0");
 }
 
 }  // namespace
@@ -439,8 +440,7 @@ void write_calibration_plots(const CalibrationResult& r, const CurveSet& set, co
 
   // fits: each curve's own fit (stage 1) with its 95 % confidence band (shaded) and
   // prediction band (dashed); residuals below as points. One palette colour per curve.
-  Figure fits{"Reference curves (points), their fits (lines) and 95 % bands, " + made_by + refused, axis::kSlip,
-              axis::kKappaPrime};
+  Figure fits{"Reference points, fits and 95 % bands; " + made_by + refused, axis::kSlip, axis::kKappaPrime};
   Figure resid{"Residuals of the fits", axis::kSlip, "κ′ data − fit [-]"};
   fits.legend_outside = true;
   for (Figure* f : {&fits, &resid}) {
@@ -496,7 +496,7 @@ void write_calibration_plots(const CalibrationResult& r, const CurveSet& set, co
     fits.series.push_back(line);
     resid.series.push_back(residuals);
   }
-  mark_refusal(r, set, fits);
+  mark_refusal(r, set, slip_hi, fits);
   render_stack({fits, resid}, dir / "fits", formats);
   write_file_atomically(dir / "fits.csv", fits_csv);
   if (!r.has_family) return;
