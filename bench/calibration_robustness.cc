@@ -304,7 +304,7 @@ int main(int argc, char** argv) {
   std::vector<calib::Figure> figs(2);
   figs[0] = {"Worst family NRMSE minus worst per-curve optimum, sets that should calibrate",
              "share of sets (sorted)", "gap [pp] (failed sets at 10)"};
-  figs[1] = {"Worst set-point error against the true optimum, sigma = 0, 0.25, 0.5",
+  figs[1] = {"Worst set-point error against the true optimum, σ = 0, 0.25, 0.5",
              "share of sets (sorted)", "|set-point error| [slip pp] (failed sets at 10)"};
   figs[0].extra = "set logscale y\nset yrange [0.001:10]\n";
   figs[1].extra = "set logscale y\nset yrange [0.001:10]\n";
@@ -378,7 +378,7 @@ int main(int argc, char** argv) {
               ssorted.push_back(o.success() && !std::isnan(o.setpoint_pp) ? std::max(o.setpoint_pp, 1e-3) : 10.0);
           std::sort(ssorted.begin(), ssorted.end());
           for (std::size_t j = 0; j < gsorted.size(); ++j) x.push_back((j + 0.5) / gsorted.size());
-          const std::string title = fmt::format("{} / {}", runtime::model_name(kModels[m]), calib::to_string(kMethods[k]));
+          const std::string title = calib::plain(fmt::format("{} / {}", runtime::model_name(kModels[m]), calib::to_string(kMethods[k])));
           figs[0].series.push_back({title, x, gsorted, calib::Style::kLines});
           figs[1].series.push_back({title, x, ssorted, calib::Style::kLines});
         }

@@ -74,14 +74,14 @@ int main(int argc, char** argv) {
   std::fputs(table.c_str(), stdout);
 
   std::vector<calib::Figure> figs(3);
-  figs[0] = {"Set-point - plant's optimum (sigma = 0.25)", "cone index [kPa]", "slip points [%]"};
-  figs[1] = {"Loss in J against the plant's optimum (sigma = 0.25)", "cone index [kPa]", "J loss [%]"};
-  figs[2] = {"Gain in traction power over 10 % slip (sigma = 0.25)", "cone index [kPa]", "P_tr gain [%]"};
+  figs[0] = {"Set-point − plant's optimum (σ = 0.25)", "cone index [kPa]", "slip points [%]"};
+  figs[1] = {"Loss in J against the plant's optimum (σ = 0.25)", "cone index [kPa]", "J loss [%]"};
+  figs[2] = {"Gain in traction power over 10 % slip (σ = 0.25)", "cone index [kPa]", "P_{tr} gain [%]"};
   for (const Cal& cal : cals)
     for (const sim::TractionModel plant : kPlants) {
       calib::Series series[3];
       for (auto& s : series) {
-        s.title = fmt::format("{}, {} calibration", sim::traction_model_name(plant), cal.name);
+        s.title = calib::plain(fmt::format("{}, {} calibration", sim::traction_model_name(plant), cal.name));
         s.style = calib::Style::kLinesPoints;
       }
       for (const sim::StudyRow& r : rows) {

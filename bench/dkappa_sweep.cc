@@ -149,9 +149,9 @@ int main(int argc, char** argv) {
   std::string csv =
       "estimator,schedule,identification,delta_kappa,missed_changes,changes,false_replans,mean_setpoint_error\n";
   std::vector<calib::Figure> figs(3);
-  figs[0] = {"Missed soil changes", "delta kappa [-]", "missed changes"};
-  figs[1] = {"False re-plans", "delta kappa [-]", "false re-plans"};
-  figs[2] = {"Mean |set-point - true optimum| after collection", "delta kappa [-]", "slip points [%]"};
+  figs[0] = {"Missed soil changes", "Δκ [-]", "missed changes"};
+  figs[1] = {"False re-plans", "Δκ [-]", "false re-plans"};
+  figs[2] = {"Mean |set-point − true optimum| after collection", "Δκ [-]", "slip points [%]"};
   std::printf("estimator %s\n%-7s %-13s %s\n", estimator, "", "", "delta kappa: missed / false / mean error (points) ...");
   for (const Schedule& sch : schedules()) {
     for (const runtime::Identification mode : modes) {
@@ -161,7 +161,7 @@ int main(int argc, char** argv) {
       const std::string label = fmt::format("{} {}", sch.name, runtime::identification_name(mode));
       calib::Series series[3];
       for (auto& s : series) {
-        s.title = label;
+        s.title = calib::plain(label);
         s.style = calib::Style::kLinesPoints;
       }
       std::string line = fmt::format("{:<7} {:<13}", sch.name, runtime::identification_name(mode));

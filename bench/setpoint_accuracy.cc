@@ -128,8 +128,8 @@ int main(int argc, char** argv) {
   }
   std::filesystem::create_directories(out);
   calib::write_file_atomically(out / "accuracy.csv", csv);
-  calib::Figure fig{"Set-point error against the true optimum, sigma = 0.25 (held-out Brixius soils)",
-                    "operating slip at the look-up (%)", "set-point - true optimum [slip pp]"};
+  calib::Figure fig{"Set-point error against the true optimum, σ = 0.25 (held-out Brixius soils)",
+                    "operating slip at the look-up [%]", "set-point − true optimum [slip points]"};
   fig.series = series;
   fig.legend_outside = true;
   calib::render(fig, out / "accuracy.png");

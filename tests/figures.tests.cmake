@@ -45,3 +45,7 @@ figure_case(setpoint_plots 0 p "setpoint_vs_sigma=10;setpoint_map=9"
 figure_case(simulate 0 out "traction_curves=12;setpoint_vs_sigma=9;closed_loop=9;estimates=4;estimated_curves=6"
             "closed_loop|>soil I<.*>soil II<.*>soil III<;estimates|>soil II<;traction_curves|η</tspan>"
             simulate --out-dir @WORK@/out -q)
+
+# A format gnuplot is not asked for is a usage error naming the choices.
+cli_case(usage.plot_format 2 "--plot-format: 'jpeg' is not an image format; choose from png, svg, pdf"
+         --curves ${PROJECT_SOURCE_DIR}/data/soils.csv --out @OUT@ --plots @WORK@/p --plot-format png,jpeg)
