@@ -84,7 +84,12 @@ void sigma_figure(const rt::Family<double>& family, const SetpointPlotsArgs& arg
     sp.series.push_back(line);
     eff.series.push_back(line_eff);
   }
-  sp.extra = fmt::format("set yrange [0:{}]", 100.0 * s1 * 1.05);
+  // The search ends at s1: where the curves run flat at its height, the set-point is clipped.
+  sp.extra = fmt::format("set yrange [0:{0}]\n"
+                         "set arrow from graph 0,first {1} to graph 1,first {1} nohead dt 3 lc rgb 'gray40'\n"
+                         "set label 's_1 = {1:g} %: set-points at this line are clipped' at graph 0.02,first {1} "
+                         "offset 0,-0.9 left front\n",
+                         100.0 * s1 * 1.05, 100.0 * s1);
   write_csv(dir / (std::string(kSigmaFigure) + ".csv"), "k,rho_e,rho_i,sigma,status,setpoint,s0,kappa,eta_t", rows);
   calib::render_stack({sp, eff}, dir / kSigmaFigure, formats);
 }
