@@ -148,6 +148,23 @@ bool complete_image(const std::filesystem::path& path, ImageFormat format) {
   return end != std::string::npos && end >= 5 && bytes.compare(end - 5, 6, "</svg>") == 0;
 }
 
+// The same figure gives the same bytes: cairo writes the time of the run as the PDF's
+// /CreationDate (D:YYYYMMDDHHMMSSZ); it is replaced by a fixed date of the same length,
+// so that the cross-reference offsets stay right.
+void undate_pdf(const std::filesystem::path& path) {
+  std::string bytes = read_input_file(path.string(), kMaxInputBytes, Read::kNotAnInput);
+  static const std::string kKey = "/CreationDate (D:";
+  const auto at = bytes.find(kKey);
+  if (at == std::string::npos) return;
+  const auto end = bytes.find(')', at);
+  if (end == std::string::npos || end - (at + kKey.size()) != 15) return;  // not the form cairo writes
+  bytes.replace(at + kKey.size(), 15, "19700101000000Z");
+  std::FILE* f = std::fopen(path.c_str(), "wb");
+  bool ok = f != nullptr && std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size();
+  ok = (f != nullptr && std::fclose(f) == 0) && ok;
+  if (!ok) throw std::runtime_error(path.string() + ": cannot rewrite the PDF's date: " + std::strerror(errno));
+}
+
 // gnuplot runs in a private directory that the run's transaction makes beside the image
 // (OutputSet::stage_produced, mode 0700), on a script with fixed file names, so no user
 // path reaches it, its files are on the image's own file system and a killed run's
@@ -197,6 +214,7 @@ void run(const std::string& script, const std::filesystem::path& out, ImageForma
       throw std::runtime_error(out.string() + ": gnuplot exited 0 but wrote an incomplete image (is the disk of " +
                                dir.parent_path().string() + " full?); nothing was replaced");
     }
+    if (format == ImageFormat::kPdf) undate_pdf(dir / image);
     return dir / image;
   });
 }

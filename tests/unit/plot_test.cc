@@ -55,6 +55,21 @@ TEST(Plot, UserTextIsLiteralAndSymbolsAreSubscripted) {
   fs::remove_all(dir);
 }
 
+TEST(Plot, TheSameFigureGivesTheSameBytesInEveryFormat) {
+  const fs::path dir = fs::temp_directory_path() / ("traction-plot-same-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  Figure fig{"same", axis::kSlip, axis::kKappa};
+  fig.series.push_back({"κ", {0.0, 10.0, 20.0}, {0.0, 0.3, 0.4}, Style::kLines});
+  const ImageFormats all = {ImageFormat::kPng, ImageFormat::kSvg, ImageFormat::kPdf};
+  render(fig, dir / "a", all);
+  ::sleep(1);  // cairo dates a PDF to the second
+  render(fig, dir / "b", all);
+  for (const char* ext : {".png", ".svg", ".pdf"})
+    EXPECT_EQ(read(dir / (std::string("a") + ext)), read(dir / (std::string("b") + ext))) << ext;
+  fs::remove_all(dir);
+}
+
 TEST(Plot, PlainEscapesOnlyMarkup) {
   EXPECT_EQ(plain("Bn=7 (NRMSE 1.38 %)"), "Bn=7 (NRMSE 1.38 %)");
   EXPECT_EQ(plain("a_b"), "a\\_b");
