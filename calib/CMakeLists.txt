@@ -25,6 +25,8 @@ add_library(traction_calib STATIC
   src/calibration_file.cc
   src/delta_method.cc
   src/fit_warnings.cc
+  src/calibration_request.cc
+  src/setpoint_answer.cc
   ${CMAKE_CURRENT_BINARY_DIR}/version.cc)
 add_library(traction::calib ALIAS traction_calib)
 # The version and `git describe`, rewritten at every build when they change.

@@ -437,8 +437,7 @@ int dispatch(int argc, char** argv) {
     std::fprintf(stderr, "calibrate: error: %s\nRun with --help for more information.\n", why.c_str());
     return kUsageError;
   }
-  if (traction::calib::CalibrationOptions check;
-      !traction::cli::apply_fit_controls(cal, check.fit, why) || !traction::cli::apply_starts(cal, check.fit, check.curve_start, why)) {
+  if (traction::calib::CalibrationOptions check; !traction::calib::calibration_options(cal, check, why)) {
     std::fprintf(stderr, "calibrate: error: %s\nRun with --help for more information.\n", why.c_str());
     return kUsageError;
   }

@@ -15,14 +15,19 @@
 
 #include "calibration_source.hpp"
 #include "commands.hpp"
-#include "setpoint_answer.hpp"
 #include "traction/calib/delta_method.hpp"
+#include "traction/calib/setpoint_answer.hpp"
 #include "traction/runtime/family.hpp"
 #include "traction/runtime/lookup.hpp"
 #include "traction/runtime/setpoint.hpp"
 #include "traction/runtime/status.hpp"
 
 namespace traction::cli {
+
+using calib::Answer;
+using calib::answer;
+using calib::lookup_method;
+using calib::search_options;
 
 namespace {
 
@@ -135,30 +140,6 @@ json uncertainty_json(const calib::CalibrationFile& table, const SetpointArgs& a
 }
 
 }  // namespace
-
-runtime::LookupMethod lookup_method(const std::string& name) {
-  return name == "scan" ? runtime::LookupMethod::kScan : runtime::LookupMethod::kNewton;
-}
-
-runtime::SetpointOptions<double> search_options(const std::string& name) {
-  runtime::SetpointOptions<double> opt;
-  opt.method = name == "golden" ? runtime::SearchMethod::kGoldenSection : runtime::SearchMethod::kNewton;
-  return opt;
-}
-
-Answer answer(const runtime::Family<double>& family, double slip, double kappa, double rho_e,
-              double rho_i, double sigma, runtime::LookupMethod lm,
-              const runtime::SetpointOptions<double>& so) {
-  Answer a;
-  a.lookup = runtime::lookup_curve(family, {slip, kappa, rho_e}, lm);
-  a.status = a.lookup.status;
-  if (a.lookup.upd_con()) {
-    a.setpoint = runtime::optimal_setpoint(
-        runtime::SetpointInput<double>{a.lookup.params, rho_e, rho_i, sigma, family.slip_max()}, so);
-    a.status = a.setpoint.status;
-  }
-  return a;
-}
 
 int run_setpoint(const SetpointArgs& args) {
   if (!args.quiet && args.slip > 1.0 && args.slip <= 100.0) {

@@ -16,7 +16,7 @@
 
 #include "calibration_source.hpp"
 #include "commands.hpp"
-#include "setpoint_answer.hpp"
+#include "traction/calib/setpoint_answer.hpp"
 #include "traction/calib/atomic_file.hpp"
 #include "traction/calib/plot.hpp"
 #include "traction/calib/version.hpp"
@@ -105,7 +105,7 @@ void map_figure(const rt::Family<double>& family, const SetpointPlotsArgs& args,
       for (int j = 0; j < nk; ++j) {
         const double s = s1 * i / (ns - 1);
         const double kappa = kappa_lo + (kappa_hi - kappa_lo) * j / (nk - 1);
-        const Answer a = answer(family, s, kappa, args.rho_e, args.rho_i, sigma,
+        const calib::Answer a = calib::answer(family, s, kappa, args.rho_e, args.rho_i, sigma,
                                 rt::LookupMethod::kNewton, so);
         const bool ok = a.status == rt::Status::kOk;
         rows.push_back(fmt::format("{},{},{},{},{},{},{}", sigma, s, kappa, ok ? 1 : 0,

@@ -10,48 +10,31 @@
 #include <string>
 #include <vector>
 
+#include "traction/calib/calibration_request.hpp"
 #include "traction/calib/table_format.hpp"
 #include "traction/fit/curve_fit.hpp"
 
 namespace traction::cli {
 
 // calibrate --curves FILE [--out PATH] [--report PATH] [--plots DIR]
-struct CalibrateArgs {
+// The fitting controls (method, model, --fix, --bounds, --start, ...) are the
+// calibration request's (calib/calibration_request.hpp).
+struct CalibrateArgs : calib::CalibrationRequest {
   std::string curves;
   std::string out = "generated/traction_params.hpp";
   std::string report;  // empty: no JSON report
   std::string plots;   // empty: no plots
-  std::string method = "joint";  // paper | joint
-  std::string model = "two_exponential";  // two_exponential | two_exponential_linear | auto
-  int max_iterations = fit::LeastSquaresOptions{}.max_iterations;  // per Levenberg-Marquardt solve
-  std::string fix;     // --fix c1=0,b1=0
-  std::string bounds;  // --bounds b0=0:100,c0=0:3
-  int starts = 0;      // --starts: random Levenberg-Marquardt starts per curve fit
-  std::uint64_t seed = fit::kDefaultSeed;
   std::string language = "cpp";  // cpp | c: the header's language
   std::string slip_unit;  // --slip-unit percent|fraction; empty: as the header says
   std::string columns;    // --columns curve=Soil,slip=Slip
-  std::vector<std::string> start;  // --start b0=8,c0=0.6 (every curve) or 'LABEL:b0=8' (one)
   bool quiet = false;
 };
 int run_calibrate(const CalibrateArgs& args);
-
-// Applies --start: values for every curve to fit.user_start, those of one curve
-// ('LABEL:NAME=VALUE,...') to `per_curve`; false with the reason on a bad item.
-bool apply_starts(const CalibrateArgs& args, fit::CurveFitOptions& options,
-                  std::map<std::string, std::array<std::optional<double>, runtime::kParamCount>>& per_curve,
-                  std::string& error);
 
 // --slip-unit and --columns of a command that reads a table (calibrate, field); false
 // with the reason, naming the option.
 bool table_options(const std::string& slip_unit, const std::string& columns, calib::TableOptions& options,
                    std::string& error);
-
-// Applies --fix (NAME=VALUE,...) and --bounds (NAME=LO:HI,..., HI may be inf) to the
-// curve fits' options; false with the reason, naming the option, on an unknown name, a
-// value that is not a number, a parameter the model does not have (d with
-// two_exponential), or options that CurveFitOptions::IsValid refuses.
-bool apply_fit_controls(const CalibrateArgs& args, fit::CurveFitOptions& options, std::string& error);
 
 // calibrate reference --bn 7,10,... [--points 50]
 struct ReferenceArgs {

@@ -1,0 +1,134 @@
+"""traction: the optimal traction control toolchain from Python.
+
+The same C++ libraries as the ``calibrate`` tool, so every number is the tool's:
+
+    import traction
+    cal = traction.calibrate(df)            # DataFrame curve, slip, kappa_prime[, weight]
+    cal.write_header("traction_params.hpp") # the bytes `calibrate --curves` writes
+    sp = cal.setpoint(slip, kappa, rho_e)   # numpy arrays, broadcast; GIL released
+
+Errors are ``traction.Error`` (a ``ValueError``) with the tool's messages, naming the
+array and index (or the DataFrame row) where arrays were given.
+"""
+
+import os as _os
+
+import numpy as _np
+
+from ._traction import Calibration, Error, __version__, git_describe  # noqa: F401
+from . import _traction
+
+__all__ = ["Calibration", "Error", "calibrate", "load_calibration", "reference_curves", "__version__"]
+
+
+def _items(name, params):
+    """'NAME=VALUE,...' of a mapping, as the tool's --fix/--start take it."""
+    if params is None:
+        return ""
+    if isinstance(params, str):
+        return params
+    return ",".join(f"{k}={float(v)!r}" for k, v in params.items())
+
+
+def _bounds(bounds):
+    if bounds is None:
+        return ""
+    if isinstance(bounds, str):
+        return bounds
+    return ",".join(f"{k}={float(lo)!r}:{'inf' if hi is None or _np.isposinf(hi) else repr(float(hi))}"
+                    for k, (lo, hi) in bounds.items())
+
+
+def _curve_items(curves):
+    """(label, slip, kappa_prime, weight or None, DataFrame rows or None) per curve, in
+    order of first appearance."""
+    if hasattr(curves, "groupby") and hasattr(curves, "columns"):  # a pandas DataFrame
+        missing = [c for c in ("curve", "slip", "kappa_prime") if c not in curves.columns]
+        if missing:
+            raise Error(f"DataFrame: missing column(s) {', '.join(missing)}; expected curve, slip, kappa_prime[, weight]")
+        extra = [c for c in curves.columns if c not in ("curve", "slip", "kappa_prime", "weight")]
+        if extra:
+            raise Error(f"DataFrame: unknown column(s) {', '.join(map(str, extra))}; expected curve, slip, kappa_prime[, weight]")
+        labels = curves["curve"].to_numpy()
+        positions = _np.arange(len(curves), dtype=_np.int64)
+        out = []
+        seen = {}
+        for i, label in enumerate(labels):
+            if not isinstance(label, str):
+                raise Error(f"row {i}: curve label {label!r} is not a string")
+            seen.setdefault(label, []).append(i)
+        for label, rows in seen.items():
+            rows = _np.asarray(rows, dtype=_np.int64)
+            w = curves["weight"].to_numpy()[rows] if "weight" in curves.columns else None
+            out.append((label, curves["slip"].to_numpy()[rows], curves["kappa_prime"].to_numpy()[rows], w,
+                        positions[rows].tolist()))
+        return out
+    out = []
+    for label, value in curves.items():
+        if not isinstance(label, str):
+            raise Error(f"curves: label {label!r} is not a string")
+        value = tuple(value)
+        if len(value) not in (2, 3):
+            raise Error(f"curves['{label}']: expected (slip, kappa_prime) or (slip, kappa_prime, weight)")
+        out.append((label, value[0], value[1], value[2] if len(value) == 3 else None, None))
+    return out
+
+
+def calibrate(curves, *, method="joint", model="two_exponential", fix=None, bounds=None, starts=0,
+              seed=_traction.default_seed, start=None, max_iterations=_traction.default_max_iterations,
+              name="curves.csv"):
+    """Calibrate reference curves into a family, as ``calibrate --curves`` does.
+
+    curves: a mapping label -> (slip, kappa_prime[, weight]) of arrays, a pandas
+        DataFrame with columns curve, slip, kappa_prime[, weight], or the path of a
+        curves file (read exactly as the tool reads it).
+    method: "joint" or "paper"; model: "two_exponential", "two_exponential_linear" or
+        "auto"; fix: {"c1": 0, "b1": 0}; bounds: {"b0": (0, 100)} (upper None or inf:
+        unbounded); starts, seed: random starts per curve fit; start: {"b0": 8} for
+        every curve or a list of the tool's --start texts ("Bn=7:b0=9");
+        max_iterations: per Levenberg-Marquardt solve.
+    name: the input's file name the header records (arrays and DataFrames only): the
+        header equals ``calibrate --curves NAME`` of a file holding ``input_csv``.
+
+    Returns a Calibration; a refused run has ok False and the reason in refusal (its
+    report still says every family tried). Raises Error on bad input.
+    """
+    starts_list = [] if start is None else ([start] if isinstance(start, str) else
+                                            list(start) if isinstance(start, (list, tuple)) else [_items("start", start)])
+    req = _traction._request(method, model, _items("fix", fix), _bounds(bounds), int(starts), int(seed),
+                             starts_list, int(max_iterations))
+    if isinstance(curves, (str, _os.PathLike)):
+        return _traction._calibrate_file(_os.fspath(curves), req)
+    return _traction._calibrate_arrays(_curve_items(curves), name, req)
+
+
+def load_calibration(path):
+    """A report of ``calibrate --report`` or a generated header, read as
+    ``--calibration`` reads it; raises Error naming the file and line."""
+    return _traction.load_calibration(_os.fspath(path))
+
+
+def reference_curves(bn=(7, 10, 15, 20, 30, 45, 80), points=50):
+    """Brixius (1987) reference curves as ``calibrate reference --bn ... --points N``
+    writes them: a pandas DataFrame (curve, slip, kappa_prime) when pandas is installed,
+    else a dict label -> (slip, kappa_prime)."""
+    import csv
+    import io
+    text = _traction._reference_csv([float(b) for b in bn], int(points))
+    rows = [r for r in csv.reader(io.StringIO(text)) if r and not r[0].startswith("#")][1:]
+    try:
+        import pandas as pd
+    except ImportError:
+        out = {}
+        for label, s, k in rows:
+            out.setdefault(label, ([], []))
+            out[label][0].append(float(s))
+            out[label][1].append(float(k))
+        return {k: (_np.asarray(s), _np.asarray(v)) for k, (s, v) in out.items()}
+    return pd.DataFrame({"curve": [r[0] for r in rows], "slip": [float(r[1]) for r in rows],
+                         "kappa_prime": [float(r[2]) for r in rows]})
+
+
+def _reference_csv(bn=(7, 10, 15, 20, 30, 45, 80), points=50):
+    """The text of ``calibrate reference`` (for the tests)."""
+    return _traction._reference_csv([float(b) for b in bn], int(points))
