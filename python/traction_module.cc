@@ -25,12 +25,23 @@
 #include "traction/calib/pipeline.hpp"
 #include "traction/calib/setpoint_answer.hpp"
 #include "traction/calib/version.hpp"
+#include "traction/fit/field_fit.hpp"
+#include "traction/runtime/setpoint.hpp"
+#include "traction/sim/report.hpp"
+#include "traction/sim/scenario.hpp"
+#include "traction/sim/simulation.hpp"
 #include "traction/runtime/family.hpp"
 #include "traction/runtime/status.hpp"
 
 namespace py = pybind11;
 namespace rt = traction::runtime;
 namespace calib = traction::calib;
+namespace fit = traction::fit;
+namespace sim = traction::sim;
+
+namespace traction::cli {
+const char* builtin_table_text();  // builtin_table.cc, written by cmake/embed_text.cmake
+}  // namespace traction::cli
 
 namespace {
 
@@ -429,6 +440,103 @@ py::dict setpoint(const Calibration& cal, const py::object& slip, const py::obje
                   : run_points<double>(cal.family64(), b, true, lm, search);
 }
 
+// The table this build's firmware compiles in (generated/traction_params.hpp), read as
+// the tool reads its built-in table.
+calib::CalibrationFile builtin_table() {
+  return calib::parse_calibration(traction::cli::builtin_table_text(), "the built-in table (traction_params.hpp of this build)");
+}
+
+py::object optional_number(const std::optional<double>& v) { return v ? py::object(py::float_(*v)) : py::object(py::none()); }
+
+// fit::fit_field, the fit of `calibrate field`, of arrays, with the set-points of the
+// fitted curve for each strategy up to the family's s1.
+py::dict fit_field(const py::object& slip_in, const py::object& kappa_in, const py::object& weight_in,
+                   const std::string& mode, const Calibration* cal, const std::string& loss, double loss_scale,
+                   const std::vector<double>& sigmas, double rho_i) {
+  const std::vector<double> slip = real_vector(slip_in, "slip");
+  const std::vector<double> kappa = real_vector(kappa_in, "kappa");
+  const std::vector<double> weight = weight_in.is_none() ? std::vector<double>{} : real_vector(weight_in, "weight");
+  if (kappa.size() != slip.size() || (!weight.empty() && weight.size() != slip.size()))
+    fail(fmt::format("slip has {} values, kappa {}{}", slip.size(), kappa.size(),
+                     weight.empty() ? "" : fmt::format(", weight {}", weight.size())));
+  for (const auto& [name, v] : {std::pair<const char*, const std::vector<double>*>{"slip", &slip}, {"kappa", &kappa}, {"weight", &weight}})
+    for (std::size_t j = 0; j < v->size(); ++j)
+      if (!std::isfinite((*v)[j])) fail(fmt::format("{}[{}] is {}: every value must be a finite number", name, j, (*v)[j]));
+  if (mode != "free" && mode != "family") fail(fmt::format("mode '{}': expected free or family", mode));
+  if (loss != "none" && loss != "huber" && loss != "cauchy") fail(fmt::format("loss '{}': expected none, huber or cauchy", loss));
+  fit::FieldFitOptions opt;
+  opt.mode = mode == "family" ? fit::FieldMode::kFamily : fit::FieldMode::kFree;
+  opt.loss = loss == "huber" ? fit::Loss::kHuber : loss == "cauchy" ? fit::Loss::kCauchy : fit::Loss::kSquared;
+  opt.loss_scale = loss_scale;
+  opt.family = cal ? cal->file().calibration : builtin_table().calibration;
+  fit::FieldFitSummary f;
+  {
+    py::gil_scoped_release release;
+    f = fit::fit_field(slip, kappa, weight, opt);
+  }
+  if (f.termination == fit::Termination::kInvalidInput) fail(f.message);
+  if (!f.usable())
+    fail(fmt::format("{}: {}", f.termination == fit::Termination::kImplausible ? "the fit is no traction curve" : "the fit failed",
+                     f.message));
+  py::dict out;
+  py::dict params, se;
+  for (int i = 0; i < rt::kParamCount; ++i) {
+    params[rt::kParamNames[i]] = f.params[i];
+    se[rt::kParamNames[i]] = optional_number(f.params_std_error[i]);
+  }
+  py::dict at_bound;
+  for (std::size_t i = 0; i < f.names.size(); ++i) {
+    se[py::str(f.names[i])] = optional_number(f.std_error[i]);
+    at_bound[py::str(f.names[i])] = static_cast<bool>(f.at_bound[i]);
+  }
+  out["mode"] = fit::to_string(f.mode);
+  out["params"] = params;
+  out["rho_e"] = f.rho_e;
+  if (f.mode == fit::FieldMode::kFamily) out["curve_index"] = f.curve_index;
+  out["std_error"] = se;
+  out["fitted"] = f.names;
+  out["at_bound"] = at_bound;
+  out["covariance"] = f.covariance_available ? py::object(py::cast(f.covariance)) : py::object(py::none());
+  out["correlation"] = f.covariance_available ? py::object(py::cast(f.correlation)) : py::object(py::none());
+  out["covariance_message"] = f.covariance_message;
+  out["limited"] = f.limited;
+  out["warnings"] = f.warnings;
+  out["n_points"] = f.num_points;
+  out["rmse"] = f.rmse;
+  out["nrmse"] = f.nrmse;
+  out["termination"] = fit::to_string(f.termination);
+  out["message"] = f.message;
+  out["iterations"] = f.iterations;
+  out["final_cost"] = f.final_cost;
+  py::list rows;
+  for (double sigma : sigmas) {
+    const rt::SetpointResult<double> r =
+        rt::optimal_setpoint(rt::SetpointInput<double>{f.params, f.rho_e, rho_i, sigma, opt.family.s1});
+    const bool ok = r.status == rt::Status::kOk;
+    py::dict row;
+    row["sigma"] = sigma;
+    row["setpoint"] = ok ? py::object(py::float_(r.setpoint)) : py::object(py::none());
+    row["kappa"] = ok ? py::object(py::float_(r.kappa)) : py::object(py::none());
+    row["eta_t"] = ok ? py::object(py::float_(r.efficiency)) : py::object(py::none());
+    row["status"] = rt::status_name(r.status);
+    rows.append(row);
+  }
+  out["rho_i"] = rho_i;
+  out["slip_max"] = opt.family.s1;
+  out["setpoints"] = rows;
+  return out;
+}
+
+// sim::run_study of a scenario (JSON text; empty: the built-in paper scenario) with the
+// firmware's table `cal` (None: the built-in one): (summary.json's text, trace.csv's text).
+std::pair<std::string, std::string> simulate(const std::string& scenario_text, const Calibration* cal) {
+  const sim::Scenario sc = scenario_text.empty() ? sim::default_scenario() : sim::parse_scenario(scenario_text, "scenario");
+  const rt::Calibration<double> table = cal ? cal->file().calibration : builtin_table().calibration;
+  py::gil_scoped_release release;
+  const sim::Study study = sim::run_study(sc, table);
+  return {sim::summary_json(study).dump(2) + "\n", sim::trace_csv(study.run)};
+}
+
 }  // namespace
 
 PYBIND11_MODULE(_traction, m) {
@@ -497,6 +605,11 @@ PYBIND11_MODULE(_traction, m) {
   m.def("load_calibration", [](const std::string& path) { return Calibration::from_file(calib::read_calibration_file(path)); },
         py::arg("path"), "A report or generated header, read as --calibration reads it.");
   m.def("_reference_csv", &calib::brixius_reference_csv);
+  m.def("_fit_field", &fit_field);
+  m.def("_simulate", &simulate);
+  m.def("_default_scenario", [] { return sim::default_scenario_text(); });
+  m.def("builtin_calibration", [] { return Calibration::from_file(builtin_table()); },
+        "The table this build compiles in (generated/traction_params.hpp), the tool's built-in table.");
   m.attr("default_seed") = traction::fit::kDefaultSeed;
   m.attr("default_max_iterations") = traction::fit::LeastSquaresOptions{}.max_iterations;
 }

@@ -15,10 +15,11 @@ import os as _os
 
 import numpy as _np
 
-from ._traction import Calibration, Error, __version__, git_describe  # noqa: F401
+from ._traction import Calibration, Error, __version__, builtin_calibration, git_describe  # noqa: F401
 from . import _traction
 
-__all__ = ["Calibration", "Error", "calibrate", "load_calibration", "reference_curves", "__version__"]
+__all__ = ["Calibration", "Error", "builtin_calibration", "calibrate", "default_scenario", "fit_field", "load_calibration",
+           "reference_curves", "simulate", "__version__"]
 
 
 def _items(name, params):
@@ -132,3 +133,40 @@ def reference_curves(bn=(7, 10, 15, 20, 30, 45, 80), points=50):
 def _reference_csv(bn=(7, 10, 15, 20, 30, 45, 80), points=50):
     """The text of ``calibrate reference`` (for the tests)."""
     return _traction._reference_csv([float(b) for b in bn], int(points))
+
+
+def fit_field(slip, kappa, *, weight=None, mode="free", calibration=None, loss=None, loss_scale=0.01,
+              sigma=(0.0, 0.25, 0.5, 0.75, 1.0), rho_i=0.04):
+    """Fit measured operating points (slip, biased kappa) with the two-exponential
+    curve, as ``calibrate field --data POINTS`` does: mode "free" (c0, b0, c1, b1,
+    rho_e) or "family" (k, rho_e in `calibration`, default the built-in table); loss
+    None, "huber" or "cauchy" with loss_scale. Returns a dict with params, rho_e,
+    std_error, covariance, correlation, warnings, rmse, nrmse and the set-points of the
+    fitted curve for each sigma (up to the family's s1). Raises Error on bad arrays
+    (naming the array and index) and on a fit that fails or is no traction curve."""
+    return _traction._fit_field(slip, kappa, weight, mode, calibration, "none" if loss is None else loss,
+                                float(loss_scale), [float(s) for s in sigma], float(rho_i))
+
+
+def default_scenario():
+    """The built-in scenario of ``calibrate simulate`` (the paper's study) as a dict."""
+    import json
+    return json.loads(_traction._default_scenario())
+
+
+def simulate(scenario=None, *, calibration=None, trace="dataframe"):
+    """The closed-loop simulation of ``calibrate simulate``: scenario a dict (keys as in
+    ``calibrate simulate --print-scenario``) or None for the built-in one; calibration
+    the firmware's table (default the built-in one). Returns (summary dict as
+    summary.json, trace as a pandas DataFrame, or a dict of arrays with
+    trace="arrays")."""
+    import io
+    import json
+    text = "" if scenario is None else json.dumps(scenario)
+    summary, csv = _traction._simulate(text, calibration)
+    lines = [l for l in csv.splitlines() if not l.startswith("#")]
+    if trace == "dataframe":
+        import pandas as pd
+        return json.loads(summary), pd.read_csv(io.StringIO("\n".join(lines)), float_precision="round_trip")
+    data = _np.genfromtxt(io.StringIO("\n".join(lines)), delimiter=",", names=True, dtype=None, encoding="utf-8")
+    return json.loads(summary), {n: _np.asarray(data[n]) for n in data.dtype.names}
