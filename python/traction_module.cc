@@ -344,17 +344,6 @@ Broadcast broadcast(const std::vector<std::pair<const char*, py::object>>& args)
   return b;
 }
 
-// Status codes as arrays of names and of messages (numpy takes them by code).
-py::object status_texts(const py::array& codes, bool messages) {
-  py::list names;
-  for (int s = 0; s < rt::kStatusCount; ++s) {
-    const auto st = static_cast<rt::Status>(s);
-    names.append(messages ? rt::status_message(st) : rt::status_name(st));
-  }
-  py::module_ np = py::module_::import("numpy");
-  return np.attr("asarray")(names).attr("__getitem__")(codes.attr("ravel")()).attr("reshape")(codes.attr("shape"));
-}
-
 template <typename T>
 py::dict run_points(const rt::Family<T>& family, const Broadcast& b, bool with_setpoint,
                     rt::LookupMethod lm, const std::string& search) {
@@ -398,9 +387,7 @@ py::dict run_points(const rt::Family<T>& family, const Broadcast& b, bool with_s
   }
   py::dict out;
   out["upd_con"] = py::array(status.attr("__eq__")(0));
-  out["status"] = status_texts(status, false);
-  out["reason"] = status_texts(status, true);
-  out["status_code"] = status;
+  out["status_code"] = status;  // status and reason by code in traction/__init__.py
   out["index"] = index;
   out["params"] = params;
   if (with_setpoint) {
@@ -605,6 +592,13 @@ PYBIND11_MODULE(_traction, m) {
   m.def("load_calibration", [](const std::string& path) { return Calibration::from_file(calib::read_calibration_file(path)); },
         py::arg("path"), "A report or generated header, read as --calibration reads it.");
   m.def("_reference_csv", &calib::brixius_reference_csv);
+  py::list names, reasons;
+  for (int c = 0; c < rt::kStatusCount; ++c) {
+    names.append(rt::status_name(static_cast<rt::Status>(c)));
+    reasons.append(rt::status_message(static_cast<rt::Status>(c)));
+  }
+  m.attr("_status_names") = names;
+  m.attr("_status_reasons") = reasons;
   m.def("_fit_field", &fit_field);
   m.def("_simulate", &simulate);
   m.def("_default_scenario", [] { return sim::default_scenario_text(); });

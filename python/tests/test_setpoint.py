@@ -119,25 +119,24 @@ def test_the_gil_is_released_in_the_loop(cal):
     s = np.full(n, 0.12)
     k = np.full(n, 0.30)
 
-    def spin(stop):
-        count = 0
+    def longest_pause(stop):
+        """The longest time this thread could not run while `stop` was false."""
+        last, pause = time.perf_counter(), 0.0
         while not stop():
-            count += 1
-        return count
+            now = time.perf_counter()
+            pause, last = max(pause, now - last), now
+        return pause
 
-    t0 = time.perf_counter()
-    alone = spin(lambda: time.perf_counter() - t0 > 0.2)
-    rate_alone = alone / 0.2
     done = threading.Event()
     worker = threading.Thread(target=lambda: (cal.setpoint(s, k, 0.05), done.set()))
     t1 = time.perf_counter()
     worker.start()
-    during = spin(done.is_set)
+    pause = longest_pause(done.is_set)
     took = time.perf_counter() - t1
     worker.join()
-    # A call that held the GIL would stop this thread for the whole loop; released,
-    # this thread runs beside it (at least a quarter of its rate alone, on any load).
-    assert during / took > 0.25 * rate_alone, (during, took, rate_alone)
+    # A call that held the GIL would stop this thread for the whole loop, most of the
+    # call; released, this thread runs beside it, paused only by the scheduler.
+    assert pause < 0.25 * took, (pause, took)
     # A pool of set-point calls runs them concurrently (overlapping in time) and gives
     # the serial answers.
     spans = []

@@ -22,6 +22,38 @@ __all__ = ["Calibration", "Error", "builtin_calibration", "calibrate", "default_
            "reference_curves", "simulate", "__version__"]
 
 
+_STATUS = _np.asarray(_traction._status_names, dtype=object)
+_REASON = _np.asarray(_traction._status_reasons, dtype=object)
+
+
+class Points(dict):
+    """The answers of Calibration.lookup and .setpoint: arrays by key. "status" and
+    "reason" (the runtime's status names and messages, object arrays) are made from
+    "status_code" when first read: text for a million points costs more than the
+    look-ups."""
+
+    def __missing__(self, key):
+        if key in ("status", "reason"):
+            table = _STATUS if key == "status" else _REASON
+            codes = self["status_code"]
+            value = table[codes.ravel()].reshape(codes.shape)
+            self[key] = value
+            return value
+        raise KeyError(key)
+
+
+def _points(method):
+    def call(self, *args, **kwargs):
+        return Points(method(self, *args, **kwargs))
+
+    call.__name__, call.__doc__ = method.__name__, method.__doc__
+    return call
+
+
+Calibration.lookup = _points(Calibration.lookup)
+Calibration.setpoint = _points(Calibration.setpoint)
+
+
 def _items(name, params):
     """'NAME=VALUE,...' of a mapping, as the tool's --fix/--start take it."""
     if params is None:
