@@ -5,8 +5,8 @@
 
 Each ratio is measured in this one run on the same machine: set-points of N operating
 points (default 10^6) against a scipy loop (brentq look-up + bounded minimize_scalar per
-point, timed on --loop points and scaled to N) and a numpy dense grid (vectorised, 1001
-slips); a field fit of N points against scipy.optimize.curve_fit of the same model; the
+point, timed on --loop points and scaled to N) and a numpy dense grid (vectorised: 481
+curve indices, 1001 slips, in chunks of 2000 points); a field fit of N points against scipy.optimize.curve_fit of the same model; the
 paper-method calibration of data/soils.csv against curve_fit per curve + numpy polyfit.
 Each pair also prints how far its answers are apart."""
 
@@ -59,9 +59,9 @@ def scipy_setpoint(rows, n, s1, slip, kappa, rho_e, rho_i, sigma):
     return minimize_scalar(neg_j, bounds=(0.0, s1), method="bounded", options={"xatol": 1e-6}).x
 
 
-def grid_setpoint(rows, n, s1, slip, kappa, rho_e, rho_i, sigma, chunk=20000):
+def grid_setpoint(rows, n, s1, slip, kappa, rho_e, rho_i, sigma, chunk=2000):
     """Look-up on a dense k grid (interpolated) and the set-point on a dense slip grid."""
-    ks = np.linspace(1.0, n, 2001)
+    ks = np.linspace(1.0, n, 481)
     qk = q_of_k(rows, ks)  # (6, K)
     ss = np.linspace(0.0, s1, 1001)
     out = np.empty(slip.size)
@@ -95,7 +95,6 @@ def main():
     # Operating points inside the family.
     slip = rng.uniform(0.05, 0.35, n_pts)
     k_true = rng.uniform(1.5, n - 0.5, n_pts)
-    kappa = np.array([kappa_prime(q_of_k(rows, k), s) for k, s in zip(k_true[:1], slip[:1])])  # warm
     qs = q_of_k(rows, k_true)
     kappa = kappa_prime(qs, slip) - rho_e
     print(f"traction {traction.__version__}; {n_pts} operating points, family of {n} curves")
