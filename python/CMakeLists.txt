@@ -44,6 +44,7 @@ if(TRACTION_BUILD_TESTS)
   foreach(file IN LISTS test_files)
     get_filename_component(stem ${file} NAME_WE)
     file(STRINGS ${file} functions REGEX "^def test_")
+    set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${file})  # the count follows edits
     list(LENGTH functions count)
     add_test(NAME python.${stem}[${count}]
              COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${file}

@@ -2,6 +2,7 @@
 bytes and the same report (but the command that made it), for a file, a DataFrame and a
 mapping of arrays; the fitting controls; refusals; write_header's transaction."""
 
+import io
 import json
 import os
 
@@ -46,9 +47,22 @@ def test_dataframe_of_a_noisy_corpus_equals_cli(tmp_path):
     assert code == 0 and cal.ok
     assert cal.header().encode() == header
     assert without_provenance(cal.report) == without_provenance(report)
+    # The arrays reach the reader exactly (shortest round-trip numbers).
+    back = pd.read_csv(io.StringIO(cal.input_csv), float_precision="round_trip")
+    for label, g in df.groupby("curve", sort=False):
+        b = back[back["curve"] == label]
+        np.testing.assert_array_equal(b["slip"].to_numpy(), g["slip"].to_numpy())
+        np.testing.assert_array_equal(b["kappa_prime"].to_numpy(), g["kappa_prime"].to_numpy())
+        np.testing.assert_array_equal(b["weight"].to_numpy(), g["weight"].to_numpy())
     # The weights were used: the unweighted fit differs.
     plain = traction.calibrate(df.drop(columns="weight"), name="drawbar.csv")
     assert plain.subparameters != cal.subparameters
+
+
+def test_reference_dataframe_is_the_shipped_file(soils_path):
+    cal = traction.calibrate(traction.reference_curves(), name="soils.csv")
+    shipped = "".join(l for l in open(soils_path) if not l.startswith("#"))
+    assert cal.input_csv == shipped
 
 
 def test_mapping_equals_dataframe_and_cli(tmp_path):

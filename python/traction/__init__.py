@@ -162,11 +162,6 @@ def reference_curves(bn=(7, 10, 15, 20, 30, 45, 80), points=50):
                          "kappa_prime": [float(r[2]) for r in rows]})
 
 
-def _reference_csv(bn=(7, 10, 15, 20, 30, 45, 80), points=50):
-    """The text of ``calibrate reference`` (for the tests)."""
-    return _traction._reference_csv([float(b) for b in bn], int(points))
-
-
 def fit_field(slip, kappa, *, weight=None, mode="free", calibration=None, loss=None, loss_scale=0.01,
               sigma=(0.0, 0.25, 0.5, 0.75, 1.0), rho_i=0.04):
     """Fit measured operating points (slip, biased kappa) with the two-exponential
