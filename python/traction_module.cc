@@ -22,6 +22,8 @@
 #include "traction/calib/codegen.hpp"
 #include "traction/calib/curves_csv.hpp"
 #include "traction/calib/errors.hpp"
+#include "traction/calib/field_data.hpp"
+#include "traction/calib/vehicle.hpp"
 #include "traction/calib/pipeline.hpp"
 #include "traction/calib/setpoint_answer.hpp"
 #include "traction/calib/version.hpp"
@@ -514,6 +516,28 @@ py::dict fit_field(const py::object& slip_in, const py::object& kappa_in, const 
   return out;
 }
 
+// The operating points a logged run gives, as `calibrate field --data LOG --vehicle V`
+// reads them (the streaming estimator): slip, kappa, and what was read and skipped.
+py::tuple estimate_points(const std::string& log, const std::string& vehicle, double rho_i, double point_interval) {
+  const rt::EstimatorConfig<double> config = calib::read_vehicle_json(vehicle, rho_i);
+  calib::FieldDataOptions options;
+  options.point_interval = point_interval;
+  calib::FieldData d;
+  {
+    py::gil_scoped_release release;
+    d = calib::read_field_data(log, calib::FieldFormat::kLog, &config, options);
+  }
+  py::dict info;
+  info["rows"] = d.rows;
+  info["sample_time"] = d.sample_time;
+  info["gaps"] = d.gaps;
+  info["estimator_rho_e_mean"] = d.rho_e_mean;
+  info["point_interval"] = point_interval;
+  info["skipped"] = d.skipped;
+  info["ignored_columns"] = d.ignored_columns;
+  return py::make_tuple(py::array(py::cast(d.slip)), py::array(py::cast(d.kappa)), info);
+}
+
 // sim::run_study of a scenario (JSON text; empty: the built-in paper scenario) with the
 // firmware's table `cal` (None: the built-in one): (summary.json's text, trace.csv's text).
 std::pair<std::string, std::string> simulate(const std::string& scenario_text, const Calibration* cal) {
@@ -601,6 +625,7 @@ PYBIND11_MODULE(_traction, m) {
   m.attr("_status_reasons") = reasons;
   m.def("_fit_field", &fit_field);
   m.def("_simulate", &simulate);
+  m.def("_estimate_points", &estimate_points);
   m.def("_default_scenario", [] { return sim::default_scenario_text(); });
   m.def("builtin_calibration", [] { return Calibration::from_file(builtin_table()); },
         "The table this build compiles in (generated/traction_params.hpp), the tool's built-in table.");

@@ -3,13 +3,14 @@ same data: the same numbers, bit for bit."""
 
 import io
 import json
+import os
 
 import numpy as np
 import pandas as pd
 import pytest
 
 import traction
-from conftest import run_cli
+from conftest import SOURCE_DIR, run_cli
 
 
 def drawbar_points(seed, n=80):
@@ -92,3 +93,25 @@ def test_simulate_equals_cli(tmp_path):
     sc["duration"] = 4.0
     with pytest.raises(traction.Error, match="soil_schedule|duration"):
         traction.simulate(dict(sc, soil_schedule=traction.default_scenario()["soil_schedule"]))
+
+
+def test_estimate_from_a_log_equals_cli(tmp_path):
+    field = os.path.join(SOURCE_DIR, "tests", "data", "field")
+    log = pd.read_csv(os.path.join(field, "log.csv"), comment="#", float_precision="round_trip")
+    vehicle = json.load(open(os.path.join(field, "vehicle.json")))
+    got = traction.estimate(log, vehicle)
+    run_cli("field", "--data", os.path.join(field, "log.csv"), "--vehicle", os.path.join(field, "vehicle.json"),
+            "--report", tmp_path / "log.json", "-q")
+    want = json.loads((tmp_path / "log.json").read_text())
+    same_fit(got, want)
+    assert got["data"]["sample_time"] == want["data"]["sample_time"]
+    assert got["data"]["skipped"] == want["skipped"]
+    assert got["points"]["slip"].size == want["n_points"]
+    bad = log.copy()
+    bad.loc[7, "time"] = np.nan
+    with pytest.raises(traction.Error, match=r"^log row 7: "):
+        traction.estimate(bad, vehicle)
+    with pytest.raises(traction.Error, match=r"^log header: header has no column 'draft'"):
+        traction.estimate(log.drop(columns="draft"), vehicle)
+    with pytest.raises(traction.Error, match=r"^vehicle: unknown key 'wheelbase'"):
+        traction.estimate(log, dict(vehicle, wheelbase=2.5))

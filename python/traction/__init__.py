@@ -19,7 +19,7 @@ from ._traction import Calibration, Error, __version__, builtin_calibration, git
 from . import _traction
 
 __all__ = ["Calibration", "Error", "builtin_calibration", "calibrate", "default_scenario", "fit_field", "load_calibration",
-           "reference_curves", "simulate", "__version__"]
+           "reference_curves", "simulate", "estimate", "__version__"]
 
 
 _STATUS = _np.asarray(_traction._status_names, dtype=object)
@@ -197,3 +197,35 @@ def simulate(scenario=None, *, calibration=None, trace="dataframe"):
         return json.loads(summary), pd.read_csv(io.StringIO("\n".join(lines)), float_precision="round_trip")
     data = _np.genfromtxt(io.StringIO("\n".join(lines)), delimiter=",", names=True, dtype=None, encoding="utf-8")
     return json.loads(summary), {n: _np.asarray(data[n]) for n in data.dtype.names}
+
+
+def estimate(log, vehicle, *, rho_i=0.04, point_interval=0.1, **fit):
+    """The traction curve of a logged run, as ``calibrate field --data LOG --vehicle V``:
+    `log` a DataFrame with the log's columns (time, torque_rl, ..., omega_rl, ...,
+    speed, load_fl, load_fr, draft[, draft_vertical, accel_z, pitch]; units in the
+    names as in a log file), `vehicle` a dict of the vehicle file's keys. The
+    estimator runs over the samples, one point is kept per `point_interval` seconds and
+    the points are fitted by fit_field (keywords `fit` passed on: mode, calibration,
+    loss, loss_scale, sigma). Returns fit_field's dict with "points" (slip, kappa
+    arrays) and "data" (rows, sample time, gaps, skipped samples). Errors name
+    "log row N" (the DataFrame's position) or "vehicle"."""
+    import json
+    import re
+    import tempfile
+    with tempfile.TemporaryDirectory(prefix="traction-") as tmp:
+        log_path = _os.path.join(tmp, "log.csv")
+        vehicle_path = _os.path.join(tmp, "vehicle.json")
+        # Created exclusively in a private directory, read by the tool's readers.
+        with open(log_path, "x", encoding="utf-8") as f:
+            log.to_csv(f, index=False, float_format="%.17g")
+        with open(vehicle_path, "x", encoding="utf-8") as f:
+            json.dump(vehicle, f)
+        try:
+            slip, kappa, info = _traction._estimate_points(log_path, vehicle_path, float(rho_i), float(point_interval))
+        except Error as e:
+            text = re.sub(re.escape(log_path) + r":(\d+):", lambda m: "log header:" if m.group(1) == "1" else f"log row {int(m.group(1)) - 2}:", str(e))
+            raise Error(text.replace(log_path, "log").replace(vehicle_path, "vehicle")) from None
+    result = fit_field(slip, kappa, rho_i=rho_i, **fit)
+    result["points"] = {"slip": slip, "kappa": kappa}
+    result["data"] = info
+    return result
