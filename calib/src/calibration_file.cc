@@ -91,6 +91,7 @@ void parse_covariance(JsonReader& r, CalibrationFile& f) {
     c.fail(c.where("binding_conditions"), "must name the conditions a constrained covariance is restricted by");
   const nlohmann::json* names = c.array("variables");
   const nlohmann::json* held = c.array("held");
+  c.array("not_identifiable_alone");  // for the reader of the report, not for the family
   const nlohmann::json* matrix = c.array("matrix");
   if (names == nullptr || held == nullptr || matrix == nullptr)
     c.fail(c.where(names == nullptr ? "variables" : held == nullptr ? "held" : "matrix"), "is missing");
@@ -109,8 +110,7 @@ void parse_covariance(JsonReader& r, CalibrationFile& f) {
     slot.push_back(at);
   }
   SubparameterCovarianceMatrix m;
-  // The whole matrix over the defined variables, B first, for the conditioning below.
-  std::vector<std::size_t> bvars, kvars;
+  std::vector<std::size_t> bvars;
   Eigen::MatrixXd full = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(slot.size()), static_cast<Eigen::Index>(slot.size()));
   for (std::size_t a = 0; a < slot.size(); ++a) {
     const nlohmann::json& row = (*matrix)[a];
@@ -125,34 +125,16 @@ void parse_covariance(JsonReader& r, CalibrationFile& f) {
       if (a == b && x.get<double>() < 0.0) c.fail(c.where("matrix"), fmt::format("[{}][{}] is a negative variance", a, b));
       full(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)) = x.get<double>();
     }
-    if (defined) (slot[a] >= 0 ? bvars : kvars).push_back(a);
+    if (defined && slot[a] >= 0) bvars.push_back(a);
   }
-  // Conditional on the reference curves' indices, C_BB - C_Bk C_kk^-1 C_kB: the look-up
-  // places the operating point on the family itself, so what matters is the family with
-  // its reference curves where the fit put them; the marginal C_BB is dominated by the
-  // trade between an index and B (relabelling the curves along k) and leaves the
-  // families the runtime accepts (docs/calibration.md, "Uncertainty").
-  auto sub = [&](const std::vector<std::size_t>& rows, const std::vector<std::size_t>& cols) {
-    Eigen::MatrixXd out(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(cols.size()));
-    for (std::size_t i = 0; i < rows.size(); ++i)
-      for (std::size_t j = 0; j < cols.size(); ++j)
-        out(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) =
-            full(static_cast<Eigen::Index>(rows[i]), static_cast<Eigen::Index>(cols[j]));
-    return out;
-  };
-  Eigen::MatrixXd cbb = sub(bvars, bvars);
-  if (!kvars.empty()) {
-    const Eigen::LDLT<Eigen::MatrixXd> kk(sub(kvars, kvars));
-    if (kk.info() != Eigen::Success || !kk.isPositive())
-      c.fail(c.where("matrix"), "the block of the curve indices is not positive definite");
-    const Eigen::MatrixXd cbk = sub(bvars, kvars);
-    cbb -= cbk * kk.solve(cbk.transpose());
-    cbb = (0.5 * (cbb + cbb.transpose())).eval();  // symmetric to the last bit, as a covariance is
-  }
-  for (std::size_t i = 0; i < bvars.size(); ++i)
-    for (std::size_t j = 0; j < bvars.size(); ++j)
-      m.matrix[static_cast<std::size_t>(slot[bvars[i]])][static_cast<std::size_t>(slot[bvars[j]])] =
-          cbb(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j));
+  // The marginal block of B: the family does not hold the reference curves' indices,
+  // and calibrate's matrix is scaled along each axis to what the cost allows, so the
+  // trade between an index and B carries only the spread the data leave it
+  // (fit/family_fit.hpp; docs/accuracy.md compares it with refits).
+  for (std::size_t i : bvars)
+    for (std::size_t j : bvars)
+      m.matrix[static_cast<std::size_t>(slot[i])][static_cast<std::size_t>(slot[j])] =
+          full(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j));
   f.covariance = m;
 }
 

@@ -82,6 +82,12 @@ nlohmann::json subparameter_covariance_json(const CalibrationResult& r) {
   }
   j["variables"] = names;
   j["held"] = held;
+  // The subparameters whose standard error is no figure to quote (fit/family_fit.hpp).
+  nlohmann::json alone = nlohmann::json::array();
+  for (int b = 0; b < fit::SubparameterCovariance::kB; ++b)
+    if (!c.held[static_cast<std::size_t>(b)] && !c.first_order[static_cast<std::size_t>(b)])
+      alone.push_back(subparameter_name(b / runtime::kSubparamsPerParam, b % runtime::kSubparamsPerParam));
+  j["not_identifiable_alone"] = alone;
   j["matrix"] = m;
   j["residual_variance"] = c.residual_variance;
   j["dof"] = c.dof;
@@ -335,6 +341,13 @@ std::string calibration_summary(const CalibrationResult& r) {
     s += fmt::format("subparameter covariance: from the joint fit's Jacobian, residual variance {:.3g} on {} degrees of freedom{}\n",
                      r.subparameter_covariance.residual_variance, r.subparameter_covariance.dof,
                      r.subparameter_covariance.message.empty() ? "" : " (" + r.subparameter_covariance.message + ")");
+    std::string alone;
+    for (int b = 0; b < fit::SubparameterCovariance::kB; ++b)
+      if (!r.subparameter_covariance.held[static_cast<std::size_t>(b)] && !r.subparameter_covariance.first_order[static_cast<std::size_t>(b)])
+        alone += (alone.empty() ? "" : ", ") + subparameter_name(b / runtime::kSubparamsPerParam, b % runtime::kSubparamsPerParam);
+    if (!alone.empty())
+      s += "  not identifiable alone (the cost is not quadratic along their axes; their SE is no figure to quote, the "
+           "matrix still carries the family's uncertainty to the set-point): " + alone + "\n";
     // The binding points, largest multiplier first; the report lists them all.
     const auto& binding = r.subparameter_covariance.binding;
     if (!binding.empty())

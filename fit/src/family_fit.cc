@@ -2,8 +2,11 @@
 
 #include <ceres/ceres.h>
 
+#include <Eigen/Dense>
+
 #include <algorithm>
 #include <cmath>
+#include <functional>
 
 #include "parameter_covariance.hpp"
 #include "solver.hpp"
@@ -15,6 +18,8 @@ namespace {
 constexpr int kP = runtime::kParamCount;
 constexpr int kS = runtime::kSubparamsPerParam;
 constexpr std::size_t kDenseCurves = 20;
+constexpr int kSecantBracket = 40;     // halvings or doublings of an axis's step
+constexpr int kSecantBisections = 12;  // then the step to 2^-12 of its bracket
 
 // The points of one curve; parameter blocks are the six rows B_i and the curve's index.
 class FamilyResiduals final : public ceres::SizedCostFunction<ceres::DYNAMIC, kS, kS, kS, kS, kS, kS, 1> {
@@ -99,6 +104,52 @@ class ScalarFamilyResiduals final : public ceres::CostFunction {
   FamilyResiduals inner_;
 };
 
+// c with each principal axis (in units of the standard errors) rescaled to the step at
+// which the cost, averaged over both sides, has risen by one residual variance s2
+// (family_fit.hpp says why). An axis whose cost does not rise by s2 within
+// 2^kSecantBracket linearised steps keeps its linearised variance.
+Eigen::MatrixXd secant_covariance(const Eigen::MatrixXd& c, const std::function<double(const Eigen::VectorXd&)>& sse_at,
+                                  double sse0, double s2) {
+  const Eigen::Index n = c.rows();
+  Eigen::VectorXd se(n);
+  for (Eigen::Index a = 0; a < n; ++a) se(a) = std::sqrt(std::max(c(a, a), 0.0));
+  Eigen::MatrixXd r = Eigen::MatrixXd::Zero(n, n);
+  for (Eigen::Index a = 0; a < n; ++a)
+    for (Eigen::Index b = 0; b < n; ++b)
+      if (se(a) > 0.0 && se(b) > 0.0) r(a, b) = c(a, b) / (se(a) * se(b));
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(r);
+  if (eig.info() != Eigen::Success || !(s2 > 0.0)) return c;
+  const auto rise = [&](Eigen::Index e, double t) {
+    const Eigen::VectorXd d = t * se.cwiseProduct(eig.eigenvectors().col(e));
+    return 0.5 * (sse_at(d) + sse_at(-d)) - sse0;
+  };
+  Eigen::VectorXd t2 = Eigen::VectorXd::Zero(n);
+  for (Eigen::Index e = 0; e < n; ++e) {
+    const double lambda = eig.eigenvalues()(e);
+    if (!(lambda > detail::kMinEigenRatio * eig.eigenvalues()(n - 1))) continue;  // along a binding condition
+    // Bracket the step by halving or doubling the linearised one, then bisect.
+    double lo = std::sqrt(lambda), hi = lo;
+    int steps = 0;
+    if (rise(e, hi) >= s2) {
+      for (lo = hi / 2.0; rise(e, lo) >= s2 && steps < kSecantBracket; ++steps) hi = lo, lo /= 2.0;
+    } else {
+      for (hi = lo * 2.0; !(rise(e, hi) >= s2) && steps < kSecantBracket; ++steps) lo = hi, hi *= 2.0;
+    }
+    if (steps == kSecantBracket) {
+      t2(e) = lambda;
+      continue;
+    }
+    for (int it = 0; it < kSecantBisections; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      (rise(e, mid) >= s2 ? hi : lo) = mid;
+    }
+    const double t = 0.5 * (lo + hi);
+    t2(e) = t * t;
+  }
+  const Eigen::MatrixXd rs = eig.eigenvectors() * t2.asDiagonal() * eig.eigenvectors().transpose();
+  return se.asDiagonal() * rs * se.asDiagonal();
+}
+
 }  // namespace
 
 SubparameterCovariance family_covariance(const std::vector<IndexedCurve>& curves,
@@ -176,12 +227,43 @@ SubparameterCovariance family_covariance(const std::vector<IndexedCurve>& curves
   std::vector<std::size_t> keep;
   for (std::size_t b = 0; b < static_cast<std::size_t>(kB); ++b) keep.push_back(b);
   for (int j : out.free_curves) keep.push_back(static_cast<std::size_t>(kB + j));
-  out.matrix.clear();
-  for (std::size_t a : keep) {
-    std::vector<double> row;
-    row.reserve(keep.size());
-    for (std::size_t b : keep) row.push_back(cov.covariance[a][b]);
-    out.matrix.push_back(std::move(row));
+  const auto nk = static_cast<Eigen::Index>(keep.size());
+  Eigen::MatrixXd c = Eigen::MatrixXd::Zero(nk, nk);
+  for (Eigen::Index a = 0; a < nk; ++a)
+    for (Eigen::Index b = 0; b < nk; ++b) c(a, b) = cov.covariance[keep[static_cast<std::size_t>(a)]][keep[static_cast<std::size_t>(b)]];
+  // The cost at the estimate moved by `delta` over the variables of `keep`.
+  const auto sse_at = [&](const Eigen::VectorXd& delta) {
+    runtime::Calibration<double> moved = cal;
+    std::vector<double> k = index;
+    for (Eigen::Index a = 0; a < nk; ++a) {
+      const std::size_t v = keep[static_cast<std::size_t>(a)];
+      if (v < static_cast<std::size_t>(kB)) moved.sub[v / kS][v % kS] += delta(a);
+      else k[v - kB] += delta(a);
+    }
+    double s = 0.0;
+    for (std::size_t j = 0; j < curves.size(); ++j) {
+      const runtime::CurveParams<double> q = moved.params_at(k[j]);
+      for (std::size_t l = 0; l < curves[j].slip.size(); ++l) {
+        const double e = curves[j].kappa_prime[l] - runtime::kappa_prime(q, curves[j].slip[l]);
+        s += (curves[j].weight.empty() ? 1.0 : curves[j].weight[l]) * e * e;
+      }
+    }
+    return s;
+  };
+  const Eigen::MatrixXd linearised = c;
+  c = secant_covariance(linearised, sse_at, sse_at(Eigen::VectorXd::Zero(nk)), out.residual_variance);
+  out.matrix.assign(keep.size(), std::vector<double>(keep.size(), 0.0));
+  out.linearised = out.matrix;
+  for (Eigen::Index a = 0; a < nk; ++a)
+    for (Eigen::Index b = 0; b < nk; ++b) {
+      out.matrix[static_cast<std::size_t>(a)][static_cast<std::size_t>(b)] = c(a, b);
+      out.linearised[static_cast<std::size_t>(a)][static_cast<std::size_t>(b)] = linearised(a, b);
+    }
+  for (std::size_t b = 0; b < static_cast<std::size_t>(kB); ++b) {
+    const auto a = static_cast<Eigen::Index>(b);
+    const double ratio = linearised(a, a) > 0.0 ? std::sqrt(c(a, a) / linearised(a, a)) : 1.0;
+    out.first_order[b] = !out.held[b] && ratio >= 1.0 / SubparameterCovariance::kFirstOrderFactor &&
+                         ratio <= SubparameterCovariance::kFirstOrderFactor;
   }
   return out;
 }

@@ -212,7 +212,9 @@ std::vector<double> family_indices(const traction::calib::CalibrationResult& r) 
 
 TEST(FamilyCovariance, EqualsCentralDifferenceJacobianOfTheJointFitOnTheShippedCurves) {
   const auto set = traction::calib::read_curves_csv(std::string(TRACTION_SOURCE_DIR) + "/data/soils.csv");
-  const traction::calib::CalibrationResult r = traction::calib::calibrate(set);
+  traction::calib::CalibrationOptions o;
+  o.model = rt::CurveModel::kTwoExponential;
+  const traction::calib::CalibrationResult r = traction::calib::calibrate(set, o);
   const fit::SubparameterCovariance& c = r.subparameter_covariance;
   ASSERT_TRUE(c.available) << c.message;
   EXPECT_FALSE(c.constrained);
@@ -228,7 +230,7 @@ TEST(FamilyCovariance, EqualsCentralDifferenceJacobianOfTheJointFitOnTheShippedC
   const Eigen::MatrixXd ref = (J.transpose() * J).inverse() * (r0.squaredNorm() / (static_cast<double>(r0.size()) - p));
   for (int a = 0; a < p; ++a)
     for (int b = 0; b < p; ++b)
-      EXPECT_NEAR(c.matrix[vars.row(a)][vars.row(b)], ref(a, b), 1e-4 * std::sqrt(ref(a, a) * ref(b, b))) << a << "," << b;
+      EXPECT_NEAR(c.linearised[vars.row(a)][vars.row(b)], ref(a, b), 1e-4 * std::sqrt(ref(a, a) * ref(b, b))) << a << "," << b;
 }
 
 // A known linear condition on the shipped curves' joint fit, b0(k = 10) >= the
@@ -239,7 +241,9 @@ TEST(FamilyCovariance, EqualsCentralDifferenceJacobianOfTheJointFitOnTheShippedC
 // N - p + 1 degrees of freedom) is what family_covariance must give.
 TEST(FamilyCovariance, UnderABindingLinearConditionEqualsTheEliminatedProblemsCovariance) {
   const auto set = traction::calib::read_curves_csv(std::string(TRACTION_SOURCE_DIR) + "/data/soils.csv");
-  const traction::calib::CalibrationResult r = traction::calib::calibrate(set);
+  traction::calib::CalibrationOptions o;
+  o.model = rt::CurveModel::kTwoExponential;
+  const traction::calib::CalibrationResult r = traction::calib::calibrate(set, o);
   const fit::SubparameterCovariance& c = r.subparameter_covariance;
   ASSERT_TRUE(c.available) << c.message;
   const JointVariables vars(c);
@@ -249,7 +253,7 @@ TEST(FamilyCovariance, UnderABindingLinearConditionEqualsTheEliminatedProblemsCo
   const double pw[3] = {1.0, kAt, kAt * kAt};
   double var = 0.0;
   for (int x = 0; x < 3; ++x)
-    for (int y = 0; y < 3; ++y) var += pw[x] * pw[y] * c.matrix[static_cast<std::size_t>(b00 + x)][static_cast<std::size_t>(b00 + y)];
+    for (int y = 0; y < 3; ++y) var += pw[x] * pw[y] * c.linearised[static_cast<std::size_t>(b00 + x)][static_cast<std::size_t>(b00 + y)];
   const double target = r.calibration.params_at(kAt)[rt::kB0] + 3.0 * std::sqrt(var);
   // u: every variable of vars but the first (B_b0,0, eliminated); vars' order puts it
   // first among the b0 row, so u's v-th is vars' v-th for v < position, v+1 after.
@@ -305,7 +309,7 @@ TEST(FamilyCovariance, UnderABindingLinearConditionEqualsTheEliminatedProblemsCo
   EXPECT_EQ(cc.dof, dof);
   for (int a = 0; a < p; ++a)
     for (int b = 0; b < p; ++b)
-      EXPECT_NEAR(cc.matrix[vars.row(a)][vars.row(b)], ref(a, b), 1e-4 * std::sqrt(c.matrix[vars.row(a)][vars.row(a)] * c.matrix[vars.row(b)][vars.row(b)]))
+      EXPECT_NEAR(cc.linearised[vars.row(a)][vars.row(b)], ref(a, b), 1e-4 * std::sqrt(c.linearised[vars.row(a)][vars.row(a)] * c.linearised[vars.row(b)][vars.row(b)]))
           << a << "," << b;
   // Along the condition's gradient the estimate cannot move: a^T C_c a = 0.
   double along = 0.0;

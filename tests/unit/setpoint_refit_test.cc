@@ -44,96 +44,113 @@ std::optional<std::vector<double>> setpoint_at(const rt::Calibration<double>& ca
   return std::vector<double>{sp.setpoint, look.index};
 }
 
-TEST(SetpointRefits, DeltaMethodStandardErrorMatchesTheSpreadOfRefits) {
+// 40 replicates of the shipped curves' stage-1 fits under `model` plus noise, each
+// calibrated by the joint method; the set-point SE of `setpoint --calibration` at two
+// operating points against the sd of the replicates' set-points, and each
+// subparameter's standard error against the sd of its refits.
+void refit_and_compare(rt::CurveModel model) {
   constexpr int kReplicates = 40;
   constexpr double kNoise = 0.003;  // about the shipped curves' residual sd
   const CurveSet truth = read_curves_csv(kSoils);
-  const CalibrationResult fitted = calibrate(truth);
+  CalibrationOptions o;
+  o.model = model;
+  o.method = Method::kJoint;
+  const CalibrationResult fitted = calibrate(truth, o);
   ASSERT_TRUE(fitted.ok);
   const Point points[] = {{0.12, 0.30, 0.05, 0.25}, {0.15, 0.45, 0.06, 0.25}};
   std::mt19937_64 rng(20261222);
   std::normal_distribution<double> e(0.0, kNoise);
-  std::vector<double> sp[2], se[2], sub[kSubparameterCount], sub_se[kSubparameterCount], cond_se[kSubparameterCount];
-  int refused = 0, no_se[2] = {0, 0};
-  std::string why;
+  std::vector<double> sp[2], se[2], sub[kSubparameterCount], sub_se[kSubparameterCount];
+  int refused = 0, no_cov[2] = {0, 0}, no_delta[2] = {0, 0}, alone[kSubparameterCount] = {};
+  std::string why_cov, why_delta;
   for (int rep = 0; rep < kReplicates; ++rep) {
     std::string t = "curve,slip,kappa_prime\n";
     for (const CurveResult& c : fitted.curves) {
       const ReferenceCurve& d = truth.curve(c.label);
       for (double s : d.slip) {
         char row[96];
-        const double v = s == 0.0 ? 0.0 : rt::kappa_prime(c.fit.params, s) + e(rng);
+        const double v = rt::kappa_prime(c.fit.params, s) + e(rng);
         std::snprintf(row, sizeof row, "%s,%.6g,%.6g\n", c.label.c_str(), s, v);
         t += row;
       }
     }
-    const CalibrationResult r = calibrate(parse_curves_csv(t, "replicate.csv"));
+    const CalibrationResult r = calibrate(parse_curves_csv(t, "replicate.csv"), o);
     if (!r.ok) {
       ++refused;
       continue;
     }
-    if (r.subparameter_covariance.available) {
+    const auto& cov = r.subparameter_covariance;
+    if (cov.available) {
       for (int b = 0; b < kSubparameterCount; ++b) {
-        const double v = r.subparameter_covariance.matrix[static_cast<std::size_t>(b)][static_cast<std::size_t>(b)];
-        if (r.subparameter_covariance.held[static_cast<std::size_t>(b)] || !(v > 0.0)) continue;
+        const auto u = static_cast<std::size_t>(b);
+        if (cov.held[u] || !(cov.matrix[u][u] > 0.0)) continue;
         sub[b].push_back(r.calibration.sub[b / 3][b % 3]);
-        sub_se[b].push_back(std::sqrt(v));
+        sub_se[b].push_back(std::sqrt(cov.matrix[u][u]));
+        alone[b] += cov.first_order[u] ? 0 : 1;
       }
     }
     const CalibrationFile file = parse_calibration(calibration_report(r).dump(), "replicate.json");
-    if (file.covariance)
-      for (int b = 0; b < kSubparameterCount; ++b)
-        if (file.covariance->defined[static_cast<std::size_t>(b)] && file.covariance->matrix[b][b] > 0.0)
-          cond_se[b].push_back(std::sqrt(file.covariance->matrix[b][b]));
     for (int i = 0; i < 2; ++i) {
       const auto y = setpoint_at(file.calibration, points[i]);
       if (!y) continue;
       sp[i].push_back((*y)[0]);
-      std::optional<double> s;
       if (file.covariance) {
         const DeltaMethodResult d = delta_method(file.calibration, *file.covariance,
                                                  [&](const rt::Calibration<double>& cal) { return setpoint_at(cal, points[i]); });
-        if (d.available) s = d.std_error[0];
-        else why = d.message;
+        if (d.available) se[i].push_back(d.std_error[0]);
+        else ++no_delta[i], why_delta = d.message;
       } else {
-        why = file.covariance_message;
+        ++no_cov[i], why_cov = file.covariance_message;
       }
-      if (s) se[i].push_back(*s);
-      else ++no_se[i];
     }
   }
-  // The subparameters' standard errors (the joint fit's marginal covariance, and the
-  // block conditioned on the indices that the reader keeps) against their refits: a
-  // measurement for docs/accuracy.md, not a bound, since they are 1-30x the spread.
+  const auto sd_of = [](const std::vector<double>& v) {
+    double mean = 0.0, ss = 0.0;
+    for (double x : v) mean += x / static_cast<double>(v.size());
+    for (double x : v) ss += (x - mean) * (x - mean);
+    return std::sqrt(ss / static_cast<double>(v.size() - 1));
+  };
+  const auto rms_of = [](const std::vector<double>& v) {
+    double ms = 0.0;
+    for (double x : v) ms += x * x / static_cast<double>(v.size());
+    return std::sqrt(ms);
+  };
+  // A subparameter's standard error is quoted only where the cost is quadratic along
+  // the axes that carry it (first_order); it is then within 15 % of its refits' spread.
+  // The others trade against the curve indices along a curved valley, where neither the
+  // linearised covariance (3-30 x the spread) nor its rescaling (0.05-1 x) measures it:
+  // they must be flagged in most replicates.
   for (int b = 0; b < kSubparameterCount; ++b) {
     if (sub[b].size() < 20) continue;
-    double mean = 0.0, ss = 0.0, rms_se = 0.0;
-    for (double x : sub[b]) mean += x / sub[b].size();
-    for (double x : sub[b]) ss += (x - mean) * (x - mean);
-    for (double x : sub_se[b]) rms_se += x * x / sub_se[b].size();
-    const double ratio = std::sqrt(rms_se) / std::sqrt(ss / (sub[b].size() - 1));
-    double rms_cond = 0.0;
-    for (double x : cond_se[b]) rms_cond += x * x / std::max<std::size_t>(cond_se[b].size(), 1);
-    std::printf("%s: %zu replicates, SE / sd of refits %.3f, conditioned on the indices %.3f\n",
-                subparameter_name(b / 3, b % 3).c_str(), sub[b].size(), ratio,
-                std::sqrt(rms_cond) / std::sqrt(ss / (sub[b].size() - 1)));
+    const double ratio = rms_of(sub_se[b]) / sd_of(sub[b]);
+    std::printf("%s: %zu replicates, SE / sd of refits %.3f, flagged not identifiable alone in %d\n",
+                subparameter_name(b / 3, b % 3).c_str(), sub[b].size(), ratio, alone[b]);
+    if (2 * alone[b] <= static_cast<int>(sub[b].size())) EXPECT_NEAR(ratio, 1.0, 0.15) << subparameter_name(b / 3, b % 3);
   }
   for (int i = 0; i < 2; ++i) {
-    double mean = 0.0, ss = 0.0, rms_se = 0.0;
-    for (double x : sp[i]) mean += x / sp[i].size();
-    for (double x : sp[i]) ss += (x - mean) * (x - mean);
-    for (double x : se[i]) rms_se += x * x / se[i].size();
-    const double sd = std::sqrt(ss / (sp[i].size() - 1)), ratio = std::sqrt(rms_se) / sd;
-    std::printf("point %d: %zu set-points, sd %.4g; %zu SEs, rms %.4g, ratio %.3f; %d without (%s); %d refused\n", i,
-                sp[i].size(), sd, se[i].size(), std::sqrt(rms_se), ratio, no_se[i], why.c_str(), refused);
+    const double sd = sd_of(sp[i]), ratio = rms_of(se[i]) / sd;
+    std::printf("point %d: %zu set-points, sd %.4g; %zu SEs, rms %.4g, ratio %.3f; %d without a covariance (%s); "
+                "%d where the delta method fails (%s); %d refused\n",
+                i, sp[i].size(), sd, se[i].size(), rms_of(se[i]), ratio, no_cov[i], why_cov.c_str(), no_delta[i],
+                why_delta.c_str(), refused);
     EXPECT_EQ(sp[i].size(), static_cast<std::size_t>(kReplicates - refused));
-    // 40 refits estimate an sd to 11 %. Point 0's SE is 0.79 of the refits' spread, an
-    // open gap (docs/accuracy.md); its bound keeps it from falling further.
-    EXPECT_NEAR(ratio, 1.0, i == 0 ? 0.25 : 0.15);
-    // Without one: families at a nonnegativity margin of some q_i(k) (every step along
-    // an axis of C makes one negative: the runtime refuses them), or not identifiable.
+    // 40 refits estimate an sd to 11 %.
+    EXPECT_NEAR(ratio, 1.0, 0.15);
+    // Without one: a joint fit whose Jacobian is rank-deficient (a second exponential
+    // whose rate the points do not determine) has no covariance, and says so; where
+    // there is one, the delta method's steps stay within the accepted families.
     EXPECT_GE(se[i].size(), 0.6 * sp[i].size());
+    if (no_cov[i] > 0) EXPECT_NE(why_cov.find("rank-deficient"), std::string::npos) << why_cov;
+    EXPECT_EQ(no_delta[i], 0) << why_delta;
   }
+}
+
+TEST(SetpointRefits, LinearModelStandardErrorMatchesTheSpreadOfRefits) {
+  refit_and_compare(rt::CurveModel::kTwoExponentialLinear);
+}
+
+TEST(SetpointRefits, PaperModelStandardErrorMatchesTheSpreadOfRefits) {
+  refit_and_compare(rt::CurveModel::kTwoExponential);
 }
 
 }  // namespace

@@ -92,6 +92,22 @@ FamilyFitSummary fit_family(const std::vector<IndexedCurve>& curves,
 // a zero multiplier touches the estimate without holding it and leaves C as it is.
 // J is scaled to unit columns for the rank tests (lambda_min / lambda_max of J^T J
 // >= 1e-14), so that they judge the problem and not the units of B.
+//
+// The linearisation holds only along axes where the cost is quadratic over a standard
+// error. It is not along the trade between the curve indices and B (moving an index
+// and refitting q(k) around it): there J^T J is near singular, and a step of one
+// linearised standard error raises the cost by 10^2-10^4 residual variances instead of
+// one. So each principal axis of C (in units of the standard errors) is rescaled to the
+// step t_e at which the cost, averaged over both sides, has risen by one residual
+// variance, sse(x + t v_e) + sse(x - t v_e) = 2 (sse(x) + s^2): on a quadratic axis
+// t_e^2 is the linearised variance, on the others the spread the data allow along the
+// straight axis. matrix holds this C; first_order says where the subparameter's
+// standard error is within kFirstOrderFactor of the linearised one, i.e. where the
+// cost is quadratic along the axes that carry it. Elsewhere the subparameter is not
+// identifiable on its own (refits spread it along a curved valley with the indices;
+// docs/accuracy.md measures both forms against them): its standard error is no figure
+// to quote, while the matrix still carries the family's uncertainty to quantities of
+// the family's curves such as the set-point.
 struct LinearCondition {
   static constexpr int kB = runtime::kParamCount * runtime::kSubparamsPerParam;
   std::array<double, kB> d_sub{};  // d g / d B_ir at i * kSubparamsPerParam + r
@@ -116,7 +132,10 @@ struct SubparameterCovariance {
   // Variables in this order: B_ir at i * kSubparamsPerParam + r, then the k_j of
   // `free_curves`. Rows and columns of held ones are 0.
   std::vector<std::vector<double>> matrix;
+  std::vector<std::vector<double>> linearised;  // the same variables: s^2 (J^T J)^-1, or C_c
   std::array<bool, kB> held{};   // B_ir without a covariance
+  static constexpr double kFirstOrderFactor = 1.5;
+  std::array<bool, kB> first_order{};  // B_ir whose standard error is the linearised one within kFirstOrderFactor
   std::vector<int> free_curves;  // j of each fitted index, in the order of the matrix
   double residual_variance = 0.0;
   int dof = 0;  // N - p + rank A
