@@ -338,7 +338,7 @@ std::string calibration_summary(const CalibrationResult& r) {
     s += "\n";
   }
   if (r.subparameter_covariance.available) {
-    s += fmt::format("subparameter covariance: from the joint fit's Jacobian, residual variance {:.3g} on {} degrees of freedom{}\n",
+    s += fmt::format("subparameter covariance: from the joint fit's Jacobian, each axis scaled to where the cost rises by one residual variance, {:.3g}, on {} degrees of freedom{}\n",
                      r.subparameter_covariance.residual_variance, r.subparameter_covariance.dof,
                      r.subparameter_covariance.message.empty() ? "" : " (" + r.subparameter_covariance.message + ")");
     std::string alone;

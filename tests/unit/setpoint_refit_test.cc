@@ -60,7 +60,7 @@ void refit_and_compare(rt::CurveModel model) {
   const Point points[] = {{0.12, 0.30, 0.05, 0.25}, {0.15, 0.45, 0.06, 0.25}};
   std::mt19937_64 rng(20261222);
   std::normal_distribution<double> e(0.0, kNoise);
-  std::vector<double> sp[2], se[2], sub[kSubparameterCount], sub_se[kSubparameterCount];
+  std::vector<double> sp[2], se[2], sub[kSubparameterCount], sub_se[kSubparameterCount], curve, curve_se;
   int refused = 0, no_cov[2] = {0, 0}, no_delta[2] = {0, 0}, alone[kSubparameterCount] = {};
   std::string why_cov, why_delta;
   for (int rep = 0; rep < kReplicates; ++rep) {
@@ -90,6 +90,15 @@ void refit_and_compare(rt::CurveModel model) {
       }
     }
     const CalibrationFile file = parse_calibration(calibration_report(r).dump(), "replicate.json");
+    // The family's curve at a fixed index, as `calibrate eval --k 12 --slip 0.1` gives it.
+    const auto at_k12 = [](const rt::Calibration<double>& cal) {
+      return std::optional<std::vector<double>>{{rt::kappa_prime(cal.params_at(12.0), 0.1)}};
+    };
+    curve.push_back((*at_k12(file.calibration))[0]);
+    if (file.covariance) {
+      const DeltaMethodResult d = delta_method(file.calibration, *file.covariance, at_k12);
+      if (d.available) curve_se.push_back(d.std_error[0]);
+    }
     for (int i = 0; i < 2; ++i) {
       const auto y = setpoint_at(file.calibration, points[i]);
       if (!y) continue;
@@ -127,6 +136,8 @@ void refit_and_compare(rt::CurveModel model) {
                 subparameter_name(b / 3, b % 3).c_str(), sub[b].size(), ratio, alone[b]);
     if (2 * alone[b] <= static_cast<int>(sub[b].size())) EXPECT_NEAR(ratio, 1.0, 0.15) << subparameter_name(b / 3, b % 3);
   }
+  std::printf("kappa'(0.1) at k = 12: %zu refits, sd %.4g; %zu SEs, rms %.4g, ratio %.3f\n", curve.size(), sd_of(curve),
+              curve_se.size(), rms_of(curve_se), rms_of(curve_se) / sd_of(curve));
   for (int i = 0; i < 2; ++i) {
     const double sd = sd_of(sp[i]), ratio = rms_of(se[i]) / sd;
     std::printf("point %d: %zu set-points, sd %.4g; %zu SEs, rms %.4g, ratio %.3f; %d without a covariance (%s); "
