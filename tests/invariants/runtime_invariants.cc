@@ -6,7 +6,8 @@
 //   - a set-point with status kOk has every figure finite (set-point, s0, kappa, eta_t,
 //     J) and the set-point in [s0, s1], s0 >= 0; on look-ups of either family and on
 //     curves drawn directly (a0, rho_i and the rest special now and then: a denormal
-//     a0 or rho_i must not give kOk with eta_t = -inf);
+//     a0 or rho_i must not give kOk with eta_t = -inf; a bias-free curve without
+//     rolling resistance, D(0) = 0, must not give kOk with eta_t = 0 / 0);
 //   - that set-point maximises J: J there is at least the largest J on a grid of 65
 //     slips over [s0, s1] (less a rounding allowance), for every set-point of the
 //     linear family (whose soils include some with kappa < 0 at every slip, where J is
@@ -223,11 +224,21 @@ bool run(long count, std::uint64_t seed, Counts& c) {
     }
     // A curve drawn directly (every 4th input): any q, rho_e, rho_i (denormal ones among them).
     if (i % 4 == 3) {
-      const rt::SetpointInput<T> in{
+      rt::SetpointInput<T> in{
           rt::CurveParams<T>{draw<T>(rng, T(0), T(1)), draw<T>(rng, T(0), T(1)), draw<T>(rng, T(0), T(60)),
                              (i & 4) ? draw<T>(rng, T(0), T(0.2)) : T(0), (i & 4) ? draw<T>(rng, T(0), T(10)) : T(0),
                              (i & 8) ? draw<T>(rng, T(0), T(0.4)) : T(0)},
           draw<T>(rng, T(0), T(0.5)), draw<T>(rng, T(0), T(0.1)), draw<T>(rng, T(0), T(1)), s1};
+      // One in four: a bias-free curve (kappa'(0) = 0 exactly: dyadic c0, c1) without rolling
+      // resistance, D(0) = 0, where eta_t = 0 / 0 unless s0 skips it.
+      if ((i & 48) == 48) {
+        const auto dyadic = [](T x) { return std::ldexp(std::round(std::ldexp(x, 10)), -10); };
+        in.params.c0 = dyadic(in.params.c0);
+        in.params.c1 = dyadic(in.params.c1);
+        in.params.a0 = in.params.c0 + in.params.c1;
+        in.rho_e = in.rho_i = T(0);
+        if (i & 64) in.sigma = T(0);
+      }
       const auto r = rt::optimal_setpoint<T>(in);
       ++c.direct_setpoints;
       if (!chk::setpoint_ok(r, s1, i, "direct")) return false;

@@ -88,6 +88,19 @@ TEST_F(OutputSetTest, AnOutputIsNeitherAnInputNorGivenTwice) {
   EXPECT_EQ(read(dir_ / "in.csv"), "input");
 }
 
+// An input named through a symbolic link is the file the link names: that file is then
+// no output either.
+TEST_F(OutputSetTest, AnInputGivenThroughALinkProtectsTheFileItNames) {
+  std::ofstream(dir_ / "in.csv") << "input";
+  fs::create_symlink(dir_ / "in.csv", dir_ / "link.csv");
+  OutputSet out;
+  out.add_input(dir_ / "link.csv");
+  EXPECT_THROW(out.check(dir_ / "in.csv"), std::runtime_error);
+  EXPECT_THROW(out.stage(dir_ / "in.csv", "replaced"), std::runtime_error);
+  out.commit();
+  EXPECT_EQ(read(dir_ / "in.csv"), "input");
+}
+
 TEST_F(OutputSetTest, InputsAreReadWithALimit) {
   std::ofstream(dir_ / "small.txt") << "0123456789";
   EXPECT_EQ(traction::calib::read_input_file((dir_ / "small.txt").string(), 10), "0123456789");

@@ -471,6 +471,19 @@ INSTANTIATE_TEST_SUITE_P(
       return n;
     });
 
+// The slip range's ends are data, not percent: 1.0 (100 % slip) and, in percent, 100.
+TEST(Reader, SlipsAtTheEndOfTheRangeAreAccepted) {
+  const std::string t = kHead + good_rows("a", 9) + "a,1,0.45\n" + good_rows("b", 9) + good_rows("c", 9);
+  const auto set = parse_curves_csv(t, "ends.csv");
+  ASSERT_EQ(set.curves[0].slip.size(), 10u);
+  EXPECT_EQ(set.curves[0].slip.back(), 1.0);
+  std::string percent = "curve,slip [%],kappa_prime\n";
+  for (const char* label : {"a", "b", "c"})
+    for (int j = 0; j <= 10; ++j) percent += std::string(label) + "," + std::to_string(10 * j) + "," + std::to_string(0.5 * (1 - std::exp(-0.4 * j))) + "\n";
+  const auto in_percent = parse_curves_csv(percent, "ends.csv");
+  EXPECT_EQ(in_percent.curves[2].slip.back(), 1.0);
+}
+
 TEST(Reader, MissingFileIsNamed) {
   try {
     read_curves_csv("/nonexistent/curves.csv");

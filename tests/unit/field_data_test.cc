@@ -104,4 +104,16 @@ TEST(FieldData, AMalformedRowIsAnErrorWithItsLine) {
   std::filesystem::remove(path);
 }
 
+// Slips of -1 and 1 (a wheel locked while braking, one spinning on the spot) are in
+// range: the first is skipped as a negative slip, the second is a point.
+TEST(FieldData, SlipsAtTheEndsOfTheRangeAreAccepted) {
+  const auto path = std::filesystem::temp_directory_path() / ("field_data_ends_" + std::to_string(::getpid()) + ".csv");
+  std::ofstream(path) << "slip,kappa\n-1,-0.2\n0.1,0.2\n0.2,0.3\n0.99,0.39\n1,0.4\n";
+  const FieldData d = read_field_data(path.string(), FieldFormat::kPoints);
+  ASSERT_EQ(d.slip.size(), 4u);
+  EXPECT_EQ(d.skipped.at("negative_slip"), 1);
+  EXPECT_EQ(d.slip.back(), 1.0);
+  std::filesystem::remove(path);
+}
+
 }  // namespace

@@ -280,6 +280,26 @@ TEST(FieldFit, OptimumAndCovarianceMatchTheirDefinitions) {
         for (std::size_t b = 0; b < m; ++b)
           EXPECT_NEAR(f.covariance[a][b], expected(a, b), 1e-4 * std::sqrt(expected(a, a) * expected(b, b)))
               << a << "," << b;
+      // q's standard errors by the delta method, sqrt(g^T C g) with g = dq_i/dv by central
+      // differences of the map from the fitted parameters to q (free: a0 = c0 + c1;
+      // family: q(k)).
+      const auto q_of = [&](const std::vector<double>& v) {
+        return mode == FieldMode::kFamily ? f.family.params_at(v[0]) : CurveParams<double>{v[0] + v[2], v[0], v[1], v[2], v[3]};
+      };
+      for (int i = 0; i < traction::runtime::kParamCount; ++i) {
+        Eigen::VectorXd grad(m);
+        for (std::size_t a = 0; a < m; ++a) {
+          const double step = 1e-6 * (1.0 + std::fabs(f.values[a]));
+          std::vector<double> up = f.values, down = f.values;
+          up[a] += step;
+          down[a] -= step;
+          grad(a) = (q_of(up)[i] - q_of(down)[i]) / (2.0 * step);
+        }
+        const double want = std::sqrt(grad.dot(expected * grad));
+        if (want == 0.0) continue;  // a row that is 0 in the family, a term the curve lacks
+        ASSERT_TRUE(f.params_std_error[i]) << traction::runtime::kParamNames[i];
+        EXPECT_NEAR(*f.params_std_error[i], want, 1e-4 * want) << traction::runtime::kParamNames[i];
+      }
     }
   }
 }

@@ -144,6 +144,23 @@ TEST(RuntimeFamily, RejectsParametersThatGoNegativeInsideTheRange) {
   EXPECT_EQ(Family<double>::make(cal).status(), Status::kNegativeParameter);
 }
 
+// Condition 1 holds for every row, the linear term's d included: each row in turn is
+// replaced by 2e-4 (k - 11)^2 - 1e-4 (both ends positive, -1e-4 at the vertex).
+TEST(RuntimeFamily, EveryRowIsCheckedForNegativeValues) {
+  for (const Calibration<double>& base : {two_exponential_family(), testing::linear_family()}) {
+    for (int i = 0; i < kParamCount; ++i) {
+      auto cal = base;
+      const double v = 11.0, curvature = 2e-4;
+      cal.sub[i][0] = -1e-4 + curvature * v * v;
+      cal.sub[i][1] = -2.0 * curvature * v;
+      cal.sub[i][2] = curvature;
+      ASSERT_GT(cal.params_at(1.0)[i], 0.0);
+      ASSERT_GT(cal.params_at(cal.n)[i], 0.0);
+      EXPECT_EQ(Family<double>::make(cal).status(), Status::kNegativeParameter) << kParamNames[i];
+    }
+  }
+}
+
 TEST(RuntimeFamily, RejectsFamiliesThatAreNotOrderedByIndex) {
   // Reversed: the best soil first.
   const auto reversed = testing::family_through({0.86, 0.76, 11.0, 0.10, 0.5},

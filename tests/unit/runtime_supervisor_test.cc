@@ -279,9 +279,25 @@ TEST(RuntimeSupervisor, StrategyChangeReoptimisesOnTheKnownCurve) {
   cfg.sigma = 1.0;
   out = supervisor_step(fam, cfg, st, 0.01, {0.0, 0.0, 0.0, Status::kNoEstimate});
   EXPECT_EQ(out.setpoint, fam.slip_max());
-  // No change: nothing to do.
-  out = supervisor_step(fam, cfg, st, 0.01, soil.measure(out.setpoint));
-  EXPECT_NE(out.event, Event::kUpdateFailed);
+  // A change of rho_i (tyre pressure) re-plans on the same curve too.
+  cfg.sigma = 0.25;
+  ASSERT_EQ(supervisor_step(fam, cfg, st, 0.01, {0.0, 0.0, 0.0, Status::kNoEstimate}).event, Event::kUpdated);
+  cfg.rho_i = 0.09;
+  out = supervisor_step(fam, cfg, st, 0.01, {0.0, 0.0, 0.0, Status::kNoEstimate});
+  EXPECT_EQ(out.event, Event::kUpdated);
+  EXPECT_EQ(out.trigger, Trigger::kStrategy);
+  EXPECT_NEAR(out.setpoint, expected_setpoint(fam, cfg, k, 0.06), 1e-12);
+  EXPECT_GT(std::fabs(out.setpoint - expected_setpoint(fam, SupervisorConfig<double>{}, k, 0.06)), 1e-3);
+  EXPECT_EQ(st.rho_i_used, 0.09);
+  // No change: nothing to do, the set-point stays.
+  const double kept = out.setpoint;
+  out = supervisor_step(fam, cfg, st, 0.01, {0.0, 0.0, 0.0, Status::kNoEstimate});
+  EXPECT_EQ(out.event, Event::kRejected);
+  EXPECT_EQ(out.setpoint, kept);
+  out = supervisor_step(fam, cfg, st, 0.01, soil.measure(kept));
+  EXPECT_EQ(out.event, Event::kNone);
+  EXPECT_EQ(out.status, Status::kOk);
+  EXPECT_EQ(out.setpoint, kept);
 }
 
 TEST(RuntimeSupervisor, StateIsAPlainValue) {
