@@ -54,11 +54,21 @@ stale_temporaries_of_killed_runs_are_removed)
   sh -c 'exit 0' & dead=$!
   wait $dead
   mkdir out
-  timeout 30 "$exe" simulate --scenario "$short" --out-dir out --quiet &
+  # The run itself (no timeout in between, whose death would leave it running), killed
+  # once its first output is staged: the transaction is open, nothing is committed.
+  "$exe" simulate --scenario "$short" --out-dir out --quiet &
   victim=$!
-  sleep 1.2
-  kill -9 $victim 2>/dev/null
-  wait $victim 2>/dev/null
+  for _ in $(seq 3000); do
+    compgen -G "out/.*.traction-tmp.$victim.*" >/dev/null && break
+    kill -0 $victim 2>/dev/null || break
+    sleep 0.01
+  done
+  kill -9 $victim 2>/dev/null || fail "the run ended before it was killed"
+  wait $victim
+  rc=$?
+  [[ $rc -eq 137 ]] || fail "the killed run exited $rc, not by SIGKILL (137)"
+  compgen -G "out/.*.traction-tmp.$victim.*" >/dev/null || fail "the killed run left no temporary file"
+  absent out/summary.json out/trace.csv
   touch "out/.trace.csv.traction-tmp.$dead.AAAAAAAA" "out/.summary.json.traction-tmp.$$.BBBBBBBB"
   run ok simulate --scenario "$short" --out-dir out --quiet
   left=$(find out -name '*.traction-tmp.*')

@@ -121,9 +121,10 @@ void expect_delta_matches_monte_carlo(const calib::CalibrationFile& file, const 
                 name.c_str(), k, p.slip, p.rho_e, p.sigma, d.std_error[0], mc.sd[0], d.std_error[0] / mc.sd[0],
                 d.std_error[1], mc.sd[1], d.std_error[1] / mc.sd[1], 100.0 * mc.refused);
     EXPECT_GT(d.std_error[0], 0.0);
-    // 2000 draws estimate an sd to 1.6 % (1 / sqrt(2 (N - 1))); 10 % is the bound.
-    EXPECT_NEAR(d.std_error[0] / mc.sd[0], 1.0, 0.10) << name << " k " << k;
-    EXPECT_NEAR(d.std_error[1] / mc.sd[1], 1.0, 0.10) << name << " k " << k;
+    // 2000 draws estimate an sd to 1.6 % (1 / sqrt(2 (N - 1))); the ratios measured are
+    // 0.968 to 1.011 on both calibrations.
+    EXPECT_NEAR(d.std_error[0] / mc.sd[0], 1.0, 0.05) << name << " k " << k;
+    EXPECT_NEAR(d.std_error[1] / mc.sd[1], 1.0, 0.05) << name << " k " << k;
     for (const auto& [why, count] : mc.why) std::printf("  refused draws: %d with %s\n", count, why.c_str());
     // A draw the runtime refuses has no set-point; the Monte-Carlo sd is over the others.
     // The committed family is near its conditions' margins (d kappa'/dk >= 1.55e-4),

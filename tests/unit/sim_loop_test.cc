@@ -115,16 +115,17 @@ TEST(SimLoop, DefaultScenarioGoesThroughThePapersPhases) {
   EXPECT_GE(run.updates.front().time, 5.0);
   EXPECT_LT(run.updates.front().time, 5.5);
   ASSERT_EQ(run.phases.size(), 3u);
-  // A new set-point within 1.5 s of each soil change, and slips near the paper's
-  // optima (13.9, 18.6, 20.5 %): within 2.5 points, see docs/online.md for the deltas.
+  // A new set-point within 0.2 s of each soil change (measured 0, 0.09 and 0.10 s), and
+  // slips near the paper's optima (13.9, 18.6, 20.5 %): within 2.5 points, see
+  // docs/online.md for the deltas. The curve's NRMSE below 3 % (measured 2.3, 2.3, 0.6 %).
   const double published[3] = {0.139, 0.186, 0.2053};
   for (int i = 0; i < 3; ++i) {
     ASSERT_TRUE(run.phases[i].update_delay.has_value()) << i;
-    EXPECT_LT(*run.phases[i].update_delay, 1.5) << i;
+    EXPECT_LT(*run.phases[i].update_delay, 0.2) << i;
     EXPECT_NEAR(run.phases[i].settled.slip, run.phases[i].settled.setpoint, 2e-3) << i;
     EXPECT_NEAR(run.phases[i].settled.slip, published[i], 0.025) << i;
     EXPECT_TRUE(run.phases[i].has_curve);
-    EXPECT_LT(run.phases[i].nrmse_kappa, 0.05) << i;
+    EXPECT_LT(run.phases[i].nrmse_kappa, 0.03) << i;
   }
   EXPECT_TRUE(run.failures.empty());
 }
@@ -151,7 +152,7 @@ TEST(SimLoop, WindowIdentificationReachesThePerfectEstimatesSetpoint) {
       if (m == 1) {
         EXPECT_EQ(ph.replans, 0) << ph.soil;
         ASSERT_TRUE(ph.update_delay.has_value());
-        EXPECT_LT(*ph.update_delay, 1.5) << ph.soil;
+        EXPECT_LT(*ph.update_delay, 1.0) << ph.soil;  // measured 0, 0.9 and 0.9 s
       }
     }
     EXPECT_TRUE(run.failures.empty());
