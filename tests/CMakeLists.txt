@@ -7,6 +7,19 @@ find_package(Eigen3 REQUIRED NO_MODULE)
 include(GoogleTest)
 
 file(GLOB unit_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*_test.cc)
+# The runtime's tests that need nothing but the runtime, in an executable of their own
+# without Ceres: a change to a runtime header rebuilds them without the tools' libraries
+# (scripts/mutate builds only this target for the runtime's mutations).
+set(runtime_unit_sources butterworth estimator kalman runtime_exponential runtime_family runtime_lookup
+                         runtime_setpoint_bounds runtime_supervisor runtime_supervisor_window runtime_terms
+                         runtime_window_fit slip_tyre)
+list(TRANSFORM runtime_unit_sources PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/unit/)
+list(TRANSFORM runtime_unit_sources APPEND _test.cc)
+list(REMOVE_ITEM unit_sources ${runtime_unit_sources})
+add_executable(traction_runtime_tests ${runtime_unit_sources})
+target_link_libraries(traction_runtime_tests PRIVATE traction::params GTest::gtest GTest::gtest_main)
+gtest_discover_tests(traction_runtime_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+
 add_executable(traction_tests ${unit_sources})
 target_link_libraries(traction_tests PRIVATE traction::calib traction::fit traction::params traction::sim traction::c traction_test_corpus
                                              GTest::gtest GTest::gmock GTest::gtest_main Eigen3::Eigen)
