@@ -22,6 +22,7 @@ option(TRACTION_BUILD_BENCHMARKS "Build the Google Benchmark programs" ${is_top_
 option(TRACTION_INSTALL "Generate the install and export rules" ${is_top_level})
 option(TRACTION_BUILD_EXAMPLES "Build the firmware example (examples/)" ${is_top_level})
 option(TRACTION_FUZZ "Build the libFuzzer targets in fuzz/ (clang; instruments everything)" OFF)
+option(TRACTION_WERROR "Treat the project's warnings as errors (CI turns it on)" OFF)
 
 include(GNUInstallDirs)
 
@@ -34,7 +35,8 @@ endif()
 
 add_library(traction_warnings INTERFACE)
 target_compile_options(traction_warnings INTERFACE
-  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion>)
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion>
+  $<$<BOOL:${TRACTION_WERROR}>:-Werror>)
 
 add_subdirectory(generated)
 add_subdirectory(runtime)

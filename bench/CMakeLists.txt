@@ -3,19 +3,19 @@ find_package(benchmark REQUIRED)
 file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cc)
 add_executable(traction_bench ${bench_sources})
 target_link_libraries(traction_bench PRIVATE traction::calib traction::fit traction::params traction::sim
-                                             benchmark::benchmark benchmark::benchmark_main)
+                                             benchmark::benchmark benchmark::benchmark_main traction_warnings)
 target_compile_definitions(traction_bench PRIVATE TRACTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # Not a timing benchmark: set-point accuracy of each calibration method on held-out soils.
 find_package(fmt REQUIRED)
 add_executable(setpoint_accuracy setpoint_accuracy.cc)
-target_link_libraries(setpoint_accuracy PRIVATE traction::calib traction::runtime traction_test_corpus fmt::fmt)
+target_link_libraries(setpoint_accuracy PRIVATE traction::calib traction::runtime traction_test_corpus fmt::fmt traction_warnings)
 target_compile_definitions(setpoint_accuracy PRIVATE TRACTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # Not a timing benchmark: calibration of realistic curve sets (tests/corpus/) against
 # independent references. A small fixed sample runs in CTest with --check.
 add_executable(calibration_robustness calibration_robustness.cc)
-target_link_libraries(calibration_robustness PRIVATE traction::calib traction::runtime traction_test_corpus fmt::fmt)
+target_link_libraries(calibration_robustness PRIVATE traction::calib traction::runtime traction_test_corpus fmt::fmt traction_warnings)
 if(TRACTION_BUILD_TESTS)
   add_test(NAME bench.calibration_robustness_sample
            COMMAND calibration_robustness --sets 12 --seed 20261216 --check
@@ -26,9 +26,9 @@ endif()
 # Not a timing benchmark: the delta-kappa sensitivity study over step, ramp and patchy
 # soil schedules, single point against window identification (sweep.csv, sweep.png).
 add_executable(dkappa_sweep dkappa_sweep.cc)
-target_link_libraries(dkappa_sweep PRIVATE traction::calib traction::sim traction::runtime fmt::fmt)
+target_link_libraries(dkappa_sweep PRIVATE traction::calib traction::sim traction::runtime fmt::fmt traction_warnings)
 
 # Not a timing benchmark: the closed loop on tyre-soil plants (ASABE D497, Wismer-Luth)
 # against each plant's own optimum (docs/online.md; study.csv, study.png).
 add_executable(closed_loop_study closed_loop_study.cc)
-target_link_libraries(closed_loop_study PRIVATE traction::calib traction::sim traction::params traction::runtime fmt::fmt)
+target_link_libraries(closed_loop_study PRIVATE traction::calib traction::sim traction::params traction::runtime fmt::fmt traction_warnings)

@@ -7,7 +7,7 @@ endif()
 
 function(traction_fuzzer name)
   add_executable(${name} ${name}.cc)
-  target_link_libraries(${name} PRIVATE ${ARGN})
+  target_link_libraries(${name} PRIVATE ${ARGN} traction_warnings)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
 endfunction()
 

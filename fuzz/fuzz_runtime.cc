@@ -60,7 +60,7 @@ void exercise(const rt::Family<T>& family, Reader& in) {
     const rt::CurveParams<T>& q = look.params;
     require(std::isfinite(look.kappa_prime) && std::isfinite(q.a0) && std::isfinite(q.c0) && std::isfinite(q.b0) &&
             std::isfinite(q.c1) && std::isfinite(q.b1) && std::isfinite(q.d));
-    for (rt::SearchMethod sm : {rt::SearchMethod::kNewton, rt::SearchMethod::kGoldenSection}) {
+    for (rt::SearchMethod sm : {rt::SearchMethod::kHalley, rt::SearchMethod::kGoldenSection}) {
       rt::SetpointOptions<T> opt;
       opt.method = sm;
       const rt::SetpointInput<T> sp_in{look.params, op.rho_e, rho_i, sigma, s1};

@@ -17,12 +17,12 @@ list(TRANSFORM runtime_unit_sources PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/unit/)
 list(TRANSFORM runtime_unit_sources APPEND _test.cc)
 list(REMOVE_ITEM unit_sources ${runtime_unit_sources})
 add_executable(traction_runtime_tests ${runtime_unit_sources})
-target_link_libraries(traction_runtime_tests PRIVATE traction::params GTest::gtest GTest::gtest_main)
+target_link_libraries(traction_runtime_tests PRIVATE traction::params traction_warnings GTest::gtest GTest::gtest_main)
 gtest_discover_tests(traction_runtime_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
 add_executable(traction_tests ${unit_sources})
 target_link_libraries(traction_tests PRIVATE traction::calib traction::fit traction::params traction::sim traction::c traction_test_corpus
-                                             GTest::gtest GTest::gmock GTest::gtest_main Eigen3::Eigen)
+                                             GTest::gtest GTest::gmock GTest::gtest_main Eigen3::Eigen traction_warnings)
 target_compile_definitions(traction_tests PRIVATE
   TRACTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   TRACTION_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")

@@ -105,7 +105,7 @@ set_tests_properties(calib.schema_change_rebuild PROPERTIES LABELS calib)
 # --calibration against the compiled-in answer (check_calibration_file.cmake): the
 # firmware-like program of the consumer tests, built here with the committed header.
 add_executable(compiled_setpoint ${CMAKE_CURRENT_SOURCE_DIR}/consumer/firmware_consumer.cc)
-target_link_libraries(compiled_setpoint PRIVATE traction::params)
+target_link_libraries(compiled_setpoint PRIVATE traction::params traction_warnings)
 add_test(NAME cli.calibration_file_matches_compiled_in
          COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:calibrate> -DCOMPILED=$<TARGET_FILE:compiled_setpoint>
                  -DPROGRAM=${CMAKE_CURRENT_SOURCE_DIR}/consumer/firmware_consumer.cc -DCXX=${CMAKE_CXX_COMPILER}

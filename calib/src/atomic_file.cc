@@ -535,4 +535,9 @@ void write_file_atomically(const fs::path& target, std::string_view content) {
   one.commit();
 }
 
+void make_output_directory(const fs::path& dir) {
+  if (g_current != nullptr) g_current->make_directory(dir);
+  else fs::create_directories(dir);
+}
+
 }  // namespace traction::calib

@@ -53,7 +53,7 @@ void add_fit_warnings(CalibrationResult& r) {
     for (std::size_t i = 0; i < problems.size(); ++i) text += (i ? "; " : "") + problems[i];
     r.warnings.push_back(text);
   }
-  if (r.options.method == Method::kJoint && r.joint.termination == fit::Termination::kNoConvergence) {
+  if (r.method_used == Method::kJoint && r.joint.termination == fit::Termination::kNoConvergence) {
     r.warnings.push_back(fmt::format("the joint fit stopped at the iteration limit ({} iterations, cost {:.6g}): "
                                      "the family is the last iterate, not an optimum (raise --max-iterations)",
                                      r.joint.iterations, r.joint.final_cost));

@@ -437,10 +437,8 @@ void clean_constant_parameters(CalibrationResult& r) {
   }
 }
 
-// The acceptance test of a family, strict (no margins) and independent of how it was
-// made: Theorem 1's conditions over the continuous k in [1, n] (q_i exactly, the others
-// on a 481-point grid), d kappa'/dk > 0 on 481 x 101 points of the look-up's slip range,
-// and the runtime's own Family::make in double and in float. Empty when it passes.
+}  // namespace
+
 std::string check_family(const runtime::Calibration<double>& cal, const CalibrationOptions& o, FamilyCheck& ch) {
   const double n = static_cast<double>(cal.n);
   ch = FamilyCheck{};
@@ -523,6 +521,8 @@ std::string check_family(const runtime::Calibration<double>& cal, const Calibrat
   return failure;
 }
 
+namespace {
+
 // The conditions the estimation imposes, with margins taken from the fitted curves:
 // d kappa'/dk at least 1 % of the mean slope spread(s)/(n - 1) of the fitted curves
 // (floored at 1e-3 of the spread at s1) on [0, s1]; q_i(k) >= kParamMargin of the
@@ -597,13 +597,15 @@ double closest_index(const runtime::Calibration<double>& cal, const ReferenceCur
   return at;
 }
 
-struct Family {
+// A family made by one method (paper or joint), with its acceptance check.
+struct CandidateFamily {
   runtime::Calibration<double> cal{};
   std::vector<double> index;  // per curve
   std::string method;
   bool valid = false;
   double cost = std::numeric_limits<double>::infinity();
   FamilyCheck check;
+  std::string failure;          // why it is not valid, as its attempt records it
   fit::FamilyFitSummary joint;  // the Levenberg-Marquardt run, for joint families
   bool constrained = false;     // solved under the conditions (SLSQP)
 };
@@ -612,7 +614,7 @@ struct Family {
 // own fit plus `margin` (NRMSE, eq. 20, each curve at its index): its figures and what
 // to try instead; empty when every curve is within.
 std::string worst_followed(const CurveSet& set, const CalibrationResult& r, const CalibrationOptions& o,
-                           const Family& f, double margin) {
+                           const CandidateFamily& f, double margin) {
   double worst_excess = 0.0;
   std::string out;
   for (std::size_t j = 0; j < r.curves.size(); ++j) {
@@ -638,7 +640,7 @@ std::string worst_followed(const CurveSet& set, const CalibrationResult& r, cons
 }
 
 // Checks a family, records the attempt and returns whether it is valid.
-bool attempt(const CurveSet& set, CalibrationResult& r, const CalibrationOptions& o, Family& f, std::string detail) {
+bool attempt(const CurveSet& set, CalibrationResult& r, const CalibrationOptions& o, CandidateFamily& f, std::string detail) {
   std::string failure = f.index.size() == r.curves.size() ? check_family(f.cal, o, f.check)
                                                            : std::string("no curve indices (the solver did not start)");
   if (failure.empty()) {
@@ -646,12 +648,13 @@ bool attempt(const CurveSet& set, CalibrationResult& r, const CalibrationOptions
     if (!far.empty()) failure = "the family does not follow " + far;
   }
   f.valid = failure.empty();
+  f.failure = f.valid ? "" : detail.empty() ? failure : detail + "; " + failure;
   if (!f.valid && f.index.size() != r.curves.size()) {
-    r.attempts.push_back({f.method, false, std::numeric_limits<double>::infinity(), detail + "; " + failure});
+    r.attempts.push_back({f.method, false, std::numeric_limits<double>::infinity(), f.failure});
     return false;
   }
   f.cost = family_cost(set, r, f.cal, f.index);
-  r.attempts.push_back({f.method, f.valid, f.cost, f.valid ? detail : (detail.empty() ? failure : detail + "; " + failure)});
+  r.attempts.push_back({f.method, f.valid, f.cost, f.valid ? detail : f.failure});
   if (o.progress) {
     o.progress(fmt::format("{}: {} (cost {:.6g})", f.method, f.valid ? "valid" : "refused: " + failure, f.cost));
   }
@@ -660,9 +663,9 @@ bool attempt(const CurveSet& set, CalibrationResult& r, const CalibrationOptions
 
 // The paper's family: the unconstrained regressions when they meet every condition,
 // else stage 3 again as constrained least squares.
-Family paper_family(const CurveSet& set, CalibrationResult& r, const CalibrationOptions& o,
-                    const fit::FamilyConditions& conditions) {
-  Family f;
+CandidateFamily paper_family(const CurveSet& set, CalibrationResult& r, const CalibrationOptions& o,
+                             const fit::FamilyConditions& conditions) {
+  CandidateFamily f;
   f.cal = r.calibration;
   for (const CurveResult& c : r.curves) f.index.push_back(c.family_index);
   f.method = "paper, unconstrained regressions";
@@ -670,7 +673,7 @@ Family paper_family(const CurveSet& set, CalibrationResult& r, const Calibration
   std::vector<double> ks;
   for (int k = 1; k <= o.n_curves; ++k) ks.push_back(k);
   const fit::ConstrainedFitSummary c = fit::fit_parameters_in_k(ks, r.family_params, conditions, r.calibration);
-  Family g;
+  CandidateFamily g;
   g.cal = c.calibration;
   g.index = f.index;
   g.method = "paper, constrained regressions on k";
@@ -682,8 +685,8 @@ Family paper_family(const CurveSet& set, CalibrationResult& r, const Calibration
 
 // The joint method from several starts, each by Levenberg-Marquardt and, where that
 // breaks a condition, under the conditions; the valid family of least cost.
-Family joint_family(const CurveSet& set, CalibrationResult& r, const CalibrationOptions& o,
-                    const fit::FamilyConditions& conditions, const Family& paper) {
+CandidateFamily joint_family(const CurveSet& set, CalibrationResult& r, const CalibrationOptions& o,
+                             const fit::FamilyConditions& conditions, const CandidateFamily& paper) {
   // The first and last curve stay at k = 1 and n, so that the index range keeps its
   // meaning (the softest and the firmest reference soil); the others find their index.
   const std::size_t m = r.curves.size();
@@ -748,9 +751,9 @@ Family joint_family(const CurveSet& set, CalibrationResult& r, const Calibration
   }
   spread_start("the curve fits spread over k by kappa'50", two);
   spread_start("one-exponential curve fits spread over k by kappa'50", one);
-  Family best;
+  CandidateFamily best;
   for (const Start& s : starts) {
-    Family f;
+    CandidateFamily f;
     f.joint = fit::fit_family(curves_at(s.index), s.cal, {o.fit.solver, conditions.fixed_row});
     f.cal = f.joint.calibration;
     f.index = f.joint.index.empty() ? s.index : f.joint.index;
@@ -775,7 +778,7 @@ Family joint_family(const CurveSet& set, CalibrationResult& r, const Calibration
     const bool from_lm = f.joint.usable() && ordered;
     const fit::ConstrainedFitSummary c =
         fit::fit_family_constrained(curves_at(from_lm ? f.index : s.index), conditions, from_lm ? f.cal : s.cal);
-    Family g;
+    CandidateFamily g;
     g.joint = f.joint;
     g.cal = c.calibration;
     g.index = c.index;
@@ -792,7 +795,7 @@ Family joint_family(const CurveSet& set, CalibrationResult& r, const Calibration
 }
 
 // The figures of the final family: its kappa'50 range and each curve's family NRMSE.
-void finish_family(const CurveSet& set, CalibrationResult& r, const Family& f) {
+void finish_family(const CurveSet& set, CalibrationResult& r, const CandidateFamily& f) {
   r.calibration = f.cal;
   r.check = f.check;
   r.has_family = true;
@@ -812,9 +815,9 @@ void finish_family(const CurveSet& set, CalibrationResult& r, const Family& f) {
 // solved under the conditions has it on the tangent space of the conditions that bind
 // there (fit::family_covariance says which do).
 fit::SubparameterCovariance subparameter_covariance(const CurveSet& set, const CalibrationResult& r,
-                                                    const fit::FamilyConditions& conditions, const Family& f) {
+                                                    const fit::FamilyConditions& conditions, const CandidateFamily& f) {
   fit::SubparameterCovariance none;
-  if (r.options.method != Method::kJoint) {
+  if (r.method_used != Method::kJoint) {
     none.message = "the paper's three stages have none: their subparameters are a regression on the stage-2 "
                    "regressions' values, not an estimate from the points with a residual variance of their own "
                    "(use --method joint)";
@@ -844,6 +847,7 @@ CalibrationResult calibrate(const CurveSet& set, const CalibrationOptions& optio
   r.input_sha256 = set.sha256;
   r.input_name = std::filesystem::path(set.file).filename().string();
   r.options = options;
+  r.method_used = options.method;
   try {
     fit_stage1(set, options, r);
     check_data(set, options, r);
@@ -857,12 +861,12 @@ CalibrationResult calibrate(const CurveSet& set, const CalibrationOptions& optio
   r.paper_calibration = r.calibration;
   r.conditions = conditions_for(r, options);
   const fit::FamilyConditions& conditions = r.conditions;
-  const Family paper = paper_family(set, r, options, conditions);
-  Family chosen = paper;
+  const CandidateFamily paper = paper_family(set, r, options, conditions);
+  CandidateFamily chosen = paper;
   if (options.method == Method::kJoint) {
     // The valid family of least cost; the paper's when it follows the points better
     // than every joint one (the joint fits start from it, so that is rare).
-    Family joint = joint_family(set, r, options, conditions, paper);
+    CandidateFamily joint = joint_family(set, r, options, conditions, paper);
     if (joint.valid && (!paper.valid || joint.cost <= paper.cost)) {
       chosen = joint;
       r.joint = joint.joint;
@@ -870,7 +874,7 @@ CalibrationResult calibrate(const CurveSet& set, const CalibrationOptions& optio
       r.warnings.push_back(joint.valid ? "the three stages' family follows the points better than every joint family; it is used"
                                        : "no joint family met every condition; the three stages' family is used instead "
                                          "(see the report's attempts)");
-      r.options.method = Method::kPaper;
+      r.method_used = Method::kPaper;
     }
   }
   finish_family(set, r, chosen);
@@ -883,8 +887,8 @@ CalibrationResult calibrate(const CurveSet& set, const CalibrationOptions& optio
   r.ok = chosen.valid;
   if (!r.ok) {
     r.refusal = fmt::format("{}: no family met every condition; the best one, {}, fails: {}{}", set.file,
-                            chosen.method, r.attempts.back().detail,
-                            options.method == Method::kPaper && r.attempts.back().detail.find("--method joint") == std::string::npos
+                            chosen.method, chosen.failure,
+                            options.method == Method::kPaper && chosen.failure.find("--method joint") == std::string::npos
                                 ? " (--method joint fits the family to the points under the same conditions)"
                                 : "");
   }
@@ -939,7 +943,7 @@ ModelScore score_model(const CurveSet& set, const CalibrationResult& r) {
                                                          [](double b) { return b == 0.0; });
     m.parameters += held ? 0 : runtime::kSubparamsPerParam;
   }
-  if (r.options.method == Method::kJoint) m.parameters += static_cast<int>(r.curves.size()) - 2;
+  if (r.method_used == Method::kJoint) m.parameters += static_cast<int>(r.curves.size()) - 2;
   const double n = m.points, k = m.parameters;
   m.aic = n * std::log(m.rss / n) + 2.0 * k;
   m.aicc = n - k - 1.0 > 0.0 ? m.aic + 2.0 * k * (k + 1.0) / (n - k - 1.0) : std::numeric_limits<double>::infinity();

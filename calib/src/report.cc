@@ -194,7 +194,8 @@ nlohmann::json calibration_report(const CalibrationResult& r) {
   j["attempts"] = attempts;
   j["input"] = {{"file", r.input_file}, {"sha256", r.input_sha256}};
   j["provenance"] = provenance_json({});
-  j["method"] = to_string(r.options.method);
+  j["method"] = to_string(r.method_used);
+  j["method_asked"] = to_string(r.options.method);
   j["model"] = runtime::model_name(r.options.model);
   j["s1"] = r.options.s1;
   {
@@ -275,7 +276,7 @@ nlohmann::json calibration_report(const CalibrationResult& r) {
   fc["min_dkappa_dk"] = r.check.min_dkappa_dk;
   fc["monotone_from_slip"] = r.check.monotone_from_slip;
   j["family_check"] = fc;
-  if (r.options.method == Method::kJoint) {
+  if (r.method_used == Method::kJoint) {
     j["joint"] = {{"termination", fit::to_string(r.joint.termination)},
                   {"message", r.joint.message},
                   {"iterations", r.joint.iterations},
@@ -324,7 +325,7 @@ std::string calibration_summary(const CalibrationResult& r) {
                      published ? fmt::format("{:5.2f}", kPublishedKappa50[i]) : std::string("    -"),
                      pct(r.stage3[i]), published ? fmt::format("{:5.2f}", kPublishedIndex[i]) : std::string("    -"));
   }
-  if (r.options.method == Method::kJoint) {
+  if (r.method_used == Method::kJoint) {
     s += fmt::format("joint fit of the subparameters (started from the three stages): cost {:.6g} -> {:.6g}, {} iterations\n",
                      r.joint.initial_cost, r.joint.final_cost, r.joint.iterations);
     s += "  curve indices:";
@@ -348,7 +349,7 @@ std::string calibration_summary(const CalibrationResult& r) {
   s += "families tried (1/2 sum of squared residuals over all points):\n";
   for (const MethodAttempt& a : r.attempts)
     s += fmt::format("  {:<8} {:<58} {:.6g}\n", a.valid ? "valid" : "refused", a.method, a.cost);
-  s += fmt::format("model {}, method {}; family: {} curves, kappa'50 from {:.5f} (k = 1) to {:.5f} (k = {})\n", runtime::model_name(r.options.model), to_string(r.options.method), r.calibration.n,
+  s += fmt::format("model {}, method {}; family: {} curves, kappa'50 from {:.5f} (k = 1) to {:.5f} (k = {})\n", runtime::model_name(r.options.model), to_string(r.method_used), r.calibration.n,
                    r.kappa50_first, r.kappa50_last, r.calibration.n);
   s += fmt::format("Theorem 1 holds on k in [1, {}]; kappa' rises with k for s >= {:.3f} (min d kappa'/dk {:.3g})\n",
                    r.calibration.n, r.check.monotone_from_slip, r.check.min_dkappa_dk);
@@ -386,7 +387,7 @@ const std::vector<std::string>& calibration_plot_files() {
 
 void write_calibration_plots(const CalibrationResult& r, const CurveSet& set,
                              const std::filesystem::path& dir) {
-  std::filesystem::create_directories(dir);
+  make_output_directory(dir);
   const double s1 = r.options.s1;
   const std::vector<double> sg = grid(0.0, s1, 101);
   const std::vector<double> sg_pct = percent(sg);
@@ -398,7 +399,7 @@ void write_calibration_plots(const CalibrationResult& r, const CurveSet& set,
   }
   const std::string slip_axis = fmt::format("set xrange [0:{}]\n", 100.0 * slip_hi);
   const std::string made_by = fmt::format("model {}, method {}", runtime::model_name(r.options.model),
-                                          to_string(r.options.method));
+                                          to_string(r.method_used));
   const int n_curves = static_cast<int>(r.curves.size());
 
   // fits.png: each curve's own fit (stage 1); one palette colour per curve, none repeated.

@@ -7,6 +7,7 @@
 // It uses float throughout: the Cortex-M4F has a single-precision FPU, and double
 // would be emulated in software.
 
+#include <traction/runtime/attributes.hpp>
 #include <traction/runtime/generated_calibration.hpp>
 #include <traction/runtime/supervisor.hpp>
 
@@ -33,7 +34,7 @@ inline rt::Status controller_boot(Controller& c, float sigma, float rho_i) noexc
 // Once per control period, with the estimator's latest output. Not inlined, so that
 // the control task is one function whose stack and cost scripts/check-firmware and the
 // target cost image can measure.
-[[gnu::noinline]] inline rt::SupervisorOutput<float> controller_step(Controller& c, float dt,
+TRACTION_NOINLINE inline rt::SupervisorOutput<float> controller_step(Controller& c, float dt,
                                                    const rt::Measurement<float>& m) noexcept {
   return rt::supervisor_step(c.family, c.config, c.state, dt, m);
 }

@@ -8,6 +8,7 @@
 // the host tests check what it computes (tests/unit/kalman_test.cc).
 
 #include "semihosting.hpp"
+#include "traction/runtime/attributes.hpp"
 #include "traction/runtime/kalman.hpp"
 
 namespace firmware {
@@ -15,7 +16,7 @@ namespace firmware {
 namespace rt = traction::runtime;
 
 // One sample of the estimator task: the entry whose worst-case stack is measured.
-[[gnu::noinline]] rt::Estimate<float> estimator_step(rt::KalmanTractionEstimator<float>& estimator,
+TRACTION_NOINLINE rt::Estimate<float> estimator_step(rt::KalmanTractionEstimator<float>& estimator,
                                                      const rt::EstimatorInput<float>& in) {
   return estimator.update(in);
 }

@@ -36,6 +36,8 @@
 #include <cstring>
 #include <limits>
 
+#include <traction/runtime/attributes.hpp>
+
 #include "scenario.hpp"
 #include "semihosting.hpp"
 
@@ -60,12 +62,12 @@ void counter_start() {
 }  // namespace
 
 // The boundary of every measured region (scripts/firmware-cost finds its address).
-extern "C" [[gnu::noinline]] std::uint32_t firmware_counter() { return reg(kTim2 + 0x24); }
+extern "C" TRACTION_NOINLINE std::uint32_t firmware_counter() { return reg(kTim2 + 0x24); }
 
 namespace {
 
 // 2 n instructions.
-[[gnu::noinline]] void spin(std::uint32_t n) {
+TRACTION_NOINLINE void spin(std::uint32_t n) {
   asm volatile("1: subs %0, #1\n bne 1b" : "+r"(n) : : "cc");
 }
 
@@ -75,11 +77,11 @@ constexpr std::uint32_t kWindow = 2048;
 constexpr std::uint32_t kGuard = 64;
 constexpr std::uint32_t kPaint = 0xA5C3E1F0u;
 
-[[gnu::noinline]] void paint(std::uint32_t sp) {
+TRACTION_NOINLINE void paint(std::uint32_t sp) {
   for (std::uint32_t a = sp - kWindow; a < sp - kGuard; a += 4) reg(a) = kPaint;
 }
 // Bytes below sp down to the deepest overwritten word (kWindow: the window overflowed).
-[[gnu::noinline]] std::uint32_t deepest(std::uint32_t sp) {
+TRACTION_NOINLINE std::uint32_t deepest(std::uint32_t sp) {
   for (std::uint32_t a = sp - kWindow; a < sp - kGuard; a += 4)
     if (reg(a) != kPaint) return sp - a;
   return 0;
@@ -146,7 +148,7 @@ struct PointResult {
 
 // The measured unit: one look-up and, on UPD_CON = 1, its set-point, on the family's terms.
 template <typename Family>
-[[gnu::noinline]] PointResult lookup_and_setpoint(const Family& family, const Point& p) {
+TRACTION_NOINLINE PointResult lookup_and_setpoint(const Family& family, const Point& p) {
   const rt::LookupResult<float> look = rt::lookup_curve(family, p.op, p.lookup);
   if (!look.upd_con()) return PointResult{look.status, look.index, false, rt::Status::kOk, 0.0f};
   rt::SetpointOptions<float> opt;
@@ -178,7 +180,7 @@ void sweep(const Family& family, std::uint32_t count, const char* key) {
       p.sigma = rng.uniform(0.0f, 1.0f);
     }
     p.lookup = (i & 2u) ? rt::LookupMethod::kScan : rt::LookupMethod::kNewton;
-    p.search = (i & 4u) ? rt::SearchMethod::kGoldenSection : rt::SearchMethod::kNewton;
+    p.search = (i & 4u) ? rt::SearchMethod::kGoldenSection : rt::SearchMethod::kHalley;
     if (g_trace && (i & 6u) != 0) continue;
 
     const std::uint32_t sp = stack_pointer();

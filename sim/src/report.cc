@@ -482,7 +482,7 @@ const std::vector<std::string>& output_files() {
 }
 
 std::vector<std::filesystem::path> write_outputs(const Study& study, const std::filesystem::path& dir) {
-  std::filesystem::create_directories(dir);
+  calib::make_output_directory(dir);
   std::vector<std::filesystem::path> written;
   const auto write = [&](const char* name, const std::string& text) {
     calib::write_file_atomically(dir / name, text);

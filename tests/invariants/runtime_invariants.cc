@@ -125,7 +125,7 @@ bool kalman_ok(const rt::KalmanTractionEstimator<T>& est, const rt::Estimate<T>&
     for (int j = 0; j < rt::kWheelCount; ++j) ok = ok && std::isfinite(e.mu[j]);
   }
   if (!ok)
-    std::printf("kalman sample %ld: status %u, slip %g, kappa %g, rho_e %g\n", i, e.status,
+    std::printf("kalman sample %ld: status bits %#x, slip %g, kappa %g, rho_e %g\n", i, static_cast<unsigned>(e.status.bits()),
                 static_cast<double>(e.slip), static_cast<double>(e.kappa), static_cast<double>(e.rho_e));
   return ok;
 }
@@ -208,7 +208,7 @@ bool run(long count, std::uint64_t seed, Counts& c) {
       if (!lookup_ok(ll, T(linear.size()), i)) return false;
       if (ll.upd_con()) {
         rt::SetpointOptions<T> opt;
-        opt.method = (i & 2) ? rt::SearchMethod::kGoldenSection : rt::SearchMethod::kNewton;
+        opt.method = (i & 2) ? rt::SearchMethod::kGoldenSection : rt::SearchMethod::kHalley;
         const rt::SetpointInput<T> in{ll.params, lp.rho_e, draw<T>(rng, T(0), T(0.1)), draw<T>(rng, T(0), T(1)), s1};
         const auto r = rt::optimal_setpoint<T>(in, opt);
         if (!chk::setpoint_ok(r, s1, i, "linear")) return false;
@@ -246,7 +246,7 @@ bool run(long count, std::uint64_t seed, Counts& c) {
     if (look.upd_con()) {
       ++c.upd_con;
       rt::SetpointOptions<T> opt;
-      opt.method = (i & 2) ? rt::SearchMethod::kGoldenSection : rt::SearchMethod::kNewton;
+      opt.method = (i & 2) ? rt::SearchMethod::kGoldenSection : rt::SearchMethod::kHalley;
       const rt::SetpointInput<T> sp_in{look.params, op.rho_e, draw<T>(rng, T(0), T(0.1)), draw<T>(rng, T(0), T(1)), s1};
       const auto r = rt::optimal_setpoint<T>(sp_in, opt);
       // The compiled-in family's one-exponential search on the same problem: the same

@@ -68,7 +68,8 @@ TEST(CInterface, StorageThatHoldsNoObjectIsRefusedNotRead) {
   EXPECT_EQ(traction_lookup(nullptr, 0.12f, 0.4f, 0.05f).status, TRACTION_INVALID_FAMILY);
   EXPECT_EQ(traction_setpoint(nullptr, &q, 0.05f, 0.04f, 0.25f).status, TRACTION_INVALID_FAMILY);
   EXPECT_STREQ(traction_status_name(TRACTION_BELOW_FAMILY), "below_family");
-  EXPECT_STREQ(traction_status_name(static_cast<traction_status>(200)), "unknown");
+  // 31: no enumerator, but inside the range of the enum (its values fit in 5 bits).
+  EXPECT_STREQ(traction_status_name(static_cast<traction_status>(31)), "unknown");
 }
 
 TEST(CInterface, SupervisorRejectsAnUnknownEstimateStatus) {
@@ -81,7 +82,7 @@ TEST(CInterface, SupervisorRejectsAnUnknownEstimateStatus) {
   traction_supervisor_state s;
   traction_supervisor_start(&c, &s);
   const traction_supervisor_output out =
-      traction_supervisor_step(&f, &c, &s, 0.01f, 0.12f, 0.45f, 0.05f, static_cast<traction_status>(77));
+      traction_supervisor_step(&f, &c, &s, 0.01f, 0.12f, 0.45f, 0.05f, static_cast<traction_status>(31));
   EXPECT_EQ(out.event, TRACTION_EVENT_REJECTED);
   EXPECT_EQ(out.status, TRACTION_NO_ESTIMATE);
   EXPECT_EQ(traction_supervisor_step(&f, nullptr, &s, 0.01f, 0.12f, 0.45f, 0.05f, TRACTION_OK).status,

@@ -151,7 +151,7 @@ TEST(Pipeline, StageThreeCurvesSitBetweenTheOriginals) {
   // 7 reference curves, n = 25: the originals at k = 1, 5, ..., 25, three in each gap.
   const CalibrationResult r = calibrate(read_curves_csv(kSoils), paper_method());
   for (std::size_t j = 0; j < r.curves.size(); ++j) {
-    EXPECT_DOUBLE_EQ(r.curves[j].family_index, 1.0 + 4.0 * j);
+    EXPECT_DOUBLE_EQ(r.curves[j].family_index, 1.0 + 4.0 * static_cast<double>(j));
     EXPECT_DOUBLE_EQ(r.family_kappa50[4 * j], r.curves[j].kappa50);
   }
   for (int k = 1; k < 25; ++k) EXPECT_LT(r.family_kappa50[k - 1], r.family_kappa50[k]);
@@ -182,7 +182,7 @@ TEST(JointMethod, RecoversTheSubparametersOfAFamilyItWasGivenPointsOf) {
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j)
       EXPECT_NEAR(r.calibration.sub[i][j], sub[i][j], 1e-6 * (1 + std::fabs(sub[i][j]))) << i << j;
-  for (std::size_t j = 0; j < r.curves.size(); ++j) EXPECT_NEAR(r.curves[j].family_index, 1.0 + 4.0 * j, 1e-5);
+  for (std::size_t j = 0; j < r.curves.size(); ++j) EXPECT_NEAR(r.curves[j].family_index, 1.0 + 4.0 * static_cast<double>(j), 1e-5);
   for (const auto& c : r.curves) EXPECT_LT(c.family_nrmse, 1e-6) << c.label;
 }
 
@@ -230,6 +230,32 @@ TEST(Generator, CommittedHeaderIsUpToDate) {
       << "generated/traction_params.hpp is out of date with data/soils.csv or the generator.\n"
          "Regenerate it from the source tree with:\n"
          "  ./build/cli/calibrate --curves data/soils.csv";
+}
+
+// The acceptance test of a family on families built to break one condition each, from
+// a valid one-exponential family: c0 b0 + c1 b1 = 0 at k = 1 (c0(1) = 0: that curve is
+// the constant a0), and q < 0 inside [1, n]; the valid family passes.
+TEST(Acceptance, EachConditionRefusesAFamilyThatBreaksIt) {
+  namespace rt = traction::runtime;
+  rt::Calibration<double> cal{};
+  cal.n = 25;
+  cal.s1 = 0.5;
+  const double a[3] = {0.30, 0.02, 0.0}, b0[3] = {8.0, 0.1, 0.0};
+  for (int j = 0; j < 3; ++j) cal.sub[rt::kA0][j] = a[j], cal.sub[rt::kC0][j] = a[j], cal.sub[rt::kB0][j] = b0[j];
+  CalibrationOptions o;
+  FamilyCheck check;
+  ASSERT_EQ(check_family(cal, o, check), "");
+  EXPECT_GT(check.min_slope_term, 0.0);
+
+  auto flat = cal;  // c0(k) = 3e-4 (k - 1)^2: c0 b0 = 0 at k = 1, positive beyond
+  flat.sub[rt::kC0][0] = 3e-4, flat.sub[rt::kC0][1] = -6e-4, flat.sub[rt::kC0][2] = 3e-4;
+  ASSERT_TRUE(rt::Family<double>::make(flat).ok());  // the runtime's own check does not see it
+  EXPECT_THAT(check_family(flat, o, check), HasSubstr("breaks Theorem 1, condition 2"));
+  EXPECT_EQ(check.min_slope_term, 0.0);
+
+  auto negative = cal;  // b0(k) dips to -1e-3 at k = 13
+  negative.sub[rt::kB0][0] = -1e-3 + 1e-4 * 169.0, negative.sub[rt::kB0][1] = -2e-4 * 13.0, negative.sub[rt::kB0][2] = 1e-4;
+  EXPECT_THAT(check_family(negative, o, check), HasSubstr("condition 1 (q >= 0): b0(k) reaches -0.001"));
 }
 
 TEST(Generator, CompiledInFamilyIsTheOneThePipelineComputes) {
@@ -328,7 +354,9 @@ TEST(Report, UndefinedFiguresAreNullNotNaN) {
   std::vector<std::string> nulls;
   std::function<void(const nlohmann::json&, const std::string&)> walk = [&](const nlohmann::json& v,
                                                                             const std::string& path) {
-    if (v.is_number_float()) EXPECT_TRUE(std::isfinite(v.get<double>())) << path;
+    if (v.is_number_float()) {
+      EXPECT_TRUE(std::isfinite(v.get<double>())) << path;
+    }
     if (v.is_null()) nulls.push_back(path);
     if (v.is_object())
       for (const auto& [key, child] : v.items()) walk(child, path + "/" + key);
@@ -465,8 +493,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"too few points", kHead + good_rows("a", 9) + good_rows("b", 9) + good_rows("c", 5), "bad.csv:20: curve 'c' has 5 points"},
         BadCase{"too few curves", kHead + good_rows("a", 9) + good_rows("b", 9), "bad.csv: 2 curve(s) found"},
         BadCase{"header only", kHead, "no data rows"}),
-    [](const auto& info) {
-      std::string n = info.param.name;
+    [](const auto& param_info) {
+      std::string n = param_info.param.name;
       for (char& ch : n) if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
       return n;
     });

@@ -40,8 +40,9 @@ TEST(CurveCorpus, OrderedSetsAreOrderedAtEverySlipAndSeparatedAtHalfSlip) {
         const double s = 0.6 * k / 300;
         ASSERT_GT(sorted[j](s), sorted[j - 1](s)) << g.describe() << " at s = " << s;
       }
-      if (!g.close_neighbours)
+      if (!g.close_neighbours) {
         EXPECT_GE(sorted[j](0.5) - sorted[j - 1](0.5), std::max(0.02, 6 * g.degradation.noise_sd) - 1e-9) << g.describe();
+      }
     }
     EXPECT_TRUE(corpus::find_crossings(g.truth, 0.0, 0.6, 0.0).empty()) << g.describe();
   }

@@ -27,7 +27,7 @@ using traction::runtime::CurveParams;
 // a slow term, b1 ~ 1, noisy data prefer the straight-line limit b1 -> 0 and c1 runs
 // to its bound; then there is no covariance to cover anything.)
 constexpr double kC0 = 0.40, kB0 = 14.0, kC1 = 0.20, kB1 = 3.0, kRho = 0.08;
-const CurveParams<double> kTruth{kC0 + kC1, kC0, kB0, kC1, kB1};
+const CurveParams<double> kTruth{kC0 + kC1, kC0, kB0, kC1, kB1, 0.0};
 
 struct Points {
   std::vector<double> s, y;
@@ -144,7 +144,7 @@ TEST(FieldFit, FamilyModeWarnsWhenTheSoilIsOutsideTheFamily) {
   // Soils no member follows (one slow, one fast exponential, and a soft soil): the
   // nearest member leaves residuals of about 5 noise levels in runs (z ~ -18).
   const CurveParams<double> outside[] = {
-      {0.75, 0.75, 3.0, 0.0, 0.0}, {0.5, 0.5, 40.0, 0.0, 0.0}, {0.9, 0.9, 1.5, 0.0, 0.0}};
+      {0.75, 0.75, 3.0, 0.0, 0.0, 0.0}, {0.5, 0.5, 40.0, 0.0, 0.0, 0.0}, {0.9, 0.9, 1.5, 0.0, 0.0, 0.0}};
   for (const CurveParams<double>& q : outside) {
     for (unsigned seed = 1; seed <= 5; ++seed) {
       const Points p = synthetic(400, 0.01, seed, q, 0.07);
@@ -193,7 +193,9 @@ TEST(FieldFit, RobustLossResistsOutliers) {
     // The robustified residual variance keeps the error bars from growing with the
     // outliers as the squared loss's do (Huber's linear tails still count them).
     EXPECT_LT(*robust.std_error[4], 0.5 * *plain.std_error[4]);
-    if (loss == Loss::kCauchy) EXPECT_LT(*robust.std_error[4], 3.0 * sigma);
+    if (loss == Loss::kCauchy) {
+      EXPECT_LT(*robust.std_error[4], 3.0 * sigma);
+    }
   }
 }
 
@@ -231,7 +233,7 @@ TEST(FieldFit, OptimumAndCovarianceMatchTheirDefinitions) {
       const std::size_t m = f.values.size();
       const auto model = [&](const std::vector<double>& v, double s) {
         if (mode == FieldMode::kFamily) return traction::runtime::net_traction_ratio(f.family.params_at(v[0]), s, v[1]);
-        const CurveParams<double> q{v[0] + v[2], v[0], v[1], v[2], v[3]};
+        const CurveParams<double> q{v[0] + v[2], v[0], v[1], v[2], v[3], 0.0};
         return traction::runtime::net_traction_ratio(q, s, v[4]);
       };
       std::vector<std::vector<double>> h(m, std::vector<double>(m, 0.0));
@@ -270,11 +272,11 @@ TEST(FieldFit, OptimumAndCovarianceMatchTheirDefinitions) {
         Eigen::MatrixXd H(m, m);
         for (std::size_t a = 0; a < m; ++a)
           for (std::size_t b = 0; b < m; ++b) H(a, b) = h[a][b];
-        expected = sum_rho / (n - m) * H.inverse();
+        expected = sum_rho / (n - static_cast<double>(m)) * H.inverse();
       } else {
-        const double mean = sum_dpsi / n, K = 1.0 + m / n * (sum_dpsi2 / n - mean * mean) / (mean * mean);
+        const double mean = sum_dpsi / n, K = 1.0 + static_cast<double>(m) / n * (sum_dpsi2 / n - mean * mean) / (mean * mean);
         const Eigen::MatrixXd Ai = A.inverse();
-        expected = K * K * n / (n - m) * Ai * B * Ai;
+        expected = K * K * n / (n - static_cast<double>(m)) * Ai * B * Ai;
       }
       for (std::size_t a = 0; a < m; ++a)
         for (std::size_t b = 0; b < m; ++b)
@@ -284,7 +286,7 @@ TEST(FieldFit, OptimumAndCovarianceMatchTheirDefinitions) {
       // differences of the map from the fitted parameters to q (free: a0 = c0 + c1;
       // family: q(k)).
       const auto q_of = [&](const std::vector<double>& v) {
-        return mode == FieldMode::kFamily ? f.family.params_at(v[0]) : CurveParams<double>{v[0] + v[2], v[0], v[1], v[2], v[3]};
+        return mode == FieldMode::kFamily ? f.family.params_at(v[0]) : CurveParams<double>{v[0] + v[2], v[0], v[1], v[2], v[3], 0.0};
       };
       for (int i = 0; i < traction::runtime::kParamCount; ++i) {
         Eigen::VectorXd grad(m);
@@ -315,7 +317,9 @@ TEST(FieldFit, ParameterAtABoundHasNoStandardError) {
   ASSERT_TRUE(f.covariance_available) << f.full_report();
   for (int i = 0; i < 5; ++i) {
     ASSERT_EQ(f.std_error[i].has_value(), !f.at_bound[i]) << i;
-    if (f.std_error[i]) EXPECT_GT(*f.std_error[i], 0.0) << i;
+    if (f.std_error[i]) {
+      EXPECT_GT(*f.std_error[i], 0.0) << i;
+    }
   }
 }
 
@@ -342,7 +346,7 @@ TEST(FieldFit, RobustLossOnCleanDataGivesTheTruth) {
 // limits. Every replicate must fit, the limited ones with a warning and a0 on its limit,
 // and rho_e (true 0.07) within 4 standard errors.
 TEST(FieldFit, LimitsBoundTheFitInsteadOfRefusingIt) {
-  const CurveParams<double> one{0.62, 0.62, 9.0, 0.0, 0.0};
+  const CurveParams<double> one{0.62, 0.62, 9.0, 0.0, 0.0, 0.0};
   int limited = 0;
   for (unsigned seed = 1; seed <= 36; ++seed) {
     std::mt19937 rng(seed);
@@ -459,9 +463,9 @@ TEST(FieldFit, ImplausibleOptimaAreRefused) {
     EXPECT_NE(f.message.find(words), std::string::npos) << f.message;
   };
   refused(synthetic(60, 0.0, 1, kTruth, 0.8), "rho_e");
-  refused(synthetic(60, 0.0, 1, CurveParams<double>{1.8, 1.2, 14.0, 0.6, 3.0}, 0.35), "traction ratio");
+  refused(synthetic(60, 0.0, 1, CurveParams<double>{1.8, 1.2, 14.0, 0.6, 3.0, 0.0}, 0.35), "traction ratio");
   // Refused because the best curve within the limits is clearly worse, and said so.
-  refused(synthetic(60, 0.002, 1, CurveParams<double>{1.8, 1.2, 14.0, 0.6, 3.0}, 0.35), "fits clearly worse");
+  refused(synthetic(60, 0.002, 1, CurveParams<double>{1.8, 1.2, 14.0, 0.6, 3.0, 0.0}, 0.35), "fits clearly worse");
   refused(synthetic(60, 0.002, 1, kTruth, 0.8), "fits clearly worse");
   // Just inside the ranges: reported.
   EXPECT_TRUE(fit_field(synthetic(60, 0.0, 1, kTruth, 0.45).s, synthetic(60, 0.0, 1, kTruth, 0.45).y).usable());

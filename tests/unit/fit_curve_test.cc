@@ -36,7 +36,7 @@ std::vector<double> sample(const Params& q, const std::vector<double>& s, double
 }
 
 TEST(FitCurve, RecoversNoiselessTwoExponentialCurveExactly) {
-  const Params truth{0.8, 0.5, 14.0, 0.3, 2.0};
+  const Params truth{0.8, 0.5, 14.0, 0.3, 2.0, 0.0};
   const auto s = slips(50);
   const auto sum = fit_curve(s, sample(truth, s, 0.0, 1));
   ASSERT_EQ(sum.termination, Termination::kConverged) << sum.full_report();
@@ -45,7 +45,7 @@ TEST(FitCurve, RecoversNoiselessTwoExponentialCurveExactly) {
 }
 
 TEST(FitCurve, NoisyCurveRecoveredWithinReportedStandardErrors) {
-  const Params truth{0.8, 0.5, 14.0, 0.3, 2.0};
+  const Params truth{0.8, 0.5, 14.0, 0.3, 2.0, 0.0};
   const auto s = slips(200);
   int inside = 0, total = 0;
   for (unsigned seed = 1; seed <= 40; ++seed) {
@@ -66,10 +66,10 @@ TEST(FitCurve, NoisyCurveRecoveredWithinReportedStandardErrors) {
 }
 
 TEST(FitCurve, CanonicalOrderPutsTheFasterExponentialFirst) {
-  const Params truth{0.8, 0.3, 2.0, 0.5, 14.0};  // slow term written first
+  const Params truth{0.8, 0.3, 2.0, 0.5, 14.0, 0.0};  // slow term written first
   const auto s = slips(60);
   CurveFitOptions o;
-  o.start = Params{0.8, 0.3, 2.0, 0.5, 14.0};
+  o.start = Params{0.8, 0.3, 2.0, 0.5, 14.0, 0.0};
   const auto sum = fit_curve(s, sample(truth, s, 0.0, 1), {}, o);
   ASSERT_TRUE(sum.usable());
   EXPECT_GE(sum.params.b0, sum.params.b1);
@@ -194,7 +194,7 @@ TEST(FitCurve, PublishedOrientationFiguresForTheShippedCurves) {
 
 TEST(FitCurve, SameInputSameBits) {
   const auto s = slips(50);
-  const auto y = sample(Params{0.7, 0.4, 11.0, 0.3, 1.5}, s, 0.003, 9);
+  const auto y = sample(Params{0.7, 0.4, 11.0, 0.3, 1.5, 0.0}, s, 0.003, 9);
   const auto a = fit_curve(s, y);
   const auto b = fit_curve(s, y);
   for (int i = 0; i < 5; ++i) EXPECT_EQ(a.params[i], b.params[i]);
@@ -202,7 +202,7 @@ TEST(FitCurve, SameInputSameBits) {
 
 TEST(FitCurve, InvalidInputIsReportedNotFitted) {
   const auto s = slips(10);
-  auto y = sample(Params{0.7, 0.7, 9.0, 0.0, 0.0}, s, 0.0, 1);
+  auto y = sample(Params{0.7, 0.7, 9.0, 0.0, 0.0, 0.0}, s, 0.0, 1);
   auto bad = y;
   bad[3] = std::nan("");
   EXPECT_EQ(fit_curve(s, bad).termination, Termination::kInvalidInput);
@@ -217,8 +217,8 @@ TEST(FitCurve, IterationLimitIsReportedAsNoConvergence) {
   CurveFitOptions o;
   o.global_search = false;
   o.solver.max_iterations = 1;
-  o.start = Params{0.1, 0.1, 1.0, 0.1, 0.5};
-  const auto sum = fit_curve(s, sample(Params{0.8, 0.5, 14.0, 0.3, 2.0}, s, 0.0, 1), {}, o);
+  o.start = Params{0.1, 0.1, 1.0, 0.1, 0.5, 0.0};
+  const auto sum = fit_curve(s, sample(Params{0.8, 0.5, 14.0, 0.3, 2.0, 0.0}, s, 0.0, 1), {}, o);
   EXPECT_EQ(sum.termination, Termination::kNoConvergence) << sum.full_report();
   EXPECT_FALSE(sum.message.empty());
 }

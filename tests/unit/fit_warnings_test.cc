@@ -70,10 +70,12 @@ TEST(FitWarnings, DegenerateCurveFitsAreNamed) {
     for (int i = 0; i < traction::runtime::kParamCount; ++i) {
       const auto& se = c.fit.std_error[static_cast<std::size_t>(i)];
       if (!se) continue;
-      const double t = traction::fit::student_t_quantile(0.975, c.fit.dof);
+      const double quantile = traction::fit::student_t_quantile(0.975, c.fit.dof);
       const bool amplitude = i == 1 || i == 3 || i == 5;
-      const bool bad = *se > std::fabs(c.fit.params[i]) || (amplitude && t * *se >= std::fabs(c.fit.params[i]));
-      if (bad) EXPECT_THAT(warning, HasSubstr(std::string(traction::runtime::kParamNames[i]) + " = ")) << c.label;
+      const bool bad = *se > std::fabs(c.fit.params[i]) || (amplitude && quantile * *se >= std::fabs(c.fit.params[i]));
+      if (bad) {
+        EXPECT_THAT(warning, HasSubstr(std::string(traction::runtime::kParamNames[i]) + " = ")) << c.label;
+      }
       undetermined = undetermined || bad;
     }
     EXPECT_EQ(named, undetermined) << c.label << ": " << c.fit.full_report();

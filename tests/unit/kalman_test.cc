@@ -224,7 +224,7 @@ TEST(KalmanEstimator, RhoEVarianceMatchesTheEmpiricalErrorUnderWhiteNoise) {
   EXPECT_LT(se / var, 1.0);
   EXPECT_GT(kappa_se / kappa_var, 0.1);
   EXPECT_LT(kappa_se / kappa_var, 1.0);
-  EXPECT_LT(std::sqrt(var / n), 2e-3);  // and the tuning's rho_e is that precise
+  EXPECT_LT(std::sqrt(var / static_cast<double>(n)), 2e-3);  // and the tuning's rho_e is that precise
 }
 
 // Float over two minutes of noisy samples (120 000 Joseph-form updates of each kind):

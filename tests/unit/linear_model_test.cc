@@ -115,7 +115,7 @@ TEST(LinearModel, EveryMethodAndModelGivesAHeaderTheRuntimeAccepts) {
       const auto r = calib::calibrate(set, o);
       const std::string h = calib::generate_header(r);
       EXPECT_THAT(h, ::testing::HasSubstr(std::string("kModel[] = \"") + runtime::model_name(model) + "\""));
-      EXPECT_THAT(h, ::testing::HasSubstr(std::string("kMethod[] = \"") + calib::to_string(r.options.method) + "\""));
+      EXPECT_THAT(h, ::testing::HasSubstr(std::string("kMethod[] = \"") + calib::to_string(r.method_used) + "\""));
       const auto cal = parse_header(h);
       for (int i = 0; i < runtime::kParamCount; ++i)
         for (int j = 0; j < 3; ++j) EXPECT_EQ(cal.sub[i][j], r.calibration.sub[i][j]);

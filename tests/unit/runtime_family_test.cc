@@ -163,14 +163,14 @@ TEST(RuntimeFamily, EveryRowIsCheckedForNegativeValues) {
 
 TEST(RuntimeFamily, RejectsFamiliesThatAreNotOrderedByIndex) {
   // Reversed: the best soil first.
-  const auto reversed = testing::family_through({0.86, 0.76, 11.0, 0.10, 0.5},
-                                                {0.62, 0.54, 8.0, 0.08, 0.6},
-                                                {0.36, 0.30, 6.0, 0.06, 0.8});
+  const auto reversed = testing::family_through({0.86, 0.76, 11.0, 0.10, 0.5, 0.0},
+                                                {0.62, 0.54, 8.0, 0.08, 0.6, 0.0},
+                                                {0.36, 0.30, 6.0, 0.06, 0.8, 0.0});
   EXPECT_EQ(Family<double>::make(reversed).status(), Status::kNotMonotone);
   // Ordered at s1 but folded in the middle: curve 13 is better than curve 25 at 20 %.
-  const auto folded = testing::family_through({0.36, 0.36, 6.0, 0.0, 0.0},
-                                              {0.80, 0.80, 8.0, 0.0, 0.0},
-                                              {0.86, 0.86, 3.0, 0.0, 0.0});
+  const auto folded = testing::family_through({0.36, 0.36, 6.0, 0.0, 0.0, 0.0},
+                                              {0.80, 0.80, 8.0, 0.0, 0.0, 0.0},
+                                              {0.86, 0.86, 3.0, 0.0, 0.0, 0.0});
   EXPECT_EQ(Family<double>::make(folded).status(), Status::kNotMonotone);
 }
 

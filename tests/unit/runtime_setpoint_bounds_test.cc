@@ -35,7 +35,7 @@ double grid_argmax(const SetpointInput<double>& in, double lo, double hi, int po
 TEST(RuntimeSetpointBounds, LowerBoundNeedsAStrictlyPositiveD) {
   const SetpointInput<double> in{CurveParams<double>{0.75, 0.5, 8.0, 0.25, 0.5, 0.0}, 0.0, 0.0, 0.0, 0.5};
   ASSERT_EQ(kappa_prime(in.params, 0.0), 0.0);
-  for (SearchMethod m : {SearchMethod::kNewton, SearchMethod::kGoldenSection}) {
+  for (SearchMethod m : {SearchMethod::kHalley, SearchMethod::kGoldenSection}) {
     SetpointOptions<double> opt;
     opt.method = m;
     const SetpointResult<double> r = optimal_setpoint(in, opt);

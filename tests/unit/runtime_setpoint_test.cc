@@ -84,7 +84,7 @@ TEST(RuntimeSetpoint, HalleysFunctionIsJPrimeTimesDSquared) {
 
 TEST(RuntimeSetpoint, MatchesADenseGrid) {
   const int points = 100000;
-  for (SearchMethod m : {SearchMethod::kNewton, SearchMethod::kGoldenSection}) {
+  for (SearchMethod m : {SearchMethod::kHalley, SearchMethod::kGoldenSection}) {
     SetpointOptions<double> opt;
     opt.method = m;
     for (const auto& in : random_problems(1000, 21)) {
@@ -191,7 +191,7 @@ TEST(RuntimeSetpoint, RemarkTwoLowerBound) {
 }
 
 TEST(RuntimeSetpoint, TheoremOneConditionsAreReported) {
-  const CurveParams<double> good{0.6, 0.55, 9.0, 0.05, 0.8};
+  const CurveParams<double> good{0.6, 0.55, 9.0, 0.05, 0.8, 0.0};
   SetpointInput<double> in{good, 0.05, 0.04, 0.25, 0.5};
   ASSERT_EQ(optimal_setpoint(in).status, Status::kOk);
   for (int i = 0; i < kParamCount; ++i) {
@@ -200,20 +200,20 @@ TEST(RuntimeSetpoint, TheoremOneConditionsAreReported) {
     EXPECT_EQ(optimal_setpoint(bad).status, Status::kNegativeParameter) << kParamNames[i];
   }
   auto flat = in;
-  flat.params = {0.3, 0.0, 9.0, 0.2, 0.0};  // c0 = 0 and b1 = 0: a constant
+  flat.params = {0.3, 0.0, 9.0, 0.2, 0.0, 0.0};  // c0 = 0 and b1 = 0: a constant
   EXPECT_EQ(optimal_setpoint(flat).status, Status::kFlatCurve);
   auto one_term = in;
-  one_term.params = {0.6, 0.6, 9.0, 0.0, 0.0};  // a single exponential is fine
+  one_term.params = {0.6, 0.6, 9.0, 0.0, 0.0, 0.0};  // a single exponential is fine
   EXPECT_EQ(optimal_setpoint(one_term).status, Status::kOk);
   auto no_traction = in;
-  no_traction.params = {0.1, 0.3, 1.0, 0.0, 0.0};  // kappa'(s1) = -0.082 < -rho_i
+  no_traction.params = {0.1, 0.3, 1.0, 0.0, 0.0, 0.0};  // kappa'(s1) = -0.082 < -rho_i
   EXPECT_EQ(optimal_setpoint(no_traction).status, Status::kNoTraction);
 }
 
 TEST(RuntimeSetpoint, BadInputsGiveAStatusNeverANumber) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double inf = std::numeric_limits<double>::infinity();
-  const SetpointInput<double> good{{0.6, 0.55, 9.0, 0.05, 0.8}, 0.05, 0.04, 0.25, 0.5};
+  const SetpointInput<double> good{{0.6, 0.55, 9.0, 0.05, 0.8, 0.0}, 0.05, 0.04, 0.25, 0.5};
   const auto expect_no_number = [](const SetpointResult<double>& r, Status want) {
     EXPECT_EQ(r.status, want);
     EXPECT_EQ(r.setpoint, 0.0);
@@ -270,7 +270,7 @@ SetpointInput<T> cast_input(const SetpointInput<U>& in) {
 }
 
 TEST(RuntimeSetpoint, FloatAgreesWithDouble) {
-  for (SearchMethod m : {SearchMethod::kNewton, SearchMethod::kGoldenSection}) {
+  for (SearchMethod m : {SearchMethod::kHalley, SearchMethod::kGoldenSection}) {
     SetpointOptions<float> opt;
     opt.method = m;
     for (const auto& in : random_problems(2000, 26)) {
@@ -393,7 +393,7 @@ TEST(RuntimeSetpoint, SteepAndOutsizedCurvesConvergeInBothSearches) {
       const SetpointInput<T> in = cast_input<T>(in64);
       const SetpointInput<long double> seen = cast_input<long double>(in);
       long double fine = 0, slack = 0;  // the grid's optimum and its resolution plus tol
-      for (SearchMethod method : {SearchMethod::kNewton, SearchMethod::kGoldenSection}) {
+      for (SearchMethod method : {SearchMethod::kHalley, SearchMethod::kGoldenSection}) {
         SetpointOptions<T> opt;
         opt.method = method;
         const SetpointResult<T> generic = optimal_setpoint<T>(in, opt);
@@ -403,7 +403,7 @@ TEST(RuntimeSetpoint, SteepAndOutsizedCurvesConvergeInBothSearches) {
         ASSERT_EQ(generic.status, Status::kOk) << status_name(generic.status) << " b0 " << in64.params.b0;
         ++ok;
         if (!kAccurate) continue;
-        if (method == SearchMethod::kNewton) {  // J is unimodal: the optimum is within h of the coarse one
+        if (method == SearchMethod::kHalley) {  // J is unimodal: the optimum is within h of the coarse one
           const long double s0 = generic.s0, h = (seen.s1 - s0) / (points - 1);
           const long double coarse = grid_argmax(seen, s0, seen.s1, points);
           const long double lo = std::max(s0, coarse - 2 * h), hi = std::min(seen.s1, coarse + 2 * h);
@@ -458,7 +458,7 @@ TEST(RuntimeSetpoint, NoPullSoilUnderTheLinearModelKeepsTheMaximiser) {
     for (int j = 0; j <= 1000; ++j) peak = std::max(peak, kappa_prime(q, 0.5 * j / 1000) - in.rho_e);
     if (!(peak < 0.0)) continue;
     ++no_pull;
-    for (SearchMethod method : {SearchMethod::kNewton, SearchMethod::kGoldenSection}) {
+    for (SearchMethod method : {SearchMethod::kHalley, SearchMethod::kGoldenSection}) {
       SetpointOptions<double> opt;
       opt.method = method;
       const SetpointResult<double> r = optimal_setpoint(in, opt);
@@ -468,7 +468,7 @@ TEST(RuntimeSetpoint, NoPullSoilUnderTheLinearModelKeepsTheMaximiser) {
       worst = std::max(worst, objective(in, best) - r.objective);
       ASSERT_LE(objective(in, best) - r.objective, 1e-6) << "set-point " << r.setpoint << ", grid " << best;
       EXPECT_NEAR(r.objective, objective(in, r.setpoint), 1e-12);
-      rising_again += method == SearchMethod::kNewton && r.setpoint > 0.49;
+      rising_again += method == SearchMethod::kHalley && r.setpoint > 0.49;
     }
   }
   EXPECT_GT(no_pull, 1000);
@@ -490,7 +490,7 @@ TEST(RuntimeSetpoint, DenormalCurvesGiveAStatusNotInfiniteFigures) {
                                          2.5e-315, 2.2e-299, 2.6e-231, 0.5};
   EXPECT_EQ(optimal_setpoint(underflows).status, Status::kFlatCurve);
   // A real curve with denormal rolling resistances is fine.
-  const SetpointInput<double> real{{0.6, 0.55, 9.0, 0.05, 0.8}, tiny, tiny, 0.25, 0.5};
+  const SetpointInput<double> real{{0.6, 0.55, 9.0, 0.05, 0.8, 0.0}, tiny, tiny, 0.25, 0.5};
   const SetpointResult<double> r = optimal_setpoint(real);
   ASSERT_EQ(r.status, Status::kOk);
   EXPECT_TRUE(std::isfinite(r.efficiency) && std::isfinite(r.objective) && std::isfinite(r.kappa));

@@ -39,20 +39,20 @@ inline Calibration<double> family_through(const CurveParams<double>& worst,
 // Two exponentials, bias-free (kappa'(0) = 0), kappa'(50 %) from about 0.33 to 0.83:
 // the shape of a calibrated family of Brixius-like soils.
 inline Calibration<double> two_exponential_family() {
-  return family_through({0.36, 0.30, 6.0, 0.06, 0.8}, {0.62, 0.54, 8.0, 0.08, 0.6},
-                        {0.86, 0.76, 11.0, 0.10, 0.5});
+  return family_through({0.36, 0.30, 6.0, 0.06, 0.8, 0.0}, {0.62, 0.54, 8.0, 0.08, 0.6, 0.0},
+                        {0.86, 0.76, 11.0, 0.10, 0.5, 0.0});
 }
 
 // One exponential only (c1 = b1 = 0 throughout), like the placeholder header.
 inline Calibration<double> one_exponential_family() {
-  return family_through({0.40, 0.40, 7.0, 0.0, 0.0}, {0.60, 0.60, 7.6, 0.0, 0.0},
-                        {0.88, 0.88, 8.2, 0.0, 0.0}, 25);
+  return family_through({0.40, 0.40, 7.0, 0.0, 0.0, 0.0}, {0.60, 0.60, 7.6, 0.0, 0.0, 0.0},
+                        {0.88, 0.88, 8.2, 0.0, 0.0, 0.0}, 25);
 }
 
 // kappa'(0) = -0.08 below -rho_i for small rho_i: Remark 2's lower bound s0 > 0.
 inline Calibration<double> biased_family() {
-  return family_through({0.30, 0.38, 5.0, 0.0, 0.0}, {0.55, 0.63, 6.0, 0.0, 0.0},
-                        {0.80, 0.88, 7.0, 0.0, 0.0}, 11);
+  return family_through({0.30, 0.38, 5.0, 0.0, 0.0, 0.0}, {0.55, 0.63, 6.0, 0.0, 0.0, 0.0},
+                        {0.80, 0.88, 7.0, 0.0, 0.0, 0.0}, 11);
 }
 
 inline Calibration<double> compiled_family() { return generated_calibration<double>(); }
@@ -86,7 +86,7 @@ inline std::vector<Calibration<double>> random_families(int count, unsigned seed
     const double b1 = 2.0 * u(rng);
     const auto curve = [&](double t) {
       const double a0 = a_worst + t * (a_best - a_worst);
-      return CurveParams<double>{a0, a0 - c1 + bias, b0 * (1.0 + (b0_gain - 1.0) * t), c1, b1};
+      return CurveParams<double>{a0, a0 - c1 + bias, b0 * (1.0 + (b0_gain - 1.0) * t), c1, b1, 0.0};
     };
     const int n = 5 + static_cast<int>(40 * u(rng));
     const Calibration<double> cal = family_through(curve(0.0), curve(0.5 + 0.1 * (u(rng) - 0.5)),

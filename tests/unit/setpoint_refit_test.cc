@@ -108,22 +108,22 @@ TEST(SetpointRefits, DeltaMethodStandardErrorMatchesTheSpreadOfRefits) {
   for (int b = 0; b < kSubparameterCount; ++b) {
     if (sub[b].size() < 20) continue;
     double mean = 0.0, ss = 0.0, rms_se = 0.0;
-    for (double x : sub[b]) mean += x / sub[b].size();
+    for (double x : sub[b]) mean += x / static_cast<double>(sub[b].size());
     for (double x : sub[b]) ss += (x - mean) * (x - mean);
-    for (double x : sub_se[b]) rms_se += x * x / sub_se[b].size();
-    const double ratio = std::sqrt(rms_se) / std::sqrt(ss / (sub[b].size() - 1));
+    for (double x : sub_se[b]) rms_se += x * x / static_cast<double>(sub_se[b].size());
+    const double ratio = std::sqrt(rms_se) / std::sqrt(ss / static_cast<double>(sub[b].size() - 1));
     double rms_cond = 0.0;
-    for (double x : cond_se[b]) rms_cond += x * x / std::max<std::size_t>(cond_se[b].size(), 1);
+    for (double x : cond_se[b]) rms_cond += x * x / static_cast<double>(std::max<std::size_t>(cond_se[b].size(), 1));
     std::printf("%s: %zu replicates, SE / sd of refits %.3f, conditioned on the indices %.3f\n",
                 subparameter_name(b / 3, b % 3).c_str(), sub[b].size(), ratio,
-                std::sqrt(rms_cond) / std::sqrt(ss / (sub[b].size() - 1)));
+                std::sqrt(rms_cond) / std::sqrt(ss / static_cast<double>(sub[b].size() - 1)));
   }
   for (int i = 0; i < 2; ++i) {
     double mean = 0.0, ss = 0.0, rms_se = 0.0;
-    for (double x : sp[i]) mean += x / sp[i].size();
+    for (double x : sp[i]) mean += x / static_cast<double>(sp[i].size());
     for (double x : sp[i]) ss += (x - mean) * (x - mean);
-    for (double x : se[i]) rms_se += x * x / se[i].size();
-    const double sd = std::sqrt(ss / (sp[i].size() - 1)), ratio = std::sqrt(rms_se) / sd;
+    for (double x : se[i]) rms_se += x * x / static_cast<double>(se[i].size());
+    const double sd = std::sqrt(ss / static_cast<double>(sp[i].size() - 1)), ratio = std::sqrt(rms_se) / sd;
     std::printf("point %d: %zu set-points, sd %.4g; %zu SEs, rms %.4g, ratio %.3f; %d without (%s); %d refused\n", i,
                 sp[i].size(), sd, se[i].size(), std::sqrt(rms_se), ratio, no_se[i], why.c_str(), refused);
     EXPECT_EQ(sp[i].size(), static_cast<std::size_t>(kReplicates - refused));
@@ -132,7 +132,7 @@ TEST(SetpointRefits, DeltaMethodStandardErrorMatchesTheSpreadOfRefits) {
     EXPECT_NEAR(ratio, 1.0, i == 0 ? 0.25 : 0.15);
     // Without one: families at a nonnegativity margin of some q_i(k) (every step along
     // an axis of C makes one negative: the runtime refuses them), or not identifiable.
-    EXPECT_GE(se[i].size(), 0.6 * sp[i].size());
+    EXPECT_GE(static_cast<double>(se[i].size()), 0.6 * static_cast<double>(sp[i].size()));
   }
 }
 

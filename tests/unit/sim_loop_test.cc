@@ -211,8 +211,8 @@ TEST(SimLoop, KalmanEstimatorTracksTheTruthAndTheWindowPlansOnIt) {
     ++n;
   }
   ASSERT_GT(n, 3000);
-  EXPECT_LT(std::sqrt(rho_se / n), 1e-3);
-  EXPECT_LT(std::sqrt(kappa_se / n), 3e-3);
+  EXPECT_LT(std::sqrt(rho_se / static_cast<double>(n)), 1e-3);
+  EXPECT_LT(std::sqrt(kappa_se / static_cast<double>(n)), 3e-3);
   ASSERT_EQ(run.phases.size(), 3u);
   for (const traction::sim::PhaseResult& ph : run.phases) {
     ASSERT_TRUE(ph.ideal_setpoint.has_value()) << ph.soil;

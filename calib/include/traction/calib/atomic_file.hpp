@@ -198,4 +198,8 @@ void write_produced_file(const std::filesystem::path& target,
 // the path when a check fails or the write fails; the target is then unchanged.
 void write_file_atomically(const std::filesystem::path& target, std::string_view content);
 
+// Creates an output directory (and its missing parents) through the current OutputSet,
+// which removes what it created when the run fails; without one, directly.
+void make_output_directory(const std::filesystem::path& dir);
+
 }  // namespace traction::calib

@@ -131,6 +131,13 @@ struct FamilyCheck {
   double monotone_from_slip = 0.0;    // the check of d kappa'/dk starts at this slip
 };
 
+// The acceptance test of a family, strict (no margins) and independent of how it was
+// made: Theorem 1's conditions over the continuous k in [1, n] (q_i exactly, the others
+// on a 481-point grid), d kappa'/dk > 0 on 481 x 101 points of the look-up's slip range,
+// the user's --bounds, and the runtime's own Family::make in double and in float. Empty
+// when it passes, else the first condition it breaks; `check` gets the figures.
+std::string check_family(const runtime::Calibration<double>& cal, const CalibrationOptions& o, FamilyCheck& check);
+
 // One family the run tried, and why it was kept or not.
 struct MethodAttempt {
   std::string method;   // e.g. "paper, unconstrained regressions", "joint from the paper's family"
@@ -192,7 +199,10 @@ struct CalibrationResult {
   std::string input_file;
   std::string input_sha256;
   std::string input_name;  // file name without directories, as recorded in the header
-  CalibrationOptions options;
+  CalibrationOptions options;  // as asked
+  // The method whose family is used: options.method, or kPaper when no joint family is
+  // valid or better (a warning says which).
+  Method method_used = Method::kJoint;
   std::vector<CurveResult> curves;                 // ascending level (= ascending kappa'50 where that orders them)
   // kappa'50 does not order the curves by more than their noise: stage 2 regresses on
   // each curve's level instead (stage2_reason says which neighbours tie).

@@ -117,7 +117,7 @@ typedef struct traction_lookup_result {
 } traction_lookup_result;
 traction_lookup_result traction_lookup(const traction_family* family, float slip, float kappa, float rho_e);
 
-/* The optimal slip set-point of a curve (setpoint.hpp, Newton search, default
+/* The optimal slip set-point of a curve (setpoint.hpp, Halley search, default
  * tolerance) on the family's slip range [0, s1]. */
 typedef struct traction_setpoint_result {
   traction_status status;

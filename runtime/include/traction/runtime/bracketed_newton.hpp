@@ -22,6 +22,7 @@
 
 #include <cmath>
 
+#include "traction/runtime/attributes.hpp"
 #include "traction/runtime/status.hpp"
 
 namespace traction::runtime::detail {
@@ -52,7 +53,7 @@ T secant_tangent_start(T lo, T hi, RootValue<T> at_lo, RootValue<T> at_hi) noexc
 // first point to evaluate (secant_tangent_start, or the caller's better guess); the
 // middle of the bracket if it is not inside it.
 template <typename T, typename G>
-[[gnu::always_inline]] inline Status bracketed_newton(const G& g, T& lo, T& hi, T start, T tol, T noise, int max_iterations,
+TRACTION_ALWAYS_INLINE inline Status bracketed_newton(const G& g, T& lo, T& hi, T start, T tol, T noise, int max_iterations,
                         int& evaluations) noexcept {
   using std::fabs;
   const auto inside = [&](T x) { return x > lo && x < hi; };

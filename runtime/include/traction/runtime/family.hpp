@@ -15,6 +15,7 @@
 
 #include <type_traits>
 
+#include "traction/runtime/attributes.hpp"
 #include "traction/runtime/constants.hpp"
 #include "traction/runtime/model.hpp"
 #include "traction/runtime/status.hpp"
@@ -29,11 +30,11 @@ namespace detail {
 // calls them, 12 calls per evaluation of f(k, s) and df/dk, which costs more
 // instructions on the M4F than the arithmetic itself.
 template <typename T>
-[[gnu::always_inline]] constexpr T quadratic(const T (&b)[kSubparamsPerParam], T k) noexcept {
+TRACTION_ALWAYS_INLINE constexpr T quadratic(const T (&b)[kSubparamsPerParam], T k) noexcept {
   return b[0] + (b[1] + b[2] * k) * k;
 }
 template <typename T>
-[[gnu::always_inline]] constexpr T quadratic_slope(const T (&b)[kSubparamsPerParam], T k) noexcept {
+TRACTION_ALWAYS_INLINE constexpr T quadratic_slope(const T (&b)[kSubparamsPerParam], T k) noexcept {
   return b[1] + T(2) * b[2] * k;
 }
 }  // namespace detail
@@ -87,7 +88,7 @@ struct Calibration {
 
   // Each row through `row` (quadratic or its slope), the held terms' left at 0.
   template <unsigned Terms, typename Row>
-  [[gnu::always_inline]] constexpr CurveParams<T> rows_at(T k, Row row) const noexcept {
+  TRACTION_ALWAYS_INLINE constexpr CurveParams<T> rows_at(T k, Row row) const noexcept {
     CurveParams<T> q{row(sub[kA0], k), row(sub[kC0], k), row(sub[kB0], k), T(0), T(0), T(0)};
     if constexpr ((Terms & kTermSecondExp) != 0u) {
       q.c1 = row(sub[kC1], k);

@@ -53,6 +53,7 @@
 #include <cstdint>
 #include <limits>
 
+#include "traction/runtime/attributes.hpp"
 #include "traction/runtime/bracketed_newton.hpp"
 #include "traction/runtime/family.hpp"
 #include "traction/runtime/constants.hpp"
@@ -143,7 +144,7 @@ T hermite_start(T lo, T hi, RootValue<T> a, RootValue<T> b) noexcept {
 
 // The exact index by bracketed Newton on g(k) = f(k, s) - y, g(1) < 0 < g(n).
 template <typename T, unsigned Terms>
-[[gnu::always_inline]] inline Status newton_index(const Family<T, Terms>& family, T s, T y, const FamilyValue<T>& first,
+TRACTION_ALWAYS_INLINE inline Status newton_index(const Family<T, Terms>& family, T s, T y, const FamilyValue<T>& first,
                     const FamilyValue<T>& last, T& k, int& evaluations) noexcept {
   using std::fabs;
   const auto g = [&](T x) noexcept {

@@ -30,6 +30,7 @@
 #include <cmath>
 #include <cstdint>
 
+#include "traction/runtime/attributes.hpp"
 #include "traction/runtime/exponential.hpp"
 
 namespace traction::runtime {
@@ -74,8 +75,9 @@ constexpr bool model_fits(CurveModel m, int i) noexcept {
 // The one evaluation of the model: kappa'(s; q) and whichever derivatives a caller
 // asks for, all from the two exponentials E_j = exp(-b_j s). Every part of the project
 // that needs the curve or a derivative of it (the Ceres residuals, the calibration's
-// conditions, the look-up in k, the set-point search in s) calls curve_jet; a new model
-// changes this function and model_fits, nothing else.
+// conditions, the look-up in k, the set-point search in s) calls curve_jet. A new model
+// changes this function and model_fits here, and the places docs/maintaining.md lists
+// outside the runtime (fit's starts, the pipeline, the file readers, the command line).
 //
 //   value  kappa'   = a0 - c0 E0 - c1 E1 - d s
 //   in s   kappa'_s  = b0 c0 E0 + b1 c1 E1 - d,  kappa'_ss = -(b0^2 c0 E0 + b1^2 c1 E1),
@@ -137,7 +139,7 @@ struct CurveJet {
 };
 
 template <unsigned Parts, unsigned Terms = kAllTerms, typename T>
-[[gnu::always_inline]] inline CurveJet<T> curve_jet(const CurveParams<T>& q, T s,
+TRACTION_ALWAYS_INLINE inline CurveJet<T> curve_jet(const CurveParams<T>& q, T s,
                                                     const CurveParams<T>& dq_dk = CurveParams<T>{},
                                                     const CurveParams<T>& half_d2q_dk2 = CurveParams<T>{}) noexcept {
   constexpr bool second = (Terms & kTermSecondExp) != 0u;

@@ -48,9 +48,9 @@
 //   |setpoint - s*| <= tolerance       (default 1e-6 in double, 1e-3 in float)
 //
 // and the set-point can never leave [s0, s1].
-//   SearchMethod::kNewton         default. For a curve with either held term present
+//   SearchMethod::kHalley         default. For a curve with either held term present
 //                                 (the generic path): Halley's method (Newton's with
-//                                 the second derivative; the enumerator keeps its name)
+//                                 the second derivative)
 //                                 for the root of F = J' D^2, which has the sign and
 //                                 root of J' but not its 1/D^2 pole just left of s0,
 //                                 with analytic derivatives (the same exp calls as J),
@@ -95,6 +95,7 @@
 #include <limits>
 #include <type_traits>
 
+#include "traction/runtime/attributes.hpp"
 #include "traction/runtime/bracketed_newton.hpp"
 #include "traction/runtime/lookup.hpp"
 #include "traction/runtime/model.hpp"
@@ -102,7 +103,7 @@
 
 namespace traction::runtime {
 
-enum class SearchMethod : std::uint8_t { kNewton, kGoldenSection };
+enum class SearchMethod : std::uint8_t { kHalley, kGoldenSection };
 
 inline constexpr int kMaxSlipSteps = 1024;
 inline constexpr int kMaxSetpointIterations = 64;
@@ -136,7 +137,7 @@ template <typename T>
 struct SetpointOptions {
   T slip_step = T(0.005);  // Remark 2's ds; at least s1 / kMaxSlipSteps
   T tolerance = default_setpoint_tolerance<T>();
-  SearchMethod method = SearchMethod::kNewton;
+  SearchMethod method = SearchMethod::kHalley;
 };
 
 // One problem (28): a curve, the rolling resistances, the strategy and the slip range.
@@ -224,7 +225,7 @@ Status check_setpoint_options(const SetpointOptions<T>& opt, T s1) noexcept {
   if (!finite(opt.slip_step) || !finite(opt.tolerance) || !finite(s1)) return Status::kNotFinite;
   if (!(s1 > T(0) && s1 < T(1)) || !in_range(opt.slip_step, s1 / T(kMaxSlipSteps), s1) ||
       !in_range(opt.tolerance, min_setpoint_tolerance<T>(), s1) ||
-      !(opt.method == SearchMethod::kNewton || opt.method == SearchMethod::kGoldenSection))
+      !(opt.method == SearchMethod::kHalley || opt.method == SearchMethod::kGoldenSection))
     return Status::kOutOfRange;
   return Status::kOk;
 }
@@ -329,7 +330,7 @@ T log_newton_start(const SetpointInput<T>& in, T s, const SlopeValue<T>& v) noex
 }
 
 template <typename T>
-[[gnu::always_inline]] inline RootValue<T> negated(const RootValue<T>& v) noexcept {
+TRACTION_ALWAYS_INLINE inline RootValue<T> negated(const RootValue<T>& v) noexcept {
   return RootValue<T>{-v.g, -v.slope, -v.curvature};
 }
 
@@ -340,7 +341,7 @@ template <typename T>
 // further evaluation: bracketed_newton closes the bracket to 2 (tol / 2) = tol, so that
 // point is within tol of s*.
 template <unsigned Terms = kAllTerms, typename T>
-[[gnu::always_inline]] inline Status halley_search(const SetpointInput<T>& in, T tol, T& lo, T& hi, T start, T& at, T& kappa_prime_at,
+TRACTION_ALWAYS_INLINE inline Status halley_search(const SetpointInput<T>& in, T tol, T& lo, T& hi, T start, T& at, T& kappa_prime_at,
                      int& evaluations) noexcept {
   const auto g = [&](T s) noexcept {
     const SlopeValue<T> v = slope<Terms>(in, s);
@@ -465,7 +466,7 @@ T one_exponential_root(const SetpointInput<T>& in, T u_s1) noexcept {
   return t;
 }
 
-// The search for the one-exponential curve, F(s1) < 0 known. kNewton: x, the root above,
+// The search for the one-exponential curve, F(s1) < 0 known. kHalley: x, the root above,
 // is checked: F(x - delta) > 0 > F(x + delta), delta = tol / 8 (two evaluations of F's
 // sign; F(s1) < 0 stands in past s1), puts s* in (x - delta, x + delta), so x - delta,
 // whose kappa' the check has, is within 2 delta = tol / 4 of it. At x - delta <= s0 the
@@ -476,7 +477,7 @@ T one_exponential_root(const SetpointInput<T>& in, T u_s1) noexcept {
 template <unsigned Terms, typename T>
 Status one_exponential_search(const SetpointInput<T>& in, const SetpointOptions<T>& opt, T s0, T u_s1, T& s, T& kp,
                               int& evaluations) noexcept {
-  const bool newton = opt.method == SearchMethod::kNewton;
+  const bool newton = opt.method == SearchMethod::kHalley;
   const T delta = opt.tolerance / T(8);
   T x = s0;
   if (newton) {
