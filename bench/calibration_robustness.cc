@@ -186,7 +186,7 @@ struct Outcome {
 double quantile(std::vector<double> v, double p) {
   if (v.empty()) return NAN;
   std::sort(v.begin(), v.end());
-  return v[static_cast<std::size_t>(std::min<double>(v.size() - 1.0, std::floor(p * (v.size() - 1.0) + 0.5)))];
+  return v[static_cast<std::size_t>(std::min<double>(static_cast<double>(v.size()) - 1.0, std::floor(p * (static_cast<double>(v.size()) - 1.0) + 0.5)))];
 }
 
 std::string csv_text(std::string s) {
@@ -360,7 +360,7 @@ int main(int argc, char** argv) {
                     (num(quantile(gaps, 0.5)) + "/" + num(quantile(gaps, 0.95))).c_str(),
                     num(should ? 100.0 * within / should : NAN, "%").c_str(),
                     (num(quantile(sps, 0.5)) + "/" + num(sp_max)).c_str(),
-                    num(look ? 100.0 * look_ok / look : NAN, "%").c_str(),
+                    num(look ? 100.0 * static_cast<double>(look_ok) / static_cast<double>(look) : NAN, "%").c_str(),
                     kMethods[k] == calib::Method::kJoint ? fmt::format("{}/{} ({})", covariance, success, constrained).c_str()
                                                          : "-");
         if (src < 0) {
@@ -377,7 +377,7 @@ int main(int argc, char** argv) {
             if (o.expect == corpus::Expect::kCalibrate)
               ssorted.push_back(o.success() && !std::isnan(o.setpoint_pp) ? std::max(o.setpoint_pp, 1e-3) : 10.0);
           std::sort(ssorted.begin(), ssorted.end());
-          for (std::size_t j = 0; j < gsorted.size(); ++j) x.push_back((j + 0.5) / gsorted.size());
+          for (std::size_t j = 0; j < gsorted.size(); ++j) x.push_back((static_cast<double>(j) + 0.5) / static_cast<double>(gsorted.size()));
           const std::string title = fmt::format("{} / {}", runtime::model_name(kModels[m]), calib::to_string(kMethods[k]));
           figs[0].series.push_back({title, x, gsorted, calib::Style::kLines});
           figs[1].series.push_back({title, x, ssorted, calib::Style::kLines});

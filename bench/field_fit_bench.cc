@@ -40,7 +40,7 @@ void run(benchmark::State& state, fit::FieldMode mode) {
   opt.family = runtime::generated_calibration<double>();
   opt.mode = mode;
   const runtime::CurveParams<double> q = mode == fit::FieldMode::kFree
-                                             ? runtime::CurveParams<double>{0.6, 0.4, 14.0, 0.2, 3.0}
+                                             ? runtime::CurveParams<double>{0.6, 0.4, 14.0, 0.2, 3.0, 0.0}
                                              : opt.family.params_at(9.5);
   const Points p = make_points(static_cast<std::size_t>(state.range(0)), q, 0.08);
   bool ok = true;
