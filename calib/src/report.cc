@@ -195,7 +195,8 @@ nlohmann::json calibration_report(const CalibrationResult& r) {
   j["input"] = {{"file", r.input_file}, {"sha256", r.input_sha256}};
   j["provenance"] = provenance_json({});
   j["method"] = to_string(r.method_used);
-  j["method_asked"] = to_string(r.options.method);
+  // A fallback (no joint family valid or better) says what was asked.
+  if (r.options.method != r.method_used) j["method_asked"] = to_string(r.options.method);
   j["model"] = runtime::model_name(r.options.model);
   j["s1"] = r.options.s1;
   {
