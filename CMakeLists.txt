@@ -22,6 +22,7 @@ option(TRACTION_BUILD_BENCHMARKS "Build the Google Benchmark programs" ${is_top_
 option(TRACTION_INSTALL "Generate the install and export rules" ${is_top_level})
 option(TRACTION_BUILD_EXAMPLES "Build the firmware example (examples/)" ${is_top_level})
 option(TRACTION_FUZZ "Build the libFuzzer targets in fuzz/ (clang; instruments everything)" OFF)
+option(TRACTION_WERROR "Treat the project's warnings as errors (CI turns it on)" OFF)
 
 # The Python module (python/) needs an interpreter with numpy, its headers and pybind11:
 # on by default at top level when they are found. The first python3 on PATH may lack
@@ -62,7 +63,8 @@ endif()
 
 add_library(traction_warnings INTERFACE)
 target_compile_options(traction_warnings INTERFACE
-  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion>)
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion>
+  $<$<BOOL:${TRACTION_WERROR}>:-Werror>)
 
 add_subdirectory(generated)
 add_subdirectory(runtime)

@@ -503,7 +503,7 @@ std::vector<std::string> output_files(const calib::ImageFormats& formats) {
 
 std::vector<std::filesystem::path> write_outputs(const Study& study, const std::filesystem::path& dir,
                                                  const calib::ImageFormats& formats) {
-  std::filesystem::create_directories(dir);
+  calib::make_output_directory(dir);
   std::vector<std::filesystem::path> written;
   const auto write = [&](const char* name, const std::string& text) {
     calib::write_file_atomically(dir / name, text);

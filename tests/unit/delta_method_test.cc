@@ -121,8 +121,9 @@ void expect_delta_matches_monte_carlo(const calib::CalibrationFile& file, const 
                 name.c_str(), k, p.slip, p.rho_e, p.sigma, d.std_error[0], mc.sd[0], d.std_error[0] / mc.sd[0],
                 d.std_error[1], mc.sd[1], d.std_error[1] / mc.sd[1], 100.0 * mc.refused);
     EXPECT_GT(d.std_error[0], 0.0);
-    // 2000 draws estimate an sd to 1.6 % (1 / sqrt(2 (N - 1))); 10 % is the bound.
-    EXPECT_NEAR(d.std_error[0] / mc.sd[0], 1.0, 0.10) << name << " k " << k;
+    // 2000 draws estimate an sd to 1.6 % (1 / sqrt(2 (N - 1))); the ratios measured are
+    // 0.98 to 1.06 on both calibrations.
+    EXPECT_NEAR(d.std_error[0] / mc.sd[0], 1.0, 0.07) << name << " k " << k;
     // The index (the label k of the operating point's curve) moves along the trade
     // between the curve indices and B, where the matrix holds what the cost allows
     // rather than the linearisation: its delta-method SE is 1.1-1.7 x the draws' sd,

@@ -150,7 +150,7 @@ void refit_and_compare(rt::CurveModel model) {
     // Without one: a joint fit whose Jacobian is rank-deficient (a second exponential
     // whose rate the points do not determine) has no covariance, and says so; where
     // there is one, the delta method's steps stay within the accepted families.
-    EXPECT_GE(se[i].size(), 0.6 * sp[i].size());
+    EXPECT_GE(static_cast<double>(se[i].size()), 0.6 * static_cast<double>(sp[i].size()));
     if (no_cov[i] > 0) EXPECT_NE(why_cov.find("rank-deficient"), std::string::npos) << why_cov;
     EXPECT_EQ(no_delta[i], 0) << why_delta;
   }
