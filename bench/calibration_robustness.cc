@@ -92,7 +92,7 @@ Attempt run_calibration(const calib::CurveSet& set, runtime::CurveModel model, c
     const calib::CalibrationResult r = calib::calibrate(set, o);
     a.ok = r.ok;
     a.refusal = r.refusal;
-    a.method_used = calib::to_string(r.options.method);
+    a.method_used = calib::to_string(r.method_used);
     a.calibration = r.calibration;
     a.s1 = r.options.s1;
     a.covariance = r.subparameter_covariance.available;

@@ -71,7 +71,7 @@ int main(int argc, char** argv) {
       o.method = m;
       o.model = model;
       const calib::CalibrationResult r = calib::calibrate(set, o);
-      if (!r.ok || r.options.method != m) continue;  // no joint family was valid: it is the paper's
+      if (!r.ok || r.method_used != m) continue;  // no joint family was valid: it is the paper's
       const bool linear = model == runtime::CurveModel::kTwoExponentialLinear;
       methods.push_back({std::string(linear ? "linear/" : "two-exp/") + calib::to_string(m),
                          runtime::Family<double>::make(r.calibration)});

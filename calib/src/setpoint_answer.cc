@@ -10,7 +10,7 @@ runtime::LookupMethod lookup_method(const std::string& name) {
 
 runtime::SetpointOptions<double> search_options(const std::string& name) {
   runtime::SetpointOptions<double> opt;
-  opt.method = name == "golden" ? runtime::SearchMethod::kGoldenSection : runtime::SearchMethod::kNewton;
+  opt.method = name == "golden" ? runtime::SearchMethod::kGoldenSection : runtime::SearchMethod::kHalley;
   return opt;
 }
 

@@ -178,7 +178,7 @@ TEST(JointMethod, RecoversTheSubparametersOfAFamilyItWasGivenPointsOf) {
   truth.n = 25;
   truth.s1 = 0.5;
   const auto r = calibrate(family_points(truth, {1, 5, 9, 13, 17, 21, 25}));
-  ASSERT_EQ(r.options.method, Method::kJoint);
+  ASSERT_EQ(r.method_used, Method::kJoint);
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j)
       EXPECT_NEAR(r.calibration.sub[i][j], sub[i][j], 1e-6 * (1 + std::fabs(sub[i][j]))) << i << j;

@@ -131,7 +131,7 @@ TEST(LinearModel, FamilyAccuracyOnTheShippedCurves) {
   ASSERT_TRUE(r.ok) << r.refusal;
   // The unconstrained joint fit breaks the look-up's monotonicity here by -1.4e-5; under
   // the conditions it is valid, and the joint method is kept.
-  EXPECT_EQ(r.options.method, calib::Method::kJoint);
+  EXPECT_EQ(r.method_used, calib::Method::kJoint);
   for (const auto& c : r.curves) {
     EXPECT_LT(c.fit.nrmse, 1e-6) << c.label;   // the model is exact for Brixius curves
     EXPECT_LT(c.family_nrmse, 0.005) << c.label;
