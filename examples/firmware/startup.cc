@@ -3,6 +3,7 @@
 // enabled, .data copied, .bss zeroed, then app_main() of the image runs; there is no C
 // library start-up and no static constructor.
 
+#include <cstddef>
 #include <cstdint>
 
 [[noreturn]] void app_main();
@@ -17,6 +18,31 @@ extern std::uint32_t _sidata, _sdata, _edata, _sbss, _ebss, _estack;
   for (std::uint32_t *src = &_sidata, *dst = &_sdata; dst < &_edata;) *dst++ = *src++;
   for (std::uint32_t* dst = &_sbss; dst < &_ebss;) *dst++ = 0;
   app_main();
+}
+
+// The images' memcpy and memset, which gcc calls for struct copies and zeroing (and for
+// the loops above): words where the pointers and the size allow, else bytes. newlib's
+// are unrolled for speed, 470 B of code; the copies here are a few hundred bytes at
+// boot and a result or two per look-up. Loop distribution is off in them, or gcc would
+// turn their loops back into calls of themselves.
+using Word [[gnu::may_alias]] = std::uint32_t;
+[[gnu::optimize("no-tree-loop-distribute-patterns")]] void* memcpy(void* dst, const void* src, std::size_t n) {
+  if (((reinterpret_cast<std::uintptr_t>(dst) | reinterpret_cast<std::uintptr_t>(src) | n) & 3u) == 0u) {
+    for (std::size_t i = 0; i < n / 4u; ++i) static_cast<Word*>(dst)[i] = static_cast<const Word*>(src)[i];
+  } else {
+    for (std::size_t i = 0; i < n; ++i) static_cast<unsigned char*>(dst)[i] = static_cast<const unsigned char*>(src)[i];
+  }
+  return dst;
+}
+[[gnu::optimize("no-tree-loop-distribute-patterns")]] void* memset(void* dst, int value, std::size_t n) {
+  const auto byte = static_cast<unsigned char>(value);
+  if (((reinterpret_cast<std::uintptr_t>(dst) | n) & 3u) == 0u) {
+    const Word word = byte * 0x01010101u;
+    for (std::size_t i = 0; i < n / 4u; ++i) static_cast<Word*>(dst)[i] = word;
+  } else {
+    for (std::size_t i = 0; i < n; ++i) static_cast<unsigned char*>(dst)[i] = byte;
+  }
+  return dst;
 }
 
 [[noreturn]] void Default_Handler() {
