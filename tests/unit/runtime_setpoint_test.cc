@@ -357,7 +357,7 @@ TEST(RuntimeSetpoint, OneExponentialCheckRefusesAWrongRoot) {
     const auto search = [&](double start, int& evaluations) {
       double s = 0, kp = 0;
       evaluations = 0;
-      EXPECT_EQ(detail::one_exponential_search<0u>(in, SetpointOptions<double>{}, good.s0, start, s, kp, evaluations),
+      EXPECT_EQ(detail::one_exponential_search<0u>(in, SetpointOptions<double>{}, good.s0, in.s1, start, s, kp, evaluations),
                 Status::kOk);
       return s;
     };

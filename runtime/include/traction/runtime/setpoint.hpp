@@ -24,9 +24,9 @@
 // argument above holds only up to the peak s_p. Past it kappa_s < 0, so h_s < 0, and
 // wherever kappa >= 0 also h >= 0, hence J_s = sigma kappa_s + (1 - sigma)(h_s (1 - s) - h)
 // < 0: J falls from the peak on. Where kappa drops below 0, at s_e, J(s_e) = 0 and J < 0
-// beyond. So the maximiser is unique and lies in [s0, min(s1, s_e)], where J is
-// unimodal; the search is confined to that interval (search_upper_bound), and the
-// bracketing below, which needs only one sign change of J', is unchanged. That needs
+// beyond. So the maximiser is unique and lies in [s0, min(s1, s_p)], where kappa rises
+// and is concave, so J is concave; the search is confined to that interval
+// (search_upper_bound), and the bracketing below is unchanged. That needs
 // kappa(s_p) > 0: a soil with no pull at any slip has h < 0, J can rise again past the
 // peak (measured on random curves of that kind: rise, fall, rise towards s1), and the
 // maximiser over [s_p, s1] is found on a grid and refined (no_pull_search).
@@ -64,10 +64,11 @@
 //                                 last, whose kappa' it has. Typically 3 evaluations in
 //                                 the search, plus s1's and s0's.
 //                                 For the one-exponential curve (Terms without the
-//                                 second exponential and the linear term, as the
-//                                 compiled-in family): the root of F from a cubic in
-//                                 u = c0 exp(-b0 s) (one_exponential_root: no exp, two
-//                                 logs in float), accepted when F changes sign within
+//                                 second exponential, with or without the linear
+//                                 term, as the compiled-in family): the root of F from
+//                                 a cubic in u = c0 exp(-b0 s) (one_exponential_root:
+//                                 no exp, two logs in float), accepted when F changes
+//                                 sign within
 //                                 tol / 8 of it (two evaluations of F alone); golden
 //                                 section if it does not (never, on the corpus).
 //   SearchMethod::kGoldenSection  the paper's suggestion (Kiefer 1953), for reference:
@@ -252,56 +253,80 @@ Status check_setpoint_input(const SetpointInput<T>& in, const SetpointOptions<T>
   return Status::kOk;
 }
 
-// Where the search runs, for a curve that falls again (d > 0). With pull at the peak s_p
-// of kappa (kappa(s_p) > 0), J is unimodal on [s0, hi] with hi = s1 if kappa stays >= 0
-// past s_p, else the zero s_e of kappa past it (J(s_e) = 0 > J beyond it). Without
-// (no_pull: kappa <= 0 at every slip, a soil that gives no pull), J rises up to s_p (it is
-// concave there, and J'(s_p) = -w kappa / D >= 0 as kappa'_s(s_p) = 0), but past s_p the
-// argument of the header fails: with kappa < 0 the factor (1 - s) raises eta_t, and J can
-// rise, fall and rise again towards s1; hi is then s_p, where no_pull_search starts. For
-// d = 0, kappa'_s > 0 and hi = s1 without an evaluation. k1_at_s1: kappa'_s(s1).
-// Bisection, at most kMaxSetpointIterations steps each.
+// Where the search runs, for a curve that falls again (d > 0): [s0, hi] with hi the peak
+// s_p of kappa (kappa'_s(s_p) = 0) when it lies inside (s0, s1). With pull at the peak
+// (kappa(s_p) > 0) the maximiser lies in [s0, s_p]: J'(s_p) = -w kappa / D <= 0 there, and
+// past it J falls while kappa >= 0 (kappa_s <= 0, so h_s <= 0, and h >= 0) and is
+// negative where kappa < 0 (D > 0 past s_p: it falls towards D(s1) > 0), so no slip past
+// s_p beats s_p. On [s0, s_p] kappa rises and is concave, so Theorem 1's argument holds
+// there. Without pull (no_pull: kappa <= 0 at every slip, a soil that gives no pull), J
+// rises up to s_p, but past it the argument fails: with kappa < 0 the factor (1 - s)
+// raises eta_t, and J can rise, fall and rise again towards s1; no_pull_search starts at
+// hi = s_p. For d = 0, kappa'_s > 0 and hi = s1 without an evaluation. k1_at_s1:
+// at_s1: F, kappa' and kappa'_s at s1. The peak of the one-exponential curve is
+// s_p = ln(b0 c0 / d) / b0 (one log, and kappa'(s_p) = a0 - d / b0 - d s_p without an
+// exp); with both exponentials it is bisected, at most kMaxSetpointIterations steps.
+// Besides hi, kappa'(hi) and whether F(hi) < 0 (at s_p: F = -w kappa D, negative for
+// sigma < 1; Halley's search evaluates F at a bisected peak itself).
 template <typename T>
 struct SearchBound {
   T hi;
   bool no_pull;
+  T kappa_prime;  // kappa'(hi)
+  bool falls;     // F(hi) < 0
 };
 template <unsigned Terms = kAllTerms, typename T>
-SearchBound<T> search_upper_bound(const SetpointInput<T>& in, T lo, T k1_at_s1, int& evaluations) noexcept {
-  if constexpr ((Terms & kTermLinear) == 0u) return {in.s1, false};  // d = 0 (checked): kappa rises
-  if (in.params.d == T(0) || k1_at_s1 >= T(0)) return {in.s1, false};
-  T a = lo, b = in.s1;  // k1(a) > 0 >= k1(b) bracket the peak (k1 decreases in s)
-  ++evaluations;
-  const CurveJet<T> at_lo = curve_jet<kJetSlip, Terms>(in.params, a);
-  if (at_lo.ds <= T(0)) return {lo, !(at_lo.value - in.rho_e > T(0))};  // the peak is at or left of s0
-  // Pass 0 bisects for the peak (the sign change of k1), pass 1 for the zero of kappa
-  // past it; one loop for both keeps the firmware's code small.
-  for (int pass = 0; pass < 2; ++pass) {
-    for (int i = 0; i < kMaxSetpointIterations && b - a > std::numeric_limits<T>::epsilon() * in.s1; ++i) {
-      const T m = a + (b - a) / T(2);
-      ++evaluations;
-      const CurveJet<T> c = curve_jet<kJetSlip, Terms>(in.params, m);
-      ((pass == 0 ? c.ds : c.value - in.rho_e) > T(0) ? a : b) = m;
+SearchBound<T> search_upper_bound(const SetpointInput<T>& in, T lo, const SlopeValue<T>& at_s1, int& evaluations) noexcept {
+  SearchBound<T> r{in.s1, false, at_s1.kappa_prime, at_s1.f.g < T(0)};
+  if constexpr ((Terms & kTermLinear) != 0u) {  // else d = 0 (checked): kappa rises
+    const CurveParams<T>& q = in.params;
+    T peak = in.s1;
+    T kp_peak = T(0);
+    if (q.d > T(0) && at_s1.k1 < T(0)) {
+      if constexpr ((Terms & kTermSecondExp) == 0u) {
+        // k1 = b0 c0 exp(-b0 s) - d falls through 0 at s_p; b0 c0 >= kMinCurveSlope (checked);
+        // k1(s1) < 0 puts s_p left of s1 but for rounding.
+        const T s_p = logarithm(q.b0 * q.c0 / q.d) / q.b0;
+        peak = s_p > lo ? s_p : lo;
+        kp_peak = q.a0 - q.d / q.b0 - q.d * s_p;
+      } else {
+        T a = lo, b = in.s1;  // k1(a) > 0 >= k1(b) bracket the peak (k1 decreases in s)
+        ++evaluations;
+        if (curve_jet<kJetSlip, Terms>(q, a).ds > T(0)) {
+          for (int i = 0; i < kMaxSetpointIterations && b - a > std::numeric_limits<T>::epsilon() * in.s1; ++i) {
+            const T m = a + (b - a) / T(2);
+            ++evaluations;
+            (curve_jet<kJetSlip, Terms>(q, m).ds > T(0) ? a : b) = m;
+          }
+        }
+        peak = a;
+        kp_peak = kappa_prime<Terms>(q, peak);
+      }
     }
-    if (pass == 1) break;
-    const T peak = a;
-    evaluations += 2;
-    if (!(kappa_prime<Terms>(in.params, peak) - in.rho_e > T(0))) return {peak, true};
-    if (kappa_prime<Terms>(in.params, in.s1) - in.rho_e >= T(0)) return {in.s1, false};
-    b = in.s1;  // kappa(a) > 0 > kappa(b)
+    if (peak < in.s1) {
+      if (peak == lo) {  // the peak is at or left of s0
+        ++evaluations;
+        kp_peak = kappa_prime<Terms>(q, lo);
+      }
+      r = {peak, !(kp_peak - in.rho_e > T(0)), kp_peak, in.sigma < T(1)};
+    }
   }
-  return {b, false};
+  return r;
 }
 
 // Remark 2: first grid slip i * ds with kappa'(s) + rho_i > 0 (s1 if the grid jumps
 // past it; condition 3 guarantees D(s1) > 0).
 template <unsigned Terms = kAllTerms, typename T>
 T lower_bound_s0(const SetpointInput<T>& in, T ds, int& evaluations) noexcept {
-  for (int i = 0; i <= kMaxSlipSteps; ++i) {
-    const T s = T(i) * ds;
-    if (s >= in.s1) break;
+  const CurveParams<T>& q = in.params;
+  T s = T(0);
+  T kp = q.a0 - q.c0 - q.c1;  // kappa'(0), exactly, without the exp calls
+  for (int i = 1; i <= kMaxSlipSteps + 1; ++i) {
     ++evaluations;
-    if (kappa_prime<Terms>(in.params, s) + in.rho_i > T(0)) return s;
+    if (kp + in.rho_i > T(0)) return s;
+    s = T(i) * ds;
+    if (s >= in.s1) break;
+    kp = kappa_prime<Terms>(q, s);
   }
   return in.s1;
 }
@@ -409,48 +434,59 @@ Status no_pull_search(const SetpointInput<T>& in, const SetpointOptions<T>& opt,
   return st;
 }
 
-// Whether Terms leaves the one-exponential curve kappa' = a0 - c0 exp(-b0 s) (no second
-// exponential, no linear term), the compiled-in family's, for which the search below
-// needs no curve evaluation to find the root.
+// Whether Terms leaves the one-exponential curve kappa' = a0 - c0 exp(-b0 s) - d s (no
+// second exponential; the linear term held or not), the compiled-in family's, for which
+// the search below needs no curve evaluation to find the root.
 template <unsigned Terms>
 constexpr bool one_exponential() noexcept {
-  return (Terms & (kTermSecondExp | kTermLinear)) == 0u;
+  return (Terms & kTermSecondExp) == 0u;
 }
 
-// The root of F for the one-exponential curve, without exp. In u = c0 exp(-b0 s), which
-// falls from u(s0) to u(s1), k1 = b0 u, D = A - u and kappa = K - u (A = a0 + rho_i,
-// K = a0 - rho_e), so F is a cubic in u but for its (1 - s) factor, s = ln(c0 / u) / b0:
-//   F = sigma b0 u (A - u)^2 + w rho b0 u (1 - s) - w (K - u)(A - u).
-// With (1 - s) held at a guess t, F is the cubic
-//   P(u; t) = sigma b0 u^3 - (2 sigma b0 A + w) u^2 + (sigma b0 A^2 + w (K + A) + w rho b0 (1 - t)) u - w K A,
-// whose root u(t) near the last one (Halley's method, from u(s1): a few multiplications)
+// The root of F on [s0, hi] for the one-exponential curve, without exp. In
+// u = c0 exp(-b0 s), which falls from u(s0) to u(hi), k1 = b0 u - d, D = A - u and
+// kappa = K - u (A = a0 - d s + rho_i, K = a0 - d s - rho_e), so F is a cubic in u but for
+// the slip s = ln(c0 / u) / b0 in (1 - s), A and K. With s held at a guess t there, F is
+//   P(u; t) = sigma (b0 u - d)(A - u)^2 + w rho (1 - t)(b0 u - d) - w (K - u)(A - u)
+//           = p3 u^3 + p2 u^2 + p1 u + p0,   p3 = sigma b0,  p2 = -(2 p3 A + w + sigma d),
+//     p1 = p3 A^2 + w (K + A) + 2 sigma d A + w rho b0 (1 - t),
+//     p0 = -w K A - sigma d A^2 - w rho d (1 - t),
+// whose root u(t) near the last one (Halley's method, from u(hi): a few multiplications)
 // gives phi(t) = ln(c0 / u(t)) / b0, one log. s* is the fixed point of phi, and
-// phi'(t) = -w rho / P'(u(t)) (implicit differentiation) is at hand, so each step is
-// Newton's on phi(t) - t:  t <- t + (phi(t) - t) / (1 - phi'(t)).  Measured (host, about
-// 100 000 interior optima of the sweep's kinds, against golden section at 1e-9): within
-// 1.3e-6 in float after two steps from t = s1 (0.006 after one), far inside the check of
-// one_exponential_search (RuntimeSetpoint.OneExponentialSearchMatchesADenseGridAndItsCheckHolds
-// asserts the check never fails there). A failed step gives NaN or a poor value, which the
-// caller's check refuses.
-// u_s1 = c0 exp(-b0 s1) = a0 - kappa'(s1).
-template <typename T>
-T one_exponential_root(const SetpointInput<T>& in, T u_s1) noexcept {
+// phi'(t) = P_t / (b0 u P_u) (implicit differentiation; P_t = -w rho b0 u for d = 0, else
+//   P_t = -(b0 u - d)(2 sigma d (A - u) + w rho) + w d (A + K - 2 u))
+// is at hand, so each step is Newton's on phi(t) - t:
+//   t <- t + (phi(t) - t) b0 u P_u / (b0 u P_u - P_t).
+// Measured (host, about 100 000 interior optima of the sweep's kinds, against golden
+// section at 1e-9): within 1.3e-6 in float after two steps from t = s1 (0.006 after one),
+// far inside the check of one_exponential_search
+// (RuntimeSetpoint.OneExponentialSearchMatchesADenseGridAndItsCheckHolds asserts the check
+// never fails there, with and without d). A failed step gives NaN or a poor value, which
+// the caller's check refuses. u_hi = c0 exp(-b0 hi) = a0 - d hi - kappa'(hi).
+template <unsigned Terms, typename T>
+T one_exponential_root(const SetpointInput<T>& in, T hi, T u_hi) noexcept {
+  constexpr bool linear = (Terms & kTermLinear) != 0u;
   const CurveParams<T>& q = in.params;
   const T w = T(1) - in.sigma;
-  const T a = q.a0 + in.rho_i;
-  const T k = q.a0 - in.rho_e;
   const T p3 = in.sigma * q.b0;
-  const T p2 = -(T(2) * p3 * a + w);
-  const T p0 = -w * k * a;
-  const T p1_held = p3 * a * a + w * (k + a);
   const T w_rho = w * (in.rho_e + in.rho_i);
   const T inv_b = T(1) / q.b0;
   const T inv_c = T(1) / q.c0;
   constexpr int kSteps = sizeof(T) >= sizeof(double) ? 3 : 2;  // double: to its 1e-6 tolerance
-  T u = u_s1;
-  T t = in.s1;
+  T u = u_hi;
+  T t = hi;
   for (int j = 0; j < kSteps; ++j) {
-    const T p1 = p1_held + w_rho * q.b0 * (T(1) - t);
+    T a = q.a0 + in.rho_i;
+    T k = q.a0 - in.rho_e;
+    if constexpr (linear) a -= q.d * t, k -= q.d * t;
+    T p2 = -(T(2) * p3 * a + w);
+    T p1 = p3 * a * a + w * (k + a) + w_rho * q.b0 * (T(1) - t);
+    T p0 = -w * k * a;
+    if constexpr (linear) {
+      const T sd = in.sigma * q.d;
+      p2 -= sd;
+      p1 += T(2) * sd * a;
+      p0 -= sd * a * a + w_rho * q.d * (T(1) - t);
+    }
     // P'(u) written out twice: as a lambda gcc at -Os called it, 200 cycles more.
     T dp = T(0);
     for (int i = 0; i < (j == 0 ? 3 : 2); ++i) {
@@ -460,29 +496,36 @@ T one_exponential_root(const SetpointInput<T>& in, T u_s1) noexcept {
     }
     dp = (T(3) * p3 * u + T(2) * p2) * u + p1;
     const T phi = -logarithm(u * inv_c) * inv_b;
-    t += (phi - t) * dp / (dp + w_rho);
+    // b0 u P_u / (b0 u P_u - P_t); for d = 0 it is P_u / (P_u + w rho).
+    T gain = dp / (dp + w_rho);
+    if constexpr (linear) {
+      const T bu = q.b0 * u;
+      const T dt = w * q.d * (a + k - T(2) * u) - (bu - q.d) * (T(2) * in.sigma * q.d * (a - u) + w_rho);
+      gain = bu * dp / (bu * dp - dt);
+    }
+    t += (phi - t) * gain;
   }
   return t;
 }
 
-// The search for the one-exponential curve, F(s1) < 0 known. kNewton: x, the root above,
-// is checked: F(x - delta) > 0 > F(x + delta), delta = tol / 8 (two evaluations of F's
-// sign; F(s1) < 0 stands in past s1), puts s* in (x - delta, x + delta), so x - delta,
-// whose kappa' the check has, is within 2 delta = tol / 4 of it. At x - delta <= s0 the
-// check is at s0, and F(s0) <= 0 makes s0 the optimum, as in Halley's search. When the
-// check fails (on none of the corpus' points: the root is within 1.3e-6, delta 1.25e-4
-// in float), and for kGoldenSection, golden section on [s0, s1], kappa' left to the caller
-// (NaN).
+// The search for the one-exponential curve on [s0, hi], F(hi) < 0 known, u_hi as for
+// one_exponential_root. kNewton: x, the root above, is checked: F(x - delta) > 0 >
+// F(x + delta), delta = tol / 8 (two evaluations of F's sign; F(hi) < 0 stands in past
+// hi), puts s* in (x - delta, x + delta), so x - delta, whose kappa' the check has, is
+// within 2 delta = tol / 4 of it. At x - delta <= s0 the check is at s0, and F(s0) <= 0
+// makes s0 the optimum, as in Halley's search. When the check fails (on none of the
+// corpus' points: the root is within 1.3e-6, delta 1.25e-4 in float), and for
+// kGoldenSection, golden section on [s0, hi], kappa' left to the caller (NaN).
 template <unsigned Terms, typename T>
-Status one_exponential_search(const SetpointInput<T>& in, const SetpointOptions<T>& opt, T s0, T u_s1, T& s, T& kp,
-                              int& evaluations) noexcept {
+Status one_exponential_search(const SetpointInput<T>& in, const SetpointOptions<T>& opt, T s0, T hi, T u_hi, T& s,
+                              T& kp, int& evaluations) noexcept {
   const bool newton = opt.method == SearchMethod::kNewton;
   const T delta = opt.tolerance / T(8);
   T x = s0;
   if (newton) {
-    x = one_exponential_root(in, u_s1);
+    x = one_exponential_root<Terms>(in, hi, u_hi);
     if (!(x > s0)) x = s0;  // NaN too
-    if (!(x < in.s1)) x = in.s1;
+    if (!(x < hi)) x = hi;
   }
   s = x - delta > s0 ? x - delta : s0;
   const SlopeValue<T> at_left = slope<Terms, false>(in, s);
@@ -490,11 +533,11 @@ Status one_exponential_search(const SetpointInput<T>& in, const SetpointOptions<
   kp = at_left.kappa_prime;
   if (s == s0 && !(at_left.f.g > T(0))) return Status::kOk;
   if (newton && at_left.f.g > T(0)) {
-    if (!(x + delta < in.s1)) return Status::kOk;
+    if (!(x + delta < hi)) return Status::kOk;
     ++evaluations;
     if (slope<Terms, false>(in, x + delta).f.g < T(0)) return Status::kOk;
   }
-  T lo = s0, hi = in.s1;
+  T lo = s0;
   const Status st = golden_search<Terms>(in, opt.tolerance, lo, hi, evaluations);
   s = lo + (hi - lo) / T(2);
   kp = std::numeric_limits<T>::quiet_NaN();
@@ -521,22 +564,23 @@ SetpointResult<T> optimal_setpoint(const SetpointInput<T>& in,
     return r;
   }
   T lo = detail::lower_bound_s0<Terms>(in, options.slip_step, r.evaluations);
-  const detail::SearchBound<T> bound = detail::search_upper_bound<Terms>(in, lo, at_s1.k1, r.evaluations);
+  const detail::SearchBound<T> bound = detail::search_upper_bound<Terms>(in, lo, at_s1, r.evaluations);
   T hi = bound.hi;
   r.s0 = lo;
   // The set-point and kappa' there (NaN: not evaluated yet).
   T s = lo;
   T kp = std::numeric_limits<T>::quiet_NaN();
-  if constexpr (one_exp) {
-    if (lo < hi && !(at_s1.f.g < T(0))) {
+  if (bound.no_pull) {
+    r.status = detail::no_pull_search<Terms>(in, options, hi, s, r.evaluations);
+  } else if constexpr (one_exp) {
+    if (lo < hi && !bound.falls) {
       s = hi;
-      kp = at_s1.kappa_prime;
+      kp = bound.kappa_prime;
     } else if (lo < hi) {
-      r.status = detail::one_exponential_search<Terms>(in, options, lo, in.params.a0 - at_s1.kappa_prime, s, kp,
+      r.status = detail::one_exponential_search<Terms>(in, options, lo, hi,
+                                                       in.params.a0 - in.params.d * hi - bound.kappa_prime, s, kp,
                                                        r.evaluations);
     }
-  } else if (bound.no_pull) {
-    r.status = detail::no_pull_search<Terms>(in, options, hi, s, r.evaluations);
   } else if (lo < hi) {
     const detail::SlopeValue<T> at_hi = hi == in.s1 ? at_s1 : detail::slope<Terms>(in, hi);
     if (hi != in.s1) ++r.evaluations;
