@@ -506,3 +506,43 @@ TEST(RuntimeSetpoint, DenormalCurvesGiveAStatusNotInfiniteFigures) {
 
 }  // namespace
 }  // namespace traction::runtime
+
+namespace traction::runtime {
+namespace {
+// The one-exponential curve with the falling linear term (the linear model's compiled-in
+// family): the closed-form peak bounds the search and the cubic root takes d, in float
+// and double, against a dense grid of J over [0, s1] (1e5 cells), on random curves with
+// and without pull at the peak. Measured: no miss in 1000 problems per type.
+template <typename T>
+void expect_linear_one_exponential_matches_grid(T tolerance) {
+  std::mt19937 gen(41);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  int peaked = 0;
+  for (int i = 0; i < 1000; ++i) {
+    CurveParams<double> q{0.3 + 0.6 * u(gen), 0.0, 3.0 + 15.0 * u(gen), 0.0, 0.0, 0.4 * u(gen)};
+    q.c0 = q.a0 * (0.9 + 0.2 * u(gen));
+    const SetpointInput<double> in{q, (u(gen) < 0.3 ? 0.9 : 0.2) * u(gen), 0.1 * u(gen), u(gen) < 0.2 ? 0.0 : u(gen), 0.5};
+    const SetpointInput<T> in_t{{T(q.a0), T(q.c0), T(q.b0), T(0), T(0), T(q.d)}, T(in.rho_e), T(in.rho_i), T(in.sigma), T(0.5)};
+    const auto r = optimal_setpoint<T, kTermLinear>(in_t);
+    ASSERT_EQ(r.status, Status::kOk) << i;
+    double best = -1e300, best_s = 0.0;
+    constexpr int kCells = 100000;
+    for (int j = 0; j <= kCells; ++j) {
+      const double s = 0.5 * j / kCells;
+      const double kp = kappa_prime(q, s);
+      if (!(kp + in.rho_i > 0.0)) continue;
+      const double value = detail::objective_at(in, s, kp).value;
+      if (value > best) best = value, best_s = s;
+    }
+    if (q.b0 * q.c0 * std::exp(-q.b0 * 0.5) < q.d) ++peaked;
+    ASSERT_NEAR(double(r.setpoint), best_s, double(tolerance) + 5e-6) << i << " a0 " << q.a0 << " b0 " << q.b0 << " d " << q.d;
+  }
+  EXPECT_GT(peaked, 300);
+}
+
+TEST(RuntimeSetpoint, LinearOneExponentialMatchesADenseGridInFloatAndDouble) {
+  expect_linear_one_exponential_matches_grid<double>(1e-6);
+  expect_linear_one_exponential_matches_grid<float>(1e-3f);
+}
+}  // namespace
+}  // namespace traction::runtime
