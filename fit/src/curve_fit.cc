@@ -130,15 +130,51 @@ struct LinearPart {
   double sse = std::numeric_limits<double>::infinity();
 };
 
-// min ||sqrt(W)(y - A x)||^2 over lo <= x <= hi, from the normal equations G x = h and
-// yy = y^T W y; lo_i == hi_i holds x_i there. The problem is convex, so the first face
-// of the box (fewest active bounds first) whose minimiser is feasible and meets the KKT
-// conditions (the gradient G x - h >= 0 at a lower bound, <= 0 at an upper one) is the
-// optimum.
-LinearPart bounded_least_squares(const Eigen::Matrix4d& G, const Eigen::Vector4d& h, double yy,
-                                 const std::array<double, kLinear>& lo, const std::array<double, kLinear>& hi) {
+// The box of the linear part for one regime (`single`: b1 = 0, the second term a
+// constant, not identifiable beside a0, so c1 is held at its lower bound) and its faces
+// in the order they are tried: fewest active bounds first, each as its state per unknown
+// (0 free, 1 at lo, 2 at hi); a held unknown is always at lo, an infinite upper bound
+// never active. Made once per fit and regime, not per rate pair.
+struct LinearBox {
+  std::array<double, kLinear> lo{}, hi{};
+  bool single = false;
+  int faces = 0;
+  std::array<std::array<signed char, kLinear>, 81> face{};  // 3^kLinear states at most
+};
+
+LinearBox linear_box(const Box& box, bool single) {
+  using runtime::kA0, runtime::kC0, runtime::kC1, runtime::kD;
+  LinearBox b;
+  b.lo = {box.lo[kA0], box.lo[kC0], box.lo[kC1], box.lo[kD]};
+  b.hi = {box.hi[kA0], box.hi[kC0], single ? box.lo[kC1] : box.hi[kC1], box.hi[kD]};
+  b.single = single;
+  for (int active = 0; active <= kLinear; ++active) {
+    for (int code = 0; code < static_cast<int>(b.face.size()); ++code) {
+      std::array<signed char, kLinear> state{};
+      int count = 0;
+      bool skip = false;
+      for (int i = 0, c = code; i < kLinear; ++i, c /= 3) {
+        state[i] = static_cast<signed char>(c % 3);
+        const bool held = b.lo[i] == b.hi[i];
+        if (held && state[i] != 1) skip = true;
+        if (state[i] == 2 && !std::isfinite(b.hi[i])) skip = true;
+        count += (state[i] != 0 && !held) ? 1 : 0;
+      }
+      if (!skip && count == active) b.face[b.faces++] = state;
+    }
+  }
+  return b;
+}
+
+// min ||sqrt(W)(y - A x)||^2 over the box, from the normal equations G x = h and
+// yy = y^T W y. The problem is convex, so the first face of the box (fewest active
+// bounds first) whose minimiser is feasible and meets the KKT conditions (the gradient
+// G x - h >= 0 at a lower bound, <= 0 at an upper one) is the optimum.
+LinearPart bounded_least_squares(const Eigen::Matrix4d& G, const Eigen::Vector4d& h, double yy, const LinearBox& box) {
+  const auto& lo = box.lo;
+  const auto& hi = box.hi;
   LinearPart best;
-  auto solve_face = [&](const int (&state)[kLinear]) {  // 0 free, 1 at lo, 2 at hi
+  auto solve_face = [&](const std::array<signed char, kLinear>& state) {
     Eigen::Vector4d x = Eigen::Vector4d::Zero();
     int idx[kLinear];
     int k = 0;
@@ -178,24 +214,8 @@ LinearPart bounded_least_squares(const Eigen::Matrix4d& G, const Eigen::Vector4d
     }
     return true;
   };
-  int states = 1;
-  for (int i = 0; i < kLinear; ++i) states *= 3;
-  for (int active = 0; active <= kLinear; ++active) {
-    for (int code = 0; code < states; ++code) {
-      int state[kLinear];
-      int count = 0;
-      bool skip = false;
-      for (int i = 0, c = code; i < kLinear; ++i, c /= 3) {
-        state[i] = c % 3;
-        const bool held = lo[i] == hi[i];
-        if (held && state[i] != 1) skip = true;
-        if (state[i] == 2 && !std::isfinite(hi[i])) skip = true;
-        count += (state[i] != 0 && !held) ? 1 : 0;
-      }
-      if (skip || count != active) continue;
-      if (solve_face(state)) return best;
-    }
-  }
+  for (int f = 0; f < box.faces; ++f)
+    if (solve_face(box.face[f])) return best;
   return best;
 }
 
@@ -222,20 +242,16 @@ Sums point_sums(const Points& p) {
   return t;
 }
 
-// The linear part for rates with sums r0, r1 and cross sum e01 = sum w E0 E1; `single`
-// (b1 = 0: the second term a constant, not identifiable beside a0) holds c1 at its
-// lower bound.
-LinearPart solve_linear_part(const Sums& t, const RateSums& r0, const RateSums& r1, double e01, bool single,
-                             const Box& box) {
+// The linear part for rates with sums r0, r1 and cross sum e01 = sum w E0 E1, in the
+// box of its regime.
+LinearPart solve_linear_part(const Sums& t, const RateSums& r0, const RateSums& r1, double e01, const LinearBox& box) {
   Eigen::Matrix4d G;
   G << t.w, -r0.e, -r1.e, -t.s,
        -r0.e, r0.ee, e01, r0.es,
        -r1.e, e01, r1.ee, r1.es,
        -t.s, r0.es, r1.es, t.ss;
   const Eigen::Vector4d h(t.y, -r0.ey, -r1.ey, -t.sy);
-  using runtime::kA0, runtime::kC0, runtime::kC1, runtime::kD;
-  return bounded_least_squares(G, h, t.yy, {box.lo[kA0], box.lo[kC0], box.lo[kC1], box.lo[kD]},
-                               {box.hi[kA0], box.hi[kC0], single ? box.lo[kC1] : box.hi[kC1], box.hi[kD]});
+  return bounded_least_squares(G, h, t.yy, box);
 }
 
 Params params_of(const LinearPart& lin, double b0, double b1, bool single) {
@@ -275,6 +291,7 @@ SearchResult search_rates(const Points& p, const Box& box, int max_starts) {
       rs[i].ee += p.w[j] * ej * ej;
     }
   }
+  const LinearBox one = linear_box(box, true), two = linear_box(box, false);
   SearchResult out;
   std::vector<std::vector<Candidate>> cell(g, std::vector<Candidate>(g));
   for (int i = 1; i < g; ++i) {
@@ -283,7 +300,7 @@ SearchResult search_rates(const Points& p, const Box& box, int max_starts) {
       double e01 = 0.0;
       for (std::size_t l = 0; l < n; ++l) e01 += p.w[l] * e[i][l] * e[j][l];
       const bool single = j == 0;
-      const LinearPart lin = solve_linear_part(t, rs[i], rs[j], e01, single, box);
+      const LinearPart lin = solve_linear_part(t, rs[i], rs[j], e01, single ? one : two);
       ++out.evaluations;
       cell[i][j] = {params_of(lin, rate[i], rate[j], single), single, lin.sse};
       if (single && lin.sse < out.single.sse) out.single = cell[i][j];
@@ -333,7 +350,8 @@ SearchResult search_rates(const Points& p, const Box& box, int max_starts) {
 constexpr double kMinRefinedRate = 1e-7;
 
 // The linear part at rates (b0, b1) from the points themselves.
-LinearPart project(const Points& p, const Sums& t, double b0, double b1, bool single, const Box& box) {
+LinearPart project(const Points& p, const Sums& t, double b0, double b1, const LinearBox& box) {
+  const bool single = box.single;
   RateSums r0, r1;
   double e01 = 0.0;
   for (std::size_t j = 0; j < p.s.size(); ++j) {
@@ -343,15 +361,14 @@ LinearPart project(const Points& p, const Sums& t, double b0, double b1, bool si
     r1.e += w * e1, r1.ey += w * e1 * p.y[j], r1.es += w * e1 * p.s[j], r1.ee += w * e1 * e1;
     e01 += w * e0 * e1;
   }
-  return solve_linear_part(t, r0, r1, e01, single, box);
+  return solve_linear_part(t, r0, r1, e01, box);
 }
 
 // The rates a refinement varies (in log b): those not held, b1 only with a second term.
 struct Projection {
   const Points& p;
   const Sums& t;
-  const Box& box;
-  bool single;
+  LinearBox box;
   std::vector<int> free;  // runtime::kB0 and/or runtime::kB1
   double rate[2];         // b0, b1 at the start; the free ones replaced by x
   double rates(const double* x, int which) const {
@@ -363,12 +380,12 @@ struct Projection {
 
 double projected_objective(unsigned /*n*/, const double* x, double* /*grad*/, void* data) {
   const auto* pr = static_cast<const Projection*>(data);
-  return project(pr->p, pr->t, pr->rates(x, runtime::kB0), pr->rates(x, runtime::kB1), pr->single, pr->box).sse;
+  return project(pr->p, pr->t, pr->rates(x, runtime::kB0), pr->rates(x, runtime::kB1), pr->box).sse;
 }
 
 Candidate refine_rates(const Points& p, const Candidate& c, const Box& box) {
   const Sums t = point_sums(p);
-  Projection pr{p, t, box, c.single, {}, {c.q.b0, c.single ? 0.0 : c.q.b1}};
+  Projection pr{p, t, linear_box(box, c.single), {}, {c.q.b0, c.single ? 0.0 : c.q.b1}};
   std::vector<double> x, lower, upper;
   for (int i : {runtime::kB0, runtime::kB1}) {
     if (box.held(i) || (i == runtime::kB1 && c.single)) continue;
@@ -397,7 +414,7 @@ Candidate refine_rates(const Points& p, const Candidate& c, const Box& box) {
     // allocation (std::invalid_argument, std::bad_alloc) is a fault and propagates.
   }
   const double b0 = pr.rates(x.data(), runtime::kB0), b1 = pr.rates(x.data(), runtime::kB1);
-  const LinearPart lin = project(p, t, b0, b1, c.single, box);
+  const LinearPart lin = project(p, t, b0, b1, pr.box);
   if (!(lin.sse < c.sse)) return c;
   return {params_of(lin, b0, b1, c.single), c.single, lin.sse};
 }
@@ -414,12 +431,13 @@ std::vector<Candidate> random_candidates(const Points& p, const Box& box, int co
     return std::exp(lo + (hi - lo) * uniform());
   };
   const Sums t = point_sums(p);
+  const LinearBox two = linear_box(box, false);
   std::vector<Candidate> out;
   for (int c = 0; c < count; ++c) {
     double b0 = draw(runtime::kB0), b1 = draw(runtime::kB1);
     if (b1 > b0 && in_range(box, runtime::kB0, b1) && in_range(box, runtime::kB1, b0)) std::swap(b0, b1);
     b1 = std::min(b1, b0);
-    const LinearPart lin = project(p, t, b0, b1, false, box);
+    const LinearPart lin = project(p, t, b0, b1, two);
     out.push_back({params_of(lin, b0, b1, false), false, lin.sse});
   }
   return out;
@@ -738,12 +756,12 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
     if (std::isfinite(g.single.sse)) starts.push_back(g.single);
     if (const auto q = user_start(options, g.starts.empty() ? kPolishOnlyStart : g.starts.front().q, box)) {
       const bool single = q->b1 == 0.0 || (q->c1 == 0.0 && box.lo[runtime::kB1] == 0.0);
-      starts.push_back({*q, single, project(pts, point_sums(pts), q->b0, q->b1, single, box).sse});
+      starts.push_back({*q, single, project(pts, point_sums(pts), q->b0, q->b1, linear_box(box, single)).sse});
     }
     if (options.start) {
       const Params q = box.clamp(*options.start);
       const bool single = q.b1 == 0.0 || (q.c1 == 0.0 && box.lo[runtime::kB1] == 0.0);
-      starts.push_back({q, single, project(pts, point_sums(pts), q.b0, q.b1, single, box).sse});
+      starts.push_back({q, single, project(pts, point_sums(pts), q.b0, q.b1, linear_box(box, single)).sse});
     }
     for (Candidate& c : starts) c = refine_rates(pts, c, box);
   } else {
