@@ -169,6 +169,10 @@ void add_calibrate(CLI::App& app, traction::cli::CalibrateArgs& cal) {
   app.add_option("--seed", cal.seed, "seed of the --starts draws (curve j of the fit order uses seed + j); the same "
                                      "seed gives the same output")
       ->capture_default_str();
+  app.add_option("--jobs", cal.jobs,
+                 "threads for the independent fits (each curve's starts, the one-exponential fits, the joint "
+                 "method's starts); default: the machine's; the output is the same bytes for any number")
+      ->check(CLI::Range(1, 1024));
   app.add_option("--language", cal.language,
                  "language of the header --out writes: cpp, traction_params.hpp for the C++ runtime; c, the same "
                  "table as plain C data (float) for <traction/c/traction.h>")

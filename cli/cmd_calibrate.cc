@@ -20,6 +20,7 @@
 #include "traction/calib/number.hpp"
 #include "traction/calib/pipeline.hpp"
 #include "traction/calib/report.hpp"
+#include "traction/fit/thread_pool.hpp"
 
 namespace traction::cli {
 
@@ -170,6 +171,8 @@ int run_calibrate(const CalibrateArgs& args) {
     opts.fit.solver.max_iterations = args.max_iterations;
     opts.fit.random_starts = args.starts;
     opts.fit.seed = args.seed;
+    fit::ThreadPool pool(args.jobs > 0 ? args.jobs : fit::ThreadPool::hardware_threads());
+    opts.fit.pool = &pool;
     if (std::string why; !apply_fit_controls(args, opts.fit, why) || !apply_starts(args, opts.fit, opts.curve_start, why))
       throw std::invalid_argument(why);
     for (const auto& [label, values] : opts.curve_start) {

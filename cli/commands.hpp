@@ -32,6 +32,7 @@ struct CalibrateArgs {
   std::string slip_unit;  // --slip-unit percent|fraction; empty: as the header says
   std::string columns;    // --columns curve=Soil,slip=Slip
   std::vector<std::string> start;  // --start b0=8,c0=0.6 (every curve) or 'LABEL:b0=8' (one)
+  int jobs = 0;           // --jobs: threads of the fits; 0: the machine's
   bool quiet = false;
 };
 int run_calibrate(const CalibrateArgs& args);

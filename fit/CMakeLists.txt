@@ -6,6 +6,8 @@ find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(fmt REQUIRED)
 # Boost.Math (header-only): Student's t quantiles of the confidence intervals.
 find_package(Boost REQUIRED)
+# std::thread: the thread pool of the independent fits (--jobs).
+find_package(Threads REQUIRED)
 
 add_library(traction_fit STATIC
   src/curve_fit.cc
@@ -15,7 +17,8 @@ add_library(traction_fit STATIC
   src/maximize.cc
   src/field_fit.cc
   src/normal_equations.cc
-  src/parameter_covariance.cc)
+  src/parameter_covariance.cc
+  src/thread_pool.cc)
 add_library(traction::fit ALIAS traction_fit)
 set_target_properties(traction_fit PROPERTIES EXPORT_NAME fit)
 target_include_directories(traction_fit PUBLIC
@@ -23,7 +26,7 @@ target_include_directories(traction_fit PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(traction_fit
   PUBLIC traction_runtime
-  PRIVATE Ceres::ceres NLopt::nlopt Eigen3::Eigen fmt::fmt $<BUILD_INTERFACE:Boost::headers>
+  PRIVATE Threads::Threads Ceres::ceres NLopt::nlopt Eigen3::Eigen fmt::fmt $<BUILD_INTERFACE:Boost::headers>
           $<BUILD_INTERFACE:traction_warnings>)
 if(TRACTION_INSTALL)
   install(TARGETS traction_fit EXPORT tractionFitTargets)

@@ -125,3 +125,17 @@ add_test(NAME cli.calibration_plots_written
          COMMAND ${CMAKE_COMMAND} -DFIGURES=${cli_work}/calibration_plots/plots
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/check_figures.cmake)
 set_tests_properties(cli.calibration_plots_written PROPERTIES LABELS cli FIXTURES_REQUIRED calibration_plots)
+
+# The same bytes whatever the number of threads (--jobs): the shipped curves, and curves
+# of another source model with the linear model and random starts.
+foreach(case IN ITEMS "soils|${PROJECT_SOURCE_DIR}/data/soils.csv|"
+                      "wismer_luth_starts|${curves_dir}/wismer_luth.csv|--model,two_exponential_linear,--starts,4")
+  string(REPLACE "|" ";" parts "${case}")
+  list(GET parts 0 name)
+  list(GET parts 1 file)
+  list(GET parts 2 extra)
+  add_test(NAME cli.jobs_give_the_same_bytes.${name}
+           COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:calibrate> -DCURVES=${file} -DWORKDIR=${cli_work}/jobs_${name}
+                   "-DARGS=${extra}" -P ${CMAKE_CURRENT_SOURCE_DIR}/check_jobs.cmake)
+  set_tests_properties(cli.jobs_give_the_same_bytes.${name} PROPERTIES LABELS cli)
+endforeach()

@@ -13,6 +13,7 @@
 #include <optional>
 
 #include "traction/calib/errors.hpp"
+#include "traction/fit/thread_pool.hpp"
 #include "traction/runtime/family.hpp"
 #include "traction/runtime/status.hpp"
 
@@ -100,16 +101,31 @@ void fit_stage1(const CurveSet& set, const CalibrationOptions& o, CalibrationRes
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
     return last_value(set.curves[a]) < last_value(set.curves[b]);
   });
+  // The options of the curve at position `pos` of the fit order, but the continuity start.
+  auto options_at = [&](std::size_t pos) {
+    const ReferenceCurve& c = set.curves[order[pos]];
+    fit::CurveFitOptions fo = o.fit;
+    fo.model = o.model;
+    fo.seed = o.fit.seed + static_cast<std::uint64_t>(pos);  // its own draws per curve, in fit order
+    if (const auto own = o.curve_start.find(c.label); own != o.curve_start.end())
+      for (int i = 0; i < fit::CurveFitOptions::kP; ++i) fo.user_start[i] = own->second[i] ? own->second[i] : fo.user_start[i];
+    return fo;
+  };
+  // The one-exponential fit of each curve, which needs no neighbour's: all at once.
+  std::vector<fit::CurveFitSummary> one_exponential(order.size());
+  fit::run_indexed(o.fit.pool, order.size(), [&](std::size_t pos) {
+    const ReferenceCurve& c = set.curves[order[pos]];
+    fit::CurveFitOptions one = options_at(pos);
+    one.fixed[runtime::kC1] = 0.0;
+    one.fixed[runtime::kB1] = 0.0;
+    one_exponential[pos] = fit::fit_curve(c.slip, c.kappa_prime, c.weight, one);
+  });
   std::optional<fit::Params> previous;
   int done = 0;
   for (std::size_t idx : order) {
     const ReferenceCurve& c = set.curves[idx];
-    fit::CurveFitOptions fo = o.fit;
-    fo.model = o.model;
+    fit::CurveFitOptions fo = options_at(static_cast<std::size_t>(done));
     fo.start = previous;
-    fo.seed = o.fit.seed + static_cast<std::uint64_t>(done);  // its own draws per curve, in fit order
-    if (const auto own = o.curve_start.find(c.label); own != o.curve_start.end())
-      for (int i = 0; i < fit::CurveFitOptions::kP; ++i) fo.user_start[i] = own->second[i] ? own->second[i] : fo.user_start[i];
     CurveResult cr;
     cr.label = c.label;
     cr.first_line = c.first_line;
@@ -139,11 +155,7 @@ void fit_stage1(const CurveSet& set, const CalibrationOptions& o, CalibrationRes
                                        "extrapolated by the fitted model",
                                        c.label, c.first_line, c.slip.back(), o.s1));
     }
-    fit::CurveFitOptions one = fo;
-    one.fixed[runtime::kC1] = 0.0;
-    one.fixed[runtime::kB1] = 0.0;
-    one.start.reset();
-    cr.one_exponential = fit::fit_curve(c.slip, c.kappa_prime, c.weight, one);
+    cr.one_exponential = std::move(one_exponential[static_cast<std::size_t>(done)]);
     // The second exponential only where the data support it; otherwise its split from
     // the first is arbitrary and jumps from curve to curve.
     cr.stage1 = cr.fit.params;
@@ -748,10 +760,16 @@ Family joint_family(const CurveSet& set, CalibrationResult& r, const Calibration
   }
   spread_start("the curve fits spread over k by kappa'50", two);
   spread_start("one-exponential curve fits spread over k by kappa'50", one);
+  // The starts' Levenberg-Marquardt fits are independent; they are judged in their order.
+  std::vector<fit::FamilyFitSummary> joint(starts.size());
+  fit::run_indexed(o.fit.pool, starts.size(), [&](std::size_t i) {
+    joint[i] = fit::fit_family(curves_at(starts[i].index), starts[i].cal, {o.fit.solver, conditions.fixed_row});
+  });
   Family best;
-  for (const Start& s : starts) {
+  for (std::size_t i = 0; i < starts.size(); ++i) {
+    const Start& s = starts[i];
     Family f;
-    f.joint = fit::fit_family(curves_at(s.index), s.cal, {o.fit.solver, conditions.fixed_row});
+    f.joint = std::move(joint[i]);
     f.cal = f.joint.calibration;
     f.index = f.joint.index.empty() ? s.index : f.joint.index;
     f.method = "joint from " + s.name;

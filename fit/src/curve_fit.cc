@@ -1,5 +1,7 @@
 #include "traction/fit/curve_fit.hpp"
 
+#include "traction/fit/thread_pool.hpp"
+
 #include <ceres/ceres.h>
 
 #include <nlopt.hpp>
@@ -763,7 +765,7 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
       const bool single = q.b1 == 0.0 || (q.c1 == 0.0 && box.lo[runtime::kB1] == 0.0);
       starts.push_back({q, single, project(pts, point_sums(pts), q.b0, q.b1, linear_box(box, single)).sse});
     }
-    for (Candidate& c : starts) c = refine_rates(pts, c, box);
+    run_indexed(options.pool, starts.size(), [&](std::size_t i) { starts[i] = refine_rates(pts, starts[i], box); });
   } else {
     const Params q = box.clamp(options.start.value_or(kPolishOnlyStart));
     starts.push_back({q, q.b1 == 0.0});
@@ -785,7 +787,11 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
       have = true;
     }
   };
-  for (const Candidate& c : starts) consider(polish(search, c.q, c.single, options));
+  // The starts' polishes are independent; they are considered in their order.
+  std::vector<Polished> polished(starts.size());
+  run_indexed(options.pool, starts.size(),
+              [&](std::size_t i) { polished[i] = polish(search, starts[i].q, starts[i].single, options); });
+  for (Polished& p : polished) consider(std::move(p));
   // A slow second term that the polish drives towards a straight line, c1 e^(-b1 s) ~
   // c1 - c1 b1 s, creeps along c1 b1 = const to the amplitude bound; started there, it
   // converges in a few steps.

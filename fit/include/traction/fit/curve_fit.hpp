@@ -81,6 +81,8 @@ inline constexpr std::uint64_t kDefaultSeed = 20261216;
 
 // Options of fit_curve. IsValid() says whether they can be used; fit_curve answers
 // Termination::kInvalidInput with the reason when they cannot.
+class ThreadPool;
+
 struct CurveFitOptions {
   static constexpr int kP = runtime::kParamCount;
   // Start of the Levenberg-Marquardt polish besides the global search, e.g. the fit
@@ -116,6 +118,9 @@ struct CurveFitOptions {
   // cell (without the search: at the polish-only start); refined and polished like every
   // start, and the best fit kept, so a start can only lower the cost. Finite and >= 0.
   std::array<std::optional<double>, kP> user_start{};
+  // Threads for the starts' refinements and polishes (not owned; null: this thread).
+  // The result is the same bits with any pool.
+  ThreadPool* pool = nullptr;
 
   // True when the solver's rules are valid, loss_scale is finite and positive, every
   // bound is >= 0 and not NaN, lower <= upper (also in the order b1 <= b0), the upper
