@@ -20,6 +20,7 @@
 #include "traction/calib/number.hpp"
 #include "traction/calib/pipeline.hpp"
 #include "traction/calib/report.hpp"
+#include "traction/fit/thread_pool.hpp"
 
 namespace traction::cli {
 

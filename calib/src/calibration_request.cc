@@ -12,6 +12,7 @@
 #include "traction/calib/errors.hpp"
 #include "traction/calib/number.hpp"
 #include "traction/calib/report.hpp"
+#include "traction/fit/thread_pool.hpp"
 
 namespace traction::calib {
 
@@ -154,6 +155,8 @@ CalibrationResult run_calibration(const CurveSet& set, const CalibrationRequest&
       throw InputError(set.file, 0, fmt::format("--start names the curve '{}', which the file does not have", label));
   }
   opts.progress = progress;
+  fit::ThreadPool pool(request.jobs > 0 ? request.jobs : fit::ThreadPool::hardware_threads());
+  opts.fit.pool = &pool;
   return request.model == "auto" ? calibrate_auto_model(set, opts) : calibrate(set, opts);
 }
 

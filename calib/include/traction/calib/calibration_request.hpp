@@ -28,6 +28,7 @@ struct CalibrationRequest {
   int starts = 0;      // random Levenberg-Marquardt starts per curve fit
   std::uint64_t seed = fit::kDefaultSeed;
   std::vector<std::string> start;  // b0=8,c0=0.6 (every curve) or 'LABEL:b0=8' (one)
+  int jobs = 0;  // threads of the fits; 0: the machine's (the result is the same bytes for any)
 };
 
 // The pipeline's options of `request`; false with the reason, naming the option
