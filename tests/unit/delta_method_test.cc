@@ -222,23 +222,23 @@ TEST(DeltaMethod, ConstrainedSetpointStandardErrorMatchesRefitsAtABindingConditi
                                                       traction::fit::conditions_near_margin(f.calibration, r.conditions))
                          .constrained;
     std::optional<std::vector<double>> y[2];
-    for (int o = 0; o < 2; ++o) y[o] = setpoint_of(f.calibration, points[o], ops[static_cast<std::size_t>(o)]);
+    for (int m = 0; m < 2; ++m) y[m] = setpoint_of(f.calibration, points[m], ops[static_cast<std::size_t>(m)]);
     if (!y[0] || !y[1]) continue;
-    for (int o = 0; o < 2; ++o) sum[o] += (*y[o])[0], sum2[o] += (*y[o])[0] * (*y[o])[0];
+    for (int m = 0; m < 2; ++m) sum[m] += (*y[m])[0], sum2[m] += (*y[m])[0] * (*y[m])[0];
     ++ok;
   }
   std::printf("%d of %d refits feasible with both set-points, %d with a condition binding\n", ok, kRefits, still_binding);
   EXPECT_GE(still_binding, kRefits / 2);
   ASSERT_GE(ok, kRefits * 9 / 10);
-  for (int o = 0; o < 2; ++o) {
-    const double mc = std::sqrt((sum2[o] - sum[o] * sum[o] / ok) / (ok - 1));
-    std::printf("%s: k %.0f: set-point SE delta %.4g, refits %.4g (ratio %.3f)\n", g.describe().c_str(), points[o].k,
-                delta[static_cast<std::size_t>(o)], mc, delta[static_cast<std::size_t>(o)] / mc);
+  for (int m = 0; m < 2; ++m) {
+    const double mc = std::sqrt((sum2[m] - sum[m] * sum[m] / ok) / (ok - 1));
+    std::printf("%s: k %.0f: set-point SE delta %.4g, refits %.4g (ratio %.3f)\n", g.describe().c_str(), points[m].k,
+                delta[static_cast<std::size_t>(m)], mc, delta[static_cast<std::size_t>(m)] / mc);
     // kRefits estimate an sd to 1 / sqrt(2 (N - 1)) (11 % at 40), and the covariance
     // assumes the binding conditions bind in every refit, which they do only where they
     // hold the estimate many SE from the unconstrained step (1.4 SE here, and 3 of 40
     // refits end with none binding, adding spread): 0.80-0.91 measured, 25 % allowed.
-    EXPECT_NEAR(delta[static_cast<std::size_t>(o)] / mc, 1.0, 0.25) << points[o].k;
+    EXPECT_NEAR(delta[static_cast<std::size_t>(m)] / mc, 1.0, 0.25) << points[m].k;
   }
 }
 

@@ -60,7 +60,9 @@ TEST(RuntimeSetpointSlope, MatchesADenseGridOnBrixiusCurves) {
       // A resistance that grows with slip lowers the optimum against the constant one at 12 %.
       const SetpointResult<double> flat = optimal_setpoint(SetpointInput<double>{in.params, line.at, 0.04, sigma, 0.5});
       ASSERT_EQ(flat.status, Status::kOk);
-      if (sigma < 0.9) EXPECT_LT(r.setpoint, flat.setpoint - 0.005) << bn << " " << sigma;
+      if (sigma < 0.9) {
+        EXPECT_LT(r.setpoint, flat.setpoint - 0.005) << bn << " " << sigma;
+      }
     }
 }
 

@@ -134,7 +134,9 @@ void refit_and_compare(rt::CurveModel model) {
     const double ratio = rms_of(sub_se[b]) / sd_of(sub[b]);
     std::printf("%s: %zu replicates, SE / sd of refits %.3f, flagged not identifiable alone in %d\n",
                 subparameter_name(b / 3, b % 3).c_str(), sub[b].size(), ratio, alone[b]);
-    if (2 * alone[b] <= static_cast<int>(sub[b].size())) EXPECT_NEAR(ratio, 1.0, 0.15) << subparameter_name(b / 3, b % 3);
+    if (2 * alone[b] <= static_cast<int>(sub[b].size())) {
+      EXPECT_NEAR(ratio, 1.0, 0.15) << subparameter_name(b / 3, b % 3);
+    }
   }
   std::printf("kappa'(0.1) at k = 12: %zu refits, sd %.4g; %zu SEs, rms %.4g, ratio %.3f\n", curve.size(), sd_of(curve),
               curve_se.size(), rms_of(curve_se), rms_of(curve_se) / sd_of(curve));
@@ -151,7 +153,9 @@ void refit_and_compare(rt::CurveModel model) {
     // whose rate the points do not determine) has no covariance, and says so; where
     // there is one, the delta method's steps stay within the accepted families.
     EXPECT_GE(static_cast<double>(se[i].size()), 0.6 * static_cast<double>(sp[i].size()));
-    if (no_cov[i] > 0) EXPECT_NE(why_cov.find("rank-deficient"), std::string::npos) << why_cov;
+    if (no_cov[i] > 0) {
+      EXPECT_NE(why_cov.find("rank-deficient"), std::string::npos) << why_cov;
+    }
     EXPECT_EQ(no_delta[i], 0) << why_delta;
   }
 }
