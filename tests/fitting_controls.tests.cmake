@@ -35,3 +35,12 @@ cli_case(fit_controls.bounds_infinite_rate 2 "^calibrate: error: --fix/--bounds:
          --curves ${fc_soils} --bounds b0=0:inf --out @OUT@)
 cli_case(fit_controls.max_iterations_zero 2 "^calibrate: error: --max-iterations: Value 0 not in range"
          --curves ${fc_soils} --max-iterations 0 --out @OUT@)
+# A box narrower than the local refinement's first step (BOBYQA needs two steps between
+# the bounds) still calibrates, the fits it makes degenerate saying so.
+cli_case(fit_controls.narrow_rate_box 0 "calibrate: warning: curve 'Bn=7' \\(line 4\\): the fit is degenerate"
+         --curves ${fc_soils} --bounds b1=0.5:0.6 --out @OUT@ -q)
+# A box that leaves no valid family: the refusal names what the paper's family and the
+# joint method's best attempt break, and does not offer the joint method it used.
+cli_case(fit_controls.box_without_a_valid_family 1
+         "calibrate: error: [^\n]*no family met every condition; the best one, paper[^\n]*the paper's regressions do not follow these curves; the joint method's best attempt, joint [^\n]*breaks Theorem 1"
+         --curves ${fc_soils} --bounds b0=9:10 --out @OUT@ -q)

@@ -645,7 +645,9 @@ std::string worst_followed(const CurveSet& set, const CalibrationResult& r, cons
     worst_excess = excess;
     const bool paper = f.method.rfind("paper", 0) == 0;
     const std::string remedy =
-        paper ? "the paper's regressions do not follow these curves; --method joint fits the family to the points"
+        paper ? o.method == Method::kPaper
+                    ? "the paper's regressions do not follow these curves; --method joint fits the family to the points"
+                    : "the paper's regressions do not follow these curves"
         : o.model == runtime::CurveModel::kTwoExponential
             ? "try --model two_exponential_linear (or --model auto), or check this curve against its neighbours"
             : "check this curve against its neighbours, or calibrate the soils it does not fit separately";
@@ -889,6 +891,7 @@ CalibrationResult calibrate(const CurveSet& set, const CalibrationOptions& optio
   const fit::FamilyConditions& conditions = r.conditions;
   const CandidateFamily paper = paper_family(set, r, options, conditions);
   CandidateFamily chosen = paper;
+  std::string joint_failure;  // why the joint method found no family, where it found none
   if (options.method == Method::kJoint) {
     // The valid family of least cost; the paper's when it follows the points better
     // than every joint one (the joint fits start from it, so that is rare).
@@ -902,6 +905,14 @@ CalibrationResult calibrate(const CurveSet& set, const CalibrationOptions& optio
                                          "(see the report's attempts)");
       r.method_used = Method::kPaper;
     }
+    if (!joint.valid) {
+      // The refused joint attempt of least cost (every one is in the report's attempts).
+      const MethodAttempt* least = nullptr;
+      for (const MethodAttempt& a : r.attempts)
+        if (a.method.rfind("joint", 0) == 0 && !a.valid && (least == nullptr || a.cost < least->cost)) least = &a;
+      joint_failure = least == nullptr ? std::string("it made no attempt")
+                                       : fmt::format("{}: {}", least->method, least->detail);
+    }
   }
   finish_family(set, r, chosen);
   detail::add_fit_warnings(r);
@@ -914,9 +925,11 @@ CalibrationResult calibrate(const CurveSet& set, const CalibrationOptions& optio
   if (!r.ok) {
     r.refusal = fmt::format("{}: no family met every condition; the best one, {}, fails: {}{}", set.file,
                             chosen.method, chosen.failure,
-                            options.method == Method::kPaper && chosen.failure.find("--method joint") == std::string::npos
-                                ? " (--method joint fits the family to the points under the same conditions)"
-                                : "");
+                            options.method == Method::kPaper
+                                ? chosen.failure.find("--method joint") == std::string::npos
+                                      ? " (--method joint fits the family to the points under the same conditions)"
+                                      : ""
+                                : "; the joint method's best attempt, " + joint_failure);
   }
   if (options.progress) {
     options.progress(fmt::format("family: {} ({} attempts)", r.ok ? chosen.method : "none valid", r.attempts.size()));

@@ -388,14 +388,17 @@ double projected_objective(unsigned /*n*/, const double* x, double* /*grad*/, vo
 Candidate refine_rates(const Points& p, const Candidate& c, const Box& box) {
   const Sums t = point_sums(p);
   Projection pr{p, t, linear_box(box, c.single), {}, {c.q.b0, c.single ? 0.0 : c.q.b1}};
-  std::vector<double> x, lower, upper;
+  std::vector<double> x, lower, upper, step;
   for (int i : {runtime::kB0, runtime::kB1}) {
     if (box.held(i) || (i == runtime::kB1 && c.single)) continue;
     const double lo = std::log(std::max(box.lo[i], kMinRefinedRate)), hi = std::max(std::log(box.hi[i]), lo);
+    if (!(hi > lo)) continue;  // a box of one rate: nothing to refine
     pr.free.push_back(i);
     x.push_back(std::clamp(std::log(std::max(c.q[i], kMinRefinedRate)), lo, hi));
     lower.push_back(lo);
     upper.push_back(hi);
+    // BOBYQA needs the bounds at least two initial steps apart (narrow --bounds).
+    step.push_back(std::min(0.1, (hi - lo) / 4.0));
   }
   if (x.empty()) return c;
   const auto n = static_cast<unsigned>(x.size());
@@ -406,7 +409,7 @@ Candidate refine_rates(const Points& p, const Candidate& c, const Box& box) {
   opt.set_xtol_abs(1e-10);
   opt.set_ftol_rel(1e-15);
   opt.set_maxeval(kRefineEvaluations);
-  opt.set_initial_step(0.1);
+  opt.set_initial_step(step);
   double f = 0.0;
   try {
     opt.optimize(x, f);
