@@ -150,7 +150,8 @@ CalibrationResult run_calibration(const CurveSet& set, const CalibrationRequest&
                                   const std::function<void(const std::string&)>& progress) {
   CalibrationOptions opts;
   if (std::string why; !calibration_options(request, opts, why)) throw std::invalid_argument(why);
-  for (const auto& [label, values] : opts.curve_start) {
+  for (const auto& start : opts.curve_start) {
+    const std::string& label = start.first;
     if (std::none_of(set.curves.begin(), set.curves.end(), [&](const ReferenceCurve& c) { return c.label == label; }))
       throw InputError(set.file, 0, fmt::format("--start names the curve '{}', which the file does not have", label));
   }
