@@ -91,6 +91,101 @@ runtime::Calibration<double> model_calibration(TractionModel m) {
   return r.calibration;
 }
 
+namespace {
+
+// The family at the plant's optimum: row.inside and row.ideal_setpoint (see StudyRow).
+void judge_family(const Scenario& sc, const runtime::Family<double>& family, const Soil& soil, double sigma,
+                  double optimum, StudyRow& row) {
+  const double s1 = family.slip_max();
+  const runtime::OperatingPoint<double> seen{optimum, plant_kappa(sc.plant, soil, optimum),
+                                             plant_rho_e(sc.plant, soil, optimum)};
+  // With supervisor.rho_e_slope the true local slope of rho_e (central difference), and
+  // the look-up with the rho_e the family's curves are shifted by (lookup_point).
+  constexpr double kH = 1e-4;
+  const runtime::RhoESlope<double> line{
+      optimum, seen.rho_e,
+      (plant_rho_e(sc.plant, soil, optimum + kH) - plant_rho_e(sc.plant, soil, optimum - kH)) / (2.0 * kH), true};
+  const runtime::RhoEGrowth growth =
+      sc.supervisor.rho_e_slope_in_curves ? runtime::RhoEGrowth::kInCurves : runtime::RhoEGrowth::kInRhoE;
+  const runtime::LookupResult<double> ideal = runtime::lookup_curve(
+      family, sc.supervisor.rho_e_slope ? runtime::lookup_point(seen.slip, seen.kappa, line, growth) : seen);
+  // And where the supervisor looks up first, before any slope is known: what 10 % slip
+  // control reaches, with rho_e as measured there; with rho_e(s) in the curves'
+  // convention a failure above the family there is looked up again with the line's rho_e
+  // at s = 0 once the probe has measured its slope (the true local one here), where the
+  // engine's power lets the probe move the slip by twice rho_e_slope_min_sd.
+  const double s10 = row.conventional.slip;
+  const runtime::OperatingPoint<double> seen10{s10, plant_kappa(sc.plant, soil, s10), plant_rho_e(sc.plant, soil, s10)};
+  const runtime::LookupResult<double> first = runtime::lookup_curve(family, seen10);
+  const runtime::RhoESlope<double> line10{
+      s10, seen10.rho_e, (plant_rho_e(sc.plant, soil, s10 + kH) - plant_rho_e(sc.plant, soil, s10 - kH)) / (2.0 * kH),
+      true};
+  const bool probed = sc.supervisor.rho_e_slope && growth == runtime::RhoEGrowth::kInCurves &&
+                      first.status == runtime::Status::kAboveFamily &&
+                      std::min(s10 + sc.supervisor.rho_e_probe_step, full_power_slip(sc.plant, soil)) - s10 >=
+                          2.0 * sc.supervisor.rho_e_slope_min_sd;
+  const bool inside10 =
+      first.upd_con() ||
+      (probed &&
+       runtime::lookup_curve(family, runtime::lookup_point(seen10.slip, seen10.kappa, line10, growth)).upd_con());
+  row.inside = ideal.upd_con() && inside10;
+  if (ideal.upd_con()) {
+    const runtime::SetpointInput<double> in{ideal.params, seen.rho_e, sc.supervisor.config.rho_i, sigma, s1};
+    const runtime::SetpointResult<double> sp = sc.supervisor.rho_e_slope
+                                                   ? runtime::optimal_setpoint_sloped(in, line, {}, growth)
+                                                   : runtime::optimal_setpoint(in);
+    if (sp.status == runtime::Status::kOk) row.ideal_setpoint = sp.setpoint;
+  }
+}
+
+// The case's runs (on its soil from the start, from the start soil onto it, and at 10 %
+// slip with the supervisor off) into row; a run that cannot start is absent.
+void read_runs(const Scenario& sc, const runtime::Family<double>& family, double sigma, StudyRow& row) {
+  const Soil& soil = sc.soils.at("case");
+  const double s1 = family.slip_max();
+  const auto attempt = [&](const Scenario& x) -> std::optional<RunResult> {
+    try {
+      return run_scenario(x, family);
+    } catch (const std::invalid_argument&) {
+      return std::nullopt;
+    }
+  };
+  Scenario on_soil = sc;
+  on_soil.soils = {{"case", soil}};
+  on_soil.schedule = {SoilChange{0.0, "case", 0.0}};
+  on_soil.duration = kSettleTime;
+  const std::optional<RunResult> still = attempt(on_soil);
+  const std::optional<RunResult> change = attempt(sc);
+  Scenario fixed = on_soil;
+  fixed.supervisor.enabled = false;
+  if (const std::optional<RunResult> ten = attempt(fixed)) {
+    row.conventional_run = ten->phases.back().settled;
+    row.has_conventional_run = true;
+  }
+  if (change) row.replan_s = change->phases.back().update_delay;
+  const std::optional<RunResult>& used = still ? still : change;
+  if (!used) return;
+  row.ran = true;
+  row.from_change_run = !still;
+  const PhaseResult& ph = used->phases.back();
+  row.setpoint = ph.settled.setpoint;
+  row.slip = ph.settled.slip;
+  row.reached_run = ph.settled;
+  double last_failure = 0.0;
+  for (const FailedUpdate& f : used->failures)
+    if (f.time > ph.begin || (still && f.time >= ph.begin)) {
+      ++row.failed_updates;
+      row.failure = f.status;
+      last_failure = f.time;
+    }
+  for (const SetpointUpdate& u : used->updates)
+    if (row.failed_updates > 0 && u.time > last_failure) row.replanned_after_failures = true;
+  row.setpoint_at_bound = row.setpoint >= s1 - kBoundTolerance;
+  row.at_setpoint = point_at(sc.plant, soil, row.setpoint, sigma);
+}
+
+}  // namespace
+
 StudyRow run_study_case(const Scenario& base, const runtime::Family<double>& family, const StudyCase& c) {
   StudyRow row;
   row.c = c;
@@ -119,86 +214,8 @@ StudyRow run_study_case(const Scenario& base, const runtime::Family<double>& fam
   row.optimum_at_stall_limit = opt.at_stall_limit;
   // What 10 % slip control reaches: 10 %, or the full-power slip where that is lower.
   row.conventional = point_at(sc.plant, soil, std::min(kConventionalSlip, full_power_slip(sc.plant, soil)), c.sigma);
-  const runtime::OperatingPoint<double> seen{opt.slip, plant_kappa(sc.plant, soil, opt.slip),
-                                             plant_rho_e(sc.plant, soil, opt.slip)};
-  // With supervisor.rho_e_slope the true local slope of rho_e (central difference), and
-  // the look-up with the rho_e the family's curves are shifted by (lookup_point).
-  constexpr double kH = 1e-4;
-  const runtime::RhoESlope<double> line{
-      opt.slip, seen.rho_e,
-      (plant_rho_e(sc.plant, soil, opt.slip + kH) - plant_rho_e(sc.plant, soil, opt.slip - kH)) / (2.0 * kH), true};
-  const runtime::RhoEGrowth growth =
-      sc.supervisor.rho_e_slope_in_curves ? runtime::RhoEGrowth::kInCurves : runtime::RhoEGrowth::kInRhoE;
-  const runtime::LookupResult<double> ideal = runtime::lookup_curve(
-      family, sc.supervisor.rho_e_slope ? runtime::lookup_point(seen.slip, seen.kappa, line, growth) : seen);
-  // And where the supervisor looks up first, before any slope is known: what 10 % slip
-  // control reaches, with rho_e as measured there; with rho_e(s) in the curves'
-  // convention a failure above the family there is looked up again with the line's rho_e
-  // at s = 0 once the probe has measured its slope (the true local one here), where the
-  // engine's power lets the probe move the slip by twice rho_e_slope_min_sd.
-  const double s10 = row.conventional.slip;
-  const runtime::OperatingPoint<double> seen10{s10, plant_kappa(sc.plant, soil, s10), plant_rho_e(sc.plant, soil, s10)};
-  const runtime::LookupResult<double> first = runtime::lookup_curve(family, seen10);
-  const runtime::RhoESlope<double> line10{
-      s10, seen10.rho_e, (plant_rho_e(sc.plant, soil, s10 + kH) - plant_rho_e(sc.plant, soil, s10 - kH)) / (2.0 * kH),
-      true};
-  const bool probed = sc.supervisor.rho_e_slope && growth == runtime::RhoEGrowth::kInCurves &&
-                      first.status == runtime::Status::kAboveFamily &&
-                      std::min(s10 + sc.supervisor.rho_e_probe_step, full_power_slip(sc.plant, soil)) - s10 >=
-                          2.0 * sc.supervisor.rho_e_slope_min_sd;
-  const bool inside10 =
-      first.upd_con() ||
-      (probed &&
-       runtime::lookup_curve(family, runtime::lookup_point(seen10.slip, seen10.kappa, line10, growth)).upd_con());
-  row.inside = ideal.upd_con() && inside10;
-  if (ideal.upd_con()) {
-    const runtime::SetpointInput<double> in{ideal.params, seen.rho_e, sc.supervisor.config.rho_i, c.sigma, s1};
-    const runtime::SetpointResult<double> sp = sc.supervisor.rho_e_slope
-                                                   ? runtime::optimal_setpoint_sloped(in, line, {}, growth)
-                                                   : runtime::optimal_setpoint(in);
-    if (sp.status == runtime::Status::kOk) row.ideal_setpoint = sp.setpoint;
-  }
-
-  // A run that cannot start (the tractor cannot pull the implement at 10 % slip) is absent.
-  const auto attempt = [&](const Scenario& x) -> std::optional<RunResult> {
-    try {
-      return run_scenario(x, family);
-    } catch (const std::invalid_argument&) {
-      return std::nullopt;
-    }
-  };
-  Scenario on_soil = sc;
-  on_soil.soils = {{"case", soil}};
-  on_soil.schedule = {SoilChange{0.0, "case", 0.0}};
-  on_soil.duration = kSettleTime;
-  const std::optional<RunResult> still = attempt(on_soil);
-  const std::optional<RunResult> change = attempt(sc);
-  Scenario fixed = on_soil;
-  fixed.supervisor.enabled = false;
-  if (const std::optional<RunResult> ten = attempt(fixed)) {
-    row.conventional_run = ten->phases.back().settled;
-    row.has_conventional_run = true;
-  }
-  if (change) row.replan_s = change->phases.back().update_delay;
-  const std::optional<RunResult>& used = still ? still : change;
-  if (!used) return row;
-  row.ran = true;
-  row.from_change_run = !still;
-  const PhaseResult& ph = used->phases.back();
-  row.setpoint = ph.settled.setpoint;
-  row.slip = ph.settled.slip;
-  row.reached_run = ph.settled;
-  double last_failure = 0.0;
-  for (const FailedUpdate& f : used->failures)
-    if (f.time > ph.begin || (still && f.time >= ph.begin)) {
-      ++row.failed_updates;
-      row.failure = f.status;
-      last_failure = f.time;
-    }
-  for (const SetpointUpdate& u : used->updates)
-    if (row.failed_updates > 0 && u.time > last_failure) row.replanned_after_failures = true;
-  row.setpoint_at_bound = row.setpoint >= s1 - kBoundTolerance;
-  row.at_setpoint = point_at(sc.plant, soil, row.setpoint, c.sigma);
+  judge_family(sc, family, soil, c.sigma, opt.slip, row);
+  read_runs(sc, family, c.sigma, row);
   return row;
 }
 

@@ -186,7 +186,10 @@ std::string stall_warnings(const Study& study) {
   return s;
 }
 
-std::string summary_table(const Study& study) {
+namespace {
+
+// The simulated rows beside the published ones, and which soils have a reference.
+std::string published_cells(const Study& study) {
   std::string s = fmt::format("{:<4} {:<13} {:>16} {:>16} {:>14} {:>16} {:>16} {:>16}\n", "soil", "control",
                               "s %", "kappa", "eta_t %", "P_tr kW", "P_loss kW", "ha/h");
   const auto cell = [](double sim, const std::optional<PublishedRow>& pub, double PublishedRow::*field,
@@ -219,6 +222,12 @@ std::string summary_table(const Study& study) {
       s += fmt::format("soil {:<3}: no published reference ({}); the cells are the simulation's alone\n", r.name,
                        r.no_reference);
   }
+  return s;
+}
+
+// The time at the power limit per soil, and whether the set-point was beyond it.
+std::string power_limit_lines(const Study& study) {
+  std::string s;
   const double kw = study.scenario.plant.drive.power_limit / 1e3;
   for (const SoilReport& r : study.soils) {
     if (r.power_limited_s <= 0.0) continue;
@@ -231,6 +240,12 @@ std::string summary_table(const Study& study) {
                            100.0 * r.optimal.setpoint, 100.0 * r.model_full_power_slip, 100.0 * r.optimal.slip)
              : fmt::format(" (transient: {:.0f} % of the settled window)\n", 100.0 * r.optimal.power_limited_share);
   }
+  return s;
+}
+
+// Per soil: when the set-point came, the believed curve's NRMSE, the look-ups at the optimum.
+std::string replan_lines(const Study& study) {
+  std::string s;
   for (const SoilReport& r : study.soils) {
     s += fmt::format("soil {:<3}: new set-point {} after the soil change (first soil: after collection); online NRMSE kappa {} kappa' {} (paper: "
                      "below 1.3 %); optimum of the true curve {:.2f} %; look-up at it: scenario family {}, "
@@ -241,8 +256,13 @@ std::string summary_table(const Study& study) {
                      100.0 * r.true_optimum, runtime::status_name(r.scenario_family_lookup),
                      runtime::status_name(r.generated_family_lookup));
   }
-  // A soil change the single-point look-up does not see: kappa at the held slip moved by
-  // less than delta_kappa, so the supervisor plans on with the curve it held before.
+  return s;
+}
+
+// A soil change the single-point look-up does not see: kappa at the held slip moved by
+// less than delta_kappa, so the supervisor plans on with the curve it held before.
+std::string not_replanned_lines(const Study& study) {
+  std::string s;
   const runtime::SupervisorConfig<double>& sup = study.scenario.supervisor.config;
   if (study.scenario.supervisor.enabled && sup.identification == runtime::Identification::kSinglePoint)
     for (std::size_t i = 1; i < study.run.phases.size(); ++i) {
@@ -260,7 +280,12 @@ std::string summary_table(const Study& study) {
                                                   100.0 * ph.nrmse_kappa)
                                     : std::string());
     }
-  // Look-ups that failed (UPD_CON = 0): the set-point is kept, which the reader must know.
+  return s;
+}
+
+// Look-ups that failed (UPD_CON = 0): the set-point is kept, which the reader must know.
+std::string failed_lookup_lines(const Study& study) {
+  std::string s;
   for (const PhaseResult& ph : study.run.phases) {
     int n = 0;
     runtime::Status last = runtime::Status::kOk;
@@ -274,9 +299,14 @@ std::string summary_table(const Study& study) {
                      recovered ? fmt::format(" until a look-up succeeded {:.2f} s after the phase began", *ph.update_delay)
                                : fmt::format(" to the phase's end, {:.2f} %", 100.0 * ph.settled.setpoint));
   }
-  s += stall_warnings(study);
-  s += identification_table(study);
   return s;
+}
+
+}  // namespace
+
+std::string summary_table(const Study& study) {
+  return published_cells(study) + power_limit_lines(study) + replan_lines(study) + not_replanned_lines(study) +
+         failed_lookup_lines(study) + stall_warnings(study) + identification_table(study);
 }
 
 std::string identification_table(const Study& study) {

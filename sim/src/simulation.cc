@@ -421,6 +421,64 @@ void analyse_phases(const Scenario& sc, const runtime::Family<double>& family, c
   }
 }
 
+// The first soil of the run, at the field's start where the cone index follows the distance.
+Soil first_soil(const Scenario& sc) {
+  Soil first = sc.soils.at(sc.schedule.front().soil);
+  if (sc.field.enabled()) first.cone_index = sc.field.at(0.0);
+  return first;
+}
+
+// Start where the closed loop would settle: at the set-point, or at the slip where the
+// drive train's power runs out if that comes first.
+SteadyState starting_state(const Scenario& sc, const Soil& first) {
+  const double start_slip = std::min(sc.supervisor.config.conventional_setpoint, full_power_slip(sc.plant, first));
+  const SteadyState start = steady_state(sc.plant, first, start_slip);
+  if (!start.valid)
+    throw std::invalid_argument("the tractor cannot pull the implement on soil '" + sc.schedule.front().soil +
+                                "' at the starting slip: kappa m g is below the draft at standstill");
+  return start;
+}
+
+// The supervisor's state through a run: the runtime's, the sloped planning on top of it,
+// its last output and the event the next trace row shows.
+struct Supervision {
+  runtime::SupervisorState<double, kSimWindowPoints>& state;
+  SlopedSetpoint& sloped;
+  runtime::SupervisorOutput<double>& last;
+  runtime::Event& pending;
+};
+struct SupervisorTick {
+  double time, period;
+};
+
+// One supervisor period: set-point updates and failed look-ups go into out.
+void supervise(const runtime::Family<double>& family, const runtime::SupervisorConfig<double>& sup_cfg,
+               SupervisorTick tick, const runtime::Estimate<double>& est, Supervision sup, RunResult& out) {
+  const double t = tick.time;
+  const runtime::Measurement<double> m{est.slip, est.kappa, est.rho_e, est.status.first()};
+  sup.last = runtime::supervisor_step(family, sup_cfg, sup.state, tick.period, m);
+  const SlopedSetpoint::Step sloped_step = sup.sloped.step(family, sup_cfg, sup.state, sup.last, est);
+  if (sloped_step.failed != runtime::Status::kOk) out.failures.push_back({t, sloped_step.failed});
+  if (sloped_step.own_update)
+    out.updates.push_back({t, sup.sloped.setpoint(sup.state.setpoint), est.kappa, est.rho_e, est.slip,
+                           sloped_step.index,
+                           sup.state.has_curve ? runtime::Trigger::kSoilChange : runtime::Trigger::kFirst});
+  if (sup.last.event != runtime::Event::kNone) sup.pending = sup.last.event;
+  if (sup.last.event == runtime::Event::kUpdated)
+    out.updates.push_back({t, sup.last.setpoint, est.kappa, est.rho_e, est.slip, sup.state.index, sup.last.trigger});
+  // The supervisor's failures while the set-point is planned on a curve of its own keep nothing.
+  if (sup.last.event == runtime::Event::kUpdateFailed && !sup.sloped.planning_on_own_curve())
+    out.failures.push_back({t, sup.last.status});
+}
+
+// What the supervisor believes at a phase's end.
+void hold_belief(const runtime::SupervisorState<double, kSimWindowPoints>& state, PhaseResult& ph) {
+  ph.has_curve = state.has_curve;
+  ph.believed = state.params;
+  ph.believed_rho_e = state.rho_e_at_update;
+  ph.believed_index = state.index;
+}
+
 }  // namespace
 
 RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family, const Progress& progress) {
@@ -434,15 +492,8 @@ RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family
     return static_cast<int>(std::find(out.soil_names.begin(), out.soil_names.end(), name) - out.soil_names.begin());
   };
 
-  // Start where the closed loop would settle: at the set-point, or at the slip where
-  // the drive train's power runs out if that comes first.
-  Soil first = sc.soils.at(sc.schedule.front().soil);
-  if (sc.field.enabled()) first.cone_index = sc.field.at(0.0);
-  const double start_slip = std::min(sup_cfg.conventional_setpoint, full_power_slip(sc.plant, first));
-  const SteadyState start = steady_state(sc.plant, first, start_slip);
-  if (!start.valid)
-    throw std::invalid_argument("the tractor cannot pull the implement on soil '" + sc.schedule.front().soil +
-                                "' at the starting slip: kappa m g is below the draft at standstill");
+  const Soil first = first_soil(sc);
+  const SteadyState start = starting_state(sc, first);
 
   Plant plant(sc.plant, {first, first, 0.0}, start);
   Sensors sensors(sc.sensors, dt, sc.seed);
@@ -466,21 +517,8 @@ RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family
     plant.set_soil(here);
     const runtime::EstimatorInput<double> y = sensors.sample(plant);
     const runtime::Estimate<double> est = estimator.update(y);
-    if (supervised && n % sup_every == 0) {
-      const runtime::Measurement<double> m{est.slip, est.kappa, est.rho_e, est.status.first()};
-      last = runtime::supervisor_step(family, sup_cfg, state, static_cast<double>(sup_every) * dt, m);
-      const SlopedSetpoint::Step sloped_step = sloped.step(family, sup_cfg, state, last, est);
-      if (sloped_step.failed != runtime::Status::kOk) out.failures.push_back({t, sloped_step.failed});
-      if (sloped_step.own_update)
-        out.updates.push_back({t, sloped.setpoint(state.setpoint), est.kappa, est.rho_e, est.slip, sloped_step.index,
-                               state.has_curve ? runtime::Trigger::kSoilChange : runtime::Trigger::kFirst});
-      if (last.event != runtime::Event::kNone) pending = last.event;
-      if (last.event == runtime::Event::kUpdated)
-        out.updates.push_back({t, last.setpoint, est.kappa, est.rho_e, est.slip, state.index, last.trigger});
-      // The supervisor's failures while the set-point is planned on a curve of its own keep nothing.
-      if (last.event == runtime::Event::kUpdateFailed && !sloped.planning_on_own_curve())
-        out.failures.push_back({t, last.status});
-    }
+    if (supervised && n % sup_every == 0)
+      supervise(family, sup_cfg, {t, static_cast<double>(sup_every) * dt}, est, {state, sloped, last, pending}, out);
     const double setpoint = supervised ? sloped.setpoint(state.setpoint) : sup_cfg.conventional_setpoint;
     const DriveCommand applied = plant.limit_commands(tcs.command(setpoint, y));
     tcs.applied(applied.torque, dt);
@@ -493,12 +531,7 @@ RunResult run_scenario(const Scenario& sc, const runtime::Family<double>& family
     windows[static_cast<std::size_t>(phase)].add(t, plant, setpoint, applied.power_limited);
     PhaseResult& ph = out.phases[static_cast<std::size_t>(phase)];
     if (applied.power_limited) ph.power_limited_s += dt;
-    if (t + dt >= ph.end - 0.5 * dt) {  // the phase's last step: what the supervisor believes now
-      ph.has_curve = state.has_curve;
-      ph.believed = state.params;
-      ph.believed_rho_e = state.rho_e_at_update;
-      ph.believed_index = state.index;
-    }
+    if (t + dt >= ph.end - 0.5 * dt) hold_belief(state, ph);  // the phase's last step
     plant.step(dt, applied);
     if (progress && (n + 1) % progress_every == 0) progress(plant.time(), sc.duration);
   }
