@@ -12,6 +12,7 @@
 #include "traction/sim/report.hpp"
 #include "traction/sim/scenario.hpp"
 #include "traction/sim/simulation.hpp"
+#include "traction/sim/soil.hpp"
 
 namespace {
 
@@ -118,18 +119,96 @@ TEST(SimLoop, PaperScenarioGoesThroughThePapersPhases) {
   EXPECT_LT(run.updates.front().time, 5.5);
   ASSERT_EQ(run.phases.size(), 3u);
   // A new set-point within 0.2 s of each soil change (measured 0, 0.09 and 0.10 s), and
-  // slips near the paper's optima (13.9, 18.6, 20.5 %): within 2.5 points, see
-  // docs/online.md for the deltas. The curve's NRMSE below 3 % (measured 2.3, 2.3, 0.6 %).
+  // slips near the paper's optima (13.9, 18.6, 20.5 %): within 2 points on soils I and III
+  // (measured +1.4, -0.6). Soil II's +2.3 comes from the published rows themselves
+  // (PublishedRowsPlaceSoilIIsOptimumAboveTheirs): within [2.0, 2.6]. The curve's NRMSE
+  // below 3 % (measured 2.3, 2.3, 0.6 %).
   const double published[3] = {0.139, 0.186, 0.2053};
   for (int i = 0; i < 3; ++i) {
     ASSERT_TRUE(run.phases[i].update_delay.has_value()) << i;
     EXPECT_LT(*run.phases[i].update_delay, 0.2) << i;
     EXPECT_NEAR(run.phases[i].settled.slip, run.phases[i].settled.setpoint, 2e-3) << i;
-    EXPECT_NEAR(run.phases[i].settled.slip, published[i], 0.025) << i;
+    if (i == 1)
+      EXPECT_NEAR(run.phases[i].settled.slip - published[i], 0.023, 0.003);
+    else
+      EXPECT_NEAR(run.phases[i].settled.slip, published[i], 0.02) << i;
     EXPECT_TRUE(run.phases[i].has_curve);
     EXPECT_LT(run.phases[i].nrmse_kappa, 0.03) << i;
   }
   EXPECT_TRUE(run.failures.empty());
+}
+
+// The paper's conventional and full-power rows: the slip at 10 % slip control and at the
+// slip where the four drives draw the shared 80 kW, each a run on the soil from the start
+// (10 s, settled over the last 2, as summary.json). Within 2 points of the published slip
+// (measured 0.0 / 0.0 / 0.0 and +0.8 / -0.0), except soil III at full power, +8.6 points.
+TEST(SimLoop, ConventionalAndFullPowerSlipsAreThePapersSaveSoilIIIAtFullPower) {
+  const double full_power_published[3] = {0.165, 0.27, 0.47};
+  const char* const soils[3] = {"I", "II", "III"};
+  for (int i = 0; i < 3; ++i) {
+    Scenario sc = fixed(0.1, soils[i], true);
+    sc.duration = sc.report.reference_duration;
+    sc.report.settle_window = traction::sim::paper_scenario().report.settle_window;
+    const traction::sim::OperatingPoint ten = traction::sim::run_scenario(sc, family()).phases[0].settled;
+    EXPECT_NEAR(ten.slip, 0.10, 0.002) << soils[i];
+    const double s = traction::sim::full_power_slip(sc.plant, sc.soils.at(soils[i]));
+    sc.supervisor.config.conventional_setpoint = s;
+    const traction::sim::OperatingPoint full = traction::sim::run_scenario(sc, family()).phases[0].settled;
+    EXPECT_NEAR(full.p_drive_kw, 80.0, 0.5) << soils[i];
+    if (i == 2)
+      EXPECT_NEAR(full.slip - full_power_published[i], 0.086, 0.003);
+    else
+      EXPECT_NEAR(full.slip, full_power_published[i], 0.02) << soils[i];
+  }
+}
+
+// Soil III's full-power row against the paper's own equations: its kappa 0.23 and
+// 3.11 ha/h (v = 1.728 m/s) give P_tr = kappa m g v = 24.9 kW at the 6.4 t the other eight
+// rows imply, not the published 32.8 kW, so eta_t = P_tr / 80 kW = 0.312, not 0.41; and
+// eta_t = kappa / (kappa + rho) (1 - s) with the rho = 0.095 of the soil's other two rows
+// then puts the slip at 55.9 %, where the simulation's is (55.6 %), not at 47 %. The
+// row's own (s, kappa, eta_t) need rho = 0.067.
+TEST(SimLoop, SoilIIIsFullPowerRowContradictsTheSoilsOtherRows) {
+  const auto& rows = traction::sim::published_rows();
+  const auto row = [&](const char* control) { return traction::sim::published_row(rows, "III", control); };
+  const double m = traction::sim::paper_scenario().plant.vehicle.mass, g = 9.80665;
+  const traction::sim::PublishedRow& full = row("full_power");
+  const double v = full.productivity_ha_h * 1e4 / 3600.0 / 5.0;
+  const double p_tr_kw = full.kappa * m * g * v / 1e3;
+  EXPECT_NEAR(p_tr_kw, 24.9, 0.1);
+  const auto rho_of = [](const traction::sim::PublishedRow& r) { return r.kappa * (1.0 - r.slip) / r.eta_t - r.kappa; };
+  const double rho = 0.5 * (rho_of(row("conventional")) + rho_of(row("optimal")));
+  EXPECT_NEAR(rho, 0.095, 0.001);
+  EXPECT_NEAR(rho_of(full), 0.067, 0.001);
+  const double slip = 1.0 - (p_tr_kw / 80.0) * (full.kappa + rho) / full.kappa;
+  EXPECT_NEAR(slip, 0.559, 0.002);
+  const Scenario sc = traction::sim::paper_scenario();
+  EXPECT_NEAR(traction::sim::full_power_slip(sc.plant, sc.soils.at("III")), slip, 0.005);
+}
+
+// Soil II's optimal row against the published rows: stationarity of
+// J = sigma kappa + (1 - sigma) eta_t at the published 18.6 % needs kappa's slope there to
+// be 0.687 with the soil's rho (0.702 with the optimal row's own), while the chord to the
+// 27 % row rises at 0.714; a concave curve (the paper's model, eq. 17) is at least as steep
+// at 18.6 % as that chord, so J still rises there and its optimum lies above. The fitted
+// curve's optimum is 21.75 %; only at the edge of the rows' rounding (kappa 0.33 read as
+// at most 0.328) could a curve, straight from 18.6 to 27 %, have it at 18.6 %.
+TEST(SimLoop, PublishedRowsPlaceSoilIIsOptimumAboveTheirs) {
+  const auto& rows = traction::sim::published_rows();
+  const traction::sim::PublishedRow& opt = traction::sim::published_row(rows, "II", "optimal");
+  const traction::sim::PublishedRow& full = traction::sim::published_row(rows, "II", "full_power");
+  const traction::sim::SoilFit fit = traction::sim::fit_published_soil(rows, "II", 0.04);
+  const double sigma = 0.25;
+  const auto needed_slope = [&](double rho) {
+    const double k = opt.kappa, s = opt.slip;
+    return (1.0 - sigma) * k / (k + rho) / (sigma + (1.0 - sigma) * rho * (1.0 - s) / ((k + rho) * (k + rho)));
+  };
+  const double chord = (full.kappa - opt.kappa) / (full.slip - opt.slip);
+  EXPECT_NEAR(chord, 0.714, 0.001);
+  EXPECT_NEAR(needed_slope(fit.rho), 0.687, 0.001);
+  EXPECT_NEAR(needed_slope(opt.kappa * (1.0 - opt.slip) / opt.eta_t - opt.kappa), 0.702, 0.001);
+  EXPECT_LT(needed_slope(fit.rho), chord);
+  EXPECT_NEAR(fit.optimal_slip, 0.2175, 5e-4);
 }
 
 // The window identification in the closed loop, with ten times the paper scenario's sensor
