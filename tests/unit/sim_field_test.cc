@@ -83,15 +83,15 @@ TEST(SimField, AStepInConeIndexAlongTheFieldIsFollowedStretchByStretch) {
   const traction::sim::RunResult run = traction::sim::run_scenario(sc, family);
   const std::vector<traction::sim::StretchResult> st = traction::sim::field_stretches(sc, run);
   ASSERT_EQ(st.size(), 2u);
-  // Measured: firm, set-point 16.27 % against an optimum of 15.23 % (the slip held at
-  // 11.3 % by the drive train's power); soft, re-planned to 19.05 % against 17.05 %
-  // (slip 19.05 %), the change at 14.8 s. The soft stretch's 2.0 points are the
-  // method's constant rolling resistance against the plant's rho_e(s) (docs/online.md).
+  // Measured, planning with the measured rho_e(s) (the scenario's supervisor.rho_e_slope):
+  // firm, set-point 15.23 % against an optimum of 15.23 % (the slip held near 11 % by the
+  // drive train's power); soft, 16.20 % against 17.05 %, the change at 14.8 s.
+  ASSERT_TRUE(sc.supervisor.rho_e_slope);
   ASSERT_TRUE(st[0].settled && st[1].settled);
   ASSERT_TRUE(st[0].optimum.valid && st[1].optimum.valid);
-  EXPECT_LE(std::fabs(st[0].setpoint - st[0].optimum.slip), 0.012) << st[0].setpoint;
-  EXPECT_NEAR(st[1].setpoint - st[1].optimum.slip, 0.0201, 0.002) << st[1].setpoint;
-  EXPECT_GT(st[1].setpoint, st[0].setpoint + 0.02);  // the supervisor re-planned on the soft stretch
+  EXPECT_NEAR(st[0].setpoint - st[0].optimum.slip, 0.0, 0.002) << st[0].setpoint;
+  EXPECT_NEAR(st[1].setpoint - st[1].optimum.slip, -0.0084, 0.002) << st[1].setpoint;
+  EXPECT_GT(std::fabs(st[1].setpoint - st[0].setpoint), 0.005);  // the supervisor re-planned on the soft stretch
   EXPECT_GT(st[1].optimum.slip, st[0].optimum.slip + 0.015);
   EXPECT_GT(st[1].slip, st[0].slip + 0.03);  // the soft stretch slips more: the field reached the plant
   EXPECT_NEAR(st[1].enter, 14.8, 1.0);

@@ -307,8 +307,10 @@ TEST(SimLoop, KalmanEstimatorTracksTheTruthAndTheWindowPlansOnIt) {
 // train has power to spare at the set-point on every soil, so the slip controller holds
 // the set-point; the soils stay inside the table (every look-up at the optimum is ok), and
 // the steps move kappa at the held slip by less than delta_kappa, so the single-point
-// supervisor keeps the firm soil's set-point. Measured: set-point 16.43 % on every soil,
-// slips 16.43 %, full-power slips 17.4 / 18.5 / 19.5 %, no time at the power limit.
+// supervisor keeps the firm soil's curve, and plans on it with the rho_e(s) it measures on
+// each soil (supervisor.rho_e_slope). Measured: set-points 15.15 / 14.42 / 14.25 % (the
+// plant's optima 15.23 / 15.39 / 15.51 %), the slip at them, full-power slips
+// 17.4 / 18.5 / 19.5 %, no time at the power limit.
 TEST(SimLoop, DefaultTractorHoldsItsSetpointBelowThePowerLimitOnEverySoil) {
   const Scenario sc = traction::sim::default_scenario();
   const auto table = traction::runtime::Family<double>::make(traction::runtime::generated_calibration<double>());
@@ -316,13 +318,14 @@ TEST(SimLoop, DefaultTractorHoldsItsSetpointBelowThePowerLimitOnEverySoil) {
   ASSERT_EQ(run.phases.size(), 3u);
   struct Expected {
     const char* soil;
-    double full_power, kappa;
+    double setpoint, full_power, kappa;
   };
-  const Expected expected[3] = {{"firm", 0.174, 0.569}, {"medium", 0.185, 0.547}, {"soft", 0.195, 0.528}};
+  const Expected expected[3] = {
+      {"firm", 0.1515, 0.174, 0.545}, {"medium", 0.1442, 0.185, 0.509}, {"soft", 0.1425, 0.195, 0.489}};
   for (int i = 0; i < 3; ++i) {
     const traction::sim::PhaseResult& ph = run.phases[static_cast<std::size_t>(i)];
     EXPECT_EQ(ph.soil, expected[i].soil);
-    EXPECT_NEAR(ph.settled.setpoint, 0.1643, 1e-3) << ph.soil;
+    EXPECT_NEAR(ph.settled.setpoint, expected[i].setpoint, 1e-3) << ph.soil;
     EXPECT_NEAR(ph.settled.slip, ph.settled.setpoint, 1e-3) << ph.soil;  // in control
     EXPECT_NEAR(ph.settled.kappa, expected[i].kappa, 3e-3) << ph.soil;
     const double full_power = traction::sim::full_power_slip(sc.plant, sc.soils.at(ph.soil));
@@ -343,7 +346,7 @@ TEST(SimLoop, DefaultTractorHoldsItsSetpointBelowThePowerLimitOnEverySoil) {
   study.scenario = sc;
   study.run = run;
   const std::string summary = traction::sim::summary_table(study);
-  EXPECT_NE(summary.find("soil medium: not re-planned after the change from firm: kappa at the held slip moved by 0.02"),
+  EXPECT_NE(summary.find("soil medium: not re-planned after the change from firm: kappa at the held slip moved by 0.03"),
             std::string::npos)
       << summary;
   EXPECT_NE(summary.find("soil soft: not re-planned after the change from medium"), std::string::npos);

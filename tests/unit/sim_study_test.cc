@@ -290,6 +290,7 @@ TEST(SimStudy, SimulateSummaryNamesFailedLookUpsAndTheKeptSetpoint) {
   sc.soils.at("firm").cone_index = 2500e3;
   sc.schedule = {traction::sim::SoilChange{0.0, "firm", 0.0}, traction::sim::SoilChange{12.0, "medium", 0.0}};
   sc.duration = 24.0;
+  sc.supervisor.rho_e_slope = false;  // the paper's constant rho_e: the look-ups alone
   const traction::sim::Study study = traction::sim::run_study(sc, traction::runtime::generated_calibration<double>());
   const std::string text = traction::sim::summary_table(study);
   EXPECT_NE(text.find("soil firm: UPD_CON = 0 on 7 look-up(s) from 0.00 s (last: above_family"), std::string::npos)
