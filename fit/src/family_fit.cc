@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <memory>
 
 #include "parameter_covariance.hpp"
 #include "solver.hpp"
@@ -66,42 +67,80 @@ class FamilyResiduals final : public ceres::SizedCostFunction<ceres::DYNAMIC, kS
   const IndexedCurve& c_;
 };
 
-// FamilyResiduals with every subparameter and the index a block of size 1, the form
-// parameter_covariance reads: blocks B_ir at i * kS + r, then k.
-class ScalarFamilyResiduals final : public ceres::CostFunction {
+// One curve's points in kP residuals with the same gradient and Gauss-Newton matrix at
+// the estimate as its points' residuals in fit_family's cost, in the form
+// parameter_covariance reads (every subparameter and the index a block of size 1:
+// B_ir at i * kS + r, then k). The points' Jacobian factors through d kappa'/dq
+// (G, one row per point) and dq/d(B, k) (L): J^T J = L^T (G^T G) L and
+// J^T r = L^T G^T r, so G^T G = R^T R (from its eigen-decomposition after scaling to a
+// unit diagonal, so that small columns keep their digits) and R^T t = G^T r give the
+// rows R L with residuals t.
+// Evaluated only at the estimate, so O(points) once instead of a dense N x p Jacobian.
+class NormalEquationResiduals final : public ceres::CostFunction {
  public:
-  explicit ScalarFamilyResiduals(const IndexedCurve& c) : inner_(c) {
-    set_num_residuals(static_cast<int>(c.slip.size()));
+  NormalEquationResiduals(const IndexedCurve& c, const runtime::Calibration<double>& cal, double* sse) {
+    set_num_residuals(kP);
     mutable_parameter_block_sizes()->assign(kP * kS + 1, 1);
+    const CurveSums sums = curve_sums(c, cal.params_at(c.index));
+    *sse = sums.sse;
+    const Eigen::Matrix<double, kP, kP> R = root(sums.gram);
+    // R^T t = G^T r, t in the row space of R.
+    const Eigen::Matrix<double, kP, 1> t =
+        R.transpose().completeOrthogonalDecomposition().solve(Eigen::Matrix<double, kP, 1>(-sums.gradient));
+    residuals_ = t;
+    const double k = c.index;
+    const double pw[kS] = {1.0, k, k * k};
+    jacobian_.setZero();
+    for (int i = 0; i < kP; ++i) {
+      const double dq_dk = cal.sub[i][1] + 2.0 * cal.sub[i][2] * k;
+      for (int r = 0; r < kS; ++r) jacobian_.block<kP, 1>(0, i * kS + r) = R.col(i) * pw[r];
+      jacobian_.block<kP, 1>(0, kP * kS) += R.col(i) * dq_dk;
+    }
   }
 
-  bool Evaluate(double const* const* x, double* residuals, double** jacobians) const override {
-    double B[kP][kS];
-    for (int i = 0; i < kP; ++i)
-      for (int r = 0; r < kS; ++r) B[i][r] = x[i * kS + r][0];
-    const double k = x[kP * kS][0];
-    const double* rows[kP + 1] = {B[0], B[1], B[2], B[3], B[4], B[5], &k};
-    const std::size_t n = c_size();
-    std::vector<double> jac_rows(jacobians ? n * kS * kP : 0), jac_k(jacobians ? n : 0);
-    double* jac[kP + 1] = {};
-    if (jacobians) {
-      for (int i = 0; i < kP; ++i) jac[i] = jac_rows.data() + static_cast<std::size_t>(i) * n * kS;
-      jac[kP] = jac_k.data();
-    }
-    if (!inner_.Evaluate(rows, residuals, jacobians ? jac : nullptr)) return false;
+  bool Evaluate(double const* const* /*x*/, double* residuals, double** jacobians) const override {
+    for (int a = 0; a < kP; ++a) residuals[a] = residuals_(a);
     if (jacobians == nullptr) return true;
-    for (int i = 0; i < kP; ++i)
-      for (int r = 0; r < kS; ++r)
-        if (double* out = jacobians[i * kS + r])
-          for (std::size_t l = 0; l < n; ++l) out[l] = jac[i][l * kS + static_cast<std::size_t>(r)];
-    if (double* out = jacobians[kP * kS])
-      for (std::size_t l = 0; l < n; ++l) out[l] = jac_k[l];
+    for (int b = 0; b <= kP * kS; ++b)
+      if (double* out = jacobians[b])
+        for (int a = 0; a < kP; ++a) out[a] = jacobian_(a, b);
     return true;
   }
 
  private:
-  std::size_t c_size() const { return static_cast<std::size_t>(num_residuals()); }
-  FamilyResiduals inner_;
+  struct CurveSums {
+    Eigen::Matrix<double, kP, kP> gram = Eigen::Matrix<double, kP, kP>::Zero();  // G^T G
+    Eigen::Matrix<double, kP, 1> gradient = Eigen::Matrix<double, kP, 1>::Zero();  // sum w e d kappa'/dq = -G^T r
+    double sse = 0.0;
+  };
+
+  static CurveSums curve_sums(const IndexedCurve& c, const runtime::CurveParams<double>& q) {
+    CurveSums s;
+    for (std::size_t l = 0; l < c.slip.size(); ++l) {
+      const auto m = runtime::curve_jet<runtime::kJetGradient>(q, c.slip[l]);
+      const double w = c.weight.empty() ? 1.0 : c.weight[l];
+      const double e = c.kappa_prime[l] - m.value;
+      const Eigen::Map<const Eigen::Matrix<double, kP, 1>> dq(m.dq);
+      s.gram.selfadjointView<Eigen::Lower>().rankUpdate(dq, w);
+      s.gradient += (w * e) * dq;
+      s.sse += w * e * e;
+    }
+    s.gram = s.gram.selfadjointView<Eigen::Lower>();
+    return s;
+  }
+
+  // R with R^T R = M for a positive semi-definite M.
+  static Eigen::Matrix<double, kP, kP> root(const Eigen::Matrix<double, kP, kP>& M) {
+    Eigen::Matrix<double, kP, 1> scale;
+    for (int i = 0; i < kP; ++i) scale(i) = M(i, i) > 0.0 ? std::sqrt(M(i, i)) : 1.0;
+    const Eigen::Matrix<double, kP, kP> unit = scale.cwiseInverse().asDiagonal() * M * scale.cwiseInverse().asDiagonal();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, kP, kP>> eig(unit);
+    const Eigen::Matrix<double, kP, 1> root_lambda = eig.eigenvalues().cwiseMax(0.0).cwiseSqrt();
+    return root_lambda.asDiagonal() * eig.eigenvectors().transpose() * scale.asDiagonal();
+  }
+
+  Eigen::Matrix<double, kP, 1> residuals_;
+  Eigen::Matrix<double, kP, kP * kS + 1> jacobian_;
 };
 
 // c with each principal axis (in units of the standard errors) rescaled to the step at
@@ -151,87 +190,89 @@ Eigen::MatrixXd secant_covariance(const Eigen::MatrixXd& c, const std::function<
   return 0.5 * (scaled + scaled.transpose());  // V T V^T is symmetric only to rounding
 }
 
-}  // namespace
-
-SubparameterCovariance family_covariance(const std::vector<IndexedCurve>& curves,
-                                         const runtime::Calibration<double>& cal,
-                                         const std::vector<LinearCondition>& conditions,
-                                         const std::array<bool, kP>& fixed_rows) {
-  constexpr int kB = SubparameterCovariance::kB;
-  SubparameterCovariance out;
-  std::vector<double> x(kB);
-  for (int i = 0; i < kP; ++i)
-    for (int r = 0; r < kS; ++r) x[static_cast<std::size_t>(i * kS + r)] = cal.sub[i][r];
-  std::vector<double> index(curves.size());
-  ceres::Problem::Options po;
-  po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
-  ceres::Problem problem(po);
+// The covariance problem of family_covariance: one NormalEquationResiduals per curve
+// over the blocks B_ir (i * kS + r), then the curves' indices.
+struct CovarianceProblem {
+  std::vector<double> x = std::vector<double>(SubparameterCovariance::kB);
+  std::vector<double> index;
+  std::unique_ptr<ceres::Problem> problem;
   std::vector<double*> blocks;
   std::vector<bool> fixed;
+  double sse = 0.0;
+  int points = 0;
+};
+
+// The problem for `curves` at `cal`, out's held subparameters and free curves; false
+// (with out.message) for a curve that does not fit the family's ranges.
+bool covariance_problem(const std::vector<IndexedCurve>& curves, const runtime::Calibration<double>& cal,
+                        const std::array<bool, kP>& fixed_rows, CovarianceProblem& p, SubparameterCovariance& out) {
+  ceres::Problem::Options po;
+  po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+  p.problem = std::make_unique<ceres::Problem>(po);
   for (int i = 0; i < kP; ++i) {
     const bool zero_row = cal.sub[i][0] == 0.0 && cal.sub[i][1] == 0.0 && cal.sub[i][2] == 0.0;
     for (int r = 0; r < kS; ++r) {
-      out.held[static_cast<std::size_t>(i * kS + r)] = zero_row || fixed_rows[static_cast<std::size_t>(i)];
-      blocks.push_back(&x[static_cast<std::size_t>(i * kS + r)]);
-      fixed.push_back(out.held[static_cast<std::size_t>(i * kS + r)]);
+      const auto b = static_cast<std::size_t>(i * kS + r);
+      p.x[b] = cal.sub[i][r];
+      out.held[b] = zero_row || fixed_rows[static_cast<std::size_t>(i)];
+      p.blocks.push_back(&p.x[b]);
+      p.fixed.push_back(out.held[b]);
     }
   }
-  double sse = 0.0;
-  std::size_t points = 0;
-  std::vector<double*> args(blocks);
+  p.index.resize(curves.size());
+  std::vector<double*> args(p.blocks);
   args.push_back(nullptr);
   for (std::size_t j = 0; j < curves.size(); ++j) {
     const IndexedCurve& c = curves[j];
     if (c.slip.size() != c.kappa_prime.size() || (!c.weight.empty() && c.weight.size() != c.slip.size()) ||
         !(c.index >= 1.0 && c.index <= cal.n)) {
       out.message = "a curve has mismatched points or an index outside [1, n]";
-      return out;
+      return false;
     }
-    index[j] = c.index;
-    args.back() = &index[j];
-    problem.AddResidualBlock(new ScalarFamilyResiduals(c), nullptr, args);
-    const runtime::CurveParams<double> q = cal.params_at(c.index);
-    for (std::size_t l = 0; l < c.slip.size(); ++l) {
-      const double e = c.kappa_prime[l] - runtime::kappa_prime(q, c.slip[l]);
-      sse += (c.weight.empty() ? 1.0 : c.weight[l]) * e * e;
-      points += 1;
-    }
+    p.index[j] = c.index;
+    args.back() = &p.index[j];
+    double sse = 0.0;
+    p.problem->AddResidualBlock(new NormalEquationResiduals(c, cal, &sse), nullptr, args);
+    p.sse += sse;
+    p.points += static_cast<int>(c.slip.size());
     // An index at an end of [1, n] is at a bound; a fixed one is no variable.
     if (c.free_index && c.index > 1.0 && c.index < cal.n) out.free_curves.push_back(static_cast<int>(j));
   }
   for (std::size_t j = 0; j < curves.size(); ++j) {
-    blocks.push_back(&index[j]);
-    fixed.push_back(std::find(out.free_curves.begin(), out.free_curves.end(), static_cast<int>(j)) == out.free_curves.end());
+    p.blocks.push_back(&p.index[j]);
+    p.fixed.push_back(std::find(out.free_curves.begin(), out.free_curves.end(), static_cast<int>(j)) == out.free_curves.end());
   }
+  return true;
+}
+
+std::vector<detail::LinearInequality> linear_inequalities(const std::vector<LinearCondition>& conditions,
+                                                          std::size_t blocks) {
   std::vector<detail::LinearInequality> linear;
   for (const LinearCondition& c : conditions) {
     detail::LinearInequality l;
     l.gradient.assign(c.d_sub.begin(), c.d_sub.end());
-    l.gradient.resize(blocks.size(), 0.0);  // the family's conditions do not involve the curve indices
+    l.gradient.resize(blocks, 0.0);  // the family's conditions do not involve the curve indices
     l.slack = c.slack;
     linear.push_back(std::move(l));
   }
-  const detail::ConstrainedCovariance cc = detail::constrained_parameter_covariance(
-      problem, blocks, fixed, linear, sse, static_cast<int>(points), SubparameterCovariance::kBindingDisplacement);
-  const detail::ParameterCovariance& cov = cc.covariance;
-  out.dof = cc.dof;
-  out.residual_variance = cc.residual_variance;
-  out.constrained = !cc.binding.empty();
-  out.held_se = cc.held;
-  out.binding_rank = cc.rank;
-  for (std::size_t a = 0; a < cc.binding.size(); ++a)
-    out.binding.push_back({conditions[static_cast<std::size_t>(cc.binding[a])], cc.multiplier[a]});
-  out.available = cov.available;
-  out.message = cov.message;
-  if (!out.available) return out;
+  return linear;
+}
+
+// out.matrix (the secant covariance), out.linearised and out.first_order from the
+// linearised covariance `cov` over B and the free indices.
+void rescale_covariance(const std::vector<IndexedCurve>& curves, const runtime::Calibration<double>& cal,
+                        const std::vector<double>& index, const detail::ParameterCovariance& cov,
+                        SubparameterCovariance& out) {
+  constexpr int kB = SubparameterCovariance::kB;
   // The matrix over B and the free indices only (the fixed indices are no variables).
   std::vector<std::size_t> keep;
   for (std::size_t b = 0; b < static_cast<std::size_t>(kB); ++b) keep.push_back(b);
   for (int j : out.free_curves) keep.push_back(static_cast<std::size_t>(kB + j));
   const auto nk = static_cast<Eigen::Index>(keep.size());
-  Eigen::MatrixXd c = Eigen::MatrixXd::Zero(nk, nk);
+  Eigen::MatrixXd linearised(nk, nk);
   for (Eigen::Index a = 0; a < nk; ++a)
-    for (Eigen::Index b = 0; b < nk; ++b) c(a, b) = cov.covariance[keep[static_cast<std::size_t>(a)]][keep[static_cast<std::size_t>(b)]];
+    for (Eigen::Index b = 0; b < nk; ++b)
+      linearised(a, b) = cov.covariance[keep[static_cast<std::size_t>(a)]][keep[static_cast<std::size_t>(b)]];
   // The cost at the estimate moved by `delta` over the variables of `keep`.
   const auto sse_at = [&](const Eigen::VectorXd& delta) {
     runtime::Calibration<double> moved = cal;
@@ -251,8 +292,7 @@ SubparameterCovariance family_covariance(const std::vector<IndexedCurve>& curves
     }
     return s;
   };
-  const Eigen::MatrixXd linearised = c;
-  c = secant_covariance(linearised, sse_at, sse_at(Eigen::VectorXd::Zero(nk)), out.residual_variance);
+  const Eigen::MatrixXd c = secant_covariance(linearised, sse_at, sse_at(Eigen::VectorXd::Zero(nk)), out.residual_variance);
   out.matrix.assign(keep.size(), std::vector<double>(keep.size(), 0.0));
   out.linearised = out.matrix;
   for (Eigen::Index a = 0; a < nk; ++a)
@@ -266,6 +306,30 @@ SubparameterCovariance family_covariance(const std::vector<IndexedCurve>& curves
     out.first_order[b] = !out.held[b] && ratio >= 1.0 / SubparameterCovariance::kFirstOrderFactor &&
                          ratio <= SubparameterCovariance::kFirstOrderFactor;
   }
+}
+
+}  // namespace
+
+SubparameterCovariance family_covariance(const std::vector<IndexedCurve>& curves,
+                                         const runtime::Calibration<double>& cal,
+                                         const std::vector<LinearCondition>& conditions,
+                                         const std::array<bool, kP>& fixed_rows) {
+  SubparameterCovariance out;
+  CovarianceProblem p;
+  if (!covariance_problem(curves, cal, fixed_rows, p, out)) return out;
+  const detail::ConstrainedCovariance cc = detail::constrained_parameter_covariance(
+      *p.problem, p.blocks, p.fixed, linear_inequalities(conditions, p.blocks.size()), p.sse, p.points,
+      SubparameterCovariance::kBindingDisplacement);
+  out.dof = cc.dof;
+  out.residual_variance = cc.residual_variance;
+  out.constrained = !cc.binding.empty();
+  out.held_se = cc.held;
+  out.binding_rank = cc.rank;
+  for (std::size_t a = 0; a < cc.binding.size(); ++a)
+    out.binding.push_back({conditions[static_cast<std::size_t>(cc.binding[a])], cc.multiplier[a]});
+  out.available = cc.covariance.available;
+  out.message = cc.covariance.message;
+  if (out.available) rescale_covariance(curves, cal, p.index, cc.covariance, out);
   return out;
 }
 

@@ -1,0 +1,135 @@
+// family_covariance accumulates J^T J and J^T r per curve from d kappa'/dq and hands
+// them on in a few rows per curve: its linearised covariance must be the dense form,
+// s^2 (J^T J)^-1 from the N x p Jacobian of every point, to rounding.
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+#include <utility>
+#include <vector>
+
+#include "curve_corpus.hpp"
+#include "traction/calib/pipeline.hpp"
+#include "traction/fit/family_fit.hpp"
+
+namespace {
+
+namespace fit = traction::fit;
+namespace rt = traction::runtime;
+
+// s^2 (J^T J)^-1 over the free B_ir (in order) and the free indices, J written out
+// point by point with the model's derivatives in q by hand.
+std::pair<Eigen::MatrixXd, Eigen::MatrixXd> dense_covariance(const std::vector<fit::IndexedCurve>& curves, const rt::Calibration<double>& cal,
+                                 const fit::SubparameterCovariance& c, std::vector<std::size_t>& rows) {
+  std::vector<int> b_free;
+  for (int b = 0; b < fit::SubparameterCovariance::kB; ++b)
+    if (!c.held[static_cast<std::size_t>(b)]) b_free.push_back(b), rows.push_back(static_cast<std::size_t>(b));
+  for (std::size_t e = 0; e < c.free_curves.size(); ++e) rows.push_back(fit::SubparameterCovariance::kB + e);
+  const auto p = static_cast<Eigen::Index>(rows.size());
+  std::size_t n = 0;
+  for (const auto& cu : curves) n += cu.slip.size();
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(n), p);
+  double sse = 0.0;
+  Eigen::Index row = 0;
+  for (std::size_t j = 0; j < curves.size(); ++j) {
+    const double k = curves[j].index;
+    const rt::CurveParams<double> q = cal.params_at(k);
+    const double pw[3] = {1.0, k, k * k};
+    double dq_dk[rt::kParamCount];
+    for (int i = 0; i < rt::kParamCount; ++i) dq_dk[i] = cal.sub[i][1] + 2.0 * cal.sub[i][2] * k;
+    const auto free_at = std::find(c.free_curves.begin(), c.free_curves.end(), static_cast<int>(j));
+    for (std::size_t l = 0; l < curves[j].slip.size(); ++l, ++row) {
+      const double s = curves[j].slip[l];
+      const double e0 = std::exp(-q.b0 * s), e1 = std::exp(-q.b1 * s);
+      const double dq[rt::kParamCount] = {1.0, -e0, q.c0 * s * e0, -e1, q.c1 * s * e1, -s};
+      const double e = curves[j].kappa_prime[l] - (q.a0 - q.c0 * e0 - q.c1 * e1 - q.d * s);
+      sse += e * e;
+      for (std::size_t v = 0; v < b_free.size(); ++v)
+        J(row, static_cast<Eigen::Index>(v)) = dq[b_free[v] / 3] * pw[b_free[v] % 3];
+      if (free_at != c.free_curves.end()) {
+        double dk = 0.0;
+        for (int i = 0; i < rt::kParamCount; ++i) dk += dq[i] * dq_dk[i];
+        J(row, static_cast<Eigen::Index>(b_free.size() + (free_at - c.free_curves.begin()))) = dk;
+      }
+    }
+  }
+  // Scaled to unit columns before the inverse, as the rank test scales them; twice: by
+  // the normal equations and by Householder QR, whose difference is the dense form's own
+  // rounding (it grows with the condition number of J).
+  const Eigen::VectorXd d = J.colwise().norm().cwiseInverse().transpose();
+  const Eigen::MatrixXd Js = J * d.asDiagonal();
+  const Eigen::MatrixXd normal = (Js.transpose() * Js).ldlt().solve(Eigen::MatrixXd::Identity(p, p));
+  const Eigen::HouseholderQR<Eigen::MatrixXd> qr(Js);
+  const Eigen::MatrixXd R = qr.matrixQR().topRows(p).triangularView<Eigen::Upper>();
+  const Eigen::MatrixXd Ri = R.triangularView<Eigen::Upper>().solve(Eigen::MatrixXd::Identity(p, p));
+  const double s2 = sse / (static_cast<double>(n) - static_cast<double>(p));
+  return {d.asDiagonal() * normal * d.asDiagonal() * s2, d.asDiagonal() * (Ri * Ri.transpose()) * d.asDiagonal() * s2};
+}
+
+// The largest |C_ab - D_ab| / sqrt(D_aa D_bb) over the rows of `rows`.
+double largest_difference(const std::vector<std::vector<double>>& c, const Eigen::MatrixXd& ref,
+                          const std::vector<std::size_t>& rows) {
+  double worst = 0.0;
+  for (Eigen::Index a = 0; a < ref.rows(); ++a)
+    for (Eigen::Index b = 0; b < ref.cols(); ++b)
+      worst = std::max(worst, std::fabs(c[rows[static_cast<std::size_t>(a)]][rows[static_cast<std::size_t>(b)]] - ref(a, b)) /
+                                  std::sqrt(ref(a, a) * ref(b, b)));
+  return worst;
+}
+
+std::vector<std::vector<double>> as_rows(const Eigen::MatrixXd& m, std::size_t size, const std::vector<std::size_t>& rows) {
+  std::vector<std::vector<double>> out(size, std::vector<double>(size, 0.0));
+  for (Eigen::Index a = 0; a < m.rows(); ++a)
+    for (Eigen::Index b = 0; b < m.cols(); ++b) out[rows[static_cast<std::size_t>(a)]][rows[static_cast<std::size_t>(b)]] = m(a, b);
+  return out;
+}
+
+// The joint family of a calibrated corpus set, and its curves at their indices, with
+// `repeat` copies of each point (rows of a larger file: the same optimum).
+std::vector<fit::IndexedCurve> calibrated_curves(const traction::corpus::GeneratedSet& g, int repeat,
+                                                 rt::Calibration<double>& cal) {
+  traction::calib::CalibrationOptions o;
+  o.model = rt::CurveModel::kTwoExponential;
+  const traction::calib::CalibrationResult r = traction::calib::calibrate(g.set, o);
+  cal = r.calibration;
+  std::vector<fit::IndexedCurve> curves;
+  if (!r.ok) return curves;
+  for (std::size_t j = 0; j < r.curves.size(); ++j) {
+    const auto& d = g.set.curve(r.curves[j].label);
+    fit::IndexedCurve c{{}, {}, r.curves[j].family_index, j > 0 && j + 1 < r.curves.size(), {}};
+    for (int t = 0; t < repeat; ++t) {
+      c.slip.insert(c.slip.end(), d.slip.begin(), d.slip.end());
+      c.kappa_prime.insert(c.kappa_prime.end(), d.kappa_prime.begin(), d.kappa_prime.end());
+    }
+    curves.push_back(std::move(c));
+  }
+  return curves;
+}
+
+// Within the dense form's own rounding: measured at most 1.2 times the difference of its
+// two computations, 4e-10 to 1e-6 relative on these sets (condition numbers of the
+// scaled J^T J from 5e6 to 1e11; 1e-9 where it is below 1e7 and the points few).
+TEST(FamilyCovarianceSums, LinearisedCovarianceIsTheDenseJacobiansOnCorpusSets) {
+  int compared = 0;
+  for (int index = 0; index < 40 && compared < 6; ++index) {
+    const traction::corpus::GeneratedSet g = traction::corpus::generate_set(2024, index);
+    if (g.expect != traction::corpus::Expect::kCalibrate) continue;
+    rt::Calibration<double> cal{};
+    const std::vector<fit::IndexedCurve> curves = calibrated_curves(g, index % 2 == 0 ? 1 : 50, cal);
+    if (curves.empty()) continue;
+    const fit::SubparameterCovariance c = fit::family_covariance(curves, cal);
+    ASSERT_TRUE(c.available) << g.describe() << ": " << c.message;
+    std::vector<std::size_t> rows;
+    const auto [normal, qr] = dense_covariance(curves, cal, c, rows);
+    const double own = largest_difference(as_rows(qr, c.linearised.size(), rows), normal, rows);
+    EXPECT_LE(largest_difference(c.linearised, normal, rows), 2.0 * own + 1e-12) << g.describe();
+    EXPECT_LT(largest_difference(c.linearised, normal, rows), 1e-5) << g.describe();
+    ++compared;
+  }
+  EXPECT_EQ(compared, 6);
+}
+
+}  // namespace
