@@ -5,6 +5,7 @@
 #include <Eigen/Dense>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <functional>
 #include <memory>
@@ -258,6 +259,131 @@ std::vector<detail::LinearInequality> linear_inequalities(const std::vector<Line
   return linear;
 }
 
+// The cost at the estimate moved by delta over the variables `keep` (B_ir at
+// i * kS + r, then kB + j for curve j's index), for secant_covariance's many
+// evaluations. A curve of many points is summed over slip bins: in each, the change
+// of the curve Delta(s) = kappa'(s; q moved) - kappa'(s; q) is interpolated at
+// kNodes Chebyshev nodes, and with the points' moments in u = (s - centre) / half-width,
+// W_p = sum w u^p and E_p = sum w e u^p (e the residual at the estimate),
+//   sse(moved) - sse = sum w (Delta^2 - 2 e Delta) = sum_pr a_p a_r W_(p+r) - 2 sum_p a_p E_p.
+// The interpolation's relative error is below (b h)^kNodes / (2^(kNodes-1) kNodes!) for
+// a rate b and half-width h (4e-11 at b h = 0.2), far below the secant's tolerance, and
+// the change is summed directly, not as a difference of two large costs.
+class MovedCost {
+ public:
+  static constexpr int kNodes = 7;
+  static constexpr int kBins = 256;
+  static constexpr std::size_t kBinnedPoints = 8 * kNodes * kBins;  // fewer points: summed as they are
+
+  MovedCost(const std::vector<IndexedCurve>& curves, const runtime::Calibration<double>& cal,
+            const std::vector<double>& index, std::vector<std::size_t> keep)
+      : curves_(curves), cal_(cal), index_(index), keep_(std::move(keep)), binned_(curves.size()) {
+    for (int m = 0; m < kNodes; ++m) node_[m] = std::cos(M_PI * (2.0 * m + 1.0) / (2.0 * kNodes));
+    Eigen::Matrix<double, kNodes, kNodes> vandermonde;
+    for (int m = 0; m < kNodes; ++m)
+      for (int p = 0; p < kNodes; ++p) vandermonde(m, p) = std::pow(node_[m], p);
+    to_monomial_ = vandermonde.inverse();
+    for (std::size_t j = 0; j < curves.size(); ++j) {
+      const runtime::CurveParams<double> q = cal.params_at(index[j]);
+      const IndexedCurve& c = curves[j];
+      double curve_sse = 0.0;
+      for (std::size_t l = 0; l < c.slip.size(); ++l) {
+        const double e = c.kappa_prime[l] - runtime::kappa_prime(q, c.slip[l]);
+        curve_sse += weight(c, l) * e * e;
+      }
+      sse_ += curve_sse;
+      if (c.slip.size() >= kBinnedPoints) bin(j, q);
+      if (!binned_[j].bins.empty()) binned_sse_ += curve_sse;
+    }
+  }
+
+  double at_estimate() const { return sse_; }
+
+  double operator()(const Eigen::VectorXd& delta) const {
+    runtime::Calibration<double> moved = cal_;
+    std::vector<double> k = index_;
+    for (std::size_t a = 0; a < keep_.size(); ++a) {
+      const std::size_t v = keep_[a];
+      if (v < static_cast<std::size_t>(SubparameterCovariance::kB)) moved.sub[v / kS][v % kS] += delta(static_cast<Eigen::Index>(a));
+      else k[v - SubparameterCovariance::kB] += delta(static_cast<Eigen::Index>(a));
+    }
+    double direct = 0.0, change = 0.0;
+    for (std::size_t j = 0; j < curves_.size(); ++j) {
+      const runtime::CurveParams<double> q = moved.params_at(k[j]);
+      const IndexedCurve& c = curves_[j];
+      if (binned_[j].bins.empty()) {
+        for (std::size_t l = 0; l < c.slip.size(); ++l) {
+          const double e = c.kappa_prime[l] - runtime::kappa_prime(q, c.slip[l]);
+          direct += weight(c, l) * e * e;
+        }
+        continue;
+      }
+      for (const Bin& b : binned_[j].bins) change += bin_change(b, q);
+    }
+    return direct + binned_sse_ + change;
+  }
+
+ private:
+  struct Bin {
+    std::array<double, kNodes> slip{}, base{};  // the nodes' slips and kappa'(s; q) there
+    std::array<double, 2 * kNodes - 1> w{};     // W_p
+    std::array<double, kNodes> e{};             // E_p
+  };
+  struct BinnedCurve {
+    std::vector<Bin> bins;
+  };
+
+  static double weight(const IndexedCurve& c, std::size_t l) { return c.weight.empty() ? 1.0 : c.weight[l]; }
+
+  void bin(std::size_t j, const runtime::CurveParams<double>& q) {
+    const IndexedCurve& c = curves_[j];
+    const auto [lo, hi] = std::minmax_element(c.slip.begin(), c.slip.end());
+    const double half = (*hi - *lo) / (2.0 * kBins);
+    if (!(half > 0.0)) return;
+    std::vector<Bin> bins(kBins);
+    for (int b = 0; b < kBins; ++b)
+      for (int m = 0; m < kNodes; ++m) {
+        bins[b].slip[m] = *lo + half * (2.0 * b + 1.0 + node_[m]);
+        bins[b].base[m] = runtime::kappa_prime(q, bins[b].slip[m]);
+      }
+    for (std::size_t l = 0; l < c.slip.size(); ++l) {
+      const int b = std::min(kBins - 1, static_cast<int>((c.slip[l] - *lo) / (2.0 * half)));
+      const double u = (c.slip[l] - *lo) / half - (2.0 * b + 1.0);
+      const double w = weight(c, l), we = w * (c.kappa_prime[l] - runtime::kappa_prime(q, c.slip[l]));
+      double up = 1.0;
+      for (int p = 0; p < 2 * kNodes - 1; ++p, up *= u) {
+        bins[b].w[p] += w * up;
+        if (p < kNodes) bins[b].e[p] += we * up;
+      }
+    }
+    for (const Bin& b : bins)
+      if (b.w[0] > 0.0) binned_[j].bins.push_back(b);
+  }
+
+  double bin_change(const Bin& b, const runtime::CurveParams<double>& q) const {
+    Eigen::Matrix<double, kNodes, 1> d;
+    for (int m = 0; m < kNodes; ++m) d(m) = runtime::kappa_prime(q, b.slip[m]) - b.base[m];
+    const Eigen::Matrix<double, kNodes, 1> a = to_monomial_ * d;
+    double change = 0.0;
+    for (int p = 0; p < kNodes; ++p) {
+      double square = 0.0;
+      for (int r = 0; r < kNodes; ++r) square += a(r) * b.w[p + r];
+      change += a(p) * (square - 2.0 * b.e[p]);
+    }
+    return change;
+  }
+
+  const std::vector<IndexedCurve>& curves_;
+  const runtime::Calibration<double>& cal_;
+  const std::vector<double>& index_;
+  std::vector<std::size_t> keep_;
+  std::vector<BinnedCurve> binned_;
+  std::array<double, kNodes> node_{};
+  Eigen::Matrix<double, kNodes, kNodes> to_monomial_;
+  double sse_ = 0.0;         // at the estimate
+  double binned_sse_ = 0.0;  // of it, the binned curves'
+};
+
 // out.matrix (the secant covariance), out.linearised and out.first_order from the
 // linearised covariance `cov` over B and the free indices.
 void rescale_covariance(const std::vector<IndexedCurve>& curves, const runtime::Calibration<double>& cal,
@@ -273,26 +399,9 @@ void rescale_covariance(const std::vector<IndexedCurve>& curves, const runtime::
   for (Eigen::Index a = 0; a < nk; ++a)
     for (Eigen::Index b = 0; b < nk; ++b)
       linearised(a, b) = cov.covariance[keep[static_cast<std::size_t>(a)]][keep[static_cast<std::size_t>(b)]];
-  // The cost at the estimate moved by `delta` over the variables of `keep`.
-  const auto sse_at = [&](const Eigen::VectorXd& delta) {
-    runtime::Calibration<double> moved = cal;
-    std::vector<double> k = index;
-    for (Eigen::Index a = 0; a < nk; ++a) {
-      const std::size_t v = keep[static_cast<std::size_t>(a)];
-      if (v < static_cast<std::size_t>(kB)) moved.sub[v / kS][v % kS] += delta(a);
-      else k[v - kB] += delta(a);
-    }
-    double s = 0.0;
-    for (std::size_t j = 0; j < curves.size(); ++j) {
-      const runtime::CurveParams<double> q = moved.params_at(k[j]);
-      for (std::size_t l = 0; l < curves[j].slip.size(); ++l) {
-        const double e = curves[j].kappa_prime[l] - runtime::kappa_prime(q, curves[j].slip[l]);
-        s += (curves[j].weight.empty() ? 1.0 : curves[j].weight[l]) * e * e;
-      }
-    }
-    return s;
-  };
-  const Eigen::MatrixXd c = secant_covariance(linearised, sse_at, sse_at(Eigen::VectorXd::Zero(nk)), out.residual_variance);
+  const MovedCost cost(curves, cal, index, keep);
+  const Eigen::MatrixXd c =
+      secant_covariance(linearised, [&](const Eigen::VectorXd& d) { return cost(d); }, cost.at_estimate(), out.residual_variance);
   out.matrix.assign(keep.size(), std::vector<double>(keep.size(), 0.0));
   out.linearised = out.matrix;
   for (Eigen::Index a = 0; a < nk; ++a)

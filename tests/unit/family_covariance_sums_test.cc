@@ -133,3 +133,78 @@ TEST(FamilyCovarianceSums, LinearisedCovarianceIsTheDenseJacobiansOnCorpusSets) 
 }
 
 }  // namespace
+
+namespace {
+
+// sum (kappa' - kappa'(s; q(k_j + dk_j; B + dB)))^2 over every point, by hand.
+double direct_sse(const std::vector<fit::IndexedCurve>& curves, const rt::Calibration<double>& cal,
+                  const std::vector<int>& free_curves, const Eigen::VectorXd& delta) {
+  rt::Calibration<double> moved = cal;
+  for (int v = 0; v < fit::SubparameterCovariance::kB; ++v) moved.sub[v / 3][v % 3] += delta(v);
+  double sse = 0.0;
+  for (std::size_t j = 0; j < curves.size(); ++j) {
+    double k = curves[j].index;
+    const auto at = std::find(free_curves.begin(), free_curves.end(), static_cast<int>(j));
+    if (at != free_curves.end()) k += delta(fit::SubparameterCovariance::kB + (at - free_curves.begin()));
+    const rt::CurveParams<double> q = moved.params_at(k);
+    for (std::size_t l = 0; l < curves[j].slip.size(); ++l) {
+      const double s = curves[j].slip[l];
+      const double e = curves[j].kappa_prime[l] - (q.a0 - q.c0 * std::exp(-q.b0 * s) - q.c1 * std::exp(-q.b1 * s) - q.d * s);
+      sse += e * e;
+    }
+  }
+  return sse;
+}
+
+// The secant covariance of curves with many points (summed over slip bins) scales each
+// principal axis of the linearised one to the step at which the cost, summed over
+// every point, rises by one residual variance: measured within 4.5e-4 of it (the
+// bisection stops at 2^-12 of its bracket).
+TEST(FamilyCovarianceSums, SecantStepsRaiseTheCostOfEveryPointByOneResidualVariance) {
+  const traction::corpus::GeneratedSet g = traction::corpus::generate_set(2024, 1);
+  ASSERT_EQ(g.expect, traction::corpus::Expect::kCalibrate);
+  rt::Calibration<double> cal{};
+  std::vector<fit::IndexedCurve> curves = calibrated_curves(g, 1, cal);
+  ASSERT_FALSE(curves.empty());
+  // 16 000 irregular, rounded, noisy points per curve around the corpus curve's family curve.
+  traction::corpus::Random random(7);
+  for (auto& c : curves) {
+    const rt::CurveParams<double> q = cal.params_at(c.index);
+    const double lo = c.slip.front(), hi = c.slip.back();
+    c.slip.clear();
+    c.kappa_prime.clear();
+    for (int l = 0; l < 16000; ++l) {
+      const double s = std::round(random.uniform(lo, hi) * 1e5) / 1e5;
+      c.slip.push_back(s);
+      c.kappa_prime.push_back(std::round((rt::kappa_prime(q, s) + 0.003 * random.normal()) * 1e5) / 1e5);
+    }
+  }
+  const fit::SubparameterCovariance c = fit::family_covariance(curves, cal);
+  ASSERT_TRUE(c.available) << c.message;
+  const auto n = static_cast<Eigen::Index>(c.linearised.size());
+  Eigen::MatrixXd lin(n, n), sec(n, n);
+  for (Eigen::Index a = 0; a < n; ++a)
+    for (Eigen::Index b = 0; b < n; ++b) {
+      lin(a, b) = c.linearised[static_cast<std::size_t>(a)][static_cast<std::size_t>(b)];
+      sec(a, b) = c.matrix[static_cast<std::size_t>(a)][static_cast<std::size_t>(b)];
+    }
+  Eigen::VectorXd se = lin.diagonal().cwiseMax(0.0).cwiseSqrt(), inv = se;
+  for (Eigen::Index a = 0; a < n; ++a) inv(a) = se(a) > 0.0 ? 1.0 / se(a) : 0.0;
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(inv.asDiagonal() * lin * inv.asDiagonal());
+  const double sse0 = direct_sse(curves, cal, c.free_curves, Eigen::VectorXd::Zero(n));
+  int axes = 0;
+  double worst = 0.0;
+  for (Eigen::Index e = 0; e < n; ++e) {
+    if (!(eig.eigenvalues()(e) > 1e-14 * eig.eigenvalues()(n - 1))) continue;
+    const Eigen::VectorXd v = eig.eigenvectors().col(e);
+    const double t2 = v.dot(inv.asDiagonal() * sec * inv.asDiagonal() * v);
+    const Eigen::VectorXd d = std::sqrt(t2) * se.cwiseProduct(v);
+    const double rise = 0.5 * (direct_sse(curves, cal, c.free_curves, d) + direct_sse(curves, cal, c.free_curves, -d)) - sse0;
+    worst = std::max(worst, std::fabs(rise / c.residual_variance - 1.0));
+    ++axes;
+  }
+  EXPECT_GE(axes, 15);
+  EXPECT_LT(worst, 1e-3);
+}
+
+}  // namespace
