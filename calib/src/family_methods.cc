@@ -56,14 +56,15 @@ CandidateFamily paper_family(const CurveSet& set, CalibrationResult& r, const Ca
   return g;
 }
 
-CandidateFamily joint_family(const CurveSet& set, CalibrationResult& r, const CalibrationOptions& o,
-                             const fit::FamilyConditions& conditions, const CandidateFamily& paper) {
-  // The first and last curve stay at k = 1 and n, so that the index range keeps its
-  // meaning (the softest and the firmest reference soil); the others find their index.
+namespace {
+
+// Above kJointPoints points a curve enters the joint fits as that many slip bins
+// (fit::bin_by_slip): the cost stays linear in the points, and the bins' curvature
+// error is far below the fits' residuals. The family's figures use every point.
+// The first and last curve stay at k = 1 and n, so that the index range keeps its
+// meaning (the softest and the firmest reference soil); the others find their index.
+std::vector<fit::IndexedCurve> joint_data(const CurveSet& set, const CalibrationResult& r) {
   const std::size_t m = r.curves.size();
-  // Above kJointPoints points a curve enters the joint fits as that many slip bins
-  // (fit::bin_by_slip): the cost stays linear in the points, and the bins' curvature
-  // error is far below the fits' residuals. The family's figures use every point.
   std::vector<fit::IndexedCurve> data;
   for (std::size_t j = 0; j < m; ++j) {
     const ReferenceCurve& d = set.curve(r.curves[j].label);
@@ -76,17 +77,19 @@ CandidateFamily joint_family(const CurveSet& set, CalibrationResult& r, const Ca
     }
     data.push_back(std::move(c));
   }
-  auto curves_at = [&](const std::vector<double>& index) {
-    std::vector<fit::IndexedCurve> curves = data;
-    for (std::size_t j = 0; j < m; ++j) curves[j].index = index[j];
-    return curves;
-  };
-  struct Start {
-    std::string name;
-    runtime::Calibration<double> cal;
-    std::vector<double> index;
-  };
-  std::vector<Start> starts;
+  return data;
+}
+
+struct JointStart {
+  std::string name;
+  runtime::Calibration<double> cal;
+  std::vector<double> index;
+};
+
+std::vector<JointStart> joint_starts(const CurveSet& set, const CalibrationResult& r, const CalibrationOptions& o,
+                                     const fit::FamilyConditions& conditions, const CandidateFamily& paper) {
+  const std::size_t m = r.curves.size();
+  std::vector<JointStart> starts;
   std::vector<double> paper_index;
   for (const CurveResult& c : r.curves) paper_index.push_back(c.family_index);
   starts.push_back({"the paper's unconstrained family", r.paper_calibration, paper_index});
@@ -105,7 +108,7 @@ CandidateFamily joint_family(const CurveSet& set, CalibrationResult& r, const Ca
     spread_index.push_back(std::clamp(1.0 + (o.n_curves - 1.0) * (c.stage2_x - k50a) / (k50b - k50a), 1.0,
                                       static_cast<double>(o.n_curves)));
   auto spread_start = [&](const std::string& name, const std::vector<fit::Params>& fits) {
-    Start s{name, r.paper_calibration, spread_index};
+    JointStart s{name, r.paper_calibration, spread_index};
     for (int i = 0; i < runtime::kParamCount; ++i) {
       if (conditions.fixed_row[i]) continue;  // (v, 0, 0) as in the paper's family
       std::vector<double> qi;
@@ -122,6 +125,21 @@ CandidateFamily joint_family(const CurveSet& set, CalibrationResult& r, const Ca
   }
   spread_start("the curve fits spread over k by kappa'50", two);
   spread_start("one-exponential curve fits spread over k by kappa'50", one);
+  return starts;
+}
+
+}  // namespace
+
+CandidateFamily joint_family(const CurveSet& set, CalibrationResult& r, const CalibrationOptions& o,
+                             const fit::FamilyConditions& conditions, const CandidateFamily& paper) {
+  const std::size_t m = r.curves.size();
+  const std::vector<fit::IndexedCurve> data = joint_data(set, r);
+  auto curves_at = [&](const std::vector<double>& index) {
+    std::vector<fit::IndexedCurve> curves = data;
+    for (std::size_t j = 0; j < m; ++j) curves[j].index = index[j];
+    return curves;
+  };
+  const std::vector<JointStart> starts = joint_starts(set, r, o, conditions, paper);
   // The starts' Levenberg-Marquardt fits are independent; they are judged in their order.
   std::vector<fit::FamilyFitSummary> joint(starts.size());
   fit::run_indexed(o.fit.pool, starts.size(), [&](std::size_t i) {
@@ -129,7 +147,7 @@ CandidateFamily joint_family(const CurveSet& set, CalibrationResult& r, const Ca
   });
   CandidateFamily best;
   for (std::size_t i = 0; i < starts.size(); ++i) {
-    const Start& s = starts[i];
+    const JointStart& s = starts[i];
     CandidateFamily f;
     f.joint = std::move(joint[i]);
     f.cal = f.joint.calibration;
