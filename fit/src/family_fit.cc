@@ -278,7 +278,7 @@ class MovedCost {
   MovedCost(const std::vector<IndexedCurve>& curves, const runtime::Calibration<double>& cal,
             const std::vector<double>& index, std::vector<std::size_t> keep)
       : curves_(curves), cal_(cal), index_(index), keep_(std::move(keep)), binned_(curves.size()) {
-    for (int m = 0; m < kNodes; ++m) node_[m] = std::cos(M_PI * (2.0 * m + 1.0) / (2.0 * kNodes));
+    for (int m = 0; m < kNodes; ++m) node_[m] = std::cos(std::acos(-1.0) * (2.0 * m + 1.0) / (2.0 * kNodes));
     Eigen::Matrix<double, kNodes, kNodes> vandermonde;
     for (int m = 0; m < kNodes; ++m)
       for (int p = 0; p < kNodes; ++p) vandermonde(m, p) = std::pow(node_[m], p);
