@@ -126,7 +126,17 @@ ScenarioEstimator::ScenarioEstimator(const Scenario& sc) {
 // the supervisor finds a curve of its own. An estimate more than delta_kappa off that
 // curve is a soil change (the supervisor's test): the line restarts. A look-up that fails
 // with the line too is recorded once, and the supervisor's set-point is held again.
+//
+// The line is one soil's: a soil's rho_e step taken for growth with slip would give it a
+// slope several times the soil's and a negative rho_e(0). So it restarts at the
+// supervisor's soil change and where the estimates' rho_e drifts more than kRhoEStep off
+// it (low-passed over kDriftTime: a change the supervisor's kappa test did not see; the
+// look-up point is then the new soil's first estimate), and takes points only after
+// kSettleTime, while rho_e and the slip settle together on the new soil.
 constexpr double kProbeTime = 3.0;  // s
+constexpr double kRhoEStep = 0.01;  // rho_e off the line: several times the estimates' scatter at one slip
+constexpr double kDriftTime = 0.5;  // s
+constexpr double kSettleTime = 1.0;  // s
 
 class SlopedSetpoint {
  public:
@@ -148,7 +158,7 @@ class SlopedSetpoint {
     const bool updated = out.event == runtime::Event::kUpdated;
     const bool failed = out.event == runtime::Event::kUpdateFailed;
     if (updated && (out.trigger == runtime::Trigger::kSoilChange || out.trigger == runtime::Trigger::kFitQuality))
-      fit_.reset();
+      restart_line();
     if ((updated || failed) && out.trigger != runtime::Trigger::kStrategy) {
       looked_up_ = {est.slip, est.kappa};
       if (!own_) reported_ = false;
@@ -161,7 +171,7 @@ class SlopedSetpoint {
       if (out.trigger == runtime::Trigger::kSoilChange) fit_.reset();  // the new soil's points from here
       probe_setpoint_ = std::min(state.setpoint + probe_step_, family.slip_max());
     }
-    if (est.ok()) fit_.add(est.slip, est.rho_e);
+    take(est);
     if (own_ && own_planned_ && est.ok() &&
         std::fabs(est.kappa - (family.kappa_prime(own_index_, est.slip) - own_rho_e0_)) > cfg.delta_kappa) {
       fit_.reset();  // left the curve: a soil change
@@ -175,8 +185,9 @@ class SlopedSetpoint {
     }
     runtime::RhoESlope<double> line = fit_.line();
     if (line.valid) {
-      last_slope_ = line.slope;
+      if (std::fabs(drift_) < 0.5 * kRhoEStep) last_slope_ = line.slope;
       has_slope_ = true;
+      line.slope = last_slope_;
     } else if (has_slope_ && fit_.points() > 0) {
       line.slope = last_slope_;
       line.valid = true;
@@ -221,6 +232,43 @@ class SlopedSetpoint {
   bool planning_on_own_curve() const { return own_ && own_planned_; }
 
  private:
+  // An estimate into the line, once the soil has settled.
+  void take(const runtime::Estimate<double>& est) {
+    if (settle_left_ > 0.0) {
+      settle_left_ -= period_;
+      return;
+    }
+    if (!est.ok()) return;
+    if (relook_) looked_up_ = {est.slip, est.kappa};  // the new soil's point, with its own line
+    relook_ = false;
+    follow_line(est);
+    fit_.add(est.slip, est.rho_e);
+  }
+  // The estimates' rho_e against the line at their slips, low-passed over kDriftTime: a
+  // drift beyond kRhoEStep is a soil change the supervisor's kappa test did not see (the
+  // line restarts; the slope kept is the last one fitted before the drift began).
+  void follow_line(const runtime::Estimate<double>& est) {
+    const runtime::RhoESlope<double> line = fit_.line();
+    if (!line.valid && !(has_slope_ && fit_.points() > 0)) {
+      drift_ = 0.0;
+      return;
+    }
+    runtime::RhoESlope<double> used = line;
+    used.slope = line.valid ? line.slope : last_slope_;
+    drift_ += (est.rho_e - runtime::rho_e_at(used, est.slip) - drift_) * std::min(1.0, period_ / kDriftTime);
+    if (std::fabs(drift_) <= kRhoEStep) return;
+    restart_line();
+    relook_ = true;
+  }
+  // A new soil's line: its points once the estimates have settled on it.
+  void restart_line() {
+    fit_.reset();
+    drift_ = 0.0;
+    settle_left_ = kSettleTime;
+  }
+  double settle_left_ = 0.0;
+  bool relook_ = false;
+  double drift_ = 0.0;
   bool enabled_;
   runtime::RhoEGrowth growth_;
   double probe_step_;

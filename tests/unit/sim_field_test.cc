@@ -85,12 +85,12 @@ TEST(SimField, AStepInConeIndexAlongTheFieldIsFollowedStretchByStretch) {
   ASSERT_EQ(st.size(), 2u);
   // Measured, planning with the measured rho_e(s) (the scenario's supervisor.rho_e_slope):
   // firm, set-point 15.23 % against an optimum of 15.23 % (the slip held near 11 % by the
-  // drive train's power); soft, 16.20 % against 17.05 %, the change at 14.8 s.
+  // drive train's power); soft, 17.34 % against 17.05 %, the change at 14.8 s.
   ASSERT_TRUE(sc.supervisor.rho_e_slope);
   ASSERT_TRUE(st[0].settled && st[1].settled);
   ASSERT_TRUE(st[0].optimum.valid && st[1].optimum.valid);
   EXPECT_NEAR(st[0].setpoint - st[0].optimum.slip, 0.0, 0.002) << st[0].setpoint;
-  EXPECT_NEAR(st[1].setpoint - st[1].optimum.slip, -0.0084, 0.002) << st[1].setpoint;
+  EXPECT_NEAR(st[1].setpoint - st[1].optimum.slip, 0.0030, 0.002) << st[1].setpoint;
   EXPECT_GT(std::fabs(st[1].setpoint - st[0].setpoint), 0.005);  // the supervisor re-planned on the soft stretch
   EXPECT_GT(st[1].optimum.slip, st[0].optimum.slip + 0.015);
   EXPECT_GT(st[1].slip, st[0].slip + 0.03);  // the soft stretch slips more: the field reached the plant

@@ -308,7 +308,7 @@ TEST(SimLoop, KalmanEstimatorTracksTheTruthAndTheWindowPlansOnIt) {
 // the set-point; the soils stay inside the table (every look-up at the optimum is ok), and
 // the steps move kappa at the held slip by less than delta_kappa, so the single-point
 // supervisor keeps the firm soil's curve, and plans on it with the rho_e(s) it measures on
-// each soil (supervisor.rho_e_slope). Measured: set-points 15.15 / 14.42 / 14.25 % (the
+// each soil (supervisor.rho_e_slope). Measured: set-points 15.15 / 14.35 / 14.51 % (the
 // plant's optima 15.23 / 15.39 / 15.51 %), the slip at them, full-power slips
 // 17.4 / 18.5 / 19.5 %, no time at the power limit.
 TEST(SimLoop, DefaultTractorHoldsItsSetpointBelowThePowerLimitOnEverySoil) {
@@ -321,7 +321,7 @@ TEST(SimLoop, DefaultTractorHoldsItsSetpointBelowThePowerLimitOnEverySoil) {
     double setpoint, full_power, kappa;
   };
   const Expected expected[3] = {
-      {"firm", 0.1515, 0.174, 0.545}, {"medium", 0.1442, 0.185, 0.509}, {"soft", 0.1425, 0.195, 0.489}};
+      {"firm", 0.1515, 0.174, 0.545}, {"medium", 0.1435, 0.185, 0.509}, {"soft", 0.1451, 0.195, 0.494}};
   for (int i = 0; i < 3; ++i) {
     const traction::sim::PhaseResult& ph = run.phases[static_cast<std::size_t>(i)];
     EXPECT_EQ(ph.soil, expected[i].soil);
@@ -351,6 +351,39 @@ TEST(SimLoop, DefaultTractorHoldsItsSetpointBelowThePowerLimitOnEverySoil) {
       << summary;
   EXPECT_NE(summary.find("soil soft: not re-planned after the change from medium"), std::string::npos);
   EXPECT_EQ(summary.find("power limit"), std::string::npos);
+}
+
+// The 4-bottom scenario, 1200 -> 700 -> 400 kPa, planning with rho_e(s): the single-point
+// supervisor does not see the step onto 700 kPa (kappa moves by 0.012 < delta_kappa), and
+// after each step rho_e settles while the slip moves. A line fitted across either would
+// take the soil's rho_e step for growth with slip (slopes of 0.3-0.9 against the plant's
+// 0.08-0.15), put its rho_e at s = 0 below 0 and fail the look-up (out_of_range). Measured:
+// no failed update; set-points 14.90 and 17.10 % against the plant's optima 15.51 and
+// 16.58 % (the look-up at both optima is ok), with each estimator and identification
+// within 0.92 points (the firm soil's first look-up fails above the table: the probe).
+TEST(SimLoop, RhoESlopeLineRestartsAtASoilChangeTheSupervisorDoesNotSee) {
+  const Scenario base = traction::sim::load_scenario(TRACTION_SOURCE_DIR "/sim/data/scenarios/tractor_6t5_4bottom.json");
+  ASSERT_TRUE(base.supervisor.rho_e_slope);
+  const auto table = traction::runtime::Family<double>::make(traction::runtime::generated_calibration<double>());
+  const double measured[2] = {0.1490, 0.1710};
+  for (const auto method : {traction::sim::EstimatorMethod::kButterworth, traction::sim::EstimatorMethod::kKalman}) {
+    for (const auto mode : {traction::runtime::Identification::kSinglePoint, traction::runtime::Identification::kWindow}) {
+      Scenario sc = base;
+      sc.estimator.method = method;
+      sc.supervisor.config.identification = mode;
+      const traction::sim::RunResult run = traction::sim::run_scenario(sc, table);
+      ASSERT_EQ(run.phases.size(), 3u);
+      for (const traction::sim::FailedUpdate& f : run.failures)  // firm's first look-up is above the table
+        EXPECT_LT(f.time, run.phases[1].begin) << traction::runtime::status_name(f.status);
+      for (int i = 1; i < 3; ++i) {
+        const traction::sim::PhaseResult& ph = run.phases[static_cast<std::size_t>(i)];
+        EXPECT_LT(std::fabs(ph.settled.setpoint - ph.true_optimum), 0.0095) << ph.soil << " " << ph.settled.setpoint;
+        if (method == traction::sim::EstimatorMethod::kButterworth &&
+            mode == traction::runtime::Identification::kSinglePoint)
+          EXPECT_NEAR(ph.settled.setpoint, measured[i - 1], 1e-3) << ph.soil;
+      }
+    }
+  }
 }
 
 }  // namespace

@@ -193,19 +193,20 @@ TEST(SimStudy, FirstLookUpAboveTheFamilyIsPlannedAfterAProbeOfTheSlope) {
   EXPECT_GT(kept.failed_updates, 5);
 }
 
-// At 200 kPa the 6.5 t tractor cannot pull the plough at 10 % slip, and the set-point the
-// change run settles on (measured 19.83 %) lies below the least slip at which it pulls it
-// at all: the row says the tractor stalls (no J, no gains), not a silent figure.
+// At 200 kPa the 6.5 t tractor cannot pull the plough at 10 % slip; on the family plant at
+// sigma = 0 the set-point the change run settles on (measured 18.53 %) lies below the least
+// slip at which it pulls it at all: the row says the tractor stalls (no J, no gains), not a
+// silent figure.
 TEST(SimStudy, SetpointBelowTheLeastPullingSlipIsFlaggedAsAStall) {
   static const auto family =
       traction::runtime::Family<double>::make(traction::runtime::generated_calibration<double>());
   traction::sim::Scenario sc = traction::sim::load_scenario(TRACTION_SOURCE_DIR "/sim/data/scenarios/tractor_6t5_4bottom.json");
   sc.supervisor.rho_e_slope = true;
   const StudyRow r =
-      traction::sim::run_study_case(sc, family, {TractionModel::kAsabeD497, 200e3, 0.25, "default", {}, {}});
+      traction::sim::run_study_case(sc, family, {TractionModel::kFamily, 200e3, 0.0, "default", {}, {}});
   ASSERT_TRUE(r.ran);
   EXPECT_TRUE(r.from_change_run);
-  EXPECT_NEAR(r.setpoint, 0.1983, 0.003);
+  EXPECT_NEAR(r.setpoint, 0.1853, 0.003);
   EXPECT_FALSE(r.at_setpoint.valid);
   EXPECT_FALSE(r.has_gains());
   const std::string table = traction::sim::study_table({r});
@@ -230,14 +231,21 @@ TEST(SimStudy, SetpointBelowTheLeastPullingSlipIsFlaggedAsAStall) {
   EXPECT_EQ(row[static_cast<std::size_t>(at - head.begin())], "1");
 }
 
-// calibrate simulate on 700 kPa then 200 kPa with rho_e(s): the summary says the tractor
+// calibrate simulate on 700 kPa then 200 kPa with rho_e(s), the family plant at sigma = 0
+// (the study case above): the summary says the tractor
 // stalls on the soft soil, with the set-point and the least slip that pulls the plough
 // there (independently: steady_state's validity on either side of it), and the fixed runs
 // that cannot start there have no figures instead of aborting the run.
 TEST(SimStudy, SimulateSummarySaysTheTractorStalls) {
   traction::sim::Scenario sc = traction::sim::load_scenario(TRACTION_SOURCE_DIR "/sim/data/scenarios/tractor_6t5_4bottom.json");
   sc.supervisor.rho_e_slope = true;
-  sc.soils.at("soft").cone_index = 200e3;
+  sc.plant.traction = TractionModel::kFamily;
+  sc.supervisor.config.sigma = 0.0;
+  const auto family = traction::runtime::Family<double>::make(traction::runtime::generated_calibration<double>());
+  for (auto& [name, soil] : sc.soils) {
+    const double ci = name == "soft" ? 200e3 : soil.cone_index;
+    soil = traction::sim::study_soil(sc, family, {TractionModel::kFamily, ci, 0.0, "default", {}, {}}, ci);
+  }
   sc.schedule = {traction::sim::SoilChange{0.0, "medium", 0.0}, traction::sim::SoilChange{12.0, "soft", 0.0}};
   sc.duration = 30.0;
   const traction::sim::Study study = traction::sim::run_study(sc, traction::runtime::generated_calibration<double>());
