@@ -159,6 +159,92 @@ ParameterCovariance parameter_covariance(ceres::Problem& problem, const std::vec
   return out;
 }
 
+namespace {
+
+// The free blocks' Jacobian in the variables y = D^-1 x, D = diag(J^T J)^-1/2, so that
+// the rank tests judge the problem and not the units of the parameters (B_i2 multiplies
+// k^2): H = J^T J and g = J^T r there, and d = diag(D).
+struct ScaledProblem {
+  Eigen::MatrixXd H;
+  Eigen::VectorXd g, d;
+  std::string failure;  // why there is none
+};
+ScaledProblem scaled_problem(ceres::Problem& problem, const std::vector<double*>& blocks,
+                             const std::vector<int>& free_idx) {
+  ScaledProblem out;
+  ceres::Problem::EvaluateOptions eo;
+  for (int i : free_idx) eo.parameter_blocks.push_back(blocks[static_cast<std::size_t>(i)]);
+  std::vector<double> gradient;
+  ceres::CRSMatrix crs;
+  if (!problem.Evaluate(eo, nullptr, nullptr, &gradient, &crs)) {
+    out.failure = "the residuals cannot be evaluated at the optimum";
+    return out;
+  }
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
+  for (int r = 0; r < crs.num_rows; ++r)
+    for (int e = crs.rows[static_cast<std::size_t>(r)]; e < crs.rows[static_cast<std::size_t>(r) + 1]; ++e)
+      J(r, crs.cols[static_cast<std::size_t>(e)]) = crs.values[static_cast<std::size_t>(e)];
+  out.d = J.colwise().squaredNorm().transpose();
+  if (!(out.d.minCoeff() > 0.0)) {
+    out.failure = "a free parameter does not enter the residuals: it is not identifiable from these points";
+    return out;
+  }
+  out.d = out.d.cwiseSqrt().cwiseInverse();
+  J = J * out.d.asDiagonal();
+  out.H = J.transpose() * J;
+  out.g = out.d.cwiseProduct(Eigen::Map<const Eigen::VectorXd>(gradient.data(), static_cast<Eigen::Index>(gradient.size())));
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(out.H);
+  const Eigen::Index m = out.H.rows();
+  if (eig.info() != Eigen::Success || !(eig.eigenvalues()(0) > 0.0) ||
+      eig.eigenvalues()(0) / eig.eigenvalues()(m - 1) < kMinEigenRatio)
+    out.failure = "the Jacobian is rank-deficient in the free parameters: they are not identifiable from these points";
+  return out;
+}
+
+// The conditions that bind, from the dual of the Gauss-Newton model's step under their
+// linearisation (A: their gradients in the scaled variables): out.binding, multiplier
+// and held.
+void find_binding(const ScaledProblem& p, const Eigen::MatrixXd& A, const Eigen::VectorXd& slack, double sse,
+                  int points, double binding_displacement, ConstrainedCovariance& out) {
+  const Eigen::Index nc = A.rows(), m = p.H.rows();
+  // (Without conditions there is nothing to solve for: Eigen's triangular solve would
+  // touch the first coefficient of an empty right-hand side.)
+  if (nc == 0) return;
+  const Eigen::LDLT<Eigen::MatrixXd> Hf(p.H);
+  const Eigen::MatrixXd HiAt = Hf.solve(A.transpose());
+  const Eigen::MatrixXd Q = A * HiAt;
+  const Eigen::VectorXd lambda = nonnegative_qp(Q, slack - HiAt.transpose() * p.g);
+  // The conditions with a multiplier bind if together they hold the estimate at least
+  // binding_displacement standard errors from the model's unconstrained step,
+  // |A^T lambda|_{H^-1} / s: at a free optimum g is 0 up to the solver's tolerance, and
+  // the grid points of a condition that binds along a curve of (k, s) share the force.
+  const double s_free = std::sqrt(sse / std::max(points - static_cast<int>(m), 1));
+  out.held = std::sqrt(std::max(lambda.dot(Q * lambda), 0.0)) / s_free;
+  if (out.held > binding_displacement)
+    for (Eigen::Index c = 0; c < nc; ++c)
+      if (lambda(c) * std::sqrt(std::max(Q(c, c), 0.0)) > 1e-9 * out.held * s_free)
+        out.binding.push_back(static_cast<int>(c));
+  std::sort(out.binding.begin(), out.binding.end(), [&](int x, int y) { return lambda(x) > lambda(y); });
+  for (int c : out.binding) out.multiplier.push_back(lambda(c));
+}
+
+// Z: the null space of the binding gradients (rows of A), from the SVD of their unit
+// rows; out.rank their rank.
+Eigen::MatrixXd tangent_space(const Eigen::MatrixXd& A, ConstrainedCovariance& out) {
+  const Eigen::Index m = A.cols();
+  out.rank = 0;
+  if (out.binding.empty()) return Eigen::MatrixXd::Identity(m, m);
+  Eigen::MatrixXd Ab(static_cast<Eigen::Index>(out.binding.size()), m);
+  for (std::size_t a = 0; a < out.binding.size(); ++a)
+    Ab.row(static_cast<Eigen::Index>(a)) = A.row(out.binding[a]).normalized();
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(Ab, Eigen::ComputeFullV);
+  const Eigen::VectorXd& sv = svd.singularValues();
+  for (Eigen::Index i = 0; i < sv.size(); ++i) out.rank += sv(i) > kConstraintRankTolerance * sv(0) ? 1 : 0;
+  return svd.matrixV().rightCols(m - out.rank);
+}
+
+}  // namespace
+
 ConstrainedCovariance constrained_parameter_covariance(ceres::Problem& problem, const std::vector<double*>& blocks,
                                                        const std::vector<bool>& fixed,
                                                        const std::vector<LinearInequality>& conditions, double sse,
@@ -175,80 +261,23 @@ ConstrainedCovariance constrained_parameter_covariance(ceres::Problem& problem, 
     out.covariance.message = "every parameter is at a bound";
     return out;
   }
-  // J and g = J^T r over the free blocks, as Ceres evaluates them.
-  ceres::Problem::EvaluateOptions eo;
-  for (int i : free_idx) eo.parameter_blocks.push_back(blocks[static_cast<std::size_t>(i)]);
-  std::vector<double> gradient;
-  ceres::CRSMatrix crs;
-  if (!problem.Evaluate(eo, nullptr, nullptr, &gradient, &crs)) {
-    out.covariance.message = "the residuals cannot be evaluated at the optimum";
+  const ScaledProblem p = scaled_problem(problem, blocks, free_idx);
+  if (!p.failure.empty()) {
+    out.covariance.message = p.failure;
     return out;
   }
-  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
-  for (int r = 0; r < crs.num_rows; ++r)
-    for (int e = crs.rows[static_cast<std::size_t>(r)]; e < crs.rows[static_cast<std::size_t>(r) + 1]; ++e)
-      J(r, crs.cols[static_cast<std::size_t>(e)]) = crs.values[static_cast<std::size_t>(e)];
-  // In the variables y = D^-1 x, D = diag(J^T J)^-1/2, so that the rank tests below judge
-  // the problem and not the units of the parameters (B_i2 multiplies k^2).
-  Eigen::VectorXd d = J.colwise().squaredNorm().transpose();
-  if (!(d.minCoeff() > 0.0)) {
-    out.covariance.message = "a free parameter does not enter the residuals: it is not identifiable from these points";
-    return out;
-  }
-  d = d.cwiseSqrt().cwiseInverse();
-  J = J * d.asDiagonal();
-  const Eigen::MatrixXd H = J.transpose() * J;
-  const Eigen::VectorXd g = d.cwiseProduct(Eigen::Map<const Eigen::VectorXd>(gradient.data(), m));
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(H);
-  if (eig.info() != Eigen::Success || !(eig.eigenvalues()(0) > 0.0) ||
-      eig.eigenvalues()(0) / eig.eigenvalues()(m - 1) < kMinEigenRatio) {
-    out.covariance.message =
-        "the Jacobian is rank-deficient in the free parameters: they are not identifiable from these points";
-    return out;
-  }
-  // The conditions' gradients in the free variables, and the dual of the model's step.
+  // The conditions' gradients in the scaled free variables.
   const auto nc = static_cast<Eigen::Index>(conditions.size());
   Eigen::MatrixXd A(nc, m);
   Eigen::VectorXd slack(nc);
   for (Eigen::Index c = 0; c < nc; ++c) {
     const LinearInequality& l = conditions[static_cast<std::size_t>(c)];
-    for (int f = 0; f < m; ++f) A(c, f) = l.gradient[static_cast<std::size_t>(free_idx[static_cast<std::size_t>(f)])] * d(f);
+    for (int f = 0; f < m; ++f) A(c, f) = l.gradient[static_cast<std::size_t>(free_idx[static_cast<std::size_t>(f)])] * p.d(f);
     slack(c) = l.slack;
   }
-  // (Without conditions there is nothing to solve for: Eigen's triangular solve would
-  // touch the first coefficient of an empty right-hand side.)
-  if (nc > 0) {
-    const Eigen::LDLT<Eigen::MatrixXd> Hf(H);
-    const Eigen::MatrixXd HiAt = Hf.solve(A.transpose());
-    const Eigen::MatrixXd Q = A * HiAt;
-    const Eigen::VectorXd lambda = nonnegative_qp(Q, slack - HiAt.transpose() * g);
-    // The conditions with a multiplier bind if together they hold the estimate at least
-    // binding_displacement standard errors from the model's unconstrained step,
-    // |A^T lambda|_{H^-1} / s: at a free optimum g is 0 up to the solver's tolerance, and
-    // the grid points of a condition that binds along a curve of (k, s) share the force.
-    const double s_free = std::sqrt(sse / std::max(points - m, 1));
-    out.held = std::sqrt(std::max(lambda.dot(Q * lambda), 0.0)) / s_free;
-    if (out.held > binding_displacement)
-      for (Eigen::Index c = 0; c < nc; ++c)
-        if (lambda(c) * std::sqrt(std::max(Q(c, c), 0.0)) > 1e-9 * out.held * s_free)
-          out.binding.push_back(static_cast<int>(c));
-    std::sort(out.binding.begin(), out.binding.end(), [&](int x, int y) { return lambda(x) > lambda(y); });
-    for (int c : out.binding) out.multiplier.push_back(lambda(c));
-  }
-  // Z: the null space of the binding gradients, from the SVD of their (unit) rows.
-  Eigen::MatrixXd Z = Eigen::MatrixXd::Identity(m, m);
-  int rank = 0;
-  if (!out.binding.empty()) {
-    Eigen::MatrixXd Ab(static_cast<Eigen::Index>(out.binding.size()), m);
-    for (std::size_t a = 0; a < out.binding.size(); ++a)
-      Ab.row(static_cast<Eigen::Index>(a)) = A.row(out.binding[a]).normalized();
-    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(Ab, Eigen::ComputeFullV);
-    const Eigen::VectorXd& sv = svd.singularValues();
-    for (Eigen::Index i = 0; i < sv.size(); ++i) rank += sv(i) > kConstraintRankTolerance * sv(0) ? 1 : 0;
-    Z = svd.matrixV().rightCols(m - rank);
-  }
-  out.rank = rank;
-  out.dof = points - m + rank;
+  find_binding(p, A, slack, sse, points, binding_displacement, out);
+  const Eigen::MatrixXd Z = tangent_space(A, out);
+  out.dof = points - m + out.rank;
   out.residual_variance = out.dof > 0 ? sse / out.dof : std::numeric_limits<double>::quiet_NaN();
   if (!(out.residual_variance >= 0.0) || !std::isfinite(out.residual_variance)) {
     out.covariance.message = "no degrees of freedom left for the residual variance";
@@ -258,14 +287,14 @@ ConstrainedCovariance constrained_parameter_covariance(ceres::Problem& problem, 
     out.covariance.message = "the binding conditions fix every free parameter";
     return out;
   }
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> reduced(Z.transpose() * H * Z);
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> reduced(Z.transpose() * p.H * Z);
   const Eigen::VectorXd& rl = reduced.eigenvalues();
   if (reduced.info() != Eigen::Success || !(rl(0) > 0.0) || rl(0) / rl(rl.size() - 1) < kMinEigenRatio) {
     out.covariance.message = "the Jacobian is rank-deficient on the binding conditions' tangent space";
     return out;
   }
   const Eigen::MatrixXd W = Z * reduced.eigenvectors();
-  const Eigen::MatrixXd unit = d.asDiagonal() * (W * rl.cwiseInverse().asDiagonal() * W.transpose()) * d.asDiagonal();
+  const Eigen::MatrixXd unit = p.d.asDiagonal() * (W * rl.cwiseInverse().asDiagonal() * W.transpose()) * p.d.asDiagonal();
   fill(unit * out.residual_variance, free_idx, out.covariance);
   return out;
 }
