@@ -661,6 +661,70 @@ std::string outside_family(const Data& d, const FieldFitSummary& f) {
       mean - 1.0, std::sqrt(std::max(var, 0.0)), z, kOutsideZ);
 }
 
+// Free mode, the unconstrained optimum v breaking a limit (`why`): the best curve within
+// the limits, with its covariance, unless it fits clearly worse (kLimitEvidence): then
+// the summary is refused with both figures. False when refused.
+bool bound_by_limits(const Data& d, const FieldFitOptions& options, const std::vector<double>& v,
+                     const std::string& why, FieldFitSummary& out) {
+  std::vector<double> u;
+  const ceres::Solver::Summary limited = fit_within_limits(d, options, v, u);
+  const int dof = out.num_points - static_cast<int>(std::count(out.at_bound.begin(), out.at_bound.end(), false));
+  const double excess = (limited.final_cost - out.final_cost) / (out.final_cost / std::max(dof, 1));
+  if (!std::isfinite(limited.final_cost) || !(excess <= kLimitEvidence)) {
+    out.termination = Termination::kImplausible;
+    out.message = std::isfinite(limited.final_cost)
+                      ? fmt::format("{}; the best curve within the limits fits clearly worse (its cost is {:.3g} "
+                                    "residual variances above, refused above {})",
+                                    why, excess, kLimitEvidence)
+                      : why;
+    return false;
+  }
+  out.limited = true;
+  out.warnings.push_back(fmt::format(
+      "the unconstrained optimum is no traction curve ({}), but fits no better than the best curve within the "
+      "limits ({:.3g} residual variances, {:.2g} % of the cost): the fit is bounded by the limits",
+      why, std::max(excess, 0.0), 100.0 * std::max(limited.final_cost / out.final_cost - 1.0, 0.0)));
+  out.termination = detail::termination_of(limited.termination_type);
+  out.message = limited.message;
+  out.iterations += static_cast<int>(limited.iterations.size()) - 1;
+  out.final_cost = limited.final_cost;
+  set_limited_parameters(u, options, out);
+  set_residuals(d, out);
+  set_limited_covariance(d, u, options, out);
+  return true;
+}
+
+// Free mode: a0 and the slower term's amplitude c1 lose their standard errors where
+// that term's remainder past the data is unknown (kUnreachedPlateau,
+// kExtrapolationSpread); the warning says why and gives the figure the data do fix,
+// kappa at the last slip.
+void withhold_extrapolated_std_errors(const Data& d, FieldFitSummary& out) {
+  if (out.mode != FieldMode::kFree || !out.covariance_available || out.at_bound[kFreeC1]) return;
+  const double c1 = out.values[kFreeC1], b1 = out.values[kFreeB1];
+  const std::optional<double>& se_b1 = out.std_error[kFreeB1];
+  if (!(c1 > 0.0) || !se_b1) return;
+  const double s_max = *std::max_element(d.s.begin(), d.s.end());
+  const double left = std::exp(-b1 * s_max), spread = s_max * *se_b1;
+  // On its limit a0 is no estimate, and c1 = a0 - c0 follows it.
+  if (!(left > kUnreachedPlateau) || !(spread > kExtrapolationSpread || out.a0_at_limit)) return;
+  out.params_std_error[runtime::kA0].reset();
+  out.params_std_error[runtime::kC1].reset();
+  out.std_error[kFreeC1].reset();
+  const std::optional<double> at_end = out.kappa_std_error(s_max);
+  out.warnings.push_back(fmt::format(
+      "a0 and c1 have no standard error: the slower term c1 e^(-b1 s) (b1 = {:.3g} +- {:.2g}) has reached {:.0f} % "
+      "of its plateau at the last slip {:.3g}, and {} (given from {:.0f} % or below e^{}), so a0 = kappa'(s -> inf) "
+      "and c1 extrapolate past the data, where the linearised error does not measure their spread; the data fix "
+      "kappa({:.3g}) = {:.4g} +- {:.2g}",
+      b1, *se_b1, 100.0 * (1.0 - left), s_max,
+      out.a0_at_limit ? std::string("a0 sits on its limit")
+                      : fmt::format("what remains of it past the data changes by a factor e^{:.2f} within one standard "
+                                    "error of b1",
+                                    spread),
+      100.0 * (1.0 - kUnreachedPlateau), kExtrapolationSpread, s_max, out.kappa(s_max),
+      at_end.value_or(std::numeric_limits<double>::quiet_NaN())));
+}
+
 }  // namespace
 
 const char* to_string(FieldMode m) noexcept { return m == FieldMode::kFree ? "free" : "family"; }
@@ -728,34 +792,11 @@ FieldFitSummary fit_field(const std::vector<double>& slip, const std::vector<dou
   if (std::string why = implausibility(out, slip); free && !why.empty()) {
     // The limits bound the fit: the best curve within them, refused only if the data
     // clearly ask for the implausible one.
-    std::vector<double> u;
-    const ceres::Solver::Summary limited = fit_within_limits(d, options, v, u);
-    const int dof = out.num_points - static_cast<int>(std::count(out.at_bound.begin(), out.at_bound.end(), false));
-    const double excess = (limited.final_cost - out.final_cost) / (out.final_cost / std::max(dof, 1));
-    if (!std::isfinite(limited.final_cost) || !(excess <= kLimitEvidence)) {
-      out.termination = Termination::kImplausible;
-      out.message = std::isfinite(limited.final_cost)
-                        ? fmt::format("{}; the best curve within the limits fits clearly worse (its cost is {:.3g} "
-                                      "residual variances above, refused above {})",
-                                      why, excess, kLimitEvidence)
-                        : why;
-      return out;
-    }
-    out.limited = true;
-    out.warnings.push_back(fmt::format(
-        "the unconstrained optimum is no traction curve ({}), but fits no better than the best curve within the "
-        "limits ({:.3g} residual variances, {:.2g} % of the cost): the fit is bounded by the limits",
-        why, std::max(excess, 0.0), 100.0 * std::max(limited.final_cost / out.final_cost - 1.0, 0.0)));
-    out.termination = detail::termination_of(limited.termination_type);
-    out.message = limited.message;
-    out.iterations += static_cast<int>(limited.iterations.size()) - 1;
-    out.final_cost = limited.final_cost;
-    set_limited_parameters(u, options, out);
-    set_residuals(d, out);
-    set_limited_covariance(d, u, options, out);
+    if (!bound_by_limits(d, options, v, why, out)) return out;
   } else {
     set_covariance(d, v, options, out);
   }
+  withhold_extrapolated_std_errors(d, out);
   if (out.termination == Termination::kNoConvergence) {
     out.warnings.push_back(fmt::format("the fit stopped at the iteration limit ({} iterations) before converging: {}",
                                        out.iterations, out.message));

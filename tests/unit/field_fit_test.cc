@@ -8,7 +8,9 @@
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <random>
 
@@ -79,7 +81,7 @@ TEST(FieldFit, BandAtZeroSlipIsTheStandardErrorOfRhoE) {
 // nonlinear, so the linearised errors are allowed a few percent either way).
 TEST(FieldFit, StandardErrorsCoverTheTruthOverManySeeds) {
   const double truth[5] = {kC0, kB0, kC1, kB1, kRho};
-  int covered[5] = {0, 0, 0, 0, 0};
+  int covered[5] = {0, 0, 0, 0, 0}, with_se[5] = {0, 0, 0, 0, 0};
   int fits = 0;
   constexpr int kSeeds = 200;
   for (unsigned seed = 1; seed <= kSeeds; ++seed) {
@@ -89,13 +91,20 @@ TEST(FieldFit, StandardErrorsCoverTheTruthOverManySeeds) {
     ASSERT_TRUE(f.covariance_available) << seed << f.full_report();
     ++fits;
     for (int i = 0; i < 5; ++i) {
-      ASSERT_TRUE(f.std_error[i]) << seed << f.full_report();
+      // c1, the slow term's amplitude, has none where its remainder past the data is
+      // uncertain (kExtrapolationSpread); the others always have one.
+      ASSERT_TRUE(f.std_error[i] || i == 2) << seed << f.full_report();
+      if (!f.std_error[i]) continue;
+      ++with_se[i];
       if (std::fabs(f.values[i] - truth[i]) <= 1.96 * *f.std_error[i]) ++covered[i];
     }
   }
   ASSERT_EQ(fits, kSeeds);
+  std::printf("c1 has a standard error in %d of %d fits\n", with_se[2], fits);
   for (int i = 0; i < 5; ++i) {
-    const double rate = static_cast<double>(covered[i]) / fits;
+    if (i == 2 && with_se[i] < 20) continue;  // too few to judge a coverage
+    ASSERT_GE(with_se[i], 20) << i;
+    const double rate = static_cast<double>(covered[i]) / with_se[i];
     RecordProperty("coverage_" + std::to_string(i), std::to_string(rate));
     EXPECT_GT(rate, 0.90) << i;
     EXPECT_LT(rate, 0.99) << i;
@@ -299,6 +308,16 @@ TEST(FieldFit, OptimumAndCovarianceMatchTheirDefinitions) {
         }
         const double want = std::sqrt(grad.dot(expected * grad));
         if (want == 0.0) continue;  // a row that is 0 in the family, a term the curve lacks
+        // a0 and c1 of a slow term whose remainder past the data is uncertain have none,
+        // and the warning says so (kExtrapolationSpread; FieldRefits tests).
+        const bool withheld = mode == FieldMode::kFree && (i == traction::runtime::kA0 || i == traction::runtime::kC1) &&
+                              std::any_of(f.warnings.begin(), f.warnings.end(), [](const std::string& w) {
+                                return w.rfind("a0 and c1 have no standard error", 0) == 0;
+                              });
+        if (withheld) {
+          EXPECT_FALSE(f.params_std_error[i]) << traction::runtime::kParamNames[i];
+          continue;
+        }
         ASSERT_TRUE(f.params_std_error[i]) << traction::runtime::kParamNames[i];
         EXPECT_NEAR(*f.params_std_error[i], want, 1e-4 * want) << traction::runtime::kParamNames[i];
       }
@@ -364,7 +383,14 @@ TEST(FieldFit, LimitsBoundTheFitInsteadOfRefusingIt) {
     EXPECT_LE(f.params.a0, traction::fit::kMaxTractionRatio);
     if (f.limited) {
       ++limited;
-      EXPECT_EQ(f.warnings.size(), 1u);
+      // The limits' warning, and where a0 sits on its limit with a slow term that has not
+      // reached its plateau, the one that a0 and c1 have no standard error.
+      ASSERT_GE(f.warnings.size(), 1u);
+      EXPECT_LE(f.warnings.size(), 2u);
+      if (f.warnings.size() == 2) {
+        EXPECT_EQ(f.warnings[1].rfind("a0 and c1 have no standard error", 0), 0u) << f.warnings[1];
+        EXPECT_FALSE(f.params_std_error[traction::runtime::kC1].has_value());
+      }
       EXPECT_NE(f.full_report().find("bounded by the limits"), std::string::npos) << f.full_report();
       EXPECT_FALSE(f.params_std_error[0].has_value()) << "a0 on its limit has no standard error";
       ASSERT_TRUE(f.kappa_std_error(0.2).has_value());

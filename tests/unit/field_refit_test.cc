@@ -60,6 +60,9 @@ struct Spread {
   double trimmed[rt::kParamCount + 1] = {};  // the same over the refits within 6 robust sds of the median
   int count[rt::kParamCount + 1] = {};
   int limited = 0;
+  int withheld = 0;  // refits whose a0 and c1 SEs are withheld (kUnreachedPlateau, kExtrapolationSpread)
+  // a0 over the refits that withhold it: the SE the covariance would give over their sd
+  double withheld_ratio = 0.0;
 };
 
 // `replicates` fits of `points` irregular slips in [0.005, 0.5] (drawn once, sorted) of
@@ -76,7 +79,7 @@ Spread refit_spread(const Soil& soil, Loss loss, int replicates, int points, dou
   o.loss = loss;
   o.loss_scale = 1.5 * noise;
   constexpr int kN = rt::kParamCount + 1;
-  std::vector<double> est[kN], se[kN];
+  std::vector<double> est[kN], se[kN], a0_withheld, a0_would_be;
   Spread out;
   for (int rep = 0; rep < replicates; ++rep) {
     std::vector<double> y;
@@ -87,6 +90,16 @@ Spread refit_spread(const Soil& soil, Loss loss, int replicates, int points, dou
     if (!f.covariance_available) continue;
     ++out.with_se;
     out.limited += f.limited ? 1 : 0;
+    if (!f.params_std_error[rt::kA0] && !f.a0_at_limit) {
+      ++out.withheld;
+      EXPECT_FALSE(f.params_std_error[rt::kC1]);
+      EXPECT_TRUE(std::any_of(f.warnings.begin(), f.warnings.end(), [](const std::string& w) {
+        return w.rfind("a0 and c1 have no standard error", 0) == 0;
+      })) << f.full_report();
+      const auto& c = f.covariance;  // over (c0, b0, c1, b1, rho_e)
+      a0_withheld.push_back(f.params[rt::kA0]);
+      a0_would_be.push_back(std::sqrt(std::max(0.0, c[0][0] + c[2][2] + 2.0 * c[0][2])));
+    }
     for (int i = 0; i < rt::kParamCount; ++i) {
       if (!f.params_std_error[static_cast<std::size_t>(i)]) continue;
       est[i].push_back(f.params[i]);
@@ -97,6 +110,7 @@ Spread refit_spread(const Soil& soil, Loss loss, int replicates, int points, dou
       se[kN - 1].push_back(*f.std_error.back());
     }
   }
+  if (a0_withheld.size() >= 10) out.withheld_ratio = mean_of(a0_would_be) / sd_of(a0_withheld);
   for (int i = 0; i < kN; ++i) {
     out.count[i] = static_cast<int>(est[i].size());
     if (est[i].size() >= 10) out.ratio[i] = mean_of(se[i]) / sd_of(est[i]);
@@ -114,20 +128,25 @@ Spread refit_spread(const Soil& soil, Loss loss, int replicates, int points, dou
 }
 
 // Each soil names the parameters whose SE is held at +-15 % (200 refits estimate an sd
-// to 5 %). The others are printed: a0 = kappa'(s -> inf) and the slow term's amplitude
-// c1 extrapolate past the data's slips (at s = 0.5 a rate of 3 has reached 78 % of its
-// plateau), and the refits that would put a0 above kMaxTractionRatio are bounded by it
-// with no SE for a0, which truncates the spread of the others (docs/accuracy.md).
+// to 5 %). Where the slow term has not reached its plateau (at s = 0.5 a rate of 3 has
+// reached 78 %), a0 = kappa'(s -> inf) and its amplitude c1 extrapolate past the data:
+// fit_field gives them no SE (kUnreachedPlateau, kExtrapolationSpread), and the SE the
+// covariance would give for a0 is checked to be off its refits' spread by more than the
+// rule allows; the refits that would put a0 above kMaxTractionRatio are bounded by it,
+// with no SE for a0 either (docs/accuracy.md).
 TEST(FieldRefits, FreeModeStandardErrorsOfEveryParameter) {
   struct HeldSoil {
     Soil soil;
     std::vector<int> held;  // a0..b1 as runtime::kA0.., rho_e as kParamCount
+    bool withholds;         // a0 and c1 without an SE on (nearly) every refit
   };
   const HeldSoil soils[] = {
       {{"two exponentials", [](double s) { return 0.6 - 0.4 * std::exp(-14.0 * s) - 0.2 * std::exp(-3.0 * s) - 0.08; }},
-       {rt::kC0, rt::kB0, rt::kB1, rt::kParamCount}},
+       {rt::kC0, rt::kB0, rt::kB1, rt::kParamCount},
+       true},
       {{"Brixius Bn=30", [](double s) { return traction::calib::brixius_net_traction(30.0, s); }},
-       {rt::kA0, rt::kParamCount}},
+       {rt::kA0, rt::kParamCount},
+       false},
   };
   const char* names[] = {"a0", "c0", "b0", "c1", "b1", "d", "rho_e"};
   for (const HeldSoil& h : soils) {
@@ -137,9 +156,18 @@ TEST(FieldRefits, FreeModeStandardErrorsOfEveryParameter) {
                   h.soil.name, loss == Loss::kSquared ? "squared" : "huber", r.fits, r.with_se, r.limited);
       for (int i = 0; i <= rt::kParamCount; ++i)
         if (r.count[i] >= 10) std::printf(" %s %.3f (%.3f, %d)", names[i], r.ratio[i], r.trimmed[i], r.count[i]);
-      std::printf("\n");
+      std::printf("\n  a0 and c1 withheld in %d (the SE the covariance would give for a0 over their sd: %.3f)\n",
+                  r.withheld, r.withheld_ratio);
       std::fflush(stdout);
       EXPECT_EQ(r.fits, 200) << h.soil.name;
+      if (h.withholds) {
+        EXPECT_GE(r.withheld + r.limited, 190) << h.soil.name;
+        EXPECT_LT(r.count[rt::kA0], 10) << h.soil.name;
+        EXPECT_LT(r.count[rt::kC1], 10) << h.soil.name;
+        EXPECT_GT(std::fabs(r.withheld_ratio - 1.0), 0.15) << h.soil.name << ": the withheld SE would meet the rule";
+      } else {
+        EXPECT_LE(r.withheld, 10) << h.soil.name;
+      }
       for (int i : h.held) {
         EXPECT_GE(r.count[i], 190) << h.soil.name << " " << names[i];
         EXPECT_NEAR(r.ratio[i], 1.0, 0.15) << h.soil.name << " " << names[i];

@@ -81,6 +81,19 @@ inline constexpr double kMaxTractionRatio = 1.5;
 // (the chi-square(1) quantile at p = 0.001): then the data ask for an implausible curve,
 // and the fit is refused with both figures.
 inline constexpr double kLimitEvidence = 10.83;
+// Free mode: a0 = kappa'(s -> inf) and the slower term's amplitude c1 get no standard
+// error (params_std_error, std_error of c1; a warning says why) when what remains of
+// that term past the data's last slip is unknown: it has not reached its plateau,
+// e^(-b1 s_max) > kUnreachedPlateau, and that remainder moves by more than a factor
+// e^kExtrapolationSpread within one standard error of b1 (s_max SE(b1) above it) or a0
+// sits on its limit (then c1 = a0 - c0 follows the limit, not the data). a0 and
+// c1 then extrapolate past the data: the cost along them is far from quadratic, the
+// limit a0 <= kMaxTractionRatio cuts their spread, and the linearised errors do not
+// measure the spread of refits (FieldRefits tests, docs/accuracy.md). The warning gives
+// what the data do fix, kappa at the last slip; the covariance matrix stays whole, for
+// what is computed from it on the data's slips (kappa_std_error).
+inline constexpr double kUnreachedPlateau = 0.05;
+inline constexpr double kExtrapolationSpread = 0.25;
 // Family mode warns that the soil lies outside the family when the fit's rmse exceeds
 // the noise level of the data (from successive differences of the residuals in slip
 // order, which a smooth misfit does not enter) by more than kOutsideZ sampling sds of
