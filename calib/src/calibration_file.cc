@@ -78,8 +78,8 @@ void parse_covariance(io::JsonReader& r, CalibrationFile& f) {
   int dof = 0;
   c.number("residual_variance", variance, 0.0, io::JsonReader::kInf);
   c.integer("dof", dof, 1, std::numeric_limits<int>::max());
-  // Which conditions restrict it (report.cc): read so that a report is checked whole; the
-  // matrix is the one to use either way.
+  // Which conditions restrict it (report.cc), and how firmly: delta_method gives no
+  // figure from a matrix restricted by conditions the data do not clearly hold.
   bool constrained = false;
   c.boolean("constrained", constrained);
   double held_se = 0.0;
@@ -110,6 +110,8 @@ void parse_covariance(io::JsonReader& r, CalibrationFile& f) {
     slot.push_back(at);
   }
   SubparameterCovarianceMatrix m;
+  m.constrained = constrained;
+  m.held_se = held_se;
   std::vector<std::size_t> bvars;
   Eigen::MatrixXd full = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(slot.size()), static_cast<Eigen::Index>(slot.size()));
   for (std::size_t a = 0; a < slot.size(); ++a) {

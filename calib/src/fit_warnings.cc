@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "traction/calib/delta_method.hpp"
 #include "traction/fit/field_fit.hpp"
 
 namespace traction::calib::detail {
@@ -58,6 +59,13 @@ void add_fit_warnings(CalibrationResult& r) {
                                      "the family is the last iterate, not an optimum (raise --max-iterations)",
                                      r.joint.iterations, r.joint.final_cost));
   }
+}
+
+void add_covariance_warnings(CalibrationResult& r) {
+  const fit::SubparameterCovariance& c = r.subparameter_covariance;
+  if (!c.available) return;
+  if (std::string why = withheld_because(c.constrained, c.held_se); !why.empty())
+    r.warnings.push_back("no set-point standard error (setpoint --calibration): " + why);
 }
 
 }  // namespace traction::calib::detail

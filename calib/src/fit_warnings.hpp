@@ -16,4 +16,8 @@ inline constexpr double kDegenerateRelativeError = 1.0;  // SE above 100 % of th
 
 void add_fit_warnings(CalibrationResult& r);
 
+// What the subparameter covariance does not give (delta_method.hpp's withheld_because),
+// once r.subparameter_covariance is set.
+void add_covariance_warnings(CalibrationResult& r);
+
 }  // namespace traction::calib::detail

@@ -73,6 +73,7 @@ CalibrationResult calibrate(const CurveSet& set, const CalibrationOptions& optio
     if (!poor.empty()) r.warnings.push_back("the family follows " + poor);
   }
   r.subparameter_covariance = subparameter_covariance(set, r, conditions, chosen);
+  detail::add_covariance_warnings(r);
   r.ok = chosen.valid;
   if (!r.ok) {
     r.refusal = fmt::format("{}: no family met every condition; the best one, {}, fails: {}{}", set.file,

@@ -1,24 +1,33 @@
 // The set-point's standard error by the delta method (calib/delta_method.hpp) against a
 // Monte-Carlo estimate: draws B ~ N(B^, C) (std::mt19937_64, std::normal_distribution,
 // Cholesky by Eigen), the runtime's look-up and set-point search at each, the sample
-// standard deviation. On the committed report and on a calibration of a generated set.
+// standard deviation. On the committed report and on the calibration of a noisy set of
+// Brixius curves built here; and, at a condition that binds, against refits.
 
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
 
 #include <cmath>
+#include <algorithm>
 #include <cstdio>
+#include <functional>
 #include <map>
 #include <optional>
 #include <random>
+#include <set>
 #include <string>
+#include <vector>
 
-#include "curve_corpus.hpp"
+#include <fmt/format.h>
+
+#include "traction/calib/brixius.hpp"
 #include "traction/calib/calibration_file.hpp"
+#include "traction/calib/curves_csv.hpp"
 #include "traction/calib/delta_method.hpp"
 #include "traction/calib/pipeline.hpp"
 #include "traction/calib/report.hpp"
+#include "traction/fit/family_fit.hpp"
 #include "traction/fit/constrained_family.hpp"
 #include "traction/runtime/lookup.hpp"
 #include "traction/runtime/setpoint.hpp"
@@ -32,10 +41,83 @@ struct Point {
   double k, slip, rho_e, rho_i, sigma;
 };
 
-// The corpus set of the refit test (a joint family with a binding condition) and the
-// number of refits.
-constexpr int kBindingSet = 8;
-constexpr int kRefits = 200;
+constexpr int kRefits = 200;  // of the test at a binding condition
+
+// A true curve kappa'(s) and how it is sampled: `points` distinct slips drawn from the
+// grid of the file's decimals over [s_lo, s_hi].
+struct TrueCurve {
+  std::string label;
+  std::function<double(double)> kappa_prime;
+  int points;
+  double s_lo, s_hi;
+};
+
+// The curves file of `truth` as a user might bring it: irregular slips, Gaussian noise
+// of sd `noise` on kappa', slips read with an error of sd `slip_error` (the point is the
+// true curve's at the true slip), both written with `decimals` decimals.
+calib::CurveSet curves_file(const std::vector<TrueCurve>& truth, int decimals, double noise, double slip_error,
+                            std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> normal;
+  const double step = std::pow(10.0, -decimals);
+  std::string csv = "curve,slip,kappa_prime\n";
+  for (const TrueCurve& t : truth) {
+    std::vector<double> grid;
+    for (long g = std::lround(t.s_lo / step); g <= std::lround(t.s_hi / step); ++g) grid.push_back(g * step);
+    std::shuffle(grid.begin(), grid.end(), rng);
+    grid.resize(static_cast<std::size_t>(t.points));
+    std::sort(grid.begin(), grid.end());
+    std::set<std::string> written;
+    for (double s : grid) {
+      const std::string slip = fmt::format("{:.{}f}", std::max(0.0, s + slip_error * normal(rng)), decimals);
+      const double kp = t.kappa_prime(s) + noise * normal(rng);
+      if (written.insert(slip).second) csv += fmt::format("{},{},{:.{}f}\n", t.label, slip, kp, decimals);
+    }
+  }
+  return calib::parse_curves_csv(csv, "built-in test curves");
+}
+
+// Eight Brixius soils, B_n 13-37 (kappa' = NT + 1/B_n, calib/brixius.hpp), 12-30
+// slips each, noise sd 0.0043, 2 decimals: a noisy set whose joint family ends at no
+// binding condition.
+calib::CurveSet noisy_brixius_set() {
+  const struct {
+    double bn;
+    int points;
+    double s_lo, s_hi;
+  } soils[] = {{13.07, 27, 0.02, 0.50}, {14.22, 30, 0.0, 0.50}, {15.92, 25, 0.0, 0.46}, {17.36, 18, 0.0, 0.52},
+               {20.25, 12, 0.0, 0.50},  {24.24, 17, 0.0, 0.50}, {28.29, 20, 0.03, 0.45}, {36.78, 23, 0.0, 0.50}};
+  std::vector<TrueCurve> truth;
+  for (const auto& c : soils)
+    truth.push_back({fmt::format("Bn={:.1f}", c.bn), [bn = c.bn](double s) { return calib::brixius_kappa_prime(bn, s); },
+                     c.points, c.s_lo, c.s_hi});
+  return curves_file(truth, 2, 0.0043, 0.0, 20261216);
+}
+
+// Eleven curves of the paper's model through the origin, c0 (1 - e^(-b0 s)) + c1 (1 -
+// e^(-b1 s)), with slow second terms (b1 0.3-2.3), 12-39 slips each, noise sd 0.0046,
+// slips read with an error of sd 0.002, 3 decimals: a set whose joint family ends with a
+// condition binding, held less than kSignificantHold standard errors (other noise seeds
+// hold theirs 1.7-7.5 SE).
+calib::CurveSet binding_set() {
+  const struct {
+    double c0, b0, c1, b1;
+    int points;
+    double s_lo, s_hi;
+  } curves[] = {{0.2061, 8.626, 0.05537, 0.2948, 26, 0.0, 0.501},   {0.2407, 9.507, 0.06865, 0.3569, 12, 0.0, 0.499},
+                {0.2681, 10.27, 0.07913, 0.4151, 38, 0.026, 0.500}, {0.3107, 11.57, 0.09550, 0.5255, 33, 0.0, 0.501},
+                {0.3429, 12.67, 0.1078, 0.6277, 26, 0.0, 0.547},    {0.3962, 14.71, 0.1283, 0.8426, 24, 0.0, 0.449},
+                {0.4498, 17.11, 0.1489, 1.133, 30, 0.0, 0.443},     {0.4878, 19.03, 0.1634, 1.398, 23, 0.0, 0.421},
+                {0.5388, 21.97, 0.1830, 1.853, 13, 0.0, 0.501},     {0.5564, 23.08, 0.1898, 2.042, 39, 0.0, 0.436},
+                {0.5795, 24.62, 0.1986, 2.320, 38, 0.0, 0.499}};
+  std::vector<TrueCurve> truth;
+  int j = 0;
+  for (const auto& c : curves)
+    truth.push_back({fmt::format("c{}", ++j),
+                     [c](double s) { return c.c0 * (1.0 - std::exp(-c.b0 * s)) + c.c1 * (1.0 - std::exp(-c.b1 * s)); },
+                     c.points, c.s_lo, c.s_hi});
+  return curves_file(truth, 3, 0.0046, 0.002, 20261228);
+}
 
 // The set-point and looked-up index of the operating point that lies on the family's
 // curve k at `slip`, as the runtime computes them (nothing when it cannot).
@@ -133,7 +215,7 @@ void expect_delta_matches_monte_carlo(const calib::CalibrationFile& file, const 
     for (const auto& [why, count] : mc.why) std::printf("  refused draws: %d with %s\n", count, why.c_str());
     // A draw the runtime refuses has no set-point; the Monte-Carlo sd is over the others.
     // The committed family is near its conditions' margins (d kappa'/dk >= 1.55e-4):
-    // 38 % of the Gaussian draws fall outside (18 % on the corpus set), where the
+    // 38 % of the Gaussian draws fall outside (3 % on the Brixius set), where the
     // refits of the data never go; the set-point's sd over the others still matches.
     EXPECT_LT(mc.refused, 0.4);
   }
@@ -145,45 +227,53 @@ TEST(DeltaMethod, SetpointStandardErrorMatchesMonteCarloOnTheCommittedReport) {
   expect_delta_matches_monte_carlo(file, "committed report");
 }
 
-TEST(DeltaMethod, SetpointStandardErrorMatchesMonteCarloOnAGeneratedCalibration) {
-  // A noisy Brixius set of the curve corpus (set 5: 8 curves, 2 decimals, noise sd
-  // 0.0043), calibrated by the joint method and read back through its report, as
-  // `setpoint --calibration` reads it. (It ends at no binding condition; the next test
-  // takes one that does.)
-  const traction::corpus::GeneratedSet g = traction::corpus::generate_set(20261216, 5);
-  ASSERT_EQ(g.expect, traction::corpus::Expect::kCalibrate) << g.describe();
+TEST(DeltaMethod, SetpointStandardErrorMatchesMonteCarloOnANoisyBrixiusSet) {
+  // Calibrated by the joint method and read back through its report, as `setpoint
+  // --calibration` reads it. (It ends at no binding condition; the next test takes one
+  // that does.)
+  const calib::CurveSet set = noisy_brixius_set();
   calib::CalibrationOptions o;
   o.model = rt::CurveModel::kTwoExponential;
-  const calib::CalibrationResult r = calib::calibrate(g.set, o);
+  const calib::CalibrationResult r = calib::calibrate(set, o);
   ASSERT_TRUE(r.ok) << r.refusal;
-  const calib::CalibrationFile file = calib::parse_calibration(calib::calibration_report(r).dump(), g.name());
-  expect_delta_matches_monte_carlo(file, g.describe());
+  ASSERT_FALSE(r.subparameter_covariance.constrained);
+  const calib::CalibrationFile file = calib::parse_calibration(calib::calibration_report(r).dump(), set.file);
+  expect_delta_matches_monte_carlo(file, "noisy Brixius set");
 }
 
 // At a binding condition the covariance is the constrained one (fit/family_fit.hpp), and
 // draws from it would only repeat its own assumption; here the estimator itself is run
-// again. Replicates of a corpus set whose joint family ends with a condition binding:
-// the family's own curve values at the curves' slips and fitted indices plus Gaussian
-// noise of the fit's residual sd, each refitted by the joint method under the same
-// conditions from the family, and the sample sd of the set-point the runtime computes
-// from each refitted family against the delta method's SE from the covariance the report
-// carries (as `setpoint --calibration` reads it).
-TEST(DeltaMethod, ConstrainedSetpointStandardErrorMatchesRefitsAtABindingCondition) {
-  const traction::corpus::GeneratedSet g = traction::corpus::generate_set(20261216, kBindingSet);
-  ASSERT_EQ(g.expect, traction::corpus::Expect::kCalibrate) << g.describe();
+// again. Replicates of a set whose joint family ends with conditions binding, held less
+// than kSignificantHold standard errors: the family's own curve values at the curves'
+// slips and fitted indices plus Gaussian noise of the fit's residual sd, each refitted
+// by the joint method under the same conditions from the family. The refits end on both
+// sides of the conditions, so the report's covariance gives no set-point SE (and
+// calibrate warns); the SE it would give, against the sample sd of the runtime's
+// set-point over the refits, shows why.
+TEST(DeltaMethod, NoSetpointStandardErrorAtConditionsTheDataDoNotClearlyHold) {
+  const calib::CurveSet set = binding_set();
   calib::CalibrationOptions o;
   o.model = rt::CurveModel::kTwoExponential;
-  const calib::CalibrationResult r = calib::calibrate(g.set, o);
+  const calib::CalibrationResult r = calib::calibrate(set, o);
   ASSERT_TRUE(r.ok) << r.refusal;
   const traction::fit::SubparameterCovariance& c = r.subparameter_covariance;
-  ASSERT_TRUE(c.available && c.constrained) << g.describe() << ": " << c.message;
+  ASSERT_TRUE(c.available && c.constrained) << c.message;
   std::printf("%zu grid points of conditions binding, the first %s at k = %.3f, s = %.4f (multiplier %.3g)\n",
               c.binding.size(), c.binding[0].condition.name.c_str(), c.binding[0].condition.k, c.binding[0].condition.s,
               c.binding[0].multiplier);
   std::printf("held %.2f SE from the unconstrained step, rank %d, residual sd %.4g on %d dof\n", c.held_se,
               c.binding_rank, std::sqrt(c.residual_variance), c.dof);
-  const calib::CalibrationFile file = calib::parse_calibration(calib::calibration_report(r).dump(), g.name());
+  ASSERT_LT(c.held_se, calib::kSignificantHold);
+  EXPECT_TRUE(std::any_of(r.warnings.begin(), r.warnings.end(), [](const std::string& w) {
+    return w.rfind("no set-point standard error", 0) == 0;
+  })) << "calibrate warns that the set-point has no SE";
+  const calib::CalibrationFile file = calib::parse_calibration(calib::calibration_report(r).dump(), set.file);
   ASSERT_TRUE(file.covariance.has_value()) << file.covariance_message;
+  EXPECT_TRUE(file.covariance->constrained);
+  EXPECT_NEAR(file.covariance->held_se, c.held_se, 1e-9 * c.held_se);
+  // What the report's matrix would give if it were taken as a figure.
+  calib::SubparameterCovarianceMatrix taken = *file.covariance;
+  taken.constrained = false;
   const rt::Family<double> family = rt::Family<double>::make(file.calibration);
   ASSERT_TRUE(family.ok());
   const Point points[] = {{5.0, 0.12, 0.08, 0.04, 0.25}, {13.0, 0.15, 0.06, 0.04, 0.25}};
@@ -192,18 +282,22 @@ TEST(DeltaMethod, ConstrainedSetpointStandardErrorMatchesRefitsAtABindingConditi
   for (const Point& p : points) {
     const double k = 1.0 + (file.calibration.n - 1.0) * (p.k - 1.0) / 24.0;
     ops.push_back({p.slip, family.kappa_prime(k, p.slip) - p.rho_e, p.rho_e});
-    // What `setpoint --calibration` computes from the report.
     const auto of = [&](const rt::Calibration<double>& cal) { return setpoint_of(cal, p, ops.back()); };
-    const calib::DeltaMethodResult d = calib::delta_method(file.calibration, *file.covariance, of);
+    // What `setpoint --calibration` computes from the report: nothing, and why.
+    const calib::DeltaMethodResult withheld = calib::delta_method(file.calibration, *file.covariance, of);
+    EXPECT_FALSE(withheld.available);
+    EXPECT_NE(withheld.message.find("do not tell whether they bind"), std::string::npos) << withheld.message;
+    const calib::DeltaMethodResult d = calib::delta_method(file.calibration, taken, of);
     ASSERT_TRUE(d.available) << d.message;
     delta.push_back(d.std_error[0]);
   }
   std::vector<traction::fit::IndexedCurve> curves;
   for (std::size_t j = 0; j < r.curves.size(); ++j) {
-    const auto& d = g.set.curve(r.curves[j].label);
+    const auto& d = set.curve(r.curves[j].label);
     curves.push_back({d.slip, d.kappa_prime, r.curves[j].family_index, j > 0 && j + 1 < r.curves.size(), {}});
   }
-  traction::corpus::Random rng(20261217);
+  std::mt19937_64 rng(20261217);
+  std::normal_distribution<double> normal;
   const double sd = std::sqrt(c.residual_variance);
   double sum[2] = {}, sum2[2] = {};
   int ok = 0, still_binding = 0;
@@ -211,7 +305,7 @@ TEST(DeltaMethod, ConstrainedSetpointStandardErrorMatchesRefitsAtABindingConditi
     std::vector<traction::fit::IndexedCurve> noisy = curves;
     for (traction::fit::IndexedCurve& nc : noisy) {
       const auto q = r.calibration.params_at(nc.index);
-      for (std::size_t l = 0; l < nc.slip.size(); ++l) nc.kappa_prime[l] = rt::kappa_prime(q, nc.slip[l]) + sd * rng.normal();
+      for (std::size_t l = 0; l < nc.slip.size(); ++l) nc.kappa_prime[l] = rt::kappa_prime(q, nc.slip[l]) + sd * normal(rng);
     }
     const traction::fit::ConstrainedFitSummary f =
         traction::fit::fit_family_constrained(noisy, r.conditions, r.calibration);
@@ -230,16 +324,18 @@ TEST(DeltaMethod, ConstrainedSetpointStandardErrorMatchesRefitsAtABindingConditi
   std::printf("%d of %d refits feasible with both set-points, %d with a condition binding\n", ok, kRefits, still_binding);
   EXPECT_GE(still_binding, kRefits / 2);
   ASSERT_GE(ok, kRefits * 9 / 10);
+  double worst = 0.0;
   for (int m = 0; m < 2; ++m) {
     const double mc = std::sqrt((sum2[m] - sum[m] * sum[m] / ok) / (ok - 1));
-    std::printf("%s: k %.0f: set-point SE delta %.4g, refits %.4g (ratio %.3f)\n", g.describe().c_str(), points[m].k,
-                delta[static_cast<std::size_t>(m)], mc, delta[static_cast<std::size_t>(m)] / mc);
-    // kRefits estimate an sd to 1 / sqrt(2 (N - 1)) (5 % at 200). The covariance is the
-    // tangent space's, while the refits' truth sits on the margin and about half of them
-    // leave each binding condition by a half-normal step: 0.812 and 1.016 measured, 22 %
-    // allowed (docs/accuracy.md: why neither form of the one-sided share fixes it).
-    EXPECT_NEAR(delta[static_cast<std::size_t>(m)] / mc, 1.0, 0.22) << points[m].k;
+    const double ratio = delta[static_cast<std::size_t>(m)] / mc;
+    std::printf("k %.0f: set-point SE the matrix would give %.4g, refits %.4g (ratio %.3f)\n", points[m].k,
+                delta[static_cast<std::size_t>(m)], mc, ratio);
+    worst = std::max(worst, std::fabs(ratio - 1.0));
   }
+  // kRefits estimate an sd to 1 / sqrt(2 (N - 1)) (5 % at 200): the matrix's figure is
+  // outside the +-15 % rule at a point, which is why none is given. (Should a covariance
+  // that holds the two regimes bring it inside, this fails: give the SE then.)
+  EXPECT_GT(worst, 0.15);
 }
 
 }  // namespace

@@ -36,6 +36,11 @@ inline constexpr int kSubparameterCount = runtime::kParamCount * runtime::kSubpa
 struct SubparameterCovarianceMatrix {
   std::array<std::array<double, kSubparameterCount>, kSubparameterCount> matrix{};
   std::array<bool, kSubparameterCount> defined{};
+  // Restricted to binding conditions (the report's `constrained`), which hold the
+  // estimate held_se standard errors from the unconstrained step (`binding_held_se`):
+  // what delta_method needs to tell whether its result is a figure (delta_method.hpp).
+  bool constrained = false;
+  double held_se = 0.0;
 };
 
 // A reference curve's own fit as a report stores it: curves[].label, params, and where

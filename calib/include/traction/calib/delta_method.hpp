@@ -42,6 +42,19 @@ inline constexpr double kDeltaStep = 0.1;  // h_e in standard deviations along a
 // result unavailable.
 inline constexpr double kDeltaShrink = 8.0;
 
+// A covariance restricted to binding conditions is the binding regime's: it assumes that
+// every refit on fresh noise ends on the same conditions. Whether the truth lies beyond
+// them is decided by a one-sided test of the displacement held_se (the conditions hold
+// the estimate that many standard errors from the unconstrained step): at or above
+// kSignificantHold (z at 5 %) they bind; below it the data do not tell, refits mix the
+// two regimes, and neither the restricted nor the unconstrained covariance gives the
+// spread of what depends on the binding directions (docs/accuracy.md: the set-point at
+// 0.81 of its refits). Then delta_method gives no standard error, and says why.
+inline constexpr double kSignificantHold = 1.645;
+
+// Why a covariance gives no delta-method standard errors (empty: it gives them).
+std::string withheld_because(bool constrained, double held_se);
+
 struct DeltaMethodResult {
   bool available = false;
   std::string message;             // why not, when not
@@ -51,8 +64,9 @@ struct DeltaMethodResult {
 };
 
 // f answers the outputs at a family, or nothing where it cannot (a perturbed family the
-// runtime refuses, a look-up that fails); where it cannot on both sides of an axis, the
-// result is not available, with the axis and the steps in the message.
+// runtime refuses, a look-up that fails); where it cannot on both sides of an axis, or
+// where withheld_because(cov) says why, the result is not available, with the reason in
+// the message.
 using FamilyFunction = std::function<std::optional<std::vector<double>>(const runtime::Calibration<double>&)>;
 
 DeltaMethodResult delta_method(const runtime::Calibration<double>& cal, const SubparameterCovarianceMatrix& cov,
