@@ -67,6 +67,7 @@ struct FineSetpoint {
 struct ErrorParts {
   json parts = json::object();        // per part {setpoint, index}, null when unavailable
   std::vector<std::string> missing;   // why each null part is missing
+  std::vector<std::string> caveats;   // what a part that is given may not hold
   double var_sp = 0.0, var_index = 0.0;
   int evaluations = 0;
 };
@@ -89,6 +90,7 @@ void add_calibration_part(const calib::CalibrationFile& table, const SetpointArg
     return;
   }
   e.parts["calibration"] = {{"setpoint", d.std_error[0]}, {"index", d.std_error[1]}};
+  if (!d.caveat.empty()) e.caveats.push_back("the calibration's part may understate: " + d.caveat);
   e.var_sp += d.std_error[0] * d.std_error[0];
   e.var_index += d.std_error[1] * d.std_error[1];
 }
@@ -150,6 +152,7 @@ json uncertainty_json(const calib::CalibrationFile& table, const SetpointArgs& a
     if (!part.is_null()) holds.push_back(name);
   std::string message;
   for (std::size_t i = 0; i < e.missing.size(); ++i) message += (i ? "; " : "without ") + e.missing[i];
+  for (const std::string& c : e.caveats) message += (message.empty() ? "" : "; ") + c;
   if (holds.empty()) {
     none(message);
   } else {

@@ -8,12 +8,12 @@
 
 namespace traction::calib {
 
-std::string withheld_because(bool constrained, double held_se) {
+std::string weak_hold_caveat(bool constrained, double held_se) {
   if (!constrained || held_se >= kSignificantHold) return {};
   return fmt::format("the covariance is restricted to conditions of the family that bind, but they hold the estimate "
                      "only {:.2f} standard errors from the unconstrained step (below {}, the one-sided 5 % test): the "
-                     "data do not tell whether they bind, refits on fresh noise end on both sides of them, and no "
-                     "standard error of what the family computes is given from it",
+                     "data do not tell whether they bind, and where refits end on both sides of them the standard "
+                     "error can understate the spread (docs/accuracy.md)",
                      held_se, kSignificantHold);
 }
 
@@ -21,10 +21,7 @@ DeltaMethodResult delta_method(const runtime::Calibration<double>& cal, const Su
                                const FamilyFunction& f) {
   constexpr int kS = runtime::kSubparamsPerParam;
   DeltaMethodResult out;
-  if (std::string why = withheld_because(cov.constrained, cov.held_se); !why.empty()) {
-    out.message = why;
-    return out;
-  }
+  out.caveat = weak_hold_caveat(cov.constrained, cov.held_se);
   const std::optional<std::vector<double>> y0 = f(cal);
   ++out.evaluations;
   if (!y0) {

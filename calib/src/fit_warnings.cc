@@ -64,8 +64,8 @@ void add_fit_warnings(CalibrationResult& r) {
 void add_covariance_warnings(CalibrationResult& r) {
   const fit::SubparameterCovariance& c = r.subparameter_covariance;
   if (!c.available) return;
-  if (std::string why = withheld_because(c.constrained, c.held_se); !why.empty())
-    r.warnings.push_back("no set-point standard error (setpoint --calibration): " + why);
+  if (std::string why = weak_hold_caveat(c.constrained, c.held_se); !why.empty())
+    r.warnings.push_back("set-point standard errors (setpoint --calibration) may understate: " + why);
 }
 
 }  // namespace traction::calib::detail

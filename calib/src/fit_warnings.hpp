@@ -16,7 +16,7 @@ inline constexpr double kDegenerateRelativeError = 1.0;  // SE above 100 % of th
 
 void add_fit_warnings(CalibrationResult& r);
 
-// What the subparameter covariance does not give (delta_method.hpp's withheld_because),
+// What the subparameter covariance's standard errors need said (delta_method.hpp's weak_hold_caveat),
 // once r.subparameter_covariance is set.
 void add_covariance_warnings(CalibrationResult& r);
 

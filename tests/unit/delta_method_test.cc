@@ -247,10 +247,11 @@ TEST(DeltaMethod, SetpointStandardErrorMatchesMonteCarloOnANoisyBrixiusSet) {
 // than kSignificantHold standard errors: the family's own curve values at the curves'
 // slips and fitted indices plus Gaussian noise of the fit's residual sd, each refitted
 // by the joint method under the same conditions from the family. The refits end on both
-// sides of the conditions, so the report's covariance gives no set-point SE (and
-// calibrate warns); the SE it would give, against the sample sd of the runtime's
-// set-point over the refits, shows why.
-TEST(DeltaMethod, NoSetpointStandardErrorAtConditionsTheDataDoNotClearlyHold) {
+// sides of the conditions, so the set-point's SE carries a caveat (and calibrate warns);
+// the SE against the sample sd of the runtime's set-point over the refits shows why.
+// (Whole recalibrations from truths outside the family, SetpointRefits, meet the rule
+// with such covariances among their replicates.)
+TEST(DeltaMethod, SetpointStandardErrorIsCaveatedAtConditionsTheDataDoNotClearlyHold) {
   const calib::CurveSet set = binding_set();
   calib::CalibrationOptions o;
   o.model = rt::CurveModel::kTwoExponential;
@@ -265,15 +266,12 @@ TEST(DeltaMethod, NoSetpointStandardErrorAtConditionsTheDataDoNotClearlyHold) {
               c.binding_rank, std::sqrt(c.residual_variance), c.dof);
   ASSERT_LT(c.held_se, calib::kSignificantHold);
   EXPECT_TRUE(std::any_of(r.warnings.begin(), r.warnings.end(), [](const std::string& w) {
-    return w.rfind("no set-point standard error", 0) == 0;
-  })) << "calibrate warns that the set-point has no SE";
+    return w.rfind("set-point standard errors (setpoint --calibration) may understate", 0) == 0;
+  })) << "calibrate warns that the set-point's SE may understate";
   const calib::CalibrationFile file = calib::parse_calibration(calib::calibration_report(r).dump(), set.file);
   ASSERT_TRUE(file.covariance.has_value()) << file.covariance_message;
   EXPECT_TRUE(file.covariance->constrained);
   EXPECT_NEAR(file.covariance->held_se, c.held_se, 1e-9 * c.held_se);
-  // What the report's matrix would give if it were taken as a figure.
-  calib::SubparameterCovarianceMatrix taken = *file.covariance;
-  taken.constrained = false;
   const rt::Family<double> family = rt::Family<double>::make(file.calibration);
   ASSERT_TRUE(family.ok());
   const Point points[] = {{5.0, 0.12, 0.08, 0.04, 0.25}, {13.0, 0.15, 0.06, 0.04, 0.25}};
@@ -283,12 +281,10 @@ TEST(DeltaMethod, NoSetpointStandardErrorAtConditionsTheDataDoNotClearlyHold) {
     const double k = 1.0 + (file.calibration.n - 1.0) * (p.k - 1.0) / 24.0;
     ops.push_back({p.slip, family.kappa_prime(k, p.slip) - p.rho_e, p.rho_e});
     const auto of = [&](const rt::Calibration<double>& cal) { return setpoint_of(cal, p, ops.back()); };
-    // What `setpoint --calibration` computes from the report: nothing, and why.
-    const calib::DeltaMethodResult withheld = calib::delta_method(file.calibration, *file.covariance, of);
-    EXPECT_FALSE(withheld.available);
-    EXPECT_NE(withheld.message.find("do not tell whether they bind"), std::string::npos) << withheld.message;
-    const calib::DeltaMethodResult d = calib::delta_method(file.calibration, taken, of);
+    // What `setpoint --calibration` computes from the report, with the caveat.
+    const calib::DeltaMethodResult d = calib::delta_method(file.calibration, *file.covariance, of);
     ASSERT_TRUE(d.available) << d.message;
+    EXPECT_NE(d.caveat.find("do not tell whether they bind"), std::string::npos) << d.caveat;
     delta.push_back(d.std_error[0]);
   }
   std::vector<traction::fit::IndexedCurve> curves;
@@ -328,13 +324,14 @@ TEST(DeltaMethod, NoSetpointStandardErrorAtConditionsTheDataDoNotClearlyHold) {
   for (int m = 0; m < 2; ++m) {
     const double mc = std::sqrt((sum2[m] - sum[m] * sum[m] / ok) / (ok - 1));
     const double ratio = delta[static_cast<std::size_t>(m)] / mc;
-    std::printf("k %.0f: set-point SE the matrix would give %.4g, refits %.4g (ratio %.3f)\n", points[m].k,
+    std::printf("k %.0f: set-point SE delta %.4g, refits %.4g (ratio %.3f)\n", points[m].k,
                 delta[static_cast<std::size_t>(m)], mc, ratio);
     worst = std::max(worst, std::fabs(ratio - 1.0));
   }
-  // kRefits estimate an sd to 1 / sqrt(2 (N - 1)) (5 % at 200): the matrix's figure is
-  // outside the +-15 % rule at a point, which is why none is given. (Should a covariance
-  // that holds the two regimes bring it inside, this fails: give the SE then.)
+  // kRefits estimate an sd to 1 / sqrt(2 (N - 1)) (5 % at 200): with the truth on the
+  // margin the SE is outside the +-15 % rule at a point, which is what the caveat says.
+  // (Should a covariance that holds the two regimes bring it inside, this fails: drop
+  // the caveat then.)
   EXPECT_GT(worst, 0.15);
 }
 

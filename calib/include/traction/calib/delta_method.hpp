@@ -46,14 +46,14 @@ inline constexpr double kDeltaShrink = 8.0;
 // every refit on fresh noise ends on the same conditions. Whether the truth lies beyond
 // them is decided by a one-sided test of the displacement held_se (the conditions hold
 // the estimate that many standard errors from the unconstrained step): at or above
-// kSignificantHold (z at 5 %) they bind; below it the data do not tell, refits mix the
-// two regimes, and neither the restricted nor the unconstrained covariance gives the
-// spread of what depends on the binding directions (docs/accuracy.md: the set-point at
-// 0.81 of its refits). Then delta_method gives no standard error, and says why.
+// kSignificantHold (z at 5 %) they bind; below it the data do not tell, refits can end
+// on both sides, and what depends on the binding directions can spread more than the
+// restricted covariance says (docs/accuracy.md measures both cases). Then delta_method
+// still answers, with the caveat that says so.
 inline constexpr double kSignificantHold = 1.645;
 
-// Why a covariance gives no delta-method standard errors (empty: it gives them).
-std::string withheld_because(bool constrained, double held_se);
+// The caveat on delta-method standard errors from a covariance (empty: none).
+std::string weak_hold_caveat(bool constrained, double held_se);
 
 struct DeltaMethodResult {
   bool available = false;
@@ -61,12 +61,12 @@ struct DeltaMethodResult {
   std::vector<double> std_error;   // one per output of f
   int evaluations = 0;             // calls of f
   int one_sided = 0;               // principal axes differenced from one side only
+  std::string caveat;              // weak_hold_caveat of the covariance, when it has one
 };
 
 // f answers the outputs at a family, or nothing where it cannot (a perturbed family the
-// runtime refuses, a look-up that fails); where it cannot on both sides of an axis, or
-// where withheld_because(cov) says why, the result is not available, with the reason in
-// the message.
+// runtime refuses, a look-up that fails); where it cannot on both sides of an axis, the
+// result is not available, with the axis and the steps in the message.
 using FamilyFunction = std::function<std::optional<std::vector<double>>(const runtime::Calibration<double>&)>;
 
 DeltaMethodResult delta_method(const runtime::Calibration<double>& cal, const SubparameterCovarianceMatrix& cov,
