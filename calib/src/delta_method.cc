@@ -8,10 +8,20 @@
 
 namespace traction::calib {
 
+std::string weak_hold_caveat(bool constrained, double held_se) {
+  if (!constrained || held_se >= kSignificantHold) return {};
+  return fmt::format("the covariance is restricted to conditions of the family that bind, but they hold the estimate "
+                     "only {:.2f} standard errors from the unconstrained step (below {}, the one-sided 5 % test): the "
+                     "data do not tell whether they bind, and where refits end on both sides of them the standard "
+                     "error can understate the spread (docs/accuracy.md)",
+                     held_se, kSignificantHold);
+}
+
 DeltaMethodResult delta_method(const runtime::Calibration<double>& cal, const SubparameterCovarianceMatrix& cov,
                                const FamilyFunction& f) {
   constexpr int kS = runtime::kSubparamsPerParam;
   DeltaMethodResult out;
+  out.caveat = weak_hold_caveat(cov.constrained, cov.held_se);
   const std::optional<std::vector<double>> y0 = f(cal);
   ++out.evaluations;
   if (!y0) {

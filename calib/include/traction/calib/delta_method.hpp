@@ -42,12 +42,26 @@ inline constexpr double kDeltaStep = 0.1;  // h_e in standard deviations along a
 // result unavailable.
 inline constexpr double kDeltaShrink = 8.0;
 
+// A covariance restricted to binding conditions is the binding regime's: it assumes that
+// every refit on fresh noise ends on the same conditions. Whether the truth lies beyond
+// them is decided by a one-sided test of the displacement held_se (the conditions hold
+// the estimate that many standard errors from the unconstrained step): at or above
+// kSignificantHold (z at 5 %) they bind; below it the data do not tell, refits can end
+// on both sides, and what depends on the binding directions can spread more than the
+// restricted covariance says (docs/accuracy.md measures both cases). Then delta_method
+// still answers, with the caveat that says so.
+inline constexpr double kSignificantHold = 1.645;
+
+// The caveat on delta-method standard errors from a covariance (empty: none).
+std::string weak_hold_caveat(bool constrained, double held_se);
+
 struct DeltaMethodResult {
   bool available = false;
   std::string message;             // why not, when not
   std::vector<double> std_error;   // one per output of f
   int evaluations = 0;             // calls of f
   int one_sided = 0;               // principal axes differenced from one side only
+  std::string caveat;              // weak_hold_caveat of the covariance, when it has one
 };
 
 // f answers the outputs at a family, or nothing where it cannot (a perturbed family the
