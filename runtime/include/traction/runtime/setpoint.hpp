@@ -246,8 +246,10 @@ Status check_setpoint_input(const SetpointInput<T>& in, const SetpointOptions<T>
   if (!in_range(in.sigma, T(0), T(1)) || !in_range(in.rho_e, T(0), T(kMaxRho)) ||
       !in_range(in.rho_i, T(0), T(kMaxRho)) || !fits_terms<Terms>(q) || outsized)
     return Status::kOutOfRange;
-  if (q.a0 < T(0) || q.c0 < T(0) || q.b0 < T(0) || q.c1 < T(0) || q.b1 < T(0) || q.d < T(0))
-    return Status::kNegativeParameter;
+  bool negative = q.a0 < T(0) || q.c0 < T(0) || q.b0 < T(0);
+  if constexpr ((Terms & kTermSecondExp) != 0u) negative = negative || q.c1 < T(0) || q.b1 < T(0);
+  if constexpr ((Terms & kTermLinear) != 0u) negative = negative || q.d < T(0);
+  if (negative) return Status::kNegativeParameter;
   if (!(slope_term(q) >= T(kMinCurveSlope))) return Status::kFlatCurve;
   // Condition 3, kappa'(s1) + rho_i > 0 (kNoTraction), is tested by optimal_setpoint on
   // the evaluation at s1 that the search needs anyway.
@@ -287,9 +289,12 @@ SearchBound<T> search_upper_bound(const SetpointInput<T>& in, T lo, const SlopeV
       if constexpr ((Terms & kTermSecondExp) == 0u) {
         // k1 = b0 c0 exp(-b0 s) - d falls through 0 at s_p; b0 c0 >= kMinCurveSlope (checked);
         // k1(s1) < 0 puts s_p left of s1 but for rounding.
-        const T s_p = logarithm(q.b0 * q.c0 / q.d) / q.b0;
+        // There u = c0 exp(-b0 s) = u_p = d / b0: s_p = ln(c0 / u_p) / b0 (two divisions).
+        const T inv_b = T(1) / q.b0;
+        const T u_p = q.d * inv_b;
+        const T s_p = logarithm(q.c0 / u_p) * inv_b;
         peak = s_p > lo ? s_p : lo;
-        kp_peak = q.a0 - q.d / q.b0 - q.d * s_p;
+        kp_peak = q.a0 - u_p - q.d * s_p;
       } else {
         T a = lo, b = in.s1;  // k1(a) > 0 >= k1(b) bracket the peak (k1 decreases in s)
         ++evaluations;
