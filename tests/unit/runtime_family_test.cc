@@ -56,6 +56,38 @@ TEST(RuntimeFamily, DerivativeInIndexMatchesFiniteDifference) {
   }
 }
 
+// The look-up evaluates on the family's slice at its slip, with the linear term folded
+// into a0's row: f, df/dk and d2f/dk2 against the curve model on q(k) with every term
+// (curve_jet, unfolded) and against differences of it, on the linear model's family in
+// double and float; f agrees with Family::kappa_prime to the bit.
+template <typename T, unsigned Terms>
+void expect_slice_is_the_curve(const Calibration<double>& cal) {
+  const auto fam = Family<T, Terms>::make(cal.cast<T>());
+  ASSERT_TRUE(fam.ok()) << status_message(fam.status());
+  const Calibration<double> ref = cal;
+  const auto curve = [&](double k, double s) { return kappa_prime(ref.params_at(k), s); };
+  const double eps = std::numeric_limits<T>::epsilon();
+  for (double k = 1.0; k <= fam.size(); k += 0.37) {
+    for (double s : {0.0, 0.01, 0.1, 0.3, 0.5}) {
+      const auto at = fam.slice(T(s));
+      const FamilyValue<T> v = fam.value(at, T(k));
+      EXPECT_EQ(v.kappa_prime, fam.kappa_prime(T(k), T(s))) << "k " << k << " s " << s;
+      EXPECT_NEAR(v.kappa_prime, curve(k, s), 16 * eps) << "k " << k << " s " << s;
+      const double h = 1e-3;
+      const double fd = (curve(k + h, s) - curve(k - h, s)) / (2 * h);
+      const double fd2 = (curve(k + h, s) - 2 * curve(k, s) + curve(k - h, s)) / (h * h);
+      EXPECT_NEAR(v.d_dk, fd, 1e-7 + 64 * eps) << "k " << k << " s " << s;
+      EXPECT_NEAR(v.d2_dk2, fd2, 1e-6 + 64 * eps) << "k " << k << " s " << s;
+    }
+  }
+}
+
+TEST(RuntimeFamily, SliceWithTheLinearTermFoldedIsTheCurve) {
+  expect_slice_is_the_curve<double, kAllTerms>(testing::linear_family());
+  expect_slice_is_the_curve<double, kTermLinear>(testing::linear_family());
+  expect_slice_is_the_curve<float, kTermLinear>(testing::linear_family());
+}
+
 TEST(RuntimeFamily, SecondDerivativeInIndexMatchesFiniteDifference) {
   // d2f/dk2 (the look-up's Halley steps) against the second difference of f itself.
   std::vector<Calibration<double>> cals = {compiled_family(), two_exponential_family(), biased_family()};

@@ -173,6 +173,18 @@ struct FamilyValue {
   T d2_dk2;       // d2f/dk2
 };
 
+// The family at one slip (Family::slice): the slip and, for a family with the linear
+// term (Folded), a0's row with the linear term's folded in.
+template <typename T, bool Folded>
+struct FamilySlice {
+  T s;
+  T a0[kSubparamsPerParam];
+};
+template <typename T>
+struct FamilySlice<T, false> {
+  T s;
+};
+
 // The first slip in [0, s1] where spread(s) reaches `threshold`: the first of `samples`
 // equal steps that does, refined by bisection against the step before it to adjacent
 // representable slips (so exact where the spread rises through the threshold once);
@@ -323,23 +335,59 @@ class Family {
   static constexpr unsigned terms() noexcept { return Terms; }
 
   constexpr CurveParams<T> params_at(T k) const noexcept { return cal_.template params_at<Terms>(k); }
-  T kappa_prime(T k, T s) const noexcept { return runtime::kappa_prime<Terms>(params_at(k), s); }
   T spread(T s) const noexcept { return kappa_prime(T(cal_.n), s) - kappa_prime(T(1), s); }
 
-  // df/dk = sum_i (d kappa'/d q_i) (d q_i/d k) with d q_i/d k = b_i1 + 2 b_i2 k, and
-  // d2f/dk2 with d2 q_i/dk2 = 2 b_i2 (curve_jet's parts in k, model.hpp).
-  FamilyValue<T> value(T k, T s) const noexcept {
+  // The family at one slip s: a0's row with the linear term's folded in. At a fixed slip
+  // a0(k) - d(k) s is one quadratic in k, rows b_a0 - s b_d, so f(k, s) is the curve
+  // without its linear term on that row; a look-up evaluates at one slip several times
+  // and folds once. Without the linear term, the slip alone.
+  using Slice = FamilySlice<T, (Terms & kTermLinear) != 0u>;
+  TRACTION_ALWAYS_INLINE Slice slice(T s) const noexcept {
     const auto& b = cal_.sub;
-    const CurveParams<T> half_curvature{b[kA0][2], b[kC0][2], b[kB0][2], b[kC1][2], b[kB1][2], b[kD][2]};
+    if constexpr ((Terms & kTermLinear) != 0u)
+      return Slice{s, {b[kA0][0] - s * b[kD][0], b[kA0][1] - s * b[kD][1], b[kA0][2] - s * b[kD][2]}};
+    else
+      return Slice{s};
+  }
+
+  // df/dk = sum_i (d kappa'/d q_i) (d q_i/d k) with d q_i/d k = b_i1 + 2 b_i2 k, and
+  // d2f/dk2 with d2 q_i/dk2 = 2 b_i2 (curve_jet's parts in k, model.hpp), at the slice's s.
+  FamilyValue<T> value(const Slice& at, T k) const noexcept {
+    constexpr bool linear = (Terms & kTermLinear) != 0u;
+    constexpr unsigned kept = Terms & ~unsigned{kTermLinear};  // folded into a0's row
+    const auto& b = cal_.sub;
+    const T(&a0)[kSubparamsPerParam] = row_a0(at);
+    const CurveParams<T> half_curvature{a0[2], b[kC0][2], b[kB0][2], b[kC1][2], b[kB1][2], T(0)};
     // q(k) through rows_at, which is inlined, not params_at: the look-up's hot loop saves
     // a call per evaluation.
-    const CurveJet<T> j = curve_jet<kJetIndex | kJetIndex2, Terms>(
-        cal_.template rows_at<Terms>(k, [](const T(&row)[kSubparamsPerParam], T x) { return detail::quadratic(row, x); }),
-        s, cal_.template params_slope_at<Terms>(k), half_curvature);
+    const auto quadratic = [](const T(&row)[kSubparamsPerParam], T x) { return detail::quadratic(row, x); };
+    CurveParams<T> q = cal_.template rows_at<kept>(k, quadratic);
+    CurveParams<T> v = cal_.template params_slope_at<kept>(k);
+    if constexpr (linear) {
+      q.a0 = quadratic(a0, k);
+      v.a0 = detail::quadratic_slope(a0, k);
+    }
+    const CurveJet<T> j = curve_jet<kJetIndex | kJetIndex2, kept>(q, at.s, v, half_curvature);
     return FamilyValue<T>{j.value, j.dk, j.dkk};
+  }
+  FamilyValue<T> value(T k, T s) const noexcept { return value(slice(s), k); }
+
+  // f(k, s) alone, as value() computes it (on the slice, so the two agree exactly).
+  T kappa_prime(T k, T s) const noexcept {
+    constexpr unsigned kept = Terms & ~unsigned{kTermLinear};
+    CurveParams<T> q = params_at(k);
+    if constexpr ((Terms & kTermLinear) != 0u) q.a0 = detail::quadratic(row_a0(slice(s)), k);
+    return runtime::kappa_prime<kept>(q, s);
   }
 
  private:
+  TRACTION_ALWAYS_INLINE const T (&row_a0(const Slice& at) const noexcept)[kSubparamsPerParam] {
+    if constexpr ((Terms & kTermLinear) != 0u)
+      return at.a0;
+    else
+      return cal_.sub[kA0];
+  }
+
   template <unsigned Tm, typename U, typename M, typename V>
   friend bool visit_family_conditions(const Calibration<U>&, const ConditionGrid<U>&, const M&, V&&) noexcept;
 
@@ -376,9 +424,10 @@ class Family {
     for (int i = 0; i <= kMonotoneSlipSamples; ++i) {
       const T s = cal_.s1 * T(i) / T(kMonotoneSlipSamples);
       if (spread(s) < min_spread_) continue;
+      const Slice at = slice(s);
       for (int j = 0; j <= index_samples; ++j) {
         const T k = T(1) + (n - T(1)) * T(j) / T(index_samples);
-        if (!(value(k, s).d_dk > T(0))) return Status::kNotMonotone;
+        if (!(value(at, k).d_dk > T(0))) return Status::kNotMonotone;
       }
     }
     // One step: spread(s1) = full > min_spread, so the bisection runs over [0, s1].

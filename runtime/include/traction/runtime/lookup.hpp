@@ -142,13 +142,15 @@ T hermite_start(T lo, T hi, RootValue<T> a, RootValue<T> b) noexcept {
   return lo + h * t;
 }
 
-// The exact index by bracketed Newton on g(k) = f(k, s) - y, g(1) < 0 < g(n).
+// The exact index by bracketed Newton on g(k) = f(k, s) - y, g(1) < 0 < g(n), on the
+// family's slice at s (Family::slice: the linear term folded once for every evaluation).
 template <typename T, unsigned Terms>
-TRACTION_ALWAYS_INLINE inline Status newton_index(const Family<T, Terms>& family, T s, T y, const FamilyValue<T>& first,
-                    const FamilyValue<T>& last, T& k, int& evaluations) noexcept {
+TRACTION_ALWAYS_INLINE inline Status newton_index(const Family<T, Terms>& family, const typename Family<T, Terms>::Slice& at,
+                                                  T y, const FamilyValue<T>& first, const FamilyValue<T>& last, T& k,
+                                                  int& evaluations) noexcept {
   using std::fabs;
   const auto g = [&](T x) noexcept {
-    const FamilyValue<T> v = family.value(x, s);
+    const FamilyValue<T> v = family.value(at, x);
     return RootValue<T>{v.kappa_prime - y, v.d_dk, v.d2_dk2};
   };
   T lo = T(1);
@@ -186,8 +188,9 @@ LookupResult<T> lookup_curve(const Family<T, Terms>& family, const OperatingPoin
     return refused(Status::kOutOfRange, 0);
   const T y = point.kappa + point.rho_e;
   // The ends with their slopes in k: the bracket, and the Newton method's start.
-  const FamilyValue<T> first = family.value(T(1), s);
-  const FamilyValue<T> last = family.value(T(family.size()), s);
+  const auto at = family.slice(s);
+  const FamilyValue<T> first = family.value(at, T(1));
+  const FamilyValue<T> last = family.value(at, T(family.size()));
   int evaluations = 2;
   if (last.kappa_prime - first.kappa_prime < family.min_spread()) return refused(Status::kSlipTooSmall, evaluations);
   if (y < first.kappa_prime) return refused(Status::kBelowFamily, evaluations);
@@ -199,7 +202,7 @@ LookupResult<T> lookup_curve(const Family<T, Terms>& family, const OperatingPoin
   } else if (y == first.kappa_prime || y == last.kappa_prime) {
     k = y == first.kappa_prime ? T(1) : T(family.size());
   } else {
-    const Status st = detail::newton_index(family, s, y, first, last, k, evaluations);
+    const Status st = detail::newton_index(family, at, y, first, last, k, evaluations);
     if (st != Status::kOk) return refused(st, evaluations);
   }
   return LookupResult<T>{Status::kOk, k, family.params_at(k), y, evaluations};
