@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <string>
+#include <vector>
 
 #include "traction/runtime/family.hpp"
 
@@ -49,9 +51,12 @@ double noise_between(const fit::CurveFitSummary& a, const fit::CurveFitSummary& 
   return kCrossingResiduals * std::max(std::max(a.rmse, b.rmse), std::sqrt(std::max(var, 0.0)));
 }
 
-void check_data(const CurveSet& set, const CalibrationOptions& o, CalibrationResult& r) {
-  auto at = [&](const CurveResult& c, double s) { return runtime::kappa_prime(c.fit.params, s); };
-  auto where = [&](const CurveResult& c) { return fmt::format("'{}' (line {})", c.label, c.first_line); };
+namespace {
+
+std::string where(const CurveResult& c) { return fmt::format("'{}' (line {})", c.label, c.first_line); }
+
+// Theorem 1 needs every curve to end above zero.
+void check_ends_above_zero(const CurveSet& set, const CalibrationOptions& o, const CalibrationResult& r) {
   for (const CurveResult& c : r.curves) {
     if (!(c.kappa50 > 0.0)) {
       throw Refusal(fmt::format("{}: curve {} has kappa'({}) = {:.6g} <= 0: Theorem 1 needs every curve to "
@@ -60,10 +65,13 @@ void check_data(const CurveSet& set, const CalibrationOptions& o, CalibrationRes
                     {c.label}, {o.s1});
     }
   }
+}
+
+// Two labels of one curve: fits that differ by at most kSameCurveFraction * top
+// everywhere have kappa'50 within that of each other, so only such pairs are compared.
+void check_copies(const CurveSet& set, const CalibrationOptions& o, const CalibrationResult& r) {
   double top = 0.0;
   for (const CurveResult& c : r.curves) top = std::max(top, c.kappa50);
-  // Two fits that differ by at most kSameCurveFraction * top everywhere have kappa'50
-  // within that of each other: only such pairs are compared.
   for (std::size_t a = 0; a < r.curves.size(); ++a) {
     for (std::size_t b = a + 1; b < r.curves.size(); ++b) {
       if (std::fabs(r.curves[b].kappa50 - r.curves[a].kappa50) > kSameCurveFraction * top) continue;
@@ -75,7 +83,8 @@ void check_data(const CurveSet& set, const CalibrationOptions& o, CalibrationRes
       double gap = 0.0, at_s = 0.0;
       for (int g = 0; g <= kGrid; ++g) {
         const double s = s_lo + (s_hi - s_lo) * g / kGrid;
-        const double d = std::fabs(at(r.curves[a], s) - at(r.curves[b], s));
+        const double d = std::fabs(runtime::kappa_prime(r.curves[a].fit.params, s) -
+                                   runtime::kappa_prime(r.curves[b].fit.params, s));
         if (d > gap) gap = d, at_s = s;
       }
       if (gap <= kSameCurveFraction * top) {
@@ -88,76 +97,92 @@ void check_data(const CurveSet& set, const CalibrationOptions& o, CalibrationRes
       }
     }
   }
-  // Crossings, from where the runtime's look-up starts.
-  const CurveResult& lo = r.curves.front();
-  const CurveResult& hi = r.curves.back();
-  const auto spread = [&](double s) { return at(hi, s) - at(lo, s); };
-  const double from =
-      runtime::slip_where_spread_reaches(spread, o.s1, runtime::kDefaultMinSpreadFraction * spread(o.s1), kGrid);
+}
+
+// The difference b - a of two curves' shapes on a grid of the slips both have data at
+// (a fit says nothing about crossings outside it), with their noise, and of the second
+// opinion: the one-exponential fits (a step or a straight-line term of a two-exponential
+// fit can bend its end away from the data's trend, and it can overshoot in a gap of the
+// data); a curve whose shape needs the linear term is judged by the linear model with
+// one exponential. No second opinion where a curve has none.
+struct PairProfile {
+  const ReferenceCurve* da = nullptr;
+  const ReferenceCurve* db = nullptr;
+  double s_lo = 0.0, s_hi = 0.0;
+  bool simple = false;
+  std::vector<double> slip, diff, noise, simple_diff;
+};
+
+PairProfile pair_profile(const CurveSet& set, const CalibrationOptions& o, const CurveResult& a, const CurveResult& b) {
+  PairProfile p;
+  p.da = &set.curve(a.label);
+  p.db = &set.curve(b.label);
+  p.s_lo = std::max(p.da->slip.front(), p.db->slip.front());
+  p.s_hi = std::min({o.s1, p.da->slip.back(), p.db->slip.back()});
+  if (!(p.s_hi > p.s_lo)) return p;
+  const auto opinion = [&](const CurveResult& c) -> const fit::CurveFitSummary& {
+    const bool needs_line = o.model == runtime::CurveModel::kTwoExponential && c.shape.params.d != 0.0;
+    return needs_line ? c.shape_one_exponential : c.one_exponential;
+  };
+  p.simple = opinion(a).usable() && opinion(b).usable();
+  p.slip.resize(kGrid + 1), p.diff.resize(kGrid + 1), p.noise.resize(kGrid + 1), p.simple_diff.resize(kGrid + 1);
+  for (int g = 0; g <= kGrid; ++g) {
+    const double s = p.s_lo + (p.s_hi - p.s_lo) * g / kGrid;
+    p.slip[g] = s;
+    p.diff[g] = runtime::kappa_prime(b.shape.params, s) - runtime::kappa_prime(a.shape.params, s);
+    p.noise[g] = noise_between(a.shape, b.shape, s);
+    if (p.simple) p.simple_diff[g] = runtime::kappa_prime(opinion(b).params, s) - runtime::kappa_prime(opinion(a).params, s);
+  }
+  return p;
+}
+
+// Whether b - a exceeds the noise on the side `sign` (+1: b above a), at enough points of
+// the two curves to be more than an outlier, and in the second opinion too; its largest
+// excess into amount, at_s, at_noise.
+bool side_holds(const PairProfile& p, double sign, double& amount, double& at_s, double& at_noise) {
+  const auto excess = [&](int g) { return sign * p.diff[g] - p.noise[g]; };
+  int best = -1;
+  for (int g = 0; g <= kGrid; ++g)
+    if (excess(g) > 0.0 && (best < 0 || excess(g) > excess(best))) best = g;
+  if (best < 0) return false;
+  amount = sign * p.diff[best], at_s = p.slip[best], at_noise = p.noise[best];
+  int first = best, last = best;
+  while (first > 0 && excess(first - 1) > 0.0) --first;
+  while (last < kGrid && excess(last + 1) > 0.0) ++last;
+  const double half = 0.5 * (p.s_hi - p.s_lo) / kGrid;
+  int points = 0;
+  for (const ReferenceCurve* d : {p.da, p.db})
+    for (double s : d->slip) points += s >= p.slip[first] - half && s <= p.slip[last] + half;
+  if (points < kCrossingPoints) return false;
+  if (!p.simple) return true;
+  for (int g = 0; g <= kGrid; ++g)
+    if (sign * p.simple_diff[g] - p.noise[g] > 0.0) return true;
+  return false;
+}
+
+// Every pair of curves (a below b in level order) that crosses wherever both have data:
+// soils are ordered at every slip, also below where the runtime's look-up starts (near
+// zero slip the noise keeps them apart).
+std::vector<CrossingPair> find_crossings(const CurveSet& set, const CalibrationOptions& o, const CalibrationResult& r) {
   std::vector<CrossingPair> crossings;
   for (std::size_t i = 0; i < r.curves.size(); ++i)
     for (std::size_t j = i + 1; j < r.curves.size(); ++j) {
-      const CurveResult& a = r.curves[i];
-      const CurveResult& b = r.curves[j];
-      // Only where both curves have data: a fit says nothing about crossings outside it.
-      const ReferenceCurve& da = set.curve(a.label);
-      const ReferenceCurve& db = set.curve(b.label);
-      const double s_lo = std::max({from, da.slip.front(), db.slip.front()});
-      const double s_hi = std::min({o.s1, da.slip.back(), db.slip.back()});
-      if (!(s_hi > s_lo)) continue;
-      // The excess of b - a over the noise on each side; the one-exponential fits must
-      // see both sides too (a step or a straight-line term of a two-exponential fit can
-      // bend its end away from the data's trend).
-      // (A curve whose shape needs the linear term is no one-exponential curve: no second
-      // opinion.)
-      const auto needs_line = [&](const CurveResult& c) {
-        return o.model == runtime::CurveModel::kTwoExponential && c.shape.params.d != 0.0;
-      };
-      const bool simple =
-          a.one_exponential.usable() && b.one_exponential.usable() && !needs_line(a) && !needs_line(b);
-      std::vector<double> slip(kGrid + 1), diff(kGrid + 1), noise(kGrid + 1), simple_diff(kGrid + 1);
-      for (int g = 0; g <= kGrid; ++g) {
-        const double s = s_lo + (s_hi - s_lo) * g / kGrid;
-        slip[g] = s;
-        diff[g] = runtime::kappa_prime(b.shape.params, s) - runtime::kappa_prime(a.shape.params, s);
-        noise[g] = noise_between(a.shape, b.shape, s);
-        if (simple)
-          simple_diff[g] = runtime::kappa_prime(b.one_exponential.params, s) - runtime::kappa_prime(a.one_exponential.params, s);
-      }
-      CrossingPair p{&a, &b};
-      const auto side = [&](double sign, double& amount, double& at_s, double& at_noise) {
-        int best = -1;
-        for (int g = 0; g <= kGrid; ++g)
-          if (sign * diff[g] - noise[g] > 0.0 && (best < 0 || sign * diff[g] - noise[g] > sign * diff[best] - noise[best]))
-            best = g;
-        if (best < 0) return false;
-        amount = sign * diff[best], at_s = slip[best], at_noise = noise[best];
-        // The points of both curves where this side holds must be more than an outlier.
-        int first = best, last = best;
-        while (first > 0 && sign * diff[first - 1] - noise[first - 1] > 0.0) --first;
-        while (last < kGrid && sign * diff[last + 1] - noise[last + 1] > 0.0) ++last;
-        const double half = 0.5 * (s_hi - s_lo) / kGrid;
-        int points = 0;
-        for (const ReferenceCurve* d : {&da, &db})
-          for (double s : d->slip) points += s >= slip[first] - half && s <= slip[last] + half;
-        if (points < kCrossingPoints) return false;
-        if (!simple) return true;
-        for (int g = 0; g <= kGrid; ++g)
-          if (sign * simple_diff[g] - noise[g] > 0.0) return true;
-        return false;
-      };
-      const bool below = side(-1.0, p.below, p.below_s, p.below_noise);
-      const bool above = side(1.0, p.above, p.above_s, p.above_noise);
-      if (below && above) crossings.push_back(p);
+      const PairProfile prof = pair_profile(set, o, r.curves[i], r.curves[j]);
+      if (!(prof.s_hi > prof.s_lo)) continue;
+      CrossingPair p{&r.curves[i], &r.curves[j]};
+      if (side_holds(prof, -1.0, p.below, p.below_s, p.below_noise) &&
+          side_holds(prof, 1.0, p.above, p.above_s, p.above_noise))
+        crossings.push_back(p);
     }
-  if (crossings.empty()) return;
-  // The clearest crossing is named; the remedy is the fewest curves whose removal
-  // leaves no crossing pair (greedy: the curve in most pairs first).
-  const auto clear = [](const CrossingPair& p) {
-    return std::min(p.below - p.below_noise, p.above - p.above_noise);
-  };
-  const CrossingPair& c = *std::max_element(crossings.begin(), crossings.end(),
-                                            [&](const auto& x, const auto& y) { return clear(x) < clear(y); });
+  return crossings;
+}
+
+// What would make the set calibrate: for one pair, removing either; for several, the
+// fewest curves whose removal leaves no crossing pair (greedy: the curve in most pairs
+// first).
+std::string crossing_remedy(const std::vector<CrossingPair>& crossings, const CrossingPair& clearest) {
+  if (crossings.size() == 1)
+    return fmt::format("remove '{}' or '{}', or check their labels and data", clearest.a->label, clearest.b->label);
   std::vector<const CurveResult*> removed;
   std::vector<CrossingPair> left = crossings;
   while (!left.empty()) {
@@ -170,16 +195,18 @@ void check_data(const CurveSet& set, const CalibrationOptions& o, CalibrationRes
     left.erase(std::remove_if(left.begin(), left.end(), [&](const CrossingPair& p) { return p.a == most || p.b == most; }),
                left.end());
   }
-  std::string remedy;
-  if (crossings.size() == 1) {
-    remedy = fmt::format("remove '{}' or '{}', or check their labels and data", c.a->label, c.b->label);
-  } else {
-    std::string names, pairs;
-    for (const CurveResult* x : removed) names += (names.empty() ? "'" : ", '") + x->label + "'";
-    for (const CrossingPair& p : crossings) pairs += fmt::format("{}'{}' and '{}'", pairs.empty() ? "" : ", ", p.a->label, p.b->label);
-    remedy = fmt::format("{} pairs cross ({}); removing {} leaves none; or check the labels and data of these curves",
-                         crossings.size(), pairs, names);
-  }
+  std::string names, pairs;
+  for (const CurveResult* x : removed) names += (names.empty() ? "'" : ", '") + x->label + "'";
+  for (const CrossingPair& p : crossings) pairs += fmt::format("{}'{}' and '{}'", pairs.empty() ? "" : ", ", p.a->label, p.b->label);
+  return fmt::format("{} pairs cross ({}); removing {} leaves none; or check the labels and data of these curves",
+                     crossings.size(), pairs, names);
+}
+
+// The refusal of a set with crossings: the clearest one named, with the remedy.
+[[noreturn]] void refuse_crossings(const CurveSet& set, const std::vector<CrossingPair>& crossings) {
+  const auto clear = [](const CrossingPair& p) { return std::min(p.below - p.below_noise, p.above - p.above_noise); };
+  const CrossingPair& c = *std::max_element(crossings.begin(), crossings.end(),
+                                            [&](const auto& x, const auto& y) { return clear(x) < clear(y); });
   const CurveResult& first = c.a->first_line < c.b->first_line ? *c.a : *c.b;
   const CurveResult& second = &first == c.a ? *c.b : *c.a;
   throw Refusal(fmt::format(
@@ -187,8 +214,17 @@ void check_data(const CurveSet& set, const CalibrationOptions& o, CalibrationRes
       "each more than their fits' residuals and standard errors explain ({:.2g} and {:.2g}); soils of a family are "
       "ordered (a better soil is above a worse one at every slip): {}",
       set.file, where(first), where(second), c.b->label, c.above, c.a->label, c.above_s, c.below, c.below_s,
-      c.above_noise, c.below_noise, remedy),
+      c.above_noise, c.below_noise, crossing_remedy(crossings, c)),
       {c.a->label, c.b->label}, {c.above_s, c.below_s});
+}
+
+}  // namespace
+
+void check_data(const CurveSet& set, const CalibrationOptions& o, CalibrationResult& r) {
+  check_ends_above_zero(set, o, r);
+  check_copies(set, o, r);
+  const std::vector<CrossingPair> crossings = find_crossings(set, o, r);
+  if (!crossings.empty()) refuse_crossings(set, crossings);
 }
 
 }  // namespace traction::calib::detail

@@ -132,16 +132,10 @@ std::string check_family(const runtime::Calibration<double>& cal, const Calibrat
     if (failure.empty()) failure = std::move(why);
   };
   // The conditions of a valid family (runtime::visit_family_conditions) on a grid finer
-  // than the runtime's: 20 indices per unit of k (481 for 25 curves) and 101 slips from
-  // where the family's spread reaches the look-up's threshold (below it the look-up
-  // refuses, so no order is needed there) to s1. It is run once per family, offline.
-  constexpr int kIndexPerUnit = 20;
-  constexpr int kSlips = 101;
-  constexpr int kThresholdSamples = 1000;
-  const auto family = runtime::Family<double>::make(cal);
-  const auto spread = [&](double s) { return family.kappa_prime(n, s) - family.kappa_prime(1.0, s); };
-  ch.monotone_from_slip = runtime::slip_where_spread_reaches(
-      spread, cal.s1, runtime::kDefaultMinSpreadFraction * spread(cal.s1), kThresholdSamples);
+  // than the runtime's, the one the constrained fits hold them on too
+  // (fit::acceptance_grid: 481 indices for 25 curves, 101 slips from where the family's
+  // spread reaches the look-up's threshold). It is run once per family, offline.
+  const runtime::ConditionGrid<double> grid = fit::acceptance_grid(cal, &ch.monotone_from_slip);
   for (double& m : ch.min_param) m = std::numeric_limits<double>::infinity();
   ch.min_slope_term = std::numeric_limits<double>::infinity();
   ch.min_kappa50 = std::numeric_limits<double>::infinity();
@@ -149,8 +143,6 @@ std::string check_family(const runtime::Calibration<double>& cal, const Calibrat
   std::string first;  // the first condition after condition 1 that fails, in the visit's order
   // A spread that never reaches its threshold is caught by the condition on spread(s1)
   // or on df/dk; the gated grid then starts at 0.
-  const double from = ch.monotone_from_slip < cal.s1 ? ch.monotone_from_slip : 0.0;
-  const runtime::ConditionGrid<double> grid{kIndexPerUnit, kSlips, from, runtime::kDefaultMinSpreadFraction};
   bool visited = false;
   runtime::visit_family_conditions<runtime::kAllTerms>(
       cal, grid, runtime::NoMargins<double>{}, [&](const runtime::ConditionValue<double>& c) {
@@ -210,6 +202,7 @@ std::string check_family(const runtime::Calibration<double>& cal, const Calibrat
   if (!first.empty()) fail(first);
   // The runtime checks the family again when it is made, on its own grid and in its
   // own arithmetic; a header it would refuse is never written.
+  const auto family = runtime::Family<double>::make(cal);
   if (!family.ok()) {
     fail(fmt::format("the runtime refuses this family: {} ({})", runtime::status_message(family.status()),
                      runtime::status_name(family.status())));

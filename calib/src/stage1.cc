@@ -69,7 +69,7 @@ void fit_stage1(const CurveSet& set, const CalibrationOptions& o, CalibrationRes
   // (a fit that cannot follow it has residuals that are no noise level, and ends that
   // are no evidence).
   const bool linear_shape = o.model == runtime::CurveModel::kTwoExponential;
-  std::vector<fit::CurveFitSummary> one_exponential(order.size()), linear(order.size());
+  std::vector<fit::CurveFitSummary> one_exponential(order.size()), linear(order.size()), linear_one(order.size());
   fit::run_indexed(o.fit.pool, order.size(), [&](std::size_t pos) {
     const ReferenceCurve& c = set.curves[order[pos]];
     fit::CurveFitOptions one = options_at(pos);
@@ -80,6 +80,9 @@ void fit_stage1(const CurveSet& set, const CalibrationOptions& o, CalibrationRes
       fit::CurveFitOptions lin = options_at(pos);
       lin.model = runtime::CurveModel::kTwoExponentialLinear;
       linear[pos] = fit::fit_curve(c.slip, c.kappa_prime, c.weight, lin);
+      lin.fixed[runtime::kC1] = 0.0;
+      lin.fixed[runtime::kB1] = 0.0;
+      linear_one[pos] = fit::fit_curve(c.slip, c.kappa_prime, c.weight, lin);
     }
   });
   std::optional<fit::Params> previous;
@@ -133,8 +136,10 @@ void fit_stage1(const CurveSet& set, const CalibrationOptions& o, CalibrationRes
     fit::CurveFitSummary& l = linear[static_cast<std::size_t>(done)];
     if (linear_shape && l.usable() &&
         curve_aicc(c, l.params, free_parameters(o, runtime::CurveModel::kTwoExponentialLinear)) + kNoPreferenceAicc <
-            curve_aicc(c, cr.fit.params, k))
+            curve_aicc(c, cr.fit.params, k)) {
       cr.shape = std::move(l);
+      cr.shape_one_exponential = std::move(linear_one[static_cast<std::size_t>(done)]);
+    }
     previous = cr.fit.params;
     ++done;
     if (o.progress) {

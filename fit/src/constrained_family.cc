@@ -388,6 +388,17 @@ bool FamilyConditions::IsValid(std::string* error) const {
   return true;
 }
 
+runtime::ConditionGrid<double> acceptance_grid(const Cal& cal, double* threshold_slip) {
+  constexpr int kIndexPerUnit = 20;
+  constexpr int kSlips = 101;
+  constexpr int kThresholdSamples = 1000;
+  const auto spread = [&](double s) { return runtime::kappa_prime(cal.params_at(cal.n), s) - runtime::kappa_prime(cal.params_at(1.0), s); };
+  const double at = runtime::slip_where_spread_reaches(spread, cal.s1, runtime::kDefaultMinSpreadFraction * spread(cal.s1),
+                                                       kThresholdSamples);
+  if (threshold_slip) *threshold_slip = at;
+  return {kIndexPerUnit, kSlips, at < cal.s1 ? at : 0.0, runtime::kDefaultMinSpreadFraction};
+}
+
 std::vector<ConditionPoint> failed_conditions(const Cal& cal, const FamilyConditions& c, double margin_scale) {
   if (std::string why; !c.IsValid(&why)) throw std::invalid_argument("failed_conditions: " + why);
   // The conditions of a valid family (runtime::visit_family_conditions) on the fit's
@@ -431,10 +442,23 @@ std::vector<ConditionPoint> failed_conditions(const Cal& cal, const FamilyCondit
         }
         return true;
       });
+  // (4) on the acceptance grid, where it starts at or above slip_from.
+  const runtime::ConditionGrid<double> accept = acceptance_grid(cal);
+  std::vector<ConditionPoint> accept_worst(static_cast<std::size_t>(accept.index_per_unit * (c.n - 1) + 1), none);
+  if (accept.slip_from >= c.slip_from)
+    runtime::visit_family_conditions<runtime::kAllTerms>(
+        cal, accept, Margins{c, margin_scale}, [&](const runtime::ConditionValue<double>& v) {
+          if (v.condition != runtime::FamilyCondition::kMonotone) return true;
+          ConditionPoint& w = accept_worst[static_cast<std::size_t>(v.k_step)];
+          if (!(v.value - v.margin >= w.value)) w = {ConditionPoint::kMonotone, 0, v.k, v.s, v.value - v.margin};
+          return true;
+        });
   std::vector<ConditionPoint> failed = params;
   for (std::size_t a = 0; a < indices; ++a)
     for (const ConditionPoint* p : {&slope[a], &kappa[a], &worst[a]})
       if (!(p->value > 0.0)) failed.push_back(*p);
+  for (const ConditionPoint& p : accept_worst)
+    if (!(p.value > 0.0)) failed.push_back(p);
   return failed;
 }
 

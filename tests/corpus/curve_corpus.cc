@@ -196,14 +196,14 @@ void shuffle(std::vector<T>& v, Random& r) {
   for (std::size_t i = v.size(); i > 1; --i) std::swap(v[i - 1], v[static_cast<std::size_t>(r.integer(0, static_cast<int>(i) - 1))]);
 }
 
-// True curves of an ordered set of m soils, or an empty vector when the ladder's range
-// cannot hold m curves `sep` apart at s = 0.5.
-std::vector<std::array<double, 4>> ordered_params(const Ladder& l, int m, double sep, Random& r,
-                                                  std::vector<double>& strengths) {
+// True curves of an ordered set of m soils: levels at s = 0.5 drawn at random gaps in
+// the ladder's range, with no minimum spacing (neighbours may be closer than the noise),
+// or an empty vector when the ladder's range is empty.
+std::vector<std::array<double, 4>> ordered_params(const Ladder& l, int m, Random& r, std::vector<double>& strengths) {
   const auto level = [&l](double t) { return true_kappa_prime(l.model, l.at(t), 0.5); };
   const double l0 = level(0.0), l1 = level(1.0);
-  const double free = (l1 - l0) - (m - 1) * sep;
-  if (free < 0.0) return {};
+  const double free = l1 - l0;
+  if (!(free > 0.0)) return {};
   std::vector<double> w(m + 1);
   for (double& x : w) x = r.uniform();
   const double used = free * r.uniform(0.5, 1.0) / std::accumulate(w.begin(), w.end(), 0.0);
@@ -211,7 +211,7 @@ std::vector<std::array<double, 4>> ordered_params(const Ladder& l, int m, double
   strengths.clear();
   double target = l0 + w[0] * used;
   for (int j = 0; j < m; ++j) {
-    if (j > 0) target += sep + w[j] * used;
+    if (j > 0) target += w[j] * used;
     double a = 0.0, b = 1.0;  // bisection: level is increasing in t
     for (int it = 0; it < 80; ++it) {
       const double mid = 0.5 * (a + b);
@@ -399,7 +399,6 @@ GeneratedSet generate_set(std::uint64_t corpus_seed, int index) {
     g.model = static_cast<SourceModel>(index % kSourceModelCount);
   }
   g.degradation = draw_degradation(r);
-  const double sep = g.close_neighbours ? 0.0 : std::max(0.02, 6.0 * g.degradation.noise_sd);
   const bool fixed_rho_i = g.model == SourceModel::kBrixius || g.model == SourceModel::kWismerLuth;
   g.rho_i = fixed_rho_i ? calib::kBrixiusRhoI : r.uniform(0.02, 0.05);
   const int label_style = r.integer(0, 2);
@@ -410,7 +409,7 @@ GeneratedSet generate_set(std::uint64_t corpus_seed, int index) {
   for (int attempt = 0;; ++attempt) {
     if (attempt == 200) throw std::runtime_error("corpus: no ordered set found for " + g.name());
     const Ladder ladder = g.close_neighbours ? draw_close_ladder(g.model, r) : draw_ladder(g.model, r);
-    params = ordered_params(ladder, r.integer(3, 12), sep, r, strengths);
+    params = ordered_params(ladder, r.integer(3, 12), r, strengths);
     if (params.empty()) continue;
     g.truth.clear();
     std::vector<int> numbers(params.size());

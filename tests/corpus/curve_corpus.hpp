@@ -27,9 +27,9 @@
 // close_neighbours): curves that crowd at s = 0.5, closer than the noise and the
 // rounding there, as firm soils do: Wismer-Luth with C_n from 15..30 to 45..90, or
 // one exponential c0 (1 - e^(-b0 s)) with c0 in 0.55..0.8 common to the set and b0
-// from 4..8 to 25..45; only their order at every slip is required. In the other
-// ordered sets neighbouring true curves differ at s = 0.5 by at least
-// max(0.02, 6 noise sd).
+// from 4..8 to 25..45. In every ordered set only the order at every slip is required:
+// the levels at s = 0.5 are drawn at random gaps in the ladder's range, with no minimum
+// spacing, so neighbours closer than the noise and the rounding occur in any set.
 //
 // Degradations, one draw per set (a set comes from one source): values rounded to 2,
 // 3 or 4 decimals or written in full; Gaussian noise of sd 0.002..0.005 or none;

@@ -9,8 +9,10 @@
 #include <limits>
 #include <set>
 #include <stdexcept>
+#include <string>
 
 #include "runtime_test_families.hpp"
+#include "traction/calib/curves_csv.hpp"
 #include "traction/calib/pipeline.hpp"
 #include "traction/fit/constrained_family.hpp"
 #include "traction/runtime/family.hpp"
@@ -165,6 +167,30 @@ TEST(Acceptance, FitConditionsNameEachBrokenCondition) {
 
   c.slip_from = c.s1;
   EXPECT_THROW(traction::fit::failed_conditions(cal, c), std::invalid_argument);
+}
+
+// A fold between the fine grid's slips: tests/data/curves/fold_between_solver_slips.csv
+// (corpus set 182: Wismer-Luth C_n 15..90, close neighbours, digitised, noise sd 0.0042).
+// Solved under the conditions on the fine grid alone, the joint families from two of the
+// starts had d kappa'/dk = -6.7e-8 at slip 0.0026 (k = 25), between its slips 0 and
+// 0.0053, where the acceptance grid starts; refused after the fit. Every family the
+// constrained fits report as feasible passes the acceptance check.
+TEST(Acceptance, ConstrainedFitsHoldTheOrderOnTheAcceptanceGrid) {
+  const auto set = traction::calib::read_curves_csv(std::string(TRACTION_SOURCE_DIR) +
+                                                    "/tests/data/curves/fold_between_solver_slips.csv");
+  for (rt::CurveModel model : {rt::CurveModel::kTwoExponential, rt::CurveModel::kTwoExponentialLinear}) {
+    CalibrationOptions o;
+    o.model = model;
+    const auto r = traction::calib::calibrate(set, o);
+    EXPECT_TRUE(r.ok) << r.refusal;
+    int constrained = 0;
+    for (const auto& a : r.attempts) {
+      if (a.detail.find("SLSQP") == std::string::npos || a.detail.find("still fail") != std::string::npos) continue;
+      ++constrained;
+      EXPECT_THAT(a.detail, ::testing::Not(HasSubstr("does not increase with k"))) << a.method;
+    }
+    EXPECT_GE(constrained, 2) << rt::model_name(model);
+  }
 }
 
 }  // namespace

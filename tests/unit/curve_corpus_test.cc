@@ -29,7 +29,7 @@ TEST(CurveCorpus, SameSeedSameSetsAndEverySetReadsBack) {
   EXPECT_NE(corpus::generate_set(kSeed, 0).csv, corpus::generate_set(kSeed + 1, 0).csv);
 }
 
-TEST(CurveCorpus, OrderedSetsAreOrderedAtEverySlipAndSeparatedAtHalfSlip) {
+TEST(CurveCorpus, OrderedSetsAreOrderedAtEverySlip) {
   for (int i = 0; i < 80; ++i) {
     const corpus::GeneratedSet g = corpus::generate_set(kSeed, i);
     if (g.expect != corpus::Expect::kCalibrate) continue;
@@ -40,12 +40,29 @@ TEST(CurveCorpus, OrderedSetsAreOrderedAtEverySlipAndSeparatedAtHalfSlip) {
         const double s = 0.6 * k / 300;
         ASSERT_GT(sorted[j](s), sorted[j - 1](s)) << g.describe() << " at s = " << s;
       }
-      if (!g.close_neighbours) {
-        EXPECT_GE(sorted[j](0.5) - sorted[j - 1](0.5), std::max(0.02, 6 * g.degradation.noise_sd) - 1e-9) << g.describe();
-      }
     }
     EXPECT_TRUE(corpus::find_crossings(g.truth, 0.0, 0.6, 0.0).empty()) << g.describe();
   }
+}
+
+// No spacing rule: the ordinary ordered sets (not only those with close neighbours)
+// hold neighbours closer at s = 0.5 than 0.02 and than 6 noise sd. Of the 100 ordinary
+// ordered sets among the first 160, 80 have such a pair.
+TEST(CurveCorpus, OrdinaryOrderedSetsAreNotSpacedApart) {
+  int ordinary = 0, close = 0;
+  for (int i = 0; i < 160; ++i) {
+    const corpus::GeneratedSet g = corpus::generate_set(kSeed, i);
+    if (g.expect != corpus::Expect::kCalibrate || g.close_neighbours) continue;
+    ++ordinary;
+    std::vector<double> at_half;
+    for (const corpus::TrueCurve& c : g.truth) at_half.push_back(c(0.5));
+    std::sort(at_half.begin(), at_half.end());
+    double gap = 1.0;
+    for (std::size_t j = 1; j < at_half.size(); ++j) gap = std::min(gap, at_half[j] - at_half[j - 1]);
+    close += gap < std::max(0.02, 6 * g.degradation.noise_sd);
+  }
+  EXPECT_EQ(ordinary, 100);
+  EXPECT_GE(close, 70) << close << " of " << ordinary;
 }
 
 // The sets with close neighbours hold what the spacing of the others hides: true

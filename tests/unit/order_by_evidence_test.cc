@@ -240,18 +240,41 @@ TEST(CrossingRule, ASideThatOnePointHoldsIsNoCrossing) {
 }
 
 // The one-exponential fits are a second opinion on each side: in
-// tests/data/curves/digitised_steep_start.csv (ordered Schreiber-Kutzbach soils,
-// digitised) the linear-model fit of 'soil 6' bends above that of 'soil 5' near slip
-// 0.02, beyond their noise at 4 points, where the one-exponential fits do not see it:
-// the set calibrates with the linear model. (With the paper's model the fits see the
-// same bend and the set is refused as crossing: the slips of a digitised steep start
-// are read with an error that the fits' residuals do not measure.)
+// tests/data/curves/digitised_steep_start.csv (corpus set 104: ordered Schreiber-Kutzbach
+// soils, digitised, true 'soil 5' above 'soil 6' by 0.002 at slip 0.02) the fit of
+// 'soil 6', which has no point between slips 0.011 and 0.053, overshoots there: 0.149
+// at slip 0.021 against a true 0.129, 0.025 above 'soil 5', beyond their noise (0.010)
+// at 4 points. Its one-exponential fit does not see it, nor, with the paper's model,
+// where both curves are compared by their linear-model fits, the linear model with one
+// exponential: the set calibrates with either model.
 TEST(CrossingRule, TheOneExponentialFitsAreASecondOpinionOnEachSide) {
   const calib::CurveSet set = calib::read_curves_csv(std::string(TRACTION_SOURCE_DIR) + "/tests/data/curves/digitised_steep_start.csv");
-  calib::CalibrationOptions o;
-  o.model = runtime::CurveModel::kTwoExponentialLinear;
-  const calib::CalibrationResult r = calib::calibrate(set, o);
-  EXPECT_TRUE(r.ok) << r.refusal;
+  for (runtime::CurveModel model : {runtime::CurveModel::kTwoExponential, runtime::CurveModel::kTwoExponentialLinear}) {
+    calib::CalibrationOptions o;
+    o.model = model;
+    const calib::CalibrationResult r = calib::calibrate(set, o);
+    EXPECT_TRUE(r.ok) << runtime::model_name(model) << ": " << r.refusal;
+  }
+}
+
+// A crossing below where the look-up starts is a crossing: in
+// tests/data/curves/crossing_at_steep_start.csv (corpus set 63, Schreiber-Kutzbach, 3
+// decimals, noise sd 0.0047) 'c2' lies 0.04-0.06 below 'c3' at slips 0.03-0.10 (true
+// curves: 0.05 at 0.05) and 0.19 above it at 0.5. The family's spread reaches the
+// look-up's threshold only at slip 0.119, above which 'c2' is below 'c3' at no point of
+// the data beyond the noise: refused, naming the pair, with either model.
+TEST(CrossingRule, ACrossingBelowWhereTheLookUpStartsIsRefused) {
+  const calib::CurveSet set = calib::read_curves_csv(std::string(TRACTION_SOURCE_DIR) + "/tests/data/curves/crossing_at_steep_start.csv");
+  for (runtime::CurveModel model : {runtime::CurveModel::kTwoExponential, runtime::CurveModel::kTwoExponentialLinear}) {
+    calib::CalibrationOptions o;
+    o.model = model;
+    const calib::CalibrationResult r = calib::calibrate(set, o);
+    ASSERT_FALSE(r.ok) << runtime::model_name(model);
+    EXPECT_THAT(r.refusal, HasSubstr("cross")) << r.refusal;
+    EXPECT_THAT(r.refused_curves, ::testing::Contains("c2")) << r.refusal;
+    const double below_at = *std::min_element(r.refused_at_slips.begin(), r.refused_at_slips.end());
+    EXPECT_LT(below_at, 0.119) << r.refusal;
+  }
 }
 
 // Schreiber-Kutzbach soils (a falling linear part), 2 decimals, noise sd 0.0035,

@@ -107,6 +107,10 @@ struct CurveResult {
   // model's fit where that lowers AICc by kNoPreferenceAicc (the curve falls again); a
   // misfit's residuals are no noise level, and its ends no evidence of a crossing.
   fit::CurveFitSummary shape;
+  // With the paper's model where `shape` is the linear model's fit: that model with one
+  // exponential, the crossing check's second opinion on such a curve (a five-parameter
+  // fit can overshoot in a gap of the data, at a steep start).
+  fit::CurveFitSummary shape_one_exponential;
   double kappa50 = 0.0;      // kappa'(s1; q) of the fitted curve
   // The mean of the fitted curve over the slips every curve has data at (up to s1): the
   // order of the curves, which it gives where their kappa'50 tie (a common plateau).

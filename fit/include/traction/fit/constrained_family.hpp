@@ -74,11 +74,21 @@ struct ConditionPoint {
   double value = 0.0;  // the condition's value minus its margin (< 0: violated)
 };
 
+// The grid on which a family is accepted (calib::check_family): 20 indices per unit of
+// k and 101 slips from where the family's own spread reaches the look-up's threshold
+// (below it the look-up refuses, so no order is needed there; that slip into
+// *threshold_slip when not null) to s1, gated at that threshold; from 0 when the spread
+// never reaches it.
+runtime::ConditionGrid<double> acceptance_grid(const runtime::Calibration<double>& cal,
+                                               double* threshold_slip = nullptr);
+
 // The conditions of `c` that `cal` fails: runtime::visit_family_conditions on a fine
 // grid (8 (n - 1) + 1 indices, 96 slips over [slip_from, s1], and the vertex of each
-// quadratic), with the margins scaled by `margin_scale` (1: as required; the exchange
-// loop accepts half the margin between its points); (4) at the worst slip of each
-// index. std::invalid_argument when `c` is not valid (FamilyConditions::IsValid).
+// quadratic) and (4) on the acceptance grid too (a fold between the fine grid's slips
+// would refuse the family after the fit), with the margins scaled by `margin_scale`
+// (1: as required; the exchange loop accepts half the margin between its points); (4)
+// at the worst slip of each index of each grid. std::invalid_argument when `c` is not
+// valid (FamilyConditions::IsValid).
 std::vector<ConditionPoint> failed_conditions(const runtime::Calibration<double>& cal, const FamilyConditions& c,
                                               double margin_scale = 1.0);
 
