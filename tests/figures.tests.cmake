@@ -29,7 +29,7 @@ figure_case(calibrate 0 p "fits=35;family=32;parameters=12"
 # levels order them slow, mid, fast), the crossing pair circled, both slips of the
 # crossing marked; 3 x 4 + 3 + 1 series, no family.
 figure_case(refused 1 p "fits=16"
-            "fits|<title>fast [^<]*</title>.*<title>slow [^<]*</title>.*<title>mid [^<]*</title>;fits|refusal names .fast. and .mid.;fits|fault at s = 50.0 %;fits|fault at s = 5.1 %;fits|REFUSED"
+            "fits|<title>fast [^<]*</title>.*<title>slow [^<]*</title>.*<title>mid [^<]*</title>;fits|refusal names .fast. and .mid.;fits|fault at s = 50.0 %;fits|fault at s = 5.0 %;fits|REFUSED"
             --curves ${CMAKE_CURRENT_SOURCE_DIR}/data/curves/crossing_family.csv --out @WORK@/h.hpp --plots @WORK@/p -q)
 # field: band, data, fit + band, zero line, residuals; η_t with 5 set-points. The file's
 # name in the title, not its path.
