@@ -124,21 +124,55 @@ bool attempt(const CurveSet& set, CalibrationResult& r, const CalibrationOptions
 
 namespace traction::calib {
 
-std::string check_family(const runtime::Calibration<double>& cal, const CalibrationOptions& o, FamilyCheck& ch) {
+namespace {
+
+// The acceptance grid: 20 indices per unit of k (481 for 25 curves) and 101 slips from
+// where the family's spread reaches the look-up's threshold (below it the look-up
+// refuses, so no order is needed there) to s1. It is run once per family, offline.
+constexpr int kIndexPerUnit = 20;
+constexpr int kSlips = 101;
+constexpr int kThresholdSamples = 1000;
+
+// Keeps the first condition a family breaks.
+void keep_first(std::string& failure, std::string why) {
+  if (failure.empty()) failure = std::move(why);
+}
+
+// Records one condition's value in `ch`; why it fails, empty when it holds (condition 1
+// on q_i is judged on the minima, in check_parameters).
+std::string record_condition(const runtime::ConditionValue<double>& c, FamilyCheck& ch) {
+  using C = runtime::FamilyCondition;
+  switch (c.condition) {
+    case C::kParam: ch.min_param[c.param] = std::min(ch.min_param[c.param], c.value); return {};
+    case C::kSpread:
+      if (c.holds()) return {};
+      return fmt::format("the family's best curve is not above its worst at s1 (spread {:.6g}): the family "
+                         "is not ordered", c.value);
+    case C::kSlopeTerm:
+      ch.min_slope_term = std::min(ch.min_slope_term, c.value);
+      if (c.holds()) return {};
+      return fmt::format("the family breaks Theorem 1, condition 2: both exponential terms vanish at k = {:.3f} "
+                         "(kappa' would not be strictly concave, and the optimum not unique)", c.k);
+    case C::kKappaAtS1:
+      ch.min_kappa50 = std::min(ch.min_kappa50, c.value);
+      if (c.holds()) return {};
+      return fmt::format("the family breaks Theorem 1, condition 3: kappa'(s1) = {:.6g} <= 0 at k = {:.3f}", c.value,
+                         c.k);
+    case C::kMonotone:
+      ch.min_dkappa_dk = std::min(ch.min_dkappa_dk, c.value);
+      if (c.holds()) return {};
+      return fmt::format("kappa'(s; q(k)) does not increase with k at s = {:.4f}, k = {:.3f} (d kappa'/dk = "
+                         "{:.3g}): the look-up from one operating point would be ambiguous", c.s, c.k, c.value);
+  }
+  return {};
+}
+
+// The conditions of a valid family (runtime::visit_family_conditions) on the acceptance
+// grid, their minima in `ch`; the first that fails after condition 1, in the visit's
+// order, in `first`. False when the family's n or s1 leave nothing to visit.
+bool visit_conditions(const runtime::Calibration<double>& cal, const runtime::Family<double>& family, FamilyCheck& ch,
+                      std::string& first) {
   const double n = static_cast<double>(cal.n);
-  ch = FamilyCheck{};
-  std::string failure;
-  auto fail = [&](std::string why) {
-    if (failure.empty()) failure = std::move(why);
-  };
-  // The conditions of a valid family (runtime::visit_family_conditions) on a grid finer
-  // than the runtime's: 20 indices per unit of k (481 for 25 curves) and 101 slips from
-  // where the family's spread reaches the look-up's threshold (below it the look-up
-  // refuses, so no order is needed there) to s1. It is run once per family, offline.
-  constexpr int kIndexPerUnit = 20;
-  constexpr int kSlips = 101;
-  constexpr int kThresholdSamples = 1000;
-  const auto family = runtime::Family<double>::make(cal);
   const auto spread = [&](double s) { return family.kappa_prime(n, s) - family.kappa_prime(1.0, s); };
   ch.monotone_from_slip = runtime::slip_where_spread_reaches(
       spread, cal.s1, runtime::kDefaultMinSpreadFraction * spread(cal.s1), kThresholdSamples);
@@ -146,7 +180,6 @@ std::string check_family(const runtime::Calibration<double>& cal, const Calibrat
   ch.min_slope_term = std::numeric_limits<double>::infinity();
   ch.min_kappa50 = std::numeric_limits<double>::infinity();
   ch.min_dkappa_dk = std::numeric_limits<double>::infinity();
-  std::string first;  // the first condition after condition 1 that fails, in the visit's order
   // A spread that never reaches its threshold is caught by the condition on spread(s1)
   // or on df/dk; the gated grid then starts at 0.
   const double from = ch.monotone_from_slip < cal.s1 ? ch.monotone_from_slip : 0.0;
@@ -155,43 +188,21 @@ std::string check_family(const runtime::Calibration<double>& cal, const Calibrat
   runtime::visit_family_conditions<runtime::kAllTerms>(
       cal, grid, runtime::NoMargins<double>{}, [&](const runtime::ConditionValue<double>& c) {
         visited = true;
-        using C = runtime::FamilyCondition;
-        std::string why;
-        switch (c.condition) {
-          case C::kParam: ch.min_param[c.param] = std::min(ch.min_param[c.param], c.value); return true;
-          case C::kSpread:
-            if (!c.holds())
-              why = fmt::format("the family's best curve is not above its worst at s1 (spread {:.6g}): the family "
-                                "is not ordered", c.value);
-            break;
-          case C::kSlopeTerm:
-            ch.min_slope_term = std::min(ch.min_slope_term, c.value);
-            if (!c.holds())
-              why = fmt::format("the family breaks Theorem 1, condition 2: both exponential terms vanish at k = {:.3f} "
-                                "(kappa' would not be strictly concave, and the optimum not unique)", c.k);
-            break;
-          case C::kKappaAtS1:
-            ch.min_kappa50 = std::min(ch.min_kappa50, c.value);
-            if (!c.holds())
-              why = fmt::format("the family breaks Theorem 1, condition 3: kappa'(s1) = {:.6g} <= 0 at k = {:.3f}",
-                                c.value, c.k);
-            break;
-          case C::kMonotone:
-            ch.min_dkappa_dk = std::min(ch.min_dkappa_dk, c.value);
-            if (!c.holds())
-              why = fmt::format("kappa'(s; q(k)) does not increase with k at s = {:.4f}, k = {:.3f} (d kappa'/dk = "
-                                "{:.3g}): the look-up from one operating point would be ambiguous", c.s, c.k, c.value);
-            break;
-        }
+        std::string why = record_condition(c, ch);
         if (first.empty()) first = std::move(why);
         return true;
       });
-  if (!visited) fail(fmt::format("the family has n = {} curves and s1 = {}: outside [2, {}] and (0, 1)", cal.n, cal.s1,
-                                 runtime::kMaxCurves));
+  return visited;
+}
+
+// Condition 1 (q >= 0) on each parameter's minimum, and the bounds a user set.
+void check_parameters(const runtime::Calibration<double>& cal, const CalibrationOptions& o, const FamilyCheck& ch,
+                      std::string& failure) {
+  const double n = static_cast<double>(cal.n);
   for (int i = 0; i < runtime::kParamCount; ++i) {
     if (!(ch.min_param[i] >= 0.0)) {
-      fail(fmt::format("the family breaks Theorem 1, condition 1 (q >= 0): {}(k) reaches {:.6g} on k in [1, {}]",
-                       runtime::kParamNames[i], ch.min_param[i], cal.n));
+      keep_first(failure, fmt::format("the family breaks Theorem 1, condition 1 (q >= 0): {}(k) reaches {:.6g} on k "
+                                      "in [1, {}]", runtime::kParamNames[i], ch.min_param[i], cal.n));
     }
     // Bounds a user set (--bounds) hold for the family's parameters too. The default
     // upper bounds only keep the curve fits off their valleys (curve_fit.hpp); the
@@ -203,22 +214,43 @@ std::string check_family(const runtime::Calibration<double>& cal, const Calibrat
     const double negated[runtime::kSubparamsPerParam] = {-cal.sub[i][0], -cal.sub[i][1], -cal.sub[i][2]};
     const double max_param = -runtime::quadratic_min(negated, 1.0, n);
     if (ch.min_param[i] < o.fit.lower[i] || max_param > o.fit.upper[i]) {
-      fail(fmt::format("{}(k) runs over [{:.6g}, {:.6g}] on k in [1, {}], beyond its bounds [{:.6g}, {:.6g}]",
-                       runtime::kParamNames[i], ch.min_param[i], max_param, cal.n, o.fit.lower[i], o.fit.upper[i]));
+      keep_first(failure, fmt::format("{}(k) runs over [{:.6g}, {:.6g}] on k in [1, {}], beyond its bounds [{:.6g}, "
+                                      "{:.6g}]", runtime::kParamNames[i], ch.min_param[i], max_param, cal.n,
+                                      o.fit.lower[i], o.fit.upper[i]));
     }
   }
-  if (!first.empty()) fail(first);
-  // The runtime checks the family again when it is made, on its own grid and in its
-  // own arithmetic; a header it would refuse is never written.
+}
+
+// The runtime checks the family again when it is made, on its own grid and in its own
+// arithmetic, in double and in float; a header it would refuse is never written.
+void check_runtime_accepts(const runtime::Calibration<double>& cal, const runtime::Family<double>& family,
+                           std::string& failure) {
   if (!family.ok()) {
-    fail(fmt::format("the runtime refuses this family: {} ({})", runtime::status_message(family.status()),
-                     runtime::status_name(family.status())));
+    keep_first(failure, fmt::format("the runtime refuses this family: {} ({})",
+                                    runtime::status_message(family.status()), runtime::status_name(family.status())));
   }
   const auto family_f = runtime::Family<float>::make(cal.cast<float>());
   if (!family_f.ok()) {
-    fail(fmt::format("the runtime refuses this family in float: {} ({})", runtime::status_message(family_f.status()),
-                     runtime::status_name(family_f.status())));
+    keep_first(failure,
+               fmt::format("the runtime refuses this family in float: {} ({})",
+                           runtime::status_message(family_f.status()), runtime::status_name(family_f.status())));
   }
+}
+
+}  // namespace
+
+std::string check_family(const runtime::Calibration<double>& cal, const CalibrationOptions& o, FamilyCheck& ch) {
+  ch = FamilyCheck{};
+  std::string failure;
+  std::string first;  // the first condition after condition 1 that fails, in the visit's order
+  const auto family = runtime::Family<double>::make(cal);
+  if (!visit_conditions(cal, family, ch, first)) {
+    keep_first(failure, fmt::format("the family has n = {} curves and s1 = {}: outside [2, {}] and (0, 1)", cal.n,
+                                    cal.s1, runtime::kMaxCurves));
+  }
+  check_parameters(cal, o, ch, failure);
+  if (!first.empty()) keep_first(failure, first);
+  check_runtime_accepts(cal, family, failure);
   return failure;
 }
 

@@ -314,73 +314,84 @@ class UnitCheck {
   long count_[kCases] = {};
 };
 
-// A log is read twice, never held: the first pass takes the time steps (8 bytes a row)
-// for the sample time and the check of even sampling, the second runs the estimator.
+// Pass 1 of a log: the time steps between its rows (8 bytes a row), the rows counted in
+// `d`.
 template <char Sep>
-FieldData read_log(const std::string& name, const csv::Dialect& dialect, const csv::Columns& columns,
-                   const rt::EstimatorConfig<double>& vehicle, const FieldDataOptions& opt) {
-  const std::uint64_t limit = opt.max_bytes;
-  FieldData d;
-  d.file = name;
-  d.format = "log";
-  d.ignored_columns = columns.ignored;
+std::vector<double> log_time_steps(const std::string& name, const csv::Dialect& dialect, const csv::Columns& columns,
+                                   const FieldDataOptions& opt, FieldData& d) {
   std::vector<double> steps;
-  {
-    LogReader<Sep> reader(name, limit, dialect, columns);
-    Sample s{}, previous{};
-    for (; reader.next(s, false); report(opt, ++d.rows, "log, pass 1 of 2 (time steps)")) {
-      if (d.rows > 0) steps.push_back(s.t - previous.t);
-      previous = s;
-    }
+  LogReader<Sep> reader(name, opt.max_bytes, dialect, columns);
+  Sample s{}, previous{};
+  for (; reader.next(s, false); report(opt, ++d.rows, "log, pass 1 of 2 (time steps)")) {
+    if (d.rows > 0) steps.push_back(s.t - previous.t);
+    previous = s;
   }
   if (steps.empty()) {
     throw io::InputError(name, 0, fmt::format("{} data row(s): a log needs at least two samples", d.rows));
   }
+  return steps;
+}
 
+// The sample time, the median step. The estimator's filters assume one sample time: a
+// log whose intervals (gaps aside) stray from the median is refused rather than
+// filtered at the wrong rate, naming the line of the first that strays.
+template <char Sep>
+void set_sample_time(const std::string& name, const csv::Dialect& dialect, const csv::Columns& columns,
+                     const FieldDataOptions& opt, const std::vector<double>& steps, FieldData& d) {
   std::vector<double> sorted = steps;
   std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());
   d.sample_time = sorted[sorted.size() / 2];
   std::vector<double>().swap(sorted);
-  // The estimator's filters assume one sample time: a log whose intervals (gaps aside)
-  // stray from the median is refused rather than filtered at the wrong rate.
   std::size_t uneven = 0, first_uneven = 0;
   for (std::size_t i = 0; i < steps.size(); ++i) {
     const bool gap = steps[i] > opt.gap_factor * d.sample_time;
     if (!gap && std::fabs(steps[i] - d.sample_time) > kSampleJitter * d.sample_time && uneven++ == 0) first_uneven = i;
   }
-  if (static_cast<double>(uneven) > kMaxUnevenShare * static_cast<double>(steps.size())) {
-    LogReader<Sep> reader(name, limit, dialect, columns);
-    Sample s{};
-    for (std::size_t row = 0; row <= first_uneven + 1 && reader.next(s, false); ++row) {
-    }
-    throw io::InputError(name, s.line,
-                     fmt::format("the log is sampled unevenly: {} of {} intervals differ from the median {:.6g} s "
-                                 "by more than {:g} % (here {:.6g} s); resample it to a fixed rate",
-                                 uneven, steps.size(), d.sample_time, 100.0 * kSampleJitter, steps[first_uneven]));
+  if (!(static_cast<double>(uneven) > kMaxUnevenShare * static_cast<double>(steps.size()))) return;
+  LogReader<Sep> reader(name, opt.max_bytes, dialect, columns);
+  Sample s{};
+  for (std::size_t row = 0; row <= first_uneven + 1 && reader.next(s, false); ++row) {
   }
+  throw io::InputError(name, s.line,
+                       fmt::format("the log is sampled unevenly: {} of {} intervals differ from the median {:.6g} s "
+                                   "by more than {:g} % (here {:.6g} s); resample it to a fixed rate",
+                                   uneven, steps.size(), d.sample_time, 100.0 * kSampleJitter, steps[first_uneven]));
+}
 
+// The vehicle's estimator at the log's sample time, or an error that says why there is
+// none (a time in milliseconds read as seconds named as such).
+rt::EstimatorConfig<double> estimator_config(const std::string& name, const csv::Dialect& dialect,
+                                             const csv::Columns& columns, const rt::EstimatorConfig<double>& vehicle,
+                                             double sample_time) {
   rt::EstimatorConfig<double> cfg = vehicle;
-  cfg.sample_time = d.sample_time;
-  rt::TractionEstimator<double> est(cfg);
-  if (!est.configured()) {
-    // Milliseconds read as seconds: a step of 1-100 "s" is 1-100 ms, a usual logger rate.
-    rt::EstimatorConfig<double> in_ms = cfg;
-    in_ms.sample_time = cfg.sample_time * 1e-3;
-    const bool ms = columns.documented(0) && d.sample_time >= 0.5 && rt::TractionEstimator<double>(in_ms).configured();
-    throw io::InputError(name, ms ? dialect.header_line : 0,
-                     ms ? fmt::format("the log's time step is {} s, too slow for the estimator's {} Hz filter: "
-                                      "the time looks like milliseconds; write the header 'time [ms]' or give "
-                                      "seconds",
-                                      d.sample_time, cfg.cutoff_hz)
-                        : fmt::format("the vehicle parameters with the log's sample time {} s give no "
-                                      "valid estimator (the cut-off {} Hz must be below the Nyquist "
-                                      "frequency, every parameter finite and positive)",
-                                      d.sample_time, cfg.cutoff_hz));
-  }
+  cfg.sample_time = sample_time;
+  if (rt::TractionEstimator<double>(cfg).configured()) return cfg;
+  // Milliseconds read as seconds: a step of 1-100 "s" is 1-100 ms, a usual logger rate.
+  rt::EstimatorConfig<double> in_ms = cfg;
+  in_ms.sample_time = cfg.sample_time * 1e-3;
+  const bool ms = columns.documented(0) && sample_time >= 0.5 && rt::TractionEstimator<double>(in_ms).configured();
+  throw io::InputError(name, ms ? dialect.header_line : 0,
+                       ms ? fmt::format("the log's time step is {} s, too slow for the estimator's {} Hz filter: "
+                                        "the time looks like milliseconds; write the header 'time [ms]' or give "
+                                        "seconds",
+                                        sample_time, cfg.cutoff_hz)
+                          : fmt::format("the vehicle parameters with the log's sample time {} s give no "
+                                        "valid estimator (the cut-off {} Hz must be below the Nyquist "
+                                        "frequency, every parameter finite and positive)",
+                                        sample_time, cfg.cutoff_hz));
+}
+
+// Pass 2 of a log: the estimator over its rows, which must be those of pass 1; the
+// points, gaps, skipped samples and mean rho_e in `d`, then the check of the units.
+template <char Sep>
+void estimate_points(const std::string& name, const csv::Dialect& dialect, const csv::Columns& columns,
+                     const rt::EstimatorConfig<double>& vehicle, const FieldDataOptions& opt,
+                     const std::vector<double>& steps, FieldData& d) {
+  rt::TractionEstimator<double> est(estimator_config(name, dialect, columns, vehicle, d.sample_time));
   UnitCheck units(vehicle);
   double last_point = -std::numeric_limits<double>::infinity();
   double rho_sum = 0.0;
-  LogReader<Sep> reader(name, limit, dialect, columns);
+  LogReader<Sep> reader(name, opt.max_bytes, dialect, columns);
   Sample s{}, previous{};
   std::size_t row = 0;
   for (; reader.next(s, true); previous = s, report(opt, static_cast<long>(++row), "log, pass 2 of 2 (estimator)")) {
@@ -417,6 +428,20 @@ FieldData read_log(const std::string& name, const csv::Dialect& dialect, const c
   if (row != steps.size() + 1) throw io::InputError(name, 0, "the file changed while it was read; read a finished log");
   units.check(name, dialect.header_line, columns);
   if (!d.slip.empty()) d.rho_e_mean = rho_sum / static_cast<double>(d.slip.size());
+}
+
+// A log is read twice, never held: the first pass takes the time steps for the sample
+// time and the check of even sampling, the second runs the estimator.
+template <char Sep>
+FieldData read_log(const std::string& name, const csv::Dialect& dialect, const csv::Columns& columns,
+                   const rt::EstimatorConfig<double>& vehicle, const FieldDataOptions& opt) {
+  FieldData d;
+  d.file = name;
+  d.format = "log";
+  d.ignored_columns = columns.ignored;
+  const std::vector<double> steps = log_time_steps<Sep>(name, dialect, columns, opt, d);
+  set_sample_time<Sep>(name, dialect, columns, opt, steps, d);
+  estimate_points<Sep>(name, dialect, columns, vehicle, opt, steps, d);
   return d;
 }
 

@@ -46,47 +46,124 @@ int free_parameters(const CalibrationOptions& o, runtime::CurveModel model) {
   return k;
 }
 
-}  // namespace
-
-void fit_stage1(const CurveSet& set, const CalibrationOptions& o, CalibrationResult& r) {
+// The fit order: by kappa' at the largest measured slip, so that each fit starts from
+// its nearest neighbour's parameters.
+std::vector<std::size_t> fit_order(const CurveSet& set) {
   std::vector<std::size_t> order(set.curves.size());
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
     return last_value(set.curves[a]) < last_value(set.curves[b]);
   });
-  // The options of the curve at position `pos` of the fit order, but the continuity start.
-  auto options_at = [&](std::size_t pos) {
-    const ReferenceCurve& c = set.curves[order[pos]];
-    fit::CurveFitOptions fo = o.fit;
-    fo.model = o.model;
-    fo.seed = o.fit.seed + static_cast<std::uint64_t>(pos);  // its own draws per curve, in fit order
-    if (const auto own = o.curve_start.find(c.label); own != o.curve_start.end())
-      for (int i = 0; i < fit::CurveFitOptions::kP; ++i) fo.user_start[i] = own->second[i] ? own->second[i] : fo.user_start[i];
-    return fo;
-  };
-  // The fits that need no neighbour's, all at once: one exponential, and with the paper's
-  // model the linear model's fit, the crossing check's shape where the curve falls again
-  // (a fit that cannot follow it has residuals that are no noise level, and ends that
-  // are no evidence).
-  const bool linear_shape = o.model == runtime::CurveModel::kTwoExponential;
-  std::vector<fit::CurveFitSummary> one_exponential(order.size()), linear(order.size());
+  return order;
+}
+
+// The options of the curve at position `pos` of the fit order, but the continuity start.
+fit::CurveFitOptions options_at(const CurveSet& set, const CalibrationOptions& o, const std::vector<std::size_t>& order,
+                                std::size_t pos) {
+  const ReferenceCurve& c = set.curves[order[pos]];
+  fit::CurveFitOptions fo = o.fit;
+  fo.model = o.model;
+  fo.seed = o.fit.seed + static_cast<std::uint64_t>(pos);  // its own draws per curve, in fit order
+  if (const auto own = o.curve_start.find(c.label); own != o.curve_start.end())
+    for (int i = 0; i < fit::CurveFitOptions::kP; ++i) fo.user_start[i] = own->second[i] ? own->second[i] : fo.user_start[i];
+  return fo;
+}
+
+// The fits that need no neighbour's, by fit position.
+struct IndependentFits {
+  std::vector<fit::CurveFitSummary> one_exponential;
+  std::vector<fit::CurveFitSummary> linear;  // empty fits unless the model is the paper's
+};
+
+// All at once: one exponential, and with the paper's model the linear model's fit, the
+// crossing check's shape where the curve falls again (a fit that cannot follow it has
+// residuals that are no noise level, and ends that are no evidence).
+IndependentFits independent_fits(const CurveSet& set, const CalibrationOptions& o,
+                                 const std::vector<std::size_t>& order, bool linear_shape) {
+  IndependentFits f{std::vector<fit::CurveFitSummary>(order.size()), std::vector<fit::CurveFitSummary>(order.size())};
   fit::run_indexed(o.fit.pool, order.size(), [&](std::size_t pos) {
     const ReferenceCurve& c = set.curves[order[pos]];
-    fit::CurveFitOptions one = options_at(pos);
+    fit::CurveFitOptions one = options_at(set, o, order, pos);
     one.fixed[runtime::kC1] = 0.0;
     one.fixed[runtime::kB1] = 0.0;
-    one_exponential[pos] = fit::fit_curve(c.slip, c.kappa_prime, c.weight, one);
+    f.one_exponential[pos] = fit::fit_curve(c.slip, c.kappa_prime, c.weight, one);
     if (linear_shape) {
-      fit::CurveFitOptions lin = options_at(pos);
+      fit::CurveFitOptions lin = options_at(set, o, order, pos);
       lin.model = runtime::CurveModel::kTwoExponentialLinear;
-      linear[pos] = fit::fit_curve(c.slip, c.kappa_prime, c.weight, lin);
+      f.linear[pos] = fit::fit_curve(c.slip, c.kappa_prime, c.weight, lin);
     }
   });
+  return f;
+}
+
+// The warnings about one curve's own fit: stopped at the iteration limit, poor, or
+// extrapolated to s1.
+void warn_about_fit(const ReferenceCurve& c, const CurveResult& cr, const CalibrationOptions& o, CalibrationResult& r) {
+  // Still improving at the iteration limit, after every start of the search: the
+  // parameters creep along a flat valley (a vanishing or straight-line term) where the
+  // curve no longer changes. The fit is kept; the family is fitted to the points.
+  if (cr.fit.termination == fit::Termination::kNoConvergence) {
+    r.warnings.push_back(fmt::format("curve '{}' (line {}): the fit stopped at the iteration limit ({}), "
+                                     "at NRMSE {:.4f} %; its parameters along a flat direction are uncertain",
+                                     c.label, c.first_line, cr.fit.message, 100.0 * cr.fit.nrmse));
+  }
+  if (cr.poor_fit) {
+    r.warnings.push_back(fmt::format(
+        "curve '{}' (line {}): the two-exponential model follows it only to NRMSE {:.2f} % "
+        "(a curve that falls again at high slip needs --model two_exponential_linear)",
+        c.label, c.first_line, 100.0 * cr.fit.nrmse));
+  }
+  if (c.slip.back() < o.s1) {
+    r.warnings.push_back(fmt::format("curve '{}' (line {}) ends at slip {}: its kappa'({}) is "
+                                     "extrapolated by the fitted model",
+                                     c.label, c.first_line, c.slip.back(), o.s1));
+  }
+}
+
+// What stage 2 and the crossing check take from the curve's fits: the second exponential
+// only where the data support it (otherwise its split from the first is arbitrary and
+// jumps from curve to curve), and the linear model's shape where it is clearly better.
+void choose_stage1_and_shape(const ReferenceCurve& c, const CalibrationOptions& o, fit::CurveFitSummary& linear,
+                             bool linear_shape, CurveResult& cr) {
+  cr.stage1 = cr.fit.params;
+  const bool user_fixed_second = o.fit.fixed[runtime::kC1] || o.fit.fixed[runtime::kB1];
+  const int k = free_parameters(o, o.model);
+  if (!user_fixed_second && cr.one_exponential.usable() && cr.fit.params.c1 > 0.0 && cr.fit.params.b1 > 0.0) {
+    if (curve_aicc(c, cr.one_exponential.params, k - 2) <= curve_aicc(c, cr.fit.params, k) + kNoPreferenceAicc) {
+      cr.stage1 = cr.one_exponential.params;
+      cr.second_term_dropped = true;
+    }
+  }
+  cr.shape = cr.fit;
+  if (linear_shape && linear.usable() &&
+      curve_aicc(c, linear.params, free_parameters(o, runtime::CurveModel::kTwoExponentialLinear)) + kNoPreferenceAicc <
+          curve_aicc(c, cr.fit.params, k))
+    cr.shape = std::move(linear);
+}
+
+// The level of each curve: its fit's mean over the slips where every curve has data
+// (the whole [0, s1] when they share none).
+void set_levels(const CurveSet& set, const CalibrationOptions& o, CalibrationResult& r) {
+  double s_lo = 0.0, s_hi = o.s1;
+  for (const ReferenceCurve& c : set.curves) s_lo = std::max(s_lo, c.slip.front()), s_hi = std::min(s_hi, c.slip.back());
+  if (!(s_hi > s_lo)) s_lo = 0.0, s_hi = o.s1;
+  for (CurveResult& c : r.curves) {
+    double sum = 0.0;
+    for (int g = 0; g <= kGrid; ++g) sum += runtime::kappa_prime(c.fit.params, s_lo + (s_hi - s_lo) * g / kGrid);
+    c.level = sum / (kGrid + 1);
+  }
+}
+
+}  // namespace
+
+void fit_stage1(const CurveSet& set, const CalibrationOptions& o, CalibrationResult& r) {
+  const std::vector<std::size_t> order = fit_order(set);
+  const bool linear_shape = o.model == runtime::CurveModel::kTwoExponential;
+  IndependentFits independent = independent_fits(set, o, order, linear_shape);
   std::optional<fit::Params> previous;
-  int done = 0;
-  for (std::size_t idx : order) {
-    const ReferenceCurve& c = set.curves[idx];
-    fit::CurveFitOptions fo = options_at(static_cast<std::size_t>(done));
+  for (std::size_t pos = 0; pos < order.size(); ++pos) {
+    const ReferenceCurve& c = set.curves[order[pos]];
+    fit::CurveFitOptions fo = options_at(set, o, order, pos);
     fo.start = previous;
     CurveResult cr;
     cr.label = c.label;
@@ -96,64 +173,20 @@ void fit_stage1(const CurveSet& set, const CalibrationOptions& o, CalibrationRes
       throw Refusal(fmt::format("{}:{}: the fit of curve '{}' failed ({}: {})", set.file, c.first_line, c.label,
                                 fit::to_string(cr.fit.termination), cr.fit.message));
     }
-    // Still improving at the iteration limit, after every start of the search: the
-    // parameters creep along a flat valley (a vanishing or straight-line term) where the
-    // curve no longer changes. The fit is kept; the family is fitted to the points.
-    if (cr.fit.termination == fit::Termination::kNoConvergence) {
-      r.warnings.push_back(fmt::format("curve '{}' (line {}): the fit stopped at the iteration limit ({}), "
-                                       "at NRMSE {:.4f} %; its parameters along a flat direction are uncertain",
-                                       c.label, c.first_line, cr.fit.message, 100.0 * cr.fit.nrmse));
-    }
     cr.kappa50 = runtime::kappa_prime(cr.fit.params, o.s1);
     cr.poor_fit = cr.fit.nrmse > o.poor_fit_nrmse;
-    if (cr.poor_fit) {
-      r.warnings.push_back(fmt::format(
-          "curve '{}' (line {}): the two-exponential model follows it only to NRMSE {:.2f} % "
-          "(a curve that falls again at high slip needs --model two_exponential_linear)",
-          c.label, c.first_line, 100.0 * cr.fit.nrmse));
-    }
-    if (c.slip.back() < o.s1) {
-      r.warnings.push_back(fmt::format("curve '{}' (line {}) ends at slip {}: its kappa'({}) is "
-                                       "extrapolated by the fitted model",
-                                       c.label, c.first_line, c.slip.back(), o.s1));
-    }
-    cr.one_exponential = std::move(one_exponential[static_cast<std::size_t>(done)]);
-    // The second exponential only where the data support it; otherwise its split from
-    // the first is arbitrary and jumps from curve to curve.
-    cr.stage1 = cr.fit.params;
-    const bool user_fixed_second = o.fit.fixed[runtime::kC1] || o.fit.fixed[runtime::kB1];
-    const int k = free_parameters(o, o.model);
-    if (!user_fixed_second && cr.one_exponential.usable() && cr.fit.params.c1 > 0.0 && cr.fit.params.b1 > 0.0) {
-      if (curve_aicc(c, cr.one_exponential.params, k - 2) <= curve_aicc(c, cr.fit.params, k) + kNoPreferenceAicc) {
-        cr.stage1 = cr.one_exponential.params;
-        cr.second_term_dropped = true;
-      }
-    }
-    cr.shape = cr.fit;
-    fit::CurveFitSummary& l = linear[static_cast<std::size_t>(done)];
-    if (linear_shape && l.usable() &&
-        curve_aicc(c, l.params, free_parameters(o, runtime::CurveModel::kTwoExponentialLinear)) + kNoPreferenceAicc <
-            curve_aicc(c, cr.fit.params, k))
-      cr.shape = std::move(l);
+    warn_about_fit(c, cr, o, r);
+    cr.one_exponential = std::move(independent.one_exponential[pos]);
+    choose_stage1_and_shape(c, o, independent.linear[pos], linear_shape, cr);
     previous = cr.fit.params;
-    ++done;
     if (o.progress) {
       o.progress(fmt::format("stage 1 [{}/{}] {:<12} NRMSE {:.3f} %  kappa'50 {:.4f}  ({} LM iterations{})",
-                             done, set.curves.size(), c.label, 100.0 * cr.fit.nrmse, cr.kappa50,
+                             pos + 1, set.curves.size(), c.label, 100.0 * cr.fit.nrmse, cr.kappa50,
                              cr.fit.iterations, cr.second_term_dropped ? "; one exponential for stage 2" : ""));
     }
     r.curves.push_back(std::move(cr));
   }
-  // The level of each curve: its fit's mean over the slips where every curve has data
-  // (the whole [0, s1] when they share none).
-  double s_lo = 0.0, s_hi = o.s1;
-  for (const ReferenceCurve& c : set.curves) s_lo = std::max(s_lo, c.slip.front()), s_hi = std::min(s_hi, c.slip.back());
-  if (!(s_hi > s_lo)) s_lo = 0.0, s_hi = o.s1;
-  for (CurveResult& c : r.curves) {
-    double sum = 0.0;
-    for (int g = 0; g <= kGrid; ++g) sum += runtime::kappa_prime(c.fit.params, s_lo + (s_hi - s_lo) * g / kGrid);
-    c.level = sum / (kGrid + 1);
-  }
+  set_levels(set, o, r);
   std::stable_sort(r.curves.begin(), r.curves.end(),
                    [](const CurveResult& a, const CurveResult& b) { return a.level < b.level; });
 }
