@@ -63,7 +63,7 @@ calib::CurveSet curves_file(const std::vector<TrueCurve>& truth, int decimals, d
   std::string csv = "curve,slip,kappa_prime\n";
   for (const TrueCurve& t : truth) {
     std::vector<double> grid;
-    for (long g = std::lround(t.s_lo / step); g <= std::lround(t.s_hi / step); ++g) grid.push_back(g * step);
+    for (long g = std::lround(t.s_lo / step); g <= std::lround(t.s_hi / step); ++g) grid.push_back(static_cast<double>(g) * step);
     std::shuffle(grid.begin(), grid.end(), rng);
     grid.resize(static_cast<std::size_t>(t.points));
     std::sort(grid.begin(), grid.end());

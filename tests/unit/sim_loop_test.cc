@@ -379,8 +379,9 @@ TEST(SimLoop, RhoESlopeLineRestartsAtASoilChangeTheSupervisorDoesNotSee) {
         const traction::sim::PhaseResult& ph = run.phases[static_cast<std::size_t>(i)];
         EXPECT_LT(std::fabs(ph.settled.setpoint - ph.true_optimum), 0.0095) << ph.soil << " " << ph.settled.setpoint;
         if (method == traction::sim::EstimatorMethod::kButterworth &&
-            mode == traction::runtime::Identification::kSinglePoint)
+            mode == traction::runtime::Identification::kSinglePoint) {
           EXPECT_NEAR(ph.settled.setpoint, measured[i - 1], 1e-3) << ph.soil;
+        }
       }
     }
   }
