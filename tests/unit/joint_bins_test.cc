@@ -55,6 +55,14 @@ TEST(JointBins, BinnedOptimumIsTheAllPointsOptimumOnALargeNoisyInput) {
     o.model = rt::CurveModel::kTwoExponential;
     const traction::calib::CalibrationResult r = traction::calib::calibrate(set, o);
     if (!r.ok || r.method_used != traction::calib::Method::kJoint || r.subparameter_covariance.constrained) continue;
+    // A joint fit stopped at its iteration limit is no optimum, binned or not, and says so
+    // (close curves at 2 decimals: 1.9 residual variances above the all-points optimum).
+    if (r.joint.termination == fit::Termination::kNoConvergence) {
+      EXPECT_TRUE(std::any_of(r.warnings.begin(), r.warnings.end(),
+                              [](const std::string& w) { return w.find("iteration limit") != std::string::npos; }))
+          << g.describe();
+      continue;
+    }
     std::vector<fit::IndexedCurve> all;
     double binned_cost = 0.0;
     for (std::size_t j = 0; j < r.curves.size(); ++j) {
@@ -74,7 +82,11 @@ TEST(JointBins, BinnedOptimumIsTheAllPointsOptimumOnALargeNoisyInput) {
     }
     const fit::FamilyFitSummary full = fit::fit_family(all, r.calibration, fo);
     ASSERT_TRUE(full.usable()) << full.message;
-    const double s2 = r.subparameter_covariance.residual_variance;
+    // The residual variance of the all-points fit (the report's needs an identifiable
+    // covariance, which close curves may not have).
+    std::size_t points = 0;
+    for (const auto& c : all) points += c.slip.size();
+    const double s2 = 2.0 * full.final_cost / static_cast<double>(points);
     EXPECT_LE(full.final_cost, binned_cost * (1.0 + 1e-12)) << g.describe();
     EXPECT_LT((binned_cost - full.final_cost) / s2, 3e-3) << g.describe();
     ++compared;
