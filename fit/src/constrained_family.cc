@@ -265,24 +265,24 @@ bool same_point(const ConditionPoint& a, const ConditionPoint& b) {
   return a.kind == b.kind && a.param == b.param && std::fabs(a.k - b.k) < 1e-9 && std::fabs(a.s - b.s) < 1e-12;
 }
 
-// SLSQP from x under the points' conditions, then the exchange: points that fail on
-// the fine grid are added and the problem solved again from where it stopped.
-ConstrainedFitSummary solve_with_conditions(const Layout& L, const FamilyConditions& c, const Objective& objective,
-                                            const Cal& start) {
-  ConstrainedFitSummary out;
-  std::vector<double> x;
-  L.to_x(start, x);
-  const unsigned n = static_cast<unsigned>(L.size());
-  std::vector<double> gn(n, 0.0);
-  out.initial_cost = objective(x.data(), nullptr, gn.data());
-  std::vector<ConditionPoint> points = start_points(c);
-  Solve s{&L, &c, &objective, &points, std::vector<double>(n), std::vector<double>(n), 0};
+// D of Solve from the Gauss-Newton diagonal gn at the start, floored at 1e-12 of its
+// largest entry so that a variable the objective hardly sees is not scaled to nothing.
+std::vector<double> scaling_of(const std::vector<double>& gn) {
+  std::vector<double> D(gn.size());
   const double gn_max = *std::max_element(gn.begin(), gn.end());
-  for (unsigned j = 0; j < n; ++j) {
+  for (std::size_t j = 0; j < gn.size(); ++j) {
     const double d = std::sqrt(std::max(gn[j], 1e-12 * gn_max));
-    s.D[j] = std::isfinite(d) && d > 0.0 ? d : 1.0;
+    D[j] = std::isfinite(d) && d > 0.0 ? d : 1.0;
   }
-  std::vector<double> lo(n), hi(n);
+  return D;
+}
+
+// SLSQP's box in x: each row's node values between its margin and its upper bound (in
+// units of its scale), each free index in [1, n].
+void variable_bounds(const Layout& L, const FamilyConditions& c, std::vector<double>& lo, std::vector<double>& hi) {
+  const auto n = static_cast<std::size_t>(L.size());
+  lo.assign(n, 0.0);
+  hi.assign(n, 0.0);
   for (std::size_t a = 0; a < L.rows.size(); ++a) {
     const int i = L.rows[a];
     for (int r = 0; r < kS; ++r) {
@@ -294,6 +294,59 @@ ConstrainedFitSummary solve_with_conditions(const Layout& L, const FamilyConditi
     lo[static_cast<std::size_t>(L.row_vars()) + e] = 1.0;
     hi[static_cast<std::size_t>(L.row_vars()) + e] = static_cast<double>(c.n);
   }
+}
+
+// One SLSQP run from y under the points' conditions and the order constraints; y is left
+// at the last iterate. Returns how it stopped.
+std::string run_slsqp(Solve& s, const std::vector<double>& lo, const std::vector<double>& hi, std::size_t orders,
+                      std::vector<double>& y) {
+  nlopt::opt opt(nlopt::LD_SLSQP, static_cast<unsigned>(y.size()));
+  opt.set_lower_bounds(lo);
+  opt.set_upper_bounds(hi);
+  opt.set_min_objective(nlopt_objective, &s);
+  opt.add_inequality_mconstraint(nlopt_constraints, &s, std::vector<double>(s.points->size() + orders, 1e-9));
+  opt.set_ftol_rel(1e-12);
+  opt.set_xtol_rel(1e-10);
+  opt.set_maxeval(kMaxEvaluations);
+  double f = 0.0;
+  try {
+    const nlopt::result r = opt.optimize(y, f);
+    return fmt::format("SLSQP stopped with NLopt code {} after {} evaluations", static_cast<int>(r),
+                       opt.get_numevals());
+  } catch (const std::runtime_error& e) {
+    // NLopt's run-time stops (roundoff-limited, generic SLSQP failure) leave x at the
+    // last iterate, which the conditions below judge; a bad argument or a failed
+    // allocation is a fault and propagates.
+    return fmt::format("SLSQP stopped: {} after {} evaluations", e.what(), opt.get_numevals());
+  }
+}
+
+// Adds the failed points not already among points; returns how many were new.
+std::size_t add_new_points(const std::vector<ConditionPoint>& failed, std::vector<ConditionPoint>& points) {
+  std::size_t added = 0;
+  for (const ConditionPoint& p : failed) {
+    if (std::none_of(points.begin(), points.end(), [&](const ConditionPoint& q) { return same_point(p, q); })) {
+      points.push_back(p);
+      ++added;
+    }
+  }
+  return added;
+}
+
+// SLSQP from x under the points' conditions, then the exchange: points that fail on
+// the fine grid are added and the problem solved again from where it stopped.
+ConstrainedFitSummary solve_with_conditions(const Layout& L, const FamilyConditions& c, const Objective& objective,
+                                            const Cal& start) {
+  ConstrainedFitSummary out;
+  std::vector<double> x;
+  L.to_x(start, x);
+  const unsigned n = static_cast<unsigned>(L.size());
+  std::vector<double> gn(n, 0.0);
+  out.initial_cost = objective(x.data(), nullptr, gn.data());
+  std::vector<ConditionPoint> points = start_points(c);
+  Solve s{&L, &c, &objective, &points, scaling_of(gn), std::vector<double>(n), 0};
+  std::vector<double> lo, hi;
+  variable_bounds(L, c, lo, hi);
   for (unsigned j = 0; j < n; ++j) {
     x[j] = std::clamp(x[j], lo[j], hi[j]) * s.D[j];  // from here on, x holds y = D x
     lo[j] *= s.D[j];
@@ -303,25 +356,7 @@ ConstrainedFitSummary solve_with_conditions(const Layout& L, const FamilyConditi
   std::string solver_message;
   for (int round = 1; round <= kMaxRounds; ++round) {
     out.rounds = round;
-    nlopt::opt opt(nlopt::LD_SLSQP, n);
-    opt.set_lower_bounds(lo);
-    opt.set_upper_bounds(hi);
-    opt.set_min_objective(nlopt_objective, &s);
-    opt.add_inequality_mconstraint(nlopt_constraints, &s, std::vector<double>(points.size() + orders, 1e-9));
-    opt.set_ftol_rel(1e-12);
-    opt.set_xtol_rel(1e-10);
-    opt.set_maxeval(kMaxEvaluations);
-    double f = 0.0;
-    try {
-      const nlopt::result r = opt.optimize(x, f);
-      solver_message = fmt::format("SLSQP stopped with NLopt code {} after {} evaluations", static_cast<int>(r),
-                                   opt.get_numevals());
-    } catch (const std::runtime_error& e) {
-      // NLopt's run-time stops (roundoff-limited, generic SLSQP failure) leave x at the
-      // last iterate, which the conditions below judge; a bad argument or a failed
-      // allocation is a fault and propagates.
-      solver_message = fmt::format("SLSQP stopped: {} after {} evaluations", e.what(), opt.get_numevals());
-    }
+    solver_message = run_slsqp(s, lo, hi, orders, x);
     const Cal cal = L.calibration(s.x_of(x.data()));
     std::vector<ConditionPoint> failed = failed_conditions(cal, c, 0.5);
     out.constraint_points = static_cast<int>(points.size());
@@ -329,14 +364,7 @@ ConstrainedFitSummary solve_with_conditions(const Layout& L, const FamilyConditi
       out.feasible = true;
       break;
     }
-    std::size_t added = 0;
-    for (const ConditionPoint& p : failed) {
-      if (std::none_of(points.begin(), points.end(), [&](const ConditionPoint& q) { return same_point(p, q); })) {
-        points.push_back(p);
-        ++added;
-      }
-    }
-    if (added == 0 || round == kMaxRounds) {
+    if (add_new_points(failed, points) == 0 || round == kMaxRounds) {
       const auto worst = std::min_element(failed.begin(), failed.end(),
                                           [](const ConditionPoint& a, const ConditionPoint& b) { return a.value < b.value; });
       solver_message += fmt::format("; {} condition point(s) still fail, worst {:.3g} at k = {:.3f}, s = {:.4f}",
@@ -365,6 +393,104 @@ std::array<double, kP> scales_of(const Cal& cal, const FamilyConditions& c) {
   }
   return sigma;
 }
+
+// The conditions of conditions_near_margin, collected into out.
+struct NearMargin {
+  const Cal& cal;
+  const FamilyConditions& c;
+  std::array<double, kP> sigma;
+  std::vector<LinearCondition> out;
+
+  void add(const ConditionPoint& p, double value, const Grad& g, const std::string& name) {
+    LinearCondition l;
+    std::copy(g.begin(), g.end(), l.d_sub.begin());
+    l.slack = value;
+    l.name = name;
+    l.k = p.k;
+    l.s = p.s;
+    out.push_back(std::move(l));
+  }
+
+  // Near: within one tolerance of the margin, the tolerance being the margin itself for
+  // (2)-(4) and 1 % of the parameter's scale for (1) (condition_scale / kScalePerMargin).
+  bool near(const ConditionPoint& p, double value) const {
+    return value <= condition_scale(c, p, sigma) / kScalePerMargin;
+  }
+
+  void add_params() {
+    const double n = static_cast<double>(c.n);
+    Grad g;
+    for (int i = 0; i < kP; ++i) {
+      if (c.fixed_row[i]) continue;
+      // (1) at the ends and the vertex, where a quadratic has its minimum over [1, n], and
+      // SLSQP's upper bounds of the node values.
+      std::vector<double> at = {1.0, n};
+      if (cal.sub[i][2] > 0.0) {
+        const double v = -cal.sub[i][1] / (2.0 * cal.sub[i][2]);
+        if (v > 1.0 && v < n) at.push_back(v);
+      }
+      for (double k : at) {
+        const ConditionPoint p{ConditionPoint::kParam, i, k, 0.0, 0.0};
+        const double v = condition(cal, c, p, 1.0, &g);
+        if (near(p, v)) add(p, v, g, fmt::format("{} >= margin", runtime::kParamNames[i]));
+      }
+      for (double k : {1.0, 0.5 * (1.0 + n), n}) {
+        const ConditionPoint p{ConditionPoint::kParam, i, k, 0.0, 0.0};
+        const double v = c.max_param[i] - cal.params_at(k)[i];
+        if (near(p, v)) {
+          g.fill(0.0);
+          const double pw[kS] = {1.0, k, k * k};
+          for (int r = 0; r < kS; ++r) g[i * kS + r] = -pw[r];
+          add(p, v, g, fmt::format("{} <= upper bound", runtime::kParamNames[i]));
+        }
+      }
+    }
+  }
+
+  // A grid point is a local minimum when no neighbour is lower (ties go to the first).
+  static bool minimum(const std::vector<double>& v, int cols, int a, int b) {
+    const int rows = static_cast<int>(v.size()) / cols;
+    for (int da = -1; da <= 1; ++da)
+      for (int db = -1; db <= 1; ++db) {
+        const int x = a + da, y = b + db;
+        if ((da == 0 && db == 0) || x < 0 || x >= rows || y < 0 || y >= cols) continue;
+        const double w = v[static_cast<std::size_t>(x * cols + y)], u = v[static_cast<std::size_t>(a * cols + b)];
+        if (w < u || (w == u && (da < 0 || (da == 0 && db < 0)))) return false;
+      }
+    return true;
+  }
+
+  // (2)-(4) at the local minima of each over the fine grid of failed_conditions: where a
+  // condition over a continuum of points touches its margin.
+  void add_grid_minima() {
+    const double n = static_cast<double>(c.n);
+    const int indices = kCheckIndexPerUnit * (c.n - 1) + 1;
+    auto k_at = [&](int a) { return 1.0 + (n - 1.0) * a / (indices - 1); };
+    const struct {
+      ConditionPoint::Kind kind;
+      int slips;
+      const char* name;
+    } grids[] = {{ConditionPoint::kSlopeTerm, 1, "c0 b0 + c1 b1 >= margin"},
+                 {ConditionPoint::kKappa50, 1, "kappa'(s1) >= margin"},
+                 {ConditionPoint::kMonotone, kCheckSlips, "d kappa'/dk >= margin"}};
+    Grad g;
+    for (const auto& grid : grids) {
+      auto point = [&](int a, int b) {
+        return ConditionPoint{grid.kind, 0, k_at(a), grid.slips > 1 ? slip_at(c, b, grid.slips) : 0.0, 0.0};
+      };
+      std::vector<double> v;
+      for (int a = 0; a < indices; ++a)
+        for (int b = 0; b < grid.slips; ++b) v.push_back(condition(cal, c, point(a, b), 1.0, nullptr));
+      for (int a = 0; a < indices; ++a)
+        for (int b = 0; b < grid.slips; ++b) {
+          const ConditionPoint p = point(a, b);
+          const double value = v[static_cast<std::size_t>(a * grid.slips + b)];
+          if (!near(p, value) || !minimum(v, grid.slips, a, b)) continue;
+          add(p, condition(cal, c, p, 1.0, &g), g, grid.name);
+        }
+    }
+  }
+};
 
 }  // namespace
 
@@ -463,89 +589,11 @@ std::vector<ConditionPoint> failed_conditions(const Cal& cal, const FamilyCondit
 }
 
 std::vector<LinearCondition> conditions_near_margin(const Cal& cal, const FamilyConditions& c) {
-  std::vector<LinearCondition> out;
-  if (std::string why; !c.IsValid(&why)) return out;
-  const std::array<double, kP> sigma = scales_of(cal, c);
-  const double n = static_cast<double>(c.n);
-  auto add = [&](const ConditionPoint& p, double value, const Grad& g, const std::string& name) {
-    LinearCondition l;
-    std::copy(g.begin(), g.end(), l.d_sub.begin());
-    l.slack = value;
-    l.name = name;
-    l.k = p.k;
-    l.s = p.s;
-    out.push_back(std::move(l));
-  };
-  // Near: within one tolerance of the margin, the tolerance being the margin itself for
-  // (2)-(4) and 1 % of the parameter's scale for (1) (condition_scale / kScalePerMargin).
-  auto near = [&](const ConditionPoint& p, double value) {
-    return value <= condition_scale(c, p, sigma) / kScalePerMargin;
-  };
-  Grad g;
-  for (int i = 0; i < kP; ++i) {
-    if (c.fixed_row[i]) continue;
-    // (1) at the ends and the vertex, where a quadratic has its minimum over [1, n], and
-    // SLSQP's upper bounds of the node values.
-    std::vector<double> at = {1.0, n};
-    if (cal.sub[i][2] > 0.0) {
-      const double v = -cal.sub[i][1] / (2.0 * cal.sub[i][2]);
-      if (v > 1.0 && v < n) at.push_back(v);
-    }
-    for (double k : at) {
-      const ConditionPoint p{ConditionPoint::kParam, i, k, 0.0, 0.0};
-      const double v = condition(cal, c, p, 1.0, &g);
-      if (near(p, v)) add(p, v, g, fmt::format("{} >= margin", runtime::kParamNames[i]));
-    }
-    for (double k : {1.0, 0.5 * (1.0 + n), n}) {
-      const ConditionPoint p{ConditionPoint::kParam, i, k, 0.0, 0.0};
-      const double v = c.max_param[i] - cal.params_at(k)[i];
-      if (near(p, v)) {
-        g.fill(0.0);
-        const double pw[kS] = {1.0, k, k * k};
-        for (int r = 0; r < kS; ++r) g[i * kS + r] = -pw[r];
-        add(p, v, g, fmt::format("{} <= upper bound", runtime::kParamNames[i]));
-      }
-    }
-  }
-  // (2)-(4) at the local minima of each over the fine grid of failed_conditions: where a
-  // condition over a continuum of points touches its margin.
-  const int indices = kCheckIndexPerUnit * (c.n - 1) + 1;
-  auto k_at = [&](int a) { return 1.0 + (n - 1.0) * a / (indices - 1); };
-  // A grid point is a local minimum when no neighbour is lower (ties go to the first).
-  auto minimum = [](const std::vector<double>& v, int cols, int a, int b) {
-    const int rows = static_cast<int>(v.size()) / cols;
-    for (int da = -1; da <= 1; ++da)
-      for (int db = -1; db <= 1; ++db) {
-        const int x = a + da, y = b + db;
-        if ((da == 0 && db == 0) || x < 0 || x >= rows || y < 0 || y >= cols) continue;
-        const double w = v[static_cast<std::size_t>(x * cols + y)], u = v[static_cast<std::size_t>(a * cols + b)];
-        if (w < u || (w == u && (da < 0 || (da == 0 && db < 0)))) return false;
-      }
-    return true;
-  };
-  const struct {
-    ConditionPoint::Kind kind;
-    int slips;
-    const char* name;
-  } grids[] = {{ConditionPoint::kSlopeTerm, 1, "c0 b0 + c1 b1 >= margin"},
-               {ConditionPoint::kKappa50, 1, "kappa'(s1) >= margin"},
-               {ConditionPoint::kMonotone, kCheckSlips, "d kappa'/dk >= margin"}};
-  for (const auto& grid : grids) {
-    auto point = [&](int a, int b) {
-      return ConditionPoint{grid.kind, 0, k_at(a), grid.slips > 1 ? slip_at(c, b, grid.slips) : 0.0, 0.0};
-    };
-    std::vector<double> v;
-    for (int a = 0; a < indices; ++a)
-      for (int b = 0; b < grid.slips; ++b) v.push_back(condition(cal, c, point(a, b), 1.0, nullptr));
-    for (int a = 0; a < indices; ++a)
-      for (int b = 0; b < grid.slips; ++b) {
-        const ConditionPoint p = point(a, b);
-        const double value = v[static_cast<std::size_t>(a * grid.slips + b)];
-        if (!near(p, value) || !minimum(v, grid.slips, a, b)) continue;
-        add(p, condition(cal, c, p, 1.0, &g), g, grid.name);
-      }
-  }
-  return out;
+  if (std::string why; !c.IsValid(&why)) return {};
+  NearMargin near{cal, c, scales_of(cal, c), {}};
+  near.add_params();
+  near.add_grid_minima();
+  return std::move(near.out);
 }
 
 ConstrainedFitSummary fit_parameters_in_k(const std::vector<double>& ks, const std::vector<Params>& targets,
