@@ -143,7 +143,7 @@ struct Fields {
 
 struct Checker {
   int failures = 0;
-  void fail(const char* fmt, ...) __attribute__((format(printf, 2, 3)));
+  TRACTION_PRINTF(2, 3) void fail(const char* fmt, ...);
 };
 void Checker::fail(const char* fmt, ...) {
   std::va_list args;

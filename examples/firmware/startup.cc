@@ -6,6 +6,8 @@
 #include <cstddef>
 #include <cstdint>
 
+#include <traction/runtime/attributes.hpp>
+
 [[noreturn]] void app_main();
 
 extern "C" {
@@ -25,8 +27,8 @@ extern std::uint32_t _sidata, _sdata, _edata, _sbss, _ebss, _estack;
 // are unrolled for speed, 470 B of code; the copies here are a few hundred bytes at
 // boot and a result or two per look-up. Loop distribution is off in them, or gcc would
 // turn their loops back into calls of themselves.
-using Word [[gnu::may_alias]] = std::uint32_t;
-[[gnu::optimize("no-tree-loop-distribute-patterns")]] void* memcpy(void* dst, const void* src, std::size_t n) {
+using Word TRACTION_MAY_ALIAS = std::uint32_t;
+TRACTION_NO_LOOP_CALLS void* memcpy(void* dst, const void* src, std::size_t n) {
   if (((reinterpret_cast<std::uintptr_t>(dst) | reinterpret_cast<std::uintptr_t>(src) | n) & 3u) == 0u) {
     for (std::size_t i = 0; i < n / 4u; ++i) static_cast<Word*>(dst)[i] = static_cast<const Word*>(src)[i];
   } else {
@@ -34,7 +36,7 @@ using Word [[gnu::may_alias]] = std::uint32_t;
   }
   return dst;
 }
-[[gnu::optimize("no-tree-loop-distribute-patterns")]] void* memset(void* dst, int value, std::size_t n) {
+TRACTION_NO_LOOP_CALLS void* memset(void* dst, int value, std::size_t n) {
   const auto byte = static_cast<unsigned char>(value);
   if (((reinterpret_cast<std::uintptr_t>(dst) | n) & 3u) == 0u) {
     const Word word = byte * 0x01010101u;
@@ -51,7 +53,7 @@ using Word [[gnu::may_alias]] = std::uint32_t;
 }
 
 using Handler = void (*)();
-__attribute__((section(".isr_vector"), used)) const Handler g_vectors[16] = {
+TRACTION_KEPT_IN(".isr_vector") const Handler g_vectors[16] = {
     reinterpret_cast<Handler>(&_estack),  // initial stack pointer
     Reset_Handler,   Default_Handler,  // NMI
     Default_Handler,                   // HardFault
