@@ -40,6 +40,7 @@
 #include <type_traits>
 #include <vector>
 
+#include <traction/runtime/attributes.hpp>
 #include <traction/runtime/traction.hpp>
 
 #include "scenario.hpp"
