@@ -57,7 +57,7 @@ BENCHMARK(CalibStage1FitOneCurve)->DenseRange(0, 6)->Unit(benchmark::kMicrosecon
 void CalibStages2And3(benchmark::State& state) {
   const auto r = traction::calib::calibrate(traction::calib::read_curves_csv(kSoils));
   std::vector<double> k50, ks;
-  for (const auto& c : r.curves) k50.push_back(c.kappa50);
+  for (const auto& c : r.curves) k50.push_back(c.kappa_at_s1);
   for (int k = 1; k <= 25; ++k) ks.push_back(k);
   for (auto _ : state) {
     for (int i = 0; i < 5; ++i) {

@@ -28,15 +28,15 @@
 
 namespace traction::generated {
 
-inline constexpr int kSchemaVersion = 2;
+inline constexpr int kSchemaVersion = 3;
 inline constexpr char kInputSha256[] = "359ddf1d6c5a3bedb18ba6dc701e2e0914695185c5701c4eb310e54fd6b49ea9";
 inline constexpr char kModel[] = "two_exponential";
 inline constexpr char kMethod[] = "joint";
 inline constexpr int kCurveCount = 25;
 inline constexpr double kSlipMax = 0.5;
 // kappa'(kSlipMax) of the curves k = 1 and k = kCurveCount: the range of soils covered.
-inline constexpr double kKappa50First = 0.3498541810260332;
-inline constexpr double kKappa50Last = 0.8330930525809165;
+inline constexpr double kKappaAtS1First = 0.3498541810260332;
+inline constexpr double kKappaAtS1Last = 0.8330930525809165;
 // The subparameters b_ij, rows a0, c0, b0, c1, b1, d.
 inline constexpr double kSubparameters[6][3] = {
     {0.34993322956668804, 0.001679208167539491, 0.0007329572630112728},  // a0

@@ -43,7 +43,7 @@ bad_curves(kappa_percent "kappa_percent.csv:3: kappa_prime .* it looks like perc
 bad_curves(two_curves "two_curves.csv: 2 curve\\(s\\) found; the quadratic regressions need at least 3")
 bad_curves(too_few_points "too_few_points.csv:22: curve 'c' has 4 points")
 bad_curves(repeated_slip "repeated_slip.csv:12: curve 'a' repeats slip 0.1 \\(first at line 4\\)")
-refused_curves(same_kappa50 "same_kappa50.csv: curves 'a' \\(line 2\\) and 'b' \\(line 12\\) hold the same curve")
+refused_curves(same_kappa_at_s1 "same_kappa_at_s1.csv: curves 'a' \\(line 2\\) and 'b' \\(line 12\\) hold the same curve")
 bad_curves(label_quote "label_quote.csv:2: a quote opens a cell that is not closed on this line")
 bad_curves(label_comment "label_comment.csv:2: curve label has a comment delimiter")
 bad_curves(label_newline "label_newline.csv:2: a quote opens a cell that is not closed")

@@ -17,7 +17,7 @@ function(bad_header name from to)
   endif()
   file(WRITE ${bad_headers}/${name} "${text}")
 endfunction()
-bad_header(schema3.hpp "kSchemaVersion = 2;" "kSchemaVersion = 3;")
+bad_header(schema4.hpp "kSchemaVersion = 3;" "kSchemaVersion = 4;")
 bad_header(unknown_declaration.hpp "inline constexpr double kSlipMax = 0.5;"
            "inline constexpr double kSlipMax = 0.5;\ninline constexpr double kSlipMin = 0.0;")
 bad_header(model_mismatch.hpp "{0.0, 0.0, 0.0},  // d" "{0.0, 0.0, 0.001},  // d")
@@ -26,9 +26,9 @@ function(bad_calibration name regex)
   cli_case(calibration.bad.${name} 1 "^calibrate: error: ${regex}"
            setpoint ${setpoint_point} --calibration ${ARGN})
 endfunction()
-bad_calibration(schema3.hpp "[^\n]*schema3\\.hpp:[0-9]+: the header is of schema version 3; this tool reads version 2"
-                ${bad_headers}/schema3.hpp)
-bad_calibration(unknown_declaration.hpp "[^\n]*unknown_declaration\\.hpp:[0-9]+: not a line of a generated traction_params\\.hpp \\(schema 2\\): expected '// kappa'"
+bad_calibration(schema4.hpp "[^\n]*schema4\\.hpp:[0-9]+: the header is of schema version 4; this tool reads version 3"
+                ${bad_headers}/schema4.hpp)
+bad_calibration(unknown_declaration.hpp "[^\n]*unknown_declaration\\.hpp:[0-9]+: not a line of a generated traction_params\\.hpp \\(schema 3\\): expected '// kappa'"
                 ${bad_headers}/unknown_declaration.hpp)
 bad_calibration(model_mismatch.hpp "[^\n]*model_mismatch\\.hpp: the model two_exponential has no linear term"
                 ${bad_headers}/model_mismatch.hpp)

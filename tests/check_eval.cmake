@@ -1,5 +1,5 @@
 # `calibrate eval` against the figures a report stores: the family's kappa'(s1) at k = 1
-# and k = n (kappa50_range) and each stored curve's kappa'(s1) (curves[].kappa50), which
+# and k = n (kappa_at_s1_range) and each stored curve's kappa'(s1) (curves[].kappa_at_s1), which
 # the calibration computed with the same model function, so the printed numbers must be
 # the same shortest round-trip texts. -DEXE=calibrate -DREPORT=report.json
 cmake_minimum_required(VERSION 3.25)
@@ -28,16 +28,16 @@ function(eval_at expected)
     message(FATAL_ERROR "calibrate eval ${ARGN} at s = ${slip}, column ${column}: ${value}, the report says ${expected}\n${out}")
   endif()
 endfunction()
-string(JSON first GET "${report}" kappa50_range 0)
-string(JSON last GET "${report}" kappa50_range 1)
+string(JSON first GET "${report}" kappa_at_s1_range 0)
+string(JSON last GET "${report}" kappa_at_s1_range 1)
 eval_at("${first}" --k 1)
 eval_at("${last}" --k ${n})
 string(JSON curves LENGTH "${report}" curves)
 math(EXPR last_curve "${curves} - 1")
 foreach(c RANGE ${last_curve})
   string(JSON label GET "${report}" curves ${c} label)
-  string(JSON kappa50 GET "${report}" curves ${c} kappa50)
-  eval_at("${kappa50}" --curve "${label}")
+  string(JSON kappa_at_s1 GET "${report}" curves ${c} kappa_at_s1)
+  eval_at("${kappa_at_s1}" --curve "${label}")
   # Bands: std_error, ci95_lo, ci95_hi, pi95_lo, pi95_hi at the band's 11th slip.
   string(JSON slip GET "${report}" curves ${c} band95 slip 10)
   string(JSON se GET "${report}" curves ${c} band95 std_error 10)

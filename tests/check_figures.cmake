@@ -88,7 +88,7 @@ if(EXISTS ${FIGURES}/fits.png)
     check_png(${png})
   endforeach()
   check_csv(fits.csv "curve,slip,kappa_prime,fitted,residual,ci95_lo,ci95_hi,pi95_lo,pi95_hi" 350)
-  check_csv(family.csv "k,kappa50,a0,c0,b0,c1,b1,d" 25)
+  check_csv(family.csv "k,kappa_at_s1,a0,c0,b0,c1,b1,d" 25)
   # fits: each fit in the legend with its NRMSE, one palette colour per curve (points,
   # line, residuals, confidence and prediction bands), model and method in the title,
   # slip in percent, residuals as points.

@@ -147,8 +147,8 @@ refused_calibration_writes_diagnostics_never_the_header)
   # Only the diagnostics group of the transaction is committed: the report says why, the
   # existing header is left as it was.
   echo keep >h.hpp
-  run refused --curves "$src/tests/data/curves/same_kappa50.csv" --out h.hpp --report r.json --plots p
-  stderr_has "same_kappa50.csv: curves 'a' \\(line 2\\) and 'b' \\(line 12\\)"
+  run refused --curves "$src/tests/data/curves/same_kappa_at_s1.csv" --out h.hpp --report r.json --plots p
+  stderr_has "same_kappa_at_s1.csv: curves 'a' \\(line 2\\) and 'b' \\(line 12\\)"
   [[ $(cat h.hpp) == keep ]] || fail "the header was replaced by a refused run"
   grep -q '"ok": false' r.json || fail "the report of the refused run does not say ok: false"
   png p/fits.png

@@ -367,7 +367,7 @@ struct HeaderReader {
       if (integer(v) != kP) fail(fmt::format("kSubparameters must have {} rows", kP));
     } else if (name == "s1") {
       out.calibration.s1 = number(v);
-    } else if (name == "kappa50_first" || name == "kappa50_last") {
+    } else if (name == "kappa_at_s1_first" || name == "kappa_at_s1_last") {
       (void)number(v);
     } else if (name == "sha256") {
       if (v.size() != 64 || !all_of_chars(v, "0123456789abcdef")) fail("kInputSha256 is not a SHA-256 in hex");

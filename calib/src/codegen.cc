@@ -105,8 +105,8 @@ inline constexpr char kMethod[] = "{method}";
 inline constexpr int kCurveCount = {n};
 inline constexpr double kSlipMax = {s1};
 // kappa'(kSlipMax) of the curves k = 1 and k = kCurveCount: the range of soils covered.
-inline constexpr double kKappa50First = {kappa50_first};
-inline constexpr double kKappa50Last = {kappa50_last};
+inline constexpr double kKappaAtS1First = {kappa_at_s1_first};
+inline constexpr double kKappaAtS1Last = {kappa_at_s1_last};
 // The subparameters b_ij, rows a0, c0, b0, c1, b1, d.
 inline constexpr double kSubparameters[{rows}][3] = {{
 {subparameter_rows}}};
@@ -137,8 +137,8 @@ static inline const traction_table* traction_generated_table(void) {{
       .curve_count = {n},
       .slip_max = (float){s1},
       // kappa'(slip_max) of the curves k = 1 and k = curve_count: the range of soils covered.
-      .kappa50_first = (float){kappa50_first},
-      .kappa50_last = (float){kappa50_last},
+      .kappa_at_s1_first = (float){kappa_at_s1_first},
+      .kappa_at_s1_last = (float){kappa_at_s1_last},
       // The subparameters b_ij, rows a0, c0, b0, c1, b1, d.
       .subparameters = {{
 {subparameter_rows}      }}}};
@@ -148,8 +148,8 @@ static inline const traction_table* traction_generated_table(void) {{
 #endif  // TRACTION_GENERATED_TRACTION_PARAMS_H
 )";
 constexpr const char kCurveLine[] =
-    "//   {label:<16} kappa'50 {kappa50:.6f}  NRMSE {nrmse:.4f} %  family {family:.4f} % at k = {k}\n";
-constexpr const char kRegressionLine[] = "//   {name:<3} {on_kappa50} / {on_k}\n";
+    "//   {label:<16} kappa'50 {kappa_at_s1:.6f}  NRMSE {nrmse:.4f} %  family {family:.4f} % at k = {k}\n";
+constexpr const char kRegressionLine[] = "//   {name:<3} {on_kappa_at_s1} / {on_k}\n";
 constexpr const char kCppSubparameterRow[] = "    {{{b0}, {b1}, {b2}}},  // {name}\n";
 constexpr const char kCSubparameterRow[] = "          {{(float){b0}, (float){b1}, (float){b2}}},  // {name}\n";
 
@@ -163,12 +163,12 @@ std::string generate_header(const CalibrationResult& r, HeaderFormat format) {
   std::string curve_lines, regression_lines, subparameter_rows;
   for (const CurveResult& curve : r.curves) {
     curve_lines += fmt::format(kCurveLine, fmt::arg("label", comment_safe(curve.label)),
-                               fmt::arg("kappa50", curve.kappa50), fmt::arg("nrmse", 100.0 * curve.fit.nrmse),
+                               fmt::arg("kappa_at_s1", curve.kappa_at_s1), fmt::arg("nrmse", 100.0 * curve.fit.nrmse),
                                fmt::arg("family", 100.0 * curve.family_nrmse), fmt::arg("k", curve.family_index));
   }
   for (int i = 0; i < runtime::kParamCount; ++i) {
     regression_lines += fmt::format(kRegressionLine, fmt::arg("name", runtime::kParamNames[i]),
-                                    fmt::arg("on_kappa50", percent(r.stage2[i])),
+                                    fmt::arg("on_kappa_at_s1", percent(r.stage2[i])),
                                     fmt::arg("on_k", percent(r.stage3[i])));
     subparameter_rows += fmt::format(c ? kCSubparameterRow : kCppSubparameterRow,
                                      fmt::arg("b0", cpp_double_literal(cal.sub[i][0])),
@@ -190,8 +190,8 @@ std::string generate_header(const CalibrationResult& r, HeaderFormat format) {
                                 fmt::arg("model", runtime::model_name(r.options.model)),
                                 fmt::arg("method", to_string(r.method_used)), fmt::arg("n", cal.n),
                                 fmt::arg("s1", cpp_double_literal(cal.s1)),
-                                fmt::arg("kappa50_first", cpp_double_literal(r.kappa50_first)),
-                                fmt::arg("kappa50_last", cpp_double_literal(r.kappa50_last)),
+                                fmt::arg("kappa_at_s1_first", cpp_double_literal(r.kappa_at_s1_first)),
+                                fmt::arg("kappa_at_s1_last", cpp_double_literal(r.kappa_at_s1_last)),
                                 fmt::arg("rows", runtime::kParamCount),
                                 fmt::arg("subparameter_rows", subparameter_rows));
 }

@@ -58,10 +58,10 @@ std::string where(const CurveResult& c) { return fmt::format("'{}' (line {})", c
 // Theorem 1 needs every curve to end above zero.
 void check_ends_above_zero(const CurveSet& set, const CalibrationOptions& o, const CalibrationResult& r) {
   for (const CurveResult& c : r.curves) {
-    if (!(c.kappa50 > 0.0)) {
+    if (!(c.kappa_at_s1 > 0.0)) {
       throw Refusal(fmt::format("{}: curve {} has kappa'({}) = {:.6g} <= 0: Theorem 1 needs every curve to "
                                 "end above zero; check the sign convention (kappa' = kappa + rho_e) or drop it",
-                                set.file, where(c), o.s1, c.kappa50),
+                                set.file, where(c), o.s1, c.kappa_at_s1),
                     {c.label}, {o.s1});
     }
   }
@@ -71,10 +71,10 @@ void check_ends_above_zero(const CurveSet& set, const CalibrationOptions& o, con
 // everywhere have kappa'50 within that of each other, so only such pairs are compared.
 void check_copies(const CurveSet& set, const CalibrationOptions& o, const CalibrationResult& r) {
   double top = 0.0;
-  for (const CurveResult& c : r.curves) top = std::max(top, c.kappa50);
+  for (const CurveResult& c : r.curves) top = std::max(top, c.kappa_at_s1);
   for (std::size_t a = 0; a < r.curves.size(); ++a) {
     for (std::size_t b = a + 1; b < r.curves.size(); ++b) {
-      if (std::fabs(r.curves[b].kappa50 - r.curves[a].kappa50) > kSameCurveFraction * top) continue;
+      if (std::fabs(r.curves[b].kappa_at_s1 - r.curves[a].kappa_at_s1) > kSameCurveFraction * top) continue;
       const ReferenceCurve& da = set.curve(r.curves[a].label);
       const ReferenceCurve& db = set.curve(r.curves[b].label);
       const double s_lo = std::max(da.slip.front(), db.slip.front());

@@ -41,7 +41,7 @@ fit::FamilyConditions conditions_for(const CalibrationResult& r, const Calibrati
     return kConditionMargin * std::max(spread(s), 1e-3 * full) / (n - 1.0);
   };
   c.min_slope_term = std::numeric_limits<double>::infinity();
-  c.min_kappa50 = std::numeric_limits<double>::infinity();
+  c.min_kappa_at_s1 = std::numeric_limits<double>::infinity();
   for (int i = 0; i < runtime::kParamCount; ++i) {
     double scale = 0.0, v = 0.0;
     for (const CurveResult& cr : r.curves) scale = std::max(scale, std::fabs(cr.fit.params[i]));
@@ -52,7 +52,7 @@ fit::FamilyConditions conditions_for(const CalibrationResult& r, const Calibrati
   for (const CurveResult& cr : r.curves) {
     const fit::Params& q = cr.fit.params;
     c.min_slope_term = std::min(c.min_slope_term, kConditionMargin * runtime::slope_term(q));
-    c.min_kappa50 = std::min(c.min_kappa50, kConditionMargin * cr.kappa50);
+    c.min_kappa_at_s1 = std::min(c.min_kappa_at_s1, kConditionMargin * cr.kappa_at_s1);
   }
   return c;
 }
@@ -147,7 +147,7 @@ std::string record_condition(const runtime::ConditionValue<double>& c, FamilyChe
       return fmt::format("the family breaks Theorem 1, condition 2: both exponential terms vanish at k = {:.3f} "
                          "(kappa' would not be strictly concave, and the optimum not unique)", c.k);
     case C::kKappaAtS1:
-      ch.min_kappa50 = std::min(ch.min_kappa50, c.value);
+      ch.min_kappa_at_s1 = std::min(ch.min_kappa_at_s1, c.value);
       if (c.holds()) return {};
       return fmt::format("the family breaks Theorem 1, condition 3: kappa'(s1) = {:.6g} <= 0 at k = {:.3f}", c.value,
                          c.k);
@@ -170,7 +170,7 @@ bool visit_conditions(const runtime::Calibration<double>& cal, FamilyCheck& ch, 
   const runtime::ConditionGrid<double> grid = fit::acceptance_grid(cal, &ch.monotone_from_slip);
   for (double& m : ch.min_param) m = std::numeric_limits<double>::infinity();
   ch.min_slope_term = std::numeric_limits<double>::infinity();
-  ch.min_kappa50 = std::numeric_limits<double>::infinity();
+  ch.min_kappa_at_s1 = std::numeric_limits<double>::infinity();
   ch.min_dkappa_dk = std::numeric_limits<double>::infinity();
   bool visited = false;
   runtime::visit_family_conditions<runtime::kAllTerms>(

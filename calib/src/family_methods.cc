@@ -194,8 +194,8 @@ void finish_family(const CurveSet& set, CalibrationResult& r, const CandidateFam
   r.check = f.check;
   r.has_family = true;
   const double n = static_cast<double>(r.calibration.n);
-  r.kappa50_first = runtime::kappa_prime(r.calibration.params_at(1.0), r.options.s1);
-  r.kappa50_last = runtime::kappa_prime(r.calibration.params_at(n), r.options.s1);
+  r.kappa_at_s1_first = runtime::kappa_prime(r.calibration.params_at(1.0), r.options.s1);
+  r.kappa_at_s1_last = runtime::kappa_prime(r.calibration.params_at(n), r.options.s1);
   for (std::size_t j = 0; j < r.curves.size(); ++j) {
     CurveResult& c = r.curves[j];
     c.family_index = f.index[j];

@@ -31,7 +31,7 @@ void regress(CalibrationResult& r, const CalibrationOptions& o) {
     const double kk50 = k50[static_cast<std::size_t>(j)] + t * (k50[static_cast<std::size_t>(j + 1)] - k50[static_cast<std::size_t>(j)]);
     fit::Params q{};
     for (int i = 0; i < runtime::kParamCount; ++i) q[i] = r.stage2[i].eval(kk50);
-    r.family_kappa50.push_back(kk50);
+    r.family_kappa_at_s1.push_back(kk50);
     r.family_params.push_back(q);
     ks.push_back(static_cast<double>(k));
   }

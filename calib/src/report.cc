@@ -18,7 +18,7 @@ namespace {
 constexpr int kP = runtime::kParamCount;
 // docs/method.md section 4: the paper's regression NRMSE, percent, a0 c0 b0 c1 b1.
 // The paper's model has no d, hence no published figure for it.
-constexpr double kPublishedKappa50[5] = {0.04, 0.12, 0.94, 1.5, 0.07};
+constexpr double kPublishedKappaAtS1[5] = {0.04, 0.12, 0.94, 1.5, 0.07};
 constexpr double kPublishedIndex[5] = {0.07, 0.15, 1.14, 0.05, 0.18};
 
 nlohmann::json params_json(const fit::Params& q) {
@@ -213,7 +213,7 @@ nlohmann::json fit_controls_json(const fit::CurveFitOptions& f) {
 nlohmann::json curve_json(const CurveResult& c, double s1) {
   nlohmann::json e;
   e["label"] = c.label;
-  e["kappa50"] = c.kappa50;
+  e["kappa_at_s1"] = c.kappa_at_s1;
   e["level"] = c.level;
   e["params"] = params_json(c.fit.params);
   e["nrmse"] = c.fit.nrmse;
@@ -246,11 +246,11 @@ nlohmann::json curve_json(const CurveResult& c, double s1) {
 // The keys of a run that has a family, added to `j`: the regressions' NRMSE, the
 // subparameters and their covariance, the family check, the joint fit, the paper's figures.
 void add_family_json(const CalibrationResult& r, nlohmann::json& j) {
-  j["regression_on_kappa50_nrmse"] = nrmse_json(r.stage2);
-  j["stage2_abscissa"] = r.stage2_on_level ? "level" : "kappa50";
+  j["regression_on_kappa_at_s1_nrmse"] = nrmse_json(r.stage2);
+  j["stage2_abscissa"] = r.stage2_on_level ? "level" : "kappa_at_s1";
   j["regression_on_k_nrmse"] = nrmse_json(r.stage3);
   j["nrmse_notes"] =
-      "regression_on_kappa50_nrmse: stage 2, each parameter's quadratic in kappa'50 (paper eq. 21); "
+      "regression_on_kappa_at_s1_nrmse: stage 2, each parameter's quadratic in kappa'50 (paper eq. 21); "
       "regression_on_k_nrmse: stage 3, its quadratic in the curve index k (eq. 24). null: the parameter is constant over the family (at its bound on "
       "every curve), so a range-normalised NRMSE is undefined.";
   j["n_curves"] = r.calibration.n;
@@ -260,11 +260,11 @@ void add_family_json(const CalibrationResult& r, nlohmann::json& j) {
   }
   j["subparameters"] = sub;
   j["subparameter_covariance"] = subparameter_covariance_json(r);
-  j["kappa50_range"] = {r.kappa50_first, r.kappa50_last};
+  j["kappa_at_s1_range"] = {r.kappa_at_s1_first, r.kappa_at_s1_last};
   nlohmann::json fc;
   for (int i = 0; i < kP; ++i) fc["min_param"][runtime::kParamNames[i]] = r.check.min_param[i];
   fc["min_exponential_slope_term"] = r.check.min_slope_term;
-  fc["min_kappa50"] = r.check.min_kappa50;
+  fc["min_kappa_at_s1"] = r.check.min_kappa_at_s1;
   fc["min_dkappa_dk"] = r.check.min_dkappa_dk;
   fc["monotone_from_slip"] = r.check.monotone_from_slip;
   j["family_check"] = fc;
@@ -277,7 +277,7 @@ void add_family_json(const CalibrationResult& r, nlohmann::json& j) {
   }
   nlohmann::json pub;
   for (int i = 0; i < 5; ++i) {
-    pub["regression_on_kappa50_nrmse"][runtime::kParamNames[i]] = kPublishedKappa50[i] / 100.0;
+    pub["regression_on_kappa_at_s1_nrmse"][runtime::kParamNames[i]] = kPublishedKappaAtS1[i] / 100.0;
     pub["regression_on_k_nrmse"][runtime::kParamNames[i]] = kPublishedIndex[i] / 100.0;
   }
   pub["curve_nrmse_below"] = 0.001;
@@ -323,7 +323,7 @@ std::string calibration_summary(const CalibrationResult& r) {
   for (const CurveResult& c : r.curves) {
     const auto& q = c.fit.params;
     s += fmt::format("  {:<16} {:8.5f}  {:8.4f}  {:14.4f}   {:8.5f}  {:8.5f}  {:8.4f}  {:8.5f}  {:8.4f}  {:8.5f}{}\n",
-                     c.label, c.kappa50, 100.0 * c.fit.nrmse, 100.0 * c.family_nrmse, q.a0, q.c0, q.b0,
+                     c.label, c.kappa_at_s1, 100.0 * c.fit.nrmse, 100.0 * c.family_nrmse, q.a0, q.c0, q.b0,
                      q.c1, q.b1, q.d, c.poor_fit ? "  (poor fit)" : "");
   }
   // lmfit's fit_report in brief: value +/- standard error (relative), bounds marked.
@@ -342,7 +342,7 @@ std::string calibration_summary(const CalibrationResult& r) {
   for (int i = 0; i < kP; ++i) {
     const bool published = i < 5;
     s += fmt::format("  {:<3}                      {} ({})       {} ({})\n", runtime::kParamNames[i], pct(r.stage2[i]),
-                     published ? fmt::format("{:5.2f}", kPublishedKappa50[i]) : std::string("    -"),
+                     published ? fmt::format("{:5.2f}", kPublishedKappaAtS1[i]) : std::string("    -"),
                      pct(r.stage3[i]), published ? fmt::format("{:5.2f}", kPublishedIndex[i]) : std::string("    -"));
   }
   if (r.method_used == Method::kJoint) {
@@ -377,7 +377,7 @@ std::string calibration_summary(const CalibrationResult& r) {
   for (const MethodAttempt& a : r.attempts)
     s += fmt::format("  {:<8} {:<58} {:.6g}\n", a.valid ? "valid" : "refused", a.method, a.cost);
   s += fmt::format("model {}, method {}; family: {} curves, kappa'50 from {:.5f} (k = 1) to {:.5f} (k = {})\n", runtime::model_name(r.options.model), to_string(r.method_used), r.calibration.n,
-                   r.kappa50_first, r.kappa50_last, r.calibration.n);
+                   r.kappa_at_s1_first, r.kappa_at_s1_last, r.calibration.n);
   s += fmt::format("Theorem 1 holds on k in [1, {}]; kappa' rises with k for s >= {:.3f} (min d kappa'/dk {:.3g})\n",
                    r.calibration.n, r.check.monotone_from_slip, r.check.min_dkappa_dk);
   for (const std::string& w : r.warnings) s += "warning: " + w + "\n";
@@ -575,7 +575,7 @@ io::Figure family_figure(const CalibrationResult& r, const CurveSet& set, const 
 // family.csv: kappa'(s1) and the parameters of each family member k = 1 ... n.
 std::string family_csv(const CalibrationResult& r) {
   std::string csv = io::provenance_comment(r.options.provenance) +
-                    "# kappa50 = kappa'(s1); slips and kappa' as fractions\nk,kappa50";
+                    "# kappa_at_s1 = kappa'(s1); slips and kappa' as fractions\nk,kappa_at_s1";
   for (int i = 0; i < kP; ++i) csv += std::string(",") + runtime::kParamNames[i];
   csv += "\n";
   for (int k = 1; k <= r.calibration.n; ++k) {
@@ -589,8 +589,8 @@ std::string family_csv(const CalibrationResult& r) {
 
 // The kappa'(50 %) axis the parameter panels share: round ticks, at most 5 on a panel a
 // third of the image wide, readable however narrow the range is.
-std::string kappa50_axis(const CalibrationResult& r, const std::vector<double>& k50) {
-  const double lo = std::min(k50.front(), r.kappa50_first), hi = std::max(k50.back(), r.kappa50_last);
+std::string kappa_at_s1_axis(const CalibrationResult& r, const std::vector<double>& k50) {
+  const double lo = std::min(k50.front(), r.kappa_at_s1_first), hi = std::max(k50.back(), r.kappa_at_s1_last);
   const double pad = 0.04 * std::max(hi - lo, 1e-6);
   return fmt::format("set xrange [{}:{}]\n", lo - pad, hi + pad) + io::ticks("x", lo - pad, hi + pad, 5);
 }
@@ -599,7 +599,7 @@ std::string kappa50_axis(const CalibrationResult& r, const std::vector<double>& 
 // quadratic and the family's q_i(k); a parameter constant on every curve said in words.
 io::Figure parameter_panel(const CalibrationResult& r, int i, const std::vector<double>& k50, const std::string& k50_axis) {
   const std::string name = symbol(runtime::kParamNames[i]);
-  io::Figure f{fmt::format("{} against κ′(50 %)", name), io::axis::kKappa50, name};
+  io::Figure f{fmt::format("{} against κ′(50 %)", name), io::axis::kKappaAtS1, name};
   std::vector<double> qi;
   for (const CurveResult& c : r.curves) qi.push_back(c.fit.params[i]);
   f.extra = (i == 0 ? "set key at screen 0.5,0.995 center top\n" : "set key off\n") + k50_axis;
@@ -637,8 +637,8 @@ io::Figure parameter_panel(const CalibrationResult& r, int i, const std::vector<
 // parameters: a 2 x 3 grid, one panel per parameter; the legend once, above.
 std::vector<io::Figure> parameter_panels(const CalibrationResult& r) {
   std::vector<double> k50;
-  for (const CurveResult& c : r.curves) k50.push_back(c.kappa50);
-  const std::string axis = kappa50_axis(r, k50);
+  for (const CurveResult& c : r.curves) k50.push_back(c.kappa_at_s1);
+  const std::string axis = kappa_at_s1_axis(r, k50);
   std::vector<io::Figure> panels;
   for (int i = 0; i < kP; ++i) panels.push_back(parameter_panel(r, i, k50, axis));
   return panels;

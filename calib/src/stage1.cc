@@ -17,7 +17,7 @@ namespace {
 
 // kappa'50 values closer than this fraction of their size are one value to the
 // regressions on kappa'50.
-constexpr double kSameKappa50Fraction = 1e-6;
+constexpr double kSameKappaAtS1Fraction = 1e-6;
 
 // kappa' at the largest measured slip: orders the curves before they are fitted.
 double last_value(const ReferenceCurve& c) { return c.kappa_prime.back(); }
@@ -180,7 +180,7 @@ void fit_stage1(const CurveSet& set, const CalibrationOptions& o, CalibrationRes
       throw Refusal(fmt::format("{}:{}: the fit of curve '{}' failed ({}: {})", set.file, c.first_line, c.label,
                                 fit::to_string(cr.fit.termination), cr.fit.message));
     }
-    cr.kappa50 = runtime::kappa_prime(cr.fit.params, o.s1);
+    cr.kappa_at_s1 = runtime::kappa_prime(cr.fit.params, o.s1);
     cr.poor_fit = cr.fit.nrmse > o.poor_fit_nrmse;
     warn_about_fit(c, cr, o, r);
     cr.one_exponential = std::move(independent.one_exponential[pos]);
@@ -188,7 +188,7 @@ void fit_stage1(const CurveSet& set, const CalibrationOptions& o, CalibrationRes
     previous = cr.fit.params;
     if (o.progress) {
       o.progress(fmt::format("stage 1 [{}/{}] {:<12} NRMSE {:.3f} %  kappa'50 {:.4f}  ({} LM iterations{})",
-                             pos + 1, set.curves.size(), c.label, 100.0 * cr.fit.nrmse, cr.kappa50,
+                             pos + 1, set.curves.size(), c.label, 100.0 * cr.fit.nrmse, cr.kappa_at_s1,
                              cr.fit.iterations, cr.second_term_dropped ? "; one exponential for stage 2" : ""));
     }
     r.curves.push_back(std::move(cr));
@@ -208,15 +208,15 @@ void choose_stage2_x(const CalibrationOptions& o, CalibrationResult& r) {
   for (std::size_t j = 1; j < r.curves.size() && !r.stage2_on_level; ++j) {
     const CurveResult& a = r.curves[j - 1];
     const CurveResult& b = r.curves[j];
-    if (b.kappa50 - a.kappa50 <= kSameKappa50Fraction * std::max(std::fabs(a.kappa50), std::fabs(b.kappa50))) {
+    if (b.kappa_at_s1 - a.kappa_at_s1 <= kSameKappaAtS1Fraction * std::max(std::fabs(a.kappa_at_s1), std::fabs(b.kappa_at_s1))) {
       r.stage2_on_level = true;
       r.stage2_reason = fmt::format(
           "kappa'({}) does not order curves '{}' and '{}' ({:.6f} and {:.6f}; their noise there is {:.2g}), which "
           "their levels do (mean kappa' {:.4f} and {:.4f}): stage 2 regresses on the levels instead of kappa'50",
-          o.s1, a.label, b.label, a.kappa50, b.kappa50, noise_between(a.fit, b.fit, o.s1), a.level, b.level);
+          o.s1, a.label, b.label, a.kappa_at_s1, b.kappa_at_s1, noise_between(a.fit, b.fit, o.s1), a.level, b.level);
     }
   }
-  for (CurveResult& c : r.curves) c.stage2_x = r.stage2_on_level ? c.level : c.kappa50;
+  for (CurveResult& c : r.curves) c.stage2_x = r.stage2_on_level ? c.level : c.kappa_at_s1;
   if (r.stage2_on_level) r.warnings.push_back(r.stage2_reason);
 }
 

@@ -56,12 +56,12 @@ double condition(const Cal& cal, const FamilyConditions& c, const ConditionPoint
           for (int r = 0; r < kS; ++r) (*g)[i * kS + r] = dq[i] * pw[r];
       return v - margin_scale * c.min_slope_term;
     }
-    case ConditionPoint::kKappa50: {
+    case ConditionPoint::kKappaAtS1: {
       const auto d = runtime::curve_jet<runtime::kJetGradient>(q, c.s1);
       if (g)
         for (int i = 0; i < kP; ++i)
           for (int r = 0; r < kS; ++r) (*g)[i * kS + r] = d.dq[i] * pw[r];
-      return d.value - margin_scale * c.min_kappa50;
+      return d.value - margin_scale * c.min_kappa_at_s1;
     }
     case ConditionPoint::kMonotone: {
       // D = sum_i (d kappa'/d q_i) q_i'(k), q_i'(k) = B_i1 + 2 B_i2 k.
@@ -86,7 +86,7 @@ double condition_scale(const FamilyConditions& c, const ConditionPoint& p, const
   switch (p.kind) {
     case ConditionPoint::kParam: return sigma[p.param];
     case ConditionPoint::kSlopeTerm: return kScalePerMargin * c.min_slope_term;
-    case ConditionPoint::kKappa50: return kScalePerMargin * c.min_kappa50;
+    case ConditionPoint::kKappaAtS1: return kScalePerMargin * c.min_kappa_at_s1;
     case ConditionPoint::kMonotone: return kScalePerMargin * c.min_dkappa_dk(p.s);
   }
   return 1.0;
@@ -99,7 +99,7 @@ std::vector<ConditionPoint> start_points(const FamilyConditions& c) {
     for (int i = 0; i < kP; ++i)
       if (!c.fixed_row[i]) pts.push_back({ConditionPoint::kParam, i, k, 0.0, 0.0});
     pts.push_back({ConditionPoint::kSlopeTerm, 0, k, 0.0, 0.0});
-    pts.push_back({ConditionPoint::kKappa50, 0, k, 0.0, 0.0});
+    pts.push_back({ConditionPoint::kKappaAtS1, 0, k, 0.0, 0.0});
     for (int b = 0; b < kStartSlips; ++b) pts.push_back({ConditionPoint::kMonotone, 0, k, slip_at(c, b, kStartSlips), 0.0});
   }
   return pts;
@@ -384,7 +384,7 @@ bool FamilyConditions::IsValid(std::string* error) const {
     if (!fixed_row[i] && !(max_param[i] > min_param[i])) return refuse("a parameter's upper bound is not above its margin");
   }
   if (!(min_slope_term > 0.0) || !std::isfinite(min_slope_term)) return refuse("the slope-term margin is not positive");
-  if (!(min_kappa50 > 0.0) || !std::isfinite(min_kappa50)) return refuse("the kappa'(s1) margin is not positive");
+  if (!(min_kappa_at_s1 > 0.0) || !std::isfinite(min_kappa_at_s1)) return refuse("the kappa'(s1) margin is not positive");
   return true;
 }
 
@@ -411,14 +411,14 @@ std::vector<ConditionPoint> failed_conditions(const Cal& cal, const FamilyCondit
       return c.fixed_row[i] ? -std::numeric_limits<double>::infinity() : scale * c.min_param[i];
     }
     double slope_term() const { return scale * c.min_slope_term; }
-    double kappa_at_s1() const { return scale * c.min_kappa50; }
+    double kappa_at_s1() const { return scale * c.min_kappa_at_s1; }
     double dkappa_dk(double s) const { return scale * c.min_dkappa_dk(s); }
   };
   const auto kind = [](runtime::FamilyCondition f) {
     switch (f) {
       case runtime::FamilyCondition::kParam: return ConditionPoint::kParam;
       case runtime::FamilyCondition::kSlopeTerm: return ConditionPoint::kSlopeTerm;
-      case runtime::FamilyCondition::kKappaAtS1: return ConditionPoint::kKappa50;
+      case runtime::FamilyCondition::kKappaAtS1: return ConditionPoint::kKappaAtS1;
       default: return ConditionPoint::kMonotone;
     }
   };
@@ -528,7 +528,7 @@ std::vector<LinearCondition> conditions_near_margin(const Cal& cal, const Family
     int slips;
     const char* name;
   } grids[] = {{ConditionPoint::kSlopeTerm, 1, "c0 b0 + c1 b1 >= margin"},
-               {ConditionPoint::kKappa50, 1, "kappa'(s1) >= margin"},
+               {ConditionPoint::kKappaAtS1, 1, "kappa'(s1) >= margin"},
                {ConditionPoint::kMonotone, kCheckSlips, "d kappa'/dk >= margin"}};
   for (const auto& grid : grids) {
     auto point = [&](int a, int b) {

@@ -58,7 +58,7 @@ TEST(Acceptance, KappaAtS1MustBePositiveOnEveryMember) {
     auto cal = simple_family();
     cal.sub[rt::kA0][0] += eps - rt::kappa_prime(cal.params_at(1.0), cal.s1);
     const std::string why = check_family(cal, o, check);
-    EXPECT_NEAR(check.min_kappa50, eps, 1e-12);
+    EXPECT_NEAR(check.min_kappa_at_s1, eps, 1e-12);
     if (eps < 0) {
       EXPECT_THAT(why, HasSubstr("condition 3: kappa'(s1) = -1e-06 <= 0 at k = 1.000"));
       EXPECT_EQ(rt::Family<double>::make(cal).status(), rt::Status::kNoTraction);
@@ -105,7 +105,7 @@ traction::fit::FamilyConditions margins(double dkappa_dk) {
   c.min_param.fill(0.0);
   c.max_param.fill(100.0);
   c.min_slope_term = 1e-3;
-  c.min_kappa50 = 1e-3;
+  c.min_kappa_at_s1 = 1e-3;
   return c;
 }
 
@@ -158,7 +158,7 @@ TEST(Acceptance, FitConditionsNameEachBrokenCondition) {
   dry.sub[rt::kA0][0] += 5e-4 - rt::kappa_prime(cal.params_at(1.0), cal.s1);
   std::set<double> low;
   for (const P& p : traction::fit::failed_conditions(dry, c))
-    if (p.kind == P::kKappa50) low.insert(p.k);
+    if (p.kind == P::kKappaAtS1) low.insert(p.k);
   std::set<double> expected;
   for (int a = 0; a <= 8 * 24; ++a)
     if (rt::kappa_prime(dry.params_at(1.0 + a / 8.0), dry.s1) < 1e-3) expected.insert(1.0 + a / 8.0);

@@ -133,7 +133,7 @@ CalibrationOptions paper_method() {
 TEST(Pipeline, BothRegressionStagesAgreeWithDirectLeastSquares) {
   const CalibrationResult r = calibrate(read_curves_csv(kSoils), paper_method());
   std::vector<double> k50, ks;
-  for (const auto& c : r.curves) k50.push_back(c.kappa50);
+  for (const auto& c : r.curves) k50.push_back(c.kappa_at_s1);
   for (int k = 1; k <= r.calibration.n; ++k) ks.push_back(k);
   for (int i : {traction::runtime::kA0, traction::runtime::kC0, traction::runtime::kB0}) {
     std::vector<double> q1, q2;
@@ -153,9 +153,9 @@ TEST(Pipeline, StageThreeCurvesSitBetweenTheOriginals) {
   const CalibrationResult r = calibrate(read_curves_csv(kSoils), paper_method());
   for (std::size_t j = 0; j < r.curves.size(); ++j) {
     EXPECT_DOUBLE_EQ(r.curves[j].family_index, 1.0 + 4.0 * static_cast<double>(j));
-    EXPECT_DOUBLE_EQ(r.family_kappa50[4 * j], r.curves[j].kappa50);
+    EXPECT_DOUBLE_EQ(r.family_kappa_at_s1[4 * j], r.curves[j].kappa_at_s1);
   }
-  for (int k = 1; k < 25; ++k) EXPECT_LT(r.family_kappa50[k - 1], r.family_kappa50[k]);
+  for (int k = 1; k < 25; ++k) EXPECT_LT(r.family_kappa_at_s1[k - 1], r.family_kappa_at_s1[k]);
 }
 
 // ---- the joint method -------------------------------------------------------------
@@ -343,8 +343,8 @@ TEST(Generator, DoubleLiteralsRoundTripExactly) {
 
 TEST(Report, UndefinedFiguresAreNullNotNaN) {
   const auto j = calibration_report(calibrate(read_curves_csv(kSoils)));
-  EXPECT_TRUE(j["regression_on_kappa50_nrmse"]["c1"].is_null());
-  EXPECT_TRUE(j["regression_on_kappa50_nrmse"]["a0"].is_number());
+  EXPECT_TRUE(j["regression_on_kappa_at_s1_nrmse"]["c1"].is_null());
+  EXPECT_TRUE(j["regression_on_kappa_at_s1_nrmse"]["a0"].is_number());
   EXPECT_EQ(j["n_curves"], 25);
   EXPECT_EQ(j["subparameters"]["b0"].size(), 3u);
   EXPECT_EQ(j["curves"].size(), 7u);

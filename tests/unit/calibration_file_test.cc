@@ -103,8 +103,8 @@ TEST(CalibrationFile, HeaderOfAnotherShapeIsRefusedWithFileAndLine) {
   const std::string h = committed_header();
   const std::string not_a_line = "not a line of a generated traction_params.hpp";
   const unsigned schema = line_of(h, "inline constexpr int kSchemaVersion");
-  expect_error(replaced(h, "kSchemaVersion = 2;", "kSchemaVersion = 3;"), schema,
-               "schema version 3; this tool reads version 2");
+  expect_error(replaced(h, "kSchemaVersion = 3;", "kSchemaVersion = 4;"), schema,
+               "schema version 4; this tool reads version 3");
   expect_error(replaced(h, "inline constexpr int kCurveCount", "inline constexpr int kNew = 1;\ninline constexpr int kCurveCount"),
                line_of(h, "inline constexpr int kCurveCount"), not_a_line);
   expect_error(replaced(h, "inline constexpr double kSlipMax = 0.5;", "inline constexpr double kSlipMax = 0.5;\ninline constexpr double kSlipMax = 0.5;"),

@@ -1,4 +1,4 @@
-// A curve's kappa50 is kappa'(s1) of its fit, for any s1: with s1 below the end of the
+// A curve's kappa_at_s1 is kappa'(s1) of its fit, for any s1: with s1 below the end of the
 // data it is the curve's value there, not its value at 50 % slip (the name's origin).
 
 #include <gtest/gtest.h>
@@ -45,7 +45,7 @@ double closed_form(const traction::fit::Params& q, double s) {
 }
 
 TEST(KappaAtS1, IsEachFitsValueAtS1WhenS1EndsBeforeTheData) {
-  // Measured: kappa50 equals the fit's closed form at s1 (to the last bit), and lies
+  // Measured: kappa_at_s1 equals the fit's closed form at s1 (to the last bit), and lies
   // within 0.0012 to 0.0048 of the Brixius curve there (the two exponentials' misfit of
   // its linear resistance term, plus the noise); a fitted curve's value at 50 % slip
   // differs from the one at s1 by 0.009 or more on every curve.
@@ -62,8 +62,8 @@ TEST(KappaAtS1, IsEachFitsValueAtS1WhenS1EndsBeforeTheData) {
         const double bn = std::stod(c.label.substr(3));
         const double truth = brixius_kappa_prime(bn, s1);
         ASSERT_GT(std::fabs(closed_form(c.fit.params, 0.5) - closed_form(c.fit.params, s1)), 0.005) << c.label;
-        EXPECT_NEAR(c.kappa50, closed_form(c.fit.params, s1), 1e-12) << c.label << " at s1 = " << s1;
-        EXPECT_NEAR(c.kappa50, truth, kMisfit) << c.label << " at s1 = " << s1 << ", seed " << seed;
+        EXPECT_NEAR(c.kappa_at_s1, closed_form(c.fit.params, s1), 1e-12) << c.label << " at s1 = " << s1;
+        EXPECT_NEAR(c.kappa_at_s1, truth, kMisfit) << c.label << " at s1 = " << s1 << ", seed " << seed;
       }
     }
   }

@@ -104,7 +104,7 @@ TEST(OrderByEvidence, CurvesWithACommonPlateauCalibrateOnEverySeed) { expect_cal
 
 // Two decimals and no noise: kappa'(0.5) of C_n = 45 and 60 both read 0.75, so
 // kappa'50 cannot order them; their levels do, and stage 2 says it regresses on them.
-TEST(OrderByEvidence, TiedKappa50AreOrderedByLevelAndSaidSo) {
+TEST(OrderByEvidence, TiedKappaAtS1AreOrderedByLevelAndSaidSo) {
   const calib::CurveSet set = curve_set(wismer_luth(), 0.0, 2, 1);
   EXPECT_EQ(set.curve("Cn=45").kappa_prime.back(), 0.75);
   EXPECT_EQ(set.curve("Cn=60").kappa_prime.back(), 0.75);

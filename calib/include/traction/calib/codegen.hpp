@@ -22,7 +22,7 @@ namespace traction::calib {
 
 // Must equal traction::runtime::kGeneratedSchemaVersion; a test checks that it does.
 // 2: six rows (the linear term d) and kModel naming the curve model.
-inline constexpr int kHeaderSchemaVersion = 2;
+inline constexpr int kHeaderSchemaVersion = 3;
 
 // kCpp: traction_params.hpp for the C++ runtime; kC: traction_params.h, the same
 // table as plain C data for the C interface (runtime/include/traction/c/traction.h),

@@ -111,11 +111,11 @@ struct CurveResult {
   // exponential, the crossing check's second opinion on such a curve (a five-parameter
   // fit can overshoot in a gap of the data, at a steep start).
   fit::CurveFitSummary shape_one_exponential;
-  double kappa50 = 0.0;      // kappa'(s1; q) of the fitted curve
+  double kappa_at_s1 = 0.0;      // kappa'(s1; q) of the fitted curve
   // The mean of the fitted curve over the slips every curve has data at (up to s1): the
   // order of the curves, which it gives where their kappa'50 tie (a common plateau).
   double level = 0.0;
-  // What stage 2 regresses on: kappa50 where it orders the curves by more than their
+  // What stage 2 regresses on: kappa_at_s1 where it orders the curves by more than their
   // noise, else level (CalibrationResult::stage2_on_level).
   double stage2_x = 0.0;
   // The parameters stage 2 regresses: the fit, or the one-exponential fit where the
@@ -132,7 +132,7 @@ struct CurveResult {
 struct FamilyCheck {
   std::array<double, runtime::kParamCount> min_param{};  // min over k in [1, n] of each q_i(k)
   double min_slope_term = 0.0;        // min over k of c0 b0 + c1 b1 (> 0: terms not both zero)
-  double min_kappa50 = 0.0;           // min over k of kappa'(s1; q(k))
+  double min_kappa_at_s1 = 0.0;           // min over k of kappa'(s1; q(k))
   double min_dkappa_dk = 0.0;         // min of d kappa'/dk over the checked (s, k) grid
   double monotone_from_slip = 0.0;    // where the family's spread first reaches the look-up's threshold
 };
@@ -221,7 +221,7 @@ struct CalibrationResult {
   bool stage2_on_level = false;
   std::string stage2_reason;
   std::array<fit::QuadraticFit, runtime::kParamCount> stage2{};      // q_i as a quadratic of kappa'50
-  std::vector<double> family_kappa50;              // stage-3 curves, k = 1..n
+  std::vector<double> family_kappa_at_s1;              // stage-3 curves, k = 1..n
   std::vector<fit::Params> family_params;          // their q from the stage-2 quadratics
   std::array<fit::QuadraticFit, runtime::kParamCount> stage3{};      // q_i as a quadratic of k
   runtime::Calibration<double> calibration{};      // the 18 subparameters, n, s1
@@ -235,8 +235,8 @@ struct CalibrationResult {
   // The conditions the family was required to meet, with the margins set from the
   // curves (a refit under the same conditions, e.g. on replicates, uses them).
   fit::FamilyConditions conditions;
-  double kappa50_first = 0.0;                      // kappa'(s1; q(1)) of the final family
-  double kappa50_last = 0.0;                       // kappa'(s1; q(n))
+  double kappa_at_s1_first = 0.0;                      // kappa'(s1; q(1)) of the final family
+  double kappa_at_s1_last = 0.0;                       // kappa'(s1; q(n))
   FamilyCheck check;
   std::vector<std::string> warnings;
   bool has_model_selection = false;  // made by calibrate_auto_model

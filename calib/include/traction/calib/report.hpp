@@ -20,10 +20,10 @@
 
 namespace traction::calib {
 
-// Keys: input, curves (label, kappa50, params, nrmse, family_index, family_nrmse,
-// std_error, at_bound, fit), regression_on_kappa50_nrmse (stage 2, the regressions on
+// Keys: input, curves (label, kappa_at_s1, params, nrmse, family_index, family_nrmse,
+// std_error, at_bound, fit), regression_on_kappa_at_s1_nrmse (stage 2, the regressions on
 // kappa'50), regression_on_k_nrmse (stage 3, the regressions on k), each per parameter as a fraction or null when undefined,
-// n_curves, subparameters, kappa50_range, family_check, warnings, published.
+// n_curves, subparameters, kappa_at_s1_range, family_check, warnings, published.
 nlohmann::json calibration_report(const CalibrationResult& r);
 
 // Human summary: per-curve fit quality (NRMSE, R^2, adjusted R^2, reduced chi^2) and

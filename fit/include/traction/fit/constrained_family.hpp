@@ -59,7 +59,7 @@ struct FamilyConditions {
   // every curve.
   std::array<bool, runtime::kParamCount> fixed_row{};
   double min_slope_term = 0.0;                           // margin of (2), > 0
-  double min_kappa50 = 0.0;                              // margin of (3), > 0
+  double min_kappa_at_s1 = 0.0;                              // margin of (3), > 0
   // True when the conditions are usable; else false with the reason in *error (when
   // error is not null). The constrained fits answer an invalid set with that reason.
   bool IsValid(std::string* error) const;
@@ -67,7 +67,7 @@ struct FamilyConditions {
 
 // One point where a condition is required or failed.
 struct ConditionPoint {
-  enum Kind { kParam, kSlopeTerm, kKappa50, kMonotone } kind = kParam;
+  enum Kind { kParam, kSlopeTerm, kKappaAtS1, kMonotone } kind = kParam;
   int param = 0;     // for kParam
   double k = 1.0;
   double s = 0.0;    // for kMonotone

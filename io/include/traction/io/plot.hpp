@@ -38,7 +38,7 @@ namespace axis {
 inline constexpr const char* kSlip = "slip s [%]";
 inline constexpr const char* kKappaPrime = "κ′ [-]";
 inline constexpr const char* kKappa = "κ [-]";
-inline constexpr const char* kKappa50 = "κ′(50 %) [-]";
+inline constexpr const char* kKappaAtS1 = "κ′(50 %) [-]";
 inline constexpr const char* kEtaT = "η_t [%]";
 inline constexpr const char* kRhoE = "ρ_e [-]";
 inline constexpr const char* kSigma = "σ [-]";

@@ -40,7 +40,7 @@ extern "C" {
 #endif
 
 /* The layout of traction_params.h this library reads (the C++ kGeneratedSchemaVersion). */
-#define TRACTION_SCHEMA_VERSION 2
+#define TRACTION_SCHEMA_VERSION 3
 #define TRACTION_PARAM_COUNT 6 /* a0, c0, b0, c1, b1, d */
 #define TRACTION_WHEEL_COUNT 4 /* rear left, rear right, front left, front right */
 
@@ -83,8 +83,8 @@ typedef struct traction_table {
   const char* method; /* "joint" or "paper" */
   int curve_count;
   float slip_max;
-  float kappa50_first; /* kappa'(s1) of the curves k = 1 and k = curve_count */
-  float kappa50_last;
+  float kappa_at_s1_first; /* kappa'(s1) of the curves k = 1 and k = curve_count */
+  float kappa_at_s1_last;
   float subparameters[TRACTION_PARAM_COUNT][3];
 } traction_table;
 

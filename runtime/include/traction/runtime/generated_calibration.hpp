@@ -15,7 +15,7 @@ namespace traction::runtime {
 
 // The layout of traction_params.hpp this runtime understands.
 // Version 2: six rows (a0, c0, b0, c1, b1, d) and kModel.
-inline constexpr int kGeneratedSchemaVersion = 2;
+inline constexpr int kGeneratedSchemaVersion = 3;
 
 static_assert(traction::generated::kSchemaVersion == kGeneratedSchemaVersion,
               "traction_params.hpp was written for another schema version than this "
