@@ -119,7 +119,7 @@ void map_figure(const rt::Family<double>& family, const SetpointPlotsArgs& args,
         const double s = s1 * i / (ns - 1);
         const double kappa = kappa_lo + (kappa_hi - kappa_lo) * j / (nk - 1);
         const calib::Answer a = calib::answer(family, s, kappa, args.rho_e, args.rho_i, sigma,
-                                rt::LookupMethod::kNewton, so);
+                                rt::LookupMethod::kHalley, so);
         const bool ok = a.status == rt::Status::kOk;
         rows.push_back(fmt::format("{},{},{},{},{},{},{}", sigma, s, kappa, ok ? 1 : 0,
                                    rt::status_name(a.status),

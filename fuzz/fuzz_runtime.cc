@@ -53,7 +53,7 @@ void exercise(const rt::Family<T>& family, Reader& in) {
   const rt::OperatingPoint<T> op{static_cast<T>(in.next()), static_cast<T>(in.next()), static_cast<T>(in.next())};
   const T rho_i = static_cast<T>(in.next());
   const T sigma = static_cast<T>(in.next());
-  for (rt::LookupMethod m : {rt::LookupMethod::kNewton, rt::LookupMethod::kScan}) {
+  for (rt::LookupMethod m : {rt::LookupMethod::kHalley, rt::LookupMethod::kScan}) {
     const auto look = rt::lookup_curve(family, op, m);
     if (!look.upd_con()) continue;
     require(std::isfinite(look.index) && look.index >= T(1) && look.index <= T(family.size()));

@@ -5,7 +5,7 @@
 namespace traction::calib {
 
 runtime::LookupMethod lookup_method(const std::string& name) {
-  return name == "scan" ? runtime::LookupMethod::kScan : runtime::LookupMethod::kNewton;
+  return name == "scan" ? runtime::LookupMethod::kScan : runtime::LookupMethod::kHalley;
 }
 
 runtime::SetpointOptions<double> search_options(const std::string& name) {

@@ -373,10 +373,10 @@ int check_tests(const Input& in, long stack_bound) {
       if (sst != rt::Status::kOk) continue;
       ++w.setpoints;
       w.ls_all.add(n);
-      if (lm == rt::LookupMethod::kNewton && sm == rt::SearchMethod::kHalley) w.ls_default.add(n);
+      if (lm == rt::LookupMethod::kHalley && sm == rt::SearchMethod::kHalley) w.ls_default.add(n);
       const double d = std::fabs(static_cast<double>(sp) - sd.setpoint);
       w.worst = d > w.worst ? d : w.worst;
-      if (lm == rt::LookupMethod::kNewton && sm == rt::SearchMethod::kHalley) w.worst_default = d > w.worst_default ? d : w.worst_default;
+      if (lm == rt::LookupMethod::kHalley && sm == rt::SearchMethod::kHalley) w.worst_default = d > w.worst_default ? d : w.worst_default;
       if (!(d <= kFloatVsDouble))
         c.fail("point %ld: set-point %.7g on the target, %.9g in double", points - 1, static_cast<double>(sp), sd.setpoint);
       // For information: the same float code on the host.

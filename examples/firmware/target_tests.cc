@@ -179,7 +179,7 @@ void sweep(const Family& family, std::uint32_t count, const char* key) {
       p.rho_i = rng.uniform(0.0f, 0.1f);
       p.sigma = rng.uniform(0.0f, 1.0f);
     }
-    p.lookup = (i & 2u) ? rt::LookupMethod::kScan : rt::LookupMethod::kNewton;
+    p.lookup = (i & 2u) ? rt::LookupMethod::kScan : rt::LookupMethod::kHalley;
     p.search = (i & 4u) ? rt::SearchMethod::kGoldenSection : rt::SearchMethod::kHalley;
     if (g_trace && (i & 6u) != 0) continue;
 

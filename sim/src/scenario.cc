@@ -185,7 +185,7 @@ const ChoiceKey kChoiceKeys[] = {
     TRACTION_CHOICE("estimator", "method", estimator.method, TRACTION_OPTION("butterworth", EstimatorMethod::kButterworth),
                     TRACTION_OPTION("kalman", EstimatorMethod::kKalman)),
     TRACTION_CHOICE("supervisor", "lookup", supervisor.config.lookup,
-                    TRACTION_OPTION("newton", runtime::LookupMethod::kNewton),
+                    TRACTION_OPTION("newton", runtime::LookupMethod::kHalley),
                     TRACTION_OPTION("scan", runtime::LookupMethod::kScan)),
     TRACTION_CHOICE("supervisor", "identification", supervisor.config.identification,
                     TRACTION_OPTION("single_point", runtime::Identification::kSinglePoint),

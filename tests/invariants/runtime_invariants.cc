@@ -196,7 +196,7 @@ bool run(long count, std::uint64_t seed, Counts& c) {
     }
     const rt::OperatingPoint<T> op{draw<T>(rng, T(-0.1), T(0.6)), draw<T>(rng, T(-0.2), T(0.9)),
                                    draw<T>(rng, T(-0.05), T(0.3))};
-    const auto look = rt::lookup_curve(family, op, (i & 1) ? rt::LookupMethod::kScan : rt::LookupMethod::kNewton);
+    const auto look = rt::lookup_curve(family, op, (i & 1) ? rt::LookupMethod::kScan : rt::LookupMethod::kHalley);
     ++c.lookups;
     if (!lookup_ok(look, n, i)) return false;
     // The linear model's family (every 4th input), at points of every soil (kappa down to

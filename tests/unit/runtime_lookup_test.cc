@@ -139,7 +139,7 @@ TEST(RuntimeLookup, ScanAgreesWithNewton) {
       const double kp = -0.1 + 1.1 * u(rng);
       const double rho_e = 0.1 * u(rng);
       const OperatingPoint<double> p{s, kp - rho_e, rho_e};
-      const auto fast = lookup_curve(fam, p, LookupMethod::kNewton);
+      const auto fast = lookup_curve(fam, p, LookupMethod::kHalley);
       const auto scan = lookup_curve(fam, p, LookupMethod::kScan);
       ASSERT_EQ(fast.status, scan.status) << "s " << s << " kappa' " << kp;
       if (!fast.upd_con()) continue;
@@ -168,7 +168,7 @@ TEST(RuntimeLookup, ScanIsExactOnIntegerCurves) {
 TEST(RuntimeLookup, FamilyEndsAreInsideJustBeyondAreOutside) {
   const auto fam = Family<double>::make(testing::two_exponential_family());
   const double s = 0.25, n = fam.size();
-  for (LookupMethod m : {LookupMethod::kNewton, LookupMethod::kScan}) {
+  for (LookupMethod m : {LookupMethod::kHalley, LookupMethod::kScan}) {
     EXPECT_NEAR(lookup_curve(fam, {s, fam.kappa_prime(1.0, s), 0.0}, m).index, 1.0, 1e-9);
     EXPECT_NEAR(lookup_curve(fam, {s, fam.kappa_prime(n, s), 0.0}, m).index, n, 1e-9);
     EXPECT_EQ(lookup_curve(fam, {s, fam.kappa_prime(1.0, s) - 1e-9, 0.0}, m).status,
@@ -191,7 +191,7 @@ TEST(RuntimeLookup, RhoEShiftsThePoint) {
 
 TEST(RuntimeLookup, SlipTooSmallBelowTheSpreadThreshold) {
   const auto fam = Family<double>::make(testing::compiled_family());
-  for (LookupMethod m : {LookupMethod::kNewton, LookupMethod::kScan}) {
+  for (LookupMethod m : {LookupMethod::kHalley, LookupMethod::kScan}) {
     for (double s : {0.0, 0.25 * fam.min_slip(), 0.999 * fam.min_slip()}) {
       const auto r = lookup_curve(fam, {s, fam.kappa_prime(3.0, s), 0.0}, m);
       EXPECT_EQ(r.status, Status::kSlipTooSmall) << s;
@@ -211,7 +211,7 @@ TEST(RuntimeLookup, BadInputsGiveAStatusNeverANumber) {
     EXPECT_EQ(r.index, 0.0);
     for (int i = 0; i < kParamCount; ++i) EXPECT_EQ(r.params[i], 0.0);
   };
-  for (LookupMethod m : {LookupMethod::kNewton, LookupMethod::kScan}) {
+  for (LookupMethod m : {LookupMethod::kHalley, LookupMethod::kScan}) {
     for (double bad : {nan, inf, -inf}) {
       expect_no_number(lookup_curve(fam, {bad, 0.3, 0.05}, m), Status::kNotFinite);
       expect_no_number(lookup_curve(fam, {0.2, bad, 0.05}, m), Status::kNotFinite);
@@ -242,14 +242,14 @@ TEST(RuntimeLookup, FloatAgreesWithDouble) {
       const float s = static_cast<float>(c.s), rho_e = static_cast<float>(c.rho_e);
       const float kappa = ff.kappa_prime(static_cast<float>(c.k), s) - rho_e;
       if (ff.spread(s) < ff.min_spread()) continue;  // the threshold itself rounds
-      for (LookupMethod m : {LookupMethod::kNewton, LookupMethod::kScan}) {
+      for (LookupMethod m : {LookupMethod::kHalley, LookupMethod::kScan}) {
         const auto rf = lookup_curve(ff, {s, kappa, rho_e}, m);
         const auto rd = lookup_curve(fd, {c.s, static_cast<double>(kappa), c.rho_e}, m);
         ASSERT_TRUE(rf.upd_con()) << status_name(rf.status);
         ASSERT_TRUE(rd.upd_con());
         // kappa carries float rounding (6e-8); dk = dkappa / (df/dk) with df/dk >= ~1e-3.
         EXPECT_NEAR(rf.index, rd.index, 2e-3) << "k " << c.k << " s " << c.s;
-        if (m == LookupMethod::kNewton) {
+        if (m == LookupMethod::kHalley) {
           EXPECT_NEAR(rf.index, c.k, 2e-3);
         }
       }

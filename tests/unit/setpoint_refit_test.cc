@@ -36,7 +36,7 @@ struct Point {
 std::optional<std::vector<double>> setpoint_at(const rt::Calibration<double>& cal, const Point& p) {
   const rt::Family<double> f = rt::Family<double>::make(cal);
   if (!f.ok()) return std::nullopt;
-  const auto look = rt::lookup_curve(f, {p.slip, p.kappa, p.rho_e}, rt::LookupMethod::kNewton);
+  const auto look = rt::lookup_curve(f, {p.slip, p.kappa, p.rho_e}, rt::LookupMethod::kHalley);
   if (!look.upd_con()) return std::nullopt;
   rt::SetpointOptions<double> so;
   so.tolerance = rt::min_setpoint_tolerance<double>();

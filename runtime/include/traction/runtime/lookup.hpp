@@ -20,7 +20,7 @@
 //                          to 2e-4 in kappa' at worst for the shipped 25-curve family
 //                          (20 000 random points), while k itself can be off by up to
 //                          0.13 near min_slip, where the curves bunch together.
-//   LookupMethod::kNewton  the exact method, default: Halley's method on k inside the
+//   LookupMethod::kHalley  the exact method, default: Halley's method on k inside the
 //                          bracket [1, n] (bracketed_newton.hpp; f, df/dk and d2f/dk2
 //                          share two exp calls), started from the root of the cubic
 //                          Hermite model of f through the two end evaluations
@@ -62,7 +62,7 @@
 
 namespace traction::runtime {
 
-enum class LookupMethod : std::uint8_t { kNewton, kScan };
+enum class LookupMethod : std::uint8_t { kHalley, kScan };
 
 // kMaxAbsKappa and kMaxRho, the limits of plausible estimates, are in constants.hpp.
 inline constexpr int kMaxLookupIterations = 64;
@@ -170,7 +170,7 @@ TRACTION_ALWAYS_INLINE inline Status newton_index(const Family<T, Terms>& family
 
 template <typename T, unsigned Terms>
 LookupResult<T> lookup_curve(const Family<T, Terms>& family, const OperatingPoint<T>& point,
-                             LookupMethod method = LookupMethod::kNewton) noexcept {
+                             LookupMethod method = LookupMethod::kHalley) noexcept {
   // A refusal is a zeroed result with its status (and the evaluations spent); the
   // accepted one is built once at the end (a zeroed result first costs a memset call).
   const auto refused = [](Status st, int evaluations) noexcept {

@@ -163,7 +163,7 @@ struct SupervisorConfig {
   T collection_time = T(5);                         // s
   T delta_kappa = T(0.075);                         // look-up trigger: kappa this far off the held curve
   T hold_time = T(1);                               // STD_T, s
-  LookupMethod lookup = LookupMethod::kNewton;
+  LookupMethod lookup = LookupMethod::kHalley;
   SetpointOptions<T> search{};
   Identification identification = Identification::kSinglePoint;
   T window_interval = T(0.05);   // s averaged into one window point (kWindow)
@@ -247,7 +247,7 @@ Status check_config(const SupervisorConfig<T>& c, T s1) noexcept {
   if (!detail::in_range(c.sigma, T(0), T(1)) || !detail::in_range(c.rho_i, T(0), T(kMaxRho)) ||
       !detail::in_range(c.conventional_setpoint, T(0), s1) || c.collection_time < T(0) ||
       c.delta_kappa < T(0) || c.hold_time < T(0) ||
-      !(c.lookup == LookupMethod::kNewton || c.lookup == LookupMethod::kScan) ||
+      !(c.lookup == LookupMethod::kHalley || c.lookup == LookupMethod::kScan) ||
       !(c.identification == Identification::kSinglePoint || c.identification == Identification::kWindow) ||
       !(c.window_interval > T(0) && c.window_interval <= T(kMaxWindowInterval)) || c.replan_threshold < T(0))
     return Status::kOutOfRange;
