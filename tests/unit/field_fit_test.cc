@@ -230,8 +230,13 @@ double cauchy_rho2(double r2, double scale) {
 }
 
 TEST(FieldFit, OptimumAndCovarianceMatchTheirDefinitions) {
-  const Points p = synthetic(300, 0.003, 8);
+  // The second soil's slow term reaches its plateau inside the data (e^(-8 * 0.5) = 0.02),
+  // so that free mode gives a0 and c1 standard errors to check.
+  const Points soils[2] = {synthetic(300, 0.003, 8), synthetic(300, 0.003, 8, {0.6, 0.4, 25.0, 0.2, 8.0, 0.0})};
+  for (int soil = 0; soil < 2; ++soil)
   for (FieldMode mode : {FieldMode::kFree, FieldMode::kFamily}) {
+    if (soil == 1 && mode == FieldMode::kFamily) continue;  // not a member of the family
+    const Points& p = soils[soil];
     for (Loss loss : {Loss::kSquared, Loss::kCauchy}) {
       FieldFitOptions opt;
       opt.family = traction::runtime::generated_calibration<double>();  // the compiled-in family
@@ -315,6 +320,7 @@ TEST(FieldFit, OptimumAndCovarianceMatchTheirDefinitions) {
                                 return w.rfind("a0 and c1 have no standard error", 0) == 0;
                               });
         if (withheld) {
+          EXPECT_EQ(soil, 0) << "the slow term reaches its plateau: " << f.full_report();
           EXPECT_FALSE(f.params_std_error[i]) << traction::runtime::kParamNames[i];
           continue;
         }
