@@ -23,6 +23,8 @@ gtest_discover_tests(traction_runtime_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABE
 add_executable(traction_tests ${unit_sources})
 target_link_libraries(traction_tests PRIVATE traction::calib traction::fit traction::params traction::sim traction::c traction_test_corpus
                                              GTest::gtest GTest::gmock GTest::gtest_main Eigen3::Eigen traction_warnings)
+# The crossing check's bound is tested against its all-pairs reference (calib/src).
+target_include_directories(traction_tests PRIVATE ${PROJECT_SOURCE_DIR}/calib/src)
 target_compile_definitions(traction_tests PRIVATE
   TRACTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   TRACTION_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")

@@ -3,9 +3,12 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "traction/runtime/family.hpp"
@@ -26,15 +29,6 @@ constexpr double kCrossingResiduals = 3.0;
 // two points beyond the noise are an outlier or a misread slip (a digitised curve's
 // steep start), not a crossing.
 constexpr int kCrossingPoints = 3;
-
-// A pair of curves that cross: each lies above the other somewhere by more than their
-// noise explains.
-struct CrossingPair {
-  const CurveResult* a = nullptr;  // lower level
-  const CurveResult* b = nullptr;
-  double below = 0.0, below_s = 0.0, below_noise = 0.0;  // b below a by this much, at this slip
-  double above = 0.0, above_s = 0.0, above_noise = 0.0;  // b above a
-};
 
 }  // namespace
 
@@ -113,10 +107,11 @@ struct PairProfile {
   std::vector<double> slip, diff, noise, simple_diff;
 };
 
-PairProfile pair_profile(const CurveSet& set, const CalibrationOptions& o, const CurveResult& a, const CurveResult& b) {
+PairProfile pair_profile(const ReferenceCurve& da, const ReferenceCurve& db, const CalibrationOptions& o,
+                         const CurveResult& a, const CurveResult& b) {
   PairProfile p;
-  p.da = &set.curve(a.label);
-  p.db = &set.curve(b.label);
+  p.da = &da;
+  p.db = &db;
   p.s_lo = std::max(p.da->slip.front(), p.db->slip.front());
   p.s_hi = std::min({o.s1, p.da->slip.back(), p.db->slip.back()});
   if (!(p.s_hi > p.s_lo)) return p;
@@ -160,22 +155,100 @@ bool side_holds(const PairProfile& p, double sign, double& amount, double& at_s,
   return false;
 }
 
-// Every pair of curves (a below b in level order) that crosses wherever both have data:
-// soils are ordered at every slip, also below where the runtime's look-up starts (near
-// zero slip the noise keeps them apart).
-std::vector<CrossingPair> find_crossings(const CurveSet& set, const CalibrationOptions& o, const CalibrationResult& r) {
+// Bounds on every curve's shape fit between the nodes of one slip grid over all the
+// curves' data, which show most pairs not to cross without their profile: on a cell of
+// width h a function lies within h^2/8 max|f''| of the chord between its ends, and
+// kappa''(s) = -c0 b0^2 e^(-b0 s) - c1 b1^2 e^(-b1 s) has each term monotone in s.
+class ShapeBounds {
+ public:
+  static constexpr int kCells = 256;
+
+  ShapeBounds(const std::vector<const ReferenceCurve*>& data, const CalibrationOptions& o, const CalibrationResult& r) {
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (const ReferenceCurve* d : data) lo = std::min(lo, d->slip.front()), hi = std::max(hi, d->slip.back());
+    hi = std::min(hi, o.s1);
+    s0_ = lo;
+    h_ = (hi - lo) / kCells;
+    if (!(h_ > 0.0) || !std::isfinite(h_)) return;  // no pair has a common slip range
+    const std::size_t n = r.curves.size();
+    value_.resize(n * (kCells + 1));
+    bend_.resize(n * kCells);
+    std::array<double, kCells + 1> node{};
+    for (int k = 0; k <= kCells; ++k) node[k] = s0_ + h_ * k;
+    for (std::size_t c = 0; c < n; ++c) {
+      const fit::Params& q = r.curves[c].shape.params;
+      // Far above the rounding of the values and of the pairs' slips (a few ulps of
+      // terms of order |q|), far below any noise.
+      const double margin = 1e-9 * (1.0 + std::fabs(q.a0) + std::fabs(q.c0) + std::fabs(q.c1) + std::fabs(q.d));
+      for (int k = 0; k <= kCells; ++k) value_[c * (kCells + 1) + k] = runtime::kappa_prime(q, node[k]);
+      const auto curvature = [](double amp, double rate, double s) { return std::fabs(amp) * rate * rate * std::exp(-rate * s); };
+      for (int k = 0; k < kCells; ++k) {
+        double m = 0.0;
+        for (const auto& [amp, rate] : {std::pair{q.c0, q.b0}, std::pair{q.c1, q.b1}})
+          m += std::max(curvature(amp, rate, node[k]), curvature(amp, rate, node[k + 1]));
+        bend_[c * kCells + k] = (1.0 + 1e-6) * m * h_ * h_ / 8.0 + margin;
+      }
+    }
+  }
+
+  // Whether b - a may exceed `threshold` on [s_lo, s_hi] both above and below (false only
+  // where the bounds show one side cannot; NaN anywhere cannot be shown).
+  bool may_cross(std::size_t a, std::size_t b, double s_lo, double s_hi, double threshold) const {
+    if (value_.empty()) return true;
+    // The cells around the range's ends too: a pair's grid slips round past them.
+    const auto cell = [&](double s) { return static_cast<int>(std::floor((s - s0_) / h_)); };
+    const int first = std::max(0, cell(s_lo) - 1), last = std::min(kCells - 1, cell(s_hi) + 1);
+    const double* va = &value_[a * (kCells + 1)];
+    const double* vb = &value_[b * (kCells + 1)];
+    const double* ea = &bend_[a * kCells];
+    const double* eb = &bend_[b * kCells];
+    bool above = false, below = false;
+    for (int k = first; k <= last; ++k) {
+      const double d0 = vb[k] - va[k], d1 = vb[k + 1] - va[k + 1], slack = ea[k] + eb[k];
+      above = above || !(std::max(d0, d1) + slack <= threshold);
+      below = below || !(std::max(-d0, -d1) + slack <= threshold);
+      if (above && below) return true;
+    }
+    return false;
+  }
+
+ private:
+  double s0_ = 0.0, h_ = 0.0;
+  std::vector<double> value_;  // curve c's kappa' at node k: [c * (kCells + 1) + k]
+  std::vector<double> bend_;   // the chord's bound on cell k: [c * kCells + k]
+};
+
+}  // namespace
+
+// Every pair (a below b in level order) that crosses wherever both have data: soils are
+// ordered at every slip, also below where the runtime's look-up starts (near zero slip
+// the noise keeps them apart). A side needs b - a beyond the noise, which is at least
+// kCrossingResiduals times the larger rmse, so a pair bounded within that on one side is
+// skipped.
+std::vector<CrossingPair> find_crossings(const CurveSet& set, const CalibrationOptions& o, const CalibrationResult& r,
+                                         bool all_pairs) {
+  std::vector<const ReferenceCurve*> data;
+  for (const CurveResult& c : r.curves) data.push_back(&set.curve(c.label));
+  const ShapeBounds bounds(data, o, r);
   std::vector<CrossingPair> crossings;
   for (std::size_t i = 0; i < r.curves.size(); ++i)
     for (std::size_t j = i + 1; j < r.curves.size(); ++j) {
-      const PairProfile prof = pair_profile(set, o, r.curves[i], r.curves[j]);
-      if (!(prof.s_hi > prof.s_lo)) continue;
-      CrossingPair p{&r.curves[i], &r.curves[j]};
+      const CurveResult &a = r.curves[i], &b = r.curves[j];
+      const double s_lo = std::max(data[i]->slip.front(), data[j]->slip.front());
+      const double s_hi = std::min({o.s1, data[i]->slip.back(), data[j]->slip.back()});
+      if (!(s_hi > s_lo)) continue;
+      if (!all_pairs && !bounds.may_cross(i, j, s_lo, s_hi, kCrossingResiduals * std::max(a.shape.rmse, b.shape.rmse)))
+        continue;
+      const PairProfile prof = pair_profile(*data[i], *data[j], o, a, b);
+      CrossingPair p{&a, &b};
       if (side_holds(prof, -1.0, p.below, p.below_s, p.below_noise) &&
           side_holds(prof, 1.0, p.above, p.above_s, p.above_noise))
         crossings.push_back(p);
     }
   return crossings;
 }
+
+namespace {
 
 // What would make the set calibrate: for one pair, removing either; for several, the
 // fewest curves whose removal leaves no crossing pair (greedy: the curve in most pairs

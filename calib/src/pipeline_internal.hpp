@@ -71,6 +71,20 @@ double noise_between(const fit::CurveFitSummary& a, const fit::CurveFitSummary& 
 // curves over a slip grid: distinct curves, kappa'(s1) > 0, and curves that do not
 // cross inside the look-up's slip range (beyond what their fit residuals explain).
 void check_data(const CurveSet& set, const CalibrationOptions& o, CalibrationResult& r);
+// A pair of curves that cross: each lies above the other somewhere by more than their
+// noise explains.
+struct CrossingPair {
+  const CurveResult* a = nullptr;  // lower level
+  const CurveResult* b = nullptr;
+  double below = 0.0, below_s = 0.0, below_noise = 0.0;  // b below a by this much, at this slip
+  double above = 0.0, above_s = 0.0, above_noise = 0.0;  // b above a
+};
+// Every pair of r's curves that crosses (check_data's rule), in the order of the pairs
+// (r.curves[i] before r.curves[j] for i < j). Pairs whose difference is bounded below
+// the noise on one side are skipped; with all_pairs every pair's profile is examined,
+// the reference the tests hold the bound to.
+std::vector<CrossingPair> find_crossings(const CurveSet& set, const CalibrationOptions& o, const CalibrationResult& r,
+                                         bool all_pairs = false);
 
 // regressions.cc
 // Stages 2 and 3 of the paper: each parameter a quadratic of kappa'50 (or of the levels,
