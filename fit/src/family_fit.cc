@@ -144,6 +144,39 @@ class NormalEquationResiduals final : public ceres::CostFunction {
   Eigen::Matrix<double, kP, kP * kS + 1> jacobian_;
 };
 
+// The step t in the bracket (lo, hi] where f changes sign (f_lo = f(lo) < 0 <= f(hi) =
+// f_hi), to a bracket no wider than `width`, whose midpoint is returned: the tolerance of
+// bisecting until then, in fewer evaluations. The cost along an axis is nearly quadratic
+// in t, so each probe is the regula falsi in t^2 (the root itself for a quadratic cost),
+// with the Illinois rule (an end kept twice has its f halved), kept width/2 inside either
+// end (a probe beside the root closes the bracket from the other side with the next),
+// and a bisection after two probes that together did not halve the bracket.
+template <typename F>
+double secant_root(const F& f, double lo, double f_lo, double hi, double f_hi, double width) {
+  double mark = hi - lo;  // the width when it last halved
+  int since_mark = 0, kept = 0;  // probes since; +1 / -1 the end kept by the last probes
+  for (int it = 0; it < 3 * kSecantBisections && hi - lo > width; ++it) {
+    double t = 0.5 * (lo + hi);
+    if (since_mark < 2 && std::isfinite(f_lo) && std::isfinite(f_hi) && f_hi > f_lo) {
+      const double u = lo * lo + (hi * hi - lo * lo) * (-f_lo / (f_hi - f_lo));
+      t = std::clamp(std::sqrt(u), lo + 0.5 * width, hi - 0.5 * width);
+    }
+    const double ft = f(t);
+    if (ft >= 0.0) {
+      hi = t, f_hi = ft;
+      if (kept < 0) f_lo *= 0.5;
+      kept = -1;
+    } else {
+      lo = t, f_lo = ft;
+      if (kept > 0) f_hi *= 0.5;
+      kept = 1;
+    }
+    if (hi - lo <= 0.5 * mark) mark = hi - lo, since_mark = 0;
+    else ++since_mark;
+  }
+  return 0.5 * (lo + hi);
+}
+
 // c with each principal axis (in units of the standard errors) rescaled to the step at
 // which the cost, averaged over both sides, has risen by one residual variance s2
 // (family_fit.hpp says why). An axis whose cost does not rise by s2 within
@@ -167,23 +200,23 @@ Eigen::MatrixXd secant_covariance(const Eigen::MatrixXd& c, const std::function<
   for (Eigen::Index e = 0; e < n; ++e) {
     const double lambda = eig.eigenvalues()(e);
     if (!(lambda > detail::kMinEigenRatio * eig.eigenvalues()(n - 1))) continue;  // along a binding condition
-    // Bracket the step by halving or doubling the linearised one, then bisect.
-    double lo = std::sqrt(lambda), hi = lo;
+    // Bracket the step by halving or doubling the linearised one (f = rise - s2 at each
+    // end), then close in on it.
+    double lo = std::sqrt(lambda), hi = lo, f_lo = 0.0, f_hi = 0.0;
     int steps = 0;
-    if (rise(e, hi) >= s2) {
-      for (lo = hi / 2.0; rise(e, lo) >= s2 && steps < kSecantBracket; ++steps) hi = lo, lo /= 2.0;
+    const double f0 = rise(e, hi) - s2;
+    if (f0 >= 0.0) {
+      f_hi = f0;
+      for (lo = hi / 2.0; (f_lo = rise(e, lo) - s2) >= 0.0 && steps < kSecantBracket; ++steps) hi = lo, f_hi = f_lo, lo /= 2.0;
     } else {
-      for (hi = lo * 2.0; !(rise(e, hi) >= s2) && steps < kSecantBracket; ++steps) lo = hi, hi *= 2.0;
+      f_lo = f0;
+      for (hi = lo * 2.0; !((f_hi = rise(e, hi) - s2) >= 0.0) && steps < kSecantBracket; ++steps) lo = hi, f_lo = f_hi, hi *= 2.0;
     }
     if (steps == kSecantBracket) {
       t2(e) = lambda;
       continue;
     }
-    for (int it = 0; it < kSecantBisections; ++it) {
-      const double mid = 0.5 * (lo + hi);
-      (rise(e, mid) >= s2 ? hi : lo) = mid;
-    }
-    const double t = 0.5 * (lo + hi);
+    const double t = secant_root([&](double x) { return rise(e, x) - s2; }, lo, f_lo, hi, f_hi, std::ldexp(hi - lo, -kSecantBisections));
     t2(e) = t * t;
   }
   const Eigen::MatrixXd rs = eig.eigenvectors() * t2.asDiagonal() * eig.eigenvectors().transpose();
