@@ -4,6 +4,8 @@ file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cc
 add_executable(traction_bench ${bench_sources})
 target_link_libraries(traction_bench PRIVATE traction::calib traction::fit traction::params traction::sim
                                              benchmark::benchmark benchmark::benchmark_main traction_warnings)
+# CalibScaleCrossings times calib's internal crossing search (calib/src).
+target_include_directories(traction_bench PRIVATE ${PROJECT_SOURCE_DIR}/calib/src)
 target_compile_definitions(traction_bench PRIVATE TRACTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # Not a timing benchmark: set-point accuracy of each calibration method on held-out soils.

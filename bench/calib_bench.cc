@@ -1,5 +1,6 @@
 // The offline calibration, whole and by stage, on the shipped data/soils.csv, and the
-// phases of a 10^6-row input (CalibScale*: reading, binning, one curve's fit).
+// phases of a 10^6-row input (CalibScale*: reading, binning, one curve's fit) and the
+// crossing check of 1000 curves.
 // Run: ./build/bench/traction_bench --benchmark_filter=Calib
 
 #include <benchmark/benchmark.h>
@@ -15,6 +16,7 @@
 #include "traction/calib/codegen.hpp"
 #include "traction/calib/curves_csv.hpp"
 #include "traction/calib/pipeline.hpp"
+#include "pipeline_internal.hpp"
 #include "traction/calib/report.hpp"
 #include "traction/fit/curve_fit.hpp"
 #include "traction/fit/regression.hpp"
@@ -123,5 +125,38 @@ void CalibScaleStage1OneCurve(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(traction::fit::fit_curve(c.slip, c.kappa_prime, c.weight));
 }
 BENCHMARK(CalibScaleStage1OneCurve)->Unit(benchmark::kMillisecond);
+
+// The crossing check on 1000 curves of 30 points as scripts/make-scale-inputs writes
+// DIR/curves1000.csv, given their true curves as fits (rmse 0.0002, standard errors of
+// 10^-4 relative): the bound that skips pairs (arg 0) and every pair's profile (arg 1).
+void CalibScaleCrossings(benchmark::State& state) {
+  constexpr int kCurves = 1000, kPoints = 30;
+  traction::calib::CurveSet set;
+  traction::calib::CalibrationResult r;
+  for (int c = 0; c < kCurves; ++c) {
+    traction::calib::ReferenceCurve d;
+    d.label = "S" + std::to_string(c + 1);
+    for (int j = 0; j < kPoints; ++j) d.slip.push_back(0.5 * (j + 1) / kPoints);
+    d.kappa_prime.assign(d.slip.size(), 0.0);
+    set.curves.push_back(d);
+    const double level = 0.35 + 0.45 * c / (kCurves - 1);
+    traction::fit::CurveFitSummary f;
+    f.termination = traction::fit::Termination::kConverged;
+    f.params = {level, 0.7 * level, 10.0 + 5.0 * c / (kCurves - 1), 0.3 * level, 1.5, 0.0};
+    f.rmse = 0.0002;
+    f.covariance_available = true;
+    for (int i = 0; i < 5; ++i) {
+      f.std_error[static_cast<std::size_t>(i)] = 1e-4 * f.params[i];
+      f.correlation[static_cast<std::size_t>(i)][static_cast<std::size_t>(i)] = 1.0;
+    }
+    traction::calib::CurveResult cr;
+    cr.label = d.label;
+    cr.fit = cr.shape = cr.one_exponential = cr.shape_one_exponential = f;
+    r.curves.push_back(cr);
+  }
+  const traction::calib::CalibrationOptions o;
+  for (auto _ : state) benchmark::DoNotOptimize(traction::calib::detail::find_crossings(set, o, r, state.range(0) != 0));
+}
+BENCHMARK(CalibScaleCrossings)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
