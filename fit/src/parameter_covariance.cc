@@ -163,10 +163,11 @@ namespace {
 
 // The free blocks' Jacobian in the variables y = D^-1 x, D = diag(J^T J)^-1/2, so that
 // the rank tests judge the problem and not the units of the parameters (B_i2 multiplies
-// k^2): H = J^T J and g = J^T r there, and d = diag(D).
+// k^2): H = J^T J and g = J^T r there, d = diag(D), and H's eigen-decomposition.
 struct ScaledProblem {
   Eigen::MatrixXd H;
   Eigen::VectorXd g, d;
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig;
   std::string failure;  // why there is none
 };
 ScaledProblem scaled_problem(ceres::Problem& problem, const std::vector<double*>& blocks,
@@ -180,21 +181,41 @@ ScaledProblem scaled_problem(ceres::Problem& problem, const std::vector<double*>
     out.failure = "the residuals cannot be evaluated at the optimum";
     return out;
   }
-  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
-  for (int r = 0; r < crs.num_rows; ++r)
-    for (int e = crs.rows[static_cast<std::size_t>(r)]; e < crs.rows[static_cast<std::size_t>(r) + 1]; ++e)
-      J(r, crs.cols[static_cast<std::size_t>(e)]) = crs.values[static_cast<std::size_t>(e)];
-  out.d = J.colwise().squaredNorm().transpose();
+  // J^T J from each row's nonzeros: a family's row holds its curve's index and the
+  // subparameters only, so this costs N (18 + 1)^2, not the dense N m^2 (m = 1016 at
+  // 1000 curves). Summed in long double: the dense product's blocked sums round less
+  // than one running sum of N terms.
+  const Eigen::Index m = crs.num_cols;
+  const auto nonzeros = [&](std::size_t r) { return std::pair{crs.rows[r], crs.rows[r + 1]}; };
+  std::vector<long double> norm(static_cast<std::size_t>(m), 0.0L);
+  for (std::size_t r = 0; r < static_cast<std::size_t>(crs.num_rows); ++r)
+    for (auto [e, end] = nonzeros(r); e < end; ++e) {
+      const long double v = crs.values[static_cast<std::size_t>(e)];
+      norm[static_cast<std::size_t>(crs.cols[static_cast<std::size_t>(e)])] += v * v;
+    }
+  out.d.resize(m);
+  for (Eigen::Index f = 0; f < m; ++f) out.d(f) = static_cast<double>(norm[static_cast<std::size_t>(f)]);
   if (!(out.d.minCoeff() > 0.0)) {
     out.failure = "a free parameter does not enter the residuals: it is not identifiable from these points";
     return out;
   }
   out.d = out.d.cwiseSqrt().cwiseInverse();
-  J = J * out.d.asDiagonal();
-  out.H = J.transpose() * J;
+  Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic> h = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>::Zero(m, m);
+  for (std::size_t r = 0; r < static_cast<std::size_t>(crs.num_rows); ++r) {
+    const auto [begin, end] = nonzeros(r);
+    for (int e = begin; e < end; ++e) {
+      const int ce = crs.cols[static_cast<std::size_t>(e)];
+      const long double ve = static_cast<long double>(crs.values[static_cast<std::size_t>(e)] * out.d(ce));
+      for (int f = begin; f < end; ++f) {
+        const int cf = crs.cols[static_cast<std::size_t>(f)];
+        h(ce, cf) += ve * static_cast<long double>(crs.values[static_cast<std::size_t>(f)] * out.d(cf));
+      }
+    }
+  }
+  out.H = h.cast<double>();
   out.g = out.d.cwiseProduct(Eigen::Map<const Eigen::VectorXd>(gradient.data(), static_cast<Eigen::Index>(gradient.size())));
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(out.H);
-  const Eigen::Index m = out.H.rows();
+  out.eig.compute(out.H);
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>& eig = out.eig;
   if (eig.info() != Eigen::Success || !(eig.eigenvalues()(0) > 0.0) ||
       eig.eigenvalues()(0) / eig.eigenvalues()(m - 1) < kMinEigenRatio)
     out.failure = "the Jacobian is rank-deficient in the free parameters: they are not identifiable from these points";
@@ -287,13 +308,16 @@ ConstrainedCovariance constrained_parameter_covariance(ceres::Problem& problem, 
     out.covariance.message = "the binding conditions fix every free parameter";
     return out;
   }
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> reduced(Z.transpose() * p.H * Z);
+  // No condition binds: Z = I, and Z^T H Z is H to the bit, already decomposed.
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> on_tangent;
+  if (!out.binding.empty()) on_tangent.compute(Z.transpose() * p.H * Z);
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>& reduced = out.binding.empty() ? p.eig : on_tangent;
   const Eigen::VectorXd& rl = reduced.eigenvalues();
   if (reduced.info() != Eigen::Success || !(rl(0) > 0.0) || rl(0) / rl(rl.size() - 1) < kMinEigenRatio) {
     out.covariance.message = "the Jacobian is rank-deficient on the binding conditions' tangent space";
     return out;
   }
-  const Eigen::MatrixXd W = Z * reduced.eigenvectors();
+  const Eigen::MatrixXd W = out.binding.empty() ? reduced.eigenvectors() : Eigen::MatrixXd(Z * reduced.eigenvectors());
   const Eigen::MatrixXd unit = p.d.asDiagonal() * (W * rl.cwiseInverse().asDiagonal() * W.transpose()) * p.d.asDiagonal();
   fill(unit * out.residual_variance, free_idx, out.covariance);
   return out;
