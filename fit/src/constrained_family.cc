@@ -568,23 +568,27 @@ std::vector<ConditionPoint> failed_conditions(const Cal& cal, const FamilyCondit
         }
         return true;
       });
-  // (4) on the acceptance grid, where it starts at or above slip_from.
-  const runtime::ConditionGrid<double> accept = acceptance_grid(cal);
-  std::vector<ConditionPoint> accept_worst(static_cast<std::size_t>(accept.index_per_unit * (c.n - 1) + 1), none);
-  if (accept.slip_from >= c.slip_from)
-    runtime::visit_family_conditions<runtime::kAllTerms>(
-        cal, accept, Margins{c, margin_scale}, [&](const runtime::ConditionValue<double>& v) {
-          if (v.condition != runtime::FamilyCondition::kMonotone) return true;
-          ConditionPoint& w = accept_worst[static_cast<std::size_t>(v.k_step)];
-          if (!(v.value - v.margin >= w.value)) w = {ConditionPoint::kMonotone, 0, v.k, v.s, v.value - v.margin};
-          return true;
-        });
   std::vector<ConditionPoint> failed = params;
   for (std::size_t a = 0; a < indices; ++a)
     for (const ConditionPoint* p : {&slope[a], &kappa[a], &worst[a]})
       if (!(p->value > 0.0)) failed.push_back(*p);
-  for (const ConditionPoint& p : accept_worst)
-    if (!(p.value > 0.0)) failed.push_back(p);
+  // (4) on the acceptance grid and on the runtime's own (Family::make), where they start
+  // at or above slip_from: their slips are not the fine grid's, and a fold between its
+  // slips would refuse the family after the fit.
+  for (const runtime::ConditionGrid<double>& g :
+       {acceptance_grid(cal), runtime::runtime_condition_grid<double>(runtime::kDefaultMinSpreadFraction)}) {
+    if (!(g.slip_from >= c.slip_from)) continue;
+    std::vector<ConditionPoint> grid_worst(static_cast<std::size_t>(g.index_per_unit * (c.n - 1) + 1), none);
+    runtime::visit_family_conditions<runtime::kAllTerms>(
+        cal, g, Margins{c, margin_scale}, [&](const runtime::ConditionValue<double>& v) {
+          if (v.condition != runtime::FamilyCondition::kMonotone) return true;
+          ConditionPoint& w = grid_worst[static_cast<std::size_t>(v.k_step)];
+          if (!(v.value - v.margin >= w.value)) w = {ConditionPoint::kMonotone, 0, v.k, v.s, v.value - v.margin};
+          return true;
+        });
+    for (const ConditionPoint& p : grid_worst)
+      if (!(p.value > 0.0)) failed.push_back(p);
+  }
   return failed;
 }
 

@@ -5,12 +5,15 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <set>
 #include <stdexcept>
 #include <string>
 
+#include "reference_fit.hpp"
 #include "runtime_test_families.hpp"
 #include "traction/calib/curves_csv.hpp"
 #include "traction/calib/pipeline.hpp"
@@ -190,6 +193,50 @@ TEST(Acceptance, ConstrainedFitsHoldTheOrderOnTheAcceptanceGrid) {
       EXPECT_THAT(a.detail, ::testing::Not(HasSubstr("does not increase with k"))) << a.method;
     }
     EXPECT_GE(constrained, 2) << rt::model_name(model);
+  }
+}
+
+// Curves that share a plateau (tests/data/curves/common_plateau_two_decimals.csv: three
+// curves, 2 decimals, fitted kappa'(0.5) 0.771-0.775): the spread at s1 is about zero,
+// so a margin of d kappa'/dk scaled by it vanishes (1e-11), below float's rounding of
+// d kappa'/dk (7e-8) and between the runtime's grid slips, and the linear model's
+// constrained families were refused after the fit. Against references that share no
+// code with the calibration: each curve's dense multi-start optimum
+// (tests/corpus/reference_fit.hpp) and a dense scan of the family over k.
+TEST(Acceptance, ACommonPlateauAtTwoDecimalsCalibratesWithBothModels) {
+  const auto set = traction::calib::read_curves_csv(std::string(TRACTION_SOURCE_DIR) +
+                                                    "/tests/data/curves/common_plateau_two_decimals.csv");
+  for (rt::CurveModel model : {rt::CurveModel::kTwoExponential, rt::CurveModel::kTwoExponentialLinear}) {
+    CalibrationOptions o;
+    o.model = model;
+    const auto r = traction::calib::calibrate(set, o);
+    ASSERT_TRUE(r.ok) << rt::model_name(model) << ": " << r.refusal;
+    EXPECT_EQ(r.method_used, traction::calib::Method::kJoint);
+    EXPECT_TRUE(rt::Family<double>::make(r.calibration).ok());
+    EXPECT_TRUE(rt::Family<float>::make(r.calibration.cast<float>()).ok());
+    // A family the constrained fit calls feasible is one the runtime accepts.
+    for (const auto& a : r.attempts) {
+      if (a.detail.find("SLSQP") != std::string::npos && a.detail.find("still fail") == std::string::npos) {
+        EXPECT_THAT(a.detail, ::testing::Not(HasSubstr("the runtime refuses"))) << a.method;
+      }
+    }
+    traction::corpus::ReferenceOptions ro = traction::corpus::ReferenceOptions::of(o.fit);
+    ro.model = model;
+    double worst_gap = -std::numeric_limits<double>::infinity();
+    for (const auto& c : set.curves) {
+      const double optimum = traction::corpus::reference_fit(c.slip, c.kappa_prime, ro).nrmse;
+      const auto [lo, hi] = std::minmax_element(c.kappa_prime.begin(), c.kappa_prime.end());
+      double best = std::numeric_limits<double>::infinity();
+      for (int a = 0; a <= 2400; ++a) {
+        const auto q = r.calibration.params_at(1.0 + (r.calibration.n - 1.0) * a / 2400.0);
+        double sse = 0.0;
+        for (std::size_t l = 0; l < c.slip.size(); ++l) sse += std::pow(c.kappa_prime[l] - rt::kappa_prime(q, c.slip[l]), 2);
+        best = std::min(best, std::sqrt(sse / static_cast<double>(c.slip.size())) / (*hi - *lo));
+      }
+      worst_gap = std::max(worst_gap, 100.0 * (best - optimum));
+    }
+    std::printf("%s: worst family NRMSE - curve optimum %.3f pp\n", rt::model_name(model), worst_gap);
+    EXPECT_LT(worst_gap, 0.05) << rt::model_name(model);  // measured 0.009 and 0.011
   }
 }
 

@@ -84,8 +84,9 @@ runtime::ConditionGrid<double> acceptance_grid(const runtime::Calibration<double
 
 // The conditions of `c` that `cal` fails: runtime::visit_family_conditions on a fine
 // grid (8 (n - 1) + 1 indices, 96 slips over [slip_from, s1], and the vertex of each
-// quadratic) and (4) on the acceptance grid too (a fold between the fine grid's slips
-// would refuse the family after the fit), with the margins scaled by `margin_scale`
+// quadratic) and (4) on the acceptance grid and on the runtime's own grid
+// (runtime_condition_grid) too (a fold between the fine grid's slips would refuse the
+// family after the fit), with the margins scaled by `margin_scale`
 // (1: as required; the exchange loop accepts half the margin between its points); (4)
 // at the worst slip of each index of each grid. std::invalid_argument when `c` is not
 // valid (FamilyConditions::IsValid).
