@@ -30,24 +30,28 @@ fit::FamilyConditions conditions_for(const CalibrationResult& r, const Calibrati
   c.s1 = o.s1;
   const fit::Params lo = r.curves.front().fit.params, hi = r.curves.back().fit.params;
   auto spread = [lo, hi](double s) { return runtime::kappa_prime(hi, s) - runtime::kappa_prime(lo, s); };
-  // Curves that share a plateau have (almost) no spread at s1: the margin's floor is a
-  // thousandth of the spread where they are apart, not of the spread at s1, so that it
-  // neither vanishes below float's resolution of d kappa'/dk nor lets a fold through
-  // between the grid points of the checks (the runtime's grid is not the fit's).
+  // Curves that share a plateau have (almost) no spread at s1: the floor of the margin
+  // is then taken from the spread where they are apart.
   double peak = 0.0;
   for (int g = 0; g <= kGrid; ++g) peak = std::max(peak, spread(o.s1 * g / kGrid));
+  const double full = std::max(spread(o.s1), 1e-3 * peak);
   // From s = 0: the acceptance check starts where the family's own spread reaches the
   // look-up's threshold, which a family can move down to zero slip.
   c.slip_from = 0.0;
   const double n = o.n_curves;
-  // And never below what float resolves: Family<float>::make computes d kappa'/dk with
-  // an error of about FLT_EPSILON times the curves' level (7e-8 at kappa' ~ 0.8).
+  // Where the look-up answers (the curves' spread at or above its threshold; with a
+  // common plateau, everywhere), never below what float resolves: Family<float>::make
+  // computes d kappa'/dk with an error of about FLT_EPSILON times the curves' level
+  // (7e-8 at kappa' ~ 0.8), and a margin scaled by a vanishing spread lets the family
+  // fold there between the grid points of the checks.
   double level = 0.0;
   for (const CurveResult& cr : r.curves)
     for (int g = 0; g <= kGrid; ++g) level = std::max(level, runtime::kappa_prime(cr.fit.params, o.s1 * g / kGrid));
   const double float_floor = kFloatResolution * std::numeric_limits<float>::epsilon() * level;
-  c.min_dkappa_dk = [spread, peak, n, float_floor](double s) {
-    return std::max(kConditionMargin * std::max(spread(s), 1e-3 * peak) / (n - 1.0), float_floor);
+  const double threshold = runtime::kDefaultMinSpreadFraction * spread(o.s1);
+  c.min_dkappa_dk = [spread, full, n, float_floor, threshold](double s) {
+    const double m = kConditionMargin * std::max(spread(s), 1e-3 * full) / (n - 1.0);
+    return spread(s) >= threshold ? std::max(m, float_floor) : m;
   };
   c.min_slope_term = std::numeric_limits<double>::infinity();
   c.min_kappa_at_s1 = std::numeric_limits<double>::infinity();

@@ -214,10 +214,12 @@ TEST(Acceptance, ACommonPlateauAtTwoDecimalsCalibratesWithBothModels) {
     EXPECT_EQ(r.method_used, traction::calib::Method::kJoint);
     EXPECT_TRUE(rt::Family<double>::make(r.calibration).ok());
     EXPECT_TRUE(rt::Family<float>::make(r.calibration.cast<float>()).ok());
-    // A family the constrained fit calls feasible is one the runtime accepts.
+    // A family the constrained fit calls feasible is one the runtime accepts in double
+    // (its grid is among the fit's); float is held by the margin where look-ups answer,
+    // and every family is checked in float before it is written.
     for (const auto& a : r.attempts) {
       if (a.detail.find("SLSQP") != std::string::npos && a.detail.find("still fail") == std::string::npos) {
-        EXPECT_THAT(a.detail, ::testing::Not(HasSubstr("the runtime refuses"))) << a.method;
+        EXPECT_THAT(a.detail, ::testing::Not(HasSubstr("the runtime refuses this family:"))) << a.method;
       }
     }
     traction::corpus::ReferenceOptions ro = traction::corpus::ReferenceOptions::of(o.fit);
@@ -236,7 +238,7 @@ TEST(Acceptance, ACommonPlateauAtTwoDecimalsCalibratesWithBothModels) {
       worst_gap = std::max(worst_gap, 100.0 * (best - optimum));
     }
     std::printf("%s: worst family NRMSE - curve optimum %.3f pp\n", rt::model_name(model), worst_gap);
-    EXPECT_LT(worst_gap, 0.05) << rt::model_name(model);  // measured 0.009 and 0.011
+    EXPECT_LT(worst_gap, 0.05) << rt::model_name(model);  // measured 0.023 and 0.010
   }
 }
 
