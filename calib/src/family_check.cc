@@ -19,6 +19,8 @@ constexpr double kParamMargin = 1e-4;
 
 // Margins of the conditions as a fraction of their typical size (conditions_for).
 constexpr double kConditionMargin = 0.01;
+// The monotonicity margin's floor in units of float's rounding of d kappa'/dk.
+constexpr double kFloatResolution = 32.0;
 
 }  // namespace
 
@@ -37,8 +39,19 @@ fit::FamilyConditions conditions_for(const CalibrationResult& r, const Calibrati
   // look-up's threshold, which a family can move down to zero slip.
   c.slip_from = 0.0;
   const double n = o.n_curves;
-  c.min_dkappa_dk = [spread, full, n](double s) {
-    return kConditionMargin * std::max(spread(s), 1e-3 * full) / (n - 1.0);
+  // Where the look-up answers (the curves' spread at or above its threshold; with a
+  // common plateau, everywhere), never below what float resolves: Family<float>::make
+  // computes d kappa'/dk with an error of about FLT_EPSILON times the curves' level
+  // (7e-8 at kappa' ~ 0.8), and a margin scaled by a vanishing spread lets the family
+  // fold there between the grid points of the checks.
+  double level = 0.0;
+  for (const CurveResult& cr : r.curves)
+    for (int g = 0; g <= kGrid; ++g) level = std::max(level, runtime::kappa_prime(cr.fit.params, o.s1 * g / kGrid));
+  const double float_floor = kFloatResolution * std::numeric_limits<float>::epsilon() * level;
+  const double threshold = runtime::kDefaultMinSpreadFraction * spread(o.s1);
+  c.min_dkappa_dk = [spread, full, n, float_floor, threshold](double s) {
+    const double m = kConditionMargin * std::max(spread(s), 1e-3 * full) / (n - 1.0);
+    return spread(s) >= threshold ? std::max(m, float_floor) : m;
   };
   c.min_slope_term = std::numeric_limits<double>::infinity();
   c.min_kappa_at_s1 = std::numeric_limits<double>::infinity();
