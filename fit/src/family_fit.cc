@@ -10,6 +10,7 @@
 #include <functional>
 #include <memory>
 
+#include "normal_equations.hpp"
 #include "parameter_covariance.hpp"
 #include "solver.hpp"
 
@@ -73,9 +74,8 @@ class FamilyResiduals final : public ceres::SizedCostFunction<ceres::DYNAMIC, kS
 // parameter_covariance reads (every subparameter and the index a block of size 1:
 // B_ir at i * kS + r, then k). The points' Jacobian factors through d kappa'/dq
 // (G, one row per point) and dq/d(B, k) (L): J^T J = L^T (G^T G) L and
-// J^T r = L^T G^T r, so G^T G = R^T R (from its eigen-decomposition after scaling to a
-// unit diagonal, so that small columns keep their digits) and R^T t = G^T r give the
-// rows R L with residuals t.
+// J^T r = L^T G^T r, so G^T G = R^T R and R^T t = G^T r (gram_root) give the rows R L
+// with residuals t.
 // Evaluated only at the estimate, so O(points) once instead of a dense N x p Jacobian.
 class NormalEquationResiduals final : public ceres::CostFunction {
  public:
@@ -84,11 +84,10 @@ class NormalEquationResiduals final : public ceres::CostFunction {
     mutable_parameter_block_sizes()->assign(kP * kS + 1, 1);
     const CurveSums sums = curve_sums(c, cal.params_at(c.index));
     *sse = sums.sse;
-    const Eigen::Matrix<double, kP, kP> R = root(sums.gram);
-    // R^T t = G^T r, t in the row space of R.
-    const Eigen::Matrix<double, kP, 1> t =
-        R.transpose().completeOrthogonalDecomposition().solve(Eigen::Matrix<double, kP, 1>(-sums.gradient));
-    residuals_ = t;
+    detail::GramRoot root;
+    valid_ = detail::gram_root(sums.gram, -sums.gradient, root);
+    const Eigen::Matrix<double, kP, kP> R = root.rows;
+    residuals_ = root.residuals;
     const double k = c.index;
     const double pw[kS] = {1.0, k, k * k};
     jacobian_.setZero();
@@ -100,6 +99,7 @@ class NormalEquationResiduals final : public ceres::CostFunction {
   }
 
   bool Evaluate(double const* const* /*x*/, double* residuals, double** jacobians) const override {
+    if (!valid_) return false;
     for (int a = 0; a < kP; ++a) residuals[a] = residuals_(a);
     if (jacobians == nullptr) return true;
     for (int b = 0; b <= kP * kS; ++b)
@@ -130,16 +130,7 @@ class NormalEquationResiduals final : public ceres::CostFunction {
     return s;
   }
 
-  // R with R^T R = M for a positive semi-definite M.
-  static Eigen::Matrix<double, kP, kP> root(const Eigen::Matrix<double, kP, kP>& M) {
-    Eigen::Matrix<double, kP, 1> scale;
-    for (int i = 0; i < kP; ++i) scale(i) = M(i, i) > 0.0 ? std::sqrt(M(i, i)) : 1.0;
-    const Eigen::Matrix<double, kP, kP> unit = scale.cwiseInverse().asDiagonal() * M * scale.cwiseInverse().asDiagonal();
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, kP, kP>> eig(unit);
-    const Eigen::Matrix<double, kP, 1> root_lambda = eig.eigenvalues().cwiseMax(0.0).cwiseSqrt();
-    return root_lambda.asDiagonal() * eig.eigenvectors().transpose() * scale.asDiagonal();
-  }
-
+  bool valid_ = false;
   Eigen::Matrix<double, kP, 1> residuals_;
   Eigen::Matrix<double, kP, kP * kS + 1> jacobian_;
 };

@@ -7,6 +7,28 @@
 
 namespace traction::fit::detail {
 
+bool gram_root(const Eigen::MatrixXd& M, const Eigen::VectorXd& g, GramRoot& out) {
+  const Eigen::Index m = M.rows();
+  out.rows = Eigen::MatrixXd::Zero(m, m);
+  out.residuals = Eigen::VectorXd::Zero(m);
+  if (!M.allFinite() || !g.allFinite()) return false;
+  Eigen::VectorXd scale(m);
+  for (Eigen::Index i = 0; i < m; ++i) scale(i) = M(i, i) > 0.0 ? std::sqrt(M(i, i)) : 1.0;
+  const Eigen::VectorXd inverse = scale.cwiseInverse();
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(inverse.asDiagonal() * M * inverse.asDiagonal());
+  if (eig.info() != Eigen::Success) return false;
+  const Eigen::VectorXd& lambda = eig.eigenvalues();
+  const double top = std::max(lambda.maxCoeff(), 0.0);
+  const Eigen::VectorXd scaled_g = inverse.cwiseProduct(g);
+  for (Eigen::Index k = 0; k < m; ++k) {
+    if (!(lambda(k) > kGramRankTolerance * top)) continue;
+    const double root = std::sqrt(lambda(k));
+    out.rows.row(k) = root * eig.eigenvectors().col(k).transpose().cwiseProduct(scale.transpose());
+    out.residuals(k) = eig.eigenvectors().col(k).dot(scaled_g) / root;
+  }
+  return true;
+}
+
 NormalEquationCost::NormalEquationCost(std::vector<std::unique_ptr<ceres::CostFunction>> chunks,
                                        std::unique_ptr<ceres::LossFunction> loss)
     : chunks_(std::move(chunks)), loss_(std::move(loss)) {
@@ -24,9 +46,11 @@ bool NormalEquationCost::Evaluate(double const* const* params, double* residuals
   std::vector<double*> jp(m, nullptr);
   if (want)
     for (std::size_t i = 0; i < m; ++i) jp[i] = jacobians[i] ? jac.data() + i * rows : nullptr;
+  // The lower triangle of H summed by hand: Eigen's rank update of a dynamic matrix costs
+  // more per point than the 21 products of six parameters.
   Eigen::MatrixXd h = Eigen::MatrixXd::Zero(m_, m_);
   Eigen::VectorXd g = Eigen::VectorXd::Zero(m_);
-  Eigen::VectorXd row(m_);
+  std::vector<double> row(m);
   double two_cost = 0.0;
   for (const auto& chunk : chunks_) {
     if (!chunk->Evaluate(params, r.data(), want ? jp.data() : nullptr)) return false;
@@ -36,9 +60,14 @@ bool NormalEquationCost::Evaluate(double const* const* params, double* residuals
       if (loss_) loss_->Evaluate(r[j] * r[j], rho);
       two_cost += rho[0];
       if (!want) continue;
-      for (std::size_t i = 0; i < m; ++i) row[static_cast<Eigen::Index>(i)] = jp[i] ? jp[i][j] : 0.0;
-      g.noalias() += (rho[1] * r[j]) * row;
-      h.selfadjointView<Eigen::Lower>().rankUpdate(row, rho[1]);
+      for (std::size_t i = 0; i < m; ++i) row[i] = jp[i] ? jp[i][j] : 0.0;
+      const double gr = rho[1] * r[j];
+      for (std::size_t a = 0; a < m; ++a) {
+        const auto ia = static_cast<Eigen::Index>(a);
+        g(ia) += gr * row[a];
+        const double wa = rho[1] * row[a];
+        for (std::size_t b = 0; b <= a; ++b) h(ia, static_cast<Eigen::Index>(b)) += wa * row[b];
+      }
     }
   }
   if (!std::isfinite(two_cost)) return false;
@@ -47,22 +76,15 @@ bool NormalEquationCost::Evaluate(double const* const* params, double* residuals
     residuals[m_] = std::sqrt(two_cost);
     return true;
   }
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(h.selfadjointView<Eigen::Lower>());
-  if (eig.info() != Eigen::Success || !g.allFinite()) return false;
-  const Eigen::VectorXd& lambda = eig.eigenvalues();
-  const double top = std::max(lambda.maxCoeff(), 0.0);
-  double projected = 0.0;
-  for (std::size_t i = 0; i < m; ++i)
-    if (jacobians[i]) std::fill(jacobians[i], jacobians[i] + m_ + 1, 0.0);
-  for (int k = 0; k < m_; ++k) {
-    if (!(lambda[k] > kRankTolerance * top)) continue;
-    const double root = std::sqrt(lambda[k]);
-    const double rk = eig.eigenvectors().col(k).dot(g) / root;
-    residuals[k] = rk;
-    projected += rk * rk;
-    for (std::size_t i = 0; i < m; ++i)
-      if (jacobians[i]) jacobians[i][k] = root * eig.eigenvectors()(static_cast<Eigen::Index>(i), k);
+  GramRoot root;
+  if (!gram_root(h.selfadjointView<Eigen::Lower>(), g, root)) return false;
+  for (int k = 0; k < m_; ++k) residuals[k] = root.residuals[k];
+  for (std::size_t i = 0; i < m; ++i) {
+    if (!jacobians[i]) continue;
+    for (int k = 0; k < m_; ++k) jacobians[i][k] = root.rows(k, static_cast<Eigen::Index>(i));
+    jacobians[i][m_] = 0.0;
   }
+  const double projected = root.residuals.squaredNorm();
   residuals[m_] = std::sqrt(std::max(0.0, two_cost - projected));
   return true;
 }

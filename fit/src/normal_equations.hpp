@@ -14,15 +14,30 @@
 // concave rho, rho(s) >= s rho'(s), so the projected part never exceeds 2 C), so that
 // 1/2 |r~|^2 = C. Every step, model decrease and stopping test of the solver is then
 // that of the full problem, and ceres::Covariance of the m + 1 residuals is H^{-1}.
-// Directions with an eigenvalue below kRankTolerance * the largest carry no
-// information: their rows are zero, as the full Jacobian's rank deficiency would be.
+// The rows come from gram_root.
 
 #include <ceres/ceres.h>
+
+#include <Eigen/Dense>
 
 #include <memory>
 #include <vector>
 
 namespace traction::fit::detail {
+
+// Rows R (m x m) with R^T R = M for a symmetric positive semi-definite M, and residuals
+// t with R^T t = g in the row space of R: a least-squares problem with Gauss-Newton
+// matrix M and gradient g in m rows. From the eigen-decomposition of M scaled to a unit
+// diagonal, S^-1 M S^-1 = V Lambda V^T, so that small columns keep their digits:
+// R = Lambda^{1/2} V^T S and t = Lambda^{-1/2} V^T S^-1 g. Directions whose eigenvalue is
+// at most kGramRankTolerance times the largest carry no information: their rows are zero,
+// as the full Jacobian's rank deficiency would be. False when M or g is not finite.
+inline constexpr double kGramRankTolerance = 1e-14;
+struct GramRoot {
+  Eigen::MatrixXd rows;
+  Eigen::VectorXd residuals;
+};
+bool gram_root(const Eigen::MatrixXd& M, const Eigen::VectorXd& g, GramRoot& out);
 
 class NormalEquationCost final : public ceres::CostFunction {
  public:
@@ -33,8 +48,6 @@ class NormalEquationCost final : public ceres::CostFunction {
                      std::unique_ptr<ceres::LossFunction> loss);
 
   bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override;
-
-  static constexpr double kRankTolerance = 1e-14;
 
  private:
   std::vector<std::unique_ptr<ceres::CostFunction>> chunks_;
