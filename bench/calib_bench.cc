@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "traction/io/atomic_file.hpp"
 #include "traction/calib/codegen.hpp"
@@ -123,5 +124,20 @@ void CalibScaleStage1OneCurve(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(traction::fit::fit_curve(c.slip, c.kappa_prime, c.weight));
 }
 BENCHMARK(CalibScaleStage1OneCurve)->Unit(benchmark::kMillisecond);
+
+// Stage 1 of one curve of N points (every 10^5/N-th of the first curve above): from
+// curve_polish.cc's kNormalEquationPoints on, the polish and the covariance run on the
+// normal equations, below it on the dense Jacobian.
+void CalibScaleStage1Points(benchmark::State& state) {
+  static const auto set = traction::calib::parse_curves_csv(scale_text(), "scale.csv");
+  const auto& c = set.curves.front();
+  const auto step = c.slip.size() / static_cast<std::size_t>(state.range(0));
+  std::vector<double> s, y;
+  for (std::size_t j = 0; j < c.slip.size(); j += step) s.push_back(c.slip[j]), y.push_back(c.kappa_prime[j]);
+  int iterations = 0;
+  for (auto _ : state) iterations = traction::fit::fit_curve(s, y).iterations;
+  state.counters["polish_iterations"] = iterations;
+}
+BENCHMARK(CalibScaleStage1Points)->RangeMultiplier(2)->Range(512, 8192)->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -367,7 +367,7 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
   }
   out.starts = best.considered;
   if (pts.s.size() < slip.size()) {
-    best.fit = detail::polish(d, best.fit.q, best.fit.single, options);
+    best.fit = detail::polish(d, best.fit.q, best.fit.single, options, /*settle=*/true);
     best.sse = sse_of(d, canonical(best.fit.q, s_max, scale, box));
   }
   summarise(best.fit, best.sse, d, options, box, s_max, scale, out);

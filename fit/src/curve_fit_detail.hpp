@@ -130,11 +130,15 @@ struct Polished {
 };
 
 // The Levenberg-Marquardt polish of `start` on the points d; `single` holds the second
-// term at b1 = 0 (c1 at its lower bound).
-Polished polish(const Data& d, Params start, bool single, const CurveFitOptions& o);
+// term at b1 = 0 (c1 at its lower bound). `settle`: `start` is the optimum on the search
+// bins, and the polish on all points ends once its cost has settled (kSettledVariance).
+Polished polish(const Data& d, Params start, bool single, const CurveFitOptions& o, bool settle = false);
 
 // Iterations over which a polish at its iteration limit must have stopped moving.
 inline constexpr int kStationaryWindow = 10;
+// Residual variances by which a settled polish lowered its cost over kStationaryWindow
+// iterations at most.
+inline constexpr double kSettledVariance = 1e-6;
 bool stationary(const ceres::Solver::Summary& s);
 
 // Standard errors, correlations, covariance and intervals of out.params on the points.

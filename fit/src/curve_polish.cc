@@ -6,9 +6,12 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
+#include <vector>
 
 #include "curve_fit_detail.hpp"
 #include "kappa_cost.hpp"
+#include "normal_equations.hpp"
 #include "parameter_covariance.hpp"
 #include "solver.hpp"
 
@@ -16,19 +19,36 @@ namespace traction::fit::detail {
 
 namespace {
 
+// From this many points on, the squared loss's residuals reach Ceres as their normal
+// equations (normal_equations.hpp): one pass over the points per evaluation and a
+// 7 x 6 Jacobian instead of the dense QR of the N x 6 one, with the same cost and, in
+// exact arithmetic, the same steps. Below it the dense form is as fast and keeps the
+// QR's digits. A robust loss keeps one block per point: Ceres's correction of its
+// Gauss-Newton matrix is not the normal equations' reweighting.
+constexpr std::size_t kNormalEquationPoints = 2048;
+
 void add_residuals(ceres::Problem& problem, const Data& d, double* p, const CurveFitOptions& o) {
   const std::size_t n = d.s.size();
+  const double* w = d.w.empty() ? nullptr : d.w.data();
   const bool robust = o.loss != Loss::kSquared;
+  const bool normal_equations = !robust && n >= kNormalEquationPoints;
   const std::size_t block = robust ? 1 : kPointsPerBlock;
+  std::vector<std::unique_ptr<ceres::CostFunction>> chunks;
   for (std::size_t begin = 0; begin < n; begin += block) {
-    const std::size_t count = std::min(block, n - begin);
-    auto* cost = new KappaResiduals(d.s.data(), d.y.data(), d.w.empty() ? nullptr : d.w.data(),
-                                            begin, count, Parametrisation::kReference);
+    auto cost = std::make_unique<KappaResiduals>(d.s.data(), d.y.data(), w, begin, std::min(block, n - begin),
+                                                 Parametrisation::kReference);
+    if (normal_equations) {
+      chunks.push_back(std::move(cost));
+      continue;
+    }
     ceres::LossFunction* loss = nullptr;
     if (o.loss == Loss::kHuber) loss = new ceres::HuberLoss(o.loss_scale);
     if (o.loss == Loss::kCauchy) loss = new ceres::CauchyLoss(o.loss_scale);
-    problem.AddResidualBlock(cost, loss, &p[0], &p[1], &p[2], &p[3], &p[4], &p[5]);
+    problem.AddResidualBlock(cost.release(), loss, &p[0], &p[1], &p[2], &p[3], &p[4], &p[5]);
   }
+  if (normal_equations)
+    problem.AddResidualBlock(new NormalEquationCost(std::move(chunks), nullptr), nullptr, &p[0], &p[1], &p[2], &p[3],
+                             &p[4], &p[5]);
   const Box box = box_of(o);
   for (int i = 0; i < kParamCount; ++i) {
     if (box.held(i)) {
@@ -40,12 +60,33 @@ void add_residuals(ceres::Problem& problem, const Data& d, double* p, const Curv
   }
 }
 
+// Ends a polish that starts at the optimum on the search bins once the cost fell by
+// less than kSettledVariance residual variances (2 cost / (N - 6)) over the last
+// kStationaryWindow iterations: near the optimum a cost change of e residual variances
+// is a move of sqrt(2 e) standard errors, and on many points Levenberg-Marquardt
+// otherwise creeps on for a hundred iterations that move the cost by less.
+class Settled final : public ceres::IterationCallback {
+ public:
+  explicit Settled(std::size_t points) : dof_(std::max(1.0, static_cast<double>(points) - kParamCount)) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
+    costs_.push_back(s.cost);
+    const std::size_t n = costs_.size(), window = kStationaryWindow;
+    if (n > window && costs_[n - 1 - window] - s.cost < kSettledVariance * 2.0 * s.cost / dof_)
+      return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+    return ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  double dof_;
+  std::vector<double> costs_;
+};
+
 }  // namespace
 
 // `single` holds the second term at b1 = 0 (c1 at its lower bound): the one-exponential
 // model, whose polish cannot creep along the flat directions a vanishing second term
 // leaves.
-Polished polish(const Data& d, Params start, bool single, const CurveFitOptions& o) {
+Polished polish(const Data& d, Params start, bool single, const CurveFitOptions& o, bool settle) {
   const Box box = box_of(o);
   start = box.clamp(start);
   if (single) start.c1 = box.lo[runtime::kC1], start.b1 = 0.0;
@@ -62,6 +103,8 @@ Polished polish(const Data& d, Params start, bool single, const CurveFitOptions&
   // interpolation), which cost 5 times the rest of the polish; the trust region alone
   // keeps the step honest, and the polish ends as low (FitCurveReference).
   so.max_num_line_search_step_size_iterations = 0;
+  Settled settled(d.s.size());
+  if (settle) so.callbacks.push_back(&settled);
   Polished out;
   out.single = single;
   ceres::Solve(so, &problem, &out.summary);
