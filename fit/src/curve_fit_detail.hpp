@@ -137,8 +137,8 @@ Polished polish(const Data& d, Params start, bool single, const CurveFitOptions&
 // Iterations over which a polish at its iteration limit must have stopped moving.
 inline constexpr int kStationaryWindow = 10;
 // Residual variances by which a settled polish lowered its cost over kStationaryWindow
-// iterations at most.
-inline constexpr double kSettledVariance = 1e-6;
+// iterations at most: a creep of less than sqrt(2e-4) = 0.014 standard errors.
+inline constexpr double kSettledVariance = 1e-4;
 bool stationary(const ceres::Solver::Summary& s);
 
 // Standard errors, correlations, covariance and intervals of out.params on the points.

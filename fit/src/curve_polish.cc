@@ -64,7 +64,8 @@ void add_residuals(ceres::Problem& problem, const Data& d, double* p, const Curv
 // less than kSettledVariance residual variances (2 cost / (N - 6)) over the last
 // kStationaryWindow iterations: near the optimum a cost change of e residual variances
 // is a move of sqrt(2 e) standard errors, and on many points Levenberg-Marquardt
-// otherwise creeps on for a hundred iterations that move the cost by less.
+// otherwise creeps on along a flat valley for hundreds of iterations, each a pass over
+// every point, that together move the cost by a few 1e-4 residual variances.
 class Settled final : public ceres::IterationCallback {
  public:
   explicit Settled(std::size_t points) : dof_(std::max(1.0, static_cast<double>(points) - kParamCount)) {}

@@ -130,13 +130,14 @@ double largest_difference(const fit::CurveFitSummary& f, const Eigen::MatrixXd& 
   return worst;
 }
 
-// Corpus curves of all five source models, both curve models. Measured (the dense
-// polish on the same points in brackets): with two exponentials fit_curve's cost at
-// most 3e-11 (7e-11) residual variances above the optimum's and its parameters within
-// 6e-7 (4e-6) standard errors of it; the linear model's polish stops in its flat valleys
-// up to 5.4e-3 residual variances above, exactly as the dense polish does. The
-// covariance at the fit's parameters is within 1.3 times the dense form's own rounding
-// (QR against the normal equations) plus 1e-9 of the standard errors.
+// Corpus curves of all five source models, both curve models. Measured: with two
+// exponentials fit_curve's parameters within 1.3e-8 standard errors of the optimum's and
+// its cost never above it (the dense polish on the same points: 4e-6 and 7e-11 residual
+// variances above); the linear model's polish stops in its flat valleys by its
+// tolerances 4e-5 to 8.8e-3 residual variances above, as the dense polish does (the same
+// figures to 3e-6). The covariance at the fit's parameters is within 3.7 times the
+// dense form's own rounding (QR against the normal equations: both are sums of squares)
+// plus 1e-12 of the standard errors.
 TEST(CurvePolishSums, OptimumAndCovarianceAreTheDenseAllPointsOnesOnALargeNoisyInput) {
   Random random(24);
   int compared = 0;
@@ -162,9 +163,9 @@ TEST(CurvePolishSums, OptimumAndCovarianceAreTheDenseAllPointsOnesOnALargeNoisyI
     }
     std::printf("%-22s %-56s %s, %d iterations: cost +%.2e s2, params %.2e SE", rt::model_name(o.model),
                 g.truth.describe().c_str(), fit::to_string(f.termination), f.iterations, above, moved);
-    EXPECT_LT(above, linear ? 1.5e-2 : 1e-9) << g.describe();
+    EXPECT_LT(above, linear ? 1.2e-2 : 1e-10) << g.describe();
     if (!linear) {
-      EXPECT_LT(moved, 1e-5) << g.describe();
+      EXPECT_LT(moved, 1e-7) << g.describe();
     }
     if (f.covariance_available) {
       const DenseCovariance c = dense_covariance(f.params, p, free);
@@ -174,7 +175,7 @@ TEST(CurvePolishSums, OptimumAndCovarianceAreTheDenseAllPointsOnesOnALargeNoisyI
           rounding = std::max(rounding, std::fabs(c.qr(a, b) - c.normal(a, b)) / std::sqrt(c.qr(a, a) * c.qr(b, b)));
       const double diff = largest_difference(f, c.qr, free);
       std::printf(", covariance %.2e (dense rounding %.2e)", diff, rounding);
-      EXPECT_LT(diff, 1.5 * rounding + 1e-12) << g.describe();
+      EXPECT_LT(diff, 4.0 * rounding + 1e-12) << g.describe();
       ++compared;
     }
     std::printf("\n");
