@@ -132,10 +132,10 @@ double largest_difference(const fit::CurveFitSummary& f, const Eigen::MatrixXd& 
 
 // Corpus curves of all five source models, both curve models. Measured: with two
 // exponentials fit_curve's parameters within 1.3e-8 standard errors of the optimum's and
-// its cost never above it (the dense polish on the same points: 4e-6 and 7e-11 residual
+// its cost never above it (the dense polish on the same points: 3e-6 and 7e-11 residual
 // variances above); the linear model's polish stops in its flat valleys by its
 // tolerances 4e-5 to 8.8e-3 residual variances above, as the dense polish does (the same
-// figures to 3e-6). The covariance at the fit's parameters is within 3.7 times the
+// figures to 1e-5). The covariance at the fit's parameters is within 3.7 times the
 // dense form's own rounding (QR against the normal equations: both are sums of squares)
 // plus 1e-12 of the standard errors.
 TEST(CurvePolishSums, OptimumAndCovarianceAreTheDenseAllPointsOnesOnALargeNoisyInput) {
