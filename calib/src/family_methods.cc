@@ -80,6 +80,17 @@ std::vector<fit::IndexedCurve> joint_data(const CurveSet& set, const Calibration
   return data;
 }
 
+// True when every curve's two-exponential fit has no second term (c1 = b1 = 0). Its
+// one-exponential fits are then fits of the same three-parameter model to the same
+// points, equal to the two-exponential ones up to the polishes' rounding, so their
+// spread start is the two-exponential one again and ends in the same minimum
+// (JointStarts.SkippedOneExponentialStartCannotWin; docs/performance.md): it is not run.
+bool second_terms_vanish(const CalibrationResult& r) {
+  return std::all_of(r.curves.begin(), r.curves.end(), [](const CurveResult& c) {
+    return c.fit.params[runtime::kC1] == 0.0 && c.fit.params[runtime::kB1] == 0.0;
+  });
+}
+
 struct JointStart {
   std::string name;
   runtime::Calibration<double> cal;
@@ -124,7 +135,7 @@ std::vector<JointStart> joint_starts(const CurveSet& set, const CalibrationResul
     one.push_back(c.one_exponential.usable() ? c.one_exponential.params : c.fit.params);
   }
   spread_start("the curve fits spread over k by kappa'50", two);
-  spread_start("one-exponential curve fits spread over k by kappa'50", one);
+  if (!second_terms_vanish(r)) spread_start("one-exponential curve fits spread over k by kappa'50", one);
   return starts;
 }
 
