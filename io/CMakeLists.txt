@@ -3,7 +3,9 @@
 # (gnuplot), SHA-256 and the provenance of a run. It includes nothing of the project.
 find_package(fmt REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
-find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+# Nettle: SHA-256 of the inputs (it ships a pkg-config file, no CMake package).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TRACTION_NETTLE REQUIRED IMPORTED_TARGET nettle)
 
 add_library(traction_io STATIC
   src/errors.cc
@@ -29,7 +31,7 @@ target_include_directories(traction_io PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(traction_io
   PUBLIC nlohmann_json::nlohmann_json
-  PRIVATE fmt::fmt OpenSSL::Crypto $<BUILD_INTERFACE:traction_warnings>)
+  PRIVATE fmt::fmt PkgConfig::TRACTION_NETTLE $<BUILD_INTERFACE:traction_warnings>)
 if(TRACTION_INSTALL)
   install(TARGETS traction_io EXPORT tractionFitTargets)
   install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

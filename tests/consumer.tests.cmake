@@ -3,7 +3,7 @@ set(consumer_src ${CMAKE_CURRENT_SOURCE_DIR}/consumer)
 set(consumer_bin ${CMAKE_CURRENT_BINARY_DIR}/consumer)
 # What a machine without the fitting libraries lacks: the runtime and the table's
 # regeneration must build without them.
-set(consumer_no_fit_packages Ceres NLopt fmt OpenSSL nlohmann_json Eigen3 CLI11)
+set(consumer_no_fit_packages Ceres NLopt fmt PkgConfig nlohmann_json Eigen3 CLI11)
 
 add_test(NAME consumer.install
          COMMAND ${CMAKE_COMMAND} --install ${PROJECT_BINARY_DIR} --prefix ${consumer_bin}/prefix)

@@ -1,11 +1,9 @@
 #include "traction/io/sha256.hpp"
 
-#include <fmt/format.h>
-#include <openssl/crypto.h>
-#include <openssl/evp.h>
+#include <nettle/sha2.h>
 
 #include <algorithm>
-#include <memory>
+#include <cstdint>
 #include <vector>
 
 #include "traction/io/atomic_file.hpp"
@@ -17,18 +15,21 @@ namespace {
 // Feeds `more(buffer, size) -> bytes` into SHA-256 until it returns 0.
 template <class More>
 std::string sha256_of(More more) {
-  // Without openssl.cnf: a digest needs no configured provider, and reading the file
-  // cost more than parsing data/soils.csv.
-  OPENSSL_init_crypto(OPENSSL_INIT_NO_LOAD_CONFIG, nullptr);
-  std::unique_ptr<EVP_MD_CTX, decltype(&EVP_MD_CTX_free)> ctx(EVP_MD_CTX_new(), &EVP_MD_CTX_free);
-  EVP_DigestInit_ex(ctx.get(), EVP_sha256(), nullptr);
+  // Nettle's SHA-256 is a plain function call; OpenSSL's EVP interface first sets up its
+  // default provider, which cost more than hashing and parsing data/soils.csv.
+  sha256_ctx ctx;
+  sha256_init(&ctx);
   std::vector<char> buffer(1 << 16);
-  while (const std::size_t n = more(buffer.data(), buffer.size())) EVP_DigestUpdate(ctx.get(), buffer.data(), n);
-  unsigned char digest[EVP_MAX_MD_SIZE];
-  unsigned int len = 0;
-  EVP_DigestFinal_ex(ctx.get(), digest, &len);
+  while (const std::size_t n = more(buffer.data(), buffer.size()))
+    sha256_update(&ctx, n, reinterpret_cast<const std::uint8_t*>(buffer.data()));
+  std::uint8_t digest[SHA256_DIGEST_SIZE];
+  sha256_digest(&ctx, SHA256_DIGEST_SIZE, digest);
+  constexpr char kHex[] = "0123456789abcdef";
   std::string hex;
-  for (unsigned i = 0; i < len; ++i) hex += fmt::format("{:02x}", digest[i]);
+  for (const std::uint8_t b : digest) {
+    hex += kHex[b >> 4];
+    hex += kHex[b & 0xf];
+  }
   return hex;
 }
 
