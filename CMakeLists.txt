@@ -23,6 +23,7 @@ option(TRACTION_INSTALL "Generate the install and export rules" ${is_top_level})
 option(TRACTION_BUILD_EXAMPLES "Build the firmware example (examples/)" ${is_top_level})
 option(TRACTION_FUZZ "Build the libFuzzer targets in fuzz/ (clang; instruments everything)" OFF)
 option(TRACTION_WERROR "Treat the project's warnings as errors (CI turns it on)" OFF)
+option(TRACTION_STATIC_TOOL "Link the calibrate executable against the static archives of Ceres's dependencies (cmake/tractionStaticLink.cmake)" ON)
 
 # The Python module (python/) needs an interpreter with numpy, its headers and pybind11:
 # on by default at top level when they are found. The first python3 on PATH may lack

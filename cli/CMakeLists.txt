@@ -35,6 +35,8 @@ function(traction_calibrate_executable name header)
     VERBATIM)
   add_executable(${name} ${table})
   target_link_libraries(${name} PRIVATE calibrate_cli)
+  # Start-up: the archives of Ceres's dependencies instead of 20 shared libraries to load.
+  set_target_properties(${name} PROPERTIES TRACTION_STATIC_LINK ${TRACTION_STATIC_TOOL})
 endfunction()
 
 traction_calibrate_executable(calibrate ${TRACTION_PARAMS_DIR}/traction_params.hpp)

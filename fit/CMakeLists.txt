@@ -1,6 +1,15 @@
 # Curve fitting: Ceres (Levenberg-Marquardt, covariance), NLopt (global start search),
 # Eigen (least squares). None of them appears in the public headers under include/.
 find_package(Ceres REQUIRED)
+if(TRACTION_STATIC_TOOL)
+  include(${PROJECT_SOURCE_DIR}/cmake/tractionStaticLink.cmake)
+  # Debian ships no libunwind.a fit for a position-independent executable, and of METIS
+  # only the versioned shared library.
+  traction_static_link_alternative(Ceres::ceres
+    ARCHIVES glog gflags spqr cholmod amd camd ccolamd colamd suitesparseconfig cxsparse
+             lapack f77blas blas atlas gfortran quadmath gomp
+    SHARED unwind libmetis.so.5)
+endif()
 find_package(NLopt REQUIRED)
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(fmt REQUIRED)
