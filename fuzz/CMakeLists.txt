@@ -14,6 +14,10 @@ endfunction()
 traction_fuzzer(fuzz_curves_csv traction::calib)
 traction_fuzzer(fuzz_runtime traction::params)
 traction_fuzzer(fuzz_field_data traction::calib)
+# The targets that read CSV: one line buffer of the CSV parser for the whole run, poisoned
+# between readers (tests/sanitizer/csv_line_buffer.cc), else ASan's 6 MB of shadow per reader.
+target_sources(fuzz_curves_csv PRIVATE ${PROJECT_SOURCE_DIR}/tests/sanitizer/csv_line_buffer.cc)
+target_sources(fuzz_field_data PRIVATE ${PROJECT_SOURCE_DIR}/tests/sanitizer/csv_line_buffer.cc)
 target_compile_definitions(fuzz_field_data PRIVATE TRACTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 traction_fuzzer(fuzz_scenario traction::sim)
 traction_fuzzer(fuzz_calibration_file traction::calib)

@@ -28,6 +28,14 @@ target_compile_definitions(traction_tests PRIVATE
   TRACTION_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 gtest_discover_tests(traction_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
+# AddressSanitizer builds (scripts/sanitize): the programs that read CSV many times keep
+# one line buffer of the CSV parser, poisoned between readers (sanitizer/csv_line_buffer.cc).
+option(TRACTION_SANITIZER_LINE_BUFFER "ASan builds: one CSV line buffer per run in the tests and calibrate" OFF)
+if(TRACTION_SANITIZER_LINE_BUFFER)
+  target_sources(traction_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/sanitizer/csv_line_buffer.cc)
+  target_sources(calibrate PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/sanitizer/csv_line_buffer.cc)
+endif()
+
 # Further CTest entries (CLI runs, compile checks, consumer builds) live in cmake files
 # next to this one, one per area.
 file(GLOB test_scripts CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.tests.cmake)
