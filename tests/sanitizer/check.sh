@@ -5,7 +5,7 @@
 set -u
 src=$1 work=$2
 rm -rf "$work" && mkdir -p "$work" && cd "$work" || exit 1
-clang++ -std=c++17 -O1 -g -fsanitize=address "$src/tests/sanitizer/line_reader_use.cc" \
+clang++ -std=c++17 -O0 -fsanitize=address "$src/tests/sanitizer/line_reader_use.cc" \
   "$src/tests/sanitizer/csv_line_buffer.cc" -o line_reader_use -lpthread || exit 1
 out=$(./line_reader_use reuse 2>&1)
 [ "$out" = reused ] || { echo "FAIL: two readers in turn do not share the buffer: $out"; exit 1; }
