@@ -24,12 +24,19 @@
 // argument above holds only up to the peak s_p. Past it kappa_s < 0, so h_s < 0, and
 // wherever kappa >= 0 also h >= 0, hence J_s = sigma kappa_s + (1 - sigma)(h_s (1 - s) - h)
 // < 0: J falls from the peak on. Where kappa drops below 0, at s_e, J(s_e) = 0 and J < 0
-// beyond. So the maximiser is unique and lies in [s0, min(s1, s_p)], where kappa rises
-// and is concave, so J is concave; the search is confined to that interval
-// (search_upper_bound), and the bracketing below is unchanged. That needs
-// kappa(s_p) > 0: a soil with no pull at any slip has h < 0, J can rise again past the
-// peak (measured on random curves of that kind: rise, fall, rise towards s1), and the
-// maximiser over [s_p, s1] is found on a grid and refined (no_pull_bracket).
+// beyond. So with pull (kappa > 0 somewhere) the maximiser s* is unique and lies in
+// [s0, min(s1, s_p)], where kappa rises and is concave, so J is concave, and F below has
+// one sign change on [s0, s_e], at s*. The search runs on [s0, s1] as for d = 0, and its
+// answer x is certified by kappa(x) > 0 (one compare, no peak and no log): x lies in
+// (s_b, s_e), s_b kappa's zero left of the peak, where F > 0 left of s* and F < 0
+// right of it, so the sign change of F that the search's last bracket shows (points
+// within tolerance of x) is s*'s; and pull at x shows that J's maximum is J(s*) > 0,
+// above J <= 0 past s_e. Golden section's answer is certified the same way: J rises
+// strictly up to s*, so a step can drop s* from its bracket only when both its points lie
+// past s_e, and then its answer has kappa < 0. Without the certificate (kappa(x) <= 0: a
+// root of F past s_e, or a soil with no pull at any slip, where h < 0 and J can rise,
+// fall and rise again towards s1, measured on random curves of that kind) the maximiser
+// is found on a grid over [s0, s1] and refined (grid_bracket).
 //
 // Every figure of a kOk result is finite: a positive but tiny D (a denormal a0 or
 // rho_i) that would overflow eta_t gives kNotFinite.
@@ -256,70 +263,6 @@ Status check_setpoint_input(const SetpointInput<T>& in, const SetpointOptions<T>
   return Status::kOk;
 }
 
-// Where the search runs, for a curve that falls again (d > 0): [s0, hi] with hi the peak
-// s_p of kappa (kappa'_s(s_p) = 0) when it lies inside (s0, s1). With pull at the peak
-// (kappa(s_p) > 0) the maximiser lies in [s0, s_p]: J'(s_p) = -w kappa / D <= 0 there, and
-// past it J falls while kappa >= 0 (kappa_s <= 0, so h_s <= 0, and h >= 0) and is
-// negative where kappa < 0 (D > 0 past s_p: it falls towards D(s1) > 0), so no slip past
-// s_p beats s_p. On [s0, s_p] kappa rises and is concave, so Theorem 1's argument holds
-// there. Without pull (no_pull: kappa <= 0 at every slip, a soil that gives no pull), J
-// rises up to s_p, but past it the argument fails: with kappa < 0 the factor (1 - s)
-// raises eta_t, and J can rise, fall and rise again towards s1; no_pull_bracket starts at
-// hi = s_p. For d = 0, kappa'_s > 0 and hi = s1 without an evaluation. k1_at_s1:
-// at_s1: F, kappa' and kappa'_s at s1. The peak of the one-exponential curve is
-// s_p = ln(b0 c0 / d) / b0 (one log, and kappa'(s_p) = a0 - d / b0 - d s_p without an
-// exp); with both exponentials it is bisected, at most kMaxSetpointIterations steps.
-// Besides hi, kappa'(hi) and whether F(hi) < 0 (at s_p: F = -w kappa D, negative for
-// sigma < 1; Halley's search evaluates F at a bisected peak itself).
-template <typename T>
-struct SearchBound {
-  T hi;
-  bool no_pull;
-  T kappa_prime;  // kappa'(hi)
-  bool falls;     // F(hi) < 0
-};
-template <unsigned Terms = kAllTerms, typename T>
-SearchBound<T> search_upper_bound(const SetpointInput<T>& in, T lo, const SlopeValue<T>& at_s1, int& evaluations) noexcept {
-  SearchBound<T> r{in.s1, false, at_s1.kappa_prime, at_s1.f.g < T(0)};
-  if constexpr ((Terms & kTermLinear) != 0u) {  // else d = 0 (checked): kappa rises
-    const CurveParams<T>& q = in.params;
-    T peak = in.s1;
-    T kp_peak = T(0);
-    if (q.d > T(0) && at_s1.k1 < T(0)) {
-      if constexpr ((Terms & kTermSecondExp) == 0u) {
-        // k1 = b0 c0 exp(-b0 s) - d falls through 0 at s_p; b0 c0 >= kMinCurveSlope (checked);
-        // k1(s1) < 0 puts s_p left of s1 but for rounding.
-        // There u = c0 exp(-b0 s) = u_p = d / b0: s_p = ln(c0 / u_p) / b0 (two divisions).
-        const T inv_b = T(1) / q.b0;
-        const T u_p = q.d * inv_b;
-        const T s_p = logarithm(q.c0 / u_p) * inv_b;
-        peak = s_p > lo ? s_p : lo;
-        kp_peak = q.a0 - u_p - q.d * s_p;
-      } else {
-        T a = lo, b = in.s1;  // k1(a) > 0 >= k1(b) bracket the peak (k1 decreases in s)
-        ++evaluations;
-        if (curve_jet<kJetSlip, Terms>(q, a).ds > T(0)) {
-          for (int i = 0; i < kMaxSetpointIterations && b - a > std::numeric_limits<T>::epsilon() * in.s1; ++i) {
-            const T m = a + (b - a) / T(2);
-            ++evaluations;
-            (curve_jet<kJetSlip, Terms>(q, m).ds > T(0) ? a : b) = m;
-          }
-        }
-        peak = a;
-        kp_peak = kappa_prime<Terms>(q, peak);
-      }
-    }
-    if (peak < in.s1) {
-      if (peak == lo) {  // the peak is at or left of s0
-        ++evaluations;
-        kp_peak = kappa_prime<Terms>(q, lo);
-      }
-      r = {peak, !(kp_peak - in.rho_e > T(0)), kp_peak, in.sigma < T(1)};
-    }
-  }
-  return r;
-}
-
 // Remark 2: first grid slip i * ds with kappa'(s) + rho_i > 0 (s1 if the grid jumps
 // past it; condition 3 guarantees D(s1) > 0).
 template <unsigned Terms = kAllTerms, typename T>
@@ -410,22 +353,22 @@ Status golden_search(const SetpointInput<T>& in, T tol, T& lo, T& hi, int& evalu
   return hi - lo <= T(2) * tol ? Status::kOk : Status::kNotConverged;
 }
 
-// A soil with no pull (SearchBound::no_pull): the maximiser of J over [peak, s1], where J
-// need not be unimodal. The best of the grid peak + i ds (ds = slip_step) and s1; the
-// grid cells either side of it, returned in [lo, hi], are where optimal_setpoint's golden
-// section refines it: within tolerance of the maximiser when J's extrema past the peak
-// are more than one ds apart (the grid cannot tell closer ones apart). D > 0 on
-// [peak, s1]: kappa' falls there and D(s1) > 0 (condition 3).
+// A curve that falls again (d > 0) without a certified answer (see optimal_setpoint): the
+// maximiser of J over [lo, hi] = [s0, s1], where J need not be unimodal. The best of the
+// grid lo + i ds (ds = slip_step) and hi; the grid cells either side of it, returned in
+// [lo, hi], are where optimal_setpoint's golden section refines it: within tolerance of
+// the maximiser when J's extrema are more than one ds apart (the grid cannot tell closer
+// ones apart). D > 0 on [s0, s1]: D is concave and positive at both ends.
 template <unsigned Terms, typename T>
-void no_pull_bracket(const SetpointInput<T>& in, const SetpointOptions<T>& opt, T peak, T& lo, T& hi,
-                     int& evaluations) noexcept {
+void grid_bracket(const SetpointInput<T>& in, const SetpointOptions<T>& opt, T& lo, T& hi, int& evaluations) noexcept {
   const T ds = opt.slip_step;
-  T best = in.s1;
-  T best_j = objective<Terms>(in, in.s1).value;
+  const T from = lo;
+  T best = hi;
+  T best_j = objective<Terms>(in, hi).value;
   ++evaluations;
   for (int i = 0; i < kMaxSlipSteps; ++i) {
-    const T x = peak + T(i) * ds;
-    if (!(x < in.s1)) break;
+    const T x = from + T(i) * ds;
+    if (!(x < hi)) break;
     const T j = objective<Terms>(in, x).value;
     ++evaluations;
     if (j > best_j) {
@@ -433,8 +376,9 @@ void no_pull_bracket(const SetpointInput<T>& in, const SetpointOptions<T>& opt, 
       best = x;
     }
   }
-  lo = best - ds > peak ? best - ds : peak;
-  hi = best + ds < in.s1 ? best + ds : in.s1;
+  const T to = hi;
+  lo = best - ds > from ? best - ds : from;
+  hi = best + ds < to ? best + ds : to;
 }
 
 // Whether Terms leaves the one-exponential curve kappa' = a0 - c0 exp(-b0 s) - d s (no
@@ -514,7 +458,8 @@ T one_exponential_root(const SetpointInput<T>& in, T hi, T u_hi) noexcept {
 // The search for the one-exponential curve on [s0, hi], F(hi) < 0 known, u_hi as for
 // one_exponential_root. kHalley: x, the root above, is checked: F(x - delta) > 0 >
 // F(x + delta), delta = tol / 8 (two evaluations of F's sign; F(hi) < 0 stands in past
-// hi), puts s* in (x - delta, x + delta), so x - delta, whose kappa' the check has, is
+// hi), puts s* in (x - delta, x + delta) (for d > 0 with optimal_setpoint's certificate,
+// pull at x - delta), so x - delta, whose kappa' the check has, is
 // within 2 delta = tol / 4 of it. At x - delta <= s0 the check is at s0, and F(s0) <= 0
 // makes s0 the optimum, as in Halley's search. True when that settles the set-point `s`
 // and kappa' there (`kp`); false when the check fails (on none of the corpus' points:
@@ -564,8 +509,7 @@ SetpointResult<T> optimal_setpoint(const SetpointInput<T>& in,
     return r;
   }
   T lo = detail::lower_bound_s0<Terms>(in, options.slip_step, r.evaluations);
-  const detail::SearchBound<T> bound = detail::search_upper_bound<Terms>(in, lo, at_s1, r.evaluations);
-  T hi = bound.hi;
+  T hi = in.s1;
   r.s0 = lo;
   // The set-point and kappa' there (NaN: not evaluated yet).
   T s = lo;
@@ -573,21 +517,17 @@ SetpointResult<T> optimal_setpoint(const SetpointInput<T>& in,
   // Every path that falls back to golden section leaves its bracket in [lo, hi] and sets
   // this: one call site, so that gcc inlines golden_search once.
   bool golden = false;
-  if (bound.no_pull) {
-    detail::no_pull_bracket<Terms>(in, options, hi, lo, hi, r.evaluations);
-    golden = true;
-  } else if constexpr (one_exp) {
-    if (lo < hi && !bound.falls) {
+  if constexpr (one_exp) {
+    if (lo < hi && !(at_s1.f.g < T(0))) {
       s = hi;
-      kp = bound.kappa_prime;
+      kp = at_s1.kappa_prime;
     } else if (lo < hi) {
       golden = !detail::one_exponential_search<Terms>(in, options, lo, hi,
-                                                      in.params.a0 - in.params.d * hi - bound.kappa_prime, s, kp,
+                                                      in.params.a0 - in.params.d * hi - at_s1.kappa_prime, s, kp,
                                                       r.evaluations);
     }
   } else if (lo < hi) {
-    const detail::SlopeValue<T> at_hi = hi == in.s1 ? at_s1 : detail::slope<Terms>(in, hi);
-    if (hi != in.s1) ++r.evaluations;
+    const detail::SlopeValue<T>& at_hi = at_s1;
     if (!(at_hi.f.g < T(0))) {
       s = hi;
       kp = at_hi.kappa_prime;
@@ -620,18 +560,33 @@ SetpointResult<T> optimal_setpoint(const SetpointInput<T>& in,
       }
     }
   }
-  if (golden) {
-    r.status = detail::golden_search<Terms>(in, options.tolerance, lo, hi, r.evaluations);
-    s = lo + (hi - lo) / T(2);
-    kp = std::numeric_limits<T>::quiet_NaN();
-  }
-  if (r.status != Status::kOk) {
-    r.s0 = T(0);
-    return r;
-  }
-  if (!(kp == kp)) {  // golden section's middle, or s0 = s1
-    kp = kappa_prime<Terms>(in.params, s);
-    ++r.evaluations;
+  // Golden section where a path above asked for it; then, for a curve that falls again
+  // (d > 0), whose search ran on [s0, s1] where F may have roots past kappa's zero s_e and
+  // J need not be unimodal: pull at the answer (kappa > 0) certifies it (see the head of
+  // this file; for golden section too: it can lose s* only to a bracket past s_e); else
+  // the grid over [s0, s1] brackets the maximiser for a second golden section.
+  for (int pass = 0; pass < 2; ++pass) {
+    if (golden) {
+      r.status = detail::golden_search<Terms>(in, options.tolerance, lo, hi, r.evaluations);
+      s = lo + (hi - lo) / T(2);
+      kp = std::numeric_limits<T>::quiet_NaN();
+    }
+    if (r.status != Status::kOk) {
+      r.s0 = T(0);
+      return r;
+    }
+    if (!(kp == kp)) {  // golden section's middle, or s0 = s1
+      kp = kappa_prime<Terms>(in.params, s);
+      ++r.evaluations;
+    }
+    bool certified = true;
+    if constexpr ((Terms & kTermLinear) != 0u)
+      certified = pass == 1 || !(r.s0 < in.s1 && in.params.d > T(0)) || kp - in.rho_e > T(0);
+    if (certified) break;
+    lo = r.s0;
+    hi = in.s1;
+    detail::grid_bracket<Terms>(in, options, lo, hi, r.evaluations);
+    golden = true;
   }
   const detail::Objective<T> at = detail::objective_at(in, s, kp);
   // A D = kappa' + rho_i that is positive but tiny (a denormal a0 or rho_i) overflows
