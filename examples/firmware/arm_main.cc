@@ -1,6 +1,6 @@
 // The firmware example on a bare Cortex-M4F (start-up code in startup.cc): it runs the
 // same closed-loop scenario as the host build and reports the result over semihosting,
-// one line per item, floats as the hex of their bits:
+// one line per item, numbers and the bits of floats in hex (one formatter: less code):
 //   boot STATUS
 //   soil I SETPOINT INDEX                     (I = 0, 1, 2: the end of each soil)
 //   counts UPDATES FAILED REJECTED STEPS
@@ -38,14 +38,14 @@ std::uint32_t u(firmware::rt::Status s) { return static_cast<std::uint32_t>(s); 
   static firmware::ScenarioResult r;  // static: keeps the 400-byte result off the stack
   r = firmware::run_scenario(g_controller);
   sh::Line line;
-  line.text("boot").dec(u(r.boot)).send();
+  line.text("boot").hex(u(r.boot)).send();
   for (std::uint32_t i = 0; i < 3; ++i)
-    line.text("soil").dec(i).bits(r.final_setpoint[i]).bits(r.final_index[i]).send();
-  line.text("counts").dec(r.updates).dec(r.failed_updates).dec(r.rejected_steps).dec(r.steps).send();
+    line.text("soil").hex(i).bits(r.final_setpoint[i]).bits(r.final_index[i]).send();
+  line.text("counts").hex(r.updates).hex(r.failed_updates).hex(r.rejected_steps).hex(r.steps).send();
   line.text("decisions").hex(r.decisions).send();
   for (int i = 0; i < r.records; ++i) {
     const firmware::UpdateRecord& x = r.record[i];
-    line.text("record").dec(x.step).dec(static_cast<std::uint32_t>(x.event)).dec(u(x.status))
+    line.text("record").hex(x.step).hex(static_cast<std::uint32_t>(x.event)).hex(u(x.status))
         .bits(x.setpoint).bits(x.index).send();
   }
   line.text("end").send();

@@ -111,6 +111,7 @@ Input read_lines(const char* path) {
 struct Fields {
   const Input& in;
   std::size_t i;
+  int base = 10;  // of the counts: 16 in the example's report (one number format on the target)
   const std::vector<std::string>& f() const { return in.lines[i]; }
   void need(std::size_t n) const {
     if (f().size() != n) bad(in.path, in.numbers[i], "expected " + std::to_string(n) + " fields");
@@ -118,7 +119,7 @@ struct Fields {
   std::uint32_t u(std::size_t k) const {
     const std::string& s = f()[k];
     char* end = nullptr;
-    const unsigned long v = std::strtoul(s.c_str(), &end, 10);
+    const unsigned long v = std::strtoul(s.c_str(), &end, base);
     if (s.empty() || *end != '\0' || v > 0xFFFFFFFFul) bad(in.path, in.numbers[i], "not a count: " + s);
     return static_cast<std::uint32_t>(v);
   }
@@ -174,7 +175,7 @@ int check_scenario(const Input& in) {
   int records = 0, soils = 0;
   bool seen_counts = false, seen_decisions = false, seen_boot = false;
   for (std::size_t i = 0; i < in.lines.size(); ++i) {
-    const Fields f{in, i};
+    const Fields f{in, i, 16};
     const std::string& key = f.f()[0];
     if (key == "boot") {
       f.need(2);

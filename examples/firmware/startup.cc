@@ -13,12 +13,19 @@
 extern "C" {
 extern std::uint32_t _sidata, _sdata, _edata, _sbss, _ebss, _estack;
 
+void* memcpy(void* dst, const void* src, std::size_t n);
+void* memset(void* dst, int value, std::size_t n);
+// .data from its load address in flash, .bss zeroed (word-aligned by the linker script).
+inline void copy_and_clear() {
+  memcpy(&_sdata, &_sidata, static_cast<std::size_t>(&_edata - &_sdata) * 4u);
+  memset(&_sbss, 0, static_cast<std::size_t>(&_ebss - &_sbss) * 4u);
+}
+
 [[noreturn]] void Reset_Handler() {
   // Enable the FPU (CP10, CP11 full access) before any float instruction runs.
   volatile std::uint32_t& cpacr = *reinterpret_cast<volatile std::uint32_t*>(0xE000ED88u);
   cpacr = cpacr | (0xFu << 20);
-  for (std::uint32_t *src = &_sidata, *dst = &_sdata; dst < &_edata;) *dst++ = *src++;
-  for (std::uint32_t* dst = &_sbss; dst < &_ebss;) *dst++ = 0;
+  copy_and_clear();
   app_main();
 }
 

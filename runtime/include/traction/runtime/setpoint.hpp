@@ -362,21 +362,22 @@ Status golden_search(const SetpointInput<T>& in, T tol, T& lo, T& hi, int& evalu
 template <unsigned Terms, typename T>
 void grid_bracket(const SetpointInput<T>& in, const SetpointOptions<T>& opt, T& lo, T& hi, int& evaluations) noexcept {
   const T ds = opt.slip_step;
-  const T from = lo;
-  T best = hi;
-  T best_j = objective<Terms>(in, hi).value;
-  ++evaluations;
-  for (int i = 0; i < kMaxSlipSteps; ++i) {
-    const T x = from + T(i) * ds;
-    if (!(x < hi)) break;
+  const T from = lo, to = hi;
+  T best = from;
+  T best_j = -std::numeric_limits<T>::infinity();
+  // The grid's points, then s1 (one evaluation site: gcc inlines the objective once).
+  for (int i = 0; i <= kMaxSlipSteps; ++i) {
+    T x = from + T(i) * ds;
+    const bool last = !(x < to);
+    if (last) x = to;
     const T j = objective<Terms>(in, x).value;
     ++evaluations;
     if (j > best_j) {
       best_j = j;
       best = x;
     }
+    if (last) break;
   }
-  const T to = hi;
   lo = best - ds > from ? best - ds : from;
   hi = best + ds < to ? best + ds : to;
 }
