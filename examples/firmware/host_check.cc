@@ -172,51 +172,57 @@ int check_scenario(const Input& in) {
     worst = d > worst ? d : worst;
     if (!(d <= tol)) c.fail("%s: target %.7g, host %.7g", what, static_cast<double>(target), static_cast<double>(host));
   };
-  int records = 0, soils = 0;
-  bool seen_counts = false, seen_decisions = false, seen_boot = false;
+  // The target's ScenarioResult from its words (arm_main.cc): every word exactly once.
+  constexpr std::size_t kWords = sizeof(firmware::ScenarioResult) / 4;
+  static_assert(sizeof(firmware::ScenarioResult) % 4 == 0 && std::is_trivially_copyable_v<firmware::ScenarioResult>,
+                "the result travels as words");
+  std::uint32_t words[kWords] = {};
+  bool seen[kWords] = {};
   for (std::size_t i = 0; i < in.lines.size(); ++i) {
     const Fields f{in, i, 16};
     const std::string& key = f.f()[0];
-    if (key == "boot") {
-      f.need(2);
-      seen_boot = true;
-      if (f.status(1) != h.boot) c.fail("boot: target %s, host %s", rt::status_name(f.status(1)), rt::status_name(h.boot));
-    } else if (key == "soil") {
-      f.need(4);
-      const std::uint32_t s = f.u(1);
-      if (s > 2) bad(in.path, in.numbers[i], "no such soil");
-      ++soils;
-      close("final set-point", f.bits(2), h.final_setpoint[s], kSetpointAgreement, worst_sp);
-      close("final index", f.bits(3), h.final_index[s], kIndexAgreement, worst_k);
-    } else if (key == "counts") {
-      f.need(5);
-      seen_counts = true;
-      if (static_cast<int>(f.u(1)) != h.updates || static_cast<int>(f.u(2)) != h.failed_updates ||
-          static_cast<int>(f.u(3)) != h.rejected_steps || static_cast<int>(f.u(4)) != h.steps)
-        c.fail("counts: target %u updates, %u failed, %u rejected of %u steps; host %d, %d, %d of %d", f.u(1),
-               f.u(2), f.u(3), f.u(4), h.updates, h.failed_updates, h.rejected_steps, h.steps);
-    } else if (key == "decisions") {
-      f.need(2);
-      seen_decisions = true;
-      if (f.hex(1) != h.decisions) c.fail("decision digest: target %08x, host %08x", f.hex(1), h.decisions);
-    } else if (key == "record") {
-      f.need(6);
-      if (records >= h.records) {
-        c.fail("target record %d: the host made only %d update attempts", records, h.records);
-        continue;
+    if (key == "result") {
+      if (f.f().size() < 3) bad(in.path, in.numbers[i], "a result line without words");
+      const std::size_t first = f.u(1);
+      for (std::size_t k = 2; k < f.f().size(); ++k) {
+        const std::size_t w = first + k - 2;
+        if (w >= kWords || seen[w]) bad(in.path, in.numbers[i], "word " + std::to_string(w) + " repeated or past the result");
+        seen[w] = true;
+        words[w] = f.hex(k);
       }
-      const firmware::UpdateRecord& r = h.record[records++];
-      if (static_cast<int>(f.u(1)) != r.step || f.u(2) != static_cast<std::uint32_t>(r.event) || f.status(3) != r.status)
-        c.fail("update attempt %d: target step %u event %u %s, host step %d %s %s", records, f.u(1), f.u(2),
-               rt::status_name(f.status(3)), r.step, rt::event_name(r.event), rt::status_name(r.status));
-      close("update set-point", f.bits(4), r.setpoint, kSetpointAgreement, worst_sp);
-      close("update index", f.bits(5), r.index, kIndexAgreement, worst_k);
     } else if (key != "end") {
       bad(in.path, in.numbers[i], "unknown line \"" + key + "\"");
     }
   }
-  if (!seen_boot || !seen_counts || !seen_decisions || soils != 3) c.fail("the report is incomplete");
-  if (records != h.records) c.fail("target %d update attempts, host %d", records, h.records);
+  for (std::size_t w = 0; w < kWords; ++w)
+    if (!seen[w]) bad(in.path, 0, "the report is incomplete: word " + std::to_string(w) + " missing");
+  firmware::ScenarioResult t;
+  std::memcpy(&t, words, sizeof t);
+  const auto status_ok = [](rt::Status st) { return static_cast<unsigned>(st) < static_cast<unsigned>(rt::kStatusCount); };
+  if (!status_ok(t.boot) || t.records < 0 || t.records > firmware::kMaxRecords)
+    bad(in.path, 0, "the result's boot status or record count is out of range");
+  if (t.boot != h.boot) c.fail("boot: target %s, host %s", rt::status_name(t.boot), rt::status_name(h.boot));
+  for (int s = 0; s < 3; ++s) {
+    close("final set-point", t.final_setpoint[s], h.final_setpoint[s], kSetpointAgreement, worst_sp);
+    close("final index", t.final_index[s], h.final_index[s], kIndexAgreement, worst_k);
+  }
+  if (t.updates != h.updates || t.failed_updates != h.failed_updates || t.rejected_steps != h.rejected_steps ||
+      t.steps != h.steps)
+    c.fail("counts: target %d updates, %d failed, %d rejected of %d steps; host %d, %d, %d of %d", t.updates,
+           t.failed_updates, t.rejected_steps, t.steps, h.updates, h.failed_updates, h.rejected_steps, h.steps);
+  if (t.decisions != h.decisions) c.fail("decision digest: target %08x, host %08x", t.decisions, h.decisions);
+  if (t.records != h.records) c.fail("target %d update attempts, host %d", t.records, h.records);
+  const int records = t.records < h.records ? t.records : h.records;
+  for (int i = 0; i < records; ++i) {
+    const firmware::UpdateRecord& x = t.record[i];
+    const firmware::UpdateRecord& r = h.record[i];
+    if (!status_ok(x.status)) bad(in.path, 0, "record " + std::to_string(i) + ": no such status");
+    if (x.step != r.step || x.event != r.event || x.status != r.status)
+      c.fail("update attempt %d: target step %d %s %s, host step %d %s %s", i + 1, x.step, rt::event_name(x.event),
+             rt::status_name(x.status), r.step, rt::event_name(r.event), rt::status_name(r.status));
+    close("update set-point", x.setpoint, r.setpoint, kSetpointAgreement, worst_sp);
+    close("update index", x.index, r.index, kIndexAgreement, worst_k);
+  }
   std::printf("scenario on the target: %d steps, %d updates, %d failed, %d rejected, %d update attempts; "
               "decisions and statuses equal to the host's float build\n",
               h.steps, h.updates, h.failed_updates, h.rejected_steps, records);
