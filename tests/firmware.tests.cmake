@@ -15,6 +15,16 @@ add_test(NAME firmware.cortex_m4 COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-fir
 set_tests_properties(firmware.cortex_m4 PROPERTIES LABELS firmware SKIP_RETURN_CODE 77
                      FIXTURES_SETUP firmware_images ENVIRONMENT "TRACTION_PARAMS_DIR=${TRACTION_PARAMS_DIR}")
 
+# The same limits for the other curve model's table of data/soils.csv (calibrate writes
+# it), so that switching the shipped model cannot break them unseen.
+if(TARGET calibrate)
+  add_test(NAME firmware.cortex_m4.other_models
+           COMMAND ${PROJECT_SOURCE_DIR}/scripts/firmware-models $<TARGET_FILE:calibrate>
+                   ${CMAKE_CURRENT_BINARY_DIR}/firmware-models ${TRACTION_PARAMS_DIR})
+  set_tests_properties(firmware.cortex_m4.other_models PROPERTIES LABELS firmware SKIP_RETURN_CODE 77
+                       PASS_REGULAR_EXPRESSION "firmware-models: PASS" TIMEOUT 300)
+endif()
+
 if(TARGET traction_firmware_check)
   set(run_qemu ${PROJECT_SOURCE_DIR}/scripts/run-firmware-qemu)
   # The example's scenario on the target against the host's float build.

@@ -512,9 +512,9 @@ SetpointResult<T> optimal_setpoint(const SetpointInput<T>& in,
   T lo = detail::lower_bound_s0<Terms>(in, options.slip_step, r.evaluations);
   T hi = in.s1;
   r.s0 = lo;
-  // The set-point and kappa' there (NaN: not evaluated yet).
+  // The set-point and kappa' there: s1's when s0 = s1; every search below sets both.
   T s = lo;
-  T kp = std::numeric_limits<T>::quiet_NaN();
+  T kp = at_s1.kappa_prime;
   // Every path that falls back to golden section leaves its bracket in [lo, hi] and sets
   // this: one call site, so that gcc inlines golden_search once.
   bool golden = false;
@@ -566,28 +566,27 @@ SetpointResult<T> optimal_setpoint(const SetpointInput<T>& in,
   // J need not be unimodal: pull at the answer (kappa > 0) certifies it (see the head of
   // this file; for golden section too: it can lose s* only to a bracket past s_e); else
   // the grid over [s0, s1] brackets the maximiser for a second golden section.
-  for (int pass = 0; pass < 2; ++pass) {
+  for (int pass = 0; pass < 2 && r.status == Status::kOk; ++pass) {
     if (golden) {
       r.status = detail::golden_search<Terms>(in, options.tolerance, lo, hi, r.evaluations);
       s = lo + (hi - lo) / T(2);
-      kp = std::numeric_limits<T>::quiet_NaN();
-    }
-    if (r.status != Status::kOk) {
-      r.s0 = T(0);
-      return r;
-    }
-    if (!(kp == kp)) {  // golden section's middle, or s0 = s1
       kp = kappa_prime<Terms>(in.params, s);
       ++r.evaluations;
     }
-    bool certified = true;
-    if constexpr ((Terms & kTermLinear) != 0u)
-      certified = pass == 1 || !(r.s0 < in.s1 && in.params.d > T(0)) || kp - in.rho_e > T(0);
-    if (certified) break;
-    lo = r.s0;
-    hi = in.s1;
-    detail::grid_bracket<Terms>(in, options, lo, hi, r.evaluations);
-    golden = true;
+    if constexpr ((Terms & kTermLinear) != 0u) {
+      if (!(kp - in.rho_e > T(0)) && pass == 0 && in.params.d > T(0) && r.s0 < in.s1) {
+        lo = r.s0;
+        hi = in.s1;
+        detail::grid_bracket<Terms>(in, options, lo, hi, r.evaluations);
+        golden = true;
+        continue;
+      }
+    }
+    break;
+  }
+  if (r.status != Status::kOk) {
+    r.s0 = T(0);
+    return r;
   }
   const detail::Objective<T> at = detail::objective_at(in, s, kp);
   // A D = kappa' + rho_i that is positive but tiny (a denormal a0 or rho_i) overflows
