@@ -540,7 +540,7 @@ SetpointResult<T> optimal_setpoint(const SetpointInput<T>& in,
       // sigma = rho = 0; then it starts from s0's secant and tangent), or where it found
       // no point with F > 0 (its bracket closed on s0). F(s0) <= 0 makes s0 the optimum.
       bool s0_tested = false;
-      for (int pass = 0; pass < 2 && r.status == Status::kOk; ++pass) {
+      for (int pass = 0; pass < 2; ++pass) {
         if (pass == 0 ? !(start > lo) : !s0_tested && lo == r.s0) {
           const detail::SlopeValue<T> at_lo = detail::slope<Terms>(in, r.s0);
           ++r.evaluations;
@@ -565,8 +565,9 @@ SetpointResult<T> optimal_setpoint(const SetpointInput<T>& in,
   // (d > 0), whose search ran on [s0, s1] where F may have roots past kappa's zero s_e and
   // J need not be unimodal: pull at the answer (kappa > 0) certifies it (see the head of
   // this file; for golden section too: it can lose s* only to a bracket past s_e); else
-  // the grid over [s0, s1] brackets the maximiser for a second golden section.
-  for (int pass = 0; pass < 2 && r.status == Status::kOk; ++pass) {
+  // the grid over [s0, s1] brackets the maximiser for a second golden section (also after
+  // a Halley search that did not converge: the grid's answer then stands).
+  for (int pass = 0; pass < 2; ++pass) {
     if (golden) {
       r.status = detail::golden_search<Terms>(in, options.tolerance, lo, hi, r.evaluations);
       s = lo + (hi - lo) / T(2);
