@@ -8,7 +8,8 @@
 // curve comes from a dense grid (10^5 points, tests/corpus/true_setpoint.hpp). Printed: the worst |error| in slip
 // percentage points per soil and sigma, for every curve model and calibration method
 // (a joint family that the checks refuse falls back to the paper's and is not listed
-// twice); written
+// twice), and first for the tool's default options (`calibrate --curves data/soils.csv`:
+// the model --model auto picks); written
 // (--out-dir DIR, default setpoint_accuracy/): accuracy.csv and accuracy.png.
 //
 // Run: ./build/bench/setpoint_accuracy [--out-dir DIR]
@@ -24,6 +25,7 @@
 
 #include "traction/io/atomic_file.hpp"
 #include "traction/calib/brixius.hpp"
+#include "traction/calib/calibration_request.hpp"
 #include "traction/calib/curves_csv.hpp"
 #include "traction/calib/pipeline.hpp"
 #include "traction/io/plot.hpp"
@@ -65,6 +67,15 @@ int main(int argc, char** argv) {
   }
   const calib::CurveSet set = calib::read_curves_csv(std::string(TRACTION_SOURCE_DIR) + "/data/soils.csv");
   std::vector<Method> methods;
+  {
+    const calib::CalibrationRequest defaults;
+    const calib::CalibrationResult r = calib::run_calibration(set, defaults);
+    if (r.ok) {
+      methods.push_back({fmt::format("default: {} -> {}/{}", defaults.model, runtime::model_name(r.options.model),
+                                     calib::to_string(r.method_used)),
+                         runtime::Family<double>::make(r.calibration)});
+    }
+  }
   for (runtime::CurveModel model : {runtime::CurveModel::kTwoExponential, runtime::CurveModel::kTwoExponentialLinear}) {
     for (calib::Method m : {calib::Method::kPaper, calib::Method::kJoint}) {
       calib::CalibrationOptions o;

@@ -160,10 +160,10 @@ void add_calibrate(CLI::App& app, traction::cli::CalibrateArgs& cal) {
       ->check(CLI::IsMember({"paper", "joint"}))
       ->capture_default_str();
   app.add_option("--model", cal.model,
-                 "two_exponential: the paper's kappa'(s) = a0 - c0 e^(-b0 s) - c1 e^(-b1 s); "
-                 "two_exponential_linear: with a falling term - d s, for curves that fall again at high slip; "
-                 "auto: both through the whole method, the one of least AICc on all points kept (a difference "
-                 "below 2 goes to two_exponential), each model's AICc, BIC and residual statistics printed")
+                 "auto (default): both models through the whole method, the one of least AICc on all points "
+                 "kept (a difference below 2 goes to two_exponential), each model's AICc, BIC and residual "
+                 "statistics printed; two_exponential: the paper's kappa'(s) = a0 - c0 e^(-b0 s) - c1 e^(-b1 s); "
+                 "two_exponential_linear: with a falling term - d s, for curves that fall again at high slip")
       ->check(CLI::IsMember({"two_exponential", "two_exponential_linear", "auto"}))
       ->capture_default_str();
   app.add_option("--max-iterations", cal.max_iterations,

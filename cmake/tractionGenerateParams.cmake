@@ -13,6 +13,8 @@
 # <traction/runtime/generated_calibration.hpp> compiles in this table. <target> is linked
 # to traction::runtime (LANGUAGE C: traction::c, the C interface).
 #
+# METHOD and MODEL are calibrate's --method and --model, with its defaults: joint, and auto
+# (both curve models, the one of least AICc kept; MODEL two_exponential keeps the paper's).
 # FIX, BOUNDS, MAX_ITERATIONS, STARTS and SEED are calibrate's --fix, --bounds,
 # --max-iterations, --starts and --seed (FIX and BOUNDS: a list, or one comma-separated
 # item list as on the command line); REPORT and PLOTS write calibrate's report and
@@ -94,7 +96,7 @@ function(traction_generate_params)
                         "calibrate's --method)")
   endif()
   if(NOT DEFINED arg_MODEL)
-    set(arg_MODEL two_exponential)
+    set(arg_MODEL auto)
   endif()
   if(NOT arg_MODEL MATCHES "^(two_exponential|two_exponential_linear|auto)$")
     message(FATAL_ERROR "traction_generate_params: MODEL '${arg_MODEL}' is not two_exponential, "

@@ -632,4 +632,5 @@ PYBIND11_MODULE(_traction, m) {
         "The table this build compiles in (generated/traction_params.hpp), the tool's built-in table.");
   m.attr("default_seed") = traction::fit::kDefaultSeed;
   m.attr("default_max_iterations") = traction::fit::LeastSquaresOptions{}.max_iterations;
+  m.attr("default_model") = traction::calib::CalibrationRequest{}.model;
 }

@@ -20,7 +20,8 @@ endfunction()
 bad_header(schema4.hpp "kSchemaVersion = 3;" "kSchemaVersion = 4;")
 bad_header(unknown_declaration.hpp "inline constexpr double kSlipMax = 0.5;"
            "inline constexpr double kSlipMax = 0.5;\ninline constexpr double kSlipMin = 0.0;")
-bad_header(model_mismatch.hpp "{0.0, 0.0, 0.0},  // d" "{0.0, 0.0, 0.001},  // d")
+# The committed table has a d row: named as the paper's model, it is refused.
+bad_header(model_mismatch.hpp "kModel[] = \"two_exponential_linear\";" "kModel[] = \"two_exponential\";")
 
 function(bad_calibration name regex)
   cli_case(calibration.bad.${name} 1 "^calibrate: error: ${regex}"

@@ -2,9 +2,10 @@
 #   1. On the committed report (generated/traction_params.report.json), on the committed
 #      header and with the built-in table, the set-point is to the last digit the one of
 #      COMPILED, a program with generated/traction_params.hpp compiled in.
-#   2. A report of the linear model (made here from data/soils.csv): setpoint answers for
-#      that model (model two_exponential_linear, d != 0, another set-point), to the last
-#      digit the answer of the same program compiled here against that run's header.
+#   2. A report of the paper's model (made here from data/soils.csv; the committed table
+#      is the linear model, the default's choice): setpoint answers for that model (model
+#      two_exponential, d = 0, another set-point), to the last digit the answer of the
+#      same program compiled here against that run's header.
 #   cmake -DEXE=calibrate -DCOMPILED=compiled_setpoint -DPROGRAM=firmware_consumer.cc
 #         -DCXX=c++ -DSOURCE=tree -DWORKDIR=dir -P check_calibration_file.cmake
 cmake_minimum_required(VERSION 3.25)
@@ -34,16 +35,16 @@ foreach(file generated/traction_params.report.json generated/traction_params.hpp
   message(STATUS "--calibration ${file}: ${sp}")
 endforeach()
 
-run_step(ok ${EXE} --curves ${SOURCE}/data/soils.csv --model two_exponential_linear -q
-    --out ${WORKDIR}/traction_params.hpp --report ${WORKDIR}/linear.json)
-setpoint(linear --calibration ${WORKDIR}/linear.json)
-string(JSON model GET "${linear}" family model)
-string(JSON d GET "${linear}" params d)
-string(JSON sp_linear GET "${linear}" setpoint)
-if(NOT model STREQUAL "two_exponential_linear" OR d STREQUAL "0.0" OR sp_linear STREQUAL expected)
-  message(FATAL_ERROR "the linear report did not answer for its model (model ${model}, d ${d}, "
-                      "set-point ${sp_linear}):\n${linear}")
+run_step(ok ${EXE} --curves ${SOURCE}/data/soils.csv --model two_exponential -q
+    --out ${WORKDIR}/traction_params.hpp --report ${WORKDIR}/paper.json)
+setpoint(paper --calibration ${WORKDIR}/paper.json)
+string(JSON model GET "${paper}" family model)
+string(JSON d GET "${paper}" params d)
+string(JSON sp_paper GET "${paper}" setpoint)
+if(NOT model STREQUAL "two_exponential" OR NOT d MATCHES "^0(\\.0)?$" OR sp_paper STREQUAL expected)
+  message(FATAL_ERROR "the paper model's report did not answer for its model (model ${model}, d ${d}, "
+                      "set-point ${sp_paper}):\n${paper}")
 endif()
-run_step(ok ${CXX} -std=c++17 -O2 -I${SOURCE}/runtime/include -I${WORKDIR} ${PROGRAM} -o ${WORKDIR}/linear_setpoint)
-run_step(ok ${WORKDIR}/linear_setpoint ${sp_linear})
-message(STATUS "linear report: d = ${d}, set-point ${sp_linear}, the answer of the runtime compiled with its header")
+run_step(ok ${CXX} -std=c++17 -O2 -I${SOURCE}/runtime/include -I${WORKDIR} ${PROGRAM} -o ${WORKDIR}/paper_setpoint)
+run_step(ok ${WORKDIR}/paper_setpoint ${sp_paper})
+message(STATUS "paper model's report: d = ${d}, set-point ${sp_paper}, the answer of the runtime compiled with its header")

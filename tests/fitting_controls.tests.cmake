@@ -5,9 +5,18 @@ set(fc_soils ${PROJECT_SOURCE_DIR}/data/soils.csv)
 # Brixius's curves are one exponential minus a straight line: the linear model, and why.
 usage_ok(model_auto_picks_linear_on_brixius "fit;--curves;${fc_soils};--model;auto;--out;@WORK@/auto.hpp;--report;@WORK@/auto.json"
          "-DEXPECT_STDOUT=chosen: two_exponential_linear: AICc [-0-9.]+ against [-0-9.]+: two_exponential_linear is lower by [0-9.]+, decisive")
-# The header records the chosen model, and its "regenerate with" line is the auto command.
+# The header records the chosen model and why, and its "regenerate with" line is the auto
+# command; auto is the default, so without --model the same.
 usage_ok(model_auto_header_records_the_choice "fit;--curves;${fc_soils};--model;auto;--out;@WORK@/auto.hpp;-q"
-         "-DEXPECT_FILE_REGEX=auto.hpp;regenerate with: calibrate --curves soils.csv --method joint --model auto\n.*kModel\\[\\] = \"two_exponential_linear\"")
+         "-DEXPECT_FILE_REGEX=auto.hpp;regenerate with: calibrate --curves soils.csv --method joint --model auto\n// model: two_exponential_linear, chosen by --model auto: AICc -6022\\.68 against -4061\\.81 for two_exponential, delta AICc 1960\\.87 .*kModel\\[\\] = \"two_exponential_linear\"")
+usage_ok(model_auto_is_the_default "fit;--curves;${fc_soils};--out;@WORK@/default.hpp;-q"
+         "-DEXPECT_FILE_REGEX=default.hpp;regenerate with: calibrate --curves soils.csv --method joint --model auto\n// model: two_exponential_linear, chosen by --model auto: .*kModel\\[\\] = \"two_exponential_linear\"")
+# An explicit model is recorded as asked.
+usage_ok(model_as_asked_in_the_header "fit;--curves;${fc_soils};--model;two_exponential;--out;@WORK@/paper.hpp;-q"
+         "-DEXPECT_FILE_REGEX=paper.hpp;--model two_exponential\n// model: two_exponential, as asked \\(--model two_exponential\\)\n.*kModel\\[\\] = \"two_exponential\"")
+# Under the default, --fix d holds the linear model's d (the paper's model has none).
+usage_ok(fix_d_under_the_default "fit;--curves;${fc_soils};--fix;d=0.05;--out;@WORK@/d.hpp;-q"
+         "-DEXPECT_FILE_REGEX=d.hpp;--model auto --fix d=0.05\n.*{0.05, 0.0, 0.0},  // d\n")
 usage_ok(model_auto_report_section "fit;--curves;${fc_soils};--model;auto;--out;@WORK@/auto.hpp;--report;@WORK@/auto.json;-q"
          "-DEXPECT_FILE_REGEX=auto.json;\"model_selection\": {.*\"aicc\".*\"bic\".*\"durbin_watson\".*\"chosen\": \"two_exponential_linear\"")
 # Wismer-Luth curves are one exponential: the paper's model.
@@ -26,7 +35,7 @@ cli_case(fit_controls.fix_not_a_number 2 "^calibrate: error: --fix 'c1=zero': 'z
 cli_case(fit_controls.fix_beyond_bound 2 "^calibrate: error: --fix/--bounds: the fixed value of c0 must be finite and within its bounds"
          --curves ${fc_soils} --fix c0=6 --out @OUT@)
 cli_case(fit_controls.fix_d_in_the_papers_model 2 "^calibrate: error: --fix: d is not a parameter of the model two_exponential"
-         --curves ${fc_soils} --fix d=0 --out @OUT@)
+         --curves ${fc_soils} --model two_exponential --fix d=0 --out @OUT@)
 cli_case(fit_controls.bounds_bad_form 2 "^calibrate: error: --bounds 'b0=100': expected NAME=LOWER:UPPER"
          --curves ${fc_soils} --bounds b0=100 --out @OUT@)
 cli_case(fit_controls.bounds_negative 2 "^calibrate: error: --fix/--bounds: the lower bound of c0 must be finite and >= 0"

@@ -101,7 +101,7 @@ CalibrationResult calibrate_auto_model(const CurveSet& set, const CalibrationOpt
                        ? fmt::format("AICc {:.2f} against {:.2f}: {} is lower by only {:.2f}, {}, so the simpler model",
                                      rich.aicc, simple.aicc, runtime::model_name(rich.model), delta, strength)
                        : fmt::format("AICc {:.2f} against {:.2f}: {} is lower by {:.2f}, {} evidence for it",
-                                     simple.aicc, rich.aicc, runtime::model_name(simple.model), -delta, strength);
+                                     simple.aicc, rich.aicc, runtime::model_name(simple.model), size, strength);
     }
     sel.delta_aicc = pick == 0 ? rich.aicc - simple.aicc : delta;
   } else if (rich.ok) {

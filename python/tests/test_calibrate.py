@@ -91,7 +91,9 @@ def test_fitting_controls_equal_the_options(tmp_path, soils_path):
 
 
 def test_bad_controls_have_the_tools_messages(tmp_path, soils_path):
-    for kwargs, option in [({"fix": {"d": 0}}, ["--fix", "d=0.0"]), ({"fix": {"q": 1}}, ["--fix", "q=1.0"]),
+    paper = ["--model", "two_exponential"]
+    for kwargs, option in [({"fix": {"d": 0}, "model": "two_exponential"}, ["--fix", "d=0.0"] + paper),
+                           ({"fix": {"q": 1}}, ["--fix", "q=1.0"]),
                            ({"bounds": {"b0": (5, 1)}}, ["--bounds", "b0=5.0:1.0"])]:
         with pytest.raises(traction.Error) as e:
             traction.calibrate(soils_path, **kwargs)

@@ -17,7 +17,8 @@ def test_report_and_header_give_one_family(tmp_path, soils_path):
     hdr = traction.load_calibration(str(tmp_path / "t.hpp"))
     ran = traction.calibrate(soils_path)
     assert rep.subparameters == hdr.subparameters == ran.subparameters
-    assert (rep.n, rep.s1, rep.model, rep.method) == (25, ran.s1, "two_exponential", "joint")
+    # The default, --model auto, picks the linear model on Brixius's curves.
+    assert (rep.n, rep.s1, rep.model, rep.method) == (25, ran.s1, "two_exponential_linear", "joint")
     assert rep.input_sha256 == hdr.input_sha256 == ran.input_sha256
     assert [c["label"] for c in rep.curves] == [c["label"] for c in ran.curves]
     assert hdr.curves == []

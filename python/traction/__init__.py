@@ -107,7 +107,7 @@ def _curve_items(curves):
     return out
 
 
-def calibrate(curves, *, method="joint", model="two_exponential", fix=None, bounds=None, starts=0,
+def calibrate(curves, *, method="joint", model=_traction.default_model, fix=None, bounds=None, starts=0,
               seed=_traction.default_seed, start=None, max_iterations=_traction.default_max_iterations,
               name="curves.csv"):
     """Calibrate reference curves into a family, as ``calibrate --curves`` does.
@@ -115,8 +115,8 @@ def calibrate(curves, *, method="joint", model="two_exponential", fix=None, boun
     curves: a mapping label -> (slip, kappa_prime[, weight]) of arrays, a pandas
         DataFrame with columns curve, slip, kappa_prime[, weight], or the path of a
         curves file (read exactly as the tool reads it).
-    method: "joint" or "paper"; model: "two_exponential", "two_exponential_linear" or
-        "auto"; fix: {"c1": 0, "b1": 0}; bounds: {"b0": (0, 100)} (upper None or inf:
+    method: "joint" or "paper"; model: "auto" (the default: both models, the one of
+        least AICc kept), "two_exponential" (the paper's) or "two_exponential_linear"; fix: {"c1": 0, "b1": 0}; bounds: {"b0": (0, 100)} (upper None or inf:
         unbounded); starts, seed: random starts per curve fit; start: {"b0": 8} for
         every curve or a list of the tool's --start texts ("Bn=7:b0=9");
         max_iterations: per Levenberg-Marquardt solve.

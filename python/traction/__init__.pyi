@@ -49,7 +49,7 @@ class Calibration:
     def setpoint(self, slip: ArrayLike, kappa: ArrayLike, rho_e: ArrayLike, rho_i: ArrayLike = 0.04,
                  sigma: ArrayLike = 0.25, lookup: str = "newton", search: str = "newton") -> Points: ...
 
-def calibrate(curves: Curves, *, method: str = "joint", model: str = "two_exponential",
+def calibrate(curves: Curves, *, method: str = "joint", model: str = ...,
               fix: Optional[Union[str, Mapping[str, float]]] = None,
               bounds: Optional[Union[str, Mapping[str, Tuple[float, Optional[float]]]]] = None,
               starts: int = 0, seed: int = ..., start: Optional[Union[str, Sequence[str], Mapping[str, float]]] = None,

@@ -90,8 +90,8 @@ TEST(CInterface, SupervisorRejectsAnUnknownEstimateStatus) {
 }
 
 // A table with every term (c1, b1, d not all 0) goes through Family<float, kAllTerms>,
-// the one-exponential committed table through Family<float, 0>: each answers as that
-// C++ family does, bit for bit, over a grid of operating points.
+// the committed table through the family of its own terms (generated_terms()): each
+// answers as that C++ family does, bit for bit, over a grid of operating points.
 template <unsigned Terms>
 void expect_as_cpp(const traction_table& t) {
   traction_family f;
@@ -124,12 +124,12 @@ void expect_as_cpp(const traction_table& t) {
 }
 
 TEST(CInterface, AnswersAsTheCppFamilyOfTheTablesTerms) {
-  expect_as_cpp<0u>(committed_table());
+  expect_as_cpp<rt::generated_terms()>(committed_table());
   traction_table linear = committed_table();
   linear.model = "two_exponential_linear";
   linear.subparameters[rt::kC1][0] = 0.05f;  // a small slow exponential
   linear.subparameters[rt::kB1][0] = 2.0f;
-  linear.subparameters[rt::kD][0] = 0.02f;   // and a falling line
+  linear.subparameters[rt::kD][0] += 0.02f;  // and a steeper falling line
   expect_as_cpp<rt::kAllTerms>(linear);
 }
 

@@ -14,6 +14,7 @@
 
 #include "traction/io/atomic_file.hpp"
 #include "traction/calib/brixius.hpp"
+#include "traction/calib/calibration_request.hpp"
 #include "traction/calib/codegen.hpp"
 #include "traction/io/provenance.hpp"
 #include "traction/calib/curves_csv.hpp"
@@ -30,6 +31,9 @@ using ::testing::HasSubstr;
 
 const std::string kSoils = std::string(TRACTION_SOURCE_DIR) + "/data/soils.csv";
 const std::string kHeader = std::string(TRACTION_SOURCE_DIR) + "/generated/traction_params.hpp";
+
+// The README's main job, `calibrate --curves data/soils.csv`: the tool's default options.
+CalibrationResult main_job() { return run_calibration(read_curves_csv(kSoils), CalibrationRequest{}); }
 
 std::string fmt_row(const std::string& label, double s, double v) {
   std::ostringstream row;
@@ -226,11 +230,11 @@ TEST(JointMethod, BeatsThePaperMethodOnTheShippedCurves) {
 
 TEST(Generator, CommittedHeaderIsUpToDate) {
   // The committed header is the README's main job's.
-  const std::string fresh = generate_header(calibrate(read_curves_csv(kSoils)));
+  const std::string fresh = generate_header(main_job());
   EXPECT_TRUE(fresh == traction::io::read_input_file(kHeader))
       << "generated/traction_params.hpp is out of date with data/soils.csv or the generator.\n"
          "Regenerate it from the source tree with:\n"
-         "  ./build/cli/calibrate --curves data/soils.csv";
+         "  ./build/cli/calibrate --curves data/soils.csv --report generated/traction_params.report.json -q";
 }
 
 // The acceptance test of a family on families built to break one condition each, from
@@ -260,7 +264,7 @@ TEST(Acceptance, EachConditionRefusesAFamilyThatBreaksIt) {
 }
 
 TEST(Generator, CompiledInFamilyIsTheOneThePipelineComputes) {
-  const CalibrationResult r = calibrate(read_curves_csv(kSoils));
+  const CalibrationResult r = main_job();
   constexpr auto cal = traction::runtime::generated_calibration<double>();
   for (int i = 0; i < traction::runtime::kParamCount; ++i)
     for (int j = 0; j < traction::runtime::kSubparamsPerParam; ++j)

@@ -113,12 +113,15 @@ TEST(CalibrationFile, HeaderOfAnotherShapeIsRefusedWithFileAndLine) {
                "expected 'inline constexpr double kSlipMax = {s1};'");
   expect_error(replaced(h, "inline constexpr double kSlipMax = 0.5;", "inline constexpr double kSlipMax = 1e999;"),
                line_of(h, "inline constexpr double kSlipMax"), "not a finite number");
-  expect_error(replaced(h, "{0.0, 0.0, 0.0},  // d\n", ""), line_of(h, "{0.0, 0.0, 0.0},  // d"), not_a_line);
-  expect_error(replaced(h, "{0.0, 0.0, 0.0},  // d", "{0.0, 0.0, 0.01},  // d"), 0, "row d is not zero");
+  // A header of the paper's model (the committed one is the default's choice), whose d row is 0.
+  const std::string p = traction::calib::generate_header(
+      traction::calib::calibrate(traction::calib::read_curves_csv(kSource + "/data/soils.csv")));
+  expect_error(replaced(p, "{0.0, 0.0, 0.0},  // d\n", ""), line_of(p, "{0.0, 0.0, 0.0},  // d"), not_a_line);
+  expect_error(replaced(p, "{0.0, 0.0, 0.0},  // d", "{0.0, 0.0, 0.01},  // d"), 0, "row d is not zero");
   expect_error(replaced(h, "namespace traction::generated {", "namespace other {"), line_of(h, "namespace traction"),
                not_a_line);
   expect_error(replaced(h, "kCurveCount = 25;", "kCurveCount = 1;"), 0, "the runtime rejects this family");
-  expect_error(replaced(h, "\"two_exponential\"", "\"three_exponential\""), line_of(h, "inline constexpr char kModel"), "unknown curve model");
+  expect_error(replaced(p, "\"two_exponential\"", "\"three_exponential\""), line_of(p, "inline constexpr char kModel"), "unknown curve model");
   expect_error("// " + std::string(5000, 'x') + "\n" + h, 1, "line longer than 1000 characters");
 }
 

@@ -155,9 +155,11 @@ MonteCarlo monte_carlo(const calib::CalibrationFile& file, const Point& p, const
   for (Eigen::Index a = 0; a < m; ++a)
     for (Eigen::Index b = 0; b < m; ++b)
       c(a, b) = file.covariance->matrix[static_cast<std::size_t>(vars[a])][static_cast<std::size_t>(vars[b])];
-  const Eigen::LLT<Eigen::MatrixXd> llt(c);
-  EXPECT_EQ(llt.info(), Eigen::Success);
-  const Eigen::MatrixXd L = llt.matrixL();
+  // L L^T = c for a semi-definite c too (a direction the data do not move has variance 0).
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(c);
+  EXPECT_EQ(eig.info(), Eigen::Success);
+  EXPECT_GT(eig.eigenvalues().minCoeff(), -1e-12 * eig.eigenvalues().maxCoeff());
+  const Eigen::MatrixXd L = eig.eigenvectors() * eig.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal();
   std::mt19937_64 rng(20261216);
   std::normal_distribution<double> normal;
   MonteCarlo out;

@@ -6,6 +6,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -15,10 +16,14 @@
 #include <sstream>
 
 #include "traction/calib/brixius.hpp"
+#include "traction/calib/calibration_request.hpp"
 #include "traction/calib/curves_csv.hpp"
 #include "traction/io/errors.hpp"
 #include "traction/calib/pipeline.hpp"
 #include "traction/fit/curve_fit.hpp"
+#include "traction/runtime/lookup.hpp"
+#include "traction/runtime/setpoint.hpp"
+#include "true_setpoint.hpp"
 
 namespace {
 
@@ -237,6 +242,57 @@ TEST(ModelAuto, PicksTheLinearModelOnBrixiusCurves) {
   // The missed shape shows in the residuals: far fewer runs of one sign than chance.
   EXPECT_LT(paper.runs, 0.5 * paper.expected_runs);
   EXPECT_LT(linear.rss, paper.rss);
+}
+
+// The worst |set-point - true optimum| in slip points of `cal` on Brixius soils it never
+// saw inside its range (7 < B_n < 80), looked up from one true operating point at slips
+// 5..40 %, sigma 0..0.75, against the dense-grid optimum of the true curve.
+double worst_held_out_setpoint_error(const runtime::Calibration<double>& cal) {
+  const runtime::Family<double> family = runtime::Family<double>::make(cal);
+  double worst = 0.0;
+  for (double bn : {8.0, 12.0, 17.0, 25.0, 35.0, 55.0, 70.0}) {
+    const double rho_e = calib::brixius_rho_e(bn);
+    for (double sigma : {0.0, 0.25, 0.5, 0.75}) {
+      const double truth = corpus::dense_grid_setpoint([bn](double s) { return calib::brixius_kappa_prime(bn, s); },
+                                                       rho_e, calib::kBrixiusRhoI, sigma, runtime::kSlipMax);
+      for (int p = 0; p <= 14; ++p) {
+        const double s = 0.05 + 0.025 * p;
+        const auto look = runtime::lookup_curve(family, runtime::OperatingPoint<double>{s, calib::brixius_net_traction(bn, s), rho_e});
+        EXPECT_TRUE(look.upd_con()) << "B_n " << bn << " at slip " << s;
+        if (!look.upd_con()) continue;
+        const auto r = runtime::optimal_setpoint<double>({look.params, rho_e, calib::kBrixiusRhoI, sigma, runtime::kSlipMax});
+        EXPECT_EQ(r.status, runtime::Status::kOk);
+        worst = std::max(worst, 100.0 * std::fabs(r.setpoint - truth));
+      }
+    }
+  }
+  return worst;
+}
+
+// The tool's default (`calibrate --curves data/soils.csv`, CalibrationRequest{}) is
+// --model auto; on Brixius's curves it keeps the linear model, whose set-points on
+// held-out soils are within 0.117 points of the truth (bench/setpoint_accuracy), where
+// the paper's model, asked for by name, misses by 1.89.
+TEST(ModelAuto, IsTheDefaultAndGivesHeldOutSetpointsWithinPoint13) {
+  const calib::CurveSet set = calib::read_curves_csv(std::string(TRACTION_SOURCE_DIR) + "/data/soils.csv");
+  const calib::CalibrationRequest defaults;
+  EXPECT_EQ(defaults.model, "auto");
+  const calib::CalibrationResult r = calib::run_calibration(set, defaults);
+  ASSERT_TRUE(r.ok) << r.refusal;
+  ASSERT_TRUE(r.has_model_selection);
+  EXPECT_EQ(r.options.model, runtime::CurveModel::kTwoExponentialLinear) << r.model_selection.reason;
+  EXPECT_NEAR(r.model_selection.delta_aicc, 1960.87, 0.01) << r.model_selection.reason;
+  const double worst = worst_held_out_setpoint_error(r.calibration);
+  EXPECT_LT(worst, 0.13);
+  EXPECT_GT(worst, 0.10);  // the figure docs/accuracy.md quotes (0.117)
+
+  calib::CalibrationRequest paper = defaults;
+  paper.model = "two_exponential";
+  const calib::CalibrationResult p = calib::run_calibration(set, paper);
+  ASSERT_TRUE(p.ok) << p.refusal;
+  EXPECT_FALSE(p.has_model_selection);
+  EXPECT_EQ(p.options.model, runtime::CurveModel::kTwoExponential);
+  EXPECT_NEAR(worst_held_out_setpoint_error(p.calibration), 1.89, 0.01);
 }
 
 // Wismer-Luth curves, kappa' = 0.75 (1 - e^(-0.3 C_n s)), with measurement noise: one

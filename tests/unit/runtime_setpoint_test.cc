@@ -138,7 +138,10 @@ TEST(RuntimeSetpoint, SigmaOneGivesS1AndSigmaZeroTheMostEfficientSlip) {
     in.sigma = 1.0;
     const auto pull = optimal_setpoint(in);
     ASSERT_EQ(pull.status, Status::kOk);
-    EXPECT_EQ(pull.setpoint, in.s1);
+    // kappa' rises to s1 without the falling term; with it (the linear model, the
+    // committed table's) kappa may peak before s1: then J = kappa's argmax.
+    if (in.params.d == 0.0) EXPECT_EQ(pull.setpoint, in.s1);
+    else EXPECT_NEAR(pull.setpoint, grid_argmax(in, pull.s0, in.s1, 20001), 1e-6 + (in.s1 - pull.s0) / 20000);
 
     in.sigma = 0.0;
     const auto eff = optimal_setpoint(in);
@@ -285,15 +288,16 @@ TEST(RuntimeSetpoint, FloatAgreesWithDouble) {
 }
 
 
-// One-exponential problems (c1 = b1 = d = 0): members of the compiled family, of the
-// one-exponential test family and of random families with their second exponential
-// and linear term dropped; rolling resistances as random_problems' and, for every
+// One-exponential problems (c1 = b1 = d = 0): members of the one-exponential test
+// family and of the compiled and random families with their second exponential and
+// linear term dropped; rolling resistances as random_problems' and, for every
 // third, 20 times smaller (the small-rho cases where F bends most); every fourth has
 // sigma in {0, 0.5} and rho_e or rho_i at 0.
 std::vector<SetpointInput<double>> one_exponential_problems(int count, unsigned seed) {
-  std::vector<Family<double>> fams = {Family<double>::make(testing::compiled_family()),
-                                      Family<double>::make(testing::one_exponential_family())};
-  for (auto c : testing::random_families(30, seed)) {
+  std::vector<Family<double>> fams = {Family<double>::make(testing::one_exponential_family())};
+  std::vector<Calibration<double>> others = testing::random_families(30, seed);
+  others.insert(others.begin(), testing::compiled_family());
+  for (auto c : others) {
     for (int j = 0; j < kSubparamsPerParam; ++j) c.sub[kC1][j] = c.sub[kB1][j] = c.sub[kD][j] = 0.0;
     fams.push_back(Family<double>::make(c));
   }

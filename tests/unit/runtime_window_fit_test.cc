@@ -81,8 +81,15 @@ void spread_slips(T lo, T hi, T (&s)[kPoints]) {
 
 TYPED_TEST(WindowFitTest, RecoversTheCurveAndRhoOfExactPoints) {
   using T = TypeParam;
-  for (const auto& cal : {testing::two_exponential_family(), testing::compiled_family(),
-                          testing::one_exponential_family()}) {
+  // Exact points leave rounding only: below 1e-9 in double; in float below 1e-5, but for
+  // the committed table (the linear model) whose worst is 1.26e-5.
+  struct Case {
+    Calibration<double> cal;
+    double float_rms;
+  };
+  for (const Case& c : {Case{testing::two_exponential_family(), 1e-5}, Case{testing::compiled_family(), 1.5e-5},
+                        Case{testing::one_exponential_family(), 1e-5}}) {
+    const auto& cal = c.cal;
     const auto fam = Family<T>::make(cal.template cast<T>());
     ASSERT_TRUE(fam.ok());
     T slips[kPoints];
@@ -95,7 +102,7 @@ TYPED_TEST(WindowFitTest, RecoversTheCurveAndRhoOfExactPoints) {
       EXPECT_NEAR(fit.rho_e, T(0.06), T(1e-6));
       EXPECT_EQ(fit.used, kPoints);
       EXPECT_EQ(fit.rejected, 0);
-      EXPECT_LT(fit.rms, sizeof(T) >= 8 ? T(1e-9) : T(1e-5));
+      EXPECT_LT(fit.rms, sizeof(T) >= 8 ? T(1e-9) : T(c.float_rms));
       for (int i = 0; i < kParamCount; ++i) EXPECT_EQ(fit.params[i], fam.params_at(fit.index)[i]);
     }
   }

@@ -21,7 +21,9 @@ namespace traction::calib {
 
 struct CalibrationRequest {
   std::string method = "joint";            // paper | joint
-  std::string model = "two_exponential";   // two_exponential | two_exponential_linear | auto
+  // auto: both models through the whole method, the one of least AICc kept (pipeline.hpp);
+  // two_exponential keeps the paper's model.
+  std::string model = "auto";  // two_exponential | two_exponential_linear | auto
   int max_iterations = fit::LeastSquaresOptions{}.max_iterations;  // per Levenberg-Marquardt solve
   std::string fix;     // c1=0,b1=0
   std::string bounds;  // b0=0:100,c0=0:3 (upper may be inf)
