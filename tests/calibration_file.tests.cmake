@@ -80,7 +80,7 @@ function(uncertainty_case name stdout_regex)
   set_tests_properties(cli.calibration.${name} PROPERTIES LABELS cli)
 endfunction()
 uncertainty_case(setpoint_std_error_from_report
-                 "\"uncertainty\": {[^}]*\"setpoint_std_error\": 0\\.000[1-9][0-9]*[^}]*\"index_std_error\": 0\\.0[0-9]+"
+                 "\"uncertainty\": {[^}]*\"setpoint_std_error\": 1\\.7[0-9]*e-05[^}]*\"index_std_error\": 0\\.05[0-9]+"
                  setpoint ${setpoint_point} --calibration ${committed_report})
 uncertainty_case(setpoint_std_error_none_for_header
                  "\"setpoint_std_error\": null[^}]*header holds no covariance"

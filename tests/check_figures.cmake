@@ -96,7 +96,8 @@ if(EXISTS ${FIGURES}/fits.png)
   expect_count(fits.gp "lc palette cb [1-7] " 35 "series coloured by the curve's palette colour")
   expect_count(fits.gp "with filledcurves" 14 "confidence and prediction bands")
   expect_count(fits.gp "with linespoints" 0 "residuals joined by lines")
-  expect_count(fits.gp "model two\\\\134_exponential, method joint" 1 "titles naming model and method")
+  # The default, --model auto, keeps the linear model on these curves.
+  expect_count(fits.gp "model two\\\\134_exponential\\\\134_linear, method joint" 1 "titles naming model and method")
   expect_count(fits.gp "set xlabel \"slip s \\[%\\]\"" 2 "slip axes in percent")
   # family: 25 curves coloured by k with a colour bar over [1, 25], the 7 reference curves
   # marked at their k.
@@ -104,11 +105,12 @@ if(EXISTS ${FIGURES}/fits.png)
   expect_count(family.gp "set cbrange \\[1:25\\]" 1 "colour ranges [1, n]")
   expect_count(family.gp "set cblabel \"" 1 "colour bars")
   expect_count(family.gp "\\(at k = [0-9.]+\\)" 7 "reference curves marked at their k")
-  # parameters: six panels in a 2 x 3 grid, standard-error bars on the varying ones,
-  # the constant ones (c1, b1, d of the paper's model on these curves) said in words.
+  # parameters: six panels in a 2 x 3 grid, standard-error bars on the fitted ones, the
+  # constant ones said in words: of the linear model that --model auto keeps on these
+  # curves, a0, c0, b0, d fitted and c1, b1 = 0 on every curve.
   expect_count(parameters.gp "set multiplot layout 2,3" 1 "2 x 3 grids")
-  expect_count(parameters.gp "with yerrorbars" 3 "panels with standard-error bars")
-  expect_count(parameters.gp "on every curve" 3 "constant parameters said in words")
+  expect_count(parameters.gp "with yerrorbars" 4 "panels with standard-error bars")
+  expect_count(parameters.gp "on every curve" 2 "constant parameters said in words")
 endif()
 
 if(NOT EXISTS ${FIGURES}/setpoint_vs_sigma.png)

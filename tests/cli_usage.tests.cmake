@@ -42,7 +42,7 @@ cli_case(usage.quiet_setpoint 0 "^$" setpoint -q --slip 12 --kappa 0.45 --rho-e 
 cli_case(usage.note_without_quiet 0 "slip 12 is above 1" setpoint --slip 12 --kappa 0.45 --rho-e 0.05 --rho-i 0.04)
 # The main job as a subcommand: `calibrate fit` writes the committed header.
 usage_ok(fit_subcommand_is_the_main_job "fit;--curves;${PROJECT_SOURCE_DIR}/data/soils.csv;--out;@WORK@/fit.hpp;-q"
-         "-DEXPECT_FILE_REGEX=fit.hpp;regenerate with: calibrate --curves soils.csv --method joint --model two_exponential\n.*kInputSha256\\[\\] = \"359ddf1d6c5a3bed")
+         "-DEXPECT_FILE_REGEX=fit.hpp;regenerate with: calibrate --curves soils.csv --method joint --model auto\n.*kInputSha256\\[\\] = \"359ddf1d6c5a3bed")
 cli_case(usage.fit_without_curves 2 "^calibrate: error: --curves FILE is required" fit)
 # --rho-i means the same everywhere: optional, 0.04 unless given.
 usage_ok(setpoint_rho_i_defaults_as_elsewhere "setpoint;--slip;0.12;--kappa;0.45;--rho-e;0.05"

@@ -17,7 +17,7 @@ function(cli_stdout name stdout_regex)
 endfunction()
 # A family member at a fixed index has no standard error, and stderr says why (its
 # spread over recalibrations is 7-10 x what the covariance gives: SetpointRefits*).
-cli_stdout(eval.member "^slip,kappa_prime\n0,-0\\.00708[0-9]*\n0\\.1,0\\.2795[0-9]*\n$"
+cli_stdout(eval.member "^slip,kappa_prime\n0,4\\.0349[0-9]*e-05\n0\\.1,0\\.38496[0-9]*\n$"
            eval --calibration ${eval_report} --k 12 --slip 0,0.1)
 cli_case(eval.member_has_no_standard_error 0 "no standard error at a fixed index: the calibration places the reference curves' indices, so k = 12 is another soil"
          eval --calibration ${eval_report} --k 12 --slip 0,0.1)
@@ -26,8 +26,9 @@ cli_case(eval.unknown_curve 1 "holds no curve 'X'; its curves: Bn=7, Bn=10" eval
 cli_case(eval.k_outside 1 "--k 30 is outside the family's curve indices \\[1, 25\\]" eval --calibration ${eval_report} --k 30 --slip 0.1)
 cli_case(eval.needs_k_or_curve 2 "eval needs --k K or --curve LABEL" eval --slip 0.1)
 
-set(start_soils --curves ${PROJECT_SOURCE_DIR}/data/soils.csv --out @OUT@)
-# Start values are one more start: on these curves the search's optimum stays.
+set(start_soils --curves ${PROJECT_SOURCE_DIR}/data/soils.csv --model two_exponential --out @OUT@)
+# Start values are one more start: on these curves the search's optimum of the paper's
+# model stays.
 cli_stdout(start.all_curves "Bn=7  +R\\^2 0\\.997361, adjusted R\\^2 0\\.997249.*family on all 350 points \\(14 parameters\\): R\\^2 0\\.9998"
            ${start_soils} --start b0=8,c0=0.6)
 cli_stdout(start.one_curve "Bn=7  +R\\^2 0\\.997361" ${start_soils} --start Bn=7:b0=8 --start Bn=80:a0=0.85)

@@ -21,10 +21,11 @@ endfunction()
 
 # fits: 7 curves x (prediction band, confidence band, points, line) + 7 residual series;
 # family: 25 curves + 7 reference curves; parameters: 3 panels x 4 series (the constant
-# ones said in words). The fits over the data's whole slip range, subscripts drawn.
+# ones said in words), of the paper's model. The fits over the data's whole slip range,
+# subscripts drawn.
 figure_case(calibrate 0 p "fits=35;family=32;parameters=12"
             "fits|Bn=7 .*Bn=10 .*Bn=15 .*Bn=20 .*Bn=30 .*Bn=45 .*Bn=80 .*Residuals;fits|95 % confidence band;fits|κ′;parameters|>a</tspan><tspan[^>]*dy=.[0-9.]+px.>0<;parameters|κ′\\(50 %\\)"
-            --curves ${PROJECT_SOURCE_DIR}/data/soils.csv --out @WORK@/h.hpp --plots @WORK@/p -q)
+            --curves ${PROJECT_SOURCE_DIR}/data/soils.csv --model two_exponential --out @WORK@/h.hpp --plots @WORK@/p -q)
 # A refused run: the fits of the file's curves in its order (fast, slow, mid; their
 # levels order them slow, mid, fast), the crossing pair circled, both slips of the
 # crossing marked; 3 x 4 + 3 + 1 series, no family.

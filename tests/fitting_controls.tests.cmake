@@ -48,8 +48,9 @@ cli_case(fit_controls.max_iterations_zero 2 "^calibrate: error: --max-iterations
 # the bounds) still calibrates, the fits it makes degenerate saying so.
 cli_case(fit_controls.narrow_rate_box 0 "calibrate: warning: curve 'Bn=7' \\(line 4\\): the fit is degenerate"
          --curves ${fc_soils} --bounds b1=0.5:0.6 --out @OUT@ -q)
-# A box that leaves no valid family: the refusal names what the paper's family and the
-# joint method's best attempt break, and does not offer the joint method it used.
+# A box that leaves the paper's model no valid family: the refusal names what the
+# paper's family and the joint method's best attempt break, and does not offer the joint
+# method it used.
 cli_case(fit_controls.box_without_a_valid_family 1
          "calibrate: error: [^\n]*no family met every condition; the best one, paper[^\n]*the paper's regressions do not follow these curves; the joint method's best attempt, joint [^\n]*breaks Theorem 1"
-         --curves ${fc_soils} --bounds b0=9:10 --out @OUT@ -q)
+         --curves ${fc_soils} --model two_exponential --bounds b0=9:10 --out @OUT@ -q)

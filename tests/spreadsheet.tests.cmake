@@ -21,10 +21,13 @@ function(same_summary name drop reference dialect)
   set_tests_properties(cli.spreadsheet.${name} PROPERTIES LABELS cli)
 endfunction()
 
-set(soils "--curves;${PROJECT_SOURCE_DIR}/data/soils.csv;--out;@WORK@/reference.hpp")
+# The paper's model: its fits are not exact, so the summary's figures do not hang on the
+# last bit that a percent column's conversion moves (the linear model fits Brixius's
+# curves exactly, to standard errors of rounding, 1e-15).
+set(soils "--curves;${PROJECT_SOURCE_DIR}/data/soils.csv;--model;two_exponential;--out;@WORK@/reference.hpp")
 function(same_curves name)
   same_summary(${name} "${sheet_drop_curves}" "${soils}"
-               "--curves;${sheet_dir}/curves_${name}.csv;--out;@WORK@/dialect.hpp;${ARGN}")
+               "--curves;${sheet_dir}/curves_${name}.csv;--model;two_exponential;--out;@WORK@/dialect.hpp;${ARGN}")
 endfunction()
 same_curves(semicolon)  # ';', decimal comma, CRLF, Slip [%], capitalised names
 same_curves(tab)        # tabs, slip (-)

@@ -10,6 +10,7 @@
 
 #include "traction/io/errors.hpp"
 #include "traction/runtime/generated_calibration.hpp"
+#include "paper_model_family.hpp"
 #include "traction/sim/closed_loop_study.hpp"
 #include "traction/sim/field.hpp"
 #include "traction/sim/scenario.hpp"
@@ -79,7 +80,7 @@ TEST(SimField, AStepInConeIndexAlongTheFieldIsFollowedStretchByStretch) {
   sc.schedule = {{0.0, "firm", 0.0}};
   sc.duration = 40.0;
   sc.field = make_field({{0, 1000e3}, {45, 1000e3}, {45, 350e3}}, 0.0, 0.0, 1, 1000.0);
-  const auto family = traction::runtime::Family<double>::make(traction::runtime::generated_calibration<double>());
+  const auto& family = traction::testing::paper_model_family();
   const traction::sim::RunResult run = traction::sim::run_scenario(sc, family);
   const std::vector<traction::sim::StretchResult> st = traction::sim::field_stretches(sc, run);
   ASSERT_EQ(st.size(), 2u);

@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "traction/runtime/generated_calibration.hpp"
+#include "paper_model_family.hpp"
 #include "traction/sim/plant.hpp"
 #include "traction/sim/report.hpp"
 #include "traction/sim/scenario.hpp"
@@ -313,7 +314,7 @@ TEST(SimLoop, KalmanEstimatorTracksTheTruthAndTheWindowPlansOnIt) {
 // 17.4 / 18.5 / 19.5 %, no time at the power limit.
 TEST(SimLoop, DefaultTractorHoldsItsSetpointBelowThePowerLimitOnEverySoil) {
   const Scenario sc = traction::sim::default_scenario();
-  const auto table = traction::runtime::Family<double>::make(traction::runtime::generated_calibration<double>());
+  const auto& table = traction::testing::paper_model_family();
   const traction::sim::RunResult run = traction::sim::run_scenario(sc, table);
   ASSERT_EQ(run.phases.size(), 3u);
   struct Expected {

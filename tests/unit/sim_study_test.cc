@@ -1,5 +1,5 @@
 // The reduced study matrix (the full one: ./build/bench/closed_loop_study, docs/online.md):
-// the ASABE D497 plant with the built-in table at sigma = 0.25, on two soils inside the
+// the ASABE D497 plant with the paper model's table (paper_model_family.hpp) at sigma = 0.25, on two soils inside the
 // family's range and one firmer than its firmest curve, judged against the plant's own
 // optimum (an independent dense search, plant.hpp). The bounds are the measured figures
 // with a small margin: the set-point error is the method's on a plant whose motion
@@ -15,6 +15,7 @@
 #include <fmt/format.h>
 
 #include "traction/runtime/generated_calibration.hpp"
+#include "paper_model_family.hpp"
 #include "traction/sim/closed_loop_study.hpp"
 #include "traction/sim/report.hpp"
 #include "traction/sim/scenario.hpp"
@@ -25,8 +26,7 @@ using traction::sim::StudyRow;
 using traction::sim::TractionModel;
 
 StudyRow run(double cone_index) {
-  static const auto family =
-      traction::runtime::Family<double>::make(traction::runtime::generated_calibration<double>());
+  const auto& family = traction::testing::paper_model_family();
   return traction::sim::run_study_case(traction::sim::paper_scenario(), family,
                                        {TractionModel::kAsabeD497, cone_index, 0.25, "default", {}, {}});
 }
@@ -96,8 +96,7 @@ TEST(SimStudy, IdentifiedRhoESlopeBringsTheSetpointWithinAQuarterPoint) {
 // kPa); with the constant rho_e +2.07 / +1.34 / +1.04; with the growth counted again in
 // rho_e (rho_e_slope_in_curves false) -0.91 / -0.21 / -0.17.
 TEST(SimStudy, DefaultCalibrationWithRhoESlopeComesWithinAPointAndHalfAPercentOfJ) {
-  static const auto family =
-      traction::runtime::Family<double>::make(traction::runtime::generated_calibration<double>());
+  const auto& family = traction::testing::paper_model_family();
   traction::sim::Scenario sc = traction::sim::load_scenario(TRACTION_SOURCE_DIR "/sim/data/scenarios/tractor_6t5_4bottom.json");
   struct Case {
     double cone_index, error, constant_lo, twice_hi;
@@ -142,8 +141,7 @@ TEST(SimStudy, FirmerThanTheFamilyKeepsTheConventionalSetpointAndSaysSo) {
   // With rho_e(s) the 6.5 t tractor's 2500 kPa lies inside the table at its optimum read
   // with rho_e(0), but at 10 % slip it already runs at full power: the probe cannot move
   // the slip to measure the slope, and the conventional set-point is kept, said so.
-  static const auto family =
-      traction::runtime::Family<double>::make(traction::runtime::generated_calibration<double>());
+  const auto& family = traction::testing::paper_model_family();
   traction::sim::Scenario sc = traction::sim::load_scenario(TRACTION_SOURCE_DIR "/sim/data/scenarios/tractor_6t5_4bottom.json");
   sc.supervisor.rho_e_slope = true;
   const StudyRow firm =
@@ -163,8 +161,7 @@ TEST(SimStudy, FirmerThanTheFamilyKeepsTheConventionalSetpointAndSaysSo) {
 // measured -0.07 point from the plant's optimum, J loss below 1e-4, one failed look-up
 // (the supervisor's first) and then a new set-point. Without the probe the 10 % is kept.
 TEST(SimStudy, FirstLookUpAboveTheFamilyIsPlannedAfterAProbeOfTheSlope) {
-  static const auto family =
-      traction::runtime::Family<double>::make(traction::runtime::generated_calibration<double>());
+  const auto& family = traction::testing::paper_model_family();
   traction::sim::Scenario sc = traction::sim::load_scenario(TRACTION_SOURCE_DIR "/sim/data/scenarios/tractor_6t5_4bottom.json");
   sc.supervisor.rho_e_slope = true;
   const traction::sim::StudyCase k{TractionModel::kAsabeD497, 1500e3, 0.25, "default", {}, {}};
@@ -198,8 +195,7 @@ TEST(SimStudy, FirstLookUpAboveTheFamilyIsPlannedAfterAProbeOfTheSlope) {
 // slip at which it pulls it at all: the row says the tractor stalls (no J, no gains), not a
 // silent figure.
 TEST(SimStudy, SetpointBelowTheLeastPullingSlipIsFlaggedAsAStall) {
-  static const auto family =
-      traction::runtime::Family<double>::make(traction::runtime::generated_calibration<double>());
+  const auto& family = traction::testing::paper_model_family();
   traction::sim::Scenario sc = traction::sim::load_scenario(TRACTION_SOURCE_DIR "/sim/data/scenarios/tractor_6t5_4bottom.json");
   sc.supervisor.rho_e_slope = true;
   const StudyRow r =
@@ -273,8 +269,7 @@ TEST(SimStudy, SimulateSummarySaysTheTractorStalls) {
 // built-in Brixius table, the 6.5 t tractor): UPD_CON = 0 (below_family) and the
 // conventional set-point kept, said in the table.
 TEST(SimStudy, SofterThanTheFamilyKeepsTheConventionalSetpointAndSaysSo) {
-  static const auto family =
-      traction::runtime::Family<double>::make(traction::runtime::generated_calibration<double>());
+  const auto& family = traction::testing::paper_model_family();
   traction::sim::Scenario sc = traction::sim::load_scenario(TRACTION_SOURCE_DIR "/sim/data/scenarios/tractor_6t5_4bottom.json");
   sc.supervisor.rho_e_slope = true;
   const StudyRow r =
