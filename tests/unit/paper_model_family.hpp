@@ -12,9 +12,14 @@
 
 namespace traction::testing {
 
+inline const runtime::Calibration<double>& paper_model_calibration() {
+  static const runtime::Calibration<double> calibration =
+      calib::calibrate(calib::read_curves_csv(std::string(TRACTION_SOURCE_DIR) + "/data/soils.csv")).calibration;
+  return calibration;
+}
+
 inline const runtime::Family<double>& paper_model_family() {
-  static const runtime::Family<double> family = runtime::Family<double>::make(
-      calib::calibrate(calib::read_curves_csv(std::string(TRACTION_SOURCE_DIR) + "/data/soils.csv")).calibration);
+  static const runtime::Family<double> family = runtime::Family<double>::make(paper_model_calibration());
   return family;
 }
 

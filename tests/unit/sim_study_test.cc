@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -25,17 +26,21 @@ namespace {
 using traction::sim::StudyRow;
 using traction::sim::TractionModel;
 
-StudyRow run(double cone_index) {
-  const auto& family = traction::testing::paper_model_family();
+StudyRow run(double cone_index, const traction::runtime::Family<double>& family = traction::testing::paper_model_family()) {
   return traction::sim::run_study_case(traction::sim::paper_scenario(), family,
                                        {TractionModel::kAsabeD497, cone_index, 0.25, "default", {}, {}});
 }
 
-TEST(SimStudy, AsabePlantInsideTheFamilyComesWithinTwoPointsAndAQuarterPercentOfJ) {
+const traction::runtime::Family<double>& builtin_family() {
+  static const auto family = traction::runtime::Family<double>::make(traction::runtime::generated_calibration<double>());
+  return family;
+}
+
+TEST(SimStudy, AsabePlantInsideThePapersModelFamilyComesWithinTwoPointsAndAQuarterPercentOfJ) {
   struct Case {
     double cone_index, error_lo, error_hi, loss_max;
   };
-  // Measured: +1.89 points, J -0.23 % (300 kPa); +1.13 points, J -0.07 % (700 kPa).
+  // Measured: +2.05 points, J -0.27 % (300 kPa); +1.15 points, J -0.07 % (700 kPa).
   for (const Case c : {Case{300e3, 0.016, 0.022, 0.003}, Case{700e3, 0.008, 0.014, 0.001}}) {
     const StudyRow r = run(c.cone_index);
     ASSERT_TRUE(r.ran) << c.cone_index;
@@ -58,6 +63,45 @@ TEST(SimStudy, AsabePlantInsideTheFamilyComesWithinTwoPointsAndAQuarterPercentOf
   const StudyRow soft = run(300e3);
   ASSERT_TRUE(soft.replan_s.has_value());
   EXPECT_LT(*soft.replan_s, 0.3);
+}
+
+// The same with the built-in table (the default's: the linear model, which follows the
+// shipped curves NT + 1/B_n to 0.07 %). The bound above is no figure of the paper (it has
+// no such plant): it is the paper model's table's measured error with a margin, and the
+// error is the method's on this plant, planned with the paper's constant rho_e: rho_e
+// grows with slip and the curves NT + 1/B_n lie below the kappa' the estimator measures,
+// so a perfect estimate (ideal) already aims 2.34 / 1.57 points high (300 / 700 kPa) and
+// the estimate adds +0.05 / -0.26. The paper model's table misfits the same curves (up to
+// 1.4 % NRMSE) in the direction that aims 0.36 / 0.14 point lower (ideal +1.98 / +1.42);
+// the runtime's search on the linear table is the dense grid's maximiser
+// (RuntimeSetpoint.* on the compiled family). Planned with rho_e(s), which removes the
+// bias, both tables come within a third of a point (next test but one). Measured: +2.39
+// points, J -0.37 % (300 kPa); +1.30 points, J -0.09 % (700 kPa).
+TEST(SimStudy, AsabePlantInsideTheDefaultLinearFamilyMissesByTheMethodsBiasNotTheEstimate) {
+  ASSERT_STREQ(traction::generated::kModel, "two_exponential_linear");
+  struct Case {
+    double cone_index, error_lo, error_hi, loss_max, ideal, paper_ideal;
+  };
+  for (const Case c : {Case{300e3, 0.021, 0.027, 0.0042, 0.0234, 0.0198}, Case{700e3, 0.010, 0.016, 0.0011, 0.0157, 0.0142}}) {
+    const StudyRow r = run(c.cone_index, builtin_family());
+    ASSERT_TRUE(r.ran && r.inside && !r.from_change_run) << c.cone_index;
+    ASSERT_TRUE(r.ideal_setpoint.has_value());
+    EXPECT_GE(r.setpoint_error(), c.error_lo) << c.cone_index;
+    EXPECT_LE(r.setpoint_error(), c.error_hi) << c.cone_index;
+    EXPECT_LE(r.objective_loss(), c.loss_max) << c.cone_index;
+    EXPECT_GE(r.objective_loss(), 0.0);
+    // The estimate's share is as small as with the paper model's table; the rest is the
+    // method's with this table (ideal, a perfect estimate, against the optimum).
+    EXPECT_NEAR(r.setpoint, *r.ideal_setpoint, 0.005) << c.cone_index;
+    EXPECT_NEAR(*r.ideal_setpoint - r.optimum.slip, c.ideal, 0.001) << c.cone_index;
+    const StudyRow paper = run(c.cone_index);
+    ASSERT_TRUE(paper.ideal_setpoint.has_value());
+    EXPECT_NEAR(*paper.ideal_setpoint - paper.optimum.slip, c.paper_ideal, 0.001) << c.cone_index;
+    EXPECT_EQ(r.failed_updates, 0);
+    EXPECT_FALSE(r.setpoint_at_bound);
+    EXPECT_GT(r.p_tr_gain(), 0.05);
+    EXPECT_GT(r.productivity_gain(), 0.02);
+  }
 }
 
 // The 6.5 t tractor with its 4-bottom plough on the ASABE plant with the family of the curves as the estimator
@@ -88,41 +132,51 @@ TEST(SimStudy, IdentifiedRhoESlopeBringsTheSetpointWithinAQuarterPoint) {
   }
 }
 
-// The 6.5 t tractor on the ASABE plant with the DEFAULT calibration (the built-in table,
-// curves NT + 1/B_n) and rho_e(s) identified from the operating points, the curves read as
-// net traction above its zero-slip value (rho_e_slope_in_curves, the default): within a
-// point of the plant's optimum and J within 0.5 % of it, against the plant's own dense
-// search. Measured: -0.31 / +0.02 / +0.01 points, J loss 1e-4 / 0 / 0 (300 / 700 / 1000
-// kPa); with the constant rho_e +2.07 / +1.34 / +1.04; with the growth counted again in
-// rho_e (rho_e_slope_in_curves false) -0.91 / -0.21 / -0.17.
+// The 6.5 t tractor on the ASABE plant with rho_e(s) identified from the operating points,
+// the curves read as net traction above its zero-slip value (rho_e_slope_in_curves, the
+// default), with the built-in table (the default calibration: the linear model) and with
+// the paper model's table (both of the curves NT + 1/B_n): within a point of the plant's
+// optimum and J within 0.5 % of it, against the plant's own dense search. Measured
+// (300 / 700 / 1000 kPa), built-in: +0.15 / +0.21 / +0.15 points, J loss 1.5e-5 / 2.4e-5 /
+// 1.2e-5; with the paper's constant rho_e +2.48 / +1.50 / +1.18; with the growth counted
+// again in rho_e (rho_e_slope_in_curves false) -0.48 / -0.05 / -0.04. The paper model's:
+// -0.31 / +0.02 / +0.01 points, J loss 7e-5 / 0 / 0; +2.07 / +1.34 / +1.04; -0.91 / -0.21
+// / -0.17. The constant rho_e misses by more with either table.
 TEST(SimStudy, DefaultCalibrationWithRhoESlopeComesWithinAPointAndHalfAPercentOfJ) {
-  const auto& family = traction::testing::paper_model_family();
   traction::sim::Scenario sc = traction::sim::load_scenario(TRACTION_SOURCE_DIR "/sim/data/scenarios/tractor_6t5_4bottom.json");
   struct Case {
-    double cone_index, error, constant_lo, twice_hi;
+    const traction::runtime::Family<double>* family;
+    double cone_index, error, constant_lo, twice;
   };
-  for (const Case c : {Case{300e3, -0.0031, 0.019, -0.007}, Case{700e3, 0.0002, 0.012, -0.0015},
-                       Case{1000e3, 0.0001, 0.009, -0.0012}}) {
+  const auto* builtin = &builtin_family();
+  const auto* paper = &traction::testing::paper_model_family();
+  for (const Case c : {Case{builtin, 300e3, 0.0015, 0.022, -0.0048}, Case{builtin, 700e3, 0.0021, 0.013, -0.0005},
+                       Case{builtin, 1000e3, 0.0015, 0.010, -0.0004}, Case{paper, 300e3, -0.0031, 0.019, -0.0091},
+                       Case{paper, 700e3, 0.0002, 0.012, -0.0021}, Case{paper, 1000e3, 0.0001, 0.009, -0.0017}}) {
+    const auto& family = *c.family;
+    const std::string which = fmt::format("{} at {} kPa", c.family == builtin ? "built-in" : "paper's model", c.cone_index / 1e3);
     const traction::sim::StudyCase k{TractionModel::kAsabeD497, c.cone_index, 0.25, "default", {}, {}};
     sc.supervisor.rho_e_slope = true;
     sc.supervisor.rho_e_slope_in_curves = true;
     const StudyRow r = traction::sim::run_study_case(sc, family, k);
-    ASSERT_TRUE(r.ran && r.inside && !r.from_change_run) << c.cone_index;
-    EXPECT_NEAR(r.setpoint_error(), c.error, 0.0015) << c.cone_index;
+    ASSERT_TRUE(r.ran && r.inside && !r.from_change_run) << which;
+    EXPECT_NEAR(r.setpoint_error(), c.error, 0.0015) << which;
     EXPECT_LE(std::fabs(r.setpoint_error()), 0.01);
     ASSERT_TRUE(r.at_setpoint.valid);
-    EXPECT_LE(r.objective_loss(), 5e-4) << c.cone_index;
+    EXPECT_LE(r.objective_loss(), 5e-4) << which;
     EXPECT_GE(r.objective_loss(), 0.0);
     EXPECT_EQ(r.failed_updates, 0);
     EXPECT_FALSE(r.setpoint_at_bound);
     ASSERT_TRUE(r.ideal_setpoint.has_value());
-    EXPECT_NEAR(r.setpoint, *r.ideal_setpoint, 0.001) << c.cone_index;
-    // The paper's constant rho_e, and the growth counted twice, each miss by more.
+    EXPECT_NEAR(r.setpoint, *r.ideal_setpoint, 0.001) << which;
+    // The paper's constant rho_e misses by more; the growth counted twice as measured.
     sc.supervisor.rho_e_slope = false;
-    EXPECT_GE(traction::sim::run_study_case(sc, family, k).setpoint_error(), c.constant_lo) << c.cone_index;
+    const double constant = traction::sim::run_study_case(sc, family, k).setpoint_error();
     sc.supervisor.rho_e_slope = true;
     sc.supervisor.rho_e_slope_in_curves = false;
-    EXPECT_LE(traction::sim::run_study_case(sc, family, k).setpoint_error(), c.twice_hi) << c.cone_index;
+    const double twice = traction::sim::run_study_case(sc, family, k).setpoint_error();
+    EXPECT_GE(constant, c.constant_lo) << which;
+    EXPECT_NEAR(twice, c.twice, 0.0015) << which;
   }
 }
 
@@ -228,7 +282,8 @@ TEST(SimStudy, SetpointBelowTheLeastPullingSlipIsFlaggedAsAStall) {
 }
 
 // calibrate simulate on 700 kPa then 200 kPa with rho_e(s), the family plant at sigma = 0
-// (the study case above): the summary says the tractor
+// (the study case above, the paper model's table; the built-in linear one plans 20.37 %
+// there, above the least pulling slip 19.20 %, and does not stall): the summary says the tractor
 // stalls on the soft soil, with the set-point and the least slip that pulls the plough
 // there (independently: steady_state's validity on either side of it), and the fixed runs
 // that cannot start there have no figures instead of aborting the run.
@@ -237,14 +292,14 @@ TEST(SimStudy, SimulateSummarySaysTheTractorStalls) {
   sc.supervisor.rho_e_slope = true;
   sc.plant.traction = TractionModel::kFamily;
   sc.supervisor.config.sigma = 0.0;
-  const auto family = traction::runtime::Family<double>::make(traction::runtime::generated_calibration<double>());
+  const auto& family = traction::testing::paper_model_family();
   for (auto& [name, soil] : sc.soils) {
     const double ci = name == "soft" ? 200e3 : soil.cone_index;
     soil = traction::sim::study_soil(sc, family, {TractionModel::kFamily, ci, 0.0, "default", {}, {}}, ci);
   }
   sc.schedule = {traction::sim::SoilChange{0.0, "medium", 0.0}, traction::sim::SoilChange{12.0, "soft", 0.0}};
   sc.duration = 30.0;
-  const traction::sim::Study study = traction::sim::run_study(sc, traction::runtime::generated_calibration<double>());
+  const traction::sim::Study study = traction::sim::run_study(sc, traction::testing::paper_model_calibration());
   const traction::sim::SoilReport* soft = nullptr;
   for (const traction::sim::SoilReport& rep : study.soils)
     if (rep.name == "soft") soft = &rep;
