@@ -13,6 +13,22 @@ namespace traction::calib::detail {
 
 namespace {
 
+// The parameters whose correlation with q_i exceeds kHighCorrelation, as a clause that
+// says why q_i is undetermined and what to do (empty: none). A high correlation alone
+// is not said: where both standard errors are small the curve still determines both.
+std::string correlated_with(const fit::CurveFitSummary& f, int i) {
+  std::string pairs;
+  for (int j = 0; j < runtime::kParamCount; ++j) {
+    const double rho = f.correlation[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
+    if (j == i || !f.std_error[static_cast<std::size_t>(j)] || !(std::fabs(rho) > kHighCorrelation)) continue;
+    pairs += fmt::format("{}{} (r = {:.4f})", pairs.empty() ? "" : ", ", runtime::kParamNames[j], rho);
+  }
+  if (pairs.empty()) return pairs;
+  return fmt::format(": it is correlated with {} beyond |r| = {}, the points hardly tell them apart, so fix one "
+                     "(--fix) or add points where they differ",
+                     pairs, kHighCorrelation);
+}
+
 // What is wrong with one stage-1 fit, as clauses of one warning (empty: nothing).
 std::vector<std::string> curve_problems(const fit::CurveFitSummary& f) {
   std::vector<std::string> out;
@@ -29,10 +45,10 @@ std::vector<std::string> curve_problems(const fit::CurveFitSummary& f) {
       const bool term = i == runtime::kC0 || i == runtime::kC1 || i == runtime::kD;
       if (term && ci && (*ci)[0] <= 0.0 && (*ci)[1] >= 0.0) {
         out.push_back(fmt::format("its term {} is not significant (95 % interval [{:.3g}, {:.3g}] contains 0): the "
-                                  "points do not support it",
-                                  figure, (*ci)[0], (*ci)[1]));
+                                  "points do not support it{}",
+                                  figure, (*ci)[0], (*ci)[1], correlated_with(f, i)));
       } else if (*se > kDegenerateRelativeError * std::fabs(v)) {
-        out.push_back(figure + " is not determined by the points");
+        out.push_back(figure + " is not determined by the points" + correlated_with(f, i));
       }
     }
   }

@@ -306,9 +306,7 @@ nlohmann::json calibration_report(const CalibrationResult& r) {
   nlohmann::json curves = nlohmann::json::array();
   for (const CurveResult& c : r.curves) curves.push_back(curve_json(c, r.options.s1));
   j["curves"] = curves;
-  std::vector<std::string> warnings = r.warnings;
-  for (std::string& w : correlation_warnings(r)) warnings.push_back(std::move(w));
-  j["warnings"] = warnings;
+  j["warnings"] = r.warnings;
   if (r.has_model_selection) j["model_selection"] = model_selection_json(r.model_selection);
   if (r.has_family) add_family_json(r, j);
   return j;
@@ -381,29 +379,7 @@ std::string calibration_summary(const CalibrationResult& r) {
   s += fmt::format("Theorem 1 holds on k in [1, {}]; kappa' rises with k for s >= {:.3f} (min d kappa'/dk {:.3g})\n",
                    r.calibration.n, r.check.monotone_from_slip, r.check.min_dkappa_dk);
   for (const std::string& w : r.warnings) s += "warning: " + w + "\n";
-  for (const std::string& w : correlation_warnings(r)) s += "warning: " + w + "\n";
   return s;
-}
-
-std::vector<std::string> correlation_warnings(const CalibrationResult& r) {
-  std::vector<std::string> out;
-  for (const CurveResult& c : r.curves) {
-    if (!c.fit.covariance_available) continue;
-    std::string pairs;
-    for (int i = 0; i < kP; ++i)
-      for (int j = i + 1; j < kP; ++j) {
-        const double rho = c.fit.correlation[i][j];
-        if (!c.fit.std_error[i] || !c.fit.std_error[j] || !(std::fabs(rho) > kHighCorrelation)) continue;
-        pairs += fmt::format("{}{}-{} {:.4f}", pairs.empty() ? "" : ", ", runtime::kParamNames[i],
-                             runtime::kParamNames[j], rho);
-      }
-    if (pairs.empty()) continue;
-    out.push_back(fmt::format("curve '{}': parameters correlated beyond |r| = {} ({}): the points hardly tell them "
-                              "apart, so their standard errors are large and each may move far with little change "
-                              "of the curve; fix one (--fix) or add points where they differ",
-                              c.label, kHighCorrelation, pairs));
-  }
-  return out;
 }
 
 std::vector<std::string> calibration_plot_files(const io::ImageFormats& formats) {

@@ -1,4 +1,4 @@
-// R^2, adjusted R^2, reduced chi^2, correlation warnings and user start values of the
+// R^2, adjusted R^2, reduced chi^2, the correlations a degenerate-fit warning names and user start values of the
 // curve fits, against independent computations: at a least-squares optimum whose
 // amplitudes and offset are free, the residuals are orthogonal to the fitted values and
 // to a constant, so R^2 equals the squared (weighted) correlation of data and fit; the
@@ -8,16 +8,17 @@
 
 #include <Eigen/Dense>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
-#include <functional>
-#include <map>
+#include <cstdio>
 #include <random>
 #include <string>
 
 #include "curve_corpus.hpp"
+#include "traction/calib/brixius.hpp"
 #include "traction/calib/curves_csv.hpp"
 #include "traction/calib/pipeline.hpp"
-#include "traction/calib/report.hpp"
 #include "traction/fit/curve_fit.hpp"
 
 namespace {
@@ -125,56 +126,123 @@ Eigen::MatrixXd central_difference_correlation(const fit::CurveFitSummary& f, co
   return d.asDiagonal() * cov * d.asDiagonal();
 }
 
-// Whether the warnings name exactly the curves of r whose central-difference correlation
-// of two free parameters exceeds 0.99 in magnitude; the number of such curves.
-int expect_warnings_match(const traction::calib::CalibrationResult& r,
-                          const std::function<const std::vector<double>&(const std::string&)>& slips) {
-  const std::vector<std::string> warnings = traction::calib::correlation_warnings(r);
-  int expected = 0;
+// A degenerate-fit warning names, with each undetermined parameter (SE above 100 %, or
+// a term whose 95 % interval contains 0), exactly the free parameters whose
+// central-difference correlation with it exceeds 0.99 in magnitude; a high correlation
+// between parameters the points determine is not warned about. Counts the curves of r of
+// each kind: {undetermined with a correlated partner, correlated yet determined}.
+std::array<int, 2> expect_correlations_named(const traction::calib::CalibrationResult& r,
+                                             const traction::calib::CurveSet& set) {
+  std::array<int, 2> count{};
   for (const auto& c : r.curves) {
     if (!c.fit.covariance_available) continue;
+    std::string warning;
+    for (const std::string& w : r.warnings)
+      if (w.rfind("curve '" + c.label + "' (line", 0) == 0) warning = w;
     std::vector<int> free;
-    const Eigen::MatrixXd rho = central_difference_correlation(c.fit, slips(c.label), free);
-    double highest = 0.0;
-    for (Eigen::Index i = 0; i < rho.rows(); ++i)
-      for (Eigen::Index j = i + 1; j < rho.cols(); ++j) highest = std::max(highest, std::fabs(rho(i, j)));
-    const bool warned = std::any_of(warnings.begin(), warnings.end(), [&](const std::string& w) {
-      return w.rfind("curve '" + c.label + "':", 0) == 0;
-    });
-    EXPECT_EQ(warned, highest > 0.99) << c.label << " highest |r| " << highest;
-    expected += highest > 0.99 ? 1 : 0;
+    const Eigen::MatrixXd rho = central_difference_correlation(c.fit, set.curve(c.label).slip, free);
+    const double t = fit::student_t_quantile(0.975, c.fit.dof);
+    int named = 0;
+    bool correlated = false, undetermined_any = false;
+    for (std::size_t a = 0; a < free.size(); ++a) {
+      const int i = free[a];
+      const double q = std::fabs(c.fit.params[i]), se = *c.fit.std_error[static_cast<std::size_t>(i)];
+      const bool term = i == rt::kC0 || i == rt::kC1 || i == rt::kD;
+      const bool undetermined = se > q || (term && t * se >= q);
+      undetermined_any = undetermined_any || undetermined;
+      for (std::size_t b = 0; b < free.size(); ++b) {
+        if (a == b || !(std::fabs(rho(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b))) > 0.99)) continue;
+        correlated = true;
+        if (!undetermined) continue;
+        ++named;
+        EXPECT_NE(warning.find(std::string(rt::kParamNames[free[b]]) + " (r = "), std::string::npos)
+            << c.label << " " << rt::kParamNames[i] << ": " << warning;
+      }
+    }
+    int said = 0;
+    for (std::size_t at = warning.find(" (r = "); at != std::string::npos; at = warning.find(" (r = ", at + 1)) ++said;
+    EXPECT_EQ(said, named) << c.label << ": " << warning;
+    if (named > 0) ++count[0];
+    if (correlated && !undetermined_any) {
+      ++count[1];
+      EXPECT_EQ(warning.find("correlated"), std::string::npos) << c.label << ": " << warning;
+    }
   }
-  EXPECT_EQ(static_cast<int>(warnings.size()), expected);
-  return expected;
+  return count;
 }
 
-TEST(FitStatistics, CorrelationWarningsNameExactlyTheCurvesWithCorrelatedParameters) {
+TEST(FitStatistics, UndeterminedParametersNameTheirCorrelatedPartners) {
+  namespace calib = traction::calib;
   // Six Wismer-Luth curves (one exponential and noise) fitted with two: the second term
   // is barely identified on some.
-  const std::string dir = std::string(TRACTION_TEST_DATA_DIR) + "/curves/";
-  const auto set = traction::calib::read_curves_csv(dir + "wismer_luth.csv");
-  EXPECT_GE(expect_warnings_match(traction::calib::calibrate(set),
-                                  [&](const std::string& l) -> const std::vector<double>& { return set.curve(l).slip; }),
-            1);
-  // Forty corpus curves of five source models: correlations from 0.5 to 1.
-  traction::calib::CalibrationResult r;
-  std::map<std::string, std::vector<double>> slip;
-  for (int i = 0; i < 40; ++i) {
-    const auto c = traction::corpus::generate_curve(7, i);
-    traction::calib::CurveResult cr;
-    cr.label = "c" + std::to_string(i);
-    cr.fit = fit::fit_curve(c.slip, c.kappa_prime);
-    slip[cr.label] = c.slip;
-    r.curves.push_back(cr);
+  const auto wismer = calib::read_curves_csv(std::string(TRACTION_TEST_DATA_DIR) + "/curves/wismer_luth.csv");
+  std::array<int, 2> total = expect_correlations_named(calib::calibrate(wismer), wismer);
+  EXPECT_GE(total[0], 1);
+  // Corpus sets of five source models, with either curve model.
+  int sets = 0;
+  for (int i = 0; sets < 10; ++i) {
+    const auto g = traction::corpus::generate_set(21, i);
+    if (g.expect != traction::corpus::Expect::kCalibrate) continue;
+    ++sets;
+    for (rt::CurveModel m : {rt::CurveModel::kTwoExponential, rt::CurveModel::kTwoExponentialLinear}) {
+      calib::CalibrationOptions o;
+      o.model = m;
+      const std::array<int, 2> n = expect_correlations_named(calib::calibrate(g.set, o), g.set);
+      total[0] += n[0], total[1] += n[1];
+    }
   }
-  const int warned = expect_warnings_match(r, [&](const std::string& l) -> const std::vector<double>& { return slip[l]; });
-  EXPECT_GE(warned, 3);
-  EXPECT_LE(warned, 37);
-  // The shipped Brixius curves fit as one exponential with three clear parameters.
-  EXPECT_TRUE(traction::calib::correlation_warnings(
-                  traction::calib::calibrate(traction::calib::read_curves_csv(std::string(TRACTION_SOURCE_DIR) +
-                                                                               "/data/soils.csv")))
-                  .empty());
+  // Measured: 46 curves with an undetermined parameter and its correlated partners, 30
+  // correlated yet determined (no warning).
+  EXPECT_GE(total[0], 40);
+  EXPECT_GE(total[1], 25);
+  // The shipped Brixius curves under the linear model (the default's choice): a0 and d
+  // correlate at 0.9947 on every curve, and every parameter is determined.
+  const auto soils = calib::read_curves_csv(std::string(TRACTION_SOURCE_DIR) + "/data/soils.csv");
+  calib::CalibrationOptions linear;
+  linear.model = rt::CurveModel::kTwoExponentialLinear;
+  const std::array<int, 2> shipped = expect_correlations_named(calib::calibrate(soils, linear), soils);
+  EXPECT_EQ(shipped[0], 0);
+  EXPECT_EQ(shipped[1], 7);
+}
+
+// The linear model's a0 and d on Brixius curves with measurement noise (kappa' = NT +
+// 1/B_n at the 50 slips of data/soils.csv, B_n = 7, 20, 80, noise sd 0.003): correlated at
+// 0.9947, as on the shipped curves, yet each is determined as its standard error says:
+// the spread of 300 refits on fresh noise is the mean SE within 2.3 % (measured ratios
+// 0.977-1.007), and the SE is 1.2-2.5 % of a0 and 11-37 % of d, below the 100 % at which
+// a fit is called degenerate. A correlation alone is nothing a user must act on.
+TEST(FitStatistics, LinearModelsCorrelatedA0AndDAreDeterminedAsTheirErrorsSay) {
+  std::mt19937_64 rng(20261222);
+  std::normal_distribution<double> noise(0.0, 0.003);
+  std::vector<double> s(50);
+  for (int j = 0; j < 50; ++j) s[static_cast<std::size_t>(j)] = 0.5 * j / 49.0;
+  for (double bn : {7.0, 20.0, 80.0}) {
+    fit::CurveFitOptions o;
+    o.model = rt::CurveModel::kTwoExponentialLinear;
+    o.fixed[rt::kC1] = o.fixed[rt::kB1] = 0.0;  // Brixius's form: one exponential and a line
+    const int n = 300;
+    std::array<double, 2> sum{}, sum2{}, se{};
+    double r = 0.0;
+    for (int k = 0; k < n; ++k) {
+      std::vector<double> y(s.size());
+      for (std::size_t j = 0; j < s.size(); ++j) y[j] = traction::calib::brixius_kappa_prime(bn, s[j]) + noise(rng);
+      const fit::CurveFitSummary f = fit::fit_curve(s, y, {}, o);
+      ASSERT_TRUE(f.covariance_available) << bn;
+      for (int p = 0; p < 2; ++p) {
+        const int i = p == 0 ? rt::kA0 : rt::kD;
+        sum[p] += f.params[i], sum2[p] += f.params[i] * f.params[i];
+        se[p] += *f.std_error[static_cast<std::size_t>(i)] / n;
+      }
+      r += f.correlation[rt::kA0][rt::kD] / n;
+    }
+    EXPECT_GT(r, 0.99) << bn;
+    for (int p = 0; p < 2; ++p) {
+      const double spread = std::sqrt((sum2[p] - sum[p] * sum[p] / n) / (n - 1));
+      const double truth = sum[p] / n;
+      EXPECT_NEAR(spread / se[p], 1.0, 0.06) << bn << (p == 0 ? " a0" : " d");
+      EXPECT_LT(se[p], (p == 0 ? 0.03 : 0.45) * std::fabs(truth)) << bn << (p == 0 ? " a0" : " d");
+    }
+  }
 }
 
 TEST(FitStatistics, UserStartValuesStartAPolish) {

@@ -10,6 +10,7 @@
 #include <random>
 #include <string>
 
+#include "traction/calib/calibration_request.hpp"
 #include "traction/calib/curves_csv.hpp"
 #include "traction/calib/pipeline.hpp"
 #include "traction/fit/curve_fit.hpp"
@@ -24,10 +25,16 @@ const std::string kSoils = std::string(TRACTION_SOURCE_DIR) + "/data/soils.csv";
 
 std::string all(const CalibrationResult& r) { return ::testing::PrintToString(r.warnings); }
 
+// With the default options (--model auto, the linear model: a0 and d correlate at 0.9947
+// on every curve, each determined) and with the paper's model.
 TEST(FitWarnings, TheShippedCurvesGetNone) {
-  const CalibrationResult r = calibrate(read_curves_csv(kSoils));
+  const CalibrationResult r = run_calibration(read_curves_csv(kSoils), CalibrationRequest{});
   ASSERT_TRUE(r.ok) << r.refusal;
+  EXPECT_EQ(r.options.model, traction::runtime::CurveModel::kTwoExponentialLinear);
   EXPECT_TRUE(r.warnings.empty()) << all(r);
+  const CalibrationResult paper = calibrate(read_curves_csv(kSoils));
+  ASSERT_TRUE(paper.ok) << paper.refusal;
+  EXPECT_TRUE(paper.warnings.empty()) << all(paper);
 }
 
 TEST(FitWarnings, JointFitAtItsIterationLimitIsAWarning) {

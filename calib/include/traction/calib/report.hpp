@@ -27,8 +27,7 @@ namespace traction::calib {
 nlohmann::json calibration_report(const CalibrationResult& r);
 
 // Human summary: per-curve fit quality (NRMSE, R^2, adjusted R^2, reduced chi^2) and
-// the regression NRMSE beside the paper's, ending with the warnings (those of the run
-// and correlation_warnings).
+// the regression NRMSE beside the paper's, ending with the run's warnings.
 std::string calibration_summary(const CalibrationResult& r);
 
 // R^2, adjusted R^2 and reduced chi^2 as report keys {r2, adjusted_r2, reduced_chi2}
@@ -41,12 +40,6 @@ std::string goodness_text(const fit::GoodnessOfFit& g);
 // prediction} (pairs [lo, hi]); null without a covariance.
 inline constexpr int kBandPoints = 50;
 nlohmann::json band_json(const fit::CurveFitSummary& f, double s1);
-
-// |r| above which two parameters of a curve fit are reported as correlated.
-inline constexpr double kHighCorrelation = 0.99;
-// One warning per pair of a curve's parameters with a standard error whose correlation
-// exceeds kHighCorrelation in magnitude: the data hardly identify them separately.
-std::vector<std::string> correlation_warnings(const CalibrationResult& r);
 
 // fits (points, fitted curves with their 95 % confidence and prediction bands,
 // residuals; a refused run's named curves circled and the slips of the fault marked),
