@@ -362,26 +362,36 @@ TEST(SimLoop, DefaultTractorHoldsItsSetpointBelowThePowerLimitOnEverySoil) {
 // no failed update; set-points 14.90 and 17.10 % against the plant's optima 15.51 and
 // 16.58 % (the look-up at both optima is ok), with each estimator and identification
 // within 0.92 points (the firm soil's first look-up fails above the table: the probe).
+// Those figures are the paper model's table's; the built-in table (the default's, the
+// linear model) has no failed update after the change either: set-points 15.08 and
+// 17.61 %, within 1.03 points with each estimator and identification (the worst the
+// Butterworth chain's single point on 400 kPa; the others within 0.73).
 TEST(SimLoop, RhoESlopeLineRestartsAtASoilChangeTheSupervisorDoesNotSee) {
   const Scenario base = traction::sim::load_scenario(TRACTION_SOURCE_DIR "/sim/data/scenarios/tractor_6t5_4bottom.json");
   ASSERT_TRUE(base.supervisor.rho_e_slope);
-  const auto table = traction::runtime::Family<double>::make(traction::runtime::generated_calibration<double>());
-  const double measured[2] = {0.1490, 0.1710};
-  for (const auto method : {traction::sim::EstimatorMethod::kButterworth, traction::sim::EstimatorMethod::kKalman}) {
-    for (const auto mode : {traction::runtime::Identification::kSinglePoint, traction::runtime::Identification::kWindow}) {
-      Scenario sc = base;
-      sc.estimator.method = method;
-      sc.supervisor.config.identification = mode;
-      const traction::sim::RunResult run = traction::sim::run_scenario(sc, table);
-      ASSERT_EQ(run.phases.size(), 3u);
-      for (const traction::sim::FailedUpdate& f : run.failures)  // firm's first look-up is above the table
-        EXPECT_LT(f.time, run.phases[1].begin) << traction::runtime::status_name(f.status);
-      for (int i = 1; i < 3; ++i) {
-        const traction::sim::PhaseResult& ph = run.phases[static_cast<std::size_t>(i)];
-        EXPECT_LT(std::fabs(ph.settled.setpoint - ph.true_optimum), 0.0095) << ph.soil << " " << ph.settled.setpoint;
-        if (method == traction::sim::EstimatorMethod::kButterworth &&
-            mode == traction::runtime::Identification::kSinglePoint) {
-          EXPECT_NEAR(ph.settled.setpoint, measured[i - 1], 1e-3) << ph.soil;
+  const auto builtin = traction::runtime::Family<double>::make(traction::runtime::generated_calibration<double>());
+  struct Table {
+    const traction::runtime::Family<double>* family;
+    double measured[2], bound;
+  };
+  for (const Table t : {Table{&traction::testing::paper_model_family(), {0.1490, 0.1710}, 0.0095},
+                        Table{&builtin, {0.1508, 0.1761}, 0.011}}) {
+    for (const auto method : {traction::sim::EstimatorMethod::kButterworth, traction::sim::EstimatorMethod::kKalman}) {
+      for (const auto mode : {traction::runtime::Identification::kSinglePoint, traction::runtime::Identification::kWindow}) {
+        Scenario sc = base;
+        sc.estimator.method = method;
+        sc.supervisor.config.identification = mode;
+        const traction::sim::RunResult run = traction::sim::run_scenario(sc, *t.family);
+        ASSERT_EQ(run.phases.size(), 3u);
+        for (const traction::sim::FailedUpdate& f : run.failures)  // firm's first look-up is above the table
+          EXPECT_LT(f.time, run.phases[1].begin) << traction::runtime::status_name(f.status);
+        for (int i = 1; i < 3; ++i) {
+          const traction::sim::PhaseResult& ph = run.phases[static_cast<std::size_t>(i)];
+          EXPECT_LT(std::fabs(ph.settled.setpoint - ph.true_optimum), t.bound) << ph.soil << " " << ph.settled.setpoint;
+          if (method == traction::sim::EstimatorMethod::kButterworth &&
+              mode == traction::runtime::Identification::kSinglePoint) {
+            EXPECT_NEAR(ph.settled.setpoint, t.measured[i - 1], 1e-3) << ph.soil;
+          }
         }
       }
     }
