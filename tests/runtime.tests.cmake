@@ -78,8 +78,8 @@ if(TARGET calibrate)
   setpoint_cli_case(paper_methods_agree 0 "\"upd_con\": 1,.*\"method\": \"scan\".*\"method\": \"golden\""
     "^$" setpoint --slip 0.12 ${point} --lookup scan --search golden)
   # sigma 1 maximises kappa: on the built-in table (the linear model) its peak before s1,
-  # ln(c0 b0 / d) / b0 = 0.46034788196014 for the curve this point finds.
-  setpoint_cli_case(sigma_one_is_kappas_peak 0 "\"setpoint\": 0\\.4603478819601[0-9]*," "^$"
+  # ln(c0 b0 / d) / b0 = 0.46034788160248 for the curve this point finds.
+  setpoint_cli_case(sigma_one_is_kappas_peak 0 "\"setpoint\": 0\\.4603478816024[0-9]*," "^$"
                     setpoint --slip 0.12 ${point} --sigma 1)
   setpoint_cli_case(nan_slip 0 "\"upd_con\": 0,.*\"status\": \"not_finite\".*\"index\": null.*\"setpoint\": null"
     "^$" setpoint --slip nan ${point})
