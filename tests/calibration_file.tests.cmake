@@ -20,7 +20,8 @@ endfunction()
 bad_header(schema4.hpp "kSchemaVersion = 3;" "kSchemaVersion = 4;")
 bad_header(unknown_declaration.hpp "inline constexpr double kSlipMax = 0.5;"
            "inline constexpr double kSlipMax = 0.5;\ninline constexpr double kSlipMin = 0.0;")
-bad_header(model_mismatch.hpp "{0.0, 0.0, 0.0},  // d" "{0.0, 0.0, 0.001},  // d")
+# The committed table has a d row: named as the paper's model, it is refused.
+bad_header(model_mismatch.hpp "kModel[] = \"two_exponential_linear\";" "kModel[] = \"two_exponential\";")
 
 function(bad_calibration name regex)
   cli_case(calibration.bad.${name} 1 "^calibrate: error: ${regex}"
@@ -79,7 +80,7 @@ function(uncertainty_case name stdout_regex)
   set_tests_properties(cli.calibration.${name} PROPERTIES LABELS cli)
 endfunction()
 uncertainty_case(setpoint_std_error_from_report
-                 "\"uncertainty\": {[^}]*\"setpoint_std_error\": 0\\.000[1-9][0-9]*[^}]*\"index_std_error\": 0\\.0[0-9]+"
+                 "\"uncertainty\": {[^}]*\"setpoint_std_error\": 1\\.7[0-9]*e-05[^}]*\"index_std_error\": 0\\.05[0-9]+"
                  setpoint ${setpoint_point} --calibration ${committed_report})
 uncertainty_case(setpoint_std_error_none_for_header
                  "\"setpoint_std_error\": null[^}]*header holds no covariance"
