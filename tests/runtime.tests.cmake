@@ -78,8 +78,9 @@ if(TARGET calibrate)
   setpoint_cli_case(paper_methods_agree 0 "\"upd_con\": 1,.*\"method\": \"scan\".*\"method\": \"golden\""
     "^$" setpoint --slip 0.12 ${point} --lookup scan --search golden)
   # sigma 1 maximises kappa: on the built-in table (the linear model) its peak before s1,
-  # ln(c0 b0 / d) / b0 = 0.46034788160248 for the curve this point finds.
-  setpoint_cli_case(sigma_one_is_kappas_peak 0 "\"setpoint\": 0\\.4603478816024[0-9]*," "^$"
+  # ln(c0 b0 / d) / b0 = 0.46034788160248 for the curve this point finds, to within the
+  # search's tolerance 1e-6 (the pattern holds 0.4603478 to 0.4603488).
+  setpoint_cli_case(sigma_one_is_kappas_peak 0 "\"setpoint\": 0\\.460347[89][0-9]*,|\"setpoint\": 0\\.460348[0-8][0-9]*," "^$"
                     setpoint --slip 0.12 ${point} --sigma 1)
   setpoint_cli_case(nan_slip 0 "\"upd_con\": 0,.*\"status\": \"not_finite\".*\"index\": null.*\"setpoint\": null"
     "^$" setpoint --slip nan ${point})
