@@ -21,6 +21,7 @@
 #include <cstddef>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <new>
 
 #if defined(__has_feature)
@@ -69,6 +70,11 @@ void* operator new[](std::size_t size) {
     line_buffer.store(p, std::memory_order_relaxed);
   } else {
     ASAN_UNPOISON_MEMORY_REGION(p, kGuarded);
+    // csv.h reads buffer[data_end] before it checks the bound, so a '\n' an earlier, longer
+    // input left there would end a line past the data and run the next scan off the
+    // buffer. Handed out again, the buffer reads as a fresh one (zeros), all of it when the
+    // last reader's input reached beyond kGuarded.
+    std::memset(p, 0, p[kGuarded] != 0 ? kLineBuffer : kGuarded + 1);
   }
   return p;
 }
