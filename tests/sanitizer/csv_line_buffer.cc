@@ -12,8 +12,8 @@
 // report (use-after-poison) for any input up to kGuarded bytes, at 1/12 of the cost.
 // A second reader alive at the same time gets a buffer of its own, as without this file.
 // Every other array goes to the sanitizer's malloc (the non-array and aligned forms are
-// untouched): leaks, overflows and uses after free are reported as before; of the
-// mismatches, new[] released by free() is the one no longer seen.
+// untouched): leaks, overflows and uses after free are reported as by the sanitizer's
+// own allocator; of the mismatches, new[] released by free() is the one this file hides.
 
 #include <sanitizer/asan_interface.h>
 

@@ -80,8 +80,8 @@ fit::FamilyFitSummary from_spread(const calib::CurveSet& set, const calib::Calib
 // Where every two-exponential curve fit has no second term, the one-exponential spread
 // start is not run: run here by hand, it ends at the cost of the two-exponential spread
 // start within 1e-12 (measured: 1.2e-15 relative on the corpus sets where the rule
-// applies, the subparameters within 1.7e-6), so it cannot win. These are the sets where
-// it was the best start when it ran.
+// applies, the subparameters within 1.7e-6), so it cannot win. On these sets it is the
+// best start when it is run.
 TEST(JointStarts, SkippedOneExponentialStartCannotWin) {
   const std::vector<std::pair<unsigned, int>> sets = {{2024, 5}, {2024, 29}, {7, 24}, {7, 25}, {7, 34}};
   for (const auto& [seed, index] : sets) {
