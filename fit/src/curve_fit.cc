@@ -202,6 +202,42 @@ Candidate projected_start(const Points& pts, const Box& box, const Params& q) {
   return {q, single, detail::project(pts, detail::point_sums(pts), q.b0, q.b1, detail::linear_box(box, single)).sse};
 }
 
+// For each candidate, the index of the first one equal to it (the same parameters,
+// regime and cost), itself for a first one. The refinement and the polish are
+// deterministic, so a repeated start (a degenerate regime's best cell that is also a
+// local minimum, a refinement that ends where another one did) is refined and polished
+// once and its result considered again in its own place.
+std::vector<std::size_t> first_equal(const std::vector<Candidate>& c) {
+  auto same = [](const Candidate& a, const Candidate& b) {
+    if (a.single != b.single || a.sse != b.sse) return false;
+    for (int i = 0; i < kParamCount; ++i)
+      if (a.q[i] != b.q[i]) return false;
+    return true;
+  };
+  std::vector<std::size_t> first(c.size());
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    first[i] = i;
+    for (std::size_t j = 0; j < i && first[i] == i; ++j)
+      if (first[j] == j && same(c[j], c[i])) first[i] = j;
+  }
+  return first;
+}
+
+// f(i) for each index whose first_equal is itself, on the pool; the others get a copy of
+// their first's result.
+template <typename Result, typename F>
+std::vector<Result> once_per_distinct(const std::vector<Candidate>& c, ThreadPool* pool, F&& f) {
+  const std::vector<std::size_t> first = first_equal(c);
+  std::vector<std::size_t> distinct;
+  for (std::size_t i = 0; i < c.size(); ++i)
+    if (first[i] == i) distinct.push_back(i);
+  std::vector<Result> out(c.size());
+  run_indexed(pool, distinct.size(), [&](std::size_t k) { out[distinct[k]] = f(distinct[k]); });
+  for (std::size_t i = 0; i < c.size(); ++i)
+    if (first[i] != i) out[i] = out[first[i]];
+  return out;
+}
+
 // The starts of the polish: the grid's best local minima, the random starts, its best
 // one-exponential cell (polished as one exponential), and the caller's start, in that
 // order: ties (within kTieTolerance of the cost) go to the later start, so an equally
@@ -228,8 +264,8 @@ std::vector<Candidate> polish_starts(const Points& pts, const Box& box, const Cu
   if (const auto q = user_start(options, g.starts.empty() ? kPolishOnlyStart : g.starts.front().q, box))
     starts.push_back(projected_start(pts, box, *q));
   if (options.start) starts.push_back(projected_start(pts, box, box.clamp(*options.start)));
-  run_indexed(options.pool, starts.size(), [&](std::size_t i) { starts[i] = detail::refine_rates(pts, starts[i], box); });
-  return starts;
+  return once_per_distinct<Candidate>(starts, options.pool,
+                                      [&](std::size_t i) { return detail::refine_rates(pts, starts[i], box); });
 }
 
 // The best of the polished fits considered so far, by their cost on the search points in
@@ -356,9 +392,8 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
   const Data search{pts.s, pts.y, pts.w};
   const std::vector<Candidate> starts = polish_starts(pts, box, options, out);
   // The starts' polishes are independent; they are considered in their order.
-  std::vector<Polished> polished(starts.size());
-  run_indexed(options.pool, starts.size(),
-              [&](std::size_t i) { polished[i] = detail::polish(search, starts[i].q, starts[i].single, options); });
+  std::vector<Polished> polished = once_per_distinct<Polished>(
+      starts, options.pool, [&](std::size_t i) { return detail::polish(search, starts[i].q, starts[i].single, options); });
   BestFit best{search, s_max, scale, box};
   for (Polished& p : polished) best.consider(std::move(p));
   if (options.global_search) {

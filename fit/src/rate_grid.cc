@@ -162,21 +162,25 @@ LinearBox linear_box(const Box& box, bool single) {
   b.lo = {box.lo[kA0], box.lo[kC0], box.lo[kC1], box.lo[kD]};
   b.hi = {box.hi[kA0], box.hi[kC0], single ? box.lo[kC1] : box.hi[kC1], box.hi[kD]};
   b.single = single;
-  for (int active = 0; active <= kLinear; ++active) {
-    for (int code = 0; code < static_cast<int>(b.face.size()); ++code) {
-      std::array<signed char, kLinear> state{};
-      int count = 0;
-      bool skip = false;
-      for (int i = 0, c = code; i < kLinear; ++i, c /= 3) {
-        state[i] = static_cast<signed char>(c % 3);
-        const bool held = b.lo[i] == b.hi[i];
-        if (held && state[i] != 1) skip = true;
-        if (state[i] == 2 && !std::isfinite(b.hi[i])) skip = true;
-        count += (state[i] != 0 && !held) ? 1 : 0;
-      }
-      if (!skip && count == active) b.face[b.faces++] = state;
+  // One pass over the states, each kept under its number of active bounds, then the
+  // groups in that order (each in the order of its states' codes).
+  std::array<int, kLinear + 1> in_group{};
+  std::array<std::array<std::array<signed char, kLinear>, 81>, kLinear + 1> group{};
+  for (int code = 0; code < static_cast<int>(b.face.size()); ++code) {
+    std::array<signed char, kLinear> state{};
+    int count = 0;
+    bool skip = false;
+    for (int i = 0, c = code; i < kLinear; ++i, c /= 3) {
+      state[i] = static_cast<signed char>(c % 3);
+      const bool held = b.lo[i] == b.hi[i];
+      if (held && state[i] != 1) skip = true;
+      if (state[i] == 2 && !std::isfinite(b.hi[i])) skip = true;
+      count += (state[i] != 0 && !held) ? 1 : 0;
     }
+    if (!skip) group[count][in_group[count]++] = state;
   }
+  for (int active = 0; active <= kLinear; ++active)
+    for (int k = 0; k < in_group[active]; ++k) b.face[b.faces++] = group[active][k];
   return b;
 }
 
