@@ -205,8 +205,8 @@ Candidate projected_start(const Points& pts, const Box& box, const Params& q) {
 // For each candidate, the index of the first one equal to it (the same parameters,
 // regime and cost), itself for a first one. The refinement and the polish are
 // deterministic, so a repeated start (a degenerate regime's best cell that is also a
-// local minimum, a refinement that ends where another one did) is refined and polished
-// once and its result considered again in its own place.
+// local minimum) is refined and polished once and its result considered again in its
+// own place.
 std::vector<std::size_t> first_equal(const std::vector<Candidate>& c) {
   auto same = [](const Candidate& a, const Candidate& b) {
     if (a.single != b.single || a.sse != b.sse) return false;
@@ -223,27 +223,13 @@ std::vector<std::size_t> first_equal(const std::vector<Candidate>& c) {
   return first;
 }
 
-// f(i) for each index whose first_equal is itself, on the pool; the others get a copy of
-// their first's result.
-template <typename Result, typename F>
-std::vector<Result> once_per_distinct(const std::vector<Candidate>& c, ThreadPool* pool, F&& f) {
-  const std::vector<std::size_t> first = first_equal(c);
-  std::vector<std::size_t> distinct;
-  for (std::size_t i = 0; i < c.size(); ++i)
-    if (first[i] == i) distinct.push_back(i);
-  std::vector<Result> out(c.size());
-  run_indexed(pool, distinct.size(), [&](std::size_t k) { out[distinct[k]] = f(distinct[k]); });
-  for (std::size_t i = 0; i < c.size(); ++i)
-    if (first[i] != i) out[i] = out[first[i]];
-  return out;
-}
-
 // The starts of the polish: the grid's best local minima, the random starts, its best
 // one-exponential cell (polished as one exponential), and the caller's start, in that
 // order: ties (within kTieTolerance of the cost) go to the later start, so an equally
 // good simpler fit, and then the continuity start (the neighbouring curve of a family),
 // win; that keeps the parameters of a family's curves on one branch where the data
-// cannot tell. Each start is refined over its rates. Without the global search: the
+// cannot tell. With the global search each start is refined over its rates before its
+// polish (refine_and_polish). Without it: the
 // caller's start (or kPolishOnlyStart) and the user's start values.
 std::vector<Candidate> polish_starts(const Points& pts, const Box& box, const CurveFitOptions& options,
                                      CurveFitSummary& out) {
@@ -264,8 +250,7 @@ std::vector<Candidate> polish_starts(const Points& pts, const Box& box, const Cu
   if (const auto q = user_start(options, g.starts.empty() ? kPolishOnlyStart : g.starts.front().q, box))
     starts.push_back(projected_start(pts, box, *q));
   if (options.start) starts.push_back(projected_start(pts, box, box.clamp(*options.start)));
-  return once_per_distinct<Candidate>(starts, options.pool,
-                                      [&](std::size_t i) { return detail::refine_rates(pts, starts[i], box); });
+  return starts;
 }
 
 // The best of the polished fits considered so far, by their cost on the search points in
@@ -285,9 +270,14 @@ struct BestFit {
   double sse = 0.0;
   int considered = 0;
 
+  double cost_of(const Polished& p) const { return sse_of(search, canonical(p.q, s_max, scale, box)); }
+  // A fit at most `exact` replaces every fit before it: cost <= sse (1 + tol) + exact
+  // for any sse >= 0.
+  bool replaces_all_before(const Polished& p) const { return cost_of(p) <= exact; }
+
   void consider(Polished p) {
     ++considered;
-    const double cost = sse_of(search, canonical(p.q, s_max, scale, box));
+    const double cost = cost_of(p);
     if (!have || cost <= sse * (1.0 + kTieTolerance) + exact) {
       fit = std::move(p);
       sse = cost;
@@ -319,6 +309,43 @@ void polish_again_from_best(BestFit& best, const Points& pts, const Box& box, co
   const bool single = best.fit.single || q.b1 == 0.0 || (q.c1 == 0.0 && box.lo[runtime::kB1] == 0.0);
   const Candidate again = detail::refine_rates(pts, {q, single, best.sse}, box);
   if (again.sse < best.sse) best.consider(detail::polish(best.search, again.q, again.single, options));
+}
+
+// The starts polished and considered in their order. A fit that replaces every fit
+// before it (BestFit::replaces_all_before, an exact fit) makes the polishes of the
+// starts before it moot, so the starts are taken from the last one backwards, a batch of
+// the pool's threads at a time, until a batch holds such a fit; the starts before it
+// are counted as considered, not polished. The kept fit is the one of polishing every
+// start, for any number of threads.
+void refine_and_polish(const std::vector<Candidate>& starts, const Points& pts, const Data& search, const Box& box,
+                       const CurveFitOptions& options, BestFit& best) {
+  const std::vector<std::size_t> first = first_equal(starts);
+  std::vector<Polished> polished(starts.size());
+  std::vector<bool> done(starts.size(), false);
+  const std::size_t batch = options.pool ? static_cast<std::size_t>(options.pool->threads()) : 1;
+  std::size_t from = 0, end = starts.size();
+  while (end > from) {
+    std::vector<std::size_t> todo;
+    std::size_t begin = end;
+    while (begin > from && todo.size() < batch) {
+      const std::size_t k = first[--begin];
+      if (!done[k] && std::find(todo.begin(), todo.end(), k) == todo.end()) todo.push_back(k);
+    }
+    run_indexed(options.pool, todo.size(), [&](std::size_t t) {
+      const std::size_t k = todo[t];
+      const Candidate c = options.global_search ? detail::refine_rates(pts, starts[k], box) : starts[k];
+      polished[k] = detail::polish(search, c.q, c.single, options);
+    });
+    for (std::size_t k : todo) done[k] = true;
+    for (std::size_t i = end; i-- > begin;)
+      if (best.replaces_all_before(polished[first[i]])) {
+        from = i;
+        break;
+      }
+    end = begin;
+  }
+  best.considered += static_cast<int>(from);
+  for (std::size_t i = from; i < starts.size(); ++i) best.consider(polished[first[i]]);
 }
 
 // The summary of the kept fit `best` (its cost `sse` on all points d): canonical
@@ -391,11 +418,8 @@ CurveFitSummary fit_curve(const std::vector<double>& slip, const std::vector<dou
   const Points pts = detail::search_points(d);
   const Data search{pts.s, pts.y, pts.w};
   const std::vector<Candidate> starts = polish_starts(pts, box, options, out);
-  // The starts' polishes are independent; they are considered in their order.
-  std::vector<Polished> polished = once_per_distinct<Polished>(
-      starts, options.pool, [&](std::size_t i) { return detail::polish(search, starts[i].q, starts[i].single, options); });
   BestFit best{search, s_max, scale, box};
-  for (Polished& p : polished) best.consider(std::move(p));
+  refine_and_polish(starts, pts, search, box, options, best);
   if (options.global_search) {
     polish_at_amplitude_bound(best, box, options);
     polish_again_from_best(best, pts, box, options);
