@@ -11,7 +11,9 @@
 
 #include "curve_corpus.hpp"
 #include "reference_fit.hpp"
+#include "traction/calib/curves_csv.hpp"
 #include "traction/fit/curve_fit.hpp"
+#include "traction/fit/thread_pool.hpp"
 
 namespace {
 
@@ -75,6 +77,43 @@ TEST(FitCurveReference, TwoExponentialFinalCostWithinOneMillionthOfDenseMultiSta
 
 TEST(FitCurveReference, LinearModelFinalCostWithinOneMillionthOfDenseMultiStart) {
   compare_with_reference(runtime::CurveModel::kTwoExponentialLinear, 2);
+}
+
+// The shipped curves are exact (data/soils.csv: the Brixius curves, no noise; the linear
+// model holds them, the paper's model does not), so with the linear model a start's
+// polish ends at the rounding level of the data, and such a fit replaces every fit
+// before it among the starts: those are then not polished, in batches of the pool's
+// threads from the last start backwards. The fit must still end at the rounding level
+// and agree with the dense reference, and be the same bits whatever the batches.
+TEST(FitCurveReference, ExactCurvesEndAtTheRoundingLevelTheSameOnAnyNumberOfThreads) {
+  const calib::CurveSet set = calib::read_curves_csv(std::string(TRACTION_SOURCE_DIR) + "/data/soils.csv");
+  ASSERT_EQ(set.curves.size(), 7u);
+  fit::ThreadPool two(2), three(3);
+  for (runtime::CurveModel model : {runtime::CurveModel::kTwoExponential, runtime::CurveModel::kTwoExponentialLinear}) {
+    for (const calib::ReferenceCurve& c : set.curves) {
+      fit::CurveFitOptions options;
+      options.model = model;
+      const fit::CurveFitSummary one = fit::fit_curve(c.slip, c.kappa_prime, c.weight, options);
+      const corpus::ReferenceFit ref =
+          corpus::reference_fit(c.slip, c.kappa_prime, corpus::ReferenceOptions::of(options));
+      EXPECT_TRUE(one.usable()) << c.label << ": " << one.message;
+      // An rms residual of 1e-10 of kappa' on these 50 points: rounding, not a fit.
+      if (model == runtime::CurveModel::kTwoExponentialLinear) {
+        EXPECT_LE(one.final_cost, 1e-19) << c.label;
+      }
+      EXPECT_LE(one.final_cost, ref.cost * (1.0 + kRelative) + kAbsolute) << c.label << " " << runtime::model_name(model);
+      for (fit::ThreadPool* pool : {&two, &three}) {
+        options.pool = pool;
+        const fit::CurveFitSummary other = fit::fit_curve(c.slip, c.kappa_prime, c.weight, options);
+        for (int i = 0; i < runtime::kParamCount; ++i)
+          EXPECT_EQ(one.params[i], other.params[i]) << c.label << " " << runtime::kParamNames[i] << ", "
+                                                    << pool->threads() << " threads";
+        EXPECT_EQ(one.final_cost, other.final_cost) << c.label << ", " << pool->threads() << " threads";
+        EXPECT_EQ(one.iterations, other.iterations) << c.label << ", " << pool->threads() << " threads";
+        EXPECT_EQ(one.starts, other.starts) << c.label << ", " << pool->threads() << " threads";
+      }
+    }
+  }
 }
 
 }  // namespace
