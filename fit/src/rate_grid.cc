@@ -208,12 +208,14 @@ SearchResult search_rates(const Points& p, const Box& box, int max_starts) {
   const int g = static_cast<int>(rate.size());
   const std::size_t n = p.s.size();
   const Sums t = point_sums(p);
-  std::vector<std::vector<double>> e(g, std::vector<double>(n));
+  // et[l][i] = E_i at point l: the cross sums of row i run over the points once, for
+  // every j at a time, each in the order of the points.
+  std::vector<std::vector<double>> et(n, std::vector<double>(g));
   std::vector<RateSums> rs(g);
   for (int i = 0; i < g; ++i) {
     for (std::size_t j = 0; j < n; ++j) {
       const double ej = std::exp(-rate[i] * p.s[j]);
-      e[i][j] = ej;
+      et[j][i] = ej;
       rs[i].e += p.w[j] * ej;
       rs[i].ey += p.w[j] * ej * p.y[j];
       rs[i].es += p.w[j] * ej * p.s[j];
@@ -224,13 +226,25 @@ SearchResult search_rates(const Points& p, const Box& box, int max_starts) {
   int face_one = 0, face_two = 0;
   SearchResult out;
   std::vector<std::vector<Candidate>> cell(g, std::vector<Candidate>(g));
+  // The slow rates within their bounds: rate[j_begin] .. rate[j_end - 1] (rate ascends).
+  int j_begin = 0;
+  while (j_begin < g && rate[j_begin] < box.lo[runtime::kB1]) ++j_begin;
+  int j_end = j_begin;
+  while (j_end < g && rate[j_end] <= box.hi[runtime::kB1]) ++j_end;
+  std::vector<double> e01(g);
   for (int i = 1; i < g; ++i) {
-    for (int j = 0; j < i; ++j) {
-      if (!in_range(box, runtime::kB0, rate[i]) || !in_range(box, runtime::kB1, rate[j])) continue;
-      double e01 = 0.0;
-      for (std::size_t l = 0; l < n; ++l) e01 += p.w[l] * e[i][l] * e[j][l];
+    if (!in_range(box, runtime::kB0, rate[i])) continue;
+    const int j_last = std::min(i, j_end);
+    std::fill(e01.begin(), e01.end(), 0.0);
+    for (std::size_t l = 0; l < n; ++l) {
+      const double we = p.w[l] * et[l][i];
+      const double* el = et[l].data();
+      for (int j = j_begin; j < j_last; ++j) e01[j] += we * el[j];
+    }
+    for (int j = j_begin; j < j_last; ++j) {
       const bool single = j == 0;
-      const LinearPart lin = solve_linear_part(t, rs[i], rs[j], e01, single ? one : two, single ? &face_one : &face_two);
+      const LinearPart lin =
+          solve_linear_part(t, rs[i], rs[j], e01[j], single ? one : two, single ? &face_one : &face_two);
       ++out.evaluations;
       cell[i][j] = {params_of(lin, rate[i], rate[j], single), single, lin.sse};
       if (single && lin.sse < out.single.sse) out.single = cell[i][j];
