@@ -229,8 +229,8 @@ std::vector<std::size_t> first_equal(const std::vector<Candidate>& c) {
 // good simpler fit, and then the continuity start (the neighbouring curve of a family),
 // win; that keeps the parameters of a family's curves on one branch where the data
 // cannot tell. With the global search each start is refined over its rates before its
-// polish (refine_and_polish). Without it: the
-// caller's start (or kPolishOnlyStart) and the user's start values.
+// polish (refine_and_polish). Without it: the caller's start (or kPolishOnlyStart) and
+// the user's start values.
 std::vector<Candidate> polish_starts(const Points& pts, const Box& box, const CurveFitOptions& options,
                                      CurveFitSummary& out) {
   std::vector<Candidate> starts;
@@ -272,7 +272,7 @@ struct BestFit {
 
   double cost_of(const Polished& p) const { return sse_of(search, canonical(p.q, s_max, scale, box)); }
   // A fit at most `exact` replaces every fit before it: cost <= sse (1 + tol) + exact
-  // for any sse >= 0.
+  // for any finite sse >= 0.
   bool replaces_all_before(const Polished& p) const { return cost_of(p) <= exact; }
 
   void consider(Polished p) {
