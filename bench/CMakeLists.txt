@@ -34,3 +34,11 @@ target_link_libraries(dkappa_sweep PRIVATE traction::calib traction::sim tractio
 # against each plant's own optimum (docs/online.md; study.csv, study.png).
 add_executable(closed_loop_study closed_loop_study.cc)
 target_link_libraries(closed_loop_study PRIVATE traction::calib traction::sim traction::params traction::runtime fmt::fmt traction_warnings)
+
+# Look-up + set-point against the paper's methods, paired rounds on the same points; the
+# linker's --wrap counts the double paths' exp and log calls (runtime_ratio.cc); without
+# the builtins gcc takes them for functions that touch no global, and the counts are lost.
+add_executable(runtime_ratio runtime_ratio.cc)
+target_link_libraries(runtime_ratio PRIVATE traction::calib traction::params traction_warnings)
+target_compile_options(runtime_ratio PRIVATE -fno-builtin-exp -fno-builtin-log)
+target_link_options(runtime_ratio PRIVATE -Wl,--wrap=exp,--wrap=log)

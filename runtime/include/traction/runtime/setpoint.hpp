@@ -419,7 +419,12 @@ T one_exponential_root(const SetpointInput<T>& in, T hi, T u_hi) noexcept {
   const T w_rho = w * (in.rho_e + in.rho_i);
   const T inv_b = T(1) / q.b0;
   const T inv_c = T(1) / q.c0;
-  constexpr int kSteps = sizeof(T) >= sizeof(double) ? 3 : 2;  // double: to its 1e-6 tolerance
+  constexpr bool wide = sizeof(T) >= sizeof(double);
+  constexpr int kSteps = wide ? 3 : 2;  // double: to its 1e-6 tolerance
+  // Halley steps on the cubic: 3 from u(hi), then per fixed-point step 2 in float, 1 in
+  // double, whose third fixed-point step starts within about 1e-5 of the root (float's
+  // second from 6e-3: with 1 the root moves by up to 4e-3 on the linear table).
+  constexpr int kRefine = wide ? 1 : 2;
   T u = u_hi;
   T t = hi;
   for (int j = 0; j < kSteps; ++j) {
@@ -437,7 +442,7 @@ T one_exponential_root(const SetpointInput<T>& in, T hi, T u_hi) noexcept {
     }
     // P'(u) written out twice: as a lambda gcc at -Os called it, 200 cycles more.
     T dp = T(0);
-    for (int i = 0; i < (j == 0 ? 3 : 2); ++i) {
+    for (int i = 0; i < (j == 0 ? 3 : kRefine); ++i) {
       const T p = ((p3 * u + p2) * u + p1) * u + p0;
       dp = (T(3) * p3 * u + T(2) * p2) * u + p1;
       u -= T(2) * p * dp / (T(2) * dp * dp - p * (T(6) * p3 * u + T(2) * p2));
