@@ -134,7 +134,10 @@ std::string unit_list(const std::vector<Unit>& units) {
 
 }  // namespace
 
-Dialect read_dialect(fccp::LineReader& lines, const std::string& file) {
+namespace {
+
+template <class Lines>
+Dialect dialect_of(Lines& lines, const std::string& file) {
   Dialect d;
   while (true) {
     const char* raw = nullptr;
@@ -157,6 +160,12 @@ Dialect read_dialect(fccp::LineReader& lines, const std::string& file) {
     return d;
   }
 }
+
+}  // namespace
+
+Dialect read_dialect(fccp::LineReader& lines, const std::string& file) { return dialect_of(lines, file); }
+
+Dialect read_dialect(TextLines& lines, const std::string& file) { return dialect_of(lines, file); }
 
 namespace {
 

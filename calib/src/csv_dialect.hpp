@@ -28,6 +28,7 @@ struct Dialect {
 
 // The first line of `lines` that is neither blank nor a '#' comment, split into cells.
 Dialect read_dialect(fccp::LineReader& lines, const std::string& file);
+Dialect read_dialect(TextLines& lines, const std::string& file);
 
 // A unit a column accepts: its spelling (compared without case, spaces, '*' or U+00B7)
 // and the conversion to the documented unit, value * times / per (a division by 100 or

@@ -63,9 +63,39 @@ void ByteCheck::finish() {
 }
 
 void check_bytes(const std::string& text, const std::string& file) {
+  // Only a NUL, or a CR before the first LF, can fail the check: the byte-wise scan
+  // runs up to the first LF, and beyond it only from a NUL found by memchr on (it
+  // throws there, naming the NUL's line and column).
   ByteCheck check(file);
-  check.scan(text.data(), text.size());
+  const char* const begin = text.data();
+  const std::size_t size = text.size();
+  const void* lf = std::memchr(begin, '\n', size);
+  const std::size_t head = lf != nullptr ? static_cast<std::size_t>(static_cast<const char*>(lf) - begin) + 1 : size;
+  check.scan(begin, head);
+  if (std::memchr(begin + head, '\0', size - head) != nullptr) check.scan(begin + head, size - head);
   check.finish();
+}
+
+TextLines::TextLines(const char* begin, const char* end) : at_(begin), end_(end) {
+  if (end - begin >= 3 && begin[0] == '\xEF' && begin[1] == '\xBB' && begin[2] == '\xBF') at_ += 3;
+}
+
+char* TextLines::next_line() {
+  if (at_ == end_) return nullptr;
+  ++line_;
+  const void* lf = std::memchr(at_, '\n', static_cast<std::size_t>(end_ - at_));
+  const char* const stop = lf != nullptr ? static_cast<const char*>(lf) : end_;
+  std::size_t length = static_cast<std::size_t>(stop - at_);
+  if (length + 1 > kMaxLineBytes) {
+    fccp::error::line_length_limit_exceeded e;
+    e.set_file_line(static_cast<int>(line_));
+    throw e;
+  }
+  buffer_.assign(at_, stop);
+  if (length > 0 && buffer_[length - 1] == '\r') buffer_[--length] = '\0';
+  buffer_.push_back('\0');
+  at_ = lf != nullptr ? stop + 1 : end_;
+  return buffer_.data();
 }
 
 std::unique_ptr<fccp::ByteSourceBase> stream(const std::string& path, std::uint64_t limit) {
@@ -113,22 +143,22 @@ void rethrow(const fccp::error::base& e, const std::string& file, unsigned line,
   throw io::InputError(file, line, e.what());
 }
 
-double parse_finite(const std::string& cell, const char* column, const std::string& file,
+double parse_finite(std::string_view cell, const char* column, const std::string& file,
                     unsigned line) {
   if (cell.empty()) throw io::InputError(file, line, std::string("empty cell in column '") + column + "'");
   const std::optional<double> v = io::parse_number(cell);
   if (!v) {
     throw io::InputError(file, line,
-                     std::string("'") + cell + "' in column '" + column + "' is not a number");
+                     "'" + std::string(cell) + "' in column '" + column + "' is not a number");
   }
   if (!std::isfinite(*v)) {
     throw io::InputError(file, line,
-                     std::string("'") + cell + "' in column '" + column + "' is not a finite number");
+                     "'" + std::string(cell) + "' in column '" + column + "' is not a finite number");
   }
   return *v;
 }
 
-double parse_weight(const std::string& cell, const std::string& file, unsigned line) {
+double parse_weight(std::string_view cell, const std::string& file, unsigned line) {
   const double w = parse_finite(cell, "weight", file, line);
   if (!(w > 0.0)) throw io::InputError(file, line, fmt::format("weight {} is not positive", w));
   return w;

@@ -11,6 +11,7 @@
 #include <sstream>
 #include <vector>
 #include <stdexcept>
+#include <string_view>
 
 #include "csv_dialect.hpp"
 #include "csv_support.hpp"
@@ -25,25 +26,24 @@ namespace {
 constexpr const char* kHeader = "curve,slip,kappa_prime[,weight]";
 constexpr double kMaxAbsKappaPrime = runtime::kMaxAbsKappaInput;
 
-struct Row {
-  double slip;
-  double kappa_prime;
-  unsigned line;
-  double weight;  // 1 without a weight column
+// A curve's rows in file order, column by column.
+struct Rows {
+  std::vector<double> slip, kappa_prime, weight;  // weight empty without a weight column
+  std::vector<unsigned> line;
 };
 
-void check_row(const Row& r, const std::string& file, bool percent_unit) {
+void check_row(double slip, double kappa_prime, unsigned line, const std::string& file, bool percent_unit) {
   const char* read_as = percent_unit ? " (read from percent)" : "";
-  if (r.slip < 0.0 || r.slip > 1.0) {
-    throw io::InputError(file, r.line,
-                     fmt::format("slip {} is outside [0, 1]{}{}", r.slip, read_as,
-                                 csv::looks_like_percent(r.slip, 1.0) ? csv::percent_fix("slip") : ""));
+  if (slip < 0.0 || slip > 1.0) {
+    throw io::InputError(file, line,
+                     fmt::format("slip {} is outside [0, 1]{}{}", slip, read_as,
+                                 csv::looks_like_percent(slip, 1.0) ? csv::percent_fix("slip") : ""));
   }
-  if (std::fabs(r.kappa_prime) > kMaxAbsKappaPrime) {
-    throw io::InputError(file, r.line,
-                     fmt::format("kappa_prime {} is not a traction ratio (|kappa'| <= {}){}", r.kappa_prime,
+  if (std::fabs(kappa_prime) > kMaxAbsKappaPrime) {
+    throw io::InputError(file, line,
+                     fmt::format("kappa_prime {} is not a traction ratio (|kappa'| <= {}){}", kappa_prime,
                                  kMaxAbsKappaPrime,
-                                 csv::looks_like_percent(r.kappa_prime, kMaxAbsKappaPrime)
+                                 csv::looks_like_percent(kappa_prime, kMaxAbsKappaPrime)
                                      ? csv::percent_fix("kappa_prime")
                                      : ""));
   }
@@ -62,49 +62,84 @@ const std::vector<csv::ColumnSpec>& curve_columns() {
 // The rows of a curves file with the dialect's separator, in file order.
 template <char Sep>
 void read_rows(const std::string& text, const std::string& name, const csv::Dialect& dialect,
-               const csv::Columns& columns, std::vector<std::string>& labels,
-               std::vector<std::vector<Row>>& rows, double& max_written_slip) {
-  std::map<std::string, std::size_t> index_of;
+               const csv::Columns& columns, std::vector<std::string>& labels, std::vector<Rows>& rows,
+               double& max_written_slip) {
+  std::map<std::string, std::size_t, std::less<>> index_of;
   const bool weighted = columns.has(3);
-  csv::Reader<4, Sep> reader(name, text.data(), text.data() + text.size());
+  const bool comma_decimal = dialect.separator != ',';
+  csv::TextReader<4, Sep> reader(text.data(), text.data() + text.size());
   const auto& n = columns.parser_names;
   try {
-    reader.read_header(fccp::ignore_extra_column | fccp::ignore_missing_column, n[0], n[1], n[2], n[3]);
+    const std::string names[4] = {n[0], n[1], n[2], n[3]};
+    reader.read_header(fccp::ignore_extra_column | fccp::ignore_missing_column, names);
   } catch (const fccp::error::base& e) {
     csv::rethrow(e, name, reader.get_file_line(), kHeader);
   }
-  std::string cell[4];
-  const std::size_t* current = nullptr;  // index of the last row's curve in index_of
+  const char* raw[4] = {};
+  std::string_view cell[4];
+  std::string decimal;  // a cell with its decimal comma made a point
+  // The cell as a C-locale number text, copied only where a decimal comma is replaced.
+  const auto number = [&](std::string_view c) -> std::string_view {
+    if (!comma_decimal) return c;
+    decimal = csv::number_text(std::string(c), dialect);
+    return decimal;
+  };
+  Rows* current = nullptr;  // the last row's curve
+  std::string_view current_label;
   while (true) {
-    for (std::string& c : cell) c.clear();
     try {
-      if (!reader.read_row(cell[0], cell[1], cell[2], cell[3])) break;
+      if (!reader.read_row(raw)) break;
     } catch (const fccp::error::base& e) {
       csv::rethrow(e, name, reader.get_file_line(), kHeader);
     }
-    if (csv::all_empty(cell, 4)) continue;
+    for (int k = 0; k < 4; ++k) cell[k] = raw[k] != nullptr ? std::string_view(raw[k]) : std::string_view();
+    if (std::all_of(cell, cell + 4, [](std::string_view c) { return c.empty(); })) continue;
     const unsigned line = reader.get_file_line();
-    const std::string& label = cell[0];
+    const std::string_view label = cell[0];
     // A curve's rows mostly follow each other: its label is checked and looked up once.
-    const bool same_curve = current != nullptr && label == labels[*current];
-    if (!same_curve) check_label(label, name, line);
-    const double written = csv::parse_finite(csv::number_text(cell[1], dialect), "slip", name, line);
+    const bool same_curve = current != nullptr && label == current_label;
+    if (!same_curve) check_label(std::string(label), name, line);
+    const double written = csv::parse_finite(number(cell[1]), "slip", name, line);
     max_written_slip = std::max(max_written_slip, written);
-    Row r{columns.to_documented(1, written),
-          columns.to_documented(2, csv::parse_finite(csv::number_text(cell[2], dialect), "kappa_prime", name, line)),
-          line,
-          weighted ? csv::parse_weight(csv::number_text(cell[3], dialect), name, line) : 1.0};
-    check_row(r, name, !columns.documented(1));
+    const double slip = columns.to_documented(1, written);
+    const double kappa_prime = columns.to_documented(2, csv::parse_finite(number(cell[2]), "kappa_prime", name, line));
+    const double weight = weighted ? csv::parse_weight(number(cell[3]), name, line) : 1.0;
+    check_row(slip, kappa_prime, line, name, !columns.documented(1));
     if (!same_curve) {
-      auto [it, inserted] = index_of.emplace(label, labels.size());
-      if (inserted) {
-        labels.push_back(label);
+      auto it = index_of.find(label);
+      if (it == index_of.end()) {
+        it = index_of.emplace(std::string(label), labels.size()).first;
+        labels.emplace_back(label);
         rows.emplace_back();
       }
-      current = &it->second;
+      current = &rows[it->second];
+      current_label = it->first;
     }
-    rows[*current].push_back(r);
+    current->slip.push_back(slip);
+    current->kappa_prime.push_back(kappa_prime);
+    if (weighted) current->weight.push_back(weight);
+    current->line.push_back(line);
   }
+}
+
+// Puts a curve's rows in ascending slip, rows of one slip in file order (a stable sort;
+// nothing moves when they are in order already, as they mostly are).
+void sort_by_slip(Rows& r) {
+  if (std::is_sorted(r.slip.begin(), r.slip.end())) return;
+  std::vector<std::size_t> order(r.slip.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return r.slip[a] < r.slip[b]; });
+  const auto permute = [&](auto& v) {
+    if (v.empty()) return;
+    std::remove_reference_t<decltype(v)> out;
+    out.reserve(v.size());
+    for (const std::size_t j : order) out.push_back(v[j]);
+    v = std::move(out);
+  };
+  permute(r.slip);
+  permute(r.kappa_prime);
+  permute(r.weight);
+  permute(r.line);
 }
 
 }  // namespace
@@ -129,11 +164,11 @@ CurveSet csv::parse_curve_rows(const std::string& text, const std::string& name,
   set.sha256 = io::sha256_hex(text);
 
   std::vector<std::string> labels;
-  std::vector<std::vector<Row>> rows;
+  std::vector<Rows> rows;
   csv::Dialect dialect;
+  csv::check_bytes(text, name);
   {
-    csv::check_bytes(text, name);
-    fccp::LineReader lines(name, text.data(), text.data() + text.size());
+    csv::TextLines lines(text.data(), text.data() + text.size());
     dialect = csv::read_dialect(lines, name);
   }
   if (dialect.header_line == 0) {
@@ -154,34 +189,31 @@ CurveSet csv::parse_curve_rows(const std::string& text, const std::string& name,
   }
   if (labels.empty()) throw io::InputError(name, 0, "no data rows after the header");
   for (std::size_t c = 0; c < labels.size(); ++c) {
-    auto& rs = rows[c];
-    std::stable_sort(rs.begin(), rs.end(), [](const Row& a, const Row& b) { return a.slip < b.slip; });
-    for (std::size_t j = 1; j < rs.size(); ++j) {
-      if (rs[j].slip == rs[j - 1].slip) {
-        const unsigned first = std::min(rs[j].line, rs[j - 1].line);
-        const unsigned second = std::max(rs[j].line, rs[j - 1].line);
+    Rows& rs = rows[c];
+    const unsigned first_line = rs.line.front();  // the rows are in file order
+    sort_by_slip(rs);
+    for (std::size_t j = 1; j < rs.slip.size(); ++j) {
+      if (rs.slip[j] == rs.slip[j - 1]) {
+        const unsigned first = std::min(rs.line[j], rs.line[j - 1]);
+        const unsigned second = std::max(rs.line[j], rs.line[j - 1]);
         throw io::InputError(name, second,
                          fmt::format("curve '{}' repeats slip {} (first at line {})", labels[c],
-                                     rs[j].slip, first));
+                                     rs.slip[j], first));
       }
     }
-    const unsigned first_line =
-        std::min_element(rs.begin(), rs.end(), [](const Row& a, const Row& b) { return a.line < b.line; })
-            ->line;
-    if (static_cast<int>(rs.size()) < kMinPointsPerCurve) {
+    if (static_cast<int>(rs.slip.size()) < kMinPointsPerCurve) {
       throw io::InputError(name, first_line,
                        fmt::format("curve '{}' has {} points; at least {} are needed to fit its "
                                    "parameters",
-                                   labels[c], rs.size(), kMinPointsPerCurve));
+                                   labels[c], rs.slip.size(), kMinPointsPerCurve));
     }
     ReferenceCurve curve;
     curve.label = labels[c];
     curve.first_line = first_line;
-    for (const Row& r : rs) {
-      curve.slip.push_back(r.slip);
-      curve.kappa_prime.push_back(r.kappa_prime);
-      if (weighted) curve.weight.push_back(r.weight);
-    }
+    curve.slip = std::move(rs.slip);
+    curve.kappa_prime = std::move(rs.kappa_prime);
+    curve.weight = std::move(rs.weight);
+    rs.line = {};
     set.curves.push_back(std::move(curve));
   }
   if (weighted) {
