@@ -29,6 +29,11 @@ target_compile_definitions(traction_tests PRIVATE
   TRACTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   TRACTION_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 gtest_discover_tests(traction_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+# The CSV splitting test holds calib's line source to the parser's own reader: csv.h
+# built as calib builds it (its reader classes must be the same in both).
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/unit/csv_text_reader_test.cc PROPERTIES
+  COMPILE_DEFINITIONS CSV_IO_NO_THREAD
+  COMPILE_OPTIONS $<$<CXX_COMPILER_ID:GNU>:-Wno-stringop-truncation>)
 
 # AddressSanitizer builds (scripts/sanitize): the programs that read CSV many times keep
 # one line buffer of the CSV parser, poisoned between readers (sanitizer/csv_line_buffer.cc).
