@@ -200,6 +200,9 @@ void add_calibrate(CLI::App& app, traction::cli::CalibrateArgs& cal) {
                  "one; one more start of the polish besides the start search, the best fit kept; repeatable");
   add_table_options(&app, cal.slip_unit, cal.columns, "curve, slip, kappa_prime, weight");
   app.add_flag("-q,--quiet", cal.quiet, "no progress or summary on stdout");
+  app.add_flag("--timings", cal.timings,
+               "print the CPU and wall seconds of each phase (reading, each model's stages and family fits, the "
+               "outputs) on stderr");
 }
 
 CLI::App* add_reference(CLI::App& app, traction::cli::ReferenceArgs& ref) {

@@ -6,11 +6,14 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <limits>
 #include <optional>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "commands.hpp"
 #include "traction/io/atomic_file.hpp"
@@ -30,6 +33,43 @@ namespace {
 // no group of its own and is committed only with a result.
 const std::string kDiagnostics = "diagnostics";
 
+// --timings: the CPU seconds (of every thread) and the wall seconds from one lap to the
+// next, printed on stderr at the end of the run.
+class PhaseTimes {
+ public:
+  explicit PhaseTimes(bool on) : on_(on) {}
+  void lap(const std::string& phase) {
+    if (!on_) return;
+    const std::clock_t cpu = std::clock();
+    const auto wall = std::chrono::steady_clock::now();
+    laps_.push_back({phase, static_cast<double>(cpu - cpu_) / CLOCKS_PER_SEC,
+                     std::chrono::duration<double>(wall - wall_).count()});
+    cpu_ = cpu;
+    wall_ = wall;
+  }
+  void print() const {
+    if (!on_) return;
+    double cpu = 0.0, wall = 0.0;
+    std::fprintf(stderr, "calibrate: timings, CPU / wall seconds:\n");
+    for (const Lap& l : laps_) {
+      std::fprintf(stderr, "  %-48s %8.3f / %8.3f\n", l.phase.c_str(), l.cpu, l.wall);
+      cpu += l.cpu;
+      wall += l.wall;
+    }
+    std::fprintf(stderr, "  %-48s %8.3f / %8.3f\n", "total", cpu, wall);
+  }
+
+ private:
+  struct Lap {
+    std::string phase;
+    double cpu, wall;
+  };
+  bool on_;
+  std::clock_t cpu_ = std::clock();
+  std::chrono::steady_clock::time_point wall_ = std::chrono::steady_clock::now();
+  std::vector<Lap> laps_;
+};
+
 }  // namespace
 
 bool table_options(const std::string& slip_unit, const std::string& columns, calib::TableOptions& options,
@@ -42,6 +82,7 @@ bool table_options(const std::string& slip_unit, const std::string& columns, cal
 }
 
 int run_calibrate(const CalibrateArgs& args) {
+  PhaseTimes times(args.timings);
   io::OutputSet outputs;
   try {
     // Every output is checked against the input and the file system before the
@@ -57,6 +98,7 @@ int run_calibrate(const CalibrateArgs& args) {
     calib::TableOptions table;
     if (std::string why; !table_options(args.slip_unit, args.columns, table, why)) throw std::invalid_argument(why);
     const calib::CurveSet set = calib::read_curves_csv(args.curves, table);
+    times.lap("reading " + args.curves);
     std::function<void(const std::string&)> progress;
     if (!args.quiet) {
       std::printf("calibrate: %zu curves from %s\n", set.curves.size(), args.curves.c_str());
@@ -65,7 +107,10 @@ int run_calibrate(const CalibrateArgs& args) {
         std::fflush(stdout);
       };
     }
-    const calib::CalibrationResult result = calib::run_calibration(set, args, progress);
+    std::function<void(const std::string&)> phase_done;
+    if (args.timings) phase_done = [&times](const std::string& phase) { times.lap(phase); };
+    const calib::CalibrationResult result = calib::run_calibration(set, args, progress, phase_done);
+    times.lap("model choice");
     for (const std::string& w : result.warnings) std::fprintf(stderr, "calibrate: warning: %s\n", w.c_str());
     // A refused run still writes its diagnostics (the report says "ok": false and every
     // family it tried; the figures show the fits and the best family tried), never
@@ -81,6 +126,8 @@ int run_calibrate(const CalibrateArgs& args) {
       if (!args.quiet && !args.report.empty()) {
         std::printf("  report %s (diagnostics of a refused run)\n", args.report.c_str());
       }
+      times.lap("diagnostics written");
+      times.print();
       std::fprintf(stderr, "calibrate: error: %s\n", result.refusal.c_str());
       if (args.report.empty()) std::fprintf(stderr, "calibrate: --report PATH writes every method tried and why it was refused\n");
       return 1;
@@ -100,6 +147,8 @@ int run_calibrate(const CalibrateArgs& args) {
                   calib::goodness_text(family.goodness).c_str());
       std::printf("wrote %s%s\n", args.out.c_str(), unchanged ? " (unchanged)" : "");
     }
+    times.lap("outputs written, summary");
+    times.print();
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "calibrate: error: %s\n", e.what());

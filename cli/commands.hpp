@@ -30,6 +30,7 @@ struct CalibrateArgs : calib::CalibrationRequest {
   std::string slip_unit;  // --slip-unit percent|fraction; empty: as the header says
   std::string columns;    // --columns curve=Soil,slip=Slip
   bool quiet = false;
+  bool timings = false;  // --timings: each phase's CPU and wall seconds on stderr
 };
 int run_calibrate(const CalibrateArgs& args);
 

@@ -54,6 +54,11 @@ cli_case(bad_curves.missing_file nonzero "(does not exist|not found|cannot open)
 cli_case(bad_out_dir nonzero "no_such_dir/x.hpp: directory .* does not exist"
          --curves ${PROJECT_SOURCE_DIR}/data/soils.csv --out @WORK@/no_such_dir/x.hpp)
 
+# --timings names every phase with its CPU and wall seconds, in the order they run, and the total.
+cli_case(timings_name_each_phase 0
+         "reading [^\n]*soils.csv +[0-9.]+ / +[0-9.]+\n  two_exponential: stage 1 .*two_exponential: joint family .*two_exponential: family covariance .*two_exponential_linear: stage 1 .*two_exponential_linear: family covariance .*outputs written, summary +[0-9.]+ / +[0-9.]+\n  total +[0-9.]+ / +[0-9.]+\n$"
+         --curves ${PROJECT_SOURCE_DIR}/data/soils.csv --out @OUT@ -q --timings)
+
 # The main job writes a header identical to the committed one.
 add_test(NAME cli.calibrate_reproduces_committed_header
          COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:calibrate>

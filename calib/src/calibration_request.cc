@@ -148,7 +148,8 @@ bool calibration_options(const CalibrationRequest& request, CalibrationOptions& 
 }
 
 CalibrationResult run_calibration(const CurveSet& set, const CalibrationRequest& request,
-                                  const std::function<void(const std::string&)>& progress) {
+                                  const std::function<void(const std::string&)>& progress,
+                                  const std::function<void(const std::string&)>& phase_done) {
   CalibrationOptions opts;
   if (std::string why; !calibration_options(request, opts, why)) throw std::invalid_argument(why);
   for (const auto& start : opts.curve_start) {
@@ -157,6 +158,7 @@ CalibrationResult run_calibration(const CurveSet& set, const CalibrationRequest&
       throw io::InputError(set.file, 0, fmt::format("--start names the curve '{}', which the file does not have", label));
   }
   opts.progress = progress;
+  opts.phase_done = phase_done;
   fit::ThreadPool pool(request.jobs > 0 ? request.jobs : fit::ThreadPool::hardware_threads());
   opts.fit.pool = &pool;
   return request.model == "auto" ? calibrate_auto_model(set, opts) : calibrate(set, opts);

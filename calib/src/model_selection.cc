@@ -81,8 +81,13 @@ CalibrationResult calibrate_auto_model(const CurveSet& set, const CalibrationOpt
       const std::string name = runtime::model_name(model);
       o.progress = [name, &options](const std::string& line) { options.progress(name + ": " + line); };
     }
+    if (options.phase_done) {
+      const std::string name = runtime::model_name(model);
+      o.phase_done = [name, &options](const std::string& phase) { options.phase_done(name + ": " + phase); };
+    }
     results.push_back(calibrate(set, o));
     sel.candidates.push_back(score_model(set, results.back()));
+    if (o.phase_done) o.phase_done("model score");
   }
   const ModelScore& simple = sel.candidates[0];
   const ModelScore& rich = sel.candidates[1];

@@ -26,9 +26,14 @@ CalibrationResult calibrate(const CurveSet& set, const CalibrationOptions& optio
   r.input_name = std::filesystem::path(set.file).filename().string();
   r.options = options;
   r.method_used = options.method;
+  const auto done = [&](const char* phase) {
+    if (options.phase_done) options.phase_done(phase);
+  };
   try {
     fit_stage1(set, options, r);
+    done("stage 1");
     check_data(set, options, r);
+    done("data checks");
     choose_stage2_x(options, r);
   } catch (const Refusal& e) {
     r.refusal = e.what();
@@ -41,7 +46,9 @@ CalibrationResult calibrate(const CurveSet& set, const CalibrationOptions& optio
   r.paper_calibration = r.calibration;
   r.conditions = conditions_for(r, options);
   const fit::FamilyConditions& conditions = r.conditions;
+  done("stages 2 and 3");
   const CandidateFamily paper = paper_family(set, r, options, conditions);
+  done("paper family");
   CandidateFamily chosen = paper;
   std::string joint_failure;  // why the joint method found no family, where it found none
   if (options.method == Method::kJoint) {
@@ -66,14 +73,17 @@ CalibrationResult calibrate(const CurveSet& set, const CalibrationOptions& optio
                                        : fmt::format("{}: {}", least->method, least->detail);
     }
   }
+  if (options.method == Method::kJoint) done("joint family");
   finish_family(set, r, chosen);
   detail::add_fit_warnings(r);
   if (chosen.valid) {
     const std::string poor = worst_followed(set, r, options, chosen, kFollowWarnMargin);
     if (!poor.empty()) r.warnings.push_back("the family follows " + poor);
   }
+  done("family checks");
   r.subparameter_covariance = subparameter_covariance(set, r, conditions, chosen);
   detail::add_covariance_warnings(r);
+  done("family covariance");
   r.ok = chosen.valid;
   if (!r.ok) {
     r.refusal = fmt::format("{}: no family met every condition; the best one, {}, fails: {}{}", set.file,

@@ -41,10 +41,12 @@ struct CalibrationRequest {
 bool calibration_options(const CalibrationRequest& request, CalibrationOptions& options, std::string& error);
 
 // calibrate() (calibrate_auto_model() for model "auto") of `set` with the options of
-// `request` and `progress` (may be empty). Throws std::invalid_argument for bad options
-// and InputError when --start names a curve the set does not have.
+// `request`, `progress` and `phase_done` (CalibrationOptions; may be empty). Throws
+// std::invalid_argument for bad options and InputError when --start names a curve the
+// set does not have.
 CalibrationResult run_calibration(const CurveSet& set, const CalibrationRequest& request,
-                                  const std::function<void(const std::string&)>& progress = {});
+                                  const std::function<void(const std::string&)>& progress = {},
+                                  const std::function<void(const std::string&)>& phase_done = {});
 
 // The report of `calibrate --report`: calibration_report(r) with family_goodness, the
 // family's fit to every point of `set`, where the run has a family.

@@ -92,6 +92,9 @@ struct CalibrationOptions {
   // Start values of single curves by label, over fit.user_start (calibrate --start 'L:b0=8').
   std::map<std::string, std::array<std::optional<double>, runtime::kParamCount>> curve_start;
   std::function<void(const std::string&)> progress;  // one line per step; may be empty
+  // Called as each phase of the method ends, with its name ("stage 1", "joint family",
+  // ...; calibrate --timings times them); may be empty.
+  std::function<void(const std::string&)> phase_done;
   io::Provenance provenance;  // the command line the report and the figures' CSVs name
 };
 
