@@ -55,9 +55,13 @@ cli_case(bad_out_dir nonzero "no_such_dir/x.hpp: directory .* does not exist"
          --curves ${PROJECT_SOURCE_DIR}/data/soils.csv --out @WORK@/no_such_dir/x.hpp)
 
 # --timings names every phase with its CPU and wall seconds, in the order they run, and the total.
-cli_case(timings_name_each_phase 0
-         "reading [^\n]*soils.csv +[0-9.]+ / +[0-9.]+\n  two_exponential: stage 1 .*two_exponential: joint family .*two_exponential: family covariance .*two_exponential_linear: stage 1 .*two_exponential_linear: family covariance .*outputs written, summary +[0-9.]+ / +[0-9.]+\n  total +[0-9.]+ / +[0-9.]+\n$"
-         --curves ${PROJECT_SOURCE_DIR}/data/soils.csv --out @OUT@ -q --timings)
+add_test(NAME calibrate_timings_name_each_phase
+         COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:calibrate>
+                 "-DARGS=--curves;${PROJECT_SOURCE_DIR}/data/soils.csv;--out;@OUT@;-q;--timings"
+                 -DEXPECT_EXIT=0
+                 "-DEXPECT_STDERR=reading [^\n]*soils.csv +[0-9.]+ / +[0-9.]+\n  two_exponential: stage 1 .*two_exponential: joint family .*two_exponential: family covariance .*two_exponential_linear: stage 1 .*two_exponential_linear: family covariance .*outputs written, summary +[0-9.]+ / +[0-9.]+\n  total +[0-9.]+ / +[0-9.]+\n$"
+                 -DWORKDIR=${cli_work}/timings -P ${CMAKE_CURRENT_SOURCE_DIR}/run_cli_case.cmake)
+set_tests_properties(calibrate_timings_name_each_phase PROPERTIES LABELS cli)
 
 # The main job writes a header identical to the committed one.
 add_test(NAME cli.calibrate_reproduces_committed_header
