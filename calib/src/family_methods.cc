@@ -232,7 +232,7 @@ fit::SubparameterCovariance subparameter_covariance(const CurveSet& set, const C
   return fit::family_covariance(curves, f.cal,
                                 f.constrained ? fit::conditions_near_margin(f.cal, conditions)
                                               : std::vector<fit::LinearCondition>{},
-                                conditions.fixed_row);
+                                conditions.fixed_row, r.options.fit.pool);
 }
 
 }  // namespace traction::calib::detail

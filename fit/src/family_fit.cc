@@ -13,6 +13,7 @@
 #include "normal_equations.hpp"
 #include "parameter_covariance.hpp"
 #include "solver.hpp"
+#include "traction/fit/thread_pool.hpp"
 
 namespace traction::fit {
 
@@ -172,8 +173,9 @@ double secant_root(const F& f, double lo, double f_lo, double hi, double f_hi, d
 // which the cost, averaged over both sides, has risen by one residual variance s2
 // (family_fit.hpp says why). An axis whose cost does not rise by s2 within
 // 2^kSecantBracket linearised steps keeps its linearised variance.
+// sse_at is called from the pool's threads at once.
 Eigen::MatrixXd secant_covariance(const Eigen::MatrixXd& c, const std::function<double(const Eigen::VectorXd&)>& sse_at,
-                                  double sse0, double s2) {
+                                  double sse0, double s2, ThreadPool* pool) {
   const Eigen::Index n = c.rows();
   Eigen::VectorXd se(n);
   for (Eigen::Index a = 0; a < n; ++a) se(a) = std::sqrt(std::max(c(a, a), 0.0));
@@ -187,10 +189,13 @@ Eigen::MatrixXd secant_covariance(const Eigen::MatrixXd& c, const std::function<
     const Eigen::VectorXd d = t * se.cwiseProduct(eig.eigenvectors().col(e));
     return 0.5 * (sse_at(d) + sse_at(-d)) - sse0;
   };
+  // The axes are independent: each writes its own t2(e), so the matrix is the same bits
+  // on any number of threads.
   Eigen::VectorXd t2 = Eigen::VectorXd::Zero(n);
-  for (Eigen::Index e = 0; e < n; ++e) {
+  run_indexed(pool, static_cast<std::size_t>(n), [&](std::size_t axis) {
+    const auto e = static_cast<Eigen::Index>(axis);
     const double lambda = eig.eigenvalues()(e);
-    if (!(lambda > detail::kMinEigenRatio * eig.eigenvalues()(n - 1))) continue;  // along a binding condition
+    if (!(lambda > detail::kMinEigenRatio * eig.eigenvalues()(n - 1))) return;  // along a binding condition
     // Bracket the step by halving or doubling the linearised one (f = rise - s2 at each
     // end), then close in on it.
     double lo = std::sqrt(lambda), hi = lo, f_lo = 0.0, f_hi = 0.0;
@@ -205,11 +210,11 @@ Eigen::MatrixXd secant_covariance(const Eigen::MatrixXd& c, const std::function<
     }
     if (steps == kSecantBracket) {
       t2(e) = lambda;
-      continue;
+      return;
     }
     const double t = secant_root([&](double x) { return rise(e, x) - s2; }, lo, f_lo, hi, f_hi, std::ldexp(hi - lo, -kSecantBisections));
     t2(e) = t * t;
-  }
+  });
   const Eigen::MatrixXd rs = eig.eigenvectors() * t2.asDiagonal() * eig.eigenvectors().transpose();
   const Eigen::MatrixXd scaled = se.asDiagonal() * rs * se.asDiagonal();
   return 0.5 * (scaled + scaled.transpose());  // V T V^T is symmetric only to rounding
@@ -411,7 +416,7 @@ class MovedCost {
 // out.matrix (the secant covariance), out.linearised and out.first_order from the
 // linearised covariance `cov` over B and the free indices.
 void rescale_covariance(const std::vector<IndexedCurve>& curves, const runtime::Calibration<double>& cal,
-                        const std::vector<double>& index, const detail::ParameterCovariance& cov,
+                        const std::vector<double>& index, const detail::ParameterCovariance& cov, ThreadPool* pool,
                         SubparameterCovariance& out) {
   constexpr int kB = SubparameterCovariance::kB;
   // The matrix over B and the free indices only (the fixed indices are no variables).
@@ -425,7 +430,7 @@ void rescale_covariance(const std::vector<IndexedCurve>& curves, const runtime::
       linearised(a, b) = cov.covariance[keep[static_cast<std::size_t>(a)]][keep[static_cast<std::size_t>(b)]];
   const MovedCost cost(curves, cal, index, keep);
   const Eigen::MatrixXd c =
-      secant_covariance(linearised, [&](const Eigen::VectorXd& d) { return cost(d); }, cost.at_estimate(), out.residual_variance);
+      secant_covariance(linearised, [&](const Eigen::VectorXd& d) { return cost(d); }, cost.at_estimate(), out.residual_variance, pool);
   out.matrix.assign(keep.size(), std::vector<double>(keep.size(), 0.0));
   out.linearised = out.matrix;
   for (Eigen::Index a = 0; a < nk; ++a)
@@ -446,7 +451,7 @@ void rescale_covariance(const std::vector<IndexedCurve>& curves, const runtime::
 SubparameterCovariance family_covariance(const std::vector<IndexedCurve>& curves,
                                          const runtime::Calibration<double>& cal,
                                          const std::vector<LinearCondition>& conditions,
-                                         const std::array<bool, kP>& fixed_rows) {
+                                         const std::array<bool, kP>& fixed_rows, ThreadPool* pool) {
   SubparameterCovariance out;
   CovarianceProblem p;
   if (!covariance_problem(curves, cal, fixed_rows, p, out)) return out;
@@ -462,7 +467,7 @@ SubparameterCovariance family_covariance(const std::vector<IndexedCurve>& curves
     out.binding.push_back({conditions[static_cast<std::size_t>(cc.binding[a])], cc.multiplier[a]});
   out.available = cc.covariance.available;
   out.message = cc.covariance.message;
-  if (out.available) rescale_covariance(curves, cal, p.index, cc.covariance, out);
+  if (out.available) rescale_covariance(curves, cal, p.index, cc.covariance, pool, out);
   return out;
 }
 

@@ -30,6 +30,8 @@
 
 namespace traction::fit {
 
+class ThreadPool;
+
 struct IndexedCurve {
   std::vector<double> slip;
   std::vector<double> kappa_prime;
@@ -150,10 +152,12 @@ struct SubparameterCovariance {
 // `curves` at the optimum (index = k_j), `cal` the fitted family, `conditions` the
 // conditions of the fit near their margin at `cal` (empty: an unconstrained fit),
 // `fixed_rows` the rows the fit held (FamilyFitOptions::fixed_rows): like rows that are
-// zero, they are no variables and have no covariance.
+// zero, they are no variables and have no covariance. `pool` (optional) runs the
+// principal axes' secant steps; the result is the same bits on any number of threads.
 SubparameterCovariance family_covariance(const std::vector<IndexedCurve>& curves,
                                          const runtime::Calibration<double>& cal,
                                          const std::vector<LinearCondition>& conditions = {},
-                                         const std::array<bool, runtime::kParamCount>& fixed_rows = {});
+                                         const std::array<bool, runtime::kParamCount>& fixed_rows = {},
+                                         ThreadPool* pool = nullptr);
 
 }  // namespace traction::fit
