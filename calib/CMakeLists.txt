@@ -25,7 +25,8 @@ add_library(traction_calib STATIC
   src/delta_method.cc
   src/fit_warnings.cc
   src/calibration_request.cc
-  src/setpoint_answer.cc)
+  src/setpoint_answer.cc
+  src/operating_points_csv.cc)
 add_library(traction::calib ALIAS traction_calib)
 set_target_properties(traction_calib PROPERTIES EXPORT_NAME calib)
 target_include_directories(traction_calib PUBLIC

@@ -226,12 +226,24 @@ CLI::App* add_setpoint(CLI::App& app, traction::cli::SetpointArgs& sp) {
   CLI::App* setpoint = app.add_subcommand(
       "setpoint",
       "look up the curve of a family (--calibration, or the built-in table) through one estimated operating point and\n"
-      "print the optimal slip set-point as JSON (upd_con 0 with a status when there is none)");
-  setpoint->add_option("--slip", sp.slip, "estimated slip, fraction (0.12 = 12 %)")->required()->check(a_number());
-  setpoint->add_option("--kappa", sp.kappa, "estimated net traction ratio kappa (with its bias)")
-      ->required()
-      ->check(a_number());
-  setpoint->add_option("--rho-e", sp.rho_e, "estimated external rolling resistance rho_e")->required()->check(a_number());
+      "print the optimal slip set-point as JSON (upd_con 0 with a status when there is none);\n"
+      "with --points FILE the same for every operating point of the file, one CSV row each");
+  CLI::Option* points = setpoint->add_option(
+      "--points", sp.points,
+      "CSV of operating points, header slip,kappa,rho_e[,rho_i][,sigma][,slip_sd][,kappa_sd][,rho_e_sd]; a column "
+      "left out takes the option's value");
+  CLI::Option* out = setpoint->add_option("--out", sp.out, "file for the CSV of --points (default stdout)");
+  out->needs(points);
+  // Required without --points: given, its callback (run before the requirements are
+  // checked) lifts them.
+  std::vector<CLI::Option*> estimates = {
+      setpoint->add_option("--slip", sp.slip, "estimated slip, fraction (0.12 = 12 %)"),
+      setpoint->add_option("--kappa", sp.kappa, "estimated net traction ratio kappa (with its bias)"),
+      setpoint->add_option("--rho-e", sp.rho_e, "estimated external rolling resistance rho_e")};
+  for (CLI::Option* o : estimates) o->required()->check(a_number())->excludes(points);
+  points->each([estimates](const std::string&) {
+    for (CLI::Option* o : estimates) o->required(false);
+  });
   setpoint->add_option("--rho-i", sp.rho_i, "internal rolling resistance of the tyre rho_i")
       ->capture_default_str()
       ->check(finite_in(0.0, 1.0));
@@ -414,6 +426,7 @@ int dispatch(int argc, char** argv) {
   cal.provenance = provenance;
   ReferenceArgs ref;
   SetpointArgs sp;
+  sp.provenance = provenance;
   SetpointPlotsArgs spp;
   spp.provenance = provenance;
   FieldArgs field_args;

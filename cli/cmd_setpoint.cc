@@ -1,6 +1,7 @@
 // calibrate setpoint: what the embedded runtime, with a family (--calibration or the
 // built-in table), would do with one estimated operating point (look-up, then the
-// optimal set-point), as JSON. It runs exactly the runtime's code in double; nothing
+// optimal set-point), as JSON; with --points FILE the same for every row of a file, as
+// CSV with the same fields. It runs exactly the runtime's code in double; nothing
 // here re-implements it.
 
 #include <fmt/format.h>
@@ -9,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <iterator>
 #include <optional>
 #include <string>
 #include <vector>
@@ -16,7 +18,10 @@
 #include "calibration_source.hpp"
 #include "commands.hpp"
 #include "traction/calib/delta_method.hpp"
+#include "traction/calib/operating_points_csv.hpp"
 #include "traction/calib/setpoint_answer.hpp"
+#include "traction/io/atomic_file.hpp"
+#include "traction/io/provenance.hpp"
 #include "traction/runtime/family.hpp"
 #include "traction/runtime/lookup.hpp"
 #include "traction/runtime/setpoint.hpp"
@@ -166,21 +171,8 @@ json uncertainty_json(const calib::CalibrationFile& table, const SetpointArgs& a
   return u;
 }
 
-}  // namespace
-
-int run_setpoint(const SetpointArgs& args) {
-  if (!args.quiet && args.slip > 1.0 && args.slip <= 100.0) {
-    std::fprintf(stderr, "calibrate setpoint: note: slip %g is above 1; slip is a fraction (%g %% is %g)\n",
-                 args.slip, args.slip, args.slip / 100.0);
-  }
-  calib::CalibrationFile table;
-  try {
-    table = load_calibration(args.calibration);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "calibrate: error: %s\n", e.what());
-    return 1;
-  }
-  const rt::Family<double> family = rt::Family<double>::make(table.calibration);
+// The answer for the operating point of `args`: every field of the single-point JSON.
+json point_json(const calib::CalibrationFile& table, const rt::Family<double>& family, const SetpointArgs& args) {
   const rt::SetpointOptions<double> so = search_options(args.search);
   const Answer a = answer(family, args.slip, args.kappa, args.rho_e, args.rho_i, args.sigma,
                           lookup_method(args.lookup), so);
@@ -211,17 +203,149 @@ int run_setpoint(const SetpointArgs& args) {
                    {"tolerance", so.tolerance},
                    {"status", found ? rt::status_name(a.setpoint.status) : "not_run"},
                    {"evaluations", a.setpoint.evaluations}};
-  out["family"] = {{"status", rt::status_name(family.status())},
-                   {"n", family.size()},
-                   {"s1", family.slip_max()},
-                   {"min_slip", family.min_slip()},
-                   {"min_spread", family.min_spread()},
-                   {"model", rt::model_name(table.model)},
-                   {"method", table.method},
-                   {"input_sha256", table.input_sha256},
-                   {"source", table.file}};
-  std::printf("%s\n", out.dump(2).c_str());
+  return out;
+}
+
+json family_json(const calib::CalibrationFile& table, const rt::Family<double>& family) {
+  return {{"status", rt::status_name(family.status())},
+          {"n", family.size()},
+          {"s1", family.slip_max()},
+          {"min_slip", family.min_slip()},
+          {"min_spread", family.min_spread()},
+          {"model", rt::model_name(table.model)},
+          {"method", table.method},
+          {"input_sha256", table.input_sha256},
+          {"source", table.file}};
+}
+
+// The CSV columns of --points: the fields of point_json, nested ones flattened.
+struct BatchColumn {
+  const char* name;
+  const char* path;  // JSON pointer into point_json
+};
+std::vector<BatchColumn> batch_columns() {
+  std::vector<BatchColumn> c = {{"line", ""},
+                                {"slip", "/input/slip"},
+                                {"kappa", "/input/kappa"},
+                                {"rho_e", "/input/rho_e"},
+                                {"rho_i", "/input/rho_i"},
+                                {"sigma", "/input/sigma"},
+                                {"slip_sd", "/input/slip_sd"},
+                                {"kappa_sd", "/input/kappa_sd"},
+                                {"rho_e_sd", "/input/rho_e_sd"},
+                                {"upd_con", "/upd_con"},
+                                {"status", "/status"},
+                                {"reason", "/reason"},
+                                {"index", "/index"}};
+  static const std::vector<std::string> params = [] {
+    std::vector<std::string> v;
+    for (int i = 0; i < rt::kParamCount; ++i) v.push_back(std::string("/params/") + rt::kParamNames[i]);
+    return v;
+  }();
+  for (int i = 0; i < rt::kParamCount; ++i) c.push_back({rt::kParamNames[i], params[static_cast<std::size_t>(i)].c_str()});
+  const BatchColumn rest[] = {{"setpoint", "/setpoint"},
+                              {"s0", "/s0"},
+                              {"kappa_at_setpoint", "/kappa_at_setpoint"},
+                              {"eta_t_at_setpoint", "/eta_t_at_setpoint"},
+                              {"setpoint_std_error", "/uncertainty/setpoint_std_error"},
+                              {"index_std_error", "/uncertainty/index_std_error"},
+                              {"uncertainty_holds", "/uncertainty/holds"},
+                              {"uncertainty_message", "/uncertainty/message"},
+                              {"uncertainty_evaluations", "/uncertainty/evaluations"},
+                              {"setpoint_std_error_calibration", "/uncertainty/parts/calibration/setpoint"},
+                              {"setpoint_std_error_slip", "/uncertainty/parts/slip/setpoint"},
+                              {"setpoint_std_error_kappa", "/uncertainty/parts/kappa/setpoint"},
+                              {"setpoint_std_error_rho_e", "/uncertainty/parts/rho_e/setpoint"},
+                              {"lookup_method", "/lookup/method"},
+                              {"lookup_status", "/lookup/status"},
+                              {"lookup_evaluations", "/lookup/evaluations"},
+                              {"search_method", "/search/method"},
+                              {"search_tolerance", "/search/tolerance"},
+                              {"search_status", "/search/status"},
+                              {"search_evaluations", "/search/evaluations"}};
+  c.insert(c.end(), std::begin(rest), std::end(rest));
+  return c;
+}
+
+// One CSV cell of a JSON value: a number as the JSON writes it (the same digits, so the
+// same double), a text quoted when it must be, a list joined by spaces, null or absent empty.
+std::string cell(const json& v) {
+  if (v.is_null()) return "";
+  if (v.is_array()) {
+    std::string out;
+    for (const json& x : v) out += (out.empty() ? "" : " ") + x.get<std::string>();
+    return out;
+  }
+  if (!v.is_string()) return v.dump();
+  const std::string& s = v.get_ref<const std::string&>();
+  if (s.find_first_of(",\"\n\r#") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char ch : s) out += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+  return out + "\"";
+}
+
+json at(const json& j, const char* path) {
+  const json::json_pointer p(path);
+  return j.contains(p) ? j.at(p) : json(nullptr);
+}
+
+int run_batch(const SetpointArgs& args, const calib::CalibrationFile& table, const rt::Family<double>& family) {
+  io::OutputSet outputs;
+  outputs.add_input(args.points);
+  if (!args.calibration.empty()) outputs.add_input(args.calibration);
+  if (!args.out.empty()) outputs.check(args.out);
+  const std::vector<calib::OperatingPoint> points = calib::read_operating_points_csv(args.points);
+  const std::vector<BatchColumn> columns = batch_columns();
+  const json fam = family_json(table, family);
+  std::string text = io::provenance_comment(args.provenance) +
+                     fmt::format("# family: {}\n# one row per operating point of {}; slips, set-points, s0 and eta_t as fractions\n",
+                                 fam.dump(), args.points);
+  for (std::size_t k = 0; k < columns.size(); ++k) text += (k ? "," : "") + std::string(columns[k].name);
+  text += "\n";
+  SetpointArgs row = args;
+  for (const calib::OperatingPoint& p : points) {
+    row.slip = p.slip;
+    row.kappa = p.kappa;
+    row.rho_e = p.rho_e;
+    row.rho_i = p.rho_i.value_or(args.rho_i);
+    row.sigma = p.sigma.value_or(args.sigma);
+    row.slip_sd = p.slip_sd.value_or(args.slip_sd);
+    row.kappa_sd = p.kappa_sd.value_or(args.kappa_sd);
+    row.rho_e_sd = p.rho_e_sd.value_or(args.rho_e_sd);
+    const json j = point_json(table, family, row);
+    text += std::to_string(p.line);
+    for (std::size_t k = 1; k < columns.size(); ++k) text += "," + cell(at(j, columns[k].path));
+    text += "\n";
+  }
+  if (args.out.empty()) {
+    std::fwrite(text.data(), 1, text.size(), stdout);
+    return std::fflush(stdout) == 0 ? 0 : 1;
+  }
+  outputs.stage(args.out, text);
+  outputs.commit();
   return 0;
+}
+
+}  // namespace
+
+int run_setpoint(const SetpointArgs& args) {
+  const bool batch = !args.points.empty();
+  if (!batch && !args.quiet && args.slip > 1.0 && args.slip <= 100.0) {
+    std::fprintf(stderr, "calibrate setpoint: note: slip %g is above 1; slip is a fraction (%g %% is %g)\n",
+                 args.slip, args.slip, args.slip / 100.0);
+  }
+  try {
+    const calib::CalibrationFile table = load_calibration(args.calibration);
+    const rt::Family<double> family = rt::Family<double>::make(table.calibration);
+    if (batch) return run_batch(args, table, family);
+    json out = point_json(table, family, args);
+    out["family"] = family_json(table, family);
+    std::printf("%s\n", out.dump(2).c_str());
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "calibrate: error: %s\n", e.what());
+    return 1;
+  }
 }
 
 }  // namespace traction::cli

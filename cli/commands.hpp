@@ -70,7 +70,10 @@ struct SetpointArgs {
   std::string lookup = "newton";  // newton | scan
   std::string search = "newton";  // newton | golden
   std::string calibration;
+  std::string points;  // --points FILE: one answer per row (operating_points_csv.hpp), as CSV
+  std::string out;     // --out FILE for the CSV of --points; empty: stdout
   bool quiet = false;  // no note on stderr (the JSON answer is the output)
+  io::Provenance provenance;  // the command line the CSV of --points names
 };
 int run_setpoint(const SetpointArgs& args);
 
