@@ -12,7 +12,7 @@ set_tests_properties(cli.setpoint_measurement_uncertainty_matches_draws PROPERTI
 # refused with FILE:LINE (setpoint_batch.sh).
 set(setpoint_batch_work ${CMAKE_CURRENT_BINARY_DIR}/setpoint_batch)
 file(MAKE_DIRECTORY ${setpoint_batch_work})
-add_test(NAME cli.setpoint_points_match_the_single_answers
+add_test(NAME setpoint_points_match_the_single_answers
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/setpoint_batch.sh $<TARGET_FILE:calibrate>
          WORKING_DIRECTORY ${setpoint_batch_work})
-set_tests_properties(cli.setpoint_points_match_the_single_answers PROPERTIES LABELS cli TIMEOUT 120)
+set_tests_properties(setpoint_points_match_the_single_answers PROPERTIES LABELS cli TIMEOUT 120)
