@@ -48,11 +48,13 @@ void* allocate(std::size_t size) {
 }
 
 // At start-up: a buffer given back must be poisoned, else this file would hide the use
-// after free it is meant to keep.
+// after free it is meant to keep. The operators are called by name, as `new char[]`
+// would be: a new-expression here is one the compiler tries to evaluate at compile time
+// (a constant initialiser), 48 MB of it, which took clang 17 s and 3.6 GB.
 [[maybe_unused]] const bool checked = [] {
-  char* p = new char[kLineBuffer];
+  char* p = static_cast<char*>(operator new[](kLineBuffer));
   p[0] = 'x';
-  delete[] p;
+  operator delete[](p);
   if (p != line_buffer.load() || !__asan_address_is_poisoned(p) || !__asan_address_is_poisoned(p + kGuarded - 1)) {
     std::fputs("csv_line_buffer.cc: the line buffer given back is not poisoned\n", stderr);
     std::abort();
