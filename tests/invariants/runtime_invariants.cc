@@ -41,6 +41,7 @@
 #include "traction/runtime/setpoint.hpp"
 #include "traction/runtime/supervisor.hpp"
 #include "traction/runtime/window_fit.hpp"
+#include "../test_size.hpp"
 #include "../unit/runtime_test_families.hpp"
 #include "setpoint_checks.hpp"
 
@@ -315,7 +316,8 @@ bool run(long count, std::uint64_t seed, Counts& c) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const long count = argc > 1 ? std::atol(argv[1]) : 10000000L;
+  // TRACTION_TEST_SIZE=small (the sanitizer run): a tenth of the inputs, every check kept.
+  const long count = (argc > 1 ? std::atol(argv[1]) : 10000000L) / (traction::test::small_size() ? 10 : 1);
   Counts d, f;
   const bool ok_d = run<double>(count / 2, 1, d);
   const bool ok_f = ok_d && run<float>(count - count / 2, 2, f);

@@ -16,6 +16,7 @@
 #include "pipeline_internal.hpp"
 #include "traction/calib/pipeline.hpp"
 #include "traction/runtime/model.hpp"
+#include "../test_size.hpp"
 
 namespace {
 
@@ -52,7 +53,8 @@ void expect_same_crossings(const calib::CurveSet& set, const calib::CalibrationO
 
 TEST(CrossingSearch, BoundedSearchFindsEveryPairsCrossingsOnCorpusSets) {
   Found found;
-  for (int index = 0; index < 40; ++index) {
+  const int sets = traction::test::test_size(40, 10);
+  for (int index = 0; index < sets; ++index) {
     const corpus::GeneratedSet g = corpus::generate_set(20261216, index);
     for (runtime::CurveModel model : {runtime::CurveModel::kTwoExponential, runtime::CurveModel::kTwoExponentialLinear}) {
       calib::CalibrationOptions o;
@@ -66,8 +68,8 @@ TEST(CrossingSearch, BoundedSearchFindsEveryPairsCrossingsOnCorpusSets) {
       expect_same_crossings(g.set, o, r, g.describe(), found);
     }
   }
-  EXPECT_GE(found.examined, 60);
-  EXPECT_GE(found.pairs, 10);  // the corpus's crossing sets are among them
+  EXPECT_GE(found.examined, traction::test::test_size(60, 15));
+  EXPECT_GE(found.pairs, traction::test::test_size(10, 2));  // the corpus's crossing sets are among them
 }
 
 // n curves of one shape whose levels are spaced by about their noise, with rates, second

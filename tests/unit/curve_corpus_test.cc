@@ -10,6 +10,7 @@
 
 #include "curve_corpus.hpp"
 #include "reference_fit.hpp"
+#include "../test_size.hpp"
 
 namespace {
 
@@ -152,7 +153,7 @@ TEST(ReferenceFit, FindsTheExactParametersOfModelCurves) {
 // Finer grids and more starts do not find a lower cost on corpus curves: the defaults
 // have converged (measured on 200 curves: at most 2e-8 relative; checked on 10 here).
 TEST(ReferenceFit, DefaultsAgreeWithAFourTimesDenserSearch) {
-  for (int i = 0; i < 10; ++i) {
+  for (int i = 0; i < test::test_size(10, 3); ++i) {
     const corpus::GeneratedCurve c = corpus::generate_curve(kSeed, i);
     for (auto m : {runtime::CurveModel::kTwoExponential, runtime::CurveModel::kTwoExponentialLinear}) {
       corpus::ReferenceOptions o;

@@ -15,6 +15,7 @@
 
 #include "curve_corpus.hpp"
 #include "traction/fit/curve_fit.hpp"
+#include "../test_size.hpp"
 
 namespace {
 
@@ -141,7 +142,8 @@ double largest_difference(const fit::CurveFitSummary& f, const Eigen::MatrixXd& 
 TEST(CurvePolishSums, OptimumAndCovarianceAreTheDenseAllPointsOnesOnALargeNoisyInput) {
   Random random(24);
   int compared = 0;
-  for (int index = 0; index < 10; ++index) {
+  const int curves = traction::test::test_size(10, 2);  // the first two: one of each model
+  for (int index = 0; index < curves; ++index) {
     const traction::corpus::GeneratedCurve g = traction::corpus::generate_curve(2412, index);
     const Points p = large_points(g, random);
     fit::CurveFitOptions o;
@@ -180,7 +182,7 @@ TEST(CurvePolishSums, OptimumAndCovarianceAreTheDenseAllPointsOnesOnALargeNoisyI
     }
     std::printf("\n");
   }
-  EXPECT_GE(compared, 5);
+  EXPECT_GE(compared, traction::test::test_size(5, 1));
 }
 
 }  // namespace

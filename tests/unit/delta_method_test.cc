@@ -31,6 +31,7 @@
 #include "traction/fit/constrained_family.hpp"
 #include "traction/runtime/lookup.hpp"
 #include "traction/runtime/setpoint.hpp"
+#include "../test_size.hpp"
 
 namespace {
 
@@ -299,7 +300,8 @@ TEST(DeltaMethod, SetpointStandardErrorIsCaveatedAtConditionsTheDataDoNotClearly
   const double sd = std::sqrt(c.residual_variance);
   double sum[2] = {}, sum2[2] = {};
   int ok = 0, still_binding = 0;
-  for (int rep = 0; rep < kRefits; ++rep) {
+  const int refits = traction::test::test_size(kRefits, 8);
+  for (int rep = 0; rep < refits; ++rep) {
     std::vector<traction::fit::IndexedCurve> noisy = curves;
     for (traction::fit::IndexedCurve& nc : noisy) {
       const auto q = r.calibration.params_at(nc.index);
@@ -319,7 +321,11 @@ TEST(DeltaMethod, SetpointStandardErrorIsCaveatedAtConditionsTheDataDoNotClearly
     for (int m = 0; m < 2; ++m) sum[m] += (*y[m])[0], sum2[m] += (*y[m])[0] * (*y[m])[0];
     ++ok;
   }
-  std::printf("%d of %d refits feasible with both set-points, %d with a condition binding\n", ok, kRefits, still_binding);
+  std::printf("%d of %d refits feasible with both set-points, %d with a condition binding\n", ok, refits, still_binding);
+  if (traction::test::small_size()) {  // the refits run; the sd of their set-points needs the full count
+    EXPECT_GE(ok, 1);
+    return;
+  }
   EXPECT_GE(still_binding, kRefits / 2);
   ASSERT_GE(ok, kRefits * 9 / 10);
   double worst = 0.0;

@@ -14,6 +14,8 @@
 #include <limits>
 #include <random>
 
+#include "../test_size.hpp"
+
 namespace {
 
 using traction::fit::FieldFitOptions;
@@ -413,7 +415,7 @@ TEST(FieldFit, LimitsBoundTheFitInsteadOfRefusingIt) {
 // the sd), where the robustified cost in place of sum r^2 put the Gauss-Newton covariance
 // at 1.5x the spread.
 TEST(FieldFit, StandardErrorsMatchTheSpreadOfRefits) {
-  constexpr int kReplicates = 200;
+  const int kReplicates = traction::test::test_size(200, 12);
   FieldFitOptions family;
   family.family = traction::runtime::generated_calibration<double>();
   family.mode = FieldMode::kFamily;
@@ -455,6 +457,7 @@ TEST(FieldFit, StandardErrorsMatchTheSpreadOfRefits) {
         se[2].push_back(*f.std_error[0]);
       }
     }
+    if (traction::test::small_size()) continue;  // every fit usable; the spread needs the full count
     const char* what[3] = {"rho_e", "kappa(0.25)", "k"};
     for (int i = 0; i < 3; ++i) {
       if (est[i].empty()) continue;

@@ -16,6 +16,8 @@
 #include <string>
 #include <vector>
 
+#include "../test_size.hpp"
+
 namespace {
 
 using traction::fit::FieldFitOptions;
@@ -149,9 +151,10 @@ TEST(FieldRefits, FreeModeStandardErrorsOfEveryParameter) {
        false},
   };
   const char* names[] = {"a0", "c0", "b0", "c1", "b1", "d", "rho_e"};
+  const int replicates = traction::test::test_size(200, 12);
   for (const HeldSoil& h : soils) {
     for (Loss loss : {Loss::kSquared, Loss::kHuber}) {
-      const Spread r = refit_spread(h.soil, loss, 200, 300, 0.01, 20261222);
+      const Spread r = refit_spread(h.soil, loss, replicates, 300, 0.01, 20261222);
       std::printf("%-18s %-7s fits %d, with SEs %d, limited %d; mean SE / sd of refits (the same within 6 robust sds):",
                   h.soil.name, loss == Loss::kSquared ? "squared" : "huber", r.fits, r.with_se, r.limited);
       for (int i = 0; i <= rt::kParamCount; ++i)
@@ -159,7 +162,8 @@ TEST(FieldRefits, FreeModeStandardErrorsOfEveryParameter) {
       std::printf("\n  a0 and c1 withheld in %d (the SE the covariance would give for a0 over their sd: %.3f)\n",
                   r.withheld, r.withheld_ratio);
       std::fflush(stdout);
-      EXPECT_EQ(r.fits, 200) << h.soil.name;
+      EXPECT_EQ(r.fits, replicates) << h.soil.name;
+      if (traction::test::small_size()) continue;  // the spread of the refits needs the full count
       if (h.withholds) {
         EXPECT_GE(r.withheld + r.limited, 190) << h.soil.name;
         EXPECT_LT(r.count[rt::kA0], 10) << h.soil.name;

@@ -12,13 +12,16 @@
 #include "curve_corpus.hpp"
 #include "reference_fit.hpp"
 #include "traction/fit/curve_fit.hpp"
+#include "../test_size.hpp"
 
 namespace {
 
 using namespace traction;
 
 constexpr std::uint64_t kCorpusSeed = 20261216;
+// The first kSmallCurves with TRACTION_TEST_SIZE=small (the sanitizer run), every check kept.
 constexpr int kCurves = 200;
+constexpr int kSmallCurves = 25;
 constexpr double kRelative = 1e-6;
 // Exact fits end at a cost set by rounding, not by the optimum: a cost of 1e-12 on 12..40
 // points is an RMS residual below 4e-7, a hundred times below the coarsest degradation
@@ -37,7 +40,8 @@ void compare_with_reference(runtime::CurveModel model, int tolerated) {
   const corpus::ReferenceOptions ref_options = corpus::ReferenceOptions::of(options);
   int worse = 0, beaten = 0, far = 0;
   std::string report;
-  for (int i = 0; i < kCurves; ++i) {
+  const int curves = test::test_size(kCurves, kSmallCurves);
+  for (int i = 0; i < curves; ++i) {
     const corpus::GeneratedCurve c = corpus::generate_curve(kCorpusSeed, i);
     const fit::CurveFitSummary fit = fit::fit_curve(c.slip, c.kappa_prime, {}, options);
     const corpus::ReferenceFit ref = corpus::reference_fit(c.slip, c.kappa_prime, ref_options);
@@ -59,7 +63,7 @@ void compare_with_reference(runtime::CurveModel model, int tolerated) {
     }
   }
   std::printf("%s: fit_curve above the reference on %d of %d curves, reference above fit_curve on %d\n%s",
-              runtime::model_name(model), worse, kCurves, beaten, report.c_str());
+              runtime::model_name(model), worse, curves, beaten, report.c_str());
   testing::Test::RecordProperty("fit_worse", worse);
   testing::Test::RecordProperty("reference_worse", beaten);
   EXPECT_LE(worse, tolerated) << "fit_curve's final cost exceeds the dense multi-start optimum by more than "

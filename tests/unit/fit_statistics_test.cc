@@ -20,6 +20,7 @@
 #include "traction/calib/curves_csv.hpp"
 #include "traction/calib/pipeline.hpp"
 #include "traction/fit/curve_fit.hpp"
+#include "../test_size.hpp"
 
 namespace {
 
@@ -180,7 +181,8 @@ TEST(FitStatistics, UndeterminedParametersNameTheirCorrelatedPartners) {
   EXPECT_GE(total[0], 1);
   // Corpus sets of five source models, with either curve model.
   int sets = 0;
-  for (int i = 0; sets < 10; ++i) {
+  const int wanted = traction::test::test_size(10, 2);
+  for (int i = 0; sets < wanted; ++i) {
     const auto g = traction::corpus::generate_set(21, i);
     if (g.expect != traction::corpus::Expect::kCalibrate) continue;
     ++sets;
@@ -193,8 +195,8 @@ TEST(FitStatistics, UndeterminedParametersNameTheirCorrelatedPartners) {
   }
   // Measured: 46 curves with an undetermined parameter and its correlated partners, 30
   // correlated yet determined (no warning).
-  EXPECT_GE(total[0], 40);
-  EXPECT_GE(total[1], 25);
+  EXPECT_GE(total[0], traction::test::test_size(40, 1));
+  EXPECT_GE(total[1], traction::test::test_size(25, 1));
   // The shipped Brixius curves under the linear model (the default's choice): a0 and d
   // correlate at 0.9947 on every curve, and every parameter is determined.
   const auto soils = calib::read_curves_csv(std::string(TRACTION_SOURCE_DIR) + "/data/soils.csv");

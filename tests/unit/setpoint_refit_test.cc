@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "../test_size.hpp"
+
 #include "traction/calib/calibration_file.hpp"
 #include "traction/calib/curves_csv.hpp"
 #include "traction/calib/delta_method.hpp"
@@ -50,7 +52,7 @@ std::optional<std::vector<double>> setpoint_at(const rt::Calibration<double>& ca
 // operating points against the sd of the replicates' set-points, and each
 // subparameter's standard error against the sd of its refits.
 void refit_and_compare(rt::CurveModel model) {
-  constexpr int kReplicates = 40;
+  const int kReplicates = traction::test::test_size(40, 5);
   constexpr double kNoise = 0.003;  // about the shipped curves' residual sd
   const CurveSet truth = read_curves_csv(kSoils);
   CalibrationOptions o;
@@ -123,6 +125,13 @@ void refit_and_compare(rt::CurveModel model) {
         ++no_cov[i], why_cov = file.covariance_message;
       }
     }
+  }
+  if (traction::test::small_size()) {  // each refit answered; the spreads need the full count
+    for (int i = 0; i < 2; ++i) {
+      EXPECT_EQ(sp[i].size(), static_cast<std::size_t>(kReplicates - refused));
+      EXPECT_EQ(no_delta[i], 0) << why_delta;
+    }
+    return;
   }
   const auto sd_of = [](const std::vector<double>& v) {
     double mean = 0.0, ss = 0.0;

@@ -14,6 +14,7 @@
 #include "traction/calib/pipeline.hpp"
 #include "traction/calib/report.hpp"
 #include "traction/fit/thread_pool.hpp"
+#include "../test_size.hpp"
 
 namespace {
 
@@ -71,7 +72,8 @@ TEST(ThreadPool, CalibrationIsTheSameBitsOnAnyNumberOfThreads) {
   constexpr std::uint64_t kSeed = 20261222;
   fit::ThreadPool two(2), three(3);
   int calibrated = 0;
-  for (int i = 0; i < 8; ++i) {
+  const int sets = test::test_size(8, 3);
+  for (int i = 0; i < sets; ++i) {
     const corpus::GeneratedSet g = corpus::generate_set(kSeed, i);
     for (int random_starts : {0, 3}) {
       calib::CalibrationOptions o;
@@ -82,7 +84,7 @@ TEST(ThreadPool, CalibrationIsTheSameBitsOnAnyNumberOfThreads) {
       EXPECT_EQ(one, outcome(g.set, o, &three)) << g.describe() << ", " << random_starts << " random starts, 3 threads";
     }
   }
-  EXPECT_GE(calibrated, 8) << "too few of the sets calibrate to compare headers";
+  EXPECT_GE(calibrated, sets) << "too few of the sets calibrate to compare headers";
 }
 
 }  // namespace
