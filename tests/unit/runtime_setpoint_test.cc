@@ -493,6 +493,18 @@ TEST(RuntimeSetpoint, DenormalCurvesGiveAStatusNotInfiniteFigures) {
   const SetpointInput<double> underflows{{2.5865632706146919e-231, 2.5865632706146919e-231, 0.039, 0, 0, 0},
                                          2.5e-315, 2.2e-299, 2.6e-231, 0.5};
   EXPECT_EQ(optimal_setpoint(underflows).status, Status::kFlatCurve);
+  // A curve and rho_i near 1e-303: D(s1) > 0 but below kMinTraction, no traction. Past
+  // "> 0" the search's steps underflowed and it answered s1 at J = 0.235 with J(0.10) =
+  // 0.444 (found by fuzz_runtime).
+  const SetpointInput<double> vanishing{{7.2911220195564056e-304, 10.208992004508673, 7372.8016082756658,
+                                          3.1258383239770804e-308, 0, 1.6527848620991492e-304},
+                                         4.1445230292290475e-316, 7.2928673118641641e-304, 4.6061740161779415e-320, 0.5};
+  EXPECT_EQ(optimal_setpoint(vanishing).status, Status::kNoTraction);
+  auto margin = vanishing;
+  margin.params = {0.6, 0.55, 9.0, 0.0, 0.0, 0.0};  // kappa'(s1) = 0.594, rho_i denormal
+  EXPECT_EQ(optimal_setpoint(margin).status, Status::kOk);
+  margin.params.a0 = 0.55 * std::exp(-4.5) + 0.5 * kMinTraction;  // D(s1) half the margin
+  EXPECT_EQ(optimal_setpoint(margin).status, Status::kNoTraction);
   // A real curve with denormal rolling resistances is fine.
   const SetpointInput<double> real{{0.6, 0.55, 9.0, 0.05, 0.8, 0.0}, tiny, tiny, 0.25, 0.5};
   const SetpointResult<double> r = optimal_setpoint(real);

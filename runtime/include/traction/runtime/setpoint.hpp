@@ -127,6 +127,11 @@ inline constexpr double kMaxCurveRate = 1e8;
 // slip, c0 b0 + c1 b1, at least this (real soils: 3 to 40). A curve of 1e-231 passes
 // "> 0" but squares to 0 in F, whose sign the search reads.
 inline constexpr double kMinCurveSlope = 1e-3;
+// Theorem 1's condition 3 with the same kind of margin (kNoTraction below it): D(s1) =
+// kappa'(s1) + rho_i at least this (real soils: 0.3 to 1). A curve near 1e-303 with rho_i
+// as small passes "> 0", but its rise from s0 lies where exp underflows and the search
+// reads steps of 0.
+inline constexpr double kMinTraction = 1e-3;
 
 // Tolerances on the set-point in slip (fraction). The float default is ten times finer
 // than any slip controller holds a set-point, and coarser than what golden-section can
@@ -170,6 +175,12 @@ struct SetpointResult {
 };
 
 namespace detail {
+
+// Theorem 1's condition 3 with its margin, on D(s1) = kappa'(s1) + rho_i.
+template <typename T>
+constexpr bool has_traction(T kappa_prime_at_s1, T rho_i) noexcept {
+  return kappa_prime_at_s1 + rho_i >= T(kMinTraction);
+}
 
 // J(s) and what it is made of; requires D = kappa' + rho_i > 0, true on [s0, s1].
 template <typename T>
@@ -258,7 +269,7 @@ Status check_setpoint_input(const SetpointInput<T>& in, const SetpointOptions<T>
   if constexpr ((Terms & kTermLinear) != 0u) negative = negative || q.d < T(0);
   if (negative) return Status::kNegativeParameter;
   if (!(slope_term(q) >= T(kMinCurveSlope))) return Status::kFlatCurve;
-  // Condition 3, kappa'(s1) + rho_i > 0 (kNoTraction), is tested by optimal_setpoint on
+  // Condition 3, kappa'(s1) + rho_i >= kMinTraction (kNoTraction), is tested by optimal_setpoint on
   // the evaluation at s1 that the search needs anyway.
   return Status::kOk;
 }
@@ -510,7 +521,7 @@ SetpointResult<T> optimal_setpoint(const SetpointInput<T>& in,
   constexpr bool one_exp = detail::one_exponential<Terms>();
   const detail::SlopeValue<T> at_s1 = detail::slope<Terms, !one_exp>(in, in.s1);
   ++r.evaluations;
-  if (!(at_s1.kappa_prime + in.rho_i > T(0))) {
+  if (!detail::has_traction(at_s1.kappa_prime, in.rho_i)) {
     r.status = Status::kNoTraction;
     return r;
   }

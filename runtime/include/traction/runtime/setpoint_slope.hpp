@@ -163,7 +163,7 @@ SetpointResult<T> optimal_setpoint_sloped(const SetpointInput<T>& in, const RhoE
     return r;
   }
   ++r.evaluations;
-  if (!(kappa_prime<Terms>(in.params, in.s1) + in.rho_i > T(0))) {
+  if (!detail::has_traction(kappa_prime<Terms>(in.params, in.s1), in.rho_i)) {
     r.status = Status::kNoTraction;
     return r;
   }

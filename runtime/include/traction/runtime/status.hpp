@@ -37,7 +37,7 @@ enum class Status : std::uint8_t {
   kInvalidFamily,      // the family was rejected when it was built (see Family::make)
   kNegativeParameter,  // some q_i < 0: Theorem 1, condition 1 (or the family dips below 0)
   kFlatCurve,          // the exponential terms (nearly) vanish, c0 b0 + c1 b1 < kMinCurveSlope: Theorem 1, condition 2
-  kNoTraction,         // kappa(s1) + rho_e + rho_i <= 0: Theorem 1, condition 3
+  kNoTraction,         // kappa(s1) + rho_e + rho_i < kMinTraction: Theorem 1, condition 3
   kNotMonotone,        // kappa'(s; q(k)) does not rise with k where look-ups are allowed
   kNotConverged,       // a bounded iteration ran out before its tolerance was met
   kNoEstimate,         // the estimator flagged its output as not valid
@@ -97,7 +97,7 @@ constexpr const char* status_message(Status s) noexcept {
     case Status::kInvalidFamily: return "the calibrated family failed its checks";
     case Status::kNegativeParameter: return "a curve parameter is negative (Theorem 1, condition 1)";
     case Status::kFlatCurve: return "the exponential terms vanish: c0 b0 + c1 b1 below kMinCurveSlope (Theorem 1, condition 2)";
-    case Status::kNoTraction: return "kappa(s1) + rho_e + rho_i <= 0 (Theorem 1, condition 3)";
+    case Status::kNoTraction: return "kappa(s1) + rho_e + rho_i below kMinTraction (Theorem 1, condition 3)";
     case Status::kNotMonotone: return "the family's curves do not rise with the index";
     case Status::kNotConverged: return "the iteration limit was reached before the tolerance";
     case Status::kNoEstimate: return "the estimator reports no valid estimate";
