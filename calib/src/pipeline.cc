@@ -16,6 +16,37 @@ using namespace detail;
 
 const char* to_string(Method m) noexcept { return m == Method::kJoint ? "joint" : "paper"; }
 
+namespace {
+
+// The joint method's choice: the valid family of least cost; the paper's when it follows
+// the points better than every joint one (the joint fits start from it, so that is rare).
+// Where no joint family is valid, the reason of the least costly refused attempt.
+CandidateFamily choose_joint_or_paper(const CurveSet& set, CalibrationResult& r, const CalibrationOptions& options,
+                                      const fit::FamilyConditions& conditions, const CandidateFamily& paper,
+                                      std::string& joint_failure) {
+  CandidateFamily chosen = paper;
+  CandidateFamily joint = joint_family(set, r, options, conditions, paper);
+  if (joint.valid && (!paper.valid || joint.cost <= paper.cost)) {
+    chosen = joint;
+    r.joint = joint.joint;
+  } else if (paper.valid) {
+    r.warnings.push_back(joint.valid ? "the three stages' family follows the points better than every joint family; it is used"
+                                     : "no joint family met every condition; the three stages' family is used instead "
+                                       "(see the report's attempts)");
+    r.method_used = Method::kPaper;
+  }
+  if (!joint.valid) {
+    const MethodAttempt* least = nullptr;
+    for (const MethodAttempt& a : r.attempts)
+      if (a.method.rfind("joint", 0) == 0 && !a.valid && (least == nullptr || a.cost < least->cost)) least = &a;
+    joint_failure = least == nullptr ? std::string("it made no attempt")
+                                     : fmt::format("{}: {}", least->method, least->detail);
+  }
+  return chosen;
+}
+
+}  // namespace
+
 CalibrationResult calibrate(const CurveSet& set, const CalibrationOptions& options) {
   if (options.n_curves < 3 || options.n_curves > runtime::kMaxCurves)
     throw std::invalid_argument("calibrate: n_curves must be in [3, kMaxCurves]");
@@ -52,28 +83,9 @@ CalibrationResult calibrate(const CurveSet& set, const CalibrationOptions& optio
   CandidateFamily chosen = paper;
   std::string joint_failure;  // why the joint method found no family, where it found none
   if (options.method == Method::kJoint) {
-    // The valid family of least cost; the paper's when it follows the points better
-    // than every joint one (the joint fits start from it, so that is rare).
-    CandidateFamily joint = joint_family(set, r, options, conditions, paper);
-    if (joint.valid && (!paper.valid || joint.cost <= paper.cost)) {
-      chosen = joint;
-      r.joint = joint.joint;
-    } else if (paper.valid) {
-      r.warnings.push_back(joint.valid ? "the three stages' family follows the points better than every joint family; it is used"
-                                       : "no joint family met every condition; the three stages' family is used instead "
-                                         "(see the report's attempts)");
-      r.method_used = Method::kPaper;
-    }
-    if (!joint.valid) {
-      // The refused joint attempt of least cost (every one is in the report's attempts).
-      const MethodAttempt* least = nullptr;
-      for (const MethodAttempt& a : r.attempts)
-        if (a.method.rfind("joint", 0) == 0 && !a.valid && (least == nullptr || a.cost < least->cost)) least = &a;
-      joint_failure = least == nullptr ? std::string("it made no attempt")
-                                       : fmt::format("{}: {}", least->method, least->detail);
-    }
+    chosen = choose_joint_or_paper(set, r, options, conditions, paper, joint_failure);
+    done("joint family");
   }
-  if (options.method == Method::kJoint) done("joint family");
   finish_family(set, r, chosen);
   detail::add_fit_warnings(r);
   if (chosen.valid) {

@@ -201,6 +201,22 @@ Params params_of(const LinearPart& lin, double b0, double b1, bool single) {
   return {lin.x[0], lin.x[1], b0, lin.x[2], single ? 0.0 : b1, lin.x[3]};
 }
 
+// E_i = e^(-rate[i] s) at every point, et[l][i], and its sums over the points with w,
+// w y, w s and w E_i, rs[i].
+void exponential_table(const Points& p, const std::vector<double>& rate, std::vector<std::vector<double>>& et,
+                       std::vector<RateSums>& rs) {
+  for (std::size_t i = 0; i < rate.size(); ++i) {
+    for (std::size_t j = 0; j < p.s.size(); ++j) {
+      const double ej = std::exp(-rate[i] * p.s[j]);
+      et[j][i] = ej;
+      rs[i].e += p.w[j] * ej;
+      rs[i].ey += p.w[j] * ej * p.y[j];
+      rs[i].es += p.w[j] * ej * p.s[j];
+      rs[i].ee += p.w[j] * ej * ej;
+    }
+  }
+}
+
 // The grid search. Cell (i, j), i > j, holds b0 = rate[i] > b1 = rate[j]; j = 0 is the
 // one-exponential model.
 SearchResult search_rates(const Points& p, const Box& box, int max_starts) {
@@ -212,16 +228,7 @@ SearchResult search_rates(const Points& p, const Box& box, int max_starts) {
   // every j at a time, each in the order of the points.
   std::vector<std::vector<double>> et(n, std::vector<double>(g));
   std::vector<RateSums> rs(g);
-  for (int i = 0; i < g; ++i) {
-    for (std::size_t j = 0; j < n; ++j) {
-      const double ej = std::exp(-rate[i] * p.s[j]);
-      et[j][i] = ej;
-      rs[i].e += p.w[j] * ej;
-      rs[i].ey += p.w[j] * ej * p.y[j];
-      rs[i].es += p.w[j] * ej * p.s[j];
-      rs[i].ee += p.w[j] * ej * ej;
-    }
-  }
+  exponential_table(p, rate, et, rs);
   const LinearBox one = linear_box(box, true), two = linear_box(box, false);
   int face_one = 0, face_two = 0;
   SearchResult out;
