@@ -67,6 +67,12 @@ target_compile_options(traction_warnings INTERFACE
   $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion>
   $<$<BOOL:${TRACTION_WERROR}>:-Werror>)
 
+# TRACTION_SOURCE_DIR and TRACTION_TEST_DATA_DIR for the tests, benchmarks and fuzz
+# targets, in a header rather than on every command line of those targets.
+configure_file(cmake/traction_source_paths.hpp.in ${PROJECT_BINARY_DIR}/source_paths/traction_source_paths.hpp @ONLY)
+add_library(traction_source_paths INTERFACE)
+target_include_directories(traction_source_paths INTERFACE ${PROJECT_BINARY_DIR}/source_paths)
+
 add_subdirectory(generated)
 add_subdirectory(runtime)
 

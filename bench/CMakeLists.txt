@@ -6,13 +6,13 @@ target_link_libraries(traction_bench PRIVATE traction::calib traction::fit tract
                                              benchmark::benchmark benchmark::benchmark_main traction_warnings)
 # CalibScaleCrossings times calib's internal crossing search (calib/src).
 target_include_directories(traction_bench PRIVATE ${PROJECT_SOURCE_DIR}/calib/src)
-target_compile_definitions(traction_bench PRIVATE TRACTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(traction_bench PRIVATE traction_source_paths)
 
 # Not a timing benchmark: set-point accuracy of each calibration method on held-out soils.
 find_package(fmt REQUIRED)
 add_executable(setpoint_accuracy setpoint_accuracy.cc)
 target_link_libraries(setpoint_accuracy PRIVATE traction::calib traction::runtime traction_test_corpus fmt::fmt traction_warnings)
-target_compile_definitions(setpoint_accuracy PRIVATE TRACTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(setpoint_accuracy PRIVATE traction_source_paths)
 
 # Not a timing benchmark: calibration of realistic curve sets (tests/corpus/) against
 # independent references. A small fixed sample runs in CTest with --check.

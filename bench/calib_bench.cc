@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "traction_source_paths.hpp"
 #include "traction/io/atomic_file.hpp"
 #include "traction/calib/codegen.hpp"
 #include "traction/calib/curves_csv.hpp"

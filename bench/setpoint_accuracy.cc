@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "traction_source_paths.hpp"
 #include "traction/io/atomic_file.hpp"
 #include "traction/calib/brixius.hpp"
 #include "traction/calib/calibration_request.hpp"

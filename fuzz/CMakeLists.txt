@@ -18,6 +18,6 @@ traction_fuzzer(fuzz_field_data traction::calib)
 # between readers (tests/sanitizer/csv_line_buffer.cc), else ASan's 6 MB of shadow per reader.
 target_sources(fuzz_curves_csv PRIVATE ${PROJECT_SOURCE_DIR}/tests/sanitizer/csv_line_buffer.cc)
 target_sources(fuzz_field_data PRIVATE ${PROJECT_SOURCE_DIR}/tests/sanitizer/csv_line_buffer.cc)
-target_compile_definitions(fuzz_field_data PRIVATE TRACTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(fuzz_field_data PRIVATE traction_source_paths)
 traction_fuzzer(fuzz_scenario traction::sim)
 traction_fuzzer(fuzz_calibration_file traction::calib)

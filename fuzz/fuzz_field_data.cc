@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <string>
 
+#include "traction_source_paths.hpp"
 #include "traction/io/errors.hpp"
 #include "traction/calib/field_data.hpp"
 #include "traction/calib/vehicle.hpp"

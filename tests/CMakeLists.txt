@@ -25,9 +25,7 @@ target_link_libraries(traction_tests PRIVATE traction::calib traction::fit tract
                                              GTest::gtest GTest::gmock GTest::gtest_main Eigen3::Eigen traction_warnings)
 # The crossing check's bound is tested against its all-pairs reference (calib/src).
 target_include_directories(traction_tests PRIVATE ${PROJECT_SOURCE_DIR}/calib/src)
-target_compile_definitions(traction_tests PRIVATE
-  TRACTION_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  TRACTION_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+target_link_libraries(traction_tests PRIVATE traction_source_paths)
 gtest_discover_tests(traction_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 # The CSV splitting test holds calib's line source to the parser's own reader: csv.h
 # built as calib builds it (its reader classes must be the same in both).

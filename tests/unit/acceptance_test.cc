@@ -13,6 +13,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "traction_source_paths.hpp"
 #include "reference_fit.hpp"
 #include "runtime_test_families.hpp"
 #include "traction/calib/curves_csv.hpp"

@@ -12,6 +12,7 @@
 #include <random>
 #include <sstream>
 
+#include "traction_source_paths.hpp"
 #include "traction/io/atomic_file.hpp"
 #include "traction/calib/brixius.hpp"
 #include "traction/calib/calibration_request.hpp"

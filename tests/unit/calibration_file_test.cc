@@ -1,6 +1,7 @@
 // calib::parse_calibration: the tools' reader of a report or a generated header. The
 // reference is what the compiler makes of the same text (generated_calibration, the
 // committed header's literals compiled in) and the calibration the pipeline produced.
+#include "traction_source_paths.hpp"
 #include "traction/calib/calibration_file.hpp"
 
 #include <gmock/gmock.h>

@@ -21,6 +21,7 @@
 
 #include <fmt/format.h>
 
+#include "traction_source_paths.hpp"
 #include "traction/calib/brixius.hpp"
 #include "traction/calib/calibration_file.hpp"
 #include "traction/calib/curves_csv.hpp"

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <string>
 
+#include "traction_source_paths.hpp"
 #include "curve_corpus.hpp"
 #include "reference_fit.hpp"
 #include "traction/calib/curves_csv.hpp"

@@ -15,6 +15,7 @@
 #include <random>
 #include <string>
 
+#include "traction_source_paths.hpp"
 #include "curve_corpus.hpp"
 #include "traction/calib/brixius.hpp"
 #include "traction/calib/curves_csv.hpp"

@@ -12,6 +12,7 @@
 #include <functional>
 #include <string>
 
+#include "traction_source_paths.hpp"
 #include "curve_corpus.hpp"
 #include "traction/calib/curves_csv.hpp"
 #include "traction/calib/pipeline.hpp"

@@ -10,6 +10,7 @@
 #include <random>
 #include <string>
 
+#include "traction_source_paths.hpp"
 #include "traction/calib/calibration_request.hpp"
 #include "traction/calib/curves_csv.hpp"
 #include "traction/calib/pipeline.hpp"

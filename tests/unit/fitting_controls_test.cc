@@ -15,6 +15,7 @@
 #include <random>
 #include <sstream>
 
+#include "traction_source_paths.hpp"
 #include "traction/calib/brixius.hpp"
 #include "traction/calib/calibration_request.hpp"
 #include "traction/calib/curves_csv.hpp"

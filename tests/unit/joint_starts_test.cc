@@ -7,6 +7,7 @@
 #include <utility>
 #include <vector>
 
+#include "traction_source_paths.hpp"
 #include "curve_corpus.hpp"
 #include "traction/calib/curves_csv.hpp"
 #include "traction/calib/pipeline.hpp"

@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <regex>
 
+#include "traction_source_paths.hpp"
 #include "traction/calib/brixius.hpp"
 #include "traction/calib/codegen.hpp"
 #include "traction/calib/curves_csv.hpp"

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <string>
 
+#include "traction_source_paths.hpp"
 #include "traction/calib/brixius.hpp"
 #include "traction/calib/codegen.hpp"
 #include "traction/calib/curves_csv.hpp"

@@ -6,6 +6,7 @@
 
 #include <string>
 
+#include "traction_source_paths.hpp"
 #include "traction/calib/curves_csv.hpp"
 #include "traction/calib/pipeline.hpp"
 #include "traction/runtime/family.hpp"

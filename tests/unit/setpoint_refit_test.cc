@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "traction_source_paths.hpp"
 #include "../test_size.hpp"
 
 #include "traction/calib/calibration_file.hpp"

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <string>
 
+#include "traction_source_paths.hpp"
 #include "traction/io/errors.hpp"
 #include "traction/runtime/generated_calibration.hpp"
 #include "paper_model_family.hpp"

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "traction_source_paths.hpp"
 #include "traction/runtime/generated_calibration.hpp"
 #include "paper_model_family.hpp"
 #include "traction/sim/plant.hpp"

@@ -10,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include "traction_source_paths.hpp"
 #include "traction/calib/curves_csv.hpp"
 #include "traction/io/errors.hpp"
 #include "traction/calib/pipeline.hpp"

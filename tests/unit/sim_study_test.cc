@@ -15,6 +15,7 @@
 
 #include <fmt/format.h>
 
+#include "traction_source_paths.hpp"
 #include "traction/runtime/generated_calibration.hpp"
 #include "paper_model_family.hpp"
 #include "traction/sim/closed_loop_study.hpp"

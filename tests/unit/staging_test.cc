@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "traction_source_paths.hpp"
 #include "traction/calib/calibration_file.hpp"
 #include "traction/calib/curves_csv.hpp"
 #include "traction/calib/pipeline.hpp"
