@@ -1,5 +1,5 @@
 # scripts/fuzz can fail: a libFuzzer target that crashes on purpose makes it exit non-zero
-# (its pipeline once reported the status of `|| true`), a clean one passes.
+# (a pipeline that ends in `|| true` would hide the crash), a clean one passes.
 find_program(TRACTION_CLANGXX clang++)
 find_program(TRACTION_BASH bash)
 if(TRACTION_CLANGXX AND TRACTION_BASH)

@@ -90,17 +90,9 @@ Outcome with_text_reader(const std::string& text) {
   return out;
 }
 
-// The dialect as read through either line source.
-std::string dialect_with_parser(const std::string& text) {
-  fccp::LineReader lines("t.csv", text.data(), text.data() + text.size());
-  const csv::Dialect d = csv::read_dialect(lines, "t.csv");
-  std::string s = std::string(1, d.separator) + std::to_string(d.header_line);
-  for (const csv::HeaderCell& c : d.cells) s += "|" + c.raw;
-  return s;
-}
-
-std::string dialect_with_text_lines(const std::string& text) {
-  csv::TextLines lines(text.data(), text.data() + text.size());
+// The dialect as read through a line source (the parser's LineReader or TextLines).
+template <typename Lines>
+std::string dialect_of(Lines&& lines) {
   const csv::Dialect d = csv::read_dialect(lines, "t.csv");
   std::string s = std::string(1, d.separator) + std::to_string(d.header_line);
   for (const csv::HeaderCell& c : d.cells) s += "|" + c.raw;
@@ -150,7 +142,8 @@ TEST(CsvTextReader, RowsCellsLinesAndErrorsAreTheParsersOnRandomTexts) {
                         : sep == '\t' ? with_text_reader<'\t'>(text)
                                       : with_text_reader<','>(text);
     ASSERT_EQ(got, expected) << "text: [" << text << "]";
-    ASSERT_EQ(dialect_with_text_lines(text), dialect_with_parser(text)) << "text: [" << text << "]";
+    ASSERT_EQ(dialect_of(csv::TextLines(text.data(), text.data() + text.size())),
+              dialect_of(fccp::LineReader("t.csv", text.data(), text.data() + text.size()))) << "text: [" << text << "]";
     errors += expected.error.empty() ? 0 : 1;
     rows += static_cast<int>(expected.rows.size());
   }
